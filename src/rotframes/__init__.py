@@ -1,0 +1,14 @@
+"""rotframes: record and replay experiments in rotating frames of reference.
+
+The public API: :class:`Run`, :func:`simulate`, :func:`record`, :func:`load`, :func:`check`.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from rotframes.errors import RotframesError  # noqa: E402
+from rotframes.run import Run  # noqa: E402
+from rotframes.scenarios.base import simulate  # noqa: E402
+
+__all__ = ["RotframesError", "Run", "__version__", "simulate"]

@@ -1,0 +1,30 @@
+"""The exception hierarchy.  Every message names the file, quantity, sample or parameter.
+
+The CLI turns any :class:`RotframesError` into one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+
+class RotframesError(Exception):
+    """Base class of every error rotframes raises on bad input."""
+
+
+class RunValidationError(RotframesError, ValueError):
+    """A Run's arrays are malformed (shape, dtype, NaN, t not increasing, R not a rotation)."""
+
+
+class ScenarioError(RotframesError, ValueError):
+    """An unknown scenario name."""
+
+
+class ParameterError(RotframesError, ValueError):
+    """An unknown, missing, non-finite or impossible parameter value."""
+
+
+class FileFormatError(RotframesError):
+    """A file that cannot be read: missing, foreign, truncated, corrupt, unknown schema."""
+
+
+class RecordError(RotframesError):
+    """A recording that cannot be written (unwritable path, unknown extension, exists)."""

@@ -1,0 +1,215 @@
+"""Frame algebra for a particle seen from S and from a rotating, translating S'.
+
+Every array is float64 and vectorised over time: vectors are ``(N, 3)``, rotations
+``(N, 3, 3)``.  Vectors are passed in **S components** unless a name says otherwise; the
+rotation ``R`` maps S components to S' components, ``(a)' = R (a)`` (1.1.2), its rows are
+the S' basis vectors ``e'_n`` written in S components.
+
+Each relation of SPEC.md is written once, here:
+
+* the G rule ``∂S a = ∂S' a + ω × a`` (2.1), :func:`g_rule`;
+* the frame offset: ``ḃ_S' = ḃ_S − ω×b`` (4.3.1), ``b̈_S' = b̈_S − ω̇×b − 2ω×ḃ_S + ω×(ω×b)``
+  (7.11 = 7.12);
+* the forward problem (natural motion of the particle given in S'): (6.1), (6.3a), (6.8a),
+  (6.6a), (7.2), (7.4), (7.6a), (7.7), and the G rule for the cross accelerations;
+* the inverse problem (natural motion given in S), (13.3.2a,b,d);
+* the fictitious forces (8.1.8) and the angular momenta (1.9.3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "FrameMotion",
+    "ParticleMotion",
+    "angular_momentum",
+    "cross",
+    "derived_frame",
+    "fictitious_forces",
+    "forward",
+    "g_rule",
+    "inverse",
+    "omega_from_attitude",
+    "skew",
+    "to_S",
+    "to_Sp",
+    "unskew",
+]
+
+
+def cross(a: Array, b: Array) -> Array:
+    """Row-wise cross product of two ``(N, 3)`` arrays (or broadcastable shapes)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.float64)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+def skew(w: Array) -> Array:
+    """Cross-product matrices ``[w]×`` of shape ``(N, 3, 3)``: ``[w]× x = w × x``."""
+    w = np.asarray(w, dtype=np.float64)
+    out = np.zeros(w.shape[:-1] + (3, 3), dtype=np.float64)
+    out[..., 0, 1] = -w[..., 2]
+    out[..., 0, 2] = w[..., 1]
+    out[..., 1, 0] = w[..., 2]
+    out[..., 1, 2] = -w[..., 0]
+    out[..., 2, 0] = -w[..., 1]
+    out[..., 2, 1] = w[..., 0]
+    return out
+
+
+def unskew(M: Array) -> Array:
+    """The vector ``w`` of the antisymmetric part of ``M`` (``M ≈ [w]×``), shape ``(N, 3)``."""
+    M = np.asarray(M, dtype=np.float64)
+    return 0.5 * np.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
+        axis=-1,
+    )
+
+
+def to_Sp(R: Array, a_S: Array) -> Array:
+    """S' components of a vector from its S components: ``(a)' = R (a)`` (1.1.2)."""
+    return np.einsum("nij,nj->ni", R, a_S)
+
+
+def to_S(R: Array, a_Sp: Array) -> Array:
+    """S components of a vector from its S' components: ``(a) = Rᵀ (a)'``."""
+    return np.einsum("nji,nj->ni", R, a_Sp)
+
+
+def omega_from_attitude(R: Array, R_dot: Array) -> tuple[Array, Array]:
+    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (SPEC.md, from (1.7.1)).
+
+    Returns ``(omega_S, omega_Sp)``, the S and S' components of ω, each ``(N, 3)``.
+    """
+    omega_Sp = -unskew(np.einsum("nij,nkj->nik", R_dot, R))
+    return to_S(R, omega_Sp), omega_Sp
+
+
+def g_rule(d_Sp: Array, omega: Array, a: Array) -> Array:
+    """The G rule (2.1): ``∂S a = ∂S' a + ω × a`` (all in S components)."""
+    return d_Sp + cross(omega, a)
+
+
+@dataclass(frozen=True)
+class FrameMotion:
+    """The motion of S' relative to S, in S components.
+
+    Shapes: ``R`` (N, 3, 3); ``omega``, ``omega_dot``, ``b``, ``b_S`` (= ∂S b),
+    ``b_SS`` (= ∂S∂S b) (N, 3).
+    """
+
+    R: Array
+    omega: Array
+    omega_dot: Array
+    b: Array
+    b_S: Array
+    b_SS: Array
+
+
+@dataclass(frozen=True)
+class ParticleMotion:
+    """Position and natural derivatives of the particle, in S components.
+
+    For the forward problem: ``x = r'``, ``x_d = v' = ∂S'r'``, ``x_dd = a' = ∂S'∂S'r'``.
+    For the inverse problem: ``x = r``, ``x_d = v = ∂S r``, ``x_dd = a = ∂S∂S r``.
+    """
+
+    x: Array
+    x_d: Array
+    x_dd: Array
+
+
+def derived_frame(frame: FrameMotion) -> dict[str, Array]:
+    """All six derivatives of b, in S components (4.3.1), (7.11), and the G rule on ḃ."""
+    w, wd, b = frame.omega, frame.omega_dot, frame.b
+    b_S, b_SS = frame.b_S, frame.b_SS
+    b_Sp = b_S - cross(w, b)  # (4.3.1)
+    b_SpSp = b_SS - cross(wd, b) - 2.0 * cross(w, b_S) + cross(w, cross(w, b))  # (7.11)
+    return {
+        "b": b,
+        "b_S": b_S,
+        "b_Sp": b_Sp,
+        "b_SS": b_SS,
+        "b_SSp": g_rule(b_SpSp, w, b_Sp),  # ∂S(ḃ_S') = ∂S'(ḃ_S') + ω×ḃ_S'
+        "b_SpS": b_SS - cross(w, b_S),  # ∂S'(ḃ_S) = ∂S(ḃ_S) − ω×ḃ_S
+        "b_SpSp": b_SpSp,
+    }
+
+
+def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
+    """Every catalogue vector from the frame motion and the natural S' motion (SPEC.md).
+
+    ``rp`` carries r', v', a' in S components.  Returns a dict of S components keyed by
+    catalogue name (frame quantities, positions, the four velocities (1.8.4) and the
+    eight accelerations (1.8.5-6)).
+    """
+    w, wd = frame.omega, frame.omega_dot
+    q = derived_frame(frame)
+    r_p, v_p, a_p = rp.x, rp.x_d, rp.x_dd
+    w_x_rp = cross(w, r_p)
+    w_x_vp = cross(w, v_p)
+    out = dict(q)
+    out["omega"] = w
+    out["omega_dot"] = wd
+    out["r"] = q["b"] + r_p  # (6.1)
+    out["rp"] = r_p
+    out["vp_Sp"] = v_p
+    out["vp_S"] = v_p + w_x_rp  # (6.8a)
+    out["v_Sp"] = v_p + q["b_Sp"]  # (6.3a)
+    out["v_S"] = out["vp_S"] + q["b_S"]  # (6.6a)
+    out["ap_SpSp"] = a_p
+    out["ap_SSp"] = g_rule(a_p, w, v_p)  # ∂S v' = ∂S' v' + ω×v'
+    out["ap_SpS"] = a_p + cross(wd, r_p) + w_x_vp  # (7.2)
+    out["ap_SS"] = out["ap_SpS"] + w_x_vp + cross(w, w_x_rp)  # (7.4)
+    out["a_SpSp"] = a_p + q["b_SpSp"]  # (7.7)
+    out["a_SS"] = out["ap_SS"] + q["b_SS"]  # (7.6a)
+    out["a_SSp"] = g_rule(out["a_SpSp"], w, out["v_Sp"])  # ∂S v_S' = ∂S' v_S' + ω×v_S'
+    out["a_SpS"] = out["a_SS"] - cross(w, out["v_S"])  # ∂S' v = ∂S v − ω×v
+    return out
+
+
+def inverse(frame: FrameMotion, r: ParticleMotion) -> dict[str, Array]:
+    """Every catalogue vector when the natural motion is given in S: r, v, a (13.3.2a,b,d).
+
+    ``r' = r − b``, ``v' = v − ω×r − ḃ_S'``, ``a' = a − ω̇×r − 2ω×v + ω×(ω×r) − b̈_S'``;
+    then :func:`forward`.
+    """
+    w, wd = frame.omega, frame.omega_dot
+    q = derived_frame(frame)
+    r_S, v_S, a_S = r.x, r.x_d, r.x_dd
+    r_p = r_S - q["b"]
+    v_p = v_S - cross(w, r_S) - q["b_Sp"]
+    a_p = a_S - cross(wd, r_S) - 2.0 * cross(w, v_S) + cross(w, cross(w, r_S)) - q["b_SpSp"]
+    return forward(frame, ParticleMotion(r_p, v_p, a_p))
+
+
+def fictitious_forces(
+    mass: float, omega: Array, omega_dot: Array, rp: Array, vp: Array, b_SS: Array
+) -> dict[str, Array]:
+    """The fictitious forces of (8.1.8), S components: frame, centrifugal, Coriolis, Euler.
+
+    ``m a' = F + F_frame + F_centrifugal + F_coriolis + F_euler`` with
+    ``F_frame = −m b̈_S``, ``F_centrifugal = −m ω×(ω×r')``, ``F_coriolis = −2m ω×v'``,
+    ``F_euler = −m ω̇×r'``.
+    """
+    return {
+        "F_frame": -mass * b_SS,
+        "F_centrifugal": -mass * cross(omega, cross(omega, rp)),
+        "F_coriolis": -2.0 * mass * cross(omega, vp),
+        "F_euler": -mass * cross(omega_dot, rp),
+    }
+
+
+def angular_momentum(mass: float, r: Array, v: Array) -> Array:
+    """``L = r × m v`` about the origin of the frame whose derivative v is (1.9.3)."""
+    return mass * cross(r, v)

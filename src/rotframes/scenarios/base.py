@@ -1,0 +1,294 @@
+"""The scenario registry, parameter validation, the time grid and Run assembly.
+
+A scenario is a function ``f(t, **params) -> Run`` registered with its parameters
+(name, default, unit, meaning), its source section and a default duration.  Every
+simulator computes the frame motion and the particle's natural motion exactly and hands
+them to :func:`build_run`, which applies the forward or inverse problem of
+:mod:`rotframes.kinematics`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rotframes import __version__
+from rotframes.errors import ParameterError, ScenarioError
+from rotframes.kinematics import (
+    Array,
+    FrameMotion,
+    ParticleMotion,
+    angular_momentum,
+    fictitious_forces,
+    forward,
+    inverse,
+)
+from rotframes.run import Run
+from rotframes.schemas import SCHEMA_VERSION
+
+MAX_STEPS = 100_000_000
+
+
+@dataclass(frozen=True)
+class Param:
+    """One scenario parameter.  ``kind`` is float, int, bool, choice or expr (a string)."""
+
+    name: str
+    default: Any
+    unit: str = ""
+    doc: str = ""
+    kind: str = "float"
+    choices: tuple[str, ...] = ()
+    positive: bool = False
+    nonnegative: bool = False
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A registered simulator."""
+
+    name: str
+    func: Callable[..., Run]
+    params: tuple[Param, ...]
+    section: str
+    summary: str
+    default_t_end: Callable[[dict[str, Any]], float]
+    default_steps: int = 1001
+    checks: tuple[str, ...] = field(default=())
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        valid = ", ".join(p.name for p in self.params)
+        raise ParameterError(f"{self.name}: unknown parameter {name!r}; valid: {valid}")
+
+
+REGISTRY: dict[str, Scenario] = {}
+
+
+def register(
+    name: str,
+    *,
+    params: tuple[Param, ...],
+    section: str,
+    summary: str,
+    t_end: Callable[[dict[str, Any]], float] | float,
+    steps: int = 1001,
+) -> Callable[[Callable[..., Run]], Callable[..., Run]]:
+    """Decorator: register ``func(t, **params) -> Run`` as scenario ``name``."""
+
+    def deco(func: Callable[..., Run]) -> Callable[..., Run]:
+        t_end_fn = t_end if callable(t_end) else (lambda _p, _v=float(t_end): _v)
+        REGISTRY[name] = Scenario(name, func, params, section, summary, t_end_fn, steps)
+        return func
+
+    return deco
+
+
+def get(name: str) -> Scenario:
+    """The registered scenario ``name``; an error listing the known ones otherwise."""
+    _load_all()
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        known = ", ".join(sorted(REGISTRY))
+        raise ScenarioError(f"unknown scenario {name!r}; known: {known}") from None
+
+
+def all_scenarios() -> list[Scenario]:
+    """Every registered scenario, in registration order."""
+    _load_all()
+    return list(REGISTRY.values())
+
+
+def _load_all() -> None:
+    import rotframes.scenarios  # noqa: F401  (imports every family module)
+
+
+def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
+    """Convert and validate one parameter value; ParameterError naming it otherwise."""
+    where = f"{scenario.name}: parameter {p.name}"
+    if p.kind == "choice":
+        v = str(value)
+        if v not in p.choices:
+            raise ParameterError(f"{where} = {v!r}; choose one of {', '.join(p.choices)}")
+        return v
+    if p.kind == "expr":
+        if not isinstance(value, (str, tuple, list)):
+            raise ParameterError(f"{where}: expected an expression string, got {value!r}")
+        return value
+    if p.kind == "bool":
+        if isinstance(value, str):
+            low = value.strip().lower()
+            if low in ("1", "true", "yes", "on"):
+                return True
+            if low in ("0", "false", "no", "off"):
+                return False
+            raise ParameterError(f"{where} = {value!r} is not a boolean (true/false)")
+        return bool(value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{where} = {value!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ParameterError(f"{where} = {value!r} is not finite")
+    if p.positive and v <= 0:
+        raise ParameterError(f"{where} = {v!r} must be > 0")
+    if p.nonnegative and v < 0:
+        raise ParameterError(f"{where} = {v!r} must be >= 0")
+    if p.kind == "int":
+        if v != int(v):
+            raise ParameterError(f"{where} = {value!r} is not an integer")
+        return int(v)
+    return v
+
+
+def resolve_params(scenario: Scenario, given: Mapping[str, Any]) -> dict[str, Any]:
+    """Defaults overlaid with ``given``, each validated."""
+    out = {p.name: p.default for p in scenario.params}
+    for key, value in given.items():
+        p = scenario.param(key)
+        out[key] = coerce_param(scenario, p, value)
+    return out
+
+
+def time_grid(
+    t_end: float, steps: int | None = None, dt: float | None = None
+) -> Array:
+    """Sample times from 0 to t_end: ``steps`` evenly spaced, or every ``dt``."""
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end <= 0:
+        raise ParameterError(f"t_end = {t_end!r} must be a finite number > 0")
+    if steps is not None and dt is not None:
+        raise ParameterError("give steps or dt, not both")
+    if dt is not None:
+        if not math.isfinite(dt) or dt <= 0:
+            raise ParameterError(f"dt = {dt!r} must be a finite number > 0")
+        n = int(math.floor(t_end / dt * (1 + 1e-12))) + 1
+        if n < 2:
+            raise ParameterError(f"dt = {dt!r} is longer than t_end = {t_end!r}")
+        if n > MAX_STEPS:
+            raise ParameterError(f"dt = {dt!r} gives {n} steps, more than {MAX_STEPS}")
+        return np.arange(n, dtype=np.float64) * float(dt)
+    if steps is None:
+        raise ParameterError("give steps or dt")
+    if isinstance(steps, bool) or int(steps) != steps:
+        raise ParameterError(f"steps = {steps!r} must be an integer")
+    if steps < 2:
+        raise ParameterError(f"steps = {steps!r} must be >= 2")
+    if steps > MAX_STEPS:
+        raise ParameterError(f"steps = {steps!r} is more than {MAX_STEPS}")
+    return np.linspace(0.0, float(t_end), int(steps))
+
+
+def simulate(
+    name: str,
+    t_end: float | None = None,
+    steps: int | None = None,
+    dt: float | None = None,
+    **params: Any,
+) -> Run:
+    """Simulate scenario ``name`` and return its Run.
+
+    ``t_end`` defaults to the scenario's natural duration (e.g. r'0/V for Problem 1),
+    ``steps`` to the scenario's default when neither ``steps`` nor ``dt`` is given.
+    """
+    scenario = get(name)
+    values = resolve_params(scenario, params)
+    if t_end is None:
+        t_end = float(scenario.default_t_end(values))
+    if steps is None and dt is None:
+        steps = scenario.default_steps
+    t = time_grid(t_end, steps, dt)
+    return scenario.func(t, **values)
+
+
+def make_meta(
+    scenario: str,
+    params: Mapping[str, Any],
+    *,
+    mass: float,
+    special_case: str | None,
+    inertial: bool,
+    problem: str = "forward",
+    **extra: Any,
+) -> dict[str, Any]:
+    """The Run metadata every simulator writes (DESIGN.md, "Run")."""
+    meta = {
+        "scenario": scenario,
+        "params": dict(params),
+        "mass": float(mass),
+        "special_case": special_case,
+        "inertial": bool(inertial),
+        "problem": problem,
+        "rotframes_version": __version__,
+        "schema_version": SCHEMA_VERSION,
+    }
+    meta.update(extra)
+    return meta
+
+
+def build_run(
+    t: Array,
+    frame: FrameMotion,
+    motion: ParticleMotion,
+    meta: dict[str, Any],
+    *,
+    problem: str = "forward",
+    L: Array | None = None,
+    force: Array | None = None,
+    extra_vectors: Mapping[str, Array] | None = None,
+    scalars: Mapping[str, Array] | None = None,
+) -> Run:
+    """Assemble a Run from the frame motion and the particle's natural motion.
+
+    ``problem="forward"``: ``motion`` is r', v', a' (natural in S').  ``"inverse"``: r, v, a
+    (natural in S).  L defaults to ``r × m v`` and L' to ``r' × m v'`` (1.9.3).
+    """
+    vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
+    m = float(meta["mass"])
+    vec["L"] = angular_momentum(m, vec["r"], vec["v_S"]) if L is None else L
+    vec["Lp"] = angular_momentum(m, vec["rp"], vec["vp_Sp"])
+    if force is not None:
+        vec["F"] = force
+        vec.update(fictitious_forces(m, vec["omega"], vec["omega_dot"], vec["rp"],
+                                     vec["vp_Sp"], vec["b_SS"]))
+    vec.update(extra_vectors or {})
+    return Run(t, frame.R, vec, meta, scalars=scalars)
+
+
+def rot_z(phi: Array) -> Array:
+    """Active rotation matrices Rz(φ) (A.1), shape (N, 3, 3)."""
+    c, s = np.cos(phi), np.sin(phi)
+    out = np.zeros(np.shape(phi) + (3, 3))
+    out[..., 0, 0] = c
+    out[..., 0, 1] = -s
+    out[..., 1, 0] = s
+    out[..., 1, 1] = c
+    out[..., 2, 2] = 1.0
+    return out
+
+
+def rot_x(theta: Array) -> Array:
+    """Active rotation matrices Rx(θ) (A.1), shape (N, 3, 3)."""
+    c, s = np.cos(theta), np.sin(theta)
+    out = np.zeros(np.shape(theta) + (3, 3))
+    out[..., 0, 0] = 1.0
+    out[..., 1, 1] = c
+    out[..., 1, 2] = -s
+    out[..., 2, 1] = s
+    out[..., 2, 2] = c
+    return out
+
+
+def stack3(x: Any, y: Any, z: Any, n: int) -> Array:
+    """An (N, 3) float64 array from three components (scalars broadcast)."""
+    out = np.empty((n, 3), dtype=np.float64)
+    out[:, 0] = x
+    out[:, 1] = y
+    out[:, 2] = z
+    return out

@@ -1,0 +1,1 @@
+"""Recorders: a Run to a Rerun recording (.rrd) or an MCAP log (.mcap)."""

@@ -1,0 +1,1 @@
+"""Replay: read .rrd / .mcap back into a Run, inspect, check, compare, plot."""

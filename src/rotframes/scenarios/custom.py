@@ -1,0 +1,1 @@
+"""Scenario family 'custom' (being written)."""

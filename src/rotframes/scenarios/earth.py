@@ -1,0 +1,1 @@
+"""Scenario family 'earth' (being written)."""

@@ -1,0 +1,1 @@
+"""Scenario family 'euler' (being written)."""

@@ -1,0 +1,1 @@
+"""Scenario family 'pendulum' (being written)."""

@@ -1,0 +1,1 @@
+"""Scenario family 'rigid' (being written)."""

@@ -1,0 +1,1 @@
+"""Scenario family 'satellite' (being written)."""

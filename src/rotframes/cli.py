@@ -1,0 +1,202 @@
+"""The ``rotframes`` command.
+
+Every error on bad input is one line on stderr and exit code 2; ``check`` and ``compare``
+exit 1 when the files disagree with the physics or with each other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from rotframes import __version__
+from rotframes.errors import ParameterError, RotframesError
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error and exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """``["omega=1", "b=0.5"]`` -> ``{"omega": "1", "b": "0.5"}`` (values stay strings)."""
+    out: dict[str, str] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"-p {item!r}: expected key=value")
+        if key in out:
+            raise ParameterError(f"-p {key}: given twice")
+        out[key] = value.strip()
+    return out
+
+
+def _add_sim_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario name (see `rotframes scenarios`)")
+    p.add_argument("-p", "--param", action="append", metavar="KEY=VALUE",
+                   help="scenario parameter (repeatable)")
+    p.add_argument("--t-end", type=float, default=None, help="duration in seconds")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--steps", type=int, default=None, help="number of samples")
+    g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
+
+
+def _simulate_from_args(args: argparse.Namespace) -> Any:
+    from rotframes.scenarios.base import simulate
+
+    return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
+                    **parse_params(args.param))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = _Parser(prog="rotframes", description=__doc__.splitlines()[0] if __doc__ else "")
+    parser.add_argument("--version", action="version", version=f"rotframes {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("scenarios", help="list every scenario with its parameters")
+    p.add_argument("--json", action="store_true", help="machine-readable listing")
+
+    p = sub.add_parser("simulate", help="simulate a scenario and print a summary")
+    _add_sim_args(p)
+
+    p = sub.add_parser("record", help="simulate a scenario and record it to .rrd / .mcap")
+    _add_sim_args(p)
+    p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
+                   help="output file, .rrd or .mcap (repeatable)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    p = sub.add_parser("inspect", help="every quantity at one instant of a log")
+    p.add_argument("file")
+    p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+
+    p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--json", metavar="OUT", help="write the report as JSON")
+    p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
+    p.add_argument("--window", type=int, default=None,
+                   help="samples per streaming window (bounded memory)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None, help="check on a local Dask cluster")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="check on an existing Dask cluster")
+
+    p = sub.add_parser("compare", help="are two logs of the same run equal, bit for bit?")
+    p.add_argument("a")
+    p.add_argument("b")
+
+    p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", required=True, metavar="FIG.png")
+
+    p = sub.add_parser("demo", help="record, load, check and compare the default run")
+    p.add_argument("--out", default="demo", help="output folder")
+    p.add_argument("--scenario", default="turntable-spiral")
+
+    p = sub.add_parser("sweep", help="a parameter sweep on a Dask cluster")
+    p.add_argument("scenario")
+    p.add_argument("-p", "--param", action="append", metavar="KEY=V1,V2,...",
+                   help="parameter values to sweep (repeatable)")
+    p.add_argument("--t-end", type=float, default=None)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--steps", type=int, default=None)
+    g.add_argument("--dt", type=float, default=None)
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--format", default="mcap", help="comma list of mcap, rrd")
+    p.add_argument("--csv", action="store_true", help="also write DIR/index.csv")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None)
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS")
+    return parser
+
+
+# -- subcommands ---------------------------------------------------------------------------
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from rotframes.scenarios.base import all_scenarios
+
+    scenarios = all_scenarios()
+    if args.json:
+        print(json.dumps([{
+            "name": s.name, "section": s.section, "summary": s.summary,
+            "params": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc,
+                        "kind": p.kind, **({"choices": list(p.choices)} if p.choices else {})}
+                       for p in s.params],
+        } for s in scenarios], indent=2, ensure_ascii=False))
+        return EXIT_OK
+    for s in scenarios:
+        print(f"{s.name}  [{s.section}]\n    {s.summary}")
+        for p in s.params:
+            default = p.default if p.kind != "choice" else f"{p.default} ({'|'.join(p.choices)})"
+            unit = f" {p.unit}" if p.unit else ""
+            print(f"    -p {p.name}={default}{unit}  {p.doc}")
+        print()
+    return EXIT_OK
+
+
+def _fmt_vec(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x: .6g}" for x in v) + ")"
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    run = _simulate_from_args(args)
+    print(summary(run))
+    return EXIT_OK
+
+
+def summary(run: Any) -> str:
+    """A few lines that say what a run is."""
+    meta = run.meta
+    lines = [
+        f"{meta.get('scenario', '?')}: {run.n} samples, t = {run.t[0]:.6g} .. {run.t[-1]:.6g} s,"
+        f" special case {meta.get('special_case')}, S inertial: {meta.get('inertial')}",
+        "  params: " + ", ".join(f"{k}={v}" for k, v in sorted(meta.get("params", {}).items())),
+    ]
+    for name, label in (("r", "r"), ("rp", "r'"), ("v_S", "v"), ("a_SS", "a")):
+        if name in run:
+            lines.append(f"  {label:<3} at t_end: S {_fmt_vec(run[name][-1])}   "
+                         f"S' {_fmt_vec(run.in_Sp(name)[-1])}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``rotframes`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = _HANDLERS.get(args.command)
+    if handler is None:
+        handler = _late_handler(args.command)
+    try:
+        return handler(args)
+    except RotframesError as exc:
+        print(f"rotframes {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"rotframes {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+
+
+def _late_handler(command: str) -> Any:
+    """Handlers that live in their own modules (imported only when used)."""
+    from rotframes import commands
+
+    return getattr(commands, f"cmd_{command}")
+
+
+_HANDLERS = {"scenarios": cmd_scenarios, "simulate": cmd_simulate}
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,1 +1,222 @@
-"""Scenario family 'earth' (being written)."""
+"""The Earth scenario E1 (§4.7, §8.5) and the helpers the integrated families share.
+
+Geometry (SCENARIOS.md E1, non-swap notation): S is Earth-centred and inertial, e3 points
+to the North Pole; S' has its origin at a surface point of latitude α and longitude
+λ(t) = λ0 + ωt, axes e'1 = east, e'2 = north, e'3 = up (ENU).  So b = R_E û with
+û = (cosα cosλ, cosα sinλ, sinα), ω = ω e3, and R has the rows E, N, U (the S components
+of e'_n, (1.1.2)).  This is Special Case #1 (4.4): ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
+:func:`earth_frame` also builds the NED lab of the Foucault pendulum (App. C).
+
+Sub-cases:
+
+* ``mode=rest``: r' = 0, v' = a' = 0; a = ω×(ω×b), so the effective gravity
+  g = g0 − ω×(ω×r) (8.5.6) differs from g0 by ω²R_E cosα ρ̂ ≈ 0.0337 cosα m/s²
+  (8.5.8-9).  The logged real force is F = m a: the central pull −m g0 û plus the support
+  force that holds the particle at rest (``meta["force_model"]``).
+* ``mode=drop``: released from rest at height h above the S' origin, integrated with
+  ``solve_ivp`` (DOP853).  ``g_model=uniform`` is the document's (8.5.7):
+  a' = g − 2ω×v' with g = −g e'3 constant, which absorbs both centrifugal terms.  The
+  logged F is then the force that model implies, F = m g + m ω×(ω×r) (so that
+  m a' = F + F_frame + F_centrifugal + F_coriolis + F_euler holds exactly as integrated);
+  it is a model field, not Newtonian gravity (``meta["force_physical"] = False``).
+  ``g_model=central`` integrates the exact a' = −GM r/|r|³ − ω×(ω×r) − 2ω×v' with
+  GM = g R_E²; then F = −GM m r/|r|³ is the real force and L is conserved.
+  The eastward deflection is ≈ (1/3) ω g t³ cosα (1.55 cm for h = 100 m at α = 45°).
+
+Integration helper :func:`integrate` (used by the pendulum and satellite families too):
+DOP853 with dense output sampled at the requested times; velocities come from the state
+and accelerations from the right-hand side evaluated on the sampled states (vectorised).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from rotframes.errors import ScenarioError
+from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
+from rotframes.run import Run
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+
+#: Integrator settings every integrated scenario of these families uses.
+RTOL = 1e-12
+
+SIDEREAL_OMEGA = 2.0 * math.pi / (23.9344699 * 3600.0)  # (C.5.35)
+
+
+def integrate(rhs: Callable[[float, Array], Array], y0: Array, t: Array, *,
+              atol: float | Array, rtol: float = RTOL) -> Array:
+    """Integrate ``y' = rhs(t, y)`` with DOP853 and return the states at ``t``, (d, N).
+
+    ``rhs`` must accept ``y`` of shape (d,) and (d, N) (it is written component-wise),
+    so that the caller can evaluate it on the sampled states without a Python loop.
+    """
+    y0 = np.asarray(y0, dtype=np.float64)
+    if t[-1] == t[0]:
+        return np.repeat(y0[:, None], t.shape[0], axis=1)
+    sol = solve_ivp(rhs, (float(t[0]), float(t[-1])), y0, method="DOP853", rtol=rtol,
+                    atol=atol, dense_output=True)
+    if not sol.success:
+        raise ScenarioError(f"integration failed: {sol.message}")
+    Y = sol.sol(t)
+    Y[:, 0] = y0  # the dense output reproduces y0 to rounding; keep it exact
+    return Y
+
+
+def integration_meta(atol: float | Array, rtol: float = RTOL) -> dict[str, Any]:
+    """``meta["integration"]``: the method and its tolerances."""
+    a = np.atleast_1d(np.asarray(atol, dtype=np.float64))
+    return {"method": "DOP853", "rtol": rtol,
+            "atol": float(a[0]) if a.size == 1 else [float(x) for x in a]}
+
+
+def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius: float,
+                axes: str = "ENU") -> FrameMotion:
+    """The Earth frame: S' at latitude ``latitude`` (rad) turning with S' about e3.
+
+    ``axes="ENU"`` (E1): e'1 east, e'2 north, e'3 up.  ``axes="NED"`` (P3): e'1 north,
+    e'2 east, e'3 down (Q has columns N, E, D; SCENARIOS.md P3).  b = radius û, ω = ω e3,
+    Special Case #1: ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
+    """
+    n = t.shape[0]
+    lam = lambda0 + omega * t
+    cl, sl = np.cos(lam), np.sin(lam)
+    ca, sa = math.cos(latitude), math.sin(latitude)
+    up = stack3(ca * cl, ca * sl, sa, n)
+    east = stack3(-sl, cl, 0.0, n)
+    north = stack3(-sa * cl, -sa * sl, ca, n)
+    rows = (east, north, up) if axes == "ENU" else (north, east, -up)
+    R = np.stack(rows, axis=1)
+    w = stack3(0.0, 0.0, omega, n)
+    b = radius * up
+    b_S = cross(w, b)
+    return FrameMotion(R=R, omega=w, omega_dot=np.zeros((n, 3)), b=b, b_S=b_S,
+                       b_SS=cross(w, b_S))
+
+
+def omega_Sp(omega: float, latitude: float, axes: str = "ENU") -> tuple[float, float, float]:
+    """S' components of ω: ENU ω(0, cosα, sinα); NED ω(sinβ, 0, −cosβ) (C.6.2)."""
+    ca, sa = math.cos(latitude), math.sin(latitude)
+    return (0.0, omega * ca, omega * sa) if axes == "ENU" else (omega * ca, 0.0, -omega * sa)
+
+
+def _cross_c(a: tuple[Any, Any, Any], b: tuple[Any, Any, Any]) -> tuple[Any, Any, Any]:
+    """Component-wise cross product (works on floats and on (N,) arrays)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _drop_t_end(p: dict[str, Any]) -> float:
+    if p["mode"] == "rest":
+        return 86400.0
+    return math.sqrt(2.0 * p["h"] / p["g"]) if p["h"] > 0 else 1.0
+
+
+@register(
+    "earth-surface",
+    params=(
+        Param("mode", "drop", "", "rest: particle at rest on the ground (8.5.6); drop: "
+              "released from rest at height h (8.5.7)", kind="choice",
+              choices=("rest", "drop")),
+        Param("latitude_deg", 45.0, "deg", "latitude α of the S' origin (β = 90° − α)"),
+        Param("lambda0", 0.0, "rad", "longitude λ0 of the S' origin at t = 0"),
+        Param("omega_E", 7.27e-5, "rad/s", "Earth's rotation rate ω (8.5.9)"),
+        Param("R_E", 6.37e6, "m", "Earth radius R_E = |b| (8.5.9)", positive=True),
+        Param("g", 9.8, "m/s²", "g0 = GM_E/R_E² (8.5.9); with g_model=uniform the constant "
+              "effective g of (8.5.7)", positive=True),
+        Param("h", 100.0, "m", "drop height above the S' origin (mode=drop)",
+              nonnegative=True),
+        Param("g_model", "uniform", "", "uniform: constant g along −e'3 (8.5.7); central: "
+              "exact −GM r/|r|³ with GM = g R_E² plus explicit centrifugal terms",
+              kind="choice", choices=("uniform", "central")),
+        Param("mass", 1.0, "kg", "particle mass m", positive=True),
+    ),
+    section="E1: §4.7, §8.5",
+    summary="a particle at rest on the rotating Earth, or dropped (eastward deflection)",
+    t_end=_drop_t_end,
+)
+def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
+                  omega_E: float, R_E: float, g: float, h: float, g_model: str,
+                  mass: float) -> Run:
+    """E1: the rest case (8.5.6-9) in closed form, or the integrated drop (8.5.7)."""
+    n = t.shape[0]
+    alpha = math.radians(latitude_deg)
+    frame = earth_frame(t, omega_E, alpha, lambda0, R_E, "ENU")
+    params = {"mode": mode, "latitude_deg": latitude_deg, "lambda0": lambda0,
+              "omega_E": omega_E, "R_E": R_E, "g": g, "h": h, "g_model": g_model,
+              "mass": mass}
+    if mode == "rest":
+        zero = np.zeros((n, 3))
+        motion = ParticleMotion(zero, zero, zero)
+        w, b = frame.omega, frame.b
+        centripetal = cross(w, cross(w, b))  # a = ω×(ω×b), (8.5.6)
+        g0_vec = -g * b / R_E
+        g_eff = g0_vec - centripetal  # (8.5.6)
+        tilt = np.arccos(np.clip(-np.einsum("ni,ni->n", g_eff, b) /
+                                 (np.linalg.norm(g_eff, axis=1) * R_E), -1.0, 1.0))
+        scalars = {"delta_g": np.linalg.norm(centripetal, axis=1),  # |g − g0|, (8.5.8)
+                   "g_eff": np.linalg.norm(g_eff, axis=1), "plumb_tilt": tilt}
+        meta = make_meta(
+            "earth-surface", params, mass=mass, special_case="SC1", inertial=True,
+            force_model="F = m a: the central pull −m g0 û plus the support force "
+                        "m g0 û + m ω×(ω×b) that holds the particle at rest (8.5.5-6)",
+            force_physical=True,
+            conserved={"radius": "norm(r)", "speed": "norm(v_S)", "L_z": "L[2]",
+                       "height": "Sp_rp[2]"},
+        )
+        return build_run(t, frame, motion, meta, force=mass * centripetal, scalars=scalars)
+
+    wx, wy, wz = omega_Sp(omega_E, alpha, "ENU")
+    w_c = (wx, wy, wz)
+    GM = g * R_E * R_E
+
+    def rhs(_t: float, y: Array) -> Array:
+        r_c = (y[0], y[1], y[2])
+        v_c = (y[3], y[4], y[5])
+        cx, cy, cz = _cross_c(w_c, v_c)
+        if g_model == "uniform":  # (8.5.7): a' = g − 2ω×v'
+            ax, ay, az = -2.0 * cx, -2.0 * cy, -g - 2.0 * cz
+        else:  # a' = −GM r/|r|³ − ω×(ω×r) − 2ω×v', r = b + r', (8.1.8) with SC#1
+            rl = (r_c[0], r_c[1], r_c[2] + R_E)
+            k = -GM / (rl[0] * rl[0] + rl[1] * rl[1] + rl[2] * rl[2]) ** 1.5
+            wr = _cross_c(w_c, rl)
+            wwr = _cross_c(w_c, wr)
+            ax = k * rl[0] - wwr[0] - 2.0 * cx
+            ay = k * rl[1] - wwr[1] - 2.0 * cy
+            az = k * rl[2] - wwr[2] - 2.0 * cz
+        return np.array([y[3], y[4], y[5], ax, ay, az])
+
+    scale = max(h, 1.0)
+    vscale = math.sqrt(2.0 * g * scale)
+    atol = np.array([scale] * 3 + [vscale] * 3) * 1e-13
+    Y = integrate(rhs, np.array([0.0, 0.0, h, 0.0, 0.0, 0.0]), t, atol=atol)
+    A = rhs(0.0, Y)
+    rp_Sp, vp_Sp, ap_Sp = Y[0:3].T, Y[3:6].T, A[3:6].T
+    motion = ParticleMotion(to_S(frame.R, rp_Sp), to_S(frame.R, vp_Sp), to_S(frame.R, ap_Sp))
+    r = frame.b + motion.x
+    w = frame.omega
+    if g_model == "uniform":
+        g_vec = to_S(frame.R, stack3(0.0, 0.0, -g, n))
+        force = mass * (g_vec + cross(w, cross(w, r)))
+        force_model = ("F = m g + m ω×(ω×r): the force implied by the uniform effective g "
+                       "of (8.5.7), which absorbs the frame and r' centrifugal terms; the "
+                       "integrated model is a' = g − 2ω×v'")
+        conserved = {"jacobi": "0.5*m*dot(vp_Sp,vp_Sp) + m*g*Sp_rp[2]"}
+    else:
+        rn = np.linalg.norm(r, axis=1)
+        force = -mass * GM * r / rn[:, None] ** 3
+        force_model = "F = −G M_E m r/|r|³ with G M_E = g R_E² (exact central gravity)"
+        conserved = {
+            "jacobi": "0.5*m*dot(vp_Sp,vp_Sp) - m*g*R_E**2/norm(r)"
+                      " - 0.5*m*dot(cross(omega,r),cross(omega,r))",
+            "L_x": "L[0]", "L_y": "L[1]", "L_z": "L[2]",
+        }
+    scalars = {"east": rp_Sp[:, 0], "north": rp_Sp[:, 1], "height": rp_Sp[:, 2],
+               "east_estimate": omega_E * g * t ** 3 * math.cos(alpha) / 3.0}
+    meta = make_meta("earth-surface", params, mass=mass, special_case="SC1", inertial=True,
+                     force_model=force_model, force_physical=g_model == "central",
+                     conserved=conserved, integration=integration_meta(atol))
+    return build_run(t, frame, motion, meta, force=force, scalars=scalars)

@@ -1,1 +1,318 @@
-"""Scenario family 'pendulum' (being written)."""
+"""The pendulum scenarios P1-P3 (App. C): simple, spherical and Foucault pendulum.
+
+Lab convention (App. C, SCENARIOS.md P3): the pivot is the S' origin, the lab axes are
+north, east, down (NED), so gravity is +g e'3 and the bob hangs at r' = l r̂ with θ
+measured from straight down.  Tension T = −T r̂ with T > 0 on a string (C.3.5).
+
+* ``simple-pendulum`` (P1, C.4): ω = 0, S = S' (R = I, b = 0).  The exact elliptic solution
+  θ(t) = 2 arcsin[k sn(Ωt + K, k)] (C.4.26), or 2 arcsin[k sn(Ωt, k)] (C.4.20), with
+  k = sin(θ0/2), Ω = √(g/l), period 4K(k)/Ω.  scipy's ``ellipj``/``ellipk`` take the
+  parameter m = k² (C.4.28).  θ̇ = 2kΩ cn, θ̈ = −2kΩ² sn dn = −(g/l) sinθ (C.4.2).
+* ``spherical-pendulum`` (P2, C.5): ω = 0, integrated in Cartesian form with the tension
+  from the constraint, T/(ml) = (g z + |v|²)/|r|² (the ω = 0 case of (C.6.6)), which
+  also allows the bob above the pivot (C.5.39).  Conserved: the energy (C.5.9) and
+  L_z = m l² sin²θ φ̇ (C.5.4-6).
+* ``foucault`` (P3, C.3, C.6-C.8): S' = the NED lab, S = inertial.  On Earth (default,
+  Pantheon (C.5.35)) S is Earth-centred, b = R_E û, ω' = ω(sinβ, 0, −cosβ) (C.6.2);
+  with ``platform=true`` (C.8.11-13) S is the inertial lab, b = 0, β = 0,
+  ω = 2π/``platform_period`` about the vertical.  The integrated EOM is (C.6.6),
+  a' = g e'3 − (T/ml) r' − 2ω×v', with T from the constraint; the flag
+  ``include_rprime_centrifugal`` adds −ω×(ω×r') (off by default, as in the document).
+
+Force model of ``foucault`` (8.1.8): the logged fictitious forces are the exact
+F_frame = −m b̈_S = −m ω×(ω×b), F_centrifugal = −m ω×(ω×r'), F_coriolis = −2m ω×v',
+F_euler = 0.  The document's uniform g absorbs the frame centrifugal term (C.3.5), so the
+logged real force is defined as what the integrated model implies,
+F = tension + m g e'3 + m ω×(ω×b) [+ m ω×(ω×r') when the flag is off], which makes
+m a' = F + ΣF_fict and m a = F hold as integrated.  Only for the platform with the flag
+on is F = tension + m g e'3 the physical force (``meta["force_physical"]``); with the flag
+off F contains the unphysical outward pull m ω×(ω×r') that cancels the omitted term.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.special import ellipj, ellipk
+
+from rotframes.errors import ParameterError
+from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
+from rotframes.run import Run
+from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
+from rotframes.scenarios.earth import (
+    SIDEREAL_OMEGA,
+    _cross_c,
+    earth_frame,
+    integrate,
+    integration_meta,
+    omega_Sp,
+)
+
+
+def still_frame(n: int) -> FrameMotion:
+    """ω = 0 and b = 0: S' coincides with S (R = I)."""
+    zero = np.zeros((n, 3))
+    return FrameMotion(R=np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), omega=zero,
+                       omega_dot=zero, b=zero, b_S=zero, b_SS=zero)
+
+
+def pendulum_rhs(g: float, w: tuple[float, float, float], centrifugal: bool):
+    """Right-hand side of (C.6.6) in S' components: state (x, y, z, ẋ, ẏ, ż).
+
+    a' = g e'3 + A_ω − λ r', λ = T/(m|r'|) from d²|r'|²/dt² = 0:
+    λ = (r'·(g e'3 + A_ω) + |v'|²)/|r'|², A_ω = −2ω×v' [− ω×(ω×r')].
+    Written component-wise, so it also takes states of shape (6, N).
+    """
+
+    def rhs(_t: float, y: Array) -> Array:
+        x, yy, z, vx, vy, vz = y[0], y[1], y[2], y[3], y[4], y[5]
+        cx, cy, cz = _cross_c(w, (vx, vy, vz))
+        fx, fy, fz = -2.0 * cx, -2.0 * cy, g - 2.0 * cz
+        if centrifugal:
+            wr = _cross_c(w, (x, yy, z))
+            wwr = _cross_c(w, wr)
+            fx, fy, fz = fx - wwr[0], fy - wwr[1], fz - wwr[2]
+        lam = (x * fx + yy * fy + z * fz + vx * vx + vy * vy + vz * vz) / (
+            x * x + yy * yy + z * z)
+        return np.array([vx, vy, vz, fx - lam * x, fy - lam * yy, fz - lam * z])
+
+    return rhs
+
+
+def _angles(r: Array) -> dict[str, Array]:
+    rn = np.linalg.norm(r, axis=1)
+    return {"theta": np.arccos(np.clip(r[:, 2] / rn, -1.0, 1.0)),
+            "azimuth": np.arctan2(r[:, 1], r[:, 0])}
+
+
+# --------------------------------------------------------------------------- P1
+def _simple_period(p: dict[str, Any]) -> float:
+    k = math.sin(math.radians(p["theta0_deg"]) / 2.0)
+    return 4.0 * float(ellipk(k * k)) / math.sqrt(p["g"] / p["l"])
+
+
+@register(
+    "simple-pendulum",
+    params=(
+        Param("theta0_deg", 90.0, "deg", "amplitude θ0 (0 <= θ0 < 180°)", nonnegative=True),
+        Param("start", "rest", "", "rest: θ(0) = θ0, θ̇(0) = 0 (C.4.26); bottom: θ(0) = 0, "
+              "θ̇(0) = 2Ω sin(θ0/2) (C.4.20)", kind="choice", choices=("rest", "bottom")),
+        Param("l", 1.0, "m", "length l", positive=True),
+        Param("g", 1.0, "m/s²", "gravity g (Ω = √(g/l) = 1 as in (C.4.22))", positive=True),
+        Param("phi0", 0.0, "rad", "azimuth φ of the swing plane from e'1"),
+        Param("mass", 1.0, "kg", "bob mass m", positive=True),
+    ),
+    section="P1: App. C.4",
+    summary="simple pendulum, exact elliptic-function solution (C.4.20), (C.4.26)",
+    t_end=lambda p: 2.0 * _simple_period(p) if p["theta0_deg"] > 0 else 10.0,
+)
+def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: float,
+                    phi0: float, mass: float) -> Run:
+    """P1: θ = 2 arcsin[k sn(u, k)], u = Ωt (+K) (C.4.20, C.4.26); m = k² for scipy (C.4.28)."""
+    if not theta0_deg < 180.0:
+        raise ParameterError(f"simple-pendulum: parameter theta0_deg = {theta0_deg!r} must "
+                             "be < 180 (the period diverges at 180°)")
+    n = t.shape[0]
+    Om = math.sqrt(g / l)
+    k = math.sin(math.radians(theta0_deg) / 2.0)
+    K = float(ellipk(k * k))
+    u = Om * t + (K if start == "rest" else 0.0)
+    sn, cn, dn, _ = ellipj(u, k * k)
+    theta = 2.0 * np.arcsin(k * sn)
+    theta_d = 2.0 * k * Om * cn
+    theta_dd = -2.0 * k * Om * Om * sn * dn  # = −(g/l) sinθ (C.4.2)
+    c, s = np.cos(theta), np.sin(theta)
+    cp, sp = math.cos(phi0), math.sin(phi0)
+    rhat = stack3(s * cp, s * sp, c, n)
+    that = stack3(c * cp, c * sp, -s, n)
+    r = l * rhat
+    v = (l * theta_d)[:, None] * that
+    a = (l * theta_dd)[:, None] * that - (l * theta_d * theta_d)[:, None] * rhat
+    tension = mass * l * theta_d ** 2 + mass * g * c  # T/(ml) = θ̇² + (g/l) cosθ (C.4.2)
+    force = mass * g * stack3(0.0, 0.0, 1.0, n) - tension[:, None] * rhat
+    params = {"theta0_deg": theta0_deg, "start": start, "l": l, "g": g, "phi0": phi0,
+              "mass": mass}
+    meta = make_meta(
+        "simple-pendulum", params, mass=mass, special_case="SC1+SC2", inertial=True,
+        force_model="F = m g e3 − T r̂ (gravity along +e3 = down, string tension)",
+        force_physical=True,
+        conserved={"energy": "0.5*m*dot(v_S,v_S) - m*g*r[2]", "rod": "norm(r)"},
+        period=4.0 * K / Om, k=k,
+    )
+    energy = 0.5 * mass * (l * theta_d) ** 2 - mass * g * l * c
+    scalars = {"theta": theta, "theta_dot": theta_d, "tension": tension, "energy": energy}
+    return build_run(t, still_frame(n), ParticleMotion(r, v, a), meta, force=force,
+                     scalars=scalars)
+
+
+# --------------------------------------------------------------------------- P2
+@register(
+    "spherical-pendulum",
+    params=(
+        Param("mode", "free", "", "free: the given initial rates; conical: θ̇ = 0 and "
+              "φ̇² = (g/l)/cosθ0 (C.5.20)", kind="choice", choices=("free", "conical")),
+        Param("theta0", 0.5, "rad", "initial polar angle θ(0) from straight down"),
+        Param("phi0", 0.0, "rad", "initial azimuth φ(0) from e'1"),
+        Param("theta_dot0", 1.7, "rad/s", "initial θ̇ (C.5.39)"),
+        Param("phi_dot0", 1.0, "rad/s", "initial φ̇ (C.5.39; ignored when mode=conical)"),
+        Param("l", 1.0, "m", "length l", positive=True),
+        Param("g", 1.0, "m/s²", "gravity g (g/l = 1 reproduces the (C.5.39) trajectory)",
+              positive=True),
+        Param("mass", 1.0, "kg", "bob mass m", positive=True),
+    ),
+    section="P2: App. C.5",
+    summary="spherical pendulum (conical, thin ellipse/Airy, kicked orbit (C.5.39))",
+    t_end=12.0,
+    steps=2001,
+)
+def spherical_pendulum(t: Array, *, mode: str, theta0: float, phi0: float,
+                       theta_dot0: float, phi_dot0: float, l: float, g: float,
+                       mass: float) -> Run:
+    """P2: (C.5.1) integrated in Cartesian form; L_z (C.5.4-6) and E (C.5.9) conserved."""
+    n = t.shape[0]
+    if mode == "conical":
+        if not math.cos(theta0) > 0:
+            raise ParameterError("spherical-pendulum: mode=conical needs cos(theta0) > 0")
+        theta_dot0, phi_dot0 = 0.0, math.sqrt(g / l / math.cos(theta0))  # (C.5.20)
+    ct, st, cp, sp = math.cos(theta0), math.sin(theta0), math.cos(phi0), math.sin(phi0)
+    r0 = l * np.array([st * cp, st * sp, ct])
+    v0 = l * (theta_dot0 * np.array([ct * cp, ct * sp, -st])
+              + st * phi_dot0 * np.array([-sp, cp, 0.0]))
+    rhs = pendulum_rhs(g, (0.0, 0.0, 0.0), False)
+    vscale = math.sqrt(g * l) + l * (abs(theta_dot0) + abs(phi_dot0))
+    atol = np.array([l] * 3 + [vscale] * 3) * 1e-13
+    Y = integrate(rhs, np.concatenate([r0, v0]), t, atol=atol)
+    A = rhs(0.0, Y)
+    r, v, a = Y[0:3].T, Y[3:6].T, A[3:6].T
+    lam = (g * r[:, 2] + np.einsum("ni,ni->n", v, v)) / np.einsum("ni,ni->n", r, r)
+    tension = mass * lam * np.linalg.norm(r, axis=1)
+    force = mass * g * stack3(0.0, 0.0, 1.0, n) - (mass * lam)[:, None] * r
+    rho2 = r[:, 0] ** 2 + r[:, 1] ** 2
+    phi_dot = (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0]) / np.where(rho2 > 0, rho2, 1.0)
+    params = {"mode": mode, "theta0": theta0, "phi0": phi0, "theta_dot0": theta_dot0,
+              "phi_dot0": phi_dot0, "l": l, "g": g, "mass": mass}
+    meta = make_meta(
+        "spherical-pendulum", params, mass=mass, special_case="SC1+SC2", inertial=True,
+        force_model="F = m g e3 − T r̂ (gravity along +e3 = down; T < 0 means the rod "
+                    "pushes, as in (C.5.39))",
+        force_physical=True,
+        conserved={"energy": "0.5*m*dot(v_S,v_S) - m*g*r[2]", "L_z": "L[2]",
+                   "rod": "norm(r)"},
+        integration=integration_meta(atol),
+    )
+    scalars = {**_angles(r), "phi_dot": phi_dot, "tension": tension,
+               "energy": 0.5 * mass * np.einsum("ni,ni->n", v, v) - mass * g * r[:, 2]}
+    return build_run(t, still_frame(n), ParticleMotion(r, v, a), meta, force=force,
+                     scalars=scalars)
+
+
+# --------------------------------------------------------------------------- P3
+def platform_frame(t: Array, omega: float) -> FrameMotion:
+    """The rotating platform at the pole: ω = −ω e3 (up, NED), b = 0, R = Rz(ωt)."""
+    n = t.shape[0]
+    zero = np.zeros((n, 3))
+    return FrameMotion(R=rot_z(omega * t), omega=stack3(0.0, 0.0, -omega, n),
+                       omega_dot=zero, b=zero, b_S=zero, b_SS=zero)
+
+
+@register(
+    "foucault",
+    params=(
+        Param("latitude_deg", 48.8468, "deg", "latitude of the pivot (Pantheon, C.5.35)"),
+        Param("omega_E", SIDEREAL_OMEGA, "rad/s", "Earth's rate, sidereal day 23.9344699 h "
+              "(C.5.35)"),
+        Param("l", 67.0, "m", "string length l (C.5.35)", positive=True),
+        Param("g", 9.81, "m/s²", "uniform effective gravity g (C.5.35)", positive=True),
+        Param("mass", 28.0, "kg", "bob mass m (C.5.35)", positive=True),
+        Param("x0", 1.0, "m", "initial displacement along e'1 (north) (C.8.6)"),
+        Param("vy0", 0.0, "m/s", "initial velocity along e'2 (east), S' components "
+              "(C.8.11-13: 0, ±0.1)"),
+        Param("R_E", 6.37e6, "m", "distance of the pivot from Earth's centre, |b|",
+              nonnegative=True),
+        Param("lambda0", 0.0, "rad", "longitude of the pivot at t = 0"),
+        Param("platform", False, "", "rotating platform instead of Earth (C.8.11-13): "
+              "β = 0, b = 0, ω = 2π/platform_period", kind="bool"),
+        Param("platform_period", 77.0, "s", "platform turn period (C.8.11)", positive=True),
+        Param("include_rprime_centrifugal", False, "", "add −ω×(ω×r') to (C.6.6) (the "
+              "document omits it)", kind="bool"),
+    ),
+    section="P3: App. C.3, C.5–C.8",
+    summary="Foucault pendulum in the NED lab (Pantheon) or on a rotating platform",
+    t_end=lambda p: 90.3 if p["platform"] else 100.0,
+    steps=1001,
+)
+def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: float,
+             mass: float, x0: float, vy0: float, R_E: float, lambda0: float,
+             platform: bool, platform_period: float,
+             include_rprime_centrifugal: bool) -> Run:
+    """P3: (C.6.6) integrated in the NED lab; the tension from the constraint."""
+    n = t.shape[0]
+    if not abs(x0) < l:
+        raise ParameterError(f"foucault: parameter x0 = {x0!r} must satisfy |x0| < l")
+    if platform:
+        omega = 2.0 * math.pi / platform_period
+        latitude_deg, R_E = 90.0, 0.0
+        frame = platform_frame(t, omega)
+    else:
+        omega = omega_E
+        frame = earth_frame(t, omega, math.radians(latitude_deg), lambda0, R_E, "NED")
+    w_c = omega_Sp(omega, math.radians(latitude_deg), "NED")
+    rhs = pendulum_rhs(g, w_c, include_rprime_centrifugal)
+    y0 = np.array([x0, 0.0, math.sqrt(l * l - x0 * x0), 0.0, vy0, 0.0])
+    vscale = math.sqrt(g * l) * max(abs(x0), 1e-3) / l + abs(vy0)
+    atol = np.array([l] * 3 + [vscale] * 3) * 1e-13
+    Y = integrate(rhs, y0, t, atol=atol)
+    A = rhs(0.0, Y)
+    R = frame.R
+    rp_Sp, vp_Sp = Y[0:3].T, Y[3:6].T
+    motion = ParticleMotion(to_S(R, rp_Sp), to_S(R, vp_Sp), to_S(R, A[3:6].T))
+    g_Sp = stack3(0.0, 0.0, g, n)
+    # λ = T/(m|r'|): a' = g e'3 + A_ω − λ r'  =>  λ r' = g e'3 + A_ω − a'
+    w_Sp = np.broadcast_to(np.array(w_c), (n, 3))
+    A_w = -2.0 * cross(w_Sp, vp_Sp)
+    if include_rprime_centrifugal:
+        A_w = A_w - cross(w_Sp, cross(w_Sp, rp_Sp))
+    lam = (np.einsum("ni,ni->n", rp_Sp, g_Sp + A_w) + np.einsum("ni,ni->n", vp_Sp, vp_Sp)) \
+        / np.einsum("ni,ni->n", rp_Sp, rp_Sp)
+    tension_vec = to_S(R, -(mass * lam)[:, None] * rp_Sp)
+    w, rp = frame.omega, motion.x
+    force = tension_vec + mass * to_S(R, g_Sp) + mass * cross(w, cross(w, frame.b))
+    if not include_rprime_centrifugal:
+        force = force + mass * cross(w, cross(w, rp))
+    energy_expr = "0.5*m*dot(vp_Sp,vp_Sp) - m*g*Sp_rp[2]"
+    if include_rprime_centrifugal:
+        energy_expr += " - 0.5*m*dot(cross(omega,rp),cross(omega,rp))"
+    conserved = {"energy": energy_expr, "rod": "norm(rp)"}
+    if platform:
+        conserved["axial"] = "dot(Lp,omega) + m*dot(cross(omega,rp),cross(omega,rp))"
+    terms = "tension + m g e'3"
+    if not platform:
+        terms += " + m ω×(ω×b)"
+    if not include_rprime_centrifugal:
+        terms += " + m ω×(ω×r')"
+    force_model = (f"F = {terms}: the force the integrated model (C.6.6) implies, "
+                   "a' = g e'3 − (T/ml) r' − 2ω×v'"
+                   + (" − ω×(ω×r')" if include_rprime_centrifugal else "")
+                   + (" (uniform g absorbs the frame centrifugal term, C.3.5)"
+                      if not platform else ""))
+    params = {"latitude_deg": latitude_deg, "omega_E": omega, "l": l, "g": g, "mass": mass,
+              "x0": x0, "vy0": vy0, "R_E": R_E, "lambda0": lambda0, "platform": platform,
+              "platform_period": platform_period,
+              "include_rprime_centrifugal": include_rprime_centrifugal}
+    meta = make_meta(
+        "foucault", params, mass=mass, special_case="SC1+SC2" if platform else "SC1",
+        inertial=True, force_model=force_model,
+        force_physical=bool(platform and include_rprime_centrifugal),
+        conserved=conserved, integration=integration_meta(atol),
+        foucault_rate=omega * math.sin(math.radians(latitude_deg)),
+        swing_period=2.0 * math.pi * math.sqrt(l / g),
+    )
+    tension = mass * lam * np.linalg.norm(rp_Sp, axis=1)
+    energy = (0.5 * mass * np.einsum("ni,ni->n", vp_Sp, vp_Sp) - mass * g * rp_Sp[:, 2])
+    if include_rprime_centrifugal:
+        wr = cross(w_Sp, rp_Sp)
+        energy = energy - 0.5 * mass * np.einsum("ni,ni->n", wr, wr)
+    scalars = {**_angles(rp_Sp), "tension": tension, "energy": energy}
+    return build_run(t, frame, motion, meta, force=force, scalars=scalars)

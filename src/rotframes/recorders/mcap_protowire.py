@@ -1,0 +1,131 @@
+"""Vectorised protobuf (and MCAP Message record) encoding of n messages at once.
+
+A :class:`Pieces` is a row-wise concatenation of byte blocks for n messages: each block is
+an (n, w) uint8 array with an (n, w) validity mask, so that variable-length parts (varints,
+nested messages whose length depends on them) sit in fixed-width padded columns.
+:meth:`Pieces.pack` drops the padding with one boolean selection, which (row-major) yields
+the n encoded messages back to back.  This is how the messages with varint fields
+(``google.protobuf.Timestamp`` in the Foxglove schemas) are encoded without a per-message
+Python loop; the fixed-layout KinematicState uses a plain structured dtype instead
+(:mod:`rotframes.recorders.mcap_schema`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rotframes.recorders.mcap_schema import OPCODE_MESSAGE, tag, varint
+
+WIRE_VARINT, WIRE_FIXED64, WIRE_LEN, WIRE_FIXED32 = 0, 1, 2, 5
+_MAX_VARINT = 10
+
+
+def varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Varint bytes of (n,) non-negative integers: (n, 10) uint8 and the (n, 10) valid mask."""
+    v = np.asarray(values).astype(np.uint64)
+    shifts = (7 * np.arange(_MAX_VARINT, dtype=np.uint64))
+    groups = (v[:, None] >> shifts) & np.uint64(0x7F)
+    nbytes = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])).sum(axis=1)
+    cols = np.arange(_MAX_VARINT)
+    more = cols[None, :] < (nbytes[:, None] - 1)
+    out = (groups | (more.astype(np.uint64) << np.uint64(7))).astype(np.uint8)
+    return out, cols[None, :] < nbytes[:, None]
+
+
+class Pieces:
+    """The bytes of n messages under construction, as padded columns with validity masks."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self._blocks: list[np.ndarray] = []
+        self._masks: list[np.ndarray | None] = []
+
+    # -- building -----------------------------------------------------------------------
+    def raw(self, data: bytes) -> Pieces:
+        """The same bytes in every message."""
+        if data:
+            row = np.frombuffer(data, np.uint8)
+            self._blocks.append(np.broadcast_to(row, (self.n, row.size)))
+            self._masks.append(None)
+        return self
+
+    def fixed(self, values: np.ndarray, fmt: str) -> Pieces:
+        """Little-endian fixed-width values, (n,) or (n, k), e.g. fmt '<f8', '<u8'."""
+        arr = np.ascontiguousarray(np.asarray(values).astype(fmt, copy=False)
+                                   .reshape(self.n, -1))
+        self._blocks.append(arr.view(np.uint8).reshape(self.n, -1))
+        self._masks.append(None)
+        return self
+
+    def varint(self, values: np.ndarray) -> Pieces:
+        """Per-message varints of (n,) non-negative integers."""
+        data, mask = varints(values)
+        self._blocks.append(data)
+        self._masks.append(mask)
+        return self
+
+    def extend(self, other: Pieces) -> Pieces:
+        """Append another message body of the same n."""
+        if other.n != self.n:
+            raise ValueError(f"pieces of {other.n} messages appended to {self.n}")
+        self._blocks += other._blocks
+        self._masks += other._masks
+        return self
+
+    # -- protobuf fields (every field written, zeros included) --------------------------
+    def double(self, number: int, values: np.ndarray) -> Pieces:
+        """``double`` field ``number`` (n,)."""
+        return self.raw(tag(number, WIRE_FIXED64)).fixed(values, "<f8")
+
+    def uint(self, number: int, values: np.ndarray) -> Pieces:
+        """Varint field (int32/int64/uint, non-negative values) ``number`` (n,)."""
+        return self.raw(tag(number, WIRE_VARINT)).varint(values)
+
+    def string(self, number: int, text: str) -> Pieces:
+        """A constant string field."""
+        data = text.encode()
+        return self.raw(tag(number, WIRE_LEN) + varint(len(data)) + data)
+
+    def message(self, number: int, body: Pieces) -> Pieces:
+        """A nested message field (its length prefix computed per message)."""
+        lengths = body.lengths()
+        if (lengths == lengths[0]).all():
+            self.raw(tag(number, WIRE_LEN) + varint(int(lengths[0])))
+        else:
+            self.raw(tag(number, WIRE_LEN)).varint(lengths)
+        return self.extend(body)
+
+    # -- results ------------------------------------------------------------------------
+    def lengths(self) -> np.ndarray:
+        """(n,) byte length of each message."""
+        total = np.zeros(self.n, dtype=np.int64)
+        for block, mask in zip(self._blocks, self._masks, strict=True):
+            total += block.shape[1] if mask is None else mask.sum(axis=1)
+        return total
+
+    def pack(self) -> tuple[np.ndarray, np.ndarray]:
+        """The n messages back to back (flat uint8) and their (n,) lengths."""
+        lengths = self.lengths()
+        if not self._blocks:
+            return np.zeros(0, np.uint8), lengths
+        data = np.concatenate(self._blocks, axis=1)
+        if all(m is None for m in self._masks):
+            return data.reshape(-1), lengths
+        mask = np.concatenate([np.ones(b.shape, bool) if m is None else m
+                               for b, m in zip(self._blocks, self._masks, strict=True)], axis=1)
+        return data[mask], lengths
+
+
+def message_records(channel_id: int, log_time: np.ndarray, sequence: np.ndarray,
+                    payload: Pieces) -> Pieces:
+    """MCAP Message records (opcode, length, channel, sequence, log/publish time, data)."""
+    n = payload.n
+    rec = Pieces(n).raw(bytes([OPCODE_MESSAGE]))
+    rec.fixed(payload.lengths() + 22, "<u8")
+    rec.raw(np.uint16(channel_id).tobytes())
+    rec.fixed(sequence, "<u4").fixed(log_time, "<u8").fixed(log_time, "<u8")
+    return rec.extend(payload)
+
+
+__all__ = ["Pieces", "WIRE_FIXED32", "WIRE_FIXED64", "WIRE_LEN", "WIRE_VARINT",
+           "message_records", "varints"]

@@ -1,0 +1,226 @@
+"""The rotframes.KinematicState schema and its fixed byte layout on /rotframes/state.
+
+``schemas/kinematic_state.proto`` is the single source of truth.  It is parsed here (it uses
+only a tiny subset of the language: one package, flat messages, scalar and message fields),
+so no generated ``_pb2`` module is committed and no protoc is needed at run time; the test
+suite checks that this parse equals what ``protoc`` makes of the file.
+
+:class:`StateLayout` describes one file's message *record* (the MCAP Message record header
+and the KinematicState payload, every field written, zeros included) as a numpy structured
+dtype, so the recorder encodes and the reader decodes a whole chunk with one array view.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import cache
+from importlib.resources import files
+from typing import Any
+
+import numpy as np
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+from rotframes.schemas import NAMES, SCHEMA_VERSION
+
+#: Name of the state message, its package-qualified schema name, and its .proto file name.
+STATE_SCHEMA_NAME = "rotframes.KinematicState"
+PROTO_FILE_NAME = "rotframes/kinematic_state.proto"
+
+#: MCAP Message record header: opcode u8, length u64, channel u16, sequence u32,
+#: log_time u64, publish_time u64 (MCAP spec, "Message").
+MESSAGE_HEADER_SIZE = 1 + 8 + 2 + 4 + 8 + 8
+OPCODE_MESSAGE = 0x05
+
+_WIRE_FIXED64, _WIRE_LEN, _WIRE_FIXED32 = 1, 2, 5
+_FDP = descriptor_pb2.FieldDescriptorProto
+_SCALAR_TYPES = {"double": _FDP.TYPE_DOUBLE, "fixed32": _FDP.TYPE_FIXED32,
+                 "fixed64": _FDP.TYPE_FIXED64}
+_FIELD_RE = re.compile(r"^(repeated\s+)?(\w+)\s+(\w+)\s*=\s*(\d+)\s*;$")
+_MESSAGE_RE = re.compile(r"message\s+(\w+)\s*\{([^{}]*)\}", re.S)
+
+
+def varint(value: int) -> bytes:
+    """Protobuf base-128 varint of a non-negative int."""
+    out = bytearray()
+    while True:
+        byte = value & 0x7F
+        value >>= 7
+        if value:
+            out.append(byte | 0x80)
+        else:
+            out.append(byte)
+            return bytes(out)
+
+
+def tag(field_number: int, wire_type: int) -> bytes:
+    """Protobuf field key: varint of ``field_number << 3 | wire_type``."""
+    return varint(field_number << 3 | wire_type)
+
+
+def _json_name(name: str) -> str:
+    """protoc's default json_name: drop each '_' and upper-case the letter after it."""
+    out, upper = [], False
+    for ch in name:
+        if ch == "_":
+            upper = True
+        else:
+            out.append(ch.upper() if upper else ch)
+            upper = False
+    return "".join(out)
+
+
+def proto_text() -> str:
+    """The text of ``schemas/kinematic_state.proto``."""
+    return files("rotframes.schemas").joinpath("kinematic_state.proto").read_text("utf-8")
+
+
+@cache
+def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
+    """The FileDescriptorProto of ``kinematic_state.proto``, parsed from the shipped file."""
+    text = re.sub(r"//[^\n]*", "", proto_text())
+    package = re.search(r"\bpackage\s+([\w.]+)\s*;", text)
+    if package is None or 'syntax = "proto3";' not in text:
+        raise RuntimeError(f"{PROTO_FILE_NAME}: expected proto3 with a package statement")
+    fdp = descriptor_pb2.FileDescriptorProto(name=PROTO_FILE_NAME, package=package.group(1),
+                                             syntax="proto3")
+    for msg_name, body in _MESSAGE_RE.findall(text):
+        msg = fdp.message_type.add(name=msg_name)
+        for stmt in filter(None, (s.strip() for s in body.replace(";", ";\n").splitlines())):
+            m = _FIELD_RE.match(stmt)
+            if m is None:
+                raise RuntimeError(f"{PROTO_FILE_NAME}: cannot parse field {stmt!r}")
+            repeated, type_name, name, number = m.groups()
+            field = msg.field.add(name=name, number=int(number), json_name=_json_name(name),
+                                  label=_FDP.LABEL_REPEATED if repeated else _FDP.LABEL_OPTIONAL)
+            if type_name in _SCALAR_TYPES:
+                field.type = _SCALAR_TYPES[type_name]
+            else:
+                field.type = _FDP.TYPE_MESSAGE
+                field.type_name = f".{fdp.package}.{type_name}"
+    return fdp
+
+
+@cache
+def file_descriptor_set() -> bytes:
+    """Serialized FileDescriptorSet: the MCAP Schema data of /rotframes/state."""
+    fds = descriptor_pb2.FileDescriptorSet()
+    fds.file.add().CopyFrom(file_descriptor())
+    return fds.SerializeToString()
+
+
+@cache
+def state_message_class() -> Any:
+    """The official protobuf class of rotframes.KinematicState (for the generic path)."""
+    pool = descriptor_pool.DescriptorPool()
+    pool.Add(file_descriptor())
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(STATE_SCHEMA_NAME))
+
+
+@cache
+def vector_field_numbers() -> dict[str, int]:
+    """Catalogue name -> field number in rotframes.Vectors."""
+    vectors = next(m for m in file_descriptor().message_type if m.name == "Vectors")
+    numbers = {f.name: f.number for f in vectors.field}
+    missing = [n for n in NAMES if n not in numbers]
+    if missing:
+        raise RuntimeError(f"{PROTO_FILE_NAME}: Vectors lacks catalogue names {missing}")
+    return numbers
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """The byte layout of one file's /rotframes/state Message records.
+
+    ``dtype`` is a structured dtype over a whole MCAP Message record (header + payload)
+    with fields ``log_time``, ``publish_time``, ``sequence``, ``schema_version``, ``step``,
+    ``t``, ``R`` (9,), ``S.<name>`` and ``Sp.<name>`` (3,) and ``scalars`` (k,);
+    ``template`` (itemsize,) uint8 holds every constant byte (opcode, record length, channel
+    id, protobuf keys and length prefixes), ``constant`` marks those bytes.
+    """
+
+    names: tuple[str, ...]
+    scalars: tuple[str, ...]
+    channel_id: int
+    dtype: np.dtype
+    template: np.ndarray
+    constant: np.ndarray
+
+    @property
+    def record_size(self) -> int:
+        """Bytes of one Message record (header + payload)."""
+        return int(self.dtype.itemsize)
+
+    @property
+    def payload_size(self) -> int:
+        """Bytes of one KinematicState payload."""
+        return self.record_size - MESSAGE_HEADER_SIZE
+
+    def encode(self, n: int) -> np.ndarray:
+        """An (n,) record array with every constant byte set and every value zero."""
+        rec = np.empty(n, dtype=self.dtype)
+        rec.view(np.uint8).reshape(n, self.record_size)[:] = self.template
+        return rec
+
+    def matches(self, raw: np.ndarray) -> bool:
+        """Whether (n, record_size) uint8 records carry exactly this layout's constant bytes."""
+        return bool((raw[:, self.constant] == self.template[self.constant]).all())
+
+
+@cache
+def state_layout(names: tuple[str, ...], scalars: tuple[str, ...], channel_id: int
+                 ) -> StateLayout:
+    """The fixed record layout for a file logging ``names`` (catalogue order) and ``scalars``."""
+    numbers = vector_field_numbers()
+    order = sorted(names, key=lambda n: numbers[n])
+    if list(order) != list(names):
+        raise ValueError(f"vector names must be in field-number order: {names}")
+    # (constant prefix bytes, field name or None, numpy format, shape)
+    parts: list[tuple[bytes, str | None, str, tuple[int, ...]]] = []
+    vec_key = {name: tag(numbers[name], _WIRE_LEN) + varint(24) for name in names}
+    vec_len = sum(len(k) + 24 for k in vec_key.values())
+    parts.append((tag(1, _WIRE_FIXED32), "schema_version", "<u4", ()))
+    parts.append((tag(2, _WIRE_FIXED64), "step", "<u8", ()))
+    parts.append((tag(3, _WIRE_FIXED64), "t", "<f8", ()))
+    parts.append((tag(4, _WIRE_LEN) + varint(72), "R", "<f8", (9,)))
+    for basis, number in (("S", 5), ("Sp", 6)):
+        prefix = tag(number, _WIRE_LEN) + varint(vec_len)
+        if not names:
+            parts.append((prefix, None, "", ()))
+        for i, name in enumerate(names):
+            parts.append(((prefix if i == 0 else b"") + vec_key[name], f"{basis}.{name}",
+                          "<f8", (3,)))
+    if scalars:
+        parts.append((tag(7, _WIRE_LEN) + varint(8 * len(scalars)), "scalars", "<f8",
+                      (len(scalars),)))
+
+    size = MESSAGE_HEADER_SIZE + sum(
+        len(p) + (np.dtype((fmt, shape)).itemsize if f else 0) for p, f, fmt, shape in parts)
+    template = np.zeros(size, dtype=np.uint8)
+    constant = np.zeros(size, dtype=bool)
+    template[0] = OPCODE_MESSAGE
+    template[1:9] = np.frombuffer(np.uint64(size - 9).tobytes(), np.uint8)
+    template[9:11] = np.frombuffer(np.uint16(channel_id).tobytes(), np.uint8)
+    constant[:11] = True
+    fields: dict[str, tuple[Any, int]] = {
+        "sequence": ("<u4", 11), "log_time": ("<u8", 15), "publish_time": ("<u8", 23)}
+    pos = MESSAGE_HEADER_SIZE
+    for prefix, field, fmt, shape in parts:
+        template[pos:pos + len(prefix)] = np.frombuffer(prefix, np.uint8)
+        constant[pos:pos + len(prefix)] = True
+        pos += len(prefix)
+        if field is None:
+            continue
+        fields[field] = ((fmt, shape) if shape else fmt, pos)
+        pos += np.dtype((fmt, shape)).itemsize
+    assert pos == size
+    dtype = np.dtype({"names": list(fields), "formats": [f for f, _ in fields.values()],
+                      "offsets": [o for _, o in fields.values()], "itemsize": size})
+    template.flags.writeable = False
+    constant.flags.writeable = False
+    return StateLayout(tuple(names), tuple(scalars), channel_id, dtype, template, constant)
+
+
+__all__ = ["MESSAGE_HEADER_SIZE", "PROTO_FILE_NAME", "SCHEMA_VERSION", "STATE_SCHEMA_NAME",
+           "StateLayout", "file_descriptor", "file_descriptor_set", "state_layout",
+           "state_message_class", "tag", "varint", "vector_field_numbers"]

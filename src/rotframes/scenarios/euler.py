@@ -40,9 +40,9 @@ def euler_omega(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, A
 
     ``ωx = ψ̇ sθ sφ + θ̇ cφ``, ``ωy = −ψ̇ sθ cφ + θ̇ sφ``, ``ωz = ψ̇ cθ + φ̇`` (H.4.4).
     """
-    phi, theta, _ = (np.asarray(a, dtype=np.float64) for a in angles)
-    dphi, dtheta, dpsi = (np.asarray(a, dtype=np.float64) for a in rates)
-    ddphi, ddtheta, ddpsi = (np.asarray(a, dtype=np.float64) for a in accels)
+    phi, theta, _ = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in angles)
+    dphi, dtheta, dpsi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in rates)
+    ddphi, ddtheta, ddpsi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in accels)
     sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     n = np.broadcast_shapes(phi.shape, theta.shape, dphi.shape, dtheta.shape, dpsi.shape)[0]
     omega = stack3(dpsi * st * sp + dtheta * cp, -dpsi * st * cp + dtheta * sp,
@@ -64,8 +64,8 @@ def euler_omega_Sp(angles: tuple[Array, Array, Array],
 
     ``ω'x = φ̇ sθ sψ + θ̇ cψ``, ``ω'y = φ̇ sθ cψ − θ̇ sψ``, ``ω'z = φ̇ cθ + ψ̇``.
     """
-    _, theta, psi = (np.asarray(a, dtype=np.float64) for a in angles)
-    dphi, dtheta, dpsi = (np.asarray(a, dtype=np.float64) for a in rates)
+    _, theta, psi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in angles)
+    dphi, dtheta, dpsi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in rates)
     st, ct, ss, cs = np.sin(theta), np.cos(theta), np.sin(psi), np.cos(psi)
     n = np.broadcast_shapes(theta.shape, psi.shape, dphi.shape, dtheta.shape, dpsi.shape)[0]
     return stack3(dphi * st * ss + dtheta * cs, dphi * st * cs - dtheta * ss, dphi * ct + dpsi,

@@ -1,1 +1,496 @@
-"""Scenario family 'rigid' (being written)."""
+"""Rigid bodies R1-R6 (App. I): S inertial, S' the principal body frame, common origin.
+
+b = 0, so Special Cases #1 and #2 hold at once (4.4, 4.5).  The "particle" is a marker
+point fixed in the body (the "red paint dot" of §I.7): r' constant in S' components,
+v' = a' = 0.  L is the body's ``I ω`` about the common origin, ``(L)'_i = I'_i (ω)'_i`` in
+principal axes (I.1-I.2), passed to the Run as ``L``; the marker's ``L' = r' × m v'`` is 0.
+
+Closed forms (R1, R6 rotor, R6 charged particle) use exact derivatives.  Integrated
+motions solve Euler's equations (I.4.4), i.e. (I.2.6) in S' components,
+``I'_i ω̇'_i = N'_i + ((Iω)' × ω')_i``, together with the attitude ``Q̇ = Q [ω']×`` written
+for the unit quaternion of Q, with scipy ``solve_ivp`` (DOP853) and dense output at the
+requested times; the quaternion is normalised at output, and ω̇ is the right-hand side at
+the output samples (never a finite difference).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from rotframes.errors import ParameterError
+from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S, to_Sp
+from rotframes.run import Run
+from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
+from rotframes.scenarios.euler import euler_frame, euler_from_R, euler_omega_Sp
+
+RTOL = 1e-12
+ATOL = 1e-12
+
+# -- attitude helpers ---------------------------------------------------------------------
+# Written with component arithmetic only, so that one function serves both the scalar
+# right-hand side inside solve_ivp (Python floats: fast) and the vectorised output (arrays).
+def quat_to_Q(q: Array) -> Array:
+    """Rotation matrices Q (body -> S, columns e'_n) of quaternions q = (w, x, y, z), (N, 4)."""
+    return np.stack([np.stack(row, axis=-1) for row in _Q_entries(*q.T)], axis=-2)
+
+
+def _Q_entries(w: Any, x: Any, y: Any, z: Any) -> tuple[tuple[Any, Any, Any], ...]:
+    """The entries of Q for a unit quaternion, row by row."""
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
+
+
+def _qmul(a: Array, b: Array) -> Array:
+    """Quaternion products a ⊗ b of (..., 4) arrays."""
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+def quat_from_euler(phi: float, theta: float, psi: float) -> Array:
+    """The unit quaternion of ``Q = Rz(φ) Rx(θ) Rz(ψ)`` (H.3.1), shape (4,)."""
+    qz1 = np.array([math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2)])
+    qx = np.array([math.cos(theta / 2), math.sin(theta / 2), 0.0, 0.0])
+    qz2 = np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)])
+    return _qmul(_qmul(qz1, qx), qz2)
+
+
+@dataclass(frozen=True)
+class FieldTorque:
+    """An axisymmetric body in a field along a unit direction u(t) fixed in S:
+    ``N = (g0 + g1 c)(u × e'3)`` with ``c = u·e'3``, i.e. in S' components
+    ``N' = (g0 + g1 u'_3)(u'_2, −u'_1, 0)``.
+
+    Heavy top (R3): u = ẑ, g0 = M g r_cms (N = r_cms e'3 × (−M g ẑ)); dipole (R5): u = Ê,
+    g0 = −q d E (N = p × E); oblate Earth (R4, (I.8.7)): u = R̂_sun(t), g1 = 3n²(C − A).
+    """
+
+    direction: Callable[[Any], tuple[Any, Any, Any]]
+    g0: float = 0.0
+    g1: float = 0.0
+
+    def __call__(self, t: Any, Q: tuple[tuple[Any, Any, Any], ...]) -> tuple[Any, Any, Any]:
+        u = self.direction(t)
+        # (u)'_i = R_ij u_j = Q_ji u_j (R = Qᵀ)
+        up = [Q[0][i] * u[0] + Q[1][i] * u[1] + Q[2][i] * u[2] for i in range(3)]
+        G = self.g0 + self.g1 * up[2]
+        return G * up[1], -G * up[0], 0.0 * up[0]
+
+
+def _rates(t: Any, y: tuple[Any, ...], I: tuple[float, float, float],
+           torque: FieldTorque | None) -> tuple[Any, ...]:
+    """d/dt of (q, ω'): ``q̇ = ½ q ⊗ (0, ω')`` (Q̇ = Q[ω']×) and Euler's equations (I.4.4)
+    ``I'_i ω̇'_i = N'_i + ((Iω)' × ω')_i``; an axis with I'_i = 0 (the dumbbell's rod)
+    carries no spin, ω̇'_i = 0."""
+    w, x, yq, z, w1, w2, w3 = y
+    q_dot = (0.5 * (-x * w1 - yq * w2 - z * w3), 0.5 * (w * w1 + yq * w3 - z * w2),
+             0.5 * (w * w2 - x * w3 + z * w1), 0.5 * (w * w3 + x * w2 - yq * w1))
+    N = (0.0, 0.0, 0.0) if torque is None else torque(t, _Q_entries(w, x, yq, z))
+    L1, L2, L3 = I[0] * w1, I[1] * w2, I[2] * w3
+    rhs = (N[0] + L2 * w3 - L3 * w2, N[1] + L3 * w1 - L1 * w3, N[2] + L1 * w2 - L2 * w1)
+    w_dot = tuple(r / Ii if Ii > 0 else 0.0 * r for r, Ii in zip(rhs, I, strict=True))
+    return q_dot + w_dot
+
+
+def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
+                   torque: FieldTorque | None, rtol: float = RTOL, atol: float = ATOL
+                   ) -> tuple[Array, Array, Array]:
+    """Integrate Euler's equations and ``q̇ = ½ q ⊗ (0, ω')`` with DOP853.
+
+    Returns ``(R, omega_Sp, omega_dot_Sp)`` at the times t: R = Qᵀ (N, 3, 3) from the
+    normalised quaternion, ω' from the dense output, ω̇' from the right-hand side there.
+    """
+    Ii = tuple(float(v) for v in I)
+
+    def rhs(time: float, y: Array) -> list[float]:
+        return list(_rates(time, tuple(y.tolist()), Ii, torque))
+
+    y0 = np.concatenate([q0 / np.linalg.norm(q0), omega0_Sp]).astype(np.float64)
+    sol = solve_ivp(rhs, (float(t[0]), float(t[-1])), y0, method="DOP853", rtol=rtol,
+                    atol=atol, dense_output=True)
+    if not sol.success:  # pragma: no cover  (DOP853 on these smooth problems)
+        raise ParameterError(f"integration failed: {sol.message}")
+    y = sol.sol(t)
+    q = y[:4] / np.linalg.norm(y[:4], axis=0)
+    omega_Sp = np.ascontiguousarray(y[4:].T)
+    rates = _rates(t, tuple(q) + tuple(y[4:]), Ii, torque)
+    omega_dot_Sp = np.stack([np.broadcast_to(r, t.shape) for r in rates[4:]], axis=-1)
+    R = np.transpose(quat_to_Q(q.T), (0, 2, 1))
+    return R, omega_Sp, omega_dot_Sp
+
+
+# -- shared Run assembly ------------------------------------------------------------------
+_MARKER = (
+    Param("xp", 0.3, "m", "x'-component of the marker point r' fixed in the body"),
+    Param("yp", 0.0, "m", "y'-component of the marker point r' fixed in the body"),
+    Param("zp", 1.0, "m", "z'-component of the marker point r' fixed in the body"),
+)
+_INTEGRATION = {"method": "DOP853", "rtol": RTOL, "atol": ATOL}
+_RIGID_CONSERVED = {"T": "0.5*dot(omega, L)", "L2": "dot(L, L)", "L_x": "L[0]",
+                    "L_y": "L[1]", "L_z": "L[2]"}
+
+
+def body_frame(R: Array, omega_Sp: Array, omega_dot_Sp: Array) -> FrameMotion:
+    """The body frame as S' with b = 0; ω̇ has the same S' components in both frames (2.6)."""
+    zero = np.zeros((R.shape[0], 3))
+    return FrameMotion(R=R, omega=to_S(R, omega_Sp), omega_dot=to_S(R, omega_dot_Sp), b=zero,
+                       b_S=zero, b_SS=zero)
+
+
+def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float, float],
+              meta: dict[str, Any], scalars: dict[str, Array] | None = None) -> Run:
+    """A Run of the marker point fixed in the body, with L = I ω in S components (I.2)."""
+    n = t.shape[0]
+    rp = to_S(frame.R, stack3(*marker, n))
+    zero = np.zeros((n, 3))
+    L = to_S(frame.R, np.asarray(I) * to_Sp(frame.R, frame.omega))
+    phi, theta, psi = euler_from_R(frame.R)
+    out = {"phi": phi, "theta": theta, "psi": psi,
+           "T": 0.5 * np.einsum("ni,ni->n", frame.omega, L)}
+    out.update(scalars or {})
+    return build_run(t, frame, ParticleMotion(rp, zero, zero), meta, L=L, scalars=out)
+
+
+def _meta(name: str, params: dict[str, Any], conserved: dict[str, str], *,
+          mass: float = 1.0, integrated: bool = True, **extra: Any) -> dict[str, Any]:
+    if integrated:
+        extra["integration"] = dict(_INTEGRATION)
+    return make_meta(name, params, mass=mass, special_case="SC1+SC2", inertial=True,
+                     conserved=conserved, **extra)
+
+
+# -- R1: torque-free axisymmetric rotor ---------------------------------------------------
+def rotor_constants(I1: float, I3: float, omega: float, alpha: float) -> dict[str, float]:
+    """(I.6.5-8), (I.6.19-25): Ω', L, θ = β, φ̇ = L/I'1, ψ̇ = −Ω'."""
+    Omega_p = omega * math.cos(alpha) * (I3 - I1) / I1
+    L = omega * math.hypot(I1 * math.sin(alpha), I3 * math.cos(alpha))
+    theta = math.atan2(I1 * omega * math.sin(alpha), I3 * omega * math.cos(alpha))
+    return {"Omega_p": Omega_p, "L": L, "theta": theta, "phi_dot": L / I1,
+            "psi_dot": -Omega_p}
+
+
+@register(
+    "rigid-rotor",
+    params=(
+        Param("I1", 2.0, "kg m²", "principal moment I'1 = I'2", positive=True),
+        Param("I3", 1.0, "kg m²", "principal moment I'3 about the symmetry axis",
+              positive=True),
+        Param("omega", 1.0, "rad/s", "|ω|, constant in a free axisymmetric rotor"),
+        Param("alpha", math.radians(30.0), "rad", "angle α between ω and the symmetry "
+              "axis e'3"),
+    ) + _MARKER,
+    section="R1: App. I.6 (I.6.5-8, I.6.19-29)",
+    summary="torque-free axisymmetric rotor: ω and e'3 precess about the fixed L (closed form)",
+    t_end=lambda p: 2 * (2 * math.pi / max(abs(rotor_constants(p["I1"], p["I3"], p["omega"],
+                                                             p["alpha"])["phi_dot"]), 0.1)),
+    steps=1001,
+)
+def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, xp: float,
+                yp: float, zp: float) -> Run:
+    """R1 closed form: φ = (L/I'1) t, θ = β = atan[(I'1/I'3) tan α], ψ = −Ω't + π/2 with
+    Ω' = ω cos α (I'3 − I'1)/I'1 (I.6.19-25); ω from the angle rates (H.4.4); L = L ẑ."""
+    c = rotor_constants(I1, I3, omega, alpha)
+    n = t.shape[0]
+    angles = (c["phi_dot"] * t, np.full(n, c["theta"]), c["psi_dot"] * t + math.pi / 2)
+    rates = (np.full(n, c["phi_dot"]), np.zeros(n), np.full(n, c["psi_dot"]))
+    frame = euler_frame(angles, rates, (np.zeros(n),) * 3)
+    params = {"I1": I1, "I3": I3, "omega": omega, "alpha": alpha, "xp": xp, "yp": yp,
+              "zp": zp}
+    conserved = dict(_RIGID_CONSERVED, omega2="dot(omega, omega)", omega_3p="Sp_omega[2]",
+                     cos_theta="R[2,2]")
+    meta = _meta("rigid-rotor", params, conserved, integrated=False,
+                 closed_form={k: float(v) for k, v in c.items()})
+    return rigid_run(t, frame, np.array([I1, I1, I3]), (xp, yp, zp), meta)
+
+
+# -- R2: torque-free asymmetric body ------------------------------------------------------
+@register(
+    "rigid-body",
+    params=(
+        Param("I1", 1.0, "kg m²", "principal moment I'1", positive=True),
+        Param("I2", 2.0, "kg m²", "principal moment I'2", positive=True),
+        Param("I3", 3.0, "kg m²", "principal moment I'3", positive=True),
+        Param("w1", 1e-3, "rad/s", "ω'1(0), body component of ω at t = 0"),
+        Param("w2", 1.0, "rad/s", "ω'2(0), body component of ω at t = 0"),
+        Param("w3", 1e-3, "rad/s", "ω'3(0), body component of ω at t = 0"),
+    ) + _MARKER,
+    section="R2: App. I.5 (I.5.1, I.5.7; Euler's equations I.4.4)",
+    summary="torque-free asymmetric body, integrated (default: the tennis-racket flip about "
+            "the middle axis)",
+    t_end=40.0,
+    steps=2001,
+)
+def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: float, w3: float,
+               xp: float, yp: float, zp: float) -> Run:
+    """R2: Euler's equations with N' = 0 and Q̇ = Q[ω']×, Q(0) = 1 (S = S' at t = 0);
+    2T = Σ I'_i ω'_i² and L² = Σ I'_i² ω'_i² are conserved (I.5.1), L is fixed in S."""
+    I = np.array([I1, I2, I3])
+    R, w, wd = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([w1, w2, w3]), None)
+    params = {"I1": I1, "I2": I2, "I3": I3, "w1": w1, "w2": w2, "w3": w3, "xp": xp, "yp": yp,
+              "zp": zp}
+    meta = _meta("rigid-body", params, dict(_RIGID_CONSERVED))
+    return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta)
+
+
+# -- R3: heavy symmetric top --------------------------------------------------------------
+def top_torque(Mgr: float) -> FieldTorque:
+    """N = r_cms e'3 × (−M g ẑ): ``N' = M g r_cms (R_12, −R_02, 0) = M g r_cms sinθ (cosψ,
+    −sinψ, 0)`` in S' components (R3 of SCENARIOS.md, from (H.3.12))."""
+    return FieldTorque(lambda _t: (0.0, 0.0, 1.0), g0=Mgr)
+
+
+@register(
+    "heavy-top",
+    params=(
+        Param("I1", 1.0, "kg m²", "moment I'1 = I'2 about the pivot", positive=True),
+        Param("I3", 0.4, "kg m²", "moment I'3 about the symmetry axis", positive=True),
+        Param("M", 1.0, "kg", "mass M of the top", positive=True),
+        Param("g", 1.0, "m/s²", "gravitational acceleration g (along −ẑ)"),
+        Param("r_cms", 1.0, "m", "distance r_cms of the centre of mass from the pivot on e'3"),
+        Param("theta0", 0.6, "rad", "initial tilt θ(0) of the symmetry axis from ẑ"),
+        Param("theta_dot0", 0.0, "rad/s", "initial θ̇(0)"),
+        Param("phi_dot0", 0.0, "rad/s", "initial precession rate φ̇(0)"),
+        Param("psi_dot0", 20.0, "rad/s", "initial spin rate ψ̇(0)"),
+    ) + _MARKER,
+    section="R3: App. I.7 (I.7.4-20)",
+    summary="heavy symmetric top on a fixed pivot, integrated (default: the cusp top)",
+    t_end=5.0,
+    steps=2001,
+)
+def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: float,
+              theta0: float, theta_dot0: float, phi_dot0: float, psi_dot0: float, xp: float,
+              yp: float, zp: float) -> Run:
+    """R3: Euler's equations with the gravity torque; φ(0) = ψ(0) = 0, ω'(0) from the
+    angle rates (H.4.7).  Conserved (I.7.6-7, I.7.20): E = T + M g r_cms cosθ,
+    p_ψ = a I'1 = L'_3, p_φ = b I'1 = L_z."""
+    I = np.array([I1, I1, I3])
+    w0 = euler_omega_Sp((0.0, theta0, 0.0), (phi_dot0, theta_dot0, psi_dot0))[0]
+    R, w, wd = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+                              top_torque(M * g * r_cms))
+    params = {"I1": I1, "I3": I3, "M": M, "g": g, "r_cms": r_cms, "theta0": theta0,
+              "theta_dot0": theta_dot0, "phi_dot0": phi_dot0, "psi_dot0": psi_dot0, "xp": xp,
+              "yp": yp, "zp": zp}
+    conserved = {"E": "0.5*dot(omega, L) + M*g*r_cms*R[2,2]", "p_psi": "Sp_L[2]",
+                 "p_phi": "L[2]"}
+    meta = _meta("heavy-top", params, conserved, mass=M)
+    frame = body_frame(R, w, wd)
+    T = 0.5 * np.einsum("ni,ni->n", w, I * w)
+    return rigid_run(t, frame, I, (xp, yp, zp), meta,
+                     scalars={"E": T + M * g * r_cms * R[:, 2, 2]})
+
+
+# -- R4: precession of the equinoxes ------------------------------------------------------
+def sun_direction(t: Any, n: float, eps: float) -> tuple[Any, Any, Any]:
+    """R̂(t) = Rx(ε)(cos nt, sin nt, 0): the Sun's circular orbit tilted by ε (S comps)."""
+    if isinstance(t, float):  # the scalar right-hand side: math is ~10x faster than numpy
+        c, s = math.cos(n * t), math.sin(n * t)
+    else:
+        c, s = np.cos(n * t), np.sin(n * t)
+    return c, math.cos(eps) * s, math.sin(eps) * s
+
+
+def equinox_torque(n: float, eps: float, C_minus_A: float) -> FieldTorque:
+    """N = (3GM/b³)(C − A)(R̂·ẑ')(R̂×ẑ') with GM/b³ = n² (I.8.7, vector form), S' comps:
+    ``N' = 3n²(C − A) R̂'_3 (R̂'_2, −R̂'_1, 0)``."""
+    return FieldTorque(lambda t: sun_direction(t, n, eps), g1=3.0 * n * n * C_minus_A)
+
+
+def equinox_rate(n: float, omega_s: float, H: float, eps: float) -> float:
+    """The averaged precession rate Ω_p = −(3/2)(n²/ω_s)((C − A)/C) cos ε (I.8, [RECON])."""
+    return -1.5 * n * n / omega_s * H * math.cos(eps)
+
+
+def ecliptic_longitude(R: Array, eps: float) -> Array:
+    """Azimuth of the spin axis e'3 about the ecliptic pole Rx(ε)ẑ, from Rx(ε)x̂ (unwrapped)."""
+    e3 = R[:, 2, :]
+    y_ecl = np.array([0.0, math.cos(eps), math.sin(eps)])
+    return np.unwrap(np.arctan2(e3 @ y_ecl, e3[:, 0]))
+
+
+@register(
+    "equinoxes",
+    params=(
+        Param("n", 1.0, "rad/s", "orbital angular velocity of the Sun, n² = GM/b³",
+              positive=True),
+        Param("omega_s", 100.0, "rad/s", "Earth's spin ω'3 (scaled: the real ω_s/n ≈ 366)"),
+        Param("H", 0.05, "", "dynamical flattening (C − A)/C (scaled; the Earth's is 0.00327)"),
+        Param("C", 1.0, "kg m²", "polar moment C = I'3", positive=True),
+        Param("epsilon", 23.44, "deg", "obliquity ε: tilt of the orbit about x̂"),
+    ) + _MARKER,
+    section="R4: App. I.8 (I.8.7)",
+    summary="oblate Earth spun by the Sun's torque: retrograde precession of the equinoxes "
+            "(scaled parameters)",
+    t_end=lambda p: 2 * math.pi / p["n"],
+    steps=4001,
+)
+def equinoxes(t: Array, *, n: float, omega_s: float, H: float, C: float, epsilon: float,
+              xp: float, yp: float, zp: float) -> Run:
+    """R4: Euler's equations with the torque (I.8.7), A = B = C(1 − H); S equatorial at
+    t = 0, ω'(0) = ω_s e'3.  L'_3 = C ω'3 is conserved (N'_3 = 0); the spin axis precesses
+    about the ecliptic pole at Ω_p ≈ −(3/2)(n²/ω_s) H cos ε."""
+    eps = math.radians(epsilon)
+    A = C * (1.0 - H)
+    if A <= 0:
+        raise ParameterError(f"equinoxes: parameter H = {H!r} must be < 1 (A = C(1 − H) > 0)")
+    I = np.array([A, A, C])
+    R, w, wd = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([0.0, 0.0, omega_s]),
+                              equinox_torque(n, eps, C - A))
+    params = {"n": n, "omega_s": omega_s, "H": H, "C": C, "epsilon": epsilon, "xp": xp,
+              "yp": yp, "zp": zp}
+    meta = _meta("equinoxes", params, {"L_3p": "Sp_L[2]"},
+                 precession_rate_formula=equinox_rate(n, omega_s, H, eps))
+    return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta,
+                     scalars={"lambda_axis": ecliptic_longitude(R, eps)})
+
+
+# -- R5: electric dipole dumbbell ---------------------------------------------------------
+def dipole_torque(p_E: float) -> FieldTorque:
+    """N = p × E with p = q d e'3, E = E ẑ: ``N' = q d E (−R_12, R_02, 0)`` (S' comps)."""
+    return FieldTorque(lambda _t: (0.0, 0.0, 1.0), g0=-p_E)
+
+
+@register(
+    "dipole-dumbbell",
+    params=(
+        Param("q", 1.0, "C", "charge ±q on the two ends", positive=True),
+        Param("m", 1.0, "kg", "mass of each end", positive=True),
+        Param("d", 0.5, "m", "rod length d", positive=True),
+        Param("E", 2.0, "V/m", "uniform field E ẑ"),
+        Param("theta0", 0.5, "rad", "initial angle θ(0) of the dipole axis e'3 from E"),
+        Param("theta_dot0", 0.0, "rad/s", "initial θ̇(0)"),
+        Param("phi_dot0", 1.0, "rad/s", "initial azimuthal rate φ̇(0) about E"),
+    ),
+    section="R5: App. I.10 ([RECON]: the spherical pendulum with g/l -> pE/I)",
+    summary="electric dipole dumbbell in a uniform field: a spherical pendulum about E "
+            "(integrated); the marker is the +q end",
+    t_end=10.0,
+    steps=2001,
+)
+def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0: float,
+                    theta_dot0: float, phi_dot0: float) -> Run:
+    """R5: I'1 = I'2 = m d²/2, I'3 = 0, no spin about the rod (ω'3 = 0, so ψ̇ = −φ̇ cosθ);
+    N = p × E.  Conserved: E_tot = T − p·E = T − q d E cosθ and L_z = L·Ê."""
+    I = np.array([m * d * d / 2, m * d * d / 2, 0.0])
+    rates = (phi_dot0, theta_dot0, -phi_dot0 * math.cos(theta0))
+    w0 = euler_omega_Sp((0.0, theta0, 0.0), rates)[0]
+    R, w, wd = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+                              dipole_torque(q * d * E))
+    params = {"q": q, "m": m, "d": d, "E": E, "theta0": theta0, "theta_dot0": theta_dot0,
+              "phi_dot0": phi_dot0}
+    conserved = {"energy": "0.5*dot(omega, L) - q*d*E*R[2,2]", "L_z": "L[2]",
+                 "omega_3p": "Sp_omega[2]"}
+    meta = _meta("dipole-dumbbell", params, conserved, mass=m, pE_over_I=q * d * E / I[0])
+    T = 0.5 * np.einsum("ni,ni->n", w, I * w)
+    return rigid_run(t, body_frame(R, w, wd), I, (0.0, 0.0, d / 2), meta,
+                     scalars={"energy": T - q * d * E * R[:, 2, 2]})
+
+
+# -- R6: Larmor -----------------------------------------------------------------------------
+def _rodrigues(axis_angle: Array) -> Array:
+    """exp([θ n]×) for rotation vectors (N, 3)."""
+    ang = np.linalg.norm(axis_angle, axis=1)
+    safe = np.where(ang > 0, ang, 1.0)
+    k = axis_angle / safe[:, None]
+    K = np.zeros((ang.shape[0], 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K = K - np.transpose(K, (0, 2, 1))
+    s, c = np.sin(ang)[:, None, None], (1 - np.cos(ang))[:, None, None]
+    return np.eye(3) + s * K + c * (K @ K)
+
+
+def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
+    """(a) a spherical rotor (I'1 = I'2 = I'3 = I) with μ = γL in B ẑ: ∂S L = γ L × B, so
+    ω = L/I precesses about ẑ at Ω_L = −γB; with Q(0) = 1,
+    ``Q(t) = Rz(Ω_L t) exp([ω(0) − Ω_L ẑ]× t)`` and ``ω(t) = Rz(Ω_L t) ω(0)`` exactly."""
+    n = t.shape[0]
+    Om = -p["gamma"] * p["B"]
+    w0 = np.array([p["L0x"], p["L0y"], p["L0z"]]) / p["I"]
+    Q = np.einsum("nij,njk->nik", rot_z(Om * t), _rodrigues(np.outer(t, w0 - [0, 0, Om])))
+    omega = np.einsum("nij,j->ni", rot_z(Om * t), w0)
+    omega_dot = Om * cross(stack3(0.0, 0.0, 1.0, n), omega)
+    zero = np.zeros((n, 3))
+    frame = FrameMotion(np.transpose(Q, (0, 2, 1)), omega, omega_dot, zero, zero, zero)
+    conserved = dict(_RIGID_CONSERVED)
+    del conserved["L_x"], conserved["L_y"]
+    meta = _meta("larmor", p, conserved, integrated=False,
+                 larmor_rate=Om)
+    return rigid_run(t, frame, np.full(3, p["I"]), (p["xp"], p["yp"], p["zp"]), meta)
+
+
+def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
+    """(b) Larmor's theorem: m r̈ = −m ω0² r + q ṙ×B in S.  In S' rotating at
+    ω_L = −(q/2m) B (common origin) the Coriolis force cancels the magnetic one, leaving
+    m a' = F + m ω_L×(ω_L×r): an isotropic oscillator at √(ω0² + ω_L²) across B and ω0
+    along B, solved in closed form; S and S' coincide at t = 0."""
+    n = t.shape[0]
+    q, m, B, w0 = p["q"], p["mass"], p["B"], p["omega0"]
+    wL = -q * B / (2 * m)
+    r0 = np.array([p["x0"], p["y0"], p["z0"]])
+    v0p = np.array([p["vx0"], p["vy0"], p["vz0"]]) - np.cross([0, 0, wL], r0)  # (6.6c)
+    Om = np.array([math.hypot(w0, wL)] * 2 + [abs(w0)])
+    c, s = np.cos(np.outer(t, Om)), np.sin(np.outer(t, Om))
+    sinc = np.outer(t, np.ones(3)) * np.sinc(np.outer(t, Om) / np.pi)  # sin(Ωt)/Ω
+    rp, vp = r0 * c + v0p * sinc, -r0 * Om * s + v0p * c
+    ap = -(Om**2) * rp
+    R = rot_z(-wL * t)  # Q = Rz(ω_L t)
+    zero = np.zeros((n, 3))
+    frame = FrameMotion(R, stack3(0.0, 0.0, wL, n), zero, zero, zero, zero)
+    motion = ParticleMotion(to_S(R, rp), to_S(R, vp), to_S(R, ap))
+    r_S = motion.x
+    v_S = motion.x_d + cross(frame.omega, r_S)  # (6.6c) with b = 0
+    force = -m * w0 * w0 * r_S + q * cross(v_S, stack3(0.0, 0.0, B, n))
+    conserved = {"energy": "0.5*m*dot(v_S, v_S) + 0.5*m*omega0**2*dot(r, r)",
+                 "p_phi": "L[2] + 0.5*q*B*(r[0]**2 + r[1]**2)"}
+    f_perp = math.hypot(w0, wL)
+    meta = make_meta("larmor", p, mass=m, special_case="SC1+SC2", inertial=True,
+                     conserved=conserved, larmor_rate=wL,
+                     mode_frequencies=[f_perp + abs(wL), abs(f_perp - abs(wL))])
+    return build_run(t, frame, motion, meta, force=force)
+
+
+@register(
+    "larmor",
+    params=(
+        Param("mode", "charge", "", "charge: Larmor's theorem for a charged particle on a "
+              "spring in B; rotor: a magnetic-dipole rotor μ = γL precessing in B",
+              kind="choice", choices=("charge", "rotor")),
+        Param("B", 0.4, "T", "uniform field B ẑ (the rotor test of SCENARIOS.md uses 2)"),
+        Param("q", 1.0, "C", "charge q (mode charge)"),
+        Param("mass", 1.0, "kg", "particle mass m (mode charge)", positive=True),
+        Param("omega0", 1.0, "rad/s", "harmonic central force F = −m ω0² r (mode charge)",
+              nonnegative=True),
+        Param("x0", 1.0, "m", "r(0) x-component (mode charge)"),
+        Param("y0", 0.0, "m", "r(0) y-component (mode charge)"),
+        Param("z0", 0.3, "m", "r(0) z-component (mode charge)"),
+        Param("vx0", 0.0, "m/s", "v(0) x-component (mode charge)"),
+        Param("vy0", 0.5, "m/s", "v(0) y-component (mode charge)"),
+        Param("vz0", 0.1, "m/s", "v(0) z-component (mode charge)"),
+        Param("gamma", 0.5, "rad/(s T)", "gyromagnetic ratio γ, μ = γL (mode rotor)"),
+        Param("I", 1.0, "kg m²", "moment of inertia of the spherical rotor (mode rotor)",
+              positive=True),
+        Param("L0x", 1.0, "kg m²/s", "L(0) x-component (mode rotor)"),
+        Param("L0y", 0.0, "kg m²/s", "L(0) y-component (mode rotor)"),
+        Param("L0z", 1.0, "kg m²/s", "L(0) z-component (mode rotor)"),
+    ) + _MARKER,
+    section="R6: App. I.11 ([RECON]: Larmor precession, Larmor's theorem)",
+    summary="Larmor: a charged particle seen from the Larmor frame (mode charge), or a "
+            "magnetic-dipole rotor precessing at −γB (mode rotor)",
+    t_end=lambda p: (20.0 if p["mode"] == "charge"
+                     else 2 * math.pi / max(abs(p["gamma"] * p["B"]), 0.1)),
+    steps=2001,
+)
+def larmor(t: Array, **p: Any) -> Run:
+    """R6 (a) rotor or (b) charged particle, both closed forms with b = 0."""
+    if p["mode"] == "rotor":
+        return _larmor_rotor(t, p)
+    return _larmor_charge(t, p)

@@ -7,7 +7,7 @@ measured from straight down.  Tension T = −T r̂ with T > 0 on a string (C.3.5
 * ``simple-pendulum`` (P1, C.4): ω = 0, S = S' (R = I, b = 0).  The exact elliptic solution
   θ(t) = 2 arcsin[k sn(Ωt + K, k)] (C.4.26), or 2 arcsin[k sn(Ωt, k)] (C.4.20), with
   k = sin(θ0/2), Ω = √(g/l), period 4K(k)/Ω.  scipy's ``ellipj``/``ellipk`` take the
-  parameter m = k² (C.4.28).  θ̇ = 2kΩ cn, θ̈ = −2kΩ² sn dn = −(g/l) sinθ (C.4.2).
+  parameter m = k² (C.4.28).  θ̇ = 2kΩ cn, θ̈ = −(g/l) sinθ (C.4.2) = −2kΩ² sn dn.
 * ``spherical-pendulum`` (P2, C.5): ω = 0, integrated in Cartesian form with the tension
   from the constraint, T/(ml) = (g z + |v|²)/|r|² (the ω = 0 case of (C.6.6)), which
   also allows the bob above the pivot (C.5.39).  Conserved: the energy (C.5.9) and
@@ -119,11 +119,11 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
     k = math.sin(math.radians(theta0_deg) / 2.0)
     K = float(ellipk(k * k))
     u = Om * t + (K if start == "rest" else 0.0)
-    sn, cn, dn, _ = ellipj(u, k * k)
+    sn, cn, _dn, _ = ellipj(u, k * k)
     theta = 2.0 * np.arcsin(k * sn)
     theta_d = 2.0 * k * Om * cn
-    theta_dd = -2.0 * k * Om * Om * sn * dn  # = −(g/l) sinθ (C.4.2)
     c, s = np.cos(theta), np.sin(theta)
+    theta_dd = -(g / l) * s  # the EOM (C.4.2); = −2kΩ² sn dn
     cp, sp = math.cos(phi0), math.sin(phi0)
     rhat = stack3(s * cp, s * sp, c, n)
     that = stack3(c * cp, c * sp, -s, n)
@@ -138,10 +138,10 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
         "simple-pendulum", params, mass=mass, special_case="SC1+SC2", inertial=True,
         force_model="F = m g e3 − T r̂ (gravity along +e3 = down, string tension)",
         force_physical=True,
-        conserved={"energy": "0.5*m*dot(v_S,v_S) - m*g*r[2]", "rod": "norm(r)"},
+        conserved={"energy": "0.5*m*dot(v_S,v_S) + m*g*(l - r[2])", "rod": "norm(r)"},
         period=4.0 * K / Om, k=k,
     )
-    energy = 0.5 * mass * (l * theta_d) ** 2 - mass * g * l * c
+    energy = 0.5 * mass * (l * theta_d) ** 2 + mass * g * l * (1.0 - c)  # zero at the bottom
     scalars = {"theta": theta, "theta_dot": theta_d, "tension": tension, "energy": energy}
     return build_run(t, still_frame(n), ParticleMotion(r, v, a), meta, force=force,
                      scalars=scalars)

@@ -53,8 +53,10 @@ def orbit_frame(t: Array, omega: float, b0: float) -> FrameMotion:
     R = rot_x(-omega * t)
     b = b0 * R[:, 2, :]
     w = stack3(omega, 0.0, 0.0, n)
-    return FrameMotion(R=R, omega=w, omega_dot=np.zeros((n, 3)), b=b, b_S=cross(w, b),
-                       b_SS=-omega * omega * b)
+    b_S = cross(w, b)
+    # b̈_S = ω×ḃ_S (= −ω² b), formed as in (7.11) so that b̈_S' cancels to exactly 0
+    return FrameMotion(R=R, omega=w, omega_dot=np.zeros((n, 3)), b=b, b_S=b_S,
+                       b_SS=cross(w, b_S))
 
 
 def _orbit_period(p: dict[str, Any], key: str = "b0") -> float:

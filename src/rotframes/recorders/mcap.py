@@ -37,6 +37,7 @@ from rotframes.recorders.mcap_foxglove import (
     scene_updates,
     schema_data,
 )
+from rotframes.recorders.mcap_pipeline import ChunkPipeline
 from rotframes.recorders.mcap_protowire import message_records
 from rotframes.recorders.mcap_schema import (
     STATE_SCHEMA_NAME,
@@ -52,7 +53,9 @@ METADATA_NAME = "rotframes"
 SCENE_HZ = 30.0
 SCENE_MIN_STRIDE = 10
 #: State chunks per encoding block: the unit of numpy encoding between two flushes.
-BLOCK_CHUNKS = 16
+BLOCK_CHUNKS = 64
+#: State chunks filled at once: ~1 MiB, so the fill, lz4 and CRC all work in the L2 cache.
+FILL_CHUNKS = 4
 _MAX_LOG_TIME_S = (2**63 - 1) / 1e9
 
 #: The arrows drawn in Foxglove, when their quantity is logged: (name, origin, RGBA).
@@ -107,7 +110,7 @@ def arrow_specs(run: Run) -> list[Arrow]:
 class _Pending:
     """Encoded records of one channel waiting to fill a chunk of ~chunk_size bytes."""
 
-    def __init__(self, writer: ChunkedMcapWriter, channel_id: int, chunk_size: int) -> None:
+    def __init__(self, writer: ChunkPipeline, channel_id: int, chunk_size: int) -> None:
         self._writer, self._channel, self._size = writer, channel_id, chunk_size
         self._parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._bytes = 0
@@ -143,10 +146,21 @@ class _Pending:
         self._bytes = int(data.size - base)
 
 
-def _encode_state(run: Run, layout: StateLayout, sl: slice, t_ns: np.ndarray) -> np.ndarray:
-    """(n,) records of /rotframes/state for the samples ``sl``."""
+def _put3(rec: np.ndarray, field: str, values: np.ndarray) -> None:
+    """rec[field] = values for an (n, 3) float64 field, copied as 24-byte items (faster)."""
+    offset = rec.dtype.fields[field][1]
+    dst = np.ndarray((len(rec),), dtype=_V24, buffer=rec, offset=offset,
+                     strides=(rec.dtype.itemsize,))
+    dst[...] = np.ascontiguousarray(values, dtype=np.float64).view(_V24).reshape(len(rec))
+
+
+_V24 = np.dtype("V24")
+
+
+def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
+                  t_ns: np.ndarray) -> np.ndarray:
+    """Fill ``rec`` (template records, one per sample of ``sl``) with the samples ``sl``."""
     steps = np.arange(sl.start, sl.stop, dtype=np.uint64)
-    rec = layout.encode(len(steps))
     rec["sequence"] = steps & np.uint64(0xFFFFFFFF)
     rec["log_time"] = t_ns[sl]
     rec["publish_time"] = t_ns[sl]
@@ -155,8 +169,8 @@ def _encode_state(run: Run, layout: StateLayout, sl: slice, t_ns: np.ndarray) ->
     rec["t"] = run.t[sl]
     rec["R"] = run.R[sl].reshape(-1, 9)
     for name in layout.names:
-        rec[f"S.{name}"] = run[name][sl]
-        rec[f"Sp.{name}"] = run.in_Sp(name)[sl]
+        _put3(rec, f"S.{name}", run[name][sl])
+        _put3(rec, f"Sp.{name}", run.in_Sp(name)[sl])
     if layout.scalars:
         rec["scalars"] = np.stack([run.scalars[k][sl] for k in layout.scalars], axis=1)
     return rec
@@ -214,23 +228,38 @@ def _write(run: Run, stream, progress: Progress | None, chunk_size: int) -> None
     writer.add_metadata(METADATA_NAME, _metadata(run))
     writer.flush()
 
+    pipeline = ChunkPipeline(writer)
+    try:
+        _write_chunks(run, pipeline, state_ch, tf_ch, scene_ch, arrows, progress, chunk_size)
+    except BaseException:
+        pipeline.close(finish=False)
+        raise
+    pipeline.close(finish=True)
+
+
+def _write_chunks(run: Run, pipeline: ChunkPipeline, state_ch: int, tf_ch: int, scene_ch: int,
+                  arrows: list[Arrow], progress: Progress | None, chunk_size: int) -> None:
+    """Encode the three channels block by block and queue their chunks, in time order."""
     layout = state_layout(tuple(run.names()), tuple(run.scalars), state_ch)
     per_chunk = max(1, chunk_size // layout.record_size)
-    block = per_chunk * BLOCK_CHUNKS
+    block, fill = per_chunk * BLOCK_CHUNKS, per_chunk * FILL_CHUNKS
     t_ns = log_times(run.t)
     scenes = scene_indices(run.t)
-    tf_pending = _Pending(writer, tf_ch, chunk_size)
-    scene_pending = _Pending(writer, scene_ch, chunk_size)
+    tf_pending = _Pending(pipeline, tf_ch, chunk_size)
+    scene_pending = _Pending(pipeline, scene_ch, chunk_size)
     b = run["b"] if "b" in run else np.zeros((run.n, 3))
     last_flush = time.monotonic()
     for i0 in range(0, run.n, block):
         sl = slice(i0, min(run.n, i0 + block))
-        rec = _encode_state(run, layout, sl, t_ns)
-        raw = rec.view(np.uint8).reshape(len(rec), layout.record_size)
-        for c0 in range(0, len(rec), per_chunk):
-            part = raw[c0:c0 + per_chunk]
-            writer.add_chunk(state_ch, part, t_ns[sl][c0:c0 + per_chunk],
-                             np.arange(len(part)) * layout.record_size)
+        for f0 in range(sl.start, sl.stop, fill):
+            # a cache-sized group of chunks (a fresh buffer: the thread may still hold the last)
+            f1 = min(sl.stop, f0 + fill)
+            rec = _encode_state(layout.encode(f1 - f0), run, layout, slice(f0, f1), t_ns)
+            raw = rec.view(np.uint8).reshape(len(rec), layout.record_size)
+            for c0 in range(0, len(rec), per_chunk):
+                part = raw[c0:c0 + per_chunk]
+                pipeline.add_chunk(state_ch, part, t_ns[f0 + c0:f0 + c0 + len(part)],
+                                   np.arange(len(part)) * layout.record_size)
         steps = np.arange(sl.start, sl.stop)
         tf = message_records(tf_ch, t_ns[sl], steps, frame_transforms(t_ns[sl], b[sl],
                                                                        run.R[sl]))
@@ -245,12 +274,11 @@ def _write(run: Run, stream, progress: Progress | None, chunk_size: int) -> None
             tf_pending.write(force=True)
             scene_pending.write(force=True)
             last_flush = time.monotonic()
-        writer.flush()
+        pipeline.flush()
         if progress is not None:
             progress(sl.stop, run.n)
     tf_pending.write(force=True)
     scene_pending.write(force=True)
-    writer.finish()
 
 
 __all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "log_times",

@@ -20,16 +20,18 @@ WIRE_VARINT, WIRE_FIXED64, WIRE_LEN, WIRE_FIXED32 = 0, 1, 2, 5
 _MAX_VARINT = 10
 
 
-def varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Varint bytes of (n,) non-negative integers: (n, 10) uint8 and the (n, 10) valid mask."""
+def varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Varint bytes of (n,) non-negative integers: (n, w) uint8 padded to the longest,
+    the (n, w) valid mask and the (n,) byte counts."""
     v = np.asarray(values).astype(np.uint64)
-    shifts = (7 * np.arange(_MAX_VARINT, dtype=np.uint64))
-    groups = (v[:, None] >> shifts) & np.uint64(0x7F)
+    shifts = 7 * np.arange(_MAX_VARINT, dtype=np.uint64)
     nbytes = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])).sum(axis=1)
-    cols = np.arange(_MAX_VARINT)
+    width = int(nbytes.max()) if len(v) else 1
+    groups = (v[:, None] >> shifts[:width]) & np.uint64(0x7F)
+    cols = np.arange(width)
     more = cols[None, :] < (nbytes[:, None] - 1)
     out = (groups | (more.astype(np.uint64) << np.uint64(7))).astype(np.uint8)
-    return out, cols[None, :] < nbytes[:, None]
+    return out, cols[None, :] < nbytes[:, None], nbytes
 
 
 class Pieces:
@@ -39,37 +41,51 @@ class Pieces:
         self.n = n
         self._blocks: list[np.ndarray] = []
         self._masks: list[np.ndarray | None] = []
+        self._fixed_len = 0  # bytes every message has from unmasked blocks
+        self._var_len: np.ndarray | None = None  # (n,) bytes from masked blocks
+
+    def _add(self, block: np.ndarray, mask: np.ndarray | None = None,
+             counts: np.ndarray | None = None) -> Pieces:
+        self._blocks.append(block)
+        self._masks.append(mask)
+        if mask is None:
+            self._fixed_len += block.shape[1]
+        else:
+            self._var_len = counts if self._var_len is None else self._var_len + counts
+        return self
 
     # -- building -----------------------------------------------------------------------
     def raw(self, data: bytes) -> Pieces:
         """The same bytes in every message."""
         if data:
             row = np.frombuffer(data, np.uint8)
-            self._blocks.append(np.broadcast_to(row, (self.n, row.size)))
-            self._masks.append(None)
+            self._add(np.broadcast_to(row, (self.n, row.size)))
         return self
 
     def fixed(self, values: np.ndarray, fmt: str) -> Pieces:
         """Little-endian fixed-width values, (n,) or (n, k), e.g. fmt '<f8', '<u8'."""
         arr = np.ascontiguousarray(np.asarray(values).astype(fmt, copy=False)
                                    .reshape(self.n, -1))
-        self._blocks.append(arr.view(np.uint8).reshape(self.n, -1))
-        self._masks.append(None)
-        return self
+        return self._add(arr.view(np.uint8).reshape(self.n, -1))
 
     def varint(self, values: np.ndarray) -> Pieces:
         """Per-message varints of (n,) non-negative integers."""
-        data, mask = varints(values)
-        self._blocks.append(data)
-        self._masks.append(mask)
-        return self
+        data, mask, counts = varints(values)
+        if (counts == counts[0]).all():
+            return self._add(data)
+        return self._add(data, mask, counts)
 
     def extend(self, other: Pieces) -> Pieces:
         """Append another message body of the same n."""
         if other.n != self.n:
             raise ValueError(f"pieces of {other.n} messages appended to {self.n}")
-        self._blocks += other._blocks
-        self._masks += other._masks
+        for block, mask in zip(other._blocks, other._masks, strict=True):
+            self._blocks.append(block)
+            self._masks.append(mask)
+        self._fixed_len += other._fixed_len
+        if other._var_len is not None:
+            self._var_len = (other._var_len if self._var_len is None
+                             else self._var_len + other._var_len)
         return self
 
     # -- protobuf fields (every field written, zeros included) --------------------------
@@ -89,7 +105,7 @@ class Pieces:
     def message(self, number: int, body: Pieces) -> Pieces:
         """A nested message field (its length prefix computed per message)."""
         lengths = body.lengths()
-        if (lengths == lengths[0]).all():
+        if body._var_len is None or (lengths == lengths[0]).all():
             self.raw(tag(number, WIRE_LEN) + varint(int(lengths[0])))
         else:
             self.raw(tag(number, WIRE_LEN)).varint(lengths)
@@ -98,10 +114,9 @@ class Pieces:
     # -- results ------------------------------------------------------------------------
     def lengths(self) -> np.ndarray:
         """(n,) byte length of each message."""
-        total = np.zeros(self.n, dtype=np.int64)
-        for block, mask in zip(self._blocks, self._masks, strict=True):
-            total += block.shape[1] if mask is None else mask.sum(axis=1)
-        return total
+        if self._var_len is None:
+            return np.full(self.n, self._fixed_len, dtype=np.int64)
+        return self._fixed_len + self._var_len.astype(np.int64)
 
     def pack(self) -> tuple[np.ndarray, np.ndarray]:
         """The n messages back to back (flat uint8) and their (n,) lengths."""
@@ -109,9 +124,9 @@ class Pieces:
         if not self._blocks:
             return np.zeros(0, np.uint8), lengths
         data = np.concatenate(self._blocks, axis=1)
-        if all(m is None for m in self._masks):
+        if self._var_len is None:
             return data.reshape(-1), lengths
-        mask = np.concatenate([np.ones(b.shape, bool) if m is None else m
+        mask = np.concatenate([np.broadcast_to(True, b.shape) if m is None else m
                                for b, m in zip(self._blocks, self._masks, strict=True)], axis=1)
         return data[mask], lengths
 

@@ -1,0 +1,257 @@
+"""Fast path for reading rotframes' own MCAP files: one sequential pass, chunks as arrays.
+
+The file is read record by record (no summary needed, so an interrupted recording reads
+the same way); every Chunk is decompressed and its CRC checked, the data section CRC in
+DataEnd and the summary CRC in the Footer are checked too, so a flipped byte anywhere is
+an error rather than a silently wrong value.  A /rotframes/state chunk is viewed as a numpy
+structured array of fixed-size records (:class:`~rotframes.recorders.mcap_schema.
+StateLayout`) after checking that every constant byte (opcode, length, channel, protobuf
+keys) is where the layout puts it.  Anything else — no ``rotframes`` Metadata record, a
+chunk that mixes channels or differs from the layout, zstd — raises :class:`NotFastLayoutError`
+and the caller uses the official decoder instead.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import BinaryIO
+
+import lz4.frame
+import numpy as np
+
+from rotframes.errors import FileFormatError
+from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, StateLayout, state_layout
+from rotframes.schemas import NAMES, SCHEMA_VERSION
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
+OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
+STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
+#: Chunks decoded together (~8 MiB of records): amortises numpy calls, bounds memory.
+GROUP_CHUNKS = 32
+
+
+class NotFastLayoutError(Exception):
+    """The file is valid so far but not in the layout the fast path reads."""
+
+
+class _TruncatedError(Exception):
+    """The file ends inside a record."""
+
+
+@dataclass
+class ScanState:
+    """What the pass has learned: metadata, layout, and how the file ended."""
+
+    path: Path
+    meta: dict = field(default_factory=dict)
+    expected_steps: int | None = None
+    layout: StateLayout | None = None
+    complete: bool = False
+    ended: str = ""
+    steps: int = 0
+    chunks: int = 0
+
+
+def _string(buf: bytes, pos: int) -> tuple[str, int]:
+    (n,) = struct.unpack_from("<I", buf, pos)
+    return buf[pos + 4:pos + 4 + n].decode("utf-8"), pos + 4 + n
+
+
+def _string_map(buf: bytes, pos: int) -> tuple[dict[str, str], int]:
+    (size,) = struct.unpack_from("<I", buf, pos)
+    end, pos, out = pos + 4 + size, pos + 4, {}
+    while pos < end:
+        key, pos = _string(buf, pos)
+        out[key], pos = _string(buf, pos)
+    return out, pos
+
+
+class FastScan:
+    """One sequential pass over ``path``; iterate :meth:`blocks` for state record arrays."""
+
+    def __init__(self, path: Path, stream: BinaryIO) -> None:
+        self.state = ScanState(path)
+        self._f = stream
+        self._crc = 0
+        self._pos = 0
+        self._schemas: dict[int, str] = {}
+        self._channels: dict[int, tuple[str, int, dict[str, str]]] = {}
+        self._state_channel: int | None = None
+        self._rot_meta: dict[str, str] | None = None
+
+    def _fail(self, problem: str) -> FileFormatError:
+        return FileFormatError(f"{self.state.path}: {problem}")
+
+    def _read(self, n: int) -> bytes:
+        data = self._f.read(n)
+        if len(data) < n:
+            raise _TruncatedError
+        self._crc = zlib.crc32(data, self._crc)
+        self._pos += n
+        return data
+
+    def _records(self) -> Iterator[tuple[int, bytes, int]]:
+        """(opcode, body, offset) of every data-section record up to and including DataEnd."""
+        if self._f.read(8) != MAGIC:
+            raise self._fail("not an MCAP file (bad magic)")
+        self._crc, self._pos = zlib.crc32(MAGIC), 8
+        while True:
+            offset = self._pos
+            crc_before = self._crc
+            head = self._read(9)
+            opcode, length = head[0], struct.unpack_from("<Q", head, 1)[0]
+            if length > 1 << 34:
+                raise self._fail(f"record at byte {offset} claims {length} bytes (corrupt)")
+            body = self._read(length)
+            if opcode == OP_DATA_END:
+                (crc,) = struct.unpack_from("<I", body, 0)
+                if crc and crc != crc_before:
+                    raise self._fail("data section CRC mismatch (corrupt file)")
+                yield opcode, body, offset
+                return
+            yield opcode, body, offset
+
+    def _decompress(self, body: bytes, offset: int) -> bytes:
+        _start, _end, size, crc = struct.unpack_from("<QQQI", body, 0)
+        compression, pos = _string(body, 28)
+        (n,) = struct.unpack_from("<Q", body, pos)
+        data = body[pos + 8:pos + 8 + n]
+        try:
+            if compression == "lz4":
+                data = lz4.frame.decompress(data)
+            elif compression != "":
+                raise NotFastLayoutError(f"compression {compression!r}")
+        except RuntimeError:
+            raise self._fail(f"chunk at byte {offset}: lz4 data corrupt") from None
+        if len(data) != size or (crc and zlib.crc32(data) != crc):
+            raise self._fail(f"chunk at byte {offset}: CRC mismatch (corrupt file)")
+        return data
+
+    def _on_record(self, opcode: int, body: bytes) -> None:
+        if opcode == OP_SCHEMA:
+            (sid,) = struct.unpack_from("<H", body, 0)
+            self._schemas[sid], _ = _string(body, 2)
+        elif opcode == OP_CHANNEL:
+            cid, sid = struct.unpack_from("<HH", body, 0)
+            topic, pos = _string(body, 4)
+            _encoding, pos = _string(body, pos)
+            meta, _ = _string_map(body, pos)
+            self._channels[cid] = (topic, sid, meta)
+            if topic == STATE_TOPIC:
+                if self._schemas.get(sid) != STATE_SCHEMA_NAME:
+                    raise NotFastLayoutError("state channel schema")
+                self._state_channel = cid
+        elif opcode == OP_METADATA:
+            name, pos = _string(body, 0)
+            if name == METADATA_NAME:
+                self._rot_meta, _ = _string_map(body, pos)
+
+    def _make_layout(self) -> StateLayout:
+        if self._rot_meta is None or self._state_channel is None:
+            raise NotFastLayoutError("no rotframes metadata before the first chunk")
+        md = self._rot_meta
+        version = md.get("schema_version", "?")
+        if version != str(SCHEMA_VERSION):
+            raise self._fail(f"unknown schema version {version} (this rotframes reads "
+                             f"{SCHEMA_VERSION})")
+        try:
+            self.state.meta = json.loads(md["meta"])
+            names = tuple(json.loads(md["vectors"]))
+            scalars = tuple(json.loads(md["scalars"]))
+            self.state.expected_steps = int(md["steps"])
+        except (KeyError, ValueError) as exc:
+            raise self._fail(f"Metadata 'rotframes' malformed ({exc})") from None
+        unknown = [n for n in names if n not in NAMES]
+        if unknown:
+            raise self._fail(f"unknown quantities {unknown} in Metadata 'rotframes'")
+        return state_layout(names, scalars, self._state_channel)
+
+    def _view(self, data: bytes, offset: int) -> np.ndarray | None:
+        """The chunk's state records, or None for another channel's chunk."""
+        if len(data) < 11:
+            return None
+        (cid,) = struct.unpack_from("<H", data, 9)
+        if cid != self._state_channel:
+            if cid not in self._channels:
+                raise NotFastLayoutError(f"chunk at byte {offset}: unknown channel {cid}")
+            return None
+        layout = self.state.layout
+        assert layout is not None
+        if len(data) % layout.record_size:
+            raise NotFastLayoutError(f"chunk at byte {offset}: not whole fixed-size records")
+        raw = np.frombuffer(data, np.uint8).reshape(-1, layout.record_size)
+        if not layout.matches(raw):
+            raise NotFastLayoutError(f"chunk at byte {offset}: bytes differ from the layout")
+        return raw.view(layout.dtype).reshape(-1)
+
+    def blocks(self) -> Iterator[np.ndarray]:
+        """Structured arrays of consecutive /rotframes/state records (see the module doc)."""
+        group: list[bytes] = []
+        try:
+            for opcode, body, offset in self._records():
+                if opcode == OP_CHUNK:
+                    if self.state.layout is None:
+                        self.state.layout = self._make_layout()
+                    data = self._decompress(body, offset)
+                    self.state.chunks += 1
+                    if self._view(data, offset) is not None:
+                        group.append(data)
+                    if len(group) >= GROUP_CHUNKS:
+                        yield self._emit(group)
+                        group = []
+                elif opcode == OP_MESSAGE:
+                    raise NotFastLayoutError("message outside chunks")
+                else:
+                    self._on_record(opcode, body)
+            self._check_summary()
+        except _TruncatedError:
+            self.state.ended = f"file ends inside a record after byte {self._pos}"
+        except (struct.error, UnicodeDecodeError) as exc:
+            raise self._fail(f"malformed record ({exc})") from None
+        if group:
+            yield self._emit(group)
+        if self.state.layout is None:
+            if self._state_channel is None and self._rot_meta is None:
+                raise NotFastLayoutError("no state channel")
+            self.state.layout = self._make_layout()
+
+    def _emit(self, group: list[bytes]) -> np.ndarray:
+        layout = self.state.layout
+        assert layout is not None
+        rec = np.frombuffer(b"".join(group), dtype=layout.dtype)
+        steps = rec["step"]
+        expected = np.arange(self.state.steps, self.state.steps + len(rec), dtype=np.uint64)
+        if not np.array_equal(steps, expected):
+            i = int(np.flatnonzero(steps != expected)[0])
+            raise self._fail(f"state messages out of order at step {int(steps[i])} "
+                             f"(expected {int(expected[i])})")
+        if (rec["schema_version"] != SCHEMA_VERSION).any():
+            bad = int(rec["schema_version"][rec["schema_version"] != SCHEMA_VERSION][0])
+            raise self._fail(f"unknown schema version {bad} in a state message")
+        self.state.steps += len(rec)
+        return rec
+
+    def _check_summary(self) -> None:
+        """After DataEnd: the summary and Footer, CRC-checked; sets ``complete``."""
+        summary_start = self._pos
+        rest = self._f.read()
+        footer_at = len(rest) - 8 - 29
+        if footer_at < 0 or rest[-8:] != MAGIC or rest[footer_at] != OP_FOOTER:
+            self.state.ended = "the summary is missing or cut short"
+            return
+        s_start, s_off, s_crc = struct.unpack_from("<QQI", rest, footer_at + 9)
+        if s_crc:
+            crc = zlib.crc32(rest[:footer_at]) if s_start else 0
+            crc = zlib.crc32(rest[footer_at:footer_at + 9 + 16], crc)
+            if crc != s_crc or (s_start and s_start != summary_start):
+                raise self._fail("summary CRC mismatch (corrupt file)")
+        self.state.complete = True
+
+
+__all__ = ["FastScan", "NotFastLayoutError", "ScanState"]

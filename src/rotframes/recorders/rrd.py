@@ -1,0 +1,528 @@
+"""Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of DESIGN.md ".rrd layout".
+
+Entity paths (:data:`LAYOUT` is the single source, the reader uses it too):
+
+* ``world`` — frame S: ``ViewCoordinates.RIGHT_HAND_Z_UP`` and its axes (static).
+* ``world/Sp`` — frame S': ``Transform3D(translation=b, mat3x3=Rᵀ)``, parent-from-child,
+  ``(p) = Rᵀ (p)' + b`` by (1.1.2) and (6.1), and its axes.
+* ``world/vectors/<group>`` — the **S components** of the vectors of one catalogue group,
+  float64 ``Scalars``, three per vector in the group's order (x, y, z of the first, then
+  the second, ...).  Groups (:data:`GROUPS`): ``frame`` (ω, ω̇, b and its derivatives),
+  ``positions`` (r, r'), ``velocities/natural``, ``velocities/cross`` (1.8.4),
+  ``accelerations/natural``, ``accelerations/cross`` (1.8.5-6), ``dynamics`` (L, L' (1.9),
+  the forces (8.1.8)).  Series names are the catalogue labels (``v'_S x (S)``).
+* ``world/Sp/vectors/<group>`` — the same vectors' **S' components** ``(a)' = R (a)``.
+* ``world/Sp/R`` — the nine entries of R, row-major (R11, R12, ..., R33), float64.
+* ``meta/t`` — the exact float64 t (the ``t`` timeline holds ``round(t·1e9)`` ns).
+* ``scalars`` — the run's extra scalar series, one component each.
+* ``split`` — the acceleration split (7.6a) in S components, 18 components:
+  ``a``, ``a'``, ``ω̇×r'`` (Euler), ``2ω×v'`` (Coriolis), ``ω×(ω×r')`` (centripetal),
+  ``b̈_S`` (frame), so that ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+* display only, float32: ``world/arrows/<name>`` and ``world/Sp/arrows/<name>``
+  (``Arrows3D``, one entity per vector, in S and in S' components), ``world/particle``,
+  ``world/Sp/particle`` (``Points3D``) and ``world/path``, ``world/Sp/path`` (the whole
+  path as a static ``LineStrips3D``).
+* recording properties: ``rotframes`` (``schema_version``, ``rows``, ``columns`` — JSON
+  of which vectors each group entity packs — and ``meta_json``, the complete ``run.meta``),
+  ``scenario`` (its name and parameters), and, written last, ``rotframes_complete``
+  (``rows``): a file without it is an unfinished recording.
+
+Why groups and not one entity per vector: rerun pays per entity-row (row id, two time
+cells), not per float: measured here, ~0.18 µs of the SDK's CPU per entity-row, so 58
+three-component entities cost ~3x the CPU of a few wide ones for the same float64 values
+(one entity per vector per basis ran at ~95k steps/s before any display data).  The 17
+per-step entities here keep every plot view of the blueprint one group entity.
+
+Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
+one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
+The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
+(:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
+latest sample at the cursor, and 20k poses are more than a time slider can resolve.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import uuid
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+import rerun.blueprint as rrb
+
+from rotframes.errors import RecordError
+from rotframes.kinematics import Array, cross
+from rotframes.run import Run
+from rotframes.schemas import (
+    ACCELERATIONS,
+    CATALOGUE,
+    FORCES,
+    NAMES,
+    SCHEMA_VERSION,
+    VELOCITIES,
+)
+
+__all__ = [
+    "APPLICATION_ID",
+    "BLOCK_ROWS",
+    "DISPLAY_SAMPLES",
+    "GROUPS",
+    "LAYOUT",
+    "SPLIT_TERMS",
+    "acceleration_split",
+    "blueprint",
+    "display_indices",
+    "group_columns",
+    "ns_from_seconds",
+    "write_rrd",
+]
+
+APPLICATION_ID = "rotframes"
+#: Rows per ``send_columns`` call (measured best for rerun 0.41: ~20k).
+BLOCK_ROWS = 20_000
+#: Most instants at which the float32 display entities are logged.
+DISPLAY_SAMPLES = 20_000
+#: Most points of the static path strips.
+PATH_POINTS = 20_000
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Entity paths and property names of the rotframes .rrd layout (schema version 1)."""
+
+    world: str = "world"
+    frame_Sp: str = "world/Sp"
+    vectors_S: str = "world/vectors"
+    vectors_Sp: str = "world/Sp/vectors"
+    R: str = "world/Sp/R"
+    t: str = "meta/t"
+    scalars: str = "scalars"
+    split: str = "split"
+    arrows_S: str = "world/arrows"
+    arrows_Sp: str = "world/Sp/arrows"
+    particle_S: str = "world/particle"
+    particle_Sp: str = "world/Sp/particle"
+    path_S: str = "world/path"
+    path_Sp: str = "world/Sp/path"
+    prop_rotframes: str = "rotframes"
+    prop_scenario: str = "scenario"
+    prop_complete: str = "rotframes_complete"
+    timeline_t: str = "t"
+    timeline_step: str = "step"
+
+
+LAYOUT = Layout()
+
+
+def _of_nature(names: tuple[str, ...], nature: str) -> tuple[str, ...]:
+    return tuple(n for n in names if CATALOGUE[n].nature == nature)
+
+
+#: (group sub-path, catalogue names in packing order); every catalogue name is in one group.
+GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("frame", ("omega", "omega_dot", "b", "b_S", "b_Sp", "b_SS", "b_SSp", "b_SpS", "b_SpSp")),
+    ("positions", ("r", "rp")),
+    ("velocities/natural", _of_nature(VELOCITIES, "natural")),
+    ("velocities/cross", _of_nature(VELOCITIES, "cross")),
+    ("accelerations/natural", _of_nature(ACCELERATIONS, "natural")),
+    ("accelerations/cross", _of_nature(ACCELERATIONS, "cross")),
+    ("dynamics", ("L", "Lp", *FORCES)),
+)
+assert sorted(n for _, names in GROUPS for n in names) == sorted(NAMES)
+
+#: (name, label) of the terms of (7.6a), in the order of the equation.
+SPLIT_TERMS: tuple[tuple[str, str], ...] = (
+    ("a", "a"),
+    ("ap", "a'"),
+    ("euler", "ω̇×r'"),
+    ("coriolis", "2ω×v'"),
+    ("centripetal", "ω×(ω×r')"),
+    ("frame", "b̈_S"),
+)
+_SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
+_AXES = ("x", "y", "z")
+
+# -- colours (display only) -----------------------------------------------------------------
+_KIND_RGB = {
+    "frame": (170, 120, 255),
+    "position": (235, 235, 235),
+    "velocity": (60, 160, 255),
+    "acceleration": (255, 90, 60),
+    "momentum": (80, 220, 120),
+    "force": (255, 210, 40),
+}
+_PALETTE = (
+    (255, 90, 60), (60, 160, 255), (80, 220, 120), (255, 210, 40), (170, 120, 255),
+    (255, 120, 200), (235, 235, 235), (0, 210, 200), (255, 160, 40),
+)
+
+
+def _rgb(name: str) -> tuple[int, int, int]:
+    """Arrow colour: by kind; cross derivatives paler than the natural ones."""
+    q = CATALOGUE[name]
+    rgb = _KIND_RGB[q.kind]
+    if q.nature == "cross":
+        return tuple(int(0.55 * c + 0.45 * 255) for c in rgb)  # type: ignore[return-value]
+    return rgb
+
+
+def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
+    """Three shades of one colour for the x, y, z series of a vector."""
+    return [tuple(int(c * f) for c in rgb) for f in (1.0, 0.75, 0.5)]  # type: ignore[misc]
+
+
+# -- numerics ----------------------------------------------------------------------------------
+def ns_from_seconds(t: Array) -> np.ndarray:
+    """Integer nanoseconds of the ``t`` timeline: ``round(t·1e9)`` (rounded, not truncated)."""
+    return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+
+
+def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
+    """Sample indices of the display entities: every k-th, k = ceil(n / max_samples), and
+    always the last sample, so that the final pose is shown.  Shape (M,), M <= max_samples+1."""
+    stride = max(1, math.ceil(n / max_samples))
+    idx = np.arange(0, n, stride, dtype=np.int64)
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+def acceleration_split(
+    vectors: Mapping[str, Array], sl: slice = slice(None)
+) -> dict[str, Array] | None:
+    """The terms of (7.6a), S components, (M, 3) each, for the samples ``sl``:
+    ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``; None if a needed vector is not logged."""
+    if not all(name in vectors for name in _SPLIT_NEEDS):
+        return None
+    omega = vectors["omega"][sl]
+    rp = vectors["rp"][sl]
+    return {
+        "a": vectors["a_SS"][sl],
+        "ap": vectors["ap_SpSp"][sl],
+        "euler": cross(vectors["omega_dot"][sl], rp),
+        "coriolis": 2.0 * cross(omega, vectors["vp_Sp"][sl]),
+        "centripetal": cross(omega, cross(omega, rp)),
+        "frame": vectors["b_SS"][sl],
+    }
+
+
+def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
+    """Group sub-path -> the logged vectors it packs, in order (empty groups left out)."""
+    out = {}
+    for sub, names in GROUPS:
+        logged = [n for n in names if n in present]
+        if logged:
+            out[sub] = logged
+    return out
+
+
+def _arrow_start(name: str) -> str:
+    """Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or
+    ``P`` (the particle): r, b and L from O; r', L' and the frame rates from O';
+    velocities, accelerations and forces at the particle."""
+    if name in ("r", "b", "L"):
+        return "O"
+    if name in ("rp", "Lp") or CATALOGUE[name].kind == "frame":
+        return "Op"
+    return "P"
+
+
+# -- blueprint ---------------------------------------------------------------------------------
+def blueprint(run: Run) -> rrb.Blueprint:
+    """The default blueprint: 3D views of S (origin ``world``) and of S' (origin
+    ``world/Sp``, so it follows the frame); the four velocities (1.8.4) and the eight
+    accelerations (1.8.5-6) grouped natural vs cross, S components with the S' components
+    in a second tab; and the split of a (7.6a)."""
+    L = LAYOUT
+    present = set(run.names())
+    groups = group_columns(present)
+
+    def label(sub: str) -> str:
+        return ", ".join(CATALOGUE[n].label for n in groups[sub])
+
+    def series(name: str, path: str) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(
+            name=name, origin=path, contents="$origin",
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+        )
+
+    shown_S = [n for n in ("r", "b", "v_S", "a_SS") if n in present]
+    shown_Sp = [n for n in ("rp", "vp_Sp", "ap_SpSp", "omega") if n in present]
+    view_S = rrb.Spatial3DView(
+        name="S (lab frame)",
+        origin=L.world,
+        contents=[
+            "+ $origin/**",
+            f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**", f"- {L.particle_Sp}",
+            *(f"+ {L.arrows_S}/{n}" for n in shown_S),
+        ],
+    )
+    view_Sp = rrb.Spatial3DView(
+        name="S' (rotating frame)",
+        origin=L.frame_Sp,
+        contents=[
+            "+ $origin/**",
+            f"- {L.arrows_Sp}/**",
+            *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp),
+        ],
+    )
+    plots: list[rrb.Tabs | rrb.TimeSeriesView] = []
+    for sub, title in (
+        ("velocities/natural", "velocities, natural"),
+        ("velocities/cross", "velocities, cross"),
+        ("accelerations/natural", "accelerations, natural"),
+        ("accelerations/cross", "accelerations, cross"),
+    ):
+        if sub in groups:
+            plots.append(rrb.Tabs(
+                series(f"{title}: {label(sub)} (S comps)", f"{L.vectors_S}/{sub}"),
+                series(f"{title}: {label(sub)} (S' comps)", f"{L.vectors_Sp}/{sub}"),
+            ))
+    if acceleration_split(run.vectors, slice(0, 0)) is not None:
+        plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a), S comps",
+                            L.split))
+    right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(view_S, view_Sp), right, column_shares=[2, 3]),
+        rrb.TimePanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+    )
+
+
+# -- writer ------------------------------------------------------------------------------------
+@contextlib.contextmanager
+def _strict_mode() -> Iterator[None]:
+    """Rerun strict mode while recording: bad data raises instead of warning (DESIGN.md)."""
+    old = rr.strict_mode()
+    rr.set_strict_mode(True)
+    try:
+        yield
+    finally:
+        rr.set_strict_mode(old)
+
+
+class _Arrow:
+    """A ready-made arrow array posing as a component batch (``as_arrow_array``)."""
+
+    __slots__ = ("array",)
+
+    def __init__(self, array: pa.Array) -> None:
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+def scalars_column(values: Array) -> rr.ComponentColumn:
+    """``Scalars`` column of (M, k) float64 values, k components per row, without the
+    per-call reshaping of ``Scalars.columns`` (same arrow layout, zero-copy values)."""
+    values = np.ascontiguousarray(values, dtype=np.float64)
+    m = values.shape[0]
+    k = 1 if values.ndim == 1 else int(np.prod(values.shape[1:]))
+    offsets = np.arange(0, m * k + 1, k, dtype=np.int32)
+    return rr.ComponentColumn(rr.Scalars.descriptor_scalars(),
+                              _Arrow(pa.array(values.reshape(-1))), offsets=offsets)
+
+
+def mat3x3_column(R: Array) -> rr.ComponentColumn:
+    """``Transform3D:mat3x3`` column of Rᵀ for (M, 3, 3) R, float32 display.  Rerun stores
+    matrices column-major, and Rᵀ column-major is R row-major, so R's bytes go as they are
+    (the per-row ``Mat3x3`` conversion of ``Transform3D.columns`` is slow)."""
+    flat = np.ascontiguousarray(R, dtype=np.float32).reshape(-1)
+    arr = pa.FixedSizeListArray.from_arrays(
+        flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
+    return rr.ComponentColumn(rr.Transform3D.descriptor_mat3x3(), _Arrow(arr))
+
+
+class _Writer:
+    """One recording: the static parts, then blocks of columns, then the end marker."""
+
+    def __init__(self, run: Run, rec: rr.RecordingStream) -> None:
+        self.run = run
+        self.rec = rec
+        self.names = list(run.names())
+        self.vectors = run.vectors
+        self.groups = group_columns(set(self.names))
+        self.scalar_names = list(run.scalars)
+        self.ns = ns_from_seconds(run.t)
+        self.steps = np.arange(run.n, dtype=np.int64)
+        self.disp = display_indices(run.n)
+        self.has_split = acceleration_split(self.vectors, slice(0, 0)) is not None
+        # S' components exactly as Run.in_Sp gives them, so that the file round-trips bitwise
+        self.Sp = {name: run.in_Sp(name) for name in self.names}
+
+    def index(self, sel: slice | np.ndarray) -> list[rr.TimeColumn]:
+        """The ``t`` (duration, ns) and ``step`` (sequence) columns of the samples ``sel``."""
+        return [
+            rr.TimeColumn(LAYOUT.timeline_t, duration=self.ns[sel].view("timedelta64[ns]")),
+            rr.TimeColumn(LAYOUT.timeline_step, sequence=self.steps[sel]),
+        ]
+
+    def send(self, path: str, index: list[rr.TimeColumn],
+             columns: Iterable[rr.ComponentColumn]) -> None:
+        self.rec.send_columns(path, index, columns, strict=True)
+
+    def static(self, path: str, *archetypes: rr.AsComponents) -> None:
+        self.rec.log(path, *archetypes, static=True, strict=True)
+
+    # -- static parts
+    def header(self) -> None:
+        run, L = self.run, LAYOUT
+        meta = run.meta
+        scenario = str(meta.get("scenario", "run"))
+        self.rec.send_recording_name(scenario)
+        columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
+        columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
+        columns[L.scalars] = self.scalar_names
+        self.rec.send_property(L.prop_rotframes, rr.AnyValues(
+            schema_version=SCHEMA_VERSION,
+            rows=run.n,
+            columns=json.dumps(columns),
+            meta_json=json.dumps(meta, sort_keys=True, allow_nan=False),
+        ))
+        params = {k: v for k, v in (meta.get("params") or {}).items()
+                  if isinstance(v, (bool, int, float, str)) and k != "name"}
+        self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))
+
+        scale = self._scale()
+        self.static(L.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, rr.TransformAxes3D(scale))
+        self.static(L.frame_Sp, rr.TransformAxes3D(0.6 * scale))
+        self.static(L.t, rr.SeriesLines(names=["t"]))
+        self.static(L.R, rr.SeriesLines(names=[f"R{i}{j}" for i in "123" for j in "123"]))
+        for sub, names in self.groups.items():
+            colors = [c for k, _ in enumerate(names) for c in _shades(_PALETTE[k % 9])]
+            for base, basis in ((L.vectors_S, "S"), (L.vectors_Sp, "S'")):
+                self.static(f"{base}/{sub}", rr.SeriesLines(
+                    names=[f"{CATALOGUE[n].label} {c} ({basis})" for n in names for c in _AXES],
+                    colors=colors))
+        for name in self.names:
+            for base in (L.arrows_S, L.arrows_Sp):
+                self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
+                    colors=[_rgb(name)], labels=[CATALOGUE[name].label], show_labels=True,
+                    radii=[0.008 * scale]))
+        if self.scalar_names:
+            self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
+        if self.has_split:
+            self.static(L.split, rr.SeriesLines(
+                names=[f"{label} {c}" for _, label in SPLIT_TERMS for c in _AXES],
+                colors=[c for k in range(len(SPLIT_TERMS)) for c in _shades(_PALETTE[k])]))
+        self._paths(scale)
+
+    def _scale(self) -> float:
+        """A length for axes and radii: the size of the scene (display only)."""
+        extent = [float(np.abs(self.vectors[n]).max()) for n in ("r", "rp", "b")
+                  if n in self.vectors]
+        size = max(extent, default=1.0)
+        return size if math.isfinite(size) and size > 0 else 1.0
+
+    def _paths(self, scale: float) -> None:
+        """The particle's whole path in S (r) and in S' (r'), static, float32 display."""
+        L = LAYOUT
+        idx = display_indices(self.run.n, PATH_POINTS)
+        for path, point, comps, rgb in (
+            (L.path_S, L.particle_S, self.vectors.get("r"), (255, 200, 80)),
+            (L.path_Sp, L.particle_Sp, self.Sp.get("rp"), (90, 230, 255)),
+        ):
+            if comps is None:
+                continue
+            self.static(path, rr.LineStrips3D(
+                [comps[idx].astype(np.float32)], colors=[rgb], radii=[0.004 * scale]))
+            self.static(point, rr.Points3D.from_fields(colors=[rgb], radii=[0.03 * scale]))
+
+    # -- one block of rows
+    def block(self, s: int, e: int) -> None:
+        """The float64 series of samples s..e-1: one ``send_columns`` per entity."""
+        run, L = self.run, LAYOUT
+        sl = slice(s, e)
+        idx = self.index(sl)
+        self.send(L.t, idx, [scalars_column(run.t[sl])])
+        self.send(L.R, idx, [scalars_column(run.R[sl].reshape(-1, 9))])
+        for sub, names in self.groups.items():
+            for base, comps in ((L.vectors_S, self.vectors), (L.vectors_Sp, self.Sp)):
+                packed = np.concatenate([comps[n][sl] for n in names], axis=1)
+                self.send(f"{base}/{sub}", idx, [scalars_column(packed)])
+        if self.scalar_names:
+            scalars = run.scalars
+            packed = np.stack([scalars[n][sl] for n in self.scalar_names], axis=1)
+            self.send(L.scalars, idx, [scalars_column(packed)])
+        terms = acceleration_split(self.vectors, sl) if self.has_split else None
+        if terms is not None:
+            packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
+            self.send(L.split, idx, [scalars_column(packed)])
+
+    def display(self, d: np.ndarray) -> None:
+        """Float32 display entities at the samples ``d``: the S' pose, points and arrows."""
+        run, L, vec, Sp = self.run, LAYOUT, self.vectors, self.Sp
+        idx = self.index(d)
+        zeros = np.zeros((d.size, 3))
+        b_S = vec["b"][d] if "b" in vec else zeros
+        b_Sp = Sp["b"][d] if "b" in Sp else zeros
+        self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
+                                  mat3x3_column(run.R[d])])
+        r_S = vec["r"][d] if "r" in vec else zeros
+        rp_Sp = Sp["rp"][d] if "rp" in Sp else zeros
+        start_S = {"O": zeros, "Op": b_S, "P": r_S}
+        start_Sp = {"O": -b_Sp, "Op": zeros, "P": rp_Sp}
+        if "r" in vec:
+            self.send(L.particle_S, idx, rr.Points3D.columns(positions=r_S))
+        if "rp" in Sp:
+            self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
+        for name in self.names:
+            where = _arrow_start(name)
+            self.send(f"{L.arrows_S}/{name}", idx, rr.Arrows3D.columns(
+                vectors=vec[name][d], origins=start_S[where]))
+            self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
+                vectors=Sp[name][d], origins=start_Sp[where]))
+
+    def footer(self) -> None:
+        """The end marker: only a recording that got here claims to be complete."""
+        self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.run.n))
+
+
+def write_rrd(
+    run: Run,
+    path: str | os.PathLike[str],
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> None:
+    """Write ``run`` as a complete Rerun recording to exactly ``path``.
+
+    The file holds the float64 series of every vector in both bases (``(a)' = R (a)``,
+    1.1.2), R, the exact t, the scalars, the split (7.6a), float32 display entities and an
+    embedded default blueprint (:func:`blueprint`).  ``progress(done, total)`` is called
+    after each block of :data:`BLOCK_ROWS` rows.  The end-marker property
+    ``rotframes_complete`` is written last, so a recording cut short by an exception does
+    not claim to be complete (the caller renames its ``.part`` file only on success).
+    Raises :class:`RecordError` when ``path`` cannot be written.
+    """
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise RecordError(f"{path}: directory {directory} does not exist")
+    if os.path.isdir(path):
+        raise RecordError(f"{path}: is a directory")
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+    with _strict_mode():
+        try:
+            rec.save(path, default_blueprint=blueprint(run))
+        except Exception as exc:  # rerun raises its own error types for I/O
+            raise RecordError(f"{path}: cannot write: {exc}") from None
+        try:
+            writer = _Writer(run, rec)
+            writer.header()
+            writer.display(writer.disp)  # small (<= DISPLAY_SAMPLES rows): one call per entity
+            for s in range(0, run.n, BLOCK_ROWS):
+                e = min(run.n, s + BLOCK_ROWS)
+                writer.block(s, e)
+                if progress is not None:
+                    progress(e, run.n)
+            writer.footer()
+            rec.flush()
+        finally:
+            rec.disconnect()

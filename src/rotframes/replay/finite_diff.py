@@ -1,0 +1,118 @@
+"""First derivatives of sampled histories, with a truncation-error estimate.
+
+The derivative check compares d/dt of logged component histories with logged derivatives.
+Its tolerance must come from the data: here the derivative is taken with a 7-point
+(6th-order) stencil and with a 5-point (4th-order) one; their difference estimates the
+truncation error of the lower order, which bounds that of the higher one wherever the
+sampling resolves the motion.  Uniform grids use fixed central weights (the fast path);
+non-uniform grids and the ends of a series use Fornberg-style weights solved per sample
+(vectorised, a batch of 7×7 Vandermonde systems).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotframes.kinematics import Array
+
+# central weights for the first derivative on a uniform grid, offsets 1..3 applied to
+# x[n+k] - x[n-k]
+_C7 = np.array([3 / 4, -3 / 20, 1 / 60])  # 6th order
+_C5 = np.array([2 / 3, -1 / 12, 0.0])  # 4th order
+HALF = 3  # half-width of the widest stencil
+
+
+@dataclass(frozen=True)
+class Stencils:
+    """Weights for the samples of a time grid ``t``.
+
+    Interior samples of a uniform grid use ``h`` and the central weights; the other samples
+    (``idx``) use the per-sample weights ``w7`` (N_idx, 7) over ``cols7`` and ``w5`` over
+    ``cols5``.  ``abs_sum`` is Σ|w7| per sample (for the rounding bound).
+    """
+
+    t: Array
+    n: int
+    uniform: bool
+    h: float
+    idx: np.ndarray
+    cols7: np.ndarray
+    w7: Array
+    cols5: np.ndarray
+    w5: Array
+    abs_sum: Array
+
+
+def _solve_weights(t: Array, samples: np.ndarray, npts: int) -> tuple[np.ndarray, Array]:
+    """Fornberg weights of the first derivative at ``samples`` over ``npts`` neighbours."""
+    n = t.shape[0]
+    start = np.clip(samples - npts // 2, 0, n - npts)
+    cols = start[:, None] + np.arange(npts)[None, :]
+    d = t[cols] - t[samples][:, None]
+    h = (t[cols[:, -1]] - t[cols[:, 0]]) / (npts - 1)
+    dn = d / h[:, None]
+    V = dn[:, None, :] ** np.arange(npts)[None, :, None]  # V[m, j, k] = dn_k^j
+    rhs = np.zeros((samples.shape[0], npts))
+    rhs[:, 1] = 1.0
+    w = np.linalg.solve(V, rhs[:, :, None])[:, :, 0] / h[:, None]
+    return cols, w
+
+
+def stencils(t: Array) -> Stencils:
+    """Derivative weights for the grid ``t`` (N >= 7 samples)."""
+    n = t.shape[0]
+    if n < 7:
+        raise ValueError("the derivative check needs at least 7 samples")
+    dt = np.diff(t)
+    h = float(dt.mean())
+    uniform = bool(np.abs(dt - h).max() <= 1e-9 * h)
+    if uniform:
+        idx = np.r_[np.arange(HALF), np.arange(n - HALF, n)]
+    else:
+        idx = np.arange(n)
+    cols7, w7 = _solve_weights(t, idx, 7)
+    cols5, w5 = _solve_weights(t, idx, 5)
+    abs_sum = np.full(n, 2 * np.abs(_C7).sum() / h)
+    abs_sum[idx] = np.abs(w7).sum(axis=1)
+    return Stencils(t, n, uniform, h, idx, cols7, w7, cols5, w5, abs_sum)
+
+
+def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
+    """``(D7, |D7 − D5|)``: the 6th-order derivative of ``x`` (N, ...) along axis 0 and the
+    difference from the 4th-order one (the truncation-error estimate)."""
+    d7 = np.empty_like(x)
+    e = np.empty_like(x)
+    if st.uniform:
+        n = st.n
+        inner = slice(HALF, n - HALF)
+        acc7 = np.zeros_like(x[inner])
+        acc5 = np.zeros_like(x[inner])
+        for k in range(1, HALF + 1):
+            diff = x[HALF + k:n - HALF + k] - x[HALF - k:n - HALF - k]
+            acc7 += _C7[k - 1] * diff
+            if _C5[k - 1]:
+                acc5 += _C5[k - 1] * diff
+        d7[inner] = acc7 / st.h
+        e[inner] = np.abs(acc7 - acc5) / st.h
+    wshape = (st.idx.shape[0],) + (1,) * (x.ndim - 1)
+    s7 = np.zeros((st.idx.shape[0],) + x.shape[1:])
+    s5 = np.zeros_like(s7)
+    for k in range(7):
+        s7 += st.w7[:, k].reshape(wshape) * x[st.cols7[:, k]]
+    for k in range(5):
+        s5 += st.w5[:, k].reshape(wshape) * x[st.cols5[:, k]]
+    d7[st.idx] = s7
+    e[st.idx] = np.abs(s7 - s5)
+    return d7, e
+
+
+def rolling_max(x: Array, half: int) -> Array:
+    """max of x over the neighbours n−half..n+half along axis 0 (x is (N,))."""
+    n = x.shape[0]
+    out = x.copy()
+    for k in range(1, half + 1):
+        np.maximum(out[k:], x[:n - k], out=out[k:])
+        np.maximum(out[:n - k], x[k:], out=out[:n - k])
+    return out

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from rotframes.scenarios import get, simulate
-from rotframes.schemas.catalogue import QUANTITIES
+from rotframes.schemas.catalogue import CATALOGUE, QUANTITIES
 
 MY_SCENARIOS = ("earth-surface", "tethered-pair", "simple-pendulum", "spherical-pendulum",
                 "foucault", "dumbbell-cog", "dumbbell-satellite")
@@ -29,11 +29,16 @@ def derivative_errors(run, fd) -> dict[str, float]:
     """
     t = run.t
     h = t[1] - t[0]
+    kind_max: dict[str, float] = {}
+    for name in run.names():
+        kind = CATALOGUE[name].kind
+        kind_max[kind] = max(kind_max.get(kind, 0.0), float(np.abs(run[name]).max()))
 
-    def rel(err, logged, hist):
-        # the FD's own rounding, eps·Σ|w|·max|X|/h (Σ|w| < 3 for fd8), is forgiven
+    def rel(err, logged, hist, floor=0.0):
+        # the FD's own rounding, eps·Σ|w|·max|X|/h (Σ|w| < 3 for fd8), is forgiven; a
+        # derivative that cancels to ~0 is held to 1e-4 of the largest of its kind
         rb = 64 * 2.2e-16 * 3 * np.abs(hist).max() / h
-        return float(max(err - rb, 0.0) / max(np.abs(logged).max(), rb, 1e-300))
+        return float(max(err - rb, 0.0) / max(np.abs(logged).max(), rb, floor, 1e-300))
 
     out = {}
     for q in QUANTITIES:
@@ -45,8 +50,9 @@ def derivative_errors(run, fd) -> dict[str, float]:
             hist = run[q.name] if frame == "S" else run.in_Sp(q.name)
             logged = run[dname] if frame == "S" else run.in_Sp(dname)
             core, d = fd(t, hist)
-            out[f"d{frame} {q.name} = {dname}"] = rel(np.abs(d - logged[core]).max(),
-                                                      logged, hist)
+            out[f"d{frame} {q.name} = {dname}"] = rel(
+                np.abs(d - logged[core]).max(), logged, hist,
+                1e-4 * kind_max[CATALOGUE[dname].kind])
     core, Rd = fd(t, run.R)
     W = np.einsum("nij,nkj->nik", Rd, run.R[core])  # Ṙ Rᵀ = −[ω']×
     w_Sp = run.in_Sp("omega")[core]
@@ -104,14 +110,16 @@ def assert_consistent(run, fd, *, deriv_tol: float = 1e-8, dyn_tol: float = 1e-1
 
 def assert_conserved(run, by_hand: dict[str, np.ndarray], rtol: float) -> None:
     """Declared conserved quantities: the expression equals the hand-written numpy and is
-    constant to ``rtol`` (relative to its size, or to the hand-given scale)."""
+    constant to ``rtol`` relative to the hand-given scale: ``{name: (value, scale[, rtol])}``."""
     declared = run.meta["conserved"]
     assert set(declared) == set(by_hand), (declared, list(by_hand))
-    for name, (value, scale) in by_hand.items():
+    for name, spec in by_hand.items():
+        value, scale = spec[0], spec[1]
+        tol = spec[2] if len(spec) > 2 else rtol
         got = eval_expr(run, declared[name])
         np.testing.assert_allclose(got, value, rtol=1e-12, atol=1e-12 * scale, err_msg=name)
         drift = np.abs(value - value[0]).max()
-        assert drift <= rtol * scale, (name, drift, scale)
+        assert drift <= tol * scale, (name, drift, scale)
 
 
 # ------------------------------------------------------------------ registry

@@ -229,3 +229,13 @@ def test_drop_force_model_meta():
     assert uni["force_physical"] is False and "8.5.7" in uni["force_model"]
     assert cen["force_physical"] is True
     assert uni["integration"]["method"] == "DOP853" and uni["integration"]["rtol"] <= 1e-12
+
+
+# ------------------------------------------------------------------ the checker
+@pytest.mark.parametrize("name", MY_SCENARIOS)
+def test_default_run_passes_the_checker(name):
+    """Each scenario's default run passes every check of rotframes.replay.checks."""
+    checks = pytest.importorskip("rotframes.replay.checks")
+    check = getattr(checks, "check", None) or checks.check_run
+    report = check(simulate(name))
+    assert report.ok, "\n".join(c.line() for c in report.failed)

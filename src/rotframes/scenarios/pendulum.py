@@ -307,6 +307,9 @@ def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: floa
         force_physical=bool(platform and include_rprime_centrifugal),
         conserved=conserved, integration=integration_meta(atol),
         foucault_rate=omega * math.sin(math.radians(latitude_deg)),
+        param_note=("platform=true: params hold the effective values, omega_E = "
+                    "2π/platform_period, latitude_deg = 90 (β = 0), R_E = 0 (b = 0)")
+        if platform else "",
         swing_period=2.0 * math.pi * math.sqrt(l / g),
     )
     tension = mass * lam * np.linalg.norm(rp_Sp, axis=1)

@@ -104,11 +104,12 @@ def _rates(t: Any, y: tuple[Any, ...], I: tuple[float, float, float],
 
 def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
                    torque: FieldTorque | None, rtol: float = RTOL, atol: float = ATOL
-                   ) -> tuple[Array, Array, Array]:
+                   ) -> tuple[Array, Array, Array, dict[str, Any]]:
     """Integrate Euler's equations and ``q̇ = ½ q ⊗ (0, ω')`` with DOP853.
 
-    Returns ``(R, omega_Sp, omega_dot_Sp)`` at the times t: R = Qᵀ (N, 3, 3) from the
-    normalised quaternion, ω' from the dense output, ω̇' from the right-hand side there.
+    Returns ``(R, omega_Sp, omega_dot_Sp, integration)`` at the times t: R = Qᵀ (N, 3, 3)
+    from the normalised quaternion, ω' from the dense output, ω̇' from the right-hand side
+    there; ``integration`` is the metadata entry (method, rtol, atol, steps, nfev).
     """
     Ii = tuple(float(v) for v in I)
 
@@ -126,7 +127,9 @@ def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
     rates = _rates(t, tuple(q) + tuple(y[4:]), Ii, torque)
     omega_dot_Sp = np.stack([np.broadcast_to(r, t.shape) for r in rates[4:]], axis=-1)
     R = np.transpose(quat_to_Q(q.T), (0, 2, 1))
-    return R, omega_Sp, omega_dot_Sp
+    info = {"method": "DOP853", "rtol": rtol, "atol": atol, "steps": int(sol.t.size - 1),
+            "nfev": int(sol.nfev)}
+    return R, omega_Sp, omega_dot_Sp, info
 
 
 # -- shared Run assembly ------------------------------------------------------------------
@@ -135,7 +138,6 @@ _MARKER = (
     Param("yp", 0.0, "m", "y'-component of the marker point r' fixed in the body"),
     Param("zp", 1.0, "m", "z'-component of the marker point r' fixed in the body"),
 )
-_INTEGRATION = {"method": "DOP853", "rtol": RTOL, "atol": ATOL}
 _RIGID_CONSERVED = {"T": "0.5*dot(omega, L)", "L2": "dot(L, L)", "L_x": "L[0]",
                     "L_y": "L[1]", "L_z": "L[2]"}
 
@@ -162,9 +164,10 @@ def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float
 
 
 def _meta(name: str, params: dict[str, Any], conserved: dict[str, str], *,
-          mass: float = 1.0, integrated: bool = True, **extra: Any) -> dict[str, Any]:
-    if integrated:
-        extra["integration"] = dict(_INTEGRATION)
+          mass: float = 1.0, integration: dict[str, Any] | None = None,
+          **extra: Any) -> dict[str, Any]:
+    if integration is not None:
+        extra["integration"] = integration
     return make_meta(name, params, mass=mass, special_case="SC1+SC2", inertial=True,
                      conserved=conserved, **extra)
 
@@ -206,9 +209,11 @@ def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, x
     frame = euler_frame(angles, rates, (np.zeros(n),) * 3)
     params = {"I1": I1, "I3": I3, "omega": omega, "alpha": alpha, "xp": xp, "yp": yp,
               "zp": zp}
-    conserved = dict(_RIGID_CONSERVED, omega2="dot(omega, omega)", omega_3p="Sp_omega[2]",
-                     cos_theta="R[2,2]")
-    meta = _meta("rigid-rotor", params, conserved, integrated=False,
+    # L_x = L_y = 0 here: declared through L2 and L_z (a zero component has no scale)
+    conserved = {"T": "0.5*dot(omega, L)", "L2": "dot(L, L)", "L_z": "L[2]",
+                 "omega2": "dot(omega, omega)", "omega_3p": "Sp_omega[2]",
+                 "cos_theta": "R[2,2]"}
+    meta = _meta("rigid-rotor", params, conserved,
                  closed_form={k: float(v) for k, v in c.items()})
     return rigid_run(t, frame, np.array([I1, I1, I3]), (xp, yp, zp), meta)
 
@@ -235,10 +240,10 @@ def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: floa
     """R2: Euler's equations with N' = 0 and Q̇ = Q[ω']×, Q(0) = 1 (S = S' at t = 0);
     2T = Σ I'_i ω'_i² and L² = Σ I'_i² ω'_i² are conserved (I.5.1), L is fixed in S."""
     I = np.array([I1, I2, I3])
-    R, w, wd = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([w1, w2, w3]), None)
+    R, w, wd, integ = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([w1, w2, w3]), None)
     params = {"I1": I1, "I2": I2, "I3": I3, "w1": w1, "w2": w2, "w3": w3, "xp": xp, "yp": yp,
               "zp": zp}
-    meta = _meta("rigid-body", params, dict(_RIGID_CONSERVED))
+    meta = _meta("rigid-body", params, dict(_RIGID_CONSERVED), integration=integ)
     return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta)
 
 
@@ -275,14 +280,14 @@ def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: floa
     p_ψ = a I'1 = L'_3, p_φ = b I'1 = L_z."""
     I = np.array([I1, I1, I3])
     w0 = euler_omega_Sp((0.0, theta0, 0.0), (phi_dot0, theta_dot0, psi_dot0))[0]
-    R, w, wd = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+    R, w, wd, integ = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
                               top_torque(M * g * r_cms))
     params = {"I1": I1, "I3": I3, "M": M, "g": g, "r_cms": r_cms, "theta0": theta0,
               "theta_dot0": theta_dot0, "phi_dot0": phi_dot0, "psi_dot0": psi_dot0, "xp": xp,
               "yp": yp, "zp": zp}
     conserved = {"E": "0.5*dot(omega, L) + M*g*r_cms*R[2,2]", "p_psi": "Sp_L[2]",
                  "p_phi": "L[2]"}
-    meta = _meta("heavy-top", params, conserved, mass=M)
+    meta = _meta("heavy-top", params, conserved, mass=M, integration=integ)
     frame = body_frame(R, w, wd)
     T = 0.5 * np.einsum("ni,ni->n", w, I * w)
     return rigid_run(t, frame, I, (xp, yp, zp), meta,
@@ -343,11 +348,11 @@ def equinoxes(t: Array, *, n: float, omega_s: float, H: float, C: float, epsilon
     if A <= 0:
         raise ParameterError(f"equinoxes: parameter H = {H!r} must be < 1 (A = C(1 − H) > 0)")
     I = np.array([A, A, C])
-    R, w, wd = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([0.0, 0.0, omega_s]),
+    R, w, wd, integ = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([0.0, 0.0, omega_s]),
                               equinox_torque(n, eps, C - A))
     params = {"n": n, "omega_s": omega_s, "H": H, "C": C, "epsilon": epsilon, "xp": xp,
               "yp": yp, "zp": zp}
-    meta = _meta("equinoxes", params, {"L_3p": "Sp_L[2]"},
+    meta = _meta("equinoxes", params, {"L_3p": "Sp_L[2]"}, integration=integ,
                  precession_rate_formula=equinox_rate(n, omega_s, H, eps))
     return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta,
                      scalars={"lambda_axis": ecliptic_longitude(R, eps)})
@@ -383,13 +388,13 @@ def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0:
     I = np.array([m * d * d / 2, m * d * d / 2, 0.0])
     rates = (phi_dot0, theta_dot0, -phi_dot0 * math.cos(theta0))
     w0 = euler_omega_Sp((0.0, theta0, 0.0), rates)[0]
-    R, w, wd = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+    R, w, wd, integ = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
                               dipole_torque(q * d * E))
     params = {"q": q, "m": m, "d": d, "E": E, "theta0": theta0, "theta_dot0": theta_dot0,
               "phi_dot0": phi_dot0}
-    conserved = {"energy": "0.5*dot(omega, L) - q*d*E*R[2,2]", "L_z": "L[2]",
-                 "omega_3p": "Sp_omega[2]"}
-    meta = _meta("dipole-dumbbell", params, conserved, mass=m, pE_over_I=q * d * E / I[0])
+    conserved = {"energy": "0.5*dot(omega, L) - q*d*E*R[2,2]", "L_z": "L[2]"}
+    meta = _meta("dipole-dumbbell", params, conserved, mass=m, integration=integ,
+                 pE_over_I=q * d * E / I[0])
     T = 0.5 * np.einsum("ni,ni->n", w, I * w)
     return rigid_run(t, body_frame(R, w, wd), I, (0.0, 0.0, d / 2), meta,
                      scalars={"energy": T - q * d * E * R[:, 2, 2]})
@@ -422,7 +427,7 @@ def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
     frame = FrameMotion(np.transpose(Q, (0, 2, 1)), omega, omega_dot, zero, zero, zero)
     conserved = dict(_RIGID_CONSERVED)
     del conserved["L_x"], conserved["L_y"]
-    meta = _meta("larmor", p, conserved, integrated=False,
+    meta = _meta("larmor", p, conserved,
                  larmor_rate=Om)
     return rigid_run(t, frame, np.full(3, p["I"]), (p["xp"], p["yp"], p["zp"]), meta)
 

@@ -7,8 +7,11 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from rotframes.api import check  # noqa: E402
 from rotframes.errors import RotframesError  # noqa: E402
+from rotframes.recorders import record  # noqa: E402
+from rotframes.replay.load import load  # noqa: E402
 from rotframes.run import Run  # noqa: E402
 from rotframes.scenarios.base import simulate  # noqa: E402
 
-__all__ = ["RotframesError", "Run", "__version__", "simulate"]
+__all__ = ["RotframesError", "Run", "__version__", "check", "load", "record", "simulate"]

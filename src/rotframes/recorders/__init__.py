@@ -1,1 +1,88 @@
-"""Recorders: a Run to a Rerun recording (.rrd) or an MCAP log (.mcap)."""
+"""Recorders: a Run to a Rerun recording (.rrd) or an MCAP log (.mcap).
+
+:func:`record` writes each path by its extension.  A recording is written to ``NAME.part``
+and renamed when complete, so an interrupted recording never looks complete (a killed MCAP
+recorder leaves a ``.part`` whose finished chunks can be read back).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from rotframes.errors import RecordError
+from rotframes.run import Run
+
+Progress = Callable[[int, int], None]
+EXTENSIONS = (".rrd", ".mcap")
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """What one recording wrote."""
+
+    path: Path
+    steps: int
+    size: int
+    seconds: float
+
+    def line(self) -> str:
+        return (f"{self.path}: {self.steps} steps, {self.size / 1e6:.2f} MB, "
+                f"{self.seconds:.2f} s ({self.steps / max(self.seconds, 1e-9):,.0f} steps/s)")
+
+
+def _writer(path: Path) -> Callable[..., None]:
+    if path.suffix == ".rrd":
+        from rotframes.recorders.rrd import write_rrd
+
+        return write_rrd
+    from rotframes.recorders.mcap import write_mcap
+
+    return write_mcap
+
+
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
+    """Check every output path before anything is written; RecordError naming it."""
+    if not paths:
+        raise RecordError("no output file given")
+    out = []
+    for p in paths:
+        path = Path(p)
+        if path.suffix not in EXTENSIONS:
+            raise RecordError(f"{path}: unknown extension {path.suffix or '(none)'!r}; "
+                              "use .rrd or .mcap")
+        if path in out:
+            raise RecordError(f"{path}: given twice")
+        if path.exists() and not force:
+            raise RecordError(f"{path}: exists (use --force to overwrite)")
+        if path.is_dir():
+            raise RecordError(f"{path}: is a directory")
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise RecordError(f"{path}: folder {parent} does not exist")
+        if not os.access(parent, os.W_OK):
+            raise RecordError(f"{path}: folder {parent} is not writable")
+        out.append(path)
+    return out
+
+
+def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
+           progress: Callable[[Path], Progress | None] | None = None) -> list[Recorded]:
+    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename."""
+    targets = validate_paths(paths, force)
+    done = []
+    for path in targets:
+        part = path.with_name(path.name + ".part")
+        start = time.perf_counter()
+        try:
+            _writer(path)(run, part, progress=progress(path) if progress else None)
+        except OSError as exc:
+            raise RecordError(f"{path}: {exc.strerror or exc}") from None
+        with open(part, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(part, path)
+        done.append(Recorded(path, run.n, path.stat().st_size, time.perf_counter() - start))
+    return done

@@ -1,0 +1,18 @@
+"""``rotframes.check``: a Run or a file path to a Report."""
+
+from __future__ import annotations
+
+import os
+
+from rotframes.replay.checks import DEFAULT_WINDOW, Report, check_chunks, check_run
+from rotframes.replay.load import iter_chunks
+from rotframes.run import Run
+
+
+def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
+          keep_residuals: bool = False) -> Report:
+    """Run every check of DESIGN.md on a Run or a log file (streamed in windows)."""
+    if isinstance(source, Run):
+        return check_run(source, window=window, keep_residuals=keep_residuals)
+    return check_chunks(iter_chunks(source, window or DEFAULT_WINDOW), str(source),
+                        keep_residuals)

@@ -1,0 +1,98 @@
+"""Every quantity of a log at one instant: label, natural/cross, S and S' components, size;
+the split of a into a' + Euler + Coriolis + centripetal + frame (7.6a); the fictitious forces
+(8.1.8)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rotframes.kinematics import cross
+from rotframes.run import Run
+from rotframes.schemas import CATALOGUE
+
+_GROUPS = (("frame", "frame S' relative to S"), ("position", "positions"),
+           ("velocity", "the four velocities (1.8.4)"),
+           ("acceleration", "the eight accelerations (1.8.5-6)"),
+           ("momentum", "angular momentum (1.9)"), ("force", "forces (8.1.8)"))
+
+
+def snapshot(run: Run, time: float) -> dict[str, Any]:
+    """Everything at the sample nearest ``time``, as plain JSON types."""
+    i = run.index_at(time)
+    m = float(run.meta.get("mass", 1.0) or 1.0)
+    quantities = []
+    for name in run.names():
+        q = CATALOGUE[name]
+        s, sp = run[name][i], run.in_Sp(name)[i]
+        quantities.append({"name": name, "label": q.long_label, "short": q.label,
+                           "kind": q.kind, "nature": q.nature, "definition": q.definition,
+                           "S": s.tolist(), "Sp": sp.tolist(),
+                           "magnitude": float(np.linalg.norm(s))})
+    out: dict[str, Any] = {"t": float(run.t[i]), "sample": i, "requested_t": time,
+                           "scenario": run.meta.get("scenario"), "quantities": quantities,
+                           "R": run.R[i].tolist()}
+    need = ("ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS", "a_SS")
+    if all(n in run for n in need):
+        w, wd = run["omega"][i:i + 1], run["omega_dot"][i:i + 1]
+        rp, vp = run["rp"][i:i + 1], run["vp_Sp"][i:i + 1]
+        terms = {
+            "a'": run["ap_SpSp"][i:i + 1],
+            "Euler ω̇×r'": cross(wd, rp),
+            "Coriolis 2ω×v'": 2.0 * cross(w, vp),
+            "centripetal ω×(ω×r')": cross(w, cross(w, rp)),
+            "frame b̈_S": run["b_SS"][i:i + 1],
+        }
+        total = sum(terms.values())
+        R = run.R[i]
+        out["split_7_6a"] = {
+            "terms": [{"term": k, "S": v[0].tolist(), "Sp": (R @ v[0]).tolist(),
+                       "magnitude": float(np.linalg.norm(v[0]))} for k, v in terms.items()],
+            "sum": total[0].tolist(), "a_logged": run["a_SS"][i].tolist(),
+            "residual": float(np.linalg.norm(total[0] - run["a_SS"][i])),
+        }
+        forces = {
+            "frame −m b̈_S": -m * run["b_SS"][i:i + 1],
+            "centrifugal −m ω×(ω×r')": -m * cross(w, cross(w, rp)),
+            "Coriolis −2m ω×v'": -2.0 * m * cross(w, vp),
+            "Euler −m ω̇×r'": -m * cross(wd, rp),
+        }
+        out["fictitious_8_1_8"] = [{"force": k, "S": v[0].tolist(), "Sp": (R @ v[0]).tolist(),
+                                    "magnitude": float(np.linalg.norm(v[0]))}
+                                   for k, v in forces.items()]
+    return out
+
+
+def _v(x: list[float]) -> str:
+    return "(" + ", ".join(f"{c: .6e}" for c in x) + ")"
+
+
+def format_snapshot(snap: dict[str, Any]) -> str:
+    """The snapshot as a terminal table."""
+    lines = [f"{snap['scenario']} at t = {snap['t']:.9g} s (sample {snap['sample']}, "
+             f"nearest to {snap['requested_t']:g})",
+             f"  {'quantity':<10} {'label':<10} {'kind':<8} {'S components':<44} "
+             f"{'S′ components':<44} {'|x|':>12}"]
+    by_kind: dict[str, list[dict[str, Any]]] = {}
+    for q in snap["quantities"]:
+        by_kind.setdefault(q["kind"], []).append(q)
+    for kind, title in _GROUPS:
+        if kind not in by_kind:
+            continue
+        lines.append(f"  -- {title}")
+        for q in by_kind[kind]:
+            lines.append(f"  {q['name']:<10} {q['label']:<10} {q['nature']:<8} {_v(q['S']):<44} "
+                         f"{_v(q['Sp']):<44} {q['magnitude']:12.6e}")
+    if "split_7_6a" in snap:
+        sp = snap["split_7_6a"]
+        lines.append("  -- a = a' + Euler + Coriolis + centripetal + frame (7.6a)")
+        for term in sp["terms"]:
+            lines.append(f"  {term['term']:<32} {_v(term['S']):<44} {_v(term['Sp']):<44} "
+                         f"{term['magnitude']:12.6e}")
+        lines.append(f"  {'sum':<32} {_v(sp['sum']):<44} |sum − a| = {sp['residual']:.3g}")
+        lines.append("  -- fictitious forces in S' (8.1.8): m a' = F + ΣF'")
+        for f in snap["fictitious_8_1_8"]:
+            lines.append(f"  {f['force']:<32} {_v(f['S']):<44} {_v(f['Sp']):<44} "
+                         f"{f['magnitude']:12.6e}")
+    return "\n".join(lines)

@@ -47,6 +47,16 @@ def _columns(rec: np.ndarray, layout: StateLayout) -> dict[str, Any]:
     }
 
 
+_V24 = np.dtype("V24")
+
+
+def _get3(out: np.ndarray, rec: np.ndarray, field: str) -> None:
+    """out[:] = rec[field] for an (n, 3) float64 field, copied as 24-byte items (faster)."""
+    src = np.ndarray((len(rec),), dtype=_V24, buffer=rec, offset=rec.dtype.fields[field][1],
+                     strides=(rec.dtype.itemsize,))
+    out.view(_V24).reshape(len(rec))[...] = src
+
+
 class _Accumulator:
     """Preallocated output columns filled block by block (grown if the file has more)."""
 
@@ -74,8 +84,8 @@ class _Accumulator:
         self.t[i:j] = rec["t"]
         self.R[i:j] = rec["R"]
         for name in self.layout.names:
-            self.S[name][i:j] = rec[f"S.{name}"]
-            self.Sp[name][i:j] = rec[f"Sp.{name}"]
+            _get3(self.S[name][i:j], rec, f"S.{name}")
+            _get3(self.Sp[name][i:j], rec, f"Sp.{name}")
         if self.layout.scalars:
             self.sc[i:j] = rec["scalars"]
         self.n = j

@@ -32,8 +32,8 @@ MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
 OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
 STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
-#: Chunks decoded together (~8 MiB of records): amortises numpy calls, bounds memory.
-GROUP_CHUNKS = 32
+#: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
+GROUP_CHUNKS = 8
 
 
 class NotFastLayoutError(Exception):

@@ -75,6 +75,7 @@ __all__ = [
     "LAYOUT",
     "SPLIT_TERMS",
     "acceleration_split",
+    "arrow_scales",
     "blueprint",
     "display_indices",
     "group_columns",
@@ -221,6 +222,41 @@ def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
     return out
 
 
+def _nice_floor(x: float) -> float:
+    """The largest 1, 2 or 5 times a power of ten that is <= x (x > 0)."""
+    exp = math.floor(math.log10(x))
+    for m in (5.0, 2.0, 1.0):
+        if m * 10.0**exp <= x:
+            return m * 10.0**exp
+    return 10.0 ** (exp - 1) * 5.0
+
+
+#: Arrows drawn at a common display scale: lengths unscaled; each other family scaled so
+#: that its longest arrow is about half the scene (display only, the factor is in the label).
+_ARROW_FAMILIES: tuple[tuple[str, ...], ...] = (
+    ("b_S", "b_Sp", *VELOCITIES),
+    ("b_SS", "b_SSp", "b_SpS", "b_SpSp", *ACCELERATIONS),
+    ("omega",),
+    ("omega_dot",),
+    ("L", "Lp"),
+    FORCES,
+)
+
+
+def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
+    """Display scale factor of each logged vector's arrow (1 for r, r', b)."""
+    out = dict.fromkeys(vectors, 1.0)
+    for family in _ARROW_FAMILIES:
+        logged = [n for n in family if n in vectors]
+        if not logged:
+            continue
+        longest = max(float(np.sqrt((vectors[n] ** 2).sum(axis=1)).max()) for n in logged)
+        if math.isfinite(longest) and longest > 0:
+            scale = _nice_floor(0.5 * size / longest)
+            out.update(dict.fromkeys(logged, scale))
+    return out
+
+
 def _arrow_start(name: str) -> str:
     """Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or
     ``P`` (the particle): r, b and L from O; r', L' and the frame rates from O';
@@ -236,8 +272,8 @@ def _arrow_start(name: str) -> str:
 def blueprint(run: Run) -> rrb.Blueprint:
     """The default blueprint: 3D views of S (origin ``world``) and of S' (origin
     ``world/Sp``, so it follows the frame); the four velocities (1.8.4) and the eight
-    accelerations (1.8.5-6) grouped natural vs cross, S components with the S' components
-    in a second tab; and the split of a (7.6a)."""
+    accelerations (1.8.5-6) grouped natural vs cross (S components), the natural ones in
+    S' components, and the split of a (7.6a)."""
     L = LAYOUT
     present = set(run.names())
     groups = group_columns(present)
@@ -253,9 +289,17 @@ def blueprint(run: Run) -> rrb.Blueprint:
 
     shown_S = [n for n in ("r", "b", "v_S", "a_SS") if n in present]
     shown_Sp = [n for n in ("rp", "vp_Sp", "ap_SpSp", "omega") if n in present]
+    def eye(names: tuple[str, ...]) -> rrb.EyeControls3D:
+        """A camera above and to the side of the origin, at the scale of ``names``."""
+        sizes = [float(np.abs(run[n]).max()) for n in names if n in present]
+        size = max(sizes, default=1.0) or 1.0
+        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[1.1 * size, -2.0 * size,
+                                 1.9 * size], look_target=[0.0, 0.0, 0.0], eye_up=[0, 0, 1])
+
     view_S = rrb.Spatial3DView(
         name="S (lab frame)",
         origin=L.world,
+        eye_controls=eye(("r", "b")),
         contents=[
             "+ $origin/**",
             f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**", f"- {L.particle_Sp}",
@@ -265,13 +309,14 @@ def blueprint(run: Run) -> rrb.Blueprint:
     view_Sp = rrb.Spatial3DView(
         name="S' (rotating frame)",
         origin=L.frame_Sp,
+        eye_controls=eye(("rp",)),
         contents=[
             "+ $origin/**",
             f"- {L.arrows_Sp}/**",
             *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp),
         ],
     )
-    plots: list[rrb.Tabs | rrb.TimeSeriesView] = []
+    plots: list[rrb.TimeSeriesView] = []
     for sub, title in (
         ("velocities/natural", "velocities, natural"),
         ("velocities/cross", "velocities, cross"),
@@ -279,12 +324,15 @@ def blueprint(run: Run) -> rrb.Blueprint:
         ("accelerations/cross", "accelerations, cross"),
     ):
         if sub in groups:
-            plots.append(rrb.Tabs(
-                series(f"{title}: {label(sub)} (S comps)", f"{L.vectors_S}/{sub}"),
-                series(f"{title}: {label(sub)} (S' comps)", f"{L.vectors_Sp}/{sub}"),
-            ))
+            plots.append(series(f"{title}: {label(sub)} — S comps", f"{L.vectors_S}/{sub}"))
+    natural = [f"{L.vectors_Sp}/{sub}" for sub in ("velocities/natural", "accelerations/natural")
+               if sub in groups]
+    if natural:
+        plots.append(rrb.TimeSeriesView(
+            name="natural velocities and accelerations — S' comps", origin=L.vectors_Sp,
+            contents=natural, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)))
     if acceleration_split(run.vectors, slice(0, 0)) is not None:
-        plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a), S comps",
+        plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a) — S comps",
                             L.split))
     right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
     return rrb.Blueprint(
@@ -401,10 +449,14 @@ class _Writer:
                 self.static(f"{base}/{sub}", rr.SeriesLines(
                     names=[f"{CATALOGUE[n].label} {c} ({basis})" for n in names for c in _AXES],
                     colors=colors))
+        disp = {n: v[self.disp] for n, v in self.vectors.items()}
+        self.arrow_scale = arrow_scales(disp, scale)
         for name in self.names:
+            k = self.arrow_scale[name]
+            label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
             for base in (L.arrows_S, L.arrows_Sp):
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[_rgb(name)], labels=[CATALOGUE[name].label], show_labels=True,
+                    colors=[_rgb(name)], labels=[label], show_labels=True,
                     radii=[0.008 * scale]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
@@ -475,10 +527,11 @@ class _Writer:
             self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
         for name in self.names:
             where = _arrow_start(name)
+            k = self.arrow_scale[name]
             self.send(f"{L.arrows_S}/{name}", idx, rr.Arrows3D.columns(
-                vectors=vec[name][d], origins=start_S[where]))
+                vectors=k * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
-                vectors=Sp[name][d], origins=start_Sp[where]))
+                vectors=k * Sp[name][d], origins=start_Sp[where]))
 
     def footer(self) -> None:
         """The end marker: only a recording that got here claims to be complete."""

@@ -1,0 +1,582 @@
+"""Parameter sweeps and fleet checks on a Dask cluster.
+
+Two entry points, both called by the CLI (``rotframes sweep`` and ``rotframes check
+--workers N / --scheduler ADDRESS``) and usable from Python:
+
+* :func:`sweep` simulates, records and checks every point of a parameter grid, one Dask
+  task per run, and writes ``OUT/index.parquet`` (and optionally ``index.csv``) with one row
+  per run: its parameters, files, sizes, check status and the worst residual/tolerance ratio
+  of each check class.
+* :func:`check_files` checks many log files, one task per file; an unreadable file is
+  reported and the others are still checked.  The verdicts are those of a serial
+  :func:`rotframes.check` of the same files (the tasks run exactly that and ship the Report
+  back: Reports pickle).
+
+Cluster handling (:func:`cluster_client`): ``workers=N`` starts a local cluster of N worker
+processes with one thread each, ``scheduler="tcp://host:8786"`` connects to a running one,
+neither starts a local cluster sized to the machine, ``workers=0`` runs every task in this
+process without Dask.  The dashboard is off.  Dask, pandas and pyarrow are the optional
+``rotframes[dask]`` extra.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import logging
+import math
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from rotframes.errors import ParameterError, RecordError, RotframesError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+    from distributed import Client
+
+    from rotframes.replay.checks import Report
+
+__all__ = [
+    "CHECK_CLASSES",
+    "FileCheck",
+    "FleetResult",
+    "check_files",
+    "cluster_client",
+    "parse_grid",
+    "run_filename",
+    "sweep",
+]
+
+#: the check classes of :mod:`rotframes.replay.checks`, one ``worst_<cls>`` column each
+CHECK_CLASSES = ("structure", "bases", "identities", "derivatives", "dynamics")
+FORMATS = ("mcap", "rrd")
+_INSTALL = "install it with: pip install 'rotframes[dask]'"
+_SAFE = re.compile(r"[^A-Za-z0-9._+-]")
+_MAX_NAME = 180
+
+
+def _need(module: str) -> Any:
+    """Import an optional dependency or explain how to install it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise RotframesError(f"{module} is not installed ({exc}); {_INSTALL}") from None
+
+
+# -- the cluster ---------------------------------------------------------------------------
+@contextmanager
+def cluster_client(workers: int | None = None,
+                   scheduler: str | None = None) -> Iterator[Client | None]:
+    """A Dask client for the duration of a ``with`` block; closed (with its cluster) after.
+
+    ``scheduler`` connects to a running scheduler; ``workers=N`` (N >= 1) starts a
+    ``LocalCluster(n_workers=N, threads_per_worker=1, processes=True)``; neither starts one
+    sized to the machine (``os.cpu_count()``).  ``workers=0`` yields ``None``: the caller runs
+    its tasks in this process.
+    """
+    if workers is not None and scheduler is not None:
+        raise ParameterError("give --workers or --scheduler, not both")
+    if workers is not None and (isinstance(workers, bool) or int(workers) != workers
+                                or workers < 0):
+        raise ParameterError(f"--workers {workers!r} must be an integer >= 1")
+    if workers == 0:
+        yield None
+        return
+    _need("distributed")
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise RotframesError(f"cannot connect to the Dask scheduler {scheduler}: "
+                                 f"{_one_line(exc)}") from None
+        with client:
+            yield client
+        return
+    n = int(workers) if workers is not None else (os.cpu_count() or 1)
+    with (LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                       dashboard_address=None, silence_logs=logging.ERROR) as cluster,
+          Client(cluster) as client):
+        yield client
+
+
+def _run_tasks(client: Client | None, func: Callable[..., dict[str, Any]],
+               calls: Sequence[tuple[Any, ...]], *, label: str, progress: bool,
+               on_crash: Callable[[int, BaseException], dict[str, Any]],
+               is_bad: Callable[[dict[str, Any]], bool]) -> list[dict[str, Any]]:
+    """``func(*call)`` for every call, on the cluster (one task each) or here; in order.
+
+    A task that dies (its worker killed, say) becomes ``on_crash(i, exc)``; the progress
+    line on stderr counts finished tasks and those ``is_bad`` flags.
+    """
+    n = len(calls)
+    results: list[dict[str, Any] | None] = [None] * n
+    bar = _Progress(label, n, progress)
+    if client is None:
+        for i, call in enumerate(calls):
+            try:
+                results[i] = func(*call)
+            except Exception as exc:  # noqa: BLE001  (the task's own errors are caught)
+                results[i] = on_crash(i, exc)
+            bar.step(is_bad(results[i]))
+    else:
+        from distributed import as_completed
+
+        token = hashlib.sha1(f"{time.time_ns()}-{os.getpid()}".encode()).hexdigest()[:10]
+        futures = [client.submit(func, *call, key=f"rotframes-{label}-{token}-{i}", pure=False)
+                   for i, call in enumerate(calls)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures):
+                i = index[fut.key]
+                try:
+                    results[i] = fut.result()
+                except Exception as exc:  # noqa: BLE001  (KilledWorker, lost data, ...)
+                    results[i] = on_crash(i, exc)
+                bar.step(is_bad(results[i]))
+                fut.release()
+        finally:
+            for fut in futures:
+                fut.cancel()
+    bar.close()
+    assert all(r is not None for r in results)
+    return results  # type: ignore[return-value]
+
+
+class _Progress:
+    """One self-overwriting line on stderr: ``sweep: 5/8 runs, 1 not passed, 3.2 s``."""
+
+    def __init__(self, label: str, total: int, enabled: bool) -> None:
+        self.label, self.total, self.enabled = label, total, enabled
+        self.done = self.bad = 0
+        self.start = time.perf_counter()
+        self._show()
+
+    def _show(self, end: str = "") -> None:
+        if not self.enabled:
+            return
+        width = 24
+        filled = int(width * self.done / self.total) if self.total else width
+        sys.stderr.write(f"\r{self.label}: [{'#' * filled}{'.' * (width - filled)}] "
+                         f"{self.done}/{self.total}, {self.bad} not passed, "
+                         f"{time.perf_counter() - self.start:.1f} s{end}")
+        sys.stderr.flush()
+
+    def step(self, bad: bool) -> None:
+        self.done += 1
+        self.bad += bool(bad)
+        self._show()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def _error_text(exc: BaseException) -> str:
+    """``FileFormatError: x.mcap: ...``: the type (unless obvious) and the message, one line."""
+    return f"{type(exc).__name__}: {_one_line(exc)}"
+
+
+# -- the grid ------------------------------------------------------------------------------
+def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict[str, list[str]]:
+    """``["omega=0.5,1,3", "V=0.4"]`` -> ``{"omega": ["0.5", "1", "3"], "V": ["0.4"]}``.
+
+    Values stay strings (:func:`sweep` converts them with the scenario registry); a single
+    value is a fixed parameter.  Given ``scenario``, an expression parameter (whose value
+    itself has commas, e.g. ``euler="0.3*t, 0.7, sin(t)"``) is split on ``;`` instead.
+    """
+    expr: set[str] = set()
+    if scenario is not None:
+        from rotframes.scenarios.base import get
+
+        expr = {p.name for p in get(scenario).params if p.kind == "expr"}
+    out: dict[str, list[str]] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"-p {item!r}: expected key=value or key=v1,v2,...")
+        if key in out:
+            raise ParameterError(f"-p {key}: given twice")
+        values = [v.strip() for v in value.split(";" if key in expr else ",")]
+        if any(not v for v in values):
+            raise ParameterError(f"-p {item!r}: empty value in the list")
+        out[key] = values
+    return out
+
+
+def _validate(scenario: str, grid: Mapping[str, Sequence[Any]],
+              fixed: Mapping[str, Any] | None) -> tuple[Any, dict[str, list[Any]], dict[str, Any]]:
+    """Every name and value through the registry (ParameterError naming the valid ones)."""
+    from rotframes.scenarios.base import coerce_param, get
+
+    scen = get(scenario)
+    valid = ", ".join(p.name for p in scen.params)
+    swept: dict[str, list[Any]] = {}
+    constant: dict[str, Any] = {}
+    for key, value in (fixed or {}).items():
+        constant[key] = coerce_param(scen, scen.param(key), value)
+    for key, values in grid.items():
+        if key in constant:
+            raise ParameterError(f"{scenario}: parameter {key} is both swept and fixed")
+        if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
+            values = [values]
+        if not values:
+            raise ParameterError(f"{scenario}: parameter {key}: no values to sweep "
+                                 f"(valid parameters: {valid})")
+        p = scen.param(key)
+        coerced = [coerce_param(scen, p, v) for v in values]
+        unique = list(dict.fromkeys(map(_hashable, coerced)))
+        if len(unique) != len(coerced):
+            raise ParameterError(f"{scenario}: parameter {key}: a value is listed twice")
+        if len(coerced) == 1:
+            constant[key] = coerced[0]
+        else:
+            swept[key] = coerced
+    return scen, swept, constant
+
+
+def _hashable(v: Any) -> Any:
+    return tuple(v) if isinstance(v, list) else v
+
+
+def _validate_time(t_end: float | None, steps: int | None, dt: float | None) -> None:
+    if steps is not None and dt is not None:
+        raise ParameterError("give steps or dt, not both")
+    if t_end is not None and (isinstance(t_end, bool) or not isinstance(t_end, (int, float))
+                              or not math.isfinite(t_end) or t_end <= 0):
+        raise ParameterError(f"t_end = {t_end!r} must be a finite number > 0")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int)
+                              or steps < 2):
+        raise ParameterError(f"steps = {steps!r} must be an integer >= 2")
+    if dt is not None and (isinstance(dt, bool) or not isinstance(dt, (int, float))
+                           or not math.isfinite(dt) or dt <= 0):
+        raise ParameterError(f"dt = {dt!r} must be a finite number > 0")
+
+
+def _formats(formats: str | Sequence[str]) -> list[str]:
+    items = formats.split(",") if isinstance(formats, str) else list(formats)
+    out: list[str] = []
+    for f in items:
+        f = str(f).strip().lower().lstrip(".")
+        if f not in FORMATS:
+            raise ParameterError(f"format {f!r}: choose from {', '.join(FORMATS)}")
+        if f not in out:
+            out.append(f)
+    if not out:
+        raise ParameterError("no output format given")
+    return out
+
+
+def _fmt_value(v: Any) -> str:
+    """A parameter value as it appears in a file name: 6.0 -> ``6``, 0.5 -> ``0.5``."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
+    if isinstance(v, (list, tuple)):
+        return ",".join(map(_fmt_value, v))
+    return str(v)
+
+
+def run_filename(scenario: str, params: Mapping[str, Any]) -> str:
+    """``turntable-spiral__Omega=6__omega=0.5``: the stem of a sweep run's files.
+
+    Parameters in sorted order, only ``[A-Za-z0-9._+-=]`` (others become ``_``); a name that
+    had to be altered or would be too long gets a short hash of the exact values, so two
+    runs never share a file.
+    """
+    raw = "__".join([scenario] + [f"{k}={_fmt_value(params[k])}" for k in sorted(params)])
+    parts = [_SAFE.sub("_", scenario)] + [
+        f"{_SAFE.sub('_', k)}={_SAFE.sub('_', _fmt_value(params[k]))}" for k in sorted(params)]
+    name = "__".join(parts)
+    if name != raw or len(name) > _MAX_NAME:
+        digest = hashlib.sha1(raw.encode()).hexdigest()[:8]
+        name = f"{name[:_MAX_NAME]}__{digest}"
+    return name
+
+
+# -- one sweep run (executed on a worker) --------------------------------------------------
+def _summarise(reports: Sequence[Report]) -> dict[str, Any]:
+    """Status, failed checks and the worst ratio of each class over the reports."""
+    worst: dict[str, float] = {c: math.nan for c in CHECK_CLASSES}
+    failed: list[str] = []
+    for rep in reports:
+        for r in rep.results:
+            if r.status == "skip":
+                continue
+            if r.cls in worst and not (worst[r.cls] >= r.ratio):  # NaN-aware max
+                worst[r.cls] = float(r.ratio)
+            if r.status == "fail" and r.name not in failed:
+                failed.append(r.name)
+    return {"status": "fail" if failed else "pass", "failed_checks": len(failed),
+            "first_failure": failed[0] if failed else "",
+            **{f"worst_{c}": v for c, v in worst.items()}}
+
+
+def _sweep_task(scenario: str, params: dict[str, Any], t_end: float | None,
+                steps: int | None, dt: float | None, paths: list[str], force: bool
+                ) -> dict[str, Any]:
+    """simulate -> record -> check the recorded files; a small dict, never an exception."""
+    import rotframes
+
+    start = time.perf_counter()
+    row: dict[str, Any] = {"status": "error", "error": "", "steps": 0,
+                           **{f"size_{Path(p).suffix[1:]}": 0 for p in paths}}
+    try:
+        run = rotframes.simulate(scenario, t_end=t_end, steps=steps, dt=dt, **params)
+        row["steps"] = int(run.n)
+        recorded = rotframes.record(run, *paths, force=force)
+        for rec in recorded:
+            row[f"size_{rec.path.suffix[1:]}"] = int(rec.size)
+        row.update(_summarise([rotframes.check(rec.path) for rec in recorded]))
+    except Exception as exc:  # noqa: BLE001  (reported in the index, the sweep goes on)
+        row["status"] = "error"
+        row["error"] = _error_text(exc)
+    row["seconds"] = time.perf_counter() - start
+    return row
+
+
+def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.PathLike[str],
+          formats: str | Sequence[str] = ("mcap",), fixed: Mapping[str, Any] | None = None,
+          t_end: float | None = None, steps: int | None = None, dt: float | None = None,
+          workers: int | None = None, scheduler: str | None = None, progress: bool = False,
+          csv: bool = False, force: bool = False) -> pd.DataFrame:
+    """Simulate, record and check every point of the cartesian product of ``grid``.
+
+    ``grid`` maps parameter names to lists of values (strings or numbers; a one-value list
+    is a fixed parameter, like those in ``fixed``).  Names and values are validated with the
+    scenario registry before any cluster starts, and no existing file is overwritten unless
+    ``force``.  One task per run does simulate -> record (``OUT/<run_filename>.<fmt>`` for
+    each of ``formats``) -> check of the recorded files.
+
+    Returns (and writes to ``OUT/index.parquet``, and ``OUT/index.csv`` if ``csv``) one row
+    per run: ``run``, the swept then the fixed parameters (converted values), ``steps``,
+    ``path_<fmt>`` (file name relative to ``OUT``) and ``size_<fmt>`` (bytes), ``status``
+    (pass | fail | error), ``failed_checks``, ``first_failure``, ``worst_<class>`` (largest
+    residual/tolerance ratio of each check class over the run's files; NaN when every check
+    of the class was skipped or the run errored), ``error`` (one line, or empty) and
+    ``seconds`` (task wall time).
+    """
+    pd = _need("pandas")
+    _need("pyarrow")
+    _validate_time(t_end, steps, dt)
+    fmts = _formats(formats)
+    _scen, swept, constant = _validate(scenario, grid, fixed)
+    out_dir = Path(out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise RecordError(f"{out_dir}: exists and is not a folder")
+    keys = list(swept)
+    combos = [dict(zip(keys, values, strict=True))
+              for values in itertools.product(*(swept[k] for k in keys))]
+    stems = [run_filename(scenario, c) for c in combos]
+    if not force and out_dir.is_dir():
+        existing = [f"{s}.{f}" for s in stems for f in fmts if (out_dir / f"{s}.{f}").exists()]
+        if existing:
+            raise RecordError(f"{out_dir}: {len(existing)} run file(s) exist, e.g. "
+                              f"{existing[0]} (use force=True / --force to overwrite)")
+    reserved = {"run", "steps", "status", "failed_checks", "first_failure", "error",
+                "seconds", *(f"worst_{c}" for c in CHECK_CLASSES),
+                *(f"{p}_{f}" for p in ("path", "size") for f in FORMATS)}
+    col = {k: (f"param_{k}" if k in reserved else k) for k in [*keys, *constant]}
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    calls = [(scenario, {**constant, **c}, t_end, steps, dt,
+              [str(out_dir / f"{s}.{f}") for f in fmts], force)
+             for c, s in zip(combos, stems, strict=True)]
+
+    def crashed(i: int, exc: BaseException) -> dict[str, Any]:
+        return {"status": "error", "error": _error_text(exc), "steps": 0,
+                **{f"size_{f}": 0 for f in fmts}}
+
+    with cluster_client(workers, scheduler) as client:
+        rows = _run_tasks(client, _sweep_task, calls, label="sweep", progress=progress,
+                          on_crash=crashed, is_bad=lambda r: r.get("status") != "pass")
+
+    records = []
+    for i, (combo, stem, row) in enumerate(zip(combos, stems, rows, strict=True)):
+        rec: dict[str, Any] = {"run": i}
+        rec.update({col[k]: _cell(v) for k, v in combo.items()})
+        rec.update({col[k]: _cell(v) for k, v in constant.items()})
+        rec["steps"] = row.get("steps", 0)
+        for f in fmts:
+            rec[f"path_{f}"] = f"{stem}.{f}"
+            rec[f"size_{f}"] = row.get(f"size_{f}", 0)
+        rec["status"] = row["status"]
+        rec["failed_checks"] = row.get("failed_checks", 0)
+        rec["first_failure"] = row.get("first_failure", "")
+        for c in CHECK_CLASSES:
+            rec[f"worst_{c}"] = row.get(f"worst_{c}", math.nan)
+        rec["error"] = row.get("error", "")
+        rec["seconds"] = row.get("seconds", math.nan)
+        records.append(rec)
+    df = pd.DataFrame.from_records(records)
+    if not records:
+        df = pd.DataFrame(columns=["run"])
+    _write_atomic(out_dir / "index.parquet", lambda p: df.to_parquet(p, index=False))
+    if csv:
+        _write_atomic(out_dir / "index.csv", lambda p: df.to_csv(p, index=False))
+    return df
+
+
+def _cell(v: Any) -> Any:
+    """A parameter value as a table cell (expressions and vectors become one string)."""
+    return _fmt_value(v) if isinstance(v, (list, tuple)) else v
+
+
+def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
+    part = path.with_name(path.name + ".part")
+    try:
+        write(part)
+        os.replace(part, path)
+    finally:
+        part.unlink(missing_ok=True)
+
+
+# -- fleet checks --------------------------------------------------------------------------
+@dataclass
+class FileCheck:
+    """The verdict on one file: ``status`` pass | fail | unreadable | error.
+
+    ``unreadable``: the file could not be read (``error`` is the one-line FileFormatError or
+    OS error); ``error``: the checker itself raised something unexpected (a bug, reported
+    rather than hidden).  ``report`` is the full :class:`~rotframes.replay.checks.Report`
+    when the file was read.
+    """
+
+    path: str
+    status: str
+    error: str = ""
+    report: Report | None = None
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"path": self.path, "status": self.status, "error": self.error,
+                "report": self.report.to_dict() if self.report is not None else None}
+
+
+@dataclass
+class FleetResult:
+    """Every file's verdict, in the order the files were given."""
+
+    files: list[FileCheck] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def count(self, status: str) -> int:
+        """How many files have ``status``."""
+        return sum(f.status == status for f in self.files)
+
+    @property
+    def passed(self) -> int:
+        return self.count("pass")
+
+    @property
+    def failed(self) -> int:
+        return self.count("fail")
+
+    @property
+    def unreadable(self) -> int:
+        return self.count("unreadable") + self.count("error")
+
+    @property
+    def reports(self) -> dict[str, Report]:
+        """Path -> Report of every file that was read."""
+        return {f.path: f.report for f in self.files if f.report is not None}
+
+    @property
+    def exit_code(self) -> int:
+        """0 every file passes, 1 some file fails its checks, 2 some file is unreadable."""
+        if self.unreadable:
+            return 2
+        return 1 if self.failed else 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"files": [f.to_dict() for f in self.files], "passed": self.passed,
+                "failed": self.failed, "unreadable": self.unreadable,
+                "exit_code": self.exit_code}
+
+    def summary_table(self) -> str:
+        """The counts, then a row per file: status, samples, failed checks, worst check."""
+        width = max([len(f.path) for f in self.files] + [4])
+        lines = [f"{len(self.files)} files: {self.passed} passed, {self.failed} failed, "
+                 f"{self.unreadable} unreadable ({self.seconds:.1f} s)",
+                 f"{'STATUS':<10} {'file':<{width}} {'samples':>8} {'failed':>6}  detail"]
+        for f in self.files:
+            if f.report is None:
+                lines.append(f"{f.status.upper():<10} {f.path:<{width}} {'-':>8} {'-':>6}  "
+                             f"{f.error}")
+                continue
+            rep = f.report
+            bad = rep.failed
+            if bad:
+                worst = max(bad, key=lambda r: r.ratio)
+                detail = f"worst: {worst.name} ({worst.ratio:.3g} x tol)"
+            else:
+                ratios = [r.ratio for r in rep.results if r.status == "pass"]
+                detail = f"worst ratio {max(ratios):.3g}" if ratios else ""
+            lines.append(f"{f.status.upper():<10} {f.path:<{width}} {rep.n:>8} "
+                         f"{len(bad):>6}  {detail}")
+        return "\n".join(lines)
+
+
+def _check_task(path: str, window: int | None) -> dict[str, Any]:
+    """``rotframes.check(path)`` as a dict holding the Report; never raises."""
+    import rotframes
+    from rotframes.errors import FileFormatError
+
+    start = time.perf_counter()
+    try:
+        report = rotframes.check(path, window=window)
+    except (FileFormatError, OSError) as exc:
+        return {"status": "unreadable", "error": _one_line(exc), "report": None,
+                "seconds": time.perf_counter() - start}
+    except Exception as exc:  # noqa: BLE001  (reported, the fleet goes on)
+        return {"status": "error", "error": _error_text(exc), "report": None,
+                "seconds": time.perf_counter() - start}
+    return {"status": "pass" if report.ok else "fail", "error": "", "report": report,
+            "seconds": time.perf_counter() - start}
+
+
+def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
+                scheduler: str | None = None, window: int | None = None,
+                progress: bool = False) -> FleetResult:
+    """:func:`rotframes.check` of every file, one task per file on the cluster.
+
+    ``workers``/``scheduler`` as in :func:`cluster_client` (``workers=0``: serially, here).
+    An unreadable file gets status ``unreadable`` and its one-line error; every other file
+    is still checked.  The Reports are those a serial check gives.
+    """
+    if window is not None and (isinstance(window, bool) or not isinstance(window, int)
+                               or window < 1):
+        raise ParameterError(f"window = {window!r} must be an integer >= 1")
+    names = [str(p) for p in paths]
+    if not names:
+        raise ParameterError("no files to check")
+    start = time.perf_counter()
+
+    def crashed(i: int, exc: BaseException) -> dict[str, Any]:
+        return {"status": "error", "error": _error_text(exc), "report": None, "seconds": 0.0}
+
+    with cluster_client(workers, scheduler) as client:
+        rows = _run_tasks(client, _check_task, [(p, window) for p in names], label="check",
+                          progress=progress, on_crash=crashed,
+                          is_bad=lambda r: r["status"] != "pass")
+    files = [FileCheck(p, r["status"], r["error"], r["report"], r["seconds"])
+             for p, r in zip(names, rows, strict=True)]
+    return FleetResult(files, time.perf_counter() - start)

@@ -86,6 +86,9 @@ __all__ = [
 APPLICATION_ID = "rotframes"
 #: Rows per ``send_columns`` call (measured best for rerun 0.41: ~20k).
 BLOCK_ROWS = 20_000
+#: Wait for the SDK to write out everything sent after this many blocks: the arrays it
+#: has not encoded yet stay alive, so this bounds the recorder's memory (~50 MB a block).
+FLUSH_EVERY_BLOCKS = 8
 #: Most instants at which the float32 display entities are logged.
 DISPLAY_SAMPLES = 20_000
 #: Most points of the static path strips.
@@ -293,8 +296,8 @@ def blueprint(run: Run) -> rrb.Blueprint:
         """A camera above and to the side of the origin, at the scale of ``names``."""
         sizes = [float(np.abs(run[n]).max()) for n in names if n in present]
         size = max(sizes, default=1.0) or 1.0
-        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[1.1 * size, -2.0 * size,
-                                 1.9 * size], look_target=[0.0, 0.0, 0.0], eye_up=[0, 0, 1])
+        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[0.8 * size, -1.5 * size,
+                                 1.3 * size], look_target=[0.0, 0.0, 0.0], eye_up=[0, 0, 1])
 
     view_S = rrb.Spatial3DView(
         name="S (lab frame)",
@@ -497,7 +500,9 @@ class _Writer:
         self.send(L.R, idx, [scalars_column(run.R[sl].reshape(-1, 9))])
         for sub, names in self.groups.items():
             for base, comps in ((L.vectors_S, self.vectors), (L.vectors_Sp, self.Sp)):
-                packed = np.concatenate([comps[n][sl] for n in names], axis=1)
+                packed = np.empty((e - s, 3 * len(names)))
+                for k, name in enumerate(names):
+                    packed[:, 3 * k:3 * k + 3] = comps[name][sl]
                 self.send(f"{base}/{sub}", idx, [scalars_column(packed)])
         if self.scalar_names:
             scalars = run.scalars
@@ -573,6 +578,8 @@ def write_rrd(
             for s in range(0, run.n, BLOCK_ROWS):
                 e = min(run.n, s + BLOCK_ROWS)
                 writer.block(s, e)
+                if (s // BLOCK_ROWS) % FLUSH_EVERY_BLOCKS == FLUSH_EVERY_BLOCKS - 1:
+                    rec.flush()
                 if progress is not None:
                     progress(e, run.n)
             writer.footer()

@@ -276,3 +276,18 @@ def test_interrupted_recording_has_no_end_marker(monkeypatch: pytest.MonkeyPatch
         write_rrd(spiral, path, progress=boom)
     with pytest.raises(FileFormatError, match="unfinished recording"):
         read_rrd(path)
+
+
+def test_minimal_user_run_round_trips(tmp_path: Path) -> None:
+    """A user's run with one vector and no scenario metadata records and reads back."""
+    n = 40
+    t = np.linspace(0.0, 1.0, n)
+    ang = 0.3 * t
+    R = np.zeros((n, 3, 3))
+    R[:, 0, 0] = R[:, 1, 1] = np.cos(ang)
+    R[:, 0, 1], R[:, 1, 0] = np.sin(ang), -np.sin(ang)
+    R[:, 2, 2] = 1.0
+    run = Run(t, R, {"rp": np.random.default_rng(1).normal(size=(n, 3))}, {"note": "mine"})
+    assert read_rrd(_write(run, tmp_path)) == run
+    single = Run(t[:1], R[:1], {}, {})
+    assert read_rrd(_write(single, tmp_path, "one.rrd")) == single

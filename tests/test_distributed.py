@@ -17,6 +17,7 @@ pd = pytest.importorskip("pandas")
 import rotframes  # noqa: E402
 from rotframes.distributed import (  # noqa: E402
     CHECK_CLASSES,
+    LOCAL_WORKER_CONFIG,
     _sweep_task,
     check_files,
     parse_grid,
@@ -32,10 +33,12 @@ STEPS = 201
 @pytest.fixture(scope="module")
 def scheduler() -> Iterator[str]:
     """One 2-worker-process cluster for the whole module (start-up is the slow part)."""
+    import dask
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+    with (dask.config.set(LOCAL_WORKER_CONFIG),
+          LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                       dashboard_address=None, silence_logs=logging.ERROR) as cluster):
         yield cluster.scheduler_address
 
 

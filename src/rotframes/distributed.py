@@ -15,8 +15,9 @@ Two entry points, both called by the CLI (``rotframes sweep`` and ``rotframes ch
 Cluster handling (:func:`cluster_client`): ``workers=N`` starts a local cluster of N worker
 processes with one thread each, ``scheduler="tcp://host:8786"`` connects to a running one,
 neither starts a local cluster sized to the machine, ``workers=0`` runs every task in this
-process without Dask.  The dashboard is off.  Dask, pandas and pyarrow are the optional
-``rotframes[dask]`` extra.
+process without Dask.  The dashboard is off; a local cluster's workers run with
+:data:`LOCAL_WORKER_CONFIG` (workers of a ``--scheduler`` cluster keep their own
+settings).  Dask, pandas and pyarrow are the optional ``rotframes[dask]`` extra.
 """
 
 from __future__ import annotations
@@ -61,6 +62,15 @@ _INSTALL = "install it with: pip install 'rotframes[dask]'"
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
 _MAX_NAME = 180
 
+#: Dask settings for the workers of a local cluster.  Dask's default
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` makes glibc hand every large numpy temporary back to the
+#: kernel and fault it in again: measured, a 20k-step check cost 0.85 CPU s on a worker
+#: against 0.38 s in a plain process; without it and the statistical profiler, 0.42 s.
+LOCAL_WORKER_CONFIG: dict[str, Any] = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+}
+
 
 def _need(module: str) -> Any:
     """Import an optional dependency or explain how to install it."""
@@ -104,7 +114,10 @@ def cluster_client(workers: int | None = None,
             yield client
         return
     n = int(workers) if workers is not None else (os.cpu_count() or 1)
-    with (LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+    import dask
+
+    with (dask.config.set(LOCAL_WORKER_CONFIG),
+          LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                        dashboard_address=None, silence_logs=logging.ERROR) as cluster,
           Client(cluster) as client):
         yield client
@@ -465,6 +478,7 @@ class FileCheck:
     error: str = ""
     report: Report | None = None
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"path": self.path, "status": self.status, "error": self.error,
@@ -540,17 +554,17 @@ def _check_task(path: str, window: int | None) -> dict[str, Any]:
     import rotframes
     from rotframes.errors import FileFormatError
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
+    out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
         report = rotframes.check(path, window=window)
+        out.update(status="pass" if report.ok else "fail", report=report)
     except (FileFormatError, OSError) as exc:
-        return {"status": "unreadable", "error": _one_line(exc), "report": None,
-                "seconds": time.perf_counter() - start}
+        out.update(status="unreadable", error=_one_line(exc))
     except Exception as exc:  # noqa: BLE001  (reported, the fleet goes on)
-        return {"status": "error", "error": _error_text(exc), "report": None,
-                "seconds": time.perf_counter() - start}
-    return {"status": "pass" if report.ok else "fail", "error": "", "report": report,
-            "seconds": time.perf_counter() - start}
+        out.update(status="error", error=_error_text(exc))
+    out.update(seconds=time.perf_counter() - start, cpu_seconds=time.process_time() - cpu)
+    return out
 
 
 def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
@@ -571,12 +585,13 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
     start = time.perf_counter()
 
     def crashed(i: int, exc: BaseException) -> dict[str, Any]:
-        return {"status": "error", "error": _error_text(exc), "report": None, "seconds": 0.0}
+        return {"status": "error", "error": _error_text(exc), "report": None}
 
     with cluster_client(workers, scheduler) as client:
         rows = _run_tasks(client, _check_task, [(p, window) for p in names], label="check",
                           progress=progress, on_crash=crashed,
                           is_bad=lambda r: r["status"] != "pass")
-    files = [FileCheck(p, r["status"], r["error"], r["report"], r["seconds"])
+    files = [FileCheck(p, r["status"], r["error"], r["report"], r.get("seconds", 0.0),
+                       r.get("cpu_seconds", 0.0))
              for p, r in zip(names, rows, strict=True)]
     return FleetResult(files, time.perf_counter() - start)

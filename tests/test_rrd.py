@@ -291,3 +291,23 @@ def test_minimal_user_run_round_trips(tmp_path: Path) -> None:
     assert read_rrd(_write(run, tmp_path)) == run
     single = Run(t[:1], R[:1], {}, {})
     assert read_rrd(_write(single, tmp_path, "one.rrd")) == single
+
+
+def test_missing_block_is_named(monkeypatch: pytest.MonkeyPatch, spiral: Run,
+                                tmp_path: Path) -> None:
+    """A file whose R column lacks a block (a bad writer) is rejected, naming the entity."""
+    monkeypatch.setattr(rec_rrd, "BLOCK_ROWS", 100)
+    send = rec_rrd._Writer.send
+
+    def lossy(self, path, index, columns):  # drop the second block of R
+        if path == LAYOUT.R and index[1].as_arrow_array()[0].as_py() == 100:
+            return
+        send(self, path, index, columns)
+
+    monkeypatch.setattr(rec_rrd._Writer, "send", lossy)
+    path = _write(spiral, tmp_path)
+    with pytest.raises(FileFormatError, match=r"world/Sp/R: 100 of 301 samples missing "
+                                              r"\(first at step 100\)"):
+        read_rrd(path)
+    with pytest.raises(FileFormatError, match=r"world/Sp/R: samples missing from step 100"):
+        list(iter_rrd_windows(path, 50))

@@ -164,7 +164,8 @@ def _values(path: str, entity: str, rb: pa.RecordBatch, width: int) -> tuple[np.
     m = len(col)
     if offsets[-1] - offsets[0] != m * width or (np.diff(offsets) != width).any():
         raise _fail(path, f"{entity}: rows of other than {width} components")
-    values = col.flatten().to_numpy(zero_copy_only=False).reshape(m, width)
+    flat = col.values.to_numpy(zero_copy_only=False)[offsets[0]:offsets[-1]]
+    values = flat.reshape(m, width)
     return np.asarray(steps, dtype=np.int64), values
 
 

@@ -28,9 +28,9 @@ Entity paths (:data:`LAYOUT` is the single source, the reader uses it too):
   (``rows``): a file without it is an unfinished recording.
 
 Why groups and not one entity per vector: rerun pays per entity-row (row id, two time
-cells), not per float: measured here, ~0.18 µs of the SDK's CPU per entity-row, so 58
-three-component entities cost ~3x the CPU of a few wide ones for the same float64 values
-(one entity per vector per basis ran at ~95k steps/s before any display data).  The 17
+cells), not per float.  Measured here for 10^6 rows: 23 entities of 1-21 float64 each cost
+7.2 s of SDK CPU, the same floats in 4 wide entities 3.8 s; one 3-component entity per
+vector per basis (58 a step) ran at ~95k steps/s before any display data.  The 17
 per-step entities here keep every plot view of the blueprint one group entity.
 
 Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
@@ -38,6 +38,9 @@ one call per entity per block, on timelines ``t`` (duration) and ``step`` (seque
 The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
 (:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
 latest sample at the cursor, and 20k poses are more than a time slider can resolve.
+Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a display scale per
+family (:func:`arrow_scales`, the factor is in the arrow's label, e.g. ``a ×0.02``) so that
+they fit the scene; r, r' and b are drawn at true length.
 """
 
 from __future__ import annotations
@@ -87,7 +90,7 @@ APPLICATION_ID = "rotframes"
 #: Rows per ``send_columns`` call (measured best for rerun 0.41: ~20k).
 BLOCK_ROWS = 20_000
 #: Wait for the SDK to write out everything sent after this many blocks: the arrays it
-#: has not encoded yet stay alive, so this bounds the recorder's memory (~50 MB a block).
+#: has not encoded yet stay alive, so this bounds the recorder's memory (~30 MB a block).
 FLUSH_EVERY_BLOCKS = 8
 #: Most instants at which the float32 display entities are logged.
 DISPLAY_SAMPLES = 20_000

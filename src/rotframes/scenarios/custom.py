@@ -289,10 +289,9 @@ def resolve_motion(euler: Any, b: Any, rp: Any, r: Any, mass: float, file: Any
     return spec, mass
 
 
-def _as_text(value: Any) -> str | list[str]:
-    if isinstance(value, (tuple, list)):
-        return [str(v) for v in value]
-    return str(value)
+def _as_text(value: Any, where: str) -> list[str]:
+    """The 3 components as strings, for the metadata."""
+    return [str(v).strip() for v in split_vector(value, where)]
 
 
 _VEC_DOC = "3 expressions of t, a 3-tuple or one comma-separated string"
@@ -334,7 +333,7 @@ def custom(t: Array, *, euler: Any, b: Any, rp: Any, r: Any, mass: float, file: 
         motion = ParticleMotion(to_S(frame.R, x), to_S(frame.R, x_d), to_S(frame.R, x_dd))
     else:
         motion = ParticleMotion(x, x_d, x_dd)
-    params = {k: _as_text(v) for k, v in spec.items()}
+    params: dict[str, Any] = {k: _as_text(v, k) for k, v in spec.items()}
     params["mass"] = mass
     if _given(file):
         params["file"] = str(file)

@@ -311,3 +311,12 @@ def test_missing_block_is_named(monkeypatch: pytest.MonkeyPatch, spiral: Run,
         read_rrd(path)
     with pytest.raises(FileFormatError, match=r"world/Sp/R: samples missing from step 100"):
         list(iter_rrd_windows(path, 50))
+
+
+def test_unwritable_path(spiral: Run, tmp_path: Path) -> None:
+    from rotframes.errors import RecordError
+
+    with pytest.raises(RecordError, match="does not exist"):
+        write_rrd(spiral, tmp_path / "no" / "such" / "dir.rrd")
+    with pytest.raises(RecordError, match="is a directory"):
+        write_rrd(spiral, tmp_path)

@@ -573,7 +573,8 @@ def write_rrd(
         try:
             rec.save(path, default_blueprint=blueprint(run))
         except Exception as exc:  # rerun raises its own error types for I/O
-            raise RecordError(f"{path}: cannot write: {exc}") from None
+            rec.disconnect()
+            raise RecordError(f"{path}: cannot write: {str(exc).splitlines()[0]}") from None
         try:
             writer = _Writer(run, rec)
             writer.header()

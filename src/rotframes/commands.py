@@ -107,7 +107,7 @@ def _fleet_check(args: argparse.Namespace) -> int:
                          window=args.window)
     print(result.summary_table())
     if args.json:
-        Path(args.json).write_text(json.dumps(result.to_dicts(), indent=2, ensure_ascii=False))
+        Path(args.json).write_text(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
     return int(result.exit_code)
 
 
@@ -179,7 +179,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except ImportError as exc:
         raise RotframesError(f"sweeps need Dask ({exc}); install it with: "
                              "pip install 'rotframes[dask]'") from None
-    grid = parse_grid(args.param or [])
+    grid = parse_grid(args.param or [], args.scenario)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     table = sweep(args.scenario, grid, out=args.out, formats=formats, t_end=args.t_end,
                   steps=args.steps, dt=args.dt, workers=args.workers, scheduler=args.scheduler,

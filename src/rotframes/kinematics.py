@@ -174,7 +174,9 @@ def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
     out["a_SpSp"] = a_p + q["b_SpSp"]  # (7.7)
     out["a_SS"] = out["ap_SS"] + q["b_SS"]  # (7.6a)
     out["a_SSp"] = g_rule(out["a_SpSp"], w, out["v_Sp"])  # ∂S v_S' = ∂S' v_S' + ω×v_S'
-    out["a_SpS"] = out["a_SS"] - cross(w, out["v_S"])  # ∂S' v = ∂S v − ω×v
+    # ∂S'∂S r = ∂S'∂S r' + ∂S'∂S b (the transfer through b): no cancellation of the large
+    # a and ω×v when b is an orbit radius (G rule form: a − ω×v)
+    out["a_SpS"] = out["ap_SpS"] + q["b_SpS"]
     return out
 
 

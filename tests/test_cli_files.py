@@ -117,3 +117,15 @@ def test_plot_writes_a_png(capsys, files, tmp_path):
     assert code == 0 and (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
     code, _, err = _run(capsys, "plot", files / "a.mcap", "-o", tmp_path / "f.jpg")
     assert code == 2 and "must be a .png" in err
+
+
+def test_cli_sweep_and_fleet_check_on_a_local_cluster(capsys, tmp_path):
+    pytest.importorskip("dask.distributed")
+    code, out, _ = _run(capsys, "sweep", "turntable-spiral", "-p", "omega=0.5,1", "-p",
+                        "Omega=6", "--steps", "101", "--out", tmp_path, "--workers", "2")
+    assert code == 0 and out.count(" pass ") == 2
+    assert (tmp_path / "index.parquet").exists()
+    files = sorted(tmp_path.glob("*.mcap"))
+    (tmp_path / "junk.mcap").write_bytes(b"junk")
+    code, out, _ = _run(capsys, "check", *files, tmp_path / "junk.mcap", "--workers", "2")
+    assert code == 2 and out.count("PASS") >= 2 and "junk.mcap" in out

@@ -21,6 +21,7 @@ from rotframes.kinematics import Array
 # x[n+k] - x[n-k]
 _C7 = np.array([3 / 4, -3 / 20, 1 / 60])  # 6th order
 _C5 = np.array([2 / 3, -1 / 12, 0.0])  # 4th order
+_E = _C7 - _C5  # D7 − D5 as one stencil
 HALF = 3  # half-width of the widest stencil
 
 
@@ -80,39 +81,51 @@ def stencils(t: Array) -> Stencils:
 
 
 def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
-    """``(D7, |D7 − D5|)``: the 6th-order derivative of ``x`` (N, ...) along axis 0 and the
-    difference from the 4th-order one (the truncation-error estimate)."""
-    d7 = np.empty_like(x)
-    e = np.empty_like(x)
+    """``(D7, D7 − D5)`` of ``x`` (..., N) along its last axis: the 6th-order derivative and
+    its difference from the 4th-order one (the truncation-error estimate, signed)."""
+    n = st.n
+    d7 = np.empty(x.shape)
+    e = np.empty(x.shape)
     if st.uniform:
-        n = st.n
         inner = slice(HALF, n - HALF)
-        acc7 = np.zeros_like(x[inner])
-        acc5 = np.zeros_like(x[inner])
+        acc7 = d7[..., inner]
+        acc5 = e[..., inner]
+        c7, c5 = _C7 / st.h, _E / st.h
         for k in range(1, HALF + 1):
-            diff = x[HALF + k:n - HALF + k] - x[HALF - k:n - HALF - k]
-            acc7 += _C7[k - 1] * diff
-            if _C5[k - 1]:
-                acc5 += _C5[k - 1] * diff
-        d7[inner] = acc7 / st.h
-        e[inner] = np.abs(acc7 - acc5) / st.h
-    wshape = (st.idx.shape[0],) + (1,) * (x.ndim - 1)
-    s7 = np.zeros((st.idx.shape[0],) + x.shape[1:])
+            diff = x[..., HALF + k:n - HALF + k] - x[..., HALF - k:n - HALF - k]
+            if k == 1:
+                np.multiply(diff, c7[0], out=acc7)
+                np.multiply(diff, c5[0], out=acc5)
+            else:
+                acc7 += c7[k - 1] * diff
+                acc5 += c5[k - 1] * diff
+    idx = st.idx
+    s7 = np.zeros(x.shape[:-1] + idx.shape)
     s5 = np.zeros_like(s7)
     for k in range(7):
-        s7 += st.w7[:, k].reshape(wshape) * x[st.cols7[:, k]]
+        s7 += st.w7[:, k] * x[..., st.cols7[:, k]]
     for k in range(5):
-        s5 += st.w5[:, k].reshape(wshape) * x[st.cols5[:, k]]
-    d7[st.idx] = s7
-    e[st.idx] = np.abs(s7 - s5)
+        s5 += st.w5[:, k] * x[..., st.cols5[:, k]]
+    d7[..., idx] = s7
+    e[..., idx] = s7 - s5
     return d7, e
 
 
 def rolling_max(x: Array, half: int) -> Array:
-    """max of x over the neighbours n−half..n+half along axis 0 (x is (N,))."""
+    """max of ``x`` (n,) over the samples i−half..i+half (clipped at the ends), by doubling:
+    ~log2(2·half+1) passes instead of 2·half."""
     n = x.shape[0]
-    out = x.copy()
-    for k in range(1, half + 1):
-        np.maximum(out[k:], x[:n - k], out=out[k:])
-        np.maximum(out[:n - k], x[k:], out=out[:n - k])
-    return out
+    width = 2 * half + 1
+    if n == 0 or half == 0:
+        return x.copy()
+    pad = np.full(n + 2 * half, -np.inf)
+    pad[half:half + n] = x
+    # m holds the max over [i, i + span) of the padded series
+    m, span = pad, 1
+    while 2 * span <= width:
+        m = np.maximum(m[:-span], m[span:])
+        span *= 2
+    if span < width:
+        rest = width - span
+        m = np.maximum(m[:m.shape[0] - rest], m[rest:])
+    return m[:n]

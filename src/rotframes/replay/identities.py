@@ -1,0 +1,195 @@
+"""The identities of SPEC.md ("Identities a log must satisfy"), with rounding magnitudes.
+
+Each relation is written once, as ``lhs − rhs`` over magnitude-carrying terms :class:`T`:
+a term holds (3, n) component planes and an (n,) bound on the magnitudes that went into it
+(|ω||r| for ω×r), so the checker can hold the residual to a multiple of ε times that bound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotframes.kinematics import Array
+from rotframes.replay.planes import Planes, cross3, norm3
+
+
+# -- magnitude-carrying terms for the identities --------------------------------------------
+class T:
+    """(3, n) component planes with a rounding-magnitude bound per sample (n,)."""
+
+    __slots__ = ("v", "m")
+
+    def __init__(self, v: Array, m: Array) -> None:
+        self.v, self.m = v, m
+
+    def __add__(self, o: T) -> T:
+        return T(self.v + o.v, self.m + o.m)
+
+    def __sub__(self, o: T) -> T:
+        return T(self.v - o.v, self.m + o.m)
+
+    def __rmul__(self, c: float) -> T:
+        return T(c * self.v, abs(c) * self.m)
+
+    def __neg__(self) -> T:
+        return T(-self.v, self.m)
+
+
+def X(a: T, b: T) -> T:
+    """ω × r with magnitude |ω||r|."""
+    return T(cross3(a.v, b.v), a.m * b.m)
+
+
+#: (name, equation, leading quantity, plain terms, names inside cross products, lhs − rhs)
+Identity = tuple[str, str, str, tuple[str, ...], tuple[str, ...], Callable[..., T]]
+IDENTITIES: tuple[Identity, ...] = (
+    ("r = r' + b", "(6.1)", "r", ("r", "rp", "b"), (),
+     lambda q: q.r - q.rp - q.b),
+    ("G rule on r: v − v_S' = ω×r", "(2.1)", "v_S", ("v_S", "v_Sp"), ("omega", "r"),
+     lambda q: q.v_S - q.v_Sp - X(q.omega, q.r)),
+    ("G rule on r': v'_S − v' = ω×r'", "(2.1)", "vp_S", ("vp_S", "vp_Sp"), ("omega", "rp"),
+     lambda q: q.vp_S - q.vp_Sp - X(q.omega, q.rp)),
+    ("G rule on b: ḃ_S − ḃ_S' = ω×b", "(4.3.1)", "b_S", ("b_S", "b_Sp"), ("omega", "b"),
+     lambda q: q.b_S - q.b_Sp - X(q.omega, q.b)),
+    ("G rule on v: a − a_S'S = ω×v", "(2.1)", "a_SS", ("a_SS", "a_SpS"), ("omega", "v_S"),
+     lambda q: q.a_SS - q.a_SpS - X(q.omega, q.v_S)),
+    ("G rule on v_S': a_SS' − a_S' = ω×v_S'", "(2.1)", "a_SSp", ("a_SSp", "a_SpSp"),
+     ("omega", "v_Sp"),
+     lambda q: q.a_SSp - q.a_SpSp - X(q.omega, q.v_Sp)),
+    ("G rule on v'_S: a'_S − a'_S'S = ω×v'_S", "(2.1)", "ap_SS", ("ap_SS", "ap_SpS"),
+     ("omega", "vp_S"),
+     lambda q: q.ap_SS - q.ap_SpS - X(q.omega, q.vp_S)),
+    ("G rule on v': a'_SS' − a' = ω×v'", "(2.1)", "ap_SSp", ("ap_SSp", "ap_SpSp"),
+     ("omega", "vp_Sp"),
+     lambda q: q.ap_SSp - q.ap_SpSp - X(q.omega, q.vp_Sp)),
+    ("G rule on ḃ_S: b̈_S − b̈_S'S = ω×ḃ_S", "(2.1)", "b_SS", ("b_SS", "b_SpS"), ("omega", "b_S"),
+     lambda q: q.b_SS - q.b_SpS - X(q.omega, q.b_S)),
+    ("G rule on ḃ_S': b̈_SS' − b̈_S' = ω×ḃ_S'", "(2.1)", "b_SSp", ("b_SSp", "b_SpSp"),
+     ("omega", "b_Sp"),
+     lambda q: q.b_SSp - q.b_SpSp - X(q.omega, q.b_Sp)),
+    ("v = v'_S + ḃ_S", "(6.6a)", "v_S", ("v_S", "vp_S", "b_S"), (),
+     lambda q: q.v_S - q.vp_S - q.b_S),
+    ("v_S' = v' + ḃ_S'", "(6.3a)", "v_Sp", ("v_Sp", "vp_Sp", "b_Sp"), (),
+     lambda q: q.v_Sp - q.vp_Sp - q.b_Sp),
+    ("a = a'_S + b̈_S", "(7.6a)", "a_SS", ("a_SS", "ap_SS", "b_SS"), (),
+     lambda q: q.a_SS - q.ap_SS - q.b_SS),
+    ("a_S' = a' + b̈_S'", "(7.7)", "a_SpSp", ("a_SpSp", "ap_SpSp", "b_SpSp"), (),
+     lambda q: q.a_SpSp - q.ap_SpSp - q.b_SpSp),
+    ("a_SS' = a'_SS' + b̈_SS'", "(SPEC)", "a_SSp", ("a_SSp", "ap_SSp", "b_SSp"), (),
+     lambda q: q.a_SSp - q.ap_SSp - q.b_SSp),
+    ("a_S'S = a'_S'S + b̈_S'S", "(SPEC)", "a_SpS", ("a_SpS", "ap_SpS", "b_SpS"), (),
+     lambda q: q.a_SpS - q.ap_SpS - q.b_SpS),
+    ("commutator on r: a_S'S − a_SS' = ω̇×r", "(1.11.1)", "a_SpS", ("a_SpS", "a_SSp"),
+     ("omega_dot", "r"),
+     lambda q: q.a_SpS - q.a_SSp - X(q.omega_dot, q.r)),
+    ("commutator on r': a'_S'S − a'_SS' = ω̇×r'", "(1.11.1)", "ap_SpS", ("ap_SpS", "ap_SSp"),
+     ("omega_dot", "rp"),
+     lambda q: q.ap_SpS - q.ap_SSp - X(q.omega_dot, q.rp)),
+    ("v = v' + ω×r + ḃ_S'", "(6.6c)", "v_S", ("v_S", "vp_Sp", "b_Sp"), ("omega", "r"),
+     lambda q: q.v_S - q.vp_Sp - X(q.omega, q.r) - q.b_Sp),
+    ("a'_S'S = a' + ω̇×r' + ω×v'", "(7.2)", "ap_SpS", ("ap_SpS", "ap_SpSp"),
+     ("omega_dot", "rp", "omega", "vp_Sp"),
+     lambda q: q.ap_SpS - q.ap_SpSp - X(q.omega_dot, q.rp) - X(q.omega, q.vp_Sp)),
+    ("a'_S = a' + ω̇×r' + 2ω×v' + ω×(ω×r')", "(7.4)", "ap_SS", ("ap_SS", "ap_SpSp"),
+     ("omega_dot", "rp", "omega", "vp_Sp"),
+     lambda q: (q.ap_SS - q.ap_SpSp - X(q.omega_dot, q.rp) - 2.0 * X(q.omega, q.vp_Sp)
+                - X(q.omega, X(q.omega, q.rp)))),
+    ("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S", "(7.6a)", "a_SS", ("a_SS", "ap_SpSp", "b_SS"),
+     ("omega_dot", "rp", "omega", "vp_Sp"),
+     lambda q: (q.a_SS - q.ap_SpSp - X(q.omega_dot, q.rp) - 2.0 * X(q.omega, q.vp_Sp)
+                - X(q.omega, X(q.omega, q.rp)) - q.b_SS)),
+    ("a = a' + ω̇×r + 2ω×v' + ω×(ω×r) + 2ω×ḃ_S' + b̈_S'", "(7.6b)", "a_SS",
+     ("a_SS", "ap_SpSp", "b_SpSp"), ("omega_dot", "r", "omega", "vp_Sp", "b_Sp"),
+     lambda q: (q.a_SS - q.ap_SpSp - X(q.omega_dot, q.r) - 2.0 * X(q.omega, q.vp_Sp)
+                - X(q.omega, X(q.omega, q.r)) - 2.0 * X(q.omega, q.b_Sp) - q.b_SpSp)),
+    ("b̈_S = b̈_S' + ω̇×b + 2ω×ḃ_S' + ω×(ω×b)", "(7.12)", "b_SS", ("b_SS", "b_SpSp"),
+     ("omega_dot", "b", "omega", "b_Sp"),
+     lambda q: (q.b_SS - q.b_SpSp - X(q.omega_dot, q.b) - 2.0 * X(q.omega, q.b_Sp)
+                - X(q.omega, X(q.omega, q.b)))),
+)
+
+
+class Terms:
+    """Attribute access to the :class:`T` of every logged vector over a window's core."""
+
+    def __init__(self, p: Planes) -> None:
+        self._p = p
+        self._cache: dict[str, T] = {}
+
+    def __getattr__(self, name: str) -> T:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name not in self._cache:
+            p = self._p
+            self._cache[name] = T(p.S[name][:, p.core], p.mag(name)[p.core])
+        return self._cache[name]
+
+
+def lift_groups(live: list[tuple[str, ...]]) -> list[tuple[list[int], set[str]]]:
+    """Relations joined through shared plain terms (union-find): (relation indices, names).
+
+    A logged vector was computed by one of the relations it appears in, so it carries the
+    rounding of that relation's terms; through shared terms every relation of a group can
+    inherit the largest magnitude of the group."""
+    parent = list(range(len(live)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    owner: dict[str, int] = {}
+    for i, plain in enumerate(live):
+        for name in plain:
+            if name in owner:
+                parent[root(i)] = root(owner[name])
+            else:
+                owner[name] = i
+    groups: dict[int, tuple[list[int], set[str]]] = {}
+    for i, plain in enumerate(live):
+        idx, names = groups.setdefault(root(i), ([], set()))
+        idx.append(i)
+        names.update(plain)
+    return list(groups.values())
+
+
+@dataclass
+class Residual:
+    """One identity over a window's core: |lhs − rhs| and the magnitude scale L of its terms
+    (lifted over its group, see :func:`lift_groups`); ``missing`` names unlogged terms."""
+
+    name: str
+    equation: str
+    lead: str
+    residual: Array | None = None
+    scale: Array | None = None
+    missing: tuple[str, ...] = ()
+
+
+def residuals(p: Planes) -> tuple[list[Residual], dict[str, Array]]:
+    """Every identity the window's logged quantities allow, and the lifted magnitude of
+    each plain term (the rounding scale the derivative check gives a logged vector)."""
+    q = Terms(p)
+    out: list[Residual] = []
+    live: list[tuple[int, tuple[str, ...], Array]] = []
+    for name, eq, lead, plain, crossed, rel in IDENTITIES:
+        missing = tuple(n for n in plain + crossed if n not in p)
+        if missing:
+            out.append(Residual(name, eq, lead, missing=missing))
+            continue
+        r = rel(q)
+        out.append(Residual(name, eq, lead, norm3(r.v)))
+        live.append((len(out) - 1, plain, r.m))
+    lift: dict[str, Array] = {}
+    for idx, names in lift_groups([plain for _, plain, _ in live]):
+        mags = [live[i][2] for i in idx]
+        top = mags[0] if len(mags) == 1 else np.maximum.reduce(mags)
+        for i in idx:
+            out[live[i][0]].scale = top
+        for n in names:
+            lift[n] = top
+    return out, lift

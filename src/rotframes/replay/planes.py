@@ -1,0 +1,244 @@
+"""Windows of a log laid out component-major for the checker.
+
+A :class:`Run` holds every vector as an (N, 3) array (one sample per row).  The checks
+compute cross products, rotations, norms and finite-difference stencils component by
+component, which on (N, 3) rows means strided access.  A window is therefore copied once
+into one float64 buffer of *planes*: row ``3k + i`` holds component ``i`` of vector ``k``
+over the window's samples, contiguous, so every later operation is a contiguous numpy
+pass that stays in the cache (a window of 2^15 samples is 256 KiB per plane).  Copying the
+pieces of a window (the previous chunk's tail, the chunk, the next chunk's head) into the
+buffer is also what joins them: no intermediate concatenated Run is built.
+
+Shapes: ``Planes.t`` (n,); ``Planes.R`` (3, 3, n) with ``R[i, j]`` the (n,) series of
+``R_ij``; ``Planes.S[name]`` and ``Planes.Sp[name]`` (3, n), the S and S' components.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rotframes.kinematics import Array
+from rotframes.replay import finite_diff as fdm
+from rotframes.run import Run
+
+#: half-width of the neighbourhood over which a truncation estimate is maximised
+ROLL = 4
+#: samples of context each side of a window's core (the stencil plus ``ROLL``)
+OVERLAP = fdm.HALF + ROLL + 1
+
+Piece = tuple[Run, int, int]  # samples a:b of a Run
+
+
+# -- plane algebra ---------------------------------------------------------------------------
+def cross3(a: Array, b: Array) -> Array:
+    """a × b for (3, n) planes."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.multiply(a[1], b[2], out=out[0])
+    out[0] -= a[2] * b[1]
+    np.multiply(a[2], b[0], out=out[1])
+    out[1] -= a[0] * b[2]
+    np.multiply(a[0], b[1], out=out[2])
+    out[2] -= a[1] * b[0]
+    return out
+
+
+def norm3(v: Array) -> Array:
+    """|v| per sample of (3, n) planes (also (k, n) planes: the norm over the k rows)."""
+    s = v[0] * v[0]
+    for i in range(1, v.shape[0]):
+        s += v[i] * v[i]
+    return np.sqrt(s, out=s)
+
+
+def rotate(R: Array, x: Array) -> Array:
+    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
+    out = np.empty(x.shape)
+    for i in range(3):
+        np.multiply(R[i, 0], x[0], out=out[i])
+        out[i] += R[i, 1] * x[1]
+        out[i] += R[i, 2] * x[2]
+    return out
+
+
+# -- planes of one window --------------------------------------------------------------------
+@dataclass
+class Planes:
+    """One window of a log, component-major, with ``core`` the samples to be judged."""
+
+    t: Array
+    R: Array
+    S: dict[str, Array]
+    Sp: dict[str, Array]
+    logged_Sp: frozenset[str]
+    scalars: dict[str, Array]
+    meta: dict[str, Any]
+    core: slice
+    first: bool
+    last: bool
+    buffer: Array = field(repr=False)
+    _mag: dict[str, Array] = field(default_factory=dict, repr=False)
+
+    @property
+    def n(self) -> int:
+        return int(self.t.shape[0])
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.S
+
+    def names(self) -> Iterator[str]:
+        return iter(self.S)
+
+    def mag(self, name: str) -> Array:
+        """|x| over the whole window (the rounding scale of a logged vector)."""
+        if name not in self._mag:
+            self._mag[name] = norm3(self.S[name])
+        return self._mag[name]
+
+    def rows_Sp(self, name: str) -> Array:
+        """S' components (3, n): as logged, else ``R (x)`` (computed once)."""
+        if name not in self.Sp:
+            self.Sp[name] = rotate(self.R, self.S[name])
+        return self.Sp[name]
+
+    def as_samples(self, name: str, frame: str = "S") -> Array:
+        """(n_core, 3) view of the core samples (for the expression evaluator)."""
+        rows = self.S[name] if frame == "S" else self.rows_Sp(name)
+        return rows[:, self.core].T
+
+    def R_samples(self) -> Array:
+        """(n_core, 3, 3) view of the core rotations."""
+        return self.buffer[0:9, self.core].T.reshape(-1, 3, 3)
+
+
+def build_planes(pieces: list[Piece], core: slice, first: bool, last: bool) -> Planes:
+    """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
+    run0 = pieces[0][0]
+    names = tuple(run0.names())
+    sp_names = tuple(n for n in names if n in run0.vectors_Sp)
+    scalar_names = tuple(run0.scalars)
+    rows = 9 + 3 * (len(names) + len(sp_names)) + len(scalar_names)
+    n = sum(b - a for _, a, b in pieces)
+    buf = np.empty((rows, n))
+    t = np.empty(n)
+    o = 0
+    for run, a, b in pieces:
+        k = b - a
+        cols = slice(o, o + k)
+        t[cols] = run.t[a:b]
+        buf[0:9, cols] = run.R[a:b].reshape(k, 9).T
+        r = 9
+        for name in names:
+            buf[r:r + 3, cols] = run[name][a:b].T
+            r += 3
+        sp = run.vectors_Sp
+        for name in sp_names:
+            buf[r:r + 3, cols] = sp[name][a:b].T
+            r += 3
+        for name in scalar_names:
+            buf[r, cols] = run.scalars[name][a:b]
+            r += 1
+        o += k
+    S, Sp, scalars = {}, {}, {}
+    r = 9
+    for name in names:
+        S[name] = buf[r:r + 3]
+        r += 3
+    for name in sp_names:
+        Sp[name] = buf[r:r + 3]
+        r += 3
+    for name in scalar_names:
+        scalars[name] = buf[r]
+        r += 1
+    return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(sp_names), scalars,
+                  run0.meta, core, first, last, buf)
+
+
+# -- windows -----------------------------------------------------------------------------------
+@dataclass
+class Window:
+    """Samples of consecutive pieces; ``core`` (relative to the joined samples) is judged,
+    the rest is context for the stencils."""
+
+    pieces: list[Piece]
+    core: slice
+    first: bool
+    last: bool
+
+    def planes(self) -> Planes:
+        return build_planes(self.pieces, self.core, self.first, self.last)
+
+
+def _count(pieces: list[Piece]) -> int:
+    return sum(b - a for _, a, b in pieces)
+
+
+def _tail(pieces: list[Piece], k: int) -> list[Piece]:
+    """The last ``k`` samples of ``pieces``."""
+    out: list[Piece] = []
+    for run, a, b in reversed(pieces):
+        if k <= 0:
+            break
+        take = min(k, b - a)
+        out.append((run, b - take, b))
+        k -= take
+    return out[::-1]
+
+
+def _head(pieces: list[Piece], k: int) -> list[Piece]:
+    """The first ``k`` samples of ``pieces``."""
+    out: list[Piece] = []
+    for run, a, b in pieces:
+        if k <= 0:
+            break
+        take = min(k, b - a)
+        out.append((run, a, a + take))
+        k -= take
+    return out
+
+
+def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece], first: bool,
+            last: bool) -> Window:
+    lo = _count(hist)
+    return Window(hist + core + ahead, slice(lo, lo + _count(core)), first, last)
+
+
+def windows(chunks: Iterable[Run]) -> Iterator[Window]:
+    """Windows over consecutive chunks: each chunk is judged once (chunks shorter than
+    ``OVERLAP`` are merged with the next), with ``OVERLAP`` samples of context either side."""
+    hist: list[Piece] = []
+    core: list[Piece] = []
+    ahead: list[Piece] = []
+    first = True
+    for chunk in chunks:
+        if chunk.n == 0:
+            continue
+        piece = (chunk, 0, chunk.n)
+        if _count(core) < OVERLAP:
+            core.append(piece)
+            continue
+        ahead.append(piece)
+        if _count(ahead) >= OVERLAP:
+            yield _window(hist, core, _head(ahead, OVERLAP), first, False)
+            first = False
+            hist = _tail(hist + core, OVERLAP)
+            core, ahead = ahead, []
+    if core or ahead:
+        yield _window(hist, core + ahead, [], first, True)
+
+
+def run_windows(run: Run, size: int) -> Iterator[Window]:
+    """Windows of ``size`` core samples over an in-memory Run (views, no copies)."""
+    n = run.n
+    size = max(int(size), OVERLAP)
+    for i in range(0, n, size):
+        j = min(i + size, n)
+        if n - j < OVERLAP:  # a short remainder joins this window
+            j = n
+        lo, hi = max(0, i - OVERLAP), min(n, j + OVERLAP)
+        yield Window([(run, lo, hi)], slice(i - lo, j - lo), i == 0, j == n)
+        if j == n:
+            break

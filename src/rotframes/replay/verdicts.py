@@ -1,0 +1,171 @@
+"""Verdicts of the checks: one window's reduction (:class:`Part`), one check over a whole log
+(:class:`CheckResult`), and the report of every check of one log (:class:`Report`).
+
+A check is judged per sample by ``ratio = residual / tolerance``; a sample fails when the
+ratio exceeds 1 or is not a number.  A window reduces each check to a :class:`Part` (its
+worst sample, the count of failures), so windows can be checked in parallel and merged in
+order: the result is the same as one pass over the log.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rotframes.kinematics import Array
+
+#: a frame turning more than this per sample step is not resolved by the sampling: the
+#: derivative checks do not judge such samples (they say so) rather than guess
+MAX_TURN_PER_STEP = 1.0
+
+
+@dataclass
+class CheckResult:
+    """One check's verdict: the worst sample (largest residual/tolerance ratio)."""
+
+    name: str
+    cls: str
+    status: str = "pass"  # pass | fail | skip
+    worst: float = 0.0
+    tol: float = 0.0
+    ratio: float = 0.0
+    t: float | None = None
+    quantity: str = ""
+    detail: str = ""
+    samples: int = 0
+    failures: int = 0
+
+    def line(self) -> str:
+        if self.status == "skip":
+            return f"SKIP  {self.cls:<11} {self.name}: {self.detail}"
+        where = f" at t={self.t:.9g}" if self.t is not None else ""
+        what = f" ({self.quantity})" if self.quantity else ""
+        extra = f"; {self.failures} of {self.samples} samples" if self.failures else ""
+        detail = f" — {self.detail}" if self.detail else ""
+        return (f"{self.status.upper():<5} {self.cls:<11} {self.name}: worst {self.worst:.3g}"
+                f" tol {self.tol:.3g}{where}{what}{extra}{detail}")
+
+
+@dataclass
+class Report:
+    """Every check of one log."""
+
+    source: str
+    n: int
+    results: list[CheckResult] = field(default_factory=list)
+    residuals: dict[str, tuple[Array, Array, Array]] = field(default_factory=dict, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return all(r.status != "fail" for r in self.results)
+
+    @property
+    def failed(self) -> list[CheckResult]:
+        return [r for r in self.results if r.status == "fail"]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"source": self.source, "samples": self.n, "ok": self.ok,
+                "passed": sum(r.status == "pass" for r in self.results),
+                "failed": len(self.failed),
+                "skipped": sum(r.status == "skip" for r in self.results),
+                "checks": [asdict(r) for r in self.results]}
+
+    def table(self) -> str:
+        head = (f"{self.source}: {self.n} samples, {len(self.results)} checks, "
+                f"{len(self.failed)} failed -> {'PASS' if self.ok else 'FAIL'}")
+        return "\n".join([head] + ["  " + r.line() for r in self.results])
+
+
+@dataclass
+class Part:
+    """One check over one window: its worst sample, or why it was skipped."""
+
+    key: str
+    cls: str
+    quantity: str = ""
+    samples: int = 0
+    failures: int = 0
+    ratio: float = 0.0
+    worst: float = 0.0
+    tol: float = 0.0
+    t: float | None = None
+    unjudged: int = 0
+    skip: str | None = None
+    series: tuple[Array, Array, Array] | None = None
+
+
+def skipped(key: str, cls: str, why: str, quantity: str = "") -> Part:
+    return Part(key, cls, quantity, skip=why)
+
+
+def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
+          quantity: str = "", judged: Array | None = None, keep: bool = False) -> Part:
+    """Reduce a check over one window: residual (n,) against tol (n,) at times t (n,).
+
+    ``judged`` (n,) bool leaves the other samples out (counted as not judged)."""
+    residual = np.asarray(residual, dtype=np.float64)
+    tol = np.broadcast_to(np.asarray(tol, dtype=np.float64), residual.shape)
+    part = Part(key, cls, quantity)
+    if judged is not None and not judged.all():
+        part.unjudged = int((~judged).sum())
+        t, residual, tol = t[judged], residual[judged], tol[judged]
+    part.samples = int(residual.size)
+    if keep:
+        part.series = (np.array(t), residual.copy(), np.array(tol))
+    if not residual.size:
+        return part
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = residual / tol
+    i = int(np.argmax(ratio))  # the first NaN if any
+    top = float(ratio[i])
+    if not top <= 1.0:  # NaN (0/0 included), inf or a failure
+        # the careful path: 0/0 is a pass, x/0 and NaN residuals fail
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(tol > 0, residual / tol, np.where(residual > 0, np.inf, 0.0))
+        ratio = np.where(np.isfinite(residual), ratio, np.inf)
+        ratio = np.where(np.isnan(ratio), np.inf, ratio)
+        part.failures = int((~(ratio <= 1.0)).sum())
+        i = int(np.argmax(ratio))
+        top = float(ratio[i])
+    part.ratio, part.worst, part.tol, part.t = top, float(residual[i]), float(tol[i]), float(t[i])
+    return part
+
+
+class Accumulator:
+    """One check over every window of a log, merged in window order."""
+
+    def __init__(self, key: str, cls: str, quantity: str = "") -> None:
+        self.res = CheckResult(key, cls, quantity=quantity)
+        self.unjudged = 0
+        self.series: list[tuple[Array, Array, Array]] = []
+
+    def merge(self, part: Part) -> None:
+        if part.skip is not None:
+            if self.res.samples == 0:
+                self.res.status, self.res.detail = "skip", part.skip
+            return
+        if self.res.status == "skip":
+            self.res.status, self.res.detail = "pass", ""
+        self.unjudged += part.unjudged
+        self.res.samples += part.samples
+        self.res.failures += part.failures
+        if part.samples and (part.ratio > self.res.ratio or self.res.t is None):
+            self.res.ratio, self.res.worst, self.res.tol = part.ratio, part.worst, part.tol
+            self.res.t = part.t
+            if part.quantity:
+                self.res.quantity = part.quantity
+        if self.res.failures:
+            self.res.status = "fail"
+        if part.series is not None:
+            self.series.append(part.series)
+
+    def finish(self) -> CheckResult:
+        if self.unjudged:
+            why = (f"{self.unjudged} samples not judged: the frame turns more than "
+                   f"{MAX_TURN_PER_STEP} rad per step there, too coarse to differentiate")
+            if self.res.samples == 0:
+                self.res.status = "skip"
+            self.res.detail = why
+        return self.res

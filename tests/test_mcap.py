@@ -157,6 +157,16 @@ def test_windows_are_consecutive_slices(spiral_file: Path, spiral: Run) -> None:
         assert w == spiral[i * 333:(i + 1) * 333]
 
 
+def test_abandoned_windows_stop_the_reading_thread(spiral_file: Path, spiral: Run) -> None:
+    import threading
+
+    windows = iter_mcap_windows(spiral_file, 100)
+    assert next(windows) == spiral[:100]
+    windows.close()
+    assert not [t for t in threading.enumerate() if t.name == "mcap-read"]
+
+
+
 def test_log_time_is_rounded_not_truncated(tmp_path: Path, spiral: Run) -> None:
     t = np.array([0.0, 1.9999999996e-9, 0.3, 0.7 + 1e-10])
     run = Run(t, spiral.R[:4], {"r": spiral["r"][:4]}, {})

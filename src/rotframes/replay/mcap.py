@@ -34,67 +34,96 @@ def _open(path: Path):
         raise FileFormatError(f"{path}: cannot open ({exc.strerror})") from None
 
 
-def _columns(rec: np.ndarray, layout: StateLayout) -> dict[str, Any]:
-    """Contiguous float64 arrays of a block of state records."""
-    def col(name: str) -> np.ndarray:
-        return np.ascontiguousarray(rec[name])
-    return {
-        "t": col("t"), "R": col("R").reshape(-1, 3, 3),
-        "vectors": {n: col(f"S.{n}") for n in layout.names},
-        "vectors_Sp": {n: col(f"Sp.{n}") for n in layout.names},
-        "scalars": {k: np.ascontiguousarray(rec["scalars"][:, i])
-                    for i, k in enumerate(layout.scalars)},
-    }
+def _runs(offsets: list[int]) -> list[tuple[int, int, int]]:
+    """Split field offsets into maximal evenly spaced runs: (first index, count, spacing)."""
+    out: list[tuple[int, int, int]] = []
+    i = 0
+    while i < len(offsets):
+        if i + 1 == len(offsets):
+            out.append((i, 1, 0))
+            break
+        spacing, j = offsets[i + 1] - offsets[i], i + 1
+        while j + 1 < len(offsets) and offsets[j + 1] - offsets[j] == spacing:
+            j += 1
+        out.append((i, j - i + 1, spacing))
+        i = j + 1
+    return out
 
 
-_V24 = np.dtype("V24")
+def _items(rec: np.ndarray, offset: int, size: int, shape: tuple[int, ...],
+           strides: tuple[int, ...]) -> np.ndarray:
+    """A view of ``size``-byte items of the record block ``rec`` (opaque void dtype)."""
+    return np.ndarray(shape, dtype=np.dtype(f"V{size}"), buffer=rec, offset=offset,
+                      strides=strides)
 
 
-def _get3(out: np.ndarray, rec: np.ndarray, field: str) -> None:
-    """out[:] = rec[field] for an (n, 3) float64 field, copied as 24-byte items (faster)."""
-    src = np.ndarray((len(rec),), dtype=_V24, buffer=rec, offset=rec.dtype.fields[field][1],
-                     strides=(rec.dtype.itemsize,))
-    out.view(_V24).reshape(len(rec))[...] = src
+class _Columns:
+    """Preallocated output columns filled block by block (grown if the file has more).
 
-
-class _Accumulator:
-    """Preallocated output columns filled block by block (grown if the file has more)."""
+    The vectors of each basis live in one (names, capacity, 3) array, so every name's
+    series is a contiguous (N, 3) slab and a run of evenly spaced fields (the Vectors
+    sub-message: a 2- or 3-byte key before each 24-byte value) is copied out of the
+    records with one numpy call: measured 1.6x faster than one call per field.
+    """
 
     def __init__(self, layout: StateLayout, capacity: int) -> None:
         self.layout, self.n = layout, 0
         self.cap = max(capacity, 1)
+        k = len(layout.names)
         self.t = np.empty(self.cap)
         self.R = np.empty((self.cap, 9))
-        self.S = {n: np.empty((self.cap, 3)) for n in layout.names}
-        self.Sp = {n: np.empty((self.cap, 3)) for n in layout.names}
+        self.S = np.empty((k, self.cap, 3))
+        self.Sp = np.empty((k, self.cap, 3))
         self.sc = np.empty((self.cap, len(layout.scalars)))
+        fields = layout.dtype.fields
+        assert fields is not None
+        self._runs = [(basis, first, count, spacing, fields[f"{basis}.{layout.names[first]}"][1])
+                      for basis in ("S", "Sp")
+                      for first, count, spacing in _runs(
+                          [fields[f"{basis}.{n}"][1] for n in layout.names])]
+        self._t_at, self._R_at = fields["t"][1], fields["R"][1]
+        self._sc_at = fields["scalars"][1] if layout.scalars else 0
 
     def _grow(self, need: int) -> None:
-        self.cap = max(need, 2 * self.cap)
-        self.t = np.resize(self.t, self.cap)
-        self.R = np.resize(self.R, (self.cap, 9))
-        self.S = {k: np.resize(v, (self.cap, 3)) for k, v in self.S.items()}
-        self.Sp = {k: np.resize(v, (self.cap, 3)) for k, v in self.Sp.items()}
-        self.sc = np.resize(self.sc, (self.cap, self.sc.shape[1]))
+        cap = max(need, 2 * self.cap)
+        for name in ("t", "R", "S", "Sp", "sc"):
+            old = getattr(self, name)
+            axis = 1 if name in ("S", "Sp") else 0
+            shape = list(old.shape)
+            shape[axis] = cap
+            new = np.empty(shape)
+            new[(slice(None),) * axis + (slice(0, self.n),)] = \
+                old[(slice(None),) * axis + (slice(0, self.n),)]
+            setattr(self, name, new)
+        self.cap = cap
+
+    def room(self) -> int:
+        """Samples that still fit without growing."""
+        return self.cap - self.n
 
     def add(self, rec: np.ndarray) -> None:
+        """Append a block of state records (a contiguous structured array)."""
         i, j = self.n, self.n + len(rec)
         if j > self.cap:
             self._grow(j)
-        self.t[i:j] = rec["t"]
-        self.R[i:j] = rec["R"]
-        for name in self.layout.names:
-            _get3(self.S[name][i:j], rec, f"S.{name}")
-            _get3(self.Sp[name][i:j], rec, f"Sp.{name}")
+        n, size = len(rec), rec.dtype.itemsize
+        self.t[i:j].view("V8")[...] = _items(rec, self._t_at, 8, (n,), (size,))
+        self.R[i:j].view("V72")[:, 0] = _items(rec, self._R_at, 72, (n,), (size,))
+        for basis, first, count, spacing, offset in self._runs:
+            out = getattr(self, basis)[first:first + count, i:j].view("V24")[..., 0]
+            out.T[...] = _items(rec, offset, 24, (n, count), (size, spacing))
         if self.layout.scalars:
-            self.sc[i:j] = rec["scalars"]
+            k = len(self.layout.scalars)
+            self.sc[i:j].view(f"V{8 * k}")[:, 0] = _items(rec, self._sc_at, 8 * k, (n,),
+                                                          (size,))
         self.n = j
 
     def columns(self) -> dict[str, Any]:
-        n = self.n
+        """The filled samples as Run constructor arguments."""
+        n, names = self.n, self.layout.names
         return {"t": self.t[:n], "R": self.R[:n].reshape(n, 3, 3),
-                "vectors": {k: v[:n] for k, v in self.S.items()},
-                "vectors_Sp": {k: v[:n] for k, v in self.Sp.items()},
+                "vectors": {k: self.S[i, :n] for i, k in enumerate(names)},
+                "vectors_Sp": {k: self.Sp[i, :n] for i, k in enumerate(names)},
                 "scalars": {k: self.sc[:n, i].copy() for i, k in enumerate(self.layout.scalars)}}
 
 
@@ -131,11 +160,11 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
     with _open(path) as f:
         scan = FastScan(path, f)
         try:
-            acc: _Accumulator | None = None
+            acc: _Columns | None = None
             for rec in scan.blocks():
                 if acc is None:
                     assert scan.state.layout is not None
-                    acc = _Accumulator(scan.state.layout, scan.state.expected_steps or len(rec))
+                    acc = _Columns(scan.state.layout, scan.state.expected_steps or len(rec))
                 acc.add(rec)
         except NotFastLayoutError:
             return _read_generic(path)
@@ -167,19 +196,20 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
-        pending: list[np.ndarray] = []
-        held = 0
+        acc: _Columns | None = None
         yielded = False
         try:
             for rec in scan.blocks():
-                pending.append(rec)
-                held += len(rec)
-                while held >= size:
-                    allrec = np.concatenate(pending) if len(pending) > 1 else pending[0]
-                    assert scan.state.layout is not None
-                    yield _run(_columns(allrec[:size], scan.state.layout), scan.state.meta)
-                    yielded = True
-                    pending, held = [allrec[size:]], held - size
+                assert scan.state.layout is not None
+                while len(rec):
+                    if acc is None:
+                        acc = _Columns(scan.state.layout, size)
+                    take = min(acc.room(), len(rec))
+                    acc.add(rec[:take])
+                    rec = rec[take:]
+                    if acc.room() == 0:
+                        yield _run(acc.columns(), scan.state.meta)
+                        yielded, acc = True, None
         except NotFastLayoutError:
             if yielded:
                 raise FileFormatError(f"{path}: layout changes mid-file") from None
@@ -187,9 +217,8 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
             for i in range(0, run.n, size):
                 yield run[i:i + size]
             return
-    if held:
-        assert scan.state.layout is not None
-        yield _run(_columns(np.concatenate(pending), scan.state.layout), scan.state.meta)
+    if acc is not None:
+        yield _run(acc.columns(), scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
 

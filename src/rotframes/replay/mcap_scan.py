@@ -14,12 +14,14 @@ and the caller uses the official decoder instead.
 from __future__ import annotations
 
 import json
+import queue
 import struct
+import threading
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import BinaryIO
+from typing import Any, BinaryIO, TypeVar
 
 import lz4.frame
 import numpy as np
@@ -34,6 +36,55 @@ OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
 STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
 #: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
 GROUP_CHUNKS = 8
+#: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).
+PREFETCH_DEPTH = 16
+
+T = TypeVar("T")
+_DONE = object()
+
+
+def prefetched(items: Iterator[T], depth: int) -> Iterator[T]:
+    """Iterate ``items`` on a worker thread, at most ``depth`` ahead of the caller.
+
+    An exception raised by ``items`` is re-raised here at the point where it happened in
+    the sequence; when the caller stops early (break, error, close) the worker is told to
+    stop and joined before this generator returns, so the stream it reads can be closed.
+    """
+    q: queue.Queue[Any] = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+
+    def put(item: Any) -> bool:
+        while not stop.is_set():
+            try:
+                q.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def work() -> None:
+        try:
+            for item in items:
+                if not put((True, item)):
+                    return
+            put((False, _DONE))
+        except BaseException as exc:  # re-raised in the caller
+            put((False, exc))
+
+    worker = threading.Thread(target=work, name="mcap-read", daemon=True)
+    worker.start()
+    try:
+        while True:
+            ok, item = q.get()
+            if ok:
+                yield item
+            elif item is _DONE:
+                return
+            else:
+                raise item
+    finally:
+        stop.set()
+        worker.join()
 
 
 class NotFastLayoutError(Exception):
@@ -172,27 +223,25 @@ class FastScan:
             raise self._fail(f"unknown quantities {unknown} in Metadata 'rotframes'")
         return state_layout(names, scalars, self._state_channel)
 
-    def _view(self, data: bytes, offset: int) -> np.ndarray | None:
-        """The chunk's state records, or None for another channel's chunk."""
+    def _is_state(self, data: bytes, offset: int) -> bool:
+        """Whether a chunk holds /rotframes/state records (whole ones), else another
+        channel's messages; anything else is not the fast layout."""
         if len(data) < 11:
-            return None
+            return False
         (cid,) = struct.unpack_from("<H", data, 9)
         if cid != self._state_channel:
             if cid not in self._channels:
                 raise NotFastLayoutError(f"chunk at byte {offset}: unknown channel {cid}")
-            return None
+            return False
         layout = self.state.layout
         assert layout is not None
         if len(data) % layout.record_size:
             raise NotFastLayoutError(f"chunk at byte {offset}: not whole fixed-size records")
-        raw = np.frombuffer(data, np.uint8).reshape(-1, layout.record_size)
-        if not layout.matches(raw):
-            raise NotFastLayoutError(f"chunk at byte {offset}: bytes differ from the layout")
-        return raw.view(layout.dtype).reshape(-1)
+        return True
 
-    def blocks(self) -> Iterator[np.ndarray]:
-        """Structured arrays of consecutive /rotframes/state records (see the module doc)."""
-        group: list[bytes] = []
+    def chunks(self) -> Iterator[bytes]:
+        """Decompressed, CRC-checked /rotframes/state chunks in file order (the whole
+        sequential pass: records, CRCs, summary); sets ``state.layout`` before the first."""
         try:
             for opcode, body, offset in self._records():
                 if opcode == OP_CHUNK:
@@ -200,11 +249,8 @@ class FastScan:
                         self.state.layout = self._make_layout()
                     data = self._decompress(body, offset)
                     self.state.chunks += 1
-                    if self._view(data, offset) is not None:
-                        group.append(data)
-                    if len(group) >= GROUP_CHUNKS:
-                        yield self._emit(group)
-                        group = []
+                    if self._is_state(data, offset):
+                        yield data
                 elif opcode == OP_MESSAGE:
                     raise NotFastLayoutError("message outside chunks")
                 else:
@@ -214,25 +260,60 @@ class FastScan:
             self.state.ended = f"file ends inside a record after byte {self._pos}"
         except (struct.error, UnicodeDecodeError) as exc:
             raise self._fail(f"malformed record ({exc})") from None
-        if group:
-            yield self._emit(group)
         if self.state.layout is None:
             if self._state_channel is None and self._rot_meta is None:
                 raise NotFastLayoutError("no state channel")
             self.state.layout = self._make_layout()
 
-    def _emit(self, group: list[bytes]) -> np.ndarray:
+    def blocks(self, max_records: int = 0) -> Iterator[np.ndarray]:
+        """Structured arrays of consecutive /rotframes/state records (see the module doc).
+
+        The sequential pass (:meth:`chunks`: reads, CRCs, lz4) runs on a worker thread
+        (all three release the GIL) while the caller consumes the previous block.  A block
+        holds up to ``max_records`` records (default: :data:`GROUP_CHUNKS` chunks); it
+        lives in a buffer reused for the next block, so copy what you keep before
+        iterating on.
+        """
+        buf: np.ndarray | None = None
+        used = 0
+        for data in prefetched(self.chunks(), PREFETCH_DEPTH):
+            layout = self.state.layout
+            assert layout is not None
+            if buf is None:
+                per_chunk = max(1, len(data) // layout.record_size)
+                cap = max(max_records or per_chunk * GROUP_CHUNKS, per_chunk)
+                buf = np.empty(cap * layout.record_size, np.uint8)
+            if used + len(data) > buf.size:
+                if used:
+                    yield self._emit(buf[:used])
+                    used = 0
+                if len(data) > buf.size:
+                    buf = np.empty(len(data), np.uint8)
+            buf[used:used + len(data)] = np.frombuffer(data, np.uint8)
+            used += len(data)
+        if used:
+            assert buf is not None
+            yield self._emit(buf[:used])
+
+    def _emit(self, raw: np.ndarray) -> np.ndarray:
+        """Check a group's records (layout, step sequence, schema version) and view them."""
         layout = self.state.layout
         assert layout is not None
-        rec = np.frombuffer(b"".join(group), dtype=layout.dtype)
+        if not layout.matches(raw.reshape(-1, layout.record_size)):
+            raise NotFastLayoutError(f"chunk near step {self.state.steps}: bytes differ from "
+                                     "the layout")
+        rec = raw.view(layout.dtype)
         steps = rec["step"]
-        expected = np.arange(self.state.steps, self.state.steps + len(rec), dtype=np.uint64)
-        if not np.array_equal(steps, expected):
+        first = self.state.steps
+        if steps[0] != first or steps[-1] != first + len(rec) - 1 or (
+                len(rec) > 1 and (np.diff(steps) != 1).any()):
+            expected = np.arange(first, first + len(rec), dtype=np.uint64)
             i = int(np.flatnonzero(steps != expected)[0])
             raise self._fail(f"state messages out of order at step {int(steps[i])} "
                              f"(expected {int(expected[i])})")
-        if (rec["schema_version"] != SCHEMA_VERSION).any():
-            bad = int(rec["schema_version"][rec["schema_version"] != SCHEMA_VERSION][0])
+        version = rec["schema_version"]
+        if (version != SCHEMA_VERSION).any():
+            bad = int(version[version != SCHEMA_VERSION][0])
             raise self._fail(f"unknown schema version {bad} in a state message")
         self.state.steps += len(rec)
         return rec

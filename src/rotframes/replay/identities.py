@@ -18,29 +18,49 @@ from rotframes.replay.planes import Planes, cross3, norm3
 
 # -- magnitude-carrying terms for the identities --------------------------------------------
 class T:
-    """(3, n) component planes with a rounding-magnitude bound per sample (n,)."""
+    """(3, n) component planes with a rounding-magnitude bound per sample (n,).
 
-    __slots__ = ("v", "m")
+    ``own``: the arrays were made by the arithmetic that made this term and nothing else
+    refers to them, so the next operation may reuse them in place.  ``memo``: the window's
+    table of cross products (ω×v' appears in five relations; it is computed once)."""
 
-    def __init__(self, v: Array, m: Array) -> None:
-        self.v, self.m = v, m
+    __slots__ = ("v", "m", "own", "memo")
+
+    def __init__(self, v: Array, m: Array, own: bool = False,
+                 memo: dict[tuple[int, int], T] | None = None) -> None:
+        self.v, self.m, self.own, self.memo = v, m, own, memo
 
     def __add__(self, o: T) -> T:
-        return T(self.v + o.v, self.m + o.m)
+        if self.own:
+            self.v += o.v
+            self.m += o.m
+            return self
+        return T(self.v + o.v, self.m + o.m, True)
 
     def __sub__(self, o: T) -> T:
-        return T(self.v - o.v, self.m + o.m)
+        if self.own:
+            self.v -= o.v
+            self.m += o.m
+            return self
+        return T(self.v - o.v, self.m + o.m, True)
 
     def __rmul__(self, c: float) -> T:
-        return T(c * self.v, abs(c) * self.m)
+        return T(c * self.v, abs(c) * self.m, True)
 
     def __neg__(self) -> T:
         return T(-self.v, self.m)
 
 
 def X(a: T, b: T) -> T:
-    """ω × r with magnitude |ω||r|."""
-    return T(cross3(a.v, b.v), a.m * b.m)
+    """ω × r with magnitude |ω||r| (memoised for terms that are not temporaries)."""
+    memo = a.memo if a.memo is not None else b.memo
+    key = (id(a), id(b))
+    if memo is not None and not (a.own or b.own):
+        hit = memo.get(key)
+        if hit is None:
+            hit = memo[key] = T(cross3(a.v, b.v), a.m * b.m, False, memo)
+        return hit
+    return T(cross3(a.v, b.v), a.m * b.m, True)
 
 
 #: (name, equation, leading quantity, plain terms, names inside cross products, lhs − rhs)
@@ -118,13 +138,14 @@ class Terms:
     def __init__(self, p: Planes) -> None:
         self._p = p
         self._cache: dict[str, T] = {}
+        self._memo: dict[tuple[int, int], T] = {}
 
     def __getattr__(self, name: str) -> T:
         if name.startswith("_"):
             raise AttributeError(name)
         if name not in self._cache:
             p = self._p
-            self._cache[name] = T(p.S[name][:, p.core], p.mag(name)[p.core])
+            self._cache[name] = T(p.S[name][:, p.core], p.mag(name)[p.core], False, self._memo)
         return self._cache[name]
 
 

@@ -48,20 +48,16 @@ def cross3(a: Array, b: Array) -> Array:
 
 def norm3(v: Array) -> Array:
     """|v| per sample of (3, n) planes (also (k, n) planes: the norm over the k rows)."""
-    s = v[0] * v[0]
+    sq = np.square(v)
+    s = sq[0]
     for i in range(1, v.shape[0]):
-        s += v[i] * v[i]
+        s += sq[i]
     return np.sqrt(s, out=s)
 
 
 def rotate(R: Array, x: Array) -> Array:
     """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
-    out = np.empty(x.shape)
-    for i in range(3):
-        np.multiply(R[i, 0], x[0], out=out[i])
-        out[i] += R[i, 1] * x[1]
-        out[i] += R[i, 2] * x[2]
-    return out
+    return np.einsum("ijn,jn->in", R, x)
 
 
 # -- planes of one window --------------------------------------------------------------------

@@ -69,6 +69,26 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
     return out
 
 
+def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
+    """Make a finished ``PATH.part`` durable and give it its final name: fsync the file,
+    rename it over ``path``, fsync the folder (so the rename survives a power cut)."""
+    with open(part, "rb") as f:
+        os.fsync(f.fileno())
+    os.replace(part, path)
+    try:
+        folder = os.open(path.parent if str(path.parent) else ".", os.O_RDONLY)
+    except OSError:
+        folder = None
+    if folder is not None:
+        try:
+            os.fsync(folder)
+        except OSError:
+            pass
+        finally:
+            os.close(folder)
+    return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
+
+
 def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
            progress: Callable[[Path], Progress | None] | None = None) -> list[Recorded]:
     """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename."""
@@ -79,10 +99,7 @@ def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
         start = time.perf_counter()
         try:
             _writer(path)(run, part, progress=progress(path) if progress else None)
+            done.append(finish_part(part, path, run.n, start))
         except OSError as exc:
             raise RecordError(f"{path}: {exc.strerror or exc}") from None
-        with open(part, "rb") as f:
-            os.fsync(f.fileno())
-        os.replace(part, path)
-        done.append(Recorded(path, run.n, path.stat().st_size, time.perf_counter() - start))
     return done

@@ -8,23 +8,33 @@ Channels (message and schema encoding protobuf):
 - ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
   quaternion of Rᵀ (parent from child).
 - ``/rotframes/arrows`` — ``foxglove.SceneUpdate`` for Foxglove's 3D panel, decimated to at
-  most :data:`SCENE_HZ` per second of simulated time and at most one per
-  :data:`SCENE_MIN_STRIDE` steps (so arrows add at most ~10% to the bytes of the state).
+  most one per 1/:data:`SCENE_HZ` s of simulated time and per block of
+  :data:`SCENE_MIN_STRIDE` steps (:class:`SceneClock`; arrows add ~0.1% to the bytes).
 
 log_time = publish_time = round(t·1e9) ns; sequence = step mod 2³².  The Metadata record
 ``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
 lists, the logged names in file order), ``steps``, ``schema_version`` and
 ``rotframes_version``.  Chunks are lz4, ~``chunk_size`` bytes, one channel each, written and
 flushed to the OS as soon as they are full, so a killed recorder leaves its finished chunks.
+
+:class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
+memory); :func:`write_mcap` is that writer fed one Run, :func:`write_mcap_chunks` adds the
+``.part`` + fsync + rename discipline.  Two threads: this one encodes the records with
+numpy and CRCs the state chunks, a :class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline`
+thread compresses and writes them.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import queue
 import time
-from collections.abc import Callable
+import zlib
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
 
@@ -48,10 +58,15 @@ from rotframes.recorders.mcap_schema import (
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
+if TYPE_CHECKING:
+    from rotframes.recorders import Recorded
+
 STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
 METADATA_NAME = "rotframes"
 SCENE_HZ = 30.0
 SCENE_MIN_STRIDE = 10
+#: SceneUpdates encoded per call (~1 MiB of messages).
+SCENE_BATCH = 1024
 #: State chunks per encoding block: the unit of numpy encoding between two flushes.
 BLOCK_CHUNKS = 64
 #: State chunks filled at once: ~1 MiB, so the fill, lz4 and CRC all work in the L2 cache.
@@ -79,21 +94,50 @@ def log_times(t: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
+class SceneClock:
+    """Which samples get a SceneUpdate, decided chunk by chunk (so a stream can use it).
+
+    A sample is a candidate when it is the first of its 1/SCENE_HZ s bin of simulated time
+    (counted from the first sample of the recording), and a candidate is taken unless the
+    previous candidate lies in the same block of SCENE_MIN_STRIDE step numbers (steps
+    k·SCENE_MIN_STRIDE ... (k+1)·SCENE_MIN_STRIDE − 1): at most one SceneUpdate per time
+    bin and per such block.
+    """
+
+    def __init__(self) -> None:
+        self._t0: float | None = None
+        self._last_bin = -1.0
+        self._last_candidate = -1
+
+    def pick(self, t: np.ndarray, step0: int) -> np.ndarray:
+        """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one."""
+        if self._t0 is None:
+            self._t0 = float(t[0])
+        bins = np.floor((t - self._t0) * SCENE_HZ)
+        new = np.flatnonzero(np.diff(bins, prepend=self._last_bin) > 0) + step0
+        self._last_bin = float(bins[-1])
+        previous = np.concatenate([[self._last_candidate], new[:-1]])
+        if len(new):
+            self._last_candidate = int(new[-1])
+        keep = (previous < 0) | (previous // SCENE_MIN_STRIDE != new // SCENE_MIN_STRIDE)
+        return new[keep]
+
+
 def scene_indices(t: np.ndarray) -> np.ndarray:
-    """Samples that get a SceneUpdate: the first of each 1/SCENE_HZ s of simulated time,
-    thinned to at most one per SCENE_MIN_STRIDE steps."""
-    bins = np.floor((t - t[0]) * SCENE_HZ)
-    idx = np.flatnonzero(np.concatenate([[True], np.diff(bins) > 0]))
-    stride = max(1, math.ceil(len(idx) * SCENE_MIN_STRIDE / len(t)))
-    return idx[::stride]
+    """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`)."""
+    return SceneClock().pick(np.asarray(t, dtype=np.float64), 0)
 
 
 def arrow_specs(run: Run) -> list[Arrow]:
     """Display arrows for the logged quantities; positions true length, every other kind
     scaled so its longest arrow is as long as the longest position vector."""
     logged = set(run.names())
-    extent = max([float(np.linalg.norm(run[n], axis=1).max()) for n in ("r", "b", "rp")
-                  if n in logged] or [1.0]) or 1.0
+
+    def longest(name: str) -> float:
+        v = run[name]
+        return math.sqrt(float(np.einsum("ij,ij->i", v, v).max()))
+
+    extent = max([longest(n) for n in ("r", "b", "rp") if n in logged] or [1.0]) or 1.0
     specs = []
     for name, origin, color in ARROWS:
         if name not in logged:
@@ -101,7 +145,7 @@ def arrow_specs(run: Run) -> list[Arrow]:
         if name in ("r", "b", "rp"):
             scale = 1.0
         else:
-            biggest = float(np.linalg.norm(run[name], axis=1).max())
+            biggest = longest(name)
             scale = extent / biggest if biggest > 0 else 1.0
         specs.append(Arrow(name, origin if origin in logged else None, color, scale))
     return specs
@@ -146,52 +190,304 @@ class _Pending:
         self._bytes = int(data.size - base)
 
 
-def _put3(rec: np.ndarray, field: str, values: np.ndarray) -> None:
-    """rec[field] = values for an (n, 3) float64 field, copied as 24-byte items (faster)."""
-    offset = rec.dtype.fields[field][1]
-    dst = np.ndarray((len(rec),), dtype=_V24, buffer=rec, offset=offset,
-                     strides=(rec.dtype.itemsize,))
-    dst[...] = np.ascontiguousarray(values, dtype=np.float64).view(_V24).reshape(len(rec))
-
-
 _V24 = np.dtype("V24")
 
 
 def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
-                  t_ns: np.ndarray) -> np.ndarray:
-    """Fill ``rec`` (template records, one per sample of ``sl``) with the samples ``sl``."""
-    steps = np.arange(sl.start, sl.stop, dtype=np.uint64)
+                  t_ns: np.ndarray, step0: int) -> np.ndarray:
+    """Fill ``rec`` (records whose constant bytes and schema version are already set, one
+    per sample of ``sl``) with the samples ``sl``, which are steps ``step0 + sl``."""
+    steps = np.arange(step0 + sl.start, step0 + sl.stop, dtype=np.uint64)
     rec["sequence"] = steps & np.uint64(0xFFFFFFFF)
     rec["log_time"] = t_ns[sl]
     rec["publish_time"] = t_ns[sl]
-    rec["schema_version"] = SCHEMA_VERSION
     rec["step"] = steps
     rec["t"] = run.t[sl]
     rec["R"] = run.R[sl].reshape(-1, 9)
-    for name in layout.names:
-        _put3(rec, f"S.{name}", run[name][sl])
-        _put3(rec, f"Sp.{name}", run.in_Sp(name)[sl])
+    n, size = len(rec), layout.record_size
+    stack = np.empty((len(layout.names), n, 3))
+    for basis, get in (("S", run.__getitem__), ("Sp", run.in_Sp)):
+        for i, name in enumerate(layout.names):
+            stack[i] = get(name)[sl]
+        for first, count, spacing, offset in layout.vector_runs[basis]:
+            dst = np.ndarray((n, count), dtype=_V24, buffer=rec, offset=offset,
+                             strides=(size, spacing))
+            dst[...] = stack[first:first + count].view(_V24)[..., 0].T
     if layout.scalars:
         rec["scalars"] = np.stack([run.scalars[k][sl] for k in layout.scalars], axis=1)
     return rec
 
 
-def _check_times(run: Run, path: Path) -> None:
-    if run.t[0] < 0 or run.t[-1] >= _MAX_LOG_TIME_S:
+class _RecordBuffers:
+    """A few reusable state record buffers of ``size`` records, handed back by the writer
+    thread once the chunks that view them are written.
+
+    Each buffer gets its constant bytes (and the schema version) once; refilling only the
+    values then saves rewriting the template and faulting in fresh pages for every chunk
+    (measured: ~0.5 s of CPU per 10^6 steps).
+    """
+
+    def __init__(self, pipeline: ChunkPipeline, layout: StateLayout, size: int,
+                 count: int = 3) -> None:
+        self._pipeline = pipeline
+        self._free: queue.SimpleQueue[np.ndarray] = queue.SimpleQueue()
+        for _ in range(count):
+            rec = layout.encode(size)
+            rec["schema_version"] = SCHEMA_VERSION
+            self._free.put(rec)
+
+    def get(self) -> np.ndarray:
+        """A free buffer (waits for the writer thread; re-raises its error)."""
+        while True:
+            try:
+                return self._free.get(timeout=0.1)
+            except queue.Empty:
+                self._pipeline.check()
+
+    def put_after_queued(self, rec: np.ndarray) -> None:
+        """Hand ``rec`` back after the writer has done everything queued so far."""
+        self._pipeline.call(self._free.put, rec)
+
+
+def _check_times(t: np.ndarray, path: Path) -> None:
+    if t[0] < 0 or t[-1] >= _MAX_LOG_TIME_S:
         raise RecordError(f"{path}: MCAP log times are unsigned nanoseconds; t must lie in "
-                          f"[0, {_MAX_LOG_TIME_S:.4g}) s, got {run.t[0]!r}..{run.t[-1]!r}")
+                          f"[0, {_MAX_LOG_TIME_S:.4g}) s, got {t[0]!r}..{t[-1]!r}")
 
 
-def _metadata(run: Run) -> dict[str, str]:
-    return {
+def _metadata(run: Run, steps: int | None) -> dict[str, str]:
+    """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
+    md = {
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": rotframes.__version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
         "vectors": json.dumps(list(run.names())),
         "scalars": json.dumps(list(run.scalars)),
-        "steps": str(run.n),
+        "steps": str(steps),
         "state_topic": STATE_TOPIC,
     }
+    if steps is None:
+        del md["steps"]
+    return md
+
+
+class McapStreamWriter:
+    """Writes one MCAP log from consecutive Runs (chunks of one recording), in bounded memory.
+
+    The first Run fixes the layout (logged vectors, scalars, meta) and the arrow scales
+    (:func:`arrow_specs` of that Run); every later Run must log the same quantities with the
+    same meta and continue the time series (t strictly increasing across chunks).  State
+    records fill the same 256 KiB chunks whatever the Run boundaries, so the state channel
+    is the same as :func:`write_mcap` of the concatenated Run.  ``steps``, when given, is
+    written to the Metadata record (readers use it to report "recovered k of N") and
+    checked at :meth:`close`.
+
+    Writes exactly ``path`` (no rename; :func:`write_mcap_chunks` adds the ``.part``
+    discipline).  Use as a context manager: an exception inside the block leaves the file
+    without a summary (it reads as an interrupted recording), never as a complete one.
+    """
+
+    def __init__(self, path: str | Path, *, steps: int | None = None,
+                 progress: Progress | None = None, chunk_size: int = 256 * 1024) -> None:
+        self.path = Path(path)
+        self._steps_hint = steps
+        self._progress = progress
+        self._chunk_size = chunk_size
+        self.steps = 0
+        self._stream: BinaryIO | None = None
+        self._pipeline: ChunkPipeline | None = None
+        self._first: Run | None = None
+        self._closed = False
+
+    # -- setup (at the first Run) ---------------------------------------------------------
+    def _fail(self, problem: str) -> RecordError:
+        return RecordError(f"{self.path}: {problem}")
+
+    def _start(self, run: Run) -> None:
+        try:
+            self._stream = open(self.path, "wb")
+        except OSError as exc:
+            raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
+        writer = ChunkedMcapWriter(self._stream, library=f"rotframes {rotframes.__version__}")
+        writer.start()
+        state_schema = writer.add_schema(STATE_SCHEMA_NAME, "protobuf", file_descriptor_set())
+        tf_schema = writer.add_schema("foxglove.FrameTransform", "protobuf",
+                                      schema_data("foxglove.FrameTransform"))
+        scene_schema = writer.add_schema("foxglove.SceneUpdate", "protobuf",
+                                         schema_data("foxglove.SceneUpdate"))
+        self._arrows = arrow_specs(run)
+        state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
+                                      {"schema_version": str(SCHEMA_VERSION)})
+        self._tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
+        self._scene_ch = writer.add_channel(ARROWS_TOPIC, "protobuf", scene_schema, {
+            "max_rate_hz": str(SCENE_HZ),
+            "arrow_scales": json.dumps({a.name: a.scale for a in self._arrows})})
+        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint))
+        writer.flush()
+
+        self._pipeline = pipeline = ChunkPipeline(writer)
+        self._first = run
+        self._layout = layout = state_layout(tuple(run.names()), tuple(run.scalars), state_ch)
+        self._state_ch = state_ch
+        self._per_chunk = max(1, self._chunk_size // layout.record_size)
+        self._fill = self._per_chunk * FILL_CHUNKS
+        self._offsets = np.arange(self._per_chunk, dtype=np.uint64) * np.uint64(
+            layout.record_size)
+        self._buffers = _RecordBuffers(pipeline, layout, self._fill)
+        self._buf: np.ndarray | None = None
+        self._used = self._sent = 0
+        self._buf_t_ns = np.empty(self._fill, dtype=np.int64)
+        self._tf = _Pending(pipeline, self._tf_ch, self._chunk_size)
+        self._scene = _Pending(pipeline, self._scene_ch, self._chunk_size)
+        self._scene_clock = SceneClock()
+        self._t_last = -math.inf
+        self._last_flush = time.monotonic()
+
+    def _check_chunk(self, run: Run) -> None:
+        first = self._first
+        assert first is not None
+        if tuple(run.names()) != tuple(first.names()) or \
+                tuple(run.scalars) != tuple(first.scalars):
+            raise self._fail(f"chunk at step {self.steps} logs different quantities "
+                             "than the first chunk")
+        if run.meta != first.meta:
+            raise self._fail(f"chunk at step {self.steps} has different meta than the first")
+        if not run.t[0] > self._t_last:
+            raise self._fail(f"chunk at step {self.steps} starts at t={run.t[0]!r}, not "
+                             f"after the previous chunk's t={self._t_last!r}")
+
+    # -- writing --------------------------------------------------------------------------
+    def write(self, run: Run) -> None:
+        """Append the samples of ``run`` (the next chunk of the recording)."""
+        if self._closed:
+            raise self._fail("write() after close()")
+        _check_times(run.t, self.path)
+        if self._pipeline is None:
+            self._start(run)
+        else:
+            self._check_chunk(run)
+        try:
+            self._write_run(run)
+        except OSError as exc:
+            raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
+        self._t_last = float(run.t[-1])
+
+    def _write_run(self, run: Run) -> None:
+        """Encode the three channels block by block and queue their chunks."""
+        pipeline = self._pipeline
+        assert pipeline is not None
+        t_ns = log_times(run.t)
+        b = run["b"] if "b" in run else np.zeros((run.n, 3))
+        scenes = self._scene_clock.pick(run.t, self.steps) - self.steps
+        block = self._per_chunk * BLOCK_CHUNKS
+        scenes_done = 0
+        for i0 in range(0, run.n, block):
+            sl = slice(i0, min(run.n, i0 + block))
+            if scenes_done < len(scenes) and scenes[scenes_done] < sl.stop:
+                # a few hundred SceneUpdates per encoding call: per-call costs dominate
+                # below that (measured 9 ms per call, whatever its size)
+                idx = scenes[scenes_done:scenes_done + SCENE_BATCH]
+                scenes_done += len(idx)
+                vecs = {name: run[name][idx] for name in run.names()}
+                scene = message_records(self._scene_ch, t_ns[idx], idx + self.steps,
+                                        scene_updates(t_ns[idx], vecs, self._arrows))
+                self._scene.add(*scene.pack(), t_ns[idx])
+            self._state(run, sl, t_ns)
+            steps = np.arange(sl.start, sl.stop) + self.steps
+            tf = message_records(self._tf_ch, t_ns[sl], steps,
+                                 frame_transforms(t_ns[sl], b[sl], run.R[sl]))
+            self._tf.add(*tf.pack(), t_ns[sl])
+            if time.monotonic() - self._last_flush >= 1.0:
+                self._send_partial()
+                self._tf.write(force=True)
+                self._scene.write(force=True)
+                self._last_flush = time.monotonic()
+            pipeline.flush()
+            if self._progress is not None:
+                self._progress(self.steps + sl.stop, self._steps_hint or 0)
+        self.steps += run.n
+
+    def _state(self, run: Run, sl: slice, t_ns: np.ndarray) -> None:
+        """Encode samples ``sl`` into record buffers and queue every full chunk."""
+        i = sl.start
+        while i < sl.stop:
+            if self._buf is None:
+                self._buf = self._buffers.get()
+                self._used = self._sent = 0
+            k = min(sl.stop - i, self._fill - self._used)
+            _encode_state(self._buf[self._used:self._used + k], run, self._layout,
+                          slice(i, i + k), t_ns, self.steps)
+            self._buf_t_ns[self._used:self._used + k] = t_ns[i:i + k]
+            self._used += k
+            i += k
+            while self._used - self._sent >= self._per_chunk:
+                self._send(self._sent + self._per_chunk)
+            if self._used == self._fill:
+                self._buffers.put_after_queued(self._buf)
+                self._buf = None
+
+    def _send(self, stop: int) -> None:
+        """Queue records ``_sent:stop`` of the current buffer as one state chunk."""
+        assert self._buf is not None and self._pipeline is not None
+        start, size = self._sent, self._layout.record_size
+        raw = self._buf.view(np.uint8).reshape(-1, size)[start:stop]
+        # the CRC here, while the records are in this core's cache, balances the two threads
+        # (lz4 on the writer thread costs about as much as the encoding does here)
+        self._pipeline.add_chunk(self._state_ch, raw, self._buf_t_ns[start:stop].copy(),
+                                 self._offsets[:stop - start], zlib.crc32(raw))
+        self._sent = stop
+
+    def _send_partial(self) -> None:
+        if self._buf is not None and self._used > self._sent:
+            self._send(self._used)
+
+    # -- finishing ------------------------------------------------------------------------
+    def close(self) -> None:
+        """Write the last partial chunks, the summary and the Footer; flush and fsync."""
+        if self._closed:
+            return
+        if self._pipeline is None:
+            self._closed = True
+            raise self._fail("no samples written")
+        try:
+            if self._steps_hint is not None and self.steps != self._steps_hint:
+                raise self._fail(f"{self.steps} steps written, {self._steps_hint} announced")
+            self._send_partial()
+            self._tf.write(force=True)
+            self._scene.write(force=True)
+        except BaseException:
+            self.abort()
+            raise
+        self._closed = True
+        try:
+            self._pipeline.close(finish=True)
+        except OSError as exc:
+            raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
+        finally:
+            assert self._stream is not None
+            self._stream.close()
+
+    def abort(self) -> None:
+        """Stop without a summary: the file reads as an interrupted recording."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._pipeline is not None:
+            try:
+                self._pipeline.close(finish=False)
+            except Exception:  # noqa: BLE001 - the caller's error is the one to report
+                pass
+        if self._stream is not None:
+            self._stream.close()
+
+    def __enter__(self) -> McapStreamWriter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, *_: object) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
 
 
 def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
@@ -202,84 +498,35 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
     :class:`~rotframes.errors.RecordError` when the file cannot be written or t < 0.
     """
     path = Path(path)
-    _check_times(run, path)
-    try:
-        with open(path, "wb") as stream:
-            _write(run, stream, progress, chunk_size)
-    except OSError as exc:
-        raise RecordError(f"{path}: cannot write MCAP: {exc.strerror or exc}") from None
+    _check_times(run.t, path)
+    with McapStreamWriter(path, steps=run.n, progress=progress,
+                          chunk_size=chunk_size) as writer:
+        writer.write(run)
 
 
-def _write(run: Run, stream, progress: Progress | None, chunk_size: int) -> None:
-    writer = ChunkedMcapWriter(stream, library=f"rotframes {rotframes.__version__}")
-    writer.start()
-    state_schema = writer.add_schema(STATE_SCHEMA_NAME, "protobuf", file_descriptor_set())
-    tf_schema = writer.add_schema("foxglove.FrameTransform", "protobuf",
-                                  schema_data("foxglove.FrameTransform"))
-    scene_schema = writer.add_schema("foxglove.SceneUpdate", "protobuf",
-                                     schema_data("foxglove.SceneUpdate"))
-    arrows = arrow_specs(run)
-    state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
-                                  {"schema_version": str(SCHEMA_VERSION)})
-    tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
-    scene_ch = writer.add_channel(ARROWS_TOPIC, "protobuf", scene_schema, {
-        "max_rate_hz": str(SCENE_HZ),
-        "arrow_scales": json.dumps({a.name: a.scale for a in arrows})})
-    writer.add_metadata(METADATA_NAME, _metadata(run))
-    writer.flush()
+def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
+                      steps_hint: int | None = None, force: bool = False,
+                      progress: Progress | None = None) -> Recorded:
+    """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
+    .mcap ``path``, never holding more than one chunk in memory.
 
-    pipeline = ChunkPipeline(writer)
-    try:
-        _write_chunks(run, pipeline, state_ch, tf_ch, scene_ch, arrows, progress, chunk_size)
-    except BaseException:
-        pipeline.close(finish=False)
-        raise
-    pipeline.close(finish=True)
+    The same discipline as :func:`rotframes.recorders.record`: written to ``PATH.part``,
+    finished, fsynced, then renamed; an existing ``path`` needs ``force``.  The log loads
+    equal to :func:`write_mcap` of the concatenated Run.  ``steps_hint``: the total number
+    of steps, if known (recorded in the metadata; a different total is an error).
+    """
+    from rotframes.recorders import finish_part, validate_paths
+
+    (target,) = validate_paths((path,), force)
+    if target.suffix != ".mcap":
+        raise RecordError(f"{target}: write_mcap_chunks writes .mcap files")
+    part = target.with_name(target.name + ".part")
+    start = time.perf_counter()
+    with McapStreamWriter(part, steps=steps_hint, progress=progress) as writer:
+        for chunk in chunks:
+            writer.write(chunk)
+    return finish_part(part, target, writer.steps, start)
 
 
-def _write_chunks(run: Run, pipeline: ChunkPipeline, state_ch: int, tf_ch: int, scene_ch: int,
-                  arrows: list[Arrow], progress: Progress | None, chunk_size: int) -> None:
-    """Encode the three channels block by block and queue their chunks, in time order."""
-    layout = state_layout(tuple(run.names()), tuple(run.scalars), state_ch)
-    per_chunk = max(1, chunk_size // layout.record_size)
-    block, fill = per_chunk * BLOCK_CHUNKS, per_chunk * FILL_CHUNKS
-    t_ns = log_times(run.t)
-    scenes = scene_indices(run.t)
-    tf_pending = _Pending(pipeline, tf_ch, chunk_size)
-    scene_pending = _Pending(pipeline, scene_ch, chunk_size)
-    b = run["b"] if "b" in run else np.zeros((run.n, 3))
-    last_flush = time.monotonic()
-    for i0 in range(0, run.n, block):
-        sl = slice(i0, min(run.n, i0 + block))
-        for f0 in range(sl.start, sl.stop, fill):
-            # a cache-sized group of chunks (a fresh buffer: the thread may still hold the last)
-            f1 = min(sl.stop, f0 + fill)
-            rec = _encode_state(layout.encode(f1 - f0), run, layout, slice(f0, f1), t_ns)
-            raw = rec.view(np.uint8).reshape(len(rec), layout.record_size)
-            for c0 in range(0, len(rec), per_chunk):
-                part = raw[c0:c0 + per_chunk]
-                pipeline.add_chunk(state_ch, part, t_ns[f0 + c0:f0 + c0 + len(part)],
-                                   np.arange(len(part)) * layout.record_size)
-        steps = np.arange(sl.start, sl.stop)
-        tf = message_records(tf_ch, t_ns[sl], steps, frame_transforms(t_ns[sl], b[sl],
-                                                                       run.R[sl]))
-        tf_pending.add(*tf.pack(), t_ns[sl])
-        idx = scenes[(scenes >= sl.start) & (scenes < sl.stop)]
-        if len(idx):
-            vecs = {name: run[name][idx] for name in run.names()}
-            scene = message_records(scene_ch, t_ns[idx], idx,
-                                    scene_updates(t_ns[idx], vecs, arrows))
-            scene_pending.add(*scene.pack(), t_ns[idx])
-        if time.monotonic() - last_flush >= 1.0:
-            tf_pending.write(force=True)
-            scene_pending.write(force=True)
-            last_flush = time.monotonic()
-        pipeline.flush()
-        if progress is not None:
-            progress(sl.stop, run.n)
-    tf_pending.write(force=True)
-    scene_pending.write(force=True)
-
-
-__all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "log_times",
-           "write_mcap"]
+__all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "McapStreamWriter",
+           "log_times", "scene_indices", "write_mcap", "write_mcap_chunks"]

@@ -116,16 +116,19 @@ class ChunkedMcapWriter:
                                                     name=name))
 
     def add_chunk(self, channel_id: int, records: np.ndarray, log_time: np.ndarray,
-                  offsets: np.ndarray) -> None:
+                  offsets: np.ndarray, crc: int | None = None) -> None:
         """Write one lz4 Chunk of ``records`` (uint8, back-to-back Message records of
-        ``channel_id``) and its MessageIndex; ``offsets`` (n,) are each record's start."""
+        ``channel_id``) and its MessageIndex; ``offsets`` (n,) are each record's start;
+        ``crc``, when the caller has it, is ``zlib.crc32(records)``."""
         data = memoryview(np.ascontiguousarray(records)).cast("B")
+        if crc is None:
+            crc = zlib.crc32(data)
         compressed = lz4.frame.compress(data, **LZ4_OPTIONS)
         log_time = np.asarray(log_time, dtype=np.uint64)
         start, end = int(log_time.min()), int(log_time.max())
         body = 8 * 3 + 4 + 4 + len(_COMPRESSION) + 8 + len(compressed)
         chunk_offset = self._pos
-        self._write(_CHUNK_HEAD.pack(Opcode.CHUNK, body, start, end, len(data), zlib.crc32(data)),
+        self._write(_CHUNK_HEAD.pack(Opcode.CHUNK, body, start, end, len(data), crc),
                     struct.pack("<I", len(_COMPRESSION)), _COMPRESSION,
                     struct.pack("<Q", len(compressed)), compressed)
         chunk_length = self._pos - chunk_offset

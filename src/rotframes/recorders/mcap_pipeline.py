@@ -55,6 +55,16 @@ class ChunkPipeline:
         """Queue a flush of everything written so far to the operating system."""
         self._submit(self._writer.flush)
 
+    def call(self, function: Callable[..., None], *args: Any) -> None:
+        """Queue ``function(*args)`` to run on the worker after everything queued before it
+        (e.g. handing a buffer back once the chunks that view it are written)."""
+        self._submit(function, *args)
+
+    def check(self) -> None:
+        """Re-raise an error that happened on the worker, if any."""
+        if self._error is not None:
+            raise self._error
+
     def close(self, *, finish: bool) -> None:
         """Drain the queue (running ``finish()`` last if asked), stop the thread, re-raise."""
         if finish and self._error is None:

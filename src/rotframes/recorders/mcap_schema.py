@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from importlib.resources import files
 from typing import Any
 
@@ -161,6 +161,32 @@ class StateLayout:
         rec = np.empty(n, dtype=self.dtype)
         rec.view(np.uint8).reshape(n, self.record_size)[:] = self.template
         return rec
+
+    @cached_property
+    def vector_runs(self) -> dict[str, list[tuple[int, int, int, int]]]:
+        """Per basis ("S", "Sp"), the vector fields as maximal evenly spaced runs:
+        (index of the first name, count, spacing in bytes, byte offset of the first).
+
+        Inside the Vectors sub-message each 24-byte value follows a 2-byte key (3 bytes for
+        field numbers >= 16), so a run is one strided (n, count) view of the records and
+        moves with one numpy call (measured 1.6x faster than one call per field).
+        """
+        fields = self.dtype.fields
+        assert fields is not None
+        runs = {}
+        for basis in ("S", "Sp"):
+            offsets = [int(fields[f"{basis}.{name}"][1]) for name in self.names]
+            out: list[tuple[int, int, int, int]] = []
+            i = 0
+            while i < len(offsets):
+                spacing, j = ((offsets[i + 1] - offsets[i], i + 1) if i + 1 < len(offsets)
+                              else (0, i))
+                while j + 1 < len(offsets) and offsets[j + 1] - offsets[j] == spacing:
+                    j += 1
+                out.append((i, j - i + 1, spacing, offsets[i]))
+                i = j + 1
+            runs[basis] = out
+        return runs
 
     def matches(self, raw: np.ndarray) -> bool:
         """Whether (n, record_size) uint8 records carry exactly this layout's constant bytes."""

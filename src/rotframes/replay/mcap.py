@@ -34,22 +34,6 @@ def _open(path: Path):
         raise FileFormatError(f"{path}: cannot open ({exc.strerror})") from None
 
 
-def _runs(offsets: list[int]) -> list[tuple[int, int, int]]:
-    """Split field offsets into maximal evenly spaced runs: (first index, count, spacing)."""
-    out: list[tuple[int, int, int]] = []
-    i = 0
-    while i < len(offsets):
-        if i + 1 == len(offsets):
-            out.append((i, 1, 0))
-            break
-        spacing, j = offsets[i + 1] - offsets[i], i + 1
-        while j + 1 < len(offsets) and offsets[j + 1] - offsets[j] == spacing:
-            j += 1
-        out.append((i, j - i + 1, spacing))
-        i = j + 1
-    return out
-
-
 def _items(rec: np.ndarray, offset: int, size: int, shape: tuple[int, ...],
            strides: tuple[int, ...]) -> np.ndarray:
     """A view of ``size``-byte items of the record block ``rec`` (opaque void dtype)."""
@@ -77,10 +61,7 @@ class _Columns:
         self.sc = np.empty((self.cap, len(layout.scalars)))
         fields = layout.dtype.fields
         assert fields is not None
-        self._runs = [(basis, first, count, spacing, fields[f"{basis}.{layout.names[first]}"][1])
-                      for basis in ("S", "Sp")
-                      for first, count, spacing in _runs(
-                          [fields[f"{basis}.{n}"][1] for n in layout.names])]
+        self._runs = [(basis, *run) for basis in ("S", "Sp") for run in layout.vector_runs[basis]]
         self._t_at, self._R_at = fields["t"][1], fields["R"][1]
         self._sc_at = fields["scalars"][1] if layout.scalars else 0
 

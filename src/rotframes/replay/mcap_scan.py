@@ -215,7 +215,8 @@ class FastScan:
             self.state.meta = json.loads(md["meta"])
             names = tuple(json.loads(md["vectors"]))
             scalars = tuple(json.loads(md["scalars"]))
-            self.state.expected_steps = int(md["steps"])
+            # a streamed recording of unknown length has no "steps"
+            self.state.expected_steps = int(md["steps"]) if "steps" in md else None
         except (KeyError, ValueError) as exc:
             raise self._fail(f"Metadata 'rotframes' malformed ({exc})") from None
         unknown = [n for n in names if n not in NAMES]

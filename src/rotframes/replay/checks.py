@@ -216,6 +216,13 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
         if judged.all():
             judged = None
     k_rnd = K_ROUND * (EPS + rtol)
+    cache: dict[str, Array] = {}
+
+    def lifted(name: str) -> Array:
+        if name not in cache:
+            cache[name] = _lifted(p, lift, name)
+        return cache[name]
+
     out: list[Item] = []
     for q in CATALOGUE.values():
         if q.name not in p:
@@ -230,13 +237,12 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
                 continue
             hist = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
             want = p.S[target] if frame == "S" else p.rows_Sp(target)
-            d7, e = fdm.derivative(st, hist)
-            res = norm3(d7[:, core] - want[:, core])
+            res, e = fdm.residual_norms(st, hist, want, core)
             # rounding: of each sample (|x|), of its time argument t (|t||x'|, e.g. a phase
             # ω t rounded to ε|ω t|), amplified by Σ|w| of the stencil; and of the logged x'
-            want_mag = _lifted(p, lift, target)
-            xmag = fdm.rolling_max(_lifted(p, lift, q.name) + abs_t * want_mag, fdm.HALF)
-            trunc = fdm.rolling_max(norm3(e), ROLL)[core]
+            want_mag = lifted(target)
+            xmag = fdm.rolling_max(lifted(q.name) + abs_t * want_mag, fdm.HALF)
+            trunc = fdm.rolling_max(e, ROLL)[core]
             tol = SAFETY * trunc + k_rnd * (st.abs_sum[core] * xmag[core] + want_mag[core])
             out.append(judge(key, "derivatives", t, res, tol, target, judged, keep))
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"

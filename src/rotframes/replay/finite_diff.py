@@ -31,7 +31,8 @@ class Stencils:
 
     Interior samples of a uniform grid use ``h`` and the central weights; the other samples
     (``idx``) use the per-sample weights ``w7`` (N_idx, 7) over ``cols7`` and ``w5`` over
-    ``cols5``.  ``abs_sum`` is Σ|w7| per sample (for the rounding bound).
+    ``cols5``.  ``abs_sum`` is Σ|w7| per sample (for the rounding bound); ``k7`` and ``kE``
+    are the central taps of D7 and of D7 − D5 over offsets −3..3, divided by h.
     """
 
     t: Array
@@ -44,6 +45,8 @@ class Stencils:
     cols5: np.ndarray
     w5: Array
     abs_sum: Array
+    k7: Array
+    kE: Array
 
 
 def _solve_weights(t: Array, samples: np.ndarray, npts: int) -> tuple[np.ndarray, Array]:
@@ -77,7 +80,9 @@ def stencils(t: Array) -> Stencils:
     cols5, w5 = _solve_weights(t, idx, 5)
     abs_sum = np.full(n, 2 * np.abs(_C7).sum() / h)
     abs_sum[idx] = np.abs(w7).sum(axis=1)
-    return Stencils(t, n, uniform, h, idx, cols7, w7, cols5, w5, abs_sum)
+    k7 = np.r_[-_C7[::-1], 0.0, _C7] / h
+    kE = np.r_[-_E[::-1], 0.0, _E] / h
+    return Stencils(t, n, uniform, h, idx, cols7, w7, cols5, w5, abs_sum, k7, kE)
 
 
 def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
@@ -89,8 +94,7 @@ def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
     if st.uniform:
         # np.convolve with the reversed taps over offsets −3..3 is a correlation; its
         # 'valid' part is the interior HALF..n−HALF (numpy's dot loop: ~1.5 ns per output)
-        k7 = np.r_[-_C7[::-1], 0.0, _C7][::-1] / st.h
-        kE = np.r_[-_E[::-1], 0.0, _E][::-1] / st.h
+        k7, kE = st.k7[::-1], st.kE[::-1]
         rows, d7r, er = x.reshape(-1, n), d7.reshape(-1, n), e.reshape(-1, n)
         for i in range(rows.shape[0]):
             d7r[i, HALF:n - HALF] = np.convolve(rows[i], k7, "valid")
@@ -105,6 +109,35 @@ def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
     d7[..., idx] = s7
     e[..., idx] = s7 - s5
     return d7, e
+
+
+def residual_norms(st: Stencils, x: Array, want: Array, core: slice) -> tuple[Array, Array]:
+    """``(|D7 x − want| over core, |D7 x − D5 x| over the window)`` for (3, N) planes: the
+    derivative check's residual and truncation estimate, one component at a time (the
+    stencils run as ``np.convolve`` correlations; the ends use the per-sample weights)."""
+    if not st.uniform:
+        d7, e = derivative(st, x)
+        r = d7[:, core] - want[:, core]
+        return np.sqrt(np.einsum("in,in->n", r, r)), np.sqrt(np.einsum("in,in->n", e, e))
+    idx = st.idx
+    k7, kE = st.k7[::-1], st.kE[::-1]
+    r2 = np.zeros(core.stop - core.start)
+    e2 = np.zeros(st.n)
+    for c in range(3):
+        xc = x[c]
+        s7 = (st.w7 * xc[st.cols7]).sum(axis=1)
+        s5 = (st.w5 * xc[st.cols5]).sum(axis=1)
+        d = np.convolve(xc, k7, "same")
+        d[idx] = s7
+        de = np.convolve(xc, kE, "same")
+        de[idx] = s7 - s5
+        dc = d[core]
+        dc -= want[c, core]
+        dc *= dc
+        r2 += dc
+        de *= de
+        e2 += de
+    return np.sqrt(r2, out=r2), np.sqrt(e2, out=e2)
 
 
 def rolling_max(x: Array, half: int) -> Array:

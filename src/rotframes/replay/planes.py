@@ -56,8 +56,13 @@ def norm3(v: Array) -> Array:
 
 
 def rotate(R: Array, x: Array) -> Array:
-    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
-    return np.einsum("ijn,jn->in", R, x)
+    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components.  (Ufuncs, not
+    ``np.einsum``: einsum keeps the GIL and would serialise the checker's threads.)"""
+    out = np.multiply(R[:, 0], x[0])
+    tmp = np.empty(x.shape)
+    out += np.multiply(R[:, 1], x[1], out=tmp)
+    out += np.multiply(R[:, 2], x[2], out=tmp)
+    return out
 
 
 # -- planes of one window --------------------------------------------------------------------

@@ -1,58 +1,134 @@
-"""Load and check throughput: 10^6 steps of turntable-spiral from .mcap and .rrd.
+"""Load and check throughput, and the memory of a streamed check.
 
-Usage: python benchmarks/replay.py [N] [--formats mcap,rrd]
-Prints steps/s and peak memory (RSS high-water mark of the process, and of the checker
-streaming the file in windows).
+Usage:
+    python benchmarks/replay.py [N] [--formats mcap,rrd]   # N steps of turntable-spiral
+    python benchmarks/replay.py --stream N                 # an N-step .mcap written in chunks,
+                                                           # checked streaming (bounded memory)
+
+Prints steps/s in wall time and per CPU-second (the checker runs its windows on a thread
+pool, so CPU > wall on 2 cores), the machine's load average, and peak memory: the resident
+high-water mark of a child process that only checks the file (so the Run of the benchmark
+itself is not counted).
 """
 
 from __future__ import annotations
 
+import json
+import os
 import resource
+import subprocess
 import sys
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
+import numpy as np
+
 import rotframes
-from rotframes.replay.checks import check_run
+from rotframes.replay.checks import DEFAULT_WINDOW, check_run
+
+SCENARIO = "turntable-spiral"
 
 
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def _timed(f):  # noqa: ANN001, ANN202
+    c0, t0 = time.process_time(), time.perf_counter()
+    out = f()
+    return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def main() -> None:
-    n = int(float(sys.argv[1])) if len(sys.argv) > 1 and not sys.argv[1].startswith("-") else 10**6
-    formats = ["mcap", "rrd"]
-    if "--formats" in sys.argv:
-        formats = sys.argv[sys.argv.index("--formats") + 1].split(",")
-    run = rotframes.simulate("turntable-spiral", steps=n)
-    print(f"turntable-spiral, {n} steps, {len(list(run.names()))} vectors in both bases")
-    t0 = time.perf_counter()
-    rep = check_run(run)
-    dt = time.perf_counter() - t0
-    print(f"check (in memory)   {n / dt:12,.0f} steps/s  ({dt:.2f} s, {len(rep.results)} checks,"
-          f" ok={rep.ok})")
+def _line(label: str, n: int, wall: float, cpu: float, extra: str = "") -> None:
+    print(f"{label:<26} {n / wall:12,.0f} steps/s wall  {n / cpu:12,.0f} per CPU-s"
+          f"  ({wall:.2f} s){extra}", flush=True)
+
+
+def _child_check(path: Path, window: int) -> dict:
+    """Check ``path`` in a fresh process; its wall/CPU time and peak RSS."""
+    code = (
+        "import json, resource, sys, time; import rotframes\n"
+        "c0, t0 = time.process_time(), time.perf_counter()\n"
+        f"rep = rotframes.check({str(path)!r}, window={window})\n"
+        "print(json.dumps({'wall': time.perf_counter() - t0, 'cpu': time.process_time() - c0,"
+        " 'ok': rep.ok, 'n': rep.n, 'failed': [r.name for r in rep.failed],"
+        " 'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
+    base = subprocess.run([sys.executable, "-c", "import rotframes, resource; "
+                           "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)"],
+                          capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res["rss_import"] = float(base.stdout.strip())
+    return res
+
+
+def _report_child(label: str, res: dict) -> None:
+    _line(label, res["n"], res["wall"], res["cpu"],
+          f", ok={res['ok']}, peak RSS {res['rss']:.0f} MiB"
+          f" ({res['rss_import']:.0f} MiB of it is importing rotframes)")
+    if res["failed"]:
+        print("   failed:", ", ".join(res["failed"]))
+
+
+def in_memory_and_files(n: int, formats: list[str]) -> None:
+    run = rotframes.simulate(SCENARIO, steps=n)
+    print(f"{SCENARIO}, {n:,} steps, {len(list(run.names()))} vectors; load average "
+          f"{os.getloadavg()[0]:.2f}; window {DEFAULT_WINDOW}")
+    for threads in (1, None):
+        rep, wall, cpu = _timed(lambda th=threads: check_run(run, threads=th))
+        _line(f"check in memory ({'1 thread' if threads == 1 else 'pool'})", n, wall, cpu,
+              f", {len(rep.results)} checks, ok={rep.ok}")
     with tempfile.TemporaryDirectory() as d:
         for fmt in formats:
             path = Path(d) / f"bench.{fmt}"
             rotframes.record(run, path)
-            t0 = time.perf_counter()
-            loaded = rotframes.load(path)
-            dt = time.perf_counter() - t0
-            print(f"load .{fmt:<5}         {n / dt:12,.0f} steps/s  ({dt:.2f} s, equal: "
-                  f"{loaded == run}, {path.stat().st_size / n:.0f} bytes/step)")
+            loaded, wall, cpu = _timed(lambda p=path: rotframes.load(p))
+            _line(f"load .{fmt}", n, wall, cpu,
+                  f", equal: {loaded == run}, {path.stat().st_size / n:.0f} bytes/step")
+            rep, wall, cpu = _timed(lambda r=loaded: check_run(r))
+            _line(f"check loaded .{fmt} run", n, wall, cpu,
+                  f", ok={rep.ok} (S' components logged: bases checked too)")
             del loaded
-            tracemalloc.start()
-            t0 = time.perf_counter()
-            rep = rotframes.check(path, window=100_000)
-            dt = time.perf_counter() - t0
-            peak = tracemalloc.get_traced_memory()[1] / 2**20
-            tracemalloc.stop()
-            print(f"check .{fmt:<5} (file) {n / dt:12,.0f} steps/s  ({dt:.2f} s, ok={rep.ok}, "
-                  f"peak traced memory {peak:.0f} MiB with 100k-sample windows)")
-    print(f"process peak RSS {_rss_mb():.0f} MiB")
+            _report_child(f"check .{fmt} (streamed)", _child_check(path, DEFAULT_WINDOW))
+    print(f"this process: peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}"
+          " MiB")
+
+
+def streamed(n: int, chunk: int = 200_000) -> None:
+    """Write an n-step .mcap from chunks (never holding the whole run), check it streaming."""
+    from rotframes.recorders.mcap import write_mcap_chunks
+    from rotframes.scenarios.base import get, resolve_params
+
+    # a closed-form scenario evaluated on consecutive slices of its time grid is exactly
+    # the run simulate() would return in one piece
+    scenario = get(SCENARIO)
+    values = resolve_params(scenario, {})
+    t_end = float(scenario.default_t_end(values))
+    grid = np.linspace(0.0, t_end, n)
+    print(f"{SCENARIO}, {n:,} steps over t = 0..{t_end:g}, written in chunks of {chunk:,};"
+          f" load average {os.getloadavg()[0]:.2f}")
+
+    def chunks():
+        for i in range(0, n, chunk):
+            yield scenario.func(grid[i:i + chunk], **values)
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "stream.mcap"
+        _, wall, cpu = _timed(lambda: write_mcap_chunks(chunks(), path))
+        _line("record .mcap (chunked)", n, wall, cpu,
+              f", {path.stat().st_size / 2**30:.2f} GiB, "
+              f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
+        _report_child("check .mcap (streamed)", _child_check(path, DEFAULT_WINDOW))
+
+
+def main() -> None:
+    args = sys.argv[1:]
+    if "--stream" in args:
+        streamed(int(float(args[args.index("--stream") + 1])))
+        return
+    n = int(float(args[0])) if args and not args[0].startswith("-") else 10**6
+    formats = ["mcap", "rrd"]
+    if "--formats" in args:
+        formats = args[args.index("--formats") + 1].split(",")
+    in_memory_and_files(n, formats)
 
 
 if __name__ == "__main__":

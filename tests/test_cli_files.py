@@ -129,3 +129,16 @@ def test_cli_sweep_and_fleet_check_on_a_local_cluster(capsys, tmp_path):
     (tmp_path / "junk.mcap").write_bytes(b"junk")
     code, out, _ = _run(capsys, "check", *files, tmp_path / "junk.mcap", "--workers", "2")
     assert code == 2 and out.count("PASS") >= 2 and "junk.mcap" in out
+
+
+def test_cli_sweep_refuses_to_overwrite_without_force(capsys, tmp_path):
+    args = ("sweep", "turntable-spiral", "-p", "omega=0.5,1", "--steps", "101", "--out",
+            tmp_path, "--workers", "0")
+    code, out, _ = _run(capsys, *args)
+    assert code == 0 and out.count(" pass ") == 2
+    before = {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.mcap")}
+    code, _, err = _run(capsys, *args)
+    assert code == 2 and "--force" in err and len(err.strip().splitlines()) == 1
+    assert {p.name: p.stat().st_mtime_ns for p in tmp_path.glob("*.mcap")} == before
+    code, out, _ = _run(capsys, *args, "--force")
+    assert code == 0 and out.count(" pass ") == 2

@@ -116,8 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--format", default="mcap", help="comma list of mcap, rrd")
     p.add_argument("--csv", action="store_true", help="also write DIR/index.csv")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite the run files of an earlier sweep in DIR")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, default=None)
+    g.add_argument("--workers", type=int, default=None,
+                   help="local Dask workers (0: run in this process, without Dask)")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS")
     return parser
 

@@ -183,6 +183,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     table = sweep(args.scenario, grid, out=args.out, formats=formats, t_end=args.t_end,
                   steps=args.steps, dt=args.dt, workers=args.workers, scheduler=args.scheduler,
-                  progress=sys.stderr.isatty(), csv=args.csv)
+                  progress=sys.stderr.isatty(), csv=args.csv, force=args.force)
     print(table.to_string(index=False))
     return EXIT_OK if (table["status"] == "pass").all() else EXIT_FAIL

@@ -219,17 +219,13 @@ def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict
         from rotframes.scenarios.base import get
 
         expr = {p.name for p in get(scenario).params if p.kind == "expr"}
+    from rotframes.cli import parse_params
+
     out: dict[str, list[str]] = {}
-    for item in items or ():
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ParameterError(f"-p {item!r}: expected key=value or key=v1,v2,...")
-        if key in out:
-            raise ParameterError(f"-p {key}: given twice")
+    for key, value in parse_params(items).items():
         values = [v.strip() for v in value.split(";" if key in expr else ",")]
         if any(not v for v in values):
-            raise ParameterError(f"-p {item!r}: empty value in the list")
+            raise ParameterError(f"-p {key}={value}: empty value in the list")
         out[key] = values
     return out
 

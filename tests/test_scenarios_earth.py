@@ -239,3 +239,17 @@ def test_default_run_passes_the_checker(name):
     check = getattr(checks, "check", None) or checks.check_run
     report = check(simulate(name))
     assert report.ok, "\n".join(c.line() for c in report.failed)
+
+
+def test_runaway_integration_is_abandoned_with_one_line() -> None:
+    """Regression: a right-hand side that forces tiny steps must not run for hours."""
+    from rotframes.errors import ScenarioError
+    from rotframes.scenarios.ode import dop853
+
+    def wild(t: float, y: np.ndarray) -> np.ndarray:  # y' = 1e6 cos(1e6 t): 10^6 rad/s
+        return np.array([1e6 * np.cos(1e6 * t)])
+
+    with pytest.raises(ScenarioError, match=r"abandoned after 5,000 evaluations"):
+        dop853(wild, np.zeros(1), (0.0, 10.0), rtol=1e-12, atol=1e-12, max_nfev=5000)
+    sol = dop853(lambda t, y: -y, np.ones(1), (0.0, 1.0), rtol=1e-12, atol=1e-14)
+    assert abs(sol.sol(1.0)[0] - np.exp(-1.0)) < 1e-11

@@ -1,4 +1,4 @@
-"""The Earth scenario E1 (§4.7, §8.5) and the helpers the integrated families share.
+"""The Earth scenario E1 (§4.7, §8.5) and the Earth frame the other families share.
 
 Geometry (SCENARIOS.md E1, non-swap notation): S is Earth-centred and inertial, e3 points
 to the North Pole; S' has its origin at a surface point of latitude α and longitude
@@ -23,55 +23,22 @@ Sub-cases:
   GM = g R_E²; then F = −GM m r/|r|³ is the real force and L is conserved.
   The eastward deflection is ≈ (1/3) ω g t³ cosα (1.55 cm for h = 100 m at α = 45°).
 
-Integration helper :func:`integrate` (used by the pendulum and satellite families too):
-DOP853 with dense output sampled at the requested times; velocities come from the state
-and accelerations from the right-hand side evaluated on the sampled states (vectorised).
+Integration: :func:`rotframes.scenarios.ode.integrate` (DOP853, dense output, capped work).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from rotframes.errors import ScenarioError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
-
-#: Integrator settings every integrated scenario of these families uses.
-RTOL = 1e-12
+from rotframes.scenarios.ode import integrate, integration_meta
 
 SIDEREAL_OMEGA = 2.0 * math.pi / (23.9344699 * 3600.0)  # (C.5.35)
-
-
-def integrate(rhs: Callable[[float, Array], Array], y0: Array, t: Array, *,
-              atol: float | Array, rtol: float = RTOL) -> Array:
-    """Integrate ``y' = rhs(t, y)`` with DOP853 and return the states at ``t``, (d, N).
-
-    ``rhs`` must accept ``y`` of shape (d,) and (d, N) (it is written component-wise),
-    so that the caller can evaluate it on the sampled states without a Python loop.
-    """
-    y0 = np.asarray(y0, dtype=np.float64)
-    if t[-1] == t[0]:
-        return np.repeat(y0[:, None], t.shape[0], axis=1)
-    sol = solve_ivp(rhs, (float(t[0]), float(t[-1])), y0, method="DOP853", rtol=rtol,
-                    atol=atol, dense_output=True)
-    if not sol.success:
-        raise ScenarioError(f"integration failed: {sol.message}")
-    Y = sol.sol(t)
-    Y[:, 0] = y0  # the dense output reproduces y0 to rounding; keep it exact
-    return Y
-
-
-def integration_meta(atol: float | Array, rtol: float = RTOL) -> dict[str, Any]:
-    """``meta["integration"]``: the method and its tolerances."""
-    a = np.atleast_1d(np.asarray(atol, dtype=np.float64))
-    return {"method": "DOP853", "rtol": rtol,
-            "atol": float(a[0]) if a.size == 1 else [float(x) for x in a]}
 
 
 def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius: float,

@@ -41,14 +41,8 @@ from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
-from rotframes.scenarios.earth import (
-    SIDEREAL_OMEGA,
-    _cross_c,
-    earth_frame,
-    integrate,
-    integration_meta,
-    omega_Sp,
-)
+from rotframes.scenarios.earth import SIDEREAL_OMEGA, _cross_c, earth_frame, omega_Sp
+from rotframes.scenarios.ode import integrate, integration_meta
 
 
 def still_frame(n: int) -> FrameMotion:

@@ -21,15 +21,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S, to_Sp
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
 from rotframes.scenarios.euler import euler_frame, euler_from_R, euler_omega_Sp
+from rotframes.scenarios.ode import RTOL, dop853
 
-RTOL = 1e-12
 ATOL = 1e-12
 
 # -- attitude helpers ---------------------------------------------------------------------
@@ -117,10 +116,7 @@ def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
         return list(_rates(time, tuple(y.tolist()), Ii, torque))
 
     y0 = np.concatenate([q0 / np.linalg.norm(q0), omega0_Sp]).astype(np.float64)
-    sol = solve_ivp(rhs, (float(t[0]), float(t[-1])), y0, method="DOP853", rtol=rtol,
-                    atol=atol, dense_output=True)
-    if not sol.success:  # pragma: no cover  (DOP853 on these smooth problems)
-        raise ParameterError(f"integration failed: {sol.message}")
+    sol = dop853(rhs, y0, (float(t[0]), float(t[-1])), rtol=rtol, atol=atol)
     y = sol.sol(t)
     q = y[:4] / np.linalg.norm(y[:4], axis=0)
     omega_Sp = np.ascontiguousarray(y[4:].T)

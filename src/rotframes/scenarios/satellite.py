@@ -41,7 +41,7 @@ from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_x, stack3
-from rotframes.scenarios.earth import integrate, integration_meta
+from rotframes.scenarios.ode import integrate, integration_meta
 
 GM_EARTH = 3.986004418e14  # m³/s²
 B_ORBIT = 6571e3  # m, 6371 + 200 km (D.3.14)

@@ -65,43 +65,43 @@ def X(a: T, b: T) -> T:
 
 #: (name, equation, leading quantity, plain terms, names inside cross products, lhs − rhs)
 Identity = tuple[str, str, str, tuple[str, ...], tuple[str, ...], Callable[..., T]]
+def _g_rule(label: str, eq: str, dS: str, dSp: str, x: str) -> Identity:
+    """The G rule (2.1) on the vector x: ∂S x − ∂S' x = ω × x."""
+    return (label, eq, dS, (dS, dSp), ("omega", x),
+            lambda q: getattr(q, dS) - getattr(q, dSp) - X(q.omega, getattr(q, x)))
+
+
+def _transfer(label: str, eq: str, total: str, particle: str, frame: str) -> Identity:
+    """A transfer through b: total = particle (of r') + frame (of b), e.g. (6.6a)."""
+    return (label, eq, total, (total, particle, frame), (),
+            lambda q: getattr(q, total) - getattr(q, particle) - getattr(q, frame))
+
+
+_G_RULES: tuple[Identity, ...] = tuple(_g_rule(*row) for row in (
+    ("G rule on r: v − v_S' = ω×r", "(2.1)", "v_S", "v_Sp", "r"),
+    ("G rule on r': v'_S − v' = ω×r'", "(2.1)", "vp_S", "vp_Sp", "rp"),
+    ("G rule on b: ḃ_S − ḃ_S' = ω×b", "(4.3.1)", "b_S", "b_Sp", "b"),
+    ("G rule on v: a − a_S'S = ω×v", "(2.1)", "a_SS", "a_SpS", "v_S"),
+    ("G rule on v_S': a_SS' − a_S' = ω×v_S'", "(2.1)", "a_SSp", "a_SpSp", "v_Sp"),
+    ("G rule on v'_S: a'_S − a'_S'S = ω×v'_S", "(2.1)", "ap_SS", "ap_SpS", "vp_S"),
+    ("G rule on v': a'_SS' − a' = ω×v'", "(2.1)", "ap_SSp", "ap_SpSp", "vp_Sp"),
+    ("G rule on ḃ_S: b̈_S − b̈_S'S = ω×ḃ_S", "(2.1)", "b_SS", "b_SpS", "b_S"),
+    ("G rule on ḃ_S': b̈_SS' − b̈_S' = ω×ḃ_S'", "(2.1)", "b_SSp", "b_SpSp", "b_Sp"),
+))
+_TRANSFERS: tuple[Identity, ...] = tuple(_transfer(*row) for row in (
+    ("v = v'_S + ḃ_S", "(6.6a)", "v_S", "vp_S", "b_S"),
+    ("v_S' = v' + ḃ_S'", "(6.3a)", "v_Sp", "vp_Sp", "b_Sp"),
+    ("a = a'_S + b̈_S", "(7.6a)", "a_SS", "ap_SS", "b_SS"),
+    ("a_S' = a' + b̈_S'", "(7.7)", "a_SpSp", "ap_SpSp", "b_SpSp"),
+    ("a_SS' = a'_SS' + b̈_SS'", "(SPEC)", "a_SSp", "ap_SSp", "b_SSp"),
+    ("a_S'S = a'_S'S + b̈_S'S", "(SPEC)", "a_SpS", "ap_SpS", "b_SpS"),
+))
+#: every identity of SPEC.md, in report order
 IDENTITIES: tuple[Identity, ...] = (
     ("r = r' + b", "(6.1)", "r", ("r", "rp", "b"), (),
      lambda q: q.r - q.rp - q.b),
-    ("G rule on r: v − v_S' = ω×r", "(2.1)", "v_S", ("v_S", "v_Sp"), ("omega", "r"),
-     lambda q: q.v_S - q.v_Sp - X(q.omega, q.r)),
-    ("G rule on r': v'_S − v' = ω×r'", "(2.1)", "vp_S", ("vp_S", "vp_Sp"), ("omega", "rp"),
-     lambda q: q.vp_S - q.vp_Sp - X(q.omega, q.rp)),
-    ("G rule on b: ḃ_S − ḃ_S' = ω×b", "(4.3.1)", "b_S", ("b_S", "b_Sp"), ("omega", "b"),
-     lambda q: q.b_S - q.b_Sp - X(q.omega, q.b)),
-    ("G rule on v: a − a_S'S = ω×v", "(2.1)", "a_SS", ("a_SS", "a_SpS"), ("omega", "v_S"),
-     lambda q: q.a_SS - q.a_SpS - X(q.omega, q.v_S)),
-    ("G rule on v_S': a_SS' − a_S' = ω×v_S'", "(2.1)", "a_SSp", ("a_SSp", "a_SpSp"),
-     ("omega", "v_Sp"),
-     lambda q: q.a_SSp - q.a_SpSp - X(q.omega, q.v_Sp)),
-    ("G rule on v'_S: a'_S − a'_S'S = ω×v'_S", "(2.1)", "ap_SS", ("ap_SS", "ap_SpS"),
-     ("omega", "vp_S"),
-     lambda q: q.ap_SS - q.ap_SpS - X(q.omega, q.vp_S)),
-    ("G rule on v': a'_SS' − a' = ω×v'", "(2.1)", "ap_SSp", ("ap_SSp", "ap_SpSp"),
-     ("omega", "vp_Sp"),
-     lambda q: q.ap_SSp - q.ap_SpSp - X(q.omega, q.vp_Sp)),
-    ("G rule on ḃ_S: b̈_S − b̈_S'S = ω×ḃ_S", "(2.1)", "b_SS", ("b_SS", "b_SpS"), ("omega", "b_S"),
-     lambda q: q.b_SS - q.b_SpS - X(q.omega, q.b_S)),
-    ("G rule on ḃ_S': b̈_SS' − b̈_S' = ω×ḃ_S'", "(2.1)", "b_SSp", ("b_SSp", "b_SpSp"),
-     ("omega", "b_Sp"),
-     lambda q: q.b_SSp - q.b_SpSp - X(q.omega, q.b_Sp)),
-    ("v = v'_S + ḃ_S", "(6.6a)", "v_S", ("v_S", "vp_S", "b_S"), (),
-     lambda q: q.v_S - q.vp_S - q.b_S),
-    ("v_S' = v' + ḃ_S'", "(6.3a)", "v_Sp", ("v_Sp", "vp_Sp", "b_Sp"), (),
-     lambda q: q.v_Sp - q.vp_Sp - q.b_Sp),
-    ("a = a'_S + b̈_S", "(7.6a)", "a_SS", ("a_SS", "ap_SS", "b_SS"), (),
-     lambda q: q.a_SS - q.ap_SS - q.b_SS),
-    ("a_S' = a' + b̈_S'", "(7.7)", "a_SpSp", ("a_SpSp", "ap_SpSp", "b_SpSp"), (),
-     lambda q: q.a_SpSp - q.ap_SpSp - q.b_SpSp),
-    ("a_SS' = a'_SS' + b̈_SS'", "(SPEC)", "a_SSp", ("a_SSp", "ap_SSp", "b_SSp"), (),
-     lambda q: q.a_SSp - q.ap_SSp - q.b_SSp),
-    ("a_S'S = a'_S'S + b̈_S'S", "(SPEC)", "a_SpS", ("a_SpS", "ap_SpS", "b_SpS"), (),
-     lambda q: q.a_SpS - q.ap_SpS - q.b_SpS),
+    *_G_RULES,
+    *_TRANSFERS,
     ("commutator on r: a_S'S − a_SS' = ω̇×r", "(1.11.1)", "a_SpS", ("a_SpS", "a_SSp"),
      ("omega_dot", "r"),
      lambda q: q.a_SpS - q.a_SSp - X(q.omega_dot, q.r)),

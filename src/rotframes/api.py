@@ -10,9 +10,11 @@ from rotframes.run import Run
 
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
-          keep_residuals: bool = False) -> Report:
-    """Run every check of DESIGN.md on a Run or a log file (streamed in windows)."""
+          keep_residuals: bool = False, threads: int | None = None) -> Report:
+    """Run every check of DESIGN.md on a Run or a log file (streamed in windows of
+    ``window`` samples, ``threads`` windows at a time; default: one per core)."""
     if isinstance(source, Run):
-        return check_run(source, window=window, keep_residuals=keep_residuals)
+        return check_run(source, window=window, keep_residuals=keep_residuals,
+                         threads=threads)
     return check_chunks(iter_chunks(source, window or DEFAULT_WINDOW), str(source),
-                        keep_residuals)
+                        keep_residuals, threads)

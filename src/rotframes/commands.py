@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rotframes.errors import RotframesError
+from rotframes.errors import ParameterError, RotframesError
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
@@ -61,21 +61,26 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _check_one(path: str, window: int | None, keep: bool) -> tuple[Any, str | None]:
+def _check_one(path: str, window: int | None, keep: bool,
+               threads: int | None = None) -> tuple[Any, str | None]:
     from rotframes.api import check
 
     try:
-        return check(path, window=window, keep_residuals=keep), None
+        return check(path, window=window, keep_residuals=keep, threads=threads), None
     except RotframesError as exc:
         return None, str(exc)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    for opt in ("window", "threads"):
+        value = getattr(args, opt)
+        if value is not None and value < 1:
+            raise ParameterError(f"--{opt} {value}: must be >= 1")
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals))
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.threads)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "ok": False, "error": err})

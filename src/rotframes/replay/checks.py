@@ -73,8 +73,8 @@ EPS = float(np.finfo(np.float64).eps)
 K_ROUND = 32.0
 #: multiple of the truncation-error estimate a finite-difference residual may reach
 SAFETY = 4.0
-#: samples per window: 2^15 keeps a window's planes in the L2 cache of each core
-DEFAULT_WINDOW = 32_768
+#: samples per window: 2^14 keeps the working set of a window (~40 planes) in the L2 cache
+DEFAULT_WINDOW = 16_384
 
 
 class Conserved:

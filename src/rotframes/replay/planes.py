@@ -5,7 +5,7 @@ compute cross products, rotations, norms and finite-difference stencils componen
 component, which on (N, 3) rows means strided access.  A window is therefore copied once
 into one float64 buffer of *planes*: row ``3k + i`` holds component ``i`` of vector ``k``
 over the window's samples, contiguous, so every later operation is a contiguous numpy
-pass that stays in the cache (a window of 2^15 samples is 256 KiB per plane).  Copying the
+pass that stays in the cache (a window of 2^14 samples is 128 KiB per plane).  Copying the
 pieces of a window (the previous chunk's tail, the chunk, the next chunk's head) into the
 buffer is also what joins them: no intermediate concatenated Run is built.
 

@@ -71,6 +71,9 @@ SCENE_BATCH = 1024
 BLOCK_CHUNKS = 64
 #: State chunks filled at once: ~1 MiB, so the fill, lz4 and CRC all work in the L2 cache.
 FILL_CHUNKS = 4
+#: At least this often (wall time) the finished records go to the file, so that a killed
+#: recorder leaves what it had encoded up to a second before.
+FLUSH_SECONDS = 1.0
 _MAX_LOG_TIME_S = (2**63 - 1) / 1e9
 
 #: The arrows drawn in Foxglove, when their quantity is logged: (name, origin, RGBA).
@@ -397,7 +400,7 @@ class McapStreamWriter:
             tf = message_records(self._tf_ch, t_ns[sl], steps,
                                  frame_transforms(t_ns[sl], b[sl], run.R[sl]))
             self._tf.add(*tf.pack(), t_ns[sl])
-            if time.monotonic() - self._last_flush >= 1.0:
+            if time.monotonic() - self._last_flush >= FLUSH_SECONDS:
                 self._send_partial()
                 self._tf.write(force=True)
                 self._scene.write(force=True)
@@ -423,6 +426,7 @@ class McapStreamWriter:
             while self._used - self._sent >= self._per_chunk:
                 self._send(self._sent + self._per_chunk)
             if self._used == self._fill:
+                self._send_partial()  # after a timed flush the chunks are not aligned
                 self._buffers.put_after_queued(self._buf)
                 self._buf = None
 

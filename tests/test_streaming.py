@@ -1,0 +1,75 @@
+"""A log is checked streaming through the file: memory does not grow with its length."""
+
+from __future__ import annotations
+
+import tracemalloc
+
+import numpy as np
+import pytest
+
+import rotframes
+from rotframes.recorders.mcap import write_mcap_chunks
+from rotframes.replay.checks import check_chunks, check_run
+from rotframes.scenarios.base import get, resolve_params
+
+WINDOW = 4096
+
+
+def _chunks(n: int, chunk: int = 20_000):
+    """turntable-spiral on consecutive slices of its grid (the closed form is exact there)."""
+    scenario = get("turntable-spiral")
+    values = resolve_params(scenario, {})
+    t = np.linspace(0.0, float(scenario.default_t_end(values)), n)
+    for i in range(0, n, chunk):
+        yield scenario.func(t[i:i + chunk], **values)
+
+
+def _peak_of_check(path) -> tuple[float, bool]:
+    tracemalloc.start()
+    try:
+        rep = rotframes.check(path, window=WINDOW)
+        return tracemalloc.get_traced_memory()[1], rep.ok
+    finally:
+        tracemalloc.stop()
+
+
+def test_streamed_check_memory_does_not_grow_with_the_log(tmp_path):
+    peaks = {}
+    for n in (50_000, 200_000):
+        path = tmp_path / f"{n}.mcap"
+        write_mcap_chunks(_chunks(n), path)
+        peak, ok = _peak_of_check(path)
+        assert ok
+        peaks[n] = peak
+    run_bytes = 200_000 * (8 + 72 + 2 * 3 * 8 * len(list(rotframes.simulate(
+        "turntable-spiral", steps=2).names())))
+    assert peaks[200_000] < 0.5 * run_bytes, (peaks, run_bytes)
+    assert peaks[200_000] < 1.5 * peaks[50_000], peaks  # 4x the samples, not 4x the memory
+
+
+@pytest.mark.parametrize("split", [[7, 30_000], [5000, 5000, 3, 1, 30_000]])
+def test_any_chunking_gives_the_same_report(split):
+    """Chunks shorter than the stencil overlap are joined with the next; the verdicts and
+    the worst samples do not depend on how the log arrives in chunks."""
+    whole = rotframes.simulate("turntable-spiral", steps=40_007)
+    bounds = np.cumsum([0, *split, 40_007 - sum(split)])
+    pieces = [whole[int(a):int(b)] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    one = check_run(whole)
+    cut = check_chunks(iter(pieces), "<cut>")
+    assert cut.ok and cut.n == 40_007
+    assert ([(r.name, r.status, r.samples) for r in one.results]
+            == [(r.name, r.status, r.samples) for r in cut.results])
+
+
+def test_timed_flushes_lose_no_records(tmp_path, monkeypatch):
+    """Regression: after a timed flush (a partial state chunk) the record buffer was handed
+    back with its last, unsent records: 100 steps went missing in 10^5."""
+    import rotframes.recorders.mcap as mcap_recorder
+
+    monkeypatch.setattr(mcap_recorder, "FLUSH_SECONDS", 0.0)  # flush after every block
+    whole = rotframes.simulate("turntable-spiral", steps=30_011)
+    pieces = [whole[0:10_000], whole[10_000:10_007], whole[10_007:30_011]]
+    write_mcap_chunks(iter(pieces), tmp_path / "chunks.mcap")
+    rotframes.record(whole, tmp_path / "whole.mcap")
+    assert rotframes.load(tmp_path / "chunks.mcap") == whole
+    assert rotframes.load(tmp_path / "whole.mcap") == whole

@@ -7,8 +7,8 @@ Usage:
 
 Prints steps/s in wall time and per CPU-second (the checker runs its windows on a thread
 pool, so CPU > wall on 2 cores), the machine's load average, and peak memory: the resident
-high-water mark of a child process that only checks the file (so the Run of the benchmark
-itself is not counted).
+high-water mark (VmHWM) of a child process that only checks the file (so the Run of the
+benchmark itself is not counted).
 """
 
 from __future__ import annotations
@@ -44,20 +44,20 @@ def _line(label: str, n: int, wall: float, cpu: float, extra: str = "") -> None:
 def _child_check(path: Path, window: int) -> dict:
     """Check ``path`` in a fresh process; its wall/CPU time and peak RSS."""
     code = (
-        "import json, resource, sys, time; import rotframes\n"
+        "import json, time; import rotframes\n"
+        "def hwm():  # this process's own peak RSS (ru_maxrss would include the parent's)\n"
+        "    for line in open('/proc/self/status'):\n"
+        "        if line.startswith('VmHWM:'):\n"
+        "            return int(line.split()[1]) / 1024\n"
+        "base = hwm()\n"
         "c0, t0 = time.process_time(), time.perf_counter()\n"
         f"rep = rotframes.check({str(path)!r}, window={window})\n"
         "print(json.dumps({'wall': time.perf_counter() - t0, 'cpu': time.process_time() - c0,"
         " 'ok': rep.ok, 'n': rep.n, 'failed': [r.name for r in rep.failed],"
-        " 'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
-    base = subprocess.run([sys.executable, "-c", "import rotframes, resource; "
-                           "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)"],
-                          capture_output=True, text=True, check=True)
+        " 'rss': hwm(), 'rss_import': base}))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
-    res = json.loads(out.stdout.strip().splitlines()[-1])
-    res["rss_import"] = float(base.stdout.strip())
-    return res
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def _report_child(label: str, res: dict) -> None:

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +20,7 @@ from rotframes.errors import FileFormatError
 from rotframes.kinematics import cross
 from rotframes.recorders import rrd as rec_rrd
 from rotframes.recorders.rrd import LAYOUT, display_indices, ns_from_seconds, write_rrd
+from rotframes.replay.load import RecoveredWarning, load_file
 from rotframes.replay.rrd import iter_rrd_windows, read_rrd, read_rrd_header
 from rotframes.run import Run
 
@@ -232,14 +236,144 @@ def test_mcap_renamed(tmp_path: Path) -> None:
         read_rrd(path)
 
 
-@pytest.mark.parametrize("fraction", [0.03, 0.5, 0.999])
-def test_truncated_file(fraction: float, spiral_file: Path, tmp_path: Path) -> None:
-    data = spiral_file.read_bytes()
+@pytest.fixture(scope="module")
+def blocks_file(tmp_path_factory: pytest.TempPathFactory) -> tuple[Run, Path]:
+    """A 2001-step recording in blocks of 200 rows (11 blocks), for cuts and flips."""
+    run = rotframes.simulate("turntable-spiral", steps=2001)
+    mp = pytest.MonkeyPatch()
+    mp.setattr(rec_rrd, "BLOCK_ROWS", 200)
+    try:
+        path = _write(run, tmp_path_factory.mktemp("blocks"))
+    finally:
+        mp.undo()
+    return run, path
+
+
+# the first ~60% of this small file is display data, blueprint and paths (written first)
+@pytest.mark.parametrize("fraction", [0.0005, 0.03, 0.5, 0.7, 0.8, 0.97, 0.999, 0.99999])
+def test_file_cut_at_any_byte_recovers_whole_blocks(fraction: float,
+                                                     blocks_file: tuple[Run, Path],
+                                                     tmp_path: Path) -> None:
+    run, full = blocks_file
+    data = full.read_bytes()
     path = tmp_path / "cut.rrd"
     path.write_bytes(data[:int(len(data) * fraction)])
-    with pytest.raises(FileFormatError, match="truncated") as err:
+    try:
+        loaded = load_file(path)
+    except FileFormatError as err:  # cut before the first whole block: one line, no data
+        assert fraction < 0.65 and "\n" not in str(err) and "truncated" in str(err)
+        return
+    assert not loaded.complete
+    k = loaded.run.n
+    assert k % 200 == 0 or k == run.n
+    assert f"recovered {k} of {run.n} steps" in loaded.message
+    assert loaded.run == run[:k]  # bit-exact prefix, metadata included
+    if fraction >= 0.7:
+        assert k >= 200
+    with pytest.raises(FileFormatError, match="unfinished recording"):
         read_rrd(path)
-    assert "\n" not in str(err.value)
+    with pytest.warns(RecoveredWarning, match=f"recovered {k} of {run.n}"):
+        rotframes.load(path)
+
+
+def test_recovered_steps_grow_with_the_cut(blocks_file: tuple[Run, Path],
+                                           tmp_path: Path) -> None:
+    _, full = blocks_file
+    data = full.read_bytes()
+    got = []
+    for fraction in (0.7, 0.8, 0.9, 0.99):
+        path = tmp_path / f"cut{fraction}.rrd"
+        path.write_bytes(data[:int(len(data) * fraction)])
+        got.append(load_file(path).run.n)
+    assert got == sorted(got) and got[0] < got[-1]
+
+
+_KILLED_RRD_WRITER = """
+import sys, time, rotframes
+import rotframes.recorders.rrd as rrd
+rrd.BLOCK_ROWS = 2000
+run = rotframes.simulate("turntable-spiral", steps=60_000)
+def slow(done, total):
+    print(done, flush=True)
+    time.sleep(0.1)
+rotframes.record(run, sys.argv[1], progress=lambda path: slow)
+"""
+
+
+def test_sigkill_leaves_a_recoverable_part(tmp_path: Path) -> None:
+    final = tmp_path / "X.rrd"
+    proc = subprocess.Popen([sys.executable, "-c", _KILLED_RRD_WRITER, str(final)],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if int(line) >= 20_000:
+                break
+        time.sleep(0.3)
+        assert proc.poll() is None, "the recorder finished before it could be killed"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    part = tmp_path / "X.rrd.part"
+    assert part.exists() and not final.exists()
+    loaded = load_file(part)
+    assert not loaded.complete and 0 < loaded.run.n < 60_000 and loaded.run.n % 2000 == 0
+    assert "recovered" in loaded.message
+    assert loaded.run == rotframes.simulate("turntable-spiral", steps=60_000)[:loaded.run.n]
+
+
+def _data_offsets(path: Path) -> list[tuple[int, int]]:
+    """(start, end) byte ranges of the ArrowMsg payloads of a float64 data chunk."""
+    import struct
+
+    data = path.read_bytes()
+    out, pos = [], 12
+    while pos + 16 <= len(data):
+        kind, length = struct.unpack_from("<QQ", data, pos)
+        if kind == 0:
+            break
+        if kind == 2 and b"world/vectors/velocities" in data[pos + 16:pos + 16 + length]:
+            out.append((pos + 16, pos + 16 + length))
+        pos += 16 + length
+    return out
+
+
+# rerun's reader warns from native code on some corrupt chunks; under pytest's warning
+# capture that native warning aborted the process (rerun-sdk 0.41), so ignore them here
+@pytest.mark.filterwarnings("ignore")
+def test_a_flipped_byte_is_an_error_not_a_wrong_value(blocks_file: tuple[Run, Path],
+                                                      tmp_path: Path) -> None:
+    run, full = blocks_file
+    data = full.read_bytes()
+    spans = _data_offsets(full)
+    assert spans
+    rng = np.random.default_rng(7)
+    errors, caught = 0, None
+    for i in range(24):
+        start, end = spans[i % len(spans)]
+        pos = int(rng.integers(start + (end - start) // 2, end))  # inside the values
+        for cut in (len(data), int(len(data) * 0.999)):  # whole, and cut (recovered)
+            bad = bytearray(data[:cut])
+            bad[pos] ^= 0x04
+            path = tmp_path / "flip.rrd"
+            path.write_bytes(bytes(bad))
+            try:
+                loaded = load_file(path)
+            except FileFormatError as err:
+                errors += 1
+                assert "\n" not in str(err)
+                if cut == len(data) and "checksum" in str(err):
+                    caught = pos
+                continue
+            assert loaded.run == run[:loaded.run.n], f"wrong values after a flip at {pos}"
+    assert errors >= 12 and caught is not None  # the flips inside the values are caught
+    bad = bytearray(data)
+    bad[caught] ^= 0x04
+    path = tmp_path / "flip.rrd"
+    path.write_bytes(bytes(bad))
+    with pytest.raises(FileFormatError, match="do not match their checksum"):
+        list(iter_rrd_windows(path, 300))
 
 
 def test_other_schema_version(monkeypatch: pytest.MonkeyPatch, spiral: Run,
@@ -320,3 +454,18 @@ def test_unwritable_path(spiral: Run, tmp_path: Path) -> None:
         write_rrd(spiral, tmp_path / "no" / "such" / "dir.rrd")
     with pytest.raises(RecordError, match="is a directory"):
         write_rrd(spiral, tmp_path)
+
+
+def test_reader_crash_on_a_cut_file_is_a_one_line_error(monkeypatch: pytest.MonkeyPatch,
+                                                         blocks_file: tuple[Run, Path],
+                                                         tmp_path: Path) -> None:
+    """rerun's decoder aborted the process on some corrupt chunks of a cut file: the scan
+    runs in a child first, and a crash there is a FileFormatError, not a dead interpreter."""
+    from rotframes.replay import rrd as replay_rrd
+
+    _, full = blocks_file
+    path = tmp_path / "cut.rrd"
+    path.write_bytes(full.read_bytes()[:int(full.stat().st_size * 0.9)])
+    monkeypatch.setattr(replay_rrd, "_SCAN", "import os; os.abort()")
+    with pytest.raises(FileFormatError, match="rerun's reader crashed scanning it"):
+        load_file(path)

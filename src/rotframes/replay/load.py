@@ -45,12 +45,11 @@ def load_file(path: str | os.PathLike[str]) -> Loaded:
     """Read a .rrd or .mcap log into a Run, saying whether the file was complete."""
     p = _path(path)
     if _kind(p) == "rrd":
-        from rotframes.replay.rrd import read_rrd
+        from rotframes.replay.rrd import read_rrd_report as read
+    else:
+        from rotframes.replay.mcap import read_mcap as read
 
-        return Loaded(read_rrd(p))
-    from rotframes.replay.mcap import read_mcap
-
-    run, info = read_mcap(p)
+    run, info = read(p)
     return Loaded(run, bool(info.get("complete", True)), str(info.get("message", "")))
 
 

@@ -18,6 +18,10 @@ from __future__ import annotations
 
 import json
 import os
+import struct
+import subprocess
+import sys
+import tempfile
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -28,11 +32,11 @@ import pyarrow as pa
 
 from rotframes.errors import FileFormatError
 from rotframes.kinematics import Array
-from rotframes.recorders.rrd import LAYOUT
+from rotframes.recorders.rrd import CHECKSUM, LAYOUT, block_checksum
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
 
-__all__ = ["RrdHeader", "iter_rrd_windows", "read_rrd", "read_rrd_header"]
+__all__ = ["RrdHeader", "iter_rrd_windows", "read_rrd", "read_rrd_header", "read_rrd_report"]
 
 _SCALARS = "Scalars:scalars"
 _DATA_CONTENT = [
@@ -57,6 +61,9 @@ class RrdHeader:
     meta: dict[str, Any]
     columns: dict[str, list[str]]
     complete: bool
+    #: Entities covered by the per-block ``sum64`` checksums, in row order (None: a file
+    #: written before rotframes logged checksums).
+    checksummed: list[str] | None = None
 
     def widths(self) -> dict[str, int]:
         """Entity path -> components per row, for every float64 entity of the file."""
@@ -74,28 +81,150 @@ def _fail(path: str, problem: str) -> FileFormatError:
     return FileFormatError(f"{path}: {problem}")
 
 
-def _open_store(path: str) -> Any:
-    """``RrdReader(path).store()``, every failure as a one-line FileFormatError."""
-    from rerun.chunk import RrdReader
+#: The .rrd stream framing of rerun-sdk 0.41 (re_log_encoding): a 12-byte file header
+#: (magic, version, options), then messages of a 16-byte header (kind u64, payload length
+#: u64) and the payload; kind 0 ends the stream and is followed by a 32-byte trailer that
+#: locates the footer (the chunk manifest ``store()`` needs).
+_RRD_MAGIC, _FILE_HEADER, _MESSAGE_HEADER = b"RRF2", 12, 16
+#: Longest the child-process scan of a cut file may take (:func:`_survives_scan`).
+SCAN_TIMEOUT_S = 600
+_KIND_END, _KINDS = 0, (1, 2, 3)  # SetStoreInfo, ArrowMsg, BlueprintActivationCommand
+#: The trailer: footer offset u64, footer length u64, CRC u32, b"RRF2FOOT", version u32.
+_TRAILER, _TRAILER_MAGIC = 32, b"RRF2FOOT"
 
-    if not os.path.exists(path):
-        raise _fail(path, "no such file")
-    if os.path.isdir(path):
-        raise _fail(path, "is a directory, not an .rrd file")
+
+@dataclass(frozen=True)
+class _Frames:
+    """What the message framing says: ``end`` = the byte after the last whole message,
+    ``ended`` = whether the stream has its end message, ``size`` = the file size."""
+
+    end: int
+    ended: bool
+    size: int
+
+
+def _scan_frames(path: str) -> _Frames:
+    """Walk the message headers (not the payloads) of an .rrd file."""
+    size = os.path.getsize(path)
+    with open(path, "rb") as f:
+        head = f.read(_FILE_HEADER)
+        if len(head) < _FILE_HEADER or head[:4] != _RRD_MAGIC:
+            raise _fail(path, "not a Rerun .rrd file")
+        pos = _FILE_HEADER
+        while pos + _MESSAGE_HEADER <= size:
+            f.seek(pos)
+            kind, length = struct.unpack("<QQ", f.read(_MESSAGE_HEADER))
+            if kind == _KIND_END:
+                whole = pos + _MESSAGE_HEADER + length + _TRAILER <= size
+                if whole:
+                    f.seek(size - 12)
+                    whole = f.read(8) == _TRAILER_MAGIC
+                return _Frames(pos, whole, size)
+            if kind not in _KINDS:
+                raise _fail(path, f"corrupt .rrd file (bad message header at byte {pos})")
+            if pos + _MESSAGE_HEADER + length > size:
+                break
+            pos += _MESSAGE_HEADER + length
+        return _Frames(pos, False, size)
+
+
+class _Source:
+    """An .rrd opened for reading chunks, also when the recorder was killed mid-write.
+
+    A whole file is read through its footer (``RrdReader(path).store()``).  rerun's reader
+    refuses a file that ends inside a message ("exceeds file size"), so for a cut file the
+    whole messages before the cut are copied to a temporary file, which rerun then scans
+    message by message (``RrdReader(copy).stream()``, its path for files without a footer).
+    ``cut`` says why the file is short, or is "" for a whole stream.
+    """
+
+    def __init__(self, path: str) -> None:
+        from rerun.chunk import RrdReader
+
+        if not os.path.exists(path):
+            raise _fail(path, "no such file")
+        if os.path.isdir(path):
+            raise _fail(path, "is a directory, not an .rrd file")
+        self.path = path
+        self._tmp: tempfile.TemporaryDirectory[str] | None = None
+        frames = _scan_frames(path)
+        source = path
+        self.cut = ""
+        if not frames.ended:
+            if frames.end < frames.size:
+                self.cut = f"file ends inside a message after byte {frames.end}"
+                self._tmp = tempfile.TemporaryDirectory(prefix="rotframes-rrd-")
+                source = os.path.join(self._tmp.name, "prefix.rrd")
+                _copy_prefix(path, source, frames.end)
+            else:
+                self.cut = "the stream has no end (the recorder was stopped)"
+        if not frames.ended:
+            _survives_scan(path, source)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "no footer": expected for a cut file
+                reader = RrdReader(source)
+            self._chunks = reader.store() if frames.ended else reader
+        except (RuntimeError, ValueError, OSError) as exc:
+            self.close()
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if "Not an RRD file" in msg or "FourCC" in msg:
+                raise _fail(path, "not a Rerun .rrd file") from None
+            if "No recording store" in msg:
+                raise _fail(path, "truncated .rrd file (no recording in it)") from None
+            raise _fail(path, f"unreadable .rrd file: {msg}") from None
+
+    def stream(self) -> Any:
+        """A lazy stream of every chunk (``filter`` it)."""
+        return self._chunks.stream()
+
+    def close(self) -> None:
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    def __enter__(self) -> _Source:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+_SCAN = """
+import sys, warnings
+warnings.simplefilter("ignore")
+from rerun.chunk import RrdReader
+try:
+    for _ in RrdReader(sys.argv[1]).stream():
+        pass
+except Exception:
+    pass
+"""
+
+
+def _survives_scan(path: str, source: str) -> None:
+    """Let rerun scan a cut file in a child process first: on some corrupt chunks its
+    decoder thread panics and aborts the whole process (rerun-sdk 0.41, arrow-ipc
+    "offset of the new Buffer cannot exceed the existing length"), which must end in a
+    one-line error here, not in a dead interpreter.  Only cut files take this path."""
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            reader = RrdReader(path)
-        if any("no footer" in str(w.message) for w in caught):
-            raise _fail(path, "truncated or unfinished .rrd file (no footer)")
-        return reader.store()
-    except (RuntimeError, ValueError, OSError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        if "Not an RRD file" in msg or "FourCC" in msg:
-            raise _fail(path, "not a Rerun .rrd file") from None
-        if "exceeds file size" in msg or "footer" in msg or "No recording store" in msg:
-            raise _fail(path, "truncated .rrd file") from None
-        raise _fail(path, f"unreadable .rrd file: {msg}") from None
+        done = subprocess.run([sys.executable, "-c", _SCAN, source], capture_output=True,
+                              timeout=SCAN_TIMEOUT_S, check=False)
+    except subprocess.TimeoutExpired:
+        raise _fail(path, f"corrupt .rrd file (rerun's reader did not finish scanning it "
+                          f"in {SCAN_TIMEOUT_S} s)") from None
+    if done.returncode != 0:
+        raise _fail(path, "corrupt .rrd file (rerun's reader crashed scanning it)")
+
+
+def _copy_prefix(src: str, dst: str, end: int) -> None:
+    """Copy bytes [0, end) of ``src`` to ``dst`` in 16 MiB pieces."""
+    with open(src, "rb") as fin, open(dst, "wb") as fout:
+        left = end
+        while left:
+            piece = fin.read(min(left, 16 << 20))
+            fout.write(piece)
+            left -= len(piece)
 
 
 def _first(rb: pa.RecordBatch, column: str) -> Any:
@@ -110,9 +239,14 @@ def _header_from(path: str, store: Any) -> RrdHeader:
         for chunk in store.stream().filter(content="/__properties/**"):
             props[chunk.entity_path.strip("/")] = chunk.to_record_batch()
     except (RuntimeError, ValueError) as exc:
-        raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "No recording store" not in msg:
+            raise _fail(path, f"corrupt .rrd file: {msg}") from None
     key = f"__properties/{LAYOUT.prop_rotframes}"
     if key not in props:
+        if getattr(store, "cut", ""):
+            raise _fail(path, f"truncated .rrd file: nothing to recover ({store.cut} and "
+                              "before the rotframes header)")
         raise _fail(path, "not a rotframes recording (no 'rotframes' recording property)")
     rb = props[key]
     try:
@@ -135,6 +269,15 @@ def _header_from(path: str, store: Any) -> RrdHeader:
             unknown = [n for n in names if n not in CATALOGUE]
             if unknown:
                 raise _fail(path, f"{entity}: unknown quantity {unknown[0]!r}")
+    checksummed = None
+    if "checksum_entities" in rb.schema.names:
+        try:
+            kind = _first(rb, "checksum")
+            checksummed = json.loads(_first(rb, "checksum_entities"))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise _fail(path, f"malformed rotframes property: {exc}") from None
+        if kind != CHECKSUM or not isinstance(checksummed, list):
+            raise _fail(path, f"unknown block checksum {kind!r}")
     complete_key = f"__properties/{LAYOUT.prop_complete}"
     complete = complete_key in props
     if complete:
@@ -142,13 +285,14 @@ def _header_from(path: str, store: Any) -> RrdHeader:
             complete = int(_first(props[complete_key], "rows")) == rows
         except (KeyError, TypeError, ValueError):
             complete = False
-    return RrdHeader(path, rows, meta, columns, complete)
+    return RrdHeader(path, rows, meta, columns, complete, checksummed)
 
 
 def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:
     """The recording's header (rows, meta, packed columns) without reading its data."""
     path = os.fspath(path)
-    return _header_from(path, _open_store(path))
+    with _Source(path) as source:
+        return _header_from(path, source)
 
 
 def _values(path: str, entity: str, rb: pa.RecordBatch, width: int) -> tuple[np.ndarray, Array]:
@@ -201,24 +345,63 @@ def _run_from(header: RrdHeader, arrays: dict[str, np.ndarray]) -> Run:
                strict=False)
 
 
-def read_rrd(path: str | os.PathLike[str]) -> Run:
-    """Read a rotframes .rrd into a Run equal, bit for bit, to the one recorded.
-
-    The whole file's float64 columns are assembled in memory (N rows); for bounded memory
-    use :func:`iter_rrd_windows`.  Raises :class:`FileFormatError` (one line, naming the
-    file) for a missing, foreign, truncated, unfinished or other-schema file.
-    """
-    path = os.fspath(path)
-    store = _open_store(path)
-    header = _header_from(path, store)
-    if not header.complete:
-        raise _fail(path, "unfinished recording (no end marker; the recorder was interrupted)")
-    n = header.rows
-    entities = {e: _Entity(w, np.empty((n, w)), np.zeros(n, np.uint8))
-                for e, w in header.widths().items()}
+def _checksum_rows(path: str, rb: pa.RecordBatch, width: int
+                   ) -> list[tuple[int, int, np.ndarray]]:
+    """(start, end, sums (width,) uint64) of each ``meta/checksums`` row of a chunk."""
     try:
-        for chunk in store.stream().filter(content=_DATA_CONTENT, is_static=False):
+        starts = rb.column(LAYOUT.timeline_step).to_numpy()
+        ends = rb.column("block_end").to_pylist()
+        sums = rb.column("sum64").to_pylist()
+    except KeyError:
+        raise _fail(path, f"{LAYOUT.checksums}: malformed checksum rows") from None
+    out = []
+    for start, end, row in zip(starts, ends, sums, strict=True):
+        end = end[0] if isinstance(end, list) and len(end) == 1 else end
+        if not isinstance(end, int) or row is None or len(row) != width:
+            raise _fail(path, f"{LAYOUT.checksums}: malformed checksum row at step {start}")
+        out.append((int(start), end, np.array(row, dtype=np.uint64)))
+    return out
+
+
+def _verified_prefix(path: str, header: RrdHeader, data: dict[str, np.ndarray], have: int,
+                     rows: list[tuple[int, int, np.ndarray]]) -> int:
+    """Samples [0, k) whose blocks all arrived (checksum row present) and verify; a block
+    whose data disagrees with its checksum is a FileFormatError naming entity and steps."""
+    assert header.checksummed is not None
+    by_start = {start: (end, sums) for start, end, sums in rows}
+    k = 0
+    while k in by_start and by_start[k][0] <= have:
+        end, sums = by_start[k]
+        if end <= k:
+            raise _fail(path, f"{LAYOUT.checksums}: empty block at step {k}")
+        for entity, expected in zip(header.checksummed, sums, strict=True):
+            if block_checksum(data[entity][k:end]) != int(expected):
+                raise _fail(path, f"{entity}: steps {k}..{end - 1} do not match their "
+                                  "checksum (corrupt file)")
+        k = end
+    return k
+
+
+def _assemble(path: str, source: _Source, header: RrdHeader
+              ) -> tuple[dict[str, np.ndarray], int, list[tuple[int, int, np.ndarray]]]:
+    """Every float64 entity as an (N, width) array; the samples [0, have) that every entity
+    holds exactly once; the checksum rows."""
+    n = header.rows
+    widths = header.widths()
+    if header.checksummed is not None and set(header.checksummed) != set(widths):
+        raise _fail(path, "checksum_entities do not name the file's float64 entities")
+    entities = {e: _Entity(w, np.empty((n, w)), np.zeros(n, np.uint8))
+                for e, w in widths.items()}
+    rows: list[tuple[int, int, np.ndarray]] = []
+    content = [*_DATA_CONTENT, f"/{LAYOUT.checksums}"]
+    try:
+        for chunk in source.stream().filter(content=content, is_static=False):
             entity = chunk.entity_path.strip("/")
+            if entity == LAYOUT.checksums:
+                if header.checksummed is not None:
+                    rows += _checksum_rows(path, chunk.to_record_batch(),
+                                           len(header.checksummed))
+                continue
             ent = entities.get(entity)
             if ent is None:
                 continue
@@ -236,16 +419,64 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
                 np.add.at(ent.count, steps, 1)
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
+    have = n
     for entity, ent in entities.items():
-        if not (ent.count == 1).all():
-            missing = int((ent.count == 0).sum())
-            if missing:
-                first = int(np.flatnonzero(ent.count == 0)[0])
-                raise _fail(path, f"{entity}: {missing} of {n} samples missing "
-                                  f"(first at step {first})")
+        if (ent.count > 1).any():
             first = int(np.flatnonzero(ent.count > 1)[0])
             raise _fail(path, f"{entity}: step {first} logged more than once")
-    return _run_from(header, {e: ent.data for e, ent in entities.items()})
+        missing = np.flatnonzero(ent.count == 0)
+        if missing.size:
+            if header.complete:
+                raise _fail(path, f"{entity}: {missing.size} of {n} samples missing "
+                                  f"(first at step {int(missing[0])})")
+            have = min(have, int(missing[0]))
+    return {e: ent.data for e, ent in entities.items()}, have, rows
+
+
+def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
+    """Read a rotframes .rrd into a Run bit-exact as recorded, also an interrupted one.
+
+    A recording without its end marker — the recorder was killed (a ``NAME.rrd.part`` cut
+    inside a message), or the file was cut at any byte — yields the samples whose blocks
+    arrived whole for every float64 entity (the common prefix, verified against the
+    block checksums).  The report is that of :func:`~rotframes.replay.mcap.read_mcap`:
+    ``complete``, ``steps``, ``expected_steps``, ``message`` ("recovered k of N steps").
+    A value that disagrees with its block checksum (a flipped byte) and a file with nothing
+    to recover raise :class:`FileFormatError`, one line naming the file.
+    """
+    path = os.fspath(path)
+    with _Source(path) as source:
+        header = _header_from(path, source)
+        data, have, rows = _assemble(path, source, header)
+    n = header.rows
+    k = have if header.checksummed is None else _verified_prefix(path, header, data, have,
+                                                                 rows)
+    if header.complete and not source.cut and k == n:
+        return _run_from(header, data), {"complete": True, "steps": n, "expected_steps": n,
+                                         "message": f"complete: {n} steps"}
+    if header.complete and not source.cut:
+        raise _fail(path, f"{LAYOUT.checksums}: checksums missing from step {k}")
+    why = source.cut or "no end marker: the recorder was interrupted"
+    if k == 0:
+        raise _fail(path, f"truncated or unfinished .rrd file: no complete block of samples "
+                          f"to recover ({why})")
+    run = _run_from(header, {e: arr[:k] for e, arr in data.items()})
+    return run, {"complete": False, "steps": k, "expected_steps": n,
+                 "message": f"incomplete recording: recovered {k} of {n} steps ({why})"}
+
+
+def read_rrd(path: str | os.PathLike[str]) -> Run:
+    """Read a complete rotframes .rrd into a Run equal, bit for bit, to the one recorded.
+
+    The whole file's float64 columns are assembled in memory (N rows); for bounded memory
+    use :func:`iter_rrd_windows`, for an interrupted recording :func:`read_rrd_report`.
+    Raises :class:`FileFormatError` (one line, naming the file) for a missing, foreign,
+    truncated, unfinished, corrupt or other-schema file.
+    """
+    run, info = read_rrd_report(path)
+    if not info["complete"]:
+        raise _fail(os.fspath(path), f"unfinished recording ({info['message']})")
+    return run
 
 
 def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
@@ -261,9 +492,13 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
     path = os.fspath(path)
-    store = _open_store(path)
-    header = _header_from(path, store)
-    if not header.complete:
+    with _Source(path) as source:
+        yield from _windows(path, source, size)
+
+
+def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
+    header = _header_from(path, source)
+    if not header.complete or source.cut:
         raise _fail(path, "unfinished recording (no end marker; the recorder was interrupted)")
     n = header.rows
     widths = header.widths()
@@ -294,9 +529,33 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
             start = stop
             yield run
 
+    # samples are handed out only once their block's checksum row has arrived and agrees
+    checked = header.checksummed
+    verified = 0 if checked is not None else n
+    queued: dict[int, tuple[int, np.ndarray]] = {}
+
+    def verify() -> None:
+        nonlocal verified
+        assert checked is not None
+        while verified in queued and queued[verified][0] <= min(done.values()):
+            end, sums = queued.pop(verified)
+            for entity, expected in zip(checked, sums, strict=True):
+                if _pieces_checksum(pending[entity], verified, end) != int(expected):
+                    raise _fail(path, f"{entity}: steps {verified}..{end - 1} do not match "
+                                      "their checksum (corrupt file)")
+            verified = end
+
+    content = [*_DATA_CONTENT, f"/{LAYOUT.checksums}"]
     try:
-        for chunk in store.stream().filter(content=_DATA_CONTENT, is_static=False):
+        for chunk in source.stream().filter(content=content, is_static=False):
             entity = chunk.entity_path.strip("/")
+            if entity == LAYOUT.checksums and checked is not None:
+                for lo, end, sums in _checksum_rows(path, chunk.to_record_batch(),
+                                                    len(checked)):
+                    queued[lo] = (end, sums)
+                verify()
+                yield from windows(min(min(done.values()), verified))
+                continue
             if entity not in widths:
                 continue
             steps, values = _values(path, entity, chunk.to_record_batch(), widths[entity])
@@ -319,10 +578,24 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
                     break
                 frontier = max(frontier, p_lo + p_arr.shape[0])
             done[entity] = frontier
-            yield from windows(min(done.values()))
+            if checked is not None:
+                verify()
+            yield from windows(min(min(done.values()), verified))
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
     if min(done.values()) < n:
         entity = min(done, key=done.__getitem__)
         raise _fail(path, f"{entity}: samples missing from step {done[entity]}")
+    if verified < n:
+        raise _fail(path, f"{LAYOUT.checksums}: checksums missing from step {verified}")
     yield from windows(n)
+
+
+def _pieces_checksum(pieces: list[tuple[int, np.ndarray]], start: int, stop: int) -> int:
+    """:func:`block_checksum` of samples start..stop-1 held in (first step, rows) pieces."""
+    total = 0
+    for lo, arr in pieces:
+        a, b = max(start, lo), min(stop, lo + arr.shape[0])
+        if a < b:
+            total += block_checksum(arr[a - lo:b - lo])
+    return total % (1 << 64)

@@ -527,8 +527,10 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     part = target.with_name(target.name + ".part")
     start = time.perf_counter()
     with McapStreamWriter(part, steps=steps_hint, progress=progress) as writer:
-        for chunk in chunks:
+        source = iter(chunks)
+        while (chunk := next(source, None)) is not None:
             writer.write(chunk)
+            del chunk  # not alive while the next one is made: one chunk in memory
     return finish_part(part, target, writer.steps, start)
 
 

@@ -22,7 +22,9 @@ class T:
 
     ``own``: the arrays were made by the arithmetic that made this term and nothing else
     refers to them, so the next operation may reuse them in place.  ``memo``: the window's
-    table of cross products (ω×v' appears in five relations; it is computed once)."""
+    table of cross products (ω×v' appears in five relations; it is computed once), set on
+    the terms of logged vectors.  A term that is neither owned nor memoised is a logged
+    vector's or a memoised product, alive as long as the window's :class:`Terms`."""
 
     __slots__ = ("v", "m", "own", "memo")
 
@@ -48,7 +50,7 @@ class T:
         return T(c * self.v, abs(c) * self.m, True)
 
     def __neg__(self) -> T:
-        return T(-self.v, self.m)
+        return T(-self.v, self.m.copy(), True)
 
 
 def X(a: T, b: T) -> T:
@@ -58,7 +60,10 @@ def X(a: T, b: T) -> T:
     if memo is not None and not (a.own or b.own):
         hit = memo.get(key)
         if hit is None:
-            hit = memo[key] = T(cross3(a.v, b.v), a.m * b.m, False, memo)
+            # the result does not refer back to the memo (no reference cycle: a window's
+            # arrays are freed when its Terms go, not at the next garbage collection); it
+            # is not a temporary, and the memo keeps it (and so its id) alive
+            hit = memo[key] = T(cross3(a.v, b.v), a.m * b.m)
         return hit
     return T(cross3(a.v, b.v), a.m * b.m, True)
 

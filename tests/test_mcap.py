@@ -286,6 +286,11 @@ def test_truncated_file_is_salvaged(spiral_file: Path, spiral: Run, tmp_path: Pa
     assert loaded == spiral[:info["steps"]]
     generic, ginfo = _read_generic(cut)  # the library's stream reader recovers the same
     assert not ginfo["complete"] and generic == loaded
+    from rotframes.replay.load import RecoveredWarning
+
+    with pytest.warns(RecoveredWarning, match=f"recovered {info['steps']} of {spiral.n}"):
+        windows = list(iter_mcap_windows(cut, 100))
+    assert sum(w.n for w in windows) == info["steps"] and windows[0] == spiral[:100]
 
 
 def test_file_cut_before_any_chunk(spiral_file: Path, tmp_path: Path) -> None:

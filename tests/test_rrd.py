@@ -286,6 +286,13 @@ def test_recovered_steps_grow_with_the_cut(blocks_file: tuple[Run, Path],
         path.write_bytes(data[:int(len(data) * fraction)])
         got.append(load_file(path).run.n)
     assert got == sorted(got) and got[0] < got[-1]
+    # a streamed check sees the same recovered prefix, in windows, and is told so
+    loaded = load_file(path)
+    with pytest.warns(RecoveredWarning, match=f"recovered {loaded.run.n} of"):
+        windows = list(iter_rrd_windows(path, 300))
+    assert [w.n for w in windows[:-1]] == [300] * (len(windows) - 1)
+    assert sum(w.n for w in windows) == loaded.run.n
+    assert windows[-1] == loaded.run[300 * (len(windows) - 1):]
 
 
 _KILLED_RRD_WRITER = """

@@ -10,6 +10,7 @@ message names the file and the problem.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -170,7 +171,8 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
     """Consecutive Runs of ``size`` samples (the last may be shorter), in bounded memory.
 
     Memory is O(size + one group of chunks) for rotframes' own files; other files are read
-    whole by the official decoder and then sliced.
+    whole by the official decoder and then sliced.  An interrupted recording yields what
+    its finished chunks hold, then a ``RecoveredWarning`` saying how many steps.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
@@ -202,6 +204,11 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
         yield _run(acc.columns(), scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
+    info = _info(scan.state)
+    if not info["complete"]:
+        from rotframes.replay.load import RecoveredWarning
+
+        warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=2)
 
 
 __all__ = ["iter_mcap_windows", "read_mcap"]

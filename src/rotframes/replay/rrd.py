@@ -487,7 +487,9 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
     entity has delivered its samples.  Memory is bounded by ``size`` plus the spread of the
     entities in the file: rotframes writes every entity's block k before any block k+1, so
     at most one block (``BLOCK_ROWS`` rows) per entity is held back.  (The footer's chunk
-    manifest is read in full; it is small, one row per chunk.)
+    manifest is read in full; it is small, one row per chunk.)  Samples are handed out once
+    their block checksums agree; an interrupted recording yields its verified prefix (the
+    samples :func:`read_rrd_report` recovers) and a ``RecoveredWarning`` saying how many.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
@@ -498,8 +500,7 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
 
 def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
     header = _header_from(path, source)
-    if not header.complete or source.cut:
-        raise _fail(path, "unfinished recording (no end marker; the recorder was interrupted)")
+    partial = not header.complete or bool(source.cut)
     n = header.rows
     widths = header.widths()
     pending: dict[str, list[tuple[int, np.ndarray]]] = {e: [] for e in widths}
@@ -520,10 +521,10 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
             pieces.pop(0)
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
 
-    def windows(limit: int) -> Iterator[Run]:
+    def windows(limit: int, last: bool = False) -> Iterator[Run]:
         nonlocal start
-        while start < n and (limit - start >= size or limit == n):
-            stop = min(start + size, n)
+        while start < limit and (limit - start >= size or limit == n or last):
+            stop = min(start + size, limit)
             arrays = {e: take(e, stop) for e in widths}
             run = _run_from(header, arrays)
             start = stop
@@ -583,6 +584,18 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
             yield from windows(min(min(done.values()), verified))
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
+    have = min(min(done.values()), verified)
+    if partial:  # an interrupted recording: its verified prefix, as read_rrd_report
+        why = source.cut or "no end marker: the recorder was interrupted"
+        if have == 0:
+            raise _fail(path, f"truncated or unfinished .rrd file: no complete block of "
+                              f"samples to recover ({why})")
+        from rotframes.replay.load import RecoveredWarning
+
+        warnings.warn(f"{path}: incomplete recording: recovered {have} of {n} steps ({why})",
+                      RecoveredWarning, stacklevel=2)
+        yield from windows(have, last=True)
+        return
     if min(done.values()) < n:
         entity = min(done, key=done.__getitem__)
         raise _fail(path, f"{entity}: samples missing from step {done[entity]}")

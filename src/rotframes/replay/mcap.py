@@ -141,15 +141,19 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
+        blocks = scan.blocks()
         try:
             acc: _Columns | None = None
-            for rec in scan.blocks():
+            for rec in blocks:
                 if acc is None:
                     assert scan.state.layout is not None
                     acc = _Columns(scan.state.layout, scan.state.expected_steps or len(rec))
                 acc.add(rec)
         except NotFastLayoutError:
+            blocks.close()
             return _read_generic(path)
+        finally:
+            blocks.close()
     if acc is None:
         raise _no_steps(path, scan.state)
     return _run(acc.columns(), scan.state.meta), _info(scan.state)
@@ -181,8 +185,9 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
         scan = FastScan(path, f)
         acc: _Columns | None = None
         yielded = False
+        blocks = scan.blocks()
         try:
-            for rec in scan.blocks():
+            for rec in blocks:
                 assert scan.state.layout is not None
                 while len(rec):
                     if acc is None:
@@ -194,12 +199,15 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
                         yield _run(acc.columns(), scan.state.meta)
                         yielded, acc = True, None
         except NotFastLayoutError:
+            blocks.close()
             if yielded:
                 raise FileFormatError(f"{path}: layout changes mid-file") from None
             run, _ = _read_generic(path)
             for i in range(0, run.n, size):
                 yield run[i:i + size]
             return
+        finally:  # also when the caller abandons the windows: stop the reading thread
+            blocks.close()
     if acc is not None:
         yield _run(acc.columns(), scan.state.meta)
     elif not yielded:

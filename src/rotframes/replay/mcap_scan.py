@@ -277,21 +277,25 @@ class FastScan:
         """
         buf: np.ndarray | None = None
         used = 0
-        for data in prefetched(self.chunks(), PREFETCH_DEPTH):
-            layout = self.state.layout
-            assert layout is not None
-            if buf is None:
-                per_chunk = max(1, len(data) // layout.record_size)
-                cap = max(max_records or per_chunk * GROUP_CHUNKS, per_chunk)
-                buf = np.empty(cap * layout.record_size, np.uint8)
-            if used + len(data) > buf.size:
-                if used:
-                    yield self._emit(buf[:used])
-                    used = 0
-                if len(data) > buf.size:
-                    buf = np.empty(len(data), np.uint8)
-            buf[used:used + len(data)] = np.frombuffer(data, np.uint8)
-            used += len(data)
+        chunks = prefetched(self.chunks(), PREFETCH_DEPTH)
+        try:  # the reading thread stops (and lets go of the stream) however this ends
+            for data in chunks:
+                layout = self.state.layout
+                assert layout is not None
+                if buf is None:
+                    per_chunk = max(1, len(data) // layout.record_size)
+                    cap = max(max_records or per_chunk * GROUP_CHUNKS, per_chunk)
+                    buf = np.empty(cap * layout.record_size, np.uint8)
+                if used + len(data) > buf.size:
+                    if used:
+                        yield self._emit(buf[:used])
+                        used = 0
+                    if len(data) > buf.size:
+                        buf = np.empty(len(data), np.uint8)
+                buf[used:used + len(data)] = np.frombuffer(data, np.uint8)
+                used += len(data)
+        finally:
+            chunks.close()
         if used:
             assert buf is not None
             yield self._emit(buf[:used])

@@ -50,8 +50,10 @@ def _png_pixels(path: Path) -> np.ndarray:
     return np.asarray(mpimg.imread(path))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def viewer():
+    """A fresh viewer per test: a viewer that showed one rotframes recording keeps that
+    one's cameras for the next (same application id), so its screenshots would mislead."""
     from rerun.experimental import ViewerClient
 
     client = ViewerClient.spawn(headless=True, port=_free_port(), executable_path=RERUN,
@@ -78,7 +80,6 @@ def test_recording_opens_without_view_errors(viewer, scenario: str, tmp_path: Pa
     run = rotframes.simulate(scenario, steps=1001)
     path = tmp_path / f"{scenario}.rrd"
     write_rrd(run, path)
-    viewer.close("all")
     viewer.open(str(path))
     state = _wait_for_views(viewer, expected=8)
     viewer.set_time("t", duration=0.6 * float(run.t[-1]))

@@ -24,3 +24,24 @@ def fd8(t: np.ndarray, x: np.ndarray) -> tuple[slice, np.ndarray]:
 @pytest.fixture
 def fd():
     return fd8
+
+
+def _sigkill_when_ready(proc, ready) -> None:  # noqa: ANN001 - subprocess.Popen, callable
+    """Wait for ``ready()`` (a recorder has written something), then SIGKILL ``proc`` while
+    it is still running, the way a crash or an OOM kill would stop it."""
+    import os
+    import signal
+
+    try:
+        ready()
+        assert proc.poll() is None, "the recorder finished before it could be killed"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+
+
+@pytest.fixture
+def sigkill_when_ready():
+    """:func:`_sigkill_when_ready` for the recorder-killing tests of both formats."""
+    return _sigkill_when_ready

@@ -3,9 +3,7 @@ decoder and the rerun CLI as independent judges."""
 
 from __future__ import annotations
 
-import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -312,20 +310,18 @@ write_mcap(run, sys.argv[1], progress=lambda done, total: time.sleep(0.05))
 """
 
 
-def test_sigkill_leaves_readable_finished_chunks(tmp_path: Path) -> None:
+def test_sigkill_leaves_readable_finished_chunks(tmp_path: Path, sigkill_when_ready) -> None:
     part = tmp_path / "X.mcap.part"
     proc = subprocess.Popen([sys.executable, "-c", _KILLED_WRITER, str(part)])
-    try:
+
+    def ready() -> None:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             if part.exists() and part.stat().st_size > 8 * 2**20 or proc.poll() is not None:
                 break
             time.sleep(0.02)
-        assert proc.poll() is None, "the recorder finished before it could be killed"
-        os.kill(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL
+
+    sigkill_when_ready(proc, ready)
     loaded, info = read_mcap(part)
     assert not info["complete"] and 1000 < info["steps"] < 200_000
     full = rotframes.simulate("turntable-spiral", steps=200_000)

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -307,21 +305,19 @@ rotframes.record(run, sys.argv[1], progress=lambda path: slow)
 """
 
 
-def test_sigkill_leaves_a_recoverable_part(tmp_path: Path) -> None:
+def test_sigkill_leaves_a_recoverable_part(tmp_path: Path, sigkill_when_ready) -> None:
     final = tmp_path / "X.rrd"
     proc = subprocess.Popen([sys.executable, "-c", _KILLED_RRD_WRITER, str(final)],
                             stdout=subprocess.PIPE, text=True)
-    try:
+
+    def ready() -> None:
         assert proc.stdout is not None
         for line in proc.stdout:
             if int(line) >= 20_000:
                 break
         time.sleep(0.3)
-        assert proc.poll() is None, "the recorder finished before it could be killed"
-        os.kill(proc.pid, signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
-    assert proc.returncode == -signal.SIGKILL
+
+    sigkill_when_ready(proc, ready)
     part = tmp_path / "X.rrd.part"
     assert part.exists() and not final.exists()
     loaded = load_file(part)

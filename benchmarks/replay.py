@@ -5,10 +5,10 @@ Usage:
     python benchmarks/replay.py --stream N                 # an N-step .mcap written in chunks,
                                                            # checked streaming (bounded memory)
 
-Prints steps/s in wall time and per CPU-second (the checker runs its windows on a thread
-pool, so CPU > wall on 2 cores), the machine's load average, and peak memory: the resident
-high-water mark (VmHWM) of a child process that only checks the file (so the Run of the
-benchmark itself is not counted).
+Prints steps/s in wall time and per CPU-second (CPU of this process and of the forked
+checkers; windows run on all cores, so CPU > wall), the machine's load average, and peak
+memory: the resident high-water mark (VmHWM) of a child process that only checks the file
+(so the Run of the benchmark itself is not counted).
 """
 
 from __future__ import annotations
@@ -30,10 +30,16 @@ from rotframes.replay.checks import DEFAULT_WINDOW, check_run
 SCENARIO = "turntable-spiral"
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its reaped children (the forked checkers)."""
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + ch.ru_utime + ch.ru_stime
+
+
 def _timed(f):  # noqa: ANN001, ANN202
-    c0, t0 = time.process_time(), time.perf_counter()
+    c0, t0 = _cpu(), time.perf_counter()
     out = f()
-    return out, time.perf_counter() - t0, time.process_time() - c0
+    return out, time.perf_counter() - t0, _cpu() - c0
 
 
 def _line(label: str, n: int, wall: float, cpu: float, extra: str = "") -> None:
@@ -72,9 +78,9 @@ def in_memory_and_files(n: int, formats: list[str]) -> None:
     run = rotframes.simulate(SCENARIO, steps=n)
     print(f"{SCENARIO}, {n:,} steps, {len(list(run.names()))} vectors; load average "
           f"{os.getloadavg()[0]:.2f}; window {DEFAULT_WINDOW}")
-    for threads in (1, None):
-        rep, wall, cpu = _timed(lambda th=threads: check_run(run, threads=th))
-        _line(f"check in memory ({'1 thread' if threads == 1 else 'pool'})", n, wall, cpu,
+    for jobs in (1, None):
+        rep, wall, cpu = _timed(lambda j=jobs: check_run(run, jobs=j))
+        _line(f"check in memory ({'1 job' if jobs == 1 else 'all cores'})", n, wall, cpu,
               f", {len(rep.results)} checks, ok={rep.ok}")
     with tempfile.TemporaryDirectory() as d:
         for fmt in formats:

@@ -54,19 +54,19 @@ def test_check_passes_and_writes_json(capsys, files, tmp_path):
     assert [r["ok"] for r in rep] == [True, True]
 
 
-def test_check_threads_and_windows_give_the_same_report(capsys, files):
+def test_check_jobs_and_windows_give_the_same_report(capsys, files):
     reports = []
-    for extra in (("--threads", "1", "--window", "40"), ("--threads", "3", "--window", "40"),
+    for extra in (("--jobs", "1", "--window", "40"), ("--jobs", "3", "--window", "40"),
                   ()):
         code, out, _ = _run(capsys, "check", files / "a.mcap", *extra)
         assert code == 0, out
         reports.append(out)
-    assert reports[0] == reports[1]  # threads change nothing, to the last digit
+    assert reports[0] == reports[1]  # jobs change nothing, to the last digit
     # other windows: the same checks and verdicts (the grid spacing of each window rounds
     # differently, so residuals may differ in the last digits)
     verdicts = [[line.split(":")[0] for line in r.splitlines()[1:]] for r in reports]
     assert verdicts[0] == verdicts[2]
-    for bad in (("--threads", "0"), ("--window", "-5")):
+    for bad in (("--jobs", "0"), ("--window", "-5")):
         code, _, err = _run(capsys, "check", files / "a.mcap", *bad)
         assert code == 2 and "must be >= 1" in err and err.count("\n") == 1
 

@@ -73,3 +73,21 @@ def test_timed_flushes_lose_no_records(tmp_path, monkeypatch):
     rotframes.record(whole, tmp_path / "whole.mcap")
     assert rotframes.load(tmp_path / "chunks.mcap") == whole
     assert rotframes.load(tmp_path / "whole.mcap") == whole
+
+
+def test_forked_workers_give_the_report_of_one_pass():
+    """An in-memory Run checked on forked processes: the same report, to the last digit, as
+    the same windows checked in this process (residual series included)."""
+    run = rotframes.simulate("turntable-spiral", steps=20_000)
+    vec = dict(run.vectors)
+    vec["a_SpS"] = vec["a_SpS"] * np.array([1.0, -1.0, 1.0])  # a wrong sign
+    bad = rotframes.Run(run.t, run.R, vec, run.meta)
+    for r in (run, bad):
+        serial = check_run(r, window=2000, jobs=1, keep_residuals=True)
+        forked = check_run(r, window=2000, jobs=2, keep_residuals=True)
+        assert forked.results == serial.results
+        assert forked.residuals.keys() == serial.residuals.keys()
+        for key, cols in serial.residuals.items():
+            for a, b in zip(cols, forked.residuals[key], strict=True):
+                np.testing.assert_array_equal(a, b)
+    assert not forked.ok and any("G rule on v:" in f.name for f in forked.failed)

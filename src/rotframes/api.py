@@ -10,11 +10,12 @@ from rotframes.run import Run
 
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
-          keep_residuals: bool = False, threads: int | None = None) -> Report:
+          keep_residuals: bool = False, jobs: int | None = None) -> Report:
     """Run every check of DESIGN.md on a Run or a log file (streamed in windows of
-    ``window`` samples, ``threads`` windows at a time; default: one per core)."""
+    ``window`` samples, ``jobs`` windows at a time: threads for a file, forked processes
+    for a large in-memory Run; default one per core)."""
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,
-                         threads=threads)
+                         jobs=jobs)
     return check_chunks(iter_chunks(source, window or DEFAULT_WINDOW), str(source),
-                        keep_residuals, threads)
+                        keep_residuals, jobs)

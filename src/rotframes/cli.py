@@ -88,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
     p.add_argument("--window", type=int, default=None,
                    help="samples per streaming window (bounded memory)")
-    p.add_argument("--threads", type=int, default=None,
+    p.add_argument("--jobs", "-j", type=int, default=None,
                    help="windows checked at once (default: one per core)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, default=None, help="check on a local Dask cluster")

@@ -62,17 +62,17 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def _check_one(path: str, window: int | None, keep: bool,
-               threads: int | None = None) -> tuple[Any, str | None]:
+               jobs: int | None = None) -> tuple[Any, str | None]:
     from rotframes.api import check
 
     try:
-        return check(path, window=window, keep_residuals=keep, threads=threads), None
+        return check(path, window=window, keep_residuals=keep, jobs=jobs), None
     except RotframesError as exc:
         return None, str(exc)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    for opt in ("window", "threads"):
+    for opt in ("window", "jobs"):
         value = getattr(args, opt)
         if value is not None and value < 1:
             raise ParameterError(f"--{opt} {value}: must be >= 1")
@@ -80,7 +80,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.threads)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "ok": False, "error": err})

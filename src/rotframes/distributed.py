@@ -354,7 +354,7 @@ def _sweep_task(scenario: str, params: dict[str, Any], t_end: float | None,
         recorded = rotframes.record(run, *paths, force=force)
         for rec in recorded:
             row[f"size_{rec.path.suffix[1:]}"] = int(rec.size)
-        row.update(_summarise([rotframes.check(rec.path, threads=1) for rec in recorded]))
+        row.update(_summarise([rotframes.check(rec.path, jobs=1) for rec in recorded]))
     except Exception as exc:  # noqa: BLE001  (reported in the index, the sweep goes on)
         row["status"] = "error"
         row["error"] = _error_text(exc)
@@ -553,7 +553,7 @@ def _check_task(path: str, window: int | None) -> dict[str, Any]:
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
-        report = rotframes.check(path, window=window, threads=1)  # a worker is 1 thread
+        report = rotframes.check(path, window=window, jobs=1)  # a worker is 1 thread
         out.update(status="pass" if report.ok else "fail", report=report)
     except (FileFormatError, OSError) as exc:
         out.update(status="unreadable", error=_one_line(exc))

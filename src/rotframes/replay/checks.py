@@ -502,11 +502,14 @@ MIN_FORK_WINDOWS = 4
 
 
 def _fork_available() -> bool:
-    """Forked workers need the fork start method and a parent that may have children
-    (a Dask worker is a daemonic process: it checks on threads instead)."""
+    """Forked workers need Linux's fork (macOS offers it but its system libraries are not
+    fork-safe) and a parent that may have children (a Dask worker is a daemonic process: it
+    checks on threads instead)."""
     import multiprocessing as mp
+    import sys
 
-    return "fork" in mp.get_all_start_methods() and not mp.current_process().daemon
+    return (sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
+            and not mp.current_process().daemon)
 
 
 def _check_span(span: tuple[int, int, int, int, bool, bool, bool]) -> tuple[int, list[Item]]:

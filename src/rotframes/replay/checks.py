@@ -22,9 +22,10 @@ finite-difference truncation error (6th- vs 4th-order stencils, see
 motions, the accuracy the integrator was asked for (meta["integration"]["rtol"]).
 
 Checks stream over windows of samples (:mod:`rotframes.replay.planes`, with an overlap for
-the stencils), so a log larger than memory is checked with bounded memory; windows are
-checked on a small thread pool (numpy releases the GIL) and merged in order, so the report
-is the same as that of one pass.
+the stencils), so a log larger than memory is checked with bounded memory.  Windows are
+checked ``jobs`` at a time, on threads for a file (numpy releases the GIL inside each call)
+and on forked processes for a large in-memory Run, and merged in order, so the report is
+that of one pass.
 """
 
 from __future__ import annotations

@@ -513,10 +513,10 @@ def _fork_available() -> bool:
             and not mp.current_process().daemon)
 
 
-def _check_span(span: tuple[int, int, int, int, bool, bool, bool]) -> tuple[int, list[Item]]:
-    lo, hi, c0, c1, first, last, keep = span
+def _check_span(span: tuple[int, int, int, int, bool]) -> tuple[int, list[Item]]:
+    lo, hi, c0, c1, keep = span
     assert _FORKED_RUN is not None
-    return check_window(Window([(_FORKED_RUN, lo, hi)], slice(c0, c1), first, last), keep)
+    return check_window(Window([(_FORKED_RUN, lo, hi)], slice(c0, c1)), keep)
 
 
 def _check_forked(run: Run, wins: list[Window], source: str, keep: bool, jobs: int) -> Report:
@@ -531,8 +531,7 @@ def _check_forked(run: Run, wins: list[Window], source: str, keep: bool, jobs: i
     global _FORKED_RUN
     checker = Checker(source, keep)
     checker.start(run)
-    spans = [(w.pieces[0][1], w.pieces[0][2], w.core.start, w.core.stop, w.first, w.last,
-              keep) for w in wins]
+    spans = [(w.pieces[0][1], w.pieces[0][2], w.core.start, w.core.stop, keep) for w in wins]
     _FORKED_RUN = run
     try:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:

@@ -56,13 +56,8 @@ def norm3(v: Array) -> Array:
 
 
 def rotate(R: Array, x: Array) -> Array:
-    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components.  (Ufuncs, not
-    ``np.einsum``: einsum keeps the GIL and would serialise the checker's threads.)"""
-    out = np.multiply(R[:, 0], x[0])
-    tmp = np.empty(x.shape)
-    out += np.multiply(R[:, 1], x[1], out=tmp)
-    out += np.multiply(R[:, 2], x[2], out=tmp)
-    return out
+    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
+    return np.einsum("ijn,jn->in", R, x)
 
 
 # -- planes of one window --------------------------------------------------------------------
@@ -78,8 +73,6 @@ class Planes:
     scalars: dict[str, Array]
     meta: dict[str, Any]
     core: slice
-    first: bool
-    last: bool
     buffer: Array = field(repr=False)
     _mag: dict[str, Array] = field(default_factory=dict, repr=False)
 
@@ -115,7 +108,7 @@ class Planes:
         return self.buffer[0:9, self.core].T.reshape(-1, 3, 3)
 
 
-def build_planes(pieces: list[Piece], core: slice, first: bool, last: bool) -> Planes:
+def build_planes(pieces: list[Piece], core: slice) -> Planes:
     """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
     run0 = pieces[0][0]
     names = tuple(run0.names())
@@ -155,7 +148,7 @@ def build_planes(pieces: list[Piece], core: slice, first: bool, last: bool) -> P
         scalars[name] = buf[r]
         r += 1
     return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(sp_names), scalars,
-                  run0.meta, core, first, last, buf)
+                  run0.meta, core, buf)
 
 
 # -- windows -----------------------------------------------------------------------------------
@@ -166,11 +159,9 @@ class Window:
 
     pieces: list[Piece]
     core: slice
-    first: bool
-    last: bool
 
     def planes(self) -> Planes:
-        return build_planes(self.pieces, self.core, self.first, self.last)
+        return build_planes(self.pieces, self.core)
 
 
 def _count(pieces: list[Piece]) -> int:
@@ -201,10 +192,9 @@ def _head(pieces: list[Piece], k: int) -> list[Piece]:
     return out
 
 
-def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece], first: bool,
-            last: bool) -> Window:
+def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece]) -> Window:
     lo = _count(hist)
-    return Window(hist + core + ahead, slice(lo, lo + _count(core)), first, last)
+    return Window(hist + core + ahead, slice(lo, lo + _count(core)))
 
 
 def windows(chunks: Iterable[Run]) -> Iterator[Window]:
@@ -213,7 +203,6 @@ def windows(chunks: Iterable[Run]) -> Iterator[Window]:
     hist: list[Piece] = []
     core: list[Piece] = []
     ahead: list[Piece] = []
-    first = True
     for chunk in chunks:
         if chunk.n == 0:
             continue
@@ -223,12 +212,11 @@ def windows(chunks: Iterable[Run]) -> Iterator[Window]:
             continue
         ahead.append(piece)
         if _count(ahead) >= OVERLAP:
-            yield _window(hist, core, _head(ahead, OVERLAP), first, False)
-            first = False
+            yield _window(hist, core, _head(ahead, OVERLAP))
             hist = _tail(hist + core, OVERLAP)
             core, ahead = ahead, []
     if core or ahead:
-        yield _window(hist, core + ahead, [], first, True)
+        yield _window(hist, core + ahead, [])
 
 
 def run_windows(run: Run, size: int) -> Iterator[Window]:
@@ -240,6 +228,6 @@ def run_windows(run: Run, size: int) -> Iterator[Window]:
         if n - j < OVERLAP:  # a short remainder joins this window
             j = n
         lo, hi = max(0, i - OVERLAP), min(n, j + OVERLAP)
-        yield Window([(run, lo, hi)], slice(i - lo, j - lo), i == 0, j == n)
+        yield Window([(run, lo, hi)], slice(i - lo, j - lo))
         if j == n:
             break

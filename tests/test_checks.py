@@ -153,6 +153,46 @@ def test_transposed_rotation_with_logged_S_prime_components(good):
     _must_fail(check_run(bad), "bases")
 
 
+def _with_Sp(run, **Sp):
+    """``run`` carrying every vector's S' components, some of them replaced."""
+    vec_Sp = {n: run.in_Sp(n) for n in run.names()}
+    vec_Sp.update(Sp)
+    return Run(run.t, run.R, run.vectors, run.meta, vectors_Sp=vec_Sp, strict=False)
+
+
+BASES = "(X)' = R (X) for every vector in both bases"
+
+
+def test_bases_names_the_vector_and_counts_the_samples(good):
+    """Three samples of one vector's S' components in the wrong basis (Rᵀ x for R x)."""
+    x = good.in_Sp("vp_S").copy()
+    bad_i = [17, 230, 231]
+    for i in bad_i:
+        x[i] = good.R[i].T @ good["vp_S"][i]
+    if np.allclose(x[bad_i], good.in_Sp("vp_S")[bad_i], rtol=0, atol=1e-12):
+        pytest.skip("R is symmetric at these samples")
+    rep = check_run(_with_Sp(good, vp_S=x))
+    res = _failed(rep)[BASES]
+    assert (res.quantity, res.failures) == ("vp_S", 3)
+    assert res.t in good.t[bad_i]
+
+
+def test_bases_of_a_zero_vector(good):
+    """A vector zero in both bases passes (0/0); zero in S only fails, named."""
+    zero = np.zeros_like(good["omega"])
+    Sp = {n: good.in_Sp(n) for n in good.names()}
+    Sp["F"] = zero
+    ok = Run(good.t, good.R, {**good.vectors, "F": zero}, good.meta, vectors_Sp=Sp,
+             strict=False)
+    assert _failed(check_run(ok)).get(BASES) is None
+    Sp["F"] = zero.copy()
+    Sp["F"][5] = (0.0, 1e-100, 0.0)
+    bad = Run(good.t, good.R, {**good.vectors, "F": zero}, good.meta, vectors_Sp=Sp,
+              strict=False)
+    res = _failed(check_run(bad))[BASES]
+    assert (res.quantity, res.failures, res.t) == ("F", 1, good.t[5])
+
+
 @pytest.mark.parametrize("factor", [1.01, 1 + 1e-9, -1.0])
 def test_scaled_omega(good, factor):
     bad = _rebuild(good, omega=good["omega"] * factor)

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.heap import keep_freed_memory
 from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
 from rotframes.replay import identities
@@ -50,7 +51,7 @@ from rotframes.replay.planes import (
     Planes,
     Window,
     norm3,
-    rotate,
+    norms,
     run_windows,
     windows,
 )
@@ -61,6 +62,7 @@ from rotframes.replay.verdicts import (
     Part,
     Report,
     judge,
+    judge_worst,
     skipped,
 )
 from rotframes.run import Run
@@ -136,19 +138,18 @@ def _structure(p: Planes, t: Array, keep: bool) -> list[Item]:
 
 # -- 2. bases ----------------------------------------------------------------------------------
 def _bases(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """All k vectors logged in both bases in one pass over (k, 3, n) blocks."""
     key = "(X)' = R (X) for every vector in both bases"
-    if not p.logged_Sp:
+    if not p.both:
         return [skipped(key, "bases", "the log holds S components only")]
     core = p.core
-    R = p.R[..., core]
-    out: list[Item] = []
-    for name in p.names():
-        if name not in p.logged_Sp:
-            continue
-        res = norm3(p.Sp[name][:, core] - rotate(R, p.S[name][:, core]))
-        out.append(judge(key, "bases", t, res, (3 * K_ROUND * EPS) * p.mag(name)[core], name,
-                         keep=keep))
-    return out
+    S, Sp = (b[..., core] for b in p.both_blocks())
+    d = np.einsum("ijn,kjn->kin", p.R[..., core], S)
+    np.subtract(Sp, d, out=d)
+    res = norms(d.reshape(-1, d.shape[-1]))
+    tol = np.stack([p.mag(name)[core] for name in p.both])
+    tol *= 3 * K_ROUND * EPS
+    return [judge_worst(key, "bases", t, res, tol, p.both, keep)]
 
 
 # -- 3. identities -----------------------------------------------------------------------------
@@ -471,6 +472,7 @@ def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = Fa
                   jobs: int | None = None) -> Report:
     """Check a log given as windows on ``jobs`` threads (the report is that of one pass in
     order).  At most ``jobs + 1`` windows are held at a time."""
+    keep_freed_memory()
     checker = Checker(source, keep_residuals)
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     it = iter(wins)
@@ -553,6 +555,7 @@ def check_run(run: Run, source: str = "<run>", *, window: int | None = None,
     """Check an in-memory Run in windows of ``window`` samples, ``jobs`` at once: on forked
     worker processes when the platform allows it and the run has enough windows, else on
     threads."""
+    keep_freed_memory()
     wins = list(run_windows(run, window or DEFAULT_WINDOW))
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and len(wins) >= MIN_FORK_WINDOWS and _fork_available():

@@ -55,6 +55,17 @@ def norm3(v: Array) -> Array:
     return np.sqrt(s, out=s)
 
 
+def norms(rows: Array) -> Array:
+    """(k, n) norms of the k vectors stacked as (3k, n) planes (x, y, z rows of each)."""
+    blk = rows.reshape(-1, 3, rows.shape[-1])
+    out = np.square(blk[:, 0])
+    tmp = np.square(blk[:, 1])
+    out += tmp
+    np.square(blk[:, 2], out=tmp)
+    out += tmp
+    return np.sqrt(out, out=out)
+
+
 def rotate(R: Array, x: Array) -> Array:
     """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
     return np.einsum("ijn,jn->in", R, x)
@@ -74,6 +85,8 @@ class Planes:
     meta: dict[str, Any]
     core: slice
     buffer: Array = field(repr=False)
+    #: the vectors logged in both bases, in the order of their rows in both blocks
+    both: tuple[str, ...] = ()
     _mag: dict[str, Array] = field(default_factory=dict, repr=False)
 
     @property
@@ -88,9 +101,20 @@ class Planes:
 
     def mag(self, name: str) -> Array:
         """|x| over the whole window (the rounding scale of a logged vector)."""
-        if name not in self._mag:
-            self._mag[name] = norm3(self.S[name])
+        if not self._mag and self.S:  # every vector's at once: one pass over the S rows
+            self._mag = dict(zip(self._s_rows(), norms(self.buffer[9:9 + 3 * len(self.S)]),
+                                 strict=True))
         return self._mag[name]
+
+    def _s_rows(self) -> tuple[str, ...]:
+        """The vectors in the order of their S rows: those logged in both bases first."""
+        return self.both + tuple(n for n in self.S if n not in self.logged_Sp)
+
+    def both_blocks(self) -> tuple[Array, Array]:
+        """(k, 3, n) S and S' components of the k vectors logged in both bases (views)."""
+        k, v, n = len(self.both), len(self.S), self.n
+        return (self.buffer[9:9 + 3 * k].reshape(k, 3, n),
+                self.buffer[9 + 3 * v:9 + 3 * (v + k)].reshape(k, 3, n))
 
     def rows_Sp(self, name: str) -> Array:
         """S' components (3, n): as logged, else ``R (x)`` (computed once)."""
@@ -111,8 +135,9 @@ class Planes:
 def build_planes(pieces: list[Piece], core: slice) -> Planes:
     """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
     run0 = pieces[0][0]
-    names = tuple(run0.names())
-    sp_names = tuple(n for n in names if n in run0.vectors_Sp)
+    sp_names = tuple(n for n in run0.names() if n in run0.vectors_Sp)
+    # S rows: the vectors logged in both bases first, so that both blocks line up
+    names = sp_names + tuple(n for n in run0.names() if n not in run0.vectors_Sp)
     scalar_names = tuple(run0.scalars)
     rows = 9 + 3 * (len(names) + len(sp_names)) + len(scalar_names)
     n = sum(b - a for _, a, b in pieces)
@@ -137,10 +162,10 @@ def build_planes(pieces: list[Piece], core: slice) -> Planes:
             r += 1
         o += k
     S, Sp, scalars = {}, {}, {}
-    r = 9
-    for name in names:
-        S[name] = buf[r:r + 3]
-        r += 3
+    row = {name: 9 + 3 * k for k, name in enumerate(names)}
+    for name in run0.names():  # in the Run's order
+        S[name] = buf[row[name]:row[name] + 3]
+    r = 9 + 3 * len(names)
     for name in sp_names:
         Sp[name] = buf[r:r + 3]
         r += 3
@@ -148,7 +173,7 @@ def build_planes(pieces: list[Piece], core: slice) -> Planes:
         scalars[name] = buf[r]
         r += 1
     return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(sp_names), scalars,
-                  run0.meta, core, buf)
+                  run0.meta, core, buf, sp_names)
 
 
 # -- windows -----------------------------------------------------------------------------------

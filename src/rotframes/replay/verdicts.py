@@ -121,15 +121,56 @@ def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
     i = int(np.argmax(ratio))  # the first NaN if any
     top = float(ratio[i])
     if not top <= 1.0:  # NaN (0/0 included), inf or a failure
-        # the careful path: 0/0 is a pass, x/0 and NaN residuals fail
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(tol > 0, residual / tol, np.where(residual > 0, np.inf, 0.0))
-        ratio = np.where(np.isfinite(residual), ratio, np.inf)
-        ratio = np.where(np.isnan(ratio), np.inf, ratio)
+        ratio = _safe_ratio(residual, tol)
         part.failures = int((~(ratio <= 1.0)).sum())
         i = int(np.argmax(ratio))
         top = float(ratio[i])
     part.ratio, part.worst, part.tol, part.t = top, float(residual[i]), float(tol[i]), float(t[i])
+    return part
+
+
+_TINY = float(np.finfo(np.float64).tiny)
+
+
+def _safe_ratio(residual: Array, tol: Array) -> Array:
+    """residual / tol where 0/0 is a pass (0) and x/0, NaN and infinite residuals fail (inf)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(tol > 0, residual / tol, np.where(residual > 0, np.inf, 0.0))
+    ratio = np.where(np.isfinite(residual), ratio, np.inf)
+    return np.where(np.isnan(ratio), np.inf, ratio)
+
+
+def judge_worst(key: str, cls: str, t: Array, residual: Array, tol: Array,
+                quantities: tuple[str, ...], keep: bool = False) -> Part:
+    """Reduce one check of k quantities over one window: residual and tol (k, n) at times
+    t (n,).  A sample fails when any quantity fails there; the worst quantity of the worst
+    sample is reported, and the kept series holds each sample's worst quantity.
+
+    A zero tolerance (a vector that is zero, as ω̇ of a uniform turn) is raised to the
+    smallest normal float: an exact zero residual passes, any other fails, and the common
+    path stays free of 0/0."""
+    part = Part(key, cls)
+    n = residual.shape[1]
+    part.samples = n
+    if not n:
+        return part
+    tol = np.maximum(tol, _TINY)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = residual / tol
+    worst = ratio.max(axis=0)  # NaN propagates
+    i = int(np.argmax(worst))
+    if not float(worst[i]) <= 1.0:
+        ratio = _safe_ratio(residual, tol)
+        worst = ratio.max(axis=0)
+        part.failures = int((~(worst <= 1.0)).sum())
+        i = int(np.argmax(worst))
+    k = int(np.argmax(ratio[:, i]))
+    part.ratio, part.worst, part.tol = float(ratio[k, i]), float(residual[k, i]), float(tol[k, i])
+    part.t, part.quantity = float(t[i]), quantities[k]
+    if keep:
+        which = np.argmax(ratio, axis=0)
+        cols = np.arange(n)
+        part.series = (np.array(t), residual[which, cols], tol[which, cols])
     return part
 
 

@@ -1,0 +1,57 @@
+"""Keep freed numpy temporaries in the process heap (glibc only).
+
+The checker works window by window: every window allocates and frees the same few hundred
+temporaries of 128 KiB to 1 MiB.  glibc serves blocks above its mmap threshold with a fresh
+``mmap`` and trims the top of the heap once more than ``M_TRIM_THRESHOLD`` is free, so each
+such temporary is handed back to the kernel when freed and faulted in again, page by page
+(zero-filled), when the next window asks for it.  Measured on a 10^6-step check: about
+200,000 to 300,000 minor page faults and 12% of its CPU time; none with the settings below.
+
+:func:`keep_freed_memory` raises both thresholds with ``mallopt`` once per process: memory
+a window freed is reused by the next instead of being returned, so the peak resident size
+does not change (the memory was resident at the peak anyway).  It does nothing off glibc
+and leaves alone a threshold the user set in the environment (``MALLOC_TRIM_THRESHOLD_``,
+``MALLOC_MMAP_THRESHOLD_``).  Dask makes the same trade the other way for its workers
+(:data:`rotframes.distributed.LOCAL_WORKER_CONFIG`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import sys
+
+__all__ = ["MMAP_THRESHOLD", "TRIM_THRESHOLD", "keep_freed_memory"]
+
+#: mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+#: blocks below this come from the heap (glibc's upper limit for it on 64-bit is 32 MiB)
+MMAP_THRESHOLD = 32 * 2**20
+#: free memory at the top of the heap kept for reuse before it is returned to the kernel
+TRIM_THRESHOLD = 256 * 2**20
+
+_done = False
+
+
+def keep_freed_memory() -> bool:
+    """Raise glibc's mmap and trim thresholds (once); True when they are in effect."""
+    global _done
+    if _done:
+        return True
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return False
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    ok = True
+    if "MALLOC_MMAP_THRESHOLD_" not in os.environ:
+        ok &= mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        ok &= mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
+    _done = ok
+    return ok

@@ -1,7 +1,8 @@
 """Load and check throughput, and the memory of a streamed check.
 
 Usage:
-    python benchmarks/replay.py [N] [--formats mcap,rrd]   # N steps of turntable-spiral
+    python benchmarks/replay.py [N] [--formats mcap,rrd] [--repeat K]
+                                                           # N steps of turntable-spiral
     python benchmarks/replay.py --stream N                 # an N-step .mcap written in chunks,
                                                            # checked streaming (bounded memory)
 
@@ -36,19 +37,42 @@ def _cpu() -> float:
     return time.process_time() + ch.ru_utime + ch.ru_stime
 
 
-def _timed(f):  # noqa: ANN001, ANN202
-    c0, t0 = _cpu(), time.perf_counter()
-    out = f()
-    return out, time.perf_counter() - t0, _cpu() - c0
+#: each figure is the best of REPEAT runs (timeit's rule: the others measure the machine's
+#: other work); the median is printed beside it
+REPEAT = 3
 
 
-def _line(label: str, n: int, wall: float, cpu: float, extra: str = "") -> None:
+def _timed(f, repeat: int = 1):  # noqa: ANN001, ANN202
+    """f's result, and the wall and CPU seconds of the fastest of ``repeat`` calls, and the
+    median wall seconds."""
+    runs = []
+    for _ in range(repeat):
+        c0, t0 = _cpu(), time.perf_counter()
+        out = f()
+        runs.append((time.perf_counter() - t0, _cpu() - c0))
+        if len(runs) < repeat:
+            del out
+    wall, cpu = min(runs)
+    return out, wall, cpu, float(np.median([w for w, _ in runs]))
+
+
+def _line(label: str, n: int, wall: float, cpu: float, extra: str = "",
+          median: float | None = None) -> None:
+    med = "" if median is None else f", median {n / median:,.0f}"
     print(f"{label:<26} {n / wall:12,.0f} steps/s wall  {n / cpu:12,.0f} per CPU-s"
-          f"  ({wall:.2f} s){extra}", flush=True)
+          f"  ({wall:.2f} s{med}){extra}", flush=True)
 
 
-def _child_check(path: Path, window: int) -> dict:
-    """Check ``path`` in a fresh process; its wall/CPU time and peak RSS."""
+def _child_check(path: Path, window: int, repeat: int = 1) -> dict:
+    """Check ``path`` in a fresh process (the fastest of ``repeat``, the median beside it);
+    its wall/CPU time and peak RSS."""
+    runs = [_child_check_once(path, window) for _ in range(repeat)]
+    best = min(runs, key=lambda r: r["wall"])
+    best["median"] = float(np.median([r["wall"] for r in runs]))
+    return best
+
+
+def _child_check_once(path: Path, window: int) -> dict:
     code = (
         "import json, time; import rotframes\n"
         "def hwm():  # this process's own peak RSS (ru_maxrss would include the parent's)\n"
@@ -69,31 +93,31 @@ def _child_check(path: Path, window: int) -> dict:
 def _report_child(label: str, res: dict) -> None:
     _line(label, res["n"], res["wall"], res["cpu"],
           f", ok={res['ok']}, peak RSS {res['rss']:.0f} MiB"
-          f" ({res['rss_import']:.0f} MiB of it is importing rotframes)")
+          f" ({res['rss_import']:.0f} MiB of it is importing rotframes)", res.get("median"))
     if res["failed"]:
         print("   failed:", ", ".join(res["failed"]))
 
 
-def in_memory_and_files(n: int, formats: list[str]) -> None:
+def in_memory_and_files(n: int, formats: list[str], repeat: int = REPEAT) -> None:
     run = rotframes.simulate(SCENARIO, steps=n)
     print(f"{SCENARIO}, {n:,} steps, {len(list(run.names()))} vectors; load average "
-          f"{os.getloadavg()[0]:.2f}; window {DEFAULT_WINDOW}")
+          f"{os.getloadavg()[0]:.2f}; window {DEFAULT_WINDOW}; best of {repeat}")
     for jobs in (1, None):
-        rep, wall, cpu = _timed(lambda j=jobs: check_run(run, jobs=j))
+        rep, wall, cpu, med = _timed(lambda j=jobs: check_run(run, jobs=j), repeat)
         _line(f"check in memory ({'1 job' if jobs == 1 else 'all cores'})", n, wall, cpu,
-              f", {len(rep.results)} checks, ok={rep.ok}")
+              f", {len(rep.results)} checks, ok={rep.ok}", med)
     with tempfile.TemporaryDirectory() as d:
         for fmt in formats:
             path = Path(d) / f"bench.{fmt}"
             rotframes.record(run, path)
-            loaded, wall, cpu = _timed(lambda p=path: rotframes.load(p))
+            loaded, wall, cpu, med = _timed(lambda p=path: rotframes.load(p), repeat)
             _line(f"load .{fmt}", n, wall, cpu,
-                  f", equal: {loaded == run}, {path.stat().st_size / n:.0f} bytes/step")
-            rep, wall, cpu = _timed(lambda r=loaded: check_run(r))
+                  f", equal: {loaded == run}, {path.stat().st_size / n:.0f} bytes/step", med)
+            rep, wall, cpu, med = _timed(lambda r=loaded: check_run(r), repeat)
             _line(f"check loaded .{fmt} run", n, wall, cpu,
-                  f", ok={rep.ok} (S' components logged: bases checked too)")
+                  f", ok={rep.ok} (S' components logged: bases checked too)", med)
             del loaded
-            _report_child(f"check .{fmt} (streamed)", _child_check(path, DEFAULT_WINDOW))
+            _report_child(f"check .{fmt} (streamed)", _child_check(path, DEFAULT_WINDOW, repeat))
     print(f"this process: peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}"
           " MiB")
 
@@ -118,7 +142,7 @@ def streamed(n: int, chunk: int = 200_000) -> None:
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "stream.mcap"
-        _, wall, cpu = _timed(lambda: write_mcap_chunks(chunks(), path))
+        _, wall, cpu, _ = _timed(lambda: write_mcap_chunks(chunks(), path))
         _line("record .mcap (chunked)", n, wall, cpu,
               f", {path.stat().st_size / 2**30:.2f} GiB, "
               f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
@@ -134,7 +158,8 @@ def main() -> None:
     formats = ["mcap", "rrd"]
     if "--formats" in args:
         formats = args[args.index("--formats") + 1].split(",")
-    in_memory_and_files(n, formats)
+    repeat = int(args[args.index("--repeat") + 1]) if "--repeat" in args else REPEAT
+    in_memory_and_files(n, formats, repeat)
 
 
 if __name__ == "__main__":

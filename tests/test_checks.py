@@ -259,6 +259,12 @@ def test_false_special_case_claim(good):
     _must_fail(check_run(bad), "identities")
 
 
+def _momenta(vec, m):
+    """L = r × m v and L' = r' × m v' of the (consistently faulty) motion (1.9.3), (1.9.6)."""
+    vec["L"] = m * np.cross(vec["r"], vec["v_S"])
+    vec["Lp"] = m * np.cross(vec["rp"], vec["vp_Sp"])
+
+
 @pytest.mark.parametrize("eps, steps", [(1e-2, 100), (1e-5, 4001)])
 def test_consistent_log_with_a_wrong_natural_velocity(eps, steps):
     """Every identity holds (all derived from r', v', a' by the forward problem), but v' is
@@ -268,7 +274,7 @@ def test_consistent_log_with_a_wrong_natural_velocity(eps, steps):
                         good["b_SS"])
     vec = forward(frame, ParticleMotion(good["rp"], good["vp_Sp"] * (1 + eps),
                                         good["ap_SpSp"]))
-    vec["L"], vec["Lp"] = good["L"], good["Lp"]
+    _momenta(vec, good.meta["mass"])
     rep = check_run(Run(good.t, good.R, vec, good.meta, strict=False))
     assert _classes(rep) == {"derivatives"}, rep.table()
 
@@ -281,7 +287,7 @@ def test_consistent_log_with_a_wrong_attitude_rate():
         w - good["omega"], good["b"]), good["b_SS"])
     vp = to_S(good.R, good.in_Sp("vp_Sp"))
     vec = forward(frame, ParticleMotion(good["rp"], vp, good["ap_SpSp"]))
-    vec["L"], vec["Lp"] = good["L"], good["Lp"]
+    _momenta(vec, good.meta["mass"])
     rep = check_run(Run(good.t, good.R, vec, good.meta, strict=False))
     assert "derivatives" in _classes(rep)
 
@@ -322,7 +328,92 @@ def test_fused_residual_norms_equal_the_stencil_derivative(uniform):
     st = fdm.stencils(t)
     d7, e = fdm.derivative(st, x)
     core = slice(0, t.size)
-    res, trunc = fdm.residual_norms(st, x, want, core)
+    res, trunc, size = fdm.residual_norms(st, x, want, core)
     np.testing.assert_allclose(res, np.linalg.norm(d7 - want, axis=0), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(trunc, np.linalg.norm(e, axis=0), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(size, np.linalg.norm(want, axis=0), rtol=1e-4)
     assert res.max() < 1e-4 and trunc.max() > 0
+
+
+def test_a_conserved_quantity_the_log_cannot_show_fails_with_its_reason():
+    run = rotframes.simulate("rigid-rotor", steps=300)
+    meta = {**run.meta, "conserved": {**run.meta["conserved"], "bad": "delta + 1"}}
+    rep = check_run(Run(run.t, run.R, run.vectors, meta, scalars=run.scalars))
+    res = _failed(rep)["conserved bad = delta + 1"]
+    assert "unknown name 'delta'" in res.line()
+    assert set(_failed(rep)) == {"conserved bad = delta + 1"}  # the others still judged
+
+
+@pytest.mark.parametrize("name, vector", [("turntable-spiral", "L"), ("turntable-spiral", "Lp"),
+                                          ("rigid-body", "L"), ("heavy-top", "Lp")])
+def test_angular_momentum_faults(name, vector):
+    """(1.9.3), (1.9.6) and (I.2): L and L' are checked against r, v and I ω."""
+    run = rotframes.simulate(name, steps=500)
+    x = run[vector].copy()
+    x[200:203] += 1e-9 * (np.abs(x).max() or 1.0)  # L' of a marker fixed in a body is 0
+    bad = Run(run.t, run.R, {**run.vectors, vector: x}, run.meta, scalars=run.scalars,
+              strict=False)
+    _must_fail(check_run(bad), "identities", vector)
+
+
+def test_rigid_angular_momentum_is_I_omega_in_the_principal_axes():
+    """An independent L' = I'ω' per component: equal to the logged L in S' components."""
+    run = rotframes.simulate("rigid-body", steps=200)
+    I = np.array([run.meta["params"][k] for k in ("I1", "I2", "I3")])
+    assert run.meta["inertia"] == list(I)
+    np.testing.assert_allclose(run.in_Sp("L"), I * run.in_Sp("omega"), rtol=0, atol=1e-14)
+
+
+# -- sampling too coarse to differentiate ---------------------------------------------------
+@pytest.mark.parametrize("name", ALL)
+def test_every_scenario_passes_sampled_far_too_coarsely(name):
+    """30 samples over three default durations (ten a turntable revolution, with the
+    particle's own motion aliased): the derivatives say "not judged", nothing fails."""
+    sc = get(name)
+    p = resolve_params(sc, {})
+    rep = check_run(rotframes.simulate(name, t_end=3 * sc.default_t_end(p), steps=30), name)
+    assert rep.ok, rep.table()
+
+
+def test_too_coarse_is_reported_not_passed_silently():
+    sc = get("turntable-spiral")
+    run = rotframes.simulate("turntable-spiral", t_end=3 * sc.default_t_end(
+        resolve_params(sc, {})), steps=30)
+    res = {r.name: r for r in check_run(run).results}["d/dt_S r = v"]
+    assert res.status == "skip" and "not judged" in res.detail
+
+
+def test_fine_sampling_of_a_pendulum_released_from_rest():
+    """10^5 steps: near the release v is tiny and rounded against the phase offset K of
+    (C.4.26), which meta["time_origin"] declares."""
+    run = rotframes.simulate("simple-pendulum", steps=100_000)
+    assert run.meta["time_origin"] < 0
+    assert check_run(run).ok
+
+
+@pytest.mark.parametrize("size", [1e-2, 1.0])
+def test_a_large_glitch_is_judged_not_taken_for_coarse_sampling(size):
+    """A glitch of 1% or 100% of |r| on 3 samples of a fine log raises the truncation
+    estimate there, but over too few samples to be taken for unresolved motion."""
+    good = rotframes.simulate("turntable-spiral", steps=4001)
+    r = good["r"].copy()
+    r[2000:2003] *= 1 + size
+    res = _failed(check_run(_rebuild(good, r=r)))
+    assert "d/dt_S r = v" in res and "(6.1) r = r' + b" in res
+
+
+def test_a_time_shift_on_a_few_samples_is_caught():
+    """Every vector of 5 samples evaluated half a step late: consistent with every identity,
+    only the derivatives can see it, and the gate must not hide it."""
+    sc = get("flying-camera")
+    p = resolve_params(sc, {})
+    t = np.linspace(0.0, sc.default_t_end(p), 4001)
+    shifted = t.copy()
+    shifted[2000:2005] += 0.5 * (t[1] - t[0])
+    good, late = sc.func(t, **p), sc.func(shifted, **p)
+    vec = {n: np.where((np.arange(t.size) >= 2000)[:, None] & (np.arange(t.size) < 2005)[:, None],
+                       late[n], good[n]) for n in good.names()}
+    R = np.where(((np.arange(t.size) >= 2000) & (np.arange(t.size) < 2005))[:, None, None],
+                 late.R, good.R)
+    rep = check_run(Run(t, R, vec, good.meta, strict=False))
+    assert _classes(rep) == {"derivatives"}, rep.table()

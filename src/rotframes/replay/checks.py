@@ -43,9 +43,10 @@ from rotframes.heap import keep_freed_memory
 from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
 from rotframes.replay import identities
-from rotframes.replay.expr import evaluate
+from rotframes.replay.expr import ExpressionError, evaluate
 from rotframes.replay.identities import IDENTITIES, Terms, X
 from rotframes.replay.planes import (
+    COARSE_HALF,
     OVERLAP,
     ROLL,
     Planes,
@@ -56,11 +57,13 @@ from rotframes.replay.planes import (
     windows,
 )
 from rotframes.replay.verdicts import (
+    MAX_RELATIVE_TRUNCATION,
     MAX_TURN_PER_STEP,
     Accumulator,
     CheckResult,
     Part,
     Report,
+    failed,
     judge,
     judge_worst,
     skipped,
@@ -189,6 +192,58 @@ def _special(p: Planes, t: Array, keep: bool) -> list[Item]:
     return out
 
 
+def _momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """The angular momenta (1.9): L' = r' × m v' about O' (1.9.6); L = r × m v about O
+    (1.9.3), or for a rigid body whose body frame is S', (L)'_i = I'_i (ω)'_i in its
+    principal axes (I.2), as ``meta["angular_momentum"]`` says ("r x m v", the default,
+    or "I omega" with ``meta["inertia"]`` the three principal moments)."""
+    kp, kL = "(1.9.6) L' = r' × m v'", "(1.9.3) L = r × m v"
+    kind = str(p.meta.get("angular_momentum") or "r x m v")
+    if kind == "I omega":
+        kL = "(I.2) (L)'_i = I'_i (ω)'_i, principal axes of S'"
+    m = p.meta.get("mass")
+    if m is None:
+        return [skipped(kp, "identities", "no mass in the metadata", "Lp"),
+                skipped(kL, "identities", "no mass in the metadata", "L")]
+    m = float(m)
+    q = Terms(p)
+    out: list[Item] = []
+    if all(n in p for n in ("Lp", "rp", "vp_Sp")):
+        rel = q.Lp - m * X(q.rp, q.vp_Sp)
+        out.append(judge(kp, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, "Lp",
+                         keep=keep))
+    else:
+        out.append(skipped(kp, "identities", "L', r' or v' not logged", "Lp"))
+    if kind == "r x m v":
+        if all(n in p for n in ("L", "r", "v_S")):
+            rel = q.L - m * X(q.r, q.v_S)
+            out.append(judge(kL, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, "L",
+                             keep=keep))
+        else:
+            out.append(skipped(kL, "identities", "L, r or v not logged", "L"))
+        return out
+    if kind != "I omega":
+        return [*out, skipped(kL, "identities", f"the metadata says L is {kind!r}", "L")]
+    inertia = _inertia(p.meta)
+    if inertia is None or "L" not in p or "omega" not in p:
+        why = "no principal moments (meta inertia)" if inertia is None else "L or ω not logged"
+        return [*out, skipped(kL, "identities", why, "L")]
+    core = p.core
+    w = p.rows_Sp("omega")[:, core]
+    res = norm3(p.rows_Sp("L")[:, core] - inertia[:, None] * w)
+    scale = p.mag("L")[core] + float(np.abs(inertia).max()) * p.mag("omega")[core]
+    out.append(judge(kL, "identities", t, res, 3 * K_ROUND * EPS * scale, "L", keep=keep))
+    return out
+
+
+def _inertia(meta: dict[str, Any]) -> Array | None:
+    try:
+        inertia = np.asarray(meta.get("inertia"), dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        return None
+    return inertia if np.isfinite(inertia).all() else None
+
+
 # -- 4. derivatives ----------------------------------------------------------------------------
 def _lifted(p: Planes, lift: dict[str, Array], name: str) -> Array:
     """The rounding magnitude of a logged vector over the whole window: its own size, or
@@ -208,7 +263,7 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
         return [skipped("d/dt of logged histories", "derivatives", "fewer than 7 samples")]
     st = fdm.stencils(p.t)
     rtol = _integration_rtol(p.meta)
-    abs_t = np.abs(p.t)
+    abs_t = np.abs(p.t - _time_origin(p.meta))
     judged = None
     if "omega" in p:
         h = np.diff(p.t)
@@ -225,7 +280,12 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
             cache[name] = _lifted(p, lift, name)
         return cache[name]
 
-    out: list[Item] = []
+    # every check's residual and tolerance first: whether the sampling resolves the motion
+    # is decided over all of them (the unresolved part of one vector, as the fast swing of
+    # a Foucault pendulum inside the large slow r on the rotating Earth, is unresolved in
+    # every vector that carries it, but stands out only in some)
+    found: list[Part | tuple[str, Array, Array, str]] = []
+    unresolved = np.zeros(core.stop - core.start, dtype=bool)
     for q in CATALOGUE.values():
         if q.name not in p:
             continue
@@ -235,18 +295,25 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
             fr = "S" if frame == "S" else "S'"
             key = f"d/dt_{fr} {CATALOGUE[q.name].label} = {CATALOGUE[target].label}"
             if target not in p:
-                out.append(skipped(key, "derivatives", f"{target} not logged", target))
+                found.append(skipped(key, "derivatives", f"{target} not logged", target))
                 continue
             hist = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
             want = p.S[target] if frame == "S" else p.rows_Sp(target)
-            res, e = fdm.residual_norms(st, hist, want, core)
+            res, e, d7 = fdm.residual_norms(st, hist, want, core)
             # rounding: of each sample (|x|), of its time argument t (|t||x'|, e.g. a phase
             # ω t rounded to ε|ω t|), amplified by Σ|w| of the stencil; and of the logged x'
             want_mag = lifted(target)
             xmag = fdm.rolling_max(lifted(q.name) + abs_t * want_mag, fdm.HALF)
-            trunc = fdm.rolling_max(e, ROLL)[core]
-            tol = SAFETY * trunc + k_rnd * (st.abs_sum[core] * xmag[core] + want_mag[core])
-            out.append(judge(key, "derivatives", t, res, tol, target, judged, keep))
+            trunc_all = fdm.rolling_max(e, ROLL)
+            rounding = k_rnd * st.abs_sum * xmag
+            _mark_unresolved(unresolved, trunc_all, fdm.rolling_max(d7, ROLL), rounding, core)
+            tol = SAFETY * trunc_all[core] + rounding[core] + k_rnd * want_mag[core]
+            found.append((key, res, tol, target))
+    if unresolved.any():
+        judged = ~unresolved if judged is None else judged & ~unresolved
+    out: list[Item] = [f if isinstance(f, Part) else
+                       judge(f[0], "derivatives", t, f[1], f[2], f[3], judged, keep)
+                       for f in found]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
     if "omega" not in p:
         out.append(skipped(key, "derivatives", "omega not logged", "omega"))
@@ -264,6 +331,24 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
     rnd = st.abs_sum[core] * (EPS + rtol) * 3 * K_ROUND * wn
     out.append(judge(key, "derivatives", t, res, SAFETY * trunc + rnd, "omega", judged, keep))
     return out
+
+
+def _mark_unresolved(unresolved: Array, trunc: Array, deriv_mag: Array, rounding: Array,
+                     core: slice) -> None:
+    """Mark the core samples (``unresolved`` (n_core,) bool, in place) that the sampling
+    does not resolve, given one history's truncation estimate and the size of its
+    derivative, both from the history alone (a faulty logged derivative cannot hide itself
+    here: a history that varies where its logged derivative is zero is judged, and fails).
+
+    A sample is coarse where the estimate exceeds MAX_RELATIVE_TRUNCATION of |D7 x| and the
+    rounding of the stencil (a history that is rounding noise, as a zero vector computed as
+    a difference, is not unresolved); a stretch is unresolved where most of the
+    ±COARSE_HALF samples around it are coarse.  A planted glitch on a few samples raises the
+    estimate only over the stencil's footprint, well under half of that neighbourhood, so
+    it is still judged (and fails)."""
+    coarse = (trunc > MAX_RELATIVE_TRUNCATION * deriv_mag) & (trunc > rounding)
+    if coarse.any():
+        unresolved |= fdm.rolling_mean(coarse.astype(np.float64), COARSE_HALF)[core] > 0.5
 
 
 # -- 5. dynamics -------------------------------------------------------------------------------
@@ -310,7 +395,11 @@ def _dynamics(p: Planes, t: Array, keep: bool) -> list[Item]:
         return out
     names = _ExprNames(p)
     for qname, expr in conserved.items():
-        val, mag = evaluate(str(expr), names)
+        try:
+            val, mag = evaluate(str(expr), names)
+        except ExpressionError as exc:  # the metadata promises what the log cannot show
+            out.append(failed(f"conserved {qname} = {expr}", "dynamics", str(exc), qname))
+            continue
         val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
         mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
         out.append(Conserved(f"conserved {qname} = {expr}", qname, t, val, mag))
@@ -373,6 +462,16 @@ def _integration_rtol(meta: dict[str, Any]) -> float:
         return 0.0
 
 
+def _time_origin(meta: dict[str, Any]) -> float:
+    """The time at which a closed form's time argument is zero (``meta["time_origin"]``,
+    default 0): a phase ω (t − t0) is rounded to ε |ω (t − t0)|."""
+    try:
+        t0 = float(meta.get("time_origin", 0.0))
+    except (TypeError, ValueError):
+        return 0.0
+    return t0 if math.isfinite(t0) else 0.0
+
+
 def _integration_steps(meta: dict[str, Any], fallback: int) -> float:
     """Integrator steps over which local errors of a conserved quantity may add up."""
     integ = meta.get("integration") or {}
@@ -393,6 +492,7 @@ def check_window(w: Window, keep: bool = False) -> tuple[int, list[Item]]:
     found, lift = _identities(p, t, keep)
     items += found
     items += _special(p, t, keep)
+    items += _momentum(p, t, keep)
     items += _derivatives(p, t, lift, keep)
     items += _dynamics(p, t, keep)
     return int(t.shape[0]), items

@@ -111,18 +111,22 @@ def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
     return d7, e
 
 
-def residual_norms(st: Stencils, x: Array, want: Array, core: slice) -> tuple[Array, Array]:
-    """``(|D7 x − want| over core, |D7 x − D5 x| over the window)`` for (3, N) planes: the
-    derivative check's residual and truncation estimate, one component at a time (the
-    stencils run as ``np.convolve`` correlations; the ends use the per-sample weights)."""
+def residual_norms(st: Stencils, x: Array, want: Array, core: slice
+                   ) -> tuple[Array, Array, Array]:
+    """``(|D7 x − want| over core, |D7 x − D5 x| and |D7 x| over the window)`` for (3, N)
+    planes: the derivative check's residual, its truncation estimate and the size of the
+    derivative the history itself shows, one component at a time (the stencils run as
+    ``np.convolve`` correlations; the ends use the per-sample weights)."""
     if not st.uniform:
         d7, e = derivative(st, x)
         r = d7[:, core] - want[:, core]
-        return np.sqrt(np.einsum("in,in->n", r, r)), np.sqrt(np.einsum("in,in->n", e, e))
+        return (np.sqrt(np.einsum("in,in->n", r, r)), np.sqrt(np.einsum("in,in->n", e, e)),
+                np.sqrt(np.einsum("in,in->n", d7, d7)))
     idx = st.idx
     k7, kE = st.k7[::-1], st.kE[::-1]
     r2 = np.zeros(core.stop - core.start)
     e2 = np.zeros(st.n)
+    d2 = np.zeros(st.n)
     for c in range(3):
         xc = x[c]
         s7 = (st.w7 * xc[st.cols7]).sum(axis=1)
@@ -131,13 +135,14 @@ def residual_norms(st: Stencils, x: Array, want: Array, core: slice) -> tuple[Ar
         d[idx] = s7
         de = np.convolve(xc, kE, "same")
         de[idx] = s7 - s5
-        dc = d[core]
-        dc -= want[c, core]
+        dc = d[core] - want[c, core]
         dc *= dc
         r2 += dc
+        d *= d
+        d2 += d
         de *= de
         e2 += de
-    return np.sqrt(r2, out=r2), np.sqrt(e2, out=e2)
+    return np.sqrt(r2, out=r2), np.sqrt(e2, out=e2), np.sqrt(d2, out=d2)
 
 
 def rolling_max(x: Array, half: int) -> Array:
@@ -158,3 +163,12 @@ def rolling_max(x: Array, half: int) -> Array:
         rest = width - span
         m = np.maximum(m[:m.shape[0] - rest], m[rest:])
     return m[:n]
+
+
+def rolling_mean(x: Array, half: int) -> Array:
+    """mean of ``x`` (n,) over the samples i−half..i+half (clipped at the ends)."""
+    n = x.shape[0]
+    c = np.r_[0.0, np.cumsum(x, dtype=np.float64)]
+    lo = np.clip(np.arange(n) - half, 0, n)
+    hi = np.clip(np.arange(n) + half + 1, 0, n)
+    return (c[hi] - c[lo]) / (hi - lo)

@@ -27,8 +27,12 @@ from rotframes.run import Run
 
 #: half-width of the neighbourhood over which a truncation estimate is maximised
 ROLL = 4
-#: samples of context each side of a window's core (the stencil plus ``ROLL``)
-OVERLAP = fdm.HALF + ROLL + 1
+#: half-width of the neighbourhood whose majority decides that a stretch is sampled too
+#: coarsely to differentiate (longer than the footprint of a glitch on a few samples)
+COARSE_HALF = 24
+#: samples of context each side of a window's core: the stencil, ``ROLL`` and
+#: ``COARSE_HALF``, so that every judged sample sees the neighbourhood one pass would
+OVERLAP = fdm.HALF + ROLL + COARSE_HALF + 1
 
 Piece = tuple[Run, int, int]  # samples a:b of a Run
 

@@ -1,41 +1,139 @@
-"""Record a check's residual series to an .rrd, so a failure can be seen in Rerun."""
+"""Record a check's residual series to an .rrd, so a failure can be seen in Rerun.
+
+Layout (timeline ``t``, the log's time in ns; every check a series over the samples it
+judged):
+
+- ``report``: the check table, failed checks first (TextDocument, markdown);
+- ``ratio/<class>/<k>_<check>``: log10(residual / tolerance), one Scalars column: above 0
+  fails.  Dimensionless, so every check of a class shares one plot, and logarithmic, so the
+  margin of the passing samples shows as well as the size of a failure;
+- ``detail/<class>/<k>_<check>``: the residual and its tolerance (two columns);
+- ``limit``: the line log10(ratio) = 0, over the whole time range.
+
+The embedded blueprint opens on the report, then the ratios of the failed checks against
+the limit (one tab), and each class's ratios (one tab each); below, the residuals and
+tolerances of the failed checks.
+"""
 
 from __future__ import annotations
 
 import os
 import re
+from typing import Any
 
 import numpy as np
 
-from rotframes.replay.checks import Report
+from rotframes.replay.verdicts import CheckResult, Report
+
+__all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]
+
+#: log10(ratio) is shown clipped to ± this (an exact 0 residual is -inf, x/0 is +inf)
+LOG_RATIO_SHOWN = 20.0
+#: glyphs the viewer's font (Inter) lacks: rerun 0.41 aborts on them instead of drawing a
+#: box (found with the headless viewer: "No glyph for ᵀ (U+1D40)" in the Ṙ Rᵀ check's name)
+_NO_GLYPH = str.maketrans({"ᵀ": "^T"})
+
+
+def viewer_text(text: str) -> str:
+    """``text`` with the glyphs the viewer cannot draw spelled in ASCII."""
+    return text.translate(_NO_GLYPH)
 
 
 def _entity(key: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", key).strip("_")[:80] or "check"
 
 
+def _markdown(report: Report) -> str:
+    order = sorted(report.results, key=lambda r: r.status != "fail")
+    head = (f"**{report.source}**: {report.n} samples, {len(report.results)} checks, "
+            f"{len(report.failed)} failed → **{'PASS' if report.ok else 'FAIL'}**")
+    rows = ["| status | class | check | worst | tol | t | quantity |",
+            "|---|---|---|---|---|---|---|"]
+    for r in order:
+        name = r.name.replace("|", "\\|")
+        if r.status == "skip":
+            rows.append(f"| skip | {r.cls} | {name} | {r.detail} | | | |")
+            continue
+        t = "" if r.t is None else f"{r.t:.6g}"
+        rows.append(f"| **{r.status}** | {r.cls} | {name} | {r.worst:.3g} | {r.tol:.3g} | {t} |"
+                    f" {r.quantity} |")
+    return head + "\n\n" + "\n".join(rows)
+
+
+def _blueprint(failed: list[str], classes: list[str], source: str, ok: bool) -> Any:
+    import rerun.blueprint as rrb
+
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    tabs = []
+    if failed:
+        tabs.append(rrb.TimeSeriesView(
+            name="failed checks: log10(residual / tol), above 0 fails",
+            contents=[*(f"ratio/{e}" for e in failed), "limit"], plot_legend=legend))
+    tabs += [rrb.TimeSeriesView(name=f"{cls}: log10(residual / tol)", origin=f"ratio/{cls}",
+                                contents=["$origin/**", "/limit"], plot_legend=legend)
+             for cls in classes]
+    parts: list[Any] = [rrb.TextDocumentView(
+        name=viewer_text(f"{source}: {'PASS' if ok else 'FAIL'}"), origin="report")]
+    shares = [2.0]
+    if tabs:
+        parts.append(rrb.Tabs(*tabs))
+        shares.append(3.0)
+    if failed:
+        parts.append(rrb.TimeSeriesView(name="failed checks: residual and tol",
+                                        contents=[f"detail/{e}" for e in failed],
+                                        plot_legend=legend))
+        shares.append(2.0)
+    return rrb.Blueprint(rrb.Vertical(*parts, row_shares=shares),
+                         rrb.TimePanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"),
+                         rrb.BlueprintPanel(state="collapsed"))
+
+
 def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
-    """Per check: the residual, its tolerance and their ratio (> 1 fails) on timeline t."""
+    """Each judged check's residual, tolerance and their ratio on timeline t, with the
+    report and a blueprint that opens on the failed checks."""
     import rerun as rr
 
-    rec = rr.RecordingStream("rotframes_residuals")
-    rec.save(str(path))
+    series: list[tuple[CheckResult, str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
     by_cls: dict[str, int] = {}
     for res in report.results:
-        series = report.residuals.get(res.name)
-        if series is None or series[0].size == 0:
+        s = report.residuals.get(res.name)
+        if s is None or s[0].size == 0:
             continue
-        t, resid, tol = series
         k = by_cls.get(res.cls, 0)
         by_cls[res.cls] = k + 1
-        ent = f"checks/{res.cls}/{k:02d}_{_entity(res.name)}"
+        series.append((res, f"{res.cls}/{k:02d}_{_entity(res.name)}", s))
+    failed = [e for res, e, _ in series if res.status == "fail"]
+
+    rec = rr.RecordingStream("rotframes_residuals")
+    rec.save(str(path), default_blueprint=_blueprint(failed, list(by_cls), report.source,
+                                                     report.ok))
+    rec.log("report", rr.TextDocument(viewer_text(_markdown(report)),
+                                      media_type=rr.MediaType.MARKDOWN), static=True)
+    t_lo, t_hi = np.inf, -np.inf
+    for res, ent, (t, resid, tol) in series:
+        order = np.argsort(t, kind="stable")  # merged windows are in order; kept series too
+        t, resid, tol = t[order], resid[order], tol[order]
+        t_lo, t_hi = min(t_lo, float(t[0])), max(t_hi, float(t[-1]))
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(tol > 0, resid / tol, 0.0)
-        ns = np.round(t * 1e9).astype(np.int64)
-        cols = np.stack([resid, tol, ratio], axis=1)
-        rec.send_columns(ent, indexes=[rr.TimeColumn("t", duration=ns.astype("timedelta64[ns]"))],
-                         columns=rr.Scalars.columns(scalars=cols))
-        rec.log(ent, rr.SeriesLines.from_fields(names=["residual", "tol", "ratio"]), static=True)
-        rec.log(ent, rr.TextDocument(f"{res.status}: {res.line()}"), static=True)
+            ratio = np.where(tol > 0, resid / tol, np.where(resid > 0, np.inf, 0.0))
+        with np.errstate(divide="ignore"):
+            shown = np.log10(np.where(np.isnan(ratio), np.inf, ratio))
+        np.clip(shown, -LOG_RATIO_SHOWN, LOG_RATIO_SHOWN, out=shown)
+        index = [rr.TimeColumn("t", duration=np.round(t * 1e9).astype("timedelta64[ns]"))]
+        rec.send_columns(f"ratio/{ent}", indexes=index, columns=rr.Scalars.columns(scalars=shown))
+        name = viewer_text(res.name)
+        rec.log(f"ratio/{ent}", rr.SeriesLines.from_fields(names=[f"{res.status}: {name}"]),
+                static=True)
+        rec.send_columns(f"detail/{ent}", indexes=index,
+                         columns=rr.Scalars.columns(scalars=np.stack([resid, tol], axis=1)))
+        rec.log(f"detail/{ent}",
+                rr.SeriesLines.from_fields(names=[f"residual: {name}", "tol"]), static=True)
+    if series:
+        ends = np.round(np.array([t_lo, t_hi]) * 1e9).astype("timedelta64[ns]")
+        rec.send_columns("limit", indexes=[rr.TimeColumn("t", duration=ends)],
+                         columns=rr.Scalars.columns(scalars=np.zeros(2)))
+        rec.log("limit", rr.SeriesLines.from_fields(names=["0: residual = tol"],
+                                                    colors=[[255, 80, 80]]), static=True)
     rec.flush()
     rec.disconnect()

@@ -19,6 +19,11 @@ from rotframes.kinematics import Array
 #: a frame turning more than this per sample step is not resolved by the sampling: the
 #: derivative checks do not judge such samples (they say so) rather than guess
 MAX_TURN_PER_STEP = 1.0
+#: a derivative is not judged where its truncation estimate |D7 − D5| exceeds this fraction
+#: of the derivative over most of a neighbourhood: the sampling does not resolve the motion
+#: there (for a sinusoid 2% is about 6 samples a period, where the estimate still bounds
+#: the error of D7 fourfold; faster motions alias and the estimate no longer means anything)
+MAX_RELATIVE_TRUNCATION = 0.02
 
 
 @dataclass
@@ -38,8 +43,8 @@ class CheckResult:
     failures: int = 0
 
     def line(self) -> str:
-        if self.status == "skip":
-            return f"SKIP  {self.cls:<11} {self.name}: {self.detail}"
+        if self.status == "skip" or (self.samples == 0 and self.detail):
+            return f"{self.status.upper():<5} {self.cls:<11} {self.name}: {self.detail}"
         where = f" at t={self.t:.9g}" if self.t is not None else ""
         what = f" ({self.quantity})" if self.quantity else ""
         extra = f"; {self.failures} of {self.samples} samples" if self.failures else ""
@@ -94,10 +99,17 @@ class Part:
     unjudged: int = 0
     skip: str | None = None
     series: tuple[Array, Array, Array] | None = None
+    #: why a check failed without samples to judge (an expression that cannot be evaluated)
+    note: str | None = None
 
 
 def skipped(key: str, cls: str, why: str, quantity: str = "") -> Part:
     return Part(key, cls, quantity, skip=why)
+
+
+def failed(key: str, cls: str, why: str, quantity: str = "") -> Part:
+    """A check that cannot be judged because the log contradicts itself (it fails)."""
+    return Part(key, cls, quantity, failures=1, note=why)
 
 
 def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
@@ -192,6 +204,8 @@ class Accumulator:
         self.unjudged += part.unjudged
         self.res.samples += part.samples
         self.res.failures += part.failures
+        if part.note and not self.res.detail:
+            self.res.detail = part.note
         if part.samples and (part.ratio > self.res.ratio or self.res.t is None):
             self.res.ratio, self.res.worst, self.res.tol = part.ratio, part.worst, part.tol
             self.res.t = part.t
@@ -204,8 +218,10 @@ class Accumulator:
 
     def finish(self) -> CheckResult:
         if self.unjudged:
-            why = (f"{self.unjudged} samples not judged: the frame turns more than "
-                   f"{MAX_TURN_PER_STEP} rad per step there, too coarse to differentiate")
+            why = (f"{self.unjudged} samples not judged: sampled too coarsely to "
+                   f"differentiate there (the frame turns more than {MAX_TURN_PER_STEP} rad "
+                   f"per step, or |D7 − D5| exceeds {MAX_RELATIVE_TRUNCATION:.0%} of the "
+                   "derivative over most of the neighbourhood)")
             if self.res.samples == 0:
                 self.res.status = "skip"
             self.res.detail = why

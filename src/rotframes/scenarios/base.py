@@ -251,6 +251,8 @@ def build_run(
     """
     vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
     m = float(meta["mass"])
+    if L is None:
+        meta.setdefault("angular_momentum", "r x m v")
     vec["L"] = angular_momentum(m, vec["r"], vec["v_S"]) if L is None else L
     vec["Lp"] = angular_momentum(m, vec["rp"], vec["vp_Sp"])
     if force is not None:

@@ -134,6 +134,10 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
         force_physical=True,
         conserved={"energy": "0.5*m*dot(v_S,v_S) + m*g*(l - r[2])", "rod": "norm(r)"},
         period=4.0 * K / Om, k=k,
+        # the closed form's time argument is u/Ω = t + K/Ω (start=rest): its rounding is
+        # ε |t − time_origin|, which the derivative check allows for (θ̇ near the first
+        # turning point is otherwise wrong by ε K against its small size)
+        time_origin=-K / Om if start == "rest" else 0.0,
     )
     energy = 0.5 * mass * (l * theta_d) ** 2 + mass * g * l * (1.0 - c)  # zero at the bottom
     scalars = {"theta": theta, "theta_dot": theta_d, "tension": tension, "energy": energy}

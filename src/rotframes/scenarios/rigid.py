@@ -152,6 +152,9 @@ def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float
     rp = to_S(frame.R, stack3(*marker, n))
     zero = np.zeros((n, 3))
     L = to_S(frame.R, np.asarray(I) * to_Sp(frame.R, frame.omega))
+    # what L is, for the checker: (L)'_i = I'_i (ω)'_i in the principal axes of S' (I.2)
+    meta["angular_momentum"] = "I omega"
+    meta["inertia"] = [float(x) for x in np.broadcast_to(np.asarray(I, dtype=float), (3,))]
     phi, theta, psi = euler_from_R(frame.R)
     out = {"phi": phi, "theta": theta, "psi": psi,
            "T": 0.5 * np.einsum("ni,ni->n", frame.omega, L)}

@@ -7,7 +7,8 @@ Classes, each check named, each with its tolerance:
 2. bases: ``(X)' = R (X)`` for every vector logged in both bases;
 3. identities: position (6.1), the G rule (2.1) on every vector with both derivatives,
    the transfer through b, the commutators, the closed forms (6.9), (7.2), (7.4), (7.6a),
-   (7.6b), (7.7), (7.12), and the special-case claims of the metadata (4.4);
+   (7.6b), (7.7), (7.12), the special-case claims of the metadata (4.4), and the angular
+   momenta (1.9.3), (1.9.6) or, for a rigid body, (I.2);
 4. derivatives, independent of every formula: d/dt of the logged S (S') components against
    the logged ∂S (∂S') derivative, ``Ṙ Rᵀ = −[ω']×``, dω/dt = ω̇;
 5. dynamics, where S is inertial and the force is logged: F = m a, m a' = F + ΣF'_fict with
@@ -19,7 +20,10 @@ where ε is the float64 unit round-off and the sum runs over the magnitudes of e
 A derivative's residual is held to ``SAFETY`` times the local estimate of the
 finite-difference truncation error (6th- vs 4th-order stencils, see
 :mod:`rotframes.replay.finite_diff`) plus the rounding of the stencil and, for integrated
-motions, the accuracy the integrator was asked for (meta["integration"]["rtol"]).
+motions, the accuracy the integrator was asked for (meta["integration"]["rtol"]).  Where the
+sampling does not resolve the motion (the frame turns more than MAX_TURN_PER_STEP a step,
+or the truncation estimate exceeds MAX_RELATIVE_TRUNCATION of the derivative over most of
+a neighbourhood) the estimate means nothing: those samples are counted as not judged.
 
 Checks stream over windows of samples (:mod:`rotframes.replay.planes`, with an overlap for
 the stencils), so a log larger than memory is checked with bounded memory.  Windows are
@@ -207,21 +211,16 @@ def _momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
                 skipped(kL, "identities", "no mass in the metadata", "L")]
     m = float(m)
     q = Terms(p)
-    out: list[Item] = []
-    if all(n in p for n in ("Lp", "rp", "vp_Sp")):
-        rel = q.Lp - m * X(q.rp, q.vp_Sp)
-        out.append(judge(kp, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, "Lp",
-                         keep=keep))
-    else:
-        out.append(skipped(kp, "identities", "L', r' or v' not logged", "Lp"))
+
+    def r_x_mv(key: str, L: str, r: str, v: str, labels: str) -> Item:
+        if not all(n in p for n in (L, r, v)):
+            return skipped(key, "identities", f"{labels} not logged", L)
+        rel = getattr(q, L) - m * X(getattr(q, r), getattr(q, v))
+        return judge(key, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, L, keep=keep)
+
+    out: list[Item] = [r_x_mv(kp, "Lp", "rp", "vp_Sp", "L', r' or v'")]
     if kind == "r x m v":
-        if all(n in p for n in ("L", "r", "v_S")):
-            rel = q.L - m * X(q.r, q.v_S)
-            out.append(judge(kL, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, "L",
-                             keep=keep))
-        else:
-            out.append(skipped(kL, "identities", "L, r or v not logged", "L"))
-        return out
+        return [*out, r_x_mv(kL, "L", "r", "v_S", "L, r or v")]
     if kind != "I omega":
         return [*out, skipped(kL, "identities", f"the metadata says L is {kind!r}", "L")]
     inertia = _inertia(p.meta)
@@ -306,7 +305,7 @@ def _derivatives(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> lis
             xmag = fdm.rolling_max(lifted(q.name) + abs_t * want_mag, fdm.HALF)
             trunc_all = fdm.rolling_max(e, ROLL)
             rounding = k_rnd * st.abs_sum * xmag
-            _mark_unresolved(unresolved, trunc_all, fdm.rolling_max(d7, ROLL), rounding, core)
+            _mark_unresolved(unresolved, trunc_all, d7, rounding, core)
             tol = SAFETY * trunc_all[core] + rounding[core] + k_rnd * want_mag[core]
             found.append((key, res, tol, target))
     if unresolved.any():
@@ -346,7 +345,8 @@ def _mark_unresolved(unresolved: Array, trunc: Array, deriv_mag: Array, rounding
     ±COARSE_HALF samples around it are coarse.  A planted glitch on a few samples raises the
     estimate only over the stencil's footprint, well under half of that neighbourhood, so
     it is still judged (and fails)."""
-    coarse = (trunc > MAX_RELATIVE_TRUNCATION * deriv_mag) & (trunc > rounding)
+    floor = np.multiply(deriv_mag, MAX_RELATIVE_TRUNCATION, out=deriv_mag)  # (a scratch)
+    coarse = trunc > np.maximum(floor, rounding, out=floor)
     if coarse.any():
         unresolved |= fdm.rolling_mean(coarse.astype(np.float64), COARSE_HALF)[core] > 0.5
 

@@ -117,6 +117,21 @@ def test_inspect_table_and_json(capsys, files):
     code, out, _ = _run(capsys, "inspect", files / "a.mcap", "--at", "5.01")
     assert code == 0
     assert "t = 5 s" in out and "a'_S'S" in out and "Coriolis 2ω×v'" in out
+    # columns line up in a terminal: combining dots (ω̇, b̈) take no column; no "-0"
+    import unicodedata
+
+    import re
+
+    def col(line: str) -> int:  # the terminal column where the S components start
+        head = line[:re.search(r"\( ?-?\d\.\d{6}e", line).start()]
+        return sum(1 for c in head if not unicodedata.combining(c))
+
+    rows = [ln for ln in out.splitlines() if re.search(r"\( ?-?\d\.\d{6}e", ln)]
+    named = [ln for ln in rows if ln.split()[0] in rotframes.schemas.CATALOGUE]
+    terms = [ln for ln in rows if ln not in named]
+    assert len(named) > 20 and len(terms) > 5
+    assert len({col(ln) for ln in named}) == 1 and len({col(ln) for ln in terms}) == 1
+    assert "-0.000000e+00" not in out
     code, out, _ = _run(capsys, "inspect", files / "a.rrd", "--at", "5", "--json")
     snap = json.loads(out)
     run = rotframes.simulate("turntable-ant", omega_dot=0.1, steps=301)

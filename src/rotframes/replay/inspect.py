@@ -4,6 +4,7 @@ the split of a into a' + Euler + Coriolis + centripetal + frame (7.6a); the fict
 
 from __future__ import annotations
 
+import unicodedata
 from typing import Any
 
 import numpy as np
@@ -17,6 +18,13 @@ _GROUPS = (("frame", "frame S' relative to S"), ("position", "positions"),
            ("acceleration", "the eight accelerations (1.8.5-6)"),
            ("momentum", "angular momentum (1.9)"), ("force", "forces (8.1.8)"))
 
+
+
+def _pad(text: str, width: int) -> str:
+    """``text`` left-aligned in ``width`` terminal columns (combining marks, the dots of
+    ω̇ and b̈, take none)."""
+    shown = sum(1 for c in text if not unicodedata.combining(c))
+    return text + " " * max(0, width - shown)
 
 def snapshot(run: Run, time: float) -> dict[str, Any]:
     """Everything at the sample nearest ``time``, as plain JSON types."""
@@ -65,7 +73,7 @@ def snapshot(run: Run, time: float) -> dict[str, Any]:
 
 
 def _v(x: list[float]) -> str:
-    return "(" + ", ".join(f"{c: .6e}" for c in x) + ")"
+    return "(" + ", ".join(f"{c + 0.0: .6e}" for c in x) + ")"  # + 0.0: no "-0"
 
 
 def format_snapshot(snap: dict[str, Any]) -> str:
@@ -82,17 +90,17 @@ def format_snapshot(snap: dict[str, Any]) -> str:
             continue
         lines.append(f"  -- {title}")
         for q in by_kind[kind]:
-            lines.append(f"  {q['name']:<10} {q['label']:<10} {q['nature']:<8} {_v(q['S']):<44} "
-                         f"{_v(q['Sp']):<44} {q['magnitude']:12.6e}")
+            lines.append(f"  {q['name']:<10} {_pad(q['label'], 10)} {q['nature']:<8} "
+                         f"{_v(q['S']):<44} {_v(q['Sp']):<44} {q['magnitude']:12.6e}")
     if "split_7_6a" in snap:
         sp = snap["split_7_6a"]
         lines.append("  -- a = a' + Euler + Coriolis + centripetal + frame (7.6a)")
         for term in sp["terms"]:
-            lines.append(f"  {term['term']:<32} {_v(term['S']):<44} {_v(term['Sp']):<44} "
+            lines.append(f"  {_pad(term['term'], 32)} {_v(term['S']):<44} {_v(term['Sp']):<44} "
                          f"{term['magnitude']:12.6e}")
         lines.append(f"  {'sum':<32} {_v(sp['sum']):<44} |sum − a| = {sp['residual']:.3g}")
         lines.append("  -- fictitious forces in S' (8.1.8): m a' = F + ΣF'")
         for f in snap["fictitious_8_1_8"]:
-            lines.append(f"  {f['force']:<32} {_v(f['S']):<44} {_v(f['Sp']):<44} "
+            lines.append(f"  {_pad(f['force'], 32)} {_v(f['S']):<44} {_v(f['Sp']):<44} "
                          f"{f['magnitude']:12.6e}")
     return "\n".join(lines)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+import unicodedata
 
 import numpy as np
 import pytest
@@ -118,10 +120,6 @@ def test_inspect_table_and_json(capsys, files):
     assert code == 0
     assert "t = 5 s" in out and "a'_S'S" in out and "Coriolis 2ω×v'" in out
     # columns line up in a terminal: combining dots (ω̇, b̈) take no column; no "-0"
-    import unicodedata
-
-    import re
-
     def col(line: str) -> int:  # the terminal column where the S components start
         head = line[:re.search(r"\( ?-?\d\.\d{6}e", line).start()]
         return sum(1 for c in head if not unicodedata.combining(c))

@@ -9,7 +9,8 @@ Usage:
 Prints steps/s in wall time and per CPU-second (CPU of this process and of the forked
 checkers; windows run on all cores, so CPU > wall), the machine's load average, and peak
 memory: the resident high-water mark (VmHWM) of a child process that only checks the file
-(so the Run of the benchmark itself is not counted).
+(so the Run of the benchmark itself is not counted), and the largest of its forked checkers
+(their RSS counts the pages they share with it: the imported modules, the window slots).
 """
 
 from __future__ import annotations
@@ -74,17 +75,21 @@ def _child_check(path: Path, window: int, repeat: int = 1) -> dict:
 
 def _child_check_once(path: Path, window: int) -> dict:
     code = (
-        "import json, time; import rotframes\n"
+        "import json, resource, time; import rotframes\n"
+        "def cpu():  # this process and its reaped children (the forked checkers)\n"
+        "    ch = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+        "    return time.process_time() + ch.ru_utime + ch.ru_stime\n"
         "def hwm():  # this process's own peak RSS (ru_maxrss would include the parent's)\n"
         "    for line in open('/proc/self/status'):\n"
         "        if line.startswith('VmHWM:'):\n"
         "            return int(line.split()[1]) / 1024\n"
         "base = hwm()\n"
-        "c0, t0 = time.process_time(), time.perf_counter()\n"
+        "c0, t0 = cpu(), time.perf_counter()\n"
         f"rep = rotframes.check({str(path)!r}, window={window})\n"
-        "print(json.dumps({'wall': time.perf_counter() - t0, 'cpu': time.process_time() - c0,"
+        "print(json.dumps({'wall': time.perf_counter() - t0, 'cpu': cpu() - c0,"
         " 'ok': rep.ok, 'n': rep.n, 'failed': [r.name for r in rep.failed],"
-        " 'rss': hwm(), 'rss_import': base}))\n")
+        " 'rss': hwm(), 'rss_import': base,"
+        " 'rss_worker': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024}))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -93,7 +98,8 @@ def _child_check_once(path: Path, window: int) -> dict:
 def _report_child(label: str, res: dict) -> None:
     _line(label, res["n"], res["wall"], res["cpu"],
           f", ok={res['ok']}, peak RSS {res['rss']:.0f} MiB"
-          f" ({res['rss_import']:.0f} MiB of it is importing rotframes)", res.get("median"))
+          f" ({res['rss_import']:.0f} MiB of it is importing rotframes), each forked checker"
+          f" {res.get('rss_worker', 0):.0f} MiB (with the pages it shares)", res.get("median"))
     if res["failed"]:
         print("   failed:", ", ".join(res["failed"]))
 

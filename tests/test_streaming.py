@@ -91,3 +91,46 @@ def test_forked_workers_give_the_report_of_one_pass():
             for a, b in zip(cols, forked.residuals[key], strict=True):
                 np.testing.assert_array_equal(a, b)
     assert not forked.ok and any("G rule on v:" in f.name for f in forked.failed)
+
+
+def _shm_slots() -> set[str]:
+    import os
+
+    return {n for n in os.listdir("/dev/shm") if n.startswith("psm_")} if os.path.isdir(
+        "/dev/shm") else set()
+
+
+@pytest.mark.parametrize("fmt", ["mcap", "rrd"])
+def test_a_file_checked_on_forked_workers_gives_the_report_of_one_pass(tmp_path, fmt):
+    """Streamed from a file, each window's planes built in shared memory and checked by a
+    forked worker: the report of one pass in this process, to the last digit, residual
+    series included; no shared-memory slot is left behind."""
+    run = rotframes.simulate("turntable-spiral", steps=30_001)
+    vec = dict(run.vectors)
+    x = vec["v_Sp"].copy()
+    x[12_345] *= 1 + 1e-9  # a tiny error on one sample
+    vec["v_Sp"] = x
+    path = tmp_path / f"bad.{fmt}"
+    rotframes.record(rotframes.Run(run.t, run.R, vec, run.meta), path)
+    before = _shm_slots()
+    serial = rotframes.check(path, window=4096, jobs=1, keep_residuals=True)
+    forked = rotframes.check(path, window=4096, jobs=2, keep_residuals=True)
+    assert _shm_slots() == before
+    assert not forked.ok and forked.results == serial.results
+    for key, cols in serial.residuals.items():
+        for a, b in zip(cols, forked.residuals[key], strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_a_corrupt_file_on_forked_workers_is_one_error_and_leaves_nothing(tmp_path):
+    from rotframes.errors import FileFormatError
+
+    path = tmp_path / "run.mcap"
+    rotframes.record(rotframes.simulate("turntable-spiral", steps=60_000), path)
+    data = bytearray(path.read_bytes())
+    data[int(len(data) * 0.7)] ^= 0xFF  # a flipped byte in a late chunk
+    path.write_bytes(bytes(data))
+    before = _shm_slots()
+    with pytest.raises(FileFormatError):
+        rotframes.check(path, window=4096, jobs=2)
+    assert _shm_slots() == before

@@ -53,10 +53,14 @@ from rotframes.replay.planes import (
     COARSE_HALF,
     OVERLAP,
     ROLL,
+    Layout,
     Planes,
     Window,
+    fill_planes,
+    layout_of,
     norm3,
     norms,
+    planes_of,
     run_windows,
     windows,
 )
@@ -484,7 +488,11 @@ def _integration_steps(meta: dict[str, Any], fallback: int) -> float:
 # -- one window, and the whole log ---------------------------------------------------------------
 def check_window(w: Window, keep: bool = False) -> tuple[int, list[Item]]:
     """Every check over one window's core: (samples judged, the items in report order)."""
-    p = w.planes()
+    return check_planes(w.planes(), keep)
+
+
+def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
+    """Every check over the core of one window's planes."""
     t = p.t[p.core]
     items: list[Item] = []
     items += _structure(p, t, keep)
@@ -570,11 +578,20 @@ def default_jobs() -> int:
 
 def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = False,
                   jobs: int | None = None) -> Report:
-    """Check a log given as windows on ``jobs`` threads (the report is that of one pass in
-    order).  At most ``jobs + 1`` windows are held at a time."""
+    """Check a log given as windows, ``jobs`` at a time (the report is that of one pass in
+    order): on forked processes where the platform allows it (each window's planes are
+    built in shared memory, so nothing large is pickled), else on threads.  At most
+    ``jobs + 2`` windows are held at a time."""
     keep_freed_memory()
-    checker = Checker(source, keep_residuals)
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
+    if jobs > 1 and _fork_available():
+        return _check_windows_forked(wins, source, keep_residuals, jobs)
+    return _check_windows_threads(wins, source, keep_residuals, jobs)
+
+
+def _check_windows_threads(wins: Iterable[Window], source: str, keep_residuals: bool,
+                           jobs: int) -> Report:
+    checker = Checker(source, keep_residuals)
     it = iter(wins)
     first = next(it, None)
     if first is None:
@@ -644,6 +661,104 @@ def _check_forked(run: Run, wins: list[Window], source: str, keep: bool, jobs: i
     return checker.report()
 
 
+# -- a stream of windows on forked processes ---------------------------------------------------
+#: the slots a worker has attached to, by name (a worker attaches once per slot)
+_ATTACHED: dict[str, Any] = {}
+
+
+def _check_slot(task: tuple[str, int, int, int, int, Layout, dict[str, Any], bool]
+                ) -> tuple[int, list[Item]]:
+    """In a worker: check the window whose planes the parent built in shared memory."""
+    from multiprocessing import shared_memory
+
+    name, rows, n, c0, c1, lay, meta, keep = task
+    shm = _ATTACHED.get(name)
+    if shm is None:
+        # attaching registers the slot again with the resource tracker this worker shares
+        # with the parent (a set: no change); the parent unlinks and unregisters it
+        shm = _ATTACHED[name] = shared_memory.SharedMemory(name=name)
+    buf = np.ndarray((rows, n), dtype=np.float64, buffer=shm.buf)
+    t = np.ndarray((n,), dtype=np.float64, buffer=shm.buf, offset=rows * n * 8)
+    # the items go back pickled: copies, so the slot may be reused at once
+    return check_planes(planes_of(buf, t, lay, meta, slice(c0, c1)), keep)
+
+
+def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs: int
+                          ) -> Report:
+    """The windows of a stream (a file being read) on ``jobs`` forked processes.
+
+    The workers are forked before the first window is read, so before the reader starts
+    its prefetch thread.  The parent reads and builds each window's planes straight into
+    one of ``jobs + 2`` shared-memory slots (the copy it makes anyway); a worker checks the
+    slot and sends back only the verdicts.  A window larger than a slot is checked in the
+    parent."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import resource_tracker, shared_memory
+
+    checker = Checker(source, keep)
+    slots: list[Any] = []
+    # one resource tracker for the parent and the workers, started before they fork: a
+    # worker with a tracker of its own would report the slots it attached to as leaked
+    resource_tracker.ensure_running()
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+        pool.submit(int).result()  # fork every worker now, while this process has one thread
+        it = iter(wins)
+        first = next(it, None)
+        if first is None:
+            return checker.report()
+        run0 = first.pieces[0][0]
+        checker.start(run0)
+        lay, meta = layout_of(run0), run0.meta
+        cap = _window_count(first) + 4 * OVERLAP
+        try:
+            slots = [shared_memory.SharedMemory(create=True, size=(lay.rows + 1) * cap * 8)
+                     for _ in range(jobs + 2)]
+            free = list(range(len(slots)))
+            pending: deque[tuple[int | None, Any]] = deque()
+
+            def drain_one() -> None:
+                slot, fut = pending.popleft()
+                checker.merge(*(fut.result() if slot is not None else fut))
+                if slot is not None:
+                    free.append(slot)
+
+            for w in _chain(first, it):
+                n = _window_count(w)
+                if n > cap:  # an unusually long window: checked here, in order
+                    while pending:
+                        drain_one()
+                    pending.append((None, check_window(w, keep)))
+                    continue
+                if not free:
+                    drain_one()
+                k = free.pop()
+                shm = slots[k]
+                buf = np.ndarray((lay.rows, n), dtype=np.float64, buffer=shm.buf)
+                t = np.ndarray((n,), dtype=np.float64, buffer=shm.buf, offset=lay.rows * n * 8)
+                fill_planes(w.pieces, lay, buf, t)
+                del buf, t
+                pending.append((k, pool.submit(_check_slot, (shm.name, lay.rows, n,
+                                                             w.core.start, w.core.stop, lay,
+                                                             meta, keep))))
+            while pending:
+                drain_one()
+        finally:
+            for shm in slots:
+                shm.close()
+                shm.unlink()
+    return checker.report()
+
+
+def _window_count(w: Window) -> int:
+    return sum(b - a for _, a, b in w.pieces)
+
+
+def _chain(first: Window, rest: Iterator[Window]) -> Iterator[Window]:
+    yield first
+    yield from rest
+
+
 def check_chunks(chunks: Iterable[Run], source: str, keep_residuals: bool = False,
                  jobs: int | None = None) -> Report:
     """Check a log given as consecutive chunks of samples (``jobs`` threads)."""
@@ -660,4 +775,4 @@ def check_run(run: Run, source: str = "<run>", *, window: int | None = None,
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and len(wins) >= MIN_FORK_WINDOWS and _fork_available():
         return _check_forked(run, wins, source, keep_residuals, jobs)
-    return check_windows(iter(wins), source, keep_residuals, jobs)
+    return _check_windows_threads(iter(wins), source, keep_residuals, jobs)

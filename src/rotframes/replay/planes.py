@@ -136,17 +136,31 @@ class Planes:
         return self.buffer[0:9, self.core].T.reshape(-1, 3, 3)
 
 
-def build_planes(pieces: list[Piece], core: slice) -> Planes:
-    """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
-    run0 = pieces[0][0]
-    sp_names = tuple(n for n in run0.names() if n in run0.vectors_Sp)
-    # S rows: the vectors logged in both bases first, so that both blocks line up
-    names = sp_names + tuple(n for n in run0.names() if n not in run0.vectors_Sp)
-    scalar_names = tuple(run0.scalars)
-    rows = 9 + 3 * (len(names) + len(sp_names)) + len(scalar_names)
-    n = sum(b - a for _, a, b in pieces)
-    buf = np.empty((rows, n))
-    t = np.empty(n)
+@dataclass(frozen=True)
+class Layout:
+    """Which rows of a planes buffer hold what: R (rows 0-8), the S components of every
+    vector (those logged in both bases first, so that both blocks line up), the logged S'
+    components, then the scalars."""
+
+    order: tuple[str, ...]  # the vectors in the Run's order
+    names: tuple[str, ...]  # the vectors in the order of their S rows
+    sp_names: tuple[str, ...]
+    scalar_names: tuple[str, ...]
+
+    @property
+    def rows(self) -> int:
+        return 9 + 3 * (len(self.names) + len(self.sp_names)) + len(self.scalar_names)
+
+
+def layout_of(run: Run) -> Layout:
+    sp_names = tuple(n for n in run.names() if n in run.vectors_Sp)
+    names = sp_names + tuple(n for n in run.names() if n not in run.vectors_Sp)
+    return Layout(tuple(run.names()), names, sp_names, tuple(run.scalars))
+
+
+def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
+    """Copy the samples of ``pieces`` (consecutive in time) into ``buf`` (rows, n) and
+    ``t`` (n,)."""
     o = 0
     for run, a, b in pieces:
         k = b - a
@@ -154,30 +168,46 @@ def build_planes(pieces: list[Piece], core: slice) -> Planes:
         t[cols] = run.t[a:b]
         buf[0:9, cols] = run.R[a:b].reshape(k, 9).T
         r = 9
-        for name in names:
+        for name in lay.names:
             buf[r:r + 3, cols] = run[name][a:b].T
             r += 3
         sp = run.vectors_Sp
-        for name in sp_names:
+        for name in lay.sp_names:
             buf[r:r + 3, cols] = sp[name][a:b].T
             r += 3
-        for name in scalar_names:
+        for name in lay.scalar_names:
             buf[r, cols] = run.scalars[name][a:b]
             r += 1
         o += k
+
+
+def planes_of(buf: Array, t: Array, lay: Layout, meta: dict[str, Any], core: slice) -> Planes:
+    """The :class:`Planes` over a filled buffer (views, no copies)."""
+    n = t.shape[0]
     S, Sp, scalars = {}, {}, {}
-    row = {name: 9 + 3 * k for k, name in enumerate(names)}
-    for name in run0.names():  # in the Run's order
+    row = {name: 9 + 3 * k for k, name in enumerate(lay.names)}
+    for name in lay.order:  # in the Run's order
         S[name] = buf[row[name]:row[name] + 3]
-    r = 9 + 3 * len(names)
-    for name in sp_names:
+    r = 9 + 3 * len(lay.names)
+    for name in lay.sp_names:
         Sp[name] = buf[r:r + 3]
         r += 3
-    for name in scalar_names:
+    for name in lay.scalar_names:
         scalars[name] = buf[r]
         r += 1
-    return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(sp_names), scalars,
-                  run0.meta, core, buf, sp_names)
+    return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(lay.sp_names), scalars,
+                  meta, core, buf, lay.sp_names)
+
+
+def build_planes(pieces: list[Piece], core: slice) -> Planes:
+    """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
+    run0 = pieces[0][0]
+    lay = layout_of(run0)
+    n = sum(b - a for _, a, b in pieces)
+    buf = np.empty((lay.rows, n))
+    t = np.empty(n)
+    fill_planes(pieces, lay, buf, t)
+    return planes_of(buf, t, lay, run0.meta, core)
 
 
 # -- windows -----------------------------------------------------------------------------------

@@ -27,9 +27,11 @@ a neighbourhood) the estimate means nothing: those samples are counted as not ju
 
 Checks stream over windows of samples (:mod:`rotframes.replay.planes`, with an overlap for
 the stencils), so a log larger than memory is checked with bounded memory.  Windows are
-checked ``jobs`` at a time, on threads for a file (numpy releases the GIL inside each call)
-and on forked processes for a large in-memory Run, and merged in order, so the report is
-that of one pass.
+checked ``jobs`` at a time on forked processes (on 2 cores threads reach 1.25x: the GIL
+between numpy calls; processes 1.7x): an in-memory Run is inherited through the fork, a
+file's windows are built by the reading process in shared-memory slots.  Where processes
+cannot be forked (not Linux, a daemonic Dask worker) windows run on threads.  Either way
+they are merged in order, so the report is that of one pass.
 """
 
 from __future__ import annotations
@@ -761,7 +763,7 @@ def _chain(first: Window, rest: Iterator[Window]) -> Iterator[Window]:
 
 def check_chunks(chunks: Iterable[Run], source: str, keep_residuals: bool = False,
                  jobs: int | None = None) -> Report:
-    """Check a log given as consecutive chunks of samples (``jobs`` threads)."""
+    """Check a log given as consecutive chunks of samples, ``jobs`` windows at a time."""
     return check_windows(windows(chunks), source, keep_residuals, jobs)
 
 

@@ -93,18 +93,19 @@ def test_forked_workers_give_the_report_of_one_pass():
     assert not forked.ok and any("G rule on v:" in f.name for f in forked.failed)
 
 
-def _shm_slots() -> set[str]:
+def _shm_slots() -> tuple[set[str], int]:
+    """What a check could leave behind: files in /dev/shm, and open descriptors."""
     import os
 
-    return {n for n in os.listdir("/dev/shm") if n.startswith("psm_")} if os.path.isdir(
-        "/dev/shm") else set()
+    shm = set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
+    return shm, len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else 0
 
 
 @pytest.mark.parametrize("fmt", ["mcap", "rrd"])
 def test_a_file_checked_on_forked_workers_gives_the_report_of_one_pass(tmp_path, fmt):
     """Streamed from a file, each window's planes built in shared memory and checked by a
     forked worker: the report of one pass in this process, to the last digit, residual
-    series included; no shared-memory slot is left behind."""
+    series included; no slot (memory file) is left behind."""
     run = rotframes.simulate("turntable-spiral", steps=30_001)
     vec = dict(run.vectors)
     x = vec["v_Sp"].copy()

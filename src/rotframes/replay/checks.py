@@ -586,7 +586,7 @@ def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = Fa
     ``jobs + 2`` windows are held at a time."""
     keep_freed_memory()
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
-    if jobs > 1 and _fork_available():
+    if jobs > 1 and _fork_available() and hasattr(os, "memfd_create"):
         return _check_windows_forked(wins, source, keep_residuals, jobs)
     return _check_windows_threads(wins, source, keep_residuals, jobs)
 
@@ -664,23 +664,29 @@ def _check_forked(run: Run, wins: list[Window], source: str, keep: bool, jobs: i
 
 
 # -- a stream of windows on forked processes ---------------------------------------------------
-#: the slots a worker has attached to, by name (a worker attaches once per slot)
-_ATTACHED: dict[str, Any] = {}
+#: the slots' memory files, created before the workers fork (so they inherit them)
+_SLOT_FDS: list[int] = []
+#: a worker's mappings of the slots: slot -> (size, mmap)
+_MAPPED: dict[int, tuple[int, Any]] = {}
 
 
-def _check_slot(task: tuple[str, int, int, int, int, Layout, dict[str, Any], bool]
+def _slot_arrays(mm: Any, rows: int, n: int) -> tuple[Array, Array]:
+    """The (rows, n) planes and the (n,) times of a window at the start of a slot."""
+    buf = np.ndarray((rows, n), dtype=np.float64, buffer=mm)
+    t = np.ndarray((n,), dtype=np.float64, buffer=mm, offset=rows * n * 8)
+    return buf, t
+
+
+def _check_slot(task: tuple[int, int, int, int, int, int, Layout, dict[str, Any], bool]
                 ) -> tuple[int, list[Item]]:
-    """In a worker: check the window whose planes the parent built in shared memory."""
-    from multiprocessing import shared_memory
+    """In a worker: check the window whose planes the parent built in slot ``k``."""
+    import mmap
 
-    name, rows, n, c0, c1, lay, meta, keep = task
-    shm = _ATTACHED.get(name)
-    if shm is None:
-        # attaching registers the slot again with the resource tracker this worker shares
-        # with the parent (a set: no change); the parent unlinks and unregisters it
-        shm = _ATTACHED[name] = shared_memory.SharedMemory(name=name)
-    buf = np.ndarray((rows, n), dtype=np.float64, buffer=shm.buf)
-    t = np.ndarray((n,), dtype=np.float64, buffer=shm.buf, offset=rows * n * 8)
+    k, size, rows, n, c0, c1, lay, meta, keep = task
+    have = _MAPPED.get(k)
+    if have is None or have[0] != size:
+        _MAPPED[k] = have = (size, mmap.mmap(_SLOT_FDS[k], size))
+    buf, t = _slot_arrays(have[1], rows, n)
     # the items go back pickled: copies, so the slot may be reused at once
     return check_planes(planes_of(buf, t, lay, meta, slice(c0, c1)), keep)
 
@@ -689,39 +695,43 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
                           ) -> Report:
     """The windows of a stream (a file being read) on ``jobs`` forked processes.
 
-    The workers are forked before the first window is read, so before the reader starts
-    its prefetch thread.  The parent reads and builds each window's planes straight into
-    one of ``jobs + 2`` shared-memory slots (the copy it makes anyway); a worker checks the
-    slot and sends back only the verdicts.  A window larger than a slot is checked in the
-    parent."""
+    ``jobs + 2`` slots are anonymous memory files (``memfd_create``: no name, nothing in
+    /dev/shm, whose size a container may cap, and gone with the last process that holds
+    them, even a killed one).  The workers are forked first, inheriting the slots, while
+    this process has one thread (the reader starts its prefetch thread later).  The parent
+    reads, sizes the slots from the first window, and builds each window's planes straight
+    into a free slot (the copy it makes anyway); a worker checks the slot and sends back
+    only the verdicts.  A window larger than a slot is checked in the parent."""
+    import mmap
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import resource_tracker, shared_memory
 
+    global _SLOT_FDS
     checker = Checker(source, keep)
-    slots: list[Any] = []
-    # one resource tracker for the parent and the workers, started before they fork: a
-    # worker with a tracker of its own would report the slots it attached to as leaked
-    resource_tracker.ensure_running()
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
-        pool.submit(int).result()  # fork every worker now, while this process has one thread
-        it = iter(wins)
-        first = next(it, None)
-        if first is None:
-            return checker.report()
-        run0 = first.pieces[0][0]
-        checker.start(run0)
-        lay, meta = layout_of(run0), run0.meta
-        cap = _window_count(first) + 4 * OVERLAP
-        try:
-            slots = [shared_memory.SharedMemory(create=True, size=(lay.rows + 1) * cap * 8)
-                     for _ in range(jobs + 2)]
-            free = list(range(len(slots)))
+    fds = [os.memfd_create(f"rotframes-window-{k}") for k in range(jobs + 2)]
+    maps: list[Any] = []
+    try:
+        _SLOT_FDS = fds
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+            pool.submit(int).result()  # fork every worker now, with the slots, one thread
+            it = iter(wins)
+            first = next(it, None)
+            if first is None:
+                return checker.report()
+            run0 = first.pieces[0][0]
+            checker.start(run0)
+            lay, meta = layout_of(run0), run0.meta
+            cap = _window_count(first) + 4 * OVERLAP
+            size = (lay.rows + 1) * cap * 8
+            for fd in fds:
+                os.ftruncate(fd, size)
+                maps.append(mmap.mmap(fd, size))
+            free = list(range(len(fds)))
             pending: deque[tuple[int | None, Any]] = deque()
 
             def drain_one() -> None:
-                slot, fut = pending.popleft()
-                checker.merge(*(fut.result() if slot is not None else fut))
+                slot, got = pending.popleft()
+                checker.merge(*(got.result() if slot is not None else got))
                 if slot is not None:
                     free.append(slot)
 
@@ -735,20 +745,23 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
                 if not free:
                     drain_one()
                 k = free.pop()
-                shm = slots[k]
-                buf = np.ndarray((lay.rows, n), dtype=np.float64, buffer=shm.buf)
-                t = np.ndarray((n,), dtype=np.float64, buffer=shm.buf, offset=lay.rows * n * 8)
+                buf, t = _slot_arrays(maps[k], lay.rows, n)
                 fill_planes(w.pieces, lay, buf, t)
                 del buf, t
-                pending.append((k, pool.submit(_check_slot, (shm.name, lay.rows, n,
+                pending.append((k, pool.submit(_check_slot, (k, size, lay.rows, n,
                                                              w.core.start, w.core.stop, lay,
                                                              meta, keep))))
             while pending:
                 drain_one()
-        finally:
-            for shm in slots:
-                shm.close()
-                shm.unlink()
+    finally:
+        _SLOT_FDS = []
+        for mm in maps:
+            try:
+                mm.close()
+            except BufferError:  # a view still alive (an error mid-window): the GC frees it
+                pass
+        for fd in fds:
+            os.close(fd)
     return checker.report()
 
 

@@ -135,3 +135,16 @@ def test_a_corrupt_file_on_forked_workers_is_one_error_and_leaves_nothing(tmp_pa
     with pytest.raises(FileFormatError):
         rotframes.check(path, window=4096, jobs=2)
     assert _shm_slots() == before
+
+
+def test_a_window_longer_than_the_slots_is_checked_in_order():
+    """The slots are sized from the first window; a longer one is checked by the reading
+    process itself, between the others, and the report is still that of one pass."""
+    whole = rotframes.simulate("turntable-spiral", steps=12_000)
+    x = whole["a_SS"].copy()
+    x[3_000] *= 1 + 1e-9  # inside the long second chunk
+    whole = rotframes.Run(whole.t, whole.R, {**whole.vectors, "a_SS": x}, whole.meta)
+    pieces = [whole[0:200], whole[200:6_000], whole[6_000:6_300], whole[6_300:12_000]]
+    serial = check_chunks(iter(pieces), "<cut>", jobs=1)
+    forked = check_chunks(iter(pieces), "<cut>", jobs=2)
+    assert not serial.ok and forked.results == serial.results

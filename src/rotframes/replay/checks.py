@@ -36,6 +36,7 @@ they are merged in order, so the report is that of one pass.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 from collections import deque
@@ -721,26 +722,25 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
             run0 = first.pieces[0][0]
             checker.start(run0)
             lay, meta = layout_of(run0), run0.meta
-            cap = _window_count(first) + 4 * OVERLAP
+            cap = first.n + 4 * OVERLAP
             size = (lay.rows + 1) * cap * 8
             for fd in fds:
                 os.ftruncate(fd, size)
                 maps.append(mmap.mmap(fd, size))
             free = list(range(len(fds)))
-            pending: deque[tuple[int | None, Any]] = deque()
+            pending: deque[tuple[int, Future[tuple[int, list[Item]]]]] = deque()
 
             def drain_one() -> None:
-                slot, got = pending.popleft()
-                checker.merge(*(got.result() if slot is not None else got))
-                if slot is not None:
-                    free.append(slot)
+                slot, fut = pending.popleft()
+                checker.merge(*fut.result())
+                free.append(slot)
 
-            for w in _chain(first, it):
-                n = _window_count(w)
+            for w in itertools.chain([first], it):
+                n = w.n
                 if n > cap:  # an unusually long window: checked here, in order
                     while pending:
                         drain_one()
-                    pending.append((None, check_window(w, keep)))
+                    checker.merge(*check_window(w, keep))
                     continue
                 if not free:
                     drain_one()
@@ -763,15 +763,6 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
         for fd in fds:
             os.close(fd)
     return checker.report()
-
-
-def _window_count(w: Window) -> int:
-    return sum(b - a for _, a, b in w.pieces)
-
-
-def _chain(first: Window, rest: Iterator[Window]) -> Iterator[Window]:
-    yield first
-    yield from rest
 
 
 def check_chunks(chunks: Iterable[Run], source: str, keep_residuals: bool = False,

@@ -89,8 +89,7 @@ class Planes:
     meta: dict[str, Any]
     core: slice
     buffer: Array = field(repr=False)
-    #: the vectors logged in both bases, in the order of their rows in both blocks
-    both: tuple[str, ...] = ()
+    layout: Layout = field(repr=False)
     _mag: dict[str, Array] = field(default_factory=dict, repr=False)
 
     @property
@@ -106,13 +105,14 @@ class Planes:
     def mag(self, name: str) -> Array:
         """|x| over the whole window (the rounding scale of a logged vector)."""
         if not self._mag and self.S:  # every vector's at once: one pass over the S rows
-            self._mag = dict(zip(self._s_rows(), norms(self.buffer[9:9 + 3 * len(self.S)]),
-                                 strict=True))
+            self._mag = dict(zip(self.layout.names,
+                                 norms(self.buffer[9:9 + 3 * len(self.S)]), strict=True))
         return self._mag[name]
 
-    def _s_rows(self) -> tuple[str, ...]:
-        """The vectors in the order of their S rows: those logged in both bases first."""
-        return self.both + tuple(n for n in self.S if n not in self.logged_Sp)
+    @property
+    def both(self) -> tuple[str, ...]:
+        """The vectors logged in both bases, in the order of their rows in both blocks."""
+        return self.layout.sp_names
 
     def both_blocks(self) -> tuple[Array, Array]:
         """(k, 3, n) S and S' components of the k vectors logged in both bases (views)."""
@@ -196,7 +196,7 @@ def planes_of(buf: Array, t: Array, lay: Layout, meta: dict[str, Any], core: sli
         scalars[name] = buf[r]
         r += 1
     return Planes(t, buf[0:9].reshape(3, 3, n), S, Sp, frozenset(lay.sp_names), scalars,
-                  meta, core, buf, lay.sp_names)
+                  meta, core, buf, lay)
 
 
 def build_planes(pieces: list[Piece], core: slice) -> Planes:
@@ -218,6 +218,11 @@ class Window:
 
     pieces: list[Piece]
     core: slice
+
+    @property
+    def n(self) -> int:
+        """Samples in the window, context included."""
+        return _count(self.pieces)
 
     def planes(self) -> Planes:
         return build_planes(self.pieces, self.core)

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.replay.verdicts import CheckResult, Report
+from rotframes.replay.verdicts import CheckResult, Report, safe_ratio
 
 __all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]
 
@@ -115,10 +115,8 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         order = np.argsort(t, kind="stable")  # merged windows are in order; kept series too
         t, resid, tol = t[order], resid[order], tol[order]
         t_lo, t_hi = min(t_lo, float(t[0])), max(t_hi, float(t[-1]))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(tol > 0, resid / tol, np.where(resid > 0, np.inf, 0.0))
         with np.errstate(divide="ignore"):
-            shown = np.log10(np.where(np.isnan(ratio), np.inf, ratio))
+            shown = np.log10(safe_ratio(resid, tol))
         np.clip(shown, -LOG_RATIO_SHOWN, LOG_RATIO_SHOWN, out=shown)
         index = [rr.TimeColumn("t", duration=np.round(t * 1e9).astype("timedelta64[ns]"))]
         rec.send_columns(f"ratio/{ent}", indexes=index, columns=rr.Scalars.columns(scalars=shown))

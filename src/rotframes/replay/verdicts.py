@@ -133,7 +133,7 @@ def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
     i = int(np.argmax(ratio))  # the first NaN if any
     top = float(ratio[i])
     if not top <= 1.0:  # NaN (0/0 included), inf or a failure
-        ratio = _safe_ratio(residual, tol)
+        ratio = safe_ratio(residual, tol)
         part.failures = int((~(ratio <= 1.0)).sum())
         i = int(np.argmax(ratio))
         top = float(ratio[i])
@@ -144,7 +144,7 @@ def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
 _TINY = float(np.finfo(np.float64).tiny)
 
 
-def _safe_ratio(residual: Array, tol: Array) -> Array:
+def safe_ratio(residual: Array, tol: Array) -> Array:
     """residual / tol where 0/0 is a pass (0) and x/0, NaN and infinite residuals fail (inf)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tol > 0, residual / tol, np.where(residual > 0, np.inf, 0.0))
@@ -172,7 +172,7 @@ def judge_worst(key: str, cls: str, t: Array, residual: Array, tol: Array,
     worst = ratio.max(axis=0)  # NaN propagates
     i = int(np.argmax(worst))
     if not float(worst[i]) <= 1.0:
-        ratio = _safe_ratio(residual, tol)
+        ratio = safe_ratio(residual, tol)
         worst = ratio.max(axis=0)
         part.failures = int((~(worst <= 1.0)).sum())
         i = int(np.argmax(worst))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -25,12 +26,29 @@ class Loaded:
     message: str = ""
 
 
-def _path(path: str | os.PathLike[str]) -> Path:
+def regular_file(path: str | os.PathLike[str]) -> Path:
+    """``path`` if it names a regular file, else a one-line :class:`FileFormatError`: a
+    named pipe would block the reader forever, a device (``/dev/zero``) never ends, a
+    directory is no log.  The one path validation of every reader."""
     p = Path(path)
-    if not p.exists():
-        raise FileFormatError(f"{p}: no such file")
-    if p.is_dir():
-        raise FileFormatError(f"{p}: is a directory")
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise FileFormatError(f"{p}: no such file") from None
+    except OSError as exc:
+        raise FileFormatError(f"{p}: cannot open ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise FileFormatError(f"{p}: is a directory, not a log file")
+    if not stat.S_ISREG(mode):
+        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
+                if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+                if stat.S_ISSOCK(mode) else "not a regular file")
+        raise FileFormatError(f"{p}: is {kind}, not a regular file (a log must be a file)")
+    return p
+
+
+def _path(path: str | os.PathLike[str]) -> Path:
+    p = regular_file(path)
     if p.suffix not in (".rrd", ".mcap") and not p.name.endswith((".rrd.part", ".mcap.part")):
         raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
                               "expected .rrd or .mcap")

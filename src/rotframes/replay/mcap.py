@@ -25,12 +25,11 @@ from rotframes.run import Run
 
 
 def _open(path: Path):
+    from rotframes.replay.load import regular_file
+
+    regular_file(path)
     try:
         return open(path, "rb")
-    except FileNotFoundError:
-        raise FileFormatError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise FileFormatError(f"{path}: is a directory, not an MCAP file") from None
     except OSError as exc:
         raise FileFormatError(f"{path}: cannot open ({exc.strerror})") from None
 

@@ -141,10 +141,9 @@ class _Source:
     def __init__(self, path: str) -> None:
         from rerun.chunk import RrdReader
 
-        if not os.path.exists(path):
-            raise _fail(path, "no such file")
-        if os.path.isdir(path):
-            raise _fail(path, "is a directory, not an .rrd file")
+        from rotframes.replay.load import regular_file
+
+        regular_file(path)
         self.path = path
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
         frames = _scan_frames(path)

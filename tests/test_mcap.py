@@ -122,7 +122,8 @@ def test_unlogged_vectors_are_absent(spiral_file: Path, spiral: Run) -> None:
 
 
 def test_file_written_by_the_official_encoder(spiral: Run, tmp_path: Path) -> None:
-    """A user's file: official encoder (zeros omitted), zstd, no rotframes Metadata."""
+    """A user's file: official encoder (zeros omitted), zstd, a rotframes Metadata record
+    without the checksum entry (which only rotframes writes)."""
     cls = state_message_class()
     path = tmp_path / "user.mcap"
     run = spiral[:300]
@@ -139,6 +140,8 @@ def test_file_written_by_the_official_encoder(spiral: Run, tmp_path: Path) -> No
             m.Sp.r.extend(run.in_Sp("r")[i])
             ns = int(round(run.t[i] * 1e9))
             w.add_message(ch, ns, m.SerializeToString(), ns)
+        w.add_metadata("rotframes", {"schema_version": "1", "meta": "{}",
+                                     "steps": str(run.n)})
         w.finish()
     loaded, info = read_mcap(path)
     assert info["decoder"] == "protobuf" and info["complete"] and loaded.n == run.n

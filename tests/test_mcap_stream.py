@@ -9,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 
 import rotframes
-from rotframes.errors import RecordError
+from rotframes.errors import FileFormatError, RecordError
 from rotframes.recorders.mcap import (
     McapStreamWriter,
     SceneClock,
@@ -146,4 +146,7 @@ def test_stream_writer_as_context_manager(tmp_path: Path) -> None:
     with pytest.raises(RuntimeError), McapStreamWriter(tmp_path / "boom.mcap") as writer:
         writer.write(chunks[0])
         raise RuntimeError("simulation failed")
-    assert not load_file(tmp_path / "boom.mcap").complete
+    with pytest.raises(FileFormatError, match="boom.mcap: truncated or damaged file: "
+                                              "only 180 steps readable"):
+        load_file(tmp_path / "boom.mcap")  # a prefix, not named .part: never the whole run
+    assert not load_file(tmp_path / "boom.mcap", recover=True).complete

@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import rotframes
@@ -53,3 +54,183 @@ def test_device_and_directory_are_refused(tmp_path: Path) -> None:
     with pytest.raises(FileFormatError, match="is a device"):
         read_rrd("/dev/zero")
     _one_line_exit_2(_cli("inspect", "/dev/zero"), "/dev/zero")
+
+
+# -- 1. the metadata under a checksum ------------------------------------------------------
+@pytest.fixture(scope="module")
+def spiral() -> rotframes.Run:
+    return rotframes.simulate("turntable-spiral", steps=2001)
+
+
+@pytest.fixture(scope="module")
+def mcap_bytes(spiral: rotframes.Run, tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    path = tmp_path_factory.mktemp("m") / "s.mcap"
+    rotframes.record(spiral, path)
+    return path.read_bytes()
+
+
+def _meta_offset(data: bytes) -> int:
+    """A byte of the ``meta`` JSON value inside the rotframes Metadata record."""
+    at = data.index(b'"special_case"')
+    assert data.count(b'"special_case"') == 1
+    return at + 3
+
+
+@pytest.mark.parametrize("name, where, needle", [
+    ("s.mcap", "meta", "metadata checksum mismatch"),  # the first the reader meets
+    ("s.mcap", "name", "data section CRC mismatch"),  # generic path: DataEnd checked too
+    ("s.mcap.part", "meta", "Metadata 'rotframes': metadata checksum mismatch"),
+    ("s.mcap.part", "name", "without a 'rotframes' Metadata record"),
+])
+def test_flipped_mcap_metadata_byte_is_an_error(mcap_bytes: bytes, tmp_path: Path, name: str,
+                                                where: str, needle: str) -> None:
+    data = bytearray(mcap_bytes if name == "s.mcap" else mcap_bytes[:len(mcap_bytes) * 9 // 10])
+    at = (_meta_offset(data) if where == "meta"
+          else data.index(b"\x09\x00\x00\x00rotframes") + 7)  # the Metadata record's name
+    data[at] ^= 0x04
+    path = tmp_path / name
+    path.write_bytes(bytes(data))
+    with pytest.raises(FileFormatError, match=needle):
+        load_file(path)
+    _one_line_exit_2(_cli("check", path), needle)
+
+
+def test_mcap_metadata_carries_its_checksum(mcap_bytes: bytes, tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    from rotframes.schemas.integrity import metadata_crc32
+
+    path = tmp_path / "s.mcap"
+    path.write_bytes(mcap_bytes)
+    with open(path, "rb") as f:
+        (md,) = [m for m in make_reader(f).iter_metadata() if m.name == "rotframes"]
+    assert md.metadata["crc32"] == metadata_crc32(md.metadata)
+    assert len(md.metadata["crc32"]) == 8
+
+
+def _rrd_with_property(run: rotframes.Run, path: Path, monkeypatch: pytest.MonkeyPatch,
+                       damage) -> Path:  # noqa: ANN001 - entries -> entries
+    import rotframes.recorders.rrd as rec_rrd
+
+    real = rec_rrd.with_crc32
+    monkeypatch.setattr(rec_rrd, "with_crc32", lambda entries: damage(real(entries)))
+    rotframes.record(run, path)
+    monkeypatch.undo()
+    return path
+
+
+def _mass_flipped(entries: dict) -> dict:
+    out = dict(entries)
+    out["meta_json"] = out["meta_json"].replace('"turntable-spiral"', '"turntable-spiraL"')
+    assert out["meta_json"] != entries["meta_json"]
+    return out
+
+
+def test_rrd_property_under_checksum(spiral: rotframes.Run, tmp_path: Path,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    run = spiral[:300]
+    flipped = _rrd_with_property(run, tmp_path / "flip.rrd", monkeypatch, _mass_flipped)
+    with pytest.raises(FileFormatError, match="rotframes property: metadata checksum mismatch"):
+        load_file(flipped)
+    _one_line_exit_2(_cli("check", flipped), "metadata checksum mismatch")
+    # a flipped byte in the name of the checksum column cannot pass for an older file
+    renamed = _rrd_with_property(run, tmp_path / "renamed.rrd", monkeypatch, lambda e: {
+        ("crc33" if k == "crc32" else k): v for k, v in e.items()})
+    with pytest.raises(FileFormatError, match="unknown key 'crc33'"):
+        load_file(renamed)
+    # a file written before the checksum (same schema version) reads exactly as before
+    old = _rrd_with_property(run, tmp_path / "old.rrd", monkeypatch,
+                             lambda e: {k: v for k, v in e.items() if k != "crc32"})
+    assert rotframes.load(old) == run
+    assert rotframes.load(_rrd_with_property(run, tmp_path / "new.rrd", monkeypatch,
+                                             lambda e: e)) == run
+
+
+# -- 2. steps and sample count checked on the generic path ---------------------------------
+def _user_file(run: rotframes.Run, path: Path, steps: list[int] | None = None,
+               log_times: list[int] | None = None, announce: int | None = None,
+               cut: float | None = None) -> Path:
+    """A file written by another program: the official encoder, small zstd chunks, the
+    rotframes Metadata record without checksum."""
+    from mcap.writer import CompressionType, Writer
+
+    from rotframes.recorders.mcap_schema import file_descriptor_set, state_message_class
+
+    cls = state_message_class()
+    order = list(range(run.n)) if steps is None else steps
+    with open(path, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD, chunk_size=4_000)
+        w.start()
+        w.add_metadata("rotframes", {"schema_version": "1", "meta": "{}",
+                                     "steps": str(run.n if announce is None else announce)})
+        sid = w.register_schema("rotframes.KinematicState", "protobuf", file_descriptor_set())
+        ch = w.register_channel("/rotframes/state", "protobuf", sid)
+        for k, i in enumerate(order):
+            m = cls(schema_version=1, step=i, t=run.t[i])
+            m.R.extend(run.R[i].ravel())
+            m.S.r.extend(run["r"][i])
+            ns = int(round(run.t[i] * 1e9)) if log_times is None else log_times[k]
+            w.add_message(ch, ns, m.SerializeToString(), ns)
+        w.finish()
+    if cut is not None:
+        data = path.read_bytes()
+        path.write_bytes(data[:int(len(data) * cut)])
+    return path
+
+
+def test_generic_path_exact_when_whole(spiral: rotframes.Run, tmp_path: Path) -> None:
+    run = spiral[:400]
+    loaded = load_file(_user_file(run, tmp_path / "u.mcap"))
+    assert loaded.complete and np.array_equal(loaded.run.t, run.t)
+    assert np.array_equal(loaded.run.R, run.R) and np.array_equal(loaded.run["r"], run["r"])
+
+
+@pytest.mark.parametrize("damage, needle", [
+    ({"steps": [i for i in range(400) if i != 123]}, "step 123 missing"),
+    ({"steps": [*range(200), 199, *range(200, 400)]}, "step 199 logged more than once"),
+    ({"steps": [*range(10), 11, 10, *range(12, 400)]}, "step 10 missing"),
+    ({"log_times": list(range(400, 0, -1))}, "log_time decreases at step 1"),
+    ({"announce": 500}, "400 of 500 steps"),
+    ({"announce": 300}, "400 state messages, the metadata announces 300"),
+    ({"cut": 0.6}, "truncated or damaged file: only"),
+])
+def test_generic_path_damage_is_an_error(spiral: rotframes.Run, tmp_path: Path, damage: dict,
+                                         needle: str) -> None:
+    path = _user_file(spiral[:400], tmp_path / "u.mcap", **damage)
+    with pytest.raises(FileFormatError, match=needle):
+        load_file(path)
+    _one_line_exit_2(_cli("check", path), needle)
+
+
+def test_generic_part_recovers_an_exact_prefix(spiral: rotframes.Run, tmp_path: Path) -> None:
+    run = spiral[:400]
+    path = _user_file(run, tmp_path / "u.mcap.part", cut=0.6)
+    loaded = load_file(path)
+    k = loaded.run.n
+    assert not loaded.complete and 0 < k < 400
+    assert f"recovered {k} of 400 steps" in loaded.message
+    assert np.array_equal(loaded.run.t, run.t[:k]) and np.array_equal(loaded.run.R, run.R[:k])
+    assert np.array_equal(loaded.run["r"], run["r"][:k])
+
+
+def test_check_of_a_part_says_recovered(spiral: rotframes.Run, mcap_bytes: bytes,
+                                        tmp_path: Path) -> None:
+    import json
+
+    path = tmp_path / "s.mcap.part"
+    path.write_bytes(mcap_bytes[:len(mcap_bytes) * 7 // 10])
+    k = load_file(path).run.n
+    assert 0 < k < spiral.n
+    rep = rotframes.check(path)
+    assert rep.n == k and rep.recovered is not None
+    assert rep.recovered["steps"] == k and rep.recovered["expected"] == spiral.n
+    proc = _cli("check", path, "--json", tmp_path / "r.json")
+    assert proc.returncode == 0, proc.stderr
+    assert f"RECOVERED   only {k} of {spiral.n} steps were recovered" in proc.stdout
+    got = json.loads((tmp_path / "r.json").read_text())["recovered"]
+    assert (got["steps"], got["expected"]) == (k, spiral.n)
+    # the same bytes under the complete name: exit 2, never a PASS on a prefix
+    whole = tmp_path / "s.mcap"
+    whole.write_bytes(path.read_bytes())
+    _one_line_exit_2(_cli("check", whole), f"only {k} of {spiral.n} steps readable")
+    assert rotframes.check(spiral).recovered is None

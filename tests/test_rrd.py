@@ -254,7 +254,7 @@ def test_file_cut_at_any_byte_recovers_whole_blocks(fraction: float,
                                                      tmp_path: Path) -> None:
     run, full = blocks_file
     data = full.read_bytes()
-    path = tmp_path / "cut.rrd"
+    path = tmp_path / "cut.rrd.part"
     path.write_bytes(data[:int(len(data) * fraction)])
     try:
         loaded = load_file(path)
@@ -280,7 +280,7 @@ def test_recovered_steps_grow_with_the_cut(blocks_file: tuple[Run, Path],
     data = full.read_bytes()
     got = []
     for fraction in (0.7, 0.8, 0.9, 0.99):
-        path = tmp_path / f"cut{fraction}.rrd"
+        path = tmp_path / f"cut{fraction}.rrd.part"
         path.write_bytes(data[:int(len(data) * fraction)])
         got.append(load_file(path).run.n)
     assert got == sorted(got) and got[0] < got[-1]

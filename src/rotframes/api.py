@@ -17,5 +17,10 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,
                          jobs=jobs)
-    return check_chunks(iter_chunks(source, window or DEFAULT_WINDOW), str(source),
-                        keep_residuals, jobs)
+    info: dict = {}
+    report = check_chunks(iter_chunks(source, window or DEFAULT_WINDOW, report=info),
+                          str(source), keep_residuals, jobs)
+    if info and not info.get("complete", True):  # an interrupted recording (a .part)
+        report.recovered = {"steps": info.get("steps"), "expected": info.get("expected_steps"),
+                            "why": info.get("why", "")}
+    return report

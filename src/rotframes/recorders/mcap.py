@@ -14,8 +14,10 @@ Channels (message and schema encoding protobuf):
 log_time = publish_time = round(t·1e9) ns; sequence = step mod 2³².  The Metadata record
 ``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
 lists, the logged names in file order), ``steps``, ``schema_version`` and
-``rotframes_version``.  Chunks are lz4, ~``chunk_size`` bytes, one channel each, written and
-flushed to the OS as soon as they are full, so a killed recorder leaves its finished chunks.
+``rotframes_version``, ``state_topic`` and ``crc32``, the checksum of all the others
+(:mod:`rotframes.schemas.integrity`).  Chunks are lz4, ~``chunk_size`` bytes, one channel
+each, written and flushed to the OS as soon as they are full, so a killed recorder leaves
+its finished chunks.
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
 memory); :func:`write_mcap` is that writer fed one Run, :func:`write_mcap_chunks` adds the
@@ -57,6 +59,7 @@ from rotframes.recorders.mcap_schema import (
 )
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
+from rotframes.schemas.integrity import with_crc32
 
 if TYPE_CHECKING:
     from rotframes.recorders import Recorded
@@ -271,7 +274,7 @@ def _metadata(run: Run, steps: int | None) -> dict[str, str]:
     }
     if steps is None:
         del md["steps"]
-    return md
+    return {k: str(v) for k, v in with_crc32(md).items()}
 
 
 class McapStreamWriter:

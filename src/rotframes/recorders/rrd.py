@@ -28,7 +28,8 @@ Entity paths (:data:`LAYOUT` is the single source, the reader uses it too):
   path as a static ``LineStrips3D``).
 * recording properties: ``rotframes`` (``schema_version``, ``rows``, ``columns`` — JSON
   of which vectors each group entity packs —, ``meta_json``, the complete ``run.meta``,
-  ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON),
+  ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON, and ``crc32``, the checksum
+  of all the others, :mod:`rotframes.schemas.integrity`),
   ``scenario`` (its name and parameters), and, written last, ``rotframes_complete``
   (``rows``): a file without it is an unfinished recording.
 
@@ -74,6 +75,7 @@ from rotframes.schemas import (
     SCHEMA_VERSION,
     VELOCITIES,
 )
+from rotframes.schemas.integrity import with_crc32
 
 __all__ = [
     "APPLICATION_ID",
@@ -458,14 +460,14 @@ class _Writer:
         columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
         columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
         columns[L.scalars] = self.scalar_names
-        self.rec.send_property(L.prop_rotframes, rr.AnyValues(
-            schema_version=SCHEMA_VERSION,
-            rows=run.n,
-            columns=json.dumps(columns),
-            meta_json=json.dumps(meta, sort_keys=True, allow_nan=False),
-            checksum=CHECKSUM,
-            checksum_entities=json.dumps(self.checksummed),
-        ))
+        self.rec.send_property(L.prop_rotframes, rr.AnyValues(**with_crc32({
+            "schema_version": SCHEMA_VERSION,
+            "rows": run.n,
+            "columns": json.dumps(columns),
+            "meta_json": json.dumps(meta, sort_keys=True, allow_nan=False),
+            "checksum": CHECKSUM,
+            "checksum_entities": json.dumps(self.checksummed),
+        })))
         params = {k: v for k, v in (meta.get("params") or {}).items()
                   if isinstance(v, (bool, int, float, str)) and k != "name"}
         self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))

@@ -59,8 +59,34 @@ def _kind(p: Path) -> str:
     return "rrd" if p.name.endswith((".rrd", ".rrd.part")) else "mcap"
 
 
-def load_file(path: str | os.PathLike[str]) -> Loaded:
-    """Read a .rrd or .mcap log into a Run, saying whether the file was complete."""
+def is_part(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` names an interrupted recording (``NAME.rrd.part``/``NAME.mcap.part``:
+    recorders write there and rename only a finished file)."""
+    return Path(path).name.endswith(".part")
+
+
+def _prefix_error(p: Path, info: dict) -> FileFormatError:
+    """A file named as complete that holds only a prefix: truncated or damaged."""
+    expected = info.get("expected_steps")
+    of = f" of {expected}" if expected is not None else ""
+    why = info.get("why") or "incomplete"
+    return FileFormatError(f"{p}: truncated or damaged file: only {info.get('steps')}{of} "
+                           f"steps readable ({why}); an interrupted recording is read as a "
+                           "prefix only under its .part name")
+
+
+def _accept(p: Path, info: dict, recover: bool | None) -> None:
+    if not info.get("complete", True) and not (is_part(p) if recover is None else recover):
+        raise _prefix_error(p, info)
+
+
+def load_file(path: str | os.PathLike[str], *, recover: bool | None = None) -> Loaded:
+    """Read a .rrd or .mcap log into a Run, saying whether the file was complete.
+
+    A file that holds only a prefix of its recording is read as that prefix (``complete``
+    False, ``message`` "recovered k of N steps (why)") when ``recover`` is True, or, by
+    default, when it is a ``.part`` (an interrupted recording); otherwise it is a
+    :class:`FileFormatError`: a prefix is never passed off as the whole run."""
     p = _path(path)
     if _kind(p) == "rrd":
         from rotframes.replay.rrd import read_rrd_report as read
@@ -68,14 +94,16 @@ def load_file(path: str | os.PathLike[str]) -> Loaded:
         from rotframes.replay.mcap import read_mcap as read
 
     run, info = read(p)
+    _accept(p, info, recover)
     return Loaded(run, bool(info.get("complete", True)), str(info.get("message", "")))
 
 
 def load(path: str | os.PathLike[str]) -> Run:
     """Read a log into a Run equal, bit for bit, to the one recorded (metadata included).
 
-    An interrupted recording loads what its finished chunks hold, with a
-    :class:`RecoveredWarning` saying how many steps were recovered.
+    An interrupted recording (a ``.part``) loads what its finished chunks hold, with a
+    :class:`RecoveredWarning` saying how many steps were recovered; any other file that
+    holds less than its whole recording is a :class:`FileFormatError`.
     """
     loaded = load_file(path)
     if not loaded.complete:
@@ -83,21 +111,24 @@ def load(path: str | os.PathLike[str]) -> Run:
     return loaded.run
 
 
-def iter_chunks(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
+def iter_chunks(path: str | os.PathLike[str], size: int,
+                report: dict | None = None) -> Iterator[Run]:
     """Consecutive chunks of about ``size`` samples, with bounded memory where the format
-    allows it (MCAP streams chunk by chunk)."""
+    allows it (MCAP streams chunk by chunk).
+
+    When the windows are exhausted, ``report`` (if given) holds the read's info
+    (``complete``, ``steps``, ``expected_steps``, ``message``); else a prefix read of a
+    ``.part`` ends with a :class:`RecoveredWarning`.  A file not named ``.part`` that turns
+    out to hold only a prefix ends with a :class:`FileFormatError` after its windows."""
     p = _path(path)
+    info: dict = {}
     if _kind(p) == "rrd":
-        from rotframes.replay import rrd
-
-        reader = getattr(rrd, "iter_rrd_windows", None)
-        if reader is not None:
-            yield from reader(p, size)
-            return
-        run = rrd.read_rrd(p)
-        for i in range(0, run.n, size):
-            yield run[i:i + size]
-        return
-    from rotframes.replay.mcap import iter_mcap_windows
-
-    yield from iter_mcap_windows(p, size)
+        from rotframes.replay.rrd import iter_rrd_windows as reader
+    else:
+        from rotframes.replay.mcap import iter_mcap_windows as reader
+    yield from reader(p, size, report=info)
+    _accept(p, info, None)
+    if report is not None:
+        report.update(info)
+    elif not info.get("complete", True):
+        warnings.warn(f"{path}: {info.get('message', '')}", RecoveredWarning, stacklevel=2)

@@ -113,17 +113,26 @@ def _run(cols: dict[str, Any], meta: dict[str, Any]) -> Run:
                scalars=cols["scalars"], strict=False)
 
 
+def _message(info: dict[str, Any], decoder: str = "") -> str:
+    """The one-line summary of a read: complete, or recovered k of N (why)."""
+    by = f" ({decoder})" if decoder else ""
+    if info["complete"]:
+        return f"complete: {info['steps']} steps{by}"
+    expected = info["expected_steps"]
+    of = f" of {expected}" if expected is not None else ""
+    return (f"incomplete recording: recovered {info['steps']}{of} steps ({info['why']}"
+            f"{'; ' + decoder if decoder else ''})")
+
+
 def _info(state: ScanState) -> dict[str, Any]:
     expected = state.expected_steps
-    if state.complete and (expected is None or state.steps == expected):
-        message = f"complete: {state.steps} steps"
-    else:
-        of = f" of {expected}" if expected is not None else ""
-        why = state.ended or "the file holds fewer steps than its metadata says"
-        message = f"incomplete recording: recovered {state.steps}{of} steps ({why})"
-    return {"complete": state.complete and (expected is None or state.steps == expected),
-            "steps": state.steps, "expected_steps": expected, "chunks": state.chunks,
-            "decoder": "fast", "message": message}
+    complete = state.complete and (expected is None or state.steps == expected)
+    why = state.ended or ("" if complete else "the file holds fewer steps than its "
+                                              "metadata says")
+    info = {"complete": complete, "steps": state.steps, "expected_steps": expected,
+            "chunks": state.chunks, "decoder": "fast", "why": why}
+    info["message"] = _message(info)
+    return info
 
 
 def _no_steps(path: Path, state: ScanState) -> FileFormatError:
@@ -160,22 +169,18 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
 
 def _read_generic(path: Path) -> tuple[Run, dict[str, Any]]:
     cols, info = read_official(path)
-    n = len(cols["t"])
-    if info["complete"]:
-        info["message"] = f"complete: {n} steps (official protobuf decoder)"
-    else:
-        of = f" of {info['expected_steps']}" if info["expected_steps"] else ""
-        info["message"] = (f"incomplete recording: recovered {n}{of} steps "
-                           f"({info['message']}; official protobuf decoder)")
+    info["message"] = _message(info, "official protobuf decoder")
     return _run(cols, cols["meta"]), info
 
 
-def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
+def iter_mcap_windows(path: str | Path, size: int,
+                      report: dict[str, Any] | None = None) -> Iterator[Run]:
     """Consecutive Runs of ``size`` samples (the last may be shorter), in bounded memory.
 
     Memory is O(size + one group of chunks) for rotframes' own files; other files are read
     whole by the official decoder and then sliced.  An interrupted recording yields what
-    its finished chunks hold, then a ``RecoveredWarning`` saying how many steps.
+    its finished chunks hold, then a ``RecoveredWarning`` saying how many steps -- or, when
+    ``report`` is given, fills it with the read's info (that of :func:`read_mcap`) instead.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
@@ -201,9 +206,10 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
             blocks.close()
             if yielded:
                 raise FileFormatError(f"{path}: layout changes mid-file") from None
-            run, _ = _read_generic(path)
+            run, info = _read_generic(path)
             for i in range(0, run.n, size):
                 yield run[i:i + size]
+            _recovered(path, info, report)
             return
         finally:  # also when the caller abandons the windows: stop the reading thread
             blocks.close()
@@ -211,11 +217,17 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
         yield _run(acc.columns(), scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
-    info = _info(scan.state)
-    if not info["complete"]:
+    _recovered(path, _info(scan.state), report)
+
+
+def _recovered(path: Path, info: dict[str, Any], report: dict[str, Any] | None) -> None:
+    """Hand the info of a finished read to ``report``, or warn if the read was a prefix."""
+    if report is not None:
+        report.update(info)
+    elif not info["complete"]:
         from rotframes.replay.load import RecoveredWarning
 
-        warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=2)
+        warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=3)
 
 
 __all__ = ["iter_mcap_windows", "read_mcap"]

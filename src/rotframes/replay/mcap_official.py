@@ -1,137 +1,203 @@
 """Generic path: read /rotframes/state with the mcap library and the official protobuf decoder.
 
 For files rotframes did not write (a user's own encoder, where proto3 omits zero scalars
-and each vector is present or absent), or any file the fast path declines.  CRC validation
-is always on: the library otherwise returns silently corrupted values after a flipped byte.
-A file with a summary is read with ``make_reader``; one without (an interrupted recording)
-is salvaged with ``NonSeekingReader(..., validate_crcs=True).iter_messages(
-log_time_order=False)``, which yields every complete chunk before failing on the cut one.
-About 40,000 messages/s: one Python decode per message is the cost of generality.
+and each vector is present or absent), or any file the fast path declines.  First
+:func:`~rotframes.replay.mcap_scan.validate_file` walks every record: each chunk is
+decompressed into at most its declared size and CRC-checked, and the data section and
+summary CRCs are checked (the library would decompress without a bound, and its seeking
+reader checks neither).  Then the library's stream reader (``StreamReader(...,
+validate_crcs=True)``) reads the records in file order, which also salvages a file without
+a summary (an interrupted recording): it yields every complete chunk before failing on the
+cut one.  Each message is decoded with the schema the file carries (``mcap_protobuf``).
+
+What is read is checked against itself and the ``rotframes`` Metadata record (required,
+checksummed, :mod:`rotframes.schemas.integrity`): the ``step`` fields must be 0, 1, 2, ...
+in file order (a dropped, repeated or reordered message is an error, never a shorter or
+re-sorted run), log times must not decrease, and a complete file must hold the ``steps``
+its metadata announces.  About 40,000 messages/s: one Python decode per message is the cost
+of generality.
 """
 
 from __future__ import annotations
 
 import json
+import struct
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from google.protobuf.message import DecodeError
 from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import NonSeekingReader, make_reader
-from mcap.stream_reader import CRCValidationError
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
 from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, vector_field_numbers
+from rotframes.replay.mcap_scan import METADATA_KEYS, validate_file
 from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.integrity import metadata_problem
 
 STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
 
 
-def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, bool, str]:
-    """Decoded state messages, the rotframes Metadata, completeness, and how it ended."""
+def _fail(path: Path, problem: str) -> FileFormatError:
+    return FileFormatError(f"{path}: {problem}")
+
+
+def _messages(path: Path, f: Any, complete: bool
+              ) -> tuple[list[Any], list[int], dict[str, str] | None, bool]:
+    """The decoded state messages and their log times in file order, the ``rotframes``
+    Metadata, and whether a state channel exists.  A cut file's reading ends at the cut."""
     decoded: list[Any] = []
+    log_times: list[int] = []
     metadata: dict[str, str] | None = None
+    schemas: dict[int, Schema] = {}
+    state_channels: dict[int, Any] = {}
+    factory = DecoderFactory()
+    reader = StreamReader(f, validate_crcs=True)
     try:
-        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
-        summary = reader.get_summary()
-        if summary is None or not summary.chunk_indexes:
-            raise McapError("no summary")
-        for record in reader.iter_metadata():
-            if record.name == METADATA_NAME:
-                metadata = dict(record.metadata)
-        for schema, _ch, _msg, msg in reader.iter_decoded_messages(topics=[STATE_TOPIC]):
-            if schema is None or schema.name != STATE_SCHEMA_NAME:
-                raise FileFormatError(f"{path}: {STATE_TOPIC} has schema "
-                                      f"{schema.name if schema else None!r}, expected "
+        for record in reader.records:
+            if isinstance(record, Message):
+                decode = state_channels.get(record.channel_id)
+                if decode is not None:
+                    try:
+                        decoded.append(decode(record.data))
+                    except DecodeError:
+                        raise _fail(path, f"{STATE_TOPIC} message {len(decoded)} cannot be "
+                                          "decoded (corrupt message)") from None
+                    log_times.append(record.log_time)
+            elif isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel) and record.topic == STATE_TOPIC:
+                schema = schemas.get(record.schema_id)
+                if schema is None or schema.name != STATE_SCHEMA_NAME:
+                    raise _fail(path, f"{STATE_TOPIC} has schema "
+                                      f"{schema.name[:60] if schema else None!r}, expected "
                                       f"{STATE_SCHEMA_NAME}")
-            decoded.append(msg)
-        return decoded, metadata, True, ""
-    except CRCValidationError as exc:
-        raise FileFormatError(f"{path}: {exc} (corrupt file)") from None
-    except (McapError, EndOfFile, ValueError, KeyError, OSError, EOFError):
-        pass  # no usable summary: salvage in file order below
-    decoded, ended = [], ""
-    f.seek(0)
-    reader = NonSeekingReader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
-    try:
-        for record in reader.iter_metadata():
-            if record.name == METADATA_NAME:
+                decoder = factory.decoder_for(record.message_encoding, schema)
+                if decoder is None:
+                    raise _fail(path, f"{STATE_TOPIC} is not protobuf-encoded")
+                state_channels[record.id] = decoder
+            elif isinstance(record, Metadata) and record.name == METADATA_NAME:
+                if metadata is not None and dict(record.metadata) != metadata:
+                    raise _fail(path, f"two different '{METADATA_NAME}' Metadata records")
                 metadata = dict(record.metadata)
-    except CRCValidationError as exc:
-        raise FileFormatError(f"{path}: {exc} (corrupt file)") from None
-    except Exception:  # noqa: BLE001 - the salvage reports whatever ended it
-        pass
-    f.seek(0)
-    reader = NonSeekingReader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
+    except (EndOfFile, McapError, ValueError, UnicodeDecodeError, struct.error) as exc:
+        if complete:  # the validating pass read this file whole: the library must too
+            raise _fail(path, f"not a readable MCAP file ({type(exc).__name__})") from None
+        # a cut file: the reading ends at the cut, after the last whole chunk
+    return decoded, log_times, metadata, bool(state_channels)
+
+
+def _metadata(path: Path, metadata: dict[str, str]) -> tuple[dict[str, Any], list[str], int | None]:
+    """meta, scalar names and announced steps of a checked ``rotframes`` Metadata record."""
+    problem = metadata_problem(metadata, METADATA_KEYS)
+    if problem:
+        raise _fail(path, f"Metadata '{METADATA_NAME}': {problem}")
+    if metadata.get("schema_version") != str(SCHEMA_VERSION):
+        raise _fail(path, f"unknown schema version {metadata.get('schema_version', '?')[:20]} "
+                          f"(this rotframes reads {SCHEMA_VERSION})")
     try:
-        for schema, _ch, _msg, msg in reader.iter_decoded_messages(
-                topics=[STATE_TOPIC], log_time_order=False):
-            if schema is None or schema.name != STATE_SCHEMA_NAME:
-                raise FileFormatError(f"{path}: {STATE_TOPIC} schema is not "
-                                      f"{STATE_SCHEMA_NAME}")
-            decoded.append(msg)
-        return decoded, metadata, True, ""
-    except CRCValidationError as exc:
-        raise FileFormatError(f"{path}: {exc} (corrupt file)") from None
-    except FileFormatError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - a cut file ends with any of several errors
-        ended = f"{type(exc).__name__} after the last complete chunk"
-    return decoded, metadata, False, ended
+        meta = json.loads(metadata.get("meta", "{}"))
+        scalars = json.loads(metadata.get("scalars", "[]"))
+        steps = int(metadata["steps"]) if "steps" in metadata else None
+    except ValueError as exc:
+        raise _fail(path, f"Metadata '{METADATA_NAME}' malformed ({str(exc)[:80]})") from None
+    if not isinstance(meta, dict) or not isinstance(scalars, list) or not all(
+            isinstance(s, str) for s in scalars) or (steps is not None and steps < 0):
+        raise _fail(path, f"Metadata '{METADATA_NAME}' malformed (meta, scalars or steps)")
+    return meta, scalars, steps
+
+
+def _check_steps(path: Path, msgs: list[Any], log_times: list[int]) -> None:
+    """``step`` is 0, 1, 2, ... in file order and log times do not decrease."""
+    steps = np.array([m.step for m in msgs], dtype=np.uint64)
+    expected = np.arange(len(msgs), dtype=np.uint64)
+    if (steps != expected).any():
+        i = int(np.flatnonzero(steps != expected)[0])
+        s = int(steps[i])
+        if s < i:
+            why = f"step {s} logged more than once" if s in steps[:i] else f"step {s} out of order"
+        else:
+            why = f"step {i} missing (the next message is step {s})"
+        raise _fail(path, f"{STATE_TOPIC}: {why} (message {i})")
+    t_ns = np.array(log_times, dtype=np.uint64)
+    back = np.flatnonzero(t_ns[1:] < t_ns[:-1])
+    if back.size:
+        raise _fail(path, f"{STATE_TOPIC}: log_time decreases at step {int(back[0]) + 1}")
 
 
 def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Columns {t, R, vectors, vectors_Sp, scalars, meta} and info, via the official decoder."""
+    """Columns {t, R, vectors, vectors_Sp, scalars, meta} and info, via the official decoder.
+
+    The info is that of :func:`~rotframes.replay.mcap.read_mcap`: ``complete`` (the file
+    has its summary and holds every step its metadata announces), ``steps``,
+    ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends)."""
     try:
         with open(path, "rb") as f:
-            msgs, metadata, complete, ended = _messages(path, f)
-    except (McapError, EndOfFile) as exc:
-        raise FileFormatError(f"{path}: not a readable MCAP file ({exc})") from None
+            state = validate_file(path, f)
+            f.seek(0)
+            msgs, log_times, metadata, has_state = _messages(path, f, state.complete)
+    except OSError as exc:
+        raise _fail(path, f"cannot read ({exc.strerror})") from None
+    if has_state and metadata is None:
+        raise _fail(path, f"{STATE_TOPIC} without a '{METADATA_NAME}' Metadata record "
+                          "(missing or corrupt)")
     if not msgs:
-        raise FileFormatError(f"{path}: no {STATE_TOPIC} messages "
-                              + ("(not a rotframes log)" if complete else f"recovered ({ended})"))
-    meta: dict[str, Any] = {}
-    scalars_names: list[str] = []
-    if metadata is not None:
-        if metadata.get("schema_version") != str(SCHEMA_VERSION):
-            raise FileFormatError(f"{path}: unknown schema version "
-                                  f"{metadata.get('schema_version')} (this rotframes reads "
-                                  f"{SCHEMA_VERSION})")
-        meta = json.loads(metadata.get("meta", "{}"))
-        scalars_names = json.loads(metadata.get("scalars", "[]"))
+        raise _fail(path, f"no {STATE_TOPIC} messages " + (
+            "(not a rotframes log)" if state.complete and not has_state
+            else f"recovered ({state.ended or 'no state messages'})"))
+    assert metadata is not None
+    meta, scalars_names, expected = _metadata(path, metadata)
+    _check_steps(path, msgs, log_times)
+    n = len(msgs)
+    if expected is not None and n > expected:
+        raise _fail(path, f"{n} state messages, the metadata announces {expected} steps")
+    if state.complete and expected is not None and n < expected:
+        raise _fail(path, f"{STATE_TOPIC}: {n} of {expected} steps (steps {n}.."
+                          f"{expected - 1} missing from a complete file)")
     versions = {m.schema_version for m in msgs}
     if versions != {SCHEMA_VERSION}:
-        raise FileFormatError(f"{path}: unknown schema version(s) {sorted(versions)} in "
-                              f"{STATE_TOPIC} (this rotframes reads {SCHEMA_VERSION})")
+        raise _fail(path, f"unknown schema version(s) {sorted(versions)[:3]} in "
+                          f"{STATE_TOPIC} (this rotframes reads {SCHEMA_VERSION})")
+    cols = _columns(path, msgs, scalars_names)
+    cols["meta"] = meta
+    info = {"complete": state.complete, "steps": n, "expected_steps": expected,
+            "decoder": "protobuf", "why": state.ended}
+    return cols, info
+
+
+def _columns(path: Path, msgs: list[Any], scalars_names: list[str]) -> dict[str, Any]:
     numbers = vector_field_numbers()
     first = msgs[0]
     names = [n for n in NAMES if len(getattr(first.S, n)) == 3]
     names_Sp = [n for n in names if len(getattr(first.Sp, n)) == 3]
+    bad = next((i for i, m in enumerate(msgs) if len(m.R) != 9), None)
+    if bad is not None:
+        raise _fail(path, f"R has {len(msgs[bad].R)} entries at step {bad}, expected 9")
     cols: dict[str, Any] = {
         "t": np.array([m.t for m in msgs], dtype=np.float64),
         "R": np.array([list(m.R) for m in msgs], dtype=np.float64).reshape(-1, 3, 3),
-        "vectors": {}, "vectors_Sp": {}, "scalars": {}, "meta": meta}
+        "vectors": {}, "vectors_Sp": {}, "scalars": {}}
     for basis, group in (("S", names), ("Sp", names_Sp)):
         key = "vectors" if basis == "S" else "vectors_Sp"
         for name in group:
             rows = [list(getattr(getattr(m, basis), name)) for m in msgs]
             if any(len(r) != 3 for r in rows):
                 i = next(i for i, r in enumerate(rows) if len(r) != 3)
-                raise FileFormatError(f"{path}: {name} ({basis} components, field "
-                                      f"{numbers[name]}) has {len(rows[i])} entries at "
-                                      f"step {msgs[i].step}, expected 3")
+                raise _fail(path, f"{name} ({basis} components, field {numbers[name]}) has "
+                                  f"{len(rows[i])} entries at step {i}, expected 3")
             cols[key][name] = np.array(rows, dtype=np.float64)
     sc = [list(m.scalars) for m in msgs]
     k = len(scalars_names)
-    if any(len(r) != k for r in sc):
-        raise FileFormatError(f"{path}: scalars has {len(sc[0])} entries, Metadata names {k}")
+    bad = next((i for i, r in enumerate(sc) if len(r) != k), None)
+    if bad is not None:
+        raise _fail(path, f"scalars has {len(sc[bad])} entries at step {bad}, the Metadata "
+                          f"names {k}")
     arr = np.array(sc, dtype=np.float64).reshape(len(msgs), k)
     cols["scalars"] = {name: arr[:, i].copy() for i, name in enumerate(scalars_names)}
-    expected = int(metadata["steps"]) if metadata and "steps" in metadata else None
-    info = {"complete": complete, "steps": len(msgs), "expected_steps": expected,
-            "decoder": "protobuf", "message": ended}
-    return cols, info
+    return cols
 
 
 __all__ = ["read_official"]

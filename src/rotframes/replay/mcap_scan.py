@@ -14,6 +14,7 @@ and the caller uses the official decoder instead.
 from __future__ import annotations
 
 import json
+import os
 import queue
 import struct
 import threading
@@ -29,15 +30,22 @@ import numpy as np
 from rotframes.errors import FileFormatError
 from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, StateLayout, state_layout
 from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.integrity import CRC_KEY, metadata_problem
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
 OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
 STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
+#: Keys of the ``rotframes`` Metadata record (a log without ``crc32`` holds only these).
+METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scalars", "steps",
+                 "state_topic", CRC_KEY)
 #: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
 GROUP_CHUNKS = 8
 #: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).
 PREFETCH_DEPTH = 16
+#: Largest uncompressed / compressed size of a chunk: lz4 reaches ~255 on constant bytes,
+#: zstd more; a chunk declaring more is corrupt, refused before anything is allocated.
+MAX_RATIO = 1024
 
 T = TypeVar("T")
 _DONE = object()
@@ -135,6 +143,8 @@ class FastScan:
         self._channels: dict[int, tuple[str, int, dict[str, str]]] = {}
         self._state_channel: int | None = None
         self._rot_meta: dict[str, str] | None = None
+        self._size = os.fstat(stream.fileno()).st_size
+        self._last_log_time = 0
 
     def _fail(self, problem: str) -> FileFormatError:
         return FileFormatError(f"{self.state.path}: {problem}")
@@ -157,8 +167,8 @@ class FastScan:
             crc_before = self._crc
             head = self._read(9)
             opcode, length = head[0], struct.unpack_from("<Q", head, 1)[0]
-            if length > 1 << 34:
-                raise self._fail(f"record at byte {offset} claims {length} bytes (corrupt)")
+            if length > self._size - self._pos:  # never allocate more than the file holds
+                raise _TruncatedError
             body = self._read(length)
             if opcode == OP_DATA_END:
                 (crc,) = struct.unpack_from("<I", body, 0)
@@ -168,21 +178,56 @@ class FastScan:
                 return
             yield opcode, body, offset
 
-    def _decompress(self, body: bytes, offset: int) -> bytes:
+    def _decompress(self, body: bytes, offset: int, any_compression: bool = False) -> bytes:
+        """A chunk's records, decompressed into at most its declared uncompressed size (a
+        size no compressor could reach from the chunk's bytes is refused before anything is
+        allocated), CRC-checked.  zstd only with ``any_compression`` (the generic path)."""
         _start, _end, size, crc = struct.unpack_from("<QQQI", body, 0)
         compression, pos = _string(body, 28)
         (n,) = struct.unpack_from("<Q", body, pos)
         data = body[pos + 8:pos + 8 + n]
-        try:
-            if compression == "lz4":
-                data = lz4.frame.decompress(data)
-            elif compression != "":
-                raise NotFastLayoutError(f"compression {compression!r}")
-        except RuntimeError:
-            raise self._fail(f"chunk at byte {offset}: lz4 data corrupt") from None
+        if compression not in ("", "lz4") and not (any_compression and compression == "zstd"):
+            if any_compression:
+                raise self._fail(f"chunk at byte {offset}: unknown compression "
+                                 f"{compression[:20]!r}")
+            raise NotFastLayoutError(f"compression {compression!r}")
+        if compression and size > MAX_RATIO * len(data) + 4096:
+            raise self._fail(f"chunk at byte {offset}: declares {size} uncompressed bytes "
+                             f"from {len(data)} compressed (corrupt file)")
+        if compression == "lz4":
+            data = self._lz4(data, size, offset)
+        elif compression == "zstd":
+            data = self._zstd(data, size, offset)
         if len(data) != size or (crc and zlib.crc32(data) != crc):
             raise self._fail(f"chunk at byte {offset}: CRC mismatch (corrupt file)")
         return data
+
+    def _lz4(self, data: bytes, size: int, offset: int) -> bytes:
+        """lz4 frame ``data`` into at most ``size`` bytes, which must end the frame."""
+        d = lz4.frame.LZ4FrameDecompressor()
+        try:
+            out = d.decompress(data, max_length=size)
+        except RuntimeError:
+            raise self._fail(f"chunk at byte {offset}: lz4 data corrupt") from None
+        if not d.eof or d.unused_data or len(out) != size:
+            raise self._fail(f"chunk at byte {offset}: lz4 data do not end at the declared "
+                             f"size {size} (corrupt file)")
+        return out
+
+    def _zstd(self, data: bytes, size: int, offset: int) -> bytes:
+        try:
+            import zstandard
+        except ImportError:
+            raise self._fail(f"chunk at byte {offset}: zstd chunks need the zstandard "
+                             "package") from None
+        try:
+            declared = zstandard.frame_content_size(data)
+            if declared not in (-1, size):
+                raise self._fail(f"chunk at byte {offset}: zstd frame declares {declared} "
+                                 f"bytes, the chunk {size} (corrupt file)")
+            return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+        except zstandard.ZstdError:
+            raise self._fail(f"chunk at byte {offset}: zstd data corrupt") from None
 
     def _on_record(self, opcode: int, body: bytes) -> None:
         if opcode == OP_SCHEMA:
@@ -207,6 +252,9 @@ class FastScan:
         if self._rot_meta is None or self._state_channel is None:
             raise NotFastLayoutError("no rotframes metadata before the first chunk")
         md = self._rot_meta
+        problem = metadata_problem(md, METADATA_KEYS)
+        if problem:
+            raise self._fail(f"Metadata 'rotframes': {problem}")
         version = md.get("schema_version", "?")
         if version != str(SCHEMA_VERSION):
             raise self._fail(f"unknown schema version {version} (this rotframes reads "
@@ -316,6 +364,16 @@ class FastScan:
             i = int(np.flatnonzero(steps != expected)[0])
             raise self._fail(f"state messages out of order at step {int(steps[i])} "
                              f"(expected {int(expected[i])})")
+        expected_steps = self.state.expected_steps
+        if expected_steps is not None and first + len(rec) > expected_steps:
+            raise self._fail(f"more state messages than the {expected_steps} steps the "
+                             "metadata announces")
+        log_time = rec["log_time"]
+        if log_time[0] < self._last_log_time or (log_time[1:] < log_time[:-1]).any():
+            back = np.flatnonzero(np.diff(np.r_[np.uint64(self._last_log_time), log_time])
+                                  .view(np.int64) < 0)
+            raise self._fail(f"log_time decreases at step {first + int(back[0])}")
+        self._last_log_time = int(log_time[-1])
         version = rec["schema_version"]
         if (version != SCHEMA_VERSION).any():
             bad = int(version[version != SCHEMA_VERSION][0])
@@ -340,4 +398,23 @@ class FastScan:
         self.state.complete = True
 
 
-__all__ = ["FastScan", "NotFastLayoutError", "ScanState"]
+def validate_file(path: Path, stream: BinaryIO) -> ScanState:
+    """One pass over every record of an MCAP file for the generic path, before the mcap
+    library reads it: every chunk decompressed into at most its declared size (the library
+    would decompress without a bound) and CRC-checked, the data section CRC in DataEnd and
+    the summary CRC checked.  Returns a state whose ``complete`` says whether the file has
+    its summary and ``ended`` how a cut file ends; raises :class:`FileFormatError`."""
+    scan = FastScan(path, stream)
+    try:
+        for opcode, body, offset in scan._records():
+            if opcode == OP_CHUNK:
+                scan._decompress(body, offset, any_compression=True)
+        scan._check_summary()
+    except _TruncatedError:
+        scan.state.ended = f"file ends inside a record after byte {scan._pos}"
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise scan._fail(f"malformed record ({exc})") from None
+    return scan.state
+
+
+__all__ = ["FastScan", "NotFastLayoutError", "ScanState", "validate_file"]

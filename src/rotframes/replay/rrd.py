@@ -5,7 +5,8 @@ Reads what :mod:`rotframes.recorders.rrd` writes (its ``LAYOUT`` and ``GROUPS``)
 ``meta/t`` (the exact t), ``world/Sp/R`` (R row-major, (1.1.2)), ``world/vectors/<group>``
 (S components), ``world/Sp/vectors/<group>`` (S' components as logged, kept in
 ``Run.vectors_Sp`` for the bases check), ``scalars`` and the ``rotframes`` recording
-property (``meta_json``, ``columns``, ``rows``, ``schema_version``).  The float32 display
+property (``meta_json``, ``columns``, ``rows``, ``schema_version``, verified against its
+``crc32``, :mod:`rotframes.schemas.integrity`).  The float32 display
 entities (arrows, points, the transform) are never read.
 
 Every problem with the file — missing, not an .rrd, truncated (no footer), not a rotframes
@@ -35,10 +36,14 @@ from rotframes.kinematics import Array
 from rotframes.recorders.rrd import CHECKSUM, LAYOUT, block_checksum
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.integrity import CRC_KEY, metadata_problem
 
 __all__ = ["RrdHeader", "iter_rrd_windows", "read_rrd", "read_rrd_header", "read_rrd_report"]
 
 _SCALARS = "Scalars:scalars"
+#: Columns of the ``rotframes`` property (one without ``crc32`` holds only these).
+_PROPERTY_KEYS = ("schema_version", "rows", "columns", "meta_json", "checksum",
+                  "checksum_entities", CRC_KEY)
 _DATA_CONTENT = [
     f"/{LAYOUT.t}",
     f"/{LAYOUT.R}",
@@ -249,6 +254,14 @@ def _header_from(path: str, store: Any) -> RrdHeader:
         raise _fail(path, "not a rotframes recording (no 'rotframes' recording property)")
     rb = props[key]
     try:
+        entries = {name: _first(rb, name) for name in rb.schema.names
+                   if not name.startswith("rerun.")}
+    except (TypeError, ValueError, pa.ArrowException) as exc:
+        raise _fail(path, f"malformed rotframes property: {str(exc)[:80]}") from None
+    problem = metadata_problem(entries, _PROPERTY_KEYS)
+    if problem:
+        raise _fail(path, f"rotframes property: {problem}")
+    try:
         version = int(_first(rb, "schema_version"))
     except (KeyError, TypeError, ValueError):
         raise _fail(path, "rotframes property without a schema_version") from None
@@ -452,7 +465,7 @@ def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
                                                                  rows)
     if header.complete and not source.cut and k == n:
         return _run_from(header, data), {"complete": True, "steps": n, "expected_steps": n,
-                                         "message": f"complete: {n} steps"}
+                                         "why": "", "message": f"complete: {n} steps"}
     if header.complete and not source.cut:
         raise _fail(path, f"{LAYOUT.checksums}: checksums missing from step {k}")
     why = source.cut or "no end marker: the recorder was interrupted"
@@ -460,7 +473,7 @@ def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
         raise _fail(path, f"truncated or unfinished .rrd file: no complete block of samples "
                           f"to recover ({why})")
     run = _run_from(header, {e: arr[:k] for e, arr in data.items()})
-    return run, {"complete": False, "steps": k, "expected_steps": n,
+    return run, {"complete": False, "steps": k, "expected_steps": n, "why": why,
                  "message": f"incomplete recording: recovered {k} of {n} steps ({why})"}
 
 
@@ -478,7 +491,8 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
     return run
 
 
-def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
+def iter_rrd_windows(path: str | os.PathLike[str], size: int,
+                     report: dict[str, Any] | None = None) -> Iterator[Run]:
     """Consecutive Runs of ``size`` samples (the last one shorter) covering the recording,
     for bounded-memory checks of logs larger than RAM.
 
@@ -488,16 +502,19 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
     at most one block (``BLOCK_ROWS`` rows) per entity is held back.  (The footer's chunk
     manifest is read in full; it is small, one row per chunk.)  Samples are handed out once
     their block checksums agree; an interrupted recording yields its verified prefix (the
-    samples :func:`read_rrd_report` recovers) and a ``RecoveredWarning`` saying how many.
+    samples :func:`read_rrd_report` recovers) and a ``RecoveredWarning`` saying how many,
+    or, when ``report`` is given, fills it with the read's info (that of
+    :func:`read_rrd_report`) instead.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")
     path = os.fspath(path)
     with _Source(path) as source:
-        yield from _windows(path, source, size)
+        yield from _windows(path, source, size, report)
 
 
-def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
+def _windows(path: str, source: _Source, size: int,
+             report: dict[str, Any] | None = None) -> Iterator[Run]:
     header = _header_from(path, source)
     partial = not header.complete or bool(source.cut)
     n = header.rows
@@ -589,11 +606,15 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
         if have == 0:
             raise _fail(path, f"truncated or unfinished .rrd file: no complete block of "
                               f"samples to recover ({why})")
-        from rotframes.replay.load import RecoveredWarning
-
-        warnings.warn(f"{path}: incomplete recording: recovered {have} of {n} steps ({why})",
-                      RecoveredWarning, stacklevel=2)
+        message = f"incomplete recording: recovered {have} of {n} steps ({why})"
         yield from windows(have, last=True)
+        if report is not None:
+            report.update({"complete": False, "steps": have, "expected_steps": n, "why": why,
+                           "message": message})
+        else:
+            from rotframes.replay.load import RecoveredWarning
+
+            warnings.warn(f"{path}: {message}", RecoveredWarning, stacklevel=2)
         return
     if min(done.values()) < n:
         entity = min(done, key=done.__getitem__)
@@ -601,6 +622,9 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
     if verified < n:
         raise _fail(path, f"{LAYOUT.checksums}: checksums missing from step {verified}")
     yield from windows(n)
+    if report is not None:
+        report.update({"complete": True, "steps": n, "expected_steps": n, "why": "",
+                       "message": f"complete: {n} steps"})
 
 
 def _pieces_checksum(pieces: list[tuple[int, np.ndarray]], start: int, stop: int) -> int:

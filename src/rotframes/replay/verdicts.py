@@ -61,6 +61,9 @@ class Report:
     n: int
     results: list[CheckResult] = field(default_factory=list)
     residuals: dict[str, tuple[Array, Array, Array]] = field(default_factory=dict, repr=False)
+    #: a log that holds only a prefix of its recording (an interrupted ``.part``):
+    #: {"steps": k, "expected": N or None, "why": how it ends}; None for a whole log
+    recovered: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -75,12 +78,20 @@ class Report:
                 "passed": sum(r.status == "pass" for r in self.results),
                 "failed": len(self.failed),
                 "skipped": sum(r.status == "skip" for r in self.results),
+                "recovered": self.recovered,
                 "checks": [asdict(r) for r in self.results]}
 
     def table(self) -> str:
         head = (f"{self.source}: {self.n} samples, {len(self.results)} checks, "
                 f"{len(self.failed)} failed -> {'PASS' if self.ok else 'FAIL'}")
-        return "\n".join([head] + ["  " + r.line() for r in self.results])
+        lines = [head]
+        if self.recovered is not None:
+            rec = self.recovered
+            of = f" of {rec['expected']}" if rec.get("expected") is not None else ""
+            lines.append(f"  RECOVERED   only {rec['steps']}{of} steps were recovered "
+                         f"({rec.get('why') or 'an interrupted recording'}): the checks "
+                         "cover that prefix")
+        return "\n".join(lines + ["  " + r.line() for r in self.results])
 
 
 @dataclass

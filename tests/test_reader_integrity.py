@@ -234,3 +234,68 @@ def test_check_of_a_part_says_recovered(spiral: rotframes.Run, mcap_bytes: bytes
     whole.write_bytes(path.read_bytes())
     _one_line_exit_2(_cli("check", whole), f"only {k} of {spiral.n} steps readable")
     assert rotframes.check(spiral).recovered is None
+
+
+# -- 3. rerun's decoder aborting, forked workers -------------------------------------------
+#: a 7 KB .rrd with one byte changed: rerun-sdk 0.41's decoder panics on it and aborts the
+#: process that reads it (exit 134: "arrow-ipc ... Type <UNKNOWN 106> not supported")
+PANIC_RRD = Path(__file__).parent / "data" / "rerun_decoder_panic.rrd"
+
+
+def test_decoder_panic_is_a_one_line_error_not_an_abort(tmp_path: Path) -> None:
+    with pytest.raises(FileFormatError, match="rerun's reader crashed scanning it"):
+        load_file(PANIC_RRD)
+    for command in ("check", "inspect"):
+        _one_line_exit_2(_cli(command, PANIC_RRD), "corrupt .rrd file")
+    # through a pipe: the command returns (no worker left holding the pipe), exit 2
+    proc = subprocess.run(["sh", "-c", f'"{sys.executable}" -m rotframes.cli check '
+                           f'"{PANIC_RRD}" | cat; exit "${{PIPESTATUS:-0}}"'],
+                          capture_output=True, text=True, timeout=120)
+    assert "corrupt .rrd file" in proc.stderr and proc.stderr.count("\n") == 1
+
+
+_KILLED_CHECK = """
+import sys, rotframes
+run = rotframes.simulate("turntable-spiral", steps=400_000)
+print("ready", flush=True)
+rotframes.check(run, jobs=2)
+"""
+
+
+def test_forked_workers_die_with_a_killed_parent() -> None:
+    """The parent of the check workers is SIGKILLed mid-check (no finally runs): every worker
+    dies with it (PR_SET_PDEATHSIG), so a reader of its stdout sees the end of the pipe."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-c", _KILLED_CHECK], stdout=subprocess.PIPE)
+    assert proc.stdout is not None
+    assert proc.stdout.readline() == b"ready\n"
+    children: list[int] = []
+    deadline = time.monotonic() + 60
+    while len(children) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+        try:
+            children = [int(c) for c in Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+                        .read_text().split()]
+        except OSError:
+            break
+    assert len(children) >= 2, "the check forked no workers"
+    import select
+
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    try:
+        readable, _, _ = select.select([proc.stdout], [], [], 30)
+        assert readable and proc.stdout.read() == b"", "a worker still holds the pipe"
+        time.sleep(0.5)
+        alive = [c for c in children if Path(f"/proc/{c}").exists()
+                 and Path(f"/proc/{c}/stat").read_text().split()[2] != "Z"]
+        assert not alive
+    finally:  # never leave a worker behind, even when the test fails
+        proc.stdout.close()
+        for c in children:
+            try:
+                os.kill(c, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

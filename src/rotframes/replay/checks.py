@@ -36,6 +36,7 @@ they are merged in order, so the report is that of one pass.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
@@ -635,6 +636,45 @@ def _fork_available() -> bool:
             and not mp.current_process().daemon)
 
 
+def _die_with_parent(parent: int) -> None:
+    """In a forked worker: be killed when the parent dies, however it dies (an abort in a
+    native library, SIGKILL), so no worker outlives it holding the parent's stdout (a
+    reader of ``rotframes check F | cat`` would wait forever).  Linux ``prctl``."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the parent's finally still reaps
+        pass
+    if os.getppid() != parent:  # the parent died before the prctl took effect
+        os._exit(1)
+
+
+@contextlib.contextmanager
+def _fork_pool(jobs: int) -> Iterator[Any]:
+    """A ``ProcessPoolExecutor`` of ``jobs`` forked workers that never outlive this call:
+    each dies with the parent (:func:`_die_with_parent`), and on any error or interrupt
+    they are killed and waited for here rather than left to finish their windows."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"),
+                               initializer=_die_with_parent, initargs=(os.getpid(),))
+    try:
+        yield pool
+    except BaseException:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        for proc in procs:
+            proc.kill()
+        pool.shutdown(wait=True, cancel_futures=True)
+        for proc in procs:
+            proc.join()
+        raise
+    pool.shutdown(wait=True)
+
+
 def _check_span(span: tuple[int, int, int, int, bool]) -> tuple[int, list[Item]]:
     lo, hi, c0, c1, keep = span
     assert _FORKED_RUN is not None
@@ -647,16 +687,13 @@ def _check_forked(run: Run, wins: list[Window], source: str, keep: bool, jobs: i
     Threads share the GIL between numpy calls: on 2 cores they reach 1.25x, processes 1.7x
     (measured, 10^6 steps).  Each worker sees the Run through the fork (copy-on-write) and
     sends back only the per-window verdicts."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
     global _FORKED_RUN
     checker = Checker(source, keep)
     checker.start(run)
     spans = [(w.pieces[0][1], w.pieces[0][2], w.core.start, w.core.stop, keep) for w in wins]
     _FORKED_RUN = run
     try:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+        with _fork_pool(jobs) as pool:
             for n, items in pool.map(_check_span, spans):
                 checker.merge(n, items)
     finally:
@@ -704,8 +741,6 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
     into a free slot (the copy it makes anyway); a worker checks the slot and sends back
     only the verdicts.  A window larger than a slot is checked in the parent."""
     import mmap
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
     global _SLOT_FDS
     checker = Checker(source, keep)
@@ -713,7 +748,7 @@ def _check_windows_forked(wins: Iterable[Window], source: str, keep: bool, jobs:
     maps: list[Any] = []
     try:
         _SLOT_FDS = fds
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+        with _fork_pool(jobs) as pool:
             pool.submit(int).result()  # fork every worker now, with the slots, one thread
             it = iter(wins)
             first = next(it, None)

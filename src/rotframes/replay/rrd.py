@@ -162,8 +162,7 @@ class _Source:
                 _copy_prefix(path, source, frames.end)
             else:
                 self.cut = "the stream has no end (the recorder was stopped)"
-        if not frames.ended:
-            _survives_scan(path, source)
+        _survives_scan(path, source, frames.ended)  # every file: a flip may abort rerun
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # "no footer": expected for a cut file
@@ -199,21 +198,29 @@ import sys, warnings
 warnings.simplefilter("ignore")
 from rerun.chunk import RrdReader
 try:
-    for _ in RrdReader(sys.argv[1]).stream():
+    reader = RrdReader(sys.argv[1])
+    chunks = reader.store() if sys.argv[2] == "store" else reader
+    for _ in chunks.stream().filter(content=sys.argv[3:]):
         pass
 except Exception:
     pass
 """
+#: What the readers decode: the properties, the float64 entities and their checksums.
+_DECODED = ["/__properties/**", *_DATA_CONTENT, f"/{LAYOUT.checksums}"]
 
 
-def _survives_scan(path: str, source: str) -> None:
-    """Let rerun scan a cut file in a child process first: on some corrupt chunks its
-    decoder thread panics and aborts the whole process (rerun-sdk 0.41, arrow-ipc
-    "offset of the new Buffer cannot exceed the existing length"), which must end in a
-    one-line error here, not in a dead interpreter.  Only cut files take this path."""
+def _survives_scan(path: str, source: str, whole: bool) -> None:
+    """Let rerun decode every chunk the readers decode in a child process first: on some
+    corrupt chunks its decoder thread panics and aborts the whole process (rerun-sdk 0.41,
+    arrow-ipc "offset of the new Buffer cannot exceed the existing length"), which must end
+    in a one-line error here, not in a dead interpreter (and, in ``check``, its workers).
+    Complete files as cut ones: a flipped byte does it in either.  Measured: ~4 s of rerun
+    decoding per 10^6 steps in the child plus ~1 s to start it, while this process waits
+    (see docs/performance.md)."""
+    how = "store" if whole else "stream"  # as the reader will: by the footer, or scanning
     try:
-        done = subprocess.run([sys.executable, "-c", _SCAN, source], capture_output=True,
-                              timeout=SCAN_TIMEOUT_S, check=False)
+        done = subprocess.run([sys.executable, "-c", _SCAN, source, how, *_DECODED],
+                              capture_output=True, timeout=SCAN_TIMEOUT_S, check=False)
     except subprocess.TimeoutExpired:
         raise _fail(path, f"corrupt .rrd file (rerun's reader did not finish scanning it "
                           f"in {SCAN_TIMEOUT_S} s)") from None

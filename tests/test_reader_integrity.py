@@ -299,3 +299,117 @@ def test_forked_workers_die_with_a_killed_parent() -> None:
                 os.kill(c, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
+
+# -- 4. decompression bounded by the declared size ------------------------------------------
+def _records(data: bytes) -> list[tuple[int, int, int]]:
+    """(offset, opcode, length) of the top-level MCAP records up to DataEnd."""
+    import struct
+
+    out, pos = [], 8
+    while pos + 9 <= len(data):
+        opcode, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        out.append((pos, opcode, length))
+        if opcode == 0x0F:
+            break
+        pos += 9 + length
+    return out
+
+
+def _first_state_chunk(data: bytes) -> int:
+    return next(off for off, op, _ in _records(data) if op == 0x06)
+
+
+def test_chunk_declaring_a_huge_size_is_refused_before_allocating(mcap_bytes: bytes,
+                                                                  tmp_path: Path) -> None:
+    import struct
+
+    data = bytearray(mcap_bytes)
+    at = _first_state_chunk(data) + 9 + 16  # start u64, end u64, then uncompressed size
+    struct.pack_into("<Q", data, at, 1 << 40)
+    path = tmp_path / "huge.mcap"
+    path.write_bytes(bytes(data))
+    with pytest.raises(FileFormatError, match="declares 1099511627776 uncompressed bytes"):
+        load_file(path)
+    from rotframes.replay.mcap_official import read_official
+
+    with pytest.raises(FileFormatError, match="declares 1099511627776 uncompressed bytes"):
+        read_official(path)  # the generic path validates before the mcap library decodes
+
+
+_BOMB_CHILD = """
+import resource, sys
+from rotframes.errors import FileFormatError
+from rotframes.replay.mcap_official import read_official
+from rotframes.replay.load import load_file
+for read in (load_file, read_official):
+    try:
+        read(sys.argv[1])
+        print("loaded")
+    except FileFormatError as exc:
+        print(str(exc).split(": ", 1)[1])
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+"""
+
+
+def test_lz4_bomb_is_decompressed_no_further_than_declared(mcap_bytes: bytes,
+                                                           tmp_path: Path) -> None:
+    """A chunk whose lz4 frame holds 1 GiB of zeros (4 MB compressed) under its declared
+    size of a few hundred KB: an error, with the memory of a normal read."""
+    import struct
+
+    import lz4.frame
+
+    data = bytes(mcap_bytes)
+    off = _first_state_chunk(data)
+    length = struct.unpack_from("<Q", data, off + 1)[0]
+    body = data[off + 9:off + 9 + length]
+    (n_comp,) = struct.unpack_from("<I", body, 28)
+    head = body[:28 + 4 + n_comp]  # start, end, size, crc, compression
+    comp = lz4.frame.LZ4FrameCompressor()
+    zeros = bytes(1 << 20)
+    bomb = comp.begin() + b"".join(comp.compress(zeros) for _ in range(1024)) + comp.flush()
+    new_body = head + struct.pack("<Q", len(bomb)) + bomb
+    damaged = data[:off + 1] + struct.pack("<Q", len(new_body)) + new_body + \
+        data[off + 9 + length:]
+    path = tmp_path / "bomb.mcap"
+    path.write_bytes(damaged)
+    out = subprocess.run([sys.executable, "-c", _BOMB_CHILD, str(path)], capture_output=True,
+                         text=True, timeout=120)
+    lines = out.stdout.split("\n")
+    assert out.returncode == 0, out.stderr
+    assert lines[0].startswith("chunk at byte") and "do not end at the declared size" in lines[0]
+    assert lines[1] == lines[0]
+    assert int(lines[2]) < 400, f"peak RSS {lines[2]} MiB"
+
+
+# -- 5. allocations bounded by the file's size ----------------------------------------------
+def test_steps_that_lie_allocate_nothing_large(spiral: rotframes.Run, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import rotframes.recorders.mcap as rec_mcap
+
+    run = spiral[:300]
+    real = rec_mcap.with_crc32
+    monkeypatch.setattr(rec_mcap, "with_crc32", lambda md: real({**md, "steps": "10" + "0" * 11}))
+    rec_mcap.write_mcap(run, tmp_path / "lie.mcap")
+    monkeypatch.undo()
+    with pytest.raises(FileFormatError, match="only 300 of 1000000000000 steps readable"):
+        load_file(tmp_path / "lie.mcap")
+    (tmp_path / "lie.mcap").rename(tmp_path / "lie.mcap.part")
+    loaded = load_file(tmp_path / "lie.mcap.part")
+    assert loaded.run == run and "recovered 300 of 1000000000000 steps" in loaded.message
+
+
+def test_rows_that_lie_allocate_nothing_large(spiral: rotframes.Run, tmp_path: Path,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    from rotframes.schemas.integrity import with_crc32 as real_crc
+
+    run = spiral[:300]
+    path = _rrd_with_property(run, tmp_path / "lie.rrd", monkeypatch,
+                              lambda e: real_crc({**e, "rows": 10**11}))
+    with pytest.raises(FileFormatError, match="truncated or damaged file: only 300 of "
+                                              "100000000000 steps"):
+        load_file(path)
+    part = path.rename(tmp_path / "lie.rrd.part")
+    loaded = load_file(part)
+    assert loaded.run == run and "recovered 300 of 100000000000 steps" in loaded.message

@@ -108,6 +108,15 @@ class _Columns:
                 "scalars": {k: self.sc[:n, i].copy() for i, k in enumerate(self.layout.scalars)}}
 
 
+def _capacity(path: Path, state: ScanState, first: int) -> int:
+    """Samples to preallocate: the metadata's ``steps``, but never more records than the
+    file's bytes could hold uncompressed (a ``steps`` that lies cannot make the reader
+    allocate tens of GiB: the columns grow if a compressed file holds more)."""
+    assert state.layout is not None
+    most = path.stat().st_size // state.layout.record_size + 1
+    return max(first, min(state.expected_steps or first, most))
+
+
 def _run(cols: dict[str, Any], meta: dict[str, Any]) -> Run:
     return Run(cols["t"], cols["R"], cols["vectors"], meta, vectors_Sp=cols["vectors_Sp"],
                scalars=cols["scalars"], strict=False)
@@ -155,7 +164,7 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
             for rec in blocks:
                 if acc is None:
                     assert scan.state.layout is not None
-                    acc = _Columns(scan.state.layout, scan.state.expected_steps or len(rec))
+                    acc = _Columns(scan.state.layout, _capacity(path, scan.state, len(rec)))
                 acc.add(rec)
         except NotFastLayoutError:
             blocks.close()

@@ -266,7 +266,9 @@ class FastScan:
             # a streamed recording of unknown length has no "steps"
             self.state.expected_steps = int(md["steps"]) if "steps" in md else None
         except (KeyError, ValueError) as exc:
-            raise self._fail(f"Metadata 'rotframes' malformed ({exc})") from None
+            raise self._fail(f"Metadata 'rotframes' malformed ({str(exc)[:80]})") from None
+        if self.state.expected_steps is not None and self.state.expected_steps < 0:
+            raise self._fail("Metadata 'rotframes' malformed (negative steps)")
         unknown = [n for n in names if n not in NAMES]
         if unknown:
             raise self._fail(f"unknown quantities {unknown} in Metadata 'rotframes'")

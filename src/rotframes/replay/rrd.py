@@ -409,8 +409,23 @@ def _assemble(path: str, source: _Source, header: RrdHeader
     widths = header.widths()
     if header.checksummed is not None and set(header.checksummed) != set(widths):
         raise _fail(path, "checksum_entities do not name the file's float64 entities")
-    entities = {e: _Entity(w, np.empty((n, w)), np.zeros(n, np.uint8))
+    # preallocate what the file's bytes could hold uncompressed, not a ``rows`` that lies
+    # (tens of GiB); grown up to ``rows`` if a compressed file holds more
+    cap = min(n, os.path.getsize(path) // (8 * sum(widths.values())) + 1)
+    entities = {e: _Entity(w, np.empty((cap, w)), np.zeros(cap, np.uint8))
                 for e, w in widths.items()}
+
+    def grow(need: int) -> None:
+        nonlocal cap
+        new_cap = min(n, max(need, 2 * cap))
+        for ent in entities.values():
+            data = np.empty((new_cap, ent.width))
+            data[:cap] = ent.data
+            count = np.zeros(new_cap, np.uint8)
+            count[:cap] = ent.count
+            ent.data, ent.count = data, count
+        cap = new_cap
+
     rows: list[tuple[int, int, np.ndarray]] = []
     content = [*_DATA_CONTENT, f"/{LAYOUT.checksums}"]
     try:
@@ -430,6 +445,8 @@ def _assemble(path: str, source: _Source, header: RrdHeader
             lo, hi = int(steps[0]), int(steps[-1])
             if lo < 0 or hi >= n or steps.min() < 0 or steps.max() >= n:
                 raise _fail(path, f"{entity}: step outside 0..{n - 1}")
+            if int(steps.max()) >= cap:
+                grow(int(steps.max()) + 1)
             if hi - lo + 1 == steps.size and (np.diff(steps) == 1).all():
                 ent.data[lo:hi + 1] = values
                 ent.count[lo:hi + 1] += 1
@@ -439,6 +456,11 @@ def _assemble(path: str, source: _Source, header: RrdHeader
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
     have = n
+    if cap < n:
+        if header.complete:
+            raise _fail(path, f"rows says {n} samples, the file holds at most {cap} "
+                              "(corrupt file)")
+        have = cap
     for entity, ent in entities.items():
         if (ent.count > 1).any():
             first = int(np.flatnonzero(ent.count > 1)[0])

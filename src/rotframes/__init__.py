@@ -5,13 +5,13 @@ The public API: :class:`Run`, :func:`simulate`, :func:`record`, :func:`load`, :f
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from rotframes._version import __version__
+from rotframes.api import check
+from rotframes.errors import RecoveredWarning, RotframesError
+from rotframes.recorders import record
+from rotframes.replay.load import load
+from rotframes.run import Run
+from rotframes.scenarios import simulate
 
-from rotframes.api import check  # noqa: E402
-from rotframes.errors import RotframesError  # noqa: E402
-from rotframes.recorders import record  # noqa: E402
-from rotframes.replay.load import load  # noqa: E402
-from rotframes.run import Run  # noqa: E402
-from rotframes.scenarios.base import simulate  # noqa: E402
-
-__all__ = ["RotframesError", "Run", "__version__", "check", "load", "record", "simulate"]
+__all__ = ["RecoveredWarning", "RotframesError", "Run", "__version__", "check", "load",
+           "record", "simulate"]

@@ -7,17 +7,13 @@ exit 1 when the files disagree with the physics or with each other.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
-from typing import Any
 
-import numpy as np
-
-from rotframes import __version__
-from rotframes.errors import ParameterError, RotframesError
-
-EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+from rotframes import commands
+from rotframes._version import __version__
+from rotframes.errors import RotframesError
+from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,20 +21,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
-
-
-def parse_params(items: Sequence[str] | None) -> dict[str, str]:
-    """``["omega=1", "b=0.5"]`` -> ``{"omega": "1", "b": "0.5"}`` (values stay strings)."""
-    out: dict[str, str] = {}
-    for item in items or ():
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ParameterError(f"-p {item!r}: expected key=value")
-        if key in out:
-            raise ParameterError(f"-p {key}: given twice")
-        out[key] = value.strip()
-    return out
 
 
 def _add_sim_args(p: argparse.ArgumentParser) -> None:
@@ -49,13 +31,6 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--steps", type=int, default=None, help="number of samples")
     g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
-
-
-def _simulate_from_args(args: argparse.Namespace) -> Any:
-    from rotframes.scenarios.base import simulate
-
-    return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
-                    **parse_params(args.param))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -127,61 +102,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# -- subcommands ---------------------------------------------------------------------------
-def cmd_scenarios(args: argparse.Namespace) -> int:
-    from rotframes.scenarios.base import all_scenarios
-
-    scenarios = all_scenarios()
-    if args.json:
-        print(json.dumps([{
-            "name": s.name, "section": s.section, "summary": s.summary,
-            "params": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc,
-                        "kind": p.kind, **({"choices": list(p.choices)} if p.choices else {})}
-                       for p in s.params],
-        } for s in scenarios], indent=2, ensure_ascii=False))
-        return EXIT_OK
-    for s in scenarios:
-        print(f"{s.name}  [{s.section}]\n    {s.summary}")
-        for p in s.params:
-            default = p.default if p.kind != "choice" else f"{p.default} ({'|'.join(p.choices)})"
-            unit = f" {p.unit}" if p.unit else ""
-            print(f"    -p {p.name}={default}{unit}  {p.doc}")
-        print()
-    return EXIT_OK
-
-
-def _fmt_vec(v: np.ndarray) -> str:
-    return "(" + ", ".join(f"{x: .6g}" for x in v) + ")"
-
-
-def cmd_simulate(args: argparse.Namespace) -> int:
-    run = _simulate_from_args(args)
-    print(summary(run))
-    return EXIT_OK
-
-
-def summary(run: Any) -> str:
-    """A few lines that say what a run is."""
-    meta = run.meta
-    lines = [
-        f"{meta.get('scenario', '?')}: {run.n} samples, t = {run.t[0]:.6g} .. {run.t[-1]:.6g} s,"
-        f" special case {meta.get('special_case')}, S inertial: {meta.get('inertial')}",
-        "  params: " + ", ".join(f"{k}={v}" for k, v in sorted(meta.get("params", {}).items())),
-    ]
-    for name, label in (("r", "r"), ("rp", "r'"), ("v_S", "v"), ("a_SS", "a")):
-        if name in run:
-            lines.append(f"  {label:<3} at t_end: S {_fmt_vec(run[name][-1])}   "
-                         f"S' {_fmt_vec(run.in_Sp(name)[-1])}")
-    return "\n".join(lines)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rotframes`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    handler = _HANDLERS.get(args.command)
-    if handler is None:
-        handler = _late_handler(args.command)
+    handler = getattr(commands, f"cmd_{args.command}")
     try:
         return handler(args)
     except RotframesError as exc:
@@ -189,19 +114,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"rotframes {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         return EXIT_OK
 
-
-def _late_handler(command: str) -> Any:
-    """Handlers that live in their own modules (imported only when used)."""
-    from rotframes import commands
-
-    return getattr(commands, f"cmd_{command}")
-
-
-_HANDLERS = {"scenarios": cmd_scenarios, "simulate": cmd_simulate}
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,50 +1,89 @@
-"""The subcommands that read and write files: record, inspect, check, compare, plot, demo,
-sweep.  Each returns an exit code; bad input raises RotframesError (the CLI prints one line
-and exits 2)."""
+"""The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
+compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
+raises RotframesError (the CLI prints one line and exits 2).  The modules a subcommand needs
+are imported when it runs, so that ``rotframes --help`` starts fast."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from rotframes.errors import ParameterError, RotframesError
+from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.progress import ProgressBar
 
-EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+if TYPE_CHECKING:
+    from rotframes.run import Run
 
 
-class _Bar:
-    """A progress bar on stderr for long recordings (only on a terminal)."""
+def simulate_from_args(args: argparse.Namespace) -> Run:
+    """The Run of the scenario, duration, sampling and ``-p key=value`` parameters given."""
+    from rotframes.scenarios import parse_params, simulate
 
-    def __init__(self, label: str, enabled: bool) -> None:
-        self.label, self.enabled, self.last = label, enabled, 0.0
+    return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
+                    **parse_params(args.param))
 
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if done < total and now - self.last < 0.1:
-            return
-        self.last = now
-        frac = done / max(total, 1)
-        bar = "#" * int(30 * frac)
-        end = "\n" if done >= total else ""
-        sys.stderr.write(f"\r{self.label:<24} [{bar:<30}] {100 * frac:5.1f}% {end}")
-        sys.stderr.flush()
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from rotframes.scenarios import all_scenarios
+
+    scenarios = all_scenarios()
+    if args.json:
+        print(json.dumps([{
+            "name": s.name, "section": s.section, "summary": s.summary,
+            "params": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc,
+                        "kind": p.kind, **({"choices": list(p.choices)} if p.choices else {})}
+                       for p in s.params],
+        } for s in scenarios], indent=2, ensure_ascii=False))
+        return EXIT_OK
+    for s in scenarios:
+        print(f"{s.name}  [{s.section}]\n    {s.summary}")
+        for p in s.params:
+            default = p.default if p.kind != "choice" else f"{p.default} ({'|'.join(p.choices)})"
+            unit = f" {p.unit}" if p.unit else ""
+            print(f"    -p {p.name}={default}{unit}  {p.doc}")
+        print()
+    return EXIT_OK
+
+
+def _fmt_vec(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x: .6g}" for x in v) + ")"
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    run = simulate_from_args(args)
+    print(summary(run))
+    return EXIT_OK
+
+
+def summary(run: Any) -> str:
+    """A few lines that say what a run is."""
+    meta = run.meta
+    lines = [
+        f"{meta.get('scenario', '?')}: {run.n} samples, t = {run.t[0]:.6g} .. {run.t[-1]:.6g} s,"
+        f" special case {meta.get('special_case')}, S inertial: {meta.get('inertial')}",
+        "  params: " + ", ".join(f"{k}={v}" for k, v in sorted(meta.get("params", {}).items())),
+    ]
+    for name, label in (("r", "r"), ("rp", "r'"), ("v_S", "v"), ("a_SS", "a")):
+        if name in run:
+            lines.append(f"  {label:<3} at t_end: S {_fmt_vec(run[name][-1])}   "
+                         f"S' {_fmt_vec(run.in_Sp(name)[-1])}")
+    return "\n".join(lines)
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from rotframes.cli import _simulate_from_args
     from rotframes.recorders import record, validate_paths
 
     validate_paths(tuple(args.output), args.force)  # before simulating
-    run = _simulate_from_args(args)
+    run = simulate_from_args(args)
     show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
     for rec in record(run, *args.output, force=args.force,
-                      progress=lambda p: _Bar(p.name, show)):
+                      progress=lambda p: ProgressBar(p.name, show)):
         print(rec.line())
     return EXIT_OK
 
@@ -145,31 +184,32 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    import rotframes
-    from rotframes.cli import summary
+    from rotframes.api import check
+    from rotframes.recorders import record
     from rotframes.replay.compare import differences
+    from rotframes.replay.load import load
+    from rotframes.replay.plot import plot_paths
+    from rotframes.scenarios import simulate
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    run = rotframes.simulate(args.scenario)
+    run = simulate(args.scenario)
     print(summary(run))
     paths = [out / "demo.rrd", out / "demo.mcap"]
-    for rec in rotframes.record(run, *paths, force=True):
+    for rec in record(run, *paths, force=True):
         print("recorded", rec.line())
     code = EXIT_OK
     for p in paths:
-        loaded = rotframes.load(p)
+        loaded = load(p)
         same = loaded == run
         print(f"loaded {p}: {loaded.n} samples, equal to the simulated run bit for bit: {same}")
-        rep = rotframes.check(p)
+        rep = check(p)
         print(rep.table())
         if not (same and rep.ok):
             code = EXIT_FAIL
-    diffs = differences(rotframes.load(paths[0]), rotframes.load(paths[1]))
+    diffs = differences(load(paths[0]), load(paths[1]))
     print(f"compare {paths[0]} {paths[1]}: " + ("equal bit for bit" if not diffs else
                                                "; ".join(d.line() for d in diffs)))
-    from rotframes.replay.plot import plot_paths
-
     plot_paths(run, out / "demo.png")
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
           f"plots)\n  .venv/bin/rerun {paths[1]}     # Rerun reads MCAP too\n"

@@ -28,7 +28,6 @@ import logging
 import math
 import os
 import re
-import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -36,13 +35,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rotframes.errors import ParameterError, RecordError, RotframesError
+from rotframes.api import check
+from rotframes.errors import FileFormatError, ParameterError, RecordError, RotframesError
+from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.progress import ProgressBar
+from rotframes.recorders import record
+from rotframes.replay.checks import Report
+from rotframes.scenarios import coerce_param, get, parse_params, simulate
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
     from distributed import Client
-
-    from rotframes.replay.checks import Report
 
 __all__ = [
     "CHECK_CLASSES",
@@ -134,7 +137,7 @@ def _run_tasks(client: Client | None, func: Callable[..., dict[str, Any]],
     """
     n = len(calls)
     results: list[dict[str, Any] | None] = [None] * n
-    bar = _Progress(label, n, progress)
+    bar = ProgressBar(label, progress, n, count=True)
     if client is None:
         for i, call in enumerate(calls):
             try:
@@ -166,36 +169,6 @@ def _run_tasks(client: Client | None, func: Callable[..., dict[str, Any]],
     return results  # type: ignore[return-value]
 
 
-class _Progress:
-    """One self-overwriting line on stderr: ``sweep: 5/8 runs, 1 not passed, 3.2 s``."""
-
-    def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.label, self.total, self.enabled = label, total, enabled
-        self.done = self.bad = 0
-        self.start = time.perf_counter()
-        self._show()
-
-    def _show(self, end: str = "") -> None:
-        if not self.enabled:
-            return
-        width = 24
-        filled = int(width * self.done / self.total) if self.total else width
-        sys.stderr.write(f"\r{self.label}: [{'#' * filled}{'.' * (width - filled)}] "
-                         f"{self.done}/{self.total}, {self.bad} not passed, "
-                         f"{time.perf_counter() - self.start:.1f} s{end}")
-        sys.stderr.flush()
-
-    def step(self, bad: bool) -> None:
-        self.done += 1
-        self.bad += bool(bad)
-        self._show()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-
-
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
@@ -216,11 +189,7 @@ def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict
     """
     expr: set[str] = set()
     if scenario is not None:
-        from rotframes.scenarios.base import get
-
         expr = {p.name for p in get(scenario).params if p.kind == "expr"}
-    from rotframes.cli import parse_params
-
     out: dict[str, list[str]] = {}
     for key, value in parse_params(items).items():
         values = [v.strip() for v in value.split(";" if key in expr else ",")]
@@ -233,8 +202,6 @@ def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict
 def _validate(scenario: str, grid: Mapping[str, Sequence[Any]],
               fixed: Mapping[str, Any] | None) -> tuple[Any, dict[str, list[Any]], dict[str, Any]]:
     """Every name and value through the registry (ParameterError naming the valid ones)."""
-    from rotframes.scenarios.base import coerce_param, get
-
     scen = get(scenario)
     valid = ", ".join(p.name for p in scen.params)
     swept: dict[str, list[Any]] = {}
@@ -343,18 +310,16 @@ def _sweep_task(scenario: str, params: dict[str, Any], t_end: float | None,
                 steps: int | None, dt: float | None, paths: list[str], force: bool
                 ) -> dict[str, Any]:
     """simulate -> record -> check the recorded files; a small dict, never an exception."""
-    import rotframes
-
     start = time.perf_counter()
     row: dict[str, Any] = {"status": "error", "error": "", "steps": 0,
                            **{f"size_{Path(p).suffix[1:]}": 0 for p in paths}}
     try:
-        run = rotframes.simulate(scenario, t_end=t_end, steps=steps, dt=dt, **params)
+        run = simulate(scenario, t_end=t_end, steps=steps, dt=dt, **params)
         row["steps"] = int(run.n)
-        recorded = rotframes.record(run, *paths, force=force)
+        recorded = record(run, *paths, force=force)
         for rec in recorded:
             row[f"size_{rec.path.suffix[1:]}"] = int(rec.size)
-        row.update(_summarise([rotframes.check(rec.path, jobs=1) for rec in recorded]))
+        row.update(_summarise([check(rec.path, jobs=1) for rec in recorded]))
     except Exception as exc:  # noqa: BLE001  (reported in the index, the sweep goes on)
         row["status"] = "error"
         row["error"] = _error_text(exc)
@@ -513,8 +478,8 @@ class FleetResult:
     def exit_code(self) -> int:
         """0 every file passes, 1 some file fails its checks, 2 some file is unreadable."""
         if self.unreadable:
-            return 2
-        return 1 if self.failed else 0
+            return EXIT_USAGE
+        return EXIT_FAIL if self.failed else EXIT_OK
 
     def to_dict(self) -> dict[str, Any]:
         return {"files": [f.to_dict() for f in self.files], "passed": self.passed,
@@ -547,13 +512,10 @@ class FleetResult:
 
 def _check_task(path: str, window: int | None) -> dict[str, Any]:
     """``rotframes.check(path)`` as a dict holding the Report; never raises."""
-    import rotframes
-    from rotframes.errors import FileFormatError
-
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
-        report = rotframes.check(path, window=window, jobs=1)  # a worker is 1 thread
+        report = check(path, window=window, jobs=1)  # a worker is 1 thread
         out.update(status="pass" if report.ok else "fail", report=report)
     except (FileFormatError, OSError) as exc:
         out.update(status="unreadable", error=_one_line(exc))

@@ -28,3 +28,7 @@ class FileFormatError(RotframesError):
 
 class RecordError(RotframesError):
     """A recording that cannot be written (unwritable path, unknown extension, exists)."""
+
+
+class RecoveredWarning(UserWarning):
+    """A log without a summary (an interrupted recording) was read as far as it goes."""

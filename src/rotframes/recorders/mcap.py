@@ -32,14 +32,15 @@ import os
 import queue
 import time
 import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO
+from typing import BinaryIO
 
 import numpy as np
 
-import rotframes
+from rotframes._version import __version__
 from rotframes.errors import RecordError
+from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
 from rotframes.recorders.mcap_file import ChunkedMcapWriter
 from rotframes.recorders.mcap_foxglove import (
     Arrow,
@@ -57,9 +58,6 @@ from rotframes.recorders.mcap_schema import (
 )
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
-
-if TYPE_CHECKING:
-    from rotframes.recorders import Recorded
 
 STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
 METADATA_NAME = "rotframes"
@@ -88,8 +86,6 @@ ARROWS: tuple[tuple[str, str | None, tuple[float, float, float, float]], ...] = 
     ("ap_SpSp", "r", (1.0, 0.5, 0.8, 1.0)),
     ("F", "r", (0.2, 1.0, 0.3, 1.0)),
 )
-
-Progress = Callable[[int, int], None]
 
 
 def log_times(t: np.ndarray) -> np.ndarray:
@@ -262,7 +258,7 @@ def _metadata(run: Run, steps: int | None) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
     md = {
         "schema_version": str(SCHEMA_VERSION),
-        "rotframes_version": rotframes.__version__,
+        "rotframes_version": __version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
         "vectors": json.dumps(list(run.names())),
         "scalars": json.dumps(list(run.scalars)),
@@ -311,7 +307,7 @@ class McapStreamWriter:
             self._stream = open(self.path, "wb")
         except OSError as exc:
             raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
-        writer = ChunkedMcapWriter(self._stream, library=f"rotframes {rotframes.__version__}")
+        writer = ChunkedMcapWriter(self._stream, library=f"rotframes {__version__}")
         writer.start()
         state_schema = writer.add_schema(STATE_SCHEMA_NAME, "protobuf", file_descriptor_set())
         tf_schema = writer.add_schema("foxglove.FrameTransform", "protobuf",
@@ -519,8 +515,6 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     equal to :func:`write_mcap` of the concatenated Run.  ``steps_hint``: the total number
     of steps, if known (recorded in the metadata; a different total is an error).
     """
-    from rotframes.recorders import finish_part, validate_paths
-
     (target,) = validate_paths((path,), force)
     if target.suffix != ".mcap":
         raise RecordError(f"{target}: write_mcap_chunks writes .mcap files")

@@ -8,12 +8,10 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.run import Run
 
-
-class RecoveredWarning(UserWarning):
-    """A log without a summary (an interrupted recording) was read as far as it goes."""
+__all__ = ["Loaded", "RecoveredWarning", "iter_chunks", "load", "load_file"]
 
 
 @dataclass(frozen=True)

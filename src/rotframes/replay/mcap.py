@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.recorders.mcap_schema import StateLayout
 from rotframes.replay.mcap_official import read_official
 from rotframes.replay.mcap_scan import FastScan, NotFastLayoutError, ScanState
@@ -214,8 +214,6 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
         raise _no_steps(path, scan.state)
     info = _info(scan.state)
     if not info["complete"]:
-        from rotframes.replay.load import RecoveredWarning
-
         warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=2)
 
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.kinematics import Array
 from rotframes.recorders.rrd import CHECKSUM, LAYOUT, block_checksum
 from rotframes.run import Run
@@ -590,8 +590,6 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
         if have == 0:
             raise _fail(path, f"truncated or unfinished .rrd file: no complete block of "
                               f"samples to recover ({why})")
-        from rotframes.replay.load import RecoveredWarning
-
         warnings.warn(f"{path}: incomplete recording: recovered {have} of {n} steps ({why})",
                       RecoveredWarning, stacklevel=2)
         yield from windows(have, last=True)

@@ -9,6 +9,18 @@ from rotframes.scenarios import (  # noqa: F401  (each module registers its scen
     satellite,
     turntable,
 )
-from rotframes.scenarios.base import REGISTRY, Param, Scenario, all_scenarios, get, simulate
+from rotframes.scenarios.base import (
+    REGISTRY,
+    Param,
+    Scenario,
+    all_scenarios,
+    coerce_param,
+    get,
+    parse_params,
+    resolve_params,
+    simulate,
+    time_grid,
+)
 
-__all__ = ["REGISTRY", "Param", "Scenario", "all_scenarios", "get", "simulate"]
+__all__ = ["REGISTRY", "Param", "Scenario", "all_scenarios", "coerce_param", "get",
+           "parse_params", "resolve_params", "simulate", "time_grid"]

@@ -10,13 +10,13 @@ them to :func:`build_run`, which applies the forward or inverse problem of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from rotframes import __version__
+from rotframes._version import __version__
 from rotframes.errors import ParameterError, ScenarioError
 from rotframes.kinematics import (
     Array,
@@ -58,7 +58,6 @@ class Scenario:
     summary: str
     default_t_end: Callable[[dict[str, Any]], float]
     default_steps: int = 1001
-    checks: tuple[str, ...] = field(default=())
 
     def param(self, name: str) -> Param:
         for p in self.params:
@@ -92,7 +91,6 @@ def register(
 
 def get(name: str) -> Scenario:
     """The registered scenario ``name``; an error listing the known ones otherwise."""
-    _load_all()
     try:
         return REGISTRY[name]
     except KeyError:
@@ -102,12 +100,7 @@ def get(name: str) -> Scenario:
 
 def all_scenarios() -> list[Scenario]:
     """Every registered scenario, in registration order."""
-    _load_all()
     return list(REGISTRY.values())
-
-
-def _load_all() -> None:
-    import rotframes.scenarios  # noqa: F401  (imports every family module)
 
 
 def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
@@ -146,6 +139,21 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
             raise ParameterError(f"{where} = {value!r} is not an integer")
         return int(v)
     return v
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """``["omega=1", "b=0.5"]`` -> ``{"omega": "1", "b": "0.5"}`` (values stay strings;
+    :func:`resolve_params` converts them)."""
+    out: dict[str, str] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"-p {item!r}: expected key=value")
+        if key in out:
+            raise ParameterError(f"-p {key}: given twice")
+        out[key] = value.strip()
+    return out
 
 
 def resolve_params(scenario: Scenario, given: Mapping[str, Any]) -> dict[str, Any]:

@@ -1,0 +1,153 @@
+"""The import graph of src/rotframes: one-way layers and no cycles.
+
+Every import statement is read from the source (deferred ones inside functions and
+``TYPE_CHECKING`` blocks included) and resolved to the rotframes module it names.  Layers,
+lowest first; a module may import from a lower layer and from its own package (``unit``),
+never sideways or up:
+
+    errors, _version, exitcodes, progress | kinematics | rotations | schemas | run |
+    scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the facade)
+
+``recorders`` and ``replay`` are one layer, so they never import each other; inside a unit
+the graph must be acyclic.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import rotframes
+
+SRC = Path(rotframes.__file__).parent
+PACKAGE = "rotframes"
+
+#: unit (the first name below ``rotframes``) -> layer
+LAYERS: dict[str, int] = {
+    "errors": 0, "_version": 0, "exitcodes": 0, "progress": 0, "heap": 0,
+    "kinematics": 1,
+    "rotations": 2,
+    "schemas": 3,
+    "run": 4,
+    "scenarios": 5, "recorders": 5, "replay": 5,
+    "api": 6,
+    "distributed": 7,
+    "commands": 8,
+    "cli": 9,
+    "": 10,  # rotframes/__init__.py, the public facade: nothing inside imports it
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in sorted(SRC.rglob("*.py")):
+        parts = list(path.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join([PACKAGE, *parts])] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _is_package(name: str) -> bool:
+    return MODULES[name].name == "__init__.py"
+
+
+def _resolve(name: str) -> str | None:
+    """The longest rotframes module that ``name`` (dotted) lies in."""
+    while name:
+        if name in MODULES:
+            return name
+        name = name.rpartition(".")[0]
+    return None
+
+
+def _imports(module: str) -> list[tuple[str, int]]:
+    """(imported rotframes module, line) for every import statement of ``module``."""
+    tree = ast.parse(MODULES[module].read_text("utf-8"))
+    base = module if _is_package(module) else module.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                anchor = base.split(".")
+                anchor = anchor[:len(anchor) - (node.level - 1)]
+                src = ".".join(anchor + ([node.module] if node.module else []))
+            else:
+                src = node.module or ""
+            # ``from pkg import sub`` imports the submodule pkg.sub
+            targets = [f"{src}.{a.name}" if f"{src}.{a.name}" in MODULES else src
+                       for a in node.names]
+        else:
+            continue
+        for target in targets:
+            if target == PACKAGE or target.startswith(PACKAGE + "."):
+                resolved = _resolve(target)
+                if resolved is not None and resolved != module:
+                    out.append((resolved, node.lineno))
+    return sorted(set(out), key=lambda e: (e[1], e[0]))
+
+
+GRAPH = {m: _imports(m) for m in MODULES}
+
+
+def _unit(module: str) -> str:
+    return module.split(".")[1] if "." in module else ""
+
+
+def _edge(a: str, b: str, line: int) -> str:
+    return f"{a} -> {b}  ({MODULES[a].relative_to(SRC.parent)}:{line})"
+
+
+def test_every_module_has_a_layer() -> None:
+    unknown = sorted({_unit(m) for m in MODULES} - set(LAYERS))
+    assert not unknown, f"modules outside the layer table: {unknown}"
+
+
+def test_no_import_goes_sideways_or_up() -> None:
+    bad = []
+    for a, edges in GRAPH.items():
+        for b, line in edges:
+            ua, ub = _unit(a), _unit(b)
+            if ua == ub and ua:
+                continue  # inside one package: the cycle test below keeps it in order
+            if not LAYERS[ub] < LAYERS[ua]:
+                bad.append(_edge(a, b, line) + f"  [{ua or PACKAGE} (layer {LAYERS[ua]}) "
+                           f"may not import {ub or PACKAGE} (layer {LAYERS[ub]})]")
+    assert not bad, "forbidden imports:\n  " + "\n  ".join(bad)
+
+
+def test_no_import_cycle() -> None:
+    state: dict[str, int] = {}  # 1 on the stack, 2 done
+    stack: list[tuple[str, int]] = []
+    cycles: list[str] = []
+
+    def visit(m: str) -> None:
+        state[m] = 1
+        for b, line in GRAPH[m]:
+            if state.get(b) == 1:
+                i = next(k for k, (s, _) in enumerate(stack) if s == b) if any(
+                    s == b for s, _ in stack) else len(stack)
+                path = [*stack[i:], (m, line)]
+                cycles.append(" -> ".join(s for s, _ in path) + f" -> {b}  "
+                              f"(closing edge: {_edge(m, b, line)})")
+            elif state.get(b) is None:
+                stack.append((m, line))
+                visit(b)
+                stack.pop()
+        state[m] = 2
+
+    for m in GRAPH:
+        if m not in state:
+            visit(m)
+    assert not cycles, "import cycles:\n  " + "\n  ".join(cycles)
+
+
+def test_the_walk_sees_deferred_imports() -> None:
+    """The walk is not blind to imports inside functions (a guard for this test itself)."""
+    deferred = [b for b, _ in GRAPH["rotframes.recorders"]]
+    assert "rotframes.recorders.rrd" in deferred and "rotframes.recorders.mcap" in deferred

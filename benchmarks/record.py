@@ -80,7 +80,8 @@ def per_row_rrd_baseline(run: Run, path: Path) -> float:
     """Steps/s of the naive recorder: ``rr.log`` of every float64 entity, row by row."""
     import rerun as rr
 
-    from rotframes.recorders.rrd import LAYOUT, group_columns, ns_from_seconds
+    from rotframes.schemas.rrd import LAYOUT, group_columns
+    from rotframes.schemas.time import ns_from_seconds
 
     rec = rr.RecordingStream("rotframes-baseline", recording_id=uuid.uuid4())
     rec.save(path)

@@ -19,14 +19,15 @@ from mcap_protobuf.decoder import DecoderFactory
 import rotframes
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.recorders import mcap as rec_mcap
-from rotframes.recorders.mcap import log_times, write_mcap
-from rotframes.recorders.mcap_schema import (
+from rotframes.recorders.mcap import write_mcap
+from rotframes.replay.mcap import iter_mcap_windows, read_mcap
+from rotframes.run import Run
+from rotframes.schemas.mcap import (
     file_descriptor,
     file_descriptor_set,
     state_message_class,
 )
-from rotframes.replay.mcap import iter_mcap_windows, read_mcap
-from rotframes.run import Run
+from rotframes.schemas.time import ns_from_seconds
 
 RERUN = Path(sys.executable).with_name("rerun")
 
@@ -106,7 +107,7 @@ def test_official_decoder_reads_exactly_the_values_written(with_scalars: Run,
     sc = np.array([list(m.decoded_message.scalars) for m in msgs])
     assert np.array_equal(sc[:, 0], with_scalars.scalars["tension"])
     assert np.array_equal(sc[:, 1], with_scalars.scalars["energy"])
-    assert [m.message.log_time for m in msgs] == log_times(with_scalars.t).tolist()
+    assert [m.message.log_time for m in msgs] == ns_from_seconds(with_scalars.t).tolist()
     assert all(m.message.publish_time == m.message.log_time for m in msgs)
     # the generic reader (official decoder) gives the same Run
     from rotframes.replay.mcap import _read_generic
@@ -213,7 +214,7 @@ def test_tf_is_b_and_the_quaternion_of_R_transposed(spiral_file: Path, spiral: R
     assert (first.parent_frame_id, first.child_frame_id) == ("S", "Sp")
     stamp = [m.decoded_message.timestamp.seconds * 10**9 + m.decoded_message.timestamp.nanos
              for m in msgs]
-    assert stamp == [m.message.log_time for m in msgs] == log_times(spiral.t).tolist()
+    assert stamp == [m.message.log_time for m in msgs] == ns_from_seconds(spiral.t).tolist()
 
 
 def test_scene_update_arrows(spiral_file: Path, spiral: Run) -> None:
@@ -221,7 +222,7 @@ def test_scene_update_arrows(spiral_file: Path, spiral: Run) -> None:
     assert 100 <= len(msgs) <= spiral.n // rec_mcap.SCENE_MIN_STRIDE + 1
     ent = msgs[5].decoded_message.entities[0]
     assert ent.frame_id == "S" and len(ent.arrows) == 8  # r b rp omega v_S vp_Sp a_SS ap_SpSp
-    i = int(np.searchsorted(log_times(spiral.t), msgs[5].message.log_time))
+    i = int(np.searchsorted(ns_from_seconds(spiral.t), msgs[5].message.log_time))
     r_arrow = ent.arrows[0]
     length = r_arrow.shaft_length + r_arrow.head_length
     assert length == pytest.approx(np.linalg.norm(spiral["r"][i]), rel=1e-12)

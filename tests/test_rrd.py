@@ -17,10 +17,12 @@ import rotframes
 from rotframes.errors import FileFormatError
 from rotframes.kinematics import cross
 from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.rrd import LAYOUT, display_indices, ns_from_seconds, write_rrd
+from rotframes.recorders.rrd import display_indices, write_rrd
 from rotframes.replay.load import RecoveredWarning, load_file
 from rotframes.replay.rrd import iter_rrd_windows, read_rrd, read_rrd_header
 from rotframes.run import Run
+from rotframes.schemas.rrd import LAYOUT
+from rotframes.schemas.time import ns_from_seconds
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 

@@ -13,7 +13,8 @@ Each relation of SPEC.md is written once, here:
 * the forward problem (natural motion of the particle given in S'): (6.1), (6.3a), (6.8a),
   (6.6a), (7.2), (7.4), (7.6a), (7.7), and the G rule for the cross accelerations;
 * the inverse problem (natural motion given in S), (13.3.2a,b,d);
-* the fictitious forces (8.1.8) and the angular momenta (1.9.3).
+* the split of a (7.6a) into a', Euler, Coriolis, centripetal and frame terms, the
+  fictitious forces (8.1.8) and the angular momenta (1.9.3).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ Array = NDArray[np.float64]
 __all__ = [
     "FrameMotion",
     "ParticleMotion",
+    "acceleration_split",
     "angular_momentum",
     "cross",
     "derived_frame",
@@ -193,6 +195,23 @@ def inverse(frame: FrameMotion, r: ParticleMotion) -> dict[str, Array]:
     v_p = v_S - cross(w, r_S) - q["b_Sp"]
     a_p = a_S - cross(wd, r_S) - 2.0 * cross(w, v_S) + cross(w, cross(w, r_S)) - q["b_SpSp"]
     return forward(frame, ParticleMotion(r_p, v_p, a_p))
+
+
+def acceleration_split(
+    omega: Array, omega_dot: Array, rp: Array, vp: Array, b_SS: Array
+) -> dict[str, Array]:
+    """The terms of the split (7.6a) beyond a', S components, each of the inputs' shape:
+    ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+
+    Returns ``euler`` = ω̇×r', ``coriolis`` = 2ω×v', ``centripetal`` = ω×(ω×r') and
+    ``frame`` = b̈_S (``b_SS``), in the order of the equation.
+    """
+    return {
+        "euler": cross(omega_dot, rp),
+        "coriolis": 2.0 * cross(omega, vp),
+        "centripetal": cross(omega, cross(omega, rp)),
+        "frame": b_SS,
+    }
 
 
 def fictitious_forces(

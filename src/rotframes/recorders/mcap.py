@@ -4,14 +4,15 @@ Channels (message and schema encoding protobuf):
 
 - ``/rotframes/state`` — ``rotframes.KinematicState``, one per step: t, step, R and every
   logged vector in both bases, plus the scalar extras; fixed layout, encoded with numpy
-  (:mod:`~rotframes.recorders.mcap_schema`).
+  (:mod:`rotframes.schemas.mcap`).
 - ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
   quaternion of Rᵀ (parent from child).
 - ``/rotframes/arrows`` — ``foxglove.SceneUpdate`` for Foxglove's 3D panel, decimated to at
   most one per 1/:data:`SCENE_HZ` s of simulated time and per block of
   :data:`SCENE_MIN_STRIDE` steps (:class:`SceneClock`; arrows add ~0.1% to the bytes).
 
-log_time = publish_time = round(t·1e9) ns; sequence = step mod 2³².  The Metadata record
+log_time = publish_time = round(t·1e9) ns
+(:func:`~rotframes.schemas.time.ns_from_seconds`); sequence = step mod 2³².  The Metadata record
 ``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
 lists, the logged names in file order), ``steps``, ``schema_version`` and
 ``rotframes_version``.  Chunks are lz4, ~``chunk_size`` bytes, one channel each, written and
@@ -50,17 +51,22 @@ from rotframes.recorders.mcap_foxglove import (
 )
 from rotframes.recorders.mcap_pipeline import ChunkPipeline
 from rotframes.recorders.mcap_protowire import message_records
-from rotframes.recorders.mcap_schema import (
+from rotframes.run import Run
+from rotframes.schemas import SCHEMA_VERSION
+from rotframes.schemas.mcap import (
+    ARROWS_SCHEMA_NAME,
+    ARROWS_TOPIC,
+    METADATA_NAME,
     STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    TF_SCHEMA_NAME,
+    TF_TOPIC,
     StateLayout,
     file_descriptor_set,
     state_layout,
 )
-from rotframes.run import Run
-from rotframes.schemas import SCHEMA_VERSION
+from rotframes.schemas.time import ns_from_seconds
 
-STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
-METADATA_NAME = "rotframes"
 SCENE_HZ = 30.0
 SCENE_MIN_STRIDE = 10
 #: SceneUpdates encoded per call (~1 MiB of messages).
@@ -86,11 +92,6 @@ ARROWS: tuple[tuple[str, str | None, tuple[float, float, float, float]], ...] = 
     ("ap_SpSp", "r", (1.0, 0.5, 0.8, 1.0)),
     ("F", "r", (0.2, 1.0, 0.3, 1.0)),
 )
-
-
-def log_times(t: np.ndarray) -> np.ndarray:
-    """round(t·1e9) as exact int64 nanoseconds (np.round: half to even)."""
-    return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
 class SceneClock:
@@ -310,10 +311,9 @@ class McapStreamWriter:
         writer = ChunkedMcapWriter(self._stream, library=f"rotframes {__version__}")
         writer.start()
         state_schema = writer.add_schema(STATE_SCHEMA_NAME, "protobuf", file_descriptor_set())
-        tf_schema = writer.add_schema("foxglove.FrameTransform", "protobuf",
-                                      schema_data("foxglove.FrameTransform"))
-        scene_schema = writer.add_schema("foxglove.SceneUpdate", "protobuf",
-                                         schema_data("foxglove.SceneUpdate"))
+        tf_schema = writer.add_schema(TF_SCHEMA_NAME, "protobuf", schema_data(TF_SCHEMA_NAME))
+        scene_schema = writer.add_schema(ARROWS_SCHEMA_NAME, "protobuf",
+                                         schema_data(ARROWS_SCHEMA_NAME))
         self._arrows = arrow_specs(run)
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
@@ -375,7 +375,7 @@ class McapStreamWriter:
         """Encode the three channels block by block and queue their chunks."""
         pipeline = self._pipeline
         assert pipeline is not None
-        t_ns = log_times(run.t)
+        t_ns = ns_from_seconds(run.t)
         b = run["b"] if "b" in run else np.zeros((run.n, 3))
         scenes = self._scene_clock.pick(run.t, self.steps) - self.steps
         block = self._per_chunk * BLOCK_CHUNKS
@@ -528,5 +528,4 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     return finish_part(part, target, writer.steps, start)
 
 
-__all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "McapStreamWriter",
-           "log_times", "scene_indices", "write_mcap", "write_mcap_chunks"]
+__all__ = ["McapStreamWriter", "scene_indices", "write_mcap", "write_mcap_chunks"]

@@ -24,16 +24,17 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from rotframes.kinematics import Array
 from rotframes.recorders.mcap_protowire import Pieces
+from rotframes.schemas.mcap import ARROWS_SCHEMA_NAME, TF_SCHEMA_NAME
+from rotframes.schemas.time import NS_PER_S
 
 PARENT_FRAME, CHILD_FRAME = "S", "Sp"
 SCENE_ENTITY_ID = "vectors"
-NS_PER_S = 1_000_000_000
 
 
 @cache
 def schema_data(name: str) -> bytes:
     """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``."""
-    cls = {"foxglove.FrameTransform": FrameTransform, "foxglove.SceneUpdate": SceneUpdate}[name]
+    cls = {TF_SCHEMA_NAME: FrameTransform, ARROWS_SCHEMA_NAME: SceneUpdate}[name]
     return build_file_descriptor_set(cls).SerializeToString()
 
 

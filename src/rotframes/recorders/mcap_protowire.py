@@ -7,16 +7,23 @@ nested messages whose length depends on them) sit in fixed-width padded columns.
 the n encoded messages back to back.  This is how the messages with varint fields
 (``google.protobuf.Timestamp`` in the Foxglove schemas) are encoded without a per-message
 Python loop; the fixed-layout KinematicState uses a plain structured dtype instead
-(:mod:`rotframes.recorders.mcap_schema`).
+(:mod:`rotframes.schemas.mcap`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rotframes.recorders.mcap_schema import OPCODE_MESSAGE, tag, varint
+from rotframes.schemas.mcap import (
+    MESSAGE_HEADER_SIZE,
+    WIRE_FIXED64,
+    WIRE_LEN,
+    WIRE_VARINT,
+    Opcode,
+    tag,
+    varint,
+)
 
-WIRE_VARINT, WIRE_FIXED64, WIRE_LEN, WIRE_FIXED32 = 0, 1, 2, 5
 _MAX_VARINT = 10
 
 
@@ -135,12 +142,11 @@ def message_records(channel_id: int, log_time: np.ndarray, sequence: np.ndarray,
                     payload: Pieces) -> Pieces:
     """MCAP Message records (opcode, length, channel, sequence, log/publish time, data)."""
     n = payload.n
-    rec = Pieces(n).raw(bytes([OPCODE_MESSAGE]))
-    rec.fixed(payload.lengths() + 22, "<u8")
+    rec = Pieces(n).raw(bytes([Opcode.MESSAGE]))
+    rec.fixed(payload.lengths() + (MESSAGE_HEADER_SIZE - 9), "<u8")  # after opcode, length
     rec.raw(np.uint16(channel_id).tobytes())
     rec.fixed(sequence, "<u4").fixed(log_time, "<u8").fixed(log_time, "<u8")
     return rec.extend(payload)
 
 
-__all__ = ["Pieces", "WIRE_FIXED32", "WIRE_FIXED64", "WIRE_LEN", "WIRE_VARINT",
-           "message_records", "varints"]
+__all__ = ["Pieces", "message_records", "varints"]

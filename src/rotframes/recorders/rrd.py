@@ -56,7 +56,6 @@ import math
 import os
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass
 
 import numpy as np
 import pyarrow as pa
@@ -64,39 +63,31 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
-from rotframes.kinematics import Array, cross
+from rotframes.kinematics import Array, acceleration_split
 from rotframes.run import Run
-from rotframes.schemas import (
-    ACCELERATIONS,
-    CATALOGUE,
-    FORCES,
-    NAMES,
-    SCHEMA_VERSION,
-    VELOCITIES,
+from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, SCHEMA_VERSION, VELOCITIES
+from rotframes.schemas.rrd import (
+    APPLICATION_ID,
+    CHECKSUM,
+    LAYOUT,
+    SPLIT_TERMS,
+    block_checksum,
+    group_columns,
 )
+from rotframes.schemas.time import ns_from_seconds
 
 __all__ = [
-    "APPLICATION_ID",
     "BLOCK_ROWS",
     "DISPLAY_SAMPLES",
-    "GROUPS",
-    "LAYOUT",
-    "SPLIT_TERMS",
-    "acceleration_split",
     "arrow_scales",
-    "block_checksum",
     "blueprint",
     "display_indices",
-    "group_columns",
-    "ns_from_seconds",
+    "split_terms",
     "write_rrd",
 ]
 
-APPLICATION_ID = "rotframes"
 #: Rows per ``send_columns`` call (measured best for rerun 0.41: ~20k).
 BLOCK_ROWS = 20_000
-#: Name of the per-block checksum (:func:`block_checksum`) in the ``rotframes`` property.
-CHECKSUM = "sum64"
 #: Wait for the SDK to write out everything sent after this many blocks: the arrays it
 #: has not encoded yet stay alive, so this bounds the recorder's memory (~30 MB a block).
 FLUSH_EVERY_BLOCKS = 8
@@ -106,61 +97,6 @@ DISPLAY_SAMPLES = 20_000
 PATH_POINTS = 20_000
 
 
-@dataclass(frozen=True)
-class Layout:
-    """Entity paths and property names of the rotframes .rrd layout (schema version 1)."""
-
-    world: str = "world"
-    frame_Sp: str = "world/Sp"
-    vectors_S: str = "world/vectors"
-    vectors_Sp: str = "world/Sp/vectors"
-    R: str = "world/Sp/R"
-    t: str = "meta/t"
-    checksums: str = "meta/checksums"
-    scalars: str = "scalars"
-    split: str = "split"
-    arrows_S: str = "world/arrows"
-    arrows_Sp: str = "world/Sp/arrows"
-    particle_S: str = "world/particle"
-    particle_Sp: str = "world/Sp/particle"
-    path_S: str = "world/path"
-    path_Sp: str = "world/Sp/path"
-    prop_rotframes: str = "rotframes"
-    prop_scenario: str = "scenario"
-    prop_complete: str = "rotframes_complete"
-    timeline_t: str = "t"
-    timeline_step: str = "step"
-
-
-LAYOUT = Layout()
-
-
-def _of_nature(names: tuple[str, ...], nature: str) -> tuple[str, ...]:
-    return tuple(n for n in names if CATALOGUE[n].nature == nature)
-
-
-#: (group sub-path, catalogue names in packing order); every catalogue name is in one group.
-GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("frame", ("omega", "omega_dot", "b", "b_S", "b_Sp", "b_SS", "b_SSp", "b_SpS", "b_SpSp")),
-    ("positions", ("r", "rp")),
-    ("velocities/natural", _of_nature(VELOCITIES, "natural")),
-    ("velocities/cross", _of_nature(VELOCITIES, "cross")),
-    ("accelerations/natural", _of_nature(ACCELERATIONS, "natural")),
-    ("accelerations/cross", _of_nature(ACCELERATIONS, "cross")),
-    ("dynamics", ("L", "Lp", *FORCES)),
-)
-assert sorted(n for _, names in GROUPS for n in names) == sorted(NAMES)
-
-#: (name, label) of the terms of (7.6a), in the order of the equation.
-SPLIT_TERMS: tuple[tuple[str, str], ...] = (
-    ("a", "a"),
-    ("ap", "a'"),
-    ("euler", "ω̇×r'"),
-    ("coriolis", "2ω×v'"),
-    ("centripetal", "ω×(ω×r')"),
-    ("frame", "b̈_S"),
-)
-_SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
 _AXES = ("x", "y", "z")
 
 # -- colours (display only) -----------------------------------------------------------------
@@ -193,9 +129,21 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 
 
 # -- numerics ----------------------------------------------------------------------------------
-def ns_from_seconds(t: Array) -> np.ndarray:
-    """Integer nanoseconds of the ``t`` timeline: ``round(t·1e9)`` (rounded, not truncated)."""
-    return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+#: the logged vectors the split (7.6a) is made of
+_SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
+
+
+def split_terms(
+    vectors: Mapping[str, Array], sl: slice = slice(None)
+) -> dict[str, Array] | None:
+    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
+    (M, 3) each, for the samples ``sl``: ``a``, ``a'`` and
+    :func:`~rotframes.kinematics.acceleration_split`; None if a needed vector is not logged."""
+    if not all(name in vectors for name in _SPLIT_NEEDS):
+        return None
+    return {"a": vectors["a_SS"][sl], "ap": vectors["ap_SpSp"][sl],
+            **acceleration_split(vectors["omega"][sl], vectors["omega_dot"][sl],
+                                 vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
 
 
 def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
@@ -206,35 +154,6 @@ def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
     if idx[-1] != n - 1:
         idx = np.append(idx, n - 1)
     return idx
-
-
-def acceleration_split(
-    vectors: Mapping[str, Array], sl: slice = slice(None)
-) -> dict[str, Array] | None:
-    """The terms of (7.6a), S components, (M, 3) each, for the samples ``sl``:
-    ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``; None if a needed vector is not logged."""
-    if not all(name in vectors for name in _SPLIT_NEEDS):
-        return None
-    omega = vectors["omega"][sl]
-    rp = vectors["rp"][sl]
-    return {
-        "a": vectors["a_SS"][sl],
-        "ap": vectors["ap_SpSp"][sl],
-        "euler": cross(vectors["omega_dot"][sl], rp),
-        "coriolis": 2.0 * cross(omega, vectors["vp_Sp"][sl]),
-        "centripetal": cross(omega, cross(omega, rp)),
-        "frame": vectors["b_SS"][sl],
-    }
-
-
-def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
-    """Group sub-path -> the logged vectors it packs, in order (empty groups left out)."""
-    out = {}
-    for sub, names in GROUPS:
-        logged = [n for n in names if n in present]
-        if logged:
-            out[sub] = logged
-    return out
 
 
 def _nice_floor(x: float) -> float:
@@ -346,7 +265,7 @@ def blueprint(run: Run) -> rrb.Blueprint:
         plots.append(rrb.TimeSeriesView(
             name="natural velocities and accelerations — S' comps", origin=L.vectors_Sp,
             contents=natural, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)))
-    if acceleration_split(run.vectors, slice(0, 0)) is not None:
+    if split_terms(run.vectors, slice(0, 0)) is not None:
         plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a) — S comps",
                             L.split))
     right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
@@ -380,16 +299,6 @@ class _Arrow:
 
     def as_arrow_array(self) -> pa.Array:
         return self.array
-
-
-def block_checksum(values: Array) -> int:
-    """The ``sum64`` checksum of a C-contiguous float64 block: the sum of its 64-bit words
-    modulo 2⁶⁴.  Rerun's file format has no checksum over chunk data (a flipped byte in an
-    .rrd was measured to return wrong values silently in 1 of 4 cases), so every block of
-    every float64 entity carries one; any change of one value changes it.  ~12x cheaper
-    than zlib.crc32 (0.08 s per 10^6 steps of the full layout)."""
-    words = np.ascontiguousarray(values, dtype=np.float64).reshape(-1).view(np.uint64)
-    return int(np.add.reduce(words, dtype=np.uint64)) if words.size else 0
 
 
 def scalars_column(values: Array) -> rr.ComponentColumn:
@@ -426,7 +335,7 @@ class _Writer:
         self.ns = ns_from_seconds(run.t)
         self.steps = np.arange(run.n, dtype=np.int64)
         self.disp = display_indices(run.n)
-        self.has_split = acceleration_split(self.vectors, slice(0, 0)) is not None
+        self.has_split = split_terms(self.vectors, slice(0, 0)) is not None
         # S' components exactly as Run.in_Sp gives them, so that the file round-trips bitwise
         self.Sp = {name: run.in_Sp(name) for name in self.names}
         L = LAYOUT
@@ -547,7 +456,7 @@ class _Writer:
         self.send(L.checksums, self.index(slice(s, s + 1)), rr.AnyValues.columns(
             block_end=pa.array([e], pa.uint64()),
             sum64=pa.array([[sums[p] for p in self.checksummed]], pa.list_(pa.uint64()))))
-        terms = acceleration_split(self.vectors, sl) if self.has_split else None
+        terms = split_terms(self.vectors, sl) if self.has_split else None
         if terms is not None:
             packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
             self.send(L.split, idx, [scalars_column(packed)])

@@ -1,6 +1,6 @@
 """Every quantity of a log at one instant: label, natural/cross, S and S' components, size;
-the split of a into a' + Euler + Coriolis + centripetal + frame (7.6a); the fictitious forces
-(8.1.8)."""
+the split of a into a' + Euler + Coriolis + centripetal + frame (7.6a) and the fictitious
+forces (8.1.8), both from :mod:`rotframes.kinematics`."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.kinematics import cross
+from rotframes.kinematics import acceleration_split, fictitious_forces
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE
 
@@ -19,12 +19,12 @@ _GROUPS = (("frame", "frame S' relative to S"), ("position", "positions"),
            ("momentum", "angular momentum (1.9)"), ("force", "forces (8.1.8)"))
 
 
-
 def _pad(text: str, width: int) -> str:
     """``text`` left-aligned in ``width`` terminal columns (combining marks, the dots of
     ω̇ and b̈, take none)."""
     shown = sum(1 for c in text if not unicodedata.combining(c))
     return text + " " * max(0, width - shown)
+
 
 def snapshot(run: Run, time: float) -> dict[str, Any]:
     """Everything at the sample nearest ``time``, as plain JSON types."""
@@ -45,12 +45,13 @@ def snapshot(run: Run, time: float) -> dict[str, Any]:
     if all(n in run for n in need):
         w, wd = run["omega"][i:i + 1], run["omega_dot"][i:i + 1]
         rp, vp = run["rp"][i:i + 1], run["vp_Sp"][i:i + 1]
+        split = acceleration_split(w, wd, rp, vp, run["b_SS"][i:i + 1])
         terms = {
             "a'": run["ap_SpSp"][i:i + 1],
-            "Euler ω̇×r'": cross(wd, rp),
-            "Coriolis 2ω×v'": 2.0 * cross(w, vp),
-            "centripetal ω×(ω×r')": cross(w, cross(w, rp)),
-            "frame b̈_S": run["b_SS"][i:i + 1],
+            "Euler ω̇×r'": split["euler"],
+            "Coriolis 2ω×v'": split["coriolis"],
+            "centripetal ω×(ω×r')": split["centripetal"],
+            "frame b̈_S": split["frame"],
         }
         total = sum(terms.values())
         R = run.R[i]
@@ -60,11 +61,12 @@ def snapshot(run: Run, time: float) -> dict[str, Any]:
             "sum": total[0].tolist(), "a_logged": run["a_SS"][i].tolist(),
             "residual": float(np.linalg.norm(total[0] - run["a_SS"][i])),
         }
+        f = fictitious_forces(m, w, wd, rp, vp, run["b_SS"][i:i + 1])
         forces = {
-            "frame −m b̈_S": -m * run["b_SS"][i:i + 1],
-            "centrifugal −m ω×(ω×r')": -m * cross(w, cross(w, rp)),
-            "Coriolis −2m ω×v'": -2.0 * m * cross(w, vp),
-            "Euler −m ω̇×r'": -m * cross(wd, rp),
+            "frame −m b̈_S": f["F_frame"],
+            "centrifugal −m ω×(ω×r')": f["F_centrifugal"],
+            "Coriolis −2m ω×v'": f["F_coriolis"],
+            "Euler −m ω̇×r'": f["F_euler"],
         }
         out["fictitious_8_1_8"] = [{"force": k, "S": v[0].tolist(), "Sp": (R @ v[0]).tolist(),
                                     "magnitude": float(np.linalg.norm(v[0]))}

@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.recorders.mcap_schema import StateLayout
 from rotframes.replay.mcap_official import read_official
 from rotframes.replay.mcap_scan import FastScan, NotFastLayoutError, ScanState
 from rotframes.run import Run
+from rotframes.schemas.mcap import StateLayout
 
 
 def _open(path: Path):

@@ -22,10 +22,13 @@ from mcap.stream_reader import CRCValidationError
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, vector_field_numbers
 from rotframes.schemas import NAMES, SCHEMA_VERSION
-
-STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
+from rotframes.schemas.mcap import (
+    METADATA_NAME,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    vector_field_numbers,
+)
 
 
 def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, bool, str]:

@@ -4,7 +4,7 @@ The file is read record by record (no summary needed, so an interrupted recordin
 the same way); every Chunk is decompressed and its CRC checked, the data section CRC in
 DataEnd and the summary CRC in the Footer are checked too, so a flipped byte anywhere is
 an error rather than a silently wrong value.  A /rotframes/state chunk is viewed as a numpy
-structured array of fixed-size records (:class:`~rotframes.recorders.mcap_schema.
+structured array of fixed-size records (:class:`~rotframes.schemas.mcap.
 StateLayout`) after checking that every constant byte (opcode, length, channel, protobuf
 keys) is where the layout puts it.  Anything else — no ``rotframes`` Metadata record, a
 chunk that mixes channels or differs from the layout, zstd — raises :class:`NotFastLayoutError`
@@ -27,13 +27,17 @@ import lz4.frame
 import numpy as np
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, StateLayout, state_layout
 from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.mcap import (
+    MCAP0_MAGIC,
+    METADATA_NAME,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    Opcode,
+    StateLayout,
+    state_layout,
+)
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
-OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
-STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
 #: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
 GROUP_CHUNKS = 8
 #: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).
@@ -149,9 +153,9 @@ class FastScan:
 
     def _records(self) -> Iterator[tuple[int, bytes, int]]:
         """(opcode, body, offset) of every data-section record up to and including DataEnd."""
-        if self._f.read(8) != MAGIC:
+        if self._f.read(8) != MCAP0_MAGIC:
             raise self._fail("not an MCAP file (bad magic)")
-        self._crc, self._pos = zlib.crc32(MAGIC), 8
+        self._crc, self._pos = zlib.crc32(MCAP0_MAGIC), 8
         while True:
             offset = self._pos
             crc_before = self._crc
@@ -160,7 +164,7 @@ class FastScan:
             if length > 1 << 34:
                 raise self._fail(f"record at byte {offset} claims {length} bytes (corrupt)")
             body = self._read(length)
-            if opcode == OP_DATA_END:
+            if opcode == Opcode.DATA_END:
                 (crc,) = struct.unpack_from("<I", body, 0)
                 if crc and crc != crc_before:
                     raise self._fail("data section CRC mismatch (corrupt file)")
@@ -185,10 +189,10 @@ class FastScan:
         return data
 
     def _on_record(self, opcode: int, body: bytes) -> None:
-        if opcode == OP_SCHEMA:
+        if opcode == Opcode.SCHEMA:
             (sid,) = struct.unpack_from("<H", body, 0)
             self._schemas[sid], _ = _string(body, 2)
-        elif opcode == OP_CHANNEL:
+        elif opcode == Opcode.CHANNEL:
             cid, sid = struct.unpack_from("<HH", body, 0)
             topic, pos = _string(body, 4)
             _encoding, pos = _string(body, pos)
@@ -198,7 +202,7 @@ class FastScan:
                 if self._schemas.get(sid) != STATE_SCHEMA_NAME:
                     raise NotFastLayoutError("state channel schema")
                 self._state_channel = cid
-        elif opcode == OP_METADATA:
+        elif opcode == Opcode.METADATA:
             name, pos = _string(body, 0)
             if name == METADATA_NAME:
                 self._rot_meta, _ = _string_map(body, pos)
@@ -245,14 +249,14 @@ class FastScan:
         sequential pass: records, CRCs, summary); sets ``state.layout`` before the first."""
         try:
             for opcode, body, offset in self._records():
-                if opcode == OP_CHUNK:
+                if opcode == Opcode.CHUNK:
                     if self.state.layout is None:
                         self.state.layout = self._make_layout()
                     data = self._decompress(body, offset)
                     self.state.chunks += 1
                     if self._is_state(data, offset):
                         yield data
-                elif opcode == OP_MESSAGE:
+                elif opcode == Opcode.MESSAGE:
                     raise NotFastLayoutError("message outside chunks")
                 else:
                     self._on_record(opcode, body)
@@ -328,7 +332,7 @@ class FastScan:
         summary_start = self._pos
         rest = self._f.read()
         footer_at = len(rest) - 8 - 29
-        if footer_at < 0 or rest[-8:] != MAGIC or rest[footer_at] != OP_FOOTER:
+        if footer_at < 0 or rest[-8:] != MCAP0_MAGIC or rest[footer_at] != Opcode.FOOTER:
             self.state.ended = "the summary is missing or cut short"
             return
         s_start, s_off, s_crc = struct.unpack_from("<QQI", rest, footer_at + 9)

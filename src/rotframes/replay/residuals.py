@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.replay.verdicts import CheckResult, Report, safe_ratio
+from rotframes.schemas.time import ns_from_seconds
 
 __all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]
 
@@ -118,7 +119,7 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         with np.errstate(divide="ignore"):
             shown = np.log10(safe_ratio(resid, tol))
         np.clip(shown, -LOG_RATIO_SHOWN, LOG_RATIO_SHOWN, out=shown)
-        index = [rr.TimeColumn("t", duration=np.round(t * 1e9).astype("timedelta64[ns]"))]
+        index = [rr.TimeColumn("t", duration=ns_from_seconds(t).view("timedelta64[ns]"))]
         rec.send_columns(f"ratio/{ent}", indexes=index, columns=rr.Scalars.columns(scalars=shown))
         name = viewer_text(res.name)
         rec.log(f"ratio/{ent}", rr.SeriesLines.from_fields(names=[f"{res.status}: {name}"]),
@@ -128,7 +129,7 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         rec.log(f"detail/{ent}",
                 rr.SeriesLines.from_fields(names=[f"residual: {name}", "tol"]), static=True)
     if series:
-        ends = np.round(np.array([t_lo, t_hi]) * 1e9).astype("timedelta64[ns]")
+        ends = ns_from_seconds(np.array([t_lo, t_hi])).view("timedelta64[ns]")
         rec.send_columns("limit", indexes=[rr.TimeColumn("t", duration=ends)],
                          columns=rr.Scalars.columns(scalars=np.zeros(2)))
         rec.log("limit", rr.SeriesLines.from_fields(names=["0: residual = tol"],

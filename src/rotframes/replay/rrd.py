@@ -1,6 +1,6 @@
 """Rerun recording (.rrd) -> Run, bit-exact, from the float64 columns only.
 
-Reads what :mod:`rotframes.recorders.rrd` writes (its ``LAYOUT`` and ``GROUPS``) through
+Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md) through
 ``rerun.chunk.RrdReader(path).store().stream()`` -> ``Chunk.to_record_batch()`` -> numpy:
 ``meta/t`` (the exact t), ``world/Sp/R`` (R row-major, (1.1.2)), ``world/vectors/<group>``
 (S components), ``world/Sp/vectors/<group>`` (S' components as logged, kept in
@@ -32,9 +32,9 @@ import pyarrow as pa
 
 from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.kinematics import Array
-from rotframes.recorders.rrd import CHECKSUM, LAYOUT, block_checksum
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.rrd import CHECKSUM, LAYOUT, block_checksum
 
 __all__ = ["RrdHeader", "iter_rrd_windows", "read_rrd", "read_rrd_header", "read_rrd_report"]
 

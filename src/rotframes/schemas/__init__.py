@@ -1,4 +1,6 @@
-"""The logged record: the quantity catalogue, the .proto files and the schema version."""
+"""The logged record, defined once for writers and readers: the quantity catalogue and the
+schema version (here), the MCAP layout (:mod:`.mcap`), the .rrd layout (:mod:`.rrd`) and
+the time stamps (:mod:`.time`)."""
 
 from rotframes.schemas.catalogue import (
     ACCELERATIONS,
@@ -10,13 +12,11 @@ from rotframes.schemas.catalogue import (
     NAMES,
     QUANTITIES,
     REQUIRED,
+    SCHEMA_VERSION,
     VELOCITIES,
     Quantity,
     quantity,
 )
-
-#: Version of the logged layout (.rrd entity paths, .mcap messages, metadata keys).
-SCHEMA_VERSION = 1
 
 __all__ = [
     "ACCELERATIONS",

@@ -10,6 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+#: Version of the logged layout (.rrd entity paths, .mcap messages, metadata keys).
+SCHEMA_VERSION = 1
+
 Kind = Literal["frame", "position", "velocity", "acceleration", "momentum", "force"]
 Nature = Literal["natural", "cross", "frame", "force"]
 FrameName = Literal["S", "Sp"]

@@ -1,4 +1,6 @@
-"""The rotframes.KinematicState schema and its fixed byte layout on /rotframes/state.
+"""The MCAP log layout, for the writer and the readers: topics, the Metadata record, the
+rotframes.KinematicState schema and its fixed byte layout on /rotframes/state
+(docs/formats.md).
 
 ``schemas/kinematic_state.proto`` is the single source of truth.  It is parsed here (it uses
 only a tiny subset of the language: one package, flat messages, scalar and message fields),
@@ -20,19 +22,28 @@ from typing import Any
 
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+from mcap.opcode import Opcode
+from mcap.writer import MCAP0_MAGIC
 
-from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.catalogue import NAMES
 
+#: The channels: the float64 data, the Foxglove frame transform S -> S', the display arrows.
+STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
+#: Name of the Metadata record (keys: meta, vectors, scalars, steps, schema_version,
+#: rotframes_version, state_topic).
+METADATA_NAME = "rotframes"
 #: Name of the state message, its package-qualified schema name, and its .proto file name.
 STATE_SCHEMA_NAME = "rotframes.KinematicState"
 PROTO_FILE_NAME = "rotframes/kinematic_state.proto"
+#: Schema names of the Foxglove messages on /tf and /rotframes/arrows.
+TF_SCHEMA_NAME, ARROWS_SCHEMA_NAME = "foxglove.FrameTransform", "foxglove.SceneUpdate"
 
 #: MCAP Message record header: opcode u8, length u64, channel u16, sequence u32,
 #: log_time u64, publish_time u64 (MCAP spec, "Message").
 MESSAGE_HEADER_SIZE = 1 + 8 + 2 + 4 + 8 + 8
-OPCODE_MESSAGE = 0x05
 
-_WIRE_FIXED64, _WIRE_LEN, _WIRE_FIXED32 = 1, 2, 5
+#: Protobuf wire types.
+WIRE_VARINT, WIRE_FIXED64, WIRE_LEN, WIRE_FIXED32 = 0, 1, 2, 5
 _FDP = descriptor_pb2.FieldDescriptorProto
 _SCALAR_TYPES = {"double": _FDP.TYPE_DOUBLE, "fixed32": _FDP.TYPE_FIXED32,
                  "fixed64": _FDP.TYPE_FIXED64}
@@ -151,11 +162,6 @@ class StateLayout:
         """Bytes of one Message record (header + payload)."""
         return int(self.dtype.itemsize)
 
-    @property
-    def payload_size(self) -> int:
-        """Bytes of one KinematicState payload."""
-        return self.record_size - MESSAGE_HEADER_SIZE
-
     def encode(self, n: int) -> np.ndarray:
         """An (n,) record array with every constant byte set and every value zero."""
         rec = np.empty(n, dtype=self.dtype)
@@ -169,7 +175,7 @@ class StateLayout:
 
         Inside the Vectors sub-message each 24-byte value follows a 2-byte key (3 bytes for
         field numbers >= 16), so a run is one strided (n, count) view of the records and
-        moves with one numpy call (measured 1.6x faster than one call per field).
+        moves with one numpy call (faster than one call per field: docs/performance.md).
         """
         fields = self.dtype.fields
         assert fields is not None
@@ -203,28 +209,28 @@ def state_layout(names: tuple[str, ...], scalars: tuple[str, ...], channel_id: i
         raise ValueError(f"vector names must be in field-number order: {names}")
     # (constant prefix bytes, field name or None, numpy format, shape)
     parts: list[tuple[bytes, str | None, str, tuple[int, ...]]] = []
-    vec_key = {name: tag(numbers[name], _WIRE_LEN) + varint(24) for name in names}
+    vec_key = {name: tag(numbers[name], WIRE_LEN) + varint(24) for name in names}
     vec_len = sum(len(k) + 24 for k in vec_key.values())
-    parts.append((tag(1, _WIRE_FIXED32), "schema_version", "<u4", ()))
-    parts.append((tag(2, _WIRE_FIXED64), "step", "<u8", ()))
-    parts.append((tag(3, _WIRE_FIXED64), "t", "<f8", ()))
-    parts.append((tag(4, _WIRE_LEN) + varint(72), "R", "<f8", (9,)))
+    parts.append((tag(1, WIRE_FIXED32), "schema_version", "<u4", ()))
+    parts.append((tag(2, WIRE_FIXED64), "step", "<u8", ()))
+    parts.append((tag(3, WIRE_FIXED64), "t", "<f8", ()))
+    parts.append((tag(4, WIRE_LEN) + varint(72), "R", "<f8", (9,)))
     for basis, number in (("S", 5), ("Sp", 6)):
-        prefix = tag(number, _WIRE_LEN) + varint(vec_len)
+        prefix = tag(number, WIRE_LEN) + varint(vec_len)
         if not names:
             parts.append((prefix, None, "", ()))
         for i, name in enumerate(names):
             parts.append(((prefix if i == 0 else b"") + vec_key[name], f"{basis}.{name}",
                           "<f8", (3,)))
     if scalars:
-        parts.append((tag(7, _WIRE_LEN) + varint(8 * len(scalars)), "scalars", "<f8",
+        parts.append((tag(7, WIRE_LEN) + varint(8 * len(scalars)), "scalars", "<f8",
                       (len(scalars),)))
 
     size = MESSAGE_HEADER_SIZE + sum(
         len(p) + (np.dtype((fmt, shape)).itemsize if f else 0) for p, f, fmt, shape in parts)
     template = np.zeros(size, dtype=np.uint8)
     constant = np.zeros(size, dtype=bool)
-    template[0] = OPCODE_MESSAGE
+    template[0] = Opcode.MESSAGE
     template[1:9] = np.frombuffer(np.uint64(size - 9).tobytes(), np.uint8)
     template[9:11] = np.frombuffer(np.uint16(channel_id).tobytes(), np.uint8)
     constant[:11] = True
@@ -247,6 +253,8 @@ def state_layout(names: tuple[str, ...], scalars: tuple[str, ...], channel_id: i
     return StateLayout(tuple(names), tuple(scalars), channel_id, dtype, template, constant)
 
 
-__all__ = ["MESSAGE_HEADER_SIZE", "PROTO_FILE_NAME", "SCHEMA_VERSION", "STATE_SCHEMA_NAME",
-           "StateLayout", "file_descriptor", "file_descriptor_set", "state_layout",
-           "state_message_class", "tag", "varint", "vector_field_numbers"]
+__all__ = ["ARROWS_SCHEMA_NAME", "ARROWS_TOPIC", "MCAP0_MAGIC", "MESSAGE_HEADER_SIZE",
+           "METADATA_NAME", "PROTO_FILE_NAME", "STATE_SCHEMA_NAME", "STATE_TOPIC",
+           "TF_SCHEMA_NAME", "TF_TOPIC", "WIRE_FIXED32", "WIRE_FIXED64", "WIRE_LEN",
+           "WIRE_VARINT", "Opcode", "StateLayout", "file_descriptor", "file_descriptor_set",
+           "state_layout", "state_message_class", "tag", "varint", "vector_field_numbers"]

@@ -1,0 +1,102 @@
+"""The .rrd (Rerun recording) layout, for the writer and the reader: entity paths, the
+vector groups, property names and the per-block checksum (docs/formats.md, ".rrd").
+Schema version :data:`~rotframes.schemas.SCHEMA_VERSION`; time stamps in
+:mod:`rotframes.schemas.time`.
+
+Why groups and not one entity per vector: rerun pays per entity-row, not per float
+(docs/performance.md), so the vectors of one catalogue group share one wide entity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rotframes.schemas.catalogue import ACCELERATIONS, CATALOGUE, FORCES, NAMES, VELOCITIES
+
+#: The recording's application id.
+APPLICATION_ID = "rotframes"
+#: Name of the per-block checksum (:func:`block_checksum`) in the ``rotframes`` property.
+CHECKSUM = "sum64"
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Entity paths and property names of the rotframes .rrd layout (schema version 1)."""
+
+    world: str = "world"
+    frame_Sp: str = "world/Sp"
+    vectors_S: str = "world/vectors"
+    vectors_Sp: str = "world/Sp/vectors"
+    R: str = "world/Sp/R"
+    t: str = "meta/t"
+    checksums: str = "meta/checksums"
+    scalars: str = "scalars"
+    split: str = "split"
+    arrows_S: str = "world/arrows"
+    arrows_Sp: str = "world/Sp/arrows"
+    particle_S: str = "world/particle"
+    particle_Sp: str = "world/Sp/particle"
+    path_S: str = "world/path"
+    path_Sp: str = "world/Sp/path"
+    prop_rotframes: str = "rotframes"
+    prop_scenario: str = "scenario"
+    prop_complete: str = "rotframes_complete"
+    timeline_t: str = "t"
+    timeline_step: str = "step"
+
+
+LAYOUT = Layout()
+
+
+def _of_nature(names: tuple[str, ...], nature: str) -> tuple[str, ...]:
+    return tuple(n for n in names if CATALOGUE[n].nature == nature)
+
+
+#: (group sub-path, catalogue names in packing order); every catalogue name is in one group.
+GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("frame", ("omega", "omega_dot", "b", "b_S", "b_Sp", "b_SS", "b_SSp", "b_SpS", "b_SpSp")),
+    ("positions", ("r", "rp")),
+    ("velocities/natural", _of_nature(VELOCITIES, "natural")),
+    ("velocities/cross", _of_nature(VELOCITIES, "cross")),
+    ("accelerations/natural", _of_nature(ACCELERATIONS, "natural")),
+    ("accelerations/cross", _of_nature(ACCELERATIONS, "cross")),
+    ("dynamics", ("L", "Lp", *FORCES)),
+)
+assert sorted(n for _, names in GROUPS for n in names) == sorted(NAMES)
+
+#: (name, label) of the terms of (7.6a), in the order of the equation.
+SPLIT_TERMS: tuple[tuple[str, str], ...] = (
+    ("a", "a"),
+    ("ap", "a'"),
+    ("euler", "ω̇×r'"),
+    ("coriolis", "2ω×v'"),
+    ("centripetal", "ω×(ω×r')"),
+    ("frame", "b̈_S"),
+)
+
+
+def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
+    """Group sub-path -> the logged vectors it packs, in order (empty groups left out)."""
+    out = {}
+    for sub, names in GROUPS:
+        logged = [n for n in names if n in present]
+        if logged:
+            out[sub] = logged
+    return out
+
+
+def block_checksum(values: NDArray[np.float64]) -> int:
+    """The ``sum64`` checksum of a C-contiguous float64 block: the sum of its 64-bit words
+    modulo 2⁶⁴.  Rerun's file format has no checksum over chunk data (a flipped byte in an
+    .rrd was measured to return wrong values silently in 1 of 4 cases), so every block of
+    every float64 entity carries one; any change of one value changes it (cheaper than a
+    CRC: docs/performance.md)."""
+    words = np.ascontiguousarray(values, dtype=np.float64).reshape(-1).view(np.uint64)
+    return int(np.add.reduce(words, dtype=np.uint64)) if words.size else 0
+
+
+__all__ = ["APPLICATION_ID", "CHECKSUM", "GROUPS", "LAYOUT", "SPLIT_TERMS", "Layout",
+           "block_checksum", "group_columns"]

@@ -24,7 +24,7 @@ PACKAGE = "rotframes"
 
 #: unit (the first name below ``rotframes``) -> layer
 LAYERS: dict[str, int] = {
-    "errors": 0, "_version": 0, "exitcodes": 0, "progress": 0, "heap": 0,
+    "errors": 0, "_version": 0, "exitcodes": 0, "progress": 0,
     "kinematics": 1,
     "rotations": 2,
     "schemas": 3,

@@ -12,7 +12,7 @@ CHILD = """
 import json, resource, sys
 import numpy as np
 if sys.argv[1] == "keep":
-    from rotframes.heap import keep_freed_memory
+    from rotframes.replay.checks.heap import keep_freed_memory
     assert keep_freed_memory()
 a = np.ones((3, 16384))  # 384 KiB, like a window's temporaries
 
@@ -46,7 +46,7 @@ def test_temporaries_are_reused_instead_of_faulted_in_again():
 
 
 def test_idempotent():
-    from rotframes.heap import keep_freed_memory
+    from rotframes.replay.checks.heap import keep_freed_memory
 
     first = keep_freed_memory()
     assert keep_freed_memory() is first

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.replay.verdicts import CheckResult, Report, safe_ratio
+from rotframes.replay.checks.verdicts import CheckResult, Report, safe_ratio
 from rotframes.schemas.time import ns_from_seconds
 
 __all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]

@@ -1,5 +1,7 @@
-"""Verdicts of the checks: one window's reduction (:class:`Part`), one check over a whole log
-(:class:`CheckResult`), and the report of every check of one log (:class:`Report`).
+"""Verdicts of the checks: one window's reduction (:class:`Part`, or a :class:`Conserved`
+value judged at the merge), one check over a whole log (:class:`CheckResult`), and the
+report of every check of one log (:class:`Report`); the rounding allowance every check
+class shares (:data:`EPS`, :data:`K_ROUND`).
 
 A check is judged per sample by ``ratio = residual / tolerance``; a sample fails when the
 ratio exceeds 1 or is not a number.  A window reduces each check to a :class:`Part` (its
@@ -16,14 +18,11 @@ import numpy as np
 
 from rotframes.kinematics import Array
 
-#: a frame turning more than this per sample step is not resolved by the sampling: the
-#: derivative checks do not judge such samples (they say so) rather than guess
-MAX_TURN_PER_STEP = 1.0
-#: a derivative is not judged where its truncation estimate |D7 − D5| exceeds this fraction
-#: of the derivative over most of a neighbourhood: the sampling does not resolve the motion
-#: there (for a sinusoid 2% is about 6 samples a period, where the estimate still bounds
-#: the error of D7 fourfold; faster motions alias and the estimate no longer means anything)
-MAX_RELATIVE_TRUNCATION = 0.02
+#: the float64 unit round-off
+EPS = float(np.finfo(np.float64).eps)
+#: rounding operations a logged relation may accumulate (chains of ~10 flops, ×√… margin):
+#: every check class holds a relation's residual to ``K_ROUND · ε · Σ|terms|`` (docs/checks.md)
+K_ROUND = 32.0
 
 
 @dataclass
@@ -101,6 +100,8 @@ class Part:
     series: tuple[Array, Array, Array] | None = None
     #: why a check failed without samples to judge (an expression that cannot be evaluated)
     note: str | None = None
+    #: why ``unjudged`` samples were left out
+    unjudged_why: str = ""
 
 
 def skipped(key: str, cls: str, why: str, quantity: str = "") -> Part:
@@ -113,15 +114,18 @@ def failed(key: str, cls: str, why: str, quantity: str = "") -> Part:
 
 
 def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
-          quantity: str = "", judged: Array | None = None, keep: bool = False) -> Part:
+          quantity: str = "", judged: Array | None = None, keep: bool = False,
+          unjudged_why: str = "") -> Part:
     """Reduce a check over one window: residual (n,) against tol (n,) at times t (n,).
 
-    ``judged`` (n,) bool leaves the other samples out (counted as not judged)."""
+    ``judged`` (n,) bool leaves the other samples out (counted as not judged, for the
+    reason ``unjudged_why``)."""
     residual = np.asarray(residual, dtype=np.float64)
     tol = np.broadcast_to(np.asarray(tol, dtype=np.float64), residual.shape)
     part = Part(key, cls, quantity)
     if judged is not None and not judged.all():
         part.unjudged = int((~judged).sum())
+        part.unjudged_why = unjudged_why
         t, residual, tol = t[judged], residual[judged], tol[judged]
     part.samples = int(residual.size)
     if keep:
@@ -139,6 +143,29 @@ def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
         top = float(ratio[i])
     part.ratio, part.worst, part.tol, part.t = top, float(residual[i]), float(tol[i]), float(t[i])
     return part
+
+
+class Conserved:
+    """A conserved quantity's value and magnitude over one window's core (judged against
+    its value at the first sample of the log, so merged in order)."""
+
+    __slots__ = ("key", "quantity", "t", "val", "mag")
+
+    def __init__(self, key: str, quantity: str, t: Array, val: Array, mag: Array) -> None:
+        self.key, self.quantity, self.t, self.val, self.mag = key, quantity, t, val, mag
+
+
+Item = Part | Conserved
+
+
+def integration_rtol(meta: dict[str, Any]) -> float:
+    """The relative accuracy the integrator of the logged motion was asked for
+    (``meta["integration"]["rtol"]``, 0 for closed forms): it widens every rounding bound."""
+    integ = meta.get("integration") or {}
+    try:
+        return float(integ.get("rtol", 0.0))
+    except (TypeError, ValueError):
+        return 0.0
 
 
 _TINY = float(np.finfo(np.float64).tiny)
@@ -192,6 +219,7 @@ class Accumulator:
     def __init__(self, key: str, cls: str, quantity: str = "") -> None:
         self.res = CheckResult(key, cls, quantity=quantity)
         self.unjudged = 0
+        self.unjudged_why = ""
         self.series: list[tuple[Array, Array, Array]] = []
 
     def merge(self, part: Part) -> None:
@@ -202,6 +230,7 @@ class Accumulator:
         if self.res.status == "skip":
             self.res.status, self.res.detail = "pass", ""
         self.unjudged += part.unjudged
+        self.unjudged_why = part.unjudged_why or self.unjudged_why
         self.res.samples += part.samples
         self.res.failures += part.failures
         if part.note and not self.res.detail:
@@ -218,10 +247,7 @@ class Accumulator:
 
     def finish(self) -> CheckResult:
         if self.unjudged:
-            why = (f"{self.unjudged} samples not judged: sampled too coarsely to "
-                   f"differentiate there (the frame turns more than {MAX_TURN_PER_STEP} rad "
-                   f"per step, or |D7 − D5| exceeds {MAX_RELATIVE_TRUNCATION:.0%} of the "
-                   "derivative over most of the neighbourhood)")
+            why = f"{self.unjudged} samples not judged: {self.unjudged_why}"
             if self.res.samples == 0:
                 self.res.status = "skip"
             self.res.detail = why

@@ -1,0 +1,79 @@
+"""Consistency checks of a log (docs/checks.md): pure check definitions, one module per
+class, a merger and an execution engine.
+
+1. :mod:`.structure`: required quantities, finite values, t strictly increasing, R
+   orthonormal with det +1, schema version known;
+2. :mod:`.bases`: ``(X)' = R (X)`` for every vector logged in both bases;
+3. :mod:`.identities`: the relations of docs/physics.md, each with its equation number;
+4. :mod:`.derivatives`: d/dt of the logged histories against the logged derivatives;
+5. :mod:`.dynamics`: F = m a, m a' = F + ΣF' (8.1.8), conserved quantities.
+
+Each check is a function of one window's planes (:mod:`rotframes.replay.planes`) and returns
+its reductions (:mod:`.verdicts`); :class:`~.merge.Checker` merges them in window order and
+:mod:`.engine` runs the windows on threads or forked processes, so a log larger than memory
+is checked with bounded memory and the report is that of one pass.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from rotframes.replay.checks import bases, derivatives, dynamics, engine, identities, structure
+from rotframes.replay.checks.engine import default_jobs
+from rotframes.replay.checks.identities import IDENTITIES, Identity
+from rotframes.replay.checks.merge import Checker
+from rotframes.replay.checks.verdicts import CheckResult, Item, Report
+from rotframes.replay.planes import OVERLAP, Planes, Window, run_windows, windows
+from rotframes.run import Run
+
+__all__ = ["DEFAULT_WINDOW", "IDENTITIES", "OVERLAP", "CheckResult", "Checker", "Identity",
+           "Report", "check_chunks", "check_planes", "check_run", "check_window",
+           "check_windows", "default_jobs", "windows"]
+
+#: samples per window: 2^14 keeps the working set of a window (~40 planes) in the L2 cache
+DEFAULT_WINDOW = 16_384
+
+
+def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
+    """Every check over the core of one window's planes: (samples judged, the items in
+    report order)."""
+    t = p.t[p.core]
+    items: list[Item] = []
+    items += structure.check(p, t, keep)
+    items += bases.check(p, t, keep)
+    found, lift = identities.check(p, t, keep)
+    items += found
+    items += identities.special_case(p, t, keep)
+    items += identities.momentum(p, t, keep)
+    items += derivatives.check(p, t, lift, keep)
+    items += dynamics.check(p, t, keep)
+    return int(t.shape[0]), items
+
+
+def check_window(w: Window, keep: bool = False) -> tuple[int, list[Item]]:
+    """Every check over one window's core."""
+    return check_planes(w.planes(), keep)
+
+
+def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = False,
+                  jobs: int | None = None) -> Report:
+    """Check a log given as windows, ``jobs`` at a time (:func:`.engine.run_stream`)."""
+    checker = Checker(source, keep_residuals)
+    engine.run_stream(wins, checker, check_planes, keep_residuals, jobs)
+    return checker.report()
+
+
+def check_chunks(chunks: Iterable[Run], source: str, keep_residuals: bool = False,
+                 jobs: int | None = None) -> Report:
+    """Check a log given as consecutive chunks of samples, ``jobs`` windows at a time."""
+    return check_windows(windows(chunks), source, keep_residuals, jobs)
+
+
+def check_run(run: Run, source: str = "<run>", *, window: int | None = None,
+              keep_residuals: bool = False, jobs: int | None = None) -> Report:
+    """Check an in-memory Run in windows of ``window`` samples, ``jobs`` at once
+    (:func:`.engine.run_in_memory`)."""
+    checker = Checker(source, keep_residuals)
+    wins = list(run_windows(run, window or DEFAULT_WINDOW))
+    engine.run_in_memory(run, wins, checker, check_planes, keep_residuals, jobs)
+    return checker.report()

@@ -1,0 +1,331 @@
+"""Identity checks (class 3): the relations a log must satisfy (docs/physics.md,
+docs/checks.md), with rounding magnitudes.
+
+Position (6.1), the G rule (2.1) on every vector with both derivatives, the transfers
+through b, the commutators (1.11.1), the closed forms (6.6c), (7.2), (7.4), (7.6a), (7.6b),
+(7.12), the special-case claims of the metadata (4.4.2), (7.13), and the angular momenta
+(1.9.3), (1.9.6) or, for a rigid body, (I.2).
+
+Each relation is written once, as ``lhs − rhs`` over magnitude-carrying terms :class:`T`:
+a term holds (3, n) component planes and an (n,) bound on the magnitudes that went into it
+(|ω||r| for ω×r), so the check holds the residual to ``K_ROUND · ε`` times that bound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from rotframes.kinematics import Array
+from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge, skipped
+from rotframes.replay.planes import Planes, cross3, norm3
+
+
+# -- magnitude-carrying terms for the identities --------------------------------------------
+class T:
+    """(3, n) component planes with a rounding-magnitude bound per sample (n,).
+
+    ``own``: the arrays were made by the arithmetic that made this term and nothing else
+    refers to them, so the next operation may reuse them in place.  ``memo``: the window's
+    table of cross products (ω×v' appears in five relations; it is computed once), set on
+    the terms of logged vectors.  A term that is neither owned nor memoised is a logged
+    vector's or a memoised product, alive as long as the window's :class:`Terms`."""
+
+    __slots__ = ("v", "m", "own", "memo")
+
+    def __init__(self, v: Array, m: Array, own: bool = False,
+                 memo: dict[tuple[int, int], T] | None = None) -> None:
+        self.v, self.m, self.own, self.memo = v, m, own, memo
+
+    def __add__(self, o: T) -> T:
+        if self.own:
+            self.v += o.v
+            self.m += o.m
+            return self
+        return T(self.v + o.v, self.m + o.m, True)
+
+    def __sub__(self, o: T) -> T:
+        if self.own:
+            self.v -= o.v
+            self.m += o.m
+            return self
+        return T(self.v - o.v, self.m + o.m, True)
+
+    def __rmul__(self, c: float) -> T:
+        return T(c * self.v, abs(c) * self.m, True)
+
+    def __neg__(self) -> T:
+        return T(-self.v, self.m.copy(), True)
+
+
+def X(a: T, b: T) -> T:
+    """ω × r with magnitude |ω||r| (memoised for terms that are not temporaries)."""
+    memo = a.memo if a.memo is not None else b.memo
+    key = (id(a), id(b))
+    if memo is not None and not (a.own or b.own):
+        hit = memo.get(key)
+        if hit is None:
+            # the result does not refer back to the memo (no reference cycle: a window's
+            # arrays are freed when its Terms go, not at the next garbage collection); it
+            # is not a temporary, and the memo keeps it (and so its id) alive
+            hit = memo[key] = T(cross3(a.v, b.v), a.m * b.m)
+        return hit
+    return T(cross3(a.v, b.v), a.m * b.m, True)
+
+
+class Identity(NamedTuple):
+    """One relation a log must satisfy, as ``lhs − rhs`` over the window's :class:`Terms`."""
+
+    #: what it says, e.g. ``"r = r' + b"``
+    name: str
+    #: the source's equation number, e.g. ``"(6.1)"``
+    equation: str
+    #: the quantity a failure is reported on
+    lead: str
+    #: the logged vectors that appear as plain terms (their rounding is shared, see
+    #: :func:`lift_groups`)
+    plain: tuple[str, ...]
+    #: the logged vectors that appear only inside cross products
+    crossed: tuple[str, ...]
+    #: ``lhs − rhs`` of :class:`Terms`
+    relation: Callable[..., T]
+
+
+def _g_rule(label: str, eq: str, dS: str, dSp: str, x: str) -> Identity:
+    """The G rule (2.1) on the vector x: ∂S x − ∂S' x = ω × x."""
+    return Identity(label, eq, dS, (dS, dSp), ("omega", x),
+                    lambda q: getattr(q, dS) - getattr(q, dSp) - X(q.omega, getattr(q, x)))
+
+
+def _transfer(label: str, eq: str, total: str, particle: str, frame: str) -> Identity:
+    """A transfer through b: total = particle (of r') + frame (of b), e.g. (6.6a)."""
+    return Identity(label, eq, total, (total, particle, frame), (),
+                    lambda q: getattr(q, total) - getattr(q, particle) - getattr(q, frame))
+
+
+_G_RULES: tuple[Identity, ...] = tuple(_g_rule(*row) for row in (
+    ("G rule on r: v − v_S' = ω×r", "(2.1)", "v_S", "v_Sp", "r"),
+    ("G rule on r': v'_S − v' = ω×r'", "(2.1)", "vp_S", "vp_Sp", "rp"),
+    ("G rule on b: ḃ_S − ḃ_S' = ω×b", "(4.3.1)", "b_S", "b_Sp", "b"),
+    ("G rule on v: a − a_S'S = ω×v", "(2.1)", "a_SS", "a_SpS", "v_S"),
+    ("G rule on v_S': a_SS' − a_S' = ω×v_S'", "(2.1)", "a_SSp", "a_SpSp", "v_Sp"),
+    ("G rule on v'_S: a'_S − a'_S'S = ω×v'_S", "(2.1)", "ap_SS", "ap_SpS", "vp_S"),
+    ("G rule on v': a'_SS' − a' = ω×v'", "(2.1)", "ap_SSp", "ap_SpSp", "vp_Sp"),
+    ("G rule on ḃ_S: b̈_S − b̈_S'S = ω×ḃ_S", "(2.1)", "b_SS", "b_SpS", "b_S"),
+    ("G rule on ḃ_S': b̈_SS' − b̈_S' = ω×ḃ_S'", "(2.1)", "b_SSp", "b_SpSp", "b_Sp"),
+))
+_TRANSFERS: tuple[Identity, ...] = tuple(_transfer(*row) for row in (
+    ("v = v'_S + ḃ_S", "(6.6a)", "v_S", "vp_S", "b_S"),
+    ("v_S' = v' + ḃ_S'", "(6.3a)", "v_Sp", "vp_Sp", "b_Sp"),
+    ("a = a'_S + b̈_S", "(7.6a)", "a_SS", "ap_SS", "b_SS"),
+    ("a_S' = a' + b̈_S'", "(7.7)", "a_SpSp", "ap_SpSp", "b_SpSp"),
+    ("a_SS' = a'_SS' + b̈_SS'", "(SPEC)", "a_SSp", "ap_SSp", "b_SSp"),
+    ("a_S'S = a'_S'S + b̈_S'S", "(SPEC)", "a_SpS", "ap_SpS", "b_SpS"),
+))
+#: every identity, in report order (docs/checks.md)
+IDENTITIES: tuple[Identity, ...] = (
+    Identity("r = r' + b", "(6.1)", "r", ("r", "rp", "b"), (),
+             lambda q: q.r - q.rp - q.b),
+    *_G_RULES,
+    *_TRANSFERS,
+    Identity("commutator on r: a_S'S − a_SS' = ω̇×r", "(1.11.1)", "a_SpS", ("a_SpS", "a_SSp"),
+             ("omega_dot", "r"),
+             lambda q: q.a_SpS - q.a_SSp - X(q.omega_dot, q.r)),
+    Identity("commutator on r': a'_S'S − a'_SS' = ω̇×r'", "(1.11.1)", "ap_SpS",
+             ("ap_SpS", "ap_SSp"),
+             ("omega_dot", "rp"),
+             lambda q: q.ap_SpS - q.ap_SSp - X(q.omega_dot, q.rp)),
+    Identity("v = v' + ω×r + ḃ_S'", "(6.6c)", "v_S", ("v_S", "vp_Sp", "b_Sp"), ("omega", "r"),
+             lambda q: q.v_S - q.vp_Sp - X(q.omega, q.r) - q.b_Sp),
+    Identity("a'_S'S = a' + ω̇×r' + ω×v'", "(7.2)", "ap_SpS", ("ap_SpS", "ap_SpSp"),
+             ("omega_dot", "rp", "omega", "vp_Sp"),
+             lambda q: q.ap_SpS - q.ap_SpSp - X(q.omega_dot, q.rp) - X(q.omega, q.vp_Sp)),
+    Identity("a'_S = a' + ω̇×r' + 2ω×v' + ω×(ω×r')", "(7.4)", "ap_SS", ("ap_SS", "ap_SpSp"),
+             ("omega_dot", "rp", "omega", "vp_Sp"),
+             lambda q: (q.ap_SS - q.ap_SpSp - X(q.omega_dot, q.rp) - 2.0 * X(q.omega, q.vp_Sp)
+                        - X(q.omega, X(q.omega, q.rp)))),
+    Identity("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S", "(7.6a)", "a_SS",
+             ("a_SS", "ap_SpSp", "b_SS"),
+             ("omega_dot", "rp", "omega", "vp_Sp"),
+             lambda q: (q.a_SS - q.ap_SpSp - X(q.omega_dot, q.rp) - 2.0 * X(q.omega, q.vp_Sp)
+                        - X(q.omega, X(q.omega, q.rp)) - q.b_SS)),
+    Identity("a = a' + ω̇×r + 2ω×v' + ω×(ω×r) + 2ω×ḃ_S' + b̈_S'", "(7.6b)", "a_SS",
+             ("a_SS", "ap_SpSp", "b_SpSp"), ("omega_dot", "r", "omega", "vp_Sp", "b_Sp"),
+             lambda q: (q.a_SS - q.ap_SpSp - X(q.omega_dot, q.r) - 2.0 * X(q.omega, q.vp_Sp)
+                        - X(q.omega, X(q.omega, q.r)) - 2.0 * X(q.omega, q.b_Sp) - q.b_SpSp)),
+    Identity("b̈_S = b̈_S' + ω̇×b + 2ω×ḃ_S' + ω×(ω×b)", "(7.12)", "b_SS", ("b_SS", "b_SpSp"),
+             ("omega_dot", "b", "omega", "b_Sp"),
+             lambda q: (q.b_SS - q.b_SpSp - X(q.omega_dot, q.b) - 2.0 * X(q.omega, q.b_Sp)
+                        - X(q.omega, X(q.omega, q.b)))),
+)
+
+
+class Terms:
+    """Attribute access to the :class:`T` of every logged vector over a window's core."""
+
+    def __init__(self, p: Planes) -> None:
+        self._p = p
+        self._cache: dict[str, T] = {}
+        self._memo: dict[tuple[int, int], T] = {}
+
+    def __getattr__(self, name: str) -> T:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name not in self._cache:
+            p = self._p
+            self._cache[name] = T(p.S[name][:, p.core], p.mag(name)[p.core], False, self._memo)
+        return self._cache[name]
+
+
+def lift_groups(live: list[tuple[str, ...]]) -> list[tuple[list[int], set[str]]]:
+    """Relations joined through shared plain terms (union-find): (relation indices, names).
+
+    A logged vector was computed by one of the relations it appears in, so it carries the
+    rounding of that relation's terms; through shared terms every relation of a group can
+    inherit the largest magnitude of the group."""
+    parent = list(range(len(live)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    owner: dict[str, int] = {}
+    for i, plain in enumerate(live):
+        for name in plain:
+            if name in owner:
+                parent[root(i)] = root(owner[name])
+            else:
+                owner[name] = i
+    groups: dict[int, tuple[list[int], set[str]]] = {}
+    for i, plain in enumerate(live):
+        idx, names = groups.setdefault(root(i), ([], set()))
+        idx.append(i)
+        names.update(plain)
+    return list(groups.values())
+
+
+@dataclass
+class Residual:
+    """One identity over a window's core: |lhs − rhs| and the magnitude scale L of its terms
+    (lifted over its group, see :func:`lift_groups`); ``missing`` names unlogged terms."""
+
+    name: str
+    equation: str
+    lead: str
+    residual: Array | None = None
+    scale: Array | None = None
+    missing: tuple[str, ...] = ()
+
+
+def residuals(p: Planes) -> tuple[list[Residual], dict[str, Array]]:
+    """Every identity the window's logged quantities allow, and the lifted magnitude of
+    each plain term (the rounding scale the derivative check gives a logged vector)."""
+    q = Terms(p)
+    out: list[Residual] = []
+    live: list[tuple[int, tuple[str, ...], Array]] = []
+    for ident in IDENTITIES:
+        missing = tuple(n for n in ident.plain + ident.crossed if n not in p)
+        if missing:
+            out.append(Residual(ident.name, ident.equation, ident.lead, missing=missing))
+            continue
+        r = ident.relation(q)
+        out.append(Residual(ident.name, ident.equation, ident.lead, norm3(r.v)))
+        live.append((len(out) - 1, ident.plain, r.m))
+    lift: dict[str, Array] = {}
+    for idx, names in lift_groups([plain for _, plain, _ in live]):
+        mags = [live[i][2] for i in idx]
+        top = mags[0] if len(mags) == 1 else np.maximum.reduce(mags)
+        for i in idx:
+            out[live[i][0]].scale = top
+        for n in names:
+            lift[n] = top
+    return out, lift
+
+
+# -- the checks ---------------------------------------------------------------------------
+def check(p: Planes, t: Array, keep: bool) -> tuple[list[Item], dict[str, Array]]:
+    """Each relation's residual against ``K_ROUND ε L``, where L is the magnitude sum of
+    its terms, lifted to the largest of the relations sharing a plain term with it: a logged
+    vector was computed by one of these relations and carries the rounding of *its* terms (a
+    small a_S'S = a − ω×v keeps the rounding of the large a and ω×v)."""
+    out: list[Item] = []
+    results, lift = residuals(p)
+    for r in results:
+        key = f"{r.equation} {r.name}"
+        if r.missing:
+            out.append(skipped(key, "identities", "not logged: " + ", ".join(r.missing), r.lead))
+        else:
+            out.append(judge(key, "identities", t, r.residual, (K_ROUND * EPS) * r.scale,
+                             r.lead, keep=keep))
+    return out, lift
+
+
+def special_case(p: Planes, t: Array, keep: bool) -> list[Item]:
+    sc = str(p.meta.get("special_case") or "")
+    key = "Special Case #1: ḃ_S' = b̈_S' = b̈_SS' = 0 (4.4.2), (7.13)"
+    if "SC1" not in sc:
+        return [skipped(key, "identities", f"the metadata claims special case {sc or 'none'}")]
+    needed = ("b", "b_S", "b_Sp", "b_SS", "b_SpSp", "b_SSp", "omega", "omega_dot")
+    if any(n not in p for n in needed):
+        return [skipped(key, "identities", "b or its derivatives not logged")]
+    q = Terms(p)
+    w, wd, b, bS, bSS = q.omega, q.omega_dot, q.b, q.b_S, q.b_SS
+    out: list[Item] = []
+    for name, scale in (("b_Sp", bS.m + w.m * b.m),
+                        ("b_SpSp", bSS.m + wd.m * b.m + 2 * w.m * bS.m + w.m * w.m * b.m),
+                        ("b_SSp", bSS.m + wd.m * b.m + 3 * w.m * bS.m + 2 * w.m * w.m * b.m)):
+        out.append(judge(key, "identities", t, getattr(q, name).m, K_ROUND * EPS * scale, name,
+                         keep=keep))
+    return out
+
+
+def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """The angular momenta (1.9): L' = r' × m v' about O' (1.9.6); L = r × m v about O
+    (1.9.3), or for a rigid body whose body frame is S', (L)'_i = I'_i (ω)'_i in its
+    principal axes (I.2), as ``meta["angular_momentum"]`` says ("r x m v", the default,
+    or "I omega" with ``meta["inertia"]`` the three principal moments)."""
+    kp, kL = "(1.9.6) L' = r' × m v'", "(1.9.3) L = r × m v"
+    kind = str(p.meta.get("angular_momentum") or "r x m v")
+    if kind == "I omega":
+        kL = "(I.2) (L)'_i = I'_i (ω)'_i, principal axes of S'"
+    m = p.meta.get("mass")
+    if m is None:
+        return [skipped(kp, "identities", "no mass in the metadata", "Lp"),
+                skipped(kL, "identities", "no mass in the metadata", "L")]
+    m = float(m)
+    q = Terms(p)
+
+    def r_x_mv(key: str, L: str, r: str, v: str, labels: str) -> Item:
+        if not all(n in p for n in (L, r, v)):
+            return skipped(key, "identities", f"{labels} not logged", L)
+        rel = getattr(q, L) - m * X(getattr(q, r), getattr(q, v))
+        return judge(key, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, L, keep=keep)
+
+    out: list[Item] = [r_x_mv(kp, "Lp", "rp", "vp_Sp", "L', r' or v'")]
+    if kind == "r x m v":
+        return [*out, r_x_mv(kL, "L", "r", "v_S", "L, r or v")]
+    if kind != "I omega":
+        return [*out, skipped(kL, "identities", f"the metadata says L is {kind!r}", "L")]
+    inertia = _inertia(p.meta)
+    if inertia is None or "L" not in p or "omega" not in p:
+        why = "no principal moments (meta inertia)" if inertia is None else "L or ω not logged"
+        return [*out, skipped(kL, "identities", why, "L")]
+    core = p.core
+    w = p.rows_Sp("omega")[:, core]
+    res = norm3(p.rows_Sp("L")[:, core] - inertia[:, None] * w)
+    scale = p.mag("L")[core] + float(np.abs(inertia).max()) * p.mag("omega")[core]
+    out.append(judge(kL, "identities", t, res, 3 * K_ROUND * EPS * scale, "L", keep=keep))
+    return out
+
+
+def _inertia(meta: dict[str, Any]) -> Array | None:
+    try:
+        inertia = np.asarray(meta.get("inertia"), dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        return None
+    return inertia if np.isfinite(inertia).all() else None

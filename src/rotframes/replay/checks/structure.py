@@ -1,0 +1,79 @@
+"""Structure checks (class 1): required quantities and schema version (once per log),
+finite values, t strictly increasing, R orthonormal with det +1 (per window)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rotframes.kinematics import Array
+from rotframes.replay.checks.verdicts import EPS, Item, Part, judge
+from rotframes.replay.planes import Planes
+from rotframes.run import Run
+from rotframes.schemas import REQUIRED, SCHEMA_VERSION
+
+#: R's orthonormality and determinant may be off by this many ε (a rotation made by a
+#: few products of rotations, e.g. Euler angles, rounds to a few ε per entry)
+R_ROUNDING = 64
+
+
+def whole_log(run: Run) -> list[Part]:
+    """The checks made once per log, from its first window's run: the required quantities
+    are logged, the schema version is known."""
+    missing = [n for n in REQUIRED if n not in run]
+    required = Part("required quantities", "structure", samples=len(REQUIRED),
+                    failures=len(missing),
+                    note=("missing: " + ", ".join(missing)) if missing else None)
+    key = "schema version"
+    sv = run.meta.get("schema_version")
+    if sv is None:
+        version = Part(key, "structure", skip="no schema_version in the metadata")
+    elif sv != SCHEMA_VERSION:
+        version = Part(key, "structure", failures=1,
+                       note=f"schema_version {sv!r}, known: {SCHEMA_VERSION}")
+    else:
+        version = Part(key, "structure")
+    return [required, version]
+
+
+def check(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """The per-window structure checks over the core ``t`` (n_core,) of ``p``."""
+    core = p.core
+    out: list[Item] = []
+    key = "finite values"
+    fine = np.isfinite(p.buffer[:, core].sum(axis=0)) & np.isfinite(t)
+    if fine.all() and not keep:
+        out.append(Part(key, "structure", samples=t.shape[0], tol=0.5, t=float(t[0])))
+    else:
+        bad = ~np.isfinite(t)
+        first_bad = ""
+        arrays = [("t", p.t[None, :]), ("R", p.buffer[0:9]), *p.S.items(),
+                  *((n + " (S')", p.Sp[n]) for n in sorted(p.logged_Sp)),
+                  *((k, v[None, :]) for k, v in p.scalars.items())]
+        for name, rows in arrays:
+            b = ~np.isfinite(rows[:, core]).all(axis=0)
+            if b.any() and not first_bad:
+                first_bad = name
+            bad |= b
+        out.append(judge(key, "structure", np.where(np.isfinite(t), t, 0.0),
+                         bad.astype(float), 0.5, first_bad, keep=keep))
+    lo = max(core.start - 1, 0)
+    step = np.diff(p.t[lo:core.stop])
+    if core.start == 0:
+        step = np.r_[np.inf, step]
+    out.append(judge("t strictly increasing", "structure", t, np.where(step > 0, 0.0, 1.0),
+                     0.5, "t", keep=keep))
+    R = p.R[..., core]
+    orth = np.zeros(t.shape[0])
+    for i in range(3):
+        for k in range(i, 3):
+            g = R[i, 0] * R[k, 0] + R[i, 1] * R[k, 1] + R[i, 2] * R[k, 2]
+            if i == k:
+                g -= 1.0
+            np.maximum(orth, np.abs(g), out=orth)
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
+           - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    out.append(judge("R orthonormal", "structure", t, orth, R_ROUNDING * EPS, "R", keep=keep))
+    out.append(judge("det R = +1", "structure", t, np.abs(det - 1.0), R_ROUNDING * EPS, "R",
+                     keep=keep))
+    return out

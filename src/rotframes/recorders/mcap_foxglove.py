@@ -24,6 +24,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from rotframes.kinematics import Array
 from rotframes.recorders.mcap_protowire import Pieces
+from rotframes.rotations import quat_from_R
 from rotframes.schemas.mcap import ARROWS_SCHEMA_NAME, TF_SCHEMA_NAME
 from rotframes.schemas.time import NS_PER_S
 
@@ -36,27 +37,6 @@ def schema_data(name: str) -> bytes:
     """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``."""
     cls = {TF_SCHEMA_NAME: FrameTransform, ARROWS_SCHEMA_NAME: SceneUpdate}[name]
     return build_file_descriptor_set(cls).SerializeToString()
-
-
-def quaternion_from_matrix(M: Array) -> Array:
-    """(N, 4) unit quaternions (x, y, z, w), w >= 0, of (N, 3, 3) rotation matrices."""
-    m = np.asarray(M, dtype=np.float64)
-    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
-    # Shepperd: take the largest of 4w², 4x², 4y², 4z² as the pivot for accuracy.
-    cand = np.stack([1 + tr, 1 + 2 * m[:, 0, 0] - tr, 1 + 2 * m[:, 1, 1] - tr,
-                     1 + 2 * m[:, 2, 2] - tr], axis=1)
-    k = np.argmax(cand, axis=1)
-    s = 2 * np.sqrt(np.maximum(cand[np.arange(len(k)), k], 1e-300))
-    d21, d02, d10 = m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]
-    s01, s02, s12 = m[:, 0, 1] + m[:, 1, 0], m[:, 0, 2] + m[:, 2, 0], m[:, 1, 2] + m[:, 2, 1]
-    q = np.empty((len(k), 4))
-    cases = [(d21, d02, d10, s * s / 4), (s * s / 4, s01, s02, d21),
-             (s01, s * s / 4, s12, d02), (s02, s12, s * s / 4, d10)]
-    for i, (x, y, z, w) in enumerate(cases):
-        sel = k == i
-        q[sel] = np.stack([x, y, z, w], axis=1)[sel] / s[sel, None]
-    q *= np.where(q[:, 3:] < 0, -1.0, 1.0)
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
 def _vector3(x: Array) -> Pieces:
@@ -74,7 +54,7 @@ def _timestamp(t_ns: Array) -> Pieces:
 
 def frame_transforms(t_ns: Array, b: Array, R: Array) -> Pieces:
     """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child)."""
-    q = quaternion_from_matrix(np.swapaxes(R, 1, 2))
+    q = quat_from_R(np.swapaxes(R, 1, 2))
     msg = Pieces(len(t_ns)).message(1, _timestamp(t_ns))
     msg.string(2, PARENT_FRAME).string(3, CHILD_FRAME)
     return msg.message(4, _vector3(b)).message(5, _quaternion(q))
@@ -122,4 +102,4 @@ def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow]) -
 
 
 __all__ = ["Arrow", "CHILD_FRAME", "PARENT_FRAME", "arrow_orientation", "frame_transforms",
-           "quaternion_from_matrix", "scene_updates", "schema_data"]
+           "scene_updates", "schema_data"]

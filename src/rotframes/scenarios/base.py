@@ -271,30 +271,6 @@ def build_run(
     return Run(t, frame.R, vec, meta, scalars=scalars)
 
 
-def rot_z(phi: Array) -> Array:
-    """Active rotation matrices Rz(φ) (A.1), shape (N, 3, 3)."""
-    c, s = np.cos(phi), np.sin(phi)
-    out = np.zeros(np.shape(phi) + (3, 3))
-    out[..., 0, 0] = c
-    out[..., 0, 1] = -s
-    out[..., 1, 0] = s
-    out[..., 1, 1] = c
-    out[..., 2, 2] = 1.0
-    return out
-
-
-def rot_x(theta: Array) -> Array:
-    """Active rotation matrices Rx(θ) (A.1), shape (N, 3, 3)."""
-    c, s = np.cos(theta), np.sin(theta)
-    out = np.zeros(np.shape(theta) + (3, 3))
-    out[..., 0, 0] = 1.0
-    out[..., 1, 1] = c
-    out[..., 1, 2] = -s
-    out[..., 2, 1] = s
-    out[..., 2, 2] = c
-    return out
-
-
 def stack3(x: Any, y: Any, z: Any, n: int) -> Array:
     """An (N, 3) float64 array from three components (scalars broadcast)."""
     out = np.empty((n, 3), dtype=np.float64)

@@ -15,23 +15,16 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
+from rotframes.rotations import R_from_euler_zxz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_x, rot_z, stack3
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
 
 __all__ = [
-    "euler_R",
-    "euler_from_R",
     "euler_frame",
     "euler_omega",
     "euler_omega_Sp",
     "h1_angles",
 ]
-
-
-def euler_R(phi: Array, theta: Array, psi: Array) -> Array:
-    """``R = Rz(−ψ) Rx(−θ) Rz(−φ)`` (H.3.9), shape (N, 3, 3); its rows are e'_n (H.3.12)."""
-    return np.einsum("nij,njk,nkl->nil", rot_z(-np.asarray(psi)), rot_x(-np.asarray(theta)),
-                     rot_z(-np.asarray(phi)))
 
 
 def euler_omega(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, Array],
@@ -72,17 +65,6 @@ def euler_omega_Sp(angles: tuple[Array, Array, Array],
                   n)
 
 
-def euler_from_R(R: Array) -> tuple[Array, Array, Array]:
-    """z-x-z Euler angles (φ, θ, ψ) of rotations R (H.3.12), φ and ψ unwrapped in time.
-
-    From the third row ``(sθ sφ, −sθ cφ, cθ)`` and third column ``(sψ sθ, cψ sθ, cθ)``.
-    """
-    theta = np.arctan2(np.hypot(R[:, 2, 0], R[:, 2, 1]), R[:, 2, 2])
-    phi = np.unwrap(np.arctan2(R[:, 2, 0], -R[:, 2, 1]))
-    psi = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 1, 2]))
-    return phi, theta, psi
-
-
 def euler_frame(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, Array],
                 accels: tuple[Array, Array, Array], b: Array | None = None,
                 b_S: Array | None = None, b_SS: Array | None = None) -> FrameMotion:
@@ -90,7 +72,7 @@ def euler_frame(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, A
 
     b, ḃ_S, b̈_S default to zero (common origin, Special Cases #1 and #2 at once).
     """
-    R = euler_R(*angles)
+    R = R_from_euler_zxz(*angles)
     omega, omega_dot = euler_omega(angles, rates, accels)
     zero = np.zeros_like(omega)
     return FrameMotion(R=R, omega=omega, omega_dot=omega_dot,

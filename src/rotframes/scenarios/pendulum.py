@@ -39,8 +39,9 @@ from scipy.special import ellipj, ellipk
 
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
+from rotframes.rotations import Rz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
 from rotframes.scenarios.earth import SIDEREAL_OMEGA, _cross_c, earth_frame, omega_Sp
 from rotframes.scenarios.ode import integrate, integration_meta
 
@@ -211,7 +212,7 @@ def platform_frame(t: Array, omega: float) -> FrameMotion:
     """The rotating platform at the pole: ω = −ω e3 (up, NED), b = 0, R = Rz(ωt)."""
     n = t.shape[0]
     zero = np.zeros((n, 3))
-    return FrameMotion(R=rot_z(omega * t), omega=stack3(0.0, 0.0, -omega, n),
+    return FrameMotion(R=Rz(omega * t), omega=stack3(0.0, 0.0, -omega, n),
                        omega_dot=zero, b=zero, b_S=zero, b_SS=zero)
 
 

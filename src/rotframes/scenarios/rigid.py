@@ -24,45 +24,20 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S, to_Sp
+from rotframes.rotations import (
+    Q_entries,
+    Q_from_quat,
+    R_from_rotvec,
+    Rz,
+    euler_zxz_from_R,
+    quat_from_euler_zxz,
+)
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
-from rotframes.scenarios.euler import euler_frame, euler_from_R, euler_omega_Sp
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.euler import euler_frame, euler_omega_Sp
 from rotframes.scenarios.ode import RTOL, dop853
 
 ATOL = 1e-12
-
-# -- attitude helpers ---------------------------------------------------------------------
-# Written with component arithmetic only, so that one function serves both the scalar
-# right-hand side inside solve_ivp (Python floats: fast) and the vectorised output (arrays).
-def quat_to_Q(q: Array) -> Array:
-    """Rotation matrices Q (body -> S, columns e'_n) of quaternions q = (w, x, y, z), (N, 4)."""
-    return np.stack([np.stack(row, axis=-1) for row in _Q_entries(*q.T)], axis=-2)
-
-
-def _Q_entries(w: Any, x: Any, y: Any, z: Any) -> tuple[tuple[Any, Any, Any], ...]:
-    """The entries of Q for a unit quaternion, row by row."""
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
-
-
-def _qmul(a: Array, b: Array) -> Array:
-    """Quaternion products a ⊗ b of (..., 4) arrays."""
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-def quat_from_euler(phi: float, theta: float, psi: float) -> Array:
-    """The unit quaternion of ``Q = Rz(φ) Rx(θ) Rz(ψ)`` (H.3.1), shape (4,)."""
-    qz1 = np.array([math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2)])
-    qx = np.array([math.cos(theta / 2), math.sin(theta / 2), 0.0, 0.0])
-    qz2 = np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)])
-    return _qmul(_qmul(qz1, qx), qz2)
-
 
 @dataclass(frozen=True)
 class FieldTorque:
@@ -94,7 +69,7 @@ def _rates(t: Any, y: tuple[Any, ...], I: tuple[float, float, float],
     w, x, yq, z, w1, w2, w3 = y
     q_dot = (0.5 * (-x * w1 - yq * w2 - z * w3), 0.5 * (w * w1 + yq * w3 - z * w2),
              0.5 * (w * w2 - x * w3 + z * w1), 0.5 * (w * w3 + x * w2 - yq * w1))
-    N = (0.0, 0.0, 0.0) if torque is None else torque(t, _Q_entries(w, x, yq, z))
+    N = (0.0, 0.0, 0.0) if torque is None else torque(t, Q_entries(w, x, yq, z))
     L1, L2, L3 = I[0] * w1, I[1] * w2, I[2] * w3
     rhs = (N[0] + L2 * w3 - L3 * w2, N[1] + L3 * w1 - L1 * w3, N[2] + L1 * w2 - L2 * w1)
     w_dot = tuple(r / Ii if Ii > 0 else 0.0 * r for r, Ii in zip(rhs, I, strict=True))
@@ -122,7 +97,7 @@ def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
     omega_Sp = np.ascontiguousarray(y[4:].T)
     rates = _rates(t, tuple(q) + tuple(y[4:]), Ii, torque)
     omega_dot_Sp = np.stack([np.broadcast_to(r, t.shape) for r in rates[4:]], axis=-1)
-    R = np.transpose(quat_to_Q(q.T), (0, 2, 1))
+    R = np.transpose(Q_from_quat(q.T), (0, 2, 1))
     info = {"method": "DOP853", "rtol": rtol, "atol": atol, "steps": int(sol.t.size - 1),
             "nfev": int(sol.nfev)}
     return R, omega_Sp, omega_dot_Sp, info
@@ -155,7 +130,7 @@ def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float
     # what L is, for the checker: (L)'_i = I'_i (ω)'_i in the principal axes of S' (I.2)
     meta["angular_momentum"] = "I omega"
     meta["inertia"] = [float(x) for x in np.broadcast_to(np.asarray(I, dtype=float), (3,))]
-    phi, theta, psi = euler_from_R(frame.R)
+    phi, theta, psi = euler_zxz_from_R(frame.R)
     out = {"phi": phi, "theta": theta, "psi": psi,
            "T": 0.5 * np.einsum("ni,ni->n", frame.omega, L)}
     out.update(scalars or {})
@@ -279,7 +254,7 @@ def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: floa
     p_ψ = a I'1 = L'_3, p_φ = b I'1 = L_z."""
     I = np.array([I1, I1, I3])
     w0 = euler_omega_Sp((0.0, theta0, 0.0), (phi_dot0, theta_dot0, psi_dot0))[0]
-    R, w, wd, integ = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+    R, w, wd, integ = integrate_body(t, I, quat_from_euler_zxz(0.0, theta0, 0.0), w0,
                               top_torque(M * g * r_cms))
     params = {"I1": I1, "I3": I3, "M": M, "g": g, "r_cms": r_cms, "theta0": theta0,
               "theta_dot0": theta_dot0, "phi_dot0": phi_dot0, "psi_dot0": psi_dot0, "xp": xp,
@@ -387,7 +362,7 @@ def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0:
     I = np.array([m * d * d / 2, m * d * d / 2, 0.0])
     rates = (phi_dot0, theta_dot0, -phi_dot0 * math.cos(theta0))
     w0 = euler_omega_Sp((0.0, theta0, 0.0), rates)[0]
-    R, w, wd, integ = integrate_body(t, I, quat_from_euler(0.0, theta0, 0.0), w0,
+    R, w, wd, integ = integrate_body(t, I, quat_from_euler_zxz(0.0, theta0, 0.0), w0,
                               dipole_torque(q * d * E))
     params = {"q": q, "m": m, "d": d, "E": E, "theta0": theta0, "theta_dot0": theta_dot0,
               "phi_dot0": phi_dot0}
@@ -400,18 +375,6 @@ def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0:
 
 
 # -- R6: Larmor -----------------------------------------------------------------------------
-def _rodrigues(axis_angle: Array) -> Array:
-    """exp([θ n]×) for rotation vectors (N, 3)."""
-    ang = np.linalg.norm(axis_angle, axis=1)
-    safe = np.where(ang > 0, ang, 1.0)
-    k = axis_angle / safe[:, None]
-    K = np.zeros((ang.shape[0], 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    K = K - np.transpose(K, (0, 2, 1))
-    s, c = np.sin(ang)[:, None, None], (1 - np.cos(ang))[:, None, None]
-    return np.eye(3) + s * K + c * (K @ K)
-
-
 def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
     """(a) a spherical rotor (I'1 = I'2 = I'3 = I) with μ = γL in B ẑ: ∂S L = γ L × B, so
     ω = L/I precesses about ẑ at Ω_L = −γB; with Q(0) = 1,
@@ -419,8 +382,8 @@ def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
     n = t.shape[0]
     Om = -p["gamma"] * p["B"]
     w0 = np.array([p["L0x"], p["L0y"], p["L0z"]]) / p["I"]
-    Q = np.einsum("nij,njk->nik", rot_z(Om * t), _rodrigues(np.outer(t, w0 - [0, 0, Om])))
-    omega = np.einsum("nij,j->ni", rot_z(Om * t), w0)
+    Q = np.einsum("nij,njk->nik", Rz(Om * t), R_from_rotvec(np.outer(t, w0 - [0, 0, Om])))
+    omega = np.einsum("nij,j->ni", Rz(Om * t), w0)
     omega_dot = Om * cross(stack3(0.0, 0.0, 1.0, n), omega)
     zero = np.zeros((n, 3))
     frame = FrameMotion(np.transpose(Q, (0, 2, 1)), omega, omega_dot, zero, zero, zero)
@@ -446,7 +409,7 @@ def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
     sinc = np.outer(t, np.ones(3)) * np.sinc(np.outer(t, Om) / np.pi)  # sin(Ωt)/Ω
     rp, vp = r0 * c + v0p * sinc, -r0 * Om * s + v0p * c
     ap = -(Om**2) * rp
-    R = rot_z(-wL * t)  # Q = Rz(ω_L t)
+    R = Rz(-wL * t)  # Q = Rz(ω_L t)
     zero = np.zeros((n, 3))
     frame = FrameMotion(R, stack3(0.0, 0.0, wL, n), zero, zero, zero, zero)
     motion = ParticleMotion(to_S(R, rp), to_S(R, vp), to_S(R, ap))

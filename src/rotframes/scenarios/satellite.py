@@ -39,8 +39,9 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
+from rotframes.rotations import Rx
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_x, stack3
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
 from rotframes.scenarios.ode import integrate, integration_meta
 
 GM_EARTH = 3.986004418e14  # m³/s²
@@ -50,7 +51,7 @@ B_ORBIT = 6571e3  # m, 6371 + 200 km (D.3.14)
 def orbit_frame(t: Array, omega: float, b0: float) -> FrameMotion:
     """Q = Rx(ωt): ω = ω e1, b = b0 e'3 = b0 (0, −sin ωt, cos ωt), SC#1 (7.13)."""
     n = t.shape[0]
-    R = rot_x(-omega * t)
+    R = Rx(-omega * t)
     b = b0 * R[:, 2, :]
     w = stack3(omega, 0.0, 0.0, n)
     b_S = cross(w, b)

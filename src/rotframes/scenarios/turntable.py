@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
+from rotframes.rotations import Rz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_z, stack3
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
 
 _COMMON = (
     Param("omega", 1.0, "rad/s", "turntable angular velocity ω at t = 0"),
@@ -41,7 +42,7 @@ def turntable_frame(t: Array, omega: float, omega_dot: float, b: float, phi0: fl
     w = omega + omega_dot * t
     c, s = np.cos(phi), np.sin(phi)
     frame = FrameMotion(
-        R=rot_z(-phi),
+        R=Rz(-phi),
         omega=stack3(0.0, 0.0, w, n),
         omega_dot=stack3(0.0, 0.0, omega_dot, n),
         b=stack3(b * s, -b * c, 0.0, n),
@@ -137,7 +138,7 @@ def turntable_spiral(t: Array, *, omega: float, omega_dot: float, b: float, phi0
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     rho = r0 - V * t
-    Rot = rot_z(Omega * t)
+    Rot = Rz(Omega * t)
     rp = np.einsum("nij,nj->ni", Rot, stack3(rho, 0.0, 0.0, n))
     vp = np.einsum("nij,nj->ni", Rot, stack3(-V, Omega * rho, 0.0, n))
     ap = np.einsum("nij,nj->ni", Rot, stack3(-Omega * Omega * rho, -2 * Omega * V, 0.0, n))

@@ -79,8 +79,9 @@ def test_round_trip_fast_path_bit_exact(fixture: str, request: pytest.FixtureReq
     run = request.getfixturevalue(fixture)
     path = tmp_path / "run.mcap"
     write_mcap(run, path, chunk_size=64 * 1024)
-    loaded, info = read_mcap(path)
-    assert info["complete"] and info["decoder"] == "fast" and info["steps"] == run.n
+    info = read_mcap(path)
+    loaded = info.run
+    assert info.complete and info.decoder == "fast" and info.steps == run.n
     assert loaded == run
     assert list(loaded.scalars) == list(run.scalars)
     for name in run.names():  # S' components come from the file, as logged
@@ -111,8 +112,9 @@ def test_official_decoder_reads_exactly_the_values_written(with_scalars: Run,
     assert all(m.message.publish_time == m.message.log_time for m in msgs)
     # the generic reader (official decoder) gives the same Run
     from rotframes.replay.mcap import _read_generic
-    loaded, info = _read_generic(path)
-    assert info["decoder"] == "protobuf" and info["complete"]
+    info = _read_generic(path)
+    loaded = info.run
+    assert info.decoder == "protobuf" and info.complete
     assert loaded == with_scalars
 
 
@@ -141,8 +143,9 @@ def test_file_written_by_the_official_encoder(spiral: Run, tmp_path: Path) -> No
             ns = int(round(run.t[i] * 1e9))
             w.add_message(ch, ns, m.SerializeToString(), ns)
         w.finish()
-    loaded, info = read_mcap(path)
-    assert info["decoder"] == "protobuf" and info["complete"] and loaded.n == run.n
+    info = read_mcap(path)
+    loaded = info.run
+    assert info.decoder == "protobuf" and info.complete and loaded.n == run.n
     assert set(loaded.names()) == {"r", "v_S", "omega"} and set(loaded.vectors_Sp) == {"r"}
     assert np.array_equal(loaded.t, run.t) and np.array_equal(loaded.R, run.R)
     assert np.array_equal(loaded["v_S"], run["v_S"])  # zeros in z were omitted, read as 0
@@ -173,7 +176,7 @@ def test_log_time_is_rounded_not_truncated(tmp_path: Path, spiral: Run) -> None:
     write_mcap(run, path)
     got = [m.message.log_time for m in _messages(path, "/rotframes/state")]
     assert got == [0, 2, 300_000_000, 700_000_000]
-    assert read_mcap(path)[0] == run
+    assert read_mcap(path).run == run
 
 
 def test_negative_time_is_refused(tmp_path: Path, spiral: Run) -> None:
@@ -278,18 +281,20 @@ def test_truncated_file_is_salvaged(spiral_file: Path, spiral: Run, tmp_path: Pa
     data = spiral_file.read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[:int(len(data) * 0.6)])
-    loaded, info = read_mcap(cut)
-    assert not info["complete"] and 0 < info["steps"] < spiral.n
-    assert info["expected_steps"] == spiral.n
-    assert f"recovered {info['steps']} of {spiral.n} steps" in info["message"]
-    assert loaded == spiral[:info["steps"]]
-    generic, ginfo = _read_generic(cut)  # the library's stream reader recovers the same
-    assert not ginfo["complete"] and generic == loaded
+    info = read_mcap(cut)
+    loaded = info.run
+    assert not info.complete and 0 < info.steps < spiral.n
+    assert info.expected_steps == spiral.n
+    assert f"recovered {info.steps} of {spiral.n} steps" in info.message
+    assert loaded == spiral[:info.steps]
+    ginfo = _read_generic(cut)
+    generic = ginfo.run  # the library's stream reader recovers the same
+    assert not ginfo.complete and generic == loaded
     from rotframes.replay.load import RecoveredWarning
 
-    with pytest.warns(RecoveredWarning, match=f"recovered {info['steps']} of {spiral.n}"):
+    with pytest.warns(RecoveredWarning, match=f"recovered {info.steps} of {spiral.n}"):
         windows = list(iter_mcap_windows(cut, 100))
-    assert sum(w.n for w in windows) == info["steps"] and windows[0] == spiral[:100]
+    assert sum(w.n for w in windows) == info.steps and windows[0] == spiral[:100]
 
 
 def test_file_cut_before_any_chunk(spiral_file: Path, tmp_path: Path) -> None:
@@ -323,10 +328,11 @@ def test_sigkill_leaves_readable_finished_chunks(tmp_path: Path, sigkill_when_re
             time.sleep(0.02)
 
     sigkill_when_ready(proc, ready)
-    loaded, info = read_mcap(part)
-    assert not info["complete"] and 1000 < info["steps"] < 200_000
+    info = read_mcap(part)
+    loaded = info.run
+    assert not info.complete and 1000 < info.steps < 200_000
     full = rotframes.simulate("turntable-spiral", steps=200_000)
-    assert loaded == full[:info["steps"]]
+    assert loaded == full[:info.steps]
     if RERUN.exists():  # rerun's own reader agrees the data is structurally sound
         out = subprocess.run([str(RERUN), "mcap", "check", "--recover", str(part)],
                              capture_output=True, text=True, timeout=120)

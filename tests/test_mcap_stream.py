@@ -90,8 +90,8 @@ def test_no_steps_hint_reads_complete(tmp_path: Path) -> None:
     assert rec.steps == 1000 and rec.path == path and not path.with_suffix(".mcap.part").exists()
     loaded = load_file(path)
     assert loaded.complete and loaded.run == whole
-    _, info = read_mcap(path)
-    assert info["expected_steps"] is None and info["message"] == "complete: 1000 steps"
+    info = read_mcap(path)
+    assert info.expected_steps is None and info.message == "complete: 1000 steps"
 
 
 def test_wrong_steps_hint_never_looks_complete(tmp_path: Path) -> None:

@@ -91,7 +91,6 @@ def test_logged_Sp_components_round_trip_as_logged(spiral: Run, tmp_path: Path) 
 
 def test_multiple_blocks_and_progress(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setattr(rec_rrd, "BLOCK_ROWS", 64)
-    monkeypatch.setattr(rec_rrd, "DISPLAY_SAMPLES", 50)
     run = rotframes.simulate("turntable-ant", steps=300)
     calls: list[tuple[int, int]] = []
     path = tmp_path / "blocks.rrd"

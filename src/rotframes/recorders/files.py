@@ -44,15 +44,22 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
             raise RecordError(f"{path}: given twice")
         if path.exists() and not force:
             raise RecordError(f"{path}: exists (use --force to overwrite)")
-        if path.is_dir():
-            raise RecordError(f"{path}: is a directory")
-        parent = path.parent if str(path.parent) else Path(".")
-        if not parent.is_dir():
-            raise RecordError(f"{path}: folder {parent} does not exist")
-        if not os.access(parent, os.W_OK):
-            raise RecordError(f"{path}: folder {parent} is not writable")
-        out.append(path)
+        out.append(writable(path))
     return out
+
+
+def writable(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path if a file can be written there (not a directory, in an existing,
+    writable folder); RecordError naming it otherwise."""
+    path = Path(path)
+    if path.is_dir():
+        raise RecordError(f"{path}: is a directory")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise RecordError(f"{path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise RecordError(f"{path}: folder {parent} is not writable")
+    return path
 
 
 def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
@@ -75,4 +82,4 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
-__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "validate_paths"]
+__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "validate_paths", "writable"]

@@ -64,6 +64,7 @@ import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
 from rotframes.kinematics import Array, acceleration_split
+from rotframes.recorders.files import writable
 from rotframes.run import Run
 from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, SCHEMA_VERSION, VELOCITIES
 from rotframes.schemas.rrd import (
@@ -507,12 +508,7 @@ def write_rrd(
     not claim to be complete (the caller renames its ``.part`` file only on success).
     Raises :class:`RecordError` when ``path`` cannot be written.
     """
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise RecordError(f"{path}: directory {directory} does not exist")
-    if os.path.isdir(path):
-        raise RecordError(f"{path}: is a directory")
+    path = os.fspath(writable(path))
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     with _strict_mode():
         try:

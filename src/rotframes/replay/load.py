@@ -5,50 +5,24 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass
-from pathlib import Path
 
-from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.errors import RecoveredWarning
+from rotframes.replay.loaded import Loaded
+from rotframes.replay.paths import is_rrd, log_path
 from rotframes.run import Run
 
 __all__ = ["Loaded", "RecoveredWarning", "iter_chunks", "load", "load_file"]
 
 
-@dataclass(frozen=True)
-class Loaded:
-    """A loaded run, and whether the file was complete."""
-
-    run: Run
-    complete: bool = True
-    message: str = ""
-
-
-def _path(path: str | os.PathLike[str]) -> Path:
-    p = Path(path)
-    if not p.exists():
-        raise FileFormatError(f"{p}: no such file")
-    if p.is_dir():
-        raise FileFormatError(f"{p}: is a directory")
-    if p.suffix not in (".rrd", ".mcap") and not p.name.endswith((".rrd.part", ".mcap.part")):
-        raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
-                              "expected .rrd or .mcap")
-    return p
-
-
-def _kind(p: Path) -> str:
-    return "rrd" if p.name.endswith((".rrd", ".rrd.part")) else "mcap"
-
-
 def load_file(path: str | os.PathLike[str]) -> Loaded:
     """Read a .rrd or .mcap log into a Run, saying whether the file was complete."""
-    p = _path(path)
-    if _kind(p) == "rrd":
+    p = log_path(path)
+    if is_rrd(p):  # the readers are imported when used: rerun takes a while to import
         from rotframes.replay.rrd import read_rrd_report as read
     else:
         from rotframes.replay.mcap import read_mcap as read
 
-    run, info = read(p)
-    return Loaded(run, bool(info.get("complete", True)), str(info.get("message", "")))
+    return read(p)
 
 
 def load(path: str | os.PathLike[str]) -> Run:
@@ -66,17 +40,11 @@ def load(path: str | os.PathLike[str]) -> Run:
 def iter_chunks(path: str | os.PathLike[str], size: int) -> Iterator[Run]:
     """Consecutive chunks of about ``size`` samples, with bounded memory where the format
     allows it (MCAP streams chunk by chunk)."""
-    p = _path(path)
-    if _kind(p) == "rrd":
-        from rotframes.replay import rrd
+    p = log_path(path)
+    if is_rrd(p):
+        from rotframes.replay.rrd import iter_rrd_windows
 
-        reader = getattr(rrd, "iter_rrd_windows", None)
-        if reader is not None:
-            yield from reader(p, size)
-            return
-        run = rrd.read_rrd(p)
-        for i in range(0, run.n, size):
-            yield run[i:i + size]
+        yield from iter_rrd_windows(p, size)
         return
     from rotframes.replay.mcap import iter_mcap_windows
 

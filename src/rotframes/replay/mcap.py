@@ -13,26 +13,21 @@ from __future__ import annotations
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
 from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.replay.loaded import Loaded
 from rotframes.replay.mcap_official import read_official
 from rotframes.replay.mcap_scan import FastScan, NotFastLayoutError, ScanState
+from rotframes.replay.paths import open_binary
 from rotframes.run import Run
 from rotframes.schemas.mcap import StateLayout
 
 
-def _open(path: Path):
-    try:
-        return open(path, "rb")
-    except FileNotFoundError:
-        raise FileFormatError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise FileFormatError(f"{path}: is a directory, not an MCAP file") from None
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot open ({exc.strerror})") from None
+def _open(path: Path) -> BinaryIO:
+    return open_binary(path, "an MCAP file")  # type: ignore[return-value]
 
 
 def _items(rec: np.ndarray, offset: int, size: int, shape: tuple[int, ...],
@@ -114,17 +109,21 @@ def _run(cols: dict[str, Any], meta: dict[str, Any]) -> Run:
                scalars=cols["scalars"], strict=False)
 
 
-def _info(state: ScanState) -> dict[str, Any]:
+def _verdict(state: ScanState) -> tuple[bool, str]:
+    """Whether the scanned file was complete, and the one-line message saying so."""
     expected = state.expected_steps
-    if state.complete and (expected is None or state.steps == expected):
-        message = f"complete: {state.steps} steps"
-    else:
-        of = f" of {expected}" if expected is not None else ""
-        why = state.ended or "the file holds fewer steps than its metadata says"
-        message = f"incomplete recording: recovered {state.steps}{of} steps ({why})"
-    return {"complete": state.complete and (expected is None or state.steps == expected),
-            "steps": state.steps, "expected_steps": expected, "chunks": state.chunks,
-            "decoder": "fast", "message": message}
+    complete = state.complete and (expected is None or state.steps == expected)
+    if complete:
+        return True, f"complete: {state.steps} steps"
+    of = f" of {expected}" if expected is not None else ""
+    why = state.ended or "the file holds fewer steps than its metadata says"
+    return False, f"incomplete recording: recovered {state.steps}{of} steps ({why})"
+
+
+def _loaded(run: Run, state: ScanState) -> Loaded:
+    complete, message = _verdict(state)
+    return Loaded(run, complete, message, state.steps, state.expected_steps, "fast",
+                  state.chunks)
 
 
 def _no_steps(path: Path, state: ScanState) -> FileFormatError:
@@ -132,12 +131,9 @@ def _no_steps(path: Path, state: ScanState) -> FileFormatError:
     return FileFormatError(f"{path}: no complete chunk of /rotframes/state to recover ({why})")
 
 
-def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
-    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, and a report.
-
-    The report: ``complete`` (bool), ``steps`` (recovered), ``expected_steps`` (from the
-    metadata, when known), ``decoder`` ("fast" or "protobuf"), ``message`` (one line).
-    """
+def read_mcap(path: str | Path) -> Loaded:
+    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, saying how complete
+    the file was (:class:`~rotframes.replay.loaded.Loaded`, decoder "fast" or "protobuf")."""
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
@@ -156,19 +152,19 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
             blocks.close()
     if acc is None:
         raise _no_steps(path, scan.state)
-    return _run(acc.columns(), scan.state.meta), _info(scan.state)
+    return _loaded(_run(acc.columns(), scan.state.meta), scan.state)
 
 
-def _read_generic(path: Path) -> tuple[Run, dict[str, Any]]:
-    cols, info = read_official(path)
+def _read_generic(path: Path) -> Loaded:
+    cols, complete, expected, ended = read_official(path)
     n = len(cols["t"])
-    if info["complete"]:
-        info["message"] = f"complete: {n} steps (official protobuf decoder)"
+    if complete:
+        message = f"complete: {n} steps (official protobuf decoder)"
     else:
-        of = f" of {info['expected_steps']}" if info["expected_steps"] else ""
-        info["message"] = (f"incomplete recording: recovered {n}{of} steps "
-                           f"({info['message']}; official protobuf decoder)")
-    return _run(cols, cols["meta"]), info
+        of = f" of {expected}" if expected else ""
+        message = (f"incomplete recording: recovered {n}{of} steps "
+                   f"({ended}; official protobuf decoder)")
+    return Loaded(_run(cols, cols["meta"]), complete, message, n, expected, "protobuf")
 
 
 def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
@@ -202,7 +198,7 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
             blocks.close()
             if yielded:
                 raise FileFormatError(f"{path}: layout changes mid-file") from None
-            run, _ = _read_generic(path)
+            run = _read_generic(path).run
             for i in range(0, run.n, size):
                 yield run[i:i + size]
             return
@@ -212,9 +208,9 @@ def iter_mcap_windows(path: str | Path, size: int) -> Iterator[Run]:
         yield _run(acc.columns(), scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
-    info = _info(scan.state)
-    if not info["complete"]:
-        warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=2)
+    complete, message = _verdict(scan.state)
+    if not complete:
+        warnings.warn(f"{path}: {message}", RecoveredWarning, stacklevel=2)
 
 
 __all__ = ["iter_mcap_windows", "read_mcap"]

@@ -84,8 +84,9 @@ def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, boo
     return decoded, metadata, False, ended
 
 
-def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Columns {t, R, vectors, vectors_Sp, scalars, meta} and info, via the official decoder."""
+def read_official(path: Path) -> tuple[dict[str, Any], bool, int | None, str]:
+    """Columns {t, R, vectors, vectors_Sp, scalars, meta} via the official decoder, whether
+    the file was complete, the steps its metadata announces, and how it ended."""
     try:
         with open(path, "rb") as f:
             msgs, metadata, complete, ended = _messages(path, f)
@@ -132,9 +133,7 @@ def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     arr = np.array(sc, dtype=np.float64).reshape(len(msgs), k)
     cols["scalars"] = {name: arr[:, i].copy() for i, name in enumerate(scalars_names)}
     expected = int(metadata["steps"]) if metadata and "steps" in metadata else None
-    info = {"complete": complete, "steps": len(msgs), "expected_steps": expected,
-            "decoder": "protobuf", "message": ended}
-    return cols, info
+    return cols, complete, expected, ended
 
 
 __all__ = ["read_official"]

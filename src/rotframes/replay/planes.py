@@ -99,9 +99,6 @@ class Planes:
     def __contains__(self, name: object) -> bool:
         return name in self.S
 
-    def names(self) -> Iterator[str]:
-        return iter(self.S)
-
     def mag(self, name: str) -> Array:
         """|x| over the whole window (the rounding scale of a logged vector)."""
         if not self._mag and self.S:  # every vector's at once: one pass over the S rows

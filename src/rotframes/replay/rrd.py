@@ -32,6 +32,8 @@ import pyarrow as pa
 
 from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.kinematics import Array
+from rotframes.replay.loaded import Loaded
+from rotframes.replay.paths import readable
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
 from rotframes.schemas.rrd import CHECKSUM, LAYOUT, block_checksum
@@ -141,10 +143,7 @@ class _Source:
     def __init__(self, path: str) -> None:
         from rerun.chunk import RrdReader
 
-        if not os.path.exists(path):
-            raise _fail(path, "no such file")
-        if os.path.isdir(path):
-            raise _fail(path, "is a directory, not an .rrd file")
+        readable(path, "an .rrd file")
         self.path = path
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
         frames = _scan_frames(path)
@@ -433,14 +432,15 @@ def _assemble(path: str, source: _Source, header: RrdHeader
     return {e: ent.data for e, ent in entities.items()}, have, rows
 
 
-def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
+def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
     """Read a rotframes .rrd into a Run bit-exact as recorded, also an interrupted one.
 
     A recording without its end marker — the recorder was killed (a ``NAME.rrd.part`` cut
     inside a message), or the file was cut at any byte — yields the samples whose blocks
     arrived whole for every float64 entity (the common prefix, verified against the
-    block checksums).  The report is that of :func:`~rotframes.replay.mcap.read_mcap`:
-    ``complete``, ``steps``, ``expected_steps``, ``message`` ("recovered k of N steps").
+    block checksums).  The result says so, as that of :func:`~rotframes.replay.mcap.read_mcap`
+    (:class:`~rotframes.replay.loaded.Loaded`: ``complete``, ``steps``, ``expected_steps``,
+    ``message`` "recovered k of N steps").
     A value that disagrees with its block checksum (a flipped byte) and a file with nothing
     to recover raise :class:`FileFormatError`, one line naming the file.
     """
@@ -452,8 +452,7 @@ def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
     k = have if header.checksummed is None else _verified_prefix(path, header, data, have,
                                                                  rows)
     if header.complete and not source.cut and k == n:
-        return _run_from(header, data), {"complete": True, "steps": n, "expected_steps": n,
-                                         "message": f"complete: {n} steps"}
+        return Loaded(_run_from(header, data), True, f"complete: {n} steps", n, n)
     if header.complete and not source.cut:
         raise _fail(path, f"{LAYOUT.checksums}: checksums missing from step {k}")
     why = source.cut or "no end marker: the recorder was interrupted"
@@ -461,8 +460,7 @@ def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
         raise _fail(path, f"truncated or unfinished .rrd file: no complete block of samples "
                           f"to recover ({why})")
     run = _run_from(header, {e: arr[:k] for e, arr in data.items()})
-    return run, {"complete": False, "steps": k, "expected_steps": n,
-                 "message": f"incomplete recording: recovered {k} of {n} steps ({why})"}
+    return Loaded(run, False, f"incomplete recording: recovered {k} of {n} steps ({why})", k, n)
 
 
 def read_rrd(path: str | os.PathLike[str]) -> Run:
@@ -473,10 +471,10 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
     Raises :class:`FileFormatError` (one line, naming the file) for a missing, foreign,
     truncated, unfinished, corrupt or other-schema file.
     """
-    run, info = read_rrd_report(path)
-    if not info["complete"]:
-        raise _fail(os.fspath(path), f"unfinished recording ({info['message']})")
-    return run
+    loaded = read_rrd_report(path)
+    if not loaded.complete:
+        raise _fail(os.fspath(path), f"unfinished recording ({loaded.message})")
+    return loaded.run
 
 
 def iter_rrd_windows(path: str | os.PathLike[str], size: int) -> Iterator[Run]:

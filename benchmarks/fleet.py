@@ -7,7 +7,7 @@ varied) into a temporary folder, then checks them (1) serially in this process w
 ``rotframes.check`` and (2) with :func:`rotframes.distributed.check_files` on a fresh
 ``LocalCluster(n_workers=--workers, threads_per_worker=1)``.  Prints files/s of each, the
 cluster's start-up time (reported apart; the speed-up is given with and without it), the
-speed-up, and confirms both give the same Reports.  The machine's cores are shared with
+speed-up, and confirms both give the same Reports.  The machine's cores are used by
 others: the load average is printed so the figures can be judged.
 """
 

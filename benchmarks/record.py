@@ -1,5 +1,5 @@
 """Record 10^6 steps of turntable-spiral to .rrd and to .mcap (the full layouts); print the
-figures of issue 3 and DESIGN.md "Targets".
+figures of issue 3 and docs/performance.md.
 
     .venv/bin/python benchmarks/record.py [--steps 1000000] [--baseline-steps 10000]
                                           [--formats rrd,mcap] [--dir DIR] [--keep]
@@ -12,7 +12,7 @@ Then each file is loaded back (steps/s, bit-exact against the Run), and, in the 
 the per-row ``rr.log`` baseline on ``--baseline-steps`` steps (the same float64 entities,
 one ``log`` per entity per step) and the ratio; for .mcap the official protobuf decoder's
 messages/s on 10^4 messages is printed as the bound the numpy codec avoids.  The machine
-has 2 cores shared with other work: the load average is printed with every figure, and
+has 2 cores used by other work too: the load average is printed with every figure, and
 CPU seconds are the steadier figure when the machine is busy.
 """
 

@@ -1,4 +1,4 @@
-"""Every identity of SPEC.md on every scenario, and the logged derivatives against finite
+"""Every identity of docs/physics.md on every scenario, and the logged derivatives against finite
 differences of the logged component histories (independent of every formula)."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ def X(a, b):
 
 
 def _identities(run):
-    """(name, terms summing to zero) for every relation of SPEC.md, written out by hand."""
+    """(name, terms summing to zero) for every relation of docs/physics.md, written out by hand."""
     g = run.__getitem__
     w, wd = g("omega"), g("omega_dot")
     r, rp, b = g("r"), g("rp"), g("b")

@@ -79,7 +79,7 @@ def _sympy_reference(t0: float) -> dict[str, np.ndarray]:
 
 
 def test_forward_and_inverse_match_sympy_physics_vector():
-    """SPEC.md's forward and inverse problems vs an independent symbolic computation."""
+    """docs/physics.md's forward and inverse problems vs an independent symbolic computation."""
     for t0 in (0.0, 0.8, 1.7):
         ref = _sympy_reference(t0)
         one = {k: v[None, :] for k, v in ref.items() if k != "R"}

@@ -109,7 +109,7 @@ def test_euler_angles_matches_physics_vector():
 
 
 def test_custom_forward_matches_physics_vector():
-    """The DESIGN.md example (forward problem, r' given in S')."""
+    """The docs/scenarios.md example (forward problem, r' given in S')."""
     euler, b, rp = ("0.3*t", "0.7", "sin(t)"), ("1", "0", "0.2*t**2"), ("1 - 0.1*t", "0", "0")
     run = rotframes.simulate("custom", euler=euler, b=b, rp=rp, mass=2.0, t_end=3.0,
                              steps=301)
@@ -131,7 +131,8 @@ def test_custom_inverse_matches_physics_vector():
 
 
 def test_custom_default_is_the_design_example_and_file_input(tmp_path):
-    """No input: the DESIGN.md example; a TOML file gives the same run (mass from the file)."""
+    """No input: the docs/scenarios.md example; a TOML file gives the same run (mass from
+    the file)."""
     default = rotframes.simulate("custom")
     assert default.meta["params"]["euler"] == ["0.3*t", "0.7", "sin(t)"]
     path = tmp_path / "motion.toml"

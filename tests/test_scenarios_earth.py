@@ -18,13 +18,13 @@ MY_SCENARIOS = ("earth-surface", "tethered-pair", "simple-pendulum", "spherical-
                 "foucault", "dumbbell-cog", "dumbbell-satellite")
 
 
-# ------------------------------------------------------------------ shared helpers
+# ------------------------------------------------------------------ common helpers
 def derivative_errors(run, fd) -> dict[str, float]:
     """Relative error of d/dt(logged components) against the logged derivative, per pair.
 
     S components of X against S components of ∂S X, S' components (R X) against S'
     components of ∂S' X, for every catalogue pair (X, d_S / d_Sp) logged; plus
-    Ṙ Rᵀ = −[ω']× (SPEC.md).  The scale is the size of the derivative, floored by the
+    Ṙ Rᵀ = −[ω']× (docs/physics.md).  The scale is the size of the derivative, floored by the
     rounding bound of the difference quotient itself (identically-zero derivatives).
     """
     t = run.t
@@ -173,7 +173,7 @@ def test_rest_plumb_tilt_45():
 
 # ------------------------------------------------------------------ E1 (b): dropped
 def test_drop_eastward_deflection(fd):
-    """h = 100 m at 45°: ≈ (1/3) ω g t³ cosα = 1.55 cm (SCENARIOS.md E1)."""
+    """h = 100 m at 45°: ≈ (1/3) ω g t³ cosα = 1.55 cm (docs/scenarios.md E1)."""
     run = simulate("earth-surface", mode="drop", h=100.0, latitude_deg=45.0, steps=1001)
     t_fall = math.sqrt(2 * 100.0 / 9.8)
     assert run.t[-1] == pytest.approx(t_fall, rel=1e-12)

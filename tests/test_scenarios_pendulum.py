@@ -33,7 +33,7 @@ def zero_crossings(t, x):
 @pytest.mark.parametrize("deg, period", [(10.0, 6.295169), (90.0, 7.416299),
                                          (150.0, 11.072253)])
 def test_simple_pendulum_period(deg, period, fd):
-    """4K(k)/Ω with Ω = 1 (SCENARIOS.md P1): the bob is back at θ0 at rest after a period,
+    """4K(k)/Ω with Ω = 1 (docs/scenarios.md P1): the bob is back at θ0 at rest after a period,
     and θ(t) agrees with an integration of θ̈ = −sinθ (C.4.2) done here."""
     run = simulate("simple-pendulum", theta0_deg=deg, t_end=period, steps=1201)
     th, thd = run.scalars["theta"], run.scalars["theta_dot"]

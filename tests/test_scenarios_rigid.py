@@ -1,4 +1,4 @@
-"""Rigid bodies R1-R6 (App. I) against the source's closed forms and SCENARIOS.md numbers.
+"""Rigid bodies R1-R6 (App. I) against the source's closed forms and docs/scenarios.md numbers.
 
 Expected values come from the printed closed forms or numbers, from constants of the motion
 evaluated here by hand from S' components, or from an independent integration in the test
@@ -261,7 +261,7 @@ def test_finite_differences_match_logged_derivatives(fd, name, params):
 
 
 def _by_hand(run):
-    """Evaluate the declared conserved expressions here with numpy (no shared evaluator)."""
+    """Evaluate the declared conserved expressions here with numpy (no common evaluator)."""
     L, w, R = run["L"], run["omega"], run.R
     p = run.meta["params"]
     Lp = run.in_Sp("L")

@@ -1,4 +1,4 @@
-"""E2, D1, D2 against §8.6, App. D and the reconstructed App. F (SCENARIOS.md)."""
+"""E2, D1, D2 against §8.6, App. D and the reconstructed App. F (docs/scenarios.md)."""
 
 from __future__ import annotations
 
@@ -138,7 +138,7 @@ def test_libration_frequencies(mode, key, ratio, fd):
     assert w / OMEGA0 == pytest.approx(ratio, rel=1e-3)
     if mode == "in-plane":
         assert w / OMEGA0 == pytest.approx(math.sqrt(3) * (1 - 0.1 ** 2 / 16), rel=1e-4)
-        assert round(w / OMEGA0, 4) == 1.7310  # SCENARIOS.md: measured 1.7309-1.7310
+        assert round(w / OMEGA0, 4) == 1.7310  # docs/scenarios.md: measured 1.7309-1.7310
     assert_consistent(run, fd)
     _assert_d2_conserved(run)
 

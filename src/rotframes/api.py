@@ -11,7 +11,7 @@ from rotframes.run import Run
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
           keep_residuals: bool = False, jobs: int | None = None) -> Report:
-    """Run every check of DESIGN.md on a Run or a log file (streamed in windows of
+    """Run every check of docs/checks.md on a Run or a log file (streamed in windows of
     ``window`` samples, ``jobs`` windows at a time, default one per core: on forked
     processes where the platform allows it, else on threads)."""
     if isinstance(source, Run):

@@ -65,10 +65,10 @@ _INSTALL = "install it with: pip install 'rotframes[dask]'"
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
 _MAX_NAME = 180
 
-#: Dask settings for the workers of a local cluster.  Dask's default
-#: ``MALLOC_TRIM_THRESHOLD_=65536`` makes glibc hand every large numpy temporary back to the
-#: kernel and fault it in again: measured, a 20k-step check cost 0.85 CPU s on a worker
-#: against 0.38 s in a plain process; without it and the statistical profiler, 0.42 s.
+#: Dask settings for the workers of a local cluster: without Dask's
+#: ``MALLOC_TRIM_THRESHOLD_=65536`` (glibc would hand every large numpy temporary back to
+#: the kernel) and the statistical profiler, a check costs what it does in a plain process
+#: (docs/performance.md).
 LOCAL_WORKER_CONFIG: dict[str, Any] = {
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
     "distributed.worker.profile.enabled": False,

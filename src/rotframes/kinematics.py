@@ -5,7 +5,7 @@ Every array is float64 and vectorised over time: vectors are ``(N, 3)``, rotatio
 rotation ``R`` maps S components to S' components, ``(a)' = R (a)`` (1.1.2), its rows are
 the S' basis vectors ``e'_n`` written in S components.
 
-Each relation of SPEC.md is written once, here:
+Each relation of docs/physics.md is written once, here:
 
 * the G rule ``∂S a = ∂S' a + ω × a`` (2.1), :func:`g_rule`;
 * the frame offset: ``ḃ_S' = ḃ_S − ω×b`` (4.3.1), ``b̈_S' = b̈_S − ω̇×b − 2ω×ḃ_S + ω×(ω×b)``
@@ -89,7 +89,7 @@ def to_S(R: Array, a_Sp: Array) -> Array:
 
 
 def omega_from_attitude(R: Array, R_dot: Array) -> tuple[Array, Array]:
-    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (SPEC.md, from (1.7.1)).
+    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (docs/physics.md, from (1.7.1)).
 
     Returns ``(omega_S, omega_Sp)``, the S and S' components of ω, each ``(N, 3)``.
     """
@@ -149,7 +149,7 @@ def derived_frame(frame: FrameMotion) -> dict[str, Array]:
 
 
 def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
-    """Every catalogue vector from the frame motion and the natural S' motion (SPEC.md).
+    """Every catalogue vector from the frame motion and the natural S' motion (docs/physics.md).
 
     ``rp`` carries r', v', a' in S components.  Returns a dict of S components keyed by
     catalogue name (frame quantities, positions, the four velocities (1.8.4) and the

@@ -1,4 +1,4 @@
-"""Run -> MCAP log (DESIGN.md ".mcap layout").
+"""Run -> MCAP log (docs/formats.md, ".mcap").
 
 Channels (message and schema encoding protobuf):
 
@@ -223,8 +223,7 @@ class _RecordBuffers:
     thread once the chunks that view them are written.
 
     Each buffer gets its constant bytes (and the schema version) once; refilling only the
-    values then saves rewriting the template and faulting in fresh pages for every chunk
-    (measured: ~0.5 s of CPU per 10^6 steps).
+    values then saves rewriting the template and faulting in fresh pages for every chunk.
     """
 
     def __init__(self, pipeline: ChunkPipeline, layout: StateLayout, size: int,
@@ -384,7 +383,7 @@ class McapStreamWriter:
             sl = slice(i0, min(run.n, i0 + block))
             if scenes_done < len(scenes) and scenes[scenes_done] < sl.stop:
                 # a few hundred SceneUpdates per encoding call: per-call costs dominate
-                # below that (measured 9 ms per call, whatever its size)
+                # below that (docs/performance.md)
                 idx = scenes[scenes_done:scenes_done + SCENE_BATCH]
                 scenes_done += len(idx)
                 vecs = {name: run[name][idx] for name in run.names()}

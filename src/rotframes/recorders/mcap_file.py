@@ -1,9 +1,7 @@
 """A minimal MCAP writer that takes whole, pre-encoded chunks of Message records.
 
-Why not ``mcap.writer.Writer``: its ``add_message`` costs ~9 µs per message in Python
-(measured here: 107,000 messages/s, i.e. 53,000 steps/s with a state and a /tf message per
-step, before any encoding), which bounds a recording below the 100,000 steps/s target no
-matter how fast the payloads are encoded.  This writer receives a chunk's records already
+Why not ``mcap.writer.Writer``: one Python call per message bounds a recording below the
+target rate (docs/performance.md).  This writer receives a chunk's records already
 laid out by numpy and writes them with one lz4 call, one CRC and a numpy-built MessageIndex;
 every other record (Header, Schema, Channel, Metadata, DataEnd, the summary, Footer) is
 serialized by the ``mcap`` library's own record classes, exactly as its Writer does.
@@ -44,7 +42,7 @@ from mcap.writer import MCAP0_MAGIC
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, records length
 _COMPRESSION = b"lz4"
-#: Independent lz4 blocks: ~20% faster than linked blocks here, same ratio on float data.
+#: Independent lz4 blocks: faster than linked blocks, same ratio on float data.
 LZ4_OPTIONS = {"block_linked": False}
 
 

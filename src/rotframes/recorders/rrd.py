@@ -1,48 +1,13 @@
-"""Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of DESIGN.md ".rrd layout".
+"""Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of docs/formats.md, ".rrd".
 
-Entity paths (:data:`LAYOUT` is the single source, the reader uses it too):
-
-* ``world`` — frame S: ``ViewCoordinates.RIGHT_HAND_Z_UP`` and its axes (static).
-* ``world/Sp`` — frame S': ``Transform3D(translation=b, mat3x3=Rᵀ)``, parent-from-child,
-  ``(p) = Rᵀ (p)' + b`` by (1.1.2) and (6.1), and its axes.
-* ``world/vectors/<group>`` — the **S components** of the vectors of one catalogue group,
-  float64 ``Scalars``, three per vector in the group's order (x, y, z of the first, then
-  the second, ...).  Groups (:data:`GROUPS`): ``frame`` (ω, ω̇, b and its derivatives),
-  ``positions`` (r, r'), ``velocities/natural``, ``velocities/cross`` (1.8.4),
-  ``accelerations/natural``, ``accelerations/cross`` (1.8.5-6), ``dynamics`` (L, L' (1.9),
-  the forces (8.1.8)).  Series names are the catalogue labels (``v'_S x (S)``).
-* ``world/Sp/vectors/<group>`` — the same vectors' **S' components** ``(a)' = R (a)``.
-* ``world/Sp/R`` — the nine entries of R, row-major (R11, R12, ..., R33), float64.
-* ``meta/t`` — the exact float64 t (the ``t`` timeline holds ``round(t·1e9)`` ns).
-* ``meta/checksums`` — one row per block, sent after the block's data, at its first
-  sample: ``block_end`` (uint64) and ``sum64`` (uint64 list, :func:`block_checksum` of the
-  block of each entity named by the property's ``checksum_entities``), so that a reader
-  detects a corrupted value and knows which blocks of a cut file arrived whole.
-* ``scalars`` — the run's extra scalar series, one component each.
-* ``split`` — the acceleration split (7.6a) in S components, 18 components:
-  ``a``, ``a'``, ``ω̇×r'`` (Euler), ``2ω×v'`` (Coriolis), ``ω×(ω×r')`` (centripetal),
-  ``b̈_S`` (frame), so that ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
-* display only, float32: ``world/arrows/<name>`` and ``world/Sp/arrows/<name>``
-  (``Arrows3D``, one entity per vector, in S and in S' components), ``world/particle``,
-  ``world/Sp/particle`` (``Points3D``) and ``world/path``, ``world/Sp/path`` (the whole
-  path as a static ``LineStrips3D``).
-* recording properties: ``rotframes`` (``schema_version``, ``rows``, ``columns`` — JSON
-  of which vectors each group entity packs —, ``meta_json``, the complete ``run.meta``,
-  ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON),
-  ``scenario`` (its name and parameters), and, written last, ``rotframes_complete``
-  (``rows``): a file without it is an unfinished recording.
-
-Why groups and not one entity per vector: rerun pays per entity-row (row id, two time
-cells), not per float.  Measured here for 10^6 rows: 23 entities of 1-21 float64 each cost
-7.2 s of SDK CPU, the same floats in 4 wide entities 3.8 s; one 3-component entity per
-vector per basis (58 a step) ran at ~95k steps/s before any display data.  The 17
-per-step entities here keep every plot view of the blueprint one group entity.
+The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd`
+(docs/formats.md), which the reader uses too.
 
 Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
 one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
 The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
-(:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
-latest sample at the cursor, and 20k poses are more than a time slider can resolve.
+(:func:`display_indices`): they are float32 pictures, never data (block sizes and other
+rationale: docs/performance.md).
 Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a display scale per
 family (:func:`arrow_scales`, the factor is in the arrow's label, e.g. ``a ×0.02``) so that
 they fit the scene; r, r' and b are drawn at true length.
@@ -281,7 +246,7 @@ def blueprint(run: Run) -> rrb.Blueprint:
 # -- writer ------------------------------------------------------------------------------------
 @contextlib.contextmanager
 def _strict_mode() -> Iterator[None]:
-    """Rerun strict mode while recording: bad data raises instead of warning (DESIGN.md)."""
+    """Rerun strict mode while recording: bad data raises instead of warning."""
     old = rr.strict_mode()
     rr.set_strict_mode(True)
     try:

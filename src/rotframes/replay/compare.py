@@ -1,4 +1,4 @@
-"""Are two logs of the same run equal, bit for bit? (the cross-format check, DESIGN.md 6.)"""
+"""Are two logs of the same run equal, bit for bit? (the cross-format check, docs/checks.md)"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""MCAP log -> Run (DESIGN.md ".mcap layout", "Reliability").
+"""MCAP log -> Run (docs/formats.md, ".mcap").
 
 :func:`read_mcap` loads a whole file; :func:`iter_mcap_windows` streams it in windows of
 bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`: chunks viewed
@@ -43,7 +43,7 @@ class _Columns:
     The vectors of each basis live in one (names, capacity, 3) array, so every name's
     series is a contiguous (N, 3) slab and a run of evenly spaced fields (the Vectors
     sub-message: a 2- or 3-byte key before each 24-byte value) is copied out of the
-    records with one numpy call: measured 1.6x faster than one call per field.
+    records with one numpy call (faster than one per field: docs/performance.md).
     """
 
     def __init__(self, layout: StateLayout, capacity: int) -> None:

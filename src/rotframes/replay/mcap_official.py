@@ -6,7 +6,7 @@ is always on: the library otherwise returns silently corrupted values after a fl
 A file with a summary is read with ``make_reader``; one without (an interrupted recording)
 is salvaged with ``NonSeekingReader(..., validate_crcs=True).iter_messages(
 log_time_order=False)``, which yields every complete chunk before failing on the cut one.
-About 40,000 messages/s: one Python decode per message is the cost of generality.
+One Python decode per message is the cost of generality (docs/performance.md).
 """
 
 from __future__ import annotations

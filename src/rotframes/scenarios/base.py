@@ -225,7 +225,7 @@ def make_meta(
     problem: str = "forward",
     **extra: Any,
 ) -> dict[str, Any]:
-    """The Run metadata every simulator writes (DESIGN.md, "Run")."""
+    """The Run metadata every simulator writes (docs/formats.md, "Run metadata")."""
     meta = {
         "scenario": scenario,
         "params": dict(params),

@@ -1,4 +1,4 @@
-"""The custom scenario: any motion given as expressions of t (DESIGN.md, "Simulators").
+"""The custom scenario: any motion given as expressions of t (docs/scenarios.md, "custom").
 
 The user gives the z-x-z Euler angles (φ, θ, ψ) of S' (App. H, (H.3.9)), the boom b(t) in
 S components, and either the particle's r'(t) in S' components (forward problem, §6-7) or

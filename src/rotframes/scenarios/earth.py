@@ -1,6 +1,6 @@
 """The Earth scenario E1 (§4.7, §8.5) and the Earth frame the other families share.
 
-Geometry (SCENARIOS.md E1, non-swap notation): S is Earth-centred and inertial, e3 points
+Geometry (docs/scenarios.md E1, non-swap notation): S is Earth-centred and inertial, e3 points
 to the North Pole; S' has its origin at a surface point of latitude α and longitude
 λ(t) = λ0 + ωt, axes e'1 = east, e'2 = north, e'3 = up (ENU).  So b = R_E û with
 û = (cosα cosλ, cosα sinλ, sinα), ω = ω e3, and R has the rows E, N, U (the S components
@@ -46,7 +46,7 @@ def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius:
     """The Earth frame: S' at latitude ``latitude`` (rad) turning with S' about e3.
 
     ``axes="ENU"`` (E1): e'1 east, e'2 north, e'3 up.  ``axes="NED"`` (P3): e'1 north,
-    e'2 east, e'3 down (Q has columns N, E, D; SCENARIOS.md P3).  b = radius û, ω = ω e3,
+    e'2 east, e'3 down (Q has columns N, E, D; docs/scenarios.md P3).  b = radius û, ω = ω e3,
     Special Case #1: ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
     """
     n = t.shape[0]

@@ -5,7 +5,7 @@ Goldstein z-x-z Euler angles (φ, θ, ψ): ``Q = R⁻¹ = Rz(φ) Rx(θ) Rz(ψ)``
 components (H.3.12).  The angular velocity follows from the angle rates,
 ``ω = φ̇ ẑ + θ̇ ξ̂' + ψ̇ ẑ'`` (H.4.1-2), in S components (H.4.4) and S' components (H.4.7);
 ω̇ is the exact time derivative of the S components (H.4.4) (the same vector in both
-frames, (2.6)).  The helpers here are shared by the rigid-body and custom scenarios.
+frames, (2.6)).  The rigid-body and custom scenarios use the helpers here too.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The pendulum scenarios P1-P3 (App. C): simple, spherical and Foucault pendulum.
 
-Lab convention (App. C, SCENARIOS.md P3): the pivot is the S' origin, the lab axes are
+Lab convention (App. C, docs/scenarios.md P3): the pivot is the S' origin, the lab axes are
 north, east, down (NED), so gravity is +g e'3 and the bob hangs at r' = l r̂ with θ
 measured from straight down.  Tension T = −T r̂ with T > 0 on a string (C.3.5).
 

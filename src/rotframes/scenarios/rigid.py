@@ -103,7 +103,7 @@ def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
     return R, omega_Sp, omega_dot_Sp, info
 
 
-# -- shared Run assembly ------------------------------------------------------------------
+# -- common Run assembly ------------------------------------------------------------------
 _MARKER = (
     Param("xp", 0.3, "m", "x'-component of the marker point r' fixed in the body"),
     Param("yp", 0.0, "m", "y'-component of the marker point r' fixed in the body"),
@@ -224,7 +224,7 @@ def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: floa
 # -- R3: heavy symmetric top --------------------------------------------------------------
 def top_torque(Mgr: float) -> FieldTorque:
     """N = r_cms e'3 × (−M g ẑ): ``N' = M g r_cms (R_12, −R_02, 0) = M g r_cms sinθ (cosψ,
-    −sinψ, 0)`` in S' components (R3 of SCENARIOS.md, from (H.3.12))."""
+    −sinψ, 0)`` in S' components (R3 of docs/scenarios.md, from (H.3.12))."""
     return FieldTorque(lambda _t: (0.0, 0.0, 1.0), g0=Mgr)
 
 
@@ -431,7 +431,7 @@ def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
         Param("mode", "charge", "", "charge: Larmor's theorem for a charged particle on a "
               "spring in B; rotor: a magnetic-dipole rotor μ = γL precessing in B",
               kind="choice", choices=("charge", "rotor")),
-        Param("B", 0.4, "T", "uniform field B ẑ (the rotor test of SCENARIOS.md uses 2)"),
+        Param("B", 0.4, "T", "uniform field B ẑ (the rotor test of docs/scenarios.md uses 2)"),
         Param("q", 1.0, "C", "charge q (mode charge)"),
         Param("mass", 1.0, "kg", "particle mass m (mode charge)", positive=True),
         Param("omega0", 1.0, "rad/s", "harmonic central force F = −m ω0² r (mode charge)",

@@ -1,6 +1,6 @@
 """Orbiting-frame scenarios: E2 (§8.6), D1 (App. D) and D2 (App. F, reconstructed).
 
-Shared orbit frame (SCENARIOS.md D2, non-swap notation): S is inertial and Earth-centred;
+Common orbit frame (docs/scenarios.md D2, non-swap notation): S is inertial and Earth-centred;
 S' has its origin at the satellite's centre of mass on a circular orbit of radius b0 and
 rate ω, with Q = Rx(ωt), so R = Rx(−ωt): e'1 = e1 is the orbit normal, e'3 points radially
 outward, ω = ω e1 and b = b0 e'3 (the cms moves along −e'2).  Special Case #1:

@@ -1,4 +1,4 @@
-"""The turntable scenarios T0-T4 (§15, §8.2, §8.3; SCENARIOS.md "Turntable geometry").
+"""The turntable scenarios T0-T4 (§15, §8.2, §8.3; docs/scenarios.md "Turntable geometry").
 
 Shared geometry (15.4c), (15.8), (15.12): S is the turntable case with its origin at the
 spindle; S' is glued to the turntable with its origin at distance b from the spindle and

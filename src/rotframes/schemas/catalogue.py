@@ -1,6 +1,7 @@
 """The quantity catalogue: every logged vector, its definition, kind and label.
 
-Names are fixed by DESIGN.md: ``p`` marks a prime (r' is ``rp``), ``Sp`` marks frame S'.
+Names are fixed by the file formats (docs/formats.md): ``p`` marks a prime (r' is ``rp``),
+``Sp`` marks frame S'.
 ``a_XY = ∂X ∂Y r``, outer derivative first (1.8.5-6).  Labels use the source's notation.
 The CLI, the recorders, the readers and the checks all take names and labels from here.
 """

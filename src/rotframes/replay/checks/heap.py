@@ -1,18 +1,13 @@
 """Keep freed numpy temporaries in the process heap (glibc only).
 
-The checker works window by window: every window allocates and frees the same few hundred
-temporaries of 128 KiB to 1 MiB.  glibc serves blocks above its mmap threshold with a fresh
-``mmap`` and trims the top of the heap once more than ``M_TRIM_THRESHOLD`` is free, so each
-such temporary is handed back to the kernel when freed and faulted in again, page by page
-(zero-filled), when the next window asks for it.  Measured on a 10^6-step check: about
-200,000 to 300,000 minor page faults and 12% of its CPU time; none with the settings below.
-
+Every window allocates and frees the same temporaries; glibc would hand each back to the
+kernel and fault it in again for the next window (measured in docs/performance.md).
 :func:`keep_freed_memory` raises both thresholds with ``mallopt`` once per process: memory
 a window freed is reused by the next instead of being returned, so the peak resident size
 does not change (the memory was resident at the peak anyway).  It does nothing off glibc
 and leaves alone a threshold the user set in the environment (``MALLOC_TRIM_THRESHOLD_``,
 ``MALLOC_MMAP_THRESHOLD_``).  Dask makes the same trade the other way for its workers
-(:data:`rotframes.distributed.LOCAL_WORKER_CONFIG`).
+(``rotframes.distributed.LOCAL_WORKER_CONFIG``).
 """
 
 from __future__ import annotations

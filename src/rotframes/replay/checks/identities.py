@@ -85,7 +85,7 @@ class Identity(NamedTuple):
     equation: str
     #: the quantity a failure is reported on
     lead: str
-    #: the logged vectors that appear as plain terms (their rounding is shared, see
+    #: the logged vectors that appear as plain terms (they share their rounding, see
     #: :func:`lift_groups`)
     plain: tuple[str, ...]
     #: the logged vectors that appear only inside cross products
@@ -181,10 +181,10 @@ class Terms:
 
 
 def lift_groups(live: list[tuple[str, ...]]) -> list[tuple[list[int], set[str]]]:
-    """Relations joined through shared plain terms (union-find): (relation indices, names).
+    """Relations joined through common plain terms (union-find): (relation indices, names).
 
     A logged vector was computed by one of the relations it appears in, so it carries the
-    rounding of that relation's terms; through shared terms every relation of a group can
+    rounding of that relation's terms; through common terms every relation of a group can
     inherit the largest magnitude of the group."""
     parent = list(range(len(live)))
 

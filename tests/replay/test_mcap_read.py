@@ -1,0 +1,111 @@
+""".mcap -> Run: bit-exact round trips (fast and official paths), windows, bad files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.writer import CompressionType, Writer
+
+from rotframes.errors import FileFormatError
+from rotframes.recorders import mcap as rec_mcap
+from rotframes.recorders.mcap import write_mcap
+from rotframes.replay.mcap import iter_mcap_windows, read_mcap
+from rotframes.run import Run
+from rotframes.schemas.mcap import (
+    file_descriptor_set,
+    state_message_class,
+)
+
+
+# -- round trips -------------------------------------------------------------------------
+@pytest.mark.parametrize("fixture", ["mcap_spiral", "mcap_with_scalars"])
+def test_round_trip_fast_path_bit_exact(fixture: str, request: pytest.FixtureRequest,
+                                        tmp_path: Path) -> None:
+    run = request.getfixturevalue(fixture)
+    path = tmp_path / "run.mcap"
+    write_mcap(run, path, chunk_size=64 * 1024)
+    info = read_mcap(path)
+    loaded = info.run
+    assert info.complete and info.decoder == "fast" and info.steps == run.n
+    assert loaded == run
+    assert list(loaded.scalars) == list(run.scalars)
+    for name in run.names():  # S' components come from the file, as logged
+        assert np.array_equal(loaded.vectors_Sp[name], run.in_Sp(name))
+
+
+def test_file_written_by_the_official_encoder(mcap_spiral: Run, tmp_path: Path) -> None:
+    """A user's file: official encoder (zeros omitted), zstd, no rotframes Metadata."""
+    cls = state_message_class()
+    path = tmp_path / "user.mcap"
+    run = mcap_spiral[:300]
+    with open(path, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD, chunk_size=20_000)
+        w.start()
+        sid = w.register_schema("rotframes.KinematicState", "protobuf", file_descriptor_set())
+        ch = w.register_channel("/rotframes/state", "protobuf", sid)
+        for i in range(run.n):
+            m = cls(schema_version=1, step=i, t=run.t[i])
+            m.R.extend(run.R[i].ravel())
+            for name in ("r", "v_S", "omega"):
+                getattr(m.S, name).extend(run[name][i])
+            m.Sp.r.extend(run.in_Sp("r")[i])
+            ns = int(round(run.t[i] * 1e9))
+            w.add_message(ch, ns, m.SerializeToString(), ns)
+        w.finish()
+    info = read_mcap(path)
+    loaded = info.run
+    assert info.decoder == "protobuf" and info.complete and loaded.n == run.n
+    assert set(loaded.names()) == {"r", "v_S", "omega"} and set(loaded.vectors_Sp) == {"r"}
+    assert np.array_equal(loaded.t, run.t) and np.array_equal(loaded.R, run.R)
+    assert np.array_equal(loaded["v_S"], run["v_S"])  # zeros in z were omitted, read as 0
+    assert np.array_equal(loaded.in_Sp("r"), run.in_Sp("r"))
+
+
+def test_windows_are_consecutive_slices(mcap_spiral_file: Path, mcap_spiral: Run) -> None:
+    windows = list(iter_mcap_windows(mcap_spiral_file, 333))
+    assert [w.n for w in windows] == [333] * 6 + [3]
+    for i, w in enumerate(windows):
+        assert w == mcap_spiral[i * 333:(i + 1) * 333]
+
+
+def test_abandoned_windows_stop_the_reading_thread(mcap_spiral_file: Path,
+                                                   mcap_spiral: Run) -> None:
+    import threading
+
+    windows = iter_mcap_windows(mcap_spiral_file, 100)
+    assert next(windows) == mcap_spiral[:100]
+    windows.close()
+    assert not [t for t in threading.enumerate() if t.name == "mcap-read"]
+
+
+# -- not ours ------------------------------------------------------------------------------
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(FileFormatError, match="nope.mcap: no such file"):
+        read_mcap(tmp_path / "nope.mcap")
+
+
+def test_foreign_file(tmp_path: Path) -> None:
+    text = tmp_path / "notes.mcap"
+    text.write_text("hello, not an mcap file\n" * 10)
+    with pytest.raises(FileFormatError, match="notes.mcap: not an MCAP"):
+        read_mcap(text)
+    other = tmp_path / "other.mcap"
+    with open(other, "wb") as f:
+        w = Writer(f, compression=CompressionType.LZ4)
+        w.start()
+        ch = w.register_channel("/chatter", "json", w.register_schema("x", "jsonschema", b"{}"))
+        w.add_message(ch, 1, b"{}", 1)
+        w.finish()
+    with pytest.raises(FileFormatError, match="other.mcap: no /rotframes/state"):
+        read_mcap(other)
+
+
+def test_unknown_schema_version(tmp_path: Path, mcap_spiral: Run,
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(rec_mcap, "SCHEMA_VERSION", 99)
+    path = tmp_path / "future.mcap"
+    write_mcap(mcap_spiral[:50], path)
+    with pytest.raises(FileFormatError, match="future.mcap: unknown schema version 99"):
+        read_mcap(path)

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from test_scenarios_earth import assert_conserved, assert_consistent
 
 from rotframes.scenarios import simulate
+from tests.scenarios.test_earth import assert_conserved, assert_consistent
 
 
 def _dot(a, b):

@@ -8,9 +8,9 @@ import mpmath
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from test_scenarios_earth import assert_conserved, assert_consistent
 
 from rotframes.scenarios import simulate
+from tests.scenarios.test_earth import assert_conserved, assert_consistent
 
 GM = 3.986004418e14
 B0 = 6571e3

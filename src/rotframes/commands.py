@@ -1,7 +1,8 @@
 """The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
 compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
-raises RotframesError (the CLI prints one line and exits 2).  The modules a subcommand needs
-are imported when it runs, so that ``rotframes --help`` starts fast."""
+raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
+matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
+is optional)."""
 
 from __future__ import annotations
 
@@ -9,29 +10,29 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from rotframes.api import check
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
-
-if TYPE_CHECKING:
-    from rotframes.run import Run
+from rotframes.recorders import record, validate_paths
+from rotframes.replay.compare import differences
+from rotframes.replay.inspect import format_snapshot, snapshot
+from rotframes.replay.load import load, load_file
+from rotframes.run import Run
+from rotframes.scenarios import all_scenarios, parse_params, simulate
 
 
 def simulate_from_args(args: argparse.Namespace) -> Run:
     """The Run of the scenario, duration, sampling and ``-p key=value`` parameters given."""
-    from rotframes.scenarios import parse_params, simulate
-
     return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
                     **parse_params(args.param))
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
-    from rotframes.scenarios import all_scenarios
-
     scenarios = all_scenarios()
     if args.json:
         print(json.dumps([{
@@ -77,8 +78,6 @@ def summary(run: Any) -> str:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from rotframes.recorders import record, validate_paths
-
     validate_paths(tuple(args.output), args.force)  # before simulating
     run = simulate_from_args(args)
     show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
@@ -89,9 +88,6 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    from rotframes.replay.inspect import format_snapshot, snapshot
-    from rotframes.replay.load import load_file
-
     loaded = load_file(args.file)
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
@@ -102,8 +98,6 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 def _check_one(path: str, window: int | None, keep: bool,
                jobs: int | None = None) -> tuple[Any, str | None]:
-    from rotframes.api import check
-
     try:
         return check(path, window=window, keep_residuals=keep, jobs=jobs), None
     except RotframesError as exc:
@@ -156,9 +150,6 @@ def _fleet_check(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from rotframes.replay.compare import differences
-    from rotframes.replay.load import load_file
-
     a, b = load_file(args.a).run, load_file(args.b).run
     diffs = differences(a, b)
     if not diffs:
@@ -172,7 +163,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from rotframes.replay.load import load_file
     from rotframes.replay.plot import plot_paths
 
     out = Path(args.output)
@@ -184,12 +174,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from rotframes.api import check
-    from rotframes.recorders import record
-    from rotframes.replay.compare import differences
-    from rotframes.replay.load import load
     from rotframes.replay.plot import plot_paths
-    from rotframes.scenarios import simulate
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

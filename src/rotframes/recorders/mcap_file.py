@@ -24,7 +24,6 @@ from typing import BinaryIO
 import lz4.frame
 import numpy as np
 from mcap.data_stream import RecordBuilder
-from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
     ChunkIndex,
@@ -37,7 +36,8 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.writer import MCAP0_MAGIC
+
+from rotframes.schemas.mcap import MCAP0_MAGIC, Opcode
 
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, records length

@@ -168,7 +168,7 @@ def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
     out["vp_Sp"] = v_p
     out["vp_S"] = v_p + w_x_rp  # (6.8a)
     out["v_Sp"] = v_p + q["b_Sp"]  # (6.3a)
-    out["v_S"] = out["vp_S"] + q["b_S"]  # (6.6a)
+    out["v_S"] = out["vp_S"] + q["b_S"]  # (6.4)
     out["ap_SpSp"] = a_p
     out["ap_SSp"] = g_rule(a_p, w, v_p)  # ∂S v' = ∂S' v' + ω×v'
     out["ap_SpS"] = a_p + cross(wd, r_p) + w_x_vp  # (7.2)

@@ -2,7 +2,8 @@
 docs/checks.md), with rounding magnitudes.
 
 Position (6.1), the G rule (2.1) on every vector with both derivatives, the transfers
-through b, the commutators (1.11.1), the closed forms (6.6c), (7.2), (7.4), (7.6a), (7.6b),
+through b, the commutators ((2.1) twice, with (2.6)), the closed forms (6.6c), (7.2), (7.4),
+(7.6a), (7.6b),
 (7.12), the special-case claims of the metadata (4.4.2), (7.13), and the angular momenta
 (1.9.3), (1.9.6) or, for a rigid body, (I.2).
 
@@ -101,7 +102,7 @@ def _g_rule(label: str, eq: str, dS: str, dSp: str, x: str) -> Identity:
 
 
 def _transfer(label: str, eq: str, total: str, particle: str, frame: str) -> Identity:
-    """A transfer through b: total = particle (of r') + frame (of b), e.g. (6.6a)."""
+    """A transfer through b: total = particle (of r') + frame (of b), e.g. (6.4)."""
     return Identity(label, eq, total, (total, particle, frame), (),
                     lambda q: getattr(q, total) - getattr(q, particle) - getattr(q, frame))
 
@@ -118,12 +119,12 @@ _G_RULES: tuple[Identity, ...] = tuple(_g_rule(*row) for row in (
     ("G rule on ḃ_S': b̈_SS' − b̈_S' = ω×ḃ_S'", "(2.1)", "b_SSp", "b_SpSp", "b_Sp"),
 ))
 _TRANSFERS: tuple[Identity, ...] = tuple(_transfer(*row) for row in (
-    ("v = v'_S + ḃ_S", "(6.6a)", "v_S", "vp_S", "b_S"),
+    ("v = v'_S + ḃ_S", "(6.4)", "v_S", "vp_S", "b_S"),
     ("v_S' = v' + ḃ_S'", "(6.3a)", "v_Sp", "vp_Sp", "b_Sp"),
-    ("a = a'_S + b̈_S", "(7.6a)", "a_SS", "ap_SS", "b_SS"),
+    ("a = a'_S + b̈_S", "(7.5)", "a_SS", "ap_SS", "b_SS"),
     ("a_S' = a' + b̈_S'", "(7.7)", "a_SpSp", "ap_SpSp", "b_SpSp"),
-    ("a_SS' = a'_SS' + b̈_SS'", "(SPEC)", "a_SSp", "ap_SSp", "b_SSp"),
-    ("a_S'S = a'_S'S + b̈_S'S", "(SPEC)", "a_SpS", "ap_SpS", "b_SpS"),
+    ("a_SS' = a'_SS' + b̈_SS'", "∂S∂S' (6.1)", "a_SSp", "ap_SSp", "b_SSp"),
+    ("a_S'S = a'_S'S + b̈_S'S", "∂S'∂S (6.1)", "a_SpS", "ap_SpS", "b_SpS"),
 ))
 #: every identity, in report order (docs/checks.md)
 IDENTITIES: tuple[Identity, ...] = (
@@ -131,10 +132,10 @@ IDENTITIES: tuple[Identity, ...] = (
              lambda q: q.r - q.rp - q.b),
     *_G_RULES,
     *_TRANSFERS,
-    Identity("commutator on r: a_S'S − a_SS' = ω̇×r", "(1.11.1)", "a_SpS", ("a_SpS", "a_SSp"),
+    Identity("commutator on r: a_S'S − a_SS' = ω̇×r", "(2.1),(2.6)", "a_SpS", ("a_SpS", "a_SSp"),
              ("omega_dot", "r"),
              lambda q: q.a_SpS - q.a_SSp - X(q.omega_dot, q.r)),
-    Identity("commutator on r': a'_S'S − a'_SS' = ω̇×r'", "(1.11.1)", "ap_SpS",
+    Identity("commutator on r': a'_S'S − a'_SS' = ω̇×r'", "(2.1),(2.6)", "ap_SpS",
              ("ap_SpS", "ap_SSp"),
              ("omega_dot", "rp"),
              lambda q: q.ap_SpS - q.ap_SSp - X(q.omega_dot, q.rp)),

@@ -1,6 +1,7 @@
-"""The exception hierarchy.  Every message names the file, quantity, sample or parameter.
+"""Every public exception and warning of rotframes, in one hierarchy.
 
-The CLI turns any :class:`RotframesError` into one line on stderr and exit code 2.
+Every message is one line that names the file, quantity, sample or parameter; the CLI turns
+any :class:`RotframesError` into that line on stderr and exit code 2.
 """
 
 from __future__ import annotations

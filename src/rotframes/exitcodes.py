@@ -1,4 +1,4 @@
-"""The exit codes of the ``rotframes`` command (one set for every subcommand)."""
+"""The exit codes of the ``rotframes`` command: one set for every subcommand."""
 
 #: success: every file read and passed
 EXIT_OK = 0

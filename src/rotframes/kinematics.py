@@ -1,20 +1,9 @@
 """Frame algebra for a particle seen from S and from a rotating, translating S'.
 
-Every array is float64 and vectorised over time: vectors are ``(N, 3)``, rotations
-``(N, 3, 3)``.  Vectors are passed in **S components** unless a name says otherwise; the
-rotation ``R`` maps S components to S' components, ``(a)' = R (a)`` (1.1.2), its rows are
-the S' basis vectors ``e'_n`` written in S components.
-
-Each relation of docs/physics.md is written once, here:
-
-* the G rule ``∂S a = ∂S' a + ω × a`` (2.1), :func:`g_rule`;
-* the frame offset: ``ḃ_S' = ḃ_S − ω×b`` (4.3.1), ``b̈_S' = b̈_S − ω̇×b − 2ω×ḃ_S + ω×(ω×b)``
-  (7.11 = 7.12);
-* the forward problem (natural motion of the particle given in S'): (6.1), (6.3a), (6.8a),
-  (6.6a), (7.2), (7.4), (7.6a), (7.7), and the G rule for the cross accelerations;
-* the inverse problem (natural motion given in S), (13.3.2a,b,d);
-* the split of a (7.6a) into a', Euler, Coriolis, centripetal and frame terms, the
-  fictitious forces (8.1.8) and the angular momenta (1.9.3).
+Each relation of docs/physics.md is written once, here: the G rule (2.1), the derivatives of
+b (4.3.1), (7.11), the forward and the inverse (13.3.2a,b,d) problems, the split (7.6a), the
+fictitious forces (8.1.8) and the angular momenta (1.9.3).  Arrays are float64 over N samples:
+vectors ``(N, 3)`` in S components unless a name says otherwise, rotations ``(N, 3, 3)``.
 """
 
 from __future__ import annotations
@@ -46,7 +35,18 @@ __all__ = [
 
 
 def cross(a: Array, b: Array) -> Array:
-    """Row-wise cross product of two ``(N, 3)`` arrays (or broadcastable shapes)."""
+    """Compute the row-wise cross product ``a × b``.
+
+    Parameters
+    ----------
+    a, b : (N, 3) float64
+        Vectors, any units; any two shapes ending in 3 that broadcast.
+
+    Returns
+    -------
+    (N, 3) float64
+        ``a × b`` row by row, in the product of the inputs' units.
+    """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.float64)
@@ -57,7 +57,18 @@ def cross(a: Array, b: Array) -> Array:
 
 
 def skew(w: Array) -> Array:
-    """Cross-product matrices ``[w]×`` of shape ``(N, 3, 3)``: ``[w]× x = w × x``."""
+    """Build the cross-product matrices ``[w]×``, with ``[w]× x = w × x``.
+
+    Parameters
+    ----------
+    w : (N, 3) float64
+        Vectors (any leading shape).
+
+    Returns
+    -------
+    (N, 3, 3) float64
+        The antisymmetric matrices ``[w]×``.
+    """
     w = np.asarray(w, dtype=np.float64)
     out = np.zeros(w.shape[:-1] + (3, 3), dtype=np.float64)
     out[..., 0, 1] = -w[..., 2]
@@ -70,7 +81,18 @@ def skew(w: Array) -> Array:
 
 
 def unskew(M: Array) -> Array:
-    """The vector ``w`` of the antisymmetric part of ``M`` (``M ≈ [w]×``), shape ``(N, 3)``."""
+    """Extract the vector ``w`` of the antisymmetric part of ``M`` (``M ≈ [w]×``).
+
+    Parameters
+    ----------
+    M : (N, 3, 3) float64
+        Matrices (any leading shape).
+
+    Returns
+    -------
+    (N, 3) float64
+        ``w`` with ``[w]× = (M − Mᵀ) / 2``.
+    """
     M = np.asarray(M, dtype=np.float64)
     return 0.5 * np.stack(
         [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
@@ -79,26 +101,77 @@ def unskew(M: Array) -> Array:
 
 
 def to_Sp(R: Array, a_S: Array) -> Array:
-    """S' components of a vector from its S components: ``(a)' = R (a)`` (1.1.2)."""
+    """Convert S components of a vector to S' components: ``(a)' = R (a)`` (1.1.2).
+
+    Parameters
+    ----------
+    R : (N, 3, 3) float64
+        Attitude, S components -> S' components (rows e'_n in S components).
+    a_S : (N, 3) float64
+        S components of the vector.
+
+    Returns
+    -------
+    (N, 3) float64
+        S' components, in the units of ``a_S``.
+    """
     return np.einsum("nij,nj->ni", R, a_S)
 
 
 def to_S(R: Array, a_Sp: Array) -> Array:
-    """S components of a vector from its S' components: ``(a) = Rᵀ (a)'``."""
+    """Convert S' components of a vector to S components: ``(a) = Rᵀ (a)'`` (1.1.2).
+
+    Parameters
+    ----------
+    R : (N, 3, 3) float64
+        Attitude, S components -> S' components.
+    a_Sp : (N, 3) float64
+        S' components of the vector.
+
+    Returns
+    -------
+    (N, 3) float64
+        S components, in the units of ``a_Sp``.
+    """
     return np.einsum("nji,nj->ni", R, a_Sp)
 
 
 def omega_from_attitude(R: Array, R_dot: Array) -> tuple[Array, Array]:
-    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (docs/physics.md, from (1.7.1)).
+    """Compute ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (from (1.7.1)).
 
-    Returns ``(omega_S, omega_Sp)``, the S and S' components of ω, each ``(N, 3)``.
+    Parameters
+    ----------
+    R : (N, 3, 3) float64
+        Attitude, S components -> S' components.
+    R_dot : (N, 3, 3) float64
+        Its time derivative, 1/s.
+
+    Returns
+    -------
+    omega_S, omega_Sp : (N, 3) float64
+        The S and the S' components of ω, rad/s.
     """
     omega_Sp = -unskew(np.einsum("nij,nkj->nik", R_dot, R))
     return to_S(R, omega_Sp), omega_Sp
 
 
 def g_rule(d_Sp: Array, omega: Array, a: Array) -> Array:
-    """The G rule (2.1): ``∂S a = ∂S' a + ω × a`` (all in S components)."""
+    """Apply the G rule (2.1): ``∂S a = ∂S' a + ω × a``.
+
+    Parameters
+    ----------
+    d_Sp : (N, 3) float64
+        ``∂S' a``, S components, in units of a per second.
+    omega : (N, 3) float64
+        ω, S components, rad/s.
+    a : (N, 3) float64
+        The vector a, S components.
+
+    Returns
+    -------
+    (N, 3) float64
+        ``∂S a``, S components.
+    """
     return d_Sp + cross(omega, a)
 
 
@@ -106,8 +179,14 @@ def g_rule(d_Sp: Array, omega: Array, a: Array) -> Array:
 class FrameMotion:
     """The motion of S' relative to S, in S components.
 
-    Shapes: ``R`` (N, 3, 3); ``omega``, ``omega_dot``, ``b``, ``b_S`` (= ∂S b),
-    ``b_SS`` (= ∂S∂S b) (N, 3).
+    Attributes
+    ----------
+    R : (N, 3, 3) float64
+        Attitude, S components -> S' components (1.1.2).
+    omega, omega_dot : (N, 3) float64
+        ω (rad/s) and ω̇ (rad/s²).
+    b, b_S, b_SS : (N, 3) float64
+        b (m), ``ḃ_S = ∂S b`` (m/s) and ``b̈_S = ∂S∂S b`` (m/s²).
     """
 
     R: Array
@@ -120,10 +199,14 @@ class FrameMotion:
 
 @dataclass(frozen=True)
 class ParticleMotion:
-    """Position and natural derivatives of the particle, in S components.
+    """The position and natural derivatives of the particle, in S components.
 
-    For the forward problem: ``x = r'``, ``x_d = v' = ∂S'r'``, ``x_dd = a' = ∂S'∂S'r'``.
-    For the inverse problem: ``x = r``, ``x_d = v = ∂S r``, ``x_dd = a = ∂S∂S r``.
+    Attributes
+    ----------
+    x, x_d, x_dd : (N, 3) float64
+        Position (m), velocity (m/s) and acceleration (m/s²).  For the forward problem
+        ``x = r'``, ``x_d = v' = ∂S'r'``, ``x_dd = a' = ∂S'∂S'r'``; for the inverse
+        problem ``x = r``, ``x_d = v = ∂S r``, ``x_dd = a = ∂S∂S r``.
     """
 
     x: Array
@@ -132,7 +215,19 @@ class ParticleMotion:
 
 
 def derived_frame(frame: FrameMotion) -> dict[str, Array]:
-    """All six derivatives of b, in S components (4.3.1), (7.11), and the G rule on ḃ."""
+    """Compute b and its six derivatives by (4.3.1), (7.11) and the G rule on ḃ.
+
+    Parameters
+    ----------
+    frame : FrameMotion
+        The frame motion, N samples.
+
+    Returns
+    -------
+    dict of str to (N, 3) float64
+        ``b``, ``b_S``, ``b_Sp``, ``b_SS``, ``b_SSp``, ``b_SpS``, ``b_SpSp``, S components
+        (m, m/s, m/s²).
+    """
     w, wd, b = frame.omega, frame.omega_dot, frame.b
     b_S, b_SS = frame.b_S, frame.b_SS
     b_Sp = b_S - cross(w, b)  # (4.3.1)
@@ -149,11 +244,22 @@ def derived_frame(frame: FrameMotion) -> dict[str, Array]:
 
 
 def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
-    """Every catalogue vector from the frame motion and the natural S' motion (docs/physics.md).
+    """Solve the forward problem: every catalogue vector from the motion given in S'.
 
-    ``rp`` carries r', v', a' in S components.  Returns a dict of S components keyed by
-    catalogue name (frame quantities, positions, the four velocities (1.8.4) and the
-    eight accelerations (1.8.5-6)).
+    Uses (6.1), (6.8a), (6.3a), (6.4), (7.2), (7.4), (7.6a), (7.7) and the G rule (2.1).
+
+    Parameters
+    ----------
+    frame : FrameMotion
+        The frame motion, N samples.
+    rp : ParticleMotion
+        r' (m), v' (m/s), a' (m/s²), S components.
+
+    Returns
+    -------
+    dict of str to (N, 3) float64
+        S components keyed by catalogue name: ω, ω̇, b and its derivatives, r, r', the
+        four velocities (1.8.4) and the eight accelerations (1.8.5), (1.8.6).
     """
     w, wd = frame.omega, frame.omega_dot
     q = derived_frame(frame)
@@ -183,10 +289,22 @@ def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
 
 
 def inverse(frame: FrameMotion, r: ParticleMotion) -> dict[str, Array]:
-    """Every catalogue vector when the natural motion is given in S: r, v, a (13.3.2a,b,d).
+    """Solve the inverse problem: every catalogue vector from the motion given in S.
 
-    ``r' = r − b``, ``v' = v − ω×r − ḃ_S'``, ``a' = a − ω̇×r − 2ω×v + ω×(ω×r) − b̈_S'``;
-    then :func:`forward`.
+    ``r' = r − b``, ``v' = v − ω×r − ḃ_S'``, ``a' = a − ω̇×r − 2ω×v + ω×(ω×r) − b̈_S'``
+    (13.3.2a,b,d), then :func:`forward`.
+
+    Parameters
+    ----------
+    frame : FrameMotion
+        The frame motion, N samples.
+    r : ParticleMotion
+        r (m), v (m/s), a (m/s²), S components.
+
+    Returns
+    -------
+    dict of str to (N, 3) float64
+        As :func:`forward`.
     """
     w, wd = frame.omega, frame.omega_dot
     q = derived_frame(frame)
@@ -200,11 +318,22 @@ def inverse(frame: FrameMotion, r: ParticleMotion) -> dict[str, Array]:
 def acceleration_split(
     omega: Array, omega_dot: Array, rp: Array, vp: Array, b_SS: Array
 ) -> dict[str, Array]:
-    """The terms of the split (7.6a) beyond a', S components, each of the inputs' shape:
-    ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+    """Split a by (7.6a): ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
 
-    Returns ``euler`` = ω̇×r', ``coriolis`` = 2ω×v', ``centripetal`` = ω×(ω×r') and
-    ``frame`` = b̈_S (``b_SS``), in the order of the equation.
+    Parameters
+    ----------
+    omega, omega_dot : (N, 3) float64
+        ω (rad/s) and ω̇ (rad/s²), S components.
+    rp, vp : (N, 3) float64
+        r' (m) and v' (m/s), S components.
+    b_SS : (N, 3) float64
+        b̈_S (m/s²), S components.
+
+    Returns
+    -------
+    dict of str to (N, 3) float64
+        The terms beyond a', m/s², S components, in the order of the equation: ``euler`` =
+        ω̇×r', ``coriolis`` = 2ω×v', ``centripetal`` = ω×(ω×r'), ``frame`` = b̈_S.
     """
     return {
         "euler": cross(omega_dot, rp),
@@ -217,11 +346,27 @@ def acceleration_split(
 def fictitious_forces(
     mass: float, omega: Array, omega_dot: Array, rp: Array, vp: Array, b_SS: Array
 ) -> dict[str, Array]:
-    """The fictitious forces of (8.1.8), S components: frame, centrifugal, Coriolis, Euler.
+    """Compute the fictitious forces of (8.1.8): frame, centrifugal, Coriolis, Euler.
 
     ``m a' = F + F_frame + F_centrifugal + F_coriolis + F_euler`` with
     ``F_frame = −m b̈_S``, ``F_centrifugal = −m ω×(ω×r')``, ``F_coriolis = −2m ω×v'``,
     ``F_euler = −m ω̇×r'``.
+
+    Parameters
+    ----------
+    mass : float
+        m, kg.
+    omega, omega_dot : (N, 3) float64
+        ω (rad/s) and ω̇ (rad/s²), S components.
+    rp, vp : (N, 3) float64
+        r' (m) and v' (m/s), S components.
+    b_SS : (N, 3) float64
+        b̈_S (m/s²), S components.
+
+    Returns
+    -------
+    dict of str to (N, 3) float64
+        ``F_frame``, ``F_centrifugal``, ``F_coriolis``, ``F_euler``, N, S components.
     """
     return {
         "F_frame": -mass * b_SS,
@@ -232,5 +377,18 @@ def fictitious_forces(
 
 
 def angular_momentum(mass: float, r: Array, v: Array) -> Array:
-    """``L = r × m v`` about the origin of the frame whose derivative v is (1.9.3)."""
+    """Compute ``L = r × m v`` about the origin of the frame whose derivative v is (1.9.3).
+
+    Parameters
+    ----------
+    mass : float
+        m, kg.
+    r, v : (N, 3) float64
+        Position (m) and velocity (m/s), in one basis.
+
+    Returns
+    -------
+    (N, 3) float64
+        L, kg m²/s, in the basis of the inputs.
+    """
     return mass * cross(r, v)

@@ -1,4 +1,7 @@
-"""The one progress bar: a self-overwriting line on stderr, for recordings and fleets."""
+"""The one progress bar of rotframes: a self-overwriting line on stderr.
+
+Recordings report a fraction done, fleets (``check``/``record`` over many files) a count.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +10,23 @@ import time
 
 
 class ProgressBar:
-    """``label [######......]  42.0%`` (or, counting tasks, ``5/8, 1 not passed, 3.2 s``).
+    """A progress line: ``label [######......]  42.0%``, or ``5/8, 1 not passed, 3.2 s``.
 
     Use it as ``progress(done, total)`` (a recorder's callback) or call :meth:`step` once per
-    finished task and :meth:`close` at the end.  A disabled bar writes nothing; redraws come
-    at most every ``min_interval`` seconds (the last one always).
+    finished task and :meth:`close` at the end.
+
+    Parameters
+    ----------
+    label : str
+        Text before the bar.
+    enabled : bool
+        When False the bar writes nothing.
+    total : int, default 0
+        Number of tasks (counting bars).
+    count : bool, default False
+        Count finished tasks instead of showing a fraction.
+    min_interval : float, default 0.1
+        Least time between redraws, s (the last redraw always comes).
     """
 
     def __init__(self, label: str, enabled: bool, total: int = 0, *, count: bool = False,
@@ -33,13 +48,13 @@ class ProgressBar:
         self._show("\n" if done >= total else "")
 
     def step(self, bad: bool = False) -> None:
-        """One more task finished (``bad``: it did not pass)."""
+        """Count one more finished task (``bad``: it did not pass) and redraw."""
         self.done += 1
         self.bad += bool(bad)
         self._show()
 
     def close(self) -> None:
-        """End the line (counting bars; a fraction bar ends itself at 100%)."""
+        """End the line of a counting bar (a fraction bar ends itself at 100%)."""
         if self.enabled and self.count:
             sys.stderr.write("\n")
             sys.stderr.flush()

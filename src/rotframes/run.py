@@ -1,11 +1,8 @@
 """Run: the in-memory time series that every part of rotframes reads and writes.
 
-A Run holds, at N instants ``t`` (float64 seconds, strictly increasing), the rotation
-``R`` (N, 3, 3) with ``e'_n = R_nm e_m`` (1.1.2), and catalogue vectors as (N, 3) float64
-**S components**.  S' components are ``(a)' = R (a)``; a Run loaded from a file keeps the
-S' components the file holds in ``vectors_Sp`` so that the bases check can compare them.
-Scenario extras that are not vectors (tension, energy, Euler angles, ...) live in
-``scalars`` as (N,) float64 series.
+At N instants ``t`` (float64 s, strictly increasing) a Run holds the attitude ``R`` (N, 3, 3),
+``e'_n = R_nm e_m`` (1.1.2), catalogue vectors as (N, 3) float64 S components (and, for a
+loaded log, the S' components the file holds), and scenario extras as (N,) scalar series.
 """
 
 from __future__ import annotations
@@ -29,7 +26,7 @@ _SCALAR_NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ01
 
 
 def _first_bad(mask: np.ndarray) -> int:
-    """Index of the first sample where a boolean (N, ...) mask is true."""
+    """Return the index of the first sample where a boolean ``(N, ...)`` mask is true."""
     flat = mask.reshape(mask.shape[0], -1).any(axis=1)
     return int(np.flatnonzero(flat)[0])
 
@@ -54,7 +51,7 @@ def _as_float64(name: str, value: Any, shape: tuple[int, ...]) -> Array:
 
 
 def _normalise_meta(meta: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Meta as plain JSON types, so that a Run read back from a file compares equal."""
+    """Convert meta to plain JSON types, so that a Run read back from a file compares equal."""
     if meta is None:
         return {}
     try:
@@ -69,14 +66,27 @@ class Run:
 
     Parameters
     ----------
-    t : (N,) float64 seconds, finite, strictly increasing, N >= 1.
-    R : (N, 3, 3) rotations, rows are the S' basis vectors in S components (1.1.2).
-    vectors : catalogue name -> (N, 3) S components.
-    meta : scenario, params, mass, special_case, inertial, versions (JSON types).
-    vectors_Sp : optional catalogue name -> (N, 3) S' components, as logged.
-    scalars : optional extra name -> (N,) series.
-    strict : when False, only shapes and dtypes are enforced, so that a damaged log can be
+    t : (N,) float64
+        Times, s; finite, strictly increasing, N >= 1.
+    R : (N, 3, 3) float64
+        Attitudes, S components -> S' components; rows are the e'_n in S components (1.1.2).
+    vectors : mapping of str to (N, 3) float64
+        Catalogue name -> S components (SI units of the catalogue).
+    meta : mapping, optional
+        Scenario, params, mass, special_case, inertial, versions (JSON types).
+    vectors_Sp : mapping of str to (N, 3) float64, optional
+        Catalogue name -> S' components, as logged.
+    scalars : mapping of str to (N,) float64, optional
+        Extra name (an identifier, not a catalogue name) -> series.
+    strict : bool, default True
+        When False, only shapes and dtypes are enforced, so that a damaged log can be
         loaded and then *checked* (the structure check reports what strict mode rejects).
+
+    Raises
+    ------
+    RunValidationError
+        On a wrong shape or dtype, an unknown name, a non-finite value, non-JSON meta, or
+        (strict) t not strictly increasing or R not a rotation within ``R_ORTHONORMAL_TOL``.
     """
 
     __slots__ = ("_t", "_R", "_vectors", "_vectors_Sp", "_scalars", "_meta", "_Sp_cache")
@@ -147,27 +157,27 @@ class Run:
     # -- access -------------------------------------------------------------------------
     @property
     def t(self) -> Array:
-        """(N,) float64 seconds."""
+        """Times, (N,) float64, s."""
         return self._t
 
     @property
     def R(self) -> Array:
-        """(N, 3, 3) rotations, ``(a)' = R (a)``."""
+        """Attitudes, (N, 3, 3) float64, ``(a)' = R (a)`` (1.1.2)."""
         return self._R
 
     @property
     def vectors(self) -> Mapping[str, Array]:
-        """Catalogue name -> (N, 3) S components (read-only arrays)."""
+        """Catalogue name -> (N, 3) float64 S components (read-only arrays)."""
         return dict(self._vectors)
 
     @property
     def vectors_Sp(self) -> Mapping[str, Array]:
-        """Catalogue name -> (N, 3) S' components as logged (empty for a simulated run)."""
+        """Catalogue name -> (N, 3) float64 S' components as logged (empty if simulated)."""
         return dict(self._vectors_Sp)
 
     @property
     def scalars(self) -> Mapping[str, Array]:
-        """Extra name -> (N,) series."""
+        """Extra name -> (N,) float64 series."""
         return dict(self._scalars)
 
     @property
@@ -187,11 +197,17 @@ class Run:
         return name in self._vectors
 
     def names(self) -> Iterator[str]:
-        """The logged vector names, in catalogue order."""
+        """Yield the logged vector names, in catalogue order."""
         return (name for name in NAMES if name in self._vectors)
 
     def __getitem__(self, key: str | slice) -> Any:
-        """``run["v_S"]``: S components; ``run[i:j]``: a Run of those samples."""
+        """Return ``run["v_S"]``, (N, 3) S components, or ``run[i:j]``, a Run of those samples.
+
+        Raises
+        ------
+        KeyError
+            The name is not logged in this run, or not a catalogue name.
+        """
         if isinstance(key, slice):
             return self._take(key)
         try:
@@ -202,7 +218,18 @@ class Run:
             raise KeyError(f"unknown quantity {key!r}; known: {', '.join(NAMES)}") from None
 
     def in_Sp(self, name: str) -> Array:
-        """S' components of ``name``: as logged if the run holds them, else ``R (a)``."""
+        """Return the S' components of ``name``: as logged if the run holds them, else ``R (a)``.
+
+        Parameters
+        ----------
+        name : str
+            A logged catalogue name.
+
+        Returns
+        -------
+        (N, 3) float64
+            The S' components (read-only).
+        """
         if name in self._vectors_Sp:
             return self._vectors_Sp[name]
         if name not in self._Sp_cache:
@@ -212,7 +239,7 @@ class Run:
         return self._Sp_cache[name]
 
     def index_at(self, time: float) -> int:
-        """Index of the sample nearest ``time``."""
+        """Return the index of the sample nearest ``time`` (s)."""
         i = int(np.searchsorted(self._t, time))
         if i <= 0:
             return 0
@@ -229,13 +256,13 @@ class Run:
         )
 
     def between(self, t_start: float = -math.inf, t_stop: float = math.inf) -> Run:
-        """The samples with ``t_start <= t <= t_stop``."""
+        """Return a Run of the samples with ``t_start <= t <= t_stop`` (s)."""
         i0 = int(np.searchsorted(self._t, t_start, side="left"))
         i1 = int(np.searchsorted(self._t, t_stop, side="right"))
         return self._take(slice(i0, i1))
 
     def __eq__(self, other: object) -> bool:
-        """Bit-for-bit equality of t, R, every vector in both bases, scalars and meta."""
+        """Compare t, R, every vector in both bases, scalars and meta, bit for bit."""
         if not isinstance(other, Run):
             return NotImplemented
         if self.n != other.n or set(self._vectors) != set(other._vectors):
@@ -260,7 +287,7 @@ class Run:
 
 
 def _shape_only(name: str, value: Any, shape: tuple[int, ...]) -> Array:
-    """Non-strict validator: float64 and the shape, nothing else."""
+    """Validate float64 and the shape, nothing else (the non-strict mode)."""
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != shape:
         raise RunValidationError(f"{name}: shape {arr.shape}, expected {shape}")

@@ -1,6 +1,8 @@
-"""The logged record, defined once for writers and readers: the quantity catalogue and the
-schema version (here), the MCAP layout (:mod:`.mcap`), the .rrd layout (:mod:`.rrd`) and
-the time stamps (:mod:`.time`)."""
+"""The logged record, defined once for writers and readers.
+
+The quantity catalogue and the schema version (:mod:`.catalogue`), the MCAP layout
+(:mod:`.mcap`), the .rrd layout (:mod:`.rrd`) and the time stamps (:mod:`.time`).
+"""
 
 from rotframes.schemas.catalogue import (
     ACCELERATIONS,

@@ -1,9 +1,8 @@
 """The quantity catalogue: every logged vector, its definition, kind and label.
 
 Names are fixed by the file formats (docs/formats.md): ``p`` marks a prime (r' is ``rp``),
-``Sp`` marks frame S'.
-``a_XY = ∂X ∂Y r``, outer derivative first (1.8.5-6).  Labels use the source's notation.
-The CLI, the recorders, the readers and the checks all take names and labels from here.
+``Sp`` the frame S', and ``a_XY = ∂X ∂Y r``, outer derivative first (1.8.5), (1.8.6).  The
+CLI, the recorders, the readers and the checks all take names and labels from here.
 """
 
 from __future__ import annotations
@@ -23,9 +22,23 @@ FrameName = Literal["S", "Sp"]
 class Quantity:
     """One catalogue entry.
 
-    ``d_S`` / ``d_Sp`` name the catalogue quantities that are this one's ∂S / ∂S'
-    derivative (when logged), which the derivative checks use; ``frames`` lists the
-    frames of the derivatives taken, outer first.
+    Attributes
+    ----------
+    name, label, long_label : str
+        Code name (``a_SpS``), short label (``a_S'S``) and label spelling both subscripts.
+    kind : {"frame", "position", "velocity", "acceleration", "momentum", "force"}
+        The family, which fixes the unit (m, m/s, m/s², kg m²/s, N; ω in rad/s).
+    nature : {"natural", "cross", "frame", "force"}
+        Whether vector and derivative belong to the same frame (1.8.4), (1.8.5).
+    definition : str
+        The definition, with the source's equation number.
+    frames : tuple of {"S", "Sp"}
+        The frames of the derivatives taken, outer first.
+    d_S, d_Sp : str or None
+        The catalogue quantities that are this one's ∂S / ∂S' derivative, which the
+        derivative checks use.
+    equation : str
+        The source's equation number of the definition or closed form, or "".
     """
 
     name: str
@@ -70,7 +83,7 @@ QUANTITIES: tuple[Quantity, ...] = (
     _Q("vp_S", "v'_S", "v'_S", "velocity", "cross", "∂S r'", ("S",), "ap_SS", "ap_SpS",
        "(6.8a)"),
     _Q("vp_Sp", "v'", "v'_S'", "velocity", "natural", "∂S' r'", ("Sp",), "ap_SSp", "ap_SpSp"),
-    # the eight accelerations (1.8.5-6)
+    # the eight accelerations (1.8.5), (1.8.6)
     _Q("a_SS", "a", "a_SS", "acceleration", "natural", "∂S∂S r", ("S", "S"),
        equation="(7.6a)"),
     _Q("a_SSp", "a_SS'", "a_SS'", "acceleration", "cross", "∂S∂S' r", ("S", "Sp")),
@@ -116,7 +129,13 @@ REQUIRED: tuple[str, ...] = KINEMATIC + ("L", "Lp")
 
 
 def quantity(name: str) -> Quantity:
-    """The catalogue entry for ``name``; a KeyError naming the valid ones otherwise."""
+    """Return the catalogue entry for ``name``.
+
+    Raises
+    ------
+    KeyError
+        ``name`` is not in the catalogue (the message lists the valid names).
+    """
     try:
         return CATALOGUE[name]
     except KeyError:

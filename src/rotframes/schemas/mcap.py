@@ -1,15 +1,9 @@
-"""The MCAP log layout, for the writer and the readers: topics, the Metadata record, the
-rotframes.KinematicState schema and its fixed byte layout on /rotframes/state
-(docs/formats.md).
+"""The MCAP log layout, defined once for the writer and the readers (docs/formats.md).
 
-``schemas/kinematic_state.proto`` is the single source of truth.  It is parsed here (it uses
-only a tiny subset of the language: one package, flat messages, scalar and message fields),
-so no generated ``_pb2`` module is committed and no protoc is needed at run time; the test
-suite checks that this parse equals what ``protoc`` makes of the file.
-
-:class:`StateLayout` describes one file's message *record* (the MCAP Message record header
-and the KinematicState payload, every field written, zeros included) as a numpy structured
-dtype, so the recorder encodes and the reader decodes a whole chunk with one array view.
+Topics, the Metadata record, the rotframes.KinematicState schema and, in :class:`StateLayout`,
+its fixed byte layout on /rotframes/state as a numpy structured dtype.  The shipped
+``kinematic_state.proto`` is parsed here (one package, flat messages), so neither a generated
+``_pb2`` module nor protoc is needed; a test checks the parse against protoc's.
 """
 
 from __future__ import annotations
@@ -52,7 +46,7 @@ _MESSAGE_RE = re.compile(r"message\s+(\w+)\s*\{([^{}]*)\}", re.S)
 
 
 def varint(value: int) -> bytes:
-    """Protobuf base-128 varint of a non-negative int."""
+    """Encode a non-negative int as a protobuf base-128 varint."""
     out = bytearray()
     while True:
         byte = value & 0x7F
@@ -65,12 +59,12 @@ def varint(value: int) -> bytes:
 
 
 def tag(field_number: int, wire_type: int) -> bytes:
-    """Protobuf field key: varint of ``field_number << 3 | wire_type``."""
+    """Encode a protobuf field key: the varint of ``field_number << 3 | wire_type``."""
     return varint(field_number << 3 | wire_type)
 
 
 def _json_name(name: str) -> str:
-    """protoc's default json_name: drop each '_' and upper-case the letter after it."""
+    """Return protoc's default json_name: drop each '_', upper-case the letter after it."""
     out, upper = [], False
     for ch in name:
         if ch == "_":
@@ -82,13 +76,19 @@ def _json_name(name: str) -> str:
 
 
 def proto_text() -> str:
-    """The text of ``schemas/kinematic_state.proto``."""
+    """Return the text of ``schemas/kinematic_state.proto``."""
     return files("rotframes.schemas").joinpath("kinematic_state.proto").read_text("utf-8")
 
 
 @cache
 def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
-    """The FileDescriptorProto of ``kinematic_state.proto``, parsed from the shipped file."""
+    """Parse the shipped ``kinematic_state.proto`` into a FileDescriptorProto.
+
+    Raises
+    ------
+    RuntimeError
+        The file uses more of the language than this parser knows (a packaging bug).
+    """
     text = re.sub(r"//[^\n]*", "", proto_text())
     package = re.search(r"\bpackage\s+([\w.]+)\s*;", text)
     if package is None or 'syntax = "proto3";' not in text:
@@ -114,7 +114,7 @@ def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
 
 @cache
 def file_descriptor_set() -> bytes:
-    """Serialized FileDescriptorSet: the MCAP Schema data of /rotframes/state."""
+    """Return the serialized FileDescriptorSet: the MCAP Schema data of /rotframes/state."""
     fds = descriptor_pb2.FileDescriptorSet()
     fds.file.add().CopyFrom(file_descriptor())
     return fds.SerializeToString()
@@ -122,7 +122,7 @@ def file_descriptor_set() -> bytes:
 
 @cache
 def state_message_class() -> Any:
-    """The official protobuf class of rotframes.KinematicState (for the generic path)."""
+    """Build the official protobuf class of rotframes.KinematicState (the generic path)."""
     pool = descriptor_pool.DescriptorPool()
     pool.Add(file_descriptor())
     return message_factory.GetMessageClass(pool.FindMessageTypeByName(STATE_SCHEMA_NAME))
@@ -130,7 +130,13 @@ def state_message_class() -> Any:
 
 @cache
 def vector_field_numbers() -> dict[str, int]:
-    """Catalogue name -> field number in rotframes.Vectors."""
+    """Map each catalogue name to its field number in rotframes.Vectors.
+
+    Raises
+    ------
+    RuntimeError
+        The .proto lacks a catalogue name (a packaging bug).
+    """
     vectors = next(m for m in file_descriptor().message_type if m.name == "Vectors")
     numbers = {f.name: f.number for f in vectors.field}
     missing = [n for n in NAMES if n not in numbers]
@@ -143,11 +149,22 @@ def vector_field_numbers() -> dict[str, int]:
 class StateLayout:
     """The byte layout of one file's /rotframes/state Message records.
 
-    ``dtype`` is a structured dtype over a whole MCAP Message record (header + payload)
-    with fields ``log_time``, ``publish_time``, ``sequence``, ``schema_version``, ``step``,
-    ``t``, ``R`` (9,), ``S.<name>`` and ``Sp.<name>`` (3,) and ``scalars`` (k,);
-    ``template`` (itemsize,) uint8 holds every constant byte (opcode, record length, channel
-    id, protobuf keys and length prefixes), ``constant`` marks those bytes.
+    Attributes
+    ----------
+    names, scalars : tuple of str
+        The logged vectors (field-number order) and scalar series.
+    channel_id : int
+        The MCAP channel of /rotframes/state.
+    dtype : numpy.dtype
+        Structured dtype over a whole MCAP Message record (header + payload), fields
+        ``log_time``, ``publish_time`` (uint64 ns), ``sequence``, ``schema_version``,
+        ``step``, ``t`` (float64 s), ``R`` (9,), ``S.<name>`` and ``Sp.<name>`` (3,) and
+        ``scalars`` (k,), all float64 but the integers.
+    template : (itemsize,) uint8
+        Every constant byte (opcode, record length, channel id, protobuf keys and length
+        prefixes), zeros elsewhere.
+    constant : (itemsize,) bool
+        True at the constant bytes.
     """
 
     names: tuple[str, ...]
@@ -159,23 +176,22 @@ class StateLayout:
 
     @property
     def record_size(self) -> int:
-        """Bytes of one Message record (header + payload)."""
+        """Size of one Message record (header + payload), bytes."""
         return int(self.dtype.itemsize)
 
     def encode(self, n: int) -> np.ndarray:
-        """An (n,) record array with every constant byte set and every value zero."""
+        """Return an ``(n,)`` record array with every constant byte set and every value zero."""
         rec = np.empty(n, dtype=self.dtype)
         rec.view(np.uint8).reshape(n, self.record_size)[:] = self.template
         return rec
 
     @cached_property
     def vector_runs(self) -> dict[str, list[tuple[int, int, int, int]]]:
-        """Per basis ("S", "Sp"), the vector fields as maximal evenly spaced runs:
-        (index of the first name, count, spacing in bytes, byte offset of the first).
+        """Per basis ("S", "Sp"), the vector fields as maximal evenly spaced runs.
 
-        Inside the Vectors sub-message each 24-byte value follows a 2-byte key (3 bytes for
-        field numbers >= 16), so a run is one strided (n, count) view of the records and
-        moves with one numpy call (faster than one call per field: docs/performance.md).
+        Each run is (index of the first name, count, spacing in bytes, byte offset of the
+        first): one strided ``(n, count)`` view of the records, moved with one numpy call
+        (why: docs/performance.md).
         """
         fields = self.dtype.fields
         assert fields is not None
@@ -195,14 +211,33 @@ class StateLayout:
         return runs
 
     def matches(self, raw: np.ndarray) -> bool:
-        """Whether (n, record_size) uint8 records carry exactly this layout's constant bytes."""
+        """Tell whether ``(n, record_size)`` uint8 records carry this layout's constant bytes."""
         return bool((raw[:, self.constant] == self.template[self.constant]).all())
 
 
 @cache
 def state_layout(names: tuple[str, ...], scalars: tuple[str, ...], channel_id: int
                  ) -> StateLayout:
-    """The fixed record layout for a file logging ``names`` (catalogue order) and ``scalars``."""
+    """Build the fixed record layout of a file logging ``names`` and ``scalars``.
+
+    Parameters
+    ----------
+    names : tuple of str
+        Logged catalogue vectors, in field-number order.
+    scalars : tuple of str
+        Logged scalar series.
+    channel_id : int
+        The MCAP channel of /rotframes/state.
+
+    Returns
+    -------
+    StateLayout
+
+    Raises
+    ------
+    ValueError
+        ``names`` is not in field-number order.
+    """
     numbers = vector_field_numbers()
     order = sorted(names, key=lambda n: numbers[n])
     if list(order) != list(names):

@@ -1,42 +1,9 @@
-"""The .rrd (Rerun recording) layout, for the writer and the reader: entity paths, the
-vector groups, property names and the per-block checksum (docs/formats.md, ".rrd").
-Schema version :data:`~rotframes.schemas.SCHEMA_VERSION`; time stamps in
-:mod:`rotframes.schemas.time`.
+"""The .rrd (Rerun recording) layout, defined once for the writer and the reader.
 
-Entity paths (:data:`LAYOUT`):
-
-* ``world`` — frame S: ``ViewCoordinates.RIGHT_HAND_Z_UP`` and its axes (static).
-* ``world/Sp`` — frame S': ``Transform3D(translation=b, mat3x3=Rᵀ)``, parent-from-child,
-  ``(p) = Rᵀ (p)' + b`` by (1.1.2) and (6.1), and its axes.
-* ``world/vectors/<group>`` — the **S components** of the vectors of one catalogue group,
-  float64 ``Scalars``, three per vector in the group's order (x, y, z of the first, then
-  the second, ...).  Groups (:data:`GROUPS`): ``frame`` (ω, ω̇, b and its derivatives),
-  ``positions`` (r, r'), ``velocities/natural``, ``velocities/cross`` (1.8.4),
-  ``accelerations/natural``, ``accelerations/cross`` (1.8.5-6), ``dynamics`` (L, L' (1.9),
-  the forces (8.1.8)).  Series names are the catalogue labels (``v'_S x (S)``).
-* ``world/Sp/vectors/<group>`` — the same vectors' **S' components** ``(a)' = R (a)``.
-* ``world/Sp/R`` — the nine entries of R, row-major (R11, R12, ..., R33), float64.
-* ``meta/t`` — the exact float64 t (the ``t`` timeline holds ``round(t·1e9)`` ns).
-* ``meta/checksums`` — one row per block, sent after the block's data, at its first
-  sample: ``block_end`` (uint64) and ``sum64`` (uint64 list, :func:`block_checksum` of the
-  block of each entity named by the property's ``checksum_entities``), so that a reader
-  detects a corrupted value and knows which blocks of a cut file arrived whole.
-* ``scalars`` — the run's extra scalar series, one component each.
-* ``split`` — the acceleration split (7.6a) in S components, 18 components:
-  ``a``, ``a'``, ``ω̇×r'`` (Euler), ``2ω×v'`` (Coriolis), ``ω×(ω×r')`` (centripetal),
-  ``b̈_S`` (frame), so that ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
-* display only, float32: ``world/arrows/<name>`` and ``world/Sp/arrows/<name>``
-  (``Arrows3D``, one entity per vector, in S and in S' components), ``world/particle``,
-  ``world/Sp/particle`` (``Points3D``) and ``world/path``, ``world/Sp/path`` (the whole
-  path as a static ``LineStrips3D``).
-* recording properties: ``rotframes`` (``schema_version``, ``rows``, ``columns`` — JSON
-  of which vectors each group entity packs —, ``meta_json``, the complete ``run.meta``,
-  ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON),
-  ``scenario`` (its name and parameters), and, written last, ``rotframes_complete``
-  (``rows``): a file without it is an unfinished recording.
-
-Why groups and not one entity per vector: rerun pays per entity-row, not per float
-(docs/performance.md), so the vectors of one catalogue group share one wide entity.
+Entity paths (:data:`LAYOUT`), the vector groups (:data:`GROUPS`), the terms of the split
+(7.6a), property names and the per-block checksum; the layout is specified in
+docs/formats.md (".rrd").  The vectors of one group share one wide entity: Rerun pays per
+entity-row, not per float (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -111,7 +78,7 @@ SPLIT_TERMS: tuple[tuple[str, str], ...] = (
 
 
 def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
-    """Group sub-path -> the logged vectors it packs, in order (empty groups left out)."""
+    """Map each group sub-path to the logged vectors it packs, in order (empty groups left out)."""
     out = {}
     for sub, names in GROUPS:
         logged = [n for n in names if n in present]
@@ -121,10 +88,21 @@ def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
 
 
 def block_checksum(values: NDArray[np.float64]) -> int:
-    """The ``sum64`` checksum of a C-contiguous float64 block: the sum of its 64-bit words
-    modulo 2⁶⁴.  Rerun's file format has no checksum over chunk data, so every block of
-    every float64 entity carries one; any change of one value changes it (why not a CRC:
-    docs/performance.md)."""
+    """Compute the ``sum64`` checksum of a float64 block: its 64-bit words summed modulo 2⁶⁴.
+
+    Rerun's format has no checksum over chunk data, so every block of every float64 entity
+    carries one; any change of one value changes it (why not a CRC: docs/performance.md).
+
+    Parameters
+    ----------
+    values : (n, k) float64
+        The block (any shape; made C-contiguous).
+
+    Returns
+    -------
+    int
+        The checksum, 0 <= sum64 < 2⁶⁴ (0 for an empty block).
+    """
     words = np.ascontiguousarray(values, dtype=np.float64).reshape(-1).view(np.uint64)
     return int(np.add.reduce(words, dtype=np.uint64)) if words.size else 0
 

@@ -10,10 +10,20 @@ NS_PER_S = 1_000_000_000
 
 
 def ns_from_seconds(t: NDArray[np.float64]) -> NDArray[np.int64]:
-    """``round(t·1e9)`` as exact int64 nanoseconds, shape of ``t`` (np.round: half to even).
+    """Convert seconds to exact integer nanoseconds: ``round(t·1e9)`` (half to even).
 
     The .rrd ``t`` timeline and the MCAP ``log_time``/``publish_time`` both hold this; the
     exact float64 ``t`` is logged beside it (docs/formats.md).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Times, s (any shape).
+
+    Returns
+    -------
+    (N,) int64
+        Times, ns, of the shape of ``t``.
     """
     return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 

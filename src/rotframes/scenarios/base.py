@@ -1,10 +1,9 @@
 """The scenario registry, parameter validation, the time grid and Run assembly.
 
-A scenario is a function ``f(t, **params) -> Run`` registered with its parameters
-(name, default, unit, meaning), its source section and a default duration.  Every
-simulator computes the frame motion and the particle's natural motion exactly and hands
-them to :func:`build_run`, which applies the forward or inverse problem of
-:mod:`rotframes.kinematics`.
+A scenario is a function ``f(t, **params) -> Run`` registered with its parameters, its source
+section and a default duration.  Every simulator computes the frame motion and the particle's
+natural motion exactly and hands them to :func:`build_run`, which solves the forward or the
+inverse problem of :mod:`rotframes.kinematics`.
 """
 
 from __future__ import annotations
@@ -35,7 +34,23 @@ MAX_STEPS = 100_000_000
 
 @dataclass(frozen=True)
 class Param:
-    """One scenario parameter.  ``kind`` is float, int, bool, choice or expr (a string)."""
+    """One scenario parameter.
+
+    Attributes
+    ----------
+    name : str
+        The name given as ``-p name=value``.
+    default : Any
+        The value when not given.
+    unit, doc : str
+        Its unit (SI) and meaning.
+    kind : {"float", "int", "bool", "choice", "expr"}
+        How a value is converted; ``expr`` is an expression string.
+    choices : tuple of str
+        The valid values of a ``choice``.
+    positive, nonnegative : bool
+        Require ``> 0`` / ``>= 0``.
+    """
 
     name: str
     default: Any
@@ -49,7 +64,10 @@ class Param:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A registered simulator."""
+    """A registered simulator: ``func(t, **params) -> Run`` with its parameters.
+
+    ``section`` is the source's section, ``default_t_end(params)`` the natural duration, s.
+    """
 
     name: str
     func: Callable[..., Run]
@@ -60,6 +78,7 @@ class Scenario:
     default_steps: int = 1001
 
     def param(self, name: str) -> Param:
+        """Return the parameter ``name``; ParameterError listing the valid ones otherwise."""
         for p in self.params:
             if p.name == name:
                 return p
@@ -79,7 +98,7 @@ def register(
     t_end: Callable[[dict[str, Any]], float] | float,
     steps: int = 1001,
 ) -> Callable[[Callable[..., Run]], Callable[..., Run]]:
-    """Decorator: register ``func(t, **params) -> Run`` as scenario ``name``."""
+    """Register ``func(t, **params) -> Run`` as scenario ``name`` (a decorator)."""
 
     def deco(func: Callable[..., Run]) -> Callable[..., Run]:
         t_end_fn = t_end if callable(t_end) else (lambda _p, _v=float(t_end): _v)
@@ -90,7 +109,13 @@ def register(
 
 
 def get(name: str) -> Scenario:
-    """The registered scenario ``name``; an error listing the known ones otherwise."""
+    """Return the registered scenario ``name``.
+
+    Raises
+    ------
+    ScenarioError
+        ``name`` is not registered (the message lists the known ones).
+    """
     try:
         return REGISTRY[name]
     except KeyError:
@@ -99,12 +124,18 @@ def get(name: str) -> Scenario:
 
 
 def all_scenarios() -> list[Scenario]:
-    """Every registered scenario, in registration order."""
+    """Return every registered scenario, in registration order."""
     return list(REGISTRY.values())
 
 
 def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
-    """Convert and validate one parameter value; ParameterError naming it otherwise."""
+    """Convert and validate one parameter value.
+
+    Raises
+    ------
+    ParameterError
+        The value is not of the parameter's kind, not finite, or out of its range.
+    """
     where = f"{scenario.name}: parameter {p.name}"
     if p.kind == "choice":
         v = str(value)
@@ -142,8 +173,15 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
 
 
 def parse_params(items: Sequence[str] | None) -> dict[str, str]:
-    """``["omega=1", "b=0.5"]`` -> ``{"omega": "1", "b": "0.5"}`` (values stay strings;
-    :func:`resolve_params` converts them)."""
+    """Parse ``["omega=1", "b=0.5"]`` into ``{"omega": "1", "b": "0.5"}``.
+
+    The values stay strings; :func:`resolve_params` converts them.
+
+    Raises
+    ------
+    ParameterError
+        An item without ``=`` or a key given twice.
+    """
     out: dict[str, str] = {}
     for item in items or ():
         key, sep, value = item.partition("=")
@@ -157,7 +195,7 @@ def parse_params(items: Sequence[str] | None) -> dict[str, str]:
 
 
 def resolve_params(scenario: Scenario, given: Mapping[str, Any]) -> dict[str, Any]:
-    """Defaults overlaid with ``given``, each validated."""
+    """Return the scenario's defaults overlaid with ``given``, each validated."""
     out = {p.name: p.default for p in scenario.params}
     for key, value in given.items():
         p = scenario.param(key)
@@ -168,7 +206,27 @@ def resolve_params(scenario: Scenario, given: Mapping[str, Any]) -> dict[str, An
 def time_grid(
     t_end: float, steps: int | None = None, dt: float | None = None
 ) -> Array:
-    """Sample times from 0 to t_end: ``steps`` evenly spaced, or every ``dt``."""
+    """Build the sample times from 0 to ``t_end``: ``steps`` evenly spaced, or every ``dt``.
+
+    Parameters
+    ----------
+    t_end : float
+        Duration, s, finite and > 0.
+    steps : int, optional
+        Number of samples, 2 <= steps <= ``MAX_STEPS``.
+    dt : float, optional
+        Sample spacing, s (instead of ``steps``).
+
+    Returns
+    -------
+    (N,) float64
+        Times, s, starting at 0.
+
+    Raises
+    ------
+    ParameterError
+        Both or neither of ``steps`` and ``dt``, or a value out of range.
+    """
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end <= 0:
         raise ParameterError(f"t_end = {t_end!r} must be a finite number > 0")
     if steps is not None and dt is not None:
@@ -202,8 +260,27 @@ def simulate(
 ) -> Run:
     """Simulate scenario ``name`` and return its Run.
 
-    ``t_end`` defaults to the scenario's natural duration (e.g. r'0/V for Problem 1),
-    ``steps`` to the scenario's default when neither ``steps`` nor ``dt`` is given.
+    Parameters
+    ----------
+    name : str
+        A registered scenario.
+    t_end : float, optional
+        Duration, s; defaults to the scenario's natural one (e.g. r'0/V for Problem 1).
+    steps : int, optional
+        Number of samples; the scenario's default when neither ``steps`` nor ``dt`` is given.
+    dt : float, optional
+        Sample spacing, s.
+    **params
+        Scenario parameters (strings or values).
+
+    Returns
+    -------
+    Run
+
+    Raises
+    ------
+    ScenarioError, ParameterError
+        An unknown scenario, or a bad parameter, duration or step count.
     """
     scenario = get(name)
     values = resolve_params(scenario, params)
@@ -225,7 +302,7 @@ def make_meta(
     problem: str = "forward",
     **extra: Any,
 ) -> dict[str, Any]:
-    """The Run metadata every simulator writes (docs/formats.md, "Run metadata")."""
+    """Build the Run metadata every simulator writes (docs/formats.md, "Run metadata")."""
     meta = {
         "scenario": scenario,
         "params": dict(params),
@@ -254,8 +331,33 @@ def build_run(
 ) -> Run:
     """Assemble a Run from the frame motion and the particle's natural motion.
 
-    ``problem="forward"``: ``motion`` is r', v', a' (natural in S').  ``"inverse"``: r, v, a
-    (natural in S).  L defaults to ``r × m v`` and L' to ``r' × m v'`` (1.9.3).
+    Parameters
+    ----------
+    t : (N,) float64
+        Times, s.
+    frame : FrameMotion
+        The motion of S' relative to S.
+    motion : ParticleMotion
+        ``problem="forward"``: r', v', a' (natural in S'); ``"inverse"``: r, v, a (natural
+        in S); S components.
+    meta : dict
+        From :func:`make_meta`; ``meta["mass"]`` (kg) is used.
+    problem : {"forward", "inverse"}
+        Which problem of :mod:`rotframes.kinematics` to solve.
+    L : (N, 3) float64, optional
+        Angular momentum, kg m²/s, S components; default ``r × m v`` (1.9.3).  L' is
+        always ``r' × m v'`` (1.9.6).
+    force : (N, 3) float64, optional
+        The real force F, N, S components; if given, the fictitious forces (8.1.8) are
+        logged too.
+    extra_vectors : mapping of str to (N, 3) float64, optional
+        More catalogue vectors, S components.
+    scalars : mapping of str to (N,) float64, optional
+        Extra scalar series.
+
+    Returns
+    -------
+    Run
     """
     vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
     m = float(meta["mass"])
@@ -272,7 +374,7 @@ def build_run(
 
 
 def stack3(x: Any, y: Any, z: Any, n: int) -> Array:
-    """An (N, 3) float64 array from three components (scalars broadcast)."""
+    """Stack three components (arrays of shape (N,) or scalars) into an ``(N, 3)`` float64 array."""
     out = np.empty((n, 3), dtype=np.float64)
     out[:, 0] = x
     out[:, 1] = y

@@ -1,17 +1,8 @@
 """The custom scenario: any motion given as expressions of t (docs/scenarios.md, "custom").
 
-The user gives the z-x-z Euler angles (φ, θ, ψ) of S' (App. H, (H.3.9)), the boom b(t) in
-S components, and either the particle's r'(t) in S' components (forward problem, §6-7) or
-its r(t) in S components (inverse problem, (13.3.2a,b,d)).  Each is a 3-vector of
-expression strings in t, e.g. ``("0.3*t", "0.7", "sin(t)")`` or ``"0.3*t, 0.7, sin(t)"``,
-or everything comes from a TOML file (keys ``euler``, ``b``, ``rp`` or ``r``, ``mass``).
-
-Safety: a string is parsed with :mod:`ast` first and only numbers, ``t``, ``pi``, ``E``,
-the arithmetic operators and a whitelist of smooth functions are accepted; it is then
-turned into a sympy expression by ``sympy.parsing.sympy_parser.parse_expr`` with a
-restricted namespace and no automatic symbols.  Nothing else is ever evaluated.  The exact
-first and second derivatives come from ``sympy.diff``; every expression is evaluated on the
-time grid with ``sympy.lambdify`` (numpy), and must be real and finite there.
+The z-x-z Euler angles of S', b(t) and r'(t) or r(t) are strings checked node by node with
+:mod:`ast` against a whitelist before sympy parses them (nothing else is ever evaluated),
+differentiated exactly with ``sympy.diff`` and evaluated on the time grid with ``lambdify``.
 """
 
 from __future__ import annotations
@@ -123,7 +114,24 @@ def _fold(fn: Callable[[], Any], where: str) -> float:
 
 
 def parse_component(text: Any, where: str) -> sympy.Expr:
-    """One expression of t as a sympy expression; ParameterError naming ``where`` otherwise."""
+    """Parse one expression of t into a sympy expression.
+
+    Parameters
+    ----------
+    text : str or float
+        The expression (numbers, ``t``, ``pi``, ``E``, arithmetic, whitelisted functions).
+    where : str
+        What the expression is, for the error message.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ParameterError
+        Anything outside the whitelist, a syntax error or a non-finite constant.
+    """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise ParameterError(f"{where}: expected an expression string, got {text!r}")
     src = str(text).strip().replace("^", "**")
@@ -154,7 +162,13 @@ def parse_component(text: Any, where: str) -> sympy.Expr:
 
 
 def split_vector(value: Any, where: str) -> list[Any]:
-    """A 3-vector of expressions from a 3-tuple/list or one comma-separated string."""
+    """Split a 3-vector of expressions given as a 3-tuple/list or one comma-separated string.
+
+    Raises
+    ------
+    ParameterError
+        Not exactly three components.
+    """
     if isinstance(value, str):
         parts = _split_commas(value)
     elif isinstance(value, (tuple, list)):
@@ -214,7 +228,23 @@ class _Vector:
         return all(e == 0 for e in self.exprs)
 
     def evaluate(self, t: Array) -> tuple[Array, Array, Array]:
-        """The values and exact first and second time derivatives, each (N, 3)."""
+        """Evaluate the expressions and their exact first and second time derivatives.
+
+        Parameters
+        ----------
+        t : (N,) float64
+            Sample times, s.
+
+        Returns
+        -------
+        x, x_d, x_dd : (N, 3) float64
+            Values and first and second derivatives (units of the value, per s, per s²).
+
+        Raises
+        ------
+        ParameterError
+            A complex or non-finite value on the grid.
+        """
         out = []
         for order in range(3):
             cols = []
@@ -261,7 +291,20 @@ def _given(value: Any) -> bool:
 
 def resolve_motion(euler: Any, b: Any, rp: Any, r: Any, mass: float, file: Any
                    ) -> tuple[dict[str, Any], float]:
-    """The motion specification: from the parameters, a TOML file, or the built-in example."""
+    """Resolve the motion specification: from the parameters, a TOML file, or the example.
+
+    Returns
+    -------
+    spec : dict
+        ``euler``, ``b`` and ``rp`` or ``r``, each a 3-vector of expressions.
+    mass : float
+        m, kg (a file's ``mass`` key wins).
+
+    Raises
+    ------
+    ParameterError
+        Both a file and parameters, both or neither of ``rp`` and ``r``, or a bad file.
+    """
     spec = {k: v for k, v in (("euler", euler), ("b", b), ("rp", rp), ("r", r)) if _given(v)}
     if _given(file):
         if spec:
@@ -290,7 +333,7 @@ def resolve_motion(euler: Any, b: Any, rp: Any, r: Any, mass: float, file: Any
 
 
 def _as_text(value: Any, where: str) -> list[str]:
-    """The 3 components as strings, for the metadata."""
+    """Return the 3 components as strings, for the metadata."""
     return [str(v).strip() for v in split_vector(value, where)]
 
 
@@ -319,9 +362,23 @@ _VEC_DOC = "3 expressions of t, a 3-tuple or one comma-separated string"
     steps=301,
 )
 def custom(t: Array, *, euler: Any, b: Any, rp: Any, r: Any, mass: float, file: Any) -> Run:
-    """R from the Euler angles (H.3.9), ω (H.4.4) and ω̇ from their exact sympy
-    derivatives; b, ḃ_S, b̈_S from b(t); then the forward problem from r', v' = d/dt(r')',
-    a' (S' components) or the inverse problem (13.3.2a,b,d) from r, v, a (S components)."""
+    """Simulate the custom motion given by expressions of t.
+
+    R from the Euler angles (H.3.9), ω (H.4.4) and ω̇ from their exact sympy derivatives;
+    b, ḃ_S, b̈_S from b(t); then the forward problem from r', v' = d/dt(r')', a' (S' components)
+    or the inverse problem (13.3.2a,b,d) from r, v, a (S components).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "custom").
+
+    Returns
+    -------
+    Run
+    """
     spec, mass = resolve_motion(euler, b, rp, r, mass, file)
     ang, rate, acc = _Vector(spec["euler"], "custom: parameter euler").evaluate(t)
     boom = _Vector(spec["b"], "custom: parameter b")

@@ -1,29 +1,9 @@
 """The Earth scenario E1 (§4.7, §8.5) and the Earth frame the other families share.
 
-Geometry (docs/scenarios.md E1, non-swap notation): S is Earth-centred and inertial, e3 points
-to the North Pole; S' has its origin at a surface point of latitude α and longitude
-λ(t) = λ0 + ωt, axes e'1 = east, e'2 = north, e'3 = up (ENU).  So b = R_E û with
-û = (cosα cosλ, cosα sinλ, sinα), ω = ω e3, and R has the rows E, N, U (the S components
-of e'_n, (1.1.2)).  This is Special Case #1 (4.4): ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
-:func:`earth_frame` also builds the NED lab of the Foucault pendulum (App. C).
-
-Sub-cases:
-
-* ``mode=rest``: r' = 0, v' = a' = 0; a = ω×(ω×b), so the effective gravity
-  g = g0 − ω×(ω×r) (8.5.6) differs from g0 by ω²R_E cosα ρ̂ ≈ 0.0337 cosα m/s²
-  (8.5.8-9).  The logged real force is F = m a: the central pull −m g0 û plus the support
-  force that holds the particle at rest (``meta["force_model"]``).
-* ``mode=drop``: released from rest at height h above the S' origin, integrated with
-  ``solve_ivp`` (DOP853).  ``g_model=uniform`` is the document's (8.5.7):
-  a' = g − 2ω×v' with g = −g e'3 constant, which absorbs both centrifugal terms.  The
-  logged F is then the force that model implies, F = m g + m ω×(ω×r) (so that
-  m a' = F + F_frame + F_centrifugal + F_coriolis + F_euler holds exactly as integrated);
-  it is a model field, not Newtonian gravity (``meta["force_physical"] = False``).
-  ``g_model=central`` integrates the exact a' = −GM r/|r|³ − ω×(ω×r) − 2ω×v' with
-  GM = g R_E²; then F = −GM m r/|r|³ is the real force and L is conserved.
-  The eastward deflection is ≈ (1/3) ω g t³ cosα (1.55 cm for h = 100 m at α = 45°).
-
-Integration: :func:`rotframes.scenarios.ode.integrate` (DOP853, dense output, capped work).
+S is Earth-centred and inertial, S' sits on the surface at latitude α with ENU (or, for the
+Foucault pendulum, NED) axes, Special Case #1 (4.4).  ``mode=rest`` is a closed form,
+``mode=drop`` is integrated (DOP853); geometry, force models and expected figures are in
+docs/scenarios.md, "earth-surface".
 """
 
 from __future__ import annotations
@@ -43,11 +23,27 @@ SIDEREAL_OMEGA = 2.0 * math.pi / (23.9344699 * 3600.0)  # (C.5.35)
 
 def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius: float,
                 axes: str = "ENU") -> FrameMotion:
-    """The Earth frame: S' at latitude ``latitude`` (rad) turning with S' about e3.
+    """Build the Earth frame: S' at a latitude, turning with the Earth about e3.
 
-    ``axes="ENU"`` (E1): e'1 east, e'2 north, e'3 up.  ``axes="NED"`` (P3): e'1 north,
-    e'2 east, e'3 down (Q has columns N, E, D; docs/scenarios.md P3).  b = radius û, ω = ω e3,
-    Special Case #1: ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
+    b = radius û, ω = ω e3, Special Case #1: ḃ_S = ω×b, b̈_S = ω×(ω×b) (7.13).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    omega : float
+        The Earth's rate ω, rad/s.
+    latitude, lambda0 : float
+        Latitude α and longitude λ(0) of the S' origin, rad.
+    radius : float
+        |b|, m.
+    axes : {"ENU", "NED"}
+        ``"ENU"`` (E1): e'1 east, e'2 north, e'3 up.  ``"NED"`` (P3): e'1 north, e'2 east,
+        e'3 down (Q has columns N, E, D; docs/scenarios.md, "foucault").
+
+    Returns
+    -------
+    FrameMotion
     """
     n = t.shape[0]
     lam = lambda0 + omega * t
@@ -66,13 +62,27 @@ def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius:
 
 
 def omega_Sp(omega: float, latitude: float, axes: str = "ENU") -> tuple[float, float, float]:
-    """S' components of ω: ENU ω(0, cosα, sinα); NED ω(sinβ, 0, −cosβ) (C.6.2)."""
+    """Return the S' components of ω: ENU ω(0, cosα, sinα); NED ω(sinβ, 0, −cosβ) (C.6.2).
+
+    Parameters
+    ----------
+    omega : float
+        ω, rad/s.
+    latitude : float
+        α, rad (β = π/2 − α is the colatitude).
+    axes : {"ENU", "NED"}
+
+    Returns
+    -------
+    tuple of 3 float
+        (ω)', rad/s.
+    """
     ca, sa = math.cos(latitude), math.sin(latitude)
     return (0.0, omega * ca, omega * sa) if axes == "ENU" else (omega * ca, 0.0, -omega * sa)
 
 
 def _cross_c(a: tuple[Any, Any, Any], b: tuple[Any, Any, Any]) -> tuple[Any, Any, Any]:
-    """Component-wise cross product (works on floats and on (N,) arrays)."""
+    """Return the component-wise cross product (of floats or of (N,) arrays)."""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
@@ -108,7 +118,19 @@ def _drop_t_end(p: dict[str, Any]) -> float:
 def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
                   omega_E: float, R_E: float, g: float, h: float, g_model: str,
                   mass: float) -> Run:
-    """E1: the rest case (8.5.6-9) in closed form, or the integrated drop (8.5.7)."""
+    """Simulate E1: the rest case (8.5.6-9) in closed form, or the integrated drop (8.5.7).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "earth-surface").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     alpha = math.radians(latitude_deg)
     frame = earth_frame(t, omega_E, alpha, lambda0, R_E, "ENU")

@@ -1,11 +1,8 @@
 """Prescribed z-x-z Euler-angle motions: H1 (App. H) and G0, the flying camera (§4.8).
 
-Goldstein z-x-z Euler angles (φ, θ, ψ): ``Q = R⁻¹ = Rz(φ) Rx(θ) Rz(ψ)`` and
-``R = Rz(−ψ) Rx(−θ) Rz(−φ)`` (H.3.1, H.3.9), whose rows are the S' basis vectors in S
-components (H.3.12).  The angular velocity follows from the angle rates,
-``ω = φ̇ ẑ + θ̇ ξ̂' + ψ̇ ẑ'`` (H.4.1-2), in S components (H.4.4) and S' components (H.4.7);
-ω̇ is the exact time derivative of the S components (H.4.4) (the same vector in both
-frames, (2.6)).  The rigid-body and custom scenarios use the helpers here too.
+R follows from the angles by (H.3.9) (:mod:`rotframes.rotations`), ω from their rates in S
+(H.4.4) and S' components (H.4.7), ω̇ as the exact derivative of (H.4.4) (the same vector in
+both frames, (2.6)).  The rigid-body and custom scenarios use these helpers too.
 """
 
 from __future__ import annotations
@@ -29,9 +26,19 @@ __all__ = [
 
 def euler_omega(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, Array],
                 accels: tuple[Array, Array, Array]) -> tuple[Array, Array]:
-    """ω (H.4.4) and ω̇ = d/dt of (H.4.4), both in S components, shape (N, 3) each.
+    """Compute ω (H.4.4) and ω̇ = d/dt of (H.4.4) from the Euler angles, in S components.
 
     ``ωx = ψ̇ sθ sφ + θ̇ cφ``, ``ωy = −ψ̇ sθ cφ + θ̇ sφ``, ``ωz = ψ̇ cθ + φ̇`` (H.4.4).
+
+    Parameters
+    ----------
+    angles, rates, accels : tuple of 3 (N,) float64
+        (φ, θ, ψ) in rad, their rates in rad/s and second derivatives in rad/s².
+
+    Returns
+    -------
+    omega, omega_dot : (N, 3) float64
+        ω (rad/s) and ω̇ (rad/s²), S components.
     """
     phi, theta, _ = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in angles)
     dphi, dtheta, dpsi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in rates)
@@ -53,9 +60,19 @@ def euler_omega(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, A
 
 def euler_omega_Sp(angles: tuple[Array, Array, Array],
                    rates: tuple[Array, Array, Array]) -> Array:
-    """S' components of ω from the angle rates (H.4.7) = (H.5.25) = (H.6.15), (N, 3).
+    """Compute the S' components of ω from the angle rates (H.4.7) = (H.5.25) = (H.6.15).
 
     ``ω'x = φ̇ sθ sψ + θ̇ cψ``, ``ω'y = φ̇ sθ cψ − θ̇ sψ``, ``ω'z = φ̇ cθ + ψ̇``.
+
+    Parameters
+    ----------
+    angles, rates : tuple of 3 (N,) float64
+        (φ, θ, ψ) in rad and their rates in rad/s.
+
+    Returns
+    -------
+    (N, 3) float64
+        (ω)', rad/s.
     """
     _, theta, psi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in angles)
     dphi, dtheta, dpsi = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in rates)
@@ -68,9 +85,19 @@ def euler_omega_Sp(angles: tuple[Array, Array, Array],
 def euler_frame(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, Array],
                 accels: tuple[Array, Array, Array], b: Array | None = None,
                 b_S: Array | None = None, b_SS: Array | None = None) -> FrameMotion:
-    """The frame motion of an Euler-angle attitude (H.3.9), (H.4.4) and a boom b(t) (S comps).
+    """Build the frame motion of an Euler-angle attitude (H.3.9), (H.4.4) and a boom b(t).
 
-    b, ḃ_S, b̈_S default to zero (common origin, Special Cases #1 and #2 at once).
+    Parameters
+    ----------
+    angles, rates, accels : tuple of 3 (N,) float64
+        (φ, θ, ψ) in rad, their rates (rad/s) and second derivatives (rad/s²).
+    b, b_S, b_SS : (N, 3) float64, optional
+        b (m), ḃ_S (m/s), b̈_S (m/s²), S components; default zero (common origin, Special
+        Cases #1 and #2 at once).
+
+    Returns
+    -------
+    FrameMotion
     """
     R = R_from_euler_zxz(*angles)
     omega, omega_dot = euler_omega(angles, rates, accels)
@@ -81,8 +108,20 @@ def euler_frame(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, A
 
 
 def h1_angles(t: Array) -> tuple[tuple[Array, Array, Array], ...]:
-    """The App. H test drive φ = 0.3 + 0.7t + 0.2t², θ = 0.5 + 0.3 sin 2t,
-    ψ = −0.4t + 0.1t³: the angles, their rates and second derivatives (exact)."""
+    """Compute the App. H test drive and its exact derivatives.
+
+    φ = 0.3 + 0.7t + 0.2t², θ = 0.5 + 0.3 sin 2t, ψ = −0.4t + 0.1t³.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+
+    Returns
+    -------
+    angles, rates, accels : tuple of 3 (N,) float64
+        (φ, θ, ψ) in rad, rad/s and rad/s².
+    """
     angles = (0.3 + 0.7 * t + 0.2 * t**2, 0.5 + 0.3 * np.sin(2 * t), -0.4 * t + 0.1 * t**3)
     rates = (0.7 + 0.4 * t, 0.6 * np.cos(2 * t), -0.4 + 0.3 * t**2)
     accels = (np.full_like(t, 0.4), -1.2 * np.sin(2 * t), 0.6 * t)
@@ -90,7 +129,18 @@ def h1_angles(t: Array) -> tuple[tuple[Array, Array, Array], ...]:
 
 
 def marker_h1(t: Array) -> tuple[Array, Array, Array]:
-    """r' = (2 − t, sin t, cos(2t)/3) in S' components and its S' derivatives v', a'."""
+    """Compute the marker r' = (2 − t, sin t, cos(2t)/3) and its S' derivatives v', a'.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+
+    Returns
+    -------
+    rp, vp, ap : (N, 3) float64
+        r' (m), v' (m/s), a' (m/s²), S' components.
+    """
     n = t.shape[0]
     rp = stack3(2.0 - t, np.sin(t), np.cos(2 * t) / 3.0, n)
     vp = stack3(-1.0, np.cos(t), -2.0 * np.sin(2 * t) / 3.0, n)
@@ -134,9 +184,23 @@ _MARKER_PARAMS = (
 )
 def euler_angles(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
                  mass: float) -> Run:
-    """H1: φ = 0.3 + 0.7t + 0.2t², θ = 0.5 + 0.3 sin 2t, ψ = −0.4t + 0.1t³; R (H.3.9),
-    ω (H.4.4), ω̇ its exact derivative; the marker r' = (2 − t, sin t, cos(2t)/3) in S'
-    (or fixed); b = 0 (Special Cases #1 and #2)."""
+    """Simulate H1: the App. H Euler-angle drive with a marker in S'.
+
+    φ = 0.3 + 0.7t + 0.2t², θ = 0.5 + 0.3 sin 2t, ψ = −0.4t + 0.1t³; R (H.3.9), ω (H.4.4),
+    ω̇ its exact derivative; the marker r' = (2 − t, sin t, cos(2t)/3) in S' (or fixed);
+    b = 0 (Special Cases #1 and #2).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "euler-angles").
+
+    Returns
+    -------
+    Run
+    """
     angles, rates, accels = h1_angles(t)
     frame = euler_frame(angles, rates, accels)
     rp, vp, ap = _marker(t, fixed, xp, yp, zp)
@@ -148,7 +212,18 @@ def euler_angles(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
 
 
 def flying_camera_boom(t: Array) -> tuple[Array, Array, Array]:
-    """b_S = (1 + cos t, sin(3t)/2, t²/5) and its exact S derivatives ḃ_S, b̈_S (§4.8)."""
+    """Compute the boom b_S = (1 + cos t, sin(3t)/2, t²/5) and its exact S derivatives (§4.8).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+
+    Returns
+    -------
+    b, b_S, b_SS : (N, 3) float64
+        b (m), ḃ_S (m/s), b̈_S (m/s²), S components.
+    """
     n = t.shape[0]
     b = stack3(1.0 + np.cos(t), np.sin(3 * t) / 2.0, t**2 / 5.0, n)
     b_S = stack3(-np.sin(t), 1.5 * np.cos(3 * t), 0.4 * t, n)
@@ -167,9 +242,23 @@ def flying_camera_boom(t: Array) -> tuple[Array, Array, Array]:
 )
 def flying_camera(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
                   mass: float) -> Run:
-    """G0: Q from the H1 Euler functions (H.3.9), b_S = (1 + cos t, sin(3t)/2, t²/5),
+    """Simulate G0, the flying camera: the H1 attitude on a moving boom.
+
+    Q from the H1 Euler functions (H.3.9), b_S = (1 + cos t, sin(3t)/2, t²/5),
     r'_S' = (2 − t, sin t, cos(2t)/3); ḃ_S' and b̈_S' ≠ 0 exercise (6.6c), (7.6b), (7.11),
-    (7.12).  Special Case #2 (4.5.2): b(t) and ω(t) are independent drives."""
+    (7.12).  Special Case #2 (4.5.2): b(t) and ω(t) are independent drives.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "flying-camera").
+
+    Returns
+    -------
+    Run
+    """
     angles, rates, accels = h1_angles(t)
     frame = euler_frame(angles, rates, accels, *flying_camera_boom(t))
     rp, vp, ap = _marker(t, fixed, xp, yp, zp)

@@ -1,10 +1,9 @@
 """The integrator every integrated scenario uses: DOP853 with dense output (scipy).
 
-:func:`dop853` caps the work: a right-hand side that is wrong (or stiff) can drive DOP853
-to ever smaller steps at rtol 1e-12, so after :data:`MAX_NFEV` evaluations the integration
-stops with a one-line :class:`~rotframes.errors.ScenarioError` instead of running for hours.
-:func:`integrate` samples the dense output at the requested times; velocities come from the
-state and accelerations from the right-hand side evaluated on the sampled states.
+:func:`dop853` caps the right-hand-side evaluations (a wrong or stiff right-hand side would
+otherwise run for hours at rtol 1e-12) with a one-line ScenarioError; :func:`integrate`
+samples the dense output, whose states give the velocities and, through the right-hand side,
+the accelerations.
 """
 
 from __future__ import annotations
@@ -31,8 +30,31 @@ class _TooLongError(Exception):
 
 def dop853(rhs: Callable[[float, Any], Any], y0: Array, t_span: tuple[float, float], *,
            rtol: float, atol: float | Array, max_nfev: int = MAX_NFEV) -> Any:
-    """``solve_ivp(rhs, t_span, y0, method="DOP853", dense_output=True)`` with a cap on the
-    evaluations of ``rhs``; ScenarioError when it fails or exceeds the cap."""
+    """Run ``solve_ivp(rhs, t_span, y0, method="DOP853", dense_output=True)``, evaluations capped.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, y) -> y'``, ``y`` of shape (d,).
+    y0 : (d,) float64
+        Initial state.
+    t_span : tuple of float
+        (t0, t1), s.
+    rtol, atol : float, or (d,) float64 for atol
+        Tolerances.
+    max_nfev : int
+        Evaluations of ``rhs`` after which the integration is abandoned.
+
+    Returns
+    -------
+    scipy.integrate OdeResult
+        With dense output ``sol``.
+
+    Raises
+    ------
+    ScenarioError
+        The integration fails or exceeds ``max_nfev``.
+    """
     count = 0
 
     def counted(time: float, y: Any) -> Any:
@@ -57,10 +79,32 @@ def dop853(rhs: Callable[[float, Any], Any], y0: Array, t_span: tuple[float, flo
 
 def integrate(rhs: Callable[[float, Array], Array], y0: Array, t: Array, *,
               atol: float | Array, rtol: float = RTOL) -> Array:
-    """Integrate ``y' = rhs(t, y)`` with DOP853 and return the states at ``t``, (d, N).
+    """Integrate ``y' = rhs(t, y)`` with DOP853 and return the states at ``t``.
 
-    ``rhs`` must accept ``y`` of shape (d,) and (d, N) (it is written component-wise),
-    so that the caller can evaluate it on the sampled states without a Python loop.
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, y) -> y'``; must accept ``y`` of shape (d,) and (d, N) (written
+        component-wise), so that the caller can evaluate it on the sampled states without
+        a Python loop.
+    y0 : (d,) float64
+        Initial state.
+    t : (N,) float64
+        Sample times, s, increasing.
+    atol : float or (d,) float64
+        Absolute tolerance.
+    rtol : float
+        Relative tolerance.
+
+    Returns
+    -------
+    (d, N) float64
+        The states at ``t`` (the first exactly ``y0``).
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`dop853`.
     """
     y0 = np.asarray(y0, dtype=np.float64)
     if t[-1] == t[0]:
@@ -72,7 +116,7 @@ def integrate(rhs: Callable[[float, Array], Array], y0: Array, t: Array, *,
 
 
 def integration_meta(atol: float | Array, rtol: float = RTOL) -> dict[str, Any]:
-    """``meta["integration"]``: the method and its tolerances."""
+    """Build ``meta["integration"]``: the method and its tolerances."""
     a = np.atleast_1d(np.asarray(atol, dtype=np.float64))
     return {"method": "DOP853", "rtol": rtol,
             "atol": float(a[0]) if a.size == 1 else [float(x) for x in a]}

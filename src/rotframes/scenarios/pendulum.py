@@ -1,32 +1,9 @@
 """The pendulum scenarios P1-P3 (App. C): simple, spherical and Foucault pendulum.
 
-Lab convention (App. C, docs/scenarios.md P3): the pivot is the S' origin, the lab axes are
-north, east, down (NED), so gravity is +g e'3 and the bob hangs at r' = l r̂ with θ
-measured from straight down.  Tension T = −T r̂ with T > 0 on a string (C.3.5).
-
-* ``simple-pendulum`` (P1, C.4): ω = 0, S = S' (R = I, b = 0).  The exact elliptic solution
-  θ(t) = 2 arcsin[k sn(Ωt + K, k)] (C.4.26), or 2 arcsin[k sn(Ωt, k)] (C.4.20), with
-  k = sin(θ0/2), Ω = √(g/l), period 4K(k)/Ω.  scipy's ``ellipj``/``ellipk`` take the
-  parameter m = k² (C.4.28).  θ̇ = 2kΩ cn, θ̈ = −(g/l) sinθ (C.4.2) = −2kΩ² sn dn.
-* ``spherical-pendulum`` (P2, C.5): ω = 0, integrated in Cartesian form with the tension
-  from the constraint, T/(ml) = (g z + |v|²)/|r|² (the ω = 0 case of (C.6.6)), which
-  also allows the bob above the pivot (C.5.39).  Conserved: the energy (C.5.9) and
-  L_z = m l² sin²θ φ̇ (C.5.4-6).
-* ``foucault`` (P3, C.3, C.6-C.8): S' = the NED lab, S = inertial.  On Earth (default,
-  Pantheon (C.5.35)) S is Earth-centred, b = R_E û, ω' = ω(sinβ, 0, −cosβ) (C.6.2);
-  with ``platform=true`` (C.8.11-13) S is the inertial lab, b = 0, β = 0,
-  ω = 2π/``platform_period`` about the vertical.  The integrated EOM is (C.6.6),
-  a' = g e'3 − (T/ml) r' − 2ω×v', with T from the constraint; the flag
-  ``include_rprime_centrifugal`` adds −ω×(ω×r') (off by default, as in the document).
-
-Force model of ``foucault`` (8.1.8): the logged fictitious forces are the exact
-F_frame = −m b̈_S = −m ω×(ω×b), F_centrifugal = −m ω×(ω×r'), F_coriolis = −2m ω×v',
-F_euler = 0.  The document's uniform g absorbs the frame centrifugal term (C.3.5), so the
-logged real force is defined as what the integrated model implies,
-F = tension + m g e'3 + m ω×(ω×b) [+ m ω×(ω×r') when the flag is off], which makes
-m a' = F + ΣF_fict and m a = F hold as integrated.  Only for the platform with the flag
-on is F = tension + m g e'3 the physical force (``meta["force_physical"]``); with the flag
-off F contains the unphysical outward pull m ω×(ω×r') that cancels the omitted term.
+The pivot is the S' origin, the lab axes north, east, down (NED), gravity +g e'3, θ from
+straight down.  P1 is the exact elliptic solution (C.4.26), P2 and P3 integrate (C.6.6) with
+the tension from the constraint.  Geometry, parameters and the force model of ``foucault``
+(which F is logged and when it is physical) are in docs/scenarios.md, "Pendulums".
 """
 
 from __future__ import annotations
@@ -47,18 +24,41 @@ from rotframes.scenarios.ode import integrate, integration_meta
 
 
 def still_frame(n: int) -> FrameMotion:
-    """ω = 0 and b = 0: S' coincides with S (R = I)."""
+    """Build a frame with ω = 0 and b = 0: S' coincides with S (R = I).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples N.
+
+    Returns
+    -------
+    FrameMotion
+    """
     zero = np.zeros((n, 3))
     return FrameMotion(R=np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), omega=zero,
                        omega_dot=zero, b=zero, b_S=zero, b_SS=zero)
 
 
 def pendulum_rhs(g: float, w: tuple[float, float, float], centrifugal: bool):
-    """Right-hand side of (C.6.6) in S' components: state (x, y, z, ẋ, ẏ, ż).
+    """Build the right-hand side of (C.6.6) in S' components, state (x, y, z, ẋ, ẏ, ż).
 
     a' = g e'3 + A_ω − λ r', λ = T/(m|r'|) from d²|r'|²/dt² = 0:
     λ = (r'·(g e'3 + A_ω) + |v'|²)/|r'|², A_ω = −2ω×v' [− ω×(ω×r')].
-    Written component-wise, so it also takes states of shape (6, N).
+
+    Parameters
+    ----------
+    g : float
+        Uniform gravity, m/s².
+    w : tuple of 3 float
+        (ω)', rad/s.
+    centrifugal : bool
+        Add −ω×(ω×r').
+
+    Returns
+    -------
+    callable
+        ``rhs(t, y) -> y'``, y of shape (6,) or (6, N) (written component-wise), m and m/s.
     """
 
     def rhs(_t: float, y: Array) -> Array:
@@ -105,7 +105,21 @@ def _simple_period(p: dict[str, Any]) -> float:
 )
 def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: float,
                     phi0: float, mass: float) -> Run:
-    """P1: θ = 2 arcsin[k sn(u, k)], u = Ωt (+K) (C.4.20, C.4.26); m = k² for scipy (C.4.28)."""
+    """Simulate P1: the exact elliptic solution.
+
+    θ = 2 arcsin[k sn(u, k)], u = Ωt (+K) (C.4.20, C.4.26); m = k² for scipy (C.4.28).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "simple-pendulum").
+
+    Returns
+    -------
+    Run
+    """
     if not theta0_deg < 180.0:
         raise ParameterError(f"simple-pendulum: parameter theta0_deg = {theta0_deg!r} must "
                              "be < 180 (the period diverges at 180°)")
@@ -169,7 +183,19 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
 def spherical_pendulum(t: Array, *, mode: str, theta0: float, phi0: float,
                        theta_dot0: float, phi_dot0: float, l: float, g: float,
                        mass: float) -> Run:
-    """P2: (C.5.1) integrated in Cartesian form; L_z (C.5.4-6) and E (C.5.9) conserved."""
+    """Simulate P2: (C.5.1) integrated in Cartesian form; L_z (C.5.4-6) and E (C.5.9) conserved.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "spherical-pendulum").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     if mode == "conical":
         if not math.cos(theta0) > 0:
@@ -209,7 +235,19 @@ def spherical_pendulum(t: Array, *, mode: str, theta0: float, phi0: float,
 
 # --------------------------------------------------------------------------- P3
 def platform_frame(t: Array, omega: float) -> FrameMotion:
-    """The rotating platform at the pole: ω = −ω e3 (up, NED), b = 0, R = Rz(ωt)."""
+    """Build the rotating platform at the pole: ω = −ω e3 (up, NED), b = 0, R = Rz(ωt).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    omega : float
+        Platform rate, rad/s.
+
+    Returns
+    -------
+    FrameMotion
+    """
     n = t.shape[0]
     zero = np.zeros((n, 3))
     return FrameMotion(R=Rz(omega * t), omega=stack3(0.0, 0.0, -omega, n),
@@ -246,7 +284,19 @@ def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: floa
              mass: float, x0: float, vy0: float, R_E: float, lambda0: float,
              platform: bool, platform_period: float,
              include_rprime_centrifugal: bool) -> Run:
-    """P3: (C.6.6) integrated in the NED lab; the tension from the constraint."""
+    """Simulate P3: (C.6.6) integrated in the NED lab, the tension from the constraint.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "foucault").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     if not abs(x0) < l:
         raise ParameterError(f"foucault: parameter x0 = {x0!r} must satisfy |x0| < l")

@@ -1,16 +1,9 @@
 """Rigid bodies R1-R6 (App. I): S inertial, S' the principal body frame, common origin.
 
-b = 0, so Special Cases #1 and #2 hold at once (4.4, 4.5).  The "particle" is a marker
-point fixed in the body (the "red paint dot" of §I.7): r' constant in S' components,
-v' = a' = 0.  L is the body's ``I ω`` about the common origin, ``(L)'_i = I'_i (ω)'_i`` in
-principal axes (I.1-I.2), passed to the Run as ``L``; the marker's ``L' = r' × m v'`` is 0.
-
-Closed forms (R1, R6 rotor, R6 charged particle) use exact derivatives.  Integrated
-motions solve Euler's equations (I.4.4), i.e. (I.2.6) in S' components,
-``I'_i ω̇'_i = N'_i + ((Iω)' × ω')_i``, together with the attitude ``Q̇ = Q [ω']×`` written
-for the unit quaternion of Q, with scipy ``solve_ivp`` (DOP853) and dense output at the
-requested times; the quaternion is normalised at output, and ω̇ is the right-hand side at
-the output samples (never a finite difference).
+b = 0 (Special Cases #1 and #2 at once); the "particle" is a marker fixed in the body, and L
+is the body's ``I ω``, ``(L)'_i = I'_i (ω)'_i`` (I.2).  Closed forms use exact derivatives;
+integrated motions solve Euler's equations (I.4.4) with the attitude quaternion (DOP853), ω̇
+being the right-hand side at the samples, never a finite difference (docs/scenarios.md).
 """
 
 from __future__ import annotations
@@ -41,12 +34,19 @@ ATOL = 1e-12
 
 @dataclass(frozen=True)
 class FieldTorque:
-    """An axisymmetric body in a field along a unit direction u(t) fixed in S:
-    ``N = (g0 + g1 c)(u × e'3)`` with ``c = u·e'3``, i.e. in S' components
-    ``N' = (g0 + g1 u'_3)(u'_2, −u'_1, 0)``.
+    """The torque on an axisymmetric body in a field along a unit direction u(t) fixed in S.
 
-    Heavy top (R3): u = ẑ, g0 = M g r_cms (N = r_cms e'3 × (−M g ẑ)); dipole (R5): u = Ê,
-    g0 = −q d E (N = p × E); oblate Earth (R4, (I.8.7)): u = R̂_sun(t), g1 = 3n²(C − A).
+    ``N = (g0 + g1 c)(u × e'3)`` with ``c = u·e'3``, i.e. in S' components
+    ``N' = (g0 + g1 u'_3)(u'_2, −u'_1, 0)``.  Heavy top (R3): u = ẑ, g0 = M g r_cms
+    (N = r_cms e'3 × (−M g ẑ)); dipole (R5): u = Ê, g0 = −q d E (N = p × E); oblate Earth
+    (R4, (I.8.7)): u = R̂_sun(t), g1 = 3n²(C − A).
+
+    Attributes
+    ----------
+    direction : callable
+        ``direction(t) -> (u_x, u_y, u_z)``, S components (floats or (N,) arrays).
+    g0, g1 : float
+        The coefficients, N m.
     """
 
     direction: Callable[[Any], tuple[Any, Any, Any]]
@@ -63,9 +63,11 @@ class FieldTorque:
 
 def _rates(t: Any, y: tuple[Any, ...], I: tuple[float, float, float],
            torque: FieldTorque | None) -> tuple[Any, ...]:
-    """d/dt of (q, ω'): ``q̇ = ½ q ⊗ (0, ω')`` (Q̇ = Q[ω']×) and Euler's equations (I.4.4)
-    ``I'_i ω̇'_i = N'_i + ((Iω)' × ω')_i``; an axis with I'_i = 0 (the dumbbell's rod)
-    carries no spin, ω̇'_i = 0."""
+    """Compute d/dt of (q, ω'): ``q̇ = ½ q ⊗ (0, ω')`` (Q̇ = Q[ω']×) and Euler's equations.
+
+    ``I'_i ω̇'_i = N'_i + ((Iω)' × ω')_i`` (I.4.4); an axis with I'_i = 0 (the dumbbell's rod)
+    carries no spin, ω̇'_i = 0.
+    """
     w, x, yq, z, w1, w2, w3 = y
     q_dot = (0.5 * (-x * w1 - yq * w2 - z * w3), 0.5 * (w * w1 + yq * w3 - z * w2),
              0.5 * (w * w2 - x * w3 + z * w1), 0.5 * (w * w3 + x * w2 - yq * w1))
@@ -79,11 +81,36 @@ def _rates(t: Any, y: tuple[Any, ...], I: tuple[float, float, float],
 def integrate_body(t: Array, I: Array, q0: Array, omega0_Sp: Array,
                    torque: FieldTorque | None, rtol: float = RTOL, atol: float = ATOL
                    ) -> tuple[Array, Array, Array, dict[str, Any]]:
-    """Integrate Euler's equations and ``q̇ = ½ q ⊗ (0, ω')`` with DOP853.
+    """Integrate Euler's equations (I.4.4) and ``q̇ = ½ q ⊗ (0, ω')`` with DOP853.
 
-    Returns ``(R, omega_Sp, omega_dot_Sp, integration)`` at the times t: R = Qᵀ (N, 3, 3)
-    from the normalised quaternion, ω' from the dense output, ω̇' from the right-hand side
-    there; ``integration`` is the metadata entry (method, rtol, atol, steps, nfev).
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    I : (3,) float64
+        Principal moments I'_1, I'_2, I'_3, kg m².
+    q0 : (4,) float64
+        Initial attitude quaternion of Q (w, x, y, z), normalised here.
+    omega0_Sp : (3,) float64
+        (ω)'(0), rad/s.
+    torque : FieldTorque or None
+        The external torque, or none.
+    rtol, atol : float
+        Integrator tolerances.
+
+    Returns
+    -------
+    R : (N, 3, 3) float64
+        Qᵀ from the normalised quaternion.
+    omega_Sp, omega_dot_Sp : (N, 3) float64
+        (ω)' (rad/s) from the dense output and (ω̇)' (rad/s²) from the right-hand side there.
+    integration : dict
+        The metadata entry (method, rtol, atol, steps, nfev).
+
+    Raises
+    ------
+    ScenarioError
+        The integration fails or takes too long (:func:`~rotframes.scenarios.ode.dop853`).
     """
     Ii = tuple(float(v) for v in I)
 
@@ -114,7 +141,19 @@ _RIGID_CONSERVED = {"T": "0.5*dot(omega, L)", "L2": "dot(L, L)", "L_x": "L[0]",
 
 
 def body_frame(R: Array, omega_Sp: Array, omega_dot_Sp: Array) -> FrameMotion:
-    """The body frame as S' with b = 0; ω̇ has the same S' components in both frames (2.6)."""
+    """Build the body frame as S' with b = 0; ω̇ has the same S' components in both frames (2.6).
+
+    Parameters
+    ----------
+    R : (N, 3, 3) float64
+        Attitude.
+    omega_Sp, omega_dot_Sp : (N, 3) float64
+        (ω)' (rad/s) and (ω̇)' (rad/s²).
+
+    Returns
+    -------
+    FrameMotion
+    """
     zero = np.zeros((R.shape[0], 3))
     return FrameMotion(R=R, omega=to_S(R, omega_Sp), omega_dot=to_S(R, omega_dot_Sp), b=zero,
                        b_S=zero, b_SS=zero)
@@ -122,7 +161,27 @@ def body_frame(R: Array, omega_Sp: Array, omega_dot_Sp: Array) -> FrameMotion:
 
 def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float, float],
               meta: dict[str, Any], scalars: dict[str, Array] | None = None) -> Run:
-    """A Run of the marker point fixed in the body, with L = I ω in S components (I.2)."""
+    """Assemble the Run of a marker fixed in the body, with L = I ω in S components (I.2).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    frame : FrameMotion
+        The body frame.
+    I : (3,) float64
+        Principal moments, kg m².
+    marker : tuple of 3 float
+        r', S' components, m.
+    meta : dict
+        Run metadata.
+    scalars : dict of str to (N,) float64, optional
+        Extra series.
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     rp = to_S(frame.R, stack3(*marker, n))
     zero = np.zeros((n, 3))
@@ -148,7 +207,7 @@ def _meta(name: str, params: dict[str, Any], conserved: dict[str, str], *,
 
 # -- R1: torque-free axisymmetric rotor ---------------------------------------------------
 def rotor_constants(I1: float, I3: float, omega: float, alpha: float) -> dict[str, float]:
-    """(I.6.5-8), (I.6.19-25): Ω', L, θ = β, φ̇ = L/I'1, ψ̇ = −Ω'."""
+    """Compute the rotor's constants (I.6.5-8), (I.6.19-25): Ω', L, θ = β, φ̇ = L/I'1, ψ̇ = −Ω'."""
     Omega_p = omega * math.cos(alpha) * (I3 - I1) / I1
     L = omega * math.hypot(I1 * math.sin(alpha), I3 * math.cos(alpha))
     theta = math.atan2(I1 * omega * math.sin(alpha), I3 * omega * math.cos(alpha))
@@ -174,8 +233,22 @@ def rotor_constants(I1: float, I3: float, omega: float, alpha: float) -> dict[st
 )
 def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, xp: float,
                 yp: float, zp: float) -> Run:
-    """R1 closed form: φ = (L/I'1) t, θ = β = atan[(I'1/I'3) tan α], ψ = −Ω't + π/2 with
-    Ω' = ω cos α (I'3 − I'1)/I'1 (I.6.19-25); ω from the angle rates (H.4.4); L = L ẑ."""
+    """Simulate R1 in closed form.
+
+    φ = (L/I'1) t, θ = β = atan[(I'1/I'3) tan α], ψ = −Ω't + π/2 with
+    Ω' = ω cos α (I'3 − I'1)/I'1 (I.6.19-25); ω from the angle rates (H.4.4); L = L ẑ.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "rigid-rotor").
+
+    Returns
+    -------
+    Run
+    """
     c = rotor_constants(I1, I3, omega, alpha)
     n = t.shape[0]
     angles = (c["phi_dot"] * t, np.full(n, c["theta"]), c["psi_dot"] * t + math.pi / 2)
@@ -211,8 +284,22 @@ def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, x
 )
 def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: float, w3: float,
                xp: float, yp: float, zp: float) -> Run:
-    """R2: Euler's equations with N' = 0 and Q̇ = Q[ω']×, Q(0) = 1 (S = S' at t = 0);
-    2T = Σ I'_i ω'_i² and L² = Σ I'_i² ω'_i² are conserved (I.5.1), L is fixed in S."""
+    """Simulate R2: the free body, Euler's equations with N' = 0.
+
+    Q̇ = Q[ω']×, Q(0) = 1 (S = S' at t = 0); 2T = Σ I'_i ω'_i² and L² = Σ I'_i² ω'_i² are
+    conserved (I.5.1), L is fixed in S.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "rigid-body").
+
+    Returns
+    -------
+    Run
+    """
     I = np.array([I1, I2, I3])
     R, w, wd, integ = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([w1, w2, w3]), None)
     params = {"I1": I1, "I2": I2, "I3": I3, "w1": w1, "w2": w2, "w3": w3, "xp": xp, "yp": yp,
@@ -223,8 +310,11 @@ def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: floa
 
 # -- R3: heavy symmetric top --------------------------------------------------------------
 def top_torque(Mgr: float) -> FieldTorque:
-    """N = r_cms e'3 × (−M g ẑ): ``N' = M g r_cms (R_12, −R_02, 0) = M g r_cms sinθ (cosψ,
-    −sinψ, 0)`` in S' components (R3 of docs/scenarios.md, from (H.3.12))."""
+    """Build the heavy top's torque N = r_cms e'3 × (−M g ẑ).
+
+    ``N' = M g r_cms (R_12, −R_02, 0) = M g r_cms sinθ (cosψ, −sinψ, 0)`` in S' components
+    (docs/scenarios.md, "heavy-top", from (H.3.12)); ``Mgr`` = M g r_cms, N m.
+    """
     return FieldTorque(lambda _t: (0.0, 0.0, 1.0), g0=Mgr)
 
 
@@ -249,9 +339,22 @@ def top_torque(Mgr: float) -> FieldTorque:
 def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: float,
               theta0: float, theta_dot0: float, phi_dot0: float, psi_dot0: float, xp: float,
               yp: float, zp: float) -> Run:
-    """R3: Euler's equations with the gravity torque; φ(0) = ψ(0) = 0, ω'(0) from the
-    angle rates (H.4.7).  Conserved (I.7.6-7, I.7.20): E = T + M g r_cms cosθ,
-    p_ψ = a I'1 = L'_3, p_φ = b I'1 = L_z."""
+    """Simulate R3: Euler's equations with the gravity torque.
+
+    φ(0) = ψ(0) = 0, ω'(0) from the angle rates (H.4.7).  Conserved (I.7.6-7, I.7.20):
+    E = T + M g r_cms cosθ, p_ψ = a I'1 = L'_3, p_φ = b I'1 = L_z.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "heavy-top").
+
+    Returns
+    -------
+    Run
+    """
     I = np.array([I1, I1, I3])
     w0 = euler_omega_Sp((0.0, theta0, 0.0), (phi_dot0, theta_dot0, psi_dot0))[0]
     R, w, wd, integ = integrate_body(t, I, quat_from_euler_zxz(0.0, theta0, 0.0), w0,
@@ -270,7 +373,22 @@ def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: floa
 
 # -- R4: precession of the equinoxes ------------------------------------------------------
 def sun_direction(t: Any, n: float, eps: float) -> tuple[Any, Any, Any]:
-    """R̂(t) = Rx(ε)(cos nt, sin nt, 0): the Sun's circular orbit tilted by ε (S comps)."""
+    """Compute R̂(t) = Rx(ε)(cos nt, sin nt, 0): the Sun's circular orbit tilted by ε.
+
+    Parameters
+    ----------
+    t : float or (N,) float64
+        Time, s.
+    n : float
+        Orbital rate, rad/s.
+    eps : float
+        Obliquity ε, rad.
+
+    Returns
+    -------
+    tuple of 3 float or (N,) float64
+        R̂, S components.
+    """
     if isinstance(t, float):  # the scalar right-hand side: math is ~10x faster than numpy
         c, s = math.cos(n * t), math.sin(n * t)
     else:
@@ -279,18 +397,37 @@ def sun_direction(t: Any, n: float, eps: float) -> tuple[Any, Any, Any]:
 
 
 def equinox_torque(n: float, eps: float, C_minus_A: float) -> FieldTorque:
-    """N = (3GM/b³)(C − A)(R̂·ẑ')(R̂×ẑ') with GM/b³ = n² (I.8.7, vector form), S' comps:
-    ``N' = 3n²(C − A) R̂'_3 (R̂'_2, −R̂'_1, 0)``."""
+    """Build the Sun's torque on the oblate Earth (I.8.7, vector form).
+
+    N = (3GM/b³)(C − A)(R̂·ẑ')(R̂×ẑ') with GM/b³ = n², in S' components
+    ``N' = 3n²(C − A) R̂'_3 (R̂'_2, −R̂'_1, 0)``.
+    """
     return FieldTorque(lambda t: sun_direction(t, n, eps), g1=3.0 * n * n * C_minus_A)
 
 
 def equinox_rate(n: float, omega_s: float, H: float, eps: float) -> float:
-    """The averaged precession rate Ω_p = −(3/2)(n²/ω_s)((C − A)/C) cos ε (I.8, [RECON])."""
+    """Return the averaged precession rate of the equinoxes, rad/s (I.8, [RECON]).
+
+    Ω_p = −(3/2)(n²/ω_s)((C − A)/C) cos ε.
+    """
     return -1.5 * n * n / omega_s * H * math.cos(eps)
 
 
 def ecliptic_longitude(R: Array, eps: float) -> Array:
-    """Azimuth of the spin axis e'3 about the ecliptic pole Rx(ε)ẑ, from Rx(ε)x̂ (unwrapped)."""
+    """Compute the azimuth of the spin axis e'3 about the ecliptic pole Rx(ε)ẑ, from Rx(ε)x̂.
+
+    Parameters
+    ----------
+    R : (N, 3, 3) float64
+        Attitudes.
+    eps : float
+        Obliquity ε, rad.
+
+    Returns
+    -------
+    (N,) float64
+        The azimuth, rad, unwrapped in time.
+    """
     e3 = R[:, 2, :]
     y_ecl = np.array([0.0, math.cos(eps), math.sin(eps)])
     return np.unwrap(np.arctan2(e3 @ y_ecl, e3[:, 0]))
@@ -314,9 +451,22 @@ def ecliptic_longitude(R: Array, eps: float) -> Array:
 )
 def equinoxes(t: Array, *, n: float, omega_s: float, H: float, C: float, epsilon: float,
               xp: float, yp: float, zp: float) -> Run:
-    """R4: Euler's equations with the torque (I.8.7), A = B = C(1 − H); S equatorial at
-    t = 0, ω'(0) = ω_s e'3.  L'_3 = C ω'3 is conserved (N'_3 = 0); the spin axis precesses
-    about the ecliptic pole at Ω_p ≈ −(3/2)(n²/ω_s) H cos ε."""
+    """Simulate R4: Euler's equations with the torque (I.8.7).
+
+    A = B = C(1 − H); S equatorial at t = 0, ω'(0) = ω_s e'3.  L'_3 = C ω'3 is conserved
+    (N'_3 = 0); the spin axis precesses about the ecliptic pole at Ω_p ≈ −(3/2)(n²/ω_s) H cos ε.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "equinoxes").
+
+    Returns
+    -------
+    Run
+    """
     eps = math.radians(epsilon)
     A = C * (1.0 - H)
     if A <= 0:
@@ -334,7 +484,10 @@ def equinoxes(t: Array, *, n: float, omega_s: float, H: float, C: float, epsilon
 
 # -- R5: electric dipole dumbbell ---------------------------------------------------------
 def dipole_torque(p_E: float) -> FieldTorque:
-    """N = p × E with p = q d e'3, E = E ẑ: ``N' = q d E (−R_12, R_02, 0)`` (S' comps)."""
+    """Build the torque N = p × E with p = q d e'3, E = E ẑ.
+
+    ``N' = q d E (−R_12, R_02, 0)`` in S' components; ``p_E`` = q d E, N m.
+    """
     return FieldTorque(lambda _t: (0.0, 0.0, 1.0), g0=-p_E)
 
 
@@ -357,8 +510,22 @@ def dipole_torque(p_E: float) -> FieldTorque:
 )
 def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0: float,
                     theta_dot0: float, phi_dot0: float) -> Run:
-    """R5: I'1 = I'2 = m d²/2, I'3 = 0, no spin about the rod (ω'3 = 0, so ψ̇ = −φ̇ cosθ);
-    N = p × E.  Conserved: E_tot = T − p·E = T − q d E cosθ and L_z = L·Ê."""
+    """Simulate R5: the charged dumbbell in a uniform field.
+
+    I'1 = I'2 = m d²/2, I'3 = 0, no spin about the rod (ω'3 = 0, so ψ̇ = −φ̇ cosθ); N = p × E.
+    Conserved: E_tot = T − p·E = T − q d E cosθ and L_z = L·Ê.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "dipole-dumbbell").
+
+    Returns
+    -------
+    Run
+    """
     I = np.array([m * d * d / 2, m * d * d / 2, 0.0])
     rates = (phi_dot0, theta_dot0, -phi_dot0 * math.cos(theta0))
     w0 = euler_omega_Sp((0.0, theta0, 0.0), rates)[0]
@@ -376,9 +543,11 @@ def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0:
 
 # -- R6: Larmor -----------------------------------------------------------------------------
 def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
-    """(a) a spherical rotor (I'1 = I'2 = I'3 = I) with μ = γL in B ẑ: ∂S L = γ L × B, so
-    ω = L/I precesses about ẑ at Ω_L = −γB; with Q(0) = 1,
-    ``Q(t) = Rz(Ω_L t) exp([ω(0) − Ω_L ẑ]× t)`` and ``ω(t) = Rz(Ω_L t) ω(0)`` exactly."""
+    """Simulate R6 (a): a spherical rotor (I'1 = I'2 = I'3 = I) with μ = γL in B ẑ.
+
+    ∂S L = γ L × B, so ω = L/I precesses about ẑ at Ω_L = −γB; with Q(0) = 1,
+    ``Q(t) = Rz(Ω_L t) exp([ω(0) − Ω_L ẑ]× t)`` and ``ω(t) = Rz(Ω_L t) ω(0)`` exactly.
+    """
     n = t.shape[0]
     Om = -p["gamma"] * p["B"]
     w0 = np.array([p["L0x"], p["L0y"], p["L0z"]]) / p["I"]
@@ -395,10 +564,12 @@ def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
 
 
 def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
-    """(b) Larmor's theorem: m r̈ = −m ω0² r + q ṙ×B in S.  In S' rotating at
-    ω_L = −(q/2m) B (common origin) the Coriolis force cancels the magnetic one, leaving
-    m a' = F + m ω_L×(ω_L×r): an isotropic oscillator at √(ω0² + ω_L²) across B and ω0
-    along B, solved in closed form; S and S' coincide at t = 0."""
+    """Simulate R6 (b), Larmor's theorem: m r̈ = −m ω0² r + q ṙ×B in S.
+
+    In S' rotating at ω_L = −(q/2m) B (common origin) the Coriolis force cancels the magnetic
+    one, leaving m a' = F + m ω_L×(ω_L×r): an isotropic oscillator at √(ω0² + ω_L²) across B
+    and ω0 along B, solved in closed form; S and S' coincide at t = 0.
+    """
     n = t.shape[0]
     q, m, B, w0 = p["q"], p["mass"], p["B"], p["omega0"]
     wL = -q * B / (2 * m)
@@ -457,7 +628,19 @@ def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
     steps=2001,
 )
 def larmor(t: Array, **p: Any) -> Run:
-    """R6 (a) rotor or (b) charged particle, both closed forms with b = 0."""
+    """Simulate R6: (a) the rotor or (b) the charged particle, both closed forms with b = 0.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "larmor").
+
+    Returns
+    -------
+    Run
+    """
     if p["mode"] == "rotor":
         return _larmor_rotor(t, p)
     return _larmor_charge(t, p)

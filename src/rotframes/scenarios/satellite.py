@@ -1,33 +1,10 @@
 """Orbiting-frame scenarios: E2 (§8.6), D1 (App. D) and D2 (App. F, reconstructed).
 
-Common orbit frame (docs/scenarios.md D2, non-swap notation): S is inertial and Earth-centred;
-S' has its origin at the satellite's centre of mass on a circular orbit of radius b0 and
-rate ω, with Q = Rx(ωt), so R = Rx(−ωt): e'1 = e1 is the orbit normal, e'3 points radially
-outward, ω = ω e1 and b = b0 e'3 (the cms moves along −e'2).  Special Case #1:
-ḃ_S = ω×b, b̈_S = −ω² b (7.13).  :func:`orbit_frame` builds it.
-
-* ``tethered-pair`` (E2, §8.6): two equal masses m at rest in S' on the radial line at
-  r1 = r0 + Δr (outer, m1) and r2 = r0 − Δr (inner, m2).  With f(r) = −m GM/r² + m ω² r
-  (8.6.8) the tension is T = f(r1) = −f(r2) (8.6.5); that needs the exact rigid-pair ω,
-  ω² = GM(1/r1² + 1/r2²)/(r1 + r2) (``omega_model=exact``).  With ``omega_model=point``,
-  ω² = GM/r0³ (8.6.7) and f(r1) ≠ −f(r2): the logged particle is then balanced by its own
-  end's tension (f(r1) outer, −f(r2) inner), noted in meta.  T ≈ 3mω²Δr (§8.6 [RECON]).
-  F = gravity + tension on the logged particle, exactly m a.
-* ``dumbbell-cog`` (D1, App. D): prescribed kinematics.  The particle is the m1 marker at
-  r'1 = r1(0, sinθ, cosθ) in S' (θ from e'3 toward +e'2), r1 = s m2/M, with
-  θ(t) = θ0 (``attitude=orbit``) or θ0 + ωt (``attitude=inertial``), ω = √(GM/b0³) (D.2).
-  Scalars: r_cog (D.1.6, D.2.21), dr_cog = r_cog − b0 and the document's δ (D.2.18;
-  positive when the cog leans toward −y').  They are computed from the total force
-  F = −(GM M/b0³)(b + w) with w small and formed without cancellation, so that the
-  micrometre offsets of (D.3.16) survive float64.  No force is logged (App. D is statics).
-* ``dumbbell-satellite`` (D2, App. F [RECON]): the relative coordinate ρ = r'1 − r'2 is
-  integrated in S' components with exact gravity and the stick tension from |ρ| = s,
-  ρ̈ = G1 − G2 − ω×(ω×ρ) − 2ω×ρ̇ − (T/μ) ρ/s; the particle is the m1 marker,
-  r'1 = (m2/M) ρ.  The cms is assumed on the Kepler circle (D.2), so the logged real force
-  is what that model integrates: F = m1 g1 − T ρ̂ − m1 (Ā − b̈_S), with Ā the true
-  mean gravitational acceleration of the pair; the last term (≈ 1e-8 relative) is logged
-  as the scalar ``cms_accel_defect``.  The Jacobi integral
-  J = ½ μ(|ρ̇|² − |ω×ρ|²) − GM m1/|r1| − GM m2/|r2| is conserved.
+S is inertial and Earth-centred; S' rides with the centre of mass on a circular orbit,
+Q = Rx(ωt), b = b0 e'3, Special Case #1 (7.13) (:func:`orbit_frame`).  The tethered pair is
+at rest in S', the dumbbell's centre of gravity is computed without cancellation, and its
+libration is integrated; geometry and force models: docs/scenarios.md, "Earth and orbiting
+frames".
 """
 
 from __future__ import annotations
@@ -49,7 +26,23 @@ B_ORBIT = 6571e3  # m, 6371 + 200 km (D.3.14)
 
 
 def orbit_frame(t: Array, omega: float, b0: float) -> FrameMotion:
-    """Q = Rx(ωt): ω = ω e1, b = b0 e'3 = b0 (0, −sin ωt, cos ωt), SC#1 (7.13)."""
+    """Build the orbit frame Q = Rx(ωt): ω = ω e1, b = b0 e'3 = b0 (0, −sin ωt, cos ωt).
+
+    Special Case #1: ḃ_S = ω×b, b̈_S = −ω² b (7.13).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    omega : float
+        Orbital rate ω, rad/s.
+    b0 : float
+        Orbit radius, m.
+
+    Returns
+    -------
+    FrameMotion
+    """
     n = t.shape[0]
     R = Rx(-omega * t)
     b = b0 * R[:, 2, :]
@@ -65,7 +58,7 @@ def _orbit_period(p: dict[str, Any], key: str = "b0") -> float:
 
 
 def _inv_cube_minus_one(b0: float, d: tuple[Any, Any, Any]) -> Any:
-    """y = (b0/|b + d|)³ − 1 for b = b0 e'3, without cancellation (S' components)."""
+    """Compute y = (b0/|b + d|)³ − 1 for b = b0 e'3 without cancellation (S' components)."""
     x = (2.0 * b0 * d[2] + d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / (b0 * b0)
     return np.expm1(-1.5 * np.log1p(x))
 
@@ -92,7 +85,21 @@ def _inv_cube_minus_one(b0: float, d: tuple[Any, Any, Any]) -> Any:
 )
 def tethered_pair(t: Array, *, GM: float, r0: float, dr: float, mass: float, particle: str,
                   omega_model: str) -> Run:
-    """E2: v' = a' = 0 at r' = ±Δr e'3; T = f(r1) = −f(r2) (8.6.5), f of (8.6.8)."""
+    """Simulate E2: two masses at rest in S' on the radial line.
+
+    v' = a' = 0 at r' = ±Δr e'3; T = f(r1) = −f(r2) (8.6.5), f of (8.6.8).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "tethered-pair").
+
+    Returns
+    -------
+    Run
+    """
     if not dr < r0:
         raise ParameterError("tethered-pair: parameter dr must be < r0")
     n = t.shape[0]
@@ -137,11 +144,27 @@ def tethered_pair(t: Array, *, GM: float, r0: float, dr: float, mass: float, par
 # --------------------------------------------------------------------------- D1
 def cog_offset(b0: float, m1: float, m2: float, d1: tuple[Any, Any, Any]
                ) -> tuple[Any, Any, Any]:
-    """(r_cog, r_cog − b0, δ) for masses at b + d1 and b − (m1/m2) d1 (S' components).
+    """Compute (r_cog, r_cog − b0, δ) for masses at b + d1 and b − (m1/m2) d1.
 
     F = −(GM M/b0³)(b + w), w = Σ μ_i (b + d_i) y_i, y_i = (b0/|b + d_i|)³ − 1 (no
     cancellation: Σ m_i d_i = 0); r_cog = √(GM M/|F|) (D.1.6) = b0 (1 + z)^(−1/4) with
     |b + w|² = b0²(1 + z); tan δ = −F_y/F_z (D.2.18).
+
+    Parameters
+    ----------
+    b0 : float
+        Orbit radius, m.
+    m1, m2 : float
+        The masses, kg.
+    d1 : tuple of 3 float or (N,) float64
+        Offset of m1 from the cms, S' components, m.
+
+    Returns
+    -------
+    r_cog, dr_cog : float or (N,) float64
+        Distance of the centre of gravity from the Earth's centre and r_cog − b0, m.
+    delta : float or (N,) float64
+        δ, rad.
     """
     M = m1 + m2
     q = -m1 / m2
@@ -178,7 +201,19 @@ def cog_offset(b0: float, m1: float, m2: float, d1: tuple[Any, Any, Any]
 )
 def dumbbell_cog(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: float,
                  theta0: float, attitude: str) -> Run:
-    """D1: the m1 marker at r'1 = r1(0, sinθ, cosθ); r_cog, δ as scalars."""
+    """Simulate D1: the m1 marker at r'1 = r1(0, sinθ, cosθ); r_cog, δ as scalars.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "dumbbell-cog").
+
+    Returns
+    -------
+    Run
+    """
     if not s < b0:
         raise ParameterError("dumbbell-cog: parameter s must be < b0")
     n = t.shape[0]
@@ -212,11 +247,31 @@ def dumbbell_cog(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: f
 # --------------------------------------------------------------------------- D2
 def libration_accel(GM: float, b0: float, m1: float, m2: float, omega: float, y: Any
                     ) -> tuple[Any, Any, Any, Any]:
-    """ρ̈ of the rigid dumbbell in S' components (App. F [RECON]) and λ = T/(μ|ρ|).
+    """Compute ρ̈ of the rigid dumbbell in S' components (App. F [RECON]) and λ = T/(μ|ρ|).
 
     G1 − G2 = −(GM/b0³)[ρ + b(y1 − y2) + d1 y1 − d2 y2] (d1 = (m2/M)ρ, d2 = −(m1/M)ρ,
     y_i of :func:`_inv_cube_minus_one`); A = G1 − G2 − ω×(ω×ρ) − 2ω×ρ̇ with ω = ω e'1;
-    ρ̈ = A − λρ, λ = (ρ·A + |ρ̇|²)/|ρ|² from d²|ρ|²/dt² = 0.  ``y`` is (6,) or (6, N).
+    ρ̈ = A − λρ, λ = (ρ·A + |ρ̇|²)/|ρ|² from d²|ρ|²/dt² = 0.
+
+    Parameters
+    ----------
+    GM : float
+        m³/s².
+    b0 : float
+        Orbit radius, m.
+    m1, m2 : float
+        The masses, kg.
+    omega : float
+        Orbital rate, rad/s.
+    y : (6,) or (6, N) float64
+        (ρ, ρ̇), S' components, m and m/s.
+
+    Returns
+    -------
+    ax, ay, az : float or (N,) float64
+        ρ̈, m/s².
+    lam : float or (N,) float64
+        λ, 1/s².
     """
     M = m1 + m2
     k = GM / b0 ** 3
@@ -235,7 +290,7 @@ def libration_accel(GM: float, b0: float, m1: float, m2: float, omega: float, y:
 
 
 def libration_rhs(GM: float, b0: float, m1: float, m2: float, omega: float):
-    """The right-hand side (ρ, ρ̇) -> (ρ̇, ρ̈) of :func:`libration_accel`."""
+    """Build the right-hand side (ρ, ρ̇) -> (ρ̇, ρ̈) of :func:`libration_accel`."""
 
     def rhs(_t: float, y: Array) -> Array:
         ax, ay, az, _ = libration_accel(GM, b0, m1, m2, omega, y)
@@ -265,7 +320,19 @@ def libration_rhs(GM: float, b0: float, m1: float, m2: float, omega: float):
 )
 def dumbbell_satellite(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: float,
                        mode: str, theta0: float, theta_dot0: float) -> Run:
-    """D2: ρ integrated with exact gravity and the stick tension; the marker is m1."""
+    """Simulate D2: ρ integrated with exact gravity and the stick tension; the marker is m1.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "dumbbell-satellite").
+
+    Returns
+    -------
+    Run
+    """
     if not s < b0:
         raise ParameterError("dumbbell-satellite: parameter s must be < b0")
     n = t.shape[0]

@@ -1,11 +1,9 @@
-"""The turntable scenarios T0-T4 (§15, §8.2, §8.3; docs/scenarios.md "Turntable geometry").
+"""The turntable scenarios T0-T4 (§15, §8.2, §8.3; docs/scenarios.md, "Turntable").
 
-Shared geometry (15.4c), (15.8), (15.12): S is the turntable case with its origin at the
-spindle; S' is glued to the turntable with its origin at distance b from the spindle and
-e'_2 pointing at the spindle.  The turntable angle is φ(t) = φ0 + ω t + ω̇ t²/2 (15.10), so
-``Q = Rz(φ)`` and ``R = Rz(−φ)`` (15.2.4), ``b = (b sinφ, −b cosφ, 0)`` in S (15.12) and
-ω = φ̇ ẑ.  This is Special Case #1 (4.4).  Every motion is a closed form, differentiated
-by hand; the other quantities follow from the forward (or inverse) problem.
+S is the turntable case, origin at the spindle; S' is glued to the turntable at distance b
+from it, φ(t) = φ0 + ω t + ω̇ t²/2 (15.10), ``R = Rz(−φ)`` (15.2.4), b by (15.12): Special
+Case #1 (4.4).  Every motion is a closed form differentiated by hand; the rest follows from
+the forward (or the inverse) problem.
 """
 
 from __future__ import annotations
@@ -36,7 +34,25 @@ def _common(**overrides: Any) -> tuple[Param, ...]:
 
 def turntable_frame(t: Array, omega: float, omega_dot: float, b: float, phi0: float
                     ) -> tuple[FrameMotion, Array]:
-    """The turntable frame motion and φ(t); b, ḃ_S, b̈_S differentiated from (15.12)."""
+    """Build the turntable frame motion; b, ḃ_S, b̈_S differentiated from (15.12).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    omega, omega_dot : float
+        ω(0) (rad/s) and the constant ω̇ (rad/s²).
+    b : float
+        Distance of the S' origin from the spindle, m.
+    phi0 : float
+        φ(0), rad.
+
+    Returns
+    -------
+    frame : FrameMotion
+    phi : (N,) float64
+        φ(t), rad (15.10).
+    """
     n = t.shape[0]
     phi = phi0 + omega * t + 0.5 * omega_dot * t * t
     w = omega + omega_dot * t
@@ -57,7 +73,7 @@ def _special_case(b: float) -> str:
 
 
 def _in_S(frame: FrameMotion, *vectors_Sp: Array) -> ParticleMotion:
-    """A natural S' motion given in S' components, converted to S components."""
+    """Convert a natural S' motion given in S' components to S components."""
     return ParticleMotion(*(to_S(frame.R, v) for v in vectors_Sp))
 
 
@@ -77,7 +93,21 @@ def _revolution(p: dict[str, Any]) -> float:
 )
 def turntable_rest(t: Array, *, omega: float, omega_dot: float, b: float, phi0: float,
                    mass: float, x0: float, y0: float) -> Run:
-    """T0: r' = r'0 constant in S', v' = a' = 0; a = ω̇×r + ω×(ω×r) (8.2.4)."""
+    """Simulate T0: r' = r'0 constant in S', v' = a' = 0.
+
+    a = ω̇×r + ω×(ω×r) (8.2.4).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "turntable-rest").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     zero = np.zeros((n, 3))
@@ -90,7 +120,7 @@ def turntable_rest(t: Array, *, omega: float, omega_dot: float, b: float, phi0: 
 
 def locals_params(omega: float, omega_dot: float, b: float, phi0: float, mass: float,
                   **rest: Any) -> dict[str, Any]:
-    """The parameter dict stored in the metadata."""
+    """Build the parameter dict stored in the metadata."""
     return {"omega": omega, "omega_dot": omega_dot, "b": b, "phi0": phi0, "mass": mass, **rest}
 
 
@@ -107,7 +137,21 @@ def locals_params(omega: float, omega_dot: float, b: float, phi0: float, mass: f
 )
 def turntable_ant(t: Array, *, omega: float, omega_dot: float, b: float, phi0: float,
                   mass: float, r0: float, V: float, theta0: float) -> Run:
-    """T1 (15.1.3-7): r' = (r'0 − Vt)(cosθ', sinθ', 0), v' = −V(cosθ', sinθ', 0), a' = 0."""
+    """Simulate T1 (15.1.3-7): the ant walking straight in S'.
+
+    r' = (r'0 − Vt)(cosθ', sinθ', 0), v' = −V(cosθ', sinθ', 0), a' = 0.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "turntable-ant").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     u = stack3(math.cos(theta0), math.sin(theta0), 0.0, n)
@@ -133,8 +177,22 @@ def turntable_ant(t: Array, *, omega: float, omega_dot: float, b: float, phi0: f
 )
 def turntable_spiral(t: Array, *, omega: float, omega_dot: float, b: float, phi0: float,
                      mass: float, r0: float, V: float, Omega: float) -> Run:
-    """T2 (15.2.1): r' = Rz(Ωt)(r'0−Vt, 0, 0), v' = Rz(Ωt)(−V, Ω(r'0−Vt), 0),
-    a' = Rz(Ωt)(−Ω²(r'0−Vt), −2ΩV, 0), all in S' components."""
+    """Simulate T2 (15.2.1): the ant on a spiral in S'.
+
+    r' = Rz(Ωt)(r'0−Vt, 0, 0), v' = Rz(Ωt)(−V, Ω(r'0−Vt), 0), a' = Rz(Ωt)(−Ω²(r'0−Vt), −2ΩV, 0),
+    all in S' components.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "turntable-spiral").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     rho = r0 - V * t
@@ -150,7 +208,7 @@ def turntable_spiral(t: Array, *, omega: float, omega_dot: float, b: float, phi0
 
 
 def _circle_time(x0: float, y0: float, V: float, theta: float, radius: float = 1.0) -> float:
-    """Time for r0 + V t n̂ to reach the circle |r| = radius (§15.3 plot lengths)."""
+    """Return the time for r0 + V t n̂ to reach the circle |r| = radius, s (§15.3 plot lengths)."""
     nx, ny = math.cos(theta), math.sin(theta)
     proj = x0 * nx + y0 * ny
     disc = proj * proj - (x0 * x0 + y0 * y0 - radius * radius)
@@ -174,7 +232,21 @@ def _circle_time(x0: float, y0: float, V: float, theta: float, radius: float = 1
 )
 def turntable_flying_ant(t: Array, *, omega: float, omega_dot: float, b: float, phi0: float,
                          mass: float, x0: float, y0: float, V: float, theta: float) -> Run:
-    """T3 (15.3.1-2): r = r0 + V t n̂, v = V n̂, a = 0 in S; r', v', a' by (13.3.2a,b,d)."""
+    """Simulate T3 (15.3.1-2): the ant flying straight in S.
+
+    r = r0 + V t n̂, v = V n̂, a = 0 in S; r', v', a' by (13.3.2a,b,d).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "turntable-flying-ant").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     nx, ny = math.cos(theta), math.sin(theta)
@@ -209,8 +281,22 @@ _PUCK_DIRECTIONS = {"black": (0.0, 1.0), "red": (0.0, -1.0), "orange": (-1.0, 0.
 )
 def turntable_projectiles(t: Array, *, a: float, omega: float, omega_dot: float, Vp: float,
                           puck: str, mass: float) -> Run:
-    """T4: launched at r'(0) = (a, 0, 0) with v'(0) = V' along the puck's direction; then
-    r = r0 + v0 t in S with v0 = v'(0) + ω×r0 (6.6c), i.e. the S launch data of §15.4."""
+    """Simulate T4: a puck launched on the turntable.
+
+    Launched at r'(0) = (a, 0, 0) with v'(0) = V' along the puck's direction; then r = r0 + v0 t
+    in S with v0 = v'(0) + ω×r0 (6.6c), i.e. the S launch data of §15.4.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Sample times, s.
+    **params
+        The registered parameters (units and meaning: docs/scenarios.md, "turntable-projectiles").
+
+    Returns
+    -------
+    Run
+    """
     n = t.shape[0]
     frame, _ = turntable_frame(t, omega, omega_dot, 0.0, 0.0)
     dx, dy = _PUCK_DIRECTIONS[puck]

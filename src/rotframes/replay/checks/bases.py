@@ -10,7 +10,24 @@ from rotframes.replay.planes import Planes, norms
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
-    """All k vectors logged in both bases in one pass over (k, 3, n) blocks."""
+    """Check ``(X)' = R (X)`` (1.1.2) for all k vectors logged in both bases.
+
+    One pass over the (k, 3, n) blocks; the tolerance is ``3 K_ROUND ε |X|``.
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict, the worst of the k vectors (or skipped).
+    """
     key = "(X)' = R (X) for every vector in both bases"
     if not p.both:
         return [skipped(key, "bases", "the log holds S components only")]

@@ -1,11 +1,9 @@
-"""Derivative checks (class 4), independent of every formula: d/dt of the logged S (S')
-components against the logged ∂S (∂S') derivative, ``Ṙ Rᵀ = −[ω']×``, dω/dt = ω̇.
+"""Derivative checks (class 4), independent of every formula (the Commutation Theorem (1.11.1)).
 
-A residual is held to :data:`SAFETY` times the local estimate of the finite-difference
-truncation error (6th- vs 4th-order stencils, :mod:`rotframes.replay.finite_diff`) plus the
-rounding of the stencil and, for integrated motions, the accuracy the integrator was asked
-for.  Where the sampling does not resolve the motion the estimate means nothing: those
-samples are counted as not judged (docs/checks.md).
+d/dt of the logged S (S') components against the logged ∂S (∂S') derivative,
+``Ṙ Rᵀ = −[ω']×`` and dω/dt = ω̇, each held to :data:`SAFETY` times a local estimate of the
+finite-difference truncation error plus rounding; samples the sampling does not resolve are
+counted as not judged (docs/checks.md).
 """
 
 from __future__ import annotations
@@ -47,8 +45,11 @@ UNRESOLVED = (f"sampled too coarsely to differentiate there (the frame turns mor
 
 
 def _lifted(p: Planes, lift: dict[str, Array], name: str) -> Array:
-    """The rounding magnitude of a logged vector over the whole window: its own size, or
-    that of the terms of the relation that computed it (from the identities)."""
+    """Return the rounding magnitude of a logged vector over the whole window, (n,) float64.
+
+    Its own size, or that of the terms of the relation that computed it (``lift``, from the
+    identities) where larger.
+    """
     own = p.mag(name)
     top = lift.get(name)
     if top is None:
@@ -59,6 +60,29 @@ def _lifted(p: Planes, lift: dict[str, Array], name: str) -> Array:
 
 
 def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]:
+    """Check every logged derivative pair and ``Ṙ Rᵀ = −[ω']×`` by finite differences.
+
+    For each pair (X, ∂S X, ∂S' X) of the catalogue: d/dt of the S components of X against the
+    logged ∂S X and d/dt of its S' components against ∂S' X, 7-point stencils with a 5-point
+    truncation estimate (:mod:`rotframes.replay.finite_diff`).
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    lift : dict of str to (n_core,) float64
+        Lifted rounding magnitudes of the logged vectors (from
+        :func:`~rotframes.replay.checks.identities.residuals`).
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check (:class:`Part` or :class:`Conserved`).
+    """
     core = p.core
     if p.n < 7:
         return [skipped("d/dt of logged histories", "derivatives", "fewer than 7 samples")]
@@ -137,17 +161,30 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
 
 def _mark_unresolved(unresolved: Array, trunc: Array, deriv_mag: Array, rounding: Array,
                      core: slice) -> None:
-    """Mark the core samples (``unresolved`` (n_core,) bool, in place) that the sampling
-    does not resolve, given one history's truncation estimate and the size of its
-    derivative, both from the history alone (a faulty logged derivative cannot hide itself
-    here: a history that varies where its logged derivative is zero is judged, and fails).
+    """Mark, in place, the core samples that the sampling does not resolve.
 
-    A sample is coarse where the estimate exceeds MAX_RELATIVE_TRUNCATION of |D7 x| and the
-    rounding of the stencil (a history that is rounding noise, as a zero vector computed as
-    a difference, is not unresolved); a stretch is unresolved where most of the
-    ±COARSE_HALF samples around it are coarse.  A planted glitch on a few samples raises the
-    estimate only over the stencil's footprint, well under half of that neighbourhood, so
-    it is still judged (and fails)."""
+    Both inputs come from the history alone, so a faulty logged derivative cannot hide itself
+    here: a history that varies where its logged derivative is zero is judged, and fails.  A
+    sample is coarse where the estimate exceeds MAX_RELATIVE_TRUNCATION of |D7 x| and the
+    rounding of the stencil (a history that is rounding noise, as a zero vector computed as a
+    difference, is not unresolved); a stretch is unresolved where most of the ±COARSE_HALF
+    samples around it are coarse.  A planted glitch on a few samples raises the estimate only
+    over the stencil's footprint, well under half of that neighbourhood, so it is still judged
+    (and fails).
+
+    Parameters
+    ----------
+    unresolved : (n_core,) bool
+        Updated in place.
+    trunc : (n,) float64
+        The history's truncation estimate, rolled over ±ROLL samples.
+    deriv_mag : (n,) float64
+        |D7 x|, the size of its derivative (used as scratch).
+    rounding : (n,) float64
+        The rounding of the stencil.
+    core : slice
+        The window's core.
+    """
     floor = np.multiply(deriv_mag, MAX_RELATIVE_TRUNCATION, out=deriv_mag)  # (a scratch)
     coarse = trunc > np.maximum(floor, rounding, out=floor)
     if coarse.any():
@@ -155,8 +192,10 @@ def _mark_unresolved(unresolved: Array, trunc: Array, deriv_mag: Array, rounding
 
 
 def _time_origin(meta: dict[str, Any]) -> float:
-    """The time at which a closed form's time argument is zero (``meta["time_origin"]``,
-    default 0): a phase ω (t − t0) is rounded to ε |ω (t − t0)|."""
+    """Return the time at which a closed form's time argument is zero, s.
+
+    ``meta["time_origin"]``, default 0: a phase ω (t − t0) is rounded to ε |ω (t − t0)|.
+    """
     try:
         t0 = float(meta.get("time_origin", 0.0))
     except (TypeError, ValueError):

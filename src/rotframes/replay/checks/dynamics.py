@@ -1,6 +1,9 @@
-"""Dynamics checks (class 5), where S is inertial and the real force is logged:
-F = m a, m a' = F + ΣF'_fict with the fictitious forces of (8.1.8), and the conserved
-quantities the metadata declares (judged at the merge against the first sample's value)."""
+"""Dynamics checks (class 5), where S is inertial and the real force is logged.
+
+F = m a (8.1.2), m a' = F + ΣF'_fict with the fictitious forces of (8.1.8), each force
+against its term, and the conserved quantities the metadata declares (judged at the merge
+against the first sample's value).
+"""
 
 from __future__ import annotations
 
@@ -29,6 +32,25 @@ from rotframes.schemas import FICTITIOUS
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """Check F = m a (8.1.2), m a' = F + ΣF'_fict and each fictitious force (8.1.8).
+
+    Also evaluates the declared conserved quantities over the core, as :class:`Conserved`
+    items judged at the merge.
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check (:class:`Part` or :class:`Conserved`).
+    """
     meta = p.meta
     m = meta.get("mass")
     inertial = bool(meta.get("inertial"))
@@ -83,8 +105,10 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
 
 
 class _ExprNames(Mapping[str, Any]):
-    """The names an expression may use, built on demand from a window's core (a name the
-    expression does not use costs nothing)."""
+    """The names an expression may use, built on demand from a window's core.
+
+    A name the expression does not use costs nothing.
+    """
 
     def __init__(self, p: Planes) -> None:
         self._p = p
@@ -131,7 +155,7 @@ class _ExprNames(Mapping[str, Any]):
 
 
 def integration_steps(meta: dict[str, Any], fallback: int) -> float:
-    """Integrator steps over which local errors of a conserved quantity may add up."""
+    """Return the integrator steps over which local errors of a conserved quantity may add up."""
     integ = meta.get("integration") or {}
     try:
         return max(1.0, float(integ["steps"]))
@@ -141,9 +165,25 @@ def integration_steps(meta: dict[str, Any], fallback: int) -> float:
 
 def judge_conserved(c: Conserved, first: tuple[float, float], meta: dict[str, Any],
                     n: int, keep: bool) -> Part:
-    """A conserved quantity over one window against ``first`` = (value, magnitude) at the
-    first sample of the log; ``n`` samples merged so far (the integrator's error grows
-    with the steps)."""
+    """Judge a conserved quantity over one window against its value at the log's first sample.
+
+    Parameters
+    ----------
+    c : Conserved
+        Values and magnitudes over the window's core.
+    first : tuple of float
+        (value, magnitude) at the first sample of the log.
+    meta : dict
+        The log's metadata (the integrator's tolerance and steps).
+    n : int
+        Samples merged so far (the integrator's error grows with the steps).
+    keep : bool
+        Keep the per-sample series.
+
+    Returns
+    -------
+    Part
+    """
     v0, m0 = first
     n_int = integration_steps(meta, n)
     tol = K_ROUND * (EPS + integration_rtol(meta) * n_int) * (c.mag + m0)

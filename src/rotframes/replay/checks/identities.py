@@ -1,15 +1,9 @@
-"""Identity checks (class 3): the relations a log must satisfy (docs/physics.md,
-docs/checks.md), with rounding magnitudes.
+"""Identity checks (class 3): the relations a log must satisfy (docs/physics.md, docs/checks.md).
 
-Position (6.1), the G rule (2.1) on every vector with both derivatives, the transfers
-through b, the commutators ((2.1) twice, with (2.6)), the closed forms (6.6c), (7.2), (7.4),
-(7.6a), (7.6b),
-(7.12), the special-case claims of the metadata (4.4.2), (7.13), and the angular momenta
-(1.9.3), (1.9.6) or, for a rigid body, (I.2).
-
-Each relation is written once, as ``lhs − rhs`` over magnitude-carrying terms :class:`T`:
-a term holds (3, n) component planes and an (n,) bound on the magnitudes that went into it
-(|ω||r| for ω×r), so the check holds the residual to ``K_ROUND · ε`` times that bound.
+Position (6.1), the G rule (2.1), the transfers through b, the commutators ((2.1), (2.6)),
+the closed forms (6.6c), (7.2), (7.4), (7.6a), (7.6b), (7.12), the special-case claims
+(4.4.2), (7.13) and the angular momenta (1.9.3), (1.9.6), (I.2), each written once as
+``lhs − rhs`` over terms :class:`T` that carry a bound on the magnitudes that went into them.
 """
 
 from __future__ import annotations
@@ -27,13 +21,25 @@ from rotframes.replay.planes import Planes, cross3, norm3
 
 # -- magnitude-carrying terms for the identities --------------------------------------------
 class T:
-    """(3, n) component planes with a rounding-magnitude bound per sample (n,).
+    """A term of a relation: (3, n) component planes with a rounding-magnitude bound per sample.
 
-    ``own``: the arrays were made by the arithmetic that made this term and nothing else
-    refers to them, so the next operation may reuse them in place.  ``memo``: the window's
-    table of cross products (ω×v' appears in five relations; it is computed once), set on
-    the terms of logged vectors.  A term that is neither owned nor memoised is a logged
-    vector's or a memoised product, alive as long as the window's :class:`Terms`."""
+    The residual of a relation is held to ``K_ROUND · ε`` times the bound (|ω||r| for ω×r).
+
+    Attributes
+    ----------
+    v : (3, n) float64
+        The term's components.
+    m : (n,) float64
+        The bound on the magnitudes that went into it.
+    own : bool
+        The arrays were made by the arithmetic that made this term and nothing else refers
+        to them, so the next operation may reuse them in place.
+    memo : dict or None
+        The window's table of cross products (ω×v' appears in five relations; it is computed
+        once), set on the terms of logged vectors.  A term that is neither owned nor memoised
+        is a logged vector's or a memoised product, alive as long as the window's
+        :class:`Terms`.
+    """
 
     __slots__ = ("v", "m", "own", "memo")
 
@@ -63,7 +69,7 @@ class T:
 
 
 def X(a: T, b: T) -> T:
-    """ω × r with magnitude |ω||r| (memoised for terms that are not temporaries)."""
+    """Compute ω × r with magnitude |ω||r| (memoised for terms that are not temporaries)."""
     memo = a.memo if a.memo is not None else b.memo
     key = (id(a), id(b))
     if memo is not None and not (a.own or b.own):
@@ -96,13 +102,13 @@ class Identity(NamedTuple):
 
 
 def _g_rule(label: str, eq: str, dS: str, dSp: str, x: str) -> Identity:
-    """The G rule (2.1) on the vector x: ∂S x − ∂S' x = ω × x."""
+    """Build the G rule (2.1) on the vector x: ∂S x − ∂S' x = ω × x."""
     return Identity(label, eq, dS, (dS, dSp), ("omega", x),
                     lambda q: getattr(q, dS) - getattr(q, dSp) - X(q.omega, getattr(q, x)))
 
 
 def _transfer(label: str, eq: str, total: str, particle: str, frame: str) -> Identity:
-    """A transfer through b: total = particle (of r') + frame (of b), e.g. (6.4)."""
+    """Build a transfer through b: total = particle (of r') + frame (of b), e.g. (6.4)."""
     return Identity(label, eq, total, (total, particle, frame), (),
                     lambda q: getattr(q, total) - getattr(q, particle) - getattr(q, frame))
 
@@ -182,11 +188,22 @@ class Terms:
 
 
 def lift_groups(live: list[tuple[str, ...]]) -> list[tuple[list[int], set[str]]]:
-    """Relations joined through common plain terms (union-find): (relation indices, names).
+    """Join the relations that share plain terms (union-find).
 
     A logged vector was computed by one of the relations it appears in, so it carries the
     rounding of that relation's terms; through common terms every relation of a group can
-    inherit the largest magnitude of the group."""
+    inherit the largest magnitude of the group.
+
+    Parameters
+    ----------
+    live : list of tuple of str
+        The plain terms of each relation.
+
+    Returns
+    -------
+    list of (list of int, set of str)
+        Per group, the relations' indices and the names of their plain terms.
+    """
     parent = list(range(len(live)))
 
     def root(i: int) -> int:
@@ -212,8 +229,19 @@ def lift_groups(live: list[tuple[str, ...]]) -> list[tuple[list[int], set[str]]]
 
 @dataclass
 class Residual:
-    """One identity over a window's core: |lhs − rhs| and the magnitude scale L of its terms
-    (lifted over its group, see :func:`lift_groups`); ``missing`` names unlogged terms."""
+    """One identity over a window's core.
+
+    Attributes
+    ----------
+    name, equation, lead : str
+        The relation, its equation label and the quantity it is reported under.
+    residual : (n_core,) float64 or None
+        |lhs − rhs|, in the unit of the relation's terms.
+    scale : (n_core,) float64 or None
+        The magnitude scale L of its terms, lifted over its group (:func:`lift_groups`).
+    missing : tuple of str
+        The unlogged terms (then the residual is None).
+    """
 
     name: str
     equation: str
@@ -224,8 +252,21 @@ class Residual:
 
 
 def residuals(p: Planes) -> tuple[list[Residual], dict[str, Array]]:
-    """Every identity the window's logged quantities allow, and the lifted magnitude of
-    each plain term (the rounding scale the derivative check gives a logged vector)."""
+    """Compute every identity the window's logged quantities allow.
+
+    Parameters
+    ----------
+    p : Planes
+        One window.
+
+    Returns
+    -------
+    results : list of Residual
+        Every identity of the table, in order.
+    lift : dict of str to (n_core,) float64
+        The lifted magnitude of each plain term: the rounding scale the derivative check
+        gives a logged vector.
+    """
     q = Terms(p)
     out: list[Residual] = []
     live: list[tuple[int, tuple[str, ...], Array]] = []
@@ -250,10 +291,28 @@ def residuals(p: Planes) -> tuple[list[Residual], dict[str, Array]]:
 
 # -- the checks ---------------------------------------------------------------------------
 def check(p: Planes, t: Array, keep: bool) -> tuple[list[Item], dict[str, Array]]:
-    """Each relation's residual against ``K_ROUND ε L``, where L is the magnitude sum of
-    its terms, lifted to the largest of the relations sharing a plain term with it: a logged
-    vector was computed by one of these relations and carries the rounding of *its* terms (a
-    small a_S'S = a − ω×v keeps the rounding of the large a and ω×v)."""
+    """Check each relation's residual against ``K_ROUND ε L``.
+
+    L is the magnitude sum of its terms, lifted to the largest of the relations sharing a plain
+    term with it: a logged vector was computed by one of these relations and carries the
+    rounding of *its* terms (a small a_S'S = a − ω×v keeps the rounding of the large a and ω×v).
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    items : list of Item
+        One verdict per identity.
+    lift : dict of str to (n_core,) float64
+        As :func:`residuals`.
+    """
     out: list[Item] = []
     results, lift = residuals(p)
     for r in results:
@@ -267,6 +326,24 @@ def check(p: Planes, t: Array, keep: bool) -> tuple[list[Item], dict[str, Array]
 
 
 def special_case(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """Check the claims of Special Case #1: ḃ_S' = 0, b̈_S' = 0, b̈_SS' = 0 (4.4.2), (7.13).
+
+    Only when ``meta['special_case']`` contains ``SC1``.
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check (:class:`Part` or :class:`Conserved`).
+    """
     sc = str(p.meta.get("special_case") or "")
     key = "Special Case #1: ḃ_S' = b̈_S' = b̈_SS' = 0 (4.4.2), (7.13)"
     if "SC1" not in sc:
@@ -286,10 +363,26 @@ def special_case(p: Planes, t: Array, keep: bool) -> list[Item]:
 
 
 def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
-    """The angular momenta (1.9): L' = r' × m v' about O' (1.9.6); L = r × m v about O
-    (1.9.3), or for a rigid body whose body frame is S', (L)'_i = I'_i (ω)'_i in its
-    principal axes (I.2), as ``meta["angular_momentum"]`` says ("r x m v", the default,
-    or "I omega" with ``meta["inertia"]`` the three principal moments)."""
+    """Check the angular momenta (1.9): L' = r' × m v' about O' (1.9.6) and L.
+
+    L = r × m v about O (1.9.3), or for a rigid body whose body frame is S',
+    (L)'_i = I'_i (ω)'_i in its principal axes (I.2), as ``meta["angular_momentum"]`` says
+    ("r x m v", the default, or "I omega" with ``meta["inertia"]`` the three principal moments).
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check (:class:`Part` or :class:`Conserved`).
+    """
     kp, kL = "(1.9.6) L' = r' × m v'", "(1.9.3) L = r × m v"
     kind = str(p.meta.get("angular_momentum") or "r x m v")
     if kind == "I omega":

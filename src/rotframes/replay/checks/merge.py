@@ -13,8 +13,17 @@ from rotframes.run import Run
 
 
 class Checker:
-    """Merges the windows of one log, in order, into its report (a
-    :class:`~rotframes.replay.checks.engine.Merger`)."""
+    """The merger of one log's windows, in order, into its report.
+
+    A :class:`~rotframes.replay.checks.engine.Merger`.
+
+    Parameters
+    ----------
+    source : str
+        The log's name in the report.
+    keep_residuals : bool
+        Keep every check's per-sample series (for the residual plot).
+    """
 
     def __init__(self, source: str, keep_residuals: bool = False) -> None:
         self.source = source
@@ -30,13 +39,13 @@ class Checker:
         return self.acc[key]
 
     def start(self, run: Run) -> None:
-        """The log's metadata and the checks made once per log, from its first window."""
+        """Take the log's metadata and make the checks done once per log, from its first window."""
         self.meta = run.meta
         for part in structure.whole_log(run):
             self._a(part.key, part.cls).merge(part)
 
     def merge(self, n: int, items: list[Item]) -> None:
-        """One window's items (``n`` samples judged)."""
+        """Merge one window's items (``n`` samples judged)."""
         self.n += n
         for item in items:
             if isinstance(item, Conserved):
@@ -52,7 +61,7 @@ class Checker:
             judge_conserved(c, self.q0[c.quantity], self.meta, self.n, self.keep))
 
     def report(self) -> Report:
-        """Every check's verdict, in the order the checks first appeared."""
+        """Return every check's verdict, in the order the checks first appeared."""
         res = Report(self.source, self.n, [a.finish() for a in self.acc.values()])
         if self.keep:
             for key, a in self.acc.items():

@@ -1,5 +1,8 @@
-"""Structure checks (class 1): required quantities and schema version (once per log),
-finite values, t strictly increasing, R orthonormal with det +1 (per window)."""
+"""Structure checks (class 1): what a log must be before any relation is tested.
+
+Once per log, the required quantities and the schema version; per window, finite values,
+t strictly increasing, R orthonormal with det +1 (docs/checks.md).
+"""
 
 from __future__ import annotations
 
@@ -17,8 +20,17 @@ R_ROUNDING = 64
 
 
 def whole_log(run: Run) -> list[Part]:
-    """The checks made once per log, from its first window's run: the required quantities
-    are logged, the schema version is known."""
+    """Make the checks done once per log: the required quantities, the schema version.
+
+    Parameters
+    ----------
+    run : Run
+        The log's first window.
+
+    Returns
+    -------
+    list of Part
+    """
     missing = [n for n in REQUIRED if n not in run]
     required = Part("required quantities", "structure", samples=len(REQUIRED),
                     failures=len(missing),
@@ -36,7 +48,22 @@ def whole_log(run: Run) -> list[Part]:
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
-    """The per-window structure checks over the core ``t`` (n_core,) of ``p``."""
+    """Make the per-window structure checks: finite values, t increasing, R a rotation.
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log.
+    t : (n_core,) float64
+        Times of the window's core (the samples judged), s.
+    keep : bool
+        Keep each check's per-sample series (t, residual, tolerance) for the residual plot.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check (:class:`Part` or :class:`Conserved`).
+    """
     core = p.core
     out: list[Item] = []
     key = "finite values"

@@ -1,12 +1,9 @@
-"""Verdicts of the checks: one window's reduction (:class:`Part`, or a :class:`Conserved`
-value judged at the merge), one check over a whole log (:class:`CheckResult`), and the
-report of every check of one log (:class:`Report`); the rounding allowance every check
-class shares (:data:`EPS`, :data:`K_ROUND`).
+"""Verdicts of the checks, from one window's :class:`Part` to a log's :class:`Report`.
 
-A check is judged per sample by ``ratio = residual / tolerance``; a sample fails when the
-ratio exceeds 1 or is not a number.  A window reduces each check to a :class:`Part` (its
-worst sample, the count of failures), so windows can be checked in parallel and merged in
-order: the result is the same as one pass over the log.
+A sample fails when ``residual / tolerance`` exceeds 1 or is not a number; a window reduces
+each check to its worst sample and its count of failures, so windows can be checked in
+parallel and merged in order with the result of one pass.  The rounding allowance every
+check class shares (:data:`EPS`, :data:`K_ROUND`) is here.
 """
 
 from __future__ import annotations
@@ -105,21 +102,43 @@ class Part:
 
 
 def skipped(key: str, cls: str, why: str, quantity: str = "") -> Part:
+    """Return a check that was not made, and why."""
     return Part(key, cls, quantity, skip=why)
 
 
 def failed(key: str, cls: str, why: str, quantity: str = "") -> Part:
-    """A check that cannot be judged because the log contradicts itself (it fails)."""
+    """Return a check that cannot be judged because the log contradicts itself (it fails)."""
     return Part(key, cls, quantity, failures=1, note=why)
 
 
 def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
           quantity: str = "", judged: Array | None = None, keep: bool = False,
           unjudged_why: str = "") -> Part:
-    """Reduce a check over one window: residual (n,) against tol (n,) at times t (n,).
+    """Reduce a check over one window to its worst sample and its count of failures.
 
-    ``judged`` (n,) bool leaves the other samples out (counted as not judged, for the
-    reason ``unjudged_why``)."""
+    Parameters
+    ----------
+    key, cls : str
+        The check's name and class.
+    t : (n,) float64
+        Times, s.
+    residual : (n,) float64
+        The residual per sample, in the unit of the checked quantity.
+    tol : (n,) float64 or float
+        The tolerance, same unit.
+    quantity : str
+        The quantity the check is reported under.
+    judged : (n,) bool, optional
+        Leaves the other samples out (counted as not judged, for ``unjudged_why``).
+    keep : bool
+        Keep the series (t, residual, tol).
+    unjudged_why : str
+        Why samples were left out.
+
+    Returns
+    -------
+    Part
+    """
     residual = np.asarray(residual, dtype=np.float64)
     tol = np.broadcast_to(np.asarray(tol, dtype=np.float64), residual.shape)
     part = Part(key, cls, quantity)
@@ -146,8 +165,16 @@ def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
 
 
 class Conserved:
-    """A conserved quantity's value and magnitude over one window's core (judged against
-    its value at the first sample of the log, so merged in order)."""
+    """A conserved quantity's value and magnitude over one window's core.
+
+    Judged against its value at the first sample of the log, so merged in order.
+
+    Attributes
+    ----------
+    key, quantity : str
+    t, val, mag : (n_core,) float64
+        Times (s), values and magnitudes.
+    """
 
     __slots__ = ("key", "quantity", "t", "val", "mag")
 
@@ -159,8 +186,10 @@ Item = Part | Conserved
 
 
 def integration_rtol(meta: dict[str, Any]) -> float:
-    """The relative accuracy the integrator of the logged motion was asked for
-    (``meta["integration"]["rtol"]``, 0 for closed forms): it widens every rounding bound."""
+    """Return the relative accuracy the integrator of the logged motion was asked for.
+
+    ``meta["integration"]["rtol"]``, 0 for closed forms: it widens every rounding bound.
+    """
     integ = meta.get("integration") or {}
     try:
         return float(integ.get("rtol", 0.0))
@@ -172,7 +201,16 @@ _TINY = float(np.finfo(np.float64).tiny)
 
 
 def safe_ratio(residual: Array, tol: Array) -> Array:
-    """residual / tol where 0/0 is a pass (0) and x/0, NaN and infinite residuals fail (inf)."""
+    """Return residual / tol where 0/0 passes (0) and x/0, NaN and infinite residuals fail (inf).
+
+    Parameters
+    ----------
+    residual, tol : (..., n) float64
+
+    Returns
+    -------
+    (..., n) float64
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(tol > 0, residual / tol, np.where(residual > 0, np.inf, 0.0))
     ratio = np.where(np.isfinite(residual), ratio, np.inf)
@@ -181,13 +219,30 @@ def safe_ratio(residual: Array, tol: Array) -> Array:
 
 def judge_worst(key: str, cls: str, t: Array, residual: Array, tol: Array,
                 quantities: tuple[str, ...], keep: bool = False) -> Part:
-    """Reduce one check of k quantities over one window: residual and tol (k, n) at times
-    t (n,).  A sample fails when any quantity fails there; the worst quantity of the worst
-    sample is reported, and the kept series holds each sample's worst quantity.
+    """Reduce one check of k quantities over one window to its worst sample.
 
-    A zero tolerance (a vector that is zero, as ω̇ of a uniform turn) is raised to the
-    smallest normal float: an exact zero residual passes, any other fails, and the common
-    path stays free of 0/0."""
+    A sample fails when any quantity fails there; the worst quantity of the worst sample is
+    reported, and the kept series holds each sample's worst quantity.  A zero tolerance (a
+    vector that is zero, as ω̇ of a uniform turn) is raised to the smallest normal float: an
+    exact zero residual passes, any other fails, and the common path stays free of 0/0.
+
+    Parameters
+    ----------
+    key, cls : str
+        The check's name and class.
+    t : (n,) float64
+        Times, s.
+    residual, tol : (k, n) float64
+        Residual and tolerance per quantity and sample.
+    quantities : tuple of str
+        The k quantities' names.
+    keep : bool
+        Keep the series (t, residual, tol) of each sample's worst quantity.
+
+    Returns
+    -------
+    Part
+    """
     part = Part(key, cls)
     n = residual.shape[1]
     part.samples = n
@@ -223,6 +278,7 @@ class Accumulator:
         self.series: list[tuple[Array, Array, Array]] = []
 
     def merge(self, part: Part) -> None:
+        """Merge the next window's verdict of this check."""
         if part.skip is not None:
             if self.res.samples == 0:
                 self.res.status, self.res.detail = "skip", part.skip
@@ -246,6 +302,7 @@ class Accumulator:
             self.series.append(part.series)
 
     def finish(self) -> CheckResult:
+        """Return the check's verdict over the whole log."""
         if self.unjudged:
             why = f"{self.unjudged} samples not judged: {self.unjudged_why}"
             if self.res.samples == 0:

@@ -1,4 +1,7 @@
-"""Are two logs of the same run equal, bit for bit? (the cross-format check, docs/checks.md)"""
+"""Whether two logs of the same run are equal, bit for bit (the cross-format check).
+
+Used by ``rotframes compare`` (docs/checks.md).
+"""
 
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ class Difference:
     max_abs: float | None = None
 
     def line(self) -> str:
+        """Format the difference as one line of the report."""
         at = f" (first at sample {self.sample}" if self.sample is not None else ""
         mx = f", max |Δ| = {self.max_abs:.3g})" if self.max_abs is not None else (
             ")" if at else "")
@@ -35,7 +39,18 @@ def _first(a: np.ndarray, b: np.ndarray, what: str) -> Difference | None:
 
 
 def differences(a: Run, b: Run) -> list[Difference]:
-    """Every quantity on which ``a`` and ``b`` differ (empty when equal, bit for bit)."""
+    """List every quantity on which ``a`` and ``b`` differ.
+
+    Parameters
+    ----------
+    a, b : Run
+
+    Returns
+    -------
+    list of Difference
+        The first differing sample and the largest |Δ| of each of t, R, every vector in both
+        bases, the scalars and the metadata; empty when the runs are equal, bit for bit.
+    """
     out: list[Difference] = []
     if a.n != b.n:
         return [Difference(f"samples: {a.n} and {b.n}")]

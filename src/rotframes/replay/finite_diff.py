@@ -1,12 +1,9 @@
-"""First derivatives of sampled histories, with a truncation-error estimate.
+"""First derivatives of sampled histories, with a truncation-error estimate from the data.
 
-The derivative check compares d/dt of logged component histories with logged derivatives.
-Its tolerance must come from the data: here the derivative is taken with a 7-point
-(6th-order) stencil and with a 5-point (4th-order) one; their difference estimates the
-truncation error of the lower order, which bounds that of the higher one wherever the
-sampling resolves the motion.  Uniform grids use fixed central weights (the fast path);
-non-uniform grids and the ends of a series use Fornberg-style weights solved per sample
-(vectorised, a batch of 7×7 Vandermonde systems).
+Each derivative is taken with a 7-point (6th-order) and a 5-point (4th-order) stencil; their
+difference estimates the truncation error of the lower order, which bounds that of the
+higher one wherever the sampling resolves the motion.  Uniform grids use fixed central
+weights, non-uniform grids and the ends of a series per-sample Fornberg weights.
 """
 
 from __future__ import annotations
@@ -27,12 +24,31 @@ HALF = 3  # half-width of the widest stencil
 
 @dataclass(frozen=True)
 class Stencils:
-    """Weights for the samples of a time grid ``t``.
+    """Derivative weights for the samples of a time grid ``t``.
 
     Interior samples of a uniform grid use ``h`` and the central weights; the other samples
-    (``idx``) use the per-sample weights ``w7`` (N_idx, 7) over ``cols7`` and ``w5`` over
-    ``cols5``.  ``abs_sum`` is Σ|w7| per sample (for the rounding bound); ``k7`` and ``kE``
-    are the central taps of D7 and of D7 − D5 over offsets −3..3, divided by h.
+    (``idx``) use per-sample weights.
+
+    Attributes
+    ----------
+    t : (N,) float64
+        The grid, s.
+    n : int
+        N.
+    uniform : bool
+        Whether the grid is uniform (to 1e-9 h).
+    h : float
+        Mean step, s.
+    idx : (N_idx,) int
+        The samples with per-sample weights.
+    cols7, cols5 : (N_idx, 7), (N_idx, 5) int
+        Their neighbours.
+    w7, w5 : (N_idx, 7), (N_idx, 5) float64
+        Their weights, 1/s.
+    abs_sum : (N,) float64
+        Σ|w7| per sample, 1/s (for the rounding bound).
+    k7, kE : (7,) float64
+        The central taps of D7 and of D7 − D5 over offsets −3..3, divided by h.
     """
 
     t: Array
@@ -50,7 +66,15 @@ class Stencils:
 
 
 def _solve_weights(t: Array, samples: np.ndarray, npts: int) -> tuple[np.ndarray, Array]:
-    """Fornberg weights of the first derivative at ``samples`` over ``npts`` neighbours."""
+    """Solve the Fornberg weights of the first derivative at ``samples`` over ``npts`` neighbours.
+
+    Returns
+    -------
+    cols : (len(samples), npts) int
+        The neighbours.
+    w : (len(samples), npts) float64
+        The weights, 1/s (a batch of Vandermonde systems).
+    """
     n = t.shape[0]
     start = np.clip(samples - npts // 2, 0, n - npts)
     cols = start[:, None] + np.arange(npts)[None, :]
@@ -65,7 +89,22 @@ def _solve_weights(t: Array, samples: np.ndarray, npts: int) -> tuple[np.ndarray
 
 
 def stencils(t: Array) -> Stencils:
-    """Derivative weights for the grid ``t`` (N >= 7 samples)."""
+    """Compute the derivative weights for the grid ``t``.
+
+    Parameters
+    ----------
+    t : (N,) float64
+        Times, s, increasing, N >= 7.
+
+    Returns
+    -------
+    Stencils
+
+    Raises
+    ------
+    ValueError
+        Fewer than 7 samples.
+    """
     n = t.shape[0]
     if n < 7:
         raise ValueError("the derivative check needs at least 7 samples")
@@ -86,8 +125,21 @@ def stencils(t: Array) -> Stencils:
 
 
 def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
-    """``(D7, D7 − D5)`` of ``x`` (..., N) along its last axis: the 6th-order derivative and
-    its difference from the 4th-order one (the truncation-error estimate, signed)."""
+    """Differentiate ``x`` along its last axis: D7 and the signed truncation estimate D7 − D5.
+
+    Parameters
+    ----------
+    st : Stencils
+        For the grid of ``x``.
+    x : (..., N) float64
+        The histories.
+
+    Returns
+    -------
+    d7, e : (..., N) float64
+        The 6th-order derivative and its difference from the 4th-order one, in units of x
+        per second.
+    """
     n = st.n
     d7 = np.empty(x.shape)
     e = np.empty(x.shape)
@@ -113,10 +165,30 @@ def derivative(st: Stencils, x: Array) -> tuple[Array, Array]:
 
 def residual_norms(st: Stencils, x: Array, want: Array, core: slice
                    ) -> tuple[Array, Array, Array]:
-    """``(|D7 x − want| over core, |D7 x − D5 x| and |D7 x| over the window)`` for (3, N)
-    planes: the derivative check's residual, its truncation estimate and the size of the
-    derivative the history itself shows, one component at a time (the stencils run as
-    ``np.convolve`` correlations; the ends use the per-sample weights)."""
+    """Compute the derivative check's residual, truncation estimate and derivative size.
+
+    One component at a time (the stencils run as ``np.convolve`` correlations; the ends use
+    the per-sample weights).
+
+    Parameters
+    ----------
+    st : Stencils
+    x : (3, N) float64
+        The history's planes.
+    want : (3, N) float64
+        The logged derivative, in units of x per second.
+    core : slice
+        The samples judged.
+
+    Returns
+    -------
+    residual : (n_core,) float64
+        |D7 x − want| over the core.
+    trunc : (N,) float64
+        |D7 x − D5 x| over the window.
+    size : (N,) float64
+        |D7 x| over the window.
+    """
     if not st.uniform:
         d7, e = derivative(st, x)
         r = d7[:, core] - want[:, core]
@@ -146,8 +218,19 @@ def residual_norms(st: Stencils, x: Array, want: Array, core: slice
 
 
 def rolling_max(x: Array, half: int) -> Array:
-    """max of ``x`` (n,) over the samples i−half..i+half (clipped at the ends), by doubling:
-    ~log2(2·half+1) passes instead of 2·half."""
+    """Compute the max of ``x`` over the samples i−half..i+half (clipped at the ends).
+
+    By doubling: ~log2(2·half+1) passes instead of 2·half.
+
+    Parameters
+    ----------
+    x : (n,) float64
+    half : int
+
+    Returns
+    -------
+    (n,) float64
+    """
     n = x.shape[0]
     width = 2 * half + 1
     if n == 0 or half == 0:
@@ -166,7 +249,17 @@ def rolling_max(x: Array, half: int) -> Array:
 
 
 def rolling_mean(x: Array, half: int) -> Array:
-    """mean of ``x`` (n,) over the samples i−half..i+half (clipped at the ends)."""
+    """Compute the mean of ``x`` over the samples i−half..i+half (clipped at the ends).
+
+    Parameters
+    ----------
+    x : (n,) float64
+    half : int
+
+    Returns
+    -------
+    (n,) float64
+    """
     n = x.shape[0]
     c = np.r_[0.0, np.cumsum(x, dtype=np.float64)]
     lo = np.clip(np.arange(n) - half, 0, n)

@@ -1,6 +1,9 @@
-"""Every quantity of a log at one instant: label, natural/cross, S and S' components, size;
-the split of a into a' + Euler + Coriolis + centripetal + frame (7.6a) and the fictitious
-forces (8.1.8), both from :mod:`rotframes.kinematics`."""
+"""Every quantity of a log at one instant, for ``rotframes inspect``.
+
+Label, natural/cross, S and S' components and size of each logged vector, the split of a
+into a' + Euler + Coriolis + centripetal + frame (7.6a) and the fictitious forces (8.1.8),
+both from :mod:`rotframes.kinematics`.
+"""
 
 from __future__ import annotations
 
@@ -20,14 +23,30 @@ _GROUPS = (("frame", "frame S' relative to S"), ("position", "positions"),
 
 
 def _pad(text: str, width: int) -> str:
-    """``text`` left-aligned in ``width`` terminal columns (combining marks, the dots of
-    ω̇ and b̈, take none)."""
+    """Left-align ``text`` in ``width`` terminal columns.
+
+    Combining marks (the dots of ω̇ and b̈) take none.
+    """
     shown = sum(1 for c in text if not unicodedata.combining(c))
     return text + " " * max(0, width - shown)
 
 
 def snapshot(run: Run, time: float) -> dict[str, Any]:
-    """Everything at the sample nearest ``time``, as plain JSON types."""
+    """Collect everything at the sample nearest ``time``, as plain JSON types.
+
+    Parameters
+    ----------
+    run : Run
+    time : float
+        s.
+
+    Returns
+    -------
+    dict
+        ``t``, ``sample``, ``R`` and, per quantity, its S and S' components and size; with the
+        terms of (7.6a) and the forces of (8.1.8) (``split_7_6a``, ``fictitious_8_1_8``) when
+        the run logs what they need.
+    """
     i = run.index_at(time)
     m = float(run.meta.get("mass", 1.0) or 1.0)
     quantities = []
@@ -79,7 +98,7 @@ def _v(x: list[float]) -> str:
 
 
 def format_snapshot(snap: dict[str, Any]) -> str:
-    """The snapshot as a terminal table."""
+    """Format a :func:`snapshot` as a terminal table."""
     lines = [f"{snap['scenario']} at t = {snap['t']:.9g} s (sample {snap['sample']}, "
              f"nearest to {snap['requested_t']:g})",
              f"  {'quantity':<10} {'label':<10} {'kind':<8} {'S components':<44} "

@@ -1,16 +1,9 @@
 """Windows of a log laid out component-major for the checker.
 
-A :class:`Run` holds every vector as an (N, 3) array (one sample per row).  The checks
-compute cross products, rotations, norms and finite-difference stencils component by
-component, which on (N, 3) rows means strided access.  A window is therefore copied once
-into one float64 buffer of *planes*: row ``3k + i`` holds component ``i`` of vector ``k``
-over the window's samples, contiguous, so every later operation is a contiguous numpy
-pass that stays in the cache (a window of 2^14 samples is 128 KiB per plane).  Copying the
-pieces of a window (the previous chunk's tail, the chunk, the next chunk's head) into the
-buffer is also what joins them: no intermediate concatenated Run is built.
-
-Shapes: ``Planes.t`` (n,); ``Planes.R`` (3, 3, n) with ``R[i, j]`` the (n,) series of
-``R_ij``; ``Planes.S[name]`` and ``Planes.Sp[name]`` (3, n), the S and S' components.
+A window is copied once into one float64 buffer of planes: row ``3k + i`` holds component
+``i`` of vector ``k`` over the window's samples (why component-major: docs/performance.md).
+``Planes.t`` is (n,), ``Planes.R`` (3, 3, n) with ``R[i, j]`` the series of ``R_ij``, and
+``Planes.S[name]``, ``Planes.Sp[name]`` (3, n) the S and S' components.
 """
 
 from __future__ import annotations
@@ -39,7 +32,16 @@ Piece = tuple[Run, int, int]  # samples a:b of a Run
 
 # -- plane algebra ---------------------------------------------------------------------------
 def cross3(a: Array, b: Array) -> Array:
-    """a × b for (3, n) planes."""
+    """Compute a × b for (3, n) planes.
+
+    Parameters
+    ----------
+    a, b : (3, n) float64
+
+    Returns
+    -------
+    (3, n) float64
+    """
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     np.multiply(a[1], b[2], out=out[0])
     out[0] -= a[2] * b[1]
@@ -51,7 +53,16 @@ def cross3(a: Array, b: Array) -> Array:
 
 
 def norm3(v: Array) -> Array:
-    """|v| per sample of (3, n) planes (also (k, n) planes: the norm over the k rows)."""
+    """Compute |v| per sample of (3, n) planes (of (k, n) planes: the norm over the k rows).
+
+    Parameters
+    ----------
+    v : (3, n) or (k, n) float64
+
+    Returns
+    -------
+    (n,) float64
+    """
     sq = np.square(v)
     s = sq[0]
     for i in range(1, v.shape[0]):
@@ -60,7 +71,16 @@ def norm3(v: Array) -> Array:
 
 
 def norms(rows: Array) -> Array:
-    """(k, n) norms of the k vectors stacked as (3k, n) planes (x, y, z rows of each)."""
+    """Compute the norms of k vectors stacked as (3k, n) planes (x, y, z rows of each).
+
+    Parameters
+    ----------
+    rows : (3k, n) float64
+
+    Returns
+    -------
+    (k, n) float64
+    """
     blk = rows.reshape(-1, 3, rows.shape[-1])
     out = np.square(blk[:, 0])
     tmp = np.square(blk[:, 1])
@@ -71,14 +91,45 @@ def norms(rows: Array) -> Array:
 
 
 def rotate(R: Array, x: Array) -> Array:
-    """``R x`` per sample: (3, 3, n) rotations applied to (3, n) components."""
+    """Apply rotations per sample: ``R x``.
+
+    Parameters
+    ----------
+    R : (3, 3, n) float64
+    x : (3, n) float64
+
+    Returns
+    -------
+    (3, n) float64
+    """
     return np.einsum("ijn,jn->in", R, x)
 
 
 # -- planes of one window --------------------------------------------------------------------
 @dataclass
 class Planes:
-    """One window of a log, component-major, with ``core`` the samples to be judged."""
+    """One window of a log, component-major, with ``core`` the samples to be judged.
+
+    Attributes
+    ----------
+    t : (n,) float64
+        Times, s.
+    R : (3, 3, n) float64
+        Attitudes, ``R[i, j]`` the series of ``R_ij``.
+    S, Sp : dict of str to (3, n) float64
+        S and S' components (``Sp`` holds the logged ones, and those computed by
+        :meth:`rows_Sp`).
+    logged_Sp : frozenset of str
+        The vectors whose S' components the log holds.
+    scalars : dict of str to (n,) float64
+    meta : dict
+        The log's metadata.
+    core : slice
+        The samples judged; the rest is context for the stencils.
+    buffer : (rows, n) float64
+        The planes buffer every array above is a view of.
+    layout : Layout
+    """
 
     t: Array
     R: Array
@@ -100,7 +151,10 @@ class Planes:
         return name in self.S
 
     def mag(self, name: str) -> Array:
-        """|x| over the whole window (the rounding scale of a logged vector)."""
+        """Return |x| over the whole window, (n,) float64.
+
+        The rounding scale of a logged vector; every vector's is computed in one pass.
+        """
         if not self._mag and self.S:  # every vector's at once: one pass over the S rows
             self._mag = dict(zip(self.layout.names,
                                  norms(self.buffer[9:9 + 3 * len(self.S)]), strict=True))
@@ -112,32 +166,40 @@ class Planes:
         return self.layout.sp_names
 
     def both_blocks(self) -> tuple[Array, Array]:
-        """(k, 3, n) S and S' components of the k vectors logged in both bases (views)."""
+        """Return the S and S' components of the k vectors logged in both bases.
+
+        Returns
+        -------
+        S, Sp : (k, 3, n) float64
+            Views of the buffer.
+        """
         k, v, n = len(self.both), len(self.S), self.n
         return (self.buffer[9:9 + 3 * k].reshape(k, 3, n),
                 self.buffer[9 + 3 * v:9 + 3 * (v + k)].reshape(k, 3, n))
 
     def rows_Sp(self, name: str) -> Array:
-        """S' components (3, n): as logged, else ``R (x)`` (computed once)."""
+        """Return the S' components (3, n): as logged, else ``R (x)`` (computed once)."""
         if name not in self.Sp:
             self.Sp[name] = rotate(self.R, self.S[name])
         return self.Sp[name]
 
     def as_samples(self, name: str, frame: str = "S") -> Array:
-        """(n_core, 3) view of the core samples (for the expression evaluator)."""
+        """Return an (n_core, 3) view of the core samples (for the expression evaluator)."""
         rows = self.S[name] if frame == "S" else self.rows_Sp(name)
         return rows[:, self.core].T
 
     def R_samples(self) -> Array:
-        """(n_core, 3, 3) view of the core rotations."""
+        """Return an (n_core, 3, 3) view of the core rotations."""
         return self.buffer[0:9, self.core].T.reshape(-1, 3, 3)
 
 
 @dataclass(frozen=True)
 class Layout:
-    """Which rows of a planes buffer hold what: R (rows 0-8), the S components of every
-    vector (those logged in both bases first, so that both blocks line up), the logged S'
-    components, then the scalars."""
+    """Which rows of a planes buffer hold what.
+
+    R (rows 0-8), the S components of every vector (those logged in both bases first, so that
+    both blocks line up), the logged S' components, then the scalars.
+    """
 
     order: tuple[str, ...]  # the vectors in the Run's order
     names: tuple[str, ...]  # the vectors in the order of their S rows
@@ -156,8 +218,18 @@ def layout_of(run: Run) -> Layout:
 
 
 def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
-    """Copy the samples of ``pieces`` (consecutive in time) into ``buf`` (rows, n) and
-    ``t`` (n,)."""
+    """Copy the samples of ``pieces`` (consecutive in time) into a planes buffer.
+
+    Parameters
+    ----------
+    pieces : list of (Run, int, int)
+        Samples a:b of each Run, consecutive in time.
+    lay : Layout
+    buf : (lay.rows, n) float64
+        Filled in place.
+    t : (n,) float64
+        Filled in place with the times, s.
+    """
     o = 0
     for run, a, b in pieces:
         k = b - a
@@ -179,7 +251,7 @@ def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
 
 
 def planes_of(buf: Array, t: Array, lay: Layout, meta: dict[str, Any], core: slice) -> Planes:
-    """The :class:`Planes` over a filled buffer (views, no copies)."""
+    """Return the :class:`Planes` over a filled buffer (views, no copies)."""
     n = t.shape[0]
     S, Sp, scalars = {}, {}, {}
     row = {name: 9 + 3 * k for k, name in enumerate(lay.names)}
@@ -197,7 +269,13 @@ def planes_of(buf: Array, t: Array, lay: Layout, meta: dict[str, Any], core: sli
 
 
 def build_planes(pieces: list[Piece], core: slice) -> Planes:
-    """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer."""
+    """Copy the samples of ``pieces`` (consecutive in time) into one planes buffer.
+
+    Returns
+    -------
+    Planes
+        Over a new (rows, n) float64 buffer, ``core`` the samples to judge.
+    """
     run0 = pieces[0][0]
     lay = layout_of(run0)
     n = sum(b - a for _, a, b in pieces)
@@ -210,8 +288,10 @@ def build_planes(pieces: list[Piece], core: slice) -> Planes:
 # -- windows -----------------------------------------------------------------------------------
 @dataclass
 class Window:
-    """Samples of consecutive pieces; ``core`` (relative to the joined samples) is judged,
-    the rest is context for the stencils."""
+    """Samples of consecutive pieces, not yet copied.
+
+    ``core`` (relative to the joined samples) is judged, the rest is context for the stencils.
+    """
 
     pieces: list[Piece]
     core: slice
@@ -230,7 +310,7 @@ def _count(pieces: list[Piece]) -> int:
 
 
 def _tail(pieces: list[Piece], k: int) -> list[Piece]:
-    """The last ``k`` samples of ``pieces``."""
+    """Return the last ``k`` samples of ``pieces``."""
     out: list[Piece] = []
     for run, a, b in reversed(pieces):
         if k <= 0:
@@ -242,7 +322,7 @@ def _tail(pieces: list[Piece], k: int) -> list[Piece]:
 
 
 def _head(pieces: list[Piece], k: int) -> list[Piece]:
-    """The first ``k`` samples of ``pieces``."""
+    """Return the first ``k`` samples of ``pieces``."""
     out: list[Piece] = []
     for run, a, b in pieces:
         if k <= 0:
@@ -259,8 +339,10 @@ def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece]) -> Window:
 
 
 def windows(chunks: Iterable[Run]) -> Iterator[Window]:
-    """Windows over consecutive chunks: each chunk is judged once (chunks shorter than
-    ``OVERLAP`` are merged with the next), with ``OVERLAP`` samples of context either side."""
+    """Yield windows over consecutive chunks, with ``OVERLAP`` samples of context either side.
+
+    Each chunk is judged once; chunks shorter than ``OVERLAP`` are merged with the next.
+    """
     hist: list[Piece] = []
     core: list[Piece] = []
     ahead: list[Piece] = []
@@ -281,7 +363,7 @@ def windows(chunks: Iterable[Run]) -> Iterator[Window]:
 
 
 def run_windows(run: Run, size: int) -> Iterator[Window]:
-    """Windows of ``size`` core samples over an in-memory Run (views, no copies)."""
+    """Yield windows of ``size`` core samples over an in-memory Run (views, no copies)."""
     n = run.n
     size = max(int(size), OVERLAP)
     for i in range(0, n, size):

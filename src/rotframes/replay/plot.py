@@ -1,5 +1,8 @@
-"""The path in S and in S' side by side, like the source's figures (15.1.22), (15.2.16),
-(15.3.9): the particle's path, the S' origin's path in S, start and end marked."""
+"""The path in S and in S' side by side, like the source's figures (15.1.22), (15.2.16), (15.3.9).
+
+The particle's path, the S' origin's path in S, start and end marked; matplotlib is
+imported only when a plot is asked for.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +14,15 @@ from rotframes.run import Run
 
 
 def plot_paths(run: Run, path: str | os.PathLike[str]) -> None:
-    """Write a PNG with the path in S (left) and in S' (right), x-y projections."""
+    """Write a PNG with the path in S (left) and in S' (right), x-y projections.
+
+    Parameters
+    ----------
+    run : Run
+        Must log ``r``, ``rp`` and ``b``.
+    path : str or os.PathLike
+        The PNG to write.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

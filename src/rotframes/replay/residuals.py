@@ -1,18 +1,8 @@
-"""Record a check's residual series to an .rrd, so a failure can be seen in Rerun.
+"""Record a check report's residual series to an .rrd, so a failure can be seen in Rerun.
 
-Layout (timeline ``t``, the log's time in ns; every check a series over the samples it
-judged):
-
-- ``report``: the check table, failed checks first (TextDocument, markdown);
-- ``ratio/<class>/<k>_<check>``: log10(residual / tolerance), one Scalars column: above 0
-  fails.  Dimensionless, so every check of a class shares one plot, and logarithmic, so the
-  margin of the passing samples shows as well as the size of a failure;
-- ``detail/<class>/<k>_<check>``: the residual and its tolerance (two columns);
-- ``limit``: the line log10(ratio) = 0, over the whole time range.
-
-The embedded blueprint opens on the report, then the ratios of the failed checks against
-the limit (one tab), and each class's ratios (one tab each); below, the residuals and
-tolerances of the failed checks.
+Per check, log10(residual / tolerance) (above 0 fails), the residual and its tolerance on the
+log's timeline, with the report and a blueprint that opens on the failed checks; the layout
+is in docs/checks.md, "--residuals OUT.rrd".
 """
 
 from __future__ import annotations
@@ -36,7 +26,7 @@ _NO_GLYPH = str.maketrans({"ᵀ": "^T"})
 
 
 def viewer_text(text: str) -> str:
-    """``text`` with the glyphs the viewer cannot draw spelled in ASCII."""
+    """Spell in ASCII the glyphs of ``text`` that the viewer cannot draw."""
     return text.translate(_NO_GLYPH)
 
 
@@ -91,8 +81,15 @@ def _blueprint(failed: list[str], classes: list[str], source: str, ok: bool) -> 
 
 
 def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
-    """Each judged check's residual, tolerance and their ratio on timeline t, with the
-    report and a blueprint that opens on the failed checks."""
+    """Write each judged check's residual, tolerance and their ratio on timeline t.
+
+    Parameters
+    ----------
+    report : Report
+        Made with ``keep_residuals=True``.
+    path : str or os.PathLike
+        The .rrd to write, with the report and a blueprint that opens on the failed checks.
+    """
     import rerun as rr
 
     series: list[tuple[CheckResult, str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []

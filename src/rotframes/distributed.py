@@ -1,23 +1,9 @@
-"""Parameter sweeps and fleet checks on a Dask cluster.
+"""Parameter sweeps and fleet checks on a Dask cluster (``rotframes sweep``, ``check --workers``).
 
-Two entry points, both called by the CLI (``rotframes sweep`` and ``rotframes check
---workers N / --scheduler ADDRESS``) and usable from Python:
-
-* :func:`sweep` simulates, records and checks every point of a parameter grid, one Dask
-  task per run, and writes ``OUT/index.parquet`` (and optionally ``index.csv``) with one row
-  per run: its parameters, files, sizes, check status and the worst residual/tolerance ratio
-  of each check class.
-* :func:`check_files` checks many log files, one task per file; an unreadable file is
-  reported and the others are still checked.  The verdicts are those of a serial
-  :func:`rotframes.check` of the same files (the tasks run exactly that and ship the Report
-  back: Reports pickle).
-
-Cluster handling (:func:`cluster_client`): ``workers=N`` starts a local cluster of N worker
-processes with one thread each, ``scheduler="tcp://host:8786"`` connects to a running one,
-neither starts a local cluster sized to the machine, ``workers=0`` runs every task in this
-process without Dask.  The dashboard is off; a local cluster's workers run with
-:data:`LOCAL_WORKER_CONFIG` (workers of a ``--scheduler`` cluster keep their own
-settings).  Dask, pandas and pyarrow are the optional ``rotframes[dask]`` extra.
+:func:`sweep` simulates, records and checks every point of a parameter grid, one task per
+run, into ``OUT/index.parquet``; :func:`check_files` checks many logs, one task per file,
+with the verdicts of a serial :func:`rotframes.check`.  :func:`cluster_client` starts or
+joins the cluster.  Dask, pandas and pyarrow are the optional ``rotframes[dask]`` extra.
 """
 
 from __future__ import annotations
@@ -76,7 +62,13 @@ LOCAL_WORKER_CONFIG: dict[str, Any] = {
 
 
 def _need(module: str) -> Any:
-    """Import an optional dependency or explain how to install it."""
+    """Import an optional dependency or explain how to install it.
+
+    Raises
+    ------
+    RotframesError
+        The module is not installed.
+    """
     import importlib
 
     try:
@@ -89,12 +81,29 @@ def _need(module: str) -> Any:
 @contextmanager
 def cluster_client(workers: int | None = None,
                    scheduler: str | None = None) -> Iterator[Client | None]:
-    """A Dask client for the duration of a ``with`` block; closed (with its cluster) after.
+    """Open a Dask client for the duration of a ``with`` block; close it (and its cluster) after.
 
-    ``scheduler`` connects to a running scheduler; ``workers=N`` (N >= 1) starts a
-    ``LocalCluster(n_workers=N, threads_per_worker=1, processes=True)``; neither starts one
-    sized to the machine (``os.cpu_count()``).  ``workers=0`` yields ``None``: the caller runs
-    its tasks in this process.
+    Parameters
+    ----------
+    workers : int, optional
+        ``N >= 1`` starts a ``LocalCluster(n_workers=N, threads_per_worker=1,
+        processes=True)`` whose workers run with :data:`LOCAL_WORKER_CONFIG`; ``0`` yields
+        ``None``: the caller runs its tasks in this process.
+    scheduler : str, optional
+        Address of a running scheduler (``tcp://host:8786``) to connect to; its workers keep
+        their own settings.  With neither, a local cluster sized to the machine
+        (``os.cpu_count()``) is started.  The dashboard is off.
+
+    Yields
+    ------
+    distributed.Client or None
+
+    Raises
+    ------
+    ParameterError
+        Both given, or a bad ``workers``.
+    RotframesError
+        Dask is not installed, or the scheduler cannot be reached.
     """
     if workers is not None and scheduler is not None:
         raise ParameterError("give --workers or --scheduler, not both")
@@ -130,10 +139,10 @@ def _run_tasks(client: Client | None, func: Callable[..., dict[str, Any]],
                calls: Sequence[tuple[Any, ...]], *, label: str, progress: bool,
                on_crash: Callable[[int, BaseException], dict[str, Any]],
                is_bad: Callable[[dict[str, Any]], bool]) -> list[dict[str, Any]]:
-    """``func(*call)`` for every call, on the cluster (one task each) or here; in order.
+    """Run ``func(*call)`` for every call, on the cluster (one task each) or here; in order.
 
-    A task that dies (its worker killed, say) becomes ``on_crash(i, exc)``; the progress
-    line on stderr counts finished tasks and those ``is_bad`` flags.
+    A task that dies (its worker killed, say) becomes ``on_crash(i, exc)``; the progress line
+    on stderr counts finished tasks and those ``is_bad`` flags.
     """
     n = len(calls)
     results: list[dict[str, Any] | None] = [None] * n
@@ -175,17 +184,36 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _error_text(exc: BaseException) -> str:
-    """``FileFormatError: x.mcap: ...``: the type (unless obvious) and the message, one line."""
+    """Format an exception as one line: its type (unless obvious) and message.
+
+    E.g. ``FileFormatError: x.mcap: ...``.
+    """
     return f"{type(exc).__name__}: {_one_line(exc)}"
 
 
 # -- the grid ------------------------------------------------------------------------------
 def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict[str, list[str]]:
-    """``["omega=0.5,1,3", "V=0.4"]`` -> ``{"omega": ["0.5", "1", "3"], "V": ["0.4"]}``.
+    """Parse ``["omega=0.5,1,3", "V=0.4"]`` into ``{"omega": ["0.5", "1", "3"], "V": ["0.4"]}``.
 
     Values stay strings (:func:`sweep` converts them with the scenario registry); a single
-    value is a fixed parameter.  Given ``scenario``, an expression parameter (whose value
-    itself has commas, e.g. ``euler="0.3*t, 0.7, sin(t)"``) is split on ``;`` instead.
+    value is a fixed parameter.
+
+    Parameters
+    ----------
+    items : sequence of str, optional
+        ``key=v1,v2,...`` items.
+    scenario : str, optional
+        When given, an expression parameter (whose value itself has commas, e.g.
+        ``euler="0.3*t, 0.7, sin(t)"``) is split on ``;`` instead.
+
+    Returns
+    -------
+    dict of str to list of str
+
+    Raises
+    ------
+    ParameterError
+        A malformed item, a key given twice or an empty value.
     """
     expr: set[str] = set()
     if scenario is not None:
@@ -201,7 +229,7 @@ def parse_grid(items: Sequence[str] | None, scenario: str | None = None) -> dict
 
 def _validate(scenario: str, grid: Mapping[str, Sequence[Any]],
               fixed: Mapping[str, Any] | None) -> tuple[Any, dict[str, list[Any]], dict[str, Any]]:
-    """Every name and value through the registry (ParameterError naming the valid ones)."""
+    """Check every name and value with the registry (ParameterError naming the valid ones)."""
     scen = get(scenario)
     valid = ", ".join(p.name for p in scen.params)
     swept: dict[str, list[Any]] = {}
@@ -261,7 +289,7 @@ def _formats(formats: str | Sequence[str]) -> list[str]:
 
 
 def _fmt_value(v: Any) -> str:
-    """A parameter value as it appears in a file name: 6.0 -> ``6``, 0.5 -> ``0.5``."""
+    """Format a parameter value as it appears in a file name: 6.0 -> ``6``, 0.5 -> ``0.5``."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -272,11 +300,11 @@ def _fmt_value(v: Any) -> str:
 
 
 def run_filename(scenario: str, params: Mapping[str, Any]) -> str:
-    """``turntable-spiral__Omega=6__omega=0.5``: the stem of a sweep run's files.
+    """Return the stem of a sweep run's files: ``turntable-spiral__Omega=6__omega=0.5``.
 
     Parameters in sorted order, only ``[A-Za-z0-9._+-=]`` (others become ``_``); a name that
-    had to be altered or would be too long gets a short hash of the exact values, so two
-    runs never share a file.
+    had to be altered or would be too long gets a short hash of the exact values, so two runs
+    never share a file.
     """
     raw = "__".join([scenario] + [f"{k}={_fmt_value(params[k])}" for k in sorted(params)])
     parts = [_SAFE.sub("_", scenario)] + [
@@ -290,7 +318,7 @@ def run_filename(scenario: str, params: Mapping[str, Any]) -> str:
 
 # -- one sweep run (executed on a worker) --------------------------------------------------
 def _summarise(reports: Sequence[Report]) -> dict[str, Any]:
-    """Status, failed checks and the worst ratio of each class over the reports."""
+    """Summarise the reports: status, failed checks and the worst ratio of each class."""
     worst: dict[str, float] = {c: math.nan for c in CHECK_CLASSES}
     failed: list[str] = []
     for rep in reports:
@@ -309,7 +337,10 @@ def _summarise(reports: Sequence[Report]) -> dict[str, Any]:
 def _sweep_task(scenario: str, params: dict[str, Any], t_end: float | None,
                 steps: int | None, dt: float | None, paths: list[str], force: bool
                 ) -> dict[str, Any]:
-    """simulate -> record -> check the recorded files; a small dict, never an exception."""
+    """Simulate, record and check the recorded files of one run.
+
+    Returns a small dict, never raises.
+    """
     start = time.perf_counter()
     row: dict[str, Any] = {"status": "error", "error": "", "steps": 0,
                            **{f"size_{Path(p).suffix[1:]}": 0 for p in paths}}
@@ -334,19 +365,51 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
           csv: bool = False, force: bool = False) -> pd.DataFrame:
     """Simulate, record and check every point of the cartesian product of ``grid``.
 
-    ``grid`` maps parameter names to lists of values (strings or numbers; a one-value list
-    is a fixed parameter, like those in ``fixed``).  Names and values are validated with the
-    scenario registry before any cluster starts, and no existing file is overwritten unless
-    ``force``.  One task per run does simulate -> record (``OUT/<run_filename>.<fmt>`` for
-    each of ``formats``) -> check of the recorded files.
+    Names and values are validated with the scenario registry before any cluster starts.  One
+    task per run does simulate -> record (``OUT/<run_filename>.<fmt>`` for each of
+    ``formats``) -> check of the recorded files.
 
-    Returns (and writes to ``OUT/index.parquet``, and ``OUT/index.csv`` if ``csv``) one row
-    per run: ``run``, the swept then the fixed parameters (converted values), ``steps``,
-    ``path_<fmt>`` (file name relative to ``OUT``) and ``size_<fmt>`` (bytes), ``status``
-    (pass | fail | error), ``failed_checks``, ``first_failure``, ``worst_<class>`` (largest
-    residual/tolerance ratio of each check class over the run's files; NaN when every check
-    of the class was skipped or the run errored), ``error`` (one line, or empty) and
-    ``seconds`` (task wall time).
+    Parameters
+    ----------
+    scenario : str
+        A registered scenario.
+    grid : mapping of str to sequence
+        Parameter name -> values to sweep (strings or numbers; a one-value list is a fixed
+        parameter).
+    out : str or os.PathLike
+        The output folder ``OUT``.
+    formats : str or sequence of {"mcap", "rrd"}
+        The formats to record.
+    fixed : mapping, optional
+        Parameters held fixed.
+    t_end, steps, dt : optional
+        Duration (s), samples or sample spacing (s), as :func:`rotframes.simulate`.
+    workers, scheduler : optional
+        As :func:`cluster_client`.
+    progress : bool
+        Show a progress line on stderr.
+    csv : bool
+        Also write ``OUT/index.csv``.
+    force : bool
+        Overwrite existing run files.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Also written to ``OUT/index.parquet``: one row per run, with ``run``, the swept then
+        the fixed parameters (converted values), ``steps``, ``path_<fmt>`` (file name relative
+        to ``OUT``) and ``size_<fmt>`` (bytes), ``status`` (pass | fail | error),
+        ``failed_checks``, ``first_failure``, ``worst_<class>`` (largest residual/tolerance
+        ratio of each check class over the run's files; NaN when every check of the class was
+        skipped or the run errored), ``error`` (one line, or empty) and ``seconds`` (task wall
+        time).
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, a bad value, or a bad duration, step count or format.
+    RecordError
+        ``OUT`` is not a folder, or holds run files and ``force`` is not given.
     """
     pd = _need("pandas")
     _need("pyarrow")
@@ -410,7 +473,7 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
 
 
 def _cell(v: Any) -> Any:
-    """A parameter value as a table cell (expressions and vectors become one string)."""
+    """Format a parameter value as a table cell (expressions and vectors become one string)."""
     return _fmt_value(v) if isinstance(v, (list, tuple)) else v
 
 
@@ -426,12 +489,20 @@ def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
 # -- fleet checks --------------------------------------------------------------------------
 @dataclass
 class FileCheck:
-    """The verdict on one file: ``status`` pass | fail | unreadable | error.
+    """The verdict on one file.
 
-    ``unreadable``: the file could not be read (``error`` is the one-line FileFormatError or
-    OS error); ``error``: the checker itself raised something unexpected (a bug, reported
-    rather than hidden).  ``report`` is the full :class:`~rotframes.replay.checks.Report`
-    when the file was read.
+    Attributes
+    ----------
+    path : str
+    status : {"pass", "fail", "unreadable", "error"}
+        ``unreadable``: the file could not be read; ``error``: the checker itself raised
+        something unexpected (a bug, reported rather than hidden).
+    error : str
+        The one-line FileFormatError, OS error or exception.
+    report : Report or None
+        The full report when the file was read.
+    seconds, cpu_seconds : float
+        The task's wall and CPU time, s.
     """
 
     path: str
@@ -454,7 +525,7 @@ class FleetResult:
     seconds: float = 0.0
 
     def count(self, status: str) -> int:
-        """How many files have ``status``."""
+        """Count the files with ``status``."""
         return sum(f.status == status for f in self.files)
 
     @property
@@ -471,12 +542,15 @@ class FleetResult:
 
     @property
     def reports(self) -> dict[str, Report]:
-        """Path -> Report of every file that was read."""
+        """Map each file that was read to its Report."""
         return {f.path: f.report for f in self.files if f.report is not None}
 
     @property
     def exit_code(self) -> int:
-        """0 every file passes, 1 some file fails its checks, 2 some file is unreadable."""
+        """Return the exit code of the fleet.
+
+        0 if every file passes, 1 if some file fails its checks, 2 if some file is unreadable.
+        """
         if self.unreadable:
             return EXIT_USAGE
         return EXIT_FAIL if self.failed else EXIT_OK
@@ -487,7 +561,7 @@ class FleetResult:
                 "exit_code": self.exit_code}
 
     def summary_table(self) -> str:
-        """The counts, then a row per file: status, samples, failed checks, worst check."""
+        """Format the counts, then a row per file: status, samples, failed checks, worst check."""
         width = max([len(f.path) for f in self.files] + [4])
         lines = [f"{len(self.files)} files: {self.passed} passed, {self.failed} failed, "
                  f"{self.unreadable} unreadable ({self.seconds:.1f} s)",
@@ -511,7 +585,7 @@ class FleetResult:
 
 
 def _check_task(path: str, window: int | None) -> dict[str, Any]:
-    """``rotframes.check(path)`` as a dict holding the Report; never raises."""
+    """Run ``rotframes.check(path)`` and return a dict holding the Report; never raise."""
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
@@ -528,11 +602,31 @@ def _check_task(path: str, window: int | None) -> dict[str, Any]:
 def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
                 scheduler: str | None = None, window: int | None = None,
                 progress: bool = False) -> FleetResult:
-    """:func:`rotframes.check` of every file, one task per file on the cluster.
+    """Check every file with :func:`rotframes.check`, one task per file on the cluster.
 
-    ``workers``/``scheduler`` as in :func:`cluster_client` (``workers=0``: serially, here).
-    An unreadable file gets status ``unreadable`` and its one-line error; every other file
-    is still checked.  The Reports are those a serial check gives.
+    An unreadable file gets status ``unreadable`` and its one-line error; every other file is
+    still checked.  The Reports are those a serial check gives (the tasks run exactly that and
+    ship the Report back).
+
+    Parameters
+    ----------
+    paths : sequence of str or os.PathLike
+        The .rrd and .mcap logs.
+    workers, scheduler : optional
+        As :func:`cluster_client` (``workers=0``: serially, here).
+    window : int, optional
+        Samples per check window.
+    progress : bool
+        Show a progress line on stderr.
+
+    Returns
+    -------
+    FleetResult
+
+    Raises
+    ------
+    ParameterError
+        No files, or a bad ``window``.
     """
     if window is not None and (isinstance(window, bool) or not isinstance(window, int)
                                or window < 1):

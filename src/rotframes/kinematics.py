@@ -246,7 +246,8 @@ def derived_frame(frame: FrameMotion) -> dict[str, Array]:
 def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
     """Solve the forward problem: every catalogue vector from the motion given in S'.
 
-    Uses (6.1), (6.8a), (6.3a), (6.4), (7.2), (7.4), (7.6a), (7.7) and the G rule (2.1).
+    Uses (6.1), (6.8a), (6.3a), (6.4) (with (6.8a), this is (6.6a)), (7.2), (7.4), (7.6a),
+    (7.7) and the G rule (2.1).
 
     Parameters
     ----------

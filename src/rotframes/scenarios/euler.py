@@ -28,7 +28,8 @@ def euler_omega(angles: tuple[Array, Array, Array], rates: tuple[Array, Array, A
                 accels: tuple[Array, Array, Array]) -> tuple[Array, Array]:
     """Compute ω (H.4.4) and ω̇ = d/dt of (H.4.4) from the Euler angles, in S components.
 
-    ``ωx = ψ̇ sθ sφ + θ̇ cφ``, ``ωy = −ψ̇ sθ cφ + θ̇ sφ``, ``ωz = ψ̇ cθ + φ̇`` (H.4.4).
+    ``ω = φ̇ ẑ + θ̇ ξ̂' + ψ̇ ẑ'`` (H.4.1-2): ``ωx = ψ̇ sθ sφ + θ̇ cφ``, ``ωy = −ψ̇ sθ cφ + θ̇ sφ``,
+    ``ωz = ψ̇ cθ + φ̇`` (H.4.4).
 
     Parameters
     ----------

@@ -286,6 +286,10 @@ def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: floa
              include_rprime_centrifugal: bool) -> Run:
     """Simulate P3: (C.6.6) integrated in the NED lab, the tension from the constraint.
 
+    On Earth ω' = ω(sinβ, 0, −cosβ) (C.6.2), b = R_E û; on the platform b = 0.  The uniform g
+    absorbs the frame's centrifugal term (C.3.5), so the logged F is the force the integrated
+    model implies and m a' = F + ΣF_fict (8.1.8) holds as integrated (``meta["force_physical"]``).
+
     Parameters
     ----------
     t : (N,) float64

@@ -2,8 +2,8 @@
 
 b = 0 (Special Cases #1 and #2 at once); the "particle" is a marker fixed in the body, and L
 is the body's ``I ω``, ``(L)'_i = I'_i (ω)'_i`` (I.2).  Closed forms use exact derivatives;
-integrated motions solve Euler's equations (I.4.4) with the attitude quaternion (DOP853), ω̇
-being the right-hand side at the samples, never a finite difference (docs/scenarios.md).
+integrated motions solve Euler's equations (I.2.6) in S' components (I.4.4) with the attitude
+quaternion (DOP853), ω̇ the right-hand side at the samples, never a finite difference.
 """
 
 from __future__ import annotations

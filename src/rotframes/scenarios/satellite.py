@@ -203,6 +203,8 @@ def dumbbell_cog(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: f
                  theta0: float, attitude: str) -> Run:
     """Simulate D1: the m1 marker at r'1 = r1(0, sinθ, cosθ); r_cog, δ as scalars.
 
+    ω = √(GM/b0³) (D.2); θ = θ0 (``attitude=orbit``) or θ0 + ωt (``attitude=inertial``).
+
     Parameters
     ----------
     t : (N,) float64
@@ -321,6 +323,8 @@ def libration_rhs(GM: float, b0: float, m1: float, m2: float, omega: float):
 def dumbbell_satellite(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: float,
                        mode: str, theta0: float, theta_dot0: float) -> Run:
     """Simulate D2: ρ integrated with exact gravity and the stick tension; the marker is m1.
+
+    The cms is assumed on the Kepler circle (D.2); the Jacobi integral is conserved.
 
     Parameters
     ----------

@@ -36,6 +36,9 @@ def turntable_frame(t: Array, omega: float, omega_dot: float, b: float, phi0: fl
                     ) -> tuple[FrameMotion, Array]:
     """Build the turntable frame motion; b, ḃ_S, b̈_S differentiated from (15.12).
 
+    The geometry of (15.4c), (15.8): S' glued to the turntable, its origin at distance b
+    from the spindle, e'_2 pointing at the spindle.
+
     Parameters
     ----------
     t : (N,) float64

@@ -54,7 +54,8 @@ def _of_nature(names: tuple[str, ...], nature: str) -> tuple[str, ...]:
     return tuple(n for n in names if CATALOGUE[n].nature == nature)
 
 
-#: (group sub-path, catalogue names in packing order); every catalogue name is in one group.
+#: (group sub-path, catalogue names in packing order); every catalogue name is in one group:
+#: the velocities (1.8.4), the accelerations (1.8.5), (1.8.6), L, L' (1.9), forces (8.1.8).
 GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("frame", ("omega", "omega_dot", "b", "b_S", "b_Sp", "b_SS", "b_SSp", "b_SpS", "b_SpSp")),
     ("positions", ("r", "rp")),

@@ -1,0 +1,148 @@
+"""Typed streams read from foreign logs (ROS 2 / Foxglove MCAP, ROS bags, TUM, EuRoC).
+
+A reader turns a file into a :class:`ForeignLog`: every pose, twist and IMU stream it holds,
+as float64 arrays with the exact header stamps (int64 nanoseconds) and the provenance of
+each array (topic and field, or CSV columns).  Readers only decode: they neither sort,
+deduplicate nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``)
+reports stamps that jump, repeat or go back.
+
+Conventions, as in the files (ROS REP 103/105, scipy's quaternion order):
+
+- a pose of ``child`` in ``parent``: ``position`` is the child origin in parent components
+  (b in S components); ``quat_xyzw`` rotates child components into parent components
+  (v_parent = Rot(q) v_child), so rotframes' R = Rot(q)ᵀ (rows of R are e'_n in S).
+- a twist carries the axes it is expressed in (``frame``): Odometry twists are in the
+  child frame (REP 105), TwistStamped in its header frame.
+- an IMU's ``linear_acceleration`` is the specific force f = a − g at the IMU point, in IMU
+  axes (REP 145); ``angular_velocity`` is ω of the IMU frame in its own axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+I64 = NDArray[np.int64]
+F64 = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PoseStream:
+    """Poses of ``child`` in ``parent`` at N stamps.
+
+    Attributes
+    ----------
+    source : provenance, e.g. ``"/odom pose.pose"``, ``"/tf odom->base_link"``,
+        ``"traj.txt columns tx ty tz qx qy qz qw"``.
+    parent, child : frame ids (S and S').
+    t_ns : (N,) int64 header stamps, nanoseconds, in file order.
+    position : (N, 3) float64, child origin in parent components.
+    quat_xyzw : (N, 4) float64, child -> parent rotation, scalar last.
+    """
+
+    source: str
+    parent: str
+    child: str
+    t_ns: I64
+    position: F64
+    quat_xyzw: F64
+
+
+@dataclass(frozen=True)
+class TwistStream:
+    """Linear and/or angular velocity of ``child`` relative to ``parent`` at N stamps.
+
+    Attributes
+    ----------
+    source : provenance of the stream (topic or file).
+    parent, child : the frames whose relative motion it is (S, S').
+    frame : frame id whose axes the components are in (Odometry: child_frame_id, REP 105;
+        TwistStamped: header.frame_id; EuRoC v_RS_R: the parent R).
+    t_ns : (N,) int64 stamps.
+    linear : (N, 3) float64 or None, velocity of the child origin (∂S b as claimed).
+    angular : (N, 3) float64 or None, ω of child relative to parent.
+    linear_field, angular_field : provenance of each array (``"twist.twist.linear"``,
+        ``"columns v_RS_R_x v_RS_R_y v_RS_R_z"``).
+    """
+
+    source: str
+    parent: str
+    child: str
+    frame: str
+    t_ns: I64
+    linear: F64 | None
+    angular: F64 | None
+    linear_field: str = ""
+    angular_field: str = ""
+
+
+@dataclass(frozen=True)
+class ImuStream:
+    """An IMU's samples (REP 145).
+
+    Attributes
+    ----------
+    source : topic or file.
+    frame : header.frame_id of the IMU (its axes and its point).
+    t_ns : (N,) int64 stamps.
+    angular_velocity : (N, 3) float64 rad/s in IMU axes, or None.
+    linear_acceleration : (N, 3) float64 m/s² specific force (a − g) in IMU axes, or None.
+    angular_field, linear_field : provenance of each array.
+    """
+
+    source: str
+    frame: str
+    t_ns: I64
+    angular_velocity: F64 | None
+    linear_acceleration: F64 | None
+    angular_field: str = "angular_velocity"
+    linear_field: str = "linear_acceleration"
+
+
+@dataclass(frozen=True)
+class StaticTransform:
+    """A fixed transform (``/tf_static``, a calibration): child pose in parent.
+
+    ``translation`` (3,) child origin in parent components; ``quat_xyzw`` (4,) child ->
+    parent rotation.
+    """
+
+    source: str
+    parent: str
+    child: str
+    translation: F64
+    quat_xyzw: F64
+
+
+@dataclass(frozen=True)
+class ForeignLog:
+    """Everything one foreign file holds that rotframes can map.
+
+    Attributes
+    ----------
+    path : the file or folder read.
+    format : ``"ros2-mcap"``, ``"foxglove-mcap"``, ``"rosbag2"``, ``"ros1-bag"``, ``"tum"``,
+        ``"euroc-groundtruth"``, ``"euroc-imu"``, ``"euroc"`` (a ``mav0`` folder).
+    topics : every (topic, message type) in the file, mapped or not (for error messages).
+    poses : pose streams (Odometry pose, PoseStamped, PoseWithCovarianceStamped, Foxglove
+        PoseInFrame(s), TUM/EuRoC trajectories).  Dynamic /tf edges are in ``tf``.
+    twists : twist streams (Odometry twist, TwistStamped, EuRoC v_RS_R).
+    imus : IMU streams.
+    tf : dynamic transform edges, one PoseStream per (parent, child) pair, from /tf,
+        TransformStamped or Foxglove FrameTransform(s).
+    tf_static : fixed transforms.
+    extras : named extra series with their stamps, e.g. EuRoC's gyro and accelerometer
+        biases ``{"b_w_RS_S": (t_ns, (N, 3))}``.
+    """
+
+    path: str
+    format: str
+    topics: tuple[tuple[str, str], ...] = ()
+    poses: tuple[PoseStream, ...] = ()
+    twists: tuple[TwistStream, ...] = ()
+    imus: tuple[ImuStream, ...] = ()
+    tf: tuple[PoseStream, ...] = ()
+    tf_static: tuple[StaticTransform, ...] = ()
+    extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)

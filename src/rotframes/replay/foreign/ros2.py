@@ -1,0 +1,113 @@
+"""ROS 2 topics of an MCAP file (``cdr`` messages, ``ros2msg`` schemas) to streams.
+
+Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
+that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
+the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
+``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
+else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
+message by message by ``mcap_ros2``'s decoder.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+
+from rotframes.errors import FileFormatError
+
+from .cdr_layout import Layout, layout_of, read_fixed
+from .mcap_chunks import Batch
+from .ros_messages import (
+    SUPPORTED,
+    TYPES,
+    Part,
+    TopicStreams,
+    normalise_type,
+    part_from_objects,
+    streams_of,
+)
+
+
+def is_ros2_channel(message_encoding: str, schema: Schema | None) -> bool:
+    """A channel this module reads: CDR messages with a ros2msg schema of a supported type."""
+    return (message_encoding == "cdr" and schema is not None and schema.encoding == "ros2msg"
+            and normalise_type(schema.name) in SUPPORTED)
+
+
+def same_part(a: Part, b: Part) -> bool:
+    """Bit-for-bit equality of two Parts (NaNs with equal payloads compare equal)."""
+    if a.arrays.keys() != b.arrays.keys() or len(a) != len(b):
+        return False
+    for k, x in a.arrays.items():
+        y = b.arrays[k]
+        if x.shape != y.shape or x.dtype != y.dtype or x.tobytes() != y.tobytes():
+            return False
+    sa = {k: [v] * len(a) if isinstance(v, str) else list(v) for k, v in a.strings.items()}
+    sb = {k: [v] * len(b) if isinstance(v, str) else list(v) for k, v in b.strings.items()}
+    return sa == sb
+
+
+class Ros2Topic:
+    """Collects one ROS topic's messages as :class:`Part` s.
+
+    ``decode`` turns one payload into a message object (``mcap_ros2``'s decoder, or
+    rosbags' ``deserialize``); ``fast`` allows the numpy path (CDR payloads only).
+    """
+
+    def __init__(self, path: str, topic: str, msgtype: str, decode: Callable[[bytes], Any],
+                 fast: bool = True) -> None:
+        self.path, self.topic = path, topic
+        self.msgtype = normalise_type(msgtype)
+        self.decode = decode
+        self.parts: list[Part] = []
+        self.layout: Layout | None = None
+        self.fast = fast and self.msgtype in TYPES
+        self.fast_count = 0
+
+    @classmethod
+    def from_schema(cls, path: str, topic: str, schema: Schema) -> Ros2Topic:
+        """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition."""
+        try:
+            decode = DecoderFactory().decoder_for("cdr", schema)
+        except Exception as exc:  # noqa: BLE001 - a schema the library cannot parse
+            raise FileFormatError(
+                f"{path}: topic {topic}: schema {schema.name} does not parse ({exc})") from None
+        if decode is None:
+            raise FileFormatError(f"{path}: topic {topic}: schema {schema.name} not decodable")
+        return cls(path, topic, schema.name, decode)
+
+    def _library(self, batch: Batch, idx: np.ndarray) -> Part:
+        try:
+            msgs = [self.decode(batch.payload(int(i))) for i in idx]
+            return part_from_objects(self.msgtype, msgs)
+        except Exception as exc:  # noqa: BLE001 - a payload the decoder rejects
+            raise FileFormatError(
+                f"{self.path}: topic {self.topic} ({self.msgtype}): a message does not "
+                f"decode ({type(exc).__name__}: {exc})") from None
+
+    def feed(self, batch: Batch, idx: np.ndarray) -> None:
+        """Decode the messages ``idx`` of ``batch`` (all on this topic)."""
+        part = None
+        if self.fast:
+            if self.layout is None:
+                first = idx[:1]
+                self.layout = layout_of(self.msgtype, batch.payload(int(first[0])))
+                check = None if self.layout is None else read_fixed(
+                    self.msgtype, self.layout, batch.buf, batch.start[first], batch.length[first])
+                if check is None or not same_part(check, self._library(batch, first)):
+                    self.fast, self.layout = False, None
+            if self.layout is not None:
+                part = read_fixed(self.msgtype, self.layout, batch.buf, batch.start[idx],
+                                  batch.length[idx])
+        if part is None:
+            part = self._library(batch, idx)
+        else:
+            self.fast_count += len(part)
+        self.parts.append(part)
+
+    def streams(self) -> TopicStreams:
+        return streams_of(self.topic, self.msgtype, self.parts)

@@ -1,0 +1,93 @@
+"""rosbag2 folders (sqlite3 ``.db3`` or ``.mcap`` storage) and ROS 1 ``.bag`` files.
+
+Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
+the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
+Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
+collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
+fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
+payloads are deserialised by rosbags message by message.  The streams are the same as for
+ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from rotframes.errors import FileFormatError
+
+from .mcap_chunks import Batch
+from .ros2 import Ros2Topic
+from .ros_messages import SUPPORTED, TopicStreams, normalise_type
+from .streams import ForeignLog
+
+#: Messages of one connection decoded together.
+BATCH = 4096
+
+
+def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
+    lengths = np.array([len(p) for p in payloads], dtype=np.int64)
+    start = np.zeros(len(payloads), dtype=np.int64)
+    np.cumsum(lengths[:-1], out=start[1:])
+    return Batch(b"".join(payloads), np.zeros(len(payloads), dtype=np.int64), start, lengths,
+                 np.array(stamps, dtype=np.int64))
+
+
+def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    ros1 = fmt == "ros1-bag"
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        topics = tuple((c.topic, c.msgtype) for c in reader.connections)
+        handlers: dict[int, Ros2Topic] = {}
+        pending: dict[int, tuple[list[bytes], list[int]]] = {}
+        for c in reader.connections:
+            msgtype = normalise_type(c.msgtype)
+            if msgtype in SUPPORTED:
+                def decode(raw: bytes, typ: str = c.msgtype) -> object:
+                    return reader.deserialize(raw, typ)
+
+                handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1)
+                pending[c.id] = ([], [])
+        wanted = [c for c in reader.connections if c.id in handlers]
+        for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():
+            payloads, stamps = pending[conn.id]
+            payloads.append(bytes(raw))
+            stamps.append(stamp)
+            if len(payloads) >= BATCH:
+                batch = _batch(payloads, stamps)
+                payloads.clear()
+                stamps.clear()
+                handlers[conn.id].feed(batch, np.arange(len(batch.start)))
+        for cid, (payloads, stamps) in pending.items():
+            if payloads:
+                batch = _batch(payloads, stamps)
+                handlers[cid].feed(batch, np.arange(len(batch.start)))
+    found = TopicStreams()
+    for h in handlers.values():
+        found.extend(h.streams())
+    return ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
+                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+
+
+def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
+    """Read a rosbag2 folder (or a ``.db3`` inside one) or a ROS 1 bag (``fmt`` from
+    :func:`~.detect.detect`: ``"rosbag2"`` or ``"ros1-bag"``)."""
+    path = os.fspath(path)
+    p = Path(path)
+    if fmt == "rosbag2":
+        folder = p if p.is_dir() else p.parent
+        return _read(path, folder, fmt)
+    if fmt != "ros1-bag":
+        raise FileFormatError(f"{path}: not a ROS bag")
+    if p.suffix == ".bag":
+        return _read(path, p, fmt)
+    # rosbags tells ROS 1 from rosbag2 by the .bag suffix: give it one
+    with tempfile.TemporaryDirectory(prefix="rotframes-bag-") as tmp:
+        link = Path(tmp) / "log.bag"
+        link.symlink_to(p.resolve())
+        return _read(path, link, fmt)

@@ -112,9 +112,13 @@ def _in_time_order(topics: Topics) -> list[tuple[str, str, Msg, int]]:
 
 
 def _typestore(ros1: bool = False):  # noqa: ANN202 - a rosbags Typestore
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-    return get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    if "tf2_msgs/msg/TFMessage" not in ts.types:  # rosbags' Noetic store lacks tf2_msgs
+        ts.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms",
+                                       "tf2_msgs/msg/TFMessage"))
+    return ts
 
 
 # ---------------------------------------------------------------- ROS 2 MCAP

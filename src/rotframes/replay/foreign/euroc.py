@@ -1,0 +1,138 @@
+"""EuRoC MAV CSV files: ground truth (``state_groundtruth_estimate0``) and IMU (``imu0``).
+
+Ground truth columns (any order, found by name; units in brackets are ignored)::
+
+    #timestamp, p_RS_R_x, p_RS_R_y, p_RS_R_z, q_RS_w, q_RS_x, q_RS_y, q_RS_z,
+    v_RS_R_x, v_RS_R_y, v_RS_R_z, b_w_RS_S_x, …, b_a_RS_S_x, …
+
+``p_RS_R`` is the body/sensor frame S's origin in the reference frame R (b in S = R
+components), ``q_RS`` (scalar first in the file, reordered to x, y, z, w) rotates S
+components into R components, ``v_RS_R`` is ∂R b in R components (a TwistStream with
+``frame = "R"``, no angular part), the biases ``b_w_RS_S``, ``b_a_RS_S`` go to
+``ForeignLog.extras``.  IMU columns ``w_RS_S_*`` (rad/s) and ``a_RS_S_*`` (m/s², specific
+force) are in S axes: an ImuStream with ``frame = "S"``.  Stamps are integer nanoseconds,
+parsed as int64 (never through a float).  A file without a header line is read in the
+standard column order (17 or 7 columns).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from rotframes.errors import FileFormatError
+
+from .detect import euroc_folder
+from .streams import ForeignLog, ImuStream, PoseStream, TwistStream
+
+PARENT, CHILD = "R", "S"
+GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x", "q_RS_y",
+              "q_RS_z", "v_RS_R_x", "v_RS_R_y", "v_RS_R_z", "b_w_RS_S_x", "b_w_RS_S_y",
+              "b_w_RS_S_z", "b_a_RS_S_x", "b_a_RS_S_y", "b_a_RS_S_z")
+IMU_COLUMNS = ("timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z", "a_RS_S_x", "a_RS_S_y",
+               "a_RS_S_z")
+_UNITS = re.compile(r"\[.*?\]")
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+
+
+def _header(path: str) -> tuple[list[str] | None, int]:
+    """(column names, rows to skip): the names from the first line if it is a header."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        first = f.readline()
+    cells = [c.strip() for c in first.strip().split(",")]
+    if cells and _NUMBER.match(cells[0]):
+        return None, 0
+    names = [_UNITS.sub("", c).strip().lstrip("#").strip() for c in cells]
+    return names, 1
+
+
+def _table(path: str, expected: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(t_ns (N,) int64, {column: (N,) float64}) of a EuRoC CSV file."""
+    names, skip = _header(path)
+    if names is None:
+        names = list(expected)
+    if "timestamp" not in names[:1]:
+        raise FileFormatError(f"{path}: EuRoC CSV whose first column is {names[0]!r}, "
+                              f"not timestamp")
+    dtype = [("t", np.int64), ("v", np.float64, (len(names) - 1,))]
+    try:
+        with warnings.catch_warnings():  # "input contained no data": reported below
+            warnings.simplefilter("ignore", UserWarning)
+            data = np.loadtxt(path, delimiter=",", comments="#", skiprows=skip, dtype=dtype,
+                              ndmin=1)
+    except ValueError as exc:
+        raise FileFormatError(f"{path}: not a EuRoC CSV ({exc})") from None
+    if data.size == 0:
+        raise FileFormatError(f"{path}: EuRoC CSV with no samples")
+    vals = data["v"].reshape(len(data), len(names) - 1)
+    cols = {n: vals[:, k] for k, n in enumerate(names[1:])}
+    return np.ascontiguousarray(data["t"]), cols
+
+
+def _stack(path: str, cols: dict[str, np.ndarray], names: tuple[str, ...],
+           required: bool = True) -> np.ndarray | None:
+    missing = [n for n in names if n not in cols]
+    if missing:
+        if required:
+            raise FileFormatError(f"{path}: EuRoC CSV without column(s) {', '.join(missing)}; "
+                                  f"it has {', '.join(cols)}")
+        return None
+    return np.stack([cols[n] for n in names], axis=1)
+
+
+def read_groundtruth(path: str) -> ForeignLog:
+    """A ``state_groundtruth_estimate0/data.csv`` file: pose, v_RS_R, biases."""
+    t, cols = _table(path, GT_COLUMNS)
+    p = _stack(path, cols, ("p_RS_R_x", "p_RS_R_y", "p_RS_R_z"))
+    q = _stack(path, cols, ("q_RS_x", "q_RS_y", "q_RS_z", "q_RS_w"))
+    pose = PoseStream(f"{path} columns p_RS_R_x p_RS_R_y p_RS_R_z q_RS_x q_RS_y q_RS_z q_RS_w",
+                      PARENT, CHILD, t, p, q)  # type: ignore[arg-type]
+    twists = ()
+    v = _stack(path, cols, ("v_RS_R_x", "v_RS_R_y", "v_RS_R_z"), required=False)
+    if v is not None:
+        field = f"{path} columns v_RS_R_x v_RS_R_y v_RS_R_z"
+        twists = (TwistStream(field, PARENT, CHILD, PARENT, t, v, None, field, ""),)
+    extras = {}
+    for name in ("b_w_RS_S", "b_a_RS_S"):
+        b = _stack(path, cols, tuple(f"{name}_{c}" for c in "xyz"), required=False)
+        if b is not None:
+            extras[name] = (t, b)
+    return ForeignLog(path, "euroc-groundtruth", ((path, "EuRoC ground truth"),),
+                      poses=(pose,), twists=twists, extras=extras)
+
+
+def read_imu(path: str) -> ForeignLog:
+    """An ``imu0/data.csv`` file: gyro and accelerometer in S axes."""
+    t, cols = _table(path, IMU_COLUMNS)
+    w = _stack(path, cols, ("w_RS_S_x", "w_RS_S_y", "w_RS_S_z"))
+    a = _stack(path, cols, ("a_RS_S_x", "a_RS_S_y", "a_RS_S_z"))
+    imu = ImuStream(path, CHILD, t, w, a, f"{path} columns w_RS_S_x w_RS_S_y w_RS_S_z",
+                    f"{path} columns a_RS_S_x a_RS_S_y a_RS_S_z")
+    return ForeignLog(path, "euroc-imu", ((path, "EuRoC IMU"),), imus=(imu,))
+
+
+def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
+    """A EuRoC CSV file (``fmt`` ``"euroc-groundtruth"`` or ``"euroc-imu"``) or a ``mav0``
+    folder (``"euroc"``: both files, whichever exist)."""
+    path = os.fspath(path)
+    if fmt == "euroc-groundtruth":
+        return read_groundtruth(path)
+    if fmt == "euroc-imu":
+        return read_imu(path)
+    mav0 = euroc_folder(Path(path))
+    if mav0 is None:
+        raise FileFormatError(f"{path}: no EuRoC mav0 folder (state_groundtruth_estimate0/"
+                              f"data.csv or imu0/data.csv)")
+    gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv"
+    imu_path = mav0 / "imu0" / "data.csv"
+    gt = read_groundtruth(str(gt_path)) if gt_path.is_file() else None
+    imu = read_imu(str(imu_path)) if imu_path.is_file() else None
+    parts = [x for x in (gt, imu) if x is not None]
+    return ForeignLog(
+        path, "euroc", tuple(t for x in parts for t in x.topics),
+        poses=gt.poses if gt else (), twists=gt.twists if gt else (),
+        imus=imu.imus if imu else (), extras=gt.extras if gt else {})

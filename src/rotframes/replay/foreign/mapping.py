@@ -1,0 +1,472 @@
+"""A foreign log mapped onto the catalogue: S = the pose's parent frame, S' = its child.
+
+- ``b`` is the file's positions exactly (the child origin in parent components, (6.1));
+  ``R = Rot(q)ᵀ`` from its quaternions (rows of R are e'_n in S components, (1.1.2));
+  ``t`` is float64 seconds since the first kept stamp, ``stamp = stamp_origin_ns +
+  round(t·1e9)`` recovering the exact nanoseconds (``meta["stamp_origin_ns"]``).
+- ``ḃ_S``, ``b̈_S`` are derivatives of the cubic smoothing spline of b, λ chosen by GCV
+  (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
+  components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
+  of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
+  (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²``.  (scipy's RotationSpline interpolates
+  the noise of the samples instead of smoothing it, and takes ~5 µs a sample.)
+- the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
+  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
+  vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit
+  mass (``meta["mass"] = 1``).
+
+Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
+split the series into segments, each smoothed on its own (never differentiated across); all
+of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
+``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from rotframes.errors import RotframesError
+from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
+from rotframes.run import Run
+from rotframes.schemas import SCHEMA_VERSION
+
+from .smoothing import MIN_SAMPLES, SmoothFit, refit, smooth
+from .streams import ForeignLog, ImuStream, PoseStream, StaticTransform, TwistStream
+
+#: a step longer than this many median steps is a gap: the series is split there
+GAP_FACTOR = 5.0
+#: standard gravity (m/s²); g = (0, 0, −G0) in S unless given
+G0 = 9.80665
+#: measured samples within this many smoothing bandwidths of a segment's end are not judged
+#: (the spline's natural end conditions g'' = 0 bias its derivatives there; the equivalent
+#: kernel decays as exp(−u/√2), e^(−6/√2) ≈ 1.4 %) ...
+END_BANDWIDTHS = 6.0
+#: ... nor within this many pose steps (an interpolating spline's end error decays as
+#: (2 − √3)^k per knot k: 3e-5 at 8)
+END_STEPS = 8
+
+
+class MappingError(RotframesError):
+    """A foreign log that cannot be mapped as asked (no pose, several, missing transform)."""
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S
+    (3,), the IMU's lever arm r' in S' components (3,) and its frame."""
+
+    pose: str | None = None
+    imu: str | None = None
+    gravity: tuple[float, float, float] = (0.0, 0.0, -G0)
+    lever_arm: tuple[float, float, float] | None = None
+    imu_frame: str | None = None
+
+
+@dataclass(frozen=True)
+class Mount:
+    """An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU
+    components to S' components (the IMU's axes are fixed in S'), with provenance."""
+
+    imu: ImuStream
+    frame: str
+    lever_arm: Array
+    C: Array
+    source: str
+
+
+@dataclass
+class Segment:
+    """One stretch of the pose with no gap, repeat or step back: knots t (n,) seconds and
+    the smoothing splines of b and of the quaternion; ``boot_*`` are the fits of the same
+    samples plus simulated noise of the estimated level (the derived quantities' noise)."""
+
+    t: Array
+    pos: SmoothFit
+    quat: SmoothFit
+    boot_pos: Any
+    boot_quat: Any
+    margin: float
+
+    @property
+    def judged_span(self) -> tuple[float, float]:
+        return self.t[0] + self.margin, self.t[-1] - self.margin
+
+
+@dataclass
+class FrameAt:
+    """The frame motion at M times (S components), ``ok`` (M,) where it is defined."""
+
+    ok: Array
+    b: Array
+    b_S: Array
+    b_SS: Array
+    R: Array
+    omega: Array
+    omega_dot: Array
+
+    @property
+    def b_Sp(self) -> Array:
+        """∂S' b = ḃ_S − ω×b (4.3.1), S components."""
+        return self.b_S - cross(self.omega, self.b)
+
+
+@dataclass
+class Mapped:
+    """A foreign log on the catalogue: the Run at the kept pose stamps, the segments' fits
+    to evaluate derived quantities at any stamp, and the measured streams."""
+
+    run: Run
+    log: ForeignLog
+    pose: PoseStream
+    stamp_origin_ns: int
+    segments: list[Segment]
+    twists: list[TwistStream]
+    mounts: list[Mount]
+    gravity: Array
+    issues: list[str] = field(default_factory=list)
+
+    def seconds(self, t_ns: Array) -> Array:
+        """Stamps (int64 ns) as seconds on the Run's time axis."""
+        return (np.asarray(t_ns, dtype=np.int64) - self.stamp_origin_ns) * 1e-9
+
+    def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True) -> FrameAt:
+        """The derived frame motion at times ``t`` (M,) seconds: from the smoothing splines
+        (``boot``: from the fits of the noise-perturbed pose)."""
+        t = np.asarray(t, dtype=np.float64)
+        m = t.shape[0]
+        out = FrameAt(np.zeros(m, bool), *(np.full((m, 3), np.nan) for _ in range(3)),
+                      np.full((m, 3, 3), np.nan), np.full((m, 3), np.nan),
+                      np.full((m, 3), np.nan))
+        for seg in self.segments:
+            lo, hi = seg.judged_span if judged_only else (seg.t[0], seg.t[-1])
+            i0, i1 = np.searchsorted(t, lo, "left"), np.searchsorted(t, hi, "right")
+            if i1 <= i0:
+                continue
+            sl = slice(i0, i1)
+            ts = t[sl]
+            pp_b = seg.boot_pos if boot else seg.pos.pp
+            pp_q = seg.boot_quat if boot else seg.quat.pp
+            out.b[sl], out.b_S[sl], out.b_SS[sl] = pp_b(ts), pp_b(ts, 1), pp_b(ts, 2)
+            R, w, wd = attitude(pp_q(ts), pp_q(ts, 1), pp_q(ts, 2))
+            out.R[sl], out.omega[sl], out.omega_dot[sl] = R, w, wd
+            out.ok[sl] = True
+        return out
+
+
+# -- quaternion kinematics ---------------------------------------------------------------
+def _qmul_conj_vec(q: Array, p: Array) -> Array:
+    """Vector part of q̄ ⊗ p for quaternions (M, 4), scalar last."""
+    v, w = q[:, :3], q[:, 3:]
+    u, s = p[:, :3], p[:, 3:]
+    return w * u - s * v - cross(v, u)
+
+
+def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
+    """R (M, 3, 3), ω and ω̇ (M, 3) S components from a quaternion q(t) (child -> parent,
+    scalar last, not necessarily unit) and its first two time derivatives.
+
+    ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²`` (from q̇ = ½ q ⊗ ω', ``Ṙ Rᵀ = −[ω']×``) and
+    ``(ω̇)' = 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (q̄̇ ⊗ q̇ is real); S components by
+    ``(a) = Rᵀ (a)'``."""
+    nq = np.sum(q * q, axis=1, keepdims=True)
+    w_p = 2.0 * _qmul_conj_vec(q, q_d) / nq
+    wd_p = 2.0 * _qmul_conj_vec(q, q_dd) / nq - w_p * (2.0 * np.sum(q * q_d, axis=1,
+                                                                     keepdims=True) / nq)
+    R = Rotation.from_quat(q).as_matrix().transpose(0, 2, 1)
+    return R, to_S(R, w_p), to_S(R, wd_p)
+
+
+def continuous_quaternions(q: Array) -> Array:
+    """Unit quaternions (N, 4) with signs chosen so that consecutive ones are close
+    (q and −q are one rotation; a smoothing spline needs the continuous branch)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    flip = np.sum(q[1:] * q[:-1], axis=1) < 0
+    sign = np.concatenate([[1.0], np.where(np.cumsum(flip) % 2 == 1, -1.0, 1.0)])
+    return q * sign[:, None]
+
+
+# -- stamps ------------------------------------------------------------------------------
+def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], list[str]]:
+    """Indices of the samples kept (stamps strictly increasing), segments as (start, stop)
+    into the kept ones, and one line per issue (repeats, steps back, gaps, short pieces)."""
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    n = t_ns.shape[0]
+    issues: list[str] = []
+    if n == 0:
+        return np.zeros(0, np.int64), [], [f"{name}: no samples"]
+    prev_max = np.maximum.accumulate(t_ns)
+    keep = np.ones(n, bool)
+    keep[1:] = t_ns[1:] > prev_max[:-1]
+    origin = int(t_ns[keep][0]) if keep.any() else int(t_ns[0])
+    for what, mask in (("repeat", np.r_[False, t_ns[1:] == prev_max[:-1]]),
+                       ("go back", np.r_[False, t_ns[1:] < prev_max[:-1]])):
+        if mask.any():
+            i = int(np.flatnonzero(mask)[0])
+            issues.append(f"{name}: {int(mask.sum())} stamps {what} (first at sample {i}, "
+                          f"t={(int(t_ns[i]) - origin) * 1e-9:.6g} s): dropped")
+    idx = np.flatnonzero(keep)
+    tk = t_ns[idx]
+    steps = np.diff(tk)
+    bounds: list[tuple[int, int]] = []
+    if steps.size:
+        med = float(np.median(steps))
+        gaps = np.flatnonzero(steps > GAP_FACTOR * med)
+        if gaps.size:
+            j = int(gaps[np.argmax(steps[gaps])])
+            issues.append(
+                f"{name}: {gaps.size} gaps longer than {GAP_FACTOR:g}x the median step "
+                f"{med * 1e-9:.3g} s (longest {steps[j] * 1e-9:.3g} s at "
+                f"t={(int(tk[j]) - origin) * 1e-9:.6g} s): {gaps.size + 1} segments, "
+                "never differentiated across")
+        cuts = [0, *(gaps + 1).tolist(), idx.shape[0]]
+        bounds = list(zip(cuts[:-1], cuts[1:], strict=True))
+    else:
+        bounds = [(0, 1)]
+    short = [(a, b) for a, b in bounds if b - a < MIN_SAMPLES]
+    if short:
+        issues.append(f"{name}: {len(short)} segments shorter than {MIN_SAMPLES} samples "
+                      f"({sum(b - a for a, b in short)} samples) cannot be differentiated: "
+                      "dropped")
+        drop = np.zeros(idx.shape[0], bool)
+        for a, b in short:
+            drop[a:b] = True
+        kept_pos = np.flatnonzero(~drop)
+        remap = np.full(idx.shape[0] + 1, -1)
+        remap[kept_pos] = np.arange(kept_pos.shape[0])
+        bounds = [(int(remap[a]), int(remap[b - 1]) + 1) for a, b in bounds
+                  if b - a >= MIN_SAMPLES]
+        idx = idx[kept_pos]
+    return idx, bounds, issues
+
+
+# -- transforms --------------------------------------------------------------------------
+def _compose(a: tuple[Array, Rotation], b: tuple[Array, Rotation]) -> tuple[Array, Rotation]:
+    """Pose composition T_AC = T_AB ∘ T_BC (translation in A, rotation C -> A)."""
+    return a[0] + a[1].apply(b[0]), a[1] * b[1]
+
+
+def static_between(statics: Sequence[StaticTransform], parent: str, child: str
+                   ) -> tuple[Array, Rotation, str] | None:
+    """The fixed pose of ``child`` in ``parent`` through a chain of static transforms
+    (translation (3,) in parent components, rotation child -> parent), or None."""
+    if parent == child:
+        return np.zeros(3), Rotation.identity(), "same frame"
+    edges: dict[str, list[tuple[str, tuple[Array, Rotation], str]]] = {}
+    for s in statics:
+        rot = Rotation.from_quat(np.asarray(s.quat_xyzw, dtype=np.float64))
+        tr = np.asarray(s.translation, dtype=np.float64)
+        edges.setdefault(s.parent, []).append((s.child, (tr, rot), s.source))
+        inv = rot.inv()
+        edges.setdefault(s.child, []).append((s.parent, (-inv.apply(tr), inv), s.source))
+    seen = {parent: ((np.zeros(3), Rotation.identity()), [parent])}
+    todo = deque([parent])
+    while todo:
+        f = todo.popleft()
+        for nxt, tf, _src in edges.get(f, []):
+            if nxt in seen:
+                continue
+            seen[nxt] = (_compose(seen[f][0], tf), seen[f][1] + [nxt])
+            if nxt == child:
+                (tr, rot), path = seen[nxt]
+                return tr, rot, "static transforms " + " -> ".join(path)
+            todo.append(nxt)
+    return None
+
+
+def _static_names(statics: Sequence[StaticTransform]) -> str:
+    return ", ".join(f"{s.parent}->{s.child}" for s in statics) or "none"
+
+
+# -- selection ---------------------------------------------------------------------------
+def _topic(source: str) -> str:
+    return source.split(" ", 1)[0]
+
+
+def pose_sources(log: ForeignLog) -> list[str]:
+    """The pose sources one could map: pose streams, else the dynamic transform edges."""
+    if log.poses:
+        return [p.source for p in log.poses]
+    return [f"{p.parent}:{p.child}" for p in log.tf]
+
+
+def _describe(log: ForeignLog) -> str:
+    return ", ".join(f"{t} ({ty})" for t, ty in log.topics) or "no topics"
+
+
+def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
+    """The pose stream asked for (a topic, a stream's source, or PARENT:CHILD)."""
+    if pose is None:
+        cands = list(log.poses) or list(log.tf)
+        if len(cands) == 1:
+            return cands[0]
+        if not cands:
+            raise MappingError(f"{log.path}: no pose to map (found: {_describe(log)})")
+        raise MappingError(f"{log.path}: {len(cands)} pose sources, choose one with --pose: "
+                           + ", ".join(pose_sources(log)))
+    for p in log.poses:
+        if pose in (p.source, _topic(p.source)):
+            return p
+    if ":" in pose:
+        parent, child = pose.split(":", 1)
+        for p in log.tf:
+            if (p.parent, p.child) == (parent, child):
+                return p
+        try:
+            from .tf import pose_between  # the readers' transform-tree composition
+        except ImportError:  # pragma: no cover - the readers always ship it
+            pose_between = None
+        if pose_between is not None:
+            try:
+                return pose_between(log, parent, child)
+            except RotframesError as exc:
+                raise MappingError(str(exc)) from None
+    raise MappingError(f"{log.path}: no pose {pose!r}; pose sources: "
+                       f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})")
+
+
+def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection) -> list[Mount]:
+    imus = list(log.imus)
+    if sel.imu is not None:
+        imus = [i for i in imus if sel.imu in (i.source, _topic(i.source))]
+        if not imus:
+            names = ", ".join(i.source for i in log.imus) or "none"
+            raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}")
+    out = []
+    for imu in imus:
+        frame = sel.imu_frame or imu.frame or pose.child
+        found = static_between(log.tf_static, pose.child, frame)
+        if sel.lever_arm is not None:
+            arm = np.asarray(sel.lever_arm, dtype=np.float64)
+            C = found[1].as_matrix() if found else np.eye(3)
+            src = (f"lever arm given; axes from {found[2]}" if found and frame != pose.child
+                   else "lever arm given; IMU axes = S' axes")
+        elif found is not None:
+            arm, C, src = found[0], found[1].as_matrix(), found[2]
+        else:
+            raise MappingError(
+                f"{log.path}: no transform from {pose.child!r} to the IMU frame {frame!r} "
+                f"(static transforms: {_static_names(log.tf_static)}); give --lever-arm "
+                "X,Y,Z (and --imu-frame)")
+        out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C), src))
+    return out
+
+
+def _twists(log: ForeignLog, pose: PoseStream) -> list[TwistStream]:
+    return [tw for tw in log.twists if (tw.parent, tw.child) == (pose.parent, pose.child)
+            and tw.frame in (pose.parent, pose.child)]
+
+
+# -- the mapping -------------------------------------------------------------------------
+def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
+    fp = smooth(t, pos, seed=seed)
+    fq = smooth(t, quat, seed=seed + 7)
+    rng = np.random.default_rng(seed + 13)
+    boot_p = refit(t, pos + rng.standard_normal(pos.shape) * fp.sigma, fp.lam)
+    boot_q = refit(t, quat + rng.standard_normal(quat.shape) * fq.sigma, fq.lam)
+    step = float(np.median(np.diff(t)))
+    margin = max(END_BANDWIDTHS * max(fp.bandwidth, fq.bandwidth), END_STEPS * step)
+    return Segment(t, fp, fq, boot_p, boot_q, margin)
+
+
+def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
+    """Map a foreign log onto the catalogue (see the module docstring)."""
+    sel = sel or Selection()
+    pose = select_pose(log, sel.pose)
+    mounts = _mounts(log, pose, sel)
+    idx, bounds, issues = split_stamps(pose.t_ns, pose.source)
+    if not bounds:
+        raise MappingError(f"{log.path}: {pose.source}: fewer than {MIN_SAMPLES} samples "
+                           "with increasing stamps: nothing to differentiate")
+    t_ns = np.asarray(pose.t_ns, dtype=np.int64)[idx]
+    origin = int(t_ns[0])
+    t = (t_ns - origin) * 1e-9
+    pos = np.ascontiguousarray(np.asarray(pose.position, dtype=np.float64)[idx])
+    q_raw = np.asarray(pose.quat_xyzw, dtype=np.float64)[idx]
+    if not (np.isfinite(pos).all() and np.isfinite(q_raw).all()):
+        raise MappingError(f"{log.path}: {pose.source}: non-finite position or quaternion")
+    if (np.linalg.norm(q_raw, axis=1) < 1e-6).any():
+        raise MappingError(f"{log.path}: {pose.source}: a zero quaternion")
+    quat = continuous_quaternions(q_raw)
+    segs = [_segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
+    b_S = np.empty_like(pos)
+    b_SS = np.empty_like(pos)
+    w = np.empty_like(pos)
+    wd = np.empty_like(pos)
+    for seg, (a, b) in zip(segs, bounds, strict=True):
+        ts = t[a:b]
+        b_S[a:b], b_SS[a:b] = seg.pos.pp(ts, 1), seg.pos.pp(ts, 2)
+        pq = seg.quat.pp
+        _, w[a:b], wd[a:b] = attitude(pq(ts), pq(ts, 1), pq(ts, 2))
+    R = Rotation.from_quat(q_raw).as_matrix().transpose(0, 2, 1)
+    gravity = np.asarray(sel.gravity, dtype=np.float64)
+    arm = mounts[0].lever_arm if mounts else np.zeros(3)
+    rp = to_S(R, np.broadcast_to(arm, pos.shape))
+    zero = np.zeros_like(pos)
+    vectors = forward(FrameMotion(R, w, wd, pos, b_S, b_SS), ParticleMotion(rp, zero, zero))
+    vectors["L"] = cross(vectors["r"], vectors["v_S"])  # per unit mass (1.9.3)
+    vectors["Lp"] = cross(vectors["rp"], vectors["vp_Sp"])  # (1.9.6)
+    meta = _meta(log, pose, sel, mounts, segs, bounds, issues, origin, gravity)
+    run = Run(t, R, vectors, meta)
+    return Mapped(run, log, pose, origin, segs, _twists(log, pose), mounts, gravity, issues)
+
+
+def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],
+          segs: list[Segment], bounds: list[tuple[int, int]], issues: list[str], origin: int,
+          gravity: Array) -> dict[str, Any]:
+    how_b = ("cubic smoothing spline of the positions (λ by GCV), its first and second "
+             "derivatives")
+    how_w = ("cubic smoothing spline of the quaternion components (λ by GCV); "
+             "ω' = 2 Im(q̄ q̇)/|q|², ω̇ its derivative")
+    prov: dict[str, str] = {
+        "t": f"measured: {pose.source} header stamps (ns), seconds since stamp_origin_ns",
+        "b": f"measured: {pose.source} position",
+        "R": f"measured: {pose.source} orientation, R = Rot(q)ᵀ",
+        "b_S": f"derived: from b, {how_b}",
+        "b_SS": f"derived: from b, {how_b}",
+        "omega": f"derived: from R, {how_w}",
+        "omega_dot": f"derived: from R, {how_w}",
+        "rp": ("lever arm of the IMU point: " + mounts[0].source) if mounts
+        else "0: the particle is O'",
+        "other vectors": "derived: rotframes.kinematics.forward (v' = a' = 0)",
+    }
+    for tw in _twists(log, pose):
+        basis = "S'" if tw.frame == pose.child else "S"
+        if tw.linear is not None:
+            prov[f"measured {tw.linear_field}"] = f"∂S b in {basis} components"
+        if tw.angular is not None:
+            prov[f"measured {tw.angular_field}"] = f"ω in {basis} components"
+    for m in mounts:
+        if m.imu.angular_velocity is not None:
+            prov[f"measured {m.imu.angular_field}"] = f"ω in IMU ({m.frame}) axes"
+        if m.imu.linear_acceleration is not None:
+            prov[f"measured {m.imu.linear_field}"] = (f"a − g at the IMU point, IMU ({m.frame}) "
+                                                      "axes")
+    return {
+        "scenario": "foreign",
+        "schema_version": SCHEMA_VERSION,
+        "source": {"path": str(log.path), "format": log.format, "pose": pose.source},
+        "frames": {"S": pose.parent, "Sp": pose.child},
+        "stamp_origin_ns": origin,
+        "stamps": "t = (stamp − stamp_origin_ns)·1e-9 s; stamp = stamp_origin_ns + round(t·1e9)",
+        "mass": 1.0,
+        "mass_note": "L and L' per unit mass: the particle is a point of the body",
+        "inertial": False,
+        "gravity": gravity.tolist(),
+        "imu": [{"source": m.imu.source, "frame": m.frame, "lever_arm": m.lever_arm.tolist(),
+                 "C_imu_to_Sp": m.C.tolist(), "from": m.source} for m in mounts],
+        "segments": [{"t0": float(s.t[0]), "t1": float(s.t[-1]), "samples": b - a,
+                      "lambda_b": s.pos.lam, "bandwidth_b_s": s.pos.bandwidth,
+                      "noise_b": s.pos.sigma.tolist(), "lambda_q": s.quat.lam,
+                      "bandwidth_q_s": s.quat.bandwidth, "noise_q": s.quat.sigma.tolist()}
+                     for s, (a, b) in zip(segs, bounds, strict=True)],
+        "stamp_issues": issues,
+        "provenance": prov,
+        "selection": {"pose": sel.pose, "imu": sel.imu, "lever_arm": sel.lever_arm,
+                      "imu_frame": sel.imu_frame},
+    }

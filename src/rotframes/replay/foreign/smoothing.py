@@ -1,0 +1,204 @@
+"""Cubic smoothing splines of sampled vectors, with the smoothing chosen from the data (GCV).
+
+The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
+``Σ_i |y_i − g(t_i)|² + λ ∫ |g''(t)|² dt``; it is the natural cubic spline whose values
+``g_i`` and second derivatives ``γ_i`` at the knots solve Reinsch's banded system
+(Green & Silverman, *Nonparametric Regression and GLMs*, 1994, §2.3.3)::
+
+    (R + λ QᵀQ) γ = Qᵀ y,    g = y − λ Q γ,
+
+with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
+spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
+:func:`scipy.linalg.solveh_banded` call for every component at once (``make_smoothing_spline``
+takes ~8 µs per sample and component with λ given, and its GCV search ~0.5 ms per sample:
+500 s for 10^6 poses, where this takes ~0.1 s).
+
+λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
+vector (one λ for its components, whose noise is alike), the trace of the hat matrix from
+Hutchinson's estimator with fixed probes (so the score is a smooth function of λ); on a long
+series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
+is in physical units (a bandwidth), is the median of theirs.
+
+Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
+time within the knots).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PPoly
+from scipy.linalg import solveh_banded
+from scipy.optimize import minimize_scalar
+
+from rotframes.errors import RotframesError
+from rotframes.kinematics import Array
+
+#: samples of a block on which GCV chooses λ (a longer series: up to three such blocks)
+GCV_BLOCK = 20_000
+#: Hutchinson probes of the hat matrix's trace
+PROBES = 16
+#: search range of log10(λ / h̄³), h̄ the mean knot spacing: equivalent-kernel bandwidths
+#: (λ h̄)^(1/4) from 0.06 to 10^4 sample steps
+LOG_MU_RANGE = (-5.0, 16.0)
+#: fewest samples a smoothing spline is fitted to
+MIN_SAMPLES = 8
+
+
+class SmoothingError(RotframesError):
+    """A series that cannot be smoothed (too few samples, knots not increasing)."""
+
+
+def _bands(t: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """Columns of Q (a_j, c_j, e_j at rows j, j+1, j+2) and the bands of R (diag, upper)."""
+    h = np.diff(t)
+    inv = 1.0 / h
+    a = inv[:-1]
+    e = inv[1:]
+    c = -a - e
+    r_diag = (h[:-1] + h[1:]) / 3.0
+    r_up = h[1:-1] / 6.0
+    return h, a, c, e, r_diag, r_up
+
+
+def _system(t: Array, lam: float) -> Array:
+    """Upper banded form (3, n−2) of R + λ QᵀQ for solveh_banded."""
+    _, a, c, e, r_diag, r_up = _bands(t)
+    m = a.shape[0]
+    ab = np.zeros((3, m))
+    ab[2] = r_diag + lam * (a * a + c * c + e * e)
+    ab[1, 1:] = r_up + lam * (c[:-1] * a[1:] + e[:-1] * c[1:])
+    ab[0, 2:] = lam * (e[:-2] * a[2:])
+    return ab
+
+
+def _qt(t: Array, y: Array) -> Array:
+    """Qᵀ y for y (n, k): (n−2, k)."""
+    _, a, c, e, _, _ = _bands(t)
+    return a[:, None] * y[:-2] + c[:, None] * y[1:-1] + e[:, None] * y[2:]
+
+
+def _q(t: Array, g: Array) -> Array:
+    """Q γ for γ (n−2, k): (n, k)."""
+    _, a, c, e, _, _ = _bands(t)
+    n = g.shape[0] + 2
+    out = np.zeros((n, g.shape[1]))
+    out[:-2] += a[:, None] * g
+    out[1:-1] += c[:, None] * g
+    out[2:] += e[:, None] * g
+    return out
+
+
+def _solve(t: Array, y: Array, lam: float) -> tuple[Array, Array]:
+    """Fitted values g (n, k) and second derivatives γ (n, k) (zero at the ends)."""
+    gam = solveh_banded(_system(t, lam), _qt(t, y), check_finite=False)
+    g = y - lam * _q(t, gam)
+    full = np.zeros_like(y)
+    full[1:-1] = gam
+    return g, full
+
+
+def _gcv(t: Array, y: Array, log_mu: float, probes: Array) -> float:
+    h_mean = (t[-1] - t[0]) / (t.shape[0] - 1)
+    lam = 10.0 ** log_mu * h_mean ** 3
+    k = y.shape[1]
+    rhs = _qt(t, np.concatenate([y, probes], axis=1))
+    sol = solveh_banded(_system(t, lam), rhs, check_finite=False)
+    resid = lam * _q(t, sol[:, :k])  # y − g
+    rss = float(np.sum(resid * resid))
+    # tr(I − A) = λ tr(Q M⁻¹ Qᵀ) ≈ λ mean_z (Qᵀz)ᵀ M⁻¹ (Qᵀz)
+    tr_ima = lam * float(np.mean(np.sum(rhs[:, k:] * sol[:, k:], axis=0)))
+    n = t.shape[0]
+    return n * rss / max(tr_ima, 1e-300) ** 2 / k
+
+
+def choose_lambda(t: Array, y: Array, seed: int = 0) -> float:
+    """λ minimising GCV over (up to three) blocks of :data:`GCV_BLOCK` samples (median)."""
+    n = t.shape[0]
+    starts = [0] if n <= GCV_BLOCK else [0, (n - GCV_BLOCK) // 2, n - GCV_BLOCK]
+    rng = np.random.default_rng(seed)
+    lams = []
+    for s in starts:
+        tb, yb = t[s:s + GCV_BLOCK], y[s:s + GCV_BLOCK]
+        probes = rng.choice((-1.0, 1.0), size=(tb.shape[0], PROBES))
+        yb = yb - yb.mean(axis=0)
+        best = minimize_scalar(lambda m, tb=tb, yb=yb, pr=probes: _gcv(tb, yb, m, pr),
+                               bounds=LOG_MU_RANGE, method="bounded",
+                               options={"xatol": 0.02})
+        h_mean = (tb[-1] - tb[0]) / (tb.shape[0] - 1)
+        lams.append(10.0 ** float(best.x) * h_mean ** 3)
+    return float(np.median(lams))
+
+
+@dataclass(frozen=True)
+class SmoothFit:
+    """A smoothing spline of a (n, k) series.
+
+    Attributes
+    ----------
+    pp : PPoly over the knots, values (k,) per time; ``pp.derivative(m)`` for ∂^m/∂t^m.
+    lam : the smoothing parameter λ (units of y² s³).
+    bandwidth : (λ h̄)^(1/4) seconds, the equivalent kernel's scale; its natural end
+        conditions (g'' = 0) bias derivatives within a few bandwidths of the ends.
+    sigma : (k,) noise standard deviation per component, RSS/(n − tr A) of the fit.
+    t0, t1 : first and last knot.
+    """
+
+    pp: PPoly
+    lam: float
+    bandwidth: float
+    sigma: Array
+    t0: float
+    t1: float
+
+
+def _ppoly(t: Array, g: Array, gam: Array) -> PPoly:
+    """The natural cubic spline through values g with second derivatives γ at knots t."""
+    h = np.diff(t)[:, None]
+    dg = np.diff(g, axis=0)
+    c1 = dg / h - h * (2.0 * gam[:-1] + gam[1:]) / 6.0
+    c = np.empty((4,) + dg.shape)
+    c[0] = (gam[1:] - gam[:-1]) / (6.0 * h)
+    c[1] = gam[:-1] / 2.0
+    c[2] = c1
+    c[3] = g[:-1]
+    return PPoly(c, t, extrapolate=False)
+
+
+def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> SmoothFit:
+    """Fit the smoothing spline of ``y`` (n, k) at knots ``t`` (n,), λ by GCV unless given."""
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    if y.ndim == 1:
+        y = y[:, None]
+    n = t.shape[0]
+    if n < MIN_SAMPLES:
+        raise SmoothingError(f"{n} samples: a smoothing spline needs at least {MIN_SAMPLES}")
+    if not (np.diff(t) > 0).all():
+        raise SmoothingError("knots not strictly increasing")
+    if lam is None:
+        lam = choose_lambda(t, y, seed)
+    g, gam = _solve(t, y, lam)
+    h_mean = (t[-1] - t[0]) / (n - 1)
+    # noise: RSS / (n − tr A), tr A from the same estimator (on one block when long)
+    m = min(n, GCV_BLOCK)
+    rng = np.random.default_rng(seed + 1)
+    z = rng.choice((-1.0, 1.0), size=(m, PROBES))
+    tb = t[:m]
+    rhs = _qt(tb, z)
+    sol = solveh_banded(_system(tb, lam), rhs, check_finite=False)
+    tr_ima = lam * float(np.mean(np.sum(rhs * sol, axis=0)))
+    dof_resid = max(tr_ima / m, 1e-12) * n
+    sigma = np.sqrt(np.sum((y - g) ** 2, axis=0) / dof_resid)
+    return SmoothFit(_ppoly(t, g, gam), float(lam), float((lam * h_mean) ** 0.25), sigma,
+                     float(t[0]), float(t[-1]))
+
+
+def refit(t: Array, y: Array, lam: float) -> PPoly:
+    """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series)."""
+    y = np.asarray(y, dtype=np.float64)
+    if y.ndim == 1:
+        y = y[:, None]
+    g, gam = _solve(np.asarray(t, dtype=np.float64), y, lam)
+    return _ppoly(t, g, gam)

@@ -1,0 +1,453 @@
+"""The ``measured`` checks: every measured vector of a foreign log against the same quantity
+derived from its pose (:mod:`.mapping`), with a tolerance from the data's own noise.
+
+Each measured vector is compared at its own stamps with its *claimed* reading:
+
+- an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
+  frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
+- an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
+  ``f = a − g`` at the IMU point in IMU axes (REP 145), with
+  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
+
+Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
+measured series' own white noise (from its second differences, robustly: median of the
+squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
+pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
+bootstrap draw, fitted with the same λ).  No float64 rounding enters.
+
+Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
+the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
+one that fits best is named, with how much better or worse it fits.  For an IMU (a stream
+stamped apart from the pose) the time offset is estimated (the least-squares gyro residual over a
+grid of shifts, then a bounded scalar minimisation of the least-squares residual,
+sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias and scale
+are fitted (least squares) and reported; the bias is removed before judging.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from rotframes.kinematics import Array, cross, to_S, to_Sp
+from rotframes.replay.checks import CheckResult, Report
+
+from .mapping import FrameAt, Mapped, Mount
+
+#: the RMS residual may reach this multiple of the estimated noise
+K_NOISE = 3.0
+#: another reading fitting this many times better than the claimed one is the diagnosis
+BETTER = 2.0
+#: an offset is significant beyond this many standard errors ...
+OFFSET_SIGMAS = 4.0
+#: ... and a tenth of the IMU's sample step
+OFFSET_MIN_STEPS = 0.1
+#: largest offset searched: this fraction of the span (at most MAX_OFFSET seconds)
+OFFSET_SPAN = 0.25
+MAX_OFFSET = 1.0
+#: shifts of the coarse search and samples it uses
+COARSE_SHIFTS = 201
+COARSE_SAMPLES = 2000
+#: median of the square of a standard normal variate
+_MED_CHI2_1 = 0.45493642311957283
+
+
+@dataclass
+class MeasuredResult(CheckResult):
+    """A ``measured`` line: the fields of :class:`CheckResult` (``worst``: the worst residual
+    magnitude, ``tol``: the RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the
+    worst) and the figures and diagnosis of one measured vector."""
+
+    source: str = ""
+    basis: str = ""
+    axes: str = ""
+    unit: str = ""
+    rms: float = 0.0
+    rms_rel: float = 0.0
+    worst_rel: float = 0.0
+    signal_rms: float = 0.0
+    noise_measured: float = 0.0
+    noise_derived: float = 0.0
+    not_judged: int = 0
+    best: dict[str, Any] = field(default_factory=dict)
+    readings: list[dict[str, Any]] = field(default_factory=list)
+    time_offset: float | None = None
+    time_offset_sigma: float | None = None
+    gravity: list[float] | None = None
+    bias: list[float] | None = None
+    scale: float | None = None
+
+    def line(self) -> str:
+        if self.status == "skip":
+            return f"SKIP  {self.cls:<11} {self.name}: {self.detail}"
+        return f"{self.status.upper():<5} {self.cls:<11} {self.detail}"
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One way to read a measured vector: what it would be, and the mistake it names."""
+
+    label: str
+    quantity: str
+    basis: str
+    sign: float
+    lever_arm: bool
+    predict: Callable[[FrameAt], Array]
+    mistake: str = ""
+    gravity: str = "a − g"
+
+
+def white_noise(x: Array) -> float:
+    """RMS white noise of a vector series (M, 3) from its second differences
+    (var Δ²x = 6σ² per component for white noise; median of squares, robust)."""
+    if x.shape[0] < 5:
+        return 0.0
+    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    var = np.median(d2 * d2, axis=0) / _MED_CHI2_1 / 6.0
+    return float(np.sqrt(var.sum()))
+
+
+def _rms(x: Array) -> float:
+    return float(np.sqrt(np.mean(np.sum(x * x, axis=1)))) if x.size else 0.0
+
+
+def _fmt(x: float, unit: str) -> str:
+    return f"{x:.2g} {unit}"
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.2g} %"
+
+
+# -- readings ----------------------------------------------------------------------------
+def _in(basis: str, f: FrameAt, v_S: Array) -> Array:
+    return to_Sp(f.R, v_S) if basis == "Sp" else v_S
+
+
+def _other(basis: str) -> str:
+    return "S" if basis == "Sp" else "Sp"
+
+
+def _bname(basis: str) -> str:
+    return "S'" if basis == "Sp" else "S"
+
+
+def linear_readings(basis: str, conv: str) -> list[Reading]:
+    o = _other(basis)
+    return [
+        Reading(f"∂S b in {_bname(basis)} components ({conv})", "b_S", basis, 1.0, False,
+                lambda f: _in(basis, f, f.b_S)),
+        Reading(f"∂S b in {_bname(o)} components", "b_S", o, 1.0, False,
+                lambda f: _in(o, f, f.b_S), "the other basis"
+                + (": a twist written in the parent frame" if o == "S" else "")),
+        Reading(f"∂S' b in {_bname(basis)} components", "b_Sp", basis, 1.0, False,
+                lambda f: _in(basis, f, f.b_Sp), "∂S' b = ḃ_S − ω×b taken for ∂S b"),
+        Reading(f"∂S' b in {_bname(o)} components", "b_Sp", o, 1.0, False,
+                lambda f: _in(o, f, f.b_Sp), "∂S' b for ∂S b, in the other basis"),
+        Reading(f"−∂S b in {_bname(basis)} components", "b_S", basis, -1.0, False,
+                lambda f: -_in(basis, f, f.b_S), "the sign flipped"),
+    ]
+
+
+def angular_readings(basis: str, conv: str) -> list[Reading]:
+    o = _other(basis)
+    return [
+        Reading(f"ω in {_bname(basis)} components ({conv})", "omega", basis, 1.0, False,
+                lambda f: _in(basis, f, f.omega)),
+        Reading(f"ω in {_bname(o)} components", "omega", o, 1.0, False,
+                lambda f: _in(o, f, f.omega), "the other basis"),
+        Reading(f"−ω in {_bname(basis)} components", "omega", basis, -1.0, False,
+                lambda f: -_in(basis, f, f.omega), "the sign flipped"),
+    ]
+
+
+def _imu_axes(m: Mount, f: FrameAt, v_S: Array, basis: str = "Sp") -> Array:
+    """IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v),
+    the S components taken for S' ones)."""
+    v = to_Sp(f.R, v_S) if basis == "Sp" else v_S
+    return v @ m.C  # rows: Cᵀ v
+
+
+def gyro_readings(m: Mount) -> list[Reading]:
+    return [
+        Reading(f"ω in IMU ({m.frame}) axes (REP 145)", "omega", "Sp", 1.0, True,
+                lambda f: _imu_axes(m, f, f.omega)),
+        Reading("ω in S components", "omega", "S", 1.0, True,
+                lambda f: _imu_axes(m, f, f.omega, "S"), "S components for IMU axes"),
+        Reading(f"−ω in IMU ({m.frame}) axes", "omega", "Sp", -1.0, True,
+                lambda f: -_imu_axes(m, f, f.omega), "the gyro's sign flipped"),
+    ]
+
+
+def _a_imu(m: Mount, f: FrameAt, lever: bool = True) -> Array:
+    """a at the IMU point, S components (7.6a) with v' = a' = 0."""
+    if not lever:
+        return f.b_SS
+    rp = to_S(f.R, np.broadcast_to(m.lever_arm, f.b.shape))
+    return f.b_SS + cross(f.omega_dot, rp) + cross(f.omega, cross(f.omega, rp))
+
+
+def accel_readings(m: Mount, g: Array) -> list[Reading]:
+    ax = f"IMU ({m.frame}) axes"
+    return [
+        Reading(f"a − g at the IMU point in {ax} (REP 145)", "a_SS", "Sp", 1.0, True,
+                lambda f: _imu_axes(m, f, _a_imu(m, f) - g)),
+        Reading("a − g at O' (lever arm left out)", "a_SS", "Sp", 1.0, False,
+                lambda f: _imu_axes(m, f, _a_imu(m, f, False) - g),
+                "the lever-arm terms ω̇×r' + ω×(ω×r') left out"),
+        Reading("a (gravity left out)", "a_SS", "Sp", 1.0, True,
+                lambda f: _imu_axes(m, f, _a_imu(m, f)), "gravity left out", "a"),
+        Reading("a + g (gravity with the wrong sign)", "a_SS", "Sp", 1.0, True,
+                lambda f: _imu_axes(m, f, _a_imu(m, f) + g), "gravity with the wrong sign",
+                "a + g"),
+        Reading(f"−(a − g) in {ax}", "a_SS", "Sp", -1.0, True,
+                lambda f: -_imu_axes(m, f, _a_imu(m, f) - g), "the sign flipped"),
+        Reading("a − g in S components", "a_SS", "S", 1.0, True,
+                lambda f: _imu_axes(m, f, _a_imu(m, f) - g, "S"),
+                "S components for IMU axes"),
+    ]
+
+
+# -- time offset -------------------------------------------------------------------------
+@dataclass
+class Offset:
+    tau: float
+    sigma: float
+    significant: bool
+    step: float
+
+
+def _lsq(meas: Array, pred: Array) -> tuple[float, Array, Array]:
+    """meas ≈ k pred + c (k scalar, c (3,)): k, c and the residual."""
+    pm, mm = pred - pred.mean(axis=0), meas - meas.mean(axis=0)
+    den = float(np.sum(pm * pm))
+    k = float(np.sum(pm * mm)) / den if den > 0 else 1.0
+    c = meas.mean(axis=0) - k * pred.mean(axis=0)
+    return k, c, meas - k * pred - c
+
+
+def estimate_offset(mp: Mapped, t: Array, meas: Array, predict: Callable[[FrameAt], Array],
+                    ) -> Offset | None:
+    """The time offset τ (s) of a stream stamped apart from the pose: its stamps are
+    ``true time + τ``, so it is compared with the derived quantity at ``t − τ``."""
+    step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
+    if step <= 0 or t.shape[0] < 16:
+        return None
+    span = float(t[-1] - t[0])
+    lim = min(MAX_OFFSET, OFFSET_SPAN * span)
+    # the samples judged for every shift searched
+    pad = lim + 2 * step
+    inner = np.zeros(t.shape[0], bool)
+    for seg in mp.segments:
+        lo, hi = seg.judged_span
+        inner |= (t >= lo + pad) & (t <= hi - pad)
+    if inner.sum() < 16:
+        return None
+    ti, mi = t[inner], meas[inner]
+
+    def cost(tau: float, sub: slice = slice(None)) -> float:
+        fa = mp.frame_at(ti[sub] - tau)
+        return float(np.sum(_lsq(mi[sub], predict(fa))[2] ** 2))
+
+    # coarse: the least-squares residual on a grid of shifts, over a subsample
+    sub = slice(None, None, max(1, int(ti.shape[0] // COARSE_SAMPLES)))
+    n_grid = int(min(COARSE_SHIFTS, 2 * lim / step + 1)) | 1
+    grid = np.linspace(-lim, lim, n_grid)
+    costs = [cost(float(g), sub) for g in grid]
+    tau0 = float(grid[int(np.argmin(costs))])
+    spacing = float(grid[1] - grid[0]) if n_grid > 1 else step
+    # fine: a bounded scalar minimisation within a grid spacing, every sample
+    res = minimize_scalar(cost, bounds=(tau0 - spacing, tau0 + spacing), method="bounded",
+                          options={"xatol": step * 1e-3})
+    tau = float(res.x)
+    fa = mp.frame_at(ti - tau)
+    p = predict(fa)
+    k, _, resid = _lsq(mi, p)
+    # d/dt of the prediction, for the standard error: numerical over ±step/2
+    dp = (predict(mp.frame_at(ti - tau + step / 2)) - predict(mp.frame_at(ti - tau - step / 2))
+          ) / step
+    s2 = float(np.sum(k * k * dp * dp))
+    sig_c = float(np.sqrt(np.mean(resid * resid)))
+    bw = max(s.margin for s in mp.segments) / 6.0
+    n_corr = max(1.0, 2.0 * bw / step)  # the derived part of the residual is correlated
+    sigma = sig_c * np.sqrt(n_corr) / np.sqrt(s2) if s2 > 0 else float("inf")
+    sig = abs(tau) > OFFSET_SIGMAS * sigma and abs(tau) > OFFSET_MIN_STEPS * step
+    return Offset(tau, float(sigma), bool(sig), step)
+
+
+# -- one measured vector -----------------------------------------------------------------
+def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
+                 readings: list[Reading], unit: str, *, axes: str, fit_bias: bool = False,
+                 offset: Offset | None = None, gravity: Array | None = None,
+                 quantity_note: str = "") -> MeasuredResult:
+    """Judge one measured vector (M, 3) at stamps (M,) against its claimed reading
+    (``readings[0]``) and name the reading that fits best."""
+    claimed = readings[0]
+    res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,
+                         basis=claimed.basis, axes=axes, unit=unit,
+                         gravity=None if gravity is None else gravity.tolist())
+    t = mp.seconds(t_ns)
+    order = np.argsort(t, kind="stable")
+    t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
+    f = mp.frame_at(t)
+    ok = f.ok & np.isfinite(meas).all(axis=1)
+    res.not_judged = int((~ok).sum())
+    if ok.sum() < 8:
+        res.status, res.detail = "skip", (f"{source}: {int(ok.sum())} samples within the "
+                                          "pose's segments: nothing to judge")
+        return res
+    tj, mj = t[ok], meas[ok]
+    fj = _take(f, ok)
+    fb = _take(mp.frame_at(t, boot=True), ok)
+    res.samples = int(ok.sum())
+    rows = []
+    for r in readings:
+        p = r.predict(fj)
+        bias = (mj - p).mean(axis=0) if fit_bias else np.zeros(3)
+        rows.append((r, p, bias, _rms(mj - p - bias)))
+    r0, p0, b0, rms0 = rows[0]
+    resid = mj - p0 - b0
+    signal = _rms(p0)
+    sigma_m = white_noise(mj)
+    sigma_d = _rms(claimed.predict(fb) - p0)
+    tol = K_NOISE * float(np.hypot(sigma_m, sigma_d))
+    mag = np.linalg.norm(resid, axis=1)
+    iw = int(np.argmax(mag))
+    res.rms, res.worst, res.t = rms0, float(mag[iw]), float(tj[iw])
+    res.signal_rms = signal
+    res.rms_rel = rms0 / signal if signal > 0 else float("inf")
+    res.worst_rel = res.worst / signal if signal > 0 else float("inf")
+    res.noise_measured, res.noise_derived, res.tol = sigma_m, sigma_d, tol
+    res.ratio = rms0 / tol if tol > 0 else (0.0 if rms0 == 0 else float("inf"))
+    res.readings = [{"reading": r.label, "quantity": r.quantity, "basis": r.basis,
+                     "sign": r.sign, "lever_arm": r.lever_arm, "rms": rms}
+                    for r, _, _, rms in rows]
+    best_i = int(np.argmin([row[3] for row in rows]))
+    rb = rows[best_i][0]
+    res.best = {"reading": rb.label, "quantity": rb.quantity, "basis": rb.basis,
+                "sign": rb.sign, "lever_arm": rb.lever_arm, "rms": rows[best_i][3]}
+    if gravity is not None:
+        res.best["gravity"] = rb.gravity
+    if fit_bias:
+        k, c, _ = _lsq(mj, p0)
+        res.bias = b0.tolist()
+        res.scale = k
+    if offset is not None:
+        res.time_offset, res.time_offset_sigma = offset.tau, offset.sigma
+    wrong = best_i != 0 and rows[best_i][3] * BETTER < rms0
+    res.failures = int(wrong or res.ratio > 1.0)
+    res.status = "fail" if res.failures else "pass"
+    res.detail = _diagnosis(res, rows, best_i, unit, quantity_note, fit_bias)
+    return res
+
+
+def _take(f: FrameAt, ok: Array) -> FrameAt:
+    return FrameAt(f.ok[ok], f.b[ok], f.b_S[ok], f.b_SS[ok], f.R[ok], f.omega[ok],
+                   f.omega_dot[ok])
+
+
+def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, float]],
+               best_i: int, unit: str, note: str, fit_bias: bool) -> str:
+    r0, _, _, rms0 = rows[0]
+    sig = res.signal_rms
+    fig = (f"rms {_fmt(rms0, unit)} ({_pct(rms0 / sig)}), worst {_fmt(res.worst, unit)} "
+           f"({_pct(res.worst_rel)}) at t={res.t:.6g} s, tol {_fmt(res.tol, unit)}")
+    extra = ""
+    if fit_bias and res.bias is not None:
+        extra = (f"; bias ({', '.join(f'{b:.2g}' for b in res.bias)}) {unit}, "
+                 f"scale {res.scale:.4g}")
+    if res.not_judged:
+        extra += f"; {res.not_judged} samples outside the pose's segments not judged"
+    if best_i == 0:
+        others = sorted(rows[1:], key=lambda r: r[3])
+        if not others:
+            return f"{res.source} = {r0.label}{note}: {fig}{extra}"
+        alt, _, _, rms_a = others[0]
+        how = (f"{rms_a / rms0:.3g}x worse" if rms0 > 0 else "worse")
+        if rms0 > 0 and rms_a / rms0 < 1.05:
+            how = "as well (the motion does not tell them apart)"
+        verdict = "" if res.status == "pass" else " — above the noise tolerance"
+        return (f"{res.source} = {r0.label}{note}: {fig}; read as {alt.label} it fits {how}"
+                f"{verdict}{extra}")
+    rb, _, _, rms_b = rows[best_i]
+    if res.status == "pass":
+        return (f"{res.source} = {r0.label}{note}: {fig}; {rb.label} fits "
+                f"{rms0 / rms_b:.3g}x better, within the noise{extra}")
+    why = f" — {rb.mistake}" if rb.mistake and rb.mistake not in rb.label else ""
+    return (f"{res.source} fits {rb.label}{why}: rms {_fmt(rms_b, unit)} "
+            f"({_pct(rms_b / sig)}); as {r0.label}{note}: {fig}, {rms0 / rms_b:.3g}x worse"
+            f"{extra}")
+
+
+# -- every measured vector of a mapped log -----------------------------------------------
+def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
+    """The ``measured`` lines of a mapped log: its twists and IMUs, the IMU time offsets,
+    and the stamp issues of the pose."""
+    out: list[MeasuredResult | CheckResult] = []
+    pose = mp.pose
+    if mp.issues:
+        out.append(CheckResult("pose stamps", "measured", "pass", detail="; ".join(mp.issues),
+                               samples=mp.run.n))
+    for tw in mp.twists:
+        basis = "Sp" if tw.frame == pose.child else "S"
+        conv = ("REP 105" if mp.log.format in ("ros2-mcap", "rosbag2", "ros1-bag")
+                and basis == "Sp" else f"{tw.frame} axes")
+        if tw.linear is not None:
+            out.append(check_vector(mp, f"{tw.linear_field} = ∂S b", tw.linear_field, tw.t_ns,
+                                    tw.linear, linear_readings(basis, conv), "m/s",
+                                    axes=tw.frame))
+        if tw.angular is not None:
+            out.append(check_vector(mp, f"{tw.angular_field} = ω", tw.angular_field, tw.t_ns,
+                                    tw.angular, angular_readings(basis, conv), "rad/s",
+                                    axes=tw.frame))
+    for m in mp.mounts:
+        imu = m.imu
+        t = mp.seconds(imu.t_ns)
+        order = np.argsort(t, kind="stable")
+        offset = None
+        if imu.angular_velocity is not None:
+            gyro = gyro_readings(m)[0]
+            offset = estimate_offset(mp, t[order], np.asarray(imu.angular_velocity)[order],
+                                     gyro.predict)
+        elif imu.linear_acceleration is not None:
+            acc = accel_readings(m, mp.gravity)[0]
+            offset = estimate_offset(mp, t[order],
+                                     np.asarray(imu.linear_acceleration)[order], acc.predict)
+        if imu.angular_velocity is not None:
+            out.append(check_vector(mp, f"{imu.angular_field} = ω", imu.angular_field,
+                                    imu.t_ns, imu.angular_velocity, gyro_readings(m), "rad/s",
+                                    axes=m.frame, fit_bias=True, offset=offset))
+        if imu.linear_acceleration is not None:
+            note = f", r' = ({', '.join(f'{x:.3g}' for x in m.lever_arm)}) m"
+            out.append(check_vector(mp, f"{imu.linear_field} = a − g", imu.linear_field,
+                                    imu.t_ns, imu.linear_acceleration,
+                                    accel_readings(m, mp.gravity), "m/s²", axes=m.frame,
+                                    offset=offset, gravity=mp.gravity, quantity_note=note))
+        if offset is not None:
+            out.append(_offset_line(imu.source, offset))
+    return out
+
+
+def _offset_line(source: str, off: Offset) -> MeasuredResult:
+    ms = 1e3
+    res = MeasuredResult(f"{source} time offset", "measured", quantity="t", source=source,
+                         unit="s", time_offset=off.tau, time_offset_sigma=off.sigma,
+                         samples=1, worst=abs(off.tau),
+                         tol=max(OFFSET_SIGMAS * off.sigma, OFFSET_MIN_STEPS * off.step))
+    res.ratio = res.worst / res.tol if res.tol > 0 else 0.0
+    res.failures = int(off.significant)
+    res.status = "fail" if off.significant else "pass"
+    how = ("significant: the stream is offset in time from the pose" if off.significant
+           else "not significant")
+    res.detail = (f"{source} stamps − pose stamps = {off.tau * ms:+.3g} ms ± "
+                  f"{off.sigma * ms:.2g} ms (sample step {off.step * ms:.3g} ms): {how}")
+    return res
+
+
+def measured_report(mp: Mapped, source: str | None = None) -> Report:
+    """A :class:`Report` of the ``measured`` lines alone."""
+    return Report(source or str(mp.log.path), mp.run.n, list(check_measured(mp)))

@@ -101,9 +101,9 @@ def write_fixture(n: int = 10**6, path: Path | None = None) -> dict[str, object]
 
 
 def _read_child(path: str) -> None:
-    """In the child: read once, print {seconds, messages, maxrss_mib} as JSON."""
-    import resource
-
+    """In the child: read once, print {seconds, messages, maxrss_mib} as JSON (VmHWM: the
+    resident high-water mark of this process image; ru_maxrss would carry the parent's
+    over the exec)."""
     from rotframes.replay.foreign.read import read_foreign
 
     t0 = time.perf_counter()
@@ -111,7 +111,11 @@ def _read_child(path: str) -> None:
     seconds = time.perf_counter() - t0
     n = len(log.poses[0].t_ns)
     assert len(log.twists[0].t_ns) == n
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    rss = 0.0
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                rss = int(line.split()[1]) / 1024
     print(json.dumps({"seconds": seconds, "messages": n, "maxrss_mib": rss}))
 
 

@@ -210,3 +210,20 @@ def test_bad_inputs(tmp_path, motion):
         w.register_msgdef(ODOM, wr._typestore().generate_msgdef(ODOM, ros_version=2)[0])
         w.finish()
     _one_line_error(silent, "no pose")
+
+
+def test_payload_that_does_not_decode(tmp_path):
+    """A CDR payload too short for its ros2msg schema: the library path names the topic."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "short.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2")
+        sid = w.register_schema(ODOM, "ros2msg",
+                                wr._typestore().generate_msgdef(ODOM, ros_version=2)[0].encode())
+        cid = w.register_channel("/odom", "cdr", sid)
+        w.add_message(cid, log_time=1, data=b"\x00\x01\x00\x00" + b"\x07" * 30, publish_time=1)
+        w.finish()
+    msg = _one_line_error(path, "/odom", "does not decode")
+    assert ODOM in msg

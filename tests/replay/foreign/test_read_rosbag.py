@@ -98,3 +98,15 @@ def test_bad_bags(tmp_path, motion):
         "/chatter": ("std_msgs/msg/String", [])})
     with pytest.raises(FileFormatError, match=r"/chatter \(std_msgs/msg/String\)"):
         read_foreign(chatter)
+
+
+def test_garbage_db3(tmp_path, motion):
+    m = motion(10)
+    bag = wr.write_rosbag2(tmp_path / "bag", {
+        "/odom": (ODOM, wr.odometry_msgs(m.t_ns, m.position, m.quat, m.linear, m.angular))})
+    (db3,) = bag.glob("*.db3")
+    db3.write_bytes(b"SQLite format 3\x00" + b"\xff" * 3000)
+    for path in (bag, db3):
+        with pytest.raises(FileFormatError) as err:
+            read_foreign(path)
+        assert "\n" not in str(err.value) and str(path) in str(err.value)

@@ -126,4 +126,5 @@ class FoxgloveTopic:
 
     def streams(self) -> TopicStreams:
         tf = self.kind in (FRAME_TRANSFORM, FRAME_TRANSFORMS)
-        return streams_of(self.topic, TF_MESSAGE if tf else POSE_STAMPED, self.parts)
+        parts, self.parts = self.parts, []  # consumed
+        return streams_of(self.topic, TF_MESSAGE if tf else POSE_STAMPED, parts)

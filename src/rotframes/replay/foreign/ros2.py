@@ -110,4 +110,6 @@ class Ros2Topic:
         self.parts.append(part)
 
     def streams(self) -> TopicStreams:
-        return streams_of(self.topic, self.msgtype, self.parts)
+        """The topic's streams (once: the parts are consumed)."""
+        parts, self.parts = self.parts, []
+        return streams_of(self.topic, self.msgtype, parts)

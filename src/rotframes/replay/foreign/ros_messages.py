@@ -129,17 +129,24 @@ def part_from_objects(msgtype: str, msgs: Sequence[Any]) -> Part:
 
 
 def _concat(parts: Sequence[Part]) -> Part:
+    """One Part of all ``parts``; each field's pieces are dropped once joined, so the peak
+    is the result plus one field, not twice the result."""
     if len(parts) == 1:
         return parts[0]
-    arrays = {k: np.concatenate([p.arrays[k] for p in parts]) for k in parts[0].arrays}
+    counts = [len(p) for p in parts]
+    arrays = {}
+    for k in list(parts[0].arrays):
+        arrays[k] = np.concatenate([p.arrays[k] for p in parts])
+        for p in parts:
+            del p.arrays[k]
     strings: dict[str, str | list[str]] = {}
     for k in parts[0].strings:
         vals = [p.strings[k] for p in parts]
         if all(isinstance(v, str) for v in vals) and len(set(vals)) == 1:
             strings[k] = vals[0]
         else:
-            strings[k] = [s for p, v in zip(parts, vals, strict=True)
-                          for s in ([v] * len(p) if isinstance(v, str) else v)]
+            strings[k] = [s for n, v in zip(counts, vals, strict=True)
+                          for s in ([v] * n if isinstance(v, str) else v)]
     return Part(arrays, strings)
 
 

@@ -90,7 +90,7 @@ def _parts(path, fast):
             h = handlers.get(c.topic)
             if h is None:
                 h = Ros2Topic.from_schema(str(path), c.topic, contents.schemas[c.schema_id])
-                h.fast = fast
+                h.fast, h.keep_parts = fast, True
                 handlers[c.topic] = h
             h.feed(batch, np.flatnonzero(batch.channel == ch))
 
@@ -227,3 +227,45 @@ def test_payload_that_does_not_decode(tmp_path):
         w.finish()
     msg = _one_line_error(path, "/odom", "does not decode")
     assert ODOM in msg
+
+
+def test_unchunked_file_without_statistics(tmp_path, motion):
+    """Top-level Message records (no chunks), no Statistics: same arrays."""
+    from mcap.writer import Writer
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    m = motion(5000)
+    msgdef = wr._typestore().generate_msgdef(ODOM, ros_version=2)[0]
+    encode = serialize_dynamic(ODOM, msgdef)[ODOM]
+    path = tmp_path / "loose.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f, use_chunking=False, use_statistics=False)
+        w.start(profile="ros2")
+        cid = w.register_channel("/odom", "cdr", w.register_schema(ODOM, "ros2msg",
+                                                                   msgdef.encode()))
+        for i, msg in enumerate(wr.odometry_msgs(m.t_ns, m.position, m.quat, m.linear,
+                                                 m.angular)):
+            w.add_message(cid, log_time=i, data=encode(msg), publish_time=i)
+        w.finish()
+    log = read_foreign(path)
+    assert np.array_equal(log.poses[0].t_ns, m.t_ns)
+    assert np.array_equal(log.poses[0].quat_xyzw, m.quat)
+    assert np.array_equal(log.twists[0].angular, m.angular)
+
+
+@pytest.mark.parametrize("expected", [None, 10, 7, 13])
+def test_accumulator_any_announced_count(expected):
+    """The announced count only sizes the arrays: right, short or long, same result."""
+    from rotframes.replay.foreign.ros_messages import Accumulator, Part, _concat
+
+    rng = np.random.default_rng(1)
+    parts = [Part({"t_ns": np.arange(k, dtype=np.int64) + 10 * k, "x": rng.normal(size=(k, 3))},
+                  {"header.frame_id": f or "a"}) for k, f in ((3, ""), (4, "b"), (3, ""))]
+    want = _concat([Part(dict(p.arrays), dict(p.strings)) for p in parts])
+    acc = Accumulator(expected)
+    for p in parts:
+        acc.add(p)
+    got = _concat(acc.take())
+    assert np.array_equal(got.arrays["t_ns"], want.arrays["t_ns"])
+    assert np.array_equal(got.arrays["x"], want.arrays["x"])
+    assert got.strings == want.strings == {"header.frame_id": ["a"] * 3 + ["b"] * 4 + ["a"] * 3}

@@ -18,11 +18,27 @@ from .ros_messages import TopicStreams
 from .streams import ForeignLog
 
 
+def message_counts(path: str) -> dict[int, int]:
+    """Messages per channel id from the summary's Statistics record ({} without one); only
+    used to size the result arrays in advance (a wrong count costs a copy, not a value)."""
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception:  # noqa: BLE001 - no usable summary (truncated file): no counts
+        return {}
+    if summary is None or summary.statistics is None:
+        return {}
+    return dict(summary.statistics.channel_message_counts)
+
+
 def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     """Read every supported topic of the MCAP file ``path``; ``fmt`` labels the log
     (``"ros2-mcap"`` or ``"foxglove-mcap"``)."""
     path = os.fspath(path)
     handlers: dict[int, Ros2Topic | FoxgloveTopic | None] = {}
+    counts = message_counts(path)
 
     def handler(ch: int, contents: McapContents) -> Ros2Topic | FoxgloveTopic | None:
         if ch not in handlers:
@@ -30,7 +46,8 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
             schema = None if channel is None else contents.schemas.get(channel.schema_id)
             h: Ros2Topic | FoxgloveTopic | None = None
             if channel is not None and is_ros2_channel(channel.message_encoding, schema):
-                h = Ros2Topic.from_schema(path, channel.topic, schema)  # type: ignore[arg-type]
+                h = Ros2Topic.from_schema(path, channel.topic, schema,  # type: ignore[arg-type]
+                                          counts.get(ch))
             elif channel is not None and is_foxglove_channel(channel.message_encoding, schema):
                 h = FoxgloveTopic(path, channel.topic, schema,  # type: ignore[arg-type]
                                   channel.message_encoding)

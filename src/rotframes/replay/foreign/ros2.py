@@ -24,6 +24,7 @@ from .mcap_chunks import Batch
 from .ros_messages import (
     SUPPORTED,
     TYPES,
+    Accumulator,
     Part,
     TopicStreams,
     normalise_type,
@@ -59,17 +60,21 @@ class Ros2Topic:
     """
 
     def __init__(self, path: str, topic: str, msgtype: str, decode: Callable[[bytes], Any],
-                 fast: bool = True) -> None:
+                 fast: bool = True, expected: int | None = None) -> None:
         self.path, self.topic = path, topic
         self.msgtype = normalise_type(msgtype)
         self.decode = decode
         self.parts: list[Part] = []
+        self.joined = Accumulator(expected if self.msgtype in TYPES else None)
         self.layout: Layout | None = None
         self.fast = fast and self.msgtype in TYPES
         self.fast_count = 0
+        #: keep each fed Part in ``parts`` too (tests compare the two paths part by part)
+        self.keep_parts = False
 
     @classmethod
-    def from_schema(cls, path: str, topic: str, schema: Schema) -> Ros2Topic:
+    def from_schema(cls, path: str, topic: str, schema: Schema,
+                    expected: int | None = None) -> Ros2Topic:
         """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition."""
         try:
             decode = DecoderFactory().decoder_for("cdr", schema)
@@ -78,7 +83,7 @@ class Ros2Topic:
                 f"{path}: topic {topic}: schema {schema.name} does not parse ({exc})") from None
         if decode is None:
             raise FileFormatError(f"{path}: topic {topic}: schema {schema.name} not decodable")
-        return cls(path, topic, schema.name, decode)
+        return cls(path, topic, schema.name, decode, expected=expected)
 
     def _library(self, batch: Batch, idx: np.ndarray) -> Part:
         try:
@@ -107,9 +112,10 @@ class Ros2Topic:
             part = self._library(batch, idx)
         else:
             self.fast_count += len(part)
-        self.parts.append(part)
+        if self.keep_parts:
+            self.parts.append(part)
+        self.joined.add(part)
 
     def streams(self) -> TopicStreams:
         """The topic's streams (once: the parts are consumed)."""
-        parts, self.parts = self.parts, []
-        return streams_of(self.topic, self.msgtype, parts)
+        return streams_of(self.topic, self.msgtype, self.joined.take())

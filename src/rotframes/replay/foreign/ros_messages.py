@@ -128,6 +128,19 @@ def part_from_objects(msgtype: str, msgs: Sequence[Any]) -> Part:
     return Part(arrays, strings)
 
 
+def _join_strings(counts: Sequence[int], strings: Sequence[dict[str, str | list[str]]],
+                  ) -> dict[str, str | list[str]]:
+    out: dict[str, str | list[str]] = {}
+    for k in strings[0]:
+        vals = [st[k] for st in strings]
+        if all(isinstance(v, str) for v in vals) and len(set(vals)) == 1:
+            out[k] = vals[0]
+        else:
+            out[k] = [s for n, v in zip(counts, vals, strict=True)
+                      for s in ([v] * n if isinstance(v, str) else v)]
+    return out
+
+
 def _concat(parts: Sequence[Part]) -> Part:
     """One Part of all ``parts``; each field's pieces are dropped once joined, so the peak
     is the result plus one field, not twice the result."""
@@ -139,15 +152,68 @@ def _concat(parts: Sequence[Part]) -> Part:
         arrays[k] = np.concatenate([p.arrays[k] for p in parts])
         for p in parts:
             del p.arrays[k]
-    strings: dict[str, str | list[str]] = {}
-    for k in parts[0].strings:
-        vals = [p.strings[k] for p in parts]
-        if all(isinstance(v, str) for v in vals) and len(set(vals)) == 1:
-            strings[k] = vals[0]
-        else:
-            strings[k] = [s for n, v in zip(counts, vals, strict=True)
-                          for s in ([v] * n if isinstance(v, str) else v)]
-    return Part(arrays, strings)
+    return Part(arrays, _join_strings(counts, [p.strings for p in parts]))
+
+
+class Accumulator:
+    """A topic's Parts joined as they arrive.
+
+    With the topic's message count known in advance (``expected``, from the MCAP summary
+    or the bag's index) each Part is copied straight into arrays of that size and freed,
+    so the result is never held twice; otherwise (or when more rows come than announced)
+    the Parts are kept and joined at the end.
+    """
+
+    def __init__(self, expected: int | None = None) -> None:
+        self.expected = expected
+        self.filled = 0
+        self.arrays: dict[str, np.ndarray] | None = None
+        self.counts: list[int] = []
+        self.strings: list[dict[str, str | list[str]]] = []
+        self.parts: list[Part] = []
+
+    def _fits(self, part: Part) -> bool:
+        if self.expected is None or self.parts or self.filled + len(part) > self.expected:
+            return False
+        if self.arrays is None:
+            return True
+        return part.arrays.keys() == self.arrays.keys() and all(
+            v.shape[1:] == self.arrays[k].shape[1:] and v.dtype == self.arrays[k].dtype
+            for k, v in part.arrays.items())
+
+    def _flush(self) -> None:
+        if self.arrays is not None and self.filled:
+            arrays = {k: v[:self.filled] for k, v in self.arrays.items()}
+            self.parts.append(Part(arrays, _join_strings(self.counts, self.strings)))
+        self.arrays, self.expected = None, None
+
+    def add(self, part: Part) -> None:
+        n = len(part)
+        if not n:
+            return
+        if not self._fits(part):
+            self._flush()
+            self.parts.append(part)
+            return
+        if self.arrays is None:
+            self.arrays = {k: np.empty((self.expected,) + v.shape[1:], v.dtype)
+                           for k, v in part.arrays.items()}
+        for k, v in part.arrays.items():
+            self.arrays[k][self.filled:self.filled + n] = v
+        self.filled += n
+        self.counts.append(n)
+        self.strings.append(part.strings)
+
+    def take(self) -> list[Part]:
+        """Everything added, as a list of Parts (one when the count was right)."""
+        if self.arrays is not None:
+            if self.filled == self.expected and not self.parts:
+                out = [Part(self.arrays, _join_strings(self.counts, self.strings))]
+                self.arrays = None
+                return out
+            self._flush()
+        parts, self.parts = self.parts, []
+        return parts
 
 
 def _groups(part: Part, keys: Sequence[str]) -> list[tuple[tuple[str, ...], np.ndarray | None]]:

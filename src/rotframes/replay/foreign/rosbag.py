@@ -51,7 +51,8 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
                 def decode(raw: bytes, typ: str = c.msgtype) -> object:
                     return reader.deserialize(raw, typ)
 
-                handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1)
+                handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1,
+                                           expected=c.msgcount or None)
                 pending[c.id] = ([], [])
         wanted = [c for c in reader.connections if c.id in handlers]
         for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():

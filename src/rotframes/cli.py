@@ -16,6 +16,7 @@ import numpy as np
 
 from rotframes import __version__
 from rotframes.errors import ParameterError, RotframesError
+from rotframes.replay.foreign.commands import add_options as add_foreign_options
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
@@ -81,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    add_foreign_options(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
@@ -94,6 +96,15 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, default=None, help="check on a local Dask cluster")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="check on an existing Dask cluster")
+    add_foreign_options(p)
+
+    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) "
+                       "to a rotframes log")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
+                   help=".rrd or .mcap (repeat for both)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    add_foreign_options(p)
 
     p = sub.add_parser("compare", help="are two logs of the same run equal, bit for bit?")
     p.add_argument("a")
@@ -102,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
     p.add_argument("file")
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
+    add_foreign_options(p)
 
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")

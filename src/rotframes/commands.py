@@ -50,23 +50,29 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
+    from rotframes.replay.foreign.commands import provenance_lines, selection_of
     from rotframes.replay.inspect import format_snapshot, snapshot
     from rotframes.replay.load import load_file
 
-    loaded = load_file(args.file)
+    loaded = load_file(args.file, **vars(selection_of(args)))
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
-    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else format_snapshot(snap))
+    if args.json:
+        snap["provenance"] = loaded.run.meta.get("provenance")
+    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
+          "\n".join([format_snapshot(snap), *provenance_lines(loaded.run)]))
     return EXIT_OK
 
 
 def _check_one(path: str, window: int | None, keep: bool,
-               jobs: int | None = None) -> tuple[Any, str | None]:
+               jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
     from rotframes.api import check
+    from rotframes.replay.foreign.commands import selection_of
 
     try:
-        return check(path, window=window, keep_residuals=keep, jobs=jobs), None
+        sel = vars(selection_of(args)) if args is not None else {}
+        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
     except RotframesError as exc:
         return None, str(exc)
 
@@ -80,7 +86,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "ok": False, "error": err})
@@ -139,9 +145,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
-    plot_paths(load_file(args.file).run, out)
+    from rotframes.replay.foreign.commands import selection_of
+
+    plot_paths(load_file(args.file, **vars(selection_of(args))).run, out)
     print(f"wrote {out}")
     return EXIT_OK
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    from rotframes.replay.foreign.commands import cmd_import as run_import
+
+    return run_import(args)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

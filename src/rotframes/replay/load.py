@@ -7,6 +7,7 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rotframes.errors import FileFormatError
 from rotframes.run import Run
@@ -41,8 +42,14 @@ def _kind(p: Path) -> str:
     return "rrd" if p.name.endswith((".rrd", ".rrd.part")) else "mcap"
 
 
-def load_file(path: str | os.PathLike[str]) -> Loaded:
-    """Read a .rrd or .mcap log into a Run, saying whether the file was complete."""
+def load_file(path: str | os.PathLike[str], **selection: Any) -> Loaded:
+    """Read a .rrd or .mcap log into a Run, saying whether the file was complete; a foreign
+    log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) is mapped onto the catalogue, ``selection``
+    (pose, imu, gravity, lever_arm, imu_frame) saying what to map."""
+    from rotframes.replay.foreign.commands import is_foreign, load_foreign
+
+    if is_foreign(path):
+        return Loaded(load_foreign(path, **selection))
     p = _path(path)
     if _kind(p) == "rrd":
         from rotframes.replay.rrd import read_rrd_report as read
@@ -53,13 +60,15 @@ def load_file(path: str | os.PathLike[str]) -> Loaded:
     return Loaded(run, bool(info.get("complete", True)), str(info.get("message", "")))
 
 
-def load(path: str | os.PathLike[str]) -> Run:
+def load(path: str | os.PathLike[str], **selection: Any) -> Run:
     """Read a log into a Run equal, bit for bit, to the one recorded (metadata included).
 
     An interrupted recording loads what its finished chunks hold, with a
-    :class:`RecoveredWarning` saying how many steps were recovered.
+    :class:`RecoveredWarning` saying how many steps were recovered.  A foreign log is
+    mapped onto the catalogue: ``load(path, pose="/odom", imu="/imu", gravity=(0, 0, -9.81),
+    lever_arm=(x, y, z), imu_frame="imu_link")``.
     """
-    loaded = load_file(path)
+    loaded = load_file(path, **selection)
     if not loaded.complete:
         warnings.warn(f"{path}: {loaded.message}", RecoveredWarning, stacklevel=2)
     return loaded.run

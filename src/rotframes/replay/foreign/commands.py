@@ -1,0 +1,199 @@
+"""Foreign logs in the commands: ``load``, ``check``, ``import``, ``inspect`` and ``plot``.
+
+A file is foreign when its content is one of the formats the readers know (ROS 2 / Foxglove
+MCAP, rosbag2, ROS 1 bag, TUM, EuRoC); rotframes' own logs keep their native path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rotframes.errors import ParameterError
+
+if TYPE_CHECKING:  # the CLI imports this module to build its parser: keep it light
+    from rotframes.replay.checks import Report
+    from rotframes.run import Run
+
+    from .mapping import Mapped, Selection
+
+#: the native check classes whose relations hold for a foreign run to float64 rounding; the
+#: derivative class compares the file's samples with smoothed derivatives, which only the
+#: noise tolerance of ``measured`` can judge
+_DERIVED_NOTE = ("b and R are the file's samples and their derivatives smoothing-spline "
+                 "fits: judged against the measured streams by the measured checks")
+
+
+def is_foreign(path: str | os.PathLike[str]) -> bool:
+    """True when ``path`` holds a foreign log (or is no rotframes log at all)."""
+    from .detect import detect
+    from .read import FORMATS
+
+    p = Path(path)
+    if not p.exists():
+        return False
+    fmt = detect(p)
+    if fmt in FORMATS:
+        return True
+    native = p.suffix in (".rrd", ".mcap") or p.name.endswith((".rrd.part", ".mcap.part"))
+    return fmt == "unknown" and not native
+
+
+def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
+    if text is None:
+        return None
+    try:
+        vals = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3 or not all(np.isfinite(vals)):
+        raise ParameterError(f"{opt} {text!r}: expected three finite numbers X,Y,Z")
+    return vals  # type: ignore[return-value]
+
+
+def selection(pose: str | None = None, imu: str | None = None,
+              gravity: Any = None, lever_arm: Any = None,
+              imu_frame: str | None = None) -> Selection:
+    """A :class:`Selection` from options (``gravity``/``lever_arm`` as "X,Y,Z" or (3,))."""
+    from .mapping import Selection
+
+    g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
+    arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
+    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
+    if g is not None:
+        kw["gravity"] = tuple(float(x) for x in g)
+    if arm is not None:
+        kw["lever_arm"] = tuple(float(x) for x in arm)
+    return Selection(**kw)
+
+
+def add_options(p: argparse.ArgumentParser) -> None:
+    """The options that select what a foreign log maps to."""
+    g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
+    g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
+                   help="the pose to map (S = its parent frame, S' = its child)")
+    g.add_argument("--imu", metavar="TOPIC", default=None, help="the IMU topic to check")
+    g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
+                   help="gravity in S (default 0,0,-9.80665)")
+    g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
+                   help="the IMU's position in S' (default: from /tf_static)")
+    g.add_argument("--imu-frame", metavar="FRAME", default=None,
+                   help="the IMU's frame id (default: its header frame)")
+
+
+def selection_of(args: argparse.Namespace) -> Selection:
+    return selection(getattr(args, "pose", None), getattr(args, "imu", None),
+                     getattr(args, "gravity", None), getattr(args, "lever_arm", None),
+                     getattr(args, "imu_frame", None))
+
+
+def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
+    """Read and map a foreign file."""
+    from .mapping import map_log
+    from .read import read_foreign
+
+    return map_log(read_foreign(path), sel)
+
+
+def _name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_]+", "_", text).strip("_")
+
+
+def with_measured(mp: Mapped) -> Run:
+    """The mapped Run with each measured series beside its derived counterpart, as scalars
+    ``measured_<source>_<x|y|z>`` and ``derived_<source>_<x|y|z>`` at the pose's stamps (a
+    stream stamped apart is interpolated linearly to them, as the provenance says)."""
+    from rotframes.run import Run
+
+    from .measured import accel_readings, angular_readings, gyro_readings, linear_readings
+
+    run = mp.run
+    f = mp.frame_at(run.t, judged_only=False)
+    scalars: dict[str, np.ndarray] = {}
+    prov = dict(run.meta["provenance"])
+    pose = mp.pose
+
+    def add(src: str, t_ns: np.ndarray, meas: np.ndarray, predict: Any) -> None:
+        t = mp.seconds(t_ns)
+        if t.shape[0] == run.n and np.array_equal(t, run.t):
+            m, how = meas, "at the pose stamps"
+        else:
+            order = np.argsort(t, kind="stable")
+            m = np.stack([np.interp(run.t, t[order], meas[order, c]) for c in range(3)], 1)
+            how = "interpolated linearly to the pose stamps"
+        d = predict(f)
+        for c, axis in enumerate("xyz"):
+            scalars[f"measured_{_name(src)}_{axis}"] = np.nan_to_num(m[:, c])
+            scalars[f"derived_{_name(src)}_{axis}"] = np.nan_to_num(d[:, c])
+        prov[f"scalars measured_{_name(src)}_*"] = f"measured: {src}, {how}"
+        prov[f"scalars derived_{_name(src)}_*"] = "derived: the same quantity from the pose"
+
+    for tw in mp.twists:
+        basis = "Sp" if tw.frame == pose.child else "S"
+        if tw.linear is not None:
+            add(tw.linear_field, tw.t_ns, tw.linear, linear_readings(basis, "")[0].predict)
+        if tw.angular is not None:
+            add(tw.angular_field, tw.t_ns, tw.angular, angular_readings(basis, "")[0].predict)
+    for m in mp.mounts:
+        if m.imu.angular_velocity is not None:
+            add(m.imu.angular_field, m.imu.t_ns, m.imu.angular_velocity,
+                gyro_readings(m)[0].predict)
+        if m.imu.linear_acceleration is not None:
+            add(m.imu.linear_field, m.imu.t_ns, m.imu.linear_acceleration,
+                accel_readings(m, mp.gravity)[0].predict)
+    meta = run.meta
+    meta["provenance"] = prov
+    return Run(run.t, run.R, run.vectors, meta, scalars=scalars)
+
+
+def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
+    """``rotframes.load`` of a foreign file: the mapped Run (measured series as scalars)."""
+    return with_measured(map_file(path, selection(**sel)))
+
+
+def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
+                  jobs: int | None = None) -> Report:
+    """The native checks of the mapped Run (structure, bases, identities) and the
+    ``measured`` lines."""
+    from rotframes.replay.checks import CheckResult, Report, check_run
+
+    from .measured import check_measured
+
+    mp = map_file(path, sel)
+    native = check_run(mp.run, str(path), jobs=jobs)
+    results: list[CheckResult] = []
+    for r in native.results:
+        if r.cls == "derivatives":
+            r.status, r.detail, r.failures = "skip", _DERIVED_NOTE, 0
+            r.samples = 0
+        results.append(r)
+    results.extend(check_measured(mp))
+    return Report(str(path), mp.run.n, results)
+
+
+def provenance_lines(run: Run) -> list[str]:
+    prov = run.meta.get("provenance") or {}
+    lines = [f"  {k}: {v}" for k, v in prov.items()]
+    issues = run.meta.get("stamp_issues") or []
+    return (["provenance:"] + lines + [f"  stamps: {i}" for i in issues]) if lines else []
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """``rotframes import FILE -o OUT.rrd -o OUT.mcap``."""
+    from rotframes.recorders import record, validate_paths
+
+    validate_paths(tuple(args.output), args.force)
+    if not is_foreign(args.file):
+        raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
+    mp = map_file(args.file, selection_of(args))
+    run = with_measured(mp)
+    for rec in record(run, *args.output, force=args.force):
+        print(rec.line())
+    for issue in mp.issues:
+        print(f"  stamps: {issue}")
+    return 0

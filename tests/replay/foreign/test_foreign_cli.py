@@ -1,0 +1,145 @@
+"""End to end: foreign files written by independent writers (mcap_ros2, plain text) through
+``rotframes check / import / inspect / plot`` and ``rotframes.load``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rotframes
+from rotframes.cli import main
+
+from .motions import MOTIONS, Sampling, foreign_log
+from .writers import (
+    imu_msgs,
+    odometry_msgs,
+    tf_msgs,
+    transform_stamped_msgs,
+    write_euroc_groundtruth,
+    write_ros2_mcap,
+    write_tum,
+)
+
+
+def write_log(path: Path, name: str, s: Sampling | None = None, static: bool = True,
+              extra_pose: bool = False) -> Path:
+    log = foreign_log(MOTIONS[name](), s or Sampling())
+    pose, tw, imu = log.poses[0], log.twists[0], log.imus[0]
+    topics = {
+        "/odom": ("nav_msgs/msg/Odometry",
+                  odometry_msgs(pose.t_ns, pose.position, pose.quat_xyzw, tw.linear, tw.angular)),
+        "/imu": ("sensor_msgs/msg/Imu",
+                 imu_msgs(imu.t_ns, imu.angular_velocity, imu.linear_acceleration)),
+    }
+    if static:
+        st = log.tf_static[0]
+        topics["/tf_static"] = ("tf2_msgs/msg/TFMessage", tf_msgs([transform_stamped_msgs(
+            pose.t_ns[:1], st.translation[None], st.quat_xyzw[None], "base_link",
+            "imu_link")]))
+    if extra_pose:
+        from .writers import pose_stamped_msgs
+
+        topics["/slam"] = ("geometry_msgs/msg/PoseStamped",
+                           pose_stamped_msgs(pose.t_ns, pose.position, pose.quat_xyzw, "odom"))
+    return write_ros2_mcap(path, topics)
+
+
+def test_check_clean_ros2_mcap(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = write_log(tmp_path / "robot.mcap", "turntable-cart")
+    out = tmp_path / "rep.json"
+    assert main(["check", str(f), "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "/odom twist.twist.linear = ∂S b in S' components (REP 105)" in text
+    rep = json.loads(out.read_text())
+    measured = [c for c in rep["checks"] if c["cls"] == "measured"]
+    assert {c["source"] for c in measured} >= {"/odom twist.twist.linear",
+                                               "/imu linear_acceleration"}
+    assert all(c["status"] == "pass" for c in rep["checks"] if c["status"] != "skip")
+
+
+def test_check_names_the_mistake(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = write_log(tmp_path / "bad.mcap", "turntable-cart",
+                  Sampling(mistakes=frozenset({"no_lever"}), imu_offset=0.02))
+    assert main(["check", str(f)]) == 1
+    text = capsys.readouterr().out
+    assert "lever-arm terms ω̇×r' + ω×(ω×r') left out" in text
+    assert "significant: the stream is offset in time from the pose" in text
+
+
+def test_lever_arm_option_and_missing_static(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    f = write_log(tmp_path / "nostatic.mcap", "diff-drive", static=False)
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "no transform from 'base_link' to the IMU frame 'imu_link'" in err
+    assert len(err.strip().splitlines()) == 1
+    assert main(["check", str(f), "--lever-arm", "0.2,0,0.1"]) == 0
+    assert main(["check", str(f), "--lever-arm", "0.2,0"]) == 2
+
+
+def test_several_poses_need_a_choice(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = write_log(tmp_path / "two.mcap", "diff-drive", extra_pose=True)
+    assert main(["check", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "2 pose sources" in err and "/odom pose.pose" in err and "/slam" in err
+    assert main(["check", str(f), "--pose", "/odom"]) == 0
+
+
+def test_import_load_inspect_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    f = write_log(tmp_path / "cam.mcap", "flying-camera")
+    rrd, mc = tmp_path / "cam.rrd", tmp_path / "cam_rf.mcap"
+    assert main(["import", str(f), "-o", str(rrd), "-o", str(mc)]) == 0
+    run = rotframes.load(f)
+    raw = foreign_log(MOTIONS["flying-camera"](), Sampling())
+    assert np.array_equal(run["b"], raw.poses[0].position)  # b exactly the file's
+    assert "measured_odom_twist_twist_linear_x" in run.scalars
+    assert "derived_imu_angular_velocity_z" in run.scalars
+    back = rotframes.load(mc)
+    assert back == run
+    assert rotframes.load(rrd) == run
+    assert main(["inspect", str(f), "--at", "5"]) == 0
+    text = capsys.readouterr().out
+    assert "provenance:" in text and "measured: /odom pose.pose position" in text
+    assert main(["plot", str(f), "-o", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 0
+    rep = rotframes.check(f, imu="/imu")
+    assert rep.ok
+
+
+def test_text_formats(tmp_path: Path) -> None:
+    log = foreign_log(MOTIONS["flying-camera"](), Sampling(), imu=False)
+    pose, tw = log.poses[0], log.twists[0]
+    tum = write_tum(tmp_path / "traj.txt", pose.t_ns, pose.position, pose.quat_xyzw)
+    rep = rotframes.check(tum)
+    assert rep.ok and not [r for r in rep.results if r.cls == "measured"]
+    from scipy.spatial.transform import Rotation
+
+    v_S = Rotation.from_quat(pose.quat_xyzw).apply(tw.linear)  # ∂S b in S components
+    z = np.zeros_like(v_S)
+    gt = write_euroc_groundtruth(tmp_path / "data.csv", pose.t_ns, pose.position,
+                                 pose.quat_xyzw, v_S, z, z)
+    rep = rotframes.check(gt)
+    line = next(r for r in rep.results if r.cls == "measured")
+    assert line.status == "pass" and line.basis == "S", line.line()
+    bad = write_euroc_groundtruth(tmp_path / "bad.csv", pose.t_ns, pose.position,
+                                  pose.quat_xyzw, tw.linear, z, z)
+    line = next(r for r in rotframes.check(bad).results if r.cls == "measured")
+    assert line.status == "fail" and line.best["basis"] == "Sp"
+
+
+def test_native_logs_unchanged(tmp_path: Path) -> None:
+    run = rotframes.simulate("turntable-spiral", steps=200)
+    p = tmp_path / "native.mcap"
+    rotframes.record(run, p)
+    assert rotframes.load(p) == run
+    assert rotframes.check(p).ok
+
+
+def test_empty_and_unknown(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    empty = tmp_path / "empty.txt"
+    empty.write_text("")
+    assert main(["check", str(empty)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1

@@ -44,7 +44,7 @@ def test_smoothing_spline_is_make_smoothing_spline() -> None:
     t = np.sort(rng.uniform(0.0, 20.0, 300))
     y = np.sin(t) + 0.01 * rng.standard_normal(300)
     ref = make_smoothing_spline(t, y, lam=0.02)
-    pp = refit(t, y, 0.02)
+    pp = refit(t, y, 0.02).pp
     assert np.abs(ref(t) - pp(t)[:, 0]).max() < 1e-7
     assert np.abs(ref.derivative(2)(t) - pp(t, 2)[:, 0]).max() < 1e-5
     fit = smooth(t, y)  # GCV: the noise it finds is the noise put in
@@ -57,7 +57,7 @@ def test_attitude_is_rotation_spline_rate() -> None:
     m = MOTIONS["flying-camera"]()
     t = np.linspace(0.0, 10.0, 4001)
     q = m.truth(t)["quat"]
-    pp = refit(t, q, 1e-9)
+    pp = refit(t, q, 1e-9).pp
     R, w, wd = attitude(pp(t), pp(t, 1), pp(t, 2))
     rs = RotationSpline(t, Rotation.from_quat(pp(t)))
     M = Rotation.from_quat(pp(t))

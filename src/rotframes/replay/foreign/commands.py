@@ -22,11 +22,14 @@ if TYPE_CHECKING:  # the CLI imports this module to build its parser: keep it li
 
     from .mapping import Mapped, Selection
 
-#: the native check classes whose relations hold for a foreign run to float64 rounding; the
-#: derivative class compares the file's samples with smoothed derivatives, which only the
-#: noise tolerance of ``measured`` can judge
-_DERIVED_NOTE = ("b and R are the file's samples and their derivatives smoothing-spline "
-                 "fits: judged against the measured streams by the measured checks")
+#: why the native checks are not run on a mapped log: its vectors are the file's b and R and
+#: what rotframes.kinematics.forward derives from them and their smoothed derivatives, so
+#: the identities hold by construction, and the derivative checks would compare the file's
+#: noisy samples with smoothing-spline fits, which only a noise tolerance can judge
+BY_CONSTRUCTION = ("every vector is the file's b and R, or derived from them by smoothing "
+                   "splines and rotframes.kinematics.forward: the identities (6.1)-(7.12) hold "
+                   "by construction; the derivatives are judged against the measured streams "
+                   "by the measured checks")
 
 
 def is_foreign(path: str | os.PathLike[str]) -> bool:
@@ -158,20 +161,15 @@ def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
 
 def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
                   jobs: int | None = None) -> Report:
-    """The native checks of the mapped Run (structure, bases, identities) and the
-    ``measured`` lines."""
-    from rotframes.replay.checks import CheckResult, Report, check_run
+    """The ``measured`` lines of a foreign file (the native checks hold by construction
+    there, :data:`BY_CONSTRUCTION`; ``jobs`` is accepted for the native signature)."""
+    from rotframes.replay.checks import CheckResult, Report
 
     from .measured import check_measured
 
     mp = map_file(path, sel)
-    native = check_run(mp.run, str(path), jobs=jobs)
-    results: list[CheckResult] = []
-    for r in native.results:
-        if r.cls == "derivatives":
-            r.status, r.detail, r.failures = "skip", _DERIVED_NOTE, 0
-            r.samples = 0
-        results.append(r)
+    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
+                                              detail=BY_CONSTRUCTION)]
     results.extend(check_measured(mp))
     return Report(str(path), mp.run.n, results)
 

@@ -89,8 +89,8 @@ class Segment:
     t: Array
     pos: SmoothFit
     quat: SmoothFit
-    boot_pos: Any
-    boot_quat: Any
+    boot_pos: SmoothFit
+    boot_quat: SmoothFit
     margin: float
 
     @property
@@ -130,6 +130,22 @@ class Mapped:
     mounts: list[Mount]
     gravity: Array
     issues: list[str] = field(default_factory=list)
+    _knots: dict[bool, FrameAt] = field(default_factory=dict, repr=False)
+
+    def at_knots(self, boot: bool = False) -> FrameAt:
+        """:meth:`frame_at` the Run's own times, from the fits' values at their knots (no
+        spline evaluation), ``ok`` where judged."""
+        if boot not in self._knots:
+            parts = []
+            for seg in self.segments:
+                fp = seg.boot_pos if boot else seg.pos
+                fq = seg.boot_quat if boot else seg.quat
+                R, w, wd = attitude(fq.g, fq.d1, fq.d2)
+                lo, hi = seg.judged_span
+                parts.append((( seg.t >= lo) & (seg.t <= hi), fp.g, fp.d1, fp.d2, R, w, wd))
+            self._knots[boot] = FrameAt(*(np.concatenate(c) for c in zip(*parts,
+                                                                           strict=True)))
+        return self._knots[boot]
 
     def seconds(self, t_ns: Array) -> Array:
         """Stamps (int64 ns) as seconds on the Run's time axis."""
@@ -150,8 +166,8 @@ class Mapped:
                 continue
             sl = slice(i0, i1)
             ts = t[sl]
-            pp_b = seg.boot_pos if boot else seg.pos.pp
-            pp_q = seg.boot_quat if boot else seg.quat.pp
+            pp_b = (seg.boot_pos if boot else seg.pos).pp
+            pp_q = (seg.boot_quat if boot else seg.quat).pp
             out.b[sl], out.b_S[sl], out.b_SS[sl] = pp_b(ts), pp_b(ts, 1), pp_b(ts, 2)
             R, w, wd = attitude(pp_q(ts), pp_q(ts, 1), pp_q(ts, 2))
             out.R[sl], out.omega[sl], out.omega_dot[sl] = R, w, wd
@@ -394,17 +410,12 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         raise MappingError(f"{log.path}: {pose.source}: a zero quaternion")
     quat = continuous_quaternions(q_raw)
     segs = [_segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
-    b_S = np.empty_like(pos)
-    b_SS = np.empty_like(pos)
-    w = np.empty_like(pos)
-    wd = np.empty_like(pos)
-    for seg, (a, b) in zip(segs, bounds, strict=True):
-        ts = t[a:b]
-        b_S[a:b], b_SS[a:b] = seg.pos.pp(ts, 1), seg.pos.pp(ts, 2)
-        pq = seg.quat.pp
-        _, w[a:b], wd[a:b] = attitude(pq(ts), pq(ts, 1), pq(ts, 2))
     R = Rotation.from_quat(q_raw).as_matrix().transpose(0, 2, 1)
     gravity = np.asarray(sel.gravity, dtype=np.float64)
+    mapped = Mapped(None, log, pose, origin, segs, _twists(log, pose),  # type: ignore[arg-type]
+                    mounts, gravity, issues)
+    knots = mapped.at_knots()
+    b_S, b_SS, w, wd = knots.b_S, knots.b_SS, knots.omega, knots.omega_dot
     arm = mounts[0].lever_arm if mounts else np.zeros(3)
     rp = to_S(R, np.broadcast_to(arm, pos.shape))
     zero = np.zeros_like(pos)
@@ -412,8 +423,8 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     vectors["L"] = cross(vectors["r"], vectors["v_S"])  # per unit mass (1.9.3)
     vectors["Lp"] = cross(vectors["rp"], vectors["vp_Sp"])  # (1.9.6)
     meta = _meta(log, pose, sel, mounts, segs, bounds, issues, origin, gravity)
-    run = Run(t, R, vectors, meta)
-    return Mapped(run, log, pose, origin, segs, _twists(log, pose), mounts, gravity, issues)
+    mapped.run = Run(t, R, vectors, meta)
+    return mapped
 
 
 def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],

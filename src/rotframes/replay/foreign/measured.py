@@ -293,7 +293,8 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     t = mp.seconds(t_ns)
     order = np.argsort(t, kind="stable")
     t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
-    f = mp.frame_at(t)
+    at_knots = t.shape[0] == mp.run.n and np.array_equal(t, mp.run.t)
+    f = mp.at_knots() if at_knots else mp.frame_at(t)  # a twist of the pose's own messages
     ok = f.ok & np.isfinite(meas).all(axis=1)
     res.not_judged = int((~ok).sum())
     if ok.sum() < 8:
@@ -302,7 +303,7 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
         return res
     tj, mj = t[ok], meas[ok]
     fj = _take(f, ok)
-    fb = _take(mp.frame_at(t, boot=True), ok)
+    fb = _take(mp.at_knots(True) if at_knots else mp.frame_at(t, boot=True), ok)
     res.samples = int(ok.sum())
     rows = []
     for r in readings:

@@ -25,7 +25,9 @@ time within the knots).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import PPoly
@@ -137,20 +139,43 @@ class SmoothFit:
 
     Attributes
     ----------
-    pp : PPoly over the knots, values (k,) per time; ``pp.derivative(m)`` for ∂^m/∂t^m.
+    t : (n,) knots (seconds).
+    g, d1, d2 : (n, k) the spline's values, first and second derivatives at the knots.
     lam : the smoothing parameter λ (units of y² s³).
     bandwidth : (λ h̄)^(1/4) seconds, the equivalent kernel's scale; its natural end
         conditions (g'' = 0) bias derivatives within a few bandwidths of the ends.
     sigma : (k,) noise standard deviation per component, RSS/(n − tr A) of the fit.
-    t0, t1 : first and last knot.
     """
 
-    pp: PPoly
+    t: Array
+    g: Array
+    d1: Array
+    d2: Array
     lam: float
     bandwidth: float
     sigma: Array
-    t0: float
-    t1: float
+
+    @cached_property
+    def pp(self) -> PPoly:
+        """PPoly over the knots, values (k,) per time; ``pp(t, m)`` for ∂^m/∂t^m."""
+        return _ppoly(self.t, self.g, self.d2)
+
+
+def _knot_slopes(t: Array, g: Array, gam: Array) -> Array:
+    """First derivatives at the knots of the natural cubic spline (g, γ)."""
+    h = np.diff(t)[:, None]
+    dg = np.diff(g, axis=0)
+    d1 = np.empty_like(g)
+    d1[:-1] = dg / h - h * (2.0 * gam[:-1] + gam[1:]) / 6.0
+    d1[-1] = dg[-1] / h[-1] + h[-1] * (gam[-2] + 2.0 * gam[-1]) / 6.0
+    return d1
+
+
+def _fit(t: Array, y: Array, lam: float, sigma: Array) -> SmoothFit:
+    g, gam = _solve(t, y, lam)
+    h_mean = (t[-1] - t[0]) / (t.shape[0] - 1)
+    return SmoothFit(t, g, _knot_slopes(t, g, gam), gam, float(lam),
+                     float((lam * h_mean) ** 0.25), sigma)
 
 
 def _ppoly(t: Array, g: Array, gam: Array) -> PPoly:
@@ -179,8 +204,7 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
         raise SmoothingError("knots not strictly increasing")
     if lam is None:
         lam = choose_lambda(t, y, seed)
-    g, gam = _solve(t, y, lam)
-    h_mean = (t[-1] - t[0]) / (n - 1)
+    fit = _fit(t, y, lam, np.zeros(y.shape[1]))
     # noise: RSS / (n − tr A), tr A from the same estimator (on one block when long)
     m = min(n, GCV_BLOCK)
     rng = np.random.default_rng(seed + 1)
@@ -190,15 +214,14 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
     sol = solveh_banded(_system(tb, lam), rhs, check_finite=False)
     tr_ima = lam * float(np.mean(np.sum(rhs * sol, axis=0)))
     dof_resid = max(tr_ima / m, 1e-12) * n
-    sigma = np.sqrt(np.sum((y - g) ** 2, axis=0) / dof_resid)
-    return SmoothFit(_ppoly(t, g, gam), float(lam), float((lam * h_mean) ** 0.25), sigma,
-                     float(t[0]), float(t[-1]))
+    sigma = np.sqrt(np.sum((y - fit.g) ** 2, axis=0) / dof_resid)
+    return dataclasses.replace(fit, sigma=sigma)
 
 
-def refit(t: Array, y: Array, lam: float) -> PPoly:
+def refit(t: Array, y: Array, lam: float) -> SmoothFit:
     """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series)."""
+    t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:
         y = y[:, None]
-    g, gam = _solve(np.asarray(t, dtype=np.float64), y, lam)
-    return _ppoly(t, g, gam)
+    return _fit(t, y, lam, np.zeros(y.shape[1]))

@@ -13,8 +13,14 @@ Usage:
 3. :func:`time_library_decode` gives, in the same run, the library's own figure: mcap's
    reader with mcap_ros2's decoder over the first M messages (messages/s).
 
-Target: read >= 100,000 messages/s.  The functions return plain dicts so another figure
-(e.g. the check of the imported log) can be added beside them.
+4. :func:`time_check` times the check of the read log (``rotframes check``'s work after
+   the read: the mapping onto the catalogue, i.e. the smoothing splines of b and of the
+   quaternion with λ by GCV, the quaternion kinematics, rotframes.kinematics.forward and the
+   Run, then the ``measured`` checks of twist.linear and twist.angular), each run in a fresh
+   child process: samples/s of wall time (best of K, median) and per CPU-second, with the
+   split between mapping and measured.
+
+Targets: read >= 100,000 messages/s, check >= 200,000 samples/s.
 """
 
 from __future__ import annotations
@@ -133,6 +139,41 @@ def time_read(path: str | Path, repeat: int = 3) -> dict[str, float]:
             "median_msg_s": n / med, "maxrss_mib": max(r["maxrss_mib"] for r in runs)}
 
 
+def _check_child(path: str) -> None:
+    """In the child: read, then time the mapping and the measured checks (wall and CPU)."""
+    from rotframes.replay.foreign.mapping import map_log
+    from rotframes.replay.foreign.measured import check_measured
+    from rotframes.replay.foreign.read import read_foreign
+
+    log = read_foreign(path)
+    w0, c0 = time.perf_counter(), time.process_time()
+    mp = map_log(log)
+    w1, c1 = time.perf_counter(), time.process_time()
+    lines = check_measured(mp)
+    w2, c2 = time.perf_counter(), time.process_time()
+    assert all(r.status == "pass" for r in lines), [r.line() for r in lines]
+    print(json.dumps({"samples": mp.run.n, "seconds": w2 - w0, "cpu": c2 - c0,
+                      "map_s": w1 - w0, "map_cpu": c1 - c0, "measured_s": w2 - w1,
+                      "measured_cpu": c2 - c1}))
+
+
+def time_check(path: str | Path, repeat: int = 3) -> dict[str, float]:
+    """The check of the read log, each run in a fresh process: best and median samples/s."""
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, __file__, "--check-child", str(path)],
+                             check=True, capture_output=True, text=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    n = runs[0]["samples"]
+    best = min(runs, key=lambda r: r["seconds"])
+    med = float(np.median([r["seconds"] for r in runs]))
+    return {"samples": n, "best_s": best["seconds"], "median_s": med,
+            "best_samples_s": n / best["seconds"], "median_samples_s": n / med,
+            "cpu_samples_s": n / min(r["cpu"] for r in runs),
+            "map_s": best["map_s"], "measured_s": best["measured_s"],
+            "map_cpu": best["map_cpu"], "measured_cpu": best["measured_cpu"]}
+
+
 def time_library_decode(path: str | Path, n: int = 10**5) -> dict[str, float]:
     """mcap's reader + mcap_ros2's DecoderFactory over the first ``n`` messages."""
     from mcap.reader import make_reader
@@ -158,9 +199,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--library-n", type=int, default=10**5)
     ap.add_argument("--fixture", type=Path, default=None)
     ap.add_argument("--read-child", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--check-child", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.read_child:
         _read_child(args.read_child)
+        return 0
+    if args.check_child:
+        _check_child(args.check_child)
         return 0
     fx = write_fixture(args.n, args.fixture)
     mib = fx["bytes"] / 2**20
@@ -178,9 +223,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"library decoder (mcap reader + mcap_ros2): {lib['messages']} messages in "
           f"{lib['seconds']:.2f} s: {lib['msg_s']:,.0f} msg/s "
           f"(read_foreign is {r['best_msg_s'] / lib['msg_s']:.0f}x faster)")
+    c = time_check(fx["path"], args.repeat)
+    print(f"check (map + measured): {c['samples']} samples in {c['best_s']:.2f} s best of "
+          f"{args.repeat} (median {c['median_s']:.2f} s): {c['best_samples_s']:,.0f} samples/s "
+          f"(median {c['median_samples_s']:,.0f}; {c['cpu_samples_s']:,.0f} per CPU-second); "
+          f"mapping {c['map_s']:.2f} s ({c['map_cpu']:.2f} s CPU: smoothing splines, "
+          f"attitude, forward), measured {c['measured_s']:.2f} s ({c['measured_cpu']:.2f} s CPU)")
     ok = r["best_msg_s"] >= 100_000
-    print(f"target read >= 100,000 msg/s: {'met' if ok else 'NOT met'}")
-    return 0 if ok else 1
+    ok_c = c["best_samples_s"] >= 200_000
+    print(f"target read >= 100,000 msg/s: {'met' if ok else 'NOT met'}; "
+          f"target check >= 200,000 samples/s: {'met' if ok_c else 'NOT met'}")
+    return 0 if ok and ok_c else 1
 
 
 if __name__ == "__main__":

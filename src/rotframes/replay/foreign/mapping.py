@@ -32,11 +32,12 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import RotframesError
+from rotframes.heap import keep_freed_memory
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
-from .smoothing import MIN_SAMPLES, SmoothFit, refit, smooth
+from .smoothing import MIN_SAMPLES, SmoothFit, smooth
 from .streams import ForeignLog, ImuStream, PoseStream, StaticTransform, TwistStream
 
 #: a step longer than this many median steps is a gap: the series is split there
@@ -382,9 +383,7 @@ def _twists(log: ForeignLog, pose: PoseStream) -> list[TwistStream]:
 def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
     fp = smooth(t, pos, seed=seed)
     fq = smooth(t, quat, seed=seed + 7)
-    rng = np.random.default_rng(seed + 13)
-    boot_p = refit(t, pos + rng.standard_normal(pos.shape) * fp.sigma, fp.lam)
-    boot_q = refit(t, quat + rng.standard_normal(quat.shape) * fq.sigma, fq.lam)
+    boot_p, boot_q = fp.boot(), fq.boot()
     step = float(np.median(np.diff(t)))
     margin = max(END_BANDWIDTHS * max(fp.bandwidth, fq.bandwidth), END_STEPS * step)
     return Segment(t, fp, fq, boot_p, boot_q, margin)
@@ -392,6 +391,7 @@ def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
 
 def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     """Map a foreign log onto the catalogue (see the module docstring)."""
+    keep_freed_memory()
     sel = sel or Selection()
     pose = select_pose(log, sel.pose)
     mounts = _mounts(log, pose, sel)

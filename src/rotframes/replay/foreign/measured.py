@@ -302,19 +302,18 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
                                           "pose's segments: nothing to judge")
         return res
     tj, mj = t[ok], meas[ok]
-    fj = _take(f, ok)
-    fb = _take(mp.at_knots(True) if at_knots else mp.frame_at(t, boot=True), ok)
+    fb = mp.at_knots(True) if at_knots else mp.frame_at(t, boot=True)
     res.samples = int(ok.sum())
     rows = []
     for r in readings:
-        p = r.predict(fj)
+        p = r.predict(f)[ok]
         bias = (mj - p).mean(axis=0) if fit_bias else np.zeros(3)
         rows.append((r, p, bias, _rms(mj - p - bias)))
     r0, p0, b0, rms0 = rows[0]
     resid = mj - p0 - b0
     signal = _rms(p0)
     sigma_m = white_noise(mj)
-    sigma_d = _rms(claimed.predict(fb) - p0)
+    sigma_d = _rms(claimed.predict(fb)[ok] - p0)
     tol = K_NOISE * float(np.hypot(sigma_m, sigma_d))
     mag = np.linalg.norm(resid, axis=1)
     iw = int(np.argmax(mag))
@@ -344,11 +343,6 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     res.status = "fail" if res.failures else "pass"
     res.detail = _diagnosis(res, rows, best_i, unit, quantity_note, fit_bias)
     return res
-
-
-def _take(f: FrameAt, ok: Array) -> FrameAt:
-    return FrameAt(f.ok[ok], f.b[ok], f.b_S[ok], f.b_SS[ok], f.R[ok], f.omega[ok],
-                   f.omega_dot[ok])
 
 
 def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, float]],

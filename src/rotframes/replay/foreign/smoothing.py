@@ -38,7 +38,7 @@ from rotframes.errors import RotframesError
 from rotframes.kinematics import Array
 
 #: samples of a block on which GCV chooses λ (a longer series: up to three such blocks)
-GCV_BLOCK = 20_000
+GCV_BLOCK = 10_000
 #: Hutchinson probes of the hat matrix's trace
 PROBES = 16
 #: search range of log10(λ / h̄³), h̄ the mean knot spacing: equivalent-kernel bandwidths
@@ -155,6 +155,20 @@ class SmoothFit:
     bandwidth: float
     sigma: Array
 
+    #: the fit of unit white noise with the same λ, (n, k) values and derivatives at the
+    #: knots: ``boot()`` adds it scaled by sigma (the fit is linear in the data)
+    unit_noise: tuple[Array, Array, Array] | None = None
+
+    def boot(self) -> SmoothFit:
+        """The fit of the data plus white noise of the estimated level ``sigma`` (one
+        parametric bootstrap draw): its difference from this fit is the noise the data's
+        noise leaves in the fitted values and derivatives."""
+        if self.unit_noise is None:
+            raise SmoothingError("fitted without a noise draw")
+        gz, d1z, d2z = self.unit_noise
+        return SmoothFit(self.t, self.g + self.sigma * gz, self.d1 + self.sigma * d1z,
+                         self.d2 + self.sigma * d2z, self.lam, self.bandwidth, self.sigma)
+
     @cached_property
     def pp(self) -> PPoly:
         """PPoly over the knots, values (k,) per time; ``pp(t, m)`` for ∂^m/∂t^m."""
@@ -192,7 +206,8 @@ def _ppoly(t: Array, g: Array, gam: Array) -> PPoly:
 
 
 def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> SmoothFit:
-    """Fit the smoothing spline of ``y`` (n, k) at knots ``t`` (n,), λ by GCV unless given."""
+    """Fit the smoothing spline of ``y`` (n, k) at knots ``t`` (n,), λ by GCV unless given,
+    with one draw of unit white noise fitted in the same solve (:meth:`SmoothFit.boot`)."""
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:
@@ -204,7 +219,12 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
         raise SmoothingError("knots not strictly increasing")
     if lam is None:
         lam = choose_lambda(t, y, seed)
-    fit = _fit(t, y, lam, np.zeros(y.shape[1]))
+    k = y.shape[1]
+    z = np.random.default_rng(seed + 2).standard_normal(y.shape)
+    both = _fit(t, np.concatenate([y, z], axis=1), lam, np.zeros(2 * k))
+    fit = SmoothFit(t, both.g[:, :k], both.d1[:, :k], both.d2[:, :k], both.lam,
+                    both.bandwidth, np.zeros(k),
+                    (both.g[:, k:], both.d1[:, k:], both.d2[:, k:]))
     # noise: RSS / (n − tr A), tr A from the same estimator (on one block when long)
     m = min(n, GCV_BLOCK)
     rng = np.random.default_rng(seed + 1)

@@ -131,22 +131,26 @@ class Mapped:
     mounts: list[Mount]
     gravity: Array
     issues: list[str] = field(default_factory=list)
-    _knots: dict[bool, FrameAt] = field(default_factory=dict, repr=False)
+    _knots: dict[tuple[bool, int], FrameAt] = field(default_factory=dict, repr=False)
 
-    def at_knots(self, boot: bool = False) -> FrameAt:
-        """:meth:`frame_at` the Run's own times, from the fits' values at their knots (no
-        spline evaluation), ``ok`` where judged."""
-        if boot not in self._knots:
-            parts = []
+    def at_knots(self, boot: bool = False, stride: int = 1) -> FrameAt:
+        """:meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
+        at their knots (no spline evaluation), ``ok`` where judged."""
+        key = (boot, stride)
+        if key not in self._knots:
+            cols: list[list[Array]] = [[] for _ in range(8)]
             for seg in self.segments:
                 fp = seg.boot_pos if boot else seg.pos
                 fq = seg.boot_quat if boot else seg.quat
-                R, w, wd = attitude(fq.g, fq.d1, fq.d2)
                 lo, hi = seg.judged_span
-                parts.append((( seg.t >= lo) & (seg.t <= hi), fp.g, fp.d1, fp.d2, R, w, wd))
-            self._knots[boot] = FrameAt(*(np.concatenate(c) for c in zip(*parts,
-                                                                           strict=True)))
-        return self._knots[boot]
+                for c, a in zip(cols, ((seg.t >= lo) & (seg.t <= hi), fp.g, fp.d1, fp.d2,
+                                       fq.g, fq.d1, fq.d2, seg.t), strict=True):
+                    c.append(a)
+            ok, b, b_S, b_SS, q, q_d, q_dd, _ = (
+                (c[0] if len(c) == 1 else np.concatenate(c))[::stride] for c in cols)
+            R, w, wd = attitude(q, q_d, q_dd)
+            self._knots[key] = FrameAt(ok, b, b_S, b_SS, R, w, wd)
+        return self._knots[key]
 
     def seconds(self, t_ns: Array) -> Array:
         """Stamps (int64 ns) as seconds on the Run's time axis."""

@@ -52,6 +52,8 @@ MAX_OFFSET = 1.0
 #: shifts of the coarse search and samples it uses
 COARSE_SHIFTS = 201
 COARSE_SAMPLES = 2000
+#: samples on which the other readings and the derived noise are evaluated (at most)
+SUBSAMPLE = 100_000
 #: median of the square of a standard normal variate
 _MED_CHI2_1 = 0.45493642311957283
 
@@ -302,18 +304,32 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
                                           "pose's segments: nothing to judge")
         return res
     tj, mj = t[ok], meas[ok]
-    fb = mp.at_knots(True) if at_knots else mp.frame_at(t, boot=True)
     res.samples = int(ok.sum())
-    rows = []
-    for r in readings:
-        p = r.predict(f)[ok]
-        bias = (mj - p).mean(axis=0) if fit_bias else np.zeros(3)
-        rows.append((r, p, bias, _rms(mj - p - bias)))
-    r0, p0, b0, rms0 = rows[0]
+    # the claimed reading on every sample; the other readings and the derived noise on at
+    # most SUBSAMPLE of them (a figure of merit needs no more)
+    stride = max(1, t.shape[0] // SUBSAMPLE)
+    if at_knots:
+        f_s, fb_s = mp.at_knots(False, stride), mp.at_knots(True, stride)
+    else:
+        f_s, fb_s = mp.frame_at(t[::stride]), mp.frame_at(t[::stride], boot=True)
+    ok_s = ok[::stride]
+    m_s = meas[::stride][ok_s]
+    p0 = claimed.predict(f)[ok]
+    b0 = (mj - p0).mean(axis=0) if fit_bias else np.zeros(3)
+    rms0 = _rms(mj - p0 - b0)
+    rows = [(claimed, p0, b0, rms0)]
+    p0_s = claimed.predict(f_s)[ok_s]
+    rms0_s = _rms(m_s - p0_s - b0)
+    for r in readings[1:]:
+        p = r.predict(f_s)[ok_s]
+        bias = (m_s - p).mean(axis=0) if fit_bias else np.zeros(3)
+        # scaled to the full set's claimed figure, so that the ratios are the subsample's
+        scale = rms0 / rms0_s if rms0_s > 0 else 1.0
+        rows.append((r, p, bias, _rms(m_s - p - bias) * scale))
     resid = mj - p0 - b0
     signal = _rms(p0)
     sigma_m = white_noise(mj)
-    sigma_d = _rms(claimed.predict(fb)[ok] - p0)
+    sigma_d = _rms(claimed.predict(fb_s)[ok_s] - p0_s)
     tol = K_NOISE * float(np.hypot(sigma_m, sigma_d))
     mag = np.linalg.norm(resid, axis=1)
     iw = int(np.argmax(mag))

@@ -171,7 +171,7 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
     results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
                                               detail=BY_CONSTRUCTION)]
     results.extend(check_measured(mp))
-    return Report(str(path), mp.run.n, results)
+    return Report(str(path), mp.n, results)
 
 
 def provenance_lines(run: Run) -> list[str]:

@@ -119,10 +119,11 @@ class FrameAt:
 
 @dataclass
 class Mapped:
-    """A foreign log on the catalogue: the Run at the kept pose stamps, the segments' fits
-    to evaluate derived quantities at any stamp, and the measured streams."""
+    """A foreign log on the catalogue: the Run at the kept pose stamps (built on first use:
+    a check needs only the fits), the segments' fits to evaluate derived quantities at any
+    stamp, and the measured streams."""
 
-    run: Run
+    t: Array
     log: ForeignLog
     pose: PoseStream
     stamp_origin_ns: int
@@ -132,6 +133,20 @@ class Mapped:
     gravity: Array
     issues: list[str] = field(default_factory=list)
     _knots: dict[tuple[bool, int], FrameAt] = field(default_factory=dict, repr=False)
+    _build: Any = field(default=None, repr=False)
+    _run: Run | None = field(default=None, repr=False)
+
+    @property
+    def n(self) -> int:
+        """Pose samples kept."""
+        return int(self.t.shape[0])
+
+    @property
+    def run(self) -> Run:
+        """The Run: b and R of the file, the rest derived (see the module docstring)."""
+        if self._run is None:
+            self._run = self._build(self)
+        return self._run
 
     def at_knots(self, boot: bool = False, stride: int = 1) -> FrameAt:
         """:meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
@@ -414,21 +429,23 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         raise MappingError(f"{log.path}: {pose.source}: a zero quaternion")
     quat = continuous_quaternions(q_raw)
     segs = [_segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
-    R = Rotation.from_quat(q_raw).as_matrix().transpose(0, 2, 1)
     gravity = np.asarray(sel.gravity, dtype=np.float64)
-    mapped = Mapped(None, log, pose, origin, segs, _twists(log, pose),  # type: ignore[arg-type]
-                    mounts, gravity, issues)
-    knots = mapped.at_knots()
-    b_S, b_SS, w, wd = knots.b_S, knots.b_SS, knots.omega, knots.omega_dot
-    arm = mounts[0].lever_arm if mounts else np.zeros(3)
-    rp = to_S(R, np.broadcast_to(arm, pos.shape))
-    zero = np.zeros_like(pos)
-    vectors = forward(FrameMotion(R, w, wd, pos, b_S, b_SS), ParticleMotion(rp, zero, zero))
-    vectors["L"] = cross(vectors["r"], vectors["v_S"])  # per unit mass (1.9.3)
-    vectors["Lp"] = cross(vectors["rp"], vectors["vp_Sp"])  # (1.9.6)
-    meta = _meta(log, pose, sel, mounts, segs, bounds, issues, origin, gravity)
-    mapped.run = Run(t, R, vectors, meta)
-    return mapped
+
+    def build(mp: Mapped) -> Run:
+        R = Rotation.from_quat(q_raw).as_matrix().transpose(0, 2, 1)
+        knots = mp.at_knots()
+        b_S, b_SS, w, wd = knots.b_S, knots.b_SS, knots.omega, knots.omega_dot
+        arm = mounts[0].lever_arm if mounts else np.zeros(3)
+        rp = to_S(R, np.broadcast_to(arm, pos.shape))
+        zero = np.zeros_like(pos)
+        vectors = forward(FrameMotion(R, w, wd, pos, b_S, b_SS), ParticleMotion(rp, zero, zero))
+        vectors["L"] = cross(vectors["r"], vectors["v_S"])  # per unit mass (1.9.3)
+        vectors["Lp"] = cross(vectors["rp"], vectors["vp_Sp"])  # (1.9.6)
+        meta = _meta(log, pose, sel, mounts, segs, bounds, issues, origin, gravity)
+        return Run(t, R, vectors, meta)
+
+    return Mapped(t, log, pose, origin, segs, _twists(log, pose), mounts, gravity, issues,
+                  _build=build)
 
 
 def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],

@@ -295,7 +295,7 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     t = mp.seconds(t_ns)
     order = np.argsort(t, kind="stable")
     t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
-    at_knots = t.shape[0] == mp.run.n and np.array_equal(t, mp.run.t)
+    at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
     f = mp.at_knots() if at_knots else mp.frame_at(t)  # a twist of the pose's own messages
     ok = f.ok & np.isfinite(meas).all(axis=1)
     res.not_judged = int((~ok).sum())
@@ -401,8 +401,7 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
     out: list[MeasuredResult | CheckResult] = []
     pose = mp.pose
     if mp.issues:
-        out.append(CheckResult("pose stamps", "measured", "pass", detail="; ".join(mp.issues),
-                               samples=mp.run.n))
+        out.append(CheckResult("pose stamps", "mapping", "pass", detail="; ".join(mp.issues)))
     for tw in mp.twists:
         basis = "Sp" if tw.frame == pose.child else "S"
         conv = ("REP 105" if mp.log.format in ("ros2-mcap", "rosbag2", "ros1-bag")
@@ -461,4 +460,4 @@ def _offset_line(source: str, off: Offset) -> MeasuredResult:
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:
     """A :class:`Report` of the ``measured`` lines alone."""
-    return Report(source or str(mp.log.path), mp.run.n, list(check_measured(mp)))
+    return Report(source or str(mp.log.path), mp.n, list(check_measured(mp)))

@@ -176,12 +176,18 @@ class SmoothFit:
 
 
 def _knot_slopes(t: Array, g: Array, gam: Array) -> Array:
-    """First derivatives at the knots of the natural cubic spline (g, γ)."""
+    """First derivatives at the knots of the natural cubic spline (g, γ) (in place: one
+    pass fewer over the (n, k) arrays)."""
     h = np.diff(t)[:, None]
     dg = np.diff(g, axis=0)
     d1 = np.empty_like(g)
-    d1[:-1] = dg / h - h * (2.0 * gam[:-1] + gam[1:]) / 6.0
     d1[-1] = dg[-1] / h[-1] + h[-1] * (gam[-2] + 2.0 * gam[-1]) / 6.0
+    head = d1[:-1]
+    np.multiply(gam[:-1], 2.0, out=head)
+    head += gam[1:]
+    head *= h * (-1.0 / 6.0)
+    dg /= h
+    head += dg
     return d1
 
 

@@ -40,7 +40,7 @@ from rotframes.kinematics import Array
 #: samples of a block on which GCV chooses λ (a longer series: up to three such blocks)
 GCV_BLOCK = 10_000
 #: Hutchinson probes of the hat matrix's trace
-PROBES = 16
+PROBES = 8
 #: search range of log10(λ / h̄³), h̄ the mean knot spacing: equivalent-kernel bandwidths
 #: (λ h̄)^(1/4) from 0.06 to 10^4 sample steps
 LOG_MU_RANGE = (-5.0, 16.0)
@@ -78,7 +78,10 @@ def _system(t: Array, lam: float) -> Array:
 def _qt(t: Array, y: Array) -> Array:
     """Qᵀ y for y (n, k): (n−2, k)."""
     _, a, c, e, _, _ = _bands(t)
-    return a[:, None] * y[:-2] + c[:, None] * y[1:-1] + e[:, None] * y[2:]
+    out = y[:-2] * a[:, None]
+    out += c[:, None] * y[1:-1]
+    out += e[:, None] * y[2:]
+    return out
 
 
 def _q(t: Array, g: Array) -> Array:
@@ -86,7 +89,7 @@ def _q(t: Array, g: Array) -> Array:
     _, a, c, e, _, _ = _bands(t)
     n = g.shape[0] + 2
     out = np.zeros((n, g.shape[1]))
-    out[:-2] += a[:, None] * g
+    out[:-2] = a[:, None] * g
     out[1:-1] += c[:, None] * g
     out[2:] += e[:, None] * g
     return out

@@ -19,13 +19,16 @@ from .writers import (
     tf_msgs,
     transform_stamped_msgs,
     write_euroc_groundtruth,
+    write_euroc_imu,
+    write_ros1_bag,
     write_ros2_mcap,
+    write_rosbag2,
     write_tum,
 )
 
 
 def write_log(path: Path, name: str, s: Sampling | None = None, static: bool = True,
-              extra_pose: bool = False) -> Path:
+              extra_pose: bool = False, writer: str = "mcap") -> Path:
     log = foreign_log(MOTIONS[name](), s or Sampling())
     pose, tw, imu = log.poses[0], log.twists[0], log.imus[0]
     topics = {
@@ -44,6 +47,10 @@ def write_log(path: Path, name: str, s: Sampling | None = None, static: bool = T
 
         topics["/slam"] = ("geometry_msgs/msg/PoseStamped",
                            pose_stamped_msgs(pose.t_ns, pose.position, pose.quat_xyzw, "odom"))
+    if writer == "rosbag2":
+        return write_rosbag2(path, topics)
+    if writer == "ros1":
+        return write_ros1_bag(path, topics)
     return write_ros2_mcap(path, topics)
 
 
@@ -58,6 +65,46 @@ def test_check_clean_ros2_mcap(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert {c["source"] for c in measured} >= {"/odom twist.twist.linear",
                                                "/imu linear_acceleration"}
     assert all(c["status"] == "pass" for c in rep["checks"] if c["status"] != "skip")
+
+
+@pytest.mark.parametrize("writer,name", [("rosbag2", "bag2"), ("ros1", "robot.bag")])
+def test_check_bags(tmp_path: Path, writer: str, name: str) -> None:
+    """The same log through rosbags' writers: rosbag2 (.db3) and ROS 1 .bag."""
+    f = write_log(tmp_path / name, "diff-drive", writer=writer)
+    rep = rotframes.check(f)
+    assert rep.ok, rep.table()
+    assert len([r for r in rep.results if r.cls == "measured"]) == 5
+    bad = write_log(tmp_path / ("bad_" + name), "diff-drive", writer=writer,
+                    s=Sampling(mistakes=frozenset({"twist_parent"})))
+    line = next(r for r in rotframes.check(bad).results
+                if getattr(r, "source", "").endswith("twist.linear"))
+    assert line.status == "fail" and "parent frame" in line.detail
+
+
+def test_euroc_folder_with_imu(tmp_path: Path) -> None:
+    """EuRoC: ground truth of the IMU body frame S in R, v_RS_R = ∂S b in S components, the
+    IMU in S axes at O' (no lever arm)."""
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    m = dataclasses.replace(MOTIONS["flying-camera"](), lever_arm=np.zeros(3),
+                            imu_axes=Rotation.identity())
+    log = foreign_log(m, Sampling(pose_rate=200.0))
+    pose, tw, imu = log.poses[0], log.twists[0], log.imus[0]
+    mav0 = tmp_path / "seq" / "mav0"
+    (mav0 / "state_groundtruth_estimate0").mkdir(parents=True)
+    (mav0 / "imu0").mkdir()
+    v_S = Rotation.from_quat(pose.quat_xyzw).apply(tw.linear)
+    z = np.zeros_like(v_S)
+    write_euroc_groundtruth(mav0 / "state_groundtruth_estimate0" / "data.csv", pose.t_ns,
+                            pose.position, pose.quat_xyzw, v_S, z, z)
+    write_euroc_imu(mav0 / "imu0" / "data.csv", imu.t_ns, imu.angular_velocity,
+                    imu.linear_acceleration)
+    rep = rotframes.check(tmp_path / "seq")
+    assert rep.ok, rep.table()
+    quantities = {r.quantity for r in rep.results if r.cls == "measured"}
+    assert quantities >= {"b_S", "omega", "a_SS"}
 
 
 def test_check_names_the_mistake(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -385,6 +385,9 @@ def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, floa
         return (f"{res.source} = {r0.label}{note}: {fig}; read as {alt.label} it fits {how}"
                 f"{verdict}{extra}")
     rb, _, _, rms_b = rows[best_i]
+    if res.status == "pass" and rms0 < 1.05 * rms_b:
+        return (f"{res.source} = {r0.label}{note}: {fig}; read as {rb.label} it fits as well "
+                f"(the motion does not tell them apart){extra}")
     if res.status == "pass":
         return (f"{res.source} = {r0.label}{note}: {fig}; {rb.label} fits "
                 f"{rms0 / rms_b:.3g}x better, within the noise{extra}")

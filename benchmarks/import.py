@@ -15,8 +15,9 @@ Usage:
 
 4. :func:`time_check` times the check of the read log (``rotframes check``'s work after
    the read: the mapping onto the catalogue, i.e. the smoothing splines of b and of the
-   quaternion with λ by GCV, the quaternion kinematics, rotframes.kinematics.forward and the
-   Run, then the ``measured`` checks of twist.linear and twist.angular), each run in a fresh
+   quaternion with λ by GCV and the quaternion kinematics (the full Run, forward's catalogue,
+   is built only when asked for: a check does not need it), then the ``measured`` checks of
+   twist.linear and twist.angular, with their diagnoses), each run in a fresh
    child process: samples/s of wall time (best of K, median) and per CPU-second, with the
    split between mapping and measured.
 
@@ -227,8 +228,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"check (map + measured): {c['samples']} samples in {c['best_s']:.2f} s best of "
           f"{args.repeat} (median {c['median_s']:.2f} s): {c['best_samples_s']:,.0f} samples/s "
           f"(median {c['median_samples_s']:,.0f}; {c['cpu_samples_s']:,.0f} per CPU-second); "
-          f"mapping {c['map_s']:.2f} s ({c['map_cpu']:.2f} s CPU: smoothing splines, "
-          f"attitude, forward), measured {c['measured_s']:.2f} s ({c['measured_cpu']:.2f} s CPU)")
+          f"mapping {c['map_s']:.2f} s ({c['map_cpu']:.2f} s CPU: smoothing splines with GCV, "
+          f"attitude), measured {c['measured_s']:.2f} s ({c['measured_cpu']:.2f} s CPU)")
     ok = r["best_msg_s"] >= 100_000
     ok_c = c["best_samples_s"] >= 200_000
     print(f"target read >= 100,000 msg/s: {'met' if ok else 'NOT met'}; "

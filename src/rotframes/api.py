@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 from rotframes.replay.checks import DEFAULT_WINDOW, Report, check_chunks, check_run
 from rotframes.replay.load import iter_chunks
@@ -10,14 +11,23 @@ from rotframes.run import Run
 
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
-          keep_residuals: bool = False, jobs: int | None = None) -> Report:
-    """Run every check of DESIGN.md on a Run or a log file (streamed in windows of
+          keep_residuals: bool = False, jobs: int | None = None, **selection: Any) -> Report:
+    """Run every check of docs/checks.md on a Run or a log file (streamed in windows of
     ``window`` samples, ``jobs`` windows at a time, default one per core: on forked
-    processes where the platform allows it, else on threads)."""
+    processes where the platform allows it, else on threads).  A foreign log is mapped
+    (``selection``: pose, imu, gravity, lever_arm, imu_frame) and its measured streams
+    checked against its pose."""
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,
                          jobs=jobs)
-    info: dict = {}
+    from rotframes.replay.foreign.frontend import check_foreign, is_foreign
+    from rotframes.replay.foreign.frontend import selection as sel
+    from rotframes.replay.paths import not_special
+
+    not_special(source)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(source):
+        return check_foreign(source, sel(**selection), jobs)
+    info: dict[str, Any] = {}
     report = check_chunks(iter_chunks(source, window or DEFAULT_WINDOW, report=info),
                           str(source), keep_residuals, jobs)
     if info and not info.get("complete", True):  # an interrupted recording (a .part)

@@ -1,4 +1,4 @@
-"""MCAP log -> Run (DESIGN.md ".mcap layout", "Reliability").
+"""MCAP log -> Run (docs/formats.md, ".mcap").
 
 :func:`read_mcap` loads a whole file; :func:`iter_mcap_windows` streams it in windows of
 bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`: chunks viewed
@@ -13,25 +13,21 @@ from __future__ import annotations
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
-from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import StateLayout
+from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.replay.loaded import Loaded
 from rotframes.replay.mcap_official import read_official
 from rotframes.replay.mcap_scan import FastScan, NotFastLayoutError, ScanState
+from rotframes.replay.paths import open_binary
 from rotframes.run import Run
+from rotframes.schemas.mcap import StateLayout
 
 
-def _open(path: Path):
-    from rotframes.replay.load import regular_file
-
-    regular_file(path)
-    try:
-        return open(path, "rb")
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot open ({exc.strerror})") from None
+def _open(path: Path) -> BinaryIO:
+    return open_binary(path, "an MCAP file")  # type: ignore[return-value]
 
 
 def _items(rec: np.ndarray, offset: int, size: int, shape: tuple[int, ...],
@@ -47,7 +43,7 @@ class _Columns:
     The vectors of each basis live in one (names, capacity, 3) array, so every name's
     series is a contiguous (N, 3) slab and a run of evenly spaced fields (the Vectors
     sub-message: a 2- or 3-byte key before each 24-byte value) is copied out of the
-    records with one numpy call: measured 1.6x faster than one call per field.
+    records with one numpy call (faster than one per field: docs/performance.md).
     """
 
     def __init__(self, layout: StateLayout, capacity: int) -> None:
@@ -122,26 +118,28 @@ def _run(cols: dict[str, Any], meta: dict[str, Any]) -> Run:
                scalars=cols["scalars"], strict=False)
 
 
-def _message(info: dict[str, Any], decoder: str = "") -> str:
-    """The one-line summary of a read: complete, or recovered k of N (why)."""
-    by = f" ({decoder})" if decoder else ""
-    if info["complete"]:
-        return f"complete: {info['steps']} steps{by}"
-    expected = info["expected_steps"]
-    of = f" of {expected}" if expected is not None else ""
-    return (f"incomplete recording: recovered {info['steps']}{of} steps ({info['why']}"
-            f"{'; ' + decoder if decoder else ''})")
-
-
-def _info(state: ScanState) -> dict[str, Any]:
+def _verdict(state: ScanState) -> tuple[bool, str, str]:
+    """Whether the scanned file was complete, the one-line message saying so, and why not."""
     expected = state.expected_steps
     complete = state.complete and (expected is None or state.steps == expected)
-    why = state.ended or ("" if complete else "the file holds fewer steps than its "
-                                              "metadata says")
-    info = {"complete": complete, "steps": state.steps, "expected_steps": expected,
-            "chunks": state.chunks, "decoder": "fast", "why": why}
-    info["message"] = _message(info)
-    return info
+    if complete:
+        return True, f"complete: {state.steps} steps", ""
+    of = f" of {expected}" if expected is not None else ""
+    why = state.ended or "the file holds fewer steps than its metadata says"
+    return False, f"incomplete recording: recovered {state.steps}{of} steps ({why})", why
+
+
+def _loaded(run: Run, state: ScanState) -> Loaded:
+    complete, message, why = _verdict(state)
+    return Loaded(run, complete, message, state.steps, state.expected_steps, "fast",
+                  state.chunks, why)
+
+
+def _info(loaded: Loaded) -> dict[str, Any]:
+    """What ``report`` receives of a read: the Loaded without its Run."""
+    return {"complete": loaded.complete, "steps": loaded.steps,
+            "expected_steps": loaded.expected_steps, "why": loaded.why,
+            "message": loaded.message}
 
 
 def _no_steps(path: Path, state: ScanState) -> FileFormatError:
@@ -149,12 +147,9 @@ def _no_steps(path: Path, state: ScanState) -> FileFormatError:
     return FileFormatError(f"{path}: no complete chunk of /rotframes/state to recover ({why})")
 
 
-def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
-    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, and a report.
-
-    The report: ``complete`` (bool), ``steps`` (recovered), ``expected_steps`` (from the
-    metadata, when known), ``decoder`` ("fast" or "protobuf"), ``message`` (one line).
-    """
+def read_mcap(path: str | Path) -> Loaded:
+    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, saying how complete
+    the file was (:class:`~rotframes.replay.loaded.Loaded`, decoder "fast" or "protobuf")."""
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
@@ -173,13 +168,21 @@ def read_mcap(path: str | Path) -> tuple[Run, dict[str, Any]]:
             blocks.close()
     if acc is None:
         raise _no_steps(path, scan.state)
-    return _run(acc.columns(), scan.state.meta), _info(scan.state)
+    return _loaded(_run(acc.columns(), scan.state.meta), scan.state)
 
 
-def _read_generic(path: Path) -> tuple[Run, dict[str, Any]]:
+def _read_generic(path: Path) -> Loaded:
     cols, info = read_official(path)
-    info["message"] = _message(info, "official protobuf decoder")
-    return _run(cols, cols["meta"]), info
+    n, complete, expected, why = (info["steps"], info["complete"], info["expected_steps"],
+                                  info["why"])
+    if complete:
+        message = f"complete: {n} steps (official protobuf decoder)"
+    else:
+        of = f" of {expected}" if expected is not None else ""
+        message = (f"incomplete recording: recovered {n}{of} steps "
+                   f"({why}; official protobuf decoder)")
+    return Loaded(_run(cols, cols["meta"]), complete, message, n, expected, "protobuf", 0,
+                  why)
 
 
 def iter_mcap_windows(path: str | Path, size: int,
@@ -215,10 +218,11 @@ def iter_mcap_windows(path: str | Path, size: int,
             blocks.close()
             if yielded:
                 raise FileFormatError(f"{path}: layout changes mid-file") from None
-            run, info = _read_generic(path)
+            loaded = _read_generic(path)
+            run = loaded.run
             for i in range(0, run.n, size):
                 yield run[i:i + size]
-            _recovered(path, info, report)
+            _recovered(path, _info(loaded), report)
             return
         finally:  # also when the caller abandons the windows: stop the reading thread
             blocks.close()
@@ -226,7 +230,7 @@ def iter_mcap_windows(path: str | Path, size: int,
         yield _run(acc.columns(), scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
-    _recovered(path, _info(scan.state), report)
+    _recovered(path, _info(_loaded(None, scan.state)), report)  # type: ignore[arg-type]
 
 
 def _recovered(path: Path, info: dict[str, Any], report: dict[str, Any] | None) -> None:
@@ -234,8 +238,6 @@ def _recovered(path: Path, info: dict[str, Any], report: dict[str, Any] | None) 
     if report is not None:
         report.update(info)
     elif not info["complete"]:
-        from rotframes.replay.load import RecoveredWarning
-
         warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=3)
 
 

@@ -14,8 +14,8 @@ What is read is checked against itself and the ``rotframes`` Metadata record (re
 checksummed, :mod:`rotframes.schemas.integrity`): the ``step`` fields must be 0, 1, 2, ...
 in file order (a dropped, repeated or reordered message is an error, never a shorter or
 re-sorted run), log times must not decrease, and a complete file must hold the ``steps``
-its metadata announces.  About 40,000 messages/s: one Python decode per message is the cost
-of generality.
+its metadata announces.  One Python decode per message is the cost of generality
+(docs/performance.md).
 """
 
 from __future__ import annotations
@@ -33,12 +33,15 @@ from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, vector_field_numbers
 from rotframes.replay.mcap_scan import METADATA_KEYS, validate_file
 from rotframes.schemas import NAMES, SCHEMA_VERSION
 from rotframes.schemas.integrity import metadata_problem
-
-STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
+from rotframes.schemas.mcap import (
+    METADATA_NAME,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    vector_field_numbers,
+)
 
 
 def _fail(path: Path, problem: str) -> FileFormatError:

@@ -4,7 +4,7 @@ The file is read record by record (no summary needed, so an interrupted recordin
 the same way); every Chunk is decompressed and its CRC checked, the data section CRC in
 DataEnd and the summary CRC in the Footer are checked too, so a flipped byte anywhere is
 an error rather than a silently wrong value.  A /rotframes/state chunk is viewed as a numpy
-structured array of fixed-size records (:class:`~rotframes.recorders.mcap_schema.
+structured array of fixed-size records (:class:`~rotframes.schemas.mcap.
 StateLayout`) after checking that every constant byte (opcode, length, channel, protobuf
 keys) is where the layout puts it.  Anything else — no ``rotframes`` Metadata record, a
 chunk that mixes channels or differs from the layout, zstd — raises :class:`NotFastLayoutError`
@@ -28,14 +28,18 @@ import lz4.frame
 import numpy as np
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, StateLayout, state_layout
 from rotframes.schemas import NAMES, SCHEMA_VERSION
 from rotframes.schemas.integrity import CRC_KEY, metadata_problem
+from rotframes.schemas.mcap import (
+    MCAP0_MAGIC,
+    METADATA_NAME,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    Opcode,
+    StateLayout,
+    state_layout,
+)
 
-MAGIC = b"\x89MCAP0\r\n"
-OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE = 0x01, 0x02, 0x03, 0x04, 0x05
-OP_CHUNK, OP_METADATA, OP_DATA_END = 0x06, 0x0C, 0x0F
-STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
 #: Keys of the ``rotframes`` Metadata record (a log without ``crc32`` holds only these).
 METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scalars", "steps",
                  "state_topic", CRC_KEY)
@@ -134,7 +138,7 @@ def _string_map(buf: bytes, pos: int) -> tuple[dict[str, str], int]:
 class FastScan:
     """One sequential pass over ``path``; iterate :meth:`blocks` for state record arrays."""
 
-    def __init__(self, path: Path, stream: BinaryIO) -> None:
+    def __init__(self, path: Path, stream: BinaryIO | None) -> None:
         self.state = ScanState(path)
         self._f = stream
         self._crc = 0
@@ -143,7 +147,7 @@ class FastScan:
         self._channels: dict[int, tuple[str, int, dict[str, str]]] = {}
         self._state_channel: int | None = None
         self._rot_meta: dict[str, str] | None = None
-        self._size = os.fstat(stream.fileno()).st_size
+        self._size = os.fstat(stream.fileno()).st_size if stream is not None else 0
         self._last_log_time = 0
 
     def _fail(self, problem: str) -> FileFormatError:
@@ -159,9 +163,9 @@ class FastScan:
 
     def _records(self) -> Iterator[tuple[int, bytes, int]]:
         """(opcode, body, offset) of every data-section record up to and including DataEnd."""
-        if self._f.read(8) != MAGIC:
+        if self._f.read(8) != MCAP0_MAGIC:
             raise self._fail("not an MCAP file (bad magic)")
-        self._crc, self._pos = zlib.crc32(MAGIC), 8
+        self._crc, self._pos = zlib.crc32(MCAP0_MAGIC), 8
         while True:
             offset = self._pos
             crc_before = self._crc
@@ -170,7 +174,7 @@ class FastScan:
             if length > self._size - self._pos:  # never allocate more than the file holds
                 raise _TruncatedError
             body = self._read(length)
-            if opcode == OP_DATA_END:
+            if opcode == Opcode.DATA_END:
                 (crc,) = struct.unpack_from("<I", body, 0)
                 if crc and crc != crc_before:
                     raise self._fail("data section CRC mismatch (corrupt file)")
@@ -230,10 +234,10 @@ class FastScan:
             raise self._fail(f"chunk at byte {offset}: zstd data corrupt") from None
 
     def _on_record(self, opcode: int, body: bytes) -> None:
-        if opcode == OP_SCHEMA:
+        if opcode == Opcode.SCHEMA:
             (sid,) = struct.unpack_from("<H", body, 0)
             self._schemas[sid], _ = _string(body, 2)
-        elif opcode == OP_CHANNEL:
+        elif opcode == Opcode.CHANNEL:
             cid, sid = struct.unpack_from("<HH", body, 0)
             topic, pos = _string(body, 4)
             _encoding, pos = _string(body, pos)
@@ -243,7 +247,7 @@ class FastScan:
                 if self._schemas.get(sid) != STATE_SCHEMA_NAME:
                     raise NotFastLayoutError("state channel schema")
                 self._state_channel = cid
-        elif opcode == OP_METADATA:
+        elif opcode == Opcode.METADATA:
             name, pos = _string(body, 0)
             if name == METADATA_NAME:
                 self._rot_meta, _ = _string_map(body, pos)
@@ -295,14 +299,14 @@ class FastScan:
         sequential pass: records, CRCs, summary); sets ``state.layout`` before the first."""
         try:
             for opcode, body, offset in self._records():
-                if opcode == OP_CHUNK:
+                if opcode == Opcode.CHUNK:
                     if self.state.layout is None:
                         self.state.layout = self._make_layout()
                     data = self._decompress(body, offset)
                     self.state.chunks += 1
                     if self._is_state(data, offset):
                         yield data
-                elif opcode == OP_MESSAGE:
+                elif opcode == Opcode.MESSAGE:
                     raise NotFastLayoutError("message outside chunks")
                 else:
                     self._on_record(opcode, body)
@@ -388,7 +392,7 @@ class FastScan:
         summary_start = self._pos
         rest = self._f.read()
         footer_at = len(rest) - 8 - 29
-        if footer_at < 0 or rest[-8:] != MAGIC or rest[footer_at] != OP_FOOTER:
+        if footer_at < 0 or rest[-8:] != MCAP0_MAGIC or rest[footer_at] != Opcode.FOOTER:
             self.state.ended = "the summary is missing or cut short"
             return
         s_start, s_off, s_crc = struct.unpack_from("<QQI", rest, footer_at + 9)
@@ -400,6 +404,15 @@ class FastScan:
         self.state.complete = True
 
 
+def chunk_data(path: Path, compression: str, data: bytes, size: int) -> bytes:
+    """The records of a Chunk (as the mcap library's ``Chunk`` record gives them),
+    decompressed into at most its declared ``size`` (the library's own ``breakup_chunk``
+    decompresses without a bound); :class:`FileFormatError` when they do not fit."""
+    body = struct.pack("<QQQI", 0, 0, size, 0) + struct.pack("<I", len(compression)) + \
+        compression.encode() + struct.pack("<Q", len(data)) + data
+    return FastScan(path, None)._decompress(body, 0, any_compression=True)
+
+
 def validate_file(path: Path, stream: BinaryIO) -> ScanState:
     """One pass over every record of an MCAP file for the generic path, before the mcap
     library reads it: every chunk decompressed into at most its declared size (the library
@@ -409,7 +422,7 @@ def validate_file(path: Path, stream: BinaryIO) -> ScanState:
     scan = FastScan(path, stream)
     try:
         for opcode, body, offset in scan._records():
-            if opcode == OP_CHUNK:
+            if opcode == Opcode.CHUNK:
                 scan._decompress(body, offset, any_compression=True)
         scan._check_summary()
     except _TruncatedError:
@@ -419,4 +432,4 @@ def validate_file(path: Path, stream: BinaryIO) -> ScanState:
     return scan.state
 
 
-__all__ = ["FastScan", "NotFastLayoutError", "ScanState", "validate_file"]
+__all__ = ["FastScan", "NotFastLayoutError", "ScanState", "chunk_data", "validate_file"]

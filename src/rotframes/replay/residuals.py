@@ -1,18 +1,8 @@
-"""Record a check's residual series to an .rrd, so a failure can be seen in Rerun.
+"""Record a check report's residual series to an .rrd, so a failure can be seen in Rerun.
 
-Layout (timeline ``t``, the log's time in ns; every check a series over the samples it
-judged):
-
-- ``report``: the check table, failed checks first (TextDocument, markdown);
-- ``ratio/<class>/<k>_<check>``: log10(residual / tolerance), one Scalars column: above 0
-  fails.  Dimensionless, so every check of a class shares one plot, and logarithmic, so the
-  margin of the passing samples shows as well as the size of a failure;
-- ``detail/<class>/<k>_<check>``: the residual and its tolerance (two columns);
-- ``limit``: the line log10(ratio) = 0, over the whole time range.
-
-The embedded blueprint opens on the report, then the ratios of the failed checks against
-the limit (one tab), and each class's ratios (one tab each); below, the residuals and
-tolerances of the failed checks.
+Per check, log10(residual / tolerance) (above 0 fails), the residual and its tolerance on the
+log's timeline, with the report and a blueprint that opens on the failed checks; the layout
+is in docs/checks.md, "--residuals OUT.rrd".
 """
 
 from __future__ import annotations
@@ -23,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.replay.verdicts import CheckResult, Report, safe_ratio
+from rotframes.replay.checks.verdicts import CheckResult, Report, safe_ratio
+from rotframes.schemas.time import ns_from_seconds
 
 __all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]
 
@@ -35,7 +26,7 @@ _NO_GLYPH = str.maketrans({"ᵀ": "^T"})
 
 
 def viewer_text(text: str) -> str:
-    """``text`` with the glyphs the viewer cannot draw spelled in ASCII."""
+    """Spell in ASCII the glyphs of ``text`` that the viewer cannot draw."""
     return text.translate(_NO_GLYPH)
 
 
@@ -90,8 +81,15 @@ def _blueprint(failed: list[str], classes: list[str], source: str, ok: bool) -> 
 
 
 def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
-    """Each judged check's residual, tolerance and their ratio on timeline t, with the
-    report and a blueprint that opens on the failed checks."""
+    """Write each judged check's residual, tolerance and their ratio on timeline t.
+
+    Parameters
+    ----------
+    report : Report
+        Made with ``keep_residuals=True``.
+    path : str or os.PathLike
+        The .rrd to write, with the report and a blueprint that opens on the failed checks.
+    """
     import rerun as rr
 
     series: list[tuple[CheckResult, str, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
@@ -118,7 +116,7 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         with np.errstate(divide="ignore"):
             shown = np.log10(safe_ratio(resid, tol))
         np.clip(shown, -LOG_RATIO_SHOWN, LOG_RATIO_SHOWN, out=shown)
-        index = [rr.TimeColumn("t", duration=np.round(t * 1e9).astype("timedelta64[ns]"))]
+        index = [rr.TimeColumn("t", duration=ns_from_seconds(t).view("timedelta64[ns]"))]
         rec.send_columns(f"ratio/{ent}", indexes=index, columns=rr.Scalars.columns(scalars=shown))
         name = viewer_text(res.name)
         rec.log(f"ratio/{ent}", rr.SeriesLines.from_fields(names=[f"{res.status}: {name}"]),
@@ -128,7 +126,7 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         rec.log(f"detail/{ent}",
                 rr.SeriesLines.from_fields(names=[f"residual: {name}", "tol"]), static=True)
     if series:
-        ends = np.round(np.array([t_lo, t_hi]) * 1e9).astype("timedelta64[ns]")
+        ends = ns_from_seconds(np.array([t_lo, t_hi])).view("timedelta64[ns]")
         rec.send_columns("limit", indexes=[rr.TimeColumn("t", duration=ends)],
                          columns=rr.Scalars.columns(scalars=np.zeros(2)))
         rec.log("limit", rr.SeriesLines.from_fields(names=["0: residual = tol"],

@@ -1,0 +1,68 @@
+"""The input side's path validation, one place for every reader: a one-line
+:class:`~rotframes.errors.FileFormatError` naming the file."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+from rotframes.errors import FileFormatError
+
+#: what the readers read (a ``.part`` is an interrupted recording)
+EXTENSIONS = (".rrd", ".mcap")
+
+
+def readable(path: str | os.PathLike[str], what: str = "a log file") -> Path:
+    """``path`` as a Path if it names an existing regular file; FileFormatError otherwise:
+    a named pipe would block the reader forever, a device (``/dev/zero``) never ends, a
+    directory is no log file."""
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise FileFormatError(f"{p}: no such file") from None
+    except OSError as exc:
+        raise FileFormatError(f"{p}: cannot open ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise FileFormatError(f"{p}: is a directory, not {what}")
+    if not stat.S_ISREG(mode):
+        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a device"
+                if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket"
+                if stat.S_ISSOCK(mode) else "not a regular file")
+        raise FileFormatError(f"{p}: is {kind}, not a regular file (a log must be a file)")
+    return p
+
+
+def not_special(path: str | os.PathLike[str]) -> None:
+    """Refuse a named pipe, device or socket before anything opens ``path`` (a missing
+    path or a folder is left to the caller: a foreign log may be a folder)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        readable(p)
+
+
+def log_path(path: str | os.PathLike[str]) -> Path:
+    """A readable ``.rrd`` / ``.mcap`` (or ``.rrd.part`` / ``.mcap.part``) file."""
+    p = readable(path, "an .rrd or .mcap file")
+    if p.suffix not in EXTENSIONS and not p.name.endswith(tuple(e + ".part" for e in EXTENSIONS)):
+        raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
+                              "expected .rrd or .mcap")
+    return p
+
+
+def open_binary(path: str | os.PathLike[str], what: str) -> object:
+    """The readable file ``path`` opened for binary reading (a context manager)."""
+    p = readable(path, what)
+    try:
+        return open(p, "rb")
+    except OSError as exc:
+        raise FileFormatError(f"{p}: cannot open ({exc.strerror})") from None
+
+
+def is_rrd(path: Path) -> bool:
+    """Whether a log path names a Rerun recording (else an MCAP log)."""
+    return path.name.endswith((".rrd", ".rrd.part"))
+
+
+__all__ = ["EXTENSIONS", "is_rrd", "log_path", "not_special", "open_binary", "readable"]

@@ -104,12 +104,18 @@ class _Columns:
                 "scalars": {k: self.sc[:n, i].copy() for i, k in enumerate(self.layout.scalars)}}
 
 
+#: Preallocation bound, in uncompressed bytes per byte of file: lz4 packs rotframes' state
+#: records ~2.4x, so a whole honest file is preallocated at once (growing the columns
+#: would copy them), and a lying ``steps`` costs at most 16x the file's size.
+PREALLOCATE_RATIO = 16
+
+
 def _capacity(path: Path, state: ScanState, first: int) -> int:
-    """Samples to preallocate: the metadata's ``steps``, but never more records than the
-    file's bytes could hold uncompressed (a ``steps`` that lies cannot make the reader
-    allocate tens of GiB: the columns grow if a compressed file holds more)."""
+    """Samples to preallocate: the metadata's ``steps``, but at most what
+    :data:`PREALLOCATE_RATIO` times the file's bytes hold as records (a ``steps`` that lies
+    cannot make the reader allocate tens of GiB; the columns grow if the file holds more)."""
     assert state.layout is not None
-    most = path.stat().st_size // state.layout.record_size + 1
+    most = PREALLOCATE_RATIO * path.stat().st_size // state.layout.record_size + 1
     return max(first, min(state.expected_steps or first, most))
 
 

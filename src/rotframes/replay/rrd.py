@@ -93,6 +93,10 @@ def _fail(path: str, problem: str) -> FileFormatError:
 #: u64) and the payload; kind 0 ends the stream and is followed by a 32-byte trailer that
 #: locates the footer (the chunk manifest ``store()`` needs).
 _RRD_MAGIC, _FILE_HEADER, _MESSAGE_HEADER = b"RRF2", 12, 16
+#: Preallocation bound, in float64 bytes per byte of file (a whole honest file, ~0.7 file
+#: bytes per float64 byte here, is preallocated at once; a lying ``rows`` costs at most 16x
+#: the file's size).
+PREALLOCATE_RATIO = 16
 #: Longest the child-process scan of a cut file may take (:func:`_survives_scan`).
 SCAN_TIMEOUT_S = 600
 _KIND_END, _KINDS = 0, (1, 2, 3)  # SetStoreInfo, ArrowMsg, BlueprintActivationCommand
@@ -409,9 +413,9 @@ def _assemble(path: str, source: _Source, header: RrdHeader
     widths = header.widths()
     if header.checksummed is not None and set(header.checksummed) != set(widths):
         raise _fail(path, "checksum_entities do not name the file's float64 entities")
-    # preallocate what the file's bytes could hold uncompressed, not a ``rows`` that lies
-    # (tens of GiB); grown up to ``rows`` if a compressed file holds more
-    cap = min(n, os.path.getsize(path) // (8 * sum(widths.values())) + 1)
+    # preallocate at most what PREALLOCATE_RATIO times the file's bytes hold as float64
+    # rows, not a ``rows`` that lies (tens of GiB); grown up to ``rows`` if the file holds more
+    cap = min(n, PREALLOCATE_RATIO * os.path.getsize(path) // (8 * sum(widths.values())) + 1)
     entities = {e: _Entity(w, np.empty((cap, w)), np.zeros(cap, np.uint8))
                 for e, w in widths.items()}
 

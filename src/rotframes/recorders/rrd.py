@@ -65,6 +65,7 @@ import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
 from rotframes.kinematics import Array, cross
+from rotframes.recorders import views
 from rotframes.run import Run
 from rotframes.schemas import (
     ACCELERATIONS,
@@ -285,77 +286,8 @@ def _arrow_start(name: str) -> str:
 
 # -- blueprint ---------------------------------------------------------------------------------
 def blueprint(run: Run) -> rrb.Blueprint:
-    """The default blueprint: 3D views of S (origin ``world``) and of S' (origin
-    ``world/Sp``, so it follows the frame); the four velocities (1.8.4) and the eight
-    accelerations (1.8.5-6) grouped natural vs cross (S components), the natural ones in
-    S' components, and the split of a (7.6a)."""
-    L = LAYOUT
-    present = set(run.names())
-    groups = group_columns(present)
-
-    def label(sub: str) -> str:
-        return ", ".join(CATALOGUE[n].label for n in groups[sub])
-
-    def series(name: str, path: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            name=name, origin=path, contents="$origin",
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-        )
-
-    shown_S = [n for n in ("r", "b", "v_S", "a_SS") if n in present]
-    shown_Sp = [n for n in ("rp", "vp_Sp", "ap_SpSp", "omega") if n in present]
-    def eye(names: tuple[str, ...]) -> rrb.EyeControls3D:
-        """A camera above and to the side of the origin, at the scale of ``names``."""
-        sizes = [float(np.abs(run[n]).max()) for n in names if n in present]
-        size = max(sizes, default=1.0) or 1.0
-        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[0.8 * size, -1.5 * size,
-                                 1.3 * size], look_target=[0.0, 0.0, 0.0], eye_up=[0, 0, 1])
-
-    view_S = rrb.Spatial3DView(
-        name="S (lab frame)",
-        origin=L.world,
-        eye_controls=eye(("r", "b")),
-        contents=[
-            "+ $origin/**",
-            f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**", f"- {L.particle_Sp}",
-            *(f"+ {L.arrows_S}/{n}" for n in shown_S),
-        ],
-    )
-    view_Sp = rrb.Spatial3DView(
-        name="S' (rotating frame)",
-        origin=L.frame_Sp,
-        eye_controls=eye(("rp",)),
-        contents=[
-            "+ $origin/**",
-            f"- {L.arrows_Sp}/**",
-            *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp),
-        ],
-    )
-    plots: list[rrb.TimeSeriesView] = []
-    for sub, title in (
-        ("velocities/natural", "velocities, natural"),
-        ("velocities/cross", "velocities, cross"),
-        ("accelerations/natural", "accelerations, natural"),
-        ("accelerations/cross", "accelerations, cross"),
-    ):
-        if sub in groups:
-            plots.append(series(f"{title}: {label(sub)} — S comps", f"{L.vectors_S}/{sub}"))
-    natural = [f"{L.vectors_Sp}/{sub}" for sub in ("velocities/natural", "accelerations/natural")
-               if sub in groups]
-    if natural:
-        plots.append(rrb.TimeSeriesView(
-            name="natural velocities and accelerations — S' comps", origin=L.vectors_Sp,
-            contents=natural, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)))
-    if acceleration_split(run.vectors, slice(0, 0)) is not None:
-        plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a) — S comps",
-                            L.split))
-    right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(view_S, view_Sp), right, column_shares=[2, 3]),
-        rrb.TimePanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        rrb.BlueprintPanel(state="collapsed"),
-    )
+    """The default blueprint (:func:`rotframes.recorders.views.blueprint`)."""
+    return views.blueprint(run, layout=LAYOUT)
 
 
 # -- writer ------------------------------------------------------------------------------------
@@ -470,45 +402,44 @@ class _Writer:
                   if isinstance(v, (bool, int, float, str)) and k != "name"}
         self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))
 
-        scale = self._scale()
-        self.static(L.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, rr.TransformAxes3D(scale))
-        self.static(L.frame_Sp, rr.TransformAxes3D(0.6 * scale))
         self.static(L.t, rr.SeriesLines(names=["t"]))
         self.static(L.R, rr.SeriesLines(names=[f"R{i}{j}" for i in "123" for j in "123"]))
         for sub, names in self.groups.items():
-            colors = [c for k, _ in enumerate(names) for c in _shades(_PALETTE[k % 9])]
             for base, basis in ((L.vectors_S, "S"), (L.vectors_Sp, "S'")):
                 self.static(f"{base}/{sub}", rr.SeriesLines(
-                    names=[f"{CATALOGUE[n].label} {c} ({basis})" for n in names for c in _AXES],
-                    colors=colors))
-        disp = {n: v[self.disp] for n, v in self.vectors.items()}
-        self.arrow_scale = arrow_scales(disp, scale)
-        for name in self.names:
-            k = self.arrow_scale[name]
-            label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
-            for base in (L.arrows_S, L.arrows_Sp):
-                self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[_rgb(name)], labels=[label], show_labels=True,
-                    radii=[0.008 * scale]))
+                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{views.unit(n)}]"
+                           for n in names for c in _AXES],
+                    colors=[c for n in names for c in _shades(views.arrow_rgb(n))]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
         if self.has_split:
             self.static(L.split, rr.SeriesLines(
                 names=[f"{label} {c}" for _, label in SPLIT_TERMS for c in _AXES],
                 colors=[c for k in range(len(SPLIT_TERMS)) for c in _shades(_PALETTE[k])]))
-        self._paths(scale)
+        self._scene()
 
-    def _scale(self) -> float:
-        """A length for axes and radii: the size of the scene (display only)."""
-        extent = [float(np.abs(self.vectors[n]).max()) for n in ("r", "rp", "b")
-                  if n in self.vectors]
-        size = max(extent, default=1.0)
-        return size if math.isfinite(size) and size > 0 else 1.0
-
-    def _paths(self, scale: float) -> None:
-        """The particle's whole path in S (r) and in S' (r'), static, float32 display."""
-        L = LAYOUT
-        idx = display_indices(self.run.n, PATH_POINTS)
+    def _scene(self) -> None:
+        """The static display parts: view coordinates and axes of S and S' (per the
+        scenario's conventions), arrow styles at each view's own scale, the paths, the
+        pendulum's string and the globe (display only, float32, radii in UI points)."""
+        run, L = self.run, LAYOUT
+        conv = views.coordinates(run)
+        self.scales = views.view_scales(run, self.disp)
+        for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
+            size = self.scales[frame].size
+            self.static(path, views.COORDINATES[conv[frame]][0])
+            self.static(f"{path}/axes", rr.Arrows3D(
+                vectors=0.5 * size * np.eye(3), colors=views.axis_rgb(frame),
+                labels=views.frame_label(frame, conv[frame]), show_labels=True,
+                radii=[-views.AXIS_RADIUS_UI]))
+        for name in self.names:
+            for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
+                k = self.scales[frame].arrows[name]
+                label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+                self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
+                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
+                    radii=[-views.ARROW_RADIUS_UI]))
+        idx = display_indices(run.n, PATH_POINTS)
         for path, point, comps, rgb in (
             (L.path_S, L.particle_S, self.vectors.get("r"), (255, 200, 80)),
             (L.path_Sp, L.particle_Sp, self.Sp.get("rp"), (90, 230, 255)),
@@ -516,8 +447,34 @@ class _Writer:
             if comps is None:
                 continue
             self.static(path, rr.LineStrips3D(
-                [comps[idx].astype(np.float32)], colors=[rgb], radii=[0.004 * scale]))
-            self.static(point, rr.Points3D.from_fields(colors=[rgb], radii=[0.03 * scale]))
+                [comps[idx].astype(np.float32)], colors=[rgb], radii=[-views.PATH_RADIUS_UI]))
+            self.static(point, rr.Points3D.from_fields(colors=[rgb],
+                                                       radii=[-views.POINT_RADIUS_UI]))
+        hints = run.meta.get("view") or {}
+        if hints.get("string"):
+            self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
+                colors=[(200, 200, 200)], radii=[-views.PATH_RADIUS_UI]))
+        globe = hints.get("globe")
+        if globe:
+            radius = float(globe.get("radius", 0.0))
+            on_Sp = globe.get("frame") == "Sp"
+            center = -self.Sp["b"][0] if on_Sp and "b" in self.Sp else np.zeros(3)
+            if radius > 0:
+                self.static(f"{L.frame_Sp}/globe" if on_Sp else f"{L.world}/globe",
+                            rr.Ellipsoids3D(half_sizes=[[radius] * 3], centers=[center],
+                                            colors=[(70, 110, 170)], fill_mode="densewireframe",
+                                            line_radii=[-0.6]))
+        self.series = views.story_series(run, self.disp)
+        for s in self.series:
+            self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
+        self.tops = views.top_views(run, self.disp)
+        for top in self.tops:
+            base = f"{L.world if top.frame == 'S' else L.frame_Sp}/{top.entity}"
+            self.static(f"{base}/path", rr.LineStrips3D(
+                [top.points.astype(np.float32)], colors=[top.color],
+                radii=[-views.PATH_RADIUS_UI]))
+            self.static(f"{base}/now", rr.Points3D.from_fields(
+                colors=[(255, 255, 255)], radii=[-views.POINT_RADIUS_UI]))
 
     # -- one block of rows
     def block(self, s: int, e: int) -> None:
@@ -553,7 +510,8 @@ class _Writer:
             self.send(L.split, idx, [scalars_column(packed)])
 
     def display(self, d: np.ndarray) -> None:
-        """Float32 display entities at the samples ``d``: the S' pose, points and arrows."""
+        """Float32 display entities at the samples ``d`` (the display samples): the S' pose,
+        points, arrows at each view's scale, the string, the story series, the top views."""
         run, L, vec, Sp = self.run, LAYOUT, self.vectors, self.Sp
         idx = self.index(d)
         zeros = np.zeros((d.size, 3))
@@ -569,13 +527,22 @@ class _Writer:
             self.send(L.particle_S, idx, rr.Points3D.columns(positions=r_S))
         if "rp" in Sp:
             self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
+            if (run.meta.get("view") or {}).get("string"):
+                strips = np.stack([zeros, rp_Sp], axis=1).astype(np.float32)
+                self.send(f"{L.frame_Sp}/string", idx, rr.LineStrips3D.columns(
+                    strips=list(strips)).partition([1] * d.size))
         for name in self.names:
             where = _arrow_start(name)
-            k = self.arrow_scale[name]
+            k_S, k_Sp = self.scales["S"].arrows[name], self.scales["Sp"].arrows[name]
             self.send(f"{L.arrows_S}/{name}", idx, rr.Arrows3D.columns(
-                vectors=k * vec[name][d], origins=start_S[where]))
+                vectors=k_S * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
-                vectors=k * Sp[name][d], origins=start_Sp[where]))
+                vectors=k_Sp * Sp[name][d], origins=start_Sp[where]))
+        for s in self.series:
+            self.send(s.path, idx, [scalars_column(s.values)])
+        for top in self.tops:
+            base = f"{L.world if top.frame == 'S' else L.frame_Sp}/{top.entity}"
+            self.send(f"{base}/now", idx, rr.Points3D.columns(positions=top.points))
 
     def footer(self) -> None:
         """The end marker: only a recording that got here claims to be complete."""

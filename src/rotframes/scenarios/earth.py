@@ -41,6 +41,11 @@ from rotframes.scenarios.ode import integrate, integration_meta
 SIDEREAL_OMEGA = 2.0 * math.pi / (23.9344699 * 3600.0)  # (C.5.35)
 
 
+def _view(R_E: float) -> dict[str, Any]:
+    """Display hints (``meta["view"]``): S' is the ENU ground frame, the globe turns with it."""
+    return {"coordinates": {"S": "z-up", "Sp": "ENU"}, "globe": {"radius": R_E, "frame": "Sp"}}
+
+
 def earth_frame(t: Array, omega: float, latitude: float, lambda0: float, radius: float,
                 axes: str = "ENU") -> FrameMotion:
     """The Earth frame: S' at latitude ``latitude`` (rad) turning with S' about e3.
@@ -127,7 +132,7 @@ def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
         scalars = {"delta_g": np.linalg.norm(centripetal, axis=1),  # |g − g0|, (8.5.8)
                    "g_eff": np.linalg.norm(g_eff, axis=1), "plumb_tilt": tilt}
         meta = make_meta(
-            "earth-surface", params, mass=mass, special_case="SC1", inertial=True,
+            "earth-surface", params, mass=mass, view=_view(R_E), special_case="SC1", inertial=True,
             force_model="F = m a: the central pull −m g0 û plus the support force "
                         "m g0 û + m ω×(ω×b) that holds the particle at rest (8.5.5-6)",
             force_physical=True,
@@ -183,7 +188,8 @@ def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
         }
     scalars = {"east": rp_Sp[:, 0], "north": rp_Sp[:, 1], "height": rp_Sp[:, 2],
                "east_estimate": omega_E * g * t ** 3 * math.cos(alpha) / 3.0}
-    meta = make_meta("earth-surface", params, mass=mass, special_case="SC1", inertial=True,
+    meta = make_meta("earth-surface", params, mass=mass, view=_view(R_E),
+                     special_case="SC1", inertial=True,
                      force_model=force_model, force_physical=g_model == "central",
                      conserved=conserved, integration=integration_meta(atol))
     return build_run(t, frame, motion, meta, force=force, scalars=scalars)

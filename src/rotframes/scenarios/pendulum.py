@@ -44,6 +44,18 @@ from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_
 from rotframes.scenarios.earth import SIDEREAL_OMEGA, _cross_c, earth_frame, omega_Sp
 from rotframes.scenarios.ode import integrate, integration_meta
 
+#: Display hints (``meta["view"]``): the lab is NED (z down), the bob hangs on a string.
+LAB_VIEW: dict[str, Any] = {"coordinates": {"S": "NED", "Sp": "NED"}, "string": True}
+
+
+def _foucault_view(R_E: float) -> dict[str, Any]:
+    """Foucault's lab: NED in S', S Earth-centred (z up, the polar axis), the Earth turning
+    with the lab (none on the platform, where R_E = 0)."""
+    if R_E <= 0:  # the platform: S is the inertial lab, NED as well
+        return LAB_VIEW
+    return {"coordinates": {"S": "z-up", "Sp": "NED"}, "string": True,
+            "globe": {"radius": R_E, "frame": "Sp"}}
+
 
 def still_frame(n: int) -> FrameMotion:
     """ω = 0 and b = 0: S' coincides with S (R = I)."""
@@ -129,7 +141,8 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
     params = {"theta0_deg": theta0_deg, "start": start, "l": l, "g": g, "phi0": phi0,
               "mass": mass}
     meta = make_meta(
-        "simple-pendulum", params, mass=mass, special_case="SC1+SC2", inertial=True,
+        "simple-pendulum", params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
+        inertial=True,
         force_model="F = m g e3 − T r̂ (gravity along +e3 = down, string tension)",
         force_physical=True,
         conserved={"energy": "0.5*m*dot(v_S,v_S) + m*g*(l - r[2])", "rod": "norm(r)"},
@@ -192,7 +205,8 @@ def spherical_pendulum(t: Array, *, mode: str, theta0: float, phi0: float,
     params = {"mode": mode, "theta0": theta0, "phi0": phi0, "theta_dot0": theta_dot0,
               "phi_dot0": phi_dot0, "l": l, "g": g, "mass": mass}
     meta = make_meta(
-        "spherical-pendulum", params, mass=mass, special_case="SC1+SC2", inertial=True,
+        "spherical-pendulum", params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
+        inertial=True,
         force_model="F = m g e3 − T r̂ (gravity along +e3 = down; T < 0 means the rod "
                     "pushes, as in (C.5.39))",
         force_physical=True,
@@ -300,7 +314,8 @@ def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: floa
               "platform_period": platform_period,
               "include_rprime_centrifugal": include_rprime_centrifugal}
     meta = make_meta(
-        "foucault", params, mass=mass, special_case="SC1+SC2" if platform else "SC1",
+        "foucault", params, mass=mass, view=_foucault_view(R_E),
+        special_case="SC1+SC2" if platform else "SC1",
         inertial=True, force_model=force_model,
         force_physical=bool(platform and include_rprime_centrifugal),
         conserved=conserved, integration=integration_meta(atol),

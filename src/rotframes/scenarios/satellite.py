@@ -47,6 +47,11 @@ GM_EARTH = 3.986004418e14  # m³/s²
 B_ORBIT = 6571e3  # m, 6371 + 200 km (D.3.14)
 
 
+#: Display hints (``meta["view"]``): the Earth (mean radius) at rest in S, the tether drawn
+#: from the centre of mass O' to the marker.
+ORBIT_VIEW: dict[str, Any] = {"globe": {"radius": 6.371e6, "frame": "S"}, "string": True}
+
+
 def orbit_frame(t: Array, omega: float, b0: float) -> FrameMotion:
     """Q = Rx(ωt): ω = ω e1, b = b0 e'3 = b0 (0, −sin ωt, cos ωt), SC#1 (7.13)."""
     n = t.shape[0]
@@ -120,7 +125,7 @@ def tethered_pair(t: Array, *, GM: float, r0: float, dr: float, mass: float, par
             "ω from (8.6.7): f(r1) ≠ −f(r2), so the logged end is balanced by its own "
             "tension (f(r1) outer, −f(r2) inner) and the pair is not exactly rigid")
     meta = make_meta(
-        "tethered-pair", params, mass=mass, special_case="SC1", inertial=True,
+        "tethered-pair", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model=f"F = −m GM r̂/r² ∓ T r̂ (gravity and tether); {note}",
         force_physical=omega_model == "exact",
         conserved={"L_x": "L[0]", "radius": "norm(r)", "speed": "norm(v_S)"},
@@ -200,7 +205,7 @@ def dumbbell_cog(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: f
     if attitude == "orbit":
         conserved.update({"r_cog": "r_cog", "delta": "delta"})
     meta = make_meta(
-        "dumbbell-cog", params, mass=mass, special_case="SC1", inertial=True,
+        "dumbbell-cog", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model="none logged: prescribed kinematics (App. D is statics)",
         conserved=conserved, omega=omega, r1=r1, r2=s - r1,
     )
@@ -302,7 +307,7 @@ def dumbbell_satellite(t: Array, *, GM: float, b0: float, s: float, mass: float,
     jacobi_expr = ("0.5*m*(m+m2)/m2*(dot(vp_Sp,vp_Sp) - dot(cross(omega,rp),cross(omega,rp)))"
                    " - GM*m/norm(r) - GM*m2/norm(b - (m/m2)*rp)")
     meta = make_meta(
-        "dumbbell-satellite", params, mass=mass, special_case="SC1", inertial=True,
+        "dumbbell-satellite", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model="F = m1 g1 − T ρ̂ − m1 (Ā − b̈_S): gravity on m1 and the stick tension, "
                     "less m1 times the defect between the pair's true mean gravitational "
                     "acceleration Ā and the prescribed Kepler-circle b̈_S (D.2 assumption)",

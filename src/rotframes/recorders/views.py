@@ -48,6 +48,7 @@ __all__ = [
     "arrow_rgb",
     "axis_rgb",
     "blueprint",
+    "view_title",
     "coordinates",
     "eye_up",
     "frame_label",
@@ -386,6 +387,13 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list
     return groups
 
 
+def _mag_label(name: str) -> str:
+    q = CATALOGUE[name]
+    if q.kind == "force":
+        return f"|{q.label}|"
+    return f"|{q.label}| {'natural' if q.nature == 'natural' else 'cross'}"
+
+
 def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: str,
                 unit_: str) -> list[Series]:
     """Sizes of ``names`` (natural thick, cross thin), one plot per scale group."""
@@ -400,10 +408,9 @@ def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: s
         suffix = "" if len(groups) == 1 else f" ({'large' if k == 0 else 'small'} ones)"
         out.append(Series(
             f"{path}/{k}" if len(groups) > 1 else path, f"{title}{suffix} [{unit_}]",
-            [f"|{CATALOGUE[n].label}| {'natural' if CATALOGUE[n].nature == 'natural' else 'cross'}"
-             for n in group],
+            [_mag_label(n) for n in group],
             [arrow_rgb(n) for n in group],
-            [2.5 if CATALOGUE[n].nature == "natural" else 1.2 for n in group],
+            [2.5 if CATALOGUE[n].nature == "natural" or n == "F" else 1.2 for n in group],
             np.stack([mags[n] for n in group], axis=1)))
     return out
 
@@ -499,7 +506,7 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
                  if name == "foucault" else "the bob seen from above (N up) [m]")
         out.append(TopView("Sp", "top", title, run.in_Sp("rp")[idx], arrow_rgb("rp"),
                            eye_up(conv["Sp"]), (1.0, 0.0, 0.0)))
-    if name in ("heavy-top", "rigid-rotor", "equinoxes", "rigid-body"):
+    if name in ("heavy-top", "rigid-rotor", "rigid-body"):
         out.append(TopView("S", "top", "symmetry axis e'3 seen from above in S: precession "
                            "and nutation [1]", run.R[idx, 2, :], (200, 110, 255),
                            eye_up(conv["S"]), (0.0, 1.0, 0.0)))
@@ -535,6 +542,15 @@ def _eye(center: Any, size: float, up: tuple[float, float, float]) -> rrb.EyeCon
                              look_target=c.tolist(), eye_up=list(up))
 
 
+def view_title(run: Run, frame: str) -> str:
+    """Title of the 3D view of ``frame``: ``S (inertial)``, ``S' (rotating, NED)``, ..."""
+    conv = coordinates(run)[frame]
+    if frame == "S":
+        kind = "inertial" if run.meta.get("inertial") else "reference"
+        return f"S ({kind}{'' if conv == 'z-up' else ', ' + conv})"
+    return f"S' (rotating{'' if conv == 'z-up' else ', ' + conv})"
+
+
 def blueprint(run: Run, *, layout: Any = None) -> rrb.Blueprint:
     """The default Rerun blueprint of a rotframes recording.
 
@@ -554,23 +570,20 @@ def blueprint(run: Run, *, layout: Any = None) -> rrb.Blueprint:
     s_S, s_Sp = scales["S"], scales["Sp"]
     shown_S, shown_Sp = shown_arrows(run, "S"), shown_arrows(run, "Sp")
     view_S = rrb.Spatial3DView(
-        name="S (lab frame)" if conv["S"] == "z-up" else f"S ({conv['S']})",
+        name=view_title(run, "S"),
         origin=L.world,
         eye_controls=_eye(s_S.center, s_S.size, eye_up(conv["S"])),
         contents=["+ $origin/**", f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**",
-                  f"- {L.particle_Sp}", f"- {L.frame_Sp}/string", f"- {L.world}/top/**",
+                  f"- {L.particle_Sp}", f"- {L.world}/top/**",
                   f"- {L.frame_Sp}/top/**",
                   *(f"+ {L.arrows_S}/{n}" for n in shown_S)],
-        time_ranges=[_WHOLE_RUN],
     )
-    sp_title = "S' (rotating frame)"
     view_Sp = rrb.Spatial3DView(
-        name=sp_title, origin=L.frame_Sp,
+        name=view_title(run, "Sp"), origin=L.frame_Sp,
         eye_controls=_eye(s_Sp.center, s_Sp.size, eye_up(conv["Sp"])),
         contents=["+ $origin/**", f"- {L.arrows_Sp}/**", f"- {L.frame_Sp}/globe",
                   f"- {L.frame_Sp}/top/**",
                   *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp)],
-        time_ranges=[_WHOLE_RUN],
     )
     left: list[Any] = [view_S, view_Sp]
     for top in top_views(run, _few(run.n)):
@@ -582,7 +595,7 @@ def blueprint(run: Run, *, layout: Any = None) -> rrb.Blueprint:
             eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=pos.tolist(),
                                            look_target=center.tolist(),
                                            eye_up=list(top.north)),
-            line_grid=False, time_ranges=[_WHOLE_RUN]))
+            line_grid=False))
 
     series = story_series(run, idx)
     story = [_plot(s.title, s.path) for s in series if not s.path.startswith(_SCALARS)]

@@ -189,7 +189,9 @@ def test_channels_and_foxglove_schema_names(spiral_file: Path) -> None:
     topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
     assert topics == {"/rotframes/state": "rotframes.KinematicState",
                       "/tf": "foxglove.FrameTransform",
-                      "/rotframes/arrows": "foxglove.SceneUpdate"}
+                      "/tf_static": "foxglove.FrameTransform",
+                      "/rotframes/arrows": "foxglove.SceneUpdate",
+                      "/rotframes/arrows_Sp": "foxglove.SceneUpdate"}
     assert all(c.message_encoding == "protobuf" for c in summary.channels.values())
     assert all(s.encoding == "protobuf" for s in summary.schemas.values())
     assert all(ci.compression == "lz4" for ci in summary.chunk_indexes)
@@ -218,13 +220,44 @@ def test_tf_is_b_and_the_quaternion_of_R_transposed(spiral_file: Path, spiral: R
 
 def test_scene_update_arrows(spiral_file: Path, spiral: Run) -> None:
     msgs = _messages(spiral_file, "/rotframes/arrows")
-    assert 100 <= len(msgs) <= spiral.n // rec_mcap.SCENE_MIN_STRIDE + 1
-    ent = msgs[5].decoded_message.entities[0]
-    assert ent.frame_id == "S" and len(ent.arrows) == 8  # r b rp omega v_S vp_Sp a_SS ap_SpSp
+    stride = rec_mcap.scene_stride(spiral.n)
+    assert 100 <= len(msgs) <= spiral.n // stride + 1
+    # at the rate of /tf (one per step) up to SCENE_HZ per simulated second
+    hz = (len(msgs) - 1) / (spiral.t[-1] - spiral.t[0])
+    assert hz == pytest.approx(min(rec_mcap.SCENE_HZ, (spiral.n - 1) / spiral.t[-1]), rel=0.05)
+    ents = msgs[5].decoded_message.entities
+    # one entity per arrow: r b rp omega v_S vp_Sp a_SS ap_SpSp, each with id and label
+    assert [e.id for e in ents] == [f"S/{n}" for n in ("r", "b", "rp", "omega", "v_S", "vp_Sp",
+                                                       "a_SS", "ap_SpSp")]
+    assert all(e.frame_id == "S" and len(e.arrows) == 1 and len(e.texts) == 1 for e in ents)
+    assert [(m.key, m.value) for m in ents[0].metadata] == [("label", "r")]
+    assert ents[4].texts[0].text.startswith("v ×")  # v at its display scale
     i = int(np.searchsorted(log_times(spiral.t), msgs[5].message.log_time))
-    r_arrow = ent.arrows[0]
+    r_arrow = ents[0].arrows[0]
     length = r_arrow.shaft_length + r_arrow.head_length
     assert length == pytest.approx(np.linalg.norm(spiral["r"][i]), rel=1e-12)
+    tip = ents[0].texts[0].pose.position
+    assert [tip.x, tip.y, tip.z] == pytest.approx(list(spiral["r"][i]), rel=1e-12)
+
+
+def test_the_S_prime_arrows_are_in_frame_Sp_at_its_own_scale(tmp_path: Path) -> None:
+    """Foucault: the S' view's arrows are sized from r' (67 m), not from |b| = 6.4e6 m."""
+    run = rotframes.simulate("foucault", steps=400)
+    path = tmp_path / "f.mcap"
+    write_mcap(run, path, frames=("earth", "lab"))
+    ents = _messages(path, "/rotframes/arrows_Sp")[10].decoded_message.entities
+    assert {e.frame_id for e in ents} == {"lab"}
+    by_id = {e.id: e.arrows[0] for e in ents}
+    lengths = {k: a.shaft_length + a.head_length for k, a in by_id.items()}
+    assert lengths["Sp/rp"] == pytest.approx(67.0, rel=0.02)
+    assert 1.0 < lengths["Sp/vp_Sp"] < 67.0  # v' scaled to the lab, visible
+    tf = _messages(path, "/tf")[0].decoded_message
+    assert (tf.parent_frame_id, tf.child_frame_id) == ("earth", "lab")
+    (up,) = _messages(path, "/tf_static")
+    q = up.decoded_message.rotation
+    assert (up.decoded_message.parent_frame_id, up.decoded_message.child_frame_id) == (
+        "lab", "lab_up")
+    assert [q.x, q.y, q.z, q.w] == [1.0, 0.0, 0.0, 0.0]  # NED lab: half turn about north
 
 
 def test_rerun_mcap_check_accepts_the_file(spiral_file: Path) -> None:

@@ -76,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output file, .rrd or .mcap (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
+                   help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
@@ -102,6 +104,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
     p.add_argument("file")
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
+
+    p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
+    p.add_argument("file")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+
+    p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
+    p.add_argument("file", metavar="FILE.mcap")
+    p.add_argument("-o", "--output", required=True, metavar="layout.json")
 
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")
@@ -198,7 +209,7 @@ def _late_handler(command: str) -> Any:
     """Handlers that live in their own modules (imported only when used)."""
     from rotframes import commands
 
-    return getattr(commands, f"cmd_{command}")
+    return getattr(commands, f"cmd_{command.replace('-', '_')}")
 
 
 _HANDLERS = {"scenarios": cmd_scenarios, "simulate": cmd_simulate}

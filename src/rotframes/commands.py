@@ -38,12 +38,13 @@ class _Bar:
 
 def cmd_record(args: argparse.Namespace) -> int:
     from rotframes.cli import _simulate_from_args
-    from rotframes.recorders import record, validate_paths
+    from rotframes.recorders import parse_frames, record, validate_paths
 
     validate_paths(tuple(args.output), args.force)  # before simulating
+    frames = parse_frames(args.frames)
     run = _simulate_from_args(args)
     show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
-    for rec in record(run, *args.output, force=args.force,
+    for rec in record(run, *args.output, force=args.force, frames=frames,
                       progress=lambda p: _Bar(p.name, show)):
         print(rec.line())
     return EXIT_OK
@@ -176,6 +177,21 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"  Foxglove: open {paths[1]} (3D panel: /tf and /rotframes/arrows)\n"
           f"  figure: {out / 'demo.png'}")
     return code if not diffs else EXIT_FAIL
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from rotframes.recorders.viewer import view
+
+    view(args.file, web=args.web, port=args.port)
+    return EXIT_OK
+
+
+def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    from rotframes.recorders.foxglove_layout import write_layout
+
+    out = write_layout(args.file, args.output)
+    print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")
+    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

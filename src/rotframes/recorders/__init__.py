@@ -89,16 +89,31 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
+def parse_frames(text: str | None) -> tuple[str, str]:
+    """``"PARENT:CHILD"`` -> the names of S and S' in the MCAP's /tf and arrows (default
+    ``("S", "Sp")``); RecordError on anything else."""
+    if text is None:
+        return ("S", "Sp")
+    parent, sep, child = text.partition(":")
+    parent, child = parent.strip(), child.strip()
+    if not sep or not parent or not child or parent == child or ":" in child:
+        raise RecordError(f"--frames {text!r}: expected PARENT:CHILD, two different names")
+    return parent, child
+
+
 def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
-           progress: Callable[[Path], Progress | None] | None = None) -> list[Recorded]:
-    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename."""
+           progress: Callable[[Path], Progress | None] | None = None,
+           frames: tuple[str, str] | None = None) -> list[Recorded]:
+    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename.
+    ``frames``: names of S and S' in the MCAP's /tf and arrows (default ``S``, ``Sp``)."""
     targets = validate_paths(paths, force)
     done = []
     for path in targets:
         part = path.with_name(path.name + ".part")
         start = time.perf_counter()
+        extra = {"frames": frames} if frames is not None and path.suffix == ".mcap" else {}
         try:
-            _writer(path)(run, part, progress=progress(path) if progress else None)
+            _writer(path)(run, part, progress=progress(path) if progress else None, **extra)
             done.append(finish_part(part, path, run.n, start))
         except OSError as exc:
             raise RecordError(f"{path}: {exc.strerror or exc}") from None

@@ -7,9 +7,16 @@ Channels (message and schema encoding protobuf):
   (:mod:`~rotframes.recorders.mcap_schema`).
 - ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
   quaternion of Rᵀ (parent from child).
-- ``/rotframes/arrows`` — ``foxglove.SceneUpdate`` for Foxglove's 3D panel, decimated to at
-  most one per 1/:data:`SCENE_HZ` s of simulated time and per block of
-  :data:`SCENE_MIN_STRIDE` steps (:class:`SceneClock`; arrows add ~0.1% to the bytes).
+- ``/rotframes/arrows`` and ``/rotframes/arrows_Sp`` — ``foxglove.SceneUpdate`` for
+  Foxglove's 3D panel: the arrows of the S view (frame S, S components, sized from r and b)
+  and of the S' view (frame Sp, S' components, sized from r'), one SceneEntity per arrow
+  with id and label (:mod:`~rotframes.recorders.views`); at the rate of /tf up to
+  :data:`SCENE_HZ` per second of simulated time and :data:`SCENE_MAX` updates per log
+  (:class:`SceneClock`; arrows add ~0.1% to the bytes).
+- ``/tf_static`` — one ``foxglove.FrameTransform`` Sp → ``Sp_up``, the display frame of S'
+  with z up (a half turn for a NED lab), which the Foxglove layout's 3D panel follows.
+
+The frame names (``S``, ``Sp``) are the recorder's ``frames`` argument.
 
 log_time = publish_time = round(t·1e9) ns; sequence = step mod 2³².  The Metadata record
 ``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
@@ -40,12 +47,16 @@ import numpy as np
 
 import rotframes
 from rotframes.errors import RecordError
+from rotframes.recorders import views
 from rotframes.recorders.mcap_file import ChunkedMcapWriter
 from rotframes.recorders.mcap_foxglove import (
+    CHILD_FRAME,
+    PARENT_FRAME,
     Arrow,
     frame_transforms,
     scene_updates,
     schema_data,
+    up_transform,
 )
 from rotframes.recorders.mcap_pipeline import ChunkPipeline
 from rotframes.recorders.mcap_protowire import message_records
@@ -56,15 +67,19 @@ from rotframes.recorders.mcap_schema import (
     state_layout,
 )
 from rotframes.run import Run
-from rotframes.schemas import SCHEMA_VERSION
+from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
 
 if TYPE_CHECKING:
     from rotframes.recorders import Recorded
 
 STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
+ARROWS_Sp_TOPIC, TF_STATIC_TOPIC = "/rotframes/arrows_Sp", "/tf_static"
 METADATA_NAME = "rotframes"
 SCENE_HZ = 30.0
+#: Steps per SceneUpdate at least, when the length of the log is not known in advance.
 SCENE_MIN_STRIDE = 10
+#: Most SceneUpdates per topic of a log of known length (the stride grows beyond it).
+SCENE_MAX = 20_000
 #: SceneUpdates encoded per call (~1 MiB of messages).
 SCENE_BATCH = 1024
 #: State chunks per encoding block: the unit of numpy encoding between two flushes.
@@ -76,18 +91,13 @@ FILL_CHUNKS = 4
 FLUSH_SECONDS = 1.0
 _MAX_LOG_TIME_S = (2**63 - 1) / 1e9
 
-#: The arrows drawn in Foxglove, when their quantity is logged: (name, origin, RGBA).
-ARROWS: tuple[tuple[str, str | None, tuple[float, float, float, float]], ...] = (
-    ("r", None, (0.9, 0.9, 0.9, 1.0)),
-    ("b", None, (0.6, 0.6, 0.6, 1.0)),
-    ("rp", "b", (1.0, 0.8, 0.2, 1.0)),
-    ("omega", "b", (0.7, 0.3, 1.0, 1.0)),
-    ("v_S", "r", (0.2, 0.6, 1.0, 1.0)),
-    ("vp_Sp", "r", (0.2, 1.0, 1.0, 1.0)),
-    ("a_SS", "r", (1.0, 0.2, 0.2, 1.0)),
-    ("ap_SpSp", "r", (1.0, 0.5, 0.8, 1.0)),
-    ("F", "r", (0.2, 1.0, 0.3, 1.0)),
-)
+#: The arrows drawn in Foxglove, when their quantity is logged: (name, origin) per view.
+ARROWS: dict[str, tuple[tuple[str, str | None], ...]] = {
+    "S": (("r", None), ("b", None), ("rp", "b"), ("omega", "b"), ("v_S", "r"), ("vp_Sp", "r"),
+          ("a_SS", "r"), ("ap_SpSp", "r"), ("F", "r")),
+    "Sp": (("rp", None), ("omega", None), ("vp_Sp", "rp"), ("ap_SpSp", "rp"), ("F", "rp"),
+           ("F_coriolis", "rp")),
+}
 
 Progress = Callable[[int, int], None]
 
@@ -107,10 +117,11 @@ class SceneClock:
     bin and per such block.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, stride: int = SCENE_MIN_STRIDE) -> None:
         self._t0: float | None = None
         self._last_bin = -1.0
         self._last_candidate = -1
+        self.stride = max(1, int(stride))
 
     def pick(self, t: np.ndarray, step0: int) -> np.ndarray:
         """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one."""
@@ -122,35 +133,40 @@ class SceneClock:
         previous = np.concatenate([[self._last_candidate], new[:-1]])
         if len(new):
             self._last_candidate = int(new[-1])
-        keep = (previous < 0) | (previous // SCENE_MIN_STRIDE != new // SCENE_MIN_STRIDE)
+        keep = (previous < 0) | (previous // self.stride != new // self.stride)
         return new[keep]
+
+
+def scene_stride(steps: int | None) -> int:
+    """Steps per SceneUpdate at least: 1 (the rate of /tf, up to :data:`SCENE_HZ`) for a log
+    of up to :data:`SCENE_MAX` steps, more for a longer one, :data:`SCENE_MIN_STRIDE` when
+    the length is not known."""
+    if steps is None:
+        return SCENE_MIN_STRIDE
+    return max(1, math.ceil(steps / SCENE_MAX))
 
 
 def scene_indices(t: np.ndarray) -> np.ndarray:
     """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`)."""
-    return SceneClock().pick(np.asarray(t, dtype=np.float64), 0)
+    t = np.asarray(t, dtype=np.float64)
+    return SceneClock(scene_stride(len(t))).pick(t, 0)
 
 
-def arrow_specs(run: Run) -> list[Arrow]:
-    """Display arrows for the logged quantities; positions true length, every other kind
-    scaled so its longest arrow is as long as the longest position vector."""
+def arrow_specs(run: Run, view: str = "S") -> list[Arrow]:
+    """Display arrows of one view (``"S"`` or ``"Sp"``) for the logged quantities, at that
+    view's scale (:func:`rotframes.recorders.views.view_scales`: r, r', b true length, every
+    other family so that its longest arrow is a fraction of the view's size)."""
     logged = set(run.names())
-
-    def longest(name: str) -> float:
-        v = run[name]
-        return math.sqrt(float(np.einsum("ij,ij->i", v, v).max()))
-
-    extent = max([longest(n) for n in ("r", "b", "rp") if n in logged] or [1.0]) or 1.0
+    scales = views.view_scales(run, views._few(run.n))[view].arrows
     specs = []
-    for name, origin, color in ARROWS:
+    for name, origin in ARROWS[view]:
         if name not in logged:
             continue
-        if name in ("r", "b", "rp"):
-            scale = 1.0
-        else:
-            biggest = longest(name)
-            scale = extent / biggest if biggest > 0 else 1.0
-        specs.append(Arrow(name, origin if origin in logged else None, color, scale))
+        rgb = views.arrow_rgb(name)
+        k = scales.get(name, 1.0)
+        label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+        specs.append(Arrow(name, origin if origin in logged else None,
+                           (rgb[0] / 255, rgb[1] / 255, rgb[2] / 255, 1.0), k, label))
     return specs
 
 
@@ -258,9 +274,12 @@ def _check_times(t: np.ndarray, path: Path) -> None:
                           f"[0, {_MAX_LOG_TIME_S:.4g}) s, got {t[0]!r}..{t[-1]!r}")
 
 
-def _metadata(run: Run, steps: int | None) -> dict[str, str]:
+def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)
+              ) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
     md = {
+        "frames": json.dumps({"S": frames[0], "Sp": frames[1]}),
+        "view_coordinates": json.dumps(views.coordinates(run)),
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": rotframes.__version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
@@ -291,8 +310,10 @@ class McapStreamWriter:
     """
 
     def __init__(self, path: str | Path, *, steps: int | None = None,
-                 progress: Progress | None = None, chunk_size: int = 256 * 1024) -> None:
+                 progress: Progress | None = None, chunk_size: int = 256 * 1024,
+                 frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
         self.path = Path(path)
+        self.frames = frames
         self._steps_hint = steps
         self._progress = progress
         self._chunk_size = chunk_size
@@ -318,14 +339,23 @@ class McapStreamWriter:
                                       schema_data("foxglove.FrameTransform"))
         scene_schema = writer.add_schema("foxglove.SceneUpdate", "protobuf",
                                          schema_data("foxglove.SceneUpdate"))
-        self._arrows = arrow_specs(run)
+        self._arrows = {view: arrow_specs(run, view) for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
         self._tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
-        self._scene_ch = writer.add_channel(ARROWS_TOPIC, "protobuf", scene_schema, {
-            "max_rate_hz": str(SCENE_HZ),
-            "arrow_scales": json.dumps({a.name: a.scale for a in self._arrows})})
-        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint))
+        self._scene_chs = {view: writer.add_channel(topic, "protobuf", scene_schema, {
+            "max_rate_hz": str(SCENE_HZ), "frame_id": frame,
+            "arrow_scales": json.dumps({a.name: a.scale for a in self._arrows[view]})})
+            for view, topic, frame in (("S", ARROWS_TOPIC, self.frames[0]),
+                                       ("Sp", ARROWS_Sp_TOPIC, self.frames[1]))}
+        self._scene_ch = self._scene_chs["S"]
+        static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
+        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames))
+        t0 = int(log_times(run.t[:1])[0])
+        up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(
+            t0, self.frames[1], views.coordinates(run)["Sp"]))
+        data, lengths = up.pack()
+        self._up = (static_ch, data, lengths, t0)
         writer.flush()
 
         self._pipeline = pipeline = ChunkPipeline(writer)
@@ -341,8 +371,12 @@ class McapStreamWriter:
         self._used = self._sent = 0
         self._buf_t_ns = np.empty(self._fill, dtype=np.int64)
         self._tf = _Pending(pipeline, self._tf_ch, self._chunk_size)
-        self._scene = _Pending(pipeline, self._scene_ch, self._chunk_size)
-        self._scene_clock = SceneClock()
+        self._scenes = {view: _Pending(pipeline, ch, self._chunk_size)
+                        for view, ch in self._scene_chs.items()}
+        static = _Pending(pipeline, self._up[0], self._chunk_size)
+        static.add(self._up[1], self._up[2], np.array([self._up[3]], dtype=np.int64))
+        static.write(force=True)
+        self._scene_clock = SceneClock(scene_stride(self._steps_hint))
         self._t_last = -math.inf
         self._last_flush = time.monotonic()
 
@@ -391,19 +425,25 @@ class McapStreamWriter:
                 # below that (measured 9 ms per call, whatever its size)
                 idx = scenes[scenes_done:scenes_done + SCENE_BATCH]
                 scenes_done += len(idx)
-                vecs = {name: run[name][idx] for name in run.names()}
-                scene = message_records(self._scene_ch, t_ns[idx], idx + self.steps,
-                                        scene_updates(t_ns[idx], vecs, self._arrows))
-                self._scene.add(*scene.pack(), t_ns[idx])
+                for view, frame, comps in (("S", self.frames[0], run.__getitem__),
+                                           ("Sp", self.frames[1], run.in_Sp)):
+                    vecs = {a.name: comps(a.name)[idx] for a in self._arrows[view]}
+                    vecs.update({a.origin: comps(a.origin)[idx] for a in self._arrows[view]
+                                 if a.origin is not None})
+                    scene = message_records(self._scene_chs[view], t_ns[idx], idx + self.steps,
+                                            scene_updates(t_ns[idx], vecs, self._arrows[view],
+                                                          frame, view))
+                    self._scenes[view].add(*scene.pack(), t_ns[idx])
             self._state(run, sl, t_ns)
             steps = np.arange(sl.start, sl.stop) + self.steps
             tf = message_records(self._tf_ch, t_ns[sl], steps,
-                                 frame_transforms(t_ns[sl], b[sl], run.R[sl]))
+                                 frame_transforms(t_ns[sl], b[sl], run.R[sl], *self.frames))
             self._tf.add(*tf.pack(), t_ns[sl])
             if time.monotonic() - self._last_flush >= FLUSH_SECONDS:
                 self._send_partial()
                 self._tf.write(force=True)
-                self._scene.write(force=True)
+                for pending in self._scenes.values():
+                    pending.write(force=True)
                 self._last_flush = time.monotonic()
             pipeline.flush()
             if self._progress is not None:
@@ -458,7 +498,8 @@ class McapStreamWriter:
                 raise self._fail(f"{self.steps} steps written, {self._steps_hint} announced")
             self._send_partial()
             self._tf.write(force=True)
-            self._scene.write(force=True)
+            for pending in self._scenes.values():
+                pending.write(force=True)
         except BaseException:
             self.abort()
             raise
@@ -495,7 +536,8 @@ class McapStreamWriter:
 
 
 def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
-               chunk_size: int = 256 * 1024) -> None:
+               chunk_size: int = 256 * 1024,
+               frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
     """Write ``run`` to the MCAP file ``path`` (exactly that path; the caller renames).
 
     ``progress(done_steps, total_steps)`` is called after each encoded block.  Raises
@@ -503,8 +545,8 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
     """
     path = Path(path)
     _check_times(run.t, path)
-    with McapStreamWriter(path, steps=run.n, progress=progress,
-                          chunk_size=chunk_size) as writer:
+    with McapStreamWriter(path, steps=run.n, progress=progress, chunk_size=chunk_size,
+                          frames=frames) as writer:
         writer.write(run)
 
 
@@ -534,5 +576,6 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     return finish_part(part, target, writer.steps, start)
 
 
-__all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "McapStreamWriter",
-           "log_times", "scene_indices", "write_mcap", "write_mcap_chunks"]
+__all__ = ["ARROWS_Sp_TOPIC", "ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_STATIC_TOPIC",
+           "TF_TOPIC", "McapStreamWriter", "log_times", "scene_indices", "scene_stride",
+           "write_mcap", "write_mcap_chunks"]

@@ -8,8 +8,14 @@ is /rotframes/state.
 Schemas (field numbers of ``foxglove_schemas_protobuf``): FrameTransform {1 timestamp,
 2 parent_frame_id, 3 child_frame_id, 4 translation Vector3, 5 rotation Quaternion};
 SceneUpdate {2 entities}; SceneEntity {1 timestamp, 2 frame_id, 3 id, 5 frame_locked,
-7 arrows}; ArrowPrimitive {1 pose, 2 shaft_length, 3 shaft_diameter, 4 head_length,
-5 head_diameter, 6 color}; Pose {1 position, 2 orientation}; Color {1 r, 2 g, 3 b, 4 a}.
+6 metadata, 7 arrows, 13 texts}; KeyValuePair {1 key, 2 value}; ArrowPrimitive {1 pose,
+2 shaft_length, 3 shaft_diameter, 4 head_length, 5 head_diameter, 6 color}; TextPrimitive
+{1 pose, 2 billboard, 3 font_size, 4 scale_invariant, 5 color, 6 text}; Pose {1 position,
+2 orientation}; Color {1 r, 2 g, 3 b, 4 a}.
+
+Each arrow is its own SceneEntity, id ``<view>/<quantity>`` (``S/v_S``, ``Sp/vp_Sp``), with
+its label (``v' ×20``: the display factor) as metadata ``label`` and as a text at its tip.
+The frame names are the recording's (``frames``, default ``S`` and ``Sp``).
 """
 
 from __future__ import annotations
@@ -71,22 +77,45 @@ def _timestamp(t_ns: Array) -> Pieces:
     return Pieces(len(t_ns)).uint(1, t_ns // NS_PER_S).uint(2, t_ns % NS_PER_S)
 
 
-def frame_transforms(t_ns: Array, b: Array, R: Array) -> Pieces:
+def frame_transforms(t_ns: Array, b: Array, R: Array, parent: str = PARENT_FRAME,
+                     child: str = CHILD_FRAME) -> Pieces:
     """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child)."""
     q = quaternion_from_matrix(np.swapaxes(R, 1, 2))
     msg = Pieces(len(t_ns)).message(1, _timestamp(t_ns))
-    msg.string(2, PARENT_FRAME).string(3, CHILD_FRAME)
+    msg.string(2, parent).string(3, child)
     return msg.message(4, _vector3(b)).message(5, _quaternion(q))
+
+
+#: Rotation (x, y, z, w) of a frame's "up" display frame (z up) in that frame: NED -> a half
+#: turn about north (x north, y west, z up); z-up frames need none.
+UP_ROTATION = {"NED": (1.0, 0.0, 0.0, 0.0), "ENU": (0.0, 0.0, 0.0, 1.0),
+               "z-up": (0.0, 0.0, 0.0, 1.0)}
+
+
+def up_frame(frame: str) -> str:
+    """Name of the display frame of ``frame`` whose z axis points up (``Sp_up``)."""
+    return f"{frame}_up"
+
+
+def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
+    """One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its
+    display frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up."""
+    msg = Pieces(1).message(1, _timestamp(np.array([t_ns])))
+    msg.string(2, frame).string(3, up_frame(frame))
+    q = np.array([UP_ROTATION.get(convention, UP_ROTATION["z-up"])])
+    return msg.message(4, _vector3(np.zeros((1, 3)))).message(5, _quaternion(q))
 
 
 @dataclass(frozen=True)
 class Arrow:
-    """One arrow of the 3D scene: quantity, origin quantity (None = O), colour, scale."""
+    """One arrow of the 3D scene: quantity, origin quantity (None = the frame's origin),
+    colour, display scale, label (the quantity's label and the display factor)."""
 
     name: str
     origin: str | None
     color: tuple[float, float, float, float]
     scale: float
+    label: str = ""
 
 
 def arrow_orientation(u: Array) -> Array:
@@ -99,26 +128,40 @@ def arrow_orientation(u: Array) -> Array:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow]) -> Pieces:
-    """One SceneUpdate per sample: entity "vectors" in frame S holding every arrow.
+def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
+                  frame_id: str = PARENT_FRAME, view: str = "S") -> Pieces:
+    """One SceneUpdate per sample: one SceneEntity per arrow, id ``<view>/<name>``, in
+    ``frame_id``, with its label as metadata and as a text at the tip.
 
-    ``vectors`` maps names to (n, 3) S components of the sampled instants.
+    ``vectors`` maps names to (n, 3) components, in ``frame_id``'s basis, of the sampled
+    instants.
     """
     n = len(t_ns)
-    ent = Pieces(n).message(1, _timestamp(t_ns)).string(2, PARENT_FRAME)
-    ent.string(3, SCENE_ENTITY_ID)
+    stamp = _timestamp(t_ns)
+    update = Pieces(n)
     for arrow in arrows:
         vec = vectors[arrow.name] * arrow.scale
         origin = np.zeros((n, 3)) if arrow.origin is None else vectors[arrow.origin]
         length = np.linalg.norm(vec, axis=1)
+        color = _quaternion(np.tile(np.array(arrow.color, float), (n, 1)))
         pose = Pieces(n).message(1, _vector3(origin)).message(2, _quaternion(
             arrow_orientation(vec)))
         prim = Pieces(n).message(1, pose).double(2, 0.8 * length)
         prim.double(3, np.full(n, 0.02)).double(4, 0.2 * length).double(5, np.full(n, 0.06))
-        prim.message(6, _quaternion(np.tile(np.array(arrow.color, float), (n, 1))))
-        ent.message(7, prim)
-    return Pieces(n).message(2, ent)
+        prim.message(6, color)
+        label = arrow.label or arrow.name
+        tip = Pieces(n).message(1, _vector3(origin + vec)).message(
+            2, _quaternion(np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))))
+        text = Pieces(n).message(1, tip).uint(2, np.ones(n, np.uint64))
+        text.double(3, np.full(n, 12.0)).uint(4, np.ones(n, np.uint64))
+        text.message(5, color).string(6, label)
+        meta = Pieces(n).string(1, "label").string(2, label)
+        ent = Pieces(n).message(1, stamp).string(2, frame_id).string(3, f"{view}/{arrow.name}")
+        ent.message(6, meta).message(7, prim).message(13, text)
+        update.message(2, ent)
+    return update
 
 
-__all__ = ["Arrow", "CHILD_FRAME", "PARENT_FRAME", "arrow_orientation", "frame_transforms",
-           "quaternion_from_matrix", "scene_updates", "schema_data"]
+__all__ = ["Arrow", "CHILD_FRAME", "PARENT_FRAME", "UP_ROTATION", "arrow_orientation",
+           "frame_transforms", "quaternion_from_matrix", "scene_updates", "schema_data",
+           "up_frame", "up_transform"]

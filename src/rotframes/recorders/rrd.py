@@ -427,7 +427,7 @@ class _Writer:
         self.scales = views.view_scales(run, self.disp)
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
-            self.static(path, views.COORDINATES[conv[frame]][0])
+            self.static(path, getattr(rr.ViewCoordinates, views.COORDINATES[conv[frame]][0]))
             self.static(f"{path}/axes", rr.Arrows3D(
                 vectors=0.5 * size * np.eye(3), colors=views.axis_rgb(frame),
                 labels=views.frame_label(frame, conv[frame]), show_labels=True,

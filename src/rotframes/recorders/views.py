@@ -32,8 +32,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import rerun as rr
-import rerun.blueprint as rrb
 
 from rotframes.kinematics import Array, cross
 from rotframes.run import Run
@@ -68,11 +66,12 @@ POINT_RADIUS_UI = 5.0
 PATH_RADIUS_UI = 1.0
 AXIS_RADIUS_UI = 1.2
 
-#: Frame conventions -> Rerun view coordinates and the up direction of the frame.
-COORDINATES: dict[str, tuple[rr.ViewCoordinates, tuple[float, float, float], tuple[str, ...]]] = {
-    "z-up": (rr.ViewCoordinates.RIGHT_HAND_Z_UP, (0.0, 0.0, 1.0), ("x", "y", "z")),
-    "ENU": (rr.ViewCoordinates.RIGHT_HAND_Z_UP, (0.0, 0.0, 1.0), ("E", "N", "U")),
-    "NED": (rr.ViewCoordinates.FRD, (0.0, 0.0, -1.0), ("N", "E", "D")),
+#: Frame conventions -> the name of the Rerun view coordinates (``rr.ViewCoordinates.<name>``),
+#: the up direction of the frame and its axis labels.
+COORDINATES: dict[str, tuple[str, tuple[float, float, float], tuple[str, ...]]] = {
+    "z-up": ("RIGHT_HAND_Z_UP", (0.0, 0.0, 1.0), ("x", "y", "z")),
+    "ENU": ("RIGHT_HAND_Z_UP", (0.0, 0.0, 1.0), ("E", "N", "U")),
+    "NED": ("FRD", (0.0, 0.0, -1.0), ("N", "E", "D")),
 }
 
 _ROOT = "views"
@@ -233,8 +232,9 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
     samples ``idx`` (default all): S from r and b (about O), S' from r' and O'."""
     sel = slice(None) if idx is None else idx
     zero = np.zeros((1, 3))
+    R = run.R[sel]
     vec_S = {n: run[n][sel] for n in run.names()}
-    vec_Sp = {n: run.in_Sp(n)[sel] for n in run.names()}
+    vec_Sp = {n: np.einsum("nij,nj->ni", R, v) for n, v in vec_S.items()}  # (a)' = R (a)
     size_S = max([_norm_max(vec_S[n]) for n in ("r", "b") if n in vec_S] or [1.0]) or 1.0
     size_Sp, center_Sp = _extent([zero, *(vec_Sp[n] for n in ("rp",) if n in vec_Sp)])
     if "rp" in vec_Sp and _norm_max(vec_Sp["rp"]) == 0.0:
@@ -514,24 +514,23 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
 
 
 # -- blueprint -----------------------------------------------------------------------------------
-_WHOLE_RUN = rrb.VisibleTimeRange("t", start=rrb.TimeRangeBoundary.infinite(),
-                                  end=rrb.TimeRangeBoundary.infinite())
-
-
-_WHOLE_AXIS = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.infinite(),
-                                                    end=rrb.TimeRangeBoundary.infinite()))
-
-
-def _plot(title: str, origin: str, contents: str | list[str] = "$origin") -> rrb.TimeSeriesView:
+def _plot(title: str, origin: str, contents: str | list[str] = "$origin") -> Any:
     """A plot of the whole run (x axis and data range), legend in the top right corner."""
-    return rrb.TimeSeriesView(name=title, origin=origin, contents=contents,
-                              plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
-                              time_ranges=[_WHOLE_RUN], axis_x=_WHOLE_AXIS)
+    import rerun.blueprint as rrb
+
+    inf = rrb.TimeRangeBoundary.infinite
+    return rrb.TimeSeriesView(
+        name=title, origin=origin, contents=contents,
+        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
+        time_ranges=[rrb.VisibleTimeRange("t", start=inf(), end=inf())],
+        axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=inf(), end=inf())))
 
 
-def _eye(center: Any, size: float, up: tuple[float, float, float]) -> rrb.EyeControls3D:
+def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
     """An orbital camera that sees a sphere of radius ``size`` about ``center`` from above
     and to the side (``up`` in the view frame's components)."""
+    import rerun.blueprint as rrb
+
     u = np.asarray(up, dtype=np.float64)
     side = np.array([0.55, -0.85, 0.0]) if abs(u[2]) > 0.5 else np.array([0.0, -0.85, 0.55])
     direction = side + 0.6 * u
@@ -551,7 +550,7 @@ def view_title(run: Run, frame: str) -> str:
     return f"S' (rotating{'' if conv == 'z-up' else ', ' + conv})"
 
 
-def blueprint(run: Run, *, layout: Any = None) -> rrb.Blueprint:
+def blueprint(run: Run, *, layout: Any = None) -> Any:
     """The default Rerun blueprint of a rotframes recording.
 
     Left: 3D views of S (origin ``world``, sized from r and b) and of S' (origin ``world/Sp``,
@@ -559,6 +558,8 @@ def blueprint(run: Run, *, layout: Any = None) -> rrb.Blueprint:
     tab: the scenario's story plots, the sizes of the four velocities and eight accelerations
     natural against cross, the (7.6a) terms and the forces; further tabs: the logged S and S'
     components.  Every plot shows the whole run and has its unit in the title."""
+    import rerun.blueprint as rrb
+
     from rotframes.recorders.rrd import LAYOUT, group_columns
 
     L = layout or LAYOUT

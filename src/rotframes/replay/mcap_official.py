@@ -49,6 +49,8 @@ def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, boo
         return decoded, metadata, True, ""
     except CRCValidationError as exc:
         raise FileFormatError(f"{path}: {exc} (corrupt file)") from None
+    except RuntimeError as exc:  # lz4 on a damaged chunk, before its CRC could be checked
+        raise FileFormatError(f"{path}: {exc} (corrupt chunk)") from None
     except (McapError, EndOfFile, ValueError, KeyError, OSError, EOFError):
         pass  # no usable summary: salvage in file order below
     decoded, ended = [], ""

@@ -1,0 +1,174 @@
+"""``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout for a rotframes log.
+
+The layout (Foxglove: Layouts > Import from file) has a 3D panel that follows S' (its
+display frame ``<Sp>_up``, z up, from ``/tf_static``) and shows ``/tf`` and the S' arrows
+``/rotframes/arrows_Sp`` (ids and labels; the S arrows, sized for S, are listed but hidden),
+then plot panels of the natural against the cross velocities and accelerations (1.8.4-6),
+in S and in S' components, the (7.6a) split, and the run's scalars, with units in every
+title and label.  Every message path is built from the file itself — the channels and the
+``rotframes`` Metadata record (logged vectors, scalar names, frame names) — so each resolves
+against the schema of its channel (:func:`message_paths` lists them for checking).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from rotframes.errors import FileFormatError, RecordError
+from rotframes.recorders import views
+from rotframes.schemas import CATALOGUE
+
+__all__ = ["layout_for", "message_paths", "read_header", "write_layout"]
+
+STATE, ARROWS_S, ARROWS_Sp, TF, TF_STATIC = ("/rotframes/state", "/rotframes/arrows",
+                                             "/rotframes/arrows_Sp", "/tf", "/tf_static")
+_AXES = ("x", "y", "z")
+
+
+def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Topics (topic -> schema name) and the ``rotframes`` Metadata of an .mcap log."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    p = Path(path)
+    if p.suffix != ".mcap":
+        raise RecordError(f"{p}: a Foxglove layout is made for an .mcap log")
+    try:
+        with open(p, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise FileFormatError(f"{p}: no MCAP summary (unfinished recording?)")
+            topics = {c.topic: summary.schemas[c.schema_id].name
+                      for c in summary.channels.values()}
+            meta = {}
+            for record in reader.iter_metadata():
+                if record.name == "rotframes":
+                    meta = dict(record.metadata)
+    except FileNotFoundError:
+        raise RecordError(f"{p}: no such file") from None
+    except (McapError, OSError, ValueError) as exc:
+        raise FileFormatError(f"{p}: not a readable MCAP file ({exc})") from None
+    if STATE not in topics or not meta:
+        raise FileFormatError(f"{p}: not a rotframes log (no {STATE} or rotframes metadata)")
+    return {"topics": topics, "vectors": json.loads(meta.get("vectors", "[]")),
+            "scalars": json.loads(meta.get("scalars", "[]")),
+            "frames": json.loads(meta.get("frames", '{"S": "S", "Sp": "Sp"}')),
+            "meta": json.loads(meta.get("meta", "{}"))}
+
+
+def _series(basis: str, name: str, nature_label: bool = True) -> list[dict[str, Any]]:
+    """The three components of one logged vector as Foxglove plot paths."""
+    q = CATALOGUE[name]
+    tag = f" {q.nature}" if nature_label and q.kind in ("velocity", "acceleration") else ""
+    rgb = views.arrow_rgb(name)
+    shade = [tuple(int(c * f) for c in rgb) for f in (1.0, 0.75, 0.5)]
+    prime = "'" if basis == "Sp" else ""
+    return [{"value": f"{STATE}.{basis}.{name}[{k}]", "enabled": True,
+             "timestampMethod": "receiveTime",
+             "label": f"{q.label} {_AXES[k]}{prime}{tag} [{views.unit(name)}]",
+             "color": "#{:02x}{:02x}{:02x}".format(*shade[k]),
+             "lineSize": 2.0 if q.nature == "natural" else 1.0}
+            for k in range(3)]
+
+
+def _plot(title: str, paths: list[dict[str, Any]]) -> dict[str, Any]:
+    return {"paths": paths, "foxglovePanelTitle": title, "showLegend": True,
+            "legendDisplay": "left", "showPlotValuesInLegend": False, "showXAxisLabels": True,
+            "showYAxisLabels": True, "isSynced": True, "xAxisVal": "timestamp",
+            "sidebarDimension": 260}
+
+
+def _tree(direction: str, items: list[Any]) -> Any:
+    """A balanced binary split of panel ids (Foxglove's mosaic layout)."""
+    if len(items) == 1:
+        return items[0]
+    half = (len(items) + 1) // 2
+    other = "column" if direction == "row" else "row"
+    return {"direction": direction, "first": _tree(other, items[:half]),
+            "second": _tree(other, items[half:]), "splitPercentage": 100.0 * half / len(items)}
+
+
+def layout_for(header: dict[str, Any]) -> dict[str, Any]:
+    """The Foxglove layout (a JSON-able dict) for a log with ``header`` (:func:`read_header`)."""
+    logged = set(header["vectors"])
+    frames = header["frames"]
+    config: dict[str, Any] = {}
+    plots: list[str] = []
+
+    def add(panel: str, cfg: dict[str, Any]) -> str:
+        pid = f"{panel}!{len(config):04x}"
+        config[pid] = cfg
+        return pid
+
+    def plot(title: str, basis: str, names: list[str]) -> None:
+        have = [n for n in names if n in logged]
+        if have:
+            plots.append(add("Plot", _plot(title, [p for n in have for p in _series(basis, n)])))
+
+    plot("velocities: v natural vs v_S', v'_S cross — S comps [m/s]", "S",
+         ["v_S", "v_Sp", "vp_S"])
+    plot("velocities: v' natural vs v_S', v'_S cross — S' comps [m/s]", "Sp",
+         ["vp_Sp", "v_Sp", "vp_S"])
+    plot("accelerations: a natural vs a_SS', a_S'S, a_S' cross — S comps [m/s²]", "S",
+         ["a_SS", "a_SSp", "a_SpS", "a_SpSp"])
+    plot("accelerations: a' natural vs a'_S, a'_SS', a'_S'S cross — S' comps [m/s²]", "Sp",
+         ["ap_SpSp", "ap_SS", "ap_SSp", "ap_SpS"])
+    # (7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S; the middle terms are logged as the
+    # fictitious forces (8.1.8), −m times them, so the split is drawn as forces when logged
+    if {"F_euler", "F_coriolis", "F_centrifugal", "F_frame", "F"} <= logged:
+        tabs = []
+        for k, axis in enumerate(_AXES):
+            paths = [p for n in ("F", "F_frame", "F_centrifugal", "F_coriolis", "F_euler")
+                     for p in _series("S", n)[k:k + 1]]
+            tabs.append({"title": axis, "layout": add("Plot", _plot(
+                f"(7.6a) × m, {axis} (S): m a = m a' − F_Euler − F_cor − F_cf − F_frame; "
+                "F = m a [N]", paths))})
+        plots.append(add("Tab", {"activeTabIdx": 0, "tabs": tabs}))
+    plot("(7.6a): a, a' and the frame's b̈_S — S comps [m/s²]", "S",
+         ["a_SS", "ap_SpSp", "b_SS"])
+    if header["scalars"]:
+        units = views._SCALAR_UNITS
+        paths = [{"value": f"{STATE}.scalars[{k}]", "enabled": True,
+                  "timestampMethod": "receiveTime",
+                  "label": f"{name} [{'rad' if name in views._ANGLES else units.get(name, '1')}]"}
+                 for k, name in enumerate(header["scalars"])]
+        plots.append(add("Plot", _plot(f"{header['meta'].get('scenario', 'run')}: scalars",
+                                       paths)))
+    up = f"{frames['Sp']}_up" if TF_STATIC in header["topics"] else frames["Sp"]
+    three_d = add("3D", {
+        "followTf": up, "followMode": "follow-pose",
+        "cameraState": {"perspective": True, "distance": 10.0, "phi": 60.0,
+                        "thetaOffset": 45.0, "target": [0, 0, 0],
+                        "targetOffset": [0, 0, 0], "targetOrientation": [0, 0, 0, 1],
+                        "fovy": 45.0, "near": 0.001, "far": 1e9},
+        "scene": {"transforms": {"showLabel": True}, "enableStats": False},
+        "transforms": {f"frame:{frames['S']}": {"visible": False}},
+        "topics": {ARROWS_Sp: {"visible": True}, ARROWS_S: {"visible": False},
+                   TF: {"visible": True}},
+        "layers": {"grid": {"layerId": "foxglove.Grid", "visible": True, "frameLocked": True,
+                            "label": "Grid", "instanceId": "grid", "divisions": 10}},
+        "foxglovePanelTitle": f"S' ({frames['Sp']}) with the arrows: v', a', ω, F",
+    })
+    return {"configById": config, "globalVariables": {}, "userNodes": {},
+            "playbackConfig": {"speed": 1.0},
+            "layout": {"direction": "row", "first": three_d,
+                       "second": _tree("column", plots), "splitPercentage": 40.0}}
+
+
+def message_paths(layout: dict[str, Any]) -> list[str]:
+    """Every message path of the layout's plot panels (``/topic.field.sub[k]``)."""
+    return [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
+
+
+def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+    """Write the layout of the .mcap log ``path`` to ``out`` (JSON); returns ``out``."""
+    layout = layout_for(read_header(path))
+    target = Path(out)
+    if not target.parent.is_dir():
+        raise RecordError(f"{target}: folder {target.parent} does not exist")
+    target.write_text(json.dumps(layout, indent=2, ensure_ascii=False))
+    return target

@@ -1,0 +1,69 @@
+"""``rotframes view FILE``: a .rrd or .mcap log in the Rerun viewer, with the full blueprint.
+
+The file is loaded into a Run (:func:`rotframes.replay.load.load_file`, either format) and
+sent to a viewer exactly as the .rrd recorder writes it — the float64 series, the display
+entities at each view's scale (:mod:`rotframes.recorders.views`) and the blueprint — so an
+.mcap opens with the same views as an .rrd (``rerun FILE.mcap`` alone shows the raw
+messages and no plots).  The blueprint is sent as the active one: a viewer that showed
+another rotframes recording (same application id) would otherwise keep that layout.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import uuid
+from pathlib import Path
+
+import rerun as rr
+
+from rotframes.run import Run
+
+__all__ = ["send_run", "view"]
+
+
+def send_run(run: Run, rec: rr.RecordingStream) -> None:
+    """Log ``run`` to the recording stream ``rec`` (connected to a viewer) with the layout
+    and blueprint of :func:`rotframes.recorders.rrd.write_rrd`."""
+    from rotframes.recorders import rrd
+
+    rec.send_blueprint(rrd.blueprint(run), make_active=True, make_default=True)
+    writer = rrd._Writer(run, rec)
+    writer.header()
+    writer.display(writer.disp)
+    for s in range(0, run.n, rrd.BLOCK_ROWS):
+        writer.block(s, min(run.n, s + rrd.BLOCK_ROWS))
+    writer.footer()
+    rec.flush()
+
+
+def view(path: str | os.PathLike[str], *, web: bool = False, port: int | None = None,
+         connect: str | None = None) -> None:
+    """Open the log ``path`` in a Rerun viewer: a native one it spawns (default), the web
+    viewer served on ``port`` (``web=True``; runs until interrupted), or the running viewer
+    at the gRPC URL ``connect`` (``rerun+http://127.0.0.1:9876/proxy``)."""
+    from rotframes.recorders.rrd import APPLICATION_ID
+    from rotframes.replay.load import load_file
+
+    loaded = load_file(path)
+    run = loaded.run
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+    rec.send_recording_name(f"{run.meta.get('scenario', Path(path).stem)} ({Path(path).name})")
+    try:
+        if connect is not None:
+            rec.connect_grpc(connect)
+        elif web:
+            url = rec.serve_grpc()
+            rr.serve_web_viewer(web_port=port, open_browser=True, connect_to=url)
+        else:
+            rec.spawn(hide_welcome_screen=True)
+        send_run(run, rec)
+        if web and connect is None:
+            print(f"serving {path} to the web viewer (Ctrl-C to stop)")
+            while True:
+                time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rec.flush()
+        rec.disconnect()

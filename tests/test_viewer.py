@@ -1,8 +1,21 @@
-"""The recorded .rrd in the real Rerun viewer (headless, software Vulkan): every view of
-the embedded blueprint shows up without a view error, and each can be screenshot.
+"""Every scenario's recording in the real Rerun viewer (headless, software Vulkan): the
+blueprint's views show up without a view error, and each 3D view's screenshot is neither
+empty nor flooded.
+
+The measure (:func:`screen_measure`): the background is the most common colour of the
+screenshot (RGB quantised to 16 levels); a pixel is *away* from it when one channel differs
+by more than 0.15.  A view passes when its background is the viewer's dark one (every
+channel below 0.2) and 0.2% <= away <= 35%: an empty view (nothing drawn but the faint grid)
+has ~0%, a view drowned in giant polygons has a bright background (the 0.40 release drew
+Foucault's S' view 43% purple and cyan polygons).  Measured on the views of the 21 scenarios:
+0.4% (the top's axis from above, a thin curve) to 6% (the globe of the Earth scenarios).
+
+One viewer serves every scenario: after each file is opened its blueprint is reset to the
+file's default (a viewer keeps the blueprint, cameras included, of the previous recording
+with the same application id otherwise).  ~3 s per scenario at 240 steps.
 
 Needs a Vulkan driver (Debian: ``apt-get install mesa-vulkan-drivers libvulkan1``); the
-test skips cleanly without one.  Set ``ROTFRAMES_SCREENSHOTS=DIR`` to keep the PNGs.
+tests skip cleanly without one.  ``ROTFRAMES_SCREENSHOTS=DIR`` keeps the PNGs.
 """
 
 from __future__ import annotations
@@ -21,9 +34,14 @@ import pytest
 
 import rotframes
 from rotframes.recorders.rrd import write_rrd
+from rotframes.scenarios.base import all_scenarios
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+STEPS = 240
+#: Thresholds of :func:`screen_measure` (see the module docstring).
+MIN_AWAY, MAX_AWAY, DARK = 0.002, 0.35, 0.2
+SCENARIOS = [s.name for s in all_scenarios()]
 
 
 def _have_vulkan() -> bool:
@@ -44,16 +62,24 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _png_pixels(path: Path) -> np.ndarray:
+def screen_measure(path: Path) -> tuple[np.ndarray, float]:
+    """Background colour (3,) in [0, 1] and the fraction of pixels away from it."""
     import matplotlib.image as mpimg
 
-    return np.asarray(mpimg.imread(path))
+    px = np.asarray(mpimg.imread(path), dtype=np.float64)[..., :3]
+    if px.max() > 1.0:
+        px = px / 255.0
+    q = np.round(px * 15).astype(np.int64)
+    key = (q[..., 0] * 16 + q[..., 1]) * 16 + q[..., 2]
+    values, counts = np.unique(key, return_counts=True)
+    mode = int(values[counts.argmax()])
+    bg = np.array([mode // 256, (mode // 16) % 16, mode % 16]) / 15.0
+    away = np.abs(px - bg).max(axis=2) > 0.15
+    return bg, float(away.mean())
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def viewer():
-    """A fresh viewer per test: a viewer that showed one rotframes recording keeps that
-    one's cameras for the next (same application id), so its screenshots would mislead."""
     from rerun.experimental import ViewerClient
 
     client = ViewerClient.spawn(headless=True, port=_free_port(), executable_path=RERUN,
@@ -71,37 +97,70 @@ def _wait_for_views(client, expected: int, timeout: float = 60.0):
         state = client.get_state()
         if not state.loading and len(state.views) >= expected:
             break
-        time.sleep(0.5)
+        time.sleep(0.3)
     return state
 
 
-@pytest.mark.parametrize("scenario", ["turntable-spiral", "turntable-flying-ant"])
-def test_recording_opens_without_view_errors(viewer, scenario: str, tmp_path: Path) -> None:
-    run = rotframes.simulate(scenario, steps=1001)
-    path = tmp_path / f"{scenario}.rrd"
-    write_rrd(run, path)
-    viewer.open(str(path))
-    state = _wait_for_views(viewer, expected=8)
-    viewer.set_time("t", duration=0.6 * float(run.t[-1]))
-    time.sleep(2.0)  # a few frames, so that every view has reported
-    state = viewer.get_state()
+def _outdir(tmp_path: Path) -> Path:
+    keep = os.environ.get("ROTFRAMES_SCREENSHOTS")
+    out = Path(keep) if keep else tmp_path
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
-    by_name = {v.name: v for v in state.views}
-    assert "S (lab frame)" in by_name and "S' (rotating frame)" in by_name
-    assert by_name["S' (rotating frame)"].origin == "/world/Sp"
-    assert sum(v.view_class == "TimeSeries" for v in state.views) >= 6
+
+def _check_views(client, run, label: str, outdir: Path) -> dict[str, float]:
+    """No view reports an error; every 3D view's screenshot passes the measure."""
+    state = _wait_for_views(client, expected=6)
+    client.set_time("t", duration=0.6 * float(run.t[-1]))
+    time.sleep(1.0)  # a few frames, so that every view has reported
+    state = client.get_state()
     errors = [(v.name, r.summary) for v in state.views for r in v.reports
               if r.severity == "error"]
     assert not errors, errors
-
-    keep = os.environ.get("ROTFRAMES_SCREENSHOTS")
-    outdir = Path(keep) if keep else tmp_path
-    outdir.mkdir(parents=True, exist_ok=True)
+    by_name = {v.name: v for v in state.views}
+    assert any(n.startswith("S (") for n in by_name) and any(n.startswith("S' (")
+                                                              for n in by_name), by_name
+    assert sum(v.view_class == "TimeSeries" for v in state.views) >= 4
+    measured = {}
     for view in state.views:
-        safe = "".join(c if c.isalnum() else "_" for c in view.name)[:48]
-        png = outdir / f"{scenario}_{safe}.png"
-        viewer.save_screenshot(str(png), view_id=view.view_id)
-        pixels = _png_pixels(png)
-        assert pixels.shape[0] > 50 and pixels.shape[1] > 50, view.name
-        assert float(pixels[..., :3].std()) > 0.01, f"{view.name}: blank screenshot"
-    viewer.save_screenshot(str(outdir / f"{scenario}_all.png"))
+        if view.view_class != "3D":
+            continue
+        safe = "".join(c if c.isalnum() else "_" for c in view.name)[:40]
+        png = outdir / f"{label}_{safe}.png"
+        client.save_screenshot(str(png), view_id=view.view_id)
+        bg, away = screen_measure(png)
+        assert bg.max() < DARK, f"{label} {view.name}: flooded (background {bg.round(2)})"
+        assert MIN_AWAY <= away <= MAX_AWAY, f"{label} {view.name}: {away:.4f} of the pixels"
+        measured[view.name] = away
+    assert len(measured) >= 2
+    return measured
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_every_scenario_shows_its_views(viewer, scenario: str, tmp_path: Path) -> None:
+    run = rotframes.simulate(scenario, steps=STEPS)
+    path = tmp_path / f"{scenario}.rrd"
+    write_rrd(run, path)
+    if viewer.get_state().recordings:
+        viewer.close("all")
+    viewer.open(str(path))
+    viewer.run_command("recording.reset_blueprint_to_default")
+    _check_views(viewer, run, scenario, _outdir(tmp_path))
+
+
+def test_view_command_sends_an_mcap_with_the_full_blueprint(viewer, tmp_path: Path) -> None:
+    """``rotframes view FILE.mcap``: the log, loaded into a Run, reaches the viewer with the
+    same views as the .rrd (raw ``rerun FILE.mcap`` shows none of them)."""
+    from rotframes.recorders.mcap import write_mcap
+    from rotframes.recorders.viewer import view
+
+    run = rotframes.simulate("dumbbell-satellite", steps=STEPS)
+    path = tmp_path / "d.mcap"
+    write_mcap(run, path)
+    if viewer.get_state().recordings:
+        viewer.close("all")
+    view(path, connect=viewer.url)
+    state = _wait_for_views(viewer, expected=6)
+    names = {v.name for v in state.views}
+    assert "libration angles of the dumbbell [deg]" in names, names
+    _check_views(viewer, run, "mcap_dumbbell-satellite", _outdir(tmp_path))

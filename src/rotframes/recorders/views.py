@@ -285,12 +285,13 @@ def _palette(k: int) -> tuple[int, int, int]:
 
 def _swing_plane(rp: Array, t: Array, period: float) -> Array:
     """Azimuth of the swing plane from north toward east, (M,) rad, unwrapped: the principal
-    axis of the horizontal positions (x north, y east) over one swing period around each
-    sample (running sums; a swing plane is a line, so the angle is taken mod π)."""
+    axis of the horizontal positions (x north, y east) over half a swing period (one sweep
+    from side to side) around each sample (running sums; a swing plane is a line, so the
+    angle is taken mod π).  Within half a period of the ends the window is cut short."""
     x, y = rp[:, 0], rp[:, 1]
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 1.0
-    half = max(1, int(round(0.5 * period / dt))) if dt > 0 else 1
+    half = max(1, int(round(0.25 * period / dt))) if dt > 0 else 1
     lo = np.clip(np.arange(n) - half, 0, n)
     hi = np.clip(np.arange(n) + half + 1, 0, n)
 

@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP_DEMO := $(VENV)/.installed-demo
 STAMP_TEST := $(VENV)/.installed-test
 
-.PHONY: demo test bench clean
+.PHONY: demo test test-viewer bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ demo: $(STAMP_DEMO)
 test: $(STAMP_TEST)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest
+
+# every scenario in the headless Rerun viewer (needs mesa-vulkan-drivers), ~100 s
+test-viewer: $(STAMP_TEST)
+	ROTFRAMES_VIEWER_SWEEP=1 $(BIN)/python -m pytest tests/test_viewer.py
 
 bench: $(STAMP_TEST)
 	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done

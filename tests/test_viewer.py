@@ -12,7 +12,8 @@ Foucault's S' view 43% purple and cyan polygons).  Measured on the views of the 
 
 One viewer serves every scenario: after each file is opened its blueprint is reset to the
 file's default (a viewer keeps the blueprint, cameras included, of the previous recording
-with the same application id otherwise).  ~3 s per scenario at 240 steps.
+with the same application id otherwise).  ~4 s per scenario at 240 steps; six scenarios,
+one of each family, by default, all of them with ``ROTFRAMES_VIEWER_SWEEP=1``.
 
 Needs a Vulkan driver (Debian: ``apt-get install mesa-vulkan-drivers libvulkan1``); the
 tests skip cleanly without one.  ``ROTFRAMES_SCREENSHOTS=DIR`` keeps the PNGs.
@@ -41,7 +42,12 @@ _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/v
 STEPS = 240
 #: Thresholds of :func:`screen_measure` (see the module docstring).
 MIN_AWAY, MAX_AWAY, DARK = 0.002, 0.35, 0.2
-SCENARIOS = [s.name for s in all_scenarios()]
+#: One of each family by default (~25 s); ``ROTFRAMES_VIEWER_SWEEP=1`` (``make test-viewer``,
+#: for CI) sweeps all 21 scenarios (~100 s on 2 shared cores).
+QUICK = ("foucault", "earth-surface", "dumbbell-satellite", "heavy-top", "turntable-spiral",
+         "simple-pendulum")
+SCENARIOS = ([s.name for s in all_scenarios()] if os.environ.get("ROTFRAMES_VIEWER_SWEEP")
+             else list(QUICK))
 
 
 def _have_vulkan() -> bool:
@@ -112,7 +118,7 @@ def _check_views(client, run, label: str, outdir: Path) -> dict[str, float]:
     """No view reports an error; every 3D view's screenshot passes the measure."""
     state = _wait_for_views(client, expected=6)
     client.set_time("t", duration=0.6 * float(run.t[-1]))
-    time.sleep(1.0)  # a few frames, so that every view has reported
+    time.sleep(0.5)  # a few frames, so that every view has reported
     state = client.get_state()
     errors = [(v.name, r.summary) for v in state.views for r in v.reports
               if r.severity == "error"]

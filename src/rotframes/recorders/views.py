@@ -389,10 +389,7 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list
 
 
 def _mag_label(name: str) -> str:
-    q = CATALOGUE[name]
-    if q.kind == "force":
-        return f"|{q.label}|"
-    return f"|{q.label}| {'natural' if q.nature == 'natural' else 'cross'}"
+    return f"|{CATALOGUE[name].label}|"
 
 
 def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: str,
@@ -406,7 +403,7 @@ def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: s
     out = []
     for k, group in enumerate(groups):
         group.sort(key=logged.index)
-        suffix = "" if len(groups) == 1 else f" ({'large' if k == 0 else 'small'} ones)"
+        suffix = "" if len(groups) == 1 else f" ({'larger' if k == 0 else 'smaller'})"
         out.append(Series(
             f"{path}/{k}" if len(groups) > 1 else path, f"{title}{suffix} [{unit_}]",
             [_mag_label(n) for n in group],
@@ -445,19 +442,34 @@ def story_series(run: Run, idx: np.ndarray) -> list[Series]:
     velocities and of the eight accelerations natural against cross (1.8.4-6), of the (7.6a)
     terms and of the forces (8.1.8)."""
     out = _scenario_series(run, idx)
-    natural_first = (lambda n: CATALOGUE[n].nature != "natural")  # noqa: E731
-    out += _magnitudes(run, idx, sorted(VELOCITIES, key=natural_first), f"{_ROOT}/speeds",
-                       "four velocities, natural vs cross", "m/s")
-    out += _magnitudes(run, idx, sorted(ACCELERATIONS, key=natural_first),
-                       f"{_ROOT}/accelerations", "eight accelerations, natural vs cross", "m/s²")
+    # natural against cross, one plot per differentiated vector (four series at most):
+    # r: v = ∂S r vs v_S' = ∂S' r, a = ∂S∂S r vs a_SS', a_S'S, a_S'; r': the primed ones
+    for path, title, unit_, names in (
+        ("speeds/r", "velocities of r: v natural vs v_S' cross", "m/s", ["v_S", "v_Sp"]),
+        ("speeds/rp", "velocities of r': v' natural vs v'_S cross", "m/s", ["vp_Sp", "vp_S"]),
+        ("accelerations/r", "accelerations of r: a natural vs a_SS', a_S'S, a_S' cross",
+         "m/s²", ["a_SS", "a_SSp", "a_SpS", "a_SpSp"]),
+        ("accelerations/rp", "accelerations of r': a' natural vs a'_S, a'_SS', a'_S'S cross",
+         "m/s²", ["ap_SpSp", "ap_SS", "ap_SSp", "ap_SpS"]),
+    ):
+        out += _magnitudes(run, idx, names, f"{_ROOT}/{path}", title, unit_)
     out += _magnitudes(run, idx, list(FORCES), f"{_ROOT}/forces",
                        "forces (8.1.8): F and the fictitious ones", "N")
     terms = split_terms(run.vectors, idx)
     if terms is not None:
-        out.append(Series(f"{_ROOT}/split", "(7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S: "
-                          "sizes [m/s²]", [f"|{label}|" for _, label in SPLIT_TERMS],
-                          list(_SPLIT_RGB), [2.5, 2.5, 1.5, 1.5, 1.5, 1.5],
-                          np.stack([_mag(terms[k]) for k, _ in SPLIT_TERMS], axis=1)))
+        mags = {k: _mag(terms[k]) for k, _ in SPLIT_TERMS}
+        groups = scale_groups({k: float(m.max()) if len(m) else 0.0 for k, m in mags.items()})
+        order = [k for k, _ in SPLIT_TERMS]
+        labels = dict(SPLIT_TERMS)
+        for g, group in enumerate(groups):
+            group.sort(key=order.index)
+            suffix = "" if len(groups) == 1 else f" ({'larger' if g == 0 else 'smaller'})"
+            out.append(Series(
+                f"{_ROOT}/split" + (f"/{g}" if len(groups) > 1 else ""),
+                f"(7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S: sizes{suffix} [m/s²]",
+                [f"|{labels[k]}|" for k in group], [_SPLIT_RGB[order.index(k)] for k in group],
+                [2.5 if k in ("a", "ap") else 1.5 for k in group],
+                np.stack([mags[k] for k in group], axis=1)))
     return out + _scalar_groups(run, idx)
 
 
@@ -567,7 +579,7 @@ def blueprint(run: Run, *, layout: Any = None) -> Any:
     present = set(run.names())
     groups = group_columns(present)
     conv = coordinates(run)
-    idx = np.arange(min(run.n, 2))  # titles only: the story's shapes need no data
+    idx = _few(run.n)  # the display samples of the recorders: the same plots, split alike
     scales = view_scales(run, _few(run.n))
     s_S, s_Sp = scales["S"], scales["Sp"]
     shown_S, shown_Sp = shown_arrows(run, "S"), shown_arrows(run, "Sp")

@@ -43,9 +43,13 @@ one call per entity per block, on timelines ``t`` (duration) and ``step`` (seque
 The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
 (:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
 latest sample at the cursor, and 20k poses are more than a time slider can resolve.
-Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a display scale per
-family (:func:`arrow_scales`, the factor is in the arrow's label, e.g. ``a ×0.02``) so that
-they fit the scene; r, r' and b are drawn at true length.
+What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are drawn at
+the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized from
+r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true length;
+radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes`` (labelled axis
+arrows), ``world/Sp/string`` (pendulum string or tether, ``meta["view"]["string"]``), the
+globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a trace seen from above), and
+``views/...`` (the story series of the blueprint's plots, float64 at the display samples).
 """
 
 from __future__ import annotations
@@ -165,27 +169,10 @@ _SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
 _AXES = ("x", "y", "z")
 
 # -- colours (display only) -----------------------------------------------------------------
-_KIND_RGB = {
-    "frame": (170, 120, 255),
-    "position": (235, 235, 235),
-    "velocity": (60, 160, 255),
-    "acceleration": (255, 90, 60),
-    "momentum": (80, 220, 120),
-    "force": (255, 210, 40),
-}
 _PALETTE = (
     (255, 90, 60), (60, 160, 255), (80, 220, 120), (255, 210, 40), (170, 120, 255),
     (255, 120, 200), (235, 235, 235), (0, 210, 200), (255, 160, 40),
 )
-
-
-def _rgb(name: str) -> tuple[int, int, int]:
-    """Arrow colour: by kind; cross derivatives paler than the natural ones."""
-    q = CATALOGUE[name]
-    rgb = _KIND_RGB[q.kind]
-    if q.nature == "cross":
-        return tuple(int(0.55 * c + 0.45 * 255) for c in rgb)  # type: ignore[return-value]
-    return rgb
 
 
 def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
@@ -238,39 +225,11 @@ def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
     return out
 
 
-def _nice_floor(x: float) -> float:
-    """The largest 1, 2 or 5 times a power of ten that is <= x (x > 0)."""
-    exp = math.floor(math.log10(x))
-    for m in (5.0, 2.0, 1.0):
-        if m * 10.0**exp <= x:
-            return m * 10.0**exp
-    return 10.0 ** (exp - 1) * 5.0
-
-
-#: Arrows drawn at a common display scale: lengths unscaled; each other family scaled so
-#: that its longest arrow is about half the scene (display only, the factor is in the label).
-_ARROW_FAMILIES: tuple[tuple[str, ...], ...] = (
-    ("b_S", "b_Sp", *VELOCITIES),
-    ("b_SS", "b_SSp", "b_SpS", "b_SpSp", *ACCELERATIONS),
-    ("omega",),
-    ("omega_dot",),
-    ("L", "Lp"),
-    FORCES,
-)
-
-
 def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
-    """Display scale factor of each logged vector's arrow (1 for r, r', b)."""
-    out = dict.fromkeys(vectors, 1.0)
-    for family in _ARROW_FAMILIES:
-        logged = [n for n in family if n in vectors]
-        if not logged:
-            continue
-        longest = max(float(np.sqrt((vectors[n] ** 2).sum(axis=1)).max()) for n in logged)
-        if math.isfinite(longest) and longest > 0:
-            scale = _nice_floor(0.5 * size / longest)
-            out.update(dict.fromkeys(logged, scale))
-    return out
+    """Display scale factor of each logged vector's arrow (1 for r, r', b) in a view of
+    radius ``size`` showing every vector (:func:`rotframes.recorders.views.view_scales`
+    gives each view its own)."""
+    return views._family_scales(vectors, list(vectors), size)
 
 
 def _arrow_start(name: str) -> str:

@@ -187,3 +187,9 @@ def test_record_frames_option(tmp_path: Path, capsys) -> None:
     assert main(["record", "turntable-ant", "--steps", "50", "-o", str(tmp_path / "x.mcap"),
                  "--frames", "nocolon"]) == 2
     assert "PARENT:CHILD" in capsys.readouterr().err
+
+
+def test_view_of_a_missing_file_is_one_line(tmp_path: Path, capsys) -> None:
+    assert main(["view", str(tmp_path / "none.mcap")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "none.mcap" in err

@@ -11,15 +11,39 @@ another rotframes recording (same application id) would otherwise keep that layo
 from __future__ import annotations
 
 import os
+import shutil
+import socket
+import sys
 import time
 import uuid
 from pathlib import Path
 
 import rerun as rr
 
+from rotframes.errors import RotframesError
 from rotframes.run import Run
 
-__all__ = ["send_run", "view"]
+__all__ = ["rerun_executable", "send_run", "view"]
+
+
+def rerun_executable() -> str:
+    """The ``rerun`` viewer: on PATH, else beside this Python (a venv's ``bin``)."""
+    found = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    if not os.path.exists(found):
+        raise RotframesError("no rerun viewer executable (pip install rerun-sdk)")
+    return found
+
+
+def _spawn(headless: bool = False) -> str:
+    """Start a viewer process (it outlives this one) and return its gRPC URL."""
+    from rerun.experimental import ViewerClient
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = int(s.getsockname()[1])
+    client = ViewerClient.spawn(headless=headless, port=port, detach_process=True,
+                                executable_path=rerun_executable(), hide_welcome_screen=True)
+    return client.url
 
 
 def send_run(run: Run, rec: rr.RecordingStream) -> None:
@@ -50,14 +74,18 @@ def view(path: str | os.PathLike[str], *, web: bool = False, port: int | None = 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     rec.send_recording_name(f"{run.meta.get('scenario', Path(path).stem)} ({Path(path).name})")
     try:
-        if connect is not None:
-            rec.connect_grpc(connect)
-        elif web:
-            url = rec.serve_grpc()
-            rr.serve_web_viewer(web_port=port, open_browser=True, connect_to=url)
-        else:
-            rec.spawn(hide_welcome_screen=True)
-        send_run(run, rec)
+        try:
+            if connect is not None:
+                rec.connect_grpc(connect)
+            elif web:
+                url = rec.serve_grpc()
+                rr.serve_web_viewer(web_port=port, open_browser=True, connect_to=url)
+            else:
+                rec.connect_grpc(_spawn())
+            send_run(run, rec)
+        except (OSError, RuntimeError, ConnectionError, TimeoutError) as exc:
+            raise RotframesError(f"{path}: cannot reach a Rerun viewer: "
+                                 f"{str(exc).splitlines()[0] if str(exc) else exc}") from None
         if web and connect is None:
             print(f"serving {path} to the web viewer (Ctrl-C to stop)")
             while True:

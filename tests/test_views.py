@@ -157,6 +157,8 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
         _resolve(p, descriptors, md)
     (three_d,) = [c for k, c in layout["configById"].items() if k.startswith("3D!")]
     assert three_d["followTf"] == "lab_up"
+    size = views.view_scales(run)["Sp"].size  # the camera sees the S' view's scene
+    assert three_d["cameraState"]["distance"] == pytest.approx(3.0 * size)
     for topic in three_d["topics"]:
         assert schema_names[topic] in ("foxglove.SceneUpdate", "foxglove.FrameTransform")
     assert three_d["topics"]["/rotframes/arrows_Sp"]["visible"]

@@ -57,6 +57,7 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     return {"topics": topics, "vectors": json.loads(meta.get("vectors", "[]")),
             "scalars": json.loads(meta.get("scalars", "[]")),
             "frames": json.loads(meta.get("frames", '{"S": "S", "Sp": "Sp"}')),
+            "sizes": json.loads(meta.get("view_sizes", '{"S": 1.0, "Sp": 1.0}')),
             "meta": json.loads(meta.get("meta", "{}"))}
 
 
@@ -139,9 +140,10 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
         plots.append(add("Plot", _plot(f"{header['meta'].get('scenario', 'run')}: scalars",
                                        paths)))
     up = f"{frames['Sp']}_up" if TF_STATIC in header["topics"] else frames["Sp"]
+    size = float(header.get("sizes", {}).get("Sp", 1.0)) or 1.0
     three_d = add("3D", {
         "followTf": up, "followMode": "follow-pose",
-        "cameraState": {"perspective": True, "distance": 10.0, "phi": 60.0,
+        "cameraState": {"perspective": True, "distance": 3.0 * size, "phi": 60.0,
                         "thetaOffset": 45.0, "target": [0, 0, 0],
                         "targetOffset": [0, 0, 0], "targetOrientation": [0, 0, 0, 1],
                         "fovy": 45.0, "near": 0.001, "far": 1e9},
@@ -150,7 +152,8 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
         "topics": {ARROWS_Sp: {"visible": True}, ARROWS_S: {"visible": False},
                    TF: {"visible": True}},
         "layers": {"grid": {"layerId": "foxglove.Grid", "visible": True, "frameLocked": True,
-                            "label": "Grid", "instanceId": "grid", "divisions": 10}},
+                            "label": "Grid", "instanceId": "grid", "divisions": 10,
+                            "size": float(f"{2.0 * size:.2g}")}},
         "foxglovePanelTitle": f"S' ({frames['Sp']}) with the arrows: v', a', ω, F",
     })
     return {"configById": config, "globalVariables": {}, "userNodes": {},

@@ -280,6 +280,8 @@ def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRA
     md = {
         "frames": json.dumps({"S": frames[0], "Sp": frames[1]}),
         "view_coordinates": json.dumps(views.coordinates(run)),
+        "view_sizes": json.dumps({k: v.size for k, v in views.view_scales(
+            run, views._few(run.n)).items()}),
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": rotframes.__version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),

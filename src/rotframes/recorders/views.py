@@ -50,7 +50,10 @@ __all__ = [
     "coordinates",
     "eye_up",
     "frame_label",
-    "series_entities",
+    "SCALE_RATIO",
+    "SPLIT_TERMS",
+    "scale_groups",
+    "split_terms",
     "shown_arrows",
     "story_series",
     "top_views",
@@ -159,7 +162,6 @@ ARROW_FAMILIES: tuple[tuple[str, ...], ...] = (
     ("L", "Lp"),
     FORCES,
 )
-_TRUE_LENGTH = ("r", "rp", "b")
 
 
 def _nice_floor(x: float) -> float:
@@ -261,7 +263,7 @@ class Series:
     values: Array
 
 
-_ANGLES = {"theta", "phi", "psi", "azimuth", "pitch", "roll", "lambda_axis", "theta_deg"}
+_ANGLES = {"theta", "phi", "psi", "azimuth", "pitch", "roll", "lambda_axis"}
 _SCALAR_UNITS = {
     "phi_dot": "rad/s", "theta_dot": "rad/s", "psi_dot": "rad/s", "orbit_rate": "rad/s",
     "tension": "N", "tension_linear": "N", "f1": "N", "f2": "N",
@@ -471,11 +473,6 @@ def story_series(run: Run, idx: np.ndarray) -> list[Series]:
                 [2.5 if k in ("a", "ap") else 1.5 for k in group],
                 np.stack([mags[k] for k in group], axis=1)))
     return out + _scalar_groups(run, idx)
-
-
-def series_entities(run: Run, idx: np.ndarray) -> list[Series]:
-    """Alias of :func:`story_series` (the entities the .rrd writer logs under ``views/``)."""
-    return story_series(run, idx)
 
 
 # -- top views ----------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 """Record 10^6 steps of turntable-spiral to .rrd and to .mcap (the full layouts); print the
-figures of issue 3 and DESIGN.md "Targets".
+figures of issue 3 and docs/performance.md.
 
     .venv/bin/python benchmarks/record.py [--steps 1000000] [--baseline-steps 10000]
                                           [--formats rrd,mcap] [--dir DIR] [--keep]
@@ -12,7 +12,7 @@ Then each file is loaded back (steps/s, bit-exact against the Run), and, in the 
 the per-row ``rr.log`` baseline on ``--baseline-steps`` steps (the same float64 entities,
 one ``log`` per entity per step) and the ratio; for .mcap the official protobuf decoder's
 messages/s on 10^4 messages is printed as the bound the numpy codec avoids.  The machine
-has 2 cores shared with other work: the load average is printed with every figure, and
+has 2 cores used by other work too: the load average is printed with every figure, and
 CPU seconds are the steadier figure when the machine is busy.
 """
 
@@ -80,7 +80,8 @@ def per_row_rrd_baseline(run: Run, path: Path) -> float:
     """Steps/s of the naive recorder: ``rr.log`` of every float64 entity, row by row."""
     import rerun as rr
 
-    from rotframes.recorders.rrd import LAYOUT, group_columns, ns_from_seconds
+    from rotframes.schemas.rrd import LAYOUT, group_columns
+    from rotframes.schemas.time import ns_from_seconds
 
     rec = rr.RecordingStream("rotframes-baseline", recording_id=uuid.uuid4())
     rec.save(path)

@@ -1,10 +1,10 @@
-"""Run -> MCAP log (DESIGN.md ".mcap layout").
+"""Run -> MCAP log (docs/formats.md, ".mcap").
 
 Channels (message and schema encoding protobuf):
 
 - ``/rotframes/state`` — ``rotframes.KinematicState``, one per step: t, step, R and every
   logged vector in both bases, plus the scalar extras; fixed layout, encoded with numpy
-  (:mod:`~rotframes.recorders.mcap_schema`).
+  (:mod:`rotframes.schemas.mcap`).
 - ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
   quaternion of Rᵀ (parent from child).
 - ``/rotframes/arrows`` and ``/rotframes/arrows_Sp`` — ``foxglove.SceneUpdate`` for
@@ -18,7 +18,8 @@ Channels (message and schema encoding protobuf):
 
 The frame names (``S``, ``Sp``) are the recorder's ``frames`` argument.
 
-log_time = publish_time = round(t·1e9) ns; sequence = step mod 2³².  The Metadata record
+log_time = publish_time = round(t·1e9) ns
+(:func:`~rotframes.schemas.time.ns_from_seconds`); sequence = step mod 2³².  The Metadata record
 ``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
 lists, the logged names in file order), ``steps``, ``schema_version`` and
 ``rotframes_version``.  Chunks are lz4, ~``chunk_size`` bytes, one channel each, written and
@@ -39,15 +40,16 @@ import os
 import queue
 import time
 import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO
+from typing import BinaryIO
 
 import numpy as np
 
-import rotframes
+from rotframes._version import __version__
 from rotframes.errors import RecordError
 from rotframes.recorders import views
+from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
 from rotframes.recorders.mcap_file import ChunkedMcapWriter
 from rotframes.recorders.mcap_foxglove import (
     CHILD_FRAME,
@@ -60,21 +62,24 @@ from rotframes.recorders.mcap_foxglove import (
 )
 from rotframes.recorders.mcap_pipeline import ChunkPipeline
 from rotframes.recorders.mcap_protowire import message_records
-from rotframes.recorders.mcap_schema import (
+from rotframes.run import Run
+from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.mcap import (
+    ARROWS_SCHEMA_NAME,
+    ARROWS_TOPIC,
+    METADATA_NAME,
     STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    TF_SCHEMA_NAME,
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+    ARROWS_Sp_TOPIC,
     StateLayout,
     file_descriptor_set,
     state_layout,
 )
-from rotframes.run import Run
-from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.time import ns_from_seconds
 
-if TYPE_CHECKING:
-    from rotframes.recorders import Recorded
-
-STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
-ARROWS_Sp_TOPIC, TF_STATIC_TOPIC = "/rotframes/arrows_Sp", "/tf_static"
-METADATA_NAME = "rotframes"
 SCENE_HZ = 30.0
 #: Steps per SceneUpdate at least, when the length of the log is not known in advance.
 SCENE_MIN_STRIDE = 10
@@ -98,13 +103,6 @@ ARROWS: dict[str, tuple[tuple[str, str | None], ...]] = {
     "Sp": (("rp", None), ("omega", None), ("vp_Sp", "rp"), ("ap_SpSp", "rp"), ("F", "rp"),
            ("F_coriolis", "rp")),
 }
-
-Progress = Callable[[int, int], None]
-
-
-def log_times(t: np.ndarray) -> np.ndarray:
-    """round(t·1e9) as exact int64 nanoseconds (np.round: half to even)."""
-    return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
 class SceneClock:
@@ -242,8 +240,7 @@ class _RecordBuffers:
     thread once the chunks that view them are written.
 
     Each buffer gets its constant bytes (and the schema version) once; refilling only the
-    values then saves rewriting the template and faulting in fresh pages for every chunk
-    (measured: ~0.5 s of CPU per 10^6 steps).
+    values then saves rewriting the template and faulting in fresh pages for every chunk.
     """
 
     def __init__(self, pipeline: ChunkPipeline, layout: StateLayout, size: int,
@@ -283,7 +280,7 @@ def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRA
         "view_sizes": json.dumps({k: v.size for k, v in views.view_scales(
             run, views._few(run.n)).items()}),
         "schema_version": str(SCHEMA_VERSION),
-        "rotframes_version": rotframes.__version__,
+        "rotframes_version": __version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
         "vectors": json.dumps(list(run.names())),
         "scalars": json.dumps(list(run.scalars)),
@@ -334,13 +331,12 @@ class McapStreamWriter:
             self._stream = open(self.path, "wb")
         except OSError as exc:
             raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
-        writer = ChunkedMcapWriter(self._stream, library=f"rotframes {rotframes.__version__}")
+        writer = ChunkedMcapWriter(self._stream, library=f"rotframes {__version__}")
         writer.start()
         state_schema = writer.add_schema(STATE_SCHEMA_NAME, "protobuf", file_descriptor_set())
-        tf_schema = writer.add_schema("foxglove.FrameTransform", "protobuf",
-                                      schema_data("foxglove.FrameTransform"))
-        scene_schema = writer.add_schema("foxglove.SceneUpdate", "protobuf",
-                                         schema_data("foxglove.SceneUpdate"))
+        tf_schema = writer.add_schema(TF_SCHEMA_NAME, "protobuf", schema_data(TF_SCHEMA_NAME))
+        scene_schema = writer.add_schema(ARROWS_SCHEMA_NAME, "protobuf",
+                                         schema_data(ARROWS_SCHEMA_NAME))
         self._arrows = {view: arrow_specs(run, view) for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
@@ -353,7 +349,7 @@ class McapStreamWriter:
         self._scene_ch = self._scene_chs["S"]
         static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
         writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames))
-        t0 = int(log_times(run.t[:1])[0])
+        t0 = int(ns_from_seconds(run.t[:1])[0])
         up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(
             t0, self.frames[1], views.coordinates(run)["Sp"]))
         data, lengths = up.pack()
@@ -415,7 +411,7 @@ class McapStreamWriter:
         """Encode the three channels block by block and queue their chunks."""
         pipeline = self._pipeline
         assert pipeline is not None
-        t_ns = log_times(run.t)
+        t_ns = ns_from_seconds(run.t)
         b = run["b"] if "b" in run else np.zeros((run.n, 3))
         scenes = self._scene_clock.pick(run.t, self.steps) - self.steps
         block = self._per_chunk * BLOCK_CHUNKS
@@ -424,7 +420,7 @@ class McapStreamWriter:
             sl = slice(i0, min(run.n, i0 + block))
             if scenes_done < len(scenes) and scenes[scenes_done] < sl.stop:
                 # a few hundred SceneUpdates per encoding call: per-call costs dominate
-                # below that (measured 9 ms per call, whatever its size)
+                # below that (docs/performance.md)
                 idx = scenes[scenes_done:scenes_done + SCENE_BATCH]
                 scenes_done += len(idx)
                 for view, frame, comps in (("S", self.frames[0], run.__getitem__),
@@ -563,8 +559,6 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     equal to :func:`write_mcap` of the concatenated Run.  ``steps_hint``: the total number
     of steps, if known (recorded in the metadata; a different total is an error).
     """
-    from rotframes.recorders import finish_part, validate_paths
-
     (target,) = validate_paths((path,), force)
     if target.suffix != ".mcap":
         raise RecordError(f"{target}: write_mcap_chunks writes .mcap files")
@@ -578,6 +572,5 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     return finish_part(part, target, writer.steps, start)
 
 
-__all__ = ["ARROWS_Sp_TOPIC", "ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_STATIC_TOPIC",
-           "TF_TOPIC", "McapStreamWriter", "log_times", "scene_indices", "scene_stride",
-           "write_mcap", "write_mcap_chunks"]
+__all__ = ["McapStreamWriter", "scene_indices", "scene_stride", "write_mcap",
+           "write_mcap_chunks"]

@@ -1,7 +1,7 @@
 """``rotframes view FILE``: a .rrd or .mcap log in the Rerun viewer, with the full blueprint.
 
-The file is loaded into a Run (:func:`rotframes.replay.load.load_file`, either format) and
-sent to a viewer exactly as the .rrd recorder writes it — the float64 series, the display
+The command loads the file into a Run (either format) and :func:`view` sends it to a viewer
+exactly as the .rrd recorder writes it — the float64 series, the display
 entities at each view's scale (:mod:`rotframes.recorders.views`) and the blueprint — so an
 .mcap opens with the same views as an .rrd (``rerun FILE.mcap`` alone shows the raw
 messages and no plots).  The blueprint is sent as the active one: a viewer that showed
@@ -61,16 +61,14 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     rec.flush()
 
 
-def view(path: str | os.PathLike[str], *, web: bool = False, port: int | None = None,
-         connect: str | None = None) -> None:
-    """Open the log ``path`` in a Rerun viewer: a native one it spawns (default), the web
-    viewer served on ``port`` (``web=True``; runs until interrupted), or the running viewer
-    at the gRPC URL ``connect`` (``rerun+http://127.0.0.1:9876/proxy``)."""
-    from rotframes.recorders.rrd import APPLICATION_ID
-    from rotframes.replay.load import load_file
+def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
+         port: int | None = None, connect: str | None = None) -> None:
+    """Show ``run`` (loaded from ``path``, which names it) in a Rerun viewer: a native one
+    it spawns (default), the web viewer served on ``port`` (``web=True``; runs until
+    interrupted), or the running viewer at the gRPC URL ``connect``
+    (``rerun+http://127.0.0.1:9876/proxy``)."""
+    from rotframes.schemas.rrd import APPLICATION_ID
 
-    loaded = load_file(path)
-    run = loaded.run
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     rec.send_recording_name(f"{run.meta.get('scenario', Path(path).stem)} ({Path(path).name})")
     try:

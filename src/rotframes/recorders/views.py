@@ -33,9 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.kinematics import Array, cross
+from rotframes.kinematics import Array, acceleration_split
 from rotframes.run import Run
 from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, VELOCITIES
+from rotframes.schemas.rrd import LAYOUT, SPLIT_TERMS, group_columns
 
 __all__ = [
     "ARROW_FRACTION",
@@ -51,7 +52,6 @@ __all__ = [
     "eye_up",
     "frame_label",
     "SCALE_RATIO",
-    "SPLIT_TERMS",
     "scale_groups",
     "split_terms",
     "shown_arrows",
@@ -415,27 +415,22 @@ def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: s
     return out
 
 
-#: (name, label) of the terms of (7.6a), in the order of the equation.
-SPLIT_TERMS: tuple[tuple[str, str], ...] = (
-    ("a", "a"), ("ap", "a'"), ("euler", "ω̇×r'"), ("coriolis", "2ω×v'"),
-    ("centripetal", "ω×(ω×r')"), ("frame", "b̈_S"),
-)
 _SPLIT_RGB = ((60, 150, 255), (255, 150, 40), (0, 200, 230), (60, 220, 120), (255, 90, 60),
               (170, 120, 255))
 
 
 def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
                 ) -> dict[str, Array] | None:
-    """The terms of (7.6a), S components, (M, 3) each: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r')
-    + b̈_S``; None if a needed vector is not logged."""
+    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
+    (M, 3) each: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``
+    (:func:`~rotframes.kinematics.acceleration_split`); None if a needed vector is not
+    logged."""
     needs = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
     if not all(n in vectors for n in needs):
         return None
-    omega, rp = vectors["omega"][sl], vectors["rp"][sl]
     return {"a": vectors["a_SS"][sl], "ap": vectors["ap_SpSp"][sl],
-            "euler": cross(vectors["omega_dot"][sl], rp),
-            "coriolis": 2.0 * cross(omega, vectors["vp_Sp"][sl]),
-            "centripetal": cross(omega, cross(omega, rp)), "frame": vectors["b_SS"][sl]}
+            **acceleration_split(vectors["omega"][sl], vectors["omega_dot"][sl],
+                                 vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
 
 
 def story_series(run: Run, idx: np.ndarray) -> list[Series]:
@@ -569,8 +564,6 @@ def blueprint(run: Run, *, layout: Any = None) -> Any:
     natural against cross, the (7.6a) terms and the forces; further tabs: the logged S and S'
     components.  Every plot shows the whole run and has its unit in the title."""
     import rerun.blueprint as rrb
-
-    from rotframes.recorders.rrd import LAYOUT, group_columns
 
     L = layout or LAYOUT
     present = set(run.names())

@@ -1,6 +1,6 @@
 """Orbiting-frame scenarios: E2 (§8.6), D1 (App. D) and D2 (App. F, reconstructed).
 
-Shared orbit frame (SCENARIOS.md D2, non-swap notation): S is inertial and Earth-centred;
+Common orbit frame (docs/scenarios.md D2, non-swap notation): S is inertial and Earth-centred;
 S' has its origin at the satellite's centre of mass on a circular orbit of radius b0 and
 rate ω, with Q = Rx(ωt), so R = Rx(−ωt): e'1 = e1 is the orbit normal, e'3 points radially
 outward, ω = ω e1 and b = b0 e'3 (the cms moves along −e'2).  Special Case #1:
@@ -39,8 +39,9 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
+from rotframes.rotations import Rx
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, rot_x, stack3
+from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
 from rotframes.scenarios.ode import integrate, integration_meta
 
 GM_EARTH = 3.986004418e14  # m³/s²
@@ -55,7 +56,7 @@ ORBIT_VIEW: dict[str, Any] = {"globe": {"radius": 6.371e6, "frame": "S"}, "strin
 def orbit_frame(t: Array, omega: float, b0: float) -> FrameMotion:
     """Q = Rx(ωt): ω = ω e1, b = b0 e'3 = b0 (0, −sin ωt, cos ωt), SC#1 (7.13)."""
     n = t.shape[0]
-    R = rot_x(-omega * t)
+    R = Rx(-omega * t)
     b = b0 * R[:, 2, :]
     w = stack3(omega, 0.0, 0.0, n)
     b_S = cross(w, b)

@@ -150,18 +150,22 @@ def scene_indices(t: np.ndarray) -> np.ndarray:
     return SceneClock(scene_stride(len(t))).pick(t, 0)
 
 
-def arrow_specs(run: Run, view: str = "S") -> list[Arrow]:
+def arrow_specs(run: Run, view: str = "S",
+                scales: dict[str, views.ViewScale] | None = None) -> list[Arrow]:
     """Display arrows of one view (``"S"`` or ``"Sp"``) for the logged quantities, at that
-    view's scale (:func:`rotframes.recorders.views.view_scales`: r, r', b true length, every
-    other family so that its longest arrow is a fraction of the view's size)."""
+    view's scale (:func:`rotframes.recorders.views.view_scales`, or ``scales`` if given:
+    r, r', b true length, every other family so that its longest arrow is a fraction of the
+    view's size)."""
     logged = set(run.names())
-    scales = views.view_scales(run, views._few(run.n))[view].arrows
+    if scales is None:
+        scales = views.view_scales(run, views._few(run.n))
+    factors = scales[view].arrows
     specs = []
     for name, origin in ARROWS[view]:
         if name not in logged:
             continue
         rgb = views.arrow_rgb(name)
-        k = scales.get(name, 1.0)
+        k = factors.get(name, 1.0)
         label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
         specs.append(Arrow(name, origin if origin in logged else None,
                            (rgb[0] / 255, rgb[1] / 255, rgb[2] / 255, 1.0), k, label))
@@ -271,14 +275,15 @@ def _check_times(t: np.ndarray, path: Path) -> None:
                           f"[0, {_MAX_LOG_TIME_S:.4g}) s, got {t[0]!r}..{t[-1]!r}")
 
 
-def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)
-              ) -> dict[str, str]:
+def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
+              sizes: dict[str, float] | None = None) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
+    if sizes is None:
+        sizes = {k: v.size for k, v in views.view_scales(run, views._few(run.n)).items()}
     md = {
         "frames": json.dumps({"S": frames[0], "Sp": frames[1]}),
         "view_coordinates": json.dumps(views.coordinates(run)),
-        "view_sizes": json.dumps({k: v.size for k, v in views.view_scales(
-            run, views._few(run.n)).items()}),
+        "view_sizes": json.dumps(sizes),
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": __version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
@@ -337,7 +342,8 @@ class McapStreamWriter:
         tf_schema = writer.add_schema(TF_SCHEMA_NAME, "protobuf", schema_data(TF_SCHEMA_NAME))
         scene_schema = writer.add_schema(ARROWS_SCHEMA_NAME, "protobuf",
                                          schema_data(ARROWS_SCHEMA_NAME))
-        self._arrows = {view: arrow_specs(run, view) for view in ("S", "Sp")}
+        scales = views.view_scales(run, views._few(run.n))  # display sizes, once
+        self._arrows = {view: arrow_specs(run, view, scales) for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
         self._tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
@@ -348,7 +354,8 @@ class McapStreamWriter:
                                        ("Sp", ARROWS_Sp_TOPIC, self.frames[1]))}
         self._scene_ch = self._scene_chs["S"]
         static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
-        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames))
+        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames,
+                                                     {k: v.size for k, v in scales.items()}))
         t0 = int(ns_from_seconds(run.t[:1])[0])
         up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(
             t0, self.frames[1], views.coordinates(run)["Sp"]))

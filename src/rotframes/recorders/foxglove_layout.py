@@ -29,7 +29,26 @@ _AXES = ("x", "y", "z")
 
 
 def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Topics (topic -> schema name) and the ``rotframes`` Metadata of an .mcap log."""
+    """What a layout is made from: the log's channels and its ``rotframes`` Metadata.
+
+    Parameters
+    ----------
+    path : path-like
+        An .mcap log written by rotframes.
+
+    Returns
+    -------
+    dict
+        ``topics`` (topic -> schema name), ``vectors`` and ``scalars`` (logged names),
+        ``frames`` (``{"S": ..., "Sp": ...}``), ``sizes`` (the 3D views' sizes, m), ``meta``.
+
+    Raises
+    ------
+    RecordError
+        Not an .mcap path, or no such file.
+    FileFormatError
+        Not a readable MCAP file, or not a rotframes log.
+    """
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
 
@@ -94,7 +113,18 @@ def _tree(direction: str, items: list[Any]) -> Any:
 
 
 def layout_for(header: dict[str, Any]) -> dict[str, Any]:
-    """The Foxglove layout (a JSON-able dict) for a log with ``header`` (:func:`read_header`)."""
+    """The Foxglove layout for a log.
+
+    Parameters
+    ----------
+    header : dict
+        :func:`read_header` of the log.
+
+    Returns
+    -------
+    dict
+        A layout (``configById``, ``layout``, ...) as Foxglove imports it, JSON-able.
+    """
     logged = set(header["vectors"])
     frames = header["frames"]
     config: dict[str, Any] = {}
@@ -163,12 +193,36 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
 
 
 def message_paths(layout: dict[str, Any]) -> list[str]:
-    """Every message path of the layout's plot panels (``/topic.field.sub[k]``)."""
+    """Every message path of a layout's plot panels.
+
+    Parameters
+    ----------
+    layout : dict
+        A layout of :func:`layout_for`.
+
+    Returns
+    -------
+    list of str
+        ``/topic.field.sub[k]`` paths, in panel order.
+    """
     return [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
 
 
 def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
-    """Write the layout of the .mcap log ``path`` to ``out`` (JSON); returns ``out``."""
+    """Write the Foxglove layout of an .mcap log.
+
+    Parameters
+    ----------
+    path : path-like
+        The .mcap log.
+    out : path-like
+        The layout file to write (JSON).
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
     layout = layout_for(read_header(path))
     target = Path(out)
     if not target.parent.is_dir():

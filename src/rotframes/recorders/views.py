@@ -88,7 +88,18 @@ _FRAME_UNIT = {"omega": "rad/s", "omega_dot": "rad/s²", "b": "m", "b_S": "m/s",
 
 
 def unit(name: str) -> str:
-    """SI unit of a catalogue quantity (``"m/s²"`` for ``a_SS``)."""
+    """SI unit of a catalogue quantity.
+
+    Parameters
+    ----------
+    name : str
+        Catalogue name (``"a_SS"``).
+
+    Returns
+    -------
+    str
+        ``"m"``, ``"m/s"``, ``"m/s²"``, ``"rad/s"``, ``"rad/s²"``, ``"kg m²/s"`` or ``"N"``.
+    """
     q = CATALOGUE[name]
     if q.kind == "frame":
         return _FRAME_UNIT.get(name, "m/s²")
@@ -96,8 +107,19 @@ def unit(name: str) -> str:
 
 
 def coordinates(run_or_meta: Run | Mapping[str, Any]) -> dict[str, str]:
-    """The frame convention of S and of S' (``{"S": "z-up", "Sp": "NED"}``) from
-    ``meta["view"]["coordinates"]``; z up where the scenario says nothing."""
+    """The axes convention of S and of S', from ``meta["view"]["coordinates"]``.
+
+    Parameters
+    ----------
+    run_or_meta : Run or mapping
+        A Run, or its ``meta``.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"S": ..., "Sp": ...}``, each ``"z-up"``, ``"ENU"`` or ``"NED"`` (z up where the
+        scenario says nothing).
+    """
     meta = run_or_meta.meta if isinstance(run_or_meta, Run) else run_or_meta
     given = ((meta.get("view") or {}).get("coordinates") or {})
     out = {"S": "z-up", "Sp": "z-up"}
@@ -230,8 +252,22 @@ def _family_scales(vectors: Mapping[str, Array], shown: list[str], size: float
 
 
 def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]:
-    """Display sizes of the S and the S' 3D views (``{"S": ..., "Sp": ...}``) from the
-    samples ``idx`` (default all): S from r and b (about O), S' from r' and O'."""
+    """Display sizes of the S and the S' 3D views, each from what it shows.
+
+    Parameters
+    ----------
+    run : Run
+        The run (N samples).
+    idx : (M,) int array, optional
+        The samples to size from (default all; the recorders pass their display samples).
+
+    Returns
+    -------
+    dict of str to ViewScale
+        ``"S"``: radius max |r|, |b| about O (m), arrows scaled per family to
+        :data:`ARROW_FRACTION` of it; ``"Sp"``: radius of the box around r' and O' (m),
+        centred on it, arrows likewise from the S' components ``(a)' = R (a)`` (1.1.2).
+    """
     sel = slice(None) if idx is None else idx
     zero = np.zeros((1, 3))
     R = run.R[sel]
@@ -375,8 +411,21 @@ SCALE_RATIO = 30.0
 
 
 def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list[list[str]]:
-    """Names grouped so that within a group the largest size is at most ``ratio`` times the
-    smallest nonzero one, largest group first; names of size 0 join the last group."""
+    """Group series so that none lies flat on the axis of its plot.
+
+    Parameters
+    ----------
+    sizes : mapping of str to float
+        The largest value of each series (>= 0).
+    ratio : float
+        Largest ratio of sizes within a group.
+
+    Returns
+    -------
+    list of list of str
+        Groups, largest first, sizes descending within each; within a group the largest is
+        at most ``ratio`` times the smallest nonzero one; series of size 0 join the last.
+    """
     nonzero = sorted((n for n in sizes if sizes[n] > 0), key=lambda n: -sizes[n])
     groups: list[list[str]] = []
     for n in nonzero:
@@ -434,10 +483,23 @@ def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(Non
 
 
 def story_series(run: Run, idx: np.ndarray) -> list[Series]:
-    """Every plot series the blueprint shows beyond the logged components, at the display
-    samples ``idx``: the scenario's story, its scalars by unit, the sizes of the four
-    velocities and of the eight accelerations natural against cross (1.8.4-6), of the (7.6a)
-    terms and of the forces (8.1.8)."""
+    """Every plot series the blueprint shows beyond the logged components.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+    idx : (M,) int array
+        The display samples the series are taken at.
+
+    Returns
+    -------
+    list of Series
+        The scenario's story plot, the sizes of the four velocities (1.8.4) and of the eight
+        accelerations (1.8.5-6) natural against cross (one plot per differentiated vector), of
+        the forces (8.1.8) and of the terms of (7.6a), each split by :func:`scale_groups`, and
+        the run's scalars grouped by unit (angles in degrees); values (M, k) float64.
+    """
     out = _scenario_series(run, idx)
     # natural against cross, one plot per differentiated vector (four series at most):
     # r: v = ∂S r vs v_S' = ∂S' r, a = ∂S∂S r vs a_SS', a_S'S, a_S'; r': the primed ones
@@ -500,9 +562,22 @@ class TopView:
 
 
 def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
-    """Pictures from above: the rosette of the Foucault and spherical pendulums (the bob in
-    the NED lab S', north at the top) and the symmetry axis of a top or rotor (the tip of
-    e'3 in S, row 3 of R by (1.1.8), seen down the vertical of S)."""
+    """Pictures from above, in the frame the scenario's story is told in.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+    idx : (M,) int array
+        The display samples.
+
+    Returns
+    -------
+    list of TopView
+        The rosette of the Foucault and spherical pendulums (the bob r' in the NED lab S',
+        north at the top); the symmetry axis of a top or rotor (the tip of e'3 in S, row 3 of
+        R by (1.1.8), seen down the vertical of S); none for the other scenarios.
+    """
     name = str(run.meta.get("scenario", ""))
     conv = coordinates(run)
     out = []
@@ -558,11 +633,22 @@ def view_title(run: Run, frame: str) -> str:
 def blueprint(run: Run, *, layout: Any = None) -> Any:
     """The default Rerun blueprint of a rotframes recording.
 
-    Left: 3D views of S (origin ``world``, sized from r and b) and of S' (origin ``world/Sp``,
-    following the frame, sized from r'), the scenario's top view if it has one.  Right, first
-    tab: the scenario's story plots, the sizes of the four velocities and eight accelerations
-    natural against cross, the (7.6a) terms and the forces; further tabs: the logged S and S'
-    components.  Every plot shows the whole run and has its unit in the title."""
+    Parameters
+    ----------
+    run : Run
+        The run the recording holds.
+    layout : Layout, optional
+        Entity paths (default :data:`rotframes.schemas.rrd.LAYOUT`).
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+        Left: 3D views of S (origin ``world``, sized from r and b) and of S' (origin
+        ``world/Sp``, following the frame, sized from r'), the scenario's top view if it has
+        one.  Right, first tab: :func:`story_series` but the scalars; then the scalars, the
+        logged S components, the S' components.  Every plot shows the whole run and has its
+        unit in the title.
+    """
     import rerun.blueprint as rrb
 
     L = layout or LAYOUT

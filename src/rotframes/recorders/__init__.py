@@ -38,8 +38,23 @@ def _writer(path: Path) -> Callable[..., None]:
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:
-    """``"PARENT:CHILD"`` -> the names of S and S' in the MCAP's /tf and arrows (default
-    ``("S", "Sp")``); RecordError on anything else."""
+    """The names of S and S' in the MCAP's /tf and arrows, from ``--frames``.
+
+    Parameters
+    ----------
+    text : str or None
+        ``"PARENT:CHILD"``, or None for the default.
+
+    Returns
+    -------
+    tuple of str
+        ``(parent, child)``, default ``("S", "Sp")``.
+
+    Raises
+    ------
+    RecordError
+        Anything but two different non-empty names around one colon.
+    """
     if text is None:
         return ("S", "Sp")
     parent, sep, child = text.partition(":")

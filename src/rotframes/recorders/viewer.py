@@ -47,8 +47,15 @@ def _spawn(headless: bool = False) -> str:
 
 
 def send_run(run: Run, rec: rr.RecordingStream) -> None:
-    """Log ``run`` to the recording stream ``rec`` (connected to a viewer) with the layout
-    and blueprint of :func:`rotframes.recorders.rrd.write_rrd`."""
+    """Log a run to a recording stream as :func:`rotframes.recorders.rrd.write_rrd` does.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+    rec : rerun.RecordingStream
+        A stream connected to a viewer; the blueprint is sent as its active one.
+    """
     from rotframes.recorders import rrd
 
     rec.send_blueprint(rrd.blueprint(run), make_active=True, make_default=True)
@@ -63,10 +70,27 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
 
 def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
          port: int | None = None, connect: str | None = None) -> None:
-    """Show ``run`` (loaded from ``path``, which names it) in a Rerun viewer: a native one
-    it spawns (default), the web viewer served on ``port`` (``web=True``; runs until
-    interrupted), or the running viewer at the gRPC URL ``connect``
-    (``rerun+http://127.0.0.1:9876/proxy``)."""
+    """Show a run in a Rerun viewer with the full blueprint.
+
+    Parameters
+    ----------
+    run : Run
+        The run (loaded from a .rrd or .mcap log).
+    path : path-like
+        The file it was loaded from (names the recording).
+    web : bool
+        Serve the web viewer (on ``port``) and run until interrupted.
+    port : int, optional
+        Port of the web viewer.
+    connect : str, optional
+        gRPC URL of a running viewer (``rerun+http://127.0.0.1:9876/proxy``); default: spawn
+        a native viewer.
+
+    Raises
+    ------
+    RotframesError
+        No viewer executable, or the viewer cannot be reached.
+    """
     from rotframes.schemas.rrd import APPLICATION_ID
 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())

@@ -6,7 +6,7 @@ The measure (:func:`screen_measure`): the background is the most common colour o
 screenshot (RGB quantised to 16 levels); a pixel is *away* from it when one channel differs
 by more than 0.15.  A view passes when its background is the viewer's dark one (every
 channel below 0.2) and 0.2% <= away <= 35%: an empty view (nothing drawn but the faint grid)
-has ~0%, a view drowned in giant polygons has a bright background (the 0.40 release drew
+has ~0%, a view drowned in giant polygons has a bright background (the S view scales used to draw
 Foucault's S' view 43% purple and cyan polygons).  Measured on the views of the 21 scenarios:
 0.4% (the top's axis from above, a thin curve) to 6% (the globe of the Earth scenarios).
 
@@ -170,3 +170,22 @@ def test_view_command_sends_an_mcap_with_the_full_blueprint(viewer, tmp_path: Pa
     names = {v.name for v in state.views}
     assert "libration angles of the dumbbell [deg]" in names, names
     _check_views(viewer, run, "mcap_dumbbell-satellite", _outdir(tmp_path))
+
+
+def test_the_measure_tells_empty_and_flooded_from_a_picture(tmp_path: Path) -> None:
+    """Synthetic screenshots: the viewer's dark background with a few lines passes; the
+    background alone (empty) and a view half covered by one bright colour (flooded) fail."""
+    import matplotlib.image as mpimg
+
+    dark = np.full((200, 300, 3), 0.07)
+    picture = dark.copy()
+    picture[100, 20:280] = picture[40:160, 150] = (1.0, 0.8, 0.3)  # two lines, ~0.6%
+    flooded = dark.copy()
+    flooded[:, :170] = (0.67, 0.47, 0.93)
+    for name, img in (("picture", picture), ("empty", dark), ("flooded", flooded)):
+        mpimg.imsave(tmp_path / f"{name}.png", img)
+    bg, away = screen_measure(tmp_path / "picture.png")
+    assert bg.max() < DARK and MIN_AWAY <= away <= MAX_AWAY
+    assert screen_measure(tmp_path / "empty.png")[1] < MIN_AWAY
+    bg, away = screen_measure(tmp_path / "flooded.png")
+    assert bg.max() >= DARK and away > MAX_AWAY

@@ -299,13 +299,13 @@ class Series:
     values: Array
 
 
-_ANGLES = {"theta", "phi", "psi", "azimuth", "pitch", "roll", "lambda_axis"}
+_ANGLES = {"theta", "phi", "psi", "azimuth", "pitch", "roll", "lambda_axis", "delta"}
 _SCALAR_UNITS = {
     "phi_dot": "rad/s", "theta_dot": "rad/s", "psi_dot": "rad/s", "orbit_rate": "rad/s",
     "tension": "N", "tension_linear": "N", "f1": "N", "f2": "N",
     "energy": "J", "E": "J", "T": "J", "jacobi": "J",
     "east": "m", "north": "m", "height": "m", "east_estimate": "m", "r_cog": "m",
-    "dr_cog": "m", "delta": "m", "cms_accel_defect": "m/s²",
+    "dr_cog": "m", "cms_accel_defect": "m/s²",
 }
 _GROUP_TITLE = {"deg": "angles", "rad/s": "angular rates", "N": "tension and forces",
                 "J": "energy", "m": "lengths", "m/s²": "accelerations", "": "scalars"}
@@ -379,6 +379,24 @@ def _scenario_series(run: Run, idx: np.ndarray) -> list[Series]:
             ["pitch (in the orbit plane)", "roll (toward the orbit normal)"],
             [(255, 150, 40), (60, 150, 255)], [2.0, 2.0],
             np.degrees(np.stack([run.scalars["pitch"][idx], run.scalars["roll"][idx]], 1))))
+    sc = run.scalars
+    if name == "simple-pendulum" and "theta" in sc:
+        out.append(Series(f"{_ROOT}/story/swing", "swing angle θ from straight down [deg]",
+                          ["θ"], [(255, 150, 40)], [2.0], np.degrees(sc["theta"][idx])[:, None]))
+    if name == "tethered-pair" and "tension" in sc and "tension_linear" in sc:
+        out.append(Series(
+            f"{_ROOT}/story/tension", "tether tension: exact vs 3mω²Δr (8.6) [N]",
+            ["tension", "3 m ω² Δr"], [(255, 150, 40), (60, 150, 255)], [2.5, 1.5],
+            np.stack([sc["tension"][idx], sc["tension_linear"][idx]], 1)))
+    if name == "dumbbell-cog" and "dr_cog" in sc:
+        out.append(Series(
+            f"{_ROOT}/story/cog", "centre of gravity beyond the centre of mass: r_cog − b0 [m]",
+            ["r_cog − b0"], [(255, 150, 40)], [2.0], sc["dr_cog"][idx][:, None]))
+    if {"phi", "theta", "psi"} <= set(sc) and meta.get("angular_momentum") != "I omega":
+        out.append(Series(
+            f"{_ROOT}/story/euler", "Euler angles φ, θ, ψ of S' (zxz) [deg]", ["φ", "θ", "ψ"],
+            [(255, 150, 40), (60, 150, 255), (80, 220, 120)], [2.0] * 3,
+            np.degrees(np.stack([sc["phi"][idx], sc["theta"][idx], sc["psi"][idx]], 1))))
     if meta.get("angular_momentum") == "I omega" and "omega" in run:
         w = run.in_Sp("omega")[idx]
         out.append(Series(
@@ -586,6 +604,13 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
                  if name == "foucault" else "the bob seen from above (N up) [m]")
         out.append(TopView("Sp", "top", title, run.in_Sp("rp")[idx], arrow_rgb("rp"),
                            eye_up(conv["Sp"]), (1.0, 0.0, 0.0)))
+    if name == "larmor" and "rp" in run:
+        out.append(TopView("Sp", "top", "Larmor: the path in S', turning at the Larmor rate, "
+                           "from above [m]", run.in_Sp("rp")[idx], arrow_rgb("rp"),
+                           eye_up(conv["Sp"]), (0.0, 1.0, 0.0)))
+    if name.startswith("turntable-") and "r" in run:
+        out.append(TopView("S", "top", "the path in S seen from above (§15) [m]", run["r"][idx],
+                           (255, 200, 80), eye_up(conv["S"]), (0.0, 1.0, 0.0)))
     if name in ("heavy-top", "rigid-rotor", "rigid-body"):
         out.append(TopView("S", "top", "symmetry axis e'3 seen from above in S: precession "
                            "and nutation [1]", run.R[idx, 2, :], (200, 110, 255),

@@ -26,7 +26,7 @@ SHOTS = (
     ("earth-surface", "earth-surface", {}, 1000, None, ("S (inertial)",)),
     ("dumbbell-satellite", "dumbbell-satellite", {}, 2000, None, ("all",)),
     ("heavy-top", "heavy-top", {}, 4000, None, ("S (inertial)", "symmetry axis")),
-    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("S (inertial)",
+    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("the path in S",
                                                               "S' (rotating)")),
 )
 

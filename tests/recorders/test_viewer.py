@@ -8,7 +8,7 @@ by more than 0.15.  A view passes when its background is the viewer's dark one (
 channel below 0.2) and 0.2% <= away <= 35%: an empty view (nothing drawn but the faint grid)
 has ~0%, a view drowned in giant polygons has a bright background (the S view scales used to draw
 Foucault's S' view 43% purple and cyan polygons).  Measured on the views of the 21 scenarios:
-0.4% (the top's axis from above, a thin curve) to 6% (the globe of the Earth scenarios).
+0.35% (a straight path seen from above, a thin line) to 6% (the globe of the Earth scenarios).
 
 One viewer serves every scenario: after each file is opened its blueprint is reset to the
 file's default (a viewer keeps the blueprint, cameras included, of the previous recording

@@ -74,6 +74,8 @@ def test_scale_groups_keep_small_series_off_the_axis() -> None:
     groups = views.scale_groups({"v": 300.0, "vp": 0.3, "v_Sp": 0.29, "vp_S": 0.31, "z": 0.0})
     assert groups == [["v"], ["vp_S", "vp", "v_Sp", "z"]]
     assert views.scale_groups({"a": 1.0, "b": 20.0}) == [["b", "a"]]
+    assert views.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}) == [["a"], ["b", "c"]]
+    assert views.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}, most=3) == [["a"], ["b"], ["c"]]
 
 
 def test_swing_plane_turns_at_the_foucault_rate() -> None:

@@ -428,7 +428,8 @@ def _scalar_groups(run: Run, idx: np.ndarray) -> list[Series]:
 SCALE_RATIO = 30.0
 
 
-def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list[list[str]]:
+def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO, most: int = 2
+                 ) -> list[list[str]]:
     """Group series so that none lies flat on the axis of its plot.
 
     Parameters
@@ -437,12 +438,15 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list
         The largest value of each series (>= 0).
     ratio : float
         Largest ratio of sizes within a group.
+    most : int
+        Most groups (plots); the smaller groups beyond are merged into the last one.
 
     Returns
     -------
     list of list of str
         Groups, largest first, sizes descending within each; within a group the largest is
-        at most ``ratio`` times the smallest nonzero one; series of size 0 join the last.
+        at most ``ratio`` times the smallest nonzero one (but in the last of ``most``);
+        series of size 0 join the last.
     """
     nonzero = sorted((n for n in sizes if sizes[n] > 0), key=lambda n: -sizes[n])
     groups: list[list[str]] = []
@@ -451,6 +455,8 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO) -> list
             groups[-1].append(n)
         else:
             groups.append([n])
+    if len(groups) > most:  # beyond the second plot: the negligible ones, shown with it
+        groups[most - 1:] = [[n for g in groups[most - 1:] for n in g]]
     zeros = [n for n in sizes if not sizes[n] > 0]
     if zeros:
         (groups[-1] if groups else groups.append([]) or groups[-1]).extend(zeros)

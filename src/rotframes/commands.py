@@ -90,18 +90,26 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    loaded = load_file(args.file)
+    from rotframes.replay.foreign.frontend import provenance_lines, selection_of
+
+    loaded = load_file(args.file, **vars(selection_of(args)))
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
-    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else format_snapshot(snap))
+    if args.json:
+        snap["provenance"] = loaded.run.meta.get("provenance")
+    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
+          "\n".join([format_snapshot(snap), *provenance_lines(loaded.run)]))
     return EXIT_OK
 
 
 def _check_one(path: str, window: int | None, keep: bool,
-               jobs: int | None = None) -> tuple[Any, str | None]:
+               jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
+    from rotframes.replay.foreign.frontend import selection_of
+
     try:
-        return check(path, window=window, keep_residuals=keep, jobs=jobs), None
+        sel = vars(selection_of(args)) if args is not None else {}
+        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
     except RotframesError as exc:
         return None, str(exc)
 
@@ -115,7 +123,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "ok": False, "error": err})
@@ -170,8 +178,25 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
-    plot_paths(load_file(args.file).run, out)
+    from rotframes.replay.foreign.frontend import selection_of
+
+    plot_paths(load_file(args.file, **vars(selection_of(args))).run, out)
     print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
+    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection_of, with_measured
+
+    validate_paths(tuple(args.output), args.force)
+    if not is_foreign(args.file):
+        raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
+    mp = map_file(args.file, selection_of(args))
+    for rec in record(with_measured(mp), *args.output, force=args.force):
+        print(rec.line())
+    for issue in mp.issues:
+        print(f"  stamps: {issue}")
     return EXIT_OK
 
 

@@ -197,3 +197,24 @@ def test_view_of_a_missing_file_is_one_line(tmp_path: Path, capsys) -> None:
     assert main(["view", str(tmp_path / "none.mcap")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "none.mcap" in err
+
+
+def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
+    """A ROS 2 odometry log (no rotframes metadata) loads into a Run that the views, the
+    blueprint and the .rrd writer take as they are (z up, no story of its own)."""
+    from rotframes.recorders.rrd import write_rrd
+    from rotframes.replay.load import load_file
+    from tests.replay.foreign.conftest import make_motion
+    from tests.replay.foreign.writers import odometry_msgs, write_ros2_mcap
+
+    m = make_motion(300, 50.0)
+    path = write_ros2_mcap(tmp_path / "odom.mcap", {"/odom": (
+        "nav_msgs/msg/Odometry", odometry_msgs(m.t_ns, m.position, m.quat, m.linear,
+                                              m.angular, "odom", "base_link"))})
+    run = load_file(path).run
+    assert views.coordinates(run) == {"S": "z-up", "Sp": "z-up"}
+    scales = views.view_scales(run)
+    assert scales["S"].size > 0 and scales["Sp"].size > 0
+    assert views.blueprint(run) is not None
+    write_rrd(run, tmp_path / "odom.rrd")
+    assert rotframes.load(tmp_path / "odom.rrd").n == run.n

@@ -1,5 +1,6 @@
 """The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
-compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
+compare, plot, view, foxglove-layout, demo, sweep.  Each returns an exit code
+(:mod:`rotframes.exitcodes`); bad input
 raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
 matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
 is optional)."""
@@ -18,7 +19,7 @@ from rotframes.api import check
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
-from rotframes.recorders import record, validate_paths
+from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
 from rotframes.replay.load import load, load_file
@@ -79,9 +80,10 @@ def summary(run: Any) -> str:
 
 def cmd_record(args: argparse.Namespace) -> int:
     validate_paths(tuple(args.output), args.force)  # before simulating
+    frames = parse_frames(args.frames)
     run = simulate_from_args(args)
     show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
-    for rec in record(run, *args.output, force=args.force,
+    for rec in record(run, *args.output, force=args.force, frames=frames,
                       progress=lambda p: ProgressBar(p.name, show)):
         print(rec.line())
     return EXIT_OK
@@ -226,6 +228,24 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"  Foxglove: open {paths[1]} (3D panel: /tf and /rotframes/arrows)\n"
           f"  figure: {out / 'demo.png'}")
     return code if not diffs else EXIT_FAIL
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from rotframes.recorders.viewer import view
+
+    loaded = load_file(args.file)
+    if not loaded.complete:
+        print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
+    view(loaded.run, args.file, web=args.web, port=args.port)
+    return EXIT_OK
+
+
+def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    from rotframes.recorders.foxglove_layout import write_layout
+
+    out = write_layout(args.file, args.output)
+    print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")
+    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -42,7 +42,7 @@ from rotframes.schemas.mcap import (
 
 #: Keys of the ``rotframes`` Metadata record (a log without ``crc32`` holds only these).
 METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scalars", "steps",
-                 "state_topic", CRC_KEY)
+                 "state_topic", "frames", "view_coordinates", "view_sizes", CRC_KEY)
 #: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
 GROUP_CHUNKS = 8
 #: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).

@@ -171,10 +171,18 @@ _META_REWRITES = {
     "scalars not a list": lambda m: {**m, "scalars": "7"},
     "meta broken JSON": lambda m: {**m, "meta": m["meta"][:-3]},
     "meta a list": lambda m: {**m, "meta": "[1, 2]"},
-    "params wrong type": lambda m: {**m, "meta": m["meta"].replace('"params": {',
-                                                                   '"params": [{', 1)},
+    "params wrong type": lambda m: {**m, "meta": _json_set(m["meta"], "params", 5)},
+    "mass a string": lambda m: {**m, "meta": _json_set(m["meta"], "mass", "heavy")},
     "record renamed": None,
 }
+
+
+def _json_set(text: str, key: str, value: object) -> str:
+    import json
+
+    d = json.loads(text)
+    d[key] = value
+    return json.dumps(d)
 
 
 def _rewrite_mcap_metadata(src: Path, dst: Path, change) -> None:

@@ -407,9 +407,19 @@ def _dynamics(p: Planes, t: Array, keep: bool) -> list[Item]:
         except ExpressionError as exc:  # the metadata promises what the log cannot show
             out.append(failed(f"conserved {qname} = {expr}", "dynamics", str(exc), qname))
             continue
-        val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
-        mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
-        out.append(Conserved(f"conserved {qname} = {expr}", qname, t, val, mag))
+        key = f"conserved {qname} = {expr}"
+        try:
+            val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
+            mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
+        except (ValueError, TypeError):
+            out.append(failed(key, "dynamics", f"gives shape {np.shape(val)}, not one value "
+                              "per sample", qname))
+            continue
+        if not (np.isfinite(val).all() and np.isfinite(mag).all()):
+            i = int(np.flatnonzero(~(np.isfinite(val) & np.isfinite(mag)))[0])
+            out.append(failed(key, "dynamics", f"not finite at t = {t[i]:.6g} s", qname))
+            continue
+        out.append(Conserved(key, qname, t, val, mag))
     return out
 
 

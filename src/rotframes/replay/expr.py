@@ -30,6 +30,11 @@ class ExpressionError(RotframesError, ValueError):
 
 Val = tuple[Any, Any]  # (value, magnitude bound), numpy arrays or floats
 
+#: Longest expression accepted (characters), and deepest nesting of its syntax tree: a
+#: metadata expression is a formula, and these bounds keep parsing and evaluation small.
+MAX_LENGTH = 2000
+MAX_DEPTH = 40
+
 
 def _dot(a: Val, b: Val) -> Val:
     return np.sum(a[0] * b[0], axis=-1), np.sum(a[1] * b[1], axis=-1)
@@ -74,22 +79,61 @@ FUNCTIONS: dict[str, Callable[..., Val]] = {
 }
 
 
+def _short(expr: str) -> str:
+    return repr(expr) if len(expr) <= 60 else repr(expr[:57] + "...")
+
+
+def _depth(node: ast.AST, limit: int) -> int:
+    """Depth of the tree below ``node``, counted iteratively, stopping past ``limit``."""
+    deepest, stack = 0, [(node, 1)]
+    while stack:
+        n, d = stack.pop()
+        deepest = max(deepest, d)
+        if deepest > limit:
+            return deepest
+        stack.extend((c, d + 1) for c in ast.iter_child_nodes(n))
+    return deepest
+
+
 def evaluate(expr: str, names: Mapping[str, Any]) -> Val:
-    """Evaluate ``expr`` over ``names`` (name -> array or float); (value, magnitude)."""
+    """Evaluate ``expr`` over ``names`` (name -> array or float); (value, magnitude).
+
+    Arithmetic is IEEE float64 throughout (an overflow gives inf, 0/0 gives nan: the
+    caller judges non-finite values), and the expression's length and nesting are bounded
+    (:data:`MAX_LENGTH`, :data:`MAX_DEPTH`), so no expression can raise anything but
+    :class:`ExpressionError`, or run long.
+    """
+    if not isinstance(expr, str):
+        raise ExpressionError(f"expression {expr!r} is not a string")
+    if len(expr) > MAX_LENGTH:
+        raise ExpressionError(f"expression {_short(expr)}: {len(expr)} characters, more "
+                              f"than {MAX_LENGTH}")
     try:
         tree = ast.parse(expr, mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"expression {expr!r}: {exc.msg}") from None
-    return _eval(tree.body, names, expr)
+        raise ExpressionError(f"expression {_short(expr)}: {exc.msg}") from None
+    except (RecursionError, MemoryError, ValueError):
+        raise ExpressionError(f"expression {_short(expr)}: nested too deeply") from None
+    if _depth(tree.body, MAX_DEPTH) > MAX_DEPTH:
+        raise ExpressionError(f"expression {_short(expr)}: nested more than {MAX_DEPTH} deep")
+    try:
+        with np.errstate(all="ignore"):
+            return _eval(tree.body, names, _short(expr))
+    except (ValueError, TypeError, IndexError, ArithmeticError) as exc:
+        raise ExpressionError(f"expression {_short(expr)}: {exc}") from None
 
 
 def _eval(node: ast.AST, names: Mapping[str, Any], expr: str) -> Val:
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
             and not isinstance(node.value, bool):
-        return float(node.value), abs(float(node.value))
+        try:
+            value = np.float64(node.value)
+        except OverflowError:  # an integer literal beyond float64
+            value = np.float64(np.inf)
+        return value, abs(value)
     if isinstance(node, ast.Name):
         if node.id not in names:
-            raise ExpressionError(f"expression {expr!r}: unknown name {node.id!r}")
+            raise ExpressionError(f"expression {expr}: unknown name {node.id!r}")
         v = names[node.id]
         if isinstance(v, np.ndarray) and v.ndim == 2 and v.shape[-1] == 3:
             # a vector's components carry the rounding of its size (they come from rotations)
@@ -112,18 +156,18 @@ def _eval(node: ast.AST, names: Mapping[str, Any], expr: str) -> Val:
         if isinstance(node.op, ast.Div):
             return a[0] / b[0], a[1] / np.abs(b[0])
         if isinstance(node.op, ast.Pow):
-            if not isinstance(b[0], float):
-                raise ExpressionError(f"expression {expr!r}: exponent must be a number")
+            if np.ndim(b[0]) != 0:
+                raise ExpressionError(f"expression {expr}: exponent must be a number")
             return a[0] ** b[0], np.abs(a[1]) ** b[0]
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
         f = FUNCTIONS.get(node.func.id)
         if f is None:
-            raise ExpressionError(f"expression {expr!r}: unknown function {node.func.id!r}")
+            raise ExpressionError(f"expression {expr}: unknown function {node.func.id!r}")
         args = [_eval(a, names, expr) for a in node.args]
         try:
             return f(*args)
         except (TypeError, ValueError) as exc:
-            raise ExpressionError(f"expression {expr!r}: {node.func.id}: {exc}") from None
+            raise ExpressionError(f"expression {expr}: {node.func.id}: {exc}") from None
     if isinstance(node, ast.Subscript):
         v, m = _eval(node.value, names, expr)
         sl = node.slice
@@ -131,12 +175,12 @@ def _eval(node: ast.AST, names: Mapping[str, Any], expr: str) -> Val:
         idx = []
         for it in items:
             if not (isinstance(it, ast.Constant) and isinstance(it.value, int)):
-                raise ExpressionError(f"expression {expr!r}: subscripts must be integers")
+                raise ExpressionError(f"expression {expr}: subscripts must be integers")
             idx.append(it.value)
         key = (Ellipsis, *idx)
         try:
             return v[key], m[key]
         except (IndexError, TypeError):
-            raise ExpressionError(f"expression {expr!r}: bad subscript {idx}") from None
-    raise ExpressionError(f"expression {expr!r}: unsupported syntax "
+            raise ExpressionError(f"expression {expr}: bad subscript {idx}") from None
+    raise ExpressionError(f"expression {expr}: unsupported syntax "
                           f"{type(node).__name__}")

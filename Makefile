@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP_DEMO := $(VENV)/.installed-demo
 STAMP_TEST := $(VENV)/.installed-test
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench fuzz clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -28,7 +28,12 @@ test: $(STAMP_TEST)
 	$(BIN)/python -m pytest
 
 bench: $(STAMP_TEST)
-	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done
+	for f in benchmarks/*.py; do case $$f in *fuzz*) continue;; esac; $(BIN)/python $$f || exit 1; done
+
+# coverage-guided fuzzing of both readers (atheris); FUZZ_ARGS e.g. -max_total_time=600
+fuzz: $(STAMP_TEST)
+	$(BIN)/python -m pip install --quiet 'atheris>=2.3'
+	cd $$(mktemp -d) && $(CURDIR)/$(BIN)/python $(CURDIR)/benchmarks/fuzz_readers.py $(FUZZ_ARGS)
 
 clean:
 	rm -rf $(VENV) demo .pytest_cache .ruff_cache

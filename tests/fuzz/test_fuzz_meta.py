@@ -93,3 +93,17 @@ def test_random_conserved_expressions(expr) -> None:
     run = _with_meta(conserved={"q": expr}, mass=2.0)
     out = sandboxed(lambda: _report_lines(run), timeout=60)
     assert out.kind in ("value", "error"), f"{expr!r}: {out.kind} {out.value} {out.detail}"
+
+
+@pytest.mark.parametrize("key,value,word", [
+    ("mass", "heavy", "mass"), ("integration", "dop853", "integration"),
+    ("conserved", ["0.5*m"], "conserved"), ("inertia", [1, "a", 3], "inertia"),
+    ("angular_momentum", "spin", "angular_momentum"), ("inertial", "yes", "inertial"),
+])
+def test_a_wrong_metadata_key_fails_the_metadata_line(key, value, word) -> None:
+    rep = rotframes.check(_with_meta(**{key: value}), jobs=1)
+    line = next(r for r in rep.results if r.name == "metadata")
+    assert line.status == "fail" and word in str(line.detail), line
+    assert not rep.ok
+    clean = next(r for r in rotframes.check(BASE, jobs=1).results if r.name == "metadata")
+    assert clean.status == "pass"

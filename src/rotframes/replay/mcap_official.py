@@ -6,7 +6,7 @@ is always on: the library otherwise returns silently corrupted values after a fl
 A file with a summary is read with ``make_reader``; one without (an interrupted recording)
 is salvaged with ``NonSeekingReader(..., validate_crcs=True).iter_messages(
 log_time_order=False)``, which yields every complete chunk before failing on the cut one.
-About 40,000 messages/s: one Python decode per message is the cost of generality.
+One Python decode per message is the cost of generality (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -22,10 +22,13 @@ from mcap.stream_reader import CRCValidationError
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders.mcap_schema import STATE_SCHEMA_NAME, vector_field_numbers
 from rotframes.schemas import NAMES, SCHEMA_VERSION
-
-STATE_TOPIC, METADATA_NAME = "/rotframes/state", "rotframes"
+from rotframes.schemas.mcap import (
+    METADATA_NAME,
+    STATE_SCHEMA_NAME,
+    STATE_TOPIC,
+    vector_field_numbers,
+)
 
 
 def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, bool, str]:
@@ -81,8 +84,9 @@ def _messages(path: Path, f: Any) -> tuple[list[Any], dict[str, str] | None, boo
     return decoded, metadata, False, ended
 
 
-def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Columns {t, R, vectors, vectors_Sp, scalars, meta} and info, via the official decoder."""
+def read_official(path: Path) -> tuple[dict[str, Any], bool, int | None, str]:
+    """Columns {t, R, vectors, vectors_Sp, scalars, meta} via the official decoder, whether
+    the file was complete, the steps its metadata announces, and how it ended."""
     try:
         with open(path, "rb") as f:
             msgs, metadata, complete, ended = _messages(path, f)
@@ -129,9 +133,7 @@ def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     arr = np.array(sc, dtype=np.float64).reshape(len(msgs), k)
     cols["scalars"] = {name: arr[:, i].copy() for i, name in enumerate(scalars_names)}
     expected = int(metadata["steps"]) if metadata and "steps" in metadata else None
-    info = {"complete": complete, "steps": len(msgs), "expected_steps": expected,
-            "decoder": "protobuf", "message": ended}
-    return cols, info
+    return cols, complete, expected, ended
 
 
 __all__ = ["read_official"]

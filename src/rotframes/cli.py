@@ -7,13 +7,18 @@ exit 1 when the files disagree with the physics or with each other.
 from __future__ import annotations
 
 import argparse
+import io
+import os
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any
 
 from rotframes import commands
 from rotframes._version import __version__
 from rotframes.errors import RotframesError
-from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -102,21 +107,94 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _PipeSafe(io.TextIOBase):
+    """stdout that, once its reader has gone (``rotframes check F | head``), drops what is
+    still printed instead of raising, so the command finishes and its exit code stands."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream, self.closed_by_reader = stream, False
+
+    def _gone(self) -> None:
+        self.closed_by_reader = True
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:  # the interpreter's last flush at exit must not fail either
+            os.dup2(devnull, self._stream.fileno())
+        except (OSError, ValueError):
+            pass
+        finally:
+            os.close(devnull)
+
+    def write(self, text: str) -> int:
+        if not self.closed_by_reader:
+            try:
+                self._stream.write(text)
+            except BrokenPipeError:
+                self._gone()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.closed_by_reader:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._gone()
+
+    def isatty(self) -> bool:
+        return bool(self._stream.isatty())
+
+    def fileno(self) -> int:
+        return int(self._stream.fileno())
+
+
+@contextmanager
+def _one_line_warnings(command: str) -> Iterator[None]:
+    """Warnings (a recovered prefix, ...) as one line each: ``rotframes CMD: warning: ...``."""
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        text = " ".join(str(message).split())
+        print(f"rotframes {command}: warning: {text}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rotframes`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = getattr(commands, f"cmd_{args.command}")
+    stdout = sys.stdout
+    sys.stdout = _PipeSafe(stdout)
     try:
-        return handler(args)
+        with _one_line_warnings(args.command):
+            return handler(args)
     except RotframesError as exc:
-        print(f"rotframes {args.command}: error: {exc}", file=sys.stderr)
+        print(f"rotframes {args.command}: error: {_line(str(exc))}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # the machine's answer (disk full, permission): one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"rotframes {args.command}: error: {_line(where + (exc.strerror or str(exc)))}",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print(f"rotframes {args.command}: error: out of memory", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"rotframes {args.command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BrokenPipeError:
-        return EXIT_OK
+    finally:
+        try:
+            sys.stdout.flush()
+        finally:
+            sys.stdout = stdout
+
+
+def _line(text: str) -> str:
+    """One printable line: newlines folded, control characters and raw bytes escaped."""
+    text = " ".join(text.split())
+    return text if text.isprintable() else text.encode("unicode_escape").decode("ascii")
 
 
 if __name__ == "__main__":

@@ -14,11 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.api import check
-from rotframes.errors import ParameterError, RotframesError
+from rotframes.api import check, validate_window_jobs
+from rotframes.errors import RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record, validate_paths
+from rotframes.recorders.files import writable, writable_folder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
 from rotframes.replay.load import load, load_file
@@ -105,10 +106,10 @@ def _check_one(path: str, window: int | None, keep: bool,
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    for opt in ("window", "jobs"):
-        value = getattr(args, opt)
-        if value is not None and value < 1:
-            raise ParameterError(f"--{opt} {value}: must be >= 1")
+    validate_window_jobs(args.window, args.jobs)
+    for out in (args.json, args.residuals):  # before any report is printed
+        if out:
+            writable(out)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
@@ -168,6 +169,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
+    writable(out)
     plot_paths(load_file(args.file).run, out)
     print(f"wrote {out}")
     return EXIT_OK
@@ -176,8 +178,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from rotframes.replay.plot import plot_paths
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(args.out)
     run = simulate(args.scenario)
     print(summary(run))
     paths = [out / "demo.rrd", out / "demo.mcap"]

@@ -34,7 +34,8 @@ class Outcome:
     Attributes
     ----------
     kind : ``"value"`` (returned), ``"error"`` (raised a RotframesError), ``"exception"``
-        (raised anything else), ``"signal"`` (killed or aborted), ``"timeout"``.
+        (raised anything else), ``"signal"`` (killed or aborted), ``"timeout"``,
+        ``"leftover"`` (returned, but left processes of its own running).
     value : the returned value (pickled back), or the error's message.
     warnings : messages of the warnings raised during the call.
     detail : traceback, signal number or exit status, for assertion messages.
@@ -87,7 +88,8 @@ def sandboxed(fn: Callable[[], Any], timeout: float = TIME_LIMIT) -> Outcome:
     sys.stderr.flush()
     r, w = os.pipe()
     pid = os.fork()
-    if pid == 0:  # child
+    if pid == 0:  # child: its own process group, so that whatever it forks can be found
+        os.setpgid(0, 0)
         os.close(r)
         code = 0
         try:
@@ -118,6 +120,7 @@ def sandboxed(fn: Callable[[], Any], timeout: float = TIME_LIMIT) -> Outcome:
         if timed_out:
             os.kill(pid, signal.SIGKILL)
         _, status = os.waitpid(pid, 0)
+        leftover = _reap_group(pid)
     if timed_out:
         return Outcome("timeout", detail=f"no result after {timeout} s")
     if os.WIFSIGNALED(status):
@@ -126,4 +129,29 @@ def sandboxed(fn: Callable[[], Any], timeout: float = TIME_LIMIT) -> Outcome:
         return Outcome("signal", detail=f"child exited with status {os.WEXITSTATUS(status)} "
                                         "without a result")
     kind, value, detail, msgs = pickle.loads(b"".join(chunks))
+    if leftover:
+        return Outcome("leftover", value, msgs, f"{leftover} process(es) of the call still "
+                                                "running after it returned (killed)")
     return Outcome(kind, value, msgs, detail)
+
+
+def _reap_group(pgid: int) -> int:
+    """Kill what is left of the child's process group (forked workers that outlived it);
+    return how many processes there were."""
+    left = 0
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            left += 1
+    if left:
+        try:
+            os.killpg(pgid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return left

@@ -42,9 +42,10 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
                               "use .rrd or .mcap")
         if path in out:
             raise RecordError(f"{path}: given twice")
+        writable(path)
         if path.exists() and not force:
             raise RecordError(f"{path}: exists (use --force to overwrite)")
-        out.append(writable(path))
+        out.append(path)
     return out
 
 
@@ -52,14 +53,45 @@ def writable(path: str | os.PathLike[str]) -> Path:
     """``path`` as a Path if a file can be written there (not a directory, in an existing,
     writable folder); RecordError naming it otherwise."""
     path = Path(path)
-    if path.is_dir():
-        raise RecordError(f"{path}: is a directory")
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise RecordError(f"{path}: folder {parent} does not exist")
+    try:
+        if path.is_dir():
+            raise RecordError(f"{path}: is a directory")
+        if not parent.is_dir():
+            raise RecordError(f"{path}: folder {parent} does not exist")
+        longest = os.pathconf(parent, "PC_NAME_MAX")
+    except OSError as exc:
+        raise RecordError(f"{_short(path)}: {exc.strerror or exc}") from None
+    # the longest name the writers make is NAME.part
+    if len(os.fsencode(path.name + ".part")) > longest:
+        raise RecordError(f"{_short(path)}: file name longer than the {longest} bytes "
+                          "this folder allows")
     if not os.access(parent, os.W_OK):
         raise RecordError(f"{path}: folder {parent} is not writable")
     return path
+
+
+def writable_folder(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path of a folder that exists or can be made (its nearest existing
+    ancestor is a writable folder), made now; RecordError naming it otherwise."""
+    folder = Path(path)
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise RecordError(f"{folder}: exists and is not a folder")
+        ancestor = folder
+        while not ancestor.exists():
+            ancestor = ancestor.parent
+        if not ancestor.is_dir() or not os.access(ancestor, os.W_OK):
+            raise RecordError(f"{folder}: cannot be made in {ancestor} (not a writable folder)")
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordError(f"{_short(folder)}: {exc.strerror or exc}") from None
+    return folder
+
+
+def _short(path: Path) -> str:
+    text = str(path)
+    return text if len(text) <= 120 else text[:60] + "..." + text[-40:]
 
 
 def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:

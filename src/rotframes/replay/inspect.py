@@ -4,12 +4,15 @@ forces (8.1.8), both from :mod:`rotframes.kinematics`."""
 
 from __future__ import annotations
 
+import math
 import unicodedata
 from typing import Any
 
 import numpy as np
 
+from rotframes.errors import ParameterError
 from rotframes.kinematics import acceleration_split, fictitious_forces
+from rotframes.replay.checks.meta import read_meta
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE
 
@@ -27,9 +30,20 @@ def _pad(text: str, width: int) -> str:
 
 
 def snapshot(run: Run, time: float) -> dict[str, Any]:
-    """Everything at the sample nearest ``time``, as plain JSON types."""
+    """Everything at the sample nearest ``time``, as plain JSON types.
+
+    Raises
+    ------
+    ParameterError
+        ``time`` is not finite or lies outside the log's span by more than a step.
+    """
+    t0, t1 = float(run.t[0]), float(run.t[-1])
+    step = (t1 - t0) / max(run.n - 1, 1)
+    if not math.isfinite(time) or not t0 - step <= time <= t1 + step:
+        raise ParameterError(f"--at {time!r}: outside the log's time span "
+                             f"{t0:.6g} .. {t1:.6g} s")
     i = run.index_at(time)
-    m = float(run.meta.get("mass", 1.0) or 1.0)
+    m = read_meta(run.meta).mass or 1.0
     quantities = []
     for name in run.names():
         q = CATALOGUE[name]

@@ -31,6 +31,8 @@ from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
 MAX_STEPS = 100_000_000
+#: Longest duration a log can hold: both formats stamp samples in int64 nanoseconds.
+MAX_T_END = (2**63 - 1) / 1e9
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,8 @@ class Param:
     choices: tuple[str, ...] = ()
     positive: bool = False
     nonnegative: bool = False
+    #: closed interval the value must lie in (a latitude, an obliquity), or None
+    bounds: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -134,6 +138,9 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
         raise ParameterError(f"{where} = {v!r} must be > 0")
     if p.nonnegative and v < 0:
         raise ParameterError(f"{where} = {v!r} must be >= 0")
+    if p.bounds is not None and not p.bounds[0] <= v <= p.bounds[1]:
+        raise ParameterError(f"{where} = {v!r} {p.unit}".rstrip()
+                             + f" is outside [{p.bounds[0]:g}, {p.bounds[1]:g}]")
     if p.kind == "int":
         if v != int(v):
             raise ParameterError(f"{where} = {value!r} is not an integer")
@@ -171,6 +178,9 @@ def time_grid(
     """Sample times from 0 to t_end: ``steps`` evenly spaced, or every ``dt``."""
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end)) or t_end <= 0:
         raise ParameterError(f"t_end = {t_end!r} must be a finite number > 0")
+    if t_end > MAX_T_END:
+        raise ParameterError(f"t_end = {t_end!r} s is more than the {MAX_T_END:.3g} s that "
+                             "int64 nanosecond time stamps hold")
     if steps is not None and dt is not None:
         raise ParameterError("give steps or dt, not both")
     if dt is not None:
@@ -212,7 +222,9 @@ def simulate(
     if steps is None and dt is None:
         steps = scenario.default_steps
     t = time_grid(t_end, steps, dt)
-    return scenario.func(t, **values)
+    # an overflow gives inf/nan, which the Run's validation names (quantity and sample)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return scenario.func(t, **values)
 
 
 def make_meta(

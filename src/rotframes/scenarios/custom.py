@@ -19,9 +19,10 @@ from __future__ import annotations
 import ast
 import math
 import operator
+import os
+import stat
 import tomllib
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,8 @@ _BINOPS: dict[type, Callable[[float, float], float]] = {
 }
 _UNARY: dict[type, Callable[[float], float]] = {ast.USub: operator.neg, ast.UAdd: operator.pos}
 MAX_EXPR_LENGTH = 1000
+#: Largest TOML parameter file read (a motion specification is a few lines).
+MAX_FILE_BYTES = 1 << 20
 
 _EXAMPLE = {"euler": ("0.3*t", "0.7", "sin(t)"), "b": ("1", "0", "0.2*t**2"),
             "rp": ("1 - 0.1*t", "0", "0")}
@@ -241,11 +244,22 @@ def _lambdify(expr: sympy.Expr, t: Array, where: str, order: int) -> Array:
 
 
 def _load_file(path: str) -> dict[str, Any]:
+    where = f"custom: parameter file = {path!r}"
     try:
-        with Path(path).open("rb") as fh:
-            data = tomllib.load(fh)
+        # a regular file of bounded size only: a pipe or a device would never end
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(fd, "rb") as fh:
+            info = os.fstat(fh.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise ParameterError(f"{where} is not a regular file")
+            if info.st_size > MAX_FILE_BYTES:
+                raise ParameterError(f"{where} has {info.st_size} bytes, more than "
+                                     f"{MAX_FILE_BYTES}")
+            data = tomllib.loads(fh.read(MAX_FILE_BYTES + 1).decode("utf-8"))
     except OSError as exc:
-        raise ParameterError(f"custom: parameter file = {path!r} cannot be read ({exc})") from None
+        raise ParameterError(f"{where} cannot be read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"{where} is not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"custom: parameter file = {path!r} is not TOML ({exc})") from None
     unknown = set(data) - {"euler", "b", "rp", "r", "mass"}

@@ -88,7 +88,8 @@ def _drop_t_end(p: dict[str, Any]) -> float:
         Param("mode", "drop", "", "rest: particle at rest on the ground (8.5.6); drop: "
               "released from rest at height h (8.5.7)", kind="choice",
               choices=("rest", "drop")),
-        Param("latitude_deg", 45.0, "deg", "latitude α of the S' origin (β = 90° − α)"),
+        Param("latitude_deg", 45.0, "deg", "latitude α of the S' origin (β = 90° − α)",
+              bounds=(-90.0, 90.0)),
         Param("lambda0", 0.0, "rad", "longitude λ0 of the S' origin at t = 0"),
         Param("omega_E", 7.27e-5, "rad/s", "Earth's rotation rate ω (8.5.9)"),
         Param("R_E", 6.37e6, "m", "Earth radius R_E = |b| (8.5.9)", positive=True),

@@ -91,7 +91,8 @@ def _simple_period(p: dict[str, Any]) -> float:
 @register(
     "simple-pendulum",
     params=(
-        Param("theta0_deg", 90.0, "deg", "amplitude θ0 (0 <= θ0 < 180°)", nonnegative=True),
+        Param("theta0_deg", 90.0, "deg", "amplitude θ0 (0 <= θ0 < 180°)", nonnegative=True,
+              bounds=(0.0, 180.0)),
         Param("start", "rest", "", "rest: θ(0) = θ0, θ̇(0) = 0 (C.4.26); bottom: θ(0) = 0, "
               "θ̇(0) = 2Ω sin(θ0/2) (C.4.20)", kind="choice", choices=("rest", "bottom")),
         Param("l", 1.0, "m", "length l", positive=True),
@@ -219,7 +220,8 @@ def platform_frame(t: Array, omega: float) -> FrameMotion:
 @register(
     "foucault",
     params=(
-        Param("latitude_deg", 48.8468, "deg", "latitude of the pivot (Pantheon, C.5.35)"),
+        Param("latitude_deg", 48.8468, "deg", "latitude of the pivot (Pantheon, C.5.35)",
+              bounds=(-90.0, 90.0)),
         Param("omega_E", SIDEREAL_OMEGA, "rad/s", "Earth's rate, sidereal day 23.9344699 h "
               "(C.5.35)"),
         Param("l", 67.0, "m", "string length l (C.5.35)", positive=True),

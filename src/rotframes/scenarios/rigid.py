@@ -304,7 +304,8 @@ def ecliptic_longitude(R: Array, eps: float) -> Array:
         Param("omega_s", 100.0, "rad/s", "Earth's spin ω'3 (scaled: the real ω_s/n ≈ 366)"),
         Param("H", 0.05, "", "dynamical flattening (C − A)/C (scaled; the Earth's is 0.00327)"),
         Param("C", 1.0, "kg m²", "polar moment C = I'3", positive=True),
-        Param("epsilon", 23.44, "deg", "obliquity ε: tilt of the orbit about x̂"),
+        Param("epsilon", 23.44, "deg", "obliquity ε: tilt of the orbit about x̂",
+              bounds=(0.0, 180.0)),
     ) + _MARKER,
     section="R4: App. I.8 (I.8.7)",
     summary="oblate Earth spun by the Sun's torque: retrograde precession of the equinoxes "

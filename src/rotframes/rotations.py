@@ -67,14 +67,36 @@ def R_from_euler_zxz(phi: Array, theta: Array, psi: Array) -> Array:
 
 def euler_zxz_from_R(R: Array) -> tuple[Array, Array, Array]:
     """z-x-z Euler angles (φ, θ, ψ), each (N,), of rotations R (N, 3, 3) (H.3.12), φ and ψ
-    unwrapped in time.
+    unwrapped in time, such that ``R_from_euler_zxz(φ, θ, ψ)`` gives R back to rounding.
 
-    From the third row ``(sθ sφ, −sθ cφ, cθ)`` and third column ``(sψ sθ, cψ sθ, cθ)``.
+    θ and φ come from the third row ``(sθ sφ, −sθ cφ, cθ)``; ψ from the first column of
+    ``R Rz(φ) = Rz(−ψ) Rx(−θ)``, so ψ fits the φ chosen even where φ is ill-determined.
+    Where sθ vanishes (gimbal lock: only φ ± ψ is defined) φ is continued from the nearest
+    sample that determines it (0 if none does) and ψ takes the rest.
     """
-    theta = np.arctan2(np.hypot(R[:, 2, 0], R[:, 2, 1]), R[:, 2, 2])
-    phi = np.unwrap(np.arctan2(R[:, 2, 0], -R[:, 2, 1]))
-    psi = np.unwrap(np.arctan2(R[:, 0, 2], R[:, 1, 2]))
-    return phi, theta, psi
+    R = np.asarray(R, dtype=np.float64)
+    s_theta = np.hypot(R[:, 2, 0], R[:, 2, 1])
+    theta = np.arctan2(s_theta, R[:, 2, 2])
+    phi = np.arctan2(R[:, 2, 0], -R[:, 2, 1])
+    locked = s_theta < GIMBAL_LOCK
+    if locked.any():
+        free = np.flatnonzero(~locked)
+        if free.size == 0:
+            phi = np.zeros_like(phi)
+        else:
+            idx = np.arange(phi.shape[0])
+            nearest = free[np.clip(np.searchsorted(free, idx), 0, free.size - 1)]
+            before = free[np.clip(np.searchsorted(free, idx) - 1, 0, free.size - 1)]
+            nearest = np.where(np.abs(before - idx) < np.abs(nearest - idx), before, nearest)
+            phi = np.where(locked, phi[nearest], phi)
+    A = np.einsum("nij,njk->nik", R, Rz(phi))  # = Rz(−ψ) Rx(−θ): first column (cψ, −sψ, 0)
+    psi = np.unwrap(np.arctan2(-A[:, 1, 0], A[:, 0, 0]))
+    return np.unwrap(phi), theta, psi
+
+
+#: sθ below which R's third row is rounding only, so φ is not determined by R (gimbal lock
+#: of (H.3.9)); above it φ may be inaccurate, but ψ is fitted to it and R is rebuilt.
+GIMBAL_LOCK = 4 * float(np.finfo(np.float64).eps)
 
 
 # -- quaternions ---------------------------------------------------------------------------

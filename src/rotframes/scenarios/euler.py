@@ -143,7 +143,7 @@ def euler_angles(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
     motion = ParticleMotion(*(to_S(frame.R, x) for x in (rp, vp, ap)))
     params: dict[str, Any] = {"fixed": fixed, "xp": xp, "yp": yp, "zp": zp, "mass": mass}
     meta = make_meta("euler-angles", params, mass=mass, special_case="SC1+SC2", inertial=True,
-                     conserved={})
+                     conserved={}, euler_zxz=["phi", "theta", "psi"])
     return build_run(t, frame, motion, meta, scalars=_euler_scalars(angles, rates))
 
 

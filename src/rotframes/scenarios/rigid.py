@@ -131,6 +131,7 @@ def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float
     meta["angular_momentum"] = "I omega"
     meta["inertia"] = [float(x) for x in np.broadcast_to(np.asarray(I, dtype=float), (3,))]
     phi, theta, psi = euler_zxz_from_R(frame.R)
+    meta["euler_zxz"] = ["phi", "theta", "psi"]  # what these scalars are, for the checker
     out = {"phi": phi, "theta": theta, "psi": psi,
            "T": 0.5 * np.einsum("ni,ni->n", frame.omega, L)}
     out.update(scalars or {})

@@ -45,6 +45,7 @@ def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
     items += found
     items += identities.special_case(p, t, keep)
     items += identities.momentum(p, t, keep)
+    items += identities.euler_angles(p, t, keep)
     items += derivatives.check(p, t, lift, keep)
     items += dynamics.check(p, t, keep)
     return int(t.shape[0]), items

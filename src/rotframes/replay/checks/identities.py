@@ -22,8 +22,9 @@ import numpy as np
 
 from rotframes.kinematics import Array
 from rotframes.replay.checks.meta import read_meta
-from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge, skipped
+from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, failed, judge, skipped
 from rotframes.replay.planes import Planes, cross3, norm3
+from rotframes.rotations import R_from_euler_zxz
 
 
 # -- magnitude-carrying terms for the identities --------------------------------------------
@@ -323,4 +324,25 @@ def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
     scale = p.mag("L")[core] + float(np.abs(inertia).max()) * p.mag("omega")[core]
     out.append(judge(kL, "identities", t, res, 3 * K_ROUND * EPS * scale, "L", keep=keep))
     return out
+
+
+def euler_angles(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """Logged z-x-z Euler angles against the logged attitude: ``R = Rz(−ψ) Rx(−θ) Rz(−φ)``
+    (H.3.9), where ``meta["euler_zxz"]`` names the three scalar series (φ, θ, ψ).
+
+    The residual is the largest entry of the difference (n_core,); the tolerance the
+    rounding of a product of three rotations of angles up to |φ| + |θ| + |ψ|.
+    """
+    key = "R = Rz(−ψ) Rx(−θ) Rz(−φ) of the logged Euler angles (H.3.9)"
+    names = read_meta(p.meta).euler_zxz
+    if names is None:
+        return [skipped(key, "identities", "the metadata names no Euler angles", "R")]
+    missing = [n for n in names if n not in p.scalars]
+    if missing:
+        return [failed(key, "identities", f"the metadata names Euler angles {missing} the log "
+                       "does not hold", "R")]
+    phi, theta, psi = (p.scalars[n][p.core] for n in names)
+    res = np.abs(R_from_euler_zxz(phi, theta, psi) - p.R_samples()).max(axis=(1, 2))
+    tol = K_ROUND * EPS * (4.0 + np.abs(phi) + np.abs(theta) + np.abs(psi))
+    return [judge(key, "identities", t, res, tol, "R", keep=keep)]
 

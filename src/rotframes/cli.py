@@ -19,6 +19,7 @@ from rotframes import commands
 from rotframes._version import __version__
 from rotframes.errors import RotframesError
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
+from rotframes.replay.foreign.frontend import add_options as add_foreign_options
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,11 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output file, .rrd or .mcap (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
+                   help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    add_foreign_options(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
@@ -74,6 +78,15 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, default=None, help="check on a local Dask cluster")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="check on an existing Dask cluster")
+    add_foreign_options(p)
+
+    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) "
+                       "to a rotframes log")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
+                   help=".rrd or .mcap (repeat for both)")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    add_foreign_options(p)
 
     p = sub.add_parser("compare", help="are two logs of the same run equal, bit for bit?")
     p.add_argument("a")
@@ -82,6 +95,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
     p.add_argument("file")
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
+    add_foreign_options(p)
+
+    p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
+    p.add_argument("file")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+
+    p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
+    p.add_argument("file", metavar="FILE.mcap")
+    p.add_argument("-o", "--output", required=True, metavar="layout.json")
 
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")
@@ -164,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rotframes`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    handler = getattr(commands, f"cmd_{args.command}")
+    handler = getattr(commands, f"cmd_{args.command.replace('-', '_')}")
     stdout = sys.stdout
     sys.stdout = _PipeSafe(stdout)
     try:

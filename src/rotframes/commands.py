@@ -1,5 +1,6 @@
 """The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
-compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
+compare, plot, view, foxglove-layout, demo, sweep.  Each returns an exit code
+(:mod:`rotframes.exitcodes`); bad input
 raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
 matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
 is optional)."""
@@ -15,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from rotframes.api import check, validate_window_jobs
-from rotframes.errors import RotframesError
+from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
-from rotframes.recorders import record, validate_paths
+from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.files import writable, writable_folder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
@@ -80,27 +81,36 @@ def summary(run: Any) -> str:
 
 def cmd_record(args: argparse.Namespace) -> int:
     validate_paths(tuple(args.output), args.force)  # before simulating
+    frames = parse_frames(args.frames)
     run = simulate_from_args(args)
     show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
-    for rec in record(run, *args.output, force=args.force,
+    for rec in record(run, *args.output, force=args.force, frames=frames,
                       progress=lambda p: ProgressBar(p.name, show)):
         print(rec.line())
     return EXIT_OK
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    loaded = load_file(args.file)
+    from rotframes.replay.foreign.frontend import provenance_lines, selection_of
+
+    loaded = load_file(args.file, **vars(selection_of(args)))
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
-    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else format_snapshot(snap))
+    if args.json:
+        snap["provenance"] = loaded.run.meta.get("provenance")
+    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
+          "\n".join([format_snapshot(snap), *provenance_lines(loaded.run)]))
     return EXIT_OK
 
 
 def _check_one(path: str, window: int | None, keep: bool,
-               jobs: int | None = None) -> tuple[Any, str | None]:
+               jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
+    from rotframes.replay.foreign.frontend import selection_of
+
     try:
-        return check(path, window=window, keep_residuals=keep, jobs=jobs), None
+        sel = vars(selection_of(args)) if args is not None else {}
+        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
     except RotframesError as exc:
         return None, str(exc)
 
@@ -114,7 +124,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "ok": False, "error": err})
@@ -169,9 +179,26 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
+    from rotframes.replay.foreign.frontend import selection_of
+
     writable(out)
-    plot_paths(load_file(args.file).run, out)
+    plot_paths(load_file(args.file, **vars(selection_of(args))).run, out)
     print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
+    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection_of, with_measured
+
+    validate_paths(tuple(args.output), args.force)
+    if not is_foreign(args.file):
+        raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
+    mp = map_file(args.file, selection_of(args))
+    for rec in record(with_measured(mp), *args.output, force=args.force):
+        print(rec.line())
+    for issue in mp.issues:
+        print(f"  stamps: {issue}")
     return EXIT_OK
 
 
@@ -202,6 +229,24 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"  Foxglove: open {paths[1]} (3D panel: /tf and /rotframes/arrows)\n"
           f"  figure: {out / 'demo.png'}")
     return code if not diffs else EXIT_FAIL
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from rotframes.recorders.viewer import view
+
+    loaded = load_file(args.file)
+    if not loaded.complete:
+        print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
+    view(loaded.run, args.file, web=args.web, port=args.port)
+    return EXIT_OK
+
+
+def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    from rotframes.recorders.foxglove_layout import write_layout
+
+    out = write_layout(args.file, args.output)
+    print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")
+    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

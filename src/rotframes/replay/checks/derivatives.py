@@ -8,13 +8,13 @@ counted as not judged (docs/checks.md).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
+from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import (
     EPS,
     K_ROUND,
@@ -196,8 +196,4 @@ def _time_origin(meta: dict[str, Any]) -> float:
 
     ``meta["time_origin"]``, default 0: a phase ω (t − t0) is rounded to ε |ω (t − t0)|.
     """
-    try:
-        t0 = float(meta.get("time_origin", 0.0))
-    except (TypeError, ValueError):
-        return 0.0
-    return t0 if math.isfinite(t0) else 0.0
+    return read_meta(meta).time_origin

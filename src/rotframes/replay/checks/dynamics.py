@@ -15,6 +15,7 @@ import numpy as np
 
 from rotframes.kinematics import Array
 from rotframes.replay.checks.identities import Terms, X
+from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import (
     EPS,
     K_ROUND,
@@ -51,10 +52,8 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     list of Item
         One verdict of the window per check (:class:`Part` or :class:`Conserved`).
     """
-    meta = p.meta
-    m = meta.get("mass")
-    inertial = bool(meta.get("inertial"))
-    rtol = integration_rtol(meta)
+    cm = read_meta(p.meta)
+    m, inertial, rtol = cm.mass, cm.inertial, cm.rtol
     k = K_ROUND * (EPS + rtol)
     k1 = "F = m a (S inertial)"
     k2 = "m a' = F + F_frame + F_centrifugal + F_coriolis + F_euler (8.1.8)"
@@ -87,7 +86,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
         else:
             out += [skipped(k2, "dynamics", "fictitious forces not logged", "ap_SpSp"),
                     skipped(k3, "dynamics", "fictitious forces not logged")]
-    conserved = meta.get("conserved") or {}
+    conserved = cm.conserved
     if not conserved:
         out.append(skipped("conserved quantities", "dynamics", "none declared in the metadata"))
         return out
@@ -98,9 +97,19 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
         except ExpressionError as exc:  # the metadata promises what the log cannot show
             out.append(failed(f"conserved {qname} = {expr}", "dynamics", str(exc), qname))
             continue
-        val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
-        mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
-        out.append(Conserved(f"conserved {qname} = {expr}", qname, t, val, mag))
+        key = f"conserved {qname} = {expr}"
+        try:
+            val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
+            mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
+        except (ValueError, TypeError):
+            out.append(failed(key, "dynamics", f"gives shape {np.shape(val)}, not one value "
+                              "per sample", qname))
+            continue
+        if not (np.isfinite(val).all() and np.isfinite(mag).all()):
+            i = int(np.flatnonzero(~(np.isfinite(val) & np.isfinite(mag)))[0])
+            out.append(failed(key, "dynamics", f"not finite at t = {t[i]:.6g} s", qname))
+            continue
+        out.append(Conserved(key, qname, t, val, mag))
     return out
 
 
@@ -113,11 +122,10 @@ class _ExprNames(Mapping[str, Any]):
     def __init__(self, p: Planes) -> None:
         self._p = p
         self._fixed: dict[str, Any] = {"pi": math.pi}
-        for key, v in (p.meta.get("params") or {}).items():
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                self._fixed[key] = float(v)
-        if p.meta.get("mass") is not None:
-            self._fixed["m"] = float(p.meta["mass"])
+        cm = read_meta(p.meta)
+        self._fixed.update(cm.params)
+        if cm.mass is not None:
+            self._fixed["m"] = cm.mass
 
     def _value(self, key: str) -> Any:
         p = self._p
@@ -156,11 +164,8 @@ class _ExprNames(Mapping[str, Any]):
 
 def integration_steps(meta: dict[str, Any], fallback: int) -> float:
     """Return the integrator steps over which local errors of a conserved quantity may add up."""
-    integ = meta.get("integration") or {}
-    try:
-        return max(1.0, float(integ["steps"]))
-    except (KeyError, TypeError, ValueError):
-        return max(1.0, math.sqrt(max(fallback, 1)) * 10)
+    steps = read_meta(meta).integration_steps
+    return steps if steps is not None else max(1.0, math.sqrt(max(fallback, 1)) * 10)
 
 
 def judge_conserved(c: Conserved, first: tuple[float, float], meta: dict[str, Any],

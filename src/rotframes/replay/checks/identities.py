@@ -10,13 +10,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
 from rotframes.kinematics import Array
-from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge, skipped
+from rotframes.replay.checks.meta import read_meta
+from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, failed, judge, skipped
 from rotframes.replay.planes import Planes, cross3, norm3
+from rotframes.rotations import R_from_euler_zxz
 
 
 # -- magnitude-carrying terms for the identities --------------------------------------------
@@ -344,7 +346,7 @@ def special_case(p: Planes, t: Array, keep: bool) -> list[Item]:
     list of Item
         One verdict of the window per check (:class:`Part` or :class:`Conserved`).
     """
-    sc = str(p.meta.get("special_case") or "")
+    sc = read_meta(p.meta).special_case
     key = "Special Case #1: ḃ_S' = b̈_S' = b̈_SS' = 0 (4.4.2), (7.13)"
     if "SC1" not in sc:
         return [skipped(key, "identities", f"the metadata claims special case {sc or 'none'}")]
@@ -384,14 +386,14 @@ def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
         One verdict of the window per check (:class:`Part` or :class:`Conserved`).
     """
     kp, kL = "(1.9.6) L' = r' × m v'", "(1.9.3) L = r × m v"
-    kind = str(p.meta.get("angular_momentum") or "r x m v")
+    cm = read_meta(p.meta)
+    kind = cm.angular_momentum
     if kind == "I omega":
         kL = "(I.2) (L)'_i = I'_i (ω)'_i, principal axes of S'"
-    m = p.meta.get("mass")
+    m = cm.mass
     if m is None:
         return [skipped(kp, "identities", "no mass in the metadata", "Lp"),
                 skipped(kL, "identities", "no mass in the metadata", "L")]
-    m = float(m)
     q = Terms(p)
 
     def r_x_mv(key: str, L: str, r: str, v: str, labels: str) -> Item:
@@ -405,7 +407,7 @@ def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
         return [*out, r_x_mv(kL, "L", "r", "v_S", "L, r or v")]
     if kind != "I omega":
         return [*out, skipped(kL, "identities", f"the metadata says L is {kind!r}", "L")]
-    inertia = _inertia(p.meta)
+    inertia = cm.inertia
     if inertia is None or "L" not in p or "omega" not in p:
         why = "no principal moments (meta inertia)" if inertia is None else "L or ω not logged"
         return [*out, skipped(kL, "identities", why, "L")]
@@ -417,9 +419,23 @@ def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
     return out
 
 
-def _inertia(meta: dict[str, Any]) -> Array | None:
-    try:
-        inertia = np.asarray(meta.get("inertia"), dtype=np.float64).reshape(3)
-    except (TypeError, ValueError):
-        return None
-    return inertia if np.isfinite(inertia).all() else None
+def euler_angles(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """Logged z-x-z Euler angles against the logged attitude: ``R = Rz(−ψ) Rx(−θ) Rz(−φ)``
+    (H.3.9), where ``meta["euler_zxz"]`` names the three scalar series (φ, θ, ψ).
+
+    The residual is the largest entry of the difference (n_core,); the tolerance the
+    rounding of a product of three rotations of angles up to |φ| + |θ| + |ψ|.
+    """
+    key = "R = Rz(−ψ) Rx(−θ) Rz(−φ) of the logged Euler angles (H.3.9)"
+    names = read_meta(p.meta).euler_zxz
+    if names is None:
+        return [skipped(key, "identities", "the metadata names no Euler angles", "R")]
+    missing = [n for n in names if n not in p.scalars]
+    if missing:
+        return [failed(key, "identities", f"the metadata names Euler angles {missing} the log "
+                       "does not hold", "R")]
+    phi, theta, psi = (p.scalars[n][p.core] for n in names)
+    res = np.abs(R_from_euler_zxz(phi, theta, psi) - p.R_samples()).max(axis=(1, 2))
+    tol = K_ROUND * EPS * (4.0 + np.abs(phi) + np.abs(theta) + np.abs(psi))
+    return [judge(key, "identities", t, res, tol, "R", keep=keep)]
+

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import EPS, Item, Part, judge
 from rotframes.replay.planes import Planes
 from rotframes.run import Run
@@ -20,7 +21,8 @@ R_ROUNDING = 64
 
 
 def whole_log(run: Run) -> list[Part]:
-    """Make the checks done once per log: the required quantities, the schema version.
+    """Make the checks done once per log: the required quantities, the schema version, the
+    types of the metadata keys the checks read.
 
     Parameters
     ----------
@@ -44,7 +46,10 @@ def whole_log(run: Run) -> list[Part]:
                        note=f"schema_version {sv!r}, known: {SCHEMA_VERSION}")
     else:
         version = Part(key, "structure")
-    return [required, version]
+    problems = read_meta(run.meta).problems
+    meta = Part("metadata", "structure", samples=1, failures=len(problems),
+                note="; ".join(problems) or None)
+    return [required, version, meta]
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:

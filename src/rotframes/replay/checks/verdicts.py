@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.meta import read_meta
 
 #: the float64 unit round-off
 EPS = float(np.finfo(np.float64).eps)
@@ -201,11 +202,7 @@ def integration_rtol(meta: dict[str, Any]) -> float:
 
     ``meta["integration"]["rtol"]``, 0 for closed forms: it widens every rounding bound.
     """
-    integ = meta.get("integration") or {}
-    try:
-        return float(integ.get("rtol", 0.0))
-    except (TypeError, ValueError):
-        return 0.0
+    return read_meta(meta).rtol
 
 
 _TINY = float(np.finfo(np.float64).tiny)

@@ -17,7 +17,7 @@ import rotframes
 from rotframes.errors import FileFormatError
 from rotframes.kinematics import cross
 from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.rrd import LAYOUT, display_indices, ns_from_seconds, write_rrd
+from rotframes.recorders.rrd import LAYOUT, display_steps, ns_from_seconds, write_rrd
 from rotframes.replay.load import RecoveredWarning, load_file
 from rotframes.replay.rrd import iter_rrd_windows, read_rrd, read_rrd_header
 from rotframes.run import Run
@@ -31,10 +31,18 @@ def _write(run: Run, tmp_path: Path, name: str = "run.rrd") -> Path:
     return path
 
 
+_SCALE_ROWS = ("TransformAxes3D:", "Arrows3D:labels", "Points3D:radii")
+
+
 def _chunks(path: Path, entity: str) -> list:
-    """Temporal record batches of one entity."""
-    return [c.to_record_batch() for c in RrdReader(path).store().stream()
-            if c.entity_path == "/" + entity and not c.is_static]
+    """Temporal record batches of one entity (not the rows of the running display scale)."""
+    out = []
+    for c in RrdReader(path).store().stream():
+        if c.entity_path == "/" + entity and not c.is_static:
+            rb = c.to_record_batch()
+            if not any(n.startswith(_SCALE_ROWS) for n in rb.schema.names):
+                out.append(rb)
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +164,7 @@ def test_frame_transform_is_parent_from_child(spiral: Run, spiral_file: Path) ->
     """world/Sp maps S' components to S: (p) = Rᵀ (p)' + b (1.1.2, 6.1)."""
     (rb,) = _chunks(spiral_file, LAYOUT.frame_Sp)
     steps = rb.column("step").to_numpy()
-    assert np.array_equal(steps, display_indices(spiral.n))
+    assert np.array_equal(steps, display_steps(spiral.n))
     mat = rb.column("Transform3D:mat3x3").flatten().flatten().to_numpy().reshape(-1, 3, 3)
     M = np.transpose(mat, (0, 2, 1))  # stored column-major
     b = rb.column("Transform3D:translation").flatten().flatten().to_numpy().reshape(-1, 3)

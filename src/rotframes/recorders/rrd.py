@@ -40,12 +40,16 @@ per-step entities here keep every plot view of the blueprint one group entity.
 
 Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
 one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
-The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
-(:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
-latest sample at the cursor, and 20k poses are more than a time slider can resolve.
-Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a display scale per
-family (:func:`arrow_scales`, the factor is in the arrow's label, e.g. ``a ×0.02``) so that
-they fit the scene; r, r' and b are drawn at true length.
+The display entities are logged at the steps of :func:`display_mask` (all of the first
+:data:`DISPLAY_DENSE`, then half as dense per doubling of the step number, and the last
+sample): they are float32 pictures, never data, the viewer shows the latest sample at the
+cursor.  Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a running
+display scale per family (:class:`_DisplayScales`, the factor is in the arrow's label, e.g.
+``a ×0.02``, logged when it changes) so that they fit the scene seen so far; r, r' and b
+at true length.  Nothing depends on samples not yet written, so a recording streamed in
+blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is the one
+written whole; the camera of the blueprint is placed at the scale of the first sample, the
+whole path (static) is sent at close.
 """
 
 from __future__ import annotations
@@ -85,8 +89,11 @@ __all__ = [
     "acceleration_split",
     "arrow_scales",
     "block_checksum",
+    "RrdStreamWriter",
     "blueprint",
     "display_indices",
+    "display_mask",
+    "display_steps",
     "group_columns",
     "ns_from_seconds",
     "write_rrd",
@@ -198,14 +205,36 @@ def ns_from_seconds(t: Array) -> np.ndarray:
     return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
+#: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
+#: every 4th up to 4·DISPLAY_DENSE, ...: DISPLAY_DENSE/2 more display samples per doubling.
+DISPLAY_DENSE = 10_000
+
+
+def display_mask(steps: np.ndarray) -> np.ndarray:
+    """Which steps get the float32 display entities, by the step number alone (so that the
+    choice does not depend on the run's length or on how it arrives in blocks): step i is
+    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N
+    steps gets about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them
+    (43k for 10^6 steps), plus the last sample (at close)."""
+    steps = np.asarray(steps, dtype=np.int64)
+    k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
+    return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
+
+
 def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
-    """Sample indices of the display entities: every k-th, k = ceil(n / max_samples), and
-    always the last sample, so that the final pose is shown.  Shape (M,), M <= max_samples+1."""
+    """Every k-th of n indices, k = ceil(n / max_samples), and always the last.
+    Shape (M,), M <= max_samples+1."""
     stride = max(1, math.ceil(n / max_samples))
     idx = np.arange(0, n, stride, dtype=np.int64)
     if idx[-1] != n - 1:
         idx = np.append(idx, n - 1)
     return idx
+
+
+def display_steps(n: int) -> np.ndarray:
+    """The steps of a recording of ``n`` samples that carry display rows."""
+    steps = np.flatnonzero(display_mask(np.arange(n)))
+    return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
 def acceleration_split(
@@ -284,11 +313,13 @@ def _arrow_start(name: str) -> str:
 
 
 # -- blueprint ---------------------------------------------------------------------------------
-def blueprint(run: Run) -> rrb.Blueprint:
+def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
     """The default blueprint: 3D views of S (origin ``world``) and of S' (origin
-    ``world/Sp``, so it follows the frame); the four velocities (1.8.4) and the eight
-    accelerations (1.8.5-6) grouped natural vs cross (S components), the natural ones in
-    S' components, and the split of a (7.6a)."""
+    ``world/Sp``, so it follows the frame), those of ``frames``; the four velocities
+    (1.8.4) and the eight accelerations (1.8.5-6) grouped natural vs cross (S components),
+    the natural ones in S' components, and the split of a (7.6a).  The cameras are placed
+    at the scale of ``run``'s samples: the recorders pass the first sample, so that the
+    blueprint does not depend on samples not yet seen."""
     L = LAYOUT
     present = set(run.names())
     groups = group_columns(present)
@@ -350,8 +381,9 @@ def blueprint(run: Run) -> rrb.Blueprint:
         plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a) — S comps",
                             L.split))
     right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
+    views = [v for f, v in (("S", view_S), ("Sp", view_Sp)) if f in frames]
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(view_S, view_Sp), right, column_shares=[2, 3]),
+        rrb.Horizontal(rrb.Vertical(*views), right, column_shares=[2, 3]),
         rrb.TimePanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
@@ -414,32 +446,41 @@ def mat3x3_column(R: Array) -> rr.ComponentColumn:
 
 
 class _Writer:
-    """One recording: the static parts, then blocks of columns, then the end marker."""
+    """One recording, block by block: at the first block the properties and the static
+    parts; then each block's float64 columns, checksums and display rows; at :meth:`close`
+    the final pose, the path and the end marker.
 
-    def __init__(self, run: Run, rec: rr.RecordingStream) -> None:
-        self.run = run
+    Nothing here depends on samples not yet seen: the display samples are chosen by their
+    step number (:func:`display_mask`) and the display scales are running ones
+    (:class:`_DisplayScales`), so the file's content does not depend on how the samples
+    arrived in blocks.
+    """
+
+    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None) -> None:
         self.rec = rec
-        self.names = list(run.names())
-        self.vectors = run.vectors
+        self.meta = first.meta
+        self.names = list(first.names())
         self.groups = group_columns(set(self.names))
-        self.scalar_names = list(run.scalars)
-        self.ns = ns_from_seconds(run.t)
-        self.steps = np.arange(run.n, dtype=np.int64)
-        self.disp = display_indices(run.n)
-        self.has_split = acceleration_split(self.vectors, slice(0, 0)) is not None
-        # S' components exactly as Run.in_Sp gives them, so that the file round-trips bitwise
-        self.Sp = {name: run.in_Sp(name) for name in self.names}
+        self.scalar_names = list(first.scalars)
+        self.has_split = acceleration_split(first.vectors, slice(0, 0)) is not None
+        self.expected = expected
+        self.rows = 0
+        self.scales = _DisplayScales(self.names)
+        self.path_S: list[np.ndarray] = []
+        self.path_Sp: list[np.ndarray] = []
+        self.last: tuple[Run, int] | None = None
+        self.last_shown = -1
         L = LAYOUT
         self.checksummed = [L.t, L.R, *(f"{base}/{sub}" for base in (L.vectors_S, L.vectors_Sp)
                                         for sub in self.groups)]
         if self.scalar_names:
             self.checksummed.append(L.scalars)
 
-    def index(self, sel: slice | np.ndarray) -> list[rr.TimeColumn]:
-        """The ``t`` (duration, ns) and ``step`` (sequence) columns of the samples ``sel``."""
+    def index(self, ns: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
+        """The ``t`` (duration, ns) and ``step`` (sequence) columns of some samples."""
         return [
-            rr.TimeColumn(LAYOUT.timeline_t, duration=self.ns[sel].view("timedelta64[ns]")),
-            rr.TimeColumn(LAYOUT.timeline_step, sequence=self.steps[sel]),
+            rr.TimeColumn(LAYOUT.timeline_t, duration=ns.view("timedelta64[ns]")),
+            rr.TimeColumn(LAYOUT.timeline_step, sequence=steps),
         ]
 
     def send(self, path: str, index: list[rr.TimeColumn],
@@ -450,29 +491,32 @@ class _Writer:
         self.rec.log(path, *archetypes, static=True, strict=True)
 
     # -- static parts
-    def header(self) -> None:
-        run, L = self.run, LAYOUT
-        meta = run.meta
-        scenario = str(meta.get("scenario", "run"))
-        self.rec.send_recording_name(scenario)
+    def _property(self) -> None:
+        """The ``rotframes`` property; sent again after every block with the rows so far
+        (the last one a reader sees wins), so a cut file says how many rows it holds."""
+        L = LAYOUT
         columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
         columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
         columns[L.scalars] = self.scalar_names
         self.rec.send_property(L.prop_rotframes, rr.AnyValues(
             schema_version=SCHEMA_VERSION,
-            rows=run.n,
+            rows=self.rows,
+            expected_rows=self.expected or 0,
             columns=json.dumps(columns),
-            meta_json=json.dumps(meta, sort_keys=True, allow_nan=False),
+            meta_json=json.dumps(self.meta, sort_keys=True, allow_nan=False),
             checksum=CHECKSUM,
             checksum_entities=json.dumps(self.checksummed),
         ))
+
+    def header(self) -> None:
+        L, meta = LAYOUT, self.meta
+        scenario = str(meta.get("scenario", "run"))
+        self.rec.send_recording_name(scenario)
+        self._property()
         params = {k: v for k, v in (meta.get("params") or {}).items()
                   if isinstance(v, (bool, int, float, str)) and k != "name"}
         self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))
-
-        scale = self._scale()
-        self.static(L.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, rr.TransformAxes3D(scale))
-        self.static(L.frame_Sp, rr.TransformAxes3D(0.6 * scale))
+        self.static(L.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         self.static(L.t, rr.SeriesLines(names=["t"]))
         self.static(L.R, rr.SeriesLines(names=[f"R{i}{j}" for i in "123" for j in "123"]))
         for sub, names in self.groups.items():
@@ -481,105 +525,320 @@ class _Writer:
                 self.static(f"{base}/{sub}", rr.SeriesLines(
                     names=[f"{CATALOGUE[n].label} {c} ({basis})" for n in names for c in _AXES],
                     colors=colors))
-        disp = {n: v[self.disp] for n, v in self.vectors.items()}
-        self.arrow_scale = arrow_scales(disp, scale)
-        for name in self.names:
-            k = self.arrow_scale[name]
-            label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+        for name in self.names:  # labels and radii follow the display scale (temporal)
             for base in (L.arrows_S, L.arrows_Sp):
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[_rgb(name)], labels=[label], show_labels=True,
-                    radii=[0.008 * scale]))
+                    colors=[_rgb(name)], show_labels=True))
+        for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
+            self.static(point, rr.Points3D.from_fields(colors=[rgb]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
         if self.has_split:
             self.static(L.split, rr.SeriesLines(
                 names=[f"{label} {c}" for _, label in SPLIT_TERMS for c in _AXES],
                 colors=[c for k in range(len(SPLIT_TERMS)) for c in _shades(_PALETTE[k])]))
-        self._paths(scale)
-
-    def _scale(self) -> float:
-        """A length for axes and radii: the size of the scene (display only)."""
-        extent = [float(np.abs(self.vectors[n]).max()) for n in ("r", "rp", "b")
-                  if n in self.vectors]
-        size = max(extent, default=1.0)
-        return size if math.isfinite(size) and size > 0 else 1.0
-
-    def _paths(self, scale: float) -> None:
-        """The particle's whole path in S (r) and in S' (r'), static, float32 display."""
-        L = LAYOUT
-        idx = display_indices(self.run.n, PATH_POINTS)
-        for path, point, comps, rgb in (
-            (L.path_S, L.particle_S, self.vectors.get("r"), (255, 200, 80)),
-            (L.path_Sp, L.particle_Sp, self.Sp.get("rp"), (90, 230, 255)),
-        ):
-            if comps is None:
-                continue
-            self.static(path, rr.LineStrips3D(
-                [comps[idx].astype(np.float32)], colors=[rgb], radii=[0.004 * scale]))
-            self.static(point, rr.Points3D.from_fields(colors=[rgb], radii=[0.03 * scale]))
 
     # -- one block of rows
-    def block(self, s: int, e: int) -> None:
-        """The float64 series of samples s..e-1: one ``send_columns`` per entity."""
-        run, L = self.run, LAYOUT
-        sl = slice(s, e)
-        idx = self.index(sl)
+    def block(self, run: Run, step0: int) -> None:
+        """The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one
+        ``send_columns`` per float64 entity, the checksum row, the display rows."""
+        L = LAYOUT
+        n = run.n
+        ns = ns_from_seconds(run.t)
+        steps = np.arange(step0, step0 + n, dtype=np.int64)
+        idx = self.index(ns, steps)
         sums: dict[str, int] = {}
+        vectors = run.vectors
+        Sp = {name: run.in_Sp(name) for name in self.names}
 
         def send_f64(path: str, values: Array) -> None:
             values = np.ascontiguousarray(values, dtype=np.float64)
             sums[path] = block_checksum(values)
             self.send(path, idx, [scalars_column(values)])
 
-        send_f64(L.t, run.t[sl])
-        send_f64(L.R, run.R[sl].reshape(-1, 9))
+        send_f64(L.t, run.t)
+        send_f64(L.R, run.R.reshape(-1, 9))
         for sub, names in self.groups.items():
-            for base, comps in ((L.vectors_S, self.vectors), (L.vectors_Sp, self.Sp)):
-                packed = np.empty((e - s, 3 * len(names)))
+            for base, comps in ((L.vectors_S, vectors), (L.vectors_Sp, Sp)):
+                packed = np.empty((n, 3 * len(names)))
                 for k, name in enumerate(names):
-                    packed[:, 3 * k:3 * k + 3] = comps[name][sl]
+                    packed[:, 3 * k:3 * k + 3] = comps[name]
                 send_f64(f"{base}/{sub}", packed)
         if self.scalar_names:
             scalars = run.scalars
-            send_f64(L.scalars, np.stack([scalars[n][sl] for n in self.scalar_names], axis=1))
+            send_f64(L.scalars, np.stack([scalars[k] for k in self.scalar_names], axis=1))
         # after the block's data: its presence says the block was sent whole
-        self.send(L.checksums, self.index(slice(s, s + 1)), rr.AnyValues.columns(
-            block_end=pa.array([e], pa.uint64()),
+        self.send(L.checksums, self.index(ns[:1], steps[:1]), rr.AnyValues.columns(
+            block_end=pa.array([step0 + n], pa.uint64()),
             sum64=pa.array([[sums[p] for p in self.checksummed]], pa.list_(pa.uint64()))))
-        terms = acceleration_split(self.vectors, sl) if self.has_split else None
+        terms = acceleration_split(vectors) if self.has_split else None
         if terms is not None:
             packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
             self.send(L.split, idx, [scalars_column(packed)])
+        shown = np.flatnonzero(display_mask(steps))
+        if shown.size:
+            self.display(run, Sp, shown, ns[shown], steps[shown])
+            self.last_shown = int(steps[shown[-1]])
+        self.rows = step0 + n
+        self.last = (run, step0)
+        self._property()
 
-    def display(self, d: np.ndarray) -> None:
-        """Float32 display entities at the samples ``d``: the S' pose, points and arrows."""
-        run, L, vec, Sp = self.run, LAYOUT, self.vectors, self.Sp
-        idx = self.index(d)
+    def display(self, run: Run, Sp: Mapping[str, Array], d: np.ndarray, ns: np.ndarray,
+                steps: np.ndarray) -> None:
+        """Float32 display entities at the block's samples ``d`` (global ``steps``): the S'
+        pose, the particle and the arrows, at the running display scales."""
+        L, vec = LAYOUT, run.vectors
+        idx = self.index(ns, steps)
         zeros = np.zeros((d.size, 3))
         b_S = vec["b"][d] if "b" in vec else zeros
         b_Sp = Sp["b"][d] if "b" in Sp else zeros
-        self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
-                                  mat3x3_column(run.R[d])])
         r_S = vec["r"][d] if "r" in vec else zeros
         rp_Sp = Sp["rp"][d] if "rp" in Sp else zeros
+        size, factor = self.scales.update({n: vec[n][d] for n in self.names}, r_S, rp_Sp, b_S)
+        self._rescale(np.flatnonzero(self.scales.changes), size, factor, ns, steps)
+        self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
+                                  mat3x3_column(run.R[d])])
         start_S = {"O": zeros, "Op": b_S, "P": r_S}
         start_Sp = {"O": -b_Sp, "Op": zeros, "P": rp_Sp}
         if "r" in vec:
             self.send(L.particle_S, idx, rr.Points3D.columns(positions=r_S))
+            self.path_S.append(r_S.astype(np.float32))
         if "rp" in Sp:
             self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
+            self.path_Sp.append(rp_Sp.astype(np.float32))
         for name in self.names:
             where = _arrow_start(name)
-            k = self.arrow_scale[name]
+            k = factor[name][:, None]
             self.send(f"{L.arrows_S}/{name}", idx, rr.Arrows3D.columns(
                 vectors=k * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
                 vectors=k * Sp[name][d], origins=start_Sp[where]))
 
-    def footer(self) -> None:
-        """The end marker: only a recording that got here claims to be complete."""
-        self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.run.n))
+    def _rescale(self, rows: np.ndarray, size: np.ndarray, factor: Mapping[str, np.ndarray],
+                 ns: np.ndarray, steps: np.ndarray) -> None:
+        """At the display rows where the scene size or an arrow family's scale changes:
+        the axes' length, the radii and the arrows' labels (``a ×0.02``), temporal."""
+        L = LAYOUT
+        for i in rows:
+            s = float(size[i])
+            at = self.index(ns[i:i + 1], steps[i:i + 1])
+            self.send(L.world, at, rr.TransformAxes3D.columns(axis_length=[s]))
+            self.send(L.frame_Sp, at, rr.TransformAxes3D.columns(axis_length=[0.6 * s]))
+            for point in (L.particle_S, L.particle_Sp):
+                self.send(point, at, rr.Points3D.columns(radii=[0.03 * s]))
+            for name in self.names:
+                k = float(factor[name][i])
+                label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+                for base in (L.arrows_S, L.arrows_Sp):
+                    self.send(f"{base}/{name}", at, rr.Arrows3D.columns(
+                        labels=[label], radii=[0.008 * s]))
+
+    def close(self) -> None:
+        """The final pose (if the last sample is not a display sample), the whole path
+        (static, at most :data:`PATH_POINTS` points, float32) and the end marker."""
+        if self.last is not None and self.last_shown != self.rows - 1:
+            run, step0 = self.last
+            Sp = {name: run.in_Sp(name)[run.n - 1:] for name in self.names}
+            one = run[run.n - 1:]
+            self.display(one, Sp, np.array([0]),
+                         ns_from_seconds(one.t), np.array([self.rows - 1], dtype=np.int64))
+        size = self.scales.size_now
+        L = LAYOUT
+        for path, parts, rgb in ((L.path_S, self.path_S, _PATH_RGB[0]),
+                                 (L.path_Sp, self.path_Sp, _PATH_RGB[1])):
+            if not parts:
+                continue
+            points = np.concatenate(parts)
+            keep = display_indices(len(points), PATH_POINTS)
+            self.static(path, rr.LineStrips3D([points[keep]], colors=[rgb],
+                                              radii=[0.004 * size]))
+        self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.rows))
+
+
+_PATH_RGB = ((255, 200, 80), (90, 230, 255))
+
+
+class _DisplayScales:
+    """Running display scales, display row by display row (display only).
+
+    The scene size is the largest |component| of r, r' and b seen so far, rounded up to
+    1, 2 or 5 times a power of ten; each arrow family (:data:`_ARROW_FAMILIES`) is drawn at
+    the 1-2-5 factor that makes its longest arrow so far about half the scene; r, r' and b
+    at true length.  A function of the samples up to each row only, so the same whatever
+    the blocks; the scales change a few times per decade of growth.
+    """
+
+    def __init__(self, names: list[str]) -> None:
+        self.names = names
+        self.families = [[n for n in fam if n in names] for fam in _ARROW_FAMILIES]
+        self.families = [fam for fam in self.families if fam]
+        self.extent = 0.0
+        self.longest = np.zeros(len(self.families))
+        self.state: tuple[float, ...] | None = None
+        self.size_now = 1.0
+        self.changes = np.zeros(0, dtype=bool)
+
+    def update(self, vectors: Mapping[str, Array], r: Array, rp: Array, b: Array
+               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """(scene size (M,), name -> factor (M,)) at M display rows; ``changes`` (M,) marks
+        the rows whose scales differ from the previous row's."""
+        m = r.shape[0]
+        extent = np.maximum.accumulate(np.maximum(
+            np.abs(np.concatenate([r, rp, b], axis=1)).max(axis=1), self.extent))
+        self.extent = float(extent[-1])
+        size = np.where(extent > 0, _nice(extent, up=True), 1.0)
+        factor = {n: np.ones(m) for n in self.names}
+        cols = [size]
+        for j, fam in enumerate(self.families):
+            norm = np.max([np.sqrt((vectors[n] ** 2).sum(axis=1)) for n in fam], axis=0)
+            longest = np.maximum.accumulate(np.maximum(norm, self.longest[j]))
+            self.longest[j] = longest[-1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                k = np.where(longest > 0, _nice(0.5 * size / longest, up=False), 1.0)
+            k = np.where(np.isfinite(k) & (k > 0), k, 1.0)
+            for n in fam:
+                factor[n] = k
+            cols.append(k)
+        table = np.stack(cols, axis=1)
+        prev = np.vstack([np.array(self.state if self.state is not None else
+                                   np.full(table.shape[1], np.nan))[None], table[:-1]])
+        self.changes = (table != prev).any(axis=1)
+        self.state = tuple(table[-1])
+        self.size_now = float(size[-1])
+        return size, factor
+
+
+def _nice(x: np.ndarray, *, up: bool) -> np.ndarray:
+    """1, 2 or 5 times a power of ten: the smallest >= x (``up``) or the largest <= x."""
+    x = np.asarray(x, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exp = np.floor(np.log10(x))
+    p = 10.0 ** exp
+    out = np.empty_like(x)
+    if up:
+        out[:] = 10.0 * p
+        for m in (5.0, 2.0, 1.0):
+            out = np.where(m * p >= x, m * p, out)
+    else:
+        out[:] = 0.5 * p
+        for m in (1.0, 2.0, 5.0):
+            out = np.where(m * p <= x, m * p, out)
+    return out
+
+
+class RrdStreamWriter:
+    """Writes one Rerun recording from consecutive Runs, in bounded memory, to a file
+    and/or live viewers.
+
+    ``path``: the .rrd file written exactly there (no rename; the Recorder adds the
+    ``.part`` discipline), or None; ``urls``: gRPC URLs of running viewers
+    (``rerun+http://127.0.0.1:9876/proxy``) streamed to as well, through the same
+    ``RecordingStream`` (one sink per destination).  The first Run fixes the layout
+    (logged vectors, scalars, meta); each Run is sent in blocks of at most
+    :data:`BLOCK_ROWS` rows ending at multiples of it, so the float64 blocks and their
+    checksums are those of :func:`write_rrd` of the concatenated Run whenever the Runs'
+    bounds fall on multiples of :data:`BLOCK_ROWS`.  ``steps``: the expected total (for
+    a reader's "recovered k of N"; checked at :meth:`close`).
+    """
+
+    def __init__(self, path: str | os.PathLike[str] | None, *, urls: Iterable[str] = (),
+                 steps: int | None = None, progress: Callable[[int, int], None] | None = None,
+                 frames: tuple[str, ...] = ("S", "Sp")) -> None:
+        self.path = None if path is None else os.fspath(path)
+        self.urls = tuple(urls)
+        self.expected = steps
+        self.progress = progress
+        self.frames = frames
+        self.writer: _Writer | None = None
+        self.rec: rr.RecordingStream | None = None
+        self.blocks = 0
+        self.closed = False
+
+    @property
+    def steps(self) -> int:
+        """Samples written so far."""
+        return 0 if self.writer is None else self.writer.rows
+
+    def _where(self) -> str:
+        return self.path or ", ".join(self.urls)
+
+    def _open(self, first: Run) -> None:
+        if self.path is not None:
+            directory = os.path.dirname(os.path.abspath(self.path))
+            if not os.path.isdir(directory):
+                raise RecordError(f"{self.path}: directory {directory} does not exist")
+            if os.path.isdir(self.path):
+                raise RecordError(f"{self.path}: is a directory")
+        rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+        sinks: list[rr.FileSink | rr.GrpcSink] = [rr.GrpcSink(u) for u in self.urls]
+        if self.path is not None:
+            sinks.insert(0, rr.FileSink(self.path))
+        try:
+            rec.set_sinks(*sinks, default_blueprint=blueprint(first[:1], frames=self.frames))
+        except Exception as exc:  # rerun raises its own error types for I/O
+            rec.disconnect()
+            raise RecordError(f"{self._where()}: cannot write: "
+                              f"{str(exc).splitlines()[0]}") from None
+        self.rec = rec
+        self.writer = _Writer(first, rec, self.expected)
+        self.writer.header()
+        rec.flush()  # the properties first: a cut file still says what it holds
+
+    def write(self, run: Run) -> None:
+        """Append the samples of ``run`` (the next samples of the recording)."""
+        if self.closed:
+            raise RecordError(f"{self._where()}: write() after close()")
+        with _strict_mode():
+            if self.writer is None:
+                self._open(run)
+            writer, rec = self.writer, self.rec
+            assert writer is not None and rec is not None
+            i = 0
+            while i < run.n:
+                s = writer.rows
+                e = min(s + run.n - i, (s // BLOCK_ROWS + 1) * BLOCK_ROWS)
+                writer.block(run[i:i + e - s] if (i, e - s) != (0, run.n) else run, s)
+                i += e - s
+                self.blocks += 1
+                if self.blocks % FLUSH_EVERY_BLOCKS == 0:
+                    rec.flush()
+                if self.progress is not None:
+                    self.progress(e, self.expected or 0)
+
+    def flush(self) -> None:
+        """Wait until everything sent so far is written out (file and viewers)."""
+        if self.rec is not None:
+            self.rec.flush()
+
+    def close(self) -> None:
+        """The final pose, the path, the end marker; flush and disconnect."""
+        if self.closed:
+            return
+        if self.writer is None:
+            self.closed = True
+            raise RecordError(f"{self._where()}: no samples written")
+        try:
+            if self.expected is not None and self.writer.rows != self.expected:
+                raise RecordError(f"{self._where()}: {self.writer.rows} steps written, "
+                                  f"{self.expected} announced")
+            with _strict_mode():
+                self.writer.close()
+        except BaseException:
+            self.abort()
+            raise
+        self.closed = True
+        assert self.rec is not None
+        self.rec.flush()
+        self.rec.disconnect()
+
+    def abort(self) -> None:
+        """Stop without the end marker: what was sent stays (an interrupted recording)."""
+        if self.closed:
+            return
+        self.closed = True
+        if self.rec is not None:
+            self.rec.flush()
+            self.rec.disconnect()
 
 
 def write_rrd(
@@ -596,34 +855,13 @@ def write_rrd(
     after each block of :data:`BLOCK_ROWS` rows.  The end-marker property
     ``rotframes_complete`` is written last, so a recording cut short by an exception does
     not claim to be complete (the caller renames its ``.part`` file only on success).
-    Raises :class:`RecordError` when ``path`` cannot be written.
+    Raises :class:`RecordError` when ``path`` cannot be written.  (:class:`RrdStreamWriter`
+    fed one Run.)
     """
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise RecordError(f"{path}: directory {directory} does not exist")
-    if os.path.isdir(path):
-        raise RecordError(f"{path}: is a directory")
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
-    with _strict_mode():
-        try:
-            rec.save(path, default_blueprint=blueprint(run))
-        except Exception as exc:  # rerun raises its own error types for I/O
-            rec.disconnect()
-            raise RecordError(f"{path}: cannot write: {str(exc).splitlines()[0]}") from None
-        try:
-            writer = _Writer(run, rec)
-            writer.header()
-            rec.flush()  # the properties first: a cut file still says what it holds
-            writer.display(writer.disp)  # small (<= DISPLAY_SAMPLES rows): one call per entity
-            for s in range(0, run.n, BLOCK_ROWS):
-                e = min(run.n, s + BLOCK_ROWS)
-                writer.block(s, e)
-                if (s // BLOCK_ROWS) % FLUSH_EVERY_BLOCKS == FLUSH_EVERY_BLOCKS - 1:
-                    rec.flush()
-                if progress is not None:
-                    progress(e, run.n)
-            writer.footer()
-            rec.flush()
-        finally:
-            rec.disconnect()
+    writer = RrdStreamWriter(path, steps=run.n, progress=progress)
+    try:
+        writer.write(run)
+    except BaseException:
+        writer.abort()
+        raise
+    writer.close()

@@ -64,6 +64,8 @@ class RrdHeader:
     #: Entities covered by the per-block ``sum64`` checksums, in row order (None: a file
     #: written before rotframes logged checksums).
     checksummed: list[str] | None = None
+    #: The total the recorder announced (None: not known when it started streaming).
+    expected: int | None = None
 
     def widths(self) -> dict[str, int]:
         """Entity path -> components per row, for every float64 entity of the file."""
@@ -237,7 +239,17 @@ def _header_from(path: str, store: Any) -> RrdHeader:
     props: dict[str, pa.RecordBatch] = {}
     try:
         for chunk in store.stream().filter(content="/__properties/**"):
-            props[chunk.entity_path.strip("/")] = chunk.to_record_batch()
+            entity, rb = chunk.entity_path.strip("/"), chunk.to_record_batch()
+            if "rows" in rb.schema.names:  # the rotframes property is sent again after
+                try:  # each block with the rows so far: the largest is the latest
+                    rows = [_first(rb.slice(i, 1), "rows") for i in range(rb.num_rows)]
+                    i = max(range(len(rows)), key=lambda j: int(rows[j]))
+                    rb = rb.slice(i, 1)
+                    if entity in props and int(rows[i]) < int(_first(props[entity], "rows")):
+                        continue
+                except (KeyError, TypeError, ValueError):
+                    pass
+            props[entity] = rb
     except (RuntimeError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         if "No recording store" not in msg:
@@ -262,7 +274,13 @@ def _header_from(path: str, store: Any) -> RrdHeader:
         columns = json.loads(_first(rb, "columns"))
     except (KeyError, TypeError, ValueError) as exc:
         raise _fail(path, f"malformed rotframes property: {exc}") from None
-    if not isinstance(meta, dict) or not isinstance(columns, dict) or rows < 1:
+    expected = None
+    if "expected_rows" in rb.schema.names:
+        try:
+            expected = int(_first(rb, "expected_rows")) or None
+        except (TypeError, ValueError):
+            raise _fail(path, "malformed rotframes property (expected_rows)") from None
+    if not isinstance(meta, dict) or not isinstance(columns, dict) or rows < 0:
         raise _fail(path, "malformed rotframes property (meta, columns or rows)")
     for entity, names in columns.items():
         if entity != LAYOUT.scalars:
@@ -285,7 +303,9 @@ def _header_from(path: str, store: Any) -> RrdHeader:
             complete = int(_first(props[complete_key], "rows")) == rows
         except (KeyError, TypeError, ValueError):
             complete = False
-    return RrdHeader(path, rows, meta, columns, complete, checksummed)
+    if complete and rows < 1:
+        raise _fail(path, "malformed rotframes property (rows)")
+    return RrdHeader(path, rows, meta, columns, complete, checksummed, expected)
 
 
 def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:
@@ -408,6 +428,10 @@ def _assemble(path: str, source: _Source, header: RrdHeader
             steps, values = _values(path, entity, chunk.to_record_batch(), ent.width)
             if steps.size == 0:
                 continue
+            if not header.complete and steps.max() >= n:  # a block after the last rows
+                values, steps = values[steps < n], steps[steps < n]  # property update
+                if steps.size == 0:
+                    continue
             lo, hi = int(steps[0]), int(steps[-1])
             if lo < 0 or hi >= n or steps.min() < 0 or steps.max() >= n:
                 raise _fail(path, f"{entity}: step outside 0..{n - 1}")
@@ -461,8 +485,13 @@ def read_rrd_report(path: str | os.PathLike[str]) -> tuple[Run, dict[str, Any]]:
         raise _fail(path, f"truncated or unfinished .rrd file: no complete block of samples "
                           f"to recover ({why})")
     run = _run_from(header, {e: arr[:k] for e, arr in data.items()})
-    return run, {"complete": False, "steps": k, "expected_steps": n,
-                 "message": f"incomplete recording: recovered {k} of {n} steps ({why})"}
+    return run, {"complete": False, "steps": k, "expected_steps": header.expected,
+                 "message": f"incomplete recording: {_recovered(k, header)} ({why})"}
+
+
+def _recovered(k: int, header: RrdHeader) -> str:
+    return f"recovered {k} of {header.expected} steps" if header.expected else \
+        f"recovered {k} steps"
 
 
 def read_rrd(path: str | os.PathLike[str]) -> Run:
@@ -555,7 +584,7 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
                                                     len(checked)):
                     queued[lo] = (end, sums)
                 verify()
-                yield from windows(min(min(done.values()), verified))
+                yield from windows(min(min(done.values()), verified, n))
                 continue
             if entity not in widths:
                 continue
@@ -581,10 +610,10 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
             done[entity] = frontier
             if checked is not None:
                 verify()
-            yield from windows(min(min(done.values()), verified))
+            yield from windows(min(min(done.values()), verified, n))
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
-    have = min(min(done.values()), verified)
+    have = min(min(done.values()), verified, n)
     if partial:  # an interrupted recording: its verified prefix, as read_rrd_report
         why = source.cut or "no end marker: the recorder was interrupted"
         if have == 0:
@@ -592,7 +621,7 @@ def _windows(path: str, source: _Source, size: int) -> Iterator[Run]:
                               f"samples to recover ({why})")
         from rotframes.replay.load import RecoveredWarning
 
-        warnings.warn(f"{path}: incomplete recording: recovered {have} of {n} steps ({why})",
+        warnings.warn(f"{path}: incomplete recording: {_recovered(have, header)} ({why})",
                       RecoveredWarning, stacklevel=2)
         yield from windows(have, last=True)
         return

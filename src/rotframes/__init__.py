@@ -1,6 +1,7 @@
 """rotframes: record and replay experiments in rotating frames of reference.
 
-The public API: :class:`Run`, :func:`simulate`, :func:`record`, :func:`load`, :func:`check`.
+The public API: :class:`Run`, :func:`simulate`, :func:`record`, :class:`Recorder`,
+:func:`load`, :func:`check`.
 """
 
 from __future__ import annotations
@@ -10,8 +11,10 @@ __version__ = "0.1.0"
 from rotframes.api import check  # noqa: E402
 from rotframes.errors import RotframesError  # noqa: E402
 from rotframes.recorders import record  # noqa: E402
+from rotframes.recorders.stream import Recorder  # noqa: E402
 from rotframes.replay.load import load  # noqa: E402
 from rotframes.run import Run  # noqa: E402
 from rotframes.scenarios.base import simulate  # noqa: E402
 
-__all__ = ["RotframesError", "Run", "__version__", "check", "load", "record", "simulate"]
+__all__ = ["Recorder", "RotframesError", "Run", "__version__", "check", "load", "record",
+           "simulate"]

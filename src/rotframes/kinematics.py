@@ -29,6 +29,7 @@ __all__ = [
     "FrameMotion",
     "ParticleMotion",
     "angular_momentum",
+    "catalogue",
     "cross",
     "derived_frame",
     "fictitious_forces",
@@ -215,3 +216,25 @@ def fictitious_forces(
 def angular_momentum(mass: float, r: Array, v: Array) -> Array:
     """``L = r × m v`` about the origin of the frame whose derivative v is (1.9.3)."""
     return mass * cross(r, v)
+
+
+def catalogue(frame: FrameMotion, motion: ParticleMotion, *, problem: str = "forward",
+              mass: float | None = None, L: Array | None = None,
+              force: Array | None = None) -> dict[str, Array]:
+    """The catalogue of one stretch of samples, S components, (N, 3) each: the frame's and
+    the particle's vectors by :func:`forward` (``motion`` = r', v', a', natural in S') or
+    :func:`inverse` (``motion`` = r, v, a, natural in S); with a ``mass``, the angular
+    momenta ``L`` (default ``r × m v``) and ``L' = r' × m v'`` (1.9.3); with a ``force``
+    F, F and the fictitious forces (8.1.8)."""
+    if problem not in ("forward", "inverse"):
+        raise ValueError(f"problem must be 'forward' or 'inverse', got {problem!r}")
+    vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
+    if mass is not None:
+        m = float(mass)
+        vec["L"] = angular_momentum(m, vec["r"], vec["v_S"]) if L is None else L
+        vec["Lp"] = angular_momentum(m, vec["rp"], vec["vp_Sp"])
+        if force is not None:
+            vec["F"] = force
+            vec.update(fictitious_forces(m, vec["omega"], vec["omega_dot"], vec["rp"],
+                                         vec["vp_Sp"], vec["b_SS"]))
+    return vec

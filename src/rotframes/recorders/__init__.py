@@ -1,8 +1,9 @@
 """Recorders: a Run to a Rerun recording (.rrd) or an MCAP log (.mcap).
 
-:func:`record` writes each path by its extension.  A recording is written to ``NAME.part``
-and renamed when complete, so an interrupted recording never looks complete (a killed MCAP
-recorder leaves a ``.part`` whose finished chunks can be read back).
+:func:`record` writes each path by its extension, through the streaming
+:class:`~rotframes.recorders.stream.Recorder` (the one writing path).  A recording is
+written to ``NAME.part`` and renamed when complete, so an interrupted recording never looks
+complete (a killed recorder leaves a ``.part`` whose finished blocks can be read back).
 """
 
 from __future__ import annotations
@@ -32,16 +33,6 @@ class Recorded:
     def line(self) -> str:
         return (f"{self.path}: {self.steps} steps, {self.size / 1e6:.2f} MB, "
                 f"{self.seconds:.2f} s ({self.steps / max(self.seconds, 1e-9):,.0f} steps/s)")
-
-
-def _writer(path: Path) -> Callable[..., None]:
-    if path.suffix == ".rrd":
-        from rotframes.recorders.rrd import write_rrd
-
-        return write_rrd
-    from rotframes.recorders.mcap import write_mcap
-
-    return write_mcap
 
 
 def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
@@ -90,16 +81,15 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
 
 
 def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
-           progress: Callable[[Path], Progress | None] | None = None) -> list[Recorded]:
-    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename."""
-    targets = validate_paths(paths, force)
-    done = []
-    for path in targets:
-        part = path.with_name(path.name + ".part")
-        start = time.perf_counter()
-        try:
-            _writer(path)(run, part, progress=progress(path) if progress else None)
-            done.append(finish_part(part, path, run.n, start))
-        except OSError as exc:
-            raise RecordError(f"{path}: {exc.strerror or exc}") from None
-    return done
+           progress: Callable[[Path], Progress | None] | None = None, spawn: bool = False,
+           connect: str | None = None) -> list[Recorded]:
+    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename: the
+    :class:`~rotframes.recorders.stream.Recorder` fed the whole Run (which it writes in its
+    natural blocks, to every path at once, and to a live viewer with ``spawn`` /
+    ``connect``)."""
+    from rotframes.recorders.stream import Recorder
+
+    with Recorder(*paths, force=force, progress=progress, meta=run.meta, steps=run.n,
+                  spawn=spawn, connect=connect) as rec:
+        rec.append(run)
+    return rec.recorded

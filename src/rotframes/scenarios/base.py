@@ -22,10 +22,7 @@ from rotframes.kinematics import (
     Array,
     FrameMotion,
     ParticleMotion,
-    angular_momentum,
-    fictitious_forces,
-    forward,
-    inverse,
+    catalogue,
 )
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
@@ -249,16 +246,9 @@ def build_run(
     ``problem="forward"``: ``motion`` is r', v', a' (natural in S').  ``"inverse"``: r, v, a
     (natural in S).  L defaults to ``r × m v`` and L' to ``r' × m v'`` (1.9.3).
     """
-    vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
-    m = float(meta["mass"])
     if L is None:
         meta.setdefault("angular_momentum", "r x m v")
-    vec["L"] = angular_momentum(m, vec["r"], vec["v_S"]) if L is None else L
-    vec["Lp"] = angular_momentum(m, vec["rp"], vec["vp_Sp"])
-    if force is not None:
-        vec["F"] = force
-        vec.update(fictitious_forces(m, vec["omega"], vec["omega_dot"], vec["rp"],
-                                     vec["vp_Sp"], vec["b_SS"]))
+    vec = catalogue(frame, motion, problem=problem, mass=float(meta["mass"]), L=L, force=force)
     vec.update(extra_vectors or {})
     return Run(t, frame.R, vec, meta, scalars=scalars)
 

@@ -1,0 +1,416 @@
+"""The streaming recorder: samples in as they are computed, files and live viewers out.
+
+:class:`Recorder` is the one writing path of rotframes (:func:`rotframes.record` and the
+scenarios use it).  Blocks of samples are buffered up to the writers' natural block
+(:data:`rotframes.recorders.rrd.BLOCK_ROWS` samples, aligned to multiples of it from the
+first sample) and each natural block goes to every writer at once: the .rrd writer
+(:class:`~rotframes.recorders.rrd.RrdStreamWriter`, whose ``RecordingStream`` also has a
+gRPC sink per live viewer) and the MCAP writer
+(:class:`~rotframes.recorders.mcap.McapStreamWriter`).  Block bounds fall where they fall
+for :func:`rotframes.record` of the whole Run, so a recording streamed in blocks of any
+size is the recording of the concatenated Run.  With a live viewer the .rrd stream also
+gets the buffered samples at least every :data:`LIVE_SECONDS` of wall time (then the .rrd
+file's block bounds, not its content, depend on the timing).
+
+Memory: one natural block of input (plus what the writers have in flight), whatever the
+length of the recording.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from rotframes.errors import RecordError, RunValidationError
+from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
+from rotframes.recorders import Progress, Recorded, finish_part, validate_paths
+from rotframes.run import Run
+
+__all__ = ["LIVE_SECONDS", "Recorder"]
+
+#: With a live viewer, buffered samples are sent to it at least this often (wall time).
+LIVE_SECONDS = 0.25
+FRAMES = ("S", "Sp")
+_FRAME_FIELDS = ("omega", "omega_dot", "b", "b_S", "b_SS")
+#: Catalogue names of the particle's natural motion (x, ẋ, ẍ) per problem.
+_MOTION_NAMES = {"forward": ("rp", "vp_Sp", "ap_SpSp"), "inverse": ("r", "v_S", "a_SS")}
+_AT_SAMPLE = re.compile(r"at sample (\d+)")
+
+
+def _viewer_executable() -> str | None:
+    here = Path(sys.executable).with_name("rerun")
+    return str(here) if here.exists() else None
+
+
+def spawn_viewer(port: int = 9876) -> str:
+    """Start a Rerun viewer listening on ``port`` (unless one already is) and return the
+    gRPC URL to stream to."""
+    import rerun as rr
+
+    probe = rr.RecordingStream("rotframes-spawn")
+    try:
+        rr.spawn(port=port, connect=False, hide_welcome_screen=True,
+                 executable_path=_viewer_executable(), recording=probe)
+    except Exception as exc:  # rerun raises its own error types
+        raise RecordError(f"cannot start a Rerun viewer: {str(exc).splitlines()[0]}") from None
+    return f"rerun+http://127.0.0.1:{port}/proxy"
+
+
+def _urls(connect: str | Sequence[str] | None) -> list[str]:
+    urls = [connect] if isinstance(connect, str) else list(connect or ())
+    for url in urls:
+        if not isinstance(url, str) or not re.match(r"^rerun(\+https?)?://", url):
+            raise RecordError(f"connect={url!r}: not a Rerun gRPC URL "
+                              "(rerun+http://HOST:PORT/proxy)")
+    return urls
+
+
+class Recorder:
+    """Record samples as they are computed to .rrd and/or .mcap files and live viewers.
+
+    Parameters
+    ----------
+    *paths : output files, by extension (.rrd, .mcap); each is written to ``PATH.part`` and
+        renamed when the recorder closes without an error.  None at all is allowed with a
+        live viewer.
+    spawn : open a Rerun viewer and stream to it as the blocks arrive.
+    connect : the gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
+    frames : the frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
+    meta : the run's metadata (scenario, params, mass, ...); when None, the first block's.
+        With frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a
+        force, the fictitious forces (8.1.8).
+    steps : the total number of samples, if known: recorded for a reader's "recovered k of
+        N" and checked at close.
+    force : overwrite existing files.
+    progress : ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
+    port : the port of a viewer started by ``spawn``.
+
+    Use as a context manager.  :meth:`append` takes a :class:`Run` of consecutive samples,
+    or the frame and the particle motion of some samples (completed into the catalogue by
+    the forward or the inverse problem, once per natural block).  On leaving the block the
+    files are finished and renamed; after an exception inside it they stay ``.part`` files
+    (their finished blocks load bit-exact) and the exception says so (a note).
+    """
+
+    def __init__(self, *paths: str | os.PathLike[str], spawn: bool = False,
+                 connect: str | Sequence[str] | None = None,
+                 frames: Sequence[str] = FRAMES, meta: Mapping[str, Any] | None = None,
+                 steps: int | None = None, force: bool = False,
+                 progress: Callable[[Path], Progress | None] | None = None,
+                 port: int = 9876) -> None:
+        from rotframes.recorders import rrd
+
+        frames = tuple(frames)
+        if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
+            raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
+        self.frames = frames
+        urls = _urls(connect)
+        if spawn:
+            urls.append(spawn_viewer(port))
+        self.urls = urls
+        if not paths and not urls:
+            raise RecordError("no output file given (and no viewer to stream to)")
+        self.targets = validate_paths(paths, force) if paths else []
+        self.parts = [p.with_name(p.name + ".part") for p in self.targets]
+        self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
+        if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
+            raise RecordError(f"steps={steps!r}: must be an integer >= 1")
+        self.expected = None if steps is None else int(steps)
+        self._progress = progress
+        self.block = int(rrd.BLOCK_ROWS)
+        self.n = 0  # samples appended
+        self.written = 0  # samples handed to every writer
+        self.recorded: list[Recorded] = []
+        self._kind: str | None = None  # "run" or the problem of the motion blocks
+        self._layout: tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]] | None = None
+        self._buf: dict[str, np.ndarray] | None = None
+        self._count = 0  # samples in the buffer (the buffer starts at step written)
+        self._live_sent = 0  # of them, already sent to the live .rrd stream
+        self._last_t = -np.inf
+        self._last_live = time.monotonic()
+        self._rrd: list[Any] = []
+        self._mcap: list[Any] = []
+        self._started = False
+        self._closed = False
+        self._start = time.perf_counter()
+
+    # -- the writers ------------------------------------------------------------------------
+    def _open(self) -> None:
+        from rotframes.recorders.mcap import McapStreamWriter
+        from rotframes.recorders.rrd import RrdStreamWriter
+
+        self._started = True
+        urls = list(self.urls)
+        for target, part in zip(self.targets, self.parts, strict=True):
+            prog = self._progress(target) if self._progress else None
+            if target.suffix == ".rrd":
+                self._rrd.append(RrdStreamWriter(part, urls=urls, steps=self.expected,
+                                                 progress=prog, frames=self.frames))
+                urls = []  # the live viewers ride on the first .rrd stream
+            else:
+                self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog))
+        if urls:
+            self._rrd.append(RrdStreamWriter(None, urls=urls, steps=self.expected,
+                                             frames=self.frames))
+
+    def _writers(self) -> list[Any]:
+        return [*self._rrd, *self._mcap]
+
+    # -- appending --------------------------------------------------------------------------
+    def append(self, block: Run | None = None, *, t: Any = None,
+               frame: FrameMotion | None = None, rp: ParticleMotion | None = None,
+               r: ParticleMotion | None = None, L: Any = None, F: Any = None,
+               scalars: Mapping[str, Any] | None = None) -> None:
+        """Append the next samples.
+
+        Either ``block``, a :class:`Run` of consecutive samples (the same quantities, the
+        same meta (or none) as the first), or ``t`` (M,) with ``frame`` (R (M, 3, 3), ω,
+        ω̇, b, ∂S b, ∂S∂S b (M, 3), S components) and the particle's natural motion: ``rp``
+        (r', ∂S' r', ∂S'∂S' r') or ``r`` (r, ∂S r, ∂S∂S r), S components (M, 3); optional
+        ``L`` (M, 3) (default ``r × m v``), ``F`` (M, 3) the applied force and ``scalars``
+        name -> (M,).  A single sample may drop the leading M axis (``t`` a float, R (3, 3),
+        vectors (3,)): it is buffered and completed with its natural block (the fast path).
+        Samples must continue the time axis (t strictly increasing across blocks).
+        """
+        if self._closed:
+            raise RecordError("append() after the recorder was closed")
+        if block is not None:
+            if any(x is not None for x in (t, frame, rp, r, L, F, scalars)):
+                raise RecordError("append(): give a Run or the frame and particle motion, "
+                                  "not both")
+            if not isinstance(block, Run):
+                raise RecordError(f"append(): expected a Run, got {type(block).__name__}")
+            arrays, m = self._from_run(block)
+        else:
+            arrays, m = self._from_motion(t, frame, rp, r, L, F, scalars)
+        self._push(arrays, m)
+
+    def _check_t(self, t0: float, t: np.ndarray | None = None) -> None:
+        if not t0 > self._last_t:
+            raise RunValidationError(
+                f"t: sample {self.n} at t={t0!r} does not continue the time axis (sample "
+                f"{self.n - 1} at t={self._last_t!r})")
+        if t is not None and t.size > 1:
+            bad = np.flatnonzero(~(np.diff(t) > 0))
+            if bad.size:
+                i = int(bad[0]) + 1
+                raise RunValidationError(f"t: not strictly increasing at sample {self.n + i} "
+                                         f"(t={t[i]!r} after {t[i - 1]!r})")
+
+    def _from_run(self, run: Run) -> tuple[dict[str, np.ndarray], int]:
+        names, scal = tuple(run.names()), tuple(run.scalars)
+        if self._kind is None:
+            self._kind = "run"
+            sp = tuple(n for n in names if n in run.vectors_Sp)
+            self._layout = (names, scal, sp)
+            if self.meta is None:
+                self.meta = run.meta
+            elif run.meta and run.meta != self.meta:
+                raise RecordError(f"sample 0: the block's meta differs from the recorder's "
+                                  f"meta={self.meta!r}")
+        elif self._kind != "run":
+            raise RecordError(f"sample {self.n}: a Run after frame/particle-motion blocks")
+        else:
+            assert self._layout is not None
+            if (names, scal) != self._layout[:2]:
+                raise RecordError(f"sample {self.n}: the block logs other quantities than the "
+                                  f"first ({', '.join(names + scal)} instead of "
+                                  f"{', '.join(self._layout[0] + self._layout[1])})")
+            if run.meta and run.meta != self.meta:
+                raise RecordError(f"sample {self.n}: the block's meta differs from the first")
+        self._check_t(float(run.t[0]))
+        assert self._layout is not None
+        arrays = {"t": run.t, "R": run.R}
+        arrays.update({f"v:{n}": run[n] for n in names})
+        arrays.update({f"p:{n}": run.in_Sp(n) for n in self._layout[2]})
+        arrays.update({f"s:{n}": v for n, v in run.scalars.items()})
+        return arrays, run.n
+
+    def _from_motion(self, t: Any, frame: FrameMotion | None, rp: ParticleMotion | None,
+                     r: ParticleMotion | None, L: Any, F: Any,
+                     scalars: Mapping[str, Any] | None) -> tuple[dict[str, np.ndarray], int]:
+        if t is None or frame is None or (rp is None) == (r is None):
+            raise RecordError("append(): give a Run, or t, frame and one of rp (forward "
+                              "problem) or r (inverse problem)")
+        problem = "forward" if rp is not None else "inverse"
+        motion = rp if rp is not None else r
+        assert motion is not None
+        single = np.ndim(t) == 0
+        t_arr = np.asarray(t, dtype=np.float64).reshape(-1)
+        m = t_arr.shape[0]
+        arrays = {"t": t_arr, "R": np.asarray(frame.R)}
+        for name in _FRAME_FIELDS:
+            arrays[f"v:{name}"] = np.asarray(getattr(frame, name))
+        for name, field in zip(_MOTION_NAMES[problem], ("x", "x_d", "x_dd"), strict=True):
+            arrays[f"v:{name}"] = np.asarray(getattr(motion, field))
+        for key, value in (("v:L", L), ("v:F", F)):
+            if value is not None:
+                arrays[key] = np.asarray(value)
+        for name, value in (scalars or {}).items():
+            arrays[f"s:{name}"] = np.asarray(value, dtype=np.float64).reshape(-1)
+        layout = (tuple(k for k in arrays if k.startswith("v:")),
+                  tuple(k for k in arrays if k.startswith("s:")), ())
+        if self._kind is None:
+            if self.meta is None:
+                self.meta = {}
+            if "mass" in self.meta and L is None:
+                self.meta.setdefault("angular_momentum", "r x m v")
+            self._kind, self._layout = problem, layout
+        elif self._kind != problem or self._layout != layout:
+            raise RecordError(f"sample {self.n}: the block gives other quantities than the "
+                              "first (a Run, another problem, L, F or other scalars)")
+        for key, value in arrays.items():
+            if value.dtype != np.float64 and (value.dtype.kind not in "iuf" or (
+                    value.dtype.kind == "f" and value.dtype.itemsize < 8)):
+                raise RunValidationError(f"{key[2:] if ':' in key else key}: dtype "
+                                         f"{value.dtype} is not float64")
+            want = (m, *((3, 3) if key == "R" else (3,) if key.startswith("v:") else ()))
+            if single and value.shape == want[1:]:
+                arrays[key] = value = value.reshape(want)
+            if value.shape != want:
+                raise RunValidationError(f"{key[2:] if ':' in key else key}: shape "
+                                         f"{value.shape}, expected {want}")
+        self._check_t(float(t_arr[0]), t_arr)
+        if not single:  # a block is validated as a Run is (a sample, with its natural block)
+            self._build(arrays, self.n, inputs_only=True)
+        return arrays, m
+
+    def _push(self, arrays: dict[str, np.ndarray], m: int) -> None:
+        """Buffer ``m`` samples up to the natural block; hand whole blocks on (without a
+        copy when a block covers one)."""
+        i = 0
+        while i < m:
+            room = self.block - self._count
+            k = min(room, m - i)
+            if self._count == 0 and k == room:
+                self._emit({key: a[i:i + k] for key, a in arrays.items()}, k)
+            else:
+                if self._buf is None:
+                    self._buf = {key: np.empty((self.block, *a.shape[1:]))
+                                 for key, a in arrays.items()}
+                for key, a in arrays.items():
+                    self._buf[key][self._count:self._count + k] = a[i:i + k]
+                self._count += k
+                if self._count == self.block:
+                    buf, self._buf = self._buf, None  # a fresh one: the writers may still
+                    self._emit(buf, self.block)  # hold views of this one
+            i += k
+            self.n += k
+        self._last_t = float(arrays["t"][-1])
+        if self.urls and self._count > self._live_sent and \
+                time.monotonic() - self._last_live >= LIVE_SECONDS:
+            self._live()
+
+    def _build(self, arrays: Mapping[str, np.ndarray], step0: int,
+               inputs_only: bool = False) -> Run:
+        """The Run of buffered samples (steps ``step0`` ...), validated; errors name the
+        sample by its step number.  ``inputs_only``: the Run of the motion inputs."""
+        assert self._layout is not None and self.meta is not None
+        vec = {k[2:]: v for k, v in arrays.items() if k.startswith("v:")}
+        scal = {k[2:]: v for k, v in arrays.items() if k.startswith("s:")}
+        try:
+            if self._kind == "run":
+                return Run(arrays["t"], arrays["R"], vec, self.meta, scalars=scal, strict=False,
+                           vectors_Sp={k[2:]: v for k, v in arrays.items() if k[:2] == "p:"})
+            given = Run(arrays["t"], arrays["R"], vec, scalars=scal)  # as a Run checks them
+            if inputs_only:
+                return given
+            x = tuple(vec.pop(n) for n in _MOTION_NAMES[self._kind])
+            frame = FrameMotion(arrays["R"], *(vec.pop(n) for n in _FRAME_FIELDS))
+            mass = self.meta.get("mass")
+            full = catalogue(frame, ParticleMotion(*x), problem=self._kind,
+                             mass=None if mass is None else float(mass), L=vec.get("L"),
+                             force=vec.get("F"))
+            return Run(arrays["t"], arrays["R"], full, self.meta, scalars=scal)
+        except RunValidationError as exc:
+            msg = _AT_SAMPLE.sub(lambda mt: f"at sample {step0 + int(mt.group(1))}", str(exc))
+            raise RunValidationError(msg) from None
+
+    def _emit(self, arrays: Mapping[str, np.ndarray], k: int) -> None:
+        """A natural block (or, at close, the last partial one) to every writer."""
+        if not self._started:
+            self._open()
+        run = self._build(arrays, self.written)
+        for w in self._mcap:
+            w.write(run)
+        for w in self._rrd:
+            w.write(run[self._live_sent:] if self._live_sent else run)
+        self.written += k
+        self._count = self._live_sent = 0
+        self._last_live = time.monotonic()
+
+    def _live(self) -> None:
+        """The buffered samples not yet sent, to the live .rrd stream only."""
+        if not self._started:
+            self._open()
+        assert self._buf is not None
+        a, b = self._live_sent, self._count
+        run = self._build({k: v[a:b] for k, v in self._buf.items()}, self.written + a)
+        for w in self._rrd:
+            w.write(run)
+            w.flush()
+        self._live_sent = b
+        self._last_live = time.monotonic()
+
+    # -- finishing --------------------------------------------------------------------------
+    def close(self) -> list[Recorded]:
+        """Write the last samples, finish every file and give it its final name."""
+        if self._closed:
+            return self.recorded
+        try:
+            if self._count:
+                assert self._buf is not None
+                self._emit({k: v[:self._count] for k, v in self._buf.items()}, self._count)
+            if not self._started:
+                raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: "
+                                  "no samples appended")
+            for w in self._writers():
+                w.close()
+        except BaseException:
+            self.abort()
+            raise
+        self._closed = True
+        try:
+            self.recorded = [finish_part(part, target, self.written, self._start)
+                             for target, part in zip(self.targets, self.parts, strict=True)]
+        except OSError as exc:
+            raise RecordError(f"{exc.filename or 'recording'}: {exc.strerror or exc}") from None
+        return self.recorded
+
+    def abort(self) -> None:
+        """Stop: what was written stays in the ``.part`` files, never renamed."""
+        if self._closed:
+            return
+        self._closed = True
+        for w in self._writers():
+            try:
+                w.abort()
+            except Exception:  # noqa: BLE001 - the caller's error is the one to report
+                pass
+
+    def kept(self) -> list[Path]:
+        """The ``.part`` files left behind (after an error)."""
+        return [p for p in self.parts if p.exists()]
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc is None:
+            self.close()
+            return
+        self.abort()
+        kept = self.kept()
+        if kept:
+            exc.add_note(f"rotframes: the recording was not finished; the {self.written} "
+                         f"samples written before the error are kept in "
+                         f"{', '.join(map(str, kept))} (not renamed)")

@@ -18,8 +18,9 @@ lists, the logged names in file order), ``steps``, ``schema_version`` and
 flushed to the OS as soon as they are full, so a killed recorder leaves its finished chunks.
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
-memory); :func:`write_mcap` is that writer fed one Run, :func:`write_mcap_chunks` adds the
-``.part`` + fsync + rename discipline.  Two threads: this one encodes the records with
+memory); :func:`write_mcap` is that writer fed one Run; :class:`rotframes.Recorder` feeds it
+natural blocks and adds the ``.part`` + fsync + rename discipline (:func:`write_mcap_chunks`
+is a thin use of it).  Two threads: this one encodes the records with
 numpy and CRCs the state chunks, a :class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline`
 thread compresses and writes them.
 """
@@ -512,26 +513,26 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
                       steps_hint: int | None = None, force: bool = False,
                       progress: Progress | None = None) -> Recorded:
     """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
-    .mcap ``path``, never holding more than one chunk in memory.
-
-    The same discipline as :func:`rotframes.recorders.record`: written to ``PATH.part``,
-    finished, fsynced, then renamed; an existing ``path`` needs ``force``.  The log loads
-    equal to :func:`write_mcap` of the concatenated Run.  ``steps_hint``: the total number
-    of steps, if known (recorded in the metadata; a different total is an error).
+    .mcap ``path``, never holding more than one chunk in memory: a thin use of
+    :class:`rotframes.Recorder` (``.part``, fsync, rename; an existing ``path`` needs
+    ``force``; ``steps_hint``, the total if known, is recorded and checked).  The log loads
+    equal to :func:`write_mcap` of the concatenated Run.
     """
-    from rotframes.recorders import finish_part, validate_paths
+    from rotframes.recorders.stream import Recorder
 
-    (target,) = validate_paths((path,), force)
-    if target.suffix != ".mcap":
-        raise RecordError(f"{target}: write_mcap_chunks writes .mcap files")
-    part = target.with_name(target.name + ".part")
-    start = time.perf_counter()
-    with McapStreamWriter(part, steps=steps_hint, progress=progress) as writer:
+    if Path(path).suffix != ".mcap":
+        if Path(path).suffix == ".rrd":
+            raise RecordError(f"{path}: write_mcap_chunks writes .mcap files")
+        from rotframes.recorders import validate_paths
+
+        validate_paths((path,), force)  # names the unknown extension
+    with Recorder(path, steps=steps_hint, force=force,
+                  progress=None if progress is None else lambda _p: progress) as rec:
         source = iter(chunks)
         while (chunk := next(source, None)) is not None:
-            writer.write(chunk)
-            del chunk  # not alive while the next one is made: one chunk in memory
-    return finish_part(part, target, writer.steps, start)
+            rec.append(chunk)
+            del chunk  # not alive while the next one is made
+    return rec.recorded[0]
 
 
 __all__ = ["ARROWS_TOPIC", "METADATA_NAME", "STATE_TOPIC", "TF_TOPIC", "McapStreamWriter",

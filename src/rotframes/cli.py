@@ -72,10 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("record", help="simulate a scenario and record it to .rrd / .mcap")
     _add_sim_args(p)
-    p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
+    p.add_argument("-o", "--output", action="append", metavar="FILE",
                    help="output file, .rrd or .mcap (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--spawn", action="store_true",
+                   help="open a Rerun viewer and stream to it while recording")
+    p.add_argument("--connect", metavar="URL",
+                   help="stream to a running Rerun viewer (rerun+http://HOST:9876/proxy)")
 
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")

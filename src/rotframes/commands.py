@@ -37,15 +37,29 @@ class _Bar:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from rotframes.cli import _simulate_from_args
-    from rotframes.recorders import record, validate_paths
+    from rotframes.cli import parse_params
+    from rotframes.recorders import validate_paths
+    from rotframes.recorders.rrd import BLOCK_ROWS
+    from rotframes.recorders.stream import Recorder
+    from rotframes.scenarios.base import simulate_blocks
 
-    validate_paths(tuple(args.output), args.force)  # before simulating
-    run = _simulate_from_args(args)
-    show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
-    for rec in record(run, *args.output, force=args.force,
-                      progress=lambda p: _Bar(p.name, show)):
-        print(rec.line())
+    outputs = tuple(args.output or ())
+    if not outputs and not (args.spawn or args.connect):
+        raise RotframesError("no output file given (-o FILE), and no viewer (--spawn, "
+                             "--connect URL)")
+    if outputs:
+        validate_paths(outputs, args.force)  # before simulating
+    n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
+                                block=BLOCK_ROWS, **parse_params(args.param))
+    show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
+    with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
+                  connect=args.connect, progress=lambda p: _Bar(p.name, show)) as rec:
+        for block in blocks:  # each block is written (and shown) before the next is made
+            rec.append(block)
+    for done in rec.recorded:
+        print(done.line())
+    if args.spawn or args.connect:
+        print(f"streamed {n} steps to {', '.join(rec.urls)}")
     return EXIT_OK
 
 

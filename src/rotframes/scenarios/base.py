@@ -10,7 +10,7 @@ them to :func:`build_run`, which applies the forward or inverse problem of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -202,6 +202,46 @@ def simulate(
         steps = scenario.default_steps
     t = time_grid(t_end, steps, dt)
     return scenario.func(t, **values)
+
+
+#: Modules whose simulators are closed forms of t, sample by sample: a slice of the grid
+#: simulates to the same slice of the run, bit for bit (tests/test_cli_stream.py).
+SLICEABLE_MODULES = frozenset({"rotframes.scenarios.turntable"})
+
+
+def simulate_blocks(
+    name: str,
+    t_end: float | None = None,
+    steps: int | None = None,
+    dt: float | None = None,
+    *,
+    block: int = 20_000,
+    **params: Any,
+) -> tuple[int, Iterator[Run]]:
+    """The run of :func:`simulate`, as consecutive Runs of at most ``block`` samples, and
+    its length.  Closed-form scenarios (:data:`SLICEABLE_MODULES`) are simulated block by
+    block, so that a long recording starts at once and never is in memory whole; the
+    integrated ones are simulated whole, then cut."""
+    scenario = get(name)
+    values = resolve_params(scenario, params)
+    if t_end is None:
+        t_end = float(scenario.default_t_end(values))
+    if steps is None and dt is None:
+        steps = scenario.default_steps
+    t = time_grid(t_end, steps, dt)
+    if block < 1:
+        raise ParameterError(f"block = {block!r} must be >= 1")
+
+    def blocks() -> Iterator[Run]:
+        if scenario.func.__module__ in SLICEABLE_MODULES:
+            for i in range(0, t.size, block):
+                yield scenario.func(t[i:i + block], **values)
+            return
+        run = scenario.func(t, **values)
+        for i in range(0, run.n, block):
+            yield run[i:i + block]
+
+    return int(t.size), blocks()
 
 
 def make_meta(

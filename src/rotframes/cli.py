@@ -190,12 +190,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return handler(args)
     except RotframesError as exc:
         print(f"rotframes {args.command}: error: {exc}", file=sys.stderr)
+        _notes(args.command, exc)
         return EXIT_USAGE
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"rotframes {args.command}: interrupted", file=sys.stderr)
+        _notes(args.command, exc)
         return 130
     except BrokenPipeError:
         return EXIT_OK
+
+
+def _notes(command: str, exc: BaseException) -> None:
+    """What the Recorder noted on the error (e.g. which ``.part`` files it kept)."""
+    for note in getattr(exc, "__notes__", ()):
+        print(f"rotframes {command}: {note.removeprefix('rotframes: ')}", file=sys.stderr)
 
 
 def _late_handler(command: str) -> Any:

@@ -341,8 +341,10 @@ class Recorder:
         run = self._build(arrays, self.written)
         for w in self._mcap:
             w.write(run)
-        for w in self._rrd:
-            w.write(run[self._live_sent:] if self._live_sent else run)
+        if self._live_sent < k:
+            rest = run[self._live_sent:] if self._live_sent else run
+            for w in self._rrd:
+                w.write(rest)
         self.written += k
         self._count = self._live_sent = 0
         self._last_live = time.monotonic()

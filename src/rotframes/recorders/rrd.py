@@ -207,7 +207,7 @@ def ns_from_seconds(t: Array) -> np.ndarray:
 
 #: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
 #: every 4th up to 4·DISPLAY_DENSE, ...: DISPLAY_DENSE/2 more display samples per doubling.
-DISPLAY_DENSE = 10_000
+DISPLAY_DENSE = 5_000
 
 
 def display_mask(steps: np.ndarray) -> np.ndarray:
@@ -215,7 +215,7 @@ def display_mask(steps: np.ndarray) -> np.ndarray:
     choice does not depend on the run's length or on how it arrives in blocks): step i is
     one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N
     steps gets about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them
-    (43k for 10^6 steps), plus the last sample (at close)."""
+    (24k for 10^6 steps), plus the last sample (at close)."""
     steps = np.asarray(steps, dtype=np.int64)
     k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
     return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0

@@ -38,8 +38,14 @@ def _pool():
     return scenario.func(t, **values), float(t[1] - t[0])
 
 
+def _cpu() -> float:
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    return use.ru_utime + use.ru_stime
+
+
 def _case(fmt: str, mode: str, block: int, n: int) -> dict[str, float]:
-    """One measurement, in this (fresh) process."""
+    """One measurement, in this (fresh) process: wall and CPU seconds (every thread: the
+    SDK's encoder and the MCAP writer thread included), peak RSS."""
     import rotframes
     from rotframes.kinematics import FrameMotion, ParticleMotion
     from rotframes.run import Run
@@ -55,13 +61,13 @@ def _case(fmt: str, mode: str, block: int, n: int) -> dict[str, float]:
             run = Run(np.arange(n) * dt, np.tile(pool.R, (reps, 1, 1))[:n],
                       {k: np.tile(v, (reps, 1))[:n] for k, v in vec.items()}, meta,
                       strict=False)
-            start = time.perf_counter()
+            start, cpu0 = time.perf_counter(), _cpu()
             rotframes.record(run, path)
         elif mode == "fast":
             R, om, od = pool.R, vec["omega"], vec["omega_dot"]
             b, bS, bSS = vec["b"], vec["b_S"], vec["b_SS"]
             rp, vp, ap = vec["rp"], vec["vp_Sp"], vec["ap_SpSp"]
-            start = time.perf_counter()
+            start, cpu0 = time.perf_counter(), _cpu()
             with rotframes.Recorder(path, meta=meta) as rec:
                 for i in range(n):
                     j = i % POOL
@@ -69,7 +75,7 @@ def _case(fmt: str, mode: str, block: int, n: int) -> dict[str, float]:
                                                            bSS[j]),
                                rp=ParticleMotion(rp[j], vp[j], ap[j]))
         else:
-            start = time.perf_counter()
+            start, cpu0 = time.perf_counter(), _cpu()
             with rotframes.Recorder(path, meta=meta) as rec:
                 for i in range(0, n, block):
                     j = i % POOL
@@ -77,10 +83,11 @@ def _case(fmt: str, mode: str, block: int, n: int) -> dict[str, float]:
                     rec.append(Run(np.arange(i, i + k) * dt, pool.R[j:j + k],
                                    {name: v[j:j + k] for name, v in vec.items()}, meta,
                                    strict=False))
-        seconds = time.perf_counter() - start
+        seconds, cpu = time.perf_counter() - start, _cpu() - cpu0
         size = path.stat().st_size
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB -> MiB
-    return {"seconds": seconds, "steps_per_s": n / seconds, "peak_mb": peak,
+    return {"seconds": seconds, "steps_per_s": n / seconds, "steps_per_cpu_s": n / cpu,
+            "peak_mb": peak,
             "mb": size / 1e6}
 
 
@@ -104,8 +111,11 @@ def main() -> None:
         print(json.dumps(_case(fmt, mode, int(block), int(n))))
         return
     n, small = args.n, args.n_small
-    print(f"{'format':6} {'case':26} {'steps':>9} {'steps/s':>10} {'vs record':>9} "
-          f"{'peak MB':>8} {'file MB':>8}")
+    print("steps/s: wall; per CPU-s: steps per CPU second of every thread (the fair measure "
+          "on a shared machine);\nvs record: the CPU throughput over record's at the same "
+          "length")
+    print(f"{'format':6} {'case':26} {'steps':>9} {'steps/s':>9} {'per CPU-s':>10} "
+          f"{'vs record':>9} {'peak MB':>8} {'file MB':>8}")
     for fmt in args.formats.split(","):
         base: dict[int, float] = {}
         cases = [("record", 0, n), ("record", 0, small), ("blocks", 10_000, n),
@@ -114,16 +124,16 @@ def main() -> None:
         for mode, block, steps in cases:
             r = _run_case(fmt, mode, block, steps)
             if mode == "record":
-                base[steps] = r["steps_per_s"]
+                base[steps] = r["steps_per_cpu_s"]
                 name = "record (whole Run)"
             elif mode == "fast":
                 name = "blocks of 1 (fast path)"
             else:
                 name = f"blocks of {block:,}" + (" (Run of 1)" if block == 1 else "")
             ref = base.get(steps) or base[n]
-            print(f"{fmt:6} {name:26} {steps:>9,} {r['steps_per_s']:>10,.0f} "
-                  f"{r['steps_per_s'] / ref:>8.0%} {r['peak_mb']:>8.0f} {r['mb']:>8.1f}",
-                  flush=True)
+            print(f"{fmt:6} {name:26} {steps:>9,} {r['steps_per_s']:>9,.0f} "
+                  f"{r['steps_per_cpu_s']:>10,.0f} {r['steps_per_cpu_s'] / ref:>8.0%} "
+                  f"{r['peak_mb']:>8.0f} {r['mb']:>8.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -210,6 +210,8 @@ def test_usage_errors(spiral: Run, tmp_path: Path) -> None:
         rotframes.Recorder(tmp_path / "a.rrd", frames=("S", "T"))
     with pytest.raises(RecordError, match="not a Rerun gRPC URL"):
         rotframes.Recorder(connect="http://localhost:9876")
+    with pytest.raises(RecordError, match="no Rerun viewer there"):
+        rotframes.Recorder(connect=f"rerun+http://127.0.0.1:{_closed_port()}/proxy")
     with pytest.raises(RecordError, match="no samples appended"), \
             rotframes.Recorder(tmp_path / "a.rrd"):
         pass
@@ -225,6 +227,14 @@ def test_usage_errors(spiral: Run, tmp_path: Path) -> None:
     rec.close()
     with pytest.raises(RecordError, match="after the recorder was closed"):
         rec.append(spiral)
+
+
+def _closed_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])  # nothing listens there once closed
 
 
 def test_only_S_view(spiral: Run, tmp_path: Path) -> None:

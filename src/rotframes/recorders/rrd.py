@@ -107,6 +107,8 @@ CHECKSUM = "sum64"
 #: Wait for the SDK to write out everything sent after this many blocks: the arrays it
 #: has not encoded yet stay alive, so this bounds the recorder's memory (~30 MB a block).
 FLUSH_EVERY_BLOCKS = 8
+#: Longest wait for the SDK to write out what was sent (a file, or a viewer that went away).
+FLUSH_TIMEOUT_S = 120.0
 #: Most instants at which the float32 display entities are logged.
 DISPLAY_SAMPLES = 20_000
 #: Most points of the static path strips.
@@ -782,7 +784,7 @@ class RrdStreamWriter:
         self.rec = rec
         self.writer = _Writer(first, rec, self.expected)
         self.writer.header()
-        rec.flush()  # the properties first: a cut file still says what it holds
+        self._flush()  # the properties first: a cut file still says what it holds
 
     def write(self, run: Run) -> None:
         """Append the samples of ``run`` (the next samples of the recording)."""
@@ -801,14 +803,21 @@ class RrdStreamWriter:
                 i += e - s
                 self.blocks += 1
                 if self.blocks % FLUSH_EVERY_BLOCKS == 0:
-                    rec.flush()
+                    self._flush()
                 if self.progress is not None:
                     self.progress(e, self.expected or 0)
 
     def flush(self) -> None:
         """Wait until everything sent so far is written out (file and viewers)."""
-        if self.rec is not None:
-            self.rec.flush()
+        self._flush()
+
+    def _flush(self) -> None:
+        if self.rec is None:
+            return
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as exc:  # a viewer that cannot be reached, a stuck sink
+            raise RecordError(f"{self._where()}: {str(exc).splitlines()[0]}") from None
 
     def close(self) -> None:
         """The final pose, the path, the end marker; flush and disconnect."""
@@ -828,8 +837,10 @@ class RrdStreamWriter:
             raise
         self.closed = True
         assert self.rec is not None
-        self.rec.flush()
-        self.rec.disconnect()
+        try:
+            self._flush()
+        finally:
+            self.rec.disconnect()
 
     def abort(self) -> None:
         """Stop without the end marker: what was sent stays (an interrupted recording)."""
@@ -837,7 +848,10 @@ class RrdStreamWriter:
             return
         self.closed = True
         if self.rec is not None:
-            self.rec.flush()
+            try:
+                self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            except RuntimeError:
+                pass  # the caller's error is the one to report
             self.rec.disconnect()
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import re
+import socket
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -64,12 +65,23 @@ def spawn_viewer(port: int = 9876) -> str:
     return f"rerun+http://127.0.0.1:{port}/proxy"
 
 
+_URL = re.compile(r"^rerun(\+https?)?://([^/:]+|\[[^]]+\])(?::(\d+))?(/.*)?$")
+
+
 def _urls(connect: str | Sequence[str] | None) -> list[str]:
+    """The viewers' URLs, each checked to accept a connection (a viewer that is not
+    there is an error now, not a recorder waiting for it)."""
     urls = [connect] if isinstance(connect, str) else list(connect or ())
     for url in urls:
-        if not isinstance(url, str) or not re.match(r"^rerun(\+https?)?://", url):
+        match = _URL.match(url) if isinstance(url, str) else None
+        if match is None:
             raise RecordError(f"connect={url!r}: not a Rerun gRPC URL "
                               "(rerun+http://HOST:PORT/proxy)")
+        host, port = match.group(2).strip("[]"), int(match.group(3) or 9876)
+        try:
+            socket.create_connection((host, port), timeout=5.0).close()
+        except OSError as exc:
+            raise RecordError(f"{url}: no Rerun viewer there ({exc.strerror or exc})") from None
     return urls
 
 
@@ -112,13 +124,13 @@ class Recorder:
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
         self.frames = frames
+        if not paths and not spawn and not connect:
+            raise RecordError("no output file given (and no viewer to stream to)")
+        self.targets = validate_paths(paths, force) if paths else []
         urls = _urls(connect)
         if spawn:
             urls.append(spawn_viewer(port))
         self.urls = urls
-        if not paths and not urls:
-            raise RecordError("no output file given (and no viewer to stream to)")
-        self.targets = validate_paths(paths, force) if paths else []
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):

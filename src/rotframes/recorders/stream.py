@@ -148,6 +148,7 @@ class Recorder:
         self._live_sent = 0  # of them, already sent to the live .rrd stream
         self._last_t = -np.inf
         self._last_live = time.monotonic()
+        self._fast_keys: tuple[str, ...] = ()
         self._rrd: list[Any] = []
         self._mcap: list[Any] = []
         self._started = False
@@ -256,6 +257,8 @@ class Recorder:
         motion = rp if rp is not None else r
         assert motion is not None
         single = np.ndim(t) == 0
+        if single and self._kind == problem and self._one(t, frame, motion, L, F, scalars):
+            return {}, 0
         t_arr = np.asarray(t, dtype=np.float64).reshape(-1)
         m = t_arr.shape[0]
         arrays = {"t": t_arr, "R": np.asarray(frame.R)}
@@ -276,6 +279,7 @@ class Recorder:
             if "mass" in self.meta and L is None:
                 self.meta.setdefault("angular_momentum", "r x m v")
             self._kind, self._layout = problem, layout
+            self._fast_keys = ("R", *layout[0], *layout[1])
         elif self._kind != problem or self._layout != layout:
             raise RecordError(f"sample {self.n}: the block gives other quantities than the "
                               "first (a Run, another problem, L, F or other scalars)")
@@ -295,9 +299,61 @@ class Recorder:
             self._build(arrays, self.n, inputs_only=True)
         return arrays, m
 
+    def _one(self, t: Any, frame: FrameMotion, motion: ParticleMotion, L: Any, F: Any,
+             scalars: Mapping[str, Any] | None) -> bool:
+        """The fast path of one sample like the previous ones: its arrays go straight into
+        the buffer (validated with its block); False if it is not like them."""
+        assert self._layout is not None
+        keys = self._layout[1]
+        if (L is None) == ("v:L" in self._layout[0]) or (F is None) == (
+                "v:F" in self._layout[0]) or len(scalars or ()) != len(keys):
+            return False
+        t0 = float(t)
+        if not t0 > self._last_t:
+            self._check_t(t0)
+        values = [frame.R, frame.omega, frame.omega_dot, frame.b, frame.b_S, frame.b_SS,
+                  motion.x, motion.x_d, motion.x_dd]
+        if L is not None:
+            values.append(L)
+        if F is not None:
+            values.append(F)
+        if keys:
+            assert scalars is not None
+            try:
+                values.extend(scalars[k[2:]] for k in keys)
+            except KeyError:
+                return False
+        for v in values:
+            kind = getattr(v, "dtype", None)
+            if kind is not None and kind != np.float64 and (kind.kind not in "iuf" or (
+                    kind.kind == "f" and kind.itemsize < 8)):
+                return False  # the slow path names it
+        if self._buf is None:
+            self._buf = {"t": np.empty(self.block), "R": np.empty((self.block, 3, 3)),
+                         **{k: np.empty((self.block, 3)) for k in self._layout[0]},
+                         **{k: np.empty(self.block) for k in keys}}
+        buf, c = self._buf, self._count
+        try:
+            for key, v in zip(self._fast_keys, values, strict=True):
+                buf[key][c] = v
+        except ValueError:
+            return False  # a wrong shape: the slow path names it
+        buf["t"][c] = t0
+        self._count = c + 1
+        self.n += 1
+        self._last_t = t0
+        if self._count == self.block:
+            self._buf = None
+            self._emit(buf, self.block)
+        elif self.urls and time.monotonic() - self._last_live >= LIVE_SECONDS:
+            self._live()
+        return True
+
     def _push(self, arrays: dict[str, np.ndarray], m: int) -> None:
         """Buffer ``m`` samples up to the natural block; hand whole blocks on (without a
         copy when a block covers one)."""
+        if m == 0:  # taken by the fast path
+            return
         i = 0
         while i < m:
             room = self.block - self._count

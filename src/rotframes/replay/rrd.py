@@ -305,7 +305,23 @@ def _header_from(path: str, store: Any) -> RrdHeader:
             complete = False
     if complete and rows < 1:
         raise _fail(path, "malformed rotframes property (rows)")
+    if not complete and checksummed is not None:
+        rows = max(rows, _blocks_end(path, store, len(checksummed)))
     return RrdHeader(path, rows, meta, columns, complete, checksummed, expected)
+
+
+def _blocks_end(path: str, store: Any, width: int) -> int:
+    """The end of the last block whose checksum row an unfinished recording holds: the
+    ``rows`` updates are small logged properties that the SDK may still hold in its
+    batcher when the recorder is killed, the blocks and checksums are sent at once."""
+    end = 0
+    try:
+        for chunk in store.stream().filter(content=f"/{LAYOUT.checksums}", is_static=False):
+            for _, stop, _ in _checksum_rows(path, chunk.to_record_batch(), width):
+                end = max(end, stop)
+    except (RuntimeError, ValueError):
+        return end  # the data pass reports what is wrong
+    return end
 
 
 def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:

@@ -1,48 +1,84 @@
-"""The subcommands that read and write files: record, inspect, check, compare, plot, demo,
-sweep.  Each returns an exit code; bad input raises RotframesError (the CLI prints one line
-and exits 2)."""
+"""The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
+compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
+raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
+matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
+is optional)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from rotframes.api import check
 from rotframes.errors import ParameterError, RotframesError
+from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.progress import ProgressBar
+from rotframes.recorders import record, validate_paths
+from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
+from rotframes.replay.compare import differences
+from rotframes.replay.inspect import format_snapshot, snapshot
+from rotframes.replay.load import load, load_file
+from rotframes.run import Run
+from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
 
-EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+def simulate_from_args(args: argparse.Namespace) -> Run:
+    """The Run of the scenario, duration, sampling and ``-p key=value`` parameters given."""
+    return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
+                    **parse_params(args.param))
 
 
-class _Bar:
-    """A progress bar on stderr for long recordings (only on a terminal)."""
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    scenarios = all_scenarios()
+    if args.json:
+        print(json.dumps([{
+            "name": s.name, "section": s.section, "summary": s.summary,
+            "params": [{"name": p.name, "default": p.default, "unit": p.unit, "doc": p.doc,
+                        "kind": p.kind, **({"choices": list(p.choices)} if p.choices else {})}
+                       for p in s.params],
+        } for s in scenarios], indent=2, ensure_ascii=False))
+        return EXIT_OK
+    for s in scenarios:
+        print(f"{s.name}  [{s.section}]\n    {s.summary}")
+        for p in s.params:
+            default = p.default if p.kind != "choice" else f"{p.default} ({'|'.join(p.choices)})"
+            unit = f" {p.unit}" if p.unit else ""
+            print(f"    -p {p.name}={default}{unit}  {p.doc}")
+        print()
+    return EXIT_OK
 
-    def __init__(self, label: str, enabled: bool) -> None:
-        self.label, self.enabled, self.last = label, enabled, 0.0
 
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if done < total and now - self.last < 0.1:
-            return
-        self.last = now
-        frac = done / max(total, 1)
-        bar = "#" * int(30 * frac)
-        end = "\n" if done >= total else ""
-        sys.stderr.write(f"\r{self.label:<24} [{bar:<30}] {100 * frac:5.1f}% {end}")
-        sys.stderr.flush()
+def _fmt_vec(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x: .6g}" for x in v) + ")"
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    run = simulate_from_args(args)
+    print(summary(run))
+    return EXIT_OK
+
+
+def summary(run: Any) -> str:
+    """A few lines that say what a run is."""
+    meta = run.meta
+    lines = [
+        f"{meta.get('scenario', '?')}: {run.n} samples, t = {run.t[0]:.6g} .. {run.t[-1]:.6g} s,"
+        f" special case {meta.get('special_case')}, S inertial: {meta.get('inertial')}",
+        "  params: " + ", ".join(f"{k}={v}" for k, v in sorted(meta.get("params", {}).items())),
+    ]
+    for name, label in (("r", "r"), ("rp", "r'"), ("v_S", "v"), ("a_SS", "a")):
+        if name in run:
+            lines.append(f"  {label:<3} at t_end: S {_fmt_vec(run[name][-1])}   "
+                         f"S' {_fmt_vec(run.in_Sp(name)[-1])}")
+    return "\n".join(lines)
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from rotframes.cli import parse_params
-    from rotframes.recorders import validate_paths
-    from rotframes.recorders.rrd import BLOCK_ROWS
-    from rotframes.recorders.stream import Recorder
-    from rotframes.scenarios.base import simulate_blocks
-
     outputs = tuple(args.output or ())
     if not outputs and not (args.spawn or args.connect):
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn, "
@@ -50,10 +86,10 @@ def cmd_record(args: argparse.Namespace) -> int:
     if outputs:
         validate_paths(outputs, args.force)  # before simulating
     n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
-                                block=BLOCK_ROWS, **parse_params(args.param))
+                                block=RECORDER_BLOCK, **parse_params(args.param))
     show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
     with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
-                  connect=args.connect, progress=lambda p: _Bar(p.name, show)) as rec:
+                  connect=args.connect, progress=lambda p: ProgressBar(p.name, show)) as rec:
         for block in blocks:  # each block is written (and shown) before the next is made
             rec.append(block)
     for done in rec.recorded:
@@ -64,9 +100,6 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    from rotframes.replay.inspect import format_snapshot, snapshot
-    from rotframes.replay.load import load_file
-
     loaded = load_file(args.file)
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
@@ -77,8 +110,6 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 def _check_one(path: str, window: int | None, keep: bool,
                jobs: int | None = None) -> tuple[Any, str | None]:
-    from rotframes.api import check
-
     try:
         return check(path, window=window, keep_residuals=keep, jobs=jobs), None
     except RotframesError as exc:
@@ -131,9 +162,6 @@ def _fleet_check(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from rotframes.replay.compare import differences
-    from rotframes.replay.load import load_file
-
     a, b = load_file(args.a).run, load_file(args.b).run
     diffs = differences(a, b)
     if not diffs:
@@ -147,7 +175,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from rotframes.replay.load import load_file
     from rotframes.replay.plot import plot_paths
 
     out = Path(args.output)
@@ -159,31 +186,27 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    import rotframes
-    from rotframes.cli import summary
-    from rotframes.replay.compare import differences
+    from rotframes.replay.plot import plot_paths
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    run = rotframes.simulate(args.scenario)
+    run = simulate(args.scenario)
     print(summary(run))
     paths = [out / "demo.rrd", out / "demo.mcap"]
-    for rec in rotframes.record(run, *paths, force=True):
+    for rec in record(run, *paths, force=True):
         print("recorded", rec.line())
     code = EXIT_OK
     for p in paths:
-        loaded = rotframes.load(p)
+        loaded = load(p)
         same = loaded == run
         print(f"loaded {p}: {loaded.n} samples, equal to the simulated run bit for bit: {same}")
-        rep = rotframes.check(p)
+        rep = check(p)
         print(rep.table())
         if not (same and rep.ok):
             code = EXIT_FAIL
-    diffs = differences(rotframes.load(paths[0]), rotframes.load(paths[1]))
+    diffs = differences(load(paths[0]), load(paths[1]))
     print(f"compare {paths[0]} {paths[1]}: " + ("equal bit for bit" if not diffs else
                                                "; ".join(d.line() for d in diffs)))
-    from rotframes.replay.plot import plot_paths
-
     plot_paths(run, out / "demo.png")
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
           f"plots)\n  .venv/bin/rerun {paths[1]}     # Rerun reads MCAP too\n"

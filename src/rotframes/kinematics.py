@@ -5,7 +5,7 @@ Every array is float64 and vectorised over time: vectors are ``(N, 3)``, rotatio
 rotation ``R`` maps S components to S' components, ``(a)' = R (a)`` (1.1.2), its rows are
 the S' basis vectors ``e'_n`` written in S components.
 
-Each relation of SPEC.md is written once, here:
+Each relation of docs/physics.md is written once, here:
 
 * the G rule ``∂S a = ∂S' a + ω × a`` (2.1), :func:`g_rule`;
 * the frame offset: ``ḃ_S' = ḃ_S − ω×b`` (4.3.1), ``b̈_S' = b̈_S − ω̇×b − 2ω×ḃ_S + ω×(ω×b)``
@@ -13,7 +13,8 @@ Each relation of SPEC.md is written once, here:
 * the forward problem (natural motion of the particle given in S'): (6.1), (6.3a), (6.8a),
   (6.6a), (7.2), (7.4), (7.6a), (7.7), and the G rule for the cross accelerations;
 * the inverse problem (natural motion given in S), (13.3.2a,b,d);
-* the fictitious forces (8.1.8) and the angular momenta (1.9.3).
+* the split of a (7.6a) into a', Euler, Coriolis, centripetal and frame terms, the
+  fictitious forces (8.1.8) and the angular momenta (1.9.3).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ Array = NDArray[np.float64]
 __all__ = [
     "FrameMotion",
     "ParticleMotion",
+    "acceleration_split",
     "angular_momentum",
     "catalogue",
     "cross",
@@ -88,7 +90,7 @@ def to_S(R: Array, a_Sp: Array) -> Array:
 
 
 def omega_from_attitude(R: Array, R_dot: Array) -> tuple[Array, Array]:
-    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (SPEC.md, from (1.7.1)).
+    """ω from the attitude and its rate: ``Ṙ Rᵀ = −[ω']×`` (docs/physics.md, from (1.7.1)).
 
     Returns ``(omega_S, omega_Sp)``, the S and S' components of ω, each ``(N, 3)``.
     """
@@ -148,7 +150,7 @@ def derived_frame(frame: FrameMotion) -> dict[str, Array]:
 
 
 def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
-    """Every catalogue vector from the frame motion and the natural S' motion (SPEC.md).
+    """Every catalogue vector from the frame motion and the natural S' motion (docs/physics.md).
 
     ``rp`` carries r', v', a' in S components.  Returns a dict of S components keyed by
     catalogue name (frame quantities, positions, the four velocities (1.8.4) and the
@@ -167,7 +169,7 @@ def forward(frame: FrameMotion, rp: ParticleMotion) -> dict[str, Array]:
     out["vp_Sp"] = v_p
     out["vp_S"] = v_p + w_x_rp  # (6.8a)
     out["v_Sp"] = v_p + q["b_Sp"]  # (6.3a)
-    out["v_S"] = out["vp_S"] + q["b_S"]  # (6.6a)
+    out["v_S"] = out["vp_S"] + q["b_S"]  # (6.4)
     out["ap_SpSp"] = a_p
     out["ap_SSp"] = g_rule(a_p, w, v_p)  # ∂S v' = ∂S' v' + ω×v'
     out["ap_SpS"] = a_p + cross(wd, r_p) + w_x_vp  # (7.2)
@@ -194,6 +196,23 @@ def inverse(frame: FrameMotion, r: ParticleMotion) -> dict[str, Array]:
     v_p = v_S - cross(w, r_S) - q["b_Sp"]
     a_p = a_S - cross(wd, r_S) - 2.0 * cross(w, v_S) + cross(w, cross(w, r_S)) - q["b_SpSp"]
     return forward(frame, ParticleMotion(r_p, v_p, a_p))
+
+
+def acceleration_split(
+    omega: Array, omega_dot: Array, rp: Array, vp: Array, b_SS: Array
+) -> dict[str, Array]:
+    """The terms of the split (7.6a) beyond a', S components, each of the inputs' shape:
+    ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+
+    Returns ``euler`` = ω̇×r', ``coriolis`` = 2ω×v', ``centripetal`` = ω×(ω×r') and
+    ``frame`` = b̈_S (``b_SS``), in the order of the equation.
+    """
+    return {
+        "euler": cross(omega_dot, rp),
+        "coriolis": 2.0 * cross(omega, vp),
+        "centripetal": cross(omega, cross(omega, rp)),
+        "frame": b_SS,
+    }
 
 
 def fictitious_forces(

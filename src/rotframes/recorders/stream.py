@@ -23,7 +23,7 @@ import re
 import socket
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -32,11 +32,14 @@ import numpy as np
 
 from rotframes.errors import RecordError, RunValidationError
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
-from rotframes.recorders import Progress, Recorded, finish_part, validate_paths
+from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
 from rotframes.run import Run
 
-__all__ = ["LIVE_SECONDS", "Recorder"]
+__all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_mcap_chunks"]
 
+#: The natural block (samples): :data:`rotframes.recorders.rrd.BLOCK_ROWS`, which a test may
+#: change; the value here is for callers that cut their samples to fit (the CLI).
+RECORDER_BLOCK = 20_000
 #: With a live viewer, buffered samples are sent to it at least this often (wall time).
 LIVE_SECONDS = 0.25
 FRAMES = ("S", "Sp")
@@ -484,3 +487,23 @@ class Recorder:
             exc.add_note(f"rotframes: the recording was not finished; the {self.written} "
                          f"samples written before the error are kept in "
                          f"{', '.join(map(str, kept))} (not renamed)")
+
+
+def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
+                      steps_hint: int | None = None, force: bool = False,
+                      progress: Progress | None = None) -> Recorded:
+    """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
+    .mcap ``path``, never holding more than one chunk in memory: a thin use of
+    :class:`Recorder` (``.part``, fsync, rename; an existing ``path`` needs ``force``;
+    ``steps_hint``, the total if known, is recorded and checked).  The log loads equal to
+    :func:`~rotframes.recorders.mcap.write_mcap` of the concatenated Run.
+    """
+    if Path(path).suffix == ".rrd":
+        raise RecordError(f"{path}: write_mcap_chunks writes .mcap files")
+    with Recorder(path, steps=steps_hint, force=force,
+                  progress=None if progress is None else lambda _p: progress) as rec:
+        source = iter(chunks)
+        while (chunk := next(source, None)) is not None:
+            rec.append(chunk)
+            del chunk  # not alive while the next one is made
+    return rec.recorded[0]

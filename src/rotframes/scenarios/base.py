@@ -10,13 +10,13 @@ them to :func:`build_run`, which applies the forward or inverse problem of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from rotframes import __version__
+from rotframes._version import __version__
 from rotframes.errors import ParameterError, ScenarioError
 from rotframes.kinematics import (
     Array,
@@ -55,7 +55,6 @@ class Scenario:
     summary: str
     default_t_end: Callable[[dict[str, Any]], float]
     default_steps: int = 1001
-    checks: tuple[str, ...] = field(default=())
 
     def param(self, name: str) -> Param:
         for p in self.params:
@@ -89,7 +88,6 @@ def register(
 
 def get(name: str) -> Scenario:
     """The registered scenario ``name``; an error listing the known ones otherwise."""
-    _load_all()
     try:
         return REGISTRY[name]
     except KeyError:
@@ -99,12 +97,7 @@ def get(name: str) -> Scenario:
 
 def all_scenarios() -> list[Scenario]:
     """Every registered scenario, in registration order."""
-    _load_all()
     return list(REGISTRY.values())
-
-
-def _load_all() -> None:
-    import rotframes.scenarios  # noqa: F401  (imports every family module)
 
 
 def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
@@ -143,6 +136,21 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
             raise ParameterError(f"{where} = {value!r} is not an integer")
         return int(v)
     return v
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """``["omega=1", "b=0.5"]`` -> ``{"omega": "1", "b": "0.5"}`` (values stay strings;
+    :func:`resolve_params` converts them)."""
+    out: dict[str, str] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"-p {item!r}: expected key=value")
+        if key in out:
+            raise ParameterError(f"-p {key}: given twice")
+        out[key] = value.strip()
+    return out
 
 
 def resolve_params(scenario: Scenario, given: Mapping[str, Any]) -> dict[str, Any]:
@@ -254,7 +262,7 @@ def make_meta(
     problem: str = "forward",
     **extra: Any,
 ) -> dict[str, Any]:
-    """The Run metadata every simulator writes (DESIGN.md, "Run")."""
+    """The Run metadata every simulator writes (docs/formats.md, "Run metadata")."""
     meta = {
         "scenario": scenario,
         "params": dict(params),
@@ -291,30 +299,6 @@ def build_run(
     vec = catalogue(frame, motion, problem=problem, mass=float(meta["mass"]), L=L, force=force)
     vec.update(extra_vectors or {})
     return Run(t, frame.R, vec, meta, scalars=scalars)
-
-
-def rot_z(phi: Array) -> Array:
-    """Active rotation matrices Rz(φ) (A.1), shape (N, 3, 3)."""
-    c, s = np.cos(phi), np.sin(phi)
-    out = np.zeros(np.shape(phi) + (3, 3))
-    out[..., 0, 0] = c
-    out[..., 0, 1] = -s
-    out[..., 1, 0] = s
-    out[..., 1, 1] = c
-    out[..., 2, 2] = 1.0
-    return out
-
-
-def rot_x(theta: Array) -> Array:
-    """Active rotation matrices Rx(θ) (A.1), shape (N, 3, 3)."""
-    c, s = np.cos(theta), np.sin(theta)
-    out = np.zeros(np.shape(theta) + (3, 3))
-    out[..., 0, 0] = 1.0
-    out[..., 1, 1] = c
-    out[..., 1, 2] = -s
-    out[..., 2, 1] = s
-    out[..., 2, 2] = c
-    return out
 
 
 def stack3(x: Any, y: Any, z: Any, n: int) -> Array:

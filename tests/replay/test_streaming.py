@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import rotframes
-from rotframes.recorders.mcap import write_mcap_chunks
+from rotframes.recorders.stream import write_mcap_chunks
 from rotframes.replay.checks import check_chunks, check_run
 from rotframes.scenarios.base import get, resolve_params
 

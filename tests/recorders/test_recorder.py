@@ -20,8 +20,9 @@ from rotframes.errors import RecordError, RotframesError, RunValidationError
 from rotframes.kinematics import FrameMotion, ParticleMotion
 from rotframes.recorders.mcap import McapStreamWriter
 from rotframes.replay.load import load_file
+from rotframes.rotations import Rz
 from rotframes.run import Run
-from rotframes.scenarios.base import build_run, make_meta, rot_z
+from rotframes.scenarios.base import build_run, make_meta
 
 STEPS = 2_501
 
@@ -126,7 +127,7 @@ def _frame_and_motion(t: np.ndarray, Omega: float = 0.7, V: float = 0.3
     n = t.size
     zero = np.zeros((n, 3))
     omega = np.tile([0.0, 0.0, Omega], (n, 1))
-    R = np.transpose(rot_z(Omega * t), (0, 2, 1))  # rows: e'_n in S components
+    R = np.transpose(Rz(Omega * t), (0, 2, 1))  # rows: e'_n in S components
     e1 = R[:, 0, :]
     rp = V * t[:, None] * e1
     vp = V * e1  # ∂S' r', S components

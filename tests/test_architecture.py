@@ -149,5 +149,5 @@ def test_no_import_cycle() -> None:
 
 def test_the_walk_sees_deferred_imports() -> None:
     """The walk is not blind to imports inside functions (a guard for this test itself)."""
-    deferred = [b for b, _ in GRAPH["rotframes.recorders"]]
+    deferred = [b for b, _ in GRAPH["rotframes.recorders.stream"]]
     assert "rotframes.recorders.rrd" in deferred and "rotframes.recorders.mcap" in deferred

@@ -10,6 +10,7 @@ and particle motion of one sample, buffered and completed per natural block).
 
     .venv/bin/python benchmarks/stream.py            # N = 10^6 (and 2·10^5 for memory)
     .venv/bin/python benchmarks/stream.py --n 200000 # quicker
+    .venv/bin/python benchmarks/stream.py --repeat 3 # best of 3 per case
 """
 
 from __future__ import annotations
@@ -104,6 +105,9 @@ def main() -> None:
     ap.add_argument("--n-small", type=int, default=200_000,
                     help="second length (memory) and the length for Run-of-1 blocks")
     ap.add_argument("--formats", default="rrd,mcap")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of each case, the best kept (the machine's other work only "
+                         "slows a run down)")
     ap.add_argument("--case", nargs=4, metavar=("FMT", "MODE", "BLOCK", "N"))
     args = ap.parse_args()
     if args.case:
@@ -122,7 +126,8 @@ def main() -> None:
                  ("blocks", 10_000, small), ("blocks", 1_000, n), ("blocks", 100, n),
                  ("fast", 1, n), ("blocks", 1, small // 4)]
         for mode, block, steps in cases:
-            r = _run_case(fmt, mode, block, steps)
+            r = max((_run_case(fmt, mode, block, steps) for _ in range(args.repeat)),
+                    key=lambda x: x["steps_per_cpu_s"])
             if mode == "record":
                 base[steps] = r["steps_per_cpu_s"]
                 name = "record (whole Run)"

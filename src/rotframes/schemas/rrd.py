@@ -28,10 +28,11 @@ Entity paths (:data:`LAYOUT`):
 * display only, float32: ``world/arrows/<name>`` and ``world/Sp/arrows/<name>``
   (``Arrows3D``, one entity per vector, in S and in S' components), ``world/particle``,
   ``world/Sp/particle`` (``Points3D``) and ``world/path``, ``world/Sp/path`` (the whole
-  path as a static ``LineStrips3D``).
-* recording properties: ``rotframes`` (``schema_version``, ``rows``, ``columns`` — JSON
-  of which vectors each group entity packs —, ``meta_json``, the complete ``run.meta``,
-  ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON),
+  path as a static ``LineStrips3D``, sent at the end).
+* recording properties: ``rotframes`` (``schema_version``, ``rows`` — the rows written so
+  far: sent first with 0 and again after each block —, ``expected_rows`` (0 if unknown),
+  ``columns`` — JSON of which vectors each group entity packs —, ``meta_json``, the
+  complete ``run.meta``, ``checksum`` = ``"sum64"`` and ``checksum_entities``, JSON),
   ``scenario`` (its name and parameters), and, written last, ``rotframes_complete``
   (``rows``): a file without it is an unfinished recording.
 

@@ -225,7 +225,12 @@ class Recorder:
         names, scal = tuple(run.names()), tuple(run.scalars)
         if self._kind is None:
             self._kind = "run"
-            sp = tuple(n for n in names if n in run.vectors_Sp)
+            # S' components as the block's own layout gives them: R (a) of a strided array
+            # can differ in the last bit from that of its contiguous copy (numpy picks
+            # another loop), and the file must hold run.in_Sp exactly
+            plain = run.R.flags.c_contiguous
+            sp = tuple(n for n in names if n in run.vectors_Sp or not plain
+                       or not run[n].flags.c_contiguous)
             self._layout = (names, scal, sp)
             if self.meta is None:
                 self.meta = run.meta

@@ -315,3 +315,17 @@ def test_mcap_stream_writer_is_still_usable_alone(tmp_path: Path) -> None:
         w.write(run[:400])
         w.write(run[400:])
     assert rotframes.load(tmp_path / "w.mcap") == run
+
+
+def test_strided_arrays_record_their_own_S_prime_components(tmp_path: Path) -> None:
+    """A Run over strided (Fortran-order) arrays: the files hold run.in_Sp exactly, in any
+    block sizes (numpy's R (a) of a strided array may differ in the last bit from that of
+    a contiguous copy)."""
+    base = rotframes.simulate("turntable-flying-ant", steps=3001)
+    run = Run(base.t, np.asfortranarray(base.R),
+              {k: np.asfortranarray(v) for k, v in base.vectors.items()}, base.meta)
+    rotframes.record(run, tmp_path / "a.mcap")
+    with rotframes.Recorder(tmp_path / "b.mcap", tmp_path / "b.rrd") as rec:
+        _append_in(rec, run, [7, 1000, 1])
+    for p in ("a.mcap", "b.mcap", "b.rrd"):
+        assert rotframes.load(tmp_path / p) == run, p

@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="open a Rerun viewer and stream to it while recording")
     p.add_argument("--connect", metavar="URL",
                    help="stream to a running Rerun viewer (rerun+http://HOST:9876/proxy)")
+    p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
+                   help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
@@ -94,6 +96,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
     add_foreign_options(p)
 
+    p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
+    p.add_argument("file")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+
+    p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
+    p.add_argument("file", metavar="FILE.mcap")
+    p.add_argument("-o", "--output", required=True, metavar="layout.json")
+
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")
     p.add_argument("--scenario", default="turntable-spiral")
@@ -122,7 +133,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rotframes`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    handler = getattr(commands, f"cmd_{args.command}")
+    handler = getattr(commands, f"cmd_{args.command.replace('-', '_')}")
     try:
         return handler(args)
     except RotframesError as exc:

@@ -1,5 +1,6 @@
 """The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
-compare, plot, demo, sweep.  Each returns an exit code (:mod:`rotframes.exitcodes`); bad input
+compare, plot, view, foxglove-layout, demo, sweep.  Each returns an exit code
+(:mod:`rotframes.exitcodes`); bad input
 raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
 matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
 is optional)."""
@@ -18,7 +19,7 @@ from rotframes.api import check
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
-from rotframes.recorders import record, validate_paths
+from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
@@ -85,11 +86,13 @@ def cmd_record(args: argparse.Namespace) -> int:
                              "--connect URL)")
     if outputs:
         validate_paths(outputs, args.force)  # before simulating
+    frames = parse_frames(args.frames)
     n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
                                 block=RECORDER_BLOCK, **parse_params(args.param))
     show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
     with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
-                  connect=args.connect, progress=lambda p: ProgressBar(p.name, show)) as rec:
+                  connect=args.connect, frame_names=frames,
+                  progress=lambda p: ProgressBar(p.name, show)) as rec:
         for block in blocks:  # each block is written (and shown) before the next is made
             rec.append(block)
     for done in rec.recorded:
@@ -238,6 +241,24 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"  Foxglove: open {paths[1]} (3D panel: /tf and /rotframes/arrows)\n"
           f"  figure: {out / 'demo.png'}")
     return code if not diffs else EXIT_FAIL
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from rotframes.recorders.viewer import view
+
+    loaded = load_file(args.file)
+    if not loaded.complete:
+        print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
+    view(loaded.run, args.file, web=args.web, port=args.port)
+    return EXIT_OK
+
+
+def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    from rotframes.recorders.foxglove_layout import write_layout
+
+    out = write_layout(args.file, args.output)
+    print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")
+    return EXIT_OK
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

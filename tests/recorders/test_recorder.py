@@ -114,11 +114,17 @@ def test_display_rows_and_scales_follow_the_step_numbers(small_blocks: None, spi
     assert steps == list(rec_rrd.display_steps(STEPS))
     assert steps[:300] == list(range(300)) and steps[300:303] == [300, 302, 304]
     assert steps[-1] == STEPS - 1  # the last pose, sent at close
-    # r' = V t grows from 0: the scene size (axes) only grows, in 1-2-5 steps
-    axes = [json.loads(v) for _, v in content[("/world", "TransformAxes3D:axis_length", False)]]
-    assert axes == sorted(axes) and len(axes) < 10
-    labels = [v for _, v in content[("/world/arrows/a_SS", "Arrows3D:labels", False)]]
-    assert 1 <= len(labels) < 12 and all("a" in v for v in labels)
+    # the display sizes are decided from the first natural block (500 samples here), static
+    from rotframes.recorders import views
+
+    first = spiral[:500]
+    k = views.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]
+    ((step, label),) = content[("/world/arrows/a_SS", "Arrows3D:labels", True)]
+    assert step is None and json.loads(label) == [f"a ×{k:g}" if k != 1.0 else "a"]
+    assert ("/world/arrows/a_SS", "Arrows3D:labels", False) not in content
+    # the path, sent at close, is the particle at every display step
+    ((_, strip),) = content[("/world/path", "LineStrips3D:strips", True)]
+    assert len(json.loads(strip)[0]) == len(steps)
 
 
 def _frame_and_motion(t: np.ndarray, Omega: float = 0.7, V: float = 0.3
@@ -243,7 +249,7 @@ def test_only_S_view(spiral: Run, tmp_path: Path) -> None:
     with rotframes.Recorder(path, frames=("S",)) as rec:
         rec.append(spiral)
     names = " ".join(_blueprint(path)[0])
-    assert "S (lab frame)" in names and "rotating frame" not in names
+    assert "S (" in names and "rotating" not in names
 
 
 def test_memory_is_one_block_whatever_the_length(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from rotframes.errors import RecordError
 from rotframes.recorders.files import (
     EXTENSIONS,
     Progress,
@@ -21,20 +22,50 @@ from rotframes.recorders.files import (
 )
 from rotframes.run import Run
 
-__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "record", "validate_paths"]
+__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", "record",
+           "validate_paths"]
+
+
+def parse_frames(text: str | None) -> tuple[str, str]:
+    """The names of S and S' in the MCAP's /tf and arrows, from ``--frames``.
+
+    Parameters
+    ----------
+    text : str or None
+        ``"PARENT:CHILD"``, or None for the default.
+
+    Returns
+    -------
+    tuple of str
+        ``(parent, child)``, default ``("S", "Sp")``.
+
+    Raises
+    ------
+    RecordError
+        Anything but two different non-empty names around one colon.
+    """
+    if text is None:
+        return ("S", "Sp")
+    parent, sep, child = text.partition(":")
+    parent, child = parent.strip(), child.strip()
+    if not sep or not parent or not child or parent == child or ":" in child:
+        raise RecordError(f"--frames {text!r}: expected PARENT:CHILD, two different names")
+    return parent, child
 
 
 def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
-           progress: Callable[[Path], Progress | None] | None = None, spawn: bool = False,
+           progress: Callable[[Path], Progress | None] | None = None,
+           frames: tuple[str, str] | None = None, spawn: bool = False,
            connect: str | None = None) -> list[Recorded]:
     """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename: the
     :class:`~rotframes.recorders.stream.Recorder` fed the whole Run (which it writes in its
     natural blocks, to every path at once, and to a live viewer with ``spawn`` /
-    ``connect``)."""
+    ``connect``).  ``frames``: names of S and S' in the MCAP's /tf and arrows (default
+    ``S``, ``Sp``)."""
     # imported when used: rerun and the protobuf/mcap stack each take a while to import
     from rotframes.recorders.stream import Recorder
 
     with Recorder(*paths, force=force, progress=progress, meta=run.meta, steps=run.n,
-                  spawn=spawn, connect=connect) as rec:
+                  spawn=spawn, connect=connect, frame_names=frames) as rec:
         rec.append(run)
     return rec.recorded

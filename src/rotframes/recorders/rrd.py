@@ -8,14 +8,21 @@ one call per entity per block, on timelines ``t`` (duration) and ``step`` (seque
 The display entities are logged at the steps of :func:`display_mask` (all of the first
 :data:`DISPLAY_DENSE`, then half as dense per doubling of the step number, and the last
 sample): they are float32 pictures, never data, the viewer shows the latest sample at the
-cursor.  Velocity, acceleration, ω, ω̇, momentum and force arrows are drawn at a running
-display scale per family (:class:`_DisplayScales`, the factor is in the arrow's label, e.g.
-``a ×0.02``, logged when it changes) so that they fit the scene seen so far; r, r' and b
-at true length.  Nothing depends on samples not yet written, so a recording streamed in
-blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is the one
-written whole; the camera of the blueprint is placed at the scale of the first sample, the
-whole path (static) is sent at close.  Block sizes and other rationale:
-docs/performance.md.
+cursor.  What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are
+drawn at the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized
+from r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true
+length; radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes``
+(labelled axis arrows), ``world/Sp/string`` (pendulum string or tether,
+``meta["view"]["string"]``), the globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a
+trace seen from above), and ``views/...`` (the story series of the blueprint's plots,
+float64 at the display samples).
+
+Every display size (the view scales, the story plots and their scale groups, the top
+views, the blueprint) is decided from the first samples written, at most
+:data:`~rotframes.recorders.views.FIRST_BLOCK` (the first natural block of
+:class:`rotframes.Recorder`); the paths (static strips) are sent at close.  So a recording
+streamed in blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is
+the one written whole.  Block sizes and other rationale: docs/performance.md.
 """
 
 from __future__ import annotations
@@ -33,10 +40,11 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
-from rotframes.kinematics import Array, acceleration_split
+from rotframes.kinematics import Array
+from rotframes.recorders import views
 from rotframes.recorders.files import writable
 from rotframes.run import Run
-from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, SCHEMA_VERSION, VELOCITIES
+from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
 from rotframes.schemas.rrd import (
     APPLICATION_ID,
     CHECKSUM,
@@ -76,27 +84,10 @@ PATH_POINTS = 20_000
 _AXES = ("x", "y", "z")
 
 # -- colours (display only) -----------------------------------------------------------------
-_KIND_RGB = {
-    "frame": (170, 120, 255),
-    "position": (235, 235, 235),
-    "velocity": (60, 160, 255),
-    "acceleration": (255, 90, 60),
-    "momentum": (80, 220, 120),
-    "force": (255, 210, 40),
-}
 _PALETTE = (
     (255, 90, 60), (60, 160, 255), (80, 220, 120), (255, 210, 40), (170, 120, 255),
     (255, 120, 200), (235, 235, 235), (0, 210, 200), (255, 160, 40),
 )
-
-
-def _rgb(name: str) -> tuple[int, int, int]:
-    """Arrow colour: by kind; cross derivatives paler than the natural ones."""
-    q = CATALOGUE[name]
-    rgb = _KIND_RGB[q.kind]
-    if q.nature == "cross":
-        return tuple(int(0.55 * c + 0.45 * 255) for c in rgb)  # type: ignore[return-value]
-    return rgb
 
 
 def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
@@ -105,21 +96,10 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 
 
 # -- numerics ----------------------------------------------------------------------------------
-#: the logged vectors the split (7.6a) is made of
-_SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
-
-
-def split_terms(
-    vectors: Mapping[str, Array], sl: slice = slice(None)
-) -> dict[str, Array] | None:
-    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
-    (M, 3) each, for the samples ``sl``: ``a``, ``a'`` and
-    :func:`~rotframes.kinematics.acceleration_split`; None if a needed vector is not logged."""
-    if not all(name in vectors for name in _SPLIT_NEEDS):
-        return None
-    return {"a": vectors["a_SS"][sl], "ap": vectors["ap_SpSp"][sl],
-            **acceleration_split(vectors["omega"][sl], vectors["omega_dot"][sl],
-                                 vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
+def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
+                ) -> dict[str, Array] | None:
+    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`)."""
+    return views.split_terms(vectors, sl)
 
 
 #: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
@@ -154,39 +134,11 @@ def display_steps(n: int) -> np.ndarray:
     return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
-def _nice_floor(x: float) -> float:
-    """The largest 1, 2 or 5 times a power of ten that is <= x (x > 0)."""
-    exp = math.floor(math.log10(x))
-    for m in (5.0, 2.0, 1.0):
-        if m * 10.0**exp <= x:
-            return m * 10.0**exp
-    return 10.0 ** (exp - 1) * 5.0
-
-
-#: Arrows drawn at a common display scale: lengths unscaled; each other family scaled so
-#: that its longest arrow is about half the scene (display only, the factor is in the label).
-_ARROW_FAMILIES: tuple[tuple[str, ...], ...] = (
-    ("b_S", "b_Sp", *VELOCITIES),
-    ("b_SS", "b_SSp", "b_SpS", "b_SpSp", *ACCELERATIONS),
-    ("omega",),
-    ("omega_dot",),
-    ("L", "Lp"),
-    FORCES,
-)
-
-
 def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
-    """Display scale factor of each logged vector's arrow (1 for r, r', b)."""
-    out = dict.fromkeys(vectors, 1.0)
-    for family in _ARROW_FAMILIES:
-        logged = [n for n in family if n in vectors]
-        if not logged:
-            continue
-        longest = max(float(np.sqrt((vectors[n] ** 2).sum(axis=1)).max()) for n in logged)
-        if math.isfinite(longest) and longest > 0:
-            scale = _nice_floor(0.5 * size / longest)
-            out.update(dict.fromkeys(logged, scale))
-    return out
+    """Display scale factor of each logged vector's arrow (1 for r, r', b) in a view of
+    radius ``size`` showing every vector (:func:`rotframes.recorders.views.view_scales`
+    gives each view its own)."""
+    return views._family_scales(vectors, list(vectors), size)
 
 
 def _arrow_start(name: str) -> str:
@@ -202,80 +154,11 @@ def _arrow_start(name: str) -> str:
 
 # -- blueprint ---------------------------------------------------------------------------------
 def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
-    """The default blueprint: 3D views of S (origin ``world``) and of S' (origin
-    ``world/Sp``, so it follows the frame), those of ``frames``; the four velocities
-    (1.8.4) and the eight accelerations (1.8.5-6) grouped natural vs cross (S components),
-    the natural ones in S' components, and the split of a (7.6a).  The cameras are placed
-    at the scale of ``run``'s samples: the recorders pass the first sample, so that the
-    blueprint does not depend on samples not yet seen."""
-    L = LAYOUT
-    present = set(run.names())
-    groups = group_columns(present)
-
-    def label(sub: str) -> str:
-        return ", ".join(CATALOGUE[n].label for n in groups[sub])
-
-    def series(name: str, path: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            name=name, origin=path, contents="$origin",
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-        )
-
-    shown_S = [n for n in ("r", "b", "v_S", "a_SS") if n in present]
-    shown_Sp = [n for n in ("rp", "vp_Sp", "ap_SpSp", "omega") if n in present]
-    def eye(names: tuple[str, ...]) -> rrb.EyeControls3D:
-        """A camera above and to the side of the origin, at the scale of ``names``."""
-        sizes = [float(np.abs(run[n]).max()) for n in names if n in present]
-        size = max(sizes, default=1.0) or 1.0
-        return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=[0.8 * size, -1.5 * size,
-                                 1.3 * size], look_target=[0.0, 0.0, 0.0], eye_up=[0, 0, 1])
-
-    view_S = rrb.Spatial3DView(
-        name="S (lab frame)",
-        origin=L.world,
-        eye_controls=eye(("r", "b")),
-        contents=[
-            "+ $origin/**",
-            f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**", f"- {L.particle_Sp}",
-            *(f"+ {L.arrows_S}/{n}" for n in shown_S),
-        ],
-    )
-    view_Sp = rrb.Spatial3DView(
-        name="S' (rotating frame)",
-        origin=L.frame_Sp,
-        eye_controls=eye(("rp",)),
-        contents=[
-            "+ $origin/**",
-            f"- {L.arrows_Sp}/**",
-            *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp),
-        ],
-    )
-    plots: list[rrb.TimeSeriesView] = []
-    for sub, title in (
-        ("velocities/natural", "velocities, natural"),
-        ("velocities/cross", "velocities, cross"),
-        ("accelerations/natural", "accelerations, natural"),
-        ("accelerations/cross", "accelerations, cross"),
-    ):
-        if sub in groups:
-            plots.append(series(f"{title}: {label(sub)} — S comps", f"{L.vectors_S}/{sub}"))
-    natural = [f"{L.vectors_Sp}/{sub}" for sub in ("velocities/natural", "accelerations/natural")
-               if sub in groups]
-    if natural:
-        plots.append(rrb.TimeSeriesView(
-            name="natural velocities and accelerations — S' comps", origin=L.vectors_Sp,
-            contents=natural, plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)))
-    if split_terms(run.vectors, slice(0, 0)) is not None:
-        plots.append(series("a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S (7.6a) — S comps",
-                            L.split))
-    right = rrb.Grid(*plots, grid_columns=2) if plots else rrb.Vertical()
-    views = [v for f, v in (("S", view_S), ("Sp", view_Sp)) if f in frames]
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*views), right, column_shares=[2, 3]),
-        rrb.TimePanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-        rrb.BlueprintPanel(state="collapsed"),
-    )
+    """The default blueprint (:func:`rotframes.recorders.views.blueprint`) of the first
+    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of ``run``, the 3D views of
+    ``frames``: the recorders pass their first block, so that the blueprint does not depend
+    on samples not yet seen."""
+    return views.blueprint(run[:views.FIRST_BLOCK], layout=LAYOUT, frames=frames)
 
 
 # -- writer ------------------------------------------------------------------------------------
@@ -326,12 +209,12 @@ def mat3x3_column(R: Array) -> rr.ComponentColumn:
 class _Writer:
     """One recording, block by block: at the first block the properties and the static
     parts; then each block's float64 columns, checksums and display rows; at :meth:`close`
-    the final pose, the path and the end marker.
+    the final pose, the paths and the end marker.
 
     Nothing here depends on samples not yet seen: the display samples are chosen by their
-    step number (:func:`display_mask`) and the display scales are running ones
-    (:class:`_DisplayScales`), so the file's content does not depend on how the samples
-    arrived in blocks.
+    step number (:func:`display_mask`) and every display size is decided from the first
+    block (at most :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of it), so the
+    file's content does not depend on how the samples arrived in blocks.
     """
 
     def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None) -> None:
@@ -343,9 +226,19 @@ class _Writer:
         self.has_split = split_terms(first.vectors, slice(0, 0)) is not None
         self.expected = expected
         self.rows = 0
-        self.scales = _DisplayScales(self.names)
+        # the display decisions, once, from the first block
+        head = first[:views.FIRST_BLOCK]
+        few = views._few(head.n)
+        self.conv = views.coordinates(head)
+        self.scales = views.view_scales(head, few)
+        self.plan = views.story_series(head, few)
+        self.tops = [(top.frame, top.entity, top.color) for top in views.top_views(head, few)]
+        self.series_state: dict[str, object] = {}
+        self.hints = head.meta.get("view") or {}
+        self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
         self.path_S: list[np.ndarray] = []
         self.path_Sp: list[np.ndarray] = []
+        self.path_top: list[list[np.ndarray]] = [[] for _ in self.tops]
         self.last: tuple[Run, int] | None = None
         self.last_shown = -1
         L = LAYOUT
@@ -367,6 +260,9 @@ class _Writer:
 
     def static(self, path: str, *archetypes: rr.AsComponents) -> None:
         self.rec.log(path, *archetypes, static=True, strict=True)
+
+    def _top_base(self, frame: str, entity: str) -> str:
+        return f"{LAYOUT.world if frame == 'S' else LAYOUT.frame_Sp}/{entity}"
 
     # -- static parts
     def _property(self) -> None:
@@ -394,27 +290,64 @@ class _Writer:
         params = {k: v for k, v in (meta.get("params") or {}).items()
                   if isinstance(v, (bool, int, float, str)) and k != "name"}
         self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))
-        self.static(L.world, rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         self.static(L.t, rr.SeriesLines(names=["t"]))
         self.static(L.R, rr.SeriesLines(names=[f"R{i}{j}" for i in "123" for j in "123"]))
         for sub, names in self.groups.items():
-            colors = [c for k, _ in enumerate(names) for c in _shades(_PALETTE[k % 9])]
             for base, basis in ((L.vectors_S, "S"), (L.vectors_Sp, "S'")):
                 self.static(f"{base}/{sub}", rr.SeriesLines(
-                    names=[f"{CATALOGUE[n].label} {c} ({basis})" for n in names for c in _AXES],
-                    colors=colors))
-        for name in self.names:  # labels and radii follow the display scale (temporal)
-            for base in (L.arrows_S, L.arrows_Sp):
-                self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[_rgb(name)], show_labels=True))
-        for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
-            self.static(point, rr.Points3D.from_fields(colors=[rgb]))
+                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{views.unit(n)}]"
+                           for n in names for c in _AXES],
+                    colors=[c for n in names for c in _shades(views.arrow_rgb(n))]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
         if self.has_split:
             self.static(L.split, rr.SeriesLines(
                 names=[f"{label} {c}" for _, label in SPLIT_TERMS for c in _AXES],
                 colors=[c for k in range(len(SPLIT_TERMS)) for c in _shades(_PALETTE[k])]))
+        self._scene()
+
+    def _scene(self) -> None:
+        """The static display parts: view coordinates and axes of S and S' (per the
+        scenario's conventions), arrow styles at each view's own scale, the styles of the
+        particle, the string, the globe and the story series (display only, radii in UI
+        points).  The paths are sent at close."""
+        L = LAYOUT
+        for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
+            size = self.scales[frame].size
+            self.static(path, getattr(rr.ViewCoordinates,
+                                      views.COORDINATES[self.conv[frame]][0]))
+            self.static(f"{path}/axes", rr.Arrows3D(
+                vectors=0.5 * size * np.eye(3), colors=views.axis_rgb(frame),
+                labels=views.frame_label(frame, self.conv[frame]), show_labels=True,
+                radii=[-views.AXIS_RADIUS_UI]))
+        for name in self.names:
+            for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
+                k = self.scales[frame].arrows[name]
+                label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+                self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
+                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
+                    radii=[-views.ARROW_RADIUS_UI]))
+        for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
+            self.static(point, rr.Points3D.from_fields(colors=[rgb],
+                                                       radii=[-views.POINT_RADIUS_UI]))
+        if self.hints.get("string"):
+            self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
+                colors=[(200, 200, 200)], radii=[-views.PATH_RADIUS_UI]))
+        globe = self.hints.get("globe")
+        if globe:
+            radius = float(globe.get("radius", 0.0))
+            on_Sp = globe.get("frame") == "Sp"
+            center = -self.b0_Sp if on_Sp else np.zeros(3)
+            if radius > 0:
+                self.static(f"{L.frame_Sp}/globe" if on_Sp else f"{L.world}/globe",
+                            rr.Ellipsoids3D(half_sizes=[[radius] * 3], centers=[center],
+                                            colors=[(70, 110, 170)], fill_mode="densewireframe",
+                                            line_radii=[-0.6]))
+        for s in self.plan:
+            self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
+        for frame, entity, _ in self.tops:
+            self.static(f"{self._top_base(frame, entity)}/now", rr.Points3D.from_fields(
+                colors=[(255, 255, 255)], radii=[-views.POINT_RADIUS_UI]))
 
     # -- one block of rows
     def block(self, run: Run, step0: int) -> None:
@@ -462,9 +395,10 @@ class _Writer:
         self._property()
 
     def display(self, run: Run, Sp: Mapping[str, Array], d: np.ndarray, ns: np.ndarray,
-                steps: np.ndarray) -> None:
+                steps: np.ndarray, series: bool = True) -> None:
         """Float32 display entities at the block's samples ``d`` (global ``steps``): the S'
-        pose, the particle and the arrows, at the running display scales."""
+        pose, the particle, the arrows at each view's scale, the string, the story series
+        (``series``) and the top views."""
         L, vec = LAYOUT, run.vectors
         idx = self.index(ns, steps)
         zeros = np.zeros((d.size, 3))
@@ -472,8 +406,6 @@ class _Writer:
         b_Sp = Sp["b"][d] if "b" in Sp else zeros
         r_S = vec["r"][d] if "r" in vec else zeros
         rp_Sp = Sp["rp"][d] if "rp" in Sp else zeros
-        size, factor = self.scales.update({n: vec[n][d] for n in self.names}, r_S, rp_Sp, b_S)
-        self._rescale(np.flatnonzero(self.scales.changes), size, factor, ns, steps)
         self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
                                   mat3x3_column(run.R[d])])
         start_S = {"O": zeros, "Op": b_S, "P": r_S}
@@ -484,124 +416,54 @@ class _Writer:
         if "rp" in Sp:
             self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
             self.path_Sp.append(rp_Sp.astype(np.float32))
+            if self.hints.get("string"):
+                strips = np.stack([zeros, rp_Sp], axis=1).astype(np.float32)
+                self.send(f"{L.frame_Sp}/string", idx, rr.LineStrips3D.columns(
+                    strips=list(strips)).partition([1] * d.size))
         for name in self.names:
             where = _arrow_start(name)
-            k = factor[name][:, None]
+            k_S, k_Sp = self.scales["S"].arrows[name], self.scales["Sp"].arrows[name]
             self.send(f"{L.arrows_S}/{name}", idx, rr.Arrows3D.columns(
-                vectors=k * vec[name][d], origins=start_S[where]))
+                vectors=k_S * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
-                vectors=k * Sp[name][d], origins=start_Sp[where]))
-
-    def _rescale(self, rows: np.ndarray, size: np.ndarray, factor: Mapping[str, np.ndarray],
-                 ns: np.ndarray, steps: np.ndarray) -> None:
-        """At the display rows where the scene size or an arrow family's scale changes:
-        the axes' length, the radii and the arrows' labels (``a ×0.02``), temporal."""
-        L = LAYOUT
-        for i in rows:
-            s = float(size[i])
-            at = self.index(ns[i:i + 1], steps[i:i + 1])
-            self.send(L.world, at, rr.TransformAxes3D.columns(axis_length=[s]))
-            self.send(L.frame_Sp, at, rr.TransformAxes3D.columns(axis_length=[0.6 * s]))
-            for point in (L.particle_S, L.particle_Sp):
-                self.send(point, at, rr.Points3D.columns(radii=[0.03 * s]))
-            for name in self.names:
-                k = float(factor[name][i])
-                label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
-                for base in (L.arrows_S, L.arrows_Sp):
-                    self.send(f"{base}/{name}", at, rr.Arrows3D.columns(
-                        labels=[label], radii=[0.008 * s]))
+                vectors=k_Sp * Sp[name][d], origins=start_Sp[where]))
+        if series:
+            for s, values in zip(self.plan, views.story_values(run, d, self.plan,
+                                                                self.series_state),
+                                 strict=True):
+                self.send(s.path, idx, [scalars_column(values)])
+        if self.tops:
+            found = {(top.frame, top.entity): top.points for top in views.top_views(run, d)}
+            for k, (frame, entity, _) in enumerate(self.tops):
+                points = found[(frame, entity)]
+                self.send(f"{self._top_base(frame, entity)}/now", idx,
+                          rr.Points3D.columns(positions=points))
+                self.path_top[k].append(np.asarray(points, dtype=np.float32))
 
     def close(self) -> None:
-        """The final pose (if the last sample is not a display sample), the whole path
-        (static, at most :data:`PATH_POINTS` points, float32) and the end marker."""
+        """The final pose (if the last sample is not a display sample), the paths (static,
+        at most :data:`PATH_POINTS` points each, float32) and the end marker."""
         if self.last is not None and self.last_shown != self.rows - 1:
             run, step0 = self.last
             Sp = {name: run.in_Sp(name)[run.n - 1:] for name in self.names}
             one = run[run.n - 1:]
-            self.display(one, Sp, np.array([0]),
-                         ns_from_seconds(one.t), np.array([self.rows - 1], dtype=np.int64))
-        size = self.scales.size_now
+            self.display(one, Sp, np.array([0]), ns_from_seconds(one.t),
+                         np.array([self.rows - 1], dtype=np.int64), series=False)
         L = LAYOUT
-        for path, parts, rgb in ((L.path_S, self.path_S, _PATH_RGB[0]),
-                                 (L.path_Sp, self.path_Sp, _PATH_RGB[1])):
+        strips = [(L.path_S, self.path_S, _PATH_RGB[0]), (L.path_Sp, self.path_Sp, _PATH_RGB[1])]
+        strips += [(f"{self._top_base(frame, entity)}/path", self.path_top[k], rgb)
+                   for k, (frame, entity, rgb) in enumerate(self.tops)]
+        for path, parts, rgb in strips:
             if not parts:
                 continue
             points = np.concatenate(parts)
             keep = display_indices(len(points), PATH_POINTS)
             self.static(path, rr.LineStrips3D([points[keep]], colors=[rgb],
-                                              radii=[0.004 * size]))
+                                              radii=[-views.PATH_RADIUS_UI]))
         self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.rows))
 
 
 _PATH_RGB = ((255, 200, 80), (90, 230, 255))
-
-
-class _DisplayScales:
-    """Running display scales, display row by display row (display only).
-
-    The scene size is the largest |component| of r, r' and b seen so far, rounded up to
-    1, 2 or 5 times a power of ten; each arrow family (:data:`_ARROW_FAMILIES`) is drawn at
-    the 1-2-5 factor that makes its longest arrow so far about half the scene; r, r' and b
-    at true length.  A function of the samples up to each row only, so the same whatever
-    the blocks; the scales change a few times per decade of growth.
-    """
-
-    def __init__(self, names: list[str]) -> None:
-        self.names = names
-        self.families = [[n for n in fam if n in names] for fam in _ARROW_FAMILIES]
-        self.families = [fam for fam in self.families if fam]
-        self.extent = 0.0
-        self.longest = np.zeros(len(self.families))
-        self.state: tuple[float, ...] | None = None
-        self.size_now = 1.0
-        self.changes = np.zeros(0, dtype=bool)
-
-    def update(self, vectors: Mapping[str, Array], r: Array, rp: Array, b: Array
-               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """(scene size (M,), name -> factor (M,)) at M display rows; ``changes`` (M,) marks
-        the rows whose scales differ from the previous row's."""
-        m = r.shape[0]
-        extent = np.maximum.accumulate(np.maximum(
-            np.abs(np.concatenate([r, rp, b], axis=1)).max(axis=1), self.extent))
-        self.extent = float(extent[-1])
-        size = np.where(extent > 0, _nice(extent, up=True), 1.0)
-        factor = {n: np.ones(m) for n in self.names}
-        cols = [size]
-        for j, fam in enumerate(self.families):
-            norm = np.max([np.sqrt((vectors[n] ** 2).sum(axis=1)) for n in fam], axis=0)
-            longest = np.maximum.accumulate(np.maximum(norm, self.longest[j]))
-            self.longest[j] = longest[-1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                k = np.where(longest > 0, _nice(0.5 * size / longest, up=False), 1.0)
-            k = np.where(np.isfinite(k) & (k > 0), k, 1.0)
-            for n in fam:
-                factor[n] = k
-            cols.append(k)
-        table = np.stack(cols, axis=1)
-        prev = np.vstack([np.array(self.state if self.state is not None else
-                                   np.full(table.shape[1], np.nan))[None], table[:-1]])
-        self.changes = (table != prev).any(axis=1)
-        self.state = tuple(table[-1])
-        self.size_now = float(size[-1])
-        return size, factor
-
-
-def _nice(x: np.ndarray, *, up: bool) -> np.ndarray:
-    """1, 2 or 5 times a power of ten: the smallest >= x (``up``) or the largest <= x."""
-    x = np.asarray(x, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        exp = np.floor(np.log10(x))
-    p = 10.0 ** exp
-    out = np.empty_like(x)
-    if up:
-        out[:] = 10.0 * p
-        for m in (5.0, 2.0, 1.0):
-            out = np.where(m * p >= x, m * p, out)
-    else:
-        out[:] = 0.5 * p
-        for m in (1.0, 2.0, 5.0):
-            out = np.where(m * p <= x, m * p, out)
-    return out
 
 
 class RrdStreamWriter:

@@ -99,6 +99,8 @@ class Recorder:
     spawn : open a Rerun viewer and stream to it as the blocks arrive.
     connect : the gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
     frames : the frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
+    frame_names : ``(parent, child)``, the names of S and S' in the MCAP's /tf and arrows
+        (default ``("S", "Sp")``; ``record --frames PARENT:CHILD``).
     meta : the run's metadata (scenario, params, mass, ...); when None, the first block's.
         With frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a
         force, the fictitious forces (8.1.8).
@@ -120,13 +122,14 @@ class Recorder:
                  frames: Sequence[str] = FRAMES, meta: Mapping[str, Any] | None = None,
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
-                 port: int = 9876) -> None:
+                 port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
         from rotframes.recorders import rrd
 
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
         self.frames = frames
+        self.frame_names = tuple(frame_names) if frame_names is not None else ("S", "Sp")
         if not paths and not spawn and not connect:
             raise RecordError("no output file given (and no viewer to stream to)")
         self.targets = validate_paths(paths, force) if paths else []
@@ -172,7 +175,8 @@ class Recorder:
                                                  progress=prog, frames=self.frames))
                 urls = []  # the live viewers ride on the first .rrd stream
             else:
-                self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog))
+                self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog,
+                                                   frames=self.frame_names))
         if urls:
             self._rrd.append(RrdStreamWriter(None, urls=urls, steps=self.expected,
                                              frames=self.frames))

@@ -23,6 +23,8 @@ from rotframes.schemas.catalogue import NAMES
 
 #: The channels: the float64 data, the Foxglove frame transform S -> S', the display arrows.
 STATE_TOPIC, TF_TOPIC, ARROWS_TOPIC = "/rotframes/state", "/tf", "/rotframes/arrows"
+#: The S' view's arrows (frame Sp) and the fixed display frame Sp -> Sp_up (display only).
+ARROWS_Sp_TOPIC, TF_STATIC_TOPIC = "/rotframes/arrows_Sp", "/tf_static"
 #: Name of the Metadata record (keys: meta, vectors, scalars, steps, schema_version,
 #: rotframes_version, state_topic).
 METADATA_NAME = "rotframes"
@@ -288,7 +290,8 @@ def state_layout(names: tuple[str, ...], scalars: tuple[str, ...], channel_id: i
     return StateLayout(tuple(names), tuple(scalars), channel_id, dtype, template, constant)
 
 
-__all__ = ["ARROWS_SCHEMA_NAME", "ARROWS_TOPIC", "MCAP0_MAGIC", "MESSAGE_HEADER_SIZE",
+__all__ = ["ARROWS_SCHEMA_NAME", "ARROWS_Sp_TOPIC", "ARROWS_TOPIC", "MCAP0_MAGIC",
+           "MESSAGE_HEADER_SIZE", "TF_STATIC_TOPIC",
            "METADATA_NAME", "PROTO_FILE_NAME", "STATE_SCHEMA_NAME", "STATE_TOPIC",
            "TF_SCHEMA_NAME", "TF_TOPIC", "WIRE_FIXED32", "WIRE_FIXED64", "WIRE_LEN",
            "WIRE_VARINT", "Opcode", "StateLayout", "file_descriptor", "file_descriptor_set",

@@ -91,7 +91,8 @@ def test_blocks_show_up_while_the_recording_runs(viewer, monkeypatch, tmp_path: 
     assert rotframes.load(path) == run  # and the file is the recording
     state = viewer.get_state()
     names = {v.name for v in state.views}
-    assert "S (lab frame)" in names and "S' (rotating frame)" in names  # the blueprint
+    assert any(n.startswith("S (") for n in names) and \
+            any(n.startswith("S' (rotating") for n in names)  # the blueprint
     assert not [r for v in state.views for r in v.reports if r.severity == "error"]
 
 

@@ -510,7 +510,7 @@ class RrdStreamWriter:
         if self.path is not None:
             sinks.insert(0, rr.FileSink(self.path))
         try:
-            rec.set_sinks(*sinks, default_blueprint=blueprint(first[:1], frames=self.frames))
+            rec.set_sinks(*sinks, default_blueprint=blueprint(first, frames=self.frames))
         except Exception as exc:  # rerun raises its own error types for I/O
             rec.disconnect()
             raise RecordError(f"{self._where()}: cannot write: "

@@ -59,12 +59,12 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     from rotframes.recorders import rrd
 
     rec.send_blueprint(rrd.blueprint(run), make_active=True, make_default=True)
-    writer = rrd._Writer(run, rec)
-    writer.header()
-    writer.display(writer.disp)
-    for s in range(0, run.n, rrd.BLOCK_ROWS):
-        writer.block(s, min(run.n, s + rrd.BLOCK_ROWS))
-    writer.footer()
+    with rrd._strict_mode():
+        writer = rrd._Writer(run, rec, run.n)
+        writer.header()
+        for s in range(0, run.n, rrd.BLOCK_ROWS):  # the natural blocks of write_rrd
+            writer.block(run if run.n <= rrd.BLOCK_ROWS else run[s:s + rrd.BLOCK_ROWS], s)
+        writer.close()
     rec.flush()
 
 

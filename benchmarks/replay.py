@@ -130,7 +130,7 @@ def in_memory_and_files(n: int, formats: list[str], repeat: int = REPEAT) -> Non
 
 def streamed(n: int, chunk: int = 200_000) -> None:
     """Write an n-step .mcap from chunks (never holding the whole run), check it streaming."""
-    from rotframes.recorders.mcap import write_mcap_chunks
+    from rotframes.recorders.stream import write_mcap_chunks
     from rotframes.scenarios.base import get, resolve_params
 
     # a closed-form scenario evaluated on consecutive slices of its time grid is exactly

@@ -34,10 +34,18 @@ def write_rrd_file(run: Run, tmp_path: Path, name: str = "run.rrd") -> Path:
     return path
 
 
+_SCALE_ROWS = ("TransformAxes3D:", "Arrows3D:labels", "Points3D:radii")
+
+
 def rrd_chunks(path: Path, entity: str) -> list:
-    """Temporal record batches of one entity."""
-    return [c.to_record_batch() for c in RrdReader(path).store().stream()
-            if c.entity_path == "/" + entity and not c.is_static]
+    """Temporal record batches of one entity (not the rows of the running display scale)."""
+    out = []
+    for c in RrdReader(path).store().stream():
+        if c.entity_path == "/" + entity and not c.is_static:
+            rb = c.to_record_batch()
+            if not any(n.startswith(_SCALE_ROWS) for n in rb.schema.names):
+                out.append(rb)
+    return out
 
 
 def rrd_data_offsets(path: Path) -> list[tuple[int, int]]:

@@ -53,10 +53,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("record", help="simulate a scenario and record it to .rrd / .mcap")
     _add_sim_args(p)
-    p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
+    p.add_argument("-o", "--output", action="append", metavar="FILE",
                    help="output file, .rrd or .mcap (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--spawn", action="store_true",
+                   help="open a Rerun viewer and stream to it while recording")
+    p.add_argument("--connect", metavar="URL",
+                   help="stream to a running Rerun viewer (rerun+http://HOST:9876/proxy)")
     p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
                    help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
@@ -195,17 +199,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             return handler(args)
     except RotframesError as exc:
         print(f"rotframes {args.command}: error: {_line(str(exc))}", file=sys.stderr)
+        _notes(args.command, exc)
         return EXIT_USAGE
     except OSError as exc:  # the machine's answer (disk full, permission): one line
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"rotframes {args.command}: error: {_line(where + (exc.strerror or str(exc)))}",
               file=sys.stderr)
+        _notes(args.command, exc)
         return EXIT_USAGE
     except MemoryError:
         print(f"rotframes {args.command}: error: out of memory", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"rotframes {args.command}: interrupted", file=sys.stderr)
+        _notes(args.command, exc)
         return EXIT_INTERRUPTED
     finally:
         try:
@@ -218,6 +225,12 @@ def _line(text: str) -> str:
     """One printable line: newlines folded, control characters and raw bytes escaped."""
     text = " ".join(text.split())
     return text if text.isprintable() else text.encode("unicode_escape").decode("ascii")
+
+
+def _notes(command: str, exc: BaseException) -> None:
+    """What the Recorder noted on the error (e.g. which ``.part`` files it kept)."""
+    for note in getattr(exc, "__notes__", ()):
+        print(f"rotframes {command}: {note.removeprefix('rotframes: ')}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -21,11 +21,12 @@ from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.files import writable, writable_folder
+from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
 from rotframes.replay.load import load, load_file
 from rotframes.run import Run
-from rotframes.scenarios import all_scenarios, parse_params, simulate
+from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
 
 
 def simulate_from_args(args: argparse.Namespace) -> Run:
@@ -80,13 +81,25 @@ def summary(run: Any) -> str:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    validate_paths(tuple(args.output), args.force)  # before simulating
+    outputs = tuple(args.output or ())
+    if not outputs and not (args.spawn or args.connect):
+        raise RotframesError("no output file given (-o FILE), and no viewer (--spawn, "
+                             "--connect URL)")
+    if outputs:
+        validate_paths(outputs, args.force)  # before simulating
     frames = parse_frames(args.frames)
-    run = simulate_from_args(args)
-    show = not args.no_progress and sys.stderr.isatty() and run.n >= 50_000
-    for rec in record(run, *args.output, force=args.force, frames=frames,
-                      progress=lambda p: ProgressBar(p.name, show)):
-        print(rec.line())
+    n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
+                                block=RECORDER_BLOCK, **parse_params(args.param))
+    show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
+    with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
+                  connect=args.connect, frame_names=frames,
+                  progress=lambda p: ProgressBar(p.name, show)) as rec:
+        for block in blocks:  # each block is written (and shown) before the next is made
+            rec.append(block)
+    for done in rec.recorded:
+        print(done.line())
+    if args.spawn or args.connect:
+        print(f"streamed {n} steps to {', '.join(rec.urls)}")
     return EXIT_OK
 
 

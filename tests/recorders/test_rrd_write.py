@@ -16,7 +16,7 @@ from rerun.chunk import RrdReader
 import rotframes
 from rotframes.kinematics import cross
 from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.rrd import display_indices, write_rrd
+from rotframes.recorders.rrd import display_steps, write_rrd
 from rotframes.replay.rrd import read_rrd, read_rrd_header
 from rotframes.run import Run
 from rotframes.schemas.rrd import LAYOUT
@@ -85,7 +85,7 @@ def test_frame_transform_is_parent_from_child(rrd_spiral: Run, rrd_spiral_file: 
     """world/Sp maps S' components to S: (p) = Rᵀ (p)' + b (1.1.2, 6.1)."""
     (rb,) = rrd_chunks(rrd_spiral_file, LAYOUT.frame_Sp)
     steps = rb.column("step").to_numpy()
-    assert np.array_equal(steps, display_indices(rrd_spiral.n))
+    assert np.array_equal(steps, display_steps(rrd_spiral.n))
     mat = rb.column("Transform3D:mat3x3").flatten().flatten().to_numpy().reshape(-1, 3, 3)
     M = np.transpose(mat, (0, 2, 1))  # stored column-major
     b = rb.column("Transform3D:translation").flatten().flatten().to_numpy().reshape(-1, 3)

@@ -1,14 +1,14 @@
 """Recorders: a Run to a Rerun recording (.rrd) or an MCAP log (.mcap).
 
-:func:`record` writes each path by its extension.  A recording is written to ``NAME.part``
-and renamed when complete, so an interrupted recording never looks complete (a killed MCAP
-recorder leaves a ``.part`` whose finished chunks can be read back).
+:func:`record` writes each path by its extension, through the streaming
+:class:`~rotframes.recorders.stream.Recorder` (the one writing path).  A recording is
+written to ``NAME.part`` and renamed when complete, so an interrupted recording never looks
+complete (a killed recorder leaves a ``.part`` whose finished blocks can be read back).
 """
 
 from __future__ import annotations
 
 import os
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,17 +24,6 @@ from rotframes.run import Run
 
 __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", "record",
            "validate_paths"]
-
-
-def _writer(path: Path) -> Callable[..., None]:
-    # imported when used: rerun and the protobuf/mcap stack each take a while to import
-    if path.suffix == ".rrd":
-        from rotframes.recorders.rrd import write_rrd
-
-        return write_rrd
-    from rotframes.recorders.mcap import write_mcap
-
-    return write_mcap
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:
@@ -66,18 +55,17 @@ def parse_frames(text: str | None) -> tuple[str, str]:
 
 def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
            progress: Callable[[Path], Progress | None] | None = None,
-           frames: tuple[str, str] | None = None) -> list[Recorded]:
-    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename.
-    ``frames``: names of S and S' in the MCAP's /tf and arrows (default ``S``, ``Sp``)."""
-    targets = validate_paths(paths, force)
-    done = []
-    for path in targets:
-        part = path.with_name(path.name + ".part")
-        start = time.perf_counter()
-        extra = {"frames": frames} if frames is not None and path.suffix == ".mcap" else {}
-        try:
-            _writer(path)(run, part, progress=progress(path) if progress else None, **extra)
-            done.append(finish_part(part, path, run.n, start))
-        except OSError as exc:
-            raise RecordError(f"{path}: {exc.strerror or exc}") from None
-    return done
+           frames: tuple[str, str] | None = None, spawn: bool = False,
+           connect: str | None = None) -> list[Recorded]:
+    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename: the
+    :class:`~rotframes.recorders.stream.Recorder` fed the whole Run (which it writes in its
+    natural blocks, to every path at once, and to a live viewer with ``spawn`` /
+    ``connect``).  ``frames``: names of S and S' in the MCAP's /tf and arrows (default
+    ``S``, ``Sp``)."""
+    # imported when used: rerun and the protobuf/mcap stack each take a while to import
+    from rotframes.recorders.stream import Recorder
+
+    with Recorder(*paths, force=force, progress=progress, meta=run.meta, steps=run.n,
+                  spawn=spawn, connect=connect, frame_names=frames) as rec:
+        rec.append(run)
+    return rec.recorded

@@ -28,21 +28,21 @@ each, written and flushed to the OS as soon as they are full, so a killed record
 its finished chunks.
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
-memory); :func:`write_mcap` is that writer fed one Run, :func:`write_mcap_chunks` adds the
-``.part`` + fsync + rename discipline.  Two threads: this one encodes the records with
-numpy and CRCs the state chunks, a :class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline`
-thread compresses and writes them.
+memory); :func:`write_mcap` is that writer fed one Run; :class:`rotframes.Recorder` feeds it
+natural blocks and adds the ``.part`` + fsync + rename discipline
+(:func:`~rotframes.recorders.stream.write_mcap_chunks` is a thin use of it).  Two threads:
+this one encodes the records with numpy and CRCs the state chunks, a
+:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes them.
+The display sizes (arrow scales, view sizes) are decided from the first Run written.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import queue
 import time
 import zlib
-from collections.abc import Iterable
 from pathlib import Path
 from typing import BinaryIO
 
@@ -51,7 +51,7 @@ import numpy as np
 from rotframes._version import __version__
 from rotframes.errors import RecordError
 from rotframes.recorders import views
-from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
+from rotframes.recorders.files import Progress
 from rotframes.recorders.mcap_file import ChunkedMcapWriter
 from rotframes.recorders.mcap_foxglove import (
     CHILD_FRAME,
@@ -345,8 +345,11 @@ class McapStreamWriter:
         tf_schema = writer.add_schema(TF_SCHEMA_NAME, "protobuf", schema_data(TF_SCHEMA_NAME))
         scene_schema = writer.add_schema(ARROWS_SCHEMA_NAME, "protobuf",
                                          schema_data(ARROWS_SCHEMA_NAME))
-        scales = views.view_scales(run, views._few(run.n))  # display sizes, once
-        self._arrows = {view: arrow_specs(run, view, scales) for view in ("S", "Sp")}
+        # display sizes, once, from the first block (views.FIRST_BLOCK samples at most), so
+        # the same however the samples are appended
+        head = run[:views.FIRST_BLOCK]
+        scales = views.view_scales(head, views._few(head.n))
+        self._arrows = {view: arrow_specs(head, view, scales) for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
         self._tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
@@ -558,29 +561,4 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
         writer.write(run)
 
 
-def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
-                      steps_hint: int | None = None, force: bool = False,
-                      progress: Progress | None = None) -> Recorded:
-    """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
-    .mcap ``path``, never holding more than one chunk in memory.
-
-    The same discipline as :func:`rotframes.recorders.record`: written to ``PATH.part``,
-    finished, fsynced, then renamed; an existing ``path`` needs ``force``.  The log loads
-    equal to :func:`write_mcap` of the concatenated Run.  ``steps_hint``: the total number
-    of steps, if known (recorded in the metadata; a different total is an error).
-    """
-    (target,) = validate_paths((path,), force)
-    if target.suffix != ".mcap":
-        raise RecordError(f"{target}: write_mcap_chunks writes .mcap files")
-    part = target.with_name(target.name + ".part")
-    start = time.perf_counter()
-    with McapStreamWriter(part, steps=steps_hint, progress=progress) as writer:
-        source = iter(chunks)
-        while (chunk := next(source, None)) is not None:
-            writer.write(chunk)
-            del chunk  # not alive while the next one is made: one chunk in memory
-    return finish_part(part, target, writer.steps, start)
-
-
-__all__ = ["McapStreamWriter", "scene_indices", "scene_stride", "write_mcap",
-           "write_mcap_chunks"]
+__all__ = ["McapStreamWriter", "scene_indices", "scene_stride", "write_mcap"]

@@ -5,16 +5,24 @@ The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd
 
 Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
 one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
-The display entities are logged at most at :data:`DISPLAY_SAMPLES` instants
-(:func:`display_indices`): they are float32 pictures, never data, the viewer shows the
-latest sample at the cursor (block sizes and other rationale: docs/performance.md).
-What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are drawn at
-the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized from
-r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true length;
-radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes`` (labelled axis
-arrows), ``world/Sp/string`` (pendulum string or tether, ``meta["view"]["string"]``), the
-globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a trace seen from above), and
-``views/...`` (the story series of the blueprint's plots, float64 at the display samples).
+The display entities are logged at the steps of :func:`display_mask` (all of the first
+:data:`DISPLAY_DENSE`, then half as dense per doubling of the step number, and the last
+sample): they are float32 pictures, never data, the viewer shows the latest sample at the
+cursor.  What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are
+drawn at the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized
+from r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true
+length; radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes``
+(labelled axis arrows), ``world/Sp/string`` (pendulum string or tether,
+``meta["view"]["string"]``), the globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a
+trace seen from above), and ``views/...`` (the story series of the blueprint's plots,
+float64 at the display samples).
+
+Every display size (the view scales, the story plots and their scale groups, the top
+views, the blueprint) is decided from the first samples written, at most
+:data:`~rotframes.recorders.views.FIRST_BLOCK` (the first natural block of
+:class:`rotframes.Recorder`); the paths (static strips) are sent at close.  So a recording
+streamed in blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is
+the one written whole.  Block sizes and other rationale: docs/performance.md.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
-from rotframes.kinematics import Array, acceleration_split
+from rotframes.kinematics import Array
 from rotframes.recorders import views
 from rotframes.recorders.files import writable
 from rotframes.run import Run
@@ -52,8 +60,11 @@ __all__ = [
     "BLOCK_ROWS",
     "DISPLAY_SAMPLES",
     "arrow_scales",
+    "RrdStreamWriter",
     "blueprint",
     "display_indices",
+    "display_mask",
+    "display_steps",
     "split_terms",
     "write_rrd",
 ]
@@ -63,6 +74,8 @@ BLOCK_ROWS = 20_000
 #: Wait for the SDK to write out everything sent after this many blocks: the arrays it
 #: has not encoded yet stay alive, so this bounds the recorder's memory (~30 MB a block).
 FLUSH_EVERY_BLOCKS = 8
+#: Longest wait for the SDK to write out what was sent (a file, or a viewer that went away).
+FLUSH_TIMEOUT_S = 120.0
 #: Most instants at which the float32 display entities are logged.
 DISPLAY_SAMPLES = 20_000
 #: Most points of the static path strips.
@@ -84,26 +97,31 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 
 
 # -- numerics ----------------------------------------------------------------------------------
-#: the logged vectors the split (7.6a) is made of
-_SPLIT_NEEDS = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
+def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
+                ) -> dict[str, Array] | None:
+    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`)."""
+    return views.split_terms(vectors, sl)
 
 
-def split_terms(
-    vectors: Mapping[str, Array], sl: slice = slice(None)
-) -> dict[str, Array] | None:
-    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
-    (M, 3) each, for the samples ``sl``: ``a``, ``a'`` and
-    :func:`~rotframes.kinematics.acceleration_split`; None if a needed vector is not logged."""
-    if not all(name in vectors for name in _SPLIT_NEEDS):
-        return None
-    return {"a": vectors["a_SS"][sl], "ap": vectors["ap_SpSp"][sl],
-            **acceleration_split(vectors["omega"][sl], vectors["omega_dot"][sl],
-                                 vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
+#: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
+#: every 4th up to 4·DISPLAY_DENSE, ...: DISPLAY_DENSE/2 more display samples per doubling.
+DISPLAY_DENSE = 5_000
+
+
+def display_mask(steps: np.ndarray) -> np.ndarray:
+    """Which steps get the float32 display entities, by the step number alone (so that the
+    choice does not depend on the run's length or on how it arrives in blocks): step i is
+    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N
+    steps gets about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them
+    (24k for 10^6 steps), plus the last sample (at close)."""
+    steps = np.asarray(steps, dtype=np.int64)
+    k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
+    return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
 
 
 def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
-    """Sample indices of the display entities: every k-th, k = ceil(n / max_samples), and
-    always the last sample, so that the final pose is shown.  Shape (M,), M <= max_samples+1."""
+    """Every k-th of n indices, k = ceil(n / max_samples), and always the last.
+    Shape (M,), M <= max_samples+1."""
     stride = max(1, math.ceil(n / max_samples))
     idx = np.arange(0, n, stride, dtype=np.int64)
     if idx[-1] != n - 1:
@@ -111,6 +129,10 @@ def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
     return idx
 
 
+def display_steps(n: int) -> np.ndarray:
+    """The steps of a recording of ``n`` samples that carry display rows."""
+    steps = np.flatnonzero(display_mask(np.arange(n)))
+    return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
 def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
@@ -132,9 +154,12 @@ def _arrow_start(name: str) -> str:
 
 
 # -- blueprint ---------------------------------------------------------------------------------
-def blueprint(run: Run) -> rrb.Blueprint:
-    """The default blueprint (:func:`rotframes.recorders.views.blueprint`)."""
-    return views.blueprint(run, layout=LAYOUT)
+def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
+    """The default blueprint (:func:`rotframes.recorders.views.blueprint`) of the first
+    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of ``run``, the 3D views of
+    ``frames``: the recorders pass their first block, so that the blueprint does not depend
+    on samples not yet seen."""
+    return views.blueprint(run[:views.FIRST_BLOCK], layout=LAYOUT, frames=frames)
 
 
 # -- writer ------------------------------------------------------------------------------------
@@ -183,32 +208,51 @@ def mat3x3_column(R: Array) -> rr.ComponentColumn:
 
 
 class _Writer:
-    """One recording: the static parts, then blocks of columns, then the end marker."""
+    """One recording, block by block: at the first block the properties and the static
+    parts; then each block's float64 columns, checksums and display rows; at :meth:`close`
+    the final pose, the paths and the end marker.
 
-    def __init__(self, run: Run, rec: rr.RecordingStream) -> None:
-        self.run = run
+    Nothing here depends on samples not yet seen: the display samples are chosen by their
+    step number (:func:`display_mask`) and every display size is decided from the first
+    block (at most :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of it), so the
+    file's content does not depend on how the samples arrived in blocks.
+    """
+
+    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None) -> None:
         self.rec = rec
-        self.names = list(run.names())
-        self.vectors = run.vectors
+        self.meta = first.meta
+        self.names = list(first.names())
         self.groups = group_columns(set(self.names))
-        self.scalar_names = list(run.scalars)
-        self.ns = ns_from_seconds(run.t)
-        self.steps = np.arange(run.n, dtype=np.int64)
-        self.disp = display_indices(run.n)
-        self.has_split = split_terms(self.vectors, slice(0, 0)) is not None
-        # S' components exactly as Run.in_Sp gives them, so that the file round-trips bitwise
-        self.Sp = {name: run.in_Sp(name) for name in self.names}
+        self.scalar_names = list(first.scalars)
+        self.has_split = split_terms(first.vectors, slice(0, 0)) is not None
+        self.expected = expected
+        self.rows = 0
+        # the display decisions, once, from the first block
+        head = first[:views.FIRST_BLOCK]
+        few = views._few(head.n)
+        self.conv = views.coordinates(head)
+        self.scales = views.view_scales(head, few)
+        self.plan = views.story_series(head, few)
+        self.tops = [(top.frame, top.entity, top.color) for top in views.top_views(head, few)]
+        self.series_state: dict[str, object] = {}
+        self.hints = head.meta.get("view") or {}
+        self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
+        self.path_S: list[np.ndarray] = []
+        self.path_Sp: list[np.ndarray] = []
+        self.path_top: list[list[np.ndarray]] = [[] for _ in self.tops]
+        self.last: tuple[Run, int] | None = None
+        self.last_shown = -1
         L = LAYOUT
         self.checksummed = [L.t, L.R, *(f"{base}/{sub}" for base in (L.vectors_S, L.vectors_Sp)
                                         for sub in self.groups)]
         if self.scalar_names:
             self.checksummed.append(L.scalars)
 
-    def index(self, sel: slice | np.ndarray) -> list[rr.TimeColumn]:
-        """The ``t`` (duration, ns) and ``step`` (sequence) columns of the samples ``sel``."""
+    def index(self, ns: np.ndarray, steps: np.ndarray) -> list[rr.TimeColumn]:
+        """The ``t`` (duration, ns) and ``step`` (sequence) columns of some samples."""
         return [
-            rr.TimeColumn(LAYOUT.timeline_t, duration=self.ns[sel].view("timedelta64[ns]")),
-            rr.TimeColumn(LAYOUT.timeline_step, sequence=self.steps[sel]),
+            rr.TimeColumn(LAYOUT.timeline_t, duration=ns.view("timedelta64[ns]")),
+            rr.TimeColumn(LAYOUT.timeline_step, sequence=steps),
         ]
 
     def send(self, path: str, index: list[rr.TimeColumn],
@@ -218,27 +262,35 @@ class _Writer:
     def static(self, path: str, *archetypes: rr.AsComponents) -> None:
         self.rec.log(path, *archetypes, static=True, strict=True)
 
+    def _top_base(self, frame: str, entity: str) -> str:
+        return f"{LAYOUT.world if frame == 'S' else LAYOUT.frame_Sp}/{entity}"
+
     # -- static parts
-    def header(self) -> None:
-        run, L = self.run, LAYOUT
-        meta = run.meta
-        scenario = str(meta.get("scenario", "run"))
-        self.rec.send_recording_name(scenario)
+    def _property(self) -> None:
+        """The ``rotframes`` property; sent again after every block with the rows so far
+        (the last one a reader sees wins), so a cut file says how many rows it holds."""
+        L = LAYOUT
         columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
         columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
         columns[L.scalars] = self.scalar_names
         self.rec.send_property(L.prop_rotframes, rr.AnyValues(**with_crc32({
             "schema_version": SCHEMA_VERSION,
-            "rows": run.n,
+            "rows": self.rows,
+            "expected_rows": self.expected or 0,
             "columns": json.dumps(columns),
-            "meta_json": json.dumps(meta, sort_keys=True, allow_nan=False),
+            "meta_json": json.dumps(self.meta, sort_keys=True, allow_nan=False),
             "checksum": CHECKSUM,
             "checksum_entities": json.dumps(self.checksummed),
         })))
+
+    def header(self) -> None:
+        L, meta = LAYOUT, self.meta
+        scenario = str(meta.get("scenario", "run"))
+        self.rec.send_recording_name(scenario)
+        self._property()
         params = {k: v for k, v in (meta.get("params") or {}).items()
                   if isinstance(v, (bool, int, float, str)) and k != "name"}
         self.rec.send_property(L.prop_scenario, rr.AnyValues(name=scenario, **params))
-
         self.static(L.t, rr.SeriesLines(names=["t"]))
         self.static(L.R, rr.SeriesLines(names=[f"R{i}{j}" for i in "123" for j in "123"]))
         for sub, names in self.groups.items():
@@ -257,17 +309,17 @@ class _Writer:
 
     def _scene(self) -> None:
         """The static display parts: view coordinates and axes of S and S' (per the
-        scenario's conventions), arrow styles at each view's own scale, the paths, the
-        pendulum's string and the globe (display only, float32, radii in UI points)."""
-        run, L = self.run, LAYOUT
-        conv = views.coordinates(run)
-        self.scales = views.view_scales(run, self.disp)
+        scenario's conventions), arrow styles at each view's own scale, the styles of the
+        particle, the string, the globe and the story series (display only, radii in UI
+        points).  The paths are sent at close."""
+        L = LAYOUT
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
-            self.static(path, getattr(rr.ViewCoordinates, views.COORDINATES[conv[frame]][0]))
+            self.static(path, getattr(rr.ViewCoordinates,
+                                      views.COORDINATES[self.conv[frame]][0]))
             self.static(f"{path}/axes", rr.Arrows3D(
                 vectors=0.5 * size * np.eye(3), colors=views.axis_rgb(frame),
-                labels=views.frame_label(frame, conv[frame]), show_labels=True,
+                labels=views.frame_label(frame, self.conv[frame]), show_labels=True,
                 radii=[-views.AXIS_RADIUS_UI]))
         for name in self.names:
             for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
@@ -276,95 +328,96 @@ class _Writer:
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
                     colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
                     radii=[-views.ARROW_RADIUS_UI]))
-        idx = display_indices(run.n, PATH_POINTS)
-        for path, point, comps, rgb in (
-            (L.path_S, L.particle_S, self.vectors.get("r"), (255, 200, 80)),
-            (L.path_Sp, L.particle_Sp, self.Sp.get("rp"), (90, 230, 255)),
-        ):
-            if comps is None:
-                continue
-            self.static(path, rr.LineStrips3D(
-                [comps[idx].astype(np.float32)], colors=[rgb], radii=[-views.PATH_RADIUS_UI]))
+        for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
             self.static(point, rr.Points3D.from_fields(colors=[rgb],
                                                        radii=[-views.POINT_RADIUS_UI]))
-        hints = run.meta.get("view") or {}
-        if hints.get("string"):
+        if self.hints.get("string"):
             self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
                 colors=[(200, 200, 200)], radii=[-views.PATH_RADIUS_UI]))
-        globe = hints.get("globe")
+        globe = self.hints.get("globe")
         if globe:
             radius = float(globe.get("radius", 0.0))
             on_Sp = globe.get("frame") == "Sp"
-            center = -self.Sp["b"][0] if on_Sp and "b" in self.Sp else np.zeros(3)
+            center = -self.b0_Sp if on_Sp else np.zeros(3)
             if radius > 0:
                 self.static(f"{L.frame_Sp}/globe" if on_Sp else f"{L.world}/globe",
                             rr.Ellipsoids3D(half_sizes=[[radius] * 3], centers=[center],
                                             colors=[(70, 110, 170)], fill_mode="densewireframe",
                                             line_radii=[-0.6]))
-        self.series = views.story_series(run, self.disp)
-        for s in self.series:
+        for s in self.plan:
             self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
-        self.tops = views.top_views(run, self.disp)
-        for top in self.tops:
-            base = f"{L.world if top.frame == 'S' else L.frame_Sp}/{top.entity}"
-            self.static(f"{base}/path", rr.LineStrips3D(
-                [top.points.astype(np.float32)], colors=[top.color],
-                radii=[-views.PATH_RADIUS_UI]))
-            self.static(f"{base}/now", rr.Points3D.from_fields(
+        for frame, entity, _ in self.tops:
+            self.static(f"{self._top_base(frame, entity)}/now", rr.Points3D.from_fields(
                 colors=[(255, 255, 255)], radii=[-views.POINT_RADIUS_UI]))
 
     # -- one block of rows
-    def block(self, s: int, e: int) -> None:
-        """The float64 series of samples s..e-1: one ``send_columns`` per entity."""
-        run, L = self.run, LAYOUT
-        sl = slice(s, e)
-        idx = self.index(sl)
+    def block(self, run: Run, step0: int) -> None:
+        """The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one
+        ``send_columns`` per float64 entity, the checksum row, the display rows."""
+        L = LAYOUT
+        n = run.n
+        ns = ns_from_seconds(run.t)
+        steps = np.arange(step0, step0 + n, dtype=np.int64)
+        idx = self.index(ns, steps)
         sums: dict[str, int] = {}
+        vectors = run.vectors
+        Sp = {name: run.in_Sp(name) for name in self.names}
 
         def send_f64(path: str, values: Array) -> None:
             values = np.ascontiguousarray(values, dtype=np.float64)
             sums[path] = block_checksum(values)
             self.send(path, idx, [scalars_column(values)])
 
-        send_f64(L.t, run.t[sl])
-        send_f64(L.R, run.R[sl].reshape(-1, 9))
+        send_f64(L.t, run.t)
+        send_f64(L.R, run.R.reshape(-1, 9))
         for sub, names in self.groups.items():
-            for base, comps in ((L.vectors_S, self.vectors), (L.vectors_Sp, self.Sp)):
-                packed = np.empty((e - s, 3 * len(names)))
+            for base, comps in ((L.vectors_S, vectors), (L.vectors_Sp, Sp)):
+                packed = np.empty((n, 3 * len(names)))
                 for k, name in enumerate(names):
-                    packed[:, 3 * k:3 * k + 3] = comps[name][sl]
+                    packed[:, 3 * k:3 * k + 3] = comps[name]
                 send_f64(f"{base}/{sub}", packed)
         if self.scalar_names:
             scalars = run.scalars
-            send_f64(L.scalars, np.stack([scalars[n][sl] for n in self.scalar_names], axis=1))
+            send_f64(L.scalars, np.stack([scalars[k] for k in self.scalar_names], axis=1))
         # after the block's data: its presence says the block was sent whole
-        self.send(L.checksums, self.index(slice(s, s + 1)), rr.AnyValues.columns(
-            block_end=pa.array([e], pa.uint64()),
+        self.send(L.checksums, self.index(ns[:1], steps[:1]), rr.AnyValues.columns(
+            block_end=pa.array([step0 + n], pa.uint64()),
             sum64=pa.array([[sums[p] for p in self.checksummed]], pa.list_(pa.uint64()))))
-        terms = split_terms(self.vectors, sl) if self.has_split else None
+        terms = split_terms(vectors) if self.has_split else None
         if terms is not None:
             packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
             self.send(L.split, idx, [scalars_column(packed)])
+        shown = np.flatnonzero(display_mask(steps))
+        if shown.size:
+            self.display(run, Sp, shown, ns[shown], steps[shown])
+            self.last_shown = int(steps[shown[-1]])
+        self.rows = step0 + n
+        self.last = (run, step0)
+        self._property()
 
-    def display(self, d: np.ndarray) -> None:
-        """Float32 display entities at the samples ``d`` (the display samples): the S' pose,
-        points, arrows at each view's scale, the string, the story series, the top views."""
-        run, L, vec, Sp = self.run, LAYOUT, self.vectors, self.Sp
-        idx = self.index(d)
+    def display(self, run: Run, Sp: Mapping[str, Array], d: np.ndarray, ns: np.ndarray,
+                steps: np.ndarray, series: bool = True) -> None:
+        """Float32 display entities at the block's samples ``d`` (global ``steps``): the S'
+        pose, the particle, the arrows at each view's scale, the string, the story series
+        (``series``) and the top views."""
+        L, vec = LAYOUT, run.vectors
+        idx = self.index(ns, steps)
         zeros = np.zeros((d.size, 3))
         b_S = vec["b"][d] if "b" in vec else zeros
         b_Sp = Sp["b"][d] if "b" in Sp else zeros
-        self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
-                                  mat3x3_column(run.R[d])])
         r_S = vec["r"][d] if "r" in vec else zeros
         rp_Sp = Sp["rp"][d] if "rp" in Sp else zeros
+        self.send(L.frame_Sp, idx, [*rr.Transform3D.columns(translation=b_S),
+                                  mat3x3_column(run.R[d])])
         start_S = {"O": zeros, "Op": b_S, "P": r_S}
         start_Sp = {"O": -b_Sp, "Op": zeros, "P": rp_Sp}
         if "r" in vec:
             self.send(L.particle_S, idx, rr.Points3D.columns(positions=r_S))
+            self.path_S.append(r_S.astype(np.float32))
         if "rp" in Sp:
             self.send(L.particle_Sp, idx, rr.Points3D.columns(positions=rp_Sp))
-            if (run.meta.get("view") or {}).get("string"):
+            self.path_Sp.append(rp_Sp.astype(np.float32))
+            if self.hints.get("string"):
                 strips = np.stack([zeros, rp_Sp], axis=1).astype(np.float32)
                 self.send(f"{L.frame_Sp}/string", idx, rr.LineStrips3D.columns(
                     strips=list(strips)).partition([1] * d.size))
@@ -375,15 +428,166 @@ class _Writer:
                 vectors=k_S * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
                 vectors=k_Sp * Sp[name][d], origins=start_Sp[where]))
-        for s in self.series:
-            self.send(s.path, idx, [scalars_column(s.values)])
-        for top in self.tops:
-            base = f"{L.world if top.frame == 'S' else L.frame_Sp}/{top.entity}"
-            self.send(f"{base}/now", idx, rr.Points3D.columns(positions=top.points))
+        if series:
+            for s, values in zip(self.plan, views.story_values(run, d, self.plan,
+                                                                self.series_state),
+                                 strict=True):
+                self.send(s.path, idx, [scalars_column(values)])
+        if self.tops:
+            found = {(top.frame, top.entity): top.points for top in views.top_views(run, d)}
+            for k, (frame, entity, _) in enumerate(self.tops):
+                points = found[(frame, entity)]
+                self.send(f"{self._top_base(frame, entity)}/now", idx,
+                          rr.Points3D.columns(positions=points))
+                self.path_top[k].append(np.asarray(points, dtype=np.float32))
 
-    def footer(self) -> None:
-        """The end marker: only a recording that got here claims to be complete."""
-        self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.run.n))
+    def close(self) -> None:
+        """The final pose (if the last sample is not a display sample), the paths (static,
+        at most :data:`PATH_POINTS` points each, float32) and the end marker."""
+        if self.last is not None and self.last_shown != self.rows - 1:
+            run, step0 = self.last
+            Sp = {name: run.in_Sp(name)[run.n - 1:] for name in self.names}
+            one = run[run.n - 1:]
+            self.display(one, Sp, np.array([0]), ns_from_seconds(one.t),
+                         np.array([self.rows - 1], dtype=np.int64), series=False)
+        L = LAYOUT
+        strips = [(L.path_S, self.path_S, _PATH_RGB[0]), (L.path_Sp, self.path_Sp, _PATH_RGB[1])]
+        strips += [(f"{self._top_base(frame, entity)}/path", self.path_top[k], rgb)
+                   for k, (frame, entity, rgb) in enumerate(self.tops)]
+        for path, parts, rgb in strips:
+            if not parts:
+                continue
+            points = np.concatenate(parts)
+            keep = display_indices(len(points), PATH_POINTS)
+            self.static(path, rr.LineStrips3D([points[keep]], colors=[rgb],
+                                              radii=[-views.PATH_RADIUS_UI]))
+        self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.rows))
+
+
+_PATH_RGB = ((255, 200, 80), (90, 230, 255))
+
+
+class RrdStreamWriter:
+    """Writes one Rerun recording from consecutive Runs, in bounded memory, to a file
+    and/or live viewers.
+
+    ``path``: the .rrd file written exactly there (no rename; the Recorder adds the
+    ``.part`` discipline), or None; ``urls``: gRPC URLs of running viewers
+    (``rerun+http://127.0.0.1:9876/proxy``) streamed to as well, through the same
+    ``RecordingStream`` (one sink per destination).  The first Run fixes the layout
+    (logged vectors, scalars, meta); each Run is sent in blocks of at most
+    :data:`BLOCK_ROWS` rows ending at multiples of it, so the float64 blocks and their
+    checksums are those of :func:`write_rrd` of the concatenated Run whenever the Runs'
+    bounds fall on multiples of :data:`BLOCK_ROWS`.  ``steps``: the expected total (for
+    a reader's "recovered k of N"; checked at :meth:`close`).
+    """
+
+    def __init__(self, path: str | os.PathLike[str] | None, *, urls: Iterable[str] = (),
+                 steps: int | None = None, progress: Callable[[int, int], None] | None = None,
+                 frames: tuple[str, ...] = ("S", "Sp")) -> None:
+        self.path = None if path is None else os.fspath(path)
+        self.urls = tuple(urls)
+        self.expected = steps
+        self.progress = progress
+        self.frames = frames
+        self.writer: _Writer | None = None
+        self.rec: rr.RecordingStream | None = None
+        self.blocks = 0
+        self.closed = False
+
+    @property
+    def steps(self) -> int:
+        """Samples written so far."""
+        return 0 if self.writer is None else self.writer.rows
+
+    def _where(self) -> str:
+        return self.path or ", ".join(self.urls)
+
+    def _open(self, first: Run) -> None:
+        if self.path is not None:
+            writable(self.path)
+        rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+        sinks: list[rr.FileSink | rr.GrpcSink] = [rr.GrpcSink(u) for u in self.urls]
+        if self.path is not None:
+            sinks.insert(0, rr.FileSink(self.path))
+        try:
+            rec.set_sinks(*sinks, default_blueprint=blueprint(first, frames=self.frames))
+        except Exception as exc:  # rerun raises its own error types for I/O
+            rec.disconnect()
+            raise RecordError(f"{self._where()}: cannot write: "
+                              f"{str(exc).splitlines()[0]}") from None
+        self.rec = rec
+        self.writer = _Writer(first, rec, self.expected)
+        self.writer.header()
+        self._flush()  # the properties first: a cut file still says what it holds
+
+    def write(self, run: Run) -> None:
+        """Append the samples of ``run`` (the next samples of the recording)."""
+        if self.closed:
+            raise RecordError(f"{self._where()}: write() after close()")
+        with _strict_mode():
+            if self.writer is None:
+                self._open(run)
+            writer, rec = self.writer, self.rec
+            assert writer is not None and rec is not None
+            i = 0
+            while i < run.n:
+                s = writer.rows
+                e = min(s + run.n - i, (s // BLOCK_ROWS + 1) * BLOCK_ROWS)
+                writer.block(run[i:i + e - s] if (i, e - s) != (0, run.n) else run, s)
+                i += e - s
+                self.blocks += 1
+                if self.blocks % FLUSH_EVERY_BLOCKS == 0:
+                    self._flush()
+                if self.progress is not None:
+                    self.progress(e, self.expected or 0)
+
+    def flush(self) -> None:
+        """Wait until everything sent so far is written out (file and viewers)."""
+        self._flush()
+
+    def _flush(self) -> None:
+        if self.rec is None:
+            return
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as exc:  # a viewer that cannot be reached, a stuck sink
+            raise RecordError(f"{self._where()}: {str(exc).splitlines()[0]}") from None
+
+    def close(self) -> None:
+        """The final pose, the path, the end marker; flush and disconnect."""
+        if self.closed:
+            return
+        if self.writer is None:
+            self.closed = True
+            raise RecordError(f"{self._where()}: no samples written")
+        try:
+            if self.expected is not None and self.writer.rows != self.expected:
+                raise RecordError(f"{self._where()}: {self.writer.rows} steps written, "
+                                  f"{self.expected} announced")
+            with _strict_mode():
+                self.writer.close()
+        except BaseException:
+            self.abort()
+            raise
+        self.closed = True
+        assert self.rec is not None
+        try:
+            self._flush()
+        finally:
+            self.rec.disconnect()
+
+    def abort(self) -> None:
+        """Stop without the end marker: what was sent stays (an interrupted recording)."""
+        if self.closed:
+            return
+        self.closed = True
+        if self.rec is not None:
+            try:
+                self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            except RuntimeError:
+                pass  # the caller's error is the one to report
+            self.rec.disconnect()
 
 
 def write_rrd(
@@ -400,29 +604,13 @@ def write_rrd(
     after each block of :data:`BLOCK_ROWS` rows.  The end-marker property
     ``rotframes_complete`` is written last, so a recording cut short by an exception does
     not claim to be complete (the caller renames its ``.part`` file only on success).
-    Raises :class:`RecordError` when ``path`` cannot be written.
+    Raises :class:`RecordError` when ``path`` cannot be written.  (:class:`RrdStreamWriter`
+    fed one Run.)
     """
-    path = os.fspath(writable(path))
-    rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
-    with _strict_mode():
-        try:
-            rec.save(path, default_blueprint=blueprint(run))
-        except Exception as exc:  # rerun raises its own error types for I/O
-            rec.disconnect()
-            raise RecordError(f"{path}: cannot write: {str(exc).splitlines()[0]}") from None
-        try:
-            writer = _Writer(run, rec)
-            writer.header()
-            rec.flush()  # the properties first: a cut file still says what it holds
-            writer.display(writer.disp)  # small (<= DISPLAY_SAMPLES rows): one call per entity
-            for s in range(0, run.n, BLOCK_ROWS):
-                e = min(run.n, s + BLOCK_ROWS)
-                writer.block(s, e)
-                if (s // BLOCK_ROWS) % FLUSH_EVERY_BLOCKS == FLUSH_EVERY_BLOCKS - 1:
-                    rec.flush()
-                if progress is not None:
-                    progress(e, run.n)
-            writer.footer()
-            rec.flush()
-        finally:
-            rec.disconnect()
+    writer = RrdStreamWriter(path, steps=run.n, progress=progress)
+    try:
+        writer.write(run)
+    except BaseException:
+        writer.abort()
+        raise
+    writer.close()

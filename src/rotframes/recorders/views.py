@@ -41,6 +41,7 @@ from rotframes.schemas.rrd import LAYOUT, SPLIT_TERMS, group_columns
 __all__ = [
     "ARROW_FRACTION",
     "COORDINATES",
+    "FIRST_BLOCK",
     "Series",
     "TopView",
     "ViewScale",
@@ -56,10 +57,17 @@ __all__ = [
     "split_terms",
     "shown_arrows",
     "story_series",
+    "story_values",
     "top_views",
     "unit",
     "view_scales",
 ]
+
+#: The recorders decide every display size (view scales, story plots and their scale groups,
+#: top views, the blueprint's cameras) from the first samples they are given, at most this
+#: many: the first natural block of :class:`rotframes.Recorder`, so that a recording streamed
+#: in blocks of any size is the recording of the whole run (docs/viewer.md, "decided when").
+FIRST_BLOCK = 20_000
 
 #: Longest arrow of a family, as a fraction of its view's size.
 ARROW_FRACTION = 0.35
@@ -346,18 +354,29 @@ def _swing_plane(rp: Array, t: Array, period: float) -> Array:
     return 0.5 * psi2
 
 
-def _scenario_series(run: Run, idx: np.ndarray) -> list[Series]:
+def _scenario_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
+                     ) -> list[Series]:
     """The scenario's own story plots (beyond its scalars, which :func:`story_series` plots
-    grouped by unit)."""
+    grouped by unit).  ``state``: carried from block to block by a streaming writer (the
+    swing plane's unwrapping and its starting azimuth)."""
     meta, name = run.meta, str(run.meta.get("scenario", ""))
     t = run.t[idx]
     out: list[Series] = []
     if name == "foucault" and "rp" in run:
         rp = run.in_Sp("rp")
         period = float(meta.get("swing_period") or 1.0)
-        psi = _swing_plane(rp, run.t, period)[idx]
+        full = _swing_plane(rp, run.t, period)
+        if state is not None:
+            if "psi_last" in state:  # continue the unwrapping (the plane is a line: mod π)
+                full = full + math.pi * round((state["psi_last"] - full[0]) / math.pi)
+            if len(full):
+                state["psi_last"] = float(full[-1])
+        psi = full[idx]
         rate = float(meta.get("foucault_rate") or 0.0)
-        expected = psi[0] + rate * (t - t[0])
+        psi0, t0 = (float(psi[0]), float(t[0])) if len(idx) else (0.0, 0.0)
+        if state is not None:
+            psi0, t0 = state.setdefault("psi0_t0", (psi0, t0))
+        expected = psi0 + rate * (t - t0)
         out.append(Series(
             f"{_ROOT}/story/swing_plane", "swing-plane azimuth [deg] vs ω sin(latitude) t",
             ["azimuth of the swing plane (N→E)", "ψ0 + ω sin(latitude) t"],
@@ -506,7 +525,8 @@ def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(Non
                                  vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
 
 
-def story_series(run: Run, idx: np.ndarray) -> list[Series]:
+def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
+                 ) -> list[Series]:
     """Every plot series the blueprint shows beyond the logged components.
 
     Parameters
@@ -524,7 +544,7 @@ def story_series(run: Run, idx: np.ndarray) -> list[Series]:
         the forces (8.1.8) and of the terms of (7.6a), each split by :func:`scale_groups`, and
         the run's scalars grouped by unit (angles in degrees); values (M, k) float64.
     """
-    out = _scenario_series(run, idx)
+    out = _scenario_series(run, idx, state)
     # natural against cross, one plot per differentiated vector (four series at most):
     # r: v = ∂S r vs v_S' = ∂S' r, a = ∂S∂S r vs a_SS', a_S'S, a_S'; r': the primed ones
     for path, title, unit_, names in (
@@ -554,6 +574,40 @@ def story_series(run: Run, idx: np.ndarray) -> list[Series]:
                 [2.5 if k in ("a", "ap") else 1.5 for k in group],
                 np.stack([mags[k] for k in group], axis=1)))
     return out + _scalar_groups(run, idx)
+
+
+def _base(path: str) -> str:
+    """A series' path without the scale group's ``/k``."""
+    head, _, tail = path.rpartition("/")
+    return head if tail.isdigit() else path
+
+
+def story_values(run: Run, idx: np.ndarray, plan: list[Series],
+                 state: dict[str, Any] | None = None) -> list[Array]:
+    """The values of the series ``plan`` (decided once, from the first block) at the samples
+    ``idx`` of a later block: the same plots, series and scale groups.
+
+    Parameters
+    ----------
+    run : Run
+        A block of samples.
+    idx : (M,) int array
+        Its display samples.
+    plan : list of Series
+        :func:`story_series` of the first block.
+    state : dict, optional
+        Carried from block to block (see :func:`story_series`).
+
+    Returns
+    -------
+    list of (M, k) float64 arrays
+        One per series of ``plan``, its components in its order.
+    """
+    columns: dict[tuple[str, str], Array] = {}
+    for s in story_series(run, idx, state):
+        for j, name in enumerate(s.names):
+            columns[(_base(s.path), name)] = s.values[:, j]
+    return [np.stack([columns[(_base(s.path), n)] for n in s.names], axis=1) for s in plan]
 
 
 # -- top views ----------------------------------------------------------------------------------
@@ -661,7 +715,7 @@ def view_title(run: Run, frame: str) -> str:
     return f"S' (rotating{'' if conv == 'z-up' else ', ' + conv})"
 
 
-def blueprint(run: Run, *, layout: Any = None) -> Any:
+def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "Sp")) -> Any:
     """The default Rerun blueprint of a rotframes recording.
 
     Parameters
@@ -670,6 +724,8 @@ def blueprint(run: Run, *, layout: Any = None) -> Any:
         The run the recording holds.
     layout : Layout, optional
         Entity paths (default :data:`rotframes.schemas.rrd.LAYOUT`).
+    frames : tuple of str
+        The frames whose 3D views are shown (``"S"``, ``"Sp"``).
 
     Returns
     -------
@@ -706,7 +762,7 @@ def blueprint(run: Run, *, layout: Any = None) -> Any:
                   f"- {L.frame_Sp}/top/**",
                   *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp)],
     )
-    left: list[Any] = [view_S, view_Sp]
+    left: list[Any] = [v for f, v in (("S", view_S), ("Sp", view_Sp)) if f in frames]
     for top in top_views(run, _few(run.n)):
         origin = L.world if top.frame == "S" else L.frame_Sp
         center, radius = top.extent()

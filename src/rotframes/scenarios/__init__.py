@@ -19,8 +19,9 @@ from rotframes.scenarios.base import (
     parse_params,
     resolve_params,
     simulate,
+    simulate_blocks,
     time_grid,
 )
 
 __all__ = ["REGISTRY", "Param", "Scenario", "all_scenarios", "coerce_param", "get",
-           "parse_params", "resolve_params", "simulate", "time_grid"]
+           "parse_params", "resolve_params", "simulate", "simulate_blocks", "time_grid"]

@@ -9,7 +9,7 @@ inverse problem of :mod:`rotframes.kinematics`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,10 +21,7 @@ from rotframes.kinematics import (
     Array,
     FrameMotion,
     ParticleMotion,
-    angular_momentum,
-    fictitious_forces,
-    forward,
-    inverse,
+    catalogue,
 )
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
@@ -304,6 +301,46 @@ def simulate(
         return scenario.func(t, **values)
 
 
+#: Modules whose simulators are closed forms of t, sample by sample: a slice of the grid
+#: simulates to the same slice of the run, bit for bit (tests/test_cli_stream.py).
+SLICEABLE_MODULES = frozenset({"rotframes.scenarios.turntable"})
+
+
+def simulate_blocks(
+    name: str,
+    t_end: float | None = None,
+    steps: int | None = None,
+    dt: float | None = None,
+    *,
+    block: int = 20_000,
+    **params: Any,
+) -> tuple[int, Iterator[Run]]:
+    """The run of :func:`simulate`, as consecutive Runs of at most ``block`` samples, and
+    its length.  Closed-form scenarios (:data:`SLICEABLE_MODULES`) are simulated block by
+    block, so that a long recording starts at once and never is in memory whole; the
+    integrated ones are simulated whole, then cut."""
+    scenario = get(name)
+    values = resolve_params(scenario, params)
+    if t_end is None:
+        t_end = float(scenario.default_t_end(values))
+    if steps is None and dt is None:
+        steps = scenario.default_steps
+    t = time_grid(t_end, steps, dt)
+    if block < 1:
+        raise ParameterError(f"block = {block!r} must be >= 1")
+
+    def blocks() -> Iterator[Run]:
+        if scenario.func.__module__ in SLICEABLE_MODULES:
+            for i in range(0, t.size, block):
+                yield scenario.func(t[i:i + block], **values)
+            return
+        run = scenario.func(t, **values)
+        for i in range(0, run.n, block):
+            yield run[i:i + block]
+
+    return int(t.size), blocks()
+
+
 def make_meta(
     scenario: str,
     params: Mapping[str, Any],
@@ -371,16 +408,9 @@ def build_run(
     -------
     Run
     """
-    vec = forward(frame, motion) if problem == "forward" else inverse(frame, motion)
-    m = float(meta["mass"])
     if L is None:
         meta.setdefault("angular_momentum", "r x m v")
-    vec["L"] = angular_momentum(m, vec["r"], vec["v_S"]) if L is None else L
-    vec["Lp"] = angular_momentum(m, vec["rp"], vec["vp_Sp"])
-    if force is not None:
-        vec["F"] = force
-        vec.update(fictitious_forces(m, vec["omega"], vec["omega_dot"], vec["rp"],
-                                     vec["vp_Sp"], vec["b_SS"]))
+    vec = catalogue(frame, motion, problem=problem, mass=float(meta["mass"]), L=L, force=force)
     vec.update(extra_vectors or {})
     return Run(t, frame.R, vec, meta, scalars=scalars)
 

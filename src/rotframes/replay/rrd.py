@@ -547,12 +547,18 @@ def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
                           f"to recover ({why})")
     run = _run_from(header, {e: arr[:k] for e, arr in data.items()})
     return Loaded(run, False, f"incomplete recording: {_recovered(k, header)} ({why})", k,
-                  header.expected, why=why)
+                  _claimed(header), why=why)
+
+
+def _claimed(header: RrdHeader) -> int | None:
+    """The steps the file says it should hold: the announced total, or the rows its last
+    property claims if more (None when neither is known)."""
+    return max(header.rows, header.expected or 0) or None
 
 
 def _recovered(k: int, header: RrdHeader) -> str:
-    return f"recovered {k} of {header.expected} steps" if header.expected else \
-        f"recovered {k} steps"
+    n = _claimed(header)
+    return f"recovered {k} of {n} steps" if n else f"recovered {k} steps"
 
 
 def read_rrd(path: str | os.PathLike[str]) -> Run:
@@ -687,7 +693,7 @@ def _windows(path: str, source: _Source, size: int,
         message = f"incomplete recording: {_recovered(have, header)} ({why})"
         yield from windows(have, last=True)
         if report is not None:
-            report.update({"complete": False, "steps": have, "expected_steps": header.expected,
+            report.update({"complete": False, "steps": have, "expected_steps": _claimed(header),
                            "why": why,
                            "message": message})
         else:

@@ -1,13 +1,9 @@
 """``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout for a rotframes log.
 
-The layout (Foxglove: Layouts > Import from file) has a 3D panel that follows S' (its
-display frame ``<Sp>_up``, z up, from ``/tf_static``) and shows ``/tf`` and the S' arrows
-``/rotframes/arrows_Sp`` (ids and labels; the S arrows, sized for S, are listed but hidden),
-then plot panels of the natural against the cross velocities and accelerations (1.8.4-6),
-in S and in S' components, the (7.6a) split, and the run's scalars, with units in every
-title and label.  Every message path is built from the file itself — the channels and the
-``rotframes`` Metadata record (logged vectors, scalar names, frame names) — so each resolves
-against the schema of its channel (:func:`message_paths` lists them for checking).
+A 3D panel that follows S' (``<Sp>_up``) with ``/tf`` and the S' arrows, then plots of the
+natural against the cross velocities and accelerations (1.8.4-6), the (7.6a) split and the
+scalars, with units.  Every message path is built from the file's channels and ``rotframes``
+Metadata record (:func:`message_paths` lists them for checking).
 """
 
 from __future__ import annotations

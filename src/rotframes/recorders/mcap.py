@@ -1,39 +1,9 @@
-"""Run -> MCAP log (docs/formats.md, ".mcap").
-
-Channels (message and schema encoding protobuf):
-
-- ``/rotframes/state`` — ``rotframes.KinematicState``, one per step: t, step, R and every
-  logged vector in both bases, plus the scalar extras; fixed layout, encoded with numpy
-  (:mod:`rotframes.schemas.mcap`).
-- ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
-  quaternion of Rᵀ (parent from child).
-- ``/rotframes/arrows`` and ``/rotframes/arrows_Sp`` — ``foxglove.SceneUpdate`` for
-  Foxglove's 3D panel: the arrows of the S view (frame S, S components, sized from r and b)
-  and of the S' view (frame Sp, S' components, sized from r'), one SceneEntity per arrow
-  with id and label (:mod:`~rotframes.recorders.views`); at the rate of /tf up to
-  :data:`SCENE_HZ` per second of simulated time and :data:`SCENE_MAX` updates per log
-  (:class:`SceneClock`; arrows add ~0.1% to the bytes).
-- ``/tf_static`` — one ``foxglove.FrameTransform`` Sp → ``Sp_up``, the display frame of S'
-  with z up (a half turn for a NED lab), which the Foxglove layout's 3D panel follows.
-
-The frame names (``S``, ``Sp``) are the recorder's ``frames`` argument.
-
-log_time = publish_time = round(t·1e9) ns
-(:func:`~rotframes.schemas.time.ns_from_seconds`); sequence = step mod 2³².  The Metadata record
-``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
-lists, the logged names in file order), ``steps``, ``schema_version`` and
-``rotframes_version``, ``state_topic`` and ``crc32``, the checksum of all the others
-(:mod:`rotframes.schemas.integrity`).  Chunks are lz4, ~``chunk_size`` bytes, one channel
-each, written and flushed to the OS as soon as they are full, so a killed recorder leaves
-its finished chunks.
+"""Run -> MCAP log, the layout of docs/formats.md, ".mcap" (channels, times, metadata).
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
-memory); :func:`write_mcap` is that writer fed one Run; :class:`rotframes.Recorder` feeds it
-natural blocks and adds the ``.part`` + fsync + rename discipline
-(:func:`~rotframes.recorders.stream.write_mcap_chunks` is a thin use of it).  Two threads:
-this one encodes the records with numpy and CRCs the state chunks, a
-:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes them.
-The display sizes (arrow scales, view sizes) are decided from the first Run written.
+memory); :func:`write_mcap` is that writer fed one Run.  This thread encodes with numpy, a
+:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes
+(docs/performance.md); the display sizes are decided from the first Run written.
 """
 
 from __future__ import annotations

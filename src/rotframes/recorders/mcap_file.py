@@ -1,16 +1,9 @@
 """A minimal MCAP writer that takes whole, pre-encoded chunks of Message records.
 
-Why not ``mcap.writer.Writer``: one Python call per message bounds a recording below the
-target rate (docs/performance.md).  This writer receives a chunk's records already
-laid out by numpy and writes them with one lz4 call, one CRC and a numpy-built MessageIndex;
-every other record (Header, Schema, Channel, Metadata, DataEnd, the summary, Footer) is
-serialized by the ``mcap`` library's own record classes, exactly as its Writer does.
-
-Layout (MCAP spec): magic, Header, then Schema, Channel and Metadata records *outside*
-chunks, flushed before the first chunk, so that an interrupted file names its channels;
-then Chunk + MessageIndex pairs (each chunk holds one channel's messages); DataEnd with the
-data section CRC; summary (schemas, channels, statistics, chunk indexes, metadata indexes,
-summary offsets); Footer with the summary CRC; magic.  Chunk CRCs are always written.
+Not ``mcap.writer.Writer``: one Python call per message is too slow (docs/performance.md).
+Chunk records are laid out by numpy; every other record is serialized by the ``mcap``
+library's record classes.  Schema, Channel and Metadata records precede the first chunk, so
+an interrupted file names its channels; each chunk holds one channel (docs/formats.md).
 """
 
 from __future__ import annotations

@@ -1,21 +1,9 @@
 """Foxglove well-known messages for the MCAP log: /tf FrameTransform and SceneUpdate arrows.
 
-Both are encoded for many samples at once with :class:`~rotframes.recorders.mcap_protowire.
-Pieces` (every field written, zeros included).  They are for display in Foxglove (and the
-Rerun viewer, which turns FrameTransform into a moving frame); the authoritative float64 data
-is /rotframes/state.
-
-Schemas (field numbers of ``foxglove_schemas_protobuf``): FrameTransform {1 timestamp,
-2 parent_frame_id, 3 child_frame_id, 4 translation Vector3, 5 rotation Quaternion};
-SceneUpdate {2 entities}; SceneEntity {1 timestamp, 2 frame_id, 3 id, 5 frame_locked,
-6 metadata, 7 arrows, 13 texts}; KeyValuePair {1 key, 2 value}; ArrowPrimitive {1 pose,
-2 shaft_length, 3 shaft_diameter, 4 head_length, 5 head_diameter, 6 color}; TextPrimitive
-{1 pose, 2 billboard, 3 font_size, 4 scale_invariant, 5 color, 6 text}; Pose {1 position,
-2 orientation}; Color {1 r, 2 g, 3 b, 4 a}.
-
-Each arrow is its own SceneEntity, id ``<view>/<quantity>`` (``S/v_S``, ``Sp/vp_Sp``), with
-its label (``v' ×20``: the display factor) as metadata ``label`` and as a text at its tip.
-The frame names are the recording's (``frames``, default ``S`` and ``Sp``).
+Encoded for many samples at once with :class:`~rotframes.recorders.mcap_protowire.Pieces`
+(every field written, zeros included, field numbers of ``foxglove_schemas_protobuf``); for
+display only, the float64 data is /rotframes/state.  Each arrow is its own SceneEntity, id
+``<view>/<quantity>``, with its label as metadata and as a text (docs/formats.md).
 """
 
 from __future__ import annotations

@@ -1,11 +1,10 @@
 """Compress and write chunks on a background thread while the caller encodes the next ones.
 
-lz4 compression and CRC-32 of a chunk (both release the GIL) cost about as much as encoding
-it with numpy, so running them on a second thread nearly halves the wall time of a recording
-on a 2-core machine.  Every call on the :class:`~rotframes.recorders.mcap_file.
-ChunkedMcapWriter` happens on that one thread, in submission order; a bounded queue keeps at
-most ``depth`` chunks in flight (bounded memory), and an error on the thread is re-raised in
-the caller at its next call.
+lz4 and CRC-32 release the GIL, so a second thread overlaps them with the numpy encoding
+(measured in docs/performance.md).  Every call on the
+:class:`~rotframes.recorders.mcap_file.ChunkedMcapWriter` happens on that thread, in
+submission order; at most ``depth`` chunks are in flight, and an error on the thread is
+re-raised in the caller at its next call.
 """
 
 from __future__ import annotations

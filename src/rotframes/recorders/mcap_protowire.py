@@ -1,13 +1,9 @@
 """Vectorised protobuf (and MCAP Message record) encoding of n messages at once.
 
-A :class:`Pieces` is a row-wise concatenation of byte blocks for n messages: each block is
-an (n, w) uint8 array with an (n, w) validity mask, so that variable-length parts (varints,
-nested messages whose length depends on them) sit in fixed-width padded columns.
-:meth:`Pieces.pack` drops the padding with one boolean selection, which (row-major) yields
-the n encoded messages back to back.  This is how the messages with varint fields
-(``google.protobuf.Timestamp`` in the Foxglove schemas) are encoded without a per-message
-Python loop; the fixed-layout KinematicState uses a plain structured dtype instead
-(:mod:`rotframes.schemas.mcap`).
+A :class:`Pieces` is a row-wise concatenation of (n, w) uint8 blocks with (n, w) validity
+masks, so varints sit in fixed-width padded columns; :meth:`Pieces.pack` drops the padding
+with one boolean selection.  Used for the Foxglove messages (no per-message Python loop);
+the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.schemas.mcap`).
 """
 
 from __future__ import annotations

@@ -1,28 +1,10 @@
 """Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of docs/formats.md, ".rrd".
 
-The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd`
-(docs/formats.md), which the reader uses too.
-
-Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
-one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
-The display entities are logged at the steps of :func:`display_mask` (all of the first
-:data:`DISPLAY_DENSE`, then half as dense per doubling of the step number, and the last
-sample): they are float32 pictures, never data, the viewer shows the latest sample at the
-cursor.  What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are
-drawn at the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized
-from r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true
-length; radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes``
-(labelled axis arrows), ``world/Sp/string`` (pendulum string or tether,
-``meta["view"]["string"]``), the globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a
-trace seen from above), and ``views/...`` (the story series of the blueprint's plots,
-float64 at the display samples).
-
-Every display size (the view scales, the story plots and their scale groups, the top
-views, the blueprint) is decided from the first samples written, at most
-:data:`~rotframes.recorders.views.FIRST_BLOCK` (the first natural block of
-:class:`rotframes.Recorder`); the paths (static strips) are sent at close.  So a recording
-streamed in blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is
-the one written whole.  Block sizes and other rationale: docs/performance.md.
+The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd`, which the
+reader uses too.  Float64 series go out with ``send_columns`` in blocks of :data:`BLOCK_ROWS`
+rows; display entities (float32 pictures, never data) at the steps of :func:`display_mask`,
+sized once from the first block, so a streamed recording is the one written whole
+(block sizes and other rationale: docs/performance.md).
 """
 
 from __future__ import annotations

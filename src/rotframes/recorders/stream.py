@@ -1,19 +1,9 @@
 """The streaming recorder: samples in as they are computed, files and live viewers out.
 
-:class:`Recorder` is the one writing path of rotframes (:func:`rotframes.record` and the
-scenarios use it).  Blocks of samples are buffered up to the writers' natural block
-(:data:`rotframes.recorders.rrd.BLOCK_ROWS` samples, aligned to multiples of it from the
-first sample) and each natural block goes to every writer at once: the .rrd writer
-(:class:`~rotframes.recorders.rrd.RrdStreamWriter`, whose ``RecordingStream`` also has a
-gRPC sink per live viewer) and the MCAP writer
-(:class:`~rotframes.recorders.mcap.McapStreamWriter`).  Block bounds fall where they fall
-for :func:`rotframes.record` of the whole Run, so a recording streamed in blocks of any
-size is the recording of the concatenated Run.  With a live viewer the .rrd stream also
-gets the buffered samples at least every :data:`LIVE_SECONDS` of wall time (then the .rrd
-file's block bounds, not its content, depend on the timing).
-
-Memory: one natural block of input (plus what the writers have in flight), whatever the
-length of the recording.
+:class:`Recorder` is the one writing path (:func:`rotframes.record` and the scenarios use
+it): samples are buffered up to the natural block of
+:data:`rotframes.recorders.rrd.BLOCK_ROWS` and each block goes to every writer, so a
+streamed recording is that of the whole Run, in bounded memory (docs/performance.md).
 """
 
 from __future__ import annotations

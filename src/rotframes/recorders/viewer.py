@@ -1,11 +1,8 @@
 """``rotframes view FILE``: a .rrd or .mcap log in the Rerun viewer, with the full blueprint.
 
-The command loads the file into a Run (either format) and :func:`view` sends it to a viewer
-exactly as the .rrd recorder writes it — the float64 series, the display
-entities at each view's scale (:mod:`rotframes.recorders.views`) and the blueprint — so an
-.mcap opens with the same views as an .rrd (``rerun FILE.mcap`` alone shows the raw
-messages and no plots).  The blueprint is sent as the active one: a viewer that showed
-another rotframes recording (same application id) would otherwise keep that layout.
+:func:`view` sends the loaded Run to a viewer exactly as the .rrd recorder writes it, so an
+.mcap opens with the same views as an .rrd.  The blueprint is sent as the active one: a
+viewer that showed another rotframes recording would otherwise keep that layout.
 """
 
 from __future__ import annotations

@@ -1,27 +1,9 @@
 """What the viewers show of a Run: display scales per view, view coordinates per frame, the
-scenario's story series, colours, units and the Rerun blueprint.
+scenario's story series (:func:`story_series`), top views, colours, units and the blueprint.
 
-Display only: nothing here is data (the float64 series of :mod:`rotframes.recorders.rrd` and
-of the MCAP state channel are).  Both recorders and ``rotframes view`` /
-``rotframes foxglove-layout`` take their pictures from here, so the two formats look alike.
-
-* **Scales per view.**  The S view is sized from r and b, the S' view from r' (and the pivot
-  O'); each view's arrows are scaled so that the longest arrow of a family (velocities,
-  accelerations, ω, ...) is :data:`ARROW_FRACTION` of that view's size, and the factor is in
-  the arrow's label.  Radii are in UI points (negative radii in Rerun), so no point, path or
-  arrow ever grows with the scene: Foucault's 67 m pendulum on a 6.4e6 m Earth is a pendulum in
-  S' and a point on the turning globe in S.
-* **View coordinates per frame** (``meta["view"]["coordinates"]``, default z up): ``"NED"``
-  (x north, y east, z down: the pendulum lab), ``"ENU"`` (x east, y north, z up: the Earth
-  surface) or ``"z-up"`` (turntable, rigid bodies).
-* **Story series** (:func:`story_series`): the scenario's own plots (the Foucault swing-plane
-  azimuth against ω sin(latitude) t, the libration angles of the dumbbell, the top's nutation,
-  the eastward deflection, ...), the sizes of the four velocities and eight accelerations
-  natural against cross (1.8.4-6), of the terms of (7.6a) and of the forces (8.1.8), with
-  units; logged at the display samples under ``views/``.
-* **Top views** (:func:`top_views`): 2D pictures seen from above in the frame where the story
-  happens (the rosette of the Foucault and spherical pendulums in the lab, the cusps of the
-  top's axis).
+Display only: nothing here is data.  Both recorders, ``rotframes view`` and
+``rotframes foxglove-layout`` take their pictures from here, so the two formats look alike;
+the scales, coordinates and story series are described in docs/viewer.md.
 """
 
 from __future__ import annotations

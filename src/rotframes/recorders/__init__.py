@@ -57,11 +57,39 @@ def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
            progress: Callable[[Path], Progress | None] | None = None,
            frames: tuple[str, str] | None = None, spawn: bool = False,
            connect: str | None = None) -> list[Recorded]:
-    """Write ``run`` to each path (.rrd or .mcap) via ``PATH.part`` and a rename: the
-    :class:`~rotframes.recorders.stream.Recorder` fed the whole Run (which it writes in its
-    natural blocks, to every path at once, and to a live viewer with ``spawn`` /
-    ``connect``).  ``frames``: names of S and S' in the MCAP's /tf and arrows (default
-    ``S``, ``Sp``)."""
+    """Write ``run`` to each path, by its extension, via ``PATH.part`` and a rename.
+
+    The :class:`~rotframes.recorders.stream.Recorder` is fed the whole Run, which it writes in
+    its natural blocks, to every path at once, and to a live viewer with ``spawn`` / ``connect``.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples to write.
+    *paths : str or os.PathLike
+        Output files, ``.rrd`` or ``.mcap``.
+    force : bool, optional
+        Overwrite files that exist.
+    progress : callable, optional
+        ``progress(path)`` returns a :data:`~rotframes.recorders.files.Progress` callback for
+        that path, or None.
+    frames : tuple of str, optional
+        Names of S and S' in the MCAP's /tf and arrows, default ``("S", "Sp")``.
+    spawn : bool, optional
+        Also stream to a newly spawned Rerun viewer.
+    connect : str, optional
+        Also stream to the Rerun viewer at this gRPC address.
+
+    Returns
+    -------
+    list of Recorded
+        What each path received, in the order given.
+
+    Raises
+    ------
+    RecordError
+        A bad output path (checked before anything is written) or a failed write.
+    """
     # imported when used: rerun and the protobuf/mcap stack each take a while to import
     from rotframes.recorders.stream import Recorder
 

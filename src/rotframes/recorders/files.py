@@ -1,5 +1,7 @@
-"""The output side's file handling: path validation, the ``.part`` + fsync + rename
-discipline and what a recording wrote.  Shared by every recorder."""
+"""Output-side file handling, shared by every recorder.
+
+Path validation, the ``.part`` + fsync + rename discipline, and what a recording wrote.
+"""
 
 from __future__ import annotations
 
@@ -26,12 +28,32 @@ class Recorded:
     seconds: float
 
     def line(self) -> str:
+        """One line for the user: path, steps, size in MB, seconds and steps per second."""
         return (f"{self.path}: {self.steps} steps, {self.size / 1e6:.2f} MB, "
                 f"{self.seconds:.2f} s ({self.steps / max(self.seconds, 1e-9):,.0f} steps/s)")
 
 
 def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
-    """Check every output path before anything is written; RecordError naming it."""
+    """Check every output path before anything is written.
+
+    Parameters
+    ----------
+    paths : tuple of str or os.PathLike
+        The output files, each ending in ``.rrd`` or ``.mcap``.
+    force : bool
+        Allow overwriting a file that exists.
+
+    Returns
+    -------
+    list of Path
+        The paths, in the order given.
+
+    Raises
+    ------
+    RecordError
+        No path, an unknown extension, a path given twice, not writable (:func:`writable`), or
+        an existing file without ``force``; the one-line message names the path.
+    """
     if not paths:
         raise RecordError("no output file given")
     out = []
@@ -50,8 +72,24 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
 
 
 def writable(path: str | os.PathLike[str]) -> Path:
-    """``path`` as a Path if a file can be written there (not a directory, in an existing,
-    writable folder); RecordError naming it otherwise."""
+    """Check that a file can be written at ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file: not a directory, in an existing, writable folder, with a name whose
+        ``.part`` form fits the folder's name limit.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    RecordError
+        When it cannot be written; the one-line message names it.
+    """
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
     try:
@@ -72,8 +110,23 @@ def writable(path: str | os.PathLike[str]) -> Path:
 
 
 def writable_folder(path: str | os.PathLike[str]) -> Path:
-    """``path`` as a Path of a folder that exists or can be made (its nearest existing
-    ancestor is a writable folder), made now; RecordError naming it otherwise."""
+    """Make the folder ``path`` (if needed) once it is known it can be made.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A folder that exists, or whose nearest existing ancestor is a writable folder.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path, the folder now existing.
+
+    Raises
+    ------
+    RecordError
+        When it exists and is not a folder, or cannot be made; the message names it.
+    """
     folder = Path(path)
     try:
         if folder.exists() and not folder.is_dir():
@@ -95,8 +148,27 @@ def _short(path: Path) -> str:
 
 
 def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
-    """Make a finished ``PATH.part`` durable and give it its final name: fsync the file,
-    rename it over ``path``, fsync the folder (so the rename survives a power cut)."""
+    """Make a finished ``PATH.part`` durable and give it its final name.
+
+    fsync the file, rename it over ``path``, fsync the folder (so the rename survives a power
+    cut).
+
+    Parameters
+    ----------
+    part : Path
+        The finished ``PATH.part`` file.
+    path : Path
+        Its final name.
+    steps : int
+        Samples written.
+    start : float
+        ``time.perf_counter()`` at the start of the recording, s.
+
+    Returns
+    -------
+    Recorded
+        Path, steps, size in bytes and wall seconds of the recording.
+    """
     with open(part, "rb") as f:
         os.fsync(f.fileno())
     os.replace(part, path)

@@ -16,7 +16,20 @@ MAX_JOBS = 256
 
 
 def validate_window_jobs(window: int | None, jobs: int | None) -> None:
-    """ParameterError unless ``window`` and ``jobs`` are None or whole numbers in range."""
+    """Check the ``window`` and ``jobs`` arguments of :func:`check`.
+
+    Parameters
+    ----------
+    window : int or None
+        Samples per window, 1 to :data:`MAX_WINDOW`, or None for the default.
+    jobs : int or None
+        Windows checked at a time, 1 to :data:`MAX_JOBS`, or None for one per core.
+
+    Raises
+    ------
+    ParameterError
+        A value out of range or not a whole number (a bool included).
+    """
     for name, value, top in (("window", window, MAX_WINDOW), ("jobs", jobs, MAX_JOBS)):
         if value is None:
             continue
@@ -26,11 +39,37 @@ def validate_window_jobs(window: int | None, jobs: int | None) -> None:
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
           keep_residuals: bool = False, jobs: int | None = None, **selection: Any) -> Report:
-    """Run every check of docs/checks.md on a Run or a log file (streamed in windows of
-    ``window`` samples, ``jobs`` windows at a time, default one per core: on forked
-    processes where the platform allows it, else on threads).  A foreign log is mapped
-    (``selection``: pose, imu, gravity, lever_arm, imu_frame) and its measured streams
-    checked against its pose."""
+    """Run every check of docs/checks.md on a Run or a log file.
+
+    A file is streamed in windows, ``jobs`` windows at a time, on forked processes where the
+    platform allows it, else on threads.  A foreign log is mapped onto the catalogue and its
+    measured streams checked against its pose.
+
+    Parameters
+    ----------
+    source : Run or str or os.PathLike
+        The samples, or a .rrd, .mcap or foreign log.
+    window : int, optional
+        Samples per window, default :data:`~rotframes.replay.checks.DEFAULT_WINDOW`.
+    keep_residuals : bool, optional
+        Keep the per-sample residuals in the Report.
+    jobs : int, optional
+        Windows checked at a time, default one per core.
+    **selection
+        For a foreign log: ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``.
+
+    Returns
+    -------
+    Report
+        Every check's verdict; ``recovered`` set for an interrupted recording (a ``.part``).
+
+    Raises
+    ------
+    ParameterError
+        A bad ``window`` or ``jobs``.
+    FileFormatError
+        An unreadable or damaged file.
+    """
     validate_window_jobs(window, jobs)
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,

@@ -1,4 +1,4 @@
-"""file -> Run, for either format, with a one-line error for anything unreadable."""
+"""File -> Run, for either format, with a one-line error for anything unreadable."""
 
 from __future__ import annotations
 
@@ -17,8 +17,19 @@ __all__ = ["Loaded", "RecoveredWarning", "is_part", "iter_chunks", "load", "load
 
 
 def is_part(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` names an interrupted recording (``NAME.rrd.part``/``NAME.mcap.part``:
-    the recorders write there and rename only a finished file)."""
+    """Whether ``path`` names an interrupted recording.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A log path; the recorders write ``NAME.rrd.part`` / ``NAME.mcap.part`` and rename
+        only a finished file.
+
+    Returns
+    -------
+    bool
+        True when the name ends in ``.part``.
+    """
     return Path(path).name.endswith(".part")
 
 
@@ -36,14 +47,32 @@ def _accept(p: Path, complete: bool, steps: int, expected: int | None, why: str,
 
 def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
               **selection: Any) -> Loaded:
-    """Read a .rrd or .mcap log into a Run, saying whether the file was complete; a foreign
-    log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) is mapped onto the catalogue, ``selection``
-    (pose, imu, gravity, lever_arm, imu_frame) saying what to map.
+    """Read a .rrd or .mcap log into a Run, saying whether the file was complete.
 
-    A file that holds only a prefix of its recording is read as that prefix (``complete``
-    False, ``message`` "recovered k of N steps (why)") when ``recover`` is True, or, by
-    default, when it is a ``.part`` (an interrupted recording); otherwise it is a
-    :class:`FileFormatError`: a prefix is never passed off as the whole run."""
+    A foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) is mapped onto the catalogue.  A
+    file that holds only a prefix of its recording is read as that prefix when ``recover`` is
+    True, or, by default, when it is a ``.part``; a prefix is never passed off as the whole run.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The log.
+    recover : bool, optional
+        Accept a prefix (True), refuse it (False); None: accept it only from a ``.part``.
+    **selection
+        For a foreign log, what to map: ``pose``, ``imu``, ``gravity``, ``lever_arm``,
+        ``imu_frame``.
+
+    Returns
+    -------
+    Loaded
+        The Run with ``complete`` and ``message`` ("recovered k of N steps (why)").
+
+    Raises
+    ------
+    FileFormatError
+        Unreadable, damaged, or a refused prefix; one line naming the file.
+    """
     from rotframes.replay.foreign.frontend import is_foreign, load_foreign
 
     not_special(path)  # a named pipe or a device: refused before anything opens it
@@ -64,10 +93,25 @@ def load(path: str | os.PathLike[str], **selection: Any) -> Run:
     """Read a log into a Run equal, bit for bit, to the one recorded (metadata included).
 
     An interrupted recording (a ``.part``) loads what its finished chunks hold, with a
-    :class:`RecoveredWarning` saying how many steps were recovered; any other file that
-    holds less than its whole recording is a :class:`FileFormatError`.  A foreign log is
-    mapped onto the catalogue: ``load(path, pose="/odom", imu="/imu", gravity=(0, 0, -9.81),
-    lever_arm=(x, y, z), imu_frame="imu_link")``.
+    :class:`RecoveredWarning` saying how many steps were recovered.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A .rrd, .mcap or foreign log.
+    **selection
+        For a foreign log: ``load(path, pose="/odom", imu="/imu", gravity=(0, 0, -9.81),
+        lever_arm=(x, y, z), imu_frame="imu_link")``.
+
+    Returns
+    -------
+    Run
+        The recorded samples.
+
+    Raises
+    ------
+    FileFormatError
+        Any other file that holds less than its whole recording, or is unreadable.
     """
     loaded = load_file(path, **selection)
     if not loaded.complete:
@@ -77,13 +121,29 @@ def load(path: str | os.PathLike[str], **selection: Any) -> Run:
 
 def iter_chunks(path: str | os.PathLike[str], size: int,
                 report: dict[str, Any] | None = None) -> Iterator[Run]:
-    """Consecutive chunks of about ``size`` samples, with bounded memory where the format
-    allows it (MCAP streams chunk by chunk).
+    """Consecutive chunks of about ``size`` samples, with bounded memory where the format allows.
 
-    When the windows are exhausted, ``report`` (if given) holds the read's info
-    (``complete``, ``steps``, ``expected_steps``, ``why``, ``message``); else a prefix read
-    of a ``.part`` ends with a :class:`RecoveredWarning`.  A file not named ``.part`` that
-    turns out to hold only a prefix ends with a :class:`FileFormatError` after its windows."""
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A .rrd or .mcap log (MCAP streams chunk by chunk).
+    size : int
+        Samples per chunk, about.
+    report : dict, optional
+        Filled, once the chunks are exhausted, with the read's ``complete``, ``steps``,
+        ``expected_steps``, ``why`` and ``message``; without it a prefix read of a ``.part``
+        ends with a :class:`RecoveredWarning`.
+
+    Yields
+    ------
+    Run
+        The next chunk.
+
+    Raises
+    ------
+    FileFormatError
+        After its chunks, when a file not named ``.part`` holds only a prefix.
+    """
     not_special(path)
     p = log_path(path)
     info: dict[str, Any] = {}

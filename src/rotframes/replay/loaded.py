@@ -9,13 +9,27 @@ from rotframes.run import Run
 
 @dataclass(frozen=True)
 class Loaded:
-    """A loaded log.
+    """A loaded log: the Run and how much of the file it holds.
 
-    ``complete``: the file was whole (an interrupted recording reads as far as its finished
-    chunks or blocks go); ``steps``: the samples recovered; ``expected_steps``: the samples
-    the file announces (None when a streamed recording did not know); ``message``: one line
-    ("complete: N steps" or "incomplete recording: recovered k of N steps (why)");
-    ``decoder``: "fast" or "protobuf" for MCAP, "" for .rrd; ``chunks``: MCAP chunks read.
+    Attributes
+    ----------
+    run : Run
+        The samples read.
+    complete : bool
+        The file was whole (an interrupted recording reads as far as its finished chunks or
+        blocks go).
+    message : str
+        One line: "complete: N steps" or "incomplete recording: recovered k of N steps (why)".
+    steps : int
+        The samples recovered.
+    expected_steps : int or None
+        The samples the file announces (None when a streamed recording did not know).
+    decoder : str
+        "fast" or "protobuf" for MCAP, "" for .rrd.
+    chunks : int
+        MCAP chunks read.
+    why : str
+        How an incomplete file ends ("" when complete).
     """
 
     run: Run

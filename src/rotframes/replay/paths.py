@@ -1,5 +1,7 @@
-"""The input side's path validation, one place for every reader: a one-line
-:class:`~rotframes.errors.FileFormatError` naming the file."""
+"""The input side's path validation, one place for every reader.
+
+Every refusal is a one-line :class:`~rotframes.errors.FileFormatError` naming the file.
+"""
 
 from __future__ import annotations
 
@@ -14,9 +16,28 @@ EXTENSIONS = (".rrd", ".mcap")
 
 
 def readable(path: str | os.PathLike[str], what: str = "a log file") -> Path:
-    """``path`` as a Path if it names an existing regular file; FileFormatError otherwise:
-    a named pipe would block the reader forever, a device (``/dev/zero``) never ends, a
-    directory is no log file."""
+    """``path`` as a Path if it names an existing regular file.
+
+    A named pipe would block the reader forever, a device (``/dev/zero``) never ends, a
+    directory is no log file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to read.
+    what : str, optional
+        What it should be, for the message ("a log file").
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    FileFormatError
+        Missing, unopenable, a directory, or not a regular file.
+    """
     p = Path(path)
     try:
         mode = os.stat(p).st_mode
@@ -35,15 +56,42 @@ def readable(path: str | os.PathLike[str], what: str = "a log file") -> Path:
 
 
 def not_special(path: str | os.PathLike[str]) -> None:
-    """Refuse a named pipe, device or socket before anything opens ``path`` (a missing
-    path or a folder is left to the caller: a foreign log may be a folder)."""
+    """Refuse a named pipe, device or socket before anything opens ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A log path; a missing path or a folder is left to the caller (a foreign log may be a
+        folder).
+
+    Raises
+    ------
+    FileFormatError
+        When ``path`` exists and is neither a folder nor a regular file.
+    """
     p = Path(path)
     if p.exists() and not p.is_dir():
         readable(p)
 
 
 def log_path(path: str | os.PathLike[str]) -> Path:
-    """A readable ``.rrd`` / ``.mcap`` (or ``.rrd.part`` / ``.mcap.part``) file."""
+    """A readable ``.rrd`` / ``.mcap`` (or ``.rrd.part`` / ``.mcap.part``) file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The log.
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    FileFormatError
+        Not a readable regular file (:func:`readable`), or another extension.
+    """
     p = readable(path, "an .rrd or .mcap file")
     if p.suffix not in EXTENSIONS and not p.name.endswith(tuple(e + ".part" for e in EXTENSIONS)):
         raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
@@ -52,7 +100,25 @@ def log_path(path: str | os.PathLike[str]) -> Path:
 
 
 def open_binary(path: str | os.PathLike[str], what: str) -> object:
-    """The readable file ``path`` opened for binary reading (a context manager)."""
+    """The readable file ``path`` opened for binary reading (a context manager).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    what : str
+        What it should be, for the message.
+
+    Returns
+    -------
+    BinaryIO
+        The open file.
+
+    Raises
+    ------
+    FileFormatError
+        Not a readable regular file, or it cannot be opened.
+    """
     p = readable(path, what)
     try:
         return open(p, "rb")
@@ -61,7 +127,18 @@ def open_binary(path: str | os.PathLike[str], what: str) -> object:
 
 
 def is_rrd(path: Path) -> bool:
-    """Whether a log path names a Rerun recording (else an MCAP log)."""
+    """Whether a log path names a Rerun recording (else an MCAP log).
+
+    Parameters
+    ----------
+    path : Path
+        A log path (:func:`log_path`).
+
+    Returns
+    -------
+    bool
+        True for ``.rrd`` and ``.rrd.part``.
+    """
     return path.name.endswith((".rrd", ".rrd.part"))
 
 

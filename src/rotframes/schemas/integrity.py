@@ -1,17 +1,8 @@
 """The checksum of a log's ``rotframes`` metadata, shared by the writers and the readers.
 
-Both formats carry the metadata as flat key -> value entries: the .mcap ``rotframes``
-Metadata record (string -> string) and the .rrd ``rotframes`` recording property (one
-column per key: strings and integers).  The checksum entry ``crc32`` holds the CRC-32
-(``zlib.crc32``) of the *canonical content* of every other entry, as 8 lower-case hex
-digits: the UTF-8 bytes of ``json.dumps(entries, sort_keys=True, separators=(",", ":"),
-ensure_ascii=False)``.  A reader recomputes it from the entries it decoded, so a flipped byte
-in a key, a value or the checksum itself is an error, also in a cut file that has no
-file-level CRC.
-
-A log without the entry (written by rotframes before it was added, or by another program)
-is read as before, under the same schema version; so that a flipped byte in the name
-``crc32`` cannot pass for such a log, its metadata must then hold only known keys.
+Entry ``crc32``: the CRC-32 of the canonical JSON of every other entry, 8 lower-case hex
+digits (docs/formats.md).  A reader recomputes it, so a flipped byte is an error even in a
+cut file; a log without the entry must hold only known keys.
 """
 
 from __future__ import annotations
@@ -25,27 +16,74 @@ CRC_KEY = "crc32"
 
 
 def canonical(entries: Mapping[str, object]) -> bytes:
-    """The canonical bytes of ``entries`` (the checksum entry left out)."""
+    """The canonical bytes of ``entries``, the checksum entry left out.
+
+    Parameters
+    ----------
+    entries : Mapping of str to object
+        Flat metadata entries (strings and integers).
+
+    Returns
+    -------
+    bytes
+        UTF-8 of ``json.dumps(entries, sort_keys=True, separators=(",", ":"),
+        ensure_ascii=False)``.
+    """
     body = {k: v for k, v in entries.items() if k != CRC_KEY}
     return json.dumps(body, sort_keys=True, separators=(",", ":"),
                       ensure_ascii=False).encode("utf-8")
 
 
 def metadata_crc32(entries: Mapping[str, object]) -> str:
-    """The ``crc32`` entry of ``entries``: 8 lower-case hex digits."""
+    """The ``crc32`` entry of ``entries``.
+
+    Parameters
+    ----------
+    entries : Mapping of str to object
+        Flat metadata entries; a ``crc32`` entry among them is ignored.
+
+    Returns
+    -------
+    str
+        ``zlib.crc32`` of :func:`canonical`, 8 lower-case hex digits.
+    """
     return f"{zlib.crc32(canonical(entries)):08x}"
 
 
 def with_crc32(entries: Mapping[str, object]) -> dict[str, object]:
-    """``entries`` and their checksum entry."""
+    """``entries`` and their checksum entry.
+
+    Parameters
+    ----------
+    entries : Mapping of str to object
+        Flat metadata entries.
+
+    Returns
+    -------
+    dict of str to object
+        A copy of ``entries`` with ``crc32`` set by :func:`metadata_crc32`.
+    """
     out = dict(entries)
     out[CRC_KEY] = metadata_crc32(entries)
     return out
 
 
 def metadata_problem(entries: Mapping[str, object], known: Iterable[str]) -> str | None:
-    """Why ``entries`` (as read) cannot be trusted, or None: a checksum that disagrees, or,
-    without a checksum, a key that is not one of ``known``."""
+    """Why ``entries`` (as read) cannot be trusted, or None.
+
+    Parameters
+    ----------
+    entries : Mapping of str to object
+        The metadata entries decoded from a file.
+    known : iterable of str
+        The keys a log without a checksum may hold.
+
+    Returns
+    -------
+    str or None
+        A checksum that disagrees, or, without a checksum, a key not in ``known``; None when
+        the entries can be trusted.
+    """
     if CRC_KEY in entries:
         stored = entries[CRC_KEY]
         if not isinstance(stored, str) or stored != metadata_crc32(entries):

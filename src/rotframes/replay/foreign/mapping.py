@@ -8,8 +8,8 @@
   (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
   components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
   of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
-  (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²``.  (scipy's RotationSpline interpolates
-  the noise of the samples instead of smoothing it, and takes ~5 µs a sample.)
+  (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (not scipy's RotationSpline, which
+  interpolates the noise: docs/performance.md).
 - the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
   ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
   vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit

@@ -1,18 +1,9 @@
 """One sequential pass over any MCAP file, delivering its messages a chunk at a time.
 
-The file is read record by record from the start (no summary needed, so a file whose
-summary is missing reads the same way, and a truncated one is an error at the byte where it
-stops).  Header, Schema, Channel and Metadata records are parsed with the ``mcap``
-library's record classes; every Chunk is decompressed (zstd, lz4 or none) and its CRC
-checked, the data section CRC in DataEnd too, so a flipped byte is an error rather than a
-silently wrong value.  The records inside a chunk are walked once, keeping for each Message
-its channel, log time and where its payload lies in the decompressed buffer: a
-:class:`Batch`, which the caller turns into arrays with numpy (``cdr_layout``) or hands to a
-library decoder message by message.
-
-Why not ``mcap.reader``: its message iterator builds one Python object per message and
-parses every MessageIndex entry, ~15 µs a message, too slow for 10^6-message logs
-(``benchmarks/import.py``); this pass costs ~1 µs a message.
+Read record by record from the start (no summary needed; a truncated file is an error at the
+byte where it stops), every Chunk decompressed (zstd, lz4 or none) and CRC-checked, the data
+section CRC too.  Each chunk is a :class:`Batch` of where its payloads lie, for numpy
+(``cdr_layout``) or a library decoder.  Not ``mcap.reader``: too slow (docs/performance.md).
 """
 
 from __future__ import annotations

@@ -9,9 +9,8 @@ The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
 
 with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
 spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
-:func:`scipy.linalg.solveh_banded` call for every component at once (``make_smoothing_spline``
-takes ~8 µs per sample and component with λ given, and its GCV search ~0.5 ms per sample:
-500 s for 10^6 poses, where this takes ~0.1 s).
+:func:`scipy.linalg.solveh_banded` call for every component at once (faster by orders of
+magnitude: docs/performance.md).
 
 λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
 vector (one λ for its components, whose noise is alike), the trace of the hat matrix from

@@ -1,15 +1,8 @@
 """A safe evaluator for the conserved-quantity expressions a log's metadata declares.
 
-``meta["conserved"] = {"energy": "0.5*m*dot(v_S, v_S) - m*g*rp[2]", ...}``.  The language:
-catalogue vector names give (N, 3) S components, ``Sp_<name>`` S' components, ``R`` the
-(N, 3, 3) rotations; ``x[i]`` / ``R[i, j]`` index the trailing axes; functions dot, cross,
-norm, sqrt, sin, cos, tan, arcsin, arccos, arctan2, abs; ``m`` is the mass, ``pi``;
-meta["params"] entries and scalar series by name; + − * / ** and numbers.  Nothing else is
-evaluated (the expression comes from a file, so it is parsed with ``ast``, never ``eval``).
-
-Every value is carried with a magnitude bound (elementwise: the sum of the absolute values
-of what was added), so that the check's tolerance is a rounding/accuracy bound relative to
-the size of the terms, not of their (possibly cancelling) sum.
+``meta["conserved"] = {"energy": "0.5*m*dot(v_S, v_S) - m*g*rp[2]"}``: parsed with ``ast``,
+never ``eval`` (the language is in docs/checks.md).  Every value carries an elementwise
+magnitude bound, so the tolerance is relative to the size of the terms, not of their sum.
 """
 
 from __future__ import annotations

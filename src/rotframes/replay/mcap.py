@@ -1,11 +1,9 @@
 """MCAP log -> Run (docs/formats.md, ".mcap").
 
 :func:`read_mcap` loads a whole file; :func:`iter_mcap_windows` streams it in windows of
-bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`: chunks viewed
-as numpy record arrays); anything else the official decoder (:mod:`.mcap_official`).  Both
-check every CRC, read files without a summary (an interrupted recording), and say how much
-was recovered.  Every failure is a :class:`~rotframes.errors.FileFormatError` whose one-line
-message names the file and the problem.
+bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`), anything else
+the official decoder (:mod:`.mcap_official`); both check every CRC, read files without a
+summary and say how much was recovered.  Every failure is a one-line FileFormatError.
 """
 
 from __future__ import annotations

@@ -1,21 +1,9 @@
 """Generic path: read /rotframes/state with the mcap library and the official protobuf decoder.
 
-For files rotframes did not write (a user's own encoder, where proto3 omits zero scalars
-and each vector is present or absent), or any file the fast path declines.  First
-:func:`~rotframes.replay.mcap_scan.validate_file` walks every record: each chunk is
-decompressed into at most its declared size and CRC-checked, and the data section and
-summary CRCs are checked (the library would decompress without a bound, and its seeking
-reader checks neither).  Then the library's stream reader (``StreamReader(...,
-validate_crcs=True)``) reads the records in file order, which also salvages a file without
-a summary (an interrupted recording): it yields every complete chunk before failing on the
-cut one.  Each message is decoded with the schema the file carries (``mcap_protobuf``).
-
-What is read is checked against itself and the ``rotframes`` Metadata record (required,
-checksummed, :mod:`rotframes.schemas.integrity`): the ``step`` fields must be 0, 1, 2, ...
-in file order (a dropped, repeated or reordered message is an error, never a shorter or
-re-sorted run), log times must not decrease, and a complete file must hold the ``steps``
-its metadata announces.  One Python decode per message is the cost of generality
-(docs/performance.md).
+For files rotframes did not write, or any file the fast path declines: every record is
+validated first (:func:`~rotframes.replay.mcap_scan.validate_file`, bounded decompression,
+all CRCs), then ``StreamReader(..., validate_crcs=True)`` decodes in file order.  ``step``
+must run 0, 1, 2, ...; one Python decode per message is the cost (docs/performance.md).
 """
 
 from __future__ import annotations

@@ -1,14 +1,9 @@
 """Fast path for reading rotframes' own MCAP files: one sequential pass, chunks as arrays.
 
-The file is read record by record (no summary needed, so an interrupted recording reads
-the same way); every Chunk is decompressed and its CRC checked, the data section CRC in
-DataEnd and the summary CRC in the Footer are checked too, so a flipped byte anywhere is
-an error rather than a silently wrong value.  A /rotframes/state chunk is viewed as a numpy
-structured array of fixed-size records (:class:`~rotframes.schemas.mcap.
-StateLayout`) after checking that every constant byte (opcode, length, channel, protobuf
-keys) is where the layout puts it.  Anything else — no ``rotframes`` Metadata record, a
-chunk that mixes channels or differs from the layout, zstd — raises :class:`NotFastLayoutError`
-and the caller uses the official decoder instead.
+Every Chunk, DataEnd and Footer CRC is checked, so a flipped byte is an error, not a wrong
+value; a /rotframes/state chunk is viewed as a numpy structured array
+(:class:`~rotframes.schemas.mcap.StateLayout`) once its constant bytes are checked.
+Anything else raises :class:`NotFastLayoutError` and the caller uses the official decoder.
 """
 
 from __future__ import annotations

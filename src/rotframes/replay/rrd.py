@@ -1,18 +1,9 @@
 """Rerun recording (.rrd) -> Run, bit-exact, from the float64 columns only.
 
-Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md) through
-``rerun.chunk.RrdReader(path).store().stream()`` -> ``Chunk.to_record_batch()`` -> numpy:
-``meta/t`` (the exact t), ``world/Sp/R`` (R row-major, (1.1.2)), ``world/vectors/<group>``
-(S components), ``world/Sp/vectors/<group>`` (S' components as logged, kept in
-``Run.vectors_Sp`` for the bases check), ``scalars`` and the ``rotframes`` recording
-property (``meta_json``, ``columns``, ``rows``, ``schema_version``, verified against its
-``crc32``, :mod:`rotframes.schemas.integrity`).  The float32 display
-entities (arrows, points, the transform) are never read.
-
-Every problem with the file — missing, not an .rrd, truncated (no footer), not a rotframes
-recording, another schema version, unfinished (no end marker), a column missing, short or
-repeated — raises :class:`FileFormatError` with one line naming the file.
-The returned Run is built with ``strict=False`` so that a damaged log can still be checked.
+Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md, ".rrd") through
+``rerun.chunk.RrdReader`` -> ``Chunk.to_record_batch()`` -> numpy; the ``rotframes``
+property is verified against its ``crc32``, the float32 display entities are never read.
+Every problem with the file raises :class:`FileFormatError` with one line naming the file.
 """
 
 from __future__ import annotations
@@ -216,13 +207,28 @@ _DECODED = ["/__properties/**", *_DATA_CONTENT, f"/{LAYOUT.checksums}"]
 
 
 def _survives_scan(path: str, source: str, whole: bool) -> None:
-    """Let rerun decode every chunk the readers decode in a child process first: on some
-    corrupt chunks its decoder thread panics and aborts the whole process (rerun-sdk 0.41,
-    arrow-ipc "offset of the new Buffer cannot exceed the existing length"), which must end
-    in a one-line error here, not in a dead interpreter (and, in ``check``, its workers).
-    Complete files as cut ones: a flipped byte does it in either.  Measured: ~4 s of rerun
-    decoding per 10^6 steps in the child plus ~1 s to start it, while this process waits
-    (see docs/performance.md)."""
+    """Let rerun decode every chunk the readers decode in a child process first.
+
+    On some corrupt chunks rerun's decoder thread panics and aborts the whole process
+    (rerun-sdk 0.41, arrow-ipc "offset of the new Buffer cannot exceed the existing length"),
+    which must end in a one-line error here, not in a dead interpreter (and, in ``check``, its
+    workers).  Complete files as cut ones: a flipped byte does it in either.  Its cost is in
+    docs/performance.md.
+
+    Parameters
+    ----------
+    path : str
+        The file, for the message.
+    source : str
+        The path rerun reads.
+    whole : bool
+        Read by the footer (``store``) as the reader will, else scanning (``stream``).
+
+    Raises
+    ------
+    FileFormatError
+        When the child crashes or does not finish in :data:`SCAN_TIMEOUT_S` s.
+    """
     how = "store" if whole else "stream"  # as the reader will: by the footer, or scanning
     try:
         done = subprocess.run([sys.executable, "-c", _SCAN, source, how, *_DECODED],

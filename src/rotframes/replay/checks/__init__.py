@@ -1,17 +1,9 @@
-"""Consistency checks of a log (docs/checks.md): pure check definitions, one module per
-class, a merger and an execution engine.
+"""Consistency checks of a log (docs/checks.md): pure check definitions, a merger, an engine.
 
-1. :mod:`.structure`: required quantities, finite values, t strictly increasing, R
-   orthonormal with det +1, schema version known;
-2. :mod:`.bases`: ``(X)' = R (X)`` for every vector logged in both bases;
-3. :mod:`.identities`: the relations of docs/physics.md, each with its equation number;
-4. :mod:`.derivatives`: d/dt of the logged histories against the logged derivatives;
-5. :mod:`.dynamics`: F = m a, m a' = F + ΣF' (8.1.8), conserved quantities.
-
-Each check is a function of one window's planes (:mod:`rotframes.replay.planes`) and returns
-its reductions (:mod:`.verdicts`); :class:`~.merge.Checker` merges them in window order and
-:mod:`.engine` runs the windows on threads or forked processes, so a log larger than memory
-is checked with bounded memory and the report is that of one pass.
+The classes :mod:`.structure`, :mod:`.bases`, :mod:`.identities`, :mod:`.derivatives` and
+:mod:`.dynamics` are functions of one window's planes (:mod:`rotframes.replay.planes`);
+:class:`~.merge.Checker` merges their reductions in window order and :mod:`.engine` runs
+the windows, so a log larger than memory is checked in bounded memory, as in one pass.
 """
 
 from __future__ import annotations

@@ -1,13 +1,9 @@
-"""The execution engine of the checker: windows checked on threads or forked processes,
-merged in order.  It knows nothing of what a check is: it runs a ``check(planes, keep) ->
-(samples, items)`` over windows and hands the items to a merger, in window order, so the
-result is that of one pass.
+"""The execution engine of the checker: windows checked on threads or forked processes.
 
-Windows are checked ``jobs`` at a time on forked processes (processes, not threads: the
-GIL between numpy calls, docs/performance.md): an in-memory Run is inherited through the
-fork, a file's windows are built by the reading process in shared-memory slots.  Where
-processes cannot be forked (not Linux, a daemonic Dask worker) windows run on threads.
-Freed temporaries stay in the heap (:mod:`.heap`).
+It knows nothing of what a check is: it runs ``check(planes, keep) -> (samples, items)``
+over windows, ``jobs`` at a time, and hands the items to a merger in window order, so the
+result is that of one pass.  Forked processes where possible, else threads; a file's windows
+go through shared-memory slots (why: docs/performance.md, "Checking").
 """
 
 from __future__ import annotations

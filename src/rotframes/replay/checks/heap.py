@@ -1,13 +1,8 @@
 """Keep freed numpy temporaries in the process heap (glibc only).
 
-Every window allocates and frees the same temporaries; glibc would hand each back to the
-kernel and fault it in again for the next window (measured in docs/performance.md).
-:func:`keep_freed_memory` raises both thresholds with ``mallopt`` once per process: memory
-a window freed is reused by the next instead of being returned, so the peak resident size
-does not change (the memory was resident at the peak anyway).  It does nothing off glibc
-and leaves alone a threshold the user set in the environment (``MALLOC_TRIM_THRESHOLD_``,
-``MALLOC_MMAP_THRESHOLD_``).  Dask makes the same trade the other way for its workers
-(``rotframes.distributed.LOCAL_WORKER_CONFIG``).
+:func:`keep_freed_memory` raises glibc's mmap and trim thresholds once per process, so the
+next window reuses what one freed instead of faulting it in again (measured in
+docs/performance.md); off glibc, or for a threshold set in the environment, it does nothing.
 """
 
 from __future__ import annotations

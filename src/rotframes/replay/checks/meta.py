@@ -1,10 +1,7 @@
 """The metadata keys the checker reads, each read once with its type checked.
 
-A log's metadata comes from a file or from a user's Run, so any key may hold any JSON
-value.  :func:`read_meta` returns what the checks use, with a key of the wrong type or
-value treated as absent, and the list of such problems, which the structure check reports
-on its ``metadata`` line: a wrong key fails that line and skips the checks that need it,
-never raising.
+Any key may hold any JSON value: :func:`read_meta` treats a key of the wrong type or value
+as absent and lists it, for the structure check's ``metadata`` line (never raising).
 """
 
 from __future__ import annotations

@@ -27,8 +27,22 @@ DEFAULT_WINDOW = 16_384
 
 
 def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
-    """Every check over the core of one window's planes: (samples judged, the items in
-    report order)."""
+    """Every check over the core of one window's planes.
+
+    Parameters
+    ----------
+    p : Planes
+        One window's component-major planes; only its core is judged.
+    keep : bool, optional
+        Keep the per-sample residuals in the items.
+
+    Returns
+    -------
+    samples : int
+        Samples judged (the core's length).
+    items : list of Item
+        The reductions of every check, in report order.
+    """
     t = p.t[p.core]
     items: list[Item] = []
     items += structure.check(p, t, keep)
@@ -44,13 +58,43 @@ def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
 
 
 def check_window(w: Window, keep: bool = False) -> tuple[int, list[Item]]:
-    """Every check over one window's core."""
+    """Every check over one window's core.
+
+    Parameters
+    ----------
+    w : Window
+        The window; its planes are built here.
+    keep : bool, optional
+        Keep the per-sample residuals.
+
+    Returns
+    -------
+    tuple of (int, list of Item)
+        As :func:`check_planes`.
+    """
     return check_planes(w.planes(), keep)
 
 
 def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = False,
                   jobs: int | None = None) -> Report:
-    """Check a log given as windows, ``jobs`` at a time (:func:`.engine.run_stream`)."""
+    """Check a log given as windows, ``jobs`` at a time (:func:`.engine.run_stream`).
+
+    Parameters
+    ----------
+    wins : iterable of Window
+        Consecutive windows of the log.
+    source : str
+        The log's name, for the report.
+    keep_residuals : bool, optional
+        Keep the per-sample residuals in the Report.
+    jobs : int, optional
+        Windows checked at a time, default one per core.
+
+    Returns
+    -------
+    Report
+        The merged verdicts, as of one pass.
+    """
     checker = Checker(source, keep_residuals)
     engine.run_stream(wins, checker, check_planes, keep_residuals, jobs)
     return checker.report()
@@ -58,14 +102,49 @@ def check_windows(wins: Iterable[Window], source: str, keep_residuals: bool = Fa
 
 def check_chunks(chunks: Iterable[Run], source: str, keep_residuals: bool = False,
                  jobs: int | None = None) -> Report:
-    """Check a log given as consecutive chunks of samples, ``jobs`` windows at a time."""
+    """Check a log given as consecutive chunks of samples, ``jobs`` windows at a time.
+
+    Parameters
+    ----------
+    chunks : iterable of Run
+        Consecutive chunks of the log (any sizes); joined into windows here.
+    source : str
+        The log's name, for the report.
+    keep_residuals : bool, optional
+        Keep the per-sample residuals in the Report.
+    jobs : int, optional
+        Windows checked at a time, default one per core.
+
+    Returns
+    -------
+    Report
+        The merged verdicts.
+    """
     return check_windows(windows(chunks), source, keep_residuals, jobs)
 
 
 def check_run(run: Run, source: str = "<run>", *, window: int | None = None,
               keep_residuals: bool = False, jobs: int | None = None) -> Report:
-    """Check an in-memory Run in windows of ``window`` samples, ``jobs`` at once
-    (:func:`.engine.run_in_memory`)."""
+    """Check an in-memory Run in windows, ``jobs`` at once (:func:`.engine.run_in_memory`).
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    source : str, optional
+        Its name, for the report.
+    window : int, optional
+        Samples per window, default :data:`DEFAULT_WINDOW`.
+    keep_residuals : bool, optional
+        Keep the per-sample residuals in the Report.
+    jobs : int, optional
+        Windows checked at a time, default one per core.
+
+    Returns
+    -------
+    Report
+        The merged verdicts.
+    """
     checker = Checker(source, keep_residuals)
     wins = list(run_windows(run, window or DEFAULT_WINDOW))
     engine.run_in_memory(run, wins, checker, check_planes, keep_residuals, jobs)

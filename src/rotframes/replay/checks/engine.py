@@ -45,7 +45,7 @@ class Merger(Protocol):
         """Called once, with the first window's run, before any merge."""
 
     def merge(self, n: int, items: list[Any]) -> None:
-        """One window's results."""
+        """One window's results: ``n`` samples judged and its ``items``, in window order."""
 
 
 def default_jobs() -> int:
@@ -59,10 +59,25 @@ def default_jobs() -> int:
 
 def run_stream(wins: Iterable[Window], merger: Merger, check: Check, keep: bool,
                jobs: int | None = None) -> None:
-    """``check`` every window of a stream, ``jobs`` at a time, into ``merger`` in order: on
-    forked processes where the platform allows it (each window's planes are built in
-    shared memory, so nothing large is pickled), else on threads.  At most ``jobs + 2``
-    windows are held at a time."""
+    """``check`` every window of a stream, ``jobs`` at a time, into ``merger`` in order.
+
+    On forked processes where the platform allows it (each window's planes are built in shared
+    memory, so nothing large is pickled), else on threads.  At most ``jobs + 2`` windows are
+    held at a time.
+
+    Parameters
+    ----------
+    wins : iterable of Window
+        Consecutive windows, read as they are needed.
+    merger : Merger
+        Receives :meth:`Merger.start` once, then each window's results in window order.
+    check : callable
+        ``check(planes, keep) -> (samples, items)``.
+    keep : bool
+        Passed to ``check``: keep the per-sample residuals.
+    jobs : int, optional
+        Windows at a time, default :func:`default_jobs`.
+    """
     keep_freed_memory()
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and fork_available() and hasattr(os, "memfd_create"):
@@ -73,9 +88,26 @@ def run_stream(wins: Iterable[Window], merger: Merger, check: Check, keep: bool,
 
 def run_in_memory(run: Run, wins: list[Window], merger: Merger, check: Check, keep: bool,
                   jobs: int | None = None) -> None:
-    """``check`` the windows of an in-memory Run into ``merger``, ``jobs`` at once: on forked
-    worker processes when the platform allows it and there are enough windows, else on
-    threads."""
+    """``check`` the windows of an in-memory Run into ``merger``, ``jobs`` at once.
+
+    On forked worker processes (the Run inherited through the fork) when the platform allows it
+    and there are at least :data:`MIN_FORK_WINDOWS` windows, else on threads.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    wins : list of Window
+        Its windows, in order.
+    merger : Merger
+        Receives :meth:`Merger.start` once, then each window's results in window order.
+    check : callable
+        ``check(planes, keep) -> (samples, items)``.
+    keep : bool
+        Passed to ``check``: keep the per-sample residuals.
+    jobs : int, optional
+        Windows at a time, default :func:`default_jobs`.
+    """
     keep_freed_memory()
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and len(wins) >= MIN_FORK_WINDOWS and fork_available():
@@ -121,9 +153,17 @@ MIN_FORK_WINDOWS = 4
 
 
 def fork_available() -> bool:
-    """Forked workers need Linux's fork (macOS offers it but its system libraries are not
+    """Whether windows may be checked on forked worker processes.
+
+    Forked workers need Linux's fork (macOS offers it but its system libraries are not
     fork-safe) and a parent that may have children (a Dask worker is a daemonic process: it
-    checks on threads instead)."""
+    checks on threads instead).
+
+    Returns
+    -------
+    bool
+        True on Linux with the ``fork`` start method, outside a daemonic process.
+    """
     return (sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
             and not mp.current_process().daemon)
 

@@ -26,7 +26,13 @@ _done = False
 
 
 def keep_freed_memory() -> bool:
-    """Raise glibc's mmap and trim thresholds (once); True when they are in effect."""
+    """Raise glibc's mmap and trim thresholds, once per process.
+
+    Returns
+    -------
+    bool
+        True when they are in effect (off Linux or off glibc, False).
+    """
     global _done
     if _done:
         return True

@@ -70,7 +70,18 @@ def _show(v: Any) -> str:
 
 
 def read_meta(meta: Mapping[str, Any]) -> CheckMeta:
-    """Read the checker's keys of ``meta`` (see :class:`CheckMeta`), never raising."""
+    """Read the checker's keys of ``meta`` (see :class:`CheckMeta`), never raising.
+
+    Parameters
+    ----------
+    meta : Mapping of str to object
+        A log's metadata (any JSON values; a non-mapping reads as empty).
+
+    Returns
+    -------
+    CheckMeta
+        The values the checks use, a wrong key treated as absent and named in its problems.
+    """
     problems: list[str] = []
     get = meta.get if isinstance(meta, Mapping) else (lambda _k, _d=None: _d)
     out: dict[str, Any] = {}

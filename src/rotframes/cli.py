@@ -26,10 +26,12 @@ class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error and exit code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        """Print argparse errors as one line and exit with code 2."""
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 def _add_sim_args(p: argparse.ArgumentParser) -> None:
+    """The scenario, parameter, duration and sampling options shared by simulate and record."""
     p.add_argument("scenario", help="scenario name (see `rotframes scenarios`)")
     p.add_argument("-p", "--param", action="append", metavar="KEY=VALUE",
                    help="scenario parameter (repeatable)")
@@ -142,6 +144,7 @@ class _PipeSafe(io.TextIOBase):
         self._stream, self.closed_by_reader = stream, False
 
     def _gone(self) -> None:
+        """The reader has gone: send the rest of the output to /dev/null."""
         self.closed_by_reader = True
         devnull = os.open(os.devnull, os.O_WRONLY)
         try:  # the interpreter's last flush at exit must not fail either
@@ -152,6 +155,7 @@ class _PipeSafe(io.TextIOBase):
             os.close(devnull)
 
     def write(self, text: str) -> int:
+        """Write ``text`` unless the reader has gone; its length either way."""
         if not self.closed_by_reader:
             try:
                 self._stream.write(text)
@@ -160,6 +164,7 @@ class _PipeSafe(io.TextIOBase):
         return len(text)
 
     def flush(self) -> None:
+        """Flush unless the reader has gone."""
         if not self.closed_by_reader:
             try:
                 self._stream.flush()
@@ -188,7 +193,20 @@ def _one_line_warnings(command: str) -> Iterator[None]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``rotframes`` console script."""
+    """Entry point of the ``rotframes`` console script.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``rotframes``, default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code (:mod:`rotframes.exitcodes`): 0, 1 when a check or comparison fails, 2 on
+        bad input or an OS error (one line on stderr, never a traceback), and
+        ``EXIT_INTERRUPTED`` on Ctrl-C.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = getattr(commands, f"cmd_{args.command.replace('-', '_')}")

@@ -1,9 +1,10 @@
-"""The subcommands of the ``rotframes`` command: scenarios, simulate, record, inspect, check,
-compare, plot, view, foxglove-layout, demo, sweep.  Each returns an exit code
-(:mod:`rotframes.exitcodes`); bad input
-raises RotframesError (the CLI prints one line and exits 2).  The Rerun residual recorder,
-matplotlib and Dask are imported only by the subcommands that use them (import time; Dask
-is optional)."""
+"""The subcommands of the ``rotframes`` command, each returning an exit code.
+
+scenarios, simulate, record, inspect, check, compare, plot, view, foxglove-layout, import,
+demo, sweep; exit codes in :mod:`rotframes.exitcodes`, bad input raises RotframesError (the
+CLI prints one line and exits 2).  Rerun, matplotlib and Dask are imported only by the
+subcommands that use them (import time; Dask is optional).
+"""
 
 from __future__ import annotations
 
@@ -30,12 +31,29 @@ from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_
 
 
 def simulate_from_args(args: argparse.Namespace) -> Run:
-    """The Run of the scenario, duration, sampling and ``-p key=value`` parameters given."""
+    """The Run of the scenario, duration, sampling and ``-p key=value`` parameters given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``scenario``, ``t_end``, ``steps``, ``dt`` and ``param`` (a list of ``key=value``).
+
+    Returns
+    -------
+    Run
+        The simulated samples.
+
+    Raises
+    ------
+    RotframesError
+        An unknown scenario or a bad parameter (one line).
+    """
     return simulate(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
                     **parse_params(args.param))
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
+    """``rotframes scenarios``: the catalogue of scenarios (a table, or JSON with ``--json``)."""
     scenarios = all_scenarios()
     if args.json:
         print(json.dumps([{
@@ -60,13 +78,26 @@ def _fmt_vec(v: np.ndarray) -> str:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``rotframes simulate``: simulate a scenario and print its summary."""
     run = simulate_from_args(args)
     print(summary(run))
     return EXIT_OK
 
 
 def summary(run: Any) -> str:
-    """A few lines that say what a run is."""
+    """A few lines that say what a run is.
+
+    Parameters
+    ----------
+    run : Run
+        The samples and their metadata.
+
+    Returns
+    -------
+    str
+        Scenario, samples, time span, special case, parameters, and r, r', v, a at t_end in
+        S and S' components, one per line.
+    """
     meta = run.meta
     lines = [
         f"{meta.get('scenario', '?')}: {run.n} samples, t = {run.t[0]:.6g} .. {run.t[-1]:.6g} s,"
@@ -81,6 +112,7 @@ def summary(run: Any) -> str:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
+    """``rotframes record``: simulate and record to files and/or live viewers."""
     outputs = tuple(args.output or ())
     if not outputs and not (args.spawn or args.connect):
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn, "
@@ -104,6 +136,7 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
+    """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
     from rotframes.replay.foreign.frontend import provenance_lines, selection_of
 
     loaded = load_file(args.file, **vars(selection_of(args)))
@@ -129,6 +162,7 @@ def _check_one(path: str, window: int | None, keep: bool,
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    """``rotframes check FILE...``: every check on each file (exit 1 if one fails, 2 if bad)."""
     validate_window_jobs(args.window, args.jobs)
     for out in (args.json, args.residuals):  # before any report is printed
         if out:
@@ -174,6 +208,7 @@ def _fleet_check(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``rotframes compare A B``: whether two logs hold the same samples bit for bit."""
     a, b = load_file(args.a).run, load_file(args.b).run
     diffs = differences(a, b)
     if not diffs:
@@ -187,6 +222,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    """``rotframes plot FILE -o OUT.png``: a figure of a log."""
     from rotframes.replay.plot import plot_paths
 
     out = Path(args.output)
@@ -216,6 +252,7 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    """``rotframes demo``: simulate, record both formats, load, check, compare and plot."""
     from rotframes.replay.plot import plot_paths
 
     out = writable_folder(args.out)
@@ -245,6 +282,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    """``rotframes view FILE``: a log in the Rerun viewer (:mod:`rotframes.recorders.viewer`)."""
     from rotframes.recorders.viewer import view
 
     loaded = load_file(args.file)
@@ -255,6 +293,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_foxglove_layout(args: argparse.Namespace) -> int:
+    """``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout."""
     from rotframes.recorders.foxglove_layout import write_layout
 
     out = write_layout(args.file, args.output)
@@ -263,6 +302,7 @@ def cmd_foxglove_layout(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """``rotframes sweep``: a parameter grid simulated and checked on Dask."""
     try:
         from rotframes.distributed import parse_grid, sweep
     except ImportError as exc:

@@ -1,21 +1,7 @@
 """What kind of log a path is, from its content (the extension is not trusted).
 
-:func:`detect` returns one of
-
-- ``"rotframes"``: an MCAP file with a ``/rotframes/state`` topic (rotframes' own log: the
-  caller keeps its native reader), ``"rrd"``: a Rerun recording (``RRF2`` magic);
-- ``"ros2-mcap"``: MCAP with profile ``ros2`` or CDR channels; ``"foxglove-mcap"``: MCAP with
-  ``foxglove.*`` schemas; ``"mcap"``: any other MCAP;
-- ``"rosbag2"``: a folder with ``metadata.yaml`` (sqlite3 ``.db3`` or ``.mcap`` storage),
-  or a ``.db3`` file inside one; ``"ros1-bag"``: ``#ROSBAG V2.0``;
-- ``"euroc"``: a EuRoC ``mav0`` folder (or its parent) with
-  ``state_groundtruth_estimate0/data.csv`` and/or ``imu0/data.csv``;
-  ``"euroc-groundtruth"``, ``"euroc-imu"``: one of those CSV files (by their header);
-- ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz qw``,
-  ``#`` comments;
-- ``"unknown"``: anything else.
-
-A missing or unreadable path raises :class:`FileFormatError`.
+:func:`detect` names the format (rotframes' own MCAP, .rrd, ROS 2 or Foxglove MCAP, rosbag2,
+ROS 1 bag, EuRoC, TUM, or unknown); the readers of :mod:`.read` dispatch on it.
 """
 
 from __future__ import annotations
@@ -43,7 +29,19 @@ EUROC_IMU_COLUMNS = ("w_RS_S_x", "a_RS_S_x")
 
 
 def euroc_folder(path: Path) -> Path | None:
-    """The ``mav0`` folder of a EuRoC sequence given it or its parent, else None."""
+    """The ``mav0`` folder of a EuRoC sequence given it or its parent.
+
+    Parameters
+    ----------
+    path : Path
+        A folder.
+
+    Returns
+    -------
+    Path or None
+        The ``mav0`` folder holding ``state_groundtruth_estimate0/data.csv`` and/or
+        ``imu0/data.csv``, else None.
+    """
     for cand in (path, path / "mav0"):
         if ((cand / "state_groundtruth_estimate0" / "data.csv").is_file()
                 or (cand / "imu0" / "data.csv").is_file()):
@@ -165,7 +163,35 @@ def _detect_text(head: bytes) -> str:
 
 
 def detect(path: str | os.PathLike[str]) -> str:
-    """The format of ``path`` (see the module docstring for the names)."""
+    """The format of ``path``, from its content.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A file or folder.
+
+    Returns
+    -------
+    str
+        One of
+
+        - ``"rotframes"``: an MCAP file with a ``/rotframes/state`` topic (rotframes' own log:
+          the caller keeps its native reader), ``"rrd"``: a Rerun recording (``RRF2`` magic);
+        - ``"ros2-mcap"``: MCAP with profile ``ros2`` or CDR channels; ``"foxglove-mcap"``:
+          MCAP with ``foxglove.*`` schemas; ``"mcap"``: any other MCAP;
+        - ``"rosbag2"``: a folder with ``metadata.yaml`` (sqlite3 ``.db3`` or ``.mcap``
+          storage), or a ``.db3`` file inside one; ``"ros1-bag"``: ``#ROSBAG V2.0``;
+        - ``"euroc"``: a EuRoC ``mav0`` folder (or its parent) (:func:`euroc_folder`);
+          ``"euroc-groundtruth"``, ``"euroc-imu"``: one of its CSV files (by their header);
+        - ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz
+          qw``, ``#`` comments;
+        - ``"unknown"``: anything else.
+
+    Raises
+    ------
+    FileFormatError
+        A missing or unreadable path.
+    """
     p = Path(path)
     if p.is_dir():
         if (p / "metadata.yaml").is_file():

@@ -85,7 +85,20 @@ def _stack(path: str, cols: dict[str, np.ndarray], names: tuple[str, ...],
 
 
 def read_groundtruth(path: str) -> ForeignLog:
-    """A ``state_groundtruth_estimate0/data.csv`` file: pose, v_RS_R, biases."""
+    """A ``state_groundtruth_estimate0/data.csv`` file: pose, v_RS_R, biases.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (columns found by name; without a header, the standard 17 columns).
+
+    Returns
+    -------
+    ForeignLog
+        The pose of S in R (positions (N, 3) float64, m; quaternions (N, 4) float64 x, y, z,
+        w; stamps (N,) int64 ns), ``v_RS_R`` as a TwistStream with ``frame = "R"``, and the
+        biases in ``extras``.
+    """
     t, cols = _table(path, GT_COLUMNS)
     p = _stack(path, cols, ("p_RS_R_x", "p_RS_R_y", "p_RS_R_z"))
     q = _stack(path, cols, ("q_RS_x", "q_RS_y", "q_RS_z", "q_RS_w"))
@@ -106,7 +119,19 @@ def read_groundtruth(path: str) -> ForeignLog:
 
 
 def read_imu(path: str) -> ForeignLog:
-    """An ``imu0/data.csv`` file: gyro and accelerometer in S axes."""
+    """An ``imu0/data.csv`` file: gyro and accelerometer in S axes.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (columns ``w_RS_S_*``, ``a_RS_S_*``; without a header, the standard 7).
+
+    Returns
+    -------
+    ForeignLog
+        One ImuStream with ``frame = "S"``: ω (N, 3) float64, rad/s, specific force (N, 3)
+        float64, m/s², stamps (N,) int64 ns.
+    """
     t, cols = _table(path, IMU_COLUMNS)
     w = _stack(path, cols, ("w_RS_S_x", "w_RS_S_y", "w_RS_S_z"))
     a = _stack(path, cols, ("a_RS_S_x", "a_RS_S_y", "a_RS_S_z"))
@@ -116,8 +141,21 @@ def read_imu(path: str) -> ForeignLog:
 
 
 def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """A EuRoC CSV file (``fmt`` ``"euroc-groundtruth"`` or ``"euroc-imu"``) or a ``mav0``
-    folder (``"euroc"``: both files, whichever exist)."""
+    """A EuRoC CSV file or a ``mav0`` folder.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file or folder.
+    fmt : str
+        ``"euroc-groundtruth"`` or ``"euroc-imu"`` (one file), or ``"euroc"`` (a folder: both
+        files, whichever exist), as :func:`~.detect.detect` named it.
+
+    Returns
+    -------
+    ForeignLog
+        The streams of :func:`read_groundtruth` and/or :func:`read_imu`.
+    """
     path = os.fspath(path)
     if fmt == "euroc-groundtruth":
         return read_groundtruth(path)

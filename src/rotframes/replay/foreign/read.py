@@ -19,7 +19,18 @@ FORMATS = ("ros2-mcap", "foxglove-mcap", "mcap", "rosbag2", "ros1-bag", "tum",
 
 
 def describe_topics(log: ForeignLog) -> str:
-    """``/a (pkg/msg/A), /b (pkg/msg/B)`` or ``no topics``."""
+    """The topics of ``log`` with their types, for messages.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        A read foreign log.
+
+    Returns
+    -------
+    str
+        ``/a (pkg/msg/A), /b (pkg/msg/B)`` or ``no topics``.
+    """
     if not log.topics:
         return "no topics"
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
@@ -45,6 +56,16 @@ def _dispatch(path: str, fmt: str) -> ForeignLog:
 
 def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM or EuRoC.
+
+    Returns
+    -------
+    ForeignLog
+        Its streams, float64 arrays with exact int64 ns stamps.
 
     Raises
     ------

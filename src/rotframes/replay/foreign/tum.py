@@ -1,11 +1,7 @@
 """TUM trajectories: ``timestamp tx ty tz qx qy qz qw`` per line, ``#`` comments.
 
-Whitespace-separated; the timestamp is in seconds.  It is converted to int64 nanoseconds
-from its decimal text (``1305031102.175304`` → ``1305031102175304000``), not through a
-float, so stamps with up to 9 decimals are exact (more decimals are truncated; exponent
-notation goes through float64 and is rounded to the nanosecond).  The pose is of the body
-(``child = "body"``) in the world (``parent = "world"``); the quaternion is read as written
-(x, y, z, w), not renormalised.
+The pose is of ``"body"`` in ``"world"``, the quaternion read as written (not renormalised),
+the stamps converted from their decimal text (:func:`seconds_text_to_ns`).
 """
 
 from __future__ import annotations
@@ -24,7 +20,19 @@ PARENT, CHILD = "world", "body"
 
 
 def seconds_text_to_ns(stamps: np.ndarray) -> np.ndarray:
-    """(N,) decimal strings of seconds → (N,) int64 ns, exact to 9 decimals."""
+    """Decimal strings of seconds to exact integer nanoseconds, not through a float.
+
+    Parameters
+    ----------
+    stamps : (N,) str
+        Seconds as written (``1305031102.175304``); up to 9 decimals are exact, more are
+        truncated, exponent notation goes through float64 and is rounded to the nanosecond.
+
+    Returns
+    -------
+    (N,) int64
+        The stamps, ns.
+    """
     s = np.char.strip(stamps.astype(str))
     if np.any(np.char.find(np.char.lower(s), "e") >= 0):
         return np.round(s.astype(np.float64) * 1e9).astype(np.int64)
@@ -39,7 +47,24 @@ def seconds_text_to_ns(stamps: np.ndarray) -> np.ndarray:
 
 
 def read_tum(path: str | os.PathLike[str]) -> ForeignLog:
-    """Read a TUM trajectory file into one PoseStream (world → body)."""
+    """Read a TUM trajectory file into one PoseStream (world → body).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Lines ``timestamp tx ty tz qx qy qz qw``, whitespace-separated, ``#`` comments.
+
+    Returns
+    -------
+    ForeignLog
+        One pose of ``"body"`` in ``"world"``: positions (N, 3) float64, m, quaternions
+        (N, 4) float64 (x, y, z, w) as written, stamps (N,) int64 ns.
+
+    Raises
+    ------
+    FileFormatError
+        Not a TUM trajectory, no samples, or lines of other than 8 columns.
+    """
     path = os.fspath(path)
     try:
         with warnings.catch_warnings():  # numpy's note on blank lines in str mode

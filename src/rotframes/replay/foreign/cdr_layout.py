@@ -49,8 +49,20 @@ class Layout:
 
 
 def layout_of(msgtype: str, ref: bytes) -> Layout | None:
-    """The layout of ``msgtype`` messages like ``ref``, or None (not little-endian CDR, or
-    ``ref`` is not a well-formed message of that type)."""
+    """The layout of ``msgtype`` messages like ``ref``.
+
+    Parameters
+    ----------
+    msgtype : str
+        A type of :data:`~.ros_messages.TYPES`.
+    ref : bytes
+        One reference payload.
+
+    Returns
+    -------
+    Layout or None
+        None when ``ref`` is not little-endian CDR or not a well-formed message of that type.
+    """
     if msgtype not in TYPES or ref[:4] != CDR_LE:
         return None
     order, _wanted = TYPES[msgtype]
@@ -116,7 +128,22 @@ def read_fixed(msgtype: str, layout: Layout, buf: bytes, start: np.ndarray,
                length: np.ndarray) -> Part | None:
     """Decode the payloads ``buf[start[i]:start[i] + length[i]]`` with ``layout``.
 
-    Returns None when any payload's length or constant bytes differ from the reference.
+    Parameters
+    ----------
+    msgtype : str
+        The messages' type.
+    layout : Layout
+        From :func:`layout_of`.
+    buf : bytes
+        A decompressed chunk.
+    start, length : (M,) int64
+        Where each of the M payloads lies in ``buf``, bytes.
+
+    Returns
+    -------
+    Part or None
+        The M messages' float64 fields, bit for bit the library decoder's values; None
+        when any payload's length or constant bytes differ from the reference.
     """
     if not np.all(length == layout.length):
         return None

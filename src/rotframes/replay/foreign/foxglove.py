@@ -29,7 +29,19 @@ SUPPORTED = (FRAME_TRANSFORM, FRAME_TRANSFORMS, POSE_IN_FRAME, POSES_IN_FRAME)
 
 
 def is_foxglove_channel(message_encoding: str, schema: Schema | None) -> bool:
-    """A protobuf or JSON channel of one of the supported Foxglove schemas."""
+    """A protobuf or JSON channel of one of the supported Foxglove schemas.
+
+    Parameters
+    ----------
+    message_encoding : str
+        The channel's message encoding.
+    schema : Schema or None
+        Its schema record.
+
+    Returns
+    -------
+    bool
+    """
     if schema is None or schema.name not in SUPPORTED:
         return False
     return ((message_encoding == "protobuf" and schema.encoding == "protobuf")
@@ -125,6 +137,7 @@ class FoxgloveTopic:
             {"header.frame_id": parent, "child_frame_id": child}))
 
     def streams(self) -> TopicStreams:
+        """The topic's streams: transform edges, or poses (once: the parts are consumed)."""
         tf = self.kind in (FRAME_TRANSFORM, FRAME_TRANSFORMS)
         parts, self.parts = self.parts, []  # consumed
         return streams_of(self.topic, TF_MESSAGE if tf else POSE_STAMPED, parts)

@@ -19,8 +19,20 @@ from .streams import ForeignLog
 
 
 def message_counts(path: str) -> dict[int, int]:
-    """Messages per channel id from the summary's Statistics record ({} without one); only
-    used to size the result arrays in advance (a wrong count costs a copy, not a value)."""
+    """Messages per channel id from the summary's Statistics record.
+
+    Only used to size the result arrays in advance (a wrong count costs a copy, not a value).
+
+    Parameters
+    ----------
+    path : str
+        An MCAP file.
+
+    Returns
+    -------
+    dict of int to int
+        Channel id -> message count; {} without a Statistics record.
+    """
     from mcap.reader import make_reader
 
     try:
@@ -34,8 +46,25 @@ def message_counts(path: str) -> dict[int, int]:
 
 
 def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """Read every supported topic of the MCAP file ``path``; ``fmt`` labels the log
-    (``"ros2-mcap"`` or ``"foxglove-mcap"``)."""
+    """Read every supported topic of the MCAP file ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The MCAP file.
+    fmt : str
+        The label of the log, ``"ros2-mcap"`` or ``"foxglove-mcap"``.
+
+    Returns
+    -------
+    ForeignLog
+        The streams of its ROS 2 and Foxglove topics.
+
+    Raises
+    ------
+    FileFormatError
+        A damaged or truncated file (:func:`~.mcap_chunks.scan_mcap`).
+    """
     path = os.fspath(path)
     handlers: dict[int, Ros2Topic | FoxgloveTopic | None] = {}
     counts = message_counts(path)

@@ -34,13 +34,35 @@ from .ros_messages import (
 
 
 def is_ros2_channel(message_encoding: str, schema: Schema | None) -> bool:
-    """A channel this module reads: CDR messages with a ros2msg schema of a supported type."""
+    """A channel this module reads: CDR messages with a ros2msg schema of a supported type.
+
+    Parameters
+    ----------
+    message_encoding : str
+        The channel's message encoding.
+    schema : Schema or None
+        Its schema record.
+
+    Returns
+    -------
+    bool
+    """
     return (message_encoding == "cdr" and schema is not None and schema.encoding == "ros2msg"
             and normalise_type(schema.name) in SUPPORTED)
 
 
 def same_part(a: Part, b: Part) -> bool:
-    """Bit-for-bit equality of two Parts (NaNs with equal payloads compare equal)."""
+    """Bit-for-bit equality of two Parts (NaNs with equal payloads compare equal).
+
+    Parameters
+    ----------
+    a, b : Part
+        Per-message arrays keyed by field path, and frame ids.
+
+    Returns
+    -------
+    bool
+    """
     if a.arrays.keys() != b.arrays.keys() or len(a) != len(b):
         return False
     for k, x in a.arrays.items():
@@ -75,7 +97,23 @@ class Ros2Topic:
     @classmethod
     def from_schema(cls, path: str, topic: str, schema: Schema,
                     expected: int | None = None) -> Ros2Topic:
-        """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition."""
+        """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition.
+
+        Parameters
+        ----------
+        path : str
+            The file, for messages.
+        topic : str
+            The topic name.
+        schema : Schema
+            The channel's schema record.
+        expected : int, optional
+            Messages expected (:func:`~.mcap_read.message_counts`), to size arrays.
+
+        Returns
+        -------
+        Ros2Topic
+        """
         try:
             decode = DecoderFactory().decoder_for("cdr", schema)
         except Exception as exc:  # noqa: BLE001 - a schema the library cannot parse

@@ -76,8 +76,25 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
 
 
 def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """Read a rosbag2 folder (or a ``.db3`` inside one) or a ROS 1 bag (``fmt`` from
-    :func:`~.detect.detect`: ``"rosbag2"`` or ``"ros1-bag"``)."""
+    """Read a rosbag2 folder (or a ``.db3`` inside one) or a ROS 1 bag.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The folder or file.
+    fmt : str
+        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~.detect.detect`.
+
+    Returns
+    -------
+    ForeignLog
+        The streams of the supported topics, stamps from ``header.stamp``.
+
+    Raises
+    ------
+    FileFormatError
+        Not a ROS bag.
+    """
     path = os.fspath(path)
     p = Path(path)
     if fmt == "rosbag2":

@@ -204,12 +204,28 @@ def _qmul_conj_vec(q: Array, p: Array) -> Array:
 
 
 def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
-    """R (M, 3, 3), ω and ω̇ (M, 3) S components from a quaternion q(t) (child -> parent,
-    scalar last, not necessarily unit) and its first two time derivatives.
+    """R, ω and ω̇ from a quaternion q(t) and its first two time derivatives.
 
     ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²`` (from q̇ = ½ q ⊗ ω', ``Ṙ Rᵀ = −[ω']×``) and
     ``(ω̇)' = 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (q̄̇ ⊗ q̇ is real); S components by
-    ``(a) = Rᵀ (a)'``."""
+    ``(a) = Rᵀ (a)'``.
+
+    Parameters
+    ----------
+    q : (M, 4) float64
+        Child -> parent, scalar last, not necessarily unit.
+    q_d, q_dd : (M, 4) float64
+        Its first and second time derivatives, 1/s and 1/s².
+
+    Returns
+    -------
+    R : (M, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+    omega : (M, 3) float64
+        ω, S components, rad/s.
+    omega_dot : (M, 3) float64
+        ω̇, S components, rad/s².
+    """
     nq = np.sum(q * q, axis=1, keepdims=True)
     w_p = 2.0 * _qmul_conj_vec(q, q_d) / nq
     wd_p = 2.0 * _qmul_conj_vec(q, q_dd) / nq - w_p * (2.0 * np.sum(q * q_d, axis=1,
@@ -219,8 +235,20 @@ def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
 
 
 def continuous_quaternions(q: Array) -> Array:
-    """Unit quaternions (N, 4) with signs chosen so that consecutive ones are close
-    (q and −q are one rotation; a smoothing spline needs the continuous branch)."""
+    """Unit quaternions with signs chosen so that consecutive ones are close.
+
+    q and −q are one rotation; a smoothing spline needs the continuous branch.
+
+    Parameters
+    ----------
+    q : (N, 4) float64
+        Quaternions, scalar last.
+
+    Returns
+    -------
+    (N, 4) float64
+        Normalised, each sign flipped where needed.
+    """
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     flip = np.sum(q[1:] * q[:-1], axis=1) < 0
     sign = np.concatenate([[1.0], np.where(np.cumsum(flip) % 2 == 1, -1.0, 1.0)])
@@ -229,8 +257,25 @@ def continuous_quaternions(q: Array) -> Array:
 
 # -- stamps ------------------------------------------------------------------------------
 def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], list[str]]:
-    """Indices of the samples kept (stamps strictly increasing), segments as (start, stop)
-    into the kept ones, and one line per issue (repeats, steps back, gaps, short pieces)."""
+    """The samples kept, their segments and the stamp issues of one stream.
+
+    Parameters
+    ----------
+    t_ns : (N,) int64
+        Stamps, ns, in file order.
+    name : str
+        The stream, for the issue lines.
+
+    Returns
+    -------
+    kept : (K,) int
+        Indices of the samples kept (stamps strictly increasing).
+    segments : list of (int, int)
+        (start, stop) into the kept samples, split at gaps longer than :data:`GAP_FACTOR`
+        median steps.
+    issues : list of str
+        One line per issue (repeats, steps back, gaps, short pieces).
+    """
     t_ns = np.asarray(t_ns, dtype=np.int64)
     n = t_ns.shape[0]
     issues: list[str] = []
@@ -289,8 +334,21 @@ def _compose(a: tuple[Array, Rotation], b: tuple[Array, Rotation]) -> tuple[Arra
 
 def static_between(statics: Sequence[StaticTransform], parent: str, child: str
                    ) -> tuple[Array, Rotation, str] | None:
-    """The fixed pose of ``child`` in ``parent`` through a chain of static transforms
-    (translation (3,) in parent components, rotation child -> parent), or None."""
+    """The fixed pose of ``child`` in ``parent`` through a chain of static transforms.
+
+    Parameters
+    ----------
+    statics : sequence of StaticTransform
+        The log's static edges.
+    parent, child : str
+        Frame ids.
+
+    Returns
+    -------
+    tuple of ((3,) float64, Rotation, str) or None
+        Translation in parent components (m), rotation child -> parent, and provenance; None
+        without a chain.
+    """
     if parent == child:
         return np.zeros(3), Rotation.identity(), "same frame"
     edges: dict[str, list[tuple[str, tuple[Array, Rotation], str]]] = {}
@@ -336,7 +394,25 @@ def _describe(log: ForeignLog) -> str:
 
 
 def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
-    """The pose stream asked for (a topic, a stream's source, or PARENT:CHILD)."""
+    """The pose stream asked for.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+    pose : str or None
+        A topic, a stream's source, or ``PARENT:CHILD`` (composed from transforms); None for
+        the only candidate of :func:`pose_sources`.
+
+    Returns
+    -------
+    PoseStream
+
+    Raises
+    ------
+    MappingError
+        No such pose, no pose at all, or several candidates and none chosen.
+    """
     if pose is None:
         cands = list(log.poses) or list(log.tf)
         if len(cands) == 1:
@@ -409,7 +485,20 @@ def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
 
 
 def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
-    """Map a foreign log onto the catalogue (see the module docstring)."""
+    """Map a foreign log onto the catalogue (see the module docstring).
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The streams read.
+    sel : Selection, optional
+        What to map; default the only pose, no IMU, gravity (0, 0, −g0) in S.
+
+    Returns
+    -------
+    Mapped
+        The Run at the kept pose stamps, the segments' fits and the measured streams.
+    """
     keep_freed_memory()
     sel = sel or Selection()
     pose = select_pose(log, sel.pose)

@@ -118,7 +118,22 @@ def _gcv(t: Array, y: Array, log_mu: float, probes: Array) -> float:
 
 
 def choose_lambda(t: Array, y: Array, seed: int = 0) -> float:
-    """λ minimising GCV over (up to three) blocks of :data:`GCV_BLOCK` samples (median)."""
+    """λ minimising GCV over (up to three) blocks of :data:`GCV_BLOCK` samples (their median).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s, strictly increasing.
+    y : (n, k) float64
+        The samples, one λ for all k components.
+    seed : int, optional
+        Seed of Hutchinson's fixed probes.
+
+    Returns
+    -------
+    float
+        λ, in units of y² s³.
+    """
     n = t.shape[0]
     starts = [0] if n <= GCV_BLOCK else [0, (n - GCV_BLOCK) // 2, n - GCV_BLOCK]
     rng = np.random.default_rng(seed)
@@ -214,8 +229,26 @@ def _ppoly(t: Array, g: Array, gam: Array) -> PPoly:
 
 
 def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> SmoothFit:
-    """Fit the smoothing spline of ``y`` (n, k) at knots ``t`` (n,), λ by GCV unless given,
-    with one draw of unit white noise fitted in the same solve (:meth:`SmoothFit.boot`)."""
+    """Fit the smoothing spline of ``y`` at knots ``t``, λ by GCV unless given.
+
+    One draw of unit white noise is fitted in the same solve (:meth:`SmoothFit.boot`).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s, strictly increasing.
+    y : (n, k) float64
+        The samples.
+    lam : float, optional
+        λ (units of y² s³); default :func:`choose_lambda`.
+    seed : int, optional
+        Seed of the probes and of the noise draw.
+
+    Returns
+    -------
+    SmoothFit
+        Values and first two derivatives at the knots, λ, bandwidth and noise level.
+    """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:
@@ -247,7 +280,21 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
 
 
 def refit(t: Array, y: Array, lam: float) -> SmoothFit:
-    """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series)."""
+    """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s.
+    y : (n, k) float64
+        The samples.
+    lam : float
+        λ, units of y² s³.
+
+    Returns
+    -------
+    SmoothFit
+    """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:

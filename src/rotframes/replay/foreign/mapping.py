@@ -268,7 +268,7 @@ def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], 
 
     Returns
     -------
-    kept : (K,) int
+    kept : (K,) int64
         Indices of the samples kept (stamps strictly increasing).
     segments : list of (int, int)
         (start, stop) into the kept samples, split at gaps longer than :data:`GAP_FACTOR`

@@ -104,8 +104,20 @@ class Reading:
 
 
 def white_noise(x: Array) -> float:
-    """RMS white noise of a vector series (M, 3) from its second differences
-    (var Δ²x = 6σ² per component for white noise; median of squares, robust)."""
+    """RMS white noise of a vector series from its second differences.
+
+    For white noise var Δ²x = 6σ² per component; the median of the squares makes it robust.
+
+    Parameters
+    ----------
+    x : (M, 3) float64
+        The series, at consecutive stamps.
+
+    Returns
+    -------
+    float
+        σ, in the units of ``x``.
+    """
     if x.shape[0] < 5:
         return 0.0
     d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
@@ -217,6 +229,9 @@ def accel_readings(m: Mount, g: Array) -> list[Reading]:
 # -- time offset -------------------------------------------------------------------------
 @dataclass
 class Offset:
+    """A stream's estimated time offset: ``tau`` ± ``sigma`` (s), whether it is ``significant``,
+    and the grid ``step`` (s) it was searched on.
+    """
     tau: float
     sigma: float
     significant: bool
@@ -234,8 +249,28 @@ def _lsq(meas: Array, pred: Array) -> tuple[float, Array, Array]:
 
 def estimate_offset(mp: Mapped, t: Array, meas: Array, predict: Callable[[FrameAt], Array],
                     ) -> Offset | None:
-    """The time offset τ (s) of a stream stamped apart from the pose: its stamps are
-    ``true time + τ``, so it is compared with the derived quantity at ``t − τ``."""
+    """The time offset τ of a stream stamped apart from the pose.
+
+    Its stamps are ``true time + τ``, so it is compared with the derived quantity at ``t − τ``:
+    a grid of shifts, then a bounded scalar minimisation of the least-squares residual,
+    sub-sample, with its uncertainty.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log (the pose's fits).
+    t : (M,) float64
+        The stream's times, s on the mapped Run's clock.
+    meas : (M, 3) float64
+        Its measured vector (the gyro).
+    predict : callable
+        The derived quantity from a :class:`FrameAt`, (M, 3).
+
+    Returns
+    -------
+    Offset or None
+        None when fewer than 16 samples lie inside the judged spans of the pose.
+    """
     step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
     if step <= 0 or t.shape[0] < 16:
         return None
@@ -286,8 +321,38 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
                  readings: list[Reading], unit: str, *, axes: str, fit_bias: bool = False,
                  offset: Offset | None = None, gravity: Array | None = None,
                  quantity_note: str = "") -> MeasuredResult:
-    """Judge one measured vector (M, 3) at stamps (M,) against its claimed reading
-    (``readings[0]``) and name the reading that fits best."""
+    """Judge one measured vector against its claimed reading and name the one that fits best.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+    name, source : str
+        The vector and its stream, for the line.
+    t_ns : (M,) int64
+        Its stamps, ns.
+    meas : (M, 3) float64
+        The measured vector.
+    readings : list of Reading
+        ``readings[0]`` the claimed reading, the others the usual mistakes.
+    unit : str
+        Its unit, for the line.
+    axes : str
+        The axes it is expressed in, for the line.
+    fit_bias : bool, optional
+        Fit and remove a bias and scale (a gyro) before judging.
+    offset : Offset, optional
+        The stream's time offset, applied to the derived quantity.
+    gravity : (3,) float64, optional
+        g in S, m/s², for the accelerometer's readings.
+    quantity_note : str, optional
+        A note on the quantity, for the diagnosis.
+
+    Returns
+    -------
+    MeasuredResult
+        RMS residual against :data:`K_NOISE` · sqrt(σ_m² + σ_d²), the diagnosis and figures.
+    """
     claimed = readings[0]
     res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,
                          basis=claimed.basis, axes=axes, unit=unit,
@@ -399,8 +464,18 @@ def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, floa
 
 # -- every measured vector of a mapped log -----------------------------------------------
 def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
-    """The ``measured`` lines of a mapped log: its twists and IMUs, the IMU time offsets,
-    and the stamp issues of the pose."""
+    """The ``measured`` lines of a mapped log.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+
+    Returns
+    -------
+    list of MeasuredResult or CheckResult
+        Its twists and IMUs, the IMU time offsets, and the stamp issues of the pose.
+    """
     out: list[MeasuredResult | CheckResult] = []
     pose = mp.pose
     if mp.issues:
@@ -462,5 +537,17 @@ def _offset_line(source: str, off: Offset) -> MeasuredResult:
 
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:
-    """A :class:`Report` of the ``measured`` lines alone."""
+    """A :class:`Report` of the ``measured`` lines alone.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+    source : str, optional
+        The report's source, default the log's path.
+
+    Returns
+    -------
+    Report
+    """
     return Report(source or str(mp.log.path), mp.n, list(check_measured(mp)))

@@ -34,7 +34,18 @@ BY_CONSTRUCTION = ("every vector is the file's b and R, or derived from them by 
 
 
 def is_foreign(path: str | os.PathLike[str]) -> bool:
-    """True when ``path`` holds a foreign log (or is no rotframes log at all)."""
+    """Whether ``path`` holds a foreign log (or is no rotframes log at all).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A file or folder.
+
+    Returns
+    -------
+    bool
+        False for rotframes' own .rrd and .mcap logs.
+    """
     from .detect import detect
     from .read import FORMATS
 
@@ -63,7 +74,30 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
               imu_frame: str | None = None) -> Selection:
-    """A :class:`Selection` from options (``gravity``/``lever_arm`` as "X,Y,Z" or (3,))."""
+    """A :class:`Selection` from options.
+
+    Parameters
+    ----------
+    pose : str, optional
+        A topic, a stream's source, or ``PARENT:CHILD``.
+    imu : str, optional
+        The IMU topic.
+    gravity : str or (3,) float, optional
+        g in S, m/s², as "X,Y,Z" or three numbers.
+    lever_arm : str or (3,) float, optional
+        The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
+    imu_frame : str, optional
+        The IMU's frame id.
+
+    Returns
+    -------
+    Selection
+
+    Raises
+    ------
+    ParameterError
+        A vector that is not three finite numbers.
+    """
     from .mapping import Selection
 
     g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
@@ -77,7 +111,13 @@ def selection(pose: str | None = None, imu: str | None = None,
 
 
 def add_options(p: argparse.ArgumentParser) -> None:
-    """The options that select what a foreign log maps to."""
+    """Add the options that select what a foreign log maps to (``--pose``, ``--imu``, ...).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        A subcommand's parser.
+    """
     g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
     g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
                    help="the pose to map (S = its parent frame, S' = its child)")
@@ -91,13 +131,26 @@ def add_options(p: argparse.ArgumentParser) -> None:
 
 
 def selection_of(args: argparse.Namespace) -> Selection:
+    """The :class:`Selection` of parsed command-line options (:func:`add_options`)."""
     return selection(getattr(args, "pose", None), getattr(args, "imu", None),
                      getattr(args, "gravity", None), getattr(args, "lever_arm", None),
                      getattr(args, "imu_frame", None))
 
 
 def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
-    """Read and map a foreign file."""
+    """Read and map a foreign file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The foreign log.
+    sel : Selection, optional
+        What to map.
+
+    Returns
+    -------
+    Mapped
+    """
     from .mapping import map_log
     from .read import read_foreign
 
@@ -109,9 +162,20 @@ def _name(text: str) -> str:
 
 
 def with_measured(mp: Mapped) -> Run:
-    """The mapped Run with each measured series beside its derived counterpart, as scalars
-    ``measured_<source>_<x|y|z>`` and ``derived_<source>_<x|y|z>`` at the pose's stamps (a
-    stream stamped apart is interpolated linearly to them, as the provenance says)."""
+    """The mapped Run with each measured series beside its derived counterpart.
+
+    Scalars ``measured_<source>_<x|y|z>`` and ``derived_<source>_<x|y|z>`` at the pose's stamps
+    (a stream stamped apart is interpolated linearly to them, as the provenance says).
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+
+    Returns
+    -------
+    Run
+    """
     from rotframes.run import Run
 
     from .measured import accel_readings, angular_readings, gyro_readings, linear_readings
@@ -156,14 +220,41 @@ def with_measured(mp: Mapped) -> Run:
 
 
 def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
-    """``rotframes.load`` of a foreign file: the mapped Run (measured series as scalars)."""
+    """``rotframes.load`` of a foreign file: the mapped Run (measured series as scalars).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The foreign log.
+    **sel
+        The options of :func:`selection`.
+
+    Returns
+    -------
+    Run
+    """
     return with_measured(map_file(path, selection(**sel)))
 
 
 def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
                   jobs: int | None = None) -> Report:
-    """The ``measured`` lines of a foreign file (the native checks hold by construction
-    there, :data:`BY_CONSTRUCTION`; ``jobs`` is accepted for the native signature)."""
+    """The ``measured`` lines of a foreign file.
+
+    The native checks hold by construction there (:data:`BY_CONSTRUCTION`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The foreign log.
+    sel : Selection, optional
+        What to map.
+    jobs : int, optional
+        Accepted for the native signature, unused.
+
+    Returns
+    -------
+    Report
+    """
     from rotframes.replay.checks import CheckResult, Report
 
     from .measured import check_measured
@@ -176,6 +267,8 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
 
 
 def provenance_lines(run: Run) -> list[str]:
+    """The ``provenance:`` lines of a mapped Run: each ``meta["provenance"]`` entry and each
+    stamp issue, or [] for a Run without provenance."""
     prov = run.meta.get("provenance") or {}
     lines = [f"  {k}: {v}" for k, v in prov.items()]
     issues = run.meta.get("stamp_issues") or []

@@ -71,7 +71,18 @@ _COMPONENTS = {"vec3": ("x", "y", "z"), "quat": ("x", "y", "z", "w")}
 
 
 def normalise_type(name: str) -> str:
-    """``pkg/Type`` or ``pkg/msg/Type`` → ``pkg/msg/Type``."""
+    """A ROS message type name in its ``pkg/msg/Type`` form.
+
+    Parameters
+    ----------
+    name : str
+        ``pkg/Type`` or ``pkg/msg/Type``.
+
+    Returns
+    -------
+    str
+        ``pkg/msg/Type``.
+    """
     parts = name.split("/")
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
 
@@ -106,6 +117,17 @@ def part_from_objects(msgtype: str, msgs: Sequence[Any]) -> Part:
     """A :class:`Part` from messages decoded by a library (mcap_ros2 or rosbags objects).
 
     For ``TFMessage`` each row is one transform of ``msg.transforms``.
+
+    Parameters
+    ----------
+    msgtype : str
+        A type of :data:`TYPES`.
+    msgs : sequence of object
+        The decoded messages.
+
+    Returns
+    -------
+    Part
     """
     if msgtype == TF_MESSAGE:
         msgs = [tr for m in msgs for tr in m.transforms]
@@ -245,7 +267,7 @@ class TopicStreams:
 
 
 def is_static_topic(topic: str) -> bool:
-    """``/tf_static`` (or any topic named ``…tf_static``) carries fixed transforms."""
+    """Whether ``topic`` carries fixed transforms (``/tf_static``, any ``…tf_static``)."""
     return topic.rstrip("/").endswith("tf_static")
 
 
@@ -256,6 +278,20 @@ def streams_of(topic: str, msgtype: str, parts: Iterable[Part]) -> TopicStreams:
     child is the topic name (Foxglove PosesInFrame: ``topic[i]`` for its i-th pose, from a
     ``child_frame_id`` string column).  An IMU field whose covariance[0] is −1 in every message
     (REP 145: "no data") is None.
+
+    Parameters
+    ----------
+    topic : str
+        The topic name.
+    msgtype : str
+        Its type, normalised (:func:`normalise_type`).
+    parts : iterable of Part
+        Its decoded messages, in file order.
+
+    Returns
+    -------
+    TopicStreams
+        Pose, twist, IMU or transform streams, float64 with int64 ns stamps.
     """
     plist = [p for p in parts if len(p)]
     out = TopicStreams()

@@ -51,7 +51,18 @@ def _edges(log: ForeignLog) -> list[_Edge]:
 
 
 def known_frames(log: ForeignLog) -> list[str]:
-    """Every frame id that a transform edge of ``log`` names, sorted."""
+    """Every frame id that a transform edge of ``log`` names.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+
+    Returns
+    -------
+    list of str
+        Sorted.
+    """
     return sorted({f for e in _edges(log) for f in (e.parent, e.child)})
 
 
@@ -123,6 +134,19 @@ def _describe(chain: list[tuple[_Edge, bool]]) -> str:
 def static_between(log: ForeignLog, parent: str, child: str) -> StaticTransform:
     """The fixed transform of ``child`` in ``parent`` composed from static edges only.
 
+    Parameters
+    ----------
+    log : ForeignLog
+        The log with its transform edges.
+    parent, child : str
+        Frame ids.
+
+    Returns
+    -------
+    StaticTransform
+        ``translation`` (3,) float64 in parent components, m; ``quat_xyzw`` (4,) float64,
+        child -> parent.
+
     Raises
     ------
     FileFormatError
@@ -145,12 +169,19 @@ def static_between(log: ForeignLog, parent: str, child: str) -> StaticTransform:
 def pose_between(log: ForeignLog, parent: str, child: str) -> PoseStream:
     """Poses of ``child`` in ``parent`` composed along the transform tree.
 
+    Parameters
+    ----------
+    log : ForeignLog
+        The log with its transform edges.
+    parent, child : str
+        Frame ids.
+
     Returns
     -------
     PoseStream
         At the stamps of the fastest dynamic edge that every dynamic edge covers: ``t_ns``
-        (M,) int64, ``position`` (M, 3), ``quat_xyzw`` (M, 4).  A chain of one dynamic edge
-        walked forwards is returned with that edge's own arrays (copies).
+        (M,) int64, ``position`` (M, 3) float64, ``quat_xyzw`` (M, 4) float64.  A chain of
+        one dynamic edge walked forwards is returned with that edge's own arrays (copies).
 
     Raises
     ------

@@ -95,6 +95,23 @@ def evaluate(expr: str, names: Mapping[str, Any]) -> Val:
     caller judges non-finite values), and the expression's length and nesting are bounded
     (:data:`MAX_LENGTH`, :data:`MAX_DEPTH`), so no expression can raise anything but
     :class:`ExpressionError`, or run long.
+
+    Parameters
+    ----------
+    expr : str
+        The expression (the language of docs/checks.md).
+    names : Mapping of str to array or float
+        Catalogue vectors (N, 3), ``R`` (N, 3, 3), scalars (N,), parameters.
+
+    Returns
+    -------
+    value, magnitude : ndarray or float
+        The value and its elementwise magnitude bound.
+
+    Raises
+    ------
+    ExpressionError
+        An unknown name, an unsupported construct, or an expression too long or too deep.
     """
     if not isinstance(expr, str):
         raise ExpressionError(f"expression {expr!r} is not a string")

@@ -152,8 +152,25 @@ def _no_steps(path: Path, state: ScanState) -> FileFormatError:
 
 
 def read_mcap(path: str | Path) -> Loaded:
-    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, saying how complete
-    the file was (:class:`~rotframes.replay.loaded.Loaded`, decoder "fast" or "protobuf")."""
+    """Load an MCAP log into a Run (strict=False) bit-exact as recorded.
+
+    The result says how complete the file was (:class:`~rotframes.replay.loaded.Loaded`,
+    decoder "fast" or "protobuf").
+
+    Parameters
+    ----------
+    path : str or Path
+        An MCAP log (or ``.mcap.part``).
+
+    Returns
+    -------
+    Loaded
+
+    Raises
+    ------
+    FileFormatError
+        Any failure, one line naming the file.
+    """
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
@@ -197,6 +214,25 @@ def iter_mcap_windows(path: str | Path, size: int,
     whole by the official decoder and then sliced.  An interrupted recording yields what
     its finished chunks hold, then a ``RecoveredWarning`` saying how many steps -- or, when
     ``report`` is given, fills it with the read's info (that of :func:`read_mcap`) instead.
+
+    Parameters
+    ----------
+    path : str or Path
+        An MCAP log (or ``.mcap.part``).
+    size : int
+        Samples per window.
+    report : dict, optional
+        Filled with the read's info instead of warning.
+
+    Yields
+    ------
+    Run
+        The next window.
+
+    Raises
+    ------
+    FileFormatError
+        Any failure, one line naming the file.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")

@@ -124,7 +124,26 @@ def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
 
     The info is that of :func:`~rotframes.replay.mcap.read_mcap`: ``complete`` (the file
     has its summary and holds every step its metadata announces), ``steps``,
-    ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends)."""
+    ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends).
+
+    Parameters
+    ----------
+    path : Path
+        An MCAP log with a ``/rotframes/state`` channel.
+
+    Returns
+    -------
+    columns : dict
+        ``t`` (N,) float64, ``R`` (N, 3, 3) float64, ``vectors`` and ``vectors_Sp`` (name ->
+        (N, 3) float64), ``scalars`` (name -> (N,) float64), ``meta``.
+    info : dict
+        As above.
+
+    Raises
+    ------
+    FileFormatError
+        One line naming the file.
+    """
     try:
         with open(path, "rb") as f:
             state = validate_file(path, f)

@@ -56,6 +56,18 @@ def prefetched(items: Iterator[T], depth: int) -> Iterator[T]:
     An exception raised by ``items`` is re-raised here at the point where it happened in
     the sequence; when the caller stops early (break, error, close) the worker is told to
     stop and joined before this generator returns, so the stream it reads can be closed.
+
+    Parameters
+    ----------
+    items : iterator
+        The sequence to run ahead.
+    depth : int
+        Items at most ahead of the caller.
+
+    Yields
+    ------
+    object
+        The items, in order.
     """
     q: queue.Queue[Any] = queue.Queue(maxsize=depth)
     stop = threading.Event()
@@ -400,20 +412,50 @@ class FastScan:
 
 
 def chunk_data(path: Path, compression: str, data: bytes, size: int) -> bytes:
-    """The records of a Chunk (as the mcap library's ``Chunk`` record gives them),
-    decompressed into at most its declared ``size`` (the library's own ``breakup_chunk``
-    decompresses without a bound); :class:`FileFormatError` when they do not fit."""
+    """The records of a Chunk, decompressed into at most its declared ``size``.
+
+    As the mcap library's ``Chunk`` record gives them (the library's own ``breakup_chunk``
+    decompresses without a bound); :class:`FileFormatError` when they do not fit.
+
+    Parameters
+    ----------
+    path : Path
+        The file, for the message.
+    compression : str
+        ``""``, ``"lz4"`` or ``"zstd"``.
+    data : bytes
+        The compressed records.
+    size : int
+        Their declared uncompressed size, bytes.
+
+    Returns
+    -------
+    bytes
+    """
     body = struct.pack("<QQQI", 0, 0, size, 0) + struct.pack("<I", len(compression)) + \
         compression.encode() + struct.pack("<Q", len(data)) + data
     return FastScan(path, None)._decompress(body, 0, any_compression=True)
 
 
 def validate_file(path: Path, stream: BinaryIO) -> ScanState:
-    """One pass over every record of an MCAP file for the generic path, before the mcap
-    library reads it: every chunk decompressed into at most its declared size (the library
+    """Validate every record of an MCAP file for the generic path, before the library reads it.
+
+    Every chunk decompressed into at most its declared size (the library
     would decompress without a bound) and CRC-checked, the data section CRC in DataEnd and
     the summary CRC checked.  Returns a state whose ``complete`` says whether the file has
-    its summary and ``ended`` how a cut file ends; raises :class:`FileFormatError`."""
+    its summary and ``ended`` how a cut file ends; raises :class:`FileFormatError`.
+
+    Parameters
+    ----------
+    path : Path
+        The file, for the message.
+    stream : BinaryIO
+        It, open at its start.
+
+    Returns
+    -------
+    ScanState
+    """
     scan = FastScan(path, stream)
     try:
         for opcode, body, offset in scan._records():

@@ -354,7 +354,22 @@ def _blocks_end(path: str, store: Any, width: int) -> int:
 
 
 def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:
-    """The recording's header (rows, meta, packed columns) without reading its data."""
+    """The recording's header (rows, meta, packed columns) without reading its data.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd.
+
+    Returns
+    -------
+    RrdHeader
+
+    Raises
+    ------
+    FileFormatError
+        Not a readable rotframes recording; one line naming the file.
+    """
     path = os.fspath(path)
     with _Source(path) as source:
         return _header_from(path, source)
@@ -535,6 +550,16 @@ def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
     ``message`` "recovered k of N steps").
     A value that disagrees with its block checksum (a flipped byte) and a file with nothing
     to recover raise :class:`FileFormatError`, one line naming the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd or .rrd.part.
+
+    Returns
+    -------
+    Loaded
+        The Run and how much of the file it holds.
     """
     path = os.fspath(path)
     with _Source(path) as source:
@@ -568,6 +593,15 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
     use :func:`iter_rrd_windows`, for an interrupted recording :func:`read_rrd_report`.
     Raises :class:`FileFormatError` (one line, naming the file) for a missing, foreign,
     truncated, unfinished, corrupt or other-schema file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A complete rotframes .rrd.
+
+    Returns
+    -------
+    Run
     """
     loaded = read_rrd_report(path)
     if not loaded.complete:
@@ -577,8 +611,9 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
 
 def iter_rrd_windows(path: str | os.PathLike[str], size: int,
                      report: dict[str, Any] | None = None) -> Iterator[Run]:
-    """Consecutive Runs of ``size`` samples (the last one shorter) covering the recording,
-    for bounded-memory checks of logs larger than RAM.
+    """Consecutive Runs of ``size`` samples (the last one shorter) covering the recording.
+
+    For bounded-memory checks of logs larger than RAM.
 
     Chunks are streamed lazily in file order; a window is yielded as soon as every float64
     entity has delivered its samples.  Memory is bounded by ``size`` plus the spread of the
@@ -589,6 +624,25 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int,
     samples :func:`read_rrd_report` recovers) and a ``RecoveredWarning`` saying how many,
     or, when ``report`` is given, fills it with the read's info (that of
     :func:`read_rrd_report`) instead.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd or .rrd.part.
+    size : int
+        Samples per window.
+    report : dict, optional
+        Filled with the read's info instead of warning.
+
+    Yields
+    ------
+    Run
+        The next window.
+
+    Raises
+    ------
+    FileFormatError
+        A damaged file; one line naming it.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")

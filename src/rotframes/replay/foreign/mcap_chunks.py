@@ -157,6 +157,18 @@ def scan_mcap(path: str | os.PathLike[str], on_batch: Callable[[Batch, McapConte
     messages).  Raises :class:`FileFormatError` on anything that is not a complete, intact
     MCAP file: wrong magic, truncation, a record longer than the file, a chunk that does
     not decompress or whose CRC differs, a data-section CRC mismatch.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The MCAP file.
+    on_batch : callable
+        ``on_batch(batch, contents)``, once per chunk, in file order.
+
+    Returns
+    -------
+    McapContents
+        Every schema and channel of the file.
     """
     path = os.fspath(path)
     contents = McapContents()

@@ -109,26 +109,59 @@ class SceneClock:
 
 
 def scene_stride(steps: int | None) -> int:
-    """Steps per SceneUpdate at least: 1 (the rate of /tf, up to :data:`SCENE_HZ`) for a log
-    of up to :data:`SCENE_MAX` steps, more for a longer one, :data:`SCENE_MIN_STRIDE` when
-    the length is not known."""
+    """Steps per SceneUpdate at least.
+
+    Parameters
+    ----------
+    steps : int or None
+        The log's length, if known.
+
+    Returns
+    -------
+    int
+        1 (the rate of /tf, up to :data:`SCENE_HZ`) for a log of up to :data:`SCENE_MAX`
+        steps, more for a longer one, :data:`SCENE_MIN_STRIDE` when the length is not known.
+    """
     if steps is None:
         return SCENE_MIN_STRIDE
     return max(1, math.ceil(steps / SCENE_MAX))
 
 
 def scene_indices(t: np.ndarray) -> np.ndarray:
-    """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`)."""
+    """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        The times of the whole series, s.
+
+    Returns
+    -------
+    (M,) int64
+        Indices of the samples with a SceneUpdate.
+    """
     t = np.asarray(t, dtype=np.float64)
     return SceneClock(scene_stride(len(t))).pick(t, 0)
 
 
 def arrow_specs(run: Run, view: str = "S",
                 scales: dict[str, views.ViewScale] | None = None) -> list[Arrow]:
-    """Display arrows of one view (``"S"`` or ``"Sp"``) for the logged quantities, at that
-    view's scale (:func:`rotframes.recorders.views.view_scales`, or ``scales`` if given:
-    r, r', b true length, every other family so that its longest arrow is a fraction of the
-    view's size)."""
+    """Display arrows of one view for the logged quantities, at that view's scale.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    view : str, optional
+        ``"S"`` or ``"Sp"``.
+    scales : dict of str to ViewScale, optional
+        Default :func:`rotframes.recorders.views.view_scales` of ``run``: r, r', b true
+        length, every other family so that its longest arrow is a fraction of the view's size.
+
+    Returns
+    -------
+    list of Arrow
+    """
     logged = set(run.names())
     if scales is None:
         scales = views.view_scales(run, views._few(run.n))
@@ -523,6 +556,19 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
 
     ``progress(done_steps, total_steps)`` is called after each encoded block.  Raises
     :class:`~rotframes.errors.RecordError` when the file cannot be written or t < 0.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or Path
+        The output file.
+    progress : callable, optional
+        ``progress(done_steps, total_steps)``.
+    chunk_size : int, optional
+        Bytes per chunk, about.
+    frames : tuple of str, optional
+        Names of S and S' in /tf and the arrows.
     """
     path = Path(path)
     _check_times(run.t, path)

@@ -91,11 +91,22 @@ DISPLAY_DENSE = 5_000
 
 
 def display_mask(steps: np.ndarray) -> np.ndarray:
-    """Which steps get the float32 display entities, by the step number alone (so that the
-    choice does not depend on the run's length or on how it arrives in blocks): step i is
-    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N
-    steps gets about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them
-    (24k for 10^6 steps), plus the last sample (at close)."""
+    """Which steps get the float32 display entities, by the step number alone.
+
+    So the choice does not depend on the run's length or on how it arrives in blocks: step i is
+    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N steps gets
+    about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them (24k for 10^6 steps), plus
+    the last sample (at close).
+
+    Parameters
+    ----------
+    steps : (M,) int64
+        Step numbers.
+
+    Returns
+    -------
+    (M,) bool
+    """
     steps = np.asarray(steps, dtype=np.int64)
     k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
     return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
@@ -103,7 +114,19 @@ def display_mask(steps: np.ndarray) -> np.ndarray:
 
 def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
     """Every k-th of n indices, k = ceil(n / max_samples), and always the last.
-    Shape (M,), M <= max_samples+1."""
+
+    Parameters
+    ----------
+    n : int
+        Samples.
+    max_samples : int, optional
+        At most this many, plus the last.
+
+    Returns
+    -------
+    (M,) int64
+        M <= max_samples + 1.
+    """
     stride = max(1, math.ceil(n / max_samples))
     idx = np.arange(0, n, stride, dtype=np.int64)
     if idx[-1] != n - 1:
@@ -112,15 +135,39 @@ def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
 
 
 def display_steps(n: int) -> np.ndarray:
-    """The steps of a recording of ``n`` samples that carry display rows."""
+    """The steps of a recording of ``n`` samples that carry display rows.
+
+    Parameters
+    ----------
+    n : int
+        Samples of the recording.
+
+    Returns
+    -------
+    (M,) int64
+        The steps of :func:`display_mask`, and the last.
+    """
     steps = np.flatnonzero(display_mask(np.arange(n)))
     return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
 def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
-    """Display scale factor of each logged vector's arrow (1 for r, r', b) in a view of
-    radius ``size`` showing every vector (:func:`rotframes.recorders.views.view_scales`
-    gives each view its own)."""
+    """Display scale factor of each logged vector's arrow in a view showing every vector.
+
+    :func:`rotframes.recorders.views.view_scales` gives each view its own.
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    size : float
+        The view's radius, m.
+
+    Returns
+    -------
+    dict of str to float
+        Name -> factor (1 for r, r', b).
+    """
     return views._family_scales(vectors, list(vectors), size)
 
 
@@ -137,10 +184,23 @@ def _arrow_start(name: str) -> str:
 
 # -- blueprint ---------------------------------------------------------------------------------
 def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
-    """The default blueprint (:func:`rotframes.recorders.views.blueprint`) of the first
-    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of ``run``, the 3D views of
-    ``frames``: the recorders pass their first block, so that the blueprint does not depend
-    on samples not yet seen."""
+    """The default blueprint of the first samples of ``run``.
+
+    :func:`rotframes.recorders.views.blueprint` of the first
+    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples: the recorders pass their first
+    block, so that the blueprint does not depend on samples not yet seen.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    frames : tuple of str, optional
+        The frames of the 3D views.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+    """
     return views.blueprint(run[:views.FIRST_BLOCK], layout=LAYOUT, frames=frames)
 
 
@@ -169,8 +229,18 @@ class _Arrow:
 
 
 def scalars_column(values: Array) -> rr.ComponentColumn:
-    """``Scalars`` column of (M, k) float64 values, k components per row, without the
-    per-call reshaping of ``Scalars.columns`` (same arrow layout, zero-copy values)."""
+    """``Scalars`` column of float64 values, k components per row.
+
+    Without the per-call reshaping of ``Scalars.columns`` (same arrow layout, zero-copy values).
+
+    Parameters
+    ----------
+    values : (M, k) float64
+
+    Returns
+    -------
+    rerun.ComponentColumn
+    """
     values = np.ascontiguousarray(values, dtype=np.float64)
     m = values.shape[0]
     k = 1 if values.ndim == 1 else int(np.prod(values.shape[1:]))
@@ -180,9 +250,20 @@ def scalars_column(values: Array) -> rr.ComponentColumn:
 
 
 def mat3x3_column(R: Array) -> rr.ComponentColumn:
-    """``Transform3D:mat3x3`` column of Rᵀ for (M, 3, 3) R, float32 display.  Rerun stores
-    matrices column-major, and Rᵀ column-major is R row-major, so R's bytes go as they are
-    (the per-row ``Mat3x3`` conversion of ``Transform3D.columns`` is slow)."""
+    """``Transform3D:mat3x3`` column of Rᵀ, float32 display.
+
+    Rerun stores matrices column-major, and Rᵀ column-major is R row-major, so R's bytes go as
+    they are (the per-row ``Mat3x3`` conversion of ``Transform3D.columns`` is slow).
+
+    Parameters
+    ----------
+    R : (M, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+
+    Returns
+    -------
+    rerun.ComponentColumn
+    """
     flat = np.ascontiguousarray(R, dtype=np.float32).reshape(-1)
     arr = pa.FixedSizeListArray.from_arrays(
         flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
@@ -588,6 +669,15 @@ def write_rrd(
     not claim to be complete (the caller renames its ``.part`` file only on success).
     Raises :class:`RecordError` when ``path`` cannot be written.  (:class:`RrdStreamWriter`
     fed one Run.)
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or os.PathLike
+        The output file.
+    progress : callable, optional
+        ``progress(done, total)``.
     """
     writer = RrdStreamWriter(path, steps=run.n, progress=progress)
     try:

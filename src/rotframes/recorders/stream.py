@@ -45,8 +45,18 @@ def _viewer_executable() -> str | None:
 
 
 def spawn_viewer(port: int = 9876) -> str:
-    """Start a Rerun viewer listening on ``port`` (unless one already is) and return the
-    gRPC URL to stream to."""
+    """Start a Rerun viewer listening on ``port`` (unless one already is).
+
+    Parameters
+    ----------
+    port : int, optional
+        The viewer's gRPC port.
+
+    Returns
+    -------
+    str
+        The gRPC URL to stream to.
+    """
     import rerun as rr
 
     probe = rr.RecordingStream("rotframes-spawn")
@@ -81,30 +91,44 @@ def _urls(connect: str | Sequence[str] | None) -> list[str]:
 class Recorder:
     """Record samples as they are computed to .rrd and/or .mcap files and live viewers.
 
+    Use as a context manager.  :meth:`append` takes a :class:`Run` of consecutive samples, or
+    the frame and the particle motion of some samples (completed into the catalogue by the
+    forward or the inverse problem, once per natural block).  On leaving the block the files are
+    finished and renamed; after an exception inside it they stay ``.part`` files (their finished
+    blocks load bit-exact) and the exception says so (a note).
+
     Parameters
     ----------
-    *paths : output files, by extension (.rrd, .mcap); each is written to ``PATH.part`` and
-        renamed when the recorder closes without an error.  None at all is allowed with a
-        live viewer.
-    spawn : open a Rerun viewer and stream to it as the blocks arrive.
-    connect : the gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
-    frames : the frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
-    frame_names : ``(parent, child)``, the names of S and S' in the MCAP's /tf and arrows
-        (default ``("S", "Sp")``; ``record --frames PARENT:CHILD``).
-    meta : the run's metadata (scenario, params, mass, ...); when None, the first block's.
-        With frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a
-        force, the fictitious forces (8.1.8).
-    steps : the total number of samples, if known: recorded for a reader's "recovered k of
-        N" and checked at close.
-    force : overwrite existing files.
-    progress : ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
-    port : the port of a viewer started by ``spawn``.
+    *paths : str or os.PathLike
+        Output files, by extension (.rrd, .mcap); each is written to ``PATH.part`` and renamed
+        when the recorder closes without an error.  None at all is allowed with a live viewer.
+    spawn : bool, optional
+        Open a Rerun viewer and stream to it as the blocks arrive.
+    connect : str or sequence of str, optional
+        The gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
+    frames : tuple of str, optional
+        The frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
+    frame_names : tuple of str, optional
+        ``(parent, child)``, the names of S and S' in the MCAP's /tf and arrows (default
+        ``("S", "Sp")``; ``record --frames PARENT:CHILD``).
+    meta : dict, optional
+        The run's metadata (scenario, params, mass, ...); when None, the first block's.  With
+        frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a force,
+        the fictitious forces (8.1.8).
+    steps : int, optional
+        The total number of samples, if known: recorded for a reader's "recovered k of N" and
+        checked at close.
+    force : bool, optional
+        Overwrite existing files.
+    progress : callable, optional
+        ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
+    port : int, optional
+        The port of a viewer started by ``spawn``.
 
-    Use as a context manager.  :meth:`append` takes a :class:`Run` of consecutive samples,
-    or the frame and the particle motion of some samples (completed into the catalogue by
-    the forward or the inverse problem, once per natural block).  On leaving the block the
-    files are finished and renamed; after an exception inside it they stay ``.part`` files
-    (their finished blocks load bit-exact) and the exception says so (a note).
+    Raises
+    ------
+    RecordError
+        A bad output path, viewer or argument, checked before anything is written.
     """
 
     def __init__(self, *paths: str | os.PathLike[str], spawn: bool = False,
@@ -181,14 +205,34 @@ class Recorder:
                scalars: Mapping[str, Any] | None = None) -> None:
         """Append the next samples.
 
-        Either ``block``, a :class:`Run` of consecutive samples (the same quantities, the
-        same meta (or none) as the first), or ``t`` (M,) with ``frame`` (R (M, 3, 3), ω,
-        ω̇, b, ∂S b, ∂S∂S b (M, 3), S components) and the particle's natural motion: ``rp``
-        (r', ∂S' r', ∂S'∂S' r') or ``r`` (r, ∂S r, ∂S∂S r), S components (M, 3); optional
-        ``L`` (M, 3) (default ``r × m v``), ``F`` (M, 3) the applied force and ``scalars``
-        name -> (M,).  A single sample may drop the leading M axis (``t`` a float, R (3, 3),
-        vectors (3,)): it is buffered and completed with its natural block (the fast path).
-        Samples must continue the time axis (t strictly increasing across blocks).
+        Either ``block``, or ``t`` with ``frame`` and the particle's natural motion (``rp`` or
+        ``r``).  A single sample may drop the leading M axis (``t`` a float, R (3, 3), vectors
+        (3,)): it is buffered and completed with its natural block (the fast path).  Samples must
+        continue the time axis (t strictly increasing across blocks).
+
+        Parameters
+        ----------
+        block : Run, optional
+            M consecutive samples: the same quantities, the same meta (or none) as the first.
+        t : (M,) float64, optional
+            Times, s.
+        frame : FrameMotion, optional
+            R (M, 3, 3), ω, ω̇, b, ∂S b, ∂S∂S b (M, 3), S components.
+        rp : ParticleMotion, optional
+            r', ∂S' r', ∂S'∂S' r', S components (M, 3).
+        r : ParticleMotion, optional
+            r, ∂S r, ∂S∂S r, S components (M, 3) (instead of ``rp``).
+        L : (M, 3) float64, optional
+            Angular momentum, default ``r × m v``.
+        F : (M, 3) float64, optional
+            The applied force, N.
+        scalars : Mapping of str to (M,) float64, optional
+            Named scalar series.
+
+        Raises
+        ------
+        RecordError
+            Samples that do not continue the recording, or a failed write.
         """
         if self._closed:
             raise RecordError("append() after the recorder was closed")
@@ -491,11 +535,28 @@ class Recorder:
 def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
                       steps_hint: int | None = None, force: bool = False,
                       progress: Progress | None = None) -> Recorded:
-    """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
-    .mcap ``path``, never holding more than one chunk in memory: a thin use of
-    :class:`Recorder` (``.part``, fsync, rename; an existing ``path`` needs ``force``;
-    ``steps_hint``, the total if known, is recorded and checked).  The log loads equal to
-    :func:`~rotframes.recorders.mcap.write_mcap` of the concatenated Run.
+    """Write consecutive Runs (one recording, made slice by slice) to the .mcap ``path``.
+
+    Never more than one chunk in memory: a thin use of :class:`Recorder` (``.part``, fsync,
+    rename).  The log loads equal to :func:`~rotframes.recorders.mcap.write_mcap` of the
+    concatenated Run.
+
+    Parameters
+    ----------
+    chunks : iterable of Run
+        Consecutive samples.
+    path : str or os.PathLike
+        The .mcap file.
+    steps_hint : int, optional
+        The total, if known: recorded and checked.
+    force : bool, optional
+        Overwrite an existing ``path``.
+    progress : callable, optional
+        ``progress(done_steps, total_steps)``.
+
+    Returns
+    -------
+    Recorded
     """
     if Path(path).suffix == ".rrd":
         raise RecordError(f"{path}: write_mcap_chunks writes .mcap files")

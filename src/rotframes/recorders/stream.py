@@ -56,6 +56,11 @@ def spawn_viewer(port: int = 9876) -> str:
     -------
     str
         The gRPC URL to stream to.
+
+    Raises
+    ------
+    RecordError
+        The viewer cannot be started.
     """
     import rerun as rr
 
@@ -232,7 +237,9 @@ class Recorder:
         Raises
         ------
         RecordError
-            Samples that do not continue the recording, or a failed write.
+            After close, or neither a Run nor the frame and particle motion.
+        RunValidationError
+            Samples that do not match the first block or do not continue the time axis.
         """
         if self._closed:
             raise RecordError("append() after the recorder was closed")

@@ -1,24 +1,8 @@
 """A foreign log mapped onto the catalogue: S = the pose's parent frame, S' = its child.
 
-- ``b`` is the file's positions exactly (the child origin in parent components, (6.1));
-  ``R = Rot(q)ᵀ`` from its quaternions (rows of R are e'_n in S components, (1.1.2));
-  ``t`` is float64 seconds since the first kept stamp, ``stamp = stamp_origin_ns +
-  round(t·1e9)`` recovering the exact nanoseconds (``meta["stamp_origin_ns"]``).
-- ``ḃ_S``, ``b̈_S`` are derivatives of the cubic smoothing spline of b, λ chosen by GCV
-  (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
-  components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
-  of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
-  (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (not scipy's RotationSpline, which
-  interpolates the noise: docs/performance.md).
-- the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
-  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
-  vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit
-  mass (``meta["mass"] = 1``).
-
-Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
-split the series into segments, each smoothed on its own (never differentiated across); all
-of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
-``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
+b and R are the file's poses exactly; their derivatives come from smoothing splines
+(:mod:`.smoothing`), the particle is the IMU point or O', the rest follows from
+:func:`rotframes.kinematics.forward` (details: :func:`map_log`).
 """
 
 from __future__ import annotations
@@ -498,6 +482,28 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     -------
     Mapped
         The Run at the kept pose stamps, the segments' fits and the measured streams.
+
+    Notes
+    -----
+    - ``b`` is the file's positions exactly (the child origin in parent components, (6.1));
+      ``R = Rot(q)ᵀ`` from its quaternions (rows of R are e'_n in S components, (1.1.2));
+      ``t`` is float64 seconds since the first kept stamp, ``stamp = stamp_origin_ns +
+      round(t·1e9)`` recovering the exact nanoseconds (``meta["stamp_origin_ns"]``).
+    - ``ḃ_S``, ``b̈_S`` are derivatives of the cubic smoothing spline of b, λ chosen by GCV
+      (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
+      components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
+      of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
+      (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (not scipy's RotationSpline, which
+      interpolates the noise: docs/performance.md).
+    - the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
+      ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
+      vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit
+      mass (``meta["mass"] = 1``).
+
+    Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
+    split the series into segments, each smoothed on its own (never differentiated across); all
+    of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
+    ``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
     """
     keep_freed_memory()
     sel = sel or Selection()

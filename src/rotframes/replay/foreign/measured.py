@@ -1,27 +1,8 @@
 """The ``measured`` checks: every measured vector of a foreign log against the same quantity
 derived from its pose (:mod:`.mapping`), with a tolerance from the data's own noise.
 
-Each measured vector is compared at its own stamps with its *claimed* reading:
-
-- an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
-  frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
-- an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
-  ``f = a − g`` at the IMU point in IMU axes (REP 145), with
-  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
-
-Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
-measured series' own white noise (from its second differences, robustly: median of the
-squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
-pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
-bootstrap draw, fitted with the same λ).  No float64 rounding enters.
-
-Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
-the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
-one that fits best is named, with how much better or worse it fits.  For an IMU (a stream
-stamped apart from the pose) the time offset is estimated (the least-squares gyro residual over a
-grid of shifts, then a bounded scalar minimisation of the least-squares residual,
-sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias and scale
-are fitted (least squares) and reported; the bias is removed before judging.
+What each reading claims, the tolerance and the diagnosis: docs/checks.md, "6. measured";
+the method is in :func:`check_vector`'s notes.
 """
 
 from __future__ import annotations
@@ -352,6 +333,30 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     -------
     MeasuredResult
         RMS residual against :data:`K_NOISE` · sqrt(σ_m² + σ_d²), the diagnosis and figures.
+
+    Notes
+    -----
+    Each measured vector is compared at its own stamps with its *claimed* reading:
+
+    - an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
+      frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
+    - an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
+      ``f = a − g`` at the IMU point in IMU axes (REP 145), with
+      ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
+
+    Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
+    measured series' own white noise (from its second differences, robustly: median of the
+    squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
+    pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
+    bootstrap draw, fitted with the same λ).  No float64 rounding enters.
+
+    Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
+    the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
+    one that fits best is named, with how much better or worse it fits.  For an IMU (a
+    stream stamped apart from the pose) the time offset is estimated (the least-squares gyro
+    residual over a grid of shifts, then a bounded scalar minimisation of the least-squares
+    residual, sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias
+    and scale are fitted (least squares) and reported; the bias is removed before judging.
     """
     claimed = readings[0]
     res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,

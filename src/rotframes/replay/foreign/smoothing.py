@@ -1,25 +1,8 @@
 """Cubic smoothing splines of sampled vectors, with the smoothing chosen from the data (GCV).
 
-The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
-``Σ_i |y_i − g(t_i)|² + λ ∫ |g''(t)|² dt``; it is the natural cubic spline whose values
-``g_i`` and second derivatives ``γ_i`` at the knots solve Reinsch's banded system
-(Green & Silverman, *Nonparametric Regression and GLMs*, 1994, §2.3.3)::
-
-    (R + λ QᵀQ) γ = Qᵀ y,    g = y − λ Q γ,
-
-with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
-spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
-:func:`scipy.linalg.solveh_banded` call for every component at once (faster by orders of
-magnitude: docs/performance.md).
-
-λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
-vector (one λ for its components, whose noise is alike), the trace of the hat matrix from
-Hutchinson's estimator with fixed probes (so the score is a smooth function of λ); on a long
-series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
-is in physical units (a bandwidth), is the median of theirs.
-
-Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
-time within the knots).
+Reinsch's banded system (Green & Silverman 1994, §2.3.3), solved for every component at once,
+λ by generalised cross-validation; the equations are in :func:`smooth`'s notes, why not
+:func:`scipy.interpolate.make_smoothing_spline` in docs/performance.md.
 """
 
 from __future__ import annotations
@@ -248,6 +231,29 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
     -------
     SmoothFit
         Values and first two derivatives at the knots, λ, bandwidth and noise level.
+
+    Notes
+    -----
+    The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
+    ``Σ_i |y_i − g(t_i)|² + λ ∫ |g''(t)|² dt``; it is the natural cubic spline whose values
+    ``g_i`` and second derivatives ``γ_i`` at the knots solve Reinsch's banded system
+    (Green & Silverman, *Nonparametric Regression and GLMs*, 1994, §2.3.3)::
+
+        (R + λ QᵀQ) γ = Qᵀ y,    g = y − λ Q γ,
+
+    with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
+    spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
+    :func:`scipy.linalg.solveh_banded` call for every component at once (faster by orders of
+    magnitude: docs/performance.md).
+
+    λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
+    vector (one λ for its components, whose noise is alike), the trace of the hat matrix from
+    Hutchinson's estimator with fixed probes (so the score is a smooth function of λ); on a long
+    series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
+    is in physical units (a bandwidth), is the median of theirs.
+
+    Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
+    time within the knots).
     """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)

@@ -1,17 +1,8 @@
 """Compose a transform chain of a :class:`ForeignLog` (``/tf`` + ``/tf_static``).
 
-The transforms form a tree of frames; :func:`pose_between` walks it from ``parent`` to
-``child`` in either direction along each edge (an edge walked from child to parent is
-inverted), and composes
-
-    T_parent_child = T_1 ∘ T_2 ∘ … ,   p = p_1 + R_1 p_2,   R = R_1 R_2,
-
-with ``R`` the child → parent rotation of each quaternion (``v_parent = R v_child``).  The
-dynamic edges are evaluated at the stamps of the fastest one (most samples per second),
-restricted to the span every dynamic edge covers: no extrapolation.  The fastest edge's own
-samples are used as they are; the others are interpolated, rotation by
-:class:`scipy.spatial.transform.Slerp`, translation linearly.  Times are float64 seconds
-relative to the first stamp of the base edge, from the exact int64 stamps.
+:func:`pose_between` walks the tree of frames from ``parent`` to ``child`` and composes the
+edges at the stamps of the fastest dynamic one (no extrapolation); :func:`static_between`
+composes fixed edges only.
 """
 
 from __future__ import annotations
@@ -189,6 +180,21 @@ def pose_between(log: ForeignLog, parent: str, child: str) -> PoseStream:
         One line: no such chain (naming the frames the log knows), only static edges on it
         (see :func:`static_between`), dynamic edges that never overlap in time, or an
         interpolated edge whose stamps do not increase.
+
+    Notes
+    -----
+    The transforms form a tree of frames; :func:`pose_between` walks it from ``parent`` to
+    ``child`` in either direction along each edge (an edge walked from child to parent is
+    inverted), and composes
+
+        T_parent_child = T_1 ∘ T_2 ∘ … ,   p = p_1 + R_1 p_2,   R = R_1 R_2,
+
+    with ``R`` the child → parent rotation of each quaternion (``v_parent = R v_child``).  The
+    dynamic edges are evaluated at the stamps of the fastest one (most samples per second),
+    restricted to the span every dynamic edge covers: no extrapolation.  The fastest edge's own
+    samples are used as they are; the others are interpolated, rotation by
+    :class:`scipy.spatial.transform.Slerp`, translation linearly.  Times are float64 seconds
+    relative to the first stamp of the base edge, from the exact int64 stamps.
     """
     chain = _chain(log, parent, child)
     dyn = [e.dynamic for e, _f in chain if e.dynamic is not None]

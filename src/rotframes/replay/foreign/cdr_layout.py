@@ -1,17 +1,8 @@
 """Numpy fast path: many CDR messages of one fixed layout read at once.
 
-A ROS 2 message of a type in :data:`~.ros_messages.TYPES` (Odometry, Imu, PoseStamped, …)
-whose frame-id strings do not change from message to message has the same byte layout in
-every message: same length, same string bytes, each float64 at the same offset.  A
-:class:`Layout` is computed from one reference payload (little-endian CDR: 4-byte
-encapsulation header ``00 01 00 00``, then each primitive aligned to its size relative to
-the end of that header, XCDR1 as every ROS 2 distribution writes it); a set of messages is
-read with it only after checking that every message has the reference's length and the
-reference's bytes in the encapsulation header and string region.  The float64 fields are
-then the bytes at fixed offsets of every message, viewed as ``<f8`` in one numpy
-operation, which gives the library decoder's values bit for bit (``struct``'s ``<d`` and
-numpy's ``<f8`` are the same IEEE-754 reinterpretation).  Anything else returns None and
-the caller decodes with the library.
+A message whose frame-id strings do not change has the same byte layout in every message;
+a :class:`Layout` from one reference payload reads them all with one numpy view, bit for bit
+the library decoder's values.  Anything else returns None and the caller uses the library.
 """
 
 from __future__ import annotations
@@ -39,6 +30,21 @@ class Layout:
     reference : the reference payload.
     offsets : field path → (payload offset, float64 count), for the wanted fields.
     strings : field path → the decoded string (``header.frame_id``, ``child_frame_id``).
+
+    Notes
+    -----
+    A ROS 2 message of a type in :data:`~.ros_messages.TYPES` (Odometry, Imu, PoseStamped, …)
+    whose frame-id strings do not change from message to message has the same byte layout in
+    every message: same length, same string bytes, each float64 at the same offset.  A
+    :class:`Layout` is computed from one reference payload (little-endian CDR: 4-byte
+    encapsulation header ``00 01 00 00``, then each primitive aligned to its size relative to
+    the end of that header, XCDR1 as every ROS 2 distribution writes it); a set of messages is
+    read with it only after checking that every message has the reference's length and the
+    reference's bytes in the encapsulation header and string region.  The float64 fields are
+    then the bytes at fixed offsets of every message, viewed as ``<f8`` in one numpy
+    operation, which gives the library decoder's values bit for bit (``struct``'s ``<d`` and
+    numpy's ``<f8`` are the same IEEE-754 reinterpretation).  Anything else returns None and
+    the caller decodes with the library.
     """
 
     length: int

@@ -1,18 +1,7 @@
 """EuRoC MAV CSV files: ground truth (``state_groundtruth_estimate0``) and IMU (``imu0``).
 
-Ground truth columns (any order, found by name; units in brackets are ignored)::
-
-    #timestamp, p_RS_R_x, p_RS_R_y, p_RS_R_z, q_RS_w, q_RS_x, q_RS_y, q_RS_z,
-    v_RS_R_x, v_RS_R_y, v_RS_R_z, b_w_RS_S_x, …, b_a_RS_S_x, …
-
-``p_RS_R`` is the body/sensor frame S's origin in the reference frame R (b in S = R
-components), ``q_RS`` (scalar first in the file, reordered to x, y, z, w) rotates S
-components into R components, ``v_RS_R`` is ∂R b in R components (a TwistStream with
-``frame = "R"``, no angular part), the biases ``b_w_RS_S``, ``b_a_RS_S`` go to
-``ForeignLog.extras``.  IMU columns ``w_RS_S_*`` (rad/s) and ``a_RS_S_*`` (m/s², specific
-force) are in S axes: an ImuStream with ``frame = "S"``.  Stamps are integer nanoseconds,
-parsed as int64 (never through a float).  A file without a header line is read in the
-standard column order (17 or 7 columns).
+Columns found by name (or the standard order without a header), stamps parsed as int64 ns,
+never through a float; the columns and frames are in :func:`read_euroc`'s notes.
 """
 
 from __future__ import annotations
@@ -155,6 +144,22 @@ def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     -------
     ForeignLog
         The streams of :func:`read_groundtruth` and/or :func:`read_imu`.
+
+    Notes
+    -----
+    Ground truth columns (any order, found by name; units in brackets are ignored)::
+
+        #timestamp, p_RS_R_x, p_RS_R_y, p_RS_R_z, q_RS_w, q_RS_x, q_RS_y, q_RS_z,
+        v_RS_R_x, v_RS_R_y, v_RS_R_z, b_w_RS_S_x, …, b_a_RS_S_x, …
+
+    ``p_RS_R`` is the body/sensor frame S's origin in the reference frame R (b in S = R
+    components), ``q_RS`` (scalar first in the file, reordered to x, y, z, w) rotates S
+    components into R components, ``v_RS_R`` is ∂R b in R components (a TwistStream with
+    ``frame = "R"``, no angular part), the biases ``b_w_RS_S``, ``b_a_RS_S`` go to
+    ``ForeignLog.extras``.  IMU columns ``w_RS_S_*`` (rad/s) and ``a_RS_S_*`` (m/s², specific
+    force) are in S axes: an ImuStream with ``frame = "S"``.  Stamps are integer nanoseconds,
+    parsed as int64 (never through a float).  A file without a header line is read in the
+    standard column order (17 or 7 columns).
     """
     path = os.fspath(path)
     if fmt == "euroc-groundtruth":

@@ -1,12 +1,7 @@
 """Foxglove topics of an MCAP file (protobuf or JSON encodings) to streams.
 
-Types: ``foxglove.FrameTransform`` and ``foxglove.FrameTransforms`` (transform edges, like
-``/tf``; on a topic named ``…tf_static`` fixed transforms), ``foxglove.PoseInFrame`` (a pose
-whose child is the topic name) and ``foxglove.PosesInFrame`` (the i-th pose's child is
-``topic[i]``).  Protobuf messages are decoded by ``mcap_protobuf``'s decoder from the
-FileDescriptorSet in the file's schema; JSON messages by :func:`json.loads`.  Stamps are the
-message's ``timestamp`` (protobuf ``seconds``/``nanos``, JSON ``sec``/``nsec``) as exact
-int64 ns; only a JSON message without one falls back to the record's log time.
+FrameTransform(s) give transform edges, PoseInFrame / PosesInFrame poses, stamped with the
+message's own ``timestamp`` as exact int64 ns (details: :class:`FoxgloveTopic`).
 """
 
 from __future__ import annotations
@@ -77,7 +72,18 @@ def _quat(q: Any) -> tuple[float, float, float, float]:
 
 
 class FoxgloveTopic:
-    """Collects one Foxglove topic's messages as :class:`Part` s."""
+    """Collects one Foxglove topic's messages as :class:`Part` s.
+
+    Notes
+    -----
+    Types: ``foxglove.FrameTransform`` and ``foxglove.FrameTransforms`` (transform edges, like
+    ``/tf``; on a topic named ``…tf_static`` fixed transforms), ``foxglove.PoseInFrame`` (a pose
+    whose child is the topic name) and ``foxglove.PosesInFrame`` (the i-th pose's child is
+    ``topic[i]``).  Protobuf messages are decoded by ``mcap_protobuf``'s decoder from the
+    FileDescriptorSet in the file's schema; JSON messages by :func:`json.loads`.  Stamps are the
+    message's ``timestamp`` (protobuf ``seconds``/``nanos``, JSON ``sec``/``nsec``) as exact
+    int64 ns; only a JSON message without one falls back to the record's log time.
+    """
 
     def __init__(self, path: str, topic: str, schema: Schema, message_encoding: str) -> None:
         self.path, self.topic, self.kind = path, topic, schema.name

@@ -1,11 +1,7 @@
 """ROS 2 topics of an MCAP file (``cdr`` messages, ``ros2msg`` schemas) to streams.
 
-Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
-that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
-the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
-``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
-else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
-message by message by ``mcap_ros2``'s decoder.
+Each supported topic is read by the numpy fast path (``cdr_layout``) when its first message
+decodes to the same bits with ``mcap_ros2``, else message by message (:class:`Ros2Topic`).
 """
 
 from __future__ import annotations
@@ -79,6 +75,15 @@ class Ros2Topic:
 
     ``decode`` turns one payload into a message object (``mcap_ros2``'s decoder, or
     rosbags' ``deserialize``); ``fast`` allows the numpy path (CDR payloads only).
+
+    Notes
+    -----
+    Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
+    that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
+    the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
+    ``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
+    else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
+    message by message by ``mcap_ros2``'s decoder.
     """
 
     def __init__(self, path: str, topic: str, msgtype: str, decode: Callable[[bytes], Any],

@@ -1,12 +1,8 @@
 """The ROS message types rotframes maps, their CDR field order, and streams from their fields.
 
-One table (:data:`TYPES`) says, for each supported type, the fields in serialisation order
-(what the numpy fast path of ``cdr_layout`` needs) and the fields wanted (vectors,
-quaternions, first covariance elements).  Both decoding paths produce the same
-:class:`Part`: per-message arrays keyed by field path, plus the frame-id strings, so the
-streams are built by one function (:func:`streams_of`) whichever path decoded them.
-
-Stamps are ``header.stamp`` as exact int64 nanoseconds, ``sec * 10**9 + nanosec``.
+One table (:data:`TYPES`) for both decoding paths, which produce the same :class:`Part`, so
+the streams are built by one function (:func:`streams_of`); stamps are ``header.stamp`` as
+exact int64 ns, ``sec * 10**9 + nanosec``.
 """
 
 from __future__ import annotations
@@ -292,6 +288,16 @@ def streams_of(topic: str, msgtype: str, parts: Iterable[Part]) -> TopicStreams:
     -------
     TopicStreams
         Pose, twist, IMU or transform streams, float64 with int64 ns stamps.
+
+    Notes
+    -----
+    One table (:data:`TYPES`) says, for each supported type, the fields in serialisation order
+    (what the numpy fast path of ``cdr_layout`` needs) and the fields wanted (vectors,
+    quaternions, first covariance elements).  Both decoding paths produce the same
+    :class:`Part`: per-message arrays keyed by field path, plus the frame-id strings, so the
+    streams are built by one function (:func:`streams_of`) whichever path decoded them.
+
+    Stamps are ``header.stamp`` as exact int64 nanoseconds, ``sec * 10**9 + nanosec``.
     """
     plist = [p for p in parts if len(p)]
     out = TopicStreams()

@@ -1,12 +1,7 @@
 """rosbag2 folders (sqlite3 ``.db3`` or ``.mcap`` storage) and ROS 1 ``.bag`` files.
 
-Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
-the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
-Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
-collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
-fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
-payloads are deserialised by rosbags message by message.  The streams are the same as for
-ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+Read with rosbags' :class:`~rosbags.highlevel.AnyReader`; rosbag2 CDR payloads take the
+numpy fast path, ROS 1 payloads rosbags' decoder (details: :func:`read_rosbag`).
 """
 
 from __future__ import annotations
@@ -94,6 +89,16 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     ------
     FileFormatError
         Not a ROS bag.
+
+    Notes
+    -----
+    Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
+    the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
+    Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
+    collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
+    fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
+    payloads are deserialised by rosbags message by message.  The streams are the same as for
+    ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
     """
     path = os.fspath(path)
     p = Path(path)

@@ -1,20 +1,8 @@
 """Typed streams read from foreign logs (ROS 2 / Foxglove MCAP, ROS bags, TUM, EuRoC).
 
-A reader turns a file into a :class:`ForeignLog`: every pose, twist and IMU stream it holds,
-as float64 arrays with the exact header stamps (int64 nanoseconds) and the provenance of
-each array (topic and field, or CSV columns).  Readers only decode: they neither sort,
-deduplicate nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``)
-reports stamps that jump, repeat or go back.
-
-Conventions, as in the files (ROS REP 103/105, scipy's quaternion order):
-
-- a pose of ``child`` in ``parent``: ``position`` is the child origin in parent components
-  (b in S components); ``quat_xyzw`` rotates child components into parent components
-  (v_parent = Rot(q) v_child), so rotframes' R = Rot(q)ᵀ (rows of R are e'_n in S).
-- a twist carries the axes it is expressed in (``frame``): Odometry twists are in the
-  child frame (REP 105), TwistStamped in its header frame.
-- an IMU's ``linear_acceleration`` is the specific force f = a − g at the IMU point, in IMU
-  axes (REP 145); ``angular_velocity`` is ω of the IMU frame in its own axes.
+Float64 arrays with the exact header stamps (int64 ns) and each array's provenance.  Readers
+only decode: they neither sort, deduplicate nor differentiate (``replay.foreign.mapping``
+does, and reports what it drops); the conventions are in :class:`ForeignLog`'s notes.
 """
 
 from __future__ import annotations
@@ -135,6 +123,24 @@ class ForeignLog:
     tf_static : fixed transforms.
     extras : named extra series with their stamps, e.g. EuRoC's gyro and accelerometer
         biases ``{"b_w_RS_S": (t_ns, (N, 3))}``.
+
+    Notes
+    -----
+    A reader turns a file into a :class:`ForeignLog`: every pose, twist and IMU stream it holds,
+    as float64 arrays with the exact header stamps (int64 nanoseconds) and the provenance of
+    each array (topic and field, or CSV columns).  Readers only decode: they neither sort,
+    deduplicate nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``)
+    reports stamps that jump, repeat or go back.
+
+    Conventions, as in the files (ROS REP 103/105, scipy's quaternion order):
+
+    - a pose of ``child`` in ``parent``: ``position`` is the child origin in parent components
+      (b in S components); ``quat_xyzw`` rotates child components into parent components
+      (v_parent = Rot(q) v_child), so rotframes' R = Rot(q)ᵀ (rows of R are e'_n in S).
+    - a twist carries the axes it is expressed in (``frame``): Odometry twists are in the
+      child frame (REP 105), TwistStamped in its header frame.
+    - an IMU's ``linear_acceleration`` is the specific force f = a − g at the IMU point, in IMU
+      axes (REP 145); ``angular_velocity`` is ω of the IMU frame in its own axes.
     """
 
     path: str

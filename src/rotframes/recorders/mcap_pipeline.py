@@ -1,9 +1,8 @@
 """Compress and write chunks on a background thread while the caller encodes the next ones.
 
-lz4 and CRC-32 release the GIL, so a second thread overlaps them with the numpy encoding
-(measured in docs/performance.md).  Every call on the
-:class:`~rotframes.recorders.mcap_file.ChunkedMcapWriter` happens on that thread, in
-submission order; at most ``depth`` chunks are in flight, and an error on the thread is
+lz4 and CRC-32 release the GIL, so this overlaps them with the encoding (docs/performance.md).
+Every call on the :class:`~rotframes.recorders.mcap_file.ChunkedMcapWriter` runs on that
+thread, in order; at most ``depth`` chunks are in flight, and an error on the thread is
 re-raised in the caller at its next call.
 """
 

@@ -1,10 +1,9 @@
 """Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of docs/formats.md, ".rrd".
 
-The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd`, which the
-reader uses too.  Float64 series go out with ``send_columns`` in blocks of :data:`BLOCK_ROWS`
-rows; display entities (float32 pictures, never data) at the steps of :func:`display_mask`,
-sized once from the first block, so a streamed recording is the one written whole
-(block sizes and other rationale: docs/performance.md).
+Entity paths, groups and properties from :mod:`rotframes.schemas.rrd` (the reader's too).
+Float64 series go out with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows; display
+entities (float32, never data) at the steps of :func:`display_mask`, sized from the first
+block, so a streamed recording is the one written whole (why: docs/performance.md).
 """
 
 from __future__ import annotations

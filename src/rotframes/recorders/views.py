@@ -1,9 +1,9 @@
-"""What the viewers show of a Run: display scales per view, view coordinates per frame, the
-scenario's story series (:func:`story_series`), top views, colours, units and the blueprint.
+"""What the viewers show of a Run: scales, view coordinates, story series and the blueprint.
 
 Display only: nothing here is data.  Both recorders, ``rotframes view`` and
-``rotframes foxglove-layout`` take their pictures from here, so the two formats look alike;
-the scales, coordinates and story series are described in docs/viewer.md.
+``rotframes foxglove-layout`` take their pictures from here (display scales per view, view
+coordinates per frame, :func:`story_series`, :func:`top_views`, colours, units), so the two
+formats look alike; docs/viewer.md describes them.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
-"""Foreign logs behind ``load``, ``check``, ``import``, ``inspect`` and ``plot``: detection,
-the selection options, mapping and the measured checks, as the API and the commands call them.
+"""Foreign logs behind ``load``, ``check``, ``import``, ``inspect`` and ``plot``.
 
-A file is foreign when its content is one of the formats the readers know (ROS 2 / Foxglove
-MCAP, rosbag2, ROS 1 bag, TUM, EuRoC); rotframes' own logs keep their native path.
+Detection, the selection options, mapping and the measured checks, as the API and the
+commands call them.  A file is foreign when its content is one of the formats the readers
+know (ROS 2 / Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC); rotframes' own logs keep their
+native path.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""The ``measured`` checks: every measured vector of a foreign log against the same quantity
-derived from its pose (:mod:`.mapping`), with a tolerance from the data's own noise.
+"""The ``measured`` checks: each measured vector of a foreign log against its pose's.
 
-What each reading claims, the tolerance and the diagnosis: docs/checks.md, "6. measured";
-the method is in :func:`check_vector`'s notes.
+Every measured vector is compared with the same quantity derived from the pose
+(:mod:`.mapping`), with a tolerance from the data's own noise.  What each reading claims, the
+tolerance and the diagnosis: docs/checks.md, "6. measured"; the method: :func:`check_vector`.
 """
 
 from __future__ import annotations

@@ -108,9 +108,21 @@ class ChunkedMcapWriter:
 
     def add_chunk(self, channel_id: int, records: np.ndarray, log_time: np.ndarray,
                   offsets: np.ndarray, crc: int | None = None) -> None:
-        """Write one lz4 Chunk of ``records`` (uint8, back-to-back Message records of
-        ``channel_id``) and its MessageIndex; ``offsets`` (n,) are each record's start;
-        ``crc``, when the caller has it, is ``zlib.crc32(records)``."""
+        """Write one lz4 Chunk of Message records and its MessageIndex.
+
+        Parameters
+        ----------
+        channel_id : int
+            The channel of every record.
+        records : (B,) uint8
+            Back-to-back Message records of ``channel_id``.
+        log_time : (n,) int64
+            Each record's log time, ns.
+        offsets : (n,) int64
+            Each record's start in ``records``, bytes.
+        crc : int, optional
+            ``zlib.crc32(records)``, when the caller has it.
+        """
         data = memoryview(np.ascontiguousarray(records)).cast("B")
         if crc is None:
             crc = zlib.crc32(data)

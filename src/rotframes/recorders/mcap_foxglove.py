@@ -48,7 +48,24 @@ def _timestamp(t_ns: Array) -> Pieces:
 
 def frame_transforms(t_ns: Array, b: Array, R: Array, parent: str = PARENT_FRAME,
                      child: str = CHILD_FRAME) -> Pieces:
-    """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child)."""
+    """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child).
+
+    Parameters
+    ----------
+    t_ns : (N,) int64
+        Timestamps, ns.
+    b : (N, 3) float64
+        O' in S components, m.
+    R : (N, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+    parent, child : str, optional
+        The frame names.
+
+    Returns
+    -------
+    Pieces
+        N encoded messages.
+    """
     q = quat_from_R(np.swapaxes(R, 1, 2))
     msg = Pieces(len(t_ns)).message(1, _timestamp(t_ns))
     msg.string(2, parent).string(3, child)
@@ -88,7 +105,18 @@ class Arrow:
 
 
 def arrow_orientation(u: Array) -> Array:
-    """(N, 4) quaternions turning +x onto the direction of (N, 3) vectors (+x for zero)."""
+    """Quaternions turning +x onto the direction of each vector (+x for zero).
+
+    Parameters
+    ----------
+    u : (N, 3) float64
+        Vectors.
+
+    Returns
+    -------
+    (N, 4) float64
+        Unit quaternions, scalar last.
+    """
     norm = np.linalg.norm(u, axis=1)
     d = np.where(norm[:, None] > 0, u / np.where(norm > 0, norm, 1)[:, None], [1.0, 0, 0])
     q = np.stack([np.zeros(len(d)), -d[:, 2], d[:, 1], 1 + d[:, 0]], axis=1)
@@ -99,11 +127,27 @@ def arrow_orientation(u: Array) -> Array:
 
 def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
                   frame_id: str = PARENT_FRAME, view: str = "S") -> Pieces:
-    """One SceneUpdate per sample: one SceneEntity per arrow, id ``<view>/<name>``, in
-    ``frame_id``, with its label as metadata and as a text at the tip.
+    """One SceneUpdate per sample: one SceneEntity per arrow, id ``<view>/<name>``.
 
-    ``vectors`` maps names to (n, 3) components, in ``frame_id``'s basis, of the sampled
-    instants.
+    In ``frame_id``, with its label as metadata and as a text at the tip.
+
+    Parameters
+    ----------
+    t_ns : (n,) int64
+        Timestamps of the sampled instants, ns.
+    vectors : dict of str to (n, 3) float64
+        Components in ``frame_id``'s basis, at display scale.
+    arrows : list of Arrow
+        What to draw (:func:`~rotframes.recorders.mcap.arrow_specs`).
+    frame_id : str, optional
+        The frame the arrows are drawn in.
+    view : str, optional
+        ``"S"`` or ``"Sp"``, the id prefix.
+
+    Returns
+    -------
+    Pieces
+        n encoded messages.
     """
     n = len(t_ns)
     stamp = _timestamp(t_ns)

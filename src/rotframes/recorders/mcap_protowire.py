@@ -24,8 +24,22 @@ _MAX_VARINT = 10
 
 
 def varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Varint bytes of (n,) non-negative integers: (n, w) uint8 padded to the longest,
-    the (n, w) valid mask and the (n,) byte counts."""
+    """Varint bytes of non-negative integers, padded to the longest.
+
+    Parameters
+    ----------
+    values : (n,) integer
+        Non-negative.
+
+    Returns
+    -------
+    data : (n, w) uint8
+        The varint bytes, padded.
+    valid : (n, w) bool
+        The mask of real bytes.
+    counts : (n,) int
+        Bytes per value.
+    """
     v = np.asarray(values).astype(np.uint64)
     shifts = 7 * np.arange(_MAX_VARINT, dtype=np.uint64)
     nbytes = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])).sum(axis=1)
@@ -136,7 +150,24 @@ class Pieces:
 
 def message_records(channel_id: int, log_time: np.ndarray, sequence: np.ndarray,
                     payload: Pieces) -> Pieces:
-    """MCAP Message records (opcode, length, channel, sequence, log/publish time, data)."""
+    """MCAP Message records (opcode, length, channel, sequence, log/publish time, data).
+
+    Parameters
+    ----------
+    channel_id : int
+        The channel of every record.
+    log_time : (n,) int64
+        Log and publish time, ns.
+    sequence : (n,) integer
+        Sequence numbers (uint32).
+    payload : Pieces
+        The n message bodies.
+
+    Returns
+    -------
+    Pieces
+        n records.
+    """
     n = payload.n
     rec = Pieces(n).raw(bytes([Opcode.MESSAGE]))
     rec.fixed(payload.lengths() + (MESSAGE_HEADER_SIZE - 9), "<u8")  # after opcode, length

@@ -495,10 +495,23 @@ _SPLIT_RGB = ((60, 150, 255), (255, 150, 40), (0, 200, 230), (60, 220, 120), (25
 
 def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
                 ) -> dict[str, Array] | None:
-    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
-    (M, 3) each: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``
-    (:func:`~rotframes.kinematics.acceleration_split`); None if a needed vector is not
-    logged."""
+    """The terms of (7.6a), S components: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+
+    Named as :data:`~rotframes.schemas.rrd.SPLIT_TERMS`, computed by
+    :func:`~rotframes.kinematics.acceleration_split`.
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    sl : slice or ndarray, optional
+        The samples to take (an index array or mask into N).
+
+    Returns
+    -------
+    dict of str to (M, 3) float64, or None
+        Each term, m/s²; None if a needed vector is not logged.
+    """
     needs = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
     if not all(n in vectors for n in needs):
         return None

@@ -40,7 +40,7 @@ LZ4_OPTIONS = {"block_linked": False}
 
 
 class ChunkedMcapWriter:
-    """Writes an MCAP file from pre-encoded single-channel chunks (see the module docstring).
+    """Writes an MCAP file from pre-encoded single-channel chunks (layout: docs/formats.md).
 
     The caller writes ``start()``, schemas, channels and metadata, then ``add_chunk`` in
     file order, then ``finish()`` (which flushes and fsyncs).  ``flush()`` pushes what has

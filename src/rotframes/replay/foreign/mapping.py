@@ -127,7 +127,7 @@ class Mapped:
 
     @property
     def run(self) -> Run:
-        """The Run: b and R of the file, the rest derived (see the module docstring)."""
+        """The Run: b and R of the file, the rest derived (see :func:`map_log`)."""
         if self._run is None:
             self._run = self._build(self)
         return self._run
@@ -469,7 +469,7 @@ def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
 
 
 def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
-    """Map a foreign log onto the catalogue (see the module docstring).
+    """Map a foreign log onto the catalogue (the method is in the Notes below).
 
     Parameters
     ----------

@@ -137,8 +137,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _PipeSafe(io.TextIOBase):
-    """stdout that, once its reader has gone (``rotframes check F | head``), drops what is
-    still printed instead of raising, so the command finishes and its exit code stands."""
+    """stdout that survives its reader going away.
+
+    stdout that, once its reader has gone (``rotframes check F | head``), drops what is still
+    printed instead of raising, so the command finishes and its exit code stands.
+    """
 
     def __init__(self, stream: Any) -> None:
         self._stream, self.closed_by_reader = stream, False

@@ -222,8 +222,11 @@ _V24 = np.dtype("V24")
 
 def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
                   t_ns: np.ndarray, step0: int) -> np.ndarray:
-    """Fill ``rec`` (records whose constant bytes and schema version are already set, one
-    per sample of ``sl``) with the samples ``sl``, which are steps ``step0 + sl``."""
+    """Fill ``rec`` with the samples ``sl`` (steps ``step0 + sl``).
+
+    Fill ``rec`` (records whose constant bytes and schema version are already set, one per
+    sample of ``sl``) with the samples ``sl``, which are steps ``step0 + sl``.
+    """
     steps = np.arange(step0 + sl.start, step0 + sl.stop, dtype=np.uint64)
     rec["sequence"] = steps & np.uint64(0xFFFFFFFF)
     rec["log_time"] = t_ns[sl]
@@ -246,8 +249,9 @@ def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
 
 
 class _RecordBuffers:
-    """A few reusable state record buffers of ``size`` records, handed back by the writer
-    thread once the chunks that view them are written.
+    """A few reusable state record buffers of ``size`` records.
+
+    Handed back by the writer thread once the chunks that view them are written.
 
     Each buffer gets its constant bytes (and the schema version) once; refilling only the
     values then saves rewriting the template and faulting in fresh pages for every chunk.

@@ -84,8 +84,11 @@ def up_frame(frame: str) -> str:
 
 
 def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
-    """One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its
-    display frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up."""
+    """One fixed FrameTransform ``frame`` → ``frame_up`` (z up for Foxglove).
+
+    One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its display
+    frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up.
+    """
     msg = Pieces(1).message(1, _timestamp(np.array([t_ns])))
     msg.string(2, frame).string(3, up_frame(frame))
     q = np.array([UP_ROTATION.get(convention, UP_ROTATION["z-up"])])
@@ -94,8 +97,11 @@ def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
 
 @dataclass(frozen=True)
 class Arrow:
-    """One arrow of the 3D scene: quantity, origin quantity (None = the frame's origin),
-    colour, display scale, label (the quantity's label and the display factor)."""
+    """One arrow of the 3D scene.
+
+    Quantity, origin quantity (None = the frame's origin), colour, display scale, label (the
+    quantity's label and the display factor).
+    """
 
     name: str
     origin: str | None

@@ -54,8 +54,11 @@ class ChunkPipeline:
         self._submit(self._writer.flush)
 
     def call(self, function: Callable[..., None], *args: Any) -> None:
-        """Queue ``function(*args)`` to run on the worker after everything queued before it
-        (e.g. handing a buffer back once the chunks that view it are written)."""
+        """Queue ``function(*args)`` to run on the worker, in order.
+
+        Queue ``function(*args)`` to run on the worker after everything queued before it (e.g.
+        handing a buffer back once the chunks that view it are written).
+        """
         self._submit(function, *args)
 
     def check(self) -> None:

@@ -171,9 +171,12 @@ def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
 
 
 def _arrow_start(name: str) -> str:
-    """Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or
-    ``P`` (the particle): r, b and L from O; r', L' and the frame rates from O';
-    velocities, accelerations and forces at the particle."""
+    """Where a vector's arrow starts: ``O``, ``Op`` or ``P``.
+
+    Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or ``P`` (the
+    particle): r, b and L from O; r', L' and the frame rates from O'; velocities, accelerations
+    and forces at the particle.
+    """
     if name in ("r", "b", "L"):
         return "O"
     if name in ("rp", "Lp") or CATALOGUE[name].kind == "frame":
@@ -270,9 +273,10 @@ def mat3x3_column(R: Array) -> rr.ComponentColumn:
 
 
 class _Writer:
-    """One recording, block by block: at the first block the properties and the static
-    parts; then each block's float64 columns, checksums and display rows; at :meth:`close`
-    the final pose, the paths and the end marker.
+    """One recording, block by block.
+
+    At the first block the properties and the static parts; then each block's float64 columns,
+    checksums and display rows; at :meth:`close` the final pose, the paths and the end marker.
 
     Nothing here depends on samples not yet seen: the display samples are chosen by their
     step number (:func:`display_mask`) and every display size is decided from the first
@@ -329,8 +333,11 @@ class _Writer:
 
     # -- static parts
     def _property(self) -> None:
-        """The ``rotframes`` property; sent again after every block with the rows so far
-        (the last one a reader sees wins), so a cut file says how many rows it holds."""
+        """The ``rotframes`` property, re-sent after every block with the rows so far.
+
+        The ``rotframes`` property; sent again after every block with the rows so far (the last
+        one a reader sees wins), so a cut file says how many rows it holds.
+        """
         L = LAYOUT
         columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
         columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
@@ -370,10 +377,13 @@ class _Writer:
         self._scene()
 
     def _scene(self) -> None:
-        """The static display parts: view coordinates and axes of S and S' (per the
-        scenario's conventions), arrow styles at each view's own scale, the styles of the
-        particle, the string, the globe and the story series (display only, radii in UI
-        points).  The paths are sent at close."""
+        """The static display parts, sent with the first block.
+
+        The static display parts: view coordinates and axes of S and S' (per the scenario's
+        conventions), arrow styles at each view's own scale, the styles of the particle, the
+        string, the globe and the story series (display only, radii in UI points). The paths are
+        sent at close.
+        """
         L = LAYOUT
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
@@ -414,8 +424,11 @@ class _Writer:
 
     # -- one block of rows
     def block(self, run: Run, step0: int) -> None:
-        """The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one
-        ``send_columns`` per float64 entity, the checksum row, the display rows."""
+        """Send the samples of ``run``, steps ``step0 ... step0 + run.n - 1``.
+
+        The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one ``send_columns`` per
+        float64 entity, the checksum row, the display rows.
+        """
         L = LAYOUT
         n = run.n
         ns = ns_from_seconds(run.t)
@@ -459,9 +472,11 @@ class _Writer:
 
     def display(self, run: Run, Sp: Mapping[str, Array], d: np.ndarray, ns: np.ndarray,
                 steps: np.ndarray, series: bool = True) -> None:
-        """Float32 display entities at the block's samples ``d`` (global ``steps``): the S'
-        pose, the particle, the arrows at each view's scale, the string, the story series
-        (``series``) and the top views."""
+        """Float32 display entities at the block's samples ``d`` (global ``steps``).
+
+        The S' pose, the particle, the arrows at each view's scale, the string, the story series
+        (``series``) and the top views.
+        """
         L, vec = LAYOUT, run.vectors
         idx = self.index(ns, steps)
         zeros = np.zeros((d.size, 3))
@@ -504,8 +519,11 @@ class _Writer:
                 self.path_top[k].append(np.asarray(points, dtype=np.float32))
 
     def close(self) -> None:
-        """The final pose (if the last sample is not a display sample), the paths (static,
-        at most :data:`PATH_POINTS` points each, float32) and the end marker."""
+        """Finish the recording: final pose, paths, end marker.
+
+        The final pose (if the last sample is not a display sample), the paths (static, at most
+        :data:`PATH_POINTS` points each, float32) and the end marker.
+        """
         if self.last is not None and self.last_shown != self.rows - 1:
             run, step0 = self.last
             Sp = {name: run.in_Sp(name)[run.n - 1:] for name in self.names}
@@ -530,8 +548,9 @@ _PATH_RGB = ((255, 200, 80), (90, 230, 255))
 
 
 class RrdStreamWriter:
-    """Writes one Rerun recording from consecutive Runs, in bounded memory, to a file
-    and/or live viewers.
+    """Writes one Rerun recording from consecutive Runs, in bounded memory.
+
+    To a file and/or live viewers.
 
     ``path``: the .rrd file written exactly there (no rename; the Recorder adds the
     ``.part`` discipline), or None; ``urls``: gRPC URLs of running viewers

@@ -77,8 +77,11 @@ _URL = re.compile(r"^rerun(\+https?)?://([^/:]+|\[[^]]+\])(?::(\d+))?(/.*)?$")
 
 
 def _urls(connect: str | Sequence[str] | None) -> list[str]:
-    """The viewers' URLs, each checked to accept a connection (a viewer that is not
-    there is an error now, not a recorder waiting for it)."""
+    """The viewers' URLs, each checked to accept a connection.
+
+    The viewers' URLs, each checked to accept a connection (a viewer that is not there is an
+    error now, not a recorder waiting for it).
+    """
     urls = [connect] if isinstance(connect, str) else list(connect or ())
     for url in urls:
         match = _URL.match(url) if isinstance(url, str) else None
@@ -354,8 +357,11 @@ class Recorder:
 
     def _one(self, t: Any, frame: FrameMotion, motion: ParticleMotion, L: Any, F: Any,
              scalars: Mapping[str, Any] | None) -> bool:
-        """The fast path of one sample like the previous ones: its arrays go straight into
-        the buffer (validated with its block); False if it is not like them."""
+        """The fast path of one sample like the previous ones.
+
+        Its arrays go straight into the buffer (validated with its block); False if it is not
+        like them.
+        """
         assert self._layout is not None
         keys = self._layout[1]
         if (L is None) == ("v:L" in self._layout[0]) or (F is None) == (
@@ -403,8 +409,11 @@ class Recorder:
         return True
 
     def _push(self, arrays: dict[str, np.ndarray], m: int) -> None:
-        """Buffer ``m`` samples up to the natural block; hand whole blocks on (without a
-        copy when a block covers one)."""
+        """Buffer ``m`` samples up to the natural block; hand whole blocks on.
+
+        Buffer ``m`` samples up to the natural block; hand whole blocks on (without a copy when
+        a block covers one).
+        """
         if m == 0:  # taken by the fast path
             return
         i = 0
@@ -432,8 +441,11 @@ class Recorder:
 
     def _build(self, arrays: Mapping[str, np.ndarray], step0: int,
                inputs_only: bool = False) -> Run:
-        """The Run of buffered samples (steps ``step0`` ...), validated; errors name the
-        sample by its step number.  ``inputs_only``: the Run of the motion inputs."""
+        """The Run of buffered samples (steps ``step0`` ...), validated.
+
+        Errors name the sample by its step number. ``inputs_only``: the Run of the motion
+        inputs.
+        """
         assert self._layout is not None and self.meta is not None
         vec = {k[2:]: v for k, v in arrays.items() if k.startswith("v:")}
         scal = {k[2:]: v for k, v in arrays.items() if k.startswith("s:")}

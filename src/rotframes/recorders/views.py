@@ -131,8 +131,11 @@ def frame_label(frame: str, convention: str) -> list[str]:
 
 
 def axis_rgb(frame: str) -> list[tuple[int, int, int]]:
-    """Axis colours: S saturated red/green/blue, S' the pale orange/lime/cyan of its arrows,
-    so that the two triads never look alike."""
+    """Axis colours of a frame's triad.
+
+    Axis colours: S saturated red/green/blue, S' the pale orange/lime/cyan of its arrows, so
+    that the two triads never look alike.
+    """
     if frame == "S":
         return [(230, 60, 60), (60, 200, 60), (70, 110, 255)]
     return [(255, 170, 90), (190, 255, 110), (110, 240, 255)]
@@ -148,8 +151,11 @@ _FORCE_RGB = {"F": (255, 230, 60), "F_frame": (170, 120, 255), "F_centrifugal": 
 
 
 def arrow_rgb(name: str) -> tuple[int, int, int]:
-    """Colour of a quantity, the same in arrows and plots: natural in S blue, natural in S'
-    orange, cross derivatives pale; positions white (r) / orange (r'), b grey, ω violet."""
+    """Colour of a quantity, the same in arrows and plots.
+
+    Natural in S blue, natural in S' orange, cross derivatives pale; positions white (r) /
+    orange (r'), b grey, ω violet.
+    """
     fixed = {"r": (235, 235, 235), "rp": (255, 200, 80), "b": (150, 150, 150),
              "omega": (200, 110, 255), "omega_dot": (240, 160, 255), "L": (80, 220, 120),
              "Lp": (170, 255, 190), **_FORCE_RGB}
@@ -191,8 +197,11 @@ def _norm_max(v: Array) -> float:
 
 
 def shown_arrows(run: Run, frame: str) -> list[str]:
-    """The arrows a 3D view shows: S: r, b, v, a (and ω, L for a rigid body); S': r', v', a',
-    ω; only those logged and not identically zero are kept by the caller's data."""
+    """The arrows a 3D view of ``frame`` shows.
+
+    The arrows a 3D view shows: S: r, b, v, a (and ω, L for a rigid body); S': r', v', a', ω;
+    only those logged and not identically zero are kept by the caller's data.
+    """
     rigid = run.meta.get("angular_momentum") == "I omega"
     if frame == "S":
         names = ["r", "b", "v_S", "a_SS", *(("omega", "L") if rigid else ())]
@@ -227,8 +236,11 @@ def _extent(points: list[Array]) -> tuple[float, np.ndarray]:
 
 def _family_scales(vectors: Mapping[str, Array], shown: list[str], size: float
                    ) -> dict[str, float]:
-    """One factor per family, from the longest arrow of it that the view shows (every logged
-    member of the family gets it, so arrows of one family stay comparable)."""
+    """One display factor per family of arrows.
+
+    One factor per family, from the longest arrow of it that the view shows (every logged member
+    of the family gets it, so arrows of one family stay comparable).
+    """
     out = dict.fromkeys(vectors, 1.0)
     for family in ARROW_FAMILIES:
         logged = [n for n in family if n in vectors]
@@ -278,8 +290,11 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
 # -- story series --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Series:
-    """One plot's series: entity path, title (with the unit), one name, colour and width per
-    component, and the (M, k) values at the display samples."""
+    """One plot's series.
+
+    Entity path, title (with the unit), one name, colour and width per component, and the (M, k)
+    values at the display samples.
+    """
 
     path: str
     title: str
@@ -312,10 +327,12 @@ def _palette(k: int) -> tuple[int, int, int]:
 
 
 def _swing_plane(rp: Array, t: Array, period: float) -> Array:
-    """Azimuth of the swing plane from north toward east, (M,) rad, unwrapped: the principal
-    axis of the horizontal positions (x north, y east) over half a swing period (one sweep
-    from side to side) around each sample (running sums; a swing plane is a line, so the
-    angle is taken mod π).  Within half a period of the ends the window is cut short."""
+    """Azimuth of the swing plane from north toward east, (M,) rad, unwrapped.
+
+    The principal axis of the horizontal positions (x north, y east) over half a swing period
+    (one sweep from side to side) around each sample (running sums; a swing plane is a line, so
+    the angle is taken mod π). Within half a period of the ends the window is cut short.
+    """
     x, y = rp[:, 0], rp[:, 1]
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 1.0
@@ -338,9 +355,12 @@ def _swing_plane(rp: Array, t: Array, period: float) -> Array:
 
 def _scenario_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
                      ) -> list[Series]:
-    """The scenario's own story plots (beyond its scalars, which :func:`story_series` plots
-    grouped by unit).  ``state``: carried from block to block by a streaming writer (the
-    swing plane's unwrapping and its starting azimuth)."""
+    """The scenario's own story plots.
+
+    The scenario's own story plots (beyond its scalars, which :func:`story_series` plots grouped
+    by unit). ``state``: carried from block to block by a streaming writer (the swing plane's
+    unwrapping and its starting azimuth).
+    """
     meta, name = run.meta, str(run.meta.get("scenario", ""))
     t = run.t[idx]
     out: list[Series] = []
@@ -579,7 +599,9 @@ def _base(path: str) -> str:
 
 def story_values(run: Run, idx: np.ndarray, plan: list[Series],
                  state: dict[str, Any] | None = None) -> list[Array]:
-    """The values of the series ``plan`` (decided once, from the first block) at the samples
+    """The values of the series ``plan`` at the samples ``idx`` of a later block.
+
+    The values of the series ``plan`` (decided once, from the first block) at the samples
     ``idx`` of a later block: the same plots, series and scale groups.
 
     Parameters
@@ -687,8 +709,11 @@ def _plot(title: str, origin: str, contents: str | list[str] = "$origin") -> Any
 
 
 def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
-    """An orbital camera that sees a sphere of radius ``size`` about ``center`` from above
-    and to the side (``up`` in the view frame's components)."""
+    """An orbital camera on a sphere of radius ``size`` about ``center``.
+
+    An orbital camera that sees a sphere of radius ``size`` about ``center`` from above and to
+    the side (``up`` in the view frame's components).
+    """
     import rerun.blueprint as rrb
 
     u = np.asarray(up, dtype=np.float64)

@@ -35,8 +35,11 @@ def is_part(path: str | os.PathLike[str]) -> bool:
 
 def _accept(p: Path, complete: bool, steps: int, expected: int | None, why: str,
             recover: bool | None) -> None:
-    """A file not named ``.part`` (unless ``recover``) that holds only a prefix of its
-    recording is truncated or damaged: an error, never a shorter run."""
+    """Refuse a prefix read from a file not named ``.part`` (unless ``recover``).
+
+    A file not named ``.part`` (unless ``recover``) that holds only a prefix of its recording is
+    truncated or damaged: an error, never a shorter run.
+    """
     if complete or (is_part(p) if recover is None else recover):
         return
     of = f" of {expected}" if expected is not None else ""

@@ -109,9 +109,12 @@ PREALLOCATE_RATIO = 16
 
 
 def _capacity(path: Path, state: ScanState, first: int) -> int:
-    """Samples to preallocate: the metadata's ``steps``, but at most what
-    :data:`PREALLOCATE_RATIO` times the file's bytes hold as records (a ``steps`` that lies
-    cannot make the reader allocate tens of GiB; the columns grow if the file holds more)."""
+    """Samples to preallocate, bounded by the file's size.
+
+    Samples to preallocate: the metadata's ``steps``, but at most what :data:`PREALLOCATE_RATIO`
+    times the file's bytes hold as records (a ``steps`` that lies cannot make the reader
+    allocate tens of GiB; the columns grow if the file holds more).
+    """
     assert state.layout is not None
     most = PREALLOCATE_RATIO * path.stat().st_size // state.layout.record_size + 1
     return max(first, min(state.expected_steps or first, most))

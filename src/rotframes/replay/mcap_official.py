@@ -38,8 +38,11 @@ def _fail(path: Path, problem: str) -> FileFormatError:
 
 def _messages(path: Path, f: Any, complete: bool
               ) -> tuple[list[Any], list[int], dict[str, str] | None, bool]:
-    """The decoded state messages and their log times in file order, the ``rotframes``
-    Metadata, and whether a state channel exists.  A cut file's reading ends at the cut."""
+    """The decoded state messages and their log times in file order.
+
+    The ``rotframes`` Metadata, and whether a state channel exists. A cut file's reading ends at
+    the cut.
+    """
     decoded: list[Any] = []
     log_times: list[int] = []
     metadata: dict[str, str] | None = None

@@ -190,9 +190,12 @@ class FastScan:
             yield opcode, body, offset
 
     def _decompress(self, body: bytes, offset: int, any_compression: bool = False) -> bytes:
-        """A chunk's records, decompressed into at most its declared uncompressed size (a
-        size no compressor could reach from the chunk's bytes is refused before anything is
-        allocated), CRC-checked.  zstd only with ``any_compression`` (the generic path)."""
+        """A chunk's records, decompressed (bounded) and CRC-checked.
+
+        A chunk's records, decompressed into at most its declared uncompressed size (a size no
+        compressor could reach from the chunk's bytes is refused before anything is allocated),
+        CRC-checked. zstd only with ``any_compression`` (the generic path).
+        """
         _start, _end, size, crc = struct.unpack_from("<QQQI", body, 0)
         compression, pos = _string(body, 28)
         (n,) = struct.unpack_from("<Q", body, pos)
@@ -286,8 +289,10 @@ class FastScan:
         return state_layout(names, scalars, self._state_channel)
 
     def _is_state(self, data: bytes, offset: int) -> bool:
-        """Whether a chunk holds /rotframes/state records (whole ones), else another
-        channel's messages; anything else is not the fast layout."""
+        """Whether a chunk holds /rotframes/state records (whole ones).
+
+        Else another channel's messages; anything else is not the fast layout.
+        """
         if len(data) < 11:
             return False
         (cid,) = struct.unpack_from("<H", data, 9)
@@ -302,8 +307,11 @@ class FastScan:
         return True
 
     def chunks(self) -> Iterator[bytes]:
-        """Decompressed, CRC-checked /rotframes/state chunks in file order (the whole
-        sequential pass: records, CRCs, summary); sets ``state.layout`` before the first."""
+        """Decompressed, CRC-checked /rotframes/state chunks in file order.
+
+        Decompressed, CRC-checked /rotframes/state chunks in file order (the whole sequential
+        pass: records, CRCs, summary); sets ``state.layout`` before the first.
+        """
         try:
             for opcode, body, offset in self._records():
                 if opcode == Opcode.CHUNK:

@@ -99,8 +99,11 @@ _TRAILER, _TRAILER_MAGIC = 32, b"RRF2FOOT"
 
 @dataclass(frozen=True)
 class _Frames:
-    """What the message framing says: ``end`` = the byte after the last whole message,
-    ``ended`` = whether the stream has its end message, ``size`` = the file size."""
+    """What the message framing says.
+
+    ``end`` = the byte after the last whole message, ``ended`` = whether the stream has its end
+    message, ``size`` = the file size.
+    """
 
     end: int
     ended: bool
@@ -340,9 +343,11 @@ def _header_from(path: str, store: Any) -> RrdHeader:
 
 
 def _blocks_end(path: str, store: Any, width: int) -> int:
-    """The end of the last block whose checksum row an unfinished recording holds: the
-    ``rows`` updates are small logged properties that the SDK may still hold in its
-    batcher when the recorder is killed, the blocks and checksums are sent at once."""
+    """The end of the last block whose checksum row an unfinished recording holds.
+
+    The ``rows`` updates are small logged properties that the SDK may still hold in its batcher
+    when the recorder is killed, the blocks and checksums are sent at once.
+    """
     end = 0
     try:
         for chunk in store.stream().filter(content=f"/{LAYOUT.checksums}", is_static=False):
@@ -445,8 +450,11 @@ def _checksum_rows(path: str, rb: pa.RecordBatch, width: int
 
 def _verified_prefix(path: str, header: RrdHeader, data: dict[str, np.ndarray], have: int,
                      rows: list[tuple[int, int, np.ndarray]]) -> int:
-    """Samples [0, k) whose blocks all arrived (checksum row present) and verify; a block
-    whose data disagrees with its checksum is a FileFormatError naming entity and steps."""
+    """Samples [0, k) whose blocks all arrived and verify.
+
+    Samples [0, k) whose blocks all arrived (checksum row present) and verify; a block whose
+    data disagrees with its checksum is a FileFormatError naming entity and steps.
+    """
     assert header.checksummed is not None
     by_start = {start: (end, sums) for start, end, sums in rows}
     k = 0
@@ -464,8 +472,11 @@ def _verified_prefix(path: str, header: RrdHeader, data: dict[str, np.ndarray], 
 
 def _assemble(path: str, source: _Source, header: RrdHeader
               ) -> tuple[dict[str, np.ndarray], int, list[tuple[int, int, np.ndarray]]]:
-    """Every float64 entity as an (N, width) array; the samples [0, have) that every entity
-    holds exactly once; the checksum rows."""
+    """Every float64 entity as an (N, width) array, and what every entity holds.
+
+    Every float64 entity as an (N, width) array; the samples [0, have) that every entity holds
+    exactly once; the checksum rows.
+    """
     n = header.rows
     widths = header.widths()
     if header.checksummed is not None and set(header.checksummed) != set(widths):

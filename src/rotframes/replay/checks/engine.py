@@ -169,9 +169,12 @@ def fork_available() -> bool:
 
 
 def _die_with_parent(parent: int) -> None:
-    """In a forked worker: be killed when the parent dies, however it dies (an abort in a
-    native library, SIGKILL), so no worker outlives it holding the parent's stdout (a
-    reader of ``rotframes check F | cat`` would wait forever).  Linux ``prctl``."""
+    """In a forked worker: be killed when the parent dies, however it dies.
+
+    In a forked worker: be killed when the parent dies, however it dies (an abort in a native
+    library, SIGKILL), so no worker outlives it holding the parent's stdout (a reader of
+    ``rotframes check F | cat`` would wait forever). Linux ``prctl``.
+    """
     import ctypes
     import signal
 
@@ -186,9 +189,11 @@ def _die_with_parent(parent: int) -> None:
 
 @contextlib.contextmanager
 def _fork_pool(jobs: int) -> Iterator[Any]:
-    """A ``ProcessPoolExecutor`` of ``jobs`` forked workers that never outlive this call:
-    each dies with the parent (:func:`_die_with_parent`), and on any error or interrupt
-    they are killed and waited for here rather than left to finish their windows."""
+    """A ``ProcessPoolExecutor`` of ``jobs`` forked workers that never outlive this call.
+
+    Each dies with the parent (:func:`_die_with_parent`), and on any error or interrupt they are
+    killed and waited for here rather than left to finish their windows.
+    """
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"),
                                initializer=_die_with_parent, initargs=(os.getpid(),))
     try:

@@ -50,8 +50,11 @@ def euroc_folder(path: Path) -> Path | None:
 
 
 def _records(path: Path, f: Any) -> Iterator[Any]:
-    """The records of an MCAP stream, those of each chunk decompressed into at most the
-    chunk's declared size (the library's own reader would decompress without a bound)."""
+    """The records of an MCAP stream, each chunk's decompressed (bounded).
+
+    The records of an MCAP stream, those of each chunk decompressed into at most the chunk's
+    declared size (the library's own reader would decompress without a bound).
+    """
     from mcap.exceptions import EndOfFile
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
@@ -70,8 +73,11 @@ def _records(path: Path, f: Any) -> Iterator[Any]:
 
 
 def _mcap_channels(path: Path) -> tuple[str, list[tuple[str, str, str]]]:
-    """(profile, [(topic, message_encoding, schema name)]) from the summary, or from the
-    first records when there is none (a truncated file)."""
+    """The profile and channels of an MCAP file.
+
+    (profile, [(topic, message_encoding, schema name)]) from the summary, or from the first
+    records when there is none (a truncated file).
+    """
     from mcap.reader import make_reader
     from mcap.records import Channel, Header, Schema
 

@@ -268,8 +268,10 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
 
 
 def provenance_lines(run: Run) -> list[str]:
-    """The ``provenance:`` lines of a mapped Run: each ``meta["provenance"]`` entry and each
-    stamp issue, or [] for a Run without provenance."""
+    """The ``provenance:`` lines of a mapped Run.
+
+    Each ``meta["provenance"]`` entry and each stamp issue, or [] for a Run without provenance.
+    """
     prov = run.meta.get("provenance") or {}
     lines = [f"  {k}: {v}" for k, v in prov.items()]
     issues = run.meta.get("stamp_issues") or []

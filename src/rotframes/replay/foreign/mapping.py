@@ -43,8 +43,11 @@ class MappingError(RotframesError):
 
 @dataclass(frozen=True)
 class Selection:
-    """What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S
-    (3,), the IMU's lever arm r' in S' components (3,) and its frame."""
+    """What to map: pose, IMU, gravity, lever arm and IMU frame.
+
+    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
+    IMU's lever arm r' in S' components (3,) and its frame.
+    """
 
     pose: str | None = None
     imu: str | None = None
@@ -55,8 +58,11 @@ class Selection:
 
 @dataclass(frozen=True)
 class Mount:
-    """An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU
-    components to S' components (the IMU's axes are fixed in S'), with provenance."""
+    """An IMU on S': its origin and axes in S'.
+
+    An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU components to
+    S' components (the IMU's axes are fixed in S'), with provenance.
+    """
 
     imu: ImuStream
     frame: str
@@ -67,9 +73,12 @@ class Mount:
 
 @dataclass
 class Segment:
-    """One stretch of the pose with no gap, repeat or step back: knots t (n,) seconds and
-    the smoothing splines of b and of the quaternion; ``boot_*`` are the fits of the same
-    samples plus simulated noise of the estimated level (the derived quantities' noise)."""
+    """One stretch of the pose with no gap, repeat or step back.
+
+    Knots t (n,) seconds and the smoothing splines of b and of the quaternion; ``boot_*`` are
+    the fits of the same samples plus simulated noise of the estimated level (the derived
+    quantities' noise).
+    """
 
     t: Array
     pos: SmoothFit
@@ -103,9 +112,11 @@ class FrameAt:
 
 @dataclass
 class Mapped:
-    """A foreign log on the catalogue: the Run at the kept pose stamps (built on first use:
-    a check needs only the fits), the segments' fits to evaluate derived quantities at any
-    stamp, and the measured streams."""
+    """A foreign log on the catalogue.
+
+    The Run at the kept pose stamps (built on first use: a check needs only the fits), the
+    segments' fits to evaluate derived quantities at any stamp, and the measured streams.
+    """
 
     t: Array
     log: ForeignLog
@@ -133,8 +144,11 @@ class Mapped:
         return self._run
 
     def at_knots(self, boot: bool = False, stride: int = 1) -> FrameAt:
-        """:meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
-        at their knots (no spline evaluation), ``ok`` where judged."""
+        """:meth:`frame_at` the Run's own times, from the fits' values at their knots.
+
+        :meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
+        at their knots (no spline evaluation), ``ok`` where judged.
+        """
         key = (boot, stride)
         if key not in self._knots:
             cols: list[list[Array]] = [[] for _ in range(8)]
@@ -156,8 +170,10 @@ class Mapped:
         return (np.asarray(t_ns, dtype=np.int64) - self.stamp_origin_ns) * 1e-9
 
     def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True) -> FrameAt:
-        """The derived frame motion at times ``t`` (M,) seconds: from the smoothing splines
-        (``boot``: from the fits of the noise-perturbed pose)."""
+        """The derived frame motion at times ``t`` (M,) seconds.
+
+        From the smoothing splines (``boot``: from the fits of the noise-perturbed pose).
+        """
         t = np.asarray(t, dtype=np.float64)
         m = t.shape[0]
         out = FrameAt(np.zeros(m, bool), *(np.full((m, 3), np.nan) for _ in range(3)),

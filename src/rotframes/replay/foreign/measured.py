@@ -41,9 +41,12 @@ _MED_CHI2_1 = 0.45493642311957283
 
 @dataclass
 class MeasuredResult(CheckResult):
-    """A ``measured`` line: the fields of :class:`CheckResult` (``worst``: the worst residual
-    magnitude, ``tol``: the RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the
-    worst) and the figures and diagnosis of one measured vector."""
+    """A ``measured`` line.
+
+    The fields of :class:`CheckResult` (``worst``: the worst residual magnitude, ``tol``: the
+    RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the worst) and the figures and
+    diagnosis of one measured vector.
+    """
 
     source: str = ""
     basis: str = ""
@@ -161,8 +164,11 @@ def angular_readings(basis: str, conv: str) -> list[Reading]:
 
 
 def _imu_axes(m: Mount, f: FrameAt, v_S: Array, basis: str = "Sp") -> Array:
-    """IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v),
-    the S components taken for S' ones)."""
+    """IMU components of a vector.
+
+    IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v), the S
+    components taken for S' ones).
+    """
     v = to_Sp(f.R, v_S) if basis == "Sp" else v_S
     return v @ m.C  # rows: Cᵀ v
 
@@ -210,8 +216,10 @@ def accel_readings(m: Mount, g: Array) -> list[Reading]:
 # -- time offset -------------------------------------------------------------------------
 @dataclass
 class Offset:
-    """A stream's estimated time offset: ``tau`` ± ``sigma`` (s), whether it is ``significant``,
-    and the grid ``step`` (s) it was searched on.
+    """A stream's estimated time offset.
+
+    ``tau`` ± ``sigma`` (s), whether it is ``significant``, and the grid ``step`` (s) it was
+    searched on.
     """
     tau: float
     sigma: float

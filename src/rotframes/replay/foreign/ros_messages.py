@@ -160,8 +160,11 @@ def _join_strings(counts: Sequence[int], strings: Sequence[dict[str, str | list[
 
 
 def _concat(parts: Sequence[Part]) -> Part:
-    """One Part of all ``parts``; each field's pieces are dropped once joined, so the peak
-    is the result plus one field, not twice the result."""
+    """One Part of all ``parts``, joined field by field.
+
+    One Part of all ``parts``; each field's pieces are dropped once joined, so the peak is the
+    result plus one field, not twice the result.
+    """
     if len(parts) == 1:
         return parts[0]
     counts = [len(p) for p in parts]

@@ -160,9 +160,12 @@ class SmoothFit:
     unit_noise: tuple[Array, Array, Array] | None = None
 
     def boot(self) -> SmoothFit:
-        """The fit of the data plus white noise of the estimated level ``sigma`` (one
-        parametric bootstrap draw): its difference from this fit is the noise the data's
-        noise leaves in the fitted values and derivatives."""
+        """The fit of the data plus white noise of the estimated level (a bootstrap draw).
+
+        The fit of the data plus white noise of the estimated level ``sigma`` (one parametric
+        bootstrap draw): its difference from this fit is the noise the data's noise leaves in
+        the fitted values and derivatives.
+        """
         if self.unit_noise is None:
             raise SmoothingError("fitted without a noise draw")
         gz, d1z, d2z = self.unit_noise
@@ -176,8 +179,11 @@ class SmoothFit:
 
 
 def _knot_slopes(t: Array, g: Array, gam: Array) -> Array:
-    """First derivatives at the knots of the natural cubic spline (g, γ) (in place: one
-    pass fewer over the (n, k) arrays)."""
+    """First derivatives at the knots of the natural cubic spline (g, γ), in place.
+
+    First derivatives at the knots of the natural cubic spline (g, γ) (in place: one pass fewer
+    over the (n, k) arrays).
+    """
     h = np.diff(t)[:, None]
     dg = np.diff(g, axis=0)
     d1 = np.empty_like(g)

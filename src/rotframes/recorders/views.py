@@ -120,12 +120,36 @@ def coordinates(run_or_meta: Run | Mapping[str, Any]) -> dict[str, str]:
 
 
 def eye_up(convention: str) -> tuple[float, float, float]:
-    """The up direction of a frame convention, in that frame's components."""
+    """The up direction of a frame convention, in that frame's components.
+
+    Parameters
+    ----------
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"``.
+
+    Returns
+    -------
+    tuple of 3 float
+        The unit up vector ((0, 0, −1) for NED).
+    """
     return COORDINATES[convention][1]
 
 
 def frame_label(frame: str, convention: str) -> list[str]:
-    """Axis labels of S (``x y z``) or of S' (``x' y' z'``; ``N' E' D'`` for a NED lab)."""
+    """Axis labels of S (``x y z``) or of S' (``x' y' z'``; ``N' E' D'`` for a NED lab).
+
+    Parameters
+    ----------
+    frame : str
+        ``"S"`` or ``"Sp"``.
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"``.
+
+    Returns
+    -------
+    list of str
+        Three labels.
+    """
     prime = "'" if frame == "Sp" else ""
     return [f"{a}{prime}" for a in COORDINATES[convention][2]]
 
@@ -135,6 +159,16 @@ def axis_rgb(frame: str) -> list[tuple[int, int, int]]:
 
     Axis colours: S saturated red/green/blue, S' the pale orange/lime/cyan of its arrows, so
     that the two triads never look alike.
+
+    Parameters
+    ----------
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    list of (int, int, int)
+        RGB of the x, y, z axes.
     """
     if frame == "S":
         return [(230, 60, 60), (60, 200, 60), (70, 110, 255)]
@@ -155,6 +189,16 @@ def arrow_rgb(name: str) -> tuple[int, int, int]:
 
     Natural in S blue, natural in S' orange, cross derivatives pale; positions white (r) /
     orange (r'), b grey, ω violet.
+
+    Parameters
+    ----------
+    name : str
+        A catalogue name (``v_S``, ``a_SpSp``, ...).
+
+    Returns
+    -------
+    tuple of (int, int, int)
+        RGB.
     """
     fixed = {"r": (235, 235, 235), "rp": (255, 200, 80), "b": (150, 150, 150),
              "omega": (200, 110, 255), "omega_dot": (240, 160, 255), "L": (80, 220, 120),
@@ -201,6 +245,18 @@ def shown_arrows(run: Run, frame: str) -> list[str]:
 
     The arrows a 3D view shows: S: r, b, v, a (and ω, L for a rigid body); S': r', v', a', ω;
     only those logged and not identically zero are kept by the caller's data.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    list of str
+        Catalogue names.
     """
     rigid = run.meta.get("angular_momentum") == "I omega"
     if frame == "S":
@@ -727,7 +783,19 @@ def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
 
 
 def view_title(run: Run, frame: str) -> str:
-    """Title of the 3D view of ``frame``: ``S (inertial)``, ``S' (rotating, NED)``, ..."""
+    """Title of the 3D view of ``frame``: ``S (inertial)``, ``S' (rotating, NED)``, ...
+
+    Parameters
+    ----------
+    run : Run
+        The samples (its ``meta["view"]`` and ``meta["inertial"]``).
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    str
+    """
     conv = coordinates(run)[frame]
     if frame == "S":
         kind = "inertial" if run.meta.get("inertial") else "reference"

@@ -95,7 +95,20 @@ class SceneClock:
         self.stride = max(1, int(stride))
 
     def pick(self, t: np.ndarray, step0: int) -> np.ndarray:
-        """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one."""
+        """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one.
+
+        Parameters
+        ----------
+        t : (N,) float64
+            Times of consecutive samples, s.
+        step0 : int
+            The step of ``t[0]``.
+
+        Returns
+        -------
+        (M,) int64
+            Global step numbers.
+        """
         if self._t0 is None:
             self._t0 = float(t[0])
         bins = np.floor((t - self._t0) * SCENE_HZ)

@@ -81,7 +81,21 @@ class ChunkedMcapWriter:
         self._write_record(Header(profile="", library=self._library))
 
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
-        """Write a Schema record; returns its id (1, 2, ...)."""
+        """Write a Schema record; returns its id (1, 2, ...).
+
+        Parameters
+        ----------
+        name : str
+            Schema name (``rotframes.KinematicState``, ``foxglove.FrameTransform``, ...).
+        encoding : str
+            Schema encoding (``protobuf``).
+        data : bytes
+            The serialized FileDescriptorSet.
+
+        Returns
+        -------
+        int
+        """
         schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
         self._schemas.append(schema)
         self._write_record(schema)
@@ -89,7 +103,23 @@ class ChunkedMcapWriter:
 
     def add_channel(self, topic: str, message_encoding: str, schema_id: int,
                     metadata: dict[str, str] | None = None) -> int:
-        """Write a Channel record; returns its id (1, 2, ...)."""
+        """Write a Channel record; returns its id (1, 2, ...).
+
+        Parameters
+        ----------
+        topic : str
+            The topic name.
+        message_encoding : str
+            Message encoding (``protobuf``).
+        schema_id : int
+            From :meth:`add_schema`.
+        metadata : dict of str to str, optional
+            The channel's metadata.
+
+        Returns
+        -------
+        int
+        """
         channel = Channel(id=len(self._channels) + 1, topic=topic,
                           message_encoding=message_encoding, schema_id=schema_id,
                           metadata=dict(metadata or {}))
@@ -98,7 +128,15 @@ class ChunkedMcapWriter:
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        """Write a Metadata record (indexed in the summary)."""
+        """Write a Metadata record (indexed in the summary).
+
+        Parameters
+        ----------
+        name : str
+            The record's name (``rotframes``).
+        data : dict of str to str
+            Its entries.
+        """
         builder = RecordBuilder()
         Metadata(name=name, metadata=data).write(builder)
         offset = self._pos

@@ -28,7 +28,17 @@ SCENE_ENTITY_ID = "vectors"
 
 @cache
 def schema_data(name: str) -> bytes:
-    """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``."""
+    """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``.
+
+    Parameters
+    ----------
+    name : str
+        ``"foxglove.FrameTransform"`` or ``"foxglove.SceneUpdate"``.
+
+    Returns
+    -------
+    bytes
+    """
     cls = {TF_SCHEMA_NAME: FrameTransform, ARROWS_SCHEMA_NAME: SceneUpdate}[name]
     return build_file_descriptor_set(cls).SerializeToString()
 
@@ -88,6 +98,20 @@ def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
 
     One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its display
     frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up.
+
+    Parameters
+    ----------
+    t_ns : int
+        Its timestamp, ns.
+    frame : str
+        The frame (S' name).
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"`` (a half turn about x for NED).
+
+    Returns
+    -------
+    Pieces
+        One encoded message.
     """
     msg = Pieces(1).message(1, _timestamp(np.array([t_ns])))
     msg.string(2, frame).string(3, up_frame(frame))

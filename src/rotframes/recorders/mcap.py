@@ -426,7 +426,13 @@ class McapStreamWriter:
 
     # -- writing --------------------------------------------------------------------------
     def write(self, run: Run) -> None:
-        """Append the samples of ``run`` (the next chunk of the recording)."""
+        """Append the samples of ``run`` (the next chunk of the recording).
+
+        Parameters
+        ----------
+        run : Run
+            The next M samples of the recording.
+        """
         if self._closed:
             raise self._fail("write() after close()")
         _check_times(run.t, self.path)

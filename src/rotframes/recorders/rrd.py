@@ -80,7 +80,20 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 # -- numerics ----------------------------------------------------------------------------------
 def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
                 ) -> dict[str, Array] | None:
-    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`)."""
+    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`).
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    sl : slice or ndarray, optional
+        The samples to take.
+
+    Returns
+    -------
+    dict of str to (M, 3) float64, or None
+        None if a needed vector is not logged.
+    """
     return views.split_terms(vectors, sl)
 
 
@@ -603,7 +616,13 @@ class RrdStreamWriter:
         self._flush()  # the properties first: a cut file still says what it holds
 
     def write(self, run: Run) -> None:
-        """Append the samples of ``run`` (the next samples of the recording)."""
+        """Append the samples of ``run`` (the next samples of the recording).
+
+        Parameters
+        ----------
+        run : Run
+            The next M samples of the recording.
+        """
         if self.closed:
             raise RecordError(f"{self._where()}: write() after close()")
         with _strict_mode():

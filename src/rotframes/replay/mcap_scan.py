@@ -343,6 +343,16 @@ class FastScan:
         holds up to ``max_records`` records (default: :data:`GROUP_CHUNKS` chunks); it
         lives in a buffer reused for the next block, so copy what you keep before
         iterating on.
+
+        Parameters
+        ----------
+        max_records : int, optional
+            Records per block at most; 0 for :data:`GROUP_CHUNKS` chunks.
+
+        Yields
+        ------
+        (n,) structured ndarray
+            Consecutive state records, viewing a reused buffer.
         """
         buf: np.ndarray | None = None
         used = 0

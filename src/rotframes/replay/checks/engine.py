@@ -42,7 +42,13 @@ class Merger(Protocol):
     """What the engine hands its results to, in window order."""
 
     def start(self, run: Run) -> None:
-        """Called once, with the first window's run, before any merge."""
+        """Called once, with the first window's run, before any merge.
+
+        Parameters
+        ----------
+        run : Run
+            The first window's samples (for the structure checks of the whole log).
+        """
 
     def merge(self, n: int, items: list[Any]) -> None:
         """One window's results: ``n`` samples judged and its ``items``, in window order."""

@@ -148,6 +148,17 @@ class Mapped:
 
         :meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
         at their knots (no spline evaluation), ``ok`` where judged.
+
+        Parameters
+        ----------
+        boot : bool, optional
+            Use the fits of the noise-perturbed pose.
+        stride : int, optional
+            Every ``stride``-th knot.
+
+        Returns
+        -------
+        FrameAt
         """
         key = (boot, stride)
         if key not in self._knots:
@@ -166,13 +177,39 @@ class Mapped:
         return self._knots[key]
 
     def seconds(self, t_ns: Array) -> Array:
-        """Stamps (int64 ns) as seconds on the Run's time axis."""
+        """Stamps as seconds on the Run's time axis.
+
+        Parameters
+        ----------
+        t_ns : (M,) int64
+            Stamps, ns.
+
+        Returns
+        -------
+        (M,) float64
+            Seconds since ``stamp_origin_ns``.
+        """
         return (np.asarray(t_ns, dtype=np.int64) - self.stamp_origin_ns) * 1e-9
 
     def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True) -> FrameAt:
         """The derived frame motion at times ``t`` (M,) seconds.
 
         From the smoothing splines (``boot``: from the fits of the noise-perturbed pose).
+
+        Parameters
+        ----------
+        t : (M,) float64
+            Times, s on the Run's time axis, increasing.
+        boot : bool, optional
+            Use the fits of the noise-perturbed pose.
+        judged_only : bool, optional
+            Leave undefined (``ok`` False, NaN) the times outside the segments' judged spans
+            (else outside the segments).
+
+        Returns
+        -------
+        FrameAt
+            b, ḃ_S, b̈_S (M, 3) m, m/s, m/s²; R (M, 3, 3); ω, ω̇ (M, 3) rad/s, rad/s², S components.
         """
         t = np.asarray(t, dtype=np.float64)
         m = t.shape[0]
@@ -383,7 +420,18 @@ def _topic(source: str) -> str:
 
 
 def pose_sources(log: ForeignLog) -> list[str]:
-    """The pose sources one could map: pose streams, else the dynamic transform edges."""
+    """The pose sources one could map: pose streams, else the dynamic transform edges.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+
+    Returns
+    -------
+    list of str
+        Their sources, as ``--pose`` takes them.
+    """
     if log.poses:
         return [p.source for p in log.poses]
     return [f"{p.parent}:{p.child}" for p in log.tf]

@@ -1,39 +1,9 @@
-"""Run -> MCAP log (docs/formats.md, ".mcap").
-
-Channels (message and schema encoding protobuf):
-
-- ``/rotframes/state`` — ``rotframes.KinematicState``, one per step: t, step, R and every
-  logged vector in both bases, plus the scalar extras; fixed layout, encoded with numpy
-  (:mod:`rotframes.schemas.mcap`).
-- ``/tf`` — ``foxglove.FrameTransform`` S → Sp, one per step: translation b, rotation the
-  quaternion of Rᵀ (parent from child).
-- ``/rotframes/arrows`` and ``/rotframes/arrows_Sp`` — ``foxglove.SceneUpdate`` for
-  Foxglove's 3D panel: the arrows of the S view (frame S, S components, sized from r and b)
-  and of the S' view (frame Sp, S' components, sized from r'), one SceneEntity per arrow
-  with id and label (:mod:`~rotframes.recorders.views`); at the rate of /tf up to
-  :data:`SCENE_HZ` per second of simulated time and :data:`SCENE_MAX` updates per log
-  (:class:`SceneClock`; arrows add ~0.1% to the bytes).
-- ``/tf_static`` — one ``foxglove.FrameTransform`` Sp → ``Sp_up``, the display frame of S'
-  with z up (a half turn for a NED lab), which the Foxglove layout's 3D panel follows.
-
-The frame names (``S``, ``Sp``) are the recorder's ``frames`` argument.
-
-log_time = publish_time = round(t·1e9) ns
-(:func:`~rotframes.schemas.time.ns_from_seconds`); sequence = step mod 2³².  The Metadata record
-``rotframes`` holds ``meta`` (the run's whole meta, JSON), ``vectors`` and ``scalars`` (JSON
-lists, the logged names in file order), ``steps``, ``schema_version`` and
-``rotframes_version``, ``state_topic`` and ``crc32``, the checksum of all the others
-(:mod:`rotframes.schemas.integrity`).  Chunks are lz4, ~``chunk_size`` bytes, one channel
-each, written and flushed to the OS as soon as they are full, so a killed recorder leaves
-its finished chunks.
+"""Run -> MCAP log, the layout of docs/formats.md, ".mcap" (channels, times, metadata).
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
-memory); :func:`write_mcap` is that writer fed one Run; :class:`rotframes.Recorder` feeds it
-natural blocks and adds the ``.part`` + fsync + rename discipline
-(:func:`~rotframes.recorders.stream.write_mcap_chunks` is a thin use of it).  Two threads:
-this one encodes the records with numpy and CRCs the state chunks, a
-:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes them.
-The display sizes (arrow scales, view sizes) are decided from the first Run written.
+memory); :func:`write_mcap` is that writer fed one Run.  This thread encodes with numpy, a
+:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes
+(docs/performance.md); the display sizes are decided from the first Run written.
 """
 
 from __future__ import annotations
@@ -125,7 +95,20 @@ class SceneClock:
         self.stride = max(1, int(stride))
 
     def pick(self, t: np.ndarray, step0: int) -> np.ndarray:
-        """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one."""
+        """Global step numbers of the samples of ``t`` (steps step0, step0+1, ...) that get one.
+
+        Parameters
+        ----------
+        t : (N,) float64
+            Times of consecutive samples, s.
+        step0 : int
+            The step of ``t[0]``.
+
+        Returns
+        -------
+        (M,) int64
+            Global step numbers.
+        """
         if self._t0 is None:
             self._t0 = float(t[0])
         bins = np.floor((t - self._t0) * SCENE_HZ)
@@ -139,26 +122,59 @@ class SceneClock:
 
 
 def scene_stride(steps: int | None) -> int:
-    """Steps per SceneUpdate at least: 1 (the rate of /tf, up to :data:`SCENE_HZ`) for a log
-    of up to :data:`SCENE_MAX` steps, more for a longer one, :data:`SCENE_MIN_STRIDE` when
-    the length is not known."""
+    """Steps per SceneUpdate at least.
+
+    Parameters
+    ----------
+    steps : int or None
+        The log's length, if known.
+
+    Returns
+    -------
+    int
+        1 (the rate of /tf, up to :data:`SCENE_HZ`) for a log of up to :data:`SCENE_MAX`
+        steps, more for a longer one, :data:`SCENE_MIN_STRIDE` when the length is not known.
+    """
     if steps is None:
         return SCENE_MIN_STRIDE
     return max(1, math.ceil(steps / SCENE_MAX))
 
 
 def scene_indices(t: np.ndarray) -> np.ndarray:
-    """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`)."""
+    """Samples of a whole series that get a SceneUpdate (see :class:`SceneClock`).
+
+    Parameters
+    ----------
+    t : (N,) float64
+        The times of the whole series, s.
+
+    Returns
+    -------
+    (M,) int64
+        Indices of the samples with a SceneUpdate.
+    """
     t = np.asarray(t, dtype=np.float64)
     return SceneClock(scene_stride(len(t))).pick(t, 0)
 
 
 def arrow_specs(run: Run, view: str = "S",
                 scales: dict[str, views.ViewScale] | None = None) -> list[Arrow]:
-    """Display arrows of one view (``"S"`` or ``"Sp"``) for the logged quantities, at that
-    view's scale (:func:`rotframes.recorders.views.view_scales`, or ``scales`` if given:
-    r, r', b true length, every other family so that its longest arrow is a fraction of the
-    view's size)."""
+    """Display arrows of one view for the logged quantities, at that view's scale.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    view : str, optional
+        ``"S"`` or ``"Sp"``.
+    scales : dict of str to ViewScale, optional
+        Default :func:`rotframes.recorders.views.view_scales` of ``run``: r, r', b true
+        length, every other family so that its longest arrow is a fraction of the view's size.
+
+    Returns
+    -------
+    list of Arrow
+    """
     logged = set(run.names())
     if scales is None:
         scales = views.view_scales(run, views._few(run.n))
@@ -219,8 +235,11 @@ _V24 = np.dtype("V24")
 
 def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
                   t_ns: np.ndarray, step0: int) -> np.ndarray:
-    """Fill ``rec`` (records whose constant bytes and schema version are already set, one
-    per sample of ``sl``) with the samples ``sl``, which are steps ``step0 + sl``."""
+    """Fill ``rec`` with the samples ``sl`` (steps ``step0 + sl``).
+
+    Fill ``rec`` (records whose constant bytes and schema version are already set, one per
+    sample of ``sl``) with the samples ``sl``, which are steps ``step0 + sl``.
+    """
     steps = np.arange(step0 + sl.start, step0 + sl.stop, dtype=np.uint64)
     rec["sequence"] = steps & np.uint64(0xFFFFFFFF)
     rec["log_time"] = t_ns[sl]
@@ -243,8 +262,9 @@ def _encode_state(rec: np.ndarray, run: Run, layout: StateLayout, sl: slice,
 
 
 class _RecordBuffers:
-    """A few reusable state record buffers of ``size`` records, handed back by the writer
-    thread once the chunks that view them are written.
+    """A few reusable state record buffers of ``size`` records.
+
+    Handed back by the writer thread once the chunks that view them are written.
 
     Each buffer gets its constant bytes (and the schema version) once; refilling only the
     values then saves rewriting the template and faulting in fresh pages for every chunk.
@@ -406,7 +426,13 @@ class McapStreamWriter:
 
     # -- writing --------------------------------------------------------------------------
     def write(self, run: Run) -> None:
-        """Append the samples of ``run`` (the next chunk of the recording)."""
+        """Append the samples of ``run`` (the next chunk of the recording).
+
+        Parameters
+        ----------
+        run : Run
+            The next M samples of the recording.
+        """
         if self._closed:
             raise self._fail("write() after close()")
         _check_times(run.t, self.path)
@@ -553,6 +579,19 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
 
     ``progress(done_steps, total_steps)`` is called after each encoded block.  Raises
     :class:`~rotframes.errors.RecordError` when the file cannot be written or t < 0.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or Path
+        The output file.
+    progress : callable, optional
+        ``progress(done_steps, total_steps)``.
+    chunk_size : int, optional
+        Bytes per chunk, about.
+    frames : tuple of str, optional
+        Names of S and S' in /tf and the arrows.
     """
     path = Path(path)
     _check_times(run.t, path)

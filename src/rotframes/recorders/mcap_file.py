@@ -1,16 +1,9 @@
 """A minimal MCAP writer that takes whole, pre-encoded chunks of Message records.
 
-Why not ``mcap.writer.Writer``: one Python call per message bounds a recording below the
-target rate (docs/performance.md).  This writer receives a chunk's records already
-laid out by numpy and writes them with one lz4 call, one CRC and a numpy-built MessageIndex;
-every other record (Header, Schema, Channel, Metadata, DataEnd, the summary, Footer) is
-serialized by the ``mcap`` library's own record classes, exactly as its Writer does.
-
-Layout (MCAP spec): magic, Header, then Schema, Channel and Metadata records *outside*
-chunks, flushed before the first chunk, so that an interrupted file names its channels;
-then Chunk + MessageIndex pairs (each chunk holds one channel's messages); DataEnd with the
-data section CRC; summary (schemas, channels, statistics, chunk indexes, metadata indexes,
-summary offsets); Footer with the summary CRC; magic.  Chunk CRCs are always written.
+Not ``mcap.writer.Writer``: one Python call per message is too slow (docs/performance.md).
+Chunk records are laid out by numpy; every other record is serialized by the ``mcap``
+library's record classes.  Schema, Channel and Metadata records precede the first chunk, so
+an interrupted file names its channels; each chunk holds one channel (docs/formats.md).
 """
 
 from __future__ import annotations
@@ -47,7 +40,7 @@ LZ4_OPTIONS = {"block_linked": False}
 
 
 class ChunkedMcapWriter:
-    """Writes an MCAP file from pre-encoded single-channel chunks (see the module docstring).
+    """Writes an MCAP file from pre-encoded single-channel chunks (layout: docs/formats.md).
 
     The caller writes ``start()``, schemas, channels and metadata, then ``add_chunk`` in
     file order, then ``finish()`` (which flushes and fsyncs).  ``flush()`` pushes what has
@@ -88,7 +81,21 @@ class ChunkedMcapWriter:
         self._write_record(Header(profile="", library=self._library))
 
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
-        """Write a Schema record; returns its id (1, 2, ...)."""
+        """Write a Schema record; returns its id (1, 2, ...).
+
+        Parameters
+        ----------
+        name : str
+            Schema name (``rotframes.KinematicState``, ``foxglove.FrameTransform``, ...).
+        encoding : str
+            Schema encoding (``protobuf``).
+        data : bytes
+            The serialized FileDescriptorSet.
+
+        Returns
+        -------
+        int
+        """
         schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
         self._schemas.append(schema)
         self._write_record(schema)
@@ -96,7 +103,23 @@ class ChunkedMcapWriter:
 
     def add_channel(self, topic: str, message_encoding: str, schema_id: int,
                     metadata: dict[str, str] | None = None) -> int:
-        """Write a Channel record; returns its id (1, 2, ...)."""
+        """Write a Channel record; returns its id (1, 2, ...).
+
+        Parameters
+        ----------
+        topic : str
+            The topic name.
+        message_encoding : str
+            Message encoding (``protobuf``).
+        schema_id : int
+            From :meth:`add_schema`.
+        metadata : dict of str to str, optional
+            The channel's metadata.
+
+        Returns
+        -------
+        int
+        """
         channel = Channel(id=len(self._channels) + 1, topic=topic,
                           message_encoding=message_encoding, schema_id=schema_id,
                           metadata=dict(metadata or {}))
@@ -105,7 +128,15 @@ class ChunkedMcapWriter:
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        """Write a Metadata record (indexed in the summary)."""
+        """Write a Metadata record (indexed in the summary).
+
+        Parameters
+        ----------
+        name : str
+            The record's name (``rotframes``).
+        data : dict of str to str
+            Its entries.
+        """
         builder = RecordBuilder()
         Metadata(name=name, metadata=data).write(builder)
         offset = self._pos
@@ -115,9 +146,21 @@ class ChunkedMcapWriter:
 
     def add_chunk(self, channel_id: int, records: np.ndarray, log_time: np.ndarray,
                   offsets: np.ndarray, crc: int | None = None) -> None:
-        """Write one lz4 Chunk of ``records`` (uint8, back-to-back Message records of
-        ``channel_id``) and its MessageIndex; ``offsets`` (n,) are each record's start;
-        ``crc``, when the caller has it, is ``zlib.crc32(records)``."""
+        """Write one lz4 Chunk of Message records and its MessageIndex.
+
+        Parameters
+        ----------
+        channel_id : int
+            The channel of every record.
+        records : (B,) uint8
+            Back-to-back Message records of ``channel_id``.
+        log_time : (n,) int64
+            Each record's log time, ns.
+        offsets : (n,) int64
+            Each record's start in ``records``, bytes.
+        crc : int, optional
+            ``zlib.crc32(records)``, when the caller has it.
+        """
         data = memoryview(np.ascontiguousarray(records)).cast("B")
         if crc is None:
             crc = zlib.crc32(data)

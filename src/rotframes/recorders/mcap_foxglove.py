@@ -1,21 +1,9 @@
 """Foxglove well-known messages for the MCAP log: /tf FrameTransform and SceneUpdate arrows.
 
-Both are encoded for many samples at once with :class:`~rotframes.recorders.mcap_protowire.
-Pieces` (every field written, zeros included).  They are for display in Foxglove (and the
-Rerun viewer, which turns FrameTransform into a moving frame); the authoritative float64 data
-is /rotframes/state.
-
-Schemas (field numbers of ``foxglove_schemas_protobuf``): FrameTransform {1 timestamp,
-2 parent_frame_id, 3 child_frame_id, 4 translation Vector3, 5 rotation Quaternion};
-SceneUpdate {2 entities}; SceneEntity {1 timestamp, 2 frame_id, 3 id, 5 frame_locked,
-6 metadata, 7 arrows, 13 texts}; KeyValuePair {1 key, 2 value}; ArrowPrimitive {1 pose,
-2 shaft_length, 3 shaft_diameter, 4 head_length, 5 head_diameter, 6 color}; TextPrimitive
-{1 pose, 2 billboard, 3 font_size, 4 scale_invariant, 5 color, 6 text}; Pose {1 position,
-2 orientation}; Color {1 r, 2 g, 3 b, 4 a}.
-
-Each arrow is its own SceneEntity, id ``<view>/<quantity>`` (``S/v_S``, ``Sp/vp_Sp``), with
-its label (``v' ×20``: the display factor) as metadata ``label`` and as a text at its tip.
-The frame names are the recording's (``frames``, default ``S`` and ``Sp``).
+Encoded for many samples at once with :class:`~rotframes.recorders.mcap_protowire.Pieces`
+(every field written, zeros included, field numbers of ``foxglove_schemas_protobuf``); for
+display only, the float64 data is /rotframes/state.  Each arrow is its own SceneEntity, id
+``<view>/<quantity>``, with its label as metadata and as a text (docs/formats.md).
 """
 
 from __future__ import annotations
@@ -40,7 +28,17 @@ SCENE_ENTITY_ID = "vectors"
 
 @cache
 def schema_data(name: str) -> bytes:
-    """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``."""
+    """Serialized FileDescriptorSet of ``foxglove.FrameTransform`` or ``foxglove.SceneUpdate``.
+
+    Parameters
+    ----------
+    name : str
+        ``"foxglove.FrameTransform"`` or ``"foxglove.SceneUpdate"``.
+
+    Returns
+    -------
+    bytes
+    """
     cls = {TF_SCHEMA_NAME: FrameTransform, ARROWS_SCHEMA_NAME: SceneUpdate}[name]
     return build_file_descriptor_set(cls).SerializeToString()
 
@@ -60,7 +58,24 @@ def _timestamp(t_ns: Array) -> Pieces:
 
 def frame_transforms(t_ns: Array, b: Array, R: Array, parent: str = PARENT_FRAME,
                      child: str = CHILD_FRAME) -> Pieces:
-    """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child)."""
+    """FrameTransform S → S' per sample: translation b, rotation Rᵀ (parent from child).
+
+    Parameters
+    ----------
+    t_ns : (N,) int64
+        Timestamps, ns.
+    b : (N, 3) float64
+        O' in S components, m.
+    R : (N, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+    parent, child : str, optional
+        The frame names.
+
+    Returns
+    -------
+    Pieces
+        N encoded messages.
+    """
     q = quat_from_R(np.swapaxes(R, 1, 2))
     msg = Pieces(len(t_ns)).message(1, _timestamp(t_ns))
     msg.string(2, parent).string(3, child)
@@ -79,8 +94,25 @@ def up_frame(frame: str) -> str:
 
 
 def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
-    """One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its
-    display frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up."""
+    """One fixed FrameTransform ``frame`` → ``frame_up`` (z up for Foxglove).
+
+    One FrameTransform ``frame`` → ``frame_up``, fixed: Foxglove's 3D panel draws its display
+    frame z up, so a panel following ``Sp_up`` shows a NED lab the right way up.
+
+    Parameters
+    ----------
+    t_ns : int
+        Its timestamp, ns.
+    frame : str
+        The frame (S' name).
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"`` (a half turn about x for NED).
+
+    Returns
+    -------
+    Pieces
+        One encoded message.
+    """
     msg = Pieces(1).message(1, _timestamp(np.array([t_ns])))
     msg.string(2, frame).string(3, up_frame(frame))
     q = np.array([UP_ROTATION.get(convention, UP_ROTATION["z-up"])])
@@ -89,8 +121,11 @@ def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
 
 @dataclass(frozen=True)
 class Arrow:
-    """One arrow of the 3D scene: quantity, origin quantity (None = the frame's origin),
-    colour, display scale, label (the quantity's label and the display factor)."""
+    """One arrow of the 3D scene.
+
+    Quantity, origin quantity (None = the frame's origin), colour, display scale, label (the
+    quantity's label and the display factor).
+    """
 
     name: str
     origin: str | None
@@ -100,7 +135,18 @@ class Arrow:
 
 
 def arrow_orientation(u: Array) -> Array:
-    """(N, 4) quaternions turning +x onto the direction of (N, 3) vectors (+x for zero)."""
+    """Quaternions turning +x onto the direction of each vector (+x for zero).
+
+    Parameters
+    ----------
+    u : (N, 3) float64
+        Vectors.
+
+    Returns
+    -------
+    (N, 4) float64
+        Unit quaternions, scalar last.
+    """
     norm = np.linalg.norm(u, axis=1)
     d = np.where(norm[:, None] > 0, u / np.where(norm > 0, norm, 1)[:, None], [1.0, 0, 0])
     q = np.stack([np.zeros(len(d)), -d[:, 2], d[:, 1], 1 + d[:, 0]], axis=1)
@@ -111,11 +157,27 @@ def arrow_orientation(u: Array) -> Array:
 
 def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
                   frame_id: str = PARENT_FRAME, view: str = "S") -> Pieces:
-    """One SceneUpdate per sample: one SceneEntity per arrow, id ``<view>/<name>``, in
-    ``frame_id``, with its label as metadata and as a text at the tip.
+    """One SceneUpdate per sample: one SceneEntity per arrow, id ``<view>/<name>``.
 
-    ``vectors`` maps names to (n, 3) components, in ``frame_id``'s basis, of the sampled
-    instants.
+    In ``frame_id``, with its label as metadata and as a text at the tip.
+
+    Parameters
+    ----------
+    t_ns : (n,) int64
+        Timestamps of the sampled instants, ns.
+    vectors : dict of str to (n, 3) float64
+        Components in ``frame_id``'s basis, at display scale.
+    arrows : list of Arrow
+        What to draw (:func:`~rotframes.recorders.mcap.arrow_specs`).
+    frame_id : str, optional
+        The frame the arrows are drawn in.
+    view : str, optional
+        ``"S"`` or ``"Sp"``, the id prefix.
+
+    Returns
+    -------
+    Pieces
+        n encoded messages.
     """
     n = len(t_ns)
     stamp = _timestamp(t_ns)

@@ -1,11 +1,9 @@
 """Compress and write chunks on a background thread while the caller encodes the next ones.
 
-lz4 compression and CRC-32 of a chunk (both release the GIL) cost about as much as encoding
-it with numpy, so running them on a second thread nearly halves the wall time of a recording
-on a 2-core machine.  Every call on the :class:`~rotframes.recorders.mcap_file.
-ChunkedMcapWriter` happens on that one thread, in submission order; a bounded queue keeps at
-most ``depth`` chunks in flight (bounded memory), and an error on the thread is re-raised in
-the caller at its next call.
+lz4 and CRC-32 release the GIL, so this overlaps them with the encoding (docs/performance.md).
+Every call on the :class:`~rotframes.recorders.mcap_file.ChunkedMcapWriter` runs on that
+thread, in order; at most ``depth`` chunks are in flight, and an error on the thread is
+re-raised in the caller at its next call.
 """
 
 from __future__ import annotations
@@ -56,8 +54,11 @@ class ChunkPipeline:
         self._submit(self._writer.flush)
 
     def call(self, function: Callable[..., None], *args: Any) -> None:
-        """Queue ``function(*args)`` to run on the worker after everything queued before it
-        (e.g. handing a buffer back once the chunks that view it are written)."""
+        """Queue ``function(*args)`` to run on the worker, in order.
+
+        Queue ``function(*args)`` to run on the worker after everything queued before it (e.g.
+        handing a buffer back once the chunks that view it are written).
+        """
         self._submit(function, *args)
 
     def check(self) -> None:

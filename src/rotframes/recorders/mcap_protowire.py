@@ -1,13 +1,9 @@
 """Vectorised protobuf (and MCAP Message record) encoding of n messages at once.
 
-A :class:`Pieces` is a row-wise concatenation of byte blocks for n messages: each block is
-an (n, w) uint8 array with an (n, w) validity mask, so that variable-length parts (varints,
-nested messages whose length depends on them) sit in fixed-width padded columns.
-:meth:`Pieces.pack` drops the padding with one boolean selection, which (row-major) yields
-the n encoded messages back to back.  This is how the messages with varint fields
-(``google.protobuf.Timestamp`` in the Foxglove schemas) are encoded without a per-message
-Python loop; the fixed-layout KinematicState uses a plain structured dtype instead
-(:mod:`rotframes.schemas.mcap`).
+A :class:`Pieces` is a row-wise concatenation of (n, w) uint8 blocks with (n, w) validity
+masks, so varints sit in fixed-width padded columns; :meth:`Pieces.pack` drops the padding
+with one boolean selection.  Used for the Foxglove messages (no per-message Python loop);
+the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.schemas.mcap`).
 """
 
 from __future__ import annotations
@@ -28,8 +24,22 @@ _MAX_VARINT = 10
 
 
 def varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Varint bytes of (n,) non-negative integers: (n, w) uint8 padded to the longest,
-    the (n, w) valid mask and the (n,) byte counts."""
+    """Varint bytes of non-negative integers, padded to the longest.
+
+    Parameters
+    ----------
+    values : (n,) integer
+        Non-negative.
+
+    Returns
+    -------
+    data : (n, w) uint8
+        The varint bytes, padded.
+    valid : (n, w) bool
+        The mask of real bytes.
+    counts : (n,) int
+        Bytes per value.
+    """
     v = np.asarray(values).astype(np.uint64)
     shifts = 7 * np.arange(_MAX_VARINT, dtype=np.uint64)
     nbytes = 1 + (v[:, None] >= (np.uint64(1) << shifts[1:])).sum(axis=1)
@@ -140,7 +150,24 @@ class Pieces:
 
 def message_records(channel_id: int, log_time: np.ndarray, sequence: np.ndarray,
                     payload: Pieces) -> Pieces:
-    """MCAP Message records (opcode, length, channel, sequence, log/publish time, data)."""
+    """MCAP Message records (opcode, length, channel, sequence, log/publish time, data).
+
+    Parameters
+    ----------
+    channel_id : int
+        The channel of every record.
+    log_time : (n,) int64
+        Log and publish time, ns.
+    sequence : (n,) integer
+        Sequence numbers (uint32).
+    payload : Pieces
+        The n message bodies.
+
+    Returns
+    -------
+    Pieces
+        n records.
+    """
     n = payload.n
     rec = Pieces(n).raw(bytes([Opcode.MESSAGE]))
     rec.fixed(payload.lengths() + (MESSAGE_HEADER_SIZE - 9), "<u8")  # after opcode, length

@@ -1,28 +1,9 @@
 """Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of docs/formats.md, ".rrd".
 
-The entity paths, groups and properties are those of :mod:`rotframes.schemas.rrd`
-(docs/formats.md), which the reader uses too.
-
-Every float64 series is sent with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows,
-one call per entity per block, on timelines ``t`` (duration) and ``step`` (sequence).
-The display entities are logged at the steps of :func:`display_mask` (all of the first
-:data:`DISPLAY_DENSE`, then half as dense per doubling of the step number, and the last
-sample): they are float32 pictures, never data, the viewer shows the latest sample at the
-cursor.  What they show is decided in :mod:`rotframes.recorders.views`: ``world/arrows`` are
-drawn at the S view's scale (sized from r and b), ``world/Sp/arrows`` at the S' view's (sized
-from r'), one factor per family, in the arrow's label (``v' ×20``); r, r' and b at true
-length; radii in UI points.  Also display only: ``world/axes`` and ``world/Sp/axes``
-(labelled axis arrows), ``world/Sp/string`` (pendulum string or tether,
-``meta["view"]["string"]``), the globe (``meta["view"]["globe"]``), ``world[/Sp]/top`` (a
-trace seen from above), and ``views/...`` (the story series of the blueprint's plots,
-float64 at the display samples).
-
-Every display size (the view scales, the story plots and their scale groups, the top
-views, the blueprint) is decided from the first samples written, at most
-:data:`~rotframes.recorders.views.FIRST_BLOCK` (the first natural block of
-:class:`rotframes.Recorder`); the paths (static strips) are sent at close.  So a recording
-streamed in blocks of any size (:class:`RrdStreamWriter`, :class:`rotframes.Recorder`) is
-the one written whole.  Block sizes and other rationale: docs/performance.md.
+Entity paths, groups and properties from :mod:`rotframes.schemas.rrd` (the reader's too).
+Float64 series go out with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows; display
+entities (float32, never data) at the steps of :func:`display_mask`, sized from the first
+block, so a streamed recording is the one written whole (why: docs/performance.md).
 """
 
 from __future__ import annotations
@@ -99,7 +80,20 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 # -- numerics ----------------------------------------------------------------------------------
 def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
                 ) -> dict[str, Array] | None:
-    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`)."""
+    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`).
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    sl : slice or ndarray, optional
+        The samples to take.
+
+    Returns
+    -------
+    dict of str to (M, 3) float64, or None
+        None if a needed vector is not logged.
+    """
     return views.split_terms(vectors, sl)
 
 
@@ -109,11 +103,22 @@ DISPLAY_DENSE = 5_000
 
 
 def display_mask(steps: np.ndarray) -> np.ndarray:
-    """Which steps get the float32 display entities, by the step number alone (so that the
-    choice does not depend on the run's length or on how it arrives in blocks): step i is
-    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N
-    steps gets about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them
-    (24k for 10^6 steps), plus the last sample (at close)."""
+    """Which steps get the float32 display entities, by the step number alone.
+
+    So the choice does not depend on the run's length or on how it arrives in blocks: step i is
+    one when ``i mod 2^k == 0``, k = bit length of ``i // DISPLAY_DENSE``.  A run of N steps gets
+    about DISPLAY_DENSE·(1 + log2(N / DISPLAY_DENSE) / 2) of them (24k for 10^6 steps), plus
+    the last sample (at close).
+
+    Parameters
+    ----------
+    steps : (M,) int64
+        Step numbers.
+
+    Returns
+    -------
+    (M,) bool
+    """
     steps = np.asarray(steps, dtype=np.int64)
     k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
     return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
@@ -121,7 +126,19 @@ def display_mask(steps: np.ndarray) -> np.ndarray:
 
 def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
     """Every k-th of n indices, k = ceil(n / max_samples), and always the last.
-    Shape (M,), M <= max_samples+1."""
+
+    Parameters
+    ----------
+    n : int
+        Samples.
+    max_samples : int, optional
+        At most this many, plus the last.
+
+    Returns
+    -------
+    (M,) int64
+        M <= max_samples + 1.
+    """
     stride = max(1, math.ceil(n / max_samples))
     idx = np.arange(0, n, stride, dtype=np.int64)
     if idx[-1] != n - 1:
@@ -130,22 +147,49 @@ def display_indices(n: int, max_samples: int = DISPLAY_SAMPLES) -> np.ndarray:
 
 
 def display_steps(n: int) -> np.ndarray:
-    """The steps of a recording of ``n`` samples that carry display rows."""
+    """The steps of a recording of ``n`` samples that carry display rows.
+
+    Parameters
+    ----------
+    n : int
+        Samples of the recording.
+
+    Returns
+    -------
+    (M,) int64
+        The steps of :func:`display_mask`, and the last.
+    """
     steps = np.flatnonzero(display_mask(np.arange(n)))
     return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
 def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
-    """Display scale factor of each logged vector's arrow (1 for r, r', b) in a view of
-    radius ``size`` showing every vector (:func:`rotframes.recorders.views.view_scales`
-    gives each view its own)."""
+    """Display scale factor of each logged vector's arrow in a view showing every vector.
+
+    :func:`rotframes.recorders.views.view_scales` gives each view its own.
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    size : float
+        The view's radius, m.
+
+    Returns
+    -------
+    dict of str to float
+        Name -> factor (1 for r, r', b).
+    """
     return views._family_scales(vectors, list(vectors), size)
 
 
 def _arrow_start(name: str) -> str:
-    """Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or
-    ``P`` (the particle): r, b and L from O; r', L' and the frame rates from O';
-    velocities, accelerations and forces at the particle."""
+    """Where a vector's arrow starts: ``O``, ``Op`` or ``P``.
+
+    Where a vector's arrow starts: ``O`` (origin of S), ``Op`` (O', the tip of b) or ``P`` (the
+    particle): r, b and L from O; r', L' and the frame rates from O'; velocities, accelerations
+    and forces at the particle.
+    """
     if name in ("r", "b", "L"):
         return "O"
     if name in ("rp", "Lp") or CATALOGUE[name].kind == "frame":
@@ -155,10 +199,23 @@ def _arrow_start(name: str) -> str:
 
 # -- blueprint ---------------------------------------------------------------------------------
 def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
-    """The default blueprint (:func:`rotframes.recorders.views.blueprint`) of the first
-    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of ``run``, the 3D views of
-    ``frames``: the recorders pass their first block, so that the blueprint does not depend
-    on samples not yet seen."""
+    """The default blueprint of the first samples of ``run``.
+
+    :func:`rotframes.recorders.views.blueprint` of the first
+    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples: the recorders pass their first
+    block, so that the blueprint does not depend on samples not yet seen.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    frames : tuple of str, optional
+        The frames of the 3D views.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+    """
     return views.blueprint(run[:views.FIRST_BLOCK], layout=LAYOUT, frames=frames)
 
 
@@ -187,8 +244,18 @@ class _Arrow:
 
 
 def scalars_column(values: Array) -> rr.ComponentColumn:
-    """``Scalars`` column of (M, k) float64 values, k components per row, without the
-    per-call reshaping of ``Scalars.columns`` (same arrow layout, zero-copy values)."""
+    """``Scalars`` column of float64 values, k components per row.
+
+    Without the per-call reshaping of ``Scalars.columns`` (same arrow layout, zero-copy values).
+
+    Parameters
+    ----------
+    values : (M, k) float64
+
+    Returns
+    -------
+    rerun.ComponentColumn
+    """
     values = np.ascontiguousarray(values, dtype=np.float64)
     m = values.shape[0]
     k = 1 if values.ndim == 1 else int(np.prod(values.shape[1:]))
@@ -198,9 +265,20 @@ def scalars_column(values: Array) -> rr.ComponentColumn:
 
 
 def mat3x3_column(R: Array) -> rr.ComponentColumn:
-    """``Transform3D:mat3x3`` column of Rᵀ for (M, 3, 3) R, float32 display.  Rerun stores
-    matrices column-major, and Rᵀ column-major is R row-major, so R's bytes go as they are
-    (the per-row ``Mat3x3`` conversion of ``Transform3D.columns`` is slow)."""
+    """``Transform3D:mat3x3`` column of Rᵀ, float32 display.
+
+    Rerun stores matrices column-major, and Rᵀ column-major is R row-major, so R's bytes go as
+    they are (the per-row ``Mat3x3`` conversion of ``Transform3D.columns`` is slow).
+
+    Parameters
+    ----------
+    R : (M, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+
+    Returns
+    -------
+    rerun.ComponentColumn
+    """
     flat = np.ascontiguousarray(R, dtype=np.float32).reshape(-1)
     arr = pa.FixedSizeListArray.from_arrays(
         flat, type=rr.components.TransformMat3x3Batch._ARROW_DATATYPE)
@@ -208,9 +286,10 @@ def mat3x3_column(R: Array) -> rr.ComponentColumn:
 
 
 class _Writer:
-    """One recording, block by block: at the first block the properties and the static
-    parts; then each block's float64 columns, checksums and display rows; at :meth:`close`
-    the final pose, the paths and the end marker.
+    """One recording, block by block.
+
+    At the first block the properties and the static parts; then each block's float64 columns,
+    checksums and display rows; at :meth:`close` the final pose, the paths and the end marker.
 
     Nothing here depends on samples not yet seen: the display samples are chosen by their
     step number (:func:`display_mask`) and every display size is decided from the first
@@ -267,8 +346,11 @@ class _Writer:
 
     # -- static parts
     def _property(self) -> None:
-        """The ``rotframes`` property; sent again after every block with the rows so far
-        (the last one a reader sees wins), so a cut file says how many rows it holds."""
+        """The ``rotframes`` property, re-sent after every block with the rows so far.
+
+        The ``rotframes`` property; sent again after every block with the rows so far (the last
+        one a reader sees wins), so a cut file says how many rows it holds.
+        """
         L = LAYOUT
         columns = {f"{L.vectors_S}/{sub}": names for sub, names in self.groups.items()}
         columns.update({f"{L.vectors_Sp}/{sub}": names for sub, names in self.groups.items()})
@@ -308,10 +390,13 @@ class _Writer:
         self._scene()
 
     def _scene(self) -> None:
-        """The static display parts: view coordinates and axes of S and S' (per the
-        scenario's conventions), arrow styles at each view's own scale, the styles of the
-        particle, the string, the globe and the story series (display only, radii in UI
-        points).  The paths are sent at close."""
+        """The static display parts, sent with the first block.
+
+        The static display parts: view coordinates and axes of S and S' (per the scenario's
+        conventions), arrow styles at each view's own scale, the styles of the particle, the
+        string, the globe and the story series (display only, radii in UI points). The paths are
+        sent at close.
+        """
         L = LAYOUT
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
@@ -352,8 +437,11 @@ class _Writer:
 
     # -- one block of rows
     def block(self, run: Run, step0: int) -> None:
-        """The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one
-        ``send_columns`` per float64 entity, the checksum row, the display rows."""
+        """Send the samples of ``run``, steps ``step0 ... step0 + run.n - 1``.
+
+        The samples of ``run``, steps ``step0 ... step0 + run.n - 1``: one ``send_columns`` per
+        float64 entity, the checksum row, the display rows.
+        """
         L = LAYOUT
         n = run.n
         ns = ns_from_seconds(run.t)
@@ -397,9 +485,11 @@ class _Writer:
 
     def display(self, run: Run, Sp: Mapping[str, Array], d: np.ndarray, ns: np.ndarray,
                 steps: np.ndarray, series: bool = True) -> None:
-        """Float32 display entities at the block's samples ``d`` (global ``steps``): the S'
-        pose, the particle, the arrows at each view's scale, the string, the story series
-        (``series``) and the top views."""
+        """Float32 display entities at the block's samples ``d`` (global ``steps``).
+
+        The S' pose, the particle, the arrows at each view's scale, the string, the story series
+        (``series``) and the top views.
+        """
         L, vec = LAYOUT, run.vectors
         idx = self.index(ns, steps)
         zeros = np.zeros((d.size, 3))
@@ -442,8 +532,11 @@ class _Writer:
                 self.path_top[k].append(np.asarray(points, dtype=np.float32))
 
     def close(self) -> None:
-        """The final pose (if the last sample is not a display sample), the paths (static,
-        at most :data:`PATH_POINTS` points each, float32) and the end marker."""
+        """Finish the recording: final pose, paths, end marker.
+
+        The final pose (if the last sample is not a display sample), the paths (static, at most
+        :data:`PATH_POINTS` points each, float32) and the end marker.
+        """
         if self.last is not None and self.last_shown != self.rows - 1:
             run, step0 = self.last
             Sp = {name: run.in_Sp(name)[run.n - 1:] for name in self.names}
@@ -468,8 +561,9 @@ _PATH_RGB = ((255, 200, 80), (90, 230, 255))
 
 
 class RrdStreamWriter:
-    """Writes one Rerun recording from consecutive Runs, in bounded memory, to a file
-    and/or live viewers.
+    """Writes one Rerun recording from consecutive Runs, in bounded memory.
+
+    To a file and/or live viewers.
 
     ``path``: the .rrd file written exactly there (no rename; the Recorder adds the
     ``.part`` discipline), or None; ``urls``: gRPC URLs of running viewers
@@ -522,7 +616,13 @@ class RrdStreamWriter:
         self._flush()  # the properties first: a cut file still says what it holds
 
     def write(self, run: Run) -> None:
-        """Append the samples of ``run`` (the next samples of the recording)."""
+        """Append the samples of ``run`` (the next samples of the recording).
+
+        Parameters
+        ----------
+        run : Run
+            The next M samples of the recording.
+        """
         if self.closed:
             raise RecordError(f"{self._where()}: write() after close()")
         with _strict_mode():
@@ -606,6 +706,15 @@ def write_rrd(
     not claim to be complete (the caller renames its ``.part`` file only on success).
     Raises :class:`RecordError` when ``path`` cannot be written.  (:class:`RrdStreamWriter`
     fed one Run.)
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or os.PathLike
+        The output file.
+    progress : callable, optional
+        ``progress(done, total)``.
     """
     writer = RrdStreamWriter(path, steps=run.n, progress=progress)
     try:

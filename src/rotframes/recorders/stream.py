@@ -1,19 +1,9 @@
 """The streaming recorder: samples in as they are computed, files and live viewers out.
 
-:class:`Recorder` is the one writing path of rotframes (:func:`rotframes.record` and the
-scenarios use it).  Blocks of samples are buffered up to the writers' natural block
-(:data:`rotframes.recorders.rrd.BLOCK_ROWS` samples, aligned to multiples of it from the
-first sample) and each natural block goes to every writer at once: the .rrd writer
-(:class:`~rotframes.recorders.rrd.RrdStreamWriter`, whose ``RecordingStream`` also has a
-gRPC sink per live viewer) and the MCAP writer
-(:class:`~rotframes.recorders.mcap.McapStreamWriter`).  Block bounds fall where they fall
-for :func:`rotframes.record` of the whole Run, so a recording streamed in blocks of any
-size is the recording of the concatenated Run.  With a live viewer the .rrd stream also
-gets the buffered samples at least every :data:`LIVE_SECONDS` of wall time (then the .rrd
-file's block bounds, not its content, depend on the timing).
-
-Memory: one natural block of input (plus what the writers have in flight), whatever the
-length of the recording.
+:class:`Recorder` is the one writing path (:func:`rotframes.record` and the scenarios use
+it): samples are buffered up to the natural block of
+:data:`rotframes.recorders.rrd.BLOCK_ROWS` and each block goes to every writer, so a
+streamed recording is that of the whole Run, in bounded memory (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -55,8 +45,23 @@ def _viewer_executable() -> str | None:
 
 
 def spawn_viewer(port: int = 9876) -> str:
-    """Start a Rerun viewer listening on ``port`` (unless one already is) and return the
-    gRPC URL to stream to."""
+    """Start a Rerun viewer listening on ``port`` (unless one already is).
+
+    Parameters
+    ----------
+    port : int, optional
+        The viewer's gRPC port.
+
+    Returns
+    -------
+    str
+        The gRPC URL to stream to.
+
+    Raises
+    ------
+    RecordError
+        The viewer cannot be started.
+    """
     import rerun as rr
 
     probe = rr.RecordingStream("rotframes-spawn")
@@ -72,8 +77,11 @@ _URL = re.compile(r"^rerun(\+https?)?://([^/:]+|\[[^]]+\])(?::(\d+))?(/.*)?$")
 
 
 def _urls(connect: str | Sequence[str] | None) -> list[str]:
-    """The viewers' URLs, each checked to accept a connection (a viewer that is not
-    there is an error now, not a recorder waiting for it)."""
+    """The viewers' URLs, each checked to accept a connection.
+
+    The viewers' URLs, each checked to accept a connection (a viewer that is not there is an
+    error now, not a recorder waiting for it).
+    """
     urls = [connect] if isinstance(connect, str) else list(connect or ())
     for url in urls:
         match = _URL.match(url) if isinstance(url, str) else None
@@ -91,30 +99,44 @@ def _urls(connect: str | Sequence[str] | None) -> list[str]:
 class Recorder:
     """Record samples as they are computed to .rrd and/or .mcap files and live viewers.
 
+    Use as a context manager.  :meth:`append` takes a :class:`Run` of consecutive samples, or
+    the frame and the particle motion of some samples (completed into the catalogue by the
+    forward or the inverse problem, once per natural block).  On leaving the block the files are
+    finished and renamed; after an exception inside it they stay ``.part`` files (their finished
+    blocks load bit-exact) and the exception says so (a note).
+
     Parameters
     ----------
-    *paths : output files, by extension (.rrd, .mcap); each is written to ``PATH.part`` and
-        renamed when the recorder closes without an error.  None at all is allowed with a
-        live viewer.
-    spawn : open a Rerun viewer and stream to it as the blocks arrive.
-    connect : the gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
-    frames : the frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
-    frame_names : ``(parent, child)``, the names of S and S' in the MCAP's /tf and arrows
-        (default ``("S", "Sp")``; ``record --frames PARENT:CHILD``).
-    meta : the run's metadata (scenario, params, mass, ...); when None, the first block's.
-        With frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a
-        force, the fictitious forces (8.1.8).
-    steps : the total number of samples, if known: recorded for a reader's "recovered k of
-        N" and checked at close.
-    force : overwrite existing files.
-    progress : ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
-    port : the port of a viewer started by ``spawn``.
+    *paths : str or os.PathLike
+        Output files, by extension (.rrd, .mcap); each is written to ``PATH.part`` and renamed
+        when the recorder closes without an error.  None at all is allowed with a live viewer.
+    spawn : bool, optional
+        Open a Rerun viewer and stream to it as the blocks arrive.
+    connect : str or sequence of str, optional
+        The gRPC URL (or URLs) of running viewers, ``rerun+http://HOST:9876/proxy``.
+    frames : tuple of str, optional
+        The frames whose 3D views the blueprint shows, a subset of ``("S", "Sp")``.
+    frame_names : tuple of str, optional
+        ``(parent, child)``, the names of S and S' in the MCAP's /tf and arrows (default
+        ``("S", "Sp")``; ``record --frames PARENT:CHILD``).
+    meta : dict, optional
+        The run's metadata (scenario, params, mass, ...); when None, the first block's.  With
+        frame/particle-motion blocks, ``meta["mass"]`` adds L, L' (1.9.3) and, with a force,
+        the fictitious forces (8.1.8).
+    steps : int, optional
+        The total number of samples, if known: recorded for a reader's "recovered k of N" and
+        checked at close.
+    force : bool, optional
+        Overwrite existing files.
+    progress : callable, optional
+        ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
+    port : int, optional
+        The port of a viewer started by ``spawn``.
 
-    Use as a context manager.  :meth:`append` takes a :class:`Run` of consecutive samples,
-    or the frame and the particle motion of some samples (completed into the catalogue by
-    the forward or the inverse problem, once per natural block).  On leaving the block the
-    files are finished and renamed; after an exception inside it they stay ``.part`` files
-    (their finished blocks load bit-exact) and the exception says so (a note).
+    Raises
+    ------
+    RecordError
+        A bad output path, viewer or argument, checked before anything is written.
     """
 
     def __init__(self, *paths: str | os.PathLike[str], spawn: bool = False,
@@ -191,14 +213,36 @@ class Recorder:
                scalars: Mapping[str, Any] | None = None) -> None:
         """Append the next samples.
 
-        Either ``block``, a :class:`Run` of consecutive samples (the same quantities, the
-        same meta (or none) as the first), or ``t`` (M,) with ``frame`` (R (M, 3, 3), ω,
-        ω̇, b, ∂S b, ∂S∂S b (M, 3), S components) and the particle's natural motion: ``rp``
-        (r', ∂S' r', ∂S'∂S' r') or ``r`` (r, ∂S r, ∂S∂S r), S components (M, 3); optional
-        ``L`` (M, 3) (default ``r × m v``), ``F`` (M, 3) the applied force and ``scalars``
-        name -> (M,).  A single sample may drop the leading M axis (``t`` a float, R (3, 3),
-        vectors (3,)): it is buffered and completed with its natural block (the fast path).
-        Samples must continue the time axis (t strictly increasing across blocks).
+        Either ``block``, or ``t`` with ``frame`` and the particle's natural motion (``rp`` or
+        ``r``).  A single sample may drop the leading M axis (``t`` a float, R (3, 3), vectors
+        (3,)): it is buffered and completed with its natural block (the fast path).  Samples must
+        continue the time axis (t strictly increasing across blocks).
+
+        Parameters
+        ----------
+        block : Run, optional
+            M consecutive samples: the same quantities, the same meta (or none) as the first.
+        t : (M,) float64, optional
+            Times, s.
+        frame : FrameMotion, optional
+            R (M, 3, 3), ω, ω̇, b, ∂S b, ∂S∂S b (M, 3), S components.
+        rp : ParticleMotion, optional
+            r', ∂S' r', ∂S'∂S' r', S components (M, 3).
+        r : ParticleMotion, optional
+            r, ∂S r, ∂S∂S r, S components (M, 3) (instead of ``rp``).
+        L : (M, 3) float64, optional
+            Angular momentum, default ``r × m v``.
+        F : (M, 3) float64, optional
+            The applied force, N.
+        scalars : Mapping of str to (M,) float64, optional
+            Named scalar series.
+
+        Raises
+        ------
+        RecordError
+            After close, or neither a Run nor the frame and particle motion.
+        RunValidationError
+            Samples that do not match the first block or do not continue the time axis.
         """
         if self._closed:
             raise RecordError("append() after the recorder was closed")
@@ -313,8 +357,11 @@ class Recorder:
 
     def _one(self, t: Any, frame: FrameMotion, motion: ParticleMotion, L: Any, F: Any,
              scalars: Mapping[str, Any] | None) -> bool:
-        """The fast path of one sample like the previous ones: its arrays go straight into
-        the buffer (validated with its block); False if it is not like them."""
+        """The fast path of one sample like the previous ones.
+
+        Its arrays go straight into the buffer (validated with its block); False if it is not
+        like them.
+        """
         assert self._layout is not None
         keys = self._layout[1]
         if (L is None) == ("v:L" in self._layout[0]) or (F is None) == (
@@ -362,8 +409,11 @@ class Recorder:
         return True
 
     def _push(self, arrays: dict[str, np.ndarray], m: int) -> None:
-        """Buffer ``m`` samples up to the natural block; hand whole blocks on (without a
-        copy when a block covers one)."""
+        """Buffer ``m`` samples up to the natural block; hand whole blocks on.
+
+        Buffer ``m`` samples up to the natural block; hand whole blocks on (without a copy when
+        a block covers one).
+        """
         if m == 0:  # taken by the fast path
             return
         i = 0
@@ -391,8 +441,11 @@ class Recorder:
 
     def _build(self, arrays: Mapping[str, np.ndarray], step0: int,
                inputs_only: bool = False) -> Run:
-        """The Run of buffered samples (steps ``step0`` ...), validated; errors name the
-        sample by its step number.  ``inputs_only``: the Run of the motion inputs."""
+        """The Run of buffered samples (steps ``step0`` ...), validated.
+
+        Errors name the sample by its step number. ``inputs_only``: the Run of the motion
+        inputs.
+        """
         assert self._layout is not None and self.meta is not None
         vec = {k[2:]: v for k, v in arrays.items() if k.startswith("v:")}
         scal = {k[2:]: v for k, v in arrays.items() if k.startswith("s:")}
@@ -501,11 +554,28 @@ class Recorder:
 def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
                       steps_hint: int | None = None, force: bool = False,
                       progress: Progress | None = None) -> Recorded:
-    """Write consecutive Runs (one recording, e.g. a simulation made slice by slice) to the
-    .mcap ``path``, never holding more than one chunk in memory: a thin use of
-    :class:`Recorder` (``.part``, fsync, rename; an existing ``path`` needs ``force``;
-    ``steps_hint``, the total if known, is recorded and checked).  The log loads equal to
-    :func:`~rotframes.recorders.mcap.write_mcap` of the concatenated Run.
+    """Write consecutive Runs (one recording, made slice by slice) to the .mcap ``path``.
+
+    Never more than one chunk in memory: a thin use of :class:`Recorder` (``.part``, fsync,
+    rename).  The log loads equal to :func:`~rotframes.recorders.mcap.write_mcap` of the
+    concatenated Run.
+
+    Parameters
+    ----------
+    chunks : iterable of Run
+        Consecutive samples.
+    path : str or os.PathLike
+        The .mcap file.
+    steps_hint : int, optional
+        The total, if known: recorded and checked.
+    force : bool, optional
+        Overwrite an existing ``path``.
+    progress : callable, optional
+        ``progress(done_steps, total_steps)``.
+
+    Returns
+    -------
+    Recorded
     """
     if Path(path).suffix == ".rrd":
         raise RecordError(f"{path}: write_mcap_chunks writes .mcap files")

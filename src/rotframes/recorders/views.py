@@ -1,27 +1,9 @@
-"""What the viewers show of a Run: display scales per view, view coordinates per frame, the
-scenario's story series, colours, units and the Rerun blueprint.
+"""What the viewers show of a Run: scales, view coordinates, story series and the blueprint.
 
-Display only: nothing here is data (the float64 series of :mod:`rotframes.recorders.rrd` and
-of the MCAP state channel are).  Both recorders and ``rotframes view`` /
-``rotframes foxglove-layout`` take their pictures from here, so the two formats look alike.
-
-* **Scales per view.**  The S view is sized from r and b, the S' view from r' (and the pivot
-  O'); each view's arrows are scaled so that the longest arrow of a family (velocities,
-  accelerations, ω, ...) is :data:`ARROW_FRACTION` of that view's size, and the factor is in
-  the arrow's label.  Radii are in UI points (negative radii in Rerun), so no point, path or
-  arrow ever grows with the scene: Foucault's 67 m pendulum on a 6.4e6 m Earth is a pendulum in
-  S' and a point on the turning globe in S.
-* **View coordinates per frame** (``meta["view"]["coordinates"]``, default z up): ``"NED"``
-  (x north, y east, z down: the pendulum lab), ``"ENU"`` (x east, y north, z up: the Earth
-  surface) or ``"z-up"`` (turntable, rigid bodies).
-* **Story series** (:func:`story_series`): the scenario's own plots (the Foucault swing-plane
-  azimuth against ω sin(latitude) t, the libration angles of the dumbbell, the top's nutation,
-  the eastward deflection, ...), the sizes of the four velocities and eight accelerations
-  natural against cross (1.8.4-6), of the terms of (7.6a) and of the forces (8.1.8), with
-  units; logged at the display samples under ``views/``.
-* **Top views** (:func:`top_views`): 2D pictures seen from above in the frame where the story
-  happens (the rosette of the Foucault and spherical pendulums in the lab, the cusps of the
-  top's axis).
+Display only: nothing here is data.  Both recorders, ``rotframes view`` and
+``rotframes foxglove-layout`` take their pictures from here (display scales per view, view
+coordinates per frame, :func:`story_series`, :func:`top_views`, colours, units), so the two
+formats look alike; docs/viewer.md describes them.
 """
 
 from __future__ import annotations
@@ -138,19 +120,56 @@ def coordinates(run_or_meta: Run | Mapping[str, Any]) -> dict[str, str]:
 
 
 def eye_up(convention: str) -> tuple[float, float, float]:
-    """The up direction of a frame convention, in that frame's components."""
+    """The up direction of a frame convention, in that frame's components.
+
+    Parameters
+    ----------
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"``.
+
+    Returns
+    -------
+    tuple of 3 float
+        The unit up vector ((0, 0, −1) for NED).
+    """
     return COORDINATES[convention][1]
 
 
 def frame_label(frame: str, convention: str) -> list[str]:
-    """Axis labels of S (``x y z``) or of S' (``x' y' z'``; ``N' E' D'`` for a NED lab)."""
+    """Axis labels of S (``x y z``) or of S' (``x' y' z'``; ``N' E' D'`` for a NED lab).
+
+    Parameters
+    ----------
+    frame : str
+        ``"S"`` or ``"Sp"``.
+    convention : str
+        ``"z-up"``, ``"ENU"`` or ``"NED"``.
+
+    Returns
+    -------
+    list of str
+        Three labels.
+    """
     prime = "'" if frame == "Sp" else ""
     return [f"{a}{prime}" for a in COORDINATES[convention][2]]
 
 
 def axis_rgb(frame: str) -> list[tuple[int, int, int]]:
-    """Axis colours: S saturated red/green/blue, S' the pale orange/lime/cyan of its arrows,
-    so that the two triads never look alike."""
+    """Axis colours of a frame's triad.
+
+    Axis colours: S saturated red/green/blue, S' the pale orange/lime/cyan of its arrows, so
+    that the two triads never look alike.
+
+    Parameters
+    ----------
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    list of (int, int, int)
+        RGB of the x, y, z axes.
+    """
     if frame == "S":
         return [(230, 60, 60), (60, 200, 60), (70, 110, 255)]
     return [(255, 170, 90), (190, 255, 110), (110, 240, 255)]
@@ -166,8 +185,21 @@ _FORCE_RGB = {"F": (255, 230, 60), "F_frame": (170, 120, 255), "F_centrifugal": 
 
 
 def arrow_rgb(name: str) -> tuple[int, int, int]:
-    """Colour of a quantity, the same in arrows and plots: natural in S blue, natural in S'
-    orange, cross derivatives pale; positions white (r) / orange (r'), b grey, ω violet."""
+    """Colour of a quantity, the same in arrows and plots.
+
+    Natural in S blue, natural in S' orange, cross derivatives pale; positions white (r) /
+    orange (r'), b grey, ω violet.
+
+    Parameters
+    ----------
+    name : str
+        A catalogue name (``v_S``, ``a_SpSp``, ...).
+
+    Returns
+    -------
+    tuple of (int, int, int)
+        RGB.
+    """
     fixed = {"r": (235, 235, 235), "rp": (255, 200, 80), "b": (150, 150, 150),
              "omega": (200, 110, 255), "omega_dot": (240, 160, 255), "L": (80, 220, 120),
              "Lp": (170, 255, 190), **_FORCE_RGB}
@@ -209,8 +241,23 @@ def _norm_max(v: Array) -> float:
 
 
 def shown_arrows(run: Run, frame: str) -> list[str]:
-    """The arrows a 3D view shows: S: r, b, v, a (and ω, L for a rigid body); S': r', v', a',
-    ω; only those logged and not identically zero are kept by the caller's data."""
+    """The arrows a 3D view of ``frame`` shows.
+
+    The arrows a 3D view shows: S: r, b, v, a (and ω, L for a rigid body); S': r', v', a', ω;
+    only those logged and not identically zero are kept by the caller's data.
+
+    Parameters
+    ----------
+    run : Run
+        The samples.
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    list of str
+        Catalogue names.
+    """
     rigid = run.meta.get("angular_momentum") == "I omega"
     if frame == "S":
         names = ["r", "b", "v_S", "a_SS", *(("omega", "L") if rigid else ())]
@@ -245,8 +292,11 @@ def _extent(points: list[Array]) -> tuple[float, np.ndarray]:
 
 def _family_scales(vectors: Mapping[str, Array], shown: list[str], size: float
                    ) -> dict[str, float]:
-    """One factor per family, from the longest arrow of it that the view shows (every logged
-    member of the family gets it, so arrows of one family stay comparable)."""
+    """One display factor per family of arrows.
+
+    One factor per family, from the longest arrow of it that the view shows (every logged member
+    of the family gets it, so arrows of one family stay comparable).
+    """
     out = dict.fromkeys(vectors, 1.0)
     for family in ARROW_FAMILIES:
         logged = [n for n in family if n in vectors]
@@ -296,8 +346,11 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
 # -- story series --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Series:
-    """One plot's series: entity path, title (with the unit), one name, colour and width per
-    component, and the (M, k) values at the display samples."""
+    """One plot's series.
+
+    Entity path, title (with the unit), one name, colour and width per component, and the (M, k)
+    values at the display samples.
+    """
 
     path: str
     title: str
@@ -330,10 +383,12 @@ def _palette(k: int) -> tuple[int, int, int]:
 
 
 def _swing_plane(rp: Array, t: Array, period: float) -> Array:
-    """Azimuth of the swing plane from north toward east, (M,) rad, unwrapped: the principal
-    axis of the horizontal positions (x north, y east) over half a swing period (one sweep
-    from side to side) around each sample (running sums; a swing plane is a line, so the
-    angle is taken mod π).  Within half a period of the ends the window is cut short."""
+    """Azimuth of the swing plane from north toward east, (M,) rad, unwrapped.
+
+    The principal axis of the horizontal positions (x north, y east) over half a swing period
+    (one sweep from side to side) around each sample (running sums; a swing plane is a line, so
+    the angle is taken mod π). Within half a period of the ends the window is cut short.
+    """
     x, y = rp[:, 0], rp[:, 1]
     n = len(t)
     dt = float(np.median(np.diff(t))) if n > 1 else 1.0
@@ -356,9 +411,12 @@ def _swing_plane(rp: Array, t: Array, period: float) -> Array:
 
 def _scenario_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
                      ) -> list[Series]:
-    """The scenario's own story plots (beyond its scalars, which :func:`story_series` plots
-    grouped by unit).  ``state``: carried from block to block by a streaming writer (the
-    swing plane's unwrapping and its starting azimuth)."""
+    """The scenario's own story plots.
+
+    The scenario's own story plots (beyond its scalars, which :func:`story_series` plots grouped
+    by unit). ``state``: carried from block to block by a streaming writer (the swing plane's
+    unwrapping and its starting azimuth).
+    """
     meta, name = run.meta, str(run.meta.get("scenario", ""))
     t = run.t[idx]
     out: list[Series] = []
@@ -513,10 +571,23 @@ _SPLIT_RGB = ((60, 150, 255), (255, 150, 40), (0, 200, 230), (60, 220, 120), (25
 
 def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
                 ) -> dict[str, Array] | None:
-    """The terms of (7.6a) (:data:`~rotframes.schemas.rrd.SPLIT_TERMS`), S components,
-    (M, 3) each: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``
-    (:func:`~rotframes.kinematics.acceleration_split`); None if a needed vector is not
-    logged."""
+    """The terms of (7.6a), S components: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
+
+    Named as :data:`~rotframes.schemas.rrd.SPLIT_TERMS`, computed by
+    :func:`~rotframes.kinematics.acceleration_split`.
+
+    Parameters
+    ----------
+    vectors : Mapping of str to (N, 3) float64
+        The logged vectors, S components.
+    sl : slice or ndarray, optional
+        The samples to take (an index array or mask into N).
+
+    Returns
+    -------
+    dict of str to (M, 3) float64, or None
+        Each term, m/s²; None if a needed vector is not logged.
+    """
     needs = ("a_SS", "ap_SpSp", "omega", "omega_dot", "rp", "vp_Sp", "b_SS")
     if not all(n in vectors for n in needs):
         return None
@@ -584,7 +655,9 @@ def _base(path: str) -> str:
 
 def story_values(run: Run, idx: np.ndarray, plan: list[Series],
                  state: dict[str, Any] | None = None) -> list[Array]:
-    """The values of the series ``plan`` (decided once, from the first block) at the samples
+    """The values of the series ``plan`` at the samples ``idx`` of a later block.
+
+    The values of the series ``plan`` (decided once, from the first block) at the samples
     ``idx`` of a later block: the same plots, series and scale groups.
 
     Parameters
@@ -692,8 +765,11 @@ def _plot(title: str, origin: str, contents: str | list[str] = "$origin") -> Any
 
 
 def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
-    """An orbital camera that sees a sphere of radius ``size`` about ``center`` from above
-    and to the side (``up`` in the view frame's components)."""
+    """An orbital camera on a sphere of radius ``size`` about ``center``.
+
+    An orbital camera that sees a sphere of radius ``size`` about ``center`` from above and to
+    the side (``up`` in the view frame's components).
+    """
     import rerun.blueprint as rrb
 
     u = np.asarray(up, dtype=np.float64)
@@ -707,7 +783,19 @@ def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
 
 
 def view_title(run: Run, frame: str) -> str:
-    """Title of the 3D view of ``frame``: ``S (inertial)``, ``S' (rotating, NED)``, ..."""
+    """Title of the 3D view of ``frame``: ``S (inertial)``, ``S' (rotating, NED)``, ...
+
+    Parameters
+    ----------
+    run : Run
+        The samples (its ``meta["view"]`` and ``meta["inertial"]``).
+    frame : str
+        ``"S"`` or ``"Sp"``.
+
+    Returns
+    -------
+    str
+    """
     conv = coordinates(run)[frame]
     if frame == "S":
         kind = "inertial" if run.meta.get("inertial") else "reference"

@@ -1,15 +1,8 @@
 """A safe evaluator for the conserved-quantity expressions a log's metadata declares.
 
-``meta["conserved"] = {"energy": "0.5*m*dot(v_S, v_S) - m*g*rp[2]", ...}``.  The language:
-catalogue vector names give (N, 3) S components, ``Sp_<name>`` S' components, ``R`` the
-(N, 3, 3) rotations; ``x[i]`` / ``R[i, j]`` index the trailing axes; functions dot, cross,
-norm, sqrt, sin, cos, tan, arcsin, arccos, arctan2, abs; ``m`` is the mass, ``pi``;
-meta["params"] entries and scalar series by name; + − * / ** and numbers.  Nothing else is
-evaluated (the expression comes from a file, so it is parsed with ``ast``, never ``eval``).
-
-Every value is carried with a magnitude bound (elementwise: the sum of the absolute values
-of what was added), so that the check's tolerance is a rounding/accuracy bound relative to
-the size of the terms, not of their (possibly cancelling) sum.
+``meta["conserved"] = {"energy": "0.5*m*dot(v_S, v_S) - m*g*rp[2]"}``: parsed with ``ast``,
+never ``eval`` (the language is in docs/checks.md).  Every value carries an elementwise
+magnitude bound, so the tolerance is relative to the size of the terms, not of their sum.
 """
 
 from __future__ import annotations
@@ -102,6 +95,23 @@ def evaluate(expr: str, names: Mapping[str, Any]) -> Val:
     caller judges non-finite values), and the expression's length and nesting are bounded
     (:data:`MAX_LENGTH`, :data:`MAX_DEPTH`), so no expression can raise anything but
     :class:`ExpressionError`, or run long.
+
+    Parameters
+    ----------
+    expr : str
+        The expression (the language of docs/checks.md).
+    names : Mapping of str to array or float
+        Catalogue vectors (N, 3), ``R`` (N, 3, 3), scalars (N,), parameters.
+
+    Returns
+    -------
+    value, magnitude : ndarray or float
+        The value and its elementwise magnitude bound.
+
+    Raises
+    ------
+    ExpressionError
+        An unknown name, an unsupported construct, or an expression too long or too deep.
     """
     if not isinstance(expr, str):
         raise ExpressionError(f"expression {expr!r} is not a string")

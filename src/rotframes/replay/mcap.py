@@ -1,11 +1,9 @@
 """MCAP log -> Run (docs/formats.md, ".mcap").
 
 :func:`read_mcap` loads a whole file; :func:`iter_mcap_windows` streams it in windows of
-bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`: chunks viewed
-as numpy record arrays); anything else the official decoder (:mod:`.mcap_official`).  Both
-check every CRC, read files without a summary (an interrupted recording), and say how much
-was recovered.  Every failure is a :class:`~rotframes.errors.FileFormatError` whose one-line
-message names the file and the problem.
+bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`), anything else
+the official decoder (:mod:`.mcap_official`); both check every CRC, read files without a
+summary and say how much was recovered.  Every failure is a one-line FileFormatError.
 """
 
 from __future__ import annotations
@@ -111,9 +109,12 @@ PREALLOCATE_RATIO = 16
 
 
 def _capacity(path: Path, state: ScanState, first: int) -> int:
-    """Samples to preallocate: the metadata's ``steps``, but at most what
-    :data:`PREALLOCATE_RATIO` times the file's bytes hold as records (a ``steps`` that lies
-    cannot make the reader allocate tens of GiB; the columns grow if the file holds more)."""
+    """Samples to preallocate, bounded by the file's size.
+
+    Samples to preallocate: the metadata's ``steps``, but at most what :data:`PREALLOCATE_RATIO`
+    times the file's bytes hold as records (a ``steps`` that lies cannot make the reader
+    allocate tens of GiB; the columns grow if the file holds more).
+    """
     assert state.layout is not None
     most = PREALLOCATE_RATIO * path.stat().st_size // state.layout.record_size + 1
     return max(first, min(state.expected_steps or first, most))
@@ -154,8 +155,25 @@ def _no_steps(path: Path, state: ScanState) -> FileFormatError:
 
 
 def read_mcap(path: str | Path) -> Loaded:
-    """Load an MCAP log into a Run (strict=False) bit-exact as recorded, saying how complete
-    the file was (:class:`~rotframes.replay.loaded.Loaded`, decoder "fast" or "protobuf")."""
+    """Load an MCAP log into a Run (strict=False) bit-exact as recorded.
+
+    The result says how complete the file was (:class:`~rotframes.replay.loaded.Loaded`,
+    decoder "fast" or "protobuf").
+
+    Parameters
+    ----------
+    path : str or Path
+        An MCAP log (or ``.mcap.part``).
+
+    Returns
+    -------
+    Loaded
+
+    Raises
+    ------
+    FileFormatError
+        Any failure, one line naming the file.
+    """
     path = Path(path)
     with _open(path) as f:
         scan = FastScan(path, f)
@@ -199,6 +217,25 @@ def iter_mcap_windows(path: str | Path, size: int,
     whole by the official decoder and then sliced.  An interrupted recording yields what
     its finished chunks hold, then a ``RecoveredWarning`` saying how many steps -- or, when
     ``report`` is given, fills it with the read's info (that of :func:`read_mcap`) instead.
+
+    Parameters
+    ----------
+    path : str or Path
+        An MCAP log (or ``.mcap.part``).
+    size : int
+        Samples per window.
+    report : dict, optional
+        Filled with the read's info instead of warning.
+
+    Yields
+    ------
+    Run
+        The next window.
+
+    Raises
+    ------
+    FileFormatError
+        Any failure, one line naming the file.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")

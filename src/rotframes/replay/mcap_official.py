@@ -1,21 +1,9 @@
 """Generic path: read /rotframes/state with the mcap library and the official protobuf decoder.
 
-For files rotframes did not write (a user's own encoder, where proto3 omits zero scalars
-and each vector is present or absent), or any file the fast path declines.  First
-:func:`~rotframes.replay.mcap_scan.validate_file` walks every record: each chunk is
-decompressed into at most its declared size and CRC-checked, and the data section and
-summary CRCs are checked (the library would decompress without a bound, and its seeking
-reader checks neither).  Then the library's stream reader (``StreamReader(...,
-validate_crcs=True)``) reads the records in file order, which also salvages a file without
-a summary (an interrupted recording): it yields every complete chunk before failing on the
-cut one.  Each message is decoded with the schema the file carries (``mcap_protobuf``).
-
-What is read is checked against itself and the ``rotframes`` Metadata record (required,
-checksummed, :mod:`rotframes.schemas.integrity`): the ``step`` fields must be 0, 1, 2, ...
-in file order (a dropped, repeated or reordered message is an error, never a shorter or
-re-sorted run), log times must not decrease, and a complete file must hold the ``steps``
-its metadata announces.  One Python decode per message is the cost of generality
-(docs/performance.md).
+For files rotframes did not write, or any file the fast path declines: every record is
+validated first (:func:`~rotframes.replay.mcap_scan.validate_file`, bounded decompression,
+all CRCs), then ``StreamReader(..., validate_crcs=True)`` decodes in file order.  ``step``
+must run 0, 1, 2, ...; one Python decode per message is the cost (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -50,8 +38,11 @@ def _fail(path: Path, problem: str) -> FileFormatError:
 
 def _messages(path: Path, f: Any, complete: bool
               ) -> tuple[list[Any], list[int], dict[str, str] | None, bool]:
-    """The decoded state messages and their log times in file order, the ``rotframes``
-    Metadata, and whether a state channel exists.  A cut file's reading ends at the cut."""
+    """The decoded state messages and their log times in file order.
+
+    The ``rotframes`` Metadata, and whether a state channel exists. A cut file's reading ends at
+    the cut.
+    """
     decoded: list[Any] = []
     log_times: list[int] = []
     metadata: dict[str, str] | None = None
@@ -136,7 +127,26 @@ def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
 
     The info is that of :func:`~rotframes.replay.mcap.read_mcap`: ``complete`` (the file
     has its summary and holds every step its metadata announces), ``steps``,
-    ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends)."""
+    ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends).
+
+    Parameters
+    ----------
+    path : Path
+        An MCAP log with a ``/rotframes/state`` channel.
+
+    Returns
+    -------
+    columns : dict
+        ``t`` (N,) float64, ``R`` (N, 3, 3) float64, ``vectors`` and ``vectors_Sp`` (name ->
+        (N, 3) float64), ``scalars`` (name -> (N,) float64), ``meta``.
+    info : dict
+        As above.
+
+    Raises
+    ------
+    FileFormatError
+        One line naming the file.
+    """
     try:
         with open(path, "rb") as f:
             state = validate_file(path, f)

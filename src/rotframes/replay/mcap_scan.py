@@ -1,14 +1,9 @@
 """Fast path for reading rotframes' own MCAP files: one sequential pass, chunks as arrays.
 
-The file is read record by record (no summary needed, so an interrupted recording reads
-the same way); every Chunk is decompressed and its CRC checked, the data section CRC in
-DataEnd and the summary CRC in the Footer are checked too, so a flipped byte anywhere is
-an error rather than a silently wrong value.  A /rotframes/state chunk is viewed as a numpy
-structured array of fixed-size records (:class:`~rotframes.schemas.mcap.
-StateLayout`) after checking that every constant byte (opcode, length, channel, protobuf
-keys) is where the layout puts it.  Anything else — no ``rotframes`` Metadata record, a
-chunk that mixes channels or differs from the layout, zstd — raises :class:`NotFastLayoutError`
-and the caller uses the official decoder instead.
+Every Chunk, DataEnd and Footer CRC is checked, so a flipped byte is an error, not a wrong
+value; a /rotframes/state chunk is viewed as a numpy structured array
+(:class:`~rotframes.schemas.mcap.StateLayout`) once its constant bytes are checked.
+Anything else raises :class:`NotFastLayoutError` and the caller uses the official decoder.
 """
 
 from __future__ import annotations
@@ -61,6 +56,18 @@ def prefetched(items: Iterator[T], depth: int) -> Iterator[T]:
     An exception raised by ``items`` is re-raised here at the point where it happened in
     the sequence; when the caller stops early (break, error, close) the worker is told to
     stop and joined before this generator returns, so the stream it reads can be closed.
+
+    Parameters
+    ----------
+    items : iterator
+        The sequence to run ahead.
+    depth : int
+        Items at most ahead of the caller.
+
+    Yields
+    ------
+    object
+        The items, in order.
     """
     q: queue.Queue[Any] = queue.Queue(maxsize=depth)
     stop = threading.Event()
@@ -183,9 +190,12 @@ class FastScan:
             yield opcode, body, offset
 
     def _decompress(self, body: bytes, offset: int, any_compression: bool = False) -> bytes:
-        """A chunk's records, decompressed into at most its declared uncompressed size (a
-        size no compressor could reach from the chunk's bytes is refused before anything is
-        allocated), CRC-checked.  zstd only with ``any_compression`` (the generic path)."""
+        """A chunk's records, decompressed (bounded) and CRC-checked.
+
+        A chunk's records, decompressed into at most its declared uncompressed size (a size no
+        compressor could reach from the chunk's bytes is refused before anything is allocated),
+        CRC-checked. zstd only with ``any_compression`` (the generic path).
+        """
         _start, _end, size, crc = struct.unpack_from("<QQQI", body, 0)
         compression, pos = _string(body, 28)
         (n,) = struct.unpack_from("<Q", body, pos)
@@ -279,8 +289,10 @@ class FastScan:
         return state_layout(names, scalars, self._state_channel)
 
     def _is_state(self, data: bytes, offset: int) -> bool:
-        """Whether a chunk holds /rotframes/state records (whole ones), else another
-        channel's messages; anything else is not the fast layout."""
+        """Whether a chunk holds /rotframes/state records (whole ones).
+
+        Else another channel's messages; anything else is not the fast layout.
+        """
         if len(data) < 11:
             return False
         (cid,) = struct.unpack_from("<H", data, 9)
@@ -295,8 +307,11 @@ class FastScan:
         return True
 
     def chunks(self) -> Iterator[bytes]:
-        """Decompressed, CRC-checked /rotframes/state chunks in file order (the whole
-        sequential pass: records, CRCs, summary); sets ``state.layout`` before the first."""
+        """Decompressed, CRC-checked /rotframes/state chunks in file order.
+
+        Decompressed, CRC-checked /rotframes/state chunks in file order (the whole sequential
+        pass: records, CRCs, summary); sets ``state.layout`` before the first.
+        """
         try:
             for opcode, body, offset in self._records():
                 if opcode == Opcode.CHUNK:
@@ -328,6 +343,16 @@ class FastScan:
         holds up to ``max_records`` records (default: :data:`GROUP_CHUNKS` chunks); it
         lives in a buffer reused for the next block, so copy what you keep before
         iterating on.
+
+        Parameters
+        ----------
+        max_records : int, optional
+            Records per block at most; 0 for :data:`GROUP_CHUNKS` chunks.
+
+        Yields
+        ------
+        (n,) structured ndarray
+            Consecutive state records, viewing a reused buffer.
         """
         buf: np.ndarray | None = None
         used = 0
@@ -405,20 +430,50 @@ class FastScan:
 
 
 def chunk_data(path: Path, compression: str, data: bytes, size: int) -> bytes:
-    """The records of a Chunk (as the mcap library's ``Chunk`` record gives them),
-    decompressed into at most its declared ``size`` (the library's own ``breakup_chunk``
-    decompresses without a bound); :class:`FileFormatError` when they do not fit."""
+    """The records of a Chunk, decompressed into at most its declared ``size``.
+
+    As the mcap library's ``Chunk`` record gives them (the library's own ``breakup_chunk``
+    decompresses without a bound); :class:`FileFormatError` when they do not fit.
+
+    Parameters
+    ----------
+    path : Path
+        The file, for the message.
+    compression : str
+        ``""``, ``"lz4"`` or ``"zstd"``.
+    data : bytes
+        The compressed records.
+    size : int
+        Their declared uncompressed size, bytes.
+
+    Returns
+    -------
+    bytes
+    """
     body = struct.pack("<QQQI", 0, 0, size, 0) + struct.pack("<I", len(compression)) + \
         compression.encode() + struct.pack("<Q", len(data)) + data
     return FastScan(path, None)._decompress(body, 0, any_compression=True)
 
 
 def validate_file(path: Path, stream: BinaryIO) -> ScanState:
-    """One pass over every record of an MCAP file for the generic path, before the mcap
-    library reads it: every chunk decompressed into at most its declared size (the library
+    """Validate every record of an MCAP file for the generic path, before the library reads it.
+
+    Every chunk decompressed into at most its declared size (the library
     would decompress without a bound) and CRC-checked, the data section CRC in DataEnd and
     the summary CRC checked.  Returns a state whose ``complete`` says whether the file has
-    its summary and ``ended`` how a cut file ends; raises :class:`FileFormatError`."""
+    its summary and ``ended`` how a cut file ends; raises :class:`FileFormatError`.
+
+    Parameters
+    ----------
+    path : Path
+        The file, for the message.
+    stream : BinaryIO
+        It, open at its start.
+
+    Returns
+    -------
+    ScanState
+    """
     scan = FastScan(path, stream)
     try:
         for opcode, body, offset in scan._records():

@@ -1,18 +1,9 @@
 """Rerun recording (.rrd) -> Run, bit-exact, from the float64 columns only.
 
-Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md) through
-``rerun.chunk.RrdReader(path).store().stream()`` -> ``Chunk.to_record_batch()`` -> numpy:
-``meta/t`` (the exact t), ``world/Sp/R`` (R row-major, (1.1.2)), ``world/vectors/<group>``
-(S components), ``world/Sp/vectors/<group>`` (S' components as logged, kept in
-``Run.vectors_Sp`` for the bases check), ``scalars`` and the ``rotframes`` recording
-property (``meta_json``, ``columns``, ``rows``, ``schema_version``, verified against its
-``crc32``, :mod:`rotframes.schemas.integrity`).  The float32 display
-entities (arrows, points, the transform) are never read.
-
-Every problem with the file — missing, not an .rrd, truncated (no footer), not a rotframes
-recording, another schema version, unfinished (no end marker), a column missing, short or
-repeated — raises :class:`FileFormatError` with one line naming the file.
-The returned Run is built with ``strict=False`` so that a damaged log can still be checked.
+Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md, ".rrd") through
+``rerun.chunk.RrdReader`` -> ``Chunk.to_record_batch()`` -> numpy; the ``rotframes``
+property is verified against its ``crc32``, the float32 display entities are never read.
+Every problem with the file raises :class:`FileFormatError` with one line naming the file.
 """
 
 from __future__ import annotations
@@ -108,8 +99,11 @@ _TRAILER, _TRAILER_MAGIC = 32, b"RRF2FOOT"
 
 @dataclass(frozen=True)
 class _Frames:
-    """What the message framing says: ``end`` = the byte after the last whole message,
-    ``ended`` = whether the stream has its end message, ``size`` = the file size."""
+    """What the message framing says.
+
+    ``end`` = the byte after the last whole message, ``ended`` = whether the stream has its end
+    message, ``size`` = the file size.
+    """
 
     end: int
     ended: bool
@@ -216,13 +210,28 @@ _DECODED = ["/__properties/**", *_DATA_CONTENT, f"/{LAYOUT.checksums}"]
 
 
 def _survives_scan(path: str, source: str, whole: bool) -> None:
-    """Let rerun decode every chunk the readers decode in a child process first: on some
-    corrupt chunks its decoder thread panics and aborts the whole process (rerun-sdk 0.41,
-    arrow-ipc "offset of the new Buffer cannot exceed the existing length"), which must end
-    in a one-line error here, not in a dead interpreter (and, in ``check``, its workers).
-    Complete files as cut ones: a flipped byte does it in either.  Measured: ~4 s of rerun
-    decoding per 10^6 steps in the child plus ~1 s to start it, while this process waits
-    (see docs/performance.md)."""
+    """Let rerun decode every chunk the readers decode in a child process first.
+
+    On some corrupt chunks rerun's decoder thread panics and aborts the whole process
+    (rerun-sdk 0.41, arrow-ipc "offset of the new Buffer cannot exceed the existing length"),
+    which must end in a one-line error here, not in a dead interpreter (and, in ``check``, its
+    workers).  Complete files as cut ones: a flipped byte does it in either.  Its cost is in
+    docs/performance.md.
+
+    Parameters
+    ----------
+    path : str
+        The file, for the message.
+    source : str
+        The path rerun reads.
+    whole : bool
+        Read by the footer (``store``) as the reader will, else scanning (``stream``).
+
+    Raises
+    ------
+    FileFormatError
+        When the child crashes or does not finish in :data:`SCAN_TIMEOUT_S` s.
+    """
     how = "store" if whole else "stream"  # as the reader will: by the footer, or scanning
     try:
         done = subprocess.run([sys.executable, "-c", _SCAN, source, how, *_DECODED],
@@ -334,9 +343,11 @@ def _header_from(path: str, store: Any) -> RrdHeader:
 
 
 def _blocks_end(path: str, store: Any, width: int) -> int:
-    """The end of the last block whose checksum row an unfinished recording holds: the
-    ``rows`` updates are small logged properties that the SDK may still hold in its
-    batcher when the recorder is killed, the blocks and checksums are sent at once."""
+    """The end of the last block whose checksum row an unfinished recording holds.
+
+    The ``rows`` updates are small logged properties that the SDK may still hold in its batcher
+    when the recorder is killed, the blocks and checksums are sent at once.
+    """
     end = 0
     try:
         for chunk in store.stream().filter(content=f"/{LAYOUT.checksums}", is_static=False):
@@ -348,7 +359,22 @@ def _blocks_end(path: str, store: Any, width: int) -> int:
 
 
 def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:
-    """The recording's header (rows, meta, packed columns) without reading its data."""
+    """The recording's header (rows, meta, packed columns) without reading its data.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd.
+
+    Returns
+    -------
+    RrdHeader
+
+    Raises
+    ------
+    FileFormatError
+        Not a readable rotframes recording; one line naming the file.
+    """
     path = os.fspath(path)
     with _Source(path) as source:
         return _header_from(path, source)
@@ -424,8 +450,11 @@ def _checksum_rows(path: str, rb: pa.RecordBatch, width: int
 
 def _verified_prefix(path: str, header: RrdHeader, data: dict[str, np.ndarray], have: int,
                      rows: list[tuple[int, int, np.ndarray]]) -> int:
-    """Samples [0, k) whose blocks all arrived (checksum row present) and verify; a block
-    whose data disagrees with its checksum is a FileFormatError naming entity and steps."""
+    """Samples [0, k) whose blocks all arrived and verify.
+
+    Samples [0, k) whose blocks all arrived (checksum row present) and verify; a block whose
+    data disagrees with its checksum is a FileFormatError naming entity and steps.
+    """
     assert header.checksummed is not None
     by_start = {start: (end, sums) for start, end, sums in rows}
     k = 0
@@ -443,8 +472,11 @@ def _verified_prefix(path: str, header: RrdHeader, data: dict[str, np.ndarray], 
 
 def _assemble(path: str, source: _Source, header: RrdHeader
               ) -> tuple[dict[str, np.ndarray], int, list[tuple[int, int, np.ndarray]]]:
-    """Every float64 entity as an (N, width) array; the samples [0, have) that every entity
-    holds exactly once; the checksum rows."""
+    """Every float64 entity as an (N, width) array, and what every entity holds.
+
+    Every float64 entity as an (N, width) array; the samples [0, have) that every entity holds
+    exactly once; the checksum rows.
+    """
     n = header.rows
     widths = header.widths()
     if header.checksummed is not None and set(header.checksummed) != set(widths):
@@ -529,6 +561,16 @@ def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
     ``message`` "recovered k of N steps").
     A value that disagrees with its block checksum (a flipped byte) and a file with nothing
     to recover raise :class:`FileFormatError`, one line naming the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd or .rrd.part.
+
+    Returns
+    -------
+    Loaded
+        The Run and how much of the file it holds.
     """
     path = os.fspath(path)
     with _Source(path) as source:
@@ -568,6 +610,15 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
     use :func:`iter_rrd_windows`, for an interrupted recording :func:`read_rrd_report`.
     Raises :class:`FileFormatError` (one line, naming the file) for a missing, foreign,
     truncated, unfinished, corrupt or other-schema file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A complete rotframes .rrd.
+
+    Returns
+    -------
+    Run
     """
     loaded = read_rrd_report(path)
     if not loaded.complete:
@@ -577,8 +628,9 @@ def read_rrd(path: str | os.PathLike[str]) -> Run:
 
 def iter_rrd_windows(path: str | os.PathLike[str], size: int,
                      report: dict[str, Any] | None = None) -> Iterator[Run]:
-    """Consecutive Runs of ``size`` samples (the last one shorter) covering the recording,
-    for bounded-memory checks of logs larger than RAM.
+    """Consecutive Runs of ``size`` samples (the last one shorter) covering the recording.
+
+    For bounded-memory checks of logs larger than RAM.
 
     Chunks are streamed lazily in file order; a window is yielded as soon as every float64
     entity has delivered its samples.  Memory is bounded by ``size`` plus the spread of the
@@ -589,6 +641,25 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int,
     samples :func:`read_rrd_report` recovers) and a ``RecoveredWarning`` saying how many,
     or, when ``report`` is given, fills it with the read's info (that of
     :func:`read_rrd_report`) instead.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A rotframes .rrd or .rrd.part.
+    size : int
+        Samples per window.
+    report : dict, optional
+        Filled with the read's info instead of warning.
+
+    Yields
+    ------
+    Run
+        The next window.
+
+    Raises
+    ------
+    FileFormatError
+        A damaged file; one line naming it.
     """
     if size < 1:
         raise ValueError(f"window size must be >= 1, got {size}")

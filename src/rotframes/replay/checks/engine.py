@@ -1,13 +1,9 @@
-"""The execution engine of the checker: windows checked on threads or forked processes,
-merged in order.  It knows nothing of what a check is: it runs a ``check(planes, keep) ->
-(samples, items)`` over windows and hands the items to a merger, in window order, so the
-result is that of one pass.
+"""The execution engine of the checker: windows checked on threads or forked processes.
 
-Windows are checked ``jobs`` at a time on forked processes (processes, not threads: the
-GIL between numpy calls, docs/performance.md): an in-memory Run is inherited through the
-fork, a file's windows are built by the reading process in shared-memory slots.  Where
-processes cannot be forked (not Linux, a daemonic Dask worker) windows run on threads.
-Freed temporaries stay in the heap (:mod:`.heap`).
+It knows nothing of what a check is: it runs ``check(planes, keep) -> (samples, items)``
+over windows, ``jobs`` at a time, and hands the items to a merger in window order, so the
+result is that of one pass.  Forked processes where possible, else threads; a file's windows
+go through shared-memory slots (why: docs/performance.md, "Checking").
 """
 
 from __future__ import annotations
@@ -46,10 +42,16 @@ class Merger(Protocol):
     """What the engine hands its results to, in window order."""
 
     def start(self, run: Run) -> None:
-        """Called once, with the first window's run, before any merge."""
+        """Called once, with the first window's run, before any merge.
+
+        Parameters
+        ----------
+        run : Run
+            The first window's samples (for the structure checks of the whole log).
+        """
 
     def merge(self, n: int, items: list[Any]) -> None:
-        """One window's results."""
+        """One window's results: ``n`` samples judged and its ``items``, in window order."""
 
 
 def default_jobs() -> int:
@@ -63,10 +65,25 @@ def default_jobs() -> int:
 
 def run_stream(wins: Iterable[Window], merger: Merger, check: Check, keep: bool,
                jobs: int | None = None) -> None:
-    """``check`` every window of a stream, ``jobs`` at a time, into ``merger`` in order: on
-    forked processes where the platform allows it (each window's planes are built in
-    shared memory, so nothing large is pickled), else on threads.  At most ``jobs + 2``
-    windows are held at a time."""
+    """``check`` every window of a stream, ``jobs`` at a time, into ``merger`` in order.
+
+    On forked processes where the platform allows it (each window's planes are built in shared
+    memory, so nothing large is pickled), else on threads.  At most ``jobs + 2`` windows are
+    held at a time.
+
+    Parameters
+    ----------
+    wins : iterable of Window
+        Consecutive windows, read as they are needed.
+    merger : Merger
+        Receives :meth:`Merger.start` once, then each window's results in window order.
+    check : callable
+        ``check(planes, keep) -> (samples, items)``.
+    keep : bool
+        Passed to ``check``: keep the per-sample residuals.
+    jobs : int, optional
+        Windows at a time, default :func:`default_jobs`.
+    """
     keep_freed_memory()
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and fork_available() and hasattr(os, "memfd_create"):
@@ -77,9 +94,26 @@ def run_stream(wins: Iterable[Window], merger: Merger, check: Check, keep: bool,
 
 def run_in_memory(run: Run, wins: list[Window], merger: Merger, check: Check, keep: bool,
                   jobs: int | None = None) -> None:
-    """``check`` the windows of an in-memory Run into ``merger``, ``jobs`` at once: on forked
-    worker processes when the platform allows it and there are enough windows, else on
-    threads."""
+    """``check`` the windows of an in-memory Run into ``merger``, ``jobs`` at once.
+
+    On forked worker processes (the Run inherited through the fork) when the platform allows it
+    and there are at least :data:`MIN_FORK_WINDOWS` windows, else on threads.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    wins : list of Window
+        Its windows, in order.
+    merger : Merger
+        Receives :meth:`Merger.start` once, then each window's results in window order.
+    check : callable
+        ``check(planes, keep) -> (samples, items)``.
+    keep : bool
+        Passed to ``check``: keep the per-sample residuals.
+    jobs : int, optional
+        Windows at a time, default :func:`default_jobs`.
+    """
     keep_freed_memory()
     jobs = default_jobs() if jobs is None else max(1, int(jobs))
     if jobs > 1 and len(wins) >= MIN_FORK_WINDOWS and fork_available():
@@ -125,17 +159,28 @@ MIN_FORK_WINDOWS = 4
 
 
 def fork_available() -> bool:
-    """Forked workers need Linux's fork (macOS offers it but its system libraries are not
+    """Whether windows may be checked on forked worker processes.
+
+    Forked workers need Linux's fork (macOS offers it but its system libraries are not
     fork-safe) and a parent that may have children (a Dask worker is a daemonic process: it
-    checks on threads instead)."""
+    checks on threads instead).
+
+    Returns
+    -------
+    bool
+        True on Linux with the ``fork`` start method, outside a daemonic process.
+    """
     return (sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
             and not mp.current_process().daemon)
 
 
 def _die_with_parent(parent: int) -> None:
-    """In a forked worker: be killed when the parent dies, however it dies (an abort in a
-    native library, SIGKILL), so no worker outlives it holding the parent's stdout (a
-    reader of ``rotframes check F | cat`` would wait forever).  Linux ``prctl``."""
+    """In a forked worker: be killed when the parent dies, however it dies.
+
+    In a forked worker: be killed when the parent dies, however it dies (an abort in a native
+    library, SIGKILL), so no worker outlives it holding the parent's stdout (a reader of
+    ``rotframes check F | cat`` would wait forever). Linux ``prctl``.
+    """
     import ctypes
     import signal
 
@@ -150,9 +195,11 @@ def _die_with_parent(parent: int) -> None:
 
 @contextlib.contextmanager
 def _fork_pool(jobs: int) -> Iterator[Any]:
-    """A ``ProcessPoolExecutor`` of ``jobs`` forked workers that never outlive this call:
-    each dies with the parent (:func:`_die_with_parent`), and on any error or interrupt
-    they are killed and waited for here rather than left to finish their windows."""
+    """A ``ProcessPoolExecutor`` of ``jobs`` forked workers that never outlive this call.
+
+    Each dies with the parent (:func:`_die_with_parent`), and on any error or interrupt they are
+    killed and waited for here rather than left to finish their windows.
+    """
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork"),
                                initializer=_die_with_parent, initargs=(os.getpid(),))
     try:

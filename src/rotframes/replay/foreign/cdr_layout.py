@@ -1,17 +1,8 @@
 """Numpy fast path: many CDR messages of one fixed layout read at once.
 
-A ROS 2 message of a type in :data:`~.ros_messages.TYPES` (Odometry, Imu, PoseStamped, …)
-whose frame-id strings do not change from message to message has the same byte layout in
-every message: same length, same string bytes, each float64 at the same offset.  A
-:class:`Layout` is computed from one reference payload (little-endian CDR: 4-byte
-encapsulation header ``00 01 00 00``, then each primitive aligned to its size relative to
-the end of that header, XCDR1 as every ROS 2 distribution writes it); a set of messages is
-read with it only after checking that every message has the reference's length and the
-reference's bytes in the encapsulation header and string region.  The float64 fields are
-then the bytes at fixed offsets of every message, viewed as ``<f8`` in one numpy
-operation, which gives the library decoder's values bit for bit (``struct``'s ``<d`` and
-numpy's ``<f8`` are the same IEEE-754 reinterpretation).  Anything else returns None and
-the caller decodes with the library.
+A message whose frame-id strings do not change has the same byte layout in every message;
+a :class:`Layout` from one reference payload reads them all with one numpy view, bit for bit
+the library decoder's values.  Anything else returns None and the caller uses the library.
 """
 
 from __future__ import annotations
@@ -39,6 +30,21 @@ class Layout:
     reference : the reference payload.
     offsets : field path → (payload offset, float64 count), for the wanted fields.
     strings : field path → the decoded string (``header.frame_id``, ``child_frame_id``).
+
+    Notes
+    -----
+    A ROS 2 message of a type in :data:`~.ros_messages.TYPES` (Odometry, Imu, PoseStamped, …)
+    whose frame-id strings do not change from message to message has the same byte layout in
+    every message: same length, same string bytes, each float64 at the same offset.  A
+    :class:`Layout` is computed from one reference payload (little-endian CDR: 4-byte
+    encapsulation header ``00 01 00 00``, then each primitive aligned to its size relative to
+    the end of that header, XCDR1 as every ROS 2 distribution writes it); a set of messages is
+    read with it only after checking that every message has the reference's length and the
+    reference's bytes in the encapsulation header and string region.  The float64 fields are
+    then the bytes at fixed offsets of every message, viewed as ``<f8`` in one numpy
+    operation, which gives the library decoder's values bit for bit (``struct``'s ``<d`` and
+    numpy's ``<f8`` are the same IEEE-754 reinterpretation).  Anything else returns None and
+    the caller decodes with the library.
     """
 
     length: int
@@ -49,8 +55,20 @@ class Layout:
 
 
 def layout_of(msgtype: str, ref: bytes) -> Layout | None:
-    """The layout of ``msgtype`` messages like ``ref``, or None (not little-endian CDR, or
-    ``ref`` is not a well-formed message of that type)."""
+    """The layout of ``msgtype`` messages like ``ref``.
+
+    Parameters
+    ----------
+    msgtype : str
+        A type of :data:`~.ros_messages.TYPES`.
+    ref : bytes
+        One reference payload.
+
+    Returns
+    -------
+    Layout or None
+        None when ``ref`` is not little-endian CDR or not a well-formed message of that type.
+    """
     if msgtype not in TYPES or ref[:4] != CDR_LE:
         return None
     order, _wanted = TYPES[msgtype]
@@ -116,7 +134,22 @@ def read_fixed(msgtype: str, layout: Layout, buf: bytes, start: np.ndarray,
                length: np.ndarray) -> Part | None:
     """Decode the payloads ``buf[start[i]:start[i] + length[i]]`` with ``layout``.
 
-    Returns None when any payload's length or constant bytes differ from the reference.
+    Parameters
+    ----------
+    msgtype : str
+        The messages' type.
+    layout : Layout
+        From :func:`layout_of`.
+    buf : bytes
+        A decompressed chunk.
+    start, length : (M,) int64
+        Where each of the M payloads lies in ``buf``, bytes.
+
+    Returns
+    -------
+    Part or None
+        The M messages' float64 fields, bit for bit the library decoder's values; None
+        when any payload's length or constant bytes differ from the reference.
     """
     if not np.all(length == layout.length):
         return None

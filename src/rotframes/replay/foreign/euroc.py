@@ -1,18 +1,7 @@
 """EuRoC MAV CSV files: ground truth (``state_groundtruth_estimate0``) and IMU (``imu0``).
 
-Ground truth columns (any order, found by name; units in brackets are ignored)::
-
-    #timestamp, p_RS_R_x, p_RS_R_y, p_RS_R_z, q_RS_w, q_RS_x, q_RS_y, q_RS_z,
-    v_RS_R_x, v_RS_R_y, v_RS_R_z, b_w_RS_S_x, …, b_a_RS_S_x, …
-
-``p_RS_R`` is the body/sensor frame S's origin in the reference frame R (b in S = R
-components), ``q_RS`` (scalar first in the file, reordered to x, y, z, w) rotates S
-components into R components, ``v_RS_R`` is ∂R b in R components (a TwistStream with
-``frame = "R"``, no angular part), the biases ``b_w_RS_S``, ``b_a_RS_S`` go to
-``ForeignLog.extras``.  IMU columns ``w_RS_S_*`` (rad/s) and ``a_RS_S_*`` (m/s², specific
-force) are in S axes: an ImuStream with ``frame = "S"``.  Stamps are integer nanoseconds,
-parsed as int64 (never through a float).  A file without a header line is read in the
-standard column order (17 or 7 columns).
+Columns found by name (or the standard order without a header), stamps parsed as int64 ns,
+never through a float; the columns and frames are in :func:`read_euroc`'s notes.
 """
 
 from __future__ import annotations
@@ -85,7 +74,20 @@ def _stack(path: str, cols: dict[str, np.ndarray], names: tuple[str, ...],
 
 
 def read_groundtruth(path: str) -> ForeignLog:
-    """A ``state_groundtruth_estimate0/data.csv`` file: pose, v_RS_R, biases."""
+    """A ``state_groundtruth_estimate0/data.csv`` file: pose, v_RS_R, biases.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (columns found by name; without a header, the standard 17 columns).
+
+    Returns
+    -------
+    ForeignLog
+        The pose of S in R (positions (N, 3) float64, m; quaternions (N, 4) float64 x, y, z,
+        w; stamps (N,) int64 ns), ``v_RS_R`` as a TwistStream with ``frame = "R"``, and the
+        biases in ``extras``.
+    """
     t, cols = _table(path, GT_COLUMNS)
     p = _stack(path, cols, ("p_RS_R_x", "p_RS_R_y", "p_RS_R_z"))
     q = _stack(path, cols, ("q_RS_x", "q_RS_y", "q_RS_z", "q_RS_w"))
@@ -106,7 +108,19 @@ def read_groundtruth(path: str) -> ForeignLog:
 
 
 def read_imu(path: str) -> ForeignLog:
-    """An ``imu0/data.csv`` file: gyro and accelerometer in S axes."""
+    """An ``imu0/data.csv`` file: gyro and accelerometer in S axes.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (columns ``w_RS_S_*``, ``a_RS_S_*``; without a header, the standard 7).
+
+    Returns
+    -------
+    ForeignLog
+        One ImuStream with ``frame = "S"``: ω (N, 3) float64, rad/s, specific force (N, 3)
+        float64, m/s², stamps (N,) int64 ns.
+    """
     t, cols = _table(path, IMU_COLUMNS)
     w = _stack(path, cols, ("w_RS_S_x", "w_RS_S_y", "w_RS_S_z"))
     a = _stack(path, cols, ("a_RS_S_x", "a_RS_S_y", "a_RS_S_z"))
@@ -116,8 +130,37 @@ def read_imu(path: str) -> ForeignLog:
 
 
 def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """A EuRoC CSV file (``fmt`` ``"euroc-groundtruth"`` or ``"euroc-imu"``) or a ``mav0``
-    folder (``"euroc"``: both files, whichever exist)."""
+    """A EuRoC CSV file or a ``mav0`` folder.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file or folder.
+    fmt : str
+        ``"euroc-groundtruth"`` or ``"euroc-imu"`` (one file), or ``"euroc"`` (a folder: both
+        files, whichever exist), as :func:`~.detect.detect` named it.
+
+    Returns
+    -------
+    ForeignLog
+        The streams of :func:`read_groundtruth` and/or :func:`read_imu`.
+
+    Notes
+    -----
+    Ground truth columns (any order, found by name; units in brackets are ignored)::
+
+        #timestamp, p_RS_R_x, p_RS_R_y, p_RS_R_z, q_RS_w, q_RS_x, q_RS_y, q_RS_z,
+        v_RS_R_x, v_RS_R_y, v_RS_R_z, b_w_RS_S_x, …, b_a_RS_S_x, …
+
+    ``p_RS_R`` is the body/sensor frame S's origin in the reference frame R (b in S = R
+    components), ``q_RS`` (scalar first in the file, reordered to x, y, z, w) rotates S
+    components into R components, ``v_RS_R`` is ∂R b in R components (a TwistStream with
+    ``frame = "R"``, no angular part), the biases ``b_w_RS_S``, ``b_a_RS_S`` go to
+    ``ForeignLog.extras``.  IMU columns ``w_RS_S_*`` (rad/s) and ``a_RS_S_*`` (m/s², specific
+    force) are in S axes: an ImuStream with ``frame = "S"``.  Stamps are integer nanoseconds,
+    parsed as int64 (never through a float).  A file without a header line is read in the
+    standard column order (17 or 7 columns).
+    """
     path = os.fspath(path)
     if fmt == "euroc-groundtruth":
         return read_groundtruth(path)

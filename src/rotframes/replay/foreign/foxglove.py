@@ -1,12 +1,7 @@
 """Foxglove topics of an MCAP file (protobuf or JSON encodings) to streams.
 
-Types: ``foxglove.FrameTransform`` and ``foxglove.FrameTransforms`` (transform edges, like
-``/tf``; on a topic named ``…tf_static`` fixed transforms), ``foxglove.PoseInFrame`` (a pose
-whose child is the topic name) and ``foxglove.PosesInFrame`` (the i-th pose's child is
-``topic[i]``).  Protobuf messages are decoded by ``mcap_protobuf``'s decoder from the
-FileDescriptorSet in the file's schema; JSON messages by :func:`json.loads`.  Stamps are the
-message's ``timestamp`` (protobuf ``seconds``/``nanos``, JSON ``sec``/``nsec``) as exact
-int64 ns; only a JSON message without one falls back to the record's log time.
+FrameTransform(s) give transform edges, PoseInFrame / PosesInFrame poses, stamped with the
+message's own ``timestamp`` as exact int64 ns (details: :class:`FoxgloveTopic`).
 """
 
 from __future__ import annotations
@@ -29,7 +24,19 @@ SUPPORTED = (FRAME_TRANSFORM, FRAME_TRANSFORMS, POSE_IN_FRAME, POSES_IN_FRAME)
 
 
 def is_foxglove_channel(message_encoding: str, schema: Schema | None) -> bool:
-    """A protobuf or JSON channel of one of the supported Foxglove schemas."""
+    """A protobuf or JSON channel of one of the supported Foxglove schemas.
+
+    Parameters
+    ----------
+    message_encoding : str
+        The channel's message encoding.
+    schema : Schema or None
+        Its schema record.
+
+    Returns
+    -------
+    bool
+    """
     if schema is None or schema.name not in SUPPORTED:
         return False
     return ((message_encoding == "protobuf" and schema.encoding == "protobuf")
@@ -65,7 +72,18 @@ def _quat(q: Any) -> tuple[float, float, float, float]:
 
 
 class FoxgloveTopic:
-    """Collects one Foxglove topic's messages as :class:`Part` s."""
+    """Collects one Foxglove topic's messages as :class:`Part` s.
+
+    Notes
+    -----
+    Types: ``foxglove.FrameTransform`` and ``foxglove.FrameTransforms`` (transform edges, like
+    ``/tf``; on a topic named ``…tf_static`` fixed transforms), ``foxglove.PoseInFrame`` (a pose
+    whose child is the topic name) and ``foxglove.PosesInFrame`` (the i-th pose's child is
+    ``topic[i]``).  Protobuf messages are decoded by ``mcap_protobuf``'s decoder from the
+    FileDescriptorSet in the file's schema; JSON messages by :func:`json.loads`.  Stamps are the
+    message's ``timestamp`` (protobuf ``seconds``/``nanos``, JSON ``sec``/``nsec``) as exact
+    int64 ns; only a JSON message without one falls back to the record's log time.
+    """
 
     def __init__(self, path: str, topic: str, schema: Schema, message_encoding: str) -> None:
         self.path, self.topic, self.kind = path, topic, schema.name
@@ -125,6 +143,7 @@ class FoxgloveTopic:
             {"header.frame_id": parent, "child_frame_id": child}))
 
     def streams(self) -> TopicStreams:
+        """The topic's streams: transform edges, or poses (once: the parts are consumed)."""
         tf = self.kind in (FRAME_TRANSFORM, FRAME_TRANSFORMS)
         parts, self.parts = self.parts, []  # consumed
         return streams_of(self.topic, TF_MESSAGE if tf else POSE_STAMPED, parts)

@@ -1,24 +1,8 @@
 """A foreign log mapped onto the catalogue: S = the pose's parent frame, S' = its child.
 
-- ``b`` is the file's positions exactly (the child origin in parent components, (6.1));
-  ``R = Rot(q)ᵀ`` from its quaternions (rows of R are e'_n in S components, (1.1.2));
-  ``t`` is float64 seconds since the first kept stamp, ``stamp = stamp_origin_ns +
-  round(t·1e9)`` recovering the exact nanoseconds (``meta["stamp_origin_ns"]``).
-- ``ḃ_S``, ``b̈_S`` are derivatives of the cubic smoothing spline of b, λ chosen by GCV
-  (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
-  components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
-  of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
-  (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²``.  (scipy's RotationSpline interpolates
-  the noise of the samples instead of smoothing it, and takes ~5 µs a sample.)
-- the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
-  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
-  vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit
-  mass (``meta["mass"] = 1``).
-
-Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
-split the series into segments, each smoothed on its own (never differentiated across); all
-of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
-``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
+b and R are the file's poses exactly; their derivatives come from smoothing splines
+(:mod:`.smoothing`), the particle is the IMU point or O', the rest follows from
+:func:`rotframes.kinematics.forward` (details: :func:`map_log`).
 """
 
 from __future__ import annotations
@@ -59,8 +43,11 @@ class MappingError(RotframesError):
 
 @dataclass(frozen=True)
 class Selection:
-    """What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S
-    (3,), the IMU's lever arm r' in S' components (3,) and its frame."""
+    """What to map: pose, IMU, gravity, lever arm and IMU frame.
+
+    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
+    IMU's lever arm r' in S' components (3,) and its frame.
+    """
 
     pose: str | None = None
     imu: str | None = None
@@ -71,8 +58,11 @@ class Selection:
 
 @dataclass(frozen=True)
 class Mount:
-    """An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU
-    components to S' components (the IMU's axes are fixed in S'), with provenance."""
+    """An IMU on S': its origin and axes in S'.
+
+    An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU components to
+    S' components (the IMU's axes are fixed in S'), with provenance.
+    """
 
     imu: ImuStream
     frame: str
@@ -83,9 +73,12 @@ class Mount:
 
 @dataclass
 class Segment:
-    """One stretch of the pose with no gap, repeat or step back: knots t (n,) seconds and
-    the smoothing splines of b and of the quaternion; ``boot_*`` are the fits of the same
-    samples plus simulated noise of the estimated level (the derived quantities' noise)."""
+    """One stretch of the pose with no gap, repeat or step back.
+
+    Knots t (n,) seconds and the smoothing splines of b and of the quaternion; ``boot_*`` are
+    the fits of the same samples plus simulated noise of the estimated level (the derived
+    quantities' noise).
+    """
 
     t: Array
     pos: SmoothFit
@@ -119,9 +112,11 @@ class FrameAt:
 
 @dataclass
 class Mapped:
-    """A foreign log on the catalogue: the Run at the kept pose stamps (built on first use:
-    a check needs only the fits), the segments' fits to evaluate derived quantities at any
-    stamp, and the measured streams."""
+    """A foreign log on the catalogue.
+
+    The Run at the kept pose stamps (built on first use: a check needs only the fits), the
+    segments' fits to evaluate derived quantities at any stamp, and the measured streams.
+    """
 
     t: Array
     log: ForeignLog
@@ -143,14 +138,28 @@ class Mapped:
 
     @property
     def run(self) -> Run:
-        """The Run: b and R of the file, the rest derived (see the module docstring)."""
+        """The Run: b and R of the file, the rest derived (see :func:`map_log`)."""
         if self._run is None:
             self._run = self._build(self)
         return self._run
 
     def at_knots(self, boot: bool = False, stride: int = 1) -> FrameAt:
-        """:meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
-        at their knots (no spline evaluation), ``ok`` where judged."""
+        """:meth:`frame_at` the Run's own times, from the fits' values at their knots.
+
+        :meth:`frame_at` the Run's own times ``run.t[::stride]``, from the fits' values
+        at their knots (no spline evaluation), ``ok`` where judged.
+
+        Parameters
+        ----------
+        boot : bool, optional
+            Use the fits of the noise-perturbed pose.
+        stride : int, optional
+            Every ``stride``-th knot.
+
+        Returns
+        -------
+        FrameAt
+        """
         key = (boot, stride)
         if key not in self._knots:
             cols: list[list[Array]] = [[] for _ in range(8)]
@@ -168,12 +177,40 @@ class Mapped:
         return self._knots[key]
 
     def seconds(self, t_ns: Array) -> Array:
-        """Stamps (int64 ns) as seconds on the Run's time axis."""
+        """Stamps as seconds on the Run's time axis.
+
+        Parameters
+        ----------
+        t_ns : (M,) int64
+            Stamps, ns.
+
+        Returns
+        -------
+        (M,) float64
+            Seconds since ``stamp_origin_ns``.
+        """
         return (np.asarray(t_ns, dtype=np.int64) - self.stamp_origin_ns) * 1e-9
 
     def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True) -> FrameAt:
-        """The derived frame motion at times ``t`` (M,) seconds: from the smoothing splines
-        (``boot``: from the fits of the noise-perturbed pose)."""
+        """The derived frame motion at times ``t`` (M,) seconds.
+
+        From the smoothing splines (``boot``: from the fits of the noise-perturbed pose).
+
+        Parameters
+        ----------
+        t : (M,) float64
+            Times, s on the Run's time axis, increasing.
+        boot : bool, optional
+            Use the fits of the noise-perturbed pose.
+        judged_only : bool, optional
+            Leave undefined (``ok`` False, NaN) the times outside the segments' judged spans
+            (else outside the segments).
+
+        Returns
+        -------
+        FrameAt
+            b, ḃ_S, b̈_S (M, 3) m, m/s, m/s²; R (M, 3, 3); ω, ω̇ (M, 3) rad/s, rad/s², S components.
+        """
         t = np.asarray(t, dtype=np.float64)
         m = t.shape[0]
         out = FrameAt(np.zeros(m, bool), *(np.full((m, 3), np.nan) for _ in range(3)),
@@ -204,12 +241,28 @@ def _qmul_conj_vec(q: Array, p: Array) -> Array:
 
 
 def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
-    """R (M, 3, 3), ω and ω̇ (M, 3) S components from a quaternion q(t) (child -> parent,
-    scalar last, not necessarily unit) and its first two time derivatives.
+    """R, ω and ω̇ from a quaternion q(t) and its first two time derivatives.
 
     ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²`` (from q̇ = ½ q ⊗ ω', ``Ṙ Rᵀ = −[ω']×``) and
     ``(ω̇)' = 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (q̄̇ ⊗ q̇ is real); S components by
-    ``(a) = Rᵀ (a)'``."""
+    ``(a) = Rᵀ (a)'``.
+
+    Parameters
+    ----------
+    q : (M, 4) float64
+        Child -> parent, scalar last, not necessarily unit.
+    q_d, q_dd : (M, 4) float64
+        Its first and second time derivatives, 1/s and 1/s².
+
+    Returns
+    -------
+    R : (M, 3, 3) float64
+        Rows e'_n in S components (1.1.2).
+    omega : (M, 3) float64
+        ω, S components, rad/s.
+    omega_dot : (M, 3) float64
+        ω̇, S components, rad/s².
+    """
     nq = np.sum(q * q, axis=1, keepdims=True)
     w_p = 2.0 * _qmul_conj_vec(q, q_d) / nq
     wd_p = 2.0 * _qmul_conj_vec(q, q_dd) / nq - w_p * (2.0 * np.sum(q * q_d, axis=1,
@@ -219,8 +272,20 @@ def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
 
 
 def continuous_quaternions(q: Array) -> Array:
-    """Unit quaternions (N, 4) with signs chosen so that consecutive ones are close
-    (q and −q are one rotation; a smoothing spline needs the continuous branch)."""
+    """Unit quaternions with signs chosen so that consecutive ones are close.
+
+    q and −q are one rotation; a smoothing spline needs the continuous branch.
+
+    Parameters
+    ----------
+    q : (N, 4) float64
+        Quaternions, scalar last.
+
+    Returns
+    -------
+    (N, 4) float64
+        Normalised, each sign flipped where needed.
+    """
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     flip = np.sum(q[1:] * q[:-1], axis=1) < 0
     sign = np.concatenate([[1.0], np.where(np.cumsum(flip) % 2 == 1, -1.0, 1.0)])
@@ -229,8 +294,25 @@ def continuous_quaternions(q: Array) -> Array:
 
 # -- stamps ------------------------------------------------------------------------------
 def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], list[str]]:
-    """Indices of the samples kept (stamps strictly increasing), segments as (start, stop)
-    into the kept ones, and one line per issue (repeats, steps back, gaps, short pieces)."""
+    """The samples kept, their segments and the stamp issues of one stream.
+
+    Parameters
+    ----------
+    t_ns : (N,) int64
+        Stamps, ns, in file order.
+    name : str
+        The stream, for the issue lines.
+
+    Returns
+    -------
+    kept : (K,) int64
+        Indices of the samples kept (stamps strictly increasing).
+    segments : list of (int, int)
+        (start, stop) into the kept samples, split at gaps longer than :data:`GAP_FACTOR`
+        median steps.
+    issues : list of str
+        One line per issue (repeats, steps back, gaps, short pieces).
+    """
     t_ns = np.asarray(t_ns, dtype=np.int64)
     n = t_ns.shape[0]
     issues: list[str] = []
@@ -289,8 +371,21 @@ def _compose(a: tuple[Array, Rotation], b: tuple[Array, Rotation]) -> tuple[Arra
 
 def static_between(statics: Sequence[StaticTransform], parent: str, child: str
                    ) -> tuple[Array, Rotation, str] | None:
-    """The fixed pose of ``child`` in ``parent`` through a chain of static transforms
-    (translation (3,) in parent components, rotation child -> parent), or None."""
+    """The fixed pose of ``child`` in ``parent`` through a chain of static transforms.
+
+    Parameters
+    ----------
+    statics : sequence of StaticTransform
+        The log's static edges.
+    parent, child : str
+        Frame ids.
+
+    Returns
+    -------
+    tuple of ((3,) float64, Rotation, str) or None
+        Translation in parent components (m), rotation child -> parent, and provenance; None
+        without a chain.
+    """
     if parent == child:
         return np.zeros(3), Rotation.identity(), "same frame"
     edges: dict[str, list[tuple[str, tuple[Array, Rotation], str]]] = {}
@@ -325,7 +420,18 @@ def _topic(source: str) -> str:
 
 
 def pose_sources(log: ForeignLog) -> list[str]:
-    """The pose sources one could map: pose streams, else the dynamic transform edges."""
+    """The pose sources one could map: pose streams, else the dynamic transform edges.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+
+    Returns
+    -------
+    list of str
+        Their sources, as ``--pose`` takes them.
+    """
     if log.poses:
         return [p.source for p in log.poses]
     return [f"{p.parent}:{p.child}" for p in log.tf]
@@ -336,7 +442,25 @@ def _describe(log: ForeignLog) -> str:
 
 
 def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
-    """The pose stream asked for (a topic, a stream's source, or PARENT:CHILD)."""
+    """The pose stream asked for.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+    pose : str or None
+        A topic, a stream's source, or ``PARENT:CHILD`` (composed from transforms); None for
+        the only candidate of :func:`pose_sources`.
+
+    Returns
+    -------
+    PoseStream
+
+    Raises
+    ------
+    MappingError
+        No such pose, no pose at all, or several candidates and none chosen.
+    """
     if pose is None:
         cands = list(log.poses) or list(log.tf)
         if len(cands) == 1:
@@ -409,7 +533,42 @@ def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
 
 
 def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
-    """Map a foreign log onto the catalogue (see the module docstring)."""
+    """Map a foreign log onto the catalogue (the method is in the Notes below).
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The streams read.
+    sel : Selection, optional
+        What to map; default the only pose, no IMU, gravity (0, 0, −g0) in S.
+
+    Returns
+    -------
+    Mapped
+        The Run at the kept pose stamps, the segments' fits and the measured streams.
+
+    Notes
+    -----
+    - ``b`` is the file's positions exactly (the child origin in parent components, (6.1));
+      ``R = Rot(q)ᵀ`` from its quaternions (rows of R are e'_n in S components, (1.1.2));
+      ``t`` is float64 seconds since the first kept stamp, ``stamp = stamp_origin_ns +
+      round(t·1e9)`` recovering the exact nanoseconds (``meta["stamp_origin_ns"]``).
+    - ``ḃ_S``, ``b̈_S`` are derivatives of the cubic smoothing spline of b, λ chosen by GCV
+      (:mod:`.smoothing`); ω and ω̇ come from the smoothing spline of the quaternion's
+      components q(t) through the quaternion kinematics ``q̇ = ½ q ⊗ ω'`` (ω' the S' components
+      of ω, ``Ṙ Rᵀ = −[ω']×``): ``ω' = 2 Im(q̄ ⊗ q̇)/|q|²``, ``(ω̇)' = d(ω')/dt`` (∂S'ω = ω̇,
+      (2.6)) ``= 2 Im(q̄ ⊗ q̈)/|q|² − ω' · 2(q·q̇)/|q|²`` (not scipy's RotationSpline, which
+      interpolates the noise: docs/performance.md).
+    - the particle is the IMU point (``r'`` = its lever arm, v' = a' = 0, so
+      ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a)) or O' (r' = 0) without an IMU; every other catalogue
+      vector follows from :func:`rotframes.kinematics.forward`; ``L`` and ``L'`` are per unit
+      mass (``meta["mass"] = 1``).
+
+    Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
+    split the series into segments, each smoothed on its own (never differentiated across); all
+    of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
+    ``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
+    """
     keep_freed_memory()
     sel = sel or Selection()
     pose = select_pose(log, sel.pose)

@@ -1,27 +1,8 @@
-"""The ``measured`` checks: every measured vector of a foreign log against the same quantity
-derived from its pose (:mod:`.mapping`), with a tolerance from the data's own noise.
+"""The ``measured`` checks: each measured vector of a foreign log against its pose's.
 
-Each measured vector is compared at its own stamps with its *claimed* reading:
-
-- an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
-  frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
-- an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
-  ``f = a − g`` at the IMU point in IMU axes (REP 145), with
-  ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
-
-Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
-measured series' own white noise (from its second differences, robustly: median of the
-squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
-pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
-bootstrap draw, fitted with the same λ).  No float64 rounding enters.
-
-Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
-the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
-one that fits best is named, with how much better or worse it fits.  For an IMU (a stream
-stamped apart from the pose) the time offset is estimated (the least-squares gyro residual over a
-grid of shifts, then a bounded scalar minimisation of the least-squares residual,
-sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias and scale
-are fitted (least squares) and reported; the bias is removed before judging.
+Every measured vector is compared with the same quantity derived from the pose
+(:mod:`.mapping`), with a tolerance from the data's own noise.  What each reading claims, the
+tolerance and the diagnosis: docs/checks.md, "6. measured"; the method: :func:`check_vector`.
 """
 
 from __future__ import annotations
@@ -60,9 +41,12 @@ _MED_CHI2_1 = 0.45493642311957283
 
 @dataclass
 class MeasuredResult(CheckResult):
-    """A ``measured`` line: the fields of :class:`CheckResult` (``worst``: the worst residual
-    magnitude, ``tol``: the RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the
-    worst) and the figures and diagnosis of one measured vector."""
+    """A ``measured`` line.
+
+    The fields of :class:`CheckResult` (``worst``: the worst residual magnitude, ``tol``: the
+    RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the worst) and the figures and
+    diagnosis of one measured vector.
+    """
 
     source: str = ""
     basis: str = ""
@@ -104,8 +88,20 @@ class Reading:
 
 
 def white_noise(x: Array) -> float:
-    """RMS white noise of a vector series (M, 3) from its second differences
-    (var Δ²x = 6σ² per component for white noise; median of squares, robust)."""
+    """RMS white noise of a vector series from its second differences.
+
+    For white noise var Δ²x = 6σ² per component; the median of the squares makes it robust.
+
+    Parameters
+    ----------
+    x : (M, 3) float64
+        The series, at consecutive stamps.
+
+    Returns
+    -------
+    float
+        σ, in the units of ``x``.
+    """
     if x.shape[0] < 5:
         return 0.0
     d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
@@ -168,8 +164,11 @@ def angular_readings(basis: str, conv: str) -> list[Reading]:
 
 
 def _imu_axes(m: Mount, f: FrameAt, v_S: Array, basis: str = "Sp") -> Array:
-    """IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v),
-    the S components taken for S' ones)."""
+    """IMU components of a vector.
+
+    IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v), the S
+    components taken for S' ones).
+    """
     v = to_Sp(f.R, v_S) if basis == "Sp" else v_S
     return v @ m.C  # rows: Cᵀ v
 
@@ -217,6 +216,11 @@ def accel_readings(m: Mount, g: Array) -> list[Reading]:
 # -- time offset -------------------------------------------------------------------------
 @dataclass
 class Offset:
+    """A stream's estimated time offset.
+
+    ``tau`` ± ``sigma`` (s), whether it is ``significant``, and the grid ``step`` (s) it was
+    searched on.
+    """
     tau: float
     sigma: float
     significant: bool
@@ -234,8 +238,28 @@ def _lsq(meas: Array, pred: Array) -> tuple[float, Array, Array]:
 
 def estimate_offset(mp: Mapped, t: Array, meas: Array, predict: Callable[[FrameAt], Array],
                     ) -> Offset | None:
-    """The time offset τ (s) of a stream stamped apart from the pose: its stamps are
-    ``true time + τ``, so it is compared with the derived quantity at ``t − τ``."""
+    """The time offset τ of a stream stamped apart from the pose.
+
+    Its stamps are ``true time + τ``, so it is compared with the derived quantity at ``t − τ``:
+    a grid of shifts, then a bounded scalar minimisation of the least-squares residual,
+    sub-sample, with its uncertainty.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log (the pose's fits).
+    t : (M,) float64
+        The stream's times, s on the mapped Run's clock.
+    meas : (M, 3) float64
+        Its measured vector (the gyro).
+    predict : callable
+        The derived quantity from a :class:`FrameAt`, (M, 3).
+
+    Returns
+    -------
+    Offset or None
+        None when fewer than 16 samples lie inside the judged spans of the pose.
+    """
     step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
     if step <= 0 or t.shape[0] < 16:
         return None
@@ -286,8 +310,62 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
                  readings: list[Reading], unit: str, *, axes: str, fit_bias: bool = False,
                  offset: Offset | None = None, gravity: Array | None = None,
                  quantity_note: str = "") -> MeasuredResult:
-    """Judge one measured vector (M, 3) at stamps (M,) against its claimed reading
-    (``readings[0]``) and name the reading that fits best."""
+    """Judge one measured vector against its claimed reading and name the one that fits best.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+    name, source : str
+        The vector and its stream, for the line.
+    t_ns : (M,) int64
+        Its stamps, ns.
+    meas : (M, 3) float64
+        The measured vector.
+    readings : list of Reading
+        ``readings[0]`` the claimed reading, the others the usual mistakes.
+    unit : str
+        Its unit, for the line.
+    axes : str
+        The axes it is expressed in, for the line.
+    fit_bias : bool, optional
+        Fit and remove a bias and scale (a gyro) before judging.
+    offset : Offset, optional
+        The stream's time offset, applied to the derived quantity.
+    gravity : (3,) float64, optional
+        g in S, m/s², for the accelerometer's readings.
+    quantity_note : str, optional
+        A note on the quantity, for the diagnosis.
+
+    Returns
+    -------
+    MeasuredResult
+        RMS residual against :data:`K_NOISE` · sqrt(σ_m² + σ_d²), the diagnosis and figures.
+
+    Notes
+    -----
+    Each measured vector is compared at its own stamps with its *claimed* reading:
+
+    - an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
+      frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
+    - an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
+      ``f = a − g`` at the IMU point in IMU axes (REP 145), with
+      ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
+
+    Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
+    measured series' own white noise (from its second differences, robustly: median of the
+    squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
+    pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
+    bootstrap draw, fitted with the same λ).  No float64 rounding enters.
+
+    Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
+    the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
+    one that fits best is named, with how much better or worse it fits.  For an IMU (a
+    stream stamped apart from the pose) the time offset is estimated (the least-squares gyro
+    residual over a grid of shifts, then a bounded scalar minimisation of the least-squares
+    residual, sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias
+    and scale are fitted (least squares) and reported; the bias is removed before judging.
+    """
     claimed = readings[0]
     res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,
                          basis=claimed.basis, axes=axes, unit=unit,
@@ -399,8 +477,18 @@ def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, floa
 
 # -- every measured vector of a mapped log -----------------------------------------------
 def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
-    """The ``measured`` lines of a mapped log: its twists and IMUs, the IMU time offsets,
-    and the stamp issues of the pose."""
+    """The ``measured`` lines of a mapped log.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+
+    Returns
+    -------
+    list of MeasuredResult or CheckResult
+        Its twists and IMUs, the IMU time offsets, and the stamp issues of the pose.
+    """
     out: list[MeasuredResult | CheckResult] = []
     pose = mp.pose
     if mp.issues:
@@ -462,5 +550,17 @@ def _offset_line(source: str, off: Offset) -> MeasuredResult:
 
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:
-    """A :class:`Report` of the ``measured`` lines alone."""
+    """A :class:`Report` of the ``measured`` lines alone.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log.
+    source : str, optional
+        The report's source, default the log's path.
+
+    Returns
+    -------
+    Report
+    """
     return Report(source or str(mp.log.path), mp.n, list(check_measured(mp)))

@@ -1,11 +1,7 @@
 """ROS 2 topics of an MCAP file (``cdr`` messages, ``ros2msg`` schemas) to streams.
 
-Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
-that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
-the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
-``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
-else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
-message by message by ``mcap_ros2``'s decoder.
+Each supported topic is read by the numpy fast path (``cdr_layout``) when its first message
+decodes to the same bits with ``mcap_ros2``, else message by message (:class:`Ros2Topic`).
 """
 
 from __future__ import annotations
@@ -34,13 +30,35 @@ from .ros_messages import (
 
 
 def is_ros2_channel(message_encoding: str, schema: Schema | None) -> bool:
-    """A channel this module reads: CDR messages with a ros2msg schema of a supported type."""
+    """A channel this module reads: CDR messages with a ros2msg schema of a supported type.
+
+    Parameters
+    ----------
+    message_encoding : str
+        The channel's message encoding.
+    schema : Schema or None
+        Its schema record.
+
+    Returns
+    -------
+    bool
+    """
     return (message_encoding == "cdr" and schema is not None and schema.encoding == "ros2msg"
             and normalise_type(schema.name) in SUPPORTED)
 
 
 def same_part(a: Part, b: Part) -> bool:
-    """Bit-for-bit equality of two Parts (NaNs with equal payloads compare equal)."""
+    """Bit-for-bit equality of two Parts (NaNs with equal payloads compare equal).
+
+    Parameters
+    ----------
+    a, b : Part
+        Per-message arrays keyed by field path, and frame ids.
+
+    Returns
+    -------
+    bool
+    """
     if a.arrays.keys() != b.arrays.keys() or len(a) != len(b):
         return False
     for k, x in a.arrays.items():
@@ -57,6 +75,15 @@ class Ros2Topic:
 
     ``decode`` turns one payload into a message object (``mcap_ros2``'s decoder, or
     rosbags' ``deserialize``); ``fast`` allows the numpy path (CDR payloads only).
+
+    Notes
+    -----
+    Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
+    that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
+    the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
+    ``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
+    else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
+    message by message by ``mcap_ros2``'s decoder.
     """
 
     def __init__(self, path: str, topic: str, msgtype: str, decode: Callable[[bytes], Any],
@@ -75,7 +102,23 @@ class Ros2Topic:
     @classmethod
     def from_schema(cls, path: str, topic: str, schema: Schema,
                     expected: int | None = None) -> Ros2Topic:
-        """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition."""
+        """A topic decoded by ``mcap_ros2`` from the MCAP schema's ros2msg definition.
+
+        Parameters
+        ----------
+        path : str
+            The file, for messages.
+        topic : str
+            The topic name.
+        schema : Schema
+            The channel's schema record.
+        expected : int, optional
+            Messages expected (:func:`~.mcap_read.message_counts`), to size arrays.
+
+        Returns
+        -------
+        Ros2Topic
+        """
         try:
             decode = DecoderFactory().decoder_for("cdr", schema)
         except Exception as exc:  # noqa: BLE001 - a schema the library cannot parse

@@ -1,12 +1,8 @@
 """The ROS message types rotframes maps, their CDR field order, and streams from their fields.
 
-One table (:data:`TYPES`) says, for each supported type, the fields in serialisation order
-(what the numpy fast path of ``cdr_layout`` needs) and the fields wanted (vectors,
-quaternions, first covariance elements).  Both decoding paths produce the same
-:class:`Part`: per-message arrays keyed by field path, plus the frame-id strings, so the
-streams are built by one function (:func:`streams_of`) whichever path decoded them.
-
-Stamps are ``header.stamp`` as exact int64 nanoseconds, ``sec * 10**9 + nanosec``.
+One table (:data:`TYPES`) for both decoding paths, which produce the same :class:`Part`, so
+the streams are built by one function (:func:`streams_of`); stamps are ``header.stamp`` as
+exact int64 ns, ``sec * 10**9 + nanosec``.
 """
 
 from __future__ import annotations
@@ -71,7 +67,18 @@ _COMPONENTS = {"vec3": ("x", "y", "z"), "quat": ("x", "y", "z", "w")}
 
 
 def normalise_type(name: str) -> str:
-    """``pkg/Type`` or ``pkg/msg/Type`` → ``pkg/msg/Type``."""
+    """A ROS message type name in its ``pkg/msg/Type`` form.
+
+    Parameters
+    ----------
+    name : str
+        ``pkg/Type`` or ``pkg/msg/Type``.
+
+    Returns
+    -------
+    str
+        ``pkg/msg/Type``.
+    """
     parts = name.split("/")
     return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
 
@@ -106,6 +113,17 @@ def part_from_objects(msgtype: str, msgs: Sequence[Any]) -> Part:
     """A :class:`Part` from messages decoded by a library (mcap_ros2 or rosbags objects).
 
     For ``TFMessage`` each row is one transform of ``msg.transforms``.
+
+    Parameters
+    ----------
+    msgtype : str
+        A type of :data:`TYPES`.
+    msgs : sequence of object
+        The decoded messages.
+
+    Returns
+    -------
+    Part
     """
     if msgtype == TF_MESSAGE:
         msgs = [tr for m in msgs for tr in m.transforms]
@@ -142,8 +160,11 @@ def _join_strings(counts: Sequence[int], strings: Sequence[dict[str, str | list[
 
 
 def _concat(parts: Sequence[Part]) -> Part:
-    """One Part of all ``parts``; each field's pieces are dropped once joined, so the peak
-    is the result plus one field, not twice the result."""
+    """One Part of all ``parts``, joined field by field.
+
+    One Part of all ``parts``; each field's pieces are dropped once joined, so the peak is the
+    result plus one field, not twice the result.
+    """
     if len(parts) == 1:
         return parts[0]
     counts = [len(p) for p in parts]
@@ -245,7 +266,7 @@ class TopicStreams:
 
 
 def is_static_topic(topic: str) -> bool:
-    """``/tf_static`` (or any topic named ``…tf_static``) carries fixed transforms."""
+    """Whether ``topic`` carries fixed transforms (``/tf_static``, any ``…tf_static``)."""
     return topic.rstrip("/").endswith("tf_static")
 
 
@@ -256,6 +277,30 @@ def streams_of(topic: str, msgtype: str, parts: Iterable[Part]) -> TopicStreams:
     child is the topic name (Foxglove PosesInFrame: ``topic[i]`` for its i-th pose, from a
     ``child_frame_id`` string column).  An IMU field whose covariance[0] is −1 in every message
     (REP 145: "no data") is None.
+
+    Parameters
+    ----------
+    topic : str
+        The topic name.
+    msgtype : str
+        Its type, normalised (:func:`normalise_type`).
+    parts : iterable of Part
+        Its decoded messages, in file order.
+
+    Returns
+    -------
+    TopicStreams
+        Pose, twist, IMU or transform streams, float64 with int64 ns stamps.
+
+    Notes
+    -----
+    One table (:data:`TYPES`) says, for each supported type, the fields in serialisation order
+    (what the numpy fast path of ``cdr_layout`` needs) and the fields wanted (vectors,
+    quaternions, first covariance elements).  Both decoding paths produce the same
+    :class:`Part`: per-message arrays keyed by field path, plus the frame-id strings, so the
+    streams are built by one function (:func:`streams_of`) whichever path decoded them.
+
+    Stamps are ``header.stamp`` as exact int64 nanoseconds, ``sec * 10**9 + nanosec``.
     """
     plist = [p for p in parts if len(p)]
     out = TopicStreams()

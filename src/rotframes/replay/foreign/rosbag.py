@@ -1,12 +1,7 @@
 """rosbag2 folders (sqlite3 ``.db3`` or ``.mcap`` storage) and ROS 1 ``.bag`` files.
 
-Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
-the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
-Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
-collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
-fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
-payloads are deserialised by rosbags message by message.  The streams are the same as for
-ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+Read with rosbags' :class:`~rosbags.highlevel.AnyReader`; rosbag2 CDR payloads take the
+numpy fast path, ROS 1 payloads rosbags' decoder (details: :func:`read_rosbag`).
 """
 
 from __future__ import annotations
@@ -76,8 +71,35 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
 
 
 def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """Read a rosbag2 folder (or a ``.db3`` inside one) or a ROS 1 bag (``fmt`` from
-    :func:`~.detect.detect`: ``"rosbag2"`` or ``"ros1-bag"``)."""
+    """Read a rosbag2 folder (or a ``.db3`` inside one) or a ROS 1 bag.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The folder or file.
+    fmt : str
+        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~.detect.detect`.
+
+    Returns
+    -------
+    ForeignLog
+        The streams of the supported topics, stamps from ``header.stamp``.
+
+    Raises
+    ------
+    FileFormatError
+        Not a ROS bag.
+
+    Notes
+    -----
+    Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
+    the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
+    Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
+    collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
+    fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
+    payloads are deserialised by rosbags message by message.  The streams are the same as for
+    ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+    """
     path = os.fspath(path)
     p = Path(path)
     if fmt == "rosbag2":

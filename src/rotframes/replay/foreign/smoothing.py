@@ -1,26 +1,8 @@
 """Cubic smoothing splines of sampled vectors, with the smoothing chosen from the data (GCV).
 
-The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
-``Σ_i |y_i − g(t_i)|² + λ ∫ |g''(t)|² dt``; it is the natural cubic spline whose values
-``g_i`` and second derivatives ``γ_i`` at the knots solve Reinsch's banded system
-(Green & Silverman, *Nonparametric Regression and GLMs*, 1994, §2.3.3)::
-
-    (R + λ QᵀQ) γ = Qᵀ y,    g = y − λ Q γ,
-
-with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
-spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
-:func:`scipy.linalg.solveh_banded` call for every component at once (``make_smoothing_spline``
-takes ~8 µs per sample and component with λ given, and its GCV search ~0.5 ms per sample:
-500 s for 10^6 poses, where this takes ~0.1 s).
-
-λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
-vector (one λ for its components, whose noise is alike), the trace of the hat matrix from
-Hutchinson's estimator with fixed probes (so the score is a smooth function of λ); on a long
-series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
-is in physical units (a bandwidth), is the median of theirs.
-
-Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
-time within the knots).
+Reinsch's banded system (Green & Silverman 1994, §2.3.3), solved for every component at once,
+λ by generalised cross-validation; the equations are in :func:`smooth`'s notes, why not
+:func:`scipy.interpolate.make_smoothing_spline` in docs/performance.md.
 """
 
 from __future__ import annotations
@@ -119,7 +101,22 @@ def _gcv(t: Array, y: Array, log_mu: float, probes: Array) -> float:
 
 
 def choose_lambda(t: Array, y: Array, seed: int = 0) -> float:
-    """λ minimising GCV over (up to three) blocks of :data:`GCV_BLOCK` samples (median)."""
+    """λ minimising GCV over (up to three) blocks of :data:`GCV_BLOCK` samples (their median).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s, strictly increasing.
+    y : (n, k) float64
+        The samples, one λ for all k components.
+    seed : int, optional
+        Seed of Hutchinson's fixed probes.
+
+    Returns
+    -------
+    float
+        λ, in units of y² s³.
+    """
     n = t.shape[0]
     starts = [0] if n <= GCV_BLOCK else [0, (n - GCV_BLOCK) // 2, n - GCV_BLOCK]
     rng = np.random.default_rng(seed)
@@ -163,9 +160,12 @@ class SmoothFit:
     unit_noise: tuple[Array, Array, Array] | None = None
 
     def boot(self) -> SmoothFit:
-        """The fit of the data plus white noise of the estimated level ``sigma`` (one
-        parametric bootstrap draw): its difference from this fit is the noise the data's
-        noise leaves in the fitted values and derivatives."""
+        """The fit of the data plus white noise of the estimated level (a bootstrap draw).
+
+        The fit of the data plus white noise of the estimated level ``sigma`` (one parametric
+        bootstrap draw): its difference from this fit is the noise the data's noise leaves in
+        the fitted values and derivatives.
+        """
         if self.unit_noise is None:
             raise SmoothingError("fitted without a noise draw")
         gz, d1z, d2z = self.unit_noise
@@ -179,8 +179,11 @@ class SmoothFit:
 
 
 def _knot_slopes(t: Array, g: Array, gam: Array) -> Array:
-    """First derivatives at the knots of the natural cubic spline (g, γ) (in place: one
-    pass fewer over the (n, k) arrays)."""
+    """First derivatives at the knots of the natural cubic spline (g, γ), in place.
+
+    First derivatives at the knots of the natural cubic spline (g, γ) (in place: one pass fewer
+    over the (n, k) arrays).
+    """
     h = np.diff(t)[:, None]
     dg = np.diff(g, axis=0)
     d1 = np.empty_like(g)
@@ -215,8 +218,49 @@ def _ppoly(t: Array, g: Array, gam: Array) -> PPoly:
 
 
 def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> SmoothFit:
-    """Fit the smoothing spline of ``y`` (n, k) at knots ``t`` (n,), λ by GCV unless given,
-    with one draw of unit white noise fitted in the same solve (:meth:`SmoothFit.boot`)."""
+    """Fit the smoothing spline of ``y`` at knots ``t``, λ by GCV unless given.
+
+    One draw of unit white noise is fitted in the same solve (:meth:`SmoothFit.boot`).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s, strictly increasing.
+    y : (n, k) float64
+        The samples.
+    lam : float, optional
+        λ (units of y² s³); default :func:`choose_lambda`.
+    seed : int, optional
+        Seed of the probes and of the noise draw.
+
+    Returns
+    -------
+    SmoothFit
+        Values and first two derivatives at the knots, λ, bandwidth and noise level.
+
+    Notes
+    -----
+    The smoothing spline of samples ``y_i`` at knots ``t_i`` minimises
+    ``Σ_i |y_i − g(t_i)|² + λ ∫ |g''(t)|² dt``; it is the natural cubic spline whose values
+    ``g_i`` and second derivatives ``γ_i`` at the knots solve Reinsch's banded system
+    (Green & Silverman, *Nonparametric Regression and GLMs*, 1994, §2.3.3)::
+
+        (R + λ QᵀQ) γ = Qᵀ y,    g = y − λ Q γ,
+
+    with ``Q`` (n, n−2) and ``R`` (n−2, n−2) tridiagonal in the knot spacings.  This is the
+    spline :func:`scipy.interpolate.make_smoothing_spline` fits; it is solved here with one
+    :func:`scipy.linalg.solveh_banded` call for every component at once (faster by orders of
+    magnitude: docs/performance.md).
+
+    λ minimises the generalised cross-validation score ``GCV(λ) = n RSS / (n − tr A)²`` of the
+    vector (one λ for its components, whose noise is alike), the trace of the hat matrix from
+    Hutchinson's estimator with fixed probes (so the score is a smooth function of λ); on a long
+    series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
+    is in physical units (a bandwidth), is the median of theirs.
+
+    Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
+    time within the knots).
+    """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:
@@ -248,7 +292,21 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
 
 
 def refit(t: Array, y: Array, lam: float) -> SmoothFit:
-    """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series)."""
+    """The smoothing spline of ``y`` with a given λ (a perturbed copy of a series).
+
+    Parameters
+    ----------
+    t : (n,) float64
+        Knots, s.
+    y : (n, k) float64
+        The samples.
+    lam : float
+        λ, units of y² s³.
+
+    Returns
+    -------
+    SmoothFit
+    """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     if y.ndim == 1:

@@ -63,7 +63,8 @@ def main() -> None:
               LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR) as cluster,
               Client(cluster) as client):
-            client.run(lambda: __import__("rotframes.replay.mcap"))  # workers import the reader
+            # workers import the reader
+            client.run(lambda: __import__("rotframes.formats.mcap.reader"))
             t_up = time.perf_counter() - start
             fleet = check_files(paths, scheduler=cluster.scheduler_address)
             t_fleet = fleet.seconds

@@ -30,8 +30,7 @@ CORPUS = HERE.parent / "tests" / "fuzz" / "corpus"
 def make_corpus(folder: Path = CORPUS) -> None:
     """Seed files: 12 steps of two scenarios in both formats, and a cut .mcap."""
     import rotframes
-    from rotframes.recorders.mcap import write_mcap
-    from rotframes.recorders.rrd import write_rrd
+    from rotframes.recorders import write_mcap, write_rrd
 
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:

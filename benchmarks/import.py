@@ -111,7 +111,7 @@ def _read_child(path: str) -> None:
     """In the child: read once, print {seconds, messages, maxrss_mib} as JSON (VmHWM: the
     resident high-water mark of this process image; ru_maxrss would carry the parent's
     over the exec)."""
-    from rotframes.replay.foreign.read import read_foreign
+    from rotframes.formats.read import read_foreign
 
     t0 = time.perf_counter()
     log = read_foreign(path)
@@ -142,9 +142,9 @@ def time_read(path: str | Path, repeat: int = 3) -> dict[str, float]:
 
 def _check_child(path: str) -> None:
     """In the child: read, then time the mapping and the measured checks (wall and CPU)."""
+    from rotframes.formats.read import read_foreign
     from rotframes.replay.foreign.mapping import map_log
     from rotframes.replay.foreign.measured import check_measured
-    from rotframes.replay.foreign.read import read_foreign
 
     log = read_foreign(path)
     w0, c0 = time.perf_counter(), time.process_time()

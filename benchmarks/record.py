@@ -80,7 +80,7 @@ def per_row_rrd_baseline(run: Run, path: Path) -> float:
     """Steps/s of the naive recorder: ``rr.log`` of every float64 entity, row by row."""
     import rerun as rr
 
-    from rotframes.schemas.rrd import LAYOUT, group_columns
+    from rotframes.formats.rrd.layout import LAYOUT, group_columns
     from rotframes.schemas.time import ns_from_seconds
 
     rec = rr.RecordingStream("rotframes-baseline", recording_id=uuid.uuid4())
@@ -119,8 +119,7 @@ def official_decoder_rate(path: Path, n: int = 10_000) -> float:
 
 def bench_format(fmt: str, run: Run, out: Path, base_rss: float) -> float:
     """Record, report, load back; returns the recording's wall steps/s."""
-    from rotframes.recorders.mcap import write_mcap
-    from rotframes.recorders.rrd import write_rrd
+    from rotframes.recorders import write_mcap, write_rrd
 
     path = out / f"spiral.{fmt}"
     write = write_rrd if fmt == "rrd" else write_mcap

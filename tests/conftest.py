@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import rotframes
-from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.mcap import write_mcap
+from rotframes.formats.rrd import writer as rec_rrd
+from rotframes.recorders import write_mcap
 from rotframes.run import Run
 from tests.helpers import write_rrd_file
 

@@ -8,7 +8,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from rerun.chunk import RrdReader
 
-from rotframes.recorders.rrd import write_rrd
+from rotframes.recorders import write_rrd
 from rotframes.run import Run
 
 

@@ -5,11 +5,13 @@ Every import statement is read from the source (deferred ones inside functions a
 lowest first; a module may import from a lower layer and from its own package (``unit``),
 never sideways or up:
 
-    errors, _version, exitcodes, progress | kinematics | rotations | schemas | run |
+    errors, _version, exitcodes, progress | kinematics | rotations | schemas | run | formats |
     scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the facade)
 
-``recorders`` and ``replay`` are one layer, so they never import each other; inside a unit
-the graph must be acyclic.
+``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
+above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
+``replay`` are one layer, so they never import each other; inside a unit the graph must be
+acyclic.
 """
 
 from __future__ import annotations
@@ -29,12 +31,13 @@ LAYERS: dict[str, int] = {
     "rotations": 2,
     "schemas": 3,
     "run": 4,
-    "scenarios": 5, "recorders": 5, "replay": 5,
-    "api": 6,
-    "distributed": 7,
-    "commands": 8,
-    "cli": 9,
-    "": 10,  # rotframes/__init__.py, the public facade: nothing inside imports it
+    "formats": 5,
+    "scenarios": 6, "recorders": 6, "replay": 6,
+    "api": 7,
+    "distributed": 8,
+    "commands": 9,
+    "cli": 10,
+    "": 11,  # rotframes/__init__.py, the public facade: nothing inside imports it
 }
 
 
@@ -150,4 +153,5 @@ def test_no_import_cycle() -> None:
 def test_the_walk_sees_deferred_imports() -> None:
     """The walk is not blind to imports inside functions (a guard for this test itself)."""
     deferred = [b for b, _ in GRAPH["rotframes.recorders.stream"]]
-    assert "rotframes.recorders.rrd" in deferred and "rotframes.recorders.mcap" in deferred
+    assert "rotframes.formats.rrd.writer" in deferred
+    assert "rotframes.formats.mcap.writer" in deferred

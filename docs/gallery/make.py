@@ -14,7 +14,7 @@ from PIL import Image
 from rerun.experimental import ViewerClient
 
 import rotframes
-from rotframes.recorders.rrd import write_rrd
+from rotframes.recorders import write_rrd
 
 HERE = Path(__file__).parent
 RERUN = str(Path(sys.executable).with_name("rerun"))

@@ -74,9 +74,9 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,
                          jobs=jobs)
+    from rotframes.formats.paths import not_special
     from rotframes.replay.foreign.frontend import check_foreign, is_foreign
     from rotframes.replay.foreign.frontend import selection as sel
-    from rotframes.replay.paths import not_special
 
     not_special(source)  # a named pipe or a device: refused before anything opens it
     if is_foreign(source):

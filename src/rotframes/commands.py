@@ -19,9 +19,9 @@ import numpy as np
 from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.formats.files import writable, writable_folder
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
-from rotframes.recorders.files import writable, writable_folder
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot

@@ -84,15 +84,14 @@ def _records_rrd(data: bytes) -> list[tuple[int, int, int]]:
 @pytest.fixture(scope="module")
 def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Run, Path]]:
     """A small run (2 .rrd blocks, ~10 MCAP chunks) in both formats."""
-    from rotframes.recorders.mcap import write_mcap
-    from rotframes.recorders.rrd import write_rrd
+    from rotframes.recorders import write_mcap, write_rrd
 
     run = rotframes.simulate("turntable-spiral", steps=300)
     folder = tmp_path_factory.mktemp("fuzz")
     mcap, rrd = folder / "run.mcap", folder / "run.rrd"
     write_mcap(run, mcap, chunk_size=4096)
     mp = pytest.MonkeyPatch()
-    import rotframes.recorders.rrd as rec_rrd
+    import rotframes.formats.rrd.writer as rec_rrd
     for module in (rec_rrd, *_schema_rrd()):
         if hasattr(module, "BLOCK_ROWS"):
             mp.setattr(module, "BLOCK_ROWS", 128)
@@ -105,7 +104,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Run, Path
 
 def _schema_rrd() -> tuple:
     try:
-        import rotframes.schemas.rrd as s
+        import rotframes.formats.rrd.layout as s
     except ImportError:
         return ()
     return (s,)

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 import rotframes
-import rotframes.recorders.rrd as rec_rrd
+import rotframes.formats.rrd.writer as rec_rrd
 import rotframes.recorders.stream as stream
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))

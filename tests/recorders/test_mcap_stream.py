@@ -10,15 +10,15 @@ from mcap.reader import make_reader
 
 import rotframes
 from rotframes.errors import FileFormatError, RecordError, RotframesError
-from rotframes.recorders.mcap import (
+from rotframes.formats.mcap.reader import read_mcap
+from rotframes.formats.mcap.writer import (
     McapStreamWriter,
     SceneClock,
     scene_indices,
-    write_mcap,
 )
+from rotframes.recorders import views, write_mcap
 from rotframes.recorders.stream import write_mcap_chunks
 from rotframes.replay.load import load_file
-from rotframes.replay.mcap import read_mcap
 from rotframes.run import Run
 from rotframes.scenarios.base import get, resolve_params, time_grid
 
@@ -140,11 +140,12 @@ def test_no_chunks_is_an_error(tmp_path: Path) -> None:
 def test_stream_writer_as_context_manager(tmp_path: Path) -> None:
     whole, chunks = _spiral_chunks(900, [300, 600])
     path = tmp_path / "ctx.mcap"
-    with McapStreamWriter(path, steps=whole.n) as writer:
+    with McapStreamWriter(path, steps=whole.n, views=views) as writer:
         for chunk in chunks:
             writer.write(chunk)
     assert rotframes.load(path) == whole
-    with pytest.raises(RuntimeError), McapStreamWriter(tmp_path / "boom.mcap") as writer:
+    with (pytest.raises(RuntimeError),
+          McapStreamWriter(tmp_path / "boom.mcap", views=views) as writer):
         writer.write(chunks[0])
         raise RuntimeError("simulation failed")
     with pytest.raises(FileFormatError, match="boom.mcap: truncated or damaged file: "

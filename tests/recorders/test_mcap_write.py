@@ -12,9 +12,9 @@ import pytest
 from mcap.reader import make_reader
 
 from rotframes.errors import RecordError
-from rotframes.recorders import mcap as rec_mcap
-from rotframes.recorders.mcap import write_mcap
-from rotframes.replay.mcap import read_mcap
+from rotframes.formats.mcap import writer as rec_mcap
+from rotframes.formats.mcap.reader import read_mcap
+from rotframes.recorders import write_mcap
 from rotframes.run import Run
 from rotframes.schemas.time import ns_from_seconds
 from tests.helpers import mcap_messages
@@ -43,7 +43,7 @@ def test_official_decoder_reads_exactly_the_values_written(mcap_with_scalars: Ru
     assert [m.message.log_time for m in msgs] == ns_from_seconds(mcap_with_scalars.t).tolist()
     assert all(m.message.publish_time == m.message.log_time for m in msgs)
     # the generic reader (official decoder) gives the same Run
-    from rotframes.replay.mcap import _read_generic
+    from rotframes.formats.mcap.reader import _read_generic
     info = _read_generic(path)
     loaded = info.run
     assert info.decoder == "protobuf" and info.complete

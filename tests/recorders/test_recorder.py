@@ -15,10 +15,11 @@ import pytest
 from rerun.chunk import RrdReader
 
 import rotframes
-import rotframes.recorders.rrd as rec_rrd
+import rotframes.formats.rrd.writer as rec_rrd
 from rotframes.errors import RecordError, RotframesError, RunValidationError
+from rotframes.formats.mcap.writer import McapStreamWriter
 from rotframes.kinematics import FrameMotion, ParticleMotion
-from rotframes.recorders.mcap import McapStreamWriter
+from rotframes.recorders import views
 from rotframes.replay.load import load_file
 from rotframes.rotations import Rz
 from rotframes.run import Run
@@ -274,7 +275,7 @@ def test_memory_is_one_block_whatever_the_length(tmp_path: Path) -> None:
 
 _KILLED_RECORDER = """
 import sys, time, rotframes
-import rotframes.recorders.rrd as rrd
+import rotframes.formats.rrd.writer as rrd
 rrd.BLOCK_ROWS = 2000
 run = rotframes.simulate("turntable-spiral", steps=60_000)
 def slow(path):
@@ -317,7 +318,7 @@ def test_sigkill_leaves_parts_whose_finished_blocks_load(tmp_path: Path,
 
 def test_mcap_stream_writer_is_still_usable_alone(tmp_path: Path) -> None:
     run = rotframes.simulate("turntable-spiral", steps=900)
-    with McapStreamWriter(tmp_path / "w.mcap", steps=900) as w:
+    with McapStreamWriter(tmp_path / "w.mcap", steps=900, views=views) as w:
         w.write(run[:400])
         w.write(run[400:])
     assert rotframes.load(tmp_path / "w.mcap") == run

@@ -14,12 +14,13 @@ import pytest
 from rerun.chunk import RrdReader
 
 import rotframes
+from rotframes.formats.rrd import writer as rec_rrd
+from rotframes.formats.rrd.layout import LAYOUT
+from rotframes.formats.rrd.reader import read_rrd, read_rrd_header
+from rotframes.formats.rrd.writer import display_steps
 from rotframes.kinematics import cross
-from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.rrd import display_steps, write_rrd
-from rotframes.replay.rrd import read_rrd, read_rrd_header
+from rotframes.recorders import write_rrd
 from rotframes.run import Run
-from rotframes.schemas.rrd import LAYOUT
 from rotframes.schemas.time import ns_from_seconds
 from tests.helpers import rrd_chunks, write_rrd_file
 

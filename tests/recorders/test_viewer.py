@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 import rotframes
-from rotframes.recorders.rrd import write_rrd
+from rotframes.recorders import write_rrd
 from rotframes.scenarios import all_scenarios
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
@@ -157,7 +157,7 @@ def test_every_scenario_shows_its_views(viewer, scenario: str, tmp_path: Path) -
 def test_view_command_sends_an_mcap_with_the_full_blueprint(viewer, tmp_path: Path) -> None:
     """``rotframes view FILE.mcap``: the log, loaded into a Run, reaches the viewer with the
     same views as the .rrd (raw ``rerun FILE.mcap`` shows none of them)."""
-    from rotframes.recorders.mcap import write_mcap
+    from rotframes.recorders import write_mcap
     from rotframes.recorders.viewer import view
 
     run = rotframes.simulate("dumbbell-satellite", steps=STEPS)

@@ -15,8 +15,7 @@ from mcap.reader import make_reader
 
 import rotframes
 from rotframes.cli import main
-from rotframes.recorders import views
-from rotframes.recorders.mcap import write_mcap
+from rotframes.recorders import views, write_mcap
 
 
 def test_each_view_is_sized_from_what_it_shows() -> None:
@@ -59,7 +58,7 @@ def test_view_coordinates_are_in_both_formats(tmp_path: Path) -> None:
     assert json.loads(md.metadata["view_coordinates"]) == {"S": "z-up", "Sp": "NED"}
     from rerun.chunk import RrdReader
 
-    from rotframes.recorders.rrd import write_rrd
+    from rotframes.recorders import write_rrd
 
     write_rrd(run, tmp_path / "f.rrd")
     coords = {c.entity_path: c.to_record_batch().column("ViewCoordinates:xyz").to_pylist()
@@ -202,7 +201,7 @@ def test_view_of_a_missing_file_is_one_line(tmp_path: Path, capsys) -> None:
 def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
     """A ROS 2 odometry log (no rotframes metadata) loads into a Run that the views, the
     blueprint and the .rrd writer take as they are (z up, no story of its own)."""
-    from rotframes.recorders.rrd import write_rrd
+    from rotframes.recorders import write_rrd
     from rotframes.replay.load import load_file
     from tests.replay.foreign.conftest import make_motion
     from tests.replay.foreign.writers import odometry_msgs, write_ros2_mcap

@@ -9,14 +9,14 @@ import pytest
 from mcap.writer import CompressionType, Writer
 
 from rotframes.errors import FileFormatError
-from rotframes.recorders import mcap as rec_mcap
-from rotframes.recorders.mcap import write_mcap
-from rotframes.replay.mcap import iter_mcap_windows, read_mcap
-from rotframes.run import Run
-from rotframes.schemas.mcap import (
+from rotframes.formats.mcap import writer as rec_mcap
+from rotframes.formats.mcap.layout import (
     file_descriptor_set,
     state_message_class,
 )
+from rotframes.formats.mcap.reader import iter_mcap_windows, read_mcap
+from rotframes.recorders import write_mcap
+from rotframes.run import Run
 
 
 # -- round trips -------------------------------------------------------------------------

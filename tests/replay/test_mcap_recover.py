@@ -12,7 +12,7 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.replay.mcap import iter_mcap_windows, read_mcap
+from rotframes.formats.mcap.reader import iter_mcap_windows, read_mcap
 from rotframes.run import Run
 from tests.helpers import mcap_chunk_offsets
 
@@ -37,7 +37,7 @@ RERUN = Path(sys.executable).with_name("rerun")
 
 
 def test_flipped_byte_via_the_official_path(mcap_spiral_file: Path, tmp_path: Path) -> None:
-    from rotframes.replay.mcap import _read_generic
+    from rotframes.formats.mcap.reader import _read_generic
     data = bytearray(mcap_spiral_file.read_bytes())
     data[mcap_chunk_offsets(mcap_spiral_file)[2] + 300] ^= 0x01
     bad = tmp_path / "bad.mcap"
@@ -48,7 +48,7 @@ def test_flipped_byte_via_the_official_path(mcap_spiral_file: Path, tmp_path: Pa
 
 def test_truncated_file_is_salvaged(mcap_spiral_file: Path, mcap_spiral: Run,
                                     tmp_path: Path) -> None:
-    from rotframes.replay.mcap import _read_generic
+    from rotframes.formats.mcap.reader import _read_generic
     data = mcap_spiral_file.read_bytes()
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(data[:int(len(data) * 0.6)])
@@ -81,7 +81,7 @@ def test_file_cut_before_any_chunk(mcap_spiral_file: Path, tmp_path: Path) -> No
 
 _KILLED_WRITER = """
 import sys, time, rotframes
-from rotframes.recorders.mcap import write_mcap
+from rotframes.recorders import write_mcap
 run = rotframes.simulate("turntable-spiral", steps=200_000)
 write_mcap(run, sys.argv[1], progress=lambda done, total: time.sleep(0.05))
 """

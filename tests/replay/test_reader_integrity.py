@@ -46,8 +46,8 @@ def test_device_and_directory_are_refused(tmp_path: Path) -> None:
     folder.mkdir()
     with pytest.raises(FileFormatError, match="is a directory"):
         load_file(folder)
-    from rotframes.replay.mcap import read_mcap
-    from rotframes.replay.rrd import read_rrd
+    from rotframes.formats.mcap.reader import read_mcap
+    from rotframes.formats.rrd.reader import read_rrd
 
     with pytest.raises(FileFormatError, match="is a directory"):
         read_mcap(folder)
@@ -110,7 +110,7 @@ def test_mcap_metadata_carries_its_checksum(mcap_bytes: bytes, tmp_path: Path) -
 
 def _rrd_with_property(run: rotframes.Run, path: Path, monkeypatch: pytest.MonkeyPatch,
                        damage) -> Path:  # noqa: ANN001 - entries -> entries
-    import rotframes.recorders.rrd as rec_rrd
+    import rotframes.formats.rrd.writer as rec_rrd
 
     real = rec_rrd.with_crc32
     monkeypatch.setattr(rec_rrd, "with_crc32", lambda entries: damage(real(entries)))
@@ -154,7 +154,7 @@ def _user_file(run: rotframes.Run, path: Path, steps: list[int] | None = None,
     rotframes Metadata record without checksum."""
     from mcap.writer import CompressionType, Writer
 
-    from rotframes.schemas.mcap import file_descriptor_set, state_message_class
+    from rotframes.formats.mcap.layout import file_descriptor_set, state_message_class
 
     cls = state_message_class()
     order = list(range(run.n)) if steps is None else steps
@@ -331,7 +331,7 @@ def test_chunk_declaring_a_huge_size_is_refused_before_allocating(mcap_bytes: by
     path.write_bytes(bytes(data))
     with pytest.raises(FileFormatError, match="declares 1099511627776 uncompressed bytes"):
         load_file(path)
-    from rotframes.replay.mcap_official import read_official
+    from rotframes.formats.mcap.official import read_official
 
     with pytest.raises(FileFormatError, match="declares 1099511627776 uncompressed bytes"):
         read_official(path)  # the generic path validates before the mcap library decodes
@@ -340,7 +340,7 @@ def test_chunk_declaring_a_huge_size_is_refused_before_allocating(mcap_bytes: by
 _BOMB_CHILD = """
 import sys
 from rotframes.errors import FileFormatError
-from rotframes.replay.mcap_official import read_official
+from rotframes.formats.mcap.official import read_official
 from rotframes.replay.load import load_file
 for read in (load_file, read_official):
     try:
@@ -388,12 +388,14 @@ def test_lz4_bomb_is_decompressed_no_further_than_declared(mcap_bytes: bytes,
 # -- 5. allocations bounded by the file's size ----------------------------------------------
 def test_steps_that_lie_allocate_nothing_large(spiral: rotframes.Run, tmp_path: Path,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
-    import rotframes.recorders.mcap as rec_mcap
+    import rotframes.formats.mcap.writer as rec_mcap
 
     run = spiral[:300]
     real = rec_mcap.with_crc32
     monkeypatch.setattr(rec_mcap, "with_crc32", lambda md: real({**md, "steps": "10" + "0" * 11}))
-    rec_mcap.write_mcap(run, tmp_path / "lie.mcap")
+    from rotframes.recorders import write_mcap
+
+    write_mcap(run, tmp_path / "lie.mcap")
     monkeypatch.undo()
     with pytest.raises(FileFormatError, match="only 300 of 1000000000000 steps readable"):
         load_file(tmp_path / "lie.mcap")

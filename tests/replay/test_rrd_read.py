@@ -9,10 +9,10 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.recorders import rrd as rec_rrd
-from rotframes.replay.rrd import iter_rrd_windows, read_rrd
+from rotframes.formats.rrd import writer as rec_rrd
+from rotframes.formats.rrd.layout import LAYOUT
+from rotframes.formats.rrd.reader import iter_rrd_windows, read_rrd
 from rotframes.run import Run
-from rotframes.schemas.rrd import LAYOUT
 from tests.helpers import write_rrd_file
 
 

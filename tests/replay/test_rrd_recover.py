@@ -13,10 +13,10 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.recorders import rrd as rec_rrd
-from rotframes.recorders.rrd import write_rrd
+from rotframes.formats.rrd import writer as rec_rrd
+from rotframes.formats.rrd.reader import iter_rrd_windows, read_rrd
+from rotframes.recorders import write_rrd
 from rotframes.replay.load import RecoveredWarning, load_file
-from rotframes.replay.rrd import iter_rrd_windows, read_rrd
 from rotframes.run import Run
 from tests.helpers import rrd_data_offsets
 
@@ -69,7 +69,7 @@ def test_recovered_steps_grow_with_the_cut(rrd_blocks_file: tuple[Run, Path],
 
 _KILLED_RRD_WRITER = """
 import sys, time, rotframes
-import rotframes.recorders.rrd as rrd
+import rotframes.formats.rrd.writer as rrd
 rrd.BLOCK_ROWS = 2000
 run = rotframes.simulate("turntable-spiral", steps=60_000)
 def slow(done, total):
@@ -157,7 +157,7 @@ def test_reader_crash_on_a_cut_file_is_a_one_line_error(monkeypatch: pytest.Monk
                                                          tmp_path: Path) -> None:
     """rerun's decoder aborted the process on some corrupt chunks of a cut file: the scan
     runs in a child first, and a crash there is a FileFormatError, not a dead interpreter."""
-    from rotframes.replay import rrd as replay_rrd
+    from rotframes.formats.rrd import reader as replay_rrd
 
     _, full = rrd_blocks_file
     path = tmp_path / "cut.rrd"

@@ -64,7 +64,7 @@ def test_any_chunking_gives_the_same_report(split):
 def test_timed_flushes_lose_no_records(tmp_path, monkeypatch):
     """Regression: after a timed flush (a partial state chunk) the record buffer was handed
     back with its last, unsent records: 100 steps went missing in 10^5."""
-    import rotframes.recorders.mcap as mcap_recorder
+    import rotframes.formats.mcap.writer as mcap_recorder
 
     monkeypatch.setattr(mcap_recorder, "FLUSH_SECONDS", 0.0)  # flush after every block
     whole = rotframes.simulate("turntable-spiral", steps=30_011)

@@ -11,7 +11,7 @@ import pytest
 from google.protobuf import descriptor_pb2
 
 import rotframes
-from rotframes.schemas.mcap import (
+from rotframes.formats.mcap.layout import (
     file_descriptor,
 )
 
@@ -19,7 +19,7 @@ from rotframes.schemas.mcap import (
 # -- schema ------------------------------------------------------------------------------
 def test_runtime_descriptor_equals_protoc(tmp_path: Path) -> None:
     pytest.importorskip("grpc_tools")
-    src = Path(rotframes.__file__).parent / "schemas" / "kinematic_state.proto"
+    src = Path(rotframes.__file__).parent / "formats" / "mcap" / "kinematic_state.proto"
     (tmp_path / "rotframes").mkdir()
     shutil.copy(src, tmp_path / "rotframes" / "kinematic_state.proto")
     out = tmp_path / "set.pb"

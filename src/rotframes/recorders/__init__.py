@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from rotframes.errors import RecordError
-from rotframes.recorders.files import (
+from rotframes.formats.files import (
     EXTENSIONS,
     Progress,
     Recorded,
@@ -23,7 +23,7 @@ from rotframes.recorders.files import (
 from rotframes.run import Run
 
 __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", "record",
-           "validate_paths"]
+           "validate_paths", "write_mcap", "write_rrd"]
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:
@@ -71,7 +71,7 @@ def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
     force : bool, optional
         Overwrite files that exist.
     progress : callable, optional
-        ``progress(path)`` returns a :data:`~rotframes.recorders.files.Progress` callback for
+        ``progress(path)`` returns a :data:`~rotframes.formats.files.Progress` callback for
         that path, or None.
     frames : tuple of str, optional
         Names of S and S' in the MCAP's /tf and arrows, default ``("S", "Sp")``.
@@ -97,3 +97,50 @@ def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
                   spawn=spawn, connect=connect, frame_names=frames) as rec:
         rec.append(run)
     return rec.recorded
+
+
+def write_rrd(run: Run, path: str | os.PathLike[str], *,
+              progress: Callable[[int, int], None] | None = None) -> None:
+    """:func:`rotframes.formats.rrd.writer.write_rrd` with the display of :mod:`.views`.
+
+    Writes exactly ``path`` (no ``.part``; :func:`record` adds it).
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or os.PathLike
+        The output file.
+    progress : callable, optional
+        ``progress(done, total)``.
+    """
+    from rotframes.formats.rrd import writer
+    from rotframes.recorders import views
+
+    writer.write_rrd(run, path, progress=progress, views=views)
+
+
+def write_mcap(run: Run, path: str | os.PathLike[str], *, progress: Progress | None = None,
+               chunk_size: int = 256 * 1024, frames: tuple[str, str] = ("S", "Sp")) -> None:
+    """:func:`rotframes.formats.mcap.writer.write_mcap` with the display of :mod:`.views`.
+
+    Writes exactly ``path`` (no ``.part``; :func:`record` adds it).
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    path : str or os.PathLike
+        The output file.
+    progress : callable, optional
+        ``progress(done_steps, total_steps)``.
+    chunk_size : int, optional
+        Bytes per chunk, about.
+    frames : tuple of str, optional
+        Names of S and S' in /tf and the arrows.
+    """
+    from rotframes.formats.mcap import writer
+    from rotframes.recorders import views
+
+    writer.write_mcap(run, Path(path), progress=progress, chunk_size=chunk_size, frames=frames,
+                      views=views)

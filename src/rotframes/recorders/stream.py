@@ -2,7 +2,7 @@
 
 :class:`Recorder` is the one writing path (:func:`rotframes.record` and the scenarios use
 it): samples are buffered up to the natural block of
-:data:`rotframes.recorders.rrd.BLOCK_ROWS` and each block goes to every writer, so a
+:data:`rotframes.formats.rrd.writer.BLOCK_ROWS` and each block goes to every writer, so a
 streamed recording is that of the whole Run, in bounded memory (docs/performance.md).
 """
 
@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RecordError, RunValidationError
+from rotframes.formats.files import Progress, Recorded, finish_part, validate_paths
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
-from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
 from rotframes.run import Run
 
 __all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_mcap_chunks"]
 
-#: The natural block (samples): :data:`rotframes.recorders.rrd.BLOCK_ROWS`, which a test may
+#: The natural block (samples): :data:`rotframes.formats.rrd.writer.BLOCK_ROWS`, which a test may
 #: change; the value here is for callers that cut their samples to fit (the CLI).
 RECORDER_BLOCK = 20_000
 #: With a live viewer, buffered samples are sent to it at least this often (wall time).
@@ -145,7 +145,7 @@ class Recorder:
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
                  port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
-        from rotframes.recorders import rrd
+        from rotframes.formats.rrd import writer as rrd
 
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
@@ -185,8 +185,9 @@ class Recorder:
 
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
-        from rotframes.recorders.mcap import McapStreamWriter
-        from rotframes.recorders.rrd import RrdStreamWriter
+        from rotframes.formats.mcap.writer import McapStreamWriter
+        from rotframes.formats.rrd.writer import RrdStreamWriter
+        from rotframes.recorders import views
 
         self._started = True
         urls = list(self.urls)
@@ -194,14 +195,15 @@ class Recorder:
             prog = self._progress(target) if self._progress else None
             if target.suffix == ".rrd":
                 self._rrd.append(RrdStreamWriter(part, urls=urls, steps=self.expected,
-                                                 progress=prog, frames=self.frames))
+                                                 progress=prog, frames=self.frames,
+                                                 views=views))
                 urls = []  # the live viewers ride on the first .rrd stream
             else:
                 self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog,
-                                                   frames=self.frame_names))
+                                                   frames=self.frame_names, views=views))
         if urls:
             self._rrd.append(RrdStreamWriter(None, urls=urls, steps=self.expected,
-                                             frames=self.frames))
+                                             frames=self.frames, views=views))
 
     def _writers(self) -> list[Any]:
         return [*self._rrd, *self._mcap]
@@ -557,7 +559,7 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
     """Write consecutive Runs (one recording, made slice by slice) to the .mcap ``path``.
 
     Never more than one chunk in memory: a thin use of :class:`Recorder` (``.part``, fsync,
-    rename).  The log loads equal to :func:`~rotframes.recorders.mcap.write_mcap` of the
+    rename).  The log loads equal to :func:`~rotframes.formats.mcap.writer.write_mcap` of the
     concatenated Run.
 
     Parameters

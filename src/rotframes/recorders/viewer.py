@@ -44,7 +44,7 @@ def _spawn(headless: bool = False) -> str:
 
 
 def send_run(run: Run, rec: rr.RecordingStream) -> None:
-    """Log a run to a recording stream as :func:`rotframes.recorders.rrd.write_rrd` does.
+    """Log a run to a recording stream as :func:`rotframes.formats.rrd.writer.write_rrd` does.
 
     Parameters
     ----------
@@ -53,11 +53,12 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     rec : rerun.RecordingStream
         A stream connected to a viewer; the blueprint is sent as its active one.
     """
-    from rotframes.recorders import rrd
+    from rotframes.formats.rrd import writer as rrd
+    from rotframes.recorders import views
 
-    rec.send_blueprint(rrd.blueprint(run), make_active=True, make_default=True)
+    rec.send_blueprint(rrd.blueprint(run, views=views), make_active=True, make_default=True)
     with rrd._strict_mode():
-        writer = rrd._Writer(run, rec, run.n)
+        writer = rrd._Writer(run, rec, run.n, views=views)
         writer.header()
         for s in range(0, run.n, rrd.BLOCK_ROWS):  # the natural blocks of write_rrd
             writer.block(run if run.n <= rrd.BLOCK_ROWS else run[s:s + rrd.BLOCK_ROWS], s)
@@ -88,7 +89,7 @@ def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
     RotframesError
         No viewer executable, or the viewer cannot be reached.
     """
-    from rotframes.schemas.rrd import APPLICATION_ID
+    from rotframes.formats.rrd.layout import APPLICATION_ID
 
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
     rec.send_recording_name(f"{run.meta.get('scenario', Path(path).stem)} ({Path(path).name})")

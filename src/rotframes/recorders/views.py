@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.formats.rrd.layout import LAYOUT, SPLIT_TERMS, group_columns
 from rotframes.kinematics import Array, acceleration_split
 from rotframes.run import Run
 from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, VELOCITIES
-from rotframes.schemas.rrd import LAYOUT, SPLIT_TERMS, group_columns
 
 __all__ = [
     "ARROW_FRACTION",
@@ -573,7 +573,7 @@ def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(Non
                 ) -> dict[str, Array] | None:
     """The terms of (7.6a), S components: ``a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S``.
 
-    Named as :data:`~rotframes.schemas.rrd.SPLIT_TERMS`, computed by
+    Named as :data:`~rotframes.formats.rrd.layout.SPLIT_TERMS`, computed by
     :func:`~rotframes.kinematics.acceleration_split`.
 
     Parameters
@@ -811,7 +811,7 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
     run : Run
         The run the recording holds.
     layout : Layout, optional
-        Entity paths (default :data:`rotframes.schemas.rrd.LAYOUT`).
+        Entity paths (default :data:`rotframes.formats.rrd.layout.LAYOUT`).
     frames : tuple of str
         The frames whose 3D views are shown (``"S"``, ``"Sp"``).
 

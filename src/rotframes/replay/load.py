@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.replay.loaded import Loaded
-from rotframes.replay.paths import is_rrd, log_path, not_special
+from rotframes.formats.loaded import Loaded
+from rotframes.formats.paths import is_rrd, log_path, not_special
 from rotframes.run import Run
 
 __all__ = ["Loaded", "RecoveredWarning", "is_part", "iter_chunks", "load", "load_file"]
@@ -83,9 +83,9 @@ def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
         return Loaded(load_foreign(path, **selection))
     p = log_path(path)
     if is_rrd(p):  # the readers are imported when used: rerun takes a while to import
-        from rotframes.replay.rrd import read_rrd_report as read
+        from rotframes.formats.rrd.reader import read_rrd_report as read
     else:
-        from rotframes.replay.mcap import read_mcap as read
+        from rotframes.formats.mcap.reader import read_mcap as read
 
     loaded = read(p)
     _accept(p, loaded.complete, loaded.steps, loaded.expected_steps, loaded.why, recover)
@@ -151,9 +151,9 @@ def iter_chunks(path: str | os.PathLike[str], size: int,
     p = log_path(path)
     info: dict[str, Any] = {}
     if is_rrd(p):
-        from rotframes.replay.rrd import iter_rrd_windows as reader
+        from rotframes.formats.rrd.reader import iter_rrd_windows as reader
     else:
-        from rotframes.replay.mcap import iter_mcap_windows as reader
+        from rotframes.formats.mcap.reader import iter_mcap_windows as reader
     yield from reader(p, size, report=info)
     _accept(p, info.get("complete", True), info.get("steps", 0), info.get("expected_steps"),
             info.get("why", ""), None)

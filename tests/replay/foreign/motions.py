@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.replay.foreign.streams import (
+from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
     PoseStream,

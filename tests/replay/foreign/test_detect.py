@@ -6,8 +6,8 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.detect import detect
-from rotframes.replay.foreign.read import read_foreign
+from rotframes.formats.detect import detect
+from rotframes.formats.read import read_foreign
 
 
 def test_rotframes_logs_are_reported_as_such(tmp_path):

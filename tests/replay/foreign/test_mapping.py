@@ -10,9 +10,9 @@ import pytest
 from scipy.interpolate import make_smoothing_spline
 from scipy.spatial.transform import Rotation, RotationSpline
 
+from rotframes.formats.streams import PoseStream
 from rotframes.replay.foreign.mapping import MappingError, Selection, attitude, map_log
 from rotframes.replay.foreign.smoothing import refit, smooth
-from rotframes.replay.foreign.streams import PoseStream
 from rotframes.run import Run
 
 from .motions import MOTIONS, Sampling, foreign_log

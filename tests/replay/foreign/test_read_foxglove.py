@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.detect import detect
-from rotframes.replay.foreign.read import read_foreign
+from rotframes.formats.detect import detect
+from rotframes.formats.read import read_foreign
 
 from . import writers as wr
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.detect import detect
-from rotframes.replay.foreign.mcap_chunks import scan_mcap
-from rotframes.replay.foreign.read import read_foreign
-from rotframes.replay.foreign.ros2 import Ros2Topic, same_part
+from rotframes.formats.detect import detect
+from rotframes.formats.mcap.chunks import scan_mcap
+from rotframes.formats.read import read_foreign
+from rotframes.formats.ros.ros2 import Ros2Topic, same_part
 
 from . import writers as wr
 
@@ -256,7 +256,7 @@ def test_unchunked_file_without_statistics(tmp_path, motion):
 @pytest.mark.parametrize("expected", [None, 10, 7, 13])
 def test_accumulator_any_announced_count(expected):
     """The announced count only sizes the arrays: right, short or long, same result."""
-    from rotframes.replay.foreign.ros_messages import Accumulator, Part, _concat
+    from rotframes.formats.ros.messages import Accumulator, Part, _concat
 
     rng = np.random.default_rng(1)
     parts = [Part({"t_ns": np.arange(k, dtype=np.int64) + 10 * k, "x": rng.normal(size=(k, 3))},

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.detect import detect
-from rotframes.replay.foreign.read import read_foreign
+from rotframes.formats.detect import detect
+from rotframes.formats.read import read_foreign
 
 from . import writers as wr
 from .test_read_ros2 import IMU, ODOM, POSE, POSE_COV, TF, TRANSFORM, TWIST, _all_types

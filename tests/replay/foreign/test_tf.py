@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.read import read_foreign
-from rotframes.replay.foreign.tf import known_frames, pose_between, static_between
+from rotframes.formats.read import read_foreign
+from rotframes.formats.tf import known_frames, pose_between, static_between
 
 from . import writers as wr
 from .test_read_ros2 import TF

@@ -47,8 +47,8 @@ def is_foreign(path: str | os.PathLike[str]) -> bool:
     bool
         False for rotframes' own .rrd and .mcap logs.
     """
-    from .detect import detect
-    from .read import FORMATS
+    from rotframes.formats.detect import detect
+    from rotframes.formats.read import FORMATS
 
     p = Path(path)
     if not p.exists():
@@ -152,8 +152,9 @@ def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapp
     -------
     Mapped
     """
+    from rotframes.formats.read import read_foreign
+
     from .mapping import map_log
-    from .read import read_foreign
 
     return map_log(read_foreign(path), sel)
 

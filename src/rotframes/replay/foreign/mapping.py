@@ -16,13 +16,19 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import RotframesError
+from rotframes.formats.streams import (
+    ForeignLog,
+    ImuStream,
+    PoseStream,
+    StaticTransform,
+    TwistStream,
+)
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
 from rotframes.replay.checks.heap import keep_freed_memory
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
 from .smoothing import MIN_SAMPLES, SmoothFit, smooth
-from .streams import ForeignLog, ImuStream, PoseStream, StaticTransform, TwistStream
 
 #: a step longer than this many median steps is a gap: the series is split there
 GAP_FACTOR = 5.0
@@ -478,7 +484,7 @@ def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
             if (p.parent, p.child) == (parent, child):
                 return p
         try:
-            from .tf import pose_between  # the readers' transform-tree composition
+            from rotframes.formats.tf import pose_between  # the readers' transform-tree composition
         except ImportError:  # pragma: no cover - the readers always ship it
             pose_between = None
         if pose_between is not None:

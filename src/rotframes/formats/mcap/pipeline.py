@@ -1,7 +1,7 @@
 """Compress and write chunks on a background thread while the caller encodes the next ones.
 
 lz4 and CRC-32 release the GIL, so this overlaps them with the encoding (docs/performance.md).
-Every call on the :class:`~rotframes.recorders.mcap_file.ChunkedMcapWriter` runs on that
+Every call on the :class:`~rotframes.formats.mcap.file.ChunkedMcapWriter` runs on that
 thread, in order; at most ``depth`` chunks are in flight, and an error on the thread is
 re-raised in the caller at its next call.
 """
@@ -13,7 +13,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from rotframes.recorders.mcap_file import ChunkedMcapWriter
+from rotframes.formats.mcap.file import ChunkedMcapWriter
 
 _STOP = object()
 

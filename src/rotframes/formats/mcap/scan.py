@@ -2,7 +2,7 @@
 
 Every Chunk, DataEnd and Footer CRC is checked, so a flipped byte is an error, not a wrong
 value; a /rotframes/state chunk is viewed as a numpy structured array
-(:class:`~rotframes.schemas.mcap.StateLayout`) once its constant bytes are checked.
+(:class:`~rotframes.formats.mcap.layout.StateLayout`) once its constant bytes are checked.
 Anything else raises :class:`NotFastLayoutError` and the caller uses the official decoder.
 """
 
@@ -23,9 +23,7 @@ import lz4.frame
 import numpy as np
 
 from rotframes.errors import FileFormatError
-from rotframes.schemas import NAMES, SCHEMA_VERSION
-from rotframes.schemas.integrity import CRC_KEY, metadata_problem
-from rotframes.schemas.mcap import (
+from rotframes.formats.mcap.layout import (
     MCAP0_MAGIC,
     METADATA_NAME,
     STATE_SCHEMA_NAME,
@@ -34,6 +32,8 @@ from rotframes.schemas.mcap import (
     StateLayout,
     state_layout,
 )
+from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.integrity import CRC_KEY, metadata_problem
 
 #: Keys of the ``rotframes`` Metadata record (a log without ``crc32`` holds only these).
 METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scalars", "steps",

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.lib.stride_tricks import as_strided
 
-from .ros_messages import TYPES, Part
+from rotframes.formats.ros.messages import TYPES, Part
 
 CDR_LE = b"\x00\x01\x00\x00"
 _SIZES = {"i4": 4, "u4": 4, "f8": 8}

@@ -16,12 +16,12 @@ from typing import Any, BinaryIO
 import numpy as np
 
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.replay.loaded import Loaded
-from rotframes.replay.mcap_official import read_official
-from rotframes.replay.mcap_scan import FastScan, NotFastLayoutError, ScanState
-from rotframes.replay.paths import open_binary
+from rotframes.formats.loaded import Loaded
+from rotframes.formats.mcap.layout import StateLayout
+from rotframes.formats.mcap.official import read_official
+from rotframes.formats.mcap.scan import FastScan, NotFastLayoutError, ScanState
+from rotframes.formats.paths import open_binary
 from rotframes.run import Run
-from rotframes.schemas.mcap import StateLayout
 
 
 def _open(path: Path) -> BinaryIO:
@@ -157,7 +157,7 @@ def _no_steps(path: Path, state: ScanState) -> FileFormatError:
 def read_mcap(path: str | Path) -> Loaded:
     """Load an MCAP log into a Run (strict=False) bit-exact as recorded.
 
-    The result says how complete the file was (:class:`~rotframes.replay.loaded.Loaded`,
+    The result says how complete the file was (:class:`~rotframes.formats.loaded.Loaded`,
     decoder "fast" or "protobuf").
 
     Parameters

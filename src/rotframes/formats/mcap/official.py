@@ -1,7 +1,7 @@
 """Generic path: read /rotframes/state with the mcap library and the official protobuf decoder.
 
 For files rotframes did not write, or any file the fast path declines: every record is
-validated first (:func:`~rotframes.replay.mcap_scan.validate_file`, bounded decompression,
+validated first (:func:`~rotframes.formats.mcap.scan.validate_file`, bounded decompression,
 all CRCs), then ``StreamReader(..., validate_crcs=True)`` decodes in file order.  ``step``
 must run 0, 1, 2, ...; one Python decode per message is the cost (docs/performance.md).
 """
@@ -21,15 +21,15 @@ from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.mcap_scan import METADATA_KEYS, validate_file
-from rotframes.schemas import NAMES, SCHEMA_VERSION
-from rotframes.schemas.integrity import metadata_problem
-from rotframes.schemas.mcap import (
+from rotframes.formats.mcap.layout import (
     METADATA_NAME,
     STATE_SCHEMA_NAME,
     STATE_TOPIC,
     vector_field_numbers,
 )
+from rotframes.formats.mcap.scan import METADATA_KEYS, validate_file
+from rotframes.schemas import NAMES, SCHEMA_VERSION
+from rotframes.schemas.integrity import metadata_problem
 
 
 def _fail(path: Path, problem: str) -> FileFormatError:
@@ -125,7 +125,7 @@ def _check_steps(path: Path, msgs: list[Any], log_times: list[int]) -> None:
 def read_official(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """Columns {t, R, vectors, vectors_Sp, scalars, meta} and info, via the official decoder.
 
-    The info is that of :func:`~rotframes.replay.mcap.read_mcap`: ``complete`` (the file
+    The info is that of :func:`~rotframes.formats.mcap.reader.read_mcap`: ``complete`` (the file
     has its summary and holds every step its metadata announces), ``steps``,
     ``expected_steps``, ``decoder`` ("protobuf"), ``why`` (how a cut file ends).
 

@@ -30,7 +30,7 @@ from mcap.records import (
     SummaryOffset,
 )
 
-from rotframes.schemas.mcap import MCAP0_MAGIC, Opcode
+from rotframes.formats.mcap.layout import MCAP0_MAGIC, Opcode
 
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, records length

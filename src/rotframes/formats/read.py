@@ -10,9 +10,8 @@ from __future__ import annotations
 import os
 
 from rotframes.errors import FileFormatError
-
-from .detect import detect
-from .streams import ForeignLog
+from rotframes.formats.detect import detect
+from rotframes.formats.streams import ForeignLog
 
 FORMATS = ("ros2-mcap", "foxglove-mcap", "mcap", "rosbag2", "ros1-bag", "tum",
            "euroc-groundtruth", "euroc-imu", "euroc")
@@ -38,18 +37,18 @@ def describe_topics(log: ForeignLog) -> str:
 
 def _dispatch(path: str, fmt: str) -> ForeignLog:
     if fmt in ("ros2-mcap", "foxglove-mcap", "mcap"):
-        from .mcap_read import read_mcap
+        from rotframes.formats.mcap.foreign import read_mcap
 
         return read_mcap(path, fmt)
     if fmt in ("rosbag2", "ros1-bag"):
-        from .rosbag import read_rosbag
+        from rotframes.formats.ros.rosbag import read_rosbag
 
         return read_rosbag(path, fmt)
     if fmt == "tum":
-        from .tum import read_tum
+        from rotframes.formats.tum import read_tum
 
         return read_tum(path)
-    from .euroc import read_euroc
+    from rotframes.formats.euroc import read_euroc
 
     return read_euroc(path, fmt)
 

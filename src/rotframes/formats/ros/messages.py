@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .streams import ImuStream, PoseStream, StaticTransform, TwistStream
+from rotframes.formats.streams import ImuStream, PoseStream, StaticTransform, TwistStream
 
 #: Normalised type names (ROS 1 ``nav_msgs/Odometry`` and ROS 2 ``nav_msgs/msg/Odometry``).
 ODOMETRY = "nav_msgs/msg/Odometry"

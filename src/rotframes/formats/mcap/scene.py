@@ -1,6 +1,6 @@
 """Foxglove well-known messages for the MCAP log: /tf FrameTransform and SceneUpdate arrows.
 
-Encoded for many samples at once with :class:`~rotframes.recorders.mcap_protowire.Pieces`
+Encoded for many samples at once with :class:`~rotframes.formats.mcap.protowire.Pieces`
 (every field written, zeros included, field numbers of ``foxglove_schemas_protobuf``); for
 display only, the float64 data is /rotframes/state.  Each arrow is its own SceneEntity, id
 ``<view>/<quantity>``, with its label as metadata and as a text (docs/formats.md).
@@ -16,10 +16,10 @@ from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap_protobuf.schema import build_file_descriptor_set
 
+from rotframes.formats.mcap.layout import ARROWS_SCHEMA_NAME, TF_SCHEMA_NAME
+from rotframes.formats.mcap.protowire import Pieces
 from rotframes.kinematics import Array
-from rotframes.recorders.mcap_protowire import Pieces
 from rotframes.rotations import quat_from_R
-from rotframes.schemas.mcap import ARROWS_SCHEMA_NAME, TF_SCHEMA_NAME
 from rotframes.schemas.time import NS_PER_S
 
 PARENT_FRAME, CHILD_FRAME = "S", "Sp"
@@ -168,7 +168,7 @@ def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
     vectors : dict of str to (n, 3) float64
         Components in ``frame_id``'s basis, at display scale.
     arrows : list of Arrow
-        What to draw (:func:`~rotframes.recorders.mcap.arrow_specs`).
+        What to draw (:func:`~rotframes.formats.mcap.writer.arrow_specs`).
     frame_id : str, optional
         The frame the arrows are drawn in.
     view : str, optional

@@ -78,8 +78,8 @@ def _json_name(name: str) -> str:
 
 
 def proto_text() -> str:
-    """Return the text of ``schemas/kinematic_state.proto``."""
-    return files("rotframes.schemas").joinpath("kinematic_state.proto").read_text("utf-8")
+    """Return the text of ``formats/mcap/kinematic_state.proto``."""
+    return files("rotframes.formats.mcap").joinpath("kinematic_state.proto").read_text("utf-8")
 
 
 @cache

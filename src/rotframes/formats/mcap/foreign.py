@@ -11,11 +11,11 @@ import os
 
 import numpy as np
 
-from .foxglove import FoxgloveTopic, is_foxglove_channel
-from .mcap_chunks import Batch, McapContents, scan_mcap
-from .ros2 import Ros2Topic, is_ros2_channel
-from .ros_messages import TopicStreams
-from .streams import ForeignLog
+from rotframes.formats.foxglove.reader import FoxgloveTopic, is_foxglove_channel
+from rotframes.formats.mcap.chunks import Batch, McapContents, scan_mcap
+from rotframes.formats.ros.messages import TopicStreams
+from rotframes.formats.ros.ros2 import Ros2Topic, is_ros2_channel
+from rotframes.formats.streams import ForeignLog
 
 
 def message_counts(path: str) -> dict[int, int]:

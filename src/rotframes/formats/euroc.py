@@ -14,9 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from rotframes.errors import FileFormatError
-
-from .detect import euroc_folder
-from .streams import ForeignLog, ImuStream, PoseStream, TwistStream
+from rotframes.formats.detect import euroc_folder
+from rotframes.formats.streams import ForeignLog, ImuStream, PoseStream, TwistStream
 
 PARENT, CHILD = "R", "S"
 GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x", "q_RS_y",

@@ -1,6 +1,6 @@
 """Rerun recording (.rrd) -> Run, bit-exact, from the float64 columns only.
 
-Reads the layout of :mod:`rotframes.schemas.rrd` (docs/formats.md, ".rrd") through
+Reads the layout of :mod:`rotframes.formats.rrd.layout` (docs/formats.md, ".rrd") through
 ``rerun.chunk.RrdReader`` -> ``Chunk.to_record_batch()`` -> numpy; the ``rotframes``
 property is verified against its ``crc32``, the float32 display entities are never read.
 Every problem with the file raises :class:`FileFormatError` with one line naming the file.
@@ -23,13 +23,13 @@ import numpy as np
 import pyarrow as pa
 
 from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.formats.loaded import Loaded
+from rotframes.formats.paths import readable
+from rotframes.formats.rrd.layout import CHECKSUM, LAYOUT, block_checksum
 from rotframes.kinematics import Array
-from rotframes.replay.loaded import Loaded
-from rotframes.replay.paths import readable
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
 from rotframes.schemas.integrity import CRC_KEY, metadata_problem
-from rotframes.schemas.rrd import CHECKSUM, LAYOUT, block_checksum
 
 __all__ = ["RrdHeader", "iter_rrd_windows", "read_rrd", "read_rrd_header", "read_rrd_report"]
 
@@ -556,8 +556,9 @@ def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
     A recording without its end marker — the recorder was killed (a ``NAME.rrd.part`` cut
     inside a message), or the file was cut at any byte — yields the samples whose blocks
     arrived whole for every float64 entity (the common prefix, verified against the
-    block checksums).  The result says so, as that of :func:`~rotframes.replay.mcap.read_mcap`
-    (:class:`~rotframes.replay.loaded.Loaded`: ``complete``, ``steps``, ``expected_steps``,
+    block checksums).  The result says so, as that of
+    :func:`~rotframes.formats.mcap.reader.read_mcap`
+    (:class:`~rotframes.formats.loaded.Loaded`: ``complete``, ``steps``, ``expected_steps``,
     ``message`` "recovered k of N steps").
     A value that disagrees with its block checksum (a flipped byte) and a file with nothing
     to recover raise :class:`FileFormatError`, one line naming the file.

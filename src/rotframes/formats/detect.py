@@ -59,7 +59,7 @@ def _records(path: Path, f: Any) -> Iterator[Any]:
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    from rotframes.replay.mcap_scan import chunk_data
+    from rotframes.formats.mcap.scan import chunk_data
 
     for rec in StreamReader(f, emit_chunks=True).records:
         if isinstance(rec, Chunk):

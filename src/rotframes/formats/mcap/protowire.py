@@ -3,14 +3,14 @@
 A :class:`Pieces` is a row-wise concatenation of (n, w) uint8 blocks with (n, w) validity
 masks, so varints sit in fixed-width padded columns; :meth:`Pieces.pack` drops the padding
 with one boolean selection.  Used for the Foxglove messages (no per-message Python loop);
-the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.schemas.mcap`).
+the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.formats.mcap.layout`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from rotframes.schemas.mcap import (
+from rotframes.formats.mcap.layout import (
     MESSAGE_HEADER_SIZE,
     WIRE_FIXED64,
     WIRE_LEN,

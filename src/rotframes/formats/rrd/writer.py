@@ -1,6 +1,6 @@
 """Run -> Rerun recording (.rrd), rerun-sdk 0.41, the layout of docs/formats.md, ".rrd".
 
-Entity paths, groups and properties from :mod:`rotframes.schemas.rrd` (the reader's too).
+Entity paths, groups and properties from :mod:`rotframes.formats.rrd.layout` (the reader's too).
 Float64 series go out with ``send_columns`` in blocks of :data:`BLOCK_ROWS` rows; display
 entities (float32, never data) at the steps of :func:`display_mask`, sized from the first
 block, so a streamed recording is the one written whole (why: docs/performance.md).
@@ -14,6 +14,7 @@ import math
 import os
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from types import ModuleType
 
 import numpy as np
 import pyarrow as pa
@@ -21,13 +22,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
-from rotframes.kinematics import Array
-from rotframes.recorders import views
-from rotframes.recorders.files import writable
-from rotframes.run import Run
-from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
-from rotframes.schemas.integrity import with_crc32
-from rotframes.schemas.rrd import (
+from rotframes.formats.files import writable
+from rotframes.formats.rrd.layout import (
     APPLICATION_ID,
     CHECKSUM,
     LAYOUT,
@@ -35,18 +31,20 @@ from rotframes.schemas.rrd import (
     block_checksum,
     group_columns,
 )
+from rotframes.kinematics import Array
+from rotframes.run import Run
+from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.integrity import with_crc32
 from rotframes.schemas.time import ns_from_seconds
 
 __all__ = [
     "BLOCK_ROWS",
     "DISPLAY_SAMPLES",
-    "arrow_scales",
     "RrdStreamWriter",
     "blueprint",
     "display_indices",
     "display_mask",
     "display_steps",
-    "split_terms",
     "write_rrd",
 ]
 
@@ -78,25 +76,6 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 
 
 # -- numerics ----------------------------------------------------------------------------------
-def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(None)
-                ) -> dict[str, Array] | None:
-    """The terms of (7.6a), S components (:func:`rotframes.recorders.views.split_terms`).
-
-    Parameters
-    ----------
-    vectors : Mapping of str to (N, 3) float64
-        The logged vectors, S components.
-    sl : slice or ndarray, optional
-        The samples to take.
-
-    Returns
-    -------
-    dict of str to (M, 3) float64, or None
-        None if a needed vector is not logged.
-    """
-    return views.split_terms(vectors, sl)
-
-
 #: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
 #: every 4th up to 4·DISPLAY_DENSE, ...: DISPLAY_DENSE/2 more display samples per doubling.
 DISPLAY_DENSE = 5_000
@@ -163,26 +142,6 @@ def display_steps(n: int) -> np.ndarray:
     return steps if steps[-1] == n - 1 else np.append(steps, n - 1)
 
 
-def arrow_scales(vectors: Mapping[str, Array], size: float) -> dict[str, float]:
-    """Display scale factor of each logged vector's arrow in a view showing every vector.
-
-    :func:`rotframes.recorders.views.view_scales` gives each view its own.
-
-    Parameters
-    ----------
-    vectors : Mapping of str to (N, 3) float64
-        The logged vectors, S components.
-    size : float
-        The view's radius, m.
-
-    Returns
-    -------
-    dict of str to float
-        Name -> factor (1 for r, r', b).
-    """
-    return views._family_scales(vectors, list(vectors), size)
-
-
 def _arrow_start(name: str) -> str:
     """Where a vector's arrow starts: ``O``, ``Op`` or ``P``.
 
@@ -198,7 +157,8 @@ def _arrow_start(name: str) -> str:
 
 
 # -- blueprint ---------------------------------------------------------------------------------
-def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
+def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp"), *,
+              views: ModuleType) -> rrb.Blueprint:
     """The default blueprint of the first samples of ``run``.
 
     :func:`rotframes.recorders.views.blueprint` of the first
@@ -211,6 +171,9 @@ def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp")) -> rrb.Blueprint:
         The samples.
     frames : tuple of str, optional
         The frames of the 3D views.
+    views : module
+        The display declarations (:mod:`rotframes.recorders.views`, passed in by the
+        recorders: formats import nothing above them).
 
     Returns
     -------
@@ -297,22 +260,24 @@ class _Writer:
     file's content does not depend on how the samples arrived in blocks.
     """
 
-    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None) -> None:
+    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None, *,
+                 views: ModuleType) -> None:
+        self.views = views
         self.rec = rec
         self.meta = first.meta
         self.names = list(first.names())
         self.groups = group_columns(set(self.names))
         self.scalar_names = list(first.scalars)
-        self.has_split = split_terms(first.vectors, slice(0, 0)) is not None
+        self.has_split = self.views.split_terms(first.vectors, slice(0, 0)) is not None
         self.expected = expected
         self.rows = 0
         # the display decisions, once, from the first block
-        head = first[:views.FIRST_BLOCK]
-        few = views._few(head.n)
-        self.conv = views.coordinates(head)
-        self.scales = views.view_scales(head, few)
-        self.plan = views.story_series(head, few)
-        self.tops = [(top.frame, top.entity, top.color) for top in views.top_views(head, few)]
+        head = first[:self.views.FIRST_BLOCK]
+        few = self.views._few(head.n)
+        self.conv = self.views.coordinates(head)
+        self.scales = self.views.view_scales(head, few)
+        self.plan = self.views.story_series(head, few)
+        self.tops = [(top.frame, top.entity, top.color) for top in self.views.top_views(head, few)]
         self.series_state: dict[str, object] = {}
         self.hints = head.meta.get("view") or {}
         self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
@@ -378,9 +343,9 @@ class _Writer:
         for sub, names in self.groups.items():
             for base, basis in ((L.vectors_S, "S"), (L.vectors_Sp, "S'")):
                 self.static(f"{base}/{sub}", rr.SeriesLines(
-                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{views.unit(n)}]"
+                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{self.views.unit(n)}]"
                            for n in names for c in _AXES],
-                    colors=[c for n in names for c in _shades(views.arrow_rgb(n))]))
+                    colors=[c for n in names for c in _shades(self.views.arrow_rgb(n))]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
         if self.has_split:
@@ -401,24 +366,24 @@ class _Writer:
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
             self.static(path, getattr(rr.ViewCoordinates,
-                                      views.COORDINATES[self.conv[frame]][0]))
+                                      self.views.COORDINATES[self.conv[frame]][0]))
             self.static(f"{path}/axes", rr.Arrows3D(
-                vectors=0.5 * size * np.eye(3), colors=views.axis_rgb(frame),
-                labels=views.frame_label(frame, self.conv[frame]), show_labels=True,
-                radii=[-views.AXIS_RADIUS_UI]))
+                vectors=0.5 * size * np.eye(3), colors=self.views.axis_rgb(frame),
+                labels=self.views.frame_label(frame, self.conv[frame]), show_labels=True,
+                radii=[-self.views.AXIS_RADIUS_UI]))
         for name in self.names:
             for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
                 k = self.scales[frame].arrows[name]
                 label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
-                    radii=[-views.ARROW_RADIUS_UI]))
+                    colors=[self.views.arrow_rgb(name)], labels=[label], show_labels=True,
+                    radii=[-self.views.ARROW_RADIUS_UI]))
         for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
             self.static(point, rr.Points3D.from_fields(colors=[rgb],
-                                                       radii=[-views.POINT_RADIUS_UI]))
+                                                       radii=[-self.views.POINT_RADIUS_UI]))
         if self.hints.get("string"):
             self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
-                colors=[(200, 200, 200)], radii=[-views.PATH_RADIUS_UI]))
+                colors=[(200, 200, 200)], radii=[-self.views.PATH_RADIUS_UI]))
         globe = self.hints.get("globe")
         if globe:
             radius = float(globe.get("radius", 0.0))
@@ -433,7 +398,7 @@ class _Writer:
             self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
         for frame, entity, _ in self.tops:
             self.static(f"{self._top_base(frame, entity)}/now", rr.Points3D.from_fields(
-                colors=[(255, 255, 255)], radii=[-views.POINT_RADIUS_UI]))
+                colors=[(255, 255, 255)], radii=[-self.views.POINT_RADIUS_UI]))
 
     # -- one block of rows
     def block(self, run: Run, step0: int) -> None:
@@ -471,7 +436,7 @@ class _Writer:
         self.send(L.checksums, self.index(ns[:1], steps[:1]), rr.AnyValues.columns(
             block_end=pa.array([step0 + n], pa.uint64()),
             sum64=pa.array([[sums[p] for p in self.checksummed]], pa.list_(pa.uint64()))))
-        terms = split_terms(vectors) if self.has_split else None
+        terms = self.views.split_terms(vectors) if self.has_split else None
         if terms is not None:
             packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
             self.send(L.split, idx, [scalars_column(packed)])
@@ -519,12 +484,12 @@ class _Writer:
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
                 vectors=k_Sp * Sp[name][d], origins=start_Sp[where]))
         if series:
-            for s, values in zip(self.plan, views.story_values(run, d, self.plan,
+            for s, values in zip(self.plan, self.views.story_values(run, d, self.plan,
                                                                 self.series_state),
                                  strict=True):
                 self.send(s.path, idx, [scalars_column(values)])
         if self.tops:
-            found = {(top.frame, top.entity): top.points for top in views.top_views(run, d)}
+            found = {(top.frame, top.entity): top.points for top in self.views.top_views(run, d)}
             for k, (frame, entity, _) in enumerate(self.tops):
                 points = found[(frame, entity)]
                 self.send(f"{self._top_base(frame, entity)}/now", idx,
@@ -553,7 +518,7 @@ class _Writer:
             points = np.concatenate(parts)
             keep = display_indices(len(points), PATH_POINTS)
             self.static(path, rr.LineStrips3D([points[keep]], colors=[rgb],
-                                              radii=[-views.PATH_RADIUS_UI]))
+                                              radii=[-self.views.PATH_RADIUS_UI]))
         self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.rows))
 
 
@@ -578,7 +543,8 @@ class RrdStreamWriter:
 
     def __init__(self, path: str | os.PathLike[str] | None, *, urls: Iterable[str] = (),
                  steps: int | None = None, progress: Callable[[int, int], None] | None = None,
-                 frames: tuple[str, ...] = ("S", "Sp")) -> None:
+                 frames: tuple[str, ...] = ("S", "Sp"), views: ModuleType) -> None:
+        self.views = views
         self.path = None if path is None else os.fspath(path)
         self.urls = tuple(urls)
         self.expected = steps
@@ -605,13 +571,14 @@ class RrdStreamWriter:
         if self.path is not None:
             sinks.insert(0, rr.FileSink(self.path))
         try:
-            rec.set_sinks(*sinks, default_blueprint=blueprint(first, frames=self.frames))
+            rec.set_sinks(*sinks, default_blueprint=blueprint(first, frames=self.frames,
+                                                                   views=self.views))
         except Exception as exc:  # rerun raises its own error types for I/O
             rec.disconnect()
             raise RecordError(f"{self._where()}: cannot write: "
                               f"{str(exc).splitlines()[0]}") from None
         self.rec = rec
-        self.writer = _Writer(first, rec, self.expected)
+        self.writer = _Writer(first, rec, self.expected, views=self.views)
         self.writer.header()
         self._flush()  # the properties first: a cut file still says what it holds
 
@@ -694,6 +661,7 @@ def write_rrd(
     run: Run,
     path: str | os.PathLike[str],
     *,
+    views: ModuleType,
     progress: Callable[[int, int], None] | None = None,
 ) -> None:
     """Write ``run`` as a complete Rerun recording to exactly ``path``.
@@ -716,7 +684,7 @@ def write_rrd(
     progress : callable, optional
         ``progress(done, total)``.
     """
-    writer = RrdStreamWriter(path, steps=run.n, progress=progress)
+    writer = RrdStreamWriter(path, steps=run.n, progress=progress, views=views)
     try:
         writer.write(run)
     except BaseException:

@@ -14,9 +14,8 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-
-from .mcap_chunks import Batch
-from .ros_messages import POSE_STAMPED, TF_MESSAGE, Part, TopicStreams, streams_of
+from rotframes.formats.mcap.chunks import Batch
+from rotframes.formats.ros.messages import POSE_STAMPED, TF_MESSAGE, Part, TopicStreams, streams_of
 
 FRAME_TRANSFORM, FRAME_TRANSFORMS = "foxglove.FrameTransform", "foxglove.FrameTransforms"
 POSE_IN_FRAME, POSES_IN_FRAME = "foxglove.PoseInFrame", "foxglove.PosesInFrame"

@@ -13,11 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from rotframes.errors import FileFormatError
-
-from .mcap_chunks import Batch
-from .ros2 import Ros2Topic
-from .ros_messages import SUPPORTED, TopicStreams, normalise_type
-from .streams import ForeignLog
+from rotframes.formats.mcap.chunks import Batch
+from rotframes.formats.ros.messages import SUPPORTED, TopicStreams, normalise_type
+from rotframes.formats.ros.ros2 import Ros2Topic
+from rotframes.formats.streams import ForeignLog
 
 #: Messages of one connection decoded together.
 BATCH = 4096

@@ -12,8 +12,7 @@ import warnings
 import numpy as np
 
 from rotframes.errors import FileFormatError
-
-from .streams import ForeignLog, PoseStream
+from rotframes.formats.streams import ForeignLog, PoseStream
 
 COLUMNS = ("timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw")
 PARENT, CHILD = "world", "body"

@@ -14,8 +14,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from rotframes.errors import FileFormatError
-
-from .streams import ForeignLog, PoseStream, StaticTransform
+from rotframes.formats.streams import ForeignLog, PoseStream, StaticTransform
 
 
 @dataclass(frozen=True)

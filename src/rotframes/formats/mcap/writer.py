@@ -2,7 +2,7 @@
 
 :class:`McapStreamWriter` writes a log from consecutive Runs (a recording larger than
 memory); :func:`write_mcap` is that writer fed one Run.  This thread encodes with numpy, a
-:class:`~rotframes.recorders.mcap_pipeline.ChunkPipeline` thread compresses and writes
+:class:`~rotframes.formats.mcap.pipeline.ChunkPipeline` thread compresses and writes
 (docs/performance.md); the display sizes are decided from the first Run written.
 """
 
@@ -14,30 +14,16 @@ import queue
 import time
 import zlib
 from pathlib import Path
-from typing import BinaryIO
+from types import ModuleType
+from typing import Any, BinaryIO
 
 import numpy as np
 
 from rotframes._version import __version__
 from rotframes.errors import RecordError
-from rotframes.recorders import views
-from rotframes.recorders.files import Progress
-from rotframes.recorders.mcap_file import ChunkedMcapWriter
-from rotframes.recorders.mcap_foxglove import (
-    CHILD_FRAME,
-    PARENT_FRAME,
-    Arrow,
-    frame_transforms,
-    scene_updates,
-    schema_data,
-    up_transform,
-)
-from rotframes.recorders.mcap_pipeline import ChunkPipeline
-from rotframes.recorders.mcap_protowire import message_records
-from rotframes.run import Run
-from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
-from rotframes.schemas.integrity import with_crc32
-from rotframes.schemas.mcap import (
+from rotframes.formats.files import Progress
+from rotframes.formats.mcap.file import ChunkedMcapWriter
+from rotframes.formats.mcap.layout import (
     ARROWS_SCHEMA_NAME,
     ARROWS_TOPIC,
     METADATA_NAME,
@@ -51,6 +37,20 @@ from rotframes.schemas.mcap import (
     file_descriptor_set,
     state_layout,
 )
+from rotframes.formats.mcap.pipeline import ChunkPipeline
+from rotframes.formats.mcap.protowire import message_records
+from rotframes.formats.mcap.scene import (
+    CHILD_FRAME,
+    PARENT_FRAME,
+    Arrow,
+    frame_transforms,
+    scene_updates,
+    schema_data,
+    up_transform,
+)
+from rotframes.run import Run
+from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
+from rotframes.schemas.integrity import with_crc32
 from rotframes.schemas.time import ns_from_seconds
 
 SCENE_HZ = 30.0
@@ -158,7 +158,7 @@ def scene_indices(t: np.ndarray) -> np.ndarray:
 
 
 def arrow_specs(run: Run, view: str = "S",
-                scales: dict[str, views.ViewScale] | None = None) -> list[Arrow]:
+                scales: dict[str, Any] | None = None, *, views: ModuleType) -> list[Arrow]:
     """Display arrows of one view for the logged quantities, at that view's scale.
 
     Parameters
@@ -170,6 +170,9 @@ def arrow_specs(run: Run, view: str = "S",
     scales : dict of str to ViewScale, optional
         Default :func:`rotframes.recorders.views.view_scales` of ``run``: r, r', b true
         length, every other family so that its longest arrow is a fraction of the view's size.
+    views : module
+        The display declarations (:mod:`rotframes.recorders.views`, passed in by the
+        recorders: formats import nothing above them).
 
     Returns
     -------
@@ -299,7 +302,7 @@ def _check_times(t: np.ndarray, path: Path) -> None:
 
 
 def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
-              sizes: dict[str, float] | None = None) -> dict[str, str]:
+              sizes: dict[str, float] | None = None, *, views: ModuleType) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
     if sizes is None:
         sizes = {k: v.size for k, v in views.view_scales(run, views._few(run.n)).items()}
@@ -338,7 +341,9 @@ class McapStreamWriter:
 
     def __init__(self, path: str | Path, *, steps: int | None = None,
                  progress: Progress | None = None, chunk_size: int = 256 * 1024,
-                 frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
+                 frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
+                 views: ModuleType) -> None:
+        self.views = views
         self.path = Path(path)
         self.frames = frames
         self._steps_hint = steps
@@ -367,9 +372,11 @@ class McapStreamWriter:
                                          schema_data(ARROWS_SCHEMA_NAME))
         # display sizes, once, from the first block (views.FIRST_BLOCK samples at most), so
         # the same however the samples are appended
+        views = self.views
         head = run[:views.FIRST_BLOCK]
         scales = views.view_scales(head, views._few(head.n))
-        self._arrows = {view: arrow_specs(head, view, scales) for view in ("S", "Sp")}
+        self._arrows = {view: arrow_specs(head, view, scales, views=views)
+                        for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
         self._tf_ch = writer.add_channel(TF_TOPIC, "protobuf", tf_schema)
@@ -381,7 +388,8 @@ class McapStreamWriter:
         self._scene_ch = self._scene_chs["S"]
         static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
         writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames,
-                                                     {k: v.size for k, v in scales.items()}))
+                                                     {k: v.size for k, v in scales.items()},
+                                                     views=views))
         t0 = int(ns_from_seconds(run.t[:1])[0])
         up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(
             t0, self.frames[1], views.coordinates(run)["Sp"]))
@@ -574,7 +582,8 @@ class McapStreamWriter:
 
 def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
                chunk_size: int = 256 * 1024,
-               frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
+               frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
+               views: ModuleType) -> None:
     """Write ``run`` to the MCAP file ``path`` (exactly that path; the caller renames).
 
     ``progress(done_steps, total_steps)`` is called after each encoded block.  Raises
@@ -592,11 +601,13 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
         Bytes per chunk, about.
     frames : tuple of str, optional
         Names of S and S' in /tf and the arrows.
+    views : module
+        The display declarations (:mod:`rotframes.recorders.views`).
     """
     path = Path(path)
     _check_times(run.t, path)
     with McapStreamWriter(path, steps=run.n, progress=progress, chunk_size=chunk_size,
-                          frames=frames) as writer:
+                          frames=frames, views=views) as writer:
         writer.write(run)
 
 

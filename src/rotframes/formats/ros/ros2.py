@@ -14,10 +14,9 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-
-from .cdr_layout import Layout, layout_of, read_fixed
-from .mcap_chunks import Batch
-from .ros_messages import (
+from rotframes.formats.mcap.chunks import Batch
+from rotframes.formats.ros.cdr_layout import Layout, layout_of, read_fixed
+from rotframes.formats.ros.messages import (
     SUPPORTED,
     TYPES,
     Accumulator,

@@ -1,0 +1,1 @@
+"""Foxglove: MCAP channels of Foxglove's protobuf schemas."""

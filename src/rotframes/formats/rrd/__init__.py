@@ -1,0 +1,1 @@
+"""Rerun recordings (.rrd): the layout, the reader and the writer."""

@@ -152,6 +152,35 @@ def test_no_import_cycle() -> None:
 
 def test_the_walk_sees_deferred_imports() -> None:
     """The walk is not blind to imports inside functions (a guard for this test itself)."""
-    deferred = [b for b, _ in GRAPH["rotframes.recorders.stream"]]
+    deferred = [b for b, _ in GRAPH["rotframes.formats.registry"]]
     assert "rotframes.formats.rrd.writer" in deferred
     assert "rotframes.formats.mcap.writer" in deferred
+
+
+#: the units a file format may import (besides its own): the format layer stands on these
+FORMAT_DEPENDENCIES = {"errors", "_version", "exitcodes", "progress", "kinematics", "rotations",
+                       "schemas", "run"}
+
+
+def test_formats_import_no_checks_scenarios_recorders_or_replay() -> None:
+    """A format's reader and writer know files and Runs, nothing of what uses them."""
+    bad = [_edge(a, b, line) for a, edges in GRAPH.items() if _unit(a) == "formats"
+           for b, line in edges if _unit(b) not in FORMAT_DEPENDENCIES | {"formats"}]
+    assert not bad, "formats importing above themselves:\n  " + "\n  ".join(bad)
+
+
+def test_one_list_of_extensions() -> None:
+    """The extensions rotframes writes are listed once, in formats/registry.py (and declared
+    by each format there): no other module holds a collection of them."""
+    from rotframes.formats.registry import EXTENSIONS
+
+    bad = []
+    for module, path in MODULES.items():
+        if module == "rotframes.formats.registry":
+            continue
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            if isinstance(node, ast.Tuple | ast.List | ast.Set):
+                items = {e.value for e in node.elts if isinstance(e, ast.Constant)}
+                if len(items & set(EXTENSIONS)) >= 2:
+                    bad.append(f"{path.relative_to(SRC.parent)}:{node.lineno}")
+    assert not bad, "lists of extensions outside the registry:\n  " + "\n  ".join(bad)

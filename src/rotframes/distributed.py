@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 from rotframes.api import check
 from rotframes.errors import FileFormatError, ParameterError, RecordError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.formats.registry import FORMATS as REGISTRY
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
 from rotframes.replay.checks import Report
@@ -46,7 +47,8 @@ __all__ = [
 
 #: the check classes of :mod:`rotframes.replay.checks`, one ``worst_<cls>`` column each
 CHECK_CLASSES = ("structure", "bases", "identities", "derivatives", "dynamics")
-FORMATS = ("mcap", "rrd")
+#: the formats a sweep records, by name (those of the registry rotframes writes)
+FORMATS = tuple(sorted(f.name for f in REGISTRY if f.writer is not None))
 _INSTALL = "install it with: pip install 'rotframes[dask]'"
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
 _MAX_NAME = 180

@@ -204,7 +204,7 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
     from rotframes.recorders import write_rrd
     from rotframes.replay.load import load_file
     from tests.replay.foreign.conftest import make_motion
-    from tests.replay.foreign.writers import odometry_msgs, write_ros2_mcap
+    from tests.formats.writers import odometry_msgs, write_ros2_mcap
 
     m = make_motion(300, 50.0)
     path = write_ros2_mcap(tmp_path / "odom.mcap", {"/odom": (

@@ -1,19 +1,15 @@
 """What kind of log a path is, from its content (the extension is not trusted).
 
-:func:`detect` names the format (rotframes' own MCAP, .rrd, ROS 2 or Foxglove MCAP, rosbag2,
-ROS 1 bag, EuRoC, TUM, or unknown); the readers of :mod:`.read` dispatch on it.
+The content sniffs behind the registry's :func:`~rotframes.formats.registry.detect`, which
+names the kind of log (rotframes' own MCAP, .rrd, ROS 2 or Foxglove MCAP, rosbag2, ROS 1
+bag, EuRoC, TUM, or unknown) and its format.
 """
 
 from __future__ import annotations
 
-import io
-import os
 import re
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
-
-from rotframes.errors import FileFormatError
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0"
@@ -49,70 +45,74 @@ def euroc_folder(path: Path) -> Path | None:
     return None
 
 
-def _records(path: Path, f: Any) -> Iterator[Any]:
-    """The records of an MCAP stream, each chunk's decompressed (bounded).
-
-    The records of an MCAP stream, those of each chunk decompressed into at most the chunk's
-    declared size (the library's own reader would decompress without a bound).
-    """
-    from mcap.exceptions import EndOfFile
-    from mcap.records import Chunk
-    from mcap.stream_reader import StreamReader
-
-    from rotframes.formats.mcap.scan import chunk_data
-
-    for rec in StreamReader(f, emit_chunks=True).records:
-        if isinstance(rec, Chunk):
-            data = chunk_data(path, rec.compression, rec.data, rec.uncompressed_size)
-            try:
-                yield from StreamReader(io.BytesIO(data), skip_magic=True).records
-            except EndOfFile:  # the end of the chunk's records
-                pass
-        else:
-            yield rec
-
-
 def _mcap_channels(path: Path) -> tuple[str, list[tuple[str, str, str]]]:
     """The profile and channels of an MCAP file.
 
     (profile, [(topic, message_encoding, schema name)]) from the summary, or from the first
-    records when there is none (a truncated file).
+    records when there is none (a truncated file), read by the one walk of
+    :mod:`rotframes.formats.mcap.records` (chunks decompressed into at most their declared
+    size).
     """
-    from mcap.reader import make_reader
-    from mcap.records import Channel, Header, Schema
+    from rotframes.formats.mcap.layout import Opcode
+    from rotframes.formats.mcap.records import (
+        RecordWalk,
+        index_chunk,
+        parse_channel,
+        parse_schema,
+        read_summary,
+        string,
+    )
 
     profile = ""
     chans: list[tuple[str, str, str]] = []
     with open(path, "rb") as f:
-        try:
-            summary = make_reader(f).get_summary()
-            header = make_reader(f).get_header()
-            profile = header.profile
-        except Exception:  # noqa: BLE001 - no usable summary: scan from the start
-            summary = None
+        summary = read_summary(f)
         if summary is not None and summary.channels:
             for c in summary.channels.values():
                 s = summary.schemas.get(c.schema_id)
                 chans.append((c.topic, c.message_encoding, s.name if s else ""))
-            return profile, chans
+            return summary.profile, chans
         f.seek(0)
         schemas: dict[int, str] = {}
+
+        def on_record(op: int, body: Any) -> None:
+            if op == Opcode.SCHEMA:
+                s = parse_schema(body)
+                schemas[s.id] = s.name
+            elif op == Opcode.CHANNEL:
+                c = parse_channel(body)
+                chans.append((c.topic, c.message_encoding, schemas.get(c.schema_id, "")))
+
+        walk = RecordWalk(path, f)
         try:
-            for k, rec in enumerate(_records(path, f)):
-                if isinstance(rec, Header):
-                    profile = rec.profile
-                elif isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Channel):
-                    chans.append((rec.topic, rec.message_encoding, schemas.get(rec.schema_id, "")))
+            for k, (op, body, at) in enumerate(walk.records()):
+                if op == Opcode.HEADER:
+                    profile = string(body, 0)[0]
+                elif op == Opcode.CHUNK:
+                    index_chunk(path, at, walk.decompress(body, at), on_record)
+                else:
+                    on_record(op, body)
                 if k >= _SCAN_RECORDS:
                     break
-        except Exception:  # noqa: BLE001 - truncated or corrupt: decide from what was seen
+        except Exception:  # noqa: BLE001 - corrupt: decide from what was seen
             pass
     return profile, chans
 
 
-def _detect_mcap(path: Path) -> str:
+def detect_mcap(path: Path) -> str:
+    """The kind of an MCAP file, from its channels.
+
+    Parameters
+    ----------
+    path : Path
+        A file starting with the MCAP magic.
+
+    Returns
+    -------
+    str
+        ``"rotframes"``, ``"ros2-mcap"``, ``"foxglove-mcap"`` or ``"mcap"``
+        (:func:`~rotframes.formats.registry.detect`).
+    """
     profile, chans = _mcap_channels(path)
     if any(topic == STATE_TOPIC for topic, _e, _s in chans):
         return "rotframes"
@@ -137,7 +137,22 @@ def _first_data_line(text: str) -> tuple[str | None, str | None]:
     return comment, None
 
 
-def _detect_text(head: bytes) -> str:
+def detect_text(head: bytes) -> str:
+    """The kind of a text log from its first bytes.
+
+    Parameters
+    ----------
+    head : bytes
+        The file's first bytes.
+
+    Returns
+    -------
+    str
+        ``"euroc-groundtruth"``, ``"euroc-imu"``, ``"tum"`` or ``"unknown"``
+        (:func:`~rotframes.formats.registry.detect`).
+    """
+    if not head or b"\x00" in head:
+        return "unknown"
     try:
         text = head.decode("utf-8")
     except UnicodeDecodeError:
@@ -168,59 +183,4 @@ def _detect_text(head: bytes) -> str:
     return "unknown"
 
 
-def detect(path: str | os.PathLike[str]) -> str:
-    """The format of ``path``, from its content.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A file or folder.
-
-    Returns
-    -------
-    str
-        One of
-
-        - ``"rotframes"``: an MCAP file with a ``/rotframes/state`` topic (rotframes' own log:
-          the caller keeps its native reader), ``"rrd"``: a Rerun recording (``RRF2`` magic);
-        - ``"ros2-mcap"``: MCAP with profile ``ros2`` or CDR channels; ``"foxglove-mcap"``:
-          MCAP with ``foxglove.*`` schemas; ``"mcap"``: any other MCAP;
-        - ``"rosbag2"``: a folder with ``metadata.yaml`` (sqlite3 ``.db3`` or ``.mcap``
-          storage), or a ``.db3`` file inside one; ``"ros1-bag"``: ``#ROSBAG V2.0``;
-        - ``"euroc"``: a EuRoC ``mav0`` folder (or its parent) (:func:`euroc_folder`);
-          ``"euroc-groundtruth"``, ``"euroc-imu"``: one of its CSV files (by their header);
-        - ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz
-          qw``, ``#`` comments;
-        - ``"unknown"``: anything else.
-
-    Raises
-    ------
-    FileFormatError
-        A missing or unreadable path.
-    """
-    p = Path(path)
-    if p.is_dir():
-        if (p / "metadata.yaml").is_file():
-            return "rosbag2"
-        if euroc_folder(p) is not None:
-            return "euroc"
-        return "unknown"
-    try:
-        with open(p, "rb") as f:
-            head = f.read(4096)
-    except OSError as exc:
-        raise FileFormatError(f"{p}: cannot open ({exc.strerror})") from None
-    if head.startswith(MCAP_MAGIC):
-        return _detect_mcap(p)
-    if head.startswith(ROSBAG1_MAGIC):
-        return "ros1-bag"
-    if head.startswith(RRD_MAGIC) and len(head) >= 8:
-        return "rrd"
-    if head.startswith(SQLITE_MAGIC):
-        return "rosbag2" if (p.parent / "metadata.yaml").is_file() else "unknown"
-    if not head or b"\x00" in head:
-        return "unknown"
-    return _detect_text(head)
-
-
-__all__ = ["detect", "euroc_folder"]
+__all__ = ["detect_mcap", "detect_text", "euroc_folder"]

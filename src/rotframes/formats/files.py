@@ -15,7 +15,6 @@ from rotframes.errors import RecordError
 
 #: ``progress(done_steps, total_steps)``, called by a recorder after each block
 Progress = Callable[[int, int], None]
-EXTENSIONS = (".rrd", ".mcap")
 
 
 @dataclass(frozen=True)
@@ -33,7 +32,8 @@ class Recorded:
                 f"{self.seconds:.2f} s ({self.steps / max(self.seconds, 1e-9):,.0f} steps/s)")
 
 
-def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
+                   extensions: tuple[str, ...]) -> list[Path]:
     """Check every output path before anything is written.
 
     Parameters
@@ -42,6 +42,8 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
         The output files, each ending in ``.rrd`` or ``.mcap``.
     force : bool
         Allow overwriting a file that exists.
+    extensions : tuple of str
+        The extensions rotframes writes (:data:`rotframes.formats.registry.EXTENSIONS`).
 
     Returns
     -------
@@ -59,9 +61,9 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
     out = []
     for p in paths:
         path = Path(p)
-        if path.suffix not in EXTENSIONS:
+        if path.suffix not in extensions:
             raise RecordError(f"{path}: unknown extension {path.suffix or '(none)'!r}; "
-                              "use .rrd or .mcap")
+                              f"use {' or '.join(extensions)}")
         if path in out:
             raise RecordError(f"{path}: given twice")
         writable(path)
@@ -186,4 +188,4 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
-__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "validate_paths", "writable"]
+__all__ = ["Progress", "Recorded", "finish_part", "validate_paths", "writable"]

@@ -11,9 +11,6 @@ from pathlib import Path
 
 from rotframes.errors import FileFormatError
 
-#: what the readers read (a ``.part`` is an interrupted recording)
-EXTENSIONS = (".rrd", ".mcap")
-
 
 def readable(path: str | os.PathLike[str], what: str = "a log file") -> Path:
     """``path`` as a Path if it names an existing regular file.
@@ -74,31 +71,6 @@ def not_special(path: str | os.PathLike[str]) -> None:
         readable(p)
 
 
-def log_path(path: str | os.PathLike[str]) -> Path:
-    """A readable ``.rrd`` / ``.mcap`` (or ``.rrd.part`` / ``.mcap.part``) file.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The log.
-
-    Returns
-    -------
-    Path
-        ``path`` as a Path.
-
-    Raises
-    ------
-    FileFormatError
-        Not a readable regular file (:func:`readable`), or another extension.
-    """
-    p = readable(path, "an .rrd or .mcap file")
-    if p.suffix not in EXTENSIONS and not p.name.endswith(tuple(e + ".part" for e in EXTENSIONS)):
-        raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
-                              "expected .rrd or .mcap")
-    return p
-
-
 def open_binary(path: str | os.PathLike[str], what: str) -> object:
     """The readable file ``path`` opened for binary reading (a context manager).
 
@@ -126,20 +98,4 @@ def open_binary(path: str | os.PathLike[str], what: str) -> object:
         raise FileFormatError(f"{p}: cannot open ({exc.strerror})") from None
 
 
-def is_rrd(path: Path) -> bool:
-    """Whether a log path names a Rerun recording (else an MCAP log).
-
-    Parameters
-    ----------
-    path : Path
-        A log path (:func:`log_path`).
-
-    Returns
-    -------
-    bool
-        True for ``.rrd`` and ``.rrd.part``.
-    """
-    return path.name.endswith((".rrd", ".rrd.part"))
-
-
-__all__ = ["EXTENSIONS", "is_rrd", "log_path", "not_special", "open_binary", "readable"]
+__all__ = ["not_special", "open_binary", "readable"]

@@ -1,6 +1,7 @@
 """``read_foreign(path)``: any supported foreign log to a :class:`ForeignLog`.
 
-The format comes from :func:`~.detect.detect` (the content, not the extension).  Every
+The format comes from the registry's :func:`~rotframes.formats.registry.detect` (the
+content, not the extension), its reader from the format's entry there.  Every
 failure is a one-line :class:`FileFormatError` naming the file and what was found (its
 topics and their types) — never a library traceback.
 """
@@ -8,13 +9,12 @@ topics and their types) — never a library traceback.
 from __future__ import annotations
 
 import os
+import warnings
 
-from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.formats.base import Detected
+from rotframes.formats.registry import detect
 from rotframes.formats.streams import ForeignLog
-
-FORMATS = ("ros2-mcap", "foxglove-mcap", "mcap", "rosbag2", "ros1-bag", "tum",
-           "euroc-groundtruth", "euroc-imu", "euroc")
 
 
 def describe_topics(log: ForeignLog) -> str:
@@ -35,31 +35,14 @@ def describe_topics(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
 
 
-def _dispatch(path: str, fmt: str) -> ForeignLog:
-    if fmt in ("ros2-mcap", "foxglove-mcap", "mcap"):
-        from rotframes.formats.mcap.foreign import read_mcap
-
-        return read_mcap(path, fmt)
-    if fmt in ("rosbag2", "ros1-bag"):
-        from rotframes.formats.ros.rosbag import read_rosbag
-
-        return read_rosbag(path, fmt)
-    if fmt == "tum":
-        from rotframes.formats.tum import read_tum
-
-        return read_tum(path)
-    from rotframes.formats.euroc import read_euroc
-
-    return read_euroc(path, fmt)
-
-
-def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
+def read_foreign(path: str | os.PathLike[str] | Detected) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
 
     Parameters
     ----------
-    path : str or os.PathLike
-        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM or EuRoC.
+    path : str, os.PathLike or Detected
+        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM or EuRoC (or what
+        :func:`~rotframes.formats.registry.detect` found it to be).
 
     Returns
     -------
@@ -70,23 +53,30 @@ def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
     ------
     FileFormatError
         ``path`` is missing, of no supported format (a rotframes log: use the native
-        reader), corrupt, truncated, empty, or holds nothing that maps onto a stream.
+        reader), corrupt, empty, or holds nothing that maps onto a stream.  A file that
+        ends early (a killed recorder) is read as the prefix before the cut, with a
+        :class:`~rotframes.errors.RecoveredWarning` saying so ("incomplete recording:
+        recovered ... (why)", as the native readers say it).
     """
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise FileFormatError(f"{path}: no such file or folder")
-    fmt = detect(path)
-    if fmt in ("rotframes", "rrd"):
+    if isinstance(path, Detected):
+        found, path = path, os.fspath(path.path)
+    else:
+        path = os.fspath(path)
+        if not os.path.exists(path):
+            raise FileFormatError(f"{path}: no such file or folder")
+        found = detect(path)
+    fmt = found.kind
+    if found.native:
         raise FileFormatError(f"{path}: a rotframes log, not a foreign one (read it with "
                               f"rotframes.load)")
-    if fmt not in FORMATS:
+    if not found.foreign or found.format is None or found.format.foreign is None:
         size = os.path.getsize(path) if os.path.isfile(path) else None
         what = "an empty file" if size == 0 else "not a recognised log"
         raise FileFormatError(
             f"{path}: {what} (expected ROS 2 / Foxglove MCAP, rosbag2 folder, ROS 1 .bag, "
             f"TUM trajectory, EuRoC CSV or mav0 folder)")
     try:
-        log = _dispatch(path, fmt)
+        log = found.format.foreign()(path, fmt)
     except FileFormatError:
         raise
     except (RecursionError, MemoryError):
@@ -96,7 +86,14 @@ def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
         raise FileFormatError(
             f"{path}: unreadable {fmt} ({type(exc).__name__}{': ' + msg if msg else ''})"
         ) from None
-    if not (log.poses or log.twists or log.imus or log.tf or log.tf_static):
+    found = log.poses or log.twists or log.imus or log.tf or log.tf_static
+    if not log.complete:
+        if not found:
+            raise FileFormatError(f"{path}: truncated {fmt}: nothing to recover ({log.why})")
+        read = "" if log.messages is None else f" {log.messages} messages"
+        warnings.warn(f"{path}: incomplete recording: recovered{read} ({log.why})",
+                      RecoveredWarning, stacklevel=2)
+    if not found:
         raise FileFormatError(
             f"{path}: {fmt} with no pose, twist, IMU or transform messages; found "
             f"{describe_topics(log)}")

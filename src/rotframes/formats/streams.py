@@ -123,6 +123,9 @@ class ForeignLog:
     tf_static : fixed transforms.
     extras : named extra series with their stamps, e.g. EuRoC's gyro and accelerometer
         biases ``{"b_w_RS_S": (t_ns, (N, 3))}``.
+    complete : False when the file ends early (a killed recorder): the streams hold what
+        came before the cut, ``why`` says where the file ends (as the native readers say
+        it), ``messages`` how many messages were read.
 
     Notes
     -----
@@ -152,3 +155,6 @@ class ForeignLog:
     tf: tuple[PoseStream, ...] = ()
     tf_static: tuple[StaticTransform, ...] = ()
     extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)
+    complete: bool = True
+    why: str = ""
+    messages: int | None = None

@@ -13,17 +13,36 @@ from collections.abc import Callable
 from pathlib import Path
 
 from rotframes.errors import RecordError
-from rotframes.formats.files import (
-    EXTENSIONS,
-    Progress,
-    Recorded,
-    finish_part,
-    validate_paths,
-)
+from rotframes.formats import files
+from rotframes.formats.files import Progress, Recorded, finish_part
+from rotframes.formats.registry import EXTENSIONS
 from rotframes.run import Run
 
 __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", "record",
            "validate_paths", "write_mcap", "write_rrd"]
+
+
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
+    """Check every output path before anything is written (one of :data:`EXTENSIONS` each).
+
+    Parameters
+    ----------
+    paths : tuple of str or os.PathLike
+        The output files.
+    force : bool
+        Allow overwriting a file that exists.
+
+    Returns
+    -------
+    list of Path
+        The paths, in the order given.
+
+    Raises
+    ------
+    RecordError
+        As :func:`rotframes.formats.files.validate_paths`.
+    """
+    return files.validate_paths(paths, force, EXTENSIONS)
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:

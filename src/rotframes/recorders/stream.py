@@ -22,6 +22,13 @@ import numpy as np
 
 from rotframes.errors import RecordError, RunValidationError
 from rotframes.formats.files import Progress, Recorded, finish_part, validate_paths
+from rotframes.formats.registry import (
+    EXTENSIONS,
+    FORMATS,
+    Writer,
+    WriterOptions,
+    output_format,
+)
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
 from rotframes.run import Run
 
@@ -154,7 +161,7 @@ class Recorder:
         self.frame_names = tuple(frame_names) if frame_names is not None else ("S", "Sp")
         if not paths and not spawn and not connect:
             raise RecordError("no output file given (and no viewer to stream to)")
-        self.targets = validate_paths(paths, force) if paths else []
+        self.targets = validate_paths(paths, force, EXTENSIONS) if paths else []
         urls = _urls(connect)
         if spawn:
             urls.append(spawn_viewer(port))
@@ -177,36 +184,33 @@ class Recorder:
         self._last_t = -np.inf
         self._last_live = time.monotonic()
         self._fast_keys: tuple[str, ...] = ()
-        self._rrd: list[Any] = []
-        self._mcap: list[Any] = []
+        self._writers: list[Writer] = []
         self._started = False
         self._closed = False
         self._start = time.perf_counter()
 
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
-        from rotframes.formats.mcap.writer import McapStreamWriter
-        from rotframes.formats.rrd.writer import RrdStreamWriter
+        """One writer per output path, by the registry's format of its extension."""
         from rotframes.recorders import views
 
         self._started = True
-        urls = list(self.urls)
+        urls = tuple(self.urls)
         for target, part in zip(self.targets, self.parts, strict=True):
-            prog = self._progress(target) if self._progress else None
-            if target.suffix == ".rrd":
-                self._rrd.append(RrdStreamWriter(part, urls=urls, steps=self.expected,
-                                                 progress=prog, frames=self.frames,
-                                                 views=views))
-                urls = []  # the live viewers ride on the first .rrd stream
-            else:
-                self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog,
-                                                   frames=self.frame_names, views=views))
-        if urls:
-            self._rrd.append(RrdStreamWriter(None, urls=urls, steps=self.expected,
-                                             frames=self.frames, views=views))
-
-    def _writers(self) -> list[Any]:
-        return [*self._rrd, *self._mcap]
+            fmt = output_format(target)
+            assert fmt is not None and fmt.writer is not None  # validate_paths checked it
+            options = WriterOptions(steps=self.expected, frames=self.frames,
+                                    frame_names=self.frame_names, views=views,
+                                    progress=self._progress(target) if self._progress else None,
+                                    urls=urls if fmt.viewers else ())
+            self._writers.append(fmt.writer()(part, options))
+            if fmt.viewers:
+                urls = ()  # the live viewers ride on the first stream that carries them
+        if urls:  # no file in a format viewers read: a stream to the viewers alone
+            fmt = next(f for f in FORMATS if f.viewers)
+            assert fmt.writer is not None
+            self._writers.append(fmt.writer()(None, WriterOptions(
+                steps=self.expected, frames=self.frames, views=views, urls=urls)))
 
     # -- appending --------------------------------------------------------------------------
     def append(self, block: Run | None = None, *, t: Any = None,
@@ -474,26 +478,27 @@ class Recorder:
         if not self._started:
             self._open()
         run = self._build(arrays, self.written)
-        for w in self._mcap:
-            w.write(run)
-        if self._live_sent < k:
-            rest = run[self._live_sent:] if self._live_sent else run
-            for w in self._rrd:
+        rest = run[self._live_sent:] if 0 < self._live_sent < k else run
+        for w in self._writers:
+            if not w.live:
+                w.write(run)
+            elif self._live_sent < k:  # a live writer already has the samples sent early
                 w.write(rest)
         self.written += k
         self._count = self._live_sent = 0
         self._last_live = time.monotonic()
 
     def _live(self) -> None:
-        """The buffered samples not yet sent, to the live .rrd stream only."""
+        """The buffered samples not yet sent, to the live writers only."""
         if not self._started:
             self._open()
         assert self._buf is not None
         a, b = self._live_sent, self._count
         run = self._build({k: v[a:b] for k, v in self._buf.items()}, self.written + a)
-        for w in self._rrd:
-            w.write(run)
-            w.flush()
+        for w in self._writers:
+            if w.live:
+                w.write(run)
+                w.flush()
         self._live_sent = b
         self._last_live = time.monotonic()
 
@@ -509,7 +514,7 @@ class Recorder:
             if not self._started:
                 raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: "
                                   "no samples appended")
-            for w in self._writers():
+            for w in self._writers:
                 w.close()
         except BaseException:
             self.abort()
@@ -527,7 +532,7 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        for w in self._writers():
+        for w in self._writers:
             try:
                 w.abort()
             except Exception:  # noqa: BLE001 - the caller's error is the one to report

@@ -9,8 +9,10 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.formats.base import NativeReader
 from rotframes.formats.loaded import Loaded
-from rotframes.formats.paths import is_rrd, log_path, not_special
+from rotframes.formats.paths import not_special, readable
+from rotframes.formats.registry import EXTENSIONS, by_extension, detect
 from rotframes.run import Run
 
 __all__ = ["Loaded", "RecoveredWarning", "is_part", "iter_chunks", "load", "load_file"]
@@ -31,6 +33,24 @@ def is_part(path: str | os.PathLike[str]) -> bool:
         True when the name ends in ``.part``.
     """
     return Path(path).name.endswith(".part")
+
+
+def _native(path: str | os.PathLike[str]) -> tuple[Path, NativeReader]:
+    """A rotframes log's path and its reader: by the content the registry detected where it
+    names a rotframes log, else by the extension (whose reader then says what is wrong).
+
+    Raises :class:`FileFormatError` for a path that is no readable regular file or has
+    another extension than the registry's (``NAME.rrd``, ``NAME.mcap``, or ``.part``).
+    """
+    p = readable(path, "an .rrd or .mcap file")
+    named = by_extension(p)
+    if named is None or named.native is None:
+        raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
+                              f"expected {' or '.join(EXTENSIONS)}")
+    found = detect(p)
+    fmt = found.format if found.native and found.format is not None else named
+    assert fmt.native is not None
+    return p, fmt.native()
 
 
 def _accept(p: Path, complete: bool, steps: int, expected: int | None, why: str,
@@ -81,13 +101,8 @@ def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
     not_special(path)  # a named pipe or a device: refused before anything opens it
     if is_foreign(path):
         return Loaded(load_foreign(path, **selection))
-    p = log_path(path)
-    if is_rrd(p):  # the readers are imported when used: rerun takes a while to import
-        from rotframes.formats.rrd.reader import read_rrd_report as read
-    else:
-        from rotframes.formats.mcap.reader import read_mcap as read
-
-    loaded = read(p)
+    p, reader = _native(path)  # the readers are imported when used (rerun is slow to import)
+    loaded = reader.read(p)
     _accept(p, loaded.complete, loaded.steps, loaded.expected_steps, loaded.why, recover)
     return loaded
 
@@ -148,13 +163,9 @@ def iter_chunks(path: str | os.PathLike[str], size: int,
         After its chunks, when a file not named ``.part`` holds only a prefix.
     """
     not_special(path)
-    p = log_path(path)
+    p, reader = _native(path)
     info: dict[str, Any] = {}
-    if is_rrd(p):
-        from rotframes.formats.rrd.reader import iter_rrd_windows as reader
-    else:
-        from rotframes.formats.mcap.reader import iter_mcap_windows as reader
-    yield from reader(p, size, report=info)
+    yield from reader.windows(p, size, report=info)
     _accept(p, info.get("complete", True), info.get("steps", 0), info.get("expected_steps"),
             info.get("why", ""), None)
     if report is not None:

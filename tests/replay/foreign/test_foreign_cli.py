@@ -13,7 +13,7 @@ import rotframes
 from rotframes.cli import main
 
 from .motions import MOTIONS, Sampling, foreign_log
-from .writers import (
+from tests.formats.writers import (
     imu_msgs,
     odometry_msgs,
     tf_msgs,
@@ -43,7 +43,7 @@ def write_log(path: Path, name: str, s: Sampling | None = None, static: bool = T
             pose.t_ns[:1], st.translation[None], st.quat_xyzw[None], "base_link",
             "imu_link")]))
     if extra_pose:
-        from .writers import pose_stamped_msgs
+        from tests.formats.writers import pose_stamped_msgs
 
         topics["/slam"] = ("geometry_msgs/msg/PoseStamped",
                            pose_stamped_msgs(pose.t_ns, pose.position, pose.quat_xyzw, "odom"))

@@ -13,15 +13,19 @@ import numpy as np
 
 from rotframes.formats.foxglove.reader import FoxgloveTopic, is_foxglove_channel
 from rotframes.formats.mcap.chunks import Batch, McapContents, scan_mcap
-from rotframes.formats.ros.messages import TopicStreams
+from rotframes.formats.mcap.records import MESSAGE_OVERHEAD, read_summary
+from rotframes.formats.ros.messages import TopicStreams, plausible_counts
 from rotframes.formats.ros.ros2 import Ros2Topic, is_ros2_channel
 from rotframes.formats.streams import ForeignLog
 
 
 def message_counts(path: str) -> dict[int, int]:
-    """Messages per channel id from the summary's Statistics record.
+    """Messages per channel id from the summary's Statistics record, if the file can hold them.
 
-    Only used to size the result arrays in advance (a wrong count costs a copy, not a value).
+    Only used to size the result arrays in advance (a wrong count costs a copy, not a value),
+    so a Statistics record claiming more messages than the file's bytes could hold as Message
+    records (:func:`~rotframes.formats.ros.messages.plausible_counts`) is ignored: the
+    arrays are never sized beyond the file.
 
     Parameters
     ----------
@@ -31,18 +35,45 @@ def message_counts(path: str) -> dict[int, int]:
     Returns
     -------
     dict of int to int
-        Channel id -> message count; {} without a Statistics record.
+        Channel id -> message count; {} without a (plausible) Statistics record.
     """
-    from mcap.reader import make_reader
-
     try:
         with open(path, "rb") as f:
-            summary = make_reader(f).get_summary()
-    except Exception:  # noqa: BLE001 - no usable summary (truncated file): no counts
+            summary = read_summary(f)
+            size = os.fstat(f.fileno()).st_size
+    except OSError:
         return {}
-    if summary is None or summary.statistics is None:
+    if summary is None:
         return {}
-    return dict(summary.statistics.channel_message_counts)
+    return plausible_counts(summary.message_counts, size // MESSAGE_OVERHEAD)
+
+
+def by_channel(channel: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """The message indices of each channel of a batch, in file order within each.
+
+    One stable sort, O(M log M) whatever the number of channels (not one pass per channel).
+
+    Parameters
+    ----------
+    channel : (M,) int64
+        The channel id of each message.
+
+    Returns
+    -------
+    list of (int, ndarray)
+        (channel id, (k,) int64 indices), channels ascending.
+    """
+    if not len(channel):
+        return []
+    first = int(channel[0])
+    if np.all(channel == first):
+        return [(first, np.arange(len(channel)))]
+    order = np.argsort(channel, kind="stable")
+    sorted_ch = channel[order]
+    cuts = np.flatnonzero(sorted_ch[1:] != sorted_ch[:-1]) + 1
+    starts = np.r_[0, cuts]
+    return [(int(sorted_ch[s]), idx) for s, idx in zip(starts, np.split(order, cuts),
+                                                         strict=True)]
 
 
 def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
@@ -63,7 +94,8 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     Raises
     ------
     FileFormatError
-        A damaged or truncated file (:func:`~.mcap_chunks.scan_mcap`).
+        A damaged file (:func:`~rotframes.formats.mcap.chunks.scan_mcap`); a truncated
+        one is read as its prefix (``complete`` False).
     """
     path = os.fspath(path)
     handlers: dict[int, Ros2Topic | FoxgloveTopic | None] = {}
@@ -84,13 +116,7 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         return handlers[ch]
 
     def on_batch(batch: Batch, contents: McapContents) -> None:
-        chans = batch.channel
-        first = int(chans[0])
-        if np.all(chans == first):
-            groups = [(first, np.arange(len(chans)))]
-        else:
-            groups = [(int(c), np.flatnonzero(chans == c)) for c in np.unique(chans)]
-        for ch, idx in groups:
+        for ch, idx in by_channel(batch.channel):
             h = handler(ch, contents)
             if h is not None:
                 h.feed(batch, idx)
@@ -106,4 +132,6 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         s = contents.schemas.get(c.schema_id)
         topics.append((c.topic, s.name if s is not None else c.message_encoding))
     return ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
-                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static),
+                      complete=contents.complete, why=contents.ended,
+                      messages=contents.n_messages)

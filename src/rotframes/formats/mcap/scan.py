@@ -9,22 +9,18 @@ Anything else raises :class:`NotFastLayoutError` and the caller uses the officia
 from __future__ import annotations
 
 import json
-import os
 import queue
 import struct
 import threading
-import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO, TypeVar
 
-import lz4.frame
 import numpy as np
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.mcap.layout import (
-    MCAP0_MAGIC,
     METADATA_NAME,
     STATE_SCHEMA_NAME,
     STATE_TOPIC,
@@ -32,6 +28,7 @@ from rotframes.formats.mcap.layout import (
     StateLayout,
     state_layout,
 )
+from rotframes.formats.mcap.records import RecordWalk, UnsupportedCodecError, string, string_map
 from rotframes.schemas import NAMES, SCHEMA_VERSION
 from rotframes.schemas.integrity import CRC_KEY, metadata_problem
 
@@ -42,9 +39,6 @@ METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scal
 GROUP_CHUNKS = 8
 #: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).
 PREFETCH_DEPTH = 16
-#: Largest uncompressed / compressed size of a chunk: lz4 reaches ~255 on constant bytes,
-#: zstd more; a chunk declaring more is corrupt, refused before anything is allocated.
-MAX_RATIO = 1024
 
 T = TypeVar("T")
 _DONE = object()
@@ -110,10 +104,6 @@ class NotFastLayoutError(Exception):
     """The file is valid so far but not in the layout the fast path reads."""
 
 
-class _TruncatedError(Exception):
-    """The file ends inside a record."""
-
-
 @dataclass
 class ScanState:
     """What the pass has learned: metadata, layout, and how the file ended."""
@@ -128,139 +118,47 @@ class ScanState:
     chunks: int = 0
 
 
-def _string(buf: bytes, pos: int) -> tuple[str, int]:
-    (n,) = struct.unpack_from("<I", buf, pos)
-    return buf[pos + 4:pos + 4 + n].decode("utf-8"), pos + 4 + n
-
-
-def _string_map(buf: bytes, pos: int) -> tuple[dict[str, str], int]:
-    (size,) = struct.unpack_from("<I", buf, pos)
-    end, pos, out = pos + 4 + size, pos + 4, {}
-    while pos < end:
-        key, pos = _string(buf, pos)
-        out[key], pos = _string(buf, pos)
-    return out, pos
-
-
 class FastScan:
     """One sequential pass over ``path``; iterate :meth:`blocks` for state record arrays."""
 
     def __init__(self, path: Path, stream: BinaryIO | None) -> None:
         self.state = ScanState(path)
         self._f = stream
-        self._crc = 0
-        self._pos = 0
+        self._walk = RecordWalk(path, stream)
         self._schemas: dict[int, str] = {}
         self._channels: dict[int, tuple[str, int, dict[str, str]]] = {}
         self._state_channel: int | None = None
         self._rot_meta: dict[str, str] | None = None
-        self._size = os.fstat(stream.fileno()).st_size if stream is not None else 0
         self._last_log_time = 0
 
     def _fail(self, problem: str) -> FileFormatError:
         return FileFormatError(f"{self.state.path}: {problem}")
 
-    def _read(self, n: int) -> bytes:
-        data = self._f.read(n)
-        if len(data) < n:
-            raise _TruncatedError
-        self._crc = zlib.crc32(data, self._crc)
-        self._pos += n
-        return data
-
-    def _records(self) -> Iterator[tuple[int, bytes, int]]:
-        """(opcode, body, offset) of every data-section record up to and including DataEnd."""
-        if self._f.read(8) != MCAP0_MAGIC:
-            raise self._fail("not an MCAP file (bad magic)")
-        self._crc, self._pos = zlib.crc32(MCAP0_MAGIC), 8
-        while True:
-            offset = self._pos
-            crc_before = self._crc
-            head = self._read(9)
-            opcode, length = head[0], struct.unpack_from("<Q", head, 1)[0]
-            if length > self._size - self._pos:  # never allocate more than the file holds
-                raise _TruncatedError
-            body = self._read(length)
-            if opcode == Opcode.DATA_END:
-                (crc,) = struct.unpack_from("<I", body, 0)
-                if crc and crc != crc_before:
-                    raise self._fail("data section CRC mismatch (corrupt file)")
-                yield opcode, body, offset
-                return
-            yield opcode, body, offset
-
-    def _decompress(self, body: bytes, offset: int, any_compression: bool = False) -> bytes:
-        """A chunk's records, decompressed (bounded) and CRC-checked.
-
-        A chunk's records, decompressed into at most its declared uncompressed size (a size no
-        compressor could reach from the chunk's bytes is refused before anything is allocated),
-        CRC-checked. zstd only with ``any_compression`` (the generic path).
-        """
-        _start, _end, size, crc = struct.unpack_from("<QQQI", body, 0)
-        compression, pos = _string(body, 28)
-        (n,) = struct.unpack_from("<Q", body, pos)
-        data = body[pos + 8:pos + 8 + n]
-        if compression not in ("", "lz4") and not (any_compression and compression == "zstd"):
-            if any_compression:
-                raise self._fail(f"chunk at byte {offset}: unknown compression "
-                                 f"{compression[:20]!r}")
-            raise NotFastLayoutError(f"compression {compression!r}")
-        if compression and size > MAX_RATIO * len(data) + 4096:
-            raise self._fail(f"chunk at byte {offset}: declares {size} uncompressed bytes "
-                             f"from {len(data)} compressed (corrupt file)")
-        if compression == "lz4":
-            data = self._lz4(data, size, offset)
-        elif compression == "zstd":
-            data = self._zstd(data, size, offset)
-        if len(data) != size or (crc and zlib.crc32(data) != crc):
-            raise self._fail(f"chunk at byte {offset}: CRC mismatch (corrupt file)")
-        return data
-
-    def _lz4(self, data: bytes, size: int, offset: int) -> bytes:
-        """lz4 frame ``data`` into at most ``size`` bytes, which must end the frame."""
-        d = lz4.frame.LZ4FrameDecompressor()
+    def _decompress(self, body: bytes, offset: int) -> bytes:
+        """A chunk's records (:meth:`RecordWalk.decompress`); zstd is left to the library."""
         try:
-            out = d.decompress(data, max_length=size)
-        except RuntimeError:
-            raise self._fail(f"chunk at byte {offset}: lz4 data corrupt") from None
-        if not d.eof or d.unused_data or len(out) != size:
-            raise self._fail(f"chunk at byte {offset}: lz4 data do not end at the declared "
-                             f"size {size} (corrupt file)")
-        return out
-
-    def _zstd(self, data: bytes, size: int, offset: int) -> bytes:
-        try:
-            import zstandard
-        except ImportError:
-            raise self._fail(f"chunk at byte {offset}: zstd chunks need the zstandard "
-                             "package") from None
-        try:
-            declared = zstandard.frame_content_size(data)
-            if declared not in (-1, size):
-                raise self._fail(f"chunk at byte {offset}: zstd frame declares {declared} "
-                                 f"bytes, the chunk {size} (corrupt file)")
-            return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-        except zstandard.ZstdError:
-            raise self._fail(f"chunk at byte {offset}: zstd data corrupt") from None
+            return self._walk.decompress(body, offset, codecs=("", "lz4"))
+        except UnsupportedCodecError as exc:
+            raise NotFastLayoutError(f"compression {exc.args[0]!r}") from None
 
     def _on_record(self, opcode: int, body: bytes) -> None:
         if opcode == Opcode.SCHEMA:
             (sid,) = struct.unpack_from("<H", body, 0)
-            self._schemas[sid], _ = _string(body, 2)
+            self._schemas[sid], _ = string(body, 2)
         elif opcode == Opcode.CHANNEL:
             cid, sid = struct.unpack_from("<HH", body, 0)
-            topic, pos = _string(body, 4)
-            _encoding, pos = _string(body, pos)
-            meta, _ = _string_map(body, pos)
+            topic, pos = string(body, 4)
+            _encoding, pos = string(body, pos)
+            meta, _ = string_map(body, pos)
             self._channels[cid] = (topic, sid, meta)
             if topic == STATE_TOPIC:
                 if self._schemas.get(sid) != STATE_SCHEMA_NAME:
                     raise NotFastLayoutError("state channel schema")
                 self._state_channel = cid
         elif opcode == Opcode.METADATA:
-            name, pos = _string(body, 0)
+            name, pos = string(body, 0)
             if name == METADATA_NAME:
-                self._rot_meta, _ = _string_map(body, pos)
+                self._rot_meta, _ = string_map(body, pos)
 
     def _make_layout(self) -> StateLayout:
         if self._rot_meta is None or self._state_channel is None:
@@ -313,7 +211,7 @@ class FastScan:
         pass: records, CRCs, summary); sets ``state.layout`` before the first.
         """
         try:
-            for opcode, body, offset in self._records():
+            for opcode, body, offset in self._walk.records():
                 if opcode == Opcode.CHUNK:
                     if self.state.layout is None:
                         self.state.layout = self._make_layout()
@@ -325,11 +223,9 @@ class FastScan:
                     raise NotFastLayoutError("message outside chunks")
                 else:
                     self._on_record(opcode, body)
-            self._check_summary()
-        except _TruncatedError:
-            self.state.ended = f"file ends inside a record after byte {self._pos}"
         except (struct.error, UnicodeDecodeError) as exc:
             raise self._fail(f"malformed record ({exc})") from None
+        self.state.complete, self.state.ended = self._walk.complete, self._walk.ended
         if self.state.layout is None:
             if self._state_channel is None and self._rot_meta is None:
                 raise NotFastLayoutError("no state channel")
@@ -412,23 +308,6 @@ class FastScan:
         self.state.steps += len(rec)
         return rec
 
-    def _check_summary(self) -> None:
-        """After DataEnd: the summary and Footer, CRC-checked; sets ``complete``."""
-        summary_start = self._pos
-        rest = self._f.read()
-        footer_at = len(rest) - 8 - 29
-        if footer_at < 0 or rest[-8:] != MCAP0_MAGIC or rest[footer_at] != Opcode.FOOTER:
-            self.state.ended = "the summary is missing or cut short"
-            return
-        s_start, s_off, s_crc = struct.unpack_from("<QQI", rest, footer_at + 9)
-        if s_crc:
-            crc = zlib.crc32(rest[:footer_at]) if s_start else 0
-            crc = zlib.crc32(rest[footer_at:footer_at + 9 + 16], crc)
-            if crc != s_crc or (s_start and s_start != summary_start):
-                raise self._fail("summary CRC mismatch (corrupt file)")
-        self.state.complete = True
-
-
 def chunk_data(path: Path, compression: str, data: bytes, size: int) -> bytes:
     """The records of a Chunk, decompressed into at most its declared ``size``.
 
@@ -452,7 +331,7 @@ def chunk_data(path: Path, compression: str, data: bytes, size: int) -> bytes:
     """
     body = struct.pack("<QQQI", 0, 0, size, 0) + struct.pack("<I", len(compression)) + \
         compression.encode() + struct.pack("<Q", len(data)) + data
-    return FastScan(path, None)._decompress(body, 0, any_compression=True)
+    return RecordWalk(path, None).decompress(body, 0)
 
 
 def validate_file(path: Path, stream: BinaryIO) -> ScanState:
@@ -474,17 +353,11 @@ def validate_file(path: Path, stream: BinaryIO) -> ScanState:
     -------
     ScanState
     """
-    scan = FastScan(path, stream)
-    try:
-        for opcode, body, offset in scan._records():
-            if opcode == Opcode.CHUNK:
-                scan._decompress(body, offset, any_compression=True)
-        scan._check_summary()
-    except _TruncatedError:
-        scan.state.ended = f"file ends inside a record after byte {scan._pos}"
-    except (struct.error, UnicodeDecodeError) as exc:
-        raise scan._fail(f"malformed record ({exc})") from None
-    return scan.state
+    walk = RecordWalk(path, stream)
+    for opcode, body, offset in walk.records():
+        if opcode == Opcode.CHUNK:
+            walk.decompress(body, offset)
+    return ScanState(path, complete=walk.complete, ended=walk.ended)
 
 
 __all__ = ["FastScan", "NotFastLayoutError", "ScanState", "chunk_data", "validate_file"]

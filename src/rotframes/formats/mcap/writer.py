@@ -21,6 +21,7 @@ import numpy as np
 
 from rotframes._version import __version__
 from rotframes.errors import RecordError
+from rotframes.formats.base import WriterOptions
 from rotframes.formats.files import Progress
 from rotframes.formats.mcap.file import ChunkedMcapWriter
 from rotframes.formats.mcap.layout import (
@@ -339,6 +340,9 @@ class McapStreamWriter:
     without a summary (it reads as an interrupted recording), never as a complete one.
     """
 
+    #: takes whole natural blocks only (no live viewers)
+    live = False
+
     def __init__(self, path: str | Path, *, steps: int | None = None,
                  progress: Progress | None = None, chunk_size: int = 256 * 1024,
                  frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
@@ -557,6 +561,10 @@ class McapStreamWriter:
             assert self._stream is not None
             self._stream.close()
 
+    def flush(self) -> None:
+        """Nothing to push: whole chunks go to the file as they fill (at :meth:`close`, the
+        rest)."""
+
     def abort(self) -> None:
         """Stop without a summary: the file reads as an interrupted recording."""
         if self._closed:
@@ -578,6 +586,26 @@ class McapStreamWriter:
             self.close()
         else:
             self.abort()
+
+
+def open_writer(path: Path | None, options: WriterOptions) -> McapStreamWriter:
+    """The registry's writer factory for .mcap (:class:`~rotframes.formats.registry.Writer`).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    options : WriterOptions
+        Steps, progress, the names of S and S' and the display module.
+
+    Returns
+    -------
+    McapStreamWriter
+    """
+    if path is None:
+        raise RecordError("an MCAP writer needs a file")
+    return McapStreamWriter(path, steps=options.steps, progress=options.progress,
+                            frames=options.frame_names, views=options.views)
 
 
 def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
@@ -611,4 +639,4 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
         writer.write(run)
 
 
-__all__ = ["McapStreamWriter", "scene_indices", "scene_stride", "write_mcap"]
+__all__ = ["McapStreamWriter", "open_writer", "scene_indices", "scene_stride", "write_mcap"]

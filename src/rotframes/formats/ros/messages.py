@@ -176,6 +176,30 @@ def _concat(parts: Sequence[Part]) -> Part:
     return Part(arrays, _join_strings(counts, [p.strings for p in parts]))
 
 
+def plausible_counts(counts: dict[int, int], most: int) -> dict[int, int]:
+    """Announced message counts, or {} when together they exceed what the file can hold.
+
+    A count only sizes arrays in advance (:class:`Accumulator`); one that lies (a
+    Statistics record, a bag's metadata) must not allocate beyond the file's size.
+
+    Parameters
+    ----------
+    counts : dict of int to int
+        Messages per channel or connection, as the file announces them.
+    most : int
+        The most messages the file's bytes can hold (its size over the smallest message
+        record).
+
+    Returns
+    -------
+    dict of int to int
+        ``counts``, or {} if their sum exceeds ``most`` or one is negative.
+    """
+    if any(n < 0 for n in counts.values()) or sum(counts.values()) > most:
+        return {}
+    return dict(counts)
+
+
 class Accumulator:
     """A topic's Parts joined as they arrive.
 

@@ -14,7 +14,13 @@ import numpy as np
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.mcap.chunks import Batch
-from rotframes.formats.ros.messages import SUPPORTED, TopicStreams, normalise_type
+from rotframes.formats.mcap.records import MESSAGE_OVERHEAD
+from rotframes.formats.ros.messages import (
+    SUPPORTED,
+    TopicStreams,
+    normalise_type,
+    plausible_counts,
+)
 from rotframes.formats.ros.ros2 import Ros2Topic
 from rotframes.formats.streams import ForeignLog
 
@@ -30,6 +36,13 @@ def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
                  np.array(stamps, dtype=np.int64))
 
 
+def _storage_bytes(bag: Path) -> int:
+    """Bytes of a bag: the file, or the files of a rosbag2 folder."""
+    if bag.is_dir():
+        return sum(f.stat().st_size for f in bag.iterdir() if f.is_file())
+    return bag.resolve().stat().st_size
+
+
 def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
@@ -39,6 +52,9 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
         topics = tuple((c.topic, c.msgtype) for c in reader.connections)
         handlers: dict[int, Ros2Topic] = {}
         pending: dict[int, tuple[list[bytes], list[int]]] = {}
+        # the announced counts size arrays only if the storage could hold that many messages
+        counts = plausible_counts({c.id: c.msgcount or 0 for c in reader.connections},
+                                  _storage_bytes(bag) // MESSAGE_OVERHEAD)
         for c in reader.connections:
             msgtype = normalise_type(c.msgtype)
             if msgtype in SUPPORTED:
@@ -46,7 +62,7 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
                     return reader.deserialize(raw, typ)
 
                 handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1,
-                                           expected=c.msgcount or None)
+                                           expected=counts.get(c.id) or None)
                 pending[c.id] = ([], [])
         wanted = [c for c in reader.connections if c.id in handlers]
         for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():

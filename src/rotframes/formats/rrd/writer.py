@@ -14,6 +14,7 @@ import math
 import os
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -22,6 +23,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from rotframes.errors import RecordError
+from rotframes.formats.base import WriterOptions
 from rotframes.formats.files import writable
 from rotframes.formats.rrd.layout import (
     APPLICATION_ID,
@@ -45,6 +47,7 @@ __all__ = [
     "display_indices",
     "display_mask",
     "display_steps",
+    "open_writer",
     "write_rrd",
 ]
 
@@ -541,6 +544,9 @@ class RrdStreamWriter:
     a reader's "recovered k of N"; checked at :meth:`close`).
     """
 
+    #: takes samples before a natural block is full (the live viewers ride on it)
+    live = True
+
     def __init__(self, path: str | os.PathLike[str] | None, *, urls: Iterable[str] = (),
                  steps: int | None = None, progress: Callable[[int, int], None] | None = None,
                  frames: tuple[str, ...] = ("S", "Sp"), views: ModuleType) -> None:
@@ -655,6 +661,25 @@ class RrdStreamWriter:
             except RuntimeError:
                 pass  # the caller's error is the one to report
             self.rec.disconnect()
+
+
+def open_writer(path: Path | None, options: WriterOptions) -> RrdStreamWriter:
+    """The registry's writer factory for .rrd (:class:`~rotframes.formats.registry.Writer`).
+
+    Parameters
+    ----------
+    path : Path or None
+        The file, or None for the live viewers of ``options.urls`` alone.
+    options : WriterOptions
+        Steps, progress, frames, the display module and the viewers' URLs.
+
+    Returns
+    -------
+    RrdStreamWriter
+    """
+    return RrdStreamWriter(path, urls=options.urls, steps=options.steps,
+                           progress=options.progress, frames=options.frames,
+                           views=options.views)
 
 
 def write_rrd(

@@ -47,17 +47,15 @@ def is_foreign(path: str | os.PathLike[str]) -> bool:
     bool
         False for rotframes' own .rrd and .mcap logs.
     """
-    from rotframes.formats.detect import detect
-    from rotframes.formats.read import FORMATS
+    from rotframes.formats.registry import detect, native_extension
 
     p = Path(path)
     if not p.exists():
         return False
-    fmt = detect(p)
-    if fmt in FORMATS:
+    found = detect(p)  # once per file: the readers that follow are handed the same answer
+    if found.foreign:
         return True
-    native = p.suffix in (".rrd", ".mcap") or p.name.endswith((".rrd.part", ".mcap.part"))
-    return fmt == "unknown" and not native
+    return found.format is None and native_extension(p) is None
 
 
 def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
 
-from . import writers as wr
+from tests.formats import writers as wr
 
 
 @pytest.mark.parametrize("encoding", ["protobuf", "json"])
@@ -31,7 +31,7 @@ def test_foxglove_types(tmp_path, motion, encoding):
                                           [m.quat, m2.quat], "odom")),
     }
     path = wr.write_foxglove_mcap(tmp_path / f"fox.{encoding}", topics, encoding=encoding)
-    assert detect(path) == "foxglove-mcap"
+    assert detect(path).kind == "foxglove-mcap"
     log = read_foreign(path)
     assert log.format == "foxglove-mcap"
     assert dict(log.topics)["/tfs"] == "foxglove.FrameTransforms"

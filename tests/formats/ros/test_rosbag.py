@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
 
-from . import writers as wr
-from .test_read_ros2 import IMU, ODOM, POSE, POSE_COV, TF, TRANSFORM, TWIST, _all_types
+from tests.formats import writers as wr
+from tests.formats.ros.test_ros2_mcap import IMU, ODOM, POSE, POSE_COV, TF, TRANSFORM, TWIST, _all_types
 
 
 def _check(log, m, mi, q_static):
@@ -49,13 +49,13 @@ def test_rosbag2(tmp_path, motion, storage):
     m, mi = motion(200, 30.0), motion(900, 400.0, seed=3)
     q = np.array([0.0, np.sin(0.1), 0.0, np.cos(0.1)])
     bag = wr.write_rosbag2(tmp_path / "bag", _all_types(m, mi, q), storage=storage)
-    assert detect(bag) == "rosbag2"
+    assert detect(bag).kind == "rosbag2"
     log = read_foreign(bag)
     assert log.format == "rosbag2"
     _check(log, m, mi, q)
     if storage == "sqlite3":
         (db3,) = bag.glob("*.db3")
-        assert detect(db3) == "rosbag2"
+        assert detect(db3).kind == "rosbag2"
         _check(read_foreign(db3), m, mi, q)
 
 
@@ -63,14 +63,14 @@ def test_ros1_bag(tmp_path, motion):
     m, mi = motion(200, 30.0), motion(900, 400.0, seed=3)
     q = np.array([0.0, np.sin(0.1), 0.0, np.cos(0.1)])
     bag = wr.write_ros1_bag(tmp_path / "run.bag", _all_types(m, mi, q))
-    assert detect(bag) == "ros1-bag"
+    assert detect(bag).kind == "ros1-bag"
     log = read_foreign(bag)
     assert log.format == "ros1-bag"
     _check(log, m, mi, q)
     # recognised by content under another name too
     other = tmp_path / "run.dat"
     other.write_bytes(bag.read_bytes())
-    assert detect(other) == "ros1-bag"
+    assert detect(other).kind == "ros1-bag"
     _check(read_foreign(other), m, mi, q)
 
 

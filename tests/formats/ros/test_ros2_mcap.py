@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.formats.registry import detect
 from rotframes.formats.mcap.chunks import scan_mcap
 from rotframes.formats.read import read_foreign
 from rotframes.formats.ros.ros2 import Ros2Topic, same_part
 
-from . import writers as wr
+from tests.formats import writers as wr
 
 ODOM, IMU = "nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu"
 POSE, POSE_COV = "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/PoseWithCovarianceStamped"
@@ -157,7 +157,7 @@ def test_detected_by_content(tmp_path, motion):
     m = motion(5)
     path = wr.write_ros2_mcap(tmp_path / "odom.txt", {
         "/odom": (ODOM, wr.odometry_msgs(m.t_ns, m.position, m.quat, m.linear, m.angular))})
-    assert detect(path) == "ros2-mcap"
+    assert detect(path).kind == "ros2-mcap"
     assert read_foreign(path).poses[0].child == "base_link"
 
 
@@ -169,6 +169,12 @@ def _one_line_error(path, *words):
     for w in words:
         assert w in msg, msg
     return msg
+
+
+def _cut(tmp_path, data, cut):
+    path = tmp_path / f"trunc{cut}.mcap"
+    path.write_bytes(data[:cut])
+    return path
 
 
 def test_bad_inputs(tmp_path, motion):
@@ -184,10 +190,21 @@ def test_bad_inputs(tmp_path, motion):
         "/odom": (ODOM, wr.odometry_msgs(m.t_ns, m.position, m.quat, m.linear, m.angular))},
         chunk_size=20_000)
     data = good.read_bytes()
-    for cut in (len(data) // 3, len(data) - 30, 20):
+    whole = read_foreign(good).poses[0]
+    # a file cut short (a killed recorder) is read as the prefix before the cut, with the
+    # native readers' warning; the prefix is the first k messages, exactly
+    for cut, where in ((len(data) // 3, "ends inside a record"),
+                       (len(data) - 30, "the summary is missing")):
         trunc = tmp_path / f"trunc{cut}.mcap"
         trunc.write_bytes(data[:cut])
-        _one_line_error(trunc, "truncated")
+        with pytest.warns(RecoveredWarning, match="incomplete recording: recovered") as w:
+            got = read_foreign(trunc).poses[0]
+        assert where in str(w[0].message) and str(trunc) in str(w[0].message)
+        k = len(got.t_ns)
+        assert 0 < k <= len(whole.t_ns) and (k < len(whole.t_ns)) == (cut < len(data) // 2)
+        assert np.array_equal(got.t_ns, whole.t_ns[:k])
+        assert np.array_equal(got.position, whole.position[:k])
+    _one_line_error(_cut(tmp_path, data, 20), "truncated", "nothing to recover")
     flipped = bytearray(data)
     flipped[len(data) // 2] ^= 0x40
     bad = tmp_path / "flipped.mcap"

@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
 
-from . import writers as wr
+from tests.formats import writers as wr
 
 
 def test_tum(tmp_path, motion):
     m = motion(250, 30.0)
     path = wr.write_tum(tmp_path / "traj.dat", m.t_ns, m.position, m.quat)
-    assert detect(path) == "tum"
+    assert detect(path).kind == "tum"
     log = read_foreign(path)
     (p,) = log.poses
     assert log.format == "tum" and (p.parent, p.child) == ("world", "body")
@@ -53,8 +53,8 @@ def test_euroc_files_and_folder(tmp_path, motion):
     gt_path = wr.write_euroc_groundtruth(mav0 / "state_groundtruth_estimate0" / "data.csv",
                                          t, p, q, v, bw, ba)
     imu_path = wr.write_euroc_imu(mav0 / "imu0" / "data.csv", mi.t_ns, mi.angular, mi.accel)
-    assert detect(gt_path) == "euroc-groundtruth" and detect(imu_path) == "euroc-imu"
-    assert detect(mav0) == "euroc" and detect(mav0.parent) == "euroc"
+    assert detect(gt_path).kind == "euroc-groundtruth" and detect(imu_path).kind == "euroc-imu"
+    assert detect(mav0).kind == "euroc" and detect(mav0.parent).kind == "euroc"
     for path in (gt_path, mav0.parent):
         log = read_foreign(path)
         (pose,) = log.poses
@@ -83,7 +83,7 @@ def test_euroc_without_header_and_reordered(tmp_path, motion):
     lines = path.read_text().splitlines()
     bare = tmp_path / "bare.txt"
     bare.write_text("\n".join(lines[1:]) + "\n")
-    assert detect(bare) == "euroc-groundtruth"
+    assert detect(bare).kind == "euroc-groundtruth"
     assert np.array_equal(read_foreign(bare).poses[0].quat_xyzw, q)
     # columns in another order, found by name
     imu = tmp_path / "imu.csv"

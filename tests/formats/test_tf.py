@@ -10,8 +10,8 @@ from rotframes.errors import FileFormatError
 from rotframes.formats.read import read_foreign
 from rotframes.formats.tf import known_frames, pose_between, static_between
 
-from . import writers as wr
-from .test_read_ros2 import TF
+from tests.formats import writers as wr
+from tests.formats.ros.test_ros2_mcap import TF
 
 
 def quat_to_matrix(q):

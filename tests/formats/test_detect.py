@@ -6,7 +6,7 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
+from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
 
 
@@ -18,13 +18,13 @@ def test_rotframes_logs_are_reported_as_such(tmp_path):
         renamed = tmp_path / (name + ".bin")
         renamed.write_bytes(path.read_bytes())
         want = "rotframes" if name.endswith(".mcap") else "rrd"
-        assert detect(path) == want and detect(renamed) == want
+        assert detect(path).kind == want and detect(renamed).kind == want
         with pytest.raises(FileFormatError, match="a rotframes log"):
             read_foreign(renamed)
 
 
 def test_unknown_folder_and_missing_path(tmp_path):
-    assert detect(tmp_path) == "unknown"
+    assert detect(tmp_path).kind == "unknown"
     with pytest.raises(FileFormatError, match="not a recognised log"):
         read_foreign(tmp_path)
     with pytest.raises(FileFormatError, match="cannot open"):

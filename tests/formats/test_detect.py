@@ -6,8 +6,8 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError
-from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
+from rotframes.formats.registry import detect
 
 
 def test_rotframes_logs_are_reported_as_such(tmp_path):

@@ -9,7 +9,6 @@ import pytest
 from rotframes.errors import FileFormatError
 from rotframes.formats.read import read_foreign
 from rotframes.formats.tf import known_frames, pose_between, static_between
-
 from tests.formats import writers as wr
 from tests.formats.ros.test_ros2_mcap import TF
 

@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
-
+from rotframes.formats.registry import detect
 from tests.formats import writers as wr
 
 

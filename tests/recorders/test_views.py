@@ -203,7 +203,7 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
     blueprint and the .rrd writer take as they are (z up, no story of its own)."""
     from rotframes.recorders import write_rrd
     from rotframes.replay.load import load_file
-    from tests.replay.foreign.conftest import make_motion
+    from tests.formats.conftest import make_motion
     from tests.formats.writers import odometry_msgs, write_ros2_mcap
 
     m = make_motion(300, 50.0)

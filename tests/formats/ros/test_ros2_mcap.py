@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.formats.registry import detect
 from rotframes.formats.mcap.chunks import scan_mcap
 from rotframes.formats.read import read_foreign
+from rotframes.formats.registry import detect
 from rotframes.formats.ros.ros2 import Ros2Topic, same_part
-
 from tests.formats import writers as wr
 
 ODOM, IMU = "nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu"

@@ -6,11 +6,19 @@ import numpy as np
 import pytest
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.registry import detect
 from rotframes.formats.read import read_foreign
-
+from rotframes.formats.registry import detect
 from tests.formats import writers as wr
-from tests.formats.ros.test_ros2_mcap import IMU, ODOM, POSE, POSE_COV, TF, TRANSFORM, TWIST, _all_types
+from tests.formats.ros.test_ros2_mcap import (
+    IMU,
+    ODOM,
+    POSE,
+    POSE_COV,
+    TF,
+    TRANSFORM,
+    TWIST,
+    _all_types,
+)
 
 
 def _check(log, m, mi, q_static):

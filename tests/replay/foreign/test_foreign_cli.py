@@ -11,8 +11,6 @@ import pytest
 
 import rotframes
 from rotframes.cli import main
-
-from .motions import MOTIONS, Sampling, foreign_log
 from tests.formats.writers import (
     imu_msgs,
     odometry_msgs,
@@ -25,6 +23,8 @@ from tests.formats.writers import (
     write_rosbag2,
     write_tum,
 )
+
+from .motions import MOTIONS, Sampling, foreign_log
 
 
 def write_log(path: Path, name: str, s: Sampling | None = None, static: bool = True,

@@ -129,6 +129,10 @@ class Format:
         ``foreign()`` -> its :class:`ForeignReader`.
     writer : callable or None
         ``writer()`` -> its :class:`WriterFactory`.
+    block : callable or None
+        ``block()`` -> the rows its writer groups into one block (the Recorder hands every
+        writer whole blocks of the largest declared, so a streamed file is the file written
+        whole).
     viewers : bool
         Its writer streams to live viewers too (``WriterOptions.urls``; the Recorder sends
         them its samples through the first such writer).
@@ -141,6 +145,7 @@ class Format:
     native: Callable[[], NativeReader] | None = None
     foreign: Callable[[], ForeignReader] | None = None
     writer: Callable[[], WriterFactory] | None = None
+    block: Callable[[], int] | None = None
     viewers: bool = False
 
 

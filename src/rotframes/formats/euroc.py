@@ -137,7 +137,7 @@ def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         The file or folder.
     fmt : str
         ``"euroc-groundtruth"`` or ``"euroc-imu"`` (one file), or ``"euroc"`` (a folder: both
-        files, whichever exist), as :func:`~.detect.detect` named it.
+        files, whichever exist), as :func:`~rotframes.formats.registry.detect` named it.
 
     Returns
     -------

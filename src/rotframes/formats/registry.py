@@ -111,6 +111,12 @@ def _rrd_writer() -> WriterFactory:
     return open_writer
 
 
+def _rrd_block() -> int:
+    from rotframes.formats.rrd.writer import BLOCK_ROWS
+
+    return BLOCK_ROWS
+
+
 def _mcap_writer() -> WriterFactory:
     from rotframes.formats.mcap.writer import open_writer
 
@@ -144,7 +150,7 @@ def _euroc() -> ForeignReader:
 #: Every format, in the order their sniffs are tried (binary magics first, text last).
 FORMATS: tuple[Format, ...] = (
     Format("rrd", _sniff_rrd, (".rrd",), ("rrd",), native=_RrdReader, writer=_rrd_writer,
-           viewers=True),
+           block=_rrd_block, viewers=True),
     Format("mcap", _sniff_mcap, (".mcap",), ("rotframes",), native=_McapReader,
            foreign=_mcap_foreign, writer=_mcap_writer),
     Format("rosbag2", _sniff_rosbag2, foreign=_rosbag),
@@ -157,6 +163,17 @@ FORMATS: tuple[Format, ...] = (
 EXTENSIONS: tuple[str, ...] = tuple(e for f in FORMATS for e in f.extensions)
 #: An interrupted recording: ``NAME.<extension>.part``.
 PART = ".part"
+
+
+def natural_block() -> int:
+    """The Recorder's natural block: the largest block a format's writer declares.
+
+    Returns
+    -------
+    int
+        Samples per block.
+    """
+    return max(f.block() for f in FORMATS if f.block is not None)
 
 
 def by_name(name: str) -> Format:
@@ -308,4 +325,4 @@ def detect(path: str | os.PathLike[str]) -> Detected:
 
 __all__ = ["EXTENSIONS", "FORMATS", "PART", "Detected", "ForeignReader", "Format",
            "NativeReader", "Writer", "WriterFactory", "WriterOptions", "by_extension",
-           "by_name", "detect", "native_extension", "output_format"]
+           "by_name", "detect", "native_extension", "natural_block", "output_format"]

@@ -27,6 +27,7 @@ from rotframes.formats.registry import (
     FORMATS,
     Writer,
     WriterOptions,
+    natural_block,
     output_format,
 )
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
@@ -34,8 +35,9 @@ from rotframes.run import Run
 
 __all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_mcap_chunks"]
 
-#: The natural block (samples): :data:`rotframes.formats.rrd.writer.BLOCK_ROWS`, which a test may
-#: change; the value here is for callers that cut their samples to fit (the CLI).
+#: The natural block (samples): the registry's :func:`~rotframes.formats.registry.natural_block`
+#: (that of the .rrd writer, which a test may change); the value here is for callers that
+#: cut their samples to fit (the CLI).
 RECORDER_BLOCK = 20_000
 #: With a live viewer, buffered samples are sent to it at least this often (wall time).
 LIVE_SECONDS = 0.25
@@ -152,8 +154,6 @@ class Recorder:
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
                  port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
-        from rotframes.formats.rrd import writer as rrd
-
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
@@ -172,7 +172,7 @@ class Recorder:
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
         self.expected = None if steps is None else int(steps)
         self._progress = progress
-        self.block = int(rrd.BLOCK_ROWS)
+        self.block = int(natural_block())
         self.n = 0  # samples appended
         self.written = 0  # samples handed to every writer
         self.recorded: list[Recorded] = []

@@ -53,17 +53,10 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     rec : rerun.RecordingStream
         A stream connected to a viewer; the blueprint is sent as its active one.
     """
-    from rotframes.formats.rrd import writer as rrd
+    from rotframes.formats.rrd.writer import log_run
     from rotframes.recorders import views
 
-    rec.send_blueprint(rrd.blueprint(run, views=views), make_active=True, make_default=True)
-    with rrd._strict_mode():
-        writer = rrd._Writer(run, rec, run.n, views=views)
-        writer.header()
-        for s in range(0, run.n, rrd.BLOCK_ROWS):  # the natural blocks of write_rrd
-            writer.block(run if run.n <= rrd.BLOCK_ROWS else run[s:s + rrd.BLOCK_ROWS], s)
-        writer.close()
-    rec.flush()
+    log_run(run, rec, views=views)
 
 
 def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,

@@ -1,8 +1,9 @@
 """An MCAP file (ROS 2 or Foxglove topics) to a :class:`ForeignLog`, in one pass.
 
 Each chunk's messages are split by channel; a channel of a supported ROS 2 type goes to
-a :class:`~.ros2.Ros2Topic`, a supported Foxglove one to a :class:`~.foxglove.FoxgloveTopic`,
-any other is only listed in ``ForeignLog.topics``.
+a :class:`~rotframes.formats.ros.ros2.Ros2Topic`, a supported Foxglove one to a
+:class:`~rotframes.formats.foxglove.reader.FoxgloveTopic`, any other is only listed in
+``ForeignLog.topics``.
 """
 
 from __future__ import annotations

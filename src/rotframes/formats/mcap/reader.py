@@ -1,8 +1,8 @@
 """MCAP log -> Run (docs/formats.md, ".mcap").
 
 :func:`read_mcap` loads a whole file; :func:`iter_mcap_windows` streams it in windows of
-bounded memory.  Files rotframes wrote take the fast path (:mod:`.mcap_scan`), anything else
-the official decoder (:mod:`.mcap_official`); both check every CRC, read files without a
+bounded memory.  Files rotframes wrote take the fast path (:mod:`.scan`), anything else
+the official decoder (:mod:`.official`); both check every CRC, read files without a
 summary and say how much was recovered.  Every failure is a one-line FileFormatError.
 """
 

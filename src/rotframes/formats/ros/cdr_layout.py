@@ -33,7 +33,7 @@ class Layout:
 
     Notes
     -----
-    A ROS 2 message of a type in :data:`~.ros_messages.TYPES` (Odometry, Imu, PoseStamped, …)
+    A ROS 2 message of a type in :data:`~.messages.TYPES` (Odometry, Imu, PoseStamped, …)
     whose frame-id strings do not change from message to message has the same byte layout in
     every message: same length, same string bytes, each float64 at the same offset.  A
     :class:`Layout` is computed from one reference payload (little-endian CDR: 4-byte
@@ -60,7 +60,7 @@ def layout_of(msgtype: str, ref: bytes) -> Layout | None:
     Parameters
     ----------
     msgtype : str
-        A type of :data:`~.ros_messages.TYPES`.
+        A type of :data:`~.messages.TYPES`.
     ref : bytes
         One reference payload.
 

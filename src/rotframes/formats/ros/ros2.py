@@ -77,7 +77,7 @@ class Ros2Topic:
 
     Notes
     -----
-    Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
+    Each topic of a supported type (:data:`~.messages.SUPPORTED`) gets a :class:`Ros2Topic`
     that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
     the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
     ``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
@@ -112,7 +112,8 @@ class Ros2Topic:
         schema : Schema
             The channel's schema record.
         expected : int, optional
-            Messages expected (:func:`~.mcap_read.message_counts`), to size arrays.
+            Messages expected, to size arrays
+            (:func:`rotframes.formats.mcap.foreign.message_counts`).
 
         Returns
         -------

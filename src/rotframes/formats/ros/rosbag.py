@@ -93,7 +93,7 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     path : str or os.PathLike
         The folder or file.
     fmt : str
-        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~.detect.detect`.
+        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~rotframes.formats.registry.detect`.
 
     Returns
     -------
@@ -109,11 +109,11 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     -----
     Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
     the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
-    Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
+    Humble's).  Messages of the supported types (:data:`~.messages.SUPPORTED`) are
     collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
     fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
     payloads are deserialised by rosbags message by message.  The streams are the same as for
-    ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+    ROS 2 MCAP (:func:`~.messages.streams_of`), stamps from ``header.stamp``.
     """
     path = os.fspath(path)
     p = Path(path)

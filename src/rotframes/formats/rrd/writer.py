@@ -47,6 +47,7 @@ __all__ = [
     "display_indices",
     "display_mask",
     "display_steps",
+    "log_run",
     "open_writer",
     "write_rrd",
 ]
@@ -661,6 +662,31 @@ class RrdStreamWriter:
             except RuntimeError:
                 pass  # the caller's error is the one to report
             self.rec.disconnect()
+
+
+def log_run(run: Run, rec: rr.RecordingStream, *, views: ModuleType) -> None:
+    """Log a whole Run to a connected recording stream as :func:`write_rrd` writes it.
+
+    The blueprint is sent as the stream's active one; the blocks are the natural ones
+    (:data:`BLOCK_ROWS`); the stream is flushed at the end.
+
+    Parameters
+    ----------
+    run : Run
+        The N samples.
+    rec : rerun.RecordingStream
+        A stream connected to a viewer.
+    views : module
+        The display declarations (:mod:`rotframes.recorders.views`).
+    """
+    rec.send_blueprint(blueprint(run, views=views), make_active=True, make_default=True)
+    with _strict_mode():
+        writer = _Writer(run, rec, run.n, views=views)
+        writer.header()
+        for s in range(0, run.n, BLOCK_ROWS):  # the natural blocks of write_rrd
+            writer.block(run if run.n <= BLOCK_ROWS else run[s:s + BLOCK_ROWS], s)
+        writer.close()
+    rec.flush()
 
 
 def open_writer(path: Path | None, options: WriterOptions) -> RrdStreamWriter:

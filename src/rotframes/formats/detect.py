@@ -92,8 +92,8 @@ def _mcap_channels(path: Path) -> tuple[str, list[tuple[str, str, str]]]:
                     index_chunk(path, at, walk.decompress(body, at), on_record)
                 else:
                     on_record(op, body)
-                if k >= _SCAN_RECORDS:
-                    break
+                if k >= _SCAN_RECORDS or any(c[0] == STATE_TOPIC for c in chans):
+                    break  # enough seen (a rotframes log names its state channel first)
         except Exception:  # noqa: BLE001 - corrupt: decide from what was seen
             pass
     return profile, chans

@@ -103,6 +103,7 @@ def test_sigkill_leaves_a_recoverable_part(tmp_path: Path, sigkill_when_ready) -
 # rerun's reader warns from native code on some corrupt chunks; under pytest's warning
 # capture that native warning aborted the process (rerun-sdk 0.41), so ignore them here
 @pytest.mark.filterwarnings("ignore")
+@pytest.mark.slow  # 48 reads, each decoded first in a child process (~1 s apiece)
 def test_a_flipped_byte_is_an_error_not_a_wrong_value(rrd_blocks_file: tuple[Run, Path],
                                                       tmp_path: Path) -> None:
     run, full = rrd_blocks_file

@@ -94,10 +94,15 @@ def test_forked_workers_give_the_report_of_one_pass():
 
 
 def _shm_slots() -> tuple[set[str], int]:
-    """What a check could leave behind: files in /dev/shm, and open descriptors."""
+    """What a check could leave behind: files in /dev/shm, and open descriptors.
+
+    The semaphores other processes' ``multiprocessing`` creates for a moment (``sem.*``: the
+    other test worker, other programs) are not memory slots, and are not counted.
+    """
     import os
 
-    shm = set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
+    shm = {n for n in os.listdir("/dev/shm") if not n.startswith("sem.")} \
+        if os.path.isdir("/dev/shm") else set()
     return shm, len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else 0
 
 

@@ -19,6 +19,7 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 RRD_MAGIC = b"RRF2"
+ULOG_MAGIC = b"ULog\x01\x12\x35"
 STATE_TOPIC = "/rotframes/state"
 #: Records read from the start of an MCAP file that has no summary, to find its channels.
 _SCAN_RECORDS = 256
@@ -165,6 +166,10 @@ def _detect_text(head: bytes) -> str:
     words = data.split()
     if len(words) == 8 and all(_NUMBER.match(w) for w in words):
         return "tum"
+    if len(words) == 12 and all(_NUMBER.match(w) for w in words):
+        from rotframes.formats.kitti import looks_like_pose
+
+        return "kitti" if looks_like_pose(words) else "unknown"
     return "unknown"
 
 
@@ -191,6 +196,8 @@ def detect(path: str | os.PathLike[str]) -> str:
           ``"euroc-groundtruth"``, ``"euroc-imu"``: one of its CSV files (by their header);
         - ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz
           qw``, ``#`` comments;
+        - ``"px4-ulog"``: a PX4 ULog (``ULog`` magic); ``"kitti"``: lines of 12 numbers, a 3×4
+          pose ``[R | t]`` whose first R is a rotation (KITTI odometry poses);
         - ``"unknown"``: anything else.
 
     Raises
@@ -214,6 +221,8 @@ def detect(path: str | os.PathLike[str]) -> str:
         return _detect_mcap(p)
     if head.startswith(ROSBAG1_MAGIC):
         return "ros1-bag"
+    if head.startswith(ULOG_MAGIC):
+        return "px4-ulog"
     if head.startswith(RRD_MAGIC) and len(head) >= 8:
         return "rrd"
     if head.startswith(SQLITE_MAGIC):

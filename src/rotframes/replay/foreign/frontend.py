@@ -74,7 +74,7 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None) -> Selection:
+              imu_frame: str | None = None, rate: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
@@ -89,6 +89,8 @@ def selection(pose: str | None = None, imu: str | None = None,
         The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
     imu_frame : str, optional
         The IMU's frame id.
+    rate : float or str, optional
+        Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
 
     Returns
     -------
@@ -104,6 +106,14 @@ def selection(pose: str | None = None, imu: str | None = None,
     g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
     arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
     kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
+    if rate is not None:
+        try:
+            hz = float(rate)
+        except (TypeError, ValueError):
+            hz = float("nan")
+        if not (np.isfinite(hz) and hz > 0):
+            raise ParameterError(f"--rate {rate!r}: expected a sample rate > 0 (Hz)")
+        kw["rate"] = hz
     if g is not None:
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
@@ -119,12 +129,15 @@ def add_options(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         A subcommand's parser.
     """
-    g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
+    g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 "
+                             "ULog, KITTI)")
     g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
                    help="the pose to map (S = its parent frame, S' = its child)")
     g.add_argument("--imu", metavar="TOPIC", default=None, help="the IMU topic to check")
     g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
-                   help="gravity in S (default 0,0,-9.80665)")
+                   help="gravity in S (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in NED)")
+    g.add_argument("--rate", metavar="HZ", default=None,
+                   help="sample rate of KITTI poses without a times.txt beside them")
     g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
                    help="the IMU's position in S' (default: from /tf_static)")
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
@@ -135,7 +148,7 @@ def selection_of(args: argparse.Namespace) -> Selection:
     """The :class:`Selection` of parsed command-line options (:func:`add_options`)."""
     return selection(getattr(args, "pose", None), getattr(args, "imu", None),
                      getattr(args, "gravity", None), getattr(args, "lever_arm", None),
-                     getattr(args, "imu_frame", None))
+                     getattr(args, "imu_frame", None), getattr(args, "rate", None))
 
 
 def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
@@ -155,7 +168,7 @@ def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapp
     from .mapping import map_log
     from .read import read_foreign
 
-    return map_log(read_foreign(path), sel)
+    return map_log(read_foreign(path, rate=sel.rate if sel else None), sel)
 
 
 def _name(text: str) -> str:
@@ -264,6 +277,10 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
     results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
                                               detail=BY_CONSTRUCTION)]
     results.extend(check_measured(mp))
+    if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
+        from rotframes.formats.ulog.checks import px4_lines
+
+        results = px4_lines(mp, results)
     return Report(str(path), mp.n, results)
 
 

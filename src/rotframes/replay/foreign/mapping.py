@@ -45,15 +45,17 @@ class MappingError(RotframesError):
 class Selection:
     """What to map: pose, IMU, gravity, lever arm and IMU frame.
 
-    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
-    IMU's lever arm r' in S' components (3,) and its frame.
+    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,) (None:
+    the log's own convention, else (0, 0, −G0)), the IMU's lever arm r' in S' components (3,)
+    and its frame, and the sample rate (Hz) of a file without stamps (KITTI poses).
     """
 
     pose: str | None = None
     imu: str | None = None
-    gravity: tuple[float, float, float] = (0.0, 0.0, -G0)
+    gravity: tuple[float, float, float] | None = None
     lever_arm: tuple[float, float, float] | None = None
     imu_frame: str | None = None
+    rate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -461,6 +463,8 @@ def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
     MappingError
         No such pose, no pose at all, or several candidates and none chosen.
     """
+    if pose is None and log.default_pose is not None:
+        pose = log.default_pose
     if pose is None:
         cands = list(log.poses) or list(log.tf)
         if len(cands) == 1:
@@ -540,7 +544,8 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     log : ForeignLog
         The streams read.
     sel : Selection, optional
-        What to map; default the only pose, no IMU, gravity (0, 0, −g0) in S.
+        What to map; default the only pose (or the log's default), every IMU, gravity the
+        log's convention, else (0, 0, −g0) in S.
 
     Returns
     -------
@@ -588,7 +593,8 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         raise MappingError(f"{log.path}: {pose.source}: a zero quaternion")
     quat = continuous_quaternions(q_raw)
     segs = [_segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
-    gravity = np.asarray(sel.gravity, dtype=np.float64)
+    g = sel.gravity if sel.gravity is not None else log.gravity
+    gravity = np.asarray(g if g is not None else (0.0, 0.0, -G0), dtype=np.float64)
 
     def build(mp: Mapped) -> Run:
         R = Rotation.from_quat(q_raw).as_matrix().transpose(0, 2, 1)

@@ -15,7 +15,7 @@ from .detect import detect
 from .streams import ForeignLog
 
 FORMATS = ("ros2-mcap", "foxglove-mcap", "mcap", "rosbag2", "ros1-bag", "tum",
-           "euroc-groundtruth", "euroc-imu", "euroc")
+           "euroc-groundtruth", "euroc-imu", "euroc", "px4-ulog", "kitti")
 
 
 def describe_topics(log: ForeignLog) -> str:
@@ -36,7 +36,15 @@ def describe_topics(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
 
 
-def _dispatch(path: str, fmt: str) -> ForeignLog:
+def _dispatch(path: str, fmt: str, rate: float | None = None) -> ForeignLog:
+    if fmt == "px4-ulog":
+        from rotframes.formats.ulog import read_ulog
+
+        return read_ulog(path)
+    if fmt == "kitti":
+        from rotframes.formats.kitti import read_kitti
+
+        return read_kitti(path, rate)
     if fmt in ("ros2-mcap", "foxglove-mcap", "mcap"):
         from .mcap_read import read_mcap
 
@@ -54,13 +62,16 @@ def _dispatch(path: str, fmt: str) -> ForeignLog:
     return read_euroc(path, fmt)
 
 
-def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
+def read_foreign(path: str | os.PathLike[str], rate: float | None = None) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
 
     Parameters
     ----------
     path : str or os.PathLike
-        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM or EuRoC.
+        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC, PX4 ULog or
+        KITTI poses.
+    rate : float, optional
+        Sample rate, Hz, of a file without stamps (KITTI poses without ``times.txt``).
 
     Returns
     -------
@@ -85,9 +96,9 @@ def read_foreign(path: str | os.PathLike[str]) -> ForeignLog:
         what = "an empty file" if size == 0 else "not a recognised log"
         raise FileFormatError(
             f"{path}: {what} (expected ROS 2 / Foxglove MCAP, rosbag2 folder, ROS 1 .bag, "
-            f"TUM trajectory, EuRoC CSV or mav0 folder)")
+            f"TUM trajectory, EuRoC CSV or mav0 folder, PX4 ULog, KITTI poses)")
     try:
-        log = _dispatch(path, fmt)
+        log = _dispatch(path, fmt, rate)
     except FileFormatError:
         raise
     except (RecursionError, MemoryError):

@@ -123,6 +123,10 @@ class ForeignLog:
     tf_static : fixed transforms.
     extras : named extra series with their stamps, e.g. EuRoC's gyro and accelerometer
         biases ``{"b_w_RS_S": (t_ns, (N, 3))}``.
+    gravity : g in the parent frame as the format defines it (PX4: (0, 0, +9.80665) m/s² in
+        NED), or None for the default (0, 0, −9.80665) (z up, REP 103).
+    default_pose : the pose source mapped when none is chosen and the log has several (PX4:
+        its estimate rather than the simulator's ground truth), or None.
 
     Notes
     -----
@@ -152,3 +156,5 @@ class ForeignLog:
     tf: tuple[PoseStream, ...] = ()
     tf_static: tuple[StaticTransform, ...] = ()
     extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)
+    gravity: tuple[float, float, float] | None = None
+    default_pose: str | None = None

@@ -1,0 +1,146 @@
+"""KITTI odometry poses: 12 numbers a line, the camera's pose ``[R | t]`` in the first camera.
+
+Each line is the 3×4 matrix ``[R | t]`` row by row that takes a point's coordinates in the
+camera at frame i to the first camera's (frame 0) coordinates, ``p_0 = R p_i + t``: t is the
+camera's origin in the first camera's frame (b in S components) and R rotates camera
+components into first-camera ones (KITTI's devkit, ``poses/XX.txt``).  Camera axes: x right,
+y down, z forward.  The stamps come from ``times.txt`` beside the file (or in
+``../sequences/XX/``, the odometry dataset's layout), one time in seconds a line, or from a
+sample rate.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from rotframes.errors import FileFormatError
+from rotframes.replay.foreign.streams import ForeignLog, PoseStream
+from rotframes.replay.foreign.tum import seconds_text_to_ns
+
+PARENT, CHILD = "cam0", "camera"
+#: a first line whose 3×3 block is this far from a rotation is not a KITTI pose
+ROTATION_TOL = 1e-2
+
+
+def looks_like_pose(words: Sequence[str]) -> bool:
+    """Whether 12 numbers read as a 3×4 ``[R | t]`` whose R is a rotation.
+
+    Parameters
+    ----------
+    words : sequence of str
+        The numbers of one line.
+
+    Returns
+    -------
+    bool
+    """
+    try:
+        m = np.array([float(w) for w in words], dtype=np.float64).reshape(3, 4)
+    except ValueError:
+        return False
+    R = m[:, :3]
+    return bool(np.all(np.isfinite(m)) and np.abs(R @ R.T - np.eye(3)).max() < ROTATION_TOL
+                and abs(np.linalg.det(R) - 1.0) < ROTATION_TOL)
+
+
+def _number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def times_file(path: Path) -> Path | None:
+    """The ``times.txt`` of a pose file: beside it, or ``../sequences/<stem>/times.txt``."""
+    for cand in (path.with_name("times.txt"),
+                 path.parent.parent / "sequences" / path.stem / "times.txt"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _table(path: str, cols: int, what: str) -> np.ndarray:
+    try:
+        with warnings.catch_warnings():  # numpy's note on an empty file: reported below
+            warnings.simplefilter("ignore", UserWarning)
+            table = np.loadtxt(path, dtype=str, comments="#", ndmin=2)
+    except ValueError as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else "unreadable"
+        raise FileFormatError(f"{path}: not a {what} ({msg})") from None
+    if table.size == 0:
+        raise FileFormatError(f"{path}: {what} with no lines")
+    if table.shape[1] != cols:
+        raise FileFormatError(f"{path}: {what} lines have {table.shape[1]} numbers, expected "
+                              f"{cols}")
+    return table
+
+
+def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> ForeignLog:
+    """Read a KITTI pose file into one PoseStream (``cam0`` → ``camera``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``poses/XX.txt``: lines of 12 numbers.
+    rate : float, optional
+        Sample rate, Hz, when there is no ``times.txt`` (:func:`times_file`); stamps ``k/rate``
+        s rounded to the nanosecond.  A ``times.txt`` wins over it.
+
+    Returns
+    -------
+    ForeignLog
+        Format ``"kitti"``: positions (N, 3) float64 m, quaternions (N, 4) x, y, z, w from R
+        (camera → first camera), stamps (N,) int64 ns; no measured streams.
+
+    Raises
+    ------
+    FileFormatError
+        A line of other than 12 numbers or not numbers (its line named), an R that is no
+        rotation, no stamps (no ``times.txt`` and no rate), or as many stamps as poses not.
+    """
+    path = os.fspath(path)
+    table = _table(path, 12, "KITTI pose file")
+    try:
+        m = table.astype(np.float64).reshape(-1, 3, 4)
+    except ValueError:
+        k, word = next((k, w) for k, row in enumerate(table) for w in row if not _number(w))
+        raise FileFormatError(f"{path}: KITTI pose {k + 1}: {word!r} is not a number") from None
+    R, t = m[:, :, :3], np.ascontiguousarray(m[:, :, 3])
+    if not np.isfinite(m).all():
+        k = int(np.flatnonzero(~np.isfinite(m).reshape(len(m), -1).all(axis=1))[0])
+        raise FileFormatError(f"{path}: KITTI pose {k + 1}: not finite")
+    err = np.abs(R @ R.transpose(0, 2, 1) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(R)
+    bad = np.flatnonzero((err > ROTATION_TOL) | (np.abs(det - 1.0) > ROTATION_TOL))
+    if bad.size:
+        k = int(bad[0])
+        raise FileFormatError(f"{path}: KITTI pose {k + 1}: its 3×3 block is not a rotation "
+                              f"(|R Rᵀ − I| = {err[k]:.2g}, det {det[k]:.6g})")
+    tf = times_file(Path(path))
+    if tf is not None:
+        ts = _table(str(tf), 1, "KITTI times.txt")[:, 0]
+        try:
+            t_ns = seconds_text_to_ns(ts)
+        except ValueError:
+            raise FileFormatError(f"{tf}: KITTI times.txt with a line that is not a time"
+                                  ) from None
+        if t_ns.shape[0] != m.shape[0]:
+            raise FileFormatError(f"{tf}: {t_ns.shape[0]} times for {m.shape[0]} poses in "
+                                  f"{path}")
+        stamps = f"{tf} (seconds)"
+    elif rate is not None:
+        t_ns = np.round(np.arange(m.shape[0]) * (1e9 / float(rate))).astype(np.int64)
+        stamps = f"--rate {float(rate):g} Hz"
+    else:
+        raise FileFormatError(f"{path}: KITTI poses without a times.txt beside them: give "
+                              "--rate HZ (10 for the odometry sequences)")
+    q = Rotation.from_matrix(R).as_quat()
+    pose = PoseStream(f"{path} [R | t] rows, stamps from {stamps}", PARENT, CHILD, t_ns, t, q)
+    return ForeignLog(path, "kitti", ((path, "KITTI poses"),), poses=(pose,))

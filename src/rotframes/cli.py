@@ -86,8 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="check on an existing Dask cluster")
     add_foreign_options(p)
 
-    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) "
-                       "to a rotframes log")
+    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC, "
+                       "PX4 ULog, KITTI) to a rotframes log")
     p.add_argument("file")
     p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
                    help=".rrd or .mcap (repeat for both)")
@@ -107,6 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+    add_foreign_options(p)
 
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
     p.add_argument("file", metavar="FILE.mcap")

@@ -284,8 +284,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     """``rotframes view FILE``: a log in the Rerun viewer (:mod:`rotframes.recorders.viewer`)."""
     from rotframes.recorders.viewer import view
+    from rotframes.replay.foreign.frontend import selection_of
 
-    loaded = load_file(args.file)
+    loaded = load_file(args.file, **vars(selection_of(args)))
     if not loaded.complete:
         print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
     view(loaded.run, args.file, web=args.web, port=args.port)

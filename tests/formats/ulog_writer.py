@@ -142,7 +142,8 @@ def px4_topics(seconds: float = 20.0, rates: tuple[float, float, float] = (50, 1
             "z": f32(fp.b[:, 2] + n(0, 2e-3, tp.size)),
             "vx": f32(vel[:, 0] + n(0, 0.01, tp.size)), "vy": f32(vel[:, 1] + n(0, 0.01, tp.size)),
             "vz": f32(vel[:, 2] + n(0, 0.01, tp.size)),
-            "ax": f32(fp.a[:, 0] + n(0, 0.05, tp.size)), "ay": f32(fp.a[:, 1] + n(0, 0.05, tp.size)),
+            "ax": f32(fp.a[:, 0] + n(0, 0.05, tp.size)),
+            "ay": f32(fp.a[:, 1] + n(0, 0.05, tp.size)),
             "az": f32(fp.a[:, 2] + n(0, 0.05, tp.size)),
             "xy_valid": np.ones(tp.size, np.bool_), "z_valid": np.ones(tp.size, np.bool_)},
         ("vehicle_angular_velocity", 0): {

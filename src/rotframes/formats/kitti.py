@@ -143,4 +143,5 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
                               "--rate HZ (10 for the odometry sequences)")
     q = Rotation.from_matrix(R).as_quat()
     pose = PoseStream(f"{path} [R | t] rows, stamps from {stamps}", PARENT, CHILD, t_ns, t, q)
-    return ForeignLog(path, "kitti", ((path, "KITTI poses"),), poses=(pose,))
+    return ForeignLog(path, "kitti", ((path, "KITTI poses"),), poses=(pose,),
+                      coordinates={"S": "RDF", "Sp": "RDF"})

@@ -85,7 +85,9 @@ def frame_transforms(t_ns: Array, b: Array, R: Array, parent: str = PARENT_FRAME
 #: Rotation (x, y, z, w) of a frame's "up" display frame (z up) in that frame: NED -> a half
 #: turn about north (x north, y west, z up); z-up frames need none.
 UP_ROTATION = {"NED": (1.0, 0.0, 0.0, 0.0), "ENU": (0.0, 0.0, 0.0, 1.0),
-               "z-up": (0.0, 0.0, 0.0, 1.0)}
+               "z-up": (0.0, 0.0, 0.0, 1.0), "FRD": (1.0, 0.0, 0.0, 0.0),
+               # a quarter turn about x: the display frame's z is the camera's −y (up)
+               "RDF": (float(np.sqrt(0.5)), 0.0, 0.0, float(np.sqrt(0.5)))}
 
 
 def up_frame(frame: str) -> str:
@@ -106,7 +108,8 @@ def up_transform(t_ns: int, frame: str, convention: str) -> Pieces:
     frame : str
         The frame (S' name).
     convention : str
-        ``"z-up"``, ``"ENU"`` or ``"NED"`` (a half turn about x for NED).
+        ``"z-up"``, ``"ENU"``, ``"NED"`` or ``"FRD"`` (a half turn about x), ``"RDF"`` (a
+        quarter turn about x).
 
     Returns
     -------

@@ -65,6 +65,9 @@ COORDINATES: dict[str, tuple[str, tuple[float, float, float], tuple[str, ...]]] 
     "z-up": ("RIGHT_HAND_Z_UP", (0.0, 0.0, 1.0), ("x", "y", "z")),
     "ENU": ("RIGHT_HAND_Z_UP", (0.0, 0.0, 1.0), ("E", "N", "U")),
     "NED": ("FRD", (0.0, 0.0, -1.0), ("N", "E", "D")),
+    # a body's forward-right-down axes (PX4), a camera's right-down-forward ones (KITTI)
+    "FRD": ("FRD", (0.0, 0.0, -1.0), ("F", "R", "D")),
+    "RDF": ("RDF", (0.0, -1.0, 0.0), ("R", "D", "F")),
 }
 
 _ROOT = "views"
@@ -107,8 +110,8 @@ def coordinates(run_or_meta: Run | Mapping[str, Any]) -> dict[str, str]:
     Returns
     -------
     dict of str to str
-        ``{"S": ..., "Sp": ...}``, each ``"z-up"``, ``"ENU"`` or ``"NED"`` (z up where the
-        scenario says nothing).
+        ``{"S": ..., "Sp": ...}``, each ``"z-up"``, ``"ENU"``, ``"NED"``, ``"FRD"`` or
+        ``"RDF"`` (z up where the scenario says nothing).
     """
     meta = run_or_meta.meta if isinstance(run_or_meta, Run) else run_or_meta
     given = ((meta.get("view") or {}).get("coordinates") or {})

@@ -410,4 +410,5 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     default = poses[0].source
     return ForeignLog(path, "px4-ulog", topics, poses=tuple(poses), twists=tuple(twists),
                       imus=tuple(imus), tf_static=statics, extras=extras,
-                      gravity=GRAVITY_NED, default_pose=default)
+                      gravity=GRAVITY_NED, default_pose=default,
+                      coordinates={"S": "NED", "Sp": "FRD"})

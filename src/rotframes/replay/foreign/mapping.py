@@ -644,7 +644,9 @@ def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount]
         if m.imu.linear_acceleration is not None:
             prov[f"measured {m.imu.linear_field}"] = (f"a − g at the IMU point, IMU ({m.frame}) "
                                                       "axes")
+    view = {"view": {"coordinates": dict(log.coordinates)}} if log.coordinates else {}
     return {
+        **view,
         "scenario": "foreign",
         "schema_version": SCHEMA_VERSION,
         "source": {"path": str(log.path), "format": log.format, "pose": pose.source},

@@ -127,6 +127,8 @@ class ForeignLog:
         NED), or None for the default (0, 0, −9.80665) (z up, REP 103).
     default_pose : the pose source mapped when none is chosen and the log has several (PX4:
         its estimate rather than the simulator's ground truth), or None.
+    coordinates : the axes conventions of S and S' for the viewers (``{"S": "NED", "Sp":
+        "FRD"}``, see ``recorders.views.COORDINATES``), or None (z up).
 
     Notes
     -----
@@ -158,3 +160,4 @@ class ForeignLog:
     extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)
     gravity: tuple[float, float, float] | None = None
     default_pose: str | None = None
+    coordinates: dict[str, str] | None = None

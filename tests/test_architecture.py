@@ -6,7 +6,7 @@ lowest first; a module may import from a lower layer and from its own package (`
 never sideways or up:
 
     errors, _version, exitcodes, progress | kinematics | rotations | schemas | run |
-    scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the facade)
+    scenarios, recorders, replay | sources | api | distributed | commands | cli | rotframes
 
 ``recorders`` and ``replay`` are one layer, so they never import each other; inside a unit
 the graph must be acyclic.
@@ -30,6 +30,8 @@ LAYERS: dict[str, int] = {
     "schemas": 3,
     "run": 4,
     "scenarios": 5, "recorders": 5, "replay": 5,
+    # simulators recorded through the recorder and checked with replay's measured checks
+    "sources": 5.5,
     "api": 6,
     "distributed": 7,
     "commands": 8,

@@ -66,6 +66,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
                    help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
+    p = sub.add_parser("mujoco", help="step a MuJoCo model and record a body's frame and a "
+                       "point (the mujoco extra)")
+    p.add_argument("model", metavar="MODEL.xml")
+    p.add_argument("--frame", required=True, metavar="BODY", help="the body whose frame is S'")
+    p.add_argument("--point", required=True, metavar="SITE_OR_BODY",
+                   help="the particle: a site (or a body's origin)")
+    p.add_argument("--steps", type=int, required=True, help="samples (MuJoCo steps)")
+    p.add_argument("--dt", type=float, default=None, help="timestep (default the model's)")
+    p.add_argument("--ctrl", default="zero", metavar="random|zero|FILE",
+                   help="controls: none, a smooth random signal, or a table (K rows of nu)")
+    p.add_argument("--seed", type=int, default=0, help="seed of --ctrl random")
+    p.add_argument("-o", "--output", action="append", metavar="FILE",
+                   help="output file, .rrd or .mcap (repeatable)")
+    p.add_argument("--spawn", action="store_true", help="stream to a new Rerun viewer")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")

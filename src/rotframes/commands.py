@@ -135,6 +135,32 @@ def cmd_record(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_mujoco(args: argparse.Namespace) -> int:
+    """``rotframes mujoco MODEL.xml --frame BODY --point SITE``: record a MuJoCo simulation.
+
+    The files are written, then one line per sensor held to the recorded vectors (exit 1 if
+    one fails, 2 on bad input).
+    """
+    from rotframes.sources.mujoco import record_mujoco
+
+    outputs = tuple(args.output or ())
+    if not outputs and not args.spawn:
+        raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
+    if outputs:
+        validate_paths(outputs, args.force)
+    rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
+                        ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force)
+    for done in rec.recorded:
+        print(done.line())
+    failed = 0
+    if rec.sensors:
+        print(f"sensors of {args.model}, held to the recorded vectors:")
+        for line in rec.sensors:
+            print(f"  {line.line()}")
+            failed += line.status == "fail"
+    return EXIT_FAIL if failed else EXIT_OK
+
+
 def cmd_inspect(args: argparse.Namespace) -> int:
     """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
     from rotframes.replay.foreign.frontend import provenance_lines, selection_of

@@ -184,9 +184,9 @@ def attitude_at(t_att: np.ndarray, q_xyzw: np.ndarray, t_ns: np.ndarray) -> np.n
     (N, 4) float64
         Unit quaternions, scalar last.
     """
-    from rotframes.replay.foreign.mapping import continuous_quaternions
-
-    q = continuous_quaternions(q_xyzw)
+    q = q_xyzw / np.linalg.norm(q_xyzw, axis=1, keepdims=True)
+    flip = np.sum(q[1:] * q[:-1], axis=1) < 0  # q and −q are one rotation: take the branch
+    q = q * np.concatenate([[1.0], np.where(np.cumsum(flip) % 2 == 1, -1.0, 1.0)])[:, None]
     x = (t_att - t_att[0]) * 1e-9
     spl = make_interp_spline(x, q, k=min(3, x.shape[0] - 1))
     out = spl((t_ns - t_att[0]) * 1e-9)
@@ -329,7 +329,7 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     - the IMU point: ``EKF2_IMU_POS_X/Y/Z`` (FRD, m) as a static transform FRD → ``"imu"`` when
       not zero;
     - extras: ``vehicle_local_position`` ax, ay, az (∂S∂S b, NED), checked by
-      :func:`rotframes.formats.ulog.checks.px4_lines`.
+      :func:`rotframes.replay.foreign.px4.px4_lines`.
     """
     path = os.fspath(path)
     ulog = _load(path)

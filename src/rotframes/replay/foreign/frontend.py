@@ -278,7 +278,7 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
                                               detail=BY_CONSTRUCTION)]
     results.extend(check_measured(mp))
     if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
-        from rotframes.formats.ulog.checks import px4_lines
+        from .px4 import px4_lines
 
         results = px4_lines(mp, results)
     return Report(str(path), mp.n, results)

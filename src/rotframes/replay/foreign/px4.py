@@ -14,8 +14,9 @@ import numpy as np
 
 from rotframes.kinematics import Array, to_Sp
 from rotframes.replay.checks import CheckResult
-from rotframes.replay.foreign.mapping import FrameAt, Mapped
-from rotframes.replay.foreign.measured import (
+
+from .mapping import FrameAt, Mapped
+from .measured import (
     BETTER,
     MeasuredResult,
     Reading,

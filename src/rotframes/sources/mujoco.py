@@ -1,0 +1,345 @@
+"""MuJoCo simulations recorded as rotframes logs (the ``mujoco`` extra: ``rotframes[mujoco]``).
+
+S = MuJoCo's world (inertial, with the model's gravity), S' = the frame of a chosen body, the
+particle = a chosen site or body origin anywhere in the tree (so r' moves with the joints).
+Every step is MuJoCo's own: ``mj_forward`` then the model's integrator (``mj_Euler``,
+``mj_RungeKutta`` or ``mj_implicit``, which is ``mj_step`` split at the point where the state
+and its derivatives belong to one instant).  At that instant:
+
+- b = ``xpos``, R = ``xmat``ᵀ (``xmat`` takes body components to world components; rotframes'
+  R has the body axes e'_n as rows),
+- ω and ḃ_S = ``mj_objectVelocity(mjOBJ_XBODY, frame, world axes)`` (rotation first; XBODY is
+  the body's frame, mjOBJ_BODY would be its centre of mass),
+- ω̇ and b̈_S = ``mj_objectAcceleration`` after ``mj_rnePostConstraint``, whose linear part is
+  a − g (MuJoCo's accelerations carry −g from the world body): b̈_S = that + g,
+- r, ∂S r, ∂S∂S r of the point the same way (site or body frame), the rest of the catalogue
+  by the inverse problem (:func:`rotframes.kinematics.inverse`).
+
+The model's sensors are recorded as measured streams and held to the same quantities
+(:mod:`rotframes.sources.mujoco_sensors`).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rotframes.errors import ParameterError, RotframesError
+from rotframes.kinematics import FrameMotion, ParticleMotion
+from rotframes.recorders.files import Recorded
+from rotframes.recorders.stream import Recorder
+from rotframes.schemas import SCHEMA_VERSION
+
+from .mujoco_model import (
+    Target,
+    Trace,
+    find_body,
+    find_point,
+    load_model,
+    mujoco_module,
+    sensor_scalars,
+)
+
+#: steps simulated before a block of samples goes to the recorder
+BLOCK = 4096
+#: frequencies (Hz) and number of the sinusoids of ``--ctrl random``
+RANDOM_BAND = (0.2, 2.0)
+RANDOM_TERMS = 3
+
+
+# -- controls ----------------------------------------------------------------------------
+def controls(model: Any, ctrl: str | os.PathLike[str] | np.ndarray | None, seed: int = 0,
+             ) -> Callable[[int, float], np.ndarray | None]:
+    """The control of step k at time t: ``zero``, ``random`` or a table.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    ctrl : str, path, (K, nu) array or None
+        ``"zero"`` (or None): no actuation; ``"random"``: a smooth random signal per actuator,
+        a sum of :data:`RANDOM_TERMS` sinusoids of frequencies in :data:`RANDOM_BAND`, random
+        phases, within the actuator's ``ctrlrange`` (±1 where it has none), seeded; a file
+        (``.npy``, or text of K rows of nu numbers) or an array: row k at step k, the last row
+        held after its end.
+
+    Returns
+    -------
+    callable
+        ``(k, t) -> (nu,) float64 or None``.
+
+    Raises
+    ------
+    ParameterError
+        A table of the wrong width, empty, not finite, or unreadable.
+    """
+    nu = int(model.nu)
+    if ctrl is None or (isinstance(ctrl, str) and ctrl == "zero") or nu == 0:
+        return lambda k, t: None
+    if isinstance(ctrl, str) and ctrl == "random":
+        rng = np.random.default_rng(seed)
+        lo, hi = np.full(nu, -1.0), np.full(nu, 1.0)
+        limited = np.asarray(model.actuator_ctrllimited, bool)
+        lo[limited], hi[limited] = model.actuator_ctrlrange[limited].T
+        mid, half = (lo + hi) / 2, (hi - lo) / 2
+        f = rng.uniform(*RANDOM_BAND, (RANDOM_TERMS, nu))
+        ph = rng.uniform(0, 2 * np.pi, (RANDOM_TERMS, nu))
+        amp = rng.uniform(0.2, 1.0, (RANDOM_TERMS, nu))
+        amp /= amp.sum(axis=0)  # |Σ| ≤ 1
+        return lambda k, t: mid + half * np.sum(amp * np.sin(2 * np.pi * f * t + ph), axis=0)
+    table = _table(ctrl, nu)
+    last = table.shape[0] - 1
+    return lambda k, t: table[min(k, last)]
+
+
+def _table(ctrl: str | os.PathLike[str] | np.ndarray, nu: int) -> np.ndarray:
+    name = "the control table" if isinstance(ctrl, np.ndarray) else f"--ctrl {ctrl}"
+    if isinstance(ctrl, np.ndarray):
+        table = np.asarray(ctrl, dtype=np.float64)
+    else:
+        p = Path(ctrl)
+        if not p.is_file():
+            raise ParameterError(f"--ctrl {ctrl!r}: choose zero, random or a file of controls")
+        try:
+            table = np.load(p) if p.suffix == ".npy" else np.loadtxt(p, delimiter=None, ndmin=2)
+            table = np.asarray(table, dtype=np.float64)
+        except ValueError as exc:
+            raise ParameterError(f"{name}: unreadable ({str(exc).splitlines()[0]})") from None
+    if table.ndim == 1 and nu == 1:
+        table = table[:, None]
+    if table.ndim != 2 or table.shape[1] != nu or table.shape[0] == 0:
+        raise ParameterError(f"{name}: shape {table.shape}, expected (K, {nu}) (one column per "
+                             "actuator)")
+    if not np.isfinite(table).all():
+        raise ParameterError(f"{name}: not finite")
+    return table
+
+
+# -- the recording -----------------------------------------------------------------------
+@dataclass
+class MujocoRecording:
+    """What :func:`record_mujoco` did: the files, the trace, the sensor lines."""
+
+    recorded: list[Recorded]
+    steps: int
+    meta: dict[str, Any]
+    trace: Trace | None = None
+    sensors: list[Any] = field(default_factory=list)
+    seconds_stepping: float = 0.0
+
+
+def _integrator(model: Any) -> Callable[[Any, Any], None]:
+    """The second half of ``mj_step`` for the model's integrator."""
+    mj = mujoco_module()
+    it = mj.mjtIntegrator(model.opt.integrator)
+    if it == mj.mjtIntegrator.mjINT_RK4:
+        return lambda m, d: mj.mj_RungeKutta(m, d, 4)
+    if it == mj.mjtIntegrator.mjINT_EULER:
+        return mj.mj_Euler
+    return mj.mj_implicit
+
+
+def _meta(model: Any, path: str, frame: Target, point: Target, ctrl: Any,
+          dt: float) -> dict[str, Any]:
+    mj = mujoco_module()
+    g = [float(x) for x in model.opt.gravity]
+    obj = "mjOBJ_SITE" if point.kind == "site" else "mjOBJ_XBODY"
+    return {
+        "scenario": "mujoco",
+        "schema_version": SCHEMA_VERSION,
+        "mass": 1.0,
+        "mass_note": "L and L' per unit mass: the particle is a point of the model",
+        "source": {"model": path, "frame": frame.name, "point": f"{point.kind} {point.name}"},
+        "frames": {"S": "world", "Sp": frame.name},
+        "inertial": True,
+        "gravity": g,
+        "integrator": {"method": f"MuJoCo {mj.mjtIntegrator(model.opt.integrator).name}",
+                       "timestep": dt},
+        "ctrl": ctrl if isinstance(ctrl, str) else "table",
+        "provenance": {
+            "t": "MuJoCo data.time at each mj_forward",
+            "b": f"data.xpos[{frame.name}]",
+            "R": f"data.xmat[{frame.name}]ᵀ (rows: the body axes in world components)",
+            "omega, b_S": f"mj_objectVelocity(mjOBJ_XBODY, {frame.name}, world axes)",
+            "omega_dot, b_SS": (f"mj_objectAcceleration(mjOBJ_XBODY, {frame.name}, world axes) "
+                                "after mj_rnePostConstraint, + g (MuJoCo's linear part is a − g)"),
+            "r, v_S, a_SS": (f"the {point.kind} {point.name}: xpos, mj_objectVelocity and "
+                             f"mj_objectAcceleration ({obj}) + g"),
+            "other vectors": "rotframes.kinematics.inverse",
+        },
+    }
+
+
+def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, steps: int,
+                  *outputs: str | os.PathLike[str], dt: float | None = None,
+                  ctrl: str | os.PathLike[str] | np.ndarray | None = "zero", seed: int = 0,
+                  spawn: bool = False, force: bool = False, keep: bool = True,
+                  check_sensors: bool = True) -> MujocoRecording:
+    """Step a MuJoCo model and stream its motion through :class:`Recorder`.
+
+    Parameters
+    ----------
+    model_path : str or os.PathLike
+        An MJCF model.
+    frame : str
+        The body whose frame is S'.
+    point : str
+        The site (or body) that is the particle.
+    steps : int
+        Samples to record (one per MuJoCo step, the first at the initial state: the model's
+        first keyframe if it has one).
+    *outputs : str or os.PathLike
+        .rrd and/or .mcap files.
+    dt : float, optional
+        The timestep, s (default the model's ``opt.timestep``).
+    ctrl : str, path or array, optional
+        The controls (:func:`controls`).
+    seed : int, optional
+        Seed of ``ctrl="random"``.
+    spawn : bool, optional
+        Stream to a new Rerun viewer too.
+    force : bool, optional
+        Overwrite existing outputs.
+    keep : bool, optional
+        Keep the per-step trace (the sensor checks need it).
+    check_sensors : bool, optional
+        Hold the model's sensors to the recorded vectors
+        (:func:`rotframes.sources.mujoco_sensors.check_sensors`).
+
+    Returns
+    -------
+    MujocoRecording
+
+    Raises
+    ------
+    FileFormatError, ParameterError, RecordError
+        A bad model, body, site, step count, timestep, control or output.
+    """
+    import time
+
+    mj = mujoco_module()
+    if isinstance(steps, bool) or int(steps) != steps or steps < 2:
+        raise ParameterError(f"--steps {steps!r}: must be an integer >= 2")
+    steps = int(steps)
+    model = load_model(model_path)
+    fr = find_body(model, frame)
+    pt = find_point(model, point)
+    if dt is not None:
+        if not (np.isfinite(dt) and dt > 0):
+            raise ParameterError(f"--dt {dt!r}: must be a finite timestep > 0")
+        model.opt.timestep = float(dt)
+    control = controls(model, ctrl, seed)
+    data = mj.MjData(model)
+    if model.nkey > 0:  # the model's first keyframe is its initial state
+        mj.mj_resetDataKeyframe(model, data, 0)
+    meta = _meta(model, os.fspath(model_path), fr, pt, ctrl, float(model.opt.timestep))
+    integrate = _integrator(model)
+    g = np.asarray(model.opt.gravity, dtype=np.float64).copy()
+    XB, SITE = mj.mjtObj.mjOBJ_XBODY, mj.mjtObj.mjOBJ_SITE
+    p_type, p_id = (SITE, pt.id) if pt.kind == "site" else (XB, pt.id)
+    p_pos = data.site_xpos if pt.kind == "site" else data.xpos
+    root = int(model.body_rootid[fr.id])
+    free = _free_dofs(model, fr.id)
+    nsd = int(model.nsensordata)
+    scalar_names = sensor_scalars(model)
+    n_blk = min(BLOCK, steps)
+    tr_parts: list[Trace] = []
+    rec = Recorder(*outputs, spawn=spawn, force=force, steps=steps, meta=meta,
+                   frame_names=("world", fr.name))
+    stepping = 0.0
+    with rec:
+        k = 0
+        while k < steps:
+            m = min(n_blk, steps - k)
+            t = np.empty(m)
+            xpos, xmat = np.empty((m, 3)), np.empty((m, 9))
+            vel, acc = np.empty((m, 6)), np.empty((m, 6))
+            pos, pvel, pacc = np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6))
+            com, sens = np.empty((m, 3)), np.empty((m, nsd))
+            qv, cv = np.empty((m, 6)), np.empty((m, 6))
+            t0 = time.perf_counter()
+            for i in range(m):
+                u = control(k + i, data.time)
+                if u is not None:
+                    data.ctrl[:] = u
+                mj.mj_forward(model, data)
+                mj.mj_rnePostConstraint(model, data)
+                t[i] = data.time
+                xpos[i] = data.xpos[fr.id]
+                xmat[i] = data.xmat[fr.id]
+                mj.mj_objectVelocity(model, data, XB, fr.id, vel[i], 0)
+                mj.mj_objectAcceleration(model, data, XB, fr.id, acc[i], 0)
+                pos[i] = p_pos[p_id]
+                mj.mj_objectVelocity(model, data, p_type, p_id, pvel[i], 0)
+                mj.mj_objectAcceleration(model, data, p_type, p_id, pacc[i], 0)
+                com[i] = data.subtree_com[root]
+                cv[i] = data.cvel[fr.id]
+                sens[i] = data.sensordata
+                if free is not None:
+                    qv[i] = data.qvel[free:free + 6]
+                integrate(model, data)
+            stepping += time.perf_counter() - t0
+            if not (np.isfinite(vel).all() and np.isfinite(pacc).all()):
+                raise RotframesError(f"{model_path}: the simulation diverged (non-finite "
+                                     f"state) before step {k + m}")
+            R = xmat.reshape(m, 3, 3).transpose(0, 2, 1)
+            frame_motion = FrameMotion(R, vel[:, :3].copy(), acc[:, :3].copy(), xpos,
+                                       vel[:, 3:].copy(), acc[:, 3:] + g)
+            particle = ParticleMotion(pos, pvel[:, 3:].copy(), pacc[:, 3:] + g)
+            scalars = {name: sens[:, c] for c, name in enumerate(scalar_names)}
+            if free is not None:
+                scalars.update({f"measured_qvel_{fr.name}_{c}": qv[:, c] for c in range(6)})
+            rec.append(t=t, frame=frame_motion, r=particle, scalars=scalars)
+            if keep:
+                tr_parts.append(Trace(t, xpos, R, frame_motion.omega, frame_motion.omega_dot,
+                                      frame_motion.b_S, frame_motion.b_SS, pos, particle.x_d,
+                                      particle.x_dd, com, sens, qv, cv))
+            k += m
+    out = MujocoRecording(rec.recorded, steps, meta, seconds_stepping=stepping)
+    if keep:
+        out.trace = Trace(*(np.concatenate([getattr(p, f) for p in tr_parts])
+                            for f in Trace.__dataclass_fields__))
+        if check_sensors:
+            from .mujoco_sensors import check_sensors as _check
+
+            out.sensors = _check(model, out.trace, fr, pt, g, free is not None)
+    return out
+
+
+def _free_dofs(model: Any, body: int) -> int | None:
+    """The dof address of the body's free joint, or None."""
+    mj = mujoco_module()
+    for j in range(int(model.body_jntadr[body]),
+                   int(model.body_jntadr[body]) + int(model.body_jntnum[body])):
+        if j >= 0 and model.jnt_type[j] == mj.mjtJoint.mjJNT_FREE:
+            return int(model.jnt_dofadr[j])
+    return None
+
+
+def stepping_alone(model_path: str | os.PathLike[str], steps: int,
+                   ctrl: str | os.PathLike[str] | np.ndarray | None = "zero",
+                   seed: int = 0) -> float:
+    """Seconds ``mj_step`` alone takes for ``steps`` steps (the benchmark's baseline)."""
+    import time
+
+    mj = mujoco_module()
+    model = load_model(model_path)
+    data = mj.MjData(model)
+    if model.nkey > 0:
+        mj.mj_resetDataKeyframe(model, data, 0)
+    control = controls(model, ctrl, seed)
+    t0 = time.perf_counter()
+    for k in range(steps):
+        u = control(k, data.time)
+        if u is not None:
+            data.ctrl[:] = u
+        mj.mj_step(model, data)
+    return time.perf_counter() - t0
+
+
+__all__: Sequence[str] = ("MujocoRecording", "Target", "Trace", "controls", "find_body",
+                          "find_point", "load_model", "record_mujoco", "stepping_alone")

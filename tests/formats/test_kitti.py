@@ -11,8 +11,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rotframes.cli import main
+from rotframes.formats.detect import detect
 from rotframes.formats.kitti import read_kitti
-from rotframes.replay.foreign.detect import detect
 from rotframes.replay.foreign.frontend import map_file, selection
 
 

@@ -15,10 +15,10 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from rotframes.cli import main
 from rotframes.errors import FileFormatError
+from rotframes.formats.detect import detect
+from rotframes.formats.read import read_foreign
 from rotframes.formats.ulog import read_ulog
-from rotframes.replay.foreign.detect import detect
 from rotframes.replay.foreign.frontend import check_foreign, map_file, selection
-from rotframes.replay.foreign.read import read_foreign
 
 from .ulog_writer import G, flight, px4_topics, us, write_ulog
 

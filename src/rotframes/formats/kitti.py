@@ -20,8 +20,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.streams import ForeignLog, PoseStream
-from rotframes.replay.foreign.tum import seconds_text_to_ns
+from rotframes.formats.streams import ForeignLog, PoseStream
+from rotframes.formats.tum import seconds_text_to_ns
 
 PARENT, CHILD = "cam0", "camera"
 #: a first line whose 3×3 block is this far from a rotation is not a KITTI pose

@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import ParameterError, RotframesError
+from rotframes.formats.files import Recorded
 from rotframes.kinematics import FrameMotion, ParticleMotion
-from rotframes.recorders.files import Recorded
 from rotframes.recorders.stream import Recorder
 from rotframes.schemas import SCHEMA_VERSION
 

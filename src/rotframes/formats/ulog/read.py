@@ -15,7 +15,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.foreign.streams import (
+from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
     PoseStream,

@@ -77,6 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ctrl", default="zero", metavar="random|zero|FILE",
                    help="controls: none, a smooth random signal, or a table (K rows of nu)")
     p.add_argument("--seed", type=int, default=0, help="seed of --ctrl random")
+    p.add_argument("--forces", action="store_true",
+                   help="the particle is the --point body's centre of mass, F its net force")
     p.add_argument("-o", "--output", action="append", metavar="FILE",
                    help="output file, .rrd or .mcap (repeatable)")
     p.add_argument("--spawn", action="store_true", help="stream to a new Rerun viewer")

@@ -149,7 +149,8 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
     if outputs:
         validate_paths(outputs, args.force)
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
-                        ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force)
+                        ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
+                        forces=args.forces)
     for done in rec.recorded:
         print(done.line())
     failed = 0

@@ -108,6 +108,19 @@ def test_recording_passes_the_native_checks(arm) -> None:
     assert np.ptp(run.in_Sp("rp"), axis=0).max() > 0.01
 
 
+def test_forces_pass_the_dynamics_checks(tmp_path: Path) -> None:
+    """--forces: the arm's centre of mass with its mass and MuJoCo's net force on it."""
+    rec = record_mujoco(ARM, "base", "arm", 1200, tmp_path / "f.mcap", forces=True)
+    assert rec.meta["mass"] == pytest.approx(0.3)
+    rep = rotframes.check(tmp_path / "f.mcap")
+    dyn = {r.name: r for r in rep.results if r.cls == "dynamics"}
+    assert rep.ok and dyn["F = m a (S inertial)"].status == "pass"
+    assert any(n.startswith("m a' = F") and r.status == "pass" for n, r in dyn.items())
+    run = rotframes.load(tmp_path / "f.mcap")
+    # the hinge pulls the arm: F is not its weight alone
+    assert np.abs(run["F"] - 0.3 * np.array([0.0, 0.0, -9.81])).max() > 0.1
+
+
 def test_ant_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     ctrl = tmp_path / "ctrl.txt"
     np.savetxt(ctrl, np.tile(np.linspace(-0.5, 0.5, 8), (50, 1)))
@@ -149,4 +162,6 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
               "--dt")
     _one_line(capsys, ["mujoco", str(ANT), "--steps", "1", "--frame", "torso", "--point",
                        "aux_1", *out], "--steps")
+    _one_line(capsys, ["mujoco", str(ARM), "--steps", "10", "--frame", "base", "--point",
+                       "tip", "--forces", *out], "forces need a body")
     assert not (tmp_path / "x.mcap").exists()

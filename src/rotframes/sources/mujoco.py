@@ -178,7 +178,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                   *outputs: str | os.PathLike[str], dt: float | None = None,
                   ctrl: str | os.PathLike[str] | np.ndarray | None = "zero", seed: int = 0,
                   spawn: bool = False, force: bool = False, keep: bool = True,
-                  check_sensors: bool = True) -> MujocoRecording:
+                  check_sensors: bool = True, forces: bool = False) -> MujocoRecording:
     """Step a MuJoCo model and stream its motion through :class:`Recorder`.
 
     Parameters
@@ -209,6 +209,11 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     check_sensors : bool, optional
         Hold the model's sensors to the recorded vectors
         (:func:`rotframes.sources.mujoco_sensors.check_sensors`).
+    forces : bool, optional
+        The particle is the centre of mass of the body ``point`` (``xipos``) with its mass, and
+        F the net force on that body: the force parts of ``cfrc_int`` of the body minus those
+        of its children plus ``cfrc_ext`` (after ``mj_rnePostConstraint``), + m g.  The
+        dynamics checks of an inertial S (F = m a, (8.1.8)) then apply.
 
     Returns
     -------
@@ -228,6 +233,9 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     model = load_model(model_path)
     fr = find_body(model, frame)
     pt = find_point(model, point)
+    if forces and pt.kind != "body":
+        raise ParameterError(f"--forces: --point {point!r} is a site; forces need a body (the "
+                             "particle is its centre of mass)")
     if dt is not None:
         if not (np.isfinite(dt) and dt > 0):
             raise ParameterError(f"--dt {dt!r}: must be a finite timestep > 0")
@@ -237,11 +245,24 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     if model.nkey > 0:  # the model's first keyframe is its initial state
         mj.mj_resetDataKeyframe(model, data, 0)
     meta = _meta(model, os.fspath(model_path), fr, pt, ctrl, float(model.opt.timestep))
+    mass = float(model.body_mass[pt.id]) if forces else 0.0
+    if forces:
+        children = [c for c in range(model.nbody) if c != pt.id and model.body_parentid[c] == pt.id]
+        meta["mass"] = mass
+        meta["mass_note"] = f"the mass of body {pt.name}; the particle is its centre of mass"
+        meta["source"]["point"] = f"centre of mass of body {pt.name}"
+        meta["provenance"]["r, v_S, a_SS"] = (
+            f"the centre of mass of body {pt.name}: xipos, mj_objectVelocity and "
+            "mj_objectAcceleration (mjOBJ_BODY) + g")
+        meta["provenance"]["F"] = (f"net force on body {pt.name}: cfrc_int[{pt.name}] − Σ "
+                                   "cfrc_int[children] + cfrc_ext (force parts) + m g")
     integrate = _integrator(model)
     g = np.asarray(model.opt.gravity, dtype=np.float64).copy()
     XB, SITE = mj.mjtObj.mjOBJ_XBODY, mj.mjtObj.mjOBJ_SITE
     p_type, p_id = (SITE, pt.id) if pt.kind == "site" else (XB, pt.id)
     p_pos = data.site_xpos if pt.kind == "site" else data.xpos
+    if forces:
+        p_type, p_pos = mj.mjtObj.mjOBJ_BODY, data.xipos
     root = int(model.body_rootid[fr.id])
     free = _free_dofs(model, fr.id)
     nsd = int(model.nsensordata)
@@ -261,6 +282,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             pos, pvel, pacc = np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6))
             com, sens = np.empty((m, 3)), np.empty((m, nsd))
             qv, cv = np.empty((m, 6)), np.empty((m, 6))
+            frc = np.empty((m, 3)) if forces else None
             t0 = time.perf_counter()
             for i in range(m):
                 u = control(k + i, data.time)
@@ -278,6 +300,11 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                 mj.mj_objectAcceleration(model, data, p_type, p_id, pacc[i], 0)
                 com[i] = data.subtree_com[root]
                 cv[i] = data.cvel[fr.id]
+                if frc is not None:
+                    fi = data.cfrc_int[pt.id, 3:] + data.cfrc_ext[pt.id, 3:]
+                    for c in children:
+                        fi = fi - data.cfrc_int[c, 3:]
+                    frc[i] = fi
                 sens[i] = data.sensordata
                 if free is not None:
                     qv[i] = data.qvel[free:free + 6]
@@ -293,7 +320,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             scalars = {name: sens[:, c] for c, name in enumerate(scalar_names)}
             if free is not None:
                 scalars.update({f"measured_qvel_{fr.name}_{c}": qv[:, c] for c in range(6)})
-            rec.append(t=t, frame=frame_motion, r=particle, scalars=scalars)
+            rec.append(t=t, frame=frame_motion, r=particle, scalars=scalars,
+                       F=None if frc is None else frc + mass * g)
             if keep:
                 tr_parts.append(Trace(t, xpos, R, frame_motion.omega, frame_motion.omega_dot,
                                       frame_motion.b_S, frame_motion.b_SS, pos, particle.x_d,

@@ -11,8 +11,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rotframes.cli import main
-from rotframes.formats.detect import detect
 from rotframes.formats.kitti import read_kitti
+from rotframes.formats.registry import detect
 from rotframes.replay.foreign.frontend import map_file, selection
 
 
@@ -46,7 +46,7 @@ def seq(tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray, np.ndarray]:
 
 def test_read_kitti(seq: tuple[Path, np.ndarray, np.ndarray, np.ndarray]) -> None:
     f, t, R, p = seq
-    assert detect(f) == "kitti"
+    assert detect(f).kind == "kitti"
     log = read_kitti(f)
     (pose,) = log.poses
     assert (pose.parent, pose.child) == ("cam0", "camera")

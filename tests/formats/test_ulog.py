@@ -15,8 +15,8 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from rotframes.cli import main
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import detect
 from rotframes.formats.read import read_foreign
+from rotframes.formats.registry import detect
 from rotframes.formats.ulog import read_ulog
 from rotframes.replay.foreign.frontend import check_foreign, map_file, selection
 
@@ -49,7 +49,7 @@ def _lines(path: Path, **sel: str) -> list:
 
 # -- real logs ---------------------------------------------------------------------------
 def test_real_sitl_log_read(logs: dict[str, Path]) -> None:
-    assert detect(SITL) == "px4-ulog" and detect(logs["good"]) == "px4-ulog"
+    assert detect(SITL).kind == "px4-ulog" and detect(logs["good"]).kind == "px4-ulog"
     log = read_foreign(SITL)
     assert log.format == "px4-ulog" and log.gravity == (0.0, 0.0, 9.80665)
     srcs = [p.source.split()[0] for p in log.poses]

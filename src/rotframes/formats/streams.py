@@ -129,6 +129,9 @@ class ForeignLog:
         its estimate rather than the simulator's ground truth), or None.
     coordinates : the axes conventions of S and S' for the viewers (``{"S": "NED", "Sp":
         "FRD"}``, see ``recorders.views.COORDINATES``), or None (z up).
+    complete : False when the file ends early (a killed recorder): the streams hold what
+        came before the cut, ``why`` says where the file ends (as the native readers say
+        it), ``messages`` how many messages were read.
 
     Notes
     -----
@@ -161,3 +164,6 @@ class ForeignLog:
     gravity: tuple[float, float, float] | None = None
     default_pose: str | None = None
     coordinates: dict[str, str] | None = None
+    complete: bool = True
+    why: str = ""
+    messages: int | None = None

@@ -39,7 +39,8 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("ulog")
     kinds = {"good": {}, "flu": {"gyro_axes": FLU}, "enu": {"vel_axes": ENU},
              "gravity": {"gravity_sign": -1.0}, "odometry_body": {"odometry": 3},
-             "odometry_ned": {"odometry": 1}, "no_attitude": {"attitude": False}}
+             "odometry_ned": {"odometry": 1}, "no_attitude": {"attitude": False},
+             "odometry_old_body": {"odometry": 3, "odometry_old": True}}
     return {k: write_ulog(d / f"{k}.ulg", px4_topics(**kw)) for k, kw in kinds.items()}
 
 
@@ -55,6 +56,9 @@ def test_real_sitl_log_read(logs: dict[str, Path]) -> None:
     srcs = [p.source.split()[0] for p in log.poses]
     assert srcs == ["vehicle_local_position", "vehicle_local_position_groundtruth"]
     assert log.default_pose == log.poses[0].source  # the estimate, not the simulator's truth
+    att = _pyulog(SITL, "vehicle_attitude")
+    assert len(set(att["quat_reset_counter"].tolist())) > 1  # the EKF reset its heading ...
+    assert "estimator resets" in log.poses[0].source  # ... and the pose's source says so
     imus = {i.source.split()[0] for i in log.imus}
     assert {"sensor_accel", "sensor_accel.1", "sensor_accel.2", "sensor_gyro.2",
             "sensor_combined", "vehicle_angular_velocity", "vehicle_acceleration"} <= imus
@@ -150,14 +154,16 @@ def test_planted_mixups_named(logs: dict[str, Path], kind: str, source: str,
 
 
 def test_odometry_frames_honoured(logs: dict[str, Path]) -> None:
-    for kind, frame in (("odometry_body", "FRD"), ("odometry_ned", "NED")):
+    for kind, frame in (("odometry_body", "FRD"), ("odometry_ned", "NED"),
+                        ("odometry_old_body", "FRD")):
         log = read_ulog(logs[kind])
         assert log.default_pose.startswith("vehicle_odometry")
         (tw,) = [t for t in log.twists if t.linear is not None and "odometry" in t.source]
         assert tw.frame == frame
         lines = {r.source: r for r in _lines(logs[kind])}
         assert lines[tw.linear_field].status == "pass"
-        assert lines["vehicle_odometry angular_velocity (FRD)"].status == "pass"
+        (ang,) = [t for t in log.twists if t.angular is not None]
+        assert lines[ang.angular_field].status == "pass"
 
 
 def test_imu_lever_arm_from_parameters(tmp_path: Path) -> None:

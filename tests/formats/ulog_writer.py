@@ -114,12 +114,14 @@ def px4_topics(seconds: float = 20.0, rates: tuple[float, float, float] = (50, 1
                seed: int = 0, gyro_axes: np.ndarray | None = None,
                vel_axes: np.ndarray | None = None, gravity_sign: float = 1.0,
                odometry: int | None = None, attitude: bool = True,
-               ) -> dict[tuple[str, int], Columns]:
+               odometry_old: bool = False) -> dict[tuple[str, int], Columns]:
     """The topics of a PX4 log of :func:`flight`, float32 as PX4 writes them, with noise.
 
     ``gyro_axes`` / ``vel_axes`` (3, 3) plant a mix-up (the gyro's and the velocity's
     components multiplied by it); ``gravity_sign`` −1 plants ROS's z-up gravity;
-    ``odometry`` adds vehicle_odometry with that velocity_frame (1 NED, 3 BODY_FRD).
+    ``odometry`` adds vehicle_odometry with that velocity_frame (1 NED, 3 BODY_FRD), in the
+    fields of PX4 v1.14+ or, with ``odometry_old``, of before (``local_frame``, x y z, vx vy vz,
+    rollspeed …; the frame enum then 0 NED, 3 BODY_FRD).
     """
     rng = np.random.default_rng(seed)
     r_pos, r_att, r_imu = rates
@@ -167,4 +169,14 @@ def px4_topics(seconds: float = 20.0, rates: tuple[float, float, float] = (50, 1
             "velocity_frame": np.full(tp.size, odometry, np.uint8),
             "velocity": f32(vo + n(0, 0.01, (tp.size, 3))),
             "angular_velocity": f32(flight(tp).omega_frd + n(0, 3e-3, (tp.size, 3)))}
+    if odometry is not None and odometry_old:
+        od = topics.pop(("vehicle_odometry", 0))
+        topics[("vehicle_odometry", 0)] = {
+            "timestamp": od["timestamp"], "timestamp_sample": od["timestamp_sample"],
+            "local_frame": np.zeros(tp.size, np.uint8),
+            "x": od["position"][:, 0], "y": od["position"][:, 1], "z": od["position"][:, 2],
+            "q": od["q"], "velocity_frame": np.full(tp.size, 0 if odometry == 1 else 3, np.uint8),
+            "vx": od["velocity"][:, 0], "vy": od["velocity"][:, 1], "vz": od["velocity"][:, 2],
+            "rollspeed": od["angular_velocity"][:, 0], "pitchspeed": od["angular_velocity"][:, 1],
+            "yawspeed": od["angular_velocity"][:, 2]}
     return topics

@@ -154,6 +154,15 @@ def _flag_note(data: Topic, idx: np.ndarray, *flags: str) -> str:
             "written" if bad else "")
 
 
+def _resets(data: Topic, idx: np.ndarray, *counters: str) -> int:
+    """How many estimator resets (a counter changing) lie within the samples kept."""
+    n = 0
+    for c in counters:
+        if c in data and idx.shape[0] > 1:
+            n += int(np.count_nonzero(np.diff(data[c][idx].astype(np.int64))))
+    return n
+
+
 def _increasing(t: np.ndarray) -> np.ndarray:
     """Indices of the samples whose stamps rise strictly above every earlier one."""
     if t.size == 0:
@@ -224,6 +233,11 @@ def combined_pose(log: str, pos_id: str, pos: Topic, att_id: str, att: Topic,
            f"the {pos_id} stamps){_note(int(fin.sum()), t_p.shape[0])}"
            f"{f'; {out} samples outside the attitude span dropped' if out else ''}"
            f"{_flag_note(pos, ip, 'xy_valid', 'z_valid')}")
+    jumps = _resets(pos, ip, "xy_reset_counter", "z_reset_counter") + _resets(
+        att, ia[(t_a >= t_p[ip][0]) & (t_a <= t_p[ip][-1])], "quat_reset_counter")
+    if jumps:
+        src += (f"; {jumps} estimator resets (xy_/z_/quat_reset_counter): the pose jumps there, "
+                "kept as written")
     return PoseStream(src, PARENT, CHILD, t_p[ip], np.ascontiguousarray(p[ip]),
                       attitude_at(t_a, q, t_p[ip]))
 

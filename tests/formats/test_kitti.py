@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import rotframes
 from rotframes.cli import main
 from rotframes.formats.kitti import read_kitti
 from rotframes.formats.registry import detect
@@ -77,6 +78,8 @@ def test_check_import_inspect(seq: tuple[Path, np.ndarray, np.ndarray, np.ndarra
     assert main(["import", str(f), "-o", str(tmp_path / "k.rrd"),
                  "-o", str(tmp_path / "k.mcap")]) == 0
     assert main(["inspect", str(tmp_path / "k.mcap"), "--at", "10"]) == 0
+    assert rotframes.load(tmp_path / "k.rrd").meta["view"]["coordinates"] == {"S": "RDF",
+                                                                              "Sp": "RDF"}
     assert main(["inspect", str(f), "--at", "10"]) == 0
     assert "[R | t] rows" in capsys.readouterr().out  # the provenance of b and R
 

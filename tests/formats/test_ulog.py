@@ -13,6 +13,7 @@ import pytest
 from pyulog import ULog
 from scipy.spatial.transform import Rotation, Slerp
 
+import rotframes
 from rotframes.cli import main
 from rotframes.errors import FileFormatError
 from rotframes.formats.read import read_foreign
@@ -99,6 +100,9 @@ def test_real_logs_check_and_import(tmp_path: Path, capsys: pytest.CaptureFixtur
         assert "sensor_combined gyro_rad" in names and "vehicle_local_position vx" in names
     assert main(["import", str(SITL), "-o", str(tmp_path / "sitl.rrd"),
                  "-o", str(tmp_path / "sitl.mcap")]) == 0
+    for f in ("sitl.mcap", "sitl.rrd"):  # the viewers' NED / FRD axes
+        run = rotframes.load(tmp_path / f)
+        assert run.meta["view"]["coordinates"] == {"S": "NED", "Sp": "FRD"}
     assert main(["inspect", str(tmp_path / "sitl.mcap"), "--at", "5"]) == 0
     out = capsys.readouterr().out
     assert "vehicle_attitude q (w first, FRD→NED" in out or "omega" in out

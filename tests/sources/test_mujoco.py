@@ -104,6 +104,10 @@ def test_recording_passes_the_native_checks(arm) -> None:
     assert any(r.cls == "derivatives" and r.status == "pass" for r in rep.results)
     run = rotframes.load(path)
     assert "measured_acc_x" in run.scalars and "measured_qvel_base_5" in run.scalars
+    sensors = {s["scalars"]: s for s in run.meta["sensors"]}
+    assert sensors["measured_acc_*"]["convention"].startswith("a − g at the site")
+    assert sensors["measured_acc_*"]["object"] == "site imu"
+    assert "ω in the body's axes" in sensors["measured_qvel_base_*"]["convention"]
     # the arm swings: r' moves in S'
     assert np.ptp(run.in_Sp("rp"), axis=0).max() > 0.01
 

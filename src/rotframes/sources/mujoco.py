@@ -38,10 +38,12 @@ from rotframes.schemas import SCHEMA_VERSION
 from .mujoco_model import (
     Target,
     Trace,
+    clean,
     find_body,
     find_point,
     load_model,
     mujoco_module,
+    sensor_meta,
     sensor_scalars,
 )
 
@@ -245,6 +247,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     if model.nkey > 0:  # the model's first keyframe is its initial state
         mj.mj_resetDataKeyframe(model, data, 0)
     meta = _meta(model, os.fspath(model_path), fr, pt, ctrl, float(model.opt.timestep))
+    meta["sensors"] = sensor_meta(model)
     mass = float(model.body_mass[pt.id]) if forces else 0.0
     if forces:
         children = [c for c in range(model.nbody) if c != pt.id and model.body_parentid[c] == pt.id]
@@ -265,6 +268,12 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         p_type, p_pos = mj.mjtObj.mjOBJ_BODY, data.xipos
     root = int(model.body_rootid[fr.id])
     free = _free_dofs(model, fr.id)
+    if free is not None:
+        meta["sensors"].append({
+            "scalars": f"measured_qvel_{clean(fr.name)}_*", "type": "free joint qvel",
+            "object": f"body {fr.name}",
+            "convention": "[0:3] the body origin's velocity in world axes, [3:6] ω in the "
+                          "body's axes"})
     nsd = int(model.nsensordata)
     scalar_names = sensor_scalars(model)
     n_blk = min(BLOCK, steps)
@@ -319,7 +328,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             particle = ParticleMotion(pos, pvel[:, 3:].copy(), pacc[:, 3:] + g)
             scalars = {name: sens[:, c] for c, name in enumerate(scalar_names)}
             if free is not None:
-                scalars.update({f"measured_qvel_{fr.name}_{c}": qv[:, c] for c in range(6)})
+                qname = f"measured_qvel_{clean(fr.name)}"
+                scalars.update({f"{qname}_{c}": qv[:, c] for c in range(6)})
             rec.append(t=t, frame=frame_motion, r=particle, scalars=scalars,
                        F=None if frc is None else frc + mass * g)
             if keep:

@@ -125,6 +125,33 @@ class Trace:
     cvel: np.ndarray
 
 
+#: MuJoCo's convention of each kinematic sensor (its documentation, "Sensors")
+CONVENTIONS = {
+    "mjSENS_GYRO": "ω of the site's body in the site's axes",
+    "mjSENS_VELOCIMETER": "∂S r of the site in the site's axes",
+    "mjSENS_ACCELEROMETER": "a − g at the site in the site's axes (gravity included)",
+    "mjSENS_FRAMELINVEL": "∂S r of the object (body: its centre of mass) in world axes",
+    "mjSENS_FRAMEANGVEL": "ω of the object in world axes",
+    "mjSENS_FRAMELINACC": "a − g of the object in world axes (gravity included)",
+    "mjSENS_FRAMEANGACC": "ω̇ of the object in world axes",
+}
+
+
+def sensor_meta(model: Any) -> list[dict[str, str]]:
+    """What each sensor's scalars are: type, object and MuJoCo's convention."""
+    mj = mujoco_module()
+    out = []
+    for i in range(int(model.nsensor)):
+        name = mj.mj_id2name(model, mj.mjtObj.mjOBJ_SENSOR, i) or f"sensor{i}"
+        ty = mj.mjtSensor(model.sensor_type[i]).name
+        ot = mj.mjtObj(model.sensor_objtype[i])
+        obj = mj.mj_id2name(model, ot, int(model.sensor_objid[i])) if ot.value > 0 else None
+        out.append({"scalars": f"measured_{clean(name)}_*", "type": ty[len("mjSENS_"):].lower(),
+                    "object": f"{ot.name[len('mjOBJ_'):].lower()} {obj or ''}".strip(),
+                    "convention": CONVENTIONS.get(ty, "as MuJoCo defines it (not checked)")})
+    return out
+
+
 def sensor_scalars(model: Any) -> list[str]:
     """The scalar names of the model's sensordata: ``measured_<sensor>_<x|y|z|k>``."""
     mj = mujoco_module()

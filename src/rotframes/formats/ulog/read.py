@@ -202,8 +202,7 @@ def attitude_at(t_att: np.ndarray, q_xyzw: np.ndarray, t_ns: np.ndarray) -> np.n
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
-def combined_pose(log: str, pos_id: str, pos: Topic, att_id: str, att: Topic,
-                  ) -> PoseStream | None:
+def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic) -> PoseStream | None:
     """The pose of FRD in NED from a position topic and an attitude topic.
 
     At the position topic's stamps (exact), those within the attitude's span; the attitude
@@ -357,7 +356,7 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
                            ("vehicle_local_position_groundtruth",
                             "vehicle_attitude_groundtruth")):
         if pos_id in tops and att_id in tops:
-            p = combined_pose(path, pos_id, tops[pos_id], att_id, tops[att_id])
+            p = combined_pose(pos_id, tops[pos_id], att_id, tops[att_id])
             if p is not None:
                 poses.append(p)
         if pos_id in tops:

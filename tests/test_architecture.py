@@ -6,7 +6,7 @@ lowest first; a module may import from a lower layer and from its own package (`
 never sideways or up:
 
     errors, _version, exitcodes, progress | kinematics | rotations | schemas | run | formats |
-    scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the facade)
+    scenarios, recorders, replay | sources | api | distributed | commands | cli | rotframes
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
 above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
@@ -33,6 +33,9 @@ LAYERS: dict[str, int] = {
     "run": 4,
     "formats": 5,
     "scenarios": 6, "recorders": 6, "replay": 6,
+    # simulators (MuJoCo) streamed through the recorder, their sensors held with replay's
+    # measured readings: above both, beside nothing
+    "sources": 6.5,
     "api": 7,
     "distributed": 8,
     "commands": 9,

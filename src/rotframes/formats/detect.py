@@ -15,6 +15,7 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0"
 SQLITE_MAGIC = b"SQLite format 3\x00"
 RRD_MAGIC = b"RRF2"
+ULOG_MAGIC = b"ULog\x01\x12\x35"
 STATE_TOPIC = "/rotframes/state"
 #: Records read from the start of an MCAP file that has no summary, to find its channels.
 _SCAN_RECORDS = 256
@@ -180,6 +181,10 @@ def detect_text(head: bytes) -> str:
     words = data.split()
     if len(words) == 8 and all(_NUMBER.match(w) for w in words):
         return "tum"
+    if len(words) == 12 and all(_NUMBER.match(w) for w in words):
+        from rotframes.formats.kitti import looks_like_pose
+
+        return "kitti" if looks_like_pose(words) else "unknown"
     return "unknown"
 
 

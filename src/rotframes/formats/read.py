@@ -35,14 +35,17 @@ def describe_topics(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
 
 
-def read_foreign(path: str | os.PathLike[str] | Detected) -> ForeignLog:
+def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = None
+                 ) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
 
     Parameters
     ----------
     path : str, os.PathLike or Detected
-        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM or EuRoC (or what
-        :func:`~rotframes.formats.registry.detect` found it to be).
+        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC, PX4 ULog or
+        KITTI poses (or what :func:`~rotframes.formats.registry.detect` found it to be).
+    rate : float, optional
+        Sample rate, Hz, of KITTI poses without a ``times.txt`` (ignored for other formats).
 
     Returns
     -------
@@ -74,9 +77,11 @@ def read_foreign(path: str | os.PathLike[str] | Detected) -> ForeignLog:
         what = "an empty file" if size == 0 else "not a recognised log"
         raise FileFormatError(
             f"{path}: {what} (expected ROS 2 / Foxglove MCAP, rosbag2 folder, ROS 1 .bag, "
-            f"TUM trajectory, EuRoC CSV or mav0 folder)")
+            f"TUM trajectory, EuRoC CSV or mav0 folder, PX4 ULog, KITTI poses)")
     try:
-        log = found.format.foreign()(path, fmt)
+        reader = found.format.foreign()
+        log = (reader(path, fmt, rate=rate) if rate is not None and found.format.name == "kitti"
+               else reader(path, fmt))
     except FileFormatError:
         raise
     except (RecursionError, MemoryError):

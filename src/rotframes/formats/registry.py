@@ -79,6 +79,18 @@ def _sniff_tum(path: Path, head: bytes) -> str | None:
     return "tum" if not path.is_dir() and detect_text(head) == "tum" else None
 
 
+def _sniff_ulog(path: Path, head: bytes) -> str | None:
+    from rotframes.formats.detect import ULOG_MAGIC
+
+    return "px4-ulog" if head.startswith(ULOG_MAGIC) else None
+
+
+def _sniff_kitti(path: Path, head: bytes) -> str | None:
+    from rotframes.formats.detect import detect_text
+
+    return "kitti" if not path.is_dir() and detect_text(head) == "kitti" else None
+
+
 class _RrdReader:
     def read(self, path: Path) -> Loaded:
         from rotframes.formats.rrd.reader import read_rrd_report
@@ -141,6 +153,18 @@ def _tum() -> ForeignReader:
     return lambda path, kind: read_tum(path)
 
 
+def _ulog() -> ForeignReader:
+    from rotframes.formats.ulog import read_ulog
+
+    return lambda path, kind: read_ulog(path)
+
+
+def _kitti() -> ForeignReader:
+    from rotframes.formats.kitti import read_kitti
+
+    return lambda path, kind, rate=None: read_kitti(path, rate)
+
+
 def _euroc() -> ForeignReader:
     from rotframes.formats.euroc import read_euroc
 
@@ -157,6 +181,8 @@ FORMATS: tuple[Format, ...] = (
     Format("ros1-bag", _sniff_ros1, foreign=_rosbag),
     Format("euroc", _sniff_euroc, foreign=_euroc),
     Format("tum", _sniff_tum, foreign=_tum),
+    Format("px4-ulog", _sniff_ulog, foreign=_ulog),
+    Format("kitti", _sniff_kitti, foreign=_kitti),
 )
 
 #: The extensions rotframes writes (and reads its own logs from), in :data:`FORMATS` order.
@@ -292,6 +318,8 @@ def detect(path: str | os.PathLike[str]) -> Detected:
           ``"euroc-imu"``: one of its CSV files (by their header);
         - ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz
           qw``, ``#`` comments;
+        - ``"px4-ulog"``: a PX4 ULog (``ULog`` magic); ``"kitti"``: lines of 12 numbers, a 3×4
+          pose ``[R | t]`` whose first R is a rotation (KITTI odometry poses);
         - ``"unknown"``: anything else.
 
     Raises

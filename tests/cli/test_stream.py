@@ -10,11 +10,11 @@ import pytest
 
 import rotframes
 from rotframes.cli import main
-from rotframes.scenarios.base import SLICEABLE_MODULES, all_scenarios, simulate_blocks
+from rotframes.scenarios.base import all_scenarios, simulate_blocks
 
 
 @pytest.mark.parametrize("name", [s.name for s in all_scenarios()
-                                  if s.func.__module__ in SLICEABLE_MODULES])
+                                  if s.sliceable])
 def test_closed_form_blocks_are_slices_of_the_whole_run(name: str) -> None:
     whole = rotframes.simulate(name, steps=1001)
     n, blocks = simulate_blocks(name, steps=1001, block=333)

@@ -126,9 +126,9 @@ def test_blueprint_is_embedded(rrd_spiral_file: Path) -> None:
             origins.update(value or [])
         for value in cols.get("ViewBlueprint:display_name", []):
             names.extend(value or [])
-    assert {"world", "world/Sp", "world/vectors/velocities/natural",
-            "world/vectors/velocities/cross", "world/vectors/accelerations/natural",
-            "world/vectors/accelerations/cross", "split"} <= origins
+    # the 3D views, the scenario's story, one components plot per vector (docs/viewer.md)
+    assert {"world", "world/Sp", "views/story/distances", "views/components/v_S",
+            "views/components/vp_S", "views/components/ap_SpS"} <= origins
     text = " ".join(names)
     assert "a'_S'S" in text and "v'_S" in text  # catalogue labels in the view names
 

@@ -1,9 +1,12 @@
 """``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout for a rotframes log.
 
-A 3D panel that follows S' (``<Sp>_up``) with ``/tf`` and the S' arrows, then plots of the
-natural against the cross velocities and accelerations (1.8.4-6), the (7.6a) split and the
-scalars, with units.  Every message path is built from the file's channels and ``rotframes``
-Metadata record (:func:`message_paths` lists them for checking).
+A 3D panel that follows S' (``<Sp>_up``) with ``/tf`` and the S' arrows, its axes and labels
+sized for the scene; then tabs of plots: the scenario's story, one plot per logged vector (its
+S and S' components), the (7.6a) split as forces, the scalars one unit a plot; at most six
+series a plot, each with its unit, and a y range no smaller than its floor.  The plots are the
+``plots`` of the file's ``rotframes`` Metadata record
+(:func:`rotframes.recorders.views.foxglove_plots`); every message path is built from the
+file's channels and that record (:func:`message_paths` lists them for checking).
 """
 
 from __future__ import annotations
@@ -36,7 +39,8 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     -------
     dict
         ``topics`` (topic -> schema name), ``vectors`` and ``scalars`` (logged names),
-        ``frames`` (``{"S": ..., "Sp": ...}``), ``sizes`` (the 3D views' sizes, m), ``meta``.
+        ``frames`` (``{"S": ..., "Sp": ...}``), ``sizes`` (the 3D views' sizes, m), ``plots``
+        (:func:`rotframes.recorders.views.foxglove_plots`; empty for an older log), ``meta``.
 
     Raises
     ------
@@ -73,29 +77,26 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
             "scalars": json.loads(meta.get("scalars", "[]")),
             "frames": json.loads(meta.get("frames", '{"S": "S", "Sp": "Sp"}')),
             "sizes": json.loads(meta.get("view_sizes", '{"S": 1.0, "Sp": 1.0}')),
+            "plots": json.loads(meta.get("plots", "[]")),
             "meta": json.loads(meta.get("meta", "{}"))}
 
 
-def _series(basis: str, name: str, nature_label: bool = True) -> list[dict[str, Any]]:
-    """The three components of one logged vector as Foxglove plot paths."""
-    q = CATALOGUE[name]
-    tag = f" {q.nature}" if nature_label and q.kind in ("velocity", "acceleration") else ""
-    rgb = views.arrow_rgb(name)
-    shade = [tuple(int(c * f) for c in rgb) for f in (1.0, 0.75, 0.5)]
-    prime = "'" if basis == "Sp" else ""
-    return [{"value": f"{STATE}.{basis}.{name}[{k}]", "enabled": True,
-             "timestampMethod": "receiveTime",
-             "label": f"{q.label} {_AXES[k]}{prime}{tag} [{views.unit(name)}]",
-             "color": "#{:02x}{:02x}{:02x}".format(*shade[k]),
-             "lineSize": 2.0 if q.nature == "natural" else 1.0}
-            for k in range(3)]
+def _path(of: list[Any], scalars: list[str]) -> str | None:
+    """The message path of a plotted field (``["S", name, k]``, ``["scalar", name]``)."""
+    if of[0] == "scalar":
+        return f"{STATE}.scalars[{scalars.index(of[1])}]" if of[1] in scalars else None
+    return f"{STATE}.{of[0]}.{of[1]}[{int(of[2])}]"
 
 
-def _plot(title: str, paths: list[dict[str, Any]]) -> dict[str, Any]:
-    return {"paths": paths, "foxglovePanelTitle": title, "showLegend": True,
-            "legendDisplay": "left", "showPlotValuesInLegend": False, "showXAxisLabels": True,
-            "showYAxisLabels": True, "isSynced": True, "xAxisVal": "timestamp",
-            "sidebarDimension": 260}
+def _plot(title: str, paths: list[dict[str, Any]],
+          y_range: list[float] | None = None) -> dict[str, Any]:
+    cfg = {"paths": paths, "foxglovePanelTitle": title, "showLegend": True,
+           "legendDisplay": "floating", "showPlotValuesInLegend": False,
+           "showXAxisLabels": True, "showYAxisLabels": True, "isSynced": True,
+           "xAxisVal": "timestamp", "sidebarDimension": 240}
+    if y_range is not None:
+        cfg["minYValue"], cfg["maxYValue"] = float(y_range[0]), float(y_range[1])
+    return cfg
 
 
 def _tree(direction: str, items: list[Any]) -> Any:
@@ -106,6 +107,19 @@ def _tree(direction: str, items: list[Any]) -> Any:
     other = "column" if direction == "row" else "row"
     return {"direction": direction, "first": _tree(other, items[:half]),
             "second": _tree(other, items[half:]), "splitPercentage": 100.0 * half / len(items)}
+
+
+def _vector_plots(header: dict[str, Any]) -> list[dict[str, Any]]:
+    """One plot per logged vector, for a log without ``plots`` (written before them)."""
+    out = []
+    for name in header["vectors"]:
+        q = CATALOGUE[name]
+        lines = [{"label": f"{q.label} {c}{p}", "of": [basis, name, k], "width": 2.0,
+                  "color": "#{:02x}{:02x}{:02x}".format(*views.axis_rgb(basis)[k])}
+                 for basis, p in (("S", ""), ("Sp", "'")) for k, c in enumerate("xyz")]
+        out.append({"title": f"{q.label} [{views.unit(name)}]", "tab": "components",
+                    "lines": lines, "range": None})
+    return out
 
 
 def layout_for(header: dict[str, Any]) -> dict[str, Any]:
@@ -122,49 +136,43 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
         A layout (``configById``, ``layout``, ...) as Foxglove imports it, JSON-able.
     """
     logged = set(header["vectors"])
+    scalars = list(header["scalars"])
     frames = header["frames"]
     config: dict[str, Any] = {}
-    plots: list[str] = []
+    tabs: dict[str, list[str]] = {}
 
     def add(panel: str, cfg: dict[str, Any]) -> str:
         pid = f"{panel}!{len(config):04x}"
         config[pid] = cfg
         return pid
 
-    def plot(title: str, basis: str, names: list[str]) -> None:
-        have = [n for n in names if n in logged]
-        if have:
-            plots.append(add("Plot", _plot(title, [p for n in have for p in _series(basis, n)])))
-
-    plot("velocities: v natural vs v_S', v'_S cross — S comps [m/s]", "S",
-         ["v_S", "v_Sp", "vp_S"])
-    plot("velocities: v' natural vs v_S', v'_S cross — S' comps [m/s]", "Sp",
-         ["vp_Sp", "v_Sp", "vp_S"])
-    plot("accelerations: a natural vs a_SS', a_S'S, a_S' cross — S comps [m/s²]", "S",
-         ["a_SS", "a_SSp", "a_SpS", "a_SpSp"])
-    plot("accelerations: a' natural vs a'_S, a'_SS', a'_S'S cross — S' comps [m/s²]", "Sp",
-         ["ap_SpSp", "ap_SS", "ap_SSp", "ap_SpS"])
+    for spec in header.get("plots") or _vector_plots(header):
+        paths = []
+        for line in spec["lines"]:
+            path = _path(line["of"], scalars)
+            if path is None or (line["of"][0] != "scalar" and line["of"][1] not in logged):
+                break
+            paths.append({"value": path, "enabled": True, "timestampMethod": "receiveTime",
+                          "label": line["label"], "color": line["color"],
+                          "lineSize": float(line["width"])})
+        else:
+            tabs.setdefault(spec["tab"], []).append(
+                add("Plot", _plot(spec["title"], paths, spec.get("range"))))
     # (7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S; the middle terms are logged as the
     # fictitious forces (8.1.8), −m times them, so the split is drawn as forces when logged
-    if {"F_euler", "F_coriolis", "F_centrifugal", "F_frame", "F"} <= logged:
-        tabs = []
+    forces = ("F", "F_frame", "F_centrifugal", "F_coriolis", "F_euler")
+    if set(forces) <= logged:
         for k, axis in enumerate(_AXES):
-            paths = [p for n in ("F", "F_frame", "F_centrifugal", "F_coriolis", "F_euler")
-                     for p in _series("S", n)[k:k + 1]]
-            tabs.append({"title": axis, "layout": add("Plot", _plot(
-                f"(7.6a) × m, {axis} (S): m a = m a' − F_Euler − F_cor − F_cf − F_frame; "
-                "F = m a [N]", paths))})
-        plots.append(add("Tab", {"activeTabIdx": 0, "tabs": tabs}))
-    plot("(7.6a): a, a' and the frame's b̈_S — S comps [m/s²]", "S",
-         ["a_SS", "ap_SpSp", "b_SS"])
-    if header["scalars"]:
-        units = views._SCALAR_UNITS
-        paths = [{"value": f"{STATE}.scalars[{k}]", "enabled": True,
-                  "timestampMethod": "receiveTime",
-                  "label": f"{name} [{'rad' if name in views._ANGLES else units.get(name, '1')}]"}
-                 for k, name in enumerate(header["scalars"])]
-        plots.append(add("Plot", _plot(f"{header['meta'].get('scenario', 'run')}: scalars",
-                                       paths)))
+            paths = [{"value": f"{STATE}.S.{n}[{k}]", "enabled": True,
+                      "timestampMethod": "receiveTime",
+                      "label": f"{CATALOGUE[n].label} {axis}",
+                      "color": "#{:02x}{:02x}{:02x}".format(*views.arrow_rgb(n)),
+                      "lineSize": 2.0 if n == "F" else 1.2} for n in forces]
+            tabs.setdefault("(7.6a) as forces", []).append(add("Plot", _plot(
+                f"(7.6a) × m, {axis} (S): F = m a' − F_Euler − F_cor − F_cf − F_frame [N]",
+                paths)))
+    panels = [add("Tab", {"activeTabIdx": 0, "tabs": [
+        {"title": title, "layout": _tree("column", ids)} for title, ids in tabs.items()]})]
     up = f"{frames['Sp']}_up" if TF_STATIC in header["topics"] else frames["Sp"]
     size = float(header.get("sizes", {}).get("Sp", 1.0)) or 1.0
     three_d = add("3D", {
@@ -172,8 +180,12 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
         "cameraState": {"perspective": True, "distance": 3.0 * size, "phi": 60.0,
                         "thetaOffset": 45.0, "target": [0, 0, 0],
                         "targetOffset": [0, 0, 0], "targetOrientation": [0, 0, 0, 1],
-                        "fovy": 45.0, "near": 0.001, "far": 1e9},
-        "scene": {"transforms": {"showLabel": True}, "enableStats": False},
+                        "fovy": 45.0, "near": float(f"{1e-3 * size:.3g}"),
+                        "far": float(f"{1e3 * size:.3g}")},
+        "scene": {"transforms": {"showLabel": True,
+                                 "axisScale": float(f"{views.FOXGLOVE_AXIS * size / 0.154:.3g}"),
+                                 "labelSize": float(f"{views.FOXGLOVE_LABEL * size:.3g}")},
+                  "enableStats": False},
         "transforms": {f"frame:{frames['S']}": {"visible": False}},
         "topics": {ARROWS_Sp: {"visible": True}, ARROWS_S: {"visible": False},
                    TF: {"visible": True}},
@@ -185,7 +197,7 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
     return {"configById": config, "globalVariables": {}, "userNodes": {},
             "playbackConfig": {"speed": 1.0},
             "layout": {"direction": "row", "first": three_d,
-                       "second": _tree("column", plots), "splitPercentage": 40.0}}
+                       "second": panels[0], "splitPercentage": 40.0}}
 
 
 def message_paths(layout: dict[str, Any]) -> list[str]:

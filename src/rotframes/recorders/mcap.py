@@ -187,7 +187,8 @@ def arrow_specs(run: Run, view: str = "S",
         k = factors.get(name, 1.0)
         label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
         specs.append(Arrow(name, origin if origin in logged else None,
-                           (rgb[0] / 255, rgb[1] / 255, rgb[2] / 255, 1.0), k, label))
+                           (rgb[0] / 255, rgb[1] / 255, rgb[2] / 255, 1.0), k, label,
+                           views.FOXGLOVE_SHAFT * scales[view].size))
     return specs
 
 
@@ -301,12 +302,14 @@ def _check_times(t: np.ndarray, path: Path) -> None:
 def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
               sizes: dict[str, float] | None = None) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
+    few = views._few(run.n)
     if sizes is None:
-        sizes = {k: v.size for k, v in views.view_scales(run, views._few(run.n)).items()}
+        sizes = {k: v.size for k, v in views.view_scales(run, few).items()}
     md = {
         "frames": json.dumps({"S": frames[0], "Sp": frames[1]}),
         "view_coordinates": json.dumps(views.coordinates(run)),
         "view_sizes": json.dumps(sizes),
+        "plots": json.dumps(views.foxglove_plots(run, few), allow_nan=False),
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": __version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
@@ -380,7 +383,7 @@ class McapStreamWriter:
                                        ("Sp", ARROWS_Sp_TOPIC, self.frames[1]))}
         self._scene_ch = self._scene_chs["S"]
         static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
-        writer.add_metadata(METADATA_NAME, _metadata(run, self._steps_hint, self.frames,
+        writer.add_metadata(METADATA_NAME, _metadata(head, self._steps_hint, self.frames,
                                                      {k: v.size for k, v in scales.items()}))
         t0 = int(ns_from_seconds(run.t[:1])[0])
         up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(

@@ -124,7 +124,8 @@ class Arrow:
     """One arrow of the 3D scene.
 
     Quantity, origin quantity (None = the frame's origin), colour, display scale, label (the
-    quantity's label and the display factor).
+    quantity's label and the display factor), shaft diameter (m; the head is 3 times as wide,
+    so an arrow is as thick on a 750 m tether as on a 0.25 m dipole, relative to its view).
     """
 
     name: str
@@ -132,6 +133,7 @@ class Arrow:
     color: tuple[float, float, float, float]
     scale: float
     label: str = ""
+    shaft: float = 0.02
 
 
 def arrow_orientation(u: Array) -> Array:
@@ -190,7 +192,8 @@ def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
         pose = Pieces(n).message(1, _vector3(origin)).message(2, _quaternion(
             arrow_orientation(vec)))
         prim = Pieces(n).message(1, pose).double(2, 0.8 * length)
-        prim.double(3, np.full(n, 0.02)).double(4, 0.2 * length).double(5, np.full(n, 0.06))
+        prim.double(3, np.full(n, arrow.shaft)).double(4, 0.2 * length)
+        prim.double(5, np.full(n, 3.0 * arrow.shaft))
         prim.message(6, color)
         label = arrow.label or arrow.name
         tip = Pieces(n).message(1, _vector3(origin + vec)).message(

@@ -313,6 +313,10 @@ class _Writer:
         self.scales = views.view_scales(head, few)
         self.plan = views.story_series(head, few)
         self.tops = [(top.frame, top.entity, top.color) for top in views.top_views(head, few)]
+        # the arrows the 3D views show get their label at their tip (a point), the others
+        # keep Rerun's own label
+        self.tipped = {"S": set(views.shown_arrows(head, "S")),
+                       "Sp": set(views.shown_arrows(head, "Sp"))}
         self.series_state: dict[str, object] = {}
         self.hints = head.meta.get("view") or {}
         self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
@@ -410,15 +414,38 @@ class _Writer:
             for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
                 k = self.scales[frame].arrows[name]
                 label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
+                tipped = name in self.tipped[frame]
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
+                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=not tipped,
                     radii=[-views.ARROW_RADIUS_UI]))
+                if not tipped:
+                    continue
+                # the label at the arrow's tip, so that labels of arrows from one origin
+                # do not pile up there
+                self.static(f"{base}/{name}/tip", rr.Points3D.from_fields(
+                    colors=[views.arrow_rgb(name)], labels=[label], show_labels=True,
+                    radii=[-views.TIP_RADIUS_UI]))
         for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
             self.static(point, rr.Points3D.from_fields(colors=[rgb],
                                                        radii=[-views.POINT_RADIUS_UI]))
         if self.hints.get("string"):
             self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
                 colors=[(200, 200, 200)], radii=[-views.PATH_RADIUS_UI]))
+        if self.hints.get("rod"):
+            self.static(f"{L.frame_Sp}/rod", rr.LineStrips3D.from_fields(
+                colors=[(200, 200, 200)], radii=[-views.AXIS_RADIUS_UI]))
+            self.static(f"{L.frame_Sp}/rod/ends", rr.Points3D.from_fields(
+                colors=[(255, 90, 60), (60, 150, 255)], labels=["+", "−"], show_labels=True,
+                radii=[-views.POINT_RADIUS_UI]))
+        field_hint = self.hints.get("field")
+        if field_hint:
+            u = np.asarray(field_hint.get("direction", (0.0, 0.0, 1.0)), dtype=np.float64)
+            u = u / (np.linalg.norm(u) or 1.0)
+            self.static(f"{L.world}/field", rr.Arrows3D(
+                vectors=[0.8 * self.scales["S"].size * u],
+                origins=[-0.4 * self.scales["S"].size * u], colors=[(255, 255, 120)],
+                labels=[f"{field_hint.get('label', 'field')} (uniform)"], show_labels=True,
+                radii=[-views.AXIS_RADIUS_UI]))
         globe = self.hints.get("globe")
         if globe:
             radius = float(globe.get("radius", 0.0))
@@ -511,6 +538,13 @@ class _Writer:
                 strips = np.stack([zeros, rp_Sp], axis=1).astype(np.float32)
                 self.send(f"{L.frame_Sp}/string", idx, rr.LineStrips3D.columns(
                     strips=list(strips)).partition([1] * d.size))
+            if self.hints.get("rod"):  # a dumbbell: the rod from the −q end −r' to r'
+                strips = np.stack([-rp_Sp, rp_Sp], axis=1).astype(np.float32)
+                self.send(f"{L.frame_Sp}/rod", idx, rr.LineStrips3D.columns(
+                    strips=list(strips)).partition([1] * d.size))
+                ends = np.stack([rp_Sp, -rp_Sp], axis=1).reshape(-1, 3)
+                self.send(f"{L.frame_Sp}/rod/ends", idx, rr.Points3D.columns(
+                    positions=ends).partition([2] * d.size))
         for name in self.names:
             where = _arrow_start(name)
             k_S, k_Sp = self.scales["S"].arrows[name], self.scales["Sp"].arrows[name]
@@ -518,6 +552,12 @@ class _Writer:
                 vectors=k_S * vec[name][d], origins=start_S[where]))
             self.send(f"{L.arrows_Sp}/{name}", idx, rr.Arrows3D.columns(
                 vectors=k_Sp * Sp[name][d], origins=start_Sp[where]))
+            if name in self.tipped["S"]:
+                self.send(f"{L.arrows_S}/{name}/tip", idx, rr.Points3D.columns(
+                    positions=start_S[where] + k_S * vec[name][d]))
+            if name in self.tipped["Sp"]:
+                self.send(f"{L.arrows_Sp}/{name}/tip", idx, rr.Points3D.columns(
+                    positions=start_Sp[where] + k_Sp * Sp[name][d]))
         if series:
             for s, values in zip(self.plan, views.story_values(run, d, self.plan,
                                                                 self.series_state),

@@ -18,7 +18,7 @@ import numpy as np
 from rotframes.kinematics import Array, acceleration_split
 from rotframes.run import Run
 from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, VELOCITIES
-from rotframes.schemas.rrd import LAYOUT, SPLIT_TERMS, group_columns
+from rotframes.schemas.rrd import LAYOUT, SPLIT_TERMS
 
 __all__ = [
     "ARROW_FRACTION",
@@ -58,6 +58,8 @@ ARROW_RADIUS_UI = 1.5
 POINT_RADIUS_UI = 5.0
 PATH_RADIUS_UI = 1.0
 AXIS_RADIUS_UI = 1.2
+#: The invisible point at an arrow's tip that carries its label.
+TIP_RADIUS_UI = 0.5
 
 #: Frame conventions -> the name of the Rerun view coordinates (``rr.ViewCoordinates.<name>``),
 #: the up direction of the frame and its axis labels.
@@ -344,12 +346,28 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
 
 
 # -- story series --------------------------------------------------------------------------------
+#: Least displayed range of a plot, as a fraction of the physical scale of what it shows (the
+#: largest size of its family, or of its own values): a quantity that varies less than this is
+#: drawn as constant (docs/viewer.md, "Ranges").
+FLOOR_FRACTION = 1e-3
+#: Least displayed range of a difference or a relative drift, as a fraction of the size of what
+#: is compared: float64 round-off (1e-16) stays flat, an integrator's 1e-10 shows.
+ROUNDOFF = 1e-12
+#: Most series in one plot.
+MAX_SERIES = 6
+#: A size below this fraction of the largest of its family is zero to round-off (it joins the
+#: last plot instead of getting a plot of its own).
+NEGLIGIBLE = 1e-9
+
+
 @dataclass(frozen=True)
 class Series:
     """One plot's series.
 
-    Entity path, title (with the unit), one name, colour and width per component, and the (M, k)
-    values at the display samples.
+    Entity path, title (with the unit), one name, colour and width per component, the (M, k)
+    values at the display samples, the display ``unit``, the plot's ``floor`` (least displayed
+    range, in the unit) and its ``tab`` (``story``, ``sizes``, ``scalars`` or a components
+    family).
     """
 
     path: str
@@ -358,18 +376,55 @@ class Series:
     colors: list[tuple[int, int, int]]
     widths: list[float]
     values: Array
+    unit: str = ""
+    floor: float = 0.0
+    tab: str = "sizes"
+
+    def display_range(self) -> tuple[float, float] | None:
+        """The y range the plot is given, or None for the viewer's own (the data's span).
+
+        Returns
+        -------
+        tuple of 2 float or None
+            When the values span less than :attr:`floor`: a range of height ``floor`` centred
+            on them (a constant is drawn flat, mid-plot); otherwise None.
+        """
+        return display_range(self.values, self.floor)
 
 
-_ANGLES = {"theta", "phi", "psi", "azimuth", "pitch", "roll", "lambda_axis", "delta"}
-_SCALAR_UNITS = {
-    "phi_dot": "rad/s", "theta_dot": "rad/s", "psi_dot": "rad/s", "orbit_rate": "rad/s",
-    "tension": "N", "tension_linear": "N", "f1": "N", "f2": "N",
-    "energy": "J", "E": "J", "T": "J", "jacobi": "J",
-    "east": "m", "north": "m", "height": "m", "east_estimate": "m", "r_cog": "m",
-    "dr_cog": "m", "cms_accel_defect": "m/s²",
-}
-_GROUP_TITLE = {"deg": "angles", "rad/s": "angular rates", "N": "tension and forces",
-                "J": "energy", "m": "lengths", "m/s²": "accelerations", "": "scalars"}
+def display_range(values: Array, floor: float) -> tuple[float, float] | None:
+    """A y range at least ``floor`` tall around ``values``, or None if they span that already.
+
+    Parameters
+    ----------
+    values : array of float64
+        The plot's values (any shape; non-finite ignored).
+    floor : float
+        Least displayed range, in the values' unit (> 0).
+
+    Returns
+    -------
+    tuple of 2 float or None
+        ``(mid − floor/2, mid + floor/2)`` about the middle of the values when they span less
+        than ``floor``, else None.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    if not v.size or not floor > 0:
+        return None
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo >= floor:
+        return None
+    mid = 0.5 * (lo + hi)
+    return (mid - 0.5 * floor, mid + 0.5 * floor)
+
+
+def _scale(values: Array) -> float:
+    """Largest finite |value| (1 if none is nonzero): a plot's own physical scale."""
+    v = np.abs(np.asarray(values, dtype=np.float64))
+    v = v[np.isfinite(v)]
+    m = float(v.max()) if v.size else 0.0
+    return m if m > 0 else 1.0
 
 
 def _mag(v: Array) -> Array:
@@ -409,94 +464,241 @@ def _swing_plane(rp: Array, t: Array, period: float) -> Array:
     return 0.5 * psi2
 
 
-def _scenario_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
-                     ) -> list[Series]:
-    """The scenario's own story plots.
+def _display(run: Run) -> dict[str, Any]:
+    """The scenario's display declaration, ``meta["view"]`` (docs/viewer.md)."""
+    return run.meta.get("view") or {}
 
-    The scenario's own story plots (beyond its scalars, which :func:`story_series` plots grouped
-    by unit). ``state``: carried from block to block by a streaming writer (the swing plane's
-    unwrapping and its starting azimuth).
+
+def _applies(run: Run, when: str) -> bool:
+    """``when`` is ``""`` or ``"PARAM=VALUE"`` of the run's parameters."""
+    if not when:
+        return True
+    key, _, value = when.partition("=")
+    return str((run.meta.get("params") or {}).get(key)) == value
+
+
+def _continue(values: Array, state: dict[str, Any] | None, key: str, period: float) -> Array:
+    """Shift an unwrapped angle by whole periods to continue the previous block's."""
+    if state is not None and len(values):
+        last = state.get(key)
+        if last is not None:
+            values = values + period * round((last - float(values[0])) / period)
+        state[key] = float(values[-1])
+    return values
+
+
+def angle_shown(values: Array, kind: str | None, state: dict[str, Any] | None = None,
+                key: str = "") -> Array:
+    """An angle series as the viewers show it, rad.
+
+    Parameters
+    ----------
+    values : (M,) float64
+        The angle, rad.
+    kind : str or None
+        ``spin``: wrapped to [−π, π); ``azimuth``: unwrapped; ``axial``: the direction of a
+        line, unwrapped mod π; None: as it is.
+    state : dict, optional
+        Carried from block to block (the unwrapping continues across them).
+    key : str
+        This series' key in ``state``.
+
+    Returns
+    -------
+    (M,) float64
     """
-    meta, name = run.meta, str(run.meta.get("scenario", ""))
+    v = np.asarray(values, dtype=np.float64)
+    if kind == "spin":
+        return (v + math.pi) % (2.0 * math.pi) - math.pi
+    if kind == "azimuth":
+        return _continue(np.unwrap(v), state, key, 2.0 * math.pi)
+    if kind == "axial":
+        return _continue(0.5 * np.unwrap(2.0 * v), state, key, math.pi)
+    return v
+
+
+def _vector(run: Run, frame: str, name: str, idx: np.ndarray) -> Array | None:
+    """(M, 3) a logged vector in S or S' components at ``idx`` (``e3``: row 3 of R)."""
+    if name == "e3":
+        e3 = run.R[idx, 2, :]
+        return e3 if frame == "S" else np.tile([0.0, 0.0, 1.0], (len(idx), 1))
+    if name not in run:
+        return None
+    return run[name][idx] if frame == "S" else run.in_Sp(name)[idx]
+
+
+def _source(run: Run, idx: np.ndarray, of: str, state: dict[str, Any] | None, key: str
+            ) -> Array | None:
+    """(M,) the values of one declared line (:class:`rotframes.scenarios.base.Line`), SI."""
+    kind, _, rest = of.partition(":")
+    if kind == "scalar":
+        if rest not in run.scalars:
+            return None
+        return angle_shown(run.scalars[rest][idx], _display(run).get("angles", {}).get(rest),
+                           state, key)
+    if kind in ("S", "Sp"):
+        name, _, comp = rest.partition(":")
+        v = _vector(run, kind, name, idx)
+        if v is None:
+            return None
+        return _mag(v) if comp == "norm" else v[:, int(comp)]
+    if kind in ("polar", "azimuth"):
+        frame, _, name = rest.partition(":")
+        v = _vector(run, frame, name, idx)
+        if v is None:
+            return None
+        if kind == "polar":
+            return np.arccos(np.clip(v[:, 2] / np.maximum(_mag(v), 1e-300), -1.0, 1.0))
+        return _continue(np.unwrap(np.arctan2(v[:, 1], v[:, 0])), state, key, 2.0 * math.pi)
+    if of == "swing_plane" and "rp" in run:
+        full = _swing_plane(run.in_Sp("rp"), run.t,
+                            float(run.meta.get("swing_period") or 1.0))
+        if state is not None and len(full):  # continue the unwrapping (a line: mod π)
+            if key in state:
+                full = full + math.pi * round((state[key] - full[0]) / math.pi)
+            state[key] = float(full[-1])
+        return full[idx]
+    return None
+
+
+_PREFIX = {-18: "a", -15: "f", -12: "p", -9: "n", -6: "µ", -3: "m", 0: "", 3: "k", 6: "M",
+           9: "G"}
+
+
+def scaled_unit(size: float, unit_: str) -> tuple[float, str]:
+    """A unit in which ``size`` reads as 1 to 1000 (a plot's tick labels stay short).
+
+    Parameters
+    ----------
+    size : float
+        The largest |value|, in ``unit_``.
+    unit_ : str
+        ``"N"``, ``"m"``, ``"deg"``, ...
+
+    Returns
+    -------
+    tuple of (float, str)
+        The factor k (values are divided by it) and the unit's name: an SI prefix
+        (``"fN"``, k = 1e-15) for an SI unit, ``"1e-6 deg"`` for the others.
+    """
+    if not (size > 0 and math.isfinite(size)):
+        return 1.0, unit_
+    exp = 3 * math.floor(math.log10(size) / 3)
+    exp = max(-18, min(9, exp))
+    if exp == 0:
+        return 1.0, unit_
+    k = 10.0**exp
+    if unit_ in ("m", "N", "J", "m/s", "m/s²", "s"):
+        return k, f"{_PREFIX[exp]}{unit_}"
+    return k, f"1e{exp} {unit_}".strip()
+
+
+def _story_plots(run: Run, idx: np.ndarray, state: dict[str, Any] | None) -> list[Series]:
+    """The scenario's declared story plots, and the difference plot of each comparison."""
+    meta = run.meta
     t = run.t[idx]
     out: list[Series] = []
-    if name == "foucault" and "rp" in run:
-        rp = run.in_Sp("rp")
-        period = float(meta.get("swing_period") or 1.0)
-        full = _swing_plane(rp, run.t, period)
-        if state is not None:
-            if "psi_last" in state:  # continue the unwrapping (the plane is a line: mod π)
-                full = full + math.pi * round((state["psi_last"] - full[0]) / math.pi)
-            if len(full):
-                state["psi_last"] = float(full[-1])
-        psi = full[idx]
-        rate = float(meta.get("foucault_rate") or 0.0)
-        psi0, t0 = (float(psi[0]), float(t[0])) if len(idx) else (0.0, 0.0)
-        if state is not None:
-            psi0, t0 = state.setdefault("psi0_t0", (psi0, t0))
-        expected = psi0 + rate * (t - t0)
-        out.append(Series(
-            f"{_ROOT}/story/swing_plane", "swing-plane azimuth [deg] vs ω sin(latitude) t",
-            ["azimuth of the swing plane (N→E)", "ψ0 + ω sin(latitude) t"],
-            [(255, 150, 40), (60, 150, 255)], [2.5, 1.5], np.degrees(np.stack([psi, expected], 1))))
-    if name == "earth-surface" and "east" in run.scalars and "east_estimate" in run.scalars:
-        out.append(Series(
-            f"{_ROOT}/story/deflection", "eastward deflection [m] vs ω g t³ cos(latitude)/3",
-            ["east of the drop point", "ω g t³ cos(latitude)/3 (8.5.7)"],
-            [(255, 150, 40), (60, 150, 255)], [2.5, 1.5],
-            np.stack([run.scalars["east"][idx], run.scalars["east_estimate"][idx]], 1)))
-    if name == "heavy-top" and "theta" in run.scalars:
-        out.append(Series(
-            f"{_ROOT}/story/nutation", "nutation: tilt θ of the symmetry axis [deg]",
-            ["θ (nutation)"], [(255, 150, 40)], [2.0],
-            np.degrees(run.scalars["theta"][idx])[:, None]))
-    if name == "dumbbell-satellite" and "pitch" in run.scalars:
-        out.append(Series(
-            f"{_ROOT}/story/libration", "libration angles of the dumbbell [deg]",
-            ["pitch (in the orbit plane)", "roll (toward the orbit normal)"],
-            [(255, 150, 40), (60, 150, 255)], [2.0, 2.0],
-            np.degrees(np.stack([run.scalars["pitch"][idx], run.scalars["roll"][idx]], 1))))
-    sc = run.scalars
-    if name == "simple-pendulum" and "theta" in sc:
-        out.append(Series(f"{_ROOT}/story/swing", "swing angle θ from straight down [deg]",
-                          ["θ"], [(255, 150, 40)], [2.0], np.degrees(sc["theta"][idx])[:, None]))
-    if name == "tethered-pair" and "tension" in sc and "tension_linear" in sc:
-        out.append(Series(
-            f"{_ROOT}/story/tension", "tether tension: exact vs 3mω²Δr (8.6) [N]",
-            ["tension", "3 m ω² Δr"], [(255, 150, 40), (60, 150, 255)], [2.5, 1.5],
-            np.stack([sc["tension"][idx], sc["tension_linear"][idx]], 1)))
-    if name == "dumbbell-cog" and "dr_cog" in sc:
-        out.append(Series(
-            f"{_ROOT}/story/cog", "centre of gravity beyond the centre of mass: r_cog − b0 [m]",
-            ["r_cog − b0"], [(255, 150, 40)], [2.0], sc["dr_cog"][idx][:, None]))
-    if {"phi", "theta", "psi"} <= set(sc) and meta.get("angular_momentum") != "I omega":
-        out.append(Series(
-            f"{_ROOT}/story/euler", "Euler angles φ, θ, ψ of S' (zxz) [deg]", ["φ", "θ", "ψ"],
-            [(255, 150, 40), (60, 150, 255), (80, 220, 120)], [2.0] * 3,
-            np.degrees(np.stack([sc["phi"][idx], sc["theta"][idx], sc["psi"][idx]], 1))))
-    if meta.get("angular_momentum") == "I omega" and "omega" in run:
-        w = run.in_Sp("omega")[idx]
-        out.append(Series(
-            f"{_ROOT}/story/omega_body", "ω in the body frame S' [rad/s] (polhode)",
-            [f"ω {c}'" for c in "xyz"], axis_rgb("Sp"), [2.0] * 3, w))
+    for spec in _display(run).get("story", []):
+        if not _applies(run, spec.get("when", "")) or not len(idx):
+            continue
+        key, unit_ = spec["key"], spec["unit"]
+        lines: list[Array] = []
+        for j, (_label, of, _width) in enumerate(spec["lines"]):
+            if of.startswith("rate:"):
+                rate = meta.get(of[5:])
+                if not isinstance(rate, (int, float)) or not lines:
+                    break
+                v0, t0 = float(lines[0][0]), float(t[0])
+                if state is not None:
+                    v0, t0 = state.setdefault(f"{key}/rate", (v0, t0))
+                lines.append(v0 + float(rate) * (t - t0))
+                continue
+            v = _source(run, idx, of, state, f"{key}/{j}")
+            if v is None:
+                break
+            lines.append(np.asarray(v, dtype=np.float64))
+        if len(lines) != len(spec["lines"]):
+            continue
+        values = np.stack(lines, axis=1)
+        if unit_ == "deg":
+            values = np.degrees(values)
+        names = [ln[0] for ln in spec["lines"]]
+        floor = float(spec.get("floor") or 0.0) or FLOOR_FRACTION * _scale(values)
+        out.append(Series(f"{_ROOT}/story/{key}", f"{spec['title']} [{unit_}]", names,
+                          [_palette(k) for k in range(len(names))],
+                          [float(ln[2]) for ln in spec["lines"]], values, unit_, floor,
+                          "story"))
+        if spec.get("compare") and values.shape[1] >= 2:
+            diff = values[:, 0] - values[:, 1]
+            worst = float(np.nanmax(np.abs(diff))) if diff.size else 0.0
+            k, shown = scaled_unit(worst, unit_)
+            if state is not None:  # the unit of the plot, once
+                k, shown = state.setdefault(f"{key}/diff_unit", (k, shown))
+            out.append(Series(
+                f"{_ROOT}/story/{key}_diff",
+                f"difference: {names[0]} minus ({names[1]}), at most {worst:.2g} {unit_} "
+                f"[{shown}]",
+                ["difference"], [(235, 235, 235)], [2.0], diff[:, None] / k, shown,
+                ROUNDOFF * _scale(values) / k, "story"))
     return out
 
 
-def _scalar_groups(run: Run, idx: np.ndarray) -> list[Series]:
-    """The run's scalars, one plot per unit (angles in degrees)."""
-    groups: dict[str, list[str]] = {}
+#: Titles of the scalar plots, by unit.
+_GROUP_TITLE = {"deg": "angles", "rad/s": "angular rates", "N": "forces", "J": "energy",
+                "m": "lengths", "m/s²": "accelerations", "1": "scalars"}
+_KIND_TITLE = {"spin": "spin angles (wrapped)", "azimuth": "azimuths (unwrapped)",
+               "axial": "line directions (unwrapped mod 180°)"}
+
+
+def _scalar_groups(run: Run, idx: np.ndarray, state: dict[str, Any] | None) -> list[Series]:
+    """The run's scalars: conserved ones as their relative drift, the others one plot per
+    unit and angle kind, split by size and at most :data:`MAX_SERIES` a plot."""
+    view = _display(run)
+    units, angles = view.get("units", {}), view.get("angles", {})
+    conserved = [n for n in view.get("conserved", []) if n in run.scalars]
+    out: list[Series] = []
+    for name in conserved:
+        v = np.asarray(run.scalars[name][idx], dtype=np.float64)
+        if not v.size:
+            continue
+        x0 = float(v[0])
+        if state is not None:
+            x0 = state.setdefault(f"drift/{name}", x0)
+        ref = abs(x0) if x0 != 0 else _scale(v)
+        drift = (v - x0) / ref
+        worst = float(np.nanmax(np.abs(drift)))
+        u = units.get(name, "1")
+        out.append(Series(
+            f"{_SCALARS}/drift/{name}",
+            f"{name} (conserved): relative drift ({name} − {name}0)/|{name}0|, {name}0 = "
+            f"{x0:.7g} {u}, largest {worst:.1e} [1]",
+            [f"Δ{name}/|{name}0|"], [_palette(0)], [2.0], drift[:, None], "1", ROUNDOFF,
+            "scalars"))
+    groups: dict[tuple[str, str], list[str]] = {}
     for name in run.scalars:
-        u = "deg" if name in _ANGLES else _SCALAR_UNITS.get(name, "")
-        groups.setdefault(u, []).append(name)
-    out = []
-    for u, names in groups.items():
-        vals = np.stack([run.scalars[n][idx] for n in names], axis=1).astype(np.float64)
+        if name in conserved:
+            continue
+        u = units.get(name, "1")
+        kind = angles.get(name, "") if u == "rad" else ""
+        groups.setdefault(("deg" if u == "rad" else u, kind), []).append(name)
+    for (u, kind), names in groups.items():
+        vals = {n: np.asarray(angle_shown(run.scalars[n][idx], kind or None, state,
+                                          f"scalar/{n}"), dtype=np.float64) for n in names}
         if u == "deg":
-            vals = np.degrees(vals)
-        title = f"{_GROUP_TITLE.get(u, 'scalars')} [{u or '1'}]"
-        key = (u or "other").replace("/", "_per_").replace("²", "2")
-        out.append(Series(f"{_SCALARS}/{key}", title, names,
-                          [_palette(k) for k in range(len(names))], [2.0] * len(names), vals))
+            vals = {n: np.degrees(v) for n, v in vals.items()}
+        sizes = {n: float(np.nanmax(np.abs(v))) if v.size else 0.0 for n, v in vals.items()}
+        base = _KIND_TITLE.get(kind) or _GROUP_TITLE.get(u, "scalars")
+        key = (u + (f"_{kind}" if kind else "")).replace("/", "_per_").replace("²", "2")
+        chunks = [g[i:i + MAX_SERIES] for g in scale_groups(sizes)
+                  for i in range(0, len(g), MAX_SERIES)]
+        for k, group in enumerate(chunks):
+            group.sort(key=names.index)
+            values = np.stack([vals[n] for n in group], axis=1)
+            out.append(Series(
+                f"{_SCALARS}/{key}" + (f"/{k}" if len(chunks) > 1 else ""),
+                f"{base}: {', '.join(group)} [{u}]", group,
+                [_palette(names.index(n)) for n in group], [2.0] * len(group), values, u,
+                FLOOR_FRACTION * _scale(values), "scalars"))
     return out
 
 
@@ -523,9 +725,12 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO, most: i
     list of list of str
         Groups, largest first, sizes descending within each; within a group the largest is
         at most ``ratio`` times the smallest nonzero one (but in the last of ``most``);
-        series of size 0 join the last.
+        series of size 0, or below :data:`NEGLIGIBLE` times the largest (zero to
+        round-off), join the last.
     """
-    nonzero = sorted((n for n in sizes if sizes[n] > 0), key=lambda n: -sizes[n])
+    top = max([s for s in sizes.values() if s > 0] or [0.0])
+    nonzero = sorted((n for n in sizes if sizes[n] > NEGLIGIBLE * top and sizes[n] > 0),
+                     key=lambda n: -sizes[n])
     groups: list[list[str]] = []
     for n in nonzero:
         if groups and sizes[groups[-1][0]] <= ratio * sizes[n]:
@@ -534,7 +739,7 @@ def scale_groups(sizes: Mapping[str, float], ratio: float = SCALE_RATIO, most: i
             groups.append([n])
     if len(groups) > most:  # beyond the second plot: the negligible ones, shown with it
         groups[most - 1:] = [[n for g in groups[most - 1:] for n in g]]
-    zeros = [n for n in sizes if not sizes[n] > 0]
+    zeros = [n for n in sizes if n not in nonzero]
     if zeros:
         (groups[-1] if groups else groups.append([]) or groups[-1]).extend(zeros)
     return groups
@@ -546,12 +751,18 @@ def _mag_label(name: str) -> str:
 
 def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: str,
                 unit_: str) -> list[Series]:
-    """Sizes of ``names`` (natural thick, cross thin), one plot per scale group."""
+    """Sizes of ``names`` (natural thick, cross thin), one plot per scale group.
+
+    Each plot's floor is :data:`FLOOR_FRACTION` of the largest size of the whole family, so a
+    size that is zero to round-off is drawn as zero, not as noise.
+    """
     logged = [n for n in names if n in run]
     if not logged:
         return []
     mags = {n: _mag(run[n][idx]) for n in logged}
-    groups = scale_groups({n: float(np.nanmax(m)) if len(m) else 0.0 for n, m in mags.items()})
+    sizes = {n: float(np.nanmax(m)) if len(m) else 0.0 for n, m in mags.items()}
+    floor = FLOOR_FRACTION * (max(sizes.values()) or 1.0)
+    groups = scale_groups(sizes)
     out = []
     for k, group in enumerate(groups):
         group.sort(key=logged.index)
@@ -561,7 +772,7 @@ def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: s
             [_mag_label(n) for n in group],
             [arrow_rgb(n) for n in group],
             [2.5 if CATALOGUE[n].nature == "natural" or n == "F" else 1.2 for n in group],
-            np.stack([mags[n] for n in group], axis=1)))
+            np.stack([mags[n] for n in group], axis=1), unit_, floor, "sizes"))
     return out
 
 
@@ -596,9 +807,41 @@ def split_terms(vectors: Mapping[str, Array], sl: slice | np.ndarray = slice(Non
                                  vectors["rp"][sl], vectors["vp_Sp"][sl], vectors["b_SS"][sl])}
 
 
+#: The components tabs: one plot per vector (its S and S' components, 6 series, one unit).
+COMPONENT_TABS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("velocities", (*VELOCITIES, "b_S", "b_Sp")),
+    ("accelerations", (*ACCELERATIONS, "b_SS", "b_SSp", "b_SpS", "b_SpSp")),
+    ("positions and frame", ("r", "rp", "b", "omega", "omega_dot")),
+    ("L and forces", ("L", "Lp", *FORCES)),
+)
+
+
+def _components(run: Run, idx: np.ndarray) -> list[Series]:
+    """Each logged vector's S components x y z and S' components x' y' z', one plot each.
+
+    A vector that is exactly zero at every sample gets no plot.  A plot's floor is
+    :data:`FLOOR_FRACTION` of the largest size of the vectors of its tab in its unit.
+    """
+    out = []
+    for tab, names in COMPONENT_TABS:
+        logged = [n for n in names if n in run and bool(np.any(run[n][idx]))]
+        sizes = {n: _scale(_mag(run[n][idx])) for n in logged}
+        for name in logged:
+            v_S, v_Sp = run[name][idx], run.in_Sp(name)[idx]
+            label, u = CATALOGUE[name].label, unit(name)
+            family = max(sizes[n] for n in logged if unit(n) == u)
+            out.append(Series(
+                f"{_ROOT}/components/{name}",
+                f"{label}: S components x y z (solid), S' components x' y' z' (thin) [{u}]",
+                ["x", "y", "z", "x'", "y'", "z'"], [*axis_rgb("S"), *axis_rgb("Sp")],
+                [2.0, 2.0, 2.0, 1.2, 1.2, 1.2], np.concatenate([v_S, v_Sp], axis=1), u,
+                FLOOR_FRACTION * family, tab))
+    return out
+
+
 def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
                  ) -> list[Series]:
-    """Every plot series the blueprint shows beyond the logged components.
+    """Every plot series the blueprint shows.
 
     Parameters
     ----------
@@ -606,16 +849,21 @@ def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
         The run.
     idx : (M,) int array
         The display samples the series are taken at.
+    state : dict, optional
+        Carried from block to block by a streaming writer (unwrapped angles, the start of a
+        rate line, the first value of a conserved quantity).
 
     Returns
     -------
     list of Series
-        The scenario's story plot, the sizes of the four velocities (1.8.4) and of the eight
+        The scenario's declared story plots (``meta["view"]["story"]``) and the difference of
+        each comparison; the sizes of the four velocities (1.8.4) and of the eight
         accelerations (1.8.5-6) natural against cross (one plot per differentiated vector), of
-        the forces (8.1.8) and of the terms of (7.6a), each split by :func:`scale_groups`, and
-        the run's scalars grouped by unit (angles in degrees); values (M, k) float64.
+        the forces (8.1.8) and of the terms of (7.6a), each split by :func:`scale_groups`;
+        the run's scalars (:func:`_scalar_groups`); each logged vector's components.  Values
+        (M, k) float64.
     """
-    out = _scenario_series(run, idx, state)
+    out = _story_plots(run, idx, state)
     # natural against cross, one plot per differentiated vector (four series at most):
     # r: v = ∂S r vs v_S' = ∂S' r, a = ∂S∂S r vs a_SS', a_S'S, a_S'; r': the primed ones
     for path, title, unit_, names in (
@@ -632,7 +880,9 @@ def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
     terms = split_terms(run.vectors, idx)
     if terms is not None:
         mags = {k: _mag(terms[k]) for k, _ in SPLIT_TERMS}
-        groups = scale_groups({k: float(m.max()) if len(m) else 0.0 for k, m in mags.items()})
+        sizes = {k: float(m.max()) if len(m) else 0.0 for k, m in mags.items()}
+        floor = FLOOR_FRACTION * (max(sizes.values()) or 1.0)
+        groups = scale_groups(sizes)
         order = [k for k, _ in SPLIT_TERMS]
         labels = dict(SPLIT_TERMS)
         for g, group in enumerate(groups):
@@ -643,8 +893,8 @@ def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
                 f"(7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S: sizes{suffix} [m/s²]",
                 [f"|{labels[k]}|" for k in group], [_SPLIT_RGB[order.index(k)] for k in group],
                 [2.5 if k in ("a", "ap") else 1.5 for k in group],
-                np.stack([mags[k] for k in group], axis=1)))
-    return out + _scalar_groups(run, idx)
+                np.stack([mags[k] for k in group], axis=1), "m/s²", floor, "sizes"))
+    return out + _scalar_groups(run, idx, state) + _components(run, idx)
 
 
 def _base(path: str) -> str:
@@ -680,7 +930,9 @@ def story_values(run: Run, idx: np.ndarray, plan: list[Series],
     for s in story_series(run, idx, state):
         for j, name in enumerate(s.names):
             columns[(_base(s.path), name)] = s.values[:, j]
-    return [np.stack([columns[(_base(s.path), n)] for n in s.names], axis=1) for s in plan]
+    nan = np.full(len(idx), np.nan)
+    return [np.stack([columns.get((_base(s.path), n), nan) for n in s.names], axis=1)
+            for s in plan]
 
 
 # -- top views ----------------------------------------------------------------------------------
@@ -712,8 +964,12 @@ class TopView:
         return c, (r if r > 0 else 1.0)
 
 
+_TOP_RGB = {"r": (255, 200, 80), "e3": (200, 110, 255)}
+_TOP_UNIT = {"e3": "1"}
+
+
 def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
-    """Pictures from above, in the frame the scenario's story is told in.
+    """Pictures from above, as the scenario declares them (``meta["view"]["tops"]``).
 
     Parameters
     ----------
@@ -725,43 +981,47 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
     Returns
     -------
     list of TopView
-        The rosette of the Foucault and spherical pendulums (the bob r' in the NED lab S',
-        north at the top); the symmetry axis of a top or rotor (the tip of e'3 in S, row 3 of
-        R by (1.1.8), seen down the vertical of S); none for the other scenarios.
+        One per declared top view whose vector is logged: e.g. the bob r' in the NED lab S'
+        (north at the top), the tip of the body axis e'3 (row 3 of R by (1.1.8)) seen down
+        the vertical of S, the path in S of a turntable problem; entities ``top/<k>``.
     """
-    name = str(run.meta.get("scenario", ""))
     conv = coordinates(run)
     out = []
-    if name in ("foucault", "spherical-pendulum") and "rp" in run:
-        title = ("Foucault rosette: the bob seen from above in the lab (N up) [m]"
-                 if name == "foucault" else "the bob seen from above (N up) [m]")
-        out.append(TopView("Sp", "top", title, run.in_Sp("rp")[idx], arrow_rgb("rp"),
-                           eye_up(conv["Sp"]), (1.0, 0.0, 0.0)))
-    if name == "larmor" and "rp" in run:
-        out.append(TopView("Sp", "top", "Larmor: the path in S', turning at the Larmor rate, "
-                           "from above [m]", run.in_Sp("rp")[idx], arrow_rgb("rp"),
-                           eye_up(conv["Sp"]), (0.0, 1.0, 0.0)))
-    if name.startswith("turntable-") and "r" in run:
-        out.append(TopView("S", "top", "the path in S seen from above (§15) [m]", run["r"][idx],
-                           (255, 200, 80), eye_up(conv["S"]), (0.0, 1.0, 0.0)))
-    if name in ("heavy-top", "rigid-rotor", "rigid-body"):
-        out.append(TopView("S", "top", "symmetry axis e'3 seen from above in S: precession "
-                           "and nutation [1]", run.R[idx, 2, :], (200, 110, 255),
-                           eye_up(conv["S"]), (0.0, 1.0, 0.0)))
+    for k, spec in enumerate(_display(run).get("tops", [])):
+        if not _applies(run, spec.get("when", "")):
+            continue
+        frame, (basis, _, name) = spec["frame"], spec["of"].partition(":")
+        pts = _vector(run, basis, name, idx)
+        if pts is None:
+            continue
+        rgb = _TOP_RGB.get(name) or arrow_rgb(name)
+        u = _TOP_UNIT.get(name) or unit(name)
+        out.append(TopView(frame, f"top/{k}", f"{spec['title']} [{u}]", pts, rgb,
+                           eye_up(conv[frame]), tuple(spec.get("north") or (0.0, 1.0, 0.0))))
     return out
 
 
 # -- blueprint -----------------------------------------------------------------------------------
-def _plot(title: str, origin: str, contents: str | list[str] = "$origin") -> Any:
-    """A plot of the whole run (x axis and data range), legend in the top right corner."""
+def _plot(title: str, origin: str, contents: str | list[str] = "$origin",
+          y_range: tuple[float, float] | None = None) -> Any:
+    """A plot of the whole run (x axis and data range), legend in the top right corner.
+
+    ``y_range``: the plot's y range (:meth:`Series.display_range`), or None for the data's.
+    """
     import rerun.blueprint as rrb
 
     inf = rrb.TimeRangeBoundary.infinite
+    axis_y = None if y_range is None else rrb.ScalarAxis(range=y_range, zoom_lock=False)
     return rrb.TimeSeriesView(
         name=title, origin=origin, contents=contents,
         plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop),
         time_ranges=[rrb.VisibleTimeRange("t", start=inf(), end=inf())],
-        axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=inf(), end=inf())))
+        axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=inf(), end=inf())),
+        axis_y=axis_y)
+
+
+#: Distance of a 3D view's camera, in radii of what the view shows (the scene fills it).
+EYE_DISTANCE = 2.4
 
 
 def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
@@ -777,7 +1037,7 @@ def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
     direction = side + 0.6 * u
     direction /= np.linalg.norm(direction)
     c = np.asarray(center, dtype=np.float64)
-    pos = c + 2.6 * size * direction
+    pos = c + EYE_DISTANCE * size * direction
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=pos.tolist(),
                              look_target=c.tolist(), eye_up=list(up))
 
@@ -803,7 +1063,12 @@ def view_title(run: Run, frame: str) -> str:
     return f"S' (rotating{'' if conv == 'z-up' else ', ' + conv})"
 
 
-def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "Sp")) -> Any:
+#: The tabs of the plots, in order (the story first).
+TABS = ("story", "sizes", "scalars", *(tab for tab, _ in COMPONENT_TABS))
+
+
+def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "Sp"),
+              active_tab: int = 0) -> Any:
     """The default Rerun blueprint of a rotframes recording.
 
     Parameters
@@ -814,24 +1079,25 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
         Entity paths (default :data:`rotframes.schemas.rrd.LAYOUT`).
     frames : tuple of str
         The frames whose 3D views are shown (``"S"``, ``"Sp"``).
+    active_tab : int
+        The tab shown (0: the story).
 
     Returns
     -------
     rerun.blueprint.Blueprint
         Left: 3D views of S (origin ``world``, sized from r and b) and of S' (origin
-        ``world/Sp``, following the frame, sized from r'), the scenario's top view if it has
-        one.  Right, first tab: :func:`story_series` but the scalars; then the scalars, the
-        logged S components, the S' components.  Every plot shows the whole run and has its
-        unit in the title.
+        ``world/Sp``, following the frame, sized from r'), the scenario's top views.  Right,
+        the tabs of :data:`TABS`: the scenario's story plots first, then the sizes, the
+        scalars, and one tab per family of vectors.  Every plot shows the whole run, has its
+        unit in the title, at most :data:`MAX_SERIES` series, and a y range no smaller than
+        its floor (:meth:`Series.display_range`).
     """
     import rerun.blueprint as rrb
 
     L = layout or LAYOUT
-    present = set(run.names())
-    groups = group_columns(present)
     conv = coordinates(run)
     idx = _few(run.n)  # the display samples of the recorders: the same plots, split alike
-    scales = view_scales(run, _few(run.n))
+    scales = view_scales(run, idx)
     s_S, s_Sp = scales["S"], scales["Sp"]
     shown_S, shown_Sp = shown_arrows(run, "S"), shown_arrows(run, "Sp")
     view_S = rrb.Spatial3DView(
@@ -841,17 +1107,19 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
         contents=["+ $origin/**", f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**",
                   f"- {L.particle_Sp}", f"- {L.world}/top/**",
                   f"- {L.frame_Sp}/top/**",
-                  *(f"+ {L.arrows_S}/{n}" for n in shown_S)],
+                  *(f"+ {L.arrows_S}/{n}" for n in shown_S),
+                  *(f"+ {L.arrows_S}/{n}/tip" for n in shown_S)],
     )
     view_Sp = rrb.Spatial3DView(
         name=view_title(run, "Sp"), origin=L.frame_Sp,
         eye_controls=_eye(s_Sp.center, s_Sp.size, eye_up(conv["Sp"])),
         contents=["+ $origin/**", f"- {L.arrows_Sp}/**", f"- {L.frame_Sp}/globe",
                   f"- {L.frame_Sp}/top/**",
-                  *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp)],
+                  *(f"+ {L.arrows_Sp}/{n}" for n in shown_Sp),
+                  *(f"+ {L.arrows_Sp}/{n}/tip" for n in shown_Sp)],
     )
     left: list[Any] = [v for f, v in (("S", view_S), ("Sp", view_Sp)) if f in frames]
-    for top in top_views(run, _few(run.n)):
+    for top in top_views(run, idx):
         origin = L.world if top.frame == "S" else L.frame_Sp
         center, radius = top.extent()
         pos = center + 2.4 * radius * np.asarray(top.up)
@@ -862,39 +1130,13 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
                                            eye_up=list(top.north)),
             line_grid=False))
 
-    series = story_series(run, idx)
-    story = [_plot(s.title, s.path) for s in series if not s.path.startswith(_SCALARS)]
-    scalars = [_plot(s.title, s.path) for s in series if s.path.startswith(_SCALARS)]
-    comps_S = []
-    for sub, title in (("velocities/natural", "velocities, natural"),
-                       ("velocities/cross", "velocities, cross"),
-                       ("accelerations/natural", "accelerations, natural"),
-                       ("accelerations/cross", "accelerations, cross"),
-                       ("positions", "positions"), ("frame", "frame"),
-                       ("dynamics", "L, L' [kg m²/s], forces [N]")):
-        if sub in groups:
-            u = "" if sub in ("frame", "dynamics") else f" [{unit(groups[sub][0])}]"
-            labels = ", ".join(CATALOGUE[n].label for n in groups[sub])
-            comps_S.append(_plot(f"{title}{u}: {labels} — S comps", f"{L.vectors_S}/{sub}"))
-    comps_Sp = []
-    for sub in ("velocities/natural", "accelerations/natural", "velocities/cross",
-                "accelerations/cross"):
-        if sub in groups:
-            u = unit(groups[sub][0])
-            labels = ", ".join(CATALOGUE[n].label for n in groups[sub])
-            comps_Sp.append(_plot(f"{sub.replace('/', ', ')} [{u}]: {labels} — S' comps",
-                                  f"{L.vectors_Sp}/{sub}"))
-    if split_terms(run.vectors, slice(0, 0)) is not None:
-        comps_S.append(_plot("(7.6a) terms, S comps [m/s²]", L.split))
-    tabs = [rrb.Grid(*story, grid_columns=2, name="story")]
-    if scalars:
-        tabs.append(rrb.Grid(*scalars, grid_columns=2, name="scalars"))
-    if comps_S:
-        tabs.append(rrb.Grid(*comps_S, grid_columns=2, name="S components"))
-    if comps_Sp:
-        tabs.append(rrb.Grid(*comps_Sp, grid_columns=2, name="S' components"))
+    by_tab: dict[str, list[Any]] = {tab: [] for tab in TABS}
+    for s in story_series(run, idx):
+        by_tab[s.tab].append(_plot(s.title, s.path, y_range=s.display_range()))
+    tabs = [rrb.Grid(*plots, grid_columns=1 if tab == "story" and len(plots) <= 3 else 2,
+                     name=tab) for tab, plots in by_tab.items() if plots]
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*left), rrb.Tabs(*tabs, active_tab=0),
+        rrb.Horizontal(rrb.Vertical(*left), rrb.Tabs(*tabs, active_tab=active_tab),
                        column_shares=[2, 3]),
         rrb.TimePanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
@@ -907,3 +1149,101 @@ def _few(n: int, most: int = 20_000) -> np.ndarray:
     stride = max(1, math.ceil(n / most))
     idx = np.arange(0, n, stride, dtype=np.int64)
     return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
+# -- Foxglove plots ------------------------------------------------------------------------------
+#: Shaft diameter of a Foxglove arrow, as a fraction of its view's size (the head is 3 times
+#: as wide); frame-axis length and label size likewise (the S' triad of the Rerun view is
+#: half the view's size).
+FOXGLOVE_SHAFT = 0.006
+FOXGLOVE_AXIS = 0.5
+FOXGLOVE_LABEL = 0.04
+
+
+def _hex(rgb: tuple[int, int, int]) -> str:
+    return "#{:02x}{:02x}{:02x}".format(*rgb)
+
+
+def foxglove_plots(run: Run, idx: np.ndarray) -> list[dict[str, Any]]:
+    """The plots of a Foxglove layout, made from the logged fields alone.
+
+    Foxglove plots message fields as they are, so a line is a logged field: ``["S", name, k]``
+    or ``["Sp", name, k]`` (component k of a vector in S or S' components) or
+    ``["scalar", name]``.  The MCAP recorder writes this list into its ``rotframes`` metadata
+    (``plots``) from the first block, and :mod:`rotframes.recorders.foxglove_layout` makes the
+    panels of it.
+
+    Parameters
+    ----------
+    run : Run
+        The first block.
+    idx : (M,) int array
+        Its display samples.
+
+    Returns
+    -------
+    list of dict
+        ``{"title", "tab", "lines": [{"label", "of", "color", "width"}], "range"}``; ``tab``:
+        ``story``, ``scalars`` or a components family; ``range``: ``[min, max]`` of the y axis
+        when the values span less than the plot's floor (:func:`display_range`), else None.
+        The scenario's story plots whose lines are all logged fields (in the logged unit:
+        angles in rad), one plot per logged vector (6 series), the scalars one unit a plot.
+    """
+    view = _display(run)
+    out: list[dict[str, Any]] = []
+
+    def add(title: str, tab: str, lines: list[dict[str, Any]], values: Array,
+            floor: float) -> None:
+        rng = display_range(values, floor)
+        out.append({"title": title, "tab": tab, "lines": lines,
+                    "range": None if rng is None else [rng[0], rng[1]]})
+
+    for spec in view.get("story", []):
+        if not _applies(run, spec.get("when", "")):
+            continue
+        lines, cols = [], []
+        for k, (label, of, width) in enumerate(spec["lines"]):
+            kind, _, rest = of.partition(":")
+            name, _, comp = rest.partition(":")
+            if kind == "scalar" and rest in run.scalars:
+                field_ = ["scalar", rest]
+                cols.append(run.scalars[rest][idx])
+            elif kind in ("S", "Sp") and name in run and comp in ("0", "1", "2"):
+                field_ = [kind, name, int(comp)]
+                cols.append((run[name] if kind == "S" else run.in_Sp(name))[idx, int(comp)])
+            else:
+                break
+            lines.append({"label": label, "of": field_, "color": _hex(_palette(k)),
+                          "width": float(width)})
+        if len(lines) != len(spec["lines"]):
+            continue
+        u = "rad" if spec["unit"] == "deg" else spec["unit"]
+        values = np.stack(cols, axis=1)
+        floor = float(spec.get("floor") or 0.0) if u == spec["unit"] else 0.0
+        add(f"{spec['title']} [{u}]", "story", lines, values,
+            floor or FLOOR_FRACTION * _scale(values))
+    for s in _components(run, idx):
+        name = s.path.rpartition("/")[2]
+        lines = [{"label": f"{CATALOGUE[name].label} {c}", "of": [basis, name, k],
+                  "color": _hex(rgb), "width": w}
+                 for (basis, k, c), rgb, w in zip(
+                     [("S", k, c) for k, c in enumerate("xyz")]
+                     + [("Sp", k, c + "'") for k, c in enumerate("xyz")],
+                     s.colors, s.widths, strict=True)]
+        add(s.title, s.tab, lines, s.values, s.floor)
+    units = view.get("units", {})
+    groups: dict[str, list[str]] = {}
+    for name in run.scalars:
+        groups.setdefault(units.get(name, "1"), []).append(name)
+    for u, names in groups.items():
+        vals = {n: np.asarray(run.scalars[n][idx], dtype=np.float64) for n in names}
+        sizes = {n: float(np.nanmax(np.abs(v))) if v.size else 0.0 for n, v in vals.items()}
+        for group in scale_groups(sizes):
+            group.sort(key=names.index)
+            for i in range(0, len(group), MAX_SERIES):
+                part = group[i:i + MAX_SERIES]
+                values = np.stack([vals[n] for n in part], axis=1)
+                add(f"{', '.join(part)} [{u}]", "scalars",
+                    [{"label": n, "of": ["scalar", n], "color": _hex(_palette(names.index(n))),
+                      "width": 2.0} for n in part], values, FLOOR_FRACTION * _scale(values))
+    return out

@@ -24,7 +24,7 @@ from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, ParticleMotion, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
-from rotframes.scenarios.euler import euler_frame
+from rotframes.scenarios.euler import EULER_DISPLAY, euler_frame
 
 T = sympy.Symbol("t", real=True)
 
@@ -354,8 +354,13 @@ def _as_text(value: Any, where: str) -> list[str]:
 _VEC_DOC = "3 expressions of t, a 3-tuple or one comma-separated string"
 
 
+
+#: The Euler angles of the given motion of S' (the same plot as euler-angles).
+CUSTOM_DISPLAY = EULER_DISPLAY
+
 @register(
     "custom",
+    display=CUSTOM_DISPLAY,
     params=(
         Param("euler", "", "rad", f"z-x-z Euler angles φ, θ, ψ of S' (H.3.9): {_VEC_DOC}; "
               "default 0, 0, 0", kind="expr"),

@@ -15,7 +15,16 @@ import numpy as np
 
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 from rotframes.scenarios.ode import integrate, integration_meta
 
 SIDEREAL_OMEGA = 2.0 * math.pi / (23.9344699 * 3600.0)  # (C.5.35)
@@ -97,8 +106,21 @@ def _drop_t_end(p: dict[str, Any]) -> float:
     return math.sqrt(2.0 * p["h"] / p["g"]) if p["h"] > 0 else 1.0
 
 
+
+#: The eastward deflection of a dropped particle against (8.5.7), and its fall.
+EARTH_DISPLAY = Display(
+    story=(StoryPlot("deflection", "eastward deflection vs ω g t³ cos(latitude)/3", "m",
+                     (Line("east of the drop point", "scalar:east", 2.5),
+                      Line("ω g t³ cos(latitude)/3 (8.5.7)", "scalar:east_estimate", 1.5)),
+                     compare=True),
+           StoryPlot("height", "height above the ground", "m",
+                     (Line("height", "scalar:height"),))),
+    units={"east": "m", "north": "m", "height": "m", "east_estimate": "m"},
+)
+
 @register(
     "earth-surface",
+    display=EARTH_DISPLAY,
     params=(
         Param("mode", "drop", "", "rest: particle at rest on the ground (8.5.6); drop: "
               "released from rest at height h (8.5.7)", kind="choice",

@@ -14,7 +14,16 @@ import numpy as np
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
 from rotframes.rotations import R_from_euler_zxz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 
 __all__ = [
     "euler_frame",
@@ -175,8 +184,19 @@ _MARKER_PARAMS = (
 )
 
 
+
+#: The prescribed motion of S' told by its z-x-z Euler angles (docs/viewer.md).
+EULER_DISPLAY = Display(
+    story=(StoryPlot("euler", "Euler angles φ, θ, ψ of S' (zxz)", "deg",
+                     (Line("φ", "scalar:phi"), Line("θ", "scalar:theta"),
+                      Line("ψ", "scalar:psi"))),),
+    units={"phi": "rad", "theta": "rad", "psi": "rad", "phi_dot": "rad/s",
+           "theta_dot": "rad/s", "psi_dot": "rad/s"},
+)
+
 @register(
     "euler-angles",
+    display=EULER_DISPLAY,
     params=_MARKER_PARAMS,
     section="H1: App. H (H.3.9, H.4.4, H.4.7)",
     summary="prescribed z-x-z Euler angles (App. H test drive), ω from the angle rates, b = 0",
@@ -234,6 +254,7 @@ def flying_camera_boom(t: Array) -> tuple[Array, Array, Array]:
 
 @register(
     "flying-camera",
+    display=EULER_DISPLAY,
     params=_MARKER_PARAMS,
     section="G0: §4.8, §§6-7 (Special Case #2)",
     summary="a camera platform on a boom b(t) with its own Euler-angle attitude: every frame "

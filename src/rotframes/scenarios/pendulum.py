@@ -18,7 +18,17 @@ from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.rotations import Rz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    TopSpec,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 from rotframes.scenarios.earth import SIDEREAL_OMEGA, _cross_c, earth_frame, omega_Sp
 from rotframes.scenarios.ode import integrate, integration_meta
 
@@ -100,8 +110,40 @@ def _simple_period(p: dict[str, Any]) -> float:
     return 4.0 * float(ellipk(k * k)) / math.sqrt(p["g"] / p["l"])
 
 
+
+SIMPLE_DISPLAY = Display(
+    story=(StoryPlot("swing", "swing angle θ from straight down", "deg",
+                     (Line("θ", "scalar:theta"),)),
+           StoryPlot("tension", "string tension T", "N", (Line("T", "scalar:tension"),))),
+    units={"theta": "rad", "theta_dot": "rad/s", "tension": "N", "energy": "J"},
+    conserved=("energy",),
+)
+SPHERICAL_DISPLAY = Display(
+    story=(StoryPlot("polar", "polar angle θ of the bob from straight down", "deg",
+                     (Line("θ", "scalar:theta"),)),
+           StoryPlot("azimuth", "azimuth φ of the bob (unwrapped)", "deg",
+                     (Line("φ", "scalar:azimuth"),))),
+    tops=(TopSpec("Sp", "Sp:rp", "the bob seen from above (N up)", (1.0, 0.0, 0.0)),),
+    units={"theta": "rad", "azimuth": "rad", "phi_dot": "rad/s", "tension": "N",
+           "energy": "J"},
+    angles={"azimuth": "azimuth"},
+    conserved=("energy",),
+)
+FOUCAULT_DISPLAY = Display(
+    story=(StoryPlot("swing_plane", "swing-plane azimuth vs ω sin(latitude) t", "deg",
+                     (Line("azimuth of the swing plane (N→E)", "swing_plane", 2.5),
+                      Line("ψ0 + ω sin(latitude) t", "rate:foucault_rate", 1.5)),
+                     compare=True),),
+    tops=(TopSpec("Sp", "Sp:rp", "Foucault rosette: the bob seen from above in the lab (N up)",
+                  (1.0, 0.0, 0.0)),),
+    units={"theta": "rad", "azimuth": "rad", "tension": "N", "energy": "J"},
+    angles={"azimuth": "axial"},
+    conserved=("energy",),
+)
+
 @register(
     "simple-pendulum",
+    display=SIMPLE_DISPLAY,
     params=(
         Param("theta0_deg", 90.0, "deg", "amplitude θ0 (0 <= θ0 < 180°)", nonnegative=True,
               bounds=(0.0, 180.0)),
@@ -177,6 +219,7 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
 # --------------------------------------------------------------------------- P2
 @register(
     "spherical-pendulum",
+    display=SPHERICAL_DISPLAY,
     params=(
         Param("mode", "free", "", "free: the given initial rates; conical: θ̇ = 0 and "
               "φ̇² = (g/l)/cosθ0 (C.5.20)", kind="choice", choices=("free", "conical")),
@@ -271,6 +314,7 @@ def platform_frame(t: Array, omega: float) -> FrameMotion:
 
 @register(
     "foucault",
+    display=FOUCAULT_DISPLAY,
     params=(
         Param("latitude_deg", 48.8468, "deg", "latitude of the pivot (Pantheon, C.5.35)",
               bounds=(-90.0, 90.0)),

@@ -26,7 +26,17 @@ from rotframes.rotations import (
     quat_from_euler_zxz,
 )
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    TopSpec,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 from rotframes.scenarios.euler import euler_frame, euler_omega_Sp
 from rotframes.scenarios.ode import RTOL, dop853
 
@@ -216,8 +226,65 @@ def rotor_constants(I1: float, I3: float, omega: float, alpha: float) -> dict[st
             "psi_dot": -Omega_p}
 
 
+
+_EULER_UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "T": "J", "E": "J",
+                "energy": "J", "lambda_axis": "rad"}
+_EULER_ANGLES = {"phi": "azimuth", "psi": "spin"}
+_AXIS_TOP = TopSpec("S", "S:e3", "symmetry axis e'3 seen from above in S: precession and "
+                    "nutation")
+_POLHODE = StoryPlot("omega_body", "ω in the body frame S' (polhode)", "rad/s",
+                     (Line("ω x'", "Sp:omega:0"), Line("ω y'", "Sp:omega:1"),
+                      Line("ω z'", "Sp:omega:2")))
+ROTOR_DISPLAY = Display(
+    story=(_POLHODE, StoryPlot("precession", "precession φ of the symmetry axis (unwrapped)",
+                               "deg", (Line("φ", "scalar:phi"),))),
+    tops=(_AXIS_TOP,), units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("T",))
+BODY_DISPLAY = Display(
+    story=(_POLHODE, StoryPlot("tilt", "tilt θ of e'3 from z", "deg",
+                               (Line("θ", "scalar:theta"),))),
+    tops=(_AXIS_TOP,), units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("T",))
+TOP_DISPLAY = Display(
+    story=(StoryPlot("nutation", "nutation: tilt θ of the symmetry axis", "deg",
+                     (Line("θ (nutation)", "scalar:theta"),)),
+           StoryPlot("precession", "precession φ of the symmetry axis (unwrapped)", "deg",
+                     (Line("φ (precession)", "scalar:phi"),))),
+    tops=(_AXIS_TOP,), units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("T", "E"))
+EQUINOX_DISPLAY = Display(
+    story=(StoryPlot("precession", "ecliptic longitude λ of the spin axis vs the source's "
+                     "rate Ω_p", "deg",
+                     (Line("λ of the spin axis", "scalar:lambda_axis", 2.5),
+                      Line("λ0 + Ω_p t (Ω_p ≈ −(3/2)(n²/ω_s) H cos ε)",
+                           "rate:precession_rate_formula", 1.5)), compare=True),
+           StoryPlot("tilt", "tilt θ of the spin axis from the equator's pole", "deg",
+                     (Line("θ", "scalar:theta"),))),
+    units=_EULER_UNITS, angles={**_EULER_ANGLES, "lambda_axis": "azimuth"}, conserved=("T",))
+DIPOLE_DISPLAY = Display(
+    story=(StoryPlot("tilt", "angle θ of the dipole axis (−q → +q) from E", "deg",
+                     (Line("θ", "scalar:theta"),)),
+           StoryPlot("azimuth", "azimuth φ of the dipole axis about E (unwrapped)", "deg",
+                     (Line("φ", "scalar:phi"),))),
+    tops=(TopSpec("S", "S:e3", "the +q end seen from above, along E: the precessing rosette"),),
+    units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("energy",),
+    rod=True, field_arrow=("E", (0.0, 0.0, 1.0)))
+LARMOR_DISPLAY = Display(
+    story=(StoryPlot("azimuth", "azimuth of r in S and of r' in S' (unwrapped)", "deg",
+                     (Line("azimuth of r in S", "azimuth:S:r"),
+                      Line("azimuth of r' in S'", "azimuth:Sp:rp")), when="mode=charge"),
+           StoryPlot("precession", "azimuth of ω about B vs the Larmor rate −γB", "deg",
+                     (Line("azimuth of ω in S", "azimuth:S:omega", 2.5),
+                      Line("φ0 − γ B t", "rate:larmor_rate", 1.5)), compare=True,
+                     when="mode=rotor")),
+    tops=(TopSpec("Sp", "Sp:rp", "Larmor: the path in S', turning at the Larmor rate, "
+                  "from above", when="mode=charge"),
+          TopSpec("S", "S:r", "the path in S from above: the precessing orbit",
+                  when="mode=charge"),
+          TopSpec("S", "S:omega", "the tip of ω seen from above in S: its precession about B",
+                  when="mode=rotor")),
+    conserved=("energy",))
+
 @register(
     "rigid-rotor",
+    display=ROTOR_DISPLAY,
     params=(
         Param("I1", 2.0, "kg m²", "principal moment I'1 = I'2", positive=True),
         Param("I3", 1.0, "kg m²", "principal moment I'3 about the symmetry axis",
@@ -269,6 +336,7 @@ def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, x
 # -- R2: torque-free asymmetric body ------------------------------------------------------
 @register(
     "rigid-body",
+    display=BODY_DISPLAY,
     params=(
         Param("I1", 1.0, "kg m²", "principal moment I'1", positive=True),
         Param("I2", 2.0, "kg m²", "principal moment I'2", positive=True),
@@ -321,6 +389,7 @@ def top_torque(Mgr: float) -> FieldTorque:
 
 @register(
     "heavy-top",
+    display=TOP_DISPLAY,
     params=(
         Param("I1", 1.0, "kg m²", "moment I'1 = I'2 about the pivot", positive=True),
         Param("I3", 0.4, "kg m²", "moment I'3 about the symmetry axis", positive=True),
@@ -436,6 +505,7 @@ def ecliptic_longitude(R: Array, eps: float) -> Array:
 
 @register(
     "equinoxes",
+    display=EQUINOX_DISPLAY,
     params=(
         Param("n", 1.0, "rad/s", "orbital angular velocity of the Sun, n² = GM/b³",
               positive=True),
@@ -495,6 +565,7 @@ def dipole_torque(p_E: float) -> FieldTorque:
 
 @register(
     "dipole-dumbbell",
+    display=DIPOLE_DISPLAY,
     params=(
         Param("q", 1.0, "C", "charge ±q on the two ends", positive=True),
         Param("m", 1.0, "kg", "mass of each end", positive=True),
@@ -600,6 +671,7 @@ def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
 
 @register(
     "larmor",
+    display=LARMOR_DISPLAY,
     params=(
         Param("mode", "charge", "", "charge: Larmor's theorem for a charged particle on a "
               "spring in B; rotor: a magnetic-dipole rotor μ = γL precessing in B",

@@ -18,7 +18,16 @@ from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.rotations import Rx
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 from rotframes.scenarios.ode import integrate, integration_meta
 
 GM_EARTH = 3.986004418e14  # m³/s²
@@ -69,8 +78,31 @@ def _inv_cube_minus_one(b0: float, d: tuple[Any, Any, Any]) -> Any:
 
 
 # --------------------------------------------------------------------------- E2
+
+TETHER_DISPLAY = Display(
+    story=(StoryPlot("tension", "tether tension: exact vs 3mω²Δr (8.6)", "N",
+                     (Line("tension", "scalar:tension", 2.5),
+                      Line("3 m ω² Δr", "scalar:tension_linear", 1.5)), compare=True),),
+    units={"tension": "N", "tension_linear": "N", "f1": "N", "f2": "N", "orbit_rate": "rad/s"},
+)
+COG_DISPLAY = Display(
+    story=(StoryPlot("cog", "centre of gravity beyond the centre of mass: r_cog − b0", "m",
+                     (Line("r_cog − b0", "scalar:dr_cog"),)),),
+    units={"r_cog": "m", "dr_cog": "m", "delta": "rad", "theta": "rad"},
+)
+LIBRATION_DISPLAY = Display(
+    story=(StoryPlot("libration", "libration angles of the dumbbell", "deg",
+                     (Line("pitch (in the orbit plane)", "scalar:pitch"),
+                      Line("roll (toward the orbit normal)", "scalar:roll"))),
+           StoryPlot("tension", "tether tension", "N", (Line("tension", "scalar:tension"),))),
+    units={"theta": "rad", "phi": "rad", "pitch": "rad", "roll": "rad", "tension": "N",
+           "jacobi": "J", "cms_accel_defect": "m/s²"},
+    conserved=("jacobi",),
+)
+
 @register(
     "tethered-pair",
+    display=TETHER_DISPLAY,
     params=(
         Param("GM", GM_EARTH, "m³/s²", "G M_E", positive=True),
         Param("r0", B_ORBIT, "m", "orbit radius of the cms (= centre of gravity, 8.6.7)",
@@ -186,6 +218,7 @@ def cog_offset(b0: float, m1: float, m2: float, d1: tuple[Any, Any, Any]
 
 @register(
     "dumbbell-cog",
+    display=COG_DISPLAY,
     params=(
         Param("GM", GM_EARTH, "m³/s²", "G M_E", positive=True),
         Param("b0", B_ORBIT, "m", "orbit radius b of the cms (D.3.14)", positive=True),
@@ -308,6 +341,7 @@ def libration_rhs(GM: float, b0: float, m1: float, m2: float, omega: float):
 
 @register(
     "dumbbell-satellite",
+    display=LIBRATION_DISPLAY,
     params=(
         Param("GM", GM_EARTH, "m³/s²", "G M_E", positive=True),
         Param("b0", B_ORBIT, "m", "orbit radius of the cms", positive=True),

@@ -16,7 +16,17 @@ import numpy as np
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
 from rotframes.rotations import Rz
 from rotframes.run import Run
-from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
+from rotframes.scenarios.base import (
+    Display,
+    Line,
+    Param,
+    StoryPlot,
+    TopSpec,
+    build_run,
+    make_meta,
+    register,
+    stack3,
+)
 
 _COMMON = (
     Param("omega", 1.0, "rad/s", "turntable angular velocity ω at t = 0"),
@@ -84,8 +94,19 @@ def _revolution(p: dict[str, Any]) -> float:
     return 2 * math.pi / abs(p["omega"]) if p["omega"] else 10.0
 
 
+
+#: What the viewers show of every turntable problem (docs/viewer.md): the path in S from above
+#: (the figures of §15), the path in S', and the two distances the problems are told in.
+TURNTABLE_DISPLAY = Display(
+    story=(StoryPlot("distances", "distance |r| from the spindle O and |r'| from O'", "m",
+                     (Line("|r| (from O)", "S:r:norm"), Line("|r'| (from O')", "Sp:rp:norm"))),),
+    tops=(TopSpec("S", "S:r", "the path in S seen from above (§15)"),
+          TopSpec("Sp", "Sp:rp", "the path in S' seen from above")),
+)
+
 @register(
     "turntable-rest",
+    display=TURNTABLE_DISPLAY, sliceable=True,
     params=_common() + (
         Param("x0", 1.0, "m", "x'0 of the fixed point r'0 in S'"),
         Param("y0", 0.0, "m", "y'0 of the fixed point r'0 in S'"),
@@ -129,6 +150,7 @@ def locals_params(omega: float, omega_dot: float, b: float, phi0: float, mass: f
 
 @register(
     "turntable-ant",
+    display=TURNTABLE_DISPLAY, sliceable=True,
     params=_common() + (
         Param("r0", 1.0, "m", "initial distance r'0 from the S' origin", nonnegative=True),
         Param("V", 0.1, "m/s", "crawling speed toward the S' origin"),
@@ -167,6 +189,7 @@ def turntable_ant(t: Array, *, omega: float, omega_dot: float, b: float, phi0: f
 
 @register(
     "turntable-spiral",
+    display=TURNTABLE_DISPLAY, sliceable=True,
     params=_common(b=3.0) + (
         Param("r0", 2.0, "m", "initial distance r'0 from the S' origin", nonnegative=True),
         Param("V", 0.4, "m/s", "radial speed toward the S' origin"),
@@ -223,6 +246,7 @@ def _circle_time(x0: float, y0: float, V: float, theta: float, radius: float = 1
 
 @register(
     "turntable-flying-ant",
+    display=TURNTABLE_DISPLAY, sliceable=True,
     params=_common(b=0.0) + (
         Param("x0", -0.5, "m", "start x0 in S"),
         Param("y0", 0.0, "m", "start y0 in S"),
@@ -268,6 +292,7 @@ _PUCK_DIRECTIONS = {"black": (0.0, 1.0), "red": (0.0, -1.0), "orange": (-1.0, 0.
 
 @register(
     "turntable-projectiles",
+    display=TURNTABLE_DISPLAY, sliceable=True,
     params=(
         Param("a", 1.0, "m", "launch radius: the launcher sits at (a, 0) in S'",
               nonnegative=True),

@@ -29,7 +29,7 @@ test: $(STAMP_TEST)
 
 # every scenario in the headless Rerun viewer (needs mesa-vulkan-drivers), ~100 s
 test-viewer: $(STAMP_TEST)
-	ROTFRAMES_VIEWER_SWEEP=1 $(BIN)/python -m pytest tests/test_viewer.py
+	ROTFRAMES_VIEWER_SWEEP=1 $(BIN)/python -m pytest tests/recorders/test_viewer.py
 
 bench: $(STAMP_TEST)
 	for f in benchmarks/*.py; do case $$f in *fuzz*) continue;; esac; $(BIN)/python $$f || exit 1; done

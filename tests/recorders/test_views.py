@@ -16,6 +16,9 @@ from mcap.reader import make_reader
 import rotframes
 from rotframes.cli import main
 from rotframes.recorders import views, write_mcap
+from rotframes.scenarios import all_scenarios, get
+
+SCENARIOS = [s.name for s in all_scenarios()]
 
 
 def test_each_view_is_sized_from_what_it_shows() -> None:
@@ -159,14 +162,72 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
     (three_d,) = [c for k, c in layout["configById"].items() if k.startswith("3D!")]
     assert three_d["followTf"] == "lab_up"
     size = views.view_scales(run)["Sp"].size  # the camera sees the S' view's scene
-    assert three_d["cameraState"]["distance"] == pytest.approx(3.0 * size)
+    cam = three_d["cameraState"]
+    assert cam["distance"] == pytest.approx(3.0 * size)
+    assert cam["near"] == pytest.approx(1e-3 * size, rel=0.01)  # near/far from the scene
+    assert cam["far"] == pytest.approx(1e3 * size, rel=0.01)
+    axes = three_d["scene"]["transforms"]  # the frame axes: half the scene, as in Rerun
+    assert axes["axisScale"] * 0.154 == pytest.approx(views.FOXGLOVE_AXIS * size, rel=0.01)
     for topic in three_d["topics"]:
         assert schema_names[topic] in ("foxglove.SceneUpdate", "foxglove.FrameTransform")
     assert three_d["topics"]["/rotframes/arrows_Sp"]["visible"]
-    titles = [c.get("foxglovePanelTitle", "") for c in layout["configById"].values()]
-    assert any("natural vs" in t for t in titles) and any("(7.6a)" in t for t in titles)
-    assert all("[" in p["label"] for c in layout["configById"].values()
-               for p in c.get("paths", []))  # units on every series
+    plots = [c for k, c in layout["configById"].items() if k.startswith("Plot!")]
+    titles = [c["foxglovePanelTitle"] for c in plots]
+    assert any(t.startswith("v:") for t in titles)
+    assert any("(7.6a)" in t for t in titles) == ("F_coriolis" in run)
+    for c in plots:  # at most 6 series, the unit in the title, a sane y range if given
+        assert 1 <= len(c["paths"]) <= views.MAX_SERIES, c["foxglovePanelTitle"]
+        assert c["foxglovePanelTitle"].endswith("]"), c["foxglovePanelTitle"]
+        if "minYValue" in c:
+            assert c["minYValue"] < c["maxYValue"]
+    tabs = {t["title"] for c in layout["configById"].values() for t in c.get("tabs", [])}
+    assert {"velocities", "accelerations", "scalars" if run.scalars else "velocities"} <= tabs
+    if scenario == "heavy-top":  # the story plot, of the logged scalar θ
+        assert "story" in tabs and any(t.startswith("nutation") for t in titles)
+
+
+def _plot_fields(plot: dict) -> list[tuple[str, str]]:
+    """(basis or "scalar", name) of each line of a Foxglove plot of views.foxglove_plots."""
+    return [(line["of"][0], line["of"][1]) for line in plot["lines"]]
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_foxglove_plots_one_unit_six_series(scenario: str) -> None:
+    """Every Foxglove plot: at most six series of one unit (one vector's components, or
+    scalars of one declared unit), and a y range no smaller than its floor."""
+    run = rotframes.simulate(scenario, steps=120)
+    units = run.meta["view"].get("units", {})
+    for plot in views.foxglove_plots(run, np.arange(run.n)):
+        fields = _plot_fields(plot)
+        assert 1 <= len(fields) <= views.MAX_SERIES, plot["title"]
+        vectors = {n for b, n in fields if b != "scalar"}
+        scalars = [n for b, n in fields if b == "scalar"]
+        if plot["tab"] != "story":
+            assert len(vectors) <= 1 and not (vectors and scalars), plot["title"]
+        assert len({units.get(n, "1") for n in scalars}) <= 1, plot["title"]
+        assert len({views.unit(n) for n in vectors}) <= 1, plot["title"]
+        if plot["range"] is not None:
+            lo, hi = plot["range"]
+            assert hi > lo
+
+
+def test_foxglove_arrows_are_sized_per_scene(tmp_path: Path) -> None:
+    """The arrows' shafts are a fixed fraction of their view (not 0.02 m everywhere): thick
+    enough to see on Foucault's 67 m string, thin enough on the 0.25 m dipole."""
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    for scenario in ("foucault", "dipole-dumbbell"):
+        run = rotframes.simulate(scenario, steps=80)
+        log = tmp_path / f"{scenario}.mcap"
+        write_mcap(run, log)
+        with open(log, "rb") as f:
+            _, _, msg = next(make_reader(f).iter_messages(topics=["/rotframes/arrows_Sp"]))
+        update = SceneUpdate.FromString(msg.data)
+        size = views.view_scales(run)["Sp"].size
+        for entity in update.entities:
+            for arrow in entity.arrows:
+                assert arrow.shaft_diameter == pytest.approx(views.FOXGLOVE_SHAFT * size)
+                assert arrow.head_diameter == pytest.approx(3 * views.FOXGLOVE_SHAFT * size)
 
 
 def test_foxglove_layout_of_a_foreign_file_is_one_line(tmp_path: Path, capsys) -> None:
@@ -217,3 +278,193 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
     assert views.blueprint(run) is not None
     write_rrd(run, tmp_path / "odom.rrd")
     assert rotframes.load(tmp_path / "odom.rrd").n == run.n
+
+
+# -- the plots: floors, series, units, the story (pure Python: no viewer) --------------------
+def _plots(run) -> dict[str, tuple[str, object]]:
+    """Every plot of the blueprint: origin -> (tab, the view's y range or None)."""
+    bp = views.blueprint(run)
+    out = {}
+    tabs = bp.root_container.contents[1]
+    for tab in tabs.contents:
+        for view in tab.contents:
+            axis = view.properties.get("ScalarAxis")
+            rng = None if axis is None else axis.range.as_arrow_array().to_pylist()[0]
+            out[view.origin] = (tab.name, rng)
+    return out
+
+
+def _runs() -> list[tuple[str, dict]]:
+    return [(name, {}) for name in SCENARIOS] + [("larmor", {"mode": "rotor"})]
+
+
+@pytest.mark.parametrize(("scenario", "params"), _runs())
+def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: dict) -> None:
+    """From the blueprint and the series it plots, for every scenario: the displayed y range
+    (the blueprint's ScalarAxis, or the data's own span where it has none) is never below the
+    plot's floor, holds every value, and the floor is taken from the physics' scale (a fixed
+    fraction of the largest value of the plot or of its family), not from round-off; at most
+    six series a plot, one unit, in the title."""
+    run = rotframes.simulate(scenario, steps=240, **params)
+    plan = views.story_series(run, views._few(run.n))
+    shown = _plots(run)
+    assert {s.path for s in plan} == set(shown)
+    for s in plan:
+        tab, rng = shown[s.path]
+        assert tab == s.tab
+        v = s.values[np.isfinite(s.values)]
+        lo, hi = (rng if rng is not None else (v.min(), v.max()))
+        assert s.floor > 0 and hi - lo >= s.floor * (1 - 1e-12), (s.title, lo, hi, s.floor)
+        assert lo <= v.min() and v.max() <= hi, s.title
+        if s.names != ["difference"] and "/drift/" not in s.path:
+            assert s.floor >= views.FLOOR_FRACTION * np.abs(v).max() * (1 - 1e-12), s.title
+        assert 1 <= len(s.names) <= views.MAX_SERIES, s.title
+        assert s.title.count("[") == 1 and s.title.endswith(f"[{s.unit}]"), s.title
+
+
+@pytest.mark.parametrize(("scenario", "params"), _runs())
+def test_every_scenario_has_a_story_plot(scenario: str, params: dict) -> None:
+    """The story tab comes first and holds the scenario's own plot(s), declared with it."""
+    run = rotframes.simulate(scenario, steps=120, **params)
+    declared = {p.key for p in get(scenario).display.story}
+    story = [s for s in views.story_series(run, views._few(run.n)) if s.tab == "story"]
+    assert story and {s.path.rpartition("/")[2].removesuffix("_diff") for s in story} <= declared
+    tabs = views.blueprint(run).root_container.contents[1]
+    assert tabs.contents[0].name == "story" and tabs.active_tab is not None
+
+
+def test_a_constant_is_drawn_constant_with_its_scale() -> None:
+    """tethered-pair: the tension and 3mω²Δr agree to ~1e-13 N on 2.1e-3 N; the pair is drawn
+    flat mid-plot on a range of 1e-3 of the tension (not zoomed into round-off), and their
+    difference on its own plot, in fN, with its size in the title."""
+    run = rotframes.simulate("tethered-pair", steps=240)
+    plan = {s.path: s for s in views.story_series(run, views._few(run.n))}
+    pair, diff = plan["views/story/tension"], plan["views/story/tension_diff"]
+    T = run.scalars["tension"]
+    lo, hi = pair.display_range()
+    assert hi - lo == pytest.approx(1e-3 * T.max())
+    assert lo < T.min() and T.max() < hi
+    worst = np.abs(T - run.scalars["tension_linear"]).max()
+    assert diff.unit == "fN" and f"at most {worst:.2g} N" in diff.title
+    idx = views._few(run.n)
+    assert np.allclose(diff.values[:, 0] * 1e-15,
+                       (T - run.scalars["tension_linear"])[idx], rtol=1e-12, atol=0)
+
+
+def test_small_offsets_and_round_off_sizes() -> None:
+    """dumbbell-cog's r_cog − b0 = 0.0285 m is drawn on a range of its own size, not ±1 m;
+    turntable-flying-ant's |a| ≈ 1e-16 m/s² (a free particle) shares the plot of the cross
+    accelerations, drawn as zero, and gets no plot of its own."""
+    run = rotframes.simulate("dumbbell-cog", steps=240)
+    (cog,) = [s for s in views.story_series(run, views._few(run.n)) if s.path.endswith("cog")]
+    lo, hi = cog.display_range()
+    d = run.scalars["dr_cog"]
+    assert lo < d.min() <= d.max() < hi and hi - lo < 0.01 * d.max()
+    run = rotframes.simulate("turntable-flying-ant", steps=240)
+    assert np.abs(run["a_SS"]).max() < 1e-12
+    accel = [s for s in views.story_series(run, views._few(run.n))
+             if s.path.startswith("views/accelerations/r") and "|a|" in s.names]
+    (plot,) = accel
+    assert len(plot.names) > 1 and not plot.path.endswith("/1")
+
+
+def test_conserved_quantities_are_shown_as_their_drift() -> None:
+    """heavy-top: E and T appear only as ΔX/|X0| (floor 1e-12: ulp noise stays flat), with X0
+    in the title; the spin ψ is wrapped to ±180°, the precession φ unwrapped."""
+    run = rotframes.simulate("heavy-top", steps=400)
+    plan = views.story_series(run, views._few(run.n))
+    drift = {s.path.rpartition("/")[2]: s for s in plan if "/drift/" in s.path}
+    assert set(drift) == {"E", "T"}
+    E = run.scalars["E"][views._few(run.n)]
+    assert np.allclose(drift["E"].values[:, 0], (E - E[0]) / abs(E[0]), rtol=0, atol=1e-15)
+    assert drift["E"].floor == views.ROUNDOFF and f"{E[0]:.7g}" in drift["E"].title
+    scalar_names = [n for s in plan if s.tab == "scalars" and "/drift/" not in s.path
+                    for n in s.names]
+    assert "E" not in scalar_names and "T" not in scalar_names
+    (spin,) = [s for s in plan if s.path.endswith("deg_spin")]
+    assert spin.values.min() >= -180 and spin.values.max() < 180
+    assert np.abs(np.degrees(run.scalars["psi"])).max() > 1000  # it did turn many times
+    (az,) = [s for s in plan if s.path.endswith("deg_azimuth")]
+    assert (np.diff(az.values[:, 0]) > -1.0).all()  # precession: unwrapped, no jumps
+
+
+def test_angle_kinds_closed_forms() -> None:
+    """Spin angles wrap to [−π, π); azimuths unwrap; a line's direction unwraps mod π; the
+    unwrapping continues from block to block."""
+    assert views.angle_shown(np.array([3.5 * math.pi]), "spin")[0] == pytest.approx(-math.pi / 2)
+    az = views.angle_shown(np.array([3.1, -3.1]), "azimuth")
+    assert az[1] == pytest.approx(2 * math.pi - 3.1)
+    line = views.angle_shown(np.array([math.pi / 2 - 0.01, -math.pi / 2 + 0.01]), "axial")
+    assert line[1] == pytest.approx(math.pi / 2 + 0.01)
+    state: dict = {}
+    theta = np.linspace(0.0, 20.0, 401)  # turning at 1 rad per unit
+    wrapped = (theta + math.pi) % (2 * math.pi) - math.pi
+    a = views.angle_shown(wrapped[:200], "azimuth", state, "k")
+    b = views.angle_shown(wrapped[200:], "azimuth", state, "k")
+    assert np.allclose(np.concatenate([a, b]), theta, atol=1e-12)
+
+
+def test_scaled_units() -> None:
+    assert views.scaled_unit(1.6e-13, "N") == (1e-15, "fN")
+    assert views.scaled_unit(0.017, "deg") == (1e-3, "1e-3 deg")
+    assert views.scaled_unit(5.0, "m") == (1.0, "m")
+    assert views.scaled_unit(0.0, "m") == (1.0, "m")
+
+
+def test_equinox_precession_at_the_source_rate() -> None:
+    """The story plot of equinoxes shows λ of the spin axis against the line of the source's
+    rate, Ω_p ≈ −(3/2)(n²/ω_s) H cos ε (I.8.7): over one whole orbit (the default run), where
+    the semi-annual nutation comes back to zero, λ turns by Ω_p T to 0.5%; the nutation in
+    between is the difference plot."""
+    run = rotframes.simulate("equinoxes", steps=2001)
+    (story,) = [s for s in views.story_series(run, np.arange(run.n))
+                if s.path.endswith("story/precession")]
+    p = run.meta["params"]
+    rate = -1.5 * p["n"] ** 2 / p["omega_s"] * p["H"] * math.cos(math.radians(p["epsilon"]))
+    lam = np.radians(story.values[:, 0])
+    assert (lam[-1] - lam[0]) / run.t[-1] == pytest.approx(rate, rel=5e-3)
+    turned = abs(story.values[-1, 1] - story.values[0, 1])
+    assert turned == pytest.approx(abs(np.degrees(rate) * run.t[-1]), rel=1e-9)
+    assert turned > 0.2  # degrees: visible on a plot whose floor is 1e-3 of 90°
+
+
+def test_display_is_declared_not_keyed_by_name() -> None:
+    """views.py names no scenario: the story, the top views and the units come from the
+    registration (meta["view"]), so a run renamed keeps its plots, and streaming ability is
+    the registration's ``sliceable``, not a module name."""
+    import inspect
+
+    from rotframes.run import Run
+
+    source = inspect.getsource(views)
+    for s in all_scenarios():
+        assert f'"{s.name}"' not in source, s.name
+    run = rotframes.simulate("spherical-pendulum", steps=120)
+    meta = run.meta
+    meta["scenario"] = "someone-elses-pendulum"
+    renamed = Run(run.t, run.R, run.vectors, meta, scalars=run.scalars)
+    assert [s.path for s in views.story_series(renamed, np.arange(renamed.n))] == [
+        s.path for s in views.story_series(run, np.arange(run.n))]
+    assert [t.title for t in views.top_views(renamed, np.arange(renamed.n))] == [
+        "the bob seen from above (N up) [m]"]
+    assert {s.name for s in all_scenarios() if s.sliceable} == {
+        "turntable-rest", "turntable-ant", "turntable-spiral", "turntable-flying-ant",
+        "turntable-projectiles"}
+
+
+def test_recorded_story_data_lies_in_its_plot(tmp_path: Path) -> None:
+    """From the recorded .rrd: the values of a story entity are those of the plan, inside the
+    y range the embedded blueprint gives it (tethered-pair: a constant drawn flat)."""
+    from rotframes.formats.rrd.writer import display_mask
+    from rotframes.recorders import write_rrd
+    from tests.helpers import rrd_chunks
+
+    run = rotframes.simulate("tethered-pair", steps=240)
+    write_rrd(run, tmp_path / "t.rrd")
+    (rb,) = rrd_chunks(tmp_path / "t.rrd", "views/story/tension")
+    values = rb.column("Scalars:scalars").flatten().to_numpy().reshape(-1, 2)
+    shown = np.flatnonzero(display_mask(np.arange(run.n)))
+    assert np.array_equal(values[:, 0], run.scalars["tension"][shown])
+    assert np.array_equal(values[:, 1], run.scalars["tension_linear"][shown])
+    _, rng = _plots(run)["views/story/tension"]
+    assert rng is not None and rng[0] < values.min() and values.max() < rng[1]

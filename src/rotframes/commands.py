@@ -275,7 +275,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
                                                "; ".join(d.line() for d in diffs)))
     plot_paths(run, out / "demo.png")
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
-          f"plots)\n  .venv/bin/rerun {paths[1]}     # Rerun reads MCAP too\n"
+          f"plots)\n  .venv/bin/rotframes view {paths[1]}   # the MCAP in Rerun "
+          f"(plain rerun draws none of it)\n"
           f"  Foxglove: open {paths[1]} (3D panel: /tf and /rotframes/arrows)\n"
           f"  figure: {out / 'demo.png'}")
     return code if not diffs else EXIT_FAIL

@@ -281,8 +281,8 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
 
 
 # -- the plots: floors, series, units, the story (pure Python: no viewer) --------------------
-def _plots(run) -> dict[str, tuple[str, object]]:
-    """Every plot of the blueprint: origin -> (tab, the view's y range or None)."""
+def _plots(run) -> dict[str, tuple[str, object, str]]:
+    """Every plot of the blueprint: origin -> (tab, the view's y range or None, title)."""
     bp = views.blueprint(run)
     out = {}
     tabs = bp.root_container.contents[1]
@@ -290,7 +290,7 @@ def _plots(run) -> dict[str, tuple[str, object]]:
         for view in tab.contents:
             axis = view.properties.get("ScalarAxis")
             rng = None if axis is None else axis.range.as_arrow_array().to_pylist()[0]
-            out[view.origin] = (tab.name, rng)
+            out[view.origin] = (tab.name, rng, view.name)
     return out
 
 
@@ -310,7 +310,7 @@ def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: d
     shown = _plots(run)
     assert {s.path for s in plan} == set(shown)
     for s in plan:
-        tab, rng = shown[s.path]
+        tab, rng, title = shown[s.path]
         assert tab == s.tab
         v = s.values[np.isfinite(s.values)]
         lo, hi = (rng if rng is not None else (v.min(), v.max()))
@@ -320,6 +320,7 @@ def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: d
             assert s.floor >= views.FLOOR_FRACTION * np.abs(v).max() * (1 - 1e-12), s.title
         assert 1 <= len(s.names) <= views.MAX_SERIES, s.title
         assert s.title.count("[") == 1 and s.title.endswith(f"[{s.unit}]"), s.title
+        assert title.startswith(s.title.rpartition(" [")[0]) and title.endswith(f"[{s.unit}]")
 
 
 @pytest.mark.parametrize(("scenario", "params"), _runs())
@@ -360,6 +361,7 @@ def test_small_offsets_and_round_off_sizes() -> None:
     lo, hi = cog.display_range()
     d = run.scalars["dr_cog"]
     assert lo < d.min() <= d.max() < hi and hi - lo < 0.01 * d.max()
+    assert f"constant: {d[0]:.6g} [m]" in views.plot_title(cog)  # a flat line says its value
     run = rotframes.simulate("turntable-flying-ant", steps=240)
     assert np.abs(run["a_SS"]).max() < 1e-12
     accel = [s for s in views.story_series(run, views._few(run.n))
@@ -466,5 +468,5 @@ def test_recorded_story_data_lies_in_its_plot(tmp_path: Path) -> None:
     shown = np.flatnonzero(display_mask(np.arange(run.n)))
     assert np.array_equal(values[:, 0], run.scalars["tension"][shown])
     assert np.array_equal(values[:, 1], run.scalars["tension_linear"][shown])
-    _, rng = _plots(run)["views/story/tension"]
+    _, rng, title = _plots(run)["views/story/tension"]
     assert rng is not None and rng[0] < values.min() and values.max() < rng[1]

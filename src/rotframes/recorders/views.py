@@ -30,6 +30,7 @@ __all__ = [
     "arrow_rgb",
     "axis_rgb",
     "blueprint",
+    "plot_title",
     "view_title",
     "coordinates",
     "eye_up",
@@ -992,8 +993,11 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
             continue
         frame, (basis, _, name) = spec["frame"], spec["of"].partition(":")
         pts = _vector(run, basis, name, idx)
-        if pts is None:
+        if pts is None or not len(pts):
             continue
+        spread = float(np.abs(pts - pts[0]).max())
+        if not spread > 1e-9 * max(float(np.abs(pts).max()), 1e-300):
+            continue  # a point that does not move: nothing to see from above
         rgb = _TOP_RGB.get(name) or arrow_rgb(name)
         u = _TOP_UNIT.get(name) or unit(name)
         out.append(TopView(frame, f"top/{k}", f"{spec['title']} [{u}]", pts, rgb,
@@ -1018,6 +1022,31 @@ def _plot(title: str, origin: str, contents: str | list[str] = "$origin",
         time_ranges=[rrb.VisibleTimeRange("t", start=inf(), end=inf())],
         axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=inf(), end=inf())),
         axis_y=axis_y)
+
+
+def plot_title(s: Series) -> str:
+    """The title of a plot in the viewer: the series' title, and the value of a quantity that
+    is constant to round-off (it varies by less than 10⁻⁶ of itself), so that a flat line
+    says what it is.
+
+    Parameters
+    ----------
+    s : Series
+        The plot.
+
+    Returns
+    -------
+    str
+        ``"... — constant: 0.0285303 [m]"`` or ``s.title``.
+    """
+    v = s.values[np.isfinite(s.values)]
+    if s.values.shape[1] != 1 or not v.size or s.display_range() is None:
+        return s.title
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo > 1e-6 * max(abs(lo), abs(hi)) or hi == 0.0:
+        return s.title
+    head, sep, tail = s.title.rpartition(" [")
+    return f"{head} — constant: {0.5 * (lo + hi):.6g}{sep}{tail}"
 
 
 #: Distance of a 3D view's camera, in radii of what the view shows (the scene fills it).
@@ -1119,20 +1148,23 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
                   *(f"+ {L.arrows_Sp}/{n}/tip" for n in shown_Sp)],
     )
     left: list[Any] = [v for f, v in (("S", view_S), ("Sp", view_Sp)) if f in frames]
+    tops: list[Any] = []
     for top in top_views(run, idx):
         origin = L.world if top.frame == "S" else L.frame_Sp
         center, radius = top.extent()
         pos = center + 2.4 * radius * np.asarray(top.up)
-        left.append(rrb.Spatial3DView(
+        tops.append(rrb.Spatial3DView(
             name=top.title, origin=origin, contents=[f"+ $origin/{top.entity}/**"],
             eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=pos.tolist(),
                                            look_target=center.tolist(),
                                            eye_up=list(top.north)),
             line_grid=False))
+    if tops:  # the pictures from above side by side, below the 3D views
+        left.append(tops[0] if len(tops) == 1 else rrb.Horizontal(*tops))
 
     by_tab: dict[str, list[Any]] = {tab: [] for tab in TABS}
     for s in story_series(run, idx):
-        by_tab[s.tab].append(_plot(s.title, s.path, y_range=s.display_range()))
+        by_tab[s.tab].append(_plot(plot_title(s), s.path, y_range=s.display_range()))
     tabs = [rrb.Grid(*plots, grid_columns=1 if tab == "story" and len(plots) <= 3 else 2,
                      name=tab) for tab, plots in by_tab.items() if plots]
     return rrb.Blueprint(

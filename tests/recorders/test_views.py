@@ -371,18 +371,19 @@ def test_small_offsets_and_round_off_sizes() -> None:
 
 
 def test_conserved_quantities_are_shown_as_their_drift() -> None:
-    """heavy-top: E and T appear only as ΔX/|X0| (floor 1e-12: ulp noise stays flat), with X0
-    in the title; the spin ψ is wrapped to ±180°, the precession φ unwrapped."""
+    """heavy-top: E (conserved; the kinetic energy T is not) appears only as ΔE/|E0| (floor
+    1e-12: ulp noise stays flat), with E0 in the title; the spin ψ is wrapped to ±180°, the
+    precession φ unwrapped."""
     run = rotframes.simulate("heavy-top", steps=400)
     plan = views.story_series(run, views._few(run.n))
     drift = {s.path.rpartition("/")[2]: s for s in plan if "/drift/" in s.path}
-    assert set(drift) == {"E", "T"}
+    assert set(drift) == {"E"} and "E" in run.meta["conserved"]
     E = run.scalars["E"][views._few(run.n)]
     assert np.allclose(drift["E"].values[:, 0], (E - E[0]) / abs(E[0]), rtol=0, atol=1e-15)
     assert drift["E"].floor == views.ROUNDOFF and f"{E[0]:.7g}" in drift["E"].title
     scalar_names = [n for s in plan if s.tab == "scalars" and "/drift/" not in s.path
                     for n in s.names]
-    assert "E" not in scalar_names and "T" not in scalar_names
+    assert "E" not in scalar_names and "T" in scalar_names
     (spin,) = [s for s in plan if s.path.endswith("deg_spin")]
     assert spin.values.min() >= -180 and spin.values.max() < 180
     assert np.abs(np.degrees(run.scalars["psi"])).max() > 1000  # it did turn many times
@@ -470,3 +471,12 @@ def test_recorded_story_data_lies_in_its_plot(tmp_path: Path) -> None:
     assert np.array_equal(values[:, 1], run.scalars["tension_linear"][shown])
     _, rng, title = _plots(run)["views/story/tension"]
     assert rng is not None and rng[0] < values.min() and values.max() < rng[1]
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_drifts_only_of_conserved_quantities(scenario: str) -> None:
+    """A scalar is drawn as a relative drift only if the scenario's physics conserves it (its
+    ``meta["conserved"]``, which the checks hold it to)."""
+    run = rotframes.simulate(scenario, steps=60)
+    declared = get(scenario).display.conserved
+    assert set(declared) <= set(run.meta.get("conserved") or {}), declared

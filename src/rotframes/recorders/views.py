@@ -1096,6 +1096,14 @@ def view_title(run: Run, frame: str) -> str:
 TABS = ("story", "sizes", "scalars", *(tab for tab, _ in COMPONENT_TABS))
 
 
+def _columns(tab: str, n: int) -> int:
+    """Columns of a tab's grid: the story's few plots full width; three columns beyond six
+    plots, so that each plot keeps the height its legend of six entries needs."""
+    if tab == "story" and n <= 3:
+        return 1
+    return 3 if n > 6 else 2
+
+
 def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "Sp"),
               active_tab: int = 0) -> Any:
     """The default Rerun blueprint of a rotframes recording.
@@ -1165,8 +1173,8 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
     by_tab: dict[str, list[Any]] = {tab: [] for tab in TABS}
     for s in story_series(run, idx):
         by_tab[s.tab].append(_plot(plot_title(s), s.path, y_range=s.display_range()))
-    tabs = [rrb.Grid(*plots, grid_columns=1 if tab == "story" and len(plots) <= 3 else 2,
-                     name=tab) for tab, plots in by_tab.items() if plots]
+    tabs = [rrb.Grid(*plots, grid_columns=_columns(tab, len(plots)), name=tab)
+            for tab, plots in by_tab.items() if plots]
     return rrb.Blueprint(
         rrb.Horizontal(rrb.Vertical(*left), rrb.Tabs(*tabs, active_tab=active_tab),
                        column_shares=[2, 3]),

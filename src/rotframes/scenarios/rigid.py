@@ -248,7 +248,7 @@ TOP_DISPLAY = Display(
                      (Line("θ (nutation)", "scalar:theta"),)),
            StoryPlot("precession", "precession φ of the symmetry axis (unwrapped)", "deg",
                      (Line("φ (precession)", "scalar:phi"),))),
-    tops=(_AXIS_TOP,), units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("T", "E"))
+    tops=(_AXIS_TOP,), units=_EULER_UNITS, angles=_EULER_ANGLES, conserved=("E",))
 EQUINOX_DISPLAY = Display(
     story=(StoryPlot("precession", "ecliptic longitude λ of the spin axis vs the source's "
                      "rate Ω_p", "deg",
@@ -257,7 +257,7 @@ EQUINOX_DISPLAY = Display(
                            "rate:precession_rate_formula", 1.5)), compare=True),
            StoryPlot("tilt", "tilt θ of the spin axis from the equator's pole", "deg",
                      (Line("θ", "scalar:theta"),))),
-    units=_EULER_UNITS, angles={**_EULER_ANGLES, "lambda_axis": "azimuth"}, conserved=("T",))
+    units=_EULER_UNITS, angles={**_EULER_ANGLES, "lambda_axis": "azimuth"})
 DIPOLE_DISPLAY = Display(
     story=(StoryPlot("tilt", "angle θ of the dipole axis (−q → +q) from E", "deg",
                      (Line("θ", "scalar:theta"),)),

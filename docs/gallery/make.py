@@ -23,10 +23,14 @@ SHOTS = (
     ("foucault", "foucault", {}, 2000, None, ("all",)),
     ("foucault-platform", "foucault", {"platform": True}, 6000, 154.0,
      ("S' (rotating, NED)", "Foucault rosette")),
-    ("earth-surface", "earth-surface", {}, 1000, None, ("S (inertial)",)),
+    ("earth-surface", "earth-surface", {}, 1000, None, ("all",)),
+    ("tethered-pair", "tethered-pair", {}, 501, None, ("all",)),
     ("dumbbell-satellite", "dumbbell-satellite", {}, 2000, None, ("all",)),
-    ("heavy-top", "heavy-top", {}, 4000, None, ("S (inertial)", "symmetry axis")),
-    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("the path in S",
+    ("spherical-pendulum", "spherical-pendulum", {}, 2001, None, ("all",)),
+    ("heavy-top", "heavy-top", {}, 4000, None, ("all", "S (inertial)", "symmetry axis")),
+    ("equinoxes", "equinoxes", {}, 4001, None, ("all",)),
+    ("dipole-dumbbell", "dipole-dumbbell", {}, 2001, None, ("all",)),
+    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("all", "the path in S",
                                                               "S' (rotating)")),
 )
 
@@ -62,7 +66,7 @@ def main() -> None:
                     if not state.loading and len(state.views) >= 6:
                         break
                     time.sleep(0.3)
-                client.set_time("t", duration=0.7 * float(run.t[-1]))
+                client.set_time("t", duration=0.999 * float(run.t[-1]))
                 time.sleep(1.5)
                 for want in keep:
                     raw = Path(tmp) / "shot.png"

@@ -480,3 +480,16 @@ def test_drifts_only_of_conserved_quantities(scenario: str) -> None:
     run = rotframes.simulate(scenario, steps=60)
     declared = get(scenario).display.conserved
     assert set(declared) <= set(run.meta.get("conserved") or {}), declared
+
+
+def test_top_views_of_a_last_lone_sample(tmp_path: Path) -> None:
+    """The top views are decided from the first block: a last sample written alone at close
+    (not a display sample) still has its points, though one point does not 'move'."""
+    from rotframes.formats.rrd.writer import DISPLAY_DENSE, display_mask
+    from rotframes.recorders import write_rrd
+
+    n = 2 * DISPLAY_DENSE + 2
+    assert not display_mask(np.array([n - 1]))[0]
+    run = rotframes.simulate("turntable-spiral", steps=n)
+    write_rrd(run, tmp_path / "s.rrd")
+    assert rotframes.load(tmp_path / "s.rrd").n == n

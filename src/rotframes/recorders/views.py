@@ -969,7 +969,7 @@ _TOP_RGB = {"r": (255, 200, 80), "e3": (200, 110, 255)}
 _TOP_UNIT = {"e3": "1"}
 
 
-def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
+def top_views(run: Run, idx: np.ndarray, *, moving_only: bool = True) -> list[TopView]:
     """Pictures from above, as the scenario declares them (``meta["view"]["tops"]``).
 
     Parameters
@@ -978,6 +978,10 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
         The run.
     idx : (M,) int array
         The display samples.
+    moving_only : bool
+        Leave out a trace that does not move over ``idx`` (a fixed point seen from above
+        shows nothing).  The recorders decide the top views from their first block and then
+        ask for the same ones, moving or not, block by block (``False``).
 
     Returns
     -------
@@ -996,7 +1000,7 @@ def top_views(run: Run, idx: np.ndarray) -> list[TopView]:
         if pts is None or not len(pts):
             continue
         spread = float(np.abs(pts - pts[0]).max())
-        if not spread > 1e-9 * max(float(np.abs(pts).max()), 1e-300):
+        if moving_only and not spread > 1e-9 * max(float(np.abs(pts).max()), 1e-300):
             continue  # a point that does not move: nothing to see from above
         rgb = _TOP_RGB.get(name) or arrow_rgb(name)
         u = _TOP_UNIT.get(name) or unit(name)

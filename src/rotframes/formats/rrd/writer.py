@@ -529,7 +529,8 @@ class _Writer:
                                  strict=True):
                 self.send(s.path, idx, [scalars_column(values)])
         if self.tops:
-            found = {(top.frame, top.entity): top.points for top in self.views.top_views(run, d)}
+            found = {(top.frame, top.entity): top.points
+                     for top in self.views.top_views(run, d, moving_only=False)}
             for k, (frame, entity, _) in enumerate(self.tops):
                 points = found[(frame, entity)]
                 self.send(f"{self._top_base(frame, entity)}/now", idx,

@@ -30,7 +30,7 @@ SHOTS = (
     ("heavy-top", "heavy-top", {}, 4000, None, ("all", "S (inertial)", "symmetry axis")),
     ("equinoxes", "equinoxes", {}, 4001, None, ("all",)),
     ("dipole-dumbbell", "dipole-dumbbell", {}, 2001, None, ("all",)),
-    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("all", "the path in S",
+    ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("all", "the path in S seen",
                                                               "S' (rotating)")),
 )
 
@@ -76,7 +76,7 @@ def main() -> None:
                         continue
                     view = next(v for v in client.get_state().views if v.name.startswith(want))
                     client.save_screenshot(str(raw), view_id=view.view_id)
-                    short = want.split(" (")[0].replace("S'", "Sp")
+                    short = want.split(" (")[0].removesuffix(" seen").replace("S'", "Sp")
                     safe = "".join(c if c.isalnum() else "-" for c in short).strip("-").lower()
                     _small(raw, HERE / f"{stem}_{safe}.png", 420)
                 print(stem, "done")

@@ -525,7 +525,12 @@ def _vector(run: Run, frame: str, name: str, idx: np.ndarray) -> Array | None:
         return e3 if frame == "S" else np.tile([0.0, 0.0, 1.0], (len(idx), 1))
     if name not in run:
         return None
-    return run[name][idx] if frame == "S" else run.in_Sp(name)[idx]
+    return run[name][idx] if frame == "S" else _in_Sp(run, name, idx)
+
+
+def _in_Sp(run: Run, name: str, idx: np.ndarray) -> Array:
+    """(M, 3) the S' components (a)' = R (a) (1.1.2) of a vector at the samples ``idx`` only."""
+    return np.einsum("nij,nj->ni", run.R[idx], run[name][idx])
 
 
 def _source(run: Run, idx: np.ndarray, of: str, state: dict[str, Any] | None, key: str
@@ -825,10 +830,11 @@ def _components(run: Run, idx: np.ndarray) -> list[Series]:
     """
     out = []
     for tab, names in COMPONENT_TABS:
-        logged = [n for n in names if n in run and bool(np.any(run[n][idx]))]
-        sizes = {n: _scale(_mag(run[n][idx])) for n in logged}
+        in_S = {n: run[n][idx] for n in names if n in run}
+        logged = [n for n, v in in_S.items() if v.any()]
+        sizes = {n: _scale(_mag(in_S[n])) for n in logged}
         for name in logged:
-            v_S, v_Sp = run[name][idx], run.in_Sp(name)[idx]
+            v_S, v_Sp = in_S[name], _in_Sp(run, name, idx)
             label, u = CATALOGUE[name].label, unit(name)
             family = max(sizes[n] for n in logged if unit(n) == u)
             out.append(Series(

@@ -1237,7 +1237,8 @@ def foxglove_plots(run: Run, idx: np.ndarray) -> list[dict[str, Any]]:
         ``story``, ``scalars`` or a components family; ``range``: ``[min, max]`` of the y axis
         when the values span less than the plot's floor (:func:`display_range`), else None.
         The scenario's story plots whose lines are all logged fields (in the logged unit:
-        angles in rad), one plot per logged vector (6 series), the scalars one unit a plot.
+        angles in rad), the horizontal components of each top view's vector, one plot per
+        logged vector (6 series), the scalars one unit a plot.
     """
     view = _display(run)
     out: list[dict[str, Any]] = []
@@ -1272,6 +1273,21 @@ def foxglove_plots(run: Run, idx: np.ndarray) -> list[dict[str, Any]]:
         floor = float(spec.get("floor") or 0.0) if u == spec["unit"] else 0.0
         add(f"{spec['title']} [{u}]", "story", lines, values,
             floor or FLOOR_FRACTION * _scale(values))
+    # the pictures from above, which Foxglove's 3D panel does not show: their two horizontal
+    # components against time (Foucault: the bob's north and east in the lab)
+    conv = coordinates(run)
+    for spec in view.get("tops", []):
+        frame, (basis, _, name) = spec["frame"], spec["of"].partition(":")
+        if not _applies(run, spec.get("when", "")) or name not in run:
+            continue
+        up = np.abs(np.asarray(eye_up(conv[frame])))
+        axes = [k for k in range(3) if up[k] < 0.5]
+        labels = frame_label(frame, conv[frame])
+        lines = [{"label": f"{CATALOGUE[name].label} {labels[k]}", "of": [basis, name, k],
+                  "color": _hex(axis_rgb(frame)[k]), "width": 2.0} for k in axes]
+        values = _vector(run, basis, name, idx)[:, axes]
+        add(f"{spec['title']}: its horizontal components [{unit(name)}]", "story", lines,
+            values, FLOOR_FRACTION * _scale(values))
     for s in _components(run, idx):
         name = s.path.rpartition("/")[2]
         lines = [{"label": f"{CATALOGUE[name].label} {c}", "of": [basis, name, k],

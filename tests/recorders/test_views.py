@@ -193,11 +193,13 @@ def _plot_fields(plot: dict) -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_foxglove_plots_one_unit_six_series(scenario: str) -> None:
-    """Every Foxglove plot: at most six series of one unit (one vector's components, or
-    scalars of one declared unit), and a y range no smaller than its floor."""
+    """Every scenario has a story plot in Foxglove; every Foxglove plot: at most six series of
+    one unit (one vector's components, or scalars of one declared unit), and a sane y range."""
     run = rotframes.simulate(scenario, steps=120)
     units = run.meta["view"].get("units", {})
-    for plot in views.foxglove_plots(run, np.arange(run.n)):
+    plots = views.foxglove_plots(run, np.arange(run.n))
+    assert any(p["tab"] == "story" for p in plots)  # every scenario has a story there too
+    for plot in plots:
         fields = _plot_fields(plot)
         assert 1 <= len(fields) <= views.MAX_SERIES, plot["title"]
         vectors = {n for b, n in fields if b != "scalar"}

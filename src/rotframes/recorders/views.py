@@ -325,7 +325,8 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
     Returns
     -------
     dict of str to ViewScale
-        ``"S"``: radius max |r|, |b| about O (m), arrows scaled per family to
+        ``"S"``: radius of the box around O, r and b (m), centred on it (about O, radius
+        max |r|, |b|, when the scenario draws a globe), arrows scaled per family to
         :data:`ARROW_FRACTION` of it; ``"Sp"``: radius of the box around r' and O' (m),
         centred on it, arrows likewise from the S' components ``(a)' = R (a)`` (1.1.2).
     """
@@ -334,12 +335,16 @@ def view_scales(run: Run, idx: np.ndarray | None = None) -> dict[str, ViewScale]
     R = run.R[sel]
     vec_S = {n: run[n][sel] for n in run.names()}
     vec_Sp = {n: np.einsum("nij,nj->ni", R, v) for n, v in vec_S.items()}  # (a)' = R (a)
-    size_S = max([_norm_max(vec_S[n]) for n in ("r", "b") if n in vec_S] or [1.0]) or 1.0
+    if (run.meta.get("view") or {}).get("globe"):  # the globe about O: the view is centred there
+        size_S = max([_norm_max(vec_S[n]) for n in ("r", "b") if n in vec_S] or [1.0]) or 1.0
+        center_S = np.zeros(3)
+    else:  # the box around O, r and b, so that the scene fills the view
+        size_S, center_S = _extent([zero, *(vec_S[n] for n in ("r", "b") if n in vec_S)])
     size_Sp, center_Sp = _extent([zero, *(vec_Sp[n] for n in ("rp",) if n in vec_Sp)])
     if "rp" in vec_Sp and _norm_max(vec_Sp["rp"]) == 0.0:
         size_Sp = size_S
     return {
-        "S": ViewScale(size_S, (0.0, 0.0, 0.0),
+        "S": ViewScale(size_S, tuple(float(c) for c in center_S),  # type: ignore[arg-type]
                        _family_scales(vec_S, shown_arrows(run, "S"), size_S)),
         "Sp": ViewScale(size_Sp, tuple(float(c) for c in center_Sp),  # type: ignore[arg-type]
                         _family_scales(vec_Sp, shown_arrows(run, "Sp"), size_Sp)),
@@ -1060,7 +1065,7 @@ def plot_title(s: Series) -> str:
 
 
 #: Distance of a 3D view's camera, in radii of what the view shows (the scene fills it).
-EYE_DISTANCE = 2.4
+EYE_DISTANCE = 2.2
 
 
 def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:

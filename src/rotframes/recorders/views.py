@@ -2,8 +2,11 @@
 
 Display only: nothing here is data.  Both recorders, ``rotframes view`` and
 ``rotframes foxglove-layout`` take their pictures from here (display scales per view, view
-coordinates per frame, :func:`story_series`, :func:`top_views`, colours, units), so the two
-formats look alike; docs/viewer.md describes them.
+coordinates per frame, :func:`story_series`, :func:`top_views`, :func:`foxglove_plots`,
+colours, units, the plots' ranges), so the two formats look alike; docs/viewer.md describes
+them.  What a scenario shows of itself is declared with the scenario
+(:class:`rotframes.scenarios.base.Display`) and read here from ``meta["view"]``: this module
+knows no scenario by name.
 """
 
 from __future__ import annotations
@@ -22,28 +25,42 @@ from rotframes.schemas import ACCELERATIONS, CATALOGUE, FORCES, VELOCITIES
 
 __all__ = [
     "ARROW_FRACTION",
+    "COMPONENT_TABS",
     "COORDINATES",
+    "EYE_DISTANCE",
     "FIRST_BLOCK",
+    "FLOOR_FRACTION",
+    "FOXGLOVE_AXIS",
+    "FOXGLOVE_LABEL",
+    "FOXGLOVE_SHAFT",
+    "MAX_SERIES",
+    "NEGLIGIBLE",
+    "ROUNDOFF",
+    "SCALE_RATIO",
+    "TABS",
     "Series",
     "TopView",
     "ViewScale",
+    "angle_shown",
     "arrow_rgb",
     "axis_rgb",
     "blueprint",
-    "plot_title",
-    "view_title",
     "coordinates",
+    "display_range",
     "eye_up",
+    "foxglove_plots",
     "frame_label",
-    "SCALE_RATIO",
+    "plot_title",
     "scale_groups",
-    "split_terms",
+    "scaled_unit",
     "shown_arrows",
+    "split_terms",
     "story_series",
     "story_values",
     "top_views",
     "unit",
     "view_scales",
+    "view_title",
 ]
 
 #: The recorders decide every display size (view scales, story plots and their scale groups,

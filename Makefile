@@ -27,7 +27,7 @@ test: $(STAMP_TEST)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest
 
-# every scenario in the headless Rerun viewer (needs mesa-vulkan-drivers), ~100 s
+# every scenario in the headless Rerun viewer (needs mesa-vulkan-drivers), ~3 min
 test-viewer: $(STAMP_TEST)
 	ROTFRAMES_VIEWER_SWEEP=1 $(BIN)/python -m pytest tests/recorders/test_viewer.py
 

@@ -1082,7 +1082,7 @@ def plot_title(s: Series) -> str:
 
 
 #: Distance of a 3D view's camera, in radii of what the view shows (the scene fills it).
-EYE_DISTANCE = 2.2
+EYE_DISTANCE = 2.4
 
 
 def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:

@@ -17,6 +17,10 @@ one of each family, by default, all of them with ``ROTFRAMES_VIEWER_SWEEP=1``.
 
 Needs a Vulkan driver (Debian: ``apt-get install mesa-vulkan-drivers libvulkan1``); the
 tests skip cleanly without one.  ``ROTFRAMES_SCREENSHOTS=DIR`` keeps the PNGs.
+
+What the plots show (no range below its floor, at most six series of one unit a plot, a story
+plot for every scenario) is checked without a viewer, from the blueprint and the recorded
+series, in ``tests/recorders/test_views.py`` (the regular suite).
 """
 
 from __future__ import annotations

@@ -74,7 +74,10 @@ def test_file_cut_before_any_chunk(mcap_spiral_file: Path, tmp_path: Path) -> No
     cut.write_bytes(mcap_spiral_file.read_bytes()[:first_chunk + 1000])
     with pytest.raises(FileFormatError, match="cut.mcap: no complete chunk"):
         read_mcap(cut)
-    cut.write_bytes(mcap_spiral_file.read_bytes()[:first_chunk // 2])  # inside the schemas
+    data = mcap_spiral_file.read_bytes()
+    inside = data.find(b"rotframes.KinematicState") + 100  # inside the state schema's record
+    assert 0 < inside < first_chunk
+    cut.write_bytes(data[:inside])
     with pytest.raises(FileFormatError, match="cut.mcap: no /rotframes/state messages"):
         read_mcap(cut)
 

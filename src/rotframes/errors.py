@@ -33,3 +33,9 @@ class RecordError(RotframesError):
 
 class RecoveredWarning(UserWarning):
     """A log without a summary (an interrupted recording) was read as far as it goes."""
+
+
+class DataLossWarning(UserWarning):
+    """Samples an input announces or holds that are not read: fewer messages than a file's
+    metadata announces, stamps dropped by the mapping (repeats, steps back, short segments),
+    a live viewer lost during a recording.  The command line prints it as one line."""

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError
+from rotframes.replay.paths import not_special
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0"
@@ -201,10 +202,13 @@ def detect(path: str | os.PathLike[str]) -> str:
     p = Path(path)
     if p.is_dir():
         if (p / "metadata.yaml").is_file():
+            for f in p.iterdir():  # a storage file that is a pipe would block the reader
+                not_special(f)
             return "rosbag2"
         if euroc_folder(p) is not None:
             return "euroc"
         return "unknown"
+    not_special(p)  # a named pipe would block open() and read() forever
     try:
         with open(p, "rb") as f:
             head = f.read(4096)
@@ -217,7 +221,11 @@ def detect(path: str | os.PathLike[str]) -> str:
     if head.startswith(RRD_MAGIC) and len(head) >= 8:
         return "rrd"
     if head.startswith(SQLITE_MAGIC):
-        return "rosbag2" if (p.parent / "metadata.yaml").is_file() else "unknown"
+        if not (p.parent / "metadata.yaml").is_file():
+            return "unknown"
+        for f in p.parent.iterdir():
+            not_special(f)
+        return "rosbag2"
     if not head or b"\x00" in head:
         return "unknown"
     return _detect_text(head)

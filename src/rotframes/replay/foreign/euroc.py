@@ -1,14 +1,13 @@
 """EuRoC MAV CSV files: ground truth (``state_groundtruth_estimate0``) and IMU (``imu0``).
 
-Columns found by name (or the standard order without a header), stamps parsed as int64 ns,
-never through a float; the columns and frames are in :func:`read_euroc`'s notes.
+Columns found by name (or the standard order without a header), every line validated,
+stamps parsed exactly as int64 ns, never through a float (:func:`~.textlines.read_table`);
+the columns and frames are in :func:`read_euroc`'s notes.
 """
 
 from __future__ import annotations
 
 import os
-import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ from rotframes.errors import FileFormatError
 
 from .detect import euroc_folder
 from .streams import ForeignLog, ImuStream, PoseStream, TwistStream
+from .textlines import read_table
 
 PARENT, CHILD = "R", "S"
 GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x", "q_RS_y",
@@ -24,42 +24,23 @@ GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x
               "b_w_RS_S_z", "b_a_RS_S_x", "b_a_RS_S_y", "b_a_RS_S_z")
 IMU_COLUMNS = ("timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z", "a_RS_S_x", "a_RS_S_y",
                "a_RS_S_z")
-_UNITS = re.compile(r"\[.*?\]")
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
-
-
-def _header(path: str) -> tuple[list[str] | None, int]:
-    """(column names, rows to skip): the names from the first line if it is a header."""
-    with open(path, encoding="utf-8", errors="replace") as f:
-        first = f.readline()
-    cells = [c.strip() for c in first.strip().split(",")]
-    if cells and _NUMBER.match(cells[0]):
-        return None, 0
-    names = [_UNITS.sub("", c).strip().lstrip("#").strip() for c in cells]
-    return names, 1
 
 
 def _table(path: str, expected: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(t_ns (N,) int64, {column: (N,) float64}) of a EuRoC CSV file."""
-    names, skip = _header(path)
-    if names is None:
-        names = list(expected)
+    """(t_ns (N,) int64, {column: (N,) float64}) of a EuRoC CSV file, every line validated."""
+    table = read_table(path, "EuRoC CSV", comma=True, stamp="ns", header=True,
+                       columns=None)
+    names = table.names if table.names is not None else list(expected)
     if "timestamp" not in names[:1]:
         raise FileFormatError(f"{path}: EuRoC CSV whose first column is {names[0]!r}, "
                               f"not timestamp")
-    dtype = [("t", np.int64), ("v", np.float64, (len(names) - 1,))]
-    try:
-        with warnings.catch_warnings():  # "input contained no data": reported below
-            warnings.simplefilter("ignore", UserWarning)
-            data = np.loadtxt(path, delimiter=",", comments="#", skiprows=skip, dtype=dtype,
-                              ndmin=1)
-    except ValueError as exc:
-        raise FileFormatError(f"{path}: not a EuRoC CSV ({exc})") from None
-    if data.size == 0:
-        raise FileFormatError(f"{path}: EuRoC CSV with no samples")
-    vals = data["v"].reshape(len(data), len(names) - 1)
+    vals = table.values
+    if vals.shape[1] != len(names) - 1:
+        raise FileFormatError(f"{path}: EuRoC CSV lines have {vals.shape[1] + 1} columns, "
+                              f"expected {len(names)} ({', '.join(names)})")
+    assert table.t_ns is not None
     cols = {n: vals[:, k] for k, n in enumerate(names[1:])}
-    return np.ascontiguousarray(data["t"]), cols
+    return table.t_ns, cols
 
 
 def _stack(path: str, cols: dict[str, np.ndarray], names: tuple[str, ...],

@@ -15,7 +15,7 @@ from .foxglove import FoxgloveTopic, is_foxglove_channel
 from .mcap_chunks import Batch, McapContents, scan_mcap
 from .ros2 import Ros2Topic, is_ros2_channel
 from .ros_messages import TopicStreams
-from .streams import ForeignLog
+from .streams import ForeignLog, in_stamp_order
 
 
 def message_counts(path: str) -> dict[int, int]:
@@ -105,5 +105,6 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         c = contents.channels[ch]
         s = contents.schemas.get(c.schema_id)
         topics.append((c.topic, s.name if s is not None else c.message_encoding))
-    return ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
-                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    log = ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
+                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    return in_stamp_order(log)  # file order need not be time order (a merge of recordings)

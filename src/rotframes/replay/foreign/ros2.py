@@ -1,11 +1,15 @@
 """ROS 2 topics of an MCAP file (``cdr`` messages, ``ros2msg`` schemas) to streams.
 
-Each supported topic is read by the numpy fast path (``cdr_layout``) when its first message
-decodes to the same bits with ``mcap_ros2``, else message by message (:class:`Ros2Topic`).
+Each supported topic is read by the numpy fast path (``cdr_layout``) when the file's own
+``ros2msg`` definition of its type is the standard one field by field (:mod:`.ros2_schema`) and
+the first message of every batch decodes to the same bits with ``mcap_ros2``, else message by
+message by the library, which follows the file's definition (:class:`Ros2Topic`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 from collections.abc import Callable
 from typing import Any
 
@@ -17,6 +21,7 @@ from rotframes.errors import FileFormatError
 
 from .cdr_layout import Layout, layout_of, read_fixed
 from .mcap_chunks import Batch
+from .ros2_schema import Field, fast_path_allowed, schema_fields
 from .ros_messages import (
     SUPPORTED,
     TYPES,
@@ -80,21 +85,26 @@ class Ros2Topic:
     -----
     Each topic of a supported type (:data:`~.ros_messages.SUPPORTED`) gets a :class:`Ros2Topic`
     that is fed the topic's messages chunk by chunk.  Messages of one fixed layout are read by
-    the numpy fast path (``cdr_layout``); the first message of the topic is also decoded by
-    ``mcap_ros2`` and must give the same bits, else the topic is never read fast.  Everything
+    the numpy fast path (``cdr_layout``) only when ``fields``, the file's own definition of the
+    type flattened (:func:`~.ros2_schema.schema_fields`), equals the standard definition field
+    by field; the first message of every batch is also decoded by the library and must give
+    the same bits, else the topic is read by the library from then on.  Everything
     else (TFMessage, frame ids that change, a layout the fast path does not know) is decoded
     message by message by ``mcap_ros2``'s decoder.
     """
 
     def __init__(self, path: str, topic: str, msgtype: str, decode: Callable[[bytes], Any],
-                 fast: bool = True, expected: int | None = None) -> None:
+                 fast: bool = True, expected: int | None = None,
+                 fields: tuple[Field, ...] | None = None) -> None:
         self.path, self.topic = path, topic
         self.msgtype = normalise_type(msgtype)
         self.decode = decode
         self.parts: list[Part] = []
         self.joined = Accumulator(expected if self.msgtype in TYPES else None)
         self.layout: Layout | None = None
-        self.fast = fast and self.msgtype in TYPES
+        # the fast path reads the standard layout: only for a file whose own definition of
+        # the type is the standard one, field by field
+        self.fast = fast and self.msgtype in TYPES and fast_path_allowed(self.msgtype, fields)
         self.fast_count = 0
         #: keep each fed Part in ``parts`` too (tests compare the two paths part by part)
         self.keep_parts = False
@@ -120,13 +130,20 @@ class Ros2Topic:
         Ros2Topic
         """
         try:
-            decode = DecoderFactory().decoder_for("cdr", schema)
+            with contextlib.redirect_stderr(io.StringIO()):  # the parser's own prints
+                decode = DecoderFactory().decoder_for("cdr", schema)
         except Exception as exc:  # noqa: BLE001 - a schema the library cannot parse
+            why = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
             raise FileFormatError(
-                f"{path}: topic {topic}: schema {schema.name} does not parse ({exc})") from None
+                f"{path}: topic {topic}: schema {schema.name} does not parse ({why})") from None
         if decode is None:
             raise FileFormatError(f"{path}: topic {topic}: schema {schema.name} not decodable")
-        return cls(path, topic, schema.name, decode, expected=expected)
+        try:
+            text = schema.data.decode("utf-8")
+        except UnicodeDecodeError:
+            text = None
+        fields = None if text is None else schema_fields(schema.name, text)
+        return cls(path, topic, schema.name, decode, expected=expected, fields=fields)
 
     def _library(self, batch: Batch, idx: np.ndarray) -> Part:
         try:
@@ -141,13 +158,14 @@ class Ros2Topic:
         """Decode the messages ``idx`` of ``batch`` (all on this topic)."""
         part = None
         if self.fast:
+            first = idx[:1]
             if self.layout is None:
-                first = idx[:1]
                 self.layout = layout_of(self.msgtype, batch.payload(int(first[0])))
-                check = None if self.layout is None else read_fixed(
-                    self.msgtype, self.layout, batch.buf, batch.start[first], batch.length[first])
-                if check is None or not same_part(check, self._library(batch, first)):
-                    self.fast, self.layout = False, None
+            # every batch: its first message decoded by the library must give the same bits
+            check = None if self.layout is None else read_fixed(
+                self.msgtype, self.layout, batch.buf, batch.start[first], batch.length[first])
+            if check is None or not same_part(check, self._library(batch, first)):
+                self.fast, self.layout = False, None
             if self.layout is not None:
                 part = read_fixed(self.msgtype, self.layout, batch.buf, batch.start[idx],
                                   batch.length[idx])

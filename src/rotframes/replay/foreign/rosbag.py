@@ -8,19 +8,24 @@ from __future__ import annotations
 
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import DataLossWarning, FileFormatError
 
 from .mcap_chunks import Batch
 from .ros2 import Ros2Topic
+from .ros2_schema import typestore_fields
 from .ros_messages import SUPPORTED, TopicStreams, normalise_type
-from .streams import ForeignLog
+from .streams import ForeignLog, in_stamp_order
 
 #: Messages of one connection decoded together.
 BATCH = 4096
+#: The smallest stored message of a supported type (a header and a few doubles), bytes: a
+#: count in the metadata sizes arrays for at most storage bytes / this many messages.
+MIN_MESSAGE_BYTES = 32
 
 
 def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
@@ -31,11 +36,22 @@ def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
                  np.array(stamps, dtype=np.int64))
 
 
+def _storage_bytes(bag: Path) -> int:
+    """Bytes of the bag's storage (the files of a rosbag2 folder, or the ROS 1 file)."""
+    try:
+        if bag.is_dir():
+            return sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
+        return bag.resolve().stat().st_size
+    except OSError:
+        return 0
+
+
 def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
     ros1 = fmt == "ros1-bag"
+    cap = _storage_bytes(bag) // MIN_MESSAGE_BYTES
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
         topics = tuple((c.topic, c.msgtype) for c in reader.connections)
         handlers: dict[int, Ros2Topic] = {}
@@ -46,11 +62,16 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
                 def decode(raw: bytes, typ: str = c.msgtype) -> object:
                     return reader.deserialize(raw, typ)
 
+                fields = typestore_fields(c.msgtype, reader.typestore.fielddefs)
+                # a count sizes arrays only up to what the storage's bytes can hold
+                expected = min(c.msgcount, cap) if c.msgcount else None
                 handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1,
-                                           expected=c.msgcount or None)
+                                           expected=expected, fields=fields)
                 pending[c.id] = ([], [])
         wanted = [c for c in reader.connections if c.id in handlers]
+        seen = dict.fromkeys(handlers, 0)
         for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():
+            seen[conn.id] += 1
             payloads, stamps = pending[conn.id]
             payloads.append(bytes(raw))
             stamps.append(stamp)
@@ -63,11 +84,18 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
             if payloads:
                 batch = _batch(payloads, stamps)
                 handlers[cid].feed(batch, np.arange(len(batch.start)))
+        short = [(c.topic, seen[c.id], c.msgcount) for c in wanted
+                 if c.msgcount and seen[c.id] < c.msgcount]
+    for topic, got, announced in short:
+        warnings.warn(f"{path}: topic {topic}: the storage holds {got} messages, the bag's "
+                      f"metadata announces {announced} (a truncated or damaged bag?)",
+                      DataLossWarning, stacklevel=3)
     found = TopicStreams()
     for h in handlers.values():
         found.extend(h.streams())
-    return ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
-                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    log = ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
+                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    return in_stamp_order(log)  # file order need not be time order (a merge of recordings)
 
 
 def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:

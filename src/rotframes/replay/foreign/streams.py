@@ -7,7 +7,7 @@ does, and reports what it drops); the conventions are in :class:`ForeignLog`'s n
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -128,9 +128,11 @@ class ForeignLog:
     -----
     A reader turns a file into a :class:`ForeignLog`: every pose, twist and IMU stream it holds,
     as float64 arrays with the exact header stamps (int64 nanoseconds) and the provenance of
-    each array (topic and field, or CSV columns).  Readers only decode: they neither sort,
-    deduplicate nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``)
-    reports stamps that jump, repeat or go back.
+    each array (topic and field, or CSV columns).  Readers only decode and, for the container
+    formats whose file order need not be time order (MCAP, rosbag2: a merge of two recordings),
+    put each stream in stamp order (:func:`in_stamp_order`, stable); they neither deduplicate
+    nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``) reports (and
+    warns of) stamps that jump, repeat or go back.
 
     Conventions, as in the files (ROS REP 103/105, scipy's quaternion order):
 
@@ -152,3 +154,34 @@ class ForeignLog:
     tf: tuple[PoseStream, ...] = ()
     tf_static: tuple[StaticTransform, ...] = ()
     extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)
+
+
+def in_stamp_order(log: ForeignLog) -> ForeignLog:
+    """``log`` with every stream's samples in stamp order (a stable sort; equal stamps kept).
+
+    Parameters
+    ----------
+    log : ForeignLog
+        Streams in file order.
+
+    Returns
+    -------
+    ForeignLog
+        The same log when every stream is in order already, else one whose out-of-order
+        streams are sorted by ``t_ns`` (all arrays of a stream permuted together).
+    """
+    def fix(stream: PoseStream | TwistStream | ImuStream) -> PoseStream | TwistStream | ImuStream:
+        t = np.asarray(stream.t_ns)
+        if t.size < 2 or bool(np.all(t[1:] >= t[:-1])):
+            return stream
+        order = np.argsort(t, kind="stable")
+        new = {f.name: np.ascontiguousarray(np.asarray(getattr(stream, f.name))[order])
+               for f in fields(stream)
+               if isinstance(getattr(stream, f.name), np.ndarray)
+               and getattr(stream, f.name).shape[:1] == t.shape}
+        return replace(stream, **new)
+
+    return replace(log, poses=tuple(fix(s) for s in log.poses),  # type: ignore[misc]
+                   twists=tuple(fix(s) for s in log.twists),  # type: ignore[misc]
+                   imus=tuple(fix(s) for s in log.imus),  # type: ignore[misc]
+                   tf=tuple(fix(s) for s in log.tf))  # type: ignore[misc]

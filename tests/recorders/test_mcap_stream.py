@@ -147,7 +147,9 @@ def test_stream_writer_as_context_manager(tmp_path: Path) -> None:
     with pytest.raises(RuntimeError), McapStreamWriter(tmp_path / "boom.mcap") as writer:
         writer.write(chunks[0])
         raise RuntimeError("simulation failed")
+    # abort writes the partial chunk too: every sample written is recoverable
     with pytest.raises(FileFormatError, match="boom.mcap: truncated or damaged file: "
-                                              "only 180 steps readable"):
+                                              "only 300 steps readable"):
         load_file(tmp_path / "boom.mcap")  # a prefix, not named .part: never the whole run
-    assert not load_file(tmp_path / "boom.mcap", recover=True).complete
+    part = load_file(tmp_path / "boom.mcap", recover=True)
+    assert not part.complete and part.run == chunks[0]

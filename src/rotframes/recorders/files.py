@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +33,8 @@ class Recorded:
                 f"{self.seconds:.2f} s ({self.steps / max(self.seconds, 1e-9):,.0f} steps/s)")
 
 
-def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
+                   inputs: Sequence[str | os.PathLike[str]] = ()) -> list[Path]:
     """Check every output path before anything is written.
 
     Parameters
@@ -42,6 +43,9 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
         The output files, each ending in ``.rrd`` or ``.mcap``.
     force : bool
         Allow overwriting a file that exists.
+    inputs : sequence of str or os.PathLike, optional
+        The files the command reads: an output that is one of them is refused, ``force`` or
+        not (:func:`output_path`).
 
     Returns
     -------
@@ -51,24 +55,132 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
     Raises
     ------
     RecordError
-        No path, an unknown extension, a path given twice, not writable (:func:`writable`), or
-        an existing file without ``force``; the one-line message names the path.
+        No path, an unknown extension, a path given twice (under any spelling: the real paths
+        are compared), an input, not writable (:func:`writable`), or an existing file without
+        ``force``; the one-line message names the path.
     """
     if not paths:
         raise RecordError("no output file given")
-    out = []
+    out: list[Path] = []
+    real: list[str] = []
     for p in paths:
         path = Path(p)
         if path.suffix not in EXTENSIONS:
             raise RecordError(f"{path}: unknown extension {path.suffix or '(none)'!r}; "
                               "use .rrd or .mcap")
-        if path in out:
-            raise RecordError(f"{path}: given twice")
-        writable(path)
-        if path.exists() and not force:
-            raise RecordError(f"{path}: exists (use --force to overwrite)")
+        where = os.path.realpath(path)
+        if path in out or where in real:
+            raise RecordError(f"{path}: given twice (two recordings cannot share one file)")
+        output_path(path, inputs=inputs, force=force)
         out.append(path)
+        real.append(where)
     return out
+
+
+def _same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def output_path(path: str | os.PathLike[str], *,
+                inputs: Sequence[str | os.PathLike[str]] = (), force: bool = False) -> Path:
+    """Check one output path of any command: it destroys no input and no file unasked.
+
+    Every output (``-o``, ``--json``, ``--residuals``, a layout, a figure) goes through this
+    one check before anything is written.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    inputs : sequence of str or os.PathLike, optional
+        The files the command reads.
+    force : bool, optional
+        Allow replacing an existing file (never an input).
+
+    Returns
+    -------
+    Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    RecordError
+        ``path`` is one of ``inputs`` (the same file by :func:`os.path.samefile`, so also
+        through a link, or the same real path), exists without ``force``, or cannot be
+        written (:func:`writable`).
+    """
+    out = Path(path)
+    for inp in inputs:
+        if (out.exists() or out.is_symlink()) and _same_file(out, inp):
+            raise RecordError(f"{out}: is the input {inp} (an output never replaces an input)")
+    writable(out)
+    if (out.exists() or out.is_symlink()) and not force:
+        raise RecordError(f"{out}: exists (use --force to overwrite)")
+    return out
+
+
+def create_part(part: Path) -> None:
+    """Create the empty ``NAME.part`` of a recording, exclusively.
+
+    ``O_CREAT | O_EXCL | O_NOFOLLOW``: a ``.part`` that exists already (an interrupted
+    recording, which may still be recovered, or another recorder writing to the same name)
+    is kept and refused, and a symlink is never followed.
+
+    Parameters
+    ----------
+    part : Path
+        ``NAME.part``.
+
+    Raises
+    ------
+    RecordError
+        When ``part`` exists (as anything, a dangling symlink included) or cannot be made.
+    """
+    flags = os.O_CREAT | os.O_EXCL | os.O_WRONLY | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(part, flags, 0o644)
+    except FileExistsError:
+        what = "a symlink" if part.is_symlink() else (
+            "an interrupted recording, or another recorder is writing it")
+        raise RecordError(f"{part}: exists ({what}); it is kept: move it away or remove it, "
+                          "then record again") from None
+    except OSError as exc:
+        raise RecordError(f"{_short(part)}: {exc.strerror or exc}") from None
+    os.close(fd)
+
+
+def write_output(path: str | os.PathLike[str], write: Callable[[Path], None]) -> Path:
+    """Write an output file (a report, a layout, a figure) through an exclusive ``.part``.
+
+    ``write(part)`` writes the content to ``part`` (created empty and exclusively by
+    :func:`create_part`, never through a symlink); the part is then fsynced and renamed to
+    ``path``.  On an error the part is removed and ``path`` is untouched.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file, checked before by :func:`output_path`.
+    write : callable
+        ``write(part)``.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    target = Path(path)
+    part = target.with_name(target.name + ".part")
+    create_part(part)
+    try:
+        write(part)
+        finish_part(part, target, 0, time.perf_counter())
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
+    return target
 
 
 def writable(path: str | os.PathLike[str]) -> Path:
@@ -186,4 +298,5 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
-__all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "validate_paths", "writable"]
+__all__ = ["EXTENSIONS", "Progress", "Recorded", "create_part", "finish_part", "output_path",
+           "validate_paths", "writable", "write_output"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import queue
 import time
 import zlib
@@ -355,8 +356,10 @@ class McapStreamWriter:
         return RecordError(f"{self.path}: {problem}")
 
     def _start(self, run: Run) -> None:
-        try:
-            self._stream = open(self.path, "wb")
+        try:  # never through a symlink (the Recorder creates the .part exclusively first)
+            fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC
+                         | getattr(os, "O_NOFOLLOW", 0), 0o644)
+            self._stream = os.fdopen(fd, "wb")
         except OSError as exc:
             raise self._fail(f"cannot write MCAP: {exc.strerror or exc}") from None
         writer = ChunkedMcapWriter(self._stream, library=f"rotframes {__version__}")
@@ -555,6 +558,10 @@ class McapStreamWriter:
             return
         self._closed = True
         if self._pipeline is not None:
+            try:  # every sample written so far in whole chunks: all of them recoverable
+                self._send_partial()
+            except Exception:  # noqa: BLE001 - the caller's error is the one to report
+                pass
             try:
                 self._pipeline.close(finish=False)
             except Exception:  # noqa: BLE001 - the caller's error is the one to report

@@ -13,6 +13,7 @@ import re
 import socket
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -20,9 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.errors import RecordError, RunValidationError
+from rotframes.errors import DataLossWarning, RecordError, RunValidationError
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
-from rotframes.recorders.files import Progress, Recorded, finish_part, validate_paths
+from rotframes.recorders.files import (
+    Progress,
+    Recorded,
+    create_part,
+    finish_part,
+    validate_paths,
+)
 from rotframes.run import Run
 
 __all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_mcap_chunks"]
@@ -160,6 +167,7 @@ class Recorder:
             urls.append(spawn_viewer(port))
         self.urls = urls
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
+        self._made: list[Path] = []  # the .part files this recorder created
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
@@ -177,11 +185,30 @@ class Recorder:
         self._last_t = -np.inf
         self._last_live = time.monotonic()
         self._fast_keys: tuple[str, ...] = ()
+        self._fast_shapes: tuple[tuple[int, ...], ...] = ()
         self._rrd: list[Any] = []
         self._mcap: list[Any] = []
         self._started = False
         self._closed = False
+        self._failed: str | None = None  # the error that stopped the recording
+        self._live_writer: Any = None
         self._start = time.perf_counter()
+        for part in self.parts:  # last: nothing above may leave a .part behind
+            try:
+                create_part(part)
+            except RecordError:
+                self._remove_made()
+                raise
+            self._made.append(part)
+
+    def _remove_made(self) -> None:
+        """Remove the (empty) ``.part`` files this recorder made: nothing was recorded."""
+        for part in self._made:
+            try:
+                part.unlink()
+            except OSError:
+                pass
+        self._made = []
 
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
@@ -189,22 +216,41 @@ class Recorder:
         from rotframes.recorders.rrd import RrdStreamWriter
 
         self._started = True
-        urls = list(self.urls)
         for target, part in zip(self.targets, self.parts, strict=True):
             prog = self._progress(target) if self._progress else None
             if target.suffix == ".rrd":
-                self._rrd.append(RrdStreamWriter(part, urls=urls, steps=self.expected,
-                                                 progress=prog, frames=self.frames))
-                urls = []  # the live viewers ride on the first .rrd stream
+                self._rrd.append(RrdStreamWriter(part, steps=self.expected, progress=prog,
+                                                 frames=self.frames))
             else:
                 self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog,
                                                    frames=self.frame_names))
-        if urls:
-            self._rrd.append(RrdStreamWriter(None, urls=urls, steps=self.expected,
-                                             frames=self.frames))
+        if self.urls:
+            # the live viewers have a stream of their own: losing one never touches a file
+            self._live_writer = RrdStreamWriter(None, urls=self.urls, steps=self.expected,
+                                                frames=self.frames)
 
     def _writers(self) -> list[Any]:
         return [*self._rrd, *self._mcap]
+
+    def _to_viewers(self, what: str, *args: Any) -> None:
+        """``what`` (write, flush, close) on the live stream; a lost viewer is a warning."""
+        w = self._live_writer
+        if w is None:
+            return
+        try:
+            getattr(w, what)(*args)
+        except Exception as exc:  # noqa: BLE001 - an optional sink: the files go on
+            self._live_writer = None
+            try:
+                w.abort()
+            except Exception:  # noqa: BLE001
+                pass
+            why = " ".join(str(exc).split()) or type(exc).__name__
+            files = ", ".join(map(str, self.targets))
+            warnings.warn(f"live viewer {', '.join(self.urls)} lost at sample {self.written} "
+                          f"({why}); " + (f"the recording to {files} goes on" if files else
+                                          "nothing else is recorded"),
+                          DataLossWarning, stacklevel=4)
 
     # -- appending --------------------------------------------------------------------------
     def append(self, block: Run | None = None, *, t: Any = None,
@@ -246,6 +292,9 @@ class Recorder:
         """
         if self._closed:
             raise RecordError("append() after the recorder was closed")
+        if self._failed is not None:
+            raise RecordError(f"append(): the recording stopped at an earlier error "
+                              f"({self._failed}); the samples before it are in the .part files")
         if block is not None:
             if any(x is not None for x in (t, frame, rp, r, L, F, scalars)):
                 raise RecordError("append(): give a Run or the frame and particle motion, "
@@ -336,6 +385,7 @@ class Recorder:
                 self.meta.setdefault("angular_momentum", "r x m v")
             self._kind, self._layout = problem, layout
             self._fast_keys = ("R", *layout[0], *layout[1])
+            self._fast_shapes = ((3, 3), *(((3,),) * len(layout[0])), *(((),) * len(layout[1])))
         elif self._kind != problem or self._layout != layout:
             raise RecordError(f"sample {self.n}: the block gives other quantities than the "
                               "first (a Run, another problem, L, F or other scalars)")
@@ -382,11 +432,13 @@ class Recorder:
                 values.extend(scalars[k[2:]] for k in keys)
             except KeyError:
                 return False
-        for v in values:
+        for v, shape in zip(values, self._fast_shapes, strict=True):
             kind = getattr(v, "dtype", None)
             if kind is not None and kind != np.float64 and (kind.kind not in "iuf" or (
                     kind.kind == "f" and kind.itemsize < 8)):
                 return False  # the slow path names it
+            if np.shape(v) != shape:  # exactly the shape of one sample, no broadcasting
+                return False  # the slow path refuses it as it refuses a first sample
         if self._buf is None:
             self._buf = {"t": np.empty(self.block), "R": np.empty((self.block, 3, 3)),
                          **{k: np.empty((self.block, 3)) for k in self._layout[0]},
@@ -471,13 +523,11 @@ class Recorder:
         """A natural block (or, at close, the last partial one) to every writer."""
         if not self._started:
             self._open()
-        run = self._build(arrays, self.written)
-        for w in self._mcap:
-            w.write(run)
+        run = self._stopping_on_error(self._build, arrays, self.written)
+        for w in self._writers():
+            self._stopping_on_error(w.write, run)
         if self._live_sent < k:
-            rest = run[self._live_sent:] if self._live_sent else run
-            for w in self._rrd:
-                w.write(rest)
+            self._to_viewers("write", run[self._live_sent:] if self._live_sent else run)
         self.written += k
         self._count = self._live_sent = 0
         self._last_live = time.monotonic()
@@ -488,12 +538,22 @@ class Recorder:
             self._open()
         assert self._buf is not None
         a, b = self._live_sent, self._count
-        run = self._build({k: v[a:b] for k, v in self._buf.items()}, self.written + a)
-        for w in self._rrd:
-            w.write(run)
-            w.flush()
+        run = self._stopping_on_error(self._build, {k: v[a:b] for k, v in self._buf.items()},
+                                      self.written + a)
+        self._to_viewers("write", run)
+        self._to_viewers("flush")
         self._live_sent = b
         self._last_live = time.monotonic()
+
+    def _stopping_on_error(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)``; on an error the recording stops there (no later append is taken:
+        the files would miss a block), and the error is raised."""
+        try:
+            return fn(*args)
+        except BaseException as exc:
+            self._failed = " ".join(str(exc).split()) or type(exc).__name__
+            self._buf, self._count, self._live_sent = None, 0, 0
+            raise
 
     # -- finishing --------------------------------------------------------------------------
     def close(self) -> list[Recorded]:
@@ -501,6 +561,10 @@ class Recorder:
         if self._closed:
             return self.recorded
         try:
+            if self._failed is not None:
+                raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: not "
+                                  f"finished: the recording stopped at an error "
+                                  f"({self._failed})")
             if self._count:
                 assert self._buf is not None
                 self._emit({k: v[:self._count] for k, v in self._buf.items()}, self._count)
@@ -512,6 +576,7 @@ class Recorder:
         except BaseException:
             self.abort()
             raise
+        self._to_viewers("close")
         self._closed = True
         try:
             self.recorded = [finish_part(part, target, self.written, self._start)
@@ -525,15 +590,17 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        for w in self._writers():
+        for w in [*self._writers(), *([self._live_writer] if self._live_writer else [])]:
             try:
                 w.abort()
             except Exception:  # noqa: BLE001 - the caller's error is the one to report
                 pass
+        if self.written == 0:
+            self._remove_made()  # nothing recoverable: no empty .part is left behind
 
     def kept(self) -> list[Path]:
         """The ``.part`` files left behind (after an error)."""
-        return [p for p in self.parts if p.exists()]
+        return [p for p in self._made if p.exists()]
 
     def __enter__(self) -> Recorder:
         return self
@@ -546,6 +613,9 @@ class Recorder:
         self.abort()
         kept = self.kept()
         if kept:
+            # every writer has all of its ``written`` samples in whole, checksummed blocks
+            # or chunks once aborted (McapStreamWriter.abort queues its partial chunk), so
+            # this is what a reader recovers from each .part
             exc.add_note(f"rotframes: the recording was not finished; the {self.written} "
                          f"samples written before the error are kept in "
                          f"{', '.join(map(str, kept))} (not renamed)")

@@ -10,6 +10,7 @@ import pytest
 from scipy.interpolate import make_smoothing_spline
 from scipy.spatial.transform import Rotation, RotationSpline
 
+from rotframes.errors import DataLossWarning
 from rotframes.replay.foreign.mapping import MappingError, Selection, attitude, map_log
 from rotframes.replay.foreign.smoothing import refit, smooth
 from rotframes.replay.foreign.streams import PoseStream
@@ -115,7 +116,9 @@ def test_stamps_repeat_go_back_and_gap() -> None:
     t[300] = t[290]  # a step back
     pose = PoseStream(p.source, p.parent, p.child, t, p.position[keep], p.quat_xyzw[keep])
     log = dataclasses.replace(log, poses=(pose,), twists=())
-    mp = map_log(log)
+    with pytest.warns(DataLossWarning) as caught:  # drops are warnings, not only details
+        mp = map_log(log)
+    assert sum("dropped" in str(w.message) for w in caught) == 2
     text = " ".join(mp.issues)
     assert "1 stamps repeat" in text and "1 stamps go back" in text
     assert "1 gaps" in text and "2 segments" in text

@@ -7,6 +7,7 @@ b and R are the file's poses exactly; their derivatives come from smoothing spli
 
 from __future__ import annotations
 
+import warnings
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -15,7 +16,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import RotframesError
+from rotframes.errors import DataLossWarning, RotframesError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
 from rotframes.replay.checks.heap import keep_freed_memory
 from rotframes.run import Run
@@ -566,14 +567,20 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
 
     Stamps that repeat or go back are dropped, gaps longer than :data:`GAP_FACTOR` median steps
     split the series into segments, each smoothed on its own (never differentiated across); all
-    of it is reported in ``meta["stamp_issues"]``.  Each vector's provenance is in
-    ``meta["provenance"]``; the measured streams stay at their own stamps in :class:`Mapped`.
+    of it is reported in ``meta["stamp_issues"]``, and every drop also as a
+    :class:`~rotframes.errors.DataLossWarning` (one line on the command line); the container
+    readers put their streams in stamp order first, so a merge of two recordings loses
+    nothing.  Each vector's provenance is in ``meta["provenance"]``; the measured streams stay
+    at their own stamps in :class:`Mapped`.
     """
     keep_freed_memory()
     sel = sel or Selection()
     pose = select_pose(log, sel.pose)
     mounts = _mounts(log, pose, sel)
     idx, bounds, issues = split_stamps(pose.t_ns, pose.source)
+    for issue in issues:
+        if issue.endswith("dropped"):  # samples lost: never only a detail of a passing line
+            warnings.warn(f"{log.path}: {issue}", DataLossWarning, stacklevel=2)
     if not bounds:
         raise MappingError(f"{log.path}: {pose.source}: fewer than {MIN_SAMPLES} samples "
                            "with increasing stamps: nothing to differentiate")

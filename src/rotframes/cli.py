@@ -76,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the report as JSON")
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite existing --json / --residuals files (never an input)")
     p.add_argument("--window", type=int, default=None,
                    help="samples per streaming window (bounded memory)")
     p.add_argument("--jobs", "-j", type=int, default=None,
@@ -101,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
     p.add_argument("file")
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
+    p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     add_foreign_options(p)
 
     p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
@@ -111,6 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
     p.add_argument("file", metavar="FILE.mcap")
     p.add_argument("-o", "--output", required=True, metavar="layout.json")
+    p.add_argument("--force", action="store_true", help="overwrite an existing layout")
 
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")

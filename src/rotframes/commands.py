@@ -21,7 +21,7 @@ from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
-from rotframes.recorders.files import writable, writable_folder
+from rotframes.recorders.files import output_path, writable_folder, write_output
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_snapshot, snapshot
@@ -166,7 +166,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     validate_window_jobs(args.window, args.jobs)
     for out in (args.json, args.residuals):  # before any report is printed
         if out:
-            writable(out)
+            output_path(out, inputs=args.files, force=args.force)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args)
     reports, dicts, code = [], [], EXIT_OK
@@ -183,12 +183,12 @@ def cmd_check(args: argparse.Namespace) -> int:
         if not rep.ok and code == EXIT_OK:
             code = EXIT_FAIL
     if args.json:
-        Path(args.json).write_text(json.dumps(dicts if len(dicts) > 1 else dicts[0], indent=2,
-                                              ensure_ascii=False))
+        text = json.dumps(dicts if len(dicts) > 1 else dicts[0], indent=2, ensure_ascii=False)
+        write_output(args.json, lambda p: p.write_text(text))
     if args.residuals and reports:
         from rotframes.replay.residuals import write_residuals
 
-        write_residuals(reports[0], args.residuals)
+        write_output(args.residuals, lambda p: write_residuals(reports[0], p))
         print(f"residuals of {reports[0].source} recorded to {args.residuals}")
     return code
 
@@ -203,7 +203,8 @@ def _fleet_check(args: argparse.Namespace) -> int:
                          window=args.window)
     print(result.summary_table())
     if args.json:
-        Path(args.json).write_text(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
+        text = json.dumps(result.to_dict(), indent=2, ensure_ascii=False)
+        write_output(args.json, lambda p: p.write_text(text))
     return int(result.exit_code)
 
 
@@ -230,8 +231,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise RotframesError(f"{out}: the figure must be a .png")
     from rotframes.replay.foreign.frontend import selection_of
 
-    writable(out)
-    plot_paths(load_file(args.file, **vars(selection_of(args))).run, out)
+    output_path(out, inputs=[args.file], force=args.force)
+    run = load_file(args.file, **vars(selection_of(args))).run
+    write_output(out, lambda p: plot_paths(run, p))
     print(f"wrote {out}")
     return EXIT_OK
 
@@ -240,7 +242,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
     from rotframes.replay.foreign.frontend import is_foreign, map_file, selection_of, with_measured
 
-    validate_paths(tuple(args.output), args.force)
+    validate_paths(tuple(args.output), args.force, inputs=(args.file,))
     if not is_foreign(args.file):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
     mp = map_file(args.file, selection_of(args))
@@ -296,7 +298,7 @@ def cmd_foxglove_layout(args: argparse.Namespace) -> int:
     """``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout."""
     from rotframes.recorders.foxglove_layout import write_layout
 
-    out = write_layout(args.file, args.output)
+    out = write_layout(args.file, args.output, force=args.force)
     print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")
     return EXIT_OK
 

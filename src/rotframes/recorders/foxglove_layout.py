@@ -15,6 +15,8 @@ from typing import Any
 
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.recorders import views
+from rotframes.recorders.files import output_path, write_output
+from rotframes.replay.paths import not_special
 from rotframes.schemas import CATALOGUE
 
 __all__ = ["layout_for", "message_paths", "read_header", "write_layout"]
@@ -51,13 +53,15 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = Path(path)
     if p.suffix != ".mcap":
         raise RecordError(f"{p}: a Foxglove layout is made for an .mcap log")
+    not_special(p)  # a named pipe would block the reader forever
     try:
         with open(p, "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
                 raise FileFormatError(f"{p}: no MCAP summary (unfinished recording?)")
-            topics = {c.topic: summary.schemas[c.schema_id].name
+            # a schemaless channel (schema id 0, or a missing schema) has no schema name
+            topics = {c.topic: getattr(summary.schemas.get(c.schema_id), "name", "")
                       for c in summary.channels.values()}
             meta = {}
             for record in reader.iter_metadata():
@@ -67,13 +71,44 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise RecordError(f"{p}: no such file") from None
     except (McapError, OSError, ValueError) as exc:
         raise FileFormatError(f"{p}: not a readable MCAP file ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - the mcap library's other errors on bad bytes
+        raise FileFormatError(f"{p}: not a readable MCAP file ({type(exc).__name__})") from None
     if STATE not in topics or not meta:
         raise FileFormatError(f"{p}: not a rotframes log (no {STATE} or rotframes metadata)")
-    return {"topics": topics, "vectors": json.loads(meta.get("vectors", "[]")),
-            "scalars": json.loads(meta.get("scalars", "[]")),
-            "frames": json.loads(meta.get("frames", '{"S": "S", "Sp": "Sp"}')),
-            "sizes": json.loads(meta.get("view_sizes", '{"S": 1.0, "Sp": 1.0}')),
-            "meta": json.loads(meta.get("meta", "{}"))}
+    return {"topics": topics,
+            "vectors": _entry(p, meta, "vectors", "[]", _names),
+            "scalars": _entry(p, meta, "scalars", "[]", _names),
+            "frames": _entry(p, meta, "frames", '{"S": "S", "Sp": "Sp"}', _pair(str)),
+            "sizes": _entry(p, meta, "view_sizes", '{"S": 1.0, "Sp": 1.0}', _pair(float)),
+            "meta": _entry(p, meta, "meta", "{}", lambda v: isinstance(v, dict))}
+
+
+def _names(v: Any) -> bool:
+    return isinstance(v, list) and all(isinstance(x, str) for x in v)
+
+
+def _pair(kind: type) -> Any:
+    def ok(v: Any) -> bool:
+        return isinstance(v, dict) and {"S", "Sp"} <= v.keys() and all(
+            isinstance(v[k], kind) and not isinstance(v[k], bool)
+            or (kind is float and isinstance(v[k], int) and not isinstance(v[k], bool))
+            for k in ("S", "Sp"))
+    return ok
+
+
+def _entry(p: Path, meta: dict[str, Any], key: str, default: str, ok: Any) -> Any:
+    """One JSON entry of the ``rotframes`` Metadata, parsed and type-checked (one line)."""
+    text = meta.get(key, default)
+    try:
+        if not isinstance(text, str) or len(text) > 1 << 24:
+            raise ValueError("not a JSON string")
+        value = json.loads(text)
+    except (ValueError, RecursionError):
+        raise FileFormatError(f"{p}: rotframes metadata {key!r} is not valid JSON") from None
+    if not ok(value):
+        raise FileFormatError(f"{p}: rotframes metadata {key!r} has the wrong form "
+                              f"({text[:60]!r})")
+    return value
 
 
 def _series(basis: str, name: str, nature_label: bool = True) -> list[dict[str, Any]]:
@@ -204,7 +239,8 @@ def message_paths(layout: dict[str, Any]) -> list[str]:
     return [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
 
 
-def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str],
+                 force: bool = False) -> Path:
     """Write the Foxglove layout of an .mcap log.
 
     Parameters
@@ -212,16 +248,16 @@ def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> P
     path : path-like
         The .mcap log.
     out : path-like
-        The layout file to write (JSON).
+        The layout file to write (JSON): never the log itself, an existing file only with
+        ``force`` (:func:`~rotframes.recorders.files.output_path`).
+    force : bool, optional
+        Replace an existing layout file.
 
     Returns
     -------
     Path
         ``out``.
     """
-    layout = layout_for(read_header(path))
-    target = Path(out)
-    if not target.parent.is_dir():
-        raise RecordError(f"{target}: folder {target.parent} does not exist")
-    target.write_text(json.dumps(layout, indent=2, ensure_ascii=False))
-    return target
+    target = output_path(out, inputs=[path], force=force)
+    text = json.dumps(layout_for(read_header(path)), indent=2, ensure_ascii=False)
+    return write_output(target, lambda p: p.write_text(text))

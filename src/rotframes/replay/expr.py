@@ -15,6 +15,11 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RotframesError
+from rotframes.exprlimits import MAX_DEPTH as LIMIT_DEPTH
+from rotframes.exprlimits import MAX_EXPONENT as LIMIT_EXPONENT
+from rotframes.exprlimits import MAX_LENGTH as LIMIT_LENGTH
+from rotframes.exprlimits import parse_limited
+from rotframes.exprlimits import short as _short
 
 
 class ExpressionError(RotframesError, ValueError):
@@ -23,10 +28,9 @@ class ExpressionError(RotframesError, ValueError):
 
 Val = tuple[Any, Any]  # (value, magnitude bound), numpy arrays or floats
 
-#: Longest expression accepted (characters), and deepest nesting of its syntax tree: a
-#: metadata expression is a formula, and these bounds keep parsing and evaluation small.
-MAX_LENGTH = 2000
-MAX_DEPTH = 40
+#: The bounds of every evaluator (:mod:`rotframes.exprlimits`): longest expression accepted
+#: (characters), deepest nesting of its syntax tree, largest numeric exponent.
+MAX_LENGTH, MAX_DEPTH, MAX_EXPONENT = LIMIT_LENGTH, LIMIT_DEPTH, LIMIT_EXPONENT
 
 
 def _dot(a: Val, b: Val) -> Val:
@@ -72,28 +76,13 @@ FUNCTIONS: dict[str, Callable[..., Val]] = {
 }
 
 
-def _short(expr: str) -> str:
-    return repr(expr) if len(expr) <= 60 else repr(expr[:57] + "...")
-
-
-def _depth(node: ast.AST, limit: int) -> int:
-    """Depth of the tree below ``node``, counted iteratively, stopping past ``limit``."""
-    deepest, stack = 0, [(node, 1)]
-    while stack:
-        n, d = stack.pop()
-        deepest = max(deepest, d)
-        if deepest > limit:
-            return deepest
-        stack.extend((c, d + 1) for c in ast.iter_child_nodes(n))
-    return deepest
-
-
 def evaluate(expr: str, names: Mapping[str, Any]) -> Val:
     """Evaluate ``expr`` over ``names`` (name -> array or float); (value, magnitude).
 
     Arithmetic is IEEE float64 throughout (an overflow gives inf, 0/0 gives nan: the
-    caller judges non-finite values), and the expression's length and nesting are bounded
-    (:data:`MAX_LENGTH`, :data:`MAX_DEPTH`), so no expression can raise anything but
+    caller judges non-finite values), and the expression's length, nesting and numeric
+    exponents are bounded (:func:`rotframes.exprlimits.parse_limited`: :data:`MAX_LENGTH`,
+    :data:`MAX_DEPTH`, :data:`MAX_EXPONENT`), so no expression can raise anything but
     :class:`ExpressionError`, or run long.
 
     Parameters
@@ -111,21 +100,12 @@ def evaluate(expr: str, names: Mapping[str, Any]) -> Val:
     Raises
     ------
     ExpressionError
-        An unknown name, an unsupported construct, or an expression too long or too deep.
+        An unknown name, an unsupported construct, or an expression too long, too deep or
+        with too large an exponent.
     """
     if not isinstance(expr, str):
         raise ExpressionError(f"expression {expr!r} is not a string")
-    if len(expr) > MAX_LENGTH:
-        raise ExpressionError(f"expression {_short(expr)}: {len(expr)} characters, more "
-                              f"than {MAX_LENGTH}")
-    try:
-        tree = ast.parse(expr, mode="eval")
-    except SyntaxError as exc:
-        raise ExpressionError(f"expression {_short(expr)}: {exc.msg}") from None
-    except (RecursionError, MemoryError, ValueError):
-        raise ExpressionError(f"expression {_short(expr)}: nested too deeply") from None
-    if _depth(tree.body, MAX_DEPTH) > MAX_DEPTH:
-        raise ExpressionError(f"expression {_short(expr)}: nested more than {MAX_DEPTH} deep")
+    tree = parse_limited(expr, ExpressionError)
     try:
         with np.errstate(all="ignore"):
             return _eval(tree.body, names, _short(expr))

@@ -54,5 +54,5 @@ def plot_paths(run: Run, path: str | os.PathLike[str]) -> None:
                        if not isinstance(v, (list, dict)))
     fig.suptitle(f"{meta.get('scenario', 'run')}: t = {run.t[0]:g}..{run.t[-1]:g} s\n{params}",
                  fontsize=10)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")  # path may be a .part
     plt.close(fig)

@@ -241,7 +241,11 @@ def time_grid(
     if dt is not None:
         if not math.isfinite(dt) or dt <= 0:
             raise ParameterError(f"dt = {dt!r} must be a finite number > 0")
-        n = int(math.floor(t_end / dt * (1 + 1e-12))) + 1
+        ratio = t_end / dt * (1 + 1e-12)  # inf for a subnormal dt: never converted
+        if not ratio < MAX_STEPS:
+            raise ParameterError(f"dt = {dt!r} gives {ratio + 1:.3g} steps, more than "
+                                 f"{MAX_STEPS}")
+        n = int(math.floor(ratio)) + 1
         if n < 2:
             raise ParameterError(f"dt = {dt!r} is longer than t_end = {t_end!r}")
         if n > MAX_STEPS:

@@ -21,6 +21,7 @@ import sympy
 from sympy.parsing.sympy_parser import auto_number, parse_expr
 
 from rotframes.errors import ParameterError
+from rotframes.exprlimits import MAX_LENGTH, parse_limited, short
 from rotframes.kinematics import Array, ParticleMotion, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import Param, build_run, make_meta, register, stack3
@@ -47,7 +48,8 @@ _BINOPS: dict[type, Callable[[float, float], float]] = {
     ast.Div: operator.truediv, ast.Pow: operator.pow,
 }
 _UNARY: dict[type, Callable[[float], float]] = {ast.USub: operator.neg, ast.UAdd: operator.pos}
-MAX_EXPR_LENGTH = 1000
+#: Longest expression (the limits of every evaluator, :mod:`rotframes.exprlimits`).
+MAX_EXPR_LENGTH = MAX_LENGTH
 #: Largest TOML parameter file read (a motion specification is a few lines).
 MAX_FILE_BYTES = 1 << 20
 
@@ -66,7 +68,11 @@ def _check_node(node: ast.AST, where: str) -> float | None:
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise ParameterError(f"{where}: {node.value!r} is not a number")
-        return _finite(float(node.value), where)
+        try:
+            return _finite(float(node.value), where)
+        except OverflowError:  # an integer literal beyond float64
+            raise ParameterError(f"{where}: constant {short(str(node.value))} is not finite "
+                                 "in float64") from None
     if isinstance(node, ast.Name):
         if node.id == "t":
             return None
@@ -140,12 +146,7 @@ def parse_component(text: Any, where: str) -> sympy.Expr:
     src = str(text).strip().replace("^", "**")
     if not src:
         raise ParameterError(f"{where}: empty expression")
-    if len(src) > MAX_EXPR_LENGTH:
-        raise ParameterError(f"{where}: expression longer than {MAX_EXPR_LENGTH} characters")
-    try:
-        tree = ast.parse(src, mode="eval")
-    except SyntaxError as exc:
-        raise ParameterError(f"{where}: syntax error in {src!r} ({exc.msg})") from None
+    tree = parse_limited(src, ParameterError, f"{where}: expression")
     _check_node(tree, where)
     global_dict: dict[str, Any] = {"Integer": sympy.Integer, "Float": sympy.Float,
                                    "Rational": sympy.Rational}

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -21,6 +22,7 @@ import pytest
 import rotframes
 import rotframes.recorders.rrd as rec_rrd
 import rotframes.recorders.stream as stream
+from rotframes.errors import DataLossWarning
 
 RERUN = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
 _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
@@ -123,3 +125,31 @@ def test_cli_record_connect(viewer, tmp_path: Path) -> None:
     assert "streamed 30001 steps to rerun+http://" in done.stdout
     assert _received(viewer, at_least=30_000)[0] == 30_000
     assert rotframes.load(out) == rotframes.simulate("turntable-spiral", steps=30_001)
+
+
+def test_losing_the_viewer_mid_stream_keeps_the_file_recording(monkeypatch,
+                                                               tmp_path: Path) -> None:
+    """The viewer is an optional sink: it goes away after two blocks; the file recording
+    completes (a lost viewer is at most a DataLossWarning, never an aborted file)."""
+    from rerun.experimental import ViewerClient
+
+    monkeypatch.setattr(rec_rrd, "BLOCK_ROWS", 1000)
+    client = ViewerClient.spawn(headless=True, port=_free_port(), executable_path=RERUN,
+                                hide_welcome_screen=True)
+    run = rotframes.simulate("turntable-spiral", steps=6001)
+    paths = [tmp_path / "live.rrd", tmp_path / "live.mcap"]
+    try:
+        with pytest.warns(DataLossWarning, match="live viewer .* lost at sample 2000 .*goes on"), \
+                rotframes.Recorder(*paths, connect=client.url) as rec:
+            rec.append(run[:2000])
+            assert _received(client, at_least=1999)[0] == 1999
+            client.quit()
+            time.sleep(1.0)
+            for i in range(2000, run.n, 500):
+                rec.append(run[i:i + 500])
+    finally:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # quit() twice
+            client.quit()
+    for p in paths:
+        assert rotframes.load(p) == run

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 import rotframes
-import rotframes.recorders.rrd as rec_rrd
+import rotframes.formats.rrd.writer as rec_rrd
 import rotframes.recorders.stream as stream
 from rotframes.errors import DataLossWarning
 

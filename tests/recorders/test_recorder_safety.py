@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import rotframes
-import rotframes.recorders.rrd as rec_rrd
+import rotframes.formats.rrd.writer as rec_rrd
 from rotframes.errors import RecordError, RunValidationError
 from rotframes.kinematics import FrameMotion, ParticleMotion
 from rotframes.recorders.stream import probe_grpc

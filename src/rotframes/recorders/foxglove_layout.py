@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError, RecordError
+from rotframes.formats.files import output_path, write_output
+from rotframes.formats.paths import not_special
 from rotframes.recorders import views
-from rotframes.recorders.files import output_path, write_output
-from rotframes.replay.paths import not_special
 from rotframes.schemas import CATALOGUE
 
 __all__ = ["layout_for", "message_paths", "read_header", "write_layout"]
@@ -249,7 +249,7 @@ def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str],
         The .mcap log.
     out : path-like
         The layout file to write (JSON): never the log itself, an existing file only with
-        ``force`` (:func:`~rotframes.recorders.files.output_path`).
+        ``force`` (:func:`~rotframes.formats.files.output_path`).
     force : bool, optional
         Replace an existing layout file.
 

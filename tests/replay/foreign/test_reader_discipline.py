@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from rotframes.errors import DataLossWarning, FileFormatError
-from rotframes.replay.foreign.detect import detect
+from rotframes.formats.detect import detect
+from rotframes.formats.read import read_foreign
+from rotframes.formats.ros.schema import fast_path_allowed, schema_fields
+from rotframes.formats.textlines import read_table, stamps_to_ns
 from rotframes.replay.foreign.mapping import map_log
-from rotframes.replay.foreign.read import read_foreign
-from rotframes.replay.foreign.ros2_schema import fast_path_allowed, schema_fields
-from rotframes.replay.foreign.textlines import read_table, stamps_to_ns
 
 from . import writers as wr
 
@@ -105,7 +105,7 @@ def test_a_schema_that_does_not_parse_prints_only_rotframes_line(tmp_path):
         ch = w.register_channel("/twist", "cdr", sid)
         w.add_message(ch, 1, b"\x00\x01\x00\x00" + bytes(16), 1)
         w.finish()
-    code = ("import sys\nfrom rotframes.replay.foreign.read import read_foreign\n"
+    code = ("import sys\nfrom rotframes.formats.read import read_foreign\n"
             "from rotframes.errors import RotframesError\n"
             "try:\n    read_foreign(sys.argv[1])\nexcept RotframesError as e:\n"
             "    print('ERR', e, file=sys.stderr)\n")
@@ -247,7 +247,7 @@ def test_a_huge_number_costs_no_memory(tmp_path):
     path.write_text("1 0 0 0 0 0 0 1\n2 " + "1" * 5000 + " 0 0 0 0 0 1\n")
     code = ("import resource, sys\n"
             "resource.setrlimit(resource.RLIMIT_AS, (1 << 31, 1 << 31))\n"
-            "from rotframes.replay.foreign.read import read_foreign\n"
+            "from rotframes.formats.read import read_foreign\n"
             "from rotframes.errors import RotframesError\n"
             "try:\n    read_foreign(sys.argv[1])\nexcept RotframesError as e:\n"
             "    print(e)\n")

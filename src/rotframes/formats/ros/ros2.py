@@ -18,11 +18,9 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
-
-from .cdr_layout import Layout, layout_of, read_fixed
-from .mcap_chunks import Batch
-from .ros2_schema import Field, fast_path_allowed, schema_fields
-from .ros_messages import (
+from rotframes.formats.mcap.chunks import Batch
+from rotframes.formats.ros.cdr_layout import Layout, layout_of, read_fixed
+from rotframes.formats.ros.messages import (
     SUPPORTED,
     TYPES,
     Accumulator,
@@ -32,6 +30,7 @@ from .ros_messages import (
     part_from_objects,
     streams_of,
 )
+from rotframes.formats.ros.schema import Field, fast_path_allowed, schema_fields
 
 
 def is_ros2_channel(message_encoding: str, schema: Schema | None) -> bool:

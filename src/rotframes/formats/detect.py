@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError
-from rotframes.replay.paths import not_special
+from rotframes.formats.paths import not_special
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROSBAG1_MAGIC = b"#ROSBAG V2.0"
@@ -60,7 +60,7 @@ def _records(path: Path, f: Any) -> Iterator[Any]:
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    from rotframes.replay.mcap_scan import chunk_data
+    from rotframes.formats.mcap.scan import chunk_data
 
     for rec in StreamReader(f, emit_chunks=True).records:
         if isinstance(rec, Chunk):

@@ -11,8 +11,8 @@ import os
 
 import numpy as np
 
-from .streams import ForeignLog, PoseStream
-from .textlines import read_table
+from rotframes.formats.streams import ForeignLog, PoseStream
+from rotframes.formats.textlines import read_table
 
 COLUMNS = ("timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw")
 PARENT, CHILD = "world", "body"

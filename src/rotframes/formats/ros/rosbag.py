@@ -14,12 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from rotframes.errors import DataLossWarning, FileFormatError
-
-from .mcap_chunks import Batch
-from .ros2 import Ros2Topic
-from .ros2_schema import typestore_fields
-from .ros_messages import SUPPORTED, TopicStreams, normalise_type
-from .streams import ForeignLog, in_stamp_order
+from rotframes.formats.mcap.chunks import Batch
+from rotframes.formats.ros.messages import SUPPORTED, TopicStreams, normalise_type
+from rotframes.formats.ros.ros2 import Ros2Topic
+from rotframes.formats.ros.schema import typestore_fields
+from rotframes.formats.streams import ForeignLog, in_stamp_order
 
 #: Messages of one connection decoded together.
 BATCH = 4096

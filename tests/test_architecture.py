@@ -5,8 +5,9 @@ Every import statement is read from the source (deferred ones inside functions a
 lowest first; a module may import from a lower layer and from its own package (``unit``),
 never sideways or up:
 
-    errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run | formats |
-    scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the facade)
+    errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run |
+    formats | scenarios, recorders, replay | api | distributed | commands | cli | rotframes (the
+    facade)
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
 above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and

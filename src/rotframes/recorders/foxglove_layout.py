@@ -219,8 +219,9 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
     })
     return {"configById": config, "globalVariables": {}, "userNodes": {},
             "playbackConfig": {"speed": 1.0},
-            "layout": {"direction": "row", "first": three_d,
-                       "second": _tree("column", plots), "splitPercentage": 40.0}}
+            "layout": three_d if not plots else {  # a log with no plotted vector: 3D only
+                "direction": "row", "first": three_d, "second": _tree("column", plots),
+                "splitPercentage": 40.0}}
 
 
 def message_paths(layout: dict[str, Any]) -> list[str]:

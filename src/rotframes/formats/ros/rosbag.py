@@ -46,6 +46,16 @@ def _storage_bytes(bag: Path) -> int:
 
 
 def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
+    """:func:`_read_bag`; an allocation the bag's record lengths ask for and the machine
+    cannot give is a corrupt bag, named (rosbags sizes its reads by those lengths)."""
+    try:
+        return _read_bag(path, bag, fmt)
+    except MemoryError:
+        raise FileFormatError(f"{path}: a record length beyond what can be read (a corrupt "
+                              f"or lying {fmt})") from None
+
+
+def _read_bag(path: str, bag: Path, fmt: str) -> ForeignLog:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 

@@ -34,10 +34,12 @@ test-viewer: $(STAMP_TEST)
 bench: $(STAMP_TEST)
 	for f in benchmarks/*.py; do case $$f in *fuzz*) continue;; esac; $(BIN)/python $$f || exit 1; done
 
-# coverage-guided fuzzing of both readers (atheris); FUZZ_ARGS e.g. -max_total_time=600
+# coverage-guided fuzzing of the rotframes readers, then of the foreign readers (atheris);
+# FUZZ_ARGS e.g. -max_total_time=600
 fuzz: $(STAMP_TEST)
 	$(BIN)/python -m pip install --quiet 'atheris>=2.3'
 	cd $$(mktemp -d) && $(CURDIR)/$(BIN)/python $(CURDIR)/benchmarks/fuzz_readers.py $(FUZZ_ARGS)
+	cd $$(mktemp -d) && $(CURDIR)/$(BIN)/python $(CURDIR)/benchmarks/fuzz_readers.py --foreign $(FUZZ_ARGS)
 
 clean:
 	rm -rf $(VENV) demo .pytest_cache .ruff_cache

@@ -35,6 +35,8 @@ _VALUE_RE = re.compile(VALUE)
 _COMMENT = re.compile(r"#[^\n]*")
 _FIRST = re.compile(r"^[ \t]*([^ \t,\r\n]+)", re.M)
 _SPACE = b" \t\r\n\f\v"
+_SOLID = np.ones(256, dtype=bool)
+_SOLID[np.frombuffer(_SPACE, np.uint8)] = False
 
 
 @dataclass(frozen=True)
@@ -232,11 +234,11 @@ def read_table(path: str | os.PathLike[str], what: str, *, columns: int | None =
         raise _bad_line(path, what, number, text.split("\n")[number - 1], columns, sep, first)
     # the data lines: those with a non-space byte (comments are blanked, the header too)
     tb = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
-    solid = ~np.isin(tb, np.frombuffer(_SPACE, np.uint8))
+    solid = _SOLID[tb]  # one byte a byte: no int64 temporaries of the file's size
     first_byte = np.concatenate([[0], np.flatnonzero(tb == 10) + 1])
     first_byte = first_byte[first_byte < tb.size]
-    per_line = np.add.reduceat(solid, first_byte, dtype=np.int64) if tb.size else \
-        np.zeros(0, np.int64)
+    per_line = np.logical_or.reduceat(solid, first_byte) if tb.size else np.zeros(0, bool)
+    del solid
     lines = np.flatnonzero(per_line) + 1
     if lines.size == 0:
         raise FileFormatError(f"{path}: {what} with no samples")

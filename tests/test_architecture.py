@@ -5,8 +5,9 @@ Every import statement is read from the source (deferred ones inside functions a
 lowest first; a module may import from a lower layer and from its own package (``unit``),
 never sideways or up:
 
-    errors, _version, exitcodes, progress | kinematics | rotations | schemas | run | formats |
-    scenarios, recorders, replay | sources | api | distributed | commands | cli | rotframes
+    errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run |
+    formats | scenarios, recorders, replay | sources | api | distributed | commands | cli |
+    rotframes (the facade)
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
 above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
@@ -26,7 +27,7 @@ PACKAGE = "rotframes"
 
 #: unit (the first name below ``rotframes``) -> layer
 LAYERS: dict[str, int] = {
-    "errors": 0, "_version": 0, "exitcodes": 0, "progress": 0,
+    "errors": 0, "_version": 0, "exitcodes": 0, "progress": 0, "exprlimits": 0,
     "kinematics": 1,
     "rotations": 2,
     "schemas": 3,

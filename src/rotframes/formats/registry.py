@@ -29,6 +29,7 @@ from rotframes.formats.base import (
     WriterFactory,
     WriterOptions,
 )
+from rotframes.formats.paths import not_special
 
 if TYPE_CHECKING:
     from rotframes.formats.loaded import Loaded
@@ -332,7 +333,14 @@ def detect(path: str | os.PathLike[str]) -> Detected:
     if key is not None and key in _SEEN:
         return _SEEN[key]
     head = b""
-    if not p.is_dir():
+    if p.is_dir():
+        for f in p.iterdir() if (p / "metadata.yaml").is_file() else ():
+            not_special(f)  # a rosbag2 storage file that is a pipe would block its reader
+    else:
+        not_special(p)  # a named pipe would block open() and read() forever
+        if p.suffix == ".db3" and (p.parent / "metadata.yaml").is_file():
+            for f in p.parent.iterdir():
+                not_special(f)
         try:
             with open(p, "rb") as f:
                 head = f.read(4096)

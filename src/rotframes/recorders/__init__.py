@@ -22,7 +22,8 @@ __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", 
            "validate_paths", "write_mcap", "write_rrd"]
 
 
-def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> list[Path]:
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
+                   inputs: tuple[str | os.PathLike[str], ...] = ()) -> list[Path]:
     """Check every output path before anything is written (one of :data:`EXTENSIONS` each).
 
     Parameters
@@ -31,6 +32,8 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
         The output files.
     force : bool
         Allow overwriting a file that exists.
+    inputs : tuple of str or os.PathLike, optional
+        The files the command reads: an output that is one of them is refused.
 
     Returns
     -------
@@ -42,7 +45,7 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool) -> li
     RecordError
         As :func:`rotframes.formats.files.validate_paths`.
     """
-    return files.validate_paths(paths, force, EXTENSIONS)
+    return files.validate_paths(paths, force, EXTENSIONS, inputs)
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:

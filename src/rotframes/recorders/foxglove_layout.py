@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError, RecordError
+from rotframes.formats.files import output_path, write_output
+from rotframes.formats.paths import not_special
 from rotframes.recorders import views
 from rotframes.schemas import CATALOGUE
 
@@ -55,13 +57,15 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = Path(path)
     if p.suffix != ".mcap":
         raise RecordError(f"{p}: a Foxglove layout is made for an .mcap log")
+    not_special(p)  # a named pipe would block the reader forever
     try:
         with open(p, "rb") as f:
             reader = make_reader(f)
             summary = reader.get_summary()
             if summary is None:
                 raise FileFormatError(f"{p}: no MCAP summary (unfinished recording?)")
-            topics = {c.topic: summary.schemas[c.schema_id].name
+            # a schemaless channel (schema id 0, or a missing schema) has no schema name
+            topics = {c.topic: getattr(summary.schemas.get(c.schema_id), "name", "")
                       for c in summary.channels.values()}
             meta = {}
             for record in reader.iter_metadata():
@@ -71,14 +75,53 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise RecordError(f"{p}: no such file") from None
     except (McapError, OSError, ValueError) as exc:
         raise FileFormatError(f"{p}: not a readable MCAP file ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - the mcap library's other errors on bad bytes
+        raise FileFormatError(f"{p}: not a readable MCAP file ({type(exc).__name__})") from None
     if STATE not in topics or not meta:
         raise FileFormatError(f"{p}: not a rotframes log (no {STATE} or rotframes metadata)")
-    return {"topics": topics, "vectors": json.loads(meta.get("vectors", "[]")),
-            "scalars": json.loads(meta.get("scalars", "[]")),
-            "frames": json.loads(meta.get("frames", '{"S": "S", "Sp": "Sp"}')),
-            "sizes": json.loads(meta.get("view_sizes", '{"S": 1.0, "Sp": 1.0}')),
-            "plots": json.loads(meta.get("plots", "[]")),
-            "meta": json.loads(meta.get("meta", "{}"))}
+    return {"topics": topics,
+            "vectors": _entry(p, meta, "vectors", "[]", _names),
+            "scalars": _entry(p, meta, "scalars", "[]", _names),
+            "frames": _entry(p, meta, "frames", '{"S": "S", "Sp": "Sp"}', _pair(str)),
+            "sizes": _entry(p, meta, "view_sizes", '{"S": 1.0, "Sp": 1.0}', _pair(float)),
+            "plots": _entry(p, meta, "plots", "[]", _plots),
+            "meta": _entry(p, meta, "meta", "{}", lambda v: isinstance(v, dict))}
+
+
+def _plots(v: Any) -> bool:
+    return isinstance(v, list) and all(
+        isinstance(x, dict) and isinstance(x.get("lines"), list) and isinstance(x.get("tab"), str)
+        and isinstance(x.get("title"), str)
+        and all(isinstance(ln, dict) and isinstance(ln.get("of"), list) and ln["of"]
+                for ln in x["lines"]) for x in v)
+
+
+def _names(v: Any) -> bool:
+    return isinstance(v, list) and all(isinstance(x, str) for x in v)
+
+
+def _pair(kind: type) -> Any:
+    def ok(v: Any) -> bool:
+        return isinstance(v, dict) and {"S", "Sp"} <= v.keys() and all(
+            isinstance(v[k], kind) and not isinstance(v[k], bool)
+            or (kind is float and isinstance(v[k], int) and not isinstance(v[k], bool))
+            for k in ("S", "Sp"))
+    return ok
+
+
+def _entry(p: Path, meta: dict[str, Any], key: str, default: str, ok: Any) -> Any:
+    """One JSON entry of the ``rotframes`` Metadata, parsed and type-checked (one line)."""
+    text = meta.get(key, default)
+    try:
+        if not isinstance(text, str) or len(text) > 1 << 24:
+            raise ValueError("not a JSON string")
+        value = json.loads(text)
+    except (ValueError, RecursionError):
+        raise FileFormatError(f"{p}: rotframes metadata {key!r} is not valid JSON") from None
+    if not ok(value):
+        raise FileFormatError(f"{p}: rotframes metadata {key!r} has the wrong form "
+                              f"({text[:60]!r})")
+    return value
 
 
 def _path(of: list[Any], scalars: list[str]) -> str | None:
@@ -172,7 +215,8 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
                 f"(7.6a) × m, {axis} (S): F = m a' − F_Euler − F_cor − F_cf − F_frame [N]",
                 paths)))
     panels = [add("Tab", {"activeTabIdx": 0, "tabs": [
-        {"title": title, "layout": _tree("column", ids)} for title, ids in tabs.items()]})]
+        {"title": title, "layout": _tree("column", ids)} for title, ids in tabs.items()]})
+              ] if tabs else []
     up = f"{frames['Sp']}_up" if TF_STATIC in header["topics"] else frames["Sp"]
     size = float(header.get("sizes", {}).get("Sp", 1.0)) or 1.0
     three_d = add("3D", {
@@ -196,8 +240,9 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
     })
     return {"configById": config, "globalVariables": {}, "userNodes": {},
             "playbackConfig": {"speed": 1.0},
-            "layout": {"direction": "row", "first": three_d,
-                       "second": panels[0], "splitPercentage": 40.0}}
+            "layout": three_d if not panels else {  # a log with no plotted vector: 3D only
+                "direction": "row", "first": three_d, "second": panels[0],
+                "splitPercentage": 40.0}}
 
 
 def message_paths(layout: dict[str, Any]) -> list[str]:
@@ -216,7 +261,8 @@ def message_paths(layout: dict[str, Any]) -> list[str]:
     return [p["value"] for cfg in layout["configById"].values() for p in cfg.get("paths", [])]
 
 
-def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str],
+                 force: bool = False) -> Path:
     """Write the Foxglove layout of an .mcap log.
 
     Parameters
@@ -224,16 +270,16 @@ def write_layout(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> P
     path : path-like
         The .mcap log.
     out : path-like
-        The layout file to write (JSON).
+        The layout file to write (JSON): never the log itself, an existing file only with
+        ``force`` (:func:`~rotframes.formats.files.output_path`).
+    force : bool, optional
+        Replace an existing layout file.
 
     Returns
     -------
     Path
         ``out``.
     """
-    layout = layout_for(read_header(path))
-    target = Path(out)
-    if not target.parent.is_dir():
-        raise RecordError(f"{target}: folder {target.parent} does not exist")
-    target.write_text(json.dumps(layout, indent=2, ensure_ascii=False))
-    return target
+    target = output_path(out, inputs=[path], force=force)
+    text = json.dumps(layout_for(read_header(path)), indent=2, ensure_ascii=False)
+    return write_output(target, lambda p: p.write_text(text))

@@ -13,6 +13,7 @@ import re
 import socket
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -20,8 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.errors import RecordError, RunValidationError
-from rotframes.formats.files import Progress, Recorded, finish_part, validate_paths
+from rotframes.errors import DataLossWarning, RecordError, RunValidationError
+from rotframes.formats.files import (
+    Progress,
+    Recorded,
+    create_part,
+    finish_part,
+    validate_paths,
+)
 from rotframes.formats.registry import (
     EXTENSIONS,
     FORMATS,
@@ -41,6 +48,8 @@ __all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_
 RECORDER_BLOCK = 20_000
 #: With a live viewer, buffered samples are sent to it at least this often (wall time).
 LIVE_SECONDS = 0.25
+#: How long a spawned viewer has to answer on its port, s.
+SPAWN_SECONDS = 10.0
 FRAMES = ("S", "Sp")
 _FRAME_FIELDS = ("omega", "omega_dot", "b", "b_S", "b_SS")
 #: Catalogue names of the particle's natural motion (x, ẋ, ẍ) per problem.
@@ -73,12 +82,23 @@ def spawn_viewer(port: int = 9876) -> str:
     """
     import rerun as rr
 
+    if sys.platform.startswith("linux") and not any(
+            os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")):
+        raise RecordError("cannot start a Rerun viewer: no display (neither DISPLAY nor "
+                          "WAYLAND_DISPLAY is set); record to a file, or --connect to a viewer "
+                          "elsewhere")
     probe = rr.RecordingStream("rotframes-spawn")
     try:
         rr.spawn(port=port, connect=False, hide_welcome_screen=True,
                  executable_path=_viewer_executable(), recording=probe)
     except Exception as exc:  # rerun raises its own error types
         raise RecordError(f"cannot start a Rerun viewer: {str(exc).splitlines()[0]}") from None
+    deadline = time.monotonic() + SPAWN_SECONDS
+    while (problem := probe_grpc("127.0.0.1", port, timeout=1.0)) is not None:
+        if time.monotonic() > deadline:  # it died (no usable display) or never listened
+            raise RecordError(f"cannot start a Rerun viewer: nothing answers on port {port} "
+                              f"after {SPAWN_SECONDS:g} s ({problem})")
+        time.sleep(0.2)
     return f"rerun+http://127.0.0.1:{port}/proxy"
 
 
@@ -98,11 +118,59 @@ def _urls(connect: str | Sequence[str] | None) -> list[str]:
             raise RecordError(f"connect={url!r}: not a Rerun gRPC URL "
                               "(rerun+http://HOST:PORT/proxy)")
         host, port = match.group(2).strip("[]"), int(match.group(3) or 9876)
-        try:
-            socket.create_connection((host, port), timeout=5.0).close()
-        except OSError as exc:
-            raise RecordError(f"{url}: no Rerun viewer there ({exc.strerror or exc})") from None
+        problem = probe_grpc(host, port)
+        if problem is not None:
+            raise RecordError(f"{url}: no Rerun viewer there ({problem})")
     return urls
+
+
+#: How long a viewer has to answer the probe, s.
+PROBE_SECONDS = 3.0
+_H2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+
+
+def probe_grpc(host: str, port: int, timeout: float = PROBE_SECONDS) -> str | None:
+    """Whether a gRPC (HTTP/2) server answers at ``host:port`` within ``timeout`` seconds.
+
+    The HTTP/2 client preface and an empty SETTINGS frame are sent; a gRPC server answers
+    with its own SETTINGS frame (RFC 9113, 3.4).  A port that accepts TCP but never speaks
+    HTTP/2 would make the recorder wait for ever: it is refused in ``timeout`` seconds.
+
+    Parameters
+    ----------
+    host : str
+        Host name or address.
+    port : int
+        TCP port.
+    timeout : float, optional
+        Seconds for the connection and for the answer.
+
+    Returns
+    -------
+    str or None
+        None when a server answered with a SETTINGS frame, else why not (one line).
+    """
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as sock:
+            sock.sendall(_H2_PREFACE)
+            got = b""
+            while len(got) < 9:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return f"the port accepts connections but no gRPC answer in {timeout:g} s"
+                sock.settimeout(left)
+                chunk = sock.recv(9 - len(got))
+                if not chunk:
+                    return "the port closed the connection: not a gRPC server"
+                got += chunk
+    except TimeoutError:
+        return f"the port accepts connections but no gRPC answer in {timeout:g} s"
+    except OSError as exc:
+        return str(exc.strerror or exc)
+    if got[3] != 4:  # frame type SETTINGS
+        return "the port answers, but not as a gRPC (HTTP/2) server"
+    return None
 
 
 class Recorder:
@@ -167,6 +235,7 @@ class Recorder:
             urls.append(spawn_viewer(port))
         self.urls = urls
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
+        self._made: list[Path] = []  # the .part files this recorder created
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
@@ -185,9 +254,28 @@ class Recorder:
         self._last_live = time.monotonic()
         self._fast_keys: tuple[str, ...] = ()
         self._writers: list[Writer] = []
+        self._fast_shapes: tuple[tuple[int, ...], ...] = ()
         self._started = False
         self._closed = False
+        self._failed: str | None = None  # the error that stopped the recording
+        self._live_writer: Any = None
         self._start = time.perf_counter()
+        for part in self.parts:  # last: nothing above may leave a .part behind
+            try:
+                create_part(part)
+            except RecordError:
+                self._remove_made()
+                raise
+            self._made.append(part)
+
+    def _remove_made(self) -> None:
+        """Remove the (empty) ``.part`` files this recorder made: nothing was recorded."""
+        for part in self._made:
+            try:
+                part.unlink()
+            except OSError:
+                pass
+        self._made = []
 
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
@@ -195,22 +283,39 @@ class Recorder:
         from rotframes.recorders import views
 
         self._started = True
-        urls = tuple(self.urls)
         for target, part in zip(self.targets, self.parts, strict=True):
             fmt = output_format(target)
             assert fmt is not None and fmt.writer is not None  # validate_paths checked it
             options = WriterOptions(steps=self.expected, frames=self.frames,
                                     frame_names=self.frame_names, views=views,
-                                    progress=self._progress(target) if self._progress else None,
-                                    urls=urls if fmt.viewers else ())
+                                    progress=self._progress(target) if self._progress else None)
             self._writers.append(fmt.writer()(part, options))
-            if fmt.viewers:
-                urls = ()  # the live viewers ride on the first stream that carries them
-        if urls:  # no file in a format viewers read: a stream to the viewers alone
+        if self.urls:
+            # the live viewers have a stream of their own: losing one never touches a file
             fmt = next(f for f in FORMATS if f.viewers)
             assert fmt.writer is not None
-            self._writers.append(fmt.writer()(None, WriterOptions(
-                steps=self.expected, frames=self.frames, views=views, urls=urls)))
+            self._live_writer = fmt.writer()(None, WriterOptions(
+                steps=self.expected, frames=self.frames, views=views, urls=tuple(self.urls)))
+
+    def _to_viewers(self, what: str, *args: Any) -> None:
+        """``what`` (write, flush, close) on the live stream; a lost viewer is a warning."""
+        w = self._live_writer
+        if w is None:
+            return
+        try:
+            getattr(w, what)(*args)
+        except Exception as exc:  # noqa: BLE001 - an optional sink: the files go on
+            self._live_writer = None
+            try:
+                w.abort()
+            except Exception:  # noqa: BLE001
+                pass
+            why = " ".join(str(exc).split()) or type(exc).__name__
+            files = ", ".join(map(str, self.targets))
+            warnings.warn(f"live viewer {', '.join(self.urls)} lost at sample {self.written} "
+                          f"({why}); " + (f"the recording to {files} goes on" if files else
+                                          "nothing else is recorded"),
+                          DataLossWarning, stacklevel=4)
 
     # -- appending --------------------------------------------------------------------------
     def append(self, block: Run | None = None, *, t: Any = None,
@@ -252,6 +357,9 @@ class Recorder:
         """
         if self._closed:
             raise RecordError("append() after the recorder was closed")
+        if self._failed is not None:
+            raise RecordError(f"append(): the recording stopped at an earlier error "
+                              f"({self._failed}); the samples before it are in the .part files")
         if block is not None:
             if any(x is not None for x in (t, frame, rp, r, L, F, scalars)):
                 raise RecordError("append(): give a Run or the frame and particle motion, "
@@ -342,6 +450,7 @@ class Recorder:
                 self.meta.setdefault("angular_momentum", "r x m v")
             self._kind, self._layout = problem, layout
             self._fast_keys = ("R", *layout[0], *layout[1])
+            self._fast_shapes = ((3, 3), *(((3,),) * len(layout[0])), *(((),) * len(layout[1])))
         elif self._kind != problem or self._layout != layout:
             raise RecordError(f"sample {self.n}: the block gives other quantities than the "
                               "first (a Run, another problem, L, F or other scalars)")
@@ -388,11 +497,13 @@ class Recorder:
                 values.extend(scalars[k[2:]] for k in keys)
             except KeyError:
                 return False
-        for v in values:
+        for v, shape in zip(values, self._fast_shapes, strict=True):
             kind = getattr(v, "dtype", None)
             if kind is not None and kind != np.float64 and (kind.kind not in "iuf" or (
                     kind.kind == "f" and kind.itemsize < 8)):
                 return False  # the slow path names it
+            if np.shape(v) != shape:  # exactly the shape of one sample, no broadcasting
+                return False  # the slow path refuses it as it refuses a first sample
         if self._buf is None:
             self._buf = {"t": np.empty(self.block), "R": np.empty((self.block, 3, 3)),
                          **{k: np.empty((self.block, 3)) for k in self._layout[0]},
@@ -477,13 +588,11 @@ class Recorder:
         """A natural block (or, at close, the last partial one) to every writer."""
         if not self._started:
             self._open()
-        run = self._build(arrays, self.written)
-        rest = run[self._live_sent:] if 0 < self._live_sent < k else run
+        run = self._stopping_on_error(self._build, arrays, self.written)
         for w in self._writers:
-            if not w.live:
-                w.write(run)
-            elif self._live_sent < k:  # a live writer already has the samples sent early
-                w.write(rest)
+            self._stopping_on_error(w.write, run)
+        if self._live_sent < k:
+            self._to_viewers("write", run[self._live_sent:] if self._live_sent else run)
         self.written += k
         self._count = self._live_sent = 0
         self._last_live = time.monotonic()
@@ -494,13 +603,22 @@ class Recorder:
             self._open()
         assert self._buf is not None
         a, b = self._live_sent, self._count
-        run = self._build({k: v[a:b] for k, v in self._buf.items()}, self.written + a)
-        for w in self._writers:
-            if w.live:
-                w.write(run)
-                w.flush()
+        run = self._stopping_on_error(self._build, {k: v[a:b] for k, v in self._buf.items()},
+                                      self.written + a)
+        self._to_viewers("write", run)
+        self._to_viewers("flush")
         self._live_sent = b
         self._last_live = time.monotonic()
+
+    def _stopping_on_error(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)``; on an error the recording stops there (no later append is taken:
+        the files would miss a block), and the error is raised."""
+        try:
+            return fn(*args)
+        except BaseException as exc:
+            self._failed = " ".join(str(exc).split()) or type(exc).__name__
+            self._buf, self._count, self._live_sent = None, 0, 0
+            raise
 
     # -- finishing --------------------------------------------------------------------------
     def close(self) -> list[Recorded]:
@@ -508,6 +626,10 @@ class Recorder:
         if self._closed:
             return self.recorded
         try:
+            if self._failed is not None:
+                raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: not "
+                                  f"finished: the recording stopped at an error "
+                                  f"({self._failed})")
             if self._count:
                 assert self._buf is not None
                 self._emit({k: v[:self._count] for k, v in self._buf.items()}, self._count)
@@ -519,6 +641,7 @@ class Recorder:
         except BaseException:
             self.abort()
             raise
+        self._to_viewers("close")
         self._closed = True
         try:
             self.recorded = [finish_part(part, target, self.written, self._start)
@@ -532,15 +655,17 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        for w in self._writers:
+        for w in [*self._writers, *([self._live_writer] if self._live_writer else [])]:
             try:
                 w.abort()
             except Exception:  # noqa: BLE001 - the caller's error is the one to report
                 pass
+        if self.written == 0:
+            self._remove_made()  # nothing recoverable: no empty .part is left behind
 
     def kept(self) -> list[Path]:
         """The ``.part`` files left behind (after an error)."""
-        return [p for p in self.parts if p.exists()]
+        return [p for p in self._made if p.exists()]
 
     def __enter__(self) -> Recorder:
         return self
@@ -553,9 +678,16 @@ class Recorder:
         self.abort()
         kept = self.kept()
         if kept:
+            # every writer has all of its ``written`` samples in whole, checksummed blocks
+            # or chunks once aborted (McapStreamWriter.abort queues its partial chunk), so
+            # this is what a reader recovers from each .part
             exc.add_note(f"rotframes: the recording was not finished; the {self.written} "
                          f"samples written before the error are kept in "
                          f"{', '.join(map(str, kept))} (not renamed)")
+        elif self.targets:
+            exc.add_note(f"rotframes: the recording was not finished; 0 samples written "
+                         f"before the error (fewer than a block of {self.block}): no .part "
+                         f"file kept for {', '.join(map(str, self.targets))}")
 
 
 def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,

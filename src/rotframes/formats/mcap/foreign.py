@@ -17,7 +17,7 @@ from rotframes.formats.mcap.chunks import Batch, McapContents, scan_mcap
 from rotframes.formats.mcap.records import MESSAGE_OVERHEAD, read_summary
 from rotframes.formats.ros.messages import TopicStreams, plausible_counts
 from rotframes.formats.ros.ros2 import Ros2Topic, is_ros2_channel
-from rotframes.formats.streams import ForeignLog
+from rotframes.formats.streams import ForeignLog, in_stamp_order
 
 
 def message_counts(path: str) -> dict[int, int]:
@@ -132,7 +132,8 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         c = contents.channels[ch]
         s = contents.schemas.get(c.schema_id)
         topics.append((c.topic, s.name if s is not None else c.message_encoding))
-    return ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
-                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static),
-                      complete=contents.complete, why=contents.ended,
-                      messages=contents.n_messages)
+    log = ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
+                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static),
+                     complete=contents.complete, why=contents.ended,
+                     messages=contents.n_messages)
+    return in_stamp_order(log)  # file order need not be time order (a merge of recordings)

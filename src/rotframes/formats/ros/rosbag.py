@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import os
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import DataLossWarning, FileFormatError
 from rotframes.formats.mcap.chunks import Batch
 from rotframes.formats.mcap.records import MESSAGE_OVERHEAD
 from rotframes.formats.ros.messages import (
@@ -22,10 +23,13 @@ from rotframes.formats.ros.messages import (
     plausible_counts,
 )
 from rotframes.formats.ros.ros2 import Ros2Topic
-from rotframes.formats.streams import ForeignLog
+from rotframes.formats.ros.schema import typestore_fields
+from rotframes.formats.streams import ForeignLog, in_stamp_order
 
 #: Messages of one connection decoded together.
 BATCH = 4096
+#: The smallest stored message of a supported type (a header and a few doubles), bytes: a
+#: count in the metadata sizes arrays for at most storage bytes / this many messages.
 
 
 def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
@@ -37,13 +41,26 @@ def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
 
 
 def _storage_bytes(bag: Path) -> int:
-    """Bytes of a bag: the file, or the files of a rosbag2 folder."""
-    if bag.is_dir():
-        return sum(f.stat().st_size for f in bag.iterdir() if f.is_file())
-    return bag.resolve().stat().st_size
+    """Bytes of the bag's storage (the files of a rosbag2 folder, or the ROS 1 file)."""
+    try:
+        if bag.is_dir():
+            return sum(p.stat().st_size for p in bag.iterdir() if p.is_file())
+        return bag.resolve().stat().st_size
+    except OSError:
+        return 0
 
 
 def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
+    """:func:`_read_bag`; an allocation the bag's record lengths ask for and the machine
+    cannot give is a corrupt bag, named (rosbags sizes its reads by those lengths)."""
+    try:
+        return _read_bag(path, bag, fmt)
+    except MemoryError:
+        raise FileFormatError(f"{path}: a record length beyond what can be read (a corrupt "
+                              f"or lying {fmt})") from None
+
+
+def _read_bag(path: str, bag: Path, fmt: str) -> ForeignLog:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -61,11 +78,14 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
                 def decode(raw: bytes, typ: str = c.msgtype) -> object:
                     return reader.deserialize(raw, typ)
 
+                fields = typestore_fields(c.msgtype, reader.typestore.fielddefs)
                 handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1,
-                                           expected=counts.get(c.id) or None)
+                                           expected=counts.get(c.id) or None, fields=fields)
                 pending[c.id] = ([], [])
         wanted = [c for c in reader.connections if c.id in handlers]
+        seen = dict.fromkeys(handlers, 0)
         for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():
+            seen[conn.id] += 1
             payloads, stamps = pending[conn.id]
             payloads.append(bytes(raw))
             stamps.append(stamp)
@@ -78,11 +98,18 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
             if payloads:
                 batch = _batch(payloads, stamps)
                 handlers[cid].feed(batch, np.arange(len(batch.start)))
+        short = [(c.topic, seen[c.id], c.msgcount) for c in wanted
+                 if c.msgcount and seen[c.id] < c.msgcount]
+    for topic, got, announced in short:
+        warnings.warn(f"{path}: topic {topic}: the storage holds {got} messages, the bag's "
+                      f"metadata announces {announced} (a truncated or damaged bag?)",
+                      DataLossWarning, stacklevel=3)
     found = TopicStreams()
     for h in handlers.values():
         found.extend(h.streams())
-    return ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
-                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    log = ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
+                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+    return in_stamp_order(log)  # file order need not be time order (a merge of recordings)
 
 
 def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:

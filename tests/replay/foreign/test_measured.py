@@ -71,7 +71,7 @@ def test_imu_time_offset(offset: float) -> None:
     rep = _report("flying-camera", Sampling(imu_offset=offset))
     line = next(r for r in rep.results if r.name.endswith("time offset"))
     assert line.status == "fail"
-    assert line.time_offset == pytest.approx(offset, abs=1e-3)
+    assert line.time_offset["value"] == pytest.approx(offset, abs=1e-3)
     assert "significant" in line.detail and f"{offset * 1e3:+.3g} ms" in line.detail
 
 
@@ -84,7 +84,7 @@ def test_json_fields() -> None:
     assert acc["gravity"] == [0.0, 0.0, -9.80665]
     assert set(acc["best"]) >= {"quantity", "basis", "sign", "lever_arm"}
     assert acc["best"]["lever_arm"] is True and acc["status"] == "pass"
-    assert isinstance(acc["time_offset"], float)
+    assert isinstance(acc["time_offset"]["value"], float)
     lin = checks["/odom twist.twist.linear"]
     assert lin["quantity"] == "b_S" and lin["basis"] == "Sp" and lin["time_offset"] is None
     assert lin["rms_rel"] < 0.02 and lin["worst"] >= lin["rms"]

@@ -76,7 +76,8 @@ class Report:
                 "failed": len(self.failed),
                 "skipped": sum(r.status == "skip" for r in self.results),
                 "recovered": self.recovered,
-                "checks": [asdict(r) for r in self.results]}
+                "checks": [r.to_dict() if hasattr(r, "to_dict") else asdict(r)
+                           for r in self.results]}
 
     def table(self) -> str:
         head = (f"{self.source}: {self.n} samples, {len(self.results)} checks, "

@@ -8,7 +8,8 @@ tolerance and the diagnosis: docs/checks.md, "6. measured"; the method: :func:`c
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from copy import deepcopy
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -39,38 +40,98 @@ SUBSAMPLE = 100_000
 _MED_CHI2_1 = 0.45493642311957283
 
 
+#: the values of :attr:`MeasuredResult.status`
+STATUSES = ("pass", "fail", "not measured")
+#: the values of :attr:`MeasuredResult.cause` (None when the stream passes)
+CAUSES = ("basis", "sign", "scale", "time offset", "lever arm", "gravity missing",
+          "gravity sign", "imu rotation", "derivative frame", "not measured", "unknown")
+#: the evidence series of a :class:`MeasuredResult`: arrays, left out of its JSON
+EVIDENCE = ("t", "residual", "tolerance", "measured", "derived")
+
+
+def _empty(*shape: int) -> Array:
+    return np.zeros((0, *shape), dtype=np.float64)
+
+
 @dataclass
 class MeasuredResult(CheckResult):
-    """A ``measured`` line.
+    """A ``measured`` line: one measured vector of a foreign log held to its pose's.
 
-    The fields of :class:`CheckResult` (``worst``: the worst residual magnitude, ``tol``: the
-    RMS tolerance, ``ratio``: RMS / tolerance, ``t``: time of the worst) and the figures and
-    diagnosis of one measured vector.
+    The verdict (``status``: ``pass``, ``fail`` or ``not measured``; ``cause``: None when it
+    passes, else one of :data:`CAUSES`), the nuisance estimates as the data fit them, and the
+    evidence series, one row per judged sample.  :class:`CheckResult`'s ``worst`` is the worst
+    residual magnitude, ``tol`` the RMS tolerance and ``ratio`` RMS / tolerance; its ``t`` is
+    the evidence series here (the worst residual's time is ``t_worst``).
+
+    Attributes
+    ----------
+    cause : str or None
+        The mistake the data name (:data:`CAUSES`), None when the stream passes.
+    scale : float or None
+        measured ≈ scale · derived (+ bias), least squares.
+    time_offset : dict or None
+        ``{"value": τ, "sigma": σ, "significant": bool}``, s: the stream's stamps minus the
+        pose's.
+    bias : list of float or None
+        A gyro's bias, rad/s, its own axes.
+    imu_rotation : list of float or None
+        ``[x, y, z, w]``: the rotation ``/tf_static`` would carry from the pose's child frame
+        to the IMU frame, as the data fit it.
+    lever_arm : list of float or None
+        ``[x, y, z]`` m: the IMU point in the pose's child frame, as the data fit it.
+    frames : dict
+        The frames' own names: ``parent`` (``odom``), ``child`` (``base_link``), ``sensor``
+        (``imu_link``, or the twist's frame).
+    t : (n,) float64
+        The judged samples' times, s on the mapped Run's clock.
+    residual : (n,) float64
+        ``|measured − derived|`` per sample, in ``unit``.
+    tolerance : (n,) float64
+        The per-sample tolerance on ``residual``, in ``unit``.
+    measured, derived : (n, 3) float64
+        The measured vector and the claimed reading of it derived from the pose.
+    detail_verbose : str
+        The textbook reading (∂S b in S' components ...), for ``--verbose`` and the JSON.
     """
 
     source: str = ""
     basis: str = ""
     axes: str = ""
     unit: str = ""
+    cause: str | None = None
     rms: float = 0.0
     rms_rel: float = 0.0
     worst_rel: float = 0.0
+    t_worst: float | None = None
     signal_rms: float = 0.0
     noise_measured: float = 0.0
     noise_derived: float = 0.0
     not_judged: int = 0
     best: dict[str, Any] = field(default_factory=dict)
     readings: list[dict[str, Any]] = field(default_factory=list)
-    time_offset: float | None = None
-    time_offset_sigma: float | None = None
+    time_offset: dict[str, Any] | None = None
     gravity: list[float] | None = None
     bias: list[float] | None = None
     scale: float | None = None
+    imu_rotation: list[float] | None = None
+    lever_arm: list[float] | None = None
+    frames: dict[str, str] = field(default_factory=dict)
+    detail_verbose: str = ""
+    t: Array = field(default_factory=_empty, repr=False)  # type: ignore[assignment]
+    residual: Array = field(default_factory=_empty, repr=False)
+    tolerance: Array = field(default_factory=_empty, repr=False)
+    measured: Array = field(default_factory=lambda: _empty(3), repr=False)
+    derived: Array = field(default_factory=lambda: _empty(3), repr=False)
 
     def line(self) -> str:
         if self.status == "skip":
             return f"SKIP  {self.cls:<11} {self.name}: {self.detail}"
         return f"{self.status.upper():<5} {self.cls:<11} {self.detail}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready fields: every field but the evidence series (:data:`EVIDENCE`)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in EVIDENCE}
+        return deepcopy(out)
 
 
 @dataclass(frozen=True)
@@ -411,7 +472,9 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     tol = K_NOISE * float(np.hypot(sigma_m, sigma_d))
     mag = np.linalg.norm(resid, axis=1)
     iw = int(np.argmax(mag))
-    res.rms, res.worst, res.t = rms0, float(mag[iw]), float(tj[iw])
+    res.rms, res.worst, res.t_worst = rms0, float(mag[iw]), float(tj[iw])
+    res.t, res.residual, res.tolerance = tj, mag, np.full(mag.shape, tol)
+    res.measured, res.derived = mj, p0 + b0
     res.signal_rms = signal
     res.rms_rel = rms0 / signal if signal > 0 else float("inf")
     res.worst_rel = res.worst / signal if signal > 0 else float("inf")
@@ -431,10 +494,12 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
         res.bias = b0.tolist()
         res.scale = k
     if offset is not None:
-        res.time_offset, res.time_offset_sigma = offset.tau, offset.sigma
+        res.time_offset = {"value": offset.tau, "sigma": offset.sigma,
+                           "significant": offset.significant}
     wrong = best_i != 0 and rows[best_i][3] * BETTER < rms0
     res.failures = int(wrong or res.ratio > 1.0)
     res.status = "fail" if res.failures else "pass"
+    res.cause = None if res.status == "pass" else "unknown"
     res.detail = _diagnosis(res, rows, best_i, unit, quantity_note, fit_bias)
     return res
 
@@ -444,7 +509,7 @@ def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, floa
     r0, _, _, rms0 = rows[0]
     sig = res.signal_rms
     fig = (f"rms {_fmt(rms0, unit)} ({_pct(rms0 / sig)}), worst {_fmt(res.worst, unit)} "
-           f"({_pct(res.worst_rel)}) at t={res.t:.6g} s, tol {_fmt(res.tol, unit)}")
+           f"({_pct(res.worst_rel)}) at t={res.t_worst:.6g} s, tol {_fmt(res.tol, unit)}")
     extra = ""
     if fit_bias and res.bias is not None:
         extra = (f"; bias ({', '.join(f'{b:.2g}' for b in res.bias)}) {unit}, "
@@ -536,7 +601,8 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
 def _offset_line(source: str, off: Offset) -> MeasuredResult:
     ms = 1e3
     res = MeasuredResult(f"{source} time offset", "measured", quantity="t", source=source,
-                         unit="s", time_offset=off.tau, time_offset_sigma=off.sigma,
+                         unit="s", time_offset={"value": off.tau, "sigma": off.sigma,
+                                              "significant": off.significant},
                          samples=1, worst=abs(off.tau),
                          tol=max(OFFSET_SIGMAS * off.sigma, OFFSET_MIN_STEPS * off.step))
     res.ratio = res.worst / res.tol if res.tol > 0 else 0.0

@@ -56,12 +56,14 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
     jobs : int, optional
         Windows checked at a time, default one per core.
     **selection
-        For a foreign log: ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``.
+        For a foreign log: ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``,
+        ``imu_rotation`` (:func:`rotframes.replay.foreign.frontend.selection`).
 
     Returns
     -------
     Report
-        Every check's verdict; ``recovered`` set for an interrupted recording (a ``.part``).
+        Every check's verdict and the log's (``verdict``: pass, fail or nothing to check);
+        ``recovered`` set for an interrupted recording (a ``.part``).
 
     Raises
     ------
@@ -80,7 +82,7 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
 
     not_special(source)  # a named pipe or a device: refused before anything opens it
     if is_foreign(source):
-        return check_foreign(source, sel(**selection), jobs)
+        return check_foreign(source, sel(**selection), jobs, keep_residuals)
     info: dict[str, Any] = {}
     report = check_chunks(iter_chunks(source, window or DEFAULT_WINDOW, report=info),
                           str(source), keep_residuals, jobs)

@@ -1,7 +1,8 @@
 """The ``rotframes`` command.
 
 Every error on bad input is one line on stderr and exit code 2; ``check`` and ``compare``
-exit 1 when the files disagree with the physics or with each other.
+exit 1 when the files disagree with the physics or with each other, ``check`` 3 when a file
+holds nothing to check (a trajectory without measured streams).
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from rotframes import commands
 from rotframes._version import __version__
 from rotframes.errors import RotframesError
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
-from rotframes.replay.foreign.frontend import add_options as add_foreign_options
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,6 +39,33 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--steps", type=int, default=None, help="number of samples")
     g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
+
+
+def _add_selection_args(p: argparse.ArgumentParser) -> None:
+    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC) maps to and is checked with.
+
+    ``commands.selection_of`` turns them into a Selection; ``check --workers`` forwards them
+    to every task.
+    """
+    g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
+    g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
+                   help="the pose to map (S = its parent frame, S' = its child); default the "
+                   "only pose, or the only one with measured streams; a topic matches with or "
+                   "without its leading slash")
+    g.add_argument("--imu", metavar="TOPIC", default=None,
+                   help="the IMU topic to check (default every IMU)")
+    g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
+                   help="gravity in S, m/s² (default 0,0,-9.80665)")
+    g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
+                   help="the IMU's position in the pose's child frame, m (default: from "
+                   "/tf_static)")
+    g.add_argument("--imu-rotation", metavar="X,Y,Z,W|R,P,Y", default=None,
+                   help="the IMU's axes: the rotation /tf_static would carry from the pose's "
+                   "child frame to the IMU frame, as a quaternion X,Y,Z,W or as ROLL,PITCH,YAW "
+                   "in degrees (about the fixed x, y, z axes, as tf2's setRPY) (default: from "
+                   "/tf_static)")
+    g.add_argument("--imu-frame", metavar="FRAME", default=None,
+                   help="the IMU's frame id (default: its header frame)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -70,12 +97,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    add_foreign_options(p)
+    _add_selection_args(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
-    p.add_argument("--json", metavar="OUT", help="write the report as JSON")
+    p.add_argument("--json", metavar="OUT", help="write the report as JSON (top-level "
+                   "verdict: pass, fail or nothing to check)")
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
+    p.add_argument("--verbose", "-v", action="store_true",
+                   help="each measured line also in the textbook's terms (∂S b in S' "
+                   "components ...)")
     p.add_argument("--window", type=int, default=None,
                    help="samples per streaming window (bounded memory)")
     p.add_argument("--jobs", "-j", type=int, default=None,
@@ -84,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--workers", type=int, default=None, help="check on a local Dask cluster")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="check on an existing Dask cluster")
-    add_foreign_options(p)
+    _add_selection_args(p)
 
     p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) "
                        "to a rotframes log")
@@ -92,16 +123,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
                    help=".rrd or .mcap (repeat for both)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
-    add_foreign_options(p)
+    _add_selection_args(p)
 
     p = sub.add_parser("compare", help="are two logs of the same run equal, bit for bit?")
     p.add_argument("a")
     p.add_argument("b")
 
-    p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG)")
+    p = sub.add_parser("plot", help="the path in S and in S' side by side (PNG), or the "
+                       "measured checks' residuals (--residuals)")
     p.add_argument("file")
     p.add_argument("-o", "--output", required=True, metavar="FIG.png")
-    add_foreign_options(p)
+    p.add_argument("--residuals", action="store_true",
+                   help="one panel per measured check: its residual against time, with the "
+                   "tolerance band")
+    _add_selection_args(p)
 
     p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
     p.add_argument("file")

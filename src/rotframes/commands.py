@@ -18,7 +18,7 @@ import numpy as np
 
 from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
-from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.files import writable, writable_folder
@@ -28,6 +28,46 @@ from rotframes.replay.inspect import format_snapshot, snapshot
 from rotframes.replay.load import load, load_file
 from rotframes.run import Run
 from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
+
+#: the options that select what a robot log maps to (cli._add_selection_args), by the
+#: keyword :func:`rotframes.check` and :func:`rotframes.load` take them as
+SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation")
+
+
+def selection_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The robot-log selection options given (``--pose``, ``--imu``, ...), as keywords.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options; those not given (None) are left out.
+
+    Returns
+    -------
+    dict of str to str
+        Keyword -> the option's text, for :func:`rotframes.check`, :func:`rotframes.load`
+        and every task of a fleet (validated where they are used, one line on a bad value).
+    """
+    return {k: getattr(args, k) for k in SELECTION_OPTIONS if getattr(args, k, None) is not None}
+
+
+def exit_code(verdicts: list[str]) -> int:
+    """The exit code of ``check``: 1 if a file fails, else 3 if one holds nothing to check.
+
+    Parameters
+    ----------
+    verdicts : list of str
+        Each file's :attr:`Report.verdict` (``pass``, ``fail``, ``nothing to check``).
+
+    Returns
+    -------
+    int
+        :data:`EXIT_FAIL`, :data:`EXIT_NOTHING` or :data:`EXIT_OK` (bad input, 2, is the
+        caller's).
+    """
+    if "fail" in verdicts:
+        return EXIT_FAIL
+    return EXIT_NOTHING if "nothing to check" in verdicts else EXIT_OK
 
 
 def simulate_from_args(args: argparse.Namespace) -> Run:
@@ -137,9 +177,9 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
-    from rotframes.replay.foreign.frontend import provenance_lines, selection_of
+    from rotframes.replay.foreign.frontend import provenance_lines
 
-    loaded = load_file(args.file, **vars(selection_of(args)))
+    loaded = load_file(args.file, **selection_of(args))
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
@@ -152,36 +192,36 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 def _check_one(path: str, window: int | None, keep: bool,
                jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
-    from rotframes.replay.foreign.frontend import selection_of
-
     try:
-        sel = vars(selection_of(args)) if args is not None else {}
+        sel = selection_of(args) if args is not None else {}
         return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
     except RotframesError as exc:
         return None, str(exc)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    """``rotframes check FILE...``: every check on each file (exit 1 if one fails, 2 if bad)."""
+    """``rotframes check FILE...``: every check on each file.
+
+    Exit 0 when every file passes, 1 if one fails, 3 if one holds nothing to check, 2 on bad
+    input.
+    """
     validate_window_jobs(args.window, args.jobs)
     for out in (args.json, args.residuals):  # before any report is printed
         if out:
             writable(out)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args)
-    reports, dicts, code = [], [], EXIT_OK
+    reports, dicts, bad = [], [], False
     for path in args.files:
         rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
-            dicts.append({"source": path, "ok": False, "error": err})
-            code = EXIT_USAGE
+            dicts.append({"source": path, "verdict": "error", "ok": False, "error": err})
+            bad = True
             continue
-        print(rep.table())
+        print(rep.table(verbose=getattr(args, "verbose", False)))
         reports.append(rep)
         dicts.append(rep.to_dict())
-        if not rep.ok and code == EXIT_OK:
-            code = EXIT_FAIL
     if args.json:
         Path(args.json).write_text(json.dumps(dicts if len(dicts) > 1 else dicts[0], indent=2,
                                               ensure_ascii=False))
@@ -190,7 +230,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
         write_residuals(reports[0], args.residuals)
         print(f"residuals of {reports[0].source} recorded to {args.residuals}")
-    return code
+    return EXIT_USAGE if bad else exit_code([r.verdict for r in reports])
 
 
 def _fleet_check(args: argparse.Namespace) -> int:
@@ -200,7 +240,7 @@ def _fleet_check(args: argparse.Namespace) -> int:
         raise RotframesError(f"fleet checks need Dask ({exc}); install it with: "
                              "pip install 'rotframes[dask]'") from None
     result = check_files(list(args.files), workers=args.workers, scheduler=args.scheduler,
-                         window=args.window)
+                         window=args.window, selection=selection_of(args))
     print(result.summary_table())
     if args.json:
         Path(args.json).write_text(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
@@ -228,22 +268,20 @@ def cmd_plot(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
-    from rotframes.replay.foreign.frontend import selection_of
-
     writable(out)
-    plot_paths(load_file(args.file, **vars(selection_of(args))).run, out)
+    plot_paths(load_file(args.file, **selection_of(args)).run, out)
     print(f"wrote {out}")
     return EXIT_OK
 
 
 def cmd_import(args: argparse.Namespace) -> int:
     """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
-    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection_of, with_measured
+    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection, with_measured
 
     validate_paths(tuple(args.output), args.force)
     if not is_foreign(args.file):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
-    mp = map_file(args.file, selection_of(args))
+    mp = map_file(args.file, selection(**selection_of(args)))
     for rec in record(with_measured(mp), *args.output, force=args.force):
         print(rec.line())
     for issue in mp.issues:

@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rotframes.api import check
-from rotframes.errors import FileFormatError, ParameterError, RecordError, RotframesError
-from rotframes.exitcodes import EXIT_FAIL, EXIT_OK, EXIT_USAGE
+from rotframes.errors import ParameterError, RecordError, RotframesError
+from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
 from rotframes.replay.checks import Report
@@ -494,9 +494,10 @@ class FileCheck:
     Attributes
     ----------
     path : str
-    status : {"pass", "fail", "unreadable", "error"}
-        ``unreadable``: the file could not be read; ``error``: the checker itself raised
-        something unexpected (a bug, reported rather than hidden).
+    status : {"pass", "fail", "nothing to check", "unreadable", "error"}
+        The report's verdict; ``unreadable``: the file could not be read (or the selection
+        does not fit it: no such topic); ``error``: the checker itself raised something
+        unexpected (a bug, reported rather than hidden).
     error : str
         The one-line FileFormatError, OS error or exception.
     report : Report or None
@@ -512,8 +513,19 @@ class FileCheck:
     seconds: float = 0.0
     cpu_seconds: float = 0.0
 
+    @property
+    def causes(self) -> list[str]:
+        """The causes named by the failed measured checks, each once, in report order."""
+        if self.report is None:
+            return []
+        found = [getattr(r, "cause", None) for r in self.report.failed]
+        return list(dict.fromkeys(c for c in found if c))
+
     def to_dict(self) -> dict[str, Any]:
-        return {"path": self.path, "status": self.status, "error": self.error,
+        return {"path": self.path, "status": self.status, "verdict": self.status,
+                "error": self.error,
+                "failed_checks": [r.name for r in self.report.failed] if self.report else [],
+                "causes": self.causes,
                 "report": self.report.to_dict() if self.report is not None else None}
 
 
@@ -537,6 +549,10 @@ class FleetResult:
         return self.count("fail")
 
     @property
+    def nothing(self) -> int:
+        return self.count("nothing to check")
+
+    @property
     def unreadable(self) -> int:
         return self.count("unreadable") + self.count("error")
 
@@ -549,49 +565,60 @@ class FleetResult:
     def exit_code(self) -> int:
         """Return the exit code of the fleet.
 
-        0 if every file passes, 1 if some file fails its checks, 2 if some file is unreadable.
+        2 if some file is unreadable, else 1 if some file fails its checks, else 3 if some
+        file holds nothing to check, else 0 (as ``rotframes check`` file by file).
         """
         if self.unreadable:
             return EXIT_USAGE
-        return EXIT_FAIL if self.failed else EXIT_OK
+        if self.failed:
+            return EXIT_FAIL
+        return EXIT_NOTHING if self.nothing else EXIT_OK
 
     def to_dict(self) -> dict[str, Any]:
-        return {"files": [f.to_dict() for f in self.files], "passed": self.passed,
-                "failed": self.failed, "unreadable": self.unreadable,
-                "exit_code": self.exit_code}
+        verdict = ("error" if self.unreadable else "fail" if self.failed else
+                   "nothing to check" if self.nothing else "pass")
+        return {"verdict": verdict, "files": [f.to_dict() for f in self.files],
+                "passed": self.passed, "failed": self.failed, "nothing_to_check": self.nothing,
+                "unreadable": self.unreadable, "exit_code": self.exit_code}
 
     def summary_table(self) -> str:
-        """Format the counts, then a row per file: status, samples, failed checks, worst check."""
+        """Format the counts, then a row per log: verdict, samples, failed checks, causes."""
         width = max([len(f.path) for f in self.files] + [4])
         lines = [f"{len(self.files)} files: {self.passed} passed, {self.failed} failed, "
-                 f"{self.unreadable} unreadable ({self.seconds:.1f} s)",
-                 f"{'STATUS':<10} {'file':<{width}} {'samples':>8} {'failed':>6}  detail"]
+                 f"{self.nothing} nothing to check, {self.unreadable} unreadable "
+                 f"({self.seconds:.1f} s)",
+                 f"{'VERDICT':<16} {'file':<{width}} {'samples':>8} {'failed':>6}  detail"]
         for f in self.files:
             if f.report is None:
-                lines.append(f"{f.status.upper():<10} {f.path:<{width}} {'-':>8} {'-':>6}  "
+                lines.append(f"{f.status.upper():<16} {f.path:<{width}} {'-':>8} {'-':>6}  "
                              f"{f.error}")
                 continue
             rep = f.report
             bad = rep.failed
             if bad:
+                causes = f.causes
                 worst = max(bad, key=lambda r: r.ratio)
-                detail = f"worst: {worst.name} ({worst.ratio:.3g} x tol)"
+                detail = (f"causes: {', '.join(causes)}; " if causes else "") + (
+                    f"failed: {', '.join(r.name for r in bad[:3])}"
+                    + (f" (+{len(bad) - 3})" if len(bad) > 3 else "")
+                    + f"; worst {worst.ratio:.3g} x tol")
             else:
                 ratios = [r.ratio for r in rep.results if r.status == "pass"]
                 detail = f"worst ratio {max(ratios):.3g}" if ratios else ""
-            lines.append(f"{f.status.upper():<10} {f.path:<{width}} {rep.n:>8} "
+            lines.append(f"{f.status.upper():<16} {f.path:<{width}} {rep.n:>8} "
                          f"{len(bad):>6}  {detail}")
         return "\n".join(lines)
 
 
-def _check_task(path: str, window: int | None) -> dict[str, Any]:
-    """Run ``rotframes.check(path)`` and return a dict holding the Report; never raise."""
+def _check_task(path: str, window: int | None,
+                selection: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run ``rotframes.check(path, **selection)``; return a dict holding the Report; never raise."""
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
-        report = check(path, window=window, jobs=1)  # a worker is 1 thread
-        out.update(status="pass" if report.ok else "fail", report=report)
-    except (FileFormatError, OSError) as exc:
+        report = check(path, window=window, jobs=1, **(selection or {}))  # 1 thread a worker
+        out.update(status=report.verdict, report=report)
+    except (RotframesError, OSError) as exc:  # unreadable, or a selection it cannot take
         out.update(status="unreadable", error=_one_line(exc))
     except Exception as exc:  # noqa: BLE001  (reported, the fleet goes on)
         out.update(status="error", error=_error_text(exc))
@@ -601,7 +628,8 @@ def _check_task(path: str, window: int | None) -> dict[str, Any]:
 
 def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
                 scheduler: str | None = None, window: int | None = None,
-                progress: bool = False) -> FleetResult:
+                progress: bool = False, selection: dict[str, Any] | None = None
+                ) -> FleetResult:
     """Check every file with :func:`rotframes.check`, one task per file on the cluster.
 
     An unreadable file gets status ``unreadable`` and its one-line error; every other file is
@@ -618,6 +646,10 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
         Samples per check window.
     progress : bool
         Show a progress line on stderr.
+    selection : dict, optional
+        For robot logs, what to map, passed to every task's :func:`rotframes.check`:
+        ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``
+        (validated here, before any cluster starts).
 
     Returns
     -------
@@ -634,13 +666,19 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
     names = [str(p) for p in paths]
     if not names:
         raise ParameterError("no files to check")
+    sel = dict(selection or {})
+    if sel:
+        from rotframes.replay.foreign.frontend import selection as parse_selection
+
+        parse_selection(**sel)  # a bad value: one line now, not one per task
     start = time.perf_counter()
 
     def crashed(i: int, exc: BaseException) -> dict[str, Any]:
         return {"status": "error", "error": _error_text(exc), "report": None}
 
     with cluster_client(workers, scheduler) as client:
-        rows = _run_tasks(client, _check_task, [(p, window) for p in names], label="check",
+        rows = _run_tasks(client, _check_task, [(p, window, sel) for p in names],
+                          label="check",
                           progress=progress, on_crash=crashed,
                           is_bad=lambda r: r["status"] != "pass")
     files = [FileCheck(p, r["status"], r["error"], r["report"], r.get("seconds", 0.0),

@@ -64,7 +64,7 @@ def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
         Accept a prefix (True), refuse it (False); None: accept it only from a ``.part``.
     **selection
         For a foreign log, what to map: ``pose``, ``imu``, ``gravity``, ``lever_arm``,
-        ``imu_frame``.
+        ``imu_frame``, ``imu_rotation``.
 
     Returns
     -------

@@ -127,12 +127,19 @@ def test_lever_arm_option_and_missing_static(tmp_path: Path,
     assert main(["check", str(f), "--lever-arm", "0.2,0"]) == 2
 
 
-def test_several_poses_need_a_choice(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_pose_with_measured_streams_is_chosen(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """Two pose sources, one carrying the twist and the IMU: it is chosen, and the line says
+    so; the other is still there for --pose (with or without its leading slash)."""
     f = write_log(tmp_path / "two.mcap", "diff-drive", extra_pose=True)
-    assert main(["check", str(f)]) == 2
-    err = capsys.readouterr().err
-    assert "2 pose sources" in err and "/odom pose.pose" in err and "/slam" in err
-    assert main(["check", str(f), "--pose", "/odom"]) == 0
+    assert main(["check", str(f)]) == 0
+    out = capsys.readouterr().out
+    assert "/odom pose.pose chosen: the only pose source with measured streams" in out
+    assert "/slam" in out
+    assert main(["check", str(f), "--pose", "odom"]) == 0
+    capsys.readouterr()
+    assert main(["check", str(f), "--pose", "slam"]) == 2  # the IMU is not on /slam's frame
+    assert "no transform from '/slam' to the IMU frame 'imu_link'" in capsys.readouterr().err
 
 
 def test_import_load_inspect_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

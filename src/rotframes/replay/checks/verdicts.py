@@ -21,6 +21,8 @@ EPS = float(np.finfo(np.float64).eps)
 #: rounding operations a logged relation may accumulate (chains of ~10 flops, ×√… margin):
 #: every check class holds a relation's residual to ``K_ROUND · ε · Σ|terms|`` (docs/checks.md)
 K_ROUND = 32.0
+#: the verdicts of a :class:`Report` (its JSON's top-level ``verdict``)
+PASS, FAIL, NOTHING = "pass", "fail", "nothing to check"
 
 
 @dataclass
@@ -61,17 +63,31 @@ class Report:
     #: a log that holds only a prefix of its recording (an interrupted ``.part``):
     #: {"steps": k, "expected": N or None, "why": how it ends}; None for a whole log
     recovered: dict[str, Any] | None = None
+    #: the classes whose lines say something about the data (a robot log: ("measured",));
+    #: None: every class
+    judged_by: tuple[str, ...] | None = None
 
     @property
     def ok(self) -> bool:
         return all(r.status != "fail" for r in self.results)
 
     @property
+    def verdict(self) -> str:
+        """``fail`` when a check fails; else ``pass`` when a check of :attr:`judged_by` passed
+        on samples of the log, else :data:`NOTHING` (a trajectory with no measured stream)."""
+        if not self.ok:
+            return FAIL
+        judged = [r for r in self.results if r.status == "pass"
+                  and (self.judged_by is None or r.cls in self.judged_by)]
+        return PASS if judged else NOTHING
+
+    @property
     def failed(self) -> list[CheckResult]:
         return [r for r in self.results if r.status == "fail"]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"source": self.source, "samples": self.n, "ok": self.ok,
+        return {"source": self.source, "samples": self.n, "verdict": self.verdict,
+                "ok": self.ok,
                 "passed": sum(r.status == "pass" for r in self.results),
                 "failed": len(self.failed),
                 "skipped": sum(r.status == "skip" for r in self.results),
@@ -79,9 +95,20 @@ class Report:
                 "checks": [r.to_dict() if hasattr(r, "to_dict") else asdict(r)
                            for r in self.results]}
 
-    def table(self) -> str:
+    def table(self, verbose: bool = False) -> str:
+        """The report as text: a head line, then one line per check.
+
+        Parameters
+        ----------
+        verbose : bool, optional
+            Follow each measured line by its textbook reading (``detail_verbose``).
+
+        Returns
+        -------
+        str
+        """
         head = (f"{self.source}: {self.n} samples, {len(self.results)} checks, "
-                f"{len(self.failed)} failed -> {'PASS' if self.ok else 'FAIL'}")
+                f"{len(self.failed)} failed -> {self.verdict.upper()}")
         lines = [head]
         if self.recovered is not None:
             rec = self.recovered
@@ -89,7 +116,12 @@ class Report:
             lines.append(f"  RECOVERED   only {rec['steps']}{of} steps were recovered "
                          f"({rec.get('why') or 'an interrupted recording'}): the checks "
                          "cover that prefix")
-        return "\n".join(lines + ["  " + r.line() for r in self.results])
+        for r in self.results:
+            lines.append("  " + r.line())
+            more = getattr(r, "detail_verbose", "") if verbose else ""
+            if more:
+                lines.append("        " + more)
+        return "\n".join(lines)
 
 
 @dataclass

@@ -8,7 +8,6 @@ native path.
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 from pathlib import Path
@@ -18,21 +17,11 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 
-if TYPE_CHECKING:  # the CLI imports this module to build its parser: keep it light
+if TYPE_CHECKING:  # the API imports this module: keep it light
     from rotframes.replay.checks import Report
     from rotframes.run import Run
 
     from .mapping import Mapped, Selection
-
-#: why the native checks are not run on a mapped log: its vectors are the file's b and R and
-#: what rotframes.kinematics.forward derives from them and their smoothed derivatives, so
-#: the identities hold by construction, and the derivative checks would compare the file's
-#: noisy samples with smoothing-spline fits, which only a noise tolerance can judge
-BY_CONSTRUCTION = ("every vector is the file's b and R, or derived from them by smoothing "
-                   "splines and rotframes.kinematics.forward: the identities (6.1)-(7.12) hold "
-                   "by construction; the derivatives are judged against the measured streams "
-                   "by the measured checks")
-
 
 def is_foreign(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` holds a foreign log (or is no rotframes log at all).
@@ -72,15 +61,39 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
     return vals  # type: ignore[return-value]
 
 
+def _rotation(text: str | None) -> tuple[float, float, float, float] | None:
+    """``--imu-rotation``: four numbers are a quaternion x,y,z,w; three are roll,pitch,yaw in
+    degrees (about the fixed x, y, z axes, as REP 103 and tf2's ``setRPY``)."""
+    if text is None:
+        return None
+    from scipy.spatial.transform import Rotation
+
+    try:
+        vals = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) not in (3, 4) or not all(np.isfinite(vals)):
+        raise ParameterError(f"--imu-rotation {text!r}: expected a quaternion X,Y,Z,W or "
+                             "ROLL,PITCH,YAW in degrees")
+    if len(vals) == 3:
+        q = Rotation.from_euler("xyz", vals, degrees=True).as_quat()
+    else:
+        norm = float(np.linalg.norm(vals))
+        if not norm > 1e-6:
+            raise ParameterError(f"--imu-rotation {text!r}: a zero quaternion is no rotation")
+        q = np.asarray(vals) / norm
+    return tuple(float(x) for x in q)  # type: ignore[return-value]
+
+
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None) -> Selection:
+              imu_frame: str | None = None, imu_rotation: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
     ----------
     pose : str, optional
-        A topic, a stream's source, or ``PARENT:CHILD``.
+        A topic (with or without its leading slash), a stream's source, or ``PARENT:CHILD``.
     imu : str, optional
         The IMU topic.
     gravity : str or (3,) float, optional
@@ -89,6 +102,10 @@ def selection(pose: str | None = None, imu: str | None = None,
         The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
     imu_frame : str, optional
         The IMU's frame id.
+    imu_rotation : str or (4,) float, optional
+        The IMU's axes in S': the rotation ``/tf_static`` would carry from the pose's child
+        frame to the IMU frame, as "X,Y,Z,W" (a quaternion, normalised here) or
+        "ROLL,PITCH,YAW" in degrees (fixed axes x, y, z), or four numbers x, y, z, w.
 
     Returns
     -------
@@ -97,45 +114,22 @@ def selection(pose: str | None = None, imu: str | None = None,
     Raises
     ------
     ParameterError
-        A vector that is not three finite numbers.
+        A vector that is not three finite numbers, a rotation that is neither.
     """
     from .mapping import Selection
 
     g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
     arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
-    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
+    rot = _rotation(imu_rotation) if isinstance(imu_rotation, str) else imu_rotation
+    if rot is not None and not isinstance(imu_rotation, str):
+        rot = _rotation(",".join(repr(float(x)) for x in rot))
+    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame,
+                          "imu_rotation": rot}
     if g is not None:
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
         kw["lever_arm"] = tuple(float(x) for x in arm)
     return Selection(**kw)
-
-
-def add_options(p: argparse.ArgumentParser) -> None:
-    """Add the options that select what a foreign log maps to (``--pose``, ``--imu``, ...).
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        A subcommand's parser.
-    """
-    g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
-    g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
-                   help="the pose to map (S = its parent frame, S' = its child)")
-    g.add_argument("--imu", metavar="TOPIC", default=None, help="the IMU topic to check")
-    g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
-                   help="gravity in S (default 0,0,-9.80665)")
-    g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
-                   help="the IMU's position in S' (default: from /tf_static)")
-    g.add_argument("--imu-frame", metavar="FRAME", default=None,
-                   help="the IMU's frame id (default: its header frame)")
-
-
-def selection_of(args: argparse.Namespace) -> Selection:
-    """The :class:`Selection` of parsed command-line options (:func:`add_options`)."""
-    return selection(getattr(args, "pose", None), getattr(args, "imu", None),
-                     getattr(args, "gravity", None), getattr(args, "lever_arm", None),
-                     getattr(args, "imu_frame", None))
 
 
 def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
@@ -238,10 +232,8 @@ def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
 
 
 def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
-                  jobs: int | None = None) -> Report:
-    """The ``measured`` lines of a foreign file.
-
-    The native checks hold by construction there (:data:`BY_CONSTRUCTION`).
+                  jobs: int | None = None, keep_residuals: bool = False) -> Report:
+    """Every check of a foreign file: its mapping, then the check engine's classes.
 
     Parameters
     ----------
@@ -250,21 +242,18 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
     sel : Selection, optional
         What to map.
     jobs : int, optional
-        Accepted for the native signature, unused.
+        Windows checked at a time.
+    keep_residuals : bool, optional
+        Keep each check's residual series.
 
     Returns
     -------
     Report
     """
-    from rotframes.replay.checks import CheckResult, Report
+    from rotframes.replay.checks.measured import check_mapped
 
-    from .measured import check_measured
-
-    mp = map_file(path, sel)
-    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
-                                              detail=BY_CONSTRUCTION)]
-    results.extend(check_measured(mp))
-    return Report(str(path), mp.n, results)
+    return check_mapped(map_file(path, sel), str(path), jobs=jobs,
+                        keep_residuals=keep_residuals)
 
 
 def provenance_lines(run: Run) -> list[str]:

@@ -46,7 +46,9 @@ class Selection:
     """What to map: pose, IMU, gravity, lever arm and IMU frame.
 
     What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
-    IMU's lever arm r' in S' components (3,) and its frame.
+    IMU's lever arm r' in S' components (3,), its frame, and its axes: ``imu_rotation``
+    (x, y, z, w), the rotation ``/tf_static`` would carry from the pose's child frame to the
+    IMU frame (it takes IMU components into S' components).
     """
 
     pose: str | None = None
@@ -54,6 +56,7 @@ class Selection:
     gravity: tuple[float, float, float] = (0.0, 0.0, -G0)
     lever_arm: tuple[float, float, float] | None = None
     imu_frame: str | None = None
+    imu_rotation: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -127,6 +130,11 @@ class Mapped:
     mounts: list[Mount]
     gravity: Array
     issues: list[str] = field(default_factory=list)
+    #: the measured streams that cannot be judged: (source, why)
+    unjudged: list[tuple[str, str]] = field(default_factory=list)
+    #: how the pose was chosen, when it was not given (e.g. "the only pose with measured
+    #: streams"), else ""
+    chosen: str = ""
     _knots: dict[tuple[bool, int], FrameAt] = field(default_factory=dict, repr=False)
     _build: Any = field(default=None, repr=False)
     _run: Run | None = field(default=None, repr=False)
@@ -419,6 +427,26 @@ def _topic(source: str) -> str:
     return source.split(" ", 1)[0]
 
 
+def same_topic(given: str, source: str) -> bool:
+    """Whether a ``--pose``/``--imu`` value names ``source``: its whole source or its topic.
+
+    Topic names match with or without their leading slash (``odom`` is ``/odom``).
+
+    Parameters
+    ----------
+    given : str
+        What the user typed.
+    source : str
+        A stream's source, ``"/odom pose.pose"``.
+
+    Returns
+    -------
+    bool
+    """
+    g = given.strip()
+    return any(g == c or g.lstrip("/") == c.lstrip("/") for c in (source, _topic(source)))
+
+
 def pose_sources(log: ForeignLog) -> list[str]:
     """The pose sources one could map: pose streams, else the dynamic transform edges.
 
@@ -441,6 +469,29 @@ def _describe(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics) or "no topics"
 
 
+def _unspecified_child(tw: TwistStream) -> bool:
+    """A twist that names no child frame (a TwistStamped: the reader puts its topic there)."""
+    return tw.child == _topic(tw.source)
+
+
+def _twist_belongs(tw: TwistStream, pose: PoseStream) -> bool:
+    """Whether ``tw`` is a twist of ``pose``'s frames (an Odometry's own, or a TwistStamped
+    of the pose's child whose frame_id names one of them)."""
+    if (tw.parent, tw.child) == (pose.parent, pose.child):
+        return True
+    return _unspecified_child(tw) and tw.frame in (pose.parent, pose.child)
+
+
+def _carries(log: ForeignLog, pose: PoseStream) -> int:
+    """The measured streams (twists, IMUs) a pose source would judge."""
+    n = sum(_twist_belongs(tw, pose) for tw in log.twists)
+    for imu in log.imus:
+        if imu.frame and (imu.frame == pose.child
+                          or static_between(log.tf_static, pose.child, imu.frame) is not None):
+            n += 1
+    return n
+
+
 def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
     """The pose stream asked for.
 
@@ -449,8 +500,9 @@ def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
     log : ForeignLog
         The log.
     pose : str or None
-        A topic, a stream's source, or ``PARENT:CHILD`` (composed from transforms); None for
-        the only candidate of :func:`pose_sources`.
+        A topic (with or without its leading slash), a stream's source, or ``PARENT:CHILD``
+        (composed from transforms); None for the only candidate of :func:`pose_sources`, or
+        the only one that carries measured streams (:func:`choose_pose`).
 
     Returns
     -------
@@ -461,65 +513,147 @@ def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
     MappingError
         No such pose, no pose at all, or several candidates and none chosen.
     """
+    return choose_pose(log, pose)[0]
+
+
+def choose_pose(log: ForeignLog, pose: str | None) -> tuple[PoseStream, str]:
+    """The pose stream asked for, and how it was chosen when it was not given.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+    pose : str or None
+        As :func:`select_pose`.
+
+    Returns
+    -------
+    PoseStream
+    str
+        "" when given or the only candidate; else why it was chosen among several.
+
+    Raises
+    ------
+    MappingError
+        As :func:`select_pose`.
+    """
     if pose is None:
         cands = list(log.poses) or list(log.tf)
         if len(cands) == 1:
-            return cands[0]
+            return cands[0], ""
         if not cands:
             raise MappingError(f"{log.path}: no pose to map (found: {_describe(log)})")
-        raise MappingError(f"{log.path}: {len(cands)} pose sources, choose one with --pose: "
-                           + ", ".join(pose_sources(log)))
+        carrying = [p for p in cands if _carries(log, p)]
+        if len(carrying) == 1:
+            c = carrying[0]
+            others = ", ".join(p.source for p in cands if p is not c)
+            return c, (f"{c.source} chosen: the only pose source with measured streams "
+                       f"(also in the log: {others}; choose another with --pose)")
+        raise MappingError(f"{log.path}: {len(cands)} pose sources"
+                           + (f", {len(carrying)} with measured streams" if carrying else "")
+                           + ", choose one with --pose: " + ", ".join(pose_sources(log)))
     for p in log.poses:
-        if pose in (p.source, _topic(p.source)):
-            return p
+        if same_topic(pose, p.source):
+            return p, ""
     if ":" in pose:
         parent, child = pose.split(":", 1)
         for p in log.tf:
             if (p.parent, p.child) == (parent, child):
-                return p
+                return p, ""
         try:
             from .tf import pose_between  # the readers' transform-tree composition
         except ImportError:  # pragma: no cover - the readers always ship it
             pose_between = None
         if pose_between is not None:
             try:
-                return pose_between(log, parent, child)
+                return pose_between(log, parent, child), ""
             except RotframesError as exc:
                 raise MappingError(str(exc)) from None
     raise MappingError(f"{log.path}: no pose {pose!r}; pose sources: "
                        f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})")
 
 
-def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection) -> list[Mount]:
+def _zero_quaternion(q: Any) -> bool:
+    return not bool(np.linalg.norm(np.asarray(q, dtype=np.float64)) > 1e-6)
+
+
+def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection
+            ) -> tuple[list[Mount], list[tuple[str, str]]]:
+    """The IMUs mounted on S', and the IMUs that cannot be judged (source, why)."""
     imus = list(log.imus)
     if sel.imu is not None:
-        imus = [i for i in imus if sel.imu in (i.source, _topic(i.source))]
+        imus = [i for i in imus if same_topic(sel.imu, i.source)]
         if not imus:
             names = ", ".join(i.source for i in log.imus) or "none"
             raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}")
-    out = []
+    out: list[Mount] = []
+    unjudged: list[tuple[str, str]] = []
     for imu in imus:
-        frame = sel.imu_frame or imu.frame or pose.child
+        frame = sel.imu_frame or imu.frame
+        if not frame:
+            unjudged.append((imu.source, "its frame_id is empty: the IMU's axes and point are "
+                             "unknown (give --imu-frame, or --imu-rotation and --lever-arm)"))
+            if sel.imu_rotation is None or sel.lever_arm is None:
+                continue
+            frame = pose.child
+            unjudged.pop()
         found = static_between(log.tf_static, pose.child, frame)
+        bad_static = [s.source for s in log.tf_static if _zero_quaternion(s.quat_xyzw)]
+        if found is not None and bad_static and sel.imu_rotation is None:
+            unjudged.append((imu.source, f"{bad_static[0]} has a zero quaternion: the IMU's "
+                             "axes are unknown (give --imu-rotation)"))
+            continue
+        if sel.imu_rotation is not None:
+            C = Rotation.from_quat(np.asarray(sel.imu_rotation, dtype=np.float64)).as_matrix()
+            axes = "axes given (--imu-rotation)"
+        elif found is not None:
+            C, axes = found[1].as_matrix(), f"axes from {found[2]}"
+        else:
+            C, axes = None, ""
         if sel.lever_arm is not None:
             arm = np.asarray(sel.lever_arm, dtype=np.float64)
-            C = found[1].as_matrix() if found else np.eye(3)
-            src = (f"lever arm given; axes from {found[2]}" if found and frame != pose.child
-                   else "lever arm given; IMU axes = S' axes")
+            arm_src = "lever arm given"
         elif found is not None:
-            arm, C, src = found[0], found[1].as_matrix(), found[2]
+            arm, arm_src = found[0], f"lever arm from {found[2]}"
         else:
+            arm, arm_src = None, ""
+        if arm is None:
             raise MappingError(
                 f"{log.path}: no transform from {pose.child!r} to the IMU frame {frame!r} "
-                f"(static transforms: {_static_names(log.tf_static)}); give --lever-arm "
-                "X,Y,Z (and --imu-frame)")
+                f"(static transforms: {_static_names(log.tf_static)}); give --lever-arm X,Y,Z"
+                + ("" if C is not None else " and --imu-rotation") + " (or --imu-frame)")
+        if C is None:  # said, never silent: the measured checks test the axes
+            C, axes = np.eye(3), "IMU axes assumed = S' axes (no transform, no --imu-rotation)"
+        if sel.lever_arm is None and sel.imu_rotation is None:
+            src = str(found[2]) if found is not None else ""
+        elif frame == pose.child and sel.imu_rotation is None and found is not None:
+            src = f"{arm_src}; IMU axes = S' axes"
+        else:
+            src = f"{arm_src}; {axes}"
         out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C), src))
-    return out
+    return out, unjudged
 
 
 def _twists(log: ForeignLog, pose: PoseStream) -> list[TwistStream]:
-    return [tw for tw in log.twists if (tw.parent, tw.child) == (pose.parent, pose.child)
-            and tw.frame in (pose.parent, pose.child)]
+    return [tw for tw in log.twists if _twist_belongs(tw, pose)]
+
+
+def _unjudged_twists(log: ForeignLog, pose: PoseStream) -> list[tuple[str, str]]:
+    """The twists that are not the pose's, each with why it cannot be judged against it."""
+    out = []
+    frames = f"neither {pose.parent} nor {pose.child}"
+    for tw in log.twists:
+        if _twist_belongs(tw, pose):
+            continue
+        if not tw.frame:
+            why = "its frame_id is empty: the axes of its components are unknown"
+        elif _unspecified_child(tw) or (tw.parent, tw.child) == (pose.parent, pose.child):
+            why = f"its frame_id {tw.frame!r} is {frames}, the frames of {pose.source}"
+        else:
+            why = (f"a twist of {tw.child} in {tw.parent}, not of the pose mapped "
+                   f"({pose.source}: {pose.child} in {pose.parent}; choose it with --pose)")
+        out.append((tw.source, why))
+    return out
 
 
 # -- the mapping -------------------------------------------------------------------------
@@ -571,8 +705,9 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     """
     keep_freed_memory()
     sel = sel or Selection()
-    pose = select_pose(log, sel.pose)
-    mounts = _mounts(log, pose, sel)
+    pose, chosen = choose_pose(log, sel.pose)
+    mounts, unjudged = _mounts(log, pose, sel)
+    unjudged = _unjudged_twists(log, pose) + unjudged
     idx, bounds, issues = split_stamps(pose.t_ns, pose.source)
     if not bounds:
         raise MappingError(f"{log.path}: {pose.source}: fewer than {MIN_SAMPLES} samples "
@@ -604,7 +739,7 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         return Run(t, R, vectors, meta)
 
     return Mapped(t, log, pose, origin, segs, _twists(log, pose), mounts, gravity, issues,
-                  _build=build)
+                  unjudged=unjudged, chosen=chosen, _build=build)
 
 
 def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],
@@ -659,5 +794,5 @@ def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount]
         "stamp_issues": issues,
         "provenance": prov,
         "selection": {"pose": sel.pose, "imu": sel.imu, "lever_arm": sel.lever_arm,
-                      "imu_frame": sel.imu_frame},
+                      "imu_frame": sel.imu_frame, "imu_rotation": sel.imu_rotation},
     }

@@ -198,3 +198,33 @@ def test_fleet_check(tmp_path: Path, scheduler: str) -> None:
     assert [f.status for f in missing.files] == ["pass", "unreadable"]
     assert missing.exit_code == 2 and "gone.mcap" in missing.files[1].error
     assert check_files(files[:1], scheduler=scheduler).exit_code == 0
+
+
+def test_fleet_of_robot_logs_forwards_the_selection(tmp_path: Path, scheduler: str,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """``check --scheduler`` of robot logs without /tf_static: --lever-arm and --imu-rotation
+    reach every task; one row a log (verdict, failed checks, causes); the verdicts are those
+    of ``rotframes check`` file by file, and --json holds them all."""
+    import json
+
+    from rotframes.cli import main
+    from tests.replay.foreign.motions import MOTIONS, Sampling
+    from tests.replay.foreign.test_foreign_cli import write_log
+
+    arm = ",".join(map(str, MOTIONS["diff-drive"]().lever_arm))
+    files = [str(write_log(tmp_path / "a.mcap", "diff-drive", static=False)),
+             str(write_log(tmp_path / "b.bag", "diff-drive", static=False, writer="ros1",
+                           s=Sampling(mistakes=frozenset({"gyro_sign"}))))]
+    opts = ["--lever-arm", arm, "--imu-rotation", "0,0,0"]
+    out = tmp_path / "fleet.json"
+    assert main(["check", *files, "--scheduler", scheduler, *opts, "--json", str(out)]) == 1
+    rows = capsys.readouterr().out.splitlines()
+    assert rows[0].startswith("2 files: 1 passed, 1 failed, 0 unreadable")
+    assert rows[2].startswith("PASS") and rows[3].startswith("FAIL") and "b.bag" in rows[3]
+    fleet = json.loads(out.read_text())
+    assert fleet["verdict"] == "fail" and fleet["exit_code"] == 1
+    for f, row in zip(files, fleet["files"], strict=True):
+        serial = rotframes.check(f, lever_arm=arm, imu_rotation="0,0,0")
+        assert row["verdict"] == serial.verdict
+        assert row["failed_checks"] == [r.name for r in serial.failed]
+        assert row["report"] == json.loads(json.dumps(serial.to_dict()))

@@ -585,7 +585,7 @@ class FleetResult:
         """Format the counts, then a row per log: verdict, samples, failed checks, causes."""
         width = max([len(f.path) for f in self.files] + [4])
         lines = [f"{len(self.files)} files: {self.passed} passed, {self.failed} failed, "
-                 f"{self.nothing} nothing to check, {self.unreadable} unreadable "
+                 f"{self.unreadable} unreadable, {self.nothing} nothing to check "
                  f"({self.seconds:.1f} s)",
                  f"{'VERDICT':<16} {'file':<{width}} {'samples':>8} {'failed':>6}  detail"]
         for f in self.files:

@@ -24,7 +24,7 @@ from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.files import writable, writable_folder
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
-from rotframes.replay.inspect import format_snapshot, snapshot
+from rotframes.replay.inspect import format_measured, format_snapshot, measured_at, snapshot
 from rotframes.replay.load import load, load_file
 from rotframes.run import Run
 from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
@@ -183,10 +183,15 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
+    measured: list[dict[str, Any]] = []
+    if loaded.run.meta.get("scenario") == "foreign":  # a robot log, or one imported
+        measured = measured_at(check(args.file, **selection_of(args)), snap["t"])
     if args.json:
         snap["provenance"] = loaded.run.meta.get("provenance")
+        snap["measured"] = measured
+    text = [format_snapshot(snap), format_measured(measured), *provenance_lines(loaded.run)]
     print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
-          "\n".join([format_snapshot(snap), *provenance_lines(loaded.run)]))
+          "\n".join(x for x in text if x))
     return EXIT_OK
 
 
@@ -262,13 +267,20 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """``rotframes plot FILE -o OUT.png``: a figure of a log."""
+    """``rotframes plot FILE -o OUT.png``: a figure of a log (``--residuals``: of its measured
+    checks' residuals, one panel each)."""
     from rotframes.replay.plot import plot_paths
 
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise RotframesError(f"{out}: the figure must be a .png")
     writable(out)
+    if getattr(args, "residuals", False):
+        from rotframes.replay.plot_residuals import plot_residuals
+
+        n = plot_residuals(check(args.file, keep_residuals=True, **selection_of(args)), out)
+        print(f"wrote {out}: the residuals of {n} measured checks")
+        return EXIT_OK
     plot_paths(load_file(args.file, **selection_of(args)).run, out)
     print(f"wrote {out}")
     return EXIT_OK

@@ -138,3 +138,50 @@ def format_snapshot(snap: dict[str, Any]) -> str:
             lines.append(f"  {_pad(f['force'], 32)} {_v(f['S']):<44} {_v(f['Sp']):<44} "
                          f"{f['magnitude']:12.6e}")
     return "\n".join(lines)
+
+
+def measured_at(report: Any, time: float) -> list[dict[str, Any]]:
+    """Each measured check's measured and derived values at the sample nearest ``time``.
+
+    Parameters
+    ----------
+    report : Report
+        A report of a robot log (or of a file imported from one).
+    time : float
+        s, on the mapped Run's clock.
+
+    Returns
+    -------
+    list of dict
+        Per measured check with an evidence series: ``name``, ``source``, ``unit``, ``t``
+        (the stream's sample nearest ``time``), ``measured`` and ``derived`` (3,) (the
+        claimed reading, in the stream's axes), ``residual`` ``|measured − derived|``,
+        ``tolerance`` and the line's ``status``.
+    """
+    from rotframes.replay.plot_residuals import measured_lines
+
+    out = []
+    for r in measured_lines(report):
+        t = np.asarray(r.t)
+        i = int(np.clip(np.searchsorted(t, time), 0, t.shape[0] - 1))
+        if i > 0 and abs(t[i - 1] - time) <= abs(t[i] - time):
+            i -= 1
+        out.append({"name": r.name, "source": r.source, "unit": r.unit, "t": float(t[i]),
+                    "measured": np.asarray(r.measured)[i].tolist(),
+                    "derived": np.asarray(r.derived)[i].tolist(),
+                    "residual": float(np.asarray(r.residual)[i]),
+                    "tolerance": float(np.asarray(r.tolerance)[i]), "status": r.status})
+    return out
+
+
+def format_measured(rows: list[dict[str, Any]]) -> str:
+    """Format :func:`measured_at` as terminal lines ("" when there is none)."""
+    if not rows:
+        return ""
+    lines = ["  -- measured against derived from the pose (the claimed reading), "
+             "nearest sample of each stream"]
+    for m in rows:
+        lines.append(f"  {m['name']}  [{m['status']}]  t = {m['t']:.9g} s")
+        lines.append(f"      measured {_v(m['measured'])}  derived {_v(m['derived'])}  "
+                     f"|residual| {m['residual']:.3g} {m['unit']} (tol {m['tolerance']:.3g})")
+    return "\n".join(lines)

@@ -1,8 +1,9 @@
 """Record a check report's residual series to an .rrd, so a failure can be seen in Rerun.
 
 Per check, log10(residual / tolerance) (above 0 fails), the residual and its tolerance on the
-log's timeline, with the report and a blueprint that opens on the failed checks; the layout
-is in docs/checks.md, "--residuals OUT.rrd".
+log's timeline (a measured check's at its stream's stamps, in its unit), with the report and
+a blueprint that opens on the failed checks; the layout is in docs/checks.md,
+"--residuals OUT.rrd".
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def _entity(key: str) -> str:
 def _markdown(report: Report) -> str:
     order = sorted(report.results, key=lambda r: r.status != "fail")
     head = (f"**{report.source}**: {report.n} samples, {len(report.results)} checks, "
-            f"{len(report.failed)} failed → **{'PASS' if report.ok else 'FAIL'}**")
+            f"{len(report.failed)} failed → **{report.verdict.upper()}**")
     rows = ["| status | class | check | worst | tol | t | quantity |",
             "|---|---|---|---|---|---|---|"]
     for r in order:
@@ -45,13 +46,14 @@ def _markdown(report: Report) -> str:
         if r.status == "skip":
             rows.append(f"| skip | {r.cls} | {name} | {r.detail} | | | |")
             continue
-        t = "" if r.t is None else f"{r.t:.6g}"
+        when = getattr(r, "t_worst", r.t)  # a measured line's t is its evidence series
+        t = "" if when is None or isinstance(when, np.ndarray) else f"{when:.6g}"
         rows.append(f"| **{r.status}** | {r.cls} | {name} | {r.worst:.3g} | {r.tol:.3g} | {t} |"
                     f" {r.quantity} |")
     return head + "\n\n" + "\n".join(rows)
 
 
-def _blueprint(failed: list[str], classes: list[str], source: str, ok: bool) -> Any:
+def _blueprint(failed: list[str], classes: list[str], source: str, verdict: str) -> Any:
     import rerun.blueprint as rrb
 
     legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
@@ -64,7 +66,7 @@ def _blueprint(failed: list[str], classes: list[str], source: str, ok: bool) -> 
                                 contents=["$origin/**", "/limit"], plot_legend=legend)
              for cls in classes]
     parts: list[Any] = [rrb.TextDocumentView(
-        name=viewer_text(f"{source}: {'PASS' if ok else 'FAIL'}"), origin="report")]
+        name=viewer_text(f"{source}: {verdict.upper()}"), origin="report")]
     shares = [2.0]
     if tabs:
         parts.append(rrb.Tabs(*tabs))
@@ -105,7 +107,7 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
 
     rec = rr.RecordingStream("rotframes_residuals")
     rec.save(str(path), default_blueprint=_blueprint(failed, list(by_cls), report.source,
-                                                     report.ok))
+                                                     report.verdict))
     rec.log("report", rr.TextDocument(viewer_text(_markdown(report)),
                                       media_type=rr.MediaType.MARKDOWN), static=True)
     t_lo, t_hi = np.inf, -np.inf
@@ -123,8 +125,10 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
                 static=True)
         rec.send_columns(f"detail/{ent}", indexes=index,
                          columns=rr.Scalars.columns(scalars=np.stack([resid, tol], axis=1)))
+        unit = f" [{res.unit}]" if getattr(res, "unit", "") else ""
         rec.log(f"detail/{ent}",
-                rr.SeriesLines.from_fields(names=[f"residual: {name}", "tol"]), static=True)
+                rr.SeriesLines.from_fields(names=[f"residual{unit}: {name}", f"tol{unit}"]),
+                static=True)
     if series:
         ends = ns_from_seconds(np.array([t_lo, t_hi])).view("timedelta64[ns]")
         rec.send_columns("limit", indexes=[rr.TimeColumn("t", duration=ends)],

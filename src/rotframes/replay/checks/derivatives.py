@@ -3,7 +3,8 @@
 d/dt of the logged S (S') components against the logged ∂S (∂S') derivative,
 ``Ṙ Rᵀ = −[ω']×`` and dω/dt = ω̇, each held to :data:`SAFETY` times a local estimate of the
 finite-difference truncation error plus rounding; samples the sampling does not resolve are
-counted as not judged (docs/checks.md).
+counted as not judged (docs/checks.md); a log that declares its derivatives smoothing-spline
+fits of noisy samples is judged by :mod:`.spline` instead.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
+from rotframes.replay.checks import spline
 from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import (
     EPS,
@@ -83,6 +85,8 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
     list of Item
         One verdict of the window per check (:class:`Part` or :class:`Conserved`).
     """
+    if spline.declared(p.meta):  # smoothing-spline derivatives of noisy samples
+        return spline.check(p, t, keep)
     core = p.core
     if p.n < 7:
         return [skipped("d/dt of logged histories", "derivatives", "fewer than 7 samples")]

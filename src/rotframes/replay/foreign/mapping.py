@@ -793,6 +793,15 @@ def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount]
                      for s, (a, b) in zip(segs, bounds, strict=True)],
         "stamp_issues": issues,
         "provenance": prov,
+        # the exact-log checks judge b_S ... by increments with the segments' noise
+        # (replay/checks/spline.py), not by finite differences of the noisy b and R
+        "spline_derived": {
+            "measured": ["b", "R"],
+            "spline": ["b_S", "b_SS", "omega", "omega_dot"],
+            "forward": "every other vector: rotframes.kinematics.forward of b, R, the splines' "
+                       "derivatives and r'",
+            "noise": "segments[*].noise_b (m) and noise_q (quaternion components), per segment",
+        },
         "selection": {"pose": sel.pose, "imu": sel.imu, "lever_arm": sel.lever_arm,
                       "imu_frame": sel.imu_frame, "imu_rotation": sel.imu_rotation},
     }

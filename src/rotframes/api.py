@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from typing import Any
 
 from rotframes.errors import ParameterError
@@ -43,7 +44,8 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
 
     A file is streamed in windows, ``jobs`` windows at a time, on forked processes where the
     platform allows it, else on threads.  A foreign log is mapped onto the catalogue and its
-    measured streams checked against its pose.
+    measured streams checked against its pose; a file ``rotframes import`` wrote of one gets
+    the same measured lines (from the streams it carries) beside the windowed checks.
 
     Parameters
     ----------
@@ -84,8 +86,19 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
     if is_foreign(source):
         return check_foreign(source, sel(**selection), jobs, keep_residuals)
     info: dict[str, Any] = {}
-    report = check_chunks(iter_chunks(source, window or DEFAULT_WINDOW, report=info),
-                          str(source), keep_residuals, jobs)
+    first: list[dict[str, Any]] = []
+
+    def chunks() -> Iterator[Run]:
+        for chunk in iter_chunks(source, window or DEFAULT_WINDOW, report=info):
+            if not first:
+                first.append(chunk.meta)
+            yield chunk
+
+    report = check_chunks(chunks(), str(source), keep_residuals, jobs)
+    if first and first[0].get("scenario") == "foreign":  # written by `rotframes import`
+        from rotframes.replay.foreign.frontend import check_carried
+
+        check_carried(report, first[0], source, keep_residuals, **selection)
     if info and not info.get("complete", True):  # an interrupted recording (a .part)
         report.recovered = {"steps": info.get("steps"), "expected": info.get("expected_steps"),
                             "why": info.get("why", "")}

@@ -6,10 +6,11 @@ them (its metadata declares so: ``spline_derived``).  Finite differences of nois
 not judge such a log (their truncation estimate is the noise); these checks hold each pair
 (X, ∂X) to the increment it implies instead, with the log's declared noise as tolerance:
 
-    | X(t_{i+1}) − X(t_i) − h_i (Ẋ_i + Ẋ_{i+1}) / 2 |
-        ≤ K_NOISE · √2 σ_X + SAFETY · h_i max|Δ²Ẋ| / 12 + rounding,
+    | X(t_b) − X(t_a) − Σ_{a≤s<b} h_s (Ẋ_s + Ẋ_{s+1}) / 2 |
+        ≤ K_NOISE · √2 σ_X + Σ SAFETY · h_s med|Δ²Ẋ| / 12 + rounding,
 
-the trapezoid rule (exact for a cubic spline's ḃ_S → b̈_S, its error −h³ Ẍ'/12 otherwise);
+over spans b − a of 1, 4 and 16 steps (:data:`SPANS`), by the trapezoid rule (exact for a
+cubic spline's ḃ_S → b̈_S, its error −h³ Ẍ'/12 otherwise);
 ``Ṙ Rᵀ = −[ω']×`` as the rotation between consecutive attitudes against h (ω'_i + ω'_{i+1})/2.
 The derivation and σ_X of every vector: docs/checks.md, "Spline-derived logs".
 """
@@ -32,6 +33,11 @@ KEY = "spline_derived"
 K_NOISE = 6.5
 #: multiple of the trapezoid rule's error estimate an increment may reach
 SAFETY = 4.0
+#: the spans (steps) of the increments judged: a systematic error grows with the span, the
+#: noise of its two ends does not (the longest fits in a window's overlap)
+SPANS = (1, 4, 16)
+#: half-width of the neighbourhood whose median |Δ²ẋ| estimates the trapezoid rule's error
+CURV_HALF = 4
 #: why an increment is not judged
 ACROSS_GAP = "the step crosses a gap between two smoothing segments (never differentiated across)"
 
@@ -77,23 +83,78 @@ def _noise(name: str, frame: str, p: Planes, sb: Array, th: Array, rp: Array) ->
     return base
 
 
-def _increments(t: Array, x: Array, y: Array, core: slice) -> tuple[Array, Array, Array]:
-    """Per core sample i: |Δx − h (y_i + y_{i+1})/2|, h, and max|Δ²y| around (3, n) rows.
+def _spans(n: int, core: slice, k: int) -> tuple[Array, Array]:
+    """The span (a, b = a + k) of each core sample: forward, or backward at the window's end."""
+    j = np.arange(core.start, core.stop)
+    kk = min(k, n - 1)
+    a = np.where(j + kk <= n - 1, j, np.maximum(j - kk, 0))
+    return a, np.minimum(a + kk, n - 1)
 
-    The last sample of a window with no successor uses the step before it.
+
+def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: slice
+                ) -> tuple[Array, Array, Array]:
+    """Each core sample's worst increment over :data:`SPANS` steps, against its tolerance.
+
+    For a span (a, b): ``|x_b − x_a − Σ h (y_s + y_{s+1})/2|`` against ``K_NOISE √2 σ`` (the
+    noise of the two ends; a systematic error grows with the span, the noise does not) plus
+    the trapezoid rule's error estimate ``SAFETY h med|Δ²y|/12`` and the rounding of each
+    step; a span across a gap is not judged.
+
+    Returns
+    -------
+    residual, tol : (n_core,) float64
+        Of the span with the largest ratio.
+    judged : (n_core,) bool
+        The one-step span lies inside one segment.
     """
     n = t.shape[0]
-    i = np.arange(core.start, core.stop)
-    j = np.where(i + 1 < n, i, i - 1)  # the step (j, j+1)
-    h = t[j + 1] - t[j]
-    res = norm3(x[:, j + 1] - x[:, j] - 0.5 * h * (y[:, j] + y[:, j + 1]))
+    h = np.diff(t)
     d2 = np.zeros(n)
     if n >= 3:
         d2[1:-1] = norm3(y[:, 2:] - 2.0 * y[:, 1:-1] + y[:, :-2])
         d2[0], d2[-1] = d2[1], d2[-2]
-    lo, hi = np.maximum(j - 1, 0), np.minimum(j + 2, n - 1)
-    curv = np.maximum.reduce([d2[lo], d2[j], d2[np.minimum(j + 1, n - 1)], d2[hi]])
-    return res, h, curv
+    curv = local_curvature(d2)
+    xm, ym = norm3(x), norm3(y)
+    zero3 = np.zeros((3, 1))
+    C = np.concatenate([zero3, np.cumsum(0.5 * h * (y[:, :-1] + y[:, 1:]), axis=1)], axis=1)
+    E = np.r_[0.0, np.cumsum(SAFETY * h * curv / 12.0 + K_ROUND * EPS * (
+        xm[:-1] + xm[1:] + h * (ym[:-1] + ym[1:])))]
+    out_steps = np.r_[0, np.cumsum(~inside[:-1])]
+    best_r = best_t = None
+    judged = None
+    best_ratio = None
+    for k in SPANS:
+        a, b = _spans(n, core, k)
+        res = norm3(x[:, b] - x[:, a] - (C[:, b] - C[:, a]))
+        tol = (K_NOISE * np.sqrt(2.0) * np.maximum(sig[a], sig[b]) + (E[b] - E[a])
+               + K_ROUND * EPS * (norm3(C[:, b]) + norm3(C[:, a])))
+        ok = out_steps[b] == out_steps[a]
+        if judged is None:
+            judged = ok
+        ratio = np.where(ok, safe(res, tol), -1.0)
+        if best_ratio is None:
+            best_ratio, best_r, best_t = ratio, res, tol
+        else:
+            take = ratio > best_ratio
+            best_ratio = np.where(take, ratio, best_ratio)
+            best_r, best_t = np.where(take, res, best_r), np.where(take, tol, best_t)
+    assert best_r is not None and best_t is not None and judged is not None
+    return best_r, best_t, judged
+
+
+def local_curvature(d2: Array) -> Array:
+    """The size of Δ²ẋ around each step (s, s+1), (n−1,): the median over ±:data:`CURV_HALF`
+    samples, so a glitch in the logged derivative does not widen its own tolerance."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    padded = np.pad(d2, CURV_HALF, mode="edge")
+    med = np.median(sliding_window_view(padded, 2 * CURV_HALF + 1), axis=1)
+    return np.maximum(med[:-1], med[1:])
+
+
+def safe(res: Array, tol: Array) -> Array:
+    """res / tol, a zero tolerance raised to the smallest normal float."""
+    return res / np.maximum(tol, np.finfo(np.float64).tiny)
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
@@ -119,7 +180,6 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     sb, th, inside = _segment_noise(p)
     i = np.arange(core.start, core.stop)
     j = np.where(i + 1 < p.n, i, i - 1)
-    judged = inside[j]
     rp = p.mag("rp") if "rp" in p else np.zeros(p.n)
     out: list[Item] = []
     for q in CATALOGUE.values():
@@ -135,13 +195,10 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
                 continue
             x = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
             y = p.S[target] if frame == "S" else p.rows_Sp(target)
-            res, h, curv = _increments(p.t, x, y, core)
-            sig = np.maximum(_noise(q.name, frame, p, sb, th, rp)[j],
-                             _noise(q.name, frame, p, sb, th, rp)[j + 1])
-            rnd = K_ROUND * EPS * (p.mag(q.name)[j] + p.mag(q.name)[j + 1]
-                                   + h * (p.mag(target)[j] + p.mag(target)[j + 1]))
-            tol = K_NOISE * np.sqrt(2.0) * sig + SAFETY * h * curv / 12.0 + rnd
+            sig = _noise(q.name, frame, p, sb, th, rp)
+            res, tol, judged = _increments(p.t, x, y, sig, inside, core)
             out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
+    judged = inside[j]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
     if "omega" not in p:
         out.append(skipped(key, "derivatives", "omega not logged", "omega"))
@@ -161,7 +218,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     if p.n >= 3:
         d2[1:-1] = norm3(w[:, 2:] - 2.0 * w[:, 1:-1] + w[:, :-2])
         d2[0], d2[-1] = d2[1], d2[-2]
-    curv = np.maximum(d2[j], d2[np.minimum(j + 1, p.n - 1)])
+    curv = local_curvature(d2)[j]
     wm = np.maximum(p.mag("omega")[j], p.mag("omega")[j + 1])
     wdm = p.mag("omega_dot")[j] if "omega_dot" in p else np.zeros(j.shape[0])
     thj = np.maximum(th[j], th[j + 1])

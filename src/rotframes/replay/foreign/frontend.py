@@ -173,6 +173,7 @@ def with_measured(mp: Mapped) -> Run:
     """
     from rotframes.run import Run
 
+    from . import carry
     from .measured import accel_readings, angular_readings, gyro_readings, linear_readings
 
     run = mp.run
@@ -211,6 +212,7 @@ def with_measured(mp: Mapped) -> Run:
                 accel_readings(m, mp.gravity)[0].predict)
     meta = run.meta
     meta["provenance"] = prov
+    meta[carry.KEY] = carry.carry(mp.log, mp.pose, mp.chosen)  # for check of an import
     return Run(run.t, run.R, run.vectors, meta, scalars=scalars)
 
 
@@ -254,6 +256,63 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
 
     return check_mapped(map_file(path, sel), str(path), jobs=jobs,
                         keep_residuals=keep_residuals)
+
+
+def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[str],
+                  keep_residuals: bool = False, **sel: Any) -> Report:
+    """Add the measured lines of an imported file to its report (the streams it carries).
+
+    A file written by ``rotframes import`` carries its robot log's pose and measured streams
+    (:mod:`.carry`); they are mapped again with the selection used at import (``sel``
+    overrides it) and judged by the measured check class, so the measured verdicts are the
+    original log's.  Its verdict, as the original's, counts the measured lines only.
+
+    Parameters
+    ----------
+    report : Report
+        The file's report of the windowed check classes; extended in place.
+    meta : dict
+        The file's metadata.
+    path : str or os.PathLike
+        The file, for messages.
+    keep_residuals : bool, optional
+        Keep each measured line's residual series.
+    **sel
+        The options of :func:`selection`.
+
+    Returns
+    -------
+    Report
+        ``report``, with the measured lines and ``judged_by = ("measured",)`` when the file
+        carries streams, else unchanged.
+
+    Raises
+    ------
+    FileFormatError
+        Carried streams that do not decode.
+    """
+    from rotframes.replay.checks import measured as measured_checks
+
+    from .carry import carried_log
+    from .mapping import map_log
+
+    found = carried_log(meta, str(path))
+    if found is None:
+        return report
+    log, chosen = found
+    given = {k: v for k, v in (meta.get("selection") or {}).items()
+             if v is not None and k != "pose"}
+    if meta.get("gravity") is not None:
+        given["gravity"] = meta["gravity"]
+    given.update({k: v for k, v in sel.items() if v is not None and k != "pose"})
+    mp = map_log(log, selection(**given))
+    mp.chosen = chosen
+    lines = measured_checks.check(mp)
+    report.results.extend(lines)
+    report.judged_by = (measured_checks.CLS,)
+    if keep_residuals:
+        report.residuals.update(measured_checks.evidence(lines))
+    return report
 
 
 def provenance_lines(run: Run) -> list[str]:

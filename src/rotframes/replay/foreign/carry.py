@@ -1,0 +1,145 @@
+"""The measured streams of a robot log, carried in the metadata of the log ``import`` writes.
+
+``rotframes import`` writes the mapped Run (b and R of the file, the rest derived) to .rrd or
+.mcap; the measured checks need more: the pose and every measured stream at its own stamps.
+They travel in ``meta["measured_streams"]`` exactly (int64 stamps and float64 values as
+base64 of their little-endian bytes), so ``rotframes check`` of the imported file maps the
+same log again and gives the measured verdicts of the original, bit for bit.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+from typing import Any
+
+import numpy as np
+
+from rotframes.errors import FileFormatError
+
+from .streams import ForeignLog, ImuStream, PoseStream, StaticTransform, TwistStream
+
+#: the metadata key
+KEY = "measured_streams"
+#: what the arrays are
+ENCODING = "base64 of little-endian int64 stamps (ns) and float64 values, row-major"
+
+
+def _enc(a: Any, dtype: str) -> dict[str, Any] | None:
+    if a is None:
+        return None
+    arr = np.ascontiguousarray(np.asarray(a), dtype=dtype)
+    return {"shape": list(arr.shape), "data": base64.b64encode(arr.tobytes()).decode("ascii")}
+
+
+def _dec(d: dict[str, Any] | None, dtype: str, width: int | None) -> Any:
+    if d is None:
+        return None
+    shape = tuple(int(x) for x in d["shape"])
+    raw = base64.b64decode(d["data"], validate=True)
+    item = np.dtype(dtype).itemsize
+    if (len(shape) != (1 if width is None else 2) or any(s < 0 for s in shape)
+            or (width is not None and shape[1] != width)
+            or len(raw) != item * int(np.prod(shape))):
+        raise ValueError(f"an array of shape {shape} does not match its {len(raw)} bytes")
+    return np.frombuffer(raw, dtype=dtype).reshape(shape).copy()
+
+
+def carry(log: ForeignLog, pose: PoseStream, chosen: str = "") -> dict[str, Any]:
+    """What ``meta["measured_streams"]`` holds: the pose and every measured stream, exactly.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log read.
+    pose : PoseStream
+        The pose mapped (its every sample, repeats included, as the file holds them).
+    chosen : str, optional
+        How the pose was chosen (:attr:`Mapped.chosen`).
+
+    Returns
+    -------
+    dict
+        JSON types only.
+    """
+    return {
+        "encoding": ENCODING, "format": log.format, "path": str(log.path),
+        "topics": [list(t) for t in log.topics], "chosen": chosen,
+        "pose": {"source": pose.source, "parent": pose.parent, "child": pose.child,
+                 "t_ns": _enc(pose.t_ns, "<i8"), "position": _enc(pose.position, "<f8"),
+                 "quat_xyzw": _enc(pose.quat_xyzw, "<f8")},
+        "twists": [{"source": tw.source, "parent": tw.parent, "child": tw.child,
+                    "frame": tw.frame, "t_ns": _enc(tw.t_ns, "<i8"),
+                    "linear": _enc(tw.linear, "<f8"), "angular": _enc(tw.angular, "<f8"),
+                    "linear_field": tw.linear_field, "angular_field": tw.angular_field}
+                   for tw in log.twists],
+        "imus": [{"source": m.source, "frame": m.frame, "t_ns": _enc(m.t_ns, "<i8"),
+                  "angular_velocity": _enc(m.angular_velocity, "<f8"),
+                  "linear_acceleration": _enc(m.linear_acceleration, "<f8"),
+                  "angular_field": m.angular_field, "linear_field": m.linear_field}
+                 for m in log.imus],
+        "tf_static": [{"source": s.source, "parent": s.parent, "child": s.child,
+                       "translation": np.asarray(s.translation, dtype=np.float64).tolist(),
+                       "quat_xyzw": np.asarray(s.quat_xyzw, dtype=np.float64).tolist()}
+                      for s in log.tf_static],
+    }
+
+
+def carried_log(meta: dict[str, Any], path: str) -> tuple[ForeignLog, str] | None:
+    """The log carried by an imported file's metadata, or None when it carries none.
+
+    Parameters
+    ----------
+    meta : dict
+        The imported file's metadata.
+    path : str
+        The imported file, for messages.
+
+    Returns
+    -------
+    (ForeignLog, str) or None
+        The log (its pose the one mapped at import) and how that pose was chosen.
+
+    Raises
+    ------
+    FileFormatError
+        Carried streams that do not decode (a damaged or hand-edited file).
+    """
+    c = meta.get(KEY)
+    if c is None:
+        return None
+    try:
+        p = c["pose"]
+        t_ns = _dec(p["t_ns"], "<i8", None)
+        pose = PoseStream(str(p["source"]), str(p["parent"]), str(p["child"]), t_ns,
+                          _dec(p["position"], "<f8", 3), _dec(p["quat_xyzw"], "<f8", 4))
+        twists = tuple(TwistStream(
+            str(d["source"]), str(d["parent"]), str(d["child"]), str(d["frame"]),
+            _dec(d["t_ns"], "<i8", None), _dec(d["linear"], "<f8", 3),
+            _dec(d["angular"], "<f8", 3), str(d["linear_field"]), str(d["angular_field"]))
+            for d in c["twists"])
+        imus = tuple(ImuStream(
+            str(d["source"]), str(d["frame"]), _dec(d["t_ns"], "<i8", None),
+            _dec(d["angular_velocity"], "<f8", 3), _dec(d["linear_acceleration"], "<f8", 3),
+            str(d["angular_field"]), str(d["linear_field"])) for d in c["imus"])
+        statics = tuple(StaticTransform(
+            str(d["source"]), str(d["parent"]), str(d["child"]),
+            np.asarray(d["translation"], dtype=np.float64).reshape(3),
+            np.asarray(d["quat_xyzw"], dtype=np.float64).reshape(4)) for d in c["tf_static"])
+        for s in (pose, *twists, *imus):
+            n = s.t_ns.shape[0]
+            arrays = [getattr(s, k, None) for k in ("position", "quat_xyzw", "linear",
+                                                    "angular", "angular_velocity",
+                                                    "linear_acceleration")]
+            if any(a is not None and a.shape[0] != n for a in arrays):
+                raise ValueError(f"{s.source}: arrays of different lengths")
+        topics = tuple((str(a), str(b)) for a, b in c.get("topics", []))
+        log = ForeignLog(path, str(c["format"]), topics, poses=(pose,), twists=twists,
+                         imus=imus, tf_static=statics)
+        return log, str(c.get("chosen", ""))
+    except (KeyError, TypeError, ValueError, binascii.Error) as exc:
+        raise FileFormatError(f"{path}: the measured streams its metadata carries are "
+                              f"damaged ({exc})") from None
+
+
+__all__ = ["ENCODING", "KEY", "carried_log", "carry"]

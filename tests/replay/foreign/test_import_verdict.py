@@ -1,0 +1,150 @@
+"""``rotframes import`` keeps the verdict: ``check`` of the .rrd / .mcap it writes gives the
+original log's measured lines and verdict (the streams travel in the metadata), and the
+exact-log checks judge its spline-derived vectors by increments with the log's own noise
+(replay/checks/spline.py): a clean import passes, a planted fault in a derivative fails.
+Logs written by mcap_ros2, rosbags and plain text."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+import rotframes
+from rotframes.cli import main
+from rotframes.errors import FileFormatError
+from rotframes.replay.checks import check_run
+from rotframes.replay.checks.spline import ACROSS_GAP
+from rotframes.replay.foreign.carry import KEY, carried_log
+from rotframes.run import Run
+
+from .motions import MOTIONS, Sampling, foreign_log
+from .test_foreign_cli import write_log
+from .writers import write_tum
+
+
+def _measured(rep: rotframes.replay.checks.Report) -> list[str]:
+    return [r.line() for r in rep.results if r.cls in ("measured", "mapping")
+            and r.name != "identities and derivatives"]
+
+
+@pytest.mark.parametrize("name,writer,s", [
+    ("turntable-cart", "mcap", Sampling()),
+    ("turntable-cart", "mcap", Sampling(mistakes=frozenset({"no_lever"}), imu_offset=0.02)),
+    ("diff-drive", "rosbag2", Sampling(mistakes=frozenset({"twist_parent"}))),
+    ("flying-camera", "ros1", Sampling(mistakes=frozenset({"gravity_sign"}))),
+])
+def test_import_keeps_the_measured_verdicts(tmp_path: Path, name: str, writer: str,
+                                            s: Sampling) -> None:
+    f = write_log(tmp_path / ("log.bag" if writer == "ros1" else "log"), name, s, writer=writer)
+    orig = rotframes.check(f)
+    rrd, mc = tmp_path / "imp.rrd", tmp_path / "imp.mcap"
+    assert main(["import", str(f), "-o", str(rrd), "-o", str(mc)]) == 0
+    for out in (rrd, mc):
+        back = rotframes.check(out)
+        assert back.verdict == orig.verdict, back.table()
+        assert _measured(back) == _measured(orig)  # the same lines, figure for figure
+        exact = [r for r in back.results if r.cls == "derivatives"]
+        assert exact and all(r.status == "pass" for r in exact), back.table()
+        assert main(["check", str(out)]) == main(["check", str(f)])
+
+
+def test_a_trajectory_import_is_nothing_to_check_too(tmp_path: Path) -> None:
+    """Issue 22's case: a clean TUM trajectory; its import used to FAIL 10 derivative
+    checks.  Now every derivative check judges every sample and passes, and the verdict is
+    the original's: nothing to check."""
+    pose = foreign_log(MOTIONS["flying-camera"](), Sampling(pos_noise=1e-5, att_noise=1e-5),
+                       imu=False).poses[0]
+    tum = write_tum(tmp_path / "traj.txt", pose.t_ns, pose.position, pose.quat_xyzw)
+    out = tmp_path / "traj.rrd"
+    assert main(["import", str(tum), "-o", str(out)]) == 0
+    rep = rotframes.check(out)
+    assert rep.verdict == rotframes.check(tum).verdict == "nothing to check"
+    assert rep.ok
+    deriv = [r for r in rep.results if r.cls == "derivatives"]
+    assert len(deriv) == 21
+    assert all(r.status == "pass" and r.samples == rep.n for r in deriv), rep.table()
+    assert main(["check", str(out)]) == 3
+
+
+def _mapped_run(noise: float = 1e-4, gap: bool = False) -> Run:
+    pose = foreign_log(MOTIONS["flying-camera"](), Sampling(pos_noise=noise, att_noise=noise,
+                                                            duration=10.0), imu=False).poses[0]
+    from rotframes.replay.foreign.mapping import map_log
+    from rotframes.replay.foreign.streams import ForeignLog, PoseStream
+
+    t_ns, pos, q = pose.t_ns, pose.position, pose.quat_xyzw
+    if gap:  # two seconds missing: two smoothing segments
+        keep = (t_ns - t_ns[0] < 4e9) | (t_ns - t_ns[0] > 6e9)
+        t_ns, pos, q = t_ns[keep], pos[keep], q[keep]
+    log = ForeignLog("<mem>", "tum", poses=(PoseStream("traj", "world", "body", t_ns, pos, q),))
+    return map_log(log).run
+
+
+def test_spline_checks_see_a_planted_fault() -> None:
+    run = _mapped_run()
+    assert check_run(run).ok
+
+    def planted(name: str, f) -> rotframes.replay.checks.Report:  # noqa: ANN001
+        vectors = dict(run.vectors)
+        vectors[name] = f(vectors[name].copy())
+        return check_run(Run(run.t, run.R, vectors, run.meta, scalars=run.scalars))
+
+    def failed(rep: rotframes.replay.checks.Report) -> set[str]:
+        return {r.name for r in rep.failed if r.cls == "derivatives"}
+
+    assert "d/dt_S b = ḃ_S" in failed(planted("b_S", lambda v: 1.05 * v))
+    assert "Ṙ Rᵀ = −[ω']× (ω from the attitude)" in failed(planted("omega", lambda v: -v))
+
+    def glitch(v: np.ndarray) -> np.ndarray:
+        v[500] += 0.05 * np.abs(v).max()
+        return v
+
+    assert "d/dt_S ḃ_S = b̈_S" in failed(planted("b_SS", glitch))
+
+
+def test_spline_increment_is_exact_for_a_cubic_spline() -> None:
+    """Independent of the smoothing: b from scipy's CubicSpline through a 3D path, ḃ_S and
+    b̈_S its derivatives at the knots.  The trapezoid rule on ḃ_S → b̈_S holds to rounding
+    (b̈ is linear on each step), so the residual is ~1e-15 of the scale."""
+    run = _mapped_run()
+    t = run.t
+    cs = CubicSpline(t, np.c_[np.sin(t), np.cos(0.7 * t), 0.1 * t ** 2])
+    vectors = dict(run.vectors)
+    vectors["b_S"], vectors["b_SS"] = cs(t, 1), cs(t, 2)
+    rep = check_run(Run(t, run.R, vectors, run.meta), keep_residuals=True)
+    line = next(r for r in rep.results if r.name == "d/dt_S ḃ_S = b̈_S")
+    assert line.status == "pass" and line.worst < 1e-13
+    _, resid, _ = rep.residuals["d/dt_S ḃ_S = b̈_S"]
+    h = np.diff(t)
+    expected = np.abs(np.diff(cs(t, 1), axis=0) - 0.5 * h[:, None] * (cs(t, 2)[1:] + cs(t, 2)[:-1]))
+    assert np.max(np.linalg.norm(expected, axis=1)) < 1e-13 and resid.max() < 1e-13
+
+
+def test_steps_across_a_gap_are_not_judged() -> None:
+    run = _mapped_run(gap=True)
+    assert len(run.meta["segments"]) == 2
+    rep = check_run(run)
+    assert rep.ok, rep.table()
+    line = next(r for r in rep.results if r.name == "d/dt_S b = ḃ_S")
+    assert line.samples == run.n - 1 and ACROSS_GAP in line.detail
+
+
+def test_damaged_carried_streams_are_one_line() -> None:
+    run = _mapped_run()
+    log = foreign_log(MOTIONS["diff-drive"](), Sampling(duration=2.0))
+    from rotframes.replay.foreign.carry import carry
+
+    meta = {KEY: carry(log, log.poses[0])}
+    back, _ = carried_log(meta, "x.rrd")
+    assert np.array_equal(back.imus[0].linear_acceleration, log.imus[0].linear_acceleration)
+    assert np.array_equal(back.poses[0].t_ns, log.poses[0].t_ns)
+    meta[KEY]["imus"][0]["t_ns"]["shape"] = [10 ** 9]
+    with pytest.raises(FileFormatError, match="x.rrd: the measured streams its metadata"):
+        carried_log(meta, "x.rrd")
+    meta[KEY]["pose"]["t_ns"]["data"] = "!!"
+    with pytest.raises(FileFormatError):
+        carried_log(meta, "x.rrd")
+    assert carried_log(run.meta | {KEY: None}, "x") is None

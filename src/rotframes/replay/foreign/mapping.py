@@ -46,7 +46,9 @@ class Selection:
     """What to map: pose, IMU, gravity, lever arm and IMU frame.
 
     What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
-    IMU's lever arm r' in S' components (3,) and its frame.
+    IMU's lever arm r' in S' components (3,), its axes (``imu_rotation``: the quaternion
+    x, y, z, w taking IMU components to S' components, as /tf_static would carry it; see
+    :func:`.mount.parse_imu_rotation`) and its frame.
     """
 
     pose: str | None = None
@@ -54,6 +56,7 @@ class Selection:
     gravity: tuple[float, float, float] = (0.0, 0.0, -G0)
     lever_arm: tuple[float, float, float] | None = None
     imu_frame: str | None = None
+    imu_rotation: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,10 @@ class Mount:
     """An IMU on S': its origin and axes in S'.
 
     An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU components to
-    S' components (the IMU's axes are fixed in S'), with provenance.
+    S' components (the IMU's axes are fixed in S'), with provenance.  ``rotation_known`` and
+    ``lever_known``: whether the axes and the lever arm were given (/tf_static or the options);
+    when not, the claimed reading takes the IMU axes = S' axes and r' = 0 and the measured
+    checks estimate the mount and report it (never silently assumed).
     """
 
     imu: ImuStream
@@ -69,6 +75,8 @@ class Mount:
     lever_arm: Array
     C: Array
     source: str
+    rotation_known: bool = True
+    lever_known: bool = True
 
 
 @dataclass
@@ -501,19 +509,28 @@ def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection) -> list[Mount]:
     for imu in imus:
         frame = sel.imu_frame or imu.frame or pose.child
         found = static_between(log.tf_static, pose.child, frame)
-        if sel.lever_arm is not None:
-            arm = np.asarray(sel.lever_arm, dtype=np.float64)
-            C = found[1].as_matrix() if found else np.eye(3)
-            src = (f"lever arm given; axes from {found[2]}" if found and frame != pose.child
-                   else "lever arm given; IMU axes = S' axes")
+        rot_given = sel.imu_rotation is not None
+        if rot_given:
+            C = Rotation.from_quat(np.asarray(sel.imu_rotation, dtype=np.float64)).as_matrix()
+            axes = "axes given (--imu-rotation)"
         elif found is not None:
-            arm, C, src = found[0], found[1].as_matrix(), found[2]
+            C, axes = found[1].as_matrix(), f"axes from {found[2]}"
         else:
-            raise MappingError(
-                f"{log.path}: no transform from {pose.child!r} to the IMU frame {frame!r} "
-                f"(static transforms: {_static_names(log.tf_static)}); give --lever-arm "
-                "X,Y,Z (and --imu-frame)")
-        out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C), src))
+            C = np.eye(3)
+            axes = (f"no transform {pose.child}->{frame}: axes estimated" if frame != pose.child
+                    else "IMU frame = S'")
+        if sel.lever_arm is not None:
+            arm, lev = np.asarray(sel.lever_arm, dtype=np.float64), "lever arm given"
+        elif found is not None:
+            arm, lev = found[0], f"lever arm from {found[2]}"
+        else:
+            arm = np.zeros(3)
+            lev = (f"no transform {pose.child}->{frame}: lever arm estimated"
+                   if frame != pose.child else "lever arm 0 (IMU frame = S')")
+        known_rot = rot_given or found is not None
+        known_lev = sel.lever_arm is not None or found is not None
+        out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C),
+                         f"{lev}; {axes}", known_rot, known_lev))
     return out
 
 
@@ -659,5 +676,5 @@ def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount]
         "stamp_issues": issues,
         "provenance": prov,
         "selection": {"pose": sel.pose, "imu": sel.imu, "lever_arm": sel.lever_arm,
-                      "imu_frame": sel.imu_frame},
+                      "imu_frame": sel.imu_frame, "imu_rotation": sel.imu_rotation},
     }

@@ -13,32 +13,15 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from rotframes.kinematics import Array, cross, to_S, to_Sp
 from rotframes.replay.checks import CheckResult, Report
 
+from . import error_model as em
+from .estimates import MAX_OFFSET, OFFSET_SPAN, Offset, clipped_bias, estimate_offset, lsq_scale
 from .mapping import FrameAt, Mapped, Mount
-
-#: the RMS residual may reach this multiple of the estimated noise
-K_NOISE = 3.0
-#: another reading fitting this many times better than the claimed one is the diagnosis
-BETTER = 2.0
-#: an offset is significant beyond this many standard errors ...
-OFFSET_SIGMAS = 4.0
-#: ... and a tenth of the IMU's sample step
-OFFSET_MIN_STEPS = 0.1
-#: largest offset searched: this fraction of the span (at most MAX_OFFSET seconds)
-OFFSET_SPAN = 0.25
-MAX_OFFSET = 1.0
-#: shifts of the coarse search and samples it uses
-COARSE_SHIFTS = 201
-COARSE_SAMPLES = 2000
-#: samples on which the other readings and the derived noise are evaluated (at most)
-SUBSAMPLE = 100_000
-#: median of the square of a standard normal variate
-_MED_CHI2_1 = 0.45493642311957283
-
+from .mount import MountEstimate, angle_between, estimate_mount, omega_imu, specific_force
+from .smoothing import OUTLIER_SIGMAS
 
 #: the values of :attr:`MeasuredResult.status`
 STATUSES = ("pass", "fail", "not measured")
@@ -99,6 +82,8 @@ class MeasuredResult(CheckResult):
     axes: str = ""
     unit: str = ""
     cause: str | None = None
+    q: float = 0.0
+    best_q: float = 0.0
     rms: float = 0.0
     rms_rel: float = 0.0
     worst_rel: float = 0.0
@@ -113,6 +98,9 @@ class MeasuredResult(CheckResult):
     gravity: list[float] | None = None
     bias: list[float] | None = None
     scale: float | None = None
+    scale_sigma: float | None = None
+    outliers: int = 0
+    pose_outlier_samples: int = 0
     imu_rotation: list[float] | None = None
     lever_arm: list[float] | None = None
     frames: dict[str, str] = field(default_factory=dict)
@@ -136,7 +124,11 @@ class MeasuredResult(CheckResult):
 
 @dataclass(frozen=True)
 class Reading:
-    """One way to read a measured vector: what it would be, and the mistake it names."""
+    """One way to read a measured vector: what it would be, and the mistake it names.
+
+    ``label`` is the textbook reading (∂S b in S' components ...), ``short`` the same in the
+    frames' own names, ``cause`` the mistake (:data:`CAUSES`; "" for the claimed reading).
+    """
 
     label: str
     quantity: str
@@ -146,28 +138,20 @@ class Reading:
     predict: Callable[[FrameAt], Array]
     mistake: str = ""
     gravity: str = "a − g"
+    cause: str = ""
+    short: str = ""
 
 
-def white_noise(x: Array) -> float:
-    """RMS white noise of a vector series from its second differences.
+@dataclass
+class Names:
+    """The frames' own names: S (``parent``), S' (``child``), the sensor's frame."""
 
-    For white noise var Δ²x = 6σ² per component; the median of the squares makes it robust.
+    parent: str = "S"
+    child: str = "S'"
+    sensor: str = ""
 
-    Parameters
-    ----------
-    x : (M, 3) float64
-        The series, at consecutive stamps.
-
-    Returns
-    -------
-    float
-        σ, in the units of ``x``.
-    """
-    if x.shape[0] < 5:
-        return 0.0
-    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
-    var = np.median(d2 * d2, axis=0) / _MED_CHI2_1 / 6.0
-    return float(np.sqrt(var.sum()))
+    def of(self, basis: str) -> str:
+        return self.child if basis == "Sp" else self.parent
 
 
 def _rms(x: Array) -> float:
@@ -180,6 +164,10 @@ def _fmt(x: float, unit: str) -> str:
 
 def _pct(x: float) -> str:
     return f"{100 * x:.2g} %"
+
+
+def _vec(v: Any, fmt: str = ".3g") -> str:
+    return "(" + ", ".join(format(float(x), fmt) for x in v) + ")"
 
 
 # -- readings ----------------------------------------------------------------------------
@@ -195,32 +183,47 @@ def _bname(basis: str) -> str:
     return "S'" if basis == "Sp" else "S"
 
 
-def linear_readings(basis: str, conv: str) -> list[Reading]:
+def linear_readings(basis: str, conv: str, nm: Names | None = None) -> list[Reading]:
+    """The readings of a linear velocity (twist.linear, EuRoC v_RS_R) given in ``basis``."""
+    nm = nm or Names()
     o = _other(basis)
+    c = f" ({conv})" if conv else ""
+    v = f"velocity of {nm.child} in {nm.parent}"
     return [
-        Reading(f"∂S b in {_bname(basis)} components ({conv})", "b_S", basis, 1.0, False,
-                lambda f: _in(basis, f, f.b_S)),
+        Reading(f"∂S b in {_bname(basis)} components{c}", "b_S", basis, 1.0, False,
+                lambda f: _in(basis, f, f.b_S), short=f"{v}, {nm.of(basis)} axes{c}"),
         Reading(f"∂S b in {_bname(o)} components", "b_S", o, 1.0, False,
                 lambda f: _in(o, f, f.b_S), "the other basis"
-                + (": a twist written in the parent frame" if o == "S" else "")),
+                + (": a twist written in the parent frame" if o == "S" else ""),
+                cause="basis", short=f"{v}, {nm.of(o)} axes"),
         Reading(f"∂S' b in {_bname(basis)} components", "b_Sp", basis, 1.0, False,
-                lambda f: _in(basis, f, f.b_Sp), "∂S' b = ḃ_S − ω×b taken for ∂S b"),
+                lambda f: _in(basis, f, f.b_Sp), "∂S' b = ḃ_S − ω×b taken for ∂S b",
+                cause="derivative frame", short=f"∂S'b (differentiated in {nm.child})"),
         Reading(f"∂S' b in {_bname(o)} components", "b_Sp", o, 1.0, False,
-                lambda f: _in(o, f, f.b_Sp), "∂S' b for ∂S b, in the other basis"),
+                lambda f: _in(o, f, f.b_Sp), "∂S' b for ∂S b, in the other basis",
+                cause="derivative frame",
+                short=f"∂S'b (differentiated in {nm.child}), {nm.of(o)} axes"),
         Reading(f"−∂S b in {_bname(basis)} components", "b_S", basis, -1.0, False,
-                lambda f: -_in(basis, f, f.b_S), "the sign flipped"),
+                lambda f: -_in(basis, f, f.b_S), "the sign flipped", cause="sign",
+                short=f"−({v})"),
     ]
 
 
-def angular_readings(basis: str, conv: str) -> list[Reading]:
+def angular_readings(basis: str, conv: str, nm: Names | None = None) -> list[Reading]:
+    """The readings of an angular velocity (twist.angular) given in ``basis``."""
+    nm = nm or Names()
     o = _other(basis)
+    c = f" ({conv})" if conv else ""
+    w = f"ω of {nm.child} in {nm.parent}"
     return [
-        Reading(f"ω in {_bname(basis)} components ({conv})", "omega", basis, 1.0, False,
-                lambda f: _in(basis, f, f.omega)),
+        Reading(f"ω in {_bname(basis)} components{c}", "omega", basis, 1.0, False,
+                lambda f: _in(basis, f, f.omega), short=f"{w}, {nm.of(basis)} axes{c}"),
         Reading(f"ω in {_bname(o)} components", "omega", o, 1.0, False,
-                lambda f: _in(o, f, f.omega), "the other basis"),
+                lambda f: _in(o, f, f.omega), "the other basis", cause="basis",
+                short=f"{w}, {nm.of(o)} axes"),
         Reading(f"−ω in {_bname(basis)} components", "omega", basis, -1.0, False,
-                lambda f: -_in(basis, f, f.omega), "the sign flipped"),
+                lambda f: -_in(basis, f, f.omega), "the sign flipped", cause="sign",
+                short=f"−({w})"),
     ]
 
 
@@ -234,14 +237,18 @@ def _imu_axes(m: Mount, f: FrameAt, v_S: Array, basis: str = "Sp") -> Array:
     return v @ m.C  # rows: Cᵀ v
 
 
-def gyro_readings(m: Mount) -> list[Reading]:
+def gyro_readings(m: Mount, nm: Names | None = None) -> list[Reading]:
+    """The readings of an IMU's angular_velocity (REP 145) on mount ``m``."""
+    nm = nm or Names(sensor=m.frame)
     return [
         Reading(f"ω in IMU ({m.frame}) axes (REP 145)", "omega", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, f.omega)),
+                lambda f: _imu_axes(m, f, f.omega), short=f"ω, {m.frame} axes (REP 145)"),
         Reading("ω in S components", "omega", "S", 1.0, True,
-                lambda f: _imu_axes(m, f, f.omega, "S"), "S components for IMU axes"),
+                lambda f: _imu_axes(m, f, f.omega, "S"), "S components for IMU axes",
+                cause="basis", short=f"ω in {nm.parent} axes"),
         Reading(f"−ω in IMU ({m.frame}) axes", "omega", "Sp", -1.0, True,
-                lambda f: -_imu_axes(m, f, f.omega), "the gyro's sign flipped"),
+                lambda f: -_imu_axes(m, f, f.omega), "the gyro's sign flipped", cause="sign",
+                short=f"−ω, {m.frame} axes"),
     ]
 
 
@@ -253,130 +260,104 @@ def _a_imu(m: Mount, f: FrameAt, lever: bool = True) -> Array:
     return f.b_SS + cross(f.omega_dot, rp) + cross(f.omega, cross(f.omega, rp))
 
 
-def accel_readings(m: Mount, g: Array) -> list[Reading]:
+def accel_readings(m: Mount, g: Array, nm: Names | None = None) -> list[Reading]:
+    """The readings of an IMU's linear_acceleration (REP 145) on mount ``m``, gravity g in S."""
+    nm = nm or Names(sensor=m.frame)
     ax = f"IMU ({m.frame}) axes"
     return [
         Reading(f"a − g at the IMU point in {ax} (REP 145)", "a_SS", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f) - g)),
+                lambda f: _imu_axes(m, f, _a_imu(m, f) - g),
+                short=f"a − g at {m.frame}, its axes (REP 145)"),
         Reading("a − g at O' (lever arm left out)", "a_SS", "Sp", 1.0, False,
                 lambda f: _imu_axes(m, f, _a_imu(m, f, False) - g),
-                "the lever-arm terms ω̇×r' + ω×(ω×r') left out"),
+                "the lever-arm terms ω̇×r' + ω×(ω×r') left out", cause="lever arm",
+                short=f"a − g at {nm.child}'s origin (lever arm left out)"),
         Reading("a (gravity left out)", "a_SS", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f)), "gravity left out", "a"),
+                lambda f: _imu_axes(m, f, _a_imu(m, f)), "gravity left out", "a",
+                cause="gravity missing", short="a (gravity left out)"),
         Reading("a + g (gravity with the wrong sign)", "a_SS", "Sp", 1.0, True,
                 lambda f: _imu_axes(m, f, _a_imu(m, f) + g), "gravity with the wrong sign",
-                "a + g"),
+                "a + g", cause="gravity sign", short="a + g (gravity's sign reversed)"),
         Reading(f"−(a − g) in {ax}", "a_SS", "Sp", -1.0, True,
-                lambda f: -_imu_axes(m, f, _a_imu(m, f) - g), "the sign flipped"),
+                lambda f: -_imu_axes(m, f, _a_imu(m, f) - g), "the sign flipped",
+                cause="sign", short="−(a − g)"),
         Reading("a − g in S components", "a_SS", "S", 1.0, True,
                 lambda f: _imu_axes(m, f, _a_imu(m, f) - g, "S"),
-                "S components for IMU axes"),
+                "S components for IMU axes", cause="basis", short=f"a − g in {nm.parent} axes"),
     ]
 
 
-# -- time offset -------------------------------------------------------------------------
-@dataclass
-class Offset:
-    """A stream's estimated time offset.
-
-    ``tau`` ± ``sigma`` (s), whether it is ``significant``, and the grid ``step`` (s) it was
-    searched on.
-    """
-    tau: float
-    sigma: float
-    significant: bool
-    step: float
-
-
-def _lsq(meas: Array, pred: Array) -> tuple[float, Array, Array]:
-    """meas ≈ k pred + c (k scalar, c (3,)): k, c and the residual."""
-    pm, mm = pred - pred.mean(axis=0), meas - meas.mean(axis=0)
-    den = float(np.sum(pm * pm))
-    k = float(np.sum(pm * mm)) / den if den > 0 else 1.0
-    c = meas.mean(axis=0) - k * pred.mean(axis=0)
-    return k, c, meas - k * pred - c
-
-
-def estimate_offset(mp: Mapped, t: Array, meas: Array, predict: Callable[[FrameAt], Array],
-                    ) -> Offset | None:
-    """The time offset τ of a stream stamped apart from the pose.
-
-    Its stamps are ``true time + τ``, so it is compared with the derived quantity at ``t − τ``:
-    a grid of shifts, then a bounded scalar minimisation of the least-squares residual,
-    sub-sample, with its uncertainty.
-
-    Parameters
-    ----------
-    mp : Mapped
-        The mapped log (the pose's fits).
-    t : (M,) float64
-        The stream's times, s on the mapped Run's clock.
-    meas : (M, 3) float64
-        Its measured vector (the gyro).
-    predict : callable
-        The derived quantity from a :class:`FrameAt`, (M, 3).
-
-    Returns
-    -------
-    Offset or None
-        None when fewer than 16 samples lie inside the judged spans of the pose.
-    """
-    step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
-    if step <= 0 or t.shape[0] < 16:
-        return None
-    span = float(t[-1] - t[0])
-    lim = min(MAX_OFFSET, OFFSET_SPAN * span)
-    # the samples judged for every shift searched
-    pad = lim + 2 * step
-    inner = np.zeros(t.shape[0], bool)
-    for seg in mp.segments:
-        lo, hi = seg.judged_span
-        inner |= (t >= lo + pad) & (t <= hi - pad)
-    if inner.sum() < 16:
-        return None
-    ti, mi = t[inner], meas[inner]
-
-    def cost(tau: float, sub: slice = slice(None)) -> float:
-        fa = mp.frame_at(ti[sub] - tau)
-        return float(np.sum(_lsq(mi[sub], predict(fa))[2] ** 2))
-
-    # coarse: the least-squares residual on a grid of shifts, over a subsample
-    sub = slice(None, None, max(1, int(ti.shape[0] // COARSE_SAMPLES)))
-    n_grid = int(min(COARSE_SHIFTS, 2 * lim / step + 1)) | 1
-    grid = np.linspace(-lim, lim, n_grid)
-    costs = [cost(float(g), sub) for g in grid]
-    tau0 = float(grid[int(np.argmin(costs))])
-    spacing = float(grid[1] - grid[0]) if n_grid > 1 else step
-    # fine: a bounded scalar minimisation within a grid spacing, every sample
-    res = minimize_scalar(cost, bounds=(tau0 - spacing, tau0 + spacing), method="bounded",
-                          options={"xatol": step * 1e-3})
-    tau = float(res.x)
-    fa = mp.frame_at(ti - tau)
-    p = predict(fa)
-    k, _, resid = _lsq(mi, p)
-    # d/dt of the prediction, for the standard error: numerical over ±step/2
-    dp = (predict(mp.frame_at(ti - tau + step / 2)) - predict(mp.frame_at(ti - tau - step / 2))
-          ) / step
-    s2 = float(np.sum(k * k * dp * dp))
-    sig_c = float(np.sqrt(np.mean(resid * resid)))
-    bw = max(s.margin for s in mp.segments) / 6.0
-    n_corr = max(1.0, 2.0 * bw / step)  # the derived part of the residual is correlated
-    sigma = sig_c * np.sqrt(n_corr) / np.sqrt(s2) if s2 > 0 else float("inf")
-    sig = abs(tau) > OFFSET_SIGMAS * sigma and abs(tau) > OFFSET_MIN_STEPS * step
-    return Offset(tau, float(sigma), bool(sig), step)
-
-
 # -- one measured vector -----------------------------------------------------------------
-def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
-                 readings: list[Reading], unit: str, *, axes: str, fit_bias: bool = False,
-                 offset: Offset | None = None, gravity: Array | None = None,
+#: a cause is named when its reading fits within tolerance, or fits this many times better
+#: than the claimed reading ...
+CAUSE_VS_CLAIMED = 3.0
+#: ... and this many times better than the best reading of another cause
+CAUSE_VS_RUNNER_UP = 2.0
+#: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
+BIAS_LIMIT = {"gyro": 0.1, "accel": 1.0}
+#: samples on which the other readings and the derived noise are evaluated (at most)
+SUBSAMPLE = 100_000
+#: the derived noise's per-sample RMS is taken over this many smoothing bandwidths
+NOISE_WINDOW_BANDWIDTHS = 10.0
+#: measured samples within this many bandwidths (and 2 pose steps) of a pose outlier: not judged
+OUTLIER_BANDWIDTHS = 3.0
+#: a mount angle above this many standard errors (and MIN_MOUNT_DEG) is a turned mount
+MOUNT_SIGMAS = 4.0
+MIN_MOUNT_DEG = 2.0
+#: the longest line (characters, besides "FAIL  measured    ")
+MAX_DETAIL = 142
+
+
+@dataclass
+class Context:
+    """What every measured check of a mapped log shares: its frames, bandwidth, outliers."""
+
+    mp: Mapped
+    names: Names
+    bandwidth: float
+    pose_step: float
+    pose_jitter: float
+    outlier_t: Array
+
+
+def _context(mp: Mapped) -> Context:
+    bw = max(max(s.pos.bandwidth, s.quat.bandwidth) for s in mp.segments)
+    out = []
+    for s in mp.segments:  # the ends are not judged anyway (and bent by the end conditions)
+        tt = s.t[np.union1d(s.pos.outliers, s.quat.outliers)]
+        lo, hi = s.judged_span
+        out.append(tt[(tt >= lo) & (tt <= hi)])
+    return Context(mp, Names(mp.pose.parent, mp.pose.child), bw, em.median_step(mp.t),
+                   em.stamp_jitter(mp.t), np.concatenate(out) if out else np.zeros(0))
+
+
+def _near(t: Array, marks: Array, half: float) -> Array:
+    """Samples of ``t`` within ``half`` of any of ``marks`` (sorted)."""
+    if marks.size == 0:
+        return np.zeros(t.shape[0], bool)
+    marks = np.sort(marks)
+    i = np.clip(np.searchsorted(marks, t), 1, marks.size) - 1
+    j = np.clip(i + 1, 0, marks.size - 1)
+    return (np.abs(t - marks[i]) <= half) | (np.abs(t - marks[j]) <= half)
+
+
+@dataclass
+class _Cand:
+    reading: Reading
+    q: float
+    bias: Array
+
+
+def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
+                 readings: list[Reading], unit: str, *, axes: str, kind: str,
+                 sensor: str, mount: Mount | None = None, est: MountEstimate | None = None,
                  quantity_note: str = "") -> MeasuredResult:
-    """Judge one measured vector against its claimed reading and name the one that fits best.
+    """Judge one measured vector against its claimed reading; name the mistake if one fits.
 
     Parameters
     ----------
-    mp : Mapped
-        The mapped log.
+    ctx : Context
+        The mapped log and what its checks share.
     name, source : str
         The vector and its stream, for the line.
     t_ns : (M,) int64
@@ -388,159 +369,346 @@ def check_vector(mp: Mapped, name: str, source: str, t_ns: Array, meas: Array,
     unit : str
         Its unit, for the line.
     axes : str
-        The axes it is expressed in, for the line.
-    fit_bias : bool, optional
-        Fit and remove a bias and scale (a gyro) before judging.
-    offset : Offset, optional
-        The stream's time offset, applied to the derived quantity.
-    gravity : (3,) float64, optional
-        g in S, m/s², for the accelerometer's readings.
+        The frame whose axes it is in.
+    kind : str
+        ``"linear"``, ``"angular"``, ``"gyro"`` or ``"accel"``.
+    sensor : str
+        The sensor's frame, for ``frames``.
+    mount : Mount, optional
+        An IMU's mount as given (/tf_static or the options).
+    est : MountEstimate, optional
+        The IMU's mount as the data fit it.
     quantity_note : str, optional
-        A note on the quantity, for the diagnosis.
+        A note on the quantity, for the verbose line.
 
     Returns
     -------
     MeasuredResult
-        RMS residual against :data:`K_NOISE` · sqrt(σ_m² + σ_d²), the diagnosis and figures.
 
     Notes
     -----
-    Each measured vector is compared at its own stamps with its *claimed* reading:
-
-    - an odometry ``twist.linear`` = ∂S b in S' components (REP 105; a TwistStamped in its header
-      frame, EuRoC ``v_RS_R`` in S components), ``twist.angular`` = ω in the same axes;
-    - an IMU's ``angular_velocity`` = ω in IMU axes, ``linear_acceleration`` = the specific force
-      ``f = a − g`` at the IMU point in IMU axes (REP 145), with
-      ``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0).
-
-    Tolerance: ``K_NOISE · sqrt(σ_m² + σ_d²)`` on the RMS of the residual, where ``σ_m`` is the
-    measured series' own white noise (from its second differences, robustly: median of the
-    squares) and ``σ_d`` the derived quantity's noise, the change of the derived quantity when the
-    pose is perturbed by noise of the level the pose's smoothing fit leaves (one parametric
-    bootstrap draw, fitted with the same λ).  No float64 rounding enters.
-
-    Diagnosis: the usual mistakes are tried as other readings (the other basis, ∂S' b for ∂S b,
-    the sign, the lever-arm terms left out, gravity left out or with the wrong sign) and the
-    one that fits best is named, with how much better or worse it fits.  For an IMU (a
-    stream stamped apart from the pose) the time offset is estimated (the least-squares gyro
-    residual over a grid of shifts, then a bounded scalar minimisation of the least-squares
-    residual, sub-sample) with its uncertainty; a significant offset fails.  The gyro's bias
-    and scale are fitted (least squares) and reported; the bias is removed before judging.
+    The claimed reading (REP 105 / REP 145, :func:`linear_readings` ...) is evaluated at every
+    judged sample, with a gyro's or accelerometer's bias fitted (its magnitude at most
+    :data:`BIAS_LIMIT`); the per-sample tolerance is :func:`.error_model.tolerance` and the fit
+    statistic ``q = √(mean (r_i/tol_i)²)``: the stream passes when q ≤ 1.  The other readings
+    (the usual mistakes, the fitted scale, the significant time offset, the mount as the data fit
+    it) are scored the same way on at most :data:`SUBSAMPLE` samples; a failing stream's cause is
+    the best one's when it fits (q ≤ 1), or fits :data:`CAUSE_VS_CLAIMED` times better than the
+    claimed reading and :data:`CAUSE_VS_RUNNER_UP` times better than the best reading of another
+    cause; else ``unknown``.
     """
+    mp = ctx.mp
     claimed = readings[0]
+    nm = ctx.names
+    frames = {"parent": nm.parent, "child": nm.child, "sensor": sensor}
     res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,
-                         basis=claimed.basis, axes=axes, unit=unit,
-                         gravity=None if gravity is None else gravity.tolist())
+                         basis=claimed.basis, axes=axes, unit=unit, frames=frames,
+                         gravity=mp.gravity.tolist() if kind == "accel" else None)
     t = mp.seconds(t_ns)
     order = np.argsort(t, kind="stable")
     t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
+    fin = np.isfinite(meas).all(axis=1)
+    if fin.sum() >= 2 and np.all(np.ptp(meas[fin], axis=0) == 0):
+        return _not_measured(res, f"{source}: every sample is {_vec(meas[fin][0])} {unit}: "
+                             "the field is not filled")
     at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
-    f = mp.at_knots() if at_knots else mp.frame_at(t)  # a twist of the pose's own messages
-    ok = f.ok & np.isfinite(meas).all(axis=1)
+    f = mp.at_knots() if at_knots else mp.frame_at(t)
+    ok = f.ok & fin
+    near = _near(t, ctx.outlier_t, OUTLIER_BANDWIDTHS * ctx.bandwidth + 2 * ctx.pose_step)
+    n_near = int((ok & near).sum())
+    ok &= ~near
     res.not_judged = int((~ok).sum())
     if ok.sum() < 8:
-        res.status, res.detail = "skip", (f"{source}: {int(ok.sum())} samples within the "
-                                          "pose's segments: nothing to judge")
-        return res
+        return _not_measured(res, f"{source}: {int(ok.sum())} samples within the pose's "
+                             "segments: nothing to judge")
+    idx = np.flatnonzero(ok)
     tj, mj = t[ok], meas[ok]
     res.samples = int(ok.sum())
-    # the claimed reading on every sample; the other readings and the derived noise on at
-    # most SUBSAMPLE of them (a figure of merit needs no more)
-    stride = max(1, t.shape[0] // SUBSAMPLE)
-    if at_knots:
-        f_s, fb_s = mp.at_knots(False, stride), mp.at_knots(True, stride)
-    else:
-        f_s, fb_s = mp.frame_at(t[::stride]), mp.frame_at(t[::stride], boot=True)
-    ok_s = ok[::stride]
-    m_s = meas[::stride][ok_s]
+    blim = BIAS_LIMIT.get(kind, 0.0)
     p0 = claimed.predict(f)[ok]
-    b0 = (mj - p0).mean(axis=0) if fit_bias else np.zeros(3)
-    rms0 = _rms(mj - p0 - b0)
-    rows = [(claimed, p0, b0, rms0)]
-    p0_s = claimed.predict(f_s)[ok_s]
-    rms0_s = _rms(m_s - p0_s - b0)
-    for r in readings[1:]:
-        p = r.predict(f_s)[ok_s]
-        bias = (m_s - p).mean(axis=0) if fit_bias else np.zeros(3)
-        # scaled to the full set's claimed figure, so that the ratios are the subsample's
-        scale = rms0 / rms0_s if rms0_s > 0 else 1.0
-        rows.append((r, p, bias, _rms(m_s - p - bias) * scale))
+    b0 = est_bias(mj, p0, blim)
+    # -- the error model
+    stride = max(1, idx.shape[0] // SUBSAMPLE)
+    sub = idx[::stride]
+    ts = t[sub]
+    if at_knots:
+        f_s, fb_s = mp.at_knots(False, 1), mp.at_knots(True, 1)
+        f_s, fb_s = _take(f_s, sub), _take(fb_s, sub)
+    else:
+        f_s, fb_s = mp.frame_at(ts), mp.frame_at(ts, boot=True)
+    p0_s = claimed.predict(f_s)
+    step_s = em.median_step(ts)
+    win = int(max(9, NOISE_WINDOW_BANDWIDTHS * ctx.bandwidth / max(step_s, 1e-12))) | 1
+    sd_s = em.local_rms(claimed.predict(fb_s) - p0_s, win)
+    sigma_d = np.interp(tj, ts, sd_s)
+    sigma_m = em.robust_noise(mj)
+    step = em.median_step(tj)
+    lag = 0.5 * max(step, ctx.pose_step)
+    jitter = float(np.hypot(em.stamp_jitter(tj), ctx.pose_jitter))
+    rate = em.rate_of_change(tj, p0)
+    tol = em.tolerance(sigma_m, sigma_d, rate, lag, jitter)
     resid = mj - p0 - b0
-    signal = _rms(p0)
-    sigma_m = white_noise(mj)
-    sigma_d = _rms(claimed.predict(fb_s)[ok_s] - p0_s)
-    tol = K_NOISE * float(np.hypot(sigma_m, sigma_d))
     mag = np.linalg.norm(resid, axis=1)
-    iw = int(np.argmax(mag))
-    res.rms, res.worst, res.t_worst = rms0, float(mag[iw]), float(tj[iw])
-    res.t, res.residual, res.tolerance = tj, mag, np.full(mag.shape, tol)
-    res.measured, res.derived = mj, p0 + b0
-    res.signal_rms = signal
-    res.rms_rel = rms0 / signal if signal > 0 else float("inf")
-    res.worst_rel = res.worst / signal if signal > 0 else float("inf")
-    res.noise_measured, res.noise_derived, res.tol = sigma_m, sigma_d, tol
-    res.ratio = rms0 / tol if tol > 0 else (0.0 if rms0 == 0 else float("inf"))
-    res.readings = [{"reading": r.label, "quantity": r.quantity, "basis": r.basis,
-                     "sign": r.sign, "lever_arm": r.lever_arm, "rms": rms}
-                    for r, _, _, rms in rows]
-    best_i = int(np.argmin([row[3] for row in rows]))
-    rb = rows[best_i][0]
-    res.best = {"reading": rb.label, "quantity": rb.quantity, "basis": rb.basis,
-                "sign": rb.sign, "lever_arm": rb.lever_arm, "rms": rows[best_i][3]}
-    if gravity is not None:
-        res.best["gravity"] = rb.gravity
-    if fit_bias:
-        k, c, _ = _lsq(mj, p0)
+    ratio = mag / np.maximum(tol, 1e-300)
+    outl = em.outliers(ratio)
+    q0 = em.fit_statistic(ratio, ~outl)
+    tol_s = tol[::stride]
+    m_s = mj[::stride]
+    keep_s = ~outl[::stride]
+
+    def q_of(p: Array) -> tuple[float, Array]:
+        b = est_bias(m_s, p, blim)
+        r = np.linalg.norm(m_s - p - b, axis=1) / np.maximum(tol_s, 1e-300)
+        return em.fit_statistic(r, keep_s & np.isfinite(r)), b
+
+    q0_s, _ = q_of(p0_s)
+    # -- nuisance estimates
+    k, k_sig, _ = lsq_scale(mj, p0, intercept=blim > 0)
+    res.scale = k
+    res.scale_sigma = k_sig
+    if blim > 0:
         res.bias = b0.tolist()
-        res.scale = k
-    if offset is not None:
-        res.time_offset = {"value": offset.tau, "sigma": offset.sigma,
-                           "significant": offset.significant}
-    wrong = best_i != 0 and rows[best_i][3] * BETTER < rms0
-    res.failures = int(wrong or res.ratio > 1.0)
-    res.status = "fail" if res.failures else "pass"
-    res.cause = None if res.status == "pass" else "unknown"
-    res.detail = _diagnosis(res, rows, best_i, unit, quantity_note, fit_bias)
+    n_corr = max(1.0, 2.0 * ctx.bandwidth / max(step, 1e-12))
+    pad = min(MAX_OFFSET, OFFSET_SPAN * float(tj[-1] - tj[0])) + 2 * step
+    inner = np.zeros(ts.shape[0], bool)
+    for seg in mp.segments:
+        lo, hi = seg.judged_span
+        inner |= (ts >= lo + pad) & (ts <= hi - pad)
+
+    def predict_at(times: Array) -> tuple[Array, Array]:
+        fa = mp.frame_at(times)
+        return claimed.predict(fa), fa.ok
+
+    def fits_at(tau: float) -> float:
+        p, okk = predict_at(ts - tau)
+        p = np.where(okk[:, None], p, np.nan)
+        return q_of(p)[0]
+
+    off = estimate_offset(ts, m_s, predict_at, fits_at, inner & keep_s, n_corr)
+    if off is not None:
+        res.time_offset = off.to_dict()
+    # -- the candidates
+    cands = [_Cand(claimed, q0_s, b0)]
+    for r in readings[1:]:
+        q, b = q_of(r.predict(f_s))
+        cands.append(_Cand(r, q, b))
+    if k > 0 and abs(k - 1.0) > 1e-9:
+        rs = Reading(f"{k:.4g} × ({claimed.label})", claimed.quantity, claimed.basis, k,
+                     claimed.lever_arm, lambda fa, k=k: k * claimed.predict(fa),
+                     f"scaled by {k:.4g}", cause="scale", short=f"{k:.4g} × the claimed")
+        q, b = q_of(k * p0_s)
+        cands.append(_Cand(rs, q, b))
+    if off is not None and off.significant:
+        tau = off.value
+        ro = Reading(f"{claimed.label} at t − {tau:.4g} s", claimed.quantity, claimed.basis,
+                     1.0, claimed.lever_arm, claimed.predict, f"stamps offset {tau:+.4g} s",
+                     cause="time offset", short=f"the claimed, stamps offset {tau * 1e3:+.3g} ms")
+        cands.append(_Cand(ro, fits_at(tau), b0))
+    if est is not None and mount is not None:
+        cands.extend(_mount_cands(mount, est, kind, mp.gravity, f_s, q_of))
+    res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
+                     "quantity": c.reading.quantity, "basis": c.reading.basis,
+                     "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q}
+                    for c in cands]
+    # -- the evidence
+    res.t, res.residual, res.tolerance = tj, mag, tol
+    res.measured, res.derived = mj, p0 + b0
+    iw = int(np.argmax(mag))
+    res.rms, res.worst, res.t_worst = _rms(resid), float(mag[iw]), float(tj[iw])
+    res.signal_rms = _rms(p0)
+    res.rms_rel = res.rms / res.signal_rms if res.signal_rms > 0 else float("inf")
+    res.worst_rel = res.worst / res.signal_rms if res.signal_rms > 0 else float("inf")
+    res.noise_measured = sigma_m
+    res.noise_derived = float(np.sqrt(np.mean(sigma_d ** 2)))
+    res.tol = float(np.sqrt(np.mean(tol ** 2)))
+    res.q = q0
+    res.ratio = q0
+    res.outliers = int(outl.sum())
+    res.pose_outlier_samples = n_near
+    if est is not None:
+        res.imu_rotation = est.quat_xyzw
+        res.lever_arm = None if est.lever_arm is None else [float(x) for x in est.lever_arm]
+    # -- the decision
+    res.status = "pass" if q0 <= 1.0 else "fail"
+    res.failures = int(res.status == "fail")
+    best = min(cands[1:], key=lambda c: c.q) if len(cands) > 1 else cands[0]
+    others = [c for c in cands[1:] if c.reading.cause != best.reading.cause]
+    runner = min(others, key=lambda c: c.q) if others else None
+    res.best = {"reading": best.reading.label, "cause": best.reading.cause,
+                "quantity": best.reading.quantity, "basis": best.reading.basis,
+                "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q}
+    if kind == "accel":
+        res.best["gravity"] = best.reading.gravity
+    if res.status == "fail":
+        named = best.q <= 1.0 or (
+            q0_s >= CAUSE_VS_CLAIMED * best.q
+            and (runner is None or runner.q >= CAUSE_VS_RUNNER_UP * best.q))
+        res.cause = best.reading.cause if named else "unknown"
+    else:
+        best = cands[0]
+    res.best_q = best.q
+    res.detail = _line(res, claimed, best, runner, off, est, mount, q0_s)
+    res.detail_verbose = _verbose(res, claimed, cands, off, est, mount, quantity_note, lag)
     return res
 
 
-def _diagnosis(res: MeasuredResult, rows: list[tuple[Reading, Array, Array, float]],
-               best_i: int, unit: str, note: str, fit_bias: bool) -> str:
-    r0, _, _, rms0 = rows[0]
-    sig = res.signal_rms
-    fig = (f"rms {_fmt(rms0, unit)} ({_pct(rms0 / sig)}), worst {_fmt(res.worst, unit)} "
-           f"({_pct(res.worst_rel)}) at t={res.t_worst:.6g} s, tol {_fmt(res.tol, unit)}")
-    extra = ""
-    if fit_bias and res.bias is not None:
-        extra = (f"; bias ({', '.join(f'{b:.2g}' for b in res.bias)}) {unit}, "
-                 f"scale {res.scale:.4g}")
-    if res.not_judged:
-        extra += f"; {res.not_judged} samples outside the pose's segments not judged"
-    if best_i == 0:
-        others = sorted(rows[1:], key=lambda r: r[3])
-        if not others:
-            return f"{res.source} = {r0.label}{note}: {fig}{extra}"
-        alt, _, _, rms_a = others[0]
-        how = (f"{rms_a / rms0:.3g}x worse" if rms0 > 0 else "worse")
-        if rms0 > 0 and rms_a / rms0 < 1.05:
-            how = "as well (the motion does not tell them apart)"
-        verdict = "" if res.status == "pass" else " — above the noise tolerance"
-        return (f"{res.source} = {r0.label}{note}: {fig}; read as {alt.label} it fits {how}"
-                f"{verdict}{extra}")
-    rb, _, _, rms_b = rows[best_i]
-    if res.status == "pass" and rms0 < 1.05 * rms_b:
-        return (f"{res.source} = {r0.label}{note}: {fig}; read as {rb.label} it fits as well "
-                f"(the motion does not tell them apart){extra}")
+def est_bias(meas: Array, pred: Array, limit: float) -> Array:
+    """The bias fitted to a reading: the mean residual, at most ``limit`` in magnitude."""
+    ok = np.isfinite(pred).all(axis=1)
+    return clipped_bias(meas[ok], pred[ok], limit)
+
+
+def _take(f: FrameAt, idx: Array) -> FrameAt:
+    return FrameAt(f.ok[idx], f.b[idx], f.b_S[idx], f.b_SS[idx], f.R[idx], f.omega[idx],
+                   f.omega_dot[idx])
+
+
+def _mount_cands(m: Mount, est: MountEstimate, kind: str, g: Array, f_s: FrameAt,
+                 q_of: Callable[[Array], tuple[float, Array]]) -> list[_Cand]:
+    out = []
+    ang = np.degrees(angle_between(m.C, est.C))
+    rot_sig = np.degrees(est.rotation_sigma)
+    turned = ang > max(MOUNT_SIGMAS * rot_sig, MIN_MOUNT_DEG)
+    arm = est.lever_arm if est.lever_arm is not None else m.lever_arm
+    if kind == "gyro" and turned:
+        r = Reading(f"ω in IMU axes turned {ang:.3g}° (the data's mount)", "omega", "Sp", 1.0,
+                    True, lambda fa: omega_imu(fa, est.C), "the IMU's axes turned",
+                    cause="imu rotation", short=f"ω in {m.frame} axes turned {ang:.3g}°")
+        out.append(_Cand(r, *q_of(r.predict(f_s))))
+    if kind == "accel":
+        if turned:
+            r = Reading(f"a − g in IMU axes turned {ang:.3g}° (the data's mount)", "a_SS", "Sp",
+                        1.0, True, lambda fa: specific_force(fa, est.C, arm, g),
+                        "the IMU's axes turned", cause="imu rotation",
+                        short=f"a − g in {m.frame} axes turned {ang:.3g}°")
+            out.append(_Cand(r, *q_of(r.predict(f_s))))
+        if est.lever_arm is not None and not np.allclose(est.lever_arm, m.lever_arm):
+            r = Reading(f"a − g at r' = {_vec(arm)} m (the data's lever arm)", "a_SS", "Sp",
+                        1.0, True, lambda fa: specific_force(fa, m.C, arm, g),
+                        "the lever arm", cause="lever arm",
+                        short=f"a − g at r' = {_vec(arm, '.2g')} m")
+            out.append(_Cand(r, *q_of(r.predict(f_s))))
+    return out
+
+
+def _not_measured(res: MeasuredResult, why: str) -> MeasuredResult:
+    res.status, res.cause, res.detail = "not measured", "not measured", why
+    res.detail_verbose = why
+    return res
+
+
+_CAUSE_TEXT = {
+    "basis": "components in the wrong axes",
+    "sign": "the sign is flipped",
+    "derivative frame": "the derivative taken in the moving frame",
+    "gravity missing": "gravity left out",
+    "gravity sign": "gravity with the wrong sign",
+}
+
+
+def _cause_text(res: MeasuredResult, best: Reading, off: Offset | None,
+                est: MountEstimate | None, mount: Mount | None) -> str:
+    c = res.cause or ""
+    nm = res.frames
+    if c == "scale":
+        return f"scaled by {res.scale:.4g} ± {res.scale_sigma:.1g}"
+    if c == "time offset" and off is not None:
+        return (f"stamps offset {off.value * 1e3:+.3g} ms ± {off.sigma * 1e3:.2g} ms from the "
+                "pose's")
+    if c == "imu rotation" and est is not None and mount is not None:
+        ang = np.degrees(angle_between(mount.C, est.C))
+        return (f"IMU axes are turned from {nm['child']} by {ang:.3g}°: publish it in "
+                "/tf_static or give --imu-rotation")
+    if c == "lever arm" and est is not None and est.lever_arm is not None and mount is not None:
+        said = "/tf_static says" if mount.lever_known else "assumed"
+        return (f"lever arm: {said} {_vec(mount.lever_arm, '.2g')} m, the data fit "
+                f"{_vec(est.lever_arm, '.2g')} m")
+    return _CAUSE_TEXT.get(c, best.mistake or c)
+
+
+def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | None,
+          off: Offset | None, est: MountEstimate | None, mount: Mount | None,
+          q0_s: float) -> str:
+    """The one line of a check (at most ~:data:`MAX_DETAIL` characters), frames' own names."""
+    u = res.unit
+    fig = f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({_pct(res.rms_rel)}), tol {_fmt(res.tol, u)}"
+    head = f"{res.source} = {claimed.short}"
     if res.status == "pass":
-        return (f"{res.source} = {r0.label}{note}: {fig}; {rb.label} fits "
-                f"{rms0 / rms_b:.3g}x better, within the noise{extra}")
-    why = f" — {rb.mistake}" if rb.mistake and rb.mistake not in rb.label else ""
-    return (f"{res.source} fits {rb.label}{why}: rms {_fmt(rms_b, unit)} "
-            f"({_pct(rms_b / sig)}); as {r0.label}{note}: {fig}, {rms0 / rms_b:.3g}x worse"
-            f"{extra}")
+        extras = []
+        if off is not None and off.significant:
+            extras.append(f"offset {off.value * 1e3:+.2g} ms")
+        if mount is not None and est is not None and not mount.rotation_known:
+            extras.append(f"no /tf_static: mount estimated {_vec(est.quat_xyzw, '.2f')}")
+        return _fit(head, [fig, *extras])
+    if res.cause == "unknown":
+        return _fit(f"{res.source}: no known mistake fits", [
+            f"as {claimed.short} q {res.q:.2g}",
+            f"best: {best.reading.short} q {best.q:.2g}" if best.reading is not claimed else "",
+            fig])
+    why = _cause_text(res, best.reading, off, est, mount)
+    better = f"{q0_s / best.q:.3g}x better" if best.q > 0 else "exactly"
+    return _fit(f"{res.source}: {why}", [
+        f"fits as {best.reading.short} (q {best.q:.2g}, {better} than claimed)",
+        f"claimed q {res.q:.2g}"])
+
+
+def _fit(head: str, parts: list[str]) -> str:
+    parts = [p for p in parts if p]
+    while parts and len(head) + sum(len(p) + 2 for p in parts) > MAX_DETAIL:
+        parts.pop()
+    return "; ".join([head, *parts]) if parts else head[:MAX_DETAIL + 20]
+
+
+def _verbose(res: MeasuredResult, claimed: Reading, cands: list[_Cand], off: Offset | None,
+             est: MountEstimate | None, mount: Mount | None, note: str, lag: float) -> str:
+    u = res.unit
+    nm = res.frames
+    out = [f"{res.source} claimed: {claimed.label}{note} (S = {nm['parent']}, "
+           f"S' = {nm['child']}); {res.samples} samples judged"
+           + (f", {res.not_judged} not" if res.not_judged else ""),
+           f"tolerance per sample: 3 √(σ_m² + σ_d²) + |ṗ| δt: σ_m {res.noise_measured:.3g} {u}, "
+           f"σ_d {res.noise_derived:.3g} {u} (RMS), δt {lag * 1e3:.3g} ms; "
+           f"rms {res.rms:.3g} {u}, worst {res.worst:.3g} {u} at t={res.t_worst:.6g} s"]
+    if res.outliers:
+        out.append(f"{res.outliers} outlier samples (residual > 5 tol) set aside")
+    if res.pose_outlier_samples:
+        out.append(f"{res.pose_outlier_samples} samples near pose outliers or jumps not judged")
+    out.append("readings: " + "; ".join(f"{c.reading.label} q {c.q:.3g}" for c in cands))
+    if res.scale is not None:
+        out.append(f"scale {res.scale:.5g} ± {res.scale_sigma:.2g}"
+                   + (f", bias {_vec(res.bias)} {u}" if res.bias is not None else ""))
+    if off is not None:
+        out.append(f"stamps − pose stamps {off.value * 1e3:+.4g} ms ± {off.sigma * 1e3:.2g} ms"
+                   + (": significant" if off.significant else f": not significant ({off.why})"))
+    if est is not None and mount is not None:
+        ang = np.degrees(angle_between(mount.C, est.C))
+        said = mount.source
+        out.append(f"mount as the data fit it: rotation {_vec(est.quat_xyzw, '.4f')} (x, y, z, w), "
+                   f"{ang:.3g}° ± {np.degrees(est.rotation_sigma):.2g}° from the one used ({said})"
+                   + (f"; lever arm {_vec(est.lever_arm)} ± {_vec(est.lever_sigma, '.1g')} m, "
+                      f"used {_vec(mount.lever_arm)} m" if est.lever_arm is not None else ""))
+    return "\n".join(out)
 
 
 # -- every measured vector of a mapped log -----------------------------------------------
+def _mount_estimate(ctx: Context, m: Mount) -> MountEstimate | None:
+    mp = ctx.mp
+    imu = m.imu
+    t = mp.seconds(imu.t_ns)
+    order = np.argsort(t, kind="stable")
+    stride = max(1, t.shape[0] // SUBSAMPLE)
+    sel = order[::stride]
+    f = mp.frame_at(t[sel])
+    gy = None if imu.angular_velocity is None else np.asarray(imu.angular_velocity)[sel]
+    ac = None if imu.linear_acceleration is None else np.asarray(imu.linear_acceleration)[sel]
+    for x in (gy, ac):
+        if x is not None and np.all(np.ptp(x[np.isfinite(x).all(axis=1)], axis=0) == 0):
+            return None  # a field not filled
+    step = em.median_step(t[sel])
+    n_corr = max(1.0, 2.0 * ctx.bandwidth / max(step, 1e-12))
+    return estimate_mount(f, gy, ac, mp.gravity, n_corr)
+
+
 def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
     """The ``measured`` lines of a mapped log.
 
@@ -552,67 +720,65 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
     Returns
     -------
     list of MeasuredResult or CheckResult
-        Its twists and IMUs, the IMU time offsets, and the stamp issues of the pose.
+        Its twists' and IMUs' lines (each with its time offset, scale and bias, an IMU's with
+        its mount as the data fit it), and the stamp issues of the pose.
     """
     out: list[MeasuredResult | CheckResult] = []
     pose = mp.pose
+    ctx = _context(mp)
+    nm = ctx.names
     if mp.issues:
         out.append(CheckResult("pose stamps", "mapping", "pass", detail="; ".join(mp.issues)))
+    if ctx.outlier_t.size:
+        out.append(CheckResult("pose outliers", "mapping", "pass", detail=(
+            f"{pose.source}: {ctx.outlier_t.size} samples off the smooth motion by more than "
+            f"{OUTLIER_SIGMAS:g} σ (first at t={ctx.outlier_t.min():.6g} s): a glitch or a jump; "
+            "measured samples near them are not judged")))
     for tw in mp.twists:
         basis = "Sp" if tw.frame == pose.child else "S"
         conv = ("REP 105" if mp.log.format in ("ros2-mcap", "rosbag2", "ros1-bag")
-                and basis == "Sp" else f"{tw.frame} axes")
+                and basis == "Sp" else "")
         if tw.linear is not None:
-            out.append(check_vector(mp, f"{tw.linear_field} = ∂S b", tw.linear_field, tw.t_ns,
-                                    tw.linear, linear_readings(basis, conv), "m/s",
-                                    axes=tw.frame))
+            out.append(check_vector(ctx, f"{tw.linear_field} = ∂S b", tw.linear_field,
+                                    tw.t_ns, tw.linear, linear_readings(basis, conv, nm),
+                                    "m/s", axes=tw.frame, kind="linear", sensor=tw.frame))
         if tw.angular is not None:
-            out.append(check_vector(mp, f"{tw.angular_field} = ω", tw.angular_field, tw.t_ns,
-                                    tw.angular, angular_readings(basis, conv), "rad/s",
-                                    axes=tw.frame))
+            out.append(check_vector(ctx, f"{tw.angular_field} = ω", tw.angular_field,
+                                    tw.t_ns, tw.angular, angular_readings(basis, conv, nm),
+                                    "rad/s", axes=tw.frame, kind="angular", sensor=tw.frame))
     for m in mp.mounts:
         imu = m.imu
-        t = mp.seconds(imu.t_ns)
-        order = np.argsort(t, kind="stable")
-        offset = None
+        est = _mount_estimate(ctx, m)
+        lines = []
         if imu.angular_velocity is not None:
-            gyro = gyro_readings(m)[0]
-            offset = estimate_offset(mp, t[order], np.asarray(imu.angular_velocity)[order],
-                                     gyro.predict)
-        elif imu.linear_acceleration is not None:
-            acc = accel_readings(m, mp.gravity)[0]
-            offset = estimate_offset(mp, t[order],
-                                     np.asarray(imu.linear_acceleration)[order], acc.predict)
-        if imu.angular_velocity is not None:
-            out.append(check_vector(mp, f"{imu.angular_field} = ω", imu.angular_field,
-                                    imu.t_ns, imu.angular_velocity, gyro_readings(m), "rad/s",
-                                    axes=m.frame, fit_bias=True, offset=offset))
+            lines.append(check_vector(ctx, f"{imu.angular_field} = ω", imu.angular_field,
+                                      imu.t_ns, imu.angular_velocity, gyro_readings(m, nm),
+                                      "rad/s", axes=m.frame, kind="gyro", sensor=m.frame,
+                                      mount=m, est=est))
         if imu.linear_acceleration is not None:
-            note = f", r' = ({', '.join(f'{x:.3g}' for x in m.lever_arm)}) m"
-            out.append(check_vector(mp, f"{imu.linear_field} = a − g", imu.linear_field,
-                                    imu.t_ns, imu.linear_acceleration,
-                                    accel_readings(m, mp.gravity), "m/s²", axes=m.frame,
-                                    offset=offset, gravity=mp.gravity, quantity_note=note))
-        if offset is not None:
-            out.append(_offset_line(imu.source, offset))
+            note = f", r' = {_vec(m.lever_arm)} m"
+            lines.append(check_vector(ctx, f"{imu.linear_field} = a − g", imu.linear_field,
+                                      imu.t_ns, imu.linear_acceleration,
+                                      accel_readings(m, mp.gravity, nm), "m/s²", axes=m.frame,
+                                      kind="accel", sensor=m.frame, mount=m, est=est,
+                                      quantity_note=note))
+        _one_mount(lines)
+        out.extend(lines)
     return out
 
 
-def _offset_line(source: str, off: Offset) -> MeasuredResult:
-    ms = 1e3
-    res = MeasuredResult(f"{source} time offset", "measured", quantity="t", source=source,
-                         unit="s", time_offset={"value": off.tau, "sigma": off.sigma,
-                                              "significant": off.significant},
-                         samples=1, worst=abs(off.tau),
-                         tol=max(OFFSET_SIGMAS * off.sigma, OFFSET_MIN_STEPS * off.step))
-    res.ratio = res.worst / res.tol if res.tol > 0 else 0.0
-    res.failures = int(off.significant)
-    res.status = "fail" if off.significant else "pass"
-    how = ("significant: the stream is offset in time from the pose" if off.significant
-           else "not significant")
-    res.detail = (f"{source} stamps − pose stamps = {off.tau * ms:+.3g} ms ± "
-                  f"{off.sigma * ms:.2g} ms (sample step {off.step * ms:.3g} ms): {how}")
-    return res
+def _one_mount(lines: list[MeasuredResult]) -> None:
+    """One IMU, one mount: a gyro whose sign and turned-axes readings both fit takes the cause
+    its accelerometer names (the mount explains both; a sign flip explains one)."""
+    if len(lines) != 2:
+        return
+    gy, ac = lines
+    if ac.cause == "imu rotation" and gy.status == "fail" and gy.cause != "imu rotation":
+        rot = [r for r in gy.readings if r["cause"] == "imu rotation"]
+        if rot and rot[0]["q"] <= 1.0:
+            gy.cause = "imu rotation"
+            gy.detail = f"{gy.source}: the IMU's axes are turned (see {ac.source}); " + (
+                f"as turned, q {rot[0]['q']:.2g}")
 
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:

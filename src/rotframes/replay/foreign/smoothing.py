@@ -28,6 +28,11 @@ PROBES = 8
 LOG_MU_RANGE = (-5.0, 16.0)
 #: fewest samples a smoothing spline is fitted to
 MIN_SAMPLES = 8
+#: a sample whose fit residual exceeds this many robust noise σ is an outlier (a glitch or a
+#: jump of the ground truth): reported, and the derived quantities near it are not judged
+OUTLIER_SIGMAS = 8.0
+#: σ = MAD / this for normal noise
+MAD_NORMAL = 0.6744897501960817
 
 
 class SmoothingError(RotframesError):
@@ -144,7 +149,11 @@ class SmoothFit:
     lam : the smoothing parameter λ (units of y² s³).
     bandwidth : (λ h̄)^(1/4) seconds, the equivalent kernel's scale; its natural end
         conditions (g'' = 0) bias derivatives within a few bandwidths of the ends.
-    sigma : (k,) noise standard deviation per component, RSS/(n − tr A) of the fit.
+    sigma : (k,) noise standard deviation per component, robust: from the median absolute
+        residual of the fit (so a few outliers or a jump do not inflate it), scaled by
+        n/(n − tr A).
+    outliers : (m,) int64 indices of the samples whose residual exceeds
+        :data:`OUTLIER_SIGMAS` σ in some component.
     """
 
     t: Array
@@ -158,6 +167,7 @@ class SmoothFit:
     #: the fit of unit white noise with the same λ, (n, k) values and derivatives at the
     #: knots: ``boot()`` adds it scaled by sigma (the fit is linear in the data)
     unit_noise: tuple[Array, Array, Array] | None = None
+    outliers: Array = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
 
     def boot(self) -> SmoothFit:
         """The fit of the data plus white noise of the estimated level (a bootstrap draw).
@@ -170,7 +180,8 @@ class SmoothFit:
             raise SmoothingError("fitted without a noise draw")
         gz, d1z, d2z = self.unit_noise
         return SmoothFit(self.t, self.g + self.sigma * gz, self.d1 + self.sigma * d1z,
-                         self.d2 + self.sigma * d2z, self.lam, self.bandwidth, self.sigma)
+                         self.d2 + self.sigma * d2z, self.lam, self.bandwidth, self.sigma,
+                         outliers=self.outliers)
 
     @cached_property
     def pp(self) -> PPoly:
@@ -258,6 +269,12 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
     series the score is minimised over a few blocks of :data:`GCV_BLOCK` samples and λ, which
     is in physical units (a bandwidth), is the median of theirs.
 
+    The noise level ``sigma`` is robust: the median absolute residual of the fit over the
+    normal's 0.6745, scaled by √(n/(n − tr A)) (the residuals of a smoother are smaller than the
+    noise by that factor), so a few outliers or a jump of the ground truth do not inflate it
+    for the whole series; those samples (residual above :data:`OUTLIER_SIGMAS` σ) are
+    ``outliers``.
+
     Evaluation goes through :class:`scipy.interpolate.PPoly` (values and derivatives at any
     time within the knots).
     """
@@ -286,9 +303,15 @@ def smooth(t: Array, y: Array, lam: float | None = None, *, seed: int = 0) -> Sm
     rhs = _qt(tb, z)
     sol = solveh_banded(_system(tb, lam), rhs, check_finite=False)
     tr_ima = lam * float(np.mean(np.sum(rhs * sol, axis=0)))
-    dof_resid = max(tr_ima / m, 1e-12) * n
-    sigma = np.sqrt(np.sum((y - fit.g) ** 2, axis=0) / dof_resid)
-    return dataclasses.replace(fit, sigma=sigma)
+    frac = max(tr_ima / m, 1e-12)  # (n − tr A) / n
+    resid = np.abs(y - fit.g)
+    sigma = np.median(resid, axis=0) / MAD_NORMAL / np.sqrt(frac)
+    rms = np.sqrt(np.sum(resid * resid, axis=0) / (frac * n))
+    sigma = np.where(sigma > 0, sigma, rms)  # a series fitted exactly almost everywhere
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.flatnonzero((resid > OUTLIER_SIGMAS * np.sqrt(frac) * sigma).any(axis=1)
+                             & (sigma > 0).all())
+    return dataclasses.replace(fit, sigma=sigma, outliers=out.astype(np.int64))
 
 
 def refit(t: Array, y: Array, lam: float) -> SmoothFit:

@@ -1,0 +1,256 @@
+"""An IMU's mount on S' as the data fit it: its axes (Wahba) and its lever arm (least squares).
+
+The gyro reads ``ω_imu = Cᵀ (ω)' + b_g`` and the accelerometer ``f = Cᵀ ((a − g)' ) + b_a`` with
+``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0), ``C`` taking IMU
+components to S' components.  Given the pose's ω, ω̇, b̈_S and R, both are linear in the
+unknowns once ``C`` is known, and ``C`` is Wahba's problem once ``r'`` is known: alternate
+(:func:`estimate_mount`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from rotframes.errors import ParameterError
+from rotframes.kinematics import Array, cross, to_Sp
+
+from .mapping import FrameAt
+
+#: rounds of (rotation, lever arm) alternation
+ROUNDS = 3
+
+
+def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
+    """The ``--imu-rotation`` option: the IMU's axes in S' as a quaternion.
+
+    Parameters
+    ----------
+    text : str
+        Four numbers ``x,y,z,w``: the quaternion (scalar last, normalised here) taking IMU
+        components to S' components, as /tf_static carries ``base_link -> imu_link``; or three
+        numbers ``roll,pitch,yaw`` in degrees, the same rotation as tf2's ``setRPY``:
+        ``Rz(yaw) Ry(pitch) Rx(roll)`` (fixed axes x, y, z).
+
+    Returns
+    -------
+    tuple of 4 float
+        x, y, z, w, unit norm.
+
+    Raises
+    ------
+    ParameterError
+        Not three or four finite numbers, or a zero quaternion.
+    """
+    try:
+        vals = [float(x) for x in str(text).split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) not in (3, 4) or not all(np.isfinite(vals)):
+        raise ParameterError(f"--imu-rotation {text!r}: expected a quaternion X,Y,Z,W or "
+                             "ROLL,PITCH,YAW in degrees")
+    if len(vals) == 3:
+        q = Rotation.from_euler("xyz", vals, degrees=True).as_quat()
+    else:
+        q = np.asarray(vals)
+        nq = float(np.linalg.norm(q))
+        if nq < 1e-9:
+            raise ParameterError(f"--imu-rotation {text!r}: a zero quaternion")
+        q = q / nq
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+def skew(v: Array) -> Array:
+    """[v]× for rows v (M, 3): (M, 3, 3)."""
+    z = np.zeros(v.shape[0])
+    x, y, w = v[:, 0], v[:, 1], v[:, 2]
+    return np.stack([np.stack([z, -w, y], 1), np.stack([w, z, -x], 1),
+                     np.stack([-y, x, z], 1)], 1)
+
+
+def wahba(obs: list[Array], ref: list[Array], weights: list[float]) -> tuple[Array, Array]:
+    """The rotation Q minimising Σ_k w_k Σ_i |obs_ki − Q ref_ki|² (Wahba's problem, by SVD).
+
+    Parameters
+    ----------
+    obs, ref : list of (M_k, 3) float64
+        Observed vectors (IMU axes) and their references (S' axes), several sets.
+    weights : list of float
+        1/σ_k² of each set.
+
+    Returns
+    -------
+    Q : (3, 3) float64
+        Proper rotation, ref -> obs components.
+    cov : (3, 3) float64
+        Covariance of the small rotation vector θ (Q_true = exp([θ]×) Q), rad², from the
+        information ``Σ w (|u|² I − u uᵀ)``, u = Q ref (the inverse where defined: an axis the
+        references never leave has infinite variance).
+    """
+    B = sum(w * (o.T @ r) for o, r, w in zip(obs, ref, weights, strict=True))
+    U, _, Vt = np.linalg.svd(np.asarray(B))
+    d = np.sign(np.linalg.det(U) * np.linalg.det(Vt)) or 1.0
+    Q = U @ np.diag([1.0, 1.0, d]) @ Vt
+    info = np.zeros((3, 3))
+    for r, w in zip(ref, weights, strict=True):
+        u = r @ Q.T
+        info += w * (np.sum(u * u) * np.eye(3) - u.T @ u)
+    ev, vec = np.linalg.eigh(info)
+    inv = np.where(ev > 1e-12 * max(float(ev.max()), 1e-300), 1.0 / np.maximum(ev, 1e-300),
+                   np.inf)
+    with np.errstate(invalid="ignore"):
+        cov = (vec * inv) @ vec.T
+    cov = np.where(np.isfinite(cov), cov, np.inf)
+    return Q, cov
+
+
+def lever_terms(f: FrameAt) -> Array:
+    """A_i with A_i r' = (ω̇×r' + ω×(ω×r'))' for r' in S' components: (M, 3, 3)."""
+    w = to_Sp(f.R, f.omega)
+    wd = to_Sp(f.R, f.omega_dot)
+    W = skew(w)
+    return skew(wd) + W @ W
+
+
+@dataclass
+class MountEstimate:
+    """An IMU's mount as the data fit it.
+
+    Attributes
+    ----------
+    C : (3, 3) float64
+        IMU components -> S' components.
+    rotation_sigma : float
+        Standard error of the rotation's angle, rad (inf where the motion does not determine it).
+    lever_arm : (3,) float64 or None
+        r', S' components, m (None without an accelerometer).
+    lever_sigma : (3,) float64 or None
+        Its standard errors, m.
+    gyro_bias, accel_bias : (3,) float64 or None
+        In IMU axes.
+    samples : int
+    """
+
+    C: Array
+    rotation_sigma: float
+    lever_arm: Array | None
+    lever_sigma: Array | None
+    gyro_bias: Array | None
+    accel_bias: Array | None
+    samples: int
+
+    @property
+    def quat_xyzw(self) -> list[float]:
+        """C as the quaternion x, y, z, w /tf_static would carry (IMU -> S')."""
+        return [float(x) for x in Rotation.from_matrix(self.C).as_quat()]
+
+
+def angle_between(C1: Array, C2: Array) -> float:
+    """The angle of the rotation C1ᵀ C2, rad."""
+    return float(Rotation.from_matrix(C1.T @ C2).magnitude())
+
+
+def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity: Array,
+                   n_corr: float = 1.0, rounds: int = ROUNDS) -> MountEstimate | None:
+    """The IMU's axes and lever arm from its gyro and accelerometer against the pose.
+
+    Parameters
+    ----------
+    f : FrameAt
+        The pose's frame motion at the IMU samples (``ok`` where judged).
+    gyro, accel : (M, 3) float64 or None
+        ω and f = a − g in IMU axes.
+    gravity : (3,) float64
+        g in S, m/s².
+    n_corr : float, optional
+        Samples per independent error (the derived quantities are correlated over the
+        smoothing bandwidth): the standard errors are scaled by its square root.
+    rounds : int, optional
+        Alternations of rotation and lever arm.
+
+    Returns
+    -------
+    MountEstimate or None
+        None with fewer than 16 judged samples or neither stream.
+
+    Notes
+    -----
+    Rotation: the gyro (centred, so its bias drops out) against (ω)' and the accelerometer
+    against (a − g)' at the current lever arm, weighted by 1/σ² of each one's residual, solve
+    Wahba's problem (SVD); its covariance is the inverse of ``Σ w (|u|² I − u uᵀ)``.  Lever
+    arm: ``C f − (b̈_S − g)' = A r' + C b_a`` (A from :func:`lever_terms`), least squares for r'
+    and the bias, covariance σ² (MᵀM)⁻¹.
+    """
+    ok = f.ok.copy()
+    for x in (gyro, accel):
+        if x is not None:
+            ok &= np.isfinite(x).all(axis=1)
+    if ok.sum() < 16 or (gyro is None and accel is None):
+        return None
+    R = f.R[ok]
+    w_p = to_Sp(R, f.omega[ok])
+    g_m = None if gyro is None else gyro[ok]
+    a_m = None if accel is None else accel[ok]
+    A = lever_terms(FrameAt(ok[ok], f.b[ok], f.b_S[ok], f.b_SS[ok], R, f.omega[ok],
+                            f.omega_dot[ok])) if a_m is not None else None
+    aO = None if a_m is None else to_Sp(R, f.b_SS[ok] - gravity)
+    r = np.zeros(3)
+    Q = np.eye(3)
+    cov = np.full((3, 3), np.inf)
+    lev_sig = None
+    b_a = None
+    for _ in range(max(1, rounds)):
+        obs, ref, wts = [], [], []
+        if g_m is not None:
+            go, wo = g_m - g_m.mean(axis=0), w_p - w_p.mean(axis=0)
+            obs.append(go)
+            ref.append(wo)
+        if a_m is not None:
+            ref_a = aO + (A @ r if A is not None else 0.0)
+            obs.append(a_m - (0.0 if b_a is None else b_a))
+            ref.append(ref_a)
+        # weights from each set's residual at the current rotation (equal in the first round)
+        for o, rf in zip(obs, ref, strict=True):
+            res = o - rf @ Q.T
+            s2 = float(np.mean(np.sum(res * res, axis=1))) / 3.0
+            wts.append(1.0 / max(s2, 1e-18))
+        if _ == 0:
+            wts = [1.0 / max(float(np.mean(np.sum(o * o, axis=1))), 1e-18) for o in obs]
+        Q, cov = wahba(obs, ref, wts)
+        if a_m is not None and A is not None:
+            # C f − (b̈ − g)' = A r' + c  (c = C b_a, in S' axes)
+            y = a_m @ Q - aO  # rows: C f  (Q = Cᵀ)
+            m = y.shape[0]
+            M = np.concatenate([A, np.broadcast_to(np.eye(3), (m, 3, 3))], axis=2)  # (m,3,6)
+            MtM = np.einsum("mki,mkj->ij", M, M)
+            Mty = np.einsum("mki,mk->i", M, y)
+            try:
+                sol = np.linalg.solve(MtM, Mty)
+                res = y - np.einsum("mki,i->mk", M, sol)
+                s2 = float(np.mean(res * res)) * n_corr
+                lev_sig = np.sqrt(np.clip(np.diag(np.linalg.inv(MtM))[:3] * s2, 0, None))
+                r = sol[:3]
+                b_a = Q @ sol[3:]
+            except np.linalg.LinAlgError:
+                lev_sig = np.full(3, np.inf)
+    C = Q.T
+    ang_sigma = float(np.sqrt(np.trace(cov) * n_corr)) if np.isfinite(cov).all() else np.inf
+    b_g = None if g_m is None else (g_m - w_p @ Q.T).mean(axis=0)
+    return MountEstimate(C, ang_sigma, None if a_m is None else r, lev_sig, b_g, b_a,
+                         int(ok.sum()))
+
+
+def omega_imu(f: FrameAt, C: Array) -> Array:
+    """Cᵀ (ω)': ω in IMU axes (M, 3)."""
+    return to_Sp(f.R, f.omega) @ C
+
+
+def specific_force(f: FrameAt, C: Array, r: Array, gravity: Array) -> Array:
+    """Cᵀ (b̈_S + ω̇×r + ω×(ω×r) − g)' in IMU axes (M, 3), r (3,) in S' components (7.6a)."""
+    from rotframes.kinematics import to_S
+
+    rp = to_S(f.R, np.broadcast_to(r, f.b.shape))
+    a = f.b_SS + cross(f.omega_dot, rp) + cross(f.omega, cross(f.omega, rp))
+    return to_Sp(f.R, a - gravity) @ C

@@ -103,6 +103,39 @@ def clipped_bias(meas: Array, pred: Array, limit: float) -> Array:
     return b if nb <= limit else b * (limit / nb)
 
 
+def correlation_length(res: Array) -> float:
+    """Samples per independent value of a residual series: 1 + 2 Σ ρ_k up to ρ's first zero.
+
+    The integrated autocorrelation time (per component, the largest), from the FFT.
+
+    Parameters
+    ----------
+    res : (M, 3) float64
+        A residual, at consecutive samples.
+
+    Returns
+    -------
+    float
+        At least 1.
+    """
+    m = res.shape[0]
+    if m < 8:
+        return 1.0
+    x = res - res.mean(axis=0)
+    nfft = 1 << int(np.ceil(np.log2(2 * m)))
+    spec = np.fft.rfft(x, nfft, axis=0)
+    acf = np.fft.irfft(spec * np.conj(spec), nfft, axis=0)[:m]
+    out = 1.0
+    for c in range(x.shape[1]):
+        if acf[0, c] <= 0:
+            continue
+        rho = acf[:, c] / acf[0, c]
+        neg = np.flatnonzero(rho[1:] <= 0)
+        stop = int(neg[0]) + 1 if neg.size else m
+        out = max(out, 1.0 + 2.0 * float(np.sum(rho[1:stop])))
+    return out
+
+
 def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[Array, Array]],
                     fits_at: Callable[[float], float], inner: Array, n_corr: float = 1.0,
                     ) -> Offset | None:
@@ -122,8 +155,9 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
         Samples judged for every shift searched (inside the pose's judged spans by the
         largest shift).
     n_corr : float, optional
-        Samples per independent error of the derived quantity (the smoothing bandwidth over
-        the step): the standard error is scaled by its square root.
+        Samples per independent error at least (the residual's own correlation length,
+        :func:`correlation_length`, when longer): the standard error is scaled by its square
+        root.
 
     Returns
     -------
@@ -136,10 +170,12 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
     grid of shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span) over a subsample,
     then minimised (bounded, sub-sample) around the best shift on every usable sample.  Near its
     minimum ``S ≈ S₀ + ½ S'' (τ − τ̂)²`` with ``S'' = 2 k² Σ|ṗ_i|²`` (Gauss-Newton), so
-    ``σ_τ² = n_corr σ_e² / (k² Σ|ṗ_i|²)``, σ_e² = S₀ / 3M the residual variance per component.
+    ``σ_τ² = n_corr σ_e² / (k² Σ|ṗ_i|²)``, σ_e² = S₀ / 3 the residual variance per component
+    and n_corr the residual's correlation length (a systematic residual is not white).
     ``significant`` needs a well-defined minimum — inside the search range, the cost rising to
     :data:`PROMINENCE` × S₀ on both sides of it —, the shifted reading fitting within tolerance
-    there (``fits_at(τ̂) ≤ 1``), and |τ̂| > :data:`OFFSET_SIGMAS` σ_τ.
+    there (``fits_at(τ̂) ≤ 1``), |τ̂| > :data:`OFFSET_SIGMAS` σ_τ, and the cost's drop from τ = 0
+    as large: ``M (S(0) − S₀) / (n_corr σ_e²) > OFFSET_SIGMAS²`` (the likelihood ratio).
     """
     step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
     if step <= 0 or inner.sum() < 16:
@@ -179,7 +215,11 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
     k = float(np.sum(pm * (m - m.mean(axis=0)))) / den if den > 0 else 0.0
     s2 = float(np.sum(k * k * dp[ok] ** 2))
     sig_e2 = s0 / 3.0
+    resid = m - m.mean(axis=0) - k * pm
+    n_corr = max(n_corr, correlation_length(resid))
     sigma = float(np.sqrt(n_corr * sig_e2 / s2)) if s2 > 0 else float("inf")
+    # the likelihood ratio of τ̂ against 0, as a z-score
+    z_lr = float(np.sqrt(max(cost(0.0) - s0, 0.0) * ok.sum() / (n_corr * max(sig_e2, 1e-300))))
     why = ""
     c_min = costs[j]
     if j in (0, n_grid - 1):
@@ -188,6 +228,6 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
         why = "no well-defined minimum (the cost is flat)"
     elif fits_at(tau) > 1.0:
         why = "the reading does not fit there"
-    elif abs(tau) <= OFFSET_SIGMAS * sigma:
+    elif abs(tau) <= OFFSET_SIGMAS * sigma or z_lr <= OFFSET_SIGMAS:
         why = f"within {OFFSET_SIGMAS:g} σ of 0"
     return Offset(tau, sigma, why == "", step, why)

@@ -29,7 +29,7 @@ STATUSES = ("pass", "fail", "not measured")
 CAUSES = ("basis", "sign", "scale", "time offset", "lever arm", "gravity missing",
           "gravity sign", "imu rotation", "derivative frame", "not measured", "unknown")
 #: the evidence series of a :class:`MeasuredResult`: arrays, left out of its JSON
-EVIDENCE = ("t", "residual", "tolerance", "measured", "derived")
+EVIDENCE = ("t", "residual", "tolerance", "measured", "derived", "offset_estimate")
 
 
 def _empty(*shape: int) -> Array:
@@ -105,6 +105,7 @@ class MeasuredResult(CheckResult):
     lever_arm: list[float] | None = None
     frames: dict[str, str] = field(default_factory=dict)
     detail_verbose: str = ""
+    offset_estimate: Any = field(default=None, repr=False)
     t: Array = field(default_factory=_empty, repr=False)  # type: ignore[assignment]
     residual: Array = field(default_factory=_empty, repr=False)
     tolerance: Array = field(default_factory=_empty, repr=False)
@@ -351,7 +352,7 @@ class _Cand:
 def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
                  readings: list[Reading], unit: str, *, axes: str, kind: str,
                  sensor: str, mount: Mount | None = None, est: MountEstimate | None = None,
-                 quantity_note: str = "") -> MeasuredResult:
+                 offset: Offset | None = None, quantity_note: str = "") -> MeasuredResult:
     """Judge one measured vector against its claimed reading; name the mistake if one fits.
 
     Parameters
@@ -378,6 +379,9 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         An IMU's mount as given (/tf_static or the options).
     est : MountEstimate, optional
         The IMU's mount as the data fit it.
+    offset : Offset, optional
+        The stream's time offset when another stream with the same stamps estimated it (an
+        IMU's accelerometer takes its gyro's); else it is estimated here.
     quantity_note : str, optional
         A note on the quantity, for the verbose line.
 
@@ -484,7 +488,9 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         p = np.where(okk[:, None], p, np.nan)
         return q_of(p)[0]
 
-    off = estimate_offset(ts, m_s, predict_at, fits_at, inner & keep_s, n_corr)
+    off = offset if offset is not None else estimate_offset(ts, m_s, predict_at, fits_at,
+                                                            inner & keep_s, n_corr)
+    res.offset_estimate = off
     if off is not None:
         res.time_offset = off.to_dict()
     # -- the candidates
@@ -529,7 +535,10 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         res.imu_rotation = est.quat_xyzw
         res.lever_arm = None if est.lever_arm is None else [float(x) for x in est.lever_arm]
     # -- the decision
-    res.status = "pass" if q0 <= 1.0 else "fail"
+    # a significant offset beyond the timing term's allowance contradicts the tolerance
+    late = bool(off is not None and off.significant
+                and abs(off.value) - 3.0 * off.sigma > lag)
+    res.status = "pass" if q0 <= 1.0 and not late else "fail"
     res.failures = int(res.status == "fail")
     best = min(cands[1:], key=lambda c: c.q) if len(cands) > 1 else cands[0]
     others = [c for c in cands[1:] if c.reading.cause != best.reading.cause]
@@ -544,6 +553,9 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
             q0_s >= CAUSE_VS_CLAIMED * best.q
             and (runner is None or runner.q >= CAUSE_VS_RUNNER_UP * best.q))
         res.cause = best.reading.cause if named else "unknown"
+        if late and q0 <= 1.0:
+            res.cause = "time offset"
+            best = next(c for c in cands if c.reading.cause == "time offset")
     else:
         best = cands[0]
     res.best_q = best.q
@@ -570,6 +582,9 @@ def _mount_cands(m: Mount, est: MountEstimate, kind: str, g: Array, f_s: FrameAt
     rot_sig = np.degrees(est.rotation_sigma)
     turned = ang > max(MOUNT_SIGMAS * rot_sig, MIN_MOUNT_DEG)
     arm = est.lever_arm if est.lever_arm is not None else m.lever_arm
+    # one mistake per reading: the turned axes with the lever arm given (the data's when none
+    # was), the data's lever arm with the axes given
+    arm_rot = m.lever_arm if m.lever_known else arm
     if kind == "gyro" and turned:
         r = Reading(f"ω in IMU axes turned {ang:.3g}° (the data's mount)", "omega", "Sp", 1.0,
                     True, lambda fa: omega_imu(fa, est.C), "the IMU's axes turned",
@@ -578,7 +593,7 @@ def _mount_cands(m: Mount, est: MountEstimate, kind: str, g: Array, f_s: FrameAt
     if kind == "accel":
         if turned:
             r = Reading(f"a − g in IMU axes turned {ang:.3g}° (the data's mount)", "a_SS", "Sp",
-                        1.0, True, lambda fa: specific_force(fa, est.C, arm, g),
+                        1.0, True, lambda fa: specific_force(fa, est.C, arm_rot, g),
                         "the IMU's axes turned", cause="imu rotation",
                         short=f"a − g in {m.frame} axes turned {ang:.3g}°")
             out.append(_Cand(r, *q_of(r.predict(f_s))))
@@ -706,7 +721,7 @@ def _mount_estimate(ctx: Context, m: Mount) -> MountEstimate | None:
             return None  # a field not filled
     step = em.median_step(t[sel])
     n_corr = max(1.0, 2.0 * ctx.bandwidth / max(step, 1e-12))
-    return estimate_mount(f, gy, ac, mp.gravity, n_corr)
+    return estimate_mount(f, gy, ac, mp.gravity, n_corr, prior=m.lever_arm)
 
 
 def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
@@ -755,13 +770,16 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
                                       imu.t_ns, imu.angular_velocity, gyro_readings(m, nm),
                                       "rad/s", axes=m.frame, kind="gyro", sensor=m.frame,
                                       mount=m, est=est))
+            off = lines[-1].offset_estimate
+        else:
+            off = None
         if imu.linear_acceleration is not None:
             note = f", r' = {_vec(m.lever_arm)} m"
             lines.append(check_vector(ctx, f"{imu.linear_field} = a − g", imu.linear_field,
                                       imu.t_ns, imu.linear_acceleration,
                                       accel_readings(m, mp.gravity, nm), "m/s²", axes=m.frame,
                                       kind="accel", sensor=m.frame, mount=m, est=est,
-                                      quantity_note=note))
+                                      offset=off, quantity_note=note))
         _one_mount(lines)
         out.extend(lines)
     return out

@@ -20,7 +20,7 @@ from rotframes.kinematics import Array, cross, to_Sp
 from .mapping import FrameAt
 
 #: rounds of (rotation, lever arm) alternation
-ROUNDS = 3
+ROUNDS = 8
 
 
 def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
@@ -153,7 +153,8 @@ def angle_between(C1: Array, C2: Array) -> float:
 
 
 def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity: Array,
-                   n_corr: float = 1.0, rounds: int = ROUNDS) -> MountEstimate | None:
+                   n_corr: float = 1.0, rounds: int = ROUNDS, prior: Array | None = None,
+                   ) -> MountEstimate | None:
     """The IMU's axes and lever arm from its gyro and accelerometer against the pose.
 
     Parameters
@@ -169,6 +170,9 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
         smoothing bandwidth): the standard errors are scaled by its square root.
     rounds : int, optional
         Alternations of rotation and lever arm.
+    prior : (3,) float64, optional
+        The lever arm given (default 0): the components the motion does not determine keep
+        it.
 
     Returns
     -------
@@ -196,7 +200,9 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
     A = lever_terms(FrameAt(ok[ok], f.b[ok], f.b_S[ok], f.b_SS[ok], R, f.omega[ok],
                             f.omega_dot[ok])) if a_m is not None else None
     aO = None if a_m is None else to_Sp(R, f.b_SS[ok] - gravity)
-    r = np.zeros(3)
+    n_corr0 = n_corr
+    prior = np.zeros(3) if prior is None else np.asarray(prior, dtype=np.float64)
+    r = prior.copy()
     Q = np.eye(3)
     cov = np.full((3, 3), np.inf)
     lev_sig = None
@@ -226,15 +232,29 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             M = np.concatenate([A, np.broadcast_to(np.eye(3), (m, 3, 3))], axis=2)  # (m,3,6)
             MtM = np.einsum("mki,mkj->ij", M, M)
             Mty = np.einsum("mki,mk->i", M, y)
-            try:
-                sol = np.linalg.solve(MtM, Mty)
-                res = y - np.einsum("mki,i->mk", M, sol)
-                s2 = float(np.mean(res * res)) * n_corr
-                lev_sig = np.sqrt(np.clip(np.diag(np.linalg.inv(MtM))[:3] * s2, 0, None))
-                r = sol[:3]
-                b_a = Q @ sol[3:]
-            except np.linalg.LinAlgError:
-                lev_sig = np.full(3, np.inf)
+            # minimum-norm step from the prior: the directions the motion does not excite
+            # (r'_z of a planar robot) keep the given lever arm, with infinite variance
+            x0 = np.concatenate([prior, np.zeros(3)])
+            ev, V = np.linalg.eigh(MtM)
+            good = ev > 1e-9 * max(float(ev.max()), 1e-300)
+            inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
+            pinv = (V * inv) @ V.T
+            sol = x0 + pinv @ (Mty - MtM @ x0)
+            res = y - np.einsum("mki,i->mk", M, sol)
+            s2 = float(np.mean(res * res)) * n_corr
+            var = np.diag(pinv)[:3] * s2
+            null = (np.abs(V[:3, ~good]) > 1e-6).any(axis=1)
+            lev_sig = np.where(null, np.inf, np.sqrt(np.clip(var, 0, None)))
+            r = sol[:3]
+            b_a = Q @ sol[3:]
+    # the residuals are not white (the derived quantities are smooth): scale the standard
+    # errors by the residuals' correlation length
+    from .estimates import correlation_length
+
+    for o, rf in zip(obs, ref, strict=True):
+        n_corr = max(n_corr, correlation_length(o - rf @ Q.T))
+    if lev_sig is not None:
+        lev_sig = lev_sig * np.sqrt(max(1.0, n_corr / max(n_corr0, 1.0)))
     C = Q.T
     ang_sigma = float(np.sqrt(np.trace(cov) * n_corr)) if np.isfinite(cov).all() else np.inf
     b_g = None if g_m is None else (g_m - w_p @ Q.T).mean(axis=0)

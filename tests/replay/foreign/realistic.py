@@ -185,8 +185,7 @@ def robot_log(path: Path, plant: Plant, *, odom_rate: float = 50.0, writer: str 
 def _sines(t: np.ndarray, amp: np.ndarray, freq: np.ndarray, phase: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     arg = freq * t[:, None] + phase
-    return (np.sum(amp * np.sin(arg), -1) if amp.ndim > 1 else amp * np.sin(arg),
-            amp * freq * np.cos(arg), -amp * freq ** 2 * np.sin(arg))
+    return amp * np.sin(arg), amp * freq * np.cos(arg), -amp * freq ** 2 * np.sin(arg)
 
 
 def _flight(t: np.ndarray) -> dict[str, np.ndarray]:
@@ -205,7 +204,7 @@ def _flight(t: np.ndarray) -> dict[str, np.ndarray]:
     an, ad, add = _sines(t, a_amp, a_fr, a_ph)
     phi, th, psi = an.T
     ez = np.broadcast_to([0.0, 0.0, 1.0], b.shape)
-    ey = Rotation.from_euler("z", psi).apply([0.0, 1.0, 0.0])
+    ey = Rotation.from_euler("z", psi[:, None]).apply([0.0, 1.0, 0.0])
     ex = Rotation.from_euler("ZY", np.c_[psi, th]).apply([1.0, 0.0, 0.0])
     w_zy = ad[:, 2:3] * ez + ad[:, 1:2] * ey
     w = w_zy + ad[:, 0:1] * ex

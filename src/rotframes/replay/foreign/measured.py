@@ -413,8 +413,8 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
     fin = np.isfinite(meas).all(axis=1)
     if fin.sum() >= 2 and np.all(np.ptp(meas[fin], axis=0) == 0):
-        return _not_measured(res, f"{source}: every sample is {_vec(meas[fin][0])} {unit}: "
-                             "the field is not filled")
+        return _not_measured(res, f"{short_source(source)}: every sample is "
+                             f"{_vec(meas[fin][0])} {unit}: the field is not filled")
     at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
     f = mp.at_knots() if at_knots else mp.frame_at(t)
     ok = f.ok & fin
@@ -423,8 +423,8 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     ok &= ~near
     res.not_judged = int((~ok).sum())
     if ok.sum() < 8:
-        return _not_measured(res, f"{source}: {int(ok.sum())} samples within the pose's "
-                             "segments: nothing to judge")
+        return _not_measured(res, f"{short_source(source)}: {int(ok.sum())} samples within "
+                             "the pose's segments: nothing to judge")
     idx = np.flatnonzero(ok)
     tj, mj = t[ok], meas[ok]
     res.samples = int(ok.sum())
@@ -543,11 +543,6 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     best = min(cands[1:], key=lambda c: c.q) if len(cands) > 1 else cands[0]
     others = [c for c in cands[1:] if c.reading.cause != best.reading.cause]
     runner = min(others, key=lambda c: c.q) if others else None
-    res.best = {"reading": best.reading.label, "cause": best.reading.cause,
-                "quantity": best.reading.quantity, "basis": best.reading.basis,
-                "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q}
-    if kind == "accel":
-        res.best["gravity"] = best.reading.gravity
     if res.status == "fail":
         named = best.q <= 1.0 or (
             q0_s >= CAUSE_VS_CLAIMED * best.q
@@ -558,6 +553,12 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
             best = next(c for c in cands if c.reading.cause == "time offset")
     else:
         best = cands[0]
+    # the reading the verdict rests on: the claimed one when it passes, else the best other
+    res.best = {"reading": best.reading.label, "cause": best.reading.cause or None,
+                "quantity": best.reading.quantity, "basis": best.reading.basis,
+                "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q}
+    if kind == "accel":
+        res.best["gravity"] = best.reading.gravity
     res.best_q = best.q
     res.detail = _line(res, claimed, best, runner, off, est, mount, q0_s)
     res.detail_verbose = _verbose(res, claimed, cands, off, est, mount, quantity_note, lag)
@@ -641,13 +642,28 @@ def _cause_text(res: MeasuredResult, best: Reading, off: Offset | None,
     return _CAUSE_TEXT.get(c, best.mistake or c)
 
 
+def short_source(source: str) -> str:
+    """A stream's name for a line: a CSV's folder/file and column stem, else as it is.
+
+    ``/x/mav0/imu0/data.csv columns w_RS_S_x w_RS_S_y w_RS_S_z`` -> ``imu0/data.csv w_RS_S``.
+    """
+    if " columns " not in source:
+        return source
+    path, cols = source.split(" columns ", 1)
+    parts = path.replace("\\", "/").rstrip("/").split("/")
+    names = cols.split()
+    stem = names[0][:-2] if names and names[0].endswith(("_x", "_X")) else " ".join(names)
+    return "/".join(parts[-2:]) + " " + stem
+
+
 def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | None,
           off: Offset | None, est: MountEstimate | None, mount: Mount | None,
           q0_s: float) -> str:
     """The one line of a check (at most ~:data:`MAX_DETAIL` characters), frames' own names."""
     u = res.unit
+    src = short_source(res.source)
     fig = f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({_pct(res.rms_rel)}), tol {_fmt(res.tol, u)}"
-    head = f"{res.source} = {claimed.short}"
+    head = f"{src} = {claimed.short}"
     if res.status == "pass":
         extras = []
         if off is not None and off.significant:
@@ -656,15 +672,19 @@ def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | No
             extras.append(f"no /tf_static: mount estimated {_vec(est.quat_xyzw, '.2f')}")
         return _fit(head, [fig, *extras])
     if res.cause == "unknown":
-        return _fit(f"{res.source}: no known mistake fits", [
+        return _fit(f"{src}: no known mistake fits", [
             f"as {claimed.short} q {res.q:.2g}",
             f"best: {best.reading.short} q {best.q:.2g}" if best.reading is not claimed else "",
             fig])
     why = _cause_text(res, best.reading, off, est, mount)
-    better = f"{q0_s / best.q:.3g}x better" if best.q > 0 else "exactly"
-    return _fit(f"{res.source}: {why}", [
-        f"fits as {best.reading.short} (q {best.q:.2g}, {better} than claimed)",
-        f"claimed q {res.q:.2g}"])
+    better = f"{q0_s / best.q:.3g}x better than claimed" if best.q > 0 else "exactly"
+    for text in (f"{src}: {why}; fits as {best.reading.short}: q {best.q:.2g}, {better} "
+                 f"(q {res.q:.2g})",
+                 f"{src}: {why}; q {best.q:.2g}, {better} (q {res.q:.2g})",
+                 f"{src}: {why}"):
+        if len(text) <= MAX_DETAIL:
+            return text
+    return text
 
 
 def _fit(head: str, parts: list[str]) -> str:
@@ -795,8 +815,8 @@ def _one_mount(lines: list[MeasuredResult]) -> None:
         rot = [r for r in gy.readings if r["cause"] == "imu rotation"]
         if rot and rot[0]["q"] <= 1.0:
             gy.cause = "imu rotation"
-            gy.detail = f"{gy.source}: the IMU's axes are turned (see {ac.source}); " + (
-                f"as turned, q {rot[0]['q']:.2g}")
+            gy.detail = (f"{short_source(gy.source)}: the IMU's axes are turned (see "
+                         f"{short_source(ac.source)}); as turned, q {rot[0]['q']:.2g}")
 
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:

@@ -19,8 +19,9 @@ from rotframes.kinematics import Array, cross, to_Sp
 
 from .mapping import FrameAt
 
-#: rounds of (rotation, lever arm) alternation
-ROUNDS = 8
+#: rounds of (rotation, lever arm) alternation at most (until the step is below 1e-9 rad
+#: and 1e-7 m)
+ROUNDS = 60
 
 
 def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
@@ -208,6 +209,7 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
     lev_sig = None
     b_a = None
     for _ in range(max(1, rounds)):
+        Q_prev, r_prev = Q, r.copy()
         obs, ref, wts = [], [], []
         if g_m is not None:
             go, wo = g_m - g_m.mean(axis=0), w_p - w_p.mean(axis=0)
@@ -215,7 +217,10 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             ref.append(wo)
         if a_m is not None:
             ref_a = aO + (A @ r if A is not None else 0.0)
-            obs.append(a_m - (0.0 if b_a is None else b_a))
+            # the accelerometer's bias is not taken off here: free, it would trade against a
+            # tilt (g θ) wherever gravity is constant in S' axes (a planar robot); a bias b
+            # tilts the estimate by at most |b|/g
+            obs.append(a_m)
             ref.append(ref_a)
         # weights from each set's residual at the current rotation (equal in the first round)
         for o, rf in zip(obs, ref, strict=True):
@@ -247,6 +252,8 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             lev_sig = np.where(null, np.inf, np.sqrt(np.clip(var, 0, None)))
             r = sol[:3]
             b_a = Q @ sol[3:]
+        if _ > 0 and angle_between(Q_prev.T, Q.T) < 1e-9 and np.max(np.abs(r - r_prev)) < 1e-7:
+            break
     # the residuals are not white (the derived quantities are smooth): scale the standard
     # errors by the residuals' correlation length
     from .estimates import correlation_length

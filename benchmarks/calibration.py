@@ -16,7 +16,8 @@ and the estimates' errors (the largest over the seeds), where the stream they co
 right: time offset (the gyro's τ̂ minus the planted offset plus the pose's known lag, half an
 odometry step for a pose integrated from its twist), scale (k̂ minus the planted scale; 1 for a
 clean log's twist.linear) and the mount's angle (the data's IMU rotation against the true
-one; not for a gyro whose sign is flipped or an accelerometer without gravity).  ``--write-docs`` puts the table into docs/checks.md between its calibration markers.
+one; not for a gyro whose sign is flipped or an accelerometer without gravity).
+``--write-docs`` puts the table into docs/checks.md between its calibration markers.
 """
 
 from __future__ import annotations

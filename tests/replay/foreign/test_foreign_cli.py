@@ -59,7 +59,8 @@ def test_check_clean_ros2_mcap(tmp_path: Path, capsys: pytest.CaptureFixture[str
     out = tmp_path / "rep.json"
     assert main(["check", str(f), "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "/odom twist.twist.linear = ∂S b in S' components (REP 105)" in text
+    assert ("/odom twist.twist.linear = velocity of base_link in odom, base_link axes (REP 105)"
+            in text)
     rep = json.loads(out.read_text())
     measured = [c for c in rep["checks"] if c["cls"] == "measured"]
     assert {c["source"] for c in measured} >= {"/odom twist.twist.linear",
@@ -73,12 +74,13 @@ def test_check_bags(tmp_path: Path, writer: str, name: str) -> None:
     f = write_log(tmp_path / name, "diff-drive", writer=writer)
     rep = rotframes.check(f)
     assert rep.ok, rep.table()
-    assert len([r for r in rep.results if r.cls == "measured"]) == 5
+    assert len([r for r in rep.results if r.cls == "measured"]) == 4  # the offset: a field
     bad = write_log(tmp_path / ("bad_" + name), "diff-drive", writer=writer,
                     s=Sampling(mistakes=frozenset({"twist_parent"})))
     line = next(r for r in rotframes.check(bad).results
                 if getattr(r, "source", "").endswith("twist.linear"))
-    assert line.status == "fail" and "parent frame" in line.detail
+    assert line.status == "fail" and line.cause == "basis"
+    assert "odom axes" in line.detail
 
 
 def test_euroc_folder_with_imu(tmp_path: Path) -> None:
@@ -112,17 +114,17 @@ def test_check_names_the_mistake(tmp_path: Path, capsys: pytest.CaptureFixture[s
                   Sampling(mistakes=frozenset({"no_lever"}), imu_offset=0.02))
     assert main(["check", str(f)]) == 1
     text = capsys.readouterr().out
-    assert "lever-arm terms ω̇×r' + ω×(ω×r') left out" in text
-    assert "significant: the stream is offset in time from the pose" in text
+    assert "linear_acceleration: lever arm: /tf_static says (0.3, 0.05, 0.02) m" in text
+    assert "angular_velocity: stamps offset +20" in text
 
 
 def test_lever_arm_option_and_missing_static(tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str]) -> None:
     f = write_log(tmp_path / "nostatic.mcap", "diff-drive", static=False)
-    assert main(["check", str(f)]) == 2
-    err = capsys.readouterr().err
-    assert "no transform from 'base_link' to the IMU frame 'imu_link'" in err
-    assert len(err.strip().splitlines()) == 1
+    # no /tf_static: the mount is estimated and reported (IMU axes = base_link's here)
+    assert main(["check", str(f)]) == 0
+    out = capsys.readouterr().out
+    assert "no /tf_static: mount estimated" in out
     assert main(["check", str(f), "--lever-arm", "0.2,0,0.1"]) == 0
     assert main(["check", str(f), "--lever-arm", "0.2,0"]) == 2
 

@@ -136,10 +136,16 @@ def test_selection_errors() -> None:
     with pytest.raises(MappingError, match="no pose '/nope'"):
         map_log(two, Selection(pose="/nope"))
     no_static = dataclasses.replace(log, tf_static=())
-    with pytest.raises(MappingError, match="no transform from 'base_link' to the IMU frame "
-                       "'imu_link'.*--lever-arm"):
-        map_log(no_static)
+    m = map_log(no_static).mounts[0]  # not an error: the mount is estimated, never assumed
+    assert not m.rotation_known and not m.lever_known and "estimated" in m.source
     mp = map_log(no_static, Selection(lever_arm=(0.2, 0.0, 0.1)))
     assert mp.mounts[0].lever_arm.tolist() == [0.2, 0.0, 0.1]
+    assert mp.mounts[0].lever_known and not mp.mounts[0].rotation_known
+    q = (0.0, 0.0, np.sin(np.pi / 8), np.cos(np.pi / 8))  # 45° about z
+    m = map_log(no_static, Selection(imu_rotation=q)).mounts[0]
+    assert m.rotation_known
+    assert m.C == pytest.approx(np.array([[np.cos(np.pi / 4), -np.sin(np.pi / 4), 0],
+                                          [np.sin(np.pi / 4), np.cos(np.pi / 4), 0],
+                                          [0, 0, 1]]))
     with pytest.raises(MappingError, match="no IMU topic '/imu2'"):
         map_log(log, Selection(imu="/imu2"))

@@ -74,7 +74,7 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None) -> Selection:
+              imu_frame: str | None = None, imu_rotation: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
@@ -89,6 +89,9 @@ def selection(pose: str | None = None, imu: str | None = None,
         The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
     imu_frame : str, optional
         The IMU's frame id.
+    imu_rotation : str or (4,) float, optional
+        The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
+        :func:`.mount.parse_imu_rotation`, or four numbers.
 
     Returns
     -------
@@ -108,6 +111,12 @@ def selection(pose: str | None = None, imu: str | None = None,
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
         kw["lever_arm"] = tuple(float(x) for x in arm)
+    if imu_rotation is not None:
+        from .mount import parse_imu_rotation
+
+        kw["imu_rotation"] = parse_imu_rotation(
+            imu_rotation if isinstance(imu_rotation, str)
+            else ",".join(str(float(x)) for x in imu_rotation))
     return Selection(**kw)
 
 
@@ -135,7 +144,7 @@ def selection_of(args: argparse.Namespace) -> Selection:
     """The :class:`Selection` of parsed command-line options (:func:`add_options`)."""
     return selection(getattr(args, "pose", None), getattr(args, "imu", None),
                      getattr(args, "gravity", None), getattr(args, "lever_arm", None),
-                     getattr(args, "imu_frame", None))
+                     getattr(args, "imu_frame", None), getattr(args, "imu_rotation", None))
 
 
 def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:

@@ -614,7 +614,6 @@ def _not_measured(res: MeasuredResult, why: str) -> MeasuredResult:
 
 
 _CAUSE_TEXT = {
-    "basis": "components in the wrong axes",
     "sign": "the sign is flipped",
     "derivative frame": "the derivative taken in the moving frame",
     "gravity missing": "gravity left out",
@@ -626,6 +625,9 @@ def _cause_text(res: MeasuredResult, best: Reading, off: Offset | None,
                 est: MountEstimate | None, mount: Mount | None) -> str:
     c = res.cause or ""
     nm = res.frames
+    if c == "basis":
+        other = nm["child"] if best.basis == "Sp" else nm["parent"]
+        return f"components in {other} axes, not {res.axes}'s"
     if c == "scale":
         return f"scaled by {res.scale:.4g} ± {res.scale_sigma:.1g}"
     if c == "time offset" and off is not None:
@@ -665,12 +667,14 @@ def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | No
     fig = f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({_pct(res.rms_rel)}), tol {_fmt(res.tol, u)}"
     head = f"{src} = {claimed.short}"
     if res.status == "pass":
+        first = []
+        if mount is not None and est is not None and not mount.rotation_known:
+            ang = np.degrees(angle_between(mount.C, est.C))
+            first.append(f"no /tf_static: mount estimated, {ang:.2g}° from {res.frames['child']}")
         extras = []
         if off is not None and off.significant:
             extras.append(f"offset {off.value * 1e3:+.2g} ms")
-        if mount is not None and est is not None and not mount.rotation_known:
-            extras.append(f"no /tf_static: mount estimated {_vec(est.quat_xyzw, '.2f')}")
-        return _fit(head, [fig, *extras])
+        return _fit(head, [*first, fig, *extras])
     if res.cause == "unknown":
         return _fit(f"{src}: no known mistake fits", [
             f"as {claimed.short} q {res.q:.2g}",

@@ -211,11 +211,13 @@ def test_fleet_of_robot_logs_forwards_the_selection(tmp_path: Path, scheduler: s
     from tests.replay.foreign.motions import MOTIONS, Sampling
     from tests.replay.foreign.test_foreign_cli import write_log
 
-    arm = ",".join(map(str, MOTIONS["diff-drive"]().lever_arm))
-    files = [str(write_log(tmp_path / "a.mcap", "diff-drive", static=False)),
-             str(write_log(tmp_path / "b.bag", "diff-drive", static=False, writer="ros1",
+    m = MOTIONS["flying-camera"]()  # its IMU turned from base_link: the option decides
+    arm = ",".join(repr(float(x)) for x in m.lever_arm)
+    rpy = ",".join(repr(float(x)) for x in m.imu_axes.as_euler("xyz", degrees=True))
+    files = [str(write_log(tmp_path / "a.mcap", "flying-camera", static=False)),
+             str(write_log(tmp_path / "b.bag", "flying-camera", static=False, writer="ros1",
                            s=Sampling(mistakes=frozenset({"gyro_sign"}))))]
-    opts = ["--lever-arm", arm, "--imu-rotation", "0,0,0"]
+    opts = ["--lever-arm", arm, "--imu-rotation", rpy]
     out = tmp_path / "fleet.json"
     assert main(["check", *files, "--scheduler", scheduler, *opts, "--json", str(out)]) == 1
     rows = capsys.readouterr().out.splitlines()
@@ -224,7 +226,7 @@ def test_fleet_of_robot_logs_forwards_the_selection(tmp_path: Path, scheduler: s
     fleet = json.loads(out.read_text())
     assert fleet["verdict"] == "fail" and fleet["exit_code"] == 1
     for f, row in zip(files, fleet["files"], strict=True):
-        serial = rotframes.check(f, lever_arm=arm, imu_rotation="0,0,0")
+        serial = rotframes.check(f, lever_arm=arm, imu_rotation=rpy)
         assert row["verdict"] == serial.verdict
         assert row["failed_checks"] == [r.name for r in serial.failed]
         assert row["report"] == json.loads(json.dumps(serial.to_dict()))

@@ -124,7 +124,8 @@ def test_a_twist_that_cannot_be_judged_gets_a_line(tmp_path: Path,
     out = tmp_path / "r.json"
     assert main(["check", str(f), "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "/vel twist.linear = ∂S b" in text  # judged, in base_link axes
+    vel = next(ln for ln in text.splitlines() if "/vel twist.linear" in ln)
+    assert vel.lstrip().startswith("PASS") and "base_link" in vel  # judged, base_link axes
     blank = next(ln for ln in text.splitlines() if "/blank twist" in ln)
     cam = next(ln for ln in text.splitlines() if "/cam twist" in ln)
     assert blank.lstrip().startswith("SKIP") and "frame_id is empty" in blank
@@ -151,11 +152,12 @@ def test_imu_rotation_without_tf_static(tmp_path: Path) -> None:
     for a, b in zip(imu, [r for r in by_rpy.results
                           if getattr(r, "source", "").startswith("/imu ")], strict=True):
         assert a.rms == pytest.approx(b.rms, rel=1e-9)
-    # the axes left out: said in the provenance, and the gyro does not fit
+    # the axes left out: estimated, never assumed; the turned mount is the cause
     assumed = rotframes.check(f, lever_arm=arm)
     assert assumed.verdict == "fail"
+    assert {r.cause for r in assumed.failed} == {"imu rotation"}
     run = rotframes.load(f, lever_arm=arm)
-    assert "IMU axes assumed = S' axes" in run.meta["provenance"]["rp"]
+    assert "axes estimated" in run.meta["provenance"]["rp"]
 
 
 @pytest.mark.parametrize("text", ["1,2", "0,0,0,0", "1,2,x", "nan,0,0"])
@@ -183,9 +185,10 @@ def test_fleet_forwards_the_selection(tmp_path: Path) -> None:
     every task and gives the verdicts of one-by-one checks, with the failed checks' causes."""
     from rotframes.distributed import check_files
 
-    m = MOTIONS["diff-drive"]()
-    sel = {"lever_arm": ",".join(map(str, m.lever_arm)), "imu_rotation": "0,0,0,1"}
-    files = [str(write_log(tmp_path / "a.mcap", "diff-drive", static=False)),
+    m = MOTIONS["flying-camera"]()  # its IMU's axes turned from base_link
+    sel = {"lever_arm": ",".join(repr(float(x)) for x in m.lever_arm),
+           "imu_rotation": ",".join(repr(float(x)) for x in m.imu_axes.as_quat())}
+    files = [str(write_log(tmp_path / "a.mcap", "flying-camera", static=False)),
              str(write_log(tmp_path / "b.bag", "diff-drive", static=False, writer="ros1",
                            s=Sampling(mistakes=frozenset({"twist_parent"})))),
              str(write_tum(tmp_path / "c.txt", *(lambda p: (p.t_ns, p.position,
@@ -199,6 +202,6 @@ def test_fleet_forwards_the_selection(tmp_path: Path) -> None:
     bad = fleet.to_dict()["files"][1]
     assert bad["verdict"] == "fail" and bad["failed_checks"]
     assert bad["causes"] == fleet.files[1].causes
-    # without the selection the logs cannot be mapped: one line each, not a crash
+    # without the selection the turned mount is what fails: the options did reach the task
     bare = check_files(files[:1], workers=0)
-    assert bare.files[0].status == "unreadable" and "no transform" in bare.files[0].error
+    assert bare.files[0].status == "fail" and bare.files[0].causes == ["imu rotation"]

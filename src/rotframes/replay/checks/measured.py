@@ -23,10 +23,8 @@ CLS = "measured"
 #: and what rotframes.kinematics.forward derives from them and their smoothed derivatives,
 #: so the identities hold by construction, and the derivative checks would compare the
 #: file's noisy samples with smoothing-spline fits, which only a noise tolerance can judge
-BY_CONSTRUCTION = ("every vector is the file's b and R, or derived from them by smoothing "
-                   "splines and rotframes.kinematics.forward: the identities (6.1)-(7.12) hold "
-                   "by construction; the derivatives are judged against the measured streams "
-                   "by the measured checks")
+BY_CONSTRUCTION = ("hold by construction: b and R are the file's, the rest smoothing-spline "
+                   "derivatives and kinematics.forward of them")
 
 
 def check(mp: Mapped) -> list[CheckResult]:

@@ -61,30 +61,6 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
     return vals  # type: ignore[return-value]
 
 
-def _rotation(text: str | None) -> tuple[float, float, float, float] | None:
-    """``--imu-rotation``: four numbers are a quaternion x,y,z,w; three are roll,pitch,yaw in
-    degrees (about the fixed x, y, z axes, as REP 103 and tf2's ``setRPY``)."""
-    if text is None:
-        return None
-    from scipy.spatial.transform import Rotation
-
-    try:
-        vals = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) not in (3, 4) or not all(np.isfinite(vals)):
-        raise ParameterError(f"--imu-rotation {text!r}: expected a quaternion X,Y,Z,W or "
-                             "ROLL,PITCH,YAW in degrees")
-    if len(vals) == 3:
-        q = Rotation.from_euler("xyz", vals, degrees=True).as_quat()
-    else:
-        norm = float(np.linalg.norm(vals))
-        if not norm > 1e-6:
-            raise ParameterError(f"--imu-rotation {text!r}: a zero quaternion is no rotation")
-        q = np.asarray(vals) / norm
-    return tuple(float(x) for x in q)  # type: ignore[return-value]
-
-
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
               imu_frame: str | None = None, imu_rotation: Any = None) -> Selection:
@@ -103,9 +79,8 @@ def selection(pose: str | None = None, imu: str | None = None,
     imu_frame : str, optional
         The IMU's frame id.
     imu_rotation : str or (4,) float, optional
-        The IMU's axes in S': the rotation ``/tf_static`` would carry from the pose's child
-        frame to the IMU frame, as "X,Y,Z,W" (a quaternion, normalised here) or
-        "ROLL,PITCH,YAW" in degrees (fixed axes x, y, z), or four numbers x, y, z, w.
+        The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
+        :func:`.mount.parse_imu_rotation`, or four numbers.
 
     Returns
     -------
@@ -120,15 +95,17 @@ def selection(pose: str | None = None, imu: str | None = None,
 
     g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
     arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
-    rot = _rotation(imu_rotation) if isinstance(imu_rotation, str) else imu_rotation
-    if rot is not None and not isinstance(imu_rotation, str):
-        rot = _rotation(",".join(repr(float(x)) for x in rot))
-    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame,
-                          "imu_rotation": rot}
+    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
     if g is not None:
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
         kw["lever_arm"] = tuple(float(x) for x in arm)
+    if imu_rotation is not None:
+        from .mount import parse_imu_rotation
+
+        kw["imu_rotation"] = parse_imu_rotation(
+            imu_rotation if isinstance(imu_rotation, str)
+            else ",".join(repr(float(x)) for x in imu_rotation))
     return Selection(**kw)
 
 

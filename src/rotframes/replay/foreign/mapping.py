@@ -46,9 +46,9 @@ class Selection:
     """What to map: pose, IMU, gravity, lever arm and IMU frame.
 
     What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,), the
-    IMU's lever arm r' in S' components (3,), its frame, and its axes: ``imu_rotation``
-    (x, y, z, w), the rotation ``/tf_static`` would carry from the pose's child frame to the
-    IMU frame (it takes IMU components into S' components).
+    IMU's lever arm r' in S' components (3,), its axes (``imu_rotation``: the quaternion
+    x, y, z, w taking IMU components to S' components, as /tf_static would carry it; see
+    :func:`.mount.parse_imu_rotation`) and its frame.
     """
 
     pose: str | None = None
@@ -64,7 +64,10 @@ class Mount:
     """An IMU on S': its origin and axes in S'.
 
     An IMU on S': its origin r' (3,) in S' components and ``C`` (3, 3) taking IMU components to
-    S' components (the IMU's axes are fixed in S'), with provenance.
+    S' components (the IMU's axes are fixed in S'), with provenance.  ``rotation_known`` and
+    ``lever_known``: whether the axes and the lever arm were given (/tf_static or the options);
+    when not, the claimed reading takes the IMU axes = S' axes and r' = 0 and the measured
+    checks estimate the mount and report it (never silently assumed).
     """
 
     imu: ImuStream
@@ -72,6 +75,8 @@ class Mount:
     lever_arm: Array
     C: Array
     source: str
+    rotation_known: bool = True
+    lever_known: bool = True
 
 
 @dataclass
@@ -485,9 +490,10 @@ def _twist_belongs(tw: TwistStream, pose: PoseStream) -> bool:
 def _carries(log: ForeignLog, pose: PoseStream) -> int:
     """The measured streams (twists, IMUs) a pose source would judge."""
     n = sum(_twist_belongs(tw, pose) for tw in log.twists)
+    statics = _usable_statics(log)[0]
     for imu in log.imus:
         if imu.frame and (imu.frame == pose.child
-                          or static_between(log.tf_static, pose.child, imu.frame) is not None):
+                          or static_between(statics, pose.child, imu.frame) is not None):
             n += 1
     return n
 
@@ -573,8 +579,19 @@ def choose_pose(log: ForeignLog, pose: str | None) -> tuple[PoseStream, str]:
                        f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})")
 
 
+#: the IMU frame of an Imu message whose frame_id is empty
+NO_FRAME = "(no frame_id)"
+
+
 def _zero_quaternion(q: Any) -> bool:
     return not bool(np.linalg.norm(np.asarray(q, dtype=np.float64)) > 1e-6)
+
+
+def _usable_statics(log: ForeignLog) -> tuple[list[StaticTransform], list[StaticTransform]]:
+    """The static transforms that are rotations, and those with a zero quaternion (no
+    rotation at all: left out of every chain, and named where they matter)."""
+    bad = [s for s in log.tf_static if _zero_quaternion(s.quat_xyzw)]
+    return [s for s in log.tf_static if not _zero_quaternion(s.quat_xyzw)], bad
 
 
 def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection
@@ -588,49 +605,38 @@ def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection
             raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}")
     out: list[Mount] = []
     unjudged: list[tuple[str, str]] = []
+    statics, broken = _usable_statics(log)
     for imu in imus:
         frame = sel.imu_frame or imu.frame
-        if not frame:
-            unjudged.append((imu.source, "its frame_id is empty: the IMU's axes and point are "
-                             "unknown (give --imu-frame, or --imu-rotation and --lever-arm)"))
-            if sel.imu_rotation is None or sel.lever_arm is None:
-                continue
-            frame = pose.child
-            unjudged.pop()
-        found = static_between(log.tf_static, pose.child, frame)
-        bad_static = [s.source for s in log.tf_static if _zero_quaternion(s.quat_xyzw)]
-        if found is not None and bad_static and sel.imu_rotation is None:
-            unjudged.append((imu.source, f"{bad_static[0]} has a zero quaternion: the IMU's "
-                             "axes are unknown (give --imu-rotation)"))
-            continue
-        if sel.imu_rotation is not None:
+        why = ""
+        if not frame:  # no frame to look up: the mount is estimated, and the line says so
+            frame, why = NO_FRAME, "its frame_id is empty: "
+        found = static_between(statics, pose.child, frame) if frame != NO_FRAME else None
+        bad = [s.source for s in broken if frame in (s.parent, s.child)]
+        if found is None and bad:
+            why += f"{bad[0]} has a zero quaternion: "
+        rot_given = sel.imu_rotation is not None
+        if rot_given:
             C = Rotation.from_quat(np.asarray(sel.imu_rotation, dtype=np.float64)).as_matrix()
             axes = "axes given (--imu-rotation)"
         elif found is not None:
             C, axes = found[1].as_matrix(), f"axes from {found[2]}"
         else:
-            C, axes = None, ""
+            C = np.eye(3)
+            axes = (f"no transform {pose.child}->{frame}: axes estimated" if frame != pose.child
+                    else "IMU frame = S'")
         if sel.lever_arm is not None:
-            arm = np.asarray(sel.lever_arm, dtype=np.float64)
-            arm_src = "lever arm given"
+            arm, lev = np.asarray(sel.lever_arm, dtype=np.float64), "lever arm given"
         elif found is not None:
-            arm, arm_src = found[0], f"lever arm from {found[2]}"
+            arm, lev = found[0], f"lever arm from {found[2]}"
         else:
-            arm, arm_src = None, ""
-        if arm is None:
-            raise MappingError(
-                f"{log.path}: no transform from {pose.child!r} to the IMU frame {frame!r} "
-                f"(static transforms: {_static_names(log.tf_static)}); give --lever-arm X,Y,Z"
-                + ("" if C is not None else " and --imu-rotation") + " (or --imu-frame)")
-        if C is None:  # said, never silent: the measured checks test the axes
-            C, axes = np.eye(3), "IMU axes assumed = S' axes (no transform, no --imu-rotation)"
-        if sel.lever_arm is None and sel.imu_rotation is None:
-            src = str(found[2]) if found is not None else ""
-        elif frame == pose.child and sel.imu_rotation is None and found is not None:
-            src = f"{arm_src}; IMU axes = S' axes"
-        else:
-            src = f"{arm_src}; {axes}"
-        out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C), src))
+            arm = np.zeros(3)
+            lev = (f"no transform {pose.child}->{frame}: lever arm estimated"
+                   if frame != pose.child else "lever arm 0 (IMU frame = S')")
+        known_rot = rot_given or found is not None
+        known_lev = sel.lever_arm is not None or found is not None
+        out.append(Mount(imu, frame, np.asarray(arm, dtype=np.float64), np.asarray(C),
+                         f"{why}{lev}; {axes}", known_rot, known_lev))
     return out, unjudged
 
 

@@ -72,8 +72,8 @@ def test_a_trajectory_import_is_nothing_to_check_too(tmp_path: Path) -> None:
 def _mapped_run(noise: float = 1e-4, gap: bool = False) -> Run:
     pose = foreign_log(MOTIONS["flying-camera"](), Sampling(pos_noise=noise, att_noise=noise,
                                                             duration=10.0), imu=False).poses[0]
+    from rotframes.formats.streams import ForeignLog, PoseStream
     from rotframes.replay.foreign.mapping import map_log
-    from rotframes.replay.foreign.streams import ForeignLog, PoseStream
 
     t_ns, pos, q = pose.t_ns, pose.position, pose.quat_xyzw
     if gap:  # two seconds missing: two smoothing segments

@@ -16,8 +16,13 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import FileFormatError
-
-from .streams import ForeignLog, ImuStream, PoseStream, StaticTransform, TwistStream
+from rotframes.formats.streams import (
+    ForeignLog,
+    ImuStream,
+    PoseStream,
+    StaticTransform,
+    TwistStream,
+)
 
 #: the metadata key
 KEY = "measured_streams"

@@ -205,3 +205,24 @@ def test_fleet_forwards_the_selection(tmp_path: Path) -> None:
     # without the selection the turned mount is what fails: the options did reach the task
     bare = check_files(files[:1], workers=0)
     assert bare.files[0].status == "fail" and bare.files[0].causes == ["imu rotation"]
+
+
+# -- the text ------------------------------------------------------------------------------
+def test_lines_are_short_and_verbose_adds_the_textbook_reading(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """One line per check of at most 160 characters, in the frames' own names; --verbose
+    follows each measured line by its textbook reading (∂S b in S' components), indented."""
+    f = write_log(tmp_path / "bad.mcap", "turntable-cart",
+                  Sampling(mistakes=frozenset({"no_lever"})), extra_pose=True)
+    assert main(["check", str(f)]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert all(len(ln) <= 160 for ln in lines), max(lines, key=len)
+    measured = [ln for ln in lines if " measured " in ln]
+    assert measured and all("∂S" not in ln for ln in measured)
+    assert any("base_link" in ln for ln in measured)
+    assert main(["check", str(f), "--verbose"]) == 1
+    verbose = capsys.readouterr().out.splitlines()
+    assert len(verbose) > len(lines)
+    extra = [ln for ln in verbose if ln not in lines]
+    assert all(ln.startswith("        ") for ln in extra)
+    assert any("∂S b in S' components" in ln for ln in extra)

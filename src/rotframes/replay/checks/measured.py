@@ -23,8 +23,8 @@ CLS = "measured"
 #: and what rotframes.kinematics.forward derives from them and their smoothed derivatives,
 #: so the identities hold by construction, and the derivative checks would compare the
 #: file's noisy samples with smoothing-spline fits, which only a noise tolerance can judge
-BY_CONSTRUCTION = ("hold by construction: b and R are the file's, the rest smoothing-spline "
-                   "derivatives and kinematics.forward of them")
+BY_CONSTRUCTION = ("by construction (b and R the file's, the rest smoothing-spline "
+                   "derivatives and kinematics.forward of them)")
 
 
 def check(mp: Mapped) -> list[CheckResult]:

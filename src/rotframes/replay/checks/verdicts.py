@@ -119,8 +119,7 @@ class Report:
         for r in self.results:
             lines.append("  " + r.line())
             more = getattr(r, "detail_verbose", "") if verbose else ""
-            if more:
-                lines.append("        " + more)
+            lines.extend("        " + m for m in more.splitlines() if m.strip())
         return "\n".join(lines)
 
 

@@ -20,8 +20,8 @@ from rotframes.kinematics import Array, cross, to_Sp
 from .mapping import FrameAt
 
 #: rounds of (rotation, lever arm) alternation at most (until the step is below 1e-9 rad
-#: and 1e-7 m)
-ROUNDS = 60
+#: and 1e-7 m), the start of the joint Gauss-Newton refinement
+ROUNDS = 6
 
 
 def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
@@ -254,19 +254,73 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             b_a = Q @ sol[3:]
         if _ > 0 and angle_between(Q_prev.T, Q.T) < 1e-9 and np.max(np.abs(r - r_prev)) < 1e-7:
             break
+    b_g = None if g_m is None else (g_m - w_p @ Q.T).mean(axis=0)
+    if a_m is not None and A is not None:
+        if b_a is None:
+            b_a = np.zeros(3)
+        Q, r, b_a, b_g, cov, lev_cov = _refine(Q, r, b_a, b_g, a_m, aO, A, g_m, w_p)
+        null = ~np.isfinite(np.diag(lev_cov))
+        lev_var = np.where(null, 0.0, np.diag(lev_cov))
     # the residuals are not white (the derived quantities are smooth): scale the standard
     # errors by the residuals' correlation length
     from .estimates import correlation_length
 
     for o, rf in zip(obs, ref, strict=True):
         n_corr = max(n_corr, correlation_length(o - rf @ Q.T))
-    if lev_sig is not None:
+    if a_m is not None and A is not None:
+        lev_sig = np.where(null, np.inf, np.sqrt(np.clip(lev_var, 0, None) * n_corr))
+    elif lev_sig is not None:
         lev_sig = lev_sig * np.sqrt(max(1.0, n_corr / max(n_corr0, 1.0)))
     C = Q.T
     ang_sigma = float(np.sqrt(np.trace(cov) * n_corr)) if np.isfinite(cov).all() else np.inf
-    b_g = None if g_m is None else (g_m - w_p @ Q.T).mean(axis=0)
     return MountEstimate(C, ang_sigma, None if a_m is None else r, lev_sig, b_g, b_a,
                          int(ok.sum()))
+
+
+def _refine(Q: Array, r: Array, b_a: Array, b_g: Array | None, a_m: Array, aO: Array,
+            A: Array, g_m: Array | None, w_p: Array, iters: int = 12,
+            ) -> tuple[Array, Array, Array, Array | None, Array, Array]:
+    """Gauss-Newton on the rotation, lever arm and biases together (the alternation couples
+    a rotation about the gyro's axis with the lever arm's direction and converges slowly).
+
+    Residuals ``f − Q(aO + A r') − b_a`` and ``ω_imu − Q ω' − b_g``, each weighted by 1/σ² of
+    its own; the small rotation δθ enters as ``[u]× δθ`` (u the rotated reference).  Steps are
+    minimum-norm, so a direction the motion does not excite keeps its value; the covariance is
+    the pseudo-inverse of the normal matrix (inf on those directions).
+    """
+    m = a_m.shape[0]
+    eye = np.broadcast_to(np.eye(3), (m, 3, 3))
+    zero = np.zeros((m, 3, 3))
+    cov_all = np.full((12, 12), np.inf)
+    for _ in range(iters):
+        u = (aO + np.einsum("mij,j->mi", A, r)) @ Q.T
+        e_a = a_m - u - b_a
+        Ja = np.concatenate([skew(u), -np.einsum("ij,mjk->mik", Q, A), -eye, zero], axis=2)
+        wa = 1.0 / max(float(np.mean(e_a * e_a)), 1e-18)
+        N = wa * np.einsum("mki,mkj->ij", Ja, Ja)
+        g = wa * np.einsum("mki,mk->i", Ja, e_a)
+        if g_m is not None and b_g is not None:
+            ug = w_p @ Q.T
+            e_g = g_m - ug - b_g
+            Jg = np.concatenate([skew(ug), zero, zero, -eye], axis=2)
+            wg = 1.0 / max(float(np.mean(e_g * e_g)), 1e-18)
+            N += wg * np.einsum("mki,mkj->ij", Jg, Jg)
+            g += wg * np.einsum("mki,mk->i", Jg, e_g)
+        ev, V = np.linalg.eigh(N)
+        good = ev > 1e-10 * max(float(ev.max()), 1e-300)
+        inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
+        pinv = (V * inv) @ V.T
+        step = -pinv @ g
+        Q = Rotation.from_rotvec(step[:3]).as_matrix() @ Q
+        r = r + step[3:6]
+        b_a = b_a + step[6:9]
+        if b_g is not None:
+            b_g = b_g + step[9:12]
+        null = (np.abs(V[:, ~good]) > 1e-6).any(axis=1)
+        cov_all = np.where(np.outer(null, null) | null[:, None] | null[None, :], np.inf, pinv)
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    return Q, r, b_a, b_g, cov_all[:3, :3], cov_all[3:6, 3:6]
 
 
 def omega_imu(f: FrameAt, C: Array) -> Array:

@@ -19,7 +19,9 @@ OFFSET_SPAN = 0.25
 MAX_OFFSET = 0.5
 #: shifts of the coarse search, and the samples it uses (at most)
 COARSE_SHIFTS = 201
-COARSE_SAMPLES = 2000
+COARSE_SAMPLES = 1000
+#: samples of the fine minimisation and of the standard error (at most)
+FINE_SAMPLES = 10_000
 #: an offset is significant beyond this many standard errors ...
 OFFSET_SIGMAS = 4.0
 #: ... when the cost at its minimum is below 1/PROMINENCE of the cost on both sides of it
@@ -136,6 +138,30 @@ def correlation_length(res: Array) -> float:
     return out
 
 
+def _grid_costs(t: Array, m: Array, grid: Array,
+                predict_at: Callable[[Array], tuple[Array, Array]]) -> Array:
+    """The cost of every shift of ``grid`` at once: one evaluation of the prediction."""
+    times = (t[None, :] - grid[:, None]).ravel()
+    order = np.argsort(times, kind="stable")
+    p_sorted, ok_sorted = predict_at(times[order])
+    p = np.empty_like(p_sorted)
+    p[order] = p_sorted
+    ok = np.empty_like(ok_sorted)
+    ok[order] = ok_sorted
+    p = p.reshape(grid.shape[0], t.shape[0], 3)
+    ok = ok.reshape(grid.shape[0], t.shape[0]) & np.isfinite(p).all(axis=2)
+    out = np.full(grid.shape[0], np.inf)
+    for j in range(grid.shape[0]):  # one shift per row: small, vectorised within
+        pj, mj = p[j][ok[j]], m[ok[j]]
+        if pj.shape[0] < 8:
+            continue
+        pm, mm = pj - pj.mean(axis=0), mj - mj.mean(axis=0)
+        den = float(np.sum(pm * pm))
+        k = float(np.sum(pm * mm)) / den if den > 0 else 0.0
+        out[j] = float(np.sum((mm - k * pm) ** 2)) / pj.shape[0]
+    return out
+
+
 def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[Array, Array]],
                     fits_at: Callable[[float], float], inner: Array, n_corr: float = 1.0,
                     ) -> Offset | None:
@@ -168,8 +194,8 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
     -----
     The cost ``S(τ) = Σ |m_i − k p(t_i − τ) − c|²`` (k, c fitted at each τ) is evaluated on a
     grid of shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span) over a subsample,
-    then minimised (bounded, sub-sample) around the best shift on every usable sample.  Near its
-    minimum ``S ≈ S₀ + ½ S'' (τ − τ̂)²`` with ``S'' = 2 k² Σ|ṗ_i|²`` (Gauss-Newton), so
+    then minimised (bounded, sub-sample) around the best shift on up to :data:`FINE_SAMPLES`.
+    Near its minimum ``S ≈ S₀ + ½ S'' (τ − τ̂)²`` with ``S'' = 2 k² Σ|ṗ_i|²`` (Gauss-Newton), so
     ``σ_τ² = n_corr σ_e² / (k² Σ|ṗ_i|²)``, σ_e² = S₀ / 3 the residual variance per component
     and n_corr the residual's correlation length (a systematic residual is not white).
     ``significant`` needs a well-defined minimum — inside the search range, the cost rising to
@@ -183,6 +209,8 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
     span = float(t[-1] - t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)
     ti, mi = t[inner], meas[inner]
+    fine = max(1, ti.shape[0] // FINE_SAMPLES)
+    ti, mi = ti[::fine], mi[::fine]
 
     def cost(tau: float, idx: Array | slice = slice(None)) -> float:
         p, ok = predict_at(ti[idx] - tau)
@@ -198,7 +226,7 @@ def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[A
     sub = slice(None, None, max(1, int(ti.shape[0] // COARSE_SAMPLES)))
     n_grid = int(min(COARSE_SHIFTS, 2 * lim / step + 1)) | 1
     grid = np.linspace(-lim, lim, n_grid)
-    costs = np.array([cost(float(g), sub) for g in grid])
+    costs = _grid_costs(ti[sub], mi[sub], grid, predict_at)
     j = int(np.argmin(costs))
     spacing = float(grid[1] - grid[0]) if n_grid > 1 else step
     res = minimize_scalar(cost, bounds=(grid[j] - spacing, grid[j] + spacing), method="bounded",

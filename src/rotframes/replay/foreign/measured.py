@@ -319,6 +319,15 @@ class Context:
     pose_step: float
     pose_jitter: float
     outlier_t: Array
+    #: the frame motion at a stream's stamps, shared by the streams with the same stamps
+    frames: dict[int, FrameAt] = field(default_factory=dict)
+
+    def frame_at(self, t_ns: Array, t: Array, at_knots: bool) -> FrameAt:
+        """The pose's frame motion at the (sorted) times ``t`` of the stamps ``t_ns``."""
+        key = id(t_ns)
+        if key not in self.frames:
+            self.frames[key] = self.mp.at_knots() if at_knots else self.mp.frame_at(t)
+        return self.frames[key]
 
 
 def _context(mp: Mapped) -> Context:
@@ -416,7 +425,7 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         return _not_measured(res, f"{short_source(source)}: every sample is "
                              f"{_vec(meas[fin][0])} {unit}: the field is not filled")
     at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
-    f = mp.at_knots() if at_knots else mp.frame_at(t)
+    f = ctx.frame_at(t_ns, t, at_knots)
     ok = f.ok & fin
     near = _near(t, ctx.outlier_t, OUTLIER_BANDWIDTHS * ctx.bandwidth + 2 * ctx.pose_step)
     n_near = int((ok & near).sum())

@@ -74,9 +74,9 @@ def _true_C(kind: str, plant: Plant) -> np.ndarray:
 
 def run_one(kind: str, plant: Plant, seed: int, duration: float) -> dict[str, object]:
     """Write, read and check one log; its outcome and estimate errors."""
+    from rotframes.formats.read import read_foreign
     from rotframes.replay.foreign.mapping import map_log
     from rotframes.replay.foreign.measured import MeasuredResult, check_measured
-    from rotframes.replay.foreign.read import read_foreign
 
     with tempfile.TemporaryDirectory(prefix="rotframes-calib-") as d:
         path = _write(kind, plant, Path(d), seed, duration)

@@ -34,7 +34,7 @@ def build(n_odom: int, n_imu: int, seed: int = 0):  # noqa: ANN201 - a ForeignLo
     """The robot's ForeignLog: /odom (pose + twist) and /imu (no /tf_static)."""
     from scipy.spatial.transform import Rotation
 
-    from rotframes.replay.foreign.streams import ForeignLog, ImuStream, PoseStream, TwistStream
+    from rotframes.formats.streams import ForeignLog, ImuStream, PoseStream, TwistStream
 
     rng = np.random.default_rng(seed)
     to = T0_NS + np.arange(n_odom, dtype=np.int64) * 10_000_000

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from rotframes.formats.read import read_foreign
 from rotframes.replay.foreign.mapping import map_log
 from rotframes.replay.foreign.measured import MeasuredResult, check_measured
-from rotframes.replay.foreign.read import read_foreign
 
 from .realistic import Plant, euroc_log, robot_log, true_mount
 

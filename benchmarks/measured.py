@@ -10,7 +10,8 @@ estimated), built in memory as the streams a reader returns (the read itself is
 benchmarks/import.py's). Each run, in a fresh child process, times ``map_log`` (the smoothing
 splines, λ by GCV) and ``check_measured`` (the twist's two lines and the IMU's two, with the
 error model, the offsets, scales, biases and the mount by Wahba + Gauss-Newton): samples/s
-(N + M over the wall time, best of K, median beside it) and the split. In the same run, as a
+(N + M over the wall time, best of K, median beside it; and per CPU-second of the child,
+less sensitive to a loaded machine) and the split. In the same run, as a
 baseline, the same children with a zero-length IMU (the Odometry alone).
 
 Target: >= 200,000 samples/s.
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -86,14 +88,14 @@ def _child(n_odom: int, n_imu: int) -> None:
     from rotframes.replay.foreign.measured import MeasuredResult, check_measured
 
     log = build(n_odom, n_imu)
-    w0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     mp = map_log(log)
     w1 = time.perf_counter()
     lines = check_measured(mp)
-    w2 = time.perf_counter()
+    w2, c2 = time.perf_counter(), time.process_time()
     meas = [r for r in lines if isinstance(r, MeasuredResult)]
     print(json.dumps({"samples": n_odom + n_imu, "seconds": w2 - w0, "map_s": w1 - w0,
-                      "measured_s": w2 - w1,
+                      "measured_s": w2 - w1, "cpu": c2 - c0,
                       "lines": [f"{r.source}: {r.status} {r.cause}" for r in meas]}))
 
 
@@ -108,6 +110,7 @@ def time_check(n_odom: int, n_imu: int, repeat: int) -> dict[str, object]:
     n = best["samples"]
     return {"samples": n, "best_s": best["seconds"], "median_s": med,
             "best_samples_s": n / best["seconds"], "median_samples_s": n / med,
+            "cpu_samples_s": n / min(r["cpu"] for r in runs),
             "map_s": best["map_s"], "measured_s": best["measured_s"], "lines": best["lines"]}
 
 
@@ -126,10 +129,13 @@ def main(argv: list[str] | None = None) -> int:
     for name, r in (("odometry alone (baseline)", base), ("odometry + IMU, mount estimated", full)):
         print(f"{name}: {r['samples']:,} samples in {r['best_s']:.2f} s (median {r['median_s']:.2f}"
               f" s): {r['best_samples_s']:,.0f} samples/s best, {r['median_samples_s']:,.0f} "
-              f"median; map {r['map_s']:.2f} s, measured {r['measured_s']:.2f} s")
+              f"median, {r['cpu_samples_s']:,.0f} per CPU-second; map {r['map_s']:.2f} s, "
+              f"measured {r['measured_s']:.2f} s")
     print("lines:", "; ".join(full["lines"]))  # type: ignore[arg-type]
     ok = full["best_samples_s"] >= 200_000  # type: ignore[operator]
-    print(f"target >= 200,000 samples/s: {'met' if ok else 'NOT met'}")
+    load = os.getloadavg()[0]
+    print(f"target >= 200,000 samples/s: {'met' if ok else 'NOT met'} (wall; load average "
+          f"{load:.1f} on {os.cpu_count()} cores)")
     return 0
 
 

@@ -297,7 +297,9 @@ CAUSE_VS_RUNNER_UP = 2.0
 #: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
 BIAS_LIMIT = {"gyro": 0.1, "accel": 1.0}
 #: samples on which the other readings and the derived noise are evaluated (at most)
-SUBSAMPLE = 100_000
+SUBSAMPLE = 50_000
+#: samples the IMU's mount is fitted on (at most)
+MOUNT_SAMPLES = 30_000
 #: the derived noise's per-sample RMS is taken over this many smoothing bandwidths
 NOISE_WINDOW_BANDWIDTHS = 10.0
 #: measured samples within this many bandwidths (and 2 pose steps) of a pose outlier: not judged
@@ -744,7 +746,7 @@ def _mount_estimate(ctx: Context, m: Mount) -> MountEstimate | None:
     imu = m.imu
     t = mp.seconds(imu.t_ns)
     order = np.argsort(t, kind="stable")
-    stride = max(1, t.shape[0] // SUBSAMPLE)
+    stride = max(1, t.shape[0] // MOUNT_SAMPLES)
     sel = order[::stride]
     f = mp.frame_at(t[sel])
     gy = None if imu.angular_velocity is None else np.asarray(imu.angular_velocity)[sel]

@@ -235,8 +235,9 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             y = a_m @ Q - aO  # rows: C f  (Q = Cᵀ)
             m = y.shape[0]
             M = np.concatenate([A, np.broadcast_to(np.eye(3), (m, 3, 3))], axis=2)  # (m,3,6)
-            MtM = np.einsum("mki,mkj->ij", M, M)
-            Mty = np.einsum("mki,mk->i", M, y)
+            M2 = M.reshape(-1, 6)
+            MtM = M2.T @ M2
+            Mty = M2.T @ y.reshape(-1)
             # minimum-norm step from the prior: the directions the motion does not excite
             # (r'_z of a planar robot) keep the given lever arm, with infinite variance
             x0 = np.concatenate([prior, np.zeros(3)])
@@ -245,7 +246,7 @@ def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity:
             inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
             pinv = (V * inv) @ V.T
             sol = x0 + pinv @ (Mty - MtM @ x0)
-            res = y - np.einsum("mki,i->mk", M, sol)
+            res = y - (M2 @ sol).reshape(y.shape)
             s2 = float(np.mean(res * res)) * n_corr
             var = np.diag(pinv)[:3] * s2
             null = (np.abs(V[:3, ~good]) > 1e-6).any(axis=1)
@@ -293,19 +294,21 @@ def _refine(Q: Array, r: Array, b_a: Array, b_g: Array | None, a_m: Array, aO: A
     zero = np.zeros((m, 3, 3))
     cov_all = np.full((12, 12), np.inf)
     for _ in range(iters):
-        u = (aO + np.einsum("mij,j->mi", A, r)) @ Q.T
+        u = (aO + A @ r) @ Q.T
         e_a = a_m - u - b_a
-        Ja = np.concatenate([skew(u), -np.einsum("ij,mjk->mik", Q, A), -eye, zero], axis=2)
+        Ja = np.concatenate([skew(u), -(Q @ A), -eye, zero], axis=2)
         wa = 1.0 / max(float(np.mean(e_a * e_a)), 1e-18)
-        N = wa * np.einsum("mki,mkj->ij", Ja, Ja)
-        g = wa * np.einsum("mki,mk->i", Ja, e_a)
+        J2 = Ja.reshape(-1, 12)  # BLAS, not einsum
+        N = wa * (J2.T @ J2)
+        g = wa * (J2.T @ e_a.reshape(-1))
         if g_m is not None and b_g is not None:
             ug = w_p @ Q.T
             e_g = g_m - ug - b_g
             Jg = np.concatenate([skew(ug), zero, zero, -eye], axis=2)
             wg = 1.0 / max(float(np.mean(e_g * e_g)), 1e-18)
-            N += wg * np.einsum("mki,mkj->ij", Jg, Jg)
-            g += wg * np.einsum("mki,mk->i", Jg, e_g)
+            G2 = Jg.reshape(-1, 12)
+            N += wg * (G2.T @ G2)
+            g += wg * (G2.T @ e_g.reshape(-1))
         ev, V = np.linalg.eigh(N)
         good = ev > 1e-10 * max(float(ev.max()), 1e-300)
         inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)

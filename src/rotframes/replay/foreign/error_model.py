@@ -31,10 +31,19 @@ from rotframes.kinematics import Array
 K_NOISE = 3.0
 #: σ = MAD / this for normal noise
 MAD_NORMAL = 0.6744897501960817
+#: second differences a noise or jitter estimate uses (at most, evenly spread)
+NOISE_SAMPLES = 200_000
 #: a sample whose residual exceeds this multiple of its tolerance is an outlier ...
 OUTLIER_RATIO = 5.0
 #: ... when at most this fraction of the samples are (else they are the verdict)
 OUTLIER_FRACTION = 0.005
+
+
+def _second_differences(x: Array) -> Array:
+    """x_{i+1} − 2x_i + x_{i−1} at up to :data:`NOISE_SAMPLES` centres i, evenly spread."""
+    stride = max(1, (x.shape[0] - 2) // NOISE_SAMPLES)
+    i = np.arange(1, x.shape[0] - 1, stride)
+    return x[i + 1] - 2.0 * x[i] + x[i - 1]
 
 
 def robust_noise(x: Array) -> float:
@@ -56,7 +65,7 @@ def robust_noise(x: Array) -> float:
     """
     if x.shape[0] < 5:
         return 0.0
-    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    d2 = _second_differences(x)
     s = np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0) / MAD_NORMAL / np.sqrt(6.0)
     return float(np.sqrt(np.sum(s * s)))
 
@@ -75,7 +84,7 @@ def stamp_jitter(t: Array) -> float:
     """
     if t.shape[0] < 5:
         return 0.0
-    d2 = t[2:] - 2.0 * t[1:-1] + t[:-2]
+    d2 = _second_differences(t)
     return float(np.median(np.abs(d2 - np.median(d2))) / MAD_NORMAL / np.sqrt(6.0))
 
 

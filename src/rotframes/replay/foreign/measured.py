@@ -446,11 +446,7 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     stride = max(1, idx.shape[0] // SUBSAMPLE)
     sub = idx[::stride]
     ts = t[sub]
-    if at_knots:
-        f_s, fb_s = mp.at_knots(False, 1), mp.at_knots(True, 1)
-        f_s, fb_s = _take(f_s, sub), _take(fb_s, sub)
-    else:
-        f_s, fb_s = mp.frame_at(ts), mp.frame_at(ts, boot=True)
+    f_s, fb_s = _take(f, sub), mp.frame_at(ts, boot=True)
     p0_s = claimed.predict(f_s)
     step_s = em.median_step(ts)
     win = int(max(9, NOISE_WINDOW_BANDWIDTHS * ctx.bandwidth / max(step_s, 1e-12))) | 1

@@ -297,7 +297,9 @@ CAUSE_VS_RUNNER_UP = 2.0
 #: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
 BIAS_LIMIT = {"gyro": 0.1, "accel": 1.0}
 #: samples on which the other readings and the derived noise are evaluated (at most)
-SUBSAMPLE = 100_000
+SUBSAMPLE = 50_000
+#: samples the IMU's mount is fitted on (at most)
+MOUNT_SAMPLES = 30_000
 #: the derived noise's per-sample RMS is taken over this many smoothing bandwidths
 NOISE_WINDOW_BANDWIDTHS = 10.0
 #: measured samples within this many bandwidths (and 2 pose steps) of a pose outlier: not judged
@@ -319,6 +321,15 @@ class Context:
     pose_step: float
     pose_jitter: float
     outlier_t: Array
+    #: the frame motion at a stream's stamps, shared by the streams with the same stamps
+    frames: dict[int, FrameAt] = field(default_factory=dict)
+
+    def frame_at(self, t_ns: Array, t: Array, at_knots: bool) -> FrameAt:
+        """The pose's frame motion at the (sorted) times ``t`` of the stamps ``t_ns``."""
+        key = id(t_ns)
+        if key not in self.frames:
+            self.frames[key] = self.mp.at_knots() if at_knots else self.mp.frame_at(t)
+        return self.frames[key]
 
 
 def _context(mp: Mapped) -> Context:
@@ -416,7 +427,7 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         return _not_measured(res, f"{short_source(source)}: every sample is "
                              f"{_vec(meas[fin][0])} {unit}: the field is not filled")
     at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
-    f = mp.at_knots() if at_knots else mp.frame_at(t)
+    f = ctx.frame_at(t_ns, t, at_knots)
     ok = f.ok & fin
     near = _near(t, ctx.outlier_t, OUTLIER_BANDWIDTHS * ctx.bandwidth + 2 * ctx.pose_step)
     n_near = int((ok & near).sum())
@@ -435,11 +446,7 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     stride = max(1, idx.shape[0] // SUBSAMPLE)
     sub = idx[::stride]
     ts = t[sub]
-    if at_knots:
-        f_s, fb_s = mp.at_knots(False, 1), mp.at_knots(True, 1)
-        f_s, fb_s = _take(f_s, sub), _take(fb_s, sub)
-    else:
-        f_s, fb_s = mp.frame_at(ts), mp.frame_at(ts, boot=True)
+    f_s, fb_s = _take(f, sub), mp.frame_at(ts, boot=True)
     p0_s = claimed.predict(f_s)
     step_s = em.median_step(ts)
     win = int(max(9, NOISE_WINDOW_BANDWIDTHS * ctx.bandwidth / max(step_s, 1e-12))) | 1
@@ -735,7 +742,7 @@ def _mount_estimate(ctx: Context, m: Mount) -> MountEstimate | None:
     imu = m.imu
     t = mp.seconds(imu.t_ns)
     order = np.argsort(t, kind="stable")
-    stride = max(1, t.shape[0] // SUBSAMPLE)
+    stride = max(1, t.shape[0] // MOUNT_SAMPLES)
     sel = order[::stride]
     f = mp.frame_at(t[sel])
     gy = None if imu.angular_velocity is None else np.asarray(imu.angular_velocity)[sel]

@@ -670,6 +670,10 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
     if sel:
         from rotframes.replay.foreign.frontend import selection as parse_selection
 
+        unknown = sorted(set(sel) - {"pose", "imu", "gravity", "lever_arm", "imu_frame",
+                                     "imu_rotation"})
+        if unknown:
+            raise ParameterError(f"unknown selection option(s): {', '.join(unknown)}")
         parse_selection(**sel)  # a bad value: one line now, not one per task
     start = time.perf_counter()
 

@@ -226,3 +226,14 @@ def test_lines_are_short_and_verbose_adds_the_textbook_reading(
     extra = [ln for ln in verbose if ln not in lines]
     assert all(ln.startswith("        ") for ln in extra)
     assert any("∂S b in S' components" in ln for ln in extra)
+
+
+def test_fleet_refuses_a_bad_selection_before_any_task(tmp_path: Path) -> None:
+    from rotframes.distributed import check_files
+    from rotframes.errors import ParameterError
+
+    f = str(write_log(tmp_path / "a.mcap", "diff-drive"))
+    with pytest.raises(ParameterError, match="--imu-rotation"):
+        check_files([f], workers=0, selection={"imu_rotation": "1,2"})
+    with pytest.raises(ParameterError, match="unknown selection option"):
+        check_files([f], workers=0, selection={"topic": "/odom"})

@@ -44,7 +44,7 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
     """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC) maps to and is checked with.
 
-    ``commands.selection_of`` turns them into a Selection; ``check --workers`` forwards them
+    ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
     to every task.
     """
     g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")

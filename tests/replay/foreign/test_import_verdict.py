@@ -148,3 +148,19 @@ def test_damaged_carried_streams_are_one_line() -> None:
     with pytest.raises(FileFormatError):
         carried_log(meta, "x.rrd")
     assert carried_log(run.meta | {KEY: None}, "x") is None
+
+
+def test_import_keeps_the_selection(tmp_path: Path) -> None:
+    """No /tf_static: the mount given to import (--lever-arm, --imu-rotation in degrees)
+    travels with the file; check of the import judges as check of the original with them."""
+    m = MOTIONS["flying-camera"]()
+    f = write_log(tmp_path / "nostatic.mcap", "flying-camera", static=False)
+    arm = ",".join(repr(float(x)) for x in m.lever_arm)
+    rpy = ",".join(repr(float(x)) for x in m.imu_axes.as_euler("xyz", degrees=True))
+    out = tmp_path / "imp.mcap"
+    assert main(["import", str(f), "-o", str(out), "--lever-arm", arm, "--imu-rotation", rpy]) == 0
+    orig = rotframes.check(f, lever_arm=arm, imu_rotation=rpy)
+    back = rotframes.check(out)
+    assert orig.verdict == back.verdict == "pass", back.table()
+    assert _measured(back) == _measured(orig)
+    assert rotframes.check(f).verdict == "fail"  # without them the turned mount fails

@@ -164,3 +164,34 @@ def test_import_keeps_the_selection(tmp_path: Path) -> None:
     assert orig.verdict == back.verdict == "pass", back.table()
     assert _measured(back) == _measured(orig)
     assert rotframes.check(f).verdict == "fail"  # without them the turned mount fails
+
+
+def test_euroc_import_keeps_the_verdict(tmp_path: Path) -> None:
+    """A EuRoC mav0 folder (plain text): Vicon-like pose, v_RS_R, the IMU in the body frame;
+    once clean, once with v_RS_R written in body axes (the wrong basis)."""
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from .writers import write_euroc_groundtruth, write_euroc_imu
+
+    m = dataclasses.replace(MOTIONS["flying-camera"](), lever_arm=np.zeros(3),
+                            imu_axes=Rotation.identity())
+    log = foreign_log(m, Sampling(pose_rate=200.0, duration=10.0))
+    pose, tw, imu = log.poses[0], log.twists[0], log.imus[0]
+    v_S = Rotation.from_quat(pose.quat_xyzw).apply(tw.linear)
+    z = np.zeros_like(v_S)
+    for name, v in (("clean", v_S), ("body", tw.linear)):
+        mav0 = tmp_path / name / "mav0"
+        (mav0 / "state_groundtruth_estimate0").mkdir(parents=True)
+        (mav0 / "imu0").mkdir()
+        write_euroc_groundtruth(mav0 / "state_groundtruth_estimate0" / "data.csv", pose.t_ns,
+                                pose.position, pose.quat_xyzw, v, z, z)
+        write_euroc_imu(mav0 / "imu0" / "data.csv", imu.t_ns, imu.angular_velocity,
+                        imu.linear_acceleration)
+        orig = rotframes.check(tmp_path / name)
+        out = tmp_path / f"{name}.rrd"
+        assert main(["import", str(tmp_path / name), "-o", str(out)]) == 0
+        back = rotframes.check(out)
+        assert back.verdict == orig.verdict == ("pass" if name == "clean" else "fail")
+        assert _measured(back) == _measured(orig)

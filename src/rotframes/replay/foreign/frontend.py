@@ -8,7 +8,6 @@ native path.
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 from pathlib import Path
@@ -18,21 +17,11 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 
-if TYPE_CHECKING:  # the CLI imports this module to build its parser: keep it light
+if TYPE_CHECKING:  # the API imports this module: keep it light
     from rotframes.replay.checks import Report
     from rotframes.run import Run
 
     from .mapping import Mapped, Selection
-
-#: why the native checks are not run on a mapped log: its vectors are the file's b and R and
-#: what rotframes.kinematics.forward derives from them and their smoothed derivatives, so
-#: the identities hold by construction, and the derivative checks would compare the file's
-#: noisy samples with smoothing-spline fits, which only a noise tolerance can judge
-BY_CONSTRUCTION = ("every vector is the file's b and R, or derived from them by smoothing "
-                   "splines and rotframes.kinematics.forward: the identities (6.1)-(7.12) hold "
-                   "by construction; the derivatives are judged against the measured streams "
-                   "by the measured checks")
-
 
 def is_foreign(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` holds a foreign log (or is no rotframes log at all).
@@ -72,13 +61,14 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None, rate: Any = None) -> Selection:
+              imu_frame: str | None = None, imu_rotation: Any = None,
+              rate: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
     ----------
     pose : str, optional
-        A topic, a stream's source, or ``PARENT:CHILD``.
+        A topic (with or without its leading slash), a stream's source, or ``PARENT:CHILD``.
     imu : str, optional
         The IMU topic.
     gravity : str or (3,) float, optional
@@ -87,6 +77,9 @@ def selection(pose: str | None = None, imu: str | None = None,
         The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
     imu_frame : str, optional
         The IMU's frame id.
+    imu_rotation : str or (4,) float, optional
+        The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
+        :func:`.mount.parse_imu_rotation`, or four numbers.
     rate : float or str, optional
         Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
 
@@ -97,7 +90,7 @@ def selection(pose: str | None = None, imu: str | None = None,
     Raises
     ------
     ParameterError
-        A vector that is not three finite numbers.
+        A vector that is not three finite numbers, a rotation that is neither.
     """
     from .mapping import Selection
 
@@ -116,37 +109,13 @@ def selection(pose: str | None = None, imu: str | None = None,
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
         kw["lever_arm"] = tuple(float(x) for x in arm)
+    if imu_rotation is not None:
+        from .mount import parse_imu_rotation
+
+        kw["imu_rotation"] = parse_imu_rotation(
+            imu_rotation if isinstance(imu_rotation, str)
+            else ",".join(repr(float(x)) for x in imu_rotation))
     return Selection(**kw)
-
-
-def add_options(p: argparse.ArgumentParser) -> None:
-    """Add the options that select what a foreign log maps to (``--pose``, ``--imu``, ...).
-
-    Parameters
-    ----------
-    p : argparse.ArgumentParser
-        A subcommand's parser.
-    """
-    g = p.add_argument_group("foreign logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 "
-                             "ULog, KITTI)")
-    g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
-                   help="the pose to map (S = its parent frame, S' = its child)")
-    g.add_argument("--imu", metavar="TOPIC", default=None, help="the IMU topic to check")
-    g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
-                   help="gravity in S (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in NED)")
-    g.add_argument("--rate", metavar="HZ", default=None,
-                   help="sample rate of KITTI poses without a times.txt beside them")
-    g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
-                   help="the IMU's position in S' (default: from /tf_static)")
-    g.add_argument("--imu-frame", metavar="FRAME", default=None,
-                   help="the IMU's frame id (default: its header frame)")
-
-
-def selection_of(args: argparse.Namespace) -> Selection:
-    """The :class:`Selection` of parsed command-line options (:func:`add_options`)."""
-    return selection(getattr(args, "pose", None), getattr(args, "imu", None),
-                     getattr(args, "gravity", None), getattr(args, "lever_arm", None),
-                     getattr(args, "imu_frame", None), getattr(args, "rate", None))
 
 
 def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
@@ -191,6 +160,7 @@ def with_measured(mp: Mapped) -> Run:
     """
     from rotframes.run import Run
 
+    from . import carry
     from .measured import accel_readings, angular_readings, gyro_readings, linear_readings
 
     run = mp.run
@@ -229,6 +199,7 @@ def with_measured(mp: Mapped) -> Run:
                 accel_readings(m, mp.gravity)[0].predict)
     meta = run.meta
     meta["provenance"] = prov
+    meta[carry.KEY] = carry.carry(mp.log, mp.pose, mp.chosen)  # for check of an import
     return Run(run.t, run.R, run.vectors, meta, scalars=scalars)
 
 
@@ -250,10 +221,8 @@ def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
 
 
 def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
-                  jobs: int | None = None) -> Report:
-    """The ``measured`` lines of a foreign file.
-
-    The native checks hold by construction there (:data:`BY_CONSTRUCTION`).
+                  jobs: int | None = None, keep_residuals: bool = False) -> Report:
+    """Every check of a foreign file: its mapping, then the check engine's classes.
 
     Parameters
     ----------
@@ -262,25 +231,75 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
     sel : Selection, optional
         What to map.
     jobs : int, optional
-        Accepted for the native signature, unused.
+        Windows checked at a time.
+    keep_residuals : bool, optional
+        Keep each check's residual series.
 
     Returns
     -------
     Report
     """
-    from rotframes.replay.checks import CheckResult, Report
+    from rotframes.replay.checks.measured import check_mapped
 
-    from .measured import check_measured
+    return check_mapped(map_file(path, sel), str(path), jobs=jobs,
+                        keep_residuals=keep_residuals)
 
-    mp = map_file(path, sel)
-    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
-                                              detail=BY_CONSTRUCTION)]
-    results.extend(check_measured(mp))
-    if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
-        from .px4 import px4_lines
 
-        results = px4_lines(mp, results)
-    return Report(str(path), mp.n, results)
+def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[str],
+                  keep_residuals: bool = False, **sel: Any) -> Report:
+    """Add the measured lines of an imported file to its report (the streams it carries).
+
+    A file written by ``rotframes import`` carries its robot log's pose and measured streams
+    (:mod:`.carry`); they are mapped again with the selection used at import (``sel``
+    overrides it) and judged by the measured check class, so the measured verdicts are the
+    original log's.  Its verdict, as the original's, counts the measured lines only.
+
+    Parameters
+    ----------
+    report : Report
+        The file's report of the windowed check classes; extended in place.
+    meta : dict
+        The file's metadata.
+    path : str or os.PathLike
+        The file, for messages.
+    keep_residuals : bool, optional
+        Keep each measured line's residual series.
+    **sel
+        The options of :func:`selection`.
+
+    Returns
+    -------
+    Report
+        ``report``, with the measured lines and ``judged_by = ("measured",)`` when the file
+        carries streams, else unchanged.
+
+    Raises
+    ------
+    FileFormatError
+        Carried streams that do not decode.
+    """
+    from rotframes.replay.checks import measured as measured_checks
+
+    from .carry import carried_log
+    from .mapping import map_log
+
+    found = carried_log(meta, str(path))
+    if found is None:
+        return report
+    log, chosen = found
+    given = {k: v for k, v in (meta.get("selection") or {}).items()
+             if v is not None and k != "pose"}
+    if meta.get("gravity") is not None:
+        given["gravity"] = meta["gravity"]
+    given.update({k: v for k, v in sel.items() if v is not None and k != "pose"})
+    mp = map_log(log, selection(**given))
+    mp.chosen = chosen
+    lines = measured_checks.check(mp)
+    report.results.extend(lines)
+    report.judged_by = (measured_checks.CLS,)
+    if keep_residuals:
+        report.residuals.update(measured_checks.evidence(lines))
+    return report
 
 
 def provenance_lines(run: Run) -> list[str]:

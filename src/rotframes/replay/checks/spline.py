@@ -1,0 +1,234 @@
+"""Derivative checks of a log whose derivatives are smoothing-spline fits (class 4, spline form).
+
+A robot log mapped onto the catalogue (and the file ``rotframes import`` writes of it)
+holds the file's own b and R, noisy, beside derivatives taken from cubic smoothing splines of
+them (its metadata declares so: ``spline_derived``).  Finite differences of noisy samples do
+not judge such a log (their truncation estimate is the noise); these checks hold each pair
+(X, ∂X) to the increment it implies instead, with the log's declared noise as tolerance:
+
+    | X(t_b) − X(t_a) − Σ_{a≤s<b} h_s (Ẋ_s + Ẋ_{s+1}) / 2 |
+        ≤ K_NOISE · √2 σ_X + Σ SAFETY · h_s med|Δ²Ẋ| / 12 + rounding,
+
+over spans b − a of 1, 4 and 16 steps (:data:`SPANS`), by the trapezoid rule (exact for a
+cubic spline's ḃ_S → b̈_S, its error −h³ Ẍ'/12 otherwise);
+``Ṙ Rᵀ = −[ω']×`` as the rotation between consecutive attitudes against h (ω'_i + ω'_{i+1})/2.
+The derivation and σ_X of every vector: docs/checks.md, "Spline-derived logs".
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rotframes.kinematics import Array
+from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge, skipped
+from rotframes.replay.planes import Planes, norm3
+from rotframes.schemas import CATALOGUE
+
+#: the metadata key that declares the spline-derived vectors
+KEY = "spline_derived"
+#: the residual of an increment may reach this many (bounding) standard deviations of its
+#: noise (a norm of three components: P(χ₃ > 6.5) ≈ 5e-9 a sample)
+K_NOISE = 6.5
+#: multiple of the trapezoid rule's error estimate an increment may reach
+SAFETY = 4.0
+#: the spans (steps) of the increments judged: a systematic error grows with the span, the
+#: noise of its two ends does not (the longest fits in a window's overlap)
+SPANS = (1, 4, 16)
+#: half-width of the neighbourhood whose median |Δ²ẋ| estimates the trapezoid rule's error
+CURV_HALF = 4
+#: why an increment is not judged
+ACROSS_GAP = "the step crosses a gap between two smoothing segments (never differentiated across)"
+
+
+def declared(meta: dict[str, Any]) -> bool:
+    """Whether the log declares its derivatives as smoothing-spline fits (``spline_derived``)."""
+    return isinstance(meta.get(KEY), dict) and isinstance(meta.get("segments"), list)
+
+
+def _segment_noise(p: Planes) -> tuple[Array, Array, Array]:
+    """Per sample: σ_b (m) and θ (rad), the noise of the file's b and R, and whether the step
+    to the next sample lies inside one smoothing segment."""
+    segs = p.meta["segments"]
+    t0 = np.array([float(s["t0"]) for s in segs])
+    t1 = np.array([float(s["t1"]) for s in segs])
+    sb = np.array([float(np.linalg.norm(s.get("noise_b", [0.0]))) for s in segs])
+    # a quaternion component's noise σ_q turns R by about 2σ_q about each axis
+    th = np.array([2.0 * float(np.linalg.norm(s.get("noise_q", [0.0]))) for s in segs])
+    k = np.clip(np.searchsorted(t0, p.t, "right") - 1, 0, len(segs) - 1)
+    nxt = np.r_[p.t[1:], np.inf]
+    inside = (p.t >= t0[k]) & (nxt <= t1[k])
+    return sb[k], th[k], inside
+
+
+def _noise(name: str, frame: str, p: Planes, sb: Array, th: Array, rp: Array) -> Array:
+    """A bound on the noise of one vector's components, (n,): what it takes from b and R.
+
+    In S components ḃ_S, b̈_S, ω and ω̇ are spline values (no noise); b carries σ_b, and every
+    vector that holds the IMU point's r'_S = Rᵀ r' carries θ |r'| times its rates; in S'
+    components (``R (x)`` with the file's R) each vector also carries θ |x|.
+    """
+    q = CATALOGUE[name]
+    if name in ("b_S", "b_SS", "omega", "omega_dot"):
+        base = np.zeros(p.n)
+    else:
+        w = p.mag("omega") if "omega" in p else np.zeros(p.n)
+        wd = p.mag("omega_dot") if "omega_dot" in p else np.zeros(p.n)
+        pos = sb + th * rp
+        base = {"position": pos, "velocity": 2.0 * w * pos,
+                "acceleration": 2.0 * (wd + 3.0 * w * w) * pos}.get(q.kind, pos)
+    if frame == "Sp":
+        base = base + th * p.mag(name)
+    return base
+
+
+def _spans(n: int, core: slice, k: int) -> tuple[Array, Array]:
+    """The span (a, b = a + k) of each core sample: forward, or backward at the window's end."""
+    j = np.arange(core.start, core.stop)
+    kk = min(k, n - 1)
+    a = np.where(j + kk <= n - 1, j, np.maximum(j - kk, 0))
+    return a, np.minimum(a + kk, n - 1)
+
+
+def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: slice
+                ) -> tuple[Array, Array, Array]:
+    """Each core sample's worst increment over :data:`SPANS` steps, against its tolerance.
+
+    For a span (a, b): ``|x_b − x_a − Σ h (y_s + y_{s+1})/2|`` against ``K_NOISE √2 σ`` (the
+    noise of the two ends; a systematic error grows with the span, the noise does not) plus
+    the trapezoid rule's error estimate ``SAFETY h med|Δ²y|/12`` and the rounding of each
+    step; a span across a gap is not judged.
+
+    Returns
+    -------
+    residual, tol : (n_core,) float64
+        Of the span with the largest ratio.
+    judged : (n_core,) bool
+        The one-step span lies inside one segment.
+    """
+    n = t.shape[0]
+    h = np.diff(t)
+    d2 = np.zeros(n)
+    if n >= 3:
+        d2[1:-1] = norm3(y[:, 2:] - 2.0 * y[:, 1:-1] + y[:, :-2])
+        d2[0], d2[-1] = d2[1], d2[-2]
+    curv = local_curvature(d2)
+    xm, ym = norm3(x), norm3(y)
+    zero3 = np.zeros((3, 1))
+    C = np.concatenate([zero3, np.cumsum(0.5 * h * (y[:, :-1] + y[:, 1:]), axis=1)], axis=1)
+    E = np.r_[0.0, np.cumsum(SAFETY * h * curv / 12.0 + K_ROUND * EPS * (
+        xm[:-1] + xm[1:] + h * (ym[:-1] + ym[1:])))]
+    out_steps = np.r_[0, np.cumsum(~inside[:-1])]
+    best_r = best_t = None
+    judged = None
+    best_ratio = None
+    for k in SPANS:
+        a, b = _spans(n, core, k)
+        res = norm3(x[:, b] - x[:, a] - (C[:, b] - C[:, a]))
+        tol = (K_NOISE * np.sqrt(2.0) * np.maximum(sig[a], sig[b]) + (E[b] - E[a])
+               + K_ROUND * EPS * (norm3(C[:, b]) + norm3(C[:, a])))
+        ok = out_steps[b] == out_steps[a]
+        if judged is None:
+            judged = ok
+        ratio = np.where(ok, safe(res, tol), -1.0)
+        if best_ratio is None:
+            best_ratio, best_r, best_t = ratio, res, tol
+        else:
+            take = ratio > best_ratio
+            best_ratio = np.where(take, ratio, best_ratio)
+            best_r, best_t = np.where(take, res, best_r), np.where(take, tol, best_t)
+    assert best_r is not None and best_t is not None and judged is not None
+    return best_r, best_t, judged
+
+
+def local_curvature(d2: Array) -> Array:
+    """The size of Δ²ẋ around each step (s, s+1), (n−1,): the median over ±:data:`CURV_HALF`
+    samples, so a glitch in the logged derivative does not widen its own tolerance."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    padded = np.pad(d2, CURV_HALF, mode="edge")
+    med = np.median(sliding_window_view(padded, 2 * CURV_HALF + 1), axis=1)
+    return np.maximum(med[:-1], med[1:])
+
+
+def safe(res: Array, tol: Array) -> Array:
+    """res / tol, a zero tolerance raised to the smallest normal float."""
+    return res / np.maximum(tol, np.finfo(np.float64).tiny)
+
+
+def check(p: Planes, t: Array, keep: bool) -> list[Item]:
+    """Every derivative pair of a spline-derived log, and ``Ṙ Rᵀ = −[ω']×``, by increments.
+
+    Parameters
+    ----------
+    p : Planes
+        One window of a log whose metadata declares :data:`KEY`.
+    t : (n_core,) float64
+        Times of the window's core, s.
+    keep : bool
+        Keep each check's per-sample series.
+
+    Returns
+    -------
+    list of Item
+        One verdict of the window per check, under the keys of the finite-difference checks.
+    """
+    core = p.core
+    if p.n < 2:
+        return [skipped("d/dt of logged histories", "derivatives", "fewer than 2 samples")]
+    sb, th, inside = _segment_noise(p)
+    i = np.arange(core.start, core.stop)
+    j = np.where(i + 1 < p.n, i, i - 1)
+    rp = p.mag("rp") if "rp" in p else np.zeros(p.n)
+    out: list[Item] = []
+    for q in CATALOGUE.values():
+        if q.name not in p:
+            continue
+        for frame, target in (("S", q.d_S), ("Sp", q.d_Sp)):
+            if target is None:
+                continue
+            fr = "S" if frame == "S" else "S'"
+            key = f"d/dt_{fr} {q.label} = {CATALOGUE[target].label}"
+            if target not in p:
+                out.append(skipped(key, "derivatives", f"{target} not logged", target))
+                continue
+            x = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
+            y = p.S[target] if frame == "S" else p.rows_Sp(target)
+            sig = _noise(q.name, frame, p, sb, th, rp)
+            res, tol, judged = _increments(p.t, x, y, sig, inside, core)
+            out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
+    judged = inside[j]
+    key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
+    if "omega" not in p:
+        out.append(skipped(key, "derivatives", "omega not logged", "omega"))
+        return out
+    w = p.rows_Sp("omega")
+    # φ = −rotvec(R_{j+1} R_jᵀ) ≈ ∫ ω' dt (R(t+h) ≈ (I − h[ω']×) R(t))
+    Ra, Rb = p.R[:, :, j + 1], p.R[:, :, j]
+    M = np.einsum("ack,bck->abk", Ra, Rb)
+    v = 0.5 * np.stack([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    s = norm3(v)
+    ang = np.arctan2(s, 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0))
+    scale = np.where(s > 0, ang / np.where(s > 0, s, 1.0), 1.0)
+    phi = -v * scale
+    h = p.t[j + 1] - p.t[j]
+    res = norm3(phi - 0.5 * h * (w[:, j] + w[:, j + 1]))
+    d2 = np.zeros(p.n)
+    if p.n >= 3:
+        d2[1:-1] = norm3(w[:, 2:] - 2.0 * w[:, 1:-1] + w[:, :-2])
+        d2[0], d2[-1] = d2[1], d2[-2]
+    curv = local_curvature(d2)[j]
+    wm = np.maximum(p.mag("omega")[j], p.mag("omega")[j + 1])
+    wdm = p.mag("omega_dot")[j] if "omega_dot" in p else np.zeros(j.shape[0])
+    thj = np.maximum(th[j], th[j + 1])
+    # the noise of both attitudes (and of ω' = R ω through R), the trapezoid rule, the
+    # commutator term h³ |ω × ω̇| / 12 of the rotation's increment, rounding
+    tol = (K_NOISE * np.sqrt(2.0) * thj * (1.0 + h * wm)
+           + SAFETY * (h * curv / 12.0 + h ** 3 * wm * wdm / 12.0)
+           + 3 * K_ROUND * EPS * (1.0 + h * wm))
+    out.append(judge(key, "derivatives", t, res, tol, "omega", judged, keep, ACROSS_GAP))
+    return out
+
+
+__all__ = ["ACROSS_GAP", "K_NOISE", "KEY", "SAFETY", "check", "declared"]

@@ -424,10 +424,6 @@ def static_between(statics: Sequence[StaticTransform], parent: str, child: str
     return None
 
 
-def _static_names(statics: Sequence[StaticTransform]) -> str:
-    return ", ".join(f"{s.parent}->{s.child}" for s in statics) or "none"
-
-
 # -- selection ---------------------------------------------------------------------------
 def _topic(source: str) -> str:
     return source.split(" ", 1)[0]

@@ -346,7 +346,9 @@ def index_chunk(path: Path | str, at: int, buf: bytes,
     FileFormatError
         A record that runs past the chunk, or a Message record shorter than its fields.
     """
+    # the hot loop (one pass per message): locals only, no enum or attribute lookups
     unpack, unmsg = _HEAD.unpack_from, _MSG.unpack_from
+    message, fields = int(Opcode.MESSAGE), _MSG.size
     n = len(buf)
     view = memoryview(buf)
     chans: list[int] = []
@@ -362,12 +364,12 @@ def index_chunk(path: Path | str, at: int, buf: bytes,
         end = body + ln
         if end > n:
             raise FileFormatError(f"{path}: corrupt MCAP: chunk at byte {at} ends mid-record")
-        if op == Opcode.MESSAGE:
-            if ln < _MSG.size:
+        if op == message:
+            if ln < fields:
                 raise FileFormatError(f"{path}: corrupt MCAP: short message in chunk at {at}")
             ch, _seq, lt, _pt = unmsg(buf, body)
             chans.append(ch)
-            starts.append(body + _MSG.size)
+            starts.append(body + fields)
             ends.append(end)
             logs.append(lt)
         else:

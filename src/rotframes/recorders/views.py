@@ -1207,9 +1207,12 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
         by_tab[s.tab].append(_plot(plot_title(s), s.path, y_range=s.display_range()))
     tabs = [rrb.Grid(*plots, grid_columns=_columns(tab, len(plots)), name=tab)
             for tab, plots in by_tab.items() if plots]
+    root = (rrb.Horizontal(rrb.Vertical(*left),
+                           rrb.Tabs(*tabs, active_tab=min(active_tab, len(tabs) - 1)),
+                           column_shares=[2, 3])
+            if tabs else rrb.Vertical(*left))  # a run of no vectors and no scalars: no plot
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*left), rrb.Tabs(*tabs, active_tab=active_tab),
-                       column_shares=[2, 3]),
+        root,
         rrb.TimePanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),

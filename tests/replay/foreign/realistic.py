@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .writers import (
+from tests.formats.writers import (
     imu_msgs,
     odometry_msgs,
     tf_msgs,

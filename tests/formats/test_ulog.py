@@ -130,10 +130,11 @@ def test_known_flight_passes_every_measured_check(logs: dict[str, Path], tmp_pat
     assert main(["check", str(logs["good"]), "--json", str(out)]) == 0
     rep = json.loads(out.read_text())
     measured = [r for r in rep["checks"] if r["cls"] == "measured"]
-    assert len(measured) >= 8 and all(r["status"] == "pass" for r in measured)
+    # (an IMU's time offset is a field of its lines, not a line of its own)
+    assert len(measured) >= 5 and all(r["status"] == "pass" for r in measured)
     (a_ned,) = [r for r in measured if r["name"].startswith("vehicle_local_position ax")]
     assert "= ∂S∂S b in NED components" in a_ned["detail"]
-    assert "read as ∂S∂S b in FRD components it fits" in a_ned["detail"]
+    assert "∂S∂S b in FRD components q" in a_ned["detail_verbose"]
     (acc,) = [r for r in measured if r["name"] == "sensor_combined accelerometer_m_s2 = a − g"]
     assert acc["gravity"] == [0.0, 0.0, G]
 

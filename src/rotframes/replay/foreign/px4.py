@@ -39,7 +39,7 @@ def _mixed(r: Reading, P: Array, label: str, mistake: str) -> Reading:
     """``r`` with its prediction taken to other axes: P (v) for each sample."""
     base: Callable[[FrameAt], Array] = r.predict
     return Reading(label, r.quantity, r.basis, r.sign, r.lever_arm,
-                   lambda f: base(f) @ P.T, mistake, r.gravity)
+                   lambda f: base(f) @ P.T, mistake, r.gravity, cause="basis")
 
 
 def mixups(claimed: Reading, earth: bool) -> list[Reading]:
@@ -118,9 +118,13 @@ def _rename(mp: Mapped, res: MeasuredResult) -> MeasuredResult:
                        axes=axes, **opts)  # type: ignore[arg-type]
     best = alt.best.get("rms")
     named = res.best.get("rms", res.rms)
+    # an FRD/FLU mix-up is a half turn about x: it fits as well as the turned mount named
+    limit = res.rms if res.cause == "imu rotation" else min(res.rms, float(named))
     if (alt.status != "fail" or not alt.readings or alt.best.get("reading") == claimed.label
-            or best is None or not best * BETTER < min(res.rms, float(named))):
+            or best is None or not best * BETTER < limit):
         return res
+    if res.cause in (None, "unknown"):
+        res.cause = "basis"
     res.best = dict(alt.best)
     res.readings = res.readings + alt.readings[1:]
     res.detail = alt.detail

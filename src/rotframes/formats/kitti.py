@@ -12,7 +12,6 @@ sample rate.
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.streams import ForeignLog, PoseStream
-from rotframes.formats.tum import seconds_text_to_ns
+from rotframes.formats.textlines import read_table
 
 PARENT, CHILD = "cam0", "camera"
 #: a first line whose 3×3 block is this far from a rotation is not a KITTI pose
@@ -49,14 +48,6 @@ def looks_like_pose(words: Sequence[str]) -> bool:
                 and abs(np.linalg.det(R) - 1.0) < ROTATION_TOL)
 
 
-def _number(word: str) -> bool:
-    try:
-        float(word)
-    except ValueError:
-        return False
-    return True
-
-
 def times_file(path: Path) -> Path | None:
     """The ``times.txt`` of a pose file: beside it, or ``../sequences/<stem>/times.txt``."""
     for cand in (path.with_name("times.txt"),
@@ -64,22 +55,6 @@ def times_file(path: Path) -> Path | None:
         if cand.is_file():
             return cand
     return None
-
-
-def _table(path: str, cols: int, what: str) -> np.ndarray:
-    try:
-        with warnings.catch_warnings():  # numpy's note on an empty file: reported below
-            warnings.simplefilter("ignore", UserWarning)
-            table = np.loadtxt(path, dtype=str, comments="#", ndmin=2)
-    except ValueError as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else "unreadable"
-        raise FileFormatError(f"{path}: not a {what} ({msg})") from None
-    if table.size == 0:
-        raise FileFormatError(f"{path}: {what} with no lines")
-    if table.shape[1] != cols:
-        raise FileFormatError(f"{path}: {what} lines have {table.shape[1]} numbers, expected "
-                              f"{cols}")
-    return table
 
 
 def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> ForeignLog:
@@ -106,12 +81,8 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
         rotation, no stamps (no ``times.txt`` and no rate), or as many stamps as poses not.
     """
     path = os.fspath(path)
-    table = _table(path, 12, "KITTI pose file")
-    try:
-        m = table.astype(np.float64).reshape(-1, 3, 4)
-    except ValueError:
-        k, word = next((k, w) for k, row in enumerate(table) for w in row if not _number(w))
-        raise FileFormatError(f"{path}: KITTI pose {k + 1}: {word!r} is not a number") from None
+    table = read_table(path, "KITTI pose file", columns=12, stamp=None)
+    m = table.values.reshape(-1, 3, 4)
     R, t = m[:, :, :3], np.ascontiguousarray(m[:, :, 3])
     if not np.isfinite(m).all():
         k = int(np.flatnonzero(~np.isfinite(m).reshape(len(m), -1).all(axis=1))[0])
@@ -125,12 +96,9 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
                               f"(|R Rᵀ − I| = {err[k]:.2g}, det {det[k]:.6g})")
     tf = times_file(Path(path))
     if tf is not None:
-        ts = _table(str(tf), 1, "KITTI times.txt")[:, 0]
-        try:
-            t_ns = seconds_text_to_ns(ts)
-        except ValueError:
-            raise FileFormatError(f"{tf}: KITTI times.txt with a line that is not a time"
-                                  ) from None
+        times = read_table(tf, "KITTI times.txt", columns=1, stamp="s")
+        assert times.t_ns is not None
+        t_ns = times.t_ns
         if t_ns.shape[0] != m.shape[0]:
             raise FileFormatError(f"{tf}: {t_ns.shape[0]} times for {m.shape[0]} poses in "
                                   f"{path}")

@@ -81,6 +81,10 @@ def _records_rrd(data: bytes) -> list[tuple[int, int, int]]:
     return out
 
 
+#: the .rrd sweeps decode each damaged file first in a child process (~1 s a read): long
+KINDS = ["mcap", pytest.param("rrd", marks=pytest.mark.slow)]
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Run, Path]]:
     """A small run (2 .rrd blocks, ~10 MCAP chunks) in both formats."""
@@ -116,7 +120,7 @@ def _write(tmp_path: Path, name: str, data: bytes) -> Path:
     return path
 
 
-@pytest.mark.parametrize("kind", ["mcap", "rrd"])
+@pytest.mark.parametrize("kind", KINDS)
 @FUZZ
 @given(pos=st.floats(0, 1, exclude_max=True), bit=st.integers(0, 7))
 def test_a_flipped_bit_anywhere(files, tmp_path, kind, pos, bit) -> None:
@@ -128,7 +132,7 @@ def test_a_flipped_bit_anywhere(files, tmp_path, kind, pos, bit) -> None:
     _judge(sandboxed(lambda: _load_digest(bad)), run, f"{kind} bit {bit} of byte {i}")
 
 
-@pytest.mark.parametrize("kind", ["mcap", "rrd"])
+@pytest.mark.parametrize("kind", KINDS)
 @FUZZ
 @given(frac=st.floats(0, 1, exclude_max=True))
 def test_a_truncation_anywhere(files, tmp_path, kind, frac) -> None:
@@ -142,7 +146,7 @@ def test_a_truncation_anywhere(files, tmp_path, kind, frac) -> None:
         assert how != "exact", f"{name}: a file cut at byte {cut} loaded as the whole run"
 
 
-@pytest.mark.parametrize("kind", ["mcap", "rrd"])
+@pytest.mark.parametrize("kind", KINDS)
 @FUZZ
 @given(a=st.floats(0, 1, exclude_max=True), b=st.floats(0, 1, exclude_max=True))
 def test_two_records_swapped(files, tmp_path, kind, a, b) -> None:
@@ -225,7 +229,7 @@ def test_metadata_rewritten_by_another_writer(files, tmp_path, name) -> None:
     assert out.kind in ("value", "error"), f"check, metadata {name}: {out.value} {out.detail}"
 
 
-@pytest.mark.parametrize("kind", ["mcap", "rrd"])
+@pytest.mark.parametrize("kind", KINDS)
 def test_every_flip_in_the_metadata_is_caught(files, tmp_path, kind) -> None:
     """Each byte of the stored metadata, flipped: the load fails or is exact (a flip in
     the metadata's framing may leave the values intact), never different values."""

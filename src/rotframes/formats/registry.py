@@ -9,7 +9,10 @@ writers are imported when first used (rerun and the protobuf stack take a while 
 :func:`detect` is called once per file (its answer is remembered for the file as it is: a
 rewritten file is detected anew) and the :class:`Detected` it returns is passed on to the
 reader.  A new format is one module or package in ``formats/`` and one line in
-:data:`FORMATS`.
+:data:`FORMATS`: e.g. a robot log ``formats/ulog.py`` with ``sniff(path, head)`` (a magic)
+and ``read_ulog(path, kind) -> ForeignLog`` joins as
+``Format("ulog", _sniff_ulog, foreign=_ulog)``, its two loaders three-line deferred imports
+like :func:`_sniff_ros1` and :func:`_euroc` below; binary magics are tried before text.
 """
 
 from __future__ import annotations

@@ -42,12 +42,13 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
-    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC) maps to and is checked with.
+    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
 
     ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
     to every task.
     """
-    g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC)")
+    g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 ULog, "
+                             "KITTI)")
     g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
                    help="the pose to map (S = its parent frame, S' = its child); default the "
                    "only pose, or the only one with measured streams; a topic matches with or "
@@ -55,7 +56,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu", metavar="TOPIC", default=None,
                    help="the IMU topic to check (default every IMU)")
     g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
-                   help="gravity in S, m/s² (default 0,0,-9.80665)")
+                   help="gravity in S, m/s² (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in "
+                   "NED)")
     g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
                    help="the IMU's position in the pose's child frame, m (default: from "
                    "/tf_static)")
@@ -66,6 +68,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
                    "/tf_static)")
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
+    g.add_argument("--rate", metavar="HZ", default=None,
+                   help="sample rate of KITTI poses without a times.txt beside them")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -93,6 +97,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", default=None, metavar="PARENT:CHILD",
                    help="names of S and S' in the MCAP's /tf and arrows (default S:Sp)")
 
+    p = sub.add_parser("mujoco", help="step a MuJoCo model and record a body's frame and a "
+                       "point (the mujoco extra)")
+    p.add_argument("model", metavar="MODEL.xml")
+    p.add_argument("--frame", required=True, metavar="BODY", help="the body whose frame is S'")
+    p.add_argument("--point", required=True, metavar="SITE_OR_BODY",
+                   help="the particle: a site (or a body's origin)")
+    p.add_argument("--steps", type=int, required=True, help="samples (MuJoCo steps)")
+    p.add_argument("--dt", type=float, default=None, help="timestep (default the model's)")
+    p.add_argument("--ctrl", default="zero", metavar="random|zero|FILE",
+                   help="controls: none, a smooth random signal, or a table (K rows of nu)")
+    p.add_argument("--seed", type=int, default=0, help="seed of --ctrl random")
+    p.add_argument("--forces", action="store_true",
+                   help="the particle is the --point body's centre of mass, F its net force")
+    p.add_argument("-o", "--output", action="append", metavar="FILE",
+                   help="output file, .rrd or .mcap (repeatable)")
+    p.add_argument("--spawn", action="store_true", help="stream to a new Rerun viewer")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
@@ -117,8 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="check on an existing Dask cluster")
     _add_selection_args(p)
 
-    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) "
-                       "to a rotframes log")
+    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC, "
+                       "PX4 ULog, KITTI) to a rotframes log")
     p.add_argument("file")
     p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
                    help=".rrd or .mcap (repeat for both)")
@@ -142,6 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+    _add_selection_args(p)
 
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
     p.add_argument("file", metavar="FILE.mcap")

@@ -31,7 +31,7 @@ from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_
 
 #: the options that select what a robot log maps to (cli._add_selection_args), by the
 #: keyword :func:`rotframes.check` and :func:`rotframes.load` take them as
-SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation")
+SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation", "rate")
 
 
 def selection_of(args: argparse.Namespace) -> dict[str, Any]:
@@ -173,6 +173,33 @@ def cmd_record(args: argparse.Namespace) -> int:
     if args.spawn or args.connect:
         print(f"streamed {n} steps to {', '.join(rec.urls)}")
     return EXIT_OK
+
+
+def cmd_mujoco(args: argparse.Namespace) -> int:
+    """``rotframes mujoco MODEL.xml --frame BODY --point SITE``: record a MuJoCo simulation.
+
+    The files are written, then one line per sensor held to the recorded vectors (exit 1 if
+    one fails, 2 on bad input).
+    """
+    from rotframes.sources.mujoco import record_mujoco
+
+    outputs = tuple(args.output or ())
+    if not outputs and not args.spawn:
+        raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
+    if outputs:
+        validate_paths(outputs, args.force)
+    rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
+                        ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
+                        forces=args.forces)
+    for done in rec.recorded:
+        print(done.line())
+    failed = 0
+    if rec.sensors:
+        print(f"sensors of {args.model}, held to the recorded vectors:")
+        for line in rec.sensors:
+            print(f"  {line.line()}")
+            failed += line.status == "fail"
+    return EXIT_FAIL if failed else EXIT_OK
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
@@ -335,7 +362,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     """``rotframes view FILE``: a log in the Rerun viewer (:mod:`rotframes.recorders.viewer`)."""
     from rotframes.recorders.viewer import view
 
-    loaded = load_file(args.file)
+    loaded = load_file(args.file, **selection_of(args))
     if not loaded.complete:
         print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
     view(loaded.run, args.file, web=args.web, port=args.port)

@@ -123,6 +123,15 @@ class ForeignLog:
     tf_static : fixed transforms.
     extras : named extra series with their stamps, e.g. EuRoC's gyro and accelerometer
         biases ``{"b_w_RS_S": (t_ns, (N, 3))}``.
+    gravity : g in the parent frame as the format defines it (PX4: (0, 0, +9.80665) m/s² in
+        NED), or None for the default (0, 0, −9.80665) (z up, REP 103).
+    default_pose : the pose source mapped when none is chosen and the log has several (PX4:
+        its estimate rather than the simulator's ground truth), or None.
+    coordinates : the axes conventions of S and S' for the viewers (``{"S": "NED", "Sp":
+        "FRD"}``, see ``recorders.views.COORDINATES``), or None (z up).
+    complete : False when the file ends early (a killed recorder): the streams hold what
+        came before the cut, ``why`` says where the file ends (as the native readers say
+        it), ``messages`` how many messages were read.
 
     Notes
     -----
@@ -152,3 +161,9 @@ class ForeignLog:
     tf: tuple[PoseStream, ...] = ()
     tf_static: tuple[StaticTransform, ...] = ()
     extras: dict[str, tuple[I64, F64]] = field(default_factory=dict)
+    gravity: tuple[float, float, float] | None = None
+    default_pose: str | None = None
+    coordinates: dict[str, str] | None = None
+    complete: bool = True
+    why: str = ""
+    messages: int | None = None

@@ -19,10 +19,10 @@ from rotframes.replay.checks import check_run
 from rotframes.replay.checks.spline import ACROSS_GAP
 from rotframes.replay.foreign.carry import KEY, carried_log
 from rotframes.run import Run
+from tests.formats.writers import write_tum
 
 from .motions import MOTIONS, Sampling, foreign_log
 from .test_foreign_cli import write_log
-from .writers import write_tum
 
 
 def _measured(rep: rotframes.replay.checks.Report) -> list[str]:
@@ -173,7 +173,7 @@ def test_euroc_import_keeps_the_verdict(tmp_path: Path) -> None:
 
     from scipy.spatial.transform import Rotation
 
-    from .writers import write_euroc_groundtruth, write_euroc_imu
+    from tests.formats.writers import write_euroc_groundtruth, write_euroc_imu
 
     m = dataclasses.replace(MOTIONS["flying-camera"](), lever_arm=np.zeros(3),
                             imu_axes=Rotation.identity())

@@ -14,7 +14,13 @@ import numpy as np
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.mcap.chunks import Batch
-from rotframes.formats.ros.messages import SUPPORTED, TopicStreams, normalise_type
+from rotframes.formats.mcap.records import MESSAGE_OVERHEAD
+from rotframes.formats.ros.messages import (
+    SUPPORTED,
+    TopicStreams,
+    normalise_type,
+    plausible_counts,
+)
 from rotframes.formats.ros.ros2 import Ros2Topic
 from rotframes.formats.streams import ForeignLog
 
@@ -30,6 +36,13 @@ def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:
                  np.array(stamps, dtype=np.int64))
 
 
+def _storage_bytes(bag: Path) -> int:
+    """Bytes of a bag: the file, or the files of a rosbag2 folder."""
+    if bag.is_dir():
+        return sum(f.stat().st_size for f in bag.iterdir() if f.is_file())
+    return bag.resolve().stat().st_size
+
+
 def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
@@ -39,6 +52,9 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
         topics = tuple((c.topic, c.msgtype) for c in reader.connections)
         handlers: dict[int, Ros2Topic] = {}
         pending: dict[int, tuple[list[bytes], list[int]]] = {}
+        # the announced counts size arrays only if the storage could hold that many messages
+        counts = plausible_counts({c.id: c.msgcount or 0 for c in reader.connections},
+                                  _storage_bytes(bag) // MESSAGE_OVERHEAD)
         for c in reader.connections:
             msgtype = normalise_type(c.msgtype)
             if msgtype in SUPPORTED:
@@ -46,7 +62,7 @@ def _read(path: str, bag: Path, fmt: str) -> ForeignLog:
                     return reader.deserialize(raw, typ)
 
                 handlers[c.id] = Ros2Topic(path, c.topic, msgtype, decode, fast=not ros1,
-                                           expected=c.msgcount or None)
+                                           expected=counts.get(c.id) or None)
                 pending[c.id] = ([], [])
         wanted = [c for c in reader.connections if c.id in handlers]
         for conn, stamp, raw in reader.messages(connections=wanted) if wanted else ():
@@ -77,7 +93,7 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     path : str or os.PathLike
         The folder or file.
     fmt : str
-        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~.detect.detect`.
+        ``"rosbag2"`` or ``"ros1-bag"``, from :func:`~rotframes.formats.registry.detect`.
 
     Returns
     -------
@@ -93,11 +109,11 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     -----
     Read with rosbags' :class:`~rosbags.highlevel.AnyReader`, which builds its typestore from
     the message definitions stored in the bag (a rosbag2 without them falls back to ROS 2
-    Humble's).  Messages of the supported types (:data:`~.ros_messages.SUPPORTED`) are
+    Humble's).  Messages of the supported types (:data:`~.messages.SUPPORTED`) are
     collected per connection in batches; rosbag2 payloads are CDR, so they take the same numpy
     fast path as ROS 2 MCAP (checked against ``deserialize`` on the first message); ROS 1
     payloads are deserialised by rosbags message by message.  The streams are the same as for
-    ROS 2 MCAP (:func:`~.ros_messages.streams_of`), stamps from ``header.stamp``.
+    ROS 2 MCAP (:func:`~.messages.streams_of`), stamps from ``header.stamp``.
     """
     path = os.fspath(path)
     p = Path(path)

@@ -36,17 +36,15 @@ def is_foreign(path: str | os.PathLike[str]) -> bool:
     bool
         False for rotframes' own .rrd and .mcap logs.
     """
-    from rotframes.formats.detect import detect
-    from rotframes.formats.read import FORMATS
+    from rotframes.formats.registry import detect, native_extension
 
     p = Path(path)
     if not p.exists():
         return False
-    fmt = detect(p)
-    if fmt in FORMATS:
+    found = detect(p)  # once per file: the readers that follow are handed the same answer
+    if found.foreign:
         return True
-    native = p.suffix in (".rrd", ".mcap") or p.name.endswith((".rrd.part", ".mcap.part"))
-    return fmt == "unknown" and not native
+    return found.format is None and native_extension(p) is None
 
 
 def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
@@ -63,7 +61,8 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None, imu_rotation: Any = None) -> Selection:
+              imu_frame: str | None = None, imu_rotation: Any = None,
+              rate: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
@@ -81,6 +80,8 @@ def selection(pose: str | None = None, imu: str | None = None,
     imu_rotation : str or (4,) float, optional
         The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
         :func:`.mount.parse_imu_rotation`, or four numbers.
+    rate : float or str, optional
+        Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
 
     Returns
     -------
@@ -96,6 +97,14 @@ def selection(pose: str | None = None, imu: str | None = None,
     g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
     arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
     kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
+    if rate is not None:
+        try:
+            hz = float(rate)
+        except (TypeError, ValueError):
+            hz = float("nan")
+        if not (np.isfinite(hz) and hz > 0):
+            raise ParameterError(f"--rate {rate!r}: expected a sample rate > 0 (Hz)")
+        kw["rate"] = hz
     if g is not None:
         kw["gravity"] = tuple(float(x) for x in g)
     if arm is not None:
@@ -127,7 +136,7 @@ def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapp
 
     from .mapping import map_log
 
-    return map_log(read_foreign(path), sel)
+    return map_log(read_foreign(path, rate=sel.rate if sel else None), sel)
 
 
 def _name(text: str) -> str:

@@ -83,10 +83,16 @@ def _noise(name: str, frame: str, p: Planes, sb: Array, th: Array, rp: Array) ->
     return base
 
 
-def _spans(n: int, core: slice, k: int) -> tuple[Array, Array]:
-    """The span (a, b = a + k) of each core sample: forward, or backward at the window's end."""
-    j = np.arange(core.start, core.stop)
+def _spans(n: int, core: slice, k: int) -> tuple[Any, Any]:
+    """The span (a, b = a + k) of each core sample: forward, or backward at the window's end.
+
+    Slices (views, no gather) where every core sample has k samples ahead: all windows but
+    the log's last.
+    """
     kk = min(k, n - 1)
+    if core.stop - 1 + kk <= n - 1:
+        return slice(core.start, core.stop), slice(core.start + kk, core.stop + kk)
+    j = np.arange(core.start, core.stop)
     a = np.where(j + kk <= n - 1, j, np.maximum(j - kk, 0))
     return a, np.minimum(a + kk, n - 1)
 

@@ -61,8 +61,8 @@ def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
 
 def selection(pose: str | None = None, imu: str | None = None,
               gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None, imu_rotation: Any = None,
-              rate: Any = None) -> Selection:
+              imu_frame: str | None = None, rate: Any = None,
+              imu_rotation: Any = None) -> Selection:
     """A :class:`Selection` from options.
 
     Parameters
@@ -77,11 +77,11 @@ def selection(pose: str | None = None, imu: str | None = None,
         The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
     imu_frame : str, optional
         The IMU's frame id.
+    rate : float or str, optional
+        Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
     imu_rotation : str or (4,) float, optional
         The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
         :func:`.mount.parse_imu_rotation`, or four numbers.
-    rate : float or str, optional
-        Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
 
     Returns
     -------

@@ -289,6 +289,9 @@ def accel_readings(m: Mount, g: Array, nm: Names | None = None) -> list[Reading]
 
 
 # -- one measured vector -----------------------------------------------------------------
+#: (the older rule, kept for the PX4 mix-ups of :mod:`.px4`) another reading fitting this many
+#: times better than the claimed one names the diagnosis
+BETTER = 2.0
 #: a cause is named when its reading fits within tolerance, or fits this many times better
 #: than the claimed reading ...
 CAUSE_VS_CLAIMED = 3.0
@@ -358,18 +361,22 @@ class _Cand:
     reading: Reading
     q: float
     bias: Array
+    rms: float = 0.0
+    p: Array | None = None  # its prediction on the subsample, when not reading.predict(f_s)
 
 
-def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
-                 readings: list[Reading], unit: str, *, axes: str, kind: str,
-                 sensor: str, mount: Mount | None = None, est: MountEstimate | None = None,
-                 offset: Offset | None = None, quantity_note: str = "") -> MeasuredResult:
+def check_vector(ctx: Context | Mapped, name: str, source: str, t_ns: Array, meas: Array,
+                 readings: list[Reading], unit: str, *, axes: str, kind: str | None = None,
+                 sensor: str | None = None, mount: Mount | None = None,
+                 est: MountEstimate | None = None, offset: Offset | None = None,
+                 quantity_note: str = "", fit_bias: bool = False,
+                 gravity: Array | None = None) -> MeasuredResult:
     """Judge one measured vector against its claimed reading; name the mistake if one fits.
 
     Parameters
     ----------
-    ctx : Context
-        The mapped log and what its checks share.
+    ctx : Context or Mapped
+        The mapped log and what its checks share (a Mapped: its own Context).
     name, source : str
         The vector and its stream, for the line.
     t_ns : (M,) int64
@@ -382,10 +389,11 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         Its unit, for the line.
     axes : str
         The frame whose axes it is in.
-    kind : str
-        ``"linear"``, ``"angular"``, ``"gyro"`` or ``"accel"``.
-    sensor : str
-        The sensor's frame, for ``frames``.
+    kind : str, optional
+        ``"linear"``, ``"angular"``, ``"gyro"`` or ``"accel"`` (the bias fitted); default from
+        ``fit_bias`` (a gyro) and ``gravity`` (an accelerometer), else a velocity.
+    sensor : str, optional
+        The sensor's frame, for ``frames`` (default ``axes``).
     mount : Mount, optional
         An IMU's mount as given (/tf_static or the options).
     est : MountEstimate, optional
@@ -395,6 +403,8 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         IMU's accelerometer takes its gyro's); else it is estimated here.
     quantity_note : str, optional
         A note on the quantity, for the verbose line.
+    fit_bias, gravity : optional
+        The older way of saying ``kind`` (a gyro; an accelerometer with g in S).
 
     Returns
     -------
@@ -412,6 +422,11 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     claimed reading and :data:`CAUSE_VS_RUNNER_UP` times better than the best reading of another
     cause; else ``unknown``.
     """
+    if isinstance(ctx, Mapped):
+        ctx = _context(ctx)
+    if kind is None:
+        kind = "gyro" if fit_bias else "accel" if gravity is not None else "linear"
+    sensor = sensor or axes
     mp = ctx.mp
     claimed = readings[0]
     nm = ctx.names
@@ -472,6 +487,10 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         r = np.linalg.norm(m_s - p - b, axis=1) / np.maximum(tol_s, 1e-300)
         return em.fit_statistic(r, keep_s & np.isfinite(r)), b
 
+    def rms_of(p: Array, b: Array) -> float:
+        d = m_s - p - b
+        return _rms(d[np.isfinite(d).all(axis=1) & keep_s])
+
     q0_s, _ = q_of(p0_s)
     # -- nuisance estimates
     k, k_sig, _ = lsq_scale(mj, p0, intercept=blim > 0)
@@ -516,13 +535,16 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         ro = Reading(f"{claimed.label} at t − {tau:.4g} s", claimed.quantity, claimed.basis,
                      1.0, claimed.lever_arm, claimed.predict, f"stamps offset {tau:+.4g} s",
                      cause="time offset", short=f"the claimed, stamps offset {tau * 1e3:+.3g} ms")
-        cands.append(_Cand(ro, fits_at(tau), b0))
+        p_off, ok_off = predict_at(ts - tau)
+        cands.append(_Cand(ro, fits_at(tau), b0, p=np.where(ok_off[:, None], p_off, np.nan)))
     if est is not None and mount is not None:
         cands.extend(_mount_cands(mount, est, kind, mp.gravity, f_s, q_of))
+    for c in cands:  # the RMS residual of each reading, on the same samples as its q
+        c.rms = rms_of(c.p if c.p is not None else c.reading.predict(f_s), c.bias)
     res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
                      "quantity": c.reading.quantity, "basis": c.reading.basis,
-                     "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q}
-                    for c in cands]
+                     "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q,
+                     "rms": c.rms} for c in cands]
     # -- the evidence
     res.t, res.residual, res.tolerance = tj, mag, tol
     res.measured, res.derived = mj, p0 + b0
@@ -554,7 +576,7 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
         named = best.q <= 1.0 or (
             q0_s >= CAUSE_VS_CLAIMED * best.q
             and (runner is None or runner.q >= CAUSE_VS_RUNNER_UP * best.q))
-        res.cause = best.reading.cause if named else "unknown"
+        res.cause = (best.reading.cause or "unknown") if named else "unknown"
         if late and q0 <= 1.0:
             res.cause = "time offset"
             best = next(c for c in cands if c.reading.cause == "time offset")
@@ -563,7 +585,8 @@ def check_vector(ctx: Context, name: str, source: str, t_ns: Array, meas: Array,
     # the reading the verdict rests on: the claimed one when it passes, else the best other
     res.best = {"reading": best.reading.label, "cause": best.reading.cause or None,
                 "quantity": best.reading.quantity, "basis": best.reading.basis,
-                "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q}
+                "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q,
+                "rms": best.rms}
     if kind == "accel":
         res.best["gravity"] = best.reading.gravity
     res.best_q = best.q
@@ -632,6 +655,8 @@ def _cause_text(res: MeasuredResult, best: Reading, off: Offset | None,
                 est: MountEstimate | None, mount: Mount | None) -> str:
     c = res.cause or ""
     nm = res.frames
+    if c == "basis" and best.basis == res.basis and best.mistake:
+        return best.mistake  # the same frame's axes in another convention (NED/ENU ...)
     if c == "basis":
         other = nm["child"] if best.basis == "Sp" else nm["parent"]
         return f"components in {other} axes, not {res.axes}'s"
@@ -672,7 +697,7 @@ def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | No
     u = res.unit
     src = short_source(res.source)
     fig = f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({_pct(res.rms_rel)}), tol {_fmt(res.tol, u)}"
-    head = f"{src} = {claimed.short}"
+    head = f"{src} = {claimed.short or claimed.label}"
     if res.status == "pass":
         first = []
         if mount is not None and est is not None and not mount.rotation_known:
@@ -684,13 +709,14 @@ def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | No
         return _fit(head, [*first, fig, *extras])
     if res.cause == "unknown":
         return _fit(f"{src}: no known mistake fits", [
-            f"as {claimed.short} q {res.q:.2g}",
-            f"best: {best.reading.short} q {best.q:.2g}" if best.reading is not claimed else "",
+            f"as {claimed.short or claimed.label} q {res.q:.2g}",
+            (f"best: {best.reading.short or best.reading.label} q {best.q:.2g}"
+             if best.reading is not claimed else ""),
             fig])
     why = _cause_text(res, best.reading, off, est, mount)
     better = f"{q0_s / best.q:.3g}x better than claimed" if best.q > 0 else "exactly"
-    for text in (f"{src}: {why}; fits as {best.reading.short}: q {best.q:.2g}, {better} "
-                 f"(q {res.q:.2g})",
+    as_ = best.reading.short or best.reading.label
+    for text in (f"{src}: {why}; fits as {as_}: q {best.q:.2g}, {better} (q {res.q:.2g})",
                  f"{src}: {why}; q {best.q:.2g}, {better} (q {res.q:.2g})",
                  f"{src}: {why}"):
         if len(text) <= MAX_DETAIL:

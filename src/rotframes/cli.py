@@ -42,7 +42,7 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
-    """What a robot log (MCAP, bags, TUM, EuRoC, PX4, KITTI) maps to and is checked with.
+    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
 
     ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
     to every task.
@@ -56,9 +56,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu", metavar="TOPIC", default=None,
                    help="the IMU topic to check (default every IMU)")
     g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
-                   help="gravity in S, m/s² (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in NED)")
-    g.add_argument("--rate", metavar="HZ", default=None,
-                   help="sample rate of KITTI poses without a times.txt beside them")
+                   help="gravity in S, m/s² (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in "
+                   "NED)")
     g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
                    help="the IMU's position in the pose's child frame, m (default: from "
                    "/tf_static)")
@@ -69,6 +68,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
                    "/tf_static)")
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
+    g.add_argument("--rate", metavar="HZ", default=None,
+                   help="sample rate of KITTI poses without a times.txt beside them")
 
 
 def build_parser() -> argparse.ArgumentParser:

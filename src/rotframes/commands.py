@@ -31,8 +31,7 @@ from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_
 
 #: the options that select what a robot log maps to (cli._add_selection_args), by the
 #: keyword :func:`rotframes.check` and :func:`rotframes.load` take them as
-SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation",
-                     "rate")
+SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation", "rate")
 
 
 def selection_of(args: argparse.Namespace) -> dict[str, Any]:

@@ -72,8 +72,9 @@ def test_check_import_inspect(seq: tuple[Path, np.ndarray, np.ndarray, np.ndarra
                               tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     f = seq[0]
     out = tmp_path / "rep.json"
-    assert main(["check", str(f), "--json", str(out)]) == 0
+    assert main(["check", str(f), "--json", str(out)]) == 3  # poses alone: nothing to check
     rep = json.loads(out.read_text())
+    assert rep["verdict"] == "nothing to check"
     assert [c["status"] for c in rep["checks"]] == ["skip"]  # nothing measured to hold
     assert main(["import", str(f), "-o", str(tmp_path / "k.rrd"),
                  "-o", str(tmp_path / "k.mcap")]) == 0

@@ -15,10 +15,7 @@ from scipy.spatial.transform import Rotation
 
 import rotframes
 from rotframes.cli import main
-
-from .motions import MOTIONS, Sampling, foreign_log
-from .test_foreign_cli import write_log
-from .writers import (
+from tests.formats.writers import (
     odometry_msgs,
     pose_stamped_msgs,
     tf_msgs,
@@ -29,6 +26,9 @@ from .writers import (
     write_rosbag2,
     write_tum,
 )
+
+from .motions import MOTIONS, Sampling, foreign_log
+from .test_foreign_cli import write_log
 
 POSE_STAMPED, TWIST = "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TwistStamped"
 

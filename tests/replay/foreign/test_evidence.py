@@ -62,7 +62,7 @@ def test_plot_residuals_one_panel_per_measured_check(bad: Path, tmp_path: Path,
     assert img.shape[0] > img.shape[1] * 0.9  # four stacked panels: a tall figure
     # a trajectory alone has no measured check to draw: one line, exit 2
     pose = foreign_log(MOTIONS["flying-camera"](), Sampling(duration=5.0), imu=False).poses[0]
-    from .writers import write_tum
+    from tests.formats.writers import write_tum
 
     tum = write_tum(tmp_path / "t.txt", pose.t_ns, pose.position, pose.quat_xyzw)
     assert main(["plot", str(tum), "--residuals", "-o", str(tmp_path / "t.png")]) == 2

@@ -47,7 +47,7 @@ def check(mp: Mapped) -> list[CheckResult]:
     out: list[CheckResult] = []
     if mp.chosen:
         out.append(CheckResult("pose", "mapping", "pass", detail=mp.chosen))
-    lines = check_measured(mp)
+    lines: list[CheckResult] = list(check_measured(mp))
     if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
         from rotframes.replay.foreign.px4 import px4_lines
 

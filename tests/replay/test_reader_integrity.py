@@ -417,3 +417,63 @@ def test_rows_that_lie_allocate_nothing_large(spiral: rotframes.Run, tmp_path: P
     part = path.rename(tmp_path / "lie.rrd.part")
     loaded = load_file(part)
     assert loaded.run == run and "recovered 300 of 100000000000 steps" in loaded.message
+
+
+def _property_messages(data: bytes) -> list[tuple[int, int]]:
+    """(start, end) of the payload of every .rrd message that holds a recording property,
+    found by decoding each message alone after the store-info messages (rerun's reader)."""
+    import struct
+    import tempfile
+    import warnings as _w
+
+    from rerun.chunk import RrdReader
+
+    pos, msgs = 12, []
+    while pos + 16 <= len(data):
+        kind, length = struct.unpack_from("<QQ", data, pos)
+        msgs.append((pos, kind, length))
+        if kind == 0:
+            break
+        pos += 16 + length
+    info = b"".join(data[p:p + 16 + n] for p, k, n in msgs if k == 1)
+    found = []
+    with tempfile.TemporaryDirectory() as tmp:
+        one = Path(tmp) / "one.rrd"
+        for p, kind, n in msgs:
+            if kind != 2:
+                continue
+            one.write_bytes(data[:12] + info + data[p:p + 16 + n])
+            try:
+                with _w.catch_warnings():
+                    _w.simplefilter("ignore")
+                    ents = {c.entity_path for c in RrdReader(one).stream()}
+            except Exception:  # noqa: BLE001 - a message that does not stand alone
+                continue
+            if any(e.startswith("/__properties/") for e in ents):
+                found.append((p + 16, p + 16 + n))
+    return found
+
+
+def test_a_flipped_byte_in_any_copy_of_the_rrd_metadata_is_an_error(tmp_path: Path) -> None:
+    """The rotframes property (every copy, the superseded ones too) and the scenario property:
+    a flipped byte in the metadata they carry never loads silently."""
+    run = rotframes.simulate("turntable-spiral", steps=300)
+    path = tmp_path / "run.rrd"
+    rotframes.record(run, path)
+    data = path.read_bytes()
+    props = _property_messages(data)
+    assert len(props) >= 3  # the rotframes copies and the scenario property
+    flipped = 0
+    for lit in (b"turntable-spi", b"positions", b"angular_momentum"):
+        for a, b in props:
+            j = data.find(lit, a, b)
+            if j < 0:
+                continue
+            bad = bytearray(data)
+            bad[j + 3] ^= 0x01
+            target = tmp_path / f"flip{j}.rrd"
+            target.write_bytes(bytes(bad))
+            with pytest.raises(FileFormatError, match="corrupt"):
+                rotframes.load(target)
+            flipped += 1
+    assert flipped >= 4

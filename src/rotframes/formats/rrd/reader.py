@@ -259,11 +259,56 @@ def _first(rb: pa.RecordBatch, column: str) -> Any:
     return value[0] if isinstance(value, list) and len(value) == 1 else value
 
 
+def _verify_copies(path: str, rb: pa.RecordBatch) -> None:
+    """Every copy of the ``rotframes`` property (one per row) must verify its ``crc32``.
+
+    The reader uses the latest copy; the earlier ones (sent with the rows written so far)
+    carry the same checksum over their own entries, so a flipped byte in any copy is found.
+    """
+    for i in range(rb.num_rows):
+        row = rb.slice(i, 1)
+        try:
+            entries = {name: _first(row, name) for name in row.schema.names
+                       if not name.startswith("rerun.")}
+        except (TypeError, ValueError, pa.ArrowException) as exc:
+            raise _fail(path, f"malformed rotframes property: {str(exc)[:80]}") from None
+        if all(v is None for v in entries.values()):
+            continue  # a row of another chunk layout: nothing of ours in it
+        problem = metadata_problem(entries, _PROPERTY_KEYS)
+        if problem:
+            raise _fail(path, f"rotframes property: {problem}")
+
+
+def _verify_scenario(path: str, rb: pa.RecordBatch, meta: dict[str, Any]) -> None:
+    """The display-only ``scenario`` property must repeat the (verified) metadata.
+
+    It is written from ``meta`` (its name and scalar parameters) and has no checksum of its
+    own: a value that disagrees is a flipped byte, an error like any other.
+    """
+    try:
+        entries = {n: _first(rb, n) for n in rb.schema.names if not n.startswith("rerun.")}
+    except (TypeError, ValueError, pa.ArrowException):
+        raise _fail(path, "malformed scenario property (corrupt file)") from None
+    params = meta.get("params") if isinstance(meta.get("params"), dict) else {}
+    want = {k: v for k, v in params.items()
+            if isinstance(v, (bool, int, float, str)) and k != "name"}
+    want["name"] = str(meta.get("scenario", "run"))
+    for key, value in entries.items():
+        if key not in want or not (value == want[key] and type(value) is type(want[key])
+                                   or isinstance(value, float) and isinstance(want[key], int)
+                                   and not isinstance(want[key], bool)
+                                   and value == want[key]):
+            raise _fail(path, f"scenario property {key[:40]!r} disagrees with the metadata "
+                              "(corrupt file)")
+
+
 def _header_from(path: str, store: Any) -> RrdHeader:
     props: dict[str, pa.RecordBatch] = {}
     try:
         for chunk in store.stream().filter(content="/__properties/**"):
             entity, rb = chunk.entity_path.strip("/"), chunk.to_record_batch()
+            if entity == f"__properties/{LAYOUT.prop_rotframes}":
+                _verify_copies(path, rb)  # a flip in a superseded copy is a flip too
             if "rows" in rb.schema.names:  # the rotframes property is sent again after
                 try:  # each block with the rows so far: the largest is the latest
                     rows = [_first(rb.slice(i, 1), "rows") for i in range(rb.num_rows)]
@@ -314,6 +359,9 @@ def _header_from(path: str, store: Any) -> RrdHeader:
             raise _fail(path, "malformed rotframes property (expected_rows)") from None
     if not isinstance(meta, dict) or not isinstance(columns, dict) or rows < 0:
         raise _fail(path, "malformed rotframes property (meta, columns or rows)")
+    scenario_key = f"__properties/{LAYOUT.prop_scenario}"
+    if scenario_key in props:
+        _verify_scenario(path, props[scenario_key], meta)
     for entity, names in columns.items():
         if entity != LAYOUT.scalars:
             unknown = [n for n in names if n not in CATALOGUE]

@@ -61,8 +61,8 @@ def make_corpus(folder: Path = CORPUS) -> None:
 def make_foreign_corpus(folder: Path) -> None:
     """Seeds of the foreign readers, from independent writers (tests/replay/foreign)."""
     sys.path.insert(0, str(HERE.parent))
-    from tests.replay.foreign import writers as wr
-    from tests.replay.foreign.conftest import make_motion
+    from tests.formats import writers as wr
+    from tests.formats.conftest import make_motion
 
     m = make_motion(20)
     odom = ("nav_msgs/msg/Odometry",

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 
 import rotframes
 
-from ..replay.foreign import writers as wr
-from ..replay.foreign.conftest import make_motion
+from ..formats import writers as wr
+from ..formats.conftest import make_motion
 from .sandbox import Outcome, sandboxed
 
 FUZZ = settings(max_examples=12, deadline=None, derandomize=True,

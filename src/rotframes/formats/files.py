@@ -15,7 +15,6 @@ from rotframes.errors import RecordError
 
 #: ``progress(done_steps, total_steps)``, called by a recorder after each block
 Progress = Callable[[int, int], None]
-EXTENSIONS = (".rrd", ".mcap")
 
 
 @dataclass(frozen=True)
@@ -34,6 +33,7 @@ class Recorded:
 
 
 def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
+                   extensions: tuple[str, ...],
                    inputs: Sequence[str | os.PathLike[str]] = ()) -> list[Path]:
     """Check every output path before anything is written.
 
@@ -43,6 +43,8 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
         The output files, each ending in ``.rrd`` or ``.mcap``.
     force : bool
         Allow overwriting a file that exists.
+    extensions : tuple of str
+        The extensions rotframes writes (:data:`rotframes.formats.registry.EXTENSIONS`).
     inputs : sequence of str or os.PathLike, optional
         The files the command reads: an output that is one of them is refused, ``force`` or
         not (:func:`output_path`).
@@ -65,9 +67,9 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
     real: list[str] = []
     for p in paths:
         path = Path(p)
-        if path.suffix not in EXTENSIONS:
+        if path.suffix not in extensions:
             raise RecordError(f"{path}: unknown extension {path.suffix or '(none)'!r}; "
-                              "use .rrd or .mcap")
+                              f"use {' or '.join(extensions)}")
         where = os.path.realpath(path)
         if path in out or where in real:
             raise RecordError(f"{path}: given twice (two recordings cannot share one file)")
@@ -298,5 +300,5 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
-__all__ = ["EXTENSIONS", "Progress", "Recorded", "create_part", "finish_part", "output_path",
+__all__ = ["Progress", "Recorded", "create_part", "finish_part", "output_path",
            "validate_paths", "writable", "write_output"]

@@ -9,21 +9,44 @@ complete (a killed recorder leaves a ``.part`` whose finished blocks can be read
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from rotframes.errors import RecordError
-from rotframes.formats.files import (
-    EXTENSIONS,
-    Progress,
-    Recorded,
-    finish_part,
-    validate_paths,
-)
+from rotframes.formats import files
+from rotframes.formats.files import Progress, Recorded, finish_part
+from rotframes.formats.registry import EXTENSIONS
 from rotframes.run import Run
 
 __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", "record",
            "validate_paths", "write_mcap", "write_rrd"]
+
+
+def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
+                   inputs: Sequence[str | os.PathLike[str]] = ()) -> list[Path]:
+    """Check every output path before anything is written (one of :data:`EXTENSIONS` each).
+
+    Parameters
+    ----------
+    paths : tuple of str or os.PathLike
+        The output files.
+    force : bool
+        Allow overwriting a file that exists.
+    inputs : sequence of str or os.PathLike, optional
+        The files the command reads: never an output (:func:`~rotframes.formats.files.
+        output_path`).
+
+    Returns
+    -------
+    list of Path
+        The paths, in the order given.
+
+    Raises
+    ------
+    RecordError
+        As :func:`rotframes.formats.files.validate_paths`.
+    """
+    return files.validate_paths(paths, force, EXTENSIONS, inputs)
 
 
 def parse_frames(text: str | None) -> tuple[str, str]:

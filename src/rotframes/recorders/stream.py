@@ -29,13 +29,22 @@ from rotframes.formats.files import (
     finish_part,
     validate_paths,
 )
+from rotframes.formats.registry import (
+    EXTENSIONS,
+    FORMATS,
+    Writer,
+    WriterOptions,
+    natural_block,
+    output_format,
+)
 from rotframes.kinematics import FrameMotion, ParticleMotion, catalogue
 from rotframes.run import Run
 
 __all__ = ["LIVE_SECONDS", "RECORDER_BLOCK", "Recorder", "spawn_viewer", "write_mcap_chunks"]
 
-#: The natural block (samples): :data:`rotframes.formats.rrd.writer.BLOCK_ROWS`, which a test may
-#: change; the value here is for callers that cut their samples to fit (the CLI).
+#: The natural block (samples): the registry's :func:`~rotframes.formats.registry.natural_block`
+#: (that of the .rrd writer, which a test may change); the value here is for callers that
+#: cut their samples to fit (the CLI).
 RECORDER_BLOCK = 20_000
 #: With a live viewer, buffered samples are sent to it at least this often (wall time).
 LIVE_SECONDS = 0.25
@@ -213,8 +222,6 @@ class Recorder:
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
                  port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
-        from rotframes.formats.rrd import writer as rrd
-
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
@@ -222,7 +229,7 @@ class Recorder:
         self.frame_names = tuple(frame_names) if frame_names is not None else ("S", "Sp")
         if not paths and not spawn and not connect:
             raise RecordError("no output file given (and no viewer to stream to)")
-        self.targets = validate_paths(paths, force) if paths else []
+        self.targets = validate_paths(paths, force, EXTENSIONS) if paths else []
         urls = _urls(connect)
         if spawn:
             urls.append(spawn_viewer(port))
@@ -234,7 +241,7 @@ class Recorder:
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
         self.expected = None if steps is None else int(steps)
         self._progress = progress
-        self.block = int(rrd.BLOCK_ROWS)
+        self.block = int(natural_block())
         self.n = 0  # samples appended
         self.written = 0  # samples handed to every writer
         self.recorded: list[Recorded] = []
@@ -247,8 +254,7 @@ class Recorder:
         self._last_live = time.monotonic()
         self._fast_keys: tuple[str, ...] = ()
         self._fast_shapes: tuple[tuple[int, ...], ...] = ()
-        self._rrd: list[Any] = []
-        self._mcap: list[Any] = []
+        self._writers: list[Writer] = []
         self._started = False
         self._closed = False
         self._failed: str | None = None  # the error that stopped the recording
@@ -273,26 +279,23 @@ class Recorder:
 
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
-        from rotframes.formats.mcap.writer import McapStreamWriter
-        from rotframes.formats.rrd.writer import RrdStreamWriter
+        """One writer per output path, by the registry's format of its extension."""
         from rotframes.recorders import views
 
         self._started = True
         for target, part in zip(self.targets, self.parts, strict=True):
-            prog = self._progress(target) if self._progress else None
-            if target.suffix == ".rrd":
-                self._rrd.append(RrdStreamWriter(part, steps=self.expected, progress=prog,
-                                                 frames=self.frames, views=views))
-            else:
-                self._mcap.append(McapStreamWriter(part, steps=self.expected, progress=prog,
-                                                   frames=self.frame_names, views=views))
+            fmt = output_format(target)
+            assert fmt is not None and fmt.writer is not None  # validate_paths checked it
+            options = WriterOptions(steps=self.expected, frames=self.frames,
+                                    frame_names=self.frame_names, views=views,
+                                    progress=self._progress(target) if self._progress else None)
+            self._writers.append(fmt.writer()(part, options))
         if self.urls:
             # the live viewers have a stream of their own: losing one never touches a file
-            self._live_writer = RrdStreamWriter(None, urls=self.urls, steps=self.expected,
-                                                frames=self.frames, views=views)
-
-    def _writers(self) -> list[Any]:
-        return [*self._rrd, *self._mcap]
+            fmt = next(f for f in FORMATS if f.viewers)
+            assert fmt.writer is not None
+            self._live_writer = fmt.writer()(None, WriterOptions(
+                steps=self.expected, frames=self.frames, views=views, urls=tuple(self.urls)))
 
     def _to_viewers(self, what: str, *args: Any) -> None:
         """``what`` (write, flush, close) on the live stream; a lost viewer is a warning."""
@@ -586,7 +589,7 @@ class Recorder:
         if not self._started:
             self._open()
         run = self._stopping_on_error(self._build, arrays, self.written)
-        for w in self._writers():
+        for w in self._writers:
             self._stopping_on_error(w.write, run)
         if self._live_sent < k:
             self._to_viewers("write", run[self._live_sent:] if self._live_sent else run)
@@ -595,7 +598,7 @@ class Recorder:
         self._last_live = time.monotonic()
 
     def _live(self) -> None:
-        """The buffered samples not yet sent, to the live .rrd stream only."""
+        """The buffered samples not yet sent, to the live writers only."""
         if not self._started:
             self._open()
         assert self._buf is not None
@@ -633,7 +636,7 @@ class Recorder:
             if not self._started:
                 raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: "
                                   "no samples appended")
-            for w in self._writers():
+            for w in self._writers:
                 w.close()
         except BaseException:
             self.abort()
@@ -652,7 +655,7 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        for w in [*self._writers(), *([self._live_writer] if self._live_writer else [])]:
+        for w in [*self._writers, *([self._live_writer] if self._live_writer else [])]:
             try:
                 w.abort()
             except Exception:  # noqa: BLE001 - the caller's error is the one to report

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from rotframes.errors import DataLossWarning, FileFormatError
-from rotframes.formats.detect import detect
 from rotframes.formats.read import read_foreign
+from rotframes.formats.registry import detect
 from rotframes.formats.ros.schema import fast_path_allowed, schema_fields
 from rotframes.formats.textlines import read_table, stamps_to_ns
 from rotframes.replay.foreign.mapping import map_log

@@ -105,11 +105,11 @@ def test_bad_kitti(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     lines = f.read_text().splitlines()
     short = tmp_path / "short.txt"
     short.write_text("\n".join(lines[:17] + [" ".join(lines[17].split()[:11])] + lines[18:]))
-    _one_line(capsys, ["check", str(short), "--rate", "10"], "row 18")
+    _one_line(capsys, ["check", str(short), "--rate", "10"], "line 18: 11 columns, expected 12")
     word = tmp_path / "word.txt"
     word.write_text("\n".join(lines[:5] + [lines[5].replace(lines[5].split()[3], "x1")]
                               + lines[6:]))
-    _one_line(capsys, ["check", str(word), "--rate", "10"], "KITTI pose 6")
+    _one_line(capsys, ["check", str(word), "--rate", "10"], "line 6: 'x1' is not a number")
     skew = tmp_path / "skew.txt"
     bad = np.concatenate([R, p[:, :, None]], axis=2).reshape(40, 12)
     bad[9, 0] = 3.0

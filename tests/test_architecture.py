@@ -7,7 +7,7 @@ never sideways or up:
 
     errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run |
     formats | scenarios, recorders, replay | sources | api | distributed | commands | cli |
-    rotframes (the facade)
+    rotframes
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
 above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and

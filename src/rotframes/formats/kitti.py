@@ -81,6 +81,7 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
         rotation, no stamps (no ``times.txt`` and no rate), or as many stamps as poses not.
     """
     path = os.fspath(path)
+    # every line validated, a malformed number named with its line (formats/textlines.py)
     table = read_table(path, "KITTI pose file", columns=12, stamp=None)
     m = table.values.reshape(-1, 3, 4)
     R, t = m[:, :, :3], np.ascontiguousarray(m[:, :, 3])
@@ -96,7 +97,7 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
                               f"(|R Rᵀ − I| = {err[k]:.2g}, det {det[k]:.6g})")
     tf = times_file(Path(path))
     if tf is not None:
-        times = read_table(tf, "KITTI times.txt", columns=1, stamp="s")
+        times = read_table(tf, "KITTI times.txt", columns=1, stamp="s")  # exact stamps
         assert times.t_ns is not None
         t_ns = times.t_ns
         if t_ns.shape[0] != m.shape[0]:

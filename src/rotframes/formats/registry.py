@@ -337,11 +337,12 @@ def detect(path: str | os.PathLike[str]) -> Detected:
         return _SEEN[key]
     head = b""
     if p.is_dir():
-        for f in p.iterdir() if (p / "metadata.yaml").is_file() else ():
-            not_special(f)  # a rosbag2 storage file that is a pipe would block its reader
+        if (p / "metadata.yaml").is_file():  # a storage file that is a pipe would block
+            for f in p.iterdir():
+                not_special(f)
     else:
         not_special(p)  # a named pipe would block open() and read() forever
-        if p.suffix == ".db3" and (p.parent / "metadata.yaml").is_file():
+        if (p.parent / "metadata.yaml").is_file() and p.suffix in (".db3", ".mcap"):
             for f in p.parent.iterdir():
                 not_special(f)
         try:

@@ -9,7 +9,7 @@ complete (a killed recorder leaves a ``.part`` whose finished blocks can be read
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from rotframes.errors import RecordError
@@ -23,7 +23,7 @@ __all__ = ["EXTENSIONS", "Progress", "Recorded", "finish_part", "parse_frames", 
 
 
 def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
-                   inputs: tuple[str | os.PathLike[str], ...] = ()) -> list[Path]:
+                   inputs: Sequence[str | os.PathLike[str]] = ()) -> list[Path]:
     """Check every output path before anything is written (one of :data:`EXTENSIONS` each).
 
     Parameters
@@ -32,8 +32,9 @@ def validate_paths(paths: tuple[str | os.PathLike[str], ...], force: bool,
         The output files.
     force : bool
         Allow overwriting a file that exists.
-    inputs : tuple of str or os.PathLike, optional
-        The files the command reads: an output that is one of them is refused.
+    inputs : sequence of str or os.PathLike, optional
+        The files the command reads: never an output (:func:`~rotframes.formats.files.
+        output_path`).
 
     Returns
     -------

@@ -253,8 +253,8 @@ class Recorder:
         self._last_t = -np.inf
         self._last_live = time.monotonic()
         self._fast_keys: tuple[str, ...] = ()
-        self._writers: list[Writer] = []
         self._fast_shapes: tuple[tuple[int, ...], ...] = ()
+        self._writers: list[Writer] = []
         self._started = False
         self._closed = False
         self._failed: str | None = None  # the error that stopped the recording

@@ -28,8 +28,6 @@ from rotframes.formats.streams import ForeignLog, in_stamp_order
 
 #: Messages of one connection decoded together.
 BATCH = 4096
-#: The smallest stored message of a supported type (a header and a few doubles), bytes: a
-#: count in the metadata sizes arrays for at most storage bytes / this many messages.
 
 
 def _batch(payloads: list[bytes], stamps: list[int]) -> Batch:

@@ -8,7 +8,6 @@ b and R are the file's poses exactly; their derivatives come from smoothing spli
 from __future__ import annotations
 
 import warnings
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,7 +15,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import DataLossWarning, RotframesError
+from rotframes.errors import DataLossWarning, FileFormatError, RotframesError
 from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
@@ -24,6 +23,7 @@ from rotframes.formats.streams import (
     StaticTransform,
     TwistStream,
 )
+from rotframes.formats.tf import static_between as tf_static_between
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
 from rotframes.replay.checks.heap import keep_freed_memory
 from rotframes.run import Run
@@ -386,11 +386,6 @@ def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], 
 
 
 # -- transforms --------------------------------------------------------------------------
-def _compose(a: tuple[Array, Rotation], b: tuple[Array, Rotation]) -> tuple[Array, Rotation]:
-    """Pose composition T_AC = T_AB ∘ T_BC (translation in A, rotation C -> A)."""
-    return a[0] + a[1].apply(b[0]), a[1] * b[1]
-
-
 def static_between(statics: Sequence[StaticTransform], parent: str, child: str
                    ) -> tuple[Array, Rotation, str] | None:
     """The fixed pose of ``child`` in ``parent`` through a chain of static transforms.
@@ -410,26 +405,14 @@ def static_between(statics: Sequence[StaticTransform], parent: str, child: str
     """
     if parent == child:
         return np.zeros(3), Rotation.identity(), "same frame"
-    edges: dict[str, list[tuple[str, tuple[Array, Rotation], str]]] = {}
-    for s in statics:
-        rot = Rotation.from_quat(np.asarray(s.quat_xyzw, dtype=np.float64))
-        tr = np.asarray(s.translation, dtype=np.float64)
-        edges.setdefault(s.parent, []).append((s.child, (tr, rot), s.source))
-        inv = rot.inv()
-        edges.setdefault(s.child, []).append((s.parent, (-inv.apply(tr), inv), s.source))
-    seen = {parent: ((np.zeros(3), Rotation.identity()), [parent])}
-    todo = deque([parent])
-    while todo:
-        f = todo.popleft()
-        for nxt, tf, _src in edges.get(f, []):
-            if nxt in seen:
-                continue
-            seen[nxt] = (_compose(seen[f][0], tf), seen[f][1] + [nxt])
-            if nxt == child:
-                (tr, rot), path = seen[nxt]
-                return tr, rot, "static transforms " + " -> ".join(path)
-            todo.append(nxt)
-    return None
+    # the one transform-tree walker (formats.tf), over these static edges alone
+    log = ForeignLog("/tf_static", "tf_static", (), tf_static=tuple(statics))
+    try:
+        st = tf_static_between(log, parent, child)
+    except FileFormatError:
+        return None
+    return (np.asarray(st.translation, dtype=np.float64), Rotation.from_quat(st.quat_xyzw),
+            f"static transforms {st.source}")
 
 
 # -- selection ---------------------------------------------------------------------------

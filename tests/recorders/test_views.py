@@ -308,7 +308,7 @@ def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: d
     fraction of the largest value of the plot or of its family), not from round-off; at most
     six series a plot, one unit, in the title."""
     run = rotframes.simulate(scenario, steps=240, **params)
-    plan = views.story_series(run, views._few(run.n))
+    plan = views.story_series(run, views.sample_indices(run.n))
     shown = _plots(run)
     assert {s.path for s in plan} == set(shown)
     for s in plan:
@@ -330,7 +330,7 @@ def test_every_scenario_has_a_story_plot(scenario: str, params: dict) -> None:
     """The story tab comes first and holds the scenario's own plot(s), declared with it."""
     run = rotframes.simulate(scenario, steps=120, **params)
     declared = {p.key for p in get(scenario).display.story}
-    story = [s for s in views.story_series(run, views._few(run.n)) if s.tab == "story"]
+    story = [s for s in views.story_series(run, views.sample_indices(run.n)) if s.tab == "story"]
     assert story and {s.path.rpartition("/")[2].removesuffix("_diff") for s in story} <= declared
     tabs = views.blueprint(run).root_container.contents[1]
     assert tabs.contents[0].name == "story" and tabs.active_tab is not None
@@ -341,7 +341,7 @@ def test_a_constant_is_drawn_constant_with_its_scale() -> None:
     flat mid-plot on a range of 1e-3 of the tension (not zoomed into round-off), and their
     difference on its own plot, in fN, with its size in the title."""
     run = rotframes.simulate("tethered-pair", steps=240)
-    plan = {s.path: s for s in views.story_series(run, views._few(run.n))}
+    plan = {s.path: s for s in views.story_series(run, views.sample_indices(run.n))}
     pair, diff = plan["views/story/tension"], plan["views/story/tension_diff"]
     T = run.scalars["tension"]
     lo, hi = pair.display_range()
@@ -349,7 +349,7 @@ def test_a_constant_is_drawn_constant_with_its_scale() -> None:
     assert lo < T.min() and T.max() < hi
     worst = np.abs(T - run.scalars["tension_linear"]).max()
     assert diff.unit == "fN" and f"at most {worst:.2g} N" in diff.title
-    idx = views._few(run.n)
+    idx = views.sample_indices(run.n)
     assert np.allclose(diff.values[:, 0] * 1e-15,
                        (T - run.scalars["tension_linear"])[idx], rtol=1e-12, atol=0)
 
@@ -359,14 +359,15 @@ def test_small_offsets_and_round_off_sizes() -> None:
     turntable-flying-ant's |a| ≈ 1e-16 m/s² (a free particle) shares the plot of the cross
     accelerations, drawn as zero, and gets no plot of its own."""
     run = rotframes.simulate("dumbbell-cog", steps=240)
-    (cog,) = [s for s in views.story_series(run, views._few(run.n)) if s.path.endswith("cog")]
+    idx = views.sample_indices(run.n)
+    (cog,) = [s for s in views.story_series(run, idx) if s.path.endswith("cog")]
     lo, hi = cog.display_range()
     d = run.scalars["dr_cog"]
     assert lo < d.min() <= d.max() < hi and hi - lo < 0.01 * d.max()
     assert f"constant: {d[0]:.6g} [m]" in views.plot_title(cog)  # a flat line says its value
     run = rotframes.simulate("turntable-flying-ant", steps=240)
     assert np.abs(run["a_SS"]).max() < 1e-12
-    accel = [s for s in views.story_series(run, views._few(run.n))
+    accel = [s for s in views.story_series(run, views.sample_indices(run.n))
              if s.path.startswith("views/accelerations/r") and "|a|" in s.names]
     (plot,) = accel
     assert len(plot.names) > 1 and not plot.path.endswith("/1")
@@ -377,10 +378,10 @@ def test_conserved_quantities_are_shown_as_their_drift() -> None:
     1e-12: ulp noise stays flat), with E0 in the title; the spin ψ is wrapped to ±180°, the
     precession φ unwrapped."""
     run = rotframes.simulate("heavy-top", steps=400)
-    plan = views.story_series(run, views._few(run.n))
+    plan = views.story_series(run, views.sample_indices(run.n))
     drift = {s.path.rpartition("/")[2]: s for s in plan if "/drift/" in s.path}
     assert set(drift) == {"E"} and "E" in run.meta["conserved"]
-    E = run.scalars["E"][views._few(run.n)]
+    E = run.scalars["E"][views.sample_indices(run.n)]
     assert np.allclose(drift["E"].values[:, 0], (E - E[0]) / abs(E[0]), rtol=0, atol=1e-15)
     assert drift["E"].floor == views.ROUNDOFF and f"{E[0]:.7g}" in drift["E"].title
     scalar_names = [n for s in plan if s.tab == "scalars" and "/drift/" not in s.path

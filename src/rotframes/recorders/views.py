@@ -51,6 +51,7 @@ __all__ = [
     "foxglove_plots",
     "frame_label",
     "plot_title",
+    "sample_indices",
     "scale_groups",
     "scaled_unit",
     "shown_arrows",
@@ -1168,7 +1169,7 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
 
     L = layout or LAYOUT
     conv = coordinates(run)
-    idx = _few(run.n)  # the display samples of the recorders: the same plots, split alike
+    idx = sample_indices(run.n)  # the display samples of the recorders: the same plots, split alike
     scales = view_scales(run, idx)
     s_S, s_Sp = scales["S"], scales["Sp"]
     shown_S, shown_Sp = shown_arrows(run, "S"), shown_arrows(run, "Sp")
@@ -1222,8 +1223,21 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
     )
 
 
-def _few(n: int, most: int = 20_000) -> np.ndarray:
-    """At most ``most`` evenly spread samples, the last included (display sizing)."""
+def sample_indices(n: int, most: int = 20_000) -> np.ndarray:
+    """At most ``most`` evenly spread sample indices, the last included (display sizing).
+
+    Parameters
+    ----------
+    n : int
+        Samples of the run, n >= 1.
+    most : int, optional
+        The most indices to return (plus the last one).
+
+    Returns
+    -------
+    (K,) int64 ndarray
+        Increasing indices in [0, n), K <= most + 1, ending at n - 1.
+    """
     stride = max(1, math.ceil(n / most))
     idx = np.arange(0, n, stride, dtype=np.int64)
     return idx if idx[-1] == n - 1 else np.append(idx, n - 1)

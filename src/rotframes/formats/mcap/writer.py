@@ -182,7 +182,7 @@ def arrow_specs(run: Run, view: str = "S",
     """
     logged = set(run.names())
     if scales is None:
-        scales = views.view_scales(run, views._few(run.n))
+        scales = views.view_scales(run, views.sample_indices(run.n))
     factors = scales[view].arrows
     specs = []
     for name, origin in ARROWS[view]:
@@ -307,7 +307,7 @@ def _check_times(t: np.ndarray, path: Path) -> None:
 def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
               sizes: dict[str, float] | None = None, *, views: ModuleType) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
-    few = views._few(run.n)
+    few = views.sample_indices(run.n)
     if sizes is None:
         sizes = {k: v.size for k, v in views.view_scales(run, few).items()}
     md = {
@@ -384,7 +384,7 @@ class McapStreamWriter:
         # the same however the samples are appended
         views = self.views
         head = run[:views.FIRST_BLOCK]
-        scales = views.view_scales(head, views._few(head.n))
+        scales = views.view_scales(head, views.sample_indices(head.n))
         self._arrows = {view: arrow_specs(head, view, scales, views=views)
                         for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,

@@ -277,7 +277,7 @@ class _Writer:
         self.rows = 0
         # the display decisions, once, from the first block
         head = first[:self.views.FIRST_BLOCK]
-        few = self.views._few(head.n)
+        few = self.views.sample_indices(head.n)
         self.conv = self.views.coordinates(head)
         self.scales = self.views.view_scales(head, few)
         self.plan = self.views.story_series(head, few)

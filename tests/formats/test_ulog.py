@@ -94,7 +94,7 @@ def test_real_attitude_interpolated_to_position_stamps() -> None:
 
 def test_real_logs_check_and_import(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     for f in (SITL, FLIGHT):
-        assert main(["check", str(f), "--json", str(tmp_path / "r.json")]) in (0, 1)
+        assert main(["check", str(f), "--json", str(tmp_path / "r.json"), "--force"]) in (0, 1)
         rep = json.loads((tmp_path / "r.json").read_text())
         names = " ".join(r["name"] for r in rep["checks"])
         assert "sensor_combined gyro_rad" in names and "vehicle_local_position vx" in names

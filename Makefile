@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP_DEMO := $(VENV)/.installed-demo
 STAMP_TEST := $(VENV)/.installed-test
 
-.PHONY: demo test test-viewer bench fuzz clean
+.PHONY: demo test test-slow test-viewer bench fuzz clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -23,9 +23,14 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 demo: $(STAMP_DEMO)
 	$(BIN)/rotframes demo --out demo
 
+# the suite without the long byte-by-byte .rrd sweeps (marker ``slow``), a few minutes on 2 cores
 test: $(STAMP_TEST)
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m "not slow"
+
+# the long .rrd sweeps alone (every flip, truncation and swap decoded); CI runs them after `make test`
+test-slow: $(STAMP_TEST)
+	$(BIN)/python -m pytest -m slow
 
 # every scenario in the headless Rerun viewer (needs mesa-vulkan-drivers), ~3 min
 test-viewer: $(STAMP_TEST)

@@ -17,6 +17,7 @@ from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
 from rotframes.replay.checks import spline
 from rotframes.replay.checks.meta import read_meta
+from rotframes.replay.checks.pairs import derivative_pairs
 from rotframes.replay.checks.verdicts import (
     EPS,
     K_ROUND,
@@ -27,7 +28,6 @@ from rotframes.replay.checks.verdicts import (
     skipped,
 )
 from rotframes.replay.planes import COARSE_HALF, ROLL, Planes, norm3
-from rotframes.schemas import CATALOGUE
 
 #: multiple of the truncation-error estimate a finite-difference residual may reach
 SAFETY = 4.0
@@ -115,29 +115,21 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
     # every vector that carries it, but stands out only in some)
     found: list[Part | tuple[str, Array, Array, str]] = []
     unresolved = np.zeros(core.stop - core.start, dtype=bool)
-    for q in CATALOGUE.values():
-        if q.name not in p:
+    for pair in derivative_pairs(p):
+        if isinstance(pair, Part):
+            found.append(pair)
             continue
-        for frame, target in (("S", q.d_S), ("Sp", q.d_Sp)):
-            if target is None:
-                continue
-            fr = "S" if frame == "S" else "S'"
-            key = f"d/dt_{fr} {CATALOGUE[q.name].label} = {CATALOGUE[target].label}"
-            if target not in p:
-                found.append(skipped(key, "derivatives", f"{target} not logged", target))
-                continue
-            hist = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
-            want = p.S[target] if frame == "S" else p.rows_Sp(target)
-            res, e, d7 = fdm.residual_norms(st, hist, want, core)
-            # rounding: of each sample (|x|), of its time argument t (|t||x'|, e.g. a phase
-            # ω t rounded to ε|ω t|), amplified by Σ|w| of the stencil; and of the logged x'
-            want_mag = lifted(target)
-            xmag = fdm.rolling_max(lifted(q.name) + abs_t * want_mag, fdm.HALF)
-            trunc_all = fdm.rolling_max(e, ROLL)
-            rounding = k_rnd * st.abs_sum * xmag
-            _mark_unresolved(unresolved, trunc_all, d7, rounding, core)
-            tol = SAFETY * trunc_all[core] + rounding[core] + k_rnd * want_mag[core]
-            found.append((key, res, tol, target))
+        key, q, frame, target, hist, want = pair
+        res, e, d7 = fdm.residual_norms(st, hist, want, core)
+        # rounding: of each sample (|x|), of its time argument t (|t||x'|, e.g. a phase
+        # ω t rounded to ε|ω t|), amplified by Σ|w| of the stencil; and of the logged x'
+        want_mag = lifted(target)
+        xmag = fdm.rolling_max(lifted(q.name) + abs_t * want_mag, fdm.HALF)
+        trunc_all = fdm.rolling_max(e, ROLL)
+        rounding = k_rnd * st.abs_sum * xmag
+        _mark_unresolved(unresolved, trunc_all, d7, rounding, core)
+        tol = SAFETY * trunc_all[core] + rounding[core] + k_rnd * want_mag[core]
+        found.append((key, res, tol, target))
     if unresolved.any():
         judged = ~unresolved if judged is None else judged & ~unresolved
     out: list[Item] = [f if isinstance(f, Part) else

@@ -22,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
-from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge, skipped
+from rotframes.replay.checks.pairs import derivative_pairs
+from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, Part, judge, skipped
 from rotframes.replay.planes import Planes, norm3
 from rotframes.schemas import CATALOGUE
 
@@ -188,22 +189,14 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     j = np.where(i + 1 < p.n, i, i - 1)
     rp = p.mag("rp") if "rp" in p else np.zeros(p.n)
     out: list[Item] = []
-    for q in CATALOGUE.values():
-        if q.name not in p:
+    for pair in derivative_pairs(p):
+        if isinstance(pair, Part):
+            out.append(pair)
             continue
-        for frame, target in (("S", q.d_S), ("Sp", q.d_Sp)):
-            if target is None:
-                continue
-            fr = "S" if frame == "S" else "S'"
-            key = f"d/dt_{fr} {q.label} = {CATALOGUE[target].label}"
-            if target not in p:
-                out.append(skipped(key, "derivatives", f"{target} not logged", target))
-                continue
-            x = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
-            y = p.S[target] if frame == "S" else p.rows_Sp(target)
-            sig = _noise(q.name, frame, p, sb, th, rp)
-            res, tol, judged = _increments(p.t, x, y, sig, inside, core)
-            out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
+        key, q, frame, target, x, y = pair
+        sig = _noise(q.name, frame, p, sb, th, rp)
+        res, tol, judged = _increments(p.t, x, y, sig, inside, core)
+        out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
     judged = inside[j]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
     if "omega" not in p:

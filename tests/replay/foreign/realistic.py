@@ -46,6 +46,7 @@ from tests.formats.writers import (
     write_euroc_imu,
     write_ros1_bag,
     write_ros2_mcap,
+    write_rosbag2,
 )
 
 G0 = 9.80665
@@ -178,6 +179,8 @@ def robot_log(path: Path, plant: Plant, *, odom_rate: float = 50.0, writer: str 
             to[:1], arm_said[None], MOUNT_ROT.as_quat()[None], "base_link", "imu_link")]))
     if writer == "ros1":
         return write_ros1_bag(path, topics)
+    if writer == "rosbag2":
+        return write_rosbag2(path, topics, "sqlite3")
     return write_ros2_mcap(path, topics)
 
 
@@ -279,11 +282,21 @@ PLANTS: dict[str, list[Plant]] = {
               Plant("time offset", 0.005), Plant("time offset", 0.030),
               Plant("imu rotation", 90), Plant("imu rotation", 180), Plant("basis"),
               Plant("sign"), Plant("gravity missing"), Plant("gravity sign")],
+    "px4": [Plant(), Plant("scale", 1.1), Plant("scale", 1.1, "gyro"),
+            Plant("time offset", 0.030), Plant("sign"), Plant("gravity sign"),
+            Plant("basis", 0.0, "FRD/FLU"), Plant("basis", 0.0, "NED/ENU")],
+    "none": [Plant()],
 }
 
 #: the stream whose line should name a plant's cause (the others should pass)
 def target_streams(plant: Plant, kind: str) -> set[str]:
     """The line sources (their endings) on which ``plant`` shows."""
+    if kind == "px4":
+        vel, gyros = {"vx vy vz (timestamp_sample)"}, {"gyro_rad", "xyz"}
+        return {"clean": set(), "scale": gyros if plant.stream == "gyro" else vel,
+                "basis": gyros if plant.stream == "FRD/FLU" else vel,
+                "time offset": gyros | {"accelerometer_m_s2"}, "sign": gyros,
+                "gravity sign": {"accelerometer_m_s2"}}[plant.kind]
     lin = "v_RS_R_z" if kind == "euroc" else "twist.twist.linear"
     return {
         "clean": set(),
@@ -299,3 +312,69 @@ def target_streams(plant: Plant, kind: str) -> set[str]:
         "gravity missing": {"linear_acceleration" if kind != "euroc" else "a_RS_S_z"},
         "gravity sign": {"linear_acceleration" if kind != "euroc" else "a_RS_S_z"},
     }[plant.kind]
+
+
+# -- the same robot in rosbag2 (.db3), a PX4 flight (ULog), pose-only logs --------------------
+def rosbag2_log(path: Path, plant: Plant, *, duration: float = 40.0, seed: int = 0) -> Path:
+    """The robot log of :func:`robot_log` (odometry 50 Hz) as a rosbag2 folder, sqlite3
+    storage, written by rosbags' rosbag2 writer."""
+    return robot_log(path, plant, odom_rate=50.0, writer="rosbag2", duration=duration,
+                     seed=seed)
+
+
+def px4_log(path: Path, plant: Plant, *, duration: float = 40.0, seed: int = 0) -> Path:
+    """A PX4 ULog of the known flight of tests/formats/ulog_writer.py (pyulog's writer) with
+    ``plant``.
+
+    Position 50 Hz, attitude 100 Hz, IMU 250 Hz (sensor_combined, vehicle_angular_velocity),
+    float32 with noise.  Mistakes: ``scale`` (vx, vy, vz × size, or both gyros' with
+    ``stream="gyro"``), ``time offset`` (both IMU topics' stamps late by ``size`` s), ``sign``
+    (both gyros'), ``gravity sign`` (ROS's z-up gravity, a + g), ``basis`` with
+    ``stream="FRD/FLU"`` (both gyros in FLU axes) or ``"NED/ENU"`` (vx, vy, vz in ENU).
+    """
+    from tests.formats.ulog_writer import px4_topics, write_ulog
+
+    kw: dict[str, object] = {}
+    if plant.kind == "sign":
+        kw["gyro_axes"] = -np.eye(3)
+    if plant.kind == "gravity sign":
+        kw["gravity_sign"] = -1.0
+    if plant.kind == "basis":
+        kw["gyro_axes" if plant.stream == "FRD/FLU" else "vel_axes"] = (
+            np.diag([1.0, -1.0, -1.0]) if plant.stream == "FRD/FLU"
+            else np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]))
+    topics = px4_topics(seconds=duration, seed=seed, **kw)  # type: ignore[arg-type]
+    lp = topics[("vehicle_local_position", 0)]
+    av = topics[("vehicle_angular_velocity", 0)]
+    sc = topics[("sensor_combined", 0)]
+    if plant.kind == "scale" and plant.stream != "gyro":
+        for c in ("vx", "vy", "vz"):
+            lp[c] = (lp[c] * plant.size).astype(np.float32)
+    if plant.kind == "scale" and plant.stream == "gyro":
+        av["xyz"] = (av["xyz"] * plant.size).astype(np.float32)
+        sc["gyro_rad"] = (sc["gyro_rad"] * plant.size).astype(np.float32)
+    if plant.kind == "time offset":
+        late = np.uint64(round(plant.size * 1e6))
+        for cols, key in ((av, "timestamp"), (av, "timestamp_sample"), (sc, "timestamp")):
+            cols[key] = cols[key] + late
+    return write_ulog(path, topics)
+
+
+def pose_only_log(path: Path, fmt: str, *, duration: float = 40.0, seed: int = 0) -> Path:
+    """The robot's pose alone at 50 Hz: a Foxglove PoseInFrame MCAP (foxglove schemas +
+    mcap_protobuf's writer, ``fmt="foxglove"``) or a TUM file (plain text, ``fmt="tum"``)."""
+    from tests.formats.writers import pose_in_frame_msgs, write_foxglove_mcap, write_tum
+
+    rng = np.random.default_rng(seed)
+    to = _stamps(50.0, duration, rng)
+    t = (to - T0_NS) * 1e-9
+    k = _robot(t)
+    yaw = _yaw(t)
+    h = np.diff(t, prepend=t[0])
+    pos = np.c_[np.cumsum(k["v"] * np.cos(yaw) * h), np.cumsum(k["v"] * np.sin(yaw) * h),
+                np.zeros_like(t)] + 1e-3 * rng.standard_normal((t.size, 3))
+    quat = Rotation.from_euler("z", yaw[:, None]).as_quat()
+    if fmt == "tum":
+        return write_tum(path, to, pos, quat)
+    return write_foxglove_mcap(path, {"/pose": ("foxglove.PoseInFrame",
+                                                pose_in_frame_msgs(to, pos, quat, "odom"))})

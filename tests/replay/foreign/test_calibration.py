@@ -13,7 +13,15 @@ from rotframes.formats.read import read_foreign
 from rotframes.replay.foreign.mapping import map_log
 from rotframes.replay.foreign.measured import MeasuredResult, check_measured
 
-from .realistic import Plant, euroc_log, robot_log, true_mount
+from .realistic import (
+    Plant,
+    euroc_log,
+    pose_only_log,
+    px4_log,
+    robot_log,
+    rosbag2_log,
+    true_mount,
+)
 
 DURATION = 20.0
 
@@ -74,3 +82,56 @@ def test_planted_mistake_is_named(kind: str, plant: Plant, key: str, tmp_path: P
     if plant.kind == "time offset":
         assert line.time_offset["value"] == pytest.approx(0.030, abs=1e-3)
         assert line.time_offset["significant"]
+
+
+# -- the other formats: rosbag2 (.db3), PX4 ULog, and the pose-only Foxglove and TUM ---------
+def _class_lines(path: Path) -> list[MeasuredResult]:
+    """The measured class's lines of a log (PX4's mix-ups included)."""
+    from rotframes.replay.checks import measured as measured_checks
+
+    return [r for r in measured_checks.check(map_log(read_foreign(path)))
+            if isinstance(r, MeasuredResult)]
+
+
+@pytest.mark.parametrize("kind,plant,source", [
+    ("rosbag2", Plant(), ""),
+    ("rosbag2", Plant("lever arm", 3.0), "/imu linear_acceleration"),
+    ("px4", Plant(), ""),
+    ("px4", Plant("basis", 0.0, "FRD/FLU"), "sensor_combined gyro_rad"),
+    ("px4", Plant("gravity sign"), "sensor_combined accelerometer_m_s2"),
+])
+def test_other_formats_no_false_alarm_cause_named(kind: str, plant: Plant, source: str,
+                                                  tmp_path: Path) -> None:
+    path = (rosbag2_log(tmp_path / "bag", plant, duration=DURATION, seed=7) if kind == "rosbag2"
+            else px4_log(tmp_path / "log.ulg", plant, duration=DURATION, seed=7))
+    if kind == "rosbag2":
+        assert (path / "metadata.yaml").is_file() and list(path.glob("*.db3"))
+    lines = _class_lines(path)
+    assert len(lines) >= 4
+    if plant.kind == "clean":
+        assert all(r.status == "pass" for r in lines), [r.line() for r in lines]
+        return
+    (line,) = [r for r in lines if r.source == source]
+    assert line.status == "fail" and line.cause == plant.kind, line.detail_verbose
+    for other in lines:  # no line names another cause
+        assert other.status == "pass" or other.cause == plant.kind, other.line()
+    if plant.stream == "FRD/FLU":  # the line's words and its cause name the same mistake
+        assert "FRD/FLU mix-up" in line.detail
+        (av,) = [r for r in lines if r.source == "vehicle_angular_velocity xyz"]
+        assert av.status == "fail" and av.cause == "basis"
+    if kind == "rosbag2":  # the lever arm the data fit, against the planted 3 m along x
+        assert line.lever_arm[:2] == pytest.approx([3.0, 0.0], abs=0.05)
+
+
+@pytest.mark.parametrize("fmt,name", [("foxglove", "log.mcap"), ("tum", "log.txt")])
+def test_pose_only_logs_nothing_to_check(fmt: str, name: str, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from rotframes.cli import main
+    from rotframes.replay.foreign.frontend import check_foreign
+
+    path = pose_only_log(tmp_path / name, fmt, duration=DURATION, seed=7)
+    rep = check_foreign(path)
+    assert rep.verdict == "nothing to check"
+    assert not [r for r in rep.results if isinstance(r, MeasuredResult)]
+    assert main(["check", str(path)]) == 3
+    capsys.readouterr()

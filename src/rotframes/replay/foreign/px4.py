@@ -107,7 +107,11 @@ def _claimed(mp: Mapped, res: MeasuredResult) -> tuple[Array, Array, Reading, bo
 
 
 def _rename(mp: Mapped, res: MeasuredResult) -> MeasuredResult:
-    """A failed line, its diagnosis replaced by a mix-up that fits BETTER times better."""
+    """A failed line, its diagnosis replaced by a mix-up that fits BETTER times better.
+
+    The cause becomes ``basis`` with the diagnosis, whatever was named before, so that the
+    JSON's cause and the line's words name the same mistake.
+    """
     found = _claimed(mp, res)
     if found is None:
         return res
@@ -123,8 +127,7 @@ def _rename(mp: Mapped, res: MeasuredResult) -> MeasuredResult:
     if (alt.status != "fail" or not alt.readings or alt.best.get("reading") == claimed.label
             or best is None or not best * BETTER < limit):
         return res
-    if res.cause in (None, "unknown"):
-        res.cause = "basis"
+    res.cause = "basis"  # the mix-up's, as the line now says (not a turned mount's, a sign's)
     res.best = dict(alt.best)
     res.readings = res.readings + alt.readings[1:]
     res.detail = alt.detail

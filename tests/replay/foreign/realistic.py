@@ -1,7 +1,8 @@
 """Realistic robot logs with one planted mistake each, written by independent writers.
 
 None of this uses rotframes code: the truth is in closed form, the logs are written by
-``mcap_ros2`` (ROS 2 MCAP), rosbags (ROS 1 bag) and plain text (EuRoC), and read back by the
+``mcap_ros2`` (ROS 2 MCAP), rosbags (ROS 1 bag, rosbag2 .db3), pyulog's writer (PX4 ULog),
+foxglove schemas + mcap_protobuf (Foxglove MCAP) and plain text (EuRoC, TUM), and read back by the
 code under test (the calibration: benchmarks/calibration.py, tests/replay/foreign/
 test_calibration.py).
 

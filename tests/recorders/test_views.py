@@ -93,6 +93,42 @@ def test_swing_plane_turns_at_the_foucault_rate() -> None:
     assert abs(slope) == pytest.approx(2 * math.pi / 77.0, rel=0.02)
 
 
+def test_default_foucault_run_shows_the_swing_plane_turning() -> None:
+    """The default run at the Pantheon (C.5.35) is long enough for the rosette: the swing
+    plane the story plot draws turns by more than 20° at Ω sin λ, Ω = 2π/(23.9344699 h)."""
+    run = rotframes.simulate("foucault")
+    (story,) = [s for s in views.story_series(run, np.arange(run.n))
+                if s.path.endswith("swing_plane")]
+    psi = np.radians(story.values[:, 0])
+    rate = 2 * math.pi / (23.9344699 * 3600) * math.sin(math.radians(48.8468))
+    inner = (run.t > 20.0) & (run.t < run.t[-1] - 20.0)  # the estimate's window is whole
+    slope = np.polyfit(run.t[inner], psi[inner], 1)[0]
+    assert slope == pytest.approx(rate, rel=5e-3)
+    turned = math.degrees(psi[inner][-1] - psi[inner][0])
+    assert turned > 20.0 and turned == pytest.approx(math.degrees(rate * 7160.0), abs=0.5)
+    assert run.n >= 16 * run.t[-1] / 16.42  # ≥ 16 samples a swing: the rosette is drawn
+
+
+def test_larmor_story_draws_the_larmor_rate() -> None:
+    """Larmor's theorem: the orbit in S is the S' orbit turning at ω_L = −qB/2m, so its line
+    of apsides (found from r alone) follows the rate line, ω_L from the parameters here."""
+    run = rotframes.simulate("larmor")
+    p = run.meta["params"]
+    spec = {d["key"]: d for d in run.meta["view"]["story"]}["orbit_axis"]
+    assert spec["compare"] and [ln[1] for ln in spec["lines"]] == ["apsis:S:r",
+                                                                   "rate:larmor_rate"]
+    plots = {s.path.rsplit("/", 1)[1]: s for s in views.story_series(run, np.arange(run.n))}
+    apsis, line = np.radians(plots["orbit_axis"].values).T
+    wL = -p["q"] * p["B"] / (2 * p["mass"])
+    assert np.polyfit(run.t, apsis, 1)[0] == pytest.approx(wL, rel=1e-6)
+    assert np.polyfit(run.t, line, 1)[0] == pytest.approx(wL, rel=1e-12)
+    assert abs(math.degrees(apsis[-1] - apsis[0])) > 200.0  # −0.2 rad/s over 20 s
+    assert math.degrees(np.abs(apsis - line).max()) < 1e-4  # they agree to 2e-6°
+    assert plots["orbit_axis_diff"].unit == "1e-6 deg"
+    assert "orbit_axis" not in {s.path.rsplit("/", 1)[1] for s in views.story_series(
+        rotframes.simulate("larmor", mode="rotor"), np.arange(50))}
+
+
 def test_every_plot_has_a_unit() -> None:
     for name in ("foucault", "heavy-top", "dumbbell-satellite", "turntable-ant"):
         run = rotframes.simulate(name, steps=60)

@@ -138,7 +138,7 @@ def test_foucault_rate_pantheon(pantheon_hour):
 
 
 def test_foucault_earth_consistent(fd):
-    run = simulate("foucault", vy0=0.05)
+    run = simulate("foucault", vy0=0.05, t_end=100.0, steps=1001)  # six swings, finely sampled
     assert_consistent(run, fd)
     rp, vp = run.in_Sp("rp"), run["vp_Sp"]
     assert_conserved(run, {"energy": (28 * (0.5 * _dot(vp, vp) - 9.81 * rp[:, 2]), 2e4),

@@ -491,6 +491,37 @@ def _swing_plane(rp: Array, t: Array, period: float) -> Array:
     return 0.5 * psi2
 
 
+def _apsis_axis(r: Array, t: Array) -> Array | None:
+    """Azimuth of the line of apsides of a path's x, y components, (M,) rad, unwrapped.
+
+    The apsides are the local maxima of x² + y², each refined to the vertex of the parabola
+    through its three samples; the azimuth there (interpolated between the samples) is taken
+    mod π (an orbit about its centre has two opposite apocentres per turn) and drawn through
+    them linearly, continued at the end rates before the first and after the last, the first
+    within ±90°.  Fewer than two apsides: None (the line is left out).
+    """
+    if len(t) < 3:
+        return None
+    rho2 = r[:, 0] ** 2 + r[:, 1] ** 2
+    az = np.unwrap(np.arctan2(r[:, 1], r[:, 0]))
+    i = np.flatnonzero((rho2[1:-1] >= rho2[:-2]) & (rho2[1:-1] > rho2[2:])) + 1
+    if i.size < 2:
+        return None
+    a, b, c = rho2[i - 1], rho2[i], rho2[i + 1]
+    den = a - 2.0 * b + c
+    d = np.where(den < 0, 0.5 * (a - c) / np.where(den < 0, den, -1.0), 0.0)  # in (−½, ½)
+    j = np.where(d < 0, i - 1, i)
+    f = np.where(d < 0, 1.0 + d, d)
+    t_k = t[j] + f * (t[j + 1] - t[j])
+    psi = 0.5 * np.unwrap(2.0 * (az[j] + f * (az[j + 1] - az[j])))
+    psi = psi - math.pi * round(float(psi[0]) / math.pi)
+    out = np.interp(t, t_k, psi)
+    lo, hi = t < t_k[0], t > t_k[-1]
+    out[lo] = psi[0] + (psi[1] - psi[0]) / (t_k[1] - t_k[0]) * (t[lo] - t_k[0])
+    out[hi] = psi[-1] + (psi[-1] - psi[-2]) / (t_k[-1] - t_k[-2]) * (t[hi] - t_k[-1])
+    return out
+
+
 def _display(run: Run) -> dict[str, Any]:
     """The scenario's display declaration, ``meta["view"]`` (docs/viewer.md)."""
     return run.meta.get("view") or {}
@@ -582,9 +613,15 @@ def _source(run: Run, idx: np.ndarray, of: str, state: dict[str, Any] | None, ke
         if kind == "polar":
             return np.arccos(np.clip(v[:, 2] / np.maximum(_mag(v), 1e-300), -1.0, 1.0))
         return _continue(np.unwrap(np.arctan2(v[:, 1], v[:, 0])), state, key, 2.0 * math.pi)
+    full = None
     if of == "swing_plane" and "rp" in run:
         full = _swing_plane(run.in_Sp("rp"), run.t,
                             float(run.meta.get("swing_period") or 1.0))
+    elif kind == "apsis":
+        frame, _, name = rest.partition(":")
+        if frame in ("S", "Sp") and name in run:
+            full = _apsis_axis(run[name] if frame == "S" else run.in_Sp(name), run.t)
+    if full is not None:
         if state is not None and len(full):  # continue the unwrapping (a line: mod π)
             if key in state:
                 full = full + math.pi * round((state[key] - full[0]) / math.pi)

@@ -337,8 +337,10 @@ def platform_frame(t: Array, omega: float) -> FrameMotion:
     ),
     section="P3: App. C.3, C.5–C.8",
     summary="Foucault pendulum in the NED lab (Pantheon) or on a rotating platform",
-    t_end=lambda p: 90.3 if p["platform"] else 100.0,
-    steps=1001,
+    # two hours at the Pantheon: the swing plane turns ω sin(latitude) t = 22.6°, the rosette
+    # a fan of 438 swings (C.5.33); the platform runs last 90.3 s (C.8.11-13)
+    t_end=lambda p: 90.3 if p["platform"] else 7200.0,
+    steps=7201,
 )
 def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: float,
              mass: float, x0: float, vy0: float, R_E: float, lambda0: float,

@@ -270,6 +270,12 @@ LARMOR_DISPLAY = Display(
     story=(StoryPlot("azimuth", "azimuth of r in S and of r' in S' (unwrapped)", "deg",
                      (Line("azimuth of r in S", "azimuth:S:r"),
                       Line("azimuth of r' in S'", "azimuth:Sp:rp")), when="mode=charge"),
+           StoryPlot("orbit_axis", "line of apsides of the orbit in S vs the Larmor rate "
+                     "ω_L = −qB/2m", "deg",
+                     (Line("azimuth of the apsides in S", "apsis:S:r",
+                           2.5),
+                      Line("ψ0 + ω_L t", "rate:larmor_rate", 1.5)), compare=True,
+                     when="mode=charge"),
            StoryPlot("precession", "azimuth of ω about B vs the Larmor rate −γB", "deg",
                      (Line("azimuth of ω in S", "azimuth:S:omega", 2.5),
                       Line("φ0 − γ B t", "rate:larmor_rate", 1.5)), compare=True,

@@ -18,9 +18,10 @@ from rotframes.recorders import write_rrd
 
 HERE = Path(__file__).parent
 RERUN = str(Path(sys.executable).with_name("rerun"))
-#: (file stem, scenario, parameters, steps, t_end, views to keep: "all" = the whole window)
+#: (file stem, scenario, parameters, steps, t_end (None: the default), views to keep: "all" =
+#: the whole window)
 SHOTS = (
-    ("foucault", "foucault", {}, 2000, None, ("all",)),
+    ("foucault", "foucault", {}, None, None, ("all", "Foucault rosette")),
     ("foucault-platform", "foucault", {"platform": True}, 6000, 154.0,
      ("S' (rotating, NED)", "Foucault rosette")),
     ("earth-surface", "earth-surface", {}, 1000, None, ("all",)),

@@ -140,7 +140,7 @@ def test_the_S_prime_arrows_are_in_frame_Sp_at_its_own_scale(tmp_path: Path) -> 
     """Foucault: the S' view's arrows are sized from r' (67 m), not from |b| = 6.4e6 m."""
     import rotframes
 
-    run = rotframes.simulate("foucault", steps=400)
+    run = rotframes.simulate("foucault", steps=400, t_end=100.0)  # a few swings, resolved
     path = tmp_path / "f.mcap"
     write_mcap(run, path, frames=("earth", "lab"))
     ents = mcap_messages(path, "/rotframes/arrows_Sp")[10].decoded_message.entities

@@ -186,8 +186,10 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
     outputs = tuple(args.output or ())
     if not outputs and not args.spawn:
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
-    if outputs:
-        validate_paths(outputs, args.force)
+    if outputs:  # never the model or the control table it reads
+        ctrl = args.ctrl if args.ctrl not in (None, "random", "zero") else None
+        validate_paths(outputs, args.force,
+                       inputs=tuple(p for p in (args.model, ctrl) if p is not None))
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
                         ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
                         forces=args.forces)

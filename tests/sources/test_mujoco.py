@@ -169,3 +169,9 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _one_line(capsys, ["mujoco", str(ARM), "--steps", "10", "--frame", "base", "--point",
                        "tip", "--forces", *out], "forces need a body")
     assert not (tmp_path / "x.mcap").exists()
+    table = tmp_path / "table.mcap"  # a control table is an input: never an output, --force or not
+    np.savetxt(table, np.zeros((5, 8)))
+    before = table.read_bytes()
+    _one_line(capsys, [*base, "--frame", "torso", "--point", "aux_1", "--ctrl", str(table),
+                       "-o", str(table), "--force"], "input")
+    assert table.read_bytes() == before

@@ -143,6 +143,9 @@ def test_sweep_matches_serial(tmp_path: Path, scheduler: str) -> None:
     # a second sweep into the same folder refuses to overwrite, before any work
     with pytest.raises(RecordError, match="exist"):
         sweep(SCENARIO, grid, out=out, steps=STEPS, scheduler=scheduler)
+    # so does one whose runs are new but whose index would replace the last one's
+    with pytest.raises(RecordError, match="index.parquet"):
+        sweep(SCENARIO, {"omega": [7.5]}, out=out, steps=STEPS, scheduler=scheduler)
 
 
 def test_fleet_check(tmp_path: Path, scheduler: str) -> None:

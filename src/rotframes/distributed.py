@@ -411,7 +411,7 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
     ParameterError
         An unknown name, a bad value, or a bad duration, step count or format.
     RecordError
-        ``OUT`` is not a folder, or holds run files and ``force`` is not given.
+        ``OUT`` is not a folder, or holds run files or an index and ``force`` is not given.
     """
     pd = _need("pandas")
     _need("pyarrow")
@@ -426,9 +426,11 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
               for values in itertools.product(*(swept[k] for k in keys))]
     stems = [run_filename(scenario, c) for c in combos]
     if not force and out_dir.is_dir():
-        existing = [f"{s}.{f}" for s in stems for f in fmts if (out_dir / f"{s}.{f}").exists()]
+        names = [f"{s}.{f}" for s in stems for f in fmts]
+        names += ["index.parquet", *(["index.csv"] if csv else [])]
+        existing = [n for n in names if (out_dir / n).exists()]
         if existing:
-            raise RecordError(f"{out_dir}: {len(existing)} run file(s) exist, e.g. "
+            raise RecordError(f"{out_dir}: {len(existing)} output file(s) exist, e.g. "
                               f"{existing[0]} (use force=True / --force to overwrite)")
     reserved = {"run", "steps", "status", "failed_checks", "first_failure", "error",
                 "seconds", *(f"worst_{c}" for c in CHECK_CLASSES),

@@ -33,6 +33,8 @@ LAYERS: dict[str, int] = {
     "schemas": 3,
     "run": 4,
     "formats": 5,
+    # the display declarations (views, layouts) the writers and viewers share
+    "display": 5.5,
     "scenarios": 6, "recorders": 6, "replay": 6,
     # simulators (MuJoCo) streamed through the recorder, their sensors held with replay's
     # measured readings: above both, beside nothing

@@ -16,10 +16,10 @@ from rerun.chunk import RrdReader
 
 import rotframes
 import rotframes.formats.rrd.writer as rec_rrd
+from rotframes.display import views
 from rotframes.errors import RecordError, RotframesError, RunValidationError
 from rotframes.formats.mcap.writer import McapStreamWriter
 from rotframes.kinematics import FrameMotion, ParticleMotion
-from rotframes.recorders import views
 from rotframes.replay.load import load_file
 from rotframes.rotations import Rz
 from rotframes.run import Run
@@ -116,7 +116,7 @@ def test_display_rows_and_scales_follow_the_step_numbers(small_blocks: None, spi
     assert steps[:300] == list(range(300)) and steps[300:303] == [300, 302, 304]
     assert steps[-1] == STEPS - 1  # the last pose, sent at close
     # the display sizes are decided from the first natural block (500 samples here), static
-    from rotframes.recorders import views
+    from rotframes.display import views
 
     first = spiral[:500]
     k = views.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]

@@ -15,7 +15,8 @@ from mcap.reader import make_reader
 
 import rotframes
 from rotframes.cli import main
-from rotframes.recorders import views, write_mcap
+from rotframes.display import views
+from rotframes.recorders import write_mcap
 from rotframes.scenarios import all_scenarios, get
 
 SCENARIOS = [s.name for s in all_scenarios()]
@@ -189,7 +190,7 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
     assert main(["foxglove-layout", str(log), "-o", str(out)]) == 0
     layout = json.loads(out.read_text())
     descriptors, schema_names, md = _descriptors(log)
-    from rotframes.recorders.foxglove_layout import message_paths
+    from rotframes.display.foxglove_layout import message_paths
 
     paths = message_paths(layout)
     assert len(paths) >= 30

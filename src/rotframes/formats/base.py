@@ -85,7 +85,7 @@ class WriterOptions:
     frame_names : tuple of str
         The names of S and S' in the MCAP's /tf and arrows.
     views : module
-        The display declarations (:mod:`rotframes.recorders.views`; formats import nothing
+        The display declarations (:mod:`rotframes.display.views`; formats import nothing
         above them).
     urls : tuple of str
         Live viewers to stream to as well (a format whose writer is :attr:`Writer.live`).

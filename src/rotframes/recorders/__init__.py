@@ -137,8 +137,8 @@ def write_rrd(run: Run, path: str | os.PathLike[str], *,
     progress : callable, optional
         ``progress(done, total)``.
     """
+    from rotframes.display import views
     from rotframes.formats.rrd import writer
-    from rotframes.recorders import views
 
     writer.write_rrd(run, path, progress=progress, views=views)
 
@@ -162,8 +162,8 @@ def write_mcap(run: Run, path: str | os.PathLike[str], *, progress: Progress | N
     frames : tuple of str, optional
         Names of S and S' in /tf and the arrows.
     """
+    from rotframes.display import views
     from rotframes.formats.mcap import writer
-    from rotframes.recorders import views
 
     writer.write_mcap(run, Path(path), progress=progress, chunk_size=chunk_size, frames=frames,
                       views=views)

@@ -280,7 +280,7 @@ class Recorder:
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
         """One writer per output path, by the registry's format of its extension."""
-        from rotframes.recorders import views
+        from rotframes.display import views
 
         self._started = True
         for target, part in zip(self.targets, self.parts, strict=True):

@@ -53,8 +53,8 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     rec : rerun.RecordingStream
         A stream connected to a viewer; the blueprint is sent as its active one.
     """
+    from rotframes.display import views
     from rotframes.formats.rrd.writer import log_run
-    from rotframes.recorders import views
 
     log_run(run, rec, views=views)
 

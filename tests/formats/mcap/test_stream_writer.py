@@ -9,6 +9,7 @@ import pytest
 from mcap.reader import make_reader
 
 import rotframes
+from rotframes.display import views
 from rotframes.errors import FileFormatError, RecordError, RotframesError
 from rotframes.formats.mcap.reader import read_mcap
 from rotframes.formats.mcap.writer import (
@@ -16,7 +17,7 @@ from rotframes.formats.mcap.writer import (
     SceneClock,
     scene_indices,
 )
-from rotframes.recorders import views, write_mcap
+from rotframes.recorders import write_mcap
 from rotframes.recorders.stream import write_mcap_chunks
 from rotframes.replay.load import load_file
 from rotframes.run import Run

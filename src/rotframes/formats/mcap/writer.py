@@ -170,10 +170,10 @@ def arrow_specs(run: Run, view: str = "S",
     view : str, optional
         ``"S"`` or ``"Sp"``.
     scales : dict of str to ViewScale, optional
-        Default :func:`rotframes.recorders.views.view_scales` of ``run``: r, r', b true
+        Default :func:`rotframes.display.views.view_scales` of ``run``: r, r', b true
         length, every other family so that its longest arrow is a fraction of the view's size.
     views : module
-        The display declarations (:mod:`rotframes.recorders.views`, passed in by the
+        The display declarations (:mod:`rotframes.display.views`, passed in by the
         recorders: formats import nothing above them).
 
     Returns
@@ -640,7 +640,7 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
     frames : tuple of str, optional
         Names of S and S' in /tf and the arrows.
     views : module
-        The display declarations (:mod:`rotframes.recorders.views`).
+        The display declarations (:mod:`rotframes.display.views`).
     """
     path = Path(path)
     _check_times(run.t, path)

@@ -165,8 +165,8 @@ def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp"), *,
               views: ModuleType) -> rrb.Blueprint:
     """The default blueprint of the first samples of ``run``.
 
-    :func:`rotframes.recorders.views.blueprint` of the first
-    :data:`~rotframes.recorders.views.FIRST_BLOCK` samples: the recorders pass their first
+    :func:`rotframes.display.views.blueprint` of the first
+    :data:`~rotframes.display.views.FIRST_BLOCK` samples: the recorders pass their first
     block, so that the blueprint does not depend on samples not yet seen.
 
     Parameters
@@ -176,7 +176,7 @@ def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp"), *,
     frames : tuple of str, optional
         The frames of the 3D views.
     views : module
-        The display declarations (:mod:`rotframes.recorders.views`, passed in by the
+        The display declarations (:mod:`rotframes.display.views`, passed in by the
         recorders: formats import nothing above them).
 
     Returns
@@ -260,7 +260,7 @@ class _Writer:
 
     Nothing here depends on samples not yet seen: the display samples are chosen by their
     step number (:func:`display_mask`) and every display size is decided from the first
-    block (at most :data:`~rotframes.recorders.views.FIRST_BLOCK` samples of it), so the
+    block (at most :data:`~rotframes.display.views.FIRST_BLOCK` samples of it), so the
     file's content does not depend on how the samples arrived in blocks.
     """
 
@@ -718,7 +718,7 @@ def log_run(run: Run, rec: rr.RecordingStream, *, views: ModuleType) -> None:
     rec : rerun.RecordingStream
         A stream connected to a viewer.
     views : module
-        The display declarations (:mod:`rotframes.recorders.views`).
+        The display declarations (:mod:`rotframes.display.views`).
     """
     rec.send_blueprint(blueprint(run, views=views), make_active=True, make_default=True)
     with _strict_mode():

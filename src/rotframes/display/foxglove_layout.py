@@ -5,7 +5,7 @@ sized for the scene; then tabs of plots: the scenario's story, one plot per logg
 S and S' components), the (7.6a) split as forces, the scalars one unit a plot; at most six
 series a plot, each with its unit, and a y range no smaller than its floor.  The plots are the
 ``plots`` of the file's ``rotframes`` Metadata record
-(:func:`rotframes.recorders.views.foxglove_plots`); every message path is built from the
+(:func:`rotframes.display.views.foxglove_plots`); every message path is built from the
 file's channels and that record (:func:`message_paths` lists them for checking).
 """
 
@@ -16,10 +16,10 @@ import os
 from pathlib import Path
 from typing import Any
 
+from rotframes.display import views
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.formats.files import output_path, write_output
 from rotframes.formats.paths import not_special
-from rotframes.recorders import views
 from rotframes.schemas import CATALOGUE
 
 __all__ = ["layout_for", "message_paths", "read_header", "write_layout"]
@@ -42,7 +42,7 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     dict
         ``topics`` (topic -> schema name), ``vectors`` and ``scalars`` (logged names),
         ``frames`` (``{"S": ..., "Sp": ...}``), ``sizes`` (the 3D views' sizes, m), ``plots``
-        (:func:`rotframes.recorders.views.foxglove_plots`; empty for an older log), ``meta``.
+        (:func:`rotframes.display.views.foxglove_plots`; empty for an older log), ``meta``.
 
     Raises
     ------

@@ -1299,7 +1299,7 @@ def foxglove_plots(run: Run, idx: np.ndarray) -> list[dict[str, Any]]:
     Foxglove plots message fields as they are, so a line is a logged field: ``["S", name, k]``
     or ``["Sp", name, k]`` (component k of a vector in S or S' components) or
     ``["scalar", name]``.  The MCAP recorder writes this list into its ``rotframes`` metadata
-    (``plots``) from the first block, and :mod:`rotframes.recorders.foxglove_layout` makes the
+    (``plots``) from the first block, and :mod:`rotframes.display.foxglove_layout` makes the
     panels of it.
 
     Parameters

@@ -2,6 +2,14 @@
 
 Usage:
     python benchmarks/calibration.py [--seeds K] [--duration S] [--kinds K1,K2] [--write-docs]
+    python benchmarks/calibration.py --real [CACHE] [--python PY] [--real-logs N1,N2]
+                                     [--write-docs]
+
+``--real``: the real rows instead (benchmarks/real_logs/harness.py): the public logs of
+tests/data/real/MANIFEST.toml from the cache (benchmarks/real_logs/get.py; CACHE, else
+$ROTFRAMES_REAL_LOGS, else ~/.cache/rotframes-real-logs), clean and with planted mistakes written
+by the format's own writer, each measured line of ``rotframes check --json`` (run by ``--python``,
+default this interpreter) against the expected verdict of benchmarks/real_logs/truth.py.
 
 Logs from independent writers (tests/replay/foreign/realistic.py: ``mcap_ros2`` for ROS 2
 MCAP, rosbags for ROS 1 bags and rosbag2 .db3 folders, pyulog's writer for PX4 ULog,
@@ -59,6 +67,8 @@ KINDS = {"ros2": ("robot", "ROS 2 MCAP (mcap_ros2), odometry 50 Hz"),
          "tum": ("none", "TUM text, pose only")}
 BEGIN = "<!-- calibration table: benchmarks/calibration.py --write-docs -->"
 END = "<!-- end of calibration table -->"
+REAL_BEGIN = "<!-- real calibration table: benchmarks/calibration.py --real --write-docs -->"
+REAL_END = "<!-- end of real calibration table -->"
 
 
 def _write(kind: str, plant: Plant, root: Path, seed: int, duration: float) -> Path:
@@ -232,13 +242,48 @@ def _row(r: dict[str, object]) -> str:
             f"{_f(r['scale_err'])} | {_f(r['mount_err_deg'])} |")
 
 
-def write_docs(text: str) -> None:
+def write_docs(text: str, begin: str = BEGIN, end: str = END) -> None:
     doc = ROOT / "docs" / "checks.md"
     s = doc.read_text()
-    if BEGIN not in s or END not in s:
-        raise SystemExit(f"{doc}: no calibration markers")
-    a, b = s.index(BEGIN) + len(BEGIN), s.index(END)
+    if begin not in s or end not in s:
+        raise SystemExit(f"{doc}: no calibration markers {begin}")
+    a, b = s.index(begin) + len(begin), s.index(end)
     doc.write_text(s[:a] + "\n" + text + "\n" + s[b:])
+
+
+def real(args: argparse.Namespace) -> int:
+    """The real rows: every cached real log, clean and planted, against truth.py."""
+    import os
+
+    sys.path.insert(0, str(ROOT / "benchmarks" / "real_logs"))
+    from harness import detection, run, table, totals
+
+    t0 = time.perf_counter()
+    only = args.real_logs.split(",") if args.real_logs else None
+    rows = run(args.real or None, args.python, only)
+    if not rows:
+        print("calibration.py --real: no log in the cache (benchmarks/real_logs/get.py SRC)",
+              file=sys.stderr)
+        return 2
+    tot = totals(rows)
+    load = os.getloadavg()
+    text = (f"{tot['lines']} measured lines on {len({r['log'] for r in rows})} real logs "
+            f"({len({(r['log'], r['plant']) for r in rows})} clean and planted copies): "
+            f"{tot['right']} right, {tot['false alarm']} false alarms, {tot['false PASS']} "
+            f"false PASS, {tot['wrong cause']} wrong causes"
+            + (f", {tot['absent']} absent" if tot["absent"] else "")
+            + (f", {tot['error']} errors" if tot["error"] else "")
+            + f" ({time.perf_counter() - t0:.0f} s, load {load[0]:.1f}).\n\n"
+            + table(rows) + "\n\nDetection per planted mistake (all real logs):\n\n"
+            + detection(rows))
+    print(text)
+    if args.json:
+        import json
+
+        Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
+    if args.write_docs:
+        write_docs(text, REAL_BEGIN, REAL_END)
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -249,7 +294,16 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"comma-separated kinds of log to run, of {', '.join(KINDS)} (the "
                     "others' rows in docs/checks.md are kept)")
     ap.add_argument("--write-docs", action="store_true")
+    ap.add_argument("--real", nargs="?", const="", default=None, metavar="CACHE",
+                    help="the real rows: the cached real logs (default $ROTFRAMES_REAL_LOGS or "
+                    "~/.cache/rotframes-real-logs)")
+    ap.add_argument("--python", default=sys.executable,
+                    help="the interpreter that runs rotframes for --real (another worktree's)")
+    ap.add_argument("--real-logs", help="comma-separated manifest names for --real")
+    ap.add_argument("--json", help="--real: the rows as JSON")
     args = ap.parse_args(argv)
+    if args.real is not None:
+        return real(args)
     kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
     if not kinds or any(k not in KINDS for k in kinds):
         ap.error(f"--kinds: each of {', '.join(KINDS)}")

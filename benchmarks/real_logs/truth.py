@@ -472,6 +472,8 @@ PLANTS: dict[str, list[Plant]] = {
             Plant("imu rotation", 180, "gyro", "no tf_static"),
             Plant("gravity missing", 0, "accel"), Plant("gravity sign", 0, "accel"),
             Plant("lever arm", 3.0, "accel"), Plant("basis", 0, "twist", "parent frame")],
+    "ros-odom": [Plant(), Plant("scale", 1.05, "twist"), Plant("scale", 1.1, "twist"),
+                 Plant("sign", 0, "twist"), Plant("basis", 0, "twist", "parent frame")],
     "euroc": [Plant(), Plant("scale", 1.05, "gyro"), Plant("scale", 1.1, "gyro"),
               Plant("scale", 1.1, "velocity"), Plant("time offset", 0.02, "gyro"),
               Plant("time offset", 0.1, "gyro"), Plant("sign", 0, "gyro"),
@@ -525,9 +527,16 @@ def hits(log: Log, plant: Plant, name: str) -> bool:
 def plant_stream(log: Log, plant: Plant, name: str) -> tuple[np.ndarray, np.ndarray]:
     """The stream ``name``'s (t, x) as its planted copy holds them."""
     ts, x, _frame = log.streams[name]
-    ts, x = ts.copy(), x.copy()
     if not hits(log, plant, name):
-        return ts, x
+        return ts.copy(), x.copy()
+    return transform(log, plant, ts, x)
+
+
+def transform(log: Log, plant: Plant, ts: np.ndarray, x: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """``plant`` applied to samples (ts (N,) s on the log's clock, x (N, 3)) of the stream it
+    hits: what benchmarks/real_logs/plant.py writes into the planted copies."""
+    ts, x = np.asarray(ts, np.float64).copy(), np.asarray(x, np.float64).copy()
     if plant.cause == "scale":
         x *= plant.size
     elif plant.cause == "time offset":
@@ -557,6 +566,24 @@ def plant_stream(log: Log, plant: Plant, name: str) -> tuple[np.ndarray, np.ndar
 FLOOR = {"gyro": 0.02, "accel": 0.1, "velocity": 0.02, "twist": 0.02}
 OFFSET_OK = 0.010  # s: an offset below this must not fail
 SCALE_OK, SCALE_BAD = 0.015, 0.03  # a scale within 1 ± 1.5 % must not fail, beyond 3 % must
+
+
+def _scale_call(k: float, sk: float) -> str:
+    d = abs(k - 1.0)
+    if d > SCALE_BAD and d > SIGMAS * sk:
+        return "fail"
+    if d > SCALE_OK and d > SIGMAS * sk:
+        return "grey"
+    return "ok"
+
+
+def _offset_call(log: Log, name: str, tau: tuple[float, float]) -> str:
+    d = abs(tau[0])
+    if d > offset_tol(log, name) and d > SIGMAS * tau[1]:
+        return "fail"
+    if d > OFFSET_OK and d > SIGMAS * tau[1]:
+        return "grey"
+    return "ok"
 
 
 def offset_tol(log: Log, name: str) -> float:
@@ -730,9 +757,16 @@ def resolution(log: Log, name: str) -> list[tuple[str, float]]:
     return out
 
 
+def plant_family(log: Log) -> str:
+    """The key of ``PLANTS`` for a log: ``ros`` (odometry and IMU), ``ros-odom``, px4, euroc."""
+    if log.kind == "ros":
+        return "ros" if any(is_imu(log, n) for n in log.streams) else "ros-odom"
+    return log.kind
+
+
 def judge(log: Log, plants: list[Plant] | None = None) -> list[dict]:
     """Every stream × plant of a log: the truth figures and the expected verdict."""
-    plants = plants or PLANTS["ros" if log.kind == "ros" else log.kind]
+    plants = plants or PLANTS[plant_family(log)]
     rows = []
     clean = {n: stream_figures(log, n) for n in log.streams}
     base = {n: base_verdict(log, n, clean[n], offset(log, n) if clean[n].axes.any() else None)

@@ -47,7 +47,7 @@ from scipy.spatial.transform import Rotation, Slerp
 G0 = 9.80665
 ACC_STEP = 0.1  # s: the shortest interval for the accelerometer's velocity increments
 RESOLVED, UNRESOLVED = 3.0, 1.5
-SIGMAS = 5.0
+SIGMAS, OWN_SIGMAS = 5.0, 10.0
 
 
 # --- loading, with the format's own library --------------------------------------------------
@@ -290,8 +290,9 @@ def increments(log: Log, name: str, ts: np.ndarray | None = None,
     t, p = log.t, log.p
     if role == "accel":
         n = max(1, int(round(ACC_STEP / np.median(np.diff(t)))))
-        if log.kind == "px4" or "v_RS_R" in log.streams:
-            vname = next(k for k, r in log.roles.items() if r == "velocity")
+        vname = next((k for k, r in log.roles.items() if r == "velocity"), None)
+        edge = np.zeros(0, int)
+        if vname is not None:  # a logged velocity (PX4 vx vy vz, EuRoC v_RS_R)
             tv, v, _ = log.streams[vname]
             idx = np.arange(0, len(tv), n)
             tk, vk = tv[idx], v[idx]
@@ -299,24 +300,34 @@ def increments(log: Log, name: str, ts: np.ndarray | None = None,
         else:
             idx = np.arange(0, len(t), n)
             tk = t[idx]
-            vk = np.gradient(p[idx], tk, axis=0)
+            vk = np.gradient(p[idx], tk, axis=0)  # central differences, one-sided at the ends
             valid = np.ones((len(idx), 3), bool)
+            edge = np.array([0, len(idx) - 2])
         a, b = tk[:-1], tk[1:]
         dt = b - a
         ok = _inside(ts, a, b, max(5 * step, 0.05)) & (dt < 1.5 * n * np.median(np.diff(t)))
-        ok &= (a >= log.t_att[0]) & (b <= log.t_att[-1])
         # world-frame specific force + gravity, integrated over each interval on the IMU grid
         use = (ts >= log.t_att[0]) & (ts <= log.t_att[-1])
+        if use.sum() < 2:
+            return Increments(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
+                              np.zeros((0, 3), bool))
+        ok &= (a > ts[use][0] + step) & (b < ts[use][-1] - step)
+        ok[edge[edge >= 0]] = False
         Ri = Slerp(log.t_att, log.R_att)(ts[use])
         acc_w = Ri.apply(x[use]) + log.g
         m = _interval_mean(ts[use], acc_w, a[ok], b[ok])
         s = (vk[1:] - vk[:-1])[ok] / dt[ok][:, None]
         return Increments(s, m, dt[ok], 0.5 * (a + b)[ok], (valid[1:] & valid[:-1])[ok])
-    # velocity (world) or linear twist (child axes) against the position's increments
+    # velocity (world) or linear twist (child axes) against the position's increments; a
+    # world velocity over at least ACC_STEP (a baro-noisy z differentiated over 10 ms is noise)
+    valid = log.valid if log.valid is not None else np.ones((len(t), 3), bool)
+    if frame == "world":
+        n = max(1, int(round(ACC_STEP / np.median(np.diff(t)))))
+        idx = np.arange(0, len(t), n)
+        t, p, valid = t[idx], p[idx], valid[idx]
     a, b = t[:-1], t[1:]
     dt = b - a
     ok = _inside(ts, a, b, max(5 * step, 0.05)) & (dt < 5 * np.median(dt))
-    valid = log.valid if log.valid is not None else np.ones((len(t), 3), bool)
     dp = (p[1:] - p[:-1]) / dt[:, None]
     if frame == "body":
         Rm = Slerp(t, log.R)(0.5 * (a + b))
@@ -685,7 +696,10 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
         return "not judged|pass", fig + (f"; excitation {exc:.1f}, signal {clean.sig:.2g} "
                                          f"(< {RESOLVED:g} or < {floor:g}: unexcited)")
     fig += f", excitation {exc:.0f}"
-    sc = _scale_call(clean.k, clean.k_sigma)
+    # a clean real log is presumed right: its own scale must be off by 10 σ to be a failure
+    sc = _scale_call(clean.k, clean.k_sigma * OWN_SIGMAS / SIGMAS)
+    if sc == "ok" and _scale_call(clean.k, clean.k_sigma) != "ok":
+        sc = "grey"
     if sc == "fail":
         return "fail scale", fig + " (the log's own: the stream and the pose disagree)"
     out = ["pass"] + (["fail scale"] if sc == "grey" else [])
@@ -709,8 +723,9 @@ def expect(log: Log, plant: Plant, name: str, clean: Figures, got: Figures,
     if plant.cause == "clean" or not hits(log, plant, name) or (
             plant.cause == "imu rotation" and plant.note == "tf_static"):
         return base
-    if base[0].startswith("not judged"):
-        return base
+    if base[0].startswith("not judged") and (plant.cause in ("scale", "time offset")
+                                             or "no axis valid" in base[1]):
+        return base  # an estimate of an unexcited stream decides nothing
     own = [v for v in base[0].split("|") if v.startswith("fail")]
     extra = "|" + "|".join(own) if own else ""
     if plant.cause in ("scale", "time offset"):

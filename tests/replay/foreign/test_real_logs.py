@@ -81,7 +81,7 @@ def _verdicts(path: Path, kind: str, plant, tmp: Path, clean_log=None):
 
 # --- the truth itself, against closed forms ---------------------------------------------------
 
-def _flight_log(scale: float = 1.0, sign: float = 1.0) -> "truth.Log":
+def _flight_log(scale: float = 1.0, sign: float = 1.0) -> truth.Log:
     """The closed-form flight of tests/formats/ulog_writer.py (its attitude, position and
     velocity at 100 Hz; its body rates ω and specific force f in closed form at 400 Hz), with a
     gyro of ``scale`` × ``sign`` × ω and an exact accelerometer."""

@@ -256,11 +256,16 @@ def real(args: argparse.Namespace) -> int:
     import os
 
     sys.path.insert(0, str(ROOT / "benchmarks" / "real_logs"))
-    from harness import detection, run, table, totals
+    from harness import detection, rescore, run, table, totals
 
     t0 = time.perf_counter()
     only = args.real_logs.split(",") if args.real_logs else None
-    rows = run(args.real or None, args.python, only)
+    if args.rescore:
+        import json
+
+        rows = rescore(json.loads(Path(args.rescore).read_text()), args.real or None)
+    else:
+        rows = run(args.real or None, args.python, only)
     if not rows:
         print("calibration.py --real: no log in the cache (benchmarks/real_logs/get.py SRC)",
               file=sys.stderr)
@@ -301,6 +306,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="the interpreter that runs rotframes for --real (another worktree's)")
     ap.add_argument("--real-logs", help="comma-separated manifest names for --real")
     ap.add_argument("--json", help="--real: the rows as JSON")
+    ap.add_argument("--rescore", metavar="JSON", help="--real: an earlier run's rows (--json) "
+                    "judged again by today's truth, rotframes not run")
     args = ap.parse_args(argv)
     if args.real is not None:
         return real(args)

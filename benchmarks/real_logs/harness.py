@@ -88,42 +88,58 @@ def score(expected: str, got: str) -> str:
     return "false PASS" if fails and len(fails) == len(allowed) else "right"
 
 
+class Truth:
+    """The clean log's figures and base verdicts, and the expected verdicts of its copies."""
+
+    def __init__(self, lg: dict, path: Path):
+        self.lg, self.path = lg, path
+        self.log = truth.load(path, lg["name"])
+        self.plants = truth.PLANTS[truth.plant_family(self.log)]
+        self.clean = {n: truth.stream_figures(self.log, n) for n in self.log.streams}
+        self.base = {n: truth.base_verdict(self.log, n, self.clean[n],
+                                           truth.offset(self.log, n)
+                                           if self.clean[n].axes.any() else None)
+                     for n in self.log.streams}
+
+    def copy(self, plant: truth.Plant, d: Path) -> tuple[Path, truth.Log]:
+        """The (planted) copy's path under ``d`` and its truth log, read back from the file."""
+        if plant.cause == "clean":
+            return self.path, self.log
+        p = write_planted(self.path, self.lg["kind"], plant, d / "log", self.log)
+        return p, truth.load(p, self.lg["name"])
+
+    def expected(self, plant: truth.Plant, log: truth.Log) -> dict[str, tuple[str, str]]:
+        out = {}
+        for name in self.log.streams:
+            if name not in log.streams:
+                continue
+            got_f = truth.stream_figures(log, name)
+            tau = (truth.offset(log, name) if plant.cause == "time offset"
+                   and truth.hits(self.log, plant, name) else None)
+            out[name] = truth.expect(self.log, plant, name, self.clean[name], got_f, tau,
+                                     self.base[name])
+        return out
+
+
 def run_log(lg: dict, path: Path, python: str, plants: list[truth.Plant] | None = None,
             echo: bool = True) -> list[dict]:
     """Every plant of one log: the rows (stream, expected, got, score, figure)."""
-    clean_log = truth.load(path, lg["name"])
-    family = truth.plant_family(clean_log)
-    plants = plants or truth.PLANTS[family]
-    clean = {n: truth.stream_figures(clean_log, n) for n in clean_log.streams}
-    base = {n: truth.base_verdict(clean_log, n, clean[n],
-                                  truth.offset(clean_log, n) if clean[n].axes.any() else None)
-            for n in clean_log.streams}
+    tr = Truth(lg, path)
     rows = []
-    for plant in plants:
+    for plant in plants or tr.plants:
         with tempfile.TemporaryDirectory(prefix="rotframes-real-") as d:
-            if plant.cause == "clean":
-                p, log = path, clean_log
-            else:
-                p = write_planted(path, lg["kind"], plant, Path(d) / "log", clean_log)
-                log = truth.load(p, lg["name"])
+            p, log = tr.copy(plant, Path(d))
             t0 = time.perf_counter()
             lines = rotframes_lines(python, p, Path(d) / "out.json")
             secs = time.perf_counter() - t0
-            for name in clean_log.streams:
-                if name not in log.streams:
-                    continue
-                got_f = truth.stream_figures(log, name)
-                tau = (truth.offset(log, name) if plant.cause == "time offset"
-                       and truth.hits(clean_log, plant, name) else None)
-                exp, fig = truth.expect(clean_log, plant, name, clean[name], got_f, tau,
-                                        base[name])
+            for name, (exp, fig) in tr.expected(plant, log).items():
                 ln = line_for(name, lines)
                 got = outcome(ln)
                 row = {"log": lg["name"], "kind": lg["kind"], "plant": plant.label,
                        "cause": plant.cause, "stream": name, "expect": exp, "figure": fig,
                        "got": got, "score": score(exp, got),
                        "line": (ln or {}).get("detail", ""), "secs": secs,
-                       "planted": plant.cause != "clean" and truth.hits(clean_log, plant, name)}
+                       "planted": plant.cause != "clean" and truth.hits(tr.log, plant, name)}
                 rows.append(row)
                 if echo and row["score"] != "right":
                     print(f"  {lg['name']:18} {plant.label:36} {name:40} expect {exp!r} "
@@ -131,6 +147,31 @@ def run_log(lg: dict, path: Path, python: str, plants: list[truth.Plant] | None 
         if echo:
             print(f"{lg['name']:18} {plant.label:36} ({secs:.0f} s)", flush=True)
     return rows
+
+
+def rescore(rows: list[dict], cache: str | None = None) -> list[dict]:
+    """The rows of an earlier run (``--json``) with today's truth: the copies written again and
+    judged by truth.py; rotframes is not run (its outcomes are the rows')."""
+    root = cache_dir(cache)
+    out = []
+    for lg in manifest():
+        mine = [r for r in rows if r["log"] == lg["name"]]
+        if not mine:
+            continue
+        tr = Truth(lg, root / lg["name"] / lg["place"])
+        for plant in tr.plants:
+            got = {r["stream"]: r for r in mine if r["plant"] == plant.label}
+            if not got:
+                continue
+            with tempfile.TemporaryDirectory(prefix="rotframes-real-") as d:
+                _p, log = tr.copy(plant, Path(d))
+                for name, (exp, fig) in tr.expected(plant, log).items():
+                    if name in got:
+                        r = dict(got[name], expect=exp, figure=fig)
+                        r["score"] = score(exp, r["got"])
+                        r["planted"] = plant.cause != "clean" and truth.hits(tr.log, plant, name)
+                        out.append(r)
+    return out
 
 
 def run(cache: str | None, python: str, only: list[str] | None = None) -> list[dict]:

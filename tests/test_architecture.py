@@ -6,13 +6,14 @@ lowest first; a module may import from a lower layer and from its own package (`
 never sideways or up:
 
     errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run |
-    formats | scenarios, recorders, replay | sources | api | distributed | commands | cli |
-    rotframes
+    display | formats | scenarios, recorders, replay | sources | api | distributed | commands |
+    cli | rotframes
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
-above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
-``replay`` are one layer, so they never import each other; inside a unit the graph must be
-acyclic.
+above ``run`` and imports no scenarios, recorders, replay or checks; its writers import the
+display layer (``display``, what the viewers show of a Run), which imports no format.
+``recorders`` and ``replay`` are one layer, so they never import each other; inside a unit the
+graph must be acyclic.
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ LAYERS: dict[str, int] = {
     "rotations": 2,
     "schemas": 3,
     "run": 4,
+    # what the viewers show of a Run (scales, plots, story, colours): the writers import it
+    "display": 4.5,
     "formats": 5,
-    # the display declarations (views, layouts) the writers and viewers share
-    "display": 5.5,
     "scenarios": 6, "recorders": 6, "replay": 6,
     # simulators (MuJoCo) streamed through the recorder, their sensors held with replay's
     # measured readings: above both, beside nothing
@@ -165,7 +166,7 @@ def test_the_walk_sees_deferred_imports() -> None:
 
 #: the units a file format may import (besides its own): the format layer stands on these
 FORMAT_DEPENDENCIES = {"errors", "_version", "exitcodes", "progress", "kinematics", "rotations",
-                       "schemas", "run"}
+                       "schemas", "run", "display"}
 
 
 def test_formats_import_no_checks_scenarios_recorders_or_replay() -> None:

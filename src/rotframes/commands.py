@@ -378,7 +378,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def cmd_foxglove_layout(args: argparse.Namespace) -> int:
     """``rotframes foxglove-layout FILE.mcap -o layout.json``: a Foxglove layout."""
-    from rotframes.display.foxglove_layout import write_layout
+    from rotframes.formats.mcap.foxglove_layout import write_layout
 
     out = write_layout(args.file, args.output, force=args.force)
     print(f"{out}: Foxglove layout for {args.file} (import it in Foxglove: Layouts > Import)")

@@ -16,7 +16,7 @@ from rerun.chunk import RrdReader
 
 import rotframes
 import rotframes.formats.rrd.writer as rec_rrd
-from rotframes.display import views
+from rotframes import display
 from rotframes.errors import RecordError, RotframesError, RunValidationError
 from rotframes.formats.mcap.writer import McapStreamWriter
 from rotframes.kinematics import FrameMotion, ParticleMotion
@@ -116,10 +116,9 @@ def test_display_rows_and_scales_follow_the_step_numbers(small_blocks: None, spi
     assert steps[:300] == list(range(300)) and steps[300:303] == [300, 302, 304]
     assert steps[-1] == STEPS - 1  # the last pose, sent at close
     # the display sizes are decided from the first natural block (500 samples here), static
-    from rotframes.display import views
 
     first = spiral[:500]
-    k = views.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]
+    k = display.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]
     ((step, label),) = content[("/world/arrows/a_SS", "Arrows3D:labels", True)]
     assert step is None and json.loads(label) == [f"a ×{k:g}" if k != 1.0 else "a"]
     assert ("/world/arrows/a_SS", "Arrows3D:labels", False) not in content
@@ -318,7 +317,7 @@ def test_sigkill_leaves_parts_whose_finished_blocks_load(tmp_path: Path,
 
 def test_mcap_stream_writer_is_still_usable_alone(tmp_path: Path) -> None:
     run = rotframes.simulate("turntable-spiral", steps=900)
-    with McapStreamWriter(tmp_path / "w.mcap", steps=900, views=views) as w:
+    with McapStreamWriter(tmp_path / "w.mcap", steps=900) as w:
         w.write(run[:400])
         w.write(run[400:])
     assert rotframes.load(tmp_path / "w.mcap") == run

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 from pathlib import Path
@@ -14,8 +15,10 @@ from google.protobuf.descriptor import FieldDescriptor
 from mcap.reader import make_reader
 
 import rotframes
+from rotframes import display
 from rotframes.cli import main
-from rotframes.display import views
+from rotframes.formats.mcap import plots as foxglove
+from rotframes.formats.rrd.blueprint import blueprint
 from rotframes.recorders import write_mcap
 from rotframes.scenarios import all_scenarios, get
 
@@ -25,19 +28,19 @@ SCENARIOS = [s.name for s in all_scenarios()]
 def test_each_view_is_sized_from_what_it_shows() -> None:
     """Foucault: S from r and b (|b| = R_E), S' from r' and the pivot O' (the 67 m string)."""
     run = rotframes.simulate("foucault", steps=300)
-    scales = views.view_scales(run)
+    scales = display.view_scales(run)
     assert scales["S"].size == pytest.approx(6.37e6, rel=1e-6)
     l = run.meta["params"]["l"]
     assert scales["Sp"].size == pytest.approx(math.hypot(l / 2, 1.0), rel=0.01)
     # the S' view's v' arrow is a fraction of the lab, not of the Earth
     vp = np.linalg.norm(run.in_Sp("vp_Sp"), axis=1).max()
     k = scales["Sp"].arrows["vp_Sp"]
-    assert views.ARROW_FRACTION * scales["Sp"].size / 5 < k * vp <= (
-        views.ARROW_FRACTION * scales["Sp"].size)
+    assert display.ARROW_FRACTION * scales["Sp"].size / 5 < k * vp <= (
+        display.ARROW_FRACTION * scales["Sp"].size)
     # in S, v (≈ 300 m/s of the Earth's turning) sets the velocity scale: v' is a dot there
     v = np.linalg.norm(run["v_S"], axis=1).max()
     assert scales["S"].arrows["vp_Sp"] * vp < 1e-3 * scales["S"].size
-    assert scales["S"].arrows["v_S"] * v <= views.ARROW_FRACTION * scales["S"].size
+    assert scales["S"].arrows["v_S"] * v <= display.ARROW_FRACTION * scales["S"].size
     assert scales["S"].arrows["r"] == scales["Sp"].arrows["rp"] == 1.0
 
 
@@ -48,10 +51,10 @@ def test_each_view_is_sized_from_what_it_shows() -> None:
 ])
 def test_view_coordinates_per_frame(scenario: str, S: str, Sp: str) -> None:
     run = rotframes.simulate(scenario, steps=50)
-    assert views.coordinates(run) == {"S": S, "Sp": Sp}
+    assert display.coordinates(run) == {"S": S, "Sp": Sp}
     if Sp == "NED":  # the bob hangs along +z' (down) and the view's up is −z'
         assert (run.in_Sp("rp")[:, 2] > 0).all()
-        assert views.eye_up("NED") == (0.0, 0.0, -1.0)
+        assert display.eye_up("NED") == (0.0, 0.0, -1.0)
 
 
 def test_view_coordinates_are_in_both_formats(tmp_path: Path) -> None:
@@ -74,18 +77,18 @@ def test_view_coordinates_are_in_both_formats(tmp_path: Path) -> None:
 
 
 def test_scale_groups_keep_small_series_off_the_axis() -> None:
-    groups = views.scale_groups({"v": 300.0, "vp": 0.3, "v_Sp": 0.29, "vp_S": 0.31, "z": 0.0})
+    groups = display.scale_groups({"v": 300.0, "vp": 0.3, "v_Sp": 0.29, "vp_S": 0.31, "z": 0.0})
     assert groups == [["v"], ["vp_S", "vp", "v_Sp", "z"]]
-    assert views.scale_groups({"a": 1.0, "b": 20.0}) == [["b", "a"]]
-    assert views.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}) == [["a"], ["b", "c"]]
-    assert views.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}, most=3) == [["a"], ["b"], ["c"]]
+    assert display.scale_groups({"a": 1.0, "b": 20.0}) == [["b", "a"]]
+    assert display.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}) == [["a"], ["b", "c"]]
+    assert display.scale_groups({"a": 1.0, "b": 1e-3, "c": 1e-6}, most=3) == [["a"], ["b"], ["c"]]
 
 
 def test_swing_plane_turns_at_the_foucault_rate() -> None:
     """On the platform (C.8.11: 77 s a turn) the swing plane seen in the turning lab goes
     round at the platform's rate, 2π/77 rad/s, against the closed form of the story plot."""
     run = rotframes.simulate("foucault", steps=4000, t_end=60.0, platform=True)
-    (story,) = [s for s in views.story_series(run, np.arange(run.n))
+    (story,) = [s for s in display.story_series(run, np.arange(run.n))
                 if s.path.endswith("swing_plane")]
     psi, expected = np.radians(story.values).T
     inner = (run.t > 10.0) & (run.t < 50.0)  # the estimate's window is whole here
@@ -98,7 +101,7 @@ def test_default_foucault_run_shows_the_swing_plane_turning() -> None:
     """The default run at the Pantheon (C.5.35) is long enough for the rosette: the swing
     plane the story plot draws turns by more than 20° at Ω sin λ, Ω = 2π/(23.9344699 h)."""
     run = rotframes.simulate("foucault")
-    (story,) = [s for s in views.story_series(run, np.arange(run.n))
+    (story,) = [s for s in display.story_series(run, np.arange(run.n))
                 if s.path.endswith("swing_plane")]
     psi = np.radians(story.values[:, 0])
     rate = 2 * math.pi / (23.9344699 * 3600) * math.sin(math.radians(48.8468))
@@ -118,7 +121,7 @@ def test_larmor_story_draws_the_larmor_rate() -> None:
     spec = {d["key"]: d for d in run.meta["view"]["story"]}["orbit_axis"]
     assert spec["compare"] and [ln[1] for ln in spec["lines"]] == ["apsis:S:r",
                                                                    "rate:larmor_rate"]
-    plots = {s.path.rsplit("/", 1)[1]: s for s in views.story_series(run, np.arange(run.n))}
+    plots = {s.path.rsplit("/", 1)[1]: s for s in display.story_series(run, np.arange(run.n))}
     apsis, line = np.radians(plots["orbit_axis"].values).T
     wL = -p["q"] * p["B"] / (2 * p["mass"])
     assert np.polyfit(run.t, apsis, 1)[0] == pytest.approx(wL, rel=1e-6)
@@ -126,14 +129,14 @@ def test_larmor_story_draws_the_larmor_rate() -> None:
     assert abs(math.degrees(apsis[-1] - apsis[0])) > 200.0  # −0.2 rad/s over 20 s
     assert math.degrees(np.abs(apsis - line).max()) < 1e-4  # they agree to 2e-6°
     assert plots["orbit_axis_diff"].unit == "1e-6 deg"
-    assert "orbit_axis" not in {s.path.rsplit("/", 1)[1] for s in views.story_series(
+    assert "orbit_axis" not in {s.path.rsplit("/", 1)[1] for s in display.story_series(
         rotframes.simulate("larmor", mode="rotor"), np.arange(50))}
 
 
 def test_every_plot_has_a_unit() -> None:
     for name in ("foucault", "heavy-top", "dumbbell-satellite", "turntable-ant"):
         run = rotframes.simulate(name, steps=60)
-        for s in views.story_series(run, np.arange(run.n)):
+        for s in display.story_series(run, np.arange(run.n)):
             assert s.title.endswith("]") or "[" in s.title, s.title
             assert s.values.shape == (run.n, len(s.names))
 
@@ -190,7 +193,7 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
     assert main(["foxglove-layout", str(log), "-o", str(out)]) == 0
     layout = json.loads(out.read_text())
     descriptors, schema_names, md = _descriptors(log)
-    from rotframes.display.foxglove_layout import message_paths
+    from rotframes.formats.mcap.foxglove_layout import message_paths
 
     paths = message_paths(layout)
     assert len(paths) >= 30
@@ -198,13 +201,13 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
         _resolve(p, descriptors, md)
     (three_d,) = [c for k, c in layout["configById"].items() if k.startswith("3D!")]
     assert three_d["followTf"] == "lab_up"
-    size = views.view_scales(run)["Sp"].size  # the camera sees the S' view's scene
+    size = display.view_scales(run)["Sp"].size  # the camera sees the S' view's scene
     cam = three_d["cameraState"]
     assert cam["distance"] == pytest.approx(3.0 * size)
     assert cam["near"] == pytest.approx(1e-3 * size, rel=0.01)  # near/far from the scene
     assert cam["far"] == pytest.approx(1e3 * size, rel=0.01)
     axes = three_d["scene"]["transforms"]  # the frame axes: half the scene, as in Rerun
-    assert axes["axisScale"] * 0.154 == pytest.approx(views.FOXGLOVE_AXIS * size, rel=0.01)
+    assert axes["axisScale"] * 0.154 == pytest.approx(foxglove.FOXGLOVE_AXIS * size, rel=0.01)
     for topic in three_d["topics"]:
         assert schema_names[topic] in ("foxglove.SceneUpdate", "foxglove.FrameTransform")
     assert three_d["topics"]["/rotframes/arrows_Sp"]["visible"]
@@ -213,7 +216,7 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
     assert any(t.startswith("v:") for t in titles)
     assert any("(7.6a)" in t for t in titles) == ("F_coriolis" in run)
     for c in plots:  # at most 6 series, the unit in the title, a sane y range if given
-        assert 1 <= len(c["paths"]) <= views.MAX_SERIES, c["foxglovePanelTitle"]
+        assert 1 <= len(c["paths"]) <= display.MAX_SERIES, c["foxglovePanelTitle"]
         assert c["foxglovePanelTitle"].endswith("]"), c["foxglovePanelTitle"]
         if "minYValue" in c:
             assert c["minYValue"] < c["maxYValue"]
@@ -224,7 +227,7 @@ def test_foxglove_layout_paths_resolve(scenario: str, tmp_path: Path, capsys) ->
 
 
 def _plot_fields(plot: dict) -> list[tuple[str, str]]:
-    """(basis or "scalar", name) of each line of a Foxglove plot of views.foxglove_plots."""
+    """(basis or "scalar", name) of each line of a Foxglove plot of foxglove.foxglove_plots."""
     return [(line["of"][0], line["of"][1]) for line in plot["lines"]]
 
 
@@ -234,17 +237,17 @@ def test_foxglove_plots_one_unit_six_series(scenario: str) -> None:
     one unit (one vector's components, or scalars of one declared unit), and a sane y range."""
     run = rotframes.simulate(scenario, steps=120)
     units = run.meta["view"].get("units", {})
-    plots = views.foxglove_plots(run, np.arange(run.n))
+    plots = foxglove.foxglove_plots(run, np.arange(run.n))
     assert any(p["tab"] == "story" for p in plots)  # every scenario has a story there too
     for plot in plots:
         fields = _plot_fields(plot)
-        assert 1 <= len(fields) <= views.MAX_SERIES, plot["title"]
+        assert 1 <= len(fields) <= display.MAX_SERIES, plot["title"]
         vectors = {n for b, n in fields if b != "scalar"}
         scalars = [n for b, n in fields if b == "scalar"]
         if plot["tab"] != "story":
             assert len(vectors) <= 1 and not (vectors and scalars), plot["title"]
         assert len({units.get(n, "1") for n in scalars}) <= 1, plot["title"]
-        assert len({views.unit(n) for n in vectors}) <= 1, plot["title"]
+        assert len({display.unit(n) for n in vectors}) <= 1, plot["title"]
         if plot["range"] is not None:
             lo, hi = plot["range"]
             assert hi > lo
@@ -262,11 +265,11 @@ def test_foxglove_arrows_are_sized_per_scene(tmp_path: Path) -> None:
         with open(log, "rb") as f:
             _, _, msg = next(make_reader(f).iter_messages(topics=["/rotframes/arrows_Sp"]))
         update = SceneUpdate.FromString(msg.data)
-        size = views.view_scales(run)["Sp"].size
+        size = display.view_scales(run)["Sp"].size
         for entity in update.entities:
             for arrow in entity.arrows:
-                assert arrow.shaft_diameter == pytest.approx(views.FOXGLOVE_SHAFT * size)
-                assert arrow.head_diameter == pytest.approx(3 * views.FOXGLOVE_SHAFT * size)
+                assert arrow.shaft_diameter == pytest.approx(foxglove.FOXGLOVE_SHAFT * size)
+                assert arrow.head_diameter == pytest.approx(3 * foxglove.FOXGLOVE_SHAFT * size)
 
 
 def test_foxglove_layout_of_a_foreign_file_is_one_line(tmp_path: Path, capsys) -> None:
@@ -311,10 +314,10 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
         "nav_msgs/msg/Odometry", odometry_msgs(m.t_ns, m.position, m.quat, m.linear,
                                               m.angular, "odom", "base_link"))})
     run = load_file(path).run
-    assert views.coordinates(run) == {"S": "z-up", "Sp": "z-up"}
-    scales = views.view_scales(run)
+    assert display.coordinates(run) == {"S": "z-up", "Sp": "z-up"}
+    scales = display.view_scales(run)
     assert scales["S"].size > 0 and scales["Sp"].size > 0
-    assert views.blueprint(run) is not None
+    assert blueprint(run) is not None
     write_rrd(run, tmp_path / "odom.rrd")
     assert rotframes.load(tmp_path / "odom.rrd").n == run.n
 
@@ -322,7 +325,7 @@ def test_a_foreign_log_gets_the_views(tmp_path: Path) -> None:
 # -- the plots: floors, series, units, the story (pure Python: no viewer) --------------------
 def _plots(run) -> dict[str, tuple[str, object, str]]:
     """Every plot of the blueprint: origin -> (tab, the view's y range or None, title)."""
-    bp = views.blueprint(run)
+    bp = blueprint(run)
     out = {}
     tabs = bp.root_container.contents[1]
     for tab in tabs.contents:
@@ -345,7 +348,7 @@ def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: d
     fraction of the largest value of the plot or of its family), not from round-off; at most
     six series a plot, one unit, in the title."""
     run = rotframes.simulate(scenario, steps=240, **params)
-    plan = views.story_series(run, views.sample_indices(run.n))
+    plan = display.story_series(run, display.sample_indices(run.n))
     shown = _plots(run)
     assert {s.path for s in plan} == set(shown)
     for s in plan:
@@ -356,8 +359,8 @@ def test_every_plot_keeps_its_floor_six_series_one_unit(scenario: str, params: d
         assert s.floor > 0 and hi - lo >= s.floor * (1 - 1e-12), (s.title, lo, hi, s.floor)
         assert lo <= v.min() and v.max() <= hi, s.title
         if s.names != ["difference"] and "/drift/" not in s.path:
-            assert s.floor >= views.FLOOR_FRACTION * np.abs(v).max() * (1 - 1e-12), s.title
-        assert 1 <= len(s.names) <= views.MAX_SERIES, s.title
+            assert s.floor >= display.FLOOR_FRACTION * np.abs(v).max() * (1 - 1e-12), s.title
+        assert 1 <= len(s.names) <= display.MAX_SERIES, s.title
         assert s.title.count("[") == 1 and s.title.endswith(f"[{s.unit}]"), s.title
         assert title.startswith(s.title.rpartition(" [")[0]) and title.endswith(f"[{s.unit}]")
 
@@ -367,9 +370,10 @@ def test_every_scenario_has_a_story_plot(scenario: str, params: dict) -> None:
     """The story tab comes first and holds the scenario's own plot(s), declared with it."""
     run = rotframes.simulate(scenario, steps=120, **params)
     declared = {p.key for p in get(scenario).display.story}
-    story = [s for s in views.story_series(run, views.sample_indices(run.n)) if s.tab == "story"]
+    story = [s for s in display.story_series(run, display.sample_indices(run.n))
+             if s.tab == "story"]
     assert story and {s.path.rpartition("/")[2].removesuffix("_diff") for s in story} <= declared
-    tabs = views.blueprint(run).root_container.contents[1]
+    tabs = blueprint(run).root_container.contents[1]
     assert tabs.contents[0].name == "story" and tabs.active_tab is not None
 
 
@@ -378,7 +382,7 @@ def test_a_constant_is_drawn_constant_with_its_scale() -> None:
     flat mid-plot on a range of 1e-3 of the tension (not zoomed into round-off), and their
     difference on its own plot, in fN, with its size in the title."""
     run = rotframes.simulate("tethered-pair", steps=240)
-    plan = {s.path: s for s in views.story_series(run, views.sample_indices(run.n))}
+    plan = {s.path: s for s in display.story_series(run, display.sample_indices(run.n))}
     pair, diff = plan["views/story/tension"], plan["views/story/tension_diff"]
     T = run.scalars["tension"]
     lo, hi = pair.display_range()
@@ -386,7 +390,7 @@ def test_a_constant_is_drawn_constant_with_its_scale() -> None:
     assert lo < T.min() and T.max() < hi
     worst = np.abs(T - run.scalars["tension_linear"]).max()
     assert diff.unit == "fN" and f"at most {worst:.2g} N" in diff.title
-    idx = views.sample_indices(run.n)
+    idx = display.sample_indices(run.n)
     assert np.allclose(diff.values[:, 0] * 1e-15,
                        (T - run.scalars["tension_linear"])[idx], rtol=1e-12, atol=0)
 
@@ -396,15 +400,15 @@ def test_small_offsets_and_round_off_sizes() -> None:
     turntable-flying-ant's |a| ≈ 1e-16 m/s² (a free particle) shares the plot of the cross
     accelerations, drawn as zero, and gets no plot of its own."""
     run = rotframes.simulate("dumbbell-cog", steps=240)
-    idx = views.sample_indices(run.n)
-    (cog,) = [s for s in views.story_series(run, idx) if s.path.endswith("cog")]
+    idx = display.sample_indices(run.n)
+    (cog,) = [s for s in display.story_series(run, idx) if s.path.endswith("cog")]
     lo, hi = cog.display_range()
     d = run.scalars["dr_cog"]
     assert lo < d.min() <= d.max() < hi and hi - lo < 0.01 * d.max()
-    assert f"constant: {d[0]:.6g} [m]" in views.plot_title(cog)  # a flat line says its value
+    assert f"constant: {d[0]:.6g} [m]" in display.plot_title(cog)  # a flat line says its value
     run = rotframes.simulate("turntable-flying-ant", steps=240)
     assert np.abs(run["a_SS"]).max() < 1e-12
-    accel = [s for s in views.story_series(run, views.sample_indices(run.n))
+    accel = [s for s in display.story_series(run, display.sample_indices(run.n))
              if s.path.startswith("views/accelerations/r") and "|a|" in s.names]
     (plot,) = accel
     assert len(plot.names) > 1 and not plot.path.endswith("/1")
@@ -415,12 +419,12 @@ def test_conserved_quantities_are_shown_as_their_drift() -> None:
     1e-12: ulp noise stays flat), with E0 in the title; the spin ψ is wrapped to ±180°, the
     precession φ unwrapped."""
     run = rotframes.simulate("heavy-top", steps=400)
-    plan = views.story_series(run, views.sample_indices(run.n))
+    plan = display.story_series(run, display.sample_indices(run.n))
     drift = {s.path.rpartition("/")[2]: s for s in plan if "/drift/" in s.path}
     assert set(drift) == {"E"} and "E" in run.meta["conserved"]
-    E = run.scalars["E"][views.sample_indices(run.n)]
+    E = run.scalars["E"][display.sample_indices(run.n)]
     assert np.allclose(drift["E"].values[:, 0], (E - E[0]) / abs(E[0]), rtol=0, atol=1e-15)
-    assert drift["E"].floor == views.ROUNDOFF and f"{E[0]:.7g}" in drift["E"].title
+    assert drift["E"].floor == display.ROUNDOFF and f"{E[0]:.7g}" in drift["E"].title
     scalar_names = [n for s in plan if s.tab == "scalars" and "/drift/" not in s.path
                     for n in s.names]
     assert "E" not in scalar_names and "T" in scalar_names
@@ -434,24 +438,24 @@ def test_conserved_quantities_are_shown_as_their_drift() -> None:
 def test_angle_kinds_closed_forms() -> None:
     """Spin angles wrap to [−π, π); azimuths unwrap; a line's direction unwraps mod π; the
     unwrapping continues from block to block."""
-    assert views.angle_shown(np.array([3.5 * math.pi]), "spin")[0] == pytest.approx(-math.pi / 2)
-    az = views.angle_shown(np.array([3.1, -3.1]), "azimuth")
+    assert display.angle_shown(np.array([3.5 * math.pi]), "spin")[0] == pytest.approx(-math.pi / 2)
+    az = display.angle_shown(np.array([3.1, -3.1]), "azimuth")
     assert az[1] == pytest.approx(2 * math.pi - 3.1)
-    line = views.angle_shown(np.array([math.pi / 2 - 0.01, -math.pi / 2 + 0.01]), "axial")
+    line = display.angle_shown(np.array([math.pi / 2 - 0.01, -math.pi / 2 + 0.01]), "axial")
     assert line[1] == pytest.approx(math.pi / 2 + 0.01)
     state: dict = {}
     theta = np.linspace(0.0, 20.0, 401)  # turning at 1 rad per unit
     wrapped = (theta + math.pi) % (2 * math.pi) - math.pi
-    a = views.angle_shown(wrapped[:200], "azimuth", state, "k")
-    b = views.angle_shown(wrapped[200:], "azimuth", state, "k")
+    a = display.angle_shown(wrapped[:200], "azimuth", state, "k")
+    b = display.angle_shown(wrapped[200:], "azimuth", state, "k")
     assert np.allclose(np.concatenate([a, b]), theta, atol=1e-12)
 
 
 def test_scaled_units() -> None:
-    assert views.scaled_unit(1.6e-13, "N") == (1e-15, "fN")
-    assert views.scaled_unit(0.017, "deg") == (1e-3, "1e-3 deg")
-    assert views.scaled_unit(5.0, "m") == (1.0, "m")
-    assert views.scaled_unit(0.0, "m") == (1.0, "m")
+    assert display.scaled_unit(1.6e-13, "N") == (1e-15, "fN")
+    assert display.scaled_unit(0.017, "deg") == (1e-3, "1e-3 deg")
+    assert display.scaled_unit(5.0, "m") == (1.0, "m")
+    assert display.scaled_unit(0.0, "m") == (1.0, "m")
 
 
 def test_equinox_precession_at_the_source_rate() -> None:
@@ -460,7 +464,7 @@ def test_equinox_precession_at_the_source_rate() -> None:
     the semi-annual nutation comes back to zero, λ turns by Ω_p T to 0.5%; the nutation in
     between is the difference plot."""
     run = rotframes.simulate("equinoxes", steps=2001)
-    (story,) = [s for s in views.story_series(run, np.arange(run.n))
+    (story,) = [s for s in display.story_series(run, np.arange(run.n))
                 if s.path.endswith("story/precession")]
     p = run.meta["params"]
     rate = -1.5 * p["n"] ** 2 / p["omega_s"] * p["H"] * math.cos(math.radians(p["epsilon"]))
@@ -472,23 +476,27 @@ def test_equinox_precession_at_the_source_rate() -> None:
 
 
 def test_display_is_declared_not_keyed_by_name() -> None:
-    """views.py names no scenario: the story, the top views and the units come from the
+    """The display layer names no scenario: the story, the top views and the units come from the
     registration (meta["view"]), so a run renamed keeps its plots, and streaming ability is
     the registration's ``sliceable``, not a module name."""
     import inspect
+    import pkgutil
 
     from rotframes.run import Run
 
-    source = inspect.getsource(views)
+    source = "".join(inspect.getsource(importlib.import_module(f"rotframes.display.{m.name}"))
+                     for m in pkgutil.iter_modules(display.__path__))
+    source += inspect.getsource(foxglove) + inspect.getsource(importlib.import_module(
+        "rotframes.formats.rrd.blueprint"))
     for s in all_scenarios():
         assert f'"{s.name}"' not in source, s.name
     run = rotframes.simulate("spherical-pendulum", steps=120)
     meta = run.meta
     meta["scenario"] = "someone-elses-pendulum"
     renamed = Run(run.t, run.R, run.vectors, meta, scalars=run.scalars)
-    assert [s.path for s in views.story_series(renamed, np.arange(renamed.n))] == [
-        s.path for s in views.story_series(run, np.arange(run.n))]
-    assert [t.title for t in views.top_views(renamed, np.arange(renamed.n))] == [
+    assert [s.path for s in display.story_series(renamed, np.arange(renamed.n))] == [
+        s.path for s in display.story_series(run, np.arange(run.n))]
+    assert [t.title for t in display.top_views(renamed, np.arange(renamed.n))] == [
         "the bob seen from above (N up) [m]"]
     assert {s.name for s in all_scenarios() if s.sliceable} == {
         "turntable-rest", "turntable-ant", "turntable-spiral", "turntable-flying-ant",

@@ -84,9 +84,6 @@ class WriterOptions:
         The frames of the Rerun 3D views (``"S"``, ``"Sp"``).
     frame_names : tuple of str
         The names of S and S' in the MCAP's /tf and arrows.
-    views : module
-        The display declarations (:mod:`rotframes.display.views`; formats import nothing
-        above them).
     urls : tuple of str
         Live viewers to stream to as well (a format whose writer is :attr:`Writer.live`).
     """
@@ -95,7 +92,6 @@ class WriterOptions:
     progress: Callable[[int, int], None] | None = None
     frames: tuple[str, ...] = ("S", "Sp")
     frame_names: tuple[str, str] = ("S", "Sp")
-    views: Any = None
     urls: tuple[str, ...] = ()
 
 

@@ -128,7 +128,7 @@ class ForeignLog:
     default_pose : the pose source mapped when none is chosen and the log has several (PX4:
         its estimate rather than the simulator's ground truth), or None.
     coordinates : the axes conventions of S and S' for the viewers (``{"S": "NED", "Sp":
-        "FRD"}``, see ``recorders.views.COORDINATES``), or None (z up).
+        "FRD"}``, see ``rotframes.display.COORDINATES``), or None (z up).
     complete : False when the file ends early (a killed recorder): the streams hold what
         came before the cut, ``why`` says where the file ends (as the native readers say
         it), ``messages`` how many messages were read.

@@ -124,7 +124,7 @@ def record(run: Run, *paths: str | os.PathLike[str], force: bool = False,
 
 def write_rrd(run: Run, path: str | os.PathLike[str], *,
               progress: Callable[[int, int], None] | None = None) -> None:
-    """:func:`rotframes.formats.rrd.writer.write_rrd` with the display of :mod:`.views`.
+    """:func:`rotframes.formats.rrd.writer.write_rrd` (its display from :mod:`rotframes.display`).
 
     Writes exactly ``path`` (no ``.part``; :func:`record` adds it).
 
@@ -137,15 +137,14 @@ def write_rrd(run: Run, path: str | os.PathLike[str], *,
     progress : callable, optional
         ``progress(done, total)``.
     """
-    from rotframes.display import views
     from rotframes.formats.rrd import writer
 
-    writer.write_rrd(run, path, progress=progress, views=views)
+    writer.write_rrd(run, path, progress=progress)
 
 
 def write_mcap(run: Run, path: str | os.PathLike[str], *, progress: Progress | None = None,
                chunk_size: int = 256 * 1024, frames: tuple[str, str] = ("S", "Sp")) -> None:
-    """:func:`rotframes.formats.mcap.writer.write_mcap` with the display of :mod:`.views`.
+    """:func:`rotframes.formats.mcap.writer.write_mcap` (its display from :mod:`rotframes.display`).
 
     Writes exactly ``path`` (no ``.part``; :func:`record` adds it).
 
@@ -162,8 +161,6 @@ def write_mcap(run: Run, path: str | os.PathLike[str], *, progress: Progress | N
     frames : tuple of str, optional
         Names of S and S' in /tf and the arrows.
     """
-    from rotframes.display import views
     from rotframes.formats.mcap import writer
 
-    writer.write_mcap(run, Path(path), progress=progress, chunk_size=chunk_size, frames=frames,
-                      views=views)
+    writer.write_mcap(run, Path(path), progress=progress, chunk_size=chunk_size, frames=frames)

@@ -280,14 +280,12 @@ class Recorder:
     # -- the writers ------------------------------------------------------------------------
     def _open(self) -> None:
         """One writer per output path, by the registry's format of its extension."""
-        from rotframes.display import views
-
         self._started = True
         for target, part in zip(self.targets, self.parts, strict=True):
             fmt = output_format(target)
             assert fmt is not None and fmt.writer is not None  # validate_paths checked it
             options = WriterOptions(steps=self.expected, frames=self.frames,
-                                    frame_names=self.frame_names, views=views,
+                                    frame_names=self.frame_names,
                                     progress=self._progress(target) if self._progress else None)
             self._writers.append(fmt.writer()(part, options))
         if self.urls:
@@ -295,7 +293,7 @@ class Recorder:
             fmt = next(f for f in FORMATS if f.viewers)
             assert fmt.writer is not None
             self._live_writer = fmt.writer()(None, WriterOptions(
-                steps=self.expected, frames=self.frames, views=views, urls=tuple(self.urls)))
+                steps=self.expected, frames=self.frames, urls=tuple(self.urls)))
 
     def _to_viewers(self, what: str, *args: Any) -> None:
         """``what`` (write, flush, close) on the live stream; a lost viewer is a warning."""

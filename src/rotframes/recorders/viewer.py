@@ -53,10 +53,9 @@ def send_run(run: Run, rec: rr.RecordingStream) -> None:
     rec : rerun.RecordingStream
         A stream connected to a viewer; the blueprint is sent as its active one.
     """
-    from rotframes.display import views
     from rotframes.formats.rrd.writer import log_run
 
-    log_run(run, rec, views=views)
+    log_run(run, rec)
 
 
 def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,

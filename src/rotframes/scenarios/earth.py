@@ -13,13 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.display import Display, Line, StoryPlot
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.run import Run
 from rotframes.scenarios.base import (
-    Display,
-    Line,
     Param,
-    StoryPlot,
     build_run,
     make_meta,
     register,

@@ -11,14 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.display import Display, Line, StoryPlot
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
 from rotframes.rotations import R_from_euler_zxz
 from rotframes.run import Run
 from rotframes.scenarios.base import (
-    Display,
-    Line,
     Param,
-    StoryPlot,
     build_run,
     make_meta,
     register,

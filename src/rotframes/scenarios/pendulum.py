@@ -14,16 +14,13 @@ from typing import Any
 import numpy as np
 from scipy.special import ellipj, ellipk
 
+from rotframes.display import Display, Line, StoryPlot, TopSpec
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S
 from rotframes.rotations import Rz
 from rotframes.run import Run
 from rotframes.scenarios.base import (
-    Display,
-    Line,
     Param,
-    StoryPlot,
-    TopSpec,
     build_run,
     make_meta,
     register,

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.display import Display, Line, StoryPlot, TopSpec
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, to_S, to_Sp
 from rotframes.rotations import (
@@ -27,11 +28,7 @@ from rotframes.rotations import (
 )
 from rotframes.run import Run
 from rotframes.scenarios.base import (
-    Display,
-    Line,
     Param,
-    StoryPlot,
-    TopSpec,
     build_run,
     make_meta,
     register,

@@ -13,15 +13,12 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.display import Display, Line, StoryPlot, TopSpec
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, to_S
 from rotframes.rotations import Rz
 from rotframes.run import Run
 from rotframes.scenarios.base import (
-    Display,
-    Line,
     Param,
-    StoryPlot,
-    TopSpec,
     build_run,
     make_meta,
     register,

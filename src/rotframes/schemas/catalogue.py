@@ -123,6 +123,16 @@ ACCELERATIONS = ("a_SS", "a_SSp", "a_SpS", "a_SpSp", "ap_SS", "ap_SSp", "ap_SpS"
 KINEMATIC = FRAME_NAMES + ("r", "rp") + VELOCITIES + ACCELERATIONS
 FORCES = ("F", "F_frame", "F_centrifugal", "F_coriolis", "F_euler")
 FICTITIOUS = FORCES[1:]
+#: (name, label) of the terms of (7.6a), in the order of the equation (the keys of
+#: :func:`rotframes.kinematics.acceleration_split`, with a and a')
+SPLIT_TERMS: tuple[tuple[str, str], ...] = (
+    ("a", "a"),
+    ("ap", "a'"),
+    ("euler", "ω̇×r'"),
+    ("coriolis", "2ω×v'"),
+    ("centripetal", "ω×(ω×r')"),
+    ("frame", "b̈_S"),
+)
 
 #: The quantities every kinematic log must carry (the structure check).
 REQUIRED: tuple[str, ...] = KINEMATIC + ("L", "Lp")

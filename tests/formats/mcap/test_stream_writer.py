@@ -9,7 +9,6 @@ import pytest
 from mcap.reader import make_reader
 
 import rotframes
-from rotframes.display import views
 from rotframes.errors import FileFormatError, RecordError, RotframesError
 from rotframes.formats.mcap.reader import read_mcap
 from rotframes.formats.mcap.writer import (
@@ -141,12 +140,12 @@ def test_no_chunks_is_an_error(tmp_path: Path) -> None:
 def test_stream_writer_as_context_manager(tmp_path: Path) -> None:
     whole, chunks = _spiral_chunks(900, [300, 600])
     path = tmp_path / "ctx.mcap"
-    with McapStreamWriter(path, steps=whole.n, views=views) as writer:
+    with McapStreamWriter(path, steps=whole.n) as writer:
         for chunk in chunks:
             writer.write(chunk)
     assert rotframes.load(path) == whole
     with (pytest.raises(RuntimeError),
-          McapStreamWriter(tmp_path / "boom.mcap", views=views) as writer):
+          McapStreamWriter(tmp_path / "boom.mcap") as writer):
         writer.write(chunks[0])
         raise RuntimeError("simulation failed")
     # abort writes the partial chunk too: every sample written is recoverable

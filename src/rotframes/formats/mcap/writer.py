@@ -15,11 +15,11 @@ import queue
 import time
 import zlib
 from pathlib import Path
-from types import ModuleType
 from typing import Any, BinaryIO
 
 import numpy as np
 
+from rotframes import display
 from rotframes._version import __version__
 from rotframes.errors import RecordError
 from rotframes.formats.base import WriterOptions
@@ -40,6 +40,7 @@ from rotframes.formats.mcap.layout import (
     state_layout,
 )
 from rotframes.formats.mcap.pipeline import ChunkPipeline
+from rotframes.formats.mcap.plots import FOXGLOVE_SHAFT, foxglove_plots
 from rotframes.formats.mcap.protowire import message_records
 from rotframes.formats.mcap.scene import (
     CHILD_FRAME,
@@ -160,7 +161,7 @@ def scene_indices(t: np.ndarray) -> np.ndarray:
 
 
 def arrow_specs(run: Run, view: str = "S",
-                scales: dict[str, Any] | None = None, *, views: ModuleType) -> list[Arrow]:
+                scales: dict[str, Any] | None = None) -> list[Arrow]:
     """Display arrows of one view for the logged quantities, at that view's scale.
 
     Parameters
@@ -170,11 +171,8 @@ def arrow_specs(run: Run, view: str = "S",
     view : str, optional
         ``"S"`` or ``"Sp"``.
     scales : dict of str to ViewScale, optional
-        Default :func:`rotframes.display.views.view_scales` of ``run``: r, r', b true
+        Default :func:`rotframes.display.view_scales` of ``run``: r, r', b true
         length, every other family so that its longest arrow is a fraction of the view's size.
-    views : module
-        The display declarations (:mod:`rotframes.display.views`, passed in by the
-        recorders: formats import nothing above them).
 
     Returns
     -------
@@ -182,18 +180,18 @@ def arrow_specs(run: Run, view: str = "S",
     """
     logged = set(run.names())
     if scales is None:
-        scales = views.view_scales(run, views.sample_indices(run.n))
+        scales = display.view_scales(run, display.sample_indices(run.n))
     factors = scales[view].arrows
     specs = []
     for name, origin in ARROWS[view]:
         if name not in logged:
             continue
-        rgb = views.arrow_rgb(name)
+        rgb = display.arrow_rgb(name)
         k = factors.get(name, 1.0)
         label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
         specs.append(Arrow(name, origin if origin in logged else None,
                            (rgb[0] / 255, rgb[1] / 255, rgb[2] / 255, 1.0), k, label,
-                           views.FOXGLOVE_SHAFT * scales[view].size))
+                           FOXGLOVE_SHAFT * scales[view].size))
     return specs
 
 
@@ -305,16 +303,16 @@ def _check_times(t: np.ndarray, path: Path) -> None:
 
 
 def _metadata(run: Run, steps: int | None, frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
-              sizes: dict[str, float] | None = None, *, views: ModuleType) -> dict[str, str]:
+              sizes: dict[str, float] | None = None) -> dict[str, str]:
     """The ``rotframes`` Metadata record; ``steps`` omitted when not known in advance."""
-    few = views.sample_indices(run.n)
+    few = display.sample_indices(run.n)
     if sizes is None:
-        sizes = {k: v.size for k, v in views.view_scales(run, few).items()}
+        sizes = {k: v.size for k, v in display.view_scales(run, few).items()}
     md = {
         "frames": json.dumps({"S": frames[0], "Sp": frames[1]}),
-        "view_coordinates": json.dumps(views.coordinates(run)),
+        "view_coordinates": json.dumps(display.coordinates(run)),
         "view_sizes": json.dumps(sizes),
-        "plots": json.dumps(views.foxglove_plots(run, few), allow_nan=False),
+        "plots": json.dumps(foxglove_plots(run, few), allow_nan=False),
         "schema_version": str(SCHEMA_VERSION),
         "rotframes_version": __version__,
         "meta": json.dumps(run.meta, sort_keys=True, allow_nan=False),
@@ -349,9 +347,7 @@ class McapStreamWriter:
 
     def __init__(self, path: str | Path, *, steps: int | None = None,
                  progress: Progress | None = None, chunk_size: int = 256 * 1024,
-                 frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
-                 views: ModuleType) -> None:
-        self.views = views
+                 frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
         self.path = Path(path)
         self.frames = frames
         self._steps_hint = steps
@@ -380,12 +376,11 @@ class McapStreamWriter:
         tf_schema = writer.add_schema(TF_SCHEMA_NAME, "protobuf", schema_data(TF_SCHEMA_NAME))
         scene_schema = writer.add_schema(ARROWS_SCHEMA_NAME, "protobuf",
                                          schema_data(ARROWS_SCHEMA_NAME))
-        # display sizes, once, from the first block (views.FIRST_BLOCK samples at most), so
+        # display sizes, once, from the first block (display.FIRST_BLOCK samples at most), so
         # the same however the samples are appended
-        views = self.views
-        head = run[:views.FIRST_BLOCK]
-        scales = views.view_scales(head, views.sample_indices(head.n))
-        self._arrows = {view: arrow_specs(head, view, scales, views=views)
+        head = run[:display.FIRST_BLOCK]
+        scales = display.view_scales(head, display.sample_indices(head.n))
+        self._arrows = {view: arrow_specs(head, view, scales)
                         for view in ("S", "Sp")}
         state_ch = writer.add_channel(STATE_TOPIC, "protobuf", state_schema,
                                       {"schema_version": str(SCHEMA_VERSION)})
@@ -398,11 +393,10 @@ class McapStreamWriter:
         self._scene_ch = self._scene_chs["S"]
         static_ch = writer.add_channel(TF_STATIC_TOPIC, "protobuf", tf_schema)
         writer.add_metadata(METADATA_NAME, _metadata(head, self._steps_hint, self.frames,
-                                                     {k: v.size for k, v in scales.items()},
-                                                     views=views))
+                                                     {k: v.size for k, v in scales.items()}))
         t0 = int(ns_from_seconds(run.t[:1])[0])
         up = message_records(static_ch, np.array([t0]), np.array([0]), up_transform(
-            t0, self.frames[1], views.coordinates(run)["Sp"]))
+            t0, self.frames[1], display.coordinates(run)["Sp"]))
         data, lengths = up.pack()
         self._up = (static_ch, data, lengths, t0)
         writer.flush()
@@ -606,7 +600,7 @@ def open_writer(path: Path | None, options: WriterOptions) -> McapStreamWriter:
     path : Path
         The file.
     options : WriterOptions
-        Steps, progress, the names of S and S' and the display module.
+        Steps, progress, the names of S and S'.
 
     Returns
     -------
@@ -615,13 +609,12 @@ def open_writer(path: Path | None, options: WriterOptions) -> McapStreamWriter:
     if path is None:
         raise RecordError("an MCAP writer needs a file")
     return McapStreamWriter(path, steps=options.steps, progress=options.progress,
-                            frames=options.frame_names, views=options.views)
+                            frames=options.frame_names)
 
 
 def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
                chunk_size: int = 256 * 1024,
-               frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME),
-               views: ModuleType) -> None:
+               frames: tuple[str, str] = (PARENT_FRAME, CHILD_FRAME)) -> None:
     """Write ``run`` to the MCAP file ``path`` (exactly that path; the caller renames).
 
     ``progress(done_steps, total_steps)`` is called after each encoded block.  Raises
@@ -639,13 +632,11 @@ def write_mcap(run: Run, path: str | Path, *, progress: Progress | None = None,
         Bytes per chunk, about.
     frames : tuple of str, optional
         Names of S and S' in /tf and the arrows.
-    views : module
-        The display declarations (:mod:`rotframes.display.views`).
     """
     path = Path(path)
     _check_times(run.t, path)
     with McapStreamWriter(path, steps=run.n, progress=progress, chunk_size=chunk_size,
-                          frames=frames, views=views) as writer:
+                          frames=frames) as writer:
         writer.write(run)
 
 

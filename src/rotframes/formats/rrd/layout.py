@@ -13,7 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rotframes.schemas.catalogue import ACCELERATIONS, CATALOGUE, FORCES, NAMES, VELOCITIES
+from rotframes.schemas.catalogue import (
+    ACCELERATIONS,
+    CATALOGUE,
+    FORCES,
+    NAMES,
+    SPLIT_TERMS,
+    VELOCITIES,
+)
 
 #: The recording's application id.
 APPLICATION_ID = "rotframes"
@@ -66,17 +73,6 @@ GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("dynamics", ("L", "Lp", *FORCES)),
 )
 assert sorted(n for _, names in GROUPS for n in names) == sorted(NAMES)
-
-#: (name, label) of the terms of (7.6a), in the order of the equation.
-SPLIT_TERMS: tuple[tuple[str, str], ...] = (
-    ("a", "a"),
-    ("ap", "a'"),
-    ("euler", "ω̇×r'"),
-    ("coriolis", "2ω×v'"),
-    ("centripetal", "ω×(ω×r')"),
-    ("frame", "b̈_S"),
-)
-
 
 def group_columns(present: set[str] | frozenset[str]) -> dict[str, list[str]]:
     """Map each group sub-path to the logged vectors it packs, in order (empty groups left out)."""

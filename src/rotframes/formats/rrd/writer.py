@@ -15,16 +15,16 @@ import os
 import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pyarrow as pa
 import rerun as rr
-import rerun.blueprint as rrb
 
+from rotframes import display
 from rotframes.errors import RecordError
 from rotframes.formats.base import WriterOptions
 from rotframes.formats.files import writable
+from rotframes.formats.rrd.blueprint import first_blueprint
 from rotframes.formats.rrd.layout import (
     APPLICATION_ID,
     CHECKSUM,
@@ -43,7 +43,6 @@ __all__ = [
     "BLOCK_ROWS",
     "DISPLAY_SAMPLES",
     "RrdStreamWriter",
-    "blueprint",
     "display_indices",
     "display_mask",
     "display_steps",
@@ -160,32 +159,6 @@ def _arrow_start(name: str) -> str:
     return "P"
 
 
-# -- blueprint ---------------------------------------------------------------------------------
-def blueprint(run: Run, frames: tuple[str, ...] = ("S", "Sp"), *,
-              views: ModuleType) -> rrb.Blueprint:
-    """The default blueprint of the first samples of ``run``.
-
-    :func:`rotframes.display.views.blueprint` of the first
-    :data:`~rotframes.display.views.FIRST_BLOCK` samples: the recorders pass their first
-    block, so that the blueprint does not depend on samples not yet seen.
-
-    Parameters
-    ----------
-    run : Run
-        The samples.
-    frames : tuple of str, optional
-        The frames of the 3D views.
-    views : module
-        The display declarations (:mod:`rotframes.display.views`, passed in by the
-        recorders: formats import nothing above them).
-
-    Returns
-    -------
-    rerun.blueprint.Blueprint
-    """
-    return views.blueprint(run[:views.FIRST_BLOCK], layout=LAYOUT, frames=frames)
-
-
 # -- writer ------------------------------------------------------------------------------------
 @contextlib.contextmanager
 def _strict_mode() -> Iterator[None]:
@@ -260,32 +233,31 @@ class _Writer:
 
     Nothing here depends on samples not yet seen: the display samples are chosen by their
     step number (:func:`display_mask`) and every display size is decided from the first
-    block (at most :data:`~rotframes.display.views.FIRST_BLOCK` samples of it), so the
+    block (at most :data:`~rotframes.display.FIRST_BLOCK` samples of it), so the
     file's content does not depend on how the samples arrived in blocks.
     """
 
-    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None, *,
-                 views: ModuleType) -> None:
-        self.views = views
+    def __init__(self, first: Run, rec: rr.RecordingStream, expected: int | None = None
+                 ) -> None:
         self.rec = rec
         self.meta = first.meta
         self.names = list(first.names())
         self.groups = group_columns(set(self.names))
         self.scalar_names = list(first.scalars)
-        self.has_split = self.views.split_terms(first.vectors, slice(0, 0)) is not None
+        self.has_split = display.split_terms(first.vectors, slice(0, 0)) is not None
         self.expected = expected
         self.rows = 0
         # the display decisions, once, from the first block
-        head = first[:self.views.FIRST_BLOCK]
-        few = self.views.sample_indices(head.n)
-        self.conv = self.views.coordinates(head)
-        self.scales = self.views.view_scales(head, few)
-        self.plan = self.views.story_series(head, few)
-        self.tops = [(top.frame, top.entity, top.color) for top in self.views.top_views(head, few)]
+        head = first[:display.FIRST_BLOCK]
+        few = display.sample_indices(head.n)
+        self.conv = display.coordinates(head)
+        self.scales = display.view_scales(head, few)
+        self.plan = display.story_series(head, few)
+        self.tops = [(top.frame, top.entity, top.color) for top in display.top_views(head, few)]
         # the arrows the 3D views show get their label at their tip (a point), the others
         # keep Rerun's own label
-        self.tipped = {"S": set(self.views.shown_arrows(head, "S")),
-                       "Sp": set(self.views.shown_arrows(head, "Sp"))}
+        self.tipped = {"S": set(display.shown_arrows(head, "S")),
+                       "Sp": set(display.shown_arrows(head, "Sp"))}
         self.series_state: dict[str, object] = {}
         self.hints = head.meta.get("view") or {}
         self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
@@ -351,9 +323,9 @@ class _Writer:
         for sub, names in self.groups.items():
             for base, basis in ((L.vectors_S, "S"), (L.vectors_Sp, "S'")):
                 self.static(f"{base}/{sub}", rr.SeriesLines(
-                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{self.views.unit(n)}]"
+                    names=[f"{CATALOGUE[n].label} {c} ({basis}) [{display.unit(n)}]"
                            for n in names for c in _AXES],
-                    colors=[c for n in names for c in _shades(self.views.arrow_rgb(n))]))
+                    colors=[c for n in names for c in _shades(display.arrow_rgb(n))]))
         if self.scalar_names:
             self.static(L.scalars, rr.SeriesLines(names=self.scalar_names))
         if self.has_split:
@@ -374,38 +346,38 @@ class _Writer:
         for frame, path in (("S", L.world), ("Sp", L.frame_Sp)):
             size = self.scales[frame].size
             self.static(path, getattr(rr.ViewCoordinates,
-                                      self.views.COORDINATES[self.conv[frame]][0]))
+                                      display.COORDINATES[self.conv[frame]][0]))
             self.static(f"{path}/axes", rr.Arrows3D(
-                vectors=0.5 * size * np.eye(3), colors=self.views.axis_rgb(frame),
-                labels=self.views.frame_label(frame, self.conv[frame]), show_labels=True,
-                radii=[-self.views.AXIS_RADIUS_UI]))
+                vectors=0.5 * size * np.eye(3), colors=display.axis_rgb(frame),
+                labels=display.frame_label(frame, self.conv[frame]), show_labels=True,
+                radii=[-display.AXIS_RADIUS_UI]))
         for name in self.names:
             for base, frame in ((L.arrows_S, "S"), (L.arrows_Sp, "Sp")):
                 k = self.scales[frame].arrows[name]
                 label = CATALOGUE[name].label + ("" if k == 1.0 else f" ×{k:g}")
                 tipped = name in self.tipped[frame]
                 self.static(f"{base}/{name}", rr.Arrows3D.from_fields(
-                    colors=[self.views.arrow_rgb(name)], labels=[label], show_labels=not tipped,
-                    radii=[-self.views.ARROW_RADIUS_UI]))
+                    colors=[display.arrow_rgb(name)], labels=[label], show_labels=not tipped,
+                    radii=[-display.ARROW_RADIUS_UI]))
                 if not tipped:
                     continue
                 # the label at the arrow's tip, so that labels of arrows from one origin
                 # do not pile up there
                 self.static(f"{base}/{name}/tip", rr.Points3D.from_fields(
-                    colors=[self.views.arrow_rgb(name)], labels=[label], show_labels=True,
-                    radii=[-self.views.TIP_RADIUS_UI]))
+                    colors=[display.arrow_rgb(name)], labels=[label], show_labels=True,
+                    radii=[-display.TIP_RADIUS_UI]))
         for point, rgb in ((L.particle_S, _PATH_RGB[0]), (L.particle_Sp, _PATH_RGB[1])):
             self.static(point, rr.Points3D.from_fields(colors=[rgb],
-                                                       radii=[-self.views.POINT_RADIUS_UI]))
+                                                       radii=[-display.POINT_RADIUS_UI]))
         if self.hints.get("string"):
             self.static(f"{L.frame_Sp}/string", rr.LineStrips3D.from_fields(
-                colors=[(200, 200, 200)], radii=[-self.views.PATH_RADIUS_UI]))
+                colors=[(200, 200, 200)], radii=[-display.PATH_RADIUS_UI]))
         if self.hints.get("rod"):
             self.static(f"{L.frame_Sp}/rod", rr.LineStrips3D.from_fields(
-                colors=[(200, 200, 200)], radii=[-self.views.AXIS_RADIUS_UI]))
+                colors=[(200, 200, 200)], radii=[-display.AXIS_RADIUS_UI]))
             self.static(f"{L.frame_Sp}/rod/ends", rr.Points3D.from_fields(
                 colors=[(255, 90, 60), (60, 150, 255)], labels=["+", "−"], show_labels=True,
-                radii=[-self.views.POINT_RADIUS_UI]))
+                radii=[-display.POINT_RADIUS_UI]))
         field_hint = self.hints.get("field")
         if field_hint:
             u = np.asarray(field_hint.get("direction", (0.0, 0.0, 1.0)), dtype=np.float64)
@@ -414,7 +386,7 @@ class _Writer:
                 vectors=[0.8 * self.scales["S"].size * u],
                 origins=[-0.4 * self.scales["S"].size * u], colors=[(255, 255, 120)],
                 labels=[f"{field_hint.get('label', 'field')} (uniform)"], show_labels=True,
-                radii=[-self.views.AXIS_RADIUS_UI]))
+                radii=[-display.AXIS_RADIUS_UI]))
         globe = self.hints.get("globe")
         if globe:
             radius = float(globe.get("radius", 0.0))
@@ -429,7 +401,7 @@ class _Writer:
             self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
         for frame, entity, _ in self.tops:
             self.static(f"{self._top_base(frame, entity)}/now", rr.Points3D.from_fields(
-                colors=[(255, 255, 255)], radii=[-self.views.POINT_RADIUS_UI]))
+                colors=[(255, 255, 255)], radii=[-display.POINT_RADIUS_UI]))
 
     # -- one block of rows
     def block(self, run: Run, step0: int) -> None:
@@ -467,7 +439,7 @@ class _Writer:
         self.send(L.checksums, self.index(ns[:1], steps[:1]), rr.AnyValues.columns(
             block_end=pa.array([step0 + n], pa.uint64()),
             sum64=pa.array([[sums[p] for p in self.checksummed]], pa.list_(pa.uint64()))))
-        terms = self.views.split_terms(vectors) if self.has_split else None
+        terms = display.split_terms(vectors) if self.has_split else None
         if terms is not None:
             packed = np.concatenate([terms[term] for term, _ in SPLIT_TERMS], axis=1)
             self.send(L.split, idx, [scalars_column(packed)])
@@ -528,13 +500,13 @@ class _Writer:
                 self.send(f"{L.arrows_Sp}/{name}/tip", idx, rr.Points3D.columns(
                     positions=start_Sp[where] + k_Sp * Sp[name][d]))
         if series:
-            for s, values in zip(self.plan, self.views.story_values(run, d, self.plan,
+            for s, values in zip(self.plan, display.story_values(run, d, self.plan,
                                                                 self.series_state),
                                  strict=True):
                 self.send(s.path, idx, [scalars_column(values)])
         if self.tops:
             found = {(top.frame, top.entity): top.points
-                     for top in self.views.top_views(run, d, moving_only=False)}
+                     for top in display.top_views(run, d, moving_only=False)}
             for k, (frame, entity, _) in enumerate(self.tops):
                 points = found[(frame, entity)]
                 self.send(f"{self._top_base(frame, entity)}/now", idx,
@@ -563,7 +535,7 @@ class _Writer:
             points = np.concatenate(parts)
             keep = display_indices(len(points), PATH_POINTS)
             self.static(path, rr.LineStrips3D([points[keep]], colors=[rgb],
-                                              radii=[-self.views.PATH_RADIUS_UI]))
+                                              radii=[-display.PATH_RADIUS_UI]))
         self.rec.send_property(LAYOUT.prop_complete, rr.AnyValues(rows=self.rows))
 
 
@@ -591,8 +563,7 @@ class RrdStreamWriter:
 
     def __init__(self, path: str | os.PathLike[str] | None, *, urls: Iterable[str] = (),
                  steps: int | None = None, progress: Callable[[int, int], None] | None = None,
-                 frames: tuple[str, ...] = ("S", "Sp"), views: ModuleType) -> None:
-        self.views = views
+                 frames: tuple[str, ...] = ("S", "Sp")) -> None:
         self.path = None if path is None else os.fspath(path)
         self.urls = tuple(urls)
         self.expected = steps
@@ -619,14 +590,13 @@ class RrdStreamWriter:
         if self.path is not None:
             sinks.insert(0, rr.FileSink(self.path))
         try:
-            rec.set_sinks(*sinks, default_blueprint=blueprint(first, frames=self.frames,
-                                                                   views=self.views))
+            rec.set_sinks(*sinks, default_blueprint=first_blueprint(first, frames=self.frames))
         except Exception as exc:  # rerun raises its own error types for I/O
             rec.disconnect()
             raise RecordError(f"{self._where()}: cannot write: "
                               f"{str(exc).splitlines()[0]}") from None
         self.rec = rec
-        self.writer = _Writer(first, rec, self.expected, views=self.views)
+        self.writer = _Writer(first, rec, self.expected)
         self.writer.header()
         self._flush()  # the properties first: a cut file still says what it holds
 
@@ -705,7 +675,7 @@ class RrdStreamWriter:
             self.rec.disconnect()
 
 
-def log_run(run: Run, rec: rr.RecordingStream, *, views: ModuleType) -> None:
+def log_run(run: Run, rec: rr.RecordingStream) -> None:
     """Log a whole Run to a connected recording stream as :func:`write_rrd` writes it.
 
     The blueprint is sent as the stream's active one; the blocks are the natural ones
@@ -717,12 +687,10 @@ def log_run(run: Run, rec: rr.RecordingStream, *, views: ModuleType) -> None:
         The N samples.
     rec : rerun.RecordingStream
         A stream connected to a viewer.
-    views : module
-        The display declarations (:mod:`rotframes.display.views`).
     """
-    rec.send_blueprint(blueprint(run, views=views), make_active=True, make_default=True)
+    rec.send_blueprint(first_blueprint(run), make_active=True, make_default=True)
     with _strict_mode():
-        writer = _Writer(run, rec, run.n, views=views)
+        writer = _Writer(run, rec, run.n)
         writer.header()
         for s in range(0, run.n, BLOCK_ROWS):  # the natural blocks of write_rrd
             writer.block(run if run.n <= BLOCK_ROWS else run[s:s + BLOCK_ROWS], s)
@@ -738,22 +706,20 @@ def open_writer(path: Path | None, options: WriterOptions) -> RrdStreamWriter:
     path : Path or None
         The file, or None for the live viewers of ``options.urls`` alone.
     options : WriterOptions
-        Steps, progress, frames, the display module and the viewers' URLs.
+        Steps, progress, frames and the viewers' URLs.
 
     Returns
     -------
     RrdStreamWriter
     """
     return RrdStreamWriter(path, urls=options.urls, steps=options.steps,
-                           progress=options.progress, frames=options.frames,
-                           views=options.views)
+                           progress=options.progress, frames=options.frames)
 
 
 def write_rrd(
     run: Run,
     path: str | os.PathLike[str],
     *,
-    views: ModuleType,
     progress: Callable[[int, int], None] | None = None,
 ) -> None:
     """Write ``run`` as a complete Rerun recording to exactly ``path``.
@@ -776,7 +742,7 @@ def write_rrd(
     progress : callable, optional
         ``progress(done, total)``.
     """
-    writer = RrdStreamWriter(path, steps=run.n, progress=progress, views=views)
+    writer = RrdStreamWriter(path, steps=run.n, progress=progress)
     try:
         writer.write(run)
     except BaseException:

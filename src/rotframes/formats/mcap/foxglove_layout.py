@@ -5,7 +5,7 @@ sized for the scene; then tabs of plots: the scenario's story, one plot per logg
 S and S' components), the (7.6a) split as forces, the scalars one unit a plot; at most six
 series a plot, each with its unit, and a y range no smaller than its floor.  The plots are the
 ``plots`` of the file's ``rotframes`` Metadata record
-(:func:`rotframes.display.views.foxglove_plots`); every message path is built from the
+(:func:`rotframes.formats.mcap.plots.foxglove_plots`); every message path is built from the
 file's channels and that record (:func:`message_paths` lists them for checking).
 """
 
@@ -16,9 +16,10 @@ import os
 from pathlib import Path
 from typing import Any
 
-from rotframes.display import views
+from rotframes.display import arrow_rgb, axis_rgb, unit
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.formats.files import output_path, write_output
+from rotframes.formats.mcap.plots import FOXGLOVE_AXIS, FOXGLOVE_LABEL
 from rotframes.formats.paths import not_special
 from rotframes.schemas import CATALOGUE
 
@@ -42,7 +43,7 @@ def read_header(path: str | os.PathLike[str]) -> dict[str, Any]:
     dict
         ``topics`` (topic -> schema name), ``vectors`` and ``scalars`` (logged names),
         ``frames`` (``{"S": ..., "Sp": ...}``), ``sizes`` (the 3D views' sizes, m), ``plots``
-        (:func:`rotframes.display.views.foxglove_plots`; empty for an older log), ``meta``.
+        (:func:`rotframes.formats.mcap.plots.foxglove_plots`; empty for an older log), ``meta``.
 
     Raises
     ------
@@ -158,9 +159,9 @@ def _vector_plots(header: dict[str, Any]) -> list[dict[str, Any]]:
     for name in header["vectors"]:
         q = CATALOGUE[name]
         lines = [{"label": f"{q.label} {c}{p}", "of": [basis, name, k], "width": 2.0,
-                  "color": "#{:02x}{:02x}{:02x}".format(*views.axis_rgb(basis)[k])}
+                  "color": "#{:02x}{:02x}{:02x}".format(*axis_rgb(basis)[k])}
                  for basis, p in (("S", ""), ("Sp", "'")) for k, c in enumerate("xyz")]
-        out.append({"title": f"{q.label} [{views.unit(name)}]", "tab": "components",
+        out.append({"title": f"{q.label} [{unit(name)}]", "tab": "components",
                     "lines": lines, "range": None})
     return out
 
@@ -209,7 +210,7 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
             paths = [{"value": f"{STATE}.S.{n}[{k}]", "enabled": True,
                       "timestampMethod": "receiveTime",
                       "label": f"{CATALOGUE[n].label} {axis}",
-                      "color": "#{:02x}{:02x}{:02x}".format(*views.arrow_rgb(n)),
+                      "color": "#{:02x}{:02x}{:02x}".format(*arrow_rgb(n)),
                       "lineSize": 2.0 if n == "F" else 1.2} for n in forces]
             tabs.setdefault("(7.6a) as forces", []).append(add("Plot", _plot(
                 f"(7.6a) × m, {axis} (S): F = m a' − F_Euler − F_cor − F_cf − F_frame [N]",
@@ -227,8 +228,8 @@ def layout_for(header: dict[str, Any]) -> dict[str, Any]:
                         "fovy": 45.0, "near": float(f"{1e-3 * size:.3g}"),
                         "far": float(f"{1e3 * size:.3g}")},
         "scene": {"transforms": {"showLabel": True,
-                                 "axisScale": float(f"{views.FOXGLOVE_AXIS * size / 0.154:.3g}"),
-                                 "labelSize": float(f"{views.FOXGLOVE_LABEL * size:.3g}")},
+                                 "axisScale": float(f"{FOXGLOVE_AXIS * size / 0.154:.3g}"),
+                                 "labelSize": float(f"{FOXGLOVE_LABEL * size:.3g}")},
                   "enableStats": False},
         "transforms": {f"frame:{frames['S']}": {"visible": False}},
         "topics": {ARROWS_Sp: {"visible": True}, ARROWS_S: {"visible": False},

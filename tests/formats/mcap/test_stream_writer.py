@@ -154,3 +154,24 @@ def test_stream_writer_as_context_manager(tmp_path: Path) -> None:
         load_file(tmp_path / "boom.mcap")  # a prefix, not named .part: never the whole run
     part = load_file(tmp_path / "boom.mcap", recover=True)
     assert not part.complete and part.run == chunks[0]
+
+
+@pytest.mark.parametrize("whole", [True, False], ids=["whole", "streamed"])
+def test_every_arrow_topic_lasts_to_the_end_of_the_run(whole: bool, tmp_path: Path) -> None:
+    """More SceneUpdates than one encoding call takes (1024) in one encoding block: every one
+    is written, so each arrow topic's last update is at the run's last 1/30 s (read with
+    the mcap library), and there is one update per 1/30 s of the run."""
+    from rotframes.formats.mcap.writer import SCENE_HZ
+
+    run = rotframes.simulate("rigid-body", steps=2400, t_end=80.0)
+    path = tmp_path / "r.mcap"
+    if whole:
+        write_mcap(run, path)
+    else:
+        write_mcap_chunks(iter([run[:1000], run[1000:]]), path, steps_hint=run.n)
+    end_ns = round(float(run.t[-1]) * 1e9)
+    for topic in ("/rotframes/arrows", "/rotframes/arrows_Sp"):
+        times = [t for t, _, _ in _raw_messages(path, topic)]
+        assert len(times) > 2 * 1024
+        assert end_ns - times[-1] <= 1e9 / SCENE_HZ + 1, topic
+        assert len(times) == pytest.approx(float(run.t[-1] - run.t[0]) * SCENE_HZ, abs=2)

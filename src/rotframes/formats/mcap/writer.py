@@ -469,10 +469,11 @@ class McapStreamWriter:
         scenes_done = 0
         for i0 in range(0, run.n, block):
             sl = slice(i0, min(run.n, i0 + block))
-            if scenes_done < len(scenes) and scenes[scenes_done] < sl.stop:
-                # a few hundred SceneUpdates per encoding call: per-call costs dominate
-                # below that (docs/performance.md)
-                idx = scenes[scenes_done:scenes_done + SCENE_BATCH]
+            # every SceneUpdate of this block, up to SCENE_BATCH per encoding call (a few
+            # hundred a call: per-call costs dominate below that, docs/performance.md)
+            in_block = int(np.searchsorted(scenes, sl.stop))
+            while scenes_done < in_block:
+                idx = scenes[scenes_done:min(in_block, scenes_done + SCENE_BATCH)]
                 scenes_done += len(idx)
                 for view, frame, comps in (("S", self.frames[0], run.__getitem__),
                                            ("Sp", self.frames[1], run.in_Sp)):

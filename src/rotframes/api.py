@@ -7,8 +7,10 @@ from collections.abc import Iterator
 from typing import Any
 
 from rotframes.errors import ParameterError
+from rotframes.formats.base import Detected
+from rotframes.formats.selection import Selection
 from rotframes.replay.checks import DEFAULT_WINDOW, Report, check_chunks, check_run
-from rotframes.replay.load import iter_chunks
+from rotframes.replay.load import is_foreign, iter_chunks, open_log
 from rotframes.run import Run
 
 #: Largest window (samples; a window's planes take ~250 bytes a sample) and job count.
@@ -38,8 +40,9 @@ def validate_window_jobs(window: int | None, jobs: int | None) -> None:
             raise ParameterError(f"{name} = {value!r}: must be >= 1 and <= {top} (a whole number)")
 
 
-def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
-          keep_residuals: bool = False, jobs: int | None = None, **selection: Any) -> Report:
+def check(source: Run | str | os.PathLike[str] | Detected, *, window: int | None = None,
+          keep_residuals: bool = False, jobs: int | None = None,
+          selection: Selection | None = None, **options: Any) -> Report:
     """Run every check of docs/checks.md on a Run or a log file.
 
     A file is streamed in windows, ``jobs`` windows at a time, on forked processes where the
@@ -49,17 +52,20 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
 
     Parameters
     ----------
-    source : Run or str or os.PathLike
-        The samples, or a .rrd, .mcap or foreign log.
+    source : Run, str, os.PathLike or Detected
+        The samples, or a .rrd, .mcap or foreign log (or what the registry's ``detect``
+        found it to be).
     window : int, optional
         Samples per window, default :data:`~rotframes.replay.checks.DEFAULT_WINDOW`.
     keep_residuals : bool, optional
         Keep the per-sample residuals in the Report.
     jobs : int, optional
         Windows checked at a time, default one per core.
-    **selection
-        For a foreign log: ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``,
-        ``imu_rotation`` (:func:`rotframes.replay.foreign.frontend.selection`).
+    selection : Selection, optional
+        For a foreign log (or a file imported from one), what to map.
+    **options
+        The same as keywords, parsed once here (:meth:`Selection.of`): ``pose``, ``imu``,
+        ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
 
     Returns
     -------
@@ -78,27 +84,26 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
     if isinstance(source, Run):
         return check_run(source, window=window, keep_residuals=keep_residuals,
                          jobs=jobs)
-    from rotframes.formats.paths import not_special
-    from rotframes.replay.foreign.frontend import check_foreign, is_foreign
-    from rotframes.replay.foreign.frontend import selection as sel
+    from rotframes.replay.foreign.frontend import check_foreign
 
-    not_special(source)  # a named pipe or a device: refused before anything opens it
-    if is_foreign(source):
-        return check_foreign(source, sel(**selection), jobs, keep_residuals)
+    sel = Selection.of(selection, **options)
+    found = open_log(source)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(found):
+        return check_foreign(found, sel, jobs, keep_residuals)
     info: dict[str, Any] = {}
     first: list[dict[str, Any]] = []
 
     def chunks() -> Iterator[Run]:
-        for chunk in iter_chunks(source, window or DEFAULT_WINDOW, report=info):
+        for chunk in iter_chunks(found, window or DEFAULT_WINDOW, report=info):
             if not first:
                 first.append(chunk.meta)
             yield chunk
 
-    report = check_chunks(chunks(), str(source), keep_residuals, jobs)
+    report = check_chunks(chunks(), str(found), keep_residuals, jobs)
     if first and first[0].get("scenario") == "foreign":  # written by `rotframes import`
         from rotframes.replay.foreign.frontend import check_carried
 
-        check_carried(report, first[0], source, keep_residuals, **selection)
+        check_carried(report, first[0], found, keep_residuals, sel)
     if info and not info.get("complete", True):  # an interrupted recording (a .part)
         report.recovered = {"steps": info.get("steps"), "expected": info.get("expected_steps"),
                             "why": info.get("why", "")}

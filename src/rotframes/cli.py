@@ -44,8 +44,9 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
     """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
 
-    ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
-    to every task.
+    Each ``dest`` is a field of :class:`~rotframes.formats.selection.Selection`;
+    ``commands.selection_of`` parses them into one, once (``check --workers`` hands it to
+    every task).
     """
     g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 ULog, "
                              "KITTI)")

@@ -20,35 +20,38 @@ from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
 from rotframes.formats.files import output_path, writable_folder, write_output
+from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_measured, format_snapshot, measured_at, snapshot
-from rotframes.replay.load import load, load_file
+from rotframes.replay.load import is_foreign, load, load_file, open_log
 from rotframes.run import Run
 from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
 
-#: the options that select what a robot log maps to (cli._add_selection_args), by the
-#: keyword :func:`rotframes.check` and :func:`rotframes.load` take them as
-SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation", "rate")
 
-
-def selection_of(args: argparse.Namespace) -> dict[str, Any]:
-    """The robot-log selection options given (``--pose``, ``--imu``, ...), as keywords.
+def selection_of(args: argparse.Namespace) -> Selection:
+    """The robot-log selection given (``--pose``, ``--imu``, ...), parsed once.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed options; those not given (None) are left out.
+        Parsed options, by the names of :class:`Selection`'s fields (those not given, None,
+        are left out).
 
     Returns
     -------
-    dict of str to str
-        Keyword -> the option's text, for :func:`rotframes.check`, :func:`rotframes.load`
-        and every task of a fleet (validated where they are used, one line on a bad value).
+    Selection
+        For :func:`rotframes.check`, :func:`rotframes.load` and every task of a fleet.
+
+    Raises
+    ------
+    ParameterError
+        A bad value (one line naming the option).
     """
-    return {k: getattr(args, k) for k in SELECTION_OPTIONS if getattr(args, k, None) is not None}
+    return Selection.parse(**{k: getattr(args, k) for k in Selection.names()
+                              if getattr(args, k, None) is not None})
 
 
 def exit_code(verdicts: list[str]) -> int:
@@ -208,13 +211,15 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
     from rotframes.replay.foreign.frontend import provenance_lines
 
-    loaded = load_file(args.file, **selection_of(args))
+    sel = selection_of(args)
+    found = open_log(args.file)
+    loaded = load_file(found, selection=sel)
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
     measured: list[dict[str, Any]] = []
     if loaded.run.meta.get("scenario") == "foreign":  # a robot log, or one imported
-        measured = measured_at(check(args.file, **selection_of(args)), snap["t"])
+        measured = measured_at(check(found, selection=sel), snap["t"])
     if args.json:
         snap["provenance"] = loaded.run.meta.get("provenance")
         snap["measured"] = measured
@@ -224,11 +229,10 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _check_one(path: str, window: int | None, keep: bool,
-               jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
+def _check_one(path: str, window: int | None, keep: bool, jobs: int | None,
+               sel: Selection) -> tuple[Any, str | None]:
     try:
-        sel = selection_of(args) if args is not None else {}
-        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
+        return check(path, window=window, keep_residuals=keep, jobs=jobs, selection=sel), None
     except RotframesError as exc:
         return None, str(exc)
 
@@ -243,11 +247,12 @@ def cmd_check(args: argparse.Namespace) -> int:
     for out in (args.json, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
+    sel = selection_of(args)
     if args.workers is not None or args.scheduler is not None:
-        return _fleet_check(args)
+        return _fleet_check(args, sel)
     reports, dicts, bad = [], [], False
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, sel)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
             dicts.append({"source": path, "verdict": "error", "ok": False, "error": err})
@@ -267,14 +272,14 @@ def cmd_check(args: argparse.Namespace) -> int:
     return EXIT_USAGE if bad else exit_code([r.verdict for r in reports])
 
 
-def _fleet_check(args: argparse.Namespace) -> int:
+def _fleet_check(args: argparse.Namespace, sel: Selection) -> int:
     try:
         from rotframes.distributed import check_files
     except ImportError as exc:
         raise RotframesError(f"fleet checks need Dask ({exc}); install it with: "
                              "pip install 'rotframes[dask]'") from None
     result = check_files(list(args.files), workers=args.workers, scheduler=args.scheduler,
-                         window=args.window, selection=selection_of(args))
+                         window=args.window, selection=sel)
     print(result.summary_table())
     if args.json:
         text = json.dumps(result.to_dict(), indent=2, ensure_ascii=False)
@@ -308,12 +313,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if getattr(args, "residuals", False):
         from rotframes.replay.plot_residuals import plot_residuals
 
-        report = check(args.file, keep_residuals=True, **selection_of(args))
+        report = check(args.file, keep_residuals=True, selection=selection_of(args))
         drawn: list[int] = []
         write_output(out, lambda p: drawn.append(plot_residuals(report, p)))
         print(f"wrote {out}: the residuals of {drawn[0]} measured checks")
         return EXIT_OK
-    run = load_file(args.file, **selection_of(args)).run
+    run = load_file(args.file, selection=selection_of(args)).run
     write_output(out, lambda p: plot_paths(run, p))
     print(f"wrote {out}")
     return EXIT_OK
@@ -321,12 +326,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_import(args: argparse.Namespace) -> int:
     """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
-    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection, with_measured
+    from rotframes.replay.foreign.frontend import map_file, with_measured
 
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
-    if not is_foreign(args.file):
+    sel = selection_of(args)
+    found = open_log(args.file)
+    if not is_foreign(found):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
-    mp = map_file(args.file, selection(**selection_of(args)))
+    mp = map_file(found, sel)
     for rec in record(with_measured(mp), *args.output, force=args.force):
         print(rec.line())
     for issue in mp.issues:
@@ -369,7 +376,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     """``rotframes view FILE``: a log in the Rerun viewer (:mod:`rotframes.recorders.viewer`)."""
     from rotframes.recorders.viewer import view
 
-    loaded = load_file(args.file, **selection_of(args))
+    loaded = load_file(args.file, selection=selection_of(args))
     if not loaded.complete:
         print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
     view(loaded.run, args.file, web=args.web, port=args.port)

@@ -25,6 +25,7 @@ from rotframes.api import check
 from rotframes.errors import ParameterError, RecordError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
 from rotframes.formats.registry import FORMATS as REGISTRY
+from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
 from rotframes.replay.checks import Report
@@ -615,12 +616,13 @@ class FleetResult:
 
 
 def _check_task(path: str, window: int | None,
-                selection: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run ``rotframes.check(path, **selection)``; return a dict holding the Report; never raise."""
+                selection: Selection | None = None) -> dict[str, Any]:
+    """Run ``rotframes.check(path, selection=selection)``; return a dict holding the Report;
+    never raise."""
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
-        report = check(path, window=window, jobs=1, **(selection or {}))  # 1 thread a worker
+        report = check(path, window=window, jobs=1, selection=selection)  # 1 thread a worker
         out.update(status=report.verdict, report=report)
     except (RotframesError, OSError) as exc:  # unreadable, or a selection it cannot take
         out.update(status="unreadable", error=_one_line(exc))
@@ -632,8 +634,8 @@ def _check_task(path: str, window: int | None,
 
 def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
                 scheduler: str | None = None, window: int | None = None,
-                progress: bool = False, selection: dict[str, Any] | None = None
-                ) -> FleetResult:
+                progress: bool = False,
+                selection: Selection | Mapping[str, Any] | None = None) -> FleetResult:
     """Check every file with :func:`rotframes.check`, one task per file on the cluster.
 
     An unreadable file gets status ``unreadable`` and its one-line error; every other file is
@@ -650,10 +652,9 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
         Samples per check window.
     progress : bool
         Show a progress line on stderr.
-    selection : dict, optional
-        For robot logs, what to map, passed to every task's :func:`rotframes.check`:
-        ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``
-        (validated here, before any cluster starts).
+    selection : Selection or mapping, optional
+        For robot logs, what to map, passed to every task's :func:`rotframes.check`
+        (options by name are parsed here, :meth:`Selection.of`, before any cluster starts).
 
     Returns
     -------
@@ -670,15 +671,7 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
     names = [str(p) for p in paths]
     if not names:
         raise ParameterError("no files to check")
-    sel = dict(selection or {})
-    if sel:
-        from rotframes.replay.foreign.frontend import selection as parse_selection
-
-        unknown = sorted(set(sel) - {"pose", "imu", "gravity", "lever_arm", "imu_frame",
-                                     "imu_rotation", "rate"})
-        if unknown:
-            raise ParameterError(f"unknown selection option(s): {', '.join(unknown)}")
-        parse_selection(**sel)  # a bad value: one line now, not one per task
+    sel = Selection.of(selection)  # a bad value: one line now, not one per task
     start = time.perf_counter()
 
     def crashed(i: int, exc: BaseException) -> dict[str, Any]:

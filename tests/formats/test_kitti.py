@@ -14,7 +14,8 @@ import rotframes
 from rotframes.cli import main
 from rotframes.formats.kitti import read_kitti
 from rotframes.formats.registry import detect
-from rotframes.replay.foreign.frontend import map_file, selection
+from rotframes.formats.selection import Selection
+from rotframes.replay.foreign.frontend import map_file
 
 
 def motion(n: int, dt: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -88,7 +89,7 @@ def test_check_import_inspect(seq: tuple[Path, np.ndarray, np.ndarray, np.ndarra
 def test_rate_instead_of_times(tmp_path: Path) -> None:
     _, R, p = motion(50)
     f = write_kitti(tmp_path / "poses.txt", R, p)
-    log = map_file(f, selection(rate=10)).log
+    log = map_file(f, Selection.parse(rate=10)).log
     assert np.array_equal(log.poses[0].t_ns, np.arange(50) * 100_000_000)
 
 

@@ -18,8 +18,9 @@ from rotframes.cli import main
 from rotframes.errors import FileFormatError
 from rotframes.formats.read import read_foreign
 from rotframes.formats.registry import detect
+from rotframes.formats.selection import Selection
 from rotframes.formats.ulog import read_ulog
-from rotframes.replay.foreign.frontend import check_foreign, map_file, selection
+from rotframes.replay.foreign.frontend import check_foreign, map_file
 
 from .ulog_writer import G, flight, px4_topics, us, write_ulog
 
@@ -46,7 +47,7 @@ def logs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def _lines(path: Path, **sel: str) -> list:
-    return [r for r in check_foreign(path, selection(**sel)).results if r.cls == "measured"]
+    return [r for r in check_foreign(path, Selection.parse(**sel)).results if r.cls == "measured"]
 
 
 # -- real logs ---------------------------------------------------------------------------
@@ -74,7 +75,7 @@ def test_real_sitl_log_read(logs: dict[str, Path]) -> None:
     assert not gt["timestamp_sample"].any()
     assert np.array_equal(log.poses[1].t_ns, gt["timestamp"].astype(np.int64) * 1000)
     # the instance 1 accelerometer, selectable
-    mp = map_file(SITL, selection(imu="sensor_accel.1"))
+    mp = map_file(SITL, Selection.parse(imu="sensor_accel.1"))
     assert [m.imu.source.split()[0] for m in mp.mounts] == ["sensor_accel.1"]
     acc1 = _pyulog(SITL, "sensor_accel", 1)
     assert np.array_equal(mp.mounts[0].imu.linear_acceleration[:, 2],
@@ -175,7 +176,7 @@ def test_odometry_frames_honoured(logs: dict[str, Path]) -> None:
 def test_imu_lever_arm_from_parameters(tmp_path: Path) -> None:
     f = write_ulog(tmp_path / "arm.ulg", px4_topics(),
                    {"EKF2_IMU_POS_X": 0.1, "EKF2_IMU_POS_Y": 0.0, "EKF2_IMU_POS_Z": -0.05})
-    mp = map_file(f, selection(imu="sensor_combined"))
+    mp = map_file(f, Selection.parse(imu="sensor_combined"))
     assert all(m.frame == "imu" for m in mp.mounts)
     assert np.allclose(mp.mounts[0].lever_arm, [0.1, 0.0, -0.05], atol=1e-7)
 

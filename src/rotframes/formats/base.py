@@ -151,11 +151,21 @@ class Format:
 
 @dataclass(frozen=True)
 class Detected:
-    """What :func:`detect` found: the path, its format and the kind of log it holds."""
+    """What :func:`detect` found: the path, its format and the kind of log it holds.
+
+    It stands for its path wherever one is taken (``os.fspath``, ``str``, messages), so a
+    command detects a file once and hands this on to the reader.
+    """
 
     path: Path
     format: Format | None
     kind: str
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+    def __str__(self) -> str:
+        return str(self.path)
 
     @property
     def native(self) -> bool:

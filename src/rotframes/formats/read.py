@@ -14,6 +14,7 @@ import warnings
 from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.formats.base import Detected
 from rotframes.formats.registry import detect
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog
 
 
@@ -35,7 +36,7 @@ def describe_topics(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
 
 
-def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = None
+def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection | None = None
                  ) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
 
@@ -44,8 +45,8 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
     path : str, os.PathLike or Detected
         A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC, PX4 ULog or
         KITTI poses (or what :func:`~rotframes.formats.registry.detect` found it to be).
-    rate : float, optional
-        Sample rate, Hz, of KITTI poses without a ``times.txt`` (ignored for other formats).
+    selection : Selection, optional
+        The reader options among it (those a format declares, e.g. KITTI's ``rate``).
 
     Returns
     -------
@@ -80,6 +81,7 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
             f"TUM trajectory, EuRoC CSV or mav0 folder, PX4 ULog, KITTI poses)")
     try:
         reader = found.format.foreign()
+        rate = selection.rate if selection is not None else None
         log = (reader(path, fmt, rate=rate) if rate is not None and found.format.name == "kitti"
                else reader(path, fmt))
     except FileFormatError:

@@ -9,13 +9,69 @@ from pathlib import Path
 from typing import Any
 
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.formats.base import NativeReader
+from rotframes.formats.base import Detected, NativeReader
 from rotframes.formats.loaded import Loaded
-from rotframes.formats.paths import not_special, readable
-from rotframes.formats.registry import EXTENSIONS, by_extension, detect
+from rotframes.formats.paths import readable
+from rotframes.formats.registry import EXTENSIONS, by_extension, detect, native_extension
+from rotframes.formats.selection import Selection
 from rotframes.run import Run
 
-__all__ = ["Loaded", "RecoveredWarning", "is_part", "iter_chunks", "load", "load_file"]
+__all__ = ["Loaded", "RecoveredWarning", "is_foreign", "is_part", "iter_chunks", "load",
+           "load_file", "open_log"]
+
+#: a log named by its path, or what :func:`open_log` found it to be
+Source = str | os.PathLike[str] | Detected
+
+
+def open_log(source: Source) -> Detected:
+    """The one look at a log before it is read: its format and kind, from its content.
+
+    The registry's :func:`~rotframes.formats.registry.detect` refuses a named pipe, device
+    or socket before anything opens the path (the only place that asks); the
+    :class:`Detected` it returns is what the commands hand on to :func:`load_file`,
+    :func:`rotframes.check` and the reader.
+
+    Parameters
+    ----------
+    source : str, os.PathLike or Detected
+        A log path (a Detected is returned as it is).
+
+    Returns
+    -------
+    Detected
+        No format for a path that does not exist (its reader says so, in its words).
+
+    Raises
+    ------
+    FileFormatError
+        A named pipe, a device, or a file that cannot be opened.
+    """
+    if isinstance(source, Detected):
+        return source
+    p = Path(source)
+    return detect(p) if p.exists() else Detected(p, None, "unknown")
+
+
+def is_foreign(found: Detected) -> bool:
+    """Whether a log is read by the foreign readers (the one place that asks).
+
+    Parameters
+    ----------
+    found : Detected
+        What :func:`open_log` found.
+
+    Returns
+    -------
+    bool
+        True for a robot log, and for an existing file of no known format and no
+        extension of rotframes' own (the foreign reader says what it is not); False for
+        rotframes' own logs and for a path named like one (its native reader says what is
+        wrong with it).
+    """
+    if found.foreign:
+        return True
+    return (found.format is None and found.path.exists()
+            and native_extension(found.path) is None)
 
 
 def is_part(path: str | os.PathLike[str]) -> bool:
@@ -35,19 +91,18 @@ def is_part(path: str | os.PathLike[str]) -> bool:
     return Path(path).name.endswith(".part")
 
 
-def _native(path: str | os.PathLike[str]) -> tuple[Path, NativeReader]:
+def _native(found: Detected) -> tuple[Path, NativeReader]:
     """A rotframes log's path and its reader: by the content the registry detected where it
     names a rotframes log, else by the extension (whose reader then says what is wrong).
 
     Raises :class:`FileFormatError` for a path that is no readable regular file or has
     another extension than the registry's (``NAME.rrd``, ``NAME.mcap``, or ``.part``).
     """
-    p = readable(path, "an .rrd or .mcap file")
+    p = readable(found.path, "an .rrd or .mcap file")
     named = by_extension(p)
     if named is None or named.native is None:
         raise FileFormatError(f"{p}: unknown extension {p.suffix or '(none)'!r}; "
                               f"expected {' or '.join(EXTENSIONS)}")
-    found = detect(p)
     fmt = found.format if found.native and found.format is not None else named
     assert fmt.native is not None
     return p, fmt.native()
@@ -68,8 +123,8 @@ def _accept(p: Path, complete: bool, steps: int, expected: int | None, why: str,
                           "prefix only under its .part name")
 
 
-def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
-              **selection: Any) -> Loaded:
+def load_file(path: Source, *, recover: bool | None = None,
+              selection: Selection | None = None, **options: Any) -> Loaded:
     """Read a .rrd or .mcap log into a Run, saying whether the file was complete.
 
     A foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) is mapped onto the catalogue.  A
@@ -78,13 +133,15 @@ def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The log.
+    path : str, os.PathLike or Detected
+        The log (or what :func:`open_log` found it to be).
     recover : bool, optional
         Accept a prefix (True), refuse it (False); None: accept it only from a ``.part``.
-    **selection
-        For a foreign log, what to map: ``pose``, ``imu``, ``gravity``, ``lever_arm``,
-        ``imu_frame``, ``imu_rotation``.
+    selection : Selection, optional
+        For a foreign log, what to map.
+    **options
+        The same as keywords, parsed once here (:meth:`Selection.of`): ``pose``, ``imu``,
+        ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
 
     Returns
     -------
@@ -96,18 +153,18 @@ def load_file(path: str | os.PathLike[str], *, recover: bool | None = None,
     FileFormatError
         Unreadable, damaged, or a refused prefix; one line naming the file.
     """
-    from rotframes.replay.foreign.frontend import is_foreign, load_foreign
+    from rotframes.replay.foreign.frontend import load_foreign
 
-    not_special(path)  # a named pipe or a device: refused before anything opens it
-    if is_foreign(path):
-        return Loaded(load_foreign(path, **selection))
-    p, reader = _native(path)  # the readers are imported when used (rerun is slow to import)
+    found = open_log(path)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(found):
+        return Loaded(load_foreign(found, Selection.of(selection, **options)))
+    p, reader = _native(found)  # the readers are imported when used (rerun is slow to import)
     loaded = reader.read(p)
     _accept(p, loaded.complete, loaded.steps, loaded.expected_steps, loaded.why, recover)
     return loaded
 
 
-def load(path: str | os.PathLike[str], **selection: Any) -> Run:
+def load(path: Source, selection: Selection | None = None, **options: Any) -> Run:
     """Read a log into a Run equal, bit for bit, to the one recorded (metadata included).
 
     An interrupted recording (a ``.part``) loads what its finished chunks hold, with a
@@ -115,10 +172,12 @@ def load(path: str | os.PathLike[str], **selection: Any) -> Run:
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         A .rrd, .mcap or foreign log.
-    **selection
-        For a foreign log: ``load(path, pose="/odom", imu="/imu", gravity=(0, 0, -9.81),
+    selection : Selection, optional
+        For a foreign log, what to map.
+    **options
+        The same as keywords: ``load(path, pose="/odom", imu="/imu", gravity=(0, 0, -9.81),
         lever_arm=(x, y, z), imu_frame="imu_link")``.
 
     Returns
@@ -131,19 +190,19 @@ def load(path: str | os.PathLike[str], **selection: Any) -> Run:
     FileFormatError
         Any other file that holds less than its whole recording, or is unreadable.
     """
-    loaded = load_file(path, **selection)
+    loaded = load_file(path, selection=selection, **options)
     if not loaded.complete:
         warnings.warn(f"{path}: {loaded.message}", RecoveredWarning, stacklevel=2)
     return loaded.run
 
 
-def iter_chunks(path: str | os.PathLike[str], size: int,
+def iter_chunks(path: Source, size: int,
                 report: dict[str, Any] | None = None) -> Iterator[Run]:
     """Consecutive chunks of about ``size`` samples, with bounded memory where the format allows.
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         A .rrd or .mcap log (MCAP streams chunk by chunk).
     size : int
         Samples per chunk, about.
@@ -162,8 +221,7 @@ def iter_chunks(path: str | os.PathLike[str], size: int,
     FileFormatError
         After its chunks, when a file not named ``.part`` holds only a prefix.
     """
-    not_special(path)
-    p, reader = _native(path)
+    p, reader = _native(open_log(path))
     info: dict[str, Any] = {}
     yield from reader.windows(p, size, report=info)
     _accept(p, info.get("complete", True), info.get("steps", 0), info.get("expected_steps"),
@@ -171,4 +229,4 @@ def iter_chunks(path: str | os.PathLike[str], size: int,
     if report is not None:
         report.update(info)
     elif not info.get("complete", True):
-        warnings.warn(f"{path}: {info.get('message', '')}", RecoveredWarning, stacklevel=2)
+        warnings.warn(f"{p}: {info.get('message', '')}", RecoveredWarning, stacklevel=2)

@@ -170,12 +170,12 @@ def test_bad_imu_rotation_is_one_line(tmp_path: Path, text: str,
 
 
 def test_imu_rotation_quaternion_is_normalised() -> None:
-    from rotframes.replay.foreign.frontend import selection
+    from rotframes.formats.selection import Selection
 
     q = Rotation.from_euler("z", 90, degrees=True).as_quat()
-    sel = selection(imu_rotation=",".join(str(2 * x) for x in q))
+    sel = Selection.parse(imu_rotation=",".join(str(2 * x) for x in q))
     assert np.allclose(sel.imu_rotation, q, atol=1e-15)
-    sel = selection(imu_rotation="0,0,90")
+    sel = Selection.parse(imu_rotation="0,0,90")
     assert np.allclose(sel.imu_rotation, q, atol=1e-15)
 
 

@@ -8,9 +8,10 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import ParameterError
+from rotframes.formats.selection import parse_imu_rotation
 from rotframes.replay.foreign import error_model as em
 from rotframes.replay.foreign.estimates import correlation_length, estimate_offset, lsq_scale
-from rotframes.replay.foreign.mount import parse_imu_rotation, wahba
+from rotframes.replay.foreign.mount import wahba
 
 
 def test_robust_noise_ignores_outliers() -> None:

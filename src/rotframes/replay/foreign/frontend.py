@@ -1,130 +1,34 @@
 """Foreign logs behind ``load``, ``check``, ``import``, ``inspect`` and ``plot``.
 
-Detection, the selection options, mapping and the measured checks, as the API and the
-commands call them.  A file is foreign when its content is one of the formats the readers
-know (ROS 2 / Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC); rotframes' own logs keep their
-native path.
+Mapping and the measured checks, as the API and the commands call them, given what the
+registry detected (:func:`rotframes.replay.load.open_log` says which logs are foreign) and
+the parsed :class:`~rotframes.formats.selection.Selection`.
 """
 
 from __future__ import annotations
 
 import os
 import re
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rotframes.errors import ParameterError
-
 if TYPE_CHECKING:  # the API imports this module: keep it light
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
     from rotframes.replay.checks import Report
     from rotframes.run import Run
 
-    from .mapping import Mapped, Selection
+    from .mapping import Mapped
 
-def is_foreign(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` holds a foreign log (or is no rotframes log at all).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A file or folder.
-
-    Returns
-    -------
-    bool
-        False for rotframes' own .rrd and .mcap logs.
-    """
-    from rotframes.formats.registry import detect, native_extension
-
-    p = Path(path)
-    if not p.exists():
-        return False
-    found = detect(p)  # once per file: the readers that follow are handed the same answer
-    if found.foreign:
-        return True
-    return found.format is None and native_extension(p) is None
-
-
-def _triple(text: str | None, opt: str) -> tuple[float, float, float] | None:
-    if text is None:
-        return None
-    try:
-        vals = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        vals = ()
-    if len(vals) != 3 or not all(np.isfinite(vals)):
-        raise ParameterError(f"{opt} {text!r}: expected three finite numbers X,Y,Z")
-    return vals  # type: ignore[return-value]
-
-
-def selection(pose: str | None = None, imu: str | None = None,
-              gravity: Any = None, lever_arm: Any = None,
-              imu_frame: str | None = None, imu_rotation: Any = None,
-              rate: Any = None) -> Selection:
-    """A :class:`Selection` from options.
-
-    Parameters
-    ----------
-    pose : str, optional
-        A topic (with or without its leading slash), a stream's source, or ``PARENT:CHILD``.
-    imu : str, optional
-        The IMU topic.
-    gravity : str or (3,) float, optional
-        g in S, m/s², as "X,Y,Z" or three numbers.
-    lever_arm : str or (3,) float, optional
-        The IMU's r' in S' components, m, as "X,Y,Z" or three numbers.
-    imu_frame : str, optional
-        The IMU's frame id.
-    imu_rotation : str or (4,) float, optional
-        The IMU's axes in S': "X,Y,Z,W" (quaternion) or "ROLL,PITCH,YAW" (degrees), see
-        :func:`.mount.parse_imu_rotation`, or four numbers.
-    rate : float or str, optional
-        Sample rate (Hz) of a file without stamps (KITTI poses without ``times.txt``).
-
-    Returns
-    -------
-    Selection
-
-    Raises
-    ------
-    ParameterError
-        A vector that is not three finite numbers, a rotation that is neither.
-    """
-    from .mapping import Selection
-
-    g = _triple(gravity, "--gravity") if isinstance(gravity, str) else gravity
-    arm = _triple(lever_arm, "--lever-arm") if isinstance(lever_arm, str) else lever_arm
-    kw: dict[str, Any] = {"pose": pose, "imu": imu, "imu_frame": imu_frame}
-    if rate is not None:
-        try:
-            hz = float(rate)
-        except (TypeError, ValueError):
-            hz = float("nan")
-        if not (np.isfinite(hz) and hz > 0):
-            raise ParameterError(f"--rate {rate!r}: expected a sample rate > 0 (Hz)")
-        kw["rate"] = hz
-    if g is not None:
-        kw["gravity"] = tuple(float(x) for x in g)
-    if arm is not None:
-        kw["lever_arm"] = tuple(float(x) for x in arm)
-    if imu_rotation is not None:
-        from .mount import parse_imu_rotation
-
-        kw["imu_rotation"] = parse_imu_rotation(
-            imu_rotation if isinstance(imu_rotation, str)
-            else ",".join(repr(float(x)) for x in imu_rotation))
-    return Selection(**kw)
-
-
-def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapped:
+def map_file(path: str | os.PathLike[str] | Detected, sel: Selection | None = None
+             ) -> Mapped:
     """Read and map a foreign file.
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The foreign log.
+    path : str, os.PathLike or Detected
+        The foreign log (or what the registry's ``detect`` found it to be).
     sel : Selection, optional
         What to map.
 
@@ -136,7 +40,7 @@ def map_file(path: str | os.PathLike[str], sel: Selection | None = None) -> Mapp
 
     from .mapping import map_log
 
-    return map_log(read_foreign(path, rate=sel.rate if sel else None), sel)
+    return map_log(read_foreign(path, sel), sel)
 
 
 def _name(text: str) -> str:
@@ -203,30 +107,31 @@ def with_measured(mp: Mapped) -> Run:
     return Run(run.t, run.R, run.vectors, meta, scalars=scalars)
 
 
-def load_foreign(path: str | os.PathLike[str], **sel: Any) -> Run:
+def load_foreign(path: str | os.PathLike[str] | Detected, sel: Selection | None = None
+                 ) -> Run:
     """``rotframes.load`` of a foreign file: the mapped Run (measured series as scalars).
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         The foreign log.
-    **sel
-        The options of :func:`selection`.
+    sel : Selection, optional
+        What to map.
 
     Returns
     -------
     Run
     """
-    return with_measured(map_file(path, selection(**sel)))
+    return with_measured(map_file(path, sel))
 
 
-def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
+def check_foreign(path: str | os.PathLike[str] | Detected, sel: Selection | None = None,
                   jobs: int | None = None, keep_residuals: bool = False) -> Report:
     """Every check of a foreign file: its mapping, then the check engine's classes.
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         The foreign log.
     sel : Selection, optional
         What to map.
@@ -246,7 +151,7 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
 
 
 def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[str],
-                  keep_residuals: bool = False, **sel: Any) -> Report:
+                  keep_residuals: bool = False, sel: Selection | None = None) -> Report:
     """Add the measured lines of an imported file to its report (the streams it carries).
 
     A file written by ``rotframes import`` carries its robot log's pose and measured streams
@@ -264,8 +169,8 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
         The file, for messages.
     keep_residuals : bool, optional
         Keep each measured line's residual series.
-    **sel
-        The options of :func:`selection`.
+    sel : Selection, optional
+        What to map, over the selection of the import.
 
     Returns
     -------
@@ -278,6 +183,7 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
     FileFormatError
         Carried streams that do not decode.
     """
+    from rotframes.formats.selection import Selection
     from rotframes.replay.checks import measured as measured_checks
 
     from .carry import carried_log
@@ -291,8 +197,8 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
              if v is not None and k != "pose"}
     if meta.get("gravity") is not None:
         given["gravity"] = meta["gravity"]
-    given.update({k: v for k, v in sel.items() if v is not None and k != "pose"})
-    mp = map_log(log, selection(**given))
+    imported = Selection.of(given)
+    mp = map_log(log, imported if sel is None else sel.over(imported, keep=("pose",)))
     mp.chosen = chosen
     lines = measured_checks.check(mp)
     report.results.extend(lines)

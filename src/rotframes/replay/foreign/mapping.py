@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import DataLossWarning, FileFormatError, RotframesError
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
@@ -46,26 +47,6 @@ END_STEPS = 8
 
 class MappingError(RotframesError):
     """A foreign log that cannot be mapped as asked (no pose, several, missing transform)."""
-
-
-@dataclass(frozen=True)
-class Selection:
-    """What to map: pose, IMU, gravity, lever arm and IMU frame.
-
-    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,) (None:
-    the log's own convention, else (0, 0, −G0)), the IMU's lever arm r' in S' components (3,),
-    its axes (``imu_rotation``: the quaternion x, y, z, w taking IMU components to S'
-    components, as /tf_static would carry it; see :func:`.mount.parse_imu_rotation`) and its
-    frame, and the sample rate (Hz) of a file without stamps (KITTI poses).
-    """
-
-    pose: str | None = None
-    imu: str | None = None
-    gravity: tuple[float, float, float] | None = None
-    lever_arm: tuple[float, float, float] | None = None
-    imu_frame: str | None = None
-    rate: float | None = None
-    imu_rotation: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, cross, to_Sp
 
 from .mapping import FrameAt
@@ -22,45 +21,6 @@ from .mapping import FrameAt
 #: rounds of (rotation, lever arm) alternation at most (until the step is below 1e-9 rad
 #: and 1e-7 m), the start of the joint Gauss-Newton refinement
 ROUNDS = 6
-
-
-def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
-    """The ``--imu-rotation`` option: the IMU's axes in S' as a quaternion.
-
-    Parameters
-    ----------
-    text : str
-        Four numbers ``x,y,z,w``: the quaternion (scalar last, normalised here) taking IMU
-        components to S' components, as /tf_static carries ``base_link -> imu_link``; or three
-        numbers ``roll,pitch,yaw`` in degrees, the same rotation as tf2's ``setRPY``:
-        ``Rz(yaw) Ry(pitch) Rx(roll)`` (fixed axes x, y, z).
-
-    Returns
-    -------
-    tuple of 4 float
-        x, y, z, w, unit norm.
-
-    Raises
-    ------
-    ParameterError
-        Not three or four finite numbers, or a zero quaternion.
-    """
-    try:
-        vals = [float(x) for x in str(text).split(",")]
-    except ValueError:
-        vals = []
-    if len(vals) not in (3, 4) or not all(np.isfinite(vals)):
-        raise ParameterError(f"--imu-rotation {text!r}: expected a quaternion X,Y,Z,W or "
-                             "ROLL,PITCH,YAW in degrees")
-    if len(vals) == 3:
-        q = Rotation.from_euler("xyz", vals, degrees=True).as_quat()
-    else:
-        q = np.asarray(vals)
-        nq = float(np.linalg.norm(q))
-        if nq < 1e-9:
-            raise ParameterError(f"--imu-rotation {text!r}: a zero quaternion")
-        q = q / nq
-    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
 
 def skew(v: Array) -> Array:

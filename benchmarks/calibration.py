@@ -265,7 +265,7 @@ def real(args: argparse.Namespace) -> int:
 
         rows = rescore(json.loads(Path(args.rescore).read_text()), args.real or None)
     else:
-        rows = run(args.real or None, args.python, only)
+        rows = run(args.real or None, args.python, only, args.jobs)
     if not rows:
         print("calibration.py --real: no log in the cache (benchmarks/real_logs/get.py SRC)",
               file=sys.stderr)
@@ -305,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--python", default=sys.executable,
                     help="the interpreter that runs rotframes for --real (another worktree's)")
     ap.add_argument("--real-logs", help="comma-separated manifest names for --real")
+    ap.add_argument("--jobs", type=int, default=1, help="--real: copies checked at once")
     ap.add_argument("--json", help="--real: the rows as JSON")
     ap.add_argument("--rescore", metavar="JSON", help="--real: an earlier run's rows (--json) "
                     "judged again by today's truth, rotframes not run")

@@ -121,32 +121,37 @@ class Truth:
         return out
 
 
+def run_copy(tr: Truth, plant: truth.Plant, python: str, echo: bool = True) -> list[dict]:
+    """One (planted) copy of a log: its rows (stream, expected, got, score, figure)."""
+    lg = tr.lg
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="rotframes-real-") as d:
+        p, log = tr.copy(plant, Path(d))
+        t0 = time.perf_counter()
+        lines = rotframes_lines(python, p, Path(d) / "out.json")
+        secs = time.perf_counter() - t0
+        for name, (exp, fig) in tr.expected(plant, log).items():
+            ln = line_for(name, lines)
+            got = outcome(ln)
+            row = {"log": lg["name"], "kind": lg["kind"], "plant": plant.label,
+                   "cause": plant.cause, "stream": name, "expect": exp, "figure": fig,
+                   "got": got, "score": score(exp, got),
+                   "line": (ln or {}).get("detail", ""), "secs": secs,
+                   "planted": plant.cause != "clean" and truth.hits(tr.log, plant, name)}
+            rows.append(row)
+            if echo and row["score"] != "right":
+                print(f"  {lg['name']:18} {plant.label:36} {name:40} expect {exp!r} "
+                      f"got {got!r} [{row['score']}]  truth: {fig}", flush=True)
+    if echo:
+        print(f"{lg['name']:18} {plant.label:36} ({secs:.0f} s)", flush=True)
+    return rows
+
+
 def run_log(lg: dict, path: Path, python: str, plants: list[truth.Plant] | None = None,
             echo: bool = True) -> list[dict]:
-    """Every plant of one log: the rows (stream, expected, got, score, figure)."""
+    """Every plant of one log, one after the other."""
     tr = Truth(lg, path)
-    rows = []
-    for plant in plants or tr.plants:
-        with tempfile.TemporaryDirectory(prefix="rotframes-real-") as d:
-            p, log = tr.copy(plant, Path(d))
-            t0 = time.perf_counter()
-            lines = rotframes_lines(python, p, Path(d) / "out.json")
-            secs = time.perf_counter() - t0
-            for name, (exp, fig) in tr.expected(plant, log).items():
-                ln = line_for(name, lines)
-                got = outcome(ln)
-                row = {"log": lg["name"], "kind": lg["kind"], "plant": plant.label,
-                       "cause": plant.cause, "stream": name, "expect": exp, "figure": fig,
-                       "got": got, "score": score(exp, got),
-                       "line": (ln or {}).get("detail", ""), "secs": secs,
-                       "planted": plant.cause != "clean" and truth.hits(tr.log, plant, name)}
-                rows.append(row)
-                if echo and row["score"] != "right":
-                    print(f"  {lg['name']:18} {plant.label:36} {name:40} expect {exp!r} "
-                          f"got {got!r} [{row['score']}]  truth: {fig}", flush=True)
-        if echo:
-            print(f"{lg['name']:18} {plant.label:36} ({secs:.0f} s)", flush=True)
-    return rows
+    return [r for plant in plants or tr.plants for r in run_copy(tr, plant, python, echo)]
 
 
 def rescore(rows: list[dict], cache: str | None = None) -> list[dict]:
@@ -174,10 +179,14 @@ def rescore(rows: list[dict], cache: str | None = None) -> list[dict]:
     return out
 
 
-def run(cache: str | None, python: str, only: list[str] | None = None) -> list[dict]:
-    """All the cached logs' rows; logs missing from the cache are said and skipped."""
-    rows = []
+def run(cache: str | None, python: str, only: list[str] | None = None, jobs: int = 1
+        ) -> list[dict]:
+    """All the cached logs' rows (``jobs`` copies checked at once); logs missing from the cache
+    are said and skipped."""
+    from concurrent.futures import ThreadPoolExecutor
+
     root = cache_dir(cache)
+    tasks = []
     for lg in manifest():
         if only and lg["name"] not in only:
             continue
@@ -185,8 +194,11 @@ def run(cache: str | None, python: str, only: list[str] | None = None) -> list[d
         if not path.exists():
             print(f"{lg['name']}: not in {root}: run benchmarks/real_logs/get.py SRC", flush=True)
             continue
-        rows.extend(run_log(lg, path, python))
-    return rows
+        tr = Truth(lg, path)
+        tasks += [(tr, plant) for plant in tr.plants]
+    with ThreadPoolExecutor(max(1, jobs)) as ex:
+        done = list(ex.map(lambda tp: run_copy(tp[0], tp[1], python), tasks))
+    return [r for rows in done for r in rows]
 
 
 def table(rows: list[dict]) -> str:

@@ -388,18 +388,24 @@ def figures(inc: Increments, bias: bool = True) -> Figures:
         r = mj - sj - b[j]
         res[j] = np.sqrt(np.mean(r ** 2))
         mad[j] = 1.4826 * np.median(np.abs(r - np.median(r)))
-        sc = sj - sj.mean()
+        # a gyro's mean is its bias's (fitted out); a velocity's, twist's or acceleration's mean
+        # is signal: a robot at constant speed shows a scale in its mean
+        sc = sj - sj.mean() if bias else sj
         sig[j] = np.sqrt(np.mean(sc ** 2))
         ss_all.append(sc)
-        mm_all.append(mj - mj.mean())
+        mm_all.append(mj - mj.mean() if bias else mj)
         noise.append(_mad(np.diff(sj)) ** 2 / 2 + _mad(np.diff(mj)) ** 2 / 2)
     ss, mm = np.concatenate(ss_all), np.concatenate(mm_all)
+    block = np.concatenate([np.full(len(x), i) for i, x in enumerate(ss_all)])
     keep = np.ones(len(ss), bool)
     for _ in range(2):  # least squares, then again without the residuals beyond 3 robust σ
         den = float(ss[keep] @ ss[keep])
         k = float(ss[keep] @ mm[keep]) / den if den > 0 else np.nan
         rr = mm - k * ss
-        keep = np.abs(rr - np.median(rr)) <= 3 * max(_mad(rr), 1e-3 * np.std(rr), 1e-12)
+        for i in range(len(ss_all)):  # per axis: a planar robot's quiet axes keep their own σ
+            bi = block == i
+            r = rr[bi]
+            keep[bi] = np.abs(r - np.median(r)) <= 3 * max(_mad(r), 1e-3 * np.std(r), 1e-12)
     rr_rms = float(np.sqrt(np.mean(rr[keep] ** 2)))
     k_sigma = float(rr_rms / np.sqrt(den)) if den > 0 else np.inf
     return Figures(res, mad, sig, k, k_sigma, rr_rms, float(np.sqrt(np.mean(noise))), b, ax,

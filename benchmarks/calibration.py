@@ -95,7 +95,7 @@ def _true_C(kind: str, plant: Plant) -> np.ndarray:
 def run_one(kind: str, plant: Plant, seed: int, duration: float) -> dict[str, object]:
     """Write, read and check one log; its outcome and estimate errors."""
     from rotframes.formats.read import read_foreign
-    from rotframes.replay.checks import measured as measured_checks
+    from rotframes.replay.foreign import report as measured_checks
     from rotframes.replay.foreign.mapping import map_log
     from rotframes.replay.foreign.measured import MeasuredResult, check_measured
 

@@ -87,7 +87,7 @@ def test_planted_mistake_is_named(kind: str, plant: Plant, key: str, tmp_path: P
 # -- the other formats: rosbag2 (.db3), PX4 ULog, and the pose-only Foxglove and TUM ---------
 def _class_lines(path: Path) -> list[MeasuredResult]:
     """The measured class's lines of a log (PX4's mix-ups included)."""
-    from rotframes.replay.checks import measured as measured_checks
+    from rotframes.replay.foreign import report as measured_checks
 
     return [r for r in measured_checks.check(map_log(read_foreign(path)))
             if isinstance(r, MeasuredResult)]

@@ -202,13 +202,16 @@ def attitude_at(t_att: np.ndarray, q_xyzw: np.ndarray, t_ns: np.ndarray) -> np.n
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
-def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic) -> PoseStream | None:
+def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic
+                  ) -> tuple[PoseStream, dict[str, tuple[np.ndarray, np.ndarray]]] | None:
     """The pose of FRD in NED from a position topic and an attitude topic.
 
     At the position topic's stamps (exact), those within the attitude's span; the attitude
     interpolated to them (:func:`attitude_at`).  Samples not finite are dropped; those the
     estimator flags not valid (``xy_valid``, ``z_valid``: no absolute reference, as on a bench
-    without GPS) are kept as written, and counted in the source.
+    without GPS) are kept as written, and counted in the source.  The extras returned beside
+    it: the attitude at its own stamps, the flags and the reset counters (the measured checks
+    leave invalid samples out and split the segments at resets).
     """
     t_p, f_p = stamps_ns(pos)
     p = _vec(pos, ("x", "y", "z"))
@@ -237,8 +240,32 @@ def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic) -> PoseStrea
     if jumps:
         src += (f"; {jumps} estimator resets (xy_/z_/quat_reset_counter): the pose jumps there, "
                 "kept as written")
-    return PoseStream(src, PARENT, CHILD, t_p[ip], np.ascontiguousarray(p[ip]),
+    pose = PoseStream(src, PARENT, CHILD, t_p[ip], np.ascontiguousarray(p[ip]),
                       attitude_at(t_a, q, t_p[ip]))
+    # the series the measured checks honour (keys as replay.foreign.mapping's ATTITUDE,
+    # RESETS, VALID): the attitude at its own stamps, the estimator's resets and flags
+    extras = {f"{src} | attitude": (t_a, q),
+              f"{src} | valid": (t_p[ip], _flags(pos, ("xy_valid", "z_valid"))[ip])}
+    res = _counters(pos, ("xy_reset_counter", "z_reset_counter"))
+    if res is not None:
+        extras[f"{src} | resets"] = (t_p[ip], res[ip])
+    res = _counters(att, ("quat_reset_counter",))
+    if res is not None:
+        extras[f"{src} | resets attitude"] = (t_a, res[ia])
+    return pose, extras
+
+
+def _flags(data: Topic, names: tuple[str, ...]) -> np.ndarray:
+    """(N, k) float64: each flag, 1 where the topic has no such field."""
+    n = data["timestamp"].shape[0]
+    return np.stack([data[f].astype(np.float64) if f in data else np.ones(n)
+                     for f in names], axis=1)
+
+
+def _counters(data: Topic, names: tuple[str, ...]) -> np.ndarray | None:
+    """(N, k) float64 of the reset counters the topic has, None without any."""
+    have = [f for f in names if f in data]
+    return np.stack([data[f].astype(np.float64) for f in have], axis=1) if have else None
 
 
 def _odometry(tid: str, od: Topic) -> tuple[list[PoseStream], list[TwistStream], list[str]]:
@@ -356,9 +383,10 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
                            ("vehicle_local_position_groundtruth",
                             "vehicle_attitude_groundtruth")):
         if pos_id in tops and att_id in tops:
-            p = combined_pose(pos_id, tops[pos_id], att_id, tops[att_id])
-            if p is not None:
-                poses.append(p)
+            found = combined_pose(pos_id, tops[pos_id], att_id, tops[att_id])
+            if found is not None:
+                poses.append(found[0])
+                extras.update(found[1])
         if pos_id in tops:
             lp = tops[pos_id]
             t, f_t = stamps_ns(lp)
@@ -368,6 +396,11 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
                 field = f"{pos_id} vx vy vz ({f_t})"
                 twists.append(TwistStream(field, PARENT, CHILD, PARENT, t[ok], v[ok], None,
                                           field, ""))
+                fl = _flags(lp, ("v_xy_valid", "v_xy_valid", "v_z_valid"))
+                extras[f"{field} | valid"] = (t[ok], fl[ok])
+                res = _counters(lp, ("vxy_reset_counter", "vz_reset_counter"))
+                if res is not None:
+                    extras[f"{field} | resets"] = (t[ok], res[ok])
             a = _vec(lp, ("ax", "ay", "az"))
             if a is not None:
                 extras[f"{pos_id} ax ay az"] = (t, a)

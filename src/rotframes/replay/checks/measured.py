@@ -1,21 +1,20 @@
 """Measured checks (class 6): a robot log's measured streams held to its pose.
 
-A check class like the others, over a mapped log (:class:`~rotframes.replay.foreign.mapping.
-Mapped`) rather than one window's planes: the smoothing splines, the noise levels and the
-nuisance estimates are fitted over whole segments, so the class runs once per log, beside the
-windowed classes, into the same :class:`Report` (docs/checks.md, "6. measured").
+A check class like the others, over a mapped log rather than one window's planes: the
+increments, the noise levels and the estimates are taken over whole segments, so the class
+runs once per log (:func:`rotframes.replay.foreign.report.check`), beside the windowed
+classes, into the same :class:`Report` (docs/checks.md, "6. measured").  This module holds
+what the check engine and the reports know of it (its name, its evidence); the judging is in
+:mod:`rotframes.replay.foreign`, which depends on the check engine and never the reverse.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from rotframes.replay.checks.verdicts import CheckResult, Report
-
-if TYPE_CHECKING:
-    from rotframes.replay.foreign.mapping import Mapped
+from rotframes.replay.checks.verdicts import CheckResult
 
 #: the class name of every measured line
 CLS = "measured"
@@ -25,37 +24,6 @@ CLS = "measured"
 #: file's noisy samples with smoothing-spline fits, which only a noise tolerance can judge
 BY_CONSTRUCTION = ("by construction (b and R the file's, the rest smoothing-spline "
                    "derivatives and kinematics.forward of them)")
-
-
-def check(mp: Mapped) -> list[CheckResult]:
-    """Every measured line of a mapped log, and a line for each stream that cannot be judged.
-
-    Parameters
-    ----------
-    mp : Mapped
-        The mapped log: its pose's fits and its measured streams.
-
-    Returns
-    -------
-    list of CheckResult
-        The :class:`~rotframes.replay.foreign.measured.MeasuredResult` of each measured vector
-        (its evidence series in ``t``, ``residual``, ``tolerance``), the streams' time offsets,
-        the pose's stamp issues, then one ``skip`` line per stream left out and why.
-    """
-    from rotframes.replay.foreign.measured import check_measured
-
-    out: list[CheckResult] = []
-    if mp.chosen:
-        out.append(CheckResult("pose", "mapping", "pass", detail=mp.chosen))
-    lines: list[CheckResult] = list(check_measured(mp))
-    if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
-        from rotframes.replay.foreign.px4 import px4_lines
-
-        lines = px4_lines(mp, lines)
-    out.extend(lines)
-    out.extend(CheckResult(source, CLS, "skip", detail=f"not judged: {why}")
-               for source, why in mp.unjudged)
-    return out
 
 
 def evidence(results: list[CheckResult]) -> dict[str, tuple[Any, Any, Any]]:
@@ -79,34 +47,4 @@ def evidence(results: list[CheckResult]) -> dict[str, tuple[Any, Any, Any]]:
     return out
 
 
-def check_mapped(mp: Mapped, source: str, *, jobs: int | None = None,
-                 keep_residuals: bool = False) -> Report:
-    """The report of a mapped log: the check classes that judge it, in one :class:`Report`.
-
-    Parameters
-    ----------
-    mp : Mapped
-        The mapped log.
-    source : str
-        Its name, for the report.
-    jobs : int, optional
-        Windows checked at a time, for the windowed classes.
-    keep_residuals : bool, optional
-        Keep each measured line's residual series in ``Report.residuals``.
-
-    Returns
-    -------
-    Report
-        ``judged_by = ("measured",)``: its verdict is ``nothing to check`` unless a measured
-        stream was judged.
-    """
-    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
-                                              detail=BY_CONSTRUCTION)]
-    results.extend(check(mp))
-    rep = Report(source, mp.n, results, judged_by=(CLS,))
-    if keep_residuals:
-        rep.residuals.update(evidence(results))
-    return rep
-
-
-__all__ = ["BY_CONSTRUCTION", "CLS", "check", "check_mapped", "evidence"]
+__all__ = ["BY_CONSTRUCTION", "CLS", "evidence"]

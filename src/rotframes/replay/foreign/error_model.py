@@ -1,22 +1,26 @@
-"""The per-sample error model of the ``measured`` checks.
+"""The error model of the ``measured`` checks: one robust statistic, the increments' tolerance.
 
-A measured vector m_i is held to the quantity p(t_i) derived from the pose; the residual
-``r_i = |m_i − p(t_i)|`` is judged against a tolerance of its own at every sample (the derivation
-is in docs/checks.md, "6. measured"):
+A measured stream is judged by its increments over the pose's own intervals
+(:mod:`.increments`); ``e_k = Y_k − P_k − b`` is the residual of interval k (rate units: the
+increment over the interval's length, or over its kernel's area), per component c.  Its
+tolerance (docs/checks.md, "6. measured"):
 
-    tol_i = K √(σ_m² + σ_d,i² + (|ṗ_i| σ_j)²) + |ṗ_i| δt
+    tol_kc = K √(σ_c² + (ṗ_kc σ_j)²) + |ṗ_kc| δt + ε |P_k|
 
-- ``σ_m``: the measured stream's white noise, robustly from its high-frequency residual (the
-  median absolute second difference, :func:`robust_noise`);
-- ``σ_d,i``: the derived quantity's noise at sample i, the pose's (robust) noise propagated
-  through the smoothing spline (:func:`local_rms` of a parametric bootstrap draw);
-- ``|ṗ_i| δt``: the timing term, ``δt`` half a sample step of either stream (a pose integrated
-  from its twist lags it by about that much; an IMU averages over its step), ``σ_j`` the
-  stamps' jitter (:func:`stamp_jitter`) — a time error δ shifts the derived value by ṗ δ.
+- ``σ_c``: the increments' noise, from the residual itself: the robust spread of its
+  differences between intervals that share no sample (white noise survives a difference,
+  a smooth systematic error does not), of the reading that fits best, or the pose's own noise
+  propagated through the increment when that is larger (:func:`spread`, :func:`pose_noise`);
+- ``ṗ σ_j``, ``|ṗ| δt``: a time error δ moves an increment by ṗ δ: the stamps' jitter σ_j in
+  quadrature, and δt, half the slower stream's step (a pose integrated from its own twist lags
+  by that much, an IMU averaging over its step too), added;
+- ``ε |P_k|``: the scale the tolerance allows (:data:`REL_TOL`, 2 %: a wheel radius, a gyro's
+  scale factor within its datasheet).
 
-The fit statistic of a reading is ``q = √(mean_i (r_i / tol_i)²)`` over the judged samples less
-the outliers (:func:`outliers`): a few glitches are reported, never allowed to inflate the
-tolerance of the whole log.
+One robust statistic serves everywhere (:func:`robust_rms`): the RMS of the values left after
+setting aside those beyond :data:`SPIKE` robust σ, at most :data:`SPIKE_FRACTION` of them
+(spikes: reported, never hiding a mistake nor raising an alarm); the noise σ is that statistic
+of the differences over √2, and the fit statistic ``q`` that statistic of ``|e_k / tol_k|``.
 """
 
 from __future__ import annotations
@@ -26,48 +30,118 @@ from scipy.ndimage import uniform_filter1d
 
 from rotframes.kinematics import Array
 
-#: the tolerance is this multiple of the noise standard deviation (the RMS of q is 1/K for
-#: residuals that are noise alone)
+#: the tolerance is this multiple of the noise σ (q of noise alone ≈ 1/K)
 K_NOISE = 3.0
 #: σ = MAD / this for normal noise
 MAD_NORMAL = 0.6744897501960817
-#: second differences a noise or jitter estimate uses (at most, evenly spread)
+#: values beyond this many robust σ (MAD) are spikes ...
+SPIKE = 5.0
+#: ... set aside when at most this fraction of the values are (the largest first)
+SPIKE_FRACTION = 0.02
+#: the relative error the tolerance allows: a scale within 1 ± REL_TOL passes
+REL_TOL = 0.02
+#: samples a noise or jitter estimate uses (at most, evenly spread)
 NOISE_SAMPLES = 200_000
-#: a sample whose residual exceeds this multiple of its tolerance is an outlier ...
-OUTLIER_RATIO = 5.0
-#: ... when at most this fraction of the samples are (else they are the verdict)
-OUTLIER_FRACTION = 0.005
 
 
-def _second_differences(x: Array) -> Array:
-    """x_{i+1} − 2x_i + x_{i−1} at up to :data:`NOISE_SAMPLES` centres i, evenly spread."""
-    stride = max(1, (x.shape[0] - 2) // NOISE_SAMPLES)
-    i = np.arange(1, x.shape[0] - 1, stride)
-    return x[i + 1] - 2.0 * x[i] + x[i - 1]
-
-
-def robust_noise(x: Array) -> float:
-    """White noise of a vector series, robustly, from its second differences.
-
-    For white noise of standard deviation σ, ``Δ²x = x_{i+1} − 2x_i + x_{i−1}`` has variance
-    6σ²; the median absolute value over 0.6745 (MAD) estimates its standard deviation whatever
-    a few outliers do.  The signal's own curvature (ẍ h²) adds to it: an upper bound.
+def spikes(x: Array) -> Array:
+    """The values set aside as spikes: beyond :data:`SPIKE` robust σ, the largest first.
 
     Parameters
     ----------
-    x : (M, 3) float64
-        The series, at consecutive stamps.
+    x : (n,) float64
+        Magnitudes (≥ 0), e.g. normalised residuals.
 
     Returns
     -------
-    float
-        σ = √(σ_x² + σ_y² + σ_z²), the RMS of the noise's norm, in the units of ``x``.
+    (n,) bool
+        At most :data:`SPIKE_FRACTION` of the values (none of fewer than 20).
     """
-    if x.shape[0] < 5:
-        return 0.0
-    d2 = _second_differences(x)
-    s = np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0) / MAD_NORMAL / np.sqrt(6.0)
-    return float(np.sqrt(np.sum(s * s)))
+    out = np.zeros(x.shape[0], bool)
+    if x.shape[0] < 20:
+        return out
+    fin = np.isfinite(x)
+    s = np.median(x[fin]) / MAD_NORMAL if fin.any() else 0.0
+    beyond = (~fin) | (x > SPIKE * max(s, 1e-300))
+    cap = int(SPIKE_FRACTION * x.shape[0])
+    if beyond.sum() <= cap:
+        return beyond
+    order = np.argsort(np.where(fin, -x, -np.inf))
+    out[order[:cap]] = True
+    return out
+
+
+def robust_rms(x: Array) -> tuple[float, int]:
+    """√(mean x²) over the values that are not spikes (:func:`spikes`), and how many were.
+
+    Parameters
+    ----------
+    x : (n,) float64
+        Magnitudes, e.g. ``|e_k / tol_k|``.
+
+    Returns
+    -------
+    rms : float
+        0 for no values; inf when a value left is not finite.
+    spikes : int
+    """
+    x = np.abs(np.asarray(x, dtype=np.float64))
+    if x.size == 0:
+        return 0.0, 0
+    sp = spikes(x)
+    r = x[~sp]
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = float(np.sqrt(np.mean(r * r))) if r.size else 0.0
+    return (v if np.isfinite(v) else float("inf")), int(sp.sum())
+
+
+def spread(e: Array, lag: int = 1) -> Array:
+    """The white noise σ of each component of a residual series, robustly.
+
+    ``σ_c = robust_rms(e_{k+lag,c} − e_{k,c}) / √2``: intervals ``lag`` apart share no sample,
+    so their noise is independent, and a residual that varies slowly (a bias drift, a scale
+    error on a slow signal) cancels in the difference.
+
+    Parameters
+    ----------
+    e : (K, 3) float64
+        Residuals of consecutive intervals.
+    lag : int, optional
+        Intervals between the two of a difference.
+
+    Returns
+    -------
+    (3,) float64
+    """
+    if e.shape[0] <= lag + 1:
+        return np.full(e.shape[1], np.inf)
+    d = e[lag:] - e[:-lag]
+    stride = max(1, d.shape[0] // NOISE_SAMPLES)
+    d = d[::stride]
+    return np.array([robust_rms(d[:, c])[0] for c in range(d.shape[1])]) / np.sqrt(2.0)
+
+
+def pose_noise(x: Array) -> Array:
+    """A pose sample's white noise per component, from its third differences (robust).
+
+    For white noise of σ, ``Δ³x = x_{i+2} − 3x_{i+1} + 3x_i − x_{i−1}`` has variance 20σ²; a
+    smooth motion's own third difference (x''' h³) is far smaller at the pose's rate.
+
+    Parameters
+    ----------
+    x : (N, 3) float64
+        Positions (m) or attitude angles (rad) at consecutive samples of one segment.
+
+    Returns
+    -------
+    (3,) float64
+    """
+    if x.shape[0] < 8:
+        return np.zeros(x.shape[1])
+    stride = max(1, (x.shape[0] - 3) // NOISE_SAMPLES)
+    i = np.arange(1, x.shape[0] - 2, stride)
+    d3 = x[i + 2] - 3.0 * x[i + 1] + 3.0 * x[i] - x[i - 1]
+    return np.median(np.abs(d3), axis=0) / MAD_NORMAL / np.sqrt(20.0)
 
 
 def stamp_jitter(t: Array) -> float:
@@ -84,7 +158,9 @@ def stamp_jitter(t: Array) -> float:
     """
     if t.shape[0] < 5:
         return 0.0
-    d2 = _second_differences(t)
+    stride = max(1, (t.shape[0] - 2) // NOISE_SAMPLES)
+    i = np.arange(1, t.shape[0] - 1, stride)
+    d2 = t[i + 1] - 2.0 * t[i] + t[i - 1]
     return float(np.median(np.abs(d2 - np.median(d2))) / MAD_NORMAL / np.sqrt(6.0))
 
 
@@ -93,110 +169,59 @@ def median_step(t: Array) -> float:
     return float(np.median(np.diff(t))) if t.shape[0] > 1 else 0.0
 
 
-def local_rms(d: Array, window: int) -> Array:
-    """Per-sample RMS norm of a (M, 3) series over a moving window of ``window`` samples.
+def rate_of_change(t: Array, p: Array, window: int = 5) -> Array:
+    """|dp/dt| per interval and component, of the pose's increments smoothed over ``window``.
 
     Parameters
     ----------
-    d : (M, 3) float64
-        A deviation series (e.g. one bootstrap draw minus the fit).
-    window : int
-        Samples averaged (odd, at least 1).
+    t : (K,) float64
+        The intervals' centres, s, increasing.
+    p : (K, 3) float64
+        The pose's increments (rate units).
+    window : int, optional
+        Intervals averaged before differencing (the increments' noise is not the signal's
+        rate of change).
 
     Returns
     -------
-    (M,) float64
+    (K, 3) float64
     """
-    sq = np.sum(d * d, axis=1)
-    if sq.shape[0] == 0:
-        return sq
-    w = max(1, min(int(window), sq.shape[0]))
-    return np.sqrt(uniform_filter1d(sq, w, mode="nearest"))
+    if t.shape[0] < 3:
+        return np.zeros_like(p)
+    ps = uniform_filter1d(p, max(1, min(window, p.shape[0])), axis=0, mode="nearest")
+    return np.abs(np.gradient(ps, t, axis=0))
 
 
-def rate_of_change(t: Array, p: Array) -> Array:
-    """|ṗ| per sample by central differences of the derived series (one-sided at the ends).
-
-    Parameters
-    ----------
-    t : (M,) float64
-        Times, s, increasing.
-    p : (M, 3) float64
-        The derived quantity.
-
-    Returns
-    -------
-    (M,) float64
-        |dp/dt|, units of p per s.
-    """
-    if t.shape[0] < 2:
-        return np.zeros(t.shape[0])
-    d = np.gradient(p, t, axis=0)
-    return np.linalg.norm(d, axis=1)
-
-
-def tolerance(sigma_m: float, sigma_d: Array, rate: Array, lag: float, jitter: float,
+def tolerance(sigma: Array, rate: Array, lag: float, jitter: float, signal: Array,
               k: float = K_NOISE) -> Array:
-    """Per-sample tolerance ``K √(σ_m² + σ_d,i² + (|ṗ_i| σ_j)²) + |ṗ_i| δt``.
+    """``tol_kc = K √(σ_c² + (ṗ_kc σ_j)²) + |ṗ_kc| δt + ε |P_k|`` (module docstring).
 
     Parameters
     ----------
-    sigma_m : float
-        The measured stream's noise (:func:`robust_noise`).
-    sigma_d : (M,) float64
-        The derived quantity's noise per sample.
-    rate : (M,) float64
-        |ṗ| per sample (:func:`rate_of_change`).
+    sigma : (3,) or (K, 3) float64
+        The increments' noise σ.
+    rate : (K, 3) float64
+        |ṗ| (:func:`rate_of_change`).
     lag : float
-        δt, s: half a sample step of either stream.
+        δt, s.
     jitter : float
-        σ_j, s: the stamps' jitter (both streams, in quadrature).
+        σ_j, s.
+    signal : (K,) float64
+        |P_k|.
     k : float, optional
-        The noise multiple, default :data:`K_NOISE`.
+        The noise multiple.
 
     Returns
     -------
-    (M,) float64
+    (K, 3) float64
     """
     rj = rate * jitter
-    return k * np.sqrt(sigma_m * sigma_m + sigma_d * sigma_d + rj * rj) + rate * lag
+    return (k * np.sqrt(sigma * sigma + rj * rj) + rate * lag
+            + REL_TOL * signal[:, None])
 
 
-def outliers(ratio: Array) -> Array:
-    """The samples set aside as outliers: ratio above :data:`OUTLIER_RATIO`, if few.
-
-    Parameters
-    ----------
-    ratio : (M,) float64
-        r_i / tol_i.
-
-    Returns
-    -------
-    (M,) bool
-        True for the outliers; none when more than :data:`OUTLIER_FRACTION` of the samples
-        exceed the ratio (then they are the verdict, not glitches).
-    """
-    out = ratio > OUTLIER_RATIO
-    if out.sum() > OUTLIER_FRACTION * ratio.shape[0]:
-        return np.zeros_like(out)
-    return out
-
-
-def fit_statistic(ratio: Array, keep: Array | None = None) -> float:
-    """q = √(mean (r_i / tol_i)²) over the kept samples: ≤ 1 fits within tolerance.
-
-    Parameters
-    ----------
-    ratio : (M,) float64
-        r_i / tol_i.
-    keep : (M,) bool, optional
-        The samples counted (default all).
-
-    Returns
-    -------
-    float
-    """
-    r = ratio if keep is None else ratio[keep]
-    if r.size == 0:
-        return 0.0
-    return float(np.sqrt(np.mean(r * r)))
+def ratio(e: Array, tol: Array) -> Array:
+    """Per interval ``√(mean_c (e_kc / tol_kc)²)``: (K,), 1/K for noise alone."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = e / np.maximum(tol, 1e-300)
+    return np.sqrt(np.mean(z * z, axis=1))

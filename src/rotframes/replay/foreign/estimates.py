@@ -1,108 +1,55 @@
-"""Nuisance estimates of a measured stream: time offset, scale and bias, with uncertainties.
+"""A measured stream's estimates from its increments: bias, scale, time offset, with σ.
 
-Each is a least-squares fit of the measured vector m_i against the quantity p derived from the
-pose; the derivations are in docs/checks.md, "6. measured".
+Each is a (weighted, linear or Gauss-Newton) least-squares fit of the stream's increments
+``Y_k`` against the pose's ``P_k`` over the same intervals (:mod:`.compare`), the weights
+``1/σ_c²`` of the error model's noise, the standard errors from the same residuals: the
+normal matrix's inverse times the robust χ² of the normalised residuals and their correlation
+length (docs/checks.md, "6. measured").
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from rotframes.kinematics import Array
+
+from . import error_model as em
+from .compare import Design
+from .increments import Integral
+from .readings import Reading
 
 #: largest offset searched: this fraction of the span, at most MAX_OFFSET seconds
 OFFSET_SPAN = 0.25
 MAX_OFFSET = 0.5
-#: shifts of the coarse search, and the samples it uses (at most)
-COARSE_SHIFTS = 201
-COARSE_SAMPLES = 1000
-#: samples of the fine minimisation and of the standard error (at most)
-FINE_SAMPLES = 10_000
-#: an offset is significant beyond this many standard errors ...
-OFFSET_SIGMAS = 4.0
-#: ... when the cost at its minimum is below 1/PROMINENCE of the cost on both sides of it
-#: within the search range (a well-defined minimum, not a flat valley)
-PROMINENCE = 2.0
+#: shifts of the coarse search (at most)
+COARSE_SHIFTS = 101
+#: an estimate is pinned by the data (``significant``) beyond this many σ from its nominal value
+SIGMAS = 5.0
+#: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
+BIAS_LIMIT = {"gyro": 0.1, "accel": 1.0}
 
 
 @dataclass
-class Offset:
-    """A stream's estimated time offset: its stamps minus the pose's.
+class Estimate:
+    """A value the data fit, its standard error, and whether the data pin it.
 
-    Attributes
-    ----------
-    value, sigma : float
-        τ and its standard error, s.
-    significant : bool
-        The cost has a well-defined minimum there, the shifted reading fits within tolerance,
-        and |τ| > :data:`OFFSET_SIGMAS` σ.
-    step : float
-        The stream's median sample step, s.
-    why : str
-        Why not significant ("" when it is).
+    ``significant``: ``|value − nominal| > SIGMAS σ``; ``why`` says why not when it is not.
     """
 
     value: float
     sigma: float
     significant: bool
-    step: float
     why: str = ""
 
     def to_dict(self) -> dict[str, float | bool]:
-        """``{"value", "sigma", "significant"}`` (s)."""
+        """``{"value", "sigma", "significant"}``."""
         return {"value": self.value, "sigma": self.sigma, "significant": self.significant}
 
 
-def lsq_scale(meas: Array, pred: Array, intercept: bool) -> tuple[float, float, Array]:
-    """meas ≈ k pred (+ c): k, its standard error and c (3,) (zeros without intercept).
-
-    Parameters
-    ----------
-    meas, pred : (M, 3) float64
-    intercept : bool
-        Fit a constant c too (a bias).
-
-    Returns
-    -------
-    k : float
-    sigma_k : float
-        From the residual's variance, σ² / Σ|p − p̄|².
-    c : (3,) float64
-    """
-    if intercept:
-        pm, mm = pred - pred.mean(axis=0), meas - meas.mean(axis=0)
-    else:
-        pm, mm = pred, meas
-    den = float(np.sum(pm * pm))
-    k = float(np.sum(pm * mm)) / den if den > 0 else 1.0
-    c = meas.mean(axis=0) - k * pred.mean(axis=0) if intercept else np.zeros(3)
-    res = meas - k * pred - c
-    s2 = float(np.mean(res * res))
-    return k, float(np.sqrt(s2 / den)) if den > 0 else float("inf"), c
-
-
-def clipped_bias(meas: Array, pred: Array, limit: float) -> Array:
-    """The mean of meas − pred, its magnitude clipped to ``limit`` (a plausible sensor bias).
-
-    Parameters
-    ----------
-    meas, pred : (M, 3) float64
-    limit : float
-        Largest bias magnitude; 0 for none.
-
-    Returns
-    -------
-    (3,) float64
-    """
-    if limit <= 0 or meas.shape[0] == 0:
-        return np.zeros(3)
-    b = (meas - pred).mean(axis=0)
-    nb = float(np.linalg.norm(b))
-    return b if nb <= limit else b * (limit / nb)
+#: the older name of a time offset's estimate
+Offset = Estimate
 
 
 def correlation_length(res: Array) -> float:
@@ -113,7 +60,7 @@ def correlation_length(res: Array) -> float:
     Parameters
     ----------
     res : (M, 3) float64
-        A residual, at consecutive samples.
+        A residual, at consecutive intervals.
 
     Returns
     -------
@@ -138,124 +85,199 @@ def correlation_length(res: Array) -> float:
     return out
 
 
-def _grid_costs(t: Array, m: Array, grid: Array,
-                predict_at: Callable[[Array], tuple[Array, Array]]) -> Array:
-    """The cost of every shift of ``grid`` at once: one evaluation of the prediction."""
-    times = (t[None, :] - grid[:, None]).ravel()
-    order = np.argsort(times, kind="stable")
-    p_sorted, ok_sorted = predict_at(times[order])
-    p = np.empty_like(p_sorted)
-    p[order] = p_sorted
-    ok = np.empty_like(ok_sorted)
-    ok[order] = ok_sorted
-    p = p.reshape(grid.shape[0], t.shape[0], 3)
-    ok = ok.reshape(grid.shape[0], t.shape[0]) & np.isfinite(p).all(axis=2)
-    out = np.full(grid.shape[0], np.inf)
-    for j in range(grid.shape[0]):  # one shift per row: small, vectorised within
-        pj, mj = p[j][ok[j]], m[ok[j]]
-        if pj.shape[0] < 8:
-            continue
-        pm, mm = pj - pj.mean(axis=0), mj - mj.mean(axis=0)
-        den = float(np.sum(pm * pm))
-        k = float(np.sum(pm * mm)) / den if den > 0 else 0.0
-        out[j] = float(np.sum((mm - k * pm) ** 2)) / pj.shape[0]
-    return out
+def bias_matrix(d: Design, kind: str) -> Array | None:
+    """M_k (K, 3, 3): how a bias b in the IMU's axes enters the increments (None: no bias).
+
+    A gyro's: C b (body axes, as its increments); an accelerometer's: Rot(q(t_c)) C b (S
+    components, the attitude at the window's centre: within the window the vehicle turns by
+    |ω| T, a second-order error |ω| T |b|).
+    """
+    C = d.samples.C
+    if kind == "gyro":
+        return np.broadcast_to(C, (d.K, 3, 3))
+    if kind == "accel" and d.rot_c is not None:
+        return d.rot_c.as_matrix() @ C
+    return None
 
 
-def estimate_offset(t: Array, meas: Array, predict_at: Callable[[Array], tuple[Array, Array]],
-                    fits_at: Callable[[float], float], inner: Array, n_corr: float = 1.0,
-                    ) -> Offset | None:
-    """The time offset τ of a stream: its stamps are ``true time + τ``.
+def fit_bias(e: Array, M: Array | None, w: Array, limit: float) -> tuple[Array, Array]:
+    """The bias b minimising Σ_k |e_k − M_k b|²_w, its magnitude at most ``limit``.
 
     Parameters
     ----------
-    t : (M,) float64
-        The stream's times, s on the mapped Run's clock, increasing.
-    meas : (M, 3) float64
-        The measured vector.
-    predict_at : callable
-        ``predict_at(times) -> (p (k, 3), ok (k,))``: the claimed derived quantity.
-    fits_at : callable
-        ``fits_at(τ) -> q``: the fit statistic of the claimed reading shifted by τ (≤ 1 fits).
-    inner : (M,) bool
-        Samples judged for every shift searched (inside the pose's judged spans by the
-        largest shift).
-    n_corr : float, optional
-        Samples per independent error at least (the residual's own correlation length,
-        :func:`correlation_length`, when longer): the standard error is scaled by its square
-        root.
+    e : (K, 3) float64
+        Residuals before the bias.
+    M : (K, 3, 3) float64 or None
+        :func:`bias_matrix`.
+    w : (3,) float64
+        Weights 1/σ_c².
+    limit : float
+        Largest |b|.
 
     Returns
     -------
-    Offset or None
-        None with fewer than 16 usable samples.
-
-    Notes
-    -----
-    The cost ``S(τ) = Σ |m_i − k p(t_i − τ) − c|²`` (k, c fitted at each τ) is evaluated on a
-    grid of shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span) over a subsample,
-    then minimised (bounded, sub-sample) around the best shift on up to :data:`FINE_SAMPLES`.
-    Near its minimum ``S ≈ S₀ + ½ S'' (τ − τ̂)²`` with ``S'' = 2 k² Σ|ṗ_i|²`` (Gauss-Newton), so
-    ``σ_τ² = n_corr σ_e² / (k² Σ|ṗ_i|²)``, σ_e² = S₀ / 3 the residual variance per component
-    and n_corr the residual's correlation length (a systematic residual is not white).
-    ``significant`` needs a well-defined minimum — inside the search range, the cost rising to
-    :data:`PROMINENCE` × S₀ on both sides of it —, the shifted reading fitting within tolerance
-    there (``fits_at(τ̂) ≤ 1``), |τ̂| > :data:`OFFSET_SIGMAS` σ_τ, and the cost's drop from τ = 0
-    as large: ``M (S(0) − S₀) / (n_corr σ_e²) > OFFSET_SIGMAS²`` (the likelihood ratio).
+    b : (3,) float64
+        In the IMU's axes (zeros without M).
+    fitted : (K, 3) float64
+        M_k b.
     """
-    step = float(np.median(np.diff(t))) if t.shape[0] > 2 else 0.0
-    if step <= 0 or inner.sum() < 16:
-        return None
-    span = float(t[-1] - t[0])
+    if M is None or e.shape[0] == 0:
+        return np.zeros(3), np.zeros_like(e)
+    ok = np.isfinite(e).all(axis=1)
+    Mw = M[ok] * w[None, :, None]
+    N = np.einsum("kci,kcj->ij", M[ok], Mw)
+    rhs = np.einsum("kci,kc->i", Mw, e[ok])
+    try:
+        b = np.linalg.solve(N, rhs)
+    except np.linalg.LinAlgError:
+        b = np.zeros(3)
+    nb = float(np.linalg.norm(b))
+    if nb > limit:
+        b = b * (limit / nb)
+    return b, M @ b
+
+
+def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Array
+          ) -> Estimate:
+    """The scale k of a stream, ``Y − G ≈ k (P − G) (+ c)``, with σ_k.
+
+    Both sides are noisy (the pose's increments carry its noise σ_P, the stream's the rest of
+    σ): ordinary least squares of Y on P would shrink k by ``Σp² / (Σp² + K σ_P²)``, so k is
+    Deming's slope (errors in both, variance ratio ``δ = σ_Y² / σ_P²``), after whitening each
+    component by σ_c; ``σ_k² = n_c (σ_Y² + k² σ_P²) / Σ|p − p̄|²`` (n_c the residual's
+    correlation length).
+
+    Parameters
+    ----------
+    Y, P : (K, 3) float64
+        The stream's and the pose's increments (rate units); ``G`` (3,) the part of both
+        that is not measured (gravity, for an accelerometer).
+    bias : bool
+        A constant is fitted too (the components are centred).
+    sigma, sigma_pose : (3,) float64
+        The increments' noise, and the pose's part of it.
+
+    Returns
+    -------
+    Estimate
+        ``significant`` when |k − 1| > :data:`SIGMAS` σ_k.
+    """
+    ok = np.isfinite(Y).all(axis=1) & np.isfinite(P).all(axis=1)
+    s = np.maximum(sigma, 1e-300)
+    y, p = (Y - G)[ok] / s, (P - G)[ok] / s
+    if bias:
+        y, p = y - y.mean(axis=0), p - p.mean(axis=0)
+    if y.shape[0] < 5:
+        return Estimate(1.0, float("inf"), False, "too few intervals")
+    sp2 = float(np.mean(np.minimum(sigma_pose / s, 1.0) ** 2))
+    sy2 = max(1.0 - sp2, 1e-6)
+    syy, spp, spy = float(np.sum(y * y)), float(np.sum(p * p)), float(np.sum(p * y))
+    if spp <= 0 or spy == 0:
+        return Estimate(1.0, float("inf"), False, "no motion")
+    if sp2 < 1e-9:
+        k = spy / spp
+    else:
+        dl = sy2 / sp2
+        a = syy - dl * spp
+        k = (a + np.sqrt(a * a + 4.0 * dl * spy * spy)) / (2.0 * spy)
+    r = y - k * p
+    chi, _ = em.robust_rms(np.sqrt(np.sum(r * r, axis=1) / 3.0))
+    n_c = correlation_length(r)
+    var = (sy2 + k * k * sp2) / spp * n_c * max(chi * chi / max(sy2 + k * k * sp2, 1e-300), 1.0)
+    sig = float(np.sqrt(var))
+    k = float(k)
+    return Estimate(k, sig, bool(abs(k - 1.0) > SIGMAS * sig))
+
+
+def _cost(d: Design, r: Reading, P: Array, M: Array | None, w: Array, limit: float,
+          tau: float, exact: bool) -> tuple[float, Array]:
+    e = d.measured(r, tau, exact) - P
+    _, fb = fit_bias(e, M, w, limit)
+    e = e - fb
+    z = np.sqrt(np.sum(e * e * w, axis=1) / 3.0)
+    return em.robust_rms(z)[0] ** 2, e
+
+
+def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit: float
+           ) -> Estimate:
+    """The stream's time offset τ (its stamps minus the pose's, s), with σ_τ.
+
+    A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span)
+    (the integrals evaluated at the shifted interval ends: one integration), then Gauss-Newton
+    on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences of the shifted integrals),
+    the last step with the attitude at the shifted times too.  ``σ_τ² = χ² n_c / Σ_kc w_c
+    J_kc²`` (χ² the robust mean square of the normalised residuals, n_c their correlation
+    length).
+
+    Parameters
+    ----------
+    d : Design
+        The stream's intervals.
+    r : Reading
+        The reading whose offset is estimated (the claimed one).
+    P : (K, 3) float64
+        The pose's increments for it.
+    M : (K, 3, 3) float64 or None
+        The bias's design.
+    sigma : (3,) float64
+        The increments' noise.
+    limit : float
+        Largest bias.
+
+    Returns
+    -------
+    Estimate
+        ``significant`` when |τ| > :data:`SIGMAS` σ_τ and the cost is least inside the range.
+    """
+    w = 1.0 / np.maximum(sigma, 1e-300) ** 2
+    span = float(d.t[-1] - d.t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)
-    ti, mi = t[inner], meas[inner]
-    fine = max(1, ti.shape[0] // FINE_SAMPLES)
-    ti, mi = ti[::fine], mi[::fine]
-
-    def cost(tau: float, idx: Array | slice = slice(None)) -> float:
-        p, ok = predict_at(ti[idx] - tau)
-        m = mi[idx][ok]
-        p = p[ok]
-        if m.shape[0] < 8:
-            return float("inf")
-        pm, mm = p - p.mean(axis=0), m - m.mean(axis=0)
-        den = float(np.sum(pm * pm))
-        k = float(np.sum(pm * mm)) / den if den > 0 else 0.0
-        return float(np.sum((mm - k * pm) ** 2)) / m.shape[0]
-
-    sub = slice(None, None, max(1, int(ti.shape[0] // COARSE_SAMPLES)))
-    n_grid = int(min(COARSE_SHIFTS, 2 * lim / step + 1)) | 1
-    grid = np.linspace(-lim, lim, n_grid)
-    costs = _grid_costs(ti[sub], mi[sub], grid, predict_at)
-    j = int(np.argmin(costs))
-    spacing = float(grid[1] - grid[0]) if n_grid > 1 else step
-    res = minimize_scalar(cost, bounds=(grid[j] - spacing, grid[j] + spacing), method="bounded",
-                          options={"xatol": step * 1e-3})
-    tau = float(res.x)
-    s0 = cost(tau)
-    # Gauss-Newton standard error from the slope of the prediction
-    p, ok = predict_at(ti - tau)
-    dp = (predict_at(ti - tau + step / 2)[0] - predict_at(ti - tau - step / 2)[0]) / step
-    ok &= np.isfinite(dp).all(axis=1)
-    m = mi[ok]
-    pm = p[ok] - p[ok].mean(axis=0)
-    den = float(np.sum(pm * pm))
-    k = float(np.sum(pm * (m - m.mean(axis=0)))) / den if den > 0 else 0.0
-    s2 = float(np.sum(k * k * dp[ok] ** 2))
-    sig_e2 = s0 / 3.0
-    resid = m - m.mean(axis=0) - k * pm
-    n_corr = max(n_corr, correlation_length(resid))
-    sigma = float(np.sqrt(n_corr * sig_e2 / s2)) if s2 > 0 else float("inf")
-    # the likelihood ratio of τ̂ against 0, as a z-score
-    z_lr = float(np.sqrt(max(cost(0.0) - s0, 0.0) * ok.sum() / (n_corr * max(sig_e2, 1e-300))))
+    step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
+    n = int(2 * lim / step) // 2
+    grid = np.arange(-n, n + 1) * step
+    integ = d.integral(r.integrand(d.samples) if r.integrand is not None else d.m)
+    costs = np.array([_cost_y(d, integ, P, M, w, limit, float(g)) for g in grid])
+    if not np.isfinite(costs).any():
+        return Estimate(0.0, float("inf"), False, "no usable intervals")
+    j = int(np.nanargmin(costs))
+    tau = float(grid[j])
+    h = max(0.5 * d.h_stream, 1e-4)
+    for it in range(4):
+        exact = it == 3
+        c0, e0 = _cost(d, r, P, M, w, limit, tau, exact)
+        yp = d.measured(r, tau + h, exact)
+        ym = d.measured(r, tau - h, exact)
+        J = (yp - ym) / (2 * h)
+        ok = np.isfinite(J).all(axis=1) & np.isfinite(e0).all(axis=1)
+        den = float(np.sum(J[ok] ** 2 * w))
+        if den <= 0:
+            return Estimate(tau, float("inf"), False, "no motion")
+        dt = -float(np.sum(J[ok] * e0[ok] * w)) / den
+        dt = float(np.clip(dt, -step, step))
+        tau += dt
+        if abs(dt) < 1e-3 * h and it >= 1:
+            if not exact:
+                continue
+            break
+    c0, e0 = _cost(d, r, P, M, w, limit, tau, True)
+    chi2 = c0
+    n_c = correlation_length(e0 * np.sqrt(w))
+    sig = float(np.sqrt(chi2 * n_c / den))
     why = ""
-    c_min = costs[j]
-    if j in (0, n_grid - 1):
+    if j in (0, grid.shape[0] - 1):
         why = "the cost is least at the end of the range searched"
-    elif not (costs[:j].max() >= PROMINENCE * c_min and costs[j + 1:].max() >= PROMINENCE * c_min):
-        why = "no well-defined minimum (the cost is flat)"
-    elif fits_at(tau) > 1.0:
-        why = "the reading does not fit there"
-    elif abs(tau) <= OFFSET_SIGMAS * sigma or z_lr <= OFFSET_SIGMAS:
-        why = f"within {OFFSET_SIGMAS:g} σ of 0"
-    return Offset(tau, sigma, why == "", step, why)
+    elif abs(tau) <= SIGMAS * sig:
+        why = f"within {SIGMAS:g} σ of 0"
+    return Estimate(tau, sig, why == "", why)
+
+
+def _cost_y(d: Design, y: Integral, P: Array, M: Array | None, w: Array, limit: float,
+            tau: float) -> float:
+    e = d.integrate(y, tau) - P
+    _, fb = fit_bias(e, M, w, limit)
+    e = e - fb
+    return em.robust_rms(np.sqrt(np.sum(e * e * w, axis=1) / 3.0))[0] ** 2
+
+
+__all__ = ["BIAS_LIMIT", "Estimate", "Offset", "SIGMAS", "bias_matrix", "correlation_length",
+           "fit_bias", "offset", "scale"]

@@ -239,7 +239,7 @@ def check_foreign(path: str | os.PathLike[str], sel: Selection | None = None,
     -------
     Report
     """
-    from rotframes.replay.checks.measured import check_mapped
+    from .report import check_mapped
 
     return check_mapped(map_file(path, sel), str(path), jobs=jobs,
                         keep_residuals=keep_residuals)
@@ -282,6 +282,7 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
 
     from .carry import carried_log
     from .mapping import map_log
+    from .report import check
 
     found = carried_log(meta, str(path))
     if found is None:
@@ -294,7 +295,7 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
     given.update({k: v for k, v in sel.items() if v is not None and k != "pose"})
     mp = map_log(log, selection(**given))
     mp.chosen = chosen
-    lines = measured_checks.check(mp)
+    lines = check(mp)
     report.results.extend(lines)
     report.judged_by = (measured_checks.CLS,)
     if keep_residuals:

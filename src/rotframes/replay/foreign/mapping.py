@@ -29,10 +29,14 @@ from rotframes.replay.checks.heap import keep_freed_memory
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
+from .increments import continuous
+from .segments import GAP_FACTOR, flag_cuts, split_stamps
 from .smoothing import MIN_SAMPLES, SmoothFit, smooth
 
-#: a step longer than this many median steps is a gap: the series is split there
-GAP_FACTOR = 5.0
+#: the keys of a pose's extra series in ``ForeignLog.extras``: its attitude at its own stamps
+#: (quaternions x, y, z, w, when the pose's were interpolated to its positions' stamps), its
+#: reset counters and its validity flags (columns: position xy, z, velocity xy, z)
+ATTITUDE, RESETS, VALID = "{} | attitude", "{} | resets", "{} | valid"
 #: standard gravity (m/s²); g = (0, 0, −G0) in S unless given
 G0 = 9.80665
 #: measured samples within this many smoothing bandwidths of a segment's end are not judged
@@ -88,26 +92,59 @@ class Mount:
     lever_known: bool = True
 
 
-@dataclass
 class Segment:
-    """One stretch of the pose with no gap, repeat or step back.
+    """One stretch of the pose with no gap, repeat, step back or reset.
 
-    Knots t (n,) seconds and the smoothing splines of b and of the quaternion; ``boot_*`` are
-    the fits of the same samples plus simulated noise of the estimated level (the derived
-    quantities' noise).
+    Knots t (n,) seconds and the samples; the smoothing splines of b and of the quaternion
+    (``boot_*``: the fits of the same samples plus simulated noise of the estimated level) are
+    fitted on first use: the measured checks need none of them (they judge increments), the
+    Run and the plots do.
     """
 
-    t: Array
-    pos: SmoothFit
-    quat: SmoothFit
-    boot_pos: SmoothFit
-    boot_quat: SmoothFit
-    margin: float
+    def __init__(self, t: Array, pos: Array, quat: Array, seed: int) -> None:
+        self.t, self._y, self._seed = t, (pos, quat), seed
+        self._fits: tuple[SmoothFit, SmoothFit, SmoothFit, SmoothFit] | None = None
+
+    def _fit(self) -> tuple[SmoothFit, SmoothFit, SmoothFit, SmoothFit]:
+        if self._fits is None:
+            fp = smooth(self.t, self._y[0], seed=self._seed)
+            fq = smooth(self.t, self._y[1], seed=self._seed + 7)
+            self._fits = (fp, fq, fp.boot(), fq.boot())
+        return self._fits
+
+    pos = property(lambda self: self._fit()[0])
+    quat = property(lambda self: self._fit()[1])
+    boot_pos = property(lambda self: self._fit()[2])
+    boot_quat = property(lambda self: self._fit()[3])
+
+    @property
+    def margin(self) -> float:
+        step = float(np.median(np.diff(self.t)))
+        return max(END_BANDWIDTHS * max(self.pos.bandwidth, self.quat.bandwidth),
+                   END_STEPS * step)
 
     @property
     def judged_span(self) -> tuple[float, float]:
         return self.t[0] + self.margin, self.t[-1] - self.margin
 
+
+@dataclass
+class Attitude:
+    """The pose's samples at their own stamps, for the increments (:mod:`.increments`).
+
+    ``t`` (n,) s, ``pos`` (n, 3) m, ``seg`` (n,) the segment of each sample (−1: left out, as
+    flagged not valid); ``att_t``, ``att_q`` (m, 4) continuous, ``att_seg``: the attitude's
+    own samples (the pose's, or those of the stream they were interpolated from); ``notes``:
+    what the flags and resets split or left out.
+    """
+
+    t: Array
+    pos: Array
+    seg: Array
+    att_t: Array
+    att_q: Array
+    att_seg: Array
+    notes: list[str] = field(default_factory=list)
 
 @dataclass
 class FrameAt:
@@ -149,6 +186,8 @@ class Mapped:
     #: how the pose was chosen, when it was not given (e.g. "the only pose with measured
     #: streams"), else ""
     chosen: str = ""
+    #: the pose at its own stamps (and its attitude at its own), for the measured checks
+    own: Attitude | None = None
     _knots: dict[tuple[bool, int], FrameAt] = field(default_factory=dict, repr=False)
     _build: Any = field(default=None, repr=False)
     _run: Run | None = field(default=None, repr=False)
@@ -293,98 +332,6 @@ def attitude(q: Array, q_d: Array, q_dd: Array) -> tuple[Array, Array, Array]:
     return R, to_S(R, w_p), to_S(R, wd_p)
 
 
-def continuous_quaternions(q: Array) -> Array:
-    """Unit quaternions with signs chosen so that consecutive ones are close.
-
-    q and −q are one rotation; a smoothing spline needs the continuous branch.
-
-    Parameters
-    ----------
-    q : (N, 4) float64
-        Quaternions, scalar last.
-
-    Returns
-    -------
-    (N, 4) float64
-        Normalised, each sign flipped where needed.
-    """
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    flip = np.sum(q[1:] * q[:-1], axis=1) < 0
-    sign = np.concatenate([[1.0], np.where(np.cumsum(flip) % 2 == 1, -1.0, 1.0)])
-    return q * sign[:, None]
-
-
-# -- stamps ------------------------------------------------------------------------------
-def split_stamps(t_ns: Array, name: str) -> tuple[Array, list[tuple[int, int]], list[str]]:
-    """The samples kept, their segments and the stamp issues of one stream.
-
-    Parameters
-    ----------
-    t_ns : (N,) int64
-        Stamps, ns, in file order.
-    name : str
-        The stream, for the issue lines.
-
-    Returns
-    -------
-    kept : (K,) int64
-        Indices of the samples kept (stamps strictly increasing).
-    segments : list of (int, int)
-        (start, stop) into the kept samples, split at gaps longer than :data:`GAP_FACTOR`
-        median steps.
-    issues : list of str
-        One line per issue (repeats, steps back, gaps, short pieces).
-    """
-    t_ns = np.asarray(t_ns, dtype=np.int64)
-    n = t_ns.shape[0]
-    issues: list[str] = []
-    if n == 0:
-        return np.zeros(0, np.int64), [], [f"{name}: no samples"]
-    prev_max = np.maximum.accumulate(t_ns)
-    keep = np.ones(n, bool)
-    keep[1:] = t_ns[1:] > prev_max[:-1]
-    origin = int(t_ns[keep][0]) if keep.any() else int(t_ns[0])
-    for what, mask in (("repeat", np.r_[False, t_ns[1:] == prev_max[:-1]]),
-                       ("go back", np.r_[False, t_ns[1:] < prev_max[:-1]])):
-        if mask.any():
-            i = int(np.flatnonzero(mask)[0])
-            issues.append(f"{name}: {int(mask.sum())} stamps {what} (first at sample {i}, "
-                          f"t={(int(t_ns[i]) - origin) * 1e-9:.6g} s): dropped")
-    idx = np.flatnonzero(keep)
-    tk = t_ns[idx]
-    steps = np.diff(tk)
-    bounds: list[tuple[int, int]] = []
-    if steps.size:
-        med = float(np.median(steps))
-        gaps = np.flatnonzero(steps > GAP_FACTOR * med)
-        if gaps.size:
-            j = int(gaps[np.argmax(steps[gaps])])
-            issues.append(
-                f"{name}: {gaps.size} gaps longer than {GAP_FACTOR:g}x the median step "
-                f"{med * 1e-9:.3g} s (longest {steps[j] * 1e-9:.3g} s at "
-                f"t={(int(tk[j]) - origin) * 1e-9:.6g} s): {gaps.size + 1} segments, "
-                "never differentiated across")
-        cuts = [0, *(gaps + 1).tolist(), idx.shape[0]]
-        bounds = list(zip(cuts[:-1], cuts[1:], strict=True))
-    else:
-        bounds = [(0, 1)]
-    short = [(a, b) for a, b in bounds if b - a < MIN_SAMPLES]
-    if short:
-        issues.append(f"{name}: {len(short)} segments shorter than {MIN_SAMPLES} samples "
-                      f"({sum(b - a for a, b in short)} samples) cannot be differentiated: "
-                      "dropped")
-        drop = np.zeros(idx.shape[0], bool)
-        for a, b in short:
-            drop[a:b] = True
-        kept_pos = np.flatnonzero(~drop)
-        remap = np.full(idx.shape[0] + 1, -1)
-        remap[kept_pos] = np.arange(kept_pos.shape[0])
-        bounds = [(int(remap[a]), int(remap[b - 1]) + 1) for a, b in bounds
-                  if b - a >= MIN_SAMPLES]
-        idx = idx[kept_pos]
-    return idx, bounds, issues
-
-
 # -- transforms --------------------------------------------------------------------------
 def static_between(statics: Sequence[StaticTransform], parent: str, child: str
                    ) -> tuple[Array, Rotation, str] | None:
@@ -484,30 +431,6 @@ def _carries(log: ForeignLog, pose: PoseStream) -> int:
                           or static_between(statics, pose.child, imu.frame) is not None):
             n += 1
     return n
-
-
-def select_pose(log: ForeignLog, pose: str | None) -> PoseStream:
-    """The pose stream asked for.
-
-    Parameters
-    ----------
-    log : ForeignLog
-        The log.
-    pose : str or None
-        A topic (with or without its leading slash), a stream's source, or ``PARENT:CHILD``
-        (composed from transforms); None for the only candidate of :func:`pose_sources`, or
-        the only one that carries measured streams (:func:`choose_pose`).
-
-    Returns
-    -------
-    PoseStream
-
-    Raises
-    ------
-    MappingError
-        No such pose, no pose at all, or several candidates and none chosen.
-    """
-    return choose_pose(log, pose)[0]
 
 
 def choose_pose(log: ForeignLog, pose: str | None) -> tuple[PoseStream, str]:
@@ -653,15 +576,6 @@ def _unjudged_twists(log: ForeignLog, pose: PoseStream) -> list[tuple[str, str]]
 
 
 # -- the mapping -------------------------------------------------------------------------
-def _segment(t: Array, pos: Array, quat: Array, seed: int) -> Segment:
-    fp = smooth(t, pos, seed=seed)
-    fq = smooth(t, quat, seed=seed + 7)
-    boot_p, boot_q = fp.boot(), fq.boot()
-    step = float(np.median(np.diff(t)))
-    margin = max(END_BANDWIDTHS * max(fp.bandwidth, fq.bandwidth), END_STEPS * step)
-    return Segment(t, fp, fq, boot_p, boot_q, margin)
-
-
 def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
     """Map a foreign log onto the catalogue (the method is in the Notes below).
 
@@ -724,8 +638,9 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         raise MappingError(f"{log.path}: {pose.source}: non-finite position or quaternion")
     if (np.linalg.norm(q_raw, axis=1) < 1e-6).any():
         raise MappingError(f"{log.path}: {pose.source}: a zero quaternion")
-    quat = continuous_quaternions(q_raw)
-    segs = [_segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
+    quat = continuous(q_raw)
+    segs = [Segment(t[a:b], pos[a:b], quat[a:b], seed=k) for k, (a, b) in enumerate(bounds)]
+    own = _own(log, pose, idx, bounds, t, pos, quat, origin)
     g = sel.gravity if sel.gravity is not None else log.gravity
     gravity = np.asarray(g if g is not None else (0.0, 0.0, -G0), dtype=np.float64)
 
@@ -743,7 +658,36 @@ def map_log(log: ForeignLog, sel: Selection | None = None) -> Mapped:
         return Run(t, R, vectors, meta)
 
     return Mapped(t, log, pose, origin, segs, _twists(log, pose), mounts, gravity, issues,
-                  unjudged=unjudged, chosen=chosen, _build=build)
+                  unjudged=unjudged, chosen=chosen, own=own, _build=build)
+
+
+def _own(log: ForeignLog, pose: PoseStream, idx: Array, bounds: list[tuple[int, int]],
+         t: Array, pos: Array, quat: Array, origin: int) -> Attitude:
+    """The pose at its own stamps, its segments split again at resets, its invalid samples
+    left out; the attitude at its own stamps when the log has them."""
+    from .increments import segment_ids
+
+    ex = log.extras
+    resets = ex.get(RESETS.format(pose.source))
+    valid = ex.get(VALID.format(pose.source))
+    ok_all = None if valid is None else np.asarray(valid[1])[:, :2].astype(bool).all(axis=1)
+    cut, ok, notes = flag_cuts(pose.t_ns, idx, None if resets is None else resets[1], ok_all)
+    seg = segment_ids(t.shape[0], bounds)
+    seg = np.where(ok & (seg >= 0), seg * (1 + int(cut.sum())) + np.cumsum(cut), -1)
+    att = ex.get(ATTITUDE.format(pose.source))
+    if att is None:
+        return Attitude(t, pos, seg, t, quat, seg, notes)
+    a_ns = np.asarray(att[0], dtype=np.int64)
+    a_idx, a_bounds, _ = split_stamps(a_ns, pose.source)
+    a_t = (a_ns[a_idx] - origin) * 1e-9
+    a_q = continuous(np.asarray(att[1], dtype=np.float64)[a_idx])
+    a_seg = segment_ids(a_t.shape[0], a_bounds)
+    a_res = ex.get(RESETS.format(pose.source) + " attitude")
+    if a_res is not None:
+        c2, _, n2 = flag_cuts(a_ns, a_idx, a_res[1], None)
+        a_seg = np.where(a_seg >= 0, a_seg * (1 + int(c2.sum())) + np.cumsum(c2), -1)
+        notes += [f"attitude: {x}" for x in n2]
+    return Attitude(t, pos, seg, a_t, a_q, a_seg, notes)
 
 
 def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],

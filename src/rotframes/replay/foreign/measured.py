@@ -1,35 +1,54 @@
-"""The ``measured`` checks: each measured vector of a foreign log against its pose's.
+"""The ``measured`` checks: each measured vector of a foreign log held to its pose's increments.
 
-Every measured vector is compared with the same quantity derived from the pose
-(:mod:`.mapping`), with a tolerance from the data's own noise.  What each reading claims, the
-tolerance and the diagnosis: docs/checks.md, "6. measured"; the method: :func:`check_vector`.
+Every measured stream is integrated over the pose's own intervals and compared with the pose's
+change over them (:mod:`.compare`), every reading of it at once (the claimed one and the
+usual mistakes, :mod:`.readings`), with a tolerance from the increments' own noise
+(:mod:`.error_model`), its bias, scale, time offset and (an IMU's) mount estimated with their
+σ (:mod:`.estimates`, :mod:`.mount`), and the verdict taken from all of it (:mod:`.judge`).
+The method: docs/checks.md, "6. measured"; the lines: :mod:`.lines`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from copy import deepcopy
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
-from rotframes.kinematics import Array, cross, to_S, to_Sp
-from rotframes.replay.checks import CheckResult, Report
+from rotframes.kinematics import Array
+from rotframes.replay.checks.verdicts import CheckResult, Report
 
 from . import error_model as em
-from .estimates import MAX_OFFSET, OFFSET_SPAN, Offset, clipped_bias, estimate_offset, lsq_scale
-from .mapping import FrameAt, Mapped, Mount
-from .mount import MountEstimate, angle_between, estimate_mount, omega_imu, specific_force
-from .smoothing import OUTLIER_SIGMAS
+from . import lines as text
+from .compare import Design, design
+from .estimates import BIAS_LIMIT, Estimate, bias_matrix, offset, scale
+from .judge import Cand, decide, fits, noise, score
+from .mapping import Mapped, Mount
+from .mount import MountEstimate, angle_between, estimate_mount
+from .readings import (
+    Names,
+    Reading,
+    accel_readings,
+    angular_readings,
+    gyro_readings,
+    linear_readings,
+    turned,
+    with_lever,
+)
 
 #: the values of :attr:`MeasuredResult.status`
-STATUSES = ("pass", "fail", "not measured")
-#: the values of :attr:`MeasuredResult.cause` (None when the stream passes)
+STATUSES = ("pass", "fail", "not judged", "not measured")
+#: the values of :attr:`MeasuredResult.cause` (None when it passes)
 CAUSES = ("basis", "sign", "scale", "time offset", "lever arm", "gravity missing",
           "gravity sign", "imu rotation", "derivative frame", "not measured", "unknown")
 #: the evidence series of a :class:`MeasuredResult`: arrays, left out of its JSON
-EVIDENCE = ("t", "residual", "tolerance", "measured", "derived", "offset_estimate")
+EVIDENCE = ("t", "residual", "tolerance", "measured", "derived")
+#: (the MuJoCo sensors' rule) another reading fitting this many times better names the cause
+BETTER = 2.0
+#: a mount angle above this many standard errors (and MIN_MOUNT_DEG) is a turned mount
+MOUNT_SIGMAS = 5.0
+MIN_MOUNT_DEG = 2.0
 
 
 def _empty(*shape: int) -> Array:
@@ -40,41 +59,48 @@ def _empty(*shape: int) -> Array:
 class MeasuredResult(CheckResult):
     """A ``measured`` line: one measured vector of a foreign log held to its pose's.
 
-    The verdict (``status``: ``pass``, ``fail`` or ``not measured``; ``cause``: None when it
-    passes, else one of :data:`CAUSES`), the nuisance estimates as the data fit them, and the
-    evidence series, one row per judged sample.  :class:`CheckResult`'s ``worst`` is the worst
-    residual magnitude, ``tol`` the RMS tolerance and ``ratio`` RMS / tolerance; its ``t`` is
-    the evidence series here (the worst residual's time is ``t_worst``).
+    :class:`CheckResult`'s ``worst`` is the worst interval's residual, ``tol`` the RMS
+    tolerance and ``ratio`` = ``q``; ``samples`` the intervals judged.
 
     Attributes
     ----------
     cause : str or None
-        The mistake the data name (:data:`CAUSES`), None when the stream passes.
+        The mistake the data name (:data:`CAUSES`), None when it passes or is not judged.
+    q : float
+        The claimed reading's fit statistic: the robust RMS of |e_k / tol_k| (≤ 1 fits).
+    rms, signal_rms : float
+        The claimed reading's RMS residual and the pose's RMS increment (rate units).
     scale : float or None
-        measured ≈ scale · derived (+ bias), least squares.
+        measured ≈ scale · pose (+ bias); ``estimates["scale"]`` holds its σ.
     time_offset : dict or None
         ``{"value": τ, "sigma": σ, "significant": bool}``, s: the stream's stamps minus the
         pose's.
     bias : list of float or None
-        A gyro's bias, rad/s, its own axes.
+        The IMU's bias, its own axes (rad/s or m/s²).
     imu_rotation : list of float or None
-        ``[x, y, z, w]``: the rotation ``/tf_static`` would carry from the pose's child frame
-        to the IMU frame, as the data fit it.
+        ``[x, y, z, w]``: the rotation /tf_static would carry from the pose's child frame to
+        the IMU frame, as the data fit it.
     lever_arm : list of float or None
         ``[x, y, z]`` m: the IMU point in the pose's child frame, as the data fit it.
+    estimates : dict
+        Each estimate structured: ``scale``, ``time_offset`` ({value, sigma, significant}),
+        ``bias`` ({value}), ``imu_rotation`` ({value, angle_deg, sigma_deg, significant,
+        unobservable_axes}), ``lever_arm`` ({value, sigma, significant, unobservable}).
     frames : dict
-        The frames' own names: ``parent`` (``odom``), ``child`` (``base_link``), ``sensor``
-        (``imu_link``, or the twist's frame).
-    t : (n,) float64
-        The judged samples' times, s on the mapped Run's clock.
-    residual : (n,) float64
-        ``|measured − derived|`` per sample, in ``unit``.
-    tolerance : (n,) float64
-        The per-sample tolerance on ``residual``, in ``unit``.
-    measured, derived : (n, 3) float64
-        The measured vector and the claimed reading of it derived from the pose.
-    detail_verbose : str
-        The textbook reading (∂S b in S' components ...), for ``--verbose`` and the JSON.
+        The frames' own names: ``parent``, ``child``, ``sensor``.
+    best : dict
+        The reading the verdict rests on (and ``tie``: the readings that fit as well).
+    readings : list of dict
+        Each reading's q, RMS, cause and distance from the claimed one (``sep``, tolerances).
+    noise : dict
+        The error model's terms: ``sigma`` (3,), ``spread`` (3,), ``pose`` (3,), ``lag`` s,
+        ``jitter`` s, ``spikes``, ``excited`` (whether the motion tells readings apart).
+    left_out : dict
+        What was not judged and why (counts).
+    t, residual, tolerance : (K,) float64
+        The intervals' centres (s), |e_k| and the tolerance's norm, in ``unit``.
+    measured, derived : (K, 3) float64
+        The stream's increments (rate units) and the pose's.
     """
 
     source: str = ""
@@ -83,29 +109,20 @@ class MeasuredResult(CheckResult):
     unit: str = ""
     cause: str | None = None
     q: float = 0.0
-    best_q: float = 0.0
     rms: float = 0.0
-    rms_rel: float = 0.0
-    worst_rel: float = 0.0
-    t_worst: float | None = None
     signal_rms: float = 0.0
-    noise_measured: float = 0.0
-    noise_derived: float = 0.0
-    not_judged: int = 0
-    best: dict[str, Any] = field(default_factory=dict)
-    readings: list[dict[str, Any]] = field(default_factory=list)
-    time_offset: dict[str, Any] | None = None
-    gravity: list[float] | None = None
-    bias: list[float] | None = None
     scale: float | None = None
-    scale_sigma: float | None = None
-    outliers: int = 0
-    pose_outlier_samples: int = 0
+    time_offset: dict[str, Any] | None = None
+    bias: list[float] | None = None
     imu_rotation: list[float] | None = None
     lever_arm: list[float] | None = None
+    estimates: dict[str, Any] = field(default_factory=dict)
     frames: dict[str, str] = field(default_factory=dict)
+    best: dict[str, Any] = field(default_factory=dict)
+    readings: list[dict[str, Any]] = field(default_factory=list)
+    noise: dict[str, Any] = field(default_factory=dict)
+    left_out: dict[str, Any] = field(default_factory=dict)
     detail_verbose: str = ""
-    offset_estimate: Any = field(default=None, repr=False)
     t: Array = field(default_factory=_empty, repr=False)  # type: ignore[assignment]
     residual: Array = field(default_factory=_empty, repr=False)
     tolerance: Array = field(default_factory=_empty, repr=False)
@@ -115,7 +132,8 @@ class MeasuredResult(CheckResult):
     def line(self) -> str:
         if self.status == "skip":
             return f"SKIP  {self.cls:<11} {self.name}: {self.detail}"
-        return f"{self.status.upper():<5} {self.cls:<11} {self.detail}"
+        st = "NOT JUDGED" if self.status == "not judged" else self.status.upper()
+        return f"{st:<5} {self.cls:<11} {self.detail}"
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON-ready fields: every field but the evidence series (:data:`EVIDENCE`)."""
@@ -123,662 +141,306 @@ class MeasuredResult(CheckResult):
         return deepcopy(out)
 
 
-@dataclass(frozen=True)
-class Reading:
-    """One way to read a measured vector: what it would be, and the mistake it names.
-
-    ``label`` is the textbook reading (∂S b in S' components ...), ``short`` the same in the
-    frames' own names, ``cause`` the mistake (:data:`CAUSES`; "" for the claimed reading).
-    """
-
-    label: str
-    quantity: str
-    basis: str
-    sign: float
-    lever_arm: bool
-    predict: Callable[[FrameAt], Array]
-    mistake: str = ""
-    gravity: str = "a − g"
-    cause: str = ""
-    short: str = ""
-
-
 @dataclass
-class Names:
-    """The frames' own names: S (``parent``), S' (``child``), the sensor's frame."""
+class Stream:
+    """One measured vector to judge: its names, stamps, samples and what it claims.
 
-    parent: str = "S"
-    child: str = "S'"
-    sensor: str = ""
-
-    def of(self, basis: str) -> str:
-        return self.child if basis == "Sp" else self.parent
-
-
-def _rms(x: Array) -> float:
-    return float(np.sqrt(np.mean(np.sum(x * x, axis=1)))) if x.size else 0.0
-
-
-def _fmt(x: float, unit: str) -> str:
-    return f"{x:.2g} {unit}"
-
-
-def _pct(x: float) -> str:
-    return f"{100 * x:.2g} %"
-
-
-def _vec(v: Any, fmt: str = ".3g") -> str:
-    return "(" + ", ".join(format(float(x), fmt) for x in v) + ")"
-
-
-# -- readings ----------------------------------------------------------------------------
-def _in(basis: str, f: FrameAt, v_S: Array) -> Array:
-    return to_Sp(f.R, v_S) if basis == "Sp" else v_S
-
-
-def _other(basis: str) -> str:
-    return "S" if basis == "Sp" else "Sp"
-
-
-def _bname(basis: str) -> str:
-    return "S'" if basis == "Sp" else "S"
-
-
-def linear_readings(basis: str, conv: str, nm: Names | None = None) -> list[Reading]:
-    """The readings of a linear velocity (twist.linear, EuRoC v_RS_R) given in ``basis``."""
-    nm = nm or Names()
-    o = _other(basis)
-    c = f" ({conv})" if conv else ""
-    v = f"velocity of {nm.child} in {nm.parent}"
-    return [
-        Reading(f"∂S b in {_bname(basis)} components{c}", "b_S", basis, 1.0, False,
-                lambda f: _in(basis, f, f.b_S), short=f"{v}, {nm.of(basis)} axes{c}"),
-        Reading(f"∂S b in {_bname(o)} components", "b_S", o, 1.0, False,
-                lambda f: _in(o, f, f.b_S), "the other basis"
-                + (": a twist written in the parent frame" if o == "S" else ""),
-                cause="basis", short=f"{v}, {nm.of(o)} axes"),
-        Reading(f"∂S' b in {_bname(basis)} components", "b_Sp", basis, 1.0, False,
-                lambda f: _in(basis, f, f.b_Sp), "∂S' b = ḃ_S − ω×b taken for ∂S b",
-                cause="derivative frame", short=f"∂S'b (differentiated in {nm.child})"),
-        Reading(f"∂S' b in {_bname(o)} components", "b_Sp", o, 1.0, False,
-                lambda f: _in(o, f, f.b_Sp), "∂S' b for ∂S b, in the other basis",
-                cause="derivative frame",
-                short=f"∂S'b (differentiated in {nm.child}), {nm.of(o)} axes"),
-        Reading(f"−∂S b in {_bname(basis)} components", "b_S", basis, -1.0, False,
-                lambda f: -_in(basis, f, f.b_S), "the sign flipped", cause="sign",
-                short=f"−({v})"),
-    ]
-
-
-def angular_readings(basis: str, conv: str, nm: Names | None = None) -> list[Reading]:
-    """The readings of an angular velocity (twist.angular) given in ``basis``."""
-    nm = nm or Names()
-    o = _other(basis)
-    c = f" ({conv})" if conv else ""
-    w = f"ω of {nm.child} in {nm.parent}"
-    return [
-        Reading(f"ω in {_bname(basis)} components{c}", "omega", basis, 1.0, False,
-                lambda f: _in(basis, f, f.omega), short=f"{w}, {nm.of(basis)} axes{c}"),
-        Reading(f"ω in {_bname(o)} components", "omega", o, 1.0, False,
-                lambda f: _in(o, f, f.omega), "the other basis", cause="basis",
-                short=f"{w}, {nm.of(o)} axes"),
-        Reading(f"−ω in {_bname(basis)} components", "omega", basis, -1.0, False,
-                lambda f: -_in(basis, f, f.omega), "the sign flipped", cause="sign",
-                short=f"−({w})"),
-    ]
-
-
-def _imu_axes(m: Mount, f: FrameAt, v_S: Array, basis: str = "Sp") -> Array:
-    """IMU components of a vector.
-
-    IMU components Cᵀ (v)' of a vector given in S components (``basis`` "S": Cᵀ (v), the S
-    components taken for S' ones).
+    ``kind`` is ``"linear"``, ``"angular"`` (a twist), ``"gyro"`` or ``"accel"``; ``bad`` the
+    samples its source flags not valid.
     """
-    v = to_Sp(f.R, v_S) if basis == "Sp" else v_S
-    return v @ m.C  # rows: Cᵀ v
 
-
-def gyro_readings(m: Mount, nm: Names | None = None) -> list[Reading]:
-    """The readings of an IMU's angular_velocity (REP 145) on mount ``m``."""
-    nm = nm or Names(sensor=m.frame)
-    return [
-        Reading(f"ω in IMU ({m.frame}) axes (REP 145)", "omega", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, f.omega), short=f"ω, {m.frame} axes (REP 145)"),
-        Reading("ω in S components", "omega", "S", 1.0, True,
-                lambda f: _imu_axes(m, f, f.omega, "S"), "S components for IMU axes",
-                cause="basis", short=f"ω in {nm.parent} axes"),
-        Reading(f"−ω in IMU ({m.frame}) axes", "omega", "Sp", -1.0, True,
-                lambda f: -_imu_axes(m, f, f.omega), "the gyro's sign flipped", cause="sign",
-                short=f"−ω, {m.frame} axes"),
-    ]
-
-
-def _a_imu(m: Mount, f: FrameAt, lever: bool = True) -> Array:
-    """a at the IMU point, S components (7.6a) with v' = a' = 0."""
-    if not lever:
-        return f.b_SS
-    rp = to_S(f.R, np.broadcast_to(m.lever_arm, f.b.shape))
-    return f.b_SS + cross(f.omega_dot, rp) + cross(f.omega, cross(f.omega, rp))
-
-
-def accel_readings(m: Mount, g: Array, nm: Names | None = None) -> list[Reading]:
-    """The readings of an IMU's linear_acceleration (REP 145) on mount ``m``, gravity g in S."""
-    nm = nm or Names(sensor=m.frame)
-    ax = f"IMU ({m.frame}) axes"
-    return [
-        Reading(f"a − g at the IMU point in {ax} (REP 145)", "a_SS", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f) - g),
-                short=f"a − g at {m.frame}, its axes (REP 145)"),
-        Reading("a − g at O' (lever arm left out)", "a_SS", "Sp", 1.0, False,
-                lambda f: _imu_axes(m, f, _a_imu(m, f, False) - g),
-                "the lever-arm terms ω̇×r' + ω×(ω×r') left out", cause="lever arm",
-                short=f"a − g at {nm.child}'s origin (lever arm left out)"),
-        Reading("a (gravity left out)", "a_SS", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f)), "gravity left out", "a",
-                cause="gravity missing", short="a (gravity left out)"),
-        Reading("a + g (gravity with the wrong sign)", "a_SS", "Sp", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f) + g), "gravity with the wrong sign",
-                "a + g", cause="gravity sign", short="a + g (gravity's sign reversed)"),
-        Reading(f"−(a − g) in {ax}", "a_SS", "Sp", -1.0, True,
-                lambda f: -_imu_axes(m, f, _a_imu(m, f) - g), "the sign flipped",
-                cause="sign", short="−(a − g)"),
-        Reading("a − g in S components", "a_SS", "S", 1.0, True,
-                lambda f: _imu_axes(m, f, _a_imu(m, f) - g, "S"),
-                "S components for IMU axes", cause="basis", short=f"a − g in {nm.parent} axes"),
-    ]
-
-
-# -- one measured vector -----------------------------------------------------------------
-#: (the older rule, kept for the PX4 mix-ups of :mod:`.px4`) another reading fitting this many
-#: times better than the claimed one names the diagnosis
-BETTER = 2.0
-#: a cause is named when its reading fits within tolerance, or fits this many times better
-#: than the claimed reading ...
-CAUSE_VS_CLAIMED = 3.0
-#: ... and this many times better than the best reading of another cause
-CAUSE_VS_RUNNER_UP = 2.0
-#: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
-BIAS_LIMIT = {"gyro": 0.1, "accel": 1.0}
-#: samples on which the other readings and the derived noise are evaluated (at most)
-SUBSAMPLE = 50_000
-#: samples the IMU's mount is fitted on (at most)
-MOUNT_SAMPLES = 30_000
-#: the derived noise's per-sample RMS is taken over this many smoothing bandwidths
-NOISE_WINDOW_BANDWIDTHS = 10.0
-#: measured samples within this many bandwidths (and 2 pose steps) of a pose outlier: not judged
-OUTLIER_BANDWIDTHS = 3.0
-#: a mount angle above this many standard errors (and MIN_MOUNT_DEG) is a turned mount
-MOUNT_SIGMAS = 4.0
-MIN_MOUNT_DEG = 2.0
-#: the longest line (characters, besides "FAIL  measured    ")
-MAX_DETAIL = 142
+    name: str
+    source: str
+    t_ns: Array
+    meas: Array
+    readings: list[Reading]
+    unit: str
+    axes: str
+    kind: str
+    sensor: str = ""
+    mount: Mount | None = None
+    bad: Array | None = None
+    note: str = ""
 
 
 @dataclass
 class Context:
-    """What every measured check of a mapped log shares: its frames, bandwidth, outliers."""
+    """What every measured check of a mapped log shares: its frames, the pose's steps."""
 
     mp: Mapped
     names: Names
-    bandwidth: float
-    pose_step: float
-    pose_jitter: float
-    outlier_t: Array
-    #: the frame motion at a stream's stamps, shared by the streams with the same stamps
-    frames: dict[int, FrameAt] = field(default_factory=dict)
-
-    def frame_at(self, t_ns: Array, t: Array, at_knots: bool) -> FrameAt:
-        """The pose's frame motion at the (sorted) times ``t`` of the stamps ``t_ns``."""
-        key = id(t_ns)
-        if key not in self.frames:
-            self.frames[key] = self.mp.at_knots() if at_knots else self.mp.frame_at(t)
-        return self.frames[key]
+    h_pose: float
+    jitter: float
+    designs: dict[tuple[int, str], Design | str] = field(default_factory=dict)
 
 
-def _context(mp: Mapped) -> Context:
-    bw = max(max(s.pos.bandwidth, s.quat.bandwidth) for s in mp.segments)
-    out = []
-    for s in mp.segments:  # the ends are not judged anyway (and bent by the end conditions)
-        tt = s.t[np.union1d(s.pos.outliers, s.quat.outliers)]
-        lo, hi = s.judged_span
-        out.append(tt[(tt >= lo) & (tt <= hi)])
-    return Context(mp, Names(mp.pose.parent, mp.pose.child), bw, em.median_step(mp.t),
-                   em.stamp_jitter(mp.t), np.concatenate(out) if out else np.zeros(0))
+def context(mp: Mapped) -> Context:
+    """The :class:`Context` of a mapped log."""
+    own = mp.own
+    assert own is not None
+    return Context(mp, Names(mp.pose.parent, mp.pose.child), em.median_step(own.att_t),
+                   em.stamp_jitter(own.t))
 
 
-def _near(t: Array, marks: Array, half: float) -> Array:
-    """Samples of ``t`` within ``half`` of any of ``marks`` (sorted)."""
-    if marks.size == 0:
-        return np.zeros(t.shape[0], bool)
-    marks = np.sort(marks)
-    i = np.clip(np.searchsorted(marks, t), 1, marks.size) - 1
-    j = np.clip(i + 1, 0, marks.size - 1)
-    return (np.abs(t - marks[i]) <= half) | (np.abs(t - marks[j]) <= half)
+def _design(ctx: Context, s: Stream) -> Design | str:
+    key = (id(s.t_ns), s.kind)
+    if key not in ctx.designs:
+        base = "angular" if s.kind in ("gyro", "angular") else "linear" if (
+            s.kind == "linear") else "accel"
+        C = s.mount.C if s.mount is not None else np.eye(3)
+        arm = s.mount.lever_arm if s.mount is not None and s.kind == "accel" else np.zeros(3)
+        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad)
+    return ctx.designs[key]
 
 
+# -- the three steps of one stream: the estimates, the error model, the decision -----------
 @dataclass
-class _Cand:
-    reading: Reading
-    q: float
-    bias: Array
-    rms: float = 0.0
-    p: Array | None = None  # its prediction on the subsample, when not reading.predict(f_s)
+class Fit:
+    """A stream's fits: the readings', the error model, and the estimates."""
+
+    d: Design
+    cands: list[Cand]
+    extra: list[Cand]
+    nz: Any
+    k: Estimate | None
+    off: Estimate | None
 
 
-def check_vector(ctx: Context | Mapped, name: str, source: str, t_ns: Array, meas: Array,
-                 readings: list[Reading], unit: str, *, axes: str, kind: str | None = None,
-                 sensor: str | None = None, mount: Mount | None = None,
-                 est: MountEstimate | None = None, offset: Offset | None = None,
-                 quantity_note: str = "", fit_bias: bool = False,
-                 gravity: Array | None = None) -> MeasuredResult:
-    """Judge one measured vector against its claimed reading; name the mistake if one fits.
+def _error_model(ctx: Context, s: Stream, d: Design) -> tuple[list[Cand], Any]:
+    """Every reading's residual, the tolerance from them, and the readings' q."""
+    first = fits(d, s.readings, s.kind)
+    jit = float(np.hypot(ctx.jitter, em.stamp_jitter(d.t)))
+    h_pose = d.h_pose
+    nz = noise(d, first, h_pose, jit)
+    cands = fits(d, s.readings, s.kind, nz.sigma)
+    score(cands, nz)
+    return cands, nz
+
+
+def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstimate | None,
+               off_given: Estimate | None) -> tuple[list[Cand], Estimate | None,
+                                                    Estimate | None]:
+    """Scale and offset of the claimed reading, and their readings (and the mount's)."""
+    claimed = s.readings[0]
+    M = bias_matrix(d, s.kind)
+    limit = BIAS_LIMIT.get(s.kind, 0.0)
+    G = d.samples.g if s.kind == "accel" else np.zeros(3)
+    Y = d.measured(claimed)
+    k = scale(Y, d.pose_at(claimed.lever), G, limit > 0, nz.sigma, nz.pose)
+    off = off_given if off_given is not None else offset(
+        d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit)
+    extra: list[Reading] = []
+    if k.sigma < np.inf and k.value > 0 and abs(k.value - 1.0) > 1e-9:
+        kv = k.value
+        base = claimed.integrand
+        assert base is not None
+        extra.append(Reading(f"{kv:.4g} × ({claimed.label})", claimed.quantity, claimed.basis,
+                             kv, claimed.lever_arm, claimed.predict, f"scaled by {kv:.4g}",
+                             cause="scale", short=f"{kv:.4g} × the claimed",
+                             integrand=lambda sm, kv=kv: (base(sm) - sm.g * (G != 0)) / kv
+                             + sm.g * (G != 0), lever=claimed.lever))
+    out = fits(d, extra, s.kind, nz.sigma) if extra else []
+    if off is not None and off.significant:
+        r = Reading(f"{claimed.label} at t − {off.value:.4g} s", claimed.quantity, claimed.basis,
+                    1.0, claimed.lever_arm, claimed.predict, f"stamps offset {off.value:+.4g} s",
+                    cause="time offset",
+                    short=f"the claimed, stamps offset {off.value * 1e3:+.3g} ms",
+                    integrand=claimed.integrand, lever=claimed.lever)
+        out += fits(d, [r], s.kind, nz.sigma, tau=off.value)
+    if est is not None and s.mount is not None:
+        out += fits(d, _mount_readings(s, est), s.kind, nz.sigma)
+    score([cands[0], *out], nz)
+    return out, k, off
+
+
+def _mount_readings(s: Stream, est: MountEstimate) -> list[Reading]:
+    m = s.mount
+    assert m is not None
+    out = []
+    claimed = s.readings[0]
+    ang = np.degrees(angle_between(m.C, est.C))
+    sig = np.degrees(est.rotation_sigma)
+    own_frame = m.frame == m.source and False
+    if ang > max(MOUNT_SIGMAS * sig, MIN_MOUNT_DEG) and not own_frame and "IMU frame = S'" not in (
+            m.source):
+        out.append(turned(claimed, est.C, f"{claimed.label} in axes turned {ang:.3g}° "
+                          "(the data's mount)", f"{claimed.short} turned {ang:.3g}°"))
+    if s.kind == "accel" and est.lever_arm is not None and est.lever_sigma is not None:
+        dl = np.abs(est.lever_arm - m.lever_arm)
+        fin = np.isfinite(est.lever_sigma)
+        if (fin & (dl > MOUNT_SIGMAS * est.lever_sigma) & (dl > 0.05)).any():
+            out.append(with_lever(claimed, est.lever_arm,
+                                  f"a − g at r' = {text.vec(est.lever_arm)} m (the data's)",
+                                  f"a − g at r' = {text.vec(est.lever_arm, '.2g')} m"))
+    return out
+
+
+def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = None,
+                 off: Estimate | None = None) -> MeasuredResult:
+    """Judge one measured stream against its claimed reading; name the mistake if one fits.
 
     Parameters
     ----------
     ctx : Context or Mapped
-        The mapped log and what its checks share (a Mapped: its own Context).
-    name, source : str
-        The vector and its stream, for the line.
-    t_ns : (M,) int64
-        Its stamps, ns.
-    meas : (M, 3) float64
-        The measured vector.
-    readings : list of Reading
-        ``readings[0]`` the claimed reading, the others the usual mistakes.
-    unit : str
-        Its unit, for the line.
-    axes : str
-        The frame whose axes it is in.
-    kind : str, optional
-        ``"linear"``, ``"angular"``, ``"gyro"`` or ``"accel"`` (the bias fitted); default from
-        ``fit_bias`` (a gyro) and ``gravity`` (an accelerometer), else a velocity.
-    sensor : str, optional
-        The sensor's frame, for ``frames`` (default ``axes``).
-    mount : Mount, optional
-        An IMU's mount as given (/tf_static or the options).
+        The mapped log and what its checks share.
+    s : Stream
+        The stream: names, stamps, samples, readings (the claimed first), unit, mount.
     est : MountEstimate, optional
-        The IMU's mount as the data fit it.
-    offset : Offset, optional
-        The stream's time offset when another stream with the same stamps estimated it (an
-        IMU's accelerometer takes its gyro's); else it is estimated here.
-    quantity_note : str, optional
-        A note on the quantity, for the verbose line.
-    fit_bias, gravity : optional
-        The older way of saying ``kind`` (a gyro; an accelerometer with g in S).
+        An IMU's mount as the data fit it.
+    off : Estimate, optional
+        The stream's time offset when another stream with the same stamps estimated it.
 
     Returns
     -------
     MeasuredResult
-
-    Notes
-    -----
-    The claimed reading (REP 105 / REP 145, :func:`linear_readings` ...) is evaluated at every
-    judged sample, with a gyro's or accelerometer's bias fitted (its magnitude at most
-    :data:`BIAS_LIMIT`); the per-sample tolerance is :func:`.error_model.tolerance` and the fit
-    statistic ``q = √(mean (r_i/tol_i)²)``: the stream passes when q ≤ 1.  The other readings
-    (the usual mistakes, the fitted scale, the significant time offset, the mount as the data fit
-    it) are scored the same way on at most :data:`SUBSAMPLE` samples; a failing stream's cause is
-    the best one's when it fits (q ≤ 1), or fits :data:`CAUSE_VS_CLAIMED` times better than the
-    claimed reading and :data:`CAUSE_VS_RUNNER_UP` times better than the best reading of another
-    cause; else ``unknown``.
     """
     if isinstance(ctx, Mapped):
-        ctx = _context(ctx)
-    if kind is None:
-        kind = "gyro" if fit_bias else "accel" if gravity is not None else "linear"
-    sensor = sensor or axes
-    mp = ctx.mp
-    claimed = readings[0]
+        ctx = context(ctx)
     nm = ctx.names
-    frames = {"parent": nm.parent, "child": nm.child, "sensor": sensor}
-    res = MeasuredResult(name, "measured", quantity=claimed.quantity, source=source,
-                         basis=claimed.basis, axes=axes, unit=unit, frames=frames,
-                         gravity=mp.gravity.tolist() if kind == "accel" else None)
-    t = mp.seconds(t_ns)
-    order = np.argsort(t, kind="stable")
-    t, meas = t[order], np.asarray(meas, dtype=np.float64)[order]
+    claimed = s.readings[0]
+    res = MeasuredResult(s.name, "measured", quantity=claimed.quantity, source=s.source,
+                         basis=claimed.basis, axes=s.axes, unit=s.unit,
+                         frames={"parent": nm.parent, "child": nm.child,
+                                 "sensor": s.sensor or s.axes})
+    meas = np.asarray(s.meas, dtype=np.float64)
     fin = np.isfinite(meas).all(axis=1)
     if fin.sum() >= 2 and np.all(np.ptp(meas[fin], axis=0) == 0):
-        return _not_measured(res, f"{short_source(source)}: every sample is "
-                             f"{_vec(meas[fin][0])} {unit}: the field is not filled")
-    at_knots = t.shape[0] == mp.n and np.array_equal(t, mp.t)
-    f = ctx.frame_at(t_ns, t, at_knots)
-    ok = f.ok & fin
-    near = _near(t, ctx.outlier_t, OUTLIER_BANDWIDTHS * ctx.bandwidth + 2 * ctx.pose_step)
-    n_near = int((ok & near).sum())
-    ok &= ~near
-    res.not_judged = int((~ok).sum())
-    if ok.sum() < 8:
-        return _not_measured(res, f"{short_source(source)}: {int(ok.sum())} samples within "
-                             "the pose's segments: nothing to judge")
-    idx = np.flatnonzero(ok)
-    tj, mj = t[ok], meas[ok]
-    res.samples = int(ok.sum())
-    blim = BIAS_LIMIT.get(kind, 0.0)
-    p0 = claimed.predict(f)[ok]
-    b0 = est_bias(mj, p0, blim)
-    # -- the error model
-    stride = max(1, idx.shape[0] // SUBSAMPLE)
-    sub = idx[::stride]
-    ts = t[sub]
-    f_s, fb_s = _take(f, sub), mp.frame_at(ts, boot=True)
-    p0_s = claimed.predict(f_s)
-    step_s = em.median_step(ts)
-    win = int(max(9, NOISE_WINDOW_BANDWIDTHS * ctx.bandwidth / max(step_s, 1e-12))) | 1
-    sd_s = em.local_rms(claimed.predict(fb_s) - p0_s, win)
-    sigma_d = np.interp(tj, ts, sd_s)
-    sigma_m = em.robust_noise(mj)
-    step = em.median_step(tj)
-    lag = 0.5 * max(step, ctx.pose_step)
-    jitter = float(np.hypot(em.stamp_jitter(tj), ctx.pose_jitter))
-    rate = em.rate_of_change(tj, p0)
-    tol = em.tolerance(sigma_m, sigma_d, rate, lag, jitter)
-    resid = mj - p0 - b0
-    mag = np.linalg.norm(resid, axis=1)
-    ratio = mag / np.maximum(tol, 1e-300)
-    outl = em.outliers(ratio)
-    q0 = em.fit_statistic(ratio, ~outl)
-    tol_s = tol[::stride]
-    m_s = mj[::stride]
-    keep_s = ~outl[::stride]
+        return text.not_measured(res, f"{text.short_source(s.source)}: every sample is "
+                                 f"{text.vec(meas[fin][0])} {s.unit}: the field is not filled")
+    d = _design(ctx, s)
+    if isinstance(d, str):
+        return text.not_measured(res, f"{text.short_source(s.source)}: {d}: nothing to judge")
+    cands, nz = _error_model(ctx, s, d)
+    extra, k, off = _estimates(s, d, cands, nz, est, off)
+    dec = decide(cands, extra, k, off, nz.lag)
+    _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
+    res.detail = text.line(res, s, dec, off, est)
+    res.detail_verbose = text.verbose(res, s, cands + extra, dec, off, est, nz)
+    return res
 
-    def q_of(p: Array) -> tuple[float, Array]:
-        b = est_bias(m_s, p, blim)
-        r = np.linalg.norm(m_s - p - b, axis=1) / np.maximum(tol_s, 1e-300)
-        return em.fit_statistic(r, keep_s & np.isfinite(r)), b
 
-    def rms_of(p: Array, b: Array) -> float:
-        d = m_s - p - b
-        return _rms(d[np.isfinite(d).all(axis=1) & keep_s])
-
-    q0_s, _ = q_of(p0_s)
-    # -- nuisance estimates
-    k, k_sig, _ = lsq_scale(mj, p0, intercept=blim > 0)
-    res.scale = k
-    res.scale_sigma = k_sig
-    if blim > 0:
-        res.bias = b0.tolist()
-    n_corr = max(1.0, 2.0 * ctx.bandwidth / max(step, 1e-12))
-    pad = min(MAX_OFFSET, OFFSET_SPAN * float(tj[-1] - tj[0])) + 2 * step
-    inner = np.zeros(ts.shape[0], bool)
-    for seg in mp.segments:
-        lo, hi = seg.judged_span
-        inner |= (ts >= lo + pad) & (ts <= hi - pad)
-
-    def predict_at(times: Array) -> tuple[Array, Array]:
-        fa = mp.frame_at(times)
-        return claimed.predict(fa), fa.ok
-
-    def fits_at(tau: float) -> float:
-        p, okk = predict_at(ts - tau)
-        p = np.where(okk[:, None], p, np.nan)
-        return q_of(p)[0]
-
-    off = offset if offset is not None else estimate_offset(ts, m_s, predict_at, fits_at,
-                                                            inner & keep_s, n_corr)
-    res.offset_estimate = off
-    if off is not None:
-        res.time_offset = off.to_dict()
-    # -- the candidates
-    cands = [_Cand(claimed, q0_s, b0)]
-    for r in readings[1:]:
-        q, b = q_of(r.predict(f_s))
-        cands.append(_Cand(r, q, b))
-    if k > 0 and abs(k - 1.0) > 1e-9:
-        rs = Reading(f"{k:.4g} × ({claimed.label})", claimed.quantity, claimed.basis, k,
-                     claimed.lever_arm, lambda fa, k=k: k * claimed.predict(fa),
-                     f"scaled by {k:.4g}", cause="scale", short=f"{k:.4g} × the claimed")
-        q, b = q_of(k * p0_s)
-        cands.append(_Cand(rs, q, b))
-    if off is not None and off.significant:
-        tau = off.value
-        ro = Reading(f"{claimed.label} at t − {tau:.4g} s", claimed.quantity, claimed.basis,
-                     1.0, claimed.lever_arm, claimed.predict, f"stamps offset {tau:+.4g} s",
-                     cause="time offset", short=f"the claimed, stamps offset {tau * 1e3:+.3g} ms")
-        p_off, ok_off = predict_at(ts - tau)
-        cands.append(_Cand(ro, fits_at(tau), b0, p=np.where(ok_off[:, None], p_off, np.nan)))
-    if est is not None and mount is not None:
-        cands.extend(_mount_cands(mount, est, kind, mp.gravity, f_s, q_of))
-    for c in cands:  # the RMS residual of each reading, on the same samples as its q
-        c.rms = rms_of(c.p if c.p is not None else c.reading.predict(f_s), c.bias)
-    res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
-                     "quantity": c.reading.quantity, "basis": c.reading.basis,
-                     "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q,
-                     "rms": c.rms} for c in cands]
-    # -- the evidence
-    res.t, res.residual, res.tolerance = tj, mag, tol
-    res.measured, res.derived = mj, p0 + b0
-    iw = int(np.argmax(mag))
-    res.rms, res.worst, res.t_worst = _rms(resid), float(mag[iw]), float(tj[iw])
-    res.signal_rms = _rms(p0)
-    res.rms_rel = res.rms / res.signal_rms if res.signal_rms > 0 else float("inf")
-    res.worst_rel = res.worst / res.signal_rms if res.signal_rms > 0 else float("inf")
-    res.noise_measured = sigma_m
-    res.noise_derived = float(np.sqrt(np.mean(sigma_d ** 2)))
-    res.tol = float(np.sqrt(np.mean(tol ** 2)))
-    res.q = q0
-    res.ratio = q0
-    res.outliers = int(outl.sum())
-    res.pose_outlier_samples = n_near
-    if est is not None:
-        res.imu_rotation = est.quat_xyzw
-        res.lever_arm = None if est.lever_arm is None else [float(x) for x in est.lever_arm]
-    # -- the decision
-    # a significant offset beyond the timing term's allowance contradicts the tolerance
-    late = bool(off is not None and off.significant
-                and abs(off.value) - 3.0 * off.sigma > lag)
-    res.status = "pass" if q0 <= 1.0 and not late else "fail"
-    res.failures = int(res.status == "fail")
-    best = min(cands[1:], key=lambda c: c.q) if len(cands) > 1 else cands[0]
-    others = [c for c in cands[1:] if c.reading.cause != best.reading.cause]
-    runner = min(others, key=lambda c: c.q) if others else None
-    if res.status == "fail":
-        named = best.q <= 1.0 or (
-            q0_s >= CAUSE_VS_CLAIMED * best.q
-            and (runner is None or runner.q >= CAUSE_VS_RUNNER_UP * best.q))
-        res.cause = (best.reading.cause or "unknown") if named else "unknown"
-        if late and q0 <= 1.0:
-            res.cause = "time offset"
-            best = next(c for c in cands if c.reading.cause == "time offset")
-    else:
-        best = cands[0]
-    # the reading the verdict rests on: the claimed one when it passes, else the best other
+def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate | None,
+          dec: Any) -> None:
+    c0, nz = f.cands[0], f.nz
+    res.status, res.cause = dec.status, dec.cause
+    res.failures = int(dec.status == "fail")
+    res.samples = d.K
+    res.q = res.ratio = c0.q
+    res.rms = c0.rms
+    P = d.pose_at(s.readings[0].lever)
+    res.signal_rms = float(np.sqrt(np.mean(np.sum(P * P, axis=1))))
+    mag = np.linalg.norm(c0.e, axis=1)
+    res.t, res.residual, res.tolerance = d.centre, mag, np.linalg.norm(nz.tol, axis=1)
+    res.measured, res.derived = c0.e + P, P
+    iw = int(np.nanargmax(mag)) if mag.size else 0
+    res.worst, res.tol = float(mag[iw]), float(np.sqrt(np.mean(res.tolerance ** 2)))
+    res.scale = None if f.k is None else f.k.value
+    if s.kind in BIAS_LIMIT:
+        res.bias = [float(x) for x in c0.bias]
+    res.time_offset = None if f.off is None else f.off.to_dict()
+    res.estimates = {"scale": None if f.k is None else f.k.to_dict(),
+                     "time_offset": res.time_offset,
+                     "bias": None if res.bias is None else {"value": res.bias}}
+    if est is not None and s.mount is not None:
+        res.imu_rotation = [float(x) for x in est.quat_xyzw]
+        ang = float(np.degrees(angle_between(s.mount.C, est.C)))
+        sig = float(np.degrees(est.rotation_sigma))
+        res.estimates["imu_rotation"] = {
+            "value": res.imu_rotation, "angle_deg": ang, "sigma_deg": sig,
+            "significant": bool(ang > MOUNT_SIGMAS * sig),
+            "unobservable_axes": est.unobservable.tolist()}
+        if est.lever_arm is not None and s.kind == "accel":
+            res.lever_arm = [float(x) for x in est.lever_arm]
+            sg = est.lever_sigma if est.lever_sigma is not None else np.full(3, np.inf)
+            res.estimates["lever_arm"] = {
+                "value": res.lever_arm, "sigma": [float(x) for x in sg],
+                "significant": bool((np.abs(est.lever_arm - s.mount.lever_arm)
+                                     > MOUNT_SIGMAS * sg).any()),
+                "unobservable": ["xyz"[i] for i in est.lever_unobservable]}
+    best = dec.best
     res.best = {"reading": best.reading.label, "cause": best.reading.cause or None,
                 "quantity": best.reading.quantity, "basis": best.reading.basis,
                 "sign": best.reading.sign, "lever_arm": best.reading.lever_arm, "q": best.q,
-                "rms": best.rms}
-    if kind == "accel":
+                "rms": best.rms, "tie": [t.reading.cause for t in dec.tie]}
+    if s.kind == "accel":
         res.best["gravity"] = best.reading.gravity
-    res.best_q = best.q
-    res.detail = _line(res, claimed, best, runner, off, est, mount, q0_s)
-    res.detail_verbose = _verbose(res, claimed, cands, off, est, mount, quantity_note, lag)
-    return res
-
-
-def est_bias(meas: Array, pred: Array, limit: float) -> Array:
-    """The bias fitted to a reading: the mean residual, at most ``limit`` in magnitude."""
-    ok = np.isfinite(pred).all(axis=1)
-    return clipped_bias(meas[ok], pred[ok], limit)
-
-
-def _take(f: FrameAt, idx: Array) -> FrameAt:
-    return FrameAt(f.ok[idx], f.b[idx], f.b_S[idx], f.b_SS[idx], f.R[idx], f.omega[idx],
-                   f.omega_dot[idx])
-
-
-def _mount_cands(m: Mount, est: MountEstimate, kind: str, g: Array, f_s: FrameAt,
-                 q_of: Callable[[Array], tuple[float, Array]]) -> list[_Cand]:
-    out = []
-    ang = np.degrees(angle_between(m.C, est.C))
-    rot_sig = np.degrees(est.rotation_sigma)
-    turned = ang > max(MOUNT_SIGMAS * rot_sig, MIN_MOUNT_DEG)
-    arm = est.lever_arm if est.lever_arm is not None else m.lever_arm
-    # one mistake per reading: the turned axes with the lever arm given (the data's when none
-    # was), the data's lever arm with the axes given
-    arm_rot = m.lever_arm if m.lever_known else arm
-    if kind == "gyro" and turned:
-        r = Reading(f"ω in IMU axes turned {ang:.3g}° (the data's mount)", "omega", "Sp", 1.0,
-                    True, lambda fa: omega_imu(fa, est.C), "the IMU's axes turned",
-                    cause="imu rotation", short=f"ω in {m.frame} axes turned {ang:.3g}°")
-        out.append(_Cand(r, *q_of(r.predict(f_s))))
-    if kind == "accel":
-        if turned:
-            r = Reading(f"a − g in IMU axes turned {ang:.3g}° (the data's mount)", "a_SS", "Sp",
-                        1.0, True, lambda fa: specific_force(fa, est.C, arm_rot, g),
-                        "the IMU's axes turned", cause="imu rotation",
-                        short=f"a − g in {m.frame} axes turned {ang:.3g}°")
-            out.append(_Cand(r, *q_of(r.predict(f_s))))
-        if est.lever_arm is not None and not np.allclose(est.lever_arm, m.lever_arm):
-            r = Reading(f"a − g at r' = {_vec(arm)} m (the data's lever arm)", "a_SS", "Sp",
-                        1.0, True, lambda fa: specific_force(fa, m.C, arm, g),
-                        "the lever arm", cause="lever arm",
-                        short=f"a − g at r' = {_vec(arm, '.2g')} m")
-            out.append(_Cand(r, *q_of(r.predict(f_s))))
-    return out
-
-
-def _not_measured(res: MeasuredResult, why: str) -> MeasuredResult:
-    res.status, res.cause, res.detail = "not measured", "not measured", why
-    res.detail_verbose = why
-    return res
-
-
-_CAUSE_TEXT = {
-    "sign": "the sign is flipped",
-    "derivative frame": "the derivative taken in the moving frame",
-    "gravity missing": "gravity left out",
-    "gravity sign": "gravity with the wrong sign",
-}
-
-
-def _cause_text(res: MeasuredResult, best: Reading, off: Offset | None,
-                est: MountEstimate | None, mount: Mount | None) -> str:
-    c = res.cause or ""
-    nm = res.frames
-    if c == "basis" and best.basis == res.basis and best.mistake:
-        return best.mistake  # the same frame's axes in another convention (NED/ENU ...)
-    if c == "basis":
-        other = nm["child"] if best.basis == "Sp" else nm["parent"]
-        return f"components in {other} axes, not {res.axes}'s"
-    if c == "scale":
-        return f"scaled by {res.scale:.4g} ± {res.scale_sigma:.1g}"
-    if c == "time offset" and off is not None:
-        return (f"stamps offset {off.value * 1e3:+.3g} ms ± {off.sigma * 1e3:.2g} ms from the "
-                "pose's")
-    if c == "imu rotation" and est is not None and mount is not None:
-        ang = np.degrees(angle_between(mount.C, est.C))
-        return (f"IMU axes are turned from {nm['child']} by {ang:.3g}°: publish it in "
-                "/tf_static or give --imu-rotation")
-    if c == "lever arm" and est is not None and est.lever_arm is not None and mount is not None:
-        said = "/tf_static says" if mount.lever_known else "assumed"
-        return (f"lever arm: {said} {_vec(mount.lever_arm, '.2g')} m, the data fit "
-                f"{_vec(est.lever_arm, '.2g')} m")
-    return _CAUSE_TEXT.get(c, best.mistake or c)
-
-
-def short_source(source: str) -> str:
-    """A stream's name for a line: a CSV's folder/file and column stem, else as it is.
-
-    ``/x/mav0/imu0/data.csv columns w_RS_S_x w_RS_S_y w_RS_S_z`` -> ``imu0/data.csv w_RS_S``.
-    """
-    if " columns " not in source:
-        return source
-    path, cols = source.split(" columns ", 1)
-    parts = path.replace("\\", "/").rstrip("/").split("/")
-    names = cols.split()
-    stem = names[0][:-2] if names and names[0].endswith(("_x", "_X")) else " ".join(names)
-    return "/".join(parts[-2:]) + " " + stem
-
-
-def _line(res: MeasuredResult, claimed: Reading, best: _Cand, runner: _Cand | None,
-          off: Offset | None, est: MountEstimate | None, mount: Mount | None,
-          q0_s: float) -> str:
-    """The one line of a check (at most ~:data:`MAX_DETAIL` characters), frames' own names."""
-    u = res.unit
-    src = short_source(res.source)
-    fig = f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({_pct(res.rms_rel)}), tol {_fmt(res.tol, u)}"
-    head = f"{src} = {claimed.short or claimed.label}"
-    if res.status == "pass":
-        first = []
-        if mount is not None and est is not None and not mount.rotation_known:
-            ang = np.degrees(angle_between(mount.C, est.C))
-            first.append(f"no /tf_static: mount estimated, {ang:.2g}° from {res.frames['child']}")
-        extras = []
-        if off is not None and off.significant:
-            extras.append(f"offset {off.value * 1e3:+.2g} ms")
-        return _fit(head, [*first, fig, *extras])
-    if res.cause == "unknown":
-        return _fit(f"{src}: no known mistake fits", [
-            f"as {claimed.short or claimed.label} q {res.q:.2g}",
-            (f"best: {best.reading.short or best.reading.label} q {best.q:.2g}"
-             if best.reading is not claimed else ""),
-            fig])
-    why = _cause_text(res, best.reading, off, est, mount)
-    better = f"{q0_s / best.q:.3g}x better than claimed" if best.q > 0 else "exactly"
-    as_ = best.reading.short or best.reading.label
-    for text in (f"{src}: {why}; fits as {as_}: q {best.q:.2g}, {better} (q {res.q:.2g})",
-                 f"{src}: {why}; q {best.q:.2g}, {better} (q {res.q:.2g})",
-                 f"{src}: {why}"):
-        if len(text) <= MAX_DETAIL:
-            return text
-    return text
-
-
-def _fit(head: str, parts: list[str]) -> str:
-    parts = [p for p in parts if p]
-    while parts and len(head) + sum(len(p) + 2 for p in parts) > MAX_DETAIL:
-        parts.pop()
-    return "; ".join([head, *parts]) if parts else head[:MAX_DETAIL + 20]
-
-
-def _verbose(res: MeasuredResult, claimed: Reading, cands: list[_Cand], off: Offset | None,
-             est: MountEstimate | None, mount: Mount | None, note: str, lag: float) -> str:
-    u = res.unit
-    nm = res.frames
-    out = [f"{res.source} claimed: {claimed.label}{note} (S = {nm['parent']}, "
-           f"S' = {nm['child']}); {res.samples} samples judged"
-           + (f", {res.not_judged} not" if res.not_judged else ""),
-           f"tolerance per sample: 3 √(σ_m² + σ_d²) + |ṗ| δt: σ_m {res.noise_measured:.3g} {u}, "
-           f"σ_d {res.noise_derived:.3g} {u} (RMS), δt {lag * 1e3:.3g} ms; "
-           f"rms {res.rms:.3g} {u}, worst {res.worst:.3g} {u} at t={res.t_worst:.6g} s"]
-    if res.outliers:
-        out.append(f"{res.outliers} outlier samples (residual > 5 tol) set aside")
-    if res.pose_outlier_samples:
-        out.append(f"{res.pose_outlier_samples} samples near pose outliers or jumps not judged")
-    out.append("readings: " + "; ".join(f"{c.reading.label} q {c.q:.3g}" for c in cands))
-    if res.scale is not None:
-        out.append(f"scale {res.scale:.5g} ± {res.scale_sigma:.2g}"
-                   + (f", bias {_vec(res.bias)} {u}" if res.bias is not None else ""))
-    if off is not None:
-        out.append(f"stamps − pose stamps {off.value * 1e3:+.4g} ms ± {off.sigma * 1e3:.2g} ms"
-                   + (": significant" if off.significant else f": not significant ({off.why})"))
-    if est is not None and mount is not None:
-        ang = np.degrees(angle_between(mount.C, est.C))
-        said = mount.source
-        out.append(f"mount as the data fit it: rotation {_vec(est.quat_xyzw, '.4f')} (x, y, z, w), "
-                   f"{ang:.3g}° ± {np.degrees(est.rotation_sigma):.2g}° from the one used ({said})"
-                   + (f"; lever arm {_vec(est.lever_arm)} ± {_vec(est.lever_sigma, '.1g')} m, "
-                      f"used {_vec(mount.lever_arm)} m" if est.lever_arm is not None else ""))
-    return "\n".join(out)
+    res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
+                     "quantity": c.reading.quantity, "basis": c.reading.basis,
+                     "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q,
+                     "rms": c.rms, "sep": c.sep} for c in f.cands + f.extra]
+    res.noise = {"sigma": nz.sigma.tolist(), "spread": nz.spread.tolist(),
+                 "pose": nz.pose.tolist(), "lag": nz.lag, "jitter": nz.jitter,
+                 "spikes": c0.spikes, "excited": dec.status != "not judged"}
+    res.left_out = dict(d.left_out)
+    if dec.why:
+        res.left_out["why not judged"] = dec.why
 
 
 # -- every measured vector of a mapped log -----------------------------------------------
-def _mount_estimate(ctx: Context, m: Mount) -> MountEstimate | None:
-    mp = ctx.mp
-    imu = m.imu
-    t = mp.seconds(imu.t_ns)
-    order = np.argsort(t, kind="stable")
-    stride = max(1, t.shape[0] // MOUNT_SAMPLES)
-    sel = order[::stride]
-    f = mp.frame_at(t[sel])
-    gy = None if imu.angular_velocity is None else np.asarray(imu.angular_velocity)[sel]
-    ac = None if imu.linear_acceleration is None else np.asarray(imu.linear_acceleration)[sel]
-    for x in (gy, ac):
-        if x is not None and np.all(np.ptp(x[np.isfinite(x).all(axis=1)], axis=0) == 0):
+def streams(mp: Mapped, nm: Names) -> tuple[list[Stream], list[tuple[Stream | None,
+                                                                       Stream | None]]]:
+    """The twists' streams, and each IMU's (gyro, accelerometer) pair."""
+    from .mapping import VALID
+
+    pose = mp.pose
+    earth = pose.parent == "NED" and pose.child == "FRD"
+    out: list[Stream] = []
+    for tw in mp.twists:
+        basis = "Sp" if tw.frame == pose.child else "S"
+        conv = "REP 105" if basis == "Sp" and not earth and mp.log.format in (
+            "ros2-mcap", "rosbag2", "ros1-bag") else ""
+        flags = mp.log.extras.get(VALID.format(tw.source))
+        bad = None
+        if flags is not None and np.asarray(flags[1]).shape[0] == tw.t_ns.shape[0]:
+            bad = ~np.asarray(flags[1]).astype(bool).all(axis=1)
+        if tw.linear is not None:
+            rd = linear_readings(basis, conv, nm)
+            out.append(Stream(f"{tw.linear_field} = ∂S b", tw.linear_field, tw.t_ns,
+                              tw.linear, _px4(rd, earth, basis == "S"), "m/s", tw.frame,
+                              "linear", tw.frame, bad=bad))
+        if tw.angular is not None:
+            rd = angular_readings(basis, conv, nm)
+            out.append(Stream(f"{tw.angular_field} = ω", tw.angular_field, tw.t_ns,
+                              tw.angular, _px4(rd, earth, basis == "S"), "rad/s", tw.frame,
+                              "angular", tw.frame, bad=bad))
+    imus: list[tuple[Stream | None, Stream | None]] = []
+    for m in mp.mounts:
+        imu = m.imu
+        gy = ac = None
+        if imu.angular_velocity is not None:
+            gy = Stream(f"{imu.angular_field} = ω", imu.angular_field, imu.t_ns,
+                        imu.angular_velocity, _px4(gyro_readings(m, nm), earth, False),
+                        "rad/s", m.frame, "gyro", m.frame, m)
+        if imu.linear_acceleration is not None:
+            ac = Stream(f"{imu.linear_field} = a − g", imu.linear_field, imu.t_ns,
+                        imu.linear_acceleration,
+                        _px4(accel_readings(m, mp.gravity, nm), earth, False), "m/s²",
+                        m.frame, "accel", m.frame, m, note=f", r' = {text.vec(m.lever_arm)} m")
+        imus.append((gy, ac))
+    return out, imus
+
+
+def _px4(readings: list[Reading], earth: bool, parent: bool) -> list[Reading]:
+    """A NED/FRD pose's readings with the PX4/ROS mix-ups (:func:`.px4.mixups`)."""
+    if not earth:
+        return readings
+    from .px4 import mixups
+
+    return [*readings, *mixups(readings[0], parent)]
+
+
+def _mount(ctx: Context, gy: Stream | None, ac: Stream | None) -> MountEstimate | None:
+    m = (gy or ac).mount if (gy or ac) is not None else None  # type: ignore[union-attr]
+    if m is None:
+        return None
+    dg = _design(ctx, gy) if gy is not None else None
+    da = _design(ctx, ac) if ac is not None else None
+    dg = dg if isinstance(dg, Design) else None
+    da = da if isinstance(da, Design) else None
+    for dd in (dg, da):
+        if dd is not None and np.all(np.ptp(dd.m, axis=0) == 0):
             return None  # a field not filled
-    step = em.median_step(t[sel])
-    n_corr = max(1.0, 2.0 * ctx.bandwidth / max(step, 1e-12))
-    return estimate_mount(f, gy, ac, mp.gravity, n_corr, prior=m.lever_arm)
+    return estimate_mount(dg, da, ctx.mp.gravity, m.C, m.lever_arm)
 
 
 def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
@@ -792,68 +454,33 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
     Returns
     -------
     list of MeasuredResult or CheckResult
-        Its twists' and IMUs' lines (each with its time offset, scale and bias, an IMU's with
-        its mount as the data fit it), and the stamp issues of the pose.
+        The pose's stamp issues, then its twists' and IMUs' lines (each with its estimates,
+        an IMU's with its mount as the data fit it), then a PX4 log's ax, ay, az line.
     """
     out: list[MeasuredResult | CheckResult] = []
-    pose = mp.pose
-    ctx = _context(mp)
-    nm = ctx.names
-    if mp.issues:
-        out.append(CheckResult("pose stamps", "mapping", "pass", detail="; ".join(mp.issues)))
-    if ctx.outlier_t.size:
-        out.append(CheckResult("pose outliers", "mapping", "pass", detail=(
-            f"{pose.source}: {ctx.outlier_t.size} samples off the smooth motion by more than "
-            f"{OUTLIER_SIGMAS:g} σ (first at t={ctx.outlier_t.min():.6g} s): a glitch or a jump; "
-            "measured samples near them are not judged")))
-    for tw in mp.twists:
-        basis = "Sp" if tw.frame == pose.child else "S"
-        conv = ("REP 105" if mp.log.format in ("ros2-mcap", "rosbag2", "ros1-bag")
-                and basis == "Sp" else "")
-        if tw.linear is not None:
-            out.append(check_vector(ctx, f"{tw.linear_field} = ∂S b", tw.linear_field,
-                                    tw.t_ns, tw.linear, linear_readings(basis, conv, nm),
-                                    "m/s", axes=tw.frame, kind="linear", sensor=tw.frame))
-        if tw.angular is not None:
-            out.append(check_vector(ctx, f"{tw.angular_field} = ω", tw.angular_field,
-                                    tw.t_ns, tw.angular, angular_readings(basis, conv, nm),
-                                    "rad/s", axes=tw.frame, kind="angular", sensor=tw.frame))
-    for m in mp.mounts:
-        imu = m.imu
-        est = _mount_estimate(ctx, m)
-        lines = []
-        if imu.angular_velocity is not None:
-            lines.append(check_vector(ctx, f"{imu.angular_field} = ω", imu.angular_field,
-                                      imu.t_ns, imu.angular_velocity, gyro_readings(m, nm),
-                                      "rad/s", axes=m.frame, kind="gyro", sensor=m.frame,
-                                      mount=m, est=est))
-            off = lines[-1].offset_estimate
-        else:
-            off = None
-        if imu.linear_acceleration is not None:
-            note = f", r' = {_vec(m.lever_arm)} m"
-            lines.append(check_vector(ctx, f"{imu.linear_field} = a − g", imu.linear_field,
-                                      imu.t_ns, imu.linear_acceleration,
-                                      accel_readings(m, mp.gravity, nm), "m/s²", axes=m.frame,
-                                      kind="accel", sensor=m.frame, mount=m, est=est,
-                                      offset=off, quantity_note=note))
-        _one_mount(lines)
-        out.extend(lines)
+    ctx = context(mp)
+    if mp.issues or (mp.own is not None and mp.own.notes):
+        notes = list(mp.issues) + (mp.own.notes if mp.own is not None else [])
+        out.append(CheckResult("pose stamps", "mapping", "pass", detail="; ".join(notes)))
+    tw, imus = streams(mp, ctx.names)
+    out.extend(check_vector(ctx, s) for s in tw)
+    for gy, ac in imus:
+        est = _mount(ctx, gy, ac)
+        pair = []
+        off = None
+        if gy is not None:
+            pair.append(check_vector(ctx, gy, est))
+            o = pair[-1].time_offset
+            off = None if o is None else Estimate(o["value"], o["sigma"], o["significant"])
+        if ac is not None:
+            pair.append(check_vector(ctx, ac, est, off))
+        text.one_mount(pair)
+        out.extend(pair)
+    if mp.pose.parent == "NED":
+        from .px4 import accel_ned_lines
+
+        out.extend(accel_ned_lines(ctx, mp))
     return out
-
-
-def _one_mount(lines: list[MeasuredResult]) -> None:
-    """One IMU, one mount: a gyro whose sign and turned-axes readings both fit takes the cause
-    its accelerometer names (the mount explains both; a sign flip explains one)."""
-    if len(lines) != 2:
-        return
-    gy, ac = lines
-    if ac.cause == "imu rotation" and gy.status == "fail" and gy.cause != "imu rotation":
-        rot = [r for r in gy.readings if r["cause"] == "imu rotation"]
-        if rot and rot[0]["q"] <= 1.0:
-            gy.cause = "imu rotation"
-            gy.detail = (f"{short_source(gy.source)}: the IMU's axes are turned (see "
-                         f"{short_source(ac.source)}); as turned, q {rot[0]['q']:.2g}")
 
 
 def measured_report(mp: Mapped, source: str | None = None) -> Report:
@@ -871,3 +498,10 @@ def measured_report(mp: Mapped, source: str | None = None) -> Report:
     Report
     """
     return Report(source or str(mp.log.path), mp.n, list(check_measured(mp)))
+
+
+short_source = text.short_source
+
+__all__ = ["BETTER", "CAUSES", "STATUSES", "Context", "MeasuredResult", "Reading", "Stream",
+           "accel_readings", "angular_readings", "check_measured", "check_vector", "context",
+           "gyro_readings", "linear_readings", "measured_report", "short_source", "streams"]

@@ -1,10 +1,12 @@
 """An IMU's mount on S' as the data fit it: its axes (Wahba) and its lever arm (least squares).
 
-The gyro reads ``ω_imu = Cᵀ (ω)' + b_g`` and the accelerometer ``f = Cᵀ ((a − g)' ) + b_a`` with
-``a = b̈_S + ω̇×r' + ω×(ω×r')`` (7.6a) (the IMU fixed in S': v' = a' = 0), ``C`` taking IMU
-components to S' components.  Given the pose's ω, ω̇, b̈_S and R, both are linear in the
-unknowns once ``C`` is known, and ``C`` is Wahba's problem once ``r'`` is known: alternate
-(:func:`estimate_mount`).
+From the increments (:mod:`.compare`): the gyro's integral over an attitude interval, in the
+IMU's axes, is ``Cᵀ θ'_k`` (C takes IMU components to S' components; a rotation commutes with
+the composition of the exponentials), and an accelerometer's window mean ``F̄_k ≈ Cᵀ Rot(q_c)ᵀ
+(Δv_k/A_k − g) + b_a`` with the IMU point's positions ``b + Rot(q) r'`` in Δv: C is Wahba's
+problem given r', and r' with b_a a linear least squares given C; alternate
+(:func:`estimate_mount`).  Directions the motion does not excite are reported unobservable,
+never estimated.
 """
 
 from __future__ import annotations
@@ -17,11 +19,15 @@ from scipy.spatial.transform import Rotation
 from rotframes.errors import ParameterError
 from rotframes.kinematics import Array, cross, to_Sp
 
-from .mapping import FrameAt
+from . import error_model as em
+from .compare import Design
+from .estimates import correlation_length
 
-#: rounds of (rotation, lever arm) alternation at most (until the step is below 1e-9 rad
-#: and 1e-7 m), the start of the joint Gauss-Newton refinement
-ROUNDS = 6
+#: rounds of (rotation, lever arm) alternation
+ROUNDS = 3
+#: an axis (of the rotation or the lever arm) is unobservable when its information is below
+#: this fraction of the largest
+UNOBSERVABLE = 1e-3
 
 
 def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
@@ -107,14 +113,6 @@ def wahba(obs: list[Array], ref: list[Array], weights: list[float]) -> tuple[Arr
     return Q, cov
 
 
-def lever_terms(f: FrameAt) -> Array:
-    """A_i with A_i r' = (ω̇×r' + ω×(ω×r'))' for r' in S' components: (M, 3, 3)."""
-    w = to_Sp(f.R, f.omega)
-    wd = to_Sp(f.R, f.omega_dot)
-    W = skew(w)
-    return skew(wd) + W @ W
-
-
 @dataclass
 class MountEstimate:
     """An IMU's mount as the data fit it.
@@ -129,17 +127,21 @@ class MountEstimate:
         r', S' components, m (None without an accelerometer).
     lever_sigma : (3,) float64 or None
         Its standard errors, m.
-    gyro_bias, accel_bias : (3,) float64 or None
-        In IMU axes.
+    unobservable : (k, 3) float64
+        The rotation axes (S' components) the motion does not determine: C keeps the given
+        mount's rotation about them.
+    lever_unobservable : list of int
+        The lever arm's components the motion does not determine (kept as given).
     samples : int
+        Intervals used.
     """
 
     C: Array
     rotation_sigma: float
     lever_arm: Array | None
     lever_sigma: Array | None
-    gyro_bias: Array | None
-    accel_bias: Array | None
+    unobservable: Array
+    lever_unobservable: list[int]
     samples: int
 
     @property
@@ -153,188 +155,128 @@ def angle_between(C1: Array, C2: Array) -> float:
     return float(Rotation.from_matrix(C1.T @ C2).magnitude())
 
 
-def estimate_mount(f: FrameAt, gyro: Array | None, accel: Array | None, gravity: Array,
-                   n_corr: float = 1.0, rounds: int = ROUNDS, prior: Array | None = None,
-                   ) -> MountEstimate | None:
-    """The IMU's axes and lever arm from its gyro and accelerometer against the pose.
+def _wahba(obs: list[Array], ref: list[Array], w: list[float]) -> tuple[Array, Array, Array]:
+    """Wahba's solution Q (ref -> obs), its information (3, 3) and eigen-decomposition."""
+    B = sum(wk * (o.T @ r) for o, r, wk in zip(obs, ref, w, strict=True))
+    U, _, Vt = np.linalg.svd(np.asarray(B))
+    d = np.sign(np.linalg.det(U) * np.linalg.det(Vt)) or 1.0
+    Q = U @ np.diag([1.0, 1.0, d]) @ Vt
+    info = np.zeros((3, 3))
+    for r, wk in zip(ref, w, strict=True):
+        u = r @ Q.T
+        info += wk * (np.sum(u * u) * np.eye(3) - u.T @ u)
+    ev, vec = np.linalg.eigh(info)
+    return Q, ev, vec
+
+
+def estimate_mount(gyro: Design | None, accel: Design | None, gravity: Array, C0: Array,
+                   prior: Array) -> MountEstimate | None:
+    """The IMU's axes and lever arm from its increments against the pose's.
 
     Parameters
     ----------
-    f : FrameAt
-        The pose's frame motion at the IMU samples (``ok`` where judged).
-    gyro, accel : (M, 3) float64 or None
-        ω and f = a − g in IMU axes.
+    gyro, accel : Design or None
+        The gyro's and the accelerometer's designs (their samples in the IMU's axes).
     gravity : (3,) float64
-        g in S, m/s².
-    n_corr : float, optional
-        Samples per independent error (the derived quantities are correlated over the
-        smoothing bandwidth): the standard errors are scaled by its square root.
-    rounds : int, optional
-        Alternations of rotation and lever arm.
-    prior : (3,) float64, optional
-        The lever arm given (default 0): the components the motion does not determine keep
-        it.
+        g in S.
+    C0 : (3, 3) float64
+        The mount given (or identity): the unobservable rotation axes keep it.
+    prior : (3,) float64
+        The lever arm given: its unobservable components keep it.
 
     Returns
     -------
     MountEstimate or None
-        None with fewer than 16 judged samples or neither stream.
+        None with neither stream.
 
     Notes
     -----
-    Rotation: the gyro (centred, so its bias drops out) against (ω)' and the accelerometer
-    against (a − g)' at the current lever arm, weighted by 1/σ² of each one's residual, solve
-    Wahba's problem (SVD); its covariance is the inverse of ``Σ w (|u|² I − u uᵀ)``.  Lever
-    arm: ``C f − (b̈_S − g)' = A r' + C b_a`` (A from :func:`lever_terms`), least squares for r'
-    and the bias, covariance σ² (MᵀM)⁻¹.
+    Wahba by SVD on the centred gyro increments (a bias drops out) and the accelerometer's
+    window means (not centred: gravity is the accelerometer's reference), each set weighted by
+    1/σ² of its residual; the information ``Σ w (|u|² I − u uᵀ)`` (u the rotated references)
+    has a small eigenvalue about an axis the references never leave (a planar robot at constant
+    speed: its vertical), whose rotation is taken from C0.  Lever arm and accelerometer bias:
+    ``Y_k − P_k(0) = D_k r' + M_k b_a`` (D_k the increments of Rot(q) r', linear in r'), least
+    squares, minimum-norm from the prior along the directions the motion does not excite.
     """
-    ok = f.ok.copy()
-    for x in (gyro, accel):
-        if x is not None:
-            ok &= np.isfinite(x).all(axis=1)
-    if ok.sum() < 16 or (gyro is None and accel is None):
+    if gyro is None and accel is None:
         return None
-    R = f.R[ok]
-    w_p = to_Sp(R, f.omega[ok])
-    g_m = None if gyro is None else gyro[ok]
-    a_m = None if accel is None else accel[ok]
-    A = lever_terms(FrameAt(ok[ok], f.b[ok], f.b_S[ok], f.b_SS[ok], R, f.omega[ok],
-                            f.omega_dot[ok])) if a_m is not None else None
-    aO = None if a_m is None else to_Sp(R, f.b_SS[ok] - gravity)
-    n_corr0 = n_corr
-    prior = np.zeros(3) if prior is None else np.asarray(prior, dtype=np.float64)
-    r = prior.copy()
-    Q = np.eye(3)
-    cov = np.full((3, 3), np.inf)
+    r = np.asarray(prior, dtype=np.float64).copy()
+    Q = np.asarray(C0, dtype=np.float64).copy()
+    yg = pg = fa = None
+    if gyro is not None:
+        yg = gyro.integrate(gyro.m)  # IMU axes
+        pg = gyro.pose_at(None)
+        ok = np.isfinite(yg).all(axis=1) & np.isfinite(pg).all(axis=1)
+        yg, pg = yg[ok] - yg[ok].mean(axis=0), pg[ok] - pg[ok].mean(axis=0)
+    if accel is not None:
+        fa = accel.integrate(accel.m)  # the window means of f, IMU axes
+    ev = np.ones(3)
+    vec = np.eye(3)
     lev_sig = None
-    b_a = None
-    for _ in range(max(1, rounds)):
-        Q_prev, r_prev = Q, r.copy()
+    lev_null: list[int] = []
+    n = 0
+    for _ in range(ROUNDS):
         obs, ref, wts = [], [], []
-        if g_m is not None:
-            go, wo = g_m - g_m.mean(axis=0), w_p - w_p.mean(axis=0)
-            obs.append(go)
-            ref.append(wo)
-        if a_m is not None:
-            ref_a = aO + (A @ r if A is not None else 0.0)
-            # the accelerometer's bias is not taken off here: free, it would trade against a
-            # tilt (g θ) wherever gravity is constant in S' axes (a planar robot); a bias b
-            # tilts the estimate by at most |b|/g
-            obs.append(a_m)
-            ref.append(ref_a)
-        # weights from each set's residual at the current rotation (equal in the first round)
+        if yg is not None and pg is not None:
+            obs.append(pg)
+            ref.append(yg)
+        if accel is not None and fa is not None and accel.rot_c is not None:
+            pa = accel.pose_at(tuple(float(x) for x in r))  # type: ignore[arg-type]
+            body = accel.rot_c.apply(pa - gravity, inverse=True)
+            ok = np.isfinite(body).all(axis=1) & np.isfinite(fa).all(axis=1)
+            obs.append(body[ok])
+            ref.append(fa[ok])
         for o, rf in zip(obs, ref, strict=True):
             res = o - rf @ Q.T
-            s2 = float(np.mean(np.sum(res * res, axis=1))) / 3.0
-            wts.append(1.0 / max(s2, 1e-18))
-        if _ == 0:
-            wts = [1.0 / max(float(np.mean(np.sum(o * o, axis=1))), 1e-18) for o in obs]
-        Q, cov = wahba(obs, ref, wts)
-        if a_m is not None and A is not None:
-            # C f − (b̈ − g)' = A r' + c  (c = C b_a, in S' axes)
-            y = a_m @ Q - aO  # rows: C f  (Q = Cᵀ)
-            m = y.shape[0]
-            M = np.concatenate([A, np.broadcast_to(np.eye(3), (m, 3, 3))], axis=2)  # (m,3,6)
-            M2 = M.reshape(-1, 6)
-            MtM = M2.T @ M2
-            Mty = M2.T @ y.reshape(-1)
-            # minimum-norm step from the prior: the directions the motion does not excite
-            # (r'_z of a planar robot) keep the given lever arm, with infinite variance
-            x0 = np.concatenate([prior, np.zeros(3)])
-            ev, V = np.linalg.eigh(MtM)
-            good = ev > 1e-9 * max(float(ev.max()), 1e-300)
-            inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
-            pinv = (V * inv) @ V.T
-            sol = x0 + pinv @ (Mty - MtM @ x0)
-            res = y - (M2 @ sol).reshape(y.shape)
-            s2 = float(np.mean(res * res)) * n_corr
-            var = np.diag(pinv)[:3] * s2
-            null = (np.abs(V[:3, ~good]) > 1e-6).any(axis=1)
-            lev_sig = np.where(null, np.inf, np.sqrt(np.clip(var, 0, None)))
-            r = sol[:3]
-            b_a = Q @ sol[3:]
-        if _ > 0 and angle_between(Q_prev.T, Q.T) < 1e-9 and np.max(np.abs(r - r_prev)) < 1e-7:
-            break
-    b_g = None if g_m is None else (g_m - w_p @ Q.T).mean(axis=0)
-    if a_m is not None and A is not None:
-        if b_a is None:
-            b_a = np.zeros(3)
-        Q, r, b_a, b_g, cov, lev_cov = _refine(Q, r, b_a, b_g, a_m, aO, A, g_m, w_p)
-        null = ~np.isfinite(np.diag(lev_cov))
-        lev_var = np.where(null, 0.0, np.diag(lev_cov))
-    # the residuals are not white (the derived quantities are smooth): scale the standard
-    # errors by the residuals' correlation length
-    from .estimates import correlation_length
-
-    for o, rf in zip(obs, ref, strict=True):
-        n_corr = max(n_corr, correlation_length(o - rf @ Q.T))
-    if a_m is not None and A is not None:
-        lev_sig = np.where(null, np.inf, np.sqrt(np.clip(lev_var, 0, None) * n_corr))
-    elif lev_sig is not None:
-        lev_sig = lev_sig * np.sqrt(max(1.0, n_corr / max(n_corr0, 1.0)))
-    C = Q.T
-    ang_sigma = float(np.sqrt(np.trace(cov) * n_corr)) if np.isfinite(cov).all() else np.inf
-    return MountEstimate(C, ang_sigma, None if a_m is None else r, lev_sig, b_g, b_a,
-                         int(ok.sum()))
+            wts.append(1.0 / max(float(np.mean(res * res)), 1e-18))
+        n = sum(o.shape[0] for o in obs)
+        Qn, ev, vec = _wahba(obs, ref, wts)
+        # keep the given rotation about the axes the motion does not determine
+        delta = Rotation.from_matrix(Qn @ Q.T).as_rotvec()
+        weak = ev < UNOBSERVABLE * max(float(ev.max()), 1e-300)
+        delta = vec @ np.where(weak, 0.0, vec.T @ delta)
+        Q = Rotation.from_rotvec(delta).as_matrix() @ Q
+        if accel is not None and fa is not None:
+            r, lev_sig, lev_null = _lever(accel, Q, gravity, prior)
+    chi = 1.0
+    n_c = 1.0
+    for o, rf, wk in zip(obs, ref, wts, strict=True):
+        res = (o - rf @ Q.T) * np.sqrt(wk)
+        chi = max(chi, em.robust_rms(np.sqrt(np.sum(res * res, axis=1) / 3.0))[0])
+        n_c = max(n_c, correlation_length(res))
+    strong = ev >= UNOBSERVABLE * max(float(ev.max()), 1e-300)
+    var = float(np.sum(1.0 / ev[strong])) if strong.any() else float("inf")
+    sig = float(np.sqrt(var * n_c)) * chi
+    return MountEstimate(Q, sig, None if accel is None else r, lev_sig,
+                         vec[:, ~strong].T.copy(), lev_null, n)
 
 
-def _refine(Q: Array, r: Array, b_a: Array, b_g: Array | None, a_m: Array, aO: Array,
-            A: Array, g_m: Array | None, w_p: Array, iters: int = 12,
-            ) -> tuple[Array, Array, Array, Array | None, Array, Array]:
-    """Gauss-Newton on the rotation, lever arm and biases together (the alternation couples
-    a rotation about the gyro's axis with the lever arm's direction and converges slowly).
+def _lever(d: Design, Q: Array, gravity: Array, prior: Array
+           ) -> tuple[Array, Array, list[int]]:
+    """The lever arm (and bias) given the axes Q: linear least squares on the increments."""
+    from .readings import Samples
 
-    Residuals ``f − Q(aO + A r') − b_a`` and ``ω_imu − Q ω' − b_g``, each weighted by 1/σ² of
-    its own; the small rotation δθ enters as ``[u]× δθ`` (u the rotated reference).  Steps are
-    minimum-norm, so a direction the motion does not excite keeps its value; the covariance is
-    the pseudo-inverse of the normal matrix (inf on those directions).
-    """
-    m = a_m.shape[0]
-    eye = np.broadcast_to(np.eye(3), (m, 3, 3))
-    zero = np.zeros((m, 3, 3))
-    cov_all = np.full((12, 12), np.inf)
-    for _ in range(iters):
-        u = (aO + A @ r) @ Q.T
-        e_a = a_m - u - b_a
-        Ja = np.concatenate([skew(u), -(Q @ A), -eye, zero], axis=2)
-        wa = 1.0 / max(float(np.mean(e_a * e_a)), 1e-18)
-        J2 = Ja.reshape(-1, 12)  # BLAS, not einsum
-        N = wa * (J2.T @ J2)
-        g = wa * (J2.T @ e_a.reshape(-1))
-        if g_m is not None and b_g is not None:
-            ug = w_p @ Q.T
-            e_g = g_m - ug - b_g
-            Jg = np.concatenate([skew(ug), zero, zero, -eye], axis=2)
-            wg = 1.0 / max(float(np.mean(e_g * e_g)), 1e-18)
-            G2 = Jg.reshape(-1, 12)
-            N += wg * (G2.T @ G2)
-            g += wg * (G2.T @ e_g.reshape(-1))
-        ev, V = np.linalg.eigh(N)
-        good = ev > 1e-10 * max(float(ev.max()), 1e-300)
-        inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
-        pinv = (V * inv) @ V.T
-        step = -pinv @ g
-        Q = Rotation.from_rotvec(step[:3]).as_matrix() @ Q
-        r = r + step[3:6]
-        b_a = b_a + step[6:9]
-        if b_g is not None:
-            b_g = b_g + step[9:12]
-        null = (np.abs(V[:, ~good]) > 1e-6).any(axis=1)
-        cov_all = np.where(np.outer(null, null) | null[:, None] | null[None, :], np.inf, pinv)
-        if np.max(np.abs(step)) < 1e-10:
-            break
-    return Q, r, b_a, b_g, cov_all[:3, :3], cov_all[3:6, 3:6]
-
-
-def omega_imu(f: FrameAt, C: Array) -> Array:
-    """Cᵀ (ω)': ω in IMU axes (M, 3)."""
-    return to_Sp(f.R, f.omega) @ C
-
-
-def specific_force(f: FrameAt, C: Array, r: Array, gravity: Array) -> Array:
-    """Cᵀ (b̈_S + ω̇×r + ω×(ω×r) − g)' in IMU axes (M, 3), r (3,) in S' components (7.6a)."""
-    from rotframes.kinematics import to_S
-
-    rp = to_S(f.R, np.broadcast_to(r, f.b.shape))
-    a = f.b_SS + cross(f.omega_dot, rp) + cross(f.omega, cross(f.omega, rp))
-    return to_Sp(f.R, a - gravity) @ C
+    s = d.samples
+    y = d.integrate(Samples(s.m, s.rot, Q, s.g).body_S + gravity)
+    p0 = d.pose_at((0.0, 0.0, 0.0))
+    D = np.stack([d.pose_at(tuple(float(x) for x in e)) - p0 for e in np.eye(3)], axis=2)
+    assert d.rot_c is not None
+    M = d.rot_c.as_matrix() @ Q
+    A = np.concatenate([D, M], axis=2)  # (K, 3, 6)
+    e = y - p0
+    ok = np.isfinite(e).all(axis=1) & np.isfinite(A).all(axis=(1, 2))
+    A2, e2 = A[ok].reshape(-1, 6), e[ok].reshape(-1)
+    N = A2.T @ A2
+    x0 = np.concatenate([prior, np.zeros(3)])
+    ev, V = np.linalg.eigh(N)
+    good = ev > UNOBSERVABLE * max(float(ev.max()), 1e-300)
+    inv = np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)
+    Ninv = (V * inv) @ V.T
+    x = x0 + Ninv @ (A2.T @ e2 - N @ x0)
+    res = e2 - A2 @ x
+    s2 = float(np.mean(res * res)) * correlation_length((e[ok] - (A[ok] @ x)))
+    null = (np.abs(V[:3, ~good]) > 1e-3).any(axis=1)
+    sig = np.where(null, np.inf, np.sqrt(np.clip(np.diag(Ninv)[:3] * s2, 0, None)))
+    r = np.where(null, prior, x[:3])
+    return r, sig, [int(i) for i in np.flatnonzero(null)]

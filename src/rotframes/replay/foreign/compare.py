@@ -1,0 +1,316 @@
+"""One measured stream held to its pose: the intervals, the pose's increments, the stream's.
+
+:func:`design` picks the intervals a stream is judged over — the attitude's own intervals for
+an angular rate, the position's for a velocity, windows of the position for an acceleration
+— and the pose's increments over them; :meth:`Design.measured` integrates a reading of the
+stream over the same intervals (:mod:`.increments`; docs/checks.md, "6. measured").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from rotframes.kinematics import Array
+
+from . import error_model as em
+from .increments import Integral, attitude_at, coverage, rotation_increments, second_difference
+from .mapping import Attitude, Mapped
+from .readings import Reading, Samples
+from .segments import GAP_FACTOR
+
+#: an acceleration's windows are long enough that the pose's noise, twice differenced, is
+#: below this (m/s²) ...
+ACCEL_RESOLUTION = 0.05
+#: ... at most this long (s)
+MAX_WINDOW = 2.0
+#: an angular rate's and a velocity's intervals are long enough that the pose's noise through
+#: the increment is below these (rad/s, m/s), at most MAX_WINDOW
+ANGULAR_RESOLUTION = 0.01
+LINEAR_RESOLUTION = 0.01
+#: fewest intervals a stream is judged on
+MIN_INTERVALS = 8
+
+
+@dataclass
+class Design:
+    """A measured stream and the pose's increments it is held to.
+
+    Attributes
+    ----------
+    kind : str
+        ``"angular"`` (a rate, body axes), ``"linear"`` (a velocity, S components) or
+        ``"accel"`` (an acceleration, S components).
+    t : (M,) float64
+        The stream's times, s, increasing; ``m`` (M, 3) its samples.
+    ends : tuple of (K,) float64
+        The intervals' ends (t0, t1), or the windows' (t−, t_c, t+) for an acceleration.
+    norm : (K,) float64
+        Each interval's length, or each window's kernel area (s): increments / norm are rates.
+    centre : (K,) float64
+        The intervals' centres, s.
+    pose : dict
+        The pose's increments (K, 3), rate units, by lever arm (``None``: the mount's).
+    h_pose, h_stream : float
+        The two streams' median steps, s.
+    noise_pose : (3,) float64
+        The pose's own noise propagated to an increment (rate units).
+    rot_c : Rotation or None
+        The attitude at the windows' centres (an acceleration's bias is turned by it).
+    left_out : dict
+        What was left out and why (counts).
+    """
+
+    kind: str
+    t: Array
+    m: Array
+    ends: tuple[Array, ...]
+    norm: Array
+    centre: Array
+    pose: dict[tuple[float, float, float] | None, Array]
+    h_pose: float
+    h_stream: float
+    noise_pose: Array
+    samples: Samples
+    own: Attitude
+    rot_c: Rotation | None = None
+    left_out: dict[str, int | str] = field(default_factory=dict)
+    _pose_lever: object = None
+
+    @property
+    def K(self) -> int:  # noqa: N802 - the intervals' count
+        return int(self.norm.shape[0])
+
+    def integral(self, y: Array) -> Integral:
+        """The running integrals of the series y (M, 3) at the stream's stamps."""
+        return Integral.of(self.t, y, second_order=self.kind == "angular")
+
+    def integrate(self, y: Array | Integral, tau: float = 0.0) -> Array:
+        """The increments (K, 3), rate units, of the series y (M, 3) at the stream's stamps
+        (or of its :meth:`integral`), the stamps taken ``tau`` late (the sample at stamp s is
+        the motion at s − τ)."""
+        integ = y if isinstance(y, Integral) else self.integral(y)
+        ends = [e + tau for e in self.ends]
+        if self.kind == "angular":
+            return integ.rotation(*ends) / self.norm[:, None]
+        if self.kind == "linear":
+            return (integ.at(ends[1]) - integ.at(ends[0])) / self.norm[:, None]
+        tm, tc, tp = ends
+        x = [integ.at(e, order=2) for e in (tm, tc, tp)]
+        dv = (x[2] - x[1]) / (tp - tc)[:, None] - (x[1] - x[0]) / (tc - tm)[:, None]
+        return dv / self.norm[:, None]
+
+    def samples_at(self, tau: float) -> Samples:
+        """The stream's samples with the attitude at their true times s − τ."""
+        if tau == 0.0:
+            return self.samples
+        s = self.samples
+        rot = attitude_at(self.own.att_t, self.own.att_q, self.t - tau)
+        return Samples(s.m, rot, s.C, s.g, s.omega_b)
+
+    def measured(self, r: Reading, tau: float = 0.0, exact: bool = True) -> Array:
+        """The increments of reading ``r`` of the stream (K, 3), rate units.
+
+        ``exact``: the attitude taken at the shifted times too (else at the stamps, for a
+        coarse search).
+        """
+        assert r.integrand is not None
+        s = self.samples_at(tau) if exact else self.samples
+        return self.integrate(r.integrand(s), tau)
+
+    def pose_at(self, lever: tuple[float, float, float] | None) -> Array:
+        """The pose's increments at the IMU point ``lever`` (S' components, m)."""
+        if lever not in self.pose:
+            assert callable(self._pose_lever)
+            self.pose[lever] = self._pose_lever(np.asarray(lever, dtype=np.float64))
+        return self.pose[lever]
+
+
+def _baseline(sigma: Array, h: float, res: float) -> int:
+    """Pose steps per interval: the fewest for which the pose's noise through the increment,
+    √2 σ / (m h), is below ``res`` (at most :data:`MAX_WINDOW`)."""
+    need = np.sqrt(2.0) * float(np.max(sigma)) / max(res * h, 1e-300)
+    return int(np.clip(np.ceil(need), 1, max(1, int(MAX_WINDOW / max(h, 1e-12)))))
+
+
+def _pairs(seg: Array, t: Array, m: int, stream: Array, gap: float,
+           bad_cum: Array | None) -> tuple[Array, int, int]:
+    """Pose samples (i, i + m), i = 0, m, 2m ..., in one segment, inside the stream's span."""
+    i = np.arange(0, t.shape[0] - m, m)
+    cs = np.concatenate([[0], np.cumsum(seg[1:] != seg[:-1])])
+    same = (seg[i] >= 0) & (cs[i + m] == cs[i])
+    n_seg = int((~same).sum())
+    i = i[same]
+    ok = coverage(stream, t[i], t[i + m], gap)
+    if bad_cum is not None:
+        j0 = np.searchsorted(stream, t[i], "left")
+        j1 = np.searchsorted(stream, t[i + m], "right")
+        ok &= bad_cum[j1] == bad_cum[j0]
+    return i[ok], n_seg, int((~ok).sum())
+
+
+def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Array,
+           bad: Array | None = None) -> Design | str:
+    """The intervals and the pose's increments a stream is judged on, or why there are none.
+
+    Parameters
+    ----------
+    mp : Mapped
+        The mapped log (its pose at its own stamps: ``mp.own``).
+    kind : str
+        ``"angular"``, ``"linear"`` or ``"accel"``.
+    t_ns : (M,) int64
+        The stream's stamps; ``meas`` (M, 3) its samples (NaN rows are left out).
+    C : (3, 3) float64
+        The mount (IMU -> S'), identity for a twist.
+    lever : (3,) float64
+        The IMU point in S' (the claimed reading's), m.
+    bad : (M,) bool, optional
+        Samples flagged not valid: an interval holding one is left out.
+
+    Returns
+    -------
+    Design or str
+    """
+    own = mp.own
+    assert own is not None
+    t = mp.seconds(t_ns)
+    order = np.argsort(t, kind="stable")
+    t, m = t[order], np.asarray(meas, dtype=np.float64)[order]
+    keep = np.isfinite(m).all(axis=1)
+    if bad is not None:
+        bad = np.asarray(bad, bool)[order]
+    keep[1:] &= np.diff(t) > 0
+    left: dict[str, int | str] = {}
+    if (~keep).any():
+        left["samples not finite or repeated"] = int((~keep).sum())
+    t, m = t[keep], m[keep]
+    bad_cum = None
+    if bad is not None and bad[keep].any():
+        left["samples flagged not valid"] = int(bad[keep].sum())
+        bad_cum = np.concatenate([[0], np.cumsum(bad[keep])])
+    if t.shape[0] < 4:
+        return f"{t.shape[0]} samples"
+    h_m = em.median_step(t)
+    gap = GAP_FACTOR * max(h_m, 1e-12)
+    rot = attitude_at(own.att_t, own.att_q, t)
+    g = np.asarray(mp.gravity, dtype=np.float64)
+
+    if kind == "angular":
+        h_p = em.median_step(own.att_t)
+        sig = _seg_noise(own.att_seg, _angles(own.att_q))
+        mm = _baseline(sig, h_p, ANGULAR_RESOLUTION)
+        i, n_seg, n_cov = _pairs(own.att_seg, own.att_t, mm, t, gap, bad_cum)
+        t0, t1 = own.att_t[i], own.att_t[i + mm]
+        norm = t1 - t0
+        r_att = Rotation.from_quat(own.att_q)
+        P = (r_att[i].inv() * r_att[i + mm]).as_rotvec() / norm[:, None]
+        ends: tuple[Array, ...] = (t0, t1)
+        noise = np.sqrt(2.0) * sig / max(mm * h_p, 1e-12)
+        centre = 0.5 * (t0 + t1)
+        pose: dict = {None: P}
+        pose_lever = None
+    elif kind == "linear":
+        h_p = em.median_step(own.t)
+        sig = _seg_noise(own.seg, own.pos)
+        mm = _baseline(sig, h_p, LINEAR_RESOLUTION)
+        i, n_seg, n_cov = _pairs(own.seg, own.t, mm, t, gap, bad_cum)
+        t0, t1 = own.t[i], own.t[i + mm]
+        norm = t1 - t0
+        P = (own.pos[i + mm] - own.pos[i]) / norm[:, None]
+        ends = (t0, t1)
+        noise = np.sqrt(2.0) * sig / max(mm * h_p, 1e-12)
+        centre = 0.5 * (t0 + t1)
+        pose = {None: P}
+        pose_lever = None
+    else:
+        h_p = em.median_step(own.t)
+        sig = _seg_noise(own.seg, own.pos)
+        need = np.sqrt(np.sqrt(6.0) * float(np.max(sig)) / ACCEL_RESOLUTION)
+        mm = int(np.clip(np.ceil(max(need, 2.0 * h_m, 2.0 * h_p) / max(h_p, 1e-12)), 1,
+                         max(1, int(MAX_WINDOW / max(h_p, 1e-12)))))
+        rot_p = attitude_at(own.att_t, own.att_q, own.t)
+        k = np.arange(mm, own.t.shape[0] - mm, mm)
+        same = (own.seg[k - mm] == own.seg[k]) & (own.seg[k + mm] == own.seg[k]) & (own.seg[k] >= 0)
+        # every sample in between in the segment too (a flagged sample splits it)
+        cs = np.concatenate([[0], np.cumsum(own.seg[1:] != own.seg[:-1])])
+        same &= cs[k + mm] == cs[k - mm]
+        k = k[same]
+        tm, tc, tp = own.t[k - mm], own.t[k], own.t[k + mm]
+        ok = coverage(t, tm, tp, gap)
+        if bad_cum is not None:
+            j0, j1 = np.searchsorted(t, tm, "left"), np.searchsorted(t, tp, "right")
+            ok &= bad_cum[j1] == bad_cum[j0]
+        n_seg = int((~same).sum())
+        n_cov = int((~ok).sum())
+        k, tm, tc, tp = k[ok], tm[ok], tc[ok], tp[ok]
+        ends = (tm, tc, tp)
+        norm = 0.5 * (tp - tm)
+        centre = tc
+        sel = np.unique(np.concatenate([k - mm, k, k + mm]))
+
+        def pose_lever(arm: Array, k=k, mm=mm, sel=sel) -> Array:  # noqa: ANN001
+            x = own.pos.copy()
+            if np.any(arm != 0):
+                x[sel] = x[sel] + rot_p[sel].apply(arm)
+            dv = (x[k + mm] - x[k]) / (own.t[k + mm] - own.t[k])[:, None] - (
+                x[k] - x[k - mm]) / (own.t[k] - own.t[k - mm])[:, None]
+            return dv / (0.5 * (own.t[k + mm] - own.t[k - mm]))[:, None]
+
+        pose = {None: pose_lever(np.asarray(lever, dtype=np.float64))}
+        noise = np.sqrt(6.0) * sig / max(mm * h_p, 1e-12) ** 2
+    left["interval"] = f"{mm} pose steps"
+    if n_seg:
+        left["intervals across a gap, a reset or a flagged sample"] = n_seg
+    if n_cov:
+        left["intervals the stream does not cover"] = n_cov
+    if norm.shape[0] < MIN_INTERVALS:
+        return (f"{norm.shape[0]} intervals of the pose inside the stream's span "
+                f"(fewer than {MIN_INTERVALS})")
+
+    def omega_b() -> tuple[Array, Array]:
+        # ω (S components) and b at the stream's stamps: the attitude's increments, and the
+        # positions joined by lines
+        dth = rotation_increments(own.att_q)
+        dt = np.diff(own.att_t)
+        j = np.clip(np.searchsorted(own.att_t, t, "right") - 1, 0, dt.shape[0] - 1)
+        w_body = dth[j] / np.maximum(dt[j], 1e-12)[:, None]
+        w_S = attitude_at(own.att_t, own.att_q, t).apply(w_body)
+        b = np.stack([np.interp(t, own.t, own.pos[:, c]) for c in range(3)], axis=1)
+        return w_S, b
+
+    samples = Samples(m, rot, np.asarray(C, dtype=np.float64), g, omega_b)
+    rot_c = attitude_at(own.att_t, own.att_q, centre) if kind == "accel" else None
+    d = Design(kind, t, m, ends, norm, centre, pose, h_p, h_m, noise, samples, own, rot_c,
+               left)
+    d._pose_lever = pose_lever
+    d.pose[tuple(float(x) for x in lever)] = pose[None]  # type: ignore[index]
+    return d
+
+
+def _angles(q: Array) -> Array:
+    """The attitude as the running sum of its body increments (continuous; for its noise: the
+    path's own third difference is far below the noise at the attitude's rate)."""
+    return np.cumsum(np.concatenate([np.zeros((1, 3)), rotation_increments(q)]), axis=0)
+
+
+def _seg_noise(seg: Array, x: Array) -> Array:
+    """The pose's white noise per component (:func:`.error_model.pose_noise`), the median over
+    its segments weighted by their samples."""
+    ids, start = np.unique(seg, return_index=True)
+    vals, wts = [], []
+    for sid, a in zip(ids, start, strict=True):
+        if sid < 0:
+            continue
+        idx = np.flatnonzero(seg == sid) if ids.shape[0] < 50 else np.arange(a, a + 1)
+        if idx.shape[0] >= 8:
+            vals.append(em.pose_noise(x[idx]))
+            wts.append(idx.shape[0])
+    if not vals:
+        return np.zeros(3)
+    return np.max(np.stack(vals)[np.argsort(wts)[-3:]], axis=0)
+
+
+__all__ = ["Design", "design"]

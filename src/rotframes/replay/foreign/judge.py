@@ -1,0 +1,180 @@
+"""Judging one measured stream by its increments: the fits, the error model, the decision.
+
+:func:`fits` evaluates every reading over the stream's intervals (with its bias), :func:`noise`
+is the error model's tolerance from those residuals, :func:`decide` the verdict from the
+readings' fit statistics and the estimates (docs/checks.md, "6. measured", Decisions).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rotframes.kinematics import Array
+
+from . import error_model as em
+from .compare import Design
+from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, fit_bias
+from .readings import Reading
+
+#: a cause is named when its reading fits within tolerance (or fits this many times better
+#: than the claimed reading) ...
+CAUSE_VS_CLAIMED = 3.0
+#: ... and this many times better than the best reading of another cause (else a tie)
+CAUSE_VS_RUNNER_UP = 2.0
+#: an offset beyond the timing allowance by this many σ fails
+OFFSET_SIGMAS = 3.0
+
+
+@dataclass
+class Cand:
+    """A reading's fit over the intervals: its residual (K, 3), bias, q and spikes."""
+
+    reading: Reading
+    e: Array
+    bias: Array
+    q: float = 0.0
+    spikes: int = 0
+    rms: float = 0.0
+    sep: float = float("inf")  # how far it is from the claimed reading, in tolerances
+
+
+@dataclass
+class Noise:
+    """The error model of a stream: σ (3,), the tolerance (K, 3) and its terms."""
+
+    sigma: Array
+    tol: Array
+    lag: float
+    jitter: float
+    pose: Array
+    spread: Array
+    terms: dict[str, float] = field(default_factory=dict)
+
+
+def _lag(d: Design) -> int:
+    """Intervals apart that share no sample (the windows of an acceleration overlap)."""
+    return 2 if d.kind == "accel" else 1
+
+
+def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = None,
+         tau: float = 0.0) -> list[Cand]:
+    """Every reading's residual over the intervals, its bias fitted (weights 1/σ²).
+
+    Parameters
+    ----------
+    d : Design
+        The stream's intervals.
+    readings : list of Reading
+        The claimed reading first.
+    kind : str
+        ``"gyro"``, ``"accel"`` or a twist's (no bias).
+    sigma : (3,) float64, optional
+        The noise (equal weights without).
+    tau : float, optional
+        The stamps' offset to take (s).
+
+    Returns
+    -------
+    list of Cand
+    """
+    w = np.ones(3) if sigma is None else 1.0 / np.maximum(sigma, 1e-300) ** 2
+    M = bias_matrix(d, kind)
+    limit = BIAS_LIMIT.get(kind, 0.0)
+    out = []
+    for r in readings:
+        e = d.measured(r, tau) - d.pose_at(r.lever)
+        b, fb = fit_bias(e, M if limit > 0 else None, w, limit)
+        out.append(Cand(r, e - fb, b))
+    return out
+
+
+def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
+    """The tolerance of the stream's increments (:func:`.error_model.tolerance`).
+
+    σ_c: the smallest spread (:func:`.error_model.spread`) over the readings (the one that
+    fits has only noise left), or the pose's own noise through the increment when larger.
+    """
+    lag = _lag(d)
+    spreads = np.stack([em.spread(c.e, lag) for c in cands])
+    best = int(np.argmin(np.nansum(spreads ** 2, axis=1)))
+    spread = spreads[best]
+    sigma = np.maximum(spread, d.noise_pose)
+    P = d.pose_at(None)
+    rate = em.rate_of_change(d.centre, P)
+    delta = 0.5 * max(h_pose, d.h_stream)
+    tol = em.tolerance(sigma, rate, delta, jitter, np.linalg.norm(P, axis=1))
+    return Noise(sigma, tol, delta, jitter, d.noise_pose, spread)
+
+
+def score(cands: list[Cand], nz: Noise) -> None:
+    """Each reading's q (robust RMS of |e/tol|), spikes, RMS and distance from the claimed."""
+    e0 = cands[0].e
+    for c in cands:
+        c.q, c.spikes = em.robust_rms(em.ratio(c.e, nz.tol))
+        ok = np.isfinite(c.e).all(axis=1)
+        c.rms = float(np.sqrt(np.mean(np.sum(c.e[ok] ** 2, axis=1)))) if ok.any() else 0.0
+        c.sep = em.robust_rms(em.ratio(c.e - e0, nz.tol))[0] if c is not cands[0] else 0.0
+
+
+@dataclass
+class Decision:
+    """The verdict: ``status``, the cause (None when it passes), the reading it rests on,
+    the readings that tie with it, and why (for a stream not judged)."""
+
+    status: str
+    cause: str | None
+    best: Cand
+    runner: Cand | None
+    tie: list[Cand] = field(default_factory=list)
+    why: str = ""
+
+
+def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
+           off: Estimate | None, lag: float) -> Decision:
+    """The verdict of a stream from its readings' fits and its estimates.
+
+    1. Excitation: the alternatives the motion can tell from the claimed reading are those
+       whose residual differs from its by more than the tolerance (``sep > 1``); with none
+       and the claimed reading fitting, the stream is ``not judged``.
+    2. The claimed reading fails when q > 1, when its scale is pinned (> :data:`SIGMAS` σ)
+       beyond 1 ± :data:`.error_model.REL_TOL`, or its offset is pinned and beyond the timing
+       allowance δt by more than :data:`OFFSET_SIGMAS` σ.
+    3. A failing stream's cause: the best distinguishable reading (``extra``: the scale, the
+       offset, the mount as the data fit it) when it fits (q ≤ 1) or fits
+       :data:`CAUSE_VS_CLAIMED` times better than the claimed, and :data:`CAUSE_VS_RUNNER_UP`
+       times better than the best of another cause; two that fit alike tie (both named).
+    """
+    claimed = cands[0]
+    alts = [c for c in cands[1:] + extra if c.sep > 1.0]
+    k_bad = bool(scale is not None and scale.significant
+                 and abs(scale.value - 1.0) > em.REL_TOL)
+    late = bool(off is not None and off.significant
+                and abs(off.value) - OFFSET_SIGMAS * off.sigma > lag)
+    if not alts and claimed.q <= 1.0 and not k_bad and not late:
+        return Decision("not judged", None, claimed, None,
+                        why="the motion cannot tell its readings apart")
+    if claimed.q <= 1.0 and not k_bad and not late:
+        return Decision("pass", None, claimed, None)
+    forced = "scale" if k_bad and claimed.q <= 1.0 else "time offset" if late and (
+        claimed.q <= 1.0) else ""
+    pool = [c for c in alts if not forced or c.reading.cause == forced] or alts
+    if not pool:
+        return Decision("fail", "unknown", claimed, None)
+    best = min(pool, key=lambda c: c.q)
+    others = [c for c in alts if c.reading.cause != best.reading.cause]
+    runner = min(others, key=lambda c: c.q) if others else None
+    if forced:
+        return Decision("fail", forced, best if best.reading.cause == forced else claimed,
+                        runner)
+    better = best.q <= 1.0 or claimed.q >= CAUSE_VS_CLAIMED * best.q
+    if not better:
+        return Decision("fail", "unknown", best, runner)
+    if runner is not None and runner.q < CAUSE_VS_RUNNER_UP * best.q and (
+            runner.q <= 1.0 or claimed.q >= CAUSE_VS_CLAIMED * runner.q):
+        return Decision("fail", best.reading.cause or "unknown", best, runner, tie=[runner])
+    return Decision("fail", best.reading.cause or "unknown", best, runner)
+
+
+__all__ = ["Cand", "Decision", "Noise", "SIGMAS", "decide", "fits", "noise", "score"]

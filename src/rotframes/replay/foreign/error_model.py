@@ -26,7 +26,7 @@ of the differences over √2, and the fit statistic ``q`` that statistic of ``|e
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
+from scipy.ndimage import median_filter, uniform_filter1d
 
 from rotframes.kinematics import Array
 
@@ -36,7 +36,8 @@ K_NOISE = 3.0
 MAD_NORMAL = 0.6744897501960817
 #: values beyond this many robust σ (MAD) are spikes ...
 SPIKE = 5.0
-#: ... set aside when at most this fraction of the values are (the largest first)
+#: ... set aside when at most this fraction of the values are (the largest first; at least
+#: six of a hundred or more: three glitches of a pose touch six differences)
 SPIKE_FRACTION = 0.02
 #: the relative error the tolerance allows: a scale within 1 ± REL_TOL passes
 REL_TOL = 0.02
@@ -63,7 +64,7 @@ def spikes(x: Array) -> Array:
     fin = np.isfinite(x)
     s = np.median(x[fin]) / MAD_NORMAL if fin.any() else 0.0
     beyond = (~fin) | (x > SPIKE * max(s, 1e-300))
-    cap = int(SPIKE_FRACTION * x.shape[0])
+    cap = max(int(SPIKE_FRACTION * x.shape[0]), min(6, x.shape[0] // 10))
     if beyond.sum() <= cap:
         return beyond
     order = np.argsort(np.where(fin, -x, -np.inf))
@@ -179,8 +180,8 @@ def rate_of_change(t: Array, p: Array, window: int = 5) -> Array:
     p : (K, 3) float64
         The pose's increments (rate units).
     window : int, optional
-        Intervals averaged before differencing (the increments' noise is not the signal's
-        rate of change).
+        Intervals over which the increments are median-filtered, then averaged, before
+        differencing (the increments' noise and a glitch are not the signal's rate of change).
 
     Returns
     -------
@@ -188,7 +189,9 @@ def rate_of_change(t: Array, p: Array, window: int = 5) -> Array:
     """
     if t.shape[0] < 3:
         return np.zeros_like(p)
-    ps = uniform_filter1d(p, max(1, min(window, p.shape[0])), axis=0, mode="nearest")
+    w = max(1, min(window, p.shape[0]))
+    ps = uniform_filter1d(median_filter(p, size=(w, 1), mode="nearest"), w, axis=0,
+                          mode="nearest")
     return np.abs(np.gradient(ps, t, axis=0))
 
 

@@ -164,6 +164,9 @@ def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Ar
     """
     ok = np.isfinite(Y).all(axis=1) & np.isfinite(P).all(axis=1)
     s = np.maximum(sigma, 1e-300)
+    z = np.where(ok[:, None], (Y - P) / s, 0.0)
+    z = z - np.median(z[ok], axis=0) if ok.any() else z
+    ok &= ~em.spikes(np.sqrt(np.sum(z * z, axis=1)))  # a glitch must not move the scale
     y, p = (Y - G)[ok] / s, (P - G)[ok] / s
     if bias:
         y, p = y - y.mean(axis=0), p - p.mean(axis=0)
@@ -249,6 +252,7 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         ym = d.measured(r, tau - h, exact)
         J = (yp - ym) / (2 * h)
         ok = np.isfinite(J).all(axis=1) & np.isfinite(e0).all(axis=1)
+        ok &= ~em.spikes(np.sqrt(np.sum(np.where(ok[:, None], e0, 0.0) ** 2 * w, axis=1)))
         den = float(np.sum(J[ok] ** 2 * w))
         if den <= 0:
             return Estimate(tau, float("inf"), False, "no motion")

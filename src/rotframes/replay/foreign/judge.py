@@ -85,7 +85,13 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
     out = []
     for r in readings:
         e = d.measured(r, tau) - d.pose_at(r.lever)
-        b, fb = fit_bias(e, M if limit > 0 else None, w, limit)
+        mm = M if limit > 0 else None
+        b, fb = fit_bias(e, mm, w, limit)
+        # the bias again without the spikes (a glitch of the pose must not move it)
+        sp = em.spikes(np.sqrt(np.sum((e - fb) ** 2 * w, axis=1)))
+        if sp.any() and mm is not None:
+            b, _ = fit_bias(e[~sp], mm[~sp], w, limit)
+            fb = mm @ b
         out.append(Cand(r, e - fb, b))
     return out
 
@@ -132,7 +138,7 @@ class Decision:
 
 
 def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
-           off: Estimate | None, lag: float) -> Decision:
+           off: Estimate | None, lag: float, prefer: str = "") -> Decision:
     """The verdict of a stream from its readings' fits and its estimates.
 
     1. Excitation: the alternatives the motion can tell from the claimed reading are those
@@ -144,7 +150,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     3. A failing stream's cause: the best distinguishable reading (``extra``: the scale, the
        offset, the mount as the data fit it) when it fits (q ≤ 1) or fits
        :data:`CAUSE_VS_CLAIMED` times better than the claimed, and :data:`CAUSE_VS_RUNNER_UP`
-       times better than the best of another cause; two that fit alike tie (both named).
+       times better than the best of another cause; two that fit alike tie (both named),
+       unless one is ``prefer`` (an IMU's turned axes when no mount was given: one mount
+       explains its gyro and its accelerometer, a sign flip or gravity's sign only one).
     """
     claimed = cands[0]
     alts = [c for c in cands[1:] + extra if c.sep > 1.0]
@@ -163,6 +171,12 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     if not pool:
         return Decision("fail", "unknown", claimed, None)
     best = min(pool, key=lambda c: c.q)
+    pref = [c for c in pool if prefer and c.reading.cause == prefer and c.q <= 1.0
+            and c.q <= CAUSE_VS_RUNNER_UP * best.q]
+    if pref:
+        best = pref[0]
+        others = [c for c in alts if c.reading.cause != best.reading.cause]
+        return Decision("fail", prefer, best, min(others, key=lambda c: c.q) if others else None)
     others = [c for c in alts if c.reading.cause != best.reading.cause]
     runner = min(others, key=lambda c: c.q) if others else None
     if forced:

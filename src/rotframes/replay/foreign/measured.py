@@ -72,6 +72,8 @@ class MeasuredResult(CheckResult):
         The claimed reading's RMS residual and the pose's RMS increment (rate units).
     scale : float or None
         measured ≈ scale · pose (+ bias); ``estimates["scale"]`` holds its σ.
+    gravity : list of float or None
+        An accelerometer's g in S, m/s².
     time_offset : dict or None
         ``{"value": τ, "sigma": σ, "significant": bool}``, s: the stream's stamps minus the
         pose's.
@@ -112,6 +114,7 @@ class MeasuredResult(CheckResult):
     rms: float = 0.0
     signal_rms: float = 0.0
     scale: float | None = None
+    gravity: list[float] | None = None
     time_offset: dict[str, Any] | None = None
     bias: list[float] | None = None
     imu_rotation: list[float] | None = None
@@ -312,7 +315,8 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
         return text.not_measured(res, f"{text.short_source(s.source)}: {d}: nothing to judge")
     cands, nz = _error_model(ctx, s, d)
     extra, k, off = _estimates(s, d, cands, nz, est, off)
-    dec = decide(cands, extra, k, off, nz.lag)
+    prefer = "imu rotation" if s.mount is not None and not s.mount.rotation_known else ""
+    dec = decide(cands, extra, k, off, nz.lag, prefer)
     _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
     res.detail = text.line(res, s, dec, off, est)
     res.detail_verbose = text.verbose(res, s, cands + extra, dec, off, est, nz)
@@ -335,6 +339,8 @@ def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate 
     iw = int(np.nanargmax(mag)) if mag.size else 0
     res.worst, res.tol = float(mag[iw]), float(np.sqrt(np.mean(res.tolerance ** 2)))
     res.scale = None if f.k is None else f.k.value
+    if s.kind == "accel":
+        res.gravity = [float(x) for x in d.samples.g]
     if s.kind in BIAS_LIMIT:
         res.bias = [float(x) for x in c0.bias]
     res.time_offset = None if f.off is None else f.off.to_dict()

@@ -24,7 +24,7 @@ from .compare import Design
 from .estimates import correlation_length
 
 #: rounds of (rotation, lever arm) alternation
-ROUNDS = 3
+ROUNDS = 12
 #: an axis (of the rotation or the lever arm) is unobservable when its information is below
 #: this fraction of the largest
 UNOBSERVABLE = 1e-3
@@ -215,8 +215,10 @@ def estimate_mount(gyro: Design | None, accel: Design | None, gravity: Array, C0
     vec = np.eye(3)
     lev_sig = None
     lev_null: list[int] = []
-    n = 0
-    for _ in range(ROUNDS):
+    obs: list[Array] = []
+    ref: list[Array] = []
+    wts: list[float] = []
+    for rnd in range(2):
         obs, ref, wts = [], [], []
         if yg is not None and pg is not None:
             obs.append(pg)
@@ -230,15 +232,17 @@ def estimate_mount(gyro: Design | None, accel: Design | None, gravity: Array, C0
         for o, rf in zip(obs, ref, strict=True):
             res = o - rf @ Q.T
             wts.append(1.0 / max(float(np.mean(res * res)), 1e-18))
-        n = sum(o.shape[0] for o in obs)
         Qn, ev, vec = _wahba(obs, ref, wts)
         # keep the given rotation about the axes the motion does not determine
         delta = Rotation.from_matrix(Qn @ Q.T).as_rotvec()
         weak = ev < UNOBSERVABLE * max(float(ev.max()), 1e-300)
         delta = vec @ np.where(weak, 0.0, vec.T @ delta)
         Q = Rotation.from_rotvec(delta).as_matrix() @ Q
-        if accel is not None and fa is not None:
-            r, lev_sig, lev_null = _lever(accel, Q, gravity, prior)
+        if accel is not None and fa is not None and rnd == 0:
+            Q, r = _joint(accel, fa, yg, pg, Q, r, gravity)
+    if accel is not None and fa is not None:
+        r, lev_sig, lev_null = _lever(accel, Q, gravity, prior)
+    n = sum(o.shape[0] for o in obs)
     chi = 1.0
     n_c = 1.0
     for o, rf, wk in zip(obs, ref, wts, strict=True):
@@ -250,6 +254,59 @@ def estimate_mount(gyro: Design | None, accel: Design | None, gravity: Array, C0
     sig = float(np.sqrt(var * n_c)) * chi
     return MountEstimate(Q, sig, None if accel is None else r, lev_sig,
                          vec[:, ~strong].T.copy(), lev_null, n)
+
+
+def _joint(d: Design, fa: Array, yg: Array | None, pg: Array | None, Q: Array, r: Array,
+           gravity: Array, iters: int = 10) -> tuple[Array, Array]:
+    """Gauss-Newton on the axes, the lever arm and the accelerometer's bias together.
+
+    The alternation of Wahba and the lever arm converges slowly where a rotation about the
+    gyro's axis trades with the lever arm's direction (a turntable); the window means make
+    it cheap: ``e_a = Rot(q_c)ᵀ(P_k(0) + D_k r' − g) − C (F̄_k + b)``, ``e_g = θ'_k − C Y_k``
+    (centred), the small rotation δ entering as ``[C v]× δ``; minimum-norm steps.
+    """
+    assert d.rot_c is not None
+    p0 = d.pose_at((0.0, 0.0, 0.0))
+    D = np.stack([d.pose_at(tuple(float(x) for x in e)) - p0 for e in np.eye(3)], axis=2)
+    Rc = d.rot_c.as_matrix()
+    B = np.einsum("kji,kjl->kil", Rc, D)  # Rot(q_c)ᵀ D_k
+    A0 = d.rot_c.apply(p0 - gravity, inverse=True)
+    ok = np.isfinite(A0).all(axis=1) & np.isfinite(fa).all(axis=1) & np.isfinite(B).all(
+        axis=(1, 2))
+    B, A0, F = B[ok], A0[ok], fa[ok]
+    b = np.zeros(3)
+    k = F.shape[0]
+    eye = np.broadcast_to(np.eye(3), (k, 3, 3))
+    for _ in range(iters):
+        u = (F + b) @ Q.T
+        e_a = A0 + B @ r - u
+        Ja = np.concatenate([_skew(u), B, -(eye @ Q)], axis=2)  # (k, 3, 9)
+        wa = 1.0 / max(float(np.mean(e_a * e_a)), 1e-18)
+        J2 = Ja.reshape(-1, 9)
+        N = wa * (J2.T @ J2)
+        g = wa * (J2.T @ e_a.reshape(-1))
+        if yg is not None and pg is not None:
+            ug = yg @ Q.T
+            e_g = pg - ug
+            Jg = np.concatenate([_skew(ug), np.zeros((ug.shape[0], 3, 6))], axis=2)
+            wg = 1.0 / max(float(np.mean(e_g * e_g)), 1e-18)
+            G2 = Jg.reshape(-1, 9)
+            N += wg * (G2.T @ G2)
+            g += wg * (G2.T @ e_g.reshape(-1))
+        ev, V = np.linalg.eigh(N)
+        good = ev > UNOBSERVABLE * max(float(ev.max()), 1e-300)
+        step = -((V * np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)) @ V.T) @ g
+        Q = Rotation.from_rotvec(step[:3]).as_matrix() @ Q
+        r = r + step[3:6]
+        b = b + step[6:9]
+        if np.max(np.abs(step)) < 1e-10:
+            break
+    return Q, r
+
+
+def _skew(v: Array) -> Array:
+    """[v]× for rows v (M, 3): (M, 3, 3)."""
+    return skew(v)
 
 
 def _lever(d: Design, Q: Array, gravity: Array, prior: Array

@@ -61,6 +61,9 @@ class Design:
         The attitude at the windows' centres (an acceleration's bias is turned by it).
     left_out : dict
         What was left out and why (counts).
+    mask : (K, 3) bool
+        The interval components judged (a position component or a twist's flagged not
+        valid is left out of its residual).
     """
 
     kind: str
@@ -77,6 +80,7 @@ class Design:
     own: Attitude
     rot_c: Rotation | None = None
     left_out: dict[str, int | str] = field(default_factory=dict)
+    mask: Array | None = None
     _pose_lever: object = None
 
     @property
@@ -167,8 +171,9 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         The mount (IMU -> S'), identity for a twist.
     lever : (3,) float64
         The IMU point in S' (the claimed reading's), m.
-    bad : (M,) bool, optional
-        Samples flagged not valid: an interval holding one is left out.
+    bad : (M,) or (M, 3) bool, optional
+        Samples (or their components) flagged not valid: an interval holding one is left out
+        (or that component of it).
 
     Returns
     -------
@@ -180,8 +185,11 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     order = np.argsort(t, kind="stable")
     t, m = t[order], np.asarray(meas, dtype=np.float64)[order]
     keep = np.isfinite(m).all(axis=1)
+    bad_c = None
     if bad is not None:
         bad = np.asarray(bad, bool)[order]
+        if bad.ndim == 2:
+            bad_c, bad = bad, None
     keep[1:] &= np.diff(t) > 0
     left: dict[str, int | str] = {}
     if (~keep).any():
@@ -191,6 +199,13 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     if bad is not None and bad[keep].any():
         left["samples flagged not valid"] = int(bad[keep].sum())
         bad_cum = np.concatenate([[0], np.cumsum(bad[keep])])
+    comp_cum = None
+    if bad_c is not None and bad_c[keep].any():
+        left["sample components flagged not valid"] = int(bad_c[keep].sum())
+        comp_cum = np.concatenate([np.zeros((1, 3), np.int64), np.cumsum(bad_c[keep], axis=0)])
+    pos_cum = None
+    if own.pos_ok is not None and not own.pos_ok.all():
+        pos_cum = np.concatenate([np.zeros((1, 3), np.int64), np.cumsum(~own.pos_ok, axis=0)])
     if t.shape[0] < 4:
         return f"{t.shape[0]} samples"
     h_m = em.median_step(t)
@@ -201,7 +216,7 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     if kind == "angular":
         h_p = em.median_step(own.att_t)
         sig = _seg_noise(own.att_seg, _angles(own.att_q))
-        mm = _baseline(sig, h_p, ANGULAR_RESOLUTION)
+        mm = max(_baseline(sig, h_p, ANGULAR_RESOLUTION), int(np.ceil(h_m / max(h_p, 1e-12))))
         i, n_seg, n_cov = _pairs(own.att_seg, own.att_t, mm, t, gap, bad_cum)
         t0, t1 = own.att_t[i], own.att_t[i + mm]
         norm = t1 - t0
@@ -212,10 +227,11 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         centre = 0.5 * (t0 + t1)
         pose: dict = {None: P}
         pose_lever = None
+        first = last = None
     elif kind == "linear":
         h_p = em.median_step(own.t)
         sig = _seg_noise(own.seg, own.pos)
-        mm = _baseline(sig, h_p, LINEAR_RESOLUTION)
+        mm = max(_baseline(sig, h_p, LINEAR_RESOLUTION), int(np.ceil(h_m / max(h_p, 1e-12))))
         i, n_seg, n_cov = _pairs(own.seg, own.t, mm, t, gap, bad_cum)
         t0, t1 = own.t[i], own.t[i + mm]
         norm = t1 - t0
@@ -225,6 +241,7 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         centre = 0.5 * (t0 + t1)
         pose = {None: P}
         pose_lever = None
+        first, last = i, i + mm
     else:
         h_p = em.median_step(own.t)
         sig = _seg_noise(own.seg, own.pos)
@@ -249,6 +266,7 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         ends = (tm, tc, tp)
         norm = 0.5 * (tp - tm)
         centre = tc
+        first, last = k - mm, k + mm
         sel = np.unique(np.concatenate([k - mm, k, k + mm]))
 
         def pose_lever(arm: Array, k=k, mm=mm, sel=sel) -> Array:  # noqa: ANN001
@@ -262,6 +280,25 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         pose = {None: pose_lever(np.asarray(lever, dtype=np.float64))}
         noise = np.sqrt(6.0) * sig / max(mm * h_p, 1e-12) ** 2
     left["interval"] = f"{mm} pose steps"
+    mask = np.ones((norm.shape[0], 3), bool)
+    if pos_cum is not None and first is not None and last is not None:
+        mask &= pos_cum[last + 1] == pos_cum[first]
+    if comp_cum is not None:
+        j0 = np.searchsorted(t, ends[0], "left")
+        j1 = np.searchsorted(t, ends[-1], "right")
+        mask &= comp_cum[j1] == comp_cum[j0]
+    if not mask.all():
+        left["interval components flagged not valid"] = int((~mask).sum())
+    keep_k = mask.any(axis=1)
+    if not keep_k.all():
+        ends = tuple(e[keep_k] for e in ends)
+        norm, centre, mask = norm[keep_k], centre[keep_k], mask[keep_k]
+        pose = {key: v[keep_k] for key, v in pose.items()}
+        if pose_lever is not None:
+            inner = pose_lever
+
+            def pose_lever(arm: Array, inner=inner, keep_k=keep_k) -> Array:  # noqa: ANN001
+                return inner(arm)[keep_k]
     if n_seg:
         left["intervals across a gap, a reset or a flagged sample"] = n_seg
     if n_cov:
@@ -284,7 +321,7 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     samples = Samples(m, rot, np.asarray(C, dtype=np.float64), g, omega_b)
     rot_c = attitude_at(own.att_t, own.att_q, centre) if kind == "accel" else None
     d = Design(kind, t, m, ends, norm, centre, pose, h_p, h_m, noise, samples, own, rot_c,
-               left)
+               left, mask=mask)
     d._pose_lever = pose_lever
     d.pose[tuple(float(x) for x in lever)] = pose[None]  # type: ignore[index]
     return d

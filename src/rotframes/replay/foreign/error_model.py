@@ -96,7 +96,7 @@ def robust_rms(x: Array) -> tuple[float, int]:
     return (v if np.isfinite(v) else float("inf")), int(sp.sum())
 
 
-def spread(e: Array, lag: int = 1) -> Array:
+def spread(e: Array, lag: int = 1, mask: Array | None = None) -> Array:
     """The white noise σ of each component of a residual series, robustly.
 
     ``σ_c = robust_rms(e_{k+lag,c} − e_{k,c}) / √2``: intervals ``lag`` apart share no sample,
@@ -109,17 +109,25 @@ def spread(e: Array, lag: int = 1) -> Array:
         Residuals of consecutive intervals.
     lag : int, optional
         Intervals between the two of a difference.
+    mask : (K, 3) bool, optional
+        The components judged (the others are left out of their component's spread).
 
     Returns
     -------
     (3,) float64
+        inf for a component with too few intervals.
     """
+    out = np.full(e.shape[1], np.inf)
     if e.shape[0] <= lag + 1:
-        return np.full(e.shape[1], np.inf)
+        return out
     d = e[lag:] - e[:-lag]
+    ok = np.ones(d.shape, bool) if mask is None else (mask[lag:] & mask[:-lag])
     stride = max(1, d.shape[0] // NOISE_SAMPLES)
-    d = d[::stride]
-    return np.array([robust_rms(d[:, c])[0] for c in range(d.shape[1])]) / np.sqrt(2.0)
+    d, ok = d[::stride], ok[::stride]
+    for c in range(d.shape[1]):
+        if ok[:, c].sum() > 4:
+            out[c] = robust_rms(d[ok[:, c], c])[0] / np.sqrt(2.0)
+    return out
 
 
 def pose_noise(x: Array) -> Array:
@@ -223,8 +231,13 @@ def tolerance(sigma: Array, rate: Array, lag: float, jitter: float, signal: Arra
             + REL_TOL * signal[:, None])
 
 
-def ratio(e: Array, tol: Array) -> Array:
-    """Per interval ``√(mean_c (e_kc / tol_kc)²)``: (K,), 1/K for noise alone."""
+def ratio(e: Array, tol: Array, mask: Array | None = None) -> Array:
+    """Per interval ``√(mean_c (e_kc / tol_kc)²)`` over its judged components (``mask``):
+    (K,), 1/K for noise alone."""
     with np.errstate(divide="ignore", invalid="ignore"):
         z = e / np.maximum(tol, 1e-300)
-    return np.sqrt(np.mean(z * z, axis=1))
+    z = np.where(np.isfinite(tol), z, 0.0)
+    if mask is None:
+        return np.sqrt(np.mean(z * z, axis=1))
+    n = np.maximum(mask.sum(axis=1), 1)
+    return np.sqrt(np.sum(np.where(mask, z * z, 0.0), axis=1) / n)

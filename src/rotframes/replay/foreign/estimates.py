@@ -142,10 +142,10 @@ def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Ar
     """The scale k of a stream, ``Y − G ≈ k (P − G) (+ c)``, with σ_k.
 
     Both sides are noisy (the pose's increments carry its noise σ_P, the stream's the rest of
-    σ): ordinary least squares of Y on P would shrink k by ``Σp² / (Σp² + K σ_P²)``, so k is
-    Deming's slope (errors in both, variance ratio ``δ = σ_Y² / σ_P²``), after whitening each
-    component by σ_c; ``σ_k² = n_c (σ_Y² + k² σ_P²) / Σ|p − p̄|²`` (n_c the residual's
-    correlation length).
+    σ): ordinary least squares of Y on P shrinks k by ``Σp² / (Σp² + 3K σ_P²)`` (regression
+    dilution), so the pose's noise is taken off Σp² (the method of moments, at most half of
+    it), after whitening each component by σ_c; ``σ_k² = n_c (σ_Y² + k² σ_P²) / Σ|p − p̄|²``
+    (n_c the residual's correlation length), at least the residual's robust χ².
 
     Parameters
     ----------
@@ -164,25 +164,22 @@ def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Ar
     """
     ok = np.isfinite(Y).all(axis=1) & np.isfinite(P).all(axis=1)
     s = np.maximum(sigma, 1e-300)
-    z = np.where(ok[:, None], (Y - P) / s, 0.0)
-    z = z - np.median(z[ok], axis=0) if ok.any() else z
-    ok &= ~em.spikes(np.sqrt(np.sum(z * z, axis=1)))  # a glitch must not move the scale
     y, p = (Y - G)[ok] / s, (P - G)[ok] / s
     if bias:
         y, p = y - y.mean(axis=0), p - p.mean(axis=0)
+    # a glitch must not move the scale: the spikes of a first fit's residual set aside
+    k0 = float(np.sum(p * y)) / max(float(np.sum(p * p)), 1e-300)
+    keep = ~em.spikes(np.linalg.norm(y - k0 * p, axis=1))
+    y, p = y[keep], p[keep]
     if y.shape[0] < 5:
         return Estimate(1.0, float("inf"), False, "too few intervals")
     sp2 = float(np.mean(np.minimum(sigma_pose / s, 1.0) ** 2))
     sy2 = max(1.0 - sp2, 1e-6)
-    syy, spp, spy = float(np.sum(y * y)), float(np.sum(p * p)), float(np.sum(p * y))
+    spp, spy = float(np.sum(p * p)), float(np.sum(p * y))
     if spp <= 0 or spy == 0:
         return Estimate(1.0, float("inf"), False, "no motion")
-    if sp2 < 1e-9:
-        k = spy / spp
-    else:
-        dl = sy2 / sp2
-        a = syy - dl * spp
-        k = (a + np.sqrt(a * a + 4.0 * dl * spy * spy)) / (2.0 * spy)
+    # the pose's noise inflates Σp² by about 3 K σ_P² (whitened): take it off, at most half
+    k = spy / max(spp - 3.0 * y.shape[0] * sp2, 0.5 * spp)
     r = y - k * p
     chi, _ = em.robust_rms(np.sqrt(np.sum(r * r, axis=1) / 3.0))
     n_c = correlation_length(r)

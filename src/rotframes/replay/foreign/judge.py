@@ -25,6 +25,8 @@ CAUSE_VS_CLAIMED = 3.0
 CAUSE_VS_RUNNER_UP = 2.0
 #: an offset beyond the timing allowance by this many σ fails
 OFFSET_SIGMAS = 3.0
+#: a reading is told apart from the claimed one on at least this many intervals
+MIN_ACTIVE = 8
 
 
 @dataclass
@@ -92,36 +94,79 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
         if sp.any() and mm is not None:
             b, _ = fit_bias(e[~sp], mm[~sp], w, limit)
             fb = mm @ b
-        out.append(Cand(r, e - fb, b))
+        e = e - fb
+        if d.mask is not None:
+            e = np.where(d.mask, e, 0.0)
+        out.append(Cand(r, e, b))
     return out
 
 
 def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
     """The tolerance of the stream's increments (:func:`.error_model.tolerance`).
 
-    σ_c: the smallest spread (:func:`.error_model.spread`) over the readings (the one that
-    fits has only noise left), or the pose's own noise through the increment when larger.
+    σ_c is the largest of: the smallest white spread over the readings
+    (:func:`.error_model.spread`: the reading that fits has only noise left), the pose's own
+    noise through the increment, and the robust RMS of the best reading's residual (what no
+    reading explains — an estimator's slow disagreement between its velocity and its
+    position, a filter's lag — is held against none of them).
     """
     lag = _lag(d)
-    spreads = np.stack([em.spread(c.e, lag) for c in cands])
-    best = int(np.argmin(np.nansum(spreads ** 2, axis=1)))
+    spreads = np.stack([em.spread(c.e, lag, d.mask) for c in cands])
+    fin = np.isfinite(spreads).all(axis=0)
+    best = int(np.argmin(np.sum(np.where(fin, spreads, 0.0) ** 2, axis=1)))
     spread = spreads[best]
-    sigma = np.maximum(spread, d.noise_pose)
+    rms = np.stack([_rms_c(c.e, d.mask) for c in cands])
+    floor = rms[int(np.argmin(np.sum(np.where(fin, rms, 0.0) ** 2, axis=1)))]
+    sigma = np.maximum(np.maximum(spread, d.noise_pose), floor)
+    # a component left out everywhere: any finite σ (its residual is masked)
+    sigma = np.where(np.isfinite(sigma), sigma, float(np.max(sigma[fin])) if fin.any() else 1.0)
     P = d.pose_at(None)
     rate = em.rate_of_change(d.centre, P)
-    delta = 0.5 * max(h_pose, d.h_stream)
+    delta = max(h_pose, d.h_stream)
     tol = em.tolerance(sigma, rate, delta, jitter, np.linalg.norm(P, axis=1))
-    return Noise(sigma, tol, delta, jitter, d.noise_pose, spread)
+    return Noise(sigma, tol, delta, jitter, d.noise_pose, spread, {"floor": float(np.max(floor))})
 
 
-def score(cands: list[Cand], nz: Noise) -> None:
-    """Each reading's q (robust RMS of |e/tol|), spikes, RMS and distance from the claimed."""
+def _rms_c(e: Array, mask: Array | None) -> Array:
+    """The robust RMS of each component of a residual (inf for one never judged)."""
+    out = np.full(e.shape[1], np.inf)
+    for c in range(e.shape[1]):
+        ok = np.isfinite(e[:, c]) if mask is None else mask[:, c] & np.isfinite(e[:, c])
+        if ok.sum() > 4:
+            out[c] = em.robust_rms(e[ok, c])[0]
+    return out
+
+
+def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
+    """Each reading's q, spikes, RMS and separation from the claimed reading, in place.
+
+    The intervals where a reading's residual differs from the claimed one's by more than the
+    tolerance are where the two can be told apart (``active``); ``sep`` counts them.  The
+    *excited* intervals are those where some reading can be told apart (at least
+    :data:`MIN_ACTIVE` of them): q is the robust RMS of |e_k / tol_k| over them (over every
+    interval when none is excited), so the motion judges a log mostly at rest where it moves.
+
+    Returns
+    -------
+    (K,) bool
+        The excited intervals.
+    """
     e0 = cands[0].e
+    K = e0.shape[0]
+    excited = np.zeros(K, bool)
+    for c in cands[1:]:
+        act = em.ratio(c.e - e0, nz.tol, mask) > 1.0
+        c.sep = float(act.sum())
+        if c.sep >= MIN_ACTIVE:
+            excited |= act
+    judged = excited if excited.any() else np.ones(K, bool)
     for c in cands:
-        c.q, c.spikes = em.robust_rms(em.ratio(c.e, nz.tol))
-        ok = np.isfinite(c.e).all(axis=1)
+        r = em.ratio(c.e, nz.tol, mask)
+        c.q, c.spikes = em.robust_rms(r[judged])
+        ok = np.isfinite(c.e).all(axis=1) & judged
         c.rms = float(np.sqrt(np.mean(np.sum(c.e[ok] ** 2, axis=1)))) if ok.any() else 0.0
-        c.sep = em.robust_rms(em.ratio(c.e - e0, nz.tol))[0] if c is not cands[0] else 0.0
+    cands[0].sep = 0.0
+    return excited
 
 
 @dataclass
@@ -142,11 +187,14 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     """The verdict of a stream from its readings' fits and its estimates.
 
     1. Excitation: the alternatives the motion can tell from the claimed reading are those
-       whose residual differs from its by more than the tolerance (``sep > 1``); with none
+       whose residual differs from its by more than the tolerance on at least
+       :data:`MIN_ACTIVE` intervals (``sep``, :func:`score`); with none
        and the claimed reading fitting, the stream is ``not judged``.
     2. The claimed reading fails when q > 1, when its scale is pinned (> :data:`SIGMAS` σ)
        beyond 1 ± :data:`.error_model.REL_TOL`, or its offset is pinned and beyond the timing
-       allowance δt by more than :data:`OFFSET_SIGMAS` σ.
+       allowance (one step of the slower stream, 2 δt: a filter's output may lag by up to a
+       step) by more than :data:`OFFSET_SIGMAS` σ; each only when its own reading is told
+       apart from the claimed one (its effect beyond the tolerance).
     3. A failing stream's cause: the best distinguishable reading (``extra``: the scale, the
        offset, the mount as the data fit it) when it fits (q ≤ 1) or fits
        :data:`CAUSE_VS_CLAIMED` times better than the claimed, and :data:`CAUSE_VS_RUNNER_UP`
@@ -155,14 +203,23 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
        explains its gyro and its accelerometer, a sign flip or gravity's sign only one).
     """
     claimed = cands[0]
-    alts = [c for c in cands[1:] + extra if c.sep > 1.0]
+    alts = [c for c in cands[1:] + extra if c.sep >= MIN_ACTIVE]
+    if not alts:  # no excitation: nothing, estimates included, is pinned by the motion
+        if claimed.q <= 1.0:
+            return Decision("not judged", None, claimed, None,
+                            why="the motion cannot tell its readings apart")
+        return Decision("fail", "unknown", claimed, None)
+    # an estimate fails the stream when it is pinned, beyond the allowance, and its effect on
+    # the increments beyond the tolerance (its reading told apart from the claimed one)
+    causes = {c.reading.cause for c in alts}
     k_bad = bool(scale is not None and scale.significant
-                 and abs(scale.value - 1.0) > em.REL_TOL)
+                 and abs(scale.value - 1.0) > em.REL_TOL and "scale" in causes)
     late = bool(off is not None and off.significant
-                and abs(off.value) - OFFSET_SIGMAS * off.sigma > lag)
-    if not alts and claimed.q <= 1.0 and not k_bad and not late:
-        return Decision("not judged", None, claimed, None,
-                        why="the motion cannot tell its readings apart")
+                and abs(off.value) - OFFSET_SIGMAS * off.sigma > lag
+                and "time offset" in causes)
+    # a scale within 1 ± ε, an offset within the allowance: no mistake, whatever they fit
+    alts = [c for c in alts if (c.reading.cause != "scale" or k_bad)
+            and (c.reading.cause != "time offset" or late)]
     if claimed.q <= 1.0 and not k_bad and not late:
         return Decision("pass", None, claimed, None)
     forced = "scale" if k_bad and claimed.q <= 1.0 else "time offset" if late and (

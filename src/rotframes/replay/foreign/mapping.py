@@ -145,6 +145,7 @@ class Attitude:
     att_q: Array
     att_seg: Array
     notes: list[str] = field(default_factory=list)
+    pos_ok: Array | None = None
 
 @dataclass
 class FrameAt:
@@ -670,13 +671,21 @@ def _own(log: ForeignLog, pose: PoseStream, idx: Array, bounds: list[tuple[int, 
     ex = log.extras
     resets = ex.get(RESETS.format(pose.source))
     valid = ex.get(VALID.format(pose.source))
-    ok_all = None if valid is None else np.asarray(valid[1])[:, :2].astype(bool).all(axis=1)
-    cut, ok, notes = flag_cuts(pose.t_ns, idx, None if resets is None else resets[1], ok_all)
+    cut, _, notes = flag_cuts(pose.t_ns, idx, None if resets is None else resets[1], None)
+    pos_ok = np.ones((t.shape[0], 3), bool)
+    if valid is not None:  # columns xy, z: per position component
+        v = np.asarray(valid[1])[idx].astype(bool)
+        pos_ok = v[:, [0, 0, 1]]
+        for name, col in (("xy", 0), ("z", 1)):
+            if not v[:, col].all():
+                notes.append(f"position {name} flagged not valid in {int((~v[:, col]).sum())} of "
+                             f"{v.shape[0]} samples: left out")
     seg = segment_ids(t.shape[0], bounds)
-    seg = np.where(ok & (seg >= 0), seg * (1 + int(cut.sum())) + np.cumsum(cut), -1)
+    seg = np.where(pos_ok.any(axis=1) & (seg >= 0),
+                   seg * (1 + int(cut.sum())) + np.cumsum(cut), -1)
     att = ex.get(ATTITUDE.format(pose.source))
     if att is None:
-        return Attitude(t, pos, seg, t, quat, seg, notes)
+        return Attitude(t, pos, seg, t, quat, seg, notes, pos_ok)
     a_ns = np.asarray(att[0], dtype=np.int64)
     a_idx, a_bounds, _ = split_stamps(a_ns, pose.source)
     a_t = (a_ns[a_idx] - origin) * 1e-9
@@ -687,7 +696,7 @@ def _own(log: ForeignLog, pose: PoseStream, idx: Array, bounds: list[tuple[int, 
         c2, _, n2 = flag_cuts(a_ns, a_idx, a_res[1], None)
         a_seg = np.where(a_seg >= 0, a_seg * (1 + int(c2.sum())) + np.cumsum(c2), -1)
         notes += [f"attitude: {x}" for x in n2]
-    return Attitude(t, pos, seg, a_t, a_q, a_seg, notes)
+    return Attitude(t, pos, seg, a_t, a_q, a_seg, notes, pos_ok)
 
 
 def _meta(log: ForeignLog, pose: PoseStream, sel: Selection, mounts: list[Mount],

@@ -216,12 +216,12 @@ def _error_model(ctx: Context, s: Stream, d: Design) -> tuple[list[Cand], Any]:
     h_pose = d.h_pose
     nz = noise(d, first, h_pose, jit)
     cands = fits(d, s.readings, s.kind, nz.sigma)
-    score(cands, nz)
+    score(cands, nz, d.mask)
     return cands, nz
 
 
 def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstimate | None,
-               off_given: Estimate | None) -> tuple[list[Cand], Estimate | None,
+               off_given: Estimate | None, child: str) -> tuple[list[Cand], Estimate | None,
                                                     Estimate | None]:
     """Scale and offset of the claimed reading, and their readings (and the mount's)."""
     claimed = s.readings[0]
@@ -229,7 +229,9 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     limit = BIAS_LIMIT.get(s.kind, 0.0)
     G = d.samples.g if s.kind == "accel" else np.zeros(3)
     Y = d.measured(claimed)
-    k = scale(Y, d.pose_at(claimed.lever), G, limit > 0, nz.sigma, nz.pose)
+    if s.kind == "accel":  # gravity pins the scale: the bias taken off, not centred away
+        Y = Y - (M @ cands[0].bias if M is not None else 0.0)
+    k = scale(Y, d.pose_at(claimed.lever), G, s.kind == "gyro", nz.sigma, nz.pose)
     off = off_given if off_given is not None else offset(
         d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit)
     extra: list[Reading] = []
@@ -251,21 +253,21 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
                     integrand=claimed.integrand, lever=claimed.lever)
         out += fits(d, [r], s.kind, nz.sigma, tau=off.value)
     if est is not None and s.mount is not None:
-        out += fits(d, _mount_readings(s, est), s.kind, nz.sigma)
-    score([cands[0], *out], nz)
+        out += fits(d, _mount_readings(s, est, child), s.kind, nz.sigma)
+    score([cands[0], *out], nz, d.mask)
     return out, k, off
 
 
-def _mount_readings(s: Stream, est: MountEstimate) -> list[Reading]:
+def _mount_readings(s: Stream, est: MountEstimate, child: str) -> list[Reading]:
+    """The mount as the data fit it, as readings: the turned axes (not for an IMU whose frame
+    is the body's own: its axes are the body's by name) and the data's lever arm."""
     m = s.mount
     assert m is not None
     out = []
     claimed = s.readings[0]
     ang = np.degrees(angle_between(m.C, est.C))
     sig = np.degrees(est.rotation_sigma)
-    own_frame = m.frame == m.source and False
-    if ang > max(MOUNT_SIGMAS * sig, MIN_MOUNT_DEG) and not own_frame and "IMU frame = S'" not in (
-            m.source):
+    if ang > max(MOUNT_SIGMAS * sig, MIN_MOUNT_DEG) and m.frame != child:
         out.append(turned(claimed, est.C, f"{claimed.label} in axes turned {ang:.3g}° "
                           "(the data's mount)", f"{claimed.short} turned {ang:.3g}°"))
     if s.kind == "accel" and est.lever_arm is not None and est.lever_sigma is not None:
@@ -314,7 +316,11 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
     if isinstance(d, str):
         return text.not_measured(res, f"{text.short_source(s.source)}: {d}: nothing to judge")
     cands, nz = _error_model(ctx, s, d)
-    extra, k, off = _estimates(s, d, cands, nz, est, off)
+    extra, k, off = _estimates(s, d, cands, nz, est, off, nm.child)
+    # the noise again with every reading (the estimates' too): the best one's residual
+    jit = float(np.hypot(ctx.jitter, em.stamp_jitter(d.t)))
+    nz = noise(d, cands + extra, d.h_pose, jit)
+    score(cands + extra, nz, d.mask)
     prefer = "imu rotation" if s.mount is not None and not s.mount.rotation_known else ""
     dec = decide(cands, extra, k, off, nz.lag, prefer)
     _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
@@ -398,7 +404,7 @@ def streams(mp: Mapped, nm: Names) -> tuple[list[Stream], list[tuple[Stream | No
         flags = mp.log.extras.get(VALID.format(tw.source))
         bad = None
         if flags is not None and np.asarray(flags[1]).shape[0] == tw.t_ns.shape[0]:
-            bad = ~np.asarray(flags[1]).astype(bool).all(axis=1)
+            bad = ~np.asarray(flags[1]).astype(bool)  # per component
         if tw.linear is not None:
             rd = linear_readings(basis, conv, nm)
             out.append(Stream(f"{tw.linear_field} = ∂S b", tw.linear_field, tw.t_ns,

@@ -1,4 +1,4 @@
-"""The error model's pieces and the mount's estimators against closed forms."""
+"""The error model's pieces, the increments and the mount's estimators against closed forms."""
 
 from __future__ import annotations
 
@@ -9,16 +9,36 @@ from scipy.spatial.transform import Rotation
 
 from rotframes.errors import ParameterError
 from rotframes.replay.foreign import error_model as em
-from rotframes.replay.foreign.estimates import correlation_length, estimate_offset, lsq_scale
-from rotframes.replay.foreign.mount import parse_imu_rotation, wahba
+from rotframes.replay.foreign.estimates import correlation_length, scale
+from rotframes.replay.foreign.increments import Integral, rotation_increments, second_difference
+from rotframes.replay.foreign.mount import _wahba, parse_imu_rotation
 
 
-def test_robust_noise_ignores_outliers() -> None:
+def test_robust_rms_sets_spikes_aside() -> None:
     rng = np.random.default_rng(1)
-    t = np.linspace(0, 10, 20_000)
-    x = np.c_[np.sin(t), np.cos(2 * t), t] + 0.01 * rng.standard_normal((t.size, 3))
-    x[::500] += 5.0  # 40 glitches
-    assert em.robust_noise(x) == pytest.approx(0.01 * np.sqrt(3), rel=0.05)
+    x = 0.01 * rng.standard_normal(20_000)
+    x[::200] = 5.0  # 100 spikes: 0.5 %
+    rms, n = em.robust_rms(x)
+    assert n == 100 and rms == pytest.approx(0.01, rel=0.03)
+    # more spikes than the cap: the largest 2 % only, the rest counts (a mistake shows)
+    y = 0.01 * rng.standard_normal(1000)
+    y[:100] = 1.0
+    rms, n = em.robust_rms(y)
+    assert n == 20 and rms > 0.25
+
+
+def test_spread_is_white_noise_not_drift() -> None:
+    rng = np.random.default_rng(2)
+    k = np.arange(20_000)
+    e = 0.02 * rng.standard_normal((k.size, 3)) + np.c_[1e-4 * k, np.sin(k / 500), 0 * k]
+    assert em.spread(e) == pytest.approx(np.full(3, 0.02), rel=0.05)
+
+
+def test_pose_noise_from_third_differences() -> None:
+    rng = np.random.default_rng(3)
+    t = np.arange(10_000) * 0.01
+    x = np.c_[np.sin(t), t ** 2, np.cos(0.3 * t)] + 1e-3 * rng.standard_normal((t.size, 3))
+    assert em.pose_noise(x) == pytest.approx(np.full(3, 1e-3), rel=0.05)
 
 
 def test_stamp_jitter() -> None:
@@ -29,12 +49,68 @@ def test_stamp_jitter() -> None:
 
 
 def test_tolerance_terms() -> None:
-    tol = em.tolerance(0.3, np.array([0.4, 0.0]), np.array([0.0, 2.0]), 0.01, 0.0)
-    assert tol == pytest.approx([3 * 0.5, 3 * 0.3 + 2.0 * 0.01])
-    ratio = np.r_[np.full(999, 0.3), 50.0]
-    out = em.outliers(ratio)
-    assert out.sum() == 1 and em.fit_statistic(ratio, ~out) == pytest.approx(0.3)
-    assert not em.outliers(np.r_[np.full(900, 0.3), np.full(100, 50.0)]).any()
+    """3 √(σ² + (ṗ σ_j)²) + |ṗ| δt + 2 % |P|, per component."""
+    tol = em.tolerance(np.array([0.3, 0.3, 0.3]), np.array([[0.0, 2.0, 0.0]]), 0.01, 0.1,
+                       np.array([5.0]))
+    assert tol[0] == pytest.approx([0.9 + 0.1, 3 * np.hypot(0.3, 0.2) + 0.02 + 0.1, 1.0])
+    e = np.array([[0.9, 0.0, 0.0]])
+    assert em.ratio(e, np.ones((1, 3)))[0] == pytest.approx(0.9 / np.sqrt(3))
+    assert em.ratio(e, np.ones((1, 3)), np.array([[True, False, False]]))[0] == pytest.approx(0.9)
+
+
+def test_integral_exact_for_lines() -> None:
+    """I and II of the samples joined by lines, at times between the stamps: closed forms."""
+    rng = np.random.default_rng(4)
+    s = np.sort(rng.uniform(0, 10, 400))
+    s[0], s[-1] = 0.0, 10.0
+    y = np.c_[3.0 + 0 * s, 2.0 * s, -s + 1.0]
+    integ = Integral.of(s, y)
+    t = np.linspace(0.5, 9.5, 37)
+    want_i = np.c_[3 * t, t ** 2, -t ** 2 / 2 + t]
+    want_ii = np.c_[1.5 * t ** 2, t ** 3 / 3, -t ** 3 / 6 + t ** 2 / 2]
+    assert integ.at(t) == pytest.approx(want_i, abs=1e-9)
+    assert integ.at(t, order=2) == pytest.approx(want_ii, abs=1e-9)
+
+
+def test_second_difference_of_a_parabola() -> None:
+    """x = a t²/2 on uneven stamps: the window means' change over the kernel area is a."""
+    rng = np.random.default_rng(5)
+    t = np.cumsum(rng.uniform(0.008, 0.012, 500))
+    a = np.array([1.5, -2.0, 9.8])
+    dv, area, _ = second_difference(t, 0.5 * t[:, None] ** 2 * a, 7)
+    assert dv / area[:, None] == pytest.approx(np.broadcast_to(a, dv.shape), rel=1e-9)
+
+
+def test_gyro_preintegration_against_the_product_of_exponentials() -> None:
+    """A coning rate (the axis turns): the second-order composition of ω against scipy's
+    exact product of the per-step rotations, and Log(R_kᵀ R_k+1) of attitudes."""
+    dt = 1e-3
+    s = np.arange(0, 2.0 + dt / 2, dt)
+    w = np.c_[0.8 * np.cos(6 * s), 0.8 * np.sin(6 * s), 0.3 + 0 * s]  # rad/s, body axes
+    steps = Rotation.from_rotvec(0.5 * (w[:-1] + w[1:]) * dt)
+    q = [Rotation.identity()]
+    for r in steps:
+        q.append(q[-1] * r)
+    att = Rotation.concatenate(q)
+    k = np.arange(0, s.size - 1, 40)  # 40 ms intervals
+    want = (att[k[:-1]].inv() * att[k[1:]]).as_rotvec()
+    got = Integral.of(s, w, second_order=True).rotation(s[k[:-1]], s[k[1:]])
+    first = Integral.of(s, w).at(s[k[1:]]) - Integral.of(s, w).at(s[k[:-1]])
+    err2, err1 = np.abs(got - want).max(), np.abs(first - want).max()
+    assert err2 < 2e-6 and err1 > 20 * err2  # the second order removes the commutator
+    assert rotation_increments(att.as_quat()[k]) == pytest.approx(want, abs=1e-12)
+
+
+def test_scale_with_noise_in_both() -> None:
+    """k from increments whose pose side is noisy: no regression dilution."""
+    rng = np.random.default_rng(6)
+    P0 = rng.standard_normal((5000, 3))
+    P = P0 + 0.3 * rng.standard_normal(P0.shape)
+    Y = 1.07 * P0 + 0.1 * rng.standard_normal(P0.shape)
+    sig = np.full(3, np.hypot(0.1, 1.07 * 0.3))
+    est = scale(Y, P, np.zeros(3), False, sig, np.full(3, 0.3))
+    assert est.value == pytest.approx(1.07, abs=4 * est.sigma) and est.sigma < 0.01
+    assert est.significant
 
 
 @pytest.mark.parametrize("text,expected", [
@@ -68,35 +144,15 @@ def test_wahba_recovers_a_rotation() -> None:
     Q = Rotation.from_rotvec([0.3, -1.2, 2.0]).as_matrix()
     ref = rng.standard_normal((500, 3))
     obs = ref @ Q.T + 1e-3 * rng.standard_normal((500, 3))
-    got, cov = wahba([obs], [ref], [1e6])
+    got, ev, _ = _wahba([obs], [ref], [1e6])
     assert np.degrees(Rotation.from_matrix(got.T @ Q).magnitude()) < 0.02
-    # info = Σ w (|u|² I − u uᵀ) ≈ 1e6 · 500 · 2 I: σ_θ ≈ 3.2e-5 rad per axis
-    assert np.sqrt(np.diag(cov)) == pytest.approx(np.full(3, 1 / np.sqrt(1e9)), rel=0.2)
+    # info = Σ w (|u|² I − u uᵀ) ≈ 1e6 · 500 · 2 I per axis
+    assert ev == pytest.approx(np.full(3, 1e9), rel=0.2)
     # references along one axis: the rotation about it is undetermined
-    _, cov1 = wahba([obs[:, :1] * 0 + np.array([[0, 0, 1.0]]) @ Q.T],
-                    [np.tile([0.0, 0.0, 1.0], (500, 1))], [1.0])
-    assert not np.isfinite(cov1).all()
-
-
-def test_scale_and_offset_closed_form() -> None:
-    rng = np.random.default_rng(4)
-    t = np.arange(20_000) * 0.005
-    truth = lambda s: np.c_[np.sin(0.9 * s), np.cos(1.3 * s), np.sin(0.4 * s + 1)]  # noqa: E731
-    m = 1.07 * truth(t - 0.0123) + 0.01 * rng.standard_normal((t.size, 3))
-    k, sk, _ = lsq_scale(1.07 * truth(t), truth(t), intercept=False)
-    assert k == pytest.approx(1.07) and sk < 1e-9
-
-    def predict_at(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return truth(times), np.ones(times.shape[0], bool)
-
-    off = estimate_offset(t, m, predict_at, lambda tau: 0.5, (t > 1) & (t < t[-1] - 1))
-    assert off is not None and off.significant
-    assert off.value == pytest.approx(0.0123, abs=3 * off.sigma + 1e-5)
-    assert off.sigma < 1e-3
-    # a flat cost (a constant prediction): no offset is significant
-    flat = estimate_offset(t, m, lambda s: (np.ones((s.shape[0], 3)), np.ones(s.shape[0], bool)),
-                           lambda tau: 0.5, (t > 1) & (t < t[-1] - 1))
-    assert flat is None or not flat.significant
+    _, ev1, vec1 = _wahba([np.tile([0.0, 0.0, 1.0], (500, 1)) @ Q.T],
+                          [np.tile([0.0, 0.0, 1.0], (500, 1))], [1.0])
+    assert ev1[0] < 1e-9 * ev1[-1]
+    assert abs(abs(float(vec1[:, 0] @ (Q @ [0, 0, 1.0]))) - 1.0) < 1e-9
 
 
 def test_correlation_length() -> None:

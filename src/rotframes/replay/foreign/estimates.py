@@ -198,8 +198,8 @@ def _cost(d: Design, r: Reading, P: Array, M: Array | None, w: Array, limit: flo
     return em.robust_rms(z)[0] ** 2, e
 
 
-def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit: float
-           ) -> Estimate:
+def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit: float,
+           turn: bool = True) -> Estimate:
     """The stream's time offset τ (its stamps minus the pose's, s), with σ_τ.
 
     A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span)
@@ -223,6 +223,10 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         The increments' noise.
     limit : float
         Largest bias.
+    turn : bool, optional
+        Take the attitude that turns the stream's samples at the shifted times too (an IMU);
+        else at the samples' own stamps (a twist, stamped with its pose: only its values'
+        timing is in question, as a pose integrated from its twist lags by half a step).
 
     Returns
     -------
@@ -241,9 +245,9 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         return Estimate(0.0, float("inf"), False, "no usable intervals")
     j = int(np.nanargmin(costs))
     tau = float(grid[j])
-    h = max(0.5 * d.h_stream, 1e-4)
-    for it in range(4):
-        exact = it == 3
+    h = max(0.25 * min(d.h_stream, d.h_pose), 1e-4)
+    for it in range(8):
+        exact = it >= 6 and turn
         c0, e0 = _cost(d, r, P, M, w, limit, tau, exact)
         yp = d.measured(r, tau + h, exact)
         ym = d.measured(r, tau - h, exact)
@@ -256,11 +260,9 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         dt = -float(np.sum(J[ok] * e0[ok] * w)) / den
         dt = float(np.clip(dt, -step, step))
         tau += dt
-        if abs(dt) < 1e-3 * h and it >= 1:
-            if not exact:
-                continue
+        if abs(dt) < 1e-3 * h and exact:
             break
-    c0, e0 = _cost(d, r, P, M, w, limit, tau, True)
+    c0, e0 = _cost(d, r, P, M, w, limit, tau, turn)
     chi2 = c0
     n_c = correlation_length(e0 * np.sqrt(w))
     sig = float(np.sqrt(chi2 * n_c / den))

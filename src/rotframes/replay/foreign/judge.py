@@ -15,7 +15,7 @@ from rotframes.kinematics import Array
 
 from . import error_model as em
 from .compare import Design
-from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, fit_bias
+from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, correlation_length, fit_bias
 from .readings import Reading
 
 #: a cause is named when its reading fits within tolerance (or fits this many times better
@@ -39,7 +39,9 @@ class Cand:
     q: float = 0.0
     spikes: int = 0
     rms: float = 0.0
-    sep: float = float("inf")  # how far it is from the claimed reading, in tolerances
+    sep: float = float("inf")  # intervals where it is told apart from the claimed reading
+    r: Array | None = None  # |e_k / tol_k| per interval
+    lr: float = 0.0  # the likelihood ratio against the claimed reading, as χ²
 
 
 @dataclass
@@ -61,7 +63,7 @@ def _lag(d: Design) -> int:
 
 
 def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = None,
-         tau: float = 0.0) -> list[Cand]:
+         tau: float = 0.0, turn: bool = True) -> list[Cand]:
     """Every reading's residual over the intervals, its bias fitted (weights 1/σ²).
 
     Parameters
@@ -76,6 +78,8 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
         The noise (equal weights without).
     tau : float, optional
         The stamps' offset to take (s).
+    turn : bool, optional
+        The attitude at the shifted times too (:func:`.estimates.offset`).
 
     Returns
     -------
@@ -86,7 +90,7 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
     limit = BIAS_LIMIT.get(kind, 0.0)
     out = []
     for r in readings:
-        e = d.measured(r, tau) - d.pose_at(r.lever)
+        e = d.measured(r, tau, turn) - d.pose_at(r.lever)
         mm = M if limit > 0 else None
         b, fb = fit_bias(e, mm, w, limit)
         # the bias again without the spikes (a glitch of the pose must not move it)
@@ -120,6 +124,8 @@ def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
     sigma = np.maximum(np.maximum(spread, d.noise_pose), floor)
     # a component left out everywhere: any finite σ (its residual is masked)
     sigma = np.where(np.isfinite(sigma), sigma, float(np.max(sigma[fin])) if fin.any() else 1.0)
+    # a component with no noise at all (a planar robot's z): a thousandth of the largest
+    sigma = np.maximum(sigma, 1e-3 * max(float(np.max(sigma)), 1e-12))
     P = d.pose_at(None)
     rate = em.rate_of_change(d.centre, P)
     delta = max(h_pose, d.h_stream)
@@ -160,9 +166,16 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
         if c.sep >= MIN_ACTIVE:
             excited |= act
     judged = excited if excited.any() else np.ones(K, bool)
+    r0 = em.ratio(e0, nz.tol, mask)
+    keep = judged & ~em.spikes(np.where(judged, r0, 0.0))
+    n_c = correlation_length((e0 / np.maximum(nz.tol, 1e-300))[keep]) if keep.sum() > 8 else 1.0
     for c in cands:
         r = em.ratio(c.e, nz.tol, mask)
+        c.r = r
         c.q, c.spikes = em.robust_rms(r[judged])
+        # σ = tol / K per component (r² the mean of 3): the χ² drop from the claimed reading
+        # to this one, per independent value
+        c.lr = float(3.0 * em.K_NOISE ** 2 * np.sum(r0[keep] ** 2 - r[keep] ** 2) / n_c)
         ok = np.isfinite(c.e).all(axis=1) & judged
         c.rms = float(np.sqrt(np.mean(np.sum(c.e[ok] ** 2, axis=1)))) if ok.any() else 0.0
     cands[0].sep = 0.0
@@ -209,14 +222,14 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
             return Decision("not judged", None, claimed, None,
                             why="the motion cannot tell its readings apart")
         return Decision("fail", "unknown", claimed, None)
-    # an estimate fails the stream when it is pinned, beyond the allowance, and its effect on
-    # the increments beyond the tolerance (its reading told apart from the claimed one)
-    causes = {c.reading.cause for c in alts}
+    # an estimate fails the stream when it is pinned (> SIGMAS σ), beyond the allowance, and
+    # its reading fits decisively better than the claimed one (likelihood ratio > SIGMAS²)
+    lr = {c.reading.cause: c.lr for c in extra}
     k_bad = bool(scale is not None and scale.significant
-                 and abs(scale.value - 1.0) > em.REL_TOL and "scale" in causes)
+                 and abs(scale.value - 1.0) > em.REL_TOL and lr.get("scale", 0.0) > SIGMAS ** 2)
     late = bool(off is not None and off.significant
                 and abs(off.value) - OFFSET_SIGMAS * off.sigma > lag
-                and "time offset" in causes)
+                and lr.get("time offset", 0.0) > SIGMAS ** 2)
     # a scale within 1 ± ε, an offset within the allowance: no mistake, whatever they fit
     alts = [c for c in alts if (c.reading.cause != "scale" or k_bad)
             and (c.reading.cause != "time offset" or late)]

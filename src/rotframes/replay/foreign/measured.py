@@ -233,7 +233,8 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
         Y = Y - (M @ cands[0].bias if M is not None else 0.0)
     k = scale(Y, d.pose_at(claimed.lever), G, s.kind == "gyro", nz.sigma, nz.pose)
     off = off_given if off_given is not None else offset(
-        d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit)
+        d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit,
+        turn=s.kind in ("gyro", "accel"))
     extra: list[Reading] = []
     if k.sigma < np.inf and k.value > 0 and abs(k.value - 1.0) > 1e-9:
         kv = k.value
@@ -251,7 +252,8 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
                     cause="time offset",
                     short=f"the claimed, stamps offset {off.value * 1e3:+.3g} ms",
                     integrand=claimed.integrand, lever=claimed.lever)
-        out += fits(d, [r], s.kind, nz.sigma, tau=off.value)
+        out += fits(d, [r], s.kind, nz.sigma, tau=off.value,
+                    turn=s.kind in ("gyro", "accel"))
     if est is not None and s.mount is not None:
         out += fits(d, _mount_readings(s, est, child), s.kind, nz.sigma)
     score([cands[0], *out], nz, d.mask)

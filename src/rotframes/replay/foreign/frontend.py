@@ -144,7 +144,7 @@ def check_foreign(path: str | os.PathLike[str] | Detected, sel: Selection | None
     -------
     Report
     """
-    from rotframes.replay.checks.measured import check_mapped
+    from .report import check_mapped
 
     return check_mapped(map_file(path, sel), str(path), jobs=jobs,
                         keep_residuals=keep_residuals)
@@ -188,6 +188,7 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
 
     from .carry import carried_log
     from .mapping import map_log
+    from .report import check
 
     found = carried_log(meta, str(path))
     if found is None:
@@ -200,7 +201,7 @@ def check_carried(report: Report, meta: dict[str, Any], path: str | os.PathLike[
     imported = Selection.of(given)
     mp = map_log(log, imported if sel is None else sel.over(imported, keep=("pose",)))
     mp.chosen = chosen
-    lines = measured_checks.check(mp)
+    lines = check(mp)
     report.results.extend(lines)
     report.judged_by = (measured_checks.CLS,)
     if keep_residuals:

@@ -366,8 +366,11 @@ class Figures:
 
     @property
     def excitation(self) -> float:
-        """Signal rms / the increments' own noise: ≥ 3 means the motion is seen."""
-        return self.sig / self.noise if self.noise > 0 else np.inf
+        """Signal rms / the smaller of the increments' own noise and what the fitted scale
+        leaves (trimmed): ≥ 3 means the motion is seen (a stream that follows the pose at any
+        scale is excited; noise about nothing is not)."""
+        floor = min(self.noise, self.rr)
+        return self.sig / floor if floor > 0 else np.inf
 
 
 def figures(inc: Increments, bias: bool = True) -> Figures:

@@ -118,13 +118,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="machine-readable output: to standard output (no value, or -) or "
+                   "to the file OUT")
     _add_selection_args(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the report as JSON (top-level "
-                   "verdict: pass, fail or nothing to check)")
+                   "verdict: pass, fail or nothing to check); - for standard output (the "
+                   "text report then goes to standard error)")
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
     p.add_argument("--force", action="store_true",
                    help="overwrite existing --json / --residuals files (never an input)")

@@ -23,6 +23,7 @@ from rotframes.formats.files import output_path, writable_folder, write_output
 from rotframes.progress import ProgressBar
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
+from rotframes.replay import jsonout
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_measured, format_snapshot, measured_at, snapshot
 from rotframes.replay.load import load, load_file
@@ -208,6 +209,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
     from rotframes.replay.foreign.frontend import provenance_lines
 
+    if args.json and not jsonout.to_stdout(args.json):  # before the log is read
+        output_path(args.json, inputs=[args.file], force=False)
     loaded = load_file(args.file, **selection_of(args))
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
@@ -215,12 +218,15 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     measured: list[dict[str, Any]] = []
     if loaded.run.meta.get("scenario") == "foreign":  # a robot log, or one imported
         measured = measured_at(check(args.file, **selection_of(args)), snap["t"])
+    text = [format_snapshot(snap), format_measured(measured), *provenance_lines(loaded.run)]
     if args.json:
         snap["provenance"] = loaded.run.meta.get("provenance")
         snap["measured"] = measured
-    text = [format_snapshot(snap), format_measured(measured), *provenance_lines(loaded.run)]
-    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
-          "\n".join(x for x in text if x))
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.INSPECT_SCHEMA, snap), _write_text)
+        if not jsonout.to_stdout(args.json):
+            print("\n".join(x for x in text if x))
+        return EXIT_OK
+    print("\n".join(x for x in text if x))
     return EXIT_OK
 
 
@@ -237,34 +243,41 @@ def cmd_check(args: argparse.Namespace) -> int:
     """``rotframes check FILE...``: every check on each file.
 
     Exit 0 when every file passes, 1 if one fails, 3 if one holds nothing to check, 2 on bad
-    input.
+    input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
-    for out in (args.json, args.residuals):  # before any report is printed
+    json_file = None if jsonout.to_stdout(args.json) else args.json
+    for out in (json_file, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args)
+    text = jsonout.text_stream(args.json)
     reports, dicts, bad = [], [], False
     for path in args.files:
         rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
-            dicts.append({"source": path, "verdict": "error", "ok": False, "error": err})
+            dicts.append(jsonout.with_schema(jsonout.CHECK_SCHEMA, {
+                "source": path, "verdict": "error", "ok": False, "error": err}))
             bad = True
             continue
-        print(rep.table(verbose=getattr(args, "verbose", False)))
+        print(rep.table(verbose=getattr(args, "verbose", False)), file=text)
         reports.append(rep)
-        dicts.append(rep.to_dict())
+        dicts.append(jsonout.with_schema(jsonout.CHECK_SCHEMA, rep.to_dict()))
     if args.json:
-        text = json.dumps(dicts if len(dicts) > 1 else dicts[0], indent=2, ensure_ascii=False)
-        write_output(args.json, lambda p: p.write_text(text))
+        jsonout.emit(args.json, dicts if len(dicts) > 1 else dicts[0], _write_text)
     if args.residuals and reports:
         from rotframes.replay.residuals import write_residuals
 
         write_output(args.residuals, lambda p: write_residuals(reports[0], p))
-        print(f"residuals of {reports[0].source} recorded to {args.residuals}")
+        print(f"residuals of {reports[0].source} recorded to {args.residuals}", file=text)
     return EXIT_USAGE if bad else exit_code([r.verdict for r in reports])
+
+
+def _write_text(dest: str, text: str) -> None:
+    """Write ``text`` to the output file ``dest`` (``.part``, then one rename)."""
+    write_output(dest, lambda p: p.write_text(text))
 
 
 def _fleet_check(args: argparse.Namespace) -> int:
@@ -275,10 +288,10 @@ def _fleet_check(args: argparse.Namespace) -> int:
                              "pip install 'rotframes[dask]'") from None
     result = check_files(list(args.files), workers=args.workers, scheduler=args.scheduler,
                          window=args.window, selection=selection_of(args))
-    print(result.summary_table())
+    print(result.summary_table(), file=jsonout.text_stream(args.json))
     if args.json:
-        text = json.dumps(result.to_dict(), indent=2, ensure_ascii=False)
-        write_output(args.json, lambda p: p.write_text(text))
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.FLEET_SCHEMA, result.to_dict()),
+                     _write_text)
     return int(result.exit_code)
 
 

@@ -59,7 +59,9 @@ def _sniff_rosbag2(path: Path, head: bytes) -> str | None:
         return "rosbag2" if (path / "metadata.yaml").is_file() else None
     if head.startswith(SQLITE_MAGIC) and (path.parent / "metadata.yaml").is_file():
         return "rosbag2"
-    return None
+    from rotframes.formats.ros.db3 import sniff_db3  # a loose .db3: by its tables
+
+    return "rosbag2" if sniff_db3(path, head) else None
 
 
 def _sniff_ros1(path: Path, head: bytes) -> str | None:

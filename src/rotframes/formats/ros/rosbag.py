@@ -16,6 +16,7 @@ import numpy as np
 from rotframes.errors import DataLossWarning, FileFormatError
 from rotframes.formats.mcap.chunks import Batch
 from rotframes.formats.mcap.records import MESSAGE_OVERHEAD
+from rotframes.formats.ros.db3 import is_loose, with_db3_name
 from rotframes.formats.ros.messages import (
     SUPPORTED,
     TopicStreams,
@@ -143,6 +144,8 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     path = os.fspath(path)
     p = Path(path)
     if fmt == "rosbag2":
+        if is_loose(p):  # a .db3 without its folder's metadata.yaml: rosbags reads it alone
+            return with_db3_name(p, lambda db3: _read(path, db3, fmt))
         folder = p if p.is_dir() else p.parent
         return _read(path, folder, fmt)
     if fmt != "ros1-bag":

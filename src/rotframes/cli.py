@@ -123,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
                    "to the file OUT")
     _add_selection_args(p)
 
+    p = sub.add_parser("info", help="what a log holds (topics, counts, rates, frames, what "
+                       "check would pick), without checking it")
+    p.add_argument("file")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="the report as JSON: to standard output (no value, or -) or to OUT")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json OUT")
+    _add_selection_args(p)
+
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the report as JSON (top-level "

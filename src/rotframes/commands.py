@@ -230,6 +230,21 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_info(args: argparse.Namespace) -> int:
+    """``rotframes info FILE``: what a log holds and what ``check`` would pick, no check run."""
+    from rotframes.replay.info import format_info, info
+
+    if args.json and not jsonout.to_stdout(args.json):
+        output_path(args.json, inputs=[args.file], force=args.force)
+    doc = info(args.file, **selection_of(args))
+    if args.json:
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.INFO_SCHEMA, doc), _write_text)
+        if jsonout.to_stdout(args.json):
+            return EXIT_OK
+    print(format_info(doc))
+    return EXIT_OK
+
+
 def _check_one(path: str, window: int | None, keep: bool,
                jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
     try:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rotframes.replay.checks.fixes import with_fixes
 from rotframes.replay.checks.verdicts import CheckResult, Report
 
 if TYPE_CHECKING:
@@ -52,7 +53,7 @@ def check(mp: Mapped) -> list[CheckResult]:
         from rotframes.replay.foreign.px4 import px4_lines
 
         lines = px4_lines(mp, lines)
-    out.extend(lines)
+    out.extend(with_fixes(lines))  # a failed line ends with what to type (checks/fixes.py)
     out.extend(CheckResult(source, CLS, "skip", detail=f"not judged: {why}")
                for source, why in mp.unjudged)
     return out

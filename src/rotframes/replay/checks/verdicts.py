@@ -92,7 +92,7 @@ class Report:
                 "failed": len(self.failed),
                 "skipped": sum(r.status == "skip" for r in self.results),
                 "recovered": self.recovered,
-                "checks": [r.to_dict() if hasattr(r, "to_dict") else asdict(r)
+                "checks": [_with_fix(r, r.to_dict() if hasattr(r, "to_dict") else asdict(r))
                            for r in self.results]}
 
     def table(self, verbose: bool = False) -> str:
@@ -121,6 +121,11 @@ class Report:
             more = getattr(r, "detail_verbose", "") if verbose else ""
             lines.extend("        " + m for m in more.splitlines() if m.strip())
         return "\n".join(lines)
+
+
+def _with_fix(result: Any, d: dict[str, Any]) -> dict[str, Any]:
+    """A line's dict with its ``fix`` (:mod:`.fixes`: what to type; None without one)."""
+    return {**d, "fix": getattr(result, "fix", None)}
 
 
 @dataclass

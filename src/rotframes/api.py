@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from rotframes.errors import ParameterError
@@ -39,7 +39,8 @@ def validate_window_jobs(window: int | None, jobs: int | None) -> None:
 
 
 def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
-          keep_residuals: bool = False, jobs: int | None = None, **selection: Any) -> Report:
+          keep_residuals: bool = False, jobs: int | None = None,
+          progress: Callable[[int], None] | None = None, **selection: Any) -> Report:
     """Run every check of docs/checks.md on a Run or a log file.
 
     A file is streamed in windows, ``jobs`` windows at a time, on forked processes where the
@@ -57,6 +58,9 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
         Keep the per-sample residuals in the Report.
     jobs : int, optional
         Windows checked at a time, default one per core.
+    progress : callable, optional
+        ``progress(samples)``: the samples of a rotframes log handed to the checks so far,
+        after each window.
     **selection
         For a foreign log: ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``,
         ``imu_rotation`` (:func:`rotframes.replay.foreign.frontend.selection`).
@@ -87,12 +91,16 @@ def check(source: Run | str | os.PathLike[str], *, window: int | None = None,
         return check_foreign(source, sel(**selection), jobs, keep_residuals)
     info: dict[str, Any] = {}
     first: list[dict[str, Any]] = []
+    done = [0]
 
     def chunks() -> Iterator[Run]:
         for chunk in iter_chunks(source, window or DEFAULT_WINDOW, report=info):
             if not first:
                 first.append(chunk.meta)
             yield chunk
+            done[0] += chunk.n
+            if progress is not None:
+                progress(done[0])
 
     report = check_chunks(chunks(), str(source), keep_residuals, jobs)
     if first and first[0].get("scenario") == "foreign":  # written by `rotframes import`

@@ -19,8 +19,9 @@ import numpy as np
 from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
+from rotframes.formats.detect import STATE_TOPIC
 from rotframes.formats.files import output_path, writable_folder, write_output
-from rotframes.progress import ProgressBar
+from rotframes.progress import ProgressBar, Ticker, on_terminal
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
 from rotframes.replay import jsonout
@@ -163,7 +164,7 @@ def cmd_record(args: argparse.Namespace) -> int:
     frames = parse_frames(args.frames)
     n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
                                 block=RECORDER_BLOCK, **parse_params(args.param))
-    show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
+    show = not args.no_progress and on_terminal() and n >= 50_000
     with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
                   connect=args.connect, frame_names=frames,
                   progress=lambda p: ProgressBar(p.name, show)) as rec:
@@ -193,7 +194,9 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
                        inputs=tuple(p for p in (args.model, ctrl) if p is not None))
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
                         ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
-                        forces=args.forces)
+                        forces=args.forces,
+                        progress=lambda p: ProgressBar(p.name, on_terminal() and args.steps
+                                                       >= 1000))
     for done in rec.recorded:
         print(done.line())
     failed = 0
@@ -249,9 +252,31 @@ def _check_one(path: str, window: int | None, keep: bool,
                jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
     try:
         sel = selection_of(args) if args is not None else {}
-        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
+        with Ticker(f"check {path}", on_terminal()) as tick:
+            _stage(tick, path)
+            return check(path, window=window, keep_residuals=keep, jobs=jobs, progress=tick,
+                         **sel), None
     except RotframesError as exc:
         return None, str(exc)
+
+
+def _stage(tick: Ticker, path: str) -> None:
+    """The stage a check of ``path`` starts in: its windows (of how many samples, where the
+    file's index says), or a robot log's read, fit and measured checks."""
+    if not tick.enabled:
+        return
+    from rotframes.formats.registry import detect
+    from rotframes.formats.topic_counts import topic_counts
+    from rotframes.replay.foreign.frontend import is_foreign
+
+    try:
+        if is_foreign(path):
+            tick.stage("reading, fitting the pose, checking the measured streams")
+            return
+        total = topic_counts(detect(path)).get(STATE_TOPIC)
+    except RotframesError:
+        return  # the check says what is wrong
+    tick.stage("samples checked", 0, total)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -302,7 +327,8 @@ def _fleet_check(args: argparse.Namespace) -> int:
         raise RotframesError(f"fleet checks need Dask ({exc}); install it with: "
                              "pip install 'rotframes[dask]'") from None
     result = check_files(list(args.files), workers=args.workers, scheduler=args.scheduler,
-                         window=args.window, selection=selection_of(args))
+                         window=args.window, selection=selection_of(args),
+                         progress=on_terminal())
     print(result.summary_table(), file=jsonout.text_stream(args.json))
     if args.json:
         jsonout.emit(args.json, jsonout.with_schema(jsonout.FLEET_SCHEMA, result.to_dict()),
@@ -354,8 +380,13 @@ def cmd_import(args: argparse.Namespace) -> int:
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
     if not is_foreign(args.file):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
-    mp = map_file(args.file, selection(**selection_of(args)))
-    for rec in record(with_measured(mp), *args.output, force=args.force):
+    show = on_terminal()
+    with Ticker(f"import {args.file}", show) as tick:
+        tick.stage("reading, fitting the pose")
+        mp = map_file(args.file, selection(**selection_of(args)))
+        run = with_measured(mp)
+    for rec in record(run, *args.output, force=args.force,
+                      progress=lambda p: ProgressBar(p.name, show)):
         print(rec.line())
     for issue in mp.issues:
         print(f"  stamps: {issue}")
@@ -424,6 +455,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     table = sweep(args.scenario, grid, out=args.out, formats=formats, t_end=args.t_end,
                   steps=args.steps, dt=args.dt, workers=args.workers, scheduler=args.scheduler,
-                  progress=sys.stderr.isatty(), csv=args.csv, force=args.force)
+                  progress=on_terminal(), csv=args.csv, force=args.force)
     print(table.to_string(index=False))
     return EXIT_OK if (table["status"] == "pass").all() else EXIT_FAIL

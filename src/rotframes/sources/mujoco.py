@@ -180,7 +180,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                   *outputs: str | os.PathLike[str], dt: float | None = None,
                   ctrl: str | os.PathLike[str] | np.ndarray | None = "zero", seed: int = 0,
                   spawn: bool = False, force: bool = False, keep: bool = True,
-                  check_sensors: bool = True, forces: bool = False) -> MujocoRecording:
+                  check_sensors: bool = True, forces: bool = False,
+                  progress: Any = None) -> MujocoRecording:
     """Step a MuJoCo model and stream its motion through :class:`Recorder`.
 
     Parameters
@@ -216,6 +217,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         F the net force on that body: the force parts of ``cfrc_int`` of the body minus those
         of its children plus ``cfrc_ext`` (after ``mj_rnePostConstraint``), + m g.  The
         dynamics checks of an inertial S (F = m a, (8.1.8)) then apply.
+    progress : callable, optional
+        ``progress(path)`` -> a ``(done, total)`` callback or None, as :class:`Recorder` takes it.
 
     Returns
     -------
@@ -279,7 +282,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     n_blk = min(BLOCK, steps)
     tr_parts: list[Trace] = []
     rec = Recorder(*outputs, spawn=spawn, force=force, steps=steps, meta=meta,
-                   frame_names=("world", fr.name))
+                   frame_names=("world", fr.name), progress=progress)
     stepping = 0.0
     with rec:
         k = 0

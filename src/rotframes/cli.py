@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import re
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -18,16 +19,40 @@ from typing import Any
 
 from rotframes import commands
 from rotframes._version import __version__
-from rotframes.errors import RotframesError
+from rotframes.errors import RotframesError, did_you_mean
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit code 2."""
+    """argparse with a one-line error (with "did you mean" for a mistyped name) and exit
+    code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print argparse errors as one line and exit with code 2."""
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}{_suggestion(self, message)}\n")
+
+
+def _option_strings(parser: argparse.ArgumentParser) -> list[str]:
+    """Every ``--option`` of ``parser`` and of its subcommands."""
+    out: list[str] = []
+    for action in parser._actions:
+        out.extend(o for o in action.option_strings if o.startswith("--"))
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                out.extend(_option_strings(sub))
+    return list(dict.fromkeys(out))
+
+
+def _suggestion(parser: argparse.ArgumentParser, message: str) -> str:
+    """``; did you mean ...?`` for an invalid choice or an unrecognised ``--option``."""
+    m = re.search(r"invalid choice: '?(.*?)'? \(choose from (.*)\)$", message)
+    if m:
+        return did_you_mean(m.group(1), re.findall(r"'?([^',]+)'?(?:, |$)", m.group(2)))
+    m = re.search(r"unrecognized arguments: (.*)$", message)
+    if m:
+        words = [w.split("=", 1)[0] for w in m.group(1).split() if w.startswith("--")]
+        return "".join(did_you_mean(w, _option_strings(parser)) for w in words[:1])
+    return ""
 
 
 def _add_sim_args(p: argparse.ArgumentParser) -> None:
@@ -178,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+    p.add_argument("--connect", metavar="URL", default=None,
+                   help="stream to a Rerun viewer running elsewhere "
+                   "(rerun+http://HOST:9876/proxy)")
     _add_selection_args(p)
 
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")

@@ -431,7 +431,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     loaded = load_file(args.file, **selection_of(args))
     if not loaded.complete:
         print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
-    view(loaded.run, args.file, web=args.web, port=args.port)
+    view(loaded.run, args.file, web=args.web, port=args.port,
+         connect=getattr(args, "connect", None))
     return EXIT_OK
 
 

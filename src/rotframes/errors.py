@@ -6,6 +6,33 @@ any :class:`RotframesError` into that line on stderr and exit code 2.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the choices closest to ``word``, or ``""``.
+
+    Parameters
+    ----------
+    word : str
+        What was typed (a topic, frame, scenario, parameter, choice).
+    choices : iterable of str
+        The valid names.
+
+    Returns
+    -------
+    str
+        Up to three close matches (:func:`difflib.get_close_matches`, cutoff 0.6; a topic's
+        leading slash ignored), to end an error line with; ``""`` when none is close.
+    """
+    names = [str(c) for c in choices]
+    bare = {n.lstrip("/"): n for n in names}
+    close = difflib.get_close_matches(str(word).lstrip("/"), list(bare), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    return "; did you mean " + " or ".join(repr(bare[c]) for c in close) + "?"
+
 
 class RotframesError(Exception):
     """Base class of every error rotframes raises on bad input."""

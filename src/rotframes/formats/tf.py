@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import FileFormatError, did_you_mean
 from rotframes.formats.streams import ForeignLog, PoseStream, StaticTransform
 
 
@@ -83,7 +83,8 @@ def _chain(log: ForeignLog, parent: str, child: str) -> list[tuple[_Edge, bool]]
         why = (f"{' and '.join(repr(f) for f in missing)} not in any transform" if missing
                else "no chain of transforms joins them")
         raise FileFormatError(f"{log.path}: no transform from {parent!r} to {child!r} ({why}; "
-                              f"frames known: {frames})")
+                              f"frames known: {frames})"
+                              + "".join(did_you_mean(f, known_frames(log)) for f in missing))
     path: list[tuple[_Edge, bool]] = []
     f = child
     while f != parent:

@@ -18,6 +18,7 @@ from pathlib import Path
 import rerun as rr
 
 from rotframes.errors import RotframesError
+from rotframes.recorders.viewer_help import require_display, require_viewer_at, unreachable
 from rotframes.run import Run
 
 __all__ = ["rerun_executable", "send_run", "view"]
@@ -88,16 +89,18 @@ def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
     try:
         try:
             if connect is not None:
+                require_viewer_at(path, connect)  # nobody there: one line, not a wait
                 rec.connect_grpc(connect)
             elif web:
                 url = rec.serve_grpc()
                 rr.serve_web_viewer(web_port=port, open_browser=True, connect_to=url)
             else:
+                require_display(path)  # no window to open: say what works (viewer_help.py)
                 rec.connect_grpc(_spawn())
             send_run(run, rec)
         except (OSError, RuntimeError, ConnectionError, TimeoutError) as exc:
-            raise RotframesError(f"{path}: cannot reach a Rerun viewer: "
-                                 f"{str(exc).splitlines()[0] if str(exc) else exc}") from None
+            raise RotframesError(unreachable(path, str(exc).splitlines()[0] if str(exc)
+                                             else repr(exc), web=web, connect=connect)) from None
         if web and connect is None:
             print(f"serving {path} to the web viewer (Ctrl-C to stop)")
             while True:

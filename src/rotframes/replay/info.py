@@ -101,7 +101,7 @@ def _topics(log: ForeignLog, streams: list[dict[str, Any]], counts: dict[str, in
         s = by_topic.get(topic, {})
         n = counts.get(topic, s.get("count"))
         row = {"topic": topic, "type": typ, "messages": n, "rate_hz": s.get("rate_hz")}
-        if not s:  # no stream of its own: a part of others (a PX4 pose's attitude)
+        if n is None:  # no stream of its own: a part of others (a PX4 pose's attitude)
             used = [x["role"] for x in streams if topic in x["source"].split()]
             if used:
                 row["part_of"] = list(dict.fromkeys(used))
@@ -155,14 +155,16 @@ def _selection(log: ForeignLog, sel: dict[str, Any]) -> dict[str, Any]:
     from rotframes.replay.foreign.frontend import selection
 
     chosen: PoseStream
+    s = selection(**sel)  # a malformed option is bad input, as for check
     try:
-        s = selection(**sel)
         chosen, why = mapping.choose_pose(log, s.pose)
         mounts, unjudged = mapping._mounts(log, chosen, s)
         unjudged = mapping._unjudged_twists(log, chosen) + unjudged
         twists = mapping._twists(log, chosen)
     except RotframesError as exc:
-        return {"pose": None, "error": str(exc)}
+        if s.pose is not None or s.imu is not None:
+            raise  # a name given that the log does not hold: check's error
+        return {"pose": None, "error": str(exc)}  # e.g. several poses: what check would say
     if not why:
         why = ("given (--pose)" if s.pose is not None
                else "the log's default pose source" if log.default_pose is not None

@@ -17,7 +17,7 @@ import numpy as np
 
 from rotframes._version import __version__
 from rotframes.display.declarations import Display
-from rotframes.errors import ParameterError, ScenarioError
+from rotframes.errors import ParameterError, ScenarioError, did_you_mean
 from rotframes.kinematics import (
     Array,
     FrameMotion,
@@ -91,7 +91,8 @@ class Scenario:
             if p.name == name:
                 return p
         valid = ", ".join(p.name for p in self.params)
-        raise ParameterError(f"{self.name}: unknown parameter {name!r}; valid: {valid}")
+        raise ParameterError(f"{self.name}: unknown parameter {name!r}; valid: {valid}"
+                             + did_you_mean(name, (p.name for p in self.params)))
 
 
 REGISTRY: dict[str, Scenario] = {}
@@ -135,7 +136,8 @@ def get(name: str) -> Scenario:
         return REGISTRY[name]
     except KeyError:
         known = ", ".join(sorted(REGISTRY))
-        raise ScenarioError(f"unknown scenario {name!r}; known: {known}") from None
+        raise ScenarioError(f"unknown scenario {name!r}; known: {known}"
+                            + did_you_mean(name, REGISTRY)) from None
 
 
 def all_scenarios() -> list[Scenario]:
@@ -155,7 +157,8 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
     if p.kind == "choice":
         v = str(value)
         if v not in p.choices:
-            raise ParameterError(f"{where} = {v!r}; choose one of {', '.join(p.choices)}")
+            raise ParameterError(f"{where} = {v!r}; choose one of {', '.join(p.choices)}"
+                                 + did_you_mean(str(v), p.choices))
         return v
     if p.kind == "expr":
         if not isinstance(value, (str, tuple, list)):

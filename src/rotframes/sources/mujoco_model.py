@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.errors import FileFormatError, ParameterError, RotframesError
+from rotframes.errors import FileFormatError, ParameterError, RotframesError, did_you_mean
 
 
 def mujoco_module() -> Any:
@@ -79,8 +79,9 @@ def find_body(model: Any, name: str) -> Target:
     mj = mujoco_module()
     i = mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, name)
     if i < 0:
+        bodies = _names(model, mj.mjtObj.mjOBJ_BODY, model.nbody)
         raise ParameterError(f"--frame {name!r}: the model has no body of that name (bodies: "
-                             f"{', '.join(_names(model, mj.mjtObj.mjOBJ_BODY, model.nbody))})")
+                             f"{', '.join(bodies)})" + did_you_mean(name, bodies))
     return Target("body", i, name, i)
 
 
@@ -102,7 +103,9 @@ def find_point(model: Any, name: str) -> Target:
     raise ParameterError(
         f"--point {name!r}: the model has no site or body of that name (sites: "
         f"{', '.join(_names(model, mj.mjtObj.mjOBJ_SITE, model.nsite)) or 'none'}; bodies: "
-        f"{', '.join(_names(model, mj.mjtObj.mjOBJ_BODY, model.nbody))})")
+        f"{', '.join(_names(model, mj.mjtObj.mjOBJ_BODY, model.nbody))})"
+        + did_you_mean(name, [*_names(model, mj.mjtObj.mjOBJ_SITE, model.nsite),
+                              *_names(model, mj.mjtObj.mjOBJ_BODY, model.nbody)]))
 
 
 @dataclass

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import DataLossWarning, FileFormatError, RotframesError
+from rotframes.errors import DataLossWarning, FileFormatError, RotframesError, did_you_mean
 from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
@@ -566,7 +566,8 @@ def choose_pose(log: ForeignLog, pose: str | None) -> tuple[PoseStream, str]:
             except RotframesError as exc:
                 raise MappingError(str(exc)) from None
     raise MappingError(f"{log.path}: no pose {pose!r}; pose sources: "
-                       f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})")
+                       f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})"
+                       + did_you_mean(pose, [*pose_sources(log), *(t for t, _ in log.topics)]))
 
 
 #: the IMU frame of an Imu message whose frame_id is empty
@@ -592,7 +593,8 @@ def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection
         imus = [i for i in imus if same_topic(sel.imu, i.source)]
         if not imus:
             names = ", ".join(i.source for i in log.imus) or "none"
-            raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}")
+            raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}"
+                               + did_you_mean(sel.imu, (i.source for i in log.imus)))
     out: list[Mount] = []
     unjudged: list[tuple[str, str]] = []
     statics, broken = _usable_statics(log)

@@ -1,6 +1,6 @@
 """The subcommands of the ``rotframes`` command, each returning an exit code.
 
-scenarios, simulate, record, inspect, check, compare, plot, view, foxglove-layout, import,
+scenarios, simulate, record, info, inspect, check, compare, plot, view, foxglove-layout, import,
 demo, sweep; exit codes in :mod:`rotframes.exitcodes`, bad input raises RotframesError (the
 CLI prints one line and exits 2).  Rerun, matplotlib and Dask are imported only by the
 subcommands that use them (import time; Dask is optional).

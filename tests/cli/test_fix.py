@@ -15,8 +15,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rotframes.cli import main
+from rotframes.formats.selection import parse_imu_rotation
 from rotframes.replay.checks.fixes import rotation_flag
-from rotframes.replay.foreign.mount import parse_imu_rotation
 from tests.formats.writers import (
     imu_msgs,
     odometry_msgs,

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RotframesError
-from rotframes.formats.paths import not_special
-from rotframes.formats.registry import detect
+from rotframes.formats.base import Detected
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
 
 #: what each kind of log is called in the report
@@ -149,13 +149,11 @@ def _edges(log: ForeignLog) -> list[tuple[str, str, str]]:
     return edges
 
 
-def _selection(log: ForeignLog, sel: dict[str, Any]) -> dict[str, Any]:
+def _selection(log: ForeignLog, s: Selection) -> dict[str, Any]:
     """What ``check`` would map and judge, and why (no smoothing, no check)."""
     from rotframes.replay.foreign import mapping
-    from rotframes.replay.foreign.frontend import selection
 
     chosen: PoseStream
-    s = selection(**sel)  # a malformed option is bad input, as for check
     try:
         chosen, why = mapping.choose_pose(log, s.pose)
         mounts, unjudged = mapping._mounts(log, chosen, s)
@@ -194,17 +192,12 @@ def _loose(found: Any) -> str:
     return ""
 
 
-def _foreign(path: str, sel: dict[str, Any]) -> dict[str, Any]:
+def _foreign(found: Detected, sel: Selection) -> dict[str, Any]:
     from rotframes.formats.read import read_foreign
     from rotframes.formats.topic_counts import topic_counts
 
-    found = detect(path)
-    rate = sel.get("rate")
-    if rate is not None:
-        from rotframes.replay.foreign.frontend import selection
-
-        rate = selection(rate=rate).rate
-    log = read_foreign(found, rate=rate)
+    path = str(found.path)
+    log = read_foreign(found, sel)
     streams = _streams(log)
     stamped = [s for s in streams if s.get("count")]
     doc: dict[str, Any] = {"path": path, "format": found.format.name if found.format else None,
@@ -227,12 +220,12 @@ def _foreign(path: str, sel: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
-def _native(path: str) -> dict[str, Any]:
+def _native(found: Detected) -> dict[str, Any]:
     from rotframes.formats.topic_counts import topic_counts
     from rotframes.replay.load import load_file
 
-    loaded = load_file(path)  # first: its errors are check's
-    found = detect(path)
+    path = str(found.path)
+    loaded = load_file(found)  # its errors are check's
     run = loaded.run
     meta = run.meta
     t = np.asarray(run.t, dtype=np.float64)
@@ -268,16 +261,19 @@ def _native(path: str) -> dict[str, Any]:
     return doc
 
 
-def info(path: str | os.PathLike[str], **selection: Any) -> dict[str, Any]:
+def info(path: str | os.PathLike[str] | Detected, selection: Selection | None = None,
+         **options: Any) -> dict[str, Any]:
     """What a log holds: the ``rotframes info`` report (JSON-ready, schema added by the CLI).
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         Any log ``check`` reads.
-    **selection
-        ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``,
-        ``rate``: what ``check`` would be given (a robot log).
+    selection : Selection, optional
+        What ``check`` would be given (a robot log).
+    **options
+        The same as keywords (:meth:`Selection.of`): ``pose``, ``imu``, ``gravity``,
+        ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
 
     Returns
     -------
@@ -291,13 +287,13 @@ def info(path: str | os.PathLike[str], **selection: Any) -> dict[str, Any]:
     RotframesError
         What ``check`` says of the same file (missing, foreign to every reader, damaged).
     """
-    from rotframes.replay.foreign.frontend import is_foreign
+    from rotframes.replay.load import is_foreign, open_log
 
-    path = os.fspath(path)
-    not_special(path)
-    if is_foreign(path):
-        return _foreign(path, selection)
-    return _native(path)
+    sel = Selection.of(selection, **options)  # a malformed option is bad input, as for check
+    found = open_log(path)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(found):
+        return _foreign(found, sel)
+    return _native(found)
 
 
 def _rate(hz: Any) -> str:

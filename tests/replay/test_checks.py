@@ -126,14 +126,16 @@ def test_swapped_pair(good, pair):
     x, y = pair
     bad = _rebuild(good, **{x: good[y], y: good[x]})
     if np.array_equal(good[x], good[y]):
-        pytest.skip("the pair is equal in this scenario")
+        pytest.skip(f"{x} = {y} in {good.meta['scenario']}: swapping them changes nothing")
     _must_fail(check_run(bad), "identities")
 
 
 @pytest.mark.parametrize("name", ["v_S", "ap_SpSp", "rp", "omega"])
 def test_vector_in_the_wrong_basis(good, name):
     if np.allclose(good.in_Sp(name), good[name], rtol=0, atol=1e-15):
-        pytest.skip(f"{name} has the same components in both bases here")
+        pytest.skip(f"{name} has the same components in S and S' in "
+                    f"{good.meta['scenario']} (ω along its fixed axis of rotation: R leaves it "
+                    "unchanged): a wrong basis cannot show")
     bad = _rebuild(good, **{name: good.in_Sp(name)})
     rep = check_run(bad)
     assert not rep.ok
@@ -203,7 +205,8 @@ def test_scaled_omega(good, factor):
 def test_one_quantity_shifted_by_one_sample(good, name):
     shifted = np.r_[good[name][:1], good[name][:-1]]
     if np.abs(shifted - good[name]).max() <= 1e-12 * np.abs(good[name]).max():
-        pytest.skip(f"{name} is constant here")
+        pytest.skip(f"{name} is constant in {good.meta['scenario']}: a shift by one "
+                    "sample changes nothing")
     _must_fail(check_run(_rebuild(good, **{name: shifted})), "identities")
 
 
@@ -254,7 +257,8 @@ def test_missing_quantity_fails_structure(good):
 
 def test_false_special_case_claim(good):
     if good.meta["special_case"] == "SC1":
-        pytest.skip("claim is true here")
+        pytest.skip(f"{good.meta['scenario']} is special case SC1: the claim planted as "
+                    "false is true")
     bad = _rebuild(good, meta={**good.meta, "special_case": "SC1"})
     _must_fail(check_run(bad), "identities")
 

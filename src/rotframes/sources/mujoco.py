@@ -22,6 +22,7 @@ The model's sensors are recorded as measured streams and held to the same quanti
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +34,7 @@ from rotframes.errors import ParameterError, RotframesError
 from rotframes.formats.files import Recorded
 from rotframes.kinematics import FrameMotion, ParticleMotion
 from rotframes.recorders.stream import Recorder
+from rotframes.scenarios.base import MAX_STEPS
 from rotframes.schemas import SCHEMA_VERSION
 
 from .mujoco_model import (
@@ -43,7 +45,6 @@ from .mujoco_model import (
     find_point,
     load_model,
     mujoco_module,
-    sensor_meta,
     sensor_scalars,
 )
 
@@ -106,10 +107,15 @@ def _table(ctrl: str | os.PathLike[str] | np.ndarray, nu: int) -> np.ndarray:
         p = Path(ctrl)
         if not p.is_file():
             raise ParameterError(f"--ctrl {ctrl!r}: choose zero, random or a file of controls")
+        if p.suffix != ".npy" and not p.read_text(errors="replace").strip():
+            raise ParameterError(f"{name}: empty (no rows of controls)")
         try:
-            table = np.load(p) if p.suffix == ".npy" else np.loadtxt(p, delimiter=None, ndmin=2)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                table = (np.load(p) if p.suffix == ".npy"
+                         else np.loadtxt(p, delimiter=None, ndmin=2))
             table = np.asarray(table, dtype=np.float64)
-        except ValueError as exc:
+        except (ValueError, OSError, EOFError) as exc:
             raise ParameterError(f"{name}: unreadable ({str(exc).splitlines()[0]})") from None
     if table.ndim == 1 and nu == 1:
         table = table[:, None]
@@ -124,12 +130,11 @@ def _table(ctrl: str | os.PathLike[str] | np.ndarray, nu: int) -> np.ndarray:
 # -- the recording -----------------------------------------------------------------------
 @dataclass
 class MujocoRecording:
-    """What :func:`record_mujoco` did: the files, the trace, the sensor lines."""
+    """What :func:`record_mujoco` did: the files and the sensor lines."""
 
     recorded: list[Recorded]
     steps: int
     meta: dict[str, Any]
-    trace: Trace | None = None
     sensors: list[Any] = field(default_factory=list)
     seconds_stepping: float = 0.0
 
@@ -143,6 +148,40 @@ def _integrator(model: Any) -> Callable[[Any, Any], None]:
     if it == mj.mjtIntegrator.mjINT_EULER:
         return mj.mj_Euler
     return mj.mj_implicit
+
+
+def _free_root(model: Any, body: int) -> bool:
+    """The body is a child of the world whose only joint is a free joint (its b, ḃ_S, ω and
+    R are the integrator's own state)."""
+    mj = mujoco_module()
+    return (int(model.body_parentid[body]) == 0 and int(model.body_jntnum[body]) == 1
+            and model.jnt_type[int(model.body_jntadr[body])] == mj.mjtJoint.mjJNT_FREE)
+
+
+def _step_meta(model: Any, frame: Target, point: Target, h: float, t0: float,
+               forces: bool) -> dict[str, Any]:
+    """``meta["integration"]["step"]``: the integrator and what a sample holds."""
+    mj = mujoco_module()
+    it = mj.mjtIntegrator(model.opt.integrator)
+    exact: list[str] = []
+    if _free_root(model, frame.id):
+        exact = ["omega", "b", "b_S", "R"]
+        if point.kind == "body" and point.id == frame.id and not forces:
+            exact += ["r", "v_S"]
+    return {
+        "method": "RK4" if it == mj.mjtIntegrator.mjINT_RK4 else "semi-implicit Euler",
+        "mujoco": it.name[len("mjINT_"):], "timestep": h, "start": t0, "exact": exact,
+        "sample": "sample k is the state (qpos_k, qvel_k) at t_k = data.time, after mj_forward "
+                  "and before the step: positions and velocities of that state",
+        "accelerations": "b̈_S, ω̇, a (and the vectors computed from them): the acceleration "
+                         "the step k -> k+1 used, (qvel_(k+1) − qvel_k)/h through the state's "
+                         "Jacobians (MuJoCo's qacc for Euler without damping; the implicit "
+                         "solve for damped Euler and implicit(fast); RK4's mean of its "
+                         "stages); mujoco_*_sensor scalars: the accelerations at the state "
+                         "that MuJoCo's sensors read",
+        "relations": "velocities v_(k+1) = v_k + h a_k; positions x_(k+1) = x_k + h v_(k+1) "
+                     "(RK4: + h (v_k + v_(k+1))/2 to order); R_(k+1) = exp(−h[ω'_(k+1)]×) R_k",
+    }
 
 
 def _meta(model: Any, path: str, frame: Target, point: Target, ctrl: Any,
@@ -162,26 +201,45 @@ def _meta(model: Any, path: str, frame: Target, point: Target, ctrl: Any,
         "integrator": {"method": f"MuJoCo {mj.mjtIntegrator(model.opt.integrator).name}",
                        "timestep": dt},
         "ctrl": ctrl if isinstance(ctrl, str) else "table",
+        "sensor_accelerations": {"b_SS": "mujoco_b_SS_sensor",
+                                 "omega_dot": "mujoco_omega_dot_sensor",
+                                 "a_SS": "mujoco_a_SS_sensor"},
         "provenance": {
             "t": "MuJoCo data.time at each mj_forward",
             "b": f"data.xpos[{frame.name}]",
             "R": f"data.xmat[{frame.name}]ᵀ (rows: the body axes in world components)",
             "omega, b_S": f"mj_objectVelocity(mjOBJ_XBODY, {frame.name}, world axes)",
             "omega_dot, b_SS": (f"mj_objectAcceleration(mjOBJ_XBODY, {frame.name}, world axes) "
-                                "after mj_rnePostConstraint, + g (MuJoCo's linear part is a − g)"),
+                                "after mj_rnePostConstraint, + g (MuJoCo's linear part is a − g)"
+                                ", + the Jacobian times the step's change of qacc"),
             "r, v_S, a_SS": (f"the {point.kind} {point.name}: xpos, mj_objectVelocity and "
-                             f"mj_objectAcceleration ({obj}) + g"),
+                             f"mj_objectAcceleration ({obj}) + g, + the Jacobian times the "
+                             "step's change of qacc"),
             "other vectors": "rotframes.kinematics.inverse",
         },
     }
 
 
+def _steps(steps: Any) -> int:
+    if isinstance(steps, bool) or not isinstance(steps, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"--steps {steps!r}: must be an integer >= 2")
+    if not (np.isfinite(steps) and int(steps) == steps and steps >= 2):
+        raise ParameterError(f"--steps {steps!r}: must be an integer >= 2")
+    if steps > MAX_STEPS:
+        raise ParameterError(f"--steps {steps!r} is more than {MAX_STEPS}")
+    return int(steps)
+
+
 def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, steps: int,
                   *outputs: str | os.PathLike[str], dt: float | None = None,
                   ctrl: str | os.PathLike[str] | np.ndarray | None = "zero", seed: int = 0,
-                  spawn: bool = False, force: bool = False, keep: bool = True,
-                  check_sensors: bool = True, forces: bool = False) -> MujocoRecording:
+                  spawn: bool = False, force: bool = False, check_sensors: bool = True,
+                  forces: bool = False, claims: dict[str, str] | None = None,
+                  ) -> MujocoRecording:
     """Step a MuJoCo model and stream its motion through :class:`Recorder`.
+
+    Each block of :data:`BLOCK` steps is written (and its sensors judged) before the next is
+    simulated: memory stays bounded however long the run.
 
     Parameters
     ----------
@@ -193,7 +251,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         The site (or body) that is the particle.
     steps : int
         Samples to record (one per MuJoCo step, the first at the initial state: the model's
-        first keyframe if it has one).
+        first keyframe if it has one), at most ``MAX_STEPS``.
     *outputs : str or os.PathLike
         .rrd and/or .mcap files.
     dt : float, optional
@@ -206,16 +264,18 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         Stream to a new Rerun viewer too.
     force : bool, optional
         Overwrite existing outputs.
-    keep : bool, optional
-        Keep the per-step trace (the sensor checks need it).
     check_sensors : bool, optional
         Hold the model's sensors to the recorded vectors
-        (:func:`rotframes.sources.mujoco_sensors.check_sensors`).
+        (:class:`rotframes.sources.mujoco_sensors.SensorLines`).
     forces : bool, optional
         The particle is the centre of mass of the body ``point`` (``xipos``) with its mass, and
         F the net force on that body: the force parts of ``cfrc_int`` of the body minus those
-        of its children plus ``cfrc_ext`` (after ``mj_rnePostConstraint``), + m g.  The
+        of its children plus ``cfrc_ext`` (after ``mj_rnePostConstraint``), + m g, + m times
+        the step's change of its acceleration (F = m a of the step's acceleration).  The
         dynamics checks of an inertial S (F = m a, (8.1.8)) then apply.
+    claims : dict, optional
+        Plant a claimed sensor reading in the metadata (tests of the diagnosis,
+        :func:`rotframes.sources.mujoco_sensors.stream_specs`).
 
     Returns
     -------
@@ -228,10 +288,12 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     """
     import time
 
+    from .mujoco_sensors import SensorLines, stream_specs
+
     mj = mujoco_module()
-    if isinstance(steps, bool) or int(steps) != steps or steps < 2:
-        raise ParameterError(f"--steps {steps!r}: must be an integer >= 2")
-    steps = int(steps)
+    steps = _steps(steps)
+    if dt is not None and not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+        raise ParameterError(f"--dt {dt!r}: must be a finite timestep > 0")
     model = load_model(model_path)
     fr = find_body(model, frame)
     pt = find_point(model, point)
@@ -239,16 +301,18 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         raise ParameterError(f"--forces: --point {point!r} is a site; forces need a body (the "
                              "particle is its centre of mass)")
     if dt is not None:
-        if not (np.isfinite(dt) and dt > 0):
-            raise ParameterError(f"--dt {dt!r}: must be a finite timestep > 0")
         model.opt.timestep = float(dt)
+    h = float(model.opt.timestep)
     control = controls(model, ctrl, seed)
     data = mj.MjData(model)
     if model.nkey > 0:  # the model's first keyframe is its initial state
         mj.mj_resetDataKeyframe(model, data, 0)
-    meta = _meta(model, os.fspath(model_path), fr, pt, ctrl, float(model.opt.timestep))
-    meta["sensors"] = sensor_meta(model)
+    meta = _meta(model, os.fspath(model_path), fr, pt, ctrl, h)
+    free = _free_dofs(model, fr.id)
+    meta["sensors"] = stream_specs(model, fr, pt, free is not None, claims)
+    meta["integration"] = {"step": _step_meta(model, fr, pt, h, float(data.time), forces)}
     mass = float(model.body_mass[pt.id]) if forces else 0.0
+    children: list[int] = []
     if forces:
         children = [c for c in range(model.nbody) if c != pt.id and model.body_parentid[c] == pt.id]
         meta["mass"] = mass
@@ -256,9 +320,12 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         meta["source"]["point"] = f"centre of mass of body {pt.name}"
         meta["provenance"]["r, v_S, a_SS"] = (
             f"the centre of mass of body {pt.name}: xipos, mj_objectVelocity and "
-            "mj_objectAcceleration (mjOBJ_BODY) + g")
+            "mj_objectAcceleration (mjOBJ_BODY) + g, + the Jacobian times the step's change "
+            "of qacc")
         meta["provenance"]["F"] = (f"net force on body {pt.name}: cfrc_int[{pt.name}] − Σ "
-                                   "cfrc_int[children] + cfrc_ext (force parts) + m g")
+                                   "cfrc_int[children] + cfrc_ext (force parts) + m g, + m "
+                                   "times the step's change of the centre of mass's "
+                                   "acceleration")
     integrate = _integrator(model)
     g = np.asarray(model.opt.gravity, dtype=np.float64).copy()
     XB, SITE = mj.mjtObj.mjOBJ_XBODY, mj.mjtObj.mjOBJ_SITE
@@ -266,21 +333,25 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     p_pos = data.site_xpos if pt.kind == "site" else data.xpos
     if forces:
         p_type, p_pos = mj.mjtObj.mjOBJ_BODY, data.xipos
+    if pt.kind == "site":
+        def jac_point(jp: np.ndarray) -> None:
+            mj.mj_jacSite(model, data, jp, None, pt.id)
+    elif forces:
+        def jac_point(jp: np.ndarray) -> None:
+            mj.mj_jacBodyCom(model, data, jp, None, pt.id)
+    else:
+        def jac_point(jp: np.ndarray) -> None:
+            mj.mj_jacBody(model, data, jp, None, pt.id)
     root = int(model.body_rootid[fr.id])
-    free = _free_dofs(model, fr.id)
-    if free is not None:
-        meta["sensors"].append({
-            "scalars": f"measured_qvel_{clean(fr.name)}_*", "type": "free joint qvel",
-            "object": f"body {fr.name}",
-            "convention": "[0:3] the body origin's velocity in world axes, [3:6] ω in the "
-                          "body's axes"})
-    nsd = int(model.nsensordata)
+    nsd, nv = int(model.nsensordata), int(model.nv)
     scalar_names = sensor_scalars(model)
+    fn = clean(fr.name)
+    lines = SensorLines(meta["sensors"], g) if check_sensors else None
     n_blk = min(BLOCK, steps)
-    tr_parts: list[Trace] = []
     rec = Recorder(*outputs, spawn=spawn, force=force, steps=steps, meta=meta,
                    frame_names=("world", fr.name))
     stepping = 0.0
+    qvel0 = np.empty(nv)
     with rec:
         k = 0
         while k < steps:
@@ -291,6 +362,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             pos, pvel, pacc = np.empty((m, 3)), np.empty((m, 6)), np.empty((m, 6))
             com, sens = np.empty((m, 3)), np.empty((m, nsd))
             qv, cv = np.empty((m, 6)), np.empty((m, 6))
+            jf_p, jf_r, jp = np.zeros((m, 3, nv)), np.zeros((m, 3, nv)), np.zeros((m, 3, nv))
+            dq = np.empty((m, nv))
             frc = np.empty((m, 3)) if forces else None
             t0 = time.perf_counter()
             for i in range(m):
@@ -307,6 +380,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                 pos[i] = p_pos[p_id]
                 mj.mj_objectVelocity(model, data, p_type, p_id, pvel[i], 0)
                 mj.mj_objectAcceleration(model, data, p_type, p_id, pacc[i], 0)
+                mj.mj_jacBody(model, data, jf_p[i], jf_r[i], fr.id)
+                jac_point(jp[i])
                 com[i] = data.subtree_com[root]
                 cv[i] = data.cvel[fr.id]
                 if frc is not None:
@@ -317,35 +392,42 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                 sens[i] = data.sensordata
                 if free is not None:
                     qv[i] = data.qvel[free:free + 6]
+                qvel0[:] = data.qvel
+                dq[i] = data.qacc
                 integrate(model, data)
+                # the acceleration the step used, less MuJoCo's at the state
+                dq[i] = (data.qvel - qvel0) / h - dq[i]
             stepping += time.perf_counter() - t0
-            if not (np.isfinite(vel).all() and np.isfinite(pacc).all()):
+            if not (np.isfinite(vel).all() and np.isfinite(pacc).all()
+                    and np.isfinite(dq).all()):
                 raise RotframesError(f"{model_path}: the simulation diverged (non-finite "
                                      f"state) before step {k + m}")
             R = xmat.reshape(m, 3, 3).transpose(0, 2, 1)
-            frame_motion = FrameMotion(R, vel[:, :3].copy(), acc[:, :3].copy(), xpos,
-                                       vel[:, 3:].copy(), acc[:, 3:] + g)
-            particle = ParticleMotion(pos, pvel[:, 3:].copy(), pacc[:, 3:] + g)
+            b_SS_s, w_dot_s, a_s = acc[:, 3:] + g, acc[:, :3].copy(), pacc[:, 3:] + g
+            d_b = np.einsum("kij,kj->ki", jf_p, dq)
+            d_w = np.einsum("kij,kj->ki", jf_r, dq)
+            d_a = np.einsum("kij,kj->ki", jp, dq)
+            frame_motion = FrameMotion(R, vel[:, :3].copy(), w_dot_s + d_w, xpos,
+                                       vel[:, 3:].copy(), b_SS_s + d_b)
+            particle = ParticleMotion(pos, pvel[:, 3:].copy(), a_s + d_a)
             scalars = {name: sens[:, c] for c, name in enumerate(scalar_names)}
             if free is not None:
-                qname = f"measured_qvel_{clean(fr.name)}"
-                scalars.update({f"{qname}_{c}": qv[:, c] for c in range(6)})
+                scalars.update({f"measured_qvel_{fn}_{c}": qv[:, c] for c in range(6)})
+            scalars.update({f"measured_cvel_{fn}_{c}": cv[:, c] for c in range(6)})
+            for c, ax in enumerate("xyz"):
+                scalars[f"mujoco_subtree_com_{ax}"] = com[:, c]
+                scalars[f"mujoco_b_SS_sensor_{ax}"] = b_SS_s[:, c]
+                scalars[f"mujoco_omega_dot_sensor_{ax}"] = w_dot_s[:, c]
+                scalars[f"mujoco_a_SS_sensor_{ax}"] = a_s[:, c]
             rec.append(t=t, frame=frame_motion, r=particle, scalars=scalars,
-                       F=None if frc is None else frc + mass * g)
-            if keep:
-                tr_parts.append(Trace(t, xpos, R, frame_motion.omega, frame_motion.omega_dot,
-                                      frame_motion.b_S, frame_motion.b_SS, pos, particle.x_d,
-                                      particle.x_dd, com, sens, qv, cv))
+                       F=None if frc is None else frc + mass * (g + d_a))
+            if lines is not None:
+                lines.add(Trace(t, xpos, R, frame_motion.omega, frame_motion.omega_dot,
+                                frame_motion.b_S, frame_motion.b_SS, pos, particle.x_d,
+                                particle.x_dd, b_SS_s, w_dot_s, a_s), scalars)
             k += m
-    out = MujocoRecording(rec.recorded, steps, meta, seconds_stepping=stepping)
-    if keep:
-        out.trace = Trace(*(np.concatenate([getattr(p, f) for p in tr_parts])
-                            for f in Trace.__dataclass_fields__))
-        if check_sensors:
-            from .mujoco_sensors import check_sensors as _check
-
-            out.sensors = _check(model, out.trace, fr, pt, g, free is not None)
-    return out
+    return MujocoRecording(rec.recorded, steps, meta,
+                           lines.results() if lines is not None else [], stepping)
 
 
 def _free_dofs(model: Any, body: int) -> int | None:

@@ -10,7 +10,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from rotframes.replay.checks import bases, derivatives, dynamics, engine, identities, structure
+from rotframes.replay.checks import (
+    bases,
+    derivatives,
+    dynamics,
+    engine,
+    identities,
+    sensors,
+    structure,
+)
 from rotframes.replay.checks.engine import default_jobs
 from rotframes.replay.checks.identities import IDENTITIES, Identity
 from rotframes.replay.checks.merge import Checker
@@ -54,6 +62,7 @@ def check_planes(p: Planes, keep: bool = False) -> tuple[int, list[Item]]:
     items += identities.euler_angles(p, t, keep)
     items += derivatives.check(p, t, lift, keep)
     items += dynamics.check(p, t, keep)
+    items += sensors.check(p, t, keep)
     return int(t.shape[0]), items
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
-from rotframes.replay.checks import spline
+from rotframes.replay.checks import spline, steps
 from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.pairs import derivative_pairs
 from rotframes.replay.checks.verdicts import (
@@ -87,6 +87,9 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
     """
     if spline.declared(p.meta):  # smoothing-spline derivatives of noisy samples
         return spline.check(p, t, keep)
+    step = steps.declared(p.meta)
+    if step is not None:  # a fixed-step simulator's log: its integrator's step relation
+        return steps.check(p, t, step, keep, lambda name: _lifted(p, lift, name))
     core = p.core
     if p.n < 7:
         return [skipped("d/dt of logged histories", "derivatives", "fewer than 7 samples")]

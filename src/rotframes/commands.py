@@ -182,14 +182,16 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
     one fails, 2 on bad input).
     """
     from rotframes.sources.mujoco import record_mujoco
+    from rotframes.sources.mujoco_model import model_files
 
     outputs = tuple(args.output or ())
     if not outputs and not args.spawn:
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
-    if outputs:  # never the model or the control table it reads
+    parts = model_files(args.model)  # the model and every file it includes or names
+    if outputs:  # never one of those, nor the control table
         ctrl = args.ctrl if args.ctrl not in (None, "random", "zero") else None
         validate_paths(outputs, args.force,
-                       inputs=tuple(p for p in (args.model, ctrl) if p is not None))
+                       inputs=tuple(p for p in (*parts, ctrl) if p is not None))
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
                         ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
                         forces=args.forces)

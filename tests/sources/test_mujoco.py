@@ -12,14 +12,14 @@ from scipy.spatial.transform import Rotation
 import rotframes
 from rotframes.cli import main
 from rotframes.sources.mujoco import record_mujoco
-from rotframes.sources.mujoco_model import find_body, find_point, load_model
-from rotframes.sources.mujoco_sensors import check_sensors
+from rotframes.sources.mujoco_model import load_model
 
 pytest.importorskip("mujoco")
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "mujoco"
 ARM = DATA / "arm.xml"  # a free base with an IMU site and a hinged arm, every frame sensor
 ANT = DATA / "ant.xml"  # Gymnasium's ant (MIT)
+BIPED = DATA / "biped.xml"  # a humanoid-like model written for these tests (damped Euler)
 
 BALL = """<mujoco><option timestep="0.001" integrator="RK4" gravity="0 0 -9.81"/>
 <worldbody><body name="ball" pos="0.3 -0.2 10"><freejoint/>
@@ -64,52 +64,160 @@ def arm(tmp_path_factory: pytest.TempPathFactory):
 
 
 def test_sensors_agree_with_the_recorded_vectors(arm) -> None:
-    rec, _ = arm
-    lines = {s.source.split(" (")[0]: s for s in rec.sensors}
+    """At record time and from the file: the same lines, every judged sensor to round-off."""
+    rec, path = arm
+    lines = {s.name.split(" (")[0]: s for s in rec.sensors}
     for name in ("sensor gyro", "sensor acc", "sensor vel", "sensor imu_v", "sensor base_w",
-                 "sensor base_com_a", "sensor base_wdot", "sensor tip_v", "sensor tip_a"):
-        assert lines[name].status == "pass", lines[name].detail
-        assert lines[name].rms <= 1e-9 * lines[name].signal_rms
-        assert lines[name].signal_rms > 0.1  # a motion, not zeros
+                 "sensor base_com_a", "sensor base_wdot", "sensor tip_v", "sensor tip_a",
+                 "qvel of the free joint of base [3:6]", "cvel of base [3:6]"):
+        assert lines[name].status == "pass", lines[name].line()
+        assert lines[name].samples == 1500
     assert lines["sensor tip_gyro"].status == "skip"
-    assert lines["qvel of the free joint of base [3:6]"].status == "pass"
-    # the accelerometer includes gravity: without it, it is 9.81 m/s² off
-    acc = lines["sensor acc"]
-    (no_g,) = [r for r in acc.readings if "gravity left out" in r["reading"]]
-    assert no_g["rms"] == pytest.approx(9.81, rel=1e-6)
+    rep = rotframes.check(path)
+    # the same lines (the worst samples may differ by rounding: the file holds some vectors in
+    # S' components only)
+    measured = {r.name: (r.status, r.detail, r.samples) for r in rep.results
+                if r.cls == "measured"}
+    assert measured == {r.name: (r.status, r.detail, r.samples) for r in rec.sensors}
+    # the arm falls freely: its accelerometer reads a − g, near 0, not 9.81 m/s²
+    run = rotframes.load(path)
+    acc = np.stack([run.scalars[f"measured_acc_{a}"] for a in "xyz"], axis=1)
+    assert np.linalg.norm(acc, axis=1).max() < 2.0
 
 
 @pytest.mark.parametrize("claims, source, words", [
+    ({"gyro": "world"}, "sensor gyro (gyro)", "world axes for the site's"),
+    ({"accelerometer": "no gravity"}, "sensor acc (accelerometer)", "gravity left out"),
     ({"qvel_angular": "world"}, "qvel of the free joint of base [3:6]",
-     "a free joint's angular qvel is in the body's axes"),
+     "angular part of a free joint's qvel read in world axes"),
     ({"cvel_linear": "origin"}, "cvel of base [3:6]",
-     "cvel is about the subtree's centre of mass"),
+     "cvel taken as the body origin's velocity"),
     ({"cvel_angular": "linear-first"}, "cvel of base [0:3]", "rotation first"),
 ])
-def test_planted_conventions_caught_and_named(arm, claims, source, words) -> None:
-    rec, _ = arm
-    model = load_model(ARM)
-    lines = check_sensors(model, rec.trace, find_body(model, "base"), find_point(model, "tip"),
-                          np.array(model.opt.gravity), True, claims)
-    (line,) = [s for s in lines if s.source == source]
-    assert line.status == "fail" and words in line.detail, line.detail
+def test_planted_conventions_named_from_the_file(tmp_path: Path, claims, source,
+                                                  words) -> None:
+    rec = record_mujoco(ARM, "base", "tip", 300, tmp_path / "p.mcap", claims=claims)
+    (line,) = [s for s in rec.sensors if s.name == source]
+    assert line.status == "fail" and words in line.detail, line.line()
+    rep = rotframes.check(tmp_path / "p.mcap")
+    (line,) = [r for r in rep.results if r.name == source]
+    assert line.status == "fail" and words in line.detail, line.line()
+    assert rep.verdict == "fail"
 
 
 def test_recording_passes_the_native_checks(arm) -> None:
-    """Every identity, and the derivatives of the logged histories to RK4's accuracy."""
+    """Every identity, the step relations of RK4, and the metadata of the streams."""
     _, path = arm
     rep = rotframes.check(path)
     bad = [r.line() for r in rep.results if r.status == "fail"]
     assert rep.ok, bad
-    assert any(r.cls == "derivatives" and r.status == "pass" for r in rep.results)
+    der = [r for r in rep.results if r.cls == "derivatives"]
+    assert len(der) == 21 and all(r.status == "pass" for r in der)
     run = rotframes.load(path)
     assert "measured_acc_x" in run.scalars and "measured_qvel_base_5" in run.scalars
     sensors = {s["scalars"]: s for s in run.meta["sensors"]}
     assert sensors["measured_acc_*"]["convention"].startswith("a − g at the site")
     assert sensors["measured_acc_*"]["object"] == "site imu"
-    assert "ω in the body's axes" in sensors["measured_qvel_base_*"]["convention"]
+    step = run.meta["integration"]["step"]
+    assert step["method"] == "RK4" and step["timestep"] == 0.002 and step["start"] == 0.0
+    assert set(step["exact"]) == {"omega", "b", "b_S", "R"}
     # the arm swings: r' moves in S'
     assert np.ptp(run.in_Sp("rp"), axis=0).max() > 0.01
+
+
+def test_step_acceleration_is_mujocos(tmp_path: Path) -> None:
+    """The recorded accelerations are those the step used: MuJoCo's qacc for undamped Euler,
+    (M + h D)⁻¹ (qfrc_smooth + qfrc_constraint) for damped Euler (computed here densely)."""
+    mujoco = pytest.importorskip("mujoco")
+    model = load_model(BIPED)
+    data = mujoco.MjData(model)
+    data.ctrl[:] = 0.3
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    col = np.zeros(model.nv)
+    for j, e in enumerate(np.eye(model.nv)):  # the mass matrix, column by column
+        mujoco.mj_mulM(model, data, col, e)
+        M[:, j] = col
+    h = model.opt.timestep
+    qacc = np.linalg.solve(M + h * np.diag(model.dof_damping),
+                           data.qfrc_smooth + data.qfrc_constraint)
+    v0 = data.qvel.copy()
+    mujoco.mj_Euler(model, data)
+    used = (data.qvel - v0) / h
+    assert np.abs(used - qacc).max() < 1e-9 * np.abs(qacc).max()
+    assert np.abs(used - data.qacc).max() > 1e-3  # damping: not the explicit qacc
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)  # undamped Euler
+    data = mujoco.MjData(model)
+    data.ctrl[:] = 0.3
+    mujoco.mj_forward(model, data)
+    v0 = data.qvel.copy()
+    mujoco.mj_Euler(model, data)
+    assert np.abs((data.qvel - v0) / h - data.qacc).max() < 1e-12 * np.abs(data.qacc).max()
+
+
+@pytest.mark.parametrize("model, frame, point, steps, ctrl", [
+    (ANT, "torso", "aux_1", 300, "zero"),
+    (ANT, "torso", "aux_1", 300, "random"),
+    (BIPED, "torso", "toe_r", 400, "random"),
+    (BIPED, "torso", "imu", 300, "file"),
+])
+def test_step_relations_judge_every_control(tmp_path: Path, model, frame, point, steps,
+                                            ctrl) -> None:
+    """Ant (RK4, 0.01 s) and the biped (damped Euler, 0.003 s) with contacts: every derivative
+    relation judged and passing, the free torso's to round-off."""
+    if ctrl == "file":
+        ctrl = tmp_path / "u.txt"
+        np.savetxt(ctrl, np.random.default_rng(1).uniform(-1, 1, (steps, 7)))
+    path = tmp_path / "x.mcap"
+    assert main(["mujoco", str(model), "--frame", frame, "--point", point, "--steps",
+                 str(steps), "--ctrl", str(ctrl), "-o", str(path)]) == 0
+    rep = rotframes.check(path)
+    assert rep.verdict == "pass", [r.line() for r in rep.failed]
+    der = {r.name: r for r in rep.results if r.cls == "derivatives"}
+    assert sum(r.status == "pass" for r in der.values()) >= 15
+    exact = der["d/dt_S ḃ_S = b̈_S"]
+    assert "exact" in exact.detail and exact.worst <= 1e-12 * 10
+    run = rotframes.load(path)
+    assert np.ptp(run["b"][:, 2]) > 0.01 or ctrl == "zero"  # it moves
+    assert main(["check", str(path)]) == 0
+
+
+def _rewrite(src: Path, out: Path, change) -> None:
+    """The log of ``src`` with its vectors changed by ``change(run) -> (t, frame, particle)``."""
+    from rotframes.kinematics import FrameMotion, ParticleMotion
+    from rotframes.recorders.stream import Recorder
+
+    run = rotframes.load(src)
+    t, fm, pm = change(run, FrameMotion, ParticleMotion)
+    with Recorder(out, meta=run.meta, steps=run.n) as rec:
+        rec.append(t=t, frame=fm, r=pm, scalars=dict(run.scalars))
+
+
+def test_planted_vector_mistakes_named(tmp_path: Path) -> None:
+    """The accelerations without gravity, and stamps one step late (data.time after mj_step
+    with the state before it): each FAILs, named, from check of the file."""
+    src = tmp_path / "b.mcap"
+    record_mujoco(BIPED, "torso", "toe_r", 200, src, ctrl="random")
+    g = np.array([0.0, 0.0, -9.81])
+
+    def no_gravity(run, FM, PM):
+        return (run.t, FM(run.R, run["omega"], run["omega_dot"], run["b"], run["b_S"],
+                          run["b_SS"] - g), PM(run["r"], run["v_S"], run["a_SS"] - g))
+
+    def late(run, FM, PM):
+        h = run.meta["integration"]["step"]["timestep"]
+        return (run.t + h, FM(run.R, run["omega"], run["omega_dot"], run["b"], run["b_S"],
+                              run["b_SS"]), PM(run["r"], run["v_S"], run["a_SS"]))
+
+    _rewrite(src, tmp_path / "g.mcap", no_gravity)
+    rep = rotframes.check(tmp_path / "g.mcap")
+    line = {r.name: r for r in rep.results}["d/dt_S ḃ_S = b̈_S"]
+    assert line.status == "fail" and "without gravity" in line.detail, line.line()
+    _rewrite(src, tmp_path / "l.mcap", late)
+    rep = rotframes.check(tmp_path / "l.mcap")
+    line = {r.name: r for r in rep.results}["stamps step by the declared timestep"]
+    assert line.status == "fail" and "1 steps off their stamps" in line.detail, line.line()
+    assert rotframes.check(src).verdict == "pass"
 
 
 def test_forces_pass_the_dynamics_checks(tmp_path: Path) -> None:

@@ -209,6 +209,13 @@ class Recorder:
         ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
     port : int, optional
         The port of a viewer started by ``spawn``.
+    integration : mapping, optional
+        How a fixed-step simulator integrated the samples, kept as
+        ``meta["integration"]["step"]`` so the derivative checks use its step relation
+        (docs/formats.md): ``{"method": "semi-implicit Euler" | "velocity Verlet" | "RK4" |
+        "none", "timestep": h, "exact": [the histories that are the integrator's own state,
+        "R" for the attitude], "start": t of the first sample}``; sample k is the state
+        before step k and the accelerations those the step used.
 
     Raises
     ------
@@ -221,7 +228,8 @@ class Recorder:
                  frames: Sequence[str] = FRAMES, meta: Mapping[str, Any] | None = None,
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
-                 port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
+                 port: int = 9876, frame_names: tuple[str, str] | None = None,
+                 integration: Mapping[str, Any] | None = None) -> None:
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
@@ -237,6 +245,8 @@ class Recorder:
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
         self._made: list[Path] = []  # the .part files this recorder created
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
+        if integration is not None:
+            self.meta = _with_step(self.meta or {}, integration)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
         self.expected = None if steps is None else int(steps)
@@ -725,3 +735,25 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
             rec.append(chunk)
             del chunk  # not alive while the next one is made
     return rec.recorded[0]
+
+
+#: the step methods a Recorder may declare (lower case)
+STEP_METHODS = ("semi-implicit euler", "velocity verlet", "rk4", "none")
+
+
+def _with_step(meta: dict[str, Any], step: Mapping[str, Any]) -> dict[str, Any]:
+    """``meta`` with ``integration.step`` set to the checked declaration ``step``."""
+    method = str(step.get("method", "")).strip().lower()
+    h = step.get("timestep")
+    if method not in STEP_METHODS:
+        raise RecordError(f"integration method {step.get('method')!r}: choose semi-implicit "
+                          "Euler, velocity Verlet, RK4 or none")
+    if method != "none" and (isinstance(h, bool) or not isinstance(h, (int, float))
+                             or not (np.isfinite(h) and h > 0)):
+        raise RecordError(f"integration timestep {h!r}: must be a finite step > 0")
+    out = dict(meta)
+    integ = dict(out.get("integration") or {})
+    integ["step"] = {**dict(step), "exact": [str(x) for x in step.get("exact", ())]}
+    out["integration"] = integ
+    return out
+

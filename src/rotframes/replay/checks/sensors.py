@@ -274,7 +274,8 @@ def judge_stream(name: str, t: Array, f: FrameAt, meas: Array, readings: Sequenc
     note = f"{name} = {readings[0].label} ({unit})"
     if part.failures:
         claimed = _rms(meas - pred)
-        alts = [(r.label, r.mistake, _rms(meas - r.predict(f))) for r in readings[1:]]
+        alts = [(r.label, r.mistake or readings[0].mistake, _rms(meas - r.predict(f)))
+                for r in readings[1:]]
         if meas.shape[0] > 2:
             alts.append(("the reading of the next sample", "the stream one step ahead of the "
                          "vectors (a value after the step with the state before it)",

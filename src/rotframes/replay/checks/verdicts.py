@@ -74,12 +74,22 @@ class Report:
     @property
     def verdict(self) -> str:
         """``fail`` when a check fails; else ``pass`` when a check of :attr:`judged_by` passed
-        on samples of the log, else :data:`NOTHING` (a trajectory with no measured stream)."""
+        on samples of the log, else :data:`NOTHING` (a trajectory with no measured stream; a
+        native log of which only the structure was judged)."""
         if not self.ok:
             return FAIL
-        judged = [r for r in self.results if r.status == "pass"
-                  and (self.judged_by is None or r.cls in self.judged_by)]
+        judged = [r for r in self.results if r.status == "pass" and (
+            r.cls in self.judged_by if self.judged_by is not None else r.cls != "structure")]
         return PASS if judged else NOTHING
+
+    @property
+    def caveat(self) -> str:
+        """What a passing verdict did not judge: the derivative checks, when all were skipped
+        (the reason of the first), else ""."""
+        der = [r for r in self.results if r.cls == "derivatives"]
+        if not der or any(r.status != "skip" for r in der) or self.verdict == FAIL:
+            return ""
+        return f"the {len(der)} derivative checks were all skipped ({der[0].detail})"
 
     @property
     def failed(self) -> list[CheckResult]:
@@ -87,7 +97,7 @@ class Report:
 
     def to_dict(self) -> dict[str, Any]:
         return {"source": self.source, "samples": self.n, "verdict": self.verdict,
-                "ok": self.ok,
+                "caveat": self.caveat, "ok": self.ok,
                 "passed": sum(r.status == "pass" for r in self.results),
                 "failed": len(self.failed),
                 "skipped": sum(r.status == "skip" for r in self.results),
@@ -109,6 +119,8 @@ class Report:
         """
         head = (f"{self.source}: {self.n} samples, {len(self.results)} checks, "
                 f"{len(self.failed)} failed -> {self.verdict.upper()}")
+        if self.caveat:
+            head += f" (not judged: {self.caveat})"
         lines = [head]
         if self.recovered is not None:
             rec = self.recovered

@@ -283,3 +283,92 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _one_line(capsys, [*base, "--frame", "torso", "--point", "aux_1", "--ctrl", str(table),
                        "-o", str(table), "--force"], "input")
     assert table.read_bytes() == before
+
+
+# -- issue 30: special files, shared names, degenerate models, bounded memory ---------------
+BOX = """<mujoco>{extra}<worldbody><body name="a" pos="0 0 1"><freejoint/><geom size="0.1"/>
+</body></worldbody>{sensors}</mujoco>"""
+
+
+@pytest.mark.parametrize("element", ['<include file="part.xml"/>',
+                                     '<asset><mesh name="m" file="part.stl"/></asset>'])
+def test_a_fifo_named_by_the_model_is_refused(tmp_path: Path, element: str,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """An <include> or <mesh> naming a FIFO: one line, exit 2, never a hang."""
+    import os
+
+    name = "part.xml" if "include" in element else "part.stl"
+    os.mkfifo(tmp_path / name)
+    model = tmp_path / "m.xml"
+    model.write_text(BOX.format(extra=element, sensors=""))
+    _one_line(capsys, ["mujoco", str(model), "--frame", "a", "--point", "a", "--steps", "5",
+                       "-o", str(tmp_path / "o.mcap")], "not a regular file")
+
+
+def test_an_included_part_is_an_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`mujoco ... -o` never replaces a file the model includes, --force or not."""
+    part = tmp_path / "part.mcap"
+    part.write_text('<mujoco><option timestep="0.002"/></mujoco>')
+    model = tmp_path / "m.xml"
+    model.write_text(BOX.format(extra='<include file="part.mcap"/>', sensors=""))
+    before = part.read_bytes()
+    _one_line(capsys, ["mujoco", str(model), "--frame", "a", "--point", "a", "--steps", "5",
+                       "-o", str(part), "--force"], "input")
+    assert part.read_bytes() == before
+
+
+def test_sensor_names_unique_after_sanitising(tmp_path: Path) -> None:
+    """`p-1` and `p_1` both clean to p_1: each keeps its own scalars and its own entry."""
+    sensors = ('<sensor><framepos name="p-1" objtype="xbody" objname="a"/>'
+               '<framelinvel name="p_1" objtype="xbody" objname="a"/></sensor>')
+    model = tmp_path / "m.xml"
+    model.write_text(BOX.format(extra="", sensors=sensors))
+    record_mujoco(model, "a", "a", 50, tmp_path / "o.mcap")
+    run = rotframes.load(tmp_path / "o.mcap")
+    pos = np.stack([run.scalars[f"measured_p_1_{a}"] for a in "xyz"], axis=1)
+    vel = np.stack([run.scalars[f"measured_p_1_2_{a}"] for a in "xyz"], axis=1)
+    assert np.abs(pos - run["b"]).max() < 1e-12  # framepos: the body origin
+    assert np.abs(vel - run["b_S"]).max() < 1e-12  # framelinvel of the xbody
+    entries = {e["sensor"]: e["scalars"] for e in run.meta["sensors"] if "sensor" in e}
+    assert entries == {"p-1": "measured_p_1_*", "p_1": "measured_p_1_2_*"}
+
+
+@pytest.mark.parametrize("timestep", ["nan", "0", "-0.01"])
+def test_a_bad_model_timestep_is_one_line(tmp_path: Path, timestep: str,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    model = tmp_path / "m.xml"
+    model.write_text(BOX.format(extra=f'<option timestep="{timestep}"/>', sensors=""))
+    _one_line(capsys, ["mujoco", str(model), "--frame", "a", "--point", "a", "--steps", "5",
+                       "-o", str(tmp_path / "o.mcap")], "timestep")
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not Path("MUJOCO_LOG.TXT").exists()
+
+
+def test_steps_capped_and_empty_controls(tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from rotframes.errors import ParameterError
+
+    for steps in (1e20, 10**12, float("inf")):
+        with pytest.raises(ParameterError, match="--steps"):
+            record_mujoco(ANT, "torso", "torso", steps, tmp_path / "o.mcap")
+    empty = tmp_path / "u.txt"
+    empty.write_text("\n")
+    _one_line(capsys, ["mujoco", str(ANT), "--frame", "torso", "--point", "torso", "--steps",
+                       "5", "--ctrl", str(empty), "-o", str(tmp_path / "o.mcap")], "empty")
+
+
+def test_memory_bounded_by_the_block(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The per-step trace is streamed: ten times the steps, about the same peak."""
+    import tracemalloc
+
+    import rotframes.sources.mujoco as src
+
+    monkeypatch.setattr(src, "BLOCK", 100)
+    model = tmp_path / "m.xml"
+    model.write_text(BOX.format(extra="", sensors=""))
+    peaks = []
+    for n in (300, 3000):
+        tracemalloc.start()
+        record_mujoco(model, "a", "a", n, tmp_path / f"o{n}.mcap")
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+    assert peaks[1] < 1.5 * peaks[0] + 200_000, peaks

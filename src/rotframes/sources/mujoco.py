@@ -294,7 +294,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
     steps = _steps(steps)
     if dt is not None and not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
         raise ParameterError(f"--dt {dt!r}: must be a finite timestep > 0")
-    model = load_model(model_path)
+    model = load_model(model_path, dt)
     fr = find_body(model, frame)
     pt = find_point(model, point)
     if forces and pt.kind != "body":

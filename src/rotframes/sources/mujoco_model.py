@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import stat
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,13 +28,16 @@ def mujoco_module() -> Any:
     return mujoco
 
 
-def load_model(path: str | os.PathLike[str]) -> Any:
+def load_model(path: str | os.PathLike[str], dt: float | None = None) -> Any:
     """An ``MjModel`` from an MJCF (or URDF) file, with one-line errors.
 
     Parameters
     ----------
     path : str or os.PathLike
         The model file.
+    dt : float, optional
+        The timestep that will replace the model's (a model's 0 or negative one is then
+        allowed; a NaN never is).
 
     Returns
     -------
@@ -42,20 +46,29 @@ def load_model(path: str | os.PathLike[str]) -> Any:
     Raises
     ------
     FileFormatError
-        Missing, or MuJoCo cannot compile it (its first line of the reason).
+        Missing, a file it names not regular, MuJoCo cannot compile it (its first line of
+        the reason), or its timestep is not a finite step > 0.
     """
     mj = mujoco_module()
     p = Path(path)
     model_files(p)  # every file it includes or names is a regular file (never a FIFO)
+    said: list[str] = []
+    before = mj.get_mju_user_warning()
+    # MuJoCo's warnings are collected, not printed (nor written to MUJOCO_LOG.TXT)
+    mj.set_mju_user_warning(lambda msg: said.append(" ".join(str(msg).split())))
     try:
         model = mj.MjModel.from_xml_path(str(p))
     except Exception as exc:  # noqa: BLE001 - MuJoCo's ValueError carries the XML error
         msg = " ".join(str(exc).split()) or type(exc).__name__
         raise FileFormatError(f"{p}: not a MuJoCo model ({msg[:300]})") from None
+    finally:
+        mj.set_mju_user_warning(before)
     h = float(model.opt.timestep)
-    if not (np.isfinite(h) and h > 0):
+    if not (np.isfinite(h) and (h > 0 or dt is not None)):
         raise FileFormatError(f"{p}: the model's timestep {h!r} is not a finite step > 0 "
-                              "(option timestep=...; or give --dt)")
+                              "(option timestep=...)")
+    for msg in said:
+        warnings.warn(f"{p}: MuJoCo: {msg}", stacklevel=2)
     return model
 
 

@@ -181,6 +181,10 @@ def _step_meta(model: Any, frame: Target, point: Target, h: float, t0: float,
                          "that MuJoCo's sensors read",
         "relations": "velocities v_(k+1) = v_k + h a_k; positions x_(k+1) = x_k + h v_(k+1) "
                      "(RK4: + h (v_k + v_(k+1))/2 to order); R_(k+1) = exp(−h[ω'_(k+1)]×) R_k",
+        "rate": "mujoco_chain_rate", "rate_dot": "mujoco_chain_rate_dot",
+        "rate_note": "Σ |q̇| (rad/s) and Σ |q̈| of the step (rad/s²) of the rotational joints "
+                     "from the world to the frame body and to the point: the fastest any "
+                     "lever of their chains turns, and its angular acceleration",
     }
 
 
@@ -343,6 +347,8 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
         def jac_point(jp: np.ndarray) -> None:
             mj.mj_jacBody(model, data, jp, None, pt.id)
     root = int(model.body_rootid[fr.id])
+    groups = {tuple(g) for g in _chain_dofs(model, pt.body) + _chain_dofs(model, fr.id)}
+    chain = [np.asarray(g) for g in sorted(groups)]
     nsd, nv = int(model.nsensordata), int(model.nv)
     scalar_names = sensor_scalars(model)
     fn = clean(fr.name)
@@ -363,7 +369,7 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             com, sens = np.empty((m, 3)), np.empty((m, nsd))
             qv, cv = np.empty((m, 6)), np.empty((m, 6))
             jf_p, jf_r, jp = np.zeros((m, 3, nv)), np.zeros((m, 3, nv)), np.zeros((m, 3, nv))
-            dq = np.empty((m, nv))
+            dq, qvs, qas = np.empty((m, nv)), np.empty((m, nv)), np.empty((m, nv))
             frc = np.empty((m, 3)) if forces else None
             t0 = time.perf_counter()
             for i in range(m):
@@ -393,10 +399,12 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
                 if free is not None:
                     qv[i] = data.qvel[free:free + 6]
                 qvel0[:] = data.qvel
+                qvs[i] = qvel0
                 dq[i] = data.qacc
                 integrate(model, data)
                 # the acceleration the step used, less MuJoCo's at the state
-                dq[i] = (data.qvel - qvel0) / h - dq[i]
+                qas[i] = (data.qvel - qvel0) / h
+                dq[i] = qas[i] - dq[i]
             stepping += time.perf_counter() - t0
             if not (np.isfinite(vel).all() and np.isfinite(pacc).all()
                     and np.isfinite(dq).all()):
@@ -414,6 +422,12 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             if free is not None:
                 scalars.update({f"measured_qvel_{fn}_{c}": qv[:, c] for c in range(6)})
             scalars.update({f"measured_cvel_{fn}_{c}": cv[:, c] for c in range(6)})
+            rate, rate_dot = np.zeros(m), np.zeros(m)
+            for grp in chain:
+                rate += np.linalg.norm(qvs[:, grp], axis=1)
+                rate_dot += np.linalg.norm(qas[:, grp], axis=1)
+            scalars["mujoco_chain_rate"] = rate
+            scalars["mujoco_chain_rate_dot"] = rate_dot
             for c, ax in enumerate("xyz"):
                 scalars[f"mujoco_subtree_com_{ax}"] = com[:, c]
                 scalars[f"mujoco_b_SS_sensor_{ax}"] = b_SS_s[:, c]
@@ -428,6 +442,28 @@ def record_mujoco(model_path: str | os.PathLike[str], frame: str, point: str, st
             k += m
     return MujocoRecording(rec.recorded, steps, meta,
                            lines.results() if lines is not None else [], stepping)
+
+
+def _chain_dofs(model: Any, body: int) -> list[np.ndarray]:
+    """The rotational dof groups (hinge: one; ball and a free joint's angular part: three) of
+    the joints from ``body`` up to the world: Σ |q̇| over them bounds the rate at which any
+    lever of the chain turns."""
+    mj = mujoco_module()
+    J = mj.mjtJoint
+    out: list[np.ndarray] = []
+    b = body
+    while b > 0:
+        for j in range(int(model.body_jntadr[b]), int(model.body_jntadr[b])
+                       + int(model.body_jntnum[b])):
+            adr, ty = int(model.jnt_dofadr[j]), model.jnt_type[j]
+            if ty == J.mjJNT_HINGE:
+                out.append(np.array([adr]))
+            elif ty == J.mjJNT_BALL:
+                out.append(np.arange(adr, adr + 3))
+            elif ty == J.mjJNT_FREE:
+                out.append(np.arange(adr + 3, adr + 6))
+        b = int(model.body_parentid[b])
+    return out
 
 
 def _free_dofs(model: Any, body: int) -> int | None:

@@ -47,6 +47,8 @@ METHODS = {"semi-implicit euler": "semi-implicit Euler", "euler": "semi-implicit
 SAFETY = 4.0
 #: histories whose derivative is a velocity (position-type, (S.2)); their S accelerations
 POSITIONS = {"b": "b_SS", "r": "a_SS", "rp": "ap_SS"}
+#: the particle's histories (a point of a joint chain: the lever r')
+POINT = ("r", "rp", "v_S", "v_Sp", "vp_S", "vp_Sp")
 #: velocity-type histories whose derivative carries gravity (an absolute acceleration)
 ABSOLUTE = ("b_S", "b_Sp", "v_S", "v_Sp")
 #: a better-fitting alternative is named when it fits this many times better
@@ -65,6 +67,8 @@ class Step:
     exact : the histories (and "R") the step relation holds for to rounding.
     gravity : (3,) the gravity of S (for naming an acceleration without it), or None.
     start : the time of the first sample's state, or None.
+    rate : the scalar series that bounds the turning rate of every lever (rad/s), or "".
+    rate_dot : the one that bounds their angular accelerations (rad/s²), or "".
     """
 
     method: str
@@ -72,6 +76,8 @@ class Step:
     exact: frozenset[str]
     gravity: Array | None = None
     start: float | None = None
+    rate: str = ""
+    rate_dot: str = ""
 
 
 def declared(meta: Mapping[str, Any]) -> Step | None:
@@ -101,7 +107,9 @@ def declared(meta: Mapping[str, Any]) -> Step | None:
     t0 = st.get("start")
     start = (float(t0) if isinstance(t0, (int, float)) and not isinstance(t0, bool)
              and np.isfinite(t0) else None)
-    return Step(method, float(h), exact, grav, start)
+    rate, rate_dot = st.get("rate"), st.get("rate_dot")
+    return Step(method, float(h), exact, grav, start, rate if isinstance(rate, str) else "",
+                rate_dot if isinstance(rate_dot, str) else "")
 
 
 def _nbhd(x: Array) -> Array:
@@ -236,6 +244,20 @@ def check(p: Planes, t: Array, step: Step, keep: bool,
             bound = _nbhd(dz)
             if A is not None:
                 bound = bound + 0.5 * h * _nbhd(p.mag(POSITIONS[q.name])[:-1])
+            # the discrete product rule: a history carried by a turning frame or joint chain
+            # steps by the chord of the turn, h² Ω |Z| off the tangent (Ω: |ω| + |v'|/|r'|)
+            Om = _rate(p, step)
+            bound = bound + h * _nbhd((Om * norm3(Z))[:-1])
+            if q.name in POINT and "rp" in p:
+                # a joint chain: the lever L = |r'| turns at Ω ≤ Σ|θ̇|: a position steps by
+                # the chord, h²/2 Ω² L off; a velocity by the change of the chain's
+                # centripetal terms over the step, 2 h² Ω Ω̇ L (Ω̇ ≤ Σ|θ̈|, not the point's)
+                L = p.mag("rp")
+                if pos:
+                    bound = bound + 0.5 * h * _nbhd((Om * Om * L)[:-1])
+                elif step.rate_dot and step.rate_dot in p.scalars:
+                    bound = bound + 2 * h * _nbhd((Om * np.abs(p.scalars[step.rate_dot])
+                                                   * L)[:-1])
             tol = SAFETY * h * bound[ks] + rnd
             label = f"{key} (step relation of {step.method}, to its order)"
         part = judge(key, CLS, tk, res, tol, target, None, keep)
@@ -244,6 +266,22 @@ def check(p: Planes, t: Array, step: Step, keep: bool,
     out.append(_attitude(p, step, ks, tk, keep))
     out.append(_stamps(p, step, keep))
     return out
+
+
+def _rate(p: Planes, step: Step) -> Array:
+    """Ω, (n,): the declared bound of every lever's turning rate (``"rate"``, a scalar series:
+    Σ|θ̇| of a joint chain) where the log has one, else the frame's |ω| plus the particle's
+    rates about O' in S', |v'| / |r'| and √(|a'| / |r'|) (a joint turning at θ̇ gives the
+    point a centripetal θ̇² |r'| even where the joints' velocities cancel in v')."""
+    if step.rate and step.rate in p.scalars:
+        return np.abs(p.scalars[step.rate]) + (p.mag("omega") if "omega" in p else 0.0)
+    w = p.mag("omega").copy() if "omega" in p else np.zeros(p.n)
+    if "vp_Sp" in p and "rp" in p and "ap_SpSp" in p:
+        rp = p.mag("rp")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w += np.where(rp > 0, p.mag("vp_Sp") / rp, 0.0)
+            w += np.where(rp > 0, np.sqrt(p.mag("ap_SpSp") / rp), 0.0)
+    return w
 
 
 def _name_mistake(step: Step, pos: bool, name: str, X: Array, Z: Array, A: Array | None,

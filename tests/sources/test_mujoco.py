@@ -93,10 +93,15 @@ def test_sensors_agree_with_the_recorded_vectors(arm) -> None:
     ({"cvel_linear": "origin"}, "cvel of base [3:6]",
      "cvel taken as the body origin's velocity"),
     ({"cvel_angular": "linear-first"}, "cvel of base [0:3]", "rotation first"),
+    ({"framequat": "inverse"}, "sensor torso_q (framequat)", "the inverse rotation"),
+    ({"framequat": "xyzw"}, "sensor torso_q (framequat)", "scalar-last order"),
 ])
 def test_planted_conventions_named_from_the_file(tmp_path: Path, claims, source,
                                                   words) -> None:
-    rec = record_mujoco(ARM, "base", "tip", 300, tmp_path / "p.mcap", claims=claims)
+    model, frame, point = (BIPED, "torso", "toe_r") if "framequat" in claims else (
+        ARM, "base", "tip")
+    rec = record_mujoco(model, frame, point, 300, tmp_path / "p.mcap", claims=claims,
+                        ctrl="random")
     (line,) = [s for s in rec.sensors if s.name == source]
     assert line.status == "fail" and words in line.detail, line.line()
     rep = rotframes.check(tmp_path / "p.mcap")
@@ -175,6 +180,11 @@ def test_step_relations_judge_every_control(tmp_path: Path, model, frame, point,
     assert rep.verdict == "pass", [r.line() for r in rep.failed]
     der = {r.name: r for r in rep.results if r.cls == "derivatives"}
     assert sum(r.status == "pass" for r in der.values()) >= 15
+    meas = {r.name: r for r in rep.results if r.cls == "measured"}
+    if model == BIPED:
+        for name in ("sensor torso_q (framequat)", "sensor torso_p (framepos)",
+                     "sensor gyro (gyro)", "sensor acc (accelerometer)"):
+            assert meas[name].status == "pass" and meas[name].samples == steps
     exact = der["d/dt_S ḃ_S = b̈_S"]
     assert "exact" in exact.detail and exact.worst <= 1e-12 * 10
     run = rotframes.load(path)

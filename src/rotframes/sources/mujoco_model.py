@@ -239,6 +239,8 @@ CONVENTIONS = {
     "mjSENS_FRAMEANGVEL": "ω of the object in world axes",
     "mjSENS_FRAMELINACC": "a − g of the object in world axes (gravity included)",
     "mjSENS_FRAMEANGACC": "ω̇ of the object in world axes",
+    "mjSENS_FRAMEPOS": "the object's position in world axes (body: its centre of mass)",
+    "mjSENS_FRAMEQUAT": "the quaternion (w, x, y, z) taking the object's axes to world axes",
 }
 
 

@@ -31,6 +31,7 @@ from .mujoco_model import Target, Trace, clean, mujoco_module, sensor_axes, sens
 #: what a planted claim of a test names, per stream kind: the index of its reading
 #: (:mod:`rotframes.replay.checks.sensors`'s lists, 0 = MuJoCo's convention)
 CLAIMS = {"gyro": {"world": 1, "minus": 2}, "accelerometer": {"no gravity": 1},
+          "framequat": {"inverse": 1, "xyzw": 2},
           "qvel_angular": {"world": 1}, "qvel_linear": {"body": 1},
           "cvel_linear": {"origin": 1}, "cvel_angular": {"linear-first": 1}}
 
@@ -78,7 +79,8 @@ def stream_specs(model: Any, frame: Target, point: Target, free: bool,
     kinds = {S.mjSENS_GYRO: "gyro", S.mjSENS_VELOCIMETER: "velocimeter",
              S.mjSENS_ACCELEROMETER: "accelerometer", S.mjSENS_FRAMELINVEL: "framelinvel",
              S.mjSENS_FRAMEANGVEL: "frameangvel", S.mjSENS_FRAMELINACC: "framelinacc",
-             S.mjSENS_FRAMEANGACC: "frameangacc"}
+             S.mjSENS_FRAMEANGACC: "frameangacc", S.mjSENS_FRAMEPOS: "framepos",
+             S.mjSENS_FRAMEQUAT: "framequat"}
     out: list[dict[str, Any]] = []
     for i, stem in enumerate(sensor_stems(model)):
         name = mj.mj_id2name(model, O.mjOBJ_SENSOR, i) or f"sensor{i}"
@@ -96,7 +98,7 @@ def stream_specs(model: Any, frame: Target, point: Target, free: bool,
         if kind is None:
             continue  # not a kinematic vector of the catalogue: stored, not judged
         e["line"] = f"sensor {stem} ({kind})"
-        e["columns"] = [f"measured_{stem}_{a}" for a in sensor_axes(3)]
+        e["columns"] = [f"measured_{stem}_{a}" for a in sensor_axes(int(model.sensor_dim[i]))]
         if kind in ("gyro", "velocimeter", "accelerometer"):
             if model.site_bodyid[objid] != frame.id:
                 e["skip"] = "its site is not on the frame body: not judged"
@@ -110,6 +112,13 @@ def stream_specs(model: Any, frame: Target, point: Target, free: bool,
               and model.site_bodyid[objid] != frame.id and kind in ("framelinvel",
                                                                       "framelinacc")):
             e.update(kind=kind, at="point")
+        elif kind == "framequat" and ot == O.mjOBJ_SITE and model.site_bodyid[objid] == frame.id:
+            e.update(kind=kind, C=_quat_matrix(np.array(model.site_quat[objid])).tolist(),
+                     what="the site")
+        elif kind == "framequat" and ot in (O.mjOBJ_XBODY, O.mjOBJ_BODY) and objid == frame.id:
+            q = model.body_iquat[objid] if ot == O.mjOBJ_BODY else np.array([1.0, 0, 0, 0])
+            e.update(kind=kind, C=_quat_matrix(np.array(q)).tolist(),
+                     what="the body's inertia frame" if ot == O.mjOBJ_BODY else "the body")
         else:
             body = {O.mjOBJ_SITE: lambda k: int(model.site_bodyid[k]),
                     O.mjOBJ_XBODY: lambda k: k, O.mjOBJ_BODY: lambda k: k}.get(ot)

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array, cross, to_S, to_Sp
+from rotframes.rotations import quat_from_R
 from rotframes.replay.checks.verdicts import Item, Part, judge, skipped
 from rotframes.replay.planes import Planes
 
@@ -48,7 +49,7 @@ CLS = "measured"
 UNITS = {"gyro": "rad/s", "frameangvel": "rad/s", "frameangacc": "rad/s²",
          "velocimeter": "m/s", "framelinvel": "m/s", "accelerometer": "m/s²",
          "framelinacc": "m/s²", "qvel_linear": "m/s", "qvel_angular": "rad/s",
-         "cvel_angular": "rad/s", "cvel_linear": "m/s"}
+         "cvel_angular": "rad/s", "cvel_linear": "m/s", "framepos": "m", "framequat": ""}
 ACCELERATION_KINDS = ("accelerometer", "framelinacc", "frameangacc")
 
 
@@ -163,6 +164,38 @@ def frame_readings(kind: str, arm: Array, g: Array, what: str) -> list[Reading]:
                 lambda f: _a(f, np.zeros(3)) - g, "the lever-arm terms left out")]
 
 
+def _body_to_world(f: FrameAt, C: Array) -> Array:
+    """(N, 3, 3) the rotation taking the object's components to world ones: Rᵀ C."""
+    return np.einsum("nji,jk->nik", f.R, C)
+
+
+def _wxyz(M: Array) -> Array:
+    """(N, 4) unit quaternions (w, x, y, z) of rotations M, MuJoCo's order."""
+    q = quat_from_R(M)  # (x, y, z, w)
+    return np.concatenate([q[:, 3:], q[:, :3]], axis=1)
+
+
+def pose_readings(kind: str, arm: Array, C: Array, what: str) -> list[Reading]:
+    """framepos / framequat of a point (or frame) of the frame body, world axes."""
+    if kind == "framepos":
+        return [_rd(f"position of {what} in world axes (MuJoCo framepos)", "r", "S",
+                    lambda f: f.b + to_S(f.R, np.broadcast_to(arm, f.b.shape)), lever=True),
+                _rd("b (the body origin)", "b", "S", lambda f: f.b,
+                    "the body origin's position for the point's (lever arm left out)"),
+                _rd(f"position of {what} in the body's axes", "r", "Sp",
+                    lambda f: to_Sp(f.R, f.b) + arm, "the body's axes for world axes",
+                    lever=True)]
+    return [_rd(f"the quaternion (w, x, y, z) of {what}'s axes in world axes (MuJoCo framequat)",
+                "R", "S", lambda f: _wxyz(_body_to_world(f, C))),
+            _rd("the quaternion of R (world -> body, the inverse rotation)", "R", "S",
+                lambda f: _wxyz(np.transpose(_body_to_world(f, C), (0, 2, 1))),
+                "the inverse rotation: MuJoCo's framequat takes the object's components to "
+                "world ones"),
+            _rd("the quaternion in (x, y, z, w) order", "R", "S",
+                lambda f: np.roll(_wxyz(_body_to_world(f, C)), -1, axis=1),
+                "scalar-last order: MuJoCo's quaternions are (w, x, y, z)")]
+
+
 def point_readings(kind: str, v: Array, a: Array, g: Array) -> list[Reading]:
     """framelinvel / framelinacc of the particle's site (not on the frame body), world axes."""
     if kind == "framelinvel":
@@ -215,6 +248,11 @@ def readings_of(spec: Mapping[str, Any], g: Array, point: tuple[Array, Array] | 
     arm = np.asarray(spec.get("arm", [0.0, 0.0, 0.0]), dtype=np.float64)
     if kind in ("gyro", "velocimeter", "accelerometer"):
         rds = site_readings(kind, arm, np.asarray(spec["C"], dtype=np.float64), g)
+    elif kind in ("framepos", "framequat"):
+        if spec.get("at") == "point":
+            return None
+        rds = pose_readings(kind, arm, np.asarray(spec.get("C", np.eye(3)), dtype=np.float64),
+                            str(spec.get("what", "the body origin")))
     elif kind in ("frameangvel", "frameangacc", "framelinvel", "framelinacc"):
         if spec.get("at") == "point":
             if point is None:
@@ -267,14 +305,22 @@ def judge_stream(name: str, t: Array, f: FrameAt, meas: Array, readings: Sequenc
         the reading judged, or the mistake of a reading that fits :data:`BETTER` times better
         (the readings of the next and the previous sample too: a stream one step off).
     """
-    pred = readings[0].predict(f)
+    quat = meas.shape[1] == 4  # q and −q are one rotation: each prediction takes meas's sign
+
+    def predict(r: Reading) -> Array:
+        x = r.predict(f)
+        if quat:
+            x = x * np.where(np.sum(x * meas, axis=1, keepdims=True) < 0, -1.0, 1.0)
+        return x
+
+    pred = predict(readings[0])
     res = np.linalg.norm(meas - pred, axis=1)
     tol = TOL_REL * (np.linalg.norm(pred, axis=1) + np.linalg.norm(meas, axis=1)) + TOL_ABS
     part = judge(name, CLS, t, res, tol, readings[0].quantity, None, keep)
-    note = f"{name} = {readings[0].label} ({unit})"
+    note = f"{name} = {readings[0].label}" + (f" ({unit})" if unit else "")
     if part.failures:
         claimed = _rms(meas - pred)
-        alts = [(r.label, r.mistake or readings[0].mistake, _rms(meas - r.predict(f)))
+        alts = [(r.label, r.mistake or readings[0].mistake, _rms(meas - predict(r)))
                 for r in readings[1:]]
         if meas.shape[0] > 2:
             alts.append(("the reading of the next sample", "the stream one step ahead of the "
@@ -334,7 +380,8 @@ def judge_block(sp: Sequence[Mapping[str, Any]], t: Array, f: FrameAt,
             out.append(skipped(name, CLS, str(s["skip"])))
             continue
         cols = s.get("columns")
-        if not (isinstance(cols, list) and len(cols) == 3 and all(c in scalars for c in cols)):
+        if not (isinstance(cols, list) and len(cols) in (3, 4)
+                and all(c in scalars for c in cols)):
             out.append(skipped(name, CLS, "its scalars are not in the log"))
             continue
         meas = np.stack([scalars[c] for c in cols], axis=1)

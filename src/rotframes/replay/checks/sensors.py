@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array, cross, to_S, to_Sp
-from rotframes.rotations import quat_from_R
 from rotframes.replay.checks.verdicts import Item, Part, judge, skipped
 from rotframes.replay.planes import Planes
+from rotframes.rotations import quat_from_R
 
 #: the claimed reading must agree to this fraction of the sample's size
 TOL_REL = 1e-9

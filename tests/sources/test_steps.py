@@ -129,3 +129,20 @@ def test_nothing_judged_is_nothing_to_check(tmp_path: Path,
                            CheckResult("d/dt_S r = v", "derivatives", status="skip",
                                        detail="fewer than 7 samples")])
     assert only.verdict == "nothing to check"
+
+
+def test_the_declaration_joins_a_runs_own_meta(tmp_path: Path) -> None:
+    """Recorder(integration=...) with Run blocks and no meta: the blocks' meta, declared."""
+    t, fm, pm = simulate(50, 0.002)
+    _record(tmp_path / "u.mcap", t, fm, pm)
+    run = rotframes.load(tmp_path / "u.mcap")
+    plain = dict(run.meta)
+    del plain["integration"]
+    block = rotframes.Run(run.t, run.R, dict(run.vectors), plain, scalars=dict(run.scalars))
+    with Recorder(tmp_path / "v.mcap", steps=run.n, integration=STEP) as rec:
+        rec.append(block[:20])
+        rec.append(block[20:])
+    out = rotframes.load(tmp_path / "v.mcap")
+    assert out.meta["integration"]["step"]["method"] == "semi-implicit Euler"
+    assert out.meta["scenario"] == "tumbler"
+    assert rotframes.check(tmp_path / "v.mcap").verdict == "pass"

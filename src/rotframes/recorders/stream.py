@@ -245,8 +245,9 @@ class Recorder:
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
         self._made: list[Path] = []  # the .part files this recorder created
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
-        if integration is not None:
-            self.meta = _with_step(self.meta or {}, integration)
+        self._step = None if integration is None else _with_step({}, integration)
+        if self._step is not None and self.meta is not None:
+            self.meta = self._with_own_step(self.meta)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
         self.expected = None if steps is None else int(steps)
@@ -326,6 +327,12 @@ class Recorder:
                           DataLossWarning, stacklevel=4)
 
     # -- appending --------------------------------------------------------------------------
+    def _with_own_step(self, meta: Mapping[str, Any]) -> dict[str, Any]:
+        """``meta`` with the recorder's integration declaration, if it has one."""
+        if self._step is None:
+            return dict(meta)
+        return _with_step(dict(meta), self._step["integration"]["step"])
+
     def append(self, block: Run | None = None, *, t: Any = None,
                frame: FrameMotion | None = None, rp: ParticleMotion | None = None,
                r: ParticleMotion | None = None, L: Any = None, F: Any = None,
@@ -403,8 +410,8 @@ class Recorder:
                        or not run[n].flags.c_contiguous)
             self._layout = (names, scal, sp)
             if self.meta is None:
-                self.meta = run.meta
-            elif run.meta and run.meta != self.meta:
+                self.meta = self._with_own_step(run.meta)
+            elif run.meta and self._with_own_step(run.meta) != self.meta:
                 raise RecordError(f"sample 0: the block's meta differs from the recorder's "
                                   f"meta={self.meta!r}")
         elif self._kind != "run":
@@ -415,7 +422,7 @@ class Recorder:
                 raise RecordError(f"sample {self.n}: the block logs other quantities than the "
                                   f"first ({', '.join(names + scal)} instead of "
                                   f"{', '.join(self._layout[0] + self._layout[1])})")
-            if run.meta and run.meta != self.meta:
+            if run.meta and self._with_own_step(run.meta) != self.meta:
                 raise RecordError(f"sample {self.n}: the block's meta differs from the first")
         self._check_t(float(run.t[0]))
         assert self._layout is not None
@@ -453,7 +460,7 @@ class Recorder:
                   tuple(k for k in arrays if k.startswith("s:")), ())
         if self._kind is None:
             if self.meta is None:
-                self.meta = {}
+                self.meta = self._with_own_step({})
             if "mass" in self.meta and L is None:
                 self.meta.setdefault("angular_momentum", "r x m v")
             self._kind, self._layout = problem, layout

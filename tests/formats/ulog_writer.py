@@ -25,10 +25,13 @@ Columns = dict[str, np.ndarray]
 
 
 def write_ulog(path: Path, topics: dict[tuple[str, int], Columns],
-               params: dict[str, float] | None = None) -> Path:
+               params: dict[str, float] | None = None,
+               twice: tuple[str, int] | None = None) -> Path:
     """A .ulg file of ``{(name, instance): {field: (N,) or (N, k) array}}`` by pyulog's writer.
 
     Each (N, k) column becomes the ``type[k] field`` array PX4 writes; ``timestamp`` first.
+    ``twice`` names a topic subscribed under two message ids (a logger that subscribed it
+    twice): its odd samples are written under the second.
     """
     u = ULog(None)
     u._file_version = 1
@@ -46,18 +49,22 @@ def write_ulog(path: Path, topics: dict[tuple[str, int], Columns],
         u._message_formats[name] = ULog.MessageFormat(f"{name}:{';'.join(fields)};".encode(),
                                                       None)
     for msg_id, ((name, inst), cols) in enumerate(topics.items()):
-        add = ULog._MessageAddLogged(struct.pack("<BH", inst, msg_id) + name.encode(), None,
-                                     u._message_formats)
         n = np.asarray(cols["timestamp"]).shape[0]
-        rec = np.zeros(n, dtype=add.dtype)
-        for key, col in cols.items():
-            if np.ndim(col) == 2:
-                for k in range(col.shape[1]):
-                    rec[f"{key}[{k}]"] = col[:, k]
-            else:
-                rec[key] = col
-        add.buffer = bytearray(rec.tobytes())
-        u._data_list.append(ULog.Data(add))
+        every = np.arange(n)
+        parts = ([(msg_id, every[0::2]), (len(topics) + msg_id, every[1::2])]
+                 if twice == (name, inst) else [(msg_id, every)])
+        for mid, rows in parts:
+            add = ULog._MessageAddLogged(struct.pack("<BH", inst, mid) + name.encode(), None,
+                                         u._message_formats)
+            rec = np.zeros(n, dtype=add.dtype)
+            for key, col in cols.items():
+                if np.ndim(col) == 2:
+                    for k in range(col.shape[1]):
+                        rec[f"{key}[{k}]"] = col[:, k]
+                else:
+                    rec[key] = col
+            add.buffer = bytearray(rec[rows].tobytes())
+            u._data_list.append(ULog.Data(add))
     u.write_ulog(str(path))
     return path
 

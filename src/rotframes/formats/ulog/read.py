@@ -23,6 +23,7 @@ from rotframes.formats.streams import (
     TwistStream,
 )
 
+from .framing import validate
 from .topics import (
     CHILD,
     GRAVITY_NED,
@@ -41,66 +42,63 @@ from .topics import (
     xyz,
 )
 
-ULOG_MAGIC = b"ULog\x01\x12\x35"
 #: sensor_combined's accelerometer_timestamp_relative when the accelerometer sample is invalid
 RELATIVE_TIMESTAMP_INVALID = 2**31 - 1
 #: the earth-fixed frame of a vehicle_odometry whose pose_frame is FRD (z down, any heading)
 WORLD_FRD = "FRD-world"
+#: the largest µs stamp read (2^62 ns, 146 years since boot): its ns, sums and differences
+#: stay within int64
+MAX_STAMP_US = 2**62 // 1000
 
 Topic = dict[str, np.ndarray]
-
-
-class _CutReader(io.BufferedReader):
-    """A buffered file that remembers a read cut short by the end of the file.
-
-    pyulog stops silently at a message the file ends inside; this tells a truncated file
-    from a complete one.
-    """
-
-    cut = False
-
-    def read(self, n: int | None = -1) -> bytes:
-        data = super().read(n)
-        if n is not None and n > 0 and 0 < len(data) < n:
-            self.cut = True
-        return data
 
 
 def _load(path: str) -> Any:
     """The pyulog ULog of ``path``, topics of :data:`~.topics.TOPICS` only.
 
-    Raises FileFormatError on a bad magic, a cut or corrupt file.
+    The file's framing is walked first (:func:`.framing.validate`): pyulog reads only a file
+    it can read to the end.  Raises FileFormatError on a bad magic, a cut or corrupt file.
     """
     from pyulog import ULog
 
-    with open(path, "rb") as f:
-        head = f.read(len(ULOG_MAGIC))
-    if head != ULOG_MAGIC:
-        raise FileFormatError(f"{path}: not a PX4 ULog (no ULog magic)")
-    size = os.path.getsize(path)
-    f = _CutReader(io.FileIO(path, "rb"), 1 << 16)
-    try:
-        with contextlib.redirect_stdout(io.StringIO()) as out:
-            ulog = ULog(f, message_name_filter_list=list(TOPICS), disable_str_exceptions=True)
-    finally:
-        f.close()  # pyulog closes it too; a second close is a no-op
-    cut = f.cut
+    validate(path, frozenset(TOPICS))
+    with open(path, "rb") as f, contextlib.redirect_stdout(io.StringIO()) as out:
+        ulog = ULog(f, message_name_filter_list=list(TOPICS), disable_str_exceptions=True)
     said = out.getvalue().strip().splitlines()
-    if cut:
-        raise FileFormatError(f"{path}: truncated PX4 ULog (its last message is cut by the end "
-                              f"of the file at byte {size})")
-    if ulog.file_corruption:
+    if ulog.file_corruption:  # the walk refuses all pyulog knows of: a last line of defence
         why = said[0] if said else "corrupt data"
         raise FileFormatError(f"{path}: corrupt PX4 ULog ({why.rstrip('!')})")
     return ulog
 
 
-def _topics(ulog: Any) -> dict[str, Topic]:
-    """Every loaded topic instance by its id: ``name`` for instance 0, ``name.N`` else."""
-    out: dict[str, Topic] = {}
+def _topics(path: str, ulog: Any) -> dict[str, Topic]:
+    """Every loaded topic instance by its id: ``name`` for instance 0, ``name.N`` else.
+
+    A topic instance subscribed under two message ids (a logger that subscribed twice) has
+    two datasets: their samples are merged, in ``timestamp`` order (stable).  Raises
+    FileFormatError on a stamp beyond :data:`MAX_STAMP_US` (its ns would not be exact int64).
+    """
+    parts: dict[str, list[Topic]] = {}
     for d in ulog.data_list:
         tid = d.name if d.multi_id == 0 else f"{d.name}.{d.multi_id}"
-        out[tid] = d.data
+        parts.setdefault(tid, []).append(d.data)
+    out: dict[str, Topic] = {}
+    for tid, ds in parts.items():
+        if len(ds) == 1:
+            out[tid] = ds[0]
+            continue
+        keys = [k for k in ds[0] if all(k in d for d in ds[1:])]
+        merged = {k: np.concatenate([d[k] for d in ds]) for k in keys}
+        order = np.argsort(merged["timestamp"], kind="stable")
+        out[tid] = {k: v[order] for k, v in merged.items()}
+    for tid, data in out.items():
+        for key in ("timestamp", "timestamp_sample"):
+            t = data.get(key)
+            if t is not None and t.size and int(t.max()) > MAX_STAMP_US:
+                i = int(np.argmax(t))
+                raise FileFormatError(
+                    f"{path}: PX4 ULog {tid} {key} {int(t[i])} µs at sample {i} is beyond "
+                    f"{MAX_STAMP_US} µs (2^62 ns): not a time since boot")
     return out
 
 
@@ -297,9 +295,15 @@ def _odometry(tid: str, od: Topic) -> tuple[list[PoseStream], list[TwistStream],
     return poses, twists, notes
 
 
-def _imu_params(ulog: Any) -> np.ndarray:
+def _imu_params(path: str, ulog: Any) -> np.ndarray:
+    """The IMU's position in FRD (m) from ``EKF2_IMU_POS_X/Y/Z``; raises when not finite."""
     p = ulog.initial_parameters
-    return np.array([float(p.get(f"EKF2_IMU_POS_{c}", 0.0)) for c in "XYZ"])
+    arm = np.array([float(p.get(f"EKF2_IMU_POS_{c}", 0.0)) for c in "XYZ"])
+    if not np.isfinite(arm).all():
+        bad = next(c for c, v in zip("XYZ", arm, strict=True) if not np.isfinite(v))
+        raise FileFormatError(f"{path}: PX4 ULog parameter EKF2_IMU_POS_{bad} is "
+                              f"{arm['XYZ'.index(bad)]}: not an IMU position")
+    return arm
 
 
 def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
@@ -346,7 +350,7 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     """
     path = os.fspath(path)
     ulog = _load(path)
-    tops = _topics(ulog)
+    tops = _topics(path, ulog)
     topics = tuple((tid, f"uORB {tid.split('.')[0]}") for tid in tops)
     poses: list[PoseStream] = []
     twists: list[TwistStream] = []
@@ -382,7 +386,7 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
             f"{path}: PX4 ULog without a pose: needs vehicle_attitude with "
             f"vehicle_local_position, vehicle_odometry or the *_groundtruth pair (found: "
             f"{have}{'; ' + '; '.join(notes) if notes else ''})")
-    arm = _imu_params(ulog)
+    arm = _imu_params(path, ulog)
     frame = IMU_FRAME if np.any(arm != 0) else CHILD
     statics = ((StaticTransform("parameters EKF2_IMU_POS_X/Y/Z", CHILD, IMU_FRAME, arm,
                                 np.array([0.0, 0.0, 0.0, 1.0])),) if frame == IMU_FRAME else ())

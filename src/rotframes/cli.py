@@ -177,6 +177,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")
     p.add_argument("--scenario", default="turntable-spiral")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite demo.rrd, demo.mcap and demo.png in the folder")
 
     p = sub.add_parser("sweep", help="a parameter sweep on a Dask cluster")
     p.add_argument("scenario")

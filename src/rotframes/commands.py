@@ -339,10 +339,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from rotframes.replay.plot import plot_paths
 
     out = writable_folder(args.out)
+    force = bool(getattr(args, "force", False))
+    paths = validate_paths((out / "demo.rrd", out / "demo.mcap"), force)  # before simulating
+    figure = output_path(out / "demo.png", force=force)
     run = simulate(args.scenario)
     print(summary(run))
-    paths = [out / "demo.rrd", out / "demo.mcap"]
-    for rec in record(run, *paths, force=True):
+    for rec in record(run, *paths, force=force):
         print("recorded", rec.line())
     code = EXIT_OK
     for p in paths:
@@ -356,7 +358,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     diffs = differences(load(paths[0]), load(paths[1]))
     print(f"compare {paths[0]} {paths[1]}: " + ("equal bit for bit" if not diffs else
                                                "; ".join(d.line() for d in diffs)))
-    plot_paths(run, out / "demo.png")
+    write_output(figure, lambda p: plot_paths(run, p))
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
           f"plots)\n  .venv/bin/rotframes view {paths[1]}   # the MCAP in Rerun "
           f"(plain rerun draws none of it)\n"

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 from rotframes.api import check
 from rotframes.errors import ParameterError, RecordError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
+from rotframes.formats.files import write_output
 from rotframes.formats.registry import FORMATS as REGISTRY
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
@@ -425,9 +426,16 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
     combos = [dict(zip(keys, values, strict=True))
               for values in itertools.product(*(swept[k] for k in keys))]
     stems = [run_filename(scenario, c) for c in combos]
+    indexes = ["index.parquet", *(["index.csv"] if csv else [])]
+    for name in indexes:  # an index's .part is made exclusively: refuse one before the runs
+        part = out_dir / f"{name}.part"
+        if part.exists() or part.is_symlink():
+            what = "a symlink" if part.is_symlink() else "an interrupted sweep"
+            raise RecordError(f"{part}: exists ({what}); move it away or remove it, then "
+                              "sweep again")
     if not force and out_dir.is_dir():
         names = [f"{s}.{f}" for s in stems for f in fmts]
-        names += ["index.parquet", *(["index.csv"] if csv else [])]
+        names += indexes
         existing = [n for n in names if (out_dir / n).exists()]
         if existing:
             raise RecordError(f"{out_dir}: {len(existing)} output file(s) exist, e.g. "
@@ -482,12 +490,8 @@ def _cell(v: Any) -> Any:
 
 
 def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
-    part = path.with_name(path.name + ".part")
-    try:
-        write(part)
-        os.replace(part, path)
-    finally:
-        part.unlink(missing_ok=True)
+    """Write an index through an exclusive ``.part`` (never through a planted symlink)."""
+    write_output(path, write)
 
 
 # -- fleet checks --------------------------------------------------------------------------

@@ -6,6 +6,7 @@ Path validation, the ``.part`` + fsync + rename discipline, and what a recording
 from __future__ import annotations
 
 import os
+import stat
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -86,6 +87,55 @@ def _same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+#: at most this many files of an input folder are compared with an output
+MAX_FOLDER_FILES = 100_000
+
+
+def input_files(path: str | os.PathLike[str]) -> list[Path]:
+    """Every file a reader of ``path`` may open besides ``path`` itself.
+
+    A folder (a rosbag2, a EuRoC ``mav0``): every file under it; a file in a folder with a
+    ``metadata.yaml`` (a rosbag2's storage file): the folder's files; a text log: the KITTI
+    ``times.txt`` beside it (:func:`rotframes.formats.kitti.times_file`'s places).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An input of a command.
+
+    Returns
+    -------
+    list of Path
+        Its companion files (those that exist, at most :data:`MAX_FOLDER_FILES`).
+    """
+    p = Path(path)
+    folder = p if p.is_dir() else (p.parent if (p.parent / "metadata.yaml").is_file() else None)
+    out: list[Path] = []
+    if folder is not None:
+        for root, _dirs, names in os.walk(folder):
+            out.extend(Path(root) / n for n in names)
+            if len(out) >= MAX_FOLDER_FILES:
+                break
+    if p.is_file():
+        out += [c for c in (p.with_name("times.txt"),
+                            p.parent.parent / "sequences" / p.stem / "times.txt")
+                if c.is_file()]
+    return out
+
+
+def _is_input(out: Path, inputs: Sequence[str | os.PathLike[str]]) -> str | None:
+    """The input (or the input's companion file) ``out`` is, or None."""
+    if not (out.exists() or out.is_symlink()):
+        return None
+    for inp in inputs:
+        if _same_file(out, inp):
+            return str(inp)
+        for comp in input_files(inp):
+            if _same_file(out, comp):
+                return f"{comp}, which reading {inp} opens"
+    return None
+
+
 def output_path(path: str | os.PathLike[str], *,
                 inputs: Sequence[str | os.PathLike[str]] = (), force: bool = False) -> Path:
     """Check one output path of any command: it destroys no input and no file unasked.
@@ -110,14 +160,25 @@ def output_path(path: str | os.PathLike[str], *,
     Raises
     ------
     RecordError
-        ``path`` is one of ``inputs`` (the same file by :func:`os.path.samefile`, so also
-        through a link, or the same real path), exists without ``force``, or cannot be
-        written (:func:`writable`).
+        ``path`` is one of ``inputs`` or a file a reader of one opens (:func:`input_files`:
+        the same file by :func:`os.path.samefile`, so also through a link, or the same real
+        path), is (or links to) a device, pipe or socket (the rename at the end would
+        replace the link or node itself), exists without ``force``, or cannot be written
+        (:func:`writable`).
     """
     out = Path(path)
-    for inp in inputs:
-        if (out.exists() or out.is_symlink()) and _same_file(out, inp):
-            raise RecordError(f"{out}: is the input {inp} (an output never replaces an input)")
+    which = _is_input(out, inputs)
+    if which is not None:
+        raise RecordError(f"{out}: is the input {which} (an output never replaces an input)")
+    try:
+        mode = os.stat(out).st_mode if out.exists() else None
+    except OSError:
+        mode = None
+    if mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        kind = ("a named pipe" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode)
+                else "a device")
+        raise RecordError(f"{out}: is {kind}, not a regular file (an output is written to a "
+                          "file and renamed into place)")
     writable(out)
     if (out.exists() or out.is_symlink()) and not force:
         raise RecordError(f"{out}: exists (use --force to overwrite)")
@@ -300,5 +361,5 @@ def finish_part(part: Path, path: Path, steps: int, start: float) -> Recorded:
     return Recorded(path, steps, path.stat().st_size, time.perf_counter() - start)
 
 
-__all__ = ["Progress", "Recorded", "create_part", "finish_part", "output_path",
+__all__ = ["Progress", "Recorded", "create_part", "finish_part", "input_files", "output_path",
            "validate_paths", "writable", "write_output"]

@@ -33,6 +33,10 @@ def _table(path: str, expected: tuple[str, ...]) -> tuple[np.ndarray, dict[str, 
     if "timestamp" not in names[:1]:
         raise FileFormatError(f"{path}: EuRoC CSV whose first column is {names[0]!r}, "
                               f"not timestamp")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise FileFormatError(f"{path}: EuRoC CSV header names column(s) {', '.join(twice)} "
+                              "twice: which one holds the values is not known")
     vals = table.values
     if vals.shape[1] != len(names) - 1:
         raise FileFormatError(f"{path}: EuRoC CSV lines have {vals.shape[1] + 1} columns, "

@@ -11,10 +11,10 @@ from __future__ import annotations
 import os
 import warnings
 
-from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning
 from rotframes.formats.base import Detected
 from rotframes.formats.registry import detect
-from rotframes.formats.streams import ForeignLog
+from rotframes.formats.streams import ForeignLog, without_degenerate
 
 
 def describe_topics(log: ForeignLog) -> str:
@@ -59,7 +59,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
         reader), corrupt, empty, or holds nothing that maps onto a stream.  A file that
         ends early (a killed recorder) is read as the prefix before the cut, with a
         :class:`~rotframes.errors.RecoveredWarning` saying so ("incomplete recording:
-        recovered ... (why)", as the native readers say it).
+        recovered ... (why)", as the native readers say it).  Samples no check can use are
+        dropped (:func:`~rotframes.formats.streams.without_degenerate`), each stream's count
+        a :class:`~rotframes.errors.DataLossWarning`.
     """
     if isinstance(path, Detected):
         found, path = path, os.fspath(path.path)
@@ -91,6 +93,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
         raise FileFormatError(
             f"{path}: unreadable {fmt} ({type(exc).__name__}{': ' + msg if msg else ''})"
         ) from None
+    log = without_degenerate(log)
+    for line in log.dropped:
+        warnings.warn(f"{path}: {line}", DataLossWarning, stacklevel=2)
     found = log.poses or log.twists or log.imus or log.tf or log.tf_static
     if not log.complete:
         if not found:

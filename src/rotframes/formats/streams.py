@@ -1,8 +1,10 @@
 """Typed streams read from foreign logs (ROS 2 / Foxglove MCAP, ROS bags, TUM, EuRoC).
 
 Float64 arrays with the exact header stamps (int64 ns) and each array's provenance.  Readers
-only decode: they neither sort, deduplicate nor differentiate (``replay.foreign.mapping``
-does, and reports what it drops); the conventions are in :class:`ForeignLog`'s notes.
+decode; what no stream can use (non-finite samples, zero quaternions, repeated measured
+stamps) is dropped with a count by :func:`without_degenerate`, the pose's stamps are left to
+``replay.foreign.mapping`` (which reports what it drops); the conventions are in
+:class:`ForeignLog`'s notes.
 """
 
 from __future__ import annotations
@@ -132,6 +134,9 @@ class ForeignLog:
     complete : False when the file ends early (a killed recorder): the streams hold what
         came before the cut, ``why`` says where the file ends (as the native readers say
         it), ``messages`` how many messages were read.
+    dropped : one line per stream that lost samples in reading (:func:`without_degenerate`
+        and the readers' own drops, e.g. PX4 attitudes that are not finite), each with its
+        count; :func:`~rotframes.formats.read.read_foreign` warns of each.
 
     Notes
     -----
@@ -139,9 +144,12 @@ class ForeignLog:
     as float64 arrays with the exact header stamps (int64 nanoseconds) and the provenance of
     each array (topic and field, or CSV columns).  Readers only decode and, for the container
     formats whose file order need not be time order (MCAP, rosbag2: a merge of two recordings),
-    put each stream in stamp order (:func:`in_stamp_order`, stable); they neither deduplicate
-    nor differentiate; the mapping onto the catalogue (``replay.foreign.mapping``) reports (and
-    warns of) stamps that jump, repeat or go back.
+    put each stream in stamp order (:func:`in_stamp_order`, stable); they never differentiate.
+    What no stream can use is dropped in reading, counted in ``dropped``
+    (:func:`without_degenerate`): samples that are not finite or whose quaternion is zero, and
+    the twist and IMU samples whose stamps repeat or go back; the pose's stamps are left to
+    the mapping onto the catalogue (``replay.foreign.mapping``), which reports (and warns of)
+    stamps that jump, repeat or go back.
 
     Conventions, as in the files (ROS REP 103/105, scipy's quaternion order):
 
@@ -169,6 +177,7 @@ class ForeignLog:
     complete: bool = True
     why: str = ""
     messages: int | None = None
+    dropped: tuple[str, ...] = ()
 
 
 def in_stamp_order(log: ForeignLog) -> ForeignLog:
@@ -200,3 +209,106 @@ def in_stamp_order(log: ForeignLog) -> ForeignLog:
                    twists=tuple(fix(s) for s in log.twists),  # type: ignore[misc]
                    imus=tuple(fix(s) for s in log.imus),  # type: ignore[misc]
                    tf=tuple(fix(s) for s in log.tf))  # type: ignore[misc]
+
+
+Stream = PoseStream | TwistStream | ImuStream
+
+
+def _select(stream: Stream, keep: np.ndarray) -> Stream:
+    n = np.asarray(stream.t_ns).shape[0]
+    new = {f.name: np.ascontiguousarray(np.asarray(getattr(stream, f.name))[keep])
+           for f in fields(stream)
+           if isinstance(getattr(stream, f.name), np.ndarray)
+           and getattr(stream, f.name).shape[:1] == (n,)}
+    return replace(stream, **new)
+
+
+def unit_scaled(q: F64) -> F64:
+    """Quaternions scaled by exact powers of two so that each row's largest |component| is in
+    [0.5, 1): the rotation and the digits as written, without overflow in ``|q|²``
+    (a quaternion written as 1e160 × a unit one).
+
+    Parameters
+    ----------
+    q : (N, 4) float64
+        Quaternions, any scale; rows of zeros or non-finite values are left as they are.
+
+    Returns
+    -------
+    (N, 4) float64
+    """
+    q = np.asarray(q, dtype=np.float64)
+    big = np.max(np.abs(q), axis=1) if q.size else np.zeros(q.shape[0])
+    ok = np.isfinite(big) & (big > 0)
+    _, e = np.frexp(np.where(ok, big, 1.0))
+    return np.ldexp(q, -np.where(ok, e, 0)[:, None])
+
+
+def _degenerate(stream: Stream, measured: bool) -> tuple[Stream, str | None]:
+    """``stream`` without the samples nothing can use, and a line counting them."""
+    t = np.asarray(stream.t_ns, dtype=np.int64)
+    n = t.shape[0]
+    arrays = [np.asarray(a, dtype=np.float64).reshape(n, -1) for a in (
+        (stream.position, stream.quat_xyzw) if isinstance(stream, PoseStream) else
+        (stream.linear, stream.angular) if isinstance(stream, TwistStream) else
+        (stream.angular_velocity, stream.linear_acceleration)) if a is not None]
+    finite = np.ones(n, bool)
+    for a in arrays:
+        finite &= np.isfinite(a).all(axis=1)
+    zero = np.zeros(n, bool)
+    if isinstance(stream, PoseStream):
+        q = unit_scaled(np.asarray(stream.quat_xyzw, dtype=np.float64))
+        zero = finite & ~np.any(q != 0, axis=1)
+        stream = replace(stream, quat_xyzw=q)
+    keep = finite & ~zero
+    back = np.zeros(n, bool)
+    if measured and n > 1:  # a repeated or earlier stamp: no rate to compare against
+        tk = np.where(keep, t, np.iinfo(np.int64).min)
+        prev = np.maximum.accumulate(tk)
+        back[1:] = keep[1:] & (t[1:] <= prev[:-1])
+        keep &= ~back
+    if keep.all():
+        return stream, None
+    parts = [f"{int((~finite).sum())} samples not finite" if (~finite).any() else "",
+             f"{int(zero.sum())} zero quaternions" if zero.any() else "",
+             f"{int(back.sum())} stamps that repeat or go back" if back.any() else ""]
+    first = int(np.flatnonzero(~keep)[0])
+    line = (f"{stream.source}: {', '.join(p for p in parts if p)} (first at sample {first}): "
+            f"dropped, {int(keep.sum())} of {n} kept")
+    return _select(stream, keep), line
+
+
+def without_degenerate(log: ForeignLog) -> ForeignLog:
+    """``log`` without the samples no check can use, each stream's drop counted.
+
+    Every stream loses its samples that are not finite and, for poses and transforms, those
+    whose quaternion is zero (quaternions are scaled by exact powers of two,
+    :func:`unit_scaled`); twists and IMUs also lose the samples whose stamp repeats or goes
+    back from an earlier one (a measured stream is compared by rate; the pose's own stamps
+    are the mapping's).
+
+    Parameters
+    ----------
+    log : ForeignLog
+        As read.
+
+    Returns
+    -------
+    ForeignLog
+        The same log when nothing is dropped (its quaternions scaled), else one whose
+        ``dropped`` holds a line per stream that lost samples.
+    """
+    lines = list(log.dropped)
+
+    def fix(streams: tuple[Stream, ...], measured: bool) -> tuple[Stream, ...]:
+        out = []
+        for s in streams:
+            s2, line = _degenerate(s, measured)
+            out.append(s2)
+            if line:
+                lines.append(line)
+        return tuple(out)
+
+    return replace(log, poses=fix(log.poses, False), tf=fix(log.tf, False),  # type: ignore[arg-type]
+                   twists=fix(log.twists, True), imus=fix(log.imus, True),  # type: ignore[arg-type]
+                   dropped=tuple(lines))

@@ -215,7 +215,8 @@ def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic) -> PoseStrea
     if p is None or q is None:
         return None
     fin = np.isfinite(p).all(axis=1)
-    ok_a = np.isfinite(q).all(axis=1) & (np.linalg.norm(q, axis=1) > 0.5)
+    ok_a = np.isfinite(q).all(axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 0.5)
+    bad_a = int((~ok_a).sum())
     ia = np.flatnonzero(ok_a)
     ia = ia[_increasing(t_a[ia])]
     if ia.shape[0] < 2:
@@ -229,6 +230,7 @@ def combined_pose(pos_id: str, pos: Topic, att_id: str, att: Topic) -> PoseStrea
     src = (f"{pos_id} x y z ({f_p}) + {att_id} q (w first, FRD→NED; cubic-interpolated to "
            f"the {pos_id} stamps){_note(int(fin.sum()), t_p.shape[0])}"
            f"{f'; {out} samples outside the attitude span dropped' if out else ''}"
+           f"{f'; {bad_a} {att_id} samples not finite or not unit dropped' if bad_a else ''}"
            f"{_flag_note(pos, ip, 'xy_valid', 'z_valid')}")
     jumps = _resets(pos, ip, "xy_reset_counter", "z_reset_counter") + _resets(
         att, ia[(t_a >= t_p[ip][0]) & (t_a <= t_p[ip][-1])], "quat_reset_counter")
@@ -356,6 +358,7 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     twists: list[TwistStream] = []
     imus: list[ImuStream] = []
     extras: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    dropped: list[str] = []
     for pos_id, att_id in (("vehicle_local_position", "vehicle_attitude"),
                            ("vehicle_local_position_groundtruth",
                             "vehicle_attitude_groundtruth")):
@@ -363,6 +366,12 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
             p = combined_pose(pos_id, tops[pos_id], att_id, tops[att_id])
             if p is not None:
                 poses.append(p)
+                q_all = _quat(tops[att_id])
+                bad = 0 if q_all is None else int((~(np.isfinite(q_all).all(axis=1) & (
+                    np.linalg.norm(np.nan_to_num(q_all), axis=1) > 0.5))).sum())
+                if bad:
+                    dropped.append(f"{att_id} q: {bad} samples not finite or not unit: dropped "
+                                   f"before interpolation to the {pos_id} stamps")
         if pos_id in tops:
             lp = tops[pos_id]
             t, f_t = stamps_ns(lp)
@@ -427,5 +436,5 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     default = poses[0].source
     return ForeignLog(path, "px4-ulog", topics, poses=tuple(poses), twists=tuple(twists),
                       imus=tuple(imus), tf_static=statics, extras=extras,
-                      gravity=GRAVITY_NED, default_pose=default,
+                      gravity=GRAVITY_NED, default_pose=default, dropped=tuple(dropped),
                       coordinates={"S": "NED", "Sp": "FRD"})

@@ -41,6 +41,42 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
 
 
+#: bounds of the robot-log options' numbers (beyond them a log is surely misread, and the
+#: squares and products of the checks would overflow float64): m/s², m, degrees, quaternion
+#: components (any scale), Hz
+GRAVITY_MAX, LEVER_ARM_MAX, DEGREES_MAX, QUATERNION_MAX = 1e3, 1e4, 1e4, 1e6
+RATE_MIN, RATE_MAX = 1e-6, 1e9
+
+
+def _numbers(counts: tuple[int, ...], limit: float, what: str) -> Any:
+    """An argparse type: ``counts`` comma-separated finite numbers of magnitude ≤ ``limit``
+    (a quaternion, 4 numbers, within :data:`QUATERNION_MAX` when ``counts`` allows 4); the
+    text is returned as given, parsed where it is used."""
+    def parse(text: str) -> str:
+        try:
+            vals = [float(x) for x in text.split(",")]
+        except ValueError:
+            vals = []
+        n = len(vals)
+        cap = QUATERNION_MAX if n == 4 else limit
+        if n not in counts or not all(abs(v) <= cap for v in vals):  # NaN fails too
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: expected {what}, each of magnitude at most {cap:g}")
+        return text
+    return parse
+
+
+def _rate(text: str) -> str:
+    try:
+        hz = float(text)
+    except ValueError:
+        hz = float("nan")
+    if not RATE_MIN <= hz <= RATE_MAX:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected a sample rate from {RATE_MIN:g} to {RATE_MAX:g} Hz")
+    return text
+
+
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
     """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
 
@@ -56,19 +92,23 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu", metavar="TOPIC", default=None,
                    help="the IMU topic to check (default every IMU)")
     g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
+                   type=_numbers((3,), GRAVITY_MAX, "three numbers GX,GY,GZ (m/s²)"),
                    help="gravity in S, m/s² (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in "
                    "NED)")
     g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
+                   type=_numbers((3,), LEVER_ARM_MAX, "three numbers X,Y,Z (m)"),
                    help="the IMU's position in the pose's child frame, m (default: from "
                    "/tf_static)")
     g.add_argument("--imu-rotation", metavar="X,Y,Z,W|R,P,Y", default=None,
+                   type=_numbers((3, 4), DEGREES_MAX,
+                                 "a quaternion X,Y,Z,W or ROLL,PITCH,YAW (degrees)"),
                    help="the IMU's axes: the rotation /tf_static would carry from the pose's "
                    "child frame to the IMU frame, as a quaternion X,Y,Z,W or as ROLL,PITCH,YAW "
                    "in degrees (about the fixed x, y, z axes, as tf2's setRPY) (default: from "
                    "/tf_static)")
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
-    g.add_argument("--rate", metavar="HZ", default=None,
+    g.add_argument("--rate", metavar="HZ", default=None, type=_rate,
                    help="sample rate of KITTI poses without a times.txt beside them")
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -240,6 +241,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     input.
     """
     validate_window_jobs(args.window, args.jobs)
+    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
+        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
+                             "recording: name it OUT.rrd")
     for out in (args.json, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
@@ -324,6 +328,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     from rotframes.replay.foreign.frontend import is_foreign, map_file, selection, with_measured
 
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
+    if not os.path.exists(args.file):
+        raise ParameterError(f"{args.file}: no such file or folder")
     if not is_foreign(args.file):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
     mp = map_file(args.file, selection(**selection_of(args)))

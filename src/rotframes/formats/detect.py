@@ -134,7 +134,9 @@ def _first_data_line(text: str) -> tuple[str | None, str | None]:
         if s.startswith("#"):
             comment = comment or s
             continue
-        return comment, s
+        data = s.split("#", 1)[0].strip()  # a trailing comment is a comment (textlines)
+        if data:
+            return comment, data
     return comment, None
 
 

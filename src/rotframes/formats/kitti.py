@@ -18,13 +18,17 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import FileFormatError
+from rotframes.errors import FileFormatError, ParameterError
 from rotframes.formats.streams import ForeignLog, PoseStream
 from rotframes.formats.textlines import read_table
 
 PARENT, CHILD = "cam0", "camera"
 #: a first line whose 3×3 block is this far from a rotation is not a KITTI pose
 ROTATION_TOL = 1e-2
+#: ``--rate`` bounds, Hz: above 1 GHz the stamps (whole ns) would repeat
+MIN_RATE, MAX_RATE = 1e-6, 1e9
+#: the longest span of stamps from a rate, ns (2^62: its sums and differences stay int64)
+MAX_SPAN_NS = float(2**62)
 
 
 def looks_like_pose(words: Sequence[str]) -> bool:
@@ -105,7 +109,14 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
                                   f"{path}")
         stamps = f"{tf} (seconds)"
     elif rate is not None:
-        t_ns = np.round(np.arange(m.shape[0]) * (1e9 / float(rate))).astype(np.int64)
+        hz = float(rate)
+        span = (m.shape[0] - 1) * 1e9 / hz if np.isfinite(hz) and hz > 0 else np.inf
+        if not (np.isfinite(hz) and MIN_RATE <= hz <= MAX_RATE and span <= MAX_SPAN_NS):
+            raise ParameterError(
+                f"--rate {rate!r}: expected {MIN_RATE:g} to {MAX_RATE:g} Hz, with the "
+                f"{m.shape[0]} poses of {path} spanning at most {MAX_SPAN_NS * 1e-9:.3g} s "
+                "(int64 ns stamps)")
+        t_ns = np.round(np.arange(m.shape[0]) * (1e9 / hz)).astype(np.int64)
         stamps = f"--rate {float(rate):g} Hz"
     else:
         raise FileFormatError(f"{path}: KITTI poses without a times.txt beside them: give "

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import warnings
 
-from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning
+from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning, RotframesError
 from rotframes.formats.base import Detected
 from rotframes.formats.registry import detect
 from rotframes.formats.streams import ForeignLog, without_degenerate
@@ -84,7 +84,7 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
         reader = found.format.foreign()
         log = (reader(path, fmt, rate=rate) if rate is not None and found.format.name == "kitti"
                else reader(path, fmt))
-    except FileFormatError:
+    except RotframesError:  # a reader's own one-line error (a file, or an option as --rate)
         raise
     except (RecursionError, MemoryError):
         raise

@@ -37,6 +37,8 @@ _FIRST = re.compile(r"^[ \t]*([^ \t,\r\n]+)", re.M)
 _SPACE = b" \t\r\n\f\v"
 _SOLID = np.ones(256, dtype=bool)
 _SOLID[np.frombuffer(_SPACE, np.uint8)] = False
+_TEXT_CONTROL = np.zeros(256, dtype=bool)
+_TEXT_CONTROL[[9, 10, 13]] = True
 
 
 @dataclass(frozen=True)
@@ -200,9 +202,11 @@ def read_table(path: str | os.PathLike[str], what: str, *, columns: int | None =
     if long.size:
         raise FileFormatError(f"{path}: line {int(long[0]) + 1}: longer than {MAX_LINE} "
                               f"bytes (not a {what})")
-    high = np.flatnonzero(buf >= 128)
-    if high.size or (buf == 0).any():
-        pos = int(high[0]) if high.size else int(np.flatnonzero(buf == 0)[0])
+    # bytes that are no text of these formats: non-ASCII, and control bytes but tab, LF, CR
+    # (a form feed would pass for a blank to one parser and for a cell to another)
+    high = np.flatnonzero((buf >= 127) | ((buf < 32) & ~_TEXT_CONTROL[buf]))
+    if high.size:
+        pos = int(high[0])
         raise FileFormatError(f"{path}: line {int(np.searchsorted(nl, pos)) + 1}: not text "
                               f"(byte 0x{buf[pos]:02x}; not a {what})")
     text = data.decode("ascii")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -291,6 +292,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
+    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
+        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
+                             "recording: name it OUT.rrd")
     json_file = None if jsonout.to_stdout(args.json) else args.json
     for out in (json_file, args.residuals):  # before any report is printed
         if out:
@@ -383,6 +387,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     from rotframes.replay.foreign.frontend import map_file, with_measured
 
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
+    if not os.path.exists(args.file):
+        raise ParameterError(f"{args.file}: no such file or folder")
     sel = selection_of(args)
     found = open_log(args.file)
     if not is_foreign(found):
@@ -405,10 +411,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from rotframes.replay.plot import plot_paths
 
     out = writable_folder(args.out)
+    force = bool(getattr(args, "force", False))
+    paths = validate_paths((out / "demo.rrd", out / "demo.mcap"), force)  # before simulating
+    figure = output_path(out / "demo.png", force=force)
     run = simulate(args.scenario)
     print(summary(run))
-    paths = [out / "demo.rrd", out / "demo.mcap"]
-    for rec in record(run, *paths, force=True):
+    for rec in record(run, *paths, force=force):
         print("recorded", rec.line())
     code = EXIT_OK
     for p in paths:
@@ -422,7 +430,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     diffs = differences(load(paths[0]), load(paths[1]))
     print(f"compare {paths[0]} {paths[1]}: " + ("equal bit for bit" if not diffs else
                                                "; ".join(d.line() for d in diffs)))
-    plot_paths(run, out / "demo.png")
+    write_output(figure, lambda p: plot_paths(run, p))
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
           f"plots)\n  .venv/bin/rotframes view {paths[1]}   # the MCAP in Rerun "
           f"(plain rerun draws none of it)\n"

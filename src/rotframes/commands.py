@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -187,14 +188,16 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
     one fails, 2 on bad input).
     """
     from rotframes.sources.mujoco import record_mujoco
+    from rotframes.sources.mujoco_model import model_files
 
     outputs = tuple(args.output or ())
     if not outputs and not args.spawn:
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
-    if outputs:  # never the model or the control table it reads
+    parts = model_files(args.model)  # the model and every file it includes or names
+    if outputs:  # never one of those, nor the control table
         ctrl = args.ctrl if args.ctrl not in (None, "random", "zero") else None
         validate_paths(outputs, args.force,
-                       inputs=tuple(p for p in (args.model, ctrl) if p is not None))
+                       inputs=tuple(p for p in (*parts, ctrl) if p is not None))
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
                         ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
                         forces=args.forces,
@@ -289,6 +292,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
+    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
+        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
+                             "recording: name it OUT.rrd")
     json_file = None if jsonout.to_stdout(args.json) else args.json
     for out in (json_file, args.residuals):  # before any report is printed
         if out:
@@ -381,6 +387,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     from rotframes.replay.foreign.frontend import map_file, with_measured
 
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
+    if not os.path.exists(args.file):
+        raise ParameterError(f"{args.file}: no such file or folder")
     sel = selection_of(args)
     found = open_log(args.file)
     if not is_foreign(found):
@@ -403,10 +411,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from rotframes.replay.plot import plot_paths
 
     out = writable_folder(args.out)
+    force = bool(getattr(args, "force", False))
+    paths = validate_paths((out / "demo.rrd", out / "demo.mcap"), force)  # before simulating
+    figure = output_path(out / "demo.png", force=force)
     run = simulate(args.scenario)
     print(summary(run))
-    paths = [out / "demo.rrd", out / "demo.mcap"]
-    for rec in record(run, *paths, force=True):
+    for rec in record(run, *paths, force=force):
         print("recorded", rec.line())
     code = EXIT_OK
     for p in paths:
@@ -420,7 +430,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     diffs = differences(load(paths[0]), load(paths[1]))
     print(f"compare {paths[0]} {paths[1]}: " + ("equal bit for bit" if not diffs else
                                                "; ".join(d.line() for d in diffs)))
-    plot_paths(run, out / "demo.png")
+    write_output(figure, lambda p: plot_paths(run, p))
     print(f"\nOpen them:\n  .venv/bin/rerun {paths[0]}      # Rerun viewer (3D views of S and S', "
           f"plots)\n  .venv/bin/rotframes view {paths[1]}   # the MCAP in Rerun "
           f"(plain rerun draws none of it)\n"

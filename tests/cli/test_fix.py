@@ -68,7 +68,8 @@ def test_turned_imu_ends_with_its_imu_rotation(tmp_path: Path,
     assert line["fix"] == {"cause": "imu rotation", "flag": "--imu-rotation", "value": "0,0,90",
                            "text": "--imu-rotation 0,0,90"}
     fail_line = next(x for x in text.splitlines() if x.lstrip().startswith("FAIL"))
-    assert fail_line.endswith("fix: --imu-rotation 0,0,90")
+    assert fail_line.endswith("fix: --imu-rotation 0,0,90") and len(fail_line) <= 160
+    assert "turned from base_link by 90°" in fail_line
     code, doc, _ = _check(capsys, f, "--imu-rotation", line["fix"]["value"])
     assert code == 0 and doc["verdict"] == "pass"
     assert all(c.get("fix") is None for c in doc["checks"])

@@ -128,6 +128,37 @@ def fix_of(result: Any) -> dict[str, Any] | None:
     return None
 
 
+#: characters a measured line's detail may take with its fix (a report line is at most 160:
+#: ``"  FAIL  measured    "`` and the detail)
+DETAIL_WITH_FIX = 140
+
+
+def _pieces(text: str, sep: str) -> list[str]:
+    """``text`` split at ``sep`` outside parentheses."""
+    out, depth, start, i = [], 0, 0, 0
+    while i < len(text):
+        c = text[i]
+        depth += (c == "(") - (c == ")")
+        if depth == 0 and text.startswith(sep, i):
+            out.append(text[start:i])
+            start = i = i + len(sep)
+            continue
+        i += 1
+    return [*out, text[start:]]
+
+
+def ended_with(detail: str, fix_text: str, width: int = DETAIL_WITH_FIX) -> str:
+    """``detail; fix: TEXT`` within ``width`` characters: the detail's last clauses (its
+    figures, the fitted value the fix carries) left out as needed, its first kept."""
+    tail = f"; fix: {fix_text}"
+    for sep in ("; ", ", ", ": "):
+        parts = _pieces(detail, sep)
+        while len(parts) > 1 and len(sep.join(parts)) + len(tail) > width:
+            parts.pop()
+        detail = sep.join(parts)
+    return detail + tail
+
+
 def with_fixes(results: list[Any]) -> list[Any]:
     """Each failed measured line with its ``fix``, the line's text ending with it.
 
@@ -145,8 +176,9 @@ def with_fixes(results: list[Any]) -> list[Any]:
         fix = fix_of(r)
         r.fix = fix
         if fix is not None and not r.detail.endswith(fix["text"]):
-            r.detail = f"{r.detail}; fix: {fix['text']}"
+            r.detail = ended_with(r.detail, fix["text"])
     return results
 
 
-__all__ = ["LEVER_DECIMALS", "SQUARE_DEG", "fix_of", "rotation_flag", "with_fixes"]
+__all__ = ["DETAIL_WITH_FIX", "LEVER_DECIMALS", "SQUARE_DEG", "ended_with", "fix_of",
+           "rotation_flag", "with_fixes"]

@@ -12,7 +12,9 @@ never sideways or up:
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
 above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
 ``replay`` are one layer, so they never import each other; inside a unit the graph must be
-acyclic.
+acyclic, between modules and between sub-packages alike (``formats/mcap`` and
+``formats/ros`` import one another in one direction only).  Nothing is handed down as an
+untyped value the import graph cannot see (a module as ``views: Any``).
 """
 
 from __future__ import annotations
@@ -156,10 +158,135 @@ def test_no_import_cycle() -> None:
     assert not cycles, "import cycles:\n  " + "\n  ".join(cycles)
 
 
+def _node(module: str) -> str:
+    """The sub-package a module lies in (``rotframes.formats.mcap`` for its every module),
+    else the module itself (``rotframes.formats.registry``, ``rotframes.api``)."""
+    parts = module.split(".")
+    if len(parts) > 3:
+        return ".".join(parts[:3])
+    return module
+
+
+#: package cycles being broken elsewhere (each named with its reason), skipped until then
+PENDING_CYCLES: set[frozenset[str]] = {
+    # the measured check class and the foreign mapping: their split is under way (issue 28,
+    # item 4); remove this entry when it lands
+    frozenset({"rotframes.replay.checks", "rotframes.replay.foreign"}),
+}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_cycle_between_sub_packages() -> None:
+    """Collapse every sub-package to one node: the graph between them (and the modules
+    beside them) is acyclic too, e.g. the MCAP container never imports an encoding."""
+    graph: dict[str, set[str]] = {}
+    where: dict[tuple[str, str], str] = {}
+    for a, edges in GRAPH.items():
+        for b, line in edges:
+            na, nb = _node(a), _node(b)
+            if na != nb:
+                graph.setdefault(na, set()).add(nb)
+                where.setdefault((na, nb), _edge(a, b, line))
+    bad = []
+    for comp in _cycles(graph):
+        if frozenset(comp) in PENDING_CYCLES:
+            continue
+        edges = [where[(x, y)] for x in comp for y in comp if (x, y) in where]
+        bad.append(" <-> ".join(comp) + ":\n      " + "\n      ".join(edges))
+    assert not bad, "cycles between sub-packages:\n  " + "\n  ".join(bad)
+
+
+def test_the_sub_package_check_sees_a_cycle() -> None:
+    """The check above is not blind (a guard for it): a planted cycle is found."""
+    assert _cycles({"a.x": {"a.y"}, "a.y": {"a.z"}, "a.z": {"a.x"}, "b": {"a.x"}}) == [
+        ["a.x", "a.y", "a.z"]]
+    assert _node("rotframes.formats.mcap.records") == "rotframes.formats.mcap"
+    assert _node("rotframes.formats.registry") == "rotframes.formats.registry"
+
+
+#: values being typed elsewhere (file, name), skipped until then: the display declarations
+#: handed to the writers as a module (issue 28, item 1, the display layer); remove them when
+#: the writers import the display package
+PENDING_UNTYPED: set[tuple[str, str]] = {
+    ("formats/base.py", "views"), ("formats/mcap/writer.py", "views"),
+    ("formats/rrd/writer.py", "views"),
+}
+
+
+def _annotations(tree: ast.AST) -> list[tuple[str, ast.expr, int, bool]]:
+    """(name, annotation, line, is a dataclass field) of every parameter, return and field."""
+    out: list[tuple[str, ast.expr, int, bool]] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            args = node.args
+            for arg in (*args.posonlyargs, *args.args, *args.kwonlyargs):
+                if arg.annotation is not None:
+                    out.append((arg.arg, arg.annotation, node.lineno, False))
+            if node.returns is not None:
+                out.append((node.name, node.returns, node.lineno, False))
+        elif isinstance(node, ast.ClassDef):
+            dataclass = any("dataclass" in ast.unparse(d) for d in node.decorator_list)
+            for st in node.body:
+                if isinstance(st, ast.AnnAssign) and isinstance(st.target, ast.Name):
+                    out.append((st.target.id, st.annotation, st.lineno, dataclass))
+    return out
+
+
+def test_no_untyped_value_is_handed_down() -> None:
+    """A module is never passed as a value (``ModuleType``: the import graph would not see
+    the dependency), and what the layers above hand the formats (a dataclass field of
+    ``formats/``) is never a bare ``Any``."""
+    bad = []
+    for module, path in MODULES.items():
+        rel = path.relative_to(SRC).as_posix()
+        for name, ann, line, field in _annotations(ast.parse(path.read_text("utf-8"))):
+            text = ast.unparse(ann).strip("'\"")
+            untyped = "ModuleType" in text or (
+                field and _unit(module) == "formats" and text == "Any")
+            if untyped and (rel, name) not in PENDING_UNTYPED:
+                bad.append(f"{rel}:{line}: {name}: {text}")
+    assert not bad, "untyped values handed down:\n  " + "\n  ".join(bad)
+
+
 def test_the_walk_sees_deferred_imports() -> None:
     """The walk is not blind to imports inside functions (a guard for this test itself)."""
-    deferred = [b for b, _ in GRAPH["rotframes.formats.registry"]]
+    deferred = [b for b, _ in GRAPH["rotframes.formats.rrd"]]
     assert "rotframes.formats.rrd.writer" in deferred
+    deferred = [b for b, _ in GRAPH["rotframes.formats.mcap"]]
     assert "rotframes.formats.mcap.writer" in deferred
 
 
@@ -190,3 +317,23 @@ def test_one_list_of_extensions() -> None:
                 if len(items & set(EXTENSIONS)) >= 2:
                     bad.append(f"{path.relative_to(SRC.parent)}:{node.lineno}")
     assert not bad, "lists of extensions outside the registry:\n  " + "\n  ".join(bad)
+
+
+#: the calls that name a check's class (their second argument)
+_CLASS_CALLS = {"judge", "judge_worst", "skipped", "failed", "Part", "CheckResult"}
+
+
+def test_check_classes_are_registered_names_not_free_strings() -> None:
+    """A check line's class is the ``CLS`` its module registers (``check_class``), never a
+    string written at the call: a misspelt class would make a silent new one."""
+    bad = []
+    for module, path in MODULES.items():
+        if not module.startswith("rotframes.replay.checks"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id in _CLASS_CALLS and len(node.args) >= 2
+                    and isinstance(node.args[1], ast.Constant)):
+                bad.append(f"{path.relative_to(SRC.parent)}:{node.lineno}: "
+                           f"{node.func.id}(..., {node.args[1].value!r}, ...)")
+    assert not bad, "check classes as free strings:\n  " + "\n  ".join(bad)

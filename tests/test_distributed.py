@@ -16,7 +16,6 @@ pd = pytest.importorskip("pandas")
 
 import rotframes  # noqa: E402
 from rotframes.distributed import (  # noqa: E402
-    CHECK_CLASSES,
     LOCAL_WORKER_CONFIG,
     _sweep_task,
     check_files,
@@ -25,6 +24,8 @@ from rotframes.distributed import (  # noqa: E402
     sweep,
 )
 from rotframes.errors import FileFormatError, ParameterError, RecordError  # noqa: E402
+from rotframes.replay.checks import classes  # noqa: E402
+from rotframes.replay.checks.classes import CheckClass, registered  # noqa: E402
 
 SCENARIO = "turntable-spiral"
 STEPS = 201
@@ -43,7 +44,7 @@ def scheduler() -> Iterator[str]:
 
 
 def _serial_worst(report: rotframes.replay.checks.Report) -> dict[str, float]:
-    worst = {c: math.nan for c in CHECK_CLASSES}
+    worst = {c: math.nan for c in registered(windowed=True)}
     for r in report.results:
         if r.status != "skip" and not worst[r.cls] >= r.ratio:
             worst[r.cls] = r.ratio
@@ -95,6 +96,21 @@ def test_a_failing_run_is_an_error_row_not_an_exception(tmp_path: Path) -> None:
     assert "does not exist" in row["error"]
 
 
+def test_the_sweep_columns_are_the_registered_classes(monkeypatch: pytest.MonkeyPatch
+                                                       ) -> None:
+    """The windowed check classes, each registered in its module, in docs/checks.md order;
+    a class registered anew gets its worst_<class> column with no list to edit."""
+    assert registered(windowed=True) == ("structure", "bases", "identities", "derivatives",
+                                         "dynamics")
+    from rotframes.distributed import _summarise
+
+    monkeypatch.setitem(classes._CLASSES, "toy", CheckClass("toy", 9))
+    report = rotframes.check(rotframes.simulate(SCENARIO, steps=50))
+    row = _summarise([report])
+    assert math.isnan(row["worst_toy"]) and row["worst_structure"] >= 0
+    assert list(row)[-1] == "worst_toy"
+
+
 def test_reports_pickle(tmp_path: Path) -> None:
     report = rotframes.check(rotframes.simulate(SCENARIO, steps=50))
     assert pickle.loads(pickle.dumps(report)).to_dict() == report.to_dict()
@@ -109,7 +125,7 @@ def test_sweep_matches_serial(tmp_path: Path, scheduler: str) -> None:
 
     assert len(df) == 8 and list(df["run"]) == list(range(8))
     assert {"omega", "Omega", "V", "r0", "path_mcap", "size_mcap", "status", "error",
-            *(f"worst_{c}" for c in CHECK_CLASSES)} <= set(df.columns)
+            *(f"worst_{c}" for c in registered(windowed=True))} <= set(df.columns)
     assert (df["r0"] == 2.0).all() and "r0" not in df["path_mcap"][0]
     stored = pd.read_parquet(out / "index.parquet")
     pd.testing.assert_frame_equal(stored, df)

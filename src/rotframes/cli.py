@@ -20,6 +20,10 @@ from rotframes import commands
 from rotframes._version import __version__
 from rotframes.errors import RotframesError
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
+from rotframes.formats.registry import EXTENSIONS, FORMATS, foreign_formats, taking
+
+#: the extensions rotframes writes, for help: ".rrd or .mcap" (from the registry)
+_OUTPUTS = " or ".join(EXTENSIONS)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -42,14 +46,13 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
-    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
+    """What a robot log (of the registry's foreign formats) maps to.
 
     Each ``dest`` is a field of :class:`~rotframes.formats.selection.Selection`;
     ``commands.selection_of`` parses them into one, once (``check --workers`` hands it to
     every task).
     """
-    g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 ULog, "
-                             "KITTI)")
+    g = p.add_argument_group(f"robot logs ({foreign_formats()})")
     g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
                    help="the pose to map (S = its parent frame, S' = its child); default the "
                    "only pose, or the only one with measured streams; a topic matches with or "
@@ -70,7 +73,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
     g.add_argument("--rate", metavar="HZ", default=None,
-                   help="sample rate of KITTI poses without a times.txt beside them")
+                   help=f"sample rate of a log without stamps ({taking('rate')}: without a "
+                   "times.txt beside them)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -85,10 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate a scenario and print a summary")
     _add_sim_args(p)
 
-    p = sub.add_parser("record", help="simulate a scenario and record it to .rrd / .mcap")
+    p = sub.add_parser("record", help=f"simulate a scenario and record it to {_OUTPUTS}")
     _add_sim_args(p)
     p.add_argument("-o", "--output", action="append", metavar="FILE",
-                   help="output file, .rrd or .mcap (repeatable)")
+                   help=f"output file, {_OUTPUTS} (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--spawn", action="store_true",
@@ -112,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--forces", action="store_true",
                    help="the particle is the --point body's centre of mass, F its net force")
     p.add_argument("-o", "--output", action="append", metavar="FILE",
-                   help="output file, .rrd or .mcap (repeatable)")
+                   help=f"output file, {_OUTPUTS} (repeatable)")
     p.add_argument("--spawn", action="store_true", help="stream to a new Rerun viewer")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
 
@@ -142,11 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="check on an existing Dask cluster")
     _add_selection_args(p)
 
-    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC, "
-                       "PX4 ULog, KITTI) to a rotframes log")
+    p = sub.add_parser("import", help=f"a foreign log ({foreign_formats()}) to a rotframes "
+                       "log")
     p.add_argument("file")
     p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
-                   help=".rrd or .mcap (repeat for both)")
+                   help=f"{_OUTPUTS} (repeat for each)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     _add_selection_args(p)
 
@@ -164,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "tolerance band")
     _add_selection_args(p)
 
-    p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
+    p = sub.add_parser("view", help=f"open a {_OUTPUTS} in the Rerun viewer, full blueprint")
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
@@ -188,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--steps", type=int, default=None)
     g.add_argument("--dt", type=float, default=None)
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--format", default="mcap", help="comma list of mcap, rrd")
+    p.add_argument("--format", default="mcap", help="comma list of " + ", ".join(
+        f.name for f in FORMATS if f.writer is not None))
     p.add_argument("--csv", action="store_true", help="also write DIR/index.csv")
     p.add_argument("--force", action="store_true",
                    help="overwrite the run files of an earlier sweep in DIR")

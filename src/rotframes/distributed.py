@@ -29,6 +29,7 @@ from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
 from rotframes.replay.checks import Report
+from rotframes.replay.checks.classes import registered
 from rotframes.scenarios import coerce_param, get, parse_params, simulate
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -36,7 +37,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client
 
 __all__ = [
-    "CHECK_CLASSES",
     "FileCheck",
     "FleetResult",
     "check_files",
@@ -46,8 +46,6 @@ __all__ = [
     "sweep",
 ]
 
-#: the check classes of :mod:`rotframes.replay.checks`, one ``worst_<cls>`` column each
-CHECK_CLASSES = ("structure", "bases", "identities", "derivatives", "dynamics")
 #: the formats a sweep records, by name (those of the registry rotframes writes)
 FORMATS = tuple(sorted(f.name for f in REGISTRY if f.writer is not None))
 _INSTALL = "install it with: pip install 'rotframes[dask]'"
@@ -322,7 +320,8 @@ def run_filename(scenario: str, params: Mapping[str, Any]) -> str:
 # -- one sweep run (executed on a worker) --------------------------------------------------
 def _summarise(reports: Sequence[Report]) -> dict[str, Any]:
     """Summarise the reports: status, failed checks and the worst ratio of each class."""
-    worst: dict[str, float] = {c: math.nan for c in CHECK_CLASSES}
+    # one worst ratio of each windowed check class, as the classes register themselves
+    worst: dict[str, float] = {str(c): math.nan for c in registered(windowed=True)}
     failed: list[str] = []
     for rep in reports:
         for r in rep.results:
@@ -434,7 +433,7 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
             raise RecordError(f"{out_dir}: {len(existing)} output file(s) exist, e.g. "
                               f"{existing[0]} (use force=True / --force to overwrite)")
     reserved = {"run", "steps", "status", "failed_checks", "first_failure", "error",
-                "seconds", *(f"worst_{c}" for c in CHECK_CLASSES),
+                "seconds", *(f"worst_{c}" for c in registered(windowed=True)),
                 *(f"{p}_{f}" for p in ("path", "size") for f in FORMATS)}
     col = {k: (f"param_{k}" if k in reserved else k) for k in [*keys, *constant]}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -463,7 +462,7 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
         rec["status"] = row["status"]
         rec["failed_checks"] = row.get("failed_checks", 0)
         rec["first_failure"] = row.get("first_failure", "")
-        for c in CHECK_CLASSES:
+        for c in registered(windowed=True):
             rec[f"worst_{c}"] = row.get(f"worst_{c}", math.nan)
         rec["error"] = row.get("error", "")
         rec["seconds"] = row.get("seconds", math.nan)

@@ -11,8 +11,9 @@ import pytest
 import rotframes
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.formats import registry
-from rotframes.formats.base import Format
+from rotframes.formats.base import Detected, Format
 from rotframes.formats.read import read_foreign
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
 
 
@@ -74,8 +75,9 @@ def test_a_new_foreign_format_is_one_entry(tmp_path: Path,
     def sniff(path: Path, head: bytes) -> str | None:
         return "toy" if head.startswith(magic) else None
 
-    def read_toy(path: str, kind: str) -> ForeignLog:
-        values = np.frombuffer(Path(path).read_bytes()[len(magic):], dtype="<f8")
+    def read_toy(found: Detected, selection: Selection) -> ForeignLog:
+        path, kind = str(found.path), found.kind
+        values = np.frombuffer(found.path.read_bytes()[len(magic):], dtype="<f8")
         t_s = values.reshape(-1, 1)
         n = len(t_s)
         position = np.hstack([t_s, np.zeros((n, 2))])

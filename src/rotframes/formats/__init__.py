@@ -1,8 +1,8 @@
-"""File formats: one home per format, its layout, reader and writer where it has them.
+"""File formats: one home per format, declaring itself (``FORMATS``) beside its readers.
 
-``rrd/`` and ``mcap/`` are rotframes' own logs (layout, reader, writer); ``ros/`` (ROS 1 and
-ROS 2 bags, ROS 2 MCAP channels, CDR), ``foxglove/`` (Foxglove MCAP channels), ``tum`` and
-``euroc`` are the robot logs read into the foreign stream model (:mod:`.streams`).  Formats
-sit above :mod:`rotframes.run` and below the scenarios, recorders and replay: they import no
-checks, no scenarios, no recorders and no replay (docs/architecture.md).
+Each format's package or module declares its sniff, extensions, readers, writer and reader
+options; :mod:`.registry` lists the packages and derives the rest (the formats, their
+extensions, detection).  Formats sit above :mod:`rotframes.run` and below the scenarios,
+recorders and replay: they import no checks, no scenarios, no recorders and no replay
+(docs/architecture.md).
 """

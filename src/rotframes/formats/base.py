@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
     from rotframes.formats.loaded import Loaded
+    from rotframes.formats.selection import Selection
     from rotframes.formats.streams import ForeignLog
     from rotframes.run import Run
 
@@ -34,9 +35,13 @@ class NativeReader(Protocol):
 
 
 class ForeignReader(Protocol):
-    """Reads a robot log into typed streams; ``kind`` is what :func:`detect` found."""
+    """Reads a robot log into typed streams, given what :func:`detect` found.
 
-    def __call__(self, path: str, kind: str) -> ForeignLog:
+    ``selection`` carries the reader options a format declares (:attr:`Format.options`, e.g.
+    KITTI's ``rate``); a reader ignores the rest.
+    """
+
+    def __call__(self, found: Detected, selection: Selection) -> ForeignLog:
         """Every pose, twist, IMU and transform stream of the log."""
         ...
 
@@ -136,6 +141,12 @@ class Format:
     viewers : bool
         Its writer streams to live viewers too (``WriterOptions.urls``; the Recorder sends
         them its samples through the first such writer).
+    reads : str
+        What its foreign reader reads, for messages and the command line's help (``"TUM
+        trajectory"``); "" for a format without one.
+    options : tuple of str
+        The fields of :class:`~rotframes.formats.selection.Selection` its foreign reader
+        takes (its reader options: ``("rate",)`` for KITTI poses).
     """
 
     name: str
@@ -147,6 +158,8 @@ class Format:
     writer: Callable[[], WriterFactory] | None = None
     block: Callable[[], int] | None = None
     viewers: bool = False
+    reads: str = ""
+    options: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -9,13 +9,19 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rotframes.errors import FileFormatError
-from rotframes.formats.detect import euroc_folder
+from rotframes.formats.base import Format
 from rotframes.formats.streams import ForeignLog, ImuStream, PoseStream, TwistStream
+from rotframes.formats.texthead import head_lines, header, is_number
 from rotframes.formats.textlines import read_table
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
 
 PARENT, CHILD = "R", "S"
 GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x", "q_RS_y",
@@ -23,6 +29,68 @@ GT_COLUMNS = ("timestamp", "p_RS_R_x", "p_RS_R_y", "p_RS_R_z", "q_RS_w", "q_RS_x
               "b_w_RS_S_z", "b_a_RS_S_x", "b_a_RS_S_y", "b_a_RS_S_z")
 IMU_COLUMNS = ("timestamp", "w_RS_S_x", "w_RS_S_y", "w_RS_S_z", "a_RS_S_x", "a_RS_S_y",
                "a_RS_S_z")
+#: header names that tell a ground-truth file, an IMU file (all of them in the header)
+GT_HEADER = ("p_RS_R_x", "q_RS_w")
+IMU_HEADER = ("w_RS_S_x", "a_RS_S_x")
+
+
+def euroc_folder(path: Path) -> Path | None:
+    """The ``mav0`` folder of a EuRoC sequence given it or its parent.
+
+    Parameters
+    ----------
+    path : Path
+        A folder.
+
+    Returns
+    -------
+    Path or None
+        The ``mav0`` folder holding ``state_groundtruth_estimate0/data.csv`` and/or
+        ``imu0/data.csv``, else None.
+    """
+    for cand in (path, path / "mav0"):
+        if ((cand / "state_groundtruth_estimate0" / "data.csv").is_file()
+                or (cand / "imu0" / "data.csv").is_file()):
+            return cand
+    return None
+
+
+def sniff(path: Path, head: bytes) -> str | None:
+    """The kind of a EuRoC folder or CSV file.
+
+    Parameters
+    ----------
+    path : Path
+        A file or folder.
+    head : bytes
+        The file's first bytes (b"" for a folder).
+
+    Returns
+    -------
+    str or None
+        ``"euroc"`` (a ``mav0`` folder or its parent, :func:`euroc_folder`),
+        ``"euroc-groundtruth"`` / ``"euroc-imu"`` (a CSV file, by its header's names or,
+        without one, by its first line: 17 or 7 comma-separated numbers, an integer stamp
+        first), else None.
+    """
+    if path.is_dir():
+        return "euroc" if euroc_folder(path) is not None else None
+    lines = head_lines(head)
+    if lines is None:
+        return None
+    names = header(lines)
+    if all(c in names for c in GT_HEADER):
+        return "euroc-groundtruth"
+    if all(c in names for c in IMU_HEADER):
+        return "euroc-imu"
+    data = lines[1]
+    if data is None:
+        return None
+    fields = [x.strip() for x in data.split(",")]
+    if len(fields) > 1 and all(is_number(x) for x in fields) and fields[0].isdigit():
+        return {len(GT_COLUMNS): "euroc-groundtruth", len(IMU_COLUMNS): "euroc-imu"}.get(
+            len(fields))
+    return None
 
 
 def _table(path: str, expected: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -159,3 +227,12 @@ def read_euroc(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         path, "euroc", tuple(t for x in parts for t in x.topics),
         poses=gt.poses if gt else (), twists=gt.twists if gt else (),
         imus=imu.imus if imu else (), extras=gt.extras if gt else {})
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`)."""
+    return read_euroc(found.path, found.kind)
+
+
+#: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
+FORMATS = (Format("euroc", sniff, foreign=lambda: read, reads="EuRoC CSV or mav0 folder"),)

@@ -14,13 +14,20 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import FileFormatError
+from rotframes.formats.base import Format
 from rotframes.formats.streams import ForeignLog, PoseStream
+from rotframes.formats.texthead import head_lines, is_number
 from rotframes.formats.textlines import read_table
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
 
 PARENT, CHILD = "cam0", "camera"
 #: a first line whose 3×3 block is this far from a rotation is not a KITTI pose
@@ -114,3 +121,38 @@ def read_kitti(path: str | os.PathLike[str], rate: float | None = None) -> Forei
     pose = PoseStream(f"{path} [R | t] rows, stamps from {stamps}", PARENT, CHILD, t_ns, t, q)
     return ForeignLog(path, "kitti", ((path, "KITTI poses"),), poses=(pose,),
                       coordinates={"S": "RDF", "Sp": "RDF"})
+
+
+def sniff(path: Path, head: bytes) -> str | None:
+    """``"kitti"`` for a file whose first data line is 12 numbers, a 3×4 ``[R | t]`` whose R
+    is a rotation (:func:`looks_like_pose`).
+
+    Parameters
+    ----------
+    path : Path
+        The file (a folder is no pose file).
+    head : bytes
+        Its first bytes.
+
+    Returns
+    -------
+    str or None
+    """
+    lines = None if path.is_dir() else head_lines(head)
+    if lines is None or lines[1] is None:
+        return None
+    words = lines[1].split()
+    if len(words) == 12 and all(is_number(w) for w in words) and looks_like_pose(words):
+        return "kitti"
+    return None
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`): its reader
+    option is the selection's ``rate``."""
+    return read_kitti(found.path, selection.rate)
+
+
+#: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
+FORMATS = (Format("kitti", sniff, foreign=lambda: read, reads="KITTI poses",
+                  options=("rate",)),)

@@ -13,7 +13,7 @@ import warnings
 
 from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.formats.base import Detected
-from rotframes.formats.registry import detect
+from rotframes.formats.registry import detect, foreign_formats
 from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog
 
@@ -43,8 +43,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection |
     Parameters
     ----------
     path : str, os.PathLike or Detected
-        A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC, PX4 ULog or
-        KITTI poses (or what :func:`~rotframes.formats.registry.detect` found it to be).
+        A foreign log of one of the registry's formats
+        (:func:`~rotframes.formats.registry.foreign_formats`), or what
+        :func:`~rotframes.formats.registry.detect` found it to be.
     selection : Selection, optional
         The reader options among it (those a format declares, e.g. KITTI's ``rate``).
 
@@ -76,14 +77,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection |
     if not found.foreign or found.format is None or found.format.foreign is None:
         size = os.path.getsize(path) if os.path.isfile(path) else None
         what = "an empty file" if size == 0 else "not a recognised log"
-        raise FileFormatError(
-            f"{path}: {what} (expected ROS 2 / Foxglove MCAP, rosbag2 folder, ROS 1 .bag, "
-            f"TUM trajectory, EuRoC CSV or mav0 folder, PX4 ULog, KITTI poses)")
+        raise FileFormatError(f"{path}: {what} (expected {foreign_formats()})")
     try:
-        reader = found.format.foreign()
-        rate = selection.rate if selection is not None else None
-        log = (reader(path, fmt, rate=rate) if rate is not None and found.format.name == "kitti"
-               else reader(path, fmt))
+        log = found.format.foreign()(found, selection or Selection())
     except FileFormatError:
         raise
     except (RecursionError, MemoryError):

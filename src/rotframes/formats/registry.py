@@ -1,28 +1,25 @@
-"""The registry of file formats: the one list of them, their extensions and their readers.
+"""The registry of file formats: the packages that declare them, nothing else.
 
-Each format declares its name, the extensions rotframes writes it under (none for a log it
-only reads), a content sniff, and where they exist its native reader (a rotframes log, read
-bit for bit into a Run), its foreign reader (a robot log, read into a
-:class:`~rotframes.formats.streams.ForeignLog`) and its streaming writer.  The readers and
-writers are imported when first used (rerun and the protobuf stack take a while to import).
+Each format's package (or module) declares its formats in its own home, as ``FORMATS``: a
+tuple of :class:`~rotframes.formats.base.Format` naming its content sniff, the extensions
+rotframes writes it under (none for a log only read), its readers and writer (imported when
+first used: rerun and the protobuf stack take a while to import), what it reads for
+messages and its reader options.  :data:`PACKAGES` lists the packages, in the order their
+sniffs are tried (binary magics before text); everything else here is derived from them.
 
 :func:`detect` is called once per file (its answer is remembered for the file as it is: a
 rewritten file is detected anew) and the :class:`Detected` it returns is passed on to the
-reader.  A new format is one module or package in ``formats/`` and one line in
-:data:`FORMATS`: e.g. a robot log ``formats/ulog.py`` with ``sniff(path, head)`` (a magic)
-and ``read_ulog(path, kind) -> ForeignLog`` joins as
-``Format("ulog", _sniff_ulog, foreign=_ulog)``, its two loaders three-line deferred imports
-like :func:`_sniff_ros1` and :func:`_euroc` below; binary magics are tried before text.
+reader.  A new format is one module or package in ``formats/`` with its ``FORMATS`` and one
+name in :data:`PACKAGES`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 from rotframes.errors import FileFormatError
+from rotframes.formats import euroc, kitti, mcap, mcap_robot, ros, rrd, tum, ulog
 from rotframes.formats.base import (
     Detected,
     ForeignReader,
@@ -34,160 +31,12 @@ from rotframes.formats.base import (
 )
 from rotframes.formats.paths import not_special
 
-if TYPE_CHECKING:
-    from rotframes.formats.loaded import Loaded
-    from rotframes.run import Run
+#: Every format's package, in the order their sniffs are tried (binary magics first, text
+#: last; rotframes' own MCAP before the robot logs' MCAP).
+PACKAGES = (rrd, mcap, mcap_robot, ros, euroc, tum, ulog, kitti)
 
-
-# the declarations of the formats below (their modules are imported when used)
-def _sniff_rrd(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import RRD_MAGIC
-
-    return "rrd" if head.startswith(RRD_MAGIC) and len(head) >= 8 else None
-
-
-def _sniff_mcap(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import MCAP_MAGIC, detect_mcap
-
-    return detect_mcap(path) if head.startswith(MCAP_MAGIC) else None
-
-
-def _sniff_rosbag2(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import SQLITE_MAGIC
-
-    if path.is_dir():
-        return "rosbag2" if (path / "metadata.yaml").is_file() else None
-    if head.startswith(SQLITE_MAGIC) and (path.parent / "metadata.yaml").is_file():
-        return "rosbag2"
-    return None
-
-
-def _sniff_ros1(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import ROSBAG1_MAGIC
-
-    return "ros1-bag" if head.startswith(ROSBAG1_MAGIC) else None
-
-
-def _sniff_euroc(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import detect_text, euroc_folder
-
-    if path.is_dir():
-        return "euroc" if euroc_folder(path) is not None else None
-    kind = detect_text(head)
-    return kind if kind.startswith("euroc") else None
-
-
-def _sniff_tum(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import detect_text
-
-    return "tum" if not path.is_dir() and detect_text(head) == "tum" else None
-
-
-def _sniff_ulog(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import ULOG_MAGIC
-
-    return "px4-ulog" if head.startswith(ULOG_MAGIC) else None
-
-
-def _sniff_kitti(path: Path, head: bytes) -> str | None:
-    from rotframes.formats.detect import detect_text
-
-    return "kitti" if not path.is_dir() and detect_text(head) == "kitti" else None
-
-
-class _RrdReader:
-    def read(self, path: Path) -> Loaded:
-        from rotframes.formats.rrd.reader import read_rrd_report
-
-        return read_rrd_report(path)
-
-    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None
-                ) -> Iterator[Run]:
-        from rotframes.formats.rrd.reader import iter_rrd_windows
-
-        return iter_rrd_windows(path, size, report=report)
-
-
-class _McapReader:
-    def read(self, path: Path) -> Loaded:
-        from rotframes.formats.mcap.reader import read_mcap
-
-        return read_mcap(path)
-
-    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None
-                ) -> Iterator[Run]:
-        from rotframes.formats.mcap.reader import iter_mcap_windows
-
-        return iter_mcap_windows(path, size, report=report)
-
-
-def _rrd_writer() -> WriterFactory:
-    from rotframes.formats.rrd.writer import open_writer
-
-    return open_writer
-
-
-def _rrd_block() -> int:
-    from rotframes.formats.rrd.writer import BLOCK_ROWS
-
-    return BLOCK_ROWS
-
-
-def _mcap_writer() -> WriterFactory:
-    from rotframes.formats.mcap.writer import open_writer
-
-    return open_writer
-
-
-def _mcap_foreign() -> ForeignReader:
-    from rotframes.formats.mcap.foreign import read_mcap
-
-    return read_mcap
-
-
-def _rosbag() -> ForeignReader:
-    from rotframes.formats.ros.rosbag import read_rosbag
-
-    return read_rosbag
-
-
-def _tum() -> ForeignReader:
-    from rotframes.formats.tum import read_tum
-
-    return lambda path, kind: read_tum(path)
-
-
-def _ulog() -> ForeignReader:
-    from rotframes.formats.ulog import read_ulog
-
-    return lambda path, kind: read_ulog(path)
-
-
-def _kitti() -> ForeignReader:
-    from rotframes.formats.kitti import read_kitti
-
-    return lambda path, kind, rate=None: read_kitti(path, rate)
-
-
-def _euroc() -> ForeignReader:
-    from rotframes.formats.euroc import read_euroc
-
-    return read_euroc
-
-
-#: Every format, in the order their sniffs are tried (binary magics first, text last).
-FORMATS: tuple[Format, ...] = (
-    Format("rrd", _sniff_rrd, (".rrd",), ("rrd",), native=_RrdReader, writer=_rrd_writer,
-           block=_rrd_block, viewers=True),
-    Format("mcap", _sniff_mcap, (".mcap",), ("rotframes",), native=_McapReader,
-           foreign=_mcap_foreign, writer=_mcap_writer),
-    Format("rosbag2", _sniff_rosbag2, foreign=_rosbag),
-    Format("ros1-bag", _sniff_ros1, foreign=_rosbag),
-    Format("euroc", _sniff_euroc, foreign=_euroc),
-    Format("tum", _sniff_tum, foreign=_tum),
-    Format("px4-ulog", _sniff_ulog, foreign=_ulog),
-    Format("kitti", _sniff_kitti, foreign=_kitti),
-)
+#: Every format, in :data:`PACKAGES` order.
+FORMATS: tuple[Format, ...] = tuple(f for p in PACKAGES for f in p.FORMATS)
 
 #: The extensions rotframes writes (and reads its own logs from), in :data:`FORMATS` order.
 EXTENSIONS: tuple[str, ...] = tuple(e for f in FORMATS for e in f.extensions)
@@ -318,7 +167,7 @@ def detect(path: str | os.PathLike[str]) -> Detected:
         - ``"rosbag2"``: a folder with ``metadata.yaml`` (sqlite3 ``.db3`` or ``.mcap``
           storage), or a ``.db3`` file inside one; ``"ros1-bag"``: ``#ROSBAG V2.0``;
         - ``"euroc"``: a EuRoC ``mav0`` folder (or its parent)
-          (:func:`~rotframes.formats.detect.euroc_folder`); ``"euroc-groundtruth"``,
+          (:func:`~rotframes.formats.euroc.euroc_folder`); ``"euroc-groundtruth"``,
           ``"euroc-imu"``: one of its CSV files (by their header);
         - ``"tum"``: whitespace-separated lines of 8 numbers ``timestamp tx ty tz qx qy qz
           qw``, ``#`` comments;
@@ -336,15 +185,8 @@ def detect(path: str | os.PathLike[str]) -> Detected:
     if key is not None and key in _SEEN:
         return _SEEN[key]
     head = b""
-    if p.is_dir():
-        if (p / "metadata.yaml").is_file():  # a storage file that is a pipe would block
-            for f in p.iterdir():
-                not_special(f)
-    else:
+    if not p.is_dir():
         not_special(p)  # a named pipe would block open() and read() forever
-        if (p.parent / "metadata.yaml").is_file() and p.suffix in (".db3", ".mcap"):
-            for f in p.parent.iterdir():
-                not_special(f)
         try:
             with open(p, "rb") as f:
                 head = f.read(4096)
@@ -363,6 +205,34 @@ def detect(path: str | os.PathLike[str]) -> Detected:
     return found
 
 
-__all__ = ["EXTENSIONS", "FORMATS", "PART", "Detected", "ForeignReader", "Format",
+def foreign_formats() -> str:
+    """What the foreign readers read, for messages and help: ``"ROS 2 / Foxglove MCAP,
+    rosbag2 folder, ..."`` from each format's :attr:`~Format.reads`.
+
+    Returns
+    -------
+    str
+    """
+    return ", ".join(f.reads for f in FORMATS if f.foreign is not None and f.reads)
+
+
+def taking(option: str) -> str:
+    """The formats whose reader takes the selection's ``option`` (``"rate"``), for help.
+
+    Parameters
+    ----------
+    option : str
+        A field of :class:`~rotframes.formats.selection.Selection`.
+
+    Returns
+    -------
+    str
+        ``"KITTI poses"``, or "" when no format takes it.
+    """
+    return ", ".join(f.reads for f in FORMATS if option in f.options)
+
+
+__all__ = ["EXTENSIONS", "FORMATS", "PACKAGES", "PART", "Detected", "ForeignReader", "Format",
            "NativeReader", "Writer", "WriterFactory", "WriterOptions", "by_extension",
-           "by_name", "detect", "native_extension", "natural_block", "output_format"]
+           "by_name", "detect", "foreign_formats", "native_extension", "natural_block",
+           "output_format", "taking"]

@@ -132,6 +132,11 @@ class ForeignLog:
     complete : False when the file ends early (a killed recorder): the streams hold what
         came before the cut, ``why`` says where the file ends (as the native readers say
         it), ``messages`` how many messages were read.
+    twist_convention : the convention a twist in the pose's child frame follows, named in
+        its line (``"REP 105"``: a ROS Odometry twist), or "".
+    frame_mixups : the log follows PX4's conventions (NED, FRD): a failed measured line is
+        also tried against their mix-ups with ROS's (ENU, FLU), and a ``… ax ay az`` extra
+        in NED is judged too.
 
     Notes
     -----
@@ -169,6 +174,48 @@ class ForeignLog:
     complete: bool = True
     why: str = ""
     messages: int | None = None
+    twist_convention: str = ""
+    frame_mixups: bool = False
+
+
+@dataclass
+class TopicStreams:
+    """Streams found on topics (a decoder's), to be gathered into a ForeignLog."""
+
+    poses: list[PoseStream] = field(default_factory=list)
+    twists: list[TwistStream] = field(default_factory=list)
+    imus: list[ImuStream] = field(default_factory=list)
+    tf: list[PoseStream] = field(default_factory=list)
+    tf_static: list[StaticTransform] = field(default_factory=list)
+
+    def extend(self, other: TopicStreams) -> None:
+        """Append ``other``'s streams to these."""
+        for name in ("poses", "twists", "imus", "tf", "tf_static"):
+            getattr(self, name).extend(getattr(other, name))
+
+
+def plausible_counts(counts: dict[int, int], most: int) -> dict[int, int]:
+    """Announced message counts, or {} when together they exceed what the file can hold.
+
+    A count only sizes arrays in advance; one that lies (a Statistics record, a bag's
+    metadata) must not allocate beyond the file's size.
+
+    Parameters
+    ----------
+    counts : dict of int to int
+        Messages per channel or connection, as the file announces them.
+    most : int
+        The most messages the file's bytes can hold (its size over the smallest message
+        record).
+
+    Returns
+    -------
+    dict of int to int
+        ``counts``, or {} if their sum exceeds ``most`` or one is negative.
+    """
+    if any(n < 0 for n in counts.values()) or sum(counts.values()) > most:
+        return {}
+    return dict(counts)
 
 
 def in_stamp_order(log: ForeignLog) -> ForeignLog:

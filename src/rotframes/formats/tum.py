@@ -8,11 +8,19 @@ notation (:func:`~.textlines.read_table`).
 from __future__ import annotations
 
 import os
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from rotframes.formats.base import Format
 from rotframes.formats.streams import ForeignLog, PoseStream
+from rotframes.formats.texthead import head_lines, is_number
 from rotframes.formats.textlines import read_table
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
 
 COLUMNS = ("timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw")
 PARENT, CHILD = "world", "body"
@@ -46,3 +54,33 @@ def read_tum(path: str | os.PathLike[str]) -> ForeignLog:
     pose = PoseStream(f"{path} columns {' '.join(COLUMNS[1:])}", PARENT, CHILD, t_ns,
                       np.ascontiguousarray(values[:, :3]), np.ascontiguousarray(values[:, 3:]))
     return ForeignLog(path, "tum", ((path, "TUM trajectory"),), poses=(pose,))
+
+
+def sniff(path: Path, head: bytes) -> str | None:
+    """``"tum"`` for a file whose first data line is 8 whitespace-separated numbers.
+
+    Parameters
+    ----------
+    path : Path
+        The file (a folder is no TUM trajectory).
+    head : bytes
+        Its first bytes.
+
+    Returns
+    -------
+    str or None
+    """
+    lines = None if path.is_dir() else head_lines(head)
+    if lines is None or lines[1] is None:
+        return None
+    words = lines[1].split()
+    return "tum" if len(words) == 8 and all(is_number(w) for w in words) else None
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`)."""
+    return read_tum(found.path)
+
+
+#: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
+FORMATS = (Format("tum", sniff, foreign=lambda: read, reads="TUM trajectory"),)

@@ -127,7 +127,7 @@ def load_file(path: Source, *, recover: bool | None = None,
               selection: Selection | None = None, **options: Any) -> Loaded:
     """Read a .rrd or .mcap log into a Run, saying whether the file was complete.
 
-    A foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC) is mapped onto the catalogue.  A
+    A foreign log (one of the registry's robot-log formats) is mapped onto the catalogue.  A
     file that holds only a prefix of its recording is read as that prefix when ``recover`` is
     True, or, by default, when it is a ``.part``; a prefix is never passed off as the whole run.
 

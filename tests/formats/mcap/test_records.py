@@ -20,7 +20,7 @@ import pytest
 
 import rotframes
 from rotframes.errors import FileFormatError, RecoveredWarning
-from rotframes.formats.mcap.foreign import by_channel, message_counts
+from rotframes.formats.mcap.decoding import by_channel, message_counts
 from rotframes.formats.read import read_foreign
 from tests.formats import writers as wr
 from tests.formats.conftest import make_motion

@@ -10,12 +10,13 @@ import json
 from typing import Any
 
 import numpy as np
-from mcap.records import Schema
+from mcap.records import Channel, Schema
 from mcap_protobuf.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.mcap.chunks import Batch
-from rotframes.formats.ros.messages import POSE_STAMPED, TF_MESSAGE, Part, TopicStreams, streams_of
+from rotframes.formats.ros.messages import POSE_STAMPED, TF_MESSAGE, Part, streams_of
+from rotframes.formats.streams import TopicStreams
 
 FRAME_TRANSFORM, FRAME_TRANSFORMS = "foxglove.FrameTransform", "foxglove.FrameTransforms"
 POSE_IN_FRAME, POSES_IN_FRAME = "foxglove.PoseInFrame", "foxglove.PosesInFrame"
@@ -146,3 +147,23 @@ class FoxgloveTopic:
         tf = self.kind in (FRAME_TRANSFORM, FRAME_TRANSFORMS)
         parts, self.parts = self.parts, []  # consumed
         return streams_of(self.topic, TF_MESSAGE if tf else POSE_STAMPED, parts)
+
+
+class FoxgloveSchemas:
+    """The Foxglove encodings plugged into the MCAP container
+    (:class:`~rotframes.formats.mcap.decoding.Decoding`): protobuf and JSON channels of the
+    supported schemas, each read by a :class:`FoxgloveTopic`."""
+
+    twist_convention = ""
+
+    def decoder_for(self, path: str, channel: Channel, schema: Schema | None,
+                    expected: int | None) -> FoxgloveTopic | None:
+        """A :class:`FoxgloveTopic` for a channel :func:`is_foxglove_channel` takes, else
+        None."""
+        if schema is None or not is_foxglove_channel(channel.message_encoding, schema):
+            return None
+        return FoxgloveTopic(path, channel.topic, schema, channel.message_encoding)
+
+
+#: the Foxglove encodings, as :mod:`rotframes.formats.mcap_robot` plugs them in
+FOXGLOVE = FoxgloveSchemas()

@@ -13,7 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.formats.streams import ImuStream, PoseStream, StaticTransform, TwistStream
+from rotframes.formats.streams import (
+    ImuStream,
+    PoseStream,
+    StaticTransform,
+    TopicStreams,
+    TwistStream,
+)
 
 #: Normalised type names (ROS 1 ``nav_msgs/Odometry`` and ROS 2 ``nav_msgs/msg/Odometry``).
 ODOMETRY = "nav_msgs/msg/Odometry"
@@ -22,6 +28,8 @@ POSE_COV_STAMPED = "geometry_msgs/msg/PoseWithCovarianceStamped"
 TRANSFORM_STAMPED = "geometry_msgs/msg/TransformStamped"
 TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+#: an Odometry twist is in its child frame (REP 105): named in the measured lines
+TWIST_CONVENTION = "REP 105"
 IMU = "sensor_msgs/msg/Imu"
 
 _HEADER = (("i4", "header.stamp.sec", 1), ("u4", "header.stamp.nanosec", 1),
@@ -176,30 +184,6 @@ def _concat(parts: Sequence[Part]) -> Part:
     return Part(arrays, _join_strings(counts, [p.strings for p in parts]))
 
 
-def plausible_counts(counts: dict[int, int], most: int) -> dict[int, int]:
-    """Announced message counts, or {} when together they exceed what the file can hold.
-
-    A count only sizes arrays in advance (:class:`Accumulator`); one that lies (a
-    Statistics record, a bag's metadata) must not allocate beyond the file's size.
-
-    Parameters
-    ----------
-    counts : dict of int to int
-        Messages per channel or connection, as the file announces them.
-    most : int
-        The most messages the file's bytes can hold (its size over the smallest message
-        record).
-
-    Returns
-    -------
-    dict of int to int
-        ``counts``, or {} if their sum exceeds ``most`` or one is negative.
-    """
-    if any(n < 0 for n in counts.values()) or sum(counts.values()) > most:
-        return {}
-    return dict(counts)
-
-
 class Accumulator:
     """A topic's Parts joined as they arrive.
 
@@ -272,21 +256,6 @@ def _groups(part: Part, keys: Sequence[str]) -> list[tuple[tuple[str, ...], np.n
     for i, key in enumerate(zip(*full, strict=True)):
         rows.setdefault(key, []).append(i)
     return [(key, np.array(ix, dtype=np.int64)) for key, ix in rows.items()]
-
-
-@dataclass
-class TopicStreams:
-    """Streams found on topics, to be gathered into a ForeignLog."""
-
-    poses: list[PoseStream] = field(default_factory=list)
-    twists: list[TwistStream] = field(default_factory=list)
-    imus: list[ImuStream] = field(default_factory=list)
-    tf: list[PoseStream] = field(default_factory=list)
-    tf_static: list[StaticTransform] = field(default_factory=list)
-
-    def extend(self, other: TopicStreams) -> None:
-        for name in ("poses", "twists", "imus", "tf", "tf_static"):
-            getattr(self, name).extend(getattr(other, name))
 
 
 def is_static_topic(topic: str) -> bool:

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from mcap.records import Schema
+from mcap.records import Channel, Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from rotframes.errors import FileFormatError
@@ -22,6 +22,7 @@ from rotframes.formats.mcap.chunks import Batch
 from rotframes.formats.ros.cdr_layout import Layout, layout_of, read_fixed
 from rotframes.formats.ros.messages import (
     SUPPORTED,
+    TWIST_CONVENTION,
     TYPES,
     Accumulator,
     Part,
@@ -123,7 +124,7 @@ class Ros2Topic:
             The channel's schema record.
         expected : int, optional
             Messages expected, to size arrays
-            (:func:`rotframes.formats.mcap.foreign.message_counts`).
+            (:func:`rotframes.formats.mcap.decoding.message_counts`).
 
         Returns
         -------
@@ -180,3 +181,22 @@ class Ros2Topic:
     def streams(self) -> TopicStreams:
         """The topic's streams (once: the parts are consumed)."""
         return streams_of(self.topic, self.msgtype, self.joined.take())
+
+
+class Ros2Cdr:
+    """The ROS 2 encoding plugged into the MCAP container
+    (:class:`~rotframes.formats.mcap.decoding.Decoding`): CDR channels of a supported type,
+    each read by a :class:`Ros2Topic`; their Odometry twists follow REP 105."""
+
+    twist_convention = TWIST_CONVENTION
+
+    def decoder_for(self, path: str, channel: Channel, schema: Schema | None,
+                    expected: int | None) -> Ros2Topic | None:
+        """A :class:`Ros2Topic` for a channel :func:`is_ros2_channel` takes, else None."""
+        if schema is None or not is_ros2_channel(channel.message_encoding, schema):
+            return None
+        return Ros2Topic.from_schema(path, channel.topic, schema, expected)
+
+
+#: the ROS 2 encoding, as :mod:`rotframes.formats.mcap_robot` plugs it in
+ROS2_CDR = Ros2Cdr()

@@ -10,21 +10,21 @@ import os
 import tempfile
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rotframes.errors import DataLossWarning, FileFormatError
 from rotframes.formats.mcap.chunks import Batch
 from rotframes.formats.mcap.records import MESSAGE_OVERHEAD
-from rotframes.formats.ros.messages import (
-    SUPPORTED,
-    TopicStreams,
-    normalise_type,
-    plausible_counts,
-)
+from rotframes.formats.ros.messages import SUPPORTED, TWIST_CONVENTION, normalise_type
 from rotframes.formats.ros.ros2 import Ros2Topic
 from rotframes.formats.ros.schema import typestore_fields
-from rotframes.formats.streams import ForeignLog, in_stamp_order
+from rotframes.formats.streams import ForeignLog, TopicStreams, in_stamp_order, plausible_counts
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
 
 #: Messages of one connection decoded together.
 BATCH = 4096
@@ -106,7 +106,8 @@ def _read_bag(path: str, bag: Path, fmt: str) -> ForeignLog:
     for h in handlers.values():
         found.extend(h.streams())
     log = ForeignLog(path, fmt, topics, tuple(found.poses), tuple(found.twists),
-                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static))
+                     tuple(found.imus), tuple(found.tf), tuple(found.tf_static),
+                     twist_convention=TWIST_CONVENTION)
     return in_stamp_order(log)  # file order need not be time order (a merge of recordings)
 
 
@@ -154,3 +155,8 @@ def read_rosbag(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         link = Path(tmp) / "log.bag"
         link.symlink_to(p.resolve())
         return _read(path, link, fmt)
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`)."""
+    return read_rosbag(found.path, found.kind)

@@ -1,5 +1,32 @@
-"""PX4 ULog flight logs: :func:`read_ulog` (S = local NED, S' = FRD body)."""
+"""PX4 ULog: the topics a flight log holds (:mod:`.topics`), read into streams (:mod:`.read`).
 
-from .read import read_ulog
+The package declares its format (:data:`FORMATS`); the reader (pyulog, scipy) is imported
+when first used.
+"""
 
-__all__ = ["read_ulog"]
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rotframes.formats.base import Format
+
+from .topics import ULOG_MAGIC
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import ForeignReader
+
+
+def sniff(path: Path, head: bytes) -> str | None:
+    """``"px4-ulog"`` for a file starting with the ULog magic."""
+    return "px4-ulog" if head.startswith(ULOG_MAGIC) else None
+
+
+def _reader() -> ForeignReader:
+    from rotframes.formats.ulog.read import read
+
+    return read
+
+
+#: the package's format (gathered by :mod:`rotframes.formats.registry`)
+FORMATS = (Format("px4-ulog", sniff, foreign=_reader, reads="PX4 ULog"),)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -35,13 +35,17 @@ from .topics import (
     POSE_FRAME_NED,
     Q_FIELDS,
     TOPICS,
+    ULOG_MAGIC,
     VELOCITY_FRAME_BODY_FRD,
     VELOCITY_FRAME_FRD,
     VELOCITY_FRAME_NED,
     xyz,
 )
 
-ULOG_MAGIC = b"ULog\x01\x12\x35"
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
+
 #: sensor_combined's accelerometer_timestamp_relative when the accelerometer sample is invalid
 RELATIVE_TIMESTAMP_INVALID = 2**31 - 1
 #: the earth-fixed frame of a vehicle_odometry whose pose_frame is FRD (z down, any heading)
@@ -424,4 +428,9 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     return ForeignLog(path, "px4-ulog", topics, poses=tuple(poses), twists=tuple(twists),
                       imus=tuple(imus), tf_static=statics, extras=extras,
                       gravity=GRAVITY_NED, default_pose=default,
-                      coordinates={"S": "NED", "Sp": "FRD"})
+                      coordinates={"S": "NED", "Sp": "FRD"}, frame_mixups=True)
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`)."""
+    return read_ulog(found.path)

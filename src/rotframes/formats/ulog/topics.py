@@ -8,6 +8,8 @@ specific force ``a − g`` in FRD axes, with ``g = (0, 0, +9.80665)`` m/s² in N
 
 from __future__ import annotations
 
+#: the file's first bytes
+ULOG_MAGIC = b"ULog\x01\x12\x35"
 #: frame ids of S and S'
 PARENT, CHILD = "NED", "FRD"
 #: the IMU's frame id when ``EKF2_IMU_POS_*`` puts it away from the body origin

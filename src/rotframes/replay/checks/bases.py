@@ -5,8 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, judge_worst, skipped
 from rotframes.replay.planes import Planes, norms
+
+#: the class of checks: bases (docs/checks.md, section 2)
+CLS = check_class("bases", 2)
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
@@ -30,7 +34,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     """
     key = "(X)' = R (X) for every vector in both bases"
     if not p.both:
-        return [skipped(key, "bases", "the log holds S components only")]
+        return [skipped(key, CLS, "the log holds S components only")]
     core = p.core
     S, Sp = (b[..., core] for b in p.both_blocks())
     d = np.einsum("ijn,kjn->kin", p.R[..., core], S)
@@ -38,4 +42,4 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     res = norms(d.reshape(-1, d.shape[-1]))
     tol = np.stack([p.mag(name)[core] for name in p.both])
     tol *= 3 * K_ROUND * EPS
-    return [judge_worst(key, "bases", t, res, tol, p.both, keep)]
+    return [judge_worst(key, CLS, t, res, tol, p.both, keep)]

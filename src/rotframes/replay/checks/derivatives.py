@@ -17,7 +17,7 @@ from rotframes.kinematics import Array
 from rotframes.replay import finite_diff as fdm
 from rotframes.replay.checks import spline
 from rotframes.replay.checks.meta import read_meta
-from rotframes.replay.checks.pairs import derivative_pairs
+from rotframes.replay.checks.pairs import CLS, derivative_pairs
 from rotframes.replay.checks.verdicts import (
     EPS,
     K_ROUND,
@@ -89,7 +89,7 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
         return spline.check(p, t, keep)
     core = p.core
     if p.n < 7:
-        return [skipped("d/dt of logged histories", "derivatives", "fewer than 7 samples")]
+        return [skipped("d/dt of logged histories", CLS, "fewer than 7 samples")]
     st = fdm.stencils(p.t)
     rtol = integration_rtol(p.meta)
     abs_t = np.abs(p.t - _time_origin(p.meta))
@@ -133,11 +133,11 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
     if unresolved.any():
         judged = ~unresolved if judged is None else judged & ~unresolved
     out: list[Item] = [f if isinstance(f, Part) else
-                       judge(f[0], "derivatives", t, f[1], f[2], f[3], judged, keep, UNRESOLVED)
+                       judge(f[0], CLS, t, f[1], f[2], f[3], judged, keep, UNRESOLVED)
                        for f in found]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
     if "omega" not in p:
-        out.append(skipped(key, "derivatives", "omega not logged", "omega"))
+        out.append(skipped(key, CLS, "omega not logged", "omega"))
         return out
     Rd, eR = fdm.derivative(st, p.R)
     Rdc, Rc = Rd[..., core], p.R[..., core]
@@ -150,7 +150,7 @@ def check(p: Planes, t: Array, lift: dict[str, Array], keep: bool) -> list[Item]
     trunc = fdm.rolling_max(norm3(eR.reshape(9, -1)), ROLL)[core]
     wn = fdm.rolling_max(1.0 + abs_t * p.mag("omega"), fdm.HALF)[core]
     rnd = st.abs_sum[core] * (EPS + rtol) * 3 * K_ROUND * wn
-    out.append(judge(key, "derivatives", t, res, SAFETY * trunc + rnd, "omega", judged, keep,
+    out.append(judge(key, CLS, t, res, SAFETY * trunc + rnd, "omega", judged, keep,
                      UNRESOLVED))
     return out
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.identities import Terms, X
 from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import (
@@ -30,6 +31,9 @@ from rotframes.replay.checks.verdicts import (
 from rotframes.replay.expr import ExpressionError, evaluate
 from rotframes.replay.planes import Planes, norm3
 from rotframes.schemas import FICTITIOUS
+
+#: the class of checks: dynamics (docs/checks.md, section 5)
+CLS = check_class("dynamics", 5)
 
 
 def check(p: Planes, t: Array, keep: bool) -> list[Item]:
@@ -62,8 +66,8 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     if not inertial or "F" not in p or m is None:
         why = ("the metadata does not say S is inertial" if not inertial
                else "no real force F logged" if "F" not in p else "no mass")
-        out += [skipped(k1, "dynamics", why, "F"), skipped(k2, "dynamics", why, "ap_SpSp"),
-                skipped(k3, "dynamics", why)]
+        out += [skipped(k1, CLS, why, "F"), skipped(k2, CLS, why, "ap_SpSp"),
+                skipped(k3, CLS, why)]
     else:
         m = float(m)
         q = Terms(p)
@@ -71,43 +75,43 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
         a_mag = (q.ap_SpSp + X(q.omega_dot, q.rp) + 2.0 * X(q.omega, q.vp_Sp)
                  + X(q.omega, X(q.omega, q.rp)) + q.b_SS).m
         r = q.F - m * q.a_SS
-        out.append(judge(k1, "dynamics", t, norm3(r.v), k * (r.m + m * a_mag), "F", keep=keep))
+        out.append(judge(k1, CLS, t, norm3(r.v), k * (r.m + m * a_mag), "F", keep=keep))
         if all(n in p for n in FICTITIOUS):
             tot = q.F + q.F_frame + q.F_centrifugal + q.F_coriolis + q.F_euler
             r = m * q.ap_SpSp - tot
-            out.append(judge(k2, "dynamics", t, norm3(r.v), k * r.m, "ap_SpSp", keep=keep))
+            out.append(judge(k2, CLS, t, norm3(r.v), k * r.m, "ap_SpSp", keep=keep))
             for name, rel in (
                     ("F_frame", q.F_frame + m * q.b_SS),
                     ("F_centrifugal", q.F_centrifugal + m * X(q.omega, X(q.omega, q.rp))),
                     ("F_coriolis", q.F_coriolis + 2.0 * m * X(q.omega, q.vp_Sp)),
                     ("F_euler", q.F_euler + m * X(q.omega_dot, q.rp))):
-                out.append(judge(k3, "dynamics", t, norm3(rel.v), K_ROUND * EPS * rel.m, name,
+                out.append(judge(k3, CLS, t, norm3(rel.v), K_ROUND * EPS * rel.m, name,
                                  keep=keep))
         else:
-            out += [skipped(k2, "dynamics", "fictitious forces not logged", "ap_SpSp"),
-                    skipped(k3, "dynamics", "fictitious forces not logged")]
+            out += [skipped(k2, CLS, "fictitious forces not logged", "ap_SpSp"),
+                    skipped(k3, CLS, "fictitious forces not logged")]
     conserved = cm.conserved
     if not conserved:
-        out.append(skipped("conserved quantities", "dynamics", "none declared in the metadata"))
+        out.append(skipped("conserved quantities", CLS, "none declared in the metadata"))
         return out
     names = _ExprNames(p)
     for qname, expr in conserved.items():
         try:
             val, mag = evaluate(str(expr), names)
         except ExpressionError as exc:  # the metadata promises what the log cannot show
-            out.append(failed(f"conserved {qname} = {expr}", "dynamics", str(exc), qname))
+            out.append(failed(f"conserved {qname} = {expr}", CLS, str(exc), qname))
             continue
         key = f"conserved {qname} = {expr}"
         try:
             val = np.broadcast_to(np.asarray(val, dtype=float), t.shape)
             mag = np.broadcast_to(np.asarray(mag, dtype=float), t.shape)
         except (ValueError, TypeError):
-            out.append(failed(key, "dynamics", f"gives shape {np.shape(val)}, not one value "
+            out.append(failed(key, CLS, f"gives shape {np.shape(val)}, not one value "
                               "per sample", qname))
             continue
         if not (np.isfinite(val).all() and np.isfinite(mag).all()):
             i = int(np.flatnonzero(~(np.isfinite(val) & np.isfinite(mag)))[0])
-            out.append(failed(key, "dynamics", f"not finite at t = {t[i]:.6g} s", qname))
+            out.append(failed(key, CLS, f"not finite at t = {t[i]:.6g} s", qname))
             continue
         out.append(Conserved(key, qname, t, val, mag))
     return out
@@ -192,4 +196,4 @@ def judge_conserved(c: Conserved, first: tuple[float, float], meta: dict[str, An
     v0, m0 = first
     n_int = integration_steps(meta, n)
     tol = K_ROUND * (EPS + integration_rtol(meta) * n_int) * (c.mag + m0)
-    return judge(c.key, "dynamics", c.t, np.abs(c.val - v0), tol, c.quantity, keep=keep)
+    return judge(c.key, CLS, c.t, np.abs(c.val - v0), tol, c.quantity, keep=keep)

@@ -15,10 +15,14 @@ from typing import NamedTuple
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, failed, judge, skipped
 from rotframes.replay.planes import Planes, cross3, norm3
 from rotframes.rotations import R_from_euler_zxz
+
+#: the class of checks: identities (docs/checks.md, section 3)
+CLS = check_class("identities", 3)
 
 
 # -- magnitude-carrying terms for the identities --------------------------------------------
@@ -320,9 +324,9 @@ def check(p: Planes, t: Array, keep: bool) -> tuple[list[Item], dict[str, Array]
     for r in results:
         key = f"{r.equation} {r.name}"
         if r.missing:
-            out.append(skipped(key, "identities", "not logged: " + ", ".join(r.missing), r.lead))
+            out.append(skipped(key, CLS, "not logged: " + ", ".join(r.missing), r.lead))
         else:
-            out.append(judge(key, "identities", t, r.residual, (K_ROUND * EPS) * r.scale,
+            out.append(judge(key, CLS, t, r.residual, (K_ROUND * EPS) * r.scale,
                              r.lead, keep=keep))
     return out, lift
 
@@ -349,17 +353,17 @@ def special_case(p: Planes, t: Array, keep: bool) -> list[Item]:
     sc = read_meta(p.meta).special_case
     key = "Special Case #1: ḃ_S' = b̈_S' = b̈_SS' = 0 (4.4.2), (7.13)"
     if "SC1" not in sc:
-        return [skipped(key, "identities", f"the metadata claims special case {sc or 'none'}")]
+        return [skipped(key, CLS, f"the metadata claims special case {sc or 'none'}")]
     needed = ("b", "b_S", "b_Sp", "b_SS", "b_SpSp", "b_SSp", "omega", "omega_dot")
     if any(n not in p for n in needed):
-        return [skipped(key, "identities", "b or its derivatives not logged")]
+        return [skipped(key, CLS, "b or its derivatives not logged")]
     q = Terms(p)
     w, wd, b, bS, bSS = q.omega, q.omega_dot, q.b, q.b_S, q.b_SS
     out: list[Item] = []
     for name, scale in (("b_Sp", bS.m + w.m * b.m),
                         ("b_SpSp", bSS.m + wd.m * b.m + 2 * w.m * bS.m + w.m * w.m * b.m),
                         ("b_SSp", bSS.m + wd.m * b.m + 3 * w.m * bS.m + 2 * w.m * w.m * b.m)):
-        out.append(judge(key, "identities", t, getattr(q, name).m, K_ROUND * EPS * scale, name,
+        out.append(judge(key, CLS, t, getattr(q, name).m, K_ROUND * EPS * scale, name,
                          keep=keep))
     return out
 
@@ -392,30 +396,30 @@ def momentum(p: Planes, t: Array, keep: bool) -> list[Item]:
         kL = "(I.2) (L)'_i = I'_i (ω)'_i, principal axes of S'"
     m = cm.mass
     if m is None:
-        return [skipped(kp, "identities", "no mass in the metadata", "Lp"),
-                skipped(kL, "identities", "no mass in the metadata", "L")]
+        return [skipped(kp, CLS, "no mass in the metadata", "Lp"),
+                skipped(kL, CLS, "no mass in the metadata", "L")]
     q = Terms(p)
 
     def r_x_mv(key: str, L: str, r: str, v: str, labels: str) -> Item:
         if not all(n in p for n in (L, r, v)):
-            return skipped(key, "identities", f"{labels} not logged", L)
+            return skipped(key, CLS, f"{labels} not logged", L)
         rel = getattr(q, L) - m * X(getattr(q, r), getattr(q, v))
-        return judge(key, "identities", t, norm3(rel.v), K_ROUND * EPS * rel.m, L, keep=keep)
+        return judge(key, CLS, t, norm3(rel.v), K_ROUND * EPS * rel.m, L, keep=keep)
 
     out: list[Item] = [r_x_mv(kp, "Lp", "rp", "vp_Sp", "L', r' or v'")]
     if kind == "r x m v":
         return [*out, r_x_mv(kL, "L", "r", "v_S", "L, r or v")]
     if kind != "I omega":
-        return [*out, skipped(kL, "identities", f"the metadata says L is {kind!r}", "L")]
+        return [*out, skipped(kL, CLS, f"the metadata says L is {kind!r}", "L")]
     inertia = cm.inertia
     if inertia is None or "L" not in p or "omega" not in p:
         why = "no principal moments (meta inertia)" if inertia is None else "L or ω not logged"
-        return [*out, skipped(kL, "identities", why, "L")]
+        return [*out, skipped(kL, CLS, why, "L")]
     core = p.core
     w = p.rows_Sp("omega")[:, core]
     res = norm3(p.rows_Sp("L")[:, core] - inertia[:, None] * w)
     scale = p.mag("L")[core] + float(np.abs(inertia).max()) * p.mag("omega")[core]
-    out.append(judge(kL, "identities", t, res, 3 * K_ROUND * EPS * scale, "L", keep=keep))
+    out.append(judge(kL, CLS, t, res, 3 * K_ROUND * EPS * scale, "L", keep=keep))
     return out
 
 
@@ -429,13 +433,13 @@ def euler_angles(p: Planes, t: Array, keep: bool) -> list[Item]:
     key = "R = Rz(−ψ) Rx(−θ) Rz(−φ) of the logged Euler angles (H.3.9)"
     names = read_meta(p.meta).euler_zxz
     if names is None:
-        return [skipped(key, "identities", "the metadata names no Euler angles", "R")]
+        return [skipped(key, CLS, "the metadata names no Euler angles", "R")]
     missing = [n for n in names if n not in p.scalars]
     if missing:
-        return [failed(key, "identities", f"the metadata names Euler angles {missing} the log "
+        return [failed(key, CLS, f"the metadata names Euler angles {missing} the log "
                        "does not hold", "R")]
     phi, theta, psi = (p.scalars[n][p.core] for n in names)
     res = np.abs(R_from_euler_zxz(phi, theta, psi) - p.R_samples()).max(axis=(1, 2))
     tol = K_ROUND * EPS * (4.0 + np.abs(phi) + np.abs(theta) + np.abs(psi))
-    return [judge(key, "identities", t, res, tol, "R", keep=keep)]
+    return [judge(key, CLS, t, res, tol, "R", keep=keep)]
 

@@ -12,13 +12,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.verdicts import CheckResult, Report
 
 if TYPE_CHECKING:
     from rotframes.replay.foreign.mapping import Mapped
 
 #: the class name of every measured line
-CLS = "measured"
+CLS = check_class("measured", 6, windowed=False)
+#: the class of the lines about the mapping itself (the pose chosen, its stamps)
+MAPPING = check_class("mapping", 6, windowed=False)
 #: why the windowed classes are not run on a mapped log: its vectors are the file's b and R
 #: and what rotframes.kinematics.forward derives from them and their smoothed derivatives,
 #: so the identities hold by construction, and the derivative checks would compare the
@@ -46,9 +49,9 @@ def check(mp: Mapped) -> list[CheckResult]:
 
     out: list[CheckResult] = []
     if mp.chosen:
-        out.append(CheckResult("pose", "mapping", "pass", detail=mp.chosen))
+        out.append(CheckResult("pose", MAPPING, "pass", detail=mp.chosen))
     lines: list[CheckResult] = list(check_measured(mp))
-    if mp.log.format == "px4-ulog":  # a(NED) and the NED/ENU, FRD/FLU mix-ups by name
+    if mp.log.frame_mixups:  # PX4's: a(NED) and the NED/ENU, FRD/FLU mix-ups by name
         from rotframes.replay.foreign.px4 import px4_lines
 
         lines = px4_lines(mp, lines)
@@ -100,7 +103,7 @@ def check_mapped(mp: Mapped, source: str, *, jobs: int | None = None,
         ``judged_by = ("measured",)``: its verdict is ``nothing to check`` unless a measured
         stream was judged.
     """
-    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
+    results: list[CheckResult] = [CheckResult("identities and derivatives", MAPPING, "skip",
                                               detail=BY_CONSTRUCTION)]
     results.extend(check(mp))
     rep = Report(source, mp.n, results, judged_by=(CLS,))

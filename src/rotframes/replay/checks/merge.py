@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.replay.checks import structure
-from rotframes.replay.checks.dynamics import judge_conserved
+from rotframes.replay.checks.dynamics import CLS, judge_conserved
 from rotframes.replay.checks.verdicts import Accumulator, Conserved, Item, Report
 from rotframes.run import Run
 
@@ -57,7 +57,7 @@ class Checker:
         assert self.meta is not None
         if c.quantity not in self.q0:
             self.q0[c.quantity] = (float(c.val[0]), float(c.mag[0]))
-        self._a(c.key, "dynamics", c.quantity).merge(
+        self._a(c.key, CLS, c.quantity).merge(
             judge_conserved(c, self.q0[c.quantity], self.meta, self.n, self.keep))
 
     def report(self) -> Report:

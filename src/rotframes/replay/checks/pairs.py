@@ -6,9 +6,14 @@ from collections.abc import Iterator
 from typing import Any
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.verdicts import Part, skipped
 from rotframes.replay.planes import Planes
 from rotframes.schemas import CATALOGUE
+
+#: the class of checks: derivatives (docs/checks.md, section 4), registered here, below both
+#: of its modules (:mod:`.derivatives` by finite differences, :mod:`.spline` by increments)
+CLS = check_class("derivatives", 4)
 
 DerivativePair = tuple[str, Any, str, str, Array, Array]
 
@@ -38,7 +43,7 @@ def derivative_pairs(p: Planes) -> Iterator[DerivativePair | Part]:
             fr = "S" if frame == "S" else "S'"
             key = f"d/dt_{fr} {q.label} = {CATALOGUE[target].label}"
             if target not in p:
-                yield skipped(key, "derivatives", f"{target} not logged", target)
+                yield skipped(key, CLS, f"{target} not logged", target)
                 continue
             x = p.S[q.name] if frame == "S" else p.rows_Sp(q.name)
             y = p.S[target] if frame == "S" else p.rows_Sp(target)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
-from rotframes.replay.checks.pairs import derivative_pairs
+from rotframes.replay.checks.pairs import CLS, derivative_pairs
 from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, Part, judge, skipped
 from rotframes.replay.planes import Planes, norm3
 from rotframes.schemas import CATALOGUE
@@ -183,7 +183,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     """
     core = p.core
     if p.n < 2:
-        return [skipped("d/dt of logged histories", "derivatives", "fewer than 2 samples")]
+        return [skipped("d/dt of logged histories", CLS, "fewer than 2 samples")]
     sb, th, inside = _segment_noise(p)
     i = np.arange(core.start, core.stop)
     j = np.where(i + 1 < p.n, i, i - 1)
@@ -196,11 +196,11 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
         key, q, frame, target, x, y = pair
         sig = _noise(q.name, frame, p, sb, th, rp)
         res, tol, judged = _increments(p.t, x, y, sig, inside, core)
-        out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
+        out.append(judge(key, CLS, t, res, tol, target, judged, keep, ACROSS_GAP))
     judged = inside[j]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
     if "omega" not in p:
-        out.append(skipped(key, "derivatives", "omega not logged", "omega"))
+        out.append(skipped(key, CLS, "omega not logged", "omega"))
         return out
     w = p.rows_Sp("omega")
     # φ = −rotvec(R_{j+1} R_jᵀ) ≈ ∫ ω' dt (R(t+h) ≈ (I − h[ω']×) R(t))
@@ -226,7 +226,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     tol = (K_NOISE * np.sqrt(2.0) * thj * (1.0 + h * wm)
            + SAFETY * (h * curv / 12.0 + h ** 3 * wm * wdm / 12.0)
            + 3 * K_ROUND * EPS * (1.0 + h * wm))
-    out.append(judge(key, "derivatives", t, res, tol, "omega", judged, keep, ACROSS_GAP))
+    out.append(judge(key, CLS, t, res, tol, "omega", judged, keep, ACROSS_GAP))
     return out
 
 

@@ -9,11 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.meta import read_meta
 from rotframes.replay.checks.verdicts import EPS, Item, Part, judge
 from rotframes.replay.planes import Planes
 from rotframes.run import Run
 from rotframes.schemas import REQUIRED, SCHEMA_VERSION
+
+#: the class of checks: structure (docs/checks.md, section 1)
+CLS = check_class("structure", 1)
 
 #: R's orthonormality and determinant may be off by this many ε (a rotation made by a
 #: few products of rotations, e.g. Euler angles, rounds to a few ε per entry)
@@ -34,20 +38,20 @@ def whole_log(run: Run) -> list[Part]:
     list of Part
     """
     missing = [n for n in REQUIRED if n not in run]
-    required = Part("required quantities", "structure", samples=len(REQUIRED),
+    required = Part("required quantities", CLS, samples=len(REQUIRED),
                     failures=len(missing),
                     note=("missing: " + ", ".join(missing)) if missing else None)
     key = "schema version"
     sv = run.meta.get("schema_version")
     if sv is None:
-        version = Part(key, "structure", skip="no schema_version in the metadata")
+        version = Part(key, CLS, skip="no schema_version in the metadata")
     elif sv != SCHEMA_VERSION:
-        version = Part(key, "structure", failures=1,
+        version = Part(key, CLS, failures=1,
                        note=f"schema_version {sv!r}, known: {SCHEMA_VERSION}")
     else:
-        version = Part(key, "structure")
+        version = Part(key, CLS)
     problems = read_meta(run.meta).problems
-    meta = Part("metadata", "structure", samples=1, failures=len(problems),
+    meta = Part("metadata", CLS, samples=1, failures=len(problems),
                 note="; ".join(problems) or None)
     return [required, version, meta]
 
@@ -74,7 +78,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     key = "finite values"
     fine = np.isfinite(p.buffer[:, core].sum(axis=0)) & np.isfinite(t)
     if fine.all() and not keep:
-        out.append(Part(key, "structure", samples=t.shape[0], tol=0.5, t=float(t[0])))
+        out.append(Part(key, CLS, samples=t.shape[0], tol=0.5, t=float(t[0])))
     else:
         bad = ~np.isfinite(t)
         first_bad = ""
@@ -86,13 +90,13 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
             if b.any() and not first_bad:
                 first_bad = name
             bad |= b
-        out.append(judge(key, "structure", np.where(np.isfinite(t), t, 0.0),
+        out.append(judge(key, CLS, np.where(np.isfinite(t), t, 0.0),
                          bad.astype(float), 0.5, first_bad, keep=keep))
     lo = max(core.start - 1, 0)
     step = np.diff(p.t[lo:core.stop])
     if core.start == 0:
         step = np.r_[np.inf, step]
-    out.append(judge("t strictly increasing", "structure", t, np.where(step > 0, 0.0, 1.0),
+    out.append(judge("t strictly increasing", CLS, t, np.where(step > 0, 0.0, 1.0),
                      0.5, "t", keep=keep))
     R = p.R[..., core]
     orth = np.zeros(t.shape[0])
@@ -105,7 +109,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1])
            - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
            + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
-    out.append(judge("R orthonormal", "structure", t, orth, R_ROUNDING * EPS, "R", keep=keep))
-    out.append(judge("det R = +1", "structure", t, np.abs(det - 1.0), R_ROUNDING * EPS, "R",
+    out.append(judge("R orthonormal", CLS, t, orth, R_ROUNDING * EPS, "R", keep=keep))
+    out.append(judge("det R = +1", CLS, t, np.abs(det - 1.0), R_ROUNDING * EPS, "R",
                      keep=keep))
     return out

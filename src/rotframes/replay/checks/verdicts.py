@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.classes import CheckClass
 from rotframes.replay.checks.meta import read_meta
 
 #: the float64 unit round-off
@@ -145,25 +146,27 @@ class Part:
     unjudged_why: str = ""
 
 
-def skipped(key: str, cls: str, why: str, quantity: str = "") -> Part:
+def skipped(key: str, cls: CheckClass, why: str, quantity: str = "") -> Part:
     """Return a check that was not made, and why."""
     return Part(key, cls, quantity, skip=why)
 
 
-def failed(key: str, cls: str, why: str, quantity: str = "") -> Part:
+def failed(key: str, cls: CheckClass, why: str, quantity: str = "") -> Part:
     """Return a check that cannot be judged because the log contradicts itself (it fails)."""
     return Part(key, cls, quantity, failures=1, note=why)
 
 
-def judge(key: str, cls: str, t: Array, residual: Array, tol: Array | float,
+def judge(key: str, cls: CheckClass, t: Array, residual: Array, tol: Array | float,
           quantity: str = "", judged: Array | None = None, keep: bool = False,
           unjudged_why: str = "") -> Part:
     """Reduce a check over one window to its worst sample and its count of failures.
 
     Parameters
     ----------
-    key, cls : str
-        The check's name and class.
+    key : str
+        The check's name.
+    cls : CheckClass
+        Its class (the ``CLS`` its module registers, :func:`.classes.check_class`).
     t : (n,) float64
         Times, s.
     residual : (n,) float64
@@ -257,7 +260,7 @@ def safe_ratio(residual: Array, tol: Array) -> Array:
     return np.where(np.isnan(ratio), np.inf, ratio)
 
 
-def judge_worst(key: str, cls: str, t: Array, residual: Array, tol: Array,
+def judge_worst(key: str, cls: CheckClass, t: Array, residual: Array, tol: Array,
                 quantities: tuple[str, ...], keep: bool = False) -> Part:
     """Reduce one check of k quantities over one window to its worst sample.
 

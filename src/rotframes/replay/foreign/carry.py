@@ -70,6 +70,7 @@ def carry(log: ForeignLog, pose: PoseStream, chosen: str = "") -> dict[str, Any]
     return {
         "encoding": ENCODING, "format": log.format, "path": str(log.path),
         "topics": [list(t) for t in log.topics], "chosen": chosen,
+        "twist_convention": log.twist_convention, "frame_mixups": log.frame_mixups,
         "pose": {"source": pose.source, "parent": pose.parent, "child": pose.child,
                  "t_ns": _enc(pose.t_ns, "<i8"), "position": _enc(pose.position, "<f8"),
                  "quat_xyzw": _enc(pose.quat_xyzw, "<f8")},
@@ -140,7 +141,9 @@ def carried_log(meta: dict[str, Any], path: str) -> tuple[ForeignLog, str] | Non
                 raise ValueError(f"{s.source}: arrays of different lengths")
         topics = tuple((str(a), str(b)) for a, b in c.get("topics", []))
         log = ForeignLog(path, str(c["format"]), topics, poses=(pose,), twists=twists,
-                         imus=imus, tf_static=statics)
+                         imus=imus, tf_static=statics,
+                         twist_convention=str(c.get("twist_convention", "")),
+                         frame_mixups=bool(c.get("frame_mixups", False)))
         return log, str(c.get("chosen", ""))
     except (KeyError, TypeError, ValueError, binascii.Error) as exc:
         raise FileFormatError(f"{path}: the measured streams its metadata carries are "

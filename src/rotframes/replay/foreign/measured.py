@@ -808,8 +808,7 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
             "measured samples near them are not judged")))
     for tw in mp.twists:
         basis = "Sp" if tw.frame == pose.child else "S"
-        conv = ("REP 105" if mp.log.format in ("ros2-mcap", "rosbag2", "ros1-bag")
-                and basis == "Sp" else "")
+        conv = mp.log.twist_convention if basis == "Sp" else ""
         if tw.linear is not None:
             out.append(check_vector(ctx, f"{tw.linear_field} = ∂S b", tw.linear_field,
                                     tw.t_ns, tw.linear, linear_readings(basis, conv, nm),

@@ -1,23 +1,60 @@
-"""An MCAP file (ROS 2 or Foxglove topics) to a :class:`ForeignLog`, in one pass.
+"""The MCAP container's one interface to the message encodings, and its robot-log reader.
 
-Each chunk's messages are split by channel; a channel of a supported ROS 2 type goes to
-a :class:`~rotframes.formats.ros.ros2.Ros2Topic`, a supported Foxglove one to a
-:class:`~rotframes.formats.foxglove.reader.FoxgloveTopic`, any other is only listed in
-``ForeignLog.topics``.
+The container knows no encoding (the mcap library's shape, its ``DecoderFactory``): an
+encoding plugs in as a :class:`Decoding`, which is offered each channel and returns a
+:class:`ChannelDecoder` for the channels it reads (ROS 2 CDR:
+:data:`rotframes.formats.ros.ros2.ROS2_CDR`; Foxglove protobuf / JSON:
+:data:`rotframes.formats.foxglove.reader.FOXGLOVE`).  :func:`read_channels` reads an MCAP
+file in one pass: each chunk's messages are split by channel and fed to their channel's
+decoder; a channel no decoding takes is only listed in ``ForeignLog.topics``.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
+from mcap.records import Channel, Schema
 
-from rotframes.formats.foxglove.reader import FoxgloveTopic, is_foxglove_channel
 from rotframes.formats.mcap.chunks import Batch, McapContents, scan_mcap
 from rotframes.formats.mcap.records import MESSAGE_OVERHEAD, read_summary
-from rotframes.formats.ros.messages import TopicStreams, plausible_counts
-from rotframes.formats.ros.ros2 import Ros2Topic, is_ros2_channel
-from rotframes.formats.streams import ForeignLog, in_stamp_order
+from rotframes.formats.streams import ForeignLog, TopicStreams, in_stamp_order, plausible_counts
+
+
+class ChannelDecoder(Protocol):
+    """Decodes one channel's messages, fed chunk by chunk, into streams."""
+
+    def feed(self, batch: Batch, idx: np.ndarray) -> None:
+        """Decode the messages ``idx`` of ``batch`` (all on this channel)."""
+        ...
+
+    def streams(self) -> TopicStreams:
+        """The channel's streams (once, at the end)."""
+        ...
+
+
+class Decoding(Protocol):
+    """A message encoding plugged into the container.
+
+    Attributes
+    ----------
+    twist_convention : str
+        The convention a twist in the pose's child frame follows under this encoding, named
+        in its measured line (``"REP 105"`` for ROS), or "".
+    """
+
+    twist_convention: str
+
+    def decoder_for(self, path: str, channel: Channel, schema: Schema | None,
+                    expected: int | None) -> ChannelDecoder | None:
+        """The decoder of ``channel`` (None: not one this encoding reads).
+
+        ``expected`` is the channel's message count where the summary holds a plausible one
+        (to size arrays in advance).
+        """
+        ...
 
 
 def message_counts(path: str) -> dict[int, int]:
@@ -25,7 +62,7 @@ def message_counts(path: str) -> dict[int, int]:
 
     Only used to size the result arrays in advance (a wrong count costs a copy, not a value),
     so a Statistics record claiming more messages than the file's bytes could hold as Message
-    records (:func:`~rotframes.formats.ros.messages.plausible_counts`) is ignored: the
+    records (:func:`~rotframes.formats.streams.plausible_counts`) is ignored: the
     arrays are never sized beyond the file.
 
     Parameters
@@ -77,8 +114,9 @@ def by_channel(channel: np.ndarray) -> list[tuple[int, np.ndarray]]:
                                                          strict=True)]
 
 
-def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
-    """Read every supported topic of the MCAP file ``path``.
+def read_channels(path: str | os.PathLike[str], fmt: str, decodings: Sequence[Decoding]
+                  ) -> ForeignLog:
+    """Read every channel of the MCAP file ``path`` that one of ``decodings`` takes.
 
     Parameters
     ----------
@@ -86,11 +124,14 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         The MCAP file.
     fmt : str
         The label of the log, ``"ros2-mcap"`` or ``"foxglove-mcap"``.
+    decodings : sequence of Decoding
+        The encodings read, each channel going to the first that takes it.
 
     Returns
     -------
     ForeignLog
-        The streams of its ROS 2 and Foxglove topics.
+        The streams of its channels; ``twist_convention`` that of the encoding whose
+        channels gave twists.
 
     Raises
     ------
@@ -99,22 +140,21 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
         one is read as its prefix (``complete`` False).
     """
     path = os.fspath(path)
-    handlers: dict[int, Ros2Topic | FoxgloveTopic | None] = {}
+    handlers: dict[int, tuple[ChannelDecoder, Decoding] | None] = {}
     counts = message_counts(path)
 
-    def handler(ch: int, contents: McapContents) -> Ros2Topic | FoxgloveTopic | None:
+    def handler(ch: int, contents: McapContents) -> ChannelDecoder | None:
         if ch not in handlers:
             channel = contents.channels.get(ch)
             schema = None if channel is None else contents.schemas.get(channel.schema_id)
-            h: Ros2Topic | FoxgloveTopic | None = None
-            if channel is not None and is_ros2_channel(channel.message_encoding, schema):
-                h = Ros2Topic.from_schema(path, channel.topic, schema,  # type: ignore[arg-type]
-                                          counts.get(ch))
-            elif channel is not None and is_foxglove_channel(channel.message_encoding, schema):
-                h = FoxgloveTopic(path, channel.topic, schema,  # type: ignore[arg-type]
-                                  channel.message_encoding)
-            handlers[ch] = h
-        return handlers[ch]
+            handlers[ch] = None
+            for d in decodings if channel is not None else ():
+                h = d.decoder_for(path, channel, schema, counts.get(ch))  # type: ignore[arg-type]
+                if h is not None:
+                    handlers[ch] = (h, d)
+                    break
+        found = handlers[ch]
+        return None if found is None else found[0]
 
     def on_batch(batch: Batch, contents: McapContents) -> None:
         for ch, idx in by_channel(batch.channel):
@@ -124,9 +164,13 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
 
     contents = scan_mcap(path, on_batch)
     found = TopicStreams()
-    for h in handlers.values():
-        if h is not None:
-            found.extend(h.streams())
+    convention = ""
+    for entry in handlers.values():
+        if entry is not None:
+            streams = entry[0].streams()
+            if streams.twists and entry[1].twist_convention:
+                convention = entry[1].twist_convention
+            found.extend(streams)
     topics = []
     for ch in sorted(contents.channels):
         c = contents.channels[ch]
@@ -135,5 +179,5 @@ def read_mcap(path: str | os.PathLike[str], fmt: str) -> ForeignLog:
     log = ForeignLog(path, fmt, tuple(topics), tuple(found.poses), tuple(found.twists),
                      tuple(found.imus), tuple(found.tf), tuple(found.tf_static),
                      complete=contents.complete, why=contents.ended,
-                     messages=contents.n_messages)
+                     messages=contents.n_messages, twist_convention=convention)
     return in_stamp_order(log)  # file order need not be time order (a merge of recordings)

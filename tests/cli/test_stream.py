@@ -27,8 +27,9 @@ def test_closed_form_blocks_are_slices_of_the_whole_run(name: str) -> None:
 
 
 def test_integrated_scenarios_are_cut_after_simulating() -> None:
-    n, blocks = simulate_blocks("simple-pendulum", steps=501, block=200)
-    whole = rotframes.simulate("simple-pendulum", steps=501)
+    name = next(s.name for s in all_scenarios() if not s.sliceable)  # as registered
+    n, blocks = simulate_blocks(name, steps=501, block=200)
+    whole = rotframes.simulate(name, steps=501)
     assert n == 501 and [b == whole[i * 200:i * 200 + b.n] for i, b in enumerate(blocks)] \
         == [True] * 3
 

@@ -473,8 +473,7 @@ def test_equinox_precession_at_the_source_rate() -> None:
 
 def test_display_is_declared_not_keyed_by_name() -> None:
     """views.py names no scenario: the story, the top views and the units come from the
-    registration (meta["view"]), so a run renamed keeps its plots, and streaming ability is
-    the registration's ``sliceable``, not a module name."""
+    registration (meta["view"]), so a run renamed keeps its plots."""
     import inspect
 
     from rotframes.run import Run
@@ -490,9 +489,8 @@ def test_display_is_declared_not_keyed_by_name() -> None:
         s.path for s in views.story_series(run, np.arange(run.n))]
     assert [t.title for t in views.top_views(renamed, np.arange(renamed.n))] == [
         "the bob seen from above (N up) [m]"]
-    assert {s.name for s in all_scenarios() if s.sliceable} == {
-        "turntable-rest", "turntable-ant", "turntable-spiral", "turntable-flying-ant",
-        "turntable-projectiles"}
+    # streaming ability is the registration's ``sliceable`` (tests/cli/test_stream.py holds
+    # every scenario registered so to its slices), never a list of names here
 
 
 def test_recorded_story_data_lies_in_its_plot(tmp_path: Path) -> None:

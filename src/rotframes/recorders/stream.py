@@ -247,7 +247,8 @@ class Recorder:
         self.recorded: list[Recorded] = []
         self._kind: str | None = None  # "run" or the problem of the motion blocks
         self._layout: tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]] | None = None
-        self._buf: dict[str, np.ndarray] | None = None
+        self._buf: dict[str, np.ndarray] | None = None  # motion inputs of the fast path
+        self._runs: list[Run] = []  # Run blocks buffered toward the natural block
         self._count = 0  # samples in the buffer (the buffer starts at step written)
         self._live_sent = 0  # of them, already sent to the live .rrd stream
         self._last_t = -np.inf
@@ -366,9 +367,9 @@ class Recorder:
                                   "not both")
             if not isinstance(block, Run):
                 raise RecordError(f"append(): expected a Run, got {type(block).__name__}")
-            arrays, m = self._from_run(block)
-        else:
-            arrays, m = self._from_motion(t, frame, rp, r, L, F, scalars)
+            self._push_run(self._from_run(block))
+            return
+        arrays, m = self._from_motion(t, frame, rp, r, L, F, scalars)
         self._push(arrays, m)
 
     def _check_t(self, t0: float, t: np.ndarray | None = None) -> None:
@@ -383,7 +384,13 @@ class Recorder:
                 raise RunValidationError(f"t: not strictly increasing at sample {self.n + i} "
                                          f"(t={t[i]!r} after {t[i - 1]!r})")
 
-    def _from_run(self, run: Run) -> tuple[dict[str, np.ndarray], int]:
+    def _from_run(self, run: Run) -> Run:
+        """``run`` checked against the first block, with the S' components the file holds.
+
+        The Run stays a Run: only the S' components of :attr:`_layout` are taken from the
+        block as it is laid out (``run.in_Sp``), once; the recorder's meta is given to each
+        natural block when it goes to the writers (:meth:`_meta_block`).
+        """
         names, scal = tuple(run.names()), tuple(run.scalars)
         if self._kind is None:
             self._kind = "run"
@@ -411,11 +418,11 @@ class Recorder:
                 raise RecordError(f"sample {self.n}: the block's meta differs from the first")
         self._check_t(float(run.t[0]))
         assert self._layout is not None
-        arrays = {"t": run.t, "R": run.R}
-        arrays.update({f"v:{n}": run[n] for n in names})
-        arrays.update({f"p:{n}": run.in_Sp(n) for n in self._layout[2]})
-        arrays.update({f"s:{n}": v for n, v in run.scalars.items()})
-        return arrays, run.n
+        sp = self._layout[2]
+        if sp or run.vectors_Sp:
+            run = Run(run.t, run.R, run.vectors, vectors_Sp={n: run.in_Sp(n) for n in sp},
+                      scalars=run.scalars, strict=False)
+        return run
 
     def _from_motion(self, t: Any, frame: FrameMotion | None, rp: ParticleMotion | None,
                      r: ParticleMotion | None, L: Any, F: Any,
@@ -556,6 +563,50 @@ class Recorder:
                 time.monotonic() - self._last_live >= LIVE_SECONDS:
             self._live()
 
+    def _push_run(self, run: Run) -> None:
+        """Buffer a Run block up to the natural block; hand whole blocks on as Runs (a
+        slice of the block where it covers one, no copy)."""
+        i, m = 0, run.n
+        while i < m:
+            room = self.block - self._count
+            k = min(room, m - i)
+            piece = run if (i == 0 and k == m) else run[i:i + k]
+            if self._count == 0 and k == room:
+                self._emit(piece, k)
+            else:
+                self._runs.append(piece)
+                self._count += k
+                if self._count == self.block:
+                    self._emit(self._buffered(), self.block)
+            i += k
+            self.n += k
+        self._last_t = float(run.t[-1])
+        if self.urls and self._count > self._live_sent and \
+                time.monotonic() - self._last_live >= LIVE_SECONDS:
+            self._live()
+
+    def _buffered(self) -> Run:
+        """The buffered Run blocks joined into one (kept as the one buffered block)."""
+        if len(self._runs) > 1:
+            runs = self._runs
+
+            def cat(get: Callable[[Run], np.ndarray]) -> np.ndarray:
+                return np.concatenate([get(r) for r in runs])
+
+            first = runs[0]
+            self._runs = [Run(
+                cat(lambda r: r.t), cat(lambda r: r.R),
+                {n: cat(lambda r, n=n: r[n]) for n in first.names()},
+                vectors_Sp={n: cat(lambda r, n=n: r.in_Sp(n)) for n in first.vectors_Sp},
+                scalars={n: cat(lambda r, n=n: r.scalars[n]) for n in first.scalars},
+                strict=False)]
+        return self._runs[0]
+
+    def _meta_block(self, run: Run) -> Run:
+        """A natural block of Runs as the writers take it: with the recorder's meta."""
+        return Run(run.t, run.R, run.vectors, self.meta, vectors_Sp=run.vectors_Sp,
+                   scalars=run.scalars, strict=False)
+
     def _build(self, arrays: Mapping[str, np.ndarray], step0: int,
                inputs_only: bool = False) -> Run:
         """The Run of buffered samples (steps ``step0`` ...), validated.
@@ -567,9 +618,6 @@ class Recorder:
         vec = {k[2:]: v for k, v in arrays.items() if k.startswith("v:")}
         scal = {k[2:]: v for k, v in arrays.items() if k.startswith("s:")}
         try:
-            if self._kind == "run":
-                return Run(arrays["t"], arrays["R"], vec, self.meta, scalars=scal, strict=False,
-                           vectors_Sp={k[2:]: v for k, v in arrays.items() if k[:2] == "p:"})
             given = Run(arrays["t"], arrays["R"], vec, scalars=scal)  # as a Run checks them
             if inputs_only:
                 return given
@@ -584,11 +632,16 @@ class Recorder:
             msg = _AT_SAMPLE.sub(lambda mt: f"at sample {step0 + int(mt.group(1))}", str(exc))
             raise RunValidationError(msg) from None
 
-    def _emit(self, arrays: Mapping[str, np.ndarray], k: int) -> None:
-        """A natural block (or, at close, the last partial one) to every writer."""
+    def _emit(self, arrays: Mapping[str, np.ndarray] | Run, k: int) -> None:
+        """A natural block (or, at close, the last partial one) to every writer: a Run
+        block, or the motion inputs completed into the catalogue here."""
         if not self._started:
             self._open()
-        run = self._stopping_on_error(self._build, arrays, self.written)
+        if isinstance(arrays, Run):
+            run = self._meta_block(arrays)
+            self._runs = []
+        else:
+            run = self._stopping_on_error(self._build, arrays, self.written)
         for w in self._writers:
             self._stopping_on_error(w.write, run)
         if self._live_sent < k:
@@ -601,10 +654,13 @@ class Recorder:
         """The buffered samples not yet sent, to the live writers only."""
         if not self._started:
             self._open()
-        assert self._buf is not None
         a, b = self._live_sent, self._count
-        run = self._stopping_on_error(self._build, {k: v[a:b] for k, v in self._buf.items()},
-                                      self.written + a)
+        if self._runs:
+            run = self._meta_block(self._buffered()[a:b])
+        else:
+            assert self._buf is not None
+            run = self._stopping_on_error(self._build, {k: v[a:b] for k, v in self._buf.items()},
+                                          self.written + a)
         self._to_viewers("write", run)
         self._to_viewers("flush")
         self._live_sent = b
@@ -617,7 +673,7 @@ class Recorder:
             return fn(*args)
         except BaseException as exc:
             self._failed = " ".join(str(exc).split()) or type(exc).__name__
-            self._buf, self._count, self._live_sent = None, 0, 0
+            self._buf, self._runs, self._count, self._live_sent = None, [], 0, 0
             raise
 
     # -- finishing --------------------------------------------------------------------------
@@ -630,7 +686,9 @@ class Recorder:
                 raise RecordError(f"{', '.join(map(str, self.targets)) or 'viewer'}: not "
                                   f"finished: the recording stopped at an error "
                                   f"({self._failed})")
-            if self._count:
+            if self._count and self._runs:
+                self._emit(self._buffered(), self._count)
+            elif self._count:
                 assert self._buf is not None
                 self._emit({k: v[:self._count] for k, v in self._buf.items()}, self._count)
             if not self._started:

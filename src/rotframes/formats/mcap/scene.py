@@ -23,7 +23,6 @@ from rotframes.rotations import quat_from_R
 from rotframes.schemas.time import NS_PER_S
 
 PARENT_FRAME, CHILD_FRAME = "S", "Sp"
-SCENE_ENTITY_ID = "vectors"
 
 
 @cache

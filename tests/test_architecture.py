@@ -6,13 +6,14 @@ lowest first; a module may import from a lower layer and from its own package (`
 never sideways or up:
 
     errors, _version, exitcodes, progress, exprlimits | kinematics | rotations | schemas | run |
-    formats | scenarios, recorders, replay | sources | api | distributed | commands | cli |
-    rotframes
+    display | formats | scenarios, recorders, replay | sources | api | distributed | commands |
+    cli | rotframes
 
 ``formats`` (each file format's layout, reader and writer) returns and takes Runs, so it lies
-above ``run`` and imports no scenarios, recorders, replay or checks.  ``recorders`` and
-``replay`` are one layer, so they never import each other; inside a unit the graph must be
-acyclic, between modules and between sub-packages alike (``formats/mcap`` and
+above ``run`` and imports no scenarios, recorders, replay or checks; its writers import the
+display layer (``display``, what the viewers show of a Run), which imports no format.
+``recorders`` and ``replay`` are one layer, so they never import each other; inside a unit the
+graph must be acyclic, between modules and between sub-packages alike (``formats/mcap`` and
 ``formats/ros`` import one another in one direction only).  Nothing is handed down as an
 untyped value the import graph cannot see (a module as ``views: Any``).
 """
@@ -34,9 +35,9 @@ LAYERS: dict[str, int] = {
     "rotations": 2,
     "schemas": 3,
     "run": 4,
+    # what the viewers show of a Run (scales, plots, story, colours): the writers import it
+    "display": 4.5,
     "formats": 5,
-    # the display declarations (views, layouts) the writers and viewers share
-    "display": 5.5,
     "scenarios": 6, "recorders": 6, "replay": 6,
     # simulators (MuJoCo) streamed through the recorder, their sensors held with replay's
     # measured readings: above both, beside nothing
@@ -238,13 +239,9 @@ def test_the_sub_package_check_sees_a_cycle() -> None:
     assert _node("rotframes.formats.registry") == "rotframes.formats.registry"
 
 
-#: values being typed elsewhere (file, name), skipped until then: the display declarations
-#: handed to the writers as a module (issue 28, item 1, the display layer); remove them when
-#: the writers import the display package
-PENDING_UNTYPED: set[tuple[str, str]] = {
-    ("formats/base.py", "views"), ("formats/mcap/writer.py", "views"),
-    ("formats/rrd/writer.py", "views"),
-}
+#: values being typed elsewhere (file, name), skipped until then (none now: the display
+#: layer, once handed to the writers as ``views: Any``, is imported by them)
+PENDING_UNTYPED: set[tuple[str, str]] = set()
 
 
 def _annotations(tree: ast.AST) -> list[tuple[str, ast.expr, int, bool]]:
@@ -292,7 +289,7 @@ def test_the_walk_sees_deferred_imports() -> None:
 
 #: the units a file format may import (besides its own): the format layer stands on these
 FORMAT_DEPENDENCIES = {"errors", "_version", "exitcodes", "progress", "kinematics", "rotations",
-                       "schemas", "run"}
+                       "schemas", "run", "display"}
 
 
 def test_formats_import_no_checks_scenarios_recorders_or_replay() -> None:

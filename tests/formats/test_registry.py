@@ -107,3 +107,11 @@ def test_outputs_take_only_the_registry_extensions(tmp_path: Path) -> None:
 
         (tmp_path / "x.bin").write_bytes(b"RRF2" + bytes(100))
         load_file(tmp_path / "x.bin")
+
+
+def test_the_light_mcap_constants_are_the_layout_s() -> None:
+    """The MCAP sniff's magic and state topic (kept light: no protobuf import to detect a
+    file) are the layout's."""
+    from rotframes.formats.mcap import layout, sniff
+
+    assert sniff.MCAP_MAGIC == layout.MCAP0_MAGIC and sniff.STATE_TOPIC == layout.STATE_TOPIC

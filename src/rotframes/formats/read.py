@@ -11,11 +11,11 @@ from __future__ import annotations
 import os
 import warnings
 
-from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning, RotframesError
 from rotframes.formats.base import Detected
 from rotframes.formats.registry import detect, foreign_formats
 from rotframes.formats.selection import Selection
-from rotframes.formats.streams import ForeignLog
+from rotframes.formats.streams import ForeignLog, without_degenerate
 
 
 def describe_topics(log: ForeignLog) -> str:
@@ -61,7 +61,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection |
         reader), corrupt, empty, or holds nothing that maps onto a stream.  A file that
         ends early (a killed recorder) is read as the prefix before the cut, with a
         :class:`~rotframes.errors.RecoveredWarning` saying so ("incomplete recording:
-        recovered ... (why)", as the native readers say it).
+        recovered ... (why)", as the native readers say it).  Samples no check can use are
+        dropped (:func:`~rotframes.formats.streams.without_degenerate`), each stream's count
+        a :class:`~rotframes.errors.DataLossWarning`.
     """
     if isinstance(path, Detected):
         found, path = path, os.fspath(path.path)
@@ -80,7 +82,7 @@ def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection |
         raise FileFormatError(f"{path}: {what} (expected {foreign_formats()})")
     try:
         log = found.format.foreign()(found, selection or Selection())
-    except FileFormatError:
+    except RotframesError:  # a reader's own one-line error (a file, or an option as --rate)
         raise
     except (RecursionError, MemoryError):
         raise
@@ -89,6 +91,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection |
         raise FileFormatError(
             f"{path}: unreadable {fmt} ({type(exc).__name__}{': ' + msg if msg else ''})"
         ) from None
+    log = without_degenerate(log)
+    for line in log.dropped:
+        warnings.warn(f"{path}: {line}", DataLossWarning, stacklevel=2)
     found = log.poses or log.twists or log.imus or log.tf or log.tf_static
     if not log.complete:
         if not found:

@@ -48,7 +48,9 @@ def head_lines(head: bytes) -> tuple[str | None, str | None] | None:
         if s.startswith("#"):
             comment = comment or s
             continue
-        return comment, s
+        data = s.split("#", 1)[0].strip()  # a trailing comment is a comment (textlines)
+        if data:
+            return comment, data
     return comment, None
 
 

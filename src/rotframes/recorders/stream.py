@@ -209,6 +209,13 @@ class Recorder:
         ``progress(path) -> callable(done, total) | None``, as for :func:`record`.
     port : int, optional
         The port of a viewer started by ``spawn``.
+    integration : mapping, optional
+        How a fixed-step simulator integrated the samples, kept as
+        ``meta["integration"]["step"]`` so the derivative checks use its step relation
+        (docs/formats.md): ``{"method": "semi-implicit Euler" | "velocity Verlet" | "RK4" |
+        "none", "timestep": h, "exact": [the histories that are the integrator's own state,
+        "R" for the attitude], "start": t of the first sample}``; sample k is the state
+        before step k and the accelerations those the step used.
 
     Raises
     ------
@@ -221,7 +228,8 @@ class Recorder:
                  frames: Sequence[str] = FRAMES, meta: Mapping[str, Any] | None = None,
                  steps: int | None = None, force: bool = False,
                  progress: Callable[[Path], Progress | None] | None = None,
-                 port: int = 9876, frame_names: tuple[str, str] | None = None) -> None:
+                 port: int = 9876, frame_names: tuple[str, str] | None = None,
+                 integration: Mapping[str, Any] | None = None) -> None:
         frames = tuple(frames)
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
@@ -237,6 +245,9 @@ class Recorder:
         self.parts = [p.with_name(p.name + ".part") for p in self.targets]
         self._made: list[Path] = []  # the .part files this recorder created
         self.meta = None if meta is None else dict(Run([0.0], np.eye(3)[None], {}, meta).meta)
+        self._step = None if integration is None else _with_step({}, integration)
+        if self._step is not None and self.meta is not None:
+            self.meta = self._with_own_step(self.meta)
         if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
             raise RecordError(f"steps={steps!r}: must be an integer >= 1")
         self.expected = None if steps is None else int(steps)
@@ -317,6 +328,12 @@ class Recorder:
                           DataLossWarning, stacklevel=4)
 
     # -- appending --------------------------------------------------------------------------
+    def _with_own_step(self, meta: Mapping[str, Any]) -> dict[str, Any]:
+        """``meta`` with the recorder's integration declaration, if it has one."""
+        if self._step is None:
+            return dict(meta)
+        return _with_step(dict(meta), self._step["integration"]["step"])
+
     def append(self, block: Run | None = None, *, t: Any = None,
                frame: FrameMotion | None = None, rp: ParticleMotion | None = None,
                r: ParticleMotion | None = None, L: Any = None, F: Any = None,
@@ -400,8 +417,8 @@ class Recorder:
                        or not run[n].flags.c_contiguous)
             self._layout = (names, scal, sp)
             if self.meta is None:
-                self.meta = run.meta
-            elif run.meta and run.meta != self.meta:
+                self.meta = self._with_own_step(run.meta)
+            elif run.meta and self._with_own_step(run.meta) != self.meta:
                 raise RecordError(f"sample 0: the block's meta differs from the recorder's "
                                   f"meta={self.meta!r}")
         elif self._kind != "run":
@@ -412,7 +429,7 @@ class Recorder:
                 raise RecordError(f"sample {self.n}: the block logs other quantities than the "
                                   f"first ({', '.join(names + scal)} instead of "
                                   f"{', '.join(self._layout[0] + self._layout[1])})")
-            if run.meta and run.meta != self.meta:
+            if run.meta and self._with_own_step(run.meta) != self.meta:
                 raise RecordError(f"sample {self.n}: the block's meta differs from the first")
         self._check_t(float(run.t[0]))
         assert self._layout is not None
@@ -450,7 +467,7 @@ class Recorder:
                   tuple(k for k in arrays if k.startswith("s:")), ())
         if self._kind is None:
             if self.meta is None:
-                self.meta = {}
+                self.meta = self._with_own_step({})
             if "mass" in self.meta and L is None:
                 self.meta.setdefault("angular_momentum", "r x m v")
             self._kind, self._layout = problem, layout
@@ -781,3 +798,25 @@ def write_mcap_chunks(chunks: Iterable[Run], path: str | os.PathLike[str], *,
             rec.append(chunk)
             del chunk  # not alive while the next one is made
     return rec.recorded[0]
+
+
+#: the step methods a Recorder may declare (lower case)
+STEP_METHODS = ("semi-implicit euler", "velocity verlet", "rk4", "none")
+
+
+def _with_step(meta: dict[str, Any], step: Mapping[str, Any]) -> dict[str, Any]:
+    """``meta`` with ``integration.step`` set to the checked declaration ``step``."""
+    method = str(step.get("method", "")).strip().lower()
+    h = step.get("timestep")
+    if method not in STEP_METHODS:
+        raise RecordError(f"integration method {step.get('method')!r}: choose semi-implicit "
+                          "Euler, velocity Verlet, RK4 or none")
+    if method != "none" and (isinstance(h, bool) or not isinstance(h, (int, float))
+                             or not (np.isfinite(h) and h > 0)):
+        raise RecordError(f"integration timestep {h!r}: must be a finite step > 0")
+    out = dict(meta)
+    integ = dict(out.get("integration") or {})
+    integ["step"] = {**dict(step), "exact": [str(x) for x in step.get("exact", ())]}
+    out["integration"] = integ
+    return out
+

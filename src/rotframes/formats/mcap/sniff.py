@@ -15,6 +15,9 @@ from typing import Any
 #: the file's first bytes (``mcap.writer.MCAP0_MAGIC``, here without importing the protobuf
 #: stack of :mod:`.layout` for every file detected)
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+#: the channel of rotframes' own log (named first in its file): ``layout.STATE_TOPIC``, here
+#: for the same reason (a test holds the two equal)
+STATE_TOPIC = "/rotframes/state"
 #: Records read from the start of an MCAP file that has no summary, to find its channels.
 _SCAN_RECORDS = 256
 
@@ -23,7 +26,7 @@ _KINDS: dict[tuple[str, int, int, int, int], str] = {}
 
 def _channels(path: Path) -> tuple[str, list[tuple[str, str, str]]]:
     """(profile, [(topic, message_encoding, schema name)]) of an MCAP file."""
-    from rotframes.formats.mcap.layout import STATE_TOPIC, Opcode
+    from rotframes.formats.mcap.layout import Opcode
     from rotframes.formats.mcap.records import (
         RecordWalk,
         index_chunk,
@@ -87,8 +90,6 @@ def mcap_kind(path: Path) -> str:
     key = (str(Path(path).resolve()), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
     if key in _KINDS:
         return _KINDS[key]
-    from rotframes.formats.mcap.layout import STATE_TOPIC
-
     profile, chans = _channels(path)
     if any(topic == STATE_TOPIC for topic, _e, _s in chans):
         kind = "rotframes"
@@ -104,4 +105,4 @@ def mcap_kind(path: Path) -> str:
     return kind
 
 
-__all__ = ["MCAP_MAGIC", "mcap_kind"]
+__all__ = ["MCAP_MAGIC", "STATE_TOPIC", "mcap_kind"]

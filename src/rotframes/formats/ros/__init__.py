@@ -27,7 +27,8 @@ def _storage_files(folder: Path) -> None:
 
 
 def sniff_rosbag2(path: Path, head: bytes) -> str | None:
-    """``"rosbag2"`` for a folder with ``metadata.yaml``, or a sqlite3 file inside one."""
+    """``"rosbag2"`` for a folder with ``metadata.yaml``, a sqlite3 file inside one, or a
+    loose ``.db3`` with rosbag2's tables."""
     if path.is_dir():
         if not (path / "metadata.yaml").is_file():
             return None
@@ -36,7 +37,9 @@ def sniff_rosbag2(path: Path, head: bytes) -> str | None:
     if head.startswith(SQLITE_MAGIC) and (path.parent / "metadata.yaml").is_file():
         _storage_files(path.parent)
         return "rosbag2"
-    return None
+    from rotframes.formats.ros.db3 import sniff_db3  # a loose .db3: by its tables
+
+    return "rosbag2" if sniff_db3(path, head) else None
 
 
 def sniff_ros1(path: Path, head: bytes) -> str | None:

@@ -19,7 +19,7 @@ from rotframes.errors import FileFormatError
 from rotframes.formats.read import read_foreign
 from rotframes.formats.registry import detect
 from rotframes.formats.selection import Selection
-from rotframes.formats.ulog.read import read_ulog
+from rotframes.formats.ulog import read_ulog
 from rotframes.replay.foreign.frontend import check_foreign, map_file
 
 from .ulog_writer import G, flight, px4_topics, us, write_ulog

@@ -28,5 +28,14 @@ def _reader() -> ForeignReader:
     return read
 
 
+def __getattr__(name: str) -> object:
+    """``read_ulog``, imported when first asked for (pyulog and scipy are slow to import)."""
+    if name == "read_ulog":
+        from rotframes.formats.ulog.read import read_ulog
+
+        return read_ulog
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: the package's format (gathered by :mod:`rotframes.formats.registry`)
 FORMATS = (Format("px4-ulog", sniff, foreign=_reader, reads="PX4 ULog"),)

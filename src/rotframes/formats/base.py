@@ -143,6 +143,8 @@ class Format:
     options : tuple of str
         The fields of :class:`~rotframes.formats.selection.Selection` its foreign reader
         takes (its reader options: ``("rate",)`` for KITTI poses).
+    kinds : tuple of (str, str)
+        What each kind its sniff names is called in reports (``("tum", "TUM trajectory")``).
     """
 
     name: str
@@ -156,6 +158,7 @@ class Format:
     viewers: bool = False
     reads: str = ""
     options: tuple[str, ...] = ()
+    kinds: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -239,4 +239,7 @@ def read(found: Detected, selection: Selection) -> ForeignLog:
 
 
 #: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
-FORMATS = (Format("euroc", sniff, foreign=lambda: read, reads="EuRoC CSV or mav0 folder"),)
+FORMATS = (Format("euroc", sniff, foreign=lambda: read, reads="EuRoC CSV or mav0 folder",
+                  kinds=(("euroc", "EuRoC mav0 folder"),
+                         ("euroc-groundtruth", "EuRoC ground-truth CSV"),
+                         ("euroc-imu", "EuRoC IMU CSV"))),)

@@ -166,4 +166,4 @@ def read(found: Detected, selection: Selection) -> ForeignLog:
 
 #: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
 FORMATS = (Format("kitti", sniff, foreign=lambda: read, reads="KITTI poses",
-                  options=("rate",)),)
+                  options=("rate",), kinds=(("kitti", "KITTI poses"),)),)

@@ -41,4 +41,5 @@ def read(found: Detected, selection: Selection) -> ForeignLog:
 
 
 #: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
-FORMATS = (Format("robot-mcap", sniff, foreign=lambda: read, reads="ROS 2 / Foxglove MCAP"),)
+FORMATS = (Format("robot-mcap", sniff, foreign=lambda: read, reads="ROS 2 / Foxglove MCAP",
+                  kinds=(("ros2-mcap", "ROS 2 MCAP"), ("foxglove-mcap", "Foxglove MCAP"))),)

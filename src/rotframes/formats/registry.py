@@ -216,6 +216,22 @@ def foreign_formats() -> str:
     return ", ".join(f.reads for f in FORMATS if f.foreign is not None and f.reads)
 
 
+def kind_name(kind: str) -> str:
+    """What a kind of log is called in reports, as its format declares it (else the kind).
+
+    Parameters
+    ----------
+    kind : str
+        A kind a sniff names (``"ros2-mcap"``).
+
+    Returns
+    -------
+    str
+        ``"ROS 2 MCAP"``.
+    """
+    return next((name for f in FORMATS for k, name in f.kinds if k == kind), kind)
+
+
 def taking(option: str) -> str:
     """The formats whose reader takes the selection's ``option`` (``"rate"``), for help.
 
@@ -234,5 +250,5 @@ def taking(option: str) -> str:
 
 __all__ = ["EXTENSIONS", "FORMATS", "PACKAGES", "PART", "Detected", "ForeignReader", "Format",
            "NativeReader", "Writer", "WriterFactory", "WriterOptions", "by_extension",
-           "by_name", "detect", "foreign_formats", "native_extension", "natural_block",
+           "by_name", "detect", "foreign_formats", "kind_name", "native_extension", "natural_block",
            "output_format", "taking"]

@@ -83,4 +83,5 @@ def read(found: Detected, selection: Selection) -> ForeignLog:
 
 
 #: the format's declaration (gathered by :mod:`rotframes.formats.registry`)
-FORMATS = (Format("tum", sniff, foreign=lambda: read, reads="TUM trajectory"),)
+FORMATS = (Format("tum", sniff, foreign=lambda: read, reads="TUM trajectory",
+                  kinds=(("tum", "TUM trajectory"),)),)

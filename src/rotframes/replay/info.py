@@ -18,18 +18,9 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RotframesError
-from rotframes.formats.registry import detect
+from rotframes.formats.registry import detect, kind_name
 from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
-
-#: what each kind of log is called in the report
-KIND_NAMES = {
-    "rotframes": "rotframes MCAP log", "rrd": "rotframes Rerun recording (.rrd)",
-    "ros2-mcap": "ROS 2 MCAP", "foxglove-mcap": "Foxglove MCAP", "rosbag2": "rosbag2",
-    "ros1-bag": "ROS 1 bag", "tum": "TUM trajectory", "euroc": "EuRoC mav0 folder",
-    "euroc-groundtruth": "EuRoC ground-truth CSV", "euroc-imu": "EuRoC IMU CSV",
-    "px4-ulog": "PX4 ULog", "kitti": "KITTI poses",
-}
 
 
 def span(t_ns: Any) -> dict[str, Any]:
@@ -202,7 +193,7 @@ def _foreign(path: str, sel: Selection) -> dict[str, Any]:
     stamped = [s for s in streams if s.get("count")]
     doc: dict[str, Any] = {"path": path, "format": found.format.name if found.format else None,
                            "kind": log.format,
-                           "kind_name": KIND_NAMES.get(log.format, log.format) + _loose(found),
+                           "kind_name": kind_name(log.format) + _loose(found),
                            "complete": log.complete}
     if stamped:
         t0 = min(s["start_ns"] for s in stamped)
@@ -231,7 +222,7 @@ def _native(path: str) -> dict[str, Any]:
     t = np.asarray(run.t, dtype=np.float64)
     doc: dict[str, Any] = {"path": path, "format": found.format.name if found.format else None,
                            "kind": found.kind,
-                           "kind_name": KIND_NAMES.get(found.kind, found.kind),
+                           "kind_name": kind_name(found.kind),
                            "complete": loaded.complete, "samples": int(run.n)}
     if not loaded.complete:
         doc["why"] = loaded.message
@@ -382,4 +373,4 @@ def format_info(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["KIND_NAMES", "format_info", "info", "span", "tree"]
+__all__ = ["format_info", "info", "span", "tree"]

@@ -50,4 +50,5 @@ def _writer() -> WriterFactory:
 
 
 #: the package's format (gathered by :mod:`rotframes.formats.registry`)
-FORMATS = (Format("mcap", sniff, (".mcap",), ("rotframes",), native=_Reader, writer=_writer),)
+FORMATS = (Format("mcap", sniff, (".mcap",), ("rotframes",), native=_Reader, writer=_writer,
+                  kinds=(("rotframes", "rotframes MCAP log"),)),)

@@ -55,6 +55,8 @@ def _bags() -> ForeignReader:
 
 #: the package's formats (gathered by :mod:`rotframes.formats.registry`)
 FORMATS = (
-    Format("rosbag2", sniff_rosbag2, foreign=_bags, reads="rosbag2 folder"),
-    Format("ros1-bag", sniff_ros1, foreign=_bags, reads="ROS 1 .bag"),
+    Format("rosbag2", sniff_rosbag2, foreign=_bags, reads="rosbag2 folder",
+           kinds=(("rosbag2", "rosbag2"),)),
+    Format("ros1-bag", sniff_ros1, foreign=_bags, reads="ROS 1 .bag",
+           kinds=(("ros1-bag", "ROS 1 bag"),)),
 )

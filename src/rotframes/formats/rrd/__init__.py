@@ -54,4 +54,5 @@ def _block() -> int:
 
 #: the package's format (gathered by :mod:`rotframes.formats.registry`)
 FORMATS = (Format("rrd", sniff, (".rrd",), ("rrd",), native=_Reader, writer=_writer,
-                  block=_block, viewers=True),)
+                  block=_block, viewers=True,
+                  kinds=(("rrd", "rotframes Rerun recording (.rrd)"),)),)

@@ -38,4 +38,5 @@ def __getattr__(name: str) -> object:
 
 
 #: the package's format (gathered by :mod:`rotframes.formats.registry`)
-FORMATS = (Format("px4-ulog", sniff, foreign=_reader, reads="PX4 ULog"),)
+FORMATS = (Format("px4-ulog", sniff, foreign=_reader, reads="PX4 ULog",
+                  kinds=(("px4-ulog", "PX4 ULog"),)),)

@@ -143,8 +143,8 @@ def _frame_and_motion(t: np.ndarray, Omega: float = 0.7, V: float = 0.3
 def test_frame_and_particle_motion_blocks_and_single_samples(tmp_path: Path) -> None:
     t = np.linspace(0.0, 3.0, 1_201)
     frame, motion = _frame_and_motion(t)
-    meta = make_meta("bead", {"Omega": 0.7, "V": 0.3}, mass=2.0, special_case=None,
-                     inertial=False)
+    meta = make_meta({"Omega": 0.7, "V": 0.3}, mass=2.0, special_case=None,
+                     inertial=False, scenario="bead")
     expected = build_run(t, frame, motion, dict(meta))
     path = tmp_path / "m.mcap"
     with rotframes.Recorder(path, tmp_path / "m.rrd", meta=meta) as rec:

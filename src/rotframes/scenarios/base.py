@@ -117,8 +117,9 @@ def register(
 
     def deco(func: Callable[..., Run]) -> Callable[..., Run]:
         t_end_fn = t_end if callable(t_end) else (lambda _p, _v=float(t_end): _v)
-        REGISTRY[name] = Scenario(name, func, params, section, summary, t_end_fn, steps,
-                                  display or Display(), sliceable)
+        shown = display or Display()
+        REGISTRY[name] = Scenario(name, _named(name, shown, func), params, section, summary,
+                                  t_end_fn, steps, shown, sliceable)
         return func
 
     return deco
@@ -358,22 +359,24 @@ def simulate_blocks(
 
 
 def make_meta(
-    scenario: str,
     params: Mapping[str, Any],
     *,
     mass: float,
     special_case: str | None,
     inertial: bool,
     problem: str = "forward",
+    scenario: str | None = None,
     **extra: Any,
 ) -> dict[str, Any]:
     """Build the Run metadata every simulator writes (docs/formats.md, "Run metadata").
 
-    ``meta["view"]`` gets the display hints given as ``view=`` and the registered
-    :class:`Display` of ``scenario``.
+    A registered simulator names no scenario here: its registration gives every Run it makes
+    ``meta["scenario"]`` (the name it is registered under, written once) and the ``view`` of
+    its :class:`Display` (:func:`register`); ``scenario`` names the Run of anything else.
+    ``view=`` gives display hints of the run's own.
     """
     meta = {
-        "scenario": scenario,
+        **({"scenario": scenario} if scenario is not None else {}),
         "params": dict(params),
         "mass": float(mass),
         "special_case": special_case,
@@ -383,9 +386,24 @@ def make_meta(
         "schema_version": SCHEMA_VERSION,
     }
     meta.update(extra)
-    if scenario in REGISTRY:
-        meta["view"] = {**(meta.get("view") or {}), **REGISTRY[scenario].display.to_meta()}
     return meta
+
+
+def _named(name: str, display: Display, func: Callable[..., Run]) -> Callable[..., Run]:
+    """``func`` whose Runs carry the scenario's name and display (given once, at
+    registration)."""
+
+    def simulate_named(t: Array, **params: Any) -> Run:
+        run = func(t, **params)
+        meta = run.meta
+        meta["scenario"] = name
+        meta["view"] = {**(meta.get("view") or {}), **display.to_meta()}
+        return Run(run.t, run.R, run.vectors, meta, vectors_Sp=run.vectors_Sp,
+                   scalars=run.scalars, strict=False)
+
+    simulate_named.__wrapped__ = func  # type: ignore[attr-defined]
+    simulate_named.__doc__ = func.__doc__
+    return simulate_named
 
 
 def build_run(

@@ -414,7 +414,7 @@ def custom(t: Array, *, euler: Any, b: Any, rp: Any, r: Any, mass: float, file: 
     params["mass"] = mass
     if _given(file):
         params["file"] = str(file)
-    meta = make_meta("custom", params, mass=mass,
+    meta = make_meta(params, mass=mass,
                      special_case="SC1+SC2" if boom.is_zero else "SC2", inertial=True,
                      problem=problem, conserved={})
     scalars = {"phi": ang[:, 0], "theta": ang[:, 1], "psi": ang[:, 2]}

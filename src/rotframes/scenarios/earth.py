@@ -174,8 +174,7 @@ def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
                                  (np.linalg.norm(g_eff, axis=1) * R_E), -1.0, 1.0))
         scalars = {"delta_g": np.linalg.norm(centripetal, axis=1),  # |g − g0|, (8.5.8)
                    "g_eff": np.linalg.norm(g_eff, axis=1), "plumb_tilt": tilt}
-        meta = make_meta(
-            "earth-surface", params, mass=mass, view=_view(R_E), special_case="SC1", inertial=True,
+        meta = make_meta(params, mass=mass, view=_view(R_E), special_case="SC1", inertial=True,
             force_model="F = m a: the central pull −m g0 û plus the support force "
                         "m g0 û + m ω×(ω×b) that holds the particle at rest (8.5.5-6)",
             force_physical=True,
@@ -231,7 +230,7 @@ def earth_surface(t: Array, *, mode: str, latitude_deg: float, lambda0: float,
         }
     scalars = {"east": rp_Sp[:, 0], "north": rp_Sp[:, 1], "height": rp_Sp[:, 2],
                "east_estimate": omega_E * g * t ** 3 * math.cos(alpha) / 3.0}
-    meta = make_meta("earth-surface", params, mass=mass, view=_view(R_E),
+    meta = make_meta(params, mass=mass, view=_view(R_E),
                      special_case="SC1", inertial=True,
                      force_model=force_model, force_physical=g_model == "central",
                      conserved=conserved, integration=integration_meta(atol))

@@ -225,7 +225,7 @@ def euler_angles(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
     rp, vp, ap = _marker(t, fixed, xp, yp, zp)
     motion = ParticleMotion(*(to_S(frame.R, x) for x in (rp, vp, ap)))
     params: dict[str, Any] = {"fixed": fixed, "xp": xp, "yp": yp, "zp": zp, "mass": mass}
-    meta = make_meta("euler-angles", params, mass=mass, special_case="SC1+SC2", inertial=True,
+    meta = make_meta(params, mass=mass, special_case="SC1+SC2", inertial=True,
                      conserved={}, euler_zxz=["phi", "theta", "psi"])
     return build_run(t, frame, motion, meta, scalars=_euler_scalars(angles, rates))
 
@@ -284,6 +284,6 @@ def flying_camera(t: Array, *, fixed: bool, xp: float, yp: float, zp: float,
     rp, vp, ap = _marker(t, fixed, xp, yp, zp)
     motion = ParticleMotion(*(to_S(frame.R, x) for x in (rp, vp, ap)))
     params: dict[str, Any] = {"fixed": fixed, "xp": xp, "yp": yp, "zp": zp, "mass": mass}
-    meta = make_meta("flying-camera", params, mass=mass, special_case="SC2", inertial=True,
+    meta = make_meta(params, mass=mass, special_case="SC2", inertial=True,
                      conserved={})
     return build_run(t, frame, motion, meta, scalars=_euler_scalars(angles, rates))

@@ -195,8 +195,7 @@ def simple_pendulum(t: Array, *, theta0_deg: float, start: str, l: float, g: flo
     force = mass * g * stack3(0.0, 0.0, 1.0, n) - tension[:, None] * rhat
     params = {"theta0_deg": theta0_deg, "start": start, "l": l, "g": g, "phi0": phi0,
               "mass": mass}
-    meta = make_meta(
-        "simple-pendulum", params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
+    meta = make_meta(params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
         inertial=True,
         force_model="F = m g e3 − T r̂ (gravity along +e3 = down, string tension)",
         force_physical=True,
@@ -272,8 +271,7 @@ def spherical_pendulum(t: Array, *, mode: str, theta0: float, phi0: float,
     phi_dot = (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0]) / np.where(rho2 > 0, rho2, 1.0)
     params = {"mode": mode, "theta0": theta0, "phi0": phi0, "theta_dot0": theta_dot0,
               "phi_dot0": phi_dot0, "l": l, "g": g, "mass": mass}
-    meta = make_meta(
-        "spherical-pendulum", params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
+    meta = make_meta(params, mass=mass, view=LAB_VIEW, special_case="SC1+SC2",
         inertial=True,
         force_model="F = m g e3 − T r̂ (gravity along +e3 = down; T < 0 means the rod "
                     "pushes, as in (C.5.39))",
@@ -413,8 +411,7 @@ def foucault(t: Array, *, latitude_deg: float, omega_E: float, l: float, g: floa
               "x0": x0, "vy0": vy0, "R_E": R_E, "lambda0": lambda0, "platform": platform,
               "platform_period": platform_period,
               "include_rprime_centrifugal": include_rprime_centrifugal}
-    meta = make_meta(
-        "foucault", params, mass=mass, view=_foucault_view(R_E),
+    meta = make_meta(params, mass=mass, view=_foucault_view(R_E),
         special_case="SC1+SC2" if platform else "SC1",
         inertial=True, force_model=force_model,
         force_physical=bool(platform and include_rprime_centrifugal),

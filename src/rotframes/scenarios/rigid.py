@@ -204,12 +204,12 @@ def rigid_run(t: Array, frame: FrameMotion, I: Array, marker: tuple[float, float
     return build_run(t, frame, ParticleMotion(rp, zero, zero), meta, L=L, scalars=out)
 
 
-def _meta(name: str, params: dict[str, Any], conserved: dict[str, str], *,
+def _meta(params: dict[str, Any], conserved: dict[str, str], *,
           mass: float = 1.0, integration: dict[str, Any] | None = None,
           **extra: Any) -> dict[str, Any]:
     if integration is not None:
         extra["integration"] = integration
-    return make_meta(name, params, mass=mass, special_case="SC1+SC2", inertial=True,
+    return make_meta(params, mass=mass, special_case="SC1+SC2", inertial=True,
                      conserved=conserved, **extra)
 
 
@@ -331,7 +331,7 @@ def rigid_rotor(t: Array, *, I1: float, I3: float, omega: float, alpha: float, x
     conserved = {"T": "0.5*dot(omega, L)", "L2": "dot(L, L)", "L_z": "L[2]",
                  "omega2": "dot(omega, omega)", "omega_3p": "Sp_omega[2]",
                  "cos_theta": "R[2,2]"}
-    meta = _meta("rigid-rotor", params, conserved,
+    meta = _meta(params, conserved,
                  closed_form={k: float(v) for k, v in c.items()})
     return rigid_run(t, frame, np.array([I1, I1, I3]), (xp, yp, zp), meta)
 
@@ -376,7 +376,7 @@ def rigid_body(t: Array, *, I1: float, I2: float, I3: float, w1: float, w2: floa
     R, w, wd, integ = integrate_body(t, I, np.array([1.0, 0, 0, 0]), np.array([w1, w2, w3]), None)
     params = {"I1": I1, "I2": I2, "I3": I3, "w1": w1, "w2": w2, "w3": w3, "xp": xp, "yp": yp,
               "zp": zp}
-    meta = _meta("rigid-body", params, dict(_RIGID_CONSERVED), integration=integ)
+    meta = _meta(params, dict(_RIGID_CONSERVED), integration=integ)
     return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta)
 
 
@@ -437,7 +437,7 @@ def heavy_top(t: Array, *, I1: float, I3: float, M: float, g: float, r_cms: floa
               "yp": yp, "zp": zp}
     conserved = {"E": "0.5*dot(omega, L) + M*g*r_cms*R[2,2]", "p_psi": "Sp_L[2]",
                  "p_phi": "L[2]"}
-    meta = _meta("heavy-top", params, conserved, mass=M, integration=integ)
+    meta = _meta(params, conserved, mass=M, integration=integ)
     frame = body_frame(R, w, wd)
     T = 0.5 * np.einsum("ni,ni->n", w, I * w)
     return rigid_run(t, frame, I, (xp, yp, zp), meta,
@@ -551,7 +551,7 @@ def equinoxes(t: Array, *, n: float, omega_s: float, H: float, C: float, epsilon
                               equinox_torque(n, eps, C - A))
     params = {"n": n, "omega_s": omega_s, "H": H, "C": C, "epsilon": epsilon, "xp": xp,
               "yp": yp, "zp": zp}
-    meta = _meta("equinoxes", params, {"L_3p": "Sp_L[2]"}, integration=integ,
+    meta = _meta(params, {"L_3p": "Sp_L[2]"}, integration=integ,
                  precession_rate_formula=equinox_rate(n, omega_s, H, eps))
     return rigid_run(t, body_frame(R, w, wd), I, (xp, yp, zp), meta,
                      scalars={"lambda_axis": ecliptic_longitude(R, eps)})
@@ -610,7 +610,7 @@ def dipole_dumbbell(t: Array, *, q: float, m: float, d: float, E: float, theta0:
     params = {"q": q, "m": m, "d": d, "E": E, "theta0": theta0, "theta_dot0": theta_dot0,
               "phi_dot0": phi_dot0}
     conserved = {"energy": "0.5*dot(omega, L) - q*d*E*R[2,2]", "L_z": "L[2]"}
-    meta = _meta("dipole-dumbbell", params, conserved, mass=m, integration=integ,
+    meta = _meta(params, conserved, mass=m, integration=integ,
                  pE_over_I=q * d * E / I[0])
     T = 0.5 * np.einsum("ni,ni->n", w, I * w)
     return rigid_run(t, body_frame(R, w, wd), I, (0.0, 0.0, d / 2), meta,
@@ -634,7 +634,7 @@ def _larmor_rotor(t: Array, p: dict[str, Any]) -> Run:
     frame = FrameMotion(np.transpose(Q, (0, 2, 1)), omega, omega_dot, zero, zero, zero)
     conserved = dict(_RIGID_CONSERVED)
     del conserved["L_x"], conserved["L_y"]
-    meta = _meta("larmor", p, conserved,
+    meta = _meta(p, conserved,
                  larmor_rate=Om)
     return rigid_run(t, frame, np.full(3, p["I"]), (p["xp"], p["yp"], p["zp"]), meta)
 
@@ -666,7 +666,7 @@ def _larmor_charge(t: Array, p: dict[str, Any]) -> Run:
     conserved = {"energy": "0.5*m*dot(v_S, v_S) + 0.5*m*omega0**2*dot(r, r)",
                  "p_phi": "L[2] + 0.5*q*B*(r[0]**2 + r[1]**2)"}
     f_perp = math.hypot(w0, wL)
-    meta = make_meta("larmor", p, mass=m, special_case="SC1+SC2", inertial=True,
+    meta = make_meta(p, mass=m, special_case="SC1+SC2", inertial=True,
                      conserved=conserved, larmor_rate=wL,
                      mode_frequencies=[f_perp + abs(wL), abs(f_perp - abs(wL))])
     return build_run(t, frame, motion, meta, force=force)

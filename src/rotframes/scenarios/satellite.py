@@ -162,8 +162,7 @@ def tethered_pair(t: Array, *, GM: float, r0: float, dr: float, mass: float, par
     note = ("T = f(r1) = −f(r2) (8.6.5)" if omega_model == "exact" else
             "ω from (8.6.7): f(r1) ≠ −f(r2), so the logged end is balanced by its own "
             "tension (f(r1) outer, −f(r2) inner) and the pair is not exactly rigid")
-    meta = make_meta(
-        "tethered-pair", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
+    meta = make_meta(params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model=f"F = −m GM r̂/r² ∓ T r̂ (gravity and tether); {note}",
         force_physical=omega_model == "exact",
         conserved={"L_x": "L[0]", "radius": "norm(r)", "speed": "norm(v_S)"},
@@ -273,8 +272,7 @@ def dumbbell_cog(t: Array, *, GM: float, b0: float, s: float, mass: float, m2: f
     conserved = {"marker_radius": "norm(rp)", "x_normal": "Sp_rp[0]"}
     if attitude == "orbit":
         conserved.update({"r_cog": "r_cog", "delta": "delta"})
-    meta = make_meta(
-        "dumbbell-cog", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
+    meta = make_meta(params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model="none logged: prescribed kinematics (App. D is statics)",
         conserved=conserved, omega=omega, r1=r1, r2=s - r1,
     )
@@ -410,8 +408,7 @@ def dumbbell_satellite(t: Array, *, GM: float, b0: float, s: float, mass: float,
               "theta0": theta0, "theta_dot0": theta_dot0}
     jacobi_expr = ("0.5*m*(m+m2)/m2*(dot(vp_Sp,vp_Sp) - dot(cross(omega,rp),cross(omega,rp)))"
                    " - GM*m/norm(r) - GM*m2/norm(b - (m/m2)*rp)")
-    meta = make_meta(
-        "dumbbell-satellite", params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
+    meta = make_meta(params, mass=mass, view=ORBIT_VIEW, special_case="SC1", inertial=True,
         force_model="F = m1 g1 − T ρ̂ − m1 (Ā − b̈_S): gravity on m1 and the stick tension, "
                     "less m1 times the defect between the pair's true mean gravitational "
                     "acceleration Ā and the prescribed Kepler-circle b̈_S (D.2 assumption)",

@@ -133,7 +133,7 @@ def turntable_rest(t: Array, *, omega: float, omega_dot: float, b: float, phi0: 
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     zero = np.zeros((n, 3))
     motion = _in_S(frame, stack3(x0, y0, 0.0, n), zero, zero)
-    meta = make_meta("turntable-rest", locals_params(omega, omega_dot, b, phi0, mass,
+    meta = make_meta(locals_params(omega, omega_dot, b, phi0, mass,
                                                      x0=x0, y0=y0),
                      mass=mass, special_case=_special_case(b), inertial=True)
     return build_run(t, frame, motion, meta)
@@ -178,7 +178,7 @@ def turntable_ant(t: Array, *, omega: float, omega_dot: float, b: float, phi0: f
     frame, _ = turntable_frame(t, omega, omega_dot, b, phi0)
     u = stack3(math.cos(theta0), math.sin(theta0), 0.0, n)
     motion = _in_S(frame, (r0 - V * t)[:, None] * u, -V * u, np.zeros((n, 3)))
-    meta = make_meta("turntable-ant", locals_params(omega, omega_dot, b, phi0, mass,
+    meta = make_meta(locals_params(omega, omega_dot, b, phi0, mass,
                                                     r0=r0, V=V, theta0=theta0),
                      mass=mass, special_case=_special_case(b), inertial=True)
     return build_run(t, frame, motion, meta)
@@ -224,7 +224,7 @@ def turntable_spiral(t: Array, *, omega: float, omega_dot: float, b: float, phi0
     vp = np.einsum("nij,nj->ni", Rot, stack3(-V, Omega * rho, 0.0, n))
     ap = np.einsum("nij,nj->ni", Rot, stack3(-Omega * Omega * rho, -2 * Omega * V, 0.0, n))
     motion = _in_S(frame, rp, vp, ap)
-    meta = make_meta("turntable-spiral", locals_params(omega, omega_dot, b, phi0, mass,
+    meta = make_meta(locals_params(omega, omega_dot, b, phi0, mass,
                                                        r0=r0, V=V, Omega=Omega),
                      mass=mass, special_case=_special_case(b), inertial=True)
     return build_run(t, frame, motion, meta)
@@ -276,8 +276,7 @@ def turntable_flying_ant(t: Array, *, omega: float, omega_dot: float, b: float, 
     nx, ny = math.cos(theta), math.sin(theta)
     motion = ParticleMotion(stack3(x0 + V * t * nx, y0 + V * t * ny, 0.0, n),
                             stack3(V * nx, V * ny, 0.0, n), np.zeros((n, 3)))
-    meta = make_meta("turntable-flying-ant",
-                     locals_params(omega, omega_dot, b, phi0, mass, x0=x0, y0=y0, V=V,
+    meta = make_meta(locals_params(omega, omega_dot, b, phi0, mass, x0=x0, y0=y0, V=V,
                                    theta=theta),
                      mass=mass, special_case=_special_case(b), inertial=True, problem="inverse")
     return build_run(t, frame, motion, meta, problem="inverse", force=np.zeros((n, 3)))
@@ -328,8 +327,7 @@ def turntable_projectiles(t: Array, *, a: float, omega: float, omega_dot: float,
     v0x, v0y = Vp * dx, Vp * dy + omega * a  # ω×r0 = (0, ωa, 0); S = S' axes at t = 0
     motion = ParticleMotion(stack3(a + v0x * t, v0y * t, 0.0, n), stack3(v0x, v0y, 0.0, n),
                             np.zeros((n, 3)))
-    meta = make_meta("turntable-projectiles",
-                     {"a": a, "omega": omega, "omega_dot": omega_dot, "Vp": Vp, "puck": puck,
+    meta = make_meta({"a": a, "omega": omega, "omega_dot": omega_dot, "Vp": Vp, "puck": puck,
                       "mass": mass},
                      mass=mass, special_case="SC1+SC2", inertial=True, problem="inverse")
     return build_run(t, frame, motion, meta, problem="inverse", force=np.zeros((n, 3)))

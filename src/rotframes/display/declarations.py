@@ -80,7 +80,8 @@ class TopSpec:
 
     ``frame``: ``"S"`` or ``"Sp"``; ``of``: ``S:NAME`` or ``Sp:NAME`` (a vector in that frame's
     components; ``S:e3`` the tip of the body axis); ``north``: the direction at the top of the
-    picture, that frame's components; ``when``: as :attr:`StoryPlot.when`.
+    picture, that frame's components; ``when``: as :attr:`StoryPlot.when`; ``frames``: the
+    triads of S and S' are drawn in it too.
     """
 
     frame: str
@@ -88,6 +89,7 @@ class TopSpec:
     title: str
     north: tuple[float, float, float] = (0.0, 1.0, 0.0)
     when: str = ""
+    frames: bool = False
 
 
 @dataclass(frozen=True)
@@ -129,7 +131,7 @@ class Display:
                        "compare": p.compare, "floor": p.floor, "when": p.when}
                       for p in self.story],
             "tops": [{"frame": s.frame, "of": s.of, "title": s.title, "north": list(s.north),
-                      "when": s.when} for s in self.tops],
+                      "when": s.when, **({"frames": True} if s.frames else {})} for s in self.tops],
             "units": dict(self.units), "angles": dict(self.angles),
             "conserved": list(self.conserved)}
         if self.rod:
@@ -140,8 +142,17 @@ class Display:
 
 
 def declared(run: Run) -> dict[str, Any]:
-    """The scenario's display declaration, ``meta["view"]`` (docs/viewer.md)."""
-    return run.meta.get("view") or {}
+    """The scenario's display declaration, ``meta["view"]`` (docs/viewer.md).
+
+    A run that declares no story (a robot log, a MuJoCo run) gets the story of
+    :func:`rotframes.display.logs.log_story`: its trajectory from above and its residuals.
+    """
+    view = run.meta.get("view") or {}
+    if view.get("story"):
+        return view
+    from rotframes.display.logs import log_story
+
+    return {**view, **log_story(run)}
 
 
 def applies(run: Run, when: str) -> bool:

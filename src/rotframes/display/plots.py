@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ from rotframes.display.declarations import applies, declared
 from rotframes.display.series import (
     FLOOR_FRACTION,
     MAX_SERIES,
+    NEGLIGIBLE,
     ROUNDOFF,
     Series,
     magnitude,
@@ -84,9 +86,18 @@ _KIND_TITLE = {"spin": "spin angles (wrapped)", "azimuth": "azimuths (unwrapped)
                "axial": "line directions (unwrapped mod 180°)"}
 
 
+#: A spin angle that turns more than this many times over the run is shown unwrapped: its
+#: wrapped form would be drawn as a solid band (the equinoxes' ψ turns 100 times).
+SPIN_TURNS = 30.0
+#: Most plots one family of sizes is split into by :func:`scale_groups` (so that no series
+#: of a plot is drawn more than :data:`SCALE_RATIO` times smaller than its plot).
+MOST_GROUPS = 4
+
+
 def _scalar_groups(run: Run, idx: np.ndarray, state: dict[str, Any] | None) -> list[Series]:
     """The run's scalars: conserved ones as their relative drift, the others one plot per
-    unit and angle kind, split by size and at most :data:`MAX_SERIES` a plot."""
+    unit and angle kind, split by size and at most :data:`MAX_SERIES` a plot; a spin angle
+    of more than :data:`SPIN_TURNS` turns unwrapped."""
     view = declared(run)
     units, angles = view.get("units", {}), view.get("angles", {})
     conserved = [n for n in view.get("conserved", []) if n in run.scalars]
@@ -115,6 +126,19 @@ def _scalar_groups(run: Run, idx: np.ndarray, state: dict[str, Any] | None) -> l
         u = units.get(name, "1")
         kind = angles.get(name, "") if u == "rad" else ""
         groups.setdefault(("deg" if u == "rad" else u, kind), []).append(name)
+    for (u, kind), names in list(groups.items()):
+        if kind != "spin":
+            continue
+        for name in list(names):  # a spin of many turns: the wrapped angle is a barcode
+            v = np.unwrap(np.asarray(run.scalars[name][idx], dtype=np.float64))
+            turns = float(np.ptp(v)) / (2.0 * math.pi) if v.size else 0.0
+            if state is not None:
+                turns = state.setdefault(f"turns/{name}", turns)
+            if turns > SPIN_TURNS:
+                names.remove(name)
+                groups.setdefault((u, "azimuth"), []).append(name)
+        if not names:
+            del groups[(u, kind)]
     for (u, kind), names in groups.items():
         vals = {n: np.asarray(angle_shown(run.scalars[n][idx], kind or None, state,
                                           f"scalar/{n}"), dtype=np.float64) for n in names}
@@ -123,7 +147,7 @@ def _scalar_groups(run: Run, idx: np.ndarray, state: dict[str, Any] | None) -> l
         sizes = {n: float(np.nanmax(np.abs(v))) if v.size else 0.0 for n, v in vals.items()}
         base = _KIND_TITLE.get(kind) or _GROUP_TITLE.get(u, "scalars")
         key = (u + (f"_{kind}" if kind else "")).replace("/", "_per_").replace("²", "2")
-        chunks = [g[i:i + MAX_SERIES] for g in scale_groups(sizes)
+        chunks = [g[i:i + MAX_SERIES] for g in scale_groups(sizes, most=MOST_GROUPS)
                   for i in range(0, len(g), MAX_SERIES)]
         for k, group in enumerate(chunks):
             group.sort(key=names.index)
@@ -140,31 +164,50 @@ def _mag_label(name: str) -> str:
     return f"|{CATALOGUE[name].label}|"
 
 
+def _group_suffix(k: int, n: int) -> str:
+    return "" if n == 1 else f" ({k + 1} of {n}, by size)"
+
+
 def _magnitudes(run: Run, idx: np.ndarray, names: list[str], path: str, title: str,
-                unit_: str) -> list[Series]:
+                unit_: str, family_top: float = 0.0, every: bool = False) -> list[Series]:
     """Sizes of ``names`` (natural thick, cross thin), one plot per scale group.
 
-    Each plot's floor is :data:`FLOOR_FRACTION` of the largest size of the whole family, so a
-    size that is zero to round-off is drawn as zero, not as noise.
+    Each plot's floor is :data:`FLOOR_FRACTION` of its own largest size, so that its series
+    fill it; a plot whose sizes are all zero to round-off (below :data:`NEGLIGIBLE` of
+    ``family_top``, the largest size of the vectors of its unit, or exactly zero) is left out
+    (``every``: kept, with the family's floor, so that it is drawn as zero).
     """
     logged = [n for n in names if n in run]
     if not logged:
         return []
     mags = {n: magnitude(run[n][idx]) for n in logged}
     sizes = {n: float(np.nanmax(m)) if len(m) else 0.0 for n, m in mags.items()}
-    floor = FLOOR_FRACTION * (max(sizes.values()) or 1.0)
-    groups = scale_groups(sizes)
+    top = max(sizes.values())
+    family_top = max(family_top, top)
+    if not every and not top > NEGLIGIBLE * family_top:
+        return []  # nothing to see: a log with no tracked point has v' = a' = 0
+    groups = scale_groups(sizes, most=MOST_GROUPS)
     out = []
     for k, group in enumerate(groups):
         group.sort(key=logged.index)
-        suffix = "" if len(groups) == 1 else f" ({'larger' if k == 0 else 'smaller'})"
+        values = np.stack([mags[n] for n in group], axis=1)
         out.append(Series(
-            f"{path}/{k}" if len(groups) > 1 else path, f"{title}{suffix} [{unit_}]",
+            f"{path}/{k}" if len(groups) > 1 else path,
+            f"{title}{_group_suffix(k, len(groups))} [{unit_}]",
             [_mag_label(n) for n in group],
             [arrow_rgb(n) for n in group],
             [2.5 if CATALOGUE[n].nature == "natural" or n == "F" else 1.2 for n in group],
-            np.stack([mags[n] for n in group], axis=1), unit_, floor, "sizes"))
+            values, unit_, _own_floor(values, family_top), "sizes"))
     return out
+
+
+def _own_floor(values: Array, family_top: float) -> float:
+    """A plot's floor: :data:`FLOOR_FRACTION` of its own largest |value|, or of its family's
+    largest where its own is zero to round-off (drawn flat, as zero)."""
+    own = float(np.nanmax(np.abs(values))) if values.size else 0.0
+    if own > NEGLIGIBLE * family_top and own > 0:
+        return FLOOR_FRACTION * own
+    return FLOOR_FRACTION * (family_top or 1.0)
 
 
 _SPLIT_RGB = ((60, 150, 255), (255, 150, 40), (0, 200, 230), (60, 220, 120), (255, 90, 60),
@@ -179,32 +222,37 @@ COMPONENT_TABS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 
 
-def components(run: Run, idx: np.ndarray) -> list[Series]:
+def components(run: Run, idx: np.ndarray, every: bool = False) -> list[Series]:
     """Each logged vector's S components x y z and S' components x' y' z', one plot each.
 
-    A vector that is exactly zero at every sample gets no plot.  A plot's floor is
-    :data:`FLOOR_FRACTION` of the largest size of the vectors of its tab in its unit.
+    A vector that is exactly zero at every sample gets no plot (``every``: it does).  A
+    plot's floor is :data:`FLOOR_FRACTION` of its own vector's largest size (r' of a 67 m
+    string is drawn on its own metres, not on the 6.4e6 m of r), or of the largest of its
+    tab in its unit where its own is round-off (below :data:`ROUNDOFF` of that: vectors of
+    one unit may differ by 10⁹ in earnest, L' and L on the Earth).
     """
     out = []
     for tab, names in COMPONENT_TABS:
         in_S = {n: run[n][idx] for n in names if n in run}
-        logged = [n for n, v in in_S.items() if v.any()]
-        sizes = {n: own_scale(magnitude(in_S[n])) for n in logged}
+        logged = [n for n, v in in_S.items() if every or v.any()]
+        sizes = {n: own_scale(magnitude(in_S[n])) if in_S[n].any() else 0.0 for n in logged}
         for name in logged:
             v_S, v_Sp = in_S[name], in_Sp(run, name, idx)
             label, u = CATALOGUE[name].label, unit(name)
             family = max(sizes[n] for n in logged if unit(n) == u)
+            floor = FLOOR_FRACTION * (sizes[name] if sizes[name] > ROUNDOFF * family
+                                      else (family or 1.0))
             out.append(Series(
                 f"{_ROOT}/components/{name}",
-                f"{label}: S components x y z (solid), S' components x' y' z' (thin) [{u}]",
+                f"{label}: x y z in S, x' y' z' in S' (thin) [{u}]",
                 ["x", "y", "z", "x'", "y'", "z'"], [*axis_rgb("S"), *axis_rgb("Sp")],
                 [2.0, 2.0, 2.0, 1.2, 1.2, 1.2], np.concatenate([v_S, v_Sp], axis=1), u,
-                FLOOR_FRACTION * family, tab))
+                floor, tab))
     return out
 
 
-def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
-                 ) -> list[Series]:
+def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None, *,
+                 every: bool = False) -> list[Series]:
     """Every plot series the blueprint shows.
 
     Parameters
@@ -216,6 +264,9 @@ def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
     state : dict, optional
         Carried from block to block by a streaming writer (unwrapped angles, the start of a
         rate line, the first value of a conserved quantity).
+    every : bool
+        Keep the plots left out for being zero (:func:`story_values` of a later block fills
+        the plots decided from the first one).
 
     Returns
     -------
@@ -238,27 +289,31 @@ def story_series(run: Run, idx: np.ndarray, state: dict[str, Any] | None = None
         ("accelerations/rp", "accelerations of r': a' natural vs a'_S, a'_SS', a'_S'S cross",
          "m/s²", ["ap_SpSp", "ap_SS", "ap_SSp", "ap_SpS"]),
     ):
-        out += _magnitudes(run, idx, names, f"{_ROOT}/{path}", title, unit_)
+        family = VELOCITIES if unit_ == "m/s" else ACCELERATIONS
+        top = max([float(np.nanmax(magnitude(run[n][idx]))) for n in family
+                   if n in run and len(idx)] or [0.0])
+        out += _magnitudes(run, idx, names, f"{_ROOT}/{path}", title, unit_, top, every)
     out += _magnitudes(run, idx, list(FORCES), f"{_ROOT}/forces",
-                       "forces (8.1.8): F and the fictitious ones", "N")
+                       "forces (8.1.8): F and the fictitious ones", "N", every=every)
     terms = split_terms(run.vectors, idx)
     if terms is not None:
         mags = {k: magnitude(terms[k]) for k, _ in SPLIT_TERMS}
         sizes = {k: float(m.max()) if len(m) else 0.0 for k, m in mags.items()}
-        floor = FLOOR_FRACTION * (max(sizes.values()) or 1.0)
-        groups = scale_groups(sizes)
+        top = max(sizes.values())
+        groups = scale_groups(sizes, most=MOST_GROUPS)
         order = [k for k, _ in SPLIT_TERMS]
         labels = dict(SPLIT_TERMS)
         for g, group in enumerate(groups):
             group.sort(key=order.index)
-            suffix = "" if len(groups) == 1 else f" ({'larger' if g == 0 else 'smaller'})"
+            values = np.stack([mags[k] for k in group], axis=1)
             out.append(Series(
                 f"{_ROOT}/split" + (f"/{g}" if len(groups) > 1 else ""),
-                f"(7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S: sizes{suffix} [m/s²]",
+                f"(7.6a) a = a' + ω̇×r' + 2ω×v' + ω×(ω×r') + b̈_S: sizes"
+                f"{_group_suffix(g, len(groups))} [m/s²]",
                 [f"|{labels[k]}|" for k in group], [_SPLIT_RGB[order.index(k)] for k in group],
                 [2.5 if k in ("a", "ap") else 1.5 for k in group],
-                np.stack([mags[k] for k in group], axis=1), "m/s²", floor, "sizes"))
-    return out + _scalar_groups(run, idx, state) + components(run, idx)
+                values, "m/s²", _own_floor(values, top), "sizes"))
+    return out + _scalar_groups(run, idx, state) + components(run, idx, every)
 
 
 def _base(path: str) -> str:
@@ -291,7 +346,7 @@ def story_values(run: Run, idx: np.ndarray, plan: list[Series],
         One per series of ``plan``, its components in its order.
     """
     columns: dict[tuple[str, str], Array] = {}
-    for s in story_series(run, idx, state):
+    for s in story_series(run, idx, state, every=True):
         for j, name in enumerate(s.names):
             columns[(_base(s.path), name)] = s.values[:, j]
     nan = np.full(len(idx), np.nan)

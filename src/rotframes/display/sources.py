@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.display.declarations import declared
+from rotframes.display.logs import residual, stream_rms
 from rotframes.display.series import magnitude
 from rotframes.kinematics import Array, acceleration_split
 from rotframes.run import Run
@@ -136,6 +137,11 @@ def source(run: Run, idx: np.ndarray, of: str, state: dict[str, Any] | None, key
             ) -> Array | None:
     """(M,) the values of one declared line (:class:`rotframes.scenarios.base.Line`), SI."""
     kind, _, rest = of.partition(":")
+    if kind == "residual":  # a measured stream against the pose (rotframes.display.logs)
+        rms = state.get(f"{key}/rms") if state is not None else None
+        if state is not None and rms is None:
+            rms = state[f"{key}/rms"] = stream_rms(run, idx, rest)
+        return residual(run, idx, rest, rms)
     if kind == "scalar":
         if rest not in run.scalars:
             return None

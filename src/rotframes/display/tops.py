@@ -22,7 +22,8 @@ class TopView:
     ``frame``: ``"S"`` or ``"Sp"`` (the 3D view's origin); ``entity``: the sub-path of that
     frame's entity where the trace is logged (a static strip, and a point at the display
     samples); ``points``: (M, 3) the trace at the display samples, that frame's components;
-    ``up``: the frame's up; ``north``: the direction shown at the top of the picture."""
+    ``up``: the frame's up; ``north``: the direction shown at the top of the picture;
+    ``frames``: the triads of S and S' are shown with it."""
 
     frame: str
     entity: str
@@ -31,6 +32,7 @@ class TopView:
     color: tuple[int, int, int]
     up: tuple[float, float, float]
     north: tuple[float, float, float]
+    frames: bool = False
 
     def extent(self) -> tuple[np.ndarray, float]:
         """Centre (3,) and radius of the trace across the up direction."""
@@ -83,7 +85,8 @@ def top_views(run: Run, idx: np.ndarray, *, moving_only: bool = True) -> list[To
         rgb = _TOP_RGB.get(name) or arrow_rgb(name)
         u = _TOP_UNIT.get(name) or unit(name)
         out.append(TopView(frame, f"top/{k}", f"{spec['title']} [{u}]", pts, rgb,
-                           eye_up(conv[frame]), tuple(spec.get("north") or (0.0, 1.0, 0.0))))
+                           eye_up(conv[frame]), tuple(spec.get("north") or (0.0, 1.0, 0.0)),
+                           bool(spec.get("frames"))))
     return out
 
 def view_title(run: Run, frame: str) -> str:

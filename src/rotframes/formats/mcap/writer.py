@@ -184,7 +184,7 @@ def arrow_specs(run: Run, view: str = "S",
     factors = scales[view].arrows
     specs = []
     for name, origin in ARROWS[view]:
-        if name not in logged:
+        if name not in logged or name in scales[view].hidden:  # zero to round-off: not drawn
             continue
         rgb = display.arrow_rgb(name)
         k = factors.get(name, 1.0)

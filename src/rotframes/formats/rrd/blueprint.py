@@ -70,11 +70,11 @@ def _eye(center: Any, size: float, up: tuple[float, float, float]) -> Any:
 
 
 def _columns(tab: str, n: int) -> int:
-    """Columns of a tab's grid: the story's few plots full width; three columns beyond six
-    plots, so that each plot keeps the height its legend of six entries needs."""
+    """Columns of a tab's grid: the story's few plots full width, two columns beyond (three
+    cut the titles and their units)."""
     if tab == "story" and n <= 3:
         return 1
-    return 3 if n > 6 else 2
+    return 2
 
 
 def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "Sp"),
@@ -109,13 +109,14 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
     idx = sample_indices(run.n)  # the display samples of the recorders: the same plots, split alike
     scales = view_scales(run, idx)
     s_S, s_Sp = scales["S"], scales["Sp"]
-    shown_S, shown_Sp = shown_arrows(run, "S"), shown_arrows(run, "Sp")
+    shown_S = [n for n in shown_arrows(run, "S") if n not in s_S.hidden]
+    shown_Sp = [n for n in shown_arrows(run, "Sp") if n not in s_Sp.hidden]
     view_S = rrb.Spatial3DView(
         name=view_title(run, "S"),
         origin=L.world,
         eye_controls=_eye(s_S.center, s_S.size, eye_up(conv["S"])),
         contents=["+ $origin/**", f"- {L.arrows_S}/**", f"- {L.arrows_Sp}/**",
-                  f"- {L.particle_Sp}", f"- {L.world}/top/**",
+                  f"- {L.particle_Sp}", f"- {L.path_Sp}", f"- {L.world}/top/**",
                   f"- {L.frame_Sp}/top/**",
                   *(f"+ {L.arrows_S}/{n}" for n in shown_S),
                   *(f"+ {L.arrows_S}/{n}/tip" for n in shown_S)],
@@ -135,7 +136,9 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
         center, radius = top.extent()
         pos = center + 2.4 * radius * np.asarray(top.up)
         tops.append(rrb.Spatial3DView(
-            name=top.title, origin=origin, contents=[f"+ $origin/{top.entity}/**"],
+            name=top.title, origin=origin,
+            contents=[f"+ $origin/{top.entity}/**",
+                      *((f"+ {L.world}/axes", f"+ {L.frame_Sp}/axes") if top.frames else ())],
             eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=pos.tolist(),
                                            look_target=center.tolist(),
                                            eye_up=list(top.north)),

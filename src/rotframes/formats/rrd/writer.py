@@ -256,8 +256,8 @@ class _Writer:
         self.tops = [(top.frame, top.entity, top.color) for top in display.top_views(head, few)]
         # the arrows the 3D views show get their label at their tip (a point), the others
         # keep Rerun's own label
-        self.tipped = {"S": set(display.shown_arrows(head, "S")),
-                       "Sp": set(display.shown_arrows(head, "Sp"))}
+        self.tipped = {f: set(display.shown_arrows(head, f)) - self.scales[f].hidden
+                       for f in ("S", "Sp")}
         self.series_state: dict[str, object] = {}
         self.hints = head.meta.get("view") or {}
         self.b0_Sp = head.in_Sp("b")[0] if "b" in head else np.zeros(3)
@@ -398,7 +398,10 @@ class _Writer:
                                             colors=[(70, 110, 170)], fill_mode="densewireframe",
                                             line_radii=[-0.6]))
         for s in self.plan:
-            self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths))
+            # zoomed out, each pixel column draws the least and the largest value it covers:
+            # a fast oscillation of a long run is drawn as its envelope, not averaged flat
+            self.static(s.path, rr.SeriesLines(names=s.names, colors=s.colors, widths=s.widths,
+                                               aggregation_policy="MinMax"))
         for frame, entity, _ in self.tops:
             self.static(f"{self._top_base(frame, entity)}/now", rr.Points3D.from_fields(
                 colors=[(255, 255, 255)], radii=[-display.POINT_RADIUS_UI]))

@@ -1,0 +1,216 @@
+"""The display rules of issue 27, held without a viewer for every scenario and log kind.
+
+No arrow or label factor magnifies a vector that is zero to round-off; no series is drawn
+more than 30x smaller than its plot's range unless it is zero; every log kind (ROS 2 MCAP,
+ROS 1 bag, rosbag2, TUM, EuRoC, PX4 ULog, a MuJoCo run) has a story tab and its trajectory
+from above.  (That every Foxglove arrow topic lasts to the run's end is in
+tests/formats/mcap/test_stream_writer.py.)  Sizes are recomputed here from the samples,
+never taken from the code under test.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rotframes
+from rotframes import display
+from rotframes.cli import main
+from rotframes.formats.mcap.writer import arrow_specs
+from rotframes.formats.rrd.blueprint import blueprint
+from rotframes.scenarios import all_scenarios
+from rotframes.schemas import ACCELERATIONS, FORCES, VELOCITIES
+
+SCENARIOS = [s.name for s in all_scenarios()]
+DATA = Path(__file__).resolve().parents[1] / "data"
+#: The families of arrows drawn at one factor (velocities, accelerations, ω, ω̇, L, forces).
+FAMILIES = (("b_S", "b_Sp", *VELOCITIES), ("b_SS", "b_SSp", "b_SpS", "b_SpSp", *ACCELERATIONS),
+            ("omega",), ("omega_dot",), ("L", "Lp"), FORCES)
+
+
+def _largest(v: np.ndarray) -> float:
+    return float(np.sqrt((v**2).sum(axis=1)).max()) if len(v) else 0.0
+
+
+def _blueprint_arrows(run) -> set[str]:
+    """Entity paths of the arrows the blueprint's 3D views include."""
+    bp = blueprint(run)
+    views = bp.root_container.contents[0].contents[:2]
+    out = set()
+    for view in views:
+        for expr in view.contents:
+            if expr.startswith("+ ") and "/arrows/" in expr and not expr.endswith("/tip"):
+                out.add(expr[2:])
+    return out
+
+
+def _mujoco_run(tmp_path: Path, ctrl: str = "random"):
+    out = tmp_path / "ant.rrd"
+    assert main(["mujoco", str(DATA / "mujoco" / "ant.xml"), "--frame", "torso", "--point",
+                 "aux_1", "--steps", "200", "--ctrl", ctrl, "-o", str(out)]) == 0
+    return rotframes.load(out)
+
+
+def _assert_no_round_off_arrow(run) -> None:
+    idx = display.sample_indices(run.n)
+    scales = display.view_scales(run, idx)
+    drawn = _blueprint_arrows(run)
+    for frame, base in (("S", "world/arrows"), ("Sp", "world/Sp/arrows")):
+        R = run.R[idx]
+        vec = {n: (run[n][idx] if frame == "S" else np.einsum("nij,nj->ni", R, run[n][idx]))
+               for n in run.names()}
+        labels = {a.name: a.label for a in arrow_specs(run, frame, scales)}
+        for family in FAMILIES:
+            logged = [n for n in family if n in vec]
+            if not logged:
+                continue
+            top = max(_largest(vec[n]) for n in logged)
+            for n in logged:
+                if _largest(vec[n]) < 1e-9 * top:
+                    assert n in scales[frame].hidden, (frame, n)
+                    assert f"{base}/{n}" not in drawn, (frame, n)
+                    assert n not in labels, (frame, n, labels.get(n))
+                    # its factor is its family's, never one sized from the round-off itself
+                    k = scales[frame].arrows[n]
+                    assert k * _largest(vec[n]) <= 1e-9 * scales[frame].size * 10, (frame, n)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_no_arrow_factor_magnifies_round_off(scenario: str) -> None:
+    _assert_no_round_off_arrow(rotframes.simulate(scenario, steps=150))
+
+
+def test_the_free_flight_draws_no_acceleration_arrow_in_S() -> None:
+    """turntable-flying-ant: a free flight, a = 0 to round-off in S (it drew "a ×1e+15")."""
+    run = rotframes.simulate("turntable-flying-ant", steps=200)
+    assert _largest(run["a_SS"]) < 1e-9 * _largest(run["a_SSp"])
+    scales = display.view_scales(run, display.sample_indices(run.n))
+    assert "a_SS" in scales["S"].hidden
+    _assert_no_round_off_arrow(run)
+
+
+def test_a_mujoco_run_draws_no_round_off_arrow(tmp_path: Path) -> None:
+    """The ant's aux_1 is fixed in the torso: v' and a' are round-off in S' (they were drawn
+    ×5e+12 and ×2e+11)."""
+    run = _mujoco_run(tmp_path)
+    assert _largest(run["vp_Sp"]) < 1e-9 * _largest(run["v_Sp"])
+    _assert_no_round_off_arrow(run)
+
+
+def _plot_range(s: display.Series) -> float:
+    rng = s.display_range()
+    v = s.values[np.isfinite(s.values)]
+    span = float(v.max() - v.min()) if v.size else 0.0
+    return max(span, rng[1] - rng[0]) if rng else span
+
+
+def _family(s: display.Series) -> tuple[str, str]:
+    """The series a plot's size is compared with: a component plot's are the vectors of its
+    tab in its unit; the others' the plots of one base path (a family split by size)."""
+    if s.path.startswith("views/components/"):
+        return (s.tab, s.unit)
+    return (s.path.rstrip("0123456789").rstrip("/"), "")
+
+
+def _assert_nothing_flattened(run) -> None:
+    """Every non-zero series fills at least 1/30 of its plot's range (a component plot: its
+    vector).  Zero means exactly zero, or round-off: a size below 1e-9 of the largest of its
+    family (1e-12 for the vectors of one unit, which differ by 1e9 in earnest: L' and L on
+    the Earth; and for a relative drift or a difference, below 1e-12 of what is compared)."""
+    plan = display.story_series(run, display.sample_indices(run.n))
+    top: dict[tuple[str, str], float] = {}
+    for s in plan:
+        key = _family(s)
+        top[key] = max(top.get(key, 0.0), float(np.nanmax(np.abs(s.values))))
+    bad = []
+    for s in plan:
+        height = _plot_range(s)
+        components = s.path.startswith("views/components/")
+        relative = "/drift/" in s.path or s.path.endswith("_diff")
+        columns = ([s.values] if components
+                   else [s.values[:, [j]] for j in range(s.values.shape[1])])
+        for j, col in enumerate(columns):
+            size = float(np.nanmax(np.abs(col))) if np.isfinite(col).any() else 0.0
+            zero = (1e-12 if components else 1e-9) * top[_family(s)]
+            if relative:  # a relative drift: 1e-12; a difference: its floor, 1e-12 of the
+                zero = 1e-12 if "/drift/" in s.path else s.floor  # compared values' size
+            if size == 0.0 or size <= zero:
+                continue
+            if height > 30.0 * size:
+                bad.append(f"{s.title} / {s.names[j] if len(columns) > 1 else 'vector'}: "
+                           f"{size:.3g} on a range of {height:.3g}")
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_no_series_is_flattened_by_its_plot(scenario: str) -> None:
+    _assert_nothing_flattened(rotframes.simulate(scenario, steps=150))
+
+
+def test_the_string_of_foucault_is_drawn_on_its_own_metres() -> None:
+    """r' (the 67 m string) has its own floor, not one from r (6.4e6 m)."""
+    run = rotframes.simulate("foucault", steps=300)
+    plan = {s.path: s for s in display.story_series(run, display.sample_indices(run.n))}
+    rp = plan["views/components/rp"]
+    assert rp.floor <= 1e-3 * 1.01 * run.meta["params"]["l"]
+    _assert_nothing_flattened(run)
+
+
+def _log_kinds(tmp_path: Path) -> dict[str, Path]:
+    from tests.formats.writers import write_euroc_groundtruth, write_euroc_imu, write_tum
+    from tests.replay.foreign.motions import MOTIONS, Sampling, foreign_log
+    from tests.replay.foreign.test_foreign_cli import write_log
+
+    out = {
+        "ros2-mcap": write_log(tmp_path / "log", "turntable-cart"),
+        "rosbag2": write_log(tmp_path / "bag2", "diff-drive", writer="rosbag2"),
+        "ros1-bag": write_log(tmp_path / "log.bag", "flying-camera", writer="ros1"),
+        "px4-ulog": DATA / "px4" / "px4_sitl_tagged_trimmed.ulg",
+    }
+    log = foreign_log(MOTIONS["flying-camera"](), Sampling())
+    pose, imu = log.poses[0], log.imus[0]
+    out["tum"] = write_tum(tmp_path / "traj.txt", pose.t_ns, pose.position, pose.quat_xyzw)
+    euroc = tmp_path / "mav0"
+    (euroc / "state_groundtruth_estimate0").mkdir(parents=True)
+    (euroc / "imu0").mkdir()
+    zeros = np.zeros((len(pose.t_ns), 3))
+    write_euroc_groundtruth(euroc / "state_groundtruth_estimate0" / "data.csv", pose.t_ns,
+                            pose.position, pose.quat_xyzw, log.twists[0].linear, zeros, zeros)
+    write_euroc_imu(euroc / "imu0" / "data.csv", imu.t_ns, imu.angular_velocity,
+                    imu.linear_acceleration)
+    out["euroc"] = euroc
+    return out
+
+
+def test_every_log_kind_has_a_story_tab(tmp_path: Path) -> None:
+    """Robot logs and MuJoCo runs declare no story: each gets its trajectory from above (with
+    the frames' triads) and a story tab (the residuals of its measured streams where it has
+    any, its speed and turn rate)."""
+    runs = {kind: rotframes.load(path) for kind, path in _log_kinds(tmp_path).items()}
+    runs["mujoco"] = _mujoco_run(tmp_path)
+    for kind, run in runs.items():
+        idx = display.sample_indices(run.n)
+        story = [s for s in display.story_series(run, idx) if s.tab == "story"]
+        assert story, kind
+        tops = display.top_views(run, idx)
+        assert tops and tops[0].frames, kind
+        tabs = blueprint(run).root_container.contents[1]
+        assert tabs.contents[0].name == "story", kind
+        if any(n.startswith("measured_") for n in run.scalars):
+            (res,) = [s for s in story if s.path == "views/story/residuals"]
+            assert "worst" in res.title, kind
+    # the residual of a MuJoCo free joint: its qvel against the logged ḃ_S and ω' (zero to
+    # round-off, the ant's qvel is what the pose was made from)
+    (res,) = [s for s in display.story_series(runs["mujoco"], np.arange(runs["mujoco"].n))
+              if s.path == "views/story/residuals"]
+    assert res.values.shape[1] == 2 and np.nanmax(res.values) < 1e-9
+
+
+def test_a_log_without_a_tracked_point_hides_its_empty_plots() -> None:
+    """PX4: r' = v' = a' = 0 (the IMU at O'): the v'/a' plots are left out, not drawn empty."""
+    run = rotframes.load(DATA / "px4" / "px4_sitl_tagged_trimmed.ulg")
+    paths = [s.path for s in display.story_series(run, display.sample_indices(run.n))]
+    assert not any(p.startswith(("views/speeds/rp", "views/accelerations/rp")) for p in paths)
+    assert any(p.startswith("views/speeds/r") for p in paths)

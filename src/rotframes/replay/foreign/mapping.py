@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rotframes.errors import DataLossWarning, FileFormatError, RotframesError
+from rotframes.errors import DataLossWarning, FileFormatError, RotframesError, did_you_mean
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import (
     ForeignLog,
     ImuStream,
@@ -46,26 +47,6 @@ END_STEPS = 8
 
 class MappingError(RotframesError):
     """A foreign log that cannot be mapped as asked (no pose, several, missing transform)."""
-
-
-@dataclass(frozen=True)
-class Selection:
-    """What to map: pose, IMU, gravity, lever arm and IMU frame.
-
-    What to map: a pose (a topic or ``"PARENT:CHILD"``), an IMU topic, gravity in S (3,) (None:
-    the log's own convention, else (0, 0, −G0)), the IMU's lever arm r' in S' components (3,),
-    its axes (``imu_rotation``: the quaternion x, y, z, w taking IMU components to S'
-    components, as /tf_static would carry it; see :func:`.mount.parse_imu_rotation`) and its
-    frame, and the sample rate (Hz) of a file without stamps (KITTI poses).
-    """
-
-    pose: str | None = None
-    imu: str | None = None
-    gravity: tuple[float, float, float] | None = None
-    lever_arm: tuple[float, float, float] | None = None
-    imu_frame: str | None = None
-    rate: float | None = None
-    imu_rotation: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -566,7 +547,8 @@ def choose_pose(log: ForeignLog, pose: str | None) -> tuple[PoseStream, str]:
             except RotframesError as exc:
                 raise MappingError(str(exc)) from None
     raise MappingError(f"{log.path}: no pose {pose!r}; pose sources: "
-                       f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})")
+                       f"{', '.join(pose_sources(log)) or 'none'} (found: {_describe(log)})"
+                       + did_you_mean(pose, [*pose_sources(log), *(t for t, _ in log.topics)]))
 
 
 #: the IMU frame of an Imu message whose frame_id is empty
@@ -592,7 +574,8 @@ def _mounts(log: ForeignLog, pose: PoseStream, sel: Selection
         imus = [i for i in imus if same_topic(sel.imu, i.source)]
         if not imus:
             names = ", ".join(i.source for i in log.imus) or "none"
-            raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}")
+            raise MappingError(f"{log.path}: no IMU topic {sel.imu!r}; IMU streams: {names}"
+                               + did_you_mean(sel.imu, (i.source for i in log.imus)))
     out: list[Mount] = []
     unjudged: list[tuple[str, str]] = []
     statics, broken = _usable_statics(log)

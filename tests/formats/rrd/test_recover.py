@@ -158,11 +158,11 @@ def test_reader_crash_on_a_cut_file_is_a_one_line_error(monkeypatch: pytest.Monk
                                                          tmp_path: Path) -> None:
     """rerun's decoder aborted the process on some corrupt chunks of a cut file: the scan
     runs in a child first, and a crash there is a FileFormatError, not a dead interpreter."""
-    from rotframes.formats.rrd import reader as replay_rrd
+    from rotframes.formats.rrd import child as rrd_child
 
     _, full = rrd_blocks_file
     path = tmp_path / "cut.rrd"
     path.write_bytes(full.read_bytes()[:int(full.stat().st_size * 0.9)])
-    monkeypatch.setattr(replay_rrd, "_SCAN", "import os; os.abort()")
+    monkeypatch.setattr(rrd_child, "_SCAN", "import os; os.abort()")
     with pytest.raises(FileFormatError, match="rerun's reader crashed scanning it"):
         load_file(path)

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import struct
-import zlib
 from collections import defaultdict
 from typing import BinaryIO
 
@@ -31,6 +30,7 @@ from mcap.records import (
 )
 
 from rotframes.formats.mcap.layout import MCAP0_MAGIC, Opcode
+from rotframes.formats.mcap.records import crc32
 
 _CHUNK_HEAD = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, length, channel id, records length
@@ -64,7 +64,7 @@ class ChunkedMcapWriter:
     def _write(self, *parts: bytes | memoryview) -> None:
         for part in parts:
             self._stream.write(part)
-            self._crc = zlib.crc32(part, self._crc)
+            self._crc = crc32(part, self._crc)
             self._pos += len(part)
 
     def _write_record(self, record: object) -> int:
@@ -159,11 +159,11 @@ class ChunkedMcapWriter:
         offsets : (n,) int64
             Each record's start in ``records``, bytes.
         crc : int, optional
-            ``zlib.crc32(records)``, when the caller has it.
+            ``crc32(records)``, when the caller has it.
         """
         data = memoryview(np.ascontiguousarray(records)).cast("B")
         if crc is None:
-            crc = zlib.crc32(data)
+            crc = crc32(data)
         compressed = lz4.frame.compress(data, **LZ4_OPTIONS)
         log_time = np.asarray(log_time, dtype=np.uint64)
         start, end = int(log_time.min()), int(log_time.max())
@@ -224,8 +224,8 @@ class ChunkedMcapWriter:
         for offset in offsets:
             offset.write(builder)
         summary = builder.end()
-        crc = zlib.crc32(summary)
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start,
+        crc = crc32(summary)
+        crc = crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start,
                                      summary_offset_start), crc)
         self._stream.write(summary)
         footer = RecordBuilder()

@@ -21,6 +21,7 @@ from rotframes.formats.mcap.layout import StateLayout
 from rotframes.formats.mcap.official import read_official
 from rotframes.formats.mcap.scan import FastScan, NotFastLayoutError, ScanState
 from rotframes.formats.paths import open_binary
+from rotframes.formats.prefault import Prefault
 from rotframes.run import Run
 
 
@@ -44,7 +45,7 @@ class _Columns:
     records with one numpy call (faster than one per field: docs/performance.md).
     """
 
-    def __init__(self, layout: StateLayout, capacity: int) -> None:
+    def __init__(self, layout: StateLayout, capacity: int, plausible: int = 0) -> None:
         self.layout, self.n = layout, 0
         self.cap = max(capacity, 1)
         k = len(layout.names)
@@ -58,8 +59,15 @@ class _Columns:
         self._runs = [(basis, *run) for basis in ("S", "Sp") for run in layout.vector_runs[basis]]
         self._t_at, self._R_at = fields["t"][1], fields["R"][1]
         self._sc_at = fields["scalars"][1] if layout.scalars else 0
+        # the first ``plausible`` rows faulted in on another core, ahead of the copies
+        self._prefault = Prefault(self._slabs(), plausible / self.cap)
+
+    def _slabs(self) -> list[np.ndarray]:
+        """The output arrays, each filled front to back."""
+        return [self.t, self.R, *self.S, *self.Sp, self.sc]
 
     def _grow(self, need: int) -> None:
+        self._prefault.stop()
         cap = max(need, 2 * self.cap)
         for name in ("t", "R", "S", "Sp", "sc"):
             old = getattr(self, name)
@@ -94,7 +102,8 @@ class _Columns:
         self.n = j
 
     def columns(self) -> dict[str, Any]:
-        """The filled samples as Run constructor arguments."""
+        """The filled samples as Run constructor arguments (the filling is over)."""
+        self._prefault.stop()
         n, names = self.n, self.layout.names
         return {"t": self.t[:n], "R": self.R[:n].reshape(n, 3, 3),
                 "vectors": {k: self.S[i, :n] for i, k in enumerate(names)},
@@ -118,6 +127,13 @@ def _capacity(path: Path, state: ScanState, first: int) -> int:
     assert state.layout is not None
     most = PREALLOCATE_RATIO * path.stat().st_size // state.layout.record_size + 1
     return max(first, min(state.expected_steps or first, most))
+
+
+def _plausible(path: Path, state: ScanState) -> int:
+    """Samples the file's bytes hold at lz4's ratio on rotframes' records (~2.7 when
+    written): what is worth faulting in ahead (:class:`~rotframes.formats.prefault.Prefault`)."""
+    assert state.layout is not None
+    return 3 * path.stat().st_size // state.layout.record_size
 
 
 def _run(cols: dict[str, Any], meta: dict[str, Any]) -> Run:
@@ -183,7 +199,8 @@ def read_mcap(path: str | Path) -> Loaded:
             for rec in blocks:
                 if acc is None:
                     assert scan.state.layout is not None
-                    acc = _Columns(scan.state.layout, _capacity(path, scan.state, len(rec)))
+                    cap = _capacity(path, scan.state, len(rec))
+                    acc = _Columns(scan.state.layout, cap, min(cap, _plausible(path, scan.state)))
                 acc.add(rec)
         except NotFastLayoutError:
             blocks.close()

@@ -22,7 +22,6 @@ from __future__ import annotations
 import io
 import os
 import struct
-import zlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +31,11 @@ import numpy as np
 
 from rotframes.errors import FileFormatError
 from rotframes.formats.mcap.layout import MCAP0_MAGIC, Opcode
+
+try:  # zlib-ng's CRC-32 (carry-less multiply): the same checksum as zlib's, ~10x faster
+    from zlib_ng.zlib_ng import crc32
+except ImportError:  # pragma: no cover - a platform without its wheel
+    from zlib import crc32
 
 #: Largest uncompressed / compressed size of a chunk: lz4 reaches ~255 on constant bytes,
 #: zstd more; a chunk declaring more (beyond :data:`RATIO_SLACK` bytes) is corrupt, refused
@@ -157,7 +161,7 @@ class RecordWalk:
         data = self._f.read(n)
         if len(data) < n:
             raise TruncatedError
-        self.crc = zlib.crc32(data, self.crc)
+        self.crc = crc32(data, self.crc)
         self.pos += n
         return data
 
@@ -176,7 +180,7 @@ class RecordWalk:
         assert self._f is not None
         if self._f.read(8) != MCAP0_MAGIC:
             raise self.fail("not an MCAP file (bad magic)")
-        self.crc, self.pos = zlib.crc32(MCAP0_MAGIC), 8
+        self.crc, self.pos = crc32(MCAP0_MAGIC), 8
         try:
             while True:
                 offset = self.pos
@@ -211,8 +215,8 @@ class RecordWalk:
             return
         s_start, _s_off, s_crc = struct.unpack_from("<QQI", rest, footer_at + 9)
         if s_crc:
-            crc = zlib.crc32(rest[:footer_at]) if s_start else 0
-            crc = zlib.crc32(rest[footer_at:footer_at + 9 + 16], crc)
+            crc = crc32(rest[:footer_at]) if s_start else 0
+            crc = crc32(rest[footer_at:footer_at + 9 + 16], crc)
             if crc != s_crc or (s_start and s_start != summary_start):
                 raise self.fail("summary CRC mismatch (corrupt file)")
         self.complete = True
@@ -268,7 +272,7 @@ class RecordWalk:
             out = self._zstd(data, size, offset)
         else:
             out = bytes(data)
-        if len(out) != size or (crc and zlib.crc32(out) != crc):
+        if len(out) != size or (crc and crc32(out) != crc):
             raise self.fail(f"chunk at byte {offset}: CRC mismatch (corrupt file)")
         return out
 

@@ -35,10 +35,8 @@ from rotframes.schemas.integrity import CRC_KEY, metadata_problem
 #: Keys of the ``rotframes`` Metadata record (a log without ``crc32`` holds only these).
 METADATA_KEYS = ("schema_version", "rotframes_version", "meta", "vectors", "scalars", "steps",
                  "state_topic", "frames", "view_coordinates", "view_sizes", CRC_KEY)
-#: Chunks decoded together (~2 MiB of records): amortises numpy calls, stays in cache.
-GROUP_CHUNKS = 8
 #: Decompressed chunks the reading thread may hold ahead of the consumer (bounded memory).
-PREFETCH_DEPTH = 16
+PREFETCH_DEPTH = 8
 
 T = TypeVar("T")
 _DONE = object()
@@ -98,6 +96,46 @@ def prefetched(items: Iterator[T], depth: int) -> Iterator[T]:
     finally:
         stop.set()
         worker.join()
+
+
+class _ConstantBytes:
+    """The layout's constant bytes checked over whole chunks, 8 bytes at a time.
+
+    ``(chunk ^ template) & mask == 0`` over 64-bit words, the template and mask tiled once
+    per chunk length (all chunks but the last have the same): three numpy passes, not a
+    gather of the constant bytes of each record (docs/performance.md).
+    """
+
+    def __init__(self, layout: StateLayout) -> None:
+        self.layout, self.size = layout, layout.record_size
+        self._tiles: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _tiled(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Template and mask of ``n`` records, as uint64 words (zero-padded)."""
+        have = self._tiles.get(n)
+        if have is None:
+            words = -(-n * self.size // 8)
+            tmpl, mask = np.zeros(8 * words, np.uint8), np.zeros(8 * words, np.uint8)
+            tmpl[:n * self.size] = np.tile(self.layout.template, n)
+            mask[:n * self.size] = np.tile(self.layout.constant.astype(np.uint8) * 255, n)
+            if len(self._tiles) > 4:
+                self._tiles.clear()
+            have = self._tiles[n] = (tmpl.view(np.uint64), mask.view(np.uint64))
+        return have
+
+    def match(self, raw: np.ndarray) -> bool:
+        """Whether the (n * record_size,) uint8 records carry the layout's constant bytes."""
+        n = len(raw) // self.size
+        tmpl, mask = self._tiled(n)
+        full = len(raw) // 8
+        words = raw[:8 * full].view(np.uint64)
+        diff = np.bitwise_xor(words, tmpl[:full])
+        np.bitwise_and(diff, mask[:full], out=diff)
+        if diff.any():
+            return False
+        tail = raw[8 * full:]
+        return not ((tail ^ tmpl.view(np.uint8)[8 * full:len(raw)])
+                    & mask.view(np.uint8)[8 * full:len(raw)]).any()
 
 
 class NotFastLayoutError(Exception):
@@ -231,57 +269,53 @@ class FastScan:
                 raise NotFastLayoutError("no state channel")
             self.state.layout = self._make_layout()
 
-    def blocks(self, max_records: int = 0) -> Iterator[np.ndarray]:
+    def _checked(self) -> Iterator[np.ndarray]:
+        """On the reading thread: :meth:`chunks` as uint8 arrays, their constant bytes checked.
+
+        A chunk whose bytes differ from the layout raises :class:`NotFastLayoutError` here, in
+        sequence, after the chunks before it.
+        """
+        constant: _ConstantBytes | None = None
+        records = 0
+        for data in self.chunks():
+            raw = np.frombuffer(data, np.uint8)
+            if constant is None:
+                assert self.state.layout is not None
+                constant = _ConstantBytes(self.state.layout)
+            if not constant.match(raw):
+                raise NotFastLayoutError(f"chunk near step {records}: bytes differ from "
+                                         "the layout")
+            records += len(data) // constant.size
+            yield raw
+
+    def blocks(self) -> Iterator[np.ndarray]:
         """Structured arrays of consecutive /rotframes/state records (see the module doc).
 
-        The sequential pass (:meth:`chunks`: reads, CRCs, lz4) runs on a worker thread
-        (all three release the GIL) while the caller consumes the previous block.  A block
-        holds up to ``max_records`` records (default: :data:`GROUP_CHUNKS` chunks); it
-        lives in a buffer reused for the next block, so copy what you keep before
-        iterating on.
-
-        Parameters
-        ----------
-        max_records : int, optional
-            Records per block at most; 0 for :data:`GROUP_CHUNKS` chunks.
+        A bounded pipeline over the two cores: the sequential pass (:meth:`chunks`: reads,
+        CRCs, lz4) and the check of each chunk's constant bytes run on a worker thread
+        (the reads, CRCs, lz4 and numpy's loops release the GIL), at most
+        :data:`PREFETCH_DEPTH` chunks ahead, while the caller checks the step sequence and
+        copies the previous chunk's values out.  A block is one chunk's records, viewing
+        its decompressed bytes (read-only), straight from the decompressor: the caller's
+        copy is the only one.
 
         Yields
         ------
         (n,) structured ndarray
-            Consecutive state records, viewing a reused buffer.
+            Consecutive state records, read-only.
         """
-        buf: np.ndarray | None = None
-        used = 0
-        chunks = prefetched(self.chunks(), PREFETCH_DEPTH)
+        chunks = prefetched(self._checked(), PREFETCH_DEPTH)
         try:  # the reading thread stops (and lets go of the stream) however this ends
-            for data in chunks:
-                layout = self.state.layout
-                assert layout is not None
-                if buf is None:
-                    per_chunk = max(1, len(data) // layout.record_size)
-                    cap = max(max_records or per_chunk * GROUP_CHUNKS, per_chunk)
-                    buf = np.empty(cap * layout.record_size, np.uint8)
-                if used + len(data) > buf.size:
-                    if used:
-                        yield self._emit(buf[:used])
-                        used = 0
-                    if len(data) > buf.size:
-                        buf = np.empty(len(data), np.uint8)
-                buf[used:used + len(data)] = np.frombuffer(data, np.uint8)
-                used += len(data)
+            for raw in chunks:
+                yield self._emit(raw)
         finally:
             chunks.close()
-        if used:
-            assert buf is not None
-            yield self._emit(buf[:used])
 
     def _emit(self, raw: np.ndarray) -> np.ndarray:
-        """Check a group's records (layout, step sequence, schema version) and view them."""
+        """View a group's records (layout checked by the reader) and check their step sequence,
+        log times and schema version."""
         layout = self.state.layout
         assert layout is not None
-        if not layout.matches(raw.reshape(-1, layout.record_size)):
-            raise NotFastLayoutError(f"chunk near step {self.state.steps}: bytes differ from "
-                                     "the layout")
         rec = raw.view(layout.dtype)
         steps = rec["step"]
         first = self.state.steps

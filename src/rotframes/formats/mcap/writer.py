@@ -13,7 +13,6 @@ import math
 import os
 import queue
 import time
-import zlib
 from pathlib import Path
 from types import ModuleType
 from typing import Any, BinaryIO
@@ -41,6 +40,7 @@ from rotframes.formats.mcap.layout import (
 )
 from rotframes.formats.mcap.pipeline import ChunkPipeline
 from rotframes.formats.mcap.protowire import message_records
+from rotframes.formats.mcap.records import crc32
 from rotframes.formats.mcap.scene import (
     CHILD_FRAME,
     PARENT_FRAME,
@@ -533,7 +533,7 @@ class McapStreamWriter:
         # the CRC here, while the records are in this core's cache, balances the two threads
         # (lz4 on the writer thread costs about as much as the encoding does here)
         self._pipeline.add_chunk(self._state_ch, raw, self._buf_t_ns[start:stop].copy(),
-                                 self._offsets[:stop - start], zlib.crc32(raw))
+                                 self._offsets[:stop - start], crc32(raw))
         self._sent = stop
 
     def _send_partial(self) -> None:

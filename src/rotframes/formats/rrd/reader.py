@@ -1,7 +1,8 @@
 """Rerun recording (.rrd) -> Run, bit-exact, from the float64 columns only.
 
 Reads the layout of :mod:`rotframes.formats.rrd.layout` (docs/formats.md, ".rrd") through
-``rerun.chunk.RrdReader`` -> ``Chunk.to_record_batch()`` -> numpy; the ``rotframes``
+``rerun.chunk.RrdReader`` -> ``Chunk.to_record_batch()`` (in a child process,
+:mod:`rotframes.formats.rrd.child`) -> numpy; the ``rotframes``
 property is verified against its ``crc32``, the float32 display entities are never read.
 Every problem with the file raises :class:`FileFormatError` with one line naming the file.
 """
@@ -10,10 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import struct
-import subprocess
-import sys
-import tempfile
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -24,7 +21,8 @@ import pyarrow as pa
 
 from rotframes.errors import FileFormatError, RecoveredWarning
 from rotframes.formats.loaded import Loaded
-from rotframes.formats.paths import readable
+from rotframes.formats.prefault import Prefault
+from rotframes.formats.rrd.child import Source as _Source
 from rotframes.formats.rrd.layout import CHECKSUM, LAYOUT, block_checksum
 from rotframes.kinematics import Array
 from rotframes.run import Run
@@ -81,176 +79,10 @@ def _fail(path: str, problem: str) -> FileFormatError:
     return FileFormatError(f"{path}: {problem}")
 
 
-#: The .rrd stream framing of rerun-sdk 0.41 (re_log_encoding): a 12-byte file header
-#: (magic, version, options), then messages of a 16-byte header (kind u64, payload length
-#: u64) and the payload; kind 0 ends the stream and is followed by a 32-byte trailer that
-#: locates the footer (the chunk manifest ``store()`` needs).
-_RRD_MAGIC, _FILE_HEADER, _MESSAGE_HEADER = b"RRF2", 12, 16
 #: Preallocation bound, in float64 bytes per byte of file (a whole honest file, ~0.7 file
 #: bytes per float64 byte here, is preallocated at once; a lying ``rows`` costs at most 16x
 #: the file's size).
 PREALLOCATE_RATIO = 16
-#: Longest the child-process scan of a cut file may take (:func:`_survives_scan`).
-SCAN_TIMEOUT_S = 600
-_KIND_END, _KINDS = 0, (1, 2, 3)  # SetStoreInfo, ArrowMsg, BlueprintActivationCommand
-#: The trailer: footer offset u64, footer length u64, CRC u32, b"RRF2FOOT", version u32.
-_TRAILER, _TRAILER_MAGIC = 32, b"RRF2FOOT"
-
-
-@dataclass(frozen=True)
-class _Frames:
-    """What the message framing says.
-
-    ``end`` = the byte after the last whole message, ``ended`` = whether the stream has its end
-    message, ``size`` = the file size.
-    """
-
-    end: int
-    ended: bool
-    size: int
-
-
-def _scan_frames(path: str) -> _Frames:
-    """Walk the message headers (not the payloads) of an .rrd file."""
-    size = os.path.getsize(path)
-    with open(path, "rb") as f:
-        head = f.read(_FILE_HEADER)
-        if len(head) < _FILE_HEADER or head[:4] != _RRD_MAGIC:
-            raise _fail(path, "not a Rerun .rrd file")
-        pos = _FILE_HEADER
-        while pos + _MESSAGE_HEADER <= size:
-            f.seek(pos)
-            kind, length = struct.unpack("<QQ", f.read(_MESSAGE_HEADER))
-            if kind == _KIND_END:
-                whole = pos + _MESSAGE_HEADER + length + _TRAILER <= size
-                if whole:
-                    f.seek(size - 12)
-                    whole = f.read(8) == _TRAILER_MAGIC
-                return _Frames(pos, whole, size)
-            if kind not in _KINDS:
-                raise _fail(path, f"corrupt .rrd file (bad message header at byte {pos})")
-            if pos + _MESSAGE_HEADER + length > size:
-                break
-            pos += _MESSAGE_HEADER + length
-        return _Frames(pos, False, size)
-
-
-class _Source:
-    """An .rrd opened for reading chunks, also when the recorder was killed mid-write.
-
-    A whole file is read through its footer (``RrdReader(path).store()``).  rerun's reader
-    refuses a file that ends inside a message ("exceeds file size"), so for a cut file the
-    whole messages before the cut are copied to a temporary file, which rerun then scans
-    message by message (``RrdReader(copy).stream()``, its path for files without a footer).
-    ``cut`` says why the file is short, or is "" for a whole stream.
-    """
-
-    def __init__(self, path: str) -> None:
-        from rerun.chunk import RrdReader
-
-        readable(path, "an .rrd file")
-        self.path = path
-        self._tmp: tempfile.TemporaryDirectory[str] | None = None
-        frames = _scan_frames(path)
-        source = path
-        self.cut = ""
-        if not frames.ended:
-            if frames.end < frames.size:
-                self.cut = f"file ends inside a message after byte {frames.end}"
-                self._tmp = tempfile.TemporaryDirectory(prefix="rotframes-rrd-")
-                source = os.path.join(self._tmp.name, "prefix.rrd")
-                _copy_prefix(path, source, frames.end)
-            else:
-                self.cut = "the stream has no end (the recorder was stopped)"
-        _survives_scan(path, source, frames.ended)  # every file: a flip may abort rerun
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # "no footer": expected for a cut file
-                reader = RrdReader(source)
-            self._chunks = reader.store() if frames.ended else reader
-        except (RuntimeError, ValueError, OSError) as exc:
-            self.close()
-            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            if "Not an RRD file" in msg or "FourCC" in msg:
-                raise _fail(path, "not a Rerun .rrd file") from None
-            if "No recording store" in msg:
-                raise _fail(path, "truncated .rrd file (no recording in it)") from None
-            raise _fail(path, f"unreadable .rrd file: {msg}") from None
-
-    def stream(self) -> Any:
-        """A lazy stream of every chunk (``filter`` it)."""
-        return self._chunks.stream()
-
-    def close(self) -> None:
-        if self._tmp is not None:
-            self._tmp.cleanup()
-            self._tmp = None
-
-    def __enter__(self) -> _Source:
-        return self
-
-    def __exit__(self, *_: object) -> None:
-        self.close()
-
-
-_SCAN = """
-import sys, warnings
-warnings.simplefilter("ignore")
-from rerun.chunk import RrdReader
-try:
-    reader = RrdReader(sys.argv[1])
-    chunks = reader.store() if sys.argv[2] == "store" else reader
-    for _ in chunks.stream().filter(content=sys.argv[3:]):
-        pass
-except Exception:
-    pass
-"""
-#: What the readers decode: the properties, the float64 entities and their checksums.
-_DECODED = ["/__properties/**", *_DATA_CONTENT, f"/{LAYOUT.checksums}"]
-
-
-def _survives_scan(path: str, source: str, whole: bool) -> None:
-    """Let rerun decode every chunk the readers decode in a child process first.
-
-    On some corrupt chunks rerun's decoder thread panics and aborts the whole process
-    (rerun-sdk 0.41, arrow-ipc "offset of the new Buffer cannot exceed the existing length"),
-    which must end in a one-line error here, not in a dead interpreter (and, in ``check``, its
-    workers).  Complete files as cut ones: a flipped byte does it in either.  Its cost is in
-    docs/performance.md.
-
-    Parameters
-    ----------
-    path : str
-        The file, for the message.
-    source : str
-        The path rerun reads.
-    whole : bool
-        Read by the footer (``store``) as the reader will, else scanning (``stream``).
-
-    Raises
-    ------
-    FileFormatError
-        When the child crashes or does not finish in :data:`SCAN_TIMEOUT_S` s.
-    """
-    how = "store" if whole else "stream"  # as the reader will: by the footer, or scanning
-    try:
-        done = subprocess.run([sys.executable, "-c", _SCAN, source, how, *_DECODED],
-                              capture_output=True, timeout=SCAN_TIMEOUT_S, check=False)
-    except subprocess.TimeoutExpired:
-        raise _fail(path, f"corrupt .rrd file (rerun's reader did not finish scanning it "
-                          f"in {SCAN_TIMEOUT_S} s)") from None
-    if done.returncode != 0:
-        raise _fail(path, "corrupt .rrd file (rerun's reader crashed scanning it)")
-
-
-def _copy_prefix(src: str, dst: str, end: int) -> None:
-    """Copy bytes [0, end) of ``src`` to ``dst`` in 16 MiB pieces."""
-    with open(src, "rb") as fin, open(dst, "wb") as fout:
-        left = end
-        while left:
-            piece = fin.read(min(left, 16 << 20))
-            fout.write(piece)
-            left -= len(piece)
 
 
 def _first(rb: pa.RecordBatch, column: str) -> Any:
@@ -534,9 +366,13 @@ def _assemble(path: str, source: _Source, header: RrdHeader
     cap = min(n, PREALLOCATE_RATIO * os.path.getsize(path) // (8 * sum(widths.values())) + 1)
     entities = {e: _Entity(w, np.empty((cap, w)), np.zeros(cap, np.uint8))
                 for e, w in widths.items()}
+    # faulted in on another core ahead of the copies, up to what the file's bytes can hold
+    plausible = 2 * os.path.getsize(path) // (8 * sum(widths.values()))
+    prefault = Prefault([ent.data for ent in entities.values()], plausible / max(cap, 1))
 
     def grow(need: int) -> None:
         nonlocal cap
+        prefault.stop()
         new_cap = min(n, max(need, 2 * cap))
         for ent in entities.values():
             data = np.empty((new_cap, ent.width))
@@ -579,6 +415,8 @@ def _assemble(path: str, source: _Source, header: RrdHeader
                 np.add.at(ent.count, steps, 1)
     except (RuntimeError, ValueError) as exc:
         raise _fail(path, f"corrupt .rrd file: {str(exc).splitlines()[0]}") from None
+    finally:
+        prefault.stop()
     have = n
     if cap < n:
         if header.complete:

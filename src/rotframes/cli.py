@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import re
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -18,16 +19,40 @@ from typing import Any
 
 from rotframes import commands
 from rotframes._version import __version__
-from rotframes.errors import RotframesError
+from rotframes.errors import RotframesError, did_you_mean
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit code 2."""
+    """argparse with a one-line error (with "did you mean" for a mistyped name) and exit
+    code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print argparse errors as one line and exit with code 2."""
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}{_suggestion(self, message)}\n")
+
+
+def _option_strings(parser: argparse.ArgumentParser) -> list[str]:
+    """Every ``--option`` of ``parser`` and of its subcommands."""
+    out: list[str] = []
+    for action in parser._actions:
+        out.extend(o for o in action.option_strings if o.startswith("--"))
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                out.extend(_option_strings(sub))
+    return list(dict.fromkeys(out))
+
+
+def _suggestion(parser: argparse.ArgumentParser, message: str) -> str:
+    """``; did you mean ...?`` for an invalid choice or an unrecognised ``--option``."""
+    m = re.search(r"invalid choice: '?(.*?)'? \(choose from (.*)\)$", message)
+    if m:
+        return did_you_mean(m.group(1), re.findall(r"'?([^',]+)'?(?:, |$)", m.group(2)))
+    m = re.search(r"unrecognized arguments: (.*)$", message)
+    if m:
+        words = [w.split("=", 1)[0] for w in m.group(1).split() if w.startswith("--")]
+        return "".join(did_you_mean(w, _option_strings(parser)) for w in words[:1])
+    return ""
 
 
 def _add_sim_args(p: argparse.ArgumentParser) -> None:
@@ -41,11 +66,48 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
 
 
+#: bounds of the robot-log options' numbers (beyond them a log is surely misread, and the
+#: squares and products of the checks would overflow float64): m/s², m, degrees, quaternion
+#: components (any scale), Hz
+GRAVITY_MAX, LEVER_ARM_MAX, DEGREES_MAX, QUATERNION_MAX = 1e3, 1e4, 1e4, 1e6
+RATE_MIN, RATE_MAX = 1e-6, 1e9
+
+
+def _numbers(counts: tuple[int, ...], limit: float, what: str) -> Any:
+    """An argparse type: ``counts`` comma-separated finite numbers of magnitude ≤ ``limit``
+    (a quaternion, 4 numbers, within :data:`QUATERNION_MAX` when ``counts`` allows 4); the
+    text is returned as given, parsed where it is used."""
+    def parse(text: str) -> str:
+        try:
+            vals = [float(x) for x in text.split(",")]
+        except ValueError:
+            vals = []
+        n = len(vals)
+        cap = QUATERNION_MAX if n == 4 else limit
+        if n not in counts or not all(abs(v) <= cap for v in vals):  # NaN fails too
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: expected {what}, each of magnitude at most {cap:g}")
+        return text
+    return parse
+
+
+def _rate(text: str) -> str:
+    try:
+        hz = float(text)
+    except ValueError:
+        hz = float("nan")
+    if not RATE_MIN <= hz <= RATE_MAX:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected a sample rate from {RATE_MIN:g} to {RATE_MAX:g} Hz")
+    return text
+
+
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
     """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
 
-    ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
-    to every task.
+    Each ``dest`` is a field of :class:`~rotframes.formats.selection.Selection`;
+    ``commands.selection_of`` parses them into one, once (``check --workers`` hands it to
+    every task).
     """
     g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 ULog, "
                              "KITTI)")
@@ -56,19 +118,23 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu", metavar="TOPIC", default=None,
                    help="the IMU topic to check (default every IMU)")
     g.add_argument("--gravity", metavar="GX,GY,GZ", default=None,
+                   type=_numbers((3,), GRAVITY_MAX, "three numbers GX,GY,GZ (m/s²)"),
                    help="gravity in S, m/s² (default 0,0,-9.80665; PX4 logs 0,0,9.80665 in "
                    "NED)")
     g.add_argument("--lever-arm", metavar="X,Y,Z", default=None,
+                   type=_numbers((3,), LEVER_ARM_MAX, "three numbers X,Y,Z (m)"),
                    help="the IMU's position in the pose's child frame, m (default: from "
                    "/tf_static)")
     g.add_argument("--imu-rotation", metavar="X,Y,Z,W|R,P,Y", default=None,
+                   type=_numbers((3, 4), DEGREES_MAX,
+                                 "a quaternion X,Y,Z,W or ROLL,PITCH,YAW (degrees)"),
                    help="the IMU's axes: the rotation /tf_static would carry from the pose's "
                    "child frame to the IMU frame, as a quaternion X,Y,Z,W or as ROLL,PITCH,YAW "
                    "in degrees (about the fixed x, y, z axes, as tf2's setRPY) (default: from "
                    "/tf_static)")
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
-    g.add_argument("--rate", metavar="HZ", default=None,
+    g.add_argument("--rate", metavar="HZ", default=None, type=_rate,
                    help="sample rate of KITTI poses without a times.txt beside them")
 
 
@@ -118,13 +184,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="machine-readable output: to standard output (no value, or -) or "
+                   "to the file OUT")
+    _add_selection_args(p)
+
+    p = sub.add_parser("info", help="what a log holds (topics, counts, rates, frames, what "
+                       "check would pick), without checking it")
+    p.add_argument("file")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="the report as JSON: to standard output (no value, or -) or to OUT")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json OUT")
     _add_selection_args(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the report as JSON (top-level "
-                   "verdict: pass, fail or nothing to check)")
+                   "verdict: pass, fail or nothing to check); - for standard output (the "
+                   "text report then goes to standard error)")
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
     p.add_argument("--force", action="store_true",
                    help="overwrite existing --json / --residuals files (never an input)")
@@ -167,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+    p.add_argument("--connect", metavar="URL", default=None,
+                   help="stream to a Rerun viewer running elsewhere "
+                   "(rerun+http://HOST:9876/proxy)")
     _add_selection_args(p)
 
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
@@ -177,6 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="record, load, check and compare the default run")
     p.add_argument("--out", default="demo", help="output folder")
     p.add_argument("--scenario", default="turntable-spiral")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite demo.rrd, demo.mcap and demo.png in the folder")
 
     p = sub.add_parser("sweep", help="a parameter sweep on a Dask cluster")
     p.add_argument("scenario")

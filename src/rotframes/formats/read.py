@@ -11,10 +11,11 @@ from __future__ import annotations
 import os
 import warnings
 
-from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning, RotframesError
 from rotframes.formats.base import Detected
 from rotframes.formats.registry import detect
-from rotframes.formats.streams import ForeignLog
+from rotframes.formats.selection import Selection
+from rotframes.formats.streams import ForeignLog, without_degenerate
 
 
 def describe_topics(log: ForeignLog) -> str:
@@ -35,7 +36,7 @@ def describe_topics(log: ForeignLog) -> str:
     return ", ".join(f"{t} ({ty})" for t, ty in log.topics)
 
 
-def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = None
+def read_foreign(path: str | os.PathLike[str] | Detected, selection: Selection | None = None
                  ) -> ForeignLog:
     """Read every pose, twist, IMU and transform stream of ``path``.
 
@@ -44,8 +45,8 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
     path : str, os.PathLike or Detected
         A foreign log: ROS 2 or Foxglove MCAP, rosbag2, ROS 1 bag, TUM, EuRoC, PX4 ULog or
         KITTI poses (or what :func:`~rotframes.formats.registry.detect` found it to be).
-    rate : float, optional
-        Sample rate, Hz, of KITTI poses without a ``times.txt`` (ignored for other formats).
+    selection : Selection, optional
+        The reader options among it (those a format declares, e.g. KITTI's ``rate``).
 
     Returns
     -------
@@ -59,7 +60,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
         reader), corrupt, empty, or holds nothing that maps onto a stream.  A file that
         ends early (a killed recorder) is read as the prefix before the cut, with a
         :class:`~rotframes.errors.RecoveredWarning` saying so ("incomplete recording:
-        recovered ... (why)", as the native readers say it).
+        recovered ... (why)", as the native readers say it).  Samples no check can use are
+        dropped (:func:`~rotframes.formats.streams.without_degenerate`), each stream's count
+        a :class:`~rotframes.errors.DataLossWarning`.
     """
     if isinstance(path, Detected):
         found, path = path, os.fspath(path.path)
@@ -80,9 +83,10 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
             f"TUM trajectory, EuRoC CSV or mav0 folder, PX4 ULog, KITTI poses)")
     try:
         reader = found.format.foreign()
+        rate = selection.rate if selection is not None else None
         log = (reader(path, fmt, rate=rate) if rate is not None and found.format.name == "kitti"
                else reader(path, fmt))
-    except FileFormatError:
+    except RotframesError:  # a reader's own one-line error (a file, or an option as --rate)
         raise
     except (RecursionError, MemoryError):
         raise
@@ -91,6 +95,9 @@ def read_foreign(path: str | os.PathLike[str] | Detected, rate: float | None = N
         raise FileFormatError(
             f"{path}: unreadable {fmt} ({type(exc).__name__}{': ' + msg if msg else ''})"
         ) from None
+    log = without_degenerate(log)
+    for line in log.dropped:
+        warnings.warn(f"{path}: {line}", DataLossWarning, stacklevel=2)
     found = log.poses or log.twists or log.imus or log.tf or log.tf_static
     if not log.complete:
         if not found:

@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RotframesError
-from rotframes.formats.registry import detect, kind_name
+from rotframes.formats.base import Detected
+from rotframes.formats.registry import kind_name
 from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
 
@@ -183,11 +184,11 @@ def _loose(found: Any) -> str:
     return ""
 
 
-def _foreign(path: str, sel: Selection) -> dict[str, Any]:
+def _foreign(found: Detected, sel: Selection) -> dict[str, Any]:
     from rotframes.formats.read import read_foreign
     from rotframes.formats.topic_counts import topic_counts
 
-    found = detect(path)
+    path = str(found.path)
     log = read_foreign(found, sel)
     streams = _streams(log)
     stamped = [s for s in streams if s.get("count")]
@@ -211,12 +212,12 @@ def _foreign(path: str, sel: Selection) -> dict[str, Any]:
     return doc
 
 
-def _native(path: str) -> dict[str, Any]:
+def _native(found: Detected) -> dict[str, Any]:
     from rotframes.formats.topic_counts import topic_counts
     from rotframes.replay.load import load_file
 
-    loaded = load_file(path)  # first: its errors are check's
-    found = detect(path)
+    path = str(found.path)
+    loaded = load_file(found)  # its errors are check's
     run = loaded.run
     meta = run.meta
     t = np.asarray(run.t, dtype=np.float64)
@@ -252,18 +253,18 @@ def _native(path: str) -> dict[str, Any]:
     return doc
 
 
-def info(path: str | os.PathLike[str], selection: Selection | None = None,
+def info(path: str | os.PathLike[str] | Detected, selection: Selection | None = None,
          **options: Any) -> dict[str, Any]:
     """What a log holds: the ``rotframes info`` report (JSON-ready, schema added by the CLI).
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         Any log ``check`` reads.
     selection : Selection, optional
         What ``check`` would be given (a robot log).
     **options
-        The same by name (:meth:`Selection.of`): ``pose``, ``imu``, ``gravity``,
+        The same as keywords (:meth:`Selection.of`): ``pose``, ``imu``, ``gravity``,
         ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
 
     Returns
@@ -281,10 +282,10 @@ def info(path: str | os.PathLike[str], selection: Selection | None = None,
     from rotframes.replay.load import is_foreign, open_log
 
     sel = Selection.of(selection, **options)  # a malformed option is bad input, as for check
-    path = os.fspath(path)
-    if is_foreign(open_log(path)):  # a named pipe or a device: refused before it is opened
-        return _foreign(path, sel)
-    return _native(path)
+    found = open_log(path)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(found):
+        return _foreign(found, sel)
+    return _native(found)
 
 
 def _rate(hz: Any) -> str:

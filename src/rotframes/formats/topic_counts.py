@@ -67,7 +67,7 @@ def topic_counts(found: Detected) -> dict[str, int]:
     """
     name = found.format.name if found.format is not None else ""
     try:
-        if name == "mcap":
+        if name in ("mcap", "robot-mcap"):
             return _mcap_counts(found.path)
         if name in ("rosbag2", "ros1-bag"):
             return _bag_counts(found.path, found.kind)

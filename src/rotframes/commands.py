@@ -292,13 +292,13 @@ def cmd_check(args: argparse.Namespace) -> int:
     input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
-    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
-        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
-                             "recording: name it OUT.rrd")
     json_file = None if jsonout.to_stdout(args.json) else args.json
     for out in (json_file, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
+    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
+        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
+                             "recording: name it OUT.rrd")
     sel = selection_of(args)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args, sel)

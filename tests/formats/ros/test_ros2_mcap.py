@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rotframes.errors import FileFormatError, RecoveredWarning
+from rotframes.errors import DataLossWarning, FileFormatError, RecoveredWarning
 from rotframes.formats.mcap.chunks import scan_mcap
 from rotframes.formats.read import read_foreign
 from rotframes.formats.registry import detect
@@ -120,10 +120,14 @@ def test_fast_path_bit_for_bit(tmp_path, motion):
         assert len(fast[topic].parts) > 1  # several chunks
         for a, b in zip(fast[topic].parts, slow[topic].parts, strict=True):
             assert same_part(a, b), topic
-    log = read_foreign(path)
+    # read_foreign sets the non-finite samples aside, counted; every other one keeps its bits
+    with pytest.warns(DataLossWarning):
+        log = read_foreign(path)
     odom = log.poses[0]
-    assert np.array_equal(odom.position.view(np.uint64), m.position.view(np.uint64))
-    assert np.array_equal(odom.t_ns, m.t_ns)
+    keep = np.isfinite(m.position).all(axis=1)
+    assert keep.sum() == 497
+    assert np.array_equal(odom.position.view(np.uint64), m.position[keep].view(np.uint64))
+    assert np.array_equal(odom.t_ns, m.t_ns[keep])
 
 
 def test_frames_that_change_split_streams(tmp_path, motion):

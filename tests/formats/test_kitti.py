@@ -94,7 +94,11 @@ def test_rate_instead_of_times(tmp_path: Path) -> None:
 
 
 def _one_line(capsys: pytest.CaptureFixture[str], argv: list[str], words: str) -> None:
-    assert main(argv) == 2
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # an option's own value refused while the line is parsed
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
 

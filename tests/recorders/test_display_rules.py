@@ -214,3 +214,22 @@ def test_a_log_without_a_tracked_point_hides_its_empty_plots() -> None:
     paths = [s.path for s in display.story_series(run, display.sample_indices(run.n))]
     assert not any(p.startswith(("views/speeds/rp", "views/accelerations/rp")) for p in paths)
     assert any(p.startswith("views/speeds/r") for p in paths)
+
+
+def test_plot_projects_on_the_plane_of_the_motion(tmp_path: Path) -> None:
+    """A circle in the x-z plane (dumbbell-satellite's orbit) is drawn as a circle: the plane
+    found is normal to y; a straight line gets its own direction; the PNG is written."""
+    from rotframes.replay.plot import motion_plane, plot_paths
+
+    t = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    circle = np.stack([7e6 * np.cos(t), np.full_like(t, 5.0), 7e6 * np.sin(t)], axis=1)
+    c, axes = motion_plane(circle)
+    assert np.allclose(c, [0.0, 5.0, 0.0], atol=1e-6 * 7e6)
+    assert np.allclose(np.abs(axes[:, 1]), 0.0, atol=1e-12)  # both axes in the x-z plane
+    assert np.allclose(axes @ axes.T, np.eye(2), atol=1e-12)
+    line = np.outer(t, [1.0, 2.0, 2.0]) / 3.0
+    _, (e1, e2) = motion_plane(line)
+    assert np.allclose(e1, [1 / 3, 2 / 3, 2 / 3]) and abs(e1 @ e2) < 1e-12
+    out = tmp_path / "p.png"
+    plot_paths(rotframes.simulate("dumbbell-satellite", steps=200), out)
+    assert out.stat().st_size > 10_000

@@ -18,6 +18,9 @@ from rotframes.run import Run
 
 __all__ = ["log_story", "residual", "residual_pairs", "stream_rms"]
 
+#: A relative residual below this is round-off (the display's NEGLIGIBLE): the residual plot
+#: is at least this tall, so that round-off is drawn flat at zero.
+ROUND_OFF = 1e-9
 #: Most residual lines in the story plot (the worst ones).
 MOST_LINES = 6
 #: North at the top of the picture from above, per convention of S (its components).
@@ -144,7 +147,8 @@ def log_story(run: Run) -> dict[str, Any]:
         v0 = residuals[k0]
         t0 = float(run.t[idx[int(np.nanargmax(v0))]]) if worst[k0] > 0 else float(run.t[0])
         story.append({
-            "key": "residuals", "unit": "1", "compare": False, "floor": 0.0, "when": "",
+            # a residual below NEGLIGIBLE of its stream's rms is round-off: drawn flat at zero
+            "key": "residuals", "unit": "1", "compare": False, "floor": ROUND_OFF, "when": "",
             "title": "measured streams against the pose: |measured − derived| / rms(measured); "
                      f"worst {k0}: {worst[k0]:.2g} at t = {t0:.4g} s",
             "lines": [[k, f"residual:{k}", 2.0] for k in ranked]})

@@ -134,7 +134,11 @@ def blueprint(run: Run, *, layout: Any = None, frames: tuple[str, ...] = ("S", "
     for top in top_views(run, idx):
         origin = L.world if top.frame == "S" else L.frame_Sp
         center, radius = top.extent()
-        pos = center + 2.4 * radius * np.asarray(top.up)
+        up = np.asarray(top.up)
+        # above the highest point of the trace (a climb seen from above: the camera is not
+        # inside it)
+        above = float(((top.points - center) @ up).max()) if len(top.points) else 0.0
+        pos = center + (max(above, 0.0) + 2.4 * radius) * up
         tops.append(rrb.Spatial3DView(
             name=top.title, origin=origin,
             contents=[f"+ $origin/{top.entity}/**",

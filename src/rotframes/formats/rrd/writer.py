@@ -82,9 +82,11 @@ def _shades(rgb: tuple[int, int, int]) -> list[tuple[int, int, int]]:
 #: Samples 0 .. DISPLAY_DENSE-1 are all display samples; then every 2nd up to 2·DISPLAY_DENSE,
 #: every 4th up to 4·DISPLAY_DENSE, ...: DISPLAY_DENSE/2 more display samples per doubling.
 DISPLAY_DENSE = 5_000
+#: The same for the story series (plots, a few floats a row; :func:`display_mask`).
+SERIES_DENSE = 20_000
 
 
-def display_mask(steps: np.ndarray) -> np.ndarray:
+def display_mask(steps: np.ndarray, dense: int = DISPLAY_DENSE) -> np.ndarray:
     """Which steps get the float32 display entities, by the step number alone.
 
     So the choice does not depend on the run's length or on how it arrives in blocks: step i is
@@ -96,13 +98,16 @@ def display_mask(steps: np.ndarray) -> np.ndarray:
     ----------
     steps : (M,) int64
         Step numbers.
+    dense : int, optional
+        The steps that are all display steps (:data:`DISPLAY_DENSE`; the story series
+        :data:`SERIES_DENSE`).
 
     Returns
     -------
     (M,) bool
     """
     steps = np.asarray(steps, dtype=np.int64)
-    k = np.frexp((steps // DISPLAY_DENSE).astype(np.float64))[1]
+    k = np.frexp((steps // dense).astype(np.float64))[1]
     return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
 
 
@@ -448,8 +453,14 @@ class _Writer:
             self.send(L.split, idx, [scalars_column(packed)])
         shown = np.flatnonzero(display_mask(steps))
         if shown.size:
-            self.display(run, Sp, shown, ns[shown], steps[shown])
+            self.display(run, Sp, shown, ns[shown], steps[shown], series=False)
             self.last_shown = int(steps[shown[-1]])
+        # the story series denser than the 3D display (every step of a run of up to
+        # SERIES_DENSE steps): where the sampling halves, a fast oscillation drawn by its
+        # envelope would show a false step
+        rows = np.flatnonzero(display_mask(steps, SERIES_DENSE))
+        if rows.size:
+            self.series(run, rows, ns[rows], steps[rows])
         self.rows = step0 + n
         self.last = (run, step0)
         self._property()
@@ -503,10 +514,7 @@ class _Writer:
                 self.send(f"{L.arrows_Sp}/{name}/tip", idx, rr.Points3D.columns(
                     positions=start_Sp[where] + k_Sp * Sp[name][d]))
         if series:
-            for s, values in zip(self.plan, display.story_values(run, d, self.plan,
-                                                                self.series_state),
-                                 strict=True):
-                self.send(s.path, idx, [scalars_column(values)])
+            self.series(run, d, ns, steps)
         if self.tops:
             found = {(top.frame, top.entity): top.points
                      for top in display.top_views(run, d, moving_only=False)}
@@ -515,6 +523,13 @@ class _Writer:
                 self.send(f"{self._top_base(frame, entity)}/now", idx,
                           rr.Points3D.columns(positions=points))
                 self.path_top[k].append(np.asarray(points, dtype=np.float32))
+
+    def series(self, run: Run, d: np.ndarray, ns: np.ndarray, steps: np.ndarray) -> None:
+        """The story series (float32 display) at the block's samples ``d`` (global ``steps``)."""
+        idx = self.index(ns, steps)
+        for s, values in zip(self.plan, display.story_values(run, d, self.plan,
+                                                            self.series_state), strict=True):
+            self.send(s.path, idx, [scalars_column(values)])
 
     def close(self) -> None:
         """Finish the recording: final pose, paths, end marker.

@@ -88,14 +88,16 @@ def test_failed_checks_rise_above_zero_exactly_at_the_fault(recorded):
     assert rep.failed
     names = _names(path)
     for res in rep.failed:
-        ent = next(e for e, n in names.items() if n == [f"fail: {viewer_text(res.name)}"])
+        ent = next(e for e, n in names.items()
+                   if len(n) == 1 and n[0].startswith(f"fail: {viewer_text(res.name)}"))
         assert ent.startswith(f"/ratio/{res.cls}/")
         t_ns, shown = cols[ent]
         above = t_ns[shown[:, 0] > 0]
         assert np.array_equal(above, np.round(t_bad * 1e9).astype(np.int64)), res.name
     # a passing check stays below 0 everywhere, and its residual and tol are logged too
     ok = next(e for e in cols if e.startswith("/ratio/derivatives/"))
-    assert (cols[ok][1] <= 0).all() and cols[ok][1].min() >= -LOG_RATIO_SHOWN
+    drawn = cols[ok][1][np.isfinite(cols[ok][1])]  # an exact zero residual is not drawn
+    assert (drawn <= 0).all() and drawn.min() >= -LOG_RATIO_SHOWN
     detail = cols[ok.replace("/ratio/", "/detail/")][1]
     assert detail.shape[1] == 2 and (detail[:, 0] <= detail[:, 1]).all()
     limit = cols["/limit"][1]

@@ -19,7 +19,7 @@ from rotframes.schemas.time import ns_from_seconds
 
 __all__ = ["LOG_RATIO_SHOWN", "viewer_text", "write_residuals"]
 
-#: log10(ratio) is shown clipped to ± this (an exact 0 residual is -inf, x/0 is +inf)
+#: log10(ratio) is shown clipped to ± this (x/0 is +inf; an exact 0 residual is not drawn)
 LOG_RATIO_SHOWN = 20.0
 #: glyphs the viewer's font (Inter) lacks: rerun 0.41 aborts on them instead of drawing a
 #: box (found with the headless viewer: "No glyph for ᵀ (U+1D40)" in the Ṙ Rᵀ check's name)
@@ -53,17 +53,26 @@ def _markdown(report: Report) -> str:
     return head + "\n\n" + "\n".join(rows)
 
 
+def _plot(**kwargs: Any) -> Any:
+    """A time series view of the whole run (x axis and data range), legend top left."""
+    import rerun.blueprint as rrb
+
+    inf = rrb.TimeRangeBoundary.infinite
+    return rrb.TimeSeriesView(
+        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+        time_ranges=[rrb.VisibleTimeRange("t", start=inf(), end=inf())],
+        axis_x=rrb.TimeAxis(view_range=rrb.TimeRange(start=inf(), end=inf())), **kwargs)
+
+
 def _blueprint(failed: list[str], classes: list[str], source: str, verdict: str) -> Any:
     import rerun.blueprint as rrb
 
-    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
     tabs = []
     if failed:
-        tabs.append(rrb.TimeSeriesView(
-            name="failed checks: log10(residual / tol), above 0 fails",
-            contents=[*(f"ratio/{e}" for e in failed), "limit"], plot_legend=legend))
-    tabs += [rrb.TimeSeriesView(name=f"{cls}: log10(residual / tol)", origin=f"ratio/{cls}",
-                                contents=["$origin/**", "/limit"], plot_legend=legend)
+        tabs.append(_plot(name="failed checks: log10(residual / tol), above 0 fails",
+                          contents=[*(f"ratio/{e}" for e in failed), "limit"]))
+    tabs += [_plot(name=f"{cls}: log10(residual / tol)", origin=f"ratio/{cls}",
+                   contents=["$origin/**", "/limit"])
              for cls in classes]
     parts: list[Any] = [rrb.TextDocumentView(
         name=viewer_text(f"{source}: {verdict.upper()}"), origin="report")]
@@ -72,9 +81,8 @@ def _blueprint(failed: list[str], classes: list[str], source: str, verdict: str)
         parts.append(rrb.Tabs(*tabs))
         shares.append(3.0)
     if failed:
-        parts.append(rrb.TimeSeriesView(name="failed checks: residual and tol",
-                                        contents=[f"detail/{e}" for e in failed],
-                                        plot_legend=legend))
+        parts.append(_plot(name="failed checks: residual and tol",
+                           contents=[f"detail/{e}" for e in failed]))
         shares.append(2.0)
     return rrb.Blueprint(rrb.Vertical(*parts, row_shares=shares),
                          rrb.TimePanel(state="collapsed"),
@@ -118,17 +126,22 @@ def write_residuals(report: Report, path: str | os.PathLike[str]) -> None:
         with np.errstate(divide="ignore"):
             shown = np.log10(safe_ratio(resid, tol))
         np.clip(shown, -LOG_RATIO_SHOWN, LOG_RATIO_SHOWN, out=shown)
+        exact = resid == 0
+        shown[exact] = np.nan  # an exact zero is not drawn (it was a −20/−2 sawtooth)
         index = [rr.TimeColumn("t", duration=ns_from_seconds(t).view("timedelta64[ns]"))]
         rec.send_columns(f"ratio/{ent}", indexes=index, columns=rr.Scalars.columns(scalars=shown))
         name = viewer_text(res.name)
-        rec.log(f"ratio/{ent}", rr.SeriesLines.from_fields(names=[f"{res.status}: {name}"]),
-                static=True)
+        zeros = (f" (exactly 0 at {int(exact.sum())} of {exact.size}: not drawn)"
+                 if exact.any() else "")
+        rec.log(f"ratio/{ent}", rr.SeriesLines.from_fields(
+            names=[f"{res.status}: {name}{zeros}"], aggregation_policy="MinMax"), static=True)
         rec.send_columns(f"detail/{ent}", indexes=index,
                          columns=rr.Scalars.columns(scalars=np.stack([resid, tol], axis=1)))
         unit = f" [{res.unit}]" if getattr(res, "unit", "") else ""
-        rec.log(f"detail/{ent}",
-                rr.SeriesLines.from_fields(names=[f"residual{unit}: {name}", f"tol{unit}"]),
-                static=True)
+        rec.log(f"detail/{ent}", rr.SeriesLines.from_fields(
+            names=[f"residual{unit}: {name}", f"tol{unit}"],
+            colors=[(255, 90, 60) if res.status == "fail" else (60, 150, 255), (80, 220, 120)],
+            aggregation_policy="MinMax"), static=True)
     if series:
         ends = ns_from_seconds(np.array([t_lo, t_hi])).view("timedelta64[ns]")
         rec.send_columns("limit", indexes=[rr.TimeColumn("t", duration=ends)],

@@ -1,6 +1,8 @@
-"""Make the gallery of docs/viewer.md: record a few runs, open each in one headless Rerun
-viewer (software Vulkan is enough), screenshot the whole viewer and its 3D views, and save
-small palette PNGs here.  ``.venv/bin/python docs/gallery/make.py`` (~1 min)."""
+"""Make the gallery of docs/viewer.md: record a few runs and logs (a PX4 ULog of the test
+data, a ROS 1 bag written with rosbags, a MuJoCo run of the test ant), open each in one
+headless Rerun viewer (software Vulkan is enough), screenshot the whole viewer and some of
+its views, and save small palette PNGs here.  ``.venv/bin/python docs/gallery/make.py``
+(~2 min idle)."""
 
 from __future__ import annotations
 
@@ -33,6 +35,15 @@ SHOTS = (
     ("dipole-dumbbell", "dipole-dumbbell", {}, 2001, None, ("all",)),
     ("turntable-spiral", "turntable-spiral", {}, 2000, None, ("all", "the path in S seen",
                                                               "S' (rotating)")),
+    ("turntable-flying-ant", "turntable-flying-ant", {}, None, None, ("all",)),
+)
+ROOT = HERE.parents[1]
+#: Logs: (file stem, the rotframes command that writes OUT.rrd, views to keep)
+LOGS = (
+    ("px4", ["import", str(ROOT / "tests/data/px4/px4_sitl_tagged_trimmed.ulg")], ("all",)),
+    ("ros1-bag", ["import", "BAG"], ("all",)),
+    ("mujoco-ant", ["mujoco", str(ROOT / "tests/data/mujoco/ant.xml"), "--frame", "torso",
+                    "--point", "aux_1", "--steps", "1000", "--ctrl", "random"], ("all",)),
 )
 
 
@@ -49,15 +60,34 @@ def _small(src: Path, dst: Path, width: int) -> None:
     im.quantize(colors=128, method=Image.Quantize.MEDIANCUT).save(dst, optimize=True)
 
 
+def _log(argv: list[str], out: Path, tmp: Path) -> None:
+    """Write a log's .rrd with the CLI (a ROS 1 bag written first with rosbags)."""
+    sys.path.insert(0, str(ROOT))
+    from rotframes.cli import main as cli
+
+    if "BAG" in argv:
+        from tests.replay.foreign.test_foreign_cli import write_log
+
+        argv = [str(write_log(tmp / "robot.bag", "flying-camera", writer="ros1")) if a == "BAG"
+                else a for a in argv]
+    assert cli([*argv, "-o", str(out)]) == 0
+
+
 def main() -> None:
     client = ViewerClient.spawn(headless=True, port=_port(), executable_path=RERUN,
                                 hide_welcome_screen=True)
     try:
         with tempfile.TemporaryDirectory() as tmp:
+            jobs = []
             for stem, scenario, params, steps, t_end, keep in SHOTS:
-                run = rotframes.simulate(scenario, steps=steps, t_end=t_end, **params)
+                jobs.append((stem, keep, lambda p, s=scenario, n=steps, e=t_end, k=params:
+                             write_rrd(rotframes.simulate(s, steps=n, t_end=e, **k), p)))
+            for stem, argv, keep in LOGS:
+                jobs.append((stem, keep, lambda p, a=argv, t=tmp: _log(a, p, Path(t))))
+            for stem, keep, make in jobs:
                 path = Path(tmp) / f"{stem}.rrd"
-                write_rrd(run, path)
+                make(path)
+                run = rotframes.load(path)
                 if client.get_state().recordings:
                     client.close("all")
                 client.open(str(path))
@@ -67,7 +97,7 @@ def main() -> None:
                     if not state.loading and len(state.views) >= 6:
                         break
                     time.sleep(0.3)
-                client.set_time("t", duration=0.999 * float(run.t[-1]))
+                client.set_time("t", duration=float(run.t[0] + 0.999 * (run.t[-1] - run.t[0])))
                 time.sleep(1.5)
                 for want in keep:
                     raw = Path(tmp) / "shot.png"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -41,6 +41,10 @@ from .topics import (
     VELOCITY_FRAME_NED,
     xyz,
 )
+
+if TYPE_CHECKING:
+    from rotframes.formats.base import Detected
+    from rotframes.formats.selection import Selection
 
 #: sensor_combined's accelerometer_timestamp_relative when the accelerometer sample is invalid
 RELATIVE_TIMESTAMP_INVALID = 2**31 - 1
@@ -437,4 +441,9 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     return ForeignLog(path, "px4-ulog", topics, poses=tuple(poses), twists=tuple(twists),
                       imus=tuple(imus), tf_static=statics, extras=extras,
                       gravity=GRAVITY_NED, default_pose=default, dropped=tuple(dropped),
-                      coordinates={"S": "NED", "Sp": "FRD"})
+                      coordinates={"S": "NED", "Sp": "FRD"}, frame_mixups=True)
+
+
+def read(found: Detected, selection: Selection) -> ForeignLog:
+    """The registry's reader (:class:`~rotframes.formats.base.ForeignReader`)."""
+    return read_ulog(found.path)

@@ -73,12 +73,14 @@ class Timing:
 
     def __init__(self) -> None:
         self.runs: list[tuple[float, float]] = []
+        self.last: Any = None
 
-    def __call__(self, fn: Callable[[], Any]) -> Any:
+    def __call__(self, fn: Callable[[], Any]) -> None:
+        self.last = None  # freed before the next call
         c0, t0 = _cpu(), time.perf_counter()
         out = fn()
         self.runs.append((time.perf_counter() - t0, _cpu() - c0))
-        return out
+        self.last = out
 
     @property
     def wall(self) -> float:
@@ -99,12 +101,16 @@ def _rate(n: int, t: Timing) -> str:
 
 
 def ab(label: str, n: int, ours: Callable[[], Any], floor: Callable[[], Any], repeat: int,
-       note: str = "") -> dict[str, float]:
-    """Alternate ``ours`` and ``floor`` ``repeat`` times; print both and the shares."""
+       same: Callable[[Any, Any], str] | None = None) -> dict[str, float]:
+    """Alternate ``ours`` and ``floor`` ``repeat`` times; print both and the shares.
+
+    ``same(ours' result, the floor's)`` says how the results compare (printed)."""
     a, b = Timing(), Timing()
     for _ in range(repeat):
         a(ours)
         b(floor)
+    note = f", {same(a.last, b.last)}" if same is not None else ""
+    a.last = b.last = None
     share, share_cpu = b.wall / a.wall, b.cpu / a.cpu
     print(f"{label:<20} rotframes {_rate(n, a)}\n{'':<20} floor     {_rate(n, b)}\n"
           f"{'':<20} share {100 * share:4.0f} % of wall, {100 * share_cpu:4.0f} % per CPU-s"
@@ -227,6 +233,12 @@ def rrd_columns(run: Run) -> dict[str, np.ndarray]:
     return {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in cols.items()}
 
 
+def _same_verdicts(streamed: Any, in_memory: Any) -> str:
+    """Whether a streamed check's report says what the in-memory one says, line by line."""
+    same = [r.line() for r in streamed.results] == [r.line() for r in in_memory.results]
+    return f"report as in memory: {same}"
+
+
 # -- memory of streamed checks ---------------------------------------------------------
 _CHILD = """
 import json, sys, time, resource, rotframes
@@ -286,22 +298,19 @@ def main() -> None:
                 rotframes.record(run, files[fmt])
         if "load.mcap" in paths:
             chunks = mcap_chunks(files["mcap"])
-            assert rotframes.load(files["mcap"]) == run
             rows.append(ab("load .mcap", n, lambda: rotframes.load(files["mcap"]),
-                           lambda: floor_load_mcap(files["mcap"], chunks), repeat))
+                           lambda: floor_load_mcap(files["mcap"], chunks), repeat,
+                           lambda r, _: f"bit-exact: {r == run}"))
         if "load.rrd" in paths:
-            assert rotframes.load(files["rrd"]) == run
             rows.append(ab("load .rrd", n, lambda: rotframes.load(files["rrd"]),
-                           lambda: floor_load_rrd(files["rrd"]), repeat))
+                           lambda: floor_load_rrd(files["rrd"]), repeat,
+                           lambda r, _: f"bit-exact: {r == run}"))
         for fmt in ("mcap", "rrd"):
             if f"check.{fmt}" in paths:
                 loaded = rotframes.load(files[fmt])
-                a, b = rotframes.check(files[fmt]), check_run(loaded)
-                same = a.ok == b.ok and [r.name for r in a.failed] == [r.name for r in b.failed]
                 rows.append(ab(f"check .{fmt} streamed", n,
                                lambda f=files[fmt]: rotframes.check(f),
-                               lambda r=loaded: check_run(r), repeat,
-                               f", verdicts as in memory: {same}"))
+                               lambda r=loaded: check_run(r), repeat, _same_verdicts))
                 del loaded
         if "record.mcap" in paths:
             rewrite = McapRewrite(files["mcap"])
@@ -315,7 +324,7 @@ def main() -> None:
                 rotframes.record(run, again)
 
             rows.append(ab("record .mcap", n, record_mcap, lambda: rewrite.write(out), repeat,
-                           f", floor bytes = the file's: {same}"))
+                           lambda *_: f"floor bytes = the file's: {same}"))
             del rewrite
         if "record.rrd" in paths:
             cols = rrd_columns(run)

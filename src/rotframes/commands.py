@@ -1,6 +1,6 @@
 """The subcommands of the ``rotframes`` command, each returning an exit code.
 
-scenarios, simulate, record, inspect, check, compare, plot, view, foxglove-layout, import,
+scenarios, simulate, record, info, inspect, check, compare, plot, view, foxglove-layout, import,
 demo, sweep; exit codes in :mod:`rotframes.exitcodes`, bad input raises RotframesError (the
 CLI prints one line and exits 2).  Rerun, matplotlib and Dask are imported only by the
 subcommands that use them (import time; Dask is optional).
@@ -20,8 +20,8 @@ import numpy as np
 from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
-from rotframes.formats.detect import STATE_TOPIC
 from rotframes.formats.files import output_path, writable_folder, write_output
+from rotframes.formats.mcap.sniff import STATE_TOPIC
 from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar, Ticker, on_terminal
 from rotframes.recorders import parse_frames, record, validate_paths
@@ -261,8 +261,8 @@ def _check_one(path: str, window: int | None, keep: bool, jobs: int | None,
     try:
         with Ticker(f"check {path}", on_terminal()) as tick:
             _stage(tick, path)
-            return check(path, window=window, keep_residuals=keep, jobs=jobs, progress=tick,
-                         selection=sel), None
+            return check(path, window=window, keep_residuals=keep, jobs=jobs, selection=sel,
+                         progress=tick), None
     except RotframesError as exc:
         return None, str(exc)
 
@@ -292,13 +292,13 @@ def cmd_check(args: argparse.Namespace) -> int:
     input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
-    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
-        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
-                             "recording: name it OUT.rrd")
     json_file = None if jsonout.to_stdout(args.json) else args.json
     for out in (json_file, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
+    if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
+        raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
+                             "recording: name it OUT.rrd")
     sel = selection_of(args)
     if args.workers is not None or args.scheduler is not None:
         return _fleet_check(args, sel)

@@ -18,18 +18,10 @@ from typing import Any
 import numpy as np
 
 from rotframes.errors import RotframesError
-from rotframes.formats.registry import detect
+from rotframes.formats.base import Detected
+from rotframes.formats.registry import kind_name
 from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
-
-#: what each kind of log is called in the report
-KIND_NAMES = {
-    "rotframes": "rotframes MCAP log", "rrd": "rotframes Rerun recording (.rrd)",
-    "ros2-mcap": "ROS 2 MCAP", "foxglove-mcap": "Foxglove MCAP", "rosbag2": "rosbag2",
-    "ros1-bag": "ROS 1 bag", "tum": "TUM trajectory", "euroc": "EuRoC mav0 folder",
-    "euroc-groundtruth": "EuRoC ground-truth CSV", "euroc-imu": "EuRoC IMU CSV",
-    "px4-ulog": "PX4 ULog", "kitti": "KITTI poses",
-}
 
 
 def span(t_ns: Any) -> dict[str, Any]:
@@ -192,17 +184,17 @@ def _loose(found: Any) -> str:
     return ""
 
 
-def _foreign(path: str, sel: Selection) -> dict[str, Any]:
+def _foreign(found: Detected, sel: Selection) -> dict[str, Any]:
     from rotframes.formats.read import read_foreign
     from rotframes.formats.topic_counts import topic_counts
 
-    found = detect(path)
+    path = str(found.path)
     log = read_foreign(found, sel)
     streams = _streams(log)
     stamped = [s for s in streams if s.get("count")]
     doc: dict[str, Any] = {"path": path, "format": found.format.name if found.format else None,
                            "kind": log.format,
-                           "kind_name": KIND_NAMES.get(log.format, log.format) + _loose(found),
+                           "kind_name": kind_name(log.format) + _loose(found),
                            "complete": log.complete}
     if stamped:
         t0 = min(s["start_ns"] for s in stamped)
@@ -220,18 +212,18 @@ def _foreign(path: str, sel: Selection) -> dict[str, Any]:
     return doc
 
 
-def _native(path: str) -> dict[str, Any]:
+def _native(found: Detected) -> dict[str, Any]:
     from rotframes.formats.topic_counts import topic_counts
     from rotframes.replay.load import load_file
 
-    loaded = load_file(path)  # first: its errors are check's
-    found = detect(path)
+    path = str(found.path)
+    loaded = load_file(found)  # its errors are check's
     run = loaded.run
     meta = run.meta
     t = np.asarray(run.t, dtype=np.float64)
     doc: dict[str, Any] = {"path": path, "format": found.format.name if found.format else None,
                            "kind": found.kind,
-                           "kind_name": KIND_NAMES.get(found.kind, found.kind),
+                           "kind_name": kind_name(found.kind),
                            "complete": loaded.complete, "samples": int(run.n)}
     if not loaded.complete:
         doc["why"] = loaded.message
@@ -261,18 +253,18 @@ def _native(path: str) -> dict[str, Any]:
     return doc
 
 
-def info(path: str | os.PathLike[str], selection: Selection | None = None,
+def info(path: str | os.PathLike[str] | Detected, selection: Selection | None = None,
          **options: Any) -> dict[str, Any]:
     """What a log holds: the ``rotframes info`` report (JSON-ready, schema added by the CLI).
 
     Parameters
     ----------
-    path : str or os.PathLike
+    path : str, os.PathLike or Detected
         Any log ``check`` reads.
     selection : Selection, optional
         What ``check`` would be given (a robot log).
     **options
-        The same by name (:meth:`Selection.of`): ``pose``, ``imu``, ``gravity``,
+        The same as keywords (:meth:`Selection.of`): ``pose``, ``imu``, ``gravity``,
         ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
 
     Returns
@@ -290,10 +282,10 @@ def info(path: str | os.PathLike[str], selection: Selection | None = None,
     from rotframes.replay.load import is_foreign, open_log
 
     sel = Selection.of(selection, **options)  # a malformed option is bad input, as for check
-    path = os.fspath(path)
-    if is_foreign(open_log(path)):  # a named pipe or a device: refused before it is opened
-        return _foreign(path, sel)
-    return _native(path)
+    found = open_log(path)  # a named pipe or a device: refused before anything opens it
+    if is_foreign(found):
+        return _foreign(found, sel)
+    return _native(found)
 
 
 def _rate(hz: Any) -> str:
@@ -382,4 +374,4 @@ def format_info(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["KIND_NAMES", "format_info", "info", "span", "tree"]
+__all__ = ["format_info", "info", "span", "tree"]

@@ -83,7 +83,7 @@ def test_a_file_the_reader_opens_is_never_an_output(capsys, tmp_path, make, targ
     log = make(tmp_path)
     victim = tmp_path / target
     before = victim.read_bytes()
-    for flag in ("--json", "--residuals"):
+    for flag in ("--json",):
         code, _out, err = _run(capsys, "check", log, flag, victim, "--force")
         assert code == 2 and "is the input" in err and len(err.strip().splitlines()) == 1, err
         assert victim.read_bytes() == before

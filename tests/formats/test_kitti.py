@@ -102,7 +102,10 @@ def test_bad_kitti(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _, R, p = motion(40)
     f = write_kitti(tmp_path / "p.txt", R, p)
     _one_line(capsys, ["check", str(f)], "give --rate HZ")
-    _one_line(capsys, ["check", str(f), "--rate", "0"], "--rate")
+    with pytest.raises(SystemExit, match="2"):  # argparse's one line
+        main(["check", str(f), "--rate", "0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "argument --rate: '0': expected a sample rate" in err[0], err
     lines = f.read_text().splitlines()
     short = tmp_path / "short.txt"
     short.write_text("\n".join(lines[:17] + [" ".join(lines[17].split()[:11])] + lines[18:]))

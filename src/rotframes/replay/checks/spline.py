@@ -98,14 +98,74 @@ def _spans(n: int, core: slice, k: int) -> tuple[Any, Any]:
     return a, np.minimum(a + kk, n - 1)
 
 
-def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: slice
+#: the order of each history's derivative from the file's samples (b, R: 0): its values'
+#: rounding grows as EPS |b| / h^order (the spline's coefficients carry EPS |b|)
+ORDER = {"b": 0, "r": 0, "rp": 0, "omega": 1, "b_S": 1, "b_Sp": 1, "v_S": 1, "v_Sp": 1,
+         "vp_S": 1, "vp_Sp": 1}
+
+
+def rounding_floor(name: str, p: Planes) -> float:
+    """The rounding of one history's values in a spline-derived log, per unit of span.
+
+    The spline's coefficients hold the file's values to ``EPS |b|`` (positions, m) or
+    ``EPS`` (unit quaternions, rad); its ``o``-th derivative, evaluated with steps ``h``,
+    carries ``EPS |b| / h^o``, whatever its own size (a pose at rest: ḃ ≈ 1e-13 m/s of
+    rounding, which no tolerance relative to ḃ covers).  An increment over k steps of a
+    history of order o and of its derivative (order o + 1) sums the rounding of its two ends
+    and of k trapezoids, each ``h · EPS |b| / h^(o+1)``: ``(2 + k) EPS |b| / h^o``.
+
+    Returns
+    -------
+    float
+        ``K_ROUND EPS P / h^o``, P = max |b| + max |r'| (or 1 for ω), h the median step; the
+        caller multiplies it by ``2 + k``.
+    """
+    order = ORDER.get(name, 0)
+    if name in ("omega", "omega_dot"):
+        big = 1.0
+    else:
+        big = float(np.max(p.mag("b"))) if "b" in p else 0.0
+        big += float(np.max(p.mag("rp"))) if "rp" in p else 0.0
+    h = float(np.median(np.diff(p.t))) if p.n > 1 else 1.0
+    return K_ROUND * EPS * big / max(h, EPS) ** order
+
+
+def within_steps(p: Planes, target: str) -> Array:
+    """The trapezoid rule's error bound of a derivative in S' components, per step (n−1,).
+
+    In S' components a derivative is ``y' = R g`` (g its S components).  On one step of the
+    spline ``g`` is a polynomial of low degree (b̈_S is linear on each step: b⁗ = 0 there,
+    whatever the motion's b⁗), so ``y'' = (R g)''`` on the step lacks ``R g''`` of the
+    smooth motion, while the second difference ``Δ²y'`` across steps (the bound of
+    :func:`_increments`) holds it: the trapezoid of ``y'`` errs by up to ``h³ |g''| / 12``
+    more than ``Δ²y'`` says.  The part g lacks on a step is that of the spline's
+    piecewise-linear b̈_S (its b⁗), which the smooth motion may cancel in g itself (ḃ_S' =
+    ḃ_S − ω×b: ``g = b̈_S'`` is small where b̈_S is not), so ``|g''|`` is estimated as
+    ``(|Δ²g| + |Δ²b̈_S|) / h²`` (the median of :func:`local_curvature`): each step adds
+    ``SAFETY h med(|Δ²g| + |Δ²b̈_S|) / 12``.  (In S components the pair is the spline's own
+    derivative and the trapezoid is exact on each step.)
+    """
+    d2 = np.zeros(p.n)
+    if p.n >= 3:
+        parts = [target] + (["b_SS"] if "b_SS" in p and not target.startswith("omega") else [])
+        for name in parts:
+            g = p.S[name]
+            d2[1:-1] += norm3(g[:, 2:] - 2.0 * g[:, 1:-1] + g[:, :-2])
+        end_curvature(d2)
+    return SAFETY * np.diff(p.t) * local_curvature(d2) / 12.0
+
+
+def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: slice,
+                floor: float = 0.0, steps: Array | None = None
                 ) -> tuple[Array, Array, Array]:
     """Each core sample's worst increment over :data:`SPANS` steps, against its tolerance.
 
     For a span (a, b): ``|x_b − x_a − Σ h (y_s + y_{s+1})/2|`` against ``K_NOISE √2 σ`` (the
     noise of the two ends; a systematic error grows with the span, the noise does not) plus
     the trapezoid rule's error estimate ``SAFETY h med|Δ²y|/12`` and the rounding of each
-    step; a span across a gap is not judged.
+    step (at least ``(2 + k) floor``, :func:`rounding_floor`), and ``steps`` (per step, the
+    trapezoid's error on the spline's steps in S' components, :func:`within_steps`); a span
+    across a gap is not judged.
 
     Returns
     -------
@@ -119,13 +179,13 @@ def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: s
     d2 = np.zeros(n)
     if n >= 3:
         d2[1:-1] = norm3(y[:, 2:] - 2.0 * y[:, 1:-1] + y[:, :-2])
-        d2[0], d2[-1] = d2[1], d2[-2]
+        end_curvature(d2)
     curv = local_curvature(d2)
     xm, ym = norm3(x), norm3(y)
     zero3 = np.zeros((3, 1))
     C = np.concatenate([zero3, np.cumsum(0.5 * h * (y[:, :-1] + y[:, 1:]), axis=1)], axis=1)
     E = np.r_[0.0, np.cumsum(SAFETY * h * curv / 12.0 + K_ROUND * EPS * (
-        xm[:-1] + xm[1:] + h * (ym[:-1] + ym[1:])))]
+        xm[:-1] + xm[1:] + h * (ym[:-1] + ym[1:])) + (0.0 if steps is None else steps))]
     out_steps = np.r_[0, np.cumsum(~inside[:-1])]
     best_r = best_t = None
     judged = None
@@ -134,7 +194,8 @@ def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: s
         a, b = _spans(n, core, k)
         res = norm3(x[:, b] - x[:, a] - (C[:, b] - C[:, a]))
         tol = (K_NOISE * np.sqrt(2.0) * np.maximum(sig[a], sig[b]) + (E[b] - E[a])
-               + K_ROUND * EPS * (norm3(C[:, b]) + norm3(C[:, a])))
+               + np.maximum(K_ROUND * EPS * (norm3(C[:, b]) + norm3(C[:, a])),
+                            (2.0 + min(k, n - 1)) * floor))
         ok = out_steps[b] == out_steps[a]
         if judged is None:
             judged = ok
@@ -149,13 +210,37 @@ def _increments(t: Array, x: Array, y: Array, sig: Array, inside: Array, core: s
     return best_r, best_t, judged
 
 
+def end_curvature(d2: Array) -> None:
+    """Fill ``d2[0]`` and ``d2[-1]`` (no second difference there) in place.
+
+    At a spline's end its derivatives bend fastest (the end conditions): the neighbour's
+    value extrapolated by the ratio to the next one (geometrically, never below the
+    neighbour), not copied.
+    """
+    n = d2.shape[0]
+    if n < 3:
+        return
+    for end, nb, nb2 in ((0, 1, 2), (n - 1, n - 2, n - 3)):
+        a, b = d2[nb], d2[nb2] if 0 <= nb2 < n and nb2 not in (0, n - 1) else d2[nb]
+        d2[end] = a * max(1.0, a / b) if b > 0 else a
+
+
 def local_curvature(d2: Array) -> Array:
     """The size of Δ²ẋ around each step (s, s+1), (n−1,): the median over ±:data:`CURV_HALF`
-    samples, so a glitch in the logged derivative does not widen its own tolerance."""
+    samples, so a glitch in the logged derivative does not widen its own tolerance; the
+    maximum within :data:`CURV_HALF` samples of the window's ends (the spline's end
+    conditions bend its derivatives there)."""
     from numpy.lib.stride_tricks import sliding_window_view
 
     padded = np.pad(d2, CURV_HALF, mode="edge")
-    med = np.median(sliding_window_view(padded, 2 * CURV_HALF + 1), axis=1)
+    win = sliding_window_view(padded, 2 * CURV_HALF + 1)
+    med = np.median(win, axis=1)
+    # within CURV_HALF of the window's ends (the log's ends in its first and last windows) the
+    # smoothing spline's end conditions bend its derivatives within a few samples: a rise
+    # that is real, not a glitch, so the largest neighbour counts there
+    k = min(CURV_HALF, med.shape[0])
+    med[:k] = np.max(win[:k], axis=1)
+    med[med.shape[0] - k:] = np.max(win[med.shape[0] - k:], axis=1)
     return np.maximum(med[:-1], med[1:])
 
 
@@ -195,7 +280,9 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
             continue
         key, q, frame, target, x, y = pair
         sig = _noise(q.name, frame, p, sb, th, rp)
-        res, tol, judged = _increments(p.t, x, y, sig, inside, core)
+        steps = within_steps(p, target) if frame == "Sp" else None
+        res, tol, judged = _increments(p.t, x, y, sig, inside, core,
+                                       rounding_floor(q.name, p), steps)
         out.append(judge(key, "derivatives", t, res, tol, target, judged, keep, ACROSS_GAP))
     judged = inside[j]
     key = "Ṙ Rᵀ = −[ω']× (ω from the attitude)"
@@ -216,7 +303,7 @@ def check(p: Planes, t: Array, keep: bool) -> list[Item]:
     d2 = np.zeros(p.n)
     if p.n >= 3:
         d2[1:-1] = norm3(w[:, 2:] - 2.0 * w[:, 1:-1] + w[:, :-2])
-        d2[0], d2[-1] = d2[1], d2[-2]
+        end_curvature(d2)
     curv = local_curvature(d2)[j]
     wm = np.maximum(p.mag("omega")[j], p.mag("omega")[j + 1])
     wdm = p.mag("omega_dot")[j] if "omega_dot" in p else np.zeros(j.shape[0])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import re
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -18,16 +19,44 @@ from typing import Any
 
 from rotframes import commands
 from rotframes._version import __version__
-from rotframes.errors import RotframesError
+from rotframes.errors import RotframesError, did_you_mean
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
+from rotframes.formats.registry import EXTENSIONS, FORMATS, foreign_formats, taking
+
+#: the extensions rotframes writes, for help: ".rrd or .mcap" (from the registry)
+_OUTPUTS = " or ".join(EXTENSIONS)
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit code 2."""
+    """argparse with a one-line error (with "did you mean" for a mistyped name) and exit
+    code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         """Print argparse errors as one line and exit with code 2."""
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}{_suggestion(self, message)}\n")
+
+
+def _option_strings(parser: argparse.ArgumentParser) -> list[str]:
+    """Every ``--option`` of ``parser`` and of its subcommands."""
+    out: list[str] = []
+    for action in parser._actions:
+        out.extend(o for o in action.option_strings if o.startswith("--"))
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                out.extend(_option_strings(sub))
+    return list(dict.fromkeys(out))
+
+
+def _suggestion(parser: argparse.ArgumentParser, message: str) -> str:
+    """``; did you mean ...?`` for an invalid choice or an unrecognised ``--option``."""
+    m = re.search(r"invalid choice: '?(.*?)'? \(choose from (.*)\)$", message)
+    if m:
+        return did_you_mean(m.group(1), re.findall(r"'?([^',]+)'?(?:, |$)", m.group(2)))
+    m = re.search(r"unrecognized arguments: (.*)$", message)
+    if m:
+        words = [w.split("=", 1)[0] for w in m.group(1).split() if w.startswith("--")]
+        return "".join(did_you_mean(w, _option_strings(parser)) for w in words[:1])
+    return ""
 
 
 def _add_sim_args(p: argparse.ArgumentParser) -> None:
@@ -78,13 +107,13 @@ def _rate(text: str) -> str:
 
 
 def _add_selection_args(p: argparse.ArgumentParser) -> None:
-    """What a robot log (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, ULog, KITTI) maps to.
+    """What a robot log (of the registry's foreign formats) maps to.
 
-    ``commands.selection_of`` gathers them as keywords; ``check --workers`` forwards them
-    to every task.
+    Each ``dest`` is a field of :class:`~rotframes.formats.selection.Selection`;
+    ``commands.selection_of`` parses them into one, once (``check --workers`` hands it to
+    every task).
     """
-    g = p.add_argument_group("robot logs (ROS 2 / Foxglove MCAP, bags, TUM, EuRoC, PX4 ULog, "
-                             "KITTI)")
+    g = p.add_argument_group(f"robot logs ({foreign_formats()})")
     g.add_argument("--pose", metavar="TOPIC|PARENT:CHILD", default=None,
                    help="the pose to map (S = its parent frame, S' = its child); default the "
                    "only pose, or the only one with measured streams; a topic matches with or "
@@ -109,7 +138,8 @@ def _add_selection_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--imu-frame", metavar="FRAME", default=None,
                    help="the IMU's frame id (default: its header frame)")
     g.add_argument("--rate", metavar="HZ", default=None, type=_rate,
-                   help="sample rate of KITTI poses without a times.txt beside them")
+                   help=f"sample rate of a log without stamps ({taking('rate')}: without a "
+                   "times.txt beside them)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -124,10 +154,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate a scenario and print a summary")
     _add_sim_args(p)
 
-    p = sub.add_parser("record", help="simulate a scenario and record it to .rrd / .mcap")
+    p = sub.add_parser("record", help=f"simulate a scenario and record it to {_OUTPUTS}")
     _add_sim_args(p)
     p.add_argument("-o", "--output", action="append", metavar="FILE",
-                   help="output file, .rrd or .mcap (repeatable)")
+                   help=f"output file, {_OUTPUTS} (repeatable)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--spawn", action="store_true",
@@ -151,20 +181,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--forces", action="store_true",
                    help="the particle is the --point body's centre of mass, F its net force")
     p.add_argument("-o", "--output", action="append", metavar="FILE",
-                   help="output file, .rrd or .mcap (repeatable)")
+                   help=f"output file, {_OUTPUTS} (repeatable)")
     p.add_argument("--spawn", action="store_true", help="stream to a new Rerun viewer")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
 
     p = sub.add_parser("inspect", help="every quantity at one instant of a log")
     p.add_argument("file")
     p.add_argument("--at", type=float, default=0.0, metavar="T", help="time in seconds")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="machine-readable output: to standard output (no value, or -) or "
+                   "to the file OUT")
+    _add_selection_args(p)
+
+    p = sub.add_parser("info", help="what a log holds (topics, counts, rates, frames, what "
+                       "check would pick), without checking it")
+    p.add_argument("file")
+    p.add_argument("--json", nargs="?", const="-", default=None, metavar="OUT",
+                   help="the report as JSON: to standard output (no value, or -) or to OUT")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json OUT")
     _add_selection_args(p)
 
     p = sub.add_parser("check", help="check logs for kinematic and dynamic consistency")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the report as JSON (top-level "
-                   "verdict: pass, fail or nothing to check)")
+                   "verdict: pass, fail or nothing to check); - for standard output (the "
+                   "text report then goes to standard error)")
     p.add_argument("--residuals", metavar="OUT.rrd", help="record residual series to .rrd")
     p.add_argument("--force", action="store_true",
                    help="overwrite existing --json / --residuals files (never an input)")
@@ -181,11 +222,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="check on an existing Dask cluster")
     _add_selection_args(p)
 
-    p = sub.add_parser("import", help="a foreign log (ROS 2 / Foxglove MCAP, bag, TUM, EuRoC, "
-                       "PX4 ULog, KITTI) to a rotframes log")
+    p = sub.add_parser("import", help=f"a foreign log ({foreign_formats()}) to a rotframes "
+                       "log")
     p.add_argument("file")
     p.add_argument("-o", "--output", action="append", required=True, metavar="FILE",
-                   help=".rrd or .mcap (repeat for both)")
+                   help=f"{_OUTPUTS} (repeat for each)")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     _add_selection_args(p)
 
@@ -203,10 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "tolerance band")
     _add_selection_args(p)
 
-    p = sub.add_parser("view", help="open a .rrd or .mcap in the Rerun viewer, full blueprint")
+    p = sub.add_parser("view", help=f"open a {_OUTPUTS} in the Rerun viewer, full blueprint")
     p.add_argument("file")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
     p.add_argument("--port", type=int, default=None, help="web viewer port (with --web)")
+    p.add_argument("--connect", metavar="URL", default=None,
+                   help="stream to a Rerun viewer running elsewhere "
+                   "(rerun+http://HOST:9876/proxy)")
     _add_selection_args(p)
 
     p = sub.add_parser("foxglove-layout", help="a Foxglove layout (JSON) for an .mcap log")
@@ -229,7 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--steps", type=int, default=None)
     g.add_argument("--dt", type=float, default=None)
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--format", default="mcap", help="comma list of mcap, rrd")
+    p.add_argument("--format", default="mcap", help="comma list of " + ", ".join(
+        f.name for f in FORMATS if f.writer is not None))
     p.add_argument("--csv", action="store_true", help="also write DIR/index.csv")
     p.add_argument("--force", action="store_true",
                    help="overwrite the run files of an earlier sweep in DIR")

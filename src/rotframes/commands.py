@@ -1,6 +1,6 @@
 """The subcommands of the ``rotframes`` command, each returning an exit code.
 
-scenarios, simulate, record, inspect, check, compare, plot, view, foxglove-layout, import,
+scenarios, simulate, record, info, inspect, check, compare, plot, view, foxglove-layout, import,
 demo, sweep; exit codes in :mod:`rotframes.exitcodes`, bad input raises RotframesError (the
 CLI prints one line and exits 2).  Rerun, matplotlib and Dask are imported only by the
 subcommands that use them (import time; Dask is optional).
@@ -21,35 +21,40 @@ from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
 from rotframes.formats.files import output_path, writable_folder, write_output
-from rotframes.progress import ProgressBar
+from rotframes.formats.mcap.sniff import STATE_TOPIC
+from rotframes.formats.selection import Selection
+from rotframes.progress import ProgressBar, Ticker, on_terminal
 from rotframes.recorders import parse_frames, record, validate_paths
 from rotframes.recorders.stream import RECORDER_BLOCK, Recorder
+from rotframes.replay import jsonout
 from rotframes.replay.compare import differences
 from rotframes.replay.inspect import format_measured, format_snapshot, measured_at, snapshot
-from rotframes.replay.load import load, load_file
+from rotframes.replay.load import is_foreign, load, load_file, open_log
 from rotframes.run import Run
 from rotframes.scenarios import all_scenarios, parse_params, simulate, simulate_blocks
 
-#: the options that select what a robot log maps to (cli._add_selection_args), by the
-#: keyword :func:`rotframes.check` and :func:`rotframes.load` take them as
-SELECTION_OPTIONS = ("pose", "imu", "gravity", "lever_arm", "imu_frame", "imu_rotation", "rate")
 
-
-def selection_of(args: argparse.Namespace) -> dict[str, Any]:
-    """The robot-log selection options given (``--pose``, ``--imu``, ...), as keywords.
+def selection_of(args: argparse.Namespace) -> Selection:
+    """The robot-log selection given (``--pose``, ``--imu``, ...), parsed once.
 
     Parameters
     ----------
     args : argparse.Namespace
-        Parsed options; those not given (None) are left out.
+        Parsed options, by the names of :class:`Selection`'s fields (those not given, None,
+        are left out).
 
     Returns
     -------
-    dict of str to str
-        Keyword -> the option's text, for :func:`rotframes.check`, :func:`rotframes.load`
-        and every task of a fleet (validated where they are used, one line on a bad value).
+    Selection
+        For :func:`rotframes.check`, :func:`rotframes.load` and every task of a fleet.
+
+    Raises
+    ------
+    ParameterError
+        A bad value (one line naming the option).
     """
-    return {k: getattr(args, k) for k in SELECTION_OPTIONS if getattr(args, k, None) is not None}
+    return Selection.parse(**{k: getattr(args, k) for k in Selection.names()
+                              if getattr(args, k, None) is not None})
 
 
 def exit_code(verdicts: list[str]) -> int:
@@ -163,7 +168,7 @@ def cmd_record(args: argparse.Namespace) -> int:
     frames = parse_frames(args.frames)
     n, blocks = simulate_blocks(args.scenario, t_end=args.t_end, steps=args.steps, dt=args.dt,
                                 block=RECORDER_BLOCK, **parse_params(args.param))
-    show = not args.no_progress and sys.stderr.isatty() and n >= 50_000
+    show = not args.no_progress and on_terminal() and n >= 50_000
     with Recorder(*outputs, force=args.force, steps=n, spawn=args.spawn,
                   connect=args.connect, frame_names=frames,
                   progress=lambda p: ProgressBar(p.name, show)) as rec:
@@ -183,17 +188,21 @@ def cmd_mujoco(args: argparse.Namespace) -> int:
     one fails, 2 on bad input).
     """
     from rotframes.sources.mujoco import record_mujoco
+    from rotframes.sources.mujoco_model import model_files
 
     outputs = tuple(args.output or ())
     if not outputs and not args.spawn:
         raise RotframesError("no output file given (-o FILE), and no viewer (--spawn)")
-    if outputs:  # never the model or the control table it reads
+    parts = model_files(args.model)  # the model and every file it includes or names
+    if outputs:  # never one of those, nor the control table
         ctrl = args.ctrl if args.ctrl not in (None, "random", "zero") else None
         validate_paths(outputs, args.force,
-                       inputs=tuple(p for p in (args.model, ctrl) if p is not None))
+                       inputs=tuple(p for p in (*parts, ctrl) if p is not None))
     rec = record_mujoco(args.model, args.frame, args.point, args.steps, *outputs, dt=args.dt,
                         ctrl=args.ctrl, seed=args.seed, spawn=args.spawn, force=args.force,
-                        forces=args.forces)
+                        forces=args.forces,
+                        progress=lambda p: ProgressBar(p.name, on_terminal() and args.steps
+                                                       >= 1000))
     for done in rec.recorded:
         print(done.line())
     failed = 0
@@ -209,80 +218,130 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     """``rotframes inspect FILE``: what a log holds (metadata, samples, provenance)."""
     from rotframes.replay.foreign.frontend import provenance_lines
 
-    loaded = load_file(args.file, **selection_of(args))
+    if args.json and not jsonout.to_stdout(args.json):  # before the log is read
+        output_path(args.json, inputs=[args.file], force=False)
+    sel = selection_of(args)
+    found = open_log(args.file)
+    loaded = load_file(found, selection=sel)
     if not loaded.complete:
         print(f"rotframes inspect: {args.file}: {loaded.message}", file=sys.stderr)
     snap = snapshot(loaded.run, args.at)
     measured: list[dict[str, Any]] = []
     if loaded.run.meta.get("scenario") == "foreign":  # a robot log, or one imported
-        measured = measured_at(check(args.file, **selection_of(args)), snap["t"])
+        measured = measured_at(check(found, selection=sel), snap["t"])
+    text = [format_snapshot(snap), format_measured(measured), *provenance_lines(loaded.run)]
     if args.json:
         snap["provenance"] = loaded.run.meta.get("provenance")
         snap["measured"] = measured
-    text = [format_snapshot(snap), format_measured(measured), *provenance_lines(loaded.run)]
-    print(json.dumps(snap, indent=2, ensure_ascii=False) if args.json else
-          "\n".join(x for x in text if x))
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.INSPECT_SCHEMA, snap), _write_text)
+        if not jsonout.to_stdout(args.json):
+            print("\n".join(x for x in text if x))
+        return EXIT_OK
+    print("\n".join(x for x in text if x))
     return EXIT_OK
 
 
-def _check_one(path: str, window: int | None, keep: bool,
-               jobs: int | None = None, args: Any = None) -> tuple[Any, str | None]:
+def cmd_info(args: argparse.Namespace) -> int:
+    """``rotframes info FILE``: what a log holds and what ``check`` would pick, no check run."""
+    from rotframes.replay.info import format_info, info
+
+    if args.json and not jsonout.to_stdout(args.json):
+        output_path(args.json, inputs=[args.file], force=args.force)
+    doc = info(args.file, selection_of(args))
+    if args.json:
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.INFO_SCHEMA, doc), _write_text)
+        if jsonout.to_stdout(args.json):
+            return EXIT_OK
+    print(format_info(doc))
+    return EXIT_OK
+
+
+def _check_one(path: str, window: int | None, keep: bool, jobs: int | None,
+               sel: Selection) -> tuple[Any, str | None]:
     try:
-        sel = selection_of(args) if args is not None else {}
-        return check(path, window=window, keep_residuals=keep, jobs=jobs, **sel), None
+        with Ticker(f"check {path}", on_terminal()) as tick:
+            _stage(tick, path)
+            return check(path, window=window, keep_residuals=keep, jobs=jobs, selection=sel,
+                         progress=tick), None
     except RotframesError as exc:
         return None, str(exc)
+
+
+def _stage(tick: Ticker, path: str) -> None:
+    """The stage a check of ``path`` starts in: its windows (of how many samples, where the
+    file's index says), or a robot log's read, fit and measured checks."""
+    if not tick.enabled:
+        return
+    from rotframes.formats.topic_counts import topic_counts
+
+    try:
+        found = open_log(path)
+        if is_foreign(found):
+            tick.stage("reading, fitting the pose, checking the measured streams")
+            return
+        total = topic_counts(found).get(STATE_TOPIC)
+    except RotframesError:
+        return  # the check says what is wrong
+    tick.stage("samples checked", 0, total)
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """``rotframes check FILE...``: every check on each file.
 
     Exit 0 when every file passes, 1 if one fails, 3 if one holds nothing to check, 2 on bad
-    input.
+    input.  ``--json -``: the JSON report on standard output, the text on standard error.
     """
     validate_window_jobs(args.window, args.jobs)
     if args.residuals and Path(args.residuals).suffix != ".rrd":  # written as a Rerun .rrd
         raise ParameterError(f"--residuals {args.residuals}: the residuals are a Rerun "
                              "recording: name it OUT.rrd")
-    for out in (args.json, args.residuals):  # before any report is printed
+    json_file = None if jsonout.to_stdout(args.json) else args.json
+    for out in (json_file, args.residuals):  # before any report is printed
         if out:
             output_path(out, inputs=args.files, force=args.force)
+    sel = selection_of(args)
     if args.workers is not None or args.scheduler is not None:
-        return _fleet_check(args)
+        return _fleet_check(args, sel)
+    text = jsonout.text_stream(args.json)
     reports, dicts, bad = [], [], False
     for path in args.files:
-        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, args)
+        rep, err = _check_one(path, args.window, bool(args.residuals), args.jobs, sel)
         if err is not None:
             print(f"rotframes check: error: {err}", file=sys.stderr)
-            dicts.append({"source": path, "verdict": "error", "ok": False, "error": err})
+            dicts.append(jsonout.with_schema(jsonout.CHECK_SCHEMA, {
+                "source": path, "verdict": "error", "ok": False, "error": err}))
             bad = True
             continue
-        print(rep.table(verbose=getattr(args, "verbose", False)))
+        print(rep.table(verbose=getattr(args, "verbose", False)), file=text)
         reports.append(rep)
-        dicts.append(rep.to_dict())
+        dicts.append(jsonout.with_schema(jsonout.CHECK_SCHEMA, rep.to_dict()))
     if args.json:
-        text = json.dumps(dicts if len(dicts) > 1 else dicts[0], indent=2, ensure_ascii=False)
-        write_output(args.json, lambda p: p.write_text(text))
+        jsonout.emit(args.json, dicts if len(dicts) > 1 else dicts[0], _write_text)
     if args.residuals and reports:
         from rotframes.replay.residuals import write_residuals
 
         write_output(args.residuals, lambda p: write_residuals(reports[0], p))
-        print(f"residuals of {reports[0].source} recorded to {args.residuals}")
+        print(f"residuals of {reports[0].source} recorded to {args.residuals}", file=text)
     return EXIT_USAGE if bad else exit_code([r.verdict for r in reports])
 
 
-def _fleet_check(args: argparse.Namespace) -> int:
+def _write_text(dest: str, text: str) -> None:
+    """Write ``text`` to the output file ``dest`` (``.part``, then one rename)."""
+    write_output(dest, lambda p: p.write_text(text))
+
+
+def _fleet_check(args: argparse.Namespace, sel: Selection) -> int:
     try:
         from rotframes.distributed import check_files
     except ImportError as exc:
         raise RotframesError(f"fleet checks need Dask ({exc}); install it with: "
                              "pip install 'rotframes[dask]'") from None
     result = check_files(list(args.files), workers=args.workers, scheduler=args.scheduler,
-                         window=args.window, selection=selection_of(args))
-    print(result.summary_table())
+                         window=args.window, selection=sel, progress=on_terminal())
+    print(result.summary_table(), file=jsonout.text_stream(args.json))
     if args.json:
-        text = json.dumps(result.to_dict(), indent=2, ensure_ascii=False)
-        write_output(args.json, lambda p: p.write_text(text))
+        jsonout.emit(args.json, jsonout.with_schema(jsonout.FLEET_SCHEMA, result.to_dict()),
+                     _write_text)
     return int(result.exit_code)
 
 
@@ -312,12 +371,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if getattr(args, "residuals", False):
         from rotframes.replay.plot_residuals import plot_residuals
 
-        report = check(args.file, keep_residuals=True, **selection_of(args))
+        report = check(args.file, keep_residuals=True, selection=selection_of(args))
         drawn: list[int] = []
         write_output(out, lambda p: drawn.append(plot_residuals(report, p)))
         print(f"wrote {out}: the residuals of {drawn[0]} measured checks")
         return EXIT_OK
-    run = load_file(args.file, **selection_of(args)).run
+    run = load_file(args.file, selection=selection_of(args)).run
     write_output(out, lambda p: plot_paths(run, p))
     print(f"wrote {out}")
     return EXIT_OK
@@ -325,15 +384,22 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_import(args: argparse.Namespace) -> int:
     """``rotframes import FILE -o OUT.rrd -o OUT.mcap``: a foreign log as a rotframes log."""
-    from rotframes.replay.foreign.frontend import is_foreign, map_file, selection, with_measured
+    from rotframes.replay.foreign.frontend import map_file, with_measured
 
     validate_paths(tuple(args.output), args.force, inputs=(args.file,))
     if not os.path.exists(args.file):
         raise ParameterError(f"{args.file}: no such file or folder")
-    if not is_foreign(args.file):
+    sel = selection_of(args)
+    found = open_log(args.file)
+    if not is_foreign(found):
         raise ParameterError(f"{args.file}: a rotframes log already (nothing to import)")
-    mp = map_file(args.file, selection(**selection_of(args)))
-    for rec in record(with_measured(mp), *args.output, force=args.force):
+    show = on_terminal()
+    with Ticker(f"import {args.file}", show) as tick:
+        tick.stage("reading, fitting the pose")
+        mp = map_file(found, sel)
+        run = with_measured(mp)
+    for rec in record(run, *args.output, force=args.force,
+                      progress=lambda p: ProgressBar(p.name, show)):
         print(rec.line())
     for issue in mp.issues:
         print(f"  stamps: {issue}")
@@ -377,10 +443,11 @@ def cmd_view(args: argparse.Namespace) -> int:
     """``rotframes view FILE``: a log in the Rerun viewer (:mod:`rotframes.recorders.viewer`)."""
     from rotframes.recorders.viewer import view
 
-    loaded = load_file(args.file, **selection_of(args))
+    loaded = load_file(args.file, selection=selection_of(args))
     if not loaded.complete:
         print(f"rotframes view: {args.file}: {loaded.message}", file=sys.stderr)
-    view(loaded.run, args.file, web=args.web, port=args.port)
+    view(loaded.run, args.file, web=args.web, port=args.port,
+         connect=getattr(args, "connect", None))
     return EXIT_OK
 
 
@@ -404,6 +471,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
     table = sweep(args.scenario, grid, out=args.out, formats=formats, t_end=args.t_end,
                   steps=args.steps, dt=args.dt, workers=args.workers, scheduler=args.scheduler,
-                  progress=sys.stderr.isatty(), csv=args.csv, force=args.force)
+                  progress=on_terminal(), csv=args.csv, force=args.force)
     print(table.to_string(index=False))
     return EXIT_OK if (table["status"] == "pass").all() else EXIT_FAIL

@@ -11,8 +11,9 @@ import pytest
 import rotframes
 from rotframes.errors import FileFormatError, RecordError
 from rotframes.formats import registry
-from rotframes.formats.base import Format
+from rotframes.formats.base import Detected, Format
 from rotframes.formats.read import read_foreign
+from rotframes.formats.selection import Selection
 from rotframes.formats.streams import ForeignLog, PoseStream
 
 
@@ -74,8 +75,9 @@ def test_a_new_foreign_format_is_one_entry(tmp_path: Path,
     def sniff(path: Path, head: bytes) -> str | None:
         return "toy" if head.startswith(magic) else None
 
-    def read_toy(path: str, kind: str) -> ForeignLog:
-        values = np.frombuffer(Path(path).read_bytes()[len(magic):], dtype="<f8")
+    def read_toy(found: Detected, selection: Selection) -> ForeignLog:
+        path, kind = str(found.path), found.kind
+        values = np.frombuffer(found.path.read_bytes()[len(magic):], dtype="<f8")
         t_s = values.reshape(-1, 1)
         n = len(t_s)
         position = np.hstack([t_s, np.zeros((n, 2))])
@@ -105,3 +107,11 @@ def test_outputs_take_only_the_registry_extensions(tmp_path: Path) -> None:
 
         (tmp_path / "x.bin").write_bytes(b"RRF2" + bytes(100))
         load_file(tmp_path / "x.bin")
+
+
+def test_the_light_mcap_constants_are_the_layout_s() -> None:
+    """The MCAP sniff's magic and state topic (kept light: no protobuf import to detect a
+    file) are the layout's."""
+    from rotframes.formats.mcap import layout, sniff
+
+    assert sniff.MCAP_MAGIC == layout.MCAP0_MAGIC and sniff.STATE_TOPIC == layout.STATE_TOPIC

@@ -17,7 +17,7 @@ import numpy as np
 
 from rotframes._version import __version__
 from rotframes.display.declarations import Display
-from rotframes.errors import ParameterError, ScenarioError
+from rotframes.errors import ParameterError, ScenarioError, did_you_mean
 from rotframes.kinematics import (
     Array,
     FrameMotion,
@@ -91,7 +91,8 @@ class Scenario:
             if p.name == name:
                 return p
         valid = ", ".join(p.name for p in self.params)
-        raise ParameterError(f"{self.name}: unknown parameter {name!r}; valid: {valid}")
+        raise ParameterError(f"{self.name}: unknown parameter {name!r}; valid: {valid}"
+                             + did_you_mean(name, (p.name for p in self.params)))
 
 
 REGISTRY: dict[str, Scenario] = {}
@@ -116,8 +117,9 @@ def register(
 
     def deco(func: Callable[..., Run]) -> Callable[..., Run]:
         t_end_fn = t_end if callable(t_end) else (lambda _p, _v=float(t_end): _v)
-        REGISTRY[name] = Scenario(name, func, params, section, summary, t_end_fn, steps,
-                                  display or Display(), sliceable)
+        shown = display or Display()
+        REGISTRY[name] = Scenario(name, _named(name, shown, func), params, section, summary,
+                                  t_end_fn, steps, shown, sliceable)
         return func
 
     return deco
@@ -135,7 +137,8 @@ def get(name: str) -> Scenario:
         return REGISTRY[name]
     except KeyError:
         known = ", ".join(sorted(REGISTRY))
-        raise ScenarioError(f"unknown scenario {name!r}; known: {known}") from None
+        raise ScenarioError(f"unknown scenario {name!r}; known: {known}"
+                            + did_you_mean(name, REGISTRY)) from None
 
 
 def all_scenarios() -> list[Scenario]:
@@ -155,7 +158,8 @@ def coerce_param(scenario: Scenario, p: Param, value: Any) -> Any:
     if p.kind == "choice":
         v = str(value)
         if v not in p.choices:
-            raise ParameterError(f"{where} = {v!r}; choose one of {', '.join(p.choices)}")
+            raise ParameterError(f"{where} = {v!r}; choose one of {', '.join(p.choices)}"
+                                 + did_you_mean(str(v), p.choices))
         return v
     if p.kind == "expr":
         if not isinstance(value, (str, tuple, list)):
@@ -355,22 +359,24 @@ def simulate_blocks(
 
 
 def make_meta(
-    scenario: str,
     params: Mapping[str, Any],
     *,
     mass: float,
     special_case: str | None,
     inertial: bool,
     problem: str = "forward",
+    scenario: str | None = None,
     **extra: Any,
 ) -> dict[str, Any]:
     """Build the Run metadata every simulator writes (docs/formats.md, "Run metadata").
 
-    ``meta["view"]`` gets the display hints given as ``view=`` and the registered
-    :class:`Display` of ``scenario``.
+    A registered simulator names no scenario here: its registration gives every Run it makes
+    ``meta["scenario"]`` (the name it is registered under, written once) and the ``view`` of
+    its :class:`Display` (:func:`register`); ``scenario`` names the Run of anything else.
+    ``view=`` gives display hints of the run's own.
     """
     meta = {
-        "scenario": scenario,
+        **({"scenario": scenario} if scenario is not None else {}),
         "params": dict(params),
         "mass": float(mass),
         "special_case": special_case,
@@ -380,9 +386,24 @@ def make_meta(
         "schema_version": SCHEMA_VERSION,
     }
     meta.update(extra)
-    if scenario in REGISTRY:
-        meta["view"] = {**(meta.get("view") or {}), **REGISTRY[scenario].display.to_meta()}
     return meta
+
+
+def _named(name: str, display: Display, func: Callable[..., Run]) -> Callable[..., Run]:
+    """``func`` whose Runs carry the scenario's name and display (given once, at
+    registration)."""
+
+    def simulate_named(t: Array, **params: Any) -> Run:
+        run = func(t, **params)
+        meta = run.meta
+        meta["scenario"] = name
+        meta["view"] = {**(meta.get("view") or {}), **display.to_meta()}
+        return Run(run.t, run.R, run.vectors, meta, vectors_Sp=run.vectors_Sp,
+                   scalars=run.scalars, strict=False)
+
+    simulate_named.__wrapped__ = func  # type: ignore[attr-defined]
+    simulate_named.__doc__ = func.__doc__
+    return simulate_named
 
 
 def build_run(

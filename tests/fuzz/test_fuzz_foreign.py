@@ -21,6 +21,7 @@ import rotframes
 
 from ..formats import writers as wr
 from ..formats.conftest import make_motion
+from ..formats.ulog_writer import px4_topics, write_ulog
 from .sandbox import Outcome, sandboxed
 
 FUZZ = settings(max_examples=12, deadline=None, derandomize=True,
@@ -49,19 +50,32 @@ def foreign(tmp_path_factory) -> dict[str, Path]:
         "ros2": wr.write_ros2_mcap(d / "ros2.mcap", odom, compression="lz4",
                                    chunk_size=2048),
         "ros1": wr.write_ros1_bag(d / "ros1.bag", {"/odom": odom["/odom"]}),
+        "ulog": write_ulog(d / "px4.ulg", px4_topics(seconds=1.5, rates=(20, 40, 60))),
+        "kitti": _kitti(d / "00.txt", m.position),
     }
+
+
+def _kitti(path: Path, position: np.ndarray) -> Path:
+    """KITTI poses, plain text: a turn about the camera's y axis and the positions."""
+    lines = []
+    for k, p in enumerate(position):
+        c, s = float(np.cos(0.01 * k)), float(np.sin(0.01 * k))
+        x, y, z = (float(v) for v in p)
+        lines.append(f"{c!r} 0 {s!r} {x!r} 0 1 0 {y!r} {-s!r} 0 {c!r} {z!r}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
 
 
 def _read(path: Path) -> int:
     from rotframes.formats.read import read_foreign
 
-    log = read_foreign(path)
+    log = read_foreign(path, rate=10.0)  # the rate: KITTI poses without their times.txt
     for s in (*log.poses, *log.twists, *log.imus):
         assert s.t_ns.dtype == np.int64
     return len(log.poses) + len(log.imus)
 
 
-@pytest.mark.parametrize("kind", ["tum", "euroc", "ros2", "ros1"])
+@pytest.mark.parametrize("kind", ["tum", "euroc", "ros2", "ros1", "ulog", "kitti"])
 @FUZZ
 @given(data=st.data())
 def test_damaged_foreign_files_read_or_fail_in_one_line(tmp_path, foreign, kind, data):

@@ -53,6 +53,7 @@ PRIMITIVE = {"int8_t": 1, "uint8_t": 1, "int16_t": 2, "uint16_t": 2, "int32_t": 
              "uint32_t": 4, "int64_t": 8, "uint64_t": 8, "float": 4, "double": 8, "bool": 1,
              "char": 1}
 _HDR = struct.Struct("<HB")
+_HDR5 = struct.Struct("<HBH")  # a data message's header and its message id
 _U16 = struct.Struct("<H")
 _U64 = struct.Struct("<Q")
 F, D, INFO, MULTI, PARAM, PDEFAULT = (ord(c) for c in "FDIMPQ")
@@ -234,7 +235,18 @@ def _walk(path: str, mm: mmap.mmap, end: int, topics: frozenset[str] | None) -> 
     n = 0
     hdr, u16 = _HDR.unpack_from, _U16.unpack_from
     stop = end
+    hdr5 = _HDR5.unpack_from
     while pos < end:
+        # the fast path: a data message of a subscription, whole before the stop (most of a log)
+        if pos + 5 <= stop:
+            msize, mtype, mid = hdr5(mm, pos)
+            if mtype == D and msize >= 2 and pos + 3 + msize <= stop:
+                want = dsize.get(mid)
+                if want is not None and (want < 0 or msize - 2 == want):
+                    counts[mid] += 1
+                    n += 1
+                    pos += 3 + msize
+                    continue
         if pos + 3 > stop:
             if stop < end:  # a message cut by an appended-data offset: pyulog jumps there
                 pos, stop = stop, (bounds.pop(0) if bounds else end)

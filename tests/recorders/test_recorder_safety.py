@@ -189,3 +189,12 @@ def test_a_grpc_server_answers_the_probe():
         assert probe_grpc("127.0.0.1", port) is None
     finally:
         server.stop(0)
+
+
+@pytest.mark.parametrize("names", [("S", "S"), ("", ""), ("a",), ("a", "b", "c"), (1, 2), 5,
+                                   (" ", "x")])
+def test_frame_names_other_than_two_different_names_are_one_error(tmp_path, names):
+    with pytest.raises(RecordError, match="expected two different, non-empty names") as exc:
+        rotframes.Recorder(tmp_path / "x.rrd", frame_names=names)
+    assert "\n" not in str(exc.value)
+    assert not list(tmp_path.iterdir())  # refused before anything is made

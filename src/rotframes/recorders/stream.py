@@ -234,7 +234,15 @@ class Recorder:
         if not frames or not set(frames) <= set(FRAMES) or len(set(frames)) != len(frames):
             raise RecordError(f"frames={frames!r}: choose from {FRAMES}")
         self.frames = frames
-        self.frame_names = tuple(frame_names) if frame_names is not None else ("S", "Sp")
+        try:
+            names = tuple(frame_names) if frame_names is not None else ("S", "Sp")
+        except TypeError:  # not a sequence
+            names = ()
+        if (len(names) != 2 or not all(isinstance(x, str) and x.strip() for x in names)
+                or names[0] == names[1]):
+            raise RecordError(f"frame_names={frame_names!r}: expected two different, non-empty "
+                              "names (parent, child) for S and S'")
+        self.frame_names: tuple[str, str] = (names[0], names[1])
         if not paths and not spawn and not connect:
             raise RecordError("no output file given (and no viewer to stream to)")
         self.targets = validate_paths(paths, force, EXTENSIONS) if paths else []

@@ -15,6 +15,7 @@ from rotframes.cli import main
 from rotframes.errors import ParameterError
 from rotframes.formats.kitti import read_kitti
 from rotframes.formats.read import read_foreign
+from rotframes.formats.selection import Selection
 
 from ..formats.ulog_writer import px4_topics, write_ulog
 from ..formats.writers import write_euroc_groundtruth, write_tum
@@ -73,7 +74,7 @@ def test_kitti_rate_never_wraps_int64(tmp_path):
 def test_kitti_and_tum_first_line_with_a_trailing_comment(capsys, tmp_path):
     k = _kitti(tmp_path / "00.txt")
     k.write_text(k.read_text().replace("\n", "  # pose 0\n", 1))
-    assert read_foreign(k, rate=10.0).format == "kitti"
+    assert read_foreign(k, Selection(rate=10.0)).format == "kitti"
     t_ns, pos, q, _v = _motion(50)
     tum = write_tum(tmp_path / "t.txt", t_ns, pos, q, comment="")
     tum.write_text(tum.read_text().replace("\n", " # first pose\n", 1))

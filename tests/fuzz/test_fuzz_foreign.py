@@ -68,8 +68,9 @@ def _kitti(path: Path, position: np.ndarray) -> Path:
 
 def _read(path: Path) -> int:
     from rotframes.formats.read import read_foreign
+    from rotframes.formats.selection import Selection
 
-    log = read_foreign(path, rate=10.0)  # the rate: KITTI poses without their times.txt
+    log = read_foreign(path, Selection(rate=10.0))  # KITTI poses without their times.txt
     for s in (*log.poses, *log.twists, *log.imus):
         assert s.t_ns.dtype == np.int64
     return len(log.poses) + len(log.imus)

@@ -22,6 +22,14 @@ from rotframes._version import __version__
 from rotframes.errors import RotframesError, did_you_mean
 from rotframes.exitcodes import EXIT_INTERRUPTED, EXIT_USAGE
 from rotframes.formats.registry import EXTENSIONS, FORMATS, foreign_formats, taking
+from rotframes.formats.selection import (
+    DEGREES_MAX,
+    GRAVITY_MAX,
+    LEVER_ARM_MAX,
+    QUATERNION_MAX,
+    RATE_MAX,
+    RATE_MIN,
+)
 
 #: the extensions rotframes writes, for help: ".rrd or .mcap" (from the registry)
 _OUTPUTS = " or ".join(EXTENSIONS)
@@ -70,17 +78,13 @@ def _add_sim_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dt", type=float, default=None, help="sample interval in seconds")
 
 
-#: bounds of the robot-log options' numbers (beyond them a log is surely misread, and the
-#: squares and products of the checks would overflow float64): m/s², m, degrees, quaternion
-#: components (any scale), Hz
-GRAVITY_MAX, LEVER_ARM_MAX, DEGREES_MAX, QUATERNION_MAX = 1e3, 1e4, 1e4, 1e6
-RATE_MIN, RATE_MAX = 1e-6, 1e9
 
 
 def _numbers(counts: tuple[int, ...], limit: float, what: str) -> Any:
-    """An argparse type: ``counts`` comma-separated finite numbers of magnitude ≤ ``limit``
-    (a quaternion, 4 numbers, within :data:`QUATERNION_MAX` when ``counts`` allows 4); the
-    text is returned as given, parsed where it is used."""
+    """An argparse type: ``counts`` comma-separated numbers of magnitude ≤ ``limit`` (the
+    bounds of :mod:`rotframes.formats.selection`, which the API applies too)
+    (a quaternion, 4 numbers, within QUATERNION_MAX when ``counts`` allows 4); the text is
+    returned as given, parsed where it is used."""
     def parse(text: str) -> str:
         try:
             vals = [float(x) for x in text.split(",")]

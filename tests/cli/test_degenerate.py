@@ -162,3 +162,12 @@ def test_residuals_must_be_an_rrd(capsys, tmp_path):
     code, _out, err = _run(capsys, "check", tum, "--residuals", tmp_path / "out.csv")
     assert code == 2 and len(err) == 1 and "name it OUT.rrd" in err[0], err
     assert not (tmp_path / "out.csv").exists()
+
+
+@pytest.mark.parametrize("kw", [{"gravity": (1e308, 0.0, 0.0)}, {"lever_arm": "1e200,0,0"},
+                                {"imu_rotation": "1e300,1e300,0,0"}, {"rate": 1e-9},
+                                {"gravity": (float("nan"), 0.0, 0.0)}])
+def test_the_api_applies_the_same_bounds(kw):
+    with pytest.raises(ParameterError, match="magnitude at most|sample rate from") as exc:
+        Selection.parse(**kw)  # what rotframes.check and the CLI parse the options with
+    assert "\n" not in str(exc.value)

@@ -17,6 +17,13 @@ import numpy as np
 
 from rotframes.errors import ParameterError
 
+#: bounds of the options' numbers (beyond them a log is surely misread, and the squares and
+#: products of the checks would overflow float64): m/s², m, degrees, quaternion components
+#: (any scale), Hz
+GRAVITY_MAX, LEVER_ARM_MAX, DEGREES_MAX, QUATERNION_MAX = 1e3, 1e4, 1e4, 1e6
+RATE_MIN, RATE_MAX = 1e-6, 1e9
+LIMITS = {"--gravity": GRAVITY_MAX, "--lever-arm": LEVER_ARM_MAX}
+
 
 def _triple(text: str, opt: str) -> tuple[float, float, float]:
     try:
@@ -33,7 +40,12 @@ def _vector(value: Any, opt: str) -> tuple[float, float, float] | None:
     if value is None:
         return None
     v = _triple(value, opt) if isinstance(value, str) else value
-    return tuple(float(x) for x in v)  # type: ignore[return-value]
+    out = tuple(float(x) for x in v)
+    limit = LIMITS.get(opt, np.inf)
+    if len(out) != 3 or not all(abs(x) <= limit for x in out):  # NaN fails too
+        raise ParameterError(f"{opt} {value!r}: expected three numbers of magnitude at most "
+                             f"{limit:g}")
+    return out  # type: ignore[return-value]
 
 
 def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
@@ -61,9 +73,10 @@ def parse_imu_rotation(text: str) -> tuple[float, float, float, float]:
         vals = [float(x) for x in str(text).split(",")]
     except ValueError:
         vals = []
-    if len(vals) not in (3, 4) or not all(np.isfinite(vals)):
+    cap = QUATERNION_MAX if len(vals) == 4 else DEGREES_MAX
+    if len(vals) not in (3, 4) or not all(abs(v) <= cap for v in vals):  # NaN fails too
         raise ParameterError(f"--imu-rotation {text!r}: expected a quaternion X,Y,Z,W or "
-                             "ROLL,PITCH,YAW in degrees")
+                             f"ROLL,PITCH,YAW in degrees, each of magnitude at most {cap:g}")
     if len(vals) == 3:
         from scipy.spatial.transform import Rotation
 
@@ -84,8 +97,9 @@ def _rate(value: Any) -> float | None:
         hz = float(value)
     except (TypeError, ValueError):
         hz = float("nan")
-    if not (np.isfinite(hz) and hz > 0):
-        raise ParameterError(f"--rate {value!r}: expected a sample rate > 0 (Hz)")
+    if not RATE_MIN <= hz <= RATE_MAX:  # NaN fails too
+        raise ParameterError(f"--rate {value!r}: expected a sample rate from {RATE_MIN:g} to "
+                             f"{RATE_MAX:g} Hz")
     return hz
 
 

@@ -20,8 +20,8 @@ import numpy as np
 from rotframes.api import check, validate_window_jobs
 from rotframes.errors import ParameterError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
-from rotframes.formats.detect import STATE_TOPIC
 from rotframes.formats.files import output_path, writable_folder, write_output
+from rotframes.formats.mcap.sniff import STATE_TOPIC
 from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar, Ticker, on_terminal
 from rotframes.recorders import parse_frames, record, validate_paths

@@ -34,7 +34,8 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
-from rotframes.replay.checks.pairs import derivative_pairs
+from rotframes.replay.checks.pairs import CLS, derivative_pairs
+from rotframes.replay.checks.structure import CLS as STRUCTURE
 from rotframes.replay.checks.verdicts import EPS, K_ROUND, Item, Part, judge, skipped
 from rotframes.replay.planes import Planes, cross3, norm3
 
@@ -53,7 +54,6 @@ POINT = ("r", "rp", "v_S", "v_Sp", "vp_S", "vp_Sp")
 ABSOLUTE = ("b_S", "b_Sp", "v_S", "v_Sp")
 #: a better-fitting alternative is named when it fits this many times better
 BETTER = 10.0
-CLS = "derivatives"
 
 
 @dataclass(frozen=True)
@@ -350,7 +350,7 @@ def _stamps(p: Planes, step: Step, keep: bool) -> Part:
     ks = np.arange(core.start, min(core.stop, p.n - 1))
     dt = np.diff(p.t)[ks] if ks.size else np.zeros(0)
     tol = 1e-9 + 4 * EPS * np.abs(p.t[ks + 1]) if ks.size else np.zeros(0)
-    part = judge(key, "structure", p.t[ks], np.abs(dt - step.h), tol, "t", None, keep)
+    part = judge(key, STRUCTURE, p.t[ks], np.abs(dt - step.h), tol, "t", None, keep)
     note = f"t_(k+1) − t_k = h = {step.h:.9g} s"
     if step.start is not None and core.start == 0:
         off = float(p.t[0] - step.start)

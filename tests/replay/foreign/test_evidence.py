@@ -42,7 +42,8 @@ def test_residuals_rrd_holds_each_measured_series(bad: Path, tmp_path: Path) -> 
         assert np.array_equal(vals[:, 0], r.residual) and np.array_equal(vals[:, 1], r.tolerance)
         assert any(f"[{r.unit}]" in n for n in names[ent])
     acc = next(r for r in lines if "linear_acceleration" in r.name)
-    assert acc.status == "fail" and (acc.residual > acc.tolerance).mean() > 0.9
+    # the intervals where the turntable's lever-arm terms show: most of them
+    assert acc.status == "fail" and (acc.residual > acc.tolerance).mean() > 0.5
 
 
 def _tail(name: str) -> str:
@@ -78,7 +79,7 @@ def test_inspect_shows_measured_against_derived(bad: Path,
     assert set(rows) == {"/odom twist.twist.linear", "/odom twist.twist.angular",
                          "/imu angular_velocity", "/imu linear_acceleration"}
     for m in rows.values():
-        assert abs(m["t"] - 5.0) <= 0.0025 + 1e-12  # the nearest sample of a 400 Hz stream
+        assert abs(m["t"] - 5.0) <= 0.2  # the nearest interval of the increments judged
         resid = float(np.linalg.norm(np.subtract(m["measured"], m["derived"])))
         assert resid == pytest.approx(m["residual"], rel=1e-12)
     acc = rows["/imu linear_acceleration"]

@@ -25,8 +25,10 @@ CAUSE_VS_CLAIMED = 3.0
 CAUSE_VS_RUNNER_UP = 2.0
 #: an offset beyond the timing allowance by this many σ fails
 OFFSET_SIGMAS = 3.0
-#: a reading is told apart from the claimed one on at least this many intervals
+#: a reading is told apart from the claimed one on at least this many intervals, and this
+#: fraction of them (a few intervals of noise beyond the tolerance are chance, not motion)
 MIN_ACTIVE = 8
+ACTIVE_FRACTION = 0.05
 
 
 @dataclass
@@ -160,24 +162,31 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
     e0 = cands[0].e
     K = e0.shape[0]
     excited = np.zeros(K, bool)
+    need = max(MIN_ACTIVE, ACTIVE_FRACTION * K)
     for c in cands[1:]:
         act = em.ratio(c.e - e0, nz.tol, mask) > 1.0
         c.sep = float(act.sum())
-        if c.sep >= MIN_ACTIVE:
+        if c.sep >= need:
             excited |= act
+        else:
+            c.sep = min(c.sep, MIN_ACTIVE - 1.0)  # not told apart
     judged = excited if excited.any() else np.ones(K, bool)
     r0 = em.ratio(e0, nz.tol, mask)
     keep = judged & ~em.spikes(np.where(judged, r0, 0.0))
-    n_c = correlation_length((e0 / np.maximum(nz.tol, 1e-300))[keep]) if keep.sum() > 8 else 1.0
+    z0 = np.where(mask, e0, 0.0) / nz.sigma if mask is not None else e0 / nz.sigma
+    n0 = correlation_length(z0[keep]) if keep.sum() > 8 else 1.0
     for c in cands:
         r = em.ratio(c.e, nz.tol, mask)
         c.r = r
         c.q, c.spikes = em.robust_rms(r[judged])
-        # σ = tol / K per component (r² the mean of 3): the χ² drop from the claimed reading
-        # to this one, per independent value
-        c.lr = float(3.0 * em.K_NOISE ** 2 * np.sum(r0[keep] ** 2 - r[keep] ** 2) / n_c)
         ok = np.isfinite(c.e).all(axis=1) & judged
         c.rms = float(np.sqrt(np.mean(np.sum(c.e[ok] ** 2, axis=1)))) if ok.any() else 0.0
+        # the χ² drop from the claimed reading to this one in the noise σ (not the
+        # tolerance, which allows the timing and scale effects), per independent value
+        # (n_c the shorter correlation length of the two residuals: white where one fits)
+        z = np.where(mask, c.e, 0.0) / nz.sigma if mask is not None else c.e / nz.sigma
+        n_c = min(n0, correlation_length(z[keep])) if keep.sum() > 8 else 1.0
+        c.lr = float(np.sum(z0[keep] ** 2 - z[keep] ** 2) / n_c)
     cands[0].sep = 0.0
     return excited
 
@@ -216,7 +225,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
        explains its gyro and its accelerometer, a sign flip or gravity's sign only one).
     """
     claimed = cands[0]
-    alts = [c for c in cands[1:] + extra if c.sep >= MIN_ACTIVE]
+    est_causes = ("scale", "time offset")
+    alts = [c for c in cands[1:] + extra if c.sep >= MIN_ACTIVE
+            and c.reading.cause not in est_causes]
     if not alts:  # no excitation: nothing, estimates included, is pinned by the motion
         if claimed.q <= 1.0:
             return Decision("not judged", None, claimed, None,
@@ -231,8 +242,8 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
                 and abs(off.value) - OFFSET_SIGMAS * off.sigma > lag
                 and lr.get("time offset", 0.0) > SIGMAS ** 2)
     # a scale within 1 ± ε, an offset within the allowance: no mistake, whatever they fit
-    alts = [c for c in alts if (c.reading.cause != "scale" or k_bad)
-            and (c.reading.cause != "time offset" or late)]
+    alts += [c for c in extra if (c.reading.cause == "scale" and k_bad)
+             or (c.reading.cause == "time offset" and late)]
     if claimed.q <= 1.0 and not k_bad and not late:
         return Decision("pass", None, claimed, None)
     forced = "scale" if k_bad and claimed.q <= 1.0 else "time offset" if late and (

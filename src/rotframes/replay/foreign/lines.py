@@ -76,12 +76,14 @@ def cause_text(res: MeasuredResult, c: str, best: Cand, off: Estimate | None,
         ang = np.degrees(angle_between(m.C, est.C))
         return (f"IMU axes are turned from {nm['child']} by {ang:.3g}°: publish it in "
                 "/tf_static or give --imu-rotation")
-    if c == "lever arm" and est is not None and est.lever_arm is not None and m is not None:
-        if r.lever == (0.0, 0.0, 0.0):
-            return "the lever-arm terms left out (the IMU point taken at the origin)"
+    if c == "lever arm" and m is not None:
         said = "/tf_static says" if m.lever_known else "assumed"
+        fit = est.lever_arm if est is not None and est.lever_arm is not None else (
+            np.zeros(3) if r.lever == (0.0, 0.0, 0.0) else None)
+        if fit is None:
+            return "the lever-arm terms left out"
         return (f"lever arm: {said} {vec(m.lever_arm, '.2g')} m, the data fit "
-                f"{vec(est.lever_arm, '.2g')} m")
+                f"{vec(fit, '.2g')} m")
     return _CAUSE_TEXT.get(c, r.mistake or c)
 
 

@@ -381,7 +381,7 @@ def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate 
     res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
                      "quantity": c.reading.quantity, "basis": c.reading.basis,
                      "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q,
-                     "rms": c.rms, "sep": c.sep} for c in f.cands + f.extra]
+                     "rms": c.rms, "sep": c.sep, "lr": c.lr} for c in f.cands + f.extra]
     res.noise = {"sigma": nz.sigma.tolist(), "spread": nz.spread.tolist(),
                  "pose": nz.pose.tolist(), "lag": nz.lag, "jitter": nz.jitter,
                  "spikes": c0.spikes, "excited": dec.status != "not judged"}

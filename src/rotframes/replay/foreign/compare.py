@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 from rotframes.kinematics import Array
 
 from . import error_model as em
-from .increments import Integral, attitude_at, coverage, rotation_increments, second_difference
+from .increments import Integral, attitude_at, coverage, rotation_increments
 from .mapping import Attitude, Mapped
 from .readings import Reading, Samples
 from .segments import GAP_FACTOR

@@ -30,7 +30,7 @@ from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
 from .increments import continuous
-from .segments import GAP_FACTOR, flag_cuts, split_stamps
+from .segments import flag_cuts, split_stamps
 from .smoothing import MIN_SAMPLES, SmoothFit, smooth
 
 #: the keys of a pose's extra series in ``ForeignLog.extras``: its attitude at its own stamps

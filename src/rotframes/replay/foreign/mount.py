@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import ParameterError
-from rotframes.kinematics import Array, cross, to_Sp
+from rotframes.kinematics import Array
 
 from . import error_model as em
 from .compare import Design
@@ -332,7 +332,7 @@ def _lever(d: Design, Q: Array, gravity: Array, prior: Array
     Ninv = (V * inv) @ V.T
     x = x0 + Ninv @ (A2.T @ e2 - N @ x0)
     res = e2 - A2 @ x
-    s2 = float(np.mean(res * res)) * correlation_length((e[ok] - (A[ok] @ x)))
+    s2 = float(np.mean(res * res)) * correlation_length(e[ok] - (A[ok] @ x))
     null = (np.abs(V[:3, ~good]) > 1e-3).any(axis=1)
     sig = np.where(null, np.inf, np.sqrt(np.clip(np.diag(Ninv)[:3] * s2, 0, None)))
     r = np.where(null, prior, x[:3])

@@ -24,10 +24,13 @@ from typing import TYPE_CHECKING, Any
 from rotframes.api import check
 from rotframes.errors import ParameterError, RecordError, RotframesError
 from rotframes.exitcodes import EXIT_FAIL, EXIT_NOTHING, EXIT_OK, EXIT_USAGE
+from rotframes.formats.files import write_output
 from rotframes.formats.registry import FORMATS as REGISTRY
+from rotframes.formats.selection import Selection
 from rotframes.progress import ProgressBar
 from rotframes.recorders import record
 from rotframes.replay.checks import Report
+from rotframes.replay.checks.classes import registered
 from rotframes.scenarios import coerce_param, get, parse_params, simulate
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -35,7 +38,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client
 
 __all__ = [
-    "CHECK_CLASSES",
     "FileCheck",
     "FleetResult",
     "check_files",
@@ -45,8 +47,6 @@ __all__ = [
     "sweep",
 ]
 
-#: the check classes of :mod:`rotframes.replay.checks`, one ``worst_<cls>`` column each
-CHECK_CLASSES = ("structure", "bases", "identities", "derivatives", "dynamics")
 #: the formats a sweep records, by name (those of the registry rotframes writes)
 FORMATS = tuple(sorted(f.name for f in REGISTRY if f.writer is not None))
 _INSTALL = "install it with: pip install 'rotframes[dask]'"
@@ -321,7 +321,8 @@ def run_filename(scenario: str, params: Mapping[str, Any]) -> str:
 # -- one sweep run (executed on a worker) --------------------------------------------------
 def _summarise(reports: Sequence[Report]) -> dict[str, Any]:
     """Summarise the reports: status, failed checks and the worst ratio of each class."""
-    worst: dict[str, float] = {c: math.nan for c in CHECK_CLASSES}
+    # one worst ratio of each windowed check class, as the classes register themselves
+    worst: dict[str, float] = {str(c): math.nan for c in registered(windowed=True)}
     failed: list[str] = []
     for rep in reports:
         for r in rep.results:
@@ -425,15 +426,22 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
     combos = [dict(zip(keys, values, strict=True))
               for values in itertools.product(*(swept[k] for k in keys))]
     stems = [run_filename(scenario, c) for c in combos]
+    indexes = ["index.parquet", *(["index.csv"] if csv else [])]
+    for name in indexes:  # an index's .part is made exclusively: refuse one before the runs
+        part = out_dir / f"{name}.part"
+        if part.exists() or part.is_symlink():
+            what = "a symlink" if part.is_symlink() else "an interrupted sweep"
+            raise RecordError(f"{part}: exists ({what}); move it away or remove it, then "
+                              "sweep again")
     if not force and out_dir.is_dir():
         names = [f"{s}.{f}" for s in stems for f in fmts]
-        names += ["index.parquet", *(["index.csv"] if csv else [])]
+        names += indexes
         existing = [n for n in names if (out_dir / n).exists()]
         if existing:
             raise RecordError(f"{out_dir}: {len(existing)} output file(s) exist, e.g. "
                               f"{existing[0]} (use force=True / --force to overwrite)")
     reserved = {"run", "steps", "status", "failed_checks", "first_failure", "error",
-                "seconds", *(f"worst_{c}" for c in CHECK_CLASSES),
+                "seconds", *(f"worst_{c}" for c in registered(windowed=True)),
                 *(f"{p}_{f}" for p in ("path", "size") for f in FORMATS)}
     col = {k: (f"param_{k}" if k in reserved else k) for k in [*keys, *constant]}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -462,7 +470,7 @@ def sweep(scenario: str, grid: Mapping[str, Sequence[Any]], *, out: str | os.Pat
         rec["status"] = row["status"]
         rec["failed_checks"] = row.get("failed_checks", 0)
         rec["first_failure"] = row.get("first_failure", "")
-        for c in CHECK_CLASSES:
+        for c in registered(windowed=True):
             rec[f"worst_{c}"] = row.get(f"worst_{c}", math.nan)
         rec["error"] = row.get("error", "")
         rec["seconds"] = row.get("seconds", math.nan)
@@ -482,12 +490,8 @@ def _cell(v: Any) -> Any:
 
 
 def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
-    part = path.with_name(path.name + ".part")
-    try:
-        write(part)
-        os.replace(part, path)
-    finally:
-        part.unlink(missing_ok=True)
+    """Write an index through an exclusive ``.part`` (never through a planted symlink)."""
+    write_output(path, write)
 
 
 # -- fleet checks --------------------------------------------------------------------------
@@ -615,12 +619,13 @@ class FleetResult:
 
 
 def _check_task(path: str, window: int | None,
-                selection: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run ``rotframes.check(path, **selection)``; return a dict holding the Report; never raise."""
+                selection: Selection | None = None) -> dict[str, Any]:
+    """Run ``rotframes.check(path, selection=selection)``; return a dict holding the Report;
+    never raise."""
     start, cpu = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {"status": "", "error": "", "report": None}
     try:
-        report = check(path, window=window, jobs=1, **(selection or {}))  # 1 thread a worker
+        report = check(path, window=window, jobs=1, selection=selection)  # 1 thread a worker
         out.update(status=report.verdict, report=report)
     except (RotframesError, OSError) as exc:  # unreadable, or a selection it cannot take
         out.update(status="unreadable", error=_one_line(exc))
@@ -632,8 +637,8 @@ def _check_task(path: str, window: int | None,
 
 def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None = None,
                 scheduler: str | None = None, window: int | None = None,
-                progress: bool = False, selection: dict[str, Any] | None = None
-                ) -> FleetResult:
+                progress: bool = False,
+                selection: Selection | Mapping[str, Any] | None = None) -> FleetResult:
     """Check every file with :func:`rotframes.check`, one task per file on the cluster.
 
     An unreadable file gets status ``unreadable`` and its one-line error; every other file is
@@ -650,10 +655,9 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
         Samples per check window.
     progress : bool
         Show a progress line on stderr.
-    selection : dict, optional
-        For robot logs, what to map, passed to every task's :func:`rotframes.check`:
-        ``pose``, ``imu``, ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``
-        (validated here, before any cluster starts).
+    selection : Selection or mapping, optional
+        For robot logs, what to map, passed to every task's :func:`rotframes.check`
+        (options by name are parsed here, :meth:`Selection.of`, before any cluster starts).
 
     Returns
     -------
@@ -670,15 +674,7 @@ def check_files(paths: Sequence[str | os.PathLike[str]], *, workers: int | None 
     names = [str(p) for p in paths]
     if not names:
         raise ParameterError("no files to check")
-    sel = dict(selection or {})
-    if sel:
-        from rotframes.replay.foreign.frontend import selection as parse_selection
-
-        unknown = sorted(set(sel) - {"pose", "imu", "gravity", "lever_arm", "imu_frame",
-                                     "imu_rotation", "rate"})
-        if unknown:
-            raise ParameterError(f"unknown selection option(s): {', '.join(unknown)}")
-        parse_selection(**sel)  # a bad value: one line now, not one per task
+    sel = Selection.of(selection)  # a bad value: one line now, not one per task
     start = time.perf_counter()
 
     def crashed(i: int, exc: BaseException) -> dict[str, Any]:

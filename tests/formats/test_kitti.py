@@ -14,7 +14,8 @@ import rotframes
 from rotframes.cli import main
 from rotframes.formats.kitti import read_kitti
 from rotframes.formats.registry import detect
-from rotframes.replay.foreign.frontend import map_file, selection
+from rotframes.formats.selection import Selection
+from rotframes.replay.foreign.frontend import map_file
 
 
 def motion(n: int, dt: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -88,12 +89,16 @@ def test_check_import_inspect(seq: tuple[Path, np.ndarray, np.ndarray, np.ndarra
 def test_rate_instead_of_times(tmp_path: Path) -> None:
     _, R, p = motion(50)
     f = write_kitti(tmp_path / "poses.txt", R, p)
-    log = map_file(f, selection(rate=10)).log
+    log = map_file(f, Selection.parse(rate=10)).log
     assert np.array_equal(log.poses[0].t_ns, np.arange(50) * 100_000_000)
 
 
 def _one_line(capsys: pytest.CaptureFixture[str], argv: list[str], words: str) -> None:
-    assert main(argv) == 2
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # an option's own value refused while the line is parsed
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
 
@@ -102,7 +107,10 @@ def test_bad_kitti(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _, R, p = motion(40)
     f = write_kitti(tmp_path / "p.txt", R, p)
     _one_line(capsys, ["check", str(f)], "give --rate HZ")
-    _one_line(capsys, ["check", str(f), "--rate", "0"], "--rate")
+    with pytest.raises(SystemExit, match="2"):  # argparse's one line
+        main(["check", str(f), "--rate", "0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "argument --rate: '0': expected a sample rate" in err[0], err
     lines = f.read_text().splitlines()
     short = tmp_path / "short.txt"
     short.write_text("\n".join(lines[:17] + [" ".join(lines[17].split()[:11])] + lines[18:]))

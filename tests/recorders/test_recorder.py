@@ -16,7 +16,7 @@ from rerun.chunk import RrdReader
 
 import rotframes
 import rotframes.formats.rrd.writer as rec_rrd
-from rotframes.display import views
+from rotframes import display
 from rotframes.errors import RecordError, RotframesError, RunValidationError
 from rotframes.formats.mcap.writer import McapStreamWriter
 from rotframes.kinematics import FrameMotion, ParticleMotion
@@ -116,10 +116,9 @@ def test_display_rows_and_scales_follow_the_step_numbers(small_blocks: None, spi
     assert steps[:300] == list(range(300)) and steps[300:303] == [300, 302, 304]
     assert steps[-1] == STEPS - 1  # the last pose, sent at close
     # the display sizes are decided from the first natural block (500 samples here), static
-    from rotframes.display import views
 
     first = spiral[:500]
-    k = views.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]
+    k = display.view_scales(first, np.arange(first.n))["S"].arrows["a_SS"]
     ((step, label),) = content[("/world/arrows/a_SS", "Arrows3D:labels", True)]
     assert step is None and json.loads(label) == [f"a ×{k:g}" if k != 1.0 else "a"]
     assert ("/world/arrows/a_SS", "Arrows3D:labels", False) not in content
@@ -144,8 +143,8 @@ def _frame_and_motion(t: np.ndarray, Omega: float = 0.7, V: float = 0.3
 def test_frame_and_particle_motion_blocks_and_single_samples(tmp_path: Path) -> None:
     t = np.linspace(0.0, 3.0, 1_201)
     frame, motion = _frame_and_motion(t)
-    meta = make_meta("bead", {"Omega": 0.7, "V": 0.3}, mass=2.0, special_case=None,
-                     inertial=False)
+    meta = make_meta({"Omega": 0.7, "V": 0.3}, mass=2.0, special_case=None,
+                     inertial=False, scenario="bead")
     expected = build_run(t, frame, motion, dict(meta))
     path = tmp_path / "m.mcap"
     with rotframes.Recorder(path, tmp_path / "m.rrd", meta=meta) as rec:
@@ -318,7 +317,7 @@ def test_sigkill_leaves_parts_whose_finished_blocks_load(tmp_path: Path,
 
 def test_mcap_stream_writer_is_still_usable_alone(tmp_path: Path) -> None:
     run = rotframes.simulate("turntable-spiral", steps=900)
-    with McapStreamWriter(tmp_path / "w.mcap", steps=900, views=views) as w:
+    with McapStreamWriter(tmp_path / "w.mcap", steps=900) as w:
         w.write(run[:400])
         w.write(run[400:])
     assert rotframes.load(tmp_path / "w.mcap") == run

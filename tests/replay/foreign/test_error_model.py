@@ -8,10 +8,11 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from rotframes.errors import ParameterError
+from rotframes.formats.selection import parse_imu_rotation
 from rotframes.replay.foreign import error_model as em
 from rotframes.replay.foreign.estimates import correlation_length, scale
 from rotframes.replay.foreign.increments import Integral, rotation_increments, second_difference
-from rotframes.replay.foreign.mount import _wahba, parse_imu_rotation
+from rotframes.replay.foreign.mount import _wahba
 
 
 def test_robust_rms_sets_spikes_aside() -> None:

@@ -14,10 +14,13 @@ from typing import Any
 
 import numpy as np
 
+from rotframes.replay.checks.classes import check_class
 from rotframes.replay.checks.verdicts import CheckResult
 
 #: the class name of every measured line
-CLS = "measured"
+CLS = check_class("measured", 6, windowed=False)
+#: the class of the lines about the mapping itself (the pose chosen, its stamps)
+MAPPING = check_class("mapping", 6, windowed=False)
 #: why the windowed classes are not run on a mapped log: its vectors are the file's b and R
 #: and what rotframes.kinematics.forward derives from them and their smoothed derivatives,
 #: so the identities hold by construction, and the derivative checks would compare the
@@ -47,4 +50,4 @@ def evidence(results: list[CheckResult]) -> dict[str, tuple[Any, Any, Any]]:
     return out
 
 
-__all__ = ["BY_CONSTRUCTION", "CLS", "evidence"]
+__all__ = ["BY_CONSTRUCTION", "CLS", "MAPPING", "evidence"]

@@ -54,14 +54,13 @@ def px4(minutes: float, imu_hz: float, folder: Path) -> bool:
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB) with pyulog's writer in "
               f"{time.perf_counter() - t0:.1f} s")
     from rotframes.replay.foreign.measured import check_measured
-    from rotframes.replay.foreign.px4 import px4_lines
 
     marks = [(time.perf_counter(), _cpu())]
     log = read_foreign(path)
     marks.append((time.perf_counter(), _cpu()))
     mp = map_log(log)
     marks.append((time.perf_counter(), _cpu()))
-    lines = px4_lines(mp, list(check_measured(mp)))
+    lines = list(check_measured(mp))  # PX4's mix-ups and a(NED) included
     marks.append((time.perf_counter(), _cpu()))
     (w0, c0), (w1, c1), (w2, c2), (w3, c3) = marks
     n_imu = sum(i.t_ns.shape[0] for i in log.imus)

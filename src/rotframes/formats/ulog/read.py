@@ -379,7 +379,9 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
     - the IMU point: ``EKF2_IMU_POS_X/Y/Z`` (FRD, m) as a static transform FRD → ``"imu"`` when
       not zero;
     - extras: ``vehicle_local_position`` ax, ay, az (∂S∂S b, NED), checked by
-      :func:`rotframes.replay.foreign.px4.px4_lines`.
+      :func:`rotframes.replay.foreign.px4.accel_ned_lines`; the attitude at its own stamps, the
+      validity flags and the reset counters of the pose and of vx, vy, vz (``"<source> |
+      attitude"``, ``"| valid"``, ``"| resets"``), honoured by the measured checks.
     """
     path = os.fspath(path)
     ulog = _load(path)

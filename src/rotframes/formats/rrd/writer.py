@@ -86,7 +86,7 @@ DISPLAY_DENSE = 5_000
 SERIES_DENSE = 20_000
 
 
-def display_mask(steps: np.ndarray, dense: int = DISPLAY_DENSE) -> np.ndarray:
+def display_mask(steps: np.ndarray, dense: int | None = None) -> np.ndarray:
     """Which steps get the float32 display entities, by the step number alone.
 
     So the choice does not depend on the run's length or on how it arrives in blocks: step i is
@@ -99,15 +99,15 @@ def display_mask(steps: np.ndarray, dense: int = DISPLAY_DENSE) -> np.ndarray:
     steps : (M,) int64
         Step numbers.
     dense : int, optional
-        The steps that are all display steps (:data:`DISPLAY_DENSE`; the story series
-        :data:`SERIES_DENSE`).
+        The steps that are all display steps (default :data:`DISPLAY_DENSE`; the story
+        series :data:`SERIES_DENSE`).
 
     Returns
     -------
     (M,) bool
     """
     steps = np.asarray(steps, dtype=np.int64)
-    k = np.frexp((steps // dense).astype(np.float64))[1]
+    k = np.frexp((steps // (DISPLAY_DENSE if dense is None else dense)).astype(np.float64))[1]
     return (steps & ((np.int64(1) << k.astype(np.int64)) - 1)) == 0
 
 

@@ -101,6 +101,10 @@ class _Columns:
                                                           (size,))
         self.n = j
 
+    def stop(self) -> None:
+        """Stop faulting in ahead (the filling is over, or abandoned)."""
+        self._prefault.stop()
+
     def columns(self) -> dict[str, Any]:
         """The filled samples as Run constructor arguments (the filling is over)."""
         self._prefault.stop()
@@ -204,7 +208,13 @@ def read_mcap(path: str | Path) -> Loaded:
                 acc.add(rec)
         except NotFastLayoutError:
             blocks.close()
+            if acc is not None:
+                acc.stop()
             return _read_generic(path)
+        except BaseException:
+            if acc is not None:
+                acc.stop()
+            raise
         finally:
             blocks.close()
     if acc is None:

@@ -94,7 +94,11 @@ def test_rate_instead_of_times(tmp_path: Path) -> None:
 
 
 def _one_line(capsys: pytest.CaptureFixture[str], argv: list[str], words: str) -> None:
-    assert main(argv) == 2
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # an option's own value refused while the line is parsed
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0], err
 
@@ -103,7 +107,10 @@ def test_bad_kitti(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _, R, p = motion(40)
     f = write_kitti(tmp_path / "p.txt", R, p)
     _one_line(capsys, ["check", str(f)], "give --rate HZ")
-    _one_line(capsys, ["check", str(f), "--rate", "0"], "--rate")
+    with pytest.raises(SystemExit, match="2"):  # argparse's one line
+        main(["check", str(f), "--rate", "0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "argument --rate: '0': expected a sample rate" in err[0], err
     lines = f.read_text().splitlines()
     short = tmp_path / "short.txt"
     short.write_text("\n".join(lines[:17] + [" ".join(lines[17].split()[:11])] + lines[18:]))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from rotframes.errors import ParameterError
@@ -42,7 +42,8 @@ def validate_window_jobs(window: int | None, jobs: int | None) -> None:
 
 def check(source: Run | str | os.PathLike[str] | Detected, *, window: int | None = None,
           keep_residuals: bool = False, jobs: int | None = None,
-          selection: Selection | None = None, **options: Any) -> Report:
+          selection: Selection | None = None,
+          progress: Callable[[int], None] | None = None, **options: Any) -> Report:
     """Run every check of docs/checks.md on a Run or a log file.
 
     A file is streamed in windows, ``jobs`` windows at a time, on forked processes where the
@@ -63,6 +64,9 @@ def check(source: Run | str | os.PathLike[str] | Detected, *, window: int | None
         Windows checked at a time, default one per core.
     selection : Selection, optional
         For a foreign log (or a file imported from one), what to map.
+    progress : callable, optional
+        ``progress(samples)``: the samples of a rotframes log handed to the checks so far,
+        after each window.
     **options
         The same as keywords, parsed once here (:meth:`Selection.of`): ``pose``, ``imu``,
         ``gravity``, ``lever_arm``, ``imu_frame``, ``imu_rotation``, ``rate``.
@@ -92,12 +96,16 @@ def check(source: Run | str | os.PathLike[str] | Detected, *, window: int | None
         return check_foreign(found, sel, jobs, keep_residuals)
     info: dict[str, Any] = {}
     first: list[dict[str, Any]] = []
+    done = [0]
 
     def chunks() -> Iterator[Run]:
         for chunk in iter_chunks(found, window or DEFAULT_WINDOW, report=info):
             if not first:
                 first.append(chunk.meta)
             yield chunk
+            done[0] += chunk.n
+            if progress is not None:
+                progress(done[0])
 
     report = check_chunks(chunks(), str(found), keep_residuals, jobs)
     if first and first[0].get("scenario") == "foreign":  # written by `rotframes import`

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from rotframes.kinematics import Array
+from rotframes.replay.checks.measured import MAPPING
 from rotframes.replay.checks.verdicts import CheckResult, Report
 
 from . import error_model as em
@@ -381,7 +382,7 @@ def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate 
     res.readings = [{"reading": c.reading.label, "cause": c.reading.cause or None,
                      "quantity": c.reading.quantity, "basis": c.reading.basis,
                      "sign": c.reading.sign, "lever_arm": c.reading.lever_arm, "q": c.q,
-                     "rms": c.rms, "sep": c.sep} for c in f.cands + f.extra]
+                     "rms": c.rms, "sep": c.sep, "lr": c.lr} for c in f.cands + f.extra]
     res.noise = {"sigma": nz.sigma.tolist(), "spread": nz.spread.tolist(),
                  "pose": nz.pose.tolist(), "lag": nz.lag, "jitter": nz.jitter,
                  "spikes": c0.spikes, "excited": dec.status != "not judged"}
@@ -397,12 +398,11 @@ def streams(mp: Mapped, nm: Names) -> tuple[list[Stream], list[tuple[Stream | No
     from .mapping import VALID
 
     pose = mp.pose
-    earth = pose.parent == "NED" and pose.child == "FRD"
+    earth = bool(mp.log.frame_mixups)
     out: list[Stream] = []
     for tw in mp.twists:
         basis = "Sp" if tw.frame == pose.child else "S"
-        conv = "REP 105" if basis == "Sp" and not earth and mp.log.format in (
-            "ros2-mcap", "rosbag2", "ros1-bag") else ""
+        conv = mp.log.twist_convention if basis == "Sp" else ""
         flags = mp.log.extras.get(VALID.format(tw.source))
         bad = None
         if flags is not None and np.asarray(flags[1]).shape[0] == tw.t_ns.shape[0]:
@@ -475,7 +475,7 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
     ctx = context(mp)
     if mp.issues or (mp.own is not None and mp.own.notes):
         notes = list(mp.issues) + (mp.own.notes if mp.own is not None else [])
-        out.append(CheckResult("pose stamps", "mapping", "pass", detail="; ".join(notes)))
+        out.append(CheckResult("pose stamps", MAPPING, "pass", detail="; ".join(notes)))
     tw, imus = streams(mp, ctx.names)
     out.extend(check_vector(ctx, s) for s in tw)
     for gy, ac in imus:
@@ -490,7 +490,7 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
             pair.append(check_vector(ctx, ac, est, off))
         text.one_mount(pair)
         out.extend(pair)
-    if mp.pose.parent == "NED":
+    if mp.log.frame_mixups and mp.pose.parent == "NED":
         from .px4 import accel_ned_lines
 
         out.extend(accel_ned_lines(ctx, mp))

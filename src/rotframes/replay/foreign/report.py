@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from rotframes.replay.checks.measured import BY_CONSTRUCTION, CLS, evidence
+from rotframes.replay.checks.fixes import with_fixes
+from rotframes.replay.checks.measured import BY_CONSTRUCTION, CLS, MAPPING, evidence
 from rotframes.replay.checks.verdicts import CheckResult, Report
 
 from .mapping import Mapped
@@ -27,8 +28,8 @@ def check(mp: Mapped) -> list[CheckResult]:
     """
     out: list[CheckResult] = []
     if mp.chosen:
-        out.append(CheckResult("pose", "mapping", "pass", detail=mp.chosen))
-    out.extend(check_measured(mp))
+        out.append(CheckResult("pose", MAPPING, "pass", detail=mp.chosen))
+    out.extend(with_fixes(list(check_measured(mp))))  # a failed line ends with what to type
     out.extend(CheckResult(source, CLS, "skip", detail=f"not judged: {why}")
                for source, why in mp.unjudged)
     return out
@@ -55,7 +56,7 @@ def check_mapped(mp: Mapped, source: str, *, jobs: int | None = None,
         ``judged_by = ("measured",)``: its verdict is ``nothing to check`` unless a measured
         stream was judged.
     """
-    results: list[CheckResult] = [CheckResult("identities and derivatives", "mapping", "skip",
+    results: list[CheckResult] = [CheckResult("identities and derivatives", MAPPING, "skip",
                                               detail=BY_CONSTRUCTION)]
     results.extend(check(mp))
     rep = Report(source, mp.n, results, judged_by=(CLS,))

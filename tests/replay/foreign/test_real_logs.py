@@ -29,10 +29,9 @@ from scipy.spatial.transform import Rotation
 ROOT = Path(__file__).resolve().parents[3]
 REAL = ROOT / "benchmarks" / "real_logs"
 PX4 = sorted((ROOT / "tests" / "data" / "px4").glob("*.ulg"))
-#: what the measured checks still get wrong on these logs (24 Dec, measured fbb7db5), by truth.py
-KNOWN = {"px4_sitl_tagged_trimmed": "the SITL at rest: vehicle_local_position vz (0.013 m/s rms, "
-         "below the 0.02 m/s a velocity needs to be judged) FAILs 'unknown' (issue 25: a PX4 SITL "
-         "log at rest must not fail its z velocity)"}
+#: what the measured checks still get wrong on these logs, by truth.py: {stem: reason} (an xfail);
+#: empty since the merge of 24 Dec 23:52 (the SITL's vz at rest is no longer failed)
+KNOWN: dict[str, str] = {}
 
 
 def _px4_params() -> list:

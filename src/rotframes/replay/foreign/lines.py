@@ -11,8 +11,12 @@ from .mount import angle_between
 if TYPE_CHECKING:
     from .estimates import Estimate
     from .judge import Cand, Decision, Noise
-    from .measured import MeasuredResult, Stream
     from .mount import MountEstimate
+
+#: the line's result and stream (:class:`.measured.MeasuredResult`, :class:`.measured.Stream`:
+#: this module is below that one)
+MeasuredResult = Any
+Stream = Any
 
 #: the longest line (characters, besides "FAIL  measured    ")
 MAX_DETAIL = 142

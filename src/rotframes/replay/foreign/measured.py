@@ -22,6 +22,7 @@ from rotframes.replay.checks.verdicts import CheckResult, Report
 
 from . import error_model as em
 from . import lines as text
+from . import px4
 from .compare import Design, design
 from .estimates import BIAS_LIMIT, Estimate, bias_matrix, offset, scale
 from .judge import Cand, decide, fits, noise, score
@@ -438,9 +439,7 @@ def _px4(readings: list[Reading], earth: bool, parent: bool) -> list[Reading]:
     """A NED/FRD pose's readings with the PX4/ROS mix-ups (:func:`.px4.mixups`)."""
     if not earth:
         return readings
-    from .px4 import mixups
-
-    return [*readings, *mixups(readings[0], parent)]
+    return [*readings, *px4.mixups(readings[0], parent)]
 
 
 def _mount(ctx: Context, gy: Stream | None, ac: Stream | None) -> MountEstimate | None:
@@ -491,9 +490,18 @@ def check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
         text.one_mount(pair)
         out.extend(pair)
     if mp.log.frame_mixups and mp.pose.parent == "NED":
-        from .px4 import accel_ned_lines
-
         out.extend(accel_ned_lines(ctx, mp))
+    return out
+
+
+def accel_ned_lines(ctx: Context, mp: Mapped) -> list[MeasuredResult]:
+    """The lines of a NED pose's logged accelerations (``... ax ay az`` extras)."""
+    out = []
+    for key, (t_ns, a) in mp.log.extras.items():
+        if key.endswith("ax ay az"):
+            s = Stream(f"{key} = ∂S∂S b", key, t_ns, a, px4.accel_ned_readings(), "m/s²",
+                       "NED", "accel_ned", "NED")
+            out.append(check_vector(ctx, s))
     return out
 
 

@@ -3,22 +3,16 @@
 A pose of FRD in NED carries, besides the usual mistakes of every reading, the mix-ups of
 PX4's conventions with ROS's (:func:`mixups`: ENU components for NED, FLU axes for FRD, a z
 flip), judged like any reading (:mod:`.judge`); and ``vehicle_local_position`` ax, ay, az,
-∂S∂S b in NED components, gets its own line (:func:`accel_ned_lines`).
+∂S∂S b in NED components, gets its own line (:func:`.measured.accel_ned_lines`).
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rotframes.kinematics import to_Sp
 
 from .readings import Reading, mixed
-
-if TYPE_CHECKING:
-    from .mapping import Mapped
-    from .measured import Context, MeasuredResult
 
 #: NED components -> ENU components (x and y swapped, z flipped); its own inverse
 NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -72,17 +66,4 @@ def accel_ned_readings() -> list[Reading]:
     ]
 
 
-def accel_ned_lines(ctx: Context, mp: Mapped) -> list[MeasuredResult]:
-    """The lines of a NED pose's logged accelerations (``... ax ay az`` extras)."""
-    from .measured import Stream, check_vector
-
-    out = []
-    for key, (t_ns, a) in mp.log.extras.items():
-        if key.endswith("ax ay az"):
-            s = Stream(f"{key} = ∂S∂S b", key, t_ns, a, accel_ned_readings(), "m/s²", "NED",
-                       "accel_ned", "NED")
-            out.append(check_vector(ctx, s))
-    return out
-
-
-__all__ = ["FRD_FLU", "NED_ENU", "Z_FLIP", "accel_ned_lines", "accel_ned_readings", "mixups"]
+__all__ = ["FRD_FLU", "NED_ENU", "Z_FLIP", "accel_ned_readings", "mixups"]

@@ -9,12 +9,13 @@ at 200 Hz over the same span (noise, bias, a turned mount, no /tf_static: the mo
 estimated), built in memory as the streams a reader returns (the read itself is
 benchmarks/import.py's). Each run, in a fresh child process, times ``map_log`` (the smoothing
 splines, λ by GCV) and ``check_measured`` (the twist's two lines and the IMU's two, with the
-error model, the offsets, scales, biases and the mount by Wahba + Gauss-Newton): samples/s
+error model, the offsets, scales, biases and the mount by Wahba + Gauss-Newton, all on the
+increments over the pose's own intervals): samples/s
 (N + M over the wall time, best of K, median beside it; and per CPU-second of the child,
 less sensitive to a loaded machine) and the split. In the same run, as a
 baseline, the same children with a zero-length IMU (the Odometry alone).
 
-Target: >= 200,000 samples/s.
+Target: >= 300,000 samples/s (the increments; issue 25).
 """
 
 from __future__ import annotations
@@ -132,9 +133,9 @@ def main(argv: list[str] | None = None) -> int:
               f"median, {r['cpu_samples_s']:,.0f} per CPU-second; map {r['map_s']:.2f} s, "
               f"measured {r['measured_s']:.2f} s")
     print("lines:", "; ".join(full["lines"]))  # type: ignore[arg-type]
-    ok = full["best_samples_s"] >= 200_000  # type: ignore[operator]
+    ok = full["best_samples_s"] >= 300_000  # type: ignore[operator]
     load = os.getloadavg()[0]
-    print(f"target >= 200,000 samples/s: {'met' if ok else 'NOT met'} (wall; load average "
+    print(f"target >= 300,000 samples/s: {'met' if ok else 'NOT met'} (wall; load average "
           f"{load:.1f} on {os.cpu_count()} cores)")
     return 0
 

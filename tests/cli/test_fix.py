@@ -70,7 +70,7 @@ def test_turned_imu_ends_with_its_imu_rotation(tmp_path: Path,
     fail_line = next(x for x in text.splitlines() if x.lstrip().startswith("FAIL"))
     assert fail_line.endswith("fix: --imu-rotation 0,0,90") and len(fail_line) <= 160
     assert "turned from base_link by 90°" in fail_line
-    code, doc, _ = _check(capsys, f, "--imu-rotation", line["fix"]["value"])
+    code, doc, _ = _check(capsys, f, f"--imu-rotation={line['fix']['value']}")
     assert code == 0 and doc["verdict"] == "pass"
     assert all(c.get("fix") is None for c in doc["checks"])
 
@@ -87,8 +87,10 @@ def test_missing_lever_arm_ends_with_the_fitted_one(tmp_path: Path,
     assert line["cause"] == "lever arm" and line["fix"]["flag"] == "--lever-arm"
     arm = np.array([float(x) for x in line["fix"]["value"].split(",")])
     assert np.linalg.norm(arm) < 0.03  # the truth is 0; /tf_static's is 0.30 m away
-    assert text.rstrip().splitlines()[-1].endswith(f"fix: --lever-arm {line['fix']['value']}")
-    code, doc, _ = _check(capsys, f, "--lever-arm", line["fix"]["value"])
+    assert text.rstrip().splitlines()[-1].endswith(f"fix: {line['fix']['text']}")
+    assert line["fix"]["text"].split(maxsplit=1)[0] in ("--lever-arm", "--lever-arm=" + line[
+        "fix"]["value"])
+    code, doc, _ = _check(capsys, f, f"--lever-arm={line['fix']['value']}")
     assert code == 0, [c["detail"] for c in _failed(doc)]
 
 
@@ -101,7 +103,7 @@ def test_gravity_sign_ends_with_the_gravity_that_fits(tmp_path: Path,
     code, doc, _ = _check(capsys, f)
     (line,) = _failed(doc)
     assert line["cause"] == "gravity sign" and line["fix"]["value"] == "0,0,9.80665"
-    code, _doc, _ = _check(capsys, f, "--gravity", line["fix"]["value"])
+    code, _doc, _ = _check(capsys, f, f"--gravity={line['fix']['value']}")
     assert code == 0
 
 

@@ -107,16 +107,16 @@ def fix_of(result: Any) -> dict[str, Any] | None:
     if cause == "imu rotation" and getattr(result, "imu_rotation", None) is not None:
         value = rotation_flag(result.imu_rotation)
         return {"cause": cause, "flag": "--imu-rotation", "value": value,
-                "text": f"--imu-rotation {value}"}
+                "text": _typed("--imu-rotation", value)}
     if cause == "lever arm" and getattr(result, "lever_arm", None) is not None:
         value = _vector(result.lever_arm, LEVER_DECIMALS)
         return {"cause": cause, "flag": "--lever-arm", "value": value,
-                "text": f"--lever-arm {value}"}
+                "text": _typed("--lever-arm", value)}
     if cause in ("gravity sign", "gravity missing") and getattr(result, "gravity", None):
         g = np.asarray(result.gravity, dtype=np.float64)
         value = _vector(-g if cause == "gravity sign" else 0.0 * g, 5)
         return {"cause": cause, "flag": "--gravity", "value": value,
-                "text": f"--gravity {value} (or correct the accelerometer's convention)"}
+                "text": f"{_typed('--gravity', value)} (or correct the accelerometer's convention)"}
     if cause == "time offset" and getattr(result, "time_offset", None):
         tau = float(result.time_offset["value"])
         return {"cause": cause, "flag": None, "value": -tau,
@@ -157,6 +157,12 @@ def ended_with(detail: str, fix_text: str, width: int = DETAIL_WITH_FIX) -> str:
             parts.pop()
         detail = sep.join(parts)
     return detail + tail
+
+
+def _typed(flag: str, value: str) -> str:
+    """``flag value`` as a shell takes it: ``flag=value`` when the value starts with a minus
+    (argparse would read ``-0.3,0,0`` as an option of its own)."""
+    return f"{flag}={value}" if value.startswith("-") else f"{flag} {value}"
 
 
 def with_fixes(results: list[Any]) -> list[Any]:

@@ -327,6 +327,16 @@ class Source:
         assert self._child is not None
         return _Stream(self._child)
 
+    def survives(self, content: list[str]) -> None:
+        """Let the child decode ``content`` (discarded): a crash is the FileFormatError."""
+        if self._child is None or self._child.proc.poll() is not None:
+            return
+        try:
+            for _ in self._child.query(content=content, is_static=False):
+                pass
+        except RuntimeError:  # rerun's own error: not a crash
+            pass
+
     def close(self) -> None:
         if self._child is not None:
             self._child.close()

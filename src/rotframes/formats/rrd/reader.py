@@ -134,6 +134,16 @@ def _verify_scenario(path: str, rb: pa.RecordBatch, meta: dict[str, Any]) -> Non
                               "(corrupt file)")
 
 
+def _header(path: str, source: _Source) -> RrdHeader:
+    """:func:`_header_from`; on a bad header, a crash of rerun's decoder on any chunk the
+    readers decode is the error reported (as when the child scanned the whole file first)."""
+    try:
+        return _header_from(path, source)
+    except FileFormatError:
+        source.survives([*_DATA_CONTENT, f"/{LAYOUT.checksums}"])
+        raise
+
+
 def _header_from(path: str, store: Any) -> RrdHeader:
     props: dict[str, pa.RecordBatch] = {}
     try:
@@ -257,7 +267,7 @@ def read_rrd_header(path: str | os.PathLike[str]) -> RrdHeader:
     """
     path = os.fspath(path)
     with _Source(path) as source:
-        return _header_from(path, source)
+        return _header(path, source)
 
 
 def _values(path: str, entity: str, rb: pa.RecordBatch, width: int) -> tuple[np.ndarray, Array]:
@@ -461,7 +471,7 @@ def read_rrd_report(path: str | os.PathLike[str]) -> Loaded:
     """
     path = os.fspath(path)
     with _Source(path) as source:
-        header = _header_from(path, source)
+        header = _header(path, source)
         data, have, rows = _assemble(path, source, header)
     n = header.rows
     k = have if header.checksummed is None else _verified_prefix(path, header, data, have,
@@ -557,7 +567,7 @@ def iter_rrd_windows(path: str | os.PathLike[str], size: int,
 
 def _windows(path: str, source: _Source, size: int,
              report: dict[str, Any] | None = None) -> Iterator[Run]:
-    header = _header_from(path, source)
+    header = _header(path, source)
     partial = not header.complete or bool(source.cut)
     n = header.rows
     widths = header.widths()

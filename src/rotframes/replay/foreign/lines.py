@@ -88,6 +88,9 @@ def cause_text(res: MeasuredResult, c: str, best: Cand, off: Estimate | None,
             return "the lever-arm terms left out"
         return (f"lever arm: {said} {vec(m.lever_arm, '.2g')} m, the data fit "
                 f"{vec(fit, '.2g')} m")
+    if c == "gravity sign" and res.gravity is not None and res.gravity[2] > 0:
+        return ("gravity with the wrong sign (a z-up gravity (0, 0, −9.81), ROS's, where NED "
+                "has (0, 0, +9.81))")
     return _CAUSE_TEXT.get(c, r.mistake or c)
 
 

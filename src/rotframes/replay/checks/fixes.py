@@ -107,16 +107,16 @@ def fix_of(result: Any) -> dict[str, Any] | None:
     if cause == "imu rotation" and getattr(result, "imu_rotation", None) is not None:
         value = rotation_flag(result.imu_rotation)
         return {"cause": cause, "flag": "--imu-rotation", "value": value,
-                "text": f"--imu-rotation {value}"}
+                "text": _typed("--imu-rotation", value)}
     if cause == "lever arm" and getattr(result, "lever_arm", None) is not None:
         value = _vector(result.lever_arm, LEVER_DECIMALS)
         return {"cause": cause, "flag": "--lever-arm", "value": value,
-                "text": f"--lever-arm {value}"}
+                "text": _typed("--lever-arm", value)}
     if cause in ("gravity sign", "gravity missing") and getattr(result, "gravity", None):
         g = np.asarray(result.gravity, dtype=np.float64)
         value = _vector(-g if cause == "gravity sign" else 0.0 * g, 5)
         return {"cause": cause, "flag": "--gravity", "value": value,
-                "text": f"--gravity {value} (or correct the accelerometer's convention)"}
+                "text": f"{_typed('--gravity', value)} (or correct the accelerometer's convention)"}
     if cause == "time offset" and getattr(result, "time_offset", None):
         tau = float(result.time_offset["value"])
         return {"cause": cause, "flag": None, "value": -tau,
@@ -126,6 +126,43 @@ def fix_of(result: Any) -> dict[str, Any] | None:
         return {"cause": cause, "flag": None, "value": 1.0 / k,
                 "text": f"multiply {topic}'s values by {1.0 / k:.4g}"}
     return None
+
+
+#: characters a measured line's detail may take with its fix (a report line is at most 160:
+#: ``"  FAIL  measured    "`` and the detail)
+DETAIL_WITH_FIX = 140
+
+
+def _pieces(text: str, sep: str) -> list[str]:
+    """``text`` split at ``sep`` outside parentheses."""
+    out, depth, start, i = [], 0, 0, 0
+    while i < len(text):
+        c = text[i]
+        depth += (c == "(") - (c == ")")
+        if depth == 0 and text.startswith(sep, i):
+            out.append(text[start:i])
+            start = i = i + len(sep)
+            continue
+        i += 1
+    return [*out, text[start:]]
+
+
+def ended_with(detail: str, fix_text: str, width: int = DETAIL_WITH_FIX) -> str:
+    """``detail; fix: TEXT`` within ``width`` characters: the detail's last clauses (its
+    figures, the fitted value the fix carries) left out as needed, its first kept."""
+    tail = f"; fix: {fix_text}"
+    for sep in ("; ", ", ", ": "):
+        parts = _pieces(detail, sep)
+        while len(parts) > 1 and len(sep.join(parts)) + len(tail) > width:
+            parts.pop()
+        detail = sep.join(parts)
+    return detail + tail
+
+
+def _typed(flag: str, value: str) -> str:
+    """``flag value`` as a shell takes it: ``flag=value`` when the value starts with a minus
+    (argparse would read ``-0.3,0,0`` as an option of its own)."""
+    return f"{flag}={value}" if value.startswith("-") else f"{flag} {value}"
 
 
 def with_fixes(results: list[Any]) -> list[Any]:
@@ -145,8 +182,9 @@ def with_fixes(results: list[Any]) -> list[Any]:
         fix = fix_of(r)
         r.fix = fix
         if fix is not None and not r.detail.endswith(fix["text"]):
-            r.detail = f"{r.detail}; fix: {fix['text']}"
+            r.detail = ended_with(r.detail, fix["text"])
     return results
 
 
-__all__ = ["LEVER_DECIMALS", "SQUARE_DEG", "fix_of", "rotation_flag", "with_fixes"]
+__all__ = ["DETAIL_WITH_FIX", "LEVER_DECIMALS", "SQUARE_DEG", "ended_with", "fix_of",
+           "rotation_flag", "with_fixes"]

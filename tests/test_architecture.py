@@ -169,11 +169,8 @@ def _node(module: str) -> str:
 
 
 #: package cycles being broken elsewhere (each named with its reason), skipped until then
-PENDING_CYCLES: set[frozenset[str]] = {
-    # the measured check class and the foreign mapping: their split is under way (issue 28,
-    # item 4); remove this entry when it lands
-    frozenset({"rotframes.replay.checks", "rotframes.replay.foreign"}),
-}
+#: (none: the measured class and the foreign mapping import one way since their split)
+PENDING_CYCLES: set[frozenset[str]] = set()
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:

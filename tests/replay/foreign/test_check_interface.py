@@ -164,7 +164,11 @@ def test_imu_rotation_without_tf_static(tmp_path: Path) -> None:
 def test_bad_imu_rotation_is_one_line(tmp_path: Path, text: str,
                                       capsys: pytest.CaptureFixture[str]) -> None:
     f = write_log(tmp_path / "nostatic.mcap", "diff-drive", static=False)
-    assert main(["check", str(f), "--lever-arm", "0.2,0,0.1", "--imu-rotation", text]) == 2
+    try:
+        code = main(["check", str(f), "--lever-arm", "0.2,0,0.1", "--imu-rotation", text])
+    except SystemExit as exc:  # refused by the option's own type while the line is parsed
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--imu-rotation" in err[0]
 

@@ -153,7 +153,9 @@ def test_planted_mixups_named(logs: dict[str, Path], kind: str, source: str,
     res = lines[source]
     assert res.status == "fail" and words in res.detail
     if kind == "gravity":
-        assert "z-up gravity" in res.detail
+        # the reading in words, or (where the line is cut to end with its fix) the z-up
+        # gravity the fix gives
+        assert "z-up gravity" in res.detail or res.fix["value"] == "0,0,-9.80665"
     # a stream of another kind in the same log still passes
     other = ("vehicle_angular_velocity xyz" if kind == "enu"
              else "vehicle_local_position vx vy vz (timestamp_sample)")

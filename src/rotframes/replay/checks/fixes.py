@@ -116,7 +116,7 @@ def fix_of(result: Any) -> dict[str, Any] | None:
         g = np.asarray(result.gravity, dtype=np.float64)
         value = _vector(-g if cause == "gravity sign" else 0.0 * g, 5)
         return {"cause": cause, "flag": "--gravity", "value": value,
-                "text": f"{_typed('--gravity', value)} (or correct the accelerometer's convention)"}
+                "text": _typed("--gravity", value)}
     if cause == "time offset" and getattr(result, "time_offset", None):
         tau = float(result.time_offset["value"])
         return {"cause": cause, "flag": None, "value": -tau,
@@ -151,12 +151,24 @@ def ended_with(detail: str, fix_text: str, width: int = DETAIL_WITH_FIX) -> str:
     """``detail; fix: TEXT`` within ``width`` characters: the detail's last clauses (its
     figures, the fitted value the fix carries) left out as needed, its first kept."""
     tail = f"; fix: {fix_text}"
+    while len(detail) + len(tail) > width and detail.endswith(")"):
+        detail = _without_last_group(detail)  # an aside in parentheses goes before a clause
     for sep in ("; ", ", ", ": "):
         parts = _pieces(detail, sep)
         while len(parts) > 1 and len(sep.join(parts)) + len(tail) > width:
             parts.pop()
         detail = sep.join(parts)
     return detail + tail
+
+
+def _without_last_group(text: str) -> str:
+    """``text`` less its last balanced ``( … )`` group (and the space before it)."""
+    depth = 0
+    for i in range(len(text) - 1, -1, -1):
+        depth += {")": 1, "(": -1}.get(text[i], 0)
+        if depth == 0:
+            return text[:i].rstrip()
+    return text
 
 
 def _typed(flag: str, value: str) -> str:

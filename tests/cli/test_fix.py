@@ -58,8 +58,9 @@ def write_turned(path: Path, yaw_deg: float) -> Path:
     })
 
 
-@pytest.mark.xfail(strict=True, reason="issue 25, open: an IMU turned 90° about the yaw axis of a "
-                   "planar robot against /tf_static passes (the accelerometer's tolerance absorbs it)")
+@pytest.mark.xfail(strict=True, reason="issue 25, open: an IMU turned 90° about the yaw axis "
+                   "of a planar robot against /tf_static passes (the accelerometer's tolerance "
+                   "absorbs it)")
 def test_turned_imu_ends_with_its_imu_rotation(tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
     f = write_turned(tmp_path / "turned.mcap", 90.0)

@@ -126,7 +126,9 @@ def test_lever_arm_option_and_missing_static(tmp_path: Path,
     out = capsys.readouterr().out
     assert "no /tf_static: mount estimated" in out
     assert main(["check", str(f), "--lever-arm", "0.2,0,0.1"]) == 0
-    assert main(["check", str(f), "--lever-arm", "0.2,0"]) == 2
+    with pytest.raises(SystemExit) as exc:  # refused by the option's type, one line, exit 2
+        main(["check", str(f), "--lever-arm", "0.2,0"])
+    assert exc.value.code == 2
 
 
 def test_the_pose_with_measured_streams_is_chosen(tmp_path: Path,

@@ -17,7 +17,7 @@ import rotframes
 import rotframes.formats.rrd.writer as rec_rrd
 from rotframes.errors import RecordError, RunValidationError
 from rotframes.kinematics import FrameMotion, ParticleMotion
-from rotframes.recorders.stream import probe_grpc
+from rotframes.recorders.live import probe_grpc
 from rotframes.replay.load import load_file
 
 from .test_recorder import _frame_and_motion

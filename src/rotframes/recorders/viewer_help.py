@@ -65,9 +65,9 @@ def require_viewer_at(path: str | os.PathLike[str], url: str) -> None:
     ------
     RotframesError
         Not a Rerun gRPC URL, or nothing answering there as a gRPC server within
-        :data:`~rotframes.recorders.stream.PROBE_SECONDS`.
+        :data:`~rotframes.recorders.live.PROBE_SECONDS`.
     """
-    from rotframes.recorders.stream import probe_grpc
+    from rotframes.recorders.live import probe_grpc
 
     parts = urlsplit(url)
     try:

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 from rotframes.errors import FileFormatError, ParameterError
 from rotframes.formats.base import Format
 from rotframes.formats.streams import ForeignLog, PoseStream
-from rotframes.formats.texthead import head_lines, is_number
+from rotframes.formats.texthead import numeric_words
 from rotframes.formats.textlines import read_table
 
 if TYPE_CHECKING:
@@ -149,13 +149,8 @@ def sniff(path: Path, head: bytes) -> str | None:
     -------
     str or None
     """
-    lines = None if path.is_dir() else head_lines(head)
-    if lines is None or lines[1] is None:
-        return None
-    words = lines[1].split()
-    if len(words) == 12 and all(is_number(w) for w in words) and looks_like_pose(words):
-        return "kitti"
-    return None
+    words = numeric_words(path, head)
+    return "kitti" if words is not None and len(words) == 12 and looks_like_pose(words) else None
 
 
 def read(found: Detected, selection: Selection) -> ForeignLog:

@@ -7,6 +7,7 @@ file's head (its first bytes, which may end inside a character).
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 from rotframes.formats.textlines import NUMBER
 
@@ -52,6 +53,27 @@ def head_lines(head: bytes) -> tuple[str | None, str | None] | None:
         if data:
             return comment, data
     return comment, None
+
+
+def numeric_words(path: Path, head: bytes) -> list[str] | None:
+    """The words of a text file's first data line when every one is a number, else None.
+
+    Parameters
+    ----------
+    path : Path
+        The file (a folder has no data line).
+    head : bytes
+        Its first bytes.
+
+    Returns
+    -------
+    list of str or None
+    """
+    lines = None if path.is_dir() else head_lines(head)
+    if lines is None or lines[1] is None:
+        return None
+    words = lines[1].split()
+    return words if all(is_number(w) for w in words) else None
 
 
 def header(lines: tuple[str | None, str | None]) -> str:

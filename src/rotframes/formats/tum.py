@@ -15,7 +15,7 @@ import numpy as np
 
 from rotframes.formats.base import Format
 from rotframes.formats.streams import ForeignLog, PoseStream
-from rotframes.formats.texthead import head_lines, is_number
+from rotframes.formats.texthead import numeric_words
 from rotframes.formats.textlines import read_table
 
 if TYPE_CHECKING:
@@ -70,11 +70,8 @@ def sniff(path: Path, head: bytes) -> str | None:
     -------
     str or None
     """
-    lines = None if path.is_dir() else head_lines(head)
-    if lines is None or lines[1] is None:
-        return None
-    words = lines[1].split()
-    return "tum" if len(words) == 8 and all(is_number(w) for w in words) else None
+    words = numeric_words(path, head)
+    return "tum" if words is not None and len(words) == 8 else None
 
 
 def read(found: Detected, selection: Selection) -> ForeignLog:

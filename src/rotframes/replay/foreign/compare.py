@@ -89,6 +89,7 @@ class Design:
         default_factory=dict, repr=False)
     _ends: Ends | None = field(default=None, repr=False)
     _last: tuple[object, Integral] | None = field(default=None, repr=False)
+    _rate: Array | None = field(default=None, repr=False)
 
     @property
     def K(self) -> int:  # noqa: N802 - the intervals' count
@@ -178,7 +179,14 @@ class Design:
                        centre=self.centre[sel], pose={k: v[sel] for k, v in self.pose.items()},
                        rot_c=None if self.rot_c is None else self.rot_c[sel],
                        mask=None if self.mask is None else self.mask[sel], _pose_lever=None,
-                       memo={}, _ends=None, _last=None)
+                       memo={}, _ends=None, _last=None, _rate=None)
+
+    def pose_rate(self) -> Array:
+        """|dP/dt| (K, 3) of the pose's increments (:func:`.error_model.rate_of_change`),
+        made once."""
+        if self._rate is None:
+            self._rate = em.rate_of_change(self.centre, self.pose_at(None))
+        return self._rate
 
     def pose_at(self, lever: tuple[float, float, float] | None) -> Array:
         """The pose's increments at the IMU point ``lever`` (S' components, m)."""

@@ -30,6 +30,8 @@ from scipy.ndimage import median_filter, uniform_filter1d
 
 from rotframes.kinematics import Array
 
+from .kernels import median
+
 #: the tolerance is this multiple of the noise σ (q of noise alone ≈ 1/K)
 K_NOISE = 3.0
 #: σ = MAD / this for normal noise
@@ -62,7 +64,7 @@ def spikes(x: Array) -> Array:
     if x.shape[0] < 20:
         return out
     fin = np.isfinite(x)
-    s = np.median(x[fin]) / MAD_NORMAL if fin.any() else 0.0
+    s = median(x if fin.all() else x[fin]) / MAD_NORMAL if fin.any() else 0.0
     beyond = (~fin) | (x > SPIKE * max(s, 1e-300))
     cap = max(int(SPIKE_FRACTION * x.shape[0]), min(6, x.shape[0] // 10))
     if beyond.sum() <= cap:

@@ -18,7 +18,7 @@ from rotframes.kinematics import Array
 from . import error_model as em
 from .compare import Design
 from .increments import Integral
-from .kernels import autocorrelation_time, bias_constant
+from .kernels import autocorrelation_time, bias_constant, finite_rows, row_sq
 from .offset_search import coarse_argmin
 from .readings import Reading
 
@@ -115,7 +115,7 @@ def fit_bias(e: Array, M: Array | None, w: Array, limit: float) -> tuple[Array, 
         return np.zeros(3), np.zeros_like(e)
     if M.ndim == 3 and M.strides[0] == 0:  # one M for all (a gyro's): no (K, 3, 3) copies
         return bias_constant(e, M[0], w, limit)
-    ok = np.isfinite(e).all(axis=1)
+    ok = finite_rows(e)
     M0 = M
     if not ok.all():
         M, e = M[ok], e[ok]
@@ -165,7 +165,7 @@ def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Ar
     Estimate
         ``significant`` when |k − 1| > :data:`SIGMAS` σ_k.
     """
-    ok = np.isfinite(Y).all(axis=1) & np.isfinite(P).all(axis=1)
+    ok = finite_rows(Y, P)
     s = np.maximum(sigma, 1e-300)
     y, p = (Y - G)[ok] / s, (P - G)[ok] / s
     if bias:
@@ -194,9 +194,19 @@ def _fit(Yt: Array, P: Array, M: Array | None, w: Array, limit: float, free: boo
          ) -> tuple[Array, float]:
     """The residual ``Yt − k P − M b`` with b (and k when ``free``, else 1) fitted, and k."""
     k = 1.0
+    if M is None:  # no bias: the scale in one step (the alternation's fixed point)
+        if not free:
+            return Yt - P, k
+        ok = finite_rows(Yt, P)
+        every = bool(ok.all())
+        Po, Yo = (P, Yt) if every else (P[ok], Yt[ok])
+        pw = Po * w
+        den = float(np.sum(pw * Po))
+        k = float(np.sum(pw * Yo)) / den if den > 0 else 1.0
+        return Yt - k * P, k
     _, fb = fit_bias(Yt - P, M, w, limit)
     if free:
-        ok = np.isfinite(Yt).all(axis=1) & np.isfinite(P).all(axis=1)
+        ok = finite_rows(Yt, P)
         every = bool(ok.all())  # (no copies of the rows then)
         Po = P if every else P[ok]
         pw = Po * w
@@ -206,13 +216,6 @@ def _fit(Yt: Array, P: Array, M: Array | None, w: Array, limit: float, free: boo
             k = float(np.sum(pw * (r if every else r[ok]))) / den if den > 0 else 1.0
             _, fb = fit_bias(Yt - k * P, M, w, limit)
     return Yt - k * P - fb, k
-
-
-def _cost(d: Design, r: Reading, P: Array, M: Array | None, w: Array, limit: float,
-          tau: float, exact: bool, free: bool = False) -> tuple[float, Array, float]:
-    e, k = _fit(d.measured(r, tau, exact), P, M, w, limit, free)
-    z = np.sqrt(np.sum(e * e * w, axis=1) / 3.0)
-    return em.robust_rms(z)[0] ** 2, e, k
 
 
 def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit: float,
@@ -287,9 +290,12 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     den = 0.0
     Jp = e0 = np.zeros((0, 3))
     ok = np.zeros(0, bool)
+    exact = False
     for it in range(8):
-        exact = it >= 6 and turn
-        _, e0, _ = _cost(d, r, P, M, w, limit, tau, exact, free_scale)
+        # Gauss-Newton steps with the attitude at the stamps until they converge (at most 6),
+        # then with it at the shifted times (an IMU's) until they converge again: 8 in all
+        exact = exact or (turn and it >= 6)
+        e0 = _fit(d.measured(r, tau, exact), P, M, w, limit, free_scale)[0]
         Jp, ok = _slope(d, r, P, M, w, tau, h, exact, free_scale, e0)
         den = float(np.sum(Jp[ok] ** 2 * w))
         if den <= 0:
@@ -297,9 +303,11 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         dt = -float(np.sum(Jp[ok] * e0[ok] * w)) / den
         dt = float(np.clip(dt, -step, step))
         tau += dt
-        if abs(dt) < 1e-3 * h and exact:
-            break
-    _, e0, _ = _cost(d, r, P, M, w, limit, tau, turn, free_scale)
+        if abs(dt) < 1e-3 * h:
+            if exact or not turn:
+                break
+            exact = True
+    e0 = _fit(d.measured(r, tau, turn), P, M, w, limit, free_scale)[0]
     Jp, ok = _slope(d, r, P, M, w, tau, h, turn, free_scale, e0)
     den = float(np.sum(Jp[ok] ** 2 * w))
     if den <= 0:
@@ -320,8 +328,8 @@ def _slope(d: Design, r: Reading, P: Array, M: Array | None, w: Array, tau: floa
     """J = ∂Y/∂τ at τ (central differences), orthogonal to P (and to a gyro's constant bias)
     when the scale is fitted, and the intervals to use (finite, not spikes)."""
     J = (d.measured(r, tau + h, exact) - d.measured(r, tau - h, exact)) / (2 * h)
-    ok = np.isfinite(J).all(axis=1) & np.isfinite(e0).all(axis=1) & np.isfinite(P).all(axis=1)
-    ok &= ~em.spikes(np.sqrt(np.sum(np.where(ok[:, None], e0, 0.0) ** 2 * w, axis=1)))
+    ok = finite_rows(J, e0, P)
+    ok &= ~em.spikes(np.sqrt(row_sq(np.where(ok[:, None], e0, 0.0), w)))
     if free and ok.any():
         Jc, Pc = J, P
         if M is not None and d.kind == "angular":  # the bias's constant: centred
@@ -335,7 +343,7 @@ def _slope(d: Design, r: Reading, P: Array, M: Array | None, w: Array, tau: floa
 def _cost_y(d: Design, y: Integral, P: Array, M: Array | None, w: Array, limit: float,
             tau: float, free: bool = False) -> float:
     e, _ = _fit(d.integrate(y, tau), P, M, w, limit, free)
-    return em.robust_rms(np.sqrt(np.sum(e * e * w, axis=1) / 3.0))[0] ** 2
+    return em.robust_rms(np.sqrt(row_sq(e, w) / 3.0))[0] ** 2
 
 
 __all__ = ["BIAS_LIMIT", "Estimate", "Offset", "SIGMAS", "bias_matrix", "correlation_length",

@@ -16,6 +16,7 @@ from rotframes.kinematics import Array
 from . import error_model as em
 from .compare import ACCEL_RESOLUTION, ANGULAR_RESOLUTION, LINEAR_RESOLUTION, Design
 from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, correlation_length, fit_bias
+from .kernels import finite_rows, row_sq
 from .readings import Reading
 
 #: a cause is named when its reading fits within tolerance (or fits this many times better
@@ -104,7 +105,7 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
         mm = M if limit > 0 else None
         b, fb = fit_bias(e, mm, w, limit)
         # the bias again without the spikes (a glitch of the pose must not move it)
-        sp = em.spikes(np.sqrt(np.sum((e - fb) ** 2 * w, axis=1)))
+        sp = em.spikes(np.sqrt(row_sq(e - fb, w)))
         if sp.any() and mm is not None:
             b, _ = fit_bias(e[~sp], mm[~sp], w, limit)
             fb = mm @ b
@@ -139,7 +140,7 @@ def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
     # a component with no noise at all (a planar robot's z): a thousandth of the largest
     sigma = np.maximum(sigma, 1e-3 * max(float(np.max(sigma)), 1e-12))
     P = d.pose_at(None)
-    rate = em.rate_of_change(d.centre, P)
+    rate = d.pose_rate()
     delta = max(h_pose, d.h_stream)
     tol = em.tolerance(sigma, rate, delta, jitter, np.linalg.norm(P, axis=1))
     return Noise(sigma, tol, delta, jitter, d.noise_pose, spread, {"floor": float(np.max(floor))})
@@ -191,8 +192,8 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
         r = em.ratio(c.e, nz.tol, mask)
         c.r = r
         c.q, c.spikes = em.robust_rms(r[judged])
-        ok = np.isfinite(c.e).all(axis=1) & judged
-        c.rms = float(np.sqrt(np.mean(np.sum(c.e[ok] ** 2, axis=1)))) if ok.any() else 0.0
+        ok = finite_rows(c.e) & judged
+        c.rms = float(np.sqrt(np.mean(row_sq(c.e[ok])))) if ok.any() else 0.0
         # the χ² drop from the claimed reading to this one in the noise σ (not the
         # tolerance, which allows the timing and scale effects), per independent value
         # (n_c the shorter correlation length of the two residuals: white where one fits)

@@ -124,6 +124,55 @@ class Table:
                 + c[:, 6:9] * (u ** 3 / 6.0))
 
 
+def finite_rows(*xs: Array) -> Array:
+    """The rows whose every component is finite in every one of ``xs`` (each (K, c)).
+
+    ``np.isfinite(x).all(axis=1)`` of each, and-ed: the same booleans, taken column by column
+    (numpy reduces over a short last axis several times slower than it maps a column).
+
+    Returns
+    -------
+    (K,) bool
+    """
+    ok: Array | None = None
+    for x in xs:
+        for c in range(x.shape[1]):
+            f = np.isfinite(x[:, c])
+            if ok is None:
+                ok = f
+            else:
+                ok &= f
+    if ok is None:
+        return np.ones(xs[0].shape[0] if xs else 0, bool)
+    return ok
+
+
+def row_sq(e: Array, w: Array | None = None) -> Array:
+    """``Σ_c w_c e_kc²`` (K,) of a residual (K, c) (``w`` (c,), ones without): one pass, no
+    (K, c) temporaries (:func:`numpy.einsum`; the sum of each row's few terms in order)."""
+    if w is None:
+        return np.einsum("kc,kc->k", e, e)
+    return np.einsum("kc,kc,c->k", e, e, w)
+
+
+def median(x: Array) -> float:
+    """:func:`numpy.median` of a 1-D array, by one partition (the two middle values of an
+    even count: the upper one and the largest below it, ``(a + b) / 2`` as numpy's mean of
+    the two); NaN when one is NaN, as numpy's."""
+    n = x.shape[0]
+    if x.ndim != 1 or n < 2:
+        return float(np.median(x))
+    k = n // 2
+    p = np.partition(x, k)
+    if np.isnan(p[-1]):  # (NaNs sort last)
+        return float("nan")
+    hi = p[k]
+    if n % 2:
+        return float(hi)
+    lo = p[:k].max()
+    return float(np.mean(np.array([lo, hi])))
+
+
 def table_of(integ: Integral) -> Table:
     """``integ``'s :class:`Table`, made once per integral."""
     tab = integ.__dict__.get("_table")
@@ -255,7 +304,7 @@ def bias_constant(e: Array, C: Array, w: Array, limit: float) -> tuple[Array, Ar
     fitted : (K, 3) float64
         C b on every row (a read-only broadcast).
     """
-    ok = np.isfinite(e).all(axis=1)
+    ok = finite_rows(e)
     n = int(ok.sum())
     Cw = C * w[:, None]
     N = n * (C.T @ Cw)
@@ -339,5 +388,5 @@ def _fft_time(x: Array) -> float:
     return out
 
 
-__all__ = ["Ends", "LazyRotation", "Table", "autocorrelation_time", "bias_constant", "locate",
-           "one_blas_thread", "table_of"]
+__all__ = ["Ends", "LazyRotation", "Table", "autocorrelation_time", "bias_constant",
+           "finite_rows", "locate", "median", "one_blas_thread", "row_sq", "table_of"]

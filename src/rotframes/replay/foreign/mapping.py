@@ -236,7 +236,8 @@ class Mapped:
         """
         return (np.asarray(t_ns, dtype=np.int64) - self.stamp_origin_ns) * 1e-9
 
-    def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True) -> FrameAt:
+    def frame_at(self, t: Array, boot: bool = False, judged_only: bool = True,
+                 lean: bool = False) -> FrameAt:
         """The derived frame motion at times ``t`` (M,) seconds.
 
         From the smoothing splines (``boot``: from the fits of the noise-perturbed pose).
@@ -250,6 +251,8 @@ class Mapped:
         judged_only : bool, optional
             Leave undefined (``ok`` False, NaN) the times outside the segments' judged spans
             (else outside the segments).
+        lean : bool, optional
+            Only ḃ_S and R (the others NaN): the splines' other derivatives are not evaluated.
 
         Returns
         -------
@@ -270,6 +273,11 @@ class Mapped:
             ts = t[sl]
             pp_b = (seg.boot_pos if boot else seg.pos).pp
             pp_q = (seg.boot_quat if boot else seg.quat).pp
+            if lean:  # R as attitude() makes it
+                out.b_S[sl] = pp_b(ts, 1)
+                out.R[sl] = Rotation.from_quat(pp_q(ts)).as_matrix().transpose(0, 2, 1)
+                out.ok[sl] = True
+                continue
             out.b[sl], out.b_S[sl], out.b_SS[sl] = pp_b(ts), pp_b(ts, 1), pp_b(ts, 2)
             R, w, wd = attitude(pp_q(ts), pp_q(ts, 1), pp_q(ts, 2))
             out.R[sl], out.omega[sl], out.omega_dot[sl] = R, w, wd

@@ -219,14 +219,14 @@ class Fit:
 
 
 def _error_model(ctx: Context, s: Stream, d: Design) -> tuple[list[Cand], Any]:
-    """Every reading's residual, the tolerance from them, and the readings' q."""
+    """Every reading's residual and the tolerance from them (their q is scored once, with the
+    estimates' readings: :func:`check_vector`)."""
     first = fits(d, s.readings, s.kind)
     jit = float(np.hypot(ctx.jitter, em.stamp_jitter(d.t)))
     h_pose = d.h_pose
     nz = noise(d, first, h_pose, jit)
     cands = fits(d, s.readings, s.kind, nz.sigma)
-    score(cands, nz, d.mask)
-    return cands, nz
+    return cands, nz  # scored once, with the estimates' readings (check_vector)
 
 
 def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstimate | None,
@@ -270,7 +270,6 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
                     turn=s.kind in ("gyro", "accel"))
     if est is not None and s.mount is not None:
         out += fits(d, _mount_readings(s, est, child, slack), s.kind, nz.sigma)
-    score([cands[0], *out], nz, d.mask)
     return out, k, off
 
 
@@ -282,7 +281,7 @@ def _lag_slack(ctx: Context, d: Design, lag: float) -> Array:
     body axes); at a near-constant speed that displacement is a lever arm, so the data's lever
     arm is a mistake only beyond τ |v'| (rms over the intervals' centres) per component.
     """
-    f = ctx.mp.frame_at(d.centre, judged_only=False)
+    f = ctx.mp.frame_at(d.centre, judged_only=False, lean=True)
     ok = f.ok & np.isfinite(f.b_S).all(axis=1)
     if not ok.any():
         return np.zeros(3)

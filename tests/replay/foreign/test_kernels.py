@@ -17,7 +17,8 @@ from scipy.spatial.transform import Rotation
 
 from rotframes.replay.foreign import offset_search
 from rotframes.replay.foreign.compare import Design
-from rotframes.replay.foreign.estimates import bias_matrix, fit_bias, offset
+from rotframes.replay.foreign.error_model import SPIKE_FRACTION, robust_rms, robust_rms_rows
+from rotframes.replay.foreign.estimates import _cost_y, _costs_y, bias_matrix, fit_bias, offset
 from rotframes.replay.foreign.increments import Integral, relative_rotvec
 from rotframes.replay.foreign.kernels import (
     Ends,
@@ -89,6 +90,11 @@ def test_shifted_increments_bit_for_bit(kind: str, chained: bool) -> None:
     sub = pts.subset(sel)
     np.testing.assert_array_equal(sub.increments(tab, 0.01),
                                   _reference(integ, kind, ends, norm, 0.01)[sel])
+    # every shift at once: the same increments
+    taus = np.array([0.0, 0.0123, -0.0371, 0.25, -0.4])
+    many = pts.increments_many(tab, taus)
+    for g, tau in enumerate(taus):
+        np.testing.assert_array_equal(many[g], _reference(integ, kind, ends, norm, tau))
 
 
 def test_locate_from_any_hint_is_the_binary_search() -> None:
@@ -211,6 +217,38 @@ def test_offset_search_against_the_reference(decimate: bool, free: bool,
         assert g.sigma == pytest.approx(want.sigma, rel=1e-6), s.name
         if s.kind in ("gyro", "accel"):
             assert g.value == pytest.approx(0.02, abs=2e-3)
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_batched_costs_are_the_shift_by_shift_costs(free: bool,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """The coarse grid's costs, every shift at once (in batches), against the cost of each
+    shift alone (its own increments, fits and robust mean square), on every stream of the
+    flying camera: the bias-free twist, the gyro's constant bias, the accelerometer's turned
+    one, the scale fixed and profiled."""
+    monkeypatch.setattr("rotframes.replay.foreign.estimates.BATCH_POINTS", 5_000)
+    grid = np.linspace(-0.3, 0.3, 41)
+    for s, d, (_, r, P, M, sigma, limit), _ in _offset_cases():
+        fr = free and d.kind != "accel"
+        w = 1.0 / sigma ** 2
+        integ = d.reading_integral(r)
+        want = np.array([_cost_y(d, integ, P, M, w, limit, float(t), fr) for t in grid])
+        got = _costs_y(d, integ, P, M, w, limit, grid, fr)
+        np.testing.assert_allclose(got, want, rtol=1e-12, err_msg=s.name)
+
+
+def test_robust_rms_of_rows() -> None:
+    """Each row's robust RMS as robust_rms's: no spikes, a few, more than the cap (the
+    largest set aside), odd and even lengths, rows too short for spikes."""
+    rng = np.random.default_rng(3)
+    for n in (7, 19, 20, 501, 2000):
+        x = np.abs(rng.standard_normal((6, n)))
+        x[1, :3] *= 40.0
+        x[2, : max(int(3 * SPIKE_FRACTION * n), 8)] *= 50.0  # beyond the cap
+        x[3, :] = 0.0
+        got = robust_rms_rows(x)
+        for j in range(x.shape[0]):
+            assert got[j] == pytest.approx(robust_rms(x[j])[0], rel=1e-13, abs=0.0), (n, j)
 
 
 def test_measured_is_the_reference() -> None:

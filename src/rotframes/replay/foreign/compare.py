@@ -107,6 +107,11 @@ class Design:
         integ = y if isinstance(y, Integral) else self.integral(y)
         return self.end_points.increments(table_of(integ), tau)
 
+    def integrate_many(self, y: Integral, taus: Array) -> Array:
+        """:meth:`integrate` at every shift of ``taus`` (G,): (G, K, 3)
+        (:meth:`.kernels.Ends.increments_many`)."""
+        return self.end_points.increments_many(table_of(y), taus)
+
     @property
     def end_points(self) -> Ends:
         """The intervals' ends as one set of points (:class:`.kernels.Ends`), made once."""

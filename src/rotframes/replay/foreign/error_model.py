@@ -98,6 +98,30 @@ def robust_rms(x: Array) -> tuple[float, int]:
     return (v if np.isfinite(v) else float("inf")), int(sp.sum())
 
 
+def robust_rms_rows(x: Array) -> Array:
+    """:func:`robust_rms` of each row of finite magnitudes x (G, n): (G,), the spikes of each
+    row set aside by the same rule (:func:`spikes`), the rows' medians by one partition."""
+    x = np.abs(np.asarray(x, dtype=np.float64))
+    g, n = x.shape
+    if n == 0:
+        return np.zeros(g)
+    sp = np.zeros(x.shape, bool)
+    if n >= 20:
+        k = n // 2
+        part = np.partition(x, k, axis=1)
+        med = part[:, k] if n % 2 else (part[:, :k].max(axis=1) + part[:, k]) / 2.0
+        s = med / MAD_NORMAL
+        sp = x > (SPIKE * np.maximum(s, 1e-300))[:, None]
+        cap = max(int(SPIKE_FRACTION * n), min(6, n // 10))
+        for j in np.flatnonzero(sp.sum(axis=1) > cap):  # beyond the cap: the largest only
+            sp[j] = False
+            sp[j, np.argsort(-x[j])[:cap]] = True
+    left = n - sp.sum(axis=1)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        v = np.sqrt(np.einsum("gk,gk->g", np.where(sp, 0.0, x), x) / left)
+    return np.where(left > 0, np.where(np.isfinite(v), v, np.inf), 0.0)
+
+
 def spread(e: Array, lag: int = 1, mask: Array | None = None) -> Array:
     """The white noise σ of each component of a residual series, robustly.
 

@@ -271,14 +271,14 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
 
     rows: dict[int, tuple[Array, Array | None]] = {}
 
-    def cost(dd: Design, sel: Array | None, g: float) -> float:
+    def cost(dd: Design, sel: Array | None, taus: Array) -> Array:
         if sel is None:
-            return _cost_y(dd, integ, P, M, w, limit, g, free_scale)
+            return _costs_y(dd, integ, P, M, w, limit, taus, free_scale)
         if id(sel) not in rows:  # the pose's and the bias's rows of a decimated set
             Ms = None if M is None else np.broadcast_to(M[0], (sel.shape[0], 3, 3)) if (
                 M.strides[0] == 0) else M[sel]
             rows[id(sel)] = (P[sel], Ms)
-        return _cost_y(dd, integ, *rows[id(sel)], w, limit, g, free_scale)
+        return _costs_y(dd, integ, *rows[id(sel)], w, limit, taus, free_scale)
 
     # the grid's least cost, decimated first on a long log (.offset_search)
     found = coarse_argmin(d, grid, cost)
@@ -344,6 +344,75 @@ def _cost_y(d: Design, y: Integral, P: Array, M: Array | None, w: Array, limit: 
             tau: float, free: bool = False) -> float:
     e, _ = _fit(d.integrate(y, tau), P, M, w, limit, free)
     return em.robust_rms(np.sqrt(row_sq(e, w) / 3.0))[0] ** 2
+
+
+#: points (shifts x interval ends) evaluated at once by :func:`_costs_y`
+BATCH_POINTS = 600_000
+
+
+def _costs_y(d: Design, y: Integral, P: Array, M: Array | None, w: Array, limit: float,
+             taus: Array, free: bool = False) -> Array:
+    """:func:`_cost_y` at every shift of ``taus`` (G,): (G,), the shifts' increments and fits
+    stacked (in batches of :data:`BATCH_POINTS` points); shift by shift where a batch holds a
+    value that is not finite (the rows each fit leaves out are its own then)."""
+    taus = np.asarray(taus, dtype=np.float64)
+    out = np.empty(taus.shape[0])
+    per = max(1, BATCH_POINTS // max(d.end_points.points.shape[0], 1))
+    for a in range(0, taus.shape[0], per):
+        tt = taus[a:a + per]
+        Y = d.integrate_many(y, tt)
+        c = _fit_costs(Y, P, M, w, limit, free)
+        out[a:a + tt.shape[0]] = c if c is not None else [
+            _cost_y(d, y, P, M, w, limit, float(t), free) for t in tt]
+    return out
+
+
+def _bias_many(e: Array, M: Array | None, w: Array, limit: float) -> Array | float:
+    """:func:`fit_bias`'s ``M_k b`` of each shift's residual e (G, K, 3), every row finite:
+    (G, K, 3) or, one M for all (a gyro's), (G, 1, 3); 0 without M."""
+    if M is None or e.shape[1] == 0:
+        return 0.0
+    g, k = e.shape[0], e.shape[1]
+    if M.ndim == 3 and M.strides[0] == 0:  # bias_constant's normal equations
+        C = M[0]
+        Cw = C * w[:, None]
+        N = k * (C.T @ Cw)
+        rhs = np.einsum("gkc->gc", e) @ Cw
+    else:
+        Mw = M * w[None, :, None]
+        N = np.einsum("kci,kcj->ij", M, Mw)
+        rhs = np.einsum("kci,gkc->gi", Mw, e)
+    try:
+        b = np.linalg.solve(N, rhs.T).T
+    except np.linalg.LinAlgError:
+        b = np.zeros((g, 3))
+    nb = np.linalg.norm(b, axis=1)
+    b = b * np.where(nb > limit, limit / np.maximum(nb, 1e-300), 1.0)[:, None]
+    if M.ndim == 3 and M.strides[0] == 0:
+        return (b @ M[0].T)[:, None, :]
+    return np.einsum("kci,gi->gkc", M, b)
+
+
+def _fit_costs(Y: Array, P: Array, M: Array | None, w: Array, limit: float, free: bool
+               ) -> Array | None:
+    """:func:`_fit` and the robust cost of each shift's increments Y (G, K, 3) (None when a
+    value is not finite)."""
+    if not (np.isfinite(Y).all() and np.isfinite(P).all()):
+        return None
+    fb = _bias_many(Y - P, M, w, limit)
+    if free:
+        pw = P * w
+        den = float(np.sum(pw * P))
+        for _ in range(3 if M is not None else 1):  # (without a bias: one step, as _fit)
+            k = (np.einsum("gkc,kc->g", Y - fb, pw) / den if den > 0
+                 else np.ones(Y.shape[0]))
+            E = Y - k[:, None, None] * P
+            fb = _bias_many(E, M, w, limit)
+        E = E - fb
+    else:
+        E = Y - P - fb
+    z = np.sqrt(np.einsum("gkc,gkc,c->gk", E, E, w) / 3.0)
+    return em.robust_rms_rows(z) ** 2
 
 
 __all__ = ["BIAS_LIMIT", "Estimate", "Offset", "SIGMAS", "bias_matrix", "correlation_length",

@@ -293,6 +293,38 @@ class Ends:
         return dv / self.norm[:, None]
 
 
+    def increments_many(self, tab: Table, taus: Array) -> Array:
+        """:meth:`increments` at each shift of ``taus`` (G,): (G, K, 3), the same elementwise
+        operations on the shifts' points stacked (one location, one evaluation)."""
+        taus = np.asarray(taus, dtype=np.float64)
+        g, n = taus.shape[0], self.points.shape[0]
+        t = (self.points[None, :] + taus[:, None]).reshape(-1)
+        top = max(tab.s.shape[0] - 2, 0)
+        i = np.clip(np.searchsorted(tab.s, t, "right") - 1, 0, top)
+
+        def pick(v: Array, j: int) -> Array:
+            vv = v.reshape(g, n, 3)
+            p = self.pos[j]
+            return (vv[:, p] if isinstance(p, slice) else np.take(vv, p, axis=1)).reshape(-1, 3)
+
+        k = self.K
+        norm = np.tile(self.norm, g)[:, None]
+        if self.kind == "angular":
+            iv, jv = tab.at(t, i), tab.second(t, i)
+            i0, i1 = pick(iv, 0), pick(iv, 1)
+            out = i1 - i0
+            out = out + 0.5 * (pick(jv, 1) - pick(jv, 0) - cross(i0, out))
+            return (out / norm).reshape(g, k, 3)
+        if self.kind == "linear":
+            iv = tab.at(t, i)
+            return ((pick(iv, 1) - pick(iv, 0)) / norm).reshape(g, k, 3)
+        x = tab.at(t, i, order=2)
+        tm, tc, tp = ((e[None, :] + taus[:, None]).reshape(-1) for e in self.ends)
+        x0, x1, x2 = pick(x, 0), pick(x, 1), pick(x, 2)
+        dv = (x2 - x1) / (tp - tc)[:, None] - (x1 - x0) / (tc - tm)[:, None]
+        return (dv / norm).reshape(g, k, 3)
+
+
 def bias_constant(e: Array, C: Array, w: Array, limit: float) -> tuple[Array, Array]:
     """:func:`.estimates.fit_bias` with one M = C for every interval (a gyro's: C b in body
     axes), without the (K, 3, 3) copies: ``N = n Cᵀ W C``, ``rhs = Cᵀ W Σ_k e_k`` over the n

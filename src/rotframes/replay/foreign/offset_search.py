@@ -39,7 +39,7 @@ FLOOR = 1e-3
 CANDIDATES = 12
 
 
-def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, float], float]
+def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, Array], Array]
                   ) -> int | None:
     """The grid point of least cost, that of ``cost`` over every interval at every shift.
 
@@ -50,8 +50,8 @@ def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, 
     grid : (G,) float64
         The shifts, s.
     cost : callable
-        ``cost(design, sel, tau)``: the cost at shift ``tau`` on ``design``, the intervals
-        ``sel`` of ``d`` (None: all of them).
+        ``cost(design, sel, taus)``: the costs (n,) at the shifts ``taus`` (n,) on
+        ``design``, the intervals ``sel`` of ``d`` (None: all of them), every shift at once.
 
     Returns
     -------
@@ -63,12 +63,12 @@ def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, 
         stride = K // COARSE_INTERVALS
         (d0, s0), (d1, s1) = [(d.subset(sel), sel) for sel in
                               (np.arange(o, K, stride) for o in (0, stride // 2))]
-        c0 = np.array([cost(d0, s0, float(g)) for g in grid])
+        c0 = np.asarray(cost(d0, s0, grid), dtype=np.float64)
         if np.isfinite(c0).all():
             least = float(c0.min())
             # the second set where the first is within 2x its least, and at every 10th point
             pick = np.flatnonzero((c0 <= 2.0 * least) | (np.arange(grid.shape[0]) % 10 == 0))
-            c1 = np.array([cost(d1, s1, float(grid[j])) for j in pick])
+            c1 = np.asarray(cost(d1, s1, grid[pick]), dtype=np.float64)
             with np.errstate(divide="ignore", invalid="ignore"):
                 rel = np.where(c0[pick] > 0, np.abs(c0[pick] - c1) / c0[pick], 0.0)
             rel = np.where(np.isfinite(rel), rel, np.inf)
@@ -77,10 +77,10 @@ def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, 
             if near.shape[0] == 1:
                 return int(near[0])
             if near.shape[0] <= CANDIDATES:
-                full = np.array([cost(d, None, float(grid[j])) for j in near])
+                full = np.asarray(cost(d, None, grid[near]), dtype=np.float64)
                 if np.isfinite(full).any():
                     return int(near[int(np.nanargmin(full))])
-    costs = np.array([cost(d, None, float(g)) for g in grid])
+    costs = np.asarray(cost(d, None, grid), dtype=np.float64)
     if not np.isfinite(costs).any():
         return None
     return int(np.nanargmin(costs))

@@ -148,7 +148,8 @@ class Design:
         ``exact``: the attitude taken at the shifted times too (else at the stamps, for a
         coarse search).  The reading is integrated once for every shift (its last integral is
         kept, :meth:`reading_integral`), once more for the attitude at shifted times only when
-        that changes its integrand; its increments at τ = 0 are kept (:attr:`memo`).
+        that changes its integrand; its increments at τ = 0 are kept, and the last shift's
+        (:attr:`memo`: the offset's estimate, then its reading's fit and its scale).
         """
         assert r.integrand is not None
         shifted = bool(exact and tau != 0.0)
@@ -163,8 +164,10 @@ class Design:
                 integ = self.integral(y)
         out = self.integrate(integ, tau)
         out.flags.writeable = False
-        if tau == 0.0:
-            self.memo[key] = (r.integrand, out)
+        if tau != 0.0:  # the last shift's alone (the offset found, read again by its fits)
+            for k in [k for k in self.memo if k[1] != 0.0]:
+                del self.memo[k]
+        self.memo[key] = (r.integrand, out)
         return out
 
     def reading_integral(self, r: Reading) -> Integral:

@@ -27,6 +27,9 @@ OFFSET_SPAN = 0.25
 MAX_OFFSET = 0.5
 #: shifts of the coarse search (at most)
 COARSE_SHIFTS = 101
+#: a secant step of the offset's Gauss-Newton search is taken when it goes the Gauss-Newton
+#: step's way and is less than this many times it (:func:`offset`)
+SECANT_RANGE = 20.0
 #: an estimate is pinned by the data (``significant``) beyond this many σ from its nominal value
 SIGMAS = 5.0
 #: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
@@ -291,6 +294,7 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     Jp = e0 = np.zeros((0, 3))
     ok = np.zeros(0, bool)
     exact = False
+    last: tuple[float, float, bool] | None = None
     for it in range(8):
         # Gauss-Newton steps with the attitude at the stamps until they converge (at most 6),
         # then with it at the shifted times (an IMU's) until they converge again: 8 in all
@@ -300,7 +304,15 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         den = float(np.sum(Jp[ok] ** 2 * w))
         if den <= 0:
             return Estimate(tau, float("inf"), False, "no motion")
-        dt = -float(np.sum(Jp[ok] * e0[ok] * w)) / den
+        grad = float(np.sum(Jp[ok] * e0[ok] * w))
+        dt = -grad / den
+        if last is not None and last[2] == exact and grad != last[1]:
+            # the secant of the gradient Σ J e w: the cost's own curvature, where J ᵀJ errs
+            # (the noise that a shift interpolates is in e and in ∂J/∂τ alike); the same zero
+            sec = -grad * (tau - last[0]) / (grad - last[1])
+            if 0.0 < sec / dt < SECANT_RANGE:
+                dt = sec
+        last = (tau, grad, exact)
         dt = float(np.clip(dt, -step, step))
         tau += dt
         if abs(dt) < 1e-3 * h:

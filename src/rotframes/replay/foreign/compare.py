@@ -172,11 +172,16 @@ class Design:
 
     def reading_integral(self, r: Reading) -> Integral:
         """The integral of reading ``r``'s integrand at the stream's stamps (the attitude at
-        them): the last reading's is kept."""
+        them): the last reading's is kept (and taken by the next reading whose integrand gives
+        the same samples, e.g. an accelerometer's with and without its lever arm)."""
         assert r.integrand is not None
         last = self._last
         if last is None or last[0] is not r.integrand:
-            last = (r.integrand, self.integral(r.integrand(self.samples)))
+            y = r.integrand(self.samples)
+            if last is not None and y.shape == last[1].y.shape and np.array_equal(y, last[1].y):
+                last = (r.integrand, last[1])  # another reading of the same integrand
+            else:
+                last = (r.integrand, self.integral(y))
             self._last = last
         return last[1]
 

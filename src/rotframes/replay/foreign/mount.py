@@ -264,11 +264,10 @@ def _joint(d: Design, fa: Array, yg: Array | None, pg: Array | None, Q: Array, r
     B, A0, F = B[ok], A0[ok], fa[ok]
     b = np.zeros(3)
     k = F.shape[0]
-    eye = np.broadcast_to(np.eye(3), (k, 3, 3))
     for _ in range(iters):
         u = (F + b) @ Q.T
         e_a = A0 + B @ r - u
-        Ja = np.concatenate([_skew(u), B, -(eye @ Q)], axis=2)  # (k, 3, 9)
+        Ja = np.concatenate([_skew(u), B, np.broadcast_to(-Q, (k, 3, 3))], axis=2)  # (k, 3, 9)
         wa = 1.0 / max(float(np.mean(e_a * e_a)), 1e-18)
         J2 = Ja.reshape(-1, 9)
         N = wa * (J2.T @ J2)
@@ -276,11 +275,10 @@ def _joint(d: Design, fa: Array, yg: Array | None, pg: Array | None, Q: Array, r
         if yg is not None and pg is not None:
             ug = yg @ Q.T
             e_g = pg - ug
-            Jg = np.concatenate([_skew(ug), np.zeros((ug.shape[0], 3, 6))], axis=2)
             wg = 1.0 / max(float(np.mean(e_g * e_g)), 1e-18)
-            G2 = Jg.reshape(-1, 9)
-            N += wg * (G2.T @ G2)
-            g += wg * (G2.T @ e_g.reshape(-1))
+            G2 = _skew(ug).reshape(-1, 3)  # the gyro's rows enter the rotation's block alone
+            N[:3, :3] += wg * (G2.T @ G2)
+            g[:3] += wg * (G2.T @ e_g.reshape(-1))
         ev, V = np.linalg.eigh(N)
         good = ev > UNOBSERVABLE * max(float(ev.max()), 1e-300)
         step = -((V * np.where(good, 1.0 / np.where(good, ev, 1.0), 0.0)) @ V.T) @ g

@@ -424,10 +424,19 @@ def _signal(seg: Array, t: Array, x: Array) -> float:
     return em.robust_rms(rate)[0]
 
 
+#: the last attitude's :func:`_angles` (every design of a log asks for them, up to 3 times)
+_ANGLES: list[tuple[Array, Array]] = []
+
+
 def _angles(q: Array) -> Array:
     """The attitude as the running sum of its body increments (continuous; for its noise: the
     path's own third difference is far below the noise at the attitude's rate)."""
-    return np.cumsum(np.concatenate([np.zeros((1, 3)), rotation_increments(q)]), axis=0)
+    if _ANGLES and _ANGLES[0][0] is q:
+        return _ANGLES[0][1]
+    out = np.cumsum(np.concatenate([np.zeros((1, 3)), rotation_increments(q)]), axis=0)
+    out.flags.writeable = False
+    _ANGLES[:] = [(q, out)]
+    return out
 
 
 def _seg_noise(seg: Array, x: Array) -> Array:

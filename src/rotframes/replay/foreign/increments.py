@@ -53,18 +53,32 @@ class Integral:
         ``second_order``, ``J_{j+1} = J_j + h_j I_j × (y_j + y_{j+1})/2 + h_j² y_j × y_{j+1}/6``
         (exact too).
         """
+        # the same operations in the same order as the formulas above, into few temporaries
+        # (a 10⁶-sample IMU's arrays are 24 MB each)
         h = np.diff(s)[:, None]
-        inc = h * 0.5 * (y[:-1] + y[1:])
+        y0, y1 = y[:-1], y[1:]
+        ysum = np.add(y0, y1)  # y_j + y_{j+1}
+        inc = np.multiply(h * 0.5, ysum)
         I = np.zeros_like(y)  # noqa: E741
         np.cumsum(inc, axis=0, out=I[1:])
+        hh = h * h
+        tmp = np.multiply(2.0, y0, out=inc)
+        tmp += y1
+        tmp *= hh
+        tmp /= 6.0
+        step2 = np.multiply(I[:-1], h)
+        step2 += tmp
         II = np.zeros_like(y)
-        np.cumsum(I[:-1] * h + h * h * (2.0 * y[:-1] + y[1:]) / 6.0, axis=0, out=II[1:])
+        np.cumsum(step2, axis=0, out=II[1:])
         J = None
         if second_order:
             # ∫ I × y over a step, exactly for y linear in it (I quadratic):
             # h/2 I_j × (y_j + y_{j+1}) + h²/6 y_j × y_{j+1}
-            step = (0.5 * h * np.cross(I[:-1], y[:-1] + y[1:])
-                    + (h * h / 6.0) * np.cross(y[:-1], y[1:]))
+            step = cross(I[:-1], ysum)
+            step *= 0.5 * h
+            c2 = cross(y0, y1)
+            c2 *= hh / 6.0
+            step += c2
             J = np.zeros_like(y)
             np.cumsum(step, axis=0, out=J[1:])
         return cls(s, y, I, II, J)

@@ -101,7 +101,7 @@ class Table:
         cr = None
         if integ.J is not None:
             i, y = integ.I[:-1], integ.y[:-1]
-            cr = np.concatenate([np.cross(i, y), np.cross(i, slope), np.cross(y, slope)], axis=1)
+            cr = np.concatenate([cross(i, y), cross(i, slope), cross(y, slope)], axis=1)
         return cls(integ.s, integ.y, integ.I, integ.II, integ.J, slope, cr)
 
     def at(self, t: Array, i: Array, order: int = 1) -> Array:

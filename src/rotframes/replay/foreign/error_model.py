@@ -261,9 +261,12 @@ def ratio(e: Array, tol: Array, mask: Array | None = None) -> Array:
     """Per interval ``√(mean_c (e_kc / tol_kc)²)`` over its judged components (``mask``):
     (K,), 1/K for noise alone."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        z = e / np.maximum(tol, 1e-300)
-    z = np.where(np.isfinite(tol), z, 0.0)
-    if mask is None:
-        return np.sqrt(np.mean(z * z, axis=1))
-    n = np.maximum(mask.sum(axis=1), 1)
-    return np.sqrt(np.sum(np.where(mask, z * z, 0.0), axis=1) / n)
+        z = np.divide(e, np.maximum(tol, 1e-300))
+    fin = np.isfinite(tol)
+    if not fin.all():
+        z[~fin] = 0.0
+    if mask is None:  # (the rows' sums by einsum: numpy reduces a short axis slowly)
+        return np.sqrt(np.einsum("kc,kc->k", z, z) / z.shape[1])
+    n = np.maximum(np.count_nonzero(mask, axis=1), 1)
+    z[~mask] = 0.0
+    return np.sqrt(np.einsum("kc,kc->k", z, z) / n)

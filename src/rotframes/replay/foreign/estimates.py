@@ -293,7 +293,7 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     den = 0.0
     Jp = e0 = np.zeros((0, 3))
     ok = np.zeros(0, bool)
-    exact = False
+    exact = done = False
     last: tuple[float, float, bool] | None = None
     for it in range(8):
         # Gauss-Newton steps with the attitude at the stamps until they converge (at most 6),
@@ -314,16 +314,18 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
                 dt = sec
         last = (tau, grad, exact)
         dt = float(np.clip(dt, -step, step))
+        done = abs(dt) < 1e-3 * h and (exact or not turn)
+        if done:  # converged: the estimate where its residual and slope were just taken
+            break
         tau += dt
         if abs(dt) < 1e-3 * h:
-            if exact or not turn:
-                break
             exact = True
-    e0 = _fit(d.measured(r, tau, turn), P, M, w, limit, free_scale)[0]
-    Jp, ok = _slope(d, r, P, M, w, tau, h, turn, free_scale, e0)
-    den = float(np.sum(Jp[ok] ** 2 * w))
-    if den <= 0:
-        return Estimate(tau, float("inf"), False, "no motion")
+    if not done:
+        e0 = _fit(d.measured(r, tau, turn), P, M, w, limit, free_scale)[0]
+        Jp, ok = _slope(d, r, P, M, w, tau, h, turn, free_scale, e0)
+        den = float(np.sum(Jp[ok] ** 2 * w))
+        if den <= 0:
+            return Estimate(tau, float("inf"), False, "no motion")
     u = np.sum(Jp[ok] * e0[ok] * w, axis=1)
     n_u = correlation_length(u[:, None])
     sig = float(np.sqrt(n_u * float(np.sum(u * u)))) / den

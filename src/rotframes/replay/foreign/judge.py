@@ -16,7 +16,7 @@ from rotframes.kinematics import Array
 from . import error_model as em
 from .compare import ACCEL_RESOLUTION, ANGULAR_RESOLUTION, LINEAR_RESOLUTION, Design
 from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, correlation_length, fit_bias
-from .kernels import finite_rows, row_sq
+from .kernels import finite_rows, median, row_sq
 from .readings import Reading
 
 #: a cause is named when its reading fits within tolerance (or fits this many times better
@@ -152,9 +152,10 @@ def _rms_c(e: Array, mask: Array | None, centred: bool = False) -> Array:
     out = np.full(e.shape[1], np.inf)
     for c in range(e.shape[1]):
         ok = np.isfinite(e[:, c]) if mask is None else mask[:, c] & np.isfinite(e[:, c])
-        if ok.sum() > 4:
-            x = e[ok, c]
-            out[c] = em.robust_rms(x - np.median(x) if centred else x)[0]
+        n = int(ok.sum())
+        if n > 4:
+            x = e[:, c] if n == ok.shape[0] else e[ok, c]
+            out[c] = em.robust_rms(x - median(x) if centred else x)[0]
     return out
 
 
@@ -187,9 +188,11 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
     r0 = em.ratio(e0, nz.tol, mask)
     keep = judged & ~em.spikes(np.where(judged, r0, 0.0))
     z0 = np.where(mask, e0, 0.0) / nz.sigma if mask is not None else e0 / nz.sigma
-    n0 = correlation_length(z0[keep]) if keep.sum() > 8 else 1.0
+    n_keep = int(keep.sum())
+    z0k2 = z0[keep] ** 2
+    n0 = correlation_length(z0[keep]) if n_keep > 8 else 1.0
     for c in cands:
-        r = em.ratio(c.e, nz.tol, mask)
+        r = r0 if c is cands[0] else em.ratio(c.e, nz.tol, mask)
         c.r = r
         c.q, c.spikes = em.robust_rms(r[judged])
         ok = finite_rows(c.e) & judged
@@ -198,8 +201,9 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
         # tolerance, which allows the timing and scale effects), per independent value
         # (n_c the shorter correlation length of the two residuals: white where one fits)
         z = np.where(mask, c.e, 0.0) / nz.sigma if mask is not None else c.e / nz.sigma
-        n_c = correlation_length(z[keep], cap=n0) if keep.sum() > 8 else 1.0
-        c.lr = float(np.sum(z0[keep] ** 2 - z[keep] ** 2) / n_c)
+        zk = z[keep]
+        n_c = correlation_length(zk, cap=n0) if n_keep > 8 else 1.0
+        c.lr = float(np.sum(z0k2 - zk ** 2) / n_c)
     cands[0].sep = 0.0
     return excited
 

@@ -90,6 +90,8 @@ class Design:
     _ends: Ends | None = field(default=None, repr=False)
     _last: tuple[object, Integral] | None = field(default=None, repr=False)
     _rate: Array | None = field(default=None, repr=False)
+    #: an accelerometer's bias design (:func:`.estimates.bias_matrix`), made once
+    _bias: Array | None = field(default=None, repr=False)
 
     @property
     def K(self) -> int:  # noqa: N802 - the intervals' count
@@ -192,7 +194,8 @@ class Design:
                        centre=self.centre[sel], pose={k: v[sel] for k, v in self.pose.items()},
                        rot_c=None if self.rot_c is None else self.rot_c[sel],
                        mask=None if self.mask is None else self.mask[sel], _pose_lever=None,
-                       memo={}, _ends=None, _last=None, _rate=None)
+                       memo={}, _ends=None, _last=None, _rate=None,
+                       _bias=None)
 
     def pose_rate(self) -> Array:
         """|dP/dt| (K, 3) of the pose's increments (:func:`.error_model.rate_of_change`),

@@ -89,7 +89,10 @@ def bias_matrix(d: Design, kind: str) -> Array | None:
     if kind == "gyro":
         return np.broadcast_to(C, (d.K, 3, 3))
     if kind == "accel" and d.rot_c is not None:
-        return d.rot_c.as_matrix() @ C
+        if d._bias is None:  # once per design (read-only)
+            d._bias = d.rot_c.as_matrix() @ C
+            d._bias.flags.writeable = False
+        return d._bias
     return None
 
 
@@ -122,8 +125,7 @@ def fit_bias(e: Array, M: Array | None, w: Array, limit: float) -> tuple[Array, 
     M0 = M
     if not ok.all():
         M, e = M[ok], e[ok]
-    Mw = M * w[None, :, None]
-    N = np.einsum("kci,kcj->ij", M, Mw)
+    Mw, N = _normal(M, w, M is M0 and not M.flags.writeable)
     rhs = np.einsum("kci,kc->i", Mw, e)
     try:
         b = np.linalg.solve(N, rhs)
@@ -133,6 +135,25 @@ def fit_bias(e: Array, M: Array | None, w: Array, limit: float) -> tuple[Array, 
     if nb > limit:
         b = b * (limit / nb)
     return b, M0 @ b
+
+
+#: the last (M, w)'s weighted design and normal matrix (:func:`_normal`)
+_NORMAL: list[tuple[Array, bytes, Array, Array]] = []
+
+
+def _normal(M: Array, w: Array, keep: bool) -> tuple[Array, Array]:
+    """``M W`` and ``N = Σ_k M_kᵀ W M_k`` of a bias's design; the last design's kept
+    (``keep``: M is a design's own read-only array, :func:`bias_matrix`, not a selection of
+    its rows), as every reading of a stream and every shift of its offset fit the bias on the
+    same M and weights."""
+    key = w.tobytes()
+    if keep and _NORMAL and _NORMAL[0][0] is M and _NORMAL[0][1] == key:
+        return _NORMAL[0][2], _NORMAL[0][3]
+    Mw = M * w[None, :, None]
+    N = np.einsum("kci,kcj->ij", M, Mw)
+    if keep:
+        _NORMAL[:] = [(M, key, Mw, N)]
+    return Mw, N
 
 
 def scale(Y: Array, P: Array, G: Array, bias: bool, sigma: Array, sigma_pose: Array
@@ -393,8 +414,7 @@ def _bias_many(e: Array, M: Array | None, w: Array, limit: float) -> Array | flo
         N = k * (C.T @ Cw)
         rhs = np.einsum("gkc->gc", e) @ Cw
     else:
-        Mw = M * w[None, :, None]
-        N = np.einsum("kci,kcj->ij", M, Mw)
+        Mw, N = _normal(M, w, not M.flags.writeable)
         rhs = np.einsum("kci,gkc->gi", Mw, e)
     try:
         b = np.linalg.solve(N, rhs.T).T

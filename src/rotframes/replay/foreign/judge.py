@@ -103,10 +103,14 @@ def fits(d: Design, readings: list[Reading], kind: str, sigma: Array | None = No
     for r in readings:
         e = d.measured(r, tau, turn) - d.pose_at(r.lever)
         mm = M if limit > 0 else None
+        if mm is None:  # no bias to fit (nor its spikes to set aside): the residual itself
+            out.append(Cand(r, np.where(d.mask, e, 0.0) if d.mask is not None else e,
+                            np.zeros(3)))
+            continue
         b, fb = fit_bias(e, mm, w, limit)
         # the bias again without the spikes (a glitch of the pose must not move it)
         sp = em.spikes(np.sqrt(row_sq(e - fb, w)))
-        if sp.any() and mm is not None:
+        if sp.any():
             b, _ = fit_bias(e[~sp], mm[~sp], w, limit)
             fb = mm @ b
         e = e - fb

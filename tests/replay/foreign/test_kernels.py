@@ -3,9 +3,10 @@
 The increments at shifted ends (:class:`Ends`) against :meth:`Integral.at` /
 :meth:`Integral.rotation` at each end (bit for bit), the hinted location against
 ``searchsorted``, a gyro's bias against :func:`fit_bias`'s general normal equations, the
-autocorrelation time against the FFT's (kept below as it was written), and the offset
+autocorrelation time against the FFT's (kept below as it was written), the offset
 search (decimated coarse grid, one integration per reading) against the same search with
-every shift on every interval and each reading integrated anew at each evaluation.
+every shift on every interval and each reading integrated anew at each evaluation, and the
+grid's costs of every shift at once against each shift's own.
 """
 
 from __future__ import annotations

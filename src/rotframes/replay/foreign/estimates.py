@@ -248,9 +248,14 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
 
     A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span)
     (the integrals evaluated at the shifted interval ends: one integration; on a long log
-    first on a decimated set, :func:`.offset_search.coarse_argmin`), then Gauss-Newton
-    on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences of the shifted integrals),
-    the last step with the attitude at the shifted times too.  With ``free_scale`` the
+    first on a decimated set, :func:`.offset_search.coarse_argmin`, every shift's cost at
+    once), then Gauss-Newton on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences
+    of the shifted integrals) until a step is below 10⁻³ of the difference step, the last steps
+    with the attitude at the shifted times too; a step is the secant of the gradient
+    ``g = Σ w_c J_kc e_kc`` between the last two iterates where that goes the Gauss-Newton
+    step's way and is less than :data:`SECANT_RANGE` times it (``JᵀJ`` misjudges the cost's
+    curvature where the noise a shift interpolates is in e and ∂J/∂τ alike: the same zero,
+    reached in fewer steps).  With ``free_scale`` the
     residual is ``Y(τ) − k P − M b`` with the scale k fitted at every shift (profiled: a
     stream that reads 0.2 × its pose has its offset estimated as well as one that reads 1 ×,
     and its scale then estimated at that offset; an estimate of one assuming the other

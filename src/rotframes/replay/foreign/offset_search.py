@@ -14,7 +14,9 @@ two sets' largest relative disagreement.  A cost with a clear minimum has one gr
 close (no full cost at all); the grid point is the one the full grid picks unless the
 decimated cost errs by more than :data:`BOUND` / 2 times the two sets' largest disagreement
 (at least :data:`FLOOR` of the least cost); where more than :data:`CANDIDATES` points are
-that close (a flat cost), every grid point's full cost is taken.
+that close (a flat cost), every grid point's full cost is taken.  The costs of a set are taken
+for all its shifts at once (``cost`` is called with an array of shifts): the shifts' interval
+ends located and evaluated together, their fits and robust mean squares stacked.
 """
 
 from __future__ import annotations

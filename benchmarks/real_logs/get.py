@@ -8,8 +8,9 @@ repository), where each source is taken at its manifest commit (else at HEAD whe
 still matches), or any directory holding the files themselves (matched by sha256 among the files
 of the source's base name).  Each source is verified (sha256 and size) before it is trimmed with
 the format's own library (pyulog's writer, rosbags' rosbag1 writer, mcap's writer, plain lines
-for EuRoC text) and placed in ``CACHE/<name>/<place>`` (CACHE: ``--cache``, else
-``$ROTFRAMES_REAL_LOGS``, else ``~/.cache/rotframes-real-logs``).  Logs already in the cache
+for EuRoC text; a TUM ground truth, ``format = "tum"``, rewritten as EuRoC's pose columns) and
+placed in ``CACHE/<name>/<place>`` (CACHE: ``--cache``, else ``$ROTFRAMES_REAL_LOGS``, else
+``~/.cache/rotframes-real-logs``).  Logs already in the cache
 are kept unless ``--force``.  Nothing from rotframes is imported: the cache is what the
 calibration (benchmarks/calibration.py --real) and tests/replay/foreign/test_real_logs.py read.
 """
@@ -149,13 +150,62 @@ def trim_mcap(raw: bytes, out: Path, start: float, end: float, topics: list[str]
         w.finish()
 
 
-def trim_euroc(parts: dict[str, bytes], out: Path, start: float, end: float) -> None:
-    """EuRoC text: the lines whose ns stamp is in [start, end) s of the earliest first stamp."""
+#: EuRoC's own header lines, for a source in EuRoC's column order under other names
+#: (``header = "euroc"`` in its manifest source: OpenVINS' ``#time(ns),px,py,...``)
+EUROC_HEADER = {
+    "groundtruth": "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], "
+                   "q_RS_x [], q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], "
+                   "v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+                   "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], "
+                   "b_a_RS_S_z [m s^-2]\n",
+    "imu": "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+           "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+}
+
+
+def _ns(stamp: str) -> int:
+    """A decimal stamp in seconds (``1403715274.30214``) as exact integer ns, never a float."""
+    sec, _, frac = stamp.strip().partition(".")
+    if not sec.isdigit() or (frac and not frac.isdigit()) or len(frac) > 9:
+        raise ValueError(f"not a stamp in seconds: {stamp!r}")
+    return int(sec) * 1_000_000_000 + int(frac.ljust(9, "0") or 0)
+
+
+def tum_to_euroc(data: bytes) -> bytes:
+    """A TUM trajectory (``t x y z qx qy qz qw``, t in s) as a EuRoC ground-truth CSV of the pose
+    only: stamps exact ns (:func:`_ns`), the numbers' text unchanged, the quaternion put scalar
+    first (EuRoC's ``q_RS_w`` first), no velocity or bias columns."""
+    out = ["#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],"
+           "q_RS_y [],q_RS_z []\n"]
+    for ln in data.decode().splitlines():
+        if not ln.strip() or ln.startswith("#"):
+            continue
+        f = ln.split()
+        if len(f) != 8:
+            raise ValueError(f"TUM line with {len(f)} fields, not 8: {ln!r}")
+        out.append(",".join([str(_ns(f[0])), *f[1:4], f[7], *f[4:7]]) + "\n")
+    return "".join(out).encode()
+
+
+def trim_euroc(parts: dict[str, bytes], out: Path, start: float, end: float,
+               headers: dict[str, str] | None = None) -> None:
+    """EuRoC text: the lines whose ns stamp is in [start, end) s of the earliest first stamp.
+
+    ``headers`` (role -> ``"euroc"``): the source's header line replaced by EuRoC's own names
+    (:data:`EUROC_HEADER`), its columns being in EuRoC's order (their count checked).
+    """
     firsts = []
     split = {}
     for role, data in parts.items():
         lines = data.decode().splitlines(keepends=True)
         head = [ln for ln in lines if ln.startswith("#")]
+        if (headers or {}).get(role) == "euroc":
+            names = EUROC_HEADER[role]
+            first = next(ln for ln in lines if ln.strip() and not ln.startswith("#"))
+            if len(first.rstrip().rstrip(",").split(",")) != len(names.split(",")):
+                raise ValueError(f"{role}: {len(first.split(','))} columns, not EuRoC's "
+                                 f"{len(names.split(','))}")
+            head = [names]
         body = [ln for ln in lines if ln.strip() and not ln.startswith("#")]
         stamps = np.array([int(ln.split(",", 1)[0]) for ln in body], dtype=np.int64)
         split[role] = (head, body, stamps)
@@ -177,8 +227,10 @@ def place(log: dict, src: Path, cache: Path, force: bool = False) -> Path:
     target.parent.mkdir(parents=True, exist_ok=True)
     tr = log["trim"]
     if log["kind"] == "euroc":
-        parts = {s["role"]: find_source(src, s) for s in log["source"]}
-        trim_euroc(parts, target, tr["start"], tr["end"])
+        parts = {s["role"]: (tum_to_euroc(find_source(src, s)) if s.get("format") == "tum"
+                             else find_source(src, s)) for s in log["source"]}
+        trim_euroc(parts, target, tr["start"], tr["end"],
+                   {s["role"]: s["header"] for s in log["source"] if "header" in s})
         return target
     raw = find_source(src, log["source"][0])
     tmp = target.with_name(target.name + ".part")

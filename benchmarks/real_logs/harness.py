@@ -94,7 +94,7 @@ class Truth:
     def __init__(self, lg: dict, path: Path):
         self.lg, self.path = lg, path
         self.log = truth.load(path, lg["name"])
-        self.plants = truth.PLANTS[truth.plant_family(self.log)]
+        self.plants = truth.log_plants(self.log)
         self.clean = {n: truth.stream_figures(self.log, n) for n in self.log.streams}
         self.base = {n: truth.base_verdict(self.log, n, self.clean[n],
                                            truth.offset(self.log, n)

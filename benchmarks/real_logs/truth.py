@@ -203,7 +203,8 @@ def load_ros(path: Path, name: str = "", odom: str | None = None, imu: str | Non
 
 
 def load_euroc(mav0: Path, name: str = "") -> Log:
-    """A EuRoC ``mav0`` folder by numpy: state ground truth (p, q w-first, v) and imu0."""
+    """A EuRoC ``mav0`` folder by numpy: state ground truth (p, q w-first, v if it has it) and
+    imu0."""
     gt = np.loadtxt(mav0 / "state_groundtruth_estimate0" / "data.csv", delimiter=",",
                     comments="#", dtype=np.float64)
     gns = np.loadtxt(mav0 / "state_groundtruth_estimate0" / "data.csv", delimiter=",",
@@ -216,8 +217,9 @@ def load_euroc(mav0: Path, name: str = "") -> Log:
     R = Rotation.from_quat(np.c_[gt[:, 5:8], gt[:, 4]])
     log = Log(name or mav0.parent.name, "euroc", t, gt[:, 1:4], R, np.array([0.0, 0.0, -G0]),
               t_att=t, R_att=R)
-    log.streams["v_RS_R"] = (t, gt[:, 8:11], "world")
-    log.roles["v_RS_R"] = "velocity"
+    if gt.shape[1] >= 11:  # a pose-only ground truth (p, q) has no velocity stream
+        log.streams["v_RS_R"] = (t, gt[:, 8:11], "world")
+        log.roles["v_RS_R"] = "velocity"
     ti = (ins - t0) / 1e9
     log.streams["w_RS_S"] = (ti, imu[:, 1:4], "body")
     log.roles["w_RS_S"] = "gyro"
@@ -770,9 +772,16 @@ def plant_family(log: Log) -> str:
     return log.kind
 
 
+def log_plants(log: Log) -> list[Plant]:
+    """The plants of a log's family that change one of its streams (and the clean copy): a
+    pose-only EuRoC ground truth has no velocity to plant on."""
+    return [p for p in PLANTS[plant_family(log)]
+            if p.cause == "clean" or any(hits(log, p, n) for n in log.streams)]
+
+
 def judge(log: Log, plants: list[Plant] | None = None) -> list[dict]:
     """Every stream × plant of a log: the truth figures and the expected verdict."""
-    plants = plants or PLANTS[plant_family(log)]
+    plants = plants or log_plants(log)
     rows = []
     clean = {n: stream_figures(log, n) for n in log.streams}
     base = {n: base_verdict(log, n, clean[n], offset(log, n) if clean[n].axes.any() else None)

@@ -276,3 +276,48 @@ def test_planted_ulog_by_pyulog(tmp_path):
     np.testing.assert_array_equal(a["timestamp"], b["timestamp"])
     np.testing.assert_array_equal(-a["gyro_rad[1]"], b["gyro_rad[1]"])
     np.testing.assert_array_equal(a["accelerometer_m_s2[2]"], b["accelerometer_m_s2[2]"])
+
+
+def test_tum_ground_truth_as_euroc(tmp_path):
+    """A TUM ground truth (t in s, q last) becomes EuRoC's pose columns: stamps exact ns from
+    the decimal text (never a float), q scalar first; rotframes reads it as the pose, truth.py
+    as a pose-only log with no velocity plant."""
+    from rotframes.formats.euroc import read_euroc
+
+    tum = (b"# timestamp(s) tx ty tz qx qy qz qw\n"
+           b"1403715274.30214 0.878612 2.142470 0.947262 -0.828459 -0.058956 -0.553641 0.060514\n"
+           b"1403715274.30714 0.878658 2.142398 0.947252 -0.828433 -0.059051 -0.553664 0.060571\n")
+    csv = get.tum_to_euroc(tum).decode().splitlines()
+    assert csv[1].split(",")[:5] == ["1403715274302140000", "0.878612", "2.142470", "0.947262",
+                                     "0.060514"]
+    with pytest.raises(ValueError):
+        get.tum_to_euroc(b"1.5 0 0 0 0 0 0\n")
+    with pytest.raises(ValueError):
+        get._ns("1e9")
+    imu = ("#timestamp [ns],w_RS_S_x,w_RS_S_y,w_RS_S_z,a_RS_S_x,a_RS_S_y,a_RS_S_z\n"
+           + "".join(f"{1403715274300000000 + k * 5_000_000},0,0,0.1,0,0,9.81\n"
+                     for k in range(4))).encode()
+    get.trim_euroc({"imu": imu, "groundtruth": get.tum_to_euroc(tum)}, tmp_path / "mav0",
+                   0.0, 1.0)
+    log = read_euroc(tmp_path / "mav0", "euroc")
+    (pose,) = log.poses
+    np.testing.assert_array_equal(pose.t_ns, [1403715274302140000, 1403715274307140000])
+    np.testing.assert_allclose(pose.quat_xyzw[0], [-0.828459, -0.058956, -0.553641, 0.060514])
+    assert log.twists == ()
+    t = truth.load(tmp_path / "mav0")
+    assert set(t.streams) == {"w_RS_S", "a_RS_S"}
+    assert all(p.role != "velocity" for p in truth.log_plants(t))
+
+
+def test_euroc_header_renamed(tmp_path):
+    """``header = "euroc"``: a source in EuRoC's column order under other names (OpenVINS'
+    ``#time(ns),px,...``) gets EuRoC's own header; a wrong column count is refused."""
+    gt = (b"#time(ns),px,py,pz,qw,qx,qy,qz,vx,vy,vz,bwx,bwy,bwz,bax,bay,baz\n"
+          b"1000000000,1,2,3,1,0,0,0,0.1,0.2,0.3,0,0,0,0,0,0\n")
+    get.trim_euroc({"groundtruth": gt}, tmp_path / "mav0", 0.0, 1.0, {"groundtruth": "euroc"})
+    text = (tmp_path / "mav0" / "state_groundtruth_estimate0" / "data.csv").read_text()
+    assert text.startswith("#timestamp [ns], p_RS_R_x [m]") and text.endswith(
+        "1000000000,1,2,3,1,0,0,0,0.1,0.2,0.3,0,0,0,0,0,0\n")
+    with pytest.raises(ValueError):
+        get.trim_euroc({"groundtruth": b"#a,b\n1,2\n"}, tmp_path / "x", 0.0, 1.0,
+                       {"groundtruth": "euroc"})

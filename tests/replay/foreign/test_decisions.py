@@ -185,3 +185,65 @@ def test_motion_below_the_noise_is_not_judged() -> None:
     dec = decide([claimed, sign], [], Estimate(0.05, 0.001, True), Estimate(0.1, 0.001, True),
                  0.01, motion=(MIN_MOTION * 0.9, 0.009, 0.01))
     assert dec.status == "not judged" and "noise" in dec.why
+
+
+# -- a vibrating multicopter: the vibration is motion the attitude holds, not noise ----------
+def _vibrating(sign: float, duration: float = 30.0):  # noqa: ANN202 - a ForeignLog
+    """A hovering multicopter: slow corrections (0.1-0.2 rad/s) under a propeller vibration
+    of 61-87 Hz at 0.8-1.5 rad/s about every axis, integrated on a 4 kHz grid (midpoint
+    rotations, composed by a doubling scan); the attitude at 20 Hz, the gyro at 200 Hz as
+    the mean rate over each 5 ms sample (a delta angle / dt, as a MEMS gyro's decimation
+    filter delivers it), 0.003 rad/s white noise; no position motion."""
+    from rotframes.formats.streams import ForeignLog, ImuStream, PoseStream
+
+    t0 = 1_700_000_000_000_000_000
+    fs = 4000.0
+    n = int(duration * fs) + 1
+    t = np.arange(n) / fs
+    two_pi = 2.0 * np.pi
+    w = np.c_[0.15 * np.sin(two_pi * 0.4 * t) + 0.08 * np.sin(two_pi * 1.1 * t + 1.0)
+              + 1.5 * np.sin(two_pi * 87.0 * t),
+              0.12 * np.sin(two_pi * 0.55 * t + 0.5) + 1.2 * np.sin(two_pi * 61.0 * t + 1.0),
+              0.2 * np.sin(two_pi * 0.3 * t + 2.0) + 0.8 * np.sin(two_pi * 73.0 * t + 2.0)]
+    wm = 0.5 * (w[1:] + w[:-1])
+    prod = Rotation.from_rotvec(wm / fs).as_matrix()  # R_k = Π_{j<k} ΔR_j, by doubling
+    step = 1
+    while step < prod.shape[0]:
+        prod[step:] = np.einsum("nij,njk->nik", prod[:-step], prod[step:])
+        step *= 2
+    R = np.concatenate([np.eye(3)[None], prod])
+    ia = np.arange(0, n, 200)  # 20 Hz
+    att = Rotation.from_matrix(R[ia])
+    pose = PoseStream("/att", "world", "base_link", t0 + np.round(t[ia] * 1e9).astype(np.int64),
+                      np.zeros((ia.size, 3)), att.as_quat())
+    ig = np.arange(20, n, 20)  # 200 Hz, each the mean over its 5 ms
+    cw = np.concatenate([np.zeros((1, 3)), np.cumsum(wm, axis=0) / fs])
+    gyro = sign * (cw[ig] - cw[ig - 20]) / 0.005
+    gyro += 0.003 * np.random.default_rng(5).standard_normal(gyro.shape)
+    acc = att[np.minimum(np.searchsorted(ia, ig), ia.size - 1)].inv().apply([0.0, 0.0, 9.80665])
+    imu = ImuStream("/imu", "base_link", t0 + np.round((t[ig] - 0.0025) * 1e9).astype(np.int64),
+                    gyro, acc, "/imu angular_velocity", "/imu linear_acceleration")
+    return ForeignLog("<vibrating multicopter>", "ros2-mcap",
+                      (("/att", "geometry_msgs/msg/PoseStamped"), ("/imu", "sensor_msgs/msg/Imu")),
+                      poses=(pose,), imus=(imu,))
+
+
+def test_vibration_the_pose_holds_does_not_hide_the_motion(monkeypatch) -> None:  # noqa: ANN001
+    """The excitation's noise is no more than the best reading's residual (E|e|² = noise² +
+    misfit²): the gyro's second differences see the 61-87 Hz vibration as white noise of
+    ~1 rad/s per sample (√(h/T) of it over a 50 ms interval: ~0.2 rad/s, above the 0.18 rad/s
+    of hover motion), but the attitude holds that vibration too, so the claimed reading leaves
+    ~0.003 rad/s. The clean gyro is judged and passes, the flipped one fails `sign`; the
+    noise model alone (the cap taken away) would call both `not judged`."""
+    from rotframes.replay.foreign import measured
+
+    clean, flipped = _lines(_vibrating(1.0)), _lines(_vibrating(-1.0))
+    assert clean["angular_velocity"].status == "pass", clean["angular_velocity"].detail
+    assert flipped["angular_velocity"].status == "fail", flipped["angular_velocity"].detail
+    assert flipped["angular_velocity"].cause == "sign"
+    uncapped = measured.excitation
+    monkeypatch.setattr(measured, "excitation",
+                        lambda d, kind, e=None, best=None: uncapped(d, kind, e, None))
+    for log in (_vibrating(1.0), _vibrating(-1.0)):
+        line = _lines(log)["angular_velocity"]
+        assert line.status == "not judged" and "noise" in line.detail, line.detail

@@ -13,6 +13,7 @@ import pytest
 import rotframes
 from rotframes.cli import main
 from rotframes.formats.read import read_foreign
+from rotframes.replay.foreign.lines import MAX_DETAIL
 from tests.formats.writers import (
     imu_msgs,
     odometry_msgs,
@@ -84,7 +85,9 @@ def test_a_field_not_provided_in_some_messages(tmp_path: Path, writer: str) -> N
     left = acc.left_out["samples with covariance −1 (not provided)"]
     assert 0.9 * marked <= left <= marked
     assert left == marked
-    # said in the verbose line (the one line has room for it only when short)
+    # said on the one line (the figures give way to it) and in the verbose line
+    assert f"covariance −1: {left} samples left out" in acc.detail, acc.detail
+    assert len(acc.detail) <= MAX_DETAIL + 18
     assert f"samples with covariance −1 (not provided): {left}" in acc.detail_verbose
     assert not any("covariance" in k for k in gyro.left_out)
     # the import carries the marks: the same lines

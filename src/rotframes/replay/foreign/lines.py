@@ -108,13 +108,14 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
            f"tol {_fmt(res.tol, u)}")
     head = f"{src} = {claimed.short or claimed.label}"
     left = sum(v for k, v in res.left_out.items() if isinstance(v, int) and "intervals" in k)
-    out = f"{left} intervals left out" if left else ""
+    out = f"{left} interval{'' if left == 1 else 's'} left out" if left else ""
     cov = sum(v for k, v in res.left_out.items() if isinstance(v, int) and "covariance −1" in k)
-    if cov:  # the samples the messages mark "no estimate" (REP 145), when the line has room
+    if cov:  # the samples the messages mark "no estimate" (REP 145): kept on the line
         out = ", ".join(x for x in (f"covariance −1: {cov} samples left out", out) if x)
     if res.status == "not judged":
         return _fit(f"{src}: not judged: {dec.why} (at rest, or too slow for its rate)",
-                    [f"signal rms {_fmt(res.signal_rms, u)}, tol {_fmt(res.tol, u)}", out])
+                    [f"signal rms {_fmt(res.signal_rms, u)}, tol {_fmt(res.tol, u)}", out],
+                    keep=out)
     if res.status == "pass":
         first = []
         m = s.mount
@@ -124,7 +125,7 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         extras = [out]
         if off is not None and off.significant:
             extras.append(f"offset {off.value * 1e3:+.2g} ms")
-        return _fit(head, [*first, fig, *extras])
+        return _fit(head, [*first, fig, *extras], keep=out)
     best = dec.best
     if res.cause == "unknown":
         return _fit(f"{src}: no known mistake fits", [
@@ -146,9 +147,17 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
     return t[:MAX_DETAIL + 18]
 
 
-def _fit(head: str, parts: list[str]) -> str:
+def _fit(head: str, parts: list[str], keep: str = "") -> str:
+    """``head; part; part ...`` within :data:`MAX_DETAIL`: the last parts dropped first, but
+    ``keep`` (what was left out of the judgement) only when nothing else is left to drop."""
     parts = [p for p in parts if p]
-    while parts and len(head) + sum(len(p) + 2 for p in parts) > MAX_DETAIL:
+
+    def long() -> bool:
+        return len(head) + sum(len(p) + 2 for p in parts) > MAX_DETAIL
+
+    while long() and any(p != keep for p in parts):
+        parts.pop(max(i for i, p in enumerate(parts) if p != keep))
+    while parts and long():
         parts.pop()
     return "; ".join([head, *parts]) if parts else head[:MAX_DETAIL + 18]
 

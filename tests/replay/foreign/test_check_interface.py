@@ -241,3 +241,20 @@ def test_fleet_refuses_a_bad_selection_before_any_task(tmp_path: Path) -> None:
         check_files([f], workers=0, selection={"imu_rotation": "1,2"})
     with pytest.raises(ParameterError, match="unknown selection option"):
         check_files([f], workers=0, selection={"topic": "/odom"})
+
+
+def test_a_passing_line_on_a_long_topic_keeps_its_figures(tmp_path: Path) -> None:
+    """What was judged stays on the line: a controller's long odometry topic (ROS 1 bag by
+    rosbags) gives its reading up to the verbose line before its figures (q, rms, tol)."""
+    log = foreign_log(MOTIONS["turntable-cart"](), Sampling(duration=10.0), imu=False)
+    pose, tw = log.poses[0], log.twists[0]
+    topic = "/husky_velocity_controller/odom"
+    f = write_ros1_bag(tmp_path / "long.bag", {topic: ("nav_msgs/msg/Odometry", odometry_msgs(
+        pose.t_ns, pose.position, pose.quat_xyzw, tw.linear, tw.angular))})
+    rep = rotframes.check(f)
+    lines = [r for r in rep.results if r.cls == "measured"]
+    assert len(lines) == 2 and all(r.status == "pass" for r in lines), rep.table()
+    for r in lines:
+        assert r.detail.startswith(topic) and " q " in f" {r.detail}" and "tol " in r.detail, \
+            r.detail
+        assert len(r.detail) <= 160

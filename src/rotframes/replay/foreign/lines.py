@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -106,12 +107,12 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
     rel = res.rms / res.signal_rms if res.signal_rms > 0 else float("inf")
     fig = (f"q {res.q:.2g}: rms {_fmt(res.rms, u)} ({100 * rel:.2g} %), "
            f"tol {_fmt(res.tol, u)}")
-    head = f"{src} = {claimed.short or claimed.label}"
     left = sum(v for k, v in res.left_out.items() if isinstance(v, int) and "intervals" in k)
     out = f"{left} interval{'' if left == 1 else 's'} left out" if left else ""
     cov = sum(v for k, v in res.left_out.items() if isinstance(v, int) and "covariance −1" in k)
     if cov:  # the samples the messages mark "no estimate" (REP 145): kept on the line
         out = ", ".join(x for x in (f"covariance −1: {cov} samples left out", out) if x)
+    head = _head(src, claimed.short or claimed.label, f"{fig}; {out}" if out else fig)
     if res.status == "not judged":
         return _fit(f"{src}: not judged: {dec.why} (at rest, or too slow for its rate)",
                     [f"signal rms {_fmt(res.signal_rms, u)}, tol {_fmt(res.tol, u)}", out],
@@ -145,6 +146,16 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         if len(t) <= MAX_DETAIL:
             return t
     return t[:MAX_DETAIL + 18]
+
+
+def _head(src: str, reading: str, fig: str) -> str:
+    """``src = reading``, the reading's convention in parentheses (``(REP 105)``) dropped, or
+    the reading left to the verbose line, so that the figures that were judged fit beside it."""
+    for r in (reading, re.sub(r" \([^()]*\)$", "", reading)):
+        head = f"{src} = {r}"
+        if len(head) + len(fig) + 2 <= MAX_DETAIL:
+            return head
+    return src
 
 
 def _fit(head: str, parts: list[str], keep: str = "") -> str:

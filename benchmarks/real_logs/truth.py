@@ -29,7 +29,9 @@ curvature).  The expected verdict (``expect``):
   answer is ``not judged`` or ``pass`` (a FAIL naming it is also right);
 - a **scale** must FAIL as ``scale`` when |k̂ − 1| > 5 σ_k and > 2 %; an **offset** as
   ``time offset`` when |τ̂| > 5 σ_τ and > half the faster stream's step; otherwise
-  ``not judged`` / ``pass`` (with the estimate);
+  ``not judged`` / ``pass`` (with the estimate); an offset planted on the whole IMU (one
+  clock, one stamp column) that one of its streams pins is the other's too: failing that one
+  on the offset is also right, even where its own motion cannot resolve it;
 - a **clean** log must not FAIL unless its truth figures show a mistake; a stream whose motion
   does not tell the readings apart (every discrete alternative < 1.5 ×) is ``not judged``
   (``pass`` is also accepted on a clean log; a FAIL is a false alarm).
@@ -706,16 +708,23 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
 
 
 def expect(log: Log, plant: Plant, name: str, clean: Figures, got: Figures,
-           tau: tuple[float, float] | None = None, base: tuple[str, str] | None = None
-           ) -> tuple[str, str]:
+           tau: tuple[float, float] | None = None, base: tuple[str, str] | None = None,
+           device: str = "") -> tuple[str, str]:
     """(expected verdict, the figure that decides it) of stream ``name`` with ``plant``.
 
     The verdict is a set of right answers separated by ``|`` (``fail CAUSE``, ``pass``,
-    ``not judged``)."""
+    ``not judged``).  ``device``: a time offset planted on the whole IMU (one clock, one
+    stamp column) that another of its streams resolves (the figure): this stream's stamps
+    are late by the same amount, so failing it on that offset is right too."""
     base = base or base_verdict(log, name, clean)
     if plant.cause == "clean" or not hits(log, plant, name) or (
             plant.cause == "imu rotation" and plant.note == "tf_static"):
         return base
+    if device and plant.cause == "time offset":
+        v, fig = expect(log, plant, name, clean, got, tau, base)
+        if "fail time offset" not in v.split("|"):
+            v, fig = v + "|fail time offset", fig + f"; the device's offset: {device}"
+        return v, fig
     if base[0].startswith("not judged") and (plant.cause in ("scale", "time offset")
                                              or "no axis valid" in base[1]):
         return base  # an estimate of an unexcited stream decides nothing
@@ -787,18 +796,27 @@ def judge(log: Log, plants: list[Plant] | None = None) -> list[dict]:
     base = {n: base_verdict(log, n, clean[n], offset(log, n) if clean[n].axes.any() else None)
             for n in log.streams}
     for plant in plants:
+        taus: dict[str, tuple[float, float]] = {}
+        if plant.cause == "time offset":  # every stream the device's offset shifts
+            for name in log.streams:
+                if hits(log, plant, name) and clean[name].axes.any():
+                    ts, x = plant_stream(log, plant, name)
+                    pl = Log(**{**log.__dict__, "streams": {
+                        **log.streams, name: (ts, x, log.streams[name][2])}})
+                    taus[name] = offset(pl, name)
         for name in log.streams:
             hit = hits(log, plant, name)
             if plant.cause != "clean" and not hit:
                 continue
             ts, x = plant_stream(log, plant, name)
             got = stream_figures(log, name, ts, x)
-            tau = None
-            if plant.cause == "time offset":
-                pl = Log(**{**log.__dict__, "streams": {**log.streams,
-                                                        name: (ts, x, log.streams[name][2])}})
-                tau = offset(pl, name)
-            verdict, fig = expect(log, plant, name, clean[name], got, tau, base[name])
+            tau = taus.get(name)
+            # another stream of the device pins the offset: it is this stream's too
+            device = next((f"{o} tau {t[0] * 1e3:+.1f} ± {t[1] * 1e3:.1f} ms"
+                           for o, t in taus.items() if o != name
+                           and base[o][0].split("|")[0] != "not judged"
+                           and _offset_call(log, o, t) == "fail"), "")
+            verdict, fig = expect(log, plant, name, clean[name], got, tau, base[name], device)
             rows.append({"log": log.name, "plant": plant.label, "stream": name,
                          "expect": verdict, "figure": fig, "res": got.res,
                          "k": got.k, "k_sigma": got.k_sigma})

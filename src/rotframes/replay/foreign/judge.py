@@ -348,8 +348,10 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     alts += [c for c in mount_bad if all(c is not a for a in alts)]
     if not alts and not k_bad and not late:  # no excitation: nothing is pinned by the motion
         if claimed.q <= 1.0:
+            pin = (f"; scale {scale.value:.3g} ± {scale.sigma:.2g}, not pinned"
+                   if scale is not None and np.isfinite(scale.sigma) else "")
             return Decision("not judged", None, claimed, None,
-                            why="the motion cannot tell its readings apart")
+                            why=f"its readings fit alike within the residual's spread{pin}")
         return Decision("fail", "unknown", claimed, None)
     if claimed.q <= 1.0 and not k_bad and not late and not mount_bad:
         return Decision("pass", None, claimed, None)

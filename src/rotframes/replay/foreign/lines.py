@@ -114,7 +114,8 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         out = ", ".join(x for x in (f"covariance −1: {cov} samples left out", out) if x)
     head = _head(src, claimed.short or claimed.label, f"{fig}; {out}" if out else fig)
     if res.status == "not judged":
-        return _fit(f"{src}: not judged: {dec.why} (at rest, or too slow for its rate)",
+        rest = " (at rest, or too slow for its rate)" if "motion" in (dec.why or "") else ""
+        return _fit(f"{src}: not judged: {dec.why}{rest}",
                     [f"signal rms {_fmt(res.signal_rms, u)}, tol {_fmt(res.tol, u)}", out],
                     keep=out)
     if res.status == "pass":

@@ -293,7 +293,7 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         return f"{t.shape[0]} samples"
     h_m = em.median_step(t)
     gap = GAP_FACTOR * max(h_m, 1e-12)
-    rot = attitude_at(own.att_t, own.att_q, t)
+    rot = _attitude_at_stamps(own, t)
     g = np.asarray(mp.gravity, dtype=np.float64)
 
     if kind == "angular":
@@ -425,6 +425,22 @@ def _signal(seg: Array, t: Array, x: Array) -> float:
         return 0.0
     rate = np.linalg.norm(np.diff(x, axis=0)[same], axis=1) / dt[same]
     return em.robust_rms(rate)[0]
+
+
+#: the attitude at the last stream's stamps (an IMU's gyro and accelerometer share them)
+_AT_STAMPS: list[tuple[Array, Array, Rotation]] = []
+
+
+def _attitude_at_stamps(own: Attitude, t: Array) -> Rotation:
+    """:func:`.increments.attitude_at` of the pose's attitude at the stamps ``t``, the last
+    stamps' kept."""
+    if _AT_STAMPS:
+        q, t0, rot = _AT_STAMPS[0]
+        if q is own.att_q and t0.shape == t.shape and np.array_equal(t0, t):
+            return rot
+    rot = attitude_at(own.att_t, own.att_q, t)
+    _AT_STAMPS[:] = [(own.att_q, t, rot)]
+    return rot
 
 
 #: the last attitude's :func:`_angles` (every design of a log asks for them, up to 3 times)

@@ -255,7 +255,8 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     ``g = Σ w_c J_kc e_kc`` between the last two iterates where that goes the Gauss-Newton
     step's way and is less than :data:`SECANT_RANGE` times it (``JᵀJ`` misjudges the cost's
     curvature where the noise a shift interpolates is in e and ∂J/∂τ alike: the same zero,
-    reached in fewer steps).  With ``free_scale`` the
+    reached in fewer steps).  A grid whose least cost is at an end of the range is not refined
+    (that end is the estimate, not significant, its σ taken there).  With ``free_scale`` the
     residual is ``Y(τ) − k P − M b`` with the scale k fitted at every shift (profiled: a
     stream that reads 0.2 × its pose has its offset estimated as well as one that reads 1 ×,
     and its scale then estimated at that offset; an estimate of one assuming the other
@@ -321,7 +322,9 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     ok = np.zeros(0, bool)
     exact = done = False
     last: tuple[float, float, bool] | None = None
-    for it in range(8):
+    # a least cost at the end of the range is no estimate to refine (it is not pinned: the
+    # steps would walk out of the range searched); its σ is taken there
+    for it in range(8 if 0 < j < grid.shape[0] - 1 else 0):
         # Gauss-Newton steps with the attitude at the stamps until they converge (at most 6),
         # then with it at the shifted times (an IMU's) until they converge again: 8 in all
         exact = exact or (turn and it >= 6)

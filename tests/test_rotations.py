@@ -50,3 +50,36 @@ def test_quaternions_agree_with_the_matrices() -> None:
 def test_rotation_vector_about_z_is_Rz() -> None:
     v = np.outer(ANGLES, [0.0, 0.0, 1.0])
     np.testing.assert_allclose(R_from_rotvec(v), Rz(ANGLES), atol=1e-15)
+
+
+def _scipy_quat(M: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.from_matrix(M).as_quat()
+    return q * np.where(q[:, 3:] < 0, -1.0, 1.0)
+
+
+def test_quat_from_R_is_scipys_to_the_bit() -> None:
+    """The vectorised path gives scipy's bits: random rotations, every case of its choice (the
+    trace and each diagonal entry largest, half turns, ties), and matrices scipy
+    orthogonalises first (off by 1e-9: scipy's own path) or not (off by 3e-13)."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(29)
+    angles = np.linspace(-np.pi, np.pi, 721)
+    M = np.concatenate([Rotation.random(3000, rng=rng).as_matrix(),
+                        *(R_from_rotvec(np.outer(angles, axis)) for axis in np.eye(3)),
+                        np.array([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]),
+                                  np.diag([-1.0, -1, 1])])])
+    for noise in (0.0, 3e-13, 1e-9):
+        X = M + rng.normal(0.0, noise, M.shape) if noise else M
+        got, want = quat_from_R(X), _scipy_quat(X)
+        assert got.view(np.uint64).tolist() == want.view(np.uint64).tolist(), noise
+
+
+def test_quat_from_R_refuses_a_reflection_as_scipy_does() -> None:
+    import pytest
+
+    M = np.array([np.eye(3), np.diag([1.0, 1.0, -1.0])])
+    with pytest.raises(ValueError, match="determinant"):
+        quat_from_R(M)

@@ -216,8 +216,78 @@ def quat_from_euler_zxz(phi: float, theta: float, psi: float) -> Array:
     return quat_mul(quat_mul(qz1, qx), qz2)
 
 
+#: Margins inside scipy's orthogonality test of ``from_matrix`` (``np.isclose(M Mᵀ, I,
+#: atol=1e-12)``, i.e. |g_ij| <= 1e-12 off the diagonal and |g_ii - 1| <= 1e-12 + 1e-5 on
+#: it): a matrix this close is orthogonal to scipy whatever the rounding of M Mᵀ (~1e-16), so
+#: scipy converts it as it is, with the arithmetic :func:`_quat_from_orthogonal` repeats.
+_OFF_DIAGONAL, _DIAGONAL = 0.5e-12, 0.5e-5
+
+
+def _quat_from_orthogonal(M: Array) -> Array:
+    """Quaternions (x, y, z, w) of orthogonal M, scipy's ``from_matrix`` operation for operation.
+
+    The largest of (M₀₀, M₁₁, M₂₂, tr M) (the first of equals) picks the case, the case's
+    four sums give q up to scale, and q is divided by ``sqrt(q₀² + q₁² + q₂² + q₃²)``
+    summed in that order: the same IEEE operations in the same order as scipy's, so the
+    same bits (tested against scipy in ``tests/test_rotations.py``).
+
+    Parameters
+    ----------
+    M : (N, 3, 3) float64
+        Orthogonal matrices with det +1.
+
+    Returns
+    -------
+    (N, 4) float64
+        Unit quaternions, not made w >= 0.
+    """
+    m = [[M[:, a, b] for b in range(3)] for a in range(3)]
+    trace = m[0][0] + m[1][1] + m[2][2]
+    choice = np.argmax(np.stack([m[0][0], m[1][1], m[2][2], trace], axis=1), axis=1)
+    q = np.empty((len(M), 4))
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        sel = choice == i
+        if sel.any():
+            q[sel, i] = (1 - trace[sel]) + 2 * m[i][i][sel]
+            q[sel, j] = m[j][i][sel] + m[i][j][sel]
+            q[sel, k] = m[k][i][sel] + m[i][k][sel]
+            q[sel, 3] = m[k][j][sel] - m[j][k][sel]
+    sel = choice == 3
+    q[sel, 0] = m[2][1][sel] - m[1][2][sel]
+    q[sel, 1] = m[0][2][sel] - m[2][0][sel]
+    q[sel, 2] = m[1][0][sel] - m[0][1][sel]
+    q[sel, 3] = 1 + trace[sel]
+    norm = np.sqrt(q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1] + q[:, 2] * q[:, 2]
+                   + q[:, 3] * q[:, 3])
+    return q / norm[:, None]
+
+
+def _clearly_orthogonal(M: Array) -> Array:
+    """(N,) bool: M Mᵀ within :data:`_OFF_DIAGONAL`/:data:`_DIAGONAL` of I and det M > 0."""
+    m = [[M[:, a, b] for b in range(3)] for a in range(3)]
+
+    def gram(i: int, k: int) -> Array:  # (M Mᵀ)_ik = (M Mᵀ)_ki
+        return m[i][0] * m[k][0] + m[i][1] * m[k][1] + m[i][2] * m[k][2]
+
+    ok = np.abs(gram(0, 0) - 1) <= _DIAGONAL
+    for i, k in ((1, 1), (2, 2)):
+        ok &= np.abs(gram(i, k) - 1) <= _DIAGONAL
+    for i, k in ((0, 1), (0, 2), (1, 2)):
+        ok &= np.abs(gram(i, k)) <= _OFF_DIAGONAL
+    # orthogonal: det = ±1, so the sign of the triple product is beyond doubt
+    det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+           - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+           + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+    return ok & (det > 0.5)
+
+
 def quat_from_R(M: Array) -> Array:
     """Compute the unit quaternions of the rotations M applies (scipy's ``from_matrix``).
+
+    Bit for bit scipy's: matrices orthogonal to scipy's test with a margin take
+    :func:`_quat_from_orthogonal` (vectorised, ~5x faster), every other one scipy itself
+    (its orthogonalisation, its error for det <= 0).
 
     Parameters
     ----------
@@ -229,7 +299,14 @@ def quat_from_R(M: Array) -> Array:
     (N, 4) float64
         Quaternions (x, y, z, w), Foxglove's order, with w >= 0.
     """
-    q = Rotation.from_matrix(np.asarray(M, dtype=np.float64)).as_quat()
+    M = np.asarray(M, dtype=np.float64)
+    fast = _clearly_orthogonal(M)
+    if fast.all():
+        q = _quat_from_orthogonal(M)
+    else:
+        q = np.empty((len(M), 4))
+        q[fast] = _quat_from_orthogonal(M[fast])
+        q[~fast] = Rotation.from_matrix(M[~fast]).as_quat()
     return q * np.where(q[:, 3:] < 0, -1.0, 1.0)
 
 

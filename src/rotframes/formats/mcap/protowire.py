@@ -58,6 +58,10 @@ class Pieces:
         self.n = n
         self._blocks: list[np.ndarray] = []
         self._masks: list[np.ndarray | None] = []
+        # the bytes of each block that is one row repeated (``raw``), else None: neighbouring
+        # ones are merged into one block, so nested messages carry a few wide blocks, not
+        # hundreds of narrow ones (the same bytes, fewer pieces to concatenate)
+        self._consts: list[bytes | None] = []
         self._fixed_len = 0  # bytes every message has from unmasked blocks
         self._var_len: np.ndarray | None = None  # (n,) bytes from masked blocks
 
@@ -65,6 +69,7 @@ class Pieces:
              counts: np.ndarray | None = None) -> Pieces:
         self._blocks.append(block)
         self._masks.append(mask)
+        self._consts.append(None)
         if mask is None:
             self._fixed_len += block.shape[1]
         else:
@@ -75,9 +80,14 @@ class Pieces:
     def raw(self, data: bytes) -> Pieces:
         """The same bytes in every message."""
         if data:
+            if self._consts and self._consts[-1] is not None:
+                data = self._consts[-1] + data
+                self._fixed_len -= len(self._consts[-1])
+                del self._blocks[-1], self._masks[-1], self._consts[-1]
             # the row repeated by a zero stride, as ``np.broadcast_to`` gives it but without
             # its ~10 us of Python per call (tens of thousands of calls per 10^6 steps)
             self._add(np.ndarray((self.n, len(data)), np.uint8, data, 0, (0, 1)))
+            self._consts[-1] = data
         return self
 
     def fixed(self, values: np.ndarray, fmt: str) -> Pieces:
@@ -97,10 +107,14 @@ class Pieces:
         """Append another message body of the same n."""
         if other.n != self.n:
             raise ValueError(f"pieces of {other.n} messages appended to {self.n}")
-        for block, mask in zip(other._blocks, other._masks, strict=True):
-            self._blocks.append(block)
-            self._masks.append(mask)
-        self._fixed_len += other._fixed_len
+        first = 0
+        if other._consts and other._consts[0] is not None:
+            self.raw(other._consts[0])  # merged with a constant block before it, if any
+            first = 1
+        self._blocks.extend(other._blocks[first:])
+        self._masks.extend(other._masks[first:])
+        self._consts.extend(other._consts[first:])
+        self._fixed_len += other._fixed_len - (len(other._consts[0]) if first else 0)
         if other._var_len is not None:
             self._var_len = (other._var_len if self._var_len is None
                              else self._var_len + other._var_len)

@@ -45,3 +45,25 @@ def test_the_child_is_gone_after_a_read(rrd_spiral_file: Path) -> None:
         mp.setattr(rrd_child._Child, "__init__", spy)
         read_rrd(rrd_spiral_file)
     assert started and all(c.proc.poll() is not None for c in started)
+
+
+def test_the_bindings_decode_what_rerun_chunk_decodes(monkeypatch: pytest.MonkeyPatch,
+                                                      rrd_spiral_file: Path) -> None:
+    """The child's default decoder (``rerun_bindings`` alone) against ``rerun.chunk.RrdReader``
+    (the SDK, the reference): the same chunks, record batch for record batch, in order."""
+    def chunks(decoder: str) -> list[tuple[str, object]]:
+        monkeypatch.setattr(rrd_child, "DECODER", decoder)
+        with rrd_child.Source(str(rrd_spiral_file)) as source:
+            return [(c.entity_path, c.to_record_batch())
+                    for c in source.stream().filter(content="/**", is_static=False)]
+
+    assert rrd_child.DECODER == "bindings"
+    fast, sdk = chunks("bindings"), chunks("sdk")
+    assert len(fast) == len(sdk) > 10
+    for (path_a, rb_a), (path_b, rb_b) in zip(fast, sdk, strict=True):
+        assert path_a == path_b
+        assert rb_a.equals(rb_b) and rb_a.schema.equals(rb_b.schema, check_metadata=True)
+    monkeypatch.setattr(rrd_child, "DECODER", "sdk")
+    reference = read_rrd(rrd_spiral_file)
+    monkeypatch.setattr(rrd_child, "DECODER", "bindings")
+    assert read_rrd(rrd_spiral_file) == reference

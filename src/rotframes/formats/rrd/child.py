@@ -52,6 +52,11 @@ _F_SETPIPE_SZ = 1031
 #: Receive buffers kept for reuse (a streamed read holds a few chunks per entity at once).
 POOL_BUFFERS = 64
 
+#: What the child decodes with: ``"bindings"``, the Rust reader under ``rerun.chunk``
+#: (``rerun_bindings.RrdReaderInternal``, imported without the rest of the SDK), or
+#: ``"sdk"``, ``rerun.chunk.RrdReader`` itself (the reference the tests hold it to).
+DECODER = "bindings"
+
 #: Frames from the child: kind u8, path length u32, payload length u64, path, payload.
 _FRAME = struct.Struct("<BIQ")
 _OK, _CHUNK, _END, _ERROR = 0, 1, 2, 3
@@ -74,7 +79,12 @@ def error(exc):
     send(3, payload=msg.encode("utf-8", "replace"))
 try:
     import pyarrow as pa
-    from rerun.chunk import RrdReader
+    if sys.argv[3] == "bindings":
+        # rerun.chunk's RrdReader is a thin wrapper of these; importing them alone spares
+        # the SDK's ~0.8 CPU s of imports (the same decoder: tests/formats/rrd/test_child.py)
+        from rerun_bindings import RrdReaderInternal as RrdReader
+    else:
+        from rerun.chunk import RrdReader
     reader = RrdReader(sys.argv[1])
     chunks = reader.store() if sys.argv[2] == "store" else reader
 except Exception as exc:
@@ -84,6 +94,8 @@ send(0)
 buf = memoryview(bytearray(0))
 for line in sys.stdin:
     query = json.loads(line)
+    if isinstance(query.get("content"), str):
+        query["content"] = [query["content"]]
     try:
         for chunk in chunks.stream().filter(**query):
             rb = chunk.to_record_batch()
@@ -173,7 +185,7 @@ class _Child:
 
     def __init__(self, path: str, source: str, how: str) -> None:
         self.path = path
-        self.proc = subprocess.Popen([sys.executable, "-c", _SCAN, source, how],
+        self.proc = subprocess.Popen([sys.executable, "-c", _SCAN, source, how, DECODER],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL, bufsize=0)
         assert self.proc.stdout is not None
@@ -352,4 +364,4 @@ class Source:
         self.close()
 
 
-__all__ = ["PIPE_BYTES", "SCAN_TIMEOUT_S", "Chunk", "Source"]
+__all__ = ["DECODER", "PIPE_BYTES", "SCAN_TIMEOUT_S", "Chunk", "Source"]

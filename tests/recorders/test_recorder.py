@@ -335,3 +335,17 @@ def test_strided_arrays_record_their_own_S_prime_components(tmp_path: Path) -> N
         _append_in(rec, run, [7, 1000, 1])
     for p in ("a.mcap", "b.mcap", "b.rrd"):
         assert rotframes.load(tmp_path / p) == run, p
+
+
+def test_recording_an_mcap_does_not_import_rerun(tmp_path: Path) -> None:
+    """The Recorder's natural block comes from the rerun-free layout (rerun's ~0.8 CPU s of
+    imports are for .rrd files only), and it is the .rrd writer's block."""
+    code = ("import sys, rotframes\n"
+            "rotframes.record(rotframes.simulate('turntable-spiral', steps=300), sys.argv[1])\n"
+            "assert 'rerun' not in sys.modules, 'rerun imported'\n"
+            "from rotframes.formats.registry import natural_block\n"
+            "import rotframes.formats.rrd.writer as w\n"
+            "assert natural_block() == w.BLOCK_ROWS\n")
+    subprocess.run([sys.executable, "-c", code, str(tmp_path / "a.mcap")], check=True,
+                   timeout=120)
+    assert rotframes.load(tmp_path / "a.mcap").n == 300

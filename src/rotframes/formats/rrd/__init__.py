@@ -6,6 +6,7 @@ import) are imported when first used.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -47,7 +48,12 @@ def _writer() -> WriterFactory:
 
 
 def _block() -> int:
-    from rotframes.formats.rrd.writer import BLOCK_ROWS
+    # the writer's own figure once it is imported (it may be changed there); before, the
+    # layout's, so that recording another format does not import rerun (~0.8 CPU s)
+    writer = sys.modules.get("rotframes.formats.rrd.writer")
+    if writer is not None:
+        return int(writer.BLOCK_ROWS)
+    from rotframes.formats.rrd.layout import BLOCK_ROWS
 
     return BLOCK_ROWS
 

@@ -24,6 +24,8 @@ from rotframes.schemas.catalogue import (
 
 #: The recording's application id.
 APPLICATION_ID = "rotframes"
+#: Rows per ``send_columns`` call of the writer (measured best for rerun 0.41: ~20k).
+BLOCK_ROWS = 20_000
 #: Name of the per-block checksum (:func:`block_checksum`) in the ``rotframes`` property.
 CHECKSUM = "sum64"
 

@@ -33,6 +33,7 @@ from rotframes.formats.rrd.layout import (
     block_checksum,
     group_columns,
 )
+from rotframes.formats.rrd.layout import BLOCK_ROWS as _LAYOUT_BLOCK_ROWS
 from rotframes.kinematics import Array
 from rotframes.run import Run
 from rotframes.schemas import CATALOGUE, SCHEMA_VERSION
@@ -51,8 +52,9 @@ __all__ = [
     "write_rrd",
 ]
 
-#: Rows per ``send_columns`` call (measured best for rerun 0.41: ~20k).
-BLOCK_ROWS = 20_000
+#: Rows per ``send_columns`` call (:data:`rotframes.formats.rrd.layout.BLOCK_ROWS`, in the
+#: rerun-free layout module so that recording another format does not import rerun).
+BLOCK_ROWS = _LAYOUT_BLOCK_ROWS
 #: Wait for the SDK to write out everything sent after this many blocks: the arrays it
 #: has not encoded yet stay alive, so this bounds the recorder's memory (~30 MB a block).
 FLUSH_EVERY_BLOCKS = 8

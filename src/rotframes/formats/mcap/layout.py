@@ -47,8 +47,10 @@ _FIELD_RE = re.compile(r"^(repeated\s+)?(\w+)\s+(\w+)\s*=\s*(\d+)\s*;$")
 _MESSAGE_RE = re.compile(r"message\s+(\w+)\s*\{([^{}]*)\}", re.S)
 
 
+@cache
 def varint(value: int) -> bytes:
-    """Encode a non-negative int as a protobuf base-128 varint."""
+    """Encode a non-negative int as a protobuf base-128 varint (cached: the same few keys and
+    lengths are encoded tens of thousands of times per recording)."""
     out = bytearray()
     while True:
         byte = value & 0x7F
@@ -60,6 +62,7 @@ def varint(value: int) -> bytes:
             return bytes(out)
 
 
+@cache
 def tag(field_number: int, wire_type: int) -> bytes:
     """Encode a protobuf field key: the varint of ``field_number << 3 | wire_type``."""
     return varint(field_number << 3 | wire_type)

@@ -8,6 +8,8 @@ the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.formats
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 from rotframes.formats.mcap.layout import (
@@ -124,6 +126,15 @@ class Pieces:
     def double(self, number: int, values: np.ndarray) -> Pieces:
         """``double`` field ``number`` (n,)."""
         return self.raw(tag(number, WIRE_FIXED64)).fixed(values, "<f8")
+
+    def double_value(self, number: int, value: float) -> Pieces:
+        """``double`` field ``number`` with the same value in every message (the bytes of
+        :meth:`double` of ``np.full(n, value)``, as one constant block)."""
+        return self.raw(tag(number, WIRE_FIXED64) + struct.pack("<d", value))
+
+    def uint_value(self, number: int, value: int) -> Pieces:
+        """Varint field ``number`` with the same non-negative value in every message."""
+        return self.raw(tag(number, WIRE_VARINT) + varint(value))
 
     def uint(self, number: int, values: np.ndarray) -> Pieces:
         """Varint field (int32/int64/uint, non-negative values) ``number`` (n,)."""

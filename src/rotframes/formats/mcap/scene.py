@@ -50,6 +50,14 @@ def _quaternion(q: Array) -> Pieces:
     return _vector3(q).double(4, q[:, 3])
 
 
+def _constant(n: int, values: tuple[float, ...]) -> Pieces:
+    """A Vector3 (3 values) or Quaternion (4) with the same components in all n messages."""
+    msg = Pieces(n)
+    for number, value in enumerate(values, start=1):
+        msg.double_value(number, float(value))
+    return msg
+
+
 def _timestamp(t_ns: Array) -> Pieces:
     t_ns = np.asarray(t_ns, dtype=np.int64)
     return Pieces(len(t_ns)).uint(1, t_ns // NS_PER_S).uint(2, t_ns % NS_PER_S)
@@ -187,21 +195,25 @@ def scene_updates(t_ns: Array, vectors: dict[str, Array], arrows: list[Arrow],
     stamp = _timestamp(t_ns)
     update = Pieces(n)
     for arrow in arrows:
+        # the per-arrow constants (origin at 0, shaft, colour, the text's pose and size) as
+        # constant blocks: the bytes of the same values written per message
         vec = vectors[arrow.name] * arrow.scale
-        origin = np.zeros((n, 3)) if arrow.origin is None else vectors[arrow.origin]
         length = np.linalg.norm(vec, axis=1)
-        color = _quaternion(np.tile(np.array(arrow.color, float), (n, 1)))
-        pose = Pieces(n).message(1, _vector3(origin)).message(2, _quaternion(
-            arrow_orientation(vec)))
+        color = _constant(n, arrow.color)
+        if arrow.origin is None:
+            at, tip_at = _constant(n, (0.0, 0.0, 0.0)), _vector3(0.0 + vec)
+        else:
+            origin = vectors[arrow.origin]
+            at, tip_at = _vector3(origin), _vector3(origin + vec)
+        pose = Pieces(n).message(1, at).message(2, _quaternion(arrow_orientation(vec)))
         prim = Pieces(n).message(1, pose).double(2, 0.8 * length)
-        prim.double(3, np.full(n, arrow.shaft)).double(4, 0.2 * length)
-        prim.double(5, np.full(n, 3.0 * arrow.shaft))
+        prim.double_value(3, arrow.shaft).double(4, 0.2 * length)
+        prim.double_value(5, 3.0 * arrow.shaft)
         prim.message(6, color)
         label = arrow.label or arrow.name
-        tip = Pieces(n).message(1, _vector3(origin + vec)).message(
-            2, _quaternion(np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))))
-        text = Pieces(n).message(1, tip).uint(2, np.ones(n, np.uint64))
-        text.double(3, np.full(n, 12.0)).uint(4, np.ones(n, np.uint64))
+        tip = Pieces(n).message(1, tip_at).message(2, _constant(n, (0.0, 0.0, 0.0, 1.0)))
+        text = Pieces(n).message(1, tip).uint_value(2, 1)
+        text.double_value(3, 12.0).uint_value(4, 1)
         text.message(5, color).string(6, label)
         meta = Pieces(n).string(1, "label").string(2, label)
         ent = Pieces(n).message(1, stamp).string(2, frame_id).string(3, f"{view}/{arrow.name}")

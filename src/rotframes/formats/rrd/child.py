@@ -79,11 +79,13 @@ def error(exc):
     send(3, payload=msg.encode("utf-8", "replace"))
 try:
     import pyarrow as pa
-    if sys.argv[3] == "bindings":
+    try:
+        if sys.argv[3] != "bindings":
+            raise ImportError
         # rerun.chunk's RrdReader is a thin wrapper of these; importing them alone spares
         # the SDK's ~0.8 CPU s of imports (the same decoder: tests/formats/rrd/test_child.py)
         from rerun_bindings import RrdReaderInternal as RrdReader
-    else:
+    except ImportError:
         from rerun.chunk import RrdReader
     reader = RrdReader(sys.argv[1])
     chunks = reader.store() if sys.argv[2] == "store" else reader

@@ -4,11 +4,12 @@ On some corrupt chunks rerun-sdk 0.41's decoder thread panics and aborts the who
 (arrow-ipc "offset of the new Buffer cannot exceed the existing length"), which must end
 in a one-line error, not in a dead interpreter (and, in ``check``, its workers).  So rerun
 never decodes a chunk in the reading process: a child (:data:`_SCAN`) opens the file with
-``rerun.chunk.RrdReader``, answers each query (``stream().filter(content=..., is_static=...)``)
-with the record batches of the chunks it selects, as Arrow IPC through a pipe, and the
-reader takes them with pyarrow.  The child's decoding is the only one, and it overlaps the
-reader's (the pipe is the bounded queue between the two cores: memory stays flat however
-long the file); why and what it costs: docs/performance.md, "Reading".
+rerun's reader (the Rust core of ``rerun.chunk.RrdReader``, :data:`DECODER`), answers each
+query (``stream().filter(content=..., is_static=...)``) with the record batches of the
+chunks it selects, as Arrow IPC through a pipe, and the reader takes them with pyarrow.
+The child's decoding is the only one, and it overlaps the reader's (the pipe is the
+bounded queue between the two cores: memory stays flat however long the file); why and
+what it costs: docs/performance.md, "Reading".
 
 A crash of the child, or a query it does not finish in :data:`SCAN_TIMEOUT_S` s, is a
 :class:`FileFormatError`; an error rerun raises in the child is raised here as the

@@ -669,6 +669,52 @@ TIES = {"sign": ["imu rotation"], "imu rotation": ["sign", "basis", "gravity sig
         "basis": ["imu rotation"], "gravity sign": ["imu rotation"]}
 
 
+def _readings(log: Log, name: str) -> dict[str, object]:
+    """The discrete mistakes a stream's data may be read as, each as the map from the samples
+    to what they would be without that mistake (x_true = f(ts, x)): the inverse of
+    :func:`transform` for each cause the stream's kind admits."""
+    role = log.roles[name]
+    _ts, _x, frame = log.streams[name]
+    flip = np.array([1.0, -1.0, -1.0])  # FRD <-> FLU: 180° about x, its own inverse
+
+    def g_body(ts: np.ndarray) -> np.ndarray:
+        Ri = Slerp(log.t_att, log.R_att)(np.clip(ts, log.t_att[0], log.t_att[-1]))
+        return Ri.inv().apply(log.g)
+
+    out: dict[str, object] = {"sign": lambda ts, x: -x}
+    if role == "accel":
+        out["gravity sign"] = lambda ts, x: x - 2.0 * g_body(ts)
+        out["gravity missing"] = lambda ts, x: x - g_body(ts)
+    if log.kind == "px4" and role in ("gyro", "accel"):
+        out["basis"] = lambda ts, x: x * flip
+    if log.kind == "px4" and role == "velocity":
+        out["basis"] = lambda ts, x: x[:, [1, 0, 2]] * np.array([1.0, 1.0, -1.0])
+    if role == "twist" and frame == "body":
+        out["basis"] = lambda ts, x: Slerp(log.t, log.R)(np.clip(ts, log.t[0], log.t[-1])
+                                                         ).inv().apply(x)
+    return out
+
+
+def data_ties(log: Log, plant: Plant, name: str, clean: Figures) -> list[str]:
+    """The causes the planted copy's data cannot tell from the planted one: read as each other
+    discrete mistake (its inverse applied, :func:`_readings`), the residual is below
+    ``RESOLVED`` (3) × the clean log's, the same bar a planted mistake must clear to be told
+    from the clean reading.  At rest an accelerometer's −f and a + g are one and the same
+    (f = −g); in level flight FRD/FLU is too while the lateral specific force is below the
+    noise: computed here from the data, whatever the motion."""
+    if plant.cause not in DISCRETE or not hits(log, plant, name) or not clean.res > 0:
+        return []
+    ts, xp = plant_stream(log, plant, name)
+    out = []
+    for cause, undo in _readings(log, name).items():
+        if cause == plant.cause:
+            continue
+        f = stream_figures(log, name, ts, undo(ts, xp))
+        if f.axes.any() and f.res < RESOLVED * clean.res:
+            out.append(cause)
+    return out
+
+
 def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] | None = None
                  ) -> tuple[str, str]:
     """The clean log's expected verdict of one stream and its figure."""
@@ -734,7 +780,11 @@ def expect(log: Log, plant: Plant, name: str, clean: Figures, got: Figures,
         return base[0], fig + " (unresolved)"
     ratio = got.res / clean.res
     fig = f"res {got.res:.3g} vs clean {clean.res:.3g} ({ratio:.1f}x)"
-    ties = "".join(f"|fail {c}" for c in TIES.get(plant.cause, []))
+    same = data_ties(log, plant, name, clean)
+    tied = [*TIES.get(plant.cause, []), *same]
+    ties = "".join(f"|fail {c}" for c in dict.fromkeys(tied))
+    if same:
+        fig += f"; the data tie it with {', '.join(same)}"
     if ratio >= RESOLVED:
         return f"fail {plant.cause}" + ties + extra, fig
     if ratio < UNRESOLVED:

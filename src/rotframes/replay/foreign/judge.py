@@ -21,8 +21,18 @@ from .readings import Reading
 #: a cause is named when its reading fits within tolerance (or fits this many times better
 #: than the claimed reading) ...
 CAUSE_VS_CLAIMED = 3.0
-#: ... and this many times better than the best reading of another cause (else a tie)
+#: a decisive estimate's reading (or the preferred turned axes) takes a discrete reading's place
+#: when it fits this many times better (the preferred one: no worse than this)
 CAUSE_VS_RUNNER_UP = 2.0
+#: readings the data cannot tell apart (:func:`ties`) are named in this order, the physically
+#: simpler or more common first (docs/checks.md, Decisions): one term of the accelerometer's
+#: f = a − g (gravity's sign, gravity left out) touches that stream alone and is the commonest
+#: driver convention; a named axes convention (FRD/FLU, NED/ENU, a parent frame's axes) is a
+#: proper rotation a writer picks by name; a whole-vector sign is a reflection (det −1) that no
+#: right-handed frame or mount produces; the mount as the data fit it is an estimate that fits
+#: whatever a discrete convention fits (a 180° turn about x is FLU), so it comes last
+TIE_ORDER = ("gravity sign", "gravity missing", "basis", "derivative frame", "sign",
+             "imu rotation", "lever arm")
 #: an offset beyond the timing allowance by this many σ fails
 OFFSET_SIGMAS = 3.0
 #: the causes of the mount as the data fit it (:func:`.measured._mount_readings`)
@@ -311,10 +321,11 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
        rearranges noise or a slow estimator's disagreement is no offset.
     3. A failing stream's cause: the best distinguishable discrete reading (the usual
        mistakes, the mount as the data fit it) when the claimed one fails and it fits (q ≤ 1),
-       or it fits :data:`CAUSE_VS_CLAIMED` times better than the claimed; two that fit alike
-       tie (both named), unless one is ``prefer`` (an IMU's turned axes when no mount was
-       given).  A decisive estimate's reading takes its place only when it fits
-       :data:`CAUSE_VS_RUNNER_UP` times better (a sign flip is also a scale of −1: the
+       or it fits :data:`CAUSE_VS_CLAIMED` times better than the claimed; two the data
+       cannot tell apart (χ² per independent value within SIGMAS², :func:`ties`) tie, the
+       simpler named first (:data:`TIE_ORDER`), unless one is ``prefer`` (an IMU's turned
+       axes when no mount was given).  A decisive estimate's reading takes its place only
+       when it fits :data:`CAUSE_VS_RUNNER_UP` times better (a sign flip is also a scale of −1: the
        discrete reading names it).  With no discrete reading, the decisive estimate is the
        cause (the more decisive of the two, in σ); else ``unknown``.  The mount as the data
        fit it (its readings exist only where the estimate is pinned and beyond the mount's
@@ -388,21 +399,51 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
 
 def _discrete(claimed: Cand, alts: list[Cand], best: Cand, prefer: str) -> Decision:
     """The cause of a failing stream among its discrete readings (``best`` the one that fits
-    best): the preferred one if it fits alike, a tie when the runner-up of another cause
-    fits within :data:`CAUSE_VS_RUNNER_UP`."""
+    best): the preferred one if it fits alike, and the readings of other causes the data
+    cannot tell from it (:func:`ties`), the physically simpler first (:data:`TIE_ORDER`)."""
     pref = [c for c in alts if prefer and c.reading.cause == prefer and c.q <= 1.0
             and c.q <= CAUSE_VS_RUNNER_UP * best.q]
     if pref:
         best = pref[0]
     others = [c for c in alts if c.reading.cause != best.reading.cause]
     runner = min(others, key=lambda c: c.q) if others else None
-    if pref:
-        return Decision("fail", prefer, best, runner)
-    if runner is not None and runner.q < CAUSE_VS_RUNNER_UP * best.q and (
-            runner.q <= 1.0 or claimed.q >= CAUSE_VS_CLAIMED * runner.q):
-        return Decision("fail", best.reading.cause or "unknown", best, runner, tie=[runner])
-    return Decision("fail", best.reading.cause or "unknown", best, runner)
+    tied = ties(best, [c for c in others if _fits(claimed, c)])
+    if not pref and tied:  # the simpler explanation of the same data first
+        group = sorted([best, *tied], key=_precedence)
+        best, tied = group[0], [c for c in group[1:]
+                                if c.reading.cause != group[0].reading.cause]
+    return Decision("fail", best.reading.cause or "unknown", best, runner,
+                    tie=_one_per_cause(tied))
+
+
+def _fits(claimed: Cand, c: Cand) -> bool:
+    """A reading that would be named as the cause: it fits where the claimed one does not,
+    or :data:`CAUSE_VS_CLAIMED` times better."""
+    return (c.q <= 1.0 and claimed.q > 1.0) or claimed.q >= CAUSE_VS_CLAIMED * c.q
+
+
+def _precedence(c: Cand) -> int:
+    cause = c.reading.cause or ""
+    return TIE_ORDER.index(cause) if cause in TIE_ORDER else len(TIE_ORDER)
+
+
+def _one_per_cause(cands: list[Cand]) -> list[Cand]:
+    out: list[Cand] = []
+    for c in sorted(cands, key=_precedence):
+        if all(c.reading.cause != o.reading.cause for o in out):
+            out.append(c)
+    return out
+
+
+def ties(best: Cand, others: list[Cand]) -> list[Cand]:
+    """The readings the data cannot tell from ``best``: their χ² (in the noise σ, per
+    independent value: ``lr`` is each one's drop from the claimed reading, :func:`score`)
+    within :data:`SIGMAS`² of its, the decision threshold of every other test (docs/checks.md,
+    Decisions).  At rest an accelerometer's −f and a + g are the same data (f = −g), in level
+    flight so is FLU for FRD (f = (0, 0, −g) in FRD): no statistic separates them."""
+    return [c for c in others if c is not best and np.isfinite(c.lr) and np.isfinite(best.lr)
+            and abs(best.lr - c.lr) < SIGMAS ** 2]
 
 
 __all__ = ["MIN_MOTION", "MOUNT_CAUSES", "Cand", "Decision", "Noise", "SIGMAS", "decide",
-           "excitation", "fits", "noise", "score"]
+           "excitation", "fits", "noise", "score", "ties", "TIE_ORDER"]

@@ -132,9 +132,12 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
             (f"best: {best.reading.short or best.reading.label} q {best.q:.2g}"
              if best.reading is not claimed else ""), fig])
     why = cause_text(res, res.cause or "", best, off, est, s)
-    if dec.tie:
+    if dec.tie:  # both named, the simpler first (its own text, the other's short one)
         t = dec.tie[0]
-        why += f", or {cause_text(res, t.reading.cause, t, off, est, s)} (they fit alike)"
+        why = (f"{src}: {short_cause(res, res.cause or '', best, est, s)} or "
+               f"{short_cause(res, t.reading.cause, t, est, s)} (they fit alike)")
+        full = f"{why}; fits as {best.reading.short or best.reading.label}: q {best.q:.2g}"
+        return full if len(full) <= MAX_DETAIL else why[:MAX_DETAIL + 18]
     if best.reading is claimed:  # a decisive estimate of the claimed reading
         return _fit(f"{src}: {why}", [fig])
     better = f"{res.q / best.q:.3g}x better than claimed" if best.q > 0 else "exactly"
@@ -144,6 +147,31 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         if len(t) <= MAX_DETAIL:
             return t
     return t[:MAX_DETAIL + 18]
+
+
+def short_cause(res: MeasuredResult, c: str, best: Cand, est: MountEstimate | None,
+                s: Stream) -> str:
+    """A cause in a few words, for a tie: its first clause (no comma, colon or semicolon,
+    where a line's fix may cut it)."""
+    r = best.reading
+    if c == "basis" and r.basis == res.basis and r.mistake:
+        return _clause(r.mistake)
+    if c == "basis":
+        return f"{res.frames['child'] if r.basis == 'Sp' else res.frames['parent']} axes"
+    m = s.mount
+    if c == "imu rotation" and est is not None and m is not None:
+        return f"the IMU's axes turned {np.degrees(angle_between(m.C, est.C)):.3g}°"
+    if c == "lever arm":
+        return "the lever arm"
+    if c == "gravity sign":
+        return "gravity with the wrong sign"
+    return _clause(_CAUSE_TEXT.get(c, r.mistake or c))
+
+
+def _clause(text: str) -> str:
+    for sep in (",", ":", ";"):
+        text = text.split(sep)[0]
+    return text.strip()
 
 
 def _fit(head: str, parts: list[str]) -> str:

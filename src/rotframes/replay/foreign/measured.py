@@ -391,7 +391,7 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
         # an IMU in the body's own frame: a named convention (FLU for FRD: 180° about x) that
         # fits alike is the more specific cause, the data's turned axes its tie
         t = dec.tie[0]
-        dec = Decision("fail", t.reading.cause, t, dec.best, tie=[dec.best])
+        dec = Decision("fail", t.reading.cause, t, dec.best, tie=[dec.best, *dec.tie[1:]])
     _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
     res.detail = text.line(res, s, dec, off, est)
     res.detail_verbose = text.verbose(res, s, cands + extra, dec, off, est, nz)

@@ -7,6 +7,9 @@
   ``imu rotation`` with the angle of the planted rotation, never "publish it in /tf_static";
 - a gyro whose claimed reading fails on another cause (its sign) lends its accelerometer no
   time offset (its offset is the wrong reading's);
+- no /tf_static, the IMU turned 90° about x and its gyro's sign flipped (a ROS 1 bag by
+  rosbags): the accelerometer's mount from its own data is the planted rotation, and its line
+  fails ``imu rotation`` with it (a mount fitted to both vectors is turned by the flipped gyro);
 - decide() by hand: a pinned mount reading that fits decisively better (χ² drop > 25) fails
   a stream whose claimed reading fits; one within that drop passes.
 """
@@ -14,17 +17,21 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from rotframes.formats.read import read_foreign
 from rotframes.formats.streams import StaticTransform
 from rotframes.replay.foreign.judge import Cand, decide
 from rotframes.replay.foreign.mapping import map_log
 from rotframes.replay.foreign.measured import MeasuredResult, measured_report
 from rotframes.replay.foreign.readings import Reading
+from tests.formats.writers import imu_msgs, odometry_msgs, write_ros1_bag
 
 from .motions import MOTIONS, Sampling, foreign_log
+from .realistic import T0_NS, _imu_truth, _robot
 
 
 def _lines(log) -> dict[str, MeasuredResult]:  # noqa: ANN001
@@ -103,3 +110,44 @@ def test_pinned_mount_reading_decisively_better_fails_the_stream() -> None:
     rot = _cand("imu rotation", 0.2, lr=1e3)
     dec = decide([claimed, grav], [rot], None, None, 0.01)
     assert dec.status == "fail" and dec.cause == "imu rotation"
+
+
+def _husky_like_bag(path: Path, turn: Rotation, seed: int = 2) -> Path:
+    """A planar robot's ROS 1 bag (rosbags' writer): /odom at 20 Hz integrated from its twist,
+    /imu (frame imu_link) at 200 Hz with its axes turned by ``turn`` from base_link, no
+    /tf_static, and the gyro's sign flipped."""
+    rng = np.random.default_rng(seed)
+    to = T0_NS + np.arange(800) * 50_000_000
+    t = (to - T0_NS) * 1e-9
+    k = _robot(t)
+    h = np.diff(t)
+    yaw = np.concatenate([[0.0], np.cumsum(k["w"][:-1] * h)])
+    x = np.concatenate([[0.0], np.cumsum(k["v"][:-1] * np.cos(yaw[:-1]) * h)])
+    y = np.concatenate([[0.0], np.cumsum(k["v"][:-1] * np.sin(yaw[:-1]) * h)])
+    z = np.zeros_like(t)
+    quat = Rotation.from_euler("z", yaw[:, None]).as_quat()
+    ti = T0_NS + np.arange(8000) * 5_000_000
+    wb, fb = _imu_truth((ti - T0_NS) * 1e-9, np.zeros(3))
+    gyro = -turn.inv().apply(wb) + 0.003 * rng.standard_normal(wb.shape)
+    acc = turn.inv().apply(fb) + 0.03 * rng.standard_normal(fb.shape)
+    return write_ros1_bag(path, {
+        "/odom": ("nav_msgs/msg/Odometry", odometry_msgs(
+            to, np.c_[x, y, z], quat, np.c_[k["v"], z, z], np.c_[z, z, k["w"]])),
+        "/imu": ("sensor_msgs/msg/Imu", imu_msgs(ti, gyro, acc))})
+
+
+def test_flipped_gyro_leaves_the_accelerometer_its_own_mount(tmp_path: Path) -> None:
+    """No /tf_static, the IMU turned 90° about x (gravity along its y) and its gyro's sign
+    flipped: a mount fitted to both vectors is turned away by the flipped gyro; the
+    accelerometer's own (gravity's direction and the robot's horizontal accelerations) is
+    the planted rotation: its line fails ``imu rotation`` at 90° (within 3°)."""
+    turn = Rotation.from_euler("x", 90, degrees=True)
+    bag = _husky_like_bag(tmp_path / "husky.bag", turn)
+    rep = measured_report(map_log(read_foreign(bag)))
+    lines = {r.source.split()[-1]: r for r in rep.results if isinstance(r, MeasuredResult)}
+    acc = lines["linear_acceleration"]
+    assert acc.status == "fail" and acc.cause == "imu rotation", acc.detail_verbose
+    assert abs(acc.estimates["imu_rotation"]["angle_deg"] - 90.0) < 3.0, acc.estimates
+    est = Rotation.from_quat(acc.imu_rotation)
+    assert np.degrees((est.inv() * turn).magnitude()) < 3.0
+    assert lines["angular_velocity"].status == "fail", lines["angular_velocity"].detail

@@ -534,6 +534,40 @@ def _mount(ctx: Context, gy: Stream | None, ac: Stream | None) -> MountEstimate 
     return estimate_mount(dg, da, ctx.mp.gravity, m.C, m.lever_arm)
 
 
+def _own_mount(gy: MeasuredResult, ac: MeasuredResult) -> bool:
+    """Whether the accelerometer's mount is to be fitted from the accelerometer alone: its
+    line fails and either the gyro's failed on a discrete cause that is not the mount (its
+    increments are that wrong reading's: a flipped gyro in Wahba's sets turns the joint axes
+    away from the accelerometer's), or the joint mount does not fit the accelerometer (its
+    turned-axes reading, if any, beyond tolerance)."""
+    if ac.status != "fail" or ac.cause == "imu rotation":
+        return False
+    if gy.status == "fail" and gy.cause not in (None, "imu rotation", "time offset", "scale",
+                                                  "unknown"):
+        return True
+    rot = [r for r in ac.readings if r["cause"] == "imu rotation"]
+    return not rot or min(r["q"] for r in rot) > 1.0
+
+
+def _accel_alone(ctx: Context, ac: Stream, a: MeasuredResult, off: Estimate | None,
+                 lag: float | None, late: bool) -> MeasuredResult:
+    """The accelerometer's line with its mount from its own data (gravity's direction pins the
+    tilt, the horizontal accelerations the yaw where they are excited): kept when it names
+    ``imu rotation`` with a reading that fits (q ≤ 1) and fits better than ``a``'s best."""
+    est = _mount(ctx, None, ac)
+    if est is None:
+        return a
+    b = check_vector(ctx, ac, est, off, lag, late)
+    rot = [r["q"] for r in b.readings if r["cause"] == "imu rotation"]
+    best_a = float(a.best.get("q", np.inf)) if a.best else float(np.inf)
+    if b.status == "fail" and b.cause == "imu rotation" and rot and min(rot) <= 1.0 and (
+            min(rot) < best_a):
+        b.detail_verbose += ("\nmount: fitted from the accelerometer alone (the gyro's and "
+                             "the accelerometer's together leave this line without a cause)")
+        return b
+    return a
+
+
 def _device(source: str) -> str:
     """The message a stream's field is read from (its source's first word): one device."""
     return source.split()[0] if source.split() else source
@@ -588,7 +622,10 @@ def _check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
             late = g.status == "fail" and g.cause == "time offset"
             clocks.setdefault(_device(gy.source), (off, lag, late))
         if ac is not None:
-            pair.append(check_vector(ctx, ac, est, off, lag, late))
+            a = check_vector(ctx, ac, est, off, lag, late)
+            if gy is not None and est is not None and _own_mount(pair[0], a):
+                a = _accel_alone(ctx, ac, a, off, lag, late)
+            pair.append(a)
         text.one_mount(pair)
         done[i] = pair
     for i in range(len(imus)):

@@ -19,15 +19,18 @@ sample intervals:
 
 For each stream and planted mistake (``PLANTS``: the same array transforms the planted copies of
 benchmarks/real_logs/plant.py are written with) it gives the residual rms (per axis, a constant
-bias fitted out), the signal rms, the scale k̂ = Σ m·s / Σ s² with σ_k, and the time offset τ̂
-(the residual's minimum over shifts of the stream's stamps, parabolic refinement, σ_τ from the
-curvature).  The expected verdict (``expect``):
+bias fitted out), the signal rms, the scale k̂ = Σ m·s / Σ s² and the reverse fit Σ m² / Σ m·s
+(noise on both sides brackets the true slope between them), each with its sandwich σ counted in
+independent values (batch means: correlated intervals are not independent), and the time offset
+τ̂ (the residual's minimum over shifts of the stream's stamps, parabolic refinement, σ_τ from the
+curvature times the score's intervals per independent value).  The expected verdict (``expect``):
 
 - a **discrete** mistake (sign, basis, a turned mount, gravity missing or reversed, a lever arm
   left out, a twist in the parent frame) must FAIL naming it when its residual is ≥ ``RESOLVED``
   (3) × the clean log's, and cannot be resolved when < ``UNRESOLVED`` (1.5) ×: then the right
   answer is ``not judged`` or ``pass`` (a FAIL naming it is also right);
-- a **scale** must FAIL as ``scale`` when |k̂ − 1| > 5 σ_k and > 2 %; an **offset** as
+- a **scale** must FAIL as ``scale`` when the forward and the reverse fit are both beyond
+  1 ± 3 % and 5 σ on the same side (grey when one is beyond 1.5 %); an **offset** as
   ``time offset`` when |τ̂| > 5 σ_τ and > half the faster stream's step; otherwise
   ``not judged`` / ``pass`` (with the estimate);
 - a **clean** log must not FAIL unless its truth figures show a mistake; a stream whose motion
@@ -352,6 +355,8 @@ class Figures:
     bias: np.ndarray
     axes: np.ndarray
     n: int
+    k_rev: float = np.nan  # the reverse fit Σm²/Σms (the pose side's noise dilutes k, not it)
+    k_rev_sigma: float = np.nan
 
     @property
     def res(self) -> float:
@@ -400,6 +405,7 @@ def figures(inc: Increments, bias: bool = True) -> Figures:
         noise.append(_mad(np.diff(sj)) ** 2 / 2 + _mad(np.diff(mj)) ** 2 / 2)
     ss, mm = np.concatenate(ss_all), np.concatenate(mm_all)
     block = np.concatenate([np.full(len(x), i) for i, x in enumerate(ss_all)])
+    when = np.concatenate([np.flatnonzero(ok[:, j]) for j in np.flatnonzero(ax)])
     keep = np.ones(len(ss), bool)
     for _ in range(2):  # least squares, then again without the residuals beyond 3 robust σ
         den = float(ss[keep] @ ss[keep])
@@ -410,9 +416,52 @@ def figures(inc: Increments, bias: bool = True) -> Figures:
             r = rr[bi]
             keep[bi] = np.abs(r - np.median(r)) <= 3 * max(_mad(r), 1e-3 * np.std(r), 1e-12)
     rr_rms = float(np.sqrt(np.mean(rr[keep] ** 2)))
-    k_sigma = float(rr_rms / np.sqrt(den)) if den > 0 else np.inf
+    k_sigma = _sandwich(ss, rr, keep, when, len(s))
+    # the reverse fit (s on m): with noise on both sides the true slope lies between k and
+    # Σm²/Σms (the forward fit diluted by the pose side's noise, the reverse by the stream's)
+    dm = float(mm[keep] @ mm[keep])
+    kr = float(ss[keep] @ mm[keep]) / dm if dm > 0 else np.nan
+    k_rev = 1.0 / kr if kr else np.inf
+    k_rev_sigma = (_sandwich(mm, ss - kr * mm, keep, when, len(s)) / kr ** 2) if kr else np.inf
     return Figures(res, mad, sig, k, k_sigma, rr_rms, float(np.sqrt(np.mean(noise))), b, ax,
-                   len(s))
+                   len(s), k_rev, k_rev_sigma)
+
+
+#: contiguous blocks of the batch means that count a score's intervals per independent value
+BLOCKS = 8
+
+
+def correlation_length(u: np.ndarray, blocks: int = BLOCKS) -> float:
+    """n_u, the intervals per independent value of a series u: Var(Σ u) = N γ₀ n_u.
+
+    Batch means: u cut into ``blocks`` contiguous blocks of L intervals, n_u = L var(block
+    means) / var(u) (an independent series gives 1; one correlated over c intervals, c ≪ L,
+    gives 1 + 2 Σ ρ ≈ its correlation length).  Unlike the autocorrelation summed to its
+    first zero, it is not stopped by the negative lag-1 correlation of differenced increments
+    (Δv_k = v_k+1 − v_k shares a sample with Δv_k+1) ahead of a slow positive one.  At least
+    1: a correlated residual is never counted as more than independent."""
+    n = len(u)
+    L = n // blocks
+    if L < 2 or not np.any(u - u.mean()):
+        return 1.0
+    b = u[:L * blocks].reshape(blocks, L).mean(axis=1)
+    return float(max(1.0, L * np.var(b, ddof=1) / np.var(u[:L * blocks], ddof=1)))
+
+
+def _sandwich(x: np.ndarray, r: np.ndarray, keep: np.ndarray, when: np.ndarray, n: int
+              ) -> float:
+    """σ of the slope Σxy/Σx² from its residual r = y − k x: the score u_t = Σ_axes x r of each
+    interval t, σ² = n_u Σ_t u_t² / (Σx²)² (a heteroscedasticity- and autocorrelation-
+    consistent error: correlated intervals count as n_u to an independent value)."""
+    den = float(x[keep] @ x[keep])
+    if den <= 0:
+        return np.inf
+    u = np.zeros(n)
+    np.add.at(u, when[keep], x[keep] * r[keep])
+    used = np.zeros(n, bool)
+    used[when[keep]] = True
+    u = u[used]
+    return float(np.sqrt(correlation_length(u) * np.sum(u * u)) / den)
 
 
 def _mad(x: np.ndarray) -> float:
@@ -454,7 +503,31 @@ def offset(log: Log, name: str, span: float = 0.3) -> tuple[float, float]:
     f = stream_figures(log, name, ts - tau, x)
     dof = max(f.n * int(f.axes.sum()), 1)
     s2 = np.sum(f.res_rms[f.axes] ** 2) * f.n / dof
-    return float(tau), (float(np.sqrt(2 * s2 / curv)) if curv > 0 else np.inf)
+    if not curv > 0:
+        return float(tau), np.inf
+    return float(tau), float(np.sqrt(2 * s2 / curv * _offset_corr(log, name, tau, f.axes)))
+
+
+def _offset_corr(log: Log, name: str, tau: float, axes: np.ndarray, h: float = 0.002
+                 ) -> float:
+    """The intervals per independent value of the offset's score u_t = Σ_axes J r (J = ∂m/∂τ
+    by central differences, r the residual at τ̂): the curvature's σ_τ² counts every interval
+    as independent, a residual correlated over n_u intervals makes it n_u times larger."""
+    ts, x, _ = log.streams[name]
+    incs = [increments(log, name, ts - t, x) for t in (tau, tau - h, tau + h)]
+    common = incs[0].tm
+    for inc in incs[1:]:
+        common = np.intersect1d(common, inc.tm)
+    sel = [np.searchsorted(inc.tm, common) for inc in incs]
+    i0, im, ip = (inc for inc in incs)
+    r = i0.m[sel[0]] - i0.s[sel[0]]
+    ok = i0.ok[sel[0]] & im.ok[sel[1]] & ip.ok[sel[2]] & axes
+    if log.roles[name] == "gyro":
+        r = r - np.array([np.median(r[ok[:, j], j]) if ok[:, j].any() else 0.0
+                          for j in range(3)])
+    J = (ip.m[sel[2]] - im.m[sel[1]]) / (2 * h)
+    u = np.sum(np.where(ok, J * r, 0.0), axis=1)[ok.any(axis=1)]
+    return correlation_length(u)
 
 
 # --- the planted mistakes, as array transforms --------------------------------------------
@@ -588,11 +661,22 @@ OFFSET_OK = 0.010  # s: an offset below this must not fail
 SCALE_OK, SCALE_BAD = 0.015, 0.03  # a scale within 1 ± 1.5 % must not fail, beyond 3 % must
 
 
-def _scale_call(k: float, sk: float) -> str:
-    d = abs(k - 1.0)
-    if d > SCALE_BAD and d > SIGMAS * sk:
+def _scale_call(f: Figures, sigmas: float = SIGMAS) -> str:
+    """``fail`` when the forward fit k and the reverse fit Σm²/Σms are both beyond 1 ± 3 %
+    on the same side and each pinned beyond ``sigmas`` σ (with noise on both sides the true
+    slope lies between the two: a scale is off only when the whole bracket is); ``grey``
+    when either is beyond 1 ± 1.5 % and pinned; else ``ok``."""
+    fits = [(f.k, f.k_sigma), (f.k_rev, f.k_rev_sigma)]
+    fits = [(k, sk) for k, sk in fits if np.isfinite(k) and np.isfinite(sk)] or [(f.k, f.k_sigma)]
+
+    def off(k: float, sk: float, bound: float) -> int:
+        d = k - 1.0
+        return int(np.sign(d)) if abs(d) > bound and abs(d) > sigmas * sk else 0
+
+    bad = {off(k, sk, SCALE_BAD) for k, sk in fits}
+    if len(bad) == 1 and 0 not in bad:
         return "fail"
-    if d > SCALE_OK and d > SIGMAS * sk:
+    if any(off(k, sk, SCALE_OK) for k, sk in fits):
         return "grey"
     return "ok"
 
@@ -723,7 +807,7 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
     exc = clean.excitation
     robust = np.sqrt(np.nanmean(clean.res_mad[clean.axes] ** 2))
     fig = (f"res {clean.res:.3g} (robust {robust:.3g}), sig {clean.sig:.3g}, "
-           f"k {clean.k:.4f} ± {clean.k_sigma:.4f}")
+           f"k {clean.k:.4f} ± {clean.k_sigma:.4f} (reverse {clean.k_rev:.4f})")
     if is_imu(log, name) and log.imu_rotation is None:
         ang, note = tilt(log, name)
         if ang > 20:
@@ -734,8 +818,8 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
                                          f"(< {RESOLVED:g} or < {floor:g}: unexcited)")
     fig += f", excitation {exc:.0f}"
     # a clean real log is presumed right: its own scale must be off by 10 σ to be a failure
-    sc = _scale_call(clean.k, clean.k_sigma * OWN_SIGMAS / SIGMAS)
-    if sc == "ok" and _scale_call(clean.k, clean.k_sigma) != "ok":
+    sc = _scale_call(clean, OWN_SIGMAS)
+    if sc == "ok" and _scale_call(clean) != "ok":
         sc = "grey"
     if sc == "fail":
         return "fail scale", fig + " (the log's own: the stream and the pose disagree)"
@@ -767,8 +851,9 @@ def expect(log: Log, plant: Plant, name: str, clean: Figures, got: Figures,
     extra = "|" + "|".join(own) if own else ""
     if plant.cause in ("scale", "time offset"):
         if plant.cause == "scale":
-            call = _scale_call(got.k, got.k_sigma)
-            fig = f"k {got.k:.4f} ± {got.k_sigma:.4f}"
+            call = _scale_call(got)
+            fig = (f"k {got.k:.4f} ± {got.k_sigma:.4f}, reverse {got.k_rev:.4f} ± "
+                   f"{got.k_rev_sigma:.4f}")
         else:
             call = _offset_call(log, name, tau) if tau is not None else "ok"
             fig = (f"tau {tau[0] * 1e3:+.1f} ± {tau[1] * 1e3:.1f} ms (must fail beyond "
@@ -879,7 +964,8 @@ def main(argv: list[str] | None = None) -> int:
             f = stream_figures(log, s)
             tau = offset(log, s)
             print(f"   {s:45} res {np.round(f.res_rms, 4)} sig {np.round(f.sig_rms, 4)} "
-                  f"k {f.k:.4f}±{f.k_sigma:.4f} tau {tau[0] * 1e3:+.2f}±{tau[1] * 1e3:.2f} ms "
+                  f"k {f.k:.4f}±{f.k_sigma:.4f} rev {f.k_rev:.4f}±{f.k_rev_sigma:.4f} "
+                  f"tau {tau[0] * 1e3:+.2f}±{tau[1] * 1e3:.2f} ms "
                   f"axes {f.axes.astype(int)} n {f.n}")
         for r in judge(log):
             print(f"   {r['plant']:40} {r['stream']:42} {r['expect']:18} {r['figure']}")

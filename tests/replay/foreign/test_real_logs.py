@@ -134,6 +134,45 @@ def test_truth_offset_closed_form():
     assert tau == pytest.approx(0.030, abs=1e-3) and sig < 1e-3
 
 
+def _incs(s: np.ndarray, m: np.ndarray) -> truth.Increments:
+    n = s.shape[0]
+    return truth.Increments(s, m, np.full(n, 0.1), np.arange(n) * 0.1, np.ones((n, 3), bool))
+
+
+def test_truth_scale_sigma_counts_correlated_intervals():
+    """A residual correlated over ~19 intervals (AR(1), ρ = 0.9): σ_k is the spread of k̂ over
+    realisations (numpy Monte Carlo) within 35 %, where rms(r)/√Σs² is √19 ≈ 4.4x too small."""
+    rng = np.random.default_rng(5)
+    n, rho = 2000, 0.9
+    ks, sig = [], []
+    for _ in range(60):
+        s = rng.standard_normal((n, 3))
+        w = rng.standard_normal((n, 3))
+        r = np.zeros((n, 3))
+        for i in range(1, n):  # AR(1): a slow disagreement, not white noise
+            r[i] = rho * r[i - 1] + np.sqrt(1 - rho ** 2) * w[i]
+        f = truth.figures(_incs(s, s + 0.3 * r), bias=False)
+        ks.append(f.k)
+        sig.append(f.k_sigma)
+    spread = float(np.std(ks, ddof=1))
+    assert 0.65 * spread < float(np.median(sig)) < 1.35 * spread, (spread, np.median(sig))
+
+
+def test_truth_scale_needs_the_reverse_fit_too():
+    """Noise on the pose side only (s = x + e, m = x): the forward fit is diluted to
+    1/(1 + σ²) = 0.80, the reverse is 1: not a scale; m = 1.1 x brackets 1 (0.88, 1.1: grey,
+    the data cannot tell); m = 1.5 x (1.2, 1.5): both beyond, a scale."""
+    rng = np.random.default_rng(6)
+    x = rng.standard_normal((3000, 3))
+    s = x + 0.5 * rng.standard_normal(x.shape)
+    f = truth.figures(_incs(s, x), bias=False)
+    assert f.k == pytest.approx(0.8, abs=0.03) and f.k_rev == pytest.approx(1.0, abs=0.03)
+    assert truth._scale_call(f) != "fail"
+    assert truth._scale_call(truth.figures(_incs(s, 1.1 * x), bias=False)) == "grey"
+    g = truth.figures(_incs(s, 1.5 * x), bias=False)
+    assert truth._scale_call(g) == "fail", (g.k, g.k_rev)
+
+
 # --- the committed PX4 logs: always ---------------------------------------------------------
 
 @pytest.mark.parametrize("path", _px4_params())

@@ -475,22 +475,33 @@ def stream_figures(log: Log, name: str, ts: np.ndarray | None = None,
     return figures(increments(log, name, ts, x), bias=log.roles[name] == "gyro")
 
 
+#: the widest offset scan (s): a filter's delay or a stream's latency, not a misalignment of logs
+WIDE_SPAN = 2.4
+
+
 def offset(log: Log, name: str, span: float = 0.3) -> tuple[float, float]:
     """τ̂ (s; the stream's stamps late by τ̂) and σ_τ from the residual's curvature.
 
-    A coarse scan (20 ms steps over ± ``span``), then a fine one (2 ms steps) about its
-    minimum, refined by a parabola; a minimum at the scan's edge is not pinned (σ = ∞)."""
+    A coarse scan (31 shifts over ± ``span``, doubled while its minimum lies at its edge, up
+    to ± ``WIDE_SPAN`` and a quarter of the stream's span: a 1 s rolling mean lags 0.5 s),
+    then a fine one (2 ms steps) about its minimum, refined by a parabola; a minimum at the
+    widest scan's edge is not pinned (σ = ∞)."""
     ts, x, _ = log.streams[name]
 
     def cost(tau: float) -> float:
         f = stream_figures(log, name, ts - tau, x)
         return float(np.sum(f.res_rms[f.axes] ** 2) * f.n) if f.axes.any() else np.nan
 
-    coarse = np.linspace(-span, span, 31)
-    c = np.array([cost(t) for t in coarse])
-    if not np.isfinite(c).any():
-        return np.nan, np.inf
-    i = int(np.nanargmin(c))
+    wide = min(WIDE_SPAN, 0.25 * float(ts[-1] - ts[0]))
+    while True:
+        coarse = np.linspace(-span, span, 31)
+        c = np.array([cost(t) for t in coarse])
+        if not np.isfinite(c).any():
+            return np.nan, np.inf
+        i = int(np.nanargmin(c))
+        if i not in (0, len(coarse) - 1) or span >= wide:
+            break
+        span = min(2.0 * span, wide)  # the least at the scan's end: the offset is beyond it
     if i in (0, len(coarse) - 1):
         return float(coarse[i]), np.inf
     fine = coarse[i] + np.linspace(-0.02, 0.02, 21)
@@ -821,15 +832,16 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
     sc = _scale_call(clean, OWN_SIGMAS)
     if sc == "ok" and _scale_call(clean) != "ok":
         sc = "grey"
-    if sc == "fail":
-        return "fail scale", fig + " (the log's own: the stream and the pose disagree)"
-    out = ["pass"] + (["fail scale"] if sc == "grey" else [])
+    oc = _offset_call(log, name, tau) if tau is not None else "ok"
     if tau is not None:
         fig += f"; tau {tau[0] * 1e3:+.1f} ± {tau[1] * 1e3:.1f} ms"
-        oc = _offset_call(log, name, tau)
-        if oc == "fail":
-            return "fail time offset", fig + " (the log's own)"
-        out += ["fail time offset"] if oc == "grey" else []
+    # both pinned: either is the log's own cause (a lag left in reads as a smaller scale, a
+    # rolling mean is both a lag and a low-pass)
+    own = [c for c, call in (("fail scale", sc), ("fail time offset", oc)) if call == "fail"]
+    if own:
+        return "|".join(own), fig + " (the log's own: the stream and the pose disagree)"
+    out = ["pass"] + (["fail scale"] if sc == "grey" else []) + (
+        ["fail time offset"] if oc == "grey" else [])
     return "|".join(out), fig + (" (grey)" if len(out) > 1 else "")
 
 

@@ -185,3 +185,31 @@ def test_motion_below_the_noise_is_not_judged() -> None:
     dec = decide([claimed, sign], [], Estimate(0.05, 0.001, True), Estimate(0.1, 0.001, True),
                  0.01, motion=(MIN_MOTION * 0.9, 0.009, 0.01))
     assert dec.status == "not judged" and "noise" in dec.why
+
+
+def test_rolling_mean_twist_lags_half_its_window(tmp_path) -> None:  # noqa: ANN001
+    """A ROS 1 bag (rosbags' writer) whose twist.angular is the 1 s causal rolling mean of the
+    yaw rate, (ψ(t) − ψ(t − 1 s)) / 1 s in closed form: its group delay is half the window,
+    0.5 s, at the end of the first ± 0.5 s searched; the search widens and the line fails
+    ``time offset`` at +0.5 s (within 40 ms)."""
+    from rotframes.formats.read import read_foreign
+    from tests.formats.writers import odometry_msgs, write_ros1_bag
+
+    from .realistic import T0_NS, _robot, _yaw
+
+    to = T0_NS + np.arange(800) * 100_000_000
+    t = (to - T0_NS) * 1e-9 + 2.0
+    k = _robot(t)
+    yaw = _yaw(t)
+    x = np.cumsum(k["v"] * np.cos(yaw)) * 0.1  # positions from the speed (10 Hz, Euler)
+    y = np.cumsum(k["v"] * np.sin(yaw)) * 0.1
+    z = np.zeros_like(t)
+    quat = Rotation.from_euler("z", yaw[:, None]).as_quat()
+    w_mean = (_yaw(t) - _yaw(t - 1.0)) / 1.0
+    bag = write_ros1_bag(tmp_path / "lag.bag", {"/odom": ("nav_msgs/msg/Odometry", odometry_msgs(
+        to, np.c_[x, y, z], quat, np.c_[k["v"], z, z], np.c_[z, z, w_mean]))})
+    rep = measured_report(map_log(read_foreign(bag)))
+    ang = next(r for r in rep.results if isinstance(r, MeasuredResult)
+               and r.source.endswith("angular"))
+    assert ang.status == "fail" and ang.cause == "time offset", ang.detail_verbose
+    assert abs(ang.time_offset["value"] - 0.5) < 0.04, ang.time_offset

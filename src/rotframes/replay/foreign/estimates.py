@@ -25,6 +25,10 @@ from .readings import Reading
 #: largest offset searched: this fraction of the span, at most MAX_OFFSET seconds
 OFFSET_SPAN = 0.25
 MAX_OFFSET = 0.5
+#: a search whose least cost lies at its end widens (doubling) up to this (s), within the span's
+#: fraction: the least at the end says the offset is beyond the range (a 1 s rolling mean lags
+#: 0.5 s), and an offset is estimated, not bounded by where the search happened to stop
+MAX_WIDE = 2.0
 #: shifts of the coarse search (at most)
 COARSE_SHIFTS = 101
 #: an estimate is pinned by the data (``significant``) beyond this many σ from its nominal value
@@ -219,9 +223,10 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
            turn: bool = True, free_scale: bool = False) -> Estimate:
     """The stream's time offset τ (its stamps minus the pose's, s), with σ_τ.
 
-    A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span)
-    (the integrals evaluated at the shifted interval ends: one integration; on a long log
-    first on a decimated set, :func:`.offset_search.coarse_argmin`), then Gauss-Newton
+    A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span),
+    doubled while its least cost lies at its end (up to :data:`MAX_WIDE`) (the integrals
+    evaluated at the shifted interval ends: one integration; on a long log first on a
+    decimated set, :func:`.offset_search.coarse_argmin`), then Gauss-Newton
     on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences of the shifted integrals),
     the last step with the attitude at the shifted times too.  With ``free_scale`` the
     residual is ``Y(τ) − k P − M b`` with the scale k fitted at every shift (profiled: a
@@ -261,9 +266,7 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     w = 1.0 / np.maximum(sigma, 1e-300) ** 2
     span = float(d.t[-1] - d.t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)
-    step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
-    n = int(2 * lim / step) // 2
-    grid = np.arange(-n, n + 1) * step
+    wide = min(MAX_WIDE, OFFSET_SPAN * span)
     integ = d.reading_integral(r) if r.integrand is not None else d.integral(d.m)
 
     rows: dict[int, tuple[Array, Array | None]] = {}
@@ -277,10 +280,18 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
             rows[id(sel)] = (P[sel], Ms)
         return _cost_y(dd, integ, *rows[id(sel)], w, limit, g, free_scale)
 
-    # the grid's least cost, decimated first on a long log (.offset_search)
-    found = coarse_argmin(d, grid, cost)
-    if found is None:
-        return Estimate(0.0, float("inf"), False, "no usable intervals")
+    # the grid's least cost, decimated first on a long log (.offset_search); a least cost at
+    # the range's end widens the range (doubling, up to ``wide``)
+    while True:
+        step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
+        n = int(2 * lim / step) // 2
+        grid = np.arange(-n, n + 1) * step
+        found = coarse_argmin(d, grid, cost)
+        if found is None:
+            return Estimate(0.0, float("inf"), False, "no usable intervals")
+        if found not in (0, grid.shape[0] - 1) or lim >= wide:
+            break
+        lim = min(2.0 * lim, wide)
     j = found
     tau = float(grid[j])
     h = max(0.25 * min(d.h_stream, d.h_pose), 1e-4)

@@ -534,6 +534,29 @@ def _mount(ctx: Context, gy: Stream | None, ac: Stream | None) -> MountEstimate 
     return estimate_mount(dg, da, ctx.mp.gravity, m.C, m.lever_arm)
 
 
+def _one_message(ctx: Context, tw: list[Stream], lines: list[MeasuredResult]
+                 ) -> list[MeasuredResult]:
+    """A twist's fields are one message's, one filter's output: a field whose line failed on
+    its offset lends it (with its allowance) to the message's other fields, which fail on it
+    too unless their own data contradict it (:func:`.judge.decide`, as an accelerometer takes
+    its gyro's); a twist.linear at near-constant speed shows a rolling mean's lag far less
+    than its twist.angular does."""
+    out = list(lines)
+    for i, (s, ln) in enumerate(zip(tw, lines, strict=True)):
+        o = ln.time_offset
+        if ln.status != "fail" or ln.cause != "time offset" or not o:
+            continue
+        off = Estimate(o["value"], o["sigma"], o["significant"])
+        lag = ln.noise.get("lag") if ln.noise else None
+        for j, s2 in enumerate(tw):
+            if j != i and _device(s2.source) == _device(s.source) and out[j].status in (
+                    "pass", "not judged"):
+                b = check_vector(ctx, s2, None, off, lag, True)
+                if b.status == "fail" and b.cause == "time offset":
+                    out[j] = b
+    return out
+
+
 def _own_mount(gy: MeasuredResult, ac: MeasuredResult) -> bool:
     """Whether the accelerometer's mount is to be fitted from the accelerometer alone: its
     line fails and either the gyro's failed on a discrete cause that is not the mount (its
@@ -598,7 +621,7 @@ def _check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
         notes = list(mp.issues) + (mp.own.notes if mp.own is not None else [])
         out.append(CheckResult("pose stamps", MAPPING, "pass", detail="; ".join(notes)))
     tw, imus = streams(mp, ctx.names)
-    out.extend(check_vector(ctx, s) for s in tw)
+    out.extend(_one_message(ctx, tw, [check_vector(ctx, s) for s in tw]))
     # one device's clock: a gyro's offset (and its allowance) is its accelerometer's, in one
     # IMU message or in the same topic's other field (PX4 sensor_combined)
     clocks: dict[str, tuple[Estimate | None, float | None, bool]] = {}

@@ -885,8 +885,27 @@ def expect(log: Log, plant: Plant, name: str, clean: Figures, got: Figures,
     if ratio >= RESOLVED:
         return f"fail {plant.cause}" + ties + extra, fig
     if ratio < UNRESOLVED:
+        if _mount_seen(log, plant, name):  # one IMU, one mount: its accelerometer shows it
+            return f"{base[0]}|fail imu rotation", fig + " (unresolved; its accelerometer " \
+                "resolves the turned mount)"
         return base[0], fig + " (unresolved)"
     return f"fail {plant.cause}{ties}|{base[0]}", fig + " (grey)"
+
+
+def _mount_seen(log: Log, plant: Plant, name: str) -> bool:
+    """A turned mount planted on a whole IMU that its accelerometer resolves (its residual
+    ≥ ``RESOLVED`` × the clean one's): the gyro shares those axes, so naming the turned mount
+    on the gyro's line is right too, whatever the gyro's own motion resolves."""
+    if plant.cause != "imu rotation" or log.roles.get(name) != "gyro":
+        return False
+    acc = name.replace("angular_velocity", "linear_acceleration").replace(
+        "gyro_rad", "accelerometer_m_s2").replace("w_RS_S", "a_RS_S")
+    if acc == name or log.roles.get(acc) != "accel" or not hits(log, plant, acc):
+        return False
+    clean = stream_figures(log, acc)
+    ts, x = plant_stream(log, plant, acc)
+    got = stream_figures(log, acc, ts, x)
+    return bool(clean.res > 0 and got.res >= RESOLVED * clean.res)
 
 
 def resolution(log: Log, name: str) -> list[tuple[str, float]]:

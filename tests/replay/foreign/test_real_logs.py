@@ -231,15 +231,13 @@ def _cached(lg: dict) -> Path:
 
 #: the cached real logs' clean lines still against truth.py (an xfail): {name: reason}
 KNOWN_REAL = {
-    "px4-frr-flight": "open: vehicle_local_position's velocity reads 0.958 ± 0.010 x its "
-    "position's Δp/Δt (the residual correlated over ~2 s: 4σ, not pinned at 5σ; truth.py's "
-    "σ_k 0.002 counts its intervals as independent)",
-    "ros1-husky": "open: twist.angular is a ~1 s rolling mean of its pose's yaw rate (it lags "
-    "~0.5 s, at the offset search's edge): k 0.75 ± 0.07 (not pinned), truth.py's OLS 0.72 "
-    "± 0.006 reads the lag as a scale",
-    "ros1-jackal": "open: /imu/data linear_acceleration: truth.py's k 0.08 ± 0.018 (its σ "
-    "counts intervals as independent); with gravity in the fit the scale is 0.9999 ± 0.002, "
-    "of the motion alone 0.41 ± 0.15 (3.9σ with the correlation length): not pinned at 5σ",
+    "ros1-husky": "open: the odometry's twist is a ~1 s rolling mean of its pose (lagging "
+    "0.5 s): twist.angular fails time offset +497 ms, but twist.linear at near-constant speed "
+    "passes (its own data contradict the message's offset, χ² drop −280), where truth.py pins "
+    "+503 ± 12 ms",
+    "ros1-jackal": "open: /imu/data linear_acceleration: truth.py pins an offset +45 ± 3.5 ms "
+    "(the residual 1.08 m/s² exceeds the signal 0.93: a skid-steer's odometry acceleration); "
+    "rotframes passes",
 }
 
 
@@ -257,7 +255,9 @@ def test_real_clean(lg, tmp_path):
 
 #: the planted copies still against truth.py (an xfail): the clean logs' open lines repeat on
 #: every copy of them, and {name: reason} for the rest
-KNOWN_PLANTED = {**KNOWN_REAL, "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
+KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passes (k 1.059 "
+                 "± 0.007 forward, 1.064 ± 0.007 reverse in truth.py; rotframes' σ 0.010 from "
+                 "the residual correlated over ~2 s)", "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
                  "(one 4 s climb: k 1.066 ± 0.051, the residual correlated over the event) and "
                  "the accelerometer with the IMU +100 ms passes (its gyro, at rest, is not judged "
                  "and lends no offset; its own +119 ± 7.6 ms does not lower chi² by 25)"}

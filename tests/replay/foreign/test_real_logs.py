@@ -134,6 +134,45 @@ def test_truth_offset_closed_form():
     assert tau == pytest.approx(0.030, abs=1e-3) and sig < 1e-3
 
 
+def _incs(s: np.ndarray, m: np.ndarray) -> truth.Increments:
+    n = s.shape[0]
+    return truth.Increments(s, m, np.full(n, 0.1), np.arange(n) * 0.1, np.ones((n, 3), bool))
+
+
+def test_truth_scale_sigma_counts_correlated_intervals():
+    """A residual correlated over ~19 intervals (AR(1), ρ = 0.9): σ_k is the spread of k̂ over
+    realisations (numpy Monte Carlo) within 35 %, where rms(r)/√Σs² is √19 ≈ 4.4x too small."""
+    rng = np.random.default_rng(5)
+    n, rho = 2000, 0.9
+    ks, sig = [], []
+    for _ in range(60):
+        s = rng.standard_normal((n, 3))
+        w = rng.standard_normal((n, 3))
+        r = np.zeros((n, 3))
+        for i in range(1, n):  # AR(1): a slow disagreement, not white noise
+            r[i] = rho * r[i - 1] + np.sqrt(1 - rho ** 2) * w[i]
+        f = truth.figures(_incs(s, s + 0.3 * r), bias=False)
+        ks.append(f.k)
+        sig.append(f.k_sigma)
+    spread = float(np.std(ks, ddof=1))
+    assert 0.65 * spread < float(np.median(sig)) < 1.35 * spread, (spread, np.median(sig))
+
+
+def test_truth_scale_needs_the_reverse_fit_too():
+    """Noise on the pose side only (s = x + e, m = x): the forward fit is diluted to
+    1/(1 + σ²) = 0.80, the reverse is 1: not a scale; m = 1.1 x brackets 1 (0.88, 1.1: grey,
+    the data cannot tell); m = 1.5 x (1.2, 1.5): both beyond, a scale."""
+    rng = np.random.default_rng(6)
+    x = rng.standard_normal((3000, 3))
+    s = x + 0.5 * rng.standard_normal(x.shape)
+    f = truth.figures(_incs(s, x), bias=False)
+    assert f.k == pytest.approx(0.8, abs=0.03) and f.k_rev == pytest.approx(1.0, abs=0.03)
+    assert truth._scale_call(f) != "fail"
+    assert truth._scale_call(truth.figures(_incs(s, 1.1 * x), bias=False)) == "grey"
+    g = truth.figures(_incs(s, 1.5 * x), bias=False)
+    assert truth._scale_call(g) == "fail", (g.k, g.k_rev)
+
+
 # --- the committed PX4 logs: always ---------------------------------------------------------
 
 @pytest.mark.parametrize("path", _px4_params())
@@ -192,15 +231,13 @@ def _cached(lg: dict) -> Path:
 
 #: the cached real logs' clean lines still against truth.py (an xfail): {name: reason}
 KNOWN_REAL = {
-    "px4-frr-flight": "open: vehicle_local_position's velocity reads 0.958 ± 0.010 x its "
-    "position's Δp/Δt (the residual correlated over ~2 s: 4σ, not pinned at 5σ; truth.py's "
-    "σ_k 0.002 counts its intervals as independent)",
-    "ros1-husky": "open: twist.angular is a ~1 s rolling mean of its pose's yaw rate (it lags "
-    "~0.5 s, at the offset search's edge): k 0.75 ± 0.07 (not pinned), truth.py's OLS 0.72 "
-    "± 0.006 reads the lag as a scale",
-    "ros1-jackal": "open: /imu/data linear_acceleration: truth.py's k 0.08 ± 0.018 (its σ "
-    "counts intervals as independent); with gravity in the fit the scale is 0.9999 ± 0.002, "
-    "of the motion alone 0.41 ± 0.15 (3.9σ with the correlation length): not pinned at 5σ",
+    "ros1-husky": "open: the odometry's twist is a ~1 s rolling mean of its pose (lagging "
+    "0.5 s): twist.angular fails time offset +497 ms, but twist.linear at near-constant speed "
+    "passes (its own data contradict the message's offset, χ² drop −280), where truth.py pins "
+    "+503 ± 12 ms",
+    "ros1-jackal": "open: /imu/data linear_acceleration: truth.py pins an offset +45 ± 3.5 ms "
+    "(the residual 1.08 m/s² exceeds the signal 0.93: a skid-steer's odometry acceleration); "
+    "rotframes passes",
 }
 
 
@@ -218,7 +255,9 @@ def test_real_clean(lg, tmp_path):
 
 #: the planted copies still against truth.py (an xfail): the clean logs' open lines repeat on
 #: every copy of them, and {name: reason} for the rest
-KNOWN_PLANTED = {**KNOWN_REAL, "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
+KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passes (k 1.059 "
+                 "± 0.007 forward, 1.064 ± 0.007 reverse in truth.py; rotframes' σ 0.010 from "
+                 "the residual correlated over ~2 s)", "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
                  "(one 4 s climb: k 1.066 ± 0.051, the residual correlated over the event) and "
                  "the accelerometer with the IMU +100 ms passes (its gyro, at rest, is not judged "
                  "and lends no offset; its own +119 ± 7.6 ms does not lower chi² by 25)"}

@@ -391,7 +391,7 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
         # an IMU in the body's own frame: a named convention (FLU for FRD: 180° about x) that
         # fits alike is the more specific cause, the data's turned axes its tie
         t = dec.tie[0]
-        dec = Decision("fail", t.reading.cause, t, dec.best, tie=[dec.best])
+        dec = Decision("fail", t.reading.cause, t, dec.best, tie=[dec.best, *dec.tie[1:]])
     _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
     res.detail = text.line(res, s, dec, off, est)
     res.detail_verbose = text.verbose(res, s, cands + extra, dec, off, est, nz)
@@ -534,6 +534,63 @@ def _mount(ctx: Context, gy: Stream | None, ac: Stream | None) -> MountEstimate 
     return estimate_mount(dg, da, ctx.mp.gravity, m.C, m.lever_arm)
 
 
+def _one_message(ctx: Context, tw: list[Stream], lines: list[MeasuredResult]
+                 ) -> list[MeasuredResult]:
+    """A twist's fields are one message's, one filter's output: a field whose line failed on
+    its offset lends it (with its allowance) to the message's other fields, which fail on it
+    too unless their own data contradict it (:func:`.judge.decide`, as an accelerometer takes
+    its gyro's); a twist.linear at near-constant speed shows a rolling mean's lag far less
+    than its twist.angular does."""
+    out = list(lines)
+    for i, (s, ln) in enumerate(zip(tw, lines, strict=True)):
+        o = ln.time_offset
+        if ln.status != "fail" or ln.cause != "time offset" or not o:
+            continue
+        off = Estimate(o["value"], o["sigma"], o["significant"])
+        lag = ln.noise.get("lag") if ln.noise else None
+        for j, s2 in enumerate(tw):
+            if j != i and _device(s2.source) == _device(s.source) and out[j].status in (
+                    "pass", "not judged"):
+                b = check_vector(ctx, s2, None, off, lag, True)
+                if b.status == "fail" and b.cause == "time offset":
+                    out[j] = b
+    return out
+
+
+def _own_mount(gy: MeasuredResult, ac: MeasuredResult) -> bool:
+    """Whether the accelerometer's mount is to be fitted from the accelerometer alone: its
+    line fails and either the gyro's failed on a discrete cause that is not the mount (its
+    increments are that wrong reading's: a flipped gyro in Wahba's sets turns the joint axes
+    away from the accelerometer's), or the joint mount does not fit the accelerometer (its
+    turned-axes reading, if any, beyond tolerance)."""
+    if ac.status != "fail" or ac.cause == "imu rotation":
+        return False
+    if gy.status == "fail" and gy.cause not in (None, "imu rotation", "time offset", "scale",
+                                                  "unknown"):
+        return True
+    rot = [r for r in ac.readings if r["cause"] == "imu rotation"]
+    return not rot or min(r["q"] for r in rot) > 1.0
+
+
+def _accel_alone(ctx: Context, ac: Stream, a: MeasuredResult, off: Estimate | None,
+                 lag: float | None, late: bool) -> MeasuredResult:
+    """The accelerometer's line with its mount from its own data (gravity's direction pins the
+    tilt, the horizontal accelerations the yaw where they are excited): kept when it names
+    ``imu rotation`` with a reading that fits (q ≤ 1) and fits better than ``a``'s best."""
+    est = _mount(ctx, None, ac)
+    if est is None:
+        return a
+    b = check_vector(ctx, ac, est, off, lag, late)
+    rot = [r["q"] for r in b.readings if r["cause"] == "imu rotation"]
+    best_a = float(a.best.get("q", np.inf)) if a.best else float(np.inf)
+    if b.status == "fail" and b.cause == "imu rotation" and rot and min(rot) <= 1.0 and (
+            min(rot) < best_a):
+        b.detail_verbose += ("\nmount: fitted from the accelerometer alone (the gyro's and "
+                             "the accelerometer's together leave this line without a cause)")
+        return b
+    return a
+
+
 def _device(source: str) -> str:
     """The message a stream's field is read from (its source's first word): one device."""
     return source.split()[0] if source.split() else source
@@ -564,7 +621,7 @@ def _check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
         notes = list(mp.issues) + (mp.own.notes if mp.own is not None else [])
         out.append(CheckResult("pose stamps", MAPPING, "pass", detail="; ".join(notes)))
     tw, imus = streams(mp, ctx.names)
-    out.extend(check_vector(ctx, s) for s in tw)
+    out.extend(_one_message(ctx, tw, [check_vector(ctx, s) for s in tw]))
     # one device's clock: a gyro's offset (and its allowance) is its accelerometer's, in one
     # IMU message or in the same topic's other field (PX4 sensor_combined)
     clocks: dict[str, tuple[Estimate | None, float | None, bool]] = {}
@@ -588,7 +645,10 @@ def _check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
             late = g.status == "fail" and g.cause == "time offset"
             clocks.setdefault(_device(gy.source), (off, lag, late))
         if ac is not None:
-            pair.append(check_vector(ctx, ac, est, off, lag, late))
+            a = check_vector(ctx, ac, est, off, lag, late)
+            if gy is not None and est is not None and _own_mount(pair[0], a):
+                a = _accel_alone(ctx, ac, a, off, lag, late)
+            pair.append(a)
         text.one_mount(pair)
         done[i] = pair
     for i in range(len(imus)):

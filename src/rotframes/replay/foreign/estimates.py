@@ -25,6 +25,10 @@ from .readings import Reading
 #: largest offset searched: this fraction of the span, at most MAX_OFFSET seconds
 OFFSET_SPAN = 0.25
 MAX_OFFSET = 0.5
+#: a search whose least cost lies at its end widens (doubling) up to this (s), within the span's
+#: fraction: the least at the end says the offset is beyond the range (a 1 s rolling mean lags
+#: 0.5 s), and an offset is estimated, not bounded by where the search happened to stop
+MAX_WIDE = 2.0
 #: shifts of the coarse search (at most)
 COARSE_SHIFTS = 101
 #: a secant step of the offset's Gauss-Newton search is taken when it goes the Gauss-Newton
@@ -246,16 +250,17 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
            turn: bool = True, free_scale: bool = False) -> Estimate:
     """The stream's time offset τ (its stamps minus the pose's, s), with σ_τ.
 
-    A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span)
-    (the integrals evaluated at the shifted interval ends: one integration; on a long log
-    first on a decimated set, :func:`.offset_search.coarse_argmin`, every shift's cost at
-    once), then Gauss-Newton on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences
-    of the shifted integrals) until a step is below 10⁻³ of the difference step, the last steps
-    with the attitude at the shifted times too; a step is the secant of the gradient
+    A coarse search over shifts up to ± min(:data:`MAX_OFFSET`, :data:`OFFSET_SPAN` · span),
+    doubled while its least cost lies at its end (up to :data:`MAX_WIDE`) (the integrals
+    evaluated at the shifted interval ends: one integration; on a long log first on a
+    decimated set, :func:`.offset_search.coarse_argmin`, every shift's cost at once), then
+    Gauss-Newton on the increments' slope ``J_k = ∂Y_k/∂τ`` (central differences of the
+    shifted integrals) until a step is below 10⁻³ of the difference step, the last steps with
+    the attitude at the shifted times too; a step is the secant of the gradient
     ``g = Σ w_c J_kc e_kc`` between the last two iterates where that goes the Gauss-Newton
     step's way and is less than :data:`SECANT_RANGE` times it (``JᵀJ`` misjudges the cost's
     curvature where the noise a shift interpolates is in e and ∂J/∂τ alike: the same zero,
-    reached in fewer steps).  A grid whose least cost is at an end of the range is not refined
+    reached in fewer steps).  A least cost still at an end of the widest range is not refined
     (that end is the estimate, not significant, its σ taken there).  With ``free_scale`` the
     residual is ``Y(τ) − k P − M b`` with the scale k fitted at every shift (profiled: a
     stream that reads 0.2 × its pose has its offset estimated as well as one that reads 1 ×,
@@ -294,9 +299,7 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     w = 1.0 / np.maximum(sigma, 1e-300) ** 2
     span = float(d.t[-1] - d.t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)
-    step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
-    n = int(2 * lim / step) // 2
-    grid = np.arange(-n, n + 1) * step
+    wide = min(MAX_WIDE, OFFSET_SPAN * span)
     integ = d.reading_integral(r) if r.integrand is not None else d.integral(d.m)
 
     rows: dict[int, tuple[Array, Array | None]] = {}
@@ -310,10 +313,18 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
             rows[id(sel)] = (P[sel], Ms)
         return _costs_y(dd, integ, *rows[id(sel)], w, limit, taus, free_scale)
 
-    # the grid's least cost, decimated first on a long log (.offset_search)
-    found = coarse_argmin(d, grid, cost)
-    if found is None:
-        return Estimate(0.0, float("inf"), False, "no usable intervals")
+    # the grid's least cost, decimated first on a long log (.offset_search); a least cost at
+    # the range's end widens the range (doubling, up to ``wide``)
+    while True:
+        step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
+        n = int(2 * lim / step) // 2
+        grid = np.arange(-n, n + 1) * step
+        found = coarse_argmin(d, grid, cost)
+        if found is None:
+            return Estimate(0.0, float("inf"), False, "no usable intervals")
+        if found not in (0, grid.shape[0] - 1) or lim >= wide:
+            break
+        lim = min(2.0 * lim, wide)
     j = found
     tau = float(grid[j])
     h = max(0.25 * min(d.h_stream, d.h_pose), 1e-4)

@@ -257,8 +257,9 @@ def test_real_clean(lg, tmp_path):
 #: every copy of them, and {name: reason} for the rest
 KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passes (k 1.059 "
                  "± 0.007 forward, 1.064 ± 0.007 reverse in truth.py; rotframes' σ 0.010 from "
-                 "the residual correlated over ~2 s)", "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
-                 "(one 4 s climb: k 1.066 ± 0.051, the residual correlated over the event) and "
+                 "the residual correlated over ~2 s)",
+                 "px4-sitl-events": "open: vehicle_local_position x 1.1 passes (one 4 s climb: "
+                 "k 1.066 ± 0.051, the residual correlated over the event) and "
                  "the accelerometer with the IMU +100 ms passes (its gyro, at rest, is not judged "
                  "and lends no offset; its own +119 ± 7.6 ms does not lower chi² by 25)"}
 

@@ -442,9 +442,22 @@ def ties(best: Cand, others: list[Cand]) -> list[Cand]:
     independent value: ``lr`` is each one's drop from the claimed reading, :func:`score`)
     within :data:`SIGMAS`² of its, the decision threshold of every other test (docs/checks.md,
     Decisions).  At rest an accelerometer's −f and a + g are the same data (f = −g), in level
-    flight so is FLU for FRD (f = (0, 0, −g) in FRD): no statistic separates them."""
-    return [c for c in others if c is not best and np.isfinite(c.lr) and np.isfinite(best.lr)
-            and abs(best.lr - c.lr) < SIGMAS ** 2]
+    flight so is FLU for FRD (f = (0, 0, −g) in FRD): no statistic separates them.
+
+    The mount as the data fit it (:data:`MOUNT_CAUSES`) is an estimate with free parameters:
+    against a fixed convention its χ² is lower by the small misalignment it also absorbs (an
+    IMU 0.07° off its FLU axes), not by another explanation; it ties with one that fits
+    within :data:`CAUSE_VS_RUNNER_UP` of its q."""
+    out = []
+    for c in others:
+        if c is best:
+            continue
+        if c.reading.cause in MOUNT_CAUSES or best.reading.cause in MOUNT_CAUSES:
+            if max(c.q, best.q) <= CAUSE_VS_RUNNER_UP * min(c.q, best.q):
+                out.append(c)
+        elif np.isfinite(c.lr) and np.isfinite(best.lr) and abs(best.lr - c.lr) < SIGMAS ** 2:
+            out.append(c)
+    return out
 
 
 __all__ = ["MIN_MOTION", "MOUNT_CAUSES", "Cand", "Decision", "Noise", "SIGMAS", "decide",

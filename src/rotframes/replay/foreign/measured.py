@@ -239,7 +239,10 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     M = bias_matrix(d, s.kind)
     limit = BIAS_LIMIT.get(s.kind, 0.0)
     G = d.samples.g if s.kind == "accel" else np.zeros(3)
-    turn = s.kind in ("gyro", "accel")
+    # the attitude at the shifted times too: the value stamped s is the motion at s − τ, in
+    # the body's axes at s − τ (an IMU's; a body twist's alike, its values lagging the pose's
+    # by a filter's delay: a 1 s rolling mean's 0.5 s turns a yawing robot's axes by 0.1 rad)
+    turn = True
     off = off_given if off_given is not None else offset(
         d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit,
         turn=turn, free_scale=s.kind != "accel")
@@ -266,8 +269,7 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
                     cause="time offset",
                     short=f"the claimed, stamps offset {off.value * 1e3:+.3g} ms",
                     integrand=claimed.integrand, lever=claimed.lever)
-        out += fits(d, [r], s.kind, nz.sigma, tau=off.value,
-                    turn=s.kind in ("gyro", "accel"))
+        out += fits(d, [r], s.kind, nz.sigma, tau=off.value, turn=turn)
     if est is not None and s.mount is not None:
         out += fits(d, _mount_readings(s, est, child, slack), s.kind, nz.sigma)
     score([cands[0], *out], nz, d.mask)

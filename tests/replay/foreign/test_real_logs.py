@@ -231,10 +231,6 @@ def _cached(lg: dict) -> Path:
 
 #: the cached real logs' clean lines still against truth.py (an xfail): {name: reason}
 KNOWN_REAL = {
-    "ros1-husky": "open: the odometry's twist is a ~1 s rolling mean of its pose (lagging "
-    "0.5 s): twist.angular fails time offset +497 ms, but twist.linear at near-constant speed "
-    "passes (its own data contradict the message's offset, χ² drop −280), where truth.py pins "
-    "+503 ± 12 ms",
     "ros1-jackal": "open: /imu/data linear_acceleration: truth.py pins an offset +45 ± 3.5 ms "
     "(the residual 1.08 m/s² exceeds the signal 0.93: a skid-steer's odometry acceleration); "
     "rotframes passes",

@@ -8,6 +8,8 @@ the fixed-layout KinematicState uses a structured dtype (:mod:`rotframes.formats
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 from rotframes.formats.mcap.layout import (
@@ -58,6 +60,10 @@ class Pieces:
         self.n = n
         self._blocks: list[np.ndarray] = []
         self._masks: list[np.ndarray | None] = []
+        # the bytes of each block that is one row repeated (``raw``), else None: neighbouring
+        # ones are merged into one block, so nested messages carry a few wide blocks, not
+        # hundreds of narrow ones (the same bytes, fewer pieces to concatenate)
+        self._consts: list[bytes | None] = []
         self._fixed_len = 0  # bytes every message has from unmasked blocks
         self._var_len: np.ndarray | None = None  # (n,) bytes from masked blocks
 
@@ -65,6 +71,7 @@ class Pieces:
              counts: np.ndarray | None = None) -> Pieces:
         self._blocks.append(block)
         self._masks.append(mask)
+        self._consts.append(None)
         if mask is None:
             self._fixed_len += block.shape[1]
         else:
@@ -75,9 +82,14 @@ class Pieces:
     def raw(self, data: bytes) -> Pieces:
         """The same bytes in every message."""
         if data:
+            if self._consts and self._consts[-1] is not None:
+                data = self._consts[-1] + data
+                self._fixed_len -= len(self._consts[-1])
+                del self._blocks[-1], self._masks[-1], self._consts[-1]
             # the row repeated by a zero stride, as ``np.broadcast_to`` gives it but without
             # its ~10 us of Python per call (tens of thousands of calls per 10^6 steps)
             self._add(np.ndarray((self.n, len(data)), np.uint8, data, 0, (0, 1)))
+            self._consts[-1] = data
         return self
 
     def fixed(self, values: np.ndarray, fmt: str) -> Pieces:
@@ -97,10 +109,14 @@ class Pieces:
         """Append another message body of the same n."""
         if other.n != self.n:
             raise ValueError(f"pieces of {other.n} messages appended to {self.n}")
-        for block, mask in zip(other._blocks, other._masks, strict=True):
-            self._blocks.append(block)
-            self._masks.append(mask)
-        self._fixed_len += other._fixed_len
+        first = 0
+        if other._consts and other._consts[0] is not None:
+            self.raw(other._consts[0])  # merged with a constant block before it, if any
+            first = 1
+        self._blocks.extend(other._blocks[first:])
+        self._masks.extend(other._masks[first:])
+        self._consts.extend(other._consts[first:])
+        self._fixed_len += other._fixed_len - (len(other._consts[0]) if first else 0)
         if other._var_len is not None:
             self._var_len = (other._var_len if self._var_len is None
                              else self._var_len + other._var_len)
@@ -110,6 +126,15 @@ class Pieces:
     def double(self, number: int, values: np.ndarray) -> Pieces:
         """``double`` field ``number`` (n,)."""
         return self.raw(tag(number, WIRE_FIXED64)).fixed(values, "<f8")
+
+    def double_value(self, number: int, value: float) -> Pieces:
+        """``double`` field ``number`` with the same value in every message (the bytes of
+        :meth:`double` of ``np.full(n, value)``, as one constant block)."""
+        return self.raw(tag(number, WIRE_FIXED64) + struct.pack("<d", value))
+
+    def uint_value(self, number: int, value: int) -> Pieces:
+        """Varint field ``number`` with the same non-negative value in every message."""
+        return self.raw(tag(number, WIRE_VARINT) + varint(value))
 
     def uint(self, number: int, values: np.ndarray) -> Pieces:
         """Varint field (int32/int64/uint, non-negative values) ``number`` (n,)."""

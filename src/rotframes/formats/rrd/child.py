@@ -4,11 +4,12 @@ On some corrupt chunks rerun-sdk 0.41's decoder thread panics and aborts the who
 (arrow-ipc "offset of the new Buffer cannot exceed the existing length"), which must end
 in a one-line error, not in a dead interpreter (and, in ``check``, its workers).  So rerun
 never decodes a chunk in the reading process: a child (:data:`_SCAN`) opens the file with
-``rerun.chunk.RrdReader``, answers each query (``stream().filter(content=..., is_static=...)``)
-with the record batches of the chunks it selects, as Arrow IPC through a pipe, and the
-reader takes them with pyarrow.  The child's decoding is the only one, and it overlaps the
-reader's (the pipe is the bounded queue between the two cores: memory stays flat however
-long the file); why and what it costs: docs/performance.md, "Reading".
+rerun's reader (the Rust core of ``rerun.chunk.RrdReader``, :data:`DECODER`), answers each
+query (``stream().filter(content=..., is_static=...)``) with the record batches of the
+chunks it selects, as Arrow IPC through a pipe, and the reader takes them with pyarrow.
+The child's decoding is the only one, and it overlaps the reader's (the pipe is the
+bounded queue between the two cores: memory stays flat however long the file); why and
+what it costs: docs/performance.md, "Reading".
 
 A crash of the child, or a query it does not finish in :data:`SCAN_TIMEOUT_S` s, is a
 :class:`FileFormatError`; an error rerun raises in the child is raised here as the
@@ -52,6 +53,11 @@ _F_SETPIPE_SZ = 1031
 #: Receive buffers kept for reuse (a streamed read holds a few chunks per entity at once).
 POOL_BUFFERS = 64
 
+#: What the child decodes with: ``"bindings"``, the Rust reader under ``rerun.chunk``
+#: (``rerun_bindings.RrdReaderInternal``, imported without the rest of the SDK), or
+#: ``"sdk"``, ``rerun.chunk.RrdReader`` itself (the reference the tests hold it to).
+DECODER = "bindings"
+
 #: Frames from the child: kind u8, path length u32, payload length u64, path, payload.
 _FRAME = struct.Struct("<BIQ")
 _OK, _CHUNK, _END, _ERROR = 0, 1, 2, 3
@@ -74,7 +80,14 @@ def error(exc):
     send(3, payload=msg.encode("utf-8", "replace"))
 try:
     import pyarrow as pa
-    from rerun.chunk import RrdReader
+    try:
+        if sys.argv[3] != "bindings":
+            raise ImportError
+        # rerun.chunk's RrdReader is a thin wrapper of these; importing them alone spares
+        # the SDK's ~0.8 CPU s of imports (the same decoder: tests/formats/rrd/test_child.py)
+        from rerun_bindings import RrdReaderInternal as RrdReader
+    except ImportError:
+        from rerun.chunk import RrdReader
     reader = RrdReader(sys.argv[1])
     chunks = reader.store() if sys.argv[2] == "store" else reader
 except Exception as exc:
@@ -84,6 +97,8 @@ send(0)
 buf = memoryview(bytearray(0))
 for line in sys.stdin:
     query = json.loads(line)
+    if isinstance(query.get("content"), str):
+        query["content"] = [query["content"]]
     try:
         for chunk in chunks.stream().filter(**query):
             rb = chunk.to_record_batch()
@@ -173,7 +188,7 @@ class _Child:
 
     def __init__(self, path: str, source: str, how: str) -> None:
         self.path = path
-        self.proc = subprocess.Popen([sys.executable, "-c", _SCAN, source, how],
+        self.proc = subprocess.Popen([sys.executable, "-c", _SCAN, source, how, DECODER],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL, bufsize=0)
         assert self.proc.stdout is not None
@@ -352,4 +367,4 @@ class Source:
         self.close()
 
 
-__all__ = ["PIPE_BYTES", "SCAN_TIMEOUT_S", "Chunk", "Source"]
+__all__ = ["DECODER", "PIPE_BYTES", "SCAN_TIMEOUT_S", "Chunk", "Source"]

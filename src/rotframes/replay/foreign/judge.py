@@ -409,8 +409,10 @@ def _discrete(claimed: Cand, alts: list[Cand], best: Cand, prefer: str) -> Decis
         best = pref[0]
     others = [c for c in alts if c.reading.cause != best.reading.cause]
     runner = min(others, key=lambda c: c.q) if others else None
-    tied = ties(best, [c for c in others if _fits(claimed, c)])
-    if not pref and tied:  # the simpler explanation of the same data first
+    # the preferred turned axes (no mount given) explain the gyro's line too, which the
+    # accelerometer's other readings do not: no tie at the IMU's level
+    tied = [] if pref else ties(best, [c for c in others if _fits(claimed, c)])
+    if tied:  # the simpler explanation of the same data first
         group = sorted([best, *tied], key=_precedence)
         best, tied = group[0], [c for c in group[1:]
                                 if c.reading.cause != group[0].reading.cause]

@@ -110,14 +110,19 @@ class Truth:
 
     def expected(self, plant: truth.Plant, log: truth.Log) -> dict[str, tuple[str, str]]:
         out = {}
+        taus = {name: truth.offset(log, name) for name in self.log.streams
+                if name in log.streams and plant.cause == "time offset"
+                and truth.hits(self.log, plant, name) and self.clean[name].axes.any()}
         for name in self.log.streams:
             if name not in log.streams:
                 continue
             got_f = truth.stream_figures(log, name)
-            tau = (truth.offset(log, name) if plant.cause == "time offset"
-                   and truth.hits(self.log, plant, name) else None)
+            tau = taus.get(name)
+            if tau is None and plant.cause == "time offset" and truth.hits(self.log, plant, name):
+                tau = truth.offset(log, name)
             out[name] = truth.expect(self.log, plant, name, self.clean[name], got_f, tau,
-                                     self.base[name])
+                                     self.base[name],
+                                     truth.device_offset(self.log, name, taus, self.base))
         return out
 
 

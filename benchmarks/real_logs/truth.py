@@ -954,6 +954,17 @@ def log_plants(log: Log) -> list[Plant]:
             if p.cause == "clean" or any(hits(log, p, n) for n in log.streams)]
 
 
+def device_offset(log: Log, name: str, taus: dict[str, tuple[float, float]],
+                  base: dict[str, tuple[str, str]]) -> str:
+    """The offset another stream of the IMU pins (its figure), or "": a time offset planted on
+    the whole IMU (``taus``: each shifted stream's τ̂, σ_τ) that a judged stream resolves is
+    this stream's too (one clock, one stamp column)."""
+    return next((f"{o} tau {t[0] * 1e3:+.1f} ± {t[1] * 1e3:.1f} ms"
+                 for o, t in taus.items() if o != name
+                 and base[o][0].split("|")[0] != "not judged"
+                 and _offset_call(log, o, t) == "fail"), "")
+
+
 def judge(log: Log, plants: list[Plant] | None = None) -> list[dict]:
     """Every stream × plant of a log: the truth figures and the expected verdict."""
     plants = plants or log_plants(log)
@@ -977,12 +988,8 @@ def judge(log: Log, plants: list[Plant] | None = None) -> list[dict]:
             ts, x = plant_stream(log, plant, name)
             got = stream_figures(log, name, ts, x)
             tau = taus.get(name)
-            # another stream of the device pins the offset: it is this stream's too
-            device = next((f"{o} tau {t[0] * 1e3:+.1f} ± {t[1] * 1e3:.1f} ms"
-                           for o, t in taus.items() if o != name
-                           and base[o][0].split("|")[0] != "not judged"
-                           and _offset_call(log, o, t) == "fail"), "")
-            verdict, fig = expect(log, plant, name, clean[name], got, tau, base[name], device)
+            verdict, fig = expect(log, plant, name, clean[name], got, tau, base[name],
+                                  device_offset(log, name, taus, base))
             rows.append({"log": log.name, "plant": plant.label, "stream": name,
                          "expect": verdict, "figure": fig, "res": got.res,
                          "k": got.k, "k_sigma": got.k_sigma})

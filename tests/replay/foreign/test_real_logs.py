@@ -231,10 +231,6 @@ def _cached(lg: dict) -> Path:
 
 #: the cached real logs' clean lines still against truth.py (an xfail): {name: reason}
 KNOWN_REAL = {
-    "ros1-husky": "open: the odometry's twist is a ~1 s rolling mean of its pose (lagging "
-    "0.5 s): twist.angular fails time offset +497 ms, but twist.linear at near-constant speed "
-    "passes (its own data contradict the message's offset, χ² drop −280), where truth.py pins "
-    "+503 ± 12 ms",
     "ros1-jackal": "open: /imu/data linear_acceleration: truth.py pins an offset +45 ± 3.5 ms "
     "(the residual 1.08 m/s² exceeds the signal 0.93: a skid-steer's odometry acceleration); "
     "rotframes passes",
@@ -258,8 +254,8 @@ def test_real_clean(lg, tmp_path):
 KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passes (k 1.059 "
                  "± 0.007 forward, 1.064 ± 0.007 reverse in truth.py; rotframes' σ 0.010 from "
                  "the residual correlated over ~2 s)",
-                 "px4-sitl-events": "open: vehicle_local_position x 1.1 passes "
-                 "(one 4 s climb: k 1.066 ± 0.051, the residual correlated over the event) and "
+                 "px4-sitl-events": "open: vehicle_local_position x 1.1 passes (one 4 s climb: "
+                 "k 1.066 ± 0.051, the residual correlated over the event) and "
                  "the accelerometer with the IMU +100 ms passes (its gyro, at rest, is not judged "
                  "and lends no offset; its own +119 ± 7.6 ms does not lower chi² by 25)"}
 

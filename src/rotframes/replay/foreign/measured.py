@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from rotframes.kinematics import Array
+from rotframes.kinematics import Array, to_Sp
 from rotframes.replay.checks.measured import MAPPING
 from rotframes.replay.checks.verdicts import CheckResult, Report
 
@@ -279,7 +279,7 @@ def _lag_slack(ctx: Context, d: Design, lag: float) -> Array:
     """The lever arm (3,) m, S' components, that a pose late by up to ``lag`` s stands for.
 
     A pose that lags by τ (a twist integrated by forward Euler: half a step; a filter: up to a
-    step) puts the body's point where it was τ earlier, −τ v' along the travel (v' = Rᵀ ḃ_S,
+    step) puts the body's point where it was τ earlier, −τ v' along the travel (v' = R ḃ_S,
     body axes); at a near-constant speed that displacement is a lever arm, so the data's lever
     arm is a mistake only beyond τ |v'| (rms over the intervals' centres) per component.
     """
@@ -287,7 +287,7 @@ def _lag_slack(ctx: Context, d: Design, lag: float) -> Array:
     ok = f.ok & np.isfinite(f.b_S).all(axis=1)
     if not ok.any():
         return np.zeros(3)
-    v_body = np.einsum("mji,mj->mi", f.R[ok], f.b_S[ok])
+    v_body = to_Sp(f.R[ok], f.b_S[ok])  # (a)' = R (a): R takes S components to S
     return lag * np.sqrt(np.mean(v_body * v_body, axis=0))
 
 

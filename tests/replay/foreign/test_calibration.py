@@ -43,10 +43,7 @@ def _lines(kind: str, plant: Plant, tmp: Path, seed: int = 7) -> dict[str, Measu
     return out
 
 
-@pytest.mark.parametrize("kind", ["ros2", pytest.param("ros1", marks=pytest.mark.xfail(
-    reason="open: the 20 Hz Euler pose's half-step lag is estimated -22.6 ± 0.5 ms from the "
-    "IMU's gyro (its twists give -25.0), not -25 ms",
-    strict=False)), "euroc"])
+@pytest.mark.parametrize("kind", ["ros2", "ros1", "euroc"])
 def test_clean_logs_no_false_alarm(kind: str, tmp_path: Path) -> None:
     lines = _lines(kind, Plant(), tmp_path)
     assert all(r.status == "pass" for r in lines.values()), [r.line() for r in lines.values()]

@@ -144,3 +144,20 @@ def test_rotation_flag_reads_back_as_the_rotation(rpy: tuple[float, float, float
     assert err < (1.0 if square else 0.1)
     if square:
         assert all(float(x).is_integer() for x in flag.split(","))
+
+
+def test_a_long_topic_keeps_the_cause_beside_its_fix() -> None:
+    """A controller's long topic: the fix says "its stamps" rather than the topic again, so the
+    cause and its figure stay on the line; a short topic keeps its name in the fix."""
+    from rotframes.replay.checks.fixes import DETAIL_WITH_FIX, ended_with
+
+    topic = "/husky_velocity_controller/odom"
+    detail = (f"{topic} twist.twist.angular: stamps offset +497 ms ± 27 ms from the pose's; "
+              "q 0.6: rms 0.07 rad/s (60 %), tol 0.11 rad/s")
+    out = ended_with(detail, f"shift {topic}'s stamps by -497 ms")
+    assert out == (f"{topic} twist.twist.angular: stamps offset +497 ms ± 27 ms from the "
+                   "pose's; fix: shift its stamps by -497 ms")
+    assert len(out) <= DETAIL_WITH_FIX
+    short = ended_with("/imu angular_velocity: stamps offset +200 ms ± 5 ms from the pose's",
+                       "shift /imu's stamps by -200 ms")
+    assert short.endswith("; fix: shift /imu's stamps by -200 ms")

@@ -12,6 +12,7 @@ scale), the fix is the value to correct them by.  Derived from the result's own 
 from __future__ import annotations
 
 import itertools
+import re
 import warnings
 from typing import Any
 
@@ -149,7 +150,19 @@ def _pieces(text: str, sep: str) -> list[str]:
 
 def ended_with(detail: str, fix_text: str, width: int = DETAIL_WITH_FIX) -> str:
     """``detail; fix: TEXT`` within ``width`` characters: the detail's last clauses (its
-    figures, the fitted value the fix carries) left out as needed, its first kept."""
+    figures, the fitted value the fix carries) left out as needed, its first kept.  A fix that
+    names the stream's topic again ("shift /a/long/topic's stamps by ...") says "its" instead
+    when that keeps more of the detail (the line already starts with the topic)."""
+    full = _ended_with(detail, fix_text, width)
+    short = re.sub(r"^(shift|multiply) \S+'s ", r"\1 its ", fix_text)
+    if short != fix_text:
+        brief = _ended_with(detail, short, width)
+        if len(brief) - len(short) > len(full) - len(fix_text):
+            return brief
+    return full
+
+
+def _ended_with(detail: str, fix_text: str, width: int) -> str:
     tail = f"; fix: {fix_text}"
     while len(detail) + len(tail) > width and detail.endswith(")"):
         detail = _without_last_group(detail)  # an aside in parentheses goes before a clause

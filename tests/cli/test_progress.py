@@ -99,11 +99,11 @@ def test_check_progress_on_a_terminal_not_in_ci(tmp_path: Path) -> None:
     """A robot log (mcap_ros2's writer) takes a second or more: the line is drawn on the
     terminal (stderr), the report in the pipe has none of it; under CI=true nothing."""
     f = write_log(tmp_path / "robot.mcap", "turntable-cart",
-                  Sampling(duration=60.0, imu_rate=100.0))  # ~1 s to check on an idle core
+                  Sampling(duration=180.0, imu_rate=100.0))  # ~1.5 s to check on an idle core
     env = {k: v for k, v in os.environ.items() if k not in CI_VARIABLES}
     env["TERM"] = "xterm"
     out, err = _check_on_a_pty(f, env)
-    assert f"check {f}: reading".encode() in err
+    assert f"check {f}: ".encode() in err, err  # the phase drawn: reading, mapping, checking
     assert b"\r" not in out and b"-> PASS" in out
     out, err = _check_on_a_pty(f, {**env, "CI": "true"})
     assert err == b"" and b"-> PASS" in out

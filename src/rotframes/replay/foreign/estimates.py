@@ -18,7 +18,7 @@ from rotframes.kinematics import Array
 from . import error_model as em
 from .compare import Design
 from .increments import Integral
-from .kernels import autocorrelation_time, bias_constant, finite_rows, row_sq
+from .kernels import autocorrelation_time, bias_constant, finite_rows, row_sq, solve_within
 from .offset_search import coarse_argmin
 from .readings import Reading
 
@@ -130,14 +130,7 @@ def fit_bias(e: Array, M: Array | None, w: Array, limit: float) -> tuple[Array, 
     if not ok.all():
         M, e = M[ok], e[ok]
     Mw, N = _normal(M, w, M is M0 and not M.flags.writeable)
-    rhs = np.einsum("kci,kc->i", Mw, e)
-    try:
-        b = np.linalg.solve(N, rhs)
-    except np.linalg.LinAlgError:
-        b = np.zeros(3)
-    nb = float(np.linalg.norm(b))
-    if nb > limit:
-        b = b * (limit / nb)
+    b = solve_within(N, np.einsum("kci,kc->i", Mw, e), limit)
     return b, M0 @ b
 
 

@@ -341,14 +341,19 @@ def bias_constant(e: Array, C: Array, w: Array, limit: float) -> tuple[Array, Ar
     Cw = C * w[:, None]
     N = n * (C.T @ Cw)
     rhs = Cw.T @ (e[ok].sum(axis=0) if n < e.shape[0] else e.sum(axis=0))
+    b = solve_within(N, rhs, limit)
+    return b, np.broadcast_to(C @ b, e.shape)
+
+
+def solve_within(N: Array, rhs: Array, limit: float) -> Array:
+    """The bias b (3,) of the normal equations N b = rhs, zero if N is singular, its norm
+    clipped to ``limit`` (a bias no larger than the stream's own can be)."""
     try:
         b = np.linalg.solve(N, rhs)
     except np.linalg.LinAlgError:
-        b = np.zeros(3)
+        return np.zeros(3)
     nb = float(np.linalg.norm(b))
-    if nb > limit:
-        b = b * (limit / nb)
-    return b, np.broadcast_to(C @ b, e.shape)
+    return b * (limit / nb) if nb > limit else b
 
 
 def autocorrelation_time(res: Array, cap: float | None = None) -> float:
@@ -421,4 +426,5 @@ def _fft_time(x: Array) -> float:
 
 
 __all__ = ["Ends", "LazyRotation", "Table", "autocorrelation_time", "bias_constant",
-           "finite_rows", "locate", "median", "one_blas_thread", "row_sq", "table_of"]
+           "finite_rows", "locate", "median", "one_blas_thread", "row_sq", "solve_within",
+           "table_of"]

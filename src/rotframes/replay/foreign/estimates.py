@@ -34,6 +34,8 @@ COARSE_SHIFTS = 101
 #: a secant step of the offset's Gauss-Newton search is taken when it goes the Gauss-Newton
 #: step's way and is less than this many times it (:func:`offset`)
 SECANT_RANGE = 20.0
+#: the offset's weight of a component the pose does not move in, relative to the largest
+STILL_WEIGHT = 1e-8
 #: an estimate is pinned by the data (``significant``) beyond this many σ from its nominal value
 SIGMAS = 5.0
 #: largest bias fitted (a plausible sensor's): gyro rad/s, accelerometer m/s²
@@ -51,6 +53,9 @@ class Estimate:
     sigma: float
     significant: bool
     why: str = ""
+    #: an offset's likelihood ratio against the nominal value as χ²₁ (:func:`offset`): its
+    #: cost's drop normalised by the score's variance per unit curvature (NaN: not computed)
+    lr: float = float("nan")
 
     def to_dict(self) -> dict[str, float | bool]:
         """``{"value", "sigma", "significant"}``."""
@@ -290,6 +295,13 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         ``significant`` when |τ| > :data:`SIGMAS` σ_τ and the cost is least inside the range.
     """
     w = 1.0 / np.maximum(sigma, 1e-300) ** 2
+    # a component the pose does not move in (a planar pose's z) tells nothing about when the
+    # motion happened: its ∂Y/∂τ is the stream's own noise and vibration (left out: a weight
+    # of STILL_WEIGHT, which keeps the bias's normal equations regular)
+    moving = _moving(P, d.noise_pose)
+    if not moving.any():
+        return Estimate(0.0, float("inf"), False, "the pose does not move")
+    w = np.where(moving, w, STILL_WEIGHT * float(np.max(w[moving])))
     span = float(d.t[-1] - d.t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)
     wide = min(MAX_WIDE, OFFSET_SPAN * span)
@@ -361,13 +373,55 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
             return Estimate(tau, float("inf"), False, "no motion")
     u = np.sum(Jp[ok] * e0[ok] * w, axis=1)
     n_u = correlation_length(u[:, None])
-    sig = float(np.sqrt(n_u * float(np.sum(u * u)))) / den
+    meat = n_u * float(np.sum(u * u))
+    # the bread: the cost's own curvature, the gradient's slope over one step of the stream
+    # (± half a step), not J ᵀJ: the stream's noise a shift interpolates is in e and in J
+    # alike, so J ᵀJ counts the noise's own slope as information (its mean e ∂J/∂τ cancels
+    # it in the cost), and over a step of the stream that interpolation repeats and averages
+    # out while the signal's curvature does not (docs/checks.md, Estimates)
+    H = _curvature(d, r, P, M, w, limit, tau, h, turn, free_scale)
+    sig = float(np.sqrt(meat)) / H if H > 0 else float("inf")
+    # the likelihood ratio of τ = 0 in the same terms: the cost's drop over the score's
+    # variance per unit curvature (for a quadratic cost exactly the Wald statistic τ²/σ_τ²)
+    e_nom = _fit(d.measured(r, 0.0, turn), P, M, w, limit, free_scale)[0]
+    keep = ok & finite_rows(e_nom)
+    drop = float(np.sum((e_nom[keep] ** 2 - e0[keep] ** 2) * w))
+    lr = drop * H / meat if meat > 0 and H > 0 else 0.0
     why = ""
     if j in (0, grid.shape[0] - 1):
         why = "the cost is least at the end of the range searched"
+    elif not H > 0:
+        why = "the cost is not convex about its least"
     elif abs(tau) <= SIGMAS * sig:
         why = f"within {SIGMAS:g} σ of 0"
-    return Estimate(tau, sig, why == "", why)
+    return Estimate(tau, sig, why == "", why, lr)
+
+
+def _moving(P: Array, noise: Array) -> Array:
+    """(3,) bool: the components whose pose increments move beyond their own noise through
+    the increment (a planar pose's z is held at 0)."""
+    out = np.zeros(3, bool)
+    for c in range(3):
+        x = P[:, c][np.isfinite(P[:, c])]
+        if x.shape[0] > 4 and np.ptp(x) > 0:
+            out[c] = em.robust_rms(x - np.median(x))[0] > float(noise[c])
+    return out
+
+
+def _curvature(d: Design, r: Reading, P: Array, M: Array | None, w: Array, limit: float,
+               tau: float, h: float, turn: bool, free: bool) -> float:
+    """H = ∂g/∂τ, the slope of the gradient g(τ) = Σ w_c J_kc e_kc between τ ± δ, δ half a
+    step of the stream (at least the difference step h): the cost's curvature (½ its second
+    derivative) as the data give it."""
+    delta = max(0.5 * d.h_stream, h)
+    parts = []
+    for t in (tau - delta, tau + delta):
+        e = _fit(d.measured(r, t, turn), P, M, w, limit, free)[0]
+        J, ok = _slope(d, r, P, M, w, t, h, turn, free, e)
+        parts.append((J, e, ok))
+    both = parts[0][2] & parts[1][2]
+    g = [float(np.sum(J[both] * e[both] * w)) for J, e, _ in parts]
+    return (g[1] - g[0]) / (2.0 * delta)
 
 
 def _slope(d: Design, r: Reading, P: Array, M: Array | None, w: Array, tau: float, h: float,

@@ -367,6 +367,13 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
     jit = float(np.hypot(ctx.jitter, em.stamp_jitter(d.t)))
     nz = noise(d, cands + extra, d.h_pose, jit)
     score(cands + extra, nz, d.mask)
+    if not given and off is not None and np.isfinite(off.lr):
+        # the offset's own likelihood ratio (:func:`.estimates.offset`): its cost's drop over
+        # the score's variance, the Wald statistic's terms; the residuals' χ² drop per their
+        # correlation length (``score``) counts a slow misfit's length, not the score's
+        for c in extra:
+            if c.reading.cause == "time offset":
+                c.lr = off.lr
     prefer = "imu rotation" if s.mount is not None and not s.mount.rotation_known else ""
     # the offset allowed: one step of the slower stream (a pose integrated from its twist
     # lags by half a step, a filter's output up to a step; an offset estimated against an
@@ -378,10 +385,12 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
     motion = excitation(d, s.kind, cands[0].e, best.e)
     if s.kind in MOTION_KINDS:
         dec = decide(cands, extra, k, off, allow, prefer, motion, device_late)
-    else:  # gravity judges an accelerometer at rest, but its scale and offset need motion
+    else:  # gravity judges an accelerometer at rest, but its scale needs motion; its offset
+        # decides by its own σ and likelihood ratio (their curvature the cost's own: a shift
+        # of noise alone leaves the cost flat on average, and pins nothing)
         moved = motion[0] >= MIN_MOTION
-        dec = decide(cands, extra, k if moved else None, off if moved or given else None,
-                     allow, prefer, device_late=device_late)
+        dec = decide(cands, extra, k if moved else None, off, allow, prefer,
+                     device_late=device_late)
     if (dec.cause == "lever arm" and cands[0].q <= 1.0 and s.mount is not None
             and not s.mount.lever_known):
         # a lever arm nobody gave (no /tf_static, no --lever-arm) is assumed 0 and estimated:

@@ -34,6 +34,8 @@ COARSE_SHIFTS = 101
 #: a secant step of the offset's Gauss-Newton search is taken when it goes the Gauss-Newton
 #: step's way and is less than this many times it (:func:`offset`)
 SECANT_RANGE = 20.0
+#: block counts of the offset score's batch means (:func:`offset`: the larger variance is taken)
+BATCHES = (8, 16)
 #: the offset's weight of a component the pose does not move in, relative to the largest
 STILL_WEIGHT = 1e-8
 #: an estimate is pinned by the data (``significant``) beyond this many σ from its nominal value
@@ -372,8 +374,10 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         if den <= 0:
             return Estimate(tau, float("inf"), False, "no motion")
     u = np.sum(Jp[ok] * e0[ok] * w, axis=1)
-    n_u = correlation_length(u[:, None])
-    meat = n_u * float(np.sum(u * u))
+    # the meat: Var(Σu) by batch means (the larger of 8 and 16 contiguous blocks), which
+    # counts the negative correlation of overlapping windows' products as well as a slow
+    # positive one; the autocorrelation summed to its first zero (at least 1) counts neither
+    meat = max(_batch_variance(u, b) for b in BATCHES)
     # the bread: the cost's own curvature, the gradient's slope over one step of the stream
     # (± half a step), not J ᵀJ: the stream's noise a shift interpolates is in e and in J
     # alike, so J ᵀJ counts the noise's own slope as information (its mean e ∂J/∂τ cancels
@@ -397,6 +401,16 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     return Estimate(tau, sig, why == "", why, lr)
 
 
+def _batch_variance(u: Array, blocks: int) -> float:
+    """Var(Σ u) of a score series by batch means: u cut into ``blocks`` contiguous blocks
+    (fewer when short: at least 4 values each), B/(B − 1) Σ_b (S_b − S̄)², S_b a block's sum."""
+    b = int(max(2, min(blocks, u.shape[0] // 4)))
+    if u.shape[0] < 2 * b:
+        return float(np.sum(u * u))
+    sums = np.array([x.sum() for x in np.array_split(u, b)])
+    return float(b / (b - 1.0) * np.sum((sums - sums.mean()) ** 2))
+
+
 def _moving(P: Array, noise: Array) -> Array:
     """(3,) bool: the components whose pose increments move beyond their own noise through
     the increment (a planar pose's z is held at 0)."""
@@ -410,18 +424,20 @@ def _moving(P: Array, noise: Array) -> Array:
 
 def _curvature(d: Design, r: Reading, P: Array, M: Array | None, w: Array, limit: float,
                tau: float, h: float, turn: bool, free: bool) -> float:
-    """H = ∂g/∂τ, the slope of the gradient g(τ) = Σ w_c J_kc e_kc between τ ± δ, δ half a
-    step of the stream (at least the difference step h): the cost's curvature (½ its second
-    derivative) as the data give it."""
-    delta = max(0.5 * d.h_stream, h)
+    """H = ∂g/∂τ, the least-squares slope of the gradient g(τ) = Σ w_c J_kc e_kc at
+    τ + (−1, −½, ½, 1) steps of the stream (at least the difference step h): the cost's
+    curvature (½ its second derivative) over two periods of the noise's interpolation, which
+    repeats with the stream's sample period and so averages out of the slope."""
+    step = max(d.h_stream, 2.0 * h)
+    shifts = np.array([-1.0, -0.5, 0.5, 1.0]) * step
     parts = []
-    for t in (tau - delta, tau + delta):
-        e = _fit(d.measured(r, t, turn), P, M, w, limit, free)[0]
-        J, ok = _slope(d, r, P, M, w, t, h, turn, free, e)
+    for x in shifts:
+        e = _fit(d.measured(r, tau + x, turn), P, M, w, limit, free)[0]
+        J, ok = _slope(d, r, P, M, w, tau + x, h, turn, free, e)
         parts.append((J, e, ok))
-    both = parts[0][2] & parts[1][2]
-    g = [float(np.sum(J[both] * e[both] * w)) for J, e, _ in parts]
-    return (g[1] - g[0]) / (2.0 * delta)
+    every = np.logical_and.reduce([ok for _, _, ok in parts])
+    g = np.array([float(np.sum(J[every] * e[every] * w)) for J, e, _ in parts])
+    return float(np.sum(shifts * g) / np.sum(shifts * shifts))
 
 
 def _slope(d: Design, r: Reading, P: Array, M: Array | None, w: Array, tau: float, h: float,

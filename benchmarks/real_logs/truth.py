@@ -491,10 +491,11 @@ def offset(log: Log, name: str, span: float = 0.3) -> tuple[float, float]:
     then a fine one (2 ms steps) about its minimum, refined by a parabola; a minimum at the
     widest scan's edge is not pinned (σ = ∞)."""
     ts, x, _ = log.streams[name]
+    axes = stream_figures(log, name).axes
 
     def cost(tau: float) -> float:
-        f = stream_figures(log, name, ts - tau, x)
-        return float(np.sum(f.res_rms[f.axes] ** 2) * f.n) if f.axes.any() else np.nan
+        r, _ok = _offset_residual(log, name, increments(log, name, ts - tau, x), axes)
+        return float(np.sum(r * r)) if r.size else np.nan
 
     wide = min(WIDE_SPAN, 0.25 * float(ts[-1] - ts[0]))
     while True:
@@ -515,34 +516,55 @@ def offset(log: Log, name: str, span: float = 0.3) -> tuple[float, float]:
     h = fine[1] - fine[0]
     curv = (c0 - 2 * c1 + c2) / h ** 2
     tau = fine[j] + (0.5 * h * (c0 - c2) / (c0 - 2 * c1 + c2) if curv > 0 else 0.0)
-    f = stream_figures(log, name, ts - tau, x)
-    dof = max(f.n * int(f.axes.sum()), 1)
-    s2 = np.sum(f.res_rms[f.axes] ** 2) * f.n / dof
     if not curv > 0:
         return float(tau), np.inf
-    return float(tau), float(np.sqrt(2 * s2 / curv * _offset_corr(log, name, tau, f.axes)))
+    # the sandwich: Var(Σu) of the score u_t = Σ_axes J r by batch means over the curvature
+    # squared (the curvature's own σ_τ², 2 s²/c'', holds only when J carries no noise)
+    return float(tau), float(np.sqrt(_offset_score_var(log, name, tau, axes)) / (0.5 * curv))
 
 
-def _offset_corr(log: Log, name: str, tau: float, axes: np.ndarray, h: float = 0.002
-                 ) -> float:
-    """The intervals per independent value of the offset's score u_t = Σ_axes J r (J = ∂m/∂τ
-    by central differences, r the residual at τ̂): the curvature's σ_τ² counts every interval
-    as independent, a residual correlated over n_u intervals makes it n_u times larger."""
+def _offset_residual(log: Log, name: str, inc: Increments, axes: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The residual whose squares the offset's cost sums, per judged axis (masked by ``ok``,
+    (N, 3)): m − k s − b with the scale k fitted (profiled at each shift: a stream that reads
+    0.15 × its pose, as a skid-steer's gyro against its wheel odometry does, has a residual
+    at k = 1 that is the scale's misfit and hardly depends on τ) for a gyro, a velocity or a
+    twist, and a gyro's bias (each axis centred); an accelerometer's scale is left at 1
+    (gravity pins it), as its bias (none fitted here)."""
+    ok = inc.ok & axes
+    if not ok.any():
+        return np.zeros(0), ok
+    s, m = np.where(ok, inc.s, 0.0), np.where(ok, inc.m, 0.0)
+    role = log.roles[name]
+    if role == "gyro":
+        n = np.maximum(ok.sum(0), 1)
+        s = np.where(ok, s - s.sum(0) / n, 0.0)
+        m = np.where(ok, m - m.sum(0) / n, 0.0)
+    k = 1.0
+    if role != "accel":
+        den = float(np.sum(s * s))
+        k = float(np.sum(s * m)) / den if den > 0 else 1.0
+    return np.where(ok, m - k * s, 0.0)[ok.any(1)], ok
+
+
+def _offset_score_var(log: Log, name: str, tau: float, axes: np.ndarray, h: float = 0.002
+                      ) -> float:
+    """Var(Σ_t u_t) of the offset's score u_t = Σ_axes J r (J = ∂m/∂τ by central
+    differences, r the residual at τ̂, :func:`_offset_residual`), by batch means
+    (:func:`correlation_length`: correlated intervals counted as n_u to a value)."""
     ts, x, _ = log.streams[name]
     incs = [increments(log, name, ts - t, x) for t in (tau, tau - h, tau + h)]
     common = incs[0].tm
     for inc in incs[1:]:
         common = np.intersect1d(common, inc.tm)
     sel = [np.searchsorted(inc.tm, common) for inc in incs]
-    i0, im, ip = (inc for inc in incs)
-    r = i0.m[sel[0]] - i0.s[sel[0]]
-    ok = i0.ok[sel[0]] & im.ok[sel[1]] & ip.ok[sel[2]] & axes
-    if log.roles[name] == "gyro":
-        r = r - np.array([np.median(r[ok[:, j], j]) if ok[:, j].any() else 0.0
-                          for j in range(3)])
+    i0, im, ip = incs
+    sub = Increments(i0.s[sel[0]], i0.m[sel[0]], i0.dt[sel[0]], i0.tm[sel[0]],
+                     i0.ok[sel[0]] & im.ok[sel[1]] & ip.ok[sel[2]])
+    r, ok = _offset_residual(log, name, sub, axes)
     J = (ip.m[sel[2]] - im.m[sel[1]]) / (2 * h)
-    u = np.sum(np.where(ok, J * r, 0.0), axis=1)[ok.any(axis=1)]
-    return correlation_length(u)
+    u = np.sum(np.where(ok, J, 0.0)[ok.any(1)] * r, axis=1)
+    return float(correlation_length(u) * np.sum(u * u))
 
 
 # --- the planted mistakes, as array transforms --------------------------------------------
@@ -842,7 +864,9 @@ def base_verdict(log: Log, name: str, clean: Figures, tau: tuple[float, float] |
     # both pinned: either is the log's own cause (a lag left in reads as a smaller scale, a
     # rolling mean is both a lag and a low-pass)
     own = [c for c, call in (("fail scale", sc), ("fail time offset", oc)) if call == "fail"]
-    if own:
+    if own:  # a grey other estimate is the same disagreement read the other way: right too
+        own += [c for c, call in (("fail scale", sc), ("fail time offset", oc))
+                if call == "grey"]
         return "|".join(own), fig + " (the log's own: the stream and the pose disagree)"
     out = ["pass"] + (["fail scale"] if sc == "grey" else []) + (
         ["fail time offset"] if oc == "grey" else [])

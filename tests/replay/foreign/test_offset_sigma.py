@@ -49,10 +49,13 @@ def _unicycle(t: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _bag(path: Path, offset: float, seed: int, duration: float = 60.0,
-         noise: float = 0.5, gyro: bool = True) -> Path:
+         noise: float = 0.5, gyro: bool = True, twist_scale: float = 1.0,
+         twist_noise: float = 0.0) -> Path:
     """/odom (exact: positions by a 1 kHz trapezoid of the closed-form velocity) and /imu
     (frame base_link, stamps late by ``offset`` s, white accelerometer noise ``noise``; its
-    angular velocity all zeros without ``gyro``: not measured, so it lends no offset)."""
+    angular velocity all zeros without ``gyro``: not measured, so it lends no offset; the
+    odometry's twist.linear × ``twist_scale`` with AR(1) noise ``twist_noise`` m/s, ρ 0.98:
+    a slow disagreement, few independent values)."""
     rng = np.random.default_rng(seed)
     n = int(duration * RATE)
     to = T0_NS + np.round(np.arange(n) * 1e9 / RATE).astype(np.int64)
@@ -71,8 +74,13 @@ def _bag(path: Path, offset: float, seed: int, duration: float = 60.0,
     f = np.c_[vd, v * w, np.full_like(t, G0)] + noise * rng.standard_normal((n, 3))
     rate = np.c_[z, z, w] + 0.003 * rng.standard_normal((n, 3)) if gyro else np.zeros((n, 3))
     ti = to + int(round(offset * 1e9))
+    slow = np.zeros(n)
+    kick = twist_noise * np.sqrt(1 - 0.98 ** 2) * rng.standard_normal(n)
+    for i in range(1, n):  # AR(1), ρ = 0.98 (a fixture's few thousand samples)
+        slow[i] = 0.98 * slow[i - 1] + kick[i]
+    lin = np.c_[twist_scale * v + slow, z, z]
     topics = {
-        "/odom": ("nav_msgs/msg/Odometry", odometry_msgs(to, pos, quat, np.c_[v, z, z],
+        "/odom": ("nav_msgs/msg/Odometry", odometry_msgs(to, pos, quat, lin,
                                                           np.c_[z, z, w])),
         "/imu": ("sensor_msgs/msg/Imu", imu_msgs(ti, rate, f, frame_id="base_link")),
     }
@@ -159,3 +167,27 @@ def test_a_component_the_pose_does_not_move_in_is_left_out() -> None:
     """A planar pose's z increments are exactly 0, the x ones move: only x is used."""
     P = np.c_[np.sin(np.arange(200) / 9.0), 1e-4 * np.cos(np.arange(200)), np.zeros(200)]
     assert est._moving(P, np.array([1e-3, 1e-3, 0.0])).tolist() == [True, False, False]
+
+
+def _twist_line(path: Path) -> MeasuredResult:
+    rep = measured_report(map_file(path))
+    return next(r for r in rep.results if isinstance(r, MeasuredResult)
+                and r.source.endswith("twist.linear"))
+
+
+@pytest.mark.parametrize("slow", [0.0, 0.3])
+def test_a_pass_states_the_scale_it_cannot_tell(tmp_path: Path, slow: float) -> None:
+    """twist.linear × 1.04: with the twist exact it fails ``scale`` (σ_k ≪ 1 %); with a slow
+    0.3 m/s disagreement (ρ 0.98) σ_k is several %, and a pass must not claim more than the
+    data hold: the smallest scale it would fail, max(2 %, 5σ_k), is beyond the 4 % planted,
+    in the JSON and on the line."""
+    ln = _twist_line(_bag(tmp_path / "odom.bag", 0.0, 2, duration=60.0, gyro=False,
+                          twist_scale=1.04, twist_noise=slow))
+    k = ln.estimates["scale"]
+    assert k["detectable"] == pytest.approx(max(0.02, 5 * k["sigma"]))
+    if ln.status == "fail":
+        assert slow == 0.0 and ln.cause == "scale", ln.detail_verbose
+        assert k["value"] == pytest.approx(1.04, abs=3 * k["sigma"] + 1e-3)
+    else:
+        assert slow > 0.0 and k["detectable"] > 0.04, ln.detail_verbose
+        assert f"within ±{100 * k['detectable']:.2g} % not told" in ln.detail

@@ -266,9 +266,16 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     stream that reads 0.2 × its pose has its offset estimated as well as one that reads 1 ×,
     and its scale then estimated at that offset; an estimate of one assuming the other
     nominal would absorb it), and J is taken orthogonal to P (and, for a gyro, to the
-    bias's constant).  σ_τ is the sandwich standard error of the Gauss-Newton step from the
-    residual e: with ``u_k = Σ_c w_c J_kc e_kc``, ``σ_τ² = n_u Σ u_k² / (Σ_kc w_c J_kc²)²``
-    (n_u the correlation length of u).
+    bias's constant).  A component the pose does not move in (:func:`_moving`: a planar
+    pose's z) is weighted :data:`STILL_WEIGHT`: its ∂Y/∂τ is the stream's noise alone.  σ_τ
+    is the sandwich standard error of the estimating equation ``g(τ) = Σ_kc w_c J_kc e_kc =
+    0``: ``σ_τ² = Var(Σ_k u_k) / H²`` with ``u_k = Σ_c w_c J_kc e_kc``, the meat by batch
+    means (:func:`_batch_variance`, the larger over :data:`BATCHES`) and the bread ``H =
+    ∂g/∂τ`` the cost's own curvature (:func:`_curvature`), not ``Σ w J²``: J holds the
+    stream's noise as e does, and the noise a shift interpolates adds to ``Σ w J²`` what its
+    ``e ∂J/∂τ`` takes off the cost's curvature (docs/checks.md, Estimates).  ``lr``: the
+    likelihood ratio of τ = 0, ``Σ w (e(0)² − e(τ̂)²) H / Var(Σu)`` (the Wald statistic
+    τ̂²/σ_τ² for a quadratic cost).
 
     Parameters
     ----------

@@ -326,8 +326,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
        their own residuals (:mod:`.estimates`): the likelihood-ratio test of the nominal
        value, (k̂ − 1)²/σ_k² > SIGMAS², counted in independent increments.  An offset's
        reading (the claimed one at τ̂) must also fit decisively better than the claimed one
-       (its χ² drop per independent value > SIGMAS², :func:`score`): a shift that only
-       rearranges noise or a slow estimator's disagreement is no offset.
+       (its likelihood ratio > SIGMAS²: the offset's own, :attr:`.estimates.Estimate.lr`, for
+       a stream that estimated it; the χ² drop per independent value of :func:`score` for
+       one lent by another stream): a shift that only rearranges noise is no offset.
     3. A failing stream's cause: the best distinguishable discrete reading (the usual
        mistakes, the mount as the data fit it) when the claimed one fails and it fits (q ≤ 1),
        or it fits :data:`CAUSE_VS_CLAIMED` times better than the claimed; two the data

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import error_model as em
 from .mount import angle_between
 
 if TYPE_CHECKING:
@@ -127,6 +128,11 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         extras = [out]
         if off is not None and off.significant:
             extras.append(f"offset {off.value * 1e3:+.2g} ms")
+        ks = (res.estimates or {}).get("scale") or {}
+        if ks.get("detectable", 0.0) > em.REL_TOL and np.isfinite(ks["detectable"]):
+            # what the pass claims of the scale: one within this, these data cannot tell
+            first.append(f"scale {ks['value']:.3g} ± {ks['sigma']:.2g} "
+                         f"(within ±{100 * ks['detectable']:.2g} % not told)")
         return _fit(head, [*first, fig, *extras], keep=out)
     best = dec.best
     if res.cause == "unknown":

@@ -24,8 +24,18 @@ from . import error_model as em
 from . import lines as text
 from . import px4
 from .compare import Design, design
-from .estimates import BIAS_LIMIT, Estimate, bias_matrix, offset, scale
-from .judge import MIN_MOTION, Cand, Decision, decide, excitation, fits, noise, score
+from .estimates import BIAS_LIMIT, SIGMAS, Estimate, bias_matrix, offset, scale
+from .judge import (
+    MIN_MOTION,
+    OFFSET_SIGMAS,
+    Cand,
+    Decision,
+    decide,
+    excitation,
+    fits,
+    noise,
+    score,
+)
 from .kernels import one_blas_thread
 from .mapping import Mapped, Mount
 from .mount import MountEstimate, angle_between, estimate_mount
@@ -216,6 +226,7 @@ class Fit:
     nz: Any
     k: Estimate | None
     off: Estimate | None
+    allow: float = float("nan")  # the offset's timing allowance (s)
 
 
 def _error_model(ctx: Context, s: Stream, d: Design) -> tuple[list[Cand], Any]:
@@ -402,11 +413,25 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
         # fits alike is the more specific cause, the data's turned axes its tie
         t = dec.tie[0]
         dec = Decision("fail", t.reading.cause, t, dec.best, tie=[dec.best, *dec.tie[1:]])
-    _fill(res, s, d, Fit(d, cands, extra, nz, k, off), est, dec)
+    _fill(res, s, d, Fit(d, cands, extra, nz, k, off, allow), est, dec)
     res.detail = text.line(res, s, dec, off, est)
     res.detail_verbose = text.verbose(res, s, cands + extra, dec, off, est, nz)
     d.memo.clear()  # the readings' increments, kept while this stream is judged
     return res
+
+
+def detectable_scale(k: Estimate) -> float:
+    """The smallest |k − 1| these data fail (decide): pinned beyond :data:`.estimates.SIGMAS`
+    σ_k and beyond the scale the tolerance allows, :data:`.error_model.REL_TOL`; a ``pass``
+    says only that the scale is within 1 ± this (docs/checks.md, Decisions 2)."""
+    return float(max(em.REL_TOL, SIGMAS * k.sigma))
+
+
+def detectable_offset(off: Estimate, allow: float) -> float:
+    """The smallest |τ| (s) these data fail: pinned beyond :data:`.estimates.SIGMAS` σ_τ and
+    beyond the allowance by :data:`.judge.OFFSET_SIGMAS` σ_τ."""
+    a = allow if np.isfinite(allow) else 0.0
+    return float(max(SIGMAS * off.sigma, a + OFFSET_SIGMAS * off.sigma))
 
 
 def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate | None,
@@ -430,8 +455,10 @@ def _fill(res: MeasuredResult, s: Stream, d: Design, f: Fit, est: MountEstimate 
     if s.kind in BIAS_LIMIT:
         res.bias = [float(x) for x in c0.bias]
     res.time_offset = None if f.off is None else f.off.to_dict()
-    res.estimates = {"scale": None if f.k is None else f.k.to_dict(),
-                     "time_offset": res.time_offset,
+    res.estimates = {"scale": None if f.k is None else {**f.k.to_dict(),
+                                                         "detectable": detectable_scale(f.k)},
+                     "time_offset": None if f.off is None else {
+                         **f.off.to_dict(), "detectable": detectable_offset(f.off, f.allow)},
                      "bias": None if res.bias is None else {"value": res.bias}}
     if est is not None and s.mount is not None:
         res.imu_rotation = [float(x) for x in est.quat_xyzw]

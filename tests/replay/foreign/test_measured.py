@@ -165,5 +165,7 @@ def test_json_fields() -> None:
     assert lin["quantity"] == "b_S" and lin["basis"] == "Sp" and lin["imu_rotation"] is None
     assert lin["q"] < 1.0 and lin["worst"] >= lin["rms"]
     assert set(acc["estimates"]) >= {"scale", "time_offset", "bias", "imu_rotation", "lever_arm"}
-    assert set(acc["estimates"]["scale"]) == {"value", "sigma", "significant"}
+    assert set(acc["estimates"]["scale"]) == {"value", "sigma", "significant", "detectable"}
+    assert set(acc["estimates"]["time_offset"]) == {"value", "sigma", "significant",
+                                                     "detectable"}
     assert all(c["cause"] in (None, *CAUSES) for c in checks.values())

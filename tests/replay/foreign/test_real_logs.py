@@ -134,6 +134,20 @@ def test_truth_offset_closed_form():
     assert tau == pytest.approx(0.030, abs=1e-3) and sig < 1e-3
 
 
+def test_truth_offset_profiles_the_scale():
+    """A gyro reading 0.2 × ω with its stamps 30 ms late (a skid-steer's gyro against wheel
+    odometry reads a fraction of its yaw rate): the offset's residual is m − k s with k
+    fitted, zero at k = 0.2 (at k = 1 it is the scale's misfit, 0.8 s), and τ̂ = 30 ms."""
+    log = _flight_log(scale=0.2)
+    ts, x, fr = log.streams["gyro"]
+    inc = truth.increments(log, "gyro")
+    r, ok = truth._offset_residual(log, "gyro", inc, np.ones(3, bool))
+    assert ok.all() and np.sqrt(np.mean(r ** 2)) < 1e-3 * np.sqrt(np.mean(inc.s ** 2))
+    log.streams["gyro"] = (ts + 0.030, x, fr)
+    tau, sig = truth.offset(log, "gyro")
+    assert tau == pytest.approx(0.030, abs=1e-3) and sig < 1e-3
+
+
 def _incs(s: np.ndarray, m: np.ndarray) -> truth.Increments:
     n = s.shape[0]
     return truth.Increments(s, m, np.full(n, 0.1), np.arange(n) * 0.1, np.ones((n, 3), bool))

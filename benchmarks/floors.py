@@ -207,6 +207,90 @@ def populated(nbytes: int) -> int:
     return int(out[-1])
 
 
+def mcap_parts(path: Path, chunks: list[tuple[int, int]], rounds: int = 2) -> dict[str, float]:
+    """Thread CPU seconds of each piece of a checked load of ``path``, one at a time, warm.
+
+    One thread, the pieces in sequence over the chunks the index names (what the fast reader
+    overlaps on two threads): the floor's read and lz4, the two CRCs (the chunk's and the
+    data section's), the constant bytes of the state records, and the copy of their values
+    into the Run's arrays (the reader's own :class:`_Columns`, populated once before, so the
+    figure is the copy, not the pages).  The best of ``rounds`` passes for each piece."""
+    import lz4.frame
+
+    from rotframes.formats.mcap.reader import _Columns
+    from rotframes.formats.mcap.records import crc32
+    from rotframes.formats.mcap.scan import FastScan, _ConstantBytes
+
+    with open(path, "rb") as f:
+        scan = FastScan(path, f)
+        next(iter(scan.chunks()))
+        layout = scan.state.layout
+    assert layout is not None
+    best: dict[str, float] = {}
+    constant, acc = _ConstantBytes(layout), None
+    for _ in range(rounds):
+        took = dict.fromkeys(("read", "lz4", "crc", "constant", "copy"), 0.0)
+        steps = 0
+        with open(path, "rb", buffering=0) as f:
+            for offset, length in chunks:
+                t0 = time.thread_time()
+                f.seek(offset)
+                raw = f.read(length)
+                t1 = time.thread_time()
+                (clen,) = struct.unpack_from("<I", raw, 1 + 8 + 28)
+                data = lz4.frame.decompress(memoryview(raw)[1 + 8 + 28 + 4 + clen + 8:])
+                t2 = time.thread_time()
+                crc32(data)
+                crc32(raw)
+                t3 = time.thread_time()
+                took["read"] += t1 - t0
+                took["lz4"] += t2 - t1
+                took["crc"] += t3 - t2
+                if struct.unpack_from("<H", data, 9)[0] != layout.channel_id:
+                    continue
+                rec = np.frombuffer(data, np.uint8)
+                t3 = time.thread_time()
+                assert constant.match(rec)
+                t4 = time.thread_time()
+                if acc is None:
+                    acc = _Columns(layout, scan.state.expected_steps or 1)
+                    acc.stop()
+                    for a in acc._slabs():  # every page written once: the copy, not the pages
+                        a.fill(0.0)
+                if steps == 0:
+                    acc.n = 0
+                t5 = time.thread_time()
+                acc.add(rec.view(layout.dtype))
+                t6 = time.thread_time()
+                steps += len(rec) // layout.record_size
+                took["constant"] += t4 - t3
+                took["copy"] += t6 - t5
+        best = {k: min(v, best.get(k, v)) for k, v in took.items()}
+    return best
+
+
+def print_parts(n: int, parts: dict[str, float], floor_cpu: float, fresh_cpu: float,
+                check_cpu: float | None = None) -> None:
+    """The pieces of a checked load against the floor: what 70 % of it leaves for them."""
+    floor_part = parts["read"] + parts["lz4"]
+    extra = parts["crc"] + parts["constant"] + parts["copy"]
+    print(f"{'pieces, 1 thread':<20} read {parts['read']:.3f}  lz4 {parts['lz4']:.3f}  CRCs "
+          f"{parts['crc']:.3f}  constant bytes {parts['constant']:.3f}  copy into the Run's "
+          f"arrays (warm) {parts['copy']:.3f}  fresh pages {fresh_cpu:.3f} CPU s"
+          f"   [{_load()}]", flush=True)
+    least = floor_part + extra + fresh_cpu
+    print(f"{'':<20} least checked load {least:.3f} CPU s: the floor ({floor_cpu:.3f} CPU s)"
+          f" is {100 * floor_cpu / least:.0f} % of it; 70 % leaves {0.43 * floor_cpu:.3f} s "
+          f"beyond the floor, the pieces take {extra:.3f} s warm + {fresh_cpu:.3f} s of pages",
+          flush=True)
+    if check_cpu is not None:
+        read = floor_part + extra
+        print(f"{'':<20} streamed check: the in-memory check {check_cpu:.3f} CPU s + the "
+              f"read's pieces (warm) {read:.3f} s: the check is at most "
+              f"{100 * check_cpu / (check_cpu + read):.0f} % of a streamed check's CPU",
+              flush=True)
+
+
 def floor_load_rrd(path: Path) -> int:
     """rerun's own read: every chunk of the store to an Arrow record batch; the rows."""
     from rerun.chunk import RrdReader
@@ -335,6 +419,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--paths", default=",".join(PATHS), help=",".join(PATHS))
     ap.add_argument("--memory", default="", help="N1,N2: peak RSS of streamed checks")
+    ap.add_argument("--parts", action="store_true",
+                    help="also the pieces of a checked .mcap load, one thread, warm")
     args = ap.parse_args()
     n, repeat = int(args.steps), args.repeat
     paths = args.paths.split(",")
@@ -351,19 +437,35 @@ def main() -> None:
                 rotframes.record(run, files[fmt])
         # what a load returns: the file's S' components too (a simulated Run computes them)
         nbytes = run_bytes(rotframes.load(next(iter(files.values())))) if files else 0
-        if any(p.startswith("load.") for p in paths):
+        fresh_cpu = 0.0
+        if any(p.startswith("load.") for p in paths) or args.parts:
             t = Timing()
             for _ in range(repeat):
                 t(lambda: populated(nbytes))
             print(f"{'fresh memory':<20} {nbytes / 2**30:.2f} GiB (the Run's bytes) written once:"
                   f" {t.wall:.2f} s wall (median {t.median:.2f}), {t.cpu:.2f} CPU s"
                   f"   [{_load()}]", flush=True)
+            fresh_cpu = t.cpu
         if "load.mcap" in paths:
             chunks = mcap_chunks(files["mcap"])
             rows.append(ab("load .mcap", n, lambda: rotframes.load(files["mcap"]),
                            lambda: floor_load_mcap(files["mcap"], chunks), repeat,
                            lambda r, _: f"bit-exact: {r == run}",
                            lambda: floor_load_mcap_kept(files["mcap"], chunks, nbytes)))
+        if args.parts and "mcap" in files:
+            chunks = mcap_chunks(files["mcap"])
+            floor_t = Timing()
+            for _ in range(repeat):
+                floor_t(lambda: floor_load_mcap(files["mcap"], chunks))
+            check_t = None
+            if "check.mcap" in paths:
+                loaded = rotframes.load(files["mcap"])
+                check_t = Timing()
+                for _ in range(repeat):
+                    check_t(lambda r=loaded: check_run(r))
+                del loaded
+            print_parts(n, mcap_parts(files["mcap"], chunks, repeat), floor_t.cpu, fresh_cpu,
+                        None if check_t is None else check_t.cpu)
         if "load.rrd" in paths:
             rows.append(ab("load .rrd", n, lambda: rotframes.load(files["rrd"]),
                            lambda: floor_load_rrd(files["rrd"]), repeat,

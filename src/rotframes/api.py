@@ -99,7 +99,7 @@ def check(source: Run | str | os.PathLike[str] | Detected, *, window: int | None
     done = [0]
 
     def chunks() -> Iterator[Run]:
-        for chunk in iter_chunks(found, window or DEFAULT_WINDOW, report=info):
+        for chunk in iter_chunks(found, window or DEFAULT_WINDOW, report=info, planes=True):
             if not first:
                 first.append(chunk.meta)
             yield chunk

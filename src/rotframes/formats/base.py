@@ -28,9 +28,12 @@ class NativeReader(Protocol):
         """The whole log and how complete the file was."""
         ...
 
-    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None
-                ) -> Iterator[Run]:
-        """Consecutive Runs of about ``size`` samples, in bounded memory where possible."""
+    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None,
+                planes: bool = False) -> Iterator[Run]:
+        """Consecutive Runs of about ``size`` samples, in bounded memory where possible.
+
+        ``planes=True`` (the checks): a chunk may instead be one that fills a window's planes
+        itself (:func:`rotframes.replay.planes.fill_planes`)."""
         ...
 
 

@@ -196,8 +196,8 @@ def load(path: Source, selection: Selection | None = None, **options: Any) -> Ru
     return loaded.run
 
 
-def iter_chunks(path: Source, size: int,
-                report: dict[str, Any] | None = None) -> Iterator[Run]:
+def iter_chunks(path: Source, size: int, report: dict[str, Any] | None = None,
+                planes: bool = False) -> Iterator[Run]:
     """Consecutive chunks of about ``size`` samples, with bounded memory where the format allows.
 
     Parameters
@@ -210,6 +210,10 @@ def iter_chunks(path: Source, size: int,
         Filled, once the chunks are exhausted, with the read's ``complete``, ``steps``,
         ``expected_steps``, ``why`` and ``message``; without it a prefix read of a ``.part``
         ends with a :class:`RecoveredWarning`.
+    planes : bool, optional
+        For the checks only: a chunk may be one that fills a window's planes itself
+        (:func:`rotframes.replay.planes.fill_planes`; a rotframes .mcap's records), not a
+        Run.
 
     Yields
     ------
@@ -223,7 +227,7 @@ def iter_chunks(path: Source, size: int,
     """
     p, reader = _native(open_log(path))
     info: dict[str, Any] = {}
-    yield from reader.windows(p, size, report=info)
+    yield from reader.windows(p, size, report=info, planes=planes)
     _accept(p, info.get("complete", True), info.get("steps", 0), info.get("expected_steps"),
             info.get("why", ""), None)
     if report is not None:

@@ -223,7 +223,10 @@ def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
     Parameters
     ----------
     pieces : list of (Run, int, int)
-        Samples a:b of each Run, consecutive in time.
+        Samples a:b of each Run, consecutive in time.  A chunk with a ``fill_planes(a, b,
+        buf, t, o)`` method (the records of a rotframes .mcap,
+        :class:`~rotframes.formats.mcap.reader.StateRecords`) copies its own samples into
+        columns ``o:o + b - a``, in the rows ``lay`` gives a Run of its names.
     lay : Layout
     buf : (lay.rows, n) float64
         Filled in place.
@@ -233,6 +236,11 @@ def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
     o = 0
     for run, a, b in pieces:
         k = b - a
+        own = getattr(run, "fill_planes", None)
+        if own is not None:  # a chunk of records that fills planes itself (no Run between)
+            own(a, b, buf, t, o)
+            o += k
+            continue
         cols = slice(o, o + k)
         t[cols] = run.t[a:b]
         buf[0:9, cols] = run.R[a:b].reshape(k, 9).T

@@ -112,3 +112,59 @@ def test_unknown_schema_version(tmp_path: Path, mcap_spiral: Run,
     write_mcap(mcap_spiral[:50], path)
     with pytest.raises(FileFormatError, match="future.mcap: unknown schema version 99"):
         read_mcap(path)
+
+
+# -- the records straight into a window's planes (the streamed checks) ----------------------
+@pytest.mark.parametrize("fixture", ["mcap_spiral", "mcap_with_scalars"])
+def test_state_records_fill_the_planes_their_run_fills(fixture: str,
+                                                      request: pytest.FixtureRequest,
+                                                      tmp_path: Path) -> None:
+    """Windows of 150 over chunks of 64 KiB (a window spans several chunks, a chunk two
+    windows): every window's planes, built from the records, bit for bit those built from
+    the Runs the same file gives, context included."""
+    from rotframes.formats.mcap.reader import StateRecords
+    from rotframes.replay.checks.structure import whole_log
+    from rotframes.replay.planes import build_planes, layout_of, windows
+
+    run = request.getfixturevalue(fixture)
+    path = tmp_path / "run.mcap"
+    write_mcap(run, path, chunk_size=64 * 1024)
+    records = list(iter_mcap_windows(path, 150, planes=True))
+    runs = list(iter_mcap_windows(path, 150))
+    assert all(isinstance(r, StateRecords) for r in records)
+    assert [r.n for r in records] == [r.n for r in runs]
+    assert max(len(r.blocks) for r in records) > 1
+    assert records[0].meta == runs[0].meta and layout_of(records[0]) == layout_of(runs[0])  # type: ignore[arg-type]
+    assert whole_log(records[0]) == whole_log(runs[0])  # type: ignore[arg-type]
+    pairs = list(zip(windows(records), windows(runs), strict=True))  # type: ignore[arg-type]
+    assert len(pairs) >= 3
+    for a, b in pairs:
+        pa, pb = build_planes(a.pieces, a.core), build_planes(b.pieces, b.core)
+        assert pa.buffer.shape == pb.buffer.shape and a.core == b.core
+        assert np.array_equal(pa.buffer.view(np.uint64), pb.buffer.view(np.uint64))
+        assert np.array_equal(pa.t.view(np.uint64), pb.t.view(np.uint64))
+
+
+def test_state_records_only_for_the_fast_layout(tmp_path: Path, mcap_spiral: Run) -> None:
+    """A file the official decoder reads (the official encoder's, zstd) gives Runs even
+    when planes are asked for."""
+    cls = state_message_class()
+    run = mcap_spiral[:200]
+    path = tmp_path / "user.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD, chunk_size=20_000)
+        w.start()
+        sid = w.register_schema("rotframes.KinematicState", "protobuf", file_descriptor_set())
+        ch = w.register_channel("/rotframes/state", "protobuf", sid)
+        for i in range(run.n):
+            m = cls(schema_version=1, step=i, t=run.t[i])
+            m.R.extend(run.R[i].ravel())
+            m.S.r.extend(run["r"][i])
+            ns = int(round(run.t[i] * 1e9))
+            w.add_message(ch, ns, m.SerializeToString(), ns)
+        w.add_metadata("rotframes", {"schema_version": "1", "meta": "{}",
+                                     "steps": str(run.n)})
+        w.finish()
+    got = list(iter_mcap_windows(path, 64, planes=True))
+    assert all(isinstance(w, Run) for w in got) and [w.n for w in got] == [64, 64, 64, 8]
+    assert got[0] == read_mcap(path).run[:64]

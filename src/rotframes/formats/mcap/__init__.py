@@ -36,11 +36,11 @@ class _Reader:
 
         return read_mcap(path)
 
-    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None
-                ) -> Iterator[Run]:
+    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None,
+                planes: bool = False) -> Iterator[Run]:
         from rotframes.formats.mcap.reader import iter_mcap_windows
 
-        return iter_mcap_windows(path, size, report=report)
+        return iter_mcap_windows(path, size, report=report, planes=planes)  # type: ignore[return-value]
 
 
 def _writer() -> WriterFactory:

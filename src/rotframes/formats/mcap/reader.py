@@ -8,6 +8,7 @@ summary and say how much was recovered.  Every failure is a one-line FileFormatE
 
 from __future__ import annotations
 
+import json
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,7 +23,7 @@ from rotframes.formats.mcap.official import read_official
 from rotframes.formats.mcap.scan import FastScan, NotFastLayoutError, ScanState
 from rotframes.formats.paths import open_binary
 from rotframes.formats.prefault import Prefault
-from rotframes.run import Run
+from rotframes.run import Run, _normalise_meta
 
 
 def _open(path: Path) -> BinaryIO:
@@ -113,6 +114,83 @@ class _Columns:
                 "vectors": {k: self.S[i, :n] for i, k in enumerate(names)},
                 "vectors_Sp": {k: self.Sp[i, :n] for i, k in enumerate(names)},
                 "scalars": {k: self.sc[:n, i].copy() for i, k in enumerate(self.layout.scalars)}}
+
+
+class StateRecords:
+    """Consecutive state records of a window, as the decompressed chunks hold them (no copy).
+
+    What a streamed check needs of a chunk of samples (``n``, ``meta``, the names; see
+    :func:`rotframes.replay.planes.fill_planes`), without the Run: its samples go from the
+    records straight into a window's planes (:meth:`fill_planes`), one strided copy per
+    evenly spaced run of fields, instead of into the Run's (N, 3) arrays first and then into
+    the planes (docs/performance.md, "Reading").  Every vector has its S' components here
+    (the layout logs both bases), so its rows are those of :func:`~rotframes.replay.planes.
+    layout_of` for a Run of the same names.
+    """
+
+    def __init__(self, layout: StateLayout, blocks: list[np.ndarray], meta: dict[str, Any]
+                 ) -> None:
+        self.layout, self.blocks = layout, blocks
+        self._meta = json.dumps(_normalise_meta(meta))  # as a Run of these samples holds it
+        self.n = sum(len(b) for b in blocks)
+        self.vectors_Sp = dict.fromkeys(layout.names)
+        self.scalars = dict.fromkeys(layout.scalars)
+        fields = layout.dtype.fields
+        assert fields is not None
+        self._t_at, self._R_at = fields["t"][1], fields["R"][1]
+        self._sc_at = fields["scalars"][1] if layout.scalars else 0
+
+    @property
+    def meta(self) -> dict[str, Any]:
+        """The log's metadata, as :attr:`Run.meta` gives it (a copy)."""
+        return json.loads(self._meta)
+
+    def names(self) -> list[str]:
+        """The logged vectors, in the file's order."""
+        return list(self.layout.names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.layout.names or name in self.layout.scalars
+
+    def fill_planes(self, a: int, b: int, buf: np.ndarray, t: np.ndarray, o: int) -> None:
+        """Copy samples ``a:b`` into columns ``o:o + b - a`` of a planes buffer and ``t``.
+
+        Parameters
+        ----------
+        a, b : int
+            The samples, of this chunk.
+        buf : (rows, n) float64
+            Rows as :func:`~rotframes.replay.planes.layout_of` lays them out: R, the S
+            components of each vector, their S' components, the scalars.
+        t : (n,) float64
+            The times, s.
+        o : int
+            The first column.
+        """
+        lay, k = self.layout, len(self.layout.names)
+        rs = buf.strides[0]
+        base = {"S": 9, "Sp": 9 + 3 * k}
+        start = 0
+        for rec in self.blocks:
+            lo, hi = max(a, start) - start, min(b, start + len(rec)) - start
+            start += len(rec)
+            if lo >= hi:
+                continue
+            part, m = rec[lo:hi], hi - lo
+            size = part.strides[0]
+            t[o:o + m].view("V8")[...] = _items(part, self._t_at, 8, (m,), (size,))
+            _items(buf, 8 * o, 8, (m, 9), (8, rs))[...] = _items(part, self._R_at, 8, (m, 9),
+                                                                  (size, 8))
+            for basis, runs in lay.vector_runs.items():
+                for first, count, spacing, offset in runs:
+                    row = base[basis] + 3 * first
+                    _items(buf, row * rs + 8 * o, 8, (m, count, 3), (8, 3 * rs, rs))[...] = \
+                        _items(part, offset, 8, (m, count, 3), (size, spacing, 8))
+            if lay.scalars:
+                row = 9 + 6 * k
+                _items(buf, row * rs + 8 * o, 8, (m, len(lay.scalars)), (8, rs))[...] = \
+                    _items(part, self._sc_at, 8, (m, len(lay.scalars)), (size, 8))
+            o += m
 
 
 #: Preallocation bound, in uncompressed bytes per byte of file: lz4 packs rotframes' state
@@ -236,8 +314,8 @@ def _read_generic(path: Path) -> Loaded:
                   why)
 
 
-def iter_mcap_windows(path: str | Path, size: int,
-                      report: dict[str, Any] | None = None) -> Iterator[Run]:
+def iter_mcap_windows(path: str | Path, size: int, report: dict[str, Any] | None = None,
+                      planes: bool = False) -> Iterator[Run | StateRecords]:
     """Consecutive Runs of ``size`` samples (the last may be shorter), in bounded memory.
 
     Memory is O(size + one group of chunks) for rotframes' own files; other files are read
@@ -253,10 +331,14 @@ def iter_mcap_windows(path: str | Path, size: int,
         Samples per window.
     report : dict, optional
         Filled with the read's info instead of warning.
+    planes : bool, optional
+        For the checks only: a file in the fast layout yields :class:`StateRecords` (the
+        records themselves, which fill a window's planes without a Run between), any other
+        file Runs.
 
     Yields
     ------
-    Run
+    Run or StateRecords
         The next window.
 
     Raises
@@ -272,9 +354,18 @@ def iter_mcap_windows(path: str | Path, size: int,
         acc: _Columns | None = None
         yielded = False
         blocks = scan.blocks()
+        held: list[np.ndarray] = []  # planes=True: the records of the next window
+        have = 0
         try:
             for rec in blocks:
                 assert scan.state.layout is not None
+                while planes and len(rec):
+                    take = min(size - have, len(rec))
+                    held.append(rec[:take])
+                    have, rec = have + take, rec[take:]
+                    if have == size:
+                        yield StateRecords(scan.state.layout, held, scan.state.meta)
+                        yielded, held, have = True, [], 0
                 while len(rec):
                     if acc is None:
                         acc = _Columns(scan.state.layout, size)
@@ -298,6 +389,9 @@ def iter_mcap_windows(path: str | Path, size: int,
             blocks.close()
     if acc is not None:
         yield _run(acc.columns(), scan.state.meta)
+    elif held:
+        assert scan.state.layout is not None
+        yield StateRecords(scan.state.layout, held, scan.state.meta)
     elif not yielded:
         raise _no_steps(path, scan.state)
     _recovered(path, _info(_loaded(None, scan.state)), report)  # type: ignore[arg-type]
@@ -311,4 +405,4 @@ def _recovered(path: Path, info: dict[str, Any], report: dict[str, Any] | None) 
         warnings.warn(f"{path}: {info['message']}", RecoveredWarning, stacklevel=3)
 
 
-__all__ = ["iter_mcap_windows", "read_mcap"]
+__all__ = ["StateRecords", "iter_mcap_windows", "read_mcap"]

@@ -34,8 +34,8 @@ class _Reader:
 
         return read_rrd_report(path)
 
-    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None
-                ) -> Iterator[Run]:
+    def windows(self, path: Path, size: int, report: dict[str, Any] | None = None,
+                planes: bool = False) -> Iterator[Run]:
         from rotframes.formats.rrd.reader import iter_rrd_windows
 
         return iter_rrd_windows(path, size, report=report)

@@ -341,6 +341,14 @@ def _head(pieces: list[Piece], k: int) -> list[Piece]:
     return out
 
 
+def _kept(piece: Piece) -> Piece:
+    """The piece a window keeps as context for the next: a chunk that can (the records of
+    an .mcap, ``part``) keeps only these samples, so the rest of its memory is reused."""
+    run, a, b = piece
+    part = getattr(run, "part", None)
+    return piece if part is None else (part(a, b), 0, b - a)
+
+
 def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece]) -> Window:
     lo = _count(hist)
     return Window(hist + core + ahead, slice(lo, lo + _count(core)))
@@ -364,7 +372,7 @@ def windows(chunks: Iterable[Run]) -> Iterator[Window]:
         ahead.append(piece)
         if _count(ahead) >= OVERLAP:
             yield _window(hist, core, _head(ahead, OVERLAP))
-            hist = _tail(hist + core, OVERLAP)
+            hist = [_kept(p) for p in _tail(hist + core, OVERLAP)]
             core, ahead = ahead, []
     if core or ahead:
         yield _window(hist, core + ahead, [])

@@ -8,6 +8,7 @@ summary and say how much was recovered.  Every failure is a one-line FileFormatE
 
 from __future__ import annotations
 
+import copy
 import json
 import warnings
 from collections.abc import Iterator
@@ -144,6 +145,18 @@ class StateRecords:
     def meta(self) -> dict[str, Any]:
         """The log's metadata, as :attr:`Run.meta` gives it (a copy)."""
         return json.loads(self._meta)
+
+    def part(self, a: int, b: int) -> StateRecords:
+        """Samples ``a:b`` alone: the blocks outside them let go (their memory reused)."""
+        out = copy.copy(self)
+        blocks, start = [], 0
+        for rec in self.blocks:
+            lo, hi = max(a, start) - start, min(b, start + len(rec)) - start
+            start += len(rec)
+            if lo < hi:
+                blocks.append(rec[lo:hi])
+        out.blocks, out.n = blocks, b - a
+        return out
 
     def names(self) -> list[str]:
         """The logged vectors, in the file's order."""

@@ -9,7 +9,6 @@ go through shared-memory slots (why: docs/performance.md, "Checking").
 from __future__ import annotations
 
 import contextlib
-import itertools
 import mmap
 import multiprocessing as mp
 import os
@@ -268,6 +267,14 @@ def _check_slot(task: tuple[int, int, int, int, int, int, Layout, dict[str, Any]
     return _SLOT_CHECK(planes_of(buf, t, lay, meta, slice(c0, c1)), keep)
 
 
+def _first_then(first: Window, rest: Iterator[Window]) -> Iterator[Window]:
+    """``first``, then ``rest``, holding no window once it is handed on."""
+    box = [first]
+    del first
+    yield box.pop()
+    yield from rest
+
+
 def _stream_forked(wins: Iterable[Window], merger: Merger, check: Check, keep: bool,
                    jobs: int) -> None:
     """The windows of a stream (a file being read) on ``jobs`` forked processes.
@@ -294,6 +301,7 @@ def _stream_forked(wins: Iterable[Window], merger: Merger, check: Check, keep: b
             merger.start(run0)
             lay, meta = layout_of(run0), run0.meta
             cap = first.n + 4 * OVERLAP
+            del run0  # a window's samples are let go once in a slot (the memory reused)
             size = (lay.rows + 1) * cap * 8
             for fd in fds:
                 os.ftruncate(fd, size)
@@ -306,12 +314,14 @@ def _stream_forked(wins: Iterable[Window], merger: Merger, check: Check, keep: b
                 merger.merge(*fut.result())
                 free.append(slot)
 
-            for w in itertools.chain([first], it):
+            wins_left, first = _first_then(first, it), None
+            for w in wins_left:
                 n = w.n
                 if n > cap:  # an unusually long window: checked here, in order
                     while pending:
                         drain_one()
                     merger.merge(*_check_window(check, w, keep))
+                    del w
                     continue
                 if not free:
                     drain_one()
@@ -322,6 +332,7 @@ def _stream_forked(wins: Iterable[Window], merger: Merger, check: Check, keep: b
                 pending.append((k, pool.submit(_check_slot, (k, size, lay.rows, n,
                                                              w.core.start, w.core.stop, lay,
                                                              meta, keep))))
+                del w  # not held while the next window is read
             while pending:
                 drain_one()
     finally:

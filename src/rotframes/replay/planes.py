@@ -342,11 +342,20 @@ def _head(pieces: list[Piece], k: int) -> list[Piece]:
 
 
 def _kept(piece: Piece) -> Piece:
-    """The piece a window keeps as context for the next: a chunk that can (the records of
-    an .mcap, ``part``) keeps only these samples, so the rest of its memory is reused."""
+    """The piece a window keeps as context for the next: only its samples, so the rest of
+    the chunk's memory is let go (and reused) once the window is in its slot.
+
+    A chunk that can (the records of an .mcap) keeps them with ``part``; a Run's samples are
+    copied (``OVERLAP`` of them: a Run's slice would hold the whole chunk)."""
     run, a, b = piece
     part = getattr(run, "part", None)
-    return piece if part is None else (part(a, b), 0, b - a)
+    if part is not None:
+        return part(a, b), 0, b - a
+    kept = Run(run.t[a:b].copy(), run.R[a:b].copy(),
+               {k: v[a:b].copy() for k, v in run.vectors.items()}, run.meta,
+               vectors_Sp={k: v[a:b].copy() for k, v in run.vectors_Sp.items()},
+               scalars={k: v[a:b].copy() for k, v in run.scalars.items()}, strict=False)
+    return kept, 0, b - a
 
 
 def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece]) -> Window:

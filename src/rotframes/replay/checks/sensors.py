@@ -29,13 +29,13 @@ sensors are held to them.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from rotframes.kinematics import Array, cross, to_S, to_Sp
 from rotframes.replay.checks.verdicts import Item, Part, judge, skipped
+from rotframes.replay.frame_at import FrameAt, Reading
 from rotframes.replay.planes import Planes
 from rotframes.rotations import quat_from_R
 
@@ -51,34 +51,6 @@ UNITS = {"gyro": "rad/s", "frameangvel": "rad/s", "frameangacc": "rad/s²",
          "framelinacc": "m/s²", "qvel_linear": "m/s", "qvel_angular": "rad/s",
          "cvel_angular": "rad/s", "cvel_linear": "m/s", "framepos": "m", "framequat": ""}
 ACCELERATION_KINDS = ("accelerometer", "framelinacc", "frameangacc")
-
-
-@dataclass
-class FrameAt:
-    """The recorded frame motion at N samples: S components (N, 3), R (N, 3, 3)."""
-
-    ok: Array
-    b: Array
-    b_S: Array
-    b_SS: Array
-    R: Array
-    omega: Array
-    omega_dot: Array
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One way to read a stream: its label, the catalogue quantity, and the mistake it names
-    ("" for the claimed reading)."""
-
-    label: str
-    quantity: str
-    basis: str
-    sign: float
-    lever_arm: bool
-    predict: Callable[[FrameAt], Array]
-    mistake: str = ""
-    gravity: str = "a − g"
 
 
 def _v(f: FrameAt, arm: Array) -> Array:

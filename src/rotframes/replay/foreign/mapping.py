@@ -27,6 +27,7 @@ from rotframes.formats.streams import (
 from rotframes.formats.tf import static_between as tf_static_between
 from rotframes.kinematics import Array, FrameMotion, ParticleMotion, cross, forward, to_S
 from rotframes.replay.checks.heap import keep_freed_memory
+from rotframes.replay.frame_at import FrameAt
 from rotframes.run import Run
 from rotframes.schemas import SCHEMA_VERSION
 
@@ -129,24 +130,6 @@ class Attitude:
     att_seg: Array
     notes: list[str] = field(default_factory=list)
     pos_ok: Array | None = None
-
-@dataclass
-class FrameAt:
-    """The frame motion at M times (S components), ``ok`` (M,) where it is defined."""
-
-    ok: Array
-    b: Array
-    b_S: Array
-    b_SS: Array
-    R: Array
-    omega: Array
-    omega_dot: Array
-
-    @property
-    def b_Sp(self) -> Array:
-        """∂S' b = ḃ_S − ω×b (4.3.1), S components."""
-        return self.b_S - cross(self.omega, self.b)
-
 
 @dataclass
 class Mapped:

@@ -17,8 +17,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from rotframes.kinematics import Array, cross, to_S, to_Sp
+from rotframes.replay import frame_at
+from rotframes.replay.frame_at import FrameAt
 
-from .mapping import FrameAt, Mount
+from .mapping import Mount
 
 
 @dataclass
@@ -58,7 +60,7 @@ class Samples:
 
 
 @dataclass(frozen=True)
-class Reading:
+class Reading(frame_at.Reading):
     """One way to read a measured vector: what it would be, and the mistake it names.
 
     ``label`` is the textbook reading (∂S b in S' components ...), ``short`` the same in the
@@ -68,14 +70,6 @@ class Reading:
     increments are taken at (None: the mount's; ``(0, 0, 0)``: the body origin).
     """
 
-    label: str
-    quantity: str
-    basis: str
-    sign: float
-    lever_arm: bool
-    predict: Callable[[FrameAt], Array]
-    mistake: str = ""
-    gravity: str = "a − g"
     cause: str = ""
     short: str = ""
     integrand: Callable[[Samples], Array] | None = None

@@ -98,6 +98,7 @@ def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
                 require_display(path)  # no window to open: say what works (viewer_help.py)
                 rec.connect_grpc(_spawn())
             send_run(run, rec)
+            rec.flush()  # a viewer gone mid-send: rerun's RuntimeError, one line below
         except (OSError, RuntimeError, ConnectionError, TimeoutError) as exc:
             raise RotframesError(unreachable(path, str(exc).splitlines()[0] if str(exc)
                                              else repr(exc), web=web, connect=connect)) from None
@@ -108,5 +109,7 @@ def view(run: Run, path: str | os.PathLike[str] = "run", *, web: bool = False,
     except KeyboardInterrupt:
         pass
     finally:
-        rec.flush()
-        rec.disconnect()
+        try:
+            rec.disconnect()  # flushes what is left; a lost viewer is already reported
+        except RuntimeError:
+            pass

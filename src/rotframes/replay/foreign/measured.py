@@ -628,6 +628,13 @@ def _accel_alone(ctx: Context, ac: Stream, a: MeasuredResult, off: Estimate | No
     return a
 
 
+def _contradicted(a: MeasuredResult) -> bool:
+    """Whether a line that took its gyro's offset found it refuted by its own data: the
+    shifted reading fits decisively worse (its χ² drop below −25, :func:`.judge.decide`)."""
+    lr = [r["lr"] for r in a.readings if r["cause"] == "time offset"]
+    return bool(a.status != "fail" and lr and min(lr) < -SIGMAS ** 2)
+
+
 def _device(source: str) -> str:
     """The message a stream's field is read from (its source's first word): one device."""
     return source.split()[0] if source.split() else source
@@ -683,6 +690,15 @@ def _check_measured(mp: Mapped) -> list[MeasuredResult | CheckResult]:
             clocks.setdefault(_device(gy.source), (off, lag, late))
         if ac is not None:
             a = check_vector(ctx, ac, est, off, lag, late)
+            if late and _contradicted(a):
+                # one clock, two witnesses that disagree: the gyro's offset, which this
+                # stream's own data refute, is not its figure; it is judged on its own
+                own = check_vector(ctx, ac, est)
+                if own.status == "fail":
+                    own.detail_verbose += (
+                        f"\noffset: its gyro's ({off.value * 1e3:+.3g} ms) is contradicted by "
+                        "this stream's own data (χ² drop < −25); judged on its own estimate")
+                    a = own
             if gy is not None and est is not None and _own_mount(pair[0], a):
                 a = _accel_alone(ctx, ac, a, off, lag, late)
             pair.append(a)

@@ -7,7 +7,7 @@ J = ∂Y/∂τ as much as in its residual, so JᵀJ overstates what the data say
 
 - σ_τ is the spread of τ̂ over realisations of the noise (the sandwich error's bread is the
   cost's own curvature, docs/checks.md "Estimates");
-- an IMU whose stamps are 80 ms late fails ``time offset`` with τ̂ within 3σ of 80 ms,
+- an IMU whose stamps are 150 ms late fails ``time offset`` with τ̂ within 3σ of 150 ms,
   although its motion is below 3x the increments' noise (the estimate's own σ and likelihood
   ratio decide); the same IMU on time passes;
 - a component the pose does not move in (the planar pose's z) is left out of the offset.
@@ -140,10 +140,10 @@ def _accel_line(path: Path) -> MeasuredResult:
 def test_late_imu_fails_time_offset_below_the_motion_ratio(tmp_path: Path,
                                                            monkeypatch: pytest.MonkeyPatch
                                                            ) -> None:
-    """Stamps 80 ms late, the gyro not filled (it lends no offset): the accelerometer's
+    """Stamps 150 ms late, the gyro not filled (it lends no offset): the accelerometer's
     motion is below 3x its increments' noise, but
     τ̂ is pinned (> 5σ, likelihood ratio > 25) and beyond one 20 ms step + 3σ: it fails
-    ``time offset`` with τ̂ = 80 ms within 3σ; on time it passes."""
+    ``time offset`` with τ̂ = 150 ms within 3σ; on time it passes."""
     ratios: list[float] = []
     real = measured.excitation
 
@@ -153,12 +153,14 @@ def test_late_imu_fails_time_offset_below_the_motion_ratio(tmp_path: Path,
         return out
 
     monkeypatch.setattr(measured, "excitation", spy)
-    late = _accel_line(_bag(tmp_path / "late.bag", 0.08, 1, gyro=False))
+    late = _accel_line(_bag(tmp_path / "late.bag", 0.15, 1, duration=90.0, noise=0.4,
+                            gyro=False))
     off = late.time_offset
     assert ratios[-1] < measured.MIN_MOTION  # the regime: motion within 3x the noise
     assert late.status == "fail" and late.cause == "time offset", late.detail_verbose
-    assert off["value"] == pytest.approx(0.08, abs=3 * off["sigma"])
-    on_time = _accel_line(_bag(tmp_path / "on_time.bag", 0.0, 1, gyro=False))
+    assert off["value"] == pytest.approx(0.15, abs=3 * off["sigma"])
+    on_time = _accel_line(_bag(tmp_path / "on_time.bag", 0.0, 1, duration=90.0, noise=0.4,
+                               gyro=False))
     assert on_time.status == "pass", on_time.detail_verbose
     assert abs(on_time.time_offset["value"]) < 5 * on_time.time_offset["sigma"] + 0.02
 

@@ -286,6 +286,28 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     return out, k, off
 
 
+def _halves_agree(s: Stream, d: Design, nz: Any, off: Estimate | None) -> bool:
+    """Whether an offset pinned on the whole log is pinned alike by each half of its intervals
+    (|τ₁ − τ₂| within :data:`.estimates.SIGMAS` √(σ₁² + σ₂²), each least inside its range): one
+    number for the log, while a shift that aligns noise (a vehicle at rest, whose pose's
+    increments are their own noise) finds its least cost somewhere else in each half."""
+    if off is None or not off.significant or d.K < 32:
+        return False
+    claimed = s.readings[0]
+    M = bias_matrix(d, s.kind)
+    limit = BIAS_LIMIT.get(s.kind, 0.0)
+    got = []
+    for sel in np.array_split(np.arange(d.K), 2):
+        h = d.subset(sel)
+        Mh = None if M is None or limit <= 0 else M[sel] if M.strides[0] else M[:sel.shape[0]]
+        got.append(offset(h, claimed, h.pose_at(claimed.lever), Mh, nz.sigma, limit))
+    (a, b) = got
+    # each half's least cost inside its range (σ finite), and the two alike
+    return bool(np.isfinite(a.sigma) and np.isfinite(b.sigma) and "end of the range" not in
+                a.why + b.why and abs(a.value - b.value)
+                <= SIGMAS * float(np.hypot(a.sigma, b.sigma)))
+
+
 def _lag_slack(ctx: Context, d: Design, lag: float) -> Array:
     """The lever arm (3,) m, S' components, that a pose late by up to ``lag`` s stands for.
 
@@ -397,10 +419,11 @@ def check_vector(ctx: Context | Mapped, s: Stream, est: MountEstimate | None = N
     if s.kind in MOTION_KINDS:
         dec = decide(cands, extra, k, off, allow, prefer, motion, device_late)
     else:  # gravity judges an accelerometer at rest, but its scale needs motion; its offset
-        # decides by its own σ and likelihood ratio (their curvature the cost's own: a shift
-        # of noise alone leaves the cost flat on average, and pins nothing)
+        # decides by its own σ and likelihood ratio (the stream's noise is in them), below the
+        # motion ratio only when each half of the log pins the same offset
         moved = motion[0] >= MIN_MOTION
-        dec = decide(cands, extra, k if moved else None, off, allow, prefer,
+        own = off if moved or given or _halves_agree(s, d, nz, off) else None
+        dec = decide(cands, extra, k if moved else None, own, allow, prefer,
                      device_late=device_late)
     if (dec.cause == "lever arm" and cands[0].q <= 1.0 and s.mount is not None
             and not s.mount.lever_known):

@@ -193,3 +193,34 @@ def test_a_pass_states_the_scale_it_cannot_tell(tmp_path: Path, slow: float) -> 
     else:
         assert slow > 0.0 and k["detectable"] > 0.04, ln.detail_verbose
         assert f"within ±{100 * k['detectable']:.2g} % not told" in ln.detail
+
+
+def _rest_bag(path: Path, offset: float, seed: int, duration: float = 30.0) -> Path:
+    """A robot at rest: /odom at 50 Hz with 2 mm white position noise (an estimator's jitter),
+    /imu (base_link) at 200 Hz, f = (0, 0, g) + 0.03 m/s² white noise, stamps late by
+    ``offset`` s, its angular velocity not filled."""
+    rng = np.random.default_rng(seed)
+    n = int(duration * RATE)
+    to = T0_NS + np.round(np.arange(n) * 1e9 / RATE).astype(np.int64)
+    z = np.zeros(n)
+    pos = np.c_[1.0 + 0.002 * rng.standard_normal(n), 2.0 + 0.002 * rng.standard_normal(n), z]
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    m = 4 * n
+    ti = T0_NS + np.round(np.arange(m) * 1e9 / (4 * RATE)).astype(np.int64)
+    f = np.c_[np.zeros(m), np.zeros(m), np.full(m, G0)] + 0.03 * rng.standard_normal((m, 3))
+    topics = {
+        "/odom": ("nav_msgs/msg/Odometry", odometry_msgs(to, pos, quat, np.zeros((n, 3)),
+                                                          np.zeros((n, 3)))),
+        "/imu": ("sensor_msgs/msg/Imu", imu_msgs(ti + int(round(offset * 1e9)),
+                                                 np.zeros((m, 3)), f, frame_id="base_link")),
+    }
+    return write_ros1_bag(path, topics)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.1])
+def test_at_rest_an_offset_of_noise_is_no_offset(tmp_path: Path, offset: float) -> None:
+    """At rest the pose's increments are its own noise and a shift only aligns noise: the
+    accelerometer's offset, whatever it fits, must not fail the line (gravity is still
+    judged: the line passes)."""
+    ln = _accel_line(_rest_bag(tmp_path / "rest.bag", offset, 3))
+    assert ln.status == "pass", ln.detail_verbose

@@ -84,6 +84,8 @@ class ImuStream:
         marks "no estimate" (sensor_msgs/Imu: its covariance's element 0 is −1, REP 145);
         the measured checks leave them out and count them.
     not_provided : the fields marked so in every message (their arrays are None).
+    angular_window : the time (s) each angular-velocity sample averages over, when the format
+        says (PX4 ``sensor_combined``'s ``gyro_integral_dt``), else None.
     """
 
     source: str
@@ -96,6 +98,7 @@ class ImuStream:
     angular_unknown: NDArray[np.bool_] | None = None
     linear_unknown: NDArray[np.bool_] | None = None
     not_provided: tuple[str, ...] = ()
+    angular_window: float | None = None
 
 
 @dataclass(frozen=True)

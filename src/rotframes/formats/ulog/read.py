@@ -454,8 +454,11 @@ def read_ulog(path: str | os.PathLike[str]) -> ForeignLog:
         elif name == "sensor_combined":
             w = _vec(data, xyz("gyro_rad"))
             if w is not None:
+                dt_us = data.get("gyro_integral_dt")  # each sample's averaging window, µs
+                win = (float(np.median(dt_us)) * 1e-6 if dt_us is not None and len(dt_us)
+                       and float(np.median(dt_us)) > 0 else None)
                 imus.append(ImuStream(f"{tid} gyro_rad (timestamp)", frame, t, w, None,
-                                      f"{tid} gyro_rad", ""))
+                                      f"{tid} gyro_rad", "", angular_window=win))
             a = _vec(data, xyz("accelerometer_m_s2"))
             rel = data.get("accelerometer_timestamp_relative")
             if a is not None and rel is not None:

@@ -9,6 +9,7 @@ stream over the same intervals (:mod:`.increments`; docs/checks.md, "6. measured
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -92,6 +93,13 @@ class Design:
     _rate: Array | None = field(default=None, repr=False)
     #: an accelerometer's bias design (:func:`.estimates.bias_matrix`), made once
     _bias: Array | None = field(default=None, repr=False)
+    #: judged sample by sample at the stream's own stamps (:class:`.point.PointDesign`)
+    point: ClassVar[bool] = False
+
+    def timing(self) -> float:
+        """The timing allowance (s): one step of the slower stream (a pose integrated from
+        its twist lags by half a step, a filter's output by up to a step)."""
+        return max(self.h_pose, self.h_stream)
 
     @property
     def K(self) -> int:  # noqa: N802 - the intervals' count
@@ -239,7 +247,7 @@ def _pairs(seg: Array, t: Array, m: int, stream: Array, gap: float,
 
 
 def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Array,
-           bad: Array | None = None) -> Design | str:
+           bad: Array | None = None, window: float | None = None) -> Design | str:
     """The intervals and the pose's increments a stream is judged on, or why there are none.
 
     Parameters
@@ -257,6 +265,9 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     bad : (M,) or (M, 3) bool, optional
         Samples (or their components) flagged not valid: an interval holding one is left out
         (or that component of it).
+    window : float, optional
+        The time (s) each sample averages over, when the format says (a stream slower than
+        its pose: :mod:`.point`).
 
     Returns
     -------
@@ -295,6 +306,25 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     gap = GAP_FACTOR * max(h_m, 1e-12)
     rot = _attitude_at_stamps(own, t)
     g = np.asarray(mp.gravity, dtype=np.float64)
+
+    def omega_b() -> tuple[Array, Array]:
+        # ω (S components) and b at the stream's stamps: the attitude's increments, and the
+        # positions joined by lines
+        dth = rotation_increments(own.att_q)
+        dt = np.diff(own.att_t)
+        j = np.clip(np.searchsorted(own.att_t, t, "right") - 1, 0, dt.shape[0] - 1)
+        w_body = dth[j] / np.maximum(dt[j], 1e-12)[:, None]
+        w_S = attitude_at(own.att_t, own.att_q, t).apply(w_body)
+        b = np.stack([np.interp(t, own.t, own.pos[:, c]) for c in range(3)], axis=1)
+        return w_S, b
+
+    samples = Samples(m, rot, np.asarray(C, dtype=np.float64), g, omega_b)
+    if kind != "accel":  # a stream slower than its pose: each sample at its own stamp
+        from .point import point_design
+        pd = point_design(own, kind, t, m, samples, h_m, left, bad_cum, comp_cum, pos_cum,
+                          window)
+        if pd is not None:
+            return pd
 
     if kind == "angular":
         h_p = em.median_step(own.att_t)
@@ -395,18 +425,6 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         return (f"{norm.shape[0]} intervals of the pose inside the stream's span "
                 f"(fewer than {MIN_INTERVALS})")
 
-    def omega_b() -> tuple[Array, Array]:
-        # ω (S components) and b at the stream's stamps: the attitude's increments, and the
-        # positions joined by lines
-        dth = rotation_increments(own.att_q)
-        dt = np.diff(own.att_t)
-        j = np.clip(np.searchsorted(own.att_t, t, "right") - 1, 0, dt.shape[0] - 1)
-        w_body = dth[j] / np.maximum(dt[j], 1e-12)[:, None]
-        w_S = attitude_at(own.att_t, own.att_q, t).apply(w_body)
-        b = np.stack([np.interp(t, own.t, own.pos[:, c]) for c in range(3)], axis=1)
-        return w_S, b
-
-    samples = Samples(m, rot, np.asarray(C, dtype=np.float64), g, omega_b)
     rot_c = attitude_at(own.att_t, own.att_q, centre) if kind == "accel" else None
     d = Design(kind, t, m, ends, norm, centre, pose, h_p, h_m, noise, samples, own, rot_c,
                left, mask=mask)

@@ -155,7 +155,7 @@ def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
     sigma = np.maximum(sigma, 1e-3 * max(float(np.max(sigma)), 1e-12))
     P = d.pose_at(None)
     rate = d.pose_rate()
-    delta = max(h_pose, d.h_stream)
+    delta = d.timing()  # one step of the slower stream (a sample at its stamp: .point)
     tol = em.tolerance(sigma, rate, delta, jitter, np.linalg.norm(P, axis=1))
     return Noise(sigma, tol, delta, jitter, d.noise_pose, spread, {"floor": float(np.max(floor))})
 
@@ -286,6 +286,13 @@ def excitation(d: Design, kind: str, e: Array | None = None, best: Array | None 
             sp = np.minimum(sp, cap)
     else:
         sp = np.zeros(3)
+    if d.point:
+        # a stream slower than its pose, each sample at its own stamp (.point): its own noise
+        # is white at its rate and independent of the pose's increments (a decimated series'
+        # vibration aliased); the estimates' σ and the readings' χ² count it.  What the motion
+        # must stand above is the pose's own noise through its increment, which a pose
+        # estimated from this sensor may share with it (docs/checks.md)
+        avg, sp, cap = 0.0, np.zeros(3), None
     sig2 = noise2 = 0.0
     for c in range(3):
         ok = mask[:, c] & np.isfinite(Pc[:, c])

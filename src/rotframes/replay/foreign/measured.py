@@ -173,6 +173,8 @@ class Stream:
     #: samples dropped before judging (e.g. their messages mark the field "no estimate"), and why
     dropped: int = 0
     dropped_why: str = ""
+    #: the time (s) each sample averages over, when its format says (None: unknown)
+    window: float | None = None
 
 
 @dataclass
@@ -201,7 +203,7 @@ def _design(ctx: Context, s: Stream) -> Design | str:
             s.kind == "linear") else "accel"
         C = s.mount.C if s.mount is not None else np.eye(3)
         arm = s.mount.lever_arm if s.mount is not None and s.kind == "accel" else np.zeros(3)
-        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad)
+        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad, s.window)
     return ctx.designs[key]
 
 
@@ -249,9 +251,12 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     # the scale at the offset the data pin (a lag left in would read as a smaller scale)
     tau = off.value if off is not None and off.significant and s.kind != "accel" else 0.0
     Y = d.measured(claimed, tau, turn)
+    P_k = d.pose_at(claimed.lever)
+    if d.point and tau != 0.0:  # the samples as they are, the pose at their stamps − τ
+        Y, P_k = d.values(claimed), d.pose_shifted(tau)  # type: ignore[attr-defined]
     if s.kind == "accel":  # gravity pins the scale: the bias taken off, not centred away
         Y = Y - (M @ cands[0].bias if M is not None else 0.0)
-    k = scale(Y, d.pose_at(claimed.lever), G, s.kind == "gyro", nz.sigma, nz.pose)
+    k = scale(Y, P_k, G, s.kind == "gyro", nz.sigma, nz.pose)
     extra: list[Reading] = []
     if k.sigma < np.inf and k.value > 0 and abs(k.value - 1.0) > 1e-9:
         kv = k.value
@@ -495,7 +500,8 @@ def streams(mp: Mapped, nm: Names) -> tuple[list[Stream], list[tuple[Stream | No
             t, w, gone = _known(imu.t_ns, imu.angular_velocity, imu.angular_unknown)
             gy = Stream(f"{imu.angular_field} = ω", imu.angular_field, t, w,
                         _px4(gyro_readings(m, nm), earth, False), "rad/s", m.frame, "gyro",
-                        m.frame, m, dropped=gone, dropped_why=COV_UNKNOWN)
+                        m.frame, m, dropped=gone, dropped_why=COV_UNKNOWN,
+                        window=imu.angular_window)
         if imu.linear_acceleration is not None:
             t, f, gone = _known(imu.t_ns, imu.linear_acceleration, imu.linear_unknown)
             ac = Stream(f"{imu.linear_field} = a − g", imu.linear_field, t, f,

@@ -327,9 +327,11 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
        :func:`score`); with none, no decisive estimate and the claimed reading fitting, the
        stream is ``not judged``.
     2. The claimed reading fails when q > 1, when its scale is pinned (> :data:`SIGMAS` σ)
-       beyond 1 ± :data:`.error_model.REL_TOL`, or its offset is pinned and beyond the timing
-       allowance (one step of the slower stream: a filter's output may lag by up to a step)
-       by more than :data:`OFFSET_SIGMAS` σ.  The estimates' σ are sandwich errors from
+       beyond 1 ± :data:`.error_model.REL_TOL` (and positive: a negative gain is a sign or
+       an axes convention, judged by those readings' own χ²), or its offset is pinned and
+       beyond the timing allowance (:meth:`.compare.Design.timing`: one step of the slower
+       stream, a filter's output may lag by up to a step) by more than
+       :data:`OFFSET_SIGMAS` σ.  The estimates' σ are sandwich errors from
        their own residuals (:mod:`.estimates`): the likelihood-ratio test of the nominal
        value, (k̂ − 1)²/σ_k² > SIGMAS², counted in independent increments.  An offset's
        reading (the claimed one at τ̂) must also fit decisively better than the claimed one
@@ -354,6 +356,13 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     """
     claimed = cands[0]
     if motion is not None and motion[0] < MIN_MOTION:
+        # too little motion to pin a scale or an offset; a discrete reading is another
+        # hypothesis, decided by its own χ² against the claimed one's (docs/checks.md, Near rest)
+        rest = [c for c in cands[1:] + extra
+                if c.reading.cause not in ("scale", "time offset", *MOUNT_CAUSES)
+                and c.lr > SIGMAS ** 2 and _fits(claimed, c)]
+        if rest:
+            return _discrete(claimed, rest, min(rest, key=lambda c: c.q), prefer)
         return Decision("not judged", None, claimed, None,
                         why=f"the motion ({motion[1]:.2g} rms) is within {MIN_MOTION:g}x the "
                         f"increments' own noise ({motion[2]:.2g})")
@@ -361,7 +370,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     alts = [c for c in cands[1:] + extra if c.sep >= MIN_ACTIVE
             and c.reading.cause not in est_causes]
     # an estimate pinned (> SIGMAS σ) and beyond the allowance fails the stream
-    k_bad = bool(scale is not None and scale.significant
+    # (a scale is a gain: a negative one is no scale but a sign or an axes convention, which
+    # the discrete readings test by their own χ²; it pins nothing as a scale)
+    k_bad = bool(scale is not None and scale.significant and scale.value > 0.0
                  and abs(scale.value - 1.0) > em.REL_TOL)
     lr = {c.reading.cause: c.lr for c in extra}
     late = bool(off is not None and off.significant
@@ -375,7 +386,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     alts += [c for c in mount_bad if all(c is not a for a in alts)]
     if not alts and not k_bad and not late:  # no excitation: nothing is pinned by the motion
         if claimed.q <= 1.0:
-            pin = (f"; scale {scale.value:.3g} ± {scale.sigma:.2g}, not pinned"
+            pin = (f"; scale {scale.value:.3g} ± {scale.sigma:.2g}, "
+                   + ("negative: a sign its readings do not tell apart"
+                      if scale.significant and scale.value <= 0.0 else "not pinned")
                    if scale is not None and np.isfinite(scale.sigma) else "")
             return Decision("not judged", None, claimed, None,
                             why=f"its readings fit alike within the residual's spread{pin}")

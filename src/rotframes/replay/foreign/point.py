@@ -30,10 +30,25 @@ import numpy as np
 from rotframes.kinematics import Array
 
 from . import error_model as em
-from .compare import (ANGULAR_RESOLUTION, LINEAR_RESOLUTION, Design, _angles, _baseline,
-                      _seg_noise, _signal)
-from .estimates import (COARSE_SHIFTS, MAX_OFFSET, MAX_WIDE, OFFSET_SPAN, SIGMAS, Estimate,
-                        _fit, correlation_length)
+from .compare import (
+    ANGULAR_RESOLUTION,
+    LINEAR_RESOLUTION,
+    Design,
+    _angles,
+    _baseline,
+    _seg_noise,
+    _signal,
+)
+from .estimates import (
+    COARSE_SHIFTS,
+    MAX_OFFSET,
+    MAX_WIDE,
+    OFFSET_SPAN,
+    SIGMAS,
+    Estimate,
+    _fit,
+    correlation_length,
+)
 from .increments import relative_rotvec
 from .kernels import finite_rows, row_sq
 from .mapping import Attitude

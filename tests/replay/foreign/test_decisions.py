@@ -262,7 +262,9 @@ def test_vibration_the_pose_holds_does_not_hide_the_motion(monkeypatch) -> None:
     ~1 rad/s per sample (√(h/T) of it over a 50 ms interval: ~0.2 rad/s, above the 0.18 rad/s
     of hover motion), but the attitude holds that vibration too, so the claimed reading leaves
     ~0.003 rad/s. The clean gyro is judged and passes, the flipped one fails `sign`; the
-    noise model alone (the cap taken away) would call both `not judged`."""
+    noise model alone (the cap taken away) calls the clean one `not judged`, and the flipped
+    one still fails `sign` on its own χ² (a discrete reading below the motion's threshold:
+    docs/checks.md, Near rest)."""
     from rotframes.replay.foreign import measured
 
     clean, flipped = _lines(_vibrating(1.0)), _lines(_vibrating(-1.0))
@@ -272,6 +274,7 @@ def test_vibration_the_pose_holds_does_not_hide_the_motion(monkeypatch) -> None:
     uncapped = measured.excitation
     monkeypatch.setattr(measured, "excitation",
                         lambda d, kind, e=None, best=None: uncapped(d, kind, e, None))
-    for log in (_vibrating(1.0), _vibrating(-1.0)):
-        line = _lines(log)["angular_velocity"]
-        assert line.status == "not judged" and "noise" in line.detail, line.detail
+    line = _lines(_vibrating(1.0))["angular_velocity"]
+    assert line.status == "not judged" and "noise" in line.detail, line.detail
+    line = _lines(_vibrating(-1.0))["angular_velocity"]
+    assert line.status == "fail" and line.cause == "sign", line.detail

@@ -18,7 +18,8 @@ from scipy.spatial.transform import Rotation
 
 G = 9.80665
 _C = {np.dtype(np.uint64): "uint64_t", np.dtype(np.float32): "float",
-      np.dtype(np.int32): "int32_t", np.dtype(np.uint8): "uint8_t", np.dtype(np.bool_): "bool",
+      np.dtype(np.int32): "int32_t", np.dtype(np.uint32): "uint32_t",
+      np.dtype(np.uint8): "uint8_t", np.dtype(np.bool_): "bool",
       np.dtype(np.float64): "double", np.dtype(np.int8): "int8_t"}
 
 Columns = dict[str, np.ndarray]

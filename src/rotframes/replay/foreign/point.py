@@ -30,15 +30,7 @@ import numpy as np
 from rotframes.kinematics import Array
 
 from . import error_model as em
-from .compare import (
-    ANGULAR_RESOLUTION,
-    LINEAR_RESOLUTION,
-    Design,
-    _angles,
-    _baseline,
-    _seg_noise,
-    _signal,
-)
+from .compare import ANGULAR_RESOLUTION, LINEAR_RESOLUTION, Design, _angles
 from .estimates import (
     COARSE_SHIFTS,
     MAX_OFFSET,
@@ -49,7 +41,6 @@ from .estimates import (
     _fit,
     correlation_length,
 )
-from .increments import relative_rotvec
 from .kernels import finite_rows, row_sq
 from .mapping import Attitude
 from .readings import Reading, Samples
@@ -58,14 +49,35 @@ from .segments import GAP_FACTOR
 #: a stream is judged sample by sample when its median step is at least this many of its pose's
 #: (below, the pose's intervals of ⌈h_m/h_p⌉ steps each hold about one sample: .compare)
 POINT_RATIO = 2.0
+RESOLUTION = {"angular": ANGULAR_RESOLUTION, "linear": LINEAR_RESOLUTION}
 
 
-def _nlerp(t_att: Array, q: Array, t: Array) -> Array:
-    """The attitude's quaternions (continuous, scalar last) at times ``t`` (K,) by normalised
-    linear interpolation between its samples (:func:`.increments.attitude_at`), unnormalised."""
-    i = np.clip(np.searchsorted(t_att, t, "right") - 1, 0, t_att.shape[0] - 2)
-    w = np.clip((t - t_att[i]) / (t_att[i + 1] - t_att[i]), 0.0, 1.0)[:, None]
-    return (1.0 - w) * q[i] + w * q[i + 1]
+def local_rate(tp: Array, x: Array, s: Array, m: int) -> tuple[Array, Array]:
+    """The derivative at times ``s`` (K,) of a path x (N, 3) sampled at ``tp`` (N,): a cubic
+    fitted by least squares to its 2m + 1 samples about each time (m ≥ 2), its slope there.
+
+    Exact for a cubic path (the mean rate over a window errs by ẍ‴ T²/24: a 3 Hz wobble
+    over 71 ms reads 8 % low; interpolating the path between samples loses as much again);
+    for the attitude the path is the running sum of its body increments, whose derivative
+    is the body rate.  Vectorised: one batched 4 × 4 solve.
+
+    Returns
+    -------
+    rate : (K, 3) float64
+    gain : (K,) float64
+        The rate's noise per unit of the path's white noise σ: √((VᵀV)⁻¹)₁₁ (1/s).
+    """
+    n = tp.shape[0]
+    c = np.clip(np.searchsorted(tp, s), m, n - 1 - m)
+    idx = c[:, None] + np.arange(-m, m + 1)[None, :]
+    scale = np.maximum(tp[idx[:, -1]] - tp[idx[:, 0]], 1e-12)[:, None]
+    v = (tp[idx] - s[:, None]) / scale
+    V = np.stack([np.ones_like(v), v, v * v, v * v * v], axis=2)
+    A = np.einsum("kni,knj->kij", V, V)
+    B = np.einsum("kni,knc->kic", V, x[idx] - x[c][:, None, :])
+    coef = np.linalg.solve(A, B)
+    inv11 = np.linalg.solve(A, np.broadcast_to(np.eye(4)[:, 1:2], (s.shape[0], 4, 1)))[:, 1, 0]
+    return coef[:, 1, :] / scale, np.sqrt(np.maximum(inv11, 0.0)) / scale[:, 0]
 
 
 @dataclass
@@ -77,22 +89,19 @@ class PointDesign(Design):
     point: ClassVar[bool] = True
     j: Array = field(default_factory=lambda: np.zeros(0, np.int64))
     half: float = 0.0
+    #: the pose's path its rate is the derivative of (the attitude's body increments summed,
+    #: or the positions) at its stamps, and the samples each side of a stamp its fit takes
+    path_t: Array = field(default_factory=lambda: np.zeros(0))
+    path: Array = field(default_factory=lambda: np.zeros((0, 3)))
+    npts: int = 2
     #: the time each sample averages over (s): its format's, else its own step
     window: float = 0.0
     _y0: dict[int, tuple[object, Array]] = field(default_factory=dict, repr=False)
 
     def pose_shifted(self, tau: float) -> Array:
-        """The pose's rate (K, 3) over ``[s − τ − T/2, s − τ + T/2]`` at every sample's stamp s:
-        the motion a sample late by τ holds."""
-        s = self.centre - tau
-        t0, t1 = s - self.half, s + self.half
-        own: Attitude = self.own
-        if self.kind == "angular":
-            return relative_rotvec(_nlerp(own.att_t, own.att_q, t0),
-                                   _nlerp(own.att_t, own.att_q, t1)) / self.norm[:, None]
-        x0 = np.stack([np.interp(t0, own.t, own.pos[:, c]) for c in range(3)], axis=1)
-        x1 = np.stack([np.interp(t1, own.t, own.pos[:, c]) for c in range(3)], axis=1)
-        return (x1 - x0) / self.norm[:, None]
+        """The pose's rate (K, 3) at every sample's stamp s less τ (the motion a sample late by
+        τ holds): :func:`local_rate` of its path over its 2m + 1 samples about s − τ."""
+        return local_rate(self.path_t, self.path, self.centre - tau, self.npts)[0]
 
     def values(self, r: Reading) -> Array:
         """Reading ``r``'s value at the samples judged (K, 3), kept per reading (read-only)."""
@@ -170,21 +179,16 @@ def point_design(own: Attitude, kind: str, t: Array, m: Array, samples: Samples,
     """
     if kind == "angular":
         tp, seg, x = own.att_t, own.att_seg, _angles(own.att_q)
-        res = ANGULAR_RESOLUTION
     elif kind == "linear":
         tp, seg, x = own.t, own.seg, own.pos
-        res = LINEAR_RESOLUTION
     else:
         return None
     h_p = em.median_step(tp)
     if tp.shape[0] < 4 or h_m < POINT_RATIO * h_p:
         return None
-    sig = _seg_noise(seg, x)
-    # the pose's noise through its window need only be small beside the stream's own noise
-    # per sample (a third of it adds 5 % in quadrature), which no window averages down: the
-    # shortest window keeps the motion at the sample's stamp
-    mm = _baseline(sig, h_p, max(res, _sample_noise(m) / 3.0), _signal(seg, tp, x))
-    half = 0.5 * mm * h_p
+    sig_w = _white_noise(x, seg)
+    mm = _points(tp, sig_w, h_p, h_m, RESOLUTION[kind])
+    half = mm * h_p  # the fit's reach each side of a stamp
     t0, t1 = t - half, t + half
     ok = (t0 >= tp[0]) & (t1 <= tp[-1])
     # the pose's samples about each window: one segment, no gap (a step of the pose longer
@@ -199,7 +203,8 @@ def point_design(own: Attitude, kind: str, t: Array, m: Array, samples: Samples,
     if bad_cum is not None:
         ok &= bad_cum[1:] == bad_cum[:-1]  # the sample itself not flagged
     j = np.flatnonzero(ok)
-    left["interval"] = f"{mm} pose steps about each sample (the stream is slower than its pose)"
+    left["interval"] = (f"a cubic over {2 * mm + 1} pose samples about each sample (the "
+                        "stream is slower than its pose)")
     if n_seg:
         left["samples whose window crosses a gap, a reset or a flagged pose"] = n_seg
     n_out = int((~ok).sum()) - n_seg
@@ -219,25 +224,56 @@ def point_design(own: Attitude, kind: str, t: Array, m: Array, samples: Samples,
         return f"{j.shape[0]} samples inside the pose's span (fewer than {MIN_INTERVALS})"
     centre = t[j]
     norm = np.full(j.shape[0], 2.0 * half)
-    noise = np.sqrt(2.0) * sig / max(2.0 * half, 1e-12)
+    P, gain = local_rate(tp, x, centre, mm)
+    noise = np.full(3, sig_w * float(np.median(gain)))  # the path's white noise through the fit
     d = PointDesign(kind, t, m, (centre - half, centre + half), norm, centre, {}, h_p, h_m,
                     noise, samples, own, None, left, mask=mask, j=j, half=half,
-                    window=h_m if window is None else min(float(window), h_m))
-    P = d.pose_shifted(0.0)
+                    window=h_m if window is None else min(float(window), h_m),
+                    path_t=tp, path=x, npts=mm)
     d.pose[None] = P
     d.pose[(0.0, 0.0, 0.0)] = P
     return d
 
 
-def _sample_noise(m: Array) -> float:
-    """The stream's white noise per sample, the least over its components: the robust σ of its
-    second differences over √6 (var Δ²m = 6σ² for white noise; the motion between samples
-    counts too, so the least component is taken)."""
-    if m.shape[0] < 5:
+def _white_noise(x: Array, seg: Array) -> float:
+    """The pose's white noise σ per sample (the largest over components), from its third
+    differences at one and two steps inside its segments.
+
+    ``Δ³_h x = x‴ h³ + ε``, var ε = 20σ² for white noise: with the robust variances v₁ of the
+    one-step and v₂ of the two-step differences, the motion's part scales by 2⁶ and the
+    noise's not, ``20σ² = v₁ − (v₂ − v₁)/63`` (:func:`.error_model.pose_noise` takes all of
+    Δ³ as noise, right at a pose's own rate for slow motion: a 3 Hz wobble at 28 Hz reads as
+    5 mrad of noise there)."""
+    def var3(step: int) -> Array:
+        d = x[3 * step:] - 3 * x[2 * step:-step] + 3 * x[step:-2 * step] - x[:-3 * step]
+        same = (seg[3 * step:] == seg[:-3 * step]) & (seg[:-3 * step] >= 0)
+        if int(same.sum()) < 8:
+            return np.zeros(3)
+        d = d[same]
+        mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0) / em.MAD_NORMAL
+        return mad * mad
+
+    if x.shape[0] < 16:
         return 0.0
-    d2 = m[2:] - 2.0 * m[1:-1] + m[:-2]
-    mad = np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0)
-    return float(np.min(mad)) / em.MAD_NORMAL / np.sqrt(6.0)
+    v1, v2 = var3(1), var3(2)
+    noise = np.maximum(v1 - np.maximum(v2 - v1, 0.0) / 63.0, 0.0) / 20.0
+    return float(np.sqrt(np.max(noise)))
+
+
+def _points(tp: Array, sigma: float, h: float, h_m: float, res: float) -> int:
+    """Samples m each side of a stamp the pose's cubic takes (:func:`local_rate`): the fewest,
+    at least 2, for which the path's noise through the slope is below ``res`` (the resolution
+    the intervals are chosen for, :mod:`.compare`), at most the stream's own step each side
+    (beyond, the fit smooths the motion that the samples, one a step, resolve)."""
+    top = max(2, int(np.floor(h_m / max(h, 1e-12) + 1e-9)))
+    n = tp.shape[0]
+    if n < 2 * top + 2:
+        return 2
+    for m in range(2, top + 1):
+        s = tp[n // 2: n // 2 + 1] + 0.5 * h
+        if sigma * float(local_rate(tp, np.zeros((n, 3)), s, m)[1][0]) <= res:
+            return m
+    return top
 
 
 def offset(d: PointDesign, r: Reading, M: Array | None, sigma: Array, limit: float,

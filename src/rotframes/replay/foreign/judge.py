@@ -358,9 +358,14 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     if motion is not None and motion[0] < MIN_MOTION:
         # too little motion to pin a scale or an offset; a discrete reading is another
         # hypothesis, decided by its own χ² against the claimed one's (docs/checks.md, Near rest)
+        # and decisively better than the estimates' readings too (an offset that fits better
+        # is the likelier mistake, which this motion cannot judge: a 20 ms lag at rest leaves
+        # the claimed reading q 1.1 and a sign flip fitting 4x better)
+        est_r = [c for c in cands[1:] + extra if c.reading.cause in ("scale", "time offset")]
         rest = [c for c in cands[1:] + extra
                 if c.reading.cause not in ("scale", "time offset", *MOUNT_CAUSES)
-                and c.lr > SIGMAS ** 2 and _fits(claimed, c)]
+                and c.lr > SIGMAS ** 2 and _fits(claimed, c)
+                and all(e.q > c.q and c.lr - e.lr > SIGMAS ** 2 for e in est_r)]
         if rest:
             return _discrete(claimed, rest, min(rest, key=lambda c: c.q), prefer)
         return Decision("not judged", None, claimed, None,

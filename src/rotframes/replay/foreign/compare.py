@@ -8,6 +8,7 @@ stream over the same intervals (:mod:`.increments`; docs/checks.md, "6. measured
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
@@ -247,7 +248,8 @@ def _pairs(seg: Array, t: Array, m: int, stream: Array, gap: float,
 
 
 def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Array,
-           bad: Array | None = None, window: float | None = None) -> Design | str:
+           bad: Array | None = None, other: Callable[..., Design | str | None] | None = None
+           ) -> Design | str:
     """The intervals and the pose's increments a stream is judged on, or why there are none.
 
     Parameters
@@ -265,9 +267,10 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     bad : (M,) or (M, 3) bool, optional
         Samples (or their components) flagged not valid: an interval holding one is left out
         (or that component of it).
-    window : float, optional
-        The time (s) each sample averages over, when the format says (a stream slower than
-        its pose: :mod:`.point`).
+    other : callable, optional
+        Another design, tried first on the stream's samples (``other(own, kind, t, m,
+        samples, h_m, left, bad_cum, comp_cum, pos_cum)``: the design, why none, or None
+        where it does not apply): a stream slower than its pose, :func:`.point.point_design`.
 
     Returns
     -------
@@ -319,10 +322,8 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         return w_S, b
 
     samples = Samples(m, rot, np.asarray(C, dtype=np.float64), g, omega_b)
-    if kind != "accel":  # a stream slower than its pose: each sample at its own stamp
-        from .point import point_design
-        pd = point_design(own, kind, t, m, samples, h_m, left, bad_cum, comp_cum, pos_cum,
-                          window)
+    if other is not None:  # (a stream slower than its pose: each sample at its own stamp)
+        pd = other(own, kind, t, m, samples, h_m, left, bad_cum, comp_cum, pos_cum)
         if pd is not None:
             return pd
 

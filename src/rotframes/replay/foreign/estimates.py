@@ -289,9 +289,6 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
     Estimate
         ``significant`` when |τ| > :data:`SIGMAS` σ_τ and the cost is least inside the range.
     """
-    if d.point:  # a stream slower than its pose: the pose's window moves, not the samples
-        from .point import offset as point_offset
-        return point_offset(d, r, M, sigma, limit, free_scale)  # type: ignore[arg-type]
     w = 1.0 / np.maximum(sigma, 1e-300) ** 2
     span = float(d.t[-1] - d.t[0])
     lim = min(MAX_OFFSET, OFFSET_SPAN * span)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from copy import deepcopy
 from dataclasses import dataclass, field, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,8 @@ from .judge import MIN_MOTION, Cand, Decision, decide, excitation, fits, noise, 
 from .kernels import one_blas_thread
 from .mapping import Mapped, Mount
 from .mount import MountEstimate, angle_between, estimate_mount
+from .point import PointDesign, point_design
+from .point import offset as point_offset
 from .readings import (
     Names,
     Reading,
@@ -203,7 +206,9 @@ def _design(ctx: Context, s: Stream) -> Design | str:
             s.kind == "linear") else "accel"
         C = s.mount.C if s.mount is not None else np.eye(3)
         arm = s.mount.lever_arm if s.mount is not None and s.kind == "accel" else np.zeros(3)
-        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad, s.window)
+        # a stream slower than its pose is judged sample by sample (.point)
+        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad,
+                                  partial(point_design, window=s.window))
     return ctx.designs[key]
 
 
@@ -245,15 +250,20 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     # the body's axes at s − τ (an IMU's; a body twist's alike, its values lagging the pose's
     # by a filter's delay: a 1 s rolling mean's 0.5 s turns a yawing robot's axes by 0.1 rad)
     turn = True
-    off = off_given if off_given is not None else offset(
-        d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit,
-        turn=turn, free_scale=s.kind != "accel")
+    if off_given is not None:
+        off = off_given
+    elif isinstance(d, PointDesign):  # the pose's fit moves with τ, not the samples
+        off = point_offset(d, claimed, M if limit > 0 else None, nz.sigma, limit,
+                           free_scale=s.kind != "accel")
+    else:
+        off = offset(d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma,
+                     limit, turn=turn, free_scale=s.kind != "accel")
     # the scale at the offset the data pin (a lag left in would read as a smaller scale)
     tau = off.value if off is not None and off.significant and s.kind != "accel" else 0.0
     Y = d.measured(claimed, tau, turn)
     P_k = d.pose_at(claimed.lever)
-    if d.point and tau != 0.0:  # the samples as they are, the pose at their stamps − τ
-        Y, P_k = d.values(claimed), d.pose_shifted(tau)  # type: ignore[attr-defined]
+    if isinstance(d, PointDesign) and tau != 0.0:  # the samples, the pose at their stamps − τ
+        Y, P_k = d.values(claimed), d.pose_shifted(tau)
     if s.kind == "accel":  # gravity pins the scale: the bias taken off, not centred away
         Y = Y - (M @ cands[0].bias if M is not None else 0.0)
     k = scale(Y, P_k, G, s.kind == "gyro", nz.sigma, nz.pose)

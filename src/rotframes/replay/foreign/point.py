@@ -30,7 +30,7 @@ import numpy as np
 from rotframes.kinematics import Array
 
 from . import error_model as em
-from .compare import ANGULAR_RESOLUTION, LINEAR_RESOLUTION, Design, _angles
+from .compare import ANGULAR_RESOLUTION, LINEAR_RESOLUTION, MIN_INTERVALS, Design, _angles
 from .estimates import (
     COARSE_SHIFTS,
     MAX_OFFSET,
@@ -148,7 +148,7 @@ class PointDesign(Design):
 def point_design(own: Attitude, kind: str, t: Array, m: Array, samples: Samples, h_m: float,
                  left: dict[str, int | str], bad_cum: Array | None, comp_cum: Array | None,
                  pos_cum: Array | None, window: float | None = None
-                 ) -> PointDesign | str | None:
+                 ) -> PointDesign | str | None:  # (:func:`.compare.design`'s ``other``)
     """The design of a stream sample by sample, or None when it is not slower than its pose
     (by :data:`POINT_RATIO`) or is an acceleration (judged on windows of the position).
 
@@ -219,7 +219,6 @@ def point_design(own: Attitude, kind: str, t: Array, m: Array, samples: Samples,
         left["sample components flagged not valid"] = int((~mask).sum())
     keep = mask.any(axis=1)
     j, mask = j[keep], mask[keep]
-    from .compare import MIN_INTERVALS
     if j.shape[0] < MIN_INTERVALS:
         return f"{j.shape[0]} samples inside the pose's span (fewer than {MIN_INTERVALS})"
     centre = t[j]

@@ -63,6 +63,7 @@ class Cand:
     sep: float = float("inf")  # intervals where it is told apart from the claimed reading
     r: Array | None = None  # |e_k / tol_k| per interval
     lr: float = 0.0  # the likelihood ratio against the claimed reading, as χ²
+    rms_all: float = 0.0  # the residual's RMS over every interval (excited or not)
 
 
 @dataclass
@@ -211,6 +212,8 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
         c.q, c.spikes = em.robust_rms(r[judged])
         ok = finite_rows(c.e) & judged
         c.rms = float(np.sqrt(np.mean(row_sq(c.e[ok])))) if ok.any() else 0.0
+        fin = finite_rows(c.e)
+        c.rms_all = float(np.sqrt(np.mean(row_sq(c.e[fin])))) if fin.any() else 0.0
         # the χ² drop from the claimed reading to this one in the noise σ (not the
         # tolerance, which allows the timing and scale effects), per independent value
         # (n_c the shorter correlation length of the two residuals: white where one fits)
@@ -362,9 +365,12 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
         # is the likelier mistake, which this motion cannot judge: a 20 ms lag at rest leaves
         # the claimed reading q 1.1 and a sign flip fitting 4x better)
         est_r = [c for c in cands[1:] + extra if c.reading.cause in ("scale", "time offset")]
+        # ... and the log as a whole: its residual over every interval CAUSE_VS_CLAIMED times
+        # the claimed one's (the excited intervals of a log at rest may be a few moments)
         rest = [c for c in cands[1:] + extra
                 if c.reading.cause not in ("scale", "time offset", *MOUNT_CAUSES)
                 and c.lr > SIGMAS ** 2 and _fits(claimed, c)
+                and claimed.rms_all >= CAUSE_VS_CLAIMED * c.rms_all
                 and all(e.q > c.q and c.lr - e.lr > SIGMAS ** 2 for e in est_r)]
         if rest:
             return _discrete(claimed, rest, min(rest, key=lambda c: c.q), prefer)

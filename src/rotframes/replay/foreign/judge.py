@@ -324,7 +324,12 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     1. Excitation: with ``motion`` (:func:`excitation`) below :data:`MIN_MOTION` the pose
        does not move beyond the noise of the increments, and the stream is ``not judged``
        whatever its fits and estimates say (what is told apart is noise: a pose estimated
-       from this very sensor reproduces its noise and its bias's wander).  The alternatives
+       from this very sensor reproduces its noise and its bias's wander) — unless a discrete
+       reading (not the estimates' nor the mount's) decides by its own χ²: it fits where the
+       claimed one does not, its χ² drop per independent value exceeds SIGMAS², its residual
+       over every interval is :data:`CAUSE_VS_CLAIMED` times below the claimed one's, and it
+       is decisively better than the estimates' readings (docs/checks.md, Near rest).  The
+       alternatives
        the motion tells from the claimed reading are those whose residual differs from its
        by more than the tolerance on at least :data:`MIN_ACTIVE` intervals (``sep``,
        :func:`score`); with none, no decisive estimate and the claimed reading fitting, the

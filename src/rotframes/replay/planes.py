@@ -223,7 +223,10 @@ def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
     Parameters
     ----------
     pieces : list of (Run, int, int)
-        Samples a:b of each Run, consecutive in time.
+        Samples a:b of each Run, consecutive in time.  A chunk with a ``fill_planes(a, b,
+        buf, t, o)`` method (the records of a rotframes .mcap,
+        :class:`~rotframes.formats.mcap.reader.StateRecords`) copies its own samples into
+        columns ``o:o + b - a``, in the rows ``lay`` gives a Run of its names.
     lay : Layout
     buf : (lay.rows, n) float64
         Filled in place.
@@ -233,6 +236,11 @@ def fill_planes(pieces: list[Piece], lay: Layout, buf: Array, t: Array) -> None:
     o = 0
     for run, a, b in pieces:
         k = b - a
+        own = getattr(run, "fill_planes", None)
+        if own is not None:  # a chunk of records that fills planes itself (no Run between)
+            own(a, b, buf, t, o)
+            o += k
+            continue
         cols = slice(o, o + k)
         t[cols] = run.t[a:b]
         buf[0:9, cols] = run.R[a:b].reshape(k, 9).T
@@ -333,6 +341,23 @@ def _head(pieces: list[Piece], k: int) -> list[Piece]:
     return out
 
 
+def _kept(piece: Piece) -> Piece:
+    """The piece a window keeps as context for the next: only its samples, so the rest of
+    the chunk's memory is let go (and reused) once the window is in its slot.
+
+    A chunk that can (the records of an .mcap) keeps them with ``part``; a Run's samples are
+    copied (``OVERLAP`` of them: a Run's slice would hold the whole chunk)."""
+    run, a, b = piece
+    part = getattr(run, "part", None)
+    if part is not None:
+        return part(a, b), 0, b - a
+    kept = Run(run.t[a:b].copy(), run.R[a:b].copy(),
+               {k: v[a:b].copy() for k, v in run.vectors.items()}, run.meta,
+               vectors_Sp={k: v[a:b].copy() for k, v in run.vectors_Sp.items()},
+               scalars={k: v[a:b].copy() for k, v in run.scalars.items()}, strict=False)
+    return kept, 0, b - a
+
+
 def _window(hist: list[Piece], core: list[Piece], ahead: list[Piece]) -> Window:
     lo = _count(hist)
     return Window(hist + core + ahead, slice(lo, lo + _count(core)))
@@ -356,7 +381,7 @@ def windows(chunks: Iterable[Run]) -> Iterator[Window]:
         ahead.append(piece)
         if _count(ahead) >= OVERLAP:
             yield _window(hist, core, _head(ahead, OVERLAP))
-            hist = _tail(hist + core, OVERLAP)
+            hist = [_kept(p) for p in _tail(hist + core, OVERLAP)]
             core, ahead = ahead, []
     if core or ahead:
         yield _window(hist, core + ahead, [])

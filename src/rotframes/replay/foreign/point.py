@@ -5,14 +5,12 @@ logger) holds samples that are instantaneous or short-window readings (PX4's
 ``gyro_integral_dt``: 4 ms), not integrals over the 111 ms between them: joining them by lines
 and integrating over the attitude's intervals (:mod:`.compare`) averages the motion away and
 keeps their noise.  Here the pose, the faster stream, is differentiated locally at each
-sample's stamp instead, over ``[s_j − T/2, s_j + T/2]`` (T a few of its own steps, the fewest
-for which its own noise through the increment is below the resolution, as
-:func:`.compare._baseline`), and the comparison is made at the stream's own rate: the sample
-against the pose's rate there (docs/checks.md, "6. measured", A stream slower than its pose).
-
-- an angular rate: ``Log(R(s − T/2) R(s + T/2)ᵀ) / T``, the attitude interpolated (nlerp) at the
-  two ends between its own samples;
-- a velocity: ``(b(s + T/2) − b(s − T/2)) / T``, the positions joined by lines.
+sample's stamp instead (:func:`local_rate`: a cubic fitted to its path's 2m + 1 samples about
+the stamp, its slope there; m the fewest, at least 2, for which the path's noise through the
+slope is below the resolution, :func:`_points`), and the comparison is made at the stream's
+own rate: the sample against the pose's rate there (docs/checks.md, "6. measured", A stream
+slower than its pose).  The path is the attitude's body increments summed (its derivative is
+the body rate) or the positions (a velocity).
 
 A time offset τ (the sample stamped s is the motion at s − τ) moves the pose's window, not the
 samples: the stream is never interpolated between its own samples, whose noise would change

@@ -332,3 +332,22 @@ def test_exact_trajectory_ends_and_a_planted_error() -> None:
     assert "d/dt_S ω = ω̇" in planted("omega_dot", lambda v: v + [0.0, 2e-3 * 0.2 / 0.1, 0.0])
     assert "d/dt_S ḃ_S' = b̈_SS'" in planted("b_SSp", lambda v: v + 0.01 * np.abs(
         run.vectors["b_SS"]).max())
+
+
+def test_import_keeps_a_slow_gyros_averaging_window(tmp_path: Path) -> None:
+    """A 9 Hz PX4 gyro (each sample a 4 ms mean, ``gyro_integral_dt``) judged at its own
+    stamps: its averaging window travels with the import, so the timing allowance and the
+    line are the original's (a 100 ms late copy fails ``time offset`` in both)."""
+    from .test_slow_streams import wobble_log
+
+    f = wobble_log(tmp_path / "late.ulg", late=0.1)
+    orig = rotframes.check(f)
+    gyro = [r for r in orig.results if r.cls == "measured" and "gyro" in r.name]
+    assert gyro and any(r.status == "fail" and "stamps offset +10" in r.line() for r in gyro), \
+        orig.table()
+    out = tmp_path / "late.rrd"
+    assert main(["import", str(f), "-o", str(out)]) == 0
+    back, _ = carried_log(rotframes.load(out).meta, str(out))
+    assert back.imus[0].angular_window == pytest.approx(0.004)
+    rep = rotframes.check(out)
+    assert _measured(rep) == _measured(orig) and rep.verdict == orig.verdict

@@ -81,6 +81,16 @@ def _dec(d: dict[str, Any] | None, dtype: str, width: int | None) -> Any:
     return np.frombuffer(raw, dtype=dtype).reshape(shape).copy()
 
 
+def _window(w: Any) -> float | None:
+    """A carried averaging window (s): None, or a finite positive float."""
+    if w is None:
+        return None
+    w = float(w)
+    if not (np.isfinite(w) and w > 0.0):
+        raise ValueError(f"angular_window {w!r} is not a positive time")
+    return w
+
+
 def carry(log: ForeignLog, pose: PoseStream, chosen: str = "") -> dict[str, Any]:
     """What ``meta["measured_streams"]`` holds: the pose and every measured stream, exactly.
 
@@ -116,7 +126,8 @@ def carry(log: ForeignLog, pose: PoseStream, chosen: str = "") -> dict[str, Any]
                   "angular_field": m.angular_field, "linear_field": m.linear_field,
                   "angular_unknown": _enc(m.angular_unknown, "|b1"),
                   "linear_unknown": _enc(m.linear_unknown, "|b1"),
-                  "not_provided": list(m.not_provided)}
+                  "not_provided": list(m.not_provided),
+                  "angular_window": m.angular_window}
                  for m in log.imus],
         "tf_static": [{"source": s.source, "parent": s.parent, "child": s.child,
                        "translation": np.asarray(s.translation, dtype=np.float64).tolist(),
@@ -168,7 +179,8 @@ def carried_log(meta: dict[str, Any], path: str) -> tuple[ForeignLog, str] | Non
             _dec(d["angular_velocity"], "<f8", 3), _dec(d["linear_acceleration"], "<f8", 3),
             str(d["angular_field"]), str(d["linear_field"]),
             _dec(d.get("angular_unknown"), "|b1", None), _dec(d.get("linear_unknown"), "|b1", None),
-            tuple(str(x) for x in d.get("not_provided", []))) for d in c["imus"])
+            tuple(str(x) for x in d.get("not_provided", [])),
+            _window(d.get("angular_window"))) for d in c["imus"])
         statics = tuple(StaticTransform(
             str(d["source"]), str(d["parent"]), str(d["child"]),
             np.asarray(d["translation"], dtype=np.float64).reshape(3),

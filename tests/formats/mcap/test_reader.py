@@ -168,3 +168,24 @@ def test_state_records_only_for_the_fast_layout(tmp_path: Path, mcap_spiral: Run
     got = list(iter_mcap_windows(path, 64, planes=True))
     assert all(isinstance(w, Run) for w in got) and [w.n for w in got] == [64, 64, 64, 8]
     assert got[0] == read_mcap(path).run[:64]
+
+
+def test_a_check_over_the_records_reports_what_one_over_the_runs_does(tmp_path: Path) -> None:
+    """``check`` (the records into the planes, forked workers) against the same file's Runs
+    checked in windows of the same size: the same results and residual series, a planted
+    error included."""
+    import rotframes
+    from rotframes.replay.checks import check_chunks
+    from rotframes.replay.load import iter_chunks
+
+    run = rotframes.simulate("turntable-spiral", steps=20_001)
+    x = run["a_SS"].copy()
+    x[7_777] *= 1 + 1e-9
+    path = tmp_path / "bad.mcap"
+    rotframes.record(Run(run.t, run.R, {**run.vectors, "a_SS": x}, run.meta), path)
+    got = rotframes.check(path, window=4096, jobs=2, keep_residuals=True)
+    ref = check_chunks(iter_chunks(path, 4096), str(path), keep_residuals=True, jobs=1)
+    assert not got.ok and got.results == ref.results
+    for key, cols in ref.residuals.items():
+        for a, b in zip(cols, got.residuals[key], strict=True):
+            np.testing.assert_array_equal(a, b)

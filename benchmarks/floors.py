@@ -1,7 +1,7 @@
 """Every load, record and streamed check against the least work its file needs (its floor).
 
     .venv/bin/python benchmarks/floors.py [--steps 1e6] [--repeat 3] [--paths ...]
-                                          [--memory 1e6,1e7]
+                                          [--memory 1e6,1e7] [--parts]
 
 For each path, rotframes' figure and its floor, measured in the same run, alternated A/B
 (rotframes, floor, rotframes, floor, ...) so the machine's other work weighs on both alike:
@@ -31,7 +31,10 @@ Each figure is the best of ``--repeat`` runs, the median beside it, in steps/s o
 and per CPU-second (this process's threads and its reaped children: the forked checkers and
 the .rrd reader's scan process); the share is floor time / rotframes time, of wall and of
 CPU.  ``--memory N1,N2`` also checks an N-step .mcap and .rrd streamed in a fresh process
-each and prints the peak resident memory (VmHWM) of each, for memory flat in N.  The
+each and prints the peak resident memory (VmHWM) of each, for memory flat in N.
+``--parts`` also times the pieces of a checked .mcap load one at a time on one thread
+(read, lz4, CRCs, the constant bytes, the copy into the Run's arrays, warm) and prints what
+70 % of the floor leaves for them, and the share of a streamed check the read leaves.  The
 machine's load average is printed with every figure: on a shared machine the CPU seconds
 are the steadier measure.
 """
@@ -269,7 +272,7 @@ def mcap_parts(path: Path, chunks: list[tuple[int, int]], rounds: int = 2) -> di
     return best
 
 
-def print_parts(n: int, parts: dict[str, float], floor_cpu: float, fresh_cpu: float,
+def print_parts(parts: dict[str, float], floor_cpu: float, fresh_cpu: float,
                 check_cpu: float | None = None) -> None:
     """The pieces of a checked load against the floor: what 70 % of it leaves for them."""
     floor_part = parts["read"] + parts["lz4"]
@@ -464,7 +467,7 @@ def main() -> None:
                 for _ in range(repeat):
                     check_t(lambda r=loaded: check_run(r))
                 del loaded
-            print_parts(n, mcap_parts(files["mcap"], chunks, repeat), floor_t.cpu, fresh_cpu,
+            print_parts(mcap_parts(files["mcap"], chunks, repeat), floor_t.cpu, fresh_cpu,
                         None if check_t is None else check_t.cpu)
         if "load.rrd" in paths:
             rows.append(ab("load .rrd", n, lambda: rotframes.load(files["rrd"]),

@@ -63,6 +63,7 @@ class Cand:
     sep: float = float("inf")  # intervals where it is told apart from the claimed reading
     r: Array | None = None  # |e_k / tol_k| per interval
     lr: float = 0.0  # the likelihood ratio against the claimed reading, as χ²
+    rms_all: float = 0.0  # the residual's RMS over every interval (excited or not)
 
 
 @dataclass
@@ -155,7 +156,7 @@ def noise(d: Design, cands: list[Cand], h_pose: float, jitter: float) -> Noise:
     sigma = np.maximum(sigma, 1e-3 * max(float(np.max(sigma)), 1e-12))
     P = d.pose_at(None)
     rate = d.pose_rate()
-    delta = max(h_pose, d.h_stream)
+    delta = d.timing()  # one step of the slower stream (a sample at its stamp: .point)
     tol = em.tolerance(sigma, rate, delta, jitter, np.linalg.norm(P, axis=1))
     return Noise(sigma, tol, delta, jitter, d.noise_pose, spread, {"floor": float(np.max(floor))})
 
@@ -211,6 +212,8 @@ def score(cands: list[Cand], nz: Noise, mask: Array | None = None) -> Array:
         c.q, c.spikes = em.robust_rms(r[judged])
         ok = finite_rows(c.e) & judged
         c.rms = float(np.sqrt(np.mean(row_sq(c.e[ok])))) if ok.any() else 0.0
+        fin = finite_rows(c.e)
+        c.rms_all = float(np.sqrt(np.mean(row_sq(c.e[fin])))) if fin.any() else 0.0
         # the χ² drop from the claimed reading to this one in the noise σ (not the
         # tolerance, which allows the timing and scale effects), per independent value
         # (n_c the shorter correlation length of the two residuals: white where one fits)
@@ -286,6 +289,13 @@ def excitation(d: Design, kind: str, e: Array | None = None, best: Array | None 
             sp = np.minimum(sp, cap)
     else:
         sp = np.zeros(3)
+    if d.point:
+        # a stream slower than its pose, each sample at its own stamp (.point): its own noise
+        # is white at its rate and independent of the pose's increments (a decimated series'
+        # vibration aliased); the estimates' σ and the readings' χ² count it.  What the motion
+        # must stand above is the pose's own noise through its increment, which a pose
+        # estimated from this sensor may share with it (docs/checks.md)
+        avg, sp, cap = 0.0, np.zeros(3), None
     sig2 = noise2 = 0.0
     for c in range(3):
         ok = mask[:, c] & np.isfinite(Pc[:, c])
@@ -314,15 +324,22 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     1. Excitation: with ``motion`` (:func:`excitation`) below :data:`MIN_MOTION` the pose
        does not move beyond the noise of the increments, and the stream is ``not judged``
        whatever its fits and estimates say (what is told apart is noise: a pose estimated
-       from this very sensor reproduces its noise and its bias's wander).  The alternatives
+       from this very sensor reproduces its noise and its bias's wander) — unless a discrete
+       reading (not the estimates' nor the mount's) decides by its own χ²: it fits where the
+       claimed one does not, its χ² drop per independent value exceeds SIGMAS², its residual
+       over every interval is :data:`CAUSE_VS_CLAIMED` times below the claimed one's, and it
+       is decisively better than the estimates' readings (docs/checks.md, Near rest).  The
+       alternatives
        the motion tells from the claimed reading are those whose residual differs from its
        by more than the tolerance on at least :data:`MIN_ACTIVE` intervals (``sep``,
        :func:`score`); with none, no decisive estimate and the claimed reading fitting, the
        stream is ``not judged``.
     2. The claimed reading fails when q > 1, when its scale is pinned (> :data:`SIGMAS` σ)
-       beyond 1 ± :data:`.error_model.REL_TOL`, or its offset is pinned and beyond the timing
-       allowance (one step of the slower stream: a filter's output may lag by up to a step)
-       by more than :data:`OFFSET_SIGMAS` σ.  The estimates' σ are sandwich errors from
+       beyond 1 ± :data:`.error_model.REL_TOL` (and positive: a negative gain is a sign or
+       an axes convention, judged by those readings' own χ²), or its offset is pinned and
+       beyond the timing allowance (:meth:`.compare.Design.timing`: one step of the slower
+       stream, a filter's output may lag by up to a step) by more than
+       :data:`OFFSET_SIGMAS` σ.  The estimates' σ are sandwich errors from
        their own residuals (:mod:`.estimates`): the likelihood-ratio test of the nominal
        value, (k̂ − 1)²/σ_k² > SIGMAS², counted in independent increments.  An offset's
        reading (the claimed one at τ̂) must also fit decisively better than the claimed one
@@ -347,6 +364,21 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     """
     claimed = cands[0]
     if motion is not None and motion[0] < MIN_MOTION:
+        # too little motion to pin a scale or an offset; a discrete reading is another
+        # hypothesis, decided by its own χ² against the claimed one's (docs/checks.md, Near rest)
+        # and decisively better than the estimates' readings too (an offset that fits better
+        # is the likelier mistake, which this motion cannot judge: a 20 ms lag at rest leaves
+        # the claimed reading q 1.1 and a sign flip fitting 4x better)
+        est_r = [c for c in cands[1:] + extra if c.reading.cause in ("scale", "time offset")]
+        # ... and the log as a whole: its residual over every interval CAUSE_VS_CLAIMED times
+        # the claimed one's (the excited intervals of a log at rest may be a few moments)
+        rest = [c for c in cands[1:] + extra
+                if c.reading.cause not in ("scale", "time offset", *MOUNT_CAUSES)
+                and c.lr > SIGMAS ** 2 and _fits(claimed, c)
+                and claimed.rms_all >= CAUSE_VS_CLAIMED * c.rms_all
+                and all(e.q > c.q and c.lr - e.lr > SIGMAS ** 2 for e in est_r)]
+        if rest:
+            return _discrete(claimed, rest, min(rest, key=lambda c: c.q), prefer)
         return Decision("not judged", None, claimed, None,
                         why=f"the motion ({motion[1]:.2g} rms) is within {MIN_MOTION:g}x the "
                         f"increments' own noise ({motion[2]:.2g})")
@@ -354,7 +386,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     alts = [c for c in cands[1:] + extra if c.sep >= MIN_ACTIVE
             and c.reading.cause not in est_causes]
     # an estimate pinned (> SIGMAS σ) and beyond the allowance fails the stream
-    k_bad = bool(scale is not None and scale.significant
+    # (a scale is a gain: a negative one is no scale but a sign or an axes convention, which
+    # the discrete readings test by their own χ²; it pins nothing as a scale)
+    k_bad = bool(scale is not None and scale.significant and scale.value > 0.0
                  and abs(scale.value - 1.0) > em.REL_TOL)
     lr = {c.reading.cause: c.lr for c in extra}
     late = bool(off is not None and off.significant
@@ -368,7 +402,9 @@ def decide(cands: list[Cand], extra: list[Cand], scale: Estimate | None,
     alts += [c for c in mount_bad if all(c is not a for a in alts)]
     if not alts and not k_bad and not late:  # no excitation: nothing is pinned by the motion
         if claimed.q <= 1.0:
-            pin = (f"; scale {scale.value:.3g} ± {scale.sigma:.2g}, not pinned"
+            pin = (f"; scale {scale.value:.3g} ± {scale.sigma:.2g}, "
+                   + ("negative: a sign its readings do not tell apart"
+                      if scale.significant and scale.value <= 0.0 else "not pinned")
                    if scale is not None and np.isfinite(scale.sigma) else "")
             return Decision("not judged", None, claimed, None,
                             why=f"its readings fit alike within the residual's spread{pin}")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from copy import deepcopy
 from dataclasses import dataclass, field, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,8 @@ from .judge import MIN_MOTION, Cand, Decision, decide, excitation, fits, noise, 
 from .kernels import one_blas_thread
 from .mapping import Mapped, Mount
 from .mount import MountEstimate, angle_between, estimate_mount
+from .point import PointDesign, point_design
+from .point import offset as point_offset
 from .readings import (
     Names,
     Reading,
@@ -173,6 +176,8 @@ class Stream:
     #: samples dropped before judging (e.g. their messages mark the field "no estimate"), and why
     dropped: int = 0
     dropped_why: str = ""
+    #: the time (s) each sample averages over, when its format says (None: unknown)
+    window: float | None = None
 
 
 @dataclass
@@ -201,7 +206,9 @@ def _design(ctx: Context, s: Stream) -> Design | str:
             s.kind == "linear") else "accel"
         C = s.mount.C if s.mount is not None else np.eye(3)
         arm = s.mount.lever_arm if s.mount is not None and s.kind == "accel" else np.zeros(3)
-        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad)
+        # a stream slower than its pose is judged sample by sample (.point)
+        ctx.designs[key] = design(ctx.mp, base, s.t_ns, s.meas, C, arm, s.bad,
+                                  partial(point_design, window=s.window))
     return ctx.designs[key]
 
 
@@ -243,15 +250,23 @@ def _estimates(s: Stream, d: Design, cands: list[Cand], nz: Any, est: MountEstim
     # the body's axes at s − τ (an IMU's; a body twist's alike, its values lagging the pose's
     # by a filter's delay: a 1 s rolling mean's 0.5 s turns a yawing robot's axes by 0.1 rad)
     turn = True
-    off = off_given if off_given is not None else offset(
-        d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma, limit,
-        turn=turn, free_scale=s.kind != "accel")
+    if off_given is not None:
+        off = off_given
+    elif isinstance(d, PointDesign):  # the pose's fit moves with τ, not the samples
+        off = point_offset(d, claimed, M if limit > 0 else None, nz.sigma, limit,
+                           free_scale=s.kind != "accel")
+    else:
+        off = offset(d, claimed, d.pose_at(claimed.lever), M if limit > 0 else None, nz.sigma,
+                     limit, turn=turn, free_scale=s.kind != "accel")
     # the scale at the offset the data pin (a lag left in would read as a smaller scale)
     tau = off.value if off is not None and off.significant and s.kind != "accel" else 0.0
     Y = d.measured(claimed, tau, turn)
+    P_k = d.pose_at(claimed.lever)
+    if isinstance(d, PointDesign) and tau != 0.0:  # the samples, the pose at their stamps − τ
+        Y, P_k = d.values(claimed), d.pose_shifted(tau)
     if s.kind == "accel":  # gravity pins the scale: the bias taken off, not centred away
         Y = Y - (M @ cands[0].bias if M is not None else 0.0)
-    k = scale(Y, d.pose_at(claimed.lever), G, s.kind == "gyro", nz.sigma, nz.pose)
+    k = scale(Y, P_k, G, s.kind == "gyro", nz.sigma, nz.pose)
     extra: list[Reading] = []
     if k.sigma < np.inf and k.value > 0 and abs(k.value - 1.0) > 1e-9:
         kv = k.value
@@ -495,7 +510,8 @@ def streams(mp: Mapped, nm: Names) -> tuple[list[Stream], list[tuple[Stream | No
             t, w, gone = _known(imu.t_ns, imu.angular_velocity, imu.angular_unknown)
             gy = Stream(f"{imu.angular_field} = ω", imu.angular_field, t, w,
                         _px4(gyro_readings(m, nm), earth, False), "rad/s", m.frame, "gyro",
-                        m.frame, m, dropped=gone, dropped_why=COV_UNKNOWN)
+                        m.frame, m, dropped=gone, dropped_why=COV_UNKNOWN,
+                        window=imu.angular_window)
         if imu.linear_acceleration is not None:
             t, f, gone = _known(imu.t_ns, imu.linear_acceleration, imu.linear_unknown)
             ac = Stream(f"{imu.linear_field} = a − g", imu.linear_field, t, f,

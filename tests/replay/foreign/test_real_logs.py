@@ -220,9 +220,15 @@ UNRESOLVED_AT_REST = [truth.Plant("sign", 0, "gyro"), truth.Plant("basis", 0, "g
 @pytest.mark.slow
 @pytest.mark.parametrize("plant", UNRESOLVED_AT_REST, ids=[p.label for p in UNRESOLVED_AT_REST])
 @pytest.mark.parametrize("path", _px4_params())
-def test_px4_planted_unexcited(path, plant, tmp_path):
+def test_px4_planted_unexcited(path, plant, tmp_path, request):
     """Gyro mistakes on logs at rest: the truth cannot resolve them (|ω| ~ 0.01 rad/s of
     noise); the right answer is not judged or pass, never a failure naming another cause."""
+    if plant.cause == "time offset" and path.stem == "px4_sitl_tagged_trimmed":
+        request.applymarker(pytest.mark.xfail(reason=(
+            "open disagreement: the SITL's EKF position integrates its IMU at rest, and "
+            "rotframes' accelerometer pins the planted +100 ms at +102 ± 1.1 ms (each half "
+            "+103.9, +101.7; clean +3.9 ± 2.3), which the truth calls unexcited (its offset "
+            "+101.4 ± 21.5 ms, clean +1.4 ± 21.5)"), strict=False))
     rows = _verdicts(path, "px4", plant, tmp_path)
     bad = [r for r in rows if r[3] != "right"]
     assert not bad, bad
@@ -244,11 +250,7 @@ def _cached(lg: dict) -> Path:
 
 
 #: the cached real logs' clean lines still against truth.py (an xfail): {name: reason}
-KNOWN_REAL = {
-    "ros1-jackal": "open: /imu/data linear_acceleration: truth.py pins an offset +45 ± 3.5 ms "
-    "(the residual 1.08 m/s² exceeds the signal 0.93: a skid-steer's odometry acceleration); "
-    "rotframes passes",
-}
+KNOWN_REAL: dict[str, str] = {}  # ros1-jackal's accelerometer now fails its own +29.5 ms
 
 
 @pytest.mark.parametrize("lg", [pytest.param(lg, marks=pytest.mark.xfail(
@@ -269,9 +271,8 @@ KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passe
                  "± 0.007 forward, 1.064 ± 0.007 reverse in truth.py; rotframes' σ 0.010 from "
                  "the residual correlated over ~2 s)",
                  "px4-sitl-events": "open: vehicle_local_position x 1.1 passes (one 4 s climb: "
-                 "k 1.066 ± 0.051, the residual correlated over the event) and "
-                 "the accelerometer with the IMU +100 ms passes (its gyro, at rest, is not judged "
-                 "and lends no offset; its own +119 ± 7.6 ms does not lower chi² by 25)"}
+                 "k 1.066 ± 0.051, the residual correlated over the event; the line says "
+                 "'within ±26 % not told')"}
 
 
 @pytest.mark.slow

@@ -98,8 +98,10 @@ class Design:
         return int(self.norm.shape[0])
 
     def integral(self, y: Array) -> Integral:
-        """The running integrals of the series y (M, 3) at the stream's stamps."""
-        return Integral.of(self.t, y, second_order=self.kind == "angular")
+        """The running integrals of the series y (M, 3) at the stream's stamps (II for an
+        acceleration alone: the only increments that read it)."""
+        return Integral.of(self.t, y, second_order=self.kind == "angular",
+                           double=self.kind == "accel")
 
     def integrate(self, y: Array | Integral, tau: float = 0.0) -> Array:
         """The increments (K, 3), rate units, of the series y (M, 3) at the stream's stamps

@@ -307,12 +307,14 @@ def offset(d: Design, r: Reading, P: Array, M: Array | None, sigma: Array, limit
         return _costs_y(dd, integ, *rows[id(sel)], w, limit, taus, free_scale)
 
     # the grid's least cost, decimated first on a long log (.offset_search); a least cost at
-    # the range's end widens the range (doubling, up to ``wide``)
+    # the range's end widens the range (doubling, up to ``wide``: the costs of the shifts the
+    # wider grid shares with the last one kept, ``memo``)
+    memo: dict = {}
     while True:
         step = max(d.h_stream, 2.0 * lim / (COARSE_SHIFTS - 1))
         n = int(2 * lim / step) // 2
         grid = np.arange(-n, n + 1) * step
-        found = coarse_argmin(d, grid, cost)
+        found = coarse_argmin(d, grid, cost, memo)
         if found is None:
             return Estimate(0.0, float("inf"), False, "no usable intervals")
         if found not in (0, grid.shape[0] - 1) or lim >= wide:

@@ -41,17 +41,19 @@ class Integral:
     s: Array
     y: Array
     I: Array  # noqa: E741 - the integral's name
-    II: Array
+    II: Array | None
     J: Array | None
 
     @classmethod
-    def of(cls, s: Array, y: Array, second_order: bool = False) -> Integral:
+    def of(cls, s: Array, y: Array, second_order: bool = False, double: bool = True
+           ) -> Integral:
         """The running integrals of samples ``y`` (M, 3) at stamps ``s`` (M,) s, increasing.
 
         ``I_{j+1} = I_j + h_j (y_j + y_{j+1})/2`` and ``II_{j+1} = II_j + I_j h_j + h_j² (2 y_j +
         y_{j+1})/6`` (the exact integrals of the line through y_j, y_{j+1}); with
         ``second_order``, ``J_{j+1} = J_j + h_j I_j × (y_j + y_{j+1})/2 + h_j² y_j × y_{j+1}/6``
-        (exact too).
+        (exact too).  Without ``double``, II is not taken (None: a rate's or a velocity's
+        increments read I alone).
         """
         # the same operations in the same order as the formulas above, into few temporaries
         # (a 10⁶-sample IMU's arrays are 24 MB each)
@@ -62,14 +64,16 @@ class Integral:
         I = np.zeros_like(y)  # noqa: E741
         np.cumsum(inc, axis=0, out=I[1:])
         hh = h * h
-        tmp = np.multiply(2.0, y0, out=inc)
-        tmp += y1
-        tmp *= hh
-        tmp /= 6.0
-        step2 = np.multiply(I[:-1], h)
-        step2 += tmp
-        II = np.zeros_like(y)
-        np.cumsum(step2, axis=0, out=II[1:])
+        II = None
+        if double:
+            tmp = np.multiply(2.0, y0, out=inc)
+            tmp += y1
+            tmp *= hh
+            tmp /= 6.0
+            step2 = np.multiply(I[:-1], h)
+            step2 += tmp
+            II = np.zeros_like(y)
+            np.cumsum(step2, axis=0, out=II[1:])
         J = None
         if second_order:
             # ∫ I × y over a step, exactly for y linear in it (I quadratic):
@@ -96,6 +100,7 @@ class Integral:
         y, I = self.y[i], self.I[i]  # noqa: E741
         if order == 1:
             return I + y * u + slope * (u * u / 2.0)
+        assert self.II is not None
         return self.II[i] + I * u + y * (u * u / 2.0) + slope * (u ** 3 / 6.0)
 
     def value(self, t: Array) -> Array:

@@ -82,15 +82,17 @@ class Table:
     ``slope`` (M − 1, 3) is ``a_j = (y_{j+1} − y_j)/h_j`` (h_j = 0: the difference itself, as
     :meth:`.increments.Integral._where`); for the second order, ``cross`` (M − 1, 9) holds
     ``I_j × y_j``, ``I_j × a_j`` and ``y_j × a_j`` (the terms of
-    :meth:`.increments.Integral._j`).
+    :meth:`.increments.Integral._j`).  A table made :meth:`lazy` holds none of them: each
+    evaluation takes them at the segments it reads alone (the same operations on the same
+    operands), for an integral read once (:func:`table_of`).
     """
 
     s: Array
     y: Array
     I: Array  # noqa: E741 - the integral's name
-    II: Array
+    II: Array | None
     J: Array | None
-    slope: Array
+    slope: Array | None
     cross: Array | None
 
     @classmethod
@@ -104,24 +106,43 @@ class Table:
             cr = np.concatenate([cross(i, y), cross(i, slope), cross(y, slope)], axis=1)
         return cls(integ.s, integ.y, integ.I, integ.II, integ.J, slope, cr)
 
+    @classmethod
+    def lazy(cls, integ: Integral) -> Table:
+        """The table of ``integ`` with its coefficients taken where they are read."""
+        return cls(integ.s, integ.y, integ.I, integ.II, integ.J, None, None)
+
+    def _slope(self, i: Array, y: Array) -> Array:
+        """a at segments i (y: the samples there)."""
+        if self.slope is not None:
+            return np.take(self.slope, i, axis=0)
+        h = (self.s[i + 1] - self.s[i])[:, None]
+        return (np.take(self.y, i + 1, axis=0) - y) / np.where(h > 0, h, 1.0)
+
     def at(self, t: Array, i: Array, order: int = 1) -> Array:
         """I (order 1) or II (order 2) at times ``t`` (K,) of segments ``i``: (K, 3), the
         operations of :meth:`.increments.Integral.at`."""
         u = (t - self.s[i])[:, None]
         y, I = np.take(self.y, i, axis=0), np.take(self.I, i, axis=0)  # noqa: E741
-        slope = np.take(self.slope, i, axis=0)
+        slope = self._slope(i, y)
         if order == 1:
             return I + y * u + slope * (u * u / 2.0)
+        assert self.II is not None
         return np.take(self.II, i, axis=0) + I * u + y * (u * u / 2.0) + slope * (u ** 3 / 6.0)
 
     def second(self, t: Array, i: Array) -> Array:
         """J at times ``t`` of segments ``i``: the operations of
         :meth:`.increments.Integral._j`."""
-        assert self.J is not None and self.cross is not None
+        assert self.J is not None
         u = (t - self.s[i])[:, None]
-        c = np.take(self.cross, i, axis=0)
-        return (np.take(self.J, i, axis=0) + c[:, 0:3] * u + c[:, 3:6] * (u * u / 2.0)
-                + c[:, 6:9] * (u ** 3 / 6.0))
+        if self.cross is not None:
+            c = np.take(self.cross, i, axis=0)
+            c0, c1, c2 = c[:, 0:3], c[:, 3:6], c[:, 6:9]
+        else:
+            y, I = np.take(self.y, i, axis=0), np.take(self.I, i, axis=0)  # noqa: E741
+            slope = self._slope(i, y)
+            c0, c1, c2 = cross(I, y), cross(I, slope), cross(y, slope)
+        return (np.take(self.J, i, axis=0) + c0 * u + c1 * (u * u / 2.0)
+                + c2 * (u ** 3 / 6.0))
 
 
 def finite_rows(*xs: Array) -> Array:
@@ -174,9 +195,14 @@ def median(x: Array) -> float:
 
 
 def table_of(integ: Integral) -> Table:
-    """``integ``'s :class:`Table`, made once per integral."""
+    """``integ``'s :class:`Table`: :meth:`Table.lazy` the first time it is read (most
+    readings' integrals are read once, at their stamps), made once at the second (the
+    claimed reading's, read at every shift of its offset's search)."""
     tab = integ.__dict__.get("_table")
     if tab is None:
+        integ.__dict__["_table"] = False
+        return Table.lazy(integ)
+    if tab is False:
         tab = Table.of(integ)
         integ.__dict__["_table"] = tab
     return tab

@@ -16,7 +16,10 @@ decimated cost errs by more than :data:`BOUND` / 2 times the two sets' largest d
 (at least :data:`FLOOR` of the least cost); where more than :data:`CANDIDATES` points are
 that close (a flat cost), every grid point's full cost is taken.  The costs of a set are taken
 for all its shifts at once (``cost`` is called with an array of shifts): the shifts' interval
-ends located and evaluated together, their fits and robust mean squares stacked.
+ends located and evaluated together, their fits and robust mean squares stacked.  A search
+that widens its range (:func:`.estimates.offset`: the least cost at its end) passes the same
+``memo`` to each of its grids: a wider grid's step is a power of two times the first's, so
+half its shifts lie on the last grid, and their costs (on the same sets) are not taken again.
 """
 
 from __future__ import annotations
@@ -41,8 +44,8 @@ FLOOR = 1e-3
 CANDIDATES = 12
 
 
-def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, Array], Array]
-                  ) -> int | None:
+def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, Array], Array],
+                  memo: dict | None = None) -> int | None:
     """The grid point of least cost, that of ``cost`` over every interval at every shift.
 
     Parameters
@@ -54,23 +57,29 @@ def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, 
     cost : callable
         ``cost(design, sel, taus)``: the costs (n,) at the shifts ``taus`` (n,) on
         ``design``, the intervals ``sel`` of ``d`` (None: all of them), every shift at once.
+    memo : dict, optional
+        The costs taken so far (by set and shift) and the decimated sets, from an earlier
+        grid of the same search on the same ``d`` and ``cost``: filled in.
 
     Returns
     -------
     int or None
         The index into ``grid`` (the first of equal costs), None when no cost is finite.
     """
+    memo = {} if memo is None else memo
     K = d.K
     if K > 2 * COARSE_INTERVALS:
-        stride = K // COARSE_INTERVALS
-        (d0, s0), (d1, s1) = [(d.subset(sel), sel) for sel in
-                              (np.arange(o, K, stride) for o in (0, stride // 2))]
-        c0 = np.asarray(cost(d0, s0, grid), dtype=np.float64)
+        if "sets" not in memo:
+            stride = K // COARSE_INTERVALS
+            memo["sets"] = [(d.subset(sel), sel) for sel in
+                            (np.arange(o, K, stride) for o in (0, stride // 2))]
+        (d0, s0), (d1, s1) = memo["sets"]
+        c0 = _costs(memo, 0, cost, d0, s0, grid)
         if np.isfinite(c0).all():
             least = float(c0.min())
             # the second set where the first is within 2x its least, and at every 10th point
             pick = np.flatnonzero((c0 <= 2.0 * least) | (np.arange(grid.shape[0]) % 10 == 0))
-            c1 = np.asarray(cost(d1, s1, grid[pick]), dtype=np.float64)
+            c1 = _costs(memo, 1, cost, d1, s1, grid[pick])
             with np.errstate(divide="ignore", invalid="ignore"):
                 rel = np.where(c0[pick] > 0, np.abs(c0[pick] - c1) / c0[pick], 0.0)
             rel = np.where(np.isfinite(rel), rel, np.inf)
@@ -79,13 +88,25 @@ def coarse_argmin(d: Design, grid: Array, cost: Callable[[Design, Array | None, 
             if near.shape[0] == 1:
                 return int(near[0])
             if near.shape[0] <= CANDIDATES:
-                full = np.asarray(cost(d, None, grid[near]), dtype=np.float64)
+                full = _costs(memo, None, cost, d, None, grid[near])
                 if np.isfinite(full).any():
                     return int(near[int(np.nanargmin(full))])
-    costs = np.asarray(cost(d, None, grid), dtype=np.float64)
+    costs = _costs(memo, None, cost, d, None, grid)
     if not np.isfinite(costs).any():
         return None
     return int(np.nanargmin(costs))
+
+
+def _costs(memo: dict, which: int | None, cost: Callable[[Design, Array | None, Array], Array],
+           dd: Design, sel: Array | None, taus: Array) -> Array:
+    """``cost(dd, sel, taus)``, the shifts whose cost on set ``which`` is in ``memo`` not
+    taken again (the others' taken at once, and kept)."""
+    known: dict[float, float] = memo.setdefault(which, {})
+    new = [float(t) for t in taus if float(t) not in known]
+    if new:
+        vals = np.asarray(cost(dd, sel, np.asarray(new)), dtype=np.float64)
+        known.update(zip(new, vals.tolist(), strict=True))
+    return np.array([known[float(t)] for t in taus], dtype=np.float64)
 
 
 __all__ = ["BOUND", "CANDIDATES", "COARSE_INTERVALS", "coarse_argmin"]

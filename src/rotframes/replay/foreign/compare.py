@@ -92,6 +92,8 @@ class Design:
     _rate: Array | None = field(default=None, repr=False)
     #: an accelerometer's bias design (:func:`.estimates.bias_matrix`), made once
     _bias: Array | None = field(default=None, repr=False)
+    #: the integrands (by id) that do not read the attitude (:meth:`measured`)
+    _unturned: dict[int, object] = field(default_factory=dict, repr=False)
 
     @property
     def K(self) -> int:  # noqa: N802 - the intervals' count
@@ -162,9 +164,15 @@ class Design:
         if hit is not None and hit[0] is r.integrand:
             return hit[1]
         integ = self.reading_integral(r)
-        if shifted:
-            y = r.integrand(self.samples_at(tau))
-            if not (y.shape == integ.y.shape and np.array_equal(y, integ.y)):
+        if shifted and self._unturned.get(id(r.integrand)) is not r.integrand:
+            sm = self.samples_at(tau)
+            y = r.integrand(sm)
+            rot = sm.rot
+            if isinstance(rot, LazyRotation) and not rot.made:
+                # the integrand never read the attitude: its samples are the stamps' own
+                # (integ.y), at this shift and every other
+                self._unturned[id(r.integrand)] = r.integrand
+            elif not (y.shape == integ.y.shape and np.array_equal(y, integ.y)):
                 integ = self.integral(y)
         out = self.integrate(integ, tau)
         out.flags.writeable = False
@@ -197,7 +205,7 @@ class Design:
                        rot_c=None if self.rot_c is None else self.rot_c[sel],
                        mask=None if self.mask is None else self.mask[sel], _pose_lever=None,
                        memo={}, _ends=None, _last=None, _rate=None,
-                       _bias=None)
+                       _bias=None, _unturned={})
 
     def pose_rate(self) -> Array:
         """|dP/dt| (K, 3) of the pose's increments (:func:`.error_model.rate_of_change`),

@@ -61,7 +61,7 @@ class Integral:
         y0, y1 = y[:-1], y[1:]
         ysum = np.add(y0, y1)  # y_j + y_{j+1}
         inc = np.multiply(h * 0.5, ysum)
-        I = np.zeros_like(y)  # noqa: E741
+        I = _from_zero(y)  # noqa: E741
         np.cumsum(inc, axis=0, out=I[1:])
         hh = h * h
         II = None
@@ -72,7 +72,7 @@ class Integral:
             tmp /= 6.0
             step2 = np.multiply(I[:-1], h)
             step2 += tmp
-            II = np.zeros_like(y)
+            II = _from_zero(y)
             np.cumsum(step2, axis=0, out=II[1:])
         J = None
         if second_order:
@@ -83,7 +83,7 @@ class Integral:
             c2 = cross(y0, y1)
             c2 *= hh / 6.0
             step += c2
-            J = np.zeros_like(y)
+            J = _from_zero(y)
             np.cumsum(step, axis=0, out=J[1:])
         return cls(s, y, I, II, J)
 
@@ -134,6 +134,14 @@ class Integral:
         I, y = self.I[i], self.y[i]  # noqa: E741
         return (self.J[i] + np.cross(I, y) * u + np.cross(I, slope) * (u * u / 2.0)
                 + np.cross(y, slope) * (u ** 3 / 6.0))
+
+
+def _from_zero(y: Array) -> Array:
+    """An array like y, its first row 0 (the rest is written by a running sum): no pass
+    filling the rest with zeros first."""
+    out = np.empty_like(y)
+    out[:1] = 0.0
+    return out
 
 
 def continuous(q: Array) -> Array:

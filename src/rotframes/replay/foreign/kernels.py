@@ -217,6 +217,11 @@ class LazyRotation:
         self._rot: Rotation | None = None
 
     @property
+    def made(self) -> bool:
+        """Whether the rotation has been made (read)."""
+        return self._rot is not None
+
+    @property
     def rotation(self) -> Rotation:
         """The rotation itself."""
         if self._rot is None:

@@ -405,14 +405,21 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
         return (f"{norm.shape[0]} intervals of the pose inside the stream's span "
                 f"(fewer than {MIN_INTERVALS})")
 
+    made: list[tuple[Array, Array]] = []
+
     def omega_b() -> tuple[Array, Array]:
         # ω (S components) and b at the stream's stamps: the attitude's increments, and the
-        # positions joined by lines
+        # positions joined by lines; made once (every reading and shift asks for the same)
+        if not made:
+            made.append(_omega_b())
+        return made[0]
+
+    def _omega_b() -> tuple[Array, Array]:
         dth = rotation_increments(own.att_q)
         dt = np.diff(own.att_t)
         j = np.clip(np.searchsorted(own.att_t, t, "right") - 1, 0, dt.shape[0] - 1)
         w_body = dth[j] / np.maximum(dt[j], 1e-12)[:, None]
-        w_S = attitude_at(own.att_t, own.att_q, t).apply(w_body)
+        w_S = rot.apply(w_body)  # the attitude at the stamps (made above)
         b = np.stack([np.interp(t, own.t, own.pos[:, c]) for c in range(3)], axis=1)
         return w_S, b
 

@@ -98,6 +98,64 @@ def test_shifted_increments_bit_for_bit(kind: str, chained: bool) -> None:
         np.testing.assert_array_equal(many[g], _reference(integ, kind, ends, norm, tau))
 
 
+@pytest.mark.parametrize("kind", ["angular", "linear", "accel"])
+def test_lazy_table_and_single_integral_bit_for_bit(kind: str) -> None:
+    """An integral read once (its table's coefficients taken at the segments read alone,
+    ``Table.lazy``) and one without II (a rate's or a velocity's: ``double=False``) give the
+    increments of the full table, bit for bit; ``table_of`` makes the full table at the
+    second read."""
+    from rotframes.replay.foreign.kernels import table_of
+
+    s, y = _stream(3)
+    y[10:12] = y[9]  # a flat stretch: a zero slope
+    full = Integral.of(s, y, second_order=kind == "angular")
+    part = Integral.of(s, y, second_order=kind == "angular", double=kind == "accel")
+    np.testing.assert_array_equal(part.I, full.I)
+    if kind == "angular":
+        np.testing.assert_array_equal(part.J, full.J)
+    if kind != "accel":
+        assert part.II is None
+    ends = _ends(s, kind, True)
+    norm = ends[-1] - ends[0] if kind != "accel" else 0.5 * (ends[2] - ends[0])
+    pts = Ends(kind, ends, norm, float(np.median(np.diff(s))))
+    for tau in (0.0, 0.0123, -0.0371):
+        want = pts.increments(Table.of(full), tau)
+        np.testing.assert_array_equal(pts.increments(Table.lazy(part), tau), want)
+        np.testing.assert_array_equal(want, _reference(full, kind, ends, norm, tau))
+    assert table_of(part).slope is None and table_of(part).slope is not None
+
+
+def test_widening_search_keeps_its_costs() -> None:
+    """A grid that shares shifts with the last one (a widened range: twice the step) takes
+    the costs of its new shifts alone, on each set, and picks the point the search without
+    the memo picks; a flat cost (every point within the decimation's error) has every grid
+    point costed on every interval."""
+    full: list[float] = []
+
+    class _D:
+        K = 50_000
+
+        def subset(self, sel: np.ndarray) -> _D:
+            return self
+
+    def cost(dd: object, sel: np.ndarray | None, taus: np.ndarray) -> np.ndarray:
+        if sel is None:
+            full.extend(taus.tolist())
+        return 1.0 + 1e-9 * np.cos(7.0 * taus + 0.3)  # flat: far below FLOOR
+
+    memo: dict = {}
+    g1 = np.arange(-50, 51) * 0.01
+    g2 = np.arange(-50, 51) * 0.02
+    j1 = offset_search.coarse_argmin(_D(), g1, cost, memo)
+    assert len(full) == g1.shape[0]
+    j2 = offset_search.coarse_argmin(_D(), g2, cost, memo)
+    shared = set(g1.tolist()) & set(g2.tolist())
+    assert len(shared) == 51  # every other point of the wider grid: the same floats
+    assert len(full) == g1.shape[0] + g2.shape[0] - len(shared)
+    assert j1 == offset_search.coarse_argmin(_D(), g1, cost)
+    assert j2 == offset_search.coarse_argmin(_D(), g2, cost)
+
+
 def test_locate_from_any_hint_is_the_binary_search() -> None:
     rng = np.random.default_rng(1)
     s = np.cumsum(rng.uniform(0.001, 0.01, 5000))

@@ -94,6 +94,8 @@ class Design:
     _rate: Array | None = field(default=None, repr=False)
     #: an accelerometer's bias design (:func:`.estimates.bias_matrix`), made once
     _bias: Array | None = field(default=None, repr=False)
+    #: the integrands (by id) that do not read the attitude (:meth:`measured`)
+    _unturned: dict[int, object] = field(default_factory=dict, repr=False)
     #: judged sample by sample at the stream's own stamps (:class:`.point.PointDesign`)
     point: ClassVar[bool] = False
 
@@ -107,8 +109,10 @@ class Design:
         return int(self.norm.shape[0])
 
     def integral(self, y: Array) -> Integral:
-        """The running integrals of the series y (M, 3) at the stream's stamps."""
-        return Integral.of(self.t, y, second_order=self.kind == "angular")
+        """The running integrals of the series y (M, 3) at the stream's stamps (II for an
+        acceleration alone: the only increments that read it)."""
+        return Integral.of(self.t, y, second_order=self.kind == "angular",
+                           double=self.kind == "accel")
 
     def integrate(self, y: Array | Integral, tau: float = 0.0) -> Array:
         """The increments (K, 3), rate units, of the series y (M, 3) at the stream's stamps
@@ -169,9 +173,15 @@ class Design:
         if hit is not None and hit[0] is r.integrand:
             return hit[1]
         integ = self.reading_integral(r)
-        if shifted:
-            y = r.integrand(self.samples_at(tau))
-            if not (y.shape == integ.y.shape and np.array_equal(y, integ.y)):
+        if shifted and self._unturned.get(id(r.integrand)) is not r.integrand:
+            sm = self.samples_at(tau)
+            y = r.integrand(sm)
+            rot = sm.rot
+            if isinstance(rot, LazyRotation) and not rot.made:
+                # the integrand never read the attitude: its samples are the stamps' own
+                # (integ.y), at this shift and every other
+                self._unturned[id(r.integrand)] = r.integrand
+            elif not (y.shape == integ.y.shape and np.array_equal(y, integ.y)):
                 integ = self.integral(y)
         out = self.integrate(integ, tau)
         out.flags.writeable = False
@@ -204,7 +214,7 @@ class Design:
                        rot_c=None if self.rot_c is None else self.rot_c[sel],
                        mask=None if self.mask is None else self.mask[sel], _pose_lever=None,
                        memo={}, _ends=None, _last=None, _rate=None,
-                       _bias=None)
+                       _bias=None, _unturned={})
 
     def pose_rate(self) -> Array:
         """|dP/dt| (K, 3) of the pose's increments (:func:`.error_model.rate_of_change`),
@@ -310,14 +320,21 @@ def design(mp: Mapped, kind: str, t_ns: Array, meas: Array, C: Array, lever: Arr
     rot = _attitude_at_stamps(own, t)
     g = np.asarray(mp.gravity, dtype=np.float64)
 
+    made: list[tuple[Array, Array]] = []
+
     def omega_b() -> tuple[Array, Array]:
         # ω (S components) and b at the stream's stamps: the attitude's increments, and the
-        # positions joined by lines
+        # positions joined by lines; made once (every reading and shift asks for the same)
+        if not made:
+            made.append(_omega_b())
+        return made[0]
+
+    def _omega_b() -> tuple[Array, Array]:
         dth = rotation_increments(own.att_q)
         dt = np.diff(own.att_t)
         j = np.clip(np.searchsorted(own.att_t, t, "right") - 1, 0, dt.shape[0] - 1)
         w_body = dth[j] / np.maximum(dt[j], 1e-12)[:, None]
-        w_S = attitude_at(own.att_t, own.att_q, t).apply(w_body)
+        w_S = rot.apply(w_body)  # the attitude at the stamps (made above)
         b = np.stack([np.interp(t, own.t, own.pos[:, c]) for c in range(3)], axis=1)
         return w_S, b
 

@@ -192,7 +192,7 @@ def test_a_pass_states_the_scale_it_cannot_tell(tmp_path: Path, slow: float) -> 
         assert k["value"] == pytest.approx(1.04, abs=3 * k["sigma"] + 1e-3)
     else:
         assert slow > 0.0 and k["detectable"] > 0.04, ln.detail_verbose
-        assert f"within ±{100 * k['detectable']:.2g} % not told" in ln.detail
+        assert f"(±{100 * k['detectable']:.2g} % would pass)" in ln.detail
 
 
 def _rest_bag(path: Path, offset: float, seed: int, duration: float = 30.0) -> Path:

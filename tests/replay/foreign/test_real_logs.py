@@ -272,7 +272,7 @@ KNOWN_PLANTED = {**KNOWN_REAL, "px4-frr-flight": "open: the velocity x 1.1 passe
                  "the residual correlated over ~2 s)",
                  "px4-sitl-events": "open: vehicle_local_position x 1.1 passes (one 4 s climb: "
                  "k 1.066 ± 0.051, the residual correlated over the event; the line says "
-                 "'within ±26 % not told')"}
+                 "'(±26 % would pass)')"}
 
 
 @pytest.mark.slow

@@ -132,7 +132,7 @@ def line(res: MeasuredResult, s: Stream, dec: Decision, off: Estimate | None,
         if ks.get("detectable", 0.0) > em.REL_TOL and np.isfinite(ks["detectable"]):
             # what the pass claims of the scale: one within this, these data cannot tell
             first.append(f"scale {ks['value']:.3g} ± {ks['sigma']:.2g} "
-                         f"(within ±{100 * ks['detectable']:.2g} % not told)")
+                         f"(±{100 * ks['detectable']:.2g} % would pass)")
         return _fit(head, [*first, fig, *extras], keep=out)
     best = dec.best
     if res.cause == "unknown":

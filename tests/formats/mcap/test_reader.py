@@ -35,12 +35,11 @@ def test_round_trip_fast_path_bit_exact(fixture: str, request: pytest.FixtureReq
         assert np.array_equal(loaded.vectors_Sp[name], run.in_Sp(name))
 
 
-def test_file_written_by_the_official_encoder(mcap_spiral: Run, tmp_path: Path) -> None:
-    """A user's file: official encoder (zeros omitted), zstd, a rotframes Metadata record
-    without the checksum entry (which only rotframes writes)."""
+def _write_official(path: Path, run: Run, s_names: tuple[str, ...], rp: bool) -> None:
+    """``run`` written by the official encoder (zeros omitted), zstd, a rotframes Metadata
+    record without the checksum entry (which only rotframes writes): S components of
+    ``s_names``, and r' in S' components with ``rp``."""
     cls = state_message_class()
-    path = tmp_path / "user.mcap"
-    run = mcap_spiral[:300]
     with open(path, "wb") as f:
         w = Writer(f, compression=CompressionType.ZSTD, chunk_size=20_000)
         w.start()
@@ -49,14 +48,23 @@ def test_file_written_by_the_official_encoder(mcap_spiral: Run, tmp_path: Path) 
         for i in range(run.n):
             m = cls(schema_version=1, step=i, t=run.t[i])
             m.R.extend(run.R[i].ravel())
-            for name in ("r", "v_S", "omega"):
+            for name in s_names:
                 getattr(m.S, name).extend(run[name][i])
-            m.Sp.r.extend(run.in_Sp("r")[i])
+            if rp:
+                m.Sp.r.extend(run.in_Sp("r")[i])
             ns = int(round(run.t[i] * 1e9))
             w.add_message(ch, ns, m.SerializeToString(), ns)
         w.add_metadata("rotframes", {"schema_version": "1", "meta": "{}",
                                      "steps": str(run.n)})
         w.finish()
+
+
+def test_file_written_by_the_official_encoder(mcap_spiral: Run, tmp_path: Path) -> None:
+    """A user's file: official encoder (zeros omitted), zstd, a rotframes Metadata record
+    without the checksum entry (which only rotframes writes)."""
+    path = tmp_path / "user.mcap"
+    run = mcap_spiral[:300]
+    _write_official(path, run, ("r", "v_S", "omega"), rp=True)
     info = read_mcap(path)
     loaded = info.run
     assert info.decoder == "protobuf" and info.complete and loaded.n == run.n
@@ -148,23 +156,9 @@ def test_state_records_fill_the_planes_their_run_fills(fixture: str,
 def test_state_records_only_for_the_fast_layout(tmp_path: Path, mcap_spiral: Run) -> None:
     """A file the official decoder reads (the official encoder's, zstd) gives Runs even
     when planes are asked for."""
-    cls = state_message_class()
     run = mcap_spiral[:200]
     path = tmp_path / "user.mcap"
-    with open(path, "wb") as f:
-        w = Writer(f, compression=CompressionType.ZSTD, chunk_size=20_000)
-        w.start()
-        sid = w.register_schema("rotframes.KinematicState", "protobuf", file_descriptor_set())
-        ch = w.register_channel("/rotframes/state", "protobuf", sid)
-        for i in range(run.n):
-            m = cls(schema_version=1, step=i, t=run.t[i])
-            m.R.extend(run.R[i].ravel())
-            m.S.r.extend(run["r"][i])
-            ns = int(round(run.t[i] * 1e9))
-            w.add_message(ch, ns, m.SerializeToString(), ns)
-        w.add_metadata("rotframes", {"schema_version": "1", "meta": "{}",
-                                     "steps": str(run.n)})
-        w.finish()
+    _write_official(path, run, ("r",), rp=False)
     got = list(iter_mcap_windows(path, 64, planes=True))
     assert all(isinstance(w, Run) for w in got) and [w.n for w in got] == [64, 64, 64, 8]
     assert got[0] == read_mcap(path).run[:64]

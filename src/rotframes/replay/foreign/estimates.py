@@ -457,13 +457,19 @@ def _slope(d: Design, r: Reading, P: Array, M: Array | None, w: Array, tau: floa
     ok = finite_rows(J, e0, P)
     ok &= ~em.spikes(np.sqrt(row_sq(np.where(ok[:, None], e0, 0.0), w)))
     if free and ok.any():
-        Jc, Pc = J, P
-        if M is not None and d.kind == "angular":  # the bias's constant: centred
-            Jc = J - J[ok].mean(axis=0)
-            Pc = P - P[ok].mean(axis=0)
-        pp = float(np.sum(Pc[ok] ** 2 * w))
-        J = Jc - (float(np.sum(Jc[ok] * Pc[ok] * w)) / pp) * Pc if pp > 0 else Jc
+        J = orthogonal_to_pose(J, P, ok, w, M is not None and d.kind == "angular")
     return J, ok
+
+
+def orthogonal_to_pose(J: Array, P: Array, ok: Array, w: Array, centred: bool) -> Array:
+    """J (K, 3) made orthogonal to the pose's P (K, 3) in the weights w (3,) over the rows
+    ``ok`` (the scale fitted with the offset: a shift the scale absorbs is no evidence of
+    one), both first centred when ``centred`` (a gyro's constant bias fitted too)."""
+    Jc, Pc = J, P
+    if centred:  # the bias's constant
+        Jc, Pc = J - J[ok].mean(axis=0), P - P[ok].mean(axis=0)
+    pp = float(np.sum(Pc[ok] ** 2 * w))
+    return Jc - (float(np.sum(Jc[ok] * Pc[ok] * w)) / pp) * Pc if pp > 0 else Jc
 
 
 def _cost_y(d: Design, y: Integral, P: Array, M: Array | None, w: Array, limit: float,

@@ -38,6 +38,7 @@ from .estimates import (
     Estimate,
     _fit,
     correlation_length,
+    orthogonal_to_pose,
 )
 from .kernels import finite_rows, row_sq
 from .mapping import Attitude
@@ -283,8 +284,10 @@ def offset(d: PointDesign, r: Reading, M: Array | None, sigma: Array, limit: flo
     doubled while the least lies at its end (up to :data:`.estimates.MAX_WIDE`), then
     Gauss-Newton on ``J = ∂e/∂τ = −k ∂P/∂τ`` (central differences of the pose, which is smooth
     at its own rate; J orthogonal to P and the bias's constant when k is fitted).  σ_τ is the
-    sandwich error of the step, ``σ_τ² = n_u Σ u_k² / (Σ w J²)²``, ``u_k = Σ_c w_c J_kc e_kc``
-    (as :func:`.estimates.offset`).
+    sandwich error of the step, ``σ_τ² = n_u Σ u_k² / (Σ w J²)²``, ``u_k = Σ_c w_c J_kc e_kc``,
+    n_u the correlation length of u: here J is the pose's slope, smooth at its own rate, so
+    ``Σ w J²`` is the cost's curvature (:func:`.estimates.offset`, whose J is made from the
+    stream's own noisy samples, needs the curvature measured instead).
     """
     w = 1.0 / np.maximum(sigma, 1e-300) ** 2
     Y = d.values(r)
@@ -329,11 +332,7 @@ def offset(d: PointDesign, r: Reading, M: Array | None, sigma: Array, limit: flo
         P = d.pose_shifted(tau)
         ok = finite_rows(J, e, P) & ~em.spikes(np.sqrt(row_sq(e, w)))
         if free_scale and ok.any():
-            Jc, Pc = J, P
-            if M is not None:  # the bias's constant
-                Jc, Pc = J - J[ok].mean(axis=0), P - P[ok].mean(axis=0)
-            pp = float(np.sum(Pc[ok] ** 2 * w))
-            J = Jc - (float(np.sum(Jc[ok] * Pc[ok] * w)) / pp) * Pc if pp > 0 else Jc
+            J = orthogonal_to_pose(J, P, ok, w, M is not None)
         den = float(np.sum(J[ok] ** 2 * w))
         if den <= 0:
             return Estimate(tau, float("inf"), False, "no motion")
